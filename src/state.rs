@@ -1,0 +1,710 @@
+//! The fixed-function state model: what the GL specification (2.1, compatibility) says the
+//! driver holds for lighting, materials, matrices, enables and the attribute stack, updated
+//! from the calls the shim sees. One `GlState` per GL context.
+
+use crate::gl::{self, GLenum};
+use glam::{Mat3, Mat4, Vec3, Vec4};
+
+/// One light source (spec 2.14.1). Position and spot direction are stored in eye coordinates,
+/// transformed by the modelview current at the glLight call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    pub enabled: bool,
+    pub ambient: Vec4,
+    pub diffuse: Vec4,
+    pub specular: Vec4,
+    pub position: Vec4,
+    pub spot_direction: Vec3,
+    pub spot_exponent: f32,
+    pub spot_cutoff: f32,
+    pub attenuation: [f32; 3],
+}
+
+impl Light {
+    fn default_for(index: usize) -> Light {
+        let one = if index == 0 { Vec4::ONE } else { Vec4::new(0.0, 0.0, 0.0, 1.0) };
+        Light {
+            enabled: false,
+            ambient: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            diffuse: one,
+            specular: one,
+            position: Vec4::new(0.0, 0.0, 1.0, 0.0),
+            spot_direction: Vec3::new(0.0, 0.0, -1.0),
+            spot_exponent: 0.0,
+            spot_cutoff: 180.0,
+            attenuation: [1.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// A material (front or back).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    pub ambient: Vec4,
+    pub diffuse: Vec4,
+    pub specular: Vec4,
+    pub emission: Vec4,
+    pub shininess: f32,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            ambient: Vec4::new(0.2, 0.2, 0.2, 1.0),
+            diffuse: Vec4::new(0.8, 0.8, 0.8, 1.0),
+            specular: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            emission: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            shininess: 0.0,
+        }
+    }
+}
+
+/// Light model parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightModel {
+    pub ambient: Vec4,
+    pub two_side: bool,
+    pub local_viewer: bool,
+    pub separate_specular: bool,
+}
+
+impl Default for LightModel {
+    fn default() -> Self {
+        LightModel { ambient: Vec4::new(0.2, 0.2, 0.2, 1.0), two_side: false, local_viewer: false, separate_specular: false }
+    }
+}
+
+/// The lighting attribute group (GL_LIGHTING_BIT).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lighting {
+    pub enabled: bool,
+    pub lights: [Light; gl::MAX_LIGHTS],
+    pub model: LightModel,
+    /// [front, back].
+    pub materials: [Material; 2],
+    pub color_material: bool,
+    pub color_material_face: GLenum,
+    pub color_material_mode: GLenum,
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Lighting {
+            enabled: false,
+            lights: std::array::from_fn(Light::default_for),
+            model: LightModel::default(),
+            materials: [Material::default(); 2],
+            color_material: false,
+            color_material_face: gl::FRONT_AND_BACK,
+            color_material_mode: gl::AMBIENT_AND_DIFFUSE,
+        }
+    }
+}
+
+/// Per texture unit: which targets are enabled (the bits the shim must know to leave alone).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TexUnit {
+    pub enabled_1d: bool,
+    pub enabled_2d: bool,
+    pub enabled_3d: bool,
+    pub enabled_cube: bool,
+}
+
+impl TexUnit {
+    /// Any target enabled on this unit.
+    pub fn any(&self) -> bool {
+        self.enabled_1d || self.enabled_2d || self.enabled_3d || self.enabled_cube
+    }
+}
+
+/// Transform-related state (GL_TRANSFORM_BIT holds matrix mode and the normal enables).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Transform {
+    pub matrix_mode: GLenum,
+    pub normalize: bool,
+    pub rescale_normal: bool,
+}
+
+/// A matrix stack with the specification's depth limit. Overflow and underflow are GL errors
+/// that change nothing; the model does the same.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MatrixStack {
+    stack: Vec<Mat4>,
+    max: usize,
+}
+
+impl MatrixStack {
+    fn new(max: usize) -> Self {
+        MatrixStack { stack: vec![Mat4::IDENTITY], max }
+    }
+    /// The current (top) matrix.
+    pub fn top(&self) -> Mat4 {
+        *self.stack.last().expect("stack never empty")
+    }
+    fn top_mut(&mut self) -> &mut Mat4 {
+        self.stack.last_mut().expect("stack never empty")
+    }
+    /// Depth, 1 when nothing is pushed.
+    pub fn depth(&self) -> usize {
+        self.stack.len()
+    }
+    fn push(&mut self) -> bool {
+        if self.stack.len() >= self.max {
+            return false;
+        }
+        let t = self.top();
+        self.stack.push(t);
+        true
+    }
+    fn pop(&mut self) -> bool {
+        if self.stack.len() <= 1 {
+            return false;
+        }
+        self.stack.pop();
+        true
+    }
+}
+
+/// What glPushAttrib saved: the mask and a copy of the groups it names.
+#[derive(Clone, Debug)]
+struct SavedAttrib {
+    mask: u32,
+    lighting: Lighting,
+    transform: Transform,
+    units: Vec<TexUnit>,
+    active_texture: usize,
+    color: Vec4,
+    normal: Vec3,
+    cull_face: bool,
+}
+
+/// Everything celgl tracks for one GL context.
+#[derive(Clone, Debug)]
+pub struct GlState {
+    pub lighting: Lighting,
+    pub transform: Transform,
+    pub modelview: MatrixStack,
+    pub projection: MatrixStack,
+    pub texture_matrices: Vec<MatrixStack>,
+    pub units: Vec<TexUnit>,
+    /// Index of the active texture unit (glActiveTexture - GL_TEXTURE0).
+    pub active_texture: usize,
+    /// Highest texture unit the program has ever selected, plus one (0: none but unit 0 used).
+    pub units_touched: usize,
+    pub color: Vec4,
+    pub normal: Vec3,
+    pub cull_face: bool,
+    attrib_stack: Vec<SavedAttrib>,
+    /// Some(mode) between glNewList and glEndList.
+    pub list_mode: Option<GLenum>,
+    /// Bumped on every change that can change material colours (ramp cache key helper).
+    pub color_epoch: u64,
+}
+
+impl Default for GlState {
+    fn default() -> Self {
+        GlState {
+            lighting: Lighting::default(),
+            transform: Transform { matrix_mode: gl::MODELVIEW, normalize: false, rescale_normal: false },
+            modelview: MatrixStack::new(gl::MAX_MODELVIEW_STACK_DEPTH),
+            projection: MatrixStack::new(gl::MAX_PROJECTION_STACK_DEPTH),
+            texture_matrices: (0..gl::MAX_TEXTURE_UNITS).map(|_| MatrixStack::new(gl::MAX_TEXTURE_STACK_DEPTH)).collect(),
+            units: vec![TexUnit::default(); gl::MAX_TEXTURE_UNITS],
+            active_texture: 0,
+            units_touched: 1,
+            color: Vec4::ONE,
+            normal: Vec3::Z,
+            cull_face: false,
+            attrib_stack: Vec::new(),
+            list_mode: None,
+            color_epoch: 0,
+        }
+    }
+}
+
+fn faces(face: GLenum) -> &'static [usize] {
+    match face {
+        gl::FRONT => &[0],
+        gl::BACK => &[1],
+        gl::FRONT_AND_BACK => &[0, 1],
+        _ => &[],
+    }
+}
+
+impl GlState {
+    /// True while a list is compiled without being executed: state calls only go into the
+    /// list, so the model must not apply them.
+    pub fn compiling_only(&self) -> bool {
+        self.list_mode == Some(gl::COMPILE)
+    }
+
+    /// The matrix stack glMatrixMode currently selects.
+    pub fn current_stack(&mut self) -> &mut MatrixStack {
+        match self.transform.matrix_mode {
+            gl::PROJECTION => &mut self.projection,
+            gl::TEXTURE => &mut self.texture_matrices[self.active_texture],
+            _ => &mut self.modelview,
+        }
+    }
+
+    /// glEnable / glDisable. Returns whether the model knows the capability.
+    pub fn set_enabled(&mut self, cap: GLenum, on: bool) -> bool {
+        match cap {
+            gl::LIGHTING => self.lighting.enabled = on,
+            c if (gl::LIGHT0..gl::LIGHT0 + gl::MAX_LIGHTS as u32).contains(&c) => {
+                self.lighting.lights[(c - gl::LIGHT0) as usize].enabled = on;
+                self.color_epoch += 1;
+            }
+            gl::NORMALIZE => self.transform.normalize = on,
+            gl::RESCALE_NORMAL => self.transform.rescale_normal = on,
+            gl::COLOR_MATERIAL => {
+                self.lighting.color_material = on;
+                if on {
+                    self.track_color();
+                }
+            }
+            gl::CULL_FACE => self.cull_face = on,
+            gl::TEXTURE_1D => self.units[self.active_texture].enabled_1d = on,
+            gl::TEXTURE_2D => self.units[self.active_texture].enabled_2d = on,
+            gl::TEXTURE_3D => self.units[self.active_texture].enabled_3d = on,
+            gl::TEXTURE_CUBE_MAP => self.units[self.active_texture].enabled_cube = on,
+            _ => return false,
+        }
+        true
+    }
+
+    /// glIsEnabled for the capabilities the model knows.
+    pub fn is_enabled(&self, cap: GLenum) -> Option<bool> {
+        Some(match cap {
+            gl::LIGHTING => self.lighting.enabled,
+            c if (gl::LIGHT0..gl::LIGHT0 + gl::MAX_LIGHTS as u32).contains(&c) => {
+                self.lighting.lights[(c - gl::LIGHT0) as usize].enabled
+            }
+            gl::NORMALIZE => self.transform.normalize,
+            gl::RESCALE_NORMAL => self.transform.rescale_normal,
+            gl::COLOR_MATERIAL => self.lighting.color_material,
+            gl::CULL_FACE => self.cull_face,
+            gl::TEXTURE_1D => self.units[self.active_texture].enabled_1d,
+            gl::TEXTURE_2D => self.units[self.active_texture].enabled_2d,
+            _ => return None,
+        })
+    }
+
+    /// glActiveTexture(GL_TEXTUREi).
+    pub fn active_texture(&mut self, unit: GLenum) {
+        let i = unit.wrapping_sub(gl::TEXTURE0) as usize;
+        if i < gl::MAX_TEXTURE_UNITS {
+            self.active_texture = i;
+            self.units_touched = self.units_touched.max(i + 1);
+        }
+    }
+
+    /// Notes that the program used unit `i` (glMultiTexCoord, glClientActiveTexture).
+    pub fn touch_unit(&mut self, unit: GLenum) {
+        let i = unit.wrapping_sub(gl::TEXTURE0) as usize;
+        if i < gl::MAX_TEXTURE_UNITS {
+            self.units_touched = self.units_touched.max(i + 1);
+        }
+    }
+
+    /// glColor*: the current colour, tracked into the material under GL_COLOR_MATERIAL.
+    pub fn set_color(&mut self, c: Vec4) {
+        self.color = c;
+        if self.lighting.color_material {
+            self.track_color();
+        }
+    }
+
+    fn track_color(&mut self) {
+        let c = self.color;
+        let mode = self.lighting.color_material_mode;
+        for &f in faces(self.lighting.color_material_face) {
+            let m = &mut self.lighting.materials[f];
+            match mode {
+                gl::AMBIENT => m.ambient = c,
+                gl::DIFFUSE => m.diffuse = c,
+                gl::SPECULAR => m.specular = c,
+                gl::EMISSION => m.emission = c,
+                gl::AMBIENT_AND_DIFFUSE => {
+                    m.ambient = c;
+                    m.diffuse = c;
+                }
+                _ => {}
+            }
+        }
+        self.color_epoch += 1;
+    }
+
+    /// glColorMaterial(face, mode). Invalid enums are GL errors that change nothing.
+    pub fn color_material(&mut self, face: GLenum, mode: GLenum) {
+        if faces(face).is_empty() {
+            return;
+        }
+        if ![gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::EMISSION, gl::AMBIENT_AND_DIFFUSE].contains(&mode) {
+            return;
+        }
+        self.lighting.color_material_face = face;
+        self.lighting.color_material_mode = mode;
+        if self.lighting.color_material {
+            self.track_color();
+        }
+    }
+
+    /// glMaterial{f,i}[v]. `v` holds 1 or 4 values as the parameter needs.
+    pub fn material(&mut self, face: GLenum, pname: GLenum, v: &[f32]) {
+        let v4 = || Vec4::new(v[0], v[1], v[2], v[3]);
+        for &f in faces(face) {
+            let m = &mut self.lighting.materials[f];
+            match pname {
+                gl::AMBIENT if v.len() >= 4 => m.ambient = v4(),
+                gl::DIFFUSE if v.len() >= 4 => m.diffuse = v4(),
+                gl::SPECULAR if v.len() >= 4 => m.specular = v4(),
+                gl::EMISSION if v.len() >= 4 => m.emission = v4(),
+                gl::AMBIENT_AND_DIFFUSE if v.len() >= 4 => {
+                    m.ambient = v4();
+                    m.diffuse = v4();
+                }
+                gl::SHININESS if !v.is_empty() && (0.0..=128.0).contains(&v[0]) => m.shininess = v[0],
+                _ => {}
+            }
+        }
+        self.color_epoch += 1;
+    }
+
+    /// glLight{f,i}[v]. Positions and spot directions are taken to eye space by the current
+    /// modelview, as the specification says.
+    pub fn light(&mut self, light: GLenum, pname: GLenum, v: &[f32]) {
+        let i = light.wrapping_sub(gl::LIGHT0) as usize;
+        if i >= gl::MAX_LIGHTS || v.is_empty() {
+            return;
+        }
+        let mv = self.modelview.top();
+        let l = &mut self.lighting.lights[i];
+        let v4 = || if v.len() >= 4 { Some(Vec4::new(v[0], v[1], v[2], v[3])) } else { None };
+        match pname {
+            gl::AMBIENT => l.ambient = v4().unwrap_or(l.ambient),
+            gl::DIFFUSE => l.diffuse = v4().unwrap_or(l.diffuse),
+            gl::SPECULAR => l.specular = v4().unwrap_or(l.specular),
+            gl::POSITION => {
+                if let Some(p) = v4() {
+                    l.position = mv * p
+                }
+            }
+            gl::SPOT_DIRECTION if v.len() >= 3 => {
+                l.spot_direction = Mat3::from_mat4(mv) * Vec3::new(v[0], v[1], v[2]);
+            }
+            gl::SPOT_EXPONENT if (0.0..=128.0).contains(&v[0]) => l.spot_exponent = v[0],
+            gl::SPOT_CUTOFF if (0.0..=90.0).contains(&v[0]) || v[0] == 180.0 => l.spot_cutoff = v[0],
+            gl::CONSTANT_ATTENUATION if v[0] >= 0.0 => l.attenuation[0] = v[0],
+            gl::LINEAR_ATTENUATION if v[0] >= 0.0 => l.attenuation[1] = v[0],
+            gl::QUADRATIC_ATTENUATION if v[0] >= 0.0 => l.attenuation[2] = v[0],
+            _ => {}
+        }
+        self.color_epoch += 1;
+    }
+
+    /// glLightModel{f,i}[v].
+    pub fn light_model(&mut self, pname: GLenum, v: &[f32]) {
+        if v.is_empty() {
+            return;
+        }
+        let m = &mut self.lighting.model;
+        match pname {
+            gl::LIGHT_MODEL_AMBIENT if v.len() >= 4 => m.ambient = Vec4::new(v[0], v[1], v[2], v[3]),
+            gl::LIGHT_MODEL_TWO_SIDE => m.two_side = v[0] != 0.0,
+            gl::LIGHT_MODEL_LOCAL_VIEWER => m.local_viewer = v[0] != 0.0,
+            gl::LIGHT_MODEL_COLOR_CONTROL => m.separate_specular = v[0] as u32 == 0x81FA,
+            _ => {}
+        }
+        self.color_epoch += 1;
+    }
+
+    /// glMatrixMode.
+    pub fn matrix_mode(&mut self, mode: GLenum) {
+        if [gl::MODELVIEW, gl::PROJECTION, gl::TEXTURE, gl::COLOR].contains(&mode) {
+            self.transform.matrix_mode = mode;
+        }
+    }
+
+    /// glLoadIdentity / glLoadMatrix.
+    pub fn load_matrix(&mut self, m: Mat4) {
+        *self.current_stack().top_mut() = m;
+    }
+
+    /// glMultMatrix and everything built on it (rotate, translate, scale, frustum, ortho):
+    /// the current matrix is post-multiplied, C = C * M.
+    pub fn mult_matrix(&mut self, m: Mat4) {
+        let top = self.current_stack().top_mut();
+        *top *= m;
+    }
+
+    /// glPushMatrix. False on overflow (GL_STACK_OVERFLOW, nothing changes).
+    pub fn push_matrix(&mut self) -> bool {
+        self.current_stack().push()
+    }
+
+    /// glPopMatrix. False on underflow.
+    pub fn pop_matrix(&mut self) -> bool {
+        self.current_stack().pop()
+    }
+
+    /// glPushAttrib: saves the groups celgl models (lighting, enable, texture, transform,
+    /// current). False on overflow.
+    pub fn push_attrib(&mut self, mask: u32) -> bool {
+        if self.attrib_stack.len() >= gl::MAX_ATTRIB_STACK_DEPTH {
+            return false;
+        }
+        self.attrib_stack.push(SavedAttrib {
+            mask,
+            lighting: self.lighting.clone(),
+            transform: self.transform,
+            units: self.units.clone(),
+            active_texture: self.active_texture,
+            color: self.color,
+            normal: self.normal,
+            cull_face: self.cull_face,
+        });
+        true
+    }
+
+    /// glPopAttrib: restores exactly the groups the matching push named. False on underflow.
+    pub fn pop_attrib(&mut self) -> bool {
+        let Some(s) = self.attrib_stack.pop() else { return false };
+        let m = s.mask;
+        if m & gl::LIGHTING_BIT != 0 {
+            self.lighting = s.lighting.clone();
+        } else if m & gl::ENABLE_BIT != 0 {
+            // The enable group holds the lighting enables but not the light parameters.
+            self.lighting.enabled = s.lighting.enabled;
+            self.lighting.color_material = s.lighting.color_material;
+            for (l, sl) in self.lighting.lights.iter_mut().zip(s.lighting.lights.iter()) {
+                l.enabled = sl.enabled;
+            }
+        }
+        if m & (gl::ENABLE_BIT | gl::TRANSFORM_BIT) != 0 {
+            self.transform.normalize = s.transform.normalize;
+            self.transform.rescale_normal = s.transform.rescale_normal;
+        }
+        if m & gl::TRANSFORM_BIT != 0 {
+            self.transform.matrix_mode = s.transform.matrix_mode;
+        }
+        if m & (gl::ENABLE_BIT | gl::TEXTURE_BIT) != 0 {
+            self.units = s.units.clone();
+        }
+        if m & gl::ENABLE_BIT != 0 {
+            self.cull_face = s.cull_face;
+        }
+        if m & gl::TEXTURE_BIT != 0 {
+            self.active_texture = s.active_texture;
+        }
+        if m & gl::CURRENT_BIT != 0 {
+            self.color = s.color;
+            self.normal = s.normal;
+        }
+        self.color_epoch += 1;
+        true
+    }
+
+    /// Depth of the attribute stack.
+    pub fn attrib_depth(&self) -> usize {
+        self.attrib_stack.len()
+    }
+}
+
+/// glRotate's matrix (spec 2.11.2): angle in degrees about (x, y, z), normalised; a zero axis
+/// gives the identity.
+pub fn rotation(angle_deg: f32, x: f32, y: f32, z: f32) -> Mat4 {
+    let axis = Vec3::new(x, y, z);
+    let len = axis.length();
+    if !(len > 0.0) || !len.is_finite() || !angle_deg.is_finite() {
+        return Mat4::IDENTITY;
+    }
+    Mat4::from_axis_angle(axis / len, angle_deg.to_radians())
+}
+
+/// glFrustum's matrix.
+pub fn frustum(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) -> Mat4 {
+    let m = [
+        2.0 * n / (r - l), 0.0, 0.0, 0.0,
+        0.0, 2.0 * n / (t - b), 0.0, 0.0,
+        (r + l) / (r - l), (t + b) / (t - b), -(f + n) / (f - n), -1.0,
+        0.0, 0.0, -2.0 * f * n / (f - n), 0.0,
+    ];
+    Mat4::from_cols_array(&m.map(|v| v as f32))
+}
+
+/// glOrtho's matrix.
+pub fn ortho(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) -> Mat4 {
+    let m = [
+        2.0 / (r - l), 0.0, 0.0, 0.0,
+        0.0, 2.0 / (t - b), 0.0, 0.0,
+        0.0, 0.0, -2.0 / (f - n), 0.0,
+        -(r + l) / (r - l), -(t + b) / (t - b), -(f + n) / (f - n), 1.0,
+    ];
+    Mat4::from_cols_array(&m.map(|v| v as f32))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: Vec4, b: Vec4) -> bool {
+        (a - b).abs().max_element() < 1e-5
+    }
+
+    #[test]
+    fn defaults_follow_the_spec() {
+        let s = GlState::default();
+        assert_eq!(s.lighting.lights[0].diffuse, Vec4::ONE);
+        assert_eq!(s.lighting.lights[1].diffuse, Vec4::new(0.0, 0.0, 0.0, 1.0));
+        assert_eq!(s.lighting.lights[0].position, Vec4::new(0.0, 0.0, 1.0, 0.0));
+        assert_eq!(s.lighting.materials[0].ambient, Vec4::new(0.2, 0.2, 0.2, 1.0));
+        assert_eq!(s.lighting.materials[1].diffuse, Vec4::new(0.8, 0.8, 0.8, 1.0));
+        assert_eq!(s.lighting.model.ambient, Vec4::new(0.2, 0.2, 0.2, 1.0));
+        assert_eq!(s.lighting.color_material_mode, gl::AMBIENT_AND_DIFFUSE);
+        assert_eq!(s.transform.matrix_mode, gl::MODELVIEW);
+    }
+
+    #[test]
+    fn light_position_uses_modelview_at_call_time() {
+        let mut s = GlState::default();
+        s.mult_matrix(Mat4::from_translation(Vec3::new(1.0, 2.0, 3.0)));
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 0.0, 1.0]);
+        s.light(gl::LIGHT0 + 1, gl::POSITION, &[0.0, 0.0, 1.0, 0.0]);
+        // Later changes to the modelview do not move the light.
+        s.load_matrix(Mat4::IDENTITY);
+        assert!(close(s.lighting.lights[0].position, Vec4::new(1.0, 2.0, 3.0, 1.0)));
+        // Directions ignore translation.
+        assert!(close(s.lighting.lights[1].position, Vec4::new(0.0, 0.0, 1.0, 0.0)));
+    }
+
+    #[test]
+    fn spot_direction_uses_upper_3x3() {
+        let mut s = GlState::default();
+        s.mult_matrix(rotation(90.0, 0.0, 0.0, 1.0) * Mat4::from_translation(Vec3::splat(5.0)));
+        s.light(gl::LIGHT0, gl::SPOT_DIRECTION, &[1.0, 0.0, 0.0]);
+        assert!((s.lighting.lights[0].spot_direction - Vec3::Y).length() < 1e-6);
+        s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[120.0]); // invalid: ignored
+        assert_eq!(s.lighting.lights[0].spot_cutoff, 180.0);
+        s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[30.0]);
+        assert_eq!(s.lighting.lights[0].spot_cutoff, 30.0);
+    }
+
+    #[test]
+    fn matrix_ops_post_multiply_and_stacks_limit() {
+        let mut s = GlState::default();
+        s.mult_matrix(Mat4::from_translation(Vec3::X));
+        s.mult_matrix(Mat4::from_scale(Vec3::splat(2.0)));
+        let p = s.modelview.top() * Vec4::new(1.0, 0.0, 0.0, 1.0);
+        assert!(close(p, Vec4::new(3.0, 0.0, 0.0, 1.0)));
+        assert!(!s.pop_matrix(), "underflow changes nothing");
+        for _ in 1..gl::MAX_MODELVIEW_STACK_DEPTH {
+            assert!(s.push_matrix());
+        }
+        assert!(!s.push_matrix(), "overflow");
+        s.matrix_mode(gl::PROJECTION);
+        s.load_matrix(ortho(-1.0, 1.0, -1.0, 1.0, -1.0, 1.0));
+        assert_eq!(s.modelview.depth(), gl::MAX_MODELVIEW_STACK_DEPTH);
+        assert_eq!(s.projection.top().z_axis.z, -1.0);
+        s.matrix_mode(0x1234); // invalid enum: no change
+        assert_eq!(s.transform.matrix_mode, gl::PROJECTION);
+    }
+
+    #[test]
+    fn color_material_tracks_every_mode() {
+        for (mode, check) in [
+            (gl::AMBIENT, 0usize),
+            (gl::DIFFUSE, 1),
+            (gl::SPECULAR, 2),
+            (gl::EMISSION, 3),
+            (gl::AMBIENT_AND_DIFFUSE, 4),
+        ] {
+            let mut s = GlState::default();
+            s.color_material(gl::FRONT, mode);
+            s.set_color(Vec4::new(0.1, 0.2, 0.3, 0.4)); // not enabled: no tracking
+            assert_eq!(s.lighting.materials[0], Material::default());
+            s.set_enabled(gl::COLOR_MATERIAL, true); // enabling tracks the current colour at once
+            let c = Vec4::new(0.1, 0.2, 0.3, 0.4);
+            let m = s.lighting.materials[0];
+            let got = match check {
+                0 => m.ambient,
+                1 => m.diffuse,
+                2 => m.specular,
+                3 => m.emission,
+                _ => {
+                    assert_eq!(m.ambient, c);
+                    m.diffuse
+                }
+            };
+            assert_eq!(got, c, "mode {mode:#x}");
+            assert_eq!(s.lighting.materials[1], Material::default(), "back untouched");
+        }
+    }
+
+    #[test]
+    fn push_pop_attrib_restores_named_groups_only() {
+        let mut s = GlState::default();
+        s.push_attrib(gl::ENABLE_BIT);
+        s.set_enabled(gl::LIGHTING, true);
+        s.set_enabled(gl::LIGHT0 + 3, true);
+        s.material(gl::FRONT, gl::DIFFUSE, &[1.0, 0.0, 0.0, 1.0]);
+        s.set_enabled(gl::NORMALIZE, true);
+        assert!(s.pop_attrib());
+        assert!(!s.lighting.enabled && !s.lighting.lights[3].enabled && !s.transform.normalize);
+        // ENABLE_BIT does not hold materials.
+        assert_eq!(s.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
+
+        s.push_attrib(gl::LIGHTING_BIT);
+        s.material(gl::FRONT, gl::DIFFUSE, &[0.0, 1.0, 0.0, 1.0]);
+        s.light(gl::LIGHT0, gl::DIFFUSE, &[0.5, 0.5, 0.5, 1.0]);
+        s.set_enabled(gl::LIGHTING, true);
+        s.set_enabled(gl::NORMALIZE, true);
+        assert!(s.pop_attrib());
+        assert_eq!(s.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
+        assert_eq!(s.lighting.lights[0].diffuse, Vec4::ONE);
+        assert!(!s.lighting.enabled);
+        assert!(s.transform.normalize, "LIGHTING_BIT does not hold NORMALIZE");
+        assert!(!s.pop_attrib(), "underflow");
+
+        s.push_attrib(gl::TRANSFORM_BIT | gl::TEXTURE_BIT | gl::CURRENT_BIT);
+        s.matrix_mode(gl::PROJECTION);
+        s.active_texture(gl::TEXTURE0 + 2);
+        s.set_enabled(gl::TEXTURE_2D, true);
+        s.set_color(Vec4::ZERO);
+        s.pop_attrib();
+        assert_eq!(s.transform.matrix_mode, gl::MODELVIEW);
+        assert_eq!(s.active_texture, 0);
+        assert!(!s.units[2].enabled_2d);
+        assert_eq!(s.color, Vec4::ONE);
+        assert_eq!(s.units_touched, 3, "the program used unit 2 once: never pick it");
+    }
+
+    #[test]
+    fn attrib_stack_limit() {
+        let mut s = GlState::default();
+        for _ in 0..gl::MAX_ATTRIB_STACK_DEPTH {
+            assert!(s.push_attrib(gl::ALL_ATTRIB_BITS));
+        }
+        assert!(!s.push_attrib(gl::ALL_ATTRIB_BITS));
+        assert_eq!(s.attrib_depth(), gl::MAX_ATTRIB_STACK_DEPTH);
+    }
+
+    #[test]
+    fn invalid_material_values_are_ignored() {
+        let mut s = GlState::default();
+        s.material(gl::FRONT, gl::SHININESS, &[200.0]);
+        assert_eq!(s.lighting.materials[0].shininess, 0.0);
+        s.material(0x9999, gl::DIFFUSE, &[1.0, 1.0, 1.0, 1.0]);
+        assert_eq!(s.lighting.materials, [Material::default(); 2]);
+    }
+
+    #[test]
+    fn frustum_and_ortho_match_the_spec() {
+        let o = ortho(-2.0, 2.0, -1.0, 1.0, 1.0, 3.0);
+        let p = o * Vec4::new(2.0, 1.0, -3.0, 1.0);
+        assert!(close(p, Vec4::new(1.0, 1.0, 1.0, 1.0)));
+        let f = frustum(-1.0, 1.0, -1.0, 1.0, 1.0, 10.0);
+        let p = f * Vec4::new(1.0, 1.0, -1.0, 1.0);
+        assert!(close(p / p.w, Vec4::new(1.0, 1.0, -1.0, 1.0)));
+    }
+}

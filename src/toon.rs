@@ -1,0 +1,399 @@
+//! The toon math: eye-space normals as the driver computes them, the light vectors, the signed
+//! diffuse term t = L.n, and the two colours of the seed's ramp (Equations 4 and 5).
+//!
+//! Robust by construction: every function returns a finite value for any input (zero, tiny,
+//! huge, NaN or infinite normals; singular matrices; a light at the vertex). Where there is no
+//! direction at all the term is -1, which the ramp maps to the shadow band.
+
+use crate::state::{Lighting, Material};
+use glam::{Mat3, Mat4, Vec3, Vec4};
+
+/// The t used when a vertex has no usable normal or no light reaches it: deep shadow.
+pub const NO_LIGHT: f32 = -1.0;
+
+/// Scales `v` to unit length without overflow or underflow. Infinite components give the
+/// direction of the infinities; NaN or all-zero give None.
+#[inline]
+pub fn robust_normalize(v: Vec3) -> Option<Vec3> {
+    let mut v = v;
+    if !v.is_finite() {
+        if v.is_nan() {
+            return None;
+        }
+        v = Vec3::new(inf_sign(v.x), inf_sign(v.y), inf_sign(v.z));
+    }
+    let m = v.abs().max_element();
+    if !(m > 0.0) {
+        return None;
+    }
+    let u = v / m;
+    let len = u.length();
+    if !(len > 0.0) || !len.is_finite() {
+        return None;
+    }
+    Some(u / len)
+}
+
+fn inf_sign(c: f32) -> f32 {
+    if c.is_infinite() {
+        c.signum()
+    } else {
+        0.0
+    }
+}
+
+/// Lengths outside this range are degenerate input (a 1e-30 or 1e30 normal): celgl uses the
+/// direction instead of reproducing the driver's overflow or underflow.
+const SANE_MIN: f32 = 1e-12;
+const SANE_MAX: f32 = 1e12;
+
+/// Takes object-space normals to eye space the way GL does: by the inverse transpose of the
+/// modelview's upper 3x3 (spec 2.11.3), then GL_RESCALE_NORMAL's factor or GL_NORMALIZE.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalTransform {
+    m: Mat3,
+    normalize: bool,
+}
+
+impl NormalTransform {
+    /// Prepares the transform for a modelview and the two enables.
+    pub fn new(modelview: Mat4, normalize: bool, rescale: bool) -> NormalTransform {
+        let a = Mat3::from_mat4(modelview);
+        let (a0, a1, a2) = (a.x_axis, a.y_axis, a.z_axis);
+        // Cofactor matrix: inverse transpose times the determinant. Defined for singular
+        // matrices too, where the inverse is not.
+        let cof = Mat3::from_cols(a1.cross(a2), a2.cross(a0), a0.cross(a1));
+        let det = a0.dot(a1.cross(a2));
+        let inv_t = cof * (1.0 / det);
+        if det.is_normal() && inv_t.is_finite() {
+            let mut m = inv_t;
+            if rescale && !normalize {
+                // f = 1 / |third row of the inverse|; the inverse's third row is inv_t's
+                // third column.
+                let r = inv_t.z_axis.length();
+                if r.is_normal() && (1.0 / r).is_finite() {
+                    m *= 1.0 / r;
+                }
+            }
+            NormalTransform { m, normalize }
+        } else {
+            // Singular or non-finite modelview: only the direction is meaningful.
+            let m = if cof.is_finite() { cof } else { Mat3::IDENTITY };
+            NormalTransform { m, normalize: true }
+        }
+    }
+
+    /// The eye-space normal used for lighting, or None where the input has no direction.
+    #[inline]
+    pub fn eye_normal(&self, n: Vec3) -> Option<Vec3> {
+        let n = if n.is_finite() { n } else { robust_normalize(n)? };
+        let e = self.m * n;
+        if self.normalize {
+            return robust_normalize(e);
+        }
+        let len2 = e.length_squared();
+        if len2 >= SANE_MIN * SANE_MIN && len2 <= SANE_MAX * SANE_MAX {
+            Some(e)
+        } else {
+            robust_normalize(e)
+        }
+    }
+}
+
+/// One enabled light, ready for per-vertex use.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PreparedLight {
+    /// Directional: one L for the whole primitive.
+    Directional(Option<Vec3>),
+    /// Positional: L from the vertex to this eye-space point, optionally limited by a cone
+    /// (spot direction, cos cutoff).
+    Positional { p: Vec3, spot: Option<(Vec3, f32)> },
+}
+
+/// The enabled lights of a context, prepared once per primitive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lights {
+    lights: Vec<PreparedLight>,
+    positional: bool,
+}
+
+impl Lights {
+    /// Prepares every enabled light.
+    pub fn new(lighting: &Lighting) -> Lights {
+        let mut lights = Vec::new();
+        let mut positional = false;
+        for l in lighting.lights.iter().filter(|l| l.enabled) {
+            let p = l.position;
+            if p.w == 0.0 || !p.w.is_finite() {
+                lights.push(PreparedLight::Directional(robust_normalize(p.truncate())));
+            } else {
+                positional = true;
+                let pt = p.truncate() / p.w;
+                let pt = if pt.is_finite() { pt } else { p.truncate() };
+                let spot = if l.spot_cutoff != 180.0 {
+                    robust_normalize(l.spot_direction).map(|d| (d, l.spot_cutoff.to_radians().cos()))
+                } else {
+                    None
+                };
+                lights.push(PreparedLight::Positional { p: pt, spot });
+            }
+        }
+        Lights { lights, positional }
+    }
+
+    /// Whether any light needs the eye-space vertex position.
+    pub fn needs_position(&self) -> bool {
+        self.positional
+    }
+
+    /// Number of enabled lights.
+    pub fn len(&self) -> usize {
+        self.lights.len()
+    }
+
+    /// No light enabled.
+    pub fn is_empty(&self) -> bool {
+        self.lights.is_empty()
+    }
+
+    /// The signed diffuse terms (front, back) = max over lights of L.n and L.(-n). With
+    /// several lights the band follows the light that reaches the vertex best; with one it is
+    /// the seed's L.n. `eye_pos` is only read for positional lights.
+    #[inline]
+    pub fn terms(&self, n: Option<Vec3>, eye_pos: Vec3) -> (f32, f32) {
+        let Some(n) = n else { return (NO_LIGHT, NO_LIGHT) };
+        let mut front = f32::NEG_INFINITY;
+        let mut back = f32::NEG_INFINITY;
+        for l in &self.lights {
+            let dir = match *l {
+                PreparedLight::Directional(d) => d,
+                PreparedLight::Positional { p, spot } => {
+                    let d = robust_normalize(p - eye_pos);
+                    match (d, spot) {
+                        (Some(d), Some((axis, cos_cut))) if (-d).dot(axis) < cos_cut => None,
+                        (d, _) => d,
+                    }
+                }
+            };
+            if let Some(d) = dir {
+                let t = d.dot(n);
+                front = front.max(t);
+                back = back.max(-t);
+            }
+        }
+        (sanitize(front), sanitize(back))
+    }
+}
+
+#[inline]
+fn sanitize(t: f32) -> f32 {
+    if t.is_nan() || t == f32::NEG_INFINITY {
+        NO_LIGHT
+    } else {
+        t.clamp(-2.0, 2.0)
+    }
+}
+
+/// The light sums a material's colours need: global plus every enabled light's ambient, and
+/// every enabled light's diffuse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSums {
+    /// a_g plus the ambient of every enabled light.
+    pub ambient: Vec3,
+    /// The diffuse of every enabled light.
+    pub diffuse: Vec3,
+}
+
+impl LightSums {
+    /// Sums over the enabled lights.
+    pub fn new(lighting: &Lighting) -> LightSums {
+        let mut ambient = finite3(lighting.model.ambient);
+        let mut diffuse = Vec3::ZERO;
+        for l in lighting.lights.iter().filter(|l| l.enabled) {
+            ambient += finite3(l.ambient);
+            diffuse += finite3(l.diffuse);
+        }
+        LightSums { ambient, diffuse }
+    }
+
+    /// The seed's two colours for a material, with its emission, clamped as GL clamps:
+    /// C_s = e + (a_g + sum a_l) a_m (Equation 5), C_i = C_s + sum d_l d_m (Equation 4).
+    /// Returns (shadow, lit, alpha); alpha is the material's diffuse alpha, as in GL.
+    #[inline]
+    pub fn colors(&self, m: &Material) -> (Vec3, Vec3, f32) {
+        let base = finite3(m.emission) + self.ambient * finite3(m.ambient);
+        let lit = base + self.diffuse * finite3(m.diffuse);
+        let a = m.diffuse.w;
+        let a = if a.is_finite() { a.clamp(0.0, 1.0) } else { 1.0 };
+        (clamp01(base), clamp01(lit), a)
+    }
+}
+
+#[inline]
+fn finite3(v: Vec4) -> Vec3 {
+    let v = v.truncate();
+    Vec3::select(v.cmpeq(v) & v.abs().cmplt(Vec3::splat(f32::INFINITY)), v, Vec3::ZERO)
+}
+
+#[inline]
+fn clamp01(v: Vec3) -> Vec3 {
+    v.clamp(Vec3::ZERO, Vec3::ONE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gl;
+    use crate::state::GlState;
+
+    fn lit_state() -> GlState {
+        let mut s = GlState::default();
+        s.set_enabled(gl::LIGHTING, true);
+        s.set_enabled(gl::LIGHT0, true);
+        s
+    }
+
+    #[test]
+    fn seed_equations_for_one_light() {
+        let mut s = lit_state();
+        s.light(gl::LIGHT0, gl::AMBIENT, &[0.1, 0.2, 0.3, 1.0]);
+        s.light(gl::LIGHT0, gl::DIFFUSE, &[0.5, 0.5, 0.5, 1.0]);
+        s.light_model(gl::LIGHT_MODEL_AMBIENT, &[0.2, 0.2, 0.2, 1.0]);
+        s.material(gl::FRONT, gl::AMBIENT, &[1.0, 0.5, 0.25, 1.0]);
+        s.material(gl::FRONT, gl::DIFFUSE, &[0.8, 0.4, 0.2, 0.5]);
+        let (cs, ci, a) = LightSums::new(&s.lighting).colors(&s.lighting.materials[0]);
+        // C_s = a_g a_m + a_l a_m ; C_i = C_s + d_l d_m
+        let exp_cs = Vec3::new(0.3 * 1.0, 0.4 * 0.5, 0.5 * 0.25);
+        assert!((cs - exp_cs).length() < 1e-6);
+        assert!((ci - (exp_cs + Vec3::new(0.4, 0.2, 0.1))).length() < 1e-6);
+        assert_eq!(a, 0.5);
+    }
+
+    #[test]
+    fn colours_include_emission_and_clamp() {
+        let mut s = lit_state();
+        s.material(gl::FRONT, gl::EMISSION, &[0.9, 0.0, 0.0, 1.0]);
+        s.material(gl::FRONT, gl::DIFFUSE, &[1.0, 1.0, 1.0, 1.0]);
+        let (cs, ci, _) = LightSums::new(&s.lighting).colors(&s.lighting.materials[0]);
+        assert!((cs - Vec3::new(0.94, 0.04, 0.04)).length() < 1e-6);
+        assert_eq!(ci, Vec3::new(1.0, 1.0, 1.0));
+    }
+
+    #[test]
+    fn directional_light_term_is_l_dot_n() {
+        let mut s = lit_state();
+        s.light(gl::LIGHT0, gl::POSITION, &[1.0, 1.0, 1.0, 0.0]);
+        let lights = Lights::new(&s.lighting);
+        let nx = NormalTransform::new(Mat4::IDENTITY, false, false);
+        let n = Vec3::new(0.0, 0.0, 1.0);
+        let (f, b) = lights.terms(nx.eye_normal(n), Vec3::ZERO);
+        assert!((f - 1.0 / 3f32.sqrt()).abs() < 1e-6);
+        assert!((b + 1.0 / 3f32.sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn positional_light_per_vertex_and_at_the_vertex() {
+        let mut s = lit_state();
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 2.0, 1.0]);
+        let lights = Lights::new(&s.lighting);
+        assert!(lights.needs_position());
+        let n = Some(Vec3::Z);
+        assert!((lights.terms(n, Vec3::ZERO).0 - 1.0).abs() < 1e-6);
+        let (f, _) = lights.terms(n, Vec3::new(2.0, 0.0, 2.0));
+        assert!(f.abs() < 1e-6, "light beside the vertex: grazing");
+        assert_eq!(lights.terms(n, Vec3::new(0.0, 0.0, 2.0)), (NO_LIGHT, NO_LIGHT));
+    }
+
+    #[test]
+    fn spot_cone_excludes_vertices_outside() {
+        let mut s = lit_state();
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 5.0, 1.0]);
+        s.light(gl::LIGHT0, gl::SPOT_DIRECTION, &[0.0, 0.0, -1.0]);
+        s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[10.0]);
+        let lights = Lights::new(&s.lighting);
+        assert!(lights.terms(Some(Vec3::Z), Vec3::ZERO).0 > 0.99);
+        assert_eq!(lights.terms(Some(Vec3::Z), Vec3::new(4.0, 0.0, 0.0)).0, NO_LIGHT);
+    }
+
+    #[test]
+    fn normal_matrix_is_inverse_transpose() {
+        let mv = Mat4::from_scale(Vec3::new(2.0, 1.0, 1.0));
+        let nx = NormalTransform::new(mv, false, false);
+        // The plane x + y = 0 has normal (1,1,0); scaled by 2 in x its normal is (0.5, 1, 0).
+        let e = nx.eye_normal(Vec3::new(1.0, 1.0, 0.0)).unwrap();
+        assert!((e - Vec3::new(0.5, 1.0, 0.0)).length() < 1e-6);
+        let nx = NormalTransform::new(mv, true, false);
+        let e = nx.eye_normal(Vec3::new(1.0, 1.0, 0.0)).unwrap();
+        assert!((e - Vec3::new(0.5, 1.0, 0.0).normalize()).length() < 1e-6);
+    }
+
+    #[test]
+    fn rescale_normal_undoes_uniform_scale() {
+        let mv = Mat4::from_scale(Vec3::splat(4.0)) * Mat4::from_rotation_z(0.3);
+        let nx = NormalTransform::new(mv, false, true);
+        let e = nx.eye_normal(Vec3::X).unwrap();
+        assert!((e.length() - 1.0).abs() < 1e-5);
+        let raw = NormalTransform::new(mv, false, false).eye_normal(Vec3::X).unwrap();
+        assert!((raw.length() - 0.25).abs() < 1e-6, "without rescale GL lights with |n| = 1/4");
+    }
+
+    #[test]
+    fn mirrored_transform_flips_normal_like_gl() {
+        let mv = Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0));
+        let e = NormalTransform::new(mv, true, false).eye_normal(Vec3::X).unwrap();
+        assert!((e - Vec3::NEG_X).length() < 1e-6);
+    }
+
+    #[test]
+    fn degenerate_normals_get_the_unit_normals_band() {
+        let nx = NormalTransform::new(Mat4::IDENTITY, true, false);
+        let d = Vec3::new(0.3, -0.4, 0.866).normalize();
+        for scale in [1e-30f32, 1e30, 1e-38, 1e-44, 3e38] {
+            // Subnormal inputs keep few bits: compare with the direction of what was passed.
+            let v = d * scale;
+            let v64 = v.as_dvec3();
+            let want = (v64 / v64.length()).as_vec3();
+            let e = nx.eye_normal(v).unwrap();
+            assert!((e - want).length() < 1e-5, "scale {scale}: {e} vs {want}");
+            assert!((e - d).length() < 0.1, "scale {scale}: same band as the unit normal");
+        }
+        assert_eq!(nx.eye_normal(Vec3::ZERO), None);
+        assert_eq!(nx.eye_normal(Vec3::new(f32::NAN, 0.0, 1.0)), None);
+        let e = nx.eye_normal(Vec3::new(f32::INFINITY, 0.0, 1.0)).unwrap();
+        assert_eq!(e, Vec3::X);
+        // Without GL_NORMALIZE the degenerate lengths still give the direction.
+        let raw = NormalTransform::new(Mat4::IDENTITY, false, false);
+        assert!((raw.eye_normal(d * 1e-30).unwrap() - d).length() < 1e-5);
+    }
+
+    #[test]
+    fn singular_modelview_still_gives_a_direction() {
+        let mv = Mat4::from_scale(Vec3::new(1.0, 1.0, 0.0)); // flattened onto z = 0
+        let nx = NormalTransform::new(mv, false, false);
+        let e = nx.eye_normal(Vec3::new(0.0, 0.0, 1.0)).unwrap();
+        assert!((e - Vec3::Z).length() < 1e-6);
+        let zero = NormalTransform::new(Mat4::ZERO, true, false);
+        assert_eq!(zero.eye_normal(Vec3::Z), None);
+        let nan = NormalTransform::new(Mat4::from_cols_array(&[f32::NAN; 16]), true, false);
+        assert!(nan.eye_normal(Vec3::Z).is_some_and(|e| e.is_finite()));
+    }
+
+    #[test]
+    fn several_lights_take_the_best() {
+        let mut s = lit_state();
+        s.set_enabled(gl::LIGHT0 + 1, true);
+        s.light(gl::LIGHT0, gl::POSITION, &[1.0, 0.0, 0.0, 0.0]);
+        s.light(gl::LIGHT0 + 1, gl::POSITION, &[-1.0, 0.0, 0.0, 0.0]);
+        let lights = Lights::new(&s.lighting);
+        assert_eq!(lights.terms(Some(Vec3::X), Vec3::ZERO).0, 1.0);
+        assert_eq!(lights.terms(Some(Vec3::NEG_X), Vec3::ZERO).0, 1.0);
+        assert!(lights.terms(Some(Vec3::Z), Vec3::ZERO).0.abs() < 1e-6);
+    }
+
+    #[test]
+    fn no_lights_means_shadow() {
+        let s = GlState::default();
+        let lights = Lights::new(&s.lighting);
+        assert_eq!(lights.terms(Some(Vec3::Z), Vec3::ZERO), (NO_LIGHT, NO_LIGHT));
+    }
+}
