@@ -1,1 +1,327 @@
-fn main(){}
+//! Generates the mechanical part of the shim from Khronos gl.xml (crate khronos_api):
+//! - `real_gl.rs`: the table of the real driver's GL 1.0-1.5 (+ ARB_multitexture) entry
+//!   points, typed from the XML;
+//! - `variants.rs`: the exported glVertex*/glNormal*/glColor* entry points (every type and
+//!   vector form), each converting its arguments to floats as the GL specification says and
+//!   handing them to the hand-written hooks, then forwarding the original call unchanged.
+//! Edit this generator, not the generated files.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+
+struct Param {
+    name: String,
+    ty: String,
+}
+
+struct Command {
+    ret: String,
+    params: Vec<Param>,
+}
+
+fn rust_base(t: &str) -> &'static str {
+    match t {
+        "GLenum" | "GLbitfield" | "GLuint" => "u32",
+        "GLboolean" | "GLubyte" => "u8",
+        "GLbyte" | "GLchar" | "GLcharARB" => "i8",
+        "GLshort" => "i16",
+        "GLushort" | "GLhalf" => "u16",
+        "GLint" | "GLsizei" => "i32",
+        "GLfloat" | "GLclampf" => "f32",
+        "GLdouble" | "GLclampd" => "f64",
+        "GLintptr" | "GLsizeiptr" | "GLintptrARB" | "GLsizeiptrARB" => "isize",
+        "GLint64" => "i64",
+        "GLuint64" => "u64",
+        "void" => "core::ffi::c_void",
+        other => panic!("gl.xml type {other} not mapped"),
+    }
+}
+
+/// Turns a C declaration like "const GLfloat *" or "const void *const*" into a Rust type.
+fn rust_type(c: &str) -> String {
+    let c = c.replace('*', " * ");
+    let toks: Vec<&str> = c.split_whitespace().collect();
+    let mut base = None;
+    let mut ptrs: Vec<bool> = Vec::new(); // const-ness of each pointee level, innermost first
+    let mut pending_const = false;
+    for t in toks {
+        match t {
+            "const" => pending_const = true,
+            "*" => {
+                ptrs.push(pending_const);
+                pending_const = false;
+            }
+            "struct" => {}
+            ty => {
+                base = Some(rust_base(ty));
+            }
+        }
+    }
+    let base = base.expect("type");
+    let mut out = base.to_string();
+    if ptrs.is_empty() && base == "core::ffi::c_void" {
+        return "()".into();
+    }
+    // ptrs[i] is the const written before the i-th '*': the const-ness of what it points to.
+    for is_const in ptrs {
+        out = format!("*{} {}", if is_const { "const" } else { "mut" }, out);
+    }
+    out
+}
+
+fn text_without_name(node: roxmltree::Node) -> (String, String) {
+    let mut ty = String::new();
+    let mut name = String::new();
+    for d in node.descendants() {
+        if d.is_text() {
+            let parent = d.parent().unwrap();
+            if parent.tag_name().name() == "name" {
+                name.push_str(d.text().unwrap());
+            } else {
+                ty.push_str(d.text().unwrap());
+                ty.push(' ');
+            }
+        }
+    }
+    (ty, name)
+}
+
+fn main() {
+    let xml = std::str::from_utf8(khronos_api::GL_XML).unwrap();
+    let doc = roxmltree::Document::parse(xml).unwrap();
+    let mut commands: BTreeMap<String, Command> = BTreeMap::new();
+    for c in doc.descendants().filter(|n| {
+        n.has_tag_name("command")
+            && n.parent()
+                .map(|p| p.has_tag_name("commands"))
+                .unwrap_or(false)
+    }) {
+        let proto = c.children().find(|n| n.has_tag_name("proto")).unwrap();
+        let (ret, name) = text_without_name(proto);
+        let params = c
+            .children()
+            .filter(|n| n.has_tag_name("param"))
+            .map(|p| {
+                let (ty, name) = text_without_name(p);
+                Param { name, ty }
+            })
+            .collect();
+        commands.insert(name, Command { ret, params });
+    }
+    let mut wanted: BTreeSet<String> = BTreeSet::new();
+    for f in doc
+        .descendants()
+        .filter(|n| n.has_tag_name("feature") || n.has_tag_name("extension"))
+    {
+        let name = f.attribute("name").unwrap_or("");
+        let core = f.has_tag_name("feature")
+            && f.attribute("api") == Some("gl")
+            && [
+                "GL_VERSION_1_0",
+                "GL_VERSION_1_1",
+                "GL_VERSION_1_2",
+                "GL_VERSION_1_3",
+                "GL_VERSION_1_4",
+                "GL_VERSION_1_5",
+            ]
+            .contains(&name);
+        let ext = name == "GL_ARB_multitexture";
+        if !(core || ext) {
+            continue;
+        }
+        for r in f.children().filter(|n| n.has_tag_name("require")) {
+            for cmd in r.children().filter(|n| n.has_tag_name("command")) {
+                wanted.insert(cmd.attribute("name").unwrap().to_string());
+            }
+        }
+    }
+
+    let sig = |c: &Command, with_names: bool| -> String {
+        let ps: Vec<String> = c
+            .params
+            .iter()
+            .map(|p| {
+                if with_names {
+                    format!("p_{}: {}", p.name, rust_type(&p.ty))
+                } else {
+                    rust_type(&p.ty)
+                }
+            })
+            .collect();
+        let ret = rust_type(&c.ret);
+        if ret == "()" {
+            format!("({})", ps.join(", "))
+        } else {
+            format!("({}) -> {}", ps.join(", "), ret)
+        }
+    };
+
+    // The real-function table.
+    let mut t = String::new();
+    writeln!(
+        t,
+        "// @generated by shim/build.rs from Khronos gl.xml: edit the generator, not this file."
+    )
+    .unwrap();
+    writeln!(
+        t,
+        "/// The real driver's entry points ({} commands of GL 1.0-1.5 and ARB_multitexture).",
+        wanted.len()
+    )
+    .unwrap();
+    writeln!(
+        t,
+        "#[allow(non_snake_case, dead_code, clippy::type_complexity)]\npub struct RealGl {{"
+    )
+    .unwrap();
+    for name in &wanted {
+        let c = &commands[name];
+        writeln!(
+            t,
+            "    pub {name}: Option<unsafe extern \"C\" fn{}>,",
+            sig(c, false)
+        )
+        .unwrap();
+    }
+    writeln!(t, "}}\n\nimpl RealGl {{").unwrap();
+    writeln!(t, "    /// Resolves every entry point through `resolve` (null: absent).\n    ///\n    /// # Safety\n    /// `resolve` must return either null or the address of the GL function of that name.").unwrap();
+    writeln!(t, "    pub unsafe fn load(resolve: &mut dyn FnMut(&core::ffi::CStr) -> *const core::ffi::c_void) -> RealGl {{\n        RealGl {{").unwrap();
+    for name in &wanted {
+        // SAFETY note emitted once: a nullable function pointer has the layout of a raw pointer.
+        writeln!(t, "            {name}: core::mem::transmute::<*const core::ffi::c_void, Option<_>>(resolve(c\"{name}\")),").unwrap();
+    }
+    writeln!(t, "        }}\n    }}\n}}").unwrap();
+
+    // The variant entry points.
+    let mut v = String::new();
+    writeln!(
+        v,
+        "// @generated by shim/build.rs from Khronos gl.xml: edit the generator, not this file."
+    )
+    .unwrap();
+    let re_families: [(&str, &str); 3] = [
+        ("glVertex", "vertex"),
+        ("glNormal", "normal"),
+        ("glColor", "color"),
+    ];
+    let mut exported = Vec::new();
+    for name in &wanted {
+        let Some((prefix, hook)) = re_families.iter().find(|(p, _)| name.starts_with(p)) else {
+            continue;
+        };
+        let rest = &name[prefix.len()..];
+        let mut chars = rest.chars();
+        let Some(n) = chars.next().and_then(|c| c.to_digit(10)) else {
+            continue;
+        };
+        let mut suffix: String = chars.collect();
+        let vector = suffix.ends_with('v');
+        if vector {
+            suffix.pop();
+        }
+        if !["b", "s", "i", "f", "d", "ub", "us", "ui"].contains(&suffix.as_str())
+            || suffix.ends_with("ARB")
+        {
+            continue;
+        }
+        let n = n as usize;
+        let c = &commands[name];
+        // Conversion of one component to float (spec 2.1 table 2.9 for normals and colours;
+        // vertices are converted directly).
+        let conv = |x: &str| -> String {
+            if *hook == "vertex" {
+                return format!("{x} as f32");
+            }
+            match suffix.as_str() {
+                "f" => x.to_string(),
+                "d" => format!("{x} as f32"),
+                "ub" => format!("({x} as f32 / 255.0)"),
+                "us" => format!("({x} as f32 / 65535.0)"),
+                "ui" => format!("({x} as f64 / 4294967295.0) as f32"),
+                "b" => format!("((2.0 * {x} as f32 + 1.0) / 255.0)"),
+                "s" => format!("((2.0 * {x} as f32 + 1.0) / 65535.0)"),
+                "i" => format!("((2.0 * {x} as f64 + 1.0) / 4294967295.0) as f32"),
+                _ => unreachable!(),
+            }
+        };
+        let comps: Vec<String> = if vector {
+            (0..n).map(|i| conv(&format!("v[{i}]"))).collect()
+        } else {
+            c.params
+                .iter()
+                .map(|p| conv(&format!("p_{}", p.name)))
+                .collect()
+        };
+        let args = match *hook {
+            "vertex" => {
+                let mut a = comps.clone();
+                if n < 3 {
+                    a.push("0.0".into());
+                }
+                if n < 4 {
+                    a.push("1.0".into());
+                }
+                format!("[{}]", a.join(", "))
+            }
+            "normal" => format!("[{}]", comps.join(", ")),
+            _ => {
+                let mut a = comps.clone();
+                if n < 4 {
+                    a.push("1.0".into());
+                }
+                format!("[{}]", a.join(", "))
+            }
+        };
+        let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
+        writeln!(v, "\n/// Exported `{name}`: converted and handed to `hooks::{hook}`, then forwarded unless consumed.").unwrap();
+        writeln!(
+            v,
+            "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{",
+            sig(c, true)
+        )
+        .unwrap();
+        if vector {
+            let p = &c.params[0].name;
+            writeln!(v, "    if p_{p}.is_null() {{\n        return;\n    }}").unwrap();
+            writeln!(v, "    // SAFETY: the GL contract for {name}: the pointer addresses {n} values; null was checked.").unwrap();
+            writeln!(
+                v,
+                "    let v = unsafe {{ core::slice::from_raw_parts(p_{p}, {n}) }};"
+            )
+            .unwrap();
+        }
+        writeln!(
+            v,
+            "    if crate::hooks::{hook}({args}) {{\n        return;\n    }}"
+        )
+        .unwrap();
+        writeln!(v, "    if let Some(f) = crate::real::gl().{name} {{").unwrap();
+        writeln!(v, "        // SAFETY: the real driver's function of the same signature, with the caller's arguments.").unwrap();
+        writeln!(
+            v,
+            "        unsafe {{ f({}) }}\n    }}\n}}",
+            call_args.join(", ")
+        )
+        .unwrap();
+        exported.push(name.clone());
+    }
+    writeln!(
+        v,
+        "\n/// The names and addresses of the generated exports, for the GetProcAddress wrappers."
+    )
+    .unwrap();
+    writeln!(
+        v,
+        "pub const GENERATED_EXPORTS: &[(&str, *const core::ffi::c_void)] = &["
+    )
+    .unwrap();
+    for e in &exported {
+        writeln!(v, "    (\"{e}\", {e} as *const core::ffi::c_void),").unwrap();
+    }
+    writeln!(v, "];").unwrap();
+
+    let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    std::fs::write(out.join("real_gl.rs"), t).unwrap();
+    std::fs::write(out.join("variants.rs"), v).unwrap();
+    println!("cargo:rerun-if-changed=build.rs");
+}

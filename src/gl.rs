@@ -77,6 +77,8 @@ pub const LIGHTING_BIT: u32 = 0x0000_0040;
 pub const ENABLE_BIT: u32 = 0x0000_2000;
 pub const TEXTURE_BIT: u32 = 0x0004_0000;
 pub const TRANSFORM_BIT: u32 = 0x0000_1000;
+pub const POLYGON_BIT: u32 = 0x0000_0008;
+pub const FOG_BIT: u32 = 0x0000_0080;
 pub const ALL_ATTRIB_BITS: u32 = 0xFFFF_FFFF;
 
 // Maximum depths the specification requires at least; Mesa's limits are used.

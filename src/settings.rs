@@ -76,7 +76,12 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { style: Style::TwoTone, threshold: 0.5, mode: Mode::Vertex, log: LogTarget::Off }
+        Settings {
+            style: Style::TwoTone,
+            threshold: 0.5,
+            mode: Mode::Vertex,
+            log: LogTarget::Off,
+        }
     }
 }
 
@@ -93,9 +98,18 @@ impl fmt::Display for SettingError {
 /// Every key, with a one-line description, for messages and `celgl --help`.
 pub const KEYS: &[(&str, &str)] = &[
     ("style", "ramp style: two-tone (default) or three-tone"),
-    ("threshold", "L.n where the lit band starts, -1..1 (default 0.5)"),
-    ("mode", "vertex (default): per-vertex L.n texture coordinate; off: pass through"),
-    ("log", "off (default), stderr, or a file path to append log lines to"),
+    (
+        "threshold",
+        "L.n where the lit band starts, -1..1 (default 0.5)",
+    ),
+    (
+        "mode",
+        "vertex (default): per-vertex L.n texture coordinate; off: pass through",
+    ),
+    (
+        "log",
+        "off (default), stderr, or a file path to append log lines to",
+    ),
 ];
 
 fn key_names() -> String {
@@ -196,7 +210,9 @@ impl Settings {
         if let Some(path) = config_file.filter(|p| !p.is_empty()) {
             match std::fs::read_to_string(path) {
                 Ok(text) => s.apply_file_text(path, &text, &mut errors),
-                Err(e) => errors.push(SettingError(format!("cannot read CELGL_CONFIG_FILE {path}: {e}"))),
+                Err(e) => errors.push(SettingError(format!(
+                    "cannot read CELGL_CONFIG_FILE {path}: {e}"
+                ))),
             }
         }
         if let Some(list) = config {
@@ -233,14 +249,20 @@ mod tests {
         let (s, e) = Settings::load(Some("bogus=1,threshold=0.3"), None);
         assert_eq!(e.len(), 1);
         let msg = e[0].to_string();
-        assert!(msg.contains("'bogus'") && msg.contains("style") && msg.contains("threshold"), "{msg}");
+        assert!(
+            msg.contains("'bogus'") && msg.contains("style") && msg.contains("threshold"),
+            "{msg}"
+        );
         assert!(!msg.contains('\n'));
         assert_eq!(s.threshold, 0.3);
     }
 
     #[test]
     fn bad_values_keep_default() {
-        let (s, e) = Settings::load(Some("style=plaid,threshold=7,threshold=NaN,mode=warp"), None);
+        let (s, e) = Settings::load(
+            Some("style=plaid,threshold=7,threshold=NaN,mode=warp"),
+            None,
+        );
         assert_eq!(e.len(), 4);
         assert!(e[0].to_string().contains("two-tone, three-tone"));
         assert!(e[3].to_string().contains("vertex"));
@@ -254,7 +276,11 @@ mod tests {
         s.apply_file_text("my.conf", "# comment\nthreshold=0.2\n\nwat\n", &mut e);
         assert_eq!(s.threshold, 0.2);
         assert_eq!(e.len(), 1);
-        assert!(e[0].to_string().starts_with("celgl: my.conf:4:"), "{}", e[0]);
+        assert!(
+            e[0].to_string().starts_with("celgl: my.conf:4:"),
+            "{}",
+            e[0]
+        );
         s.apply_list("threshold=0.7", &mut e);
         assert_eq!(s.threshold, 0.7);
     }

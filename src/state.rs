@@ -22,7 +22,11 @@ pub struct Light {
 
 impl Light {
     fn default_for(index: usize) -> Light {
-        let one = if index == 0 { Vec4::ONE } else { Vec4::new(0.0, 0.0, 0.0, 1.0) };
+        let one = if index == 0 {
+            Vec4::ONE
+        } else {
+            Vec4::new(0.0, 0.0, 0.0, 1.0)
+        };
         Light {
             enabled: false,
             ambient: Vec4::new(0.0, 0.0, 0.0, 1.0),
@@ -70,7 +74,12 @@ pub struct LightModel {
 
 impl Default for LightModel {
     fn default() -> Self {
-        LightModel { ambient: Vec4::new(0.2, 0.2, 0.2, 1.0), two_side: false, local_viewer: false, separate_specular: false }
+        LightModel {
+            ambient: Vec4::new(0.2, 0.2, 0.2, 1.0),
+            two_side: false,
+            local_viewer: false,
+            separate_specular: false,
+        }
     }
 }
 
@@ -135,7 +144,10 @@ pub struct MatrixStack {
 
 impl MatrixStack {
     fn new(max: usize) -> Self {
-        MatrixStack { stack: vec![Mat4::IDENTITY], max }
+        MatrixStack {
+            stack: vec![Mat4::IDENTITY],
+            max,
+        }
     }
     /// The current (top) matrix.
     pub fn top(&self) -> Mat4 {
@@ -176,6 +188,8 @@ struct SavedAttrib {
     color: Vec4,
     normal: Vec3,
     cull_face: bool,
+    cull_face_mode: GLenum,
+    color_sum: bool,
 }
 
 /// Everything celgl tracks for one GL context.
@@ -194,6 +208,10 @@ pub struct GlState {
     pub color: Vec4,
     pub normal: Vec3,
     pub cull_face: bool,
+    /// glCullFace's face.
+    pub cull_face_mode: GLenum,
+    /// GL_COLOR_SUM enable.
+    pub color_sum: bool,
     attrib_stack: Vec<SavedAttrib>,
     /// Some(mode) between glNewList and glEndList.
     pub list_mode: Option<GLenum>,
@@ -205,16 +223,24 @@ impl Default for GlState {
     fn default() -> Self {
         GlState {
             lighting: Lighting::default(),
-            transform: Transform { matrix_mode: gl::MODELVIEW, normalize: false, rescale_normal: false },
+            transform: Transform {
+                matrix_mode: gl::MODELVIEW,
+                normalize: false,
+                rescale_normal: false,
+            },
             modelview: MatrixStack::new(gl::MAX_MODELVIEW_STACK_DEPTH),
             projection: MatrixStack::new(gl::MAX_PROJECTION_STACK_DEPTH),
-            texture_matrices: (0..gl::MAX_TEXTURE_UNITS).map(|_| MatrixStack::new(gl::MAX_TEXTURE_STACK_DEPTH)).collect(),
+            texture_matrices: (0..gl::MAX_TEXTURE_UNITS)
+                .map(|_| MatrixStack::new(gl::MAX_TEXTURE_STACK_DEPTH))
+                .collect(),
             units: vec![TexUnit::default(); gl::MAX_TEXTURE_UNITS],
             active_texture: 0,
             units_touched: 1,
             color: Vec4::ONE,
             normal: Vec3::Z,
             cull_face: false,
+            cull_face_mode: gl::BACK,
+            color_sum: false,
             attrib_stack: Vec::new(),
             list_mode: None,
             color_epoch: 0,
@@ -264,6 +290,7 @@ impl GlState {
                 }
             }
             gl::CULL_FACE => self.cull_face = on,
+            gl::COLOR_SUM => self.color_sum = on,
             gl::TEXTURE_1D => self.units[self.active_texture].enabled_1d = on,
             gl::TEXTURE_2D => self.units[self.active_texture].enabled_2d = on,
             gl::TEXTURE_3D => self.units[self.active_texture].enabled_3d = on,
@@ -340,7 +367,15 @@ impl GlState {
         if faces(face).is_empty() {
             return;
         }
-        if ![gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::EMISSION, gl::AMBIENT_AND_DIFFUSE].contains(&mode) {
+        if ![
+            gl::AMBIENT,
+            gl::DIFFUSE,
+            gl::SPECULAR,
+            gl::EMISSION,
+            gl::AMBIENT_AND_DIFFUSE,
+        ]
+        .contains(&mode)
+        {
             return;
         }
         self.lighting.color_material_face = face;
@@ -364,7 +399,9 @@ impl GlState {
                     m.ambient = v4();
                     m.diffuse = v4();
                 }
-                gl::SHININESS if !v.is_empty() && (0.0..=128.0).contains(&v[0]) => m.shininess = v[0],
+                gl::SHININESS if !v.is_empty() && (0.0..=128.0).contains(&v[0]) => {
+                    m.shininess = v[0]
+                }
                 _ => {}
             }
         }
@@ -380,7 +417,13 @@ impl GlState {
         }
         let mv = self.modelview.top();
         let l = &mut self.lighting.lights[i];
-        let v4 = || if v.len() >= 4 { Some(Vec4::new(v[0], v[1], v[2], v[3])) } else { None };
+        let v4 = || {
+            if v.len() >= 4 {
+                Some(Vec4::new(v[0], v[1], v[2], v[3]))
+            } else {
+                None
+            }
+        };
         match pname {
             gl::AMBIENT => l.ambient = v4().unwrap_or(l.ambient),
             gl::DIFFUSE => l.diffuse = v4().unwrap_or(l.diffuse),
@@ -394,7 +437,9 @@ impl GlState {
                 l.spot_direction = Mat3::from_mat4(mv) * Vec3::new(v[0], v[1], v[2]);
             }
             gl::SPOT_EXPONENT if (0.0..=128.0).contains(&v[0]) => l.spot_exponent = v[0],
-            gl::SPOT_CUTOFF if (0.0..=90.0).contains(&v[0]) || v[0] == 180.0 => l.spot_cutoff = v[0],
+            gl::SPOT_CUTOFF if (0.0..=90.0).contains(&v[0]) || v[0] == 180.0 => {
+                l.spot_cutoff = v[0]
+            }
             gl::CONSTANT_ATTENUATION if v[0] >= 0.0 => l.attenuation[0] = v[0],
             gl::LINEAR_ATTENUATION if v[0] >= 0.0 => l.attenuation[1] = v[0],
             gl::QUADRATIC_ATTENUATION if v[0] >= 0.0 => l.attenuation[2] = v[0],
@@ -410,7 +455,9 @@ impl GlState {
         }
         let m = &mut self.lighting.model;
         match pname {
-            gl::LIGHT_MODEL_AMBIENT if v.len() >= 4 => m.ambient = Vec4::new(v[0], v[1], v[2], v[3]),
+            gl::LIGHT_MODEL_AMBIENT if v.len() >= 4 => {
+                m.ambient = Vec4::new(v[0], v[1], v[2], v[3])
+            }
             gl::LIGHT_MODEL_TWO_SIDE => m.two_side = v[0] != 0.0,
             gl::LIGHT_MODEL_LOCAL_VIEWER => m.local_viewer = v[0] != 0.0,
             gl::LIGHT_MODEL_COLOR_CONTROL => m.separate_specular = v[0] as u32 == 0x81FA,
@@ -463,13 +510,17 @@ impl GlState {
             color: self.color,
             normal: self.normal,
             cull_face: self.cull_face,
+            cull_face_mode: self.cull_face_mode,
+            color_sum: self.color_sum,
         });
         true
     }
 
     /// glPopAttrib: restores exactly the groups the matching push named. False on underflow.
     pub fn pop_attrib(&mut self) -> bool {
-        let Some(s) = self.attrib_stack.pop() else { return false };
+        let Some(s) = self.attrib_stack.pop() else {
+            return false;
+        };
         let m = s.mask;
         if m & gl::LIGHTING_BIT != 0 {
             self.lighting = s.lighting.clone();
@@ -477,7 +528,12 @@ impl GlState {
             // The enable group holds the lighting enables but not the light parameters.
             self.lighting.enabled = s.lighting.enabled;
             self.lighting.color_material = s.lighting.color_material;
-            for (l, sl) in self.lighting.lights.iter_mut().zip(s.lighting.lights.iter()) {
+            for (l, sl) in self
+                .lighting
+                .lights
+                .iter_mut()
+                .zip(s.lighting.lights.iter())
+            {
                 l.enabled = sl.enabled;
             }
         }
@@ -493,6 +549,14 @@ impl GlState {
         }
         if m & gl::ENABLE_BIT != 0 {
             self.cull_face = s.cull_face;
+            self.color_sum = s.color_sum;
+        }
+        if m & gl::POLYGON_BIT != 0 {
+            self.cull_face = s.cull_face;
+            self.cull_face_mode = s.cull_face_mode;
+        }
+        if m & gl::FOG_BIT != 0 {
+            self.color_sum = s.color_sum;
         }
         if m & gl::TEXTURE_BIT != 0 {
             self.active_texture = s.active_texture;
@@ -503,6 +567,13 @@ impl GlState {
         }
         self.color_epoch += 1;
         true
+    }
+
+    /// glCullFace.
+    pub fn cull_face(&mut self, mode: GLenum) {
+        if [gl::FRONT, gl::BACK, gl::FRONT_AND_BACK].contains(&mode) {
+            self.cull_face_mode = mode;
+        }
     }
 
     /// Depth of the attribute stack.
@@ -525,10 +596,22 @@ pub fn rotation(angle_deg: f32, x: f32, y: f32, z: f32) -> Mat4 {
 /// glFrustum's matrix.
 pub fn frustum(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) -> Mat4 {
     let m = [
-        2.0 * n / (r - l), 0.0, 0.0, 0.0,
-        0.0, 2.0 * n / (t - b), 0.0, 0.0,
-        (r + l) / (r - l), (t + b) / (t - b), -(f + n) / (f - n), -1.0,
-        0.0, 0.0, -2.0 * f * n / (f - n), 0.0,
+        2.0 * n / (r - l),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        2.0 * n / (t - b),
+        0.0,
+        0.0,
+        (r + l) / (r - l),
+        (t + b) / (t - b),
+        -(f + n) / (f - n),
+        -1.0,
+        0.0,
+        0.0,
+        -2.0 * f * n / (f - n),
+        0.0,
     ];
     Mat4::from_cols_array(&m.map(|v| v as f32))
 }
@@ -536,10 +619,22 @@ pub fn frustum(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) -> Mat4 {
 /// glOrtho's matrix.
 pub fn ortho(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) -> Mat4 {
     let m = [
-        2.0 / (r - l), 0.0, 0.0, 0.0,
-        0.0, 2.0 / (t - b), 0.0, 0.0,
-        0.0, 0.0, -2.0 / (f - n), 0.0,
-        -(r + l) / (r - l), -(t + b) / (t - b), -(f + n) / (f - n), 1.0,
+        2.0 / (r - l),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        2.0 / (t - b),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -2.0 / (f - n),
+        0.0,
+        -(r + l) / (r - l),
+        -(t + b) / (t - b),
+        -(f + n) / (f - n),
+        1.0,
     ];
     Mat4::from_cols_array(&m.map(|v| v as f32))
 }
@@ -558,8 +653,14 @@ mod tests {
         assert_eq!(s.lighting.lights[0].diffuse, Vec4::ONE);
         assert_eq!(s.lighting.lights[1].diffuse, Vec4::new(0.0, 0.0, 0.0, 1.0));
         assert_eq!(s.lighting.lights[0].position, Vec4::new(0.0, 0.0, 1.0, 0.0));
-        assert_eq!(s.lighting.materials[0].ambient, Vec4::new(0.2, 0.2, 0.2, 1.0));
-        assert_eq!(s.lighting.materials[1].diffuse, Vec4::new(0.8, 0.8, 0.8, 1.0));
+        assert_eq!(
+            s.lighting.materials[0].ambient,
+            Vec4::new(0.2, 0.2, 0.2, 1.0)
+        );
+        assert_eq!(
+            s.lighting.materials[1].diffuse,
+            Vec4::new(0.8, 0.8, 0.8, 1.0)
+        );
         assert_eq!(s.lighting.model.ambient, Vec4::new(0.2, 0.2, 0.2, 1.0));
         assert_eq!(s.lighting.color_material_mode, gl::AMBIENT_AND_DIFFUSE);
         assert_eq!(s.transform.matrix_mode, gl::MODELVIEW);
@@ -573,9 +674,15 @@ mod tests {
         s.light(gl::LIGHT0 + 1, gl::POSITION, &[0.0, 0.0, 1.0, 0.0]);
         // Later changes to the modelview do not move the light.
         s.load_matrix(Mat4::IDENTITY);
-        assert!(close(s.lighting.lights[0].position, Vec4::new(1.0, 2.0, 3.0, 1.0)));
+        assert!(close(
+            s.lighting.lights[0].position,
+            Vec4::new(1.0, 2.0, 3.0, 1.0)
+        ));
         // Directions ignore translation.
-        assert!(close(s.lighting.lights[1].position, Vec4::new(0.0, 0.0, 1.0, 0.0)));
+        assert!(close(
+            s.lighting.lights[1].position,
+            Vec4::new(0.0, 0.0, 1.0, 0.0)
+        ));
     }
 
     #[test]
@@ -637,7 +744,11 @@ mod tests {
                 }
             };
             assert_eq!(got, c, "mode {mode:#x}");
-            assert_eq!(s.lighting.materials[1], Material::default(), "back untouched");
+            assert_eq!(
+                s.lighting.materials[1],
+                Material::default(),
+                "back untouched"
+            );
         }
     }
 
@@ -652,7 +763,10 @@ mod tests {
         assert!(s.pop_attrib());
         assert!(!s.lighting.enabled && !s.lighting.lights[3].enabled && !s.transform.normalize);
         // ENABLE_BIT does not hold materials.
-        assert_eq!(s.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
+        assert_eq!(
+            s.lighting.materials[0].diffuse,
+            Vec4::new(1.0, 0.0, 0.0, 1.0)
+        );
 
         s.push_attrib(gl::LIGHTING_BIT);
         s.material(gl::FRONT, gl::DIFFUSE, &[0.0, 1.0, 0.0, 1.0]);
@@ -660,10 +774,16 @@ mod tests {
         s.set_enabled(gl::LIGHTING, true);
         s.set_enabled(gl::NORMALIZE, true);
         assert!(s.pop_attrib());
-        assert_eq!(s.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
+        assert_eq!(
+            s.lighting.materials[0].diffuse,
+            Vec4::new(1.0, 0.0, 0.0, 1.0)
+        );
         assert_eq!(s.lighting.lights[0].diffuse, Vec4::ONE);
         assert!(!s.lighting.enabled);
-        assert!(s.transform.normalize, "LIGHTING_BIT does not hold NORMALIZE");
+        assert!(
+            s.transform.normalize,
+            "LIGHTING_BIT does not hold NORMALIZE"
+        );
         assert!(!s.pop_attrib(), "underflow");
 
         s.push_attrib(gl::TRANSFORM_BIT | gl::TEXTURE_BIT | gl::CURRENT_BIT);
@@ -676,7 +796,10 @@ mod tests {
         assert_eq!(s.active_texture, 0);
         assert!(!s.units[2].enabled_2d);
         assert_eq!(s.color, Vec4::ONE);
-        assert_eq!(s.units_touched, 3, "the program used unit 2 once: never pick it");
+        assert_eq!(
+            s.units_touched, 3,
+            "the program used unit 2 once: never pick it"
+        );
     }
 
     #[test]

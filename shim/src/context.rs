@@ -1,0 +1,117 @@
+//! Per-context state and which context is current on each thread.
+//!
+//! A GL context is current on at most one thread at a time, so its state lives in that
+//! thread's slot while current (no lock on the hot path) and is parked in the registry while
+//! not. MakeCurrent moves it between the two.
+
+use crate::config;
+use crate::draw::Draw;
+use celgl::state::GlState;
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
+
+/// Everything celgl keeps for one GL context.
+pub struct Context {
+    /// Which context this is (the window system's handle), 0 before any MakeCurrent was seen.
+    pub key: usize,
+    /// The fixed-function state as the program set it.
+    pub state: GlState,
+    /// The drawing side: ramps, the primitive in progress.
+    pub draw: Draw,
+    /// Set after an internal failure: every call of this context passes through from then on.
+    pub broken: bool,
+}
+
+impl Context {
+    fn new(key: usize) -> Box<Context> {
+        Box::new(Context {
+            key,
+            state: GlState::default(),
+            draw: Draw::new(),
+            broken: false,
+        })
+    }
+}
+
+/// Contexts not current on any thread, by handle. Global because contexts move between
+/// threads; the mutex is taken only in MakeCurrent and Destroy, never per draw call.
+static PARKED: Mutex<Option<HashMap<usize, Box<Context>>>> = Mutex::new(None);
+
+thread_local! {
+    /// The context current on this thread.
+    static CURRENT: RefCell<Option<Box<Context>>> = const { RefCell::new(None) };
+}
+
+fn with_parked<R>(f: impl FnOnce(&mut HashMap<usize, Box<Context>>) -> R) -> R {
+    let mut g = PARKED.lock().unwrap_or_else(|e| e.into_inner());
+    f(g.get_or_insert_with(HashMap::new))
+}
+
+/// Called after a successful MakeCurrent of `key` (0: no context) on this thread.
+pub fn make_current(key: usize) {
+    let _ = CURRENT.try_with(|slot| {
+        let Ok(mut slot) = slot.try_borrow_mut() else {
+            return;
+        };
+        if slot.as_ref().map(|c| c.key) == Some(key) && key != 0 {
+            return;
+        }
+        let old = slot.take();
+        let new = (key != 0)
+            .then(|| with_parked(|p| p.remove(&key)).unwrap_or_else(|| Context::new(key)));
+        if let Some(old) = old {
+            if old.key != 0 {
+                with_parked(|p| p.insert(old.key, old));
+            }
+        }
+        *slot = new;
+    });
+}
+
+/// Called when a context is destroyed: its state goes (its GL objects die with it).
+pub fn destroy(key: usize) {
+    with_parked(|p| p.remove(&key));
+    let _ = CURRENT.try_with(|slot| {
+        if let Ok(mut slot) = slot.try_borrow_mut() {
+            if slot.as_ref().map(|c| c.key) == Some(key) {
+                *slot = None;
+            }
+        }
+    });
+}
+
+/// Runs `f` on the current context. None when there is nothing to do it on (no context
+/// slot, re-entered, context broken, thread exiting) or when `f` panicked: the caller then
+/// passes the call through. A panic marks the context broken and is logged once.
+#[inline]
+pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
+    CURRENT
+        .try_with(|slot| {
+            let mut slot = slot.try_borrow_mut().ok()?;
+            let ctx = slot.get_or_insert_with(|| Context::new(0));
+            if ctx.broken {
+                return None;
+            }
+            match catch_unwind(AssertUnwindSafe(|| f(ctx))) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    ctx.broken = true;
+                    let msg = e
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| e.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    config::log(&format!(
+                        "internal error ({msg}); context {:#x} passes through from now on",
+                        ctx.key
+                    ));
+                    ctx.draw.abandon(&mut ctx.state);
+                    None
+                }
+            }
+        })
+        .ok()
+        .flatten()
+}

@@ -1,0 +1,166 @@
+//! The shim's own GL objects, made with glow through the real driver: the ramp textures.
+
+use crate::config;
+use crate::real::{call, gl, resolve};
+use celgl::ramp::{to_u8, Ramp};
+use glam::Vec3;
+use glow::HasContext;
+use std::collections::HashMap;
+
+/// GL_COLOR_SUM (GL 1.4).
+pub const GL_COLOR_SUM: u32 = 0x8458;
+const GL_MAX_TEXTURE_UNITS: u32 = 0x84E2;
+const GL_PIXEL_UNPACK_BUFFER: u32 = 0x88EC;
+const GL_PIXEL_UNPACK_BUFFER_BINDING: u32 = 0x88EF;
+
+/// At most this many cached colour ramps per context; past it the cache starts over, so a
+/// program animating its material colours cannot grow memory without bound.
+const MAX_RAMPS: usize = 4096;
+
+/// A context's ramp textures and what it learned about the driver.
+pub struct Gpu {
+    glow: glow::Context,
+    /// GL_MAX_TEXTURE_UNITS: the ramp goes on the last one.
+    pub max_units: u32,
+    /// The ramp every texture realises (from the settings).
+    pub ramp: Ramp,
+    color_ramps: HashMap<[u8; 6], u32>,
+    weight_ramp: Option<u32>,
+    has_unpack_buffer: bool,
+}
+
+impl Gpu {
+    /// Prepares the shim's GL side for the current context. None when the driver lacks what
+    /// the vertex mode needs (then lit drawing passes through).
+    pub fn new() -> Option<Gpu> {
+        gl().glTexImage1D?;
+        gl().glMultiTexCoord1f?;
+        gl().glActiveTexture?;
+        // SAFETY: the loader returns the real driver's functions (or null); a context is
+        // current (we are inside the program's GL call on this thread).
+        let glow = unsafe { glow::Context::from_loader_function_cstr(|n| resolve(n)) };
+        let mut units = 0i32;
+        call!(glGetIntegerv(GL_MAX_TEXTURE_UNITS, &mut units));
+        let v = glow.version();
+        let has_unpack_buffer = (v.major, v.minor) >= (2, 1);
+        let s = config::settings();
+        Some(Gpu {
+            glow,
+            max_units: units.clamp(0, 32) as u32,
+            ramp: Ramp::new(s.style, s.threshold),
+            color_ramps: HashMap::new(),
+            weight_ramp: None,
+            has_unpack_buffer,
+        })
+    }
+
+    /// Binds a ramp texture on the active unit (the caller has made the ramp unit active).
+    #[inline]
+    pub fn bind(&self, tex: u32) {
+        call!(glBindTexture(celgl::gl::TEXTURE_1D, tex));
+    }
+
+    /// The ramp texture of a material's shadow and lit colours, made and uploaded the first
+    /// time these colours are seen. Leaves it bound on the active unit when it was made.
+    pub fn color_ramp(&mut self, shadow: Vec3, lit: Vec3) -> u32 {
+        let key = [
+            to_u8(shadow.x),
+            to_u8(shadow.y),
+            to_u8(shadow.z),
+            to_u8(lit.x),
+            to_u8(lit.y),
+            to_u8(lit.z),
+        ];
+        if let Some(&t) = self.color_ramps.get(&key) {
+            return t;
+        }
+        if self.color_ramps.len() >= MAX_RAMPS {
+            for (_, t) in self.color_ramps.drain() {
+                call!(glDeleteTextures(1, &t));
+            }
+        }
+        let texels = self.ramp.color_texels(shadow, lit);
+        let t = self.upload(&texels);
+        self.color_ramps.insert(key, t);
+        t
+    }
+
+    /// The ramp of band weights (for per-vertex colours).
+    pub fn weight_ramp(&mut self) -> u32 {
+        if let Some(t) = self.weight_ramp {
+            return t;
+        }
+        let texels = self.ramp.weight_texels();
+        let t = self.upload(&texels);
+        self.weight_ramp = Some(t);
+        t
+    }
+
+    /// Makes a 1D RGBA texture, NEAREST and clamped to its edges. The program's unpack state is set aside for the upload and put back.
+    fn upload(&self, texels: &[[u8; 4]]) -> u32 {
+        let g = &self.glow;
+        let bytes: Vec<u8> = texels.iter().flatten().copied().collect();
+        // SAFETY: plain GL calls on the current context with valid enums; the slice holds
+        // exactly width * 4 bytes for an RGBA / UNSIGNED_BYTE image.
+        unsafe {
+            let tex = match g.create_texture() {
+                Ok(t) => t,
+                Err(_) => return 0,
+            };
+            g.bind_texture(glow::TEXTURE_1D, Some(tex));
+            g.tex_parameter_i32(
+                glow::TEXTURE_1D,
+                glow::TEXTURE_MIN_FILTER,
+                glow::NEAREST as i32,
+            );
+            g.tex_parameter_i32(
+                glow::TEXTURE_1D,
+                glow::TEXTURE_MAG_FILTER,
+                glow::NEAREST as i32,
+            );
+            g.tex_parameter_i32(
+                glow::TEXTURE_1D,
+                glow::TEXTURE_WRAP_S,
+                glow::CLAMP_TO_EDGE as i32,
+            );
+            let saved: Vec<(u32, i32)> = [
+                glow::UNPACK_ALIGNMENT,
+                glow::UNPACK_SKIP_PIXELS,
+                glow::UNPACK_ROW_LENGTH,
+                glow::UNPACK_SWAP_BYTES,
+                glow::UNPACK_LSB_FIRST,
+            ]
+            .iter()
+            .map(|&p| (p, g.get_parameter_i32(p)))
+            .collect();
+            let pbo = if self.has_unpack_buffer {
+                g.get_parameter_i32(GL_PIXEL_UNPACK_BUFFER_BINDING)
+            } else {
+                0
+            };
+            if pbo != 0 {
+                call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0));
+            }
+            for &(p, _) in &saved {
+                g.pixel_store_i32(p, if p == glow::UNPACK_ALIGNMENT { 4 } else { 0 });
+            }
+            g.tex_image_1d(
+                glow::TEXTURE_1D,
+                0,
+                glow::RGBA8 as i32,
+                texels.len() as i32,
+                0,
+                glow::RGBA,
+                glow::UNSIGNED_BYTE,
+                Some(&bytes),
+            );
+            for &(p, v) in &saved {
+                g.pixel_store_i32(p, v);
+            }
+            if pbo != 0 {
+                call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, pbo as u32));
+            }
+            tex.0.get()
+        }
+    }
+}

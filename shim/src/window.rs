@@ -1,0 +1,203 @@
+//! The window-system entry points: MakeCurrent and Destroy of OSMesa, GLX and EGL (so state
+//! follows the context), and the GetProcAddress functions (so pointers a program fetches at
+//! run time reach the shim's hooks too).
+
+use crate::context;
+use crate::real::next_symbol;
+use std::ffi::{c_char, c_void, CStr};
+use std::sync::OnceLock;
+
+/// A lazily resolved real function of the window system. The OnceLock holds the address
+/// (global: the dynamic linker's answer is process-wide and never changes).
+macro_rules! real_fn {
+    ($getter:ident, $sym:literal, $ty:ty) => {
+        fn $getter() -> Option<$ty> {
+            static P: OnceLock<usize> = OnceLock::new();
+            let p = *P.get_or_init(|| next_symbol($sym) as usize);
+            // SAFETY: non-null addresses come from dlsym for a symbol whose specified
+            // signature is $ty.
+            (p != 0).then(|| unsafe { std::mem::transmute::<usize, $ty>(p) })
+        }
+    };
+}
+
+type OsmMake = unsafe extern "C" fn(*mut c_void, *mut c_void, u32, i32, i32) -> u8;
+type OsmDestroy = unsafe extern "C" fn(*mut c_void);
+type GetProc = unsafe extern "C" fn(*const c_char) -> *const c_void;
+type GlxMake = unsafe extern "C" fn(*mut c_void, usize, *mut c_void) -> i32;
+type GlxMakeCtx = unsafe extern "C" fn(*mut c_void, usize, usize, *mut c_void) -> i32;
+type GlxDestroy = unsafe extern "C" fn(*mut c_void, *mut c_void);
+type EglMake = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *mut c_void) -> u32;
+type EglDestroy = unsafe extern "C" fn(*mut c_void, *mut c_void) -> u32;
+
+real_fn!(real_osmesa_make_current, c"OSMesaMakeCurrent", OsmMake);
+real_fn!(real_osmesa_destroy, c"OSMesaDestroyContext", OsmDestroy);
+real_fn!(real_osmesa_get_proc, c"OSMesaGetProcAddress", GetProc);
+real_fn!(real_glx_make_current, c"glXMakeCurrent", GlxMake);
+real_fn!(
+    real_glx_make_context_current,
+    c"glXMakeContextCurrent",
+    GlxMakeCtx
+);
+real_fn!(real_glx_destroy, c"glXDestroyContext", GlxDestroy);
+real_fn!(real_glx_get_proc, c"glXGetProcAddress", GetProc);
+real_fn!(real_glx_get_proc_arb, c"glXGetProcAddressARB", GetProc);
+real_fn!(real_egl_make_current, c"eglMakeCurrent", EglMake);
+real_fn!(real_egl_destroy, c"eglDestroyContext", EglDestroy);
+real_fn!(real_egl_get_proc, c"eglGetProcAddress", GetProc);
+
+/// The shim's own function for a GL name, if it hooks it.
+pub fn own_function(name: *const c_char) -> Option<*const c_void> {
+    if name.is_null() {
+        return None;
+    }
+    // SAFETY: GetProcAddress takes a NUL-terminated string; null was checked.
+    let name = unsafe { CStr::from_ptr(name) }.to_bytes();
+    crate::hooks::HAND_EXPORTS
+        .iter()
+        .chain(crate::generated::GENERATED_EXPORTS.iter())
+        .find(|(n, _)| n.as_bytes() == name)
+        .map(|&(_, p)| p)
+}
+
+fn wrap_get_proc(real: Option<GetProc>, name: *const c_char) -> *const c_void {
+    if let Some(p) = own_function(name) {
+        return p;
+    }
+    match real {
+        // SAFETY: the real GetProcAddress with the caller's argument.
+        Some(f) => unsafe { f(name) },
+        None => std::ptr::null(),
+    }
+}
+
+/// Exported OSMesaGetProcAddress.
+#[no_mangle]
+pub unsafe extern "C" fn OSMesaGetProcAddress(name: *const c_char) -> *const c_void {
+    wrap_get_proc(real_osmesa_get_proc(), name)
+}
+
+/// Exported glXGetProcAddress.
+#[no_mangle]
+pub unsafe extern "C" fn glXGetProcAddress(name: *const c_char) -> *const c_void {
+    wrap_get_proc(real_glx_get_proc(), name)
+}
+
+/// Exported glXGetProcAddressARB.
+#[no_mangle]
+pub unsafe extern "C" fn glXGetProcAddressARB(name: *const c_char) -> *const c_void {
+    wrap_get_proc(real_glx_get_proc_arb(), name)
+}
+
+/// Exported eglGetProcAddress.
+#[no_mangle]
+pub unsafe extern "C" fn eglGetProcAddress(name: *const c_char) -> *const c_void {
+    wrap_get_proc(real_egl_get_proc(), name)
+}
+
+/// Exported OSMesaMakeCurrent: the real one, then the shim follows the context.
+#[no_mangle]
+pub unsafe extern "C" fn OSMesaMakeCurrent(
+    ctx: *mut c_void,
+    buffer: *mut c_void,
+    ty: u32,
+    w: i32,
+    h: i32,
+) -> u8 {
+    let Some(f) = real_osmesa_make_current() else {
+        return 0;
+    };
+    // SAFETY: the real function with the caller's arguments.
+    let ok = unsafe { f(ctx, buffer, ty, w, h) };
+    if ok != 0 {
+        context::make_current(ctx as usize);
+    }
+    ok
+}
+
+/// Exported OSMesaDestroyContext.
+#[no_mangle]
+pub unsafe extern "C" fn OSMesaDestroyContext(ctx: *mut c_void) {
+    context::destroy(ctx as usize);
+    if let Some(f) = real_osmesa_destroy() {
+        // SAFETY: the real function with the caller's argument.
+        unsafe { f(ctx) }
+    }
+}
+
+/// Exported glXMakeCurrent.
+#[no_mangle]
+pub unsafe extern "C" fn glXMakeCurrent(
+    dpy: *mut c_void,
+    drawable: usize,
+    ctx: *mut c_void,
+) -> i32 {
+    let Some(f) = real_glx_make_current() else {
+        return 0;
+    };
+    // SAFETY: the real function with the caller's arguments.
+    let ok = unsafe { f(dpy, drawable, ctx) };
+    if ok != 0 {
+        context::make_current(ctx as usize);
+    }
+    ok
+}
+
+/// Exported glXMakeContextCurrent.
+#[no_mangle]
+pub unsafe extern "C" fn glXMakeContextCurrent(
+    dpy: *mut c_void,
+    draw: usize,
+    read: usize,
+    ctx: *mut c_void,
+) -> i32 {
+    let Some(f) = real_glx_make_context_current() else {
+        return 0;
+    };
+    // SAFETY: the real function with the caller's arguments.
+    let ok = unsafe { f(dpy, draw, read, ctx) };
+    if ok != 0 {
+        context::make_current(ctx as usize);
+    }
+    ok
+}
+
+/// Exported glXDestroyContext.
+#[no_mangle]
+pub unsafe extern "C" fn glXDestroyContext(dpy: *mut c_void, ctx: *mut c_void) {
+    context::destroy(ctx as usize);
+    if let Some(f) = real_glx_destroy() {
+        // SAFETY: the real function with the caller's arguments.
+        unsafe { f(dpy, ctx) }
+    }
+}
+
+/// Exported eglMakeCurrent.
+#[no_mangle]
+pub unsafe extern "C" fn eglMakeCurrent(
+    dpy: *mut c_void,
+    draw: *mut c_void,
+    read: *mut c_void,
+    ctx: *mut c_void,
+) -> u32 {
+    let Some(f) = real_egl_make_current() else {
+        return 0;
+    };
+    // SAFETY: the real function with the caller's arguments.
+    let ok = unsafe { f(dpy, draw, read, ctx) };
+    if ok != 0 {
+        context::make_current(ctx as usize);
+    }
+    ok
+}
+
+/// Exported eglDestroyContext.
+#[no_mangle]
+pub unsafe extern "C" fn eglDestroyContext(dpy: *mut c_void, ctx: *mut c_void) -> u32 {
+    context::destroy(ctx as usize);
+    match real_egl_destroy() {
+        // SAFETY: the real function with the caller's arguments.
+        Some(f) => unsafe { f(dpy, ctx) },
+        None => 0,
+    }
+}
