@@ -21,7 +21,7 @@ struct Command {
 
 fn rust_base(t: &str) -> &'static str {
     match t {
-        "GLenum" | "GLbitfield" | "GLuint" => "u32",
+        "GLenum" | "GLbitfield" | "GLuint" | "GLhandleARB" => "u32",
         "GLboolean" | "GLubyte" => "u8",
         "GLbyte" | "GLchar" | "GLcharARB" => "i8",
         "GLshort" => "i16",
@@ -123,9 +123,11 @@ fn main() {
                 "GL_VERSION_1_3",
                 "GL_VERSION_1_4",
                 "GL_VERSION_1_5",
+                "GL_VERSION_2_0",
+                "GL_VERSION_2_1",
             ]
             .contains(&name);
-        let ext = name == "GL_ARB_multitexture";
+        let ext = name == "GL_ARB_multitexture" || name == "GL_ARB_shader_objects";
         if !(core || ext) {
             continue;
         }

@@ -28,6 +28,12 @@ pub const TEXTURE_3D: GLenum = 0x806F;
 pub const TEXTURE_CUBE_MAP: GLenum = 0x8513;
 pub const CULL_FACE: GLenum = 0x0B44;
 pub const COLOR_SUM: GLenum = 0x8458;
+pub const FOG: GLenum = 0x0B60;
+pub const TEXTURE_GEN_S: GLenum = 0x0C60;
+pub const TEXTURE_GEN_Q: GLenum = 0x0C63;
+pub const MODULATE: GLenum = 0x2100;
+pub const REPLACE: GLenum = 0x1E01;
+pub const DECAL: GLenum = 0x2101;
 
 // Faces
 pub const FRONT: GLenum = 0x0404;

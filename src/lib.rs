@@ -5,6 +5,8 @@
 
 #[allow(missing_docs)]
 pub mod gl;
+#[allow(missing_docs)]
+pub mod ops;
 pub mod ramp;
 pub mod settings;
 #[allow(missing_docs)]

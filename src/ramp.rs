@@ -107,6 +107,11 @@ impl Ramp {
         t * self.scale + self.offset
     }
 
+    /// The (scale, offset) of [`Ramp::coord`]: s = t * scale + offset.
+    pub fn coord_map(&self) -> (f32, f32) {
+        (self.scale, self.offset)
+    }
+
     /// The band weight the texture gives at coordinate s (what NEAREST sampling with
     /// CLAMP_TO_EDGE returns): used by tests and by CPU fallbacks.
     pub fn weight_at_coord(&self, s: f32) -> f32 {

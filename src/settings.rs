@@ -33,17 +33,20 @@ impl Style {
 pub enum Mode {
     /// Per-vertex signed L.n as a 1D texture coordinate (the seed's runtime step).
     Vertex,
+    /// The band decided per pixel by a GLSL program from the interpolated normal.
+    Pixel,
     /// Pass every call through untouched (celgl loaded but inactive).
     Off,
 }
 
 impl Mode {
     /// Every mode's setting name.
-    pub const NAMES: &'static [&'static str] = &["vertex", "off"];
+    pub const NAMES: &'static [&'static str] = &["vertex", "pixel", "off"];
 
     fn parse(s: &str) -> Option<Mode> {
         match s {
             "vertex" => Some(Mode::Vertex),
+            "pixel" => Some(Mode::Pixel),
             "off" => Some(Mode::Off),
             _ => None,
         }
@@ -72,6 +75,14 @@ pub struct Settings {
     pub mode: Mode,
     /// Logging.
     pub log: LogTarget,
+    /// Shade glCallList(s) (off: lists draw as stock; for comparisons and tests).
+    pub lists: bool,
+    /// Shade glDraw* from vertex arrays and buffers (off: as stock).
+    pub arrays: bool,
+    /// Write the frame at this swap (1 = first) to `capture`.
+    pub capture_frame: u32,
+    /// PNG file for the captured frame; a report goes beside it (FILE.txt).
+    pub capture: Option<String>,
 }
 
 impl Default for Settings {
@@ -81,6 +92,10 @@ impl Default for Settings {
             threshold: 0.5,
             mode: Mode::Vertex,
             log: LogTarget::Off,
+            lists: true,
+            arrays: true,
+            capture_frame: 10,
+            capture: None,
         }
     }
 }
@@ -98,19 +113,22 @@ impl fmt::Display for SettingError {
 /// Every key, with a one-line description, for messages and `celgl --help`.
 pub const KEYS: &[(&str, &str)] = &[
     ("style", "ramp style: two-tone (default) or three-tone"),
-    (
-        "threshold",
-        "L.n where the lit band starts, -1..1 (default 0.5)",
-    ),
-    (
-        "mode",
-        "vertex (default): per-vertex L.n texture coordinate; off: pass through",
-    ),
-    (
-        "log",
-        "off (default), stderr, or a file path to append log lines to",
-    ),
+    ("threshold", "L.n where the lit band starts, -1..1 (default 0.5)"),
+    ("mode", "vertex (default): per-vertex L.n; pixel: per-pixel L.n (GLSL); off: pass through"),
+    ("log", "off (default), stderr, or a file path to append log lines to"),
+    ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
+    ("arrays", "on (default) or off: shade vertex-array and buffer draws"),
+    ("capture", "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)"),
+    ("capture_frame", "which swap to capture, 1 = first (default 10)"),
 ];
+
+fn on_off(key: &str, value: &str) -> Result<bool, SettingError> {
+    match value {
+        "on" | "1" | "true" | "yes" => Ok(true),
+        "off" | "0" | "false" | "no" => Ok(false),
+        _ => Err(SettingError(format!("invalid value '{value}' for {key} (valid: on, off)"))),
+    }
+}
 
 fn key_names() -> String {
     KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ")
@@ -153,6 +171,17 @@ impl Settings {
                     path => LogTarget::File(path.to_string()),
                 }
             }
+            "lists" => self.lists = on_off(key, value)?,
+            "arrays" => self.arrays = on_off(key, value)?,
+            "capture" => self.capture = (!value.is_empty()).then(|| value.to_string()),
+            "capture_frame" => match value.parse::<u32>() {
+                Ok(n) if n >= 1 => self.capture_frame = n,
+                _ => {
+                    return Err(SettingError(format!(
+                        "invalid value '{value}' for capture_frame (valid: a whole number from 1)"
+                    )))
+                }
+            },
             _ => {
                 return Err(SettingError(format!(
                     "unknown setting '{key}' (valid: {})",

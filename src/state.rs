@@ -117,12 +117,21 @@ pub struct TexUnit {
     pub enabled_2d: bool,
     pub enabled_3d: bool,
     pub enabled_cube: bool,
+    /// Any of GL_TEXTURE_GEN_S/T/R/Q on.
+    pub texgen: [bool; 4],
+    /// GL_TEXTURE_ENV_MODE (0 means the default, GL_MODULATE).
+    pub env_mode: GLenum,
 }
 
 impl TexUnit {
     /// Any target enabled on this unit.
     pub fn any(&self) -> bool {
         self.enabled_1d || self.enabled_2d || self.enabled_3d || self.enabled_cube
+    }
+
+    /// Any texture coordinate generated on this unit.
+    pub fn any_texgen(&self) -> bool {
+        self.texgen.iter().any(|&g| g)
     }
 }
 
@@ -190,6 +199,7 @@ struct SavedAttrib {
     cull_face: bool,
     cull_face_mode: GLenum,
     color_sum: bool,
+    fog: bool,
 }
 
 /// Everything celgl tracks for one GL context.
@@ -217,6 +227,15 @@ pub struct GlState {
     pub list_mode: Option<GLenum>,
     /// Bumped on every change that can change material colours (ramp cache key helper).
     pub color_epoch: u64,
+    /// GL_FOG enable.
+    pub fog: bool,
+    /// The program object glUseProgram made current (0: fixed function).
+    pub program: u32,
+    /// glListBase.
+    pub list_base: u32,
+    /// glEnableClientState(GL_NORMAL_ARRAY): normals may come from an array, which the
+    /// per-vertex CPU path cannot see.
+    pub normal_array: bool,
 }
 
 impl Default for GlState {
@@ -244,6 +263,10 @@ impl Default for GlState {
             attrib_stack: Vec::new(),
             list_mode: None,
             color_epoch: 0,
+            fog: false,
+            program: 0,
+            list_base: 0,
+            normal_array: false,
         }
     }
 }
@@ -291,6 +314,10 @@ impl GlState {
             }
             gl::CULL_FACE => self.cull_face = on,
             gl::COLOR_SUM => self.color_sum = on,
+            gl::FOG => self.fog = on,
+            c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => {
+                self.units[self.active_texture].texgen[(c - gl::TEXTURE_GEN_S) as usize] = on
+            }
             gl::TEXTURE_1D => self.units[self.active_texture].enabled_1d = on,
             gl::TEXTURE_2D => self.units[self.active_texture].enabled_2d = on,
             gl::TEXTURE_3D => self.units[self.active_texture].enabled_3d = on,
@@ -512,6 +539,7 @@ impl GlState {
             cull_face: self.cull_face,
             cull_face_mode: self.cull_face_mode,
             color_sum: self.color_sum,
+            fog: self.fog,
         });
         true
     }
@@ -550,6 +578,7 @@ impl GlState {
         if m & gl::ENABLE_BIT != 0 {
             self.cull_face = s.cull_face;
             self.color_sum = s.color_sum;
+            self.fog = s.fog;
         }
         if m & gl::POLYGON_BIT != 0 {
             self.cull_face = s.cull_face;
@@ -557,6 +586,7 @@ impl GlState {
         }
         if m & gl::FOG_BIT != 0 {
             self.color_sum = s.color_sum;
+            self.fog = s.fog;
         }
         if m & gl::TEXTURE_BIT != 0 {
             self.active_texture = s.active_texture;
@@ -567,6 +597,11 @@ impl GlState {
         }
         self.color_epoch += 1;
         true
+    }
+
+    /// glTexEnv(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, mode) on the active unit.
+    pub fn tex_env_mode(&mut self, mode: GLenum) {
+        self.units[self.active_texture].env_mode = mode;
     }
 
     /// glCullFace.

@@ -6,11 +6,15 @@
 
 use crate::config;
 use crate::draw::Draw;
+use celgl::ops::{DisplayLists, StateOp};
 use celgl::state::GlState;
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+/// The display lists of one share group (contexts created sharing lists share this).
+pub type SharedLists = Arc<Mutex<DisplayLists>>;
 
 /// Everything celgl keeps for one GL context.
 pub struct Context {
@@ -22,17 +26,81 @@ pub struct Context {
     pub draw: Draw,
     /// Set after an internal failure: every call of this context passes through from then on.
     pub broken: bool,
+    /// The state effects of this share group's display lists.
+    pub lists: SharedLists,
+    /// A list begun with GL_COMPILE_AND_EXECUTE: compiled only, then called at glEndList so
+    /// that its execution is shaded like any glCallList.
+    pub deferred_execute: Option<u32>,
 }
 
 impl Context {
     fn new(key: usize) -> Box<Context> {
+        let lists = with_groups(|g| g.get(&key).cloned()).unwrap_or_default();
         Box::new(Context {
             key,
             state: GlState::default(),
             draw: Draw::new(),
             broken: false,
+            lists,
+            deferred_execute: None,
         })
     }
+
+    /// The share group's lists, locked (a panic elsewhere cannot leave them half-updated in
+    /// a way that matters, so a poisoned lock is taken over).
+    pub fn lists(&self) -> MutexGuard<'_, DisplayLists> {
+        self.lists.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// A state call: recorded into the list being compiled, and applied to the model unless
+    /// the list is only compiled.
+    pub fn track(&mut self, op: StateOp) {
+        if self.state.list_mode.is_some() {
+            self.lists().record(op.clone());
+            if self.state.compiling_only() {
+                return;
+            }
+        }
+        self.state.apply(&op);
+    }
+}
+
+/// Which share group each context belongs to, by handle. Global because sharing is between
+/// contexts, which can be current on any thread; taken only at create and destroy time.
+static GROUPS: Mutex<Option<HashMap<usize, SharedLists>>> = Mutex::new(None);
+
+fn with_groups<R>(f: impl FnOnce(&mut HashMap<usize, SharedLists>) -> R) -> R {
+    let mut g = GROUPS.lock().unwrap_or_else(|e| e.into_inner());
+    f(g.get_or_insert_with(HashMap::new))
+}
+
+/// Called after a context is created: `share` (0: none) is the context it shares lists with.
+pub fn created(key: usize, share: usize) {
+    if key == 0 {
+        return;
+    }
+    // The share context's group: registered at its creation, or taken from its state.
+    let of_share = if share == 0 {
+        None
+    } else {
+        with_groups(|g| g.get(&share).cloned())
+            .or_else(|| with_parked(|p| p.get(&share).map(|c| c.lists.clone())))
+            .or_else(|| {
+                CURRENT
+                    .try_with(|slot| {
+                        slot.try_borrow().ok().and_then(|s| s.as_ref().filter(|c| c.key == share).map(|c| c.lists.clone()))
+                    })
+                    .ok()
+                    .flatten()
+            })
+    };
+    let group = of_share.unwrap_or_default();
+    with_groups(|g| {
+        if share != 0 {
+            g.entry(share).or_insert_with(|| group.clone());
+        }
+        g.insert(key, group);
+    });
 }
 
 /// Contexts not current on any thread, by handle. Global because contexts move between
@@ -73,6 +141,7 @@ pub fn make_current(key: usize) {
 /// Called when a context is destroyed: its state goes (its GL objects die with it).
 pub fn destroy(key: usize) {
     with_parked(|p| p.remove(&key));
+    with_groups(|g| g.remove(&key));
     let _ = CURRENT.try_with(|slot| {
         if let Ok(mut slot) = slot.try_borrow_mut() {
             if slot.as_ref().map(|c| c.key) == Some(key) {
@@ -107,7 +176,7 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
                         "internal error ({msg}); context {:#x} passes through from now on",
                         ctx.key
                     ));
-                    ctx.draw.abandon(&mut ctx.state);
+                    let _ = catch_unwind(AssertUnwindSafe(|| ctx.draw.abandon(&mut ctx.state)));
                     None
                 }
             }

@@ -1,8 +1,9 @@
-//! Immediate-mode interception: at glBegin with lighting on, the shim turns lighting off,
-//! puts the toon ramp on a texture unit the program does not use, and from then on gives each
-//! vertex the ramp coordinate of its signed L.n. glEnd puts every changed piece of state back.
+//! Drawing: where lit geometry is shaded.
 //!
-//! Two ways to colour the bands, picked per primitive:
+//! Immediate mode in `mode=vertex` takes the seed's CPU path: at glBegin with lighting on,
+//! the shim turns lighting off, puts the toon ramp on a texture unit the program does not use,
+//! and gives each vertex the ramp coordinate of its signed L.n; glEnd puts every changed piece
+//! of state back. Two ways to colour the bands, picked per primitive:
 //! - `Path::Colors`: a ramp texture holding the material's own shadow and lit colours (the
 //!   seed's per-material texture), primary colour white: exact for constant materials and for
 //!   textured surfaces (texel x toon colour).
@@ -11,15 +12,21 @@
 //!   so GL draws C_s + w (C_i - C_s), still decided per pixel.
 //! With two-sided lighting the primitive is recorded and drawn twice, culling each face in
 //! turn, so back faces get the back material and -n as GL's two-sided lighting would.
+//!
+//! Display lists, vertex arrays, and every draw in `mode=pixel`, take the driver-side path
+//! (`shader.rs`): the toon program is bound around the draw and reads the fixed-function
+//! state as the driver executes it.
 
 use crate::config;
 use crate::gpu::{Gpu, GL_COLOR_SUM};
 use crate::real::{call, gl};
+use crate::shader::{Decline, ToonProgram};
 use celgl::gl as e;
 use celgl::settings::Mode;
 use celgl::state::GlState;
 use celgl::toon::{LightSums, Lights, NormalTransform};
 use glam::{Mat4, Vec3, Vec4};
+use std::collections::HashSet;
 
 const GL_TEXTURE_ENV: u32 = 0x2300;
 const GL_TEXTURE_ENV_MODE: u32 = 0x2200;
@@ -31,15 +38,41 @@ enum Path {
     Weights,
 }
 
+/// What kind of draw call the driver-side path is shading (for the report).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DrawKind {
+    Immediate,
+    List,
+    Arrays,
+}
+
 /// Counters for the log and reports.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Stats {
-    /// Lit glBegin/glEnd primitives cel-shaded.
-    pub shaded: u64,
-    /// Lit primitives passed through as stock, by reason.
-    pub passed_in_list: u64,
-    pub passed_no_unit: u64,
-    pub passed_no_gpu: u64,
+    /// Lit glBegin/glEnd primitives shaded on the CPU path.
+    pub immediate_cpu: u64,
+    /// Lit glBegin/glEnd primitives shaded by the program.
+    pub immediate_shader: u64,
+    /// glCallList(s) shaded by the program.
+    pub lists: u64,
+    /// glDraw* shaded by the program.
+    pub arrays: u64,
+    /// Lit draws passed through as stock, with the reason.
+    pub passed: Vec<(&'static str, u64)>,
+}
+
+impl Stats {
+    /// Counts (and logs once) a lit draw passed through as stock.
+    pub fn pass_reason(&mut self, why: &'static str) {
+        self.pass(why);
+    }
+
+    fn pass(&mut self, why: &'static str) {
+        match self.passed.iter_mut().find(|(w, _)| *w == why) {
+            Some((_, n)) => *n += 1,
+            None => self.passed.push((why, 1)),
+        }
+    }
 }
 
 struct Recorded {
@@ -68,13 +101,18 @@ struct Prim {
     mtc: unsafe extern "C" fn(u32, f32),
 }
 
+enum Active {
+    Cpu(Box<Prim>),
+    Shader,
+}
+
 /// The drawing side of a context.
 pub struct Draw {
     gpu: Option<Gpu>,
     gpu_failed: bool,
-    prim: Option<Prim>,
+    active: Option<Active>,
     record: Vec<Recorded>,
-    warned_no_unit: bool,
+    warned: HashSet<&'static str>,
     /// What happened so far.
     pub stats: Stats,
 }
@@ -82,63 +120,130 @@ pub struct Draw {
 impl Draw {
     /// A context's drawing side before its first lit primitive.
     pub fn new() -> Draw {
-        Draw {
-            gpu: None,
-            gpu_failed: false,
-            prim: None,
-            record: Vec::new(),
-            warned_no_unit: false,
-            stats: Stats::default(),
+        Draw { gpu: None, gpu_failed: false, active: None, record: Vec::new(), warned: HashSet::new(), stats: Stats::default() }
+    }
+
+    /// Whether the shim supplies the colours of the primitive in progress (glColor calls are
+    /// then tracked, not forwarded).
+    pub fn consumes_color(&self) -> bool {
+        matches!(self.active, Some(Active::Cpu(_)))
+    }
+
+    /// Whether any shaded primitive is in progress.
+    pub fn in_primitive(&self) -> bool {
+        self.active.is_some()
+    }
+
+    /// Counts (and logs once) a lit draw passed through as stock.
+    pub fn pass_reason(&mut self, why: &'static str) {
+        self.pass(why);
+    }
+
+    fn pass(&mut self, why: &'static str) {
+        self.stats.pass(why);
+        if self.warned.insert(why) {
+            config::log(&format!("passing lit drawing through: {why}"));
         }
     }
 
-    /// Whether a shaded primitive is in progress.
-    pub fn in_primitive(&self) -> bool {
-        self.prim.is_some()
+    fn gpu(&mut self) -> Option<&mut Gpu> {
+        if self.gpu.is_none() && !self.gpu_failed {
+            self.gpu = Gpu::new();
+            self.gpu_failed = self.gpu.is_none();
+        }
+        self.gpu.as_mut()
+    }
+
+    /// The ramp unit, if the program leaves one free.
+    fn free_unit(&mut self, st: &GlState) -> Option<u32> {
+        let Some(gpu) = self.gpu() else {
+            self.pass("the driver lacks multitexture or 1D textures");
+            return None;
+        };
+        let unit = gpu.max_units.saturating_sub(1);
+        if unit == 0 || (unit as usize) < st.units_touched {
+            self.pass("the program uses every texture unit");
+            return None;
+        }
+        Some(unit)
+    }
+
+    /// Whether lit drawing should be shaded now at all (`lit`: lighting is or will be on).
+    fn wants(&self, lit: bool) -> bool {
+        lit && self.active.is_none() && config::settings().mode != Mode::Off
+    }
+
+    /// Binds the toon program around a draw the driver evaluates (list, arrays, or immediate
+    /// in pixel mode). True when bound: the caller must call `shader_end` after the draw.
+    /// `lit_inside`: the draw itself enables lighting (a display list that does).
+    pub fn shader_begin(&mut self, st: &GlState, kind: DrawKind, lit_inside: bool) -> bool {
+        if !self.wants(st.lighting.enabled || lit_inside) {
+            return false;
+        }
+        if st.list_mode.is_some() {
+            // Compiled as stock; shaded when the list is called.
+            return false;
+        }
+        if let Err(d) = ToonProgram::check(st) {
+            self.pass(d.reason());
+            return false;
+        }
+        let Some(unit) = self.free_unit(st) else { return false };
+        let per_pixel = config::settings().mode == Mode::Pixel;
+        let gpu = self.gpu.as_mut().expect("free_unit made it");
+        if gpu.program().is_none() {
+            self.pass(Decline::NoGlsl.reason());
+            return false;
+        }
+        call!(glActiveTexture(e::TEXTURE0 + unit));
+        let w = gpu.weight_ramp();
+        gpu.bind(w);
+        call!(glActiveTexture(e::TEXTURE0 + st.active_texture as u32));
+        let (glow, prog) = gpu.glow_and_program();
+        if let Some(p) = prog {
+            p.bind(glow, st, per_pixel);
+        }
+        match kind {
+            DrawKind::Immediate => self.stats.immediate_shader += 1,
+            DrawKind::List => self.stats.lists += 1,
+            DrawKind::Arrays => self.stats.arrays += 1,
+        }
+        true
+    }
+
+    /// Unbinds the toon program after a draw `shader_begin` bound it for.
+    pub fn shader_end(&mut self) {
+        if let Some(gpu) = self.gpu.as_mut() {
+            let (glow, prog) = gpu.glow_and_program();
+            if let Some(p) = prog {
+                p.unbind(glow);
+            }
+        }
     }
 
     /// glBegin. True when the shim took the primitive over (it has called the real glBegin
     /// itself, or is recording).
     pub fn begin(&mut self, st: &GlState, mode: u32) -> bool {
-        if !st.lighting.enabled || self.prim.is_some() || config::settings().mode == Mode::Off {
+        if !self.wants(st.lighting.enabled) {
             return false;
         }
         if st.list_mode.is_some() {
-            // Display lists are the "real programs" issue's: compiled as stock for now.
-            self.stats.passed_in_list += 1;
-            return false;
+            return false; // compiled as stock, shaded at glCallList
         }
-        let Some(mtc) = gl().glMultiTexCoord1f else {
-            return false;
-        };
-        if self.gpu.is_none() && !self.gpu_failed {
-            self.gpu = Gpu::new();
-            self.gpu_failed = self.gpu.is_none();
-            if self.gpu_failed {
-                config::log(
-                    "driver lacks multitexture or 1D textures: passing lit drawing through",
-                );
-            }
-        }
-        let Some(gpu) = self.gpu.as_mut() else {
-            self.stats.passed_no_gpu += 1;
-            return false;
-        };
-        let unit = gpu.max_units.saturating_sub(1);
-        if (unit as usize) < st.units_touched || unit == 0 {
-            self.stats.passed_no_unit += 1;
-            if !self.warned_no_unit {
-                self.warned_no_unit = true;
-                config::log("the program uses every texture unit: its lit drawing passes through");
+        if config::settings().mode == Mode::Pixel || st.normal_array {
+            // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
+            if self.shader_begin(st, DrawKind::Immediate, false) {
+                self.active = Some(Active::Shader);
+                call!(glBegin(mode));
+                return true;
             }
             return false;
         }
+        let Some(mtc) = gl().glMultiTexCoord1f else { return false };
+        let Some(unit) = self.free_unit(st) else { return false };
+        let gpu = self.gpu.as_mut().expect("free_unit made it");
         let textured = st.units[..st.units_touched].iter().any(|u| u.any());
-        let path = if st.lighting.color_material && !textured {
-            Path::Weights
-        } else {
-            Path::Colors
-        };
+        let path = if st.lighting.color_material && !textured { Path::Weights } else { Path::Colors };
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
         let mv = st.modelview.top();
@@ -148,20 +253,12 @@ impl Draw {
         call!(glActiveTexture(e::TEXTURE0 + unit));
         call!(glEnable(e::TEXTURE_1D));
         // The unit is the shim's own; GL_MODULATE makes texel x toon colour.
-        call!(glTexEnvi(
-            GL_TEXTURE_ENV,
-            GL_TEXTURE_ENV_MODE,
-            GL_MODULATE as i32
-        ));
+        call!(glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE as i32));
         let mut tex = [0u32; 2];
         let mut alpha = 1.0;
         match path {
             Path::Colors => {
-                for (face, slot) in tex
-                    .iter_mut()
-                    .enumerate()
-                    .take(if two_side { 2 } else { 1 })
-                {
+                for (face, slot) in tex.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
                     let (cs, ci, a) = sums.colors(&lighting.materials[face]);
                     *slot = gpu.color_ramp(cs, ci);
                     if face == 0 {
@@ -181,11 +278,8 @@ impl Draw {
         if path == Path::Colors {
             call!(glColor4f(1.0, 1.0, 1.0, alpha));
         }
-        let colors = [
-            sums.colors(&lighting.materials[0]),
-            sums.colors(&lighting.materials[1]),
-        ];
-        self.prim = Some(Prim {
+        let colors = [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])];
+        self.active = Some(Active::Cpu(Box::new(Prim {
             mode,
             unit,
             path,
@@ -200,8 +294,8 @@ impl Draw {
             color_epoch: st.color_epoch,
             colors,
             mtc,
-        });
-        self.stats.shaded += 1;
+        })));
+        self.stats.immediate_cpu += 1;
         if two_side {
             self.record.clear();
         } else {
@@ -214,9 +308,7 @@ impl Draw {
     /// false when the caller should forward the original glVertex call.
     #[inline]
     pub fn vertex(&mut self, st: &GlState, v: [f32; 4]) -> bool {
-        let Some(p) = self.prim.as_mut() else {
-            return false;
-        };
+        let Some(Active::Cpu(p)) = self.active.as_mut() else { return false };
         let n = st.normal.to_array();
         if n != p.last_normal {
             p.last_normal = n;
@@ -224,34 +316,19 @@ impl Draw {
         }
         let eye_pos = if p.lights.needs_position() {
             let q = p.mv * Vec4::from_array(v);
-            let w = if q.w != 0.0 && q.w.is_finite() {
-                q.w
-            } else {
-                1.0
-            };
+            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
             q.truncate() / w
         } else {
             Vec3::ZERO
         };
         let (tf, tb) = p.lights.terms(p.last_eye, eye_pos);
-        let ramp = self
-            .gpu
-            .as_ref()
-            .map(|g| &g.ramp)
-            .expect("gpu exists while a primitive does");
+        let ramp = self.gpu.as_ref().map(|g| &g.ramp).expect("gpu exists while a primitive does");
         if p.path == Path::Weights && p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
-            p.colors = [
-                p.sums.colors(&st.lighting.materials[0]),
-                p.sums.colors(&st.lighting.materials[1]),
-            ];
+            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
         }
         if p.two_side {
-            self.record.push(Recorded {
-                v,
-                s: [ramp.coord(tf), ramp.coord(tb)],
-                colors: p.colors,
-            });
+            self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], colors: p.colors });
             return true;
         }
         if p.path == Path::Weights {
@@ -265,37 +342,46 @@ impl Draw {
 
     /// glEnd. True when the shim ended the primitive itself and put the state back.
     pub fn end(&mut self, st: &GlState) -> bool {
-        let Some(p) = self.prim.take() else {
-            return false;
-        };
-        if p.two_side {
-            self.draw_two_sided(st, &p);
-        } else {
-            call!(glEnd());
+        match self.active.take() {
+            None => false,
+            Some(Active::Shader) => {
+                call!(glEnd());
+                self.shader_end();
+                true
+            }
+            Some(Active::Cpu(p)) => {
+                if p.two_side {
+                    self.draw_two_sided(st, &p);
+                } else {
+                    call!(glEnd());
+                }
+                restore(st, &p);
+                true
+            }
         }
-        restore(st, &p);
-        true
     }
 
     /// After an internal failure: end and undo a primitive in progress, best effort.
     pub fn abandon(&mut self, st: &mut GlState) {
-        if let Some(p) = self.prim.take() {
-            if !p.two_side {
+        match self.active.take() {
+            None => {}
+            Some(Active::Shader) => {
                 call!(glEnd());
+                self.shader_end();
             }
-            restore(st, &p);
+            Some(Active::Cpu(p)) => {
+                if !p.two_side {
+                    call!(glEnd());
+                }
+                restore(st, &p);
+            }
         }
     }
 
     fn draw_two_sided(&mut self, st: &GlState, p: &Prim) {
-        let culled = |face: u32| {
-            st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK)
-        };
+        let culled = |face: u32| st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK);
         call!(glEnable(e::CULL_FACE));
-        for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)]
-            .into_iter()
-            .enumerate()
-        {
+        for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)].into_iter().enumerate() {
             if culled(gl_face) {
                 continue;
             }
@@ -340,7 +426,8 @@ fn emit_weight_colors((cs, ci, a): (Vec3, Vec3, f32)) {
     call!(glSecondaryColor3f(cs.x, cs.y, cs.z));
 }
 
-/// Puts back everything `begin` changed, from the program's state as the model holds it.
+/// Puts back everything the CPU path's `begin` changed, from the program's state as the
+/// model holds it.
 fn restore(st: &GlState, p: &Prim) {
     call!(glEnable(e::LIGHTING));
     call!(glActiveTexture(e::TEXTURE0 + p.unit));

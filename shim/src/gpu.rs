@@ -4,6 +4,7 @@ use crate::config;
 use crate::real::{call, gl, resolve};
 use celgl::ramp::{to_u8, Ramp};
 use glam::Vec3;
+use crate::shader::ToonProgram;
 use glow::HasContext;
 use std::collections::HashMap;
 
@@ -27,6 +28,8 @@ pub struct Gpu {
     color_ramps: HashMap<[u8; 6], u32>,
     weight_ramp: Option<u32>,
     has_unpack_buffer: bool,
+    /// The toon program: built on first use; Err once it failed (logged).
+    program: Option<Result<ToonProgram, ()>>,
 }
 
 impl Gpu {
@@ -51,7 +54,26 @@ impl Gpu {
             color_ramps: HashMap::new(),
             weight_ramp: None,
             has_unpack_buffer,
+            program: None,
         })
+    }
+
+    /// The toon program, compiled on first use. None when the driver cannot build it.
+    pub fn program(&mut self) -> Option<&mut ToonProgram> {
+        if self.program.is_none() {
+            let unit = self.max_units.saturating_sub(1);
+            let map = self.ramp.coord_map();
+            let r = ToonProgram::new(&self.glow, unit, map).map_err(|log| {
+                config::log(&format!("cannot build the toon program: {}", log.trim()));
+            });
+            self.program = Some(r);
+        }
+        self.program.as_mut().and_then(|r| r.as_mut().ok())
+    }
+
+    /// The glow context and the program, borrowed together.
+    pub fn glow_and_program(&mut self) -> (&glow::Context, Option<&mut ToonProgram>) {
+        (&self.glow, self.program.as_mut().and_then(|r| r.as_mut().ok()))
     }
 
     /// Binds a ramp texture on the active unit (the caller has made the ramp unit active).

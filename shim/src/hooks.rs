@@ -3,7 +3,9 @@
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
 use crate::context::with_current;
+use crate::draw::DrawKind;
 use crate::real::call;
+use celgl::ops::{call_lists_bytes, call_lists_names, StateOp};
 use celgl::state::{frustum, ortho, rotation};
 use glam::{Mat4, Vec3, Vec4};
 use std::ffi::c_void;
@@ -18,35 +20,38 @@ pub fn vertex(v: [f32; 4]) -> bool {
 #[inline]
 pub fn normal(n: [f32; 3]) -> bool {
     with_current(|c| {
-        if !c.state.compiling_only() {
-            c.state.normal = Vec3::from_array(n);
+        if c.state.list_mode.is_none() {
+            c.state.normal = Vec3::from_array(n); // the hot path: no op enum needed
+        } else {
+            c.track(StateOp::Normal(Vec3::from_array(n)));
         }
     });
     false
 }
 
-/// The target of the generated glColor* exports. Inside a shaded primitive the shim supplies
-/// the colours itself, so the call is consumed.
+/// The target of the generated glColor* exports. Inside a primitive on the CPU path the shim
+/// supplies the colours itself, so the call is consumed.
 #[inline]
 pub fn color(rgba: [f32; 4]) -> bool {
     with_current(|c| {
-        if c.state.compiling_only() {
-            return false;
-        }
-        c.state.set_color(Vec4::from_array(rgba));
-        c.draw.in_primitive()
+        c.track(StateOp::Color(Vec4::from_array(rgba)));
+        c.draw.consumes_color() && !c.state.compiling_only()
     })
     .unwrap_or(false)
 }
 
-/// Applies `f` to the state model unless a list is only being compiled.
+/// A state call: into the model (or the list being compiled).
 #[inline]
-fn track(f: impl FnOnce(&mut celgl::state::GlState)) {
-    with_current(|c| {
-        if !c.state.compiling_only() {
-            f(&mut c.state)
-        }
-    });
+fn op(o: StateOp) {
+    with_current(|c| c.track(o));
+}
+
+/// Packs up to four parameter values.
+fn pack(v: &[f32]) -> ([f32; 4], u8) {
+    let mut a = [0.0; 4];
+    let n = v.len().min(4);
+    a[..n].copy_from_slice(&v[..n]);
+    (a, n as u8)
 }
 
 /// Reads `n` values from a program's pointer; empty for null.
@@ -126,39 +131,35 @@ export!(
 
 export!(
     fn glEnable(cap: u32) {
-        track(|s| {
-            s.set_enabled(cap, true);
-        });
+        op(StateOp::Enable(cap, true));
         call!(glEnable(cap));
     }
 );
 
 export!(
     fn glDisable(cap: u32) {
-        track(|s| {
-            s.set_enabled(cap, false);
-        });
+        op(StateOp::Enable(cap, false));
         call!(glDisable(cap));
     }
 );
 
 export!(
     fn glCullFace(mode: u32) {
-        track(|s| s.cull_face(mode));
+        op(StateOp::CullFace(mode));
         call!(glCullFace(mode));
     }
 );
 
 export!(
     fn glLightf(light: u32, pname: u32, param: f32) {
-        track(|s| s.light(light, pname, &[param]));
+        op(StateOp::Light(light, pname, [param, 0.0, 0.0, 0.0], 1));
         call!(glLightf(light, pname, param));
     }
 );
 
 export!(
     fn glLighti(light: u32, pname: u32, param: i32) {
-        track(|s| s.light(light, pname, &[param as f32]));
+        op(StateOp::Light(light, pname, [param as f32, 0.0, 0.0, 0.0], 1));
         call!(glLighti(light, pname, param));
     }
 );
@@ -167,7 +168,8 @@ export!(
     fn glLightfv(light: u32, pname: u32, params: *const f32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let v = unsafe { read(params, light_param_count(pname)) };
-        track(|s| s.light(light, pname, &v));
+        let (a, n) = pack(&v);
+        op(StateOp::Light(light, pname, a, n));
         call!(glLightfv(light, pname, params));
     }
 );
@@ -178,21 +180,22 @@ export!(
         let raw = unsafe { read(params, light_param_count(pname)) };
         let colour = (0x1200..=0x1202).contains(&pname);
         let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        track(|s| s.light(light, pname, &v));
+        let (a, n) = pack(&v);
+        op(StateOp::Light(light, pname, a, n));
         call!(glLightiv(light, pname, params));
     }
 );
 
 export!(
     fn glLightModelf(pname: u32, param: f32) {
-        track(|s| s.light_model(pname, &[param]));
+        op(StateOp::LightModel(pname, [param, 0.0, 0.0, 0.0], 1));
         call!(glLightModelf(pname, param));
     }
 );
 
 export!(
     fn glLightModeli(pname: u32, param: i32) {
-        track(|s| s.light_model(pname, &[param as f32]));
+        op(StateOp::LightModel(pname, [param as f32, 0.0, 0.0, 0.0], 1));
         call!(glLightModeli(pname, param));
     }
 );
@@ -201,7 +204,8 @@ export!(
     fn glLightModelfv(pname: u32, params: *const f32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let v = unsafe { read(params, light_model_count(pname)) };
-        track(|s| s.light_model(pname, &v));
+        let (a, n) = pack(&v);
+        op(StateOp::LightModel(pname, a, n));
         call!(glLightModelfv(pname, params));
     }
 );
@@ -212,21 +216,22 @@ export!(
         let raw = unsafe { read(params, light_model_count(pname)) };
         let colour = pname == celgl::gl::LIGHT_MODEL_AMBIENT;
         let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        track(|s| s.light_model(pname, &v));
+        let (a, n) = pack(&v);
+        op(StateOp::LightModel(pname, a, n));
         call!(glLightModeliv(pname, params));
     }
 );
 
 export!(
     fn glMaterialf(face: u32, pname: u32, param: f32) {
-        track(|s| s.material(face, pname, &[param]));
+        op(StateOp::Material(face, pname, [param, 0.0, 0.0, 0.0], 1));
         call!(glMaterialf(face, pname, param));
     }
 );
 
 export!(
     fn glMateriali(face: u32, pname: u32, param: i32) {
-        track(|s| s.material(face, pname, &[param as f32]));
+        op(StateOp::Material(face, pname, [param as f32, 0.0, 0.0, 0.0], 1));
         call!(glMateriali(face, pname, param));
     }
 );
@@ -235,7 +240,8 @@ export!(
     fn glMaterialfv(face: u32, pname: u32, params: *const f32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let v = unsafe { read(params, material_param_count(pname)) };
-        track(|s| s.material(face, pname, &v));
+        let (a, n) = pack(&v);
+        op(StateOp::Material(face, pname, a, n));
         call!(glMaterialfv(face, pname, params));
     }
 );
@@ -246,28 +252,29 @@ export!(
         let raw = unsafe { read(params, material_param_count(pname)) };
         let colour = pname != 0x1601 && pname != 0x1603;
         let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        track(|s| s.material(face, pname, &v));
+        let (a, n) = pack(&v);
+        op(StateOp::Material(face, pname, a, n));
         call!(glMaterialiv(face, pname, params));
     }
 );
 
 export!(
     fn glColorMaterial(face: u32, mode: u32) {
-        track(|s| s.color_material(face, mode));
+        op(StateOp::ColorMaterial(face, mode));
         call!(glColorMaterial(face, mode));
     }
 );
 
 export!(
     fn glMatrixMode(mode: u32) {
-        track(|s| s.matrix_mode(mode));
+        op(StateOp::MatrixMode(mode));
         call!(glMatrixMode(mode));
     }
 );
 
 export!(
     fn glLoadIdentity() {
-        track(|s| s.load_matrix(Mat4::IDENTITY));
+        op(StateOp::LoadMatrix(Mat4::IDENTITY));
         call!(glLoadIdentity());
     }
 );
@@ -287,7 +294,7 @@ fn mat_d(m: *const f64) -> Option<Mat4> {
 export!(
     fn glLoadMatrixf(m: *const f32) {
         if let Some(mm) = mat_f(m) {
-            track(|s| s.load_matrix(mm));
+            op(StateOp::LoadMatrix(mm));
         }
         call!(glLoadMatrixf(m));
     }
@@ -296,7 +303,7 @@ export!(
 export!(
     fn glLoadMatrixd(m: *const f64) {
         if let Some(mm) = mat_d(m) {
-            track(|s| s.load_matrix(mm));
+            op(StateOp::LoadMatrix(mm));
         }
         call!(glLoadMatrixd(m));
     }
@@ -305,7 +312,7 @@ export!(
 export!(
     fn glMultMatrixf(m: *const f32) {
         if let Some(mm) = mat_f(m) {
-            track(|s| s.mult_matrix(mm));
+            op(StateOp::MultMatrix(mm));
         }
         call!(glMultMatrixf(m));
     }
@@ -314,7 +321,7 @@ export!(
 export!(
     fn glMultMatrixd(m: *const f64) {
         if let Some(mm) = mat_d(m) {
-            track(|s| s.mult_matrix(mm));
+            op(StateOp::MultMatrix(mm));
         }
         call!(glMultMatrixd(m));
     }
@@ -323,7 +330,7 @@ export!(
 export!(
     fn glLoadTransposeMatrixf(m: *const f32) {
         if let Some(mm) = mat_f(m) {
-            track(|s| s.load_matrix(mm.transpose()));
+            op(StateOp::LoadMatrix(mm.transpose()));
         }
         call!(glLoadTransposeMatrixf(m));
     }
@@ -332,7 +339,7 @@ export!(
 export!(
     fn glLoadTransposeMatrixd(m: *const f64) {
         if let Some(mm) = mat_d(m) {
-            track(|s| s.load_matrix(mm.transpose()));
+            op(StateOp::LoadMatrix(mm.transpose()));
         }
         call!(glLoadTransposeMatrixd(m));
     }
@@ -341,7 +348,7 @@ export!(
 export!(
     fn glMultTransposeMatrixf(m: *const f32) {
         if let Some(mm) = mat_f(m) {
-            track(|s| s.mult_matrix(mm.transpose()));
+            op(StateOp::MultMatrix(mm.transpose()));
         }
         call!(glMultTransposeMatrixf(m));
     }
@@ -350,7 +357,7 @@ export!(
 export!(
     fn glMultTransposeMatrixd(m: *const f64) {
         if let Some(mm) = mat_d(m) {
-            track(|s| s.mult_matrix(mm.transpose()));
+            op(StateOp::MultMatrix(mm.transpose()));
         }
         call!(glMultTransposeMatrixd(m));
     }
@@ -358,139 +365,362 @@ export!(
 
 export!(
     fn glRotatef(angle: f32, x: f32, y: f32, z: f32) {
-        track(|s| s.mult_matrix(rotation(angle, x, y, z)));
+        op(StateOp::MultMatrix(rotation(angle, x, y, z)));
         call!(glRotatef(angle, x, y, z));
     }
 );
 
 export!(
     fn glRotated(angle: f64, x: f64, y: f64, z: f64) {
-        track(|s| s.mult_matrix(rotation(angle as f32, x as f32, y as f32, z as f32)));
+        op(StateOp::MultMatrix(rotation(angle as f32, x as f32, y as f32, z as f32)));
         call!(glRotated(angle, x, y, z));
     }
 );
 
 export!(
     fn glTranslatef(x: f32, y: f32, z: f32) {
-        track(|s| s.mult_matrix(Mat4::from_translation(Vec3::new(x, y, z))));
+        op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(x, y, z))));
         call!(glTranslatef(x, y, z));
     }
 );
 
 export!(
     fn glTranslated(x: f64, y: f64, z: f64) {
-        track(|s| {
-            s.mult_matrix(Mat4::from_translation(Vec3::new(
+        op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(
                 x as f32, y as f32, z as f32,
-            )))
-        });
+            ))));
         call!(glTranslated(x, y, z));
     }
 );
 
 export!(
     fn glScalef(x: f32, y: f32, z: f32) {
-        track(|s| s.mult_matrix(Mat4::from_scale(Vec3::new(x, y, z))));
+        op(StateOp::MultMatrix(Mat4::from_scale(Vec3::new(x, y, z))));
         call!(glScalef(x, y, z));
     }
 );
 
 export!(
     fn glScaled(x: f64, y: f64, z: f64) {
-        track(|s| s.mult_matrix(Mat4::from_scale(Vec3::new(x as f32, y as f32, z as f32))));
+        op(StateOp::MultMatrix(Mat4::from_scale(Vec3::new(x as f32, y as f32, z as f32))));
         call!(glScaled(x, y, z));
     }
 );
 
 export!(
     fn glFrustum(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) {
-        track(|s| s.mult_matrix(frustum(l, r, b, t, n, f)));
+        op(StateOp::MultMatrix(frustum(l, r, b, t, n, f)));
         call!(glFrustum(l, r, b, t, n, f));
     }
 );
 
 export!(
     fn glOrtho(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) {
-        track(|s| s.mult_matrix(ortho(l, r, b, t, n, f)));
+        op(StateOp::MultMatrix(ortho(l, r, b, t, n, f)));
         call!(glOrtho(l, r, b, t, n, f));
     }
 );
 
 export!(
     fn glPushMatrix() {
-        track(|s| {
-            s.push_matrix();
-        });
+        op(StateOp::PushMatrix);
         call!(glPushMatrix());
     }
 );
 
 export!(
     fn glPopMatrix() {
-        track(|s| {
-            s.pop_matrix();
-        });
+        op(StateOp::PopMatrix);
         call!(glPopMatrix());
     }
 );
 
 export!(
     fn glPushAttrib(mask: u32) {
-        track(|s| {
-            s.push_attrib(mask);
-        });
+        op(StateOp::PushAttrib(mask));
         call!(glPushAttrib(mask));
     }
 );
 
 export!(
     fn glPopAttrib() {
-        track(|s| {
-            s.pop_attrib();
-        });
+        op(StateOp::PopAttrib);
         call!(glPopAttrib());
     }
 );
 
 export!(
     fn glActiveTexture(texture: u32) {
-        track(|s| s.active_texture(texture));
+        op(StateOp::ActiveTexture(texture));
         call!(glActiveTexture(texture));
     }
 );
 
 export!(
     fn glActiveTextureARB(texture: u32) {
-        track(|s| s.active_texture(texture));
+        op(StateOp::ActiveTexture(texture));
         call!(glActiveTextureARB(texture));
     }
 );
 
 export!(
     fn glClientActiveTexture(texture: u32) {
-        track(|s| s.touch_unit(texture));
+        with_current(|c| c.state.touch_unit(texture)); // client state: never compiled
         call!(glClientActiveTexture(texture));
     }
 );
 
 export!(
     fn glClientActiveTextureARB(texture: u32) {
-        track(|s| s.touch_unit(texture));
+        with_current(|c| c.state.touch_unit(texture)); // client state: never compiled
         call!(glClientActiveTextureARB(texture));
     }
 );
 
+
+/// Shades a glCallList/glCallLists execution: binds the toon program around the real call
+/// when the lists leave lighting and texturing as they are, then (if `replay`) applies the
+/// lists' recorded state effects to the model.
+fn call_lists(names: &[u32], replay: bool, real: impl FnOnce()) {
+    let bound = with_current(|c| {
+        if c.state.list_mode.is_some() {
+            let mut lists = c.lists();
+            for &l in names {
+                lists.record(StateOp::CallList(l));
+            }
+            drop(lists);
+            if c.state.compiling_only() {
+                return false;
+            }
+        }
+        let lists = c.lists.clone();
+        let effect = {
+            let l = lists.lock().unwrap_or_else(|e| e.into_inner());
+            names.iter().map(|&n| l.shading_effect(n)).fold(celgl::ops::ShadingEffect::default(), |a, b| a.or(b))
+        };
+        if effect.disturbs {
+            c.draw.pass_reason("a display list switches lighting, texturing, fog or programs itself");
+            return false;
+        }
+        if !crate::config::settings().lists {
+            return false;
+        }
+        let lit_inside = effect.enables_lighting;
+        !c.draw.in_primitive() && c.draw.shader_begin(&c.state, DrawKind::List, lit_inside)
+    }) == Some(true);
+    real();
+    with_current(|c| {
+        if bound {
+            c.draw.shader_end();
+        }
+        if replay && !c.state.compiling_only() {
+            let lists = c.lists.clone();
+            let l = lists.lock().unwrap_or_else(|e| e.into_inner());
+            for &n in names {
+                l.call(n, &mut c.state);
+            }
+        }
+    });
+}
+
 export!(
+    fn glCallList(list: u32) {
+        call_lists(&[list], true, || call!(glCallList(list)));
+    }
+);
+
+export!(
+    fn glCallLists(n: i32, ty: u32, lists: *const c_void) {
+        let names = with_current(|c| {
+            let len = call_lists_bytes(n.max(0) as usize, ty);
+            // SAFETY: the GL contract: `lists` holds n names of type `ty`.
+            let bytes = unsafe { read(lists as *const u8, len) };
+            call_lists_names(n.max(0) as usize, ty, &bytes, c.state.list_base)
+        })
+        .unwrap_or_default();
+        call_lists(&names, true, || call!(glCallLists(n, ty, lists)));
+    }
+);
+
+export!(
+    fn glListBase(base: u32) {
+        op(StateOp::ListBase(base));
+        call!(glListBase(base));
+    }
+);
+
+export!(
+    fn glDeleteLists(list: u32, range: i32) {
+        with_current(|c| c.lists().delete(list, range));
+        call!(glDeleteLists(list, range));
+    }
+);
+
+export!(
+    /// glNewList. GL_COMPILE_AND_EXECUTE is compiled only and called at glEndList, so that
+    /// its execution is shaded like any glCallList.
     fn glNewList(list: u32, mode: u32) {
-        with_current(|c| c.state.list_mode = Some(mode));
-        call!(glNewList(list, mode));
+        let real_mode = with_current(|c| {
+            if c.state.list_mode.is_some() {
+                return mode; // GL_INVALID_OPERATION: the driver reports it
+            }
+            c.state.list_mode = Some(mode);
+            c.lists().begin(list);
+            if mode == celgl::gl::COMPILE_AND_EXECUTE {
+                c.deferred_execute = Some(list);
+                celgl::gl::COMPILE
+            } else {
+                mode
+            }
+        })
+        .unwrap_or(mode);
+        call!(glNewList(list, real_mode));
     }
 );
 
 export!(
     fn glEndList() {
-        with_current(|c| c.state.list_mode = None);
         call!(glEndList());
+        let deferred = with_current(|c| {
+            c.state.list_mode = None;
+            c.lists().end();
+            c.deferred_execute.take()
+        })
+        .flatten();
+        if let Some(list) = deferred {
+            // Its state effects were applied to the model while it was compiled.
+            call_lists(&[list], false, || call!(glCallList(list)));
+        }
+    }
+);
+
+/// Shades an array draw: the toon program around the real call.
+fn array_draw(real: impl FnOnce()) {
+    let bound = crate::config::settings().arrays
+        && with_current(|c| !c.draw.in_primitive() && c.draw.shader_begin(&c.state, DrawKind::Arrays, false)) == Some(true);
+    real();
+    if bound {
+        with_current(|c| c.draw.shader_end());
+    }
+}
+
+export!(
+    fn glDrawArrays(mode: u32, first: i32, count: i32) {
+        array_draw(|| call!(glDrawArrays(mode, first, count)));
+    }
+);
+
+export!(
+    fn glDrawElements(mode: u32, count: i32, ty: u32, indices: *const c_void) {
+        array_draw(|| call!(glDrawElements(mode, count, ty, indices)));
+    }
+);
+
+export!(
+    fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
+        array_draw(|| call!(glDrawRangeElements(mode, start, end, count, ty, indices)));
+    }
+);
+
+export!(
+    fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
+        array_draw(|| call!(glMultiDrawArrays(mode, first, count, drawcount)));
+    }
+);
+
+export!(
+    fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
+        array_draw(|| call!(glMultiDrawElements(mode, count, ty, indices, drawcount)));
+    }
+);
+
+const GL_NORMAL_ARRAY: u32 = 0x8075;
+
+export!(
+    fn glEnableClientState(cap: u32) {
+        if cap == GL_NORMAL_ARRAY {
+            with_current(|c| c.state.normal_array = true);
+        }
+        call!(glEnableClientState(cap));
+    }
+);
+
+export!(
+    fn glDisableClientState(cap: u32) {
+        if cap == GL_NORMAL_ARRAY {
+            with_current(|c| c.state.normal_array = false);
+        }
+        call!(glDisableClientState(cap));
+    }
+);
+
+export!(
+    /// glInterleavedArrays enables the arrays its format names, normals among them.
+    fn glInterleavedArrays(format: u32, stride: i32, pointer: *const c_void) {
+        let normals = matches!(format, 0x2A25 | 0x2A26 | 0x2A2B | 0x2A2C | 0x2A2D);
+        with_current(|c| c.state.normal_array = normals);
+        call!(glInterleavedArrays(format, stride, pointer));
+    }
+);
+
+const GL_TEXTURE_ENV: u32 = 0x2300;
+const GL_TEXTURE_ENV_MODE: u32 = 0x2200;
+
+fn tex_env(target: u32, pname: u32, value: f32) {
+    if target == GL_TEXTURE_ENV && pname == GL_TEXTURE_ENV_MODE {
+        op(StateOp::TexEnvMode(value as u32));
+    }
+}
+
+export!(
+    fn glTexEnvi(target: u32, pname: u32, param: i32) {
+        tex_env(target, pname, param as f32);
+        call!(glTexEnvi(target, pname, param));
+    }
+);
+
+export!(
+    fn glTexEnvf(target: u32, pname: u32, param: f32) {
+        tex_env(target, pname, param);
+        call!(glTexEnvf(target, pname, param));
+    }
+);
+
+export!(
+    fn glTexEnviv(target: u32, pname: u32, params: *const i32) {
+        if pname == GL_TEXTURE_ENV_MODE {
+            // SAFETY: the GL contract: one value for GL_TEXTURE_ENV_MODE.
+            if let Some(&v) = unsafe { read(params, 1) }.first() {
+                tex_env(target, pname, v as f32);
+            }
+        }
+        call!(glTexEnviv(target, pname, params));
+    }
+);
+
+export!(
+    fn glTexEnvfv(target: u32, pname: u32, params: *const f32) {
+        if pname == GL_TEXTURE_ENV_MODE {
+            // SAFETY: the GL contract: one value for GL_TEXTURE_ENV_MODE.
+            if let Some(&v) = unsafe { read(params, 1) }.first() {
+                tex_env(target, pname, v);
+            }
+        }
+        call!(glTexEnvfv(target, pname, params));
+    }
+);
+
+export!(
+    fn glUseProgram(program: u32) {
+        op(StateOp::UseProgram(program));
+        call!(glUseProgram(program));
+    }
+);
+
+export!(
+    fn glUseProgramObjectARB(program: u32) {
+        op(StateOp::UseProgram(program));
+        call!(glUseProgramObjectARB(program));
     }
 );
 
@@ -558,6 +788,24 @@ pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
         "glClientActiveTextureARB",
         glClientActiveTextureARB as *const c_void,
     ),
+    ("glCallList", glCallList as *const c_void),
+    ("glCallLists", glCallLists as *const c_void),
+    ("glListBase", glListBase as *const c_void),
+    ("glDeleteLists", glDeleteLists as *const c_void),
     ("glNewList", glNewList as *const c_void),
     ("glEndList", glEndList as *const c_void),
+    ("glDrawArrays", glDrawArrays as *const c_void),
+    ("glDrawElements", glDrawElements as *const c_void),
+    ("glDrawRangeElements", glDrawRangeElements as *const c_void),
+    ("glMultiDrawArrays", glMultiDrawArrays as *const c_void),
+    ("glMultiDrawElements", glMultiDrawElements as *const c_void),
+    ("glEnableClientState", glEnableClientState as *const c_void),
+    ("glDisableClientState", glDisableClientState as *const c_void),
+    ("glInterleavedArrays", glInterleavedArrays as *const c_void),
+    ("glTexEnvi", glTexEnvi as *const c_void),
+    ("glTexEnvf", glTexEnvf as *const c_void),
+    ("glTexEnviv", glTexEnviv as *const c_void),
+    ("glTexEnvfv", glTexEnvfv as *const c_void),
+    ("glUseProgram", glUseProgram as *const c_void),
+    ("glUseProgramObjectARB", glUseProgramObjectARB as *const c_void),
 ];

@@ -13,6 +13,7 @@ pub mod draw;
 pub mod gpu;
 pub mod hooks;
 pub mod real;
+pub mod shader;
 pub mod window;
 
 /// The generated per-type entry points (glVertex*, glNormal*, glColor*).

@@ -1,0 +1,350 @@
+//! State changes as data. The shim turns each state call it intercepts into a [`StateOp`] and
+//! either applies it to the context's [`GlState`] or, while a display list is being compiled,
+//! records it in the list, so that glCallList can replay the list's effect on the model at
+//! execution time (the driver executes the list itself; the model must follow it).
+
+use crate::gl::GLenum;
+use crate::state::GlState;
+use glam::{Mat4, Vec3, Vec4};
+use std::collections::HashMap;
+
+/// One state-changing call.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StateOp {
+    Enable(GLenum, bool),
+    Light(GLenum, GLenum, [f32; 4], u8),
+    Material(GLenum, GLenum, [f32; 4], u8),
+    LightModel(GLenum, [f32; 4], u8),
+    ColorMaterial(GLenum, GLenum),
+    CullFace(GLenum),
+    MatrixMode(GLenum),
+    LoadMatrix(Mat4),
+    MultMatrix(Mat4),
+    PushMatrix,
+    PopMatrix,
+    PushAttrib(u32),
+    PopAttrib,
+    ActiveTexture(GLenum),
+    TouchUnit(GLenum),
+    TexEnvMode(GLenum),
+    Color(Vec4),
+    Normal(Vec3),
+    UseProgram(u32),
+    /// glCallList inside a list: replayed recursively.
+    CallList(u32),
+    /// glListBase.
+    ListBase(u32),
+}
+
+impl GlState {
+    /// Applies one state change, as the driver would on executing the call.
+    pub fn apply(&mut self, op: &StateOp) {
+        match *op {
+            StateOp::Enable(cap, on) => {
+                self.set_enabled(cap, on);
+            }
+            StateOp::Light(l, p, v, n) => self.light(l, p, &v[..n as usize]),
+            StateOp::Material(f, p, v, n) => self.material(f, p, &v[..n as usize]),
+            StateOp::LightModel(p, v, n) => self.light_model(p, &v[..n as usize]),
+            StateOp::ColorMaterial(f, m) => self.color_material(f, m),
+            StateOp::CullFace(m) => self.cull_face(m),
+            StateOp::MatrixMode(m) => self.matrix_mode(m),
+            StateOp::LoadMatrix(m) => self.load_matrix(m),
+            StateOp::MultMatrix(m) => self.mult_matrix(m),
+            StateOp::PushMatrix => {
+                self.push_matrix();
+            }
+            StateOp::PopMatrix => {
+                self.pop_matrix();
+            }
+            StateOp::PushAttrib(m) => {
+                self.push_attrib(m);
+            }
+            StateOp::PopAttrib => {
+                self.pop_attrib();
+            }
+            StateOp::ActiveTexture(u) => self.active_texture(u),
+            StateOp::TouchUnit(u) => self.touch_unit(u),
+            StateOp::TexEnvMode(m) => self.tex_env_mode(m),
+            StateOp::Color(c) => self.set_color(c),
+            StateOp::Normal(n) => self.normal = n,
+            StateOp::UseProgram(p) => self.program = p,
+            StateOp::ListBase(b) => self.list_base = b,
+            StateOp::CallList(_) => {} // handled by DisplayLists::call
+        }
+    }
+}
+
+/// What executing a list does to the conditions the driver-side toon path depends on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShadingEffect {
+    /// The list enables lighting.
+    pub enables_lighting: bool,
+    /// The list disables lighting, or changes texture enables, fog, texgen, the texture
+    /// environment or the program: one program bound around the whole list cannot follow.
+    pub disturbs: bool,
+}
+
+impl ShadingEffect {
+    /// Both effects together.
+    pub fn or(self, o: ShadingEffect) -> ShadingEffect {
+        ShadingEffect { enables_lighting: self.enables_lighting || o.enables_lighting, disturbs: self.disturbs || o.disturbs }
+    }
+}
+
+/// GL's limit on glCallList nesting (GL_MAX_LIST_NESTING is at least 64).
+pub const MAX_LIST_NESTING: usize = 64;
+
+/// The state effects of every display list of one share group.
+#[derive(Clone, Debug, Default)]
+pub struct DisplayLists {
+    lists: HashMap<u32, Vec<StateOp>>,
+    /// The list being compiled, and its ops so far (they replace the old list at glEndList).
+    compiling: Option<(u32, Vec<StateOp>)>,
+}
+
+impl DisplayLists {
+    /// glNewList.
+    pub fn begin(&mut self, list: u32) {
+        self.compiling = Some((list, Vec::new()));
+    }
+
+    /// Whether a list is being compiled.
+    pub fn is_compiling(&self) -> bool {
+        self.compiling.is_some()
+    }
+
+    /// Appends an op to the list being compiled. Consecutive colour or normal changes keep
+    /// only the last one: only the final current value is state.
+    pub fn record(&mut self, op: StateOp) {
+        if let Some((_, ops)) = self.compiling.as_mut() {
+            let same_kind = matches!(
+                (ops.last(), &op),
+                (Some(StateOp::Color(_)), StateOp::Color(_)) | (Some(StateOp::Normal(_)), StateOp::Normal(_))
+            );
+            if same_kind {
+                *ops.last_mut().expect("non-empty") = op;
+            } else {
+                ops.push(op);
+            }
+        }
+    }
+
+    /// glEndList: the list now exists (replacing any old one). Returns its name.
+    pub fn end(&mut self) -> Option<u32> {
+        let (list, ops) = self.compiling.take()?;
+        if list != 0 {
+            self.lists.insert(list, ops);
+        }
+        Some(list)
+    }
+
+    /// glDeleteLists.
+    pub fn delete(&mut self, first: u32, range: i32) {
+        if range <= 0 {
+            return;
+        }
+        if (range as usize) < self.lists.len() {
+            for l in first..first.saturating_add(range as u32) {
+                self.lists.remove(&l);
+            }
+        } else {
+            let end = first as u64 + range as u64;
+            self.lists.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+        }
+    }
+
+    /// Whether the model knows list `l`.
+    pub fn contains(&self, l: u32) -> bool {
+        self.lists.contains_key(&l)
+    }
+
+    /// glCallList: applies the list's recorded effects to `st`, nested lists included, up to
+    /// GL's nesting limit. Unknown lists do nothing, as in GL.
+    pub fn call(&self, list: u32, st: &mut GlState) {
+        self.call_nested(list, st, 0);
+    }
+
+    fn call_nested(&self, list: u32, st: &mut GlState, depth: usize) {
+        if depth >= MAX_LIST_NESTING {
+            return;
+        }
+        let Some(ops) = self.lists.get(&list) else { return };
+        for op in ops {
+            match *op {
+                StateOp::CallList(l) => self.call_nested(l, st, depth + 1),
+                _ => st.apply(op),
+            }
+        }
+    }
+
+    /// What list `list` (and the lists it calls) does to the shading conditions.
+    pub fn shading_effect(&self, list: u32) -> ShadingEffect {
+        self.effect_nested(list, 0)
+    }
+
+    fn effect_nested(&self, list: u32, depth: usize) -> ShadingEffect {
+        let mut e = ShadingEffect::default();
+        if depth >= MAX_LIST_NESTING {
+            return e;
+        }
+        for op in self.lists.get(&list).map(|v| v.as_slice()).unwrap_or(&[]) {
+            match *op {
+                StateOp::Enable(crate::gl::LIGHTING, on) => {
+                    if on {
+                        e.enables_lighting = true
+                    } else {
+                        e.disturbs = true
+                    }
+                }
+                StateOp::Enable(cap, _)
+                    if matches!(
+                        cap,
+                        crate::gl::TEXTURE_1D | crate::gl::TEXTURE_2D | crate::gl::TEXTURE_3D | crate::gl::TEXTURE_CUBE_MAP | crate::gl::FOG
+                    ) || (crate::gl::TEXTURE_GEN_S..=crate::gl::TEXTURE_GEN_Q).contains(&cap) =>
+                {
+                    e.disturbs = true
+                }
+                StateOp::TexEnvMode(_) | StateOp::UseProgram(_) | StateOp::PopAttrib => e.disturbs = true,
+                StateOp::CallList(l) => e = e.or(self.effect_nested(l, depth + 1)),
+                _ => {}
+            }
+        }
+        e
+    }
+
+    /// Number of lists known.
+    pub fn len(&self) -> usize {
+        self.lists.len()
+    }
+
+    /// No lists known.
+    pub fn is_empty(&self) -> bool {
+        self.lists.is_empty()
+    }
+}
+
+/// Decodes glCallLists' array: `n` names of type `ty` (GL_BYTE .. GL_4_BYTES), each offset
+/// by the list base. Unknown types give no names (GL_INVALID_ENUM).
+pub fn call_lists_names(n: usize, ty: GLenum, bytes: &[u8], base: u32) -> Vec<u32> {
+    let size = match ty {
+        0x1400 | 0x1401 => 1,          // BYTE, UNSIGNED_BYTE
+        0x1402 | 0x1403 | 0x1407 => 2, // SHORT, UNSIGNED_SHORT, 2_BYTES
+        0x1408 => 3,                   // 3_BYTES
+        0x1404 | 0x1405 | 0x1406 | 0x1409 => 4, // INT, UNSIGNED_INT, FLOAT, 4_BYTES
+        _ => return Vec::new(),
+    };
+    let n = n.min(bytes.len() / size);
+    (0..n)
+        .map(|i| {
+            let b = &bytes[i * size..(i + 1) * size];
+            let v: i64 = match ty {
+                0x1400 => b[0] as i8 as i64,
+                0x1401 => b[0] as i64,
+                0x1402 => i16::from_ne_bytes([b[0], b[1]]) as i64,
+                0x1403 => u16::from_ne_bytes([b[0], b[1]]) as i64,
+                0x1404 => i32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
+                0x1405 => u32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
+                0x1406 => f32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
+                // The n_BYTES types are big-endian byte sequences (spec 5.4).
+                _ => b.iter().fold(0i64, |acc, &x| (acc << 8) | x as i64),
+            };
+            (base as i64).wrapping_add(v) as u32
+        })
+        .collect()
+}
+
+/// The byte size of glCallLists' array for `n` names of type `ty` (0 for unknown types).
+pub fn call_lists_bytes(n: usize, ty: GLenum) -> usize {
+    n * match ty {
+        0x1400 | 0x1401 => 1,
+        0x1402 | 0x1403 | 0x1407 => 2,
+        0x1408 => 3,
+        0x1404 | 0x1405 | 0x1406 | 0x1409 => 4,
+        _ => 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gl;
+    use crate::state::rotation;
+
+    #[test]
+    fn list_compiled_at_identity_called_under_rotation() {
+        let mut lists = DisplayLists::default();
+        let mut st = GlState::default();
+        // A list that moves the model and sets a material, compiled at identity.
+        lists.begin(1);
+        lists.record(StateOp::PushMatrix);
+        lists.record(StateOp::MultMatrix(Mat4::from_translation(Vec3::X)));
+        lists.record(StateOp::Material(gl::FRONT, gl::DIFFUSE, [1.0, 0.0, 0.0, 1.0], 4));
+        lists.record(StateOp::PopMatrix);
+        lists.record(StateOp::MultMatrix(rotation(90.0, 0.0, 0.0, 1.0)));
+        assert_eq!(lists.end(), Some(1));
+        assert_eq!(st.modelview.top(), Mat4::IDENTITY, "compiling changes nothing");
+        st.mult_matrix(rotation(30.0, 0.0, 1.0, 0.0));
+        let before = st.modelview.top();
+        lists.call(1, &mut st);
+        assert_eq!(st.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
+        let want = before * rotation(90.0, 0.0, 0.0, 1.0);
+        assert!((st.modelview.top().to_cols_array().iter().zip(want.to_cols_array()).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max)) < 1e-6);
+    }
+
+    #[test]
+    fn nested_lists_and_nesting_limit() {
+        let mut lists = DisplayLists::default();
+        lists.begin(2);
+        lists.record(StateOp::Enable(gl::LIGHTING, true));
+        lists.end();
+        lists.begin(3);
+        lists.record(StateOp::CallList(2));
+        lists.record(StateOp::Enable(gl::LIGHT0, true));
+        lists.end();
+        let mut st = GlState::default();
+        lists.call(3, &mut st);
+        assert!(st.lighting.enabled && st.lighting.lights[0].enabled);
+        // A list calling itself stops at the nesting limit.
+        lists.begin(4);
+        lists.record(StateOp::MultMatrix(Mat4::from_scale(Vec3::splat(2.0))));
+        lists.record(StateOp::CallList(4));
+        lists.end();
+        let mut st = GlState::default();
+        lists.call(4, &mut st);
+        assert_eq!(st.modelview.top().x_axis.x, 2f32.powi(MAX_LIST_NESTING as i32));
+    }
+
+    #[test]
+    fn recompiling_replaces_and_delete_removes() {
+        let mut lists = DisplayLists::default();
+        lists.begin(5);
+        lists.record(StateOp::Color(Vec4::ZERO));
+        lists.record(StateOp::Color(Vec4::ONE));
+        lists.end();
+        assert_eq!(lists.lists[&5], vec![StateOp::Color(Vec4::ONE)], "only the last colour");
+        lists.begin(5);
+        lists.end();
+        assert!(lists.lists[&5].is_empty());
+        lists.delete(4, 3);
+        assert!(!lists.contains(5));
+        lists.delete(0, -1);
+    }
+
+    #[test]
+    fn call_lists_names_every_type() {
+        let base = 100;
+        assert_eq!(call_lists_names(2, 0x1400, &[0xff, 2], base), vec![99, 102]);
+        assert_eq!(call_lists_names(2, 0x1401, &[0xff, 2], base), vec![355, 102]);
+        assert_eq!(call_lists_names(1, 0x1403, &7u16.to_ne_bytes(), base), vec![107]);
+        assert_eq!(call_lists_names(1, 0x1402, &(-7i16).to_ne_bytes(), base), vec![93]);
+        assert_eq!(call_lists_names(1, 0x1404, &5i32.to_ne_bytes(), 0), vec![5]);
+        assert_eq!(call_lists_names(1, 0x1405, &5u32.to_ne_bytes(), 0), vec![5]);
+        assert_eq!(call_lists_names(1, 0x1406, &5.0f32.to_ne_bytes(), 0), vec![5]);
+        assert_eq!(call_lists_names(1, 0x1407, &[1, 2], 0), vec![258]);
+        assert_eq!(call_lists_names(1, 0x1408, &[1, 2, 3], 0), vec![0x010203]);
+        assert_eq!(call_lists_names(1, 0x1409, &[0, 1, 2, 3], 0), vec![0x010203]);
+        assert!(call_lists_names(3, 0x9999, &[0; 12], 0).is_empty());
+        assert_eq!(call_lists_bytes(3, 0x1408), 9);
+    }
+}
