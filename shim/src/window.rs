@@ -45,6 +45,116 @@ real_fn!(real_glx_get_proc_arb, c"glXGetProcAddressARB", GetProc);
 real_fn!(real_egl_make_current, c"eglMakeCurrent", EglMake);
 real_fn!(real_egl_destroy, c"eglDestroyContext", EglDestroy);
 real_fn!(real_egl_get_proc, c"eglGetProcAddress", GetProc);
+real_fn!(real_glx_swap, c"glXSwapBuffers", GlxSwap);
+real_fn!(real_glx_query_drawable, c"glXQueryDrawable", GlxQuery);
+real_fn!(real_egl_swap, c"eglSwapBuffers", EglSwap);
+real_fn!(real_egl_query_surface, c"eglQuerySurface", EglQuery);
+real_fn!(real_osmesa_create_ext, c"OSMesaCreateContextExt", OsmCreateExt);
+real_fn!(real_osmesa_create, c"OSMesaCreateContext", OsmCreate);
+real_fn!(real_glx_create, c"glXCreateContext", GlxCreate);
+real_fn!(real_glx_create_new, c"glXCreateNewContext", GlxCreateNew);
+real_fn!(real_egl_create, c"eglCreateContext", EglCreate);
+
+type GlxSwap = unsafe extern "C" fn(*mut c_void, usize);
+type GlxQuery = unsafe extern "C" fn(*mut c_void, usize, i32, *mut u32);
+type EglSwap = unsafe extern "C" fn(*mut c_void, *mut c_void) -> u32;
+type EglQuery = unsafe extern "C" fn(*mut c_void, *mut c_void, i32, *mut i32) -> u32;
+type OsmCreateExt = unsafe extern "C" fn(u32, i32, i32, i32, *mut c_void) -> *mut c_void;
+type OsmCreate = unsafe extern "C" fn(u32, *mut c_void) -> *mut c_void;
+type GlxCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, i32) -> *mut c_void;
+type GlxCreateNew = unsafe extern "C" fn(*mut c_void, *mut c_void, i32, *mut c_void, i32) -> *mut c_void;
+type EglCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *const i32) -> *mut c_void;
+
+/// Exported glXSwapBuffers: capture (when asked) before the real swap.
+#[no_mangle]
+pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
+    let size = real_glx_query_drawable().map(|q| {
+        let (mut w, mut h) = (0u32, 0u32);
+        // SAFETY: glXQueryDrawable with the program's display and drawable; GLX_WIDTH and
+        // GLX_HEIGHT write one unsigned int each.
+        unsafe {
+            q(dpy, drawable, 0x801D, &mut w);
+            q(dpy, drawable, 0x801E, &mut h);
+        }
+        (w as i32, h as i32)
+    });
+    let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
+    if let Some(f) = real_glx_swap() {
+        // SAFETY: the real function with the caller's arguments.
+        unsafe { f(dpy, drawable) }
+    }
+}
+
+/// Exported eglSwapBuffers: capture (when asked) before the real swap.
+#[no_mangle]
+pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) -> u32 {
+    let size = real_egl_query_surface().map(|q| {
+        let (mut w, mut h) = (0i32, 0i32);
+        // SAFETY: eglQuerySurface with the program's display and surface; EGL_WIDTH and
+        // EGL_HEIGHT write one int each.
+        unsafe {
+            q(dpy, surface, 0x3057, &mut w);
+            q(dpy, surface, 0x3056, &mut h);
+        }
+        (w, h)
+    });
+    let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
+    match real_egl_swap() {
+        // SAFETY: the real function with the caller's arguments.
+        Some(f) => unsafe { f(dpy, surface) },
+        None => 0,
+    }
+}
+
+/// Exported OSMesaCreateContextExt: the real one, then the share group is noted.
+#[no_mangle]
+pub unsafe extern "C" fn OSMesaCreateContextExt(format: u32, depth: i32, stencil: i32, accum: i32, share: *mut c_void) -> *mut c_void {
+    let Some(f) = real_osmesa_create_ext() else { return std::ptr::null_mut() };
+    // SAFETY: the real function with the caller's arguments.
+    let ctx = unsafe { f(format, depth, stencil, accum, share) };
+    context::created(ctx as usize, share as usize);
+    ctx
+}
+
+/// Exported OSMesaCreateContext.
+#[no_mangle]
+pub unsafe extern "C" fn OSMesaCreateContext(format: u32, share: *mut c_void) -> *mut c_void {
+    let Some(f) = real_osmesa_create() else { return std::ptr::null_mut() };
+    // SAFETY: the real function with the caller's arguments.
+    let ctx = unsafe { f(format, share) };
+    context::created(ctx as usize, share as usize);
+    ctx
+}
+
+/// Exported glXCreateContext.
+#[no_mangle]
+pub unsafe extern "C" fn glXCreateContext(dpy: *mut c_void, vis: *mut c_void, share: *mut c_void, direct: i32) -> *mut c_void {
+    let Some(f) = real_glx_create() else { return std::ptr::null_mut() };
+    // SAFETY: the real function with the caller's arguments.
+    let ctx = unsafe { f(dpy, vis, share, direct) };
+    context::created(ctx as usize, share as usize);
+    ctx
+}
+
+/// Exported glXCreateNewContext.
+#[no_mangle]
+pub unsafe extern "C" fn glXCreateNewContext(dpy: *mut c_void, config: *mut c_void, ty: i32, share: *mut c_void, direct: i32) -> *mut c_void {
+    let Some(f) = real_glx_create_new() else { return std::ptr::null_mut() };
+    // SAFETY: the real function with the caller's arguments.
+    let ctx = unsafe { f(dpy, config, ty, share, direct) };
+    context::created(ctx as usize, share as usize);
+    ctx
+}
+
+/// Exported eglCreateContext.
+#[no_mangle]
+pub unsafe extern "C" fn eglCreateContext(dpy: *mut c_void, config: *mut c_void, share: *mut c_void, attribs: *const i32) -> *mut c_void {
+    let Some(f) = real_egl_create() else { return std::ptr::null_mut() };
+    // SAFETY: the real function with the caller's arguments.
+    let ctx = unsafe { f(dpy, config, share, attribs) };
+    context::created(ctx as usize, share as usize);
+    ctx
+}
 
 /// The shim's own function for a GL name, if it hooks it.
 pub fn own_function(name: *const c_char) -> Option<*const c_void> {

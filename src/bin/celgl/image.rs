@@ -59,3 +59,29 @@ pub fn write_grid(path: &Path, grid: &[Vec<Rgba>]) -> Result<(), String> {
     let mut wr = enc.write_header().map_err(|e| e.to_string())?;
     wr.write_image_data(&out).map_err(|e| e.to_string())
 }
+
+/// Reads an 8-bit RGBA or RGB PNG into an image (rows stored bottom first like GL's).
+pub fn read_png(path: &Path) -> Result<Rgba, String> {
+    let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut dec = png::Decoder::new(std::io::BufReader::new(f));
+    dec.set_transformations(png::Transformations::EXPAND);
+    let mut r = dec.read_info().map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (w, h) = (info.width as usize, info.height as usize);
+    let ch = match info.color_type {
+        png::ColorType::Rgba => 4,
+        png::ColorType::Rgb => 3,
+        other => return Err(format!("{}: unsupported PNG colour type {other:?}", path.display())),
+    };
+    let mut data = vec![0u8; w * h * 4];
+    for y in 0..h {
+        for x in 0..w {
+            let s = &buf[((h - 1 - y) * w + x) * ch..][..ch];
+            let d = &mut data[(y * w + x) * 4..][..4];
+            d[..3].copy_from_slice(&s[..3]);
+            d[3] = if ch == 4 { s[3] } else { 255 };
+        }
+    }
+    Ok(Rgba { w, h, data })
+}

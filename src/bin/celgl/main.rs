@@ -2,6 +2,7 @@
 
 mod demo;
 mod image;
+mod snap;
 
 use celgl::settings::{Settings, KEYS};
 use std::os::unix::process::CommandExt;
@@ -15,6 +16,11 @@ USAGE:
   celgl run [--set KEY=VALUE]... -- PROGRAM [ARGS...]
       Run PROGRAM with libcelgl_shim.so preloaded (prepended to any LD_PRELOAD) and the
       settings passed on in CELGL_CONFIG (after any CELGL_CONFIG already set).
+  celgl snap [--frame N] [--out FILE.png] [--timeout S] [--set KEY=VALUE]... -- PROGRAM [ARGS...]
+      Run PROGRAM twice, stock and cel-shaded, on $DISPLAY or a private Xvfb; capture frame N
+      (default 10) from inside the shim at swap time; write both side by side to FILE.png
+      (default celgl-snap.png), each alone to FILE.stock.png / FILE.cel.png, and print the
+      shim's report (frames seen, draws shaded by kind, draws passed through and why).
   celgl demo [--out FILE.png] [--size N] [--set KEY=VALUE]...
       Render built-in scenes offscreen (OSMesa) with the stock driver and under celgl and
       write them side by side into FILE.png (default celgl-demo.png). Needs a C compiler
@@ -140,9 +146,8 @@ fn main() -> ExitCode {
         }
         "run" => run(args),
         "demo" => take_sets(&mut args).and_then(|sets| demo::demo(args, &sets)),
-        other => Err(format!(
-            "unknown command '{other}' (valid: run, demo, settings, --help)"
-        )),
+        "snap" => take_sets(&mut args).and_then(|sets| snap::snap(args, &sets)),
+        other => Err(format!("unknown command '{other}' (valid: run, snap, demo, settings, --help)")),
     };
     match result {
         Ok(code) => code,
