@@ -1,0 +1,145 @@
+//! Real programs under the shim, the way a user runs them: `celgl snap` starts a private
+//! Xvfb, runs the program stock and cel-shaded, and captures a frame from inside the shim.
+//! glxgears (GLX, display lists), the xscreensaver hacks `gears` (EGL, lists) and
+//! `superquadrics` (EGL, immediate mode), and a freeglut program (vertex arrays) must run
+//! without a crash, and their lit objects must turn into a few flat bands.
+//!
+//! The measure, independent of celgl: the number of distinct colours that cover 90% of the
+//! non-background pixels. Smooth stock lighting needs many; a cel-shaded frame needs about
+//! two per object.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn have(path: &str) -> bool {
+    Path::new(path).exists()
+}
+
+fn out_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-xvfb");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// RGB pixels of a PNG.
+fn read_png(path: &Path) -> Vec<[u8; 3]> {
+    let dec = png::Decoder::new(std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())));
+    let mut r = dec.read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).unwrap();
+    let ch = info.color_type.samples();
+    buf[..info.buffer_size()].chunks(ch).map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+/// (distinct colours covering 90% of the foreground, foreground pixels). The background is
+/// the most common colour.
+fn colour_spread(px: &[[u8; 3]]) -> (usize, usize) {
+    let mut counts: HashMap<[u8; 3], usize> = HashMap::new();
+    for p in px {
+        *counts.entry(*p).or_default() += 1;
+    }
+    let mut v: Vec<usize> = counts.into_values().collect();
+    v.sort_unstable_by(|a, b| b.cmp(a));
+    let fg: usize = v[1..].iter().sum();
+    let mut acc = 0;
+    for (i, n) in v[1..].iter().enumerate() {
+        acc += n;
+        if acc * 10 >= fg * 9 {
+            return (i + 1, fg);
+        }
+    }
+    (v.len() - 1, fg)
+}
+
+struct Snap {
+    stock: (usize, usize),
+    cel: (usize, usize),
+    report: String,
+}
+
+fn snap(name: &str, frame: u32, sets: &[&str], prog: &str, args: &[&str]) -> Snap {
+    let out = out_dir().join(format!("{name}.png"));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_celgl"));
+    cmd.arg("snap").arg("--frame").arg(frame.to_string()).arg("--out").arg(&out).args(["--timeout", "90"]);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    cmd.arg("--").arg(prog).args(args);
+    cmd.env_remove("DISPLAY").env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG");
+    cmd.env("CELGL_SHIM", concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/libcelgl_shim.so"));
+    let o = cmd.output().expect("run celgl snap");
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "celgl snap {prog} failed: {}\n{text}", String::from_utf8_lossy(&o.stderr));
+    let stock = colour_spread(&read_png(&out.with_extension("stock.png")));
+    let cel = colour_spread(&read_png(&out.with_extension("cel.png")));
+    eprintln!("{name}: stock {stock:?}, cel {cel:?} (colours covering 90%, foreground pixels)\n{text}");
+    Snap { stock, cel, report: text }
+}
+
+fn report_count(report: &str, key: &str) -> u64 {
+    report
+        .lines()
+        .find_map(|l| l.strip_prefix(&format!("{key}: ")))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(0)
+}
+
+/// A cel-like frame: a few colours per object where stock needs many, and the objects still
+/// there (foreground of comparable size).
+fn assert_cel_like(s: &Snap, objects: usize) {
+    assert!(s.stock.0 >= 4 * objects, "stock should be smooth: {:?}", s.stock);
+    assert!(s.cel.0 <= 3 * objects, "cel frame should have ~2 colours per object, got {:?}", s.cel);
+    assert!(s.stock.0 >= 3 * s.cel.0, "stock {:?} vs cel {:?}", s.stock, s.cel);
+    assert!(s.cel.1 * 4 >= s.stock.1 && s.cel.1 <= s.stock.1 * 4, "objects missing? {:?} {:?}", s.stock, s.cel);
+}
+
+#[test]
+fn glxgears_is_cel_shaded_through_its_display_lists() {
+    assert!(have("/usr/bin/glxgears"), "glxgears missing: apt-get install mesa-utils");
+    let s = snap("glxgears", 30, &[], "glxgears", &["-geometry", "300x300"]);
+    assert!(report_count(&s.report, "lists") > 0, "{}", s.report);
+    assert_cel_like(&s, 3);
+    // The same measure on a frame celgl did not shade fails: the test can fail.
+    let off = snap("glxgears-lists-off", 30, &["lists=off"], "glxgears", &["-geometry", "300x300"]);
+    assert!(off.cel.0 > 3 * 3, "with lists=off glxgears stays smooth: {:?}", off.cel);
+}
+
+#[test]
+fn glxgears_in_pixel_mode() {
+    let s = snap("glxgears-pixel", 30, &["mode=pixel"], "glxgears", &["-geometry", "300x300"]);
+    assert_cel_like(&s, 3);
+}
+
+#[test]
+fn xscreensaver_gears_is_cel_shaded() {
+    let hack = "/usr/libexec/xscreensaver/gears";
+    assert!(have(hack), "{hack} missing: apt-get install xscreensaver-gl");
+    let s = snap("xs-gears", 30, &[], hack, &["-window", "-geometry", "640x480+0+0"]);
+    assert!(report_count(&s.report, "lists") > 0, "{}", s.report);
+    // A random number of gears (up to about eight) in random colours.
+    assert!(s.cel.0 <= 24 && s.stock.0 >= 3 * s.cel.0, "stock {:?} cel {:?}", s.stock, s.cel);
+}
+
+#[test]
+fn xscreensaver_superquadrics_is_cel_shaded() {
+    let hack = "/usr/libexec/xscreensaver/superquadrics";
+    assert!(have(hack), "{hack} missing: apt-get install xscreensaver-gl");
+    let s = snap("xs-superquadrics", 30, &[], hack, &["-window", "-geometry", "640x480+0+0"]);
+    assert!(report_count(&s.report, "immediate_cpu") > 0, "{}", s.report);
+    assert!(s.cel.0 <= 8 && s.stock.0 >= 5 * s.cel.0, "stock {:?} cel {:?}", s.stock, s.cel);
+}
+
+#[test]
+fn freeglut_solid_shapes_from_vertex_arrays() {
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/glut_shapes.c");
+    let bin = out_dir().join("glut_shapes");
+    let st = Command::new("gcc").arg(src).arg("-o").arg(&bin).args(["-lglut", "-lGLU", "-lGL", "-lm"]).status().expect("gcc");
+    assert!(st.success(), "building glut_shapes.c needs freeglut3-dev");
+    let prog = bin.to_str().unwrap();
+    let s = snap("glut-shapes", 5, &[], prog, &[]);
+    assert!(report_count(&s.report, "arrays") > 0, "{}", s.report);
+    assert_cel_like(&s, 3);
+    let off = snap("glut-shapes-arrays-off", 5, &["arrays=off"], prog, &[]);
+    assert!(off.cel.0 > 9, "with arrays=off the shapes stay smooth: {:?}", off.cel);
+}
