@@ -93,4 +93,5 @@ pub const MAX_TEXTURE_UNITS: usize = 32;
 pub const MAX_MODELVIEW_STACK_DEPTH: usize = 32;
 pub const MAX_PROJECTION_STACK_DEPTH: usize = 32;
 pub const MAX_TEXTURE_STACK_DEPTH: usize = 10;
+pub const MAX_COLOR_STACK_DEPTH: usize = 10;
 pub const MAX_ATTRIB_STACK_DEPTH: usize = 16;

@@ -26,9 +26,9 @@ pub struct Ramp {
     offset: f32,
 }
 
-/// Resolution of ramps with more than two bands: boundaries land on texel edges, so they are
-/// exact to 2 / FINE_TEXELS in t.
-pub const FINE_TEXELS: usize = 256;
+/// Resolution of ramps with more than two bands, laid over t in [-2, 2]: boundaries are
+/// exact to 4 / FINE_TEXELS in t, and texel 0 (t = -2, no light) is always shadow.
+pub const FINE_TEXELS: usize = 1024;
 
 impl Ramp {
     /// Builds the ramp for a style and threshold.
@@ -72,7 +72,7 @@ impl Ramp {
 
     /// Builds a ramp from bands (sorted by start). Two bands use a two-texel texture with the
     /// boundary exactly at the texel edge s = 0.5 and the band interiors near texel centres;
-    /// more bands use [`FINE_TEXELS`] texels over t in [-1, 1].
+    /// more bands use [`FINE_TEXELS`] texels over t in [-2, 2].
     pub fn from_bands(bands: Vec<Band>) -> Ramp {
         assert!(!bands.is_empty());
         if bands.len() == 2 {
@@ -88,7 +88,7 @@ impl Ramp {
             Ramp {
                 bands,
                 texels: FINE_TEXELS,
-                scale: 0.5,
+                scale: 0.25,
                 offset: 0.5,
             }
         }
@@ -120,9 +120,13 @@ impl Ramp {
         self.texel_weights()[i]
     }
 
-    /// The band weight for a signed diffuse term, decided exactly (no texture).
+    /// The band weight for a signed diffuse term, decided exactly (no texture). At or below
+    /// -2 (no light) it is always the first band.
     pub fn weight(&self, t: f32) -> f32 {
         let mut w = self.bands[0].weight;
+        if !(t > -2.0) {
+            return w;
+        }
         for b in &self.bands[1..] {
             if t >= b.start {
                 w = b.weight;

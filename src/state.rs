@@ -210,6 +210,8 @@ pub struct GlState {
     pub modelview: MatrixStack,
     pub projection: MatrixStack,
     pub texture_matrices: Vec<MatrixStack>,
+    /// GL_COLOR's stack (imaging subset): tracked so it never aliases another.
+    pub color_matrix: MatrixStack,
     pub units: Vec<TexUnit>,
     /// Index of the active texture unit (glActiveTexture - GL_TEXTURE0).
     pub active_texture: usize,
@@ -249,6 +251,7 @@ impl Default for GlState {
             },
             modelview: MatrixStack::new(gl::MAX_MODELVIEW_STACK_DEPTH),
             projection: MatrixStack::new(gl::MAX_PROJECTION_STACK_DEPTH),
+            color_matrix: MatrixStack::new(gl::MAX_COLOR_STACK_DEPTH),
             texture_matrices: (0..gl::MAX_TEXTURE_UNITS)
                 .map(|_| MatrixStack::new(gl::MAX_TEXTURE_STACK_DEPTH))
                 .collect(),
@@ -292,6 +295,7 @@ impl GlState {
         match self.transform.matrix_mode {
             gl::PROJECTION => &mut self.projection,
             gl::TEXTURE => &mut self.texture_matrices[self.active_texture],
+            gl::COLOR => &mut self.color_matrix,
             _ => &mut self.modelview,
         }
     }

@@ -6,10 +6,11 @@
 //! direction at all the term is -1, which the ramp maps to the shadow band.
 
 use crate::state::{Lighting, Material};
-use glam::{Mat3, Mat4, Vec3, Vec4};
+use glam::{DMat3, Mat3, Mat4, Vec3, Vec4};
 
-/// The t used when a vertex has no usable normal or no light reaches it: deep shadow.
-pub const NO_LIGHT: f32 = -1.0;
+/// The t used when a vertex has no usable normal or no light reaches it: below every
+/// threshold (thresholds are -1..1), the bottom of the clamped range.
+pub const NO_LIGHT: f32 = -2.0;
 
 /// Scales `v` to unit length without overflow or underflow. Infinite components give the
 /// direction of the infinities; NaN or all-zero give None.
@@ -34,6 +35,10 @@ pub fn robust_normalize(v: Vec3) -> Option<Vec3> {
     Some(u / len)
 }
 
+fn max_abs(m: DMat3) -> f64 {
+    m.x_axis.abs().max_element().max(m.y_axis.abs().max_element()).max(m.z_axis.abs().max_element())
+}
+
 fn inf_sign(c: f32) -> f32 {
     if c.is_infinite() {
         c.signum()
@@ -56,31 +61,38 @@ pub struct NormalTransform {
 }
 
 impl NormalTransform {
-    /// Prepares the transform for a modelview and the two enables.
+    /// Prepares the transform for a modelview and the two enables. Computed in f64: the
+    /// determinant's sign decides which side a normal faces, and f32 gets it wrong for
+    /// ill-conditioned matrices; cofactors of tiny or huge matrices under- or overflow f32.
     pub fn new(modelview: Mat4, normalize: bool, rescale: bool) -> NormalTransform {
-        let a = Mat3::from_mat4(modelview);
+        let a = DMat3::from_mat4(modelview.as_dmat4());
         let (a0, a1, a2) = (a.x_axis, a.y_axis, a.z_axis);
-        // Cofactor matrix: inverse transpose times the determinant. Defined for singular
-        // matrices too, where the inverse is not.
-        let cof = Mat3::from_cols(a1.cross(a2), a2.cross(a0), a0.cross(a1));
+        // Cofactor matrix: inverse transpose times the determinant, defined for singular
+        // matrices too.
+        let cof = DMat3::from_cols(a1.cross(a2), a2.cross(a0), a0.cross(a1));
         let det = a0.dot(a1.cross(a2));
-        let inv_t = cof * (1.0 / det);
-        if det.is_normal() && inv_t.is_finite() {
-            let mut m = inv_t;
+        if det != 0.0 && det.is_finite() && cof.is_finite() {
+            let mut inv_t = cof * (1.0 / det);
             if rescale && !normalize {
                 // f = 1 / |third row of the inverse|; the inverse's third row is inv_t's
                 // third column.
                 let r = inv_t.z_axis.length();
-                if r.is_normal() && (1.0 / r).is_finite() {
-                    m *= 1.0 / r;
+                if r > 0.0 && r.is_finite() {
+                    inv_t *= 1.0 / r;
                 }
             }
-            NormalTransform { m, normalize }
-        } else {
-            // Singular or non-finite modelview: only the direction is meaningful.
-            let m = if cof.is_finite() { cof } else { Mat3::IDENTITY };
-            NormalTransform { m, normalize: true }
+            let m = inv_t.as_mat3();
+            let big = max_abs(inv_t);
+            if m.is_finite() && big >= 1e-30 && big <= 1e30 {
+                return NormalTransform { m, normalize };
+            }
+            // The exact lengths do not fit f32: keep the direction only.
+            return NormalTransform { m: (inv_t * (1.0 / big)).as_mat3(), normalize: true };
         }
+        // Singular or non-finite modelview: only the direction of the cofactors means anything.
+        let big = max_abs(cof);
+        let m = if cof.is_finite() && big > 0.0 { (cof * (1.0 / big)).as_mat3() } else if cof.is_finite() { Mat3::ZERO } else { Mat3::IDENTITY };
+        NormalTransform { m, normalize: true }
     }
 
     /// The eye-space normal used for lighting, or None where the input has no direction.

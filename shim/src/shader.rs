@@ -61,7 +61,7 @@ void main() {
     if (u_nmode == 1 || dn.w < 0.5) n = dn.xyz; // normalised, or degenerate length
     v_n = n;
     v_eye = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;
-    v_t = dn.w > 0.0 ? terms(n, v_eye) : vec2(-1.0);
+    v_t = dn.w > 0.0 ? terms(n, v_eye) : vec2(-2.0);
     colours(false, v_cs, v_ci);
     colours(true, v_cs_b, v_ci_b);
     gl_FrontColor = v_ci;
@@ -99,8 +99,8 @@ vec2 terms(vec3 n, vec3 p) {
             }
         }
     }
-    if (f < -1.0e38) f = -1.0;
-    if (b < -1.0e38) b = -1.0;
+    if (f < -1.0e38) f = -2.0; // no light reaches: below every threshold
+    if (b < -1.0e38) b = -2.0;
     return clamp(vec2(f, b), -2.0, 2.0);
 }
 "#;
@@ -127,7 +127,7 @@ void main() {
     float t;
     if (u_per_pixel != 0) {
         vec4 dn = direction(v_n);
-        t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -1.0;
+        t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;
     } else {
         t = back ? v_t.y : v_t.x;
     }
