@@ -34,6 +34,18 @@ pub enum StateOp {
     CallList(u32),
     /// glListBase.
     ListBase(u32),
+    /// A draw (glBegin, glDraw*) compiled into a list: marks where the list's geometry sees
+    /// the state.
+    Draw,
+}
+
+/// What a display list's draws see, from [`DisplayLists::draw_state`].
+#[derive(Clone, Debug)]
+pub struct ListDrawState {
+    /// The state at the first draw; None when the lists draw nothing.
+    pub first: Option<GlState>,
+    /// Every draw sees the same shading conditions.
+    pub uniform: bool,
 }
 
 impl GlState {
@@ -70,25 +82,8 @@ impl GlState {
             StateOp::Normal(n) => self.normal = n,
             StateOp::UseProgram(p) => self.program = p,
             StateOp::ListBase(b) => self.list_base = b,
-            StateOp::CallList(_) => {} // handled by DisplayLists::call
+            StateOp::CallList(_) | StateOp::Draw => {} // handled by DisplayLists
         }
-    }
-}
-
-/// What executing a list does to the conditions the driver-side toon path depends on.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct ShadingEffect {
-    /// The list enables lighting.
-    pub enables_lighting: bool,
-    /// The list disables lighting, or changes texture enables, fog, texgen, the texture
-    /// environment or the program: one program bound around the whole list cannot follow.
-    pub disturbs: bool,
-}
-
-impl ShadingEffect {
-    /// Both effects together.
-    pub fn or(self, o: ShadingEffect) -> ShadingEffect {
-        ShadingEffect { enables_lighting: self.enables_lighting || o.enables_lighting, disturbs: self.disturbs || o.disturbs }
     }
 }
 
@@ -120,7 +115,8 @@ impl DisplayLists {
         if let Some((_, ops)) = self.compiling.as_mut() {
             let same_kind = matches!(
                 (ops.last(), &op),
-                (Some(StateOp::Color(_)), StateOp::Color(_)) | (Some(StateOp::Normal(_)), StateOp::Normal(_))
+                (Some(StateOp::Color(_)), StateOp::Color(_))
+                    | (Some(StateOp::Normal(_)), StateOp::Normal(_))
             );
             if same_kind {
                 *ops.last_mut().expect("non-empty") = op;
@@ -150,7 +146,8 @@ impl DisplayLists {
             }
         } else {
             let end = first as u64 + range as u64;
-            self.lists.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+            self.lists
+                .retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
         }
     }
 
@@ -169,7 +166,9 @@ impl DisplayLists {
         if depth >= MAX_LIST_NESTING {
             return;
         }
-        let Some(ops) = self.lists.get(&list) else { return };
+        let Some(ops) = self.lists.get(&list) else {
+            return;
+        };
         for op in ops {
             match *op {
                 StateOp::CallList(l) => self.call_nested(l, st, depth + 1),
@@ -178,39 +177,57 @@ impl DisplayLists {
         }
     }
 
-    /// What list `list` (and the lists it calls) does to the shading conditions.
-    pub fn shading_effect(&self, list: u32) -> ShadingEffect {
-        self.effect_nested(list, 0)
+    /// The state the lists' draws will see, found by replaying their recorded effects on a
+    /// copy of `st` up to each draw: `first` is the state at the first draw (None: the lists
+    /// draw nothing), `uniform` says every later draw sees the same shading conditions
+    /// ([`GlState::shading_key`]), so one toon program binding can shade them all.
+    pub fn draw_state(&self, names: &[u32], st: &GlState) -> ListDrawState {
+        let mut walk = ListDrawState {
+            first: None,
+            uniform: true,
+        };
+        let mut sim = st.clone();
+        let mut key = None;
+        for &n in names {
+            self.walk(n, &mut sim, &mut walk, &mut key, 0);
+        }
+        walk
     }
 
-    fn effect_nested(&self, list: u32, depth: usize) -> ShadingEffect {
-        let mut e = ShadingEffect::default();
-        if depth >= MAX_LIST_NESTING {
-            return e;
+    fn walk(
+        &self,
+        list: u32,
+        sim: &mut GlState,
+        out: &mut ListDrawState,
+        key: &mut Option<crate::state::ShadingKey>,
+        depth: usize,
+    ) {
+        if depth >= MAX_LIST_NESTING || !out.uniform {
+            return;
         }
-        for op in self.lists.get(&list).map(|v| v.as_slice()).unwrap_or(&[]) {
+        let Some(ops) = self.lists.get(&list) else {
+            return;
+        };
+        for op in ops {
             match *op {
-                StateOp::Enable(crate::gl::LIGHTING, on) => {
-                    if on {
-                        e.enables_lighting = true
-                    } else {
-                        e.disturbs = true
+                StateOp::CallList(l) => self.walk(l, sim, out, key, depth + 1),
+                StateOp::Draw => {
+                    let k = sim.shading_key();
+                    match key {
+                        None => {
+                            *key = Some(k);
+                            out.first = Some(sim.clone());
+                        }
+                        Some(k0) if *k0 != k => {
+                            out.uniform = false;
+                            return;
+                        }
+                        _ => {}
                     }
                 }
-                StateOp::Enable(cap, _)
-                    if matches!(
-                        cap,
-                        crate::gl::TEXTURE_1D | crate::gl::TEXTURE_2D | crate::gl::TEXTURE_3D | crate::gl::TEXTURE_CUBE_MAP | crate::gl::FOG
-                    ) || (crate::gl::TEXTURE_GEN_S..=crate::gl::TEXTURE_GEN_Q).contains(&cap) =>
-                {
-                    e.disturbs = true
-                }
-                StateOp::TexEnvMode(_) | StateOp::UseProgram(_) | StateOp::PopAttrib => e.disturbs = true,
-                StateOp::CallList(l) => e = e.or(self.effect_nested(l, depth + 1)),
-                _ => {}
+                _ => sim.apply(op),
             }
         }
-        e
     }
 
     /// Number of lists known.
@@ -228,9 +245,9 @@ impl DisplayLists {
 /// by the list base. Unknown types give no names (GL_INVALID_ENUM).
 pub fn call_lists_names(n: usize, ty: GLenum, bytes: &[u8], base: u32) -> Vec<u32> {
     let size = match ty {
-        0x1400 | 0x1401 => 1,          // BYTE, UNSIGNED_BYTE
-        0x1402 | 0x1403 | 0x1407 => 2, // SHORT, UNSIGNED_SHORT, 2_BYTES
-        0x1408 => 3,                   // 3_BYTES
+        0x1400 | 0x1401 => 1,                   // BYTE, UNSIGNED_BYTE
+        0x1402 | 0x1403 | 0x1407 => 2,          // SHORT, UNSIGNED_SHORT, 2_BYTES
+        0x1408 => 3,                            // 3_BYTES
         0x1404 | 0x1405 | 0x1406 | 0x1409 => 4, // INT, UNSIGNED_INT, FLOAT, 4_BYTES
         _ => return Vec::new(),
     };
@@ -279,17 +296,38 @@ mod tests {
         lists.begin(1);
         lists.record(StateOp::PushMatrix);
         lists.record(StateOp::MultMatrix(Mat4::from_translation(Vec3::X)));
-        lists.record(StateOp::Material(gl::FRONT, gl::DIFFUSE, [1.0, 0.0, 0.0, 1.0], 4));
+        lists.record(StateOp::Material(
+            gl::FRONT,
+            gl::DIFFUSE,
+            [1.0, 0.0, 0.0, 1.0],
+            4,
+        ));
         lists.record(StateOp::PopMatrix);
         lists.record(StateOp::MultMatrix(rotation(90.0, 0.0, 0.0, 1.0)));
         assert_eq!(lists.end(), Some(1));
-        assert_eq!(st.modelview.top(), Mat4::IDENTITY, "compiling changes nothing");
+        assert_eq!(
+            st.modelview.top(),
+            Mat4::IDENTITY,
+            "compiling changes nothing"
+        );
         st.mult_matrix(rotation(30.0, 0.0, 1.0, 0.0));
         let before = st.modelview.top();
         lists.call(1, &mut st);
-        assert_eq!(st.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
+        assert_eq!(
+            st.lighting.materials[0].diffuse,
+            Vec4::new(1.0, 0.0, 0.0, 1.0)
+        );
         let want = before * rotation(90.0, 0.0, 0.0, 1.0);
-        assert!((st.modelview.top().to_cols_array().iter().zip(want.to_cols_array()).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max)) < 1e-6);
+        assert!(
+            (st.modelview
+                .top()
+                .to_cols_array()
+                .iter()
+                .zip(want.to_cols_array())
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f32::max))
+                < 1e-6
+        );
     }
 
     #[test]
@@ -312,7 +350,10 @@ mod tests {
         lists.end();
         let mut st = GlState::default();
         lists.call(4, &mut st);
-        assert_eq!(st.modelview.top().x_axis.x, 2f32.powi(MAX_LIST_NESTING as i32));
+        assert_eq!(
+            st.modelview.top().x_axis.x,
+            2f32.powi(MAX_LIST_NESTING as i32)
+        );
     }
 
     #[test]
@@ -322,7 +363,11 @@ mod tests {
         lists.record(StateOp::Color(Vec4::ZERO));
         lists.record(StateOp::Color(Vec4::ONE));
         lists.end();
-        assert_eq!(lists.lists[&5], vec![StateOp::Color(Vec4::ONE)], "only the last colour");
+        assert_eq!(
+            lists.lists[&5],
+            vec![StateOp::Color(Vec4::ONE)],
+            "only the last colour"
+        );
         lists.begin(5);
         lists.end();
         assert!(lists.lists[&5].is_empty());
@@ -332,18 +377,71 @@ mod tests {
     }
 
     #[test]
+    fn draw_state_sees_state_set_inside_the_list() {
+        let mut lists = DisplayLists::default();
+        lists.begin(1);
+        lists.record(StateOp::Enable(gl::NORMALIZE, true));
+        lists.record(StateOp::ColorMaterial(gl::FRONT, gl::DIFFUSE));
+        lists.record(StateOp::Draw);
+        lists.record(StateOp::MultMatrix(Mat4::from_scale(Vec3::splat(2.0))));
+        lists.record(StateOp::Draw);
+        lists.end();
+        let st = GlState::default();
+        let d = lists.draw_state(&[1], &st);
+        let first = d.first.expect("draws");
+        assert!(
+            d.uniform,
+            "a matrix change does not change the shading conditions"
+        );
+        assert!(first.transform.normalize);
+        assert_eq!(first.lighting.color_material_mode, gl::DIFFUSE);
+        assert!(!st.transform.normalize, "the real state is not touched");
+        // A list that turns lighting off between draws cannot be shaded with one binding.
+        lists.begin(2);
+        lists.record(StateOp::Enable(gl::LIGHTING, true));
+        lists.record(StateOp::Draw);
+        lists.record(StateOp::Enable(gl::LIGHTING, false));
+        lists.record(StateOp::Draw);
+        lists.end();
+        assert!(!lists.draw_state(&[2], &st).uniform);
+        // Nested: the draw inside list 1 sees what list 3 set before calling it.
+        lists.begin(3);
+        lists.record(StateOp::Enable(gl::LIGHTING, true));
+        lists.record(StateOp::CallList(1));
+        lists.end();
+        let d = lists.draw_state(&[3], &st);
+        assert!(d.first.expect("draws").lighting.enabled && d.uniform);
+        assert!(lists.draw_state(&[99], &st).first.is_none());
+    }
+
+    #[test]
     fn call_lists_names_every_type() {
         let base = 100;
         assert_eq!(call_lists_names(2, 0x1400, &[0xff, 2], base), vec![99, 102]);
-        assert_eq!(call_lists_names(2, 0x1401, &[0xff, 2], base), vec![355, 102]);
-        assert_eq!(call_lists_names(1, 0x1403, &7u16.to_ne_bytes(), base), vec![107]);
-        assert_eq!(call_lists_names(1, 0x1402, &(-7i16).to_ne_bytes(), base), vec![93]);
+        assert_eq!(
+            call_lists_names(2, 0x1401, &[0xff, 2], base),
+            vec![355, 102]
+        );
+        assert_eq!(
+            call_lists_names(1, 0x1403, &7u16.to_ne_bytes(), base),
+            vec![107]
+        );
+        assert_eq!(
+            call_lists_names(1, 0x1402, &(-7i16).to_ne_bytes(), base),
+            vec![93]
+        );
         assert_eq!(call_lists_names(1, 0x1404, &5i32.to_ne_bytes(), 0), vec![5]);
         assert_eq!(call_lists_names(1, 0x1405, &5u32.to_ne_bytes(), 0), vec![5]);
-        assert_eq!(call_lists_names(1, 0x1406, &5.0f32.to_ne_bytes(), 0), vec![5]);
+        assert_eq!(
+            call_lists_names(1, 0x1406, &5.0f32.to_ne_bytes(), 0),
+            vec![5]
+        );
         assert_eq!(call_lists_names(1, 0x1407, &[1, 2], 0), vec![258]);
         assert_eq!(call_lists_names(1, 0x1408, &[1, 2, 3], 0), vec![0x010203]);
-        assert_eq!(call_lists_names(1, 0x1409, &[0, 1, 2, 3], 0), vec![0x010203]);
+        assert_eq!(
+            call_lists_names(1, 0x1409, &[0, 1, 2, 3], 0),
+            vec![0x010203]
+        );
         assert!(call_lists_names(3, 0x9999, &[0; 12], 0).is_empty());
         assert_eq!(call_lists_bytes(3, 0x1408), 9);
     }

@@ -113,20 +113,43 @@ impl fmt::Display for SettingError {
 /// Every key, with a one-line description, for messages and `celgl --help`.
 pub const KEYS: &[(&str, &str)] = &[
     ("style", "ramp style: two-tone (default) or three-tone"),
-    ("threshold", "L.n where the lit band starts, -1..1 (default 0.5)"),
-    ("mode", "vertex (default): per-vertex L.n; pixel: per-pixel L.n (GLSL); off: pass through"),
-    ("log", "off (default), stderr, or a file path to append log lines to"),
-    ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
-    ("arrays", "on (default) or off: shade vertex-array and buffer draws"),
-    ("capture", "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)"),
-    ("capture_frame", "which swap to capture, 1 = first (default 10)"),
+    (
+        "threshold",
+        "L.n where the lit band starts, -1..1 (default 0.5)",
+    ),
+    (
+        "mode",
+        "vertex (default): per-vertex L.n; pixel: per-pixel L.n (GLSL); off: pass through",
+    ),
+    (
+        "log",
+        "off (default), stderr, or a file path to append log lines to",
+    ),
+    (
+        "lists",
+        "on (default) or off: shade display lists (off draws them as stock)",
+    ),
+    (
+        "arrays",
+        "on (default) or off: shade vertex-array and buffer draws",
+    ),
+    (
+        "capture",
+        "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)",
+    ),
+    (
+        "capture_frame",
+        "which swap to capture, 1 = first (default 10)",
+    ),
 ];
 
 fn on_off(key: &str, value: &str) -> Result<bool, SettingError> {
     match value {
         "on" | "1" | "true" | "yes" => Ok(true),
         "off" | "0" | "false" | "no" => Ok(false),
-        _ => Err(SettingError(format!("invalid value '{value}' for {key} (valid: on, off)"))),
+        _ => Err(SettingError(format!(
+            "invalid value '{value}' for {key} (valid: on, off)"
+        ))),
     }
 }
 

@@ -186,6 +186,20 @@ impl MatrixStack {
     }
 }
 
+/// Everything a toon program binding depends on: draws with equal keys can share one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadingKey {
+    lighting: bool,
+    lights: [bool; gl::MAX_LIGHTS],
+    normalize: bool,
+    rescale: bool,
+    color_material: Option<(GLenum, GLenum)>,
+    two_side: bool,
+    fog: bool,
+    program: u32,
+    units: Vec<TexUnit>,
+}
+
 /// What glPushAttrib saved: the mask and a copy of the groups it names.
 #[derive(Clone, Debug)]
 struct SavedAttrib {
@@ -601,6 +615,24 @@ impl GlState {
         }
         self.color_epoch += 1;
         true
+    }
+
+    /// The shading conditions of a draw made now (see [`ShadingKey`]).
+    pub fn shading_key(&self) -> ShadingKey {
+        let l = &self.lighting;
+        ShadingKey {
+            lighting: l.enabled,
+            lights: std::array::from_fn(|i| l.lights[i].enabled),
+            normalize: self.transform.normalize,
+            rescale: self.transform.rescale_normal,
+            color_material: l
+                .color_material
+                .then_some((l.color_material_face, l.color_material_mode)),
+            two_side: l.model.two_side,
+            fog: self.fog,
+            program: self.program,
+            units: self.units[..self.units_touched.max(1)].to_vec(),
+        }
     }
 
     /// glTexEnv(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, mode) on the active unit.

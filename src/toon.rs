@@ -36,7 +36,11 @@ pub fn robust_normalize(v: Vec3) -> Option<Vec3> {
 }
 
 fn max_abs(m: DMat3) -> f64 {
-    m.x_axis.abs().max_element().max(m.y_axis.abs().max_element()).max(m.z_axis.abs().max_element())
+    m.x_axis
+        .abs()
+        .max_element()
+        .max(m.y_axis.abs().max_element())
+        .max(m.z_axis.abs().max_element())
 }
 
 fn inf_sign(c: f32) -> f32 {
@@ -87,11 +91,20 @@ impl NormalTransform {
                 return NormalTransform { m, normalize };
             }
             // The exact lengths do not fit f32: keep the direction only.
-            return NormalTransform { m: (inv_t * (1.0 / big)).as_mat3(), normalize: true };
+            return NormalTransform {
+                m: (inv_t * (1.0 / big)).as_mat3(),
+                normalize: true,
+            };
         }
         // Singular or non-finite modelview: only the direction of the cofactors means anything.
         let big = max_abs(cof);
-        let m = if cof.is_finite() && big > 0.0 { (cof * (1.0 / big)).as_mat3() } else if cof.is_finite() { Mat3::ZERO } else { Mat3::IDENTITY };
+        let m = if cof.is_finite() && big > 0.0 {
+            (cof * (1.0 / big)).as_mat3()
+        } else if cof.is_finite() {
+            Mat3::ZERO
+        } else {
+            Mat3::IDENTITY
+        };
         NormalTransform { m, normalize: true }
     }
 

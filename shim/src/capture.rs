@@ -28,7 +28,9 @@ const GL_UNSIGNED_BYTE: u32 = 0x1401;
 pub fn before_swap(size: Option<(i32, i32)>) {
     let n = FRAMES.fetch_add(1, Ordering::Relaxed) + 1;
     let s = config::settings();
-    let Some(path) = s.capture.as_deref() else { return };
+    let Some(path) = s.capture.as_deref() else {
+        return;
+    };
     if n != s.capture_frame {
         return;
     }
@@ -44,9 +46,16 @@ pub fn before_swap(size: Option<(i32, i32)>) {
     let mut px = vec![0u8; w as usize * h as usize * 4];
     // Save what glReadPixels depends on, read the back buffer, put it all back.
     let mut saved = [0i32; 6];
-    for (i, p) in [GL_READ_BUFFER, GL_PACK_ALIGNMENT, GL_PACK_ROW_LENGTH, GL_PACK_SKIP_ROWS, GL_PACK_SKIP_PIXELS, GL_PIXEL_PACK_BUFFER_BINDING]
-        .iter()
-        .enumerate()
+    for (i, p) in [
+        GL_READ_BUFFER,
+        GL_PACK_ALIGNMENT,
+        GL_PACK_ROW_LENGTH,
+        GL_PACK_SKIP_ROWS,
+        GL_PACK_SKIP_PIXELS,
+        GL_PIXEL_PACK_BUFFER_BINDING,
+    ]
+    .iter()
+    .enumerate()
     {
         call!(glGetIntegerv(*p, &mut saved[i]));
     }
@@ -58,7 +67,15 @@ pub fn before_swap(size: Option<(i32, i32)>) {
     call!(glPixelStorei(GL_PACK_ROW_LENGTH, 0));
     call!(glPixelStorei(GL_PACK_SKIP_ROWS, 0));
     call!(glPixelStorei(GL_PACK_SKIP_PIXELS, 0));
-    call!(glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, px.as_mut_ptr() as *mut _));
+    call!(glReadPixels(
+        0,
+        0,
+        w,
+        h,
+        GL_RGBA,
+        GL_UNSIGNED_BYTE,
+        px.as_mut_ptr() as *mut _
+    ));
     call!(glReadBuffer(saved[0] as u32));
     call!(glPixelStorei(GL_PACK_ALIGNMENT, saved[1]));
     call!(glPixelStorei(GL_PACK_ROW_LENGTH, saved[2]));

@@ -88,7 +88,11 @@ pub fn created(key: usize, share: usize) {
             .or_else(|| {
                 CURRENT
                     .try_with(|slot| {
-                        slot.try_borrow().ok().and_then(|s| s.as_ref().filter(|c| c.key == share).map(|c| c.lists.clone()))
+                        slot.try_borrow().ok().and_then(|s| {
+                            s.as_ref()
+                                .filter(|c| c.key == share)
+                                .map(|c| c.lists.clone())
+                        })
                     })
                     .ok()
                     .flatten()

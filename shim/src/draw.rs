@@ -120,7 +120,14 @@ pub struct Draw {
 impl Draw {
     /// A context's drawing side before its first lit primitive.
     pub fn new() -> Draw {
-        Draw { gpu: None, gpu_failed: false, active: None, record: Vec::new(), warned: HashSet::new(), stats: Stats::default() }
+        Draw {
+            gpu: None,
+            gpu_failed: false,
+            active: None,
+            record: Vec::new(),
+            warned: HashSet::new(),
+            stats: Stats::default(),
+        }
     }
 
     /// Whether the shim supplies the colours of the primitive in progress (glColor calls are
@@ -175,9 +182,9 @@ impl Draw {
 
     /// Binds the toon program around a draw the driver evaluates (list, arrays, or immediate
     /// in pixel mode). True when bound: the caller must call `shader_end` after the draw.
-    /// `lit_inside`: the draw itself enables lighting (a display list that does).
-    pub fn shader_begin(&mut self, st: &GlState, kind: DrawKind, lit_inside: bool) -> bool {
-        if !self.wants(st.lighting.enabled || lit_inside) {
+    /// `st` is the state the draw's geometry sees (for a list: after what the list sets).
+    pub fn shader_begin(&mut self, st: &GlState, kind: DrawKind) -> bool {
+        if !self.wants(st.lighting.enabled) {
             return false;
         }
         if st.list_mode.is_some() {
@@ -188,7 +195,9 @@ impl Draw {
             self.pass(d.reason());
             return false;
         }
-        let Some(unit) = self.free_unit(st) else { return false };
+        let Some(unit) = self.free_unit(st) else {
+            return false;
+        };
         let per_pixel = config::settings().mode == Mode::Pixel;
         let gpu = self.gpu.as_mut().expect("free_unit made it");
         if gpu.program().is_none() {
@@ -232,18 +241,26 @@ impl Draw {
         }
         if config::settings().mode == Mode::Pixel || st.normal_array {
             // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
-            if self.shader_begin(st, DrawKind::Immediate, false) {
+            if self.shader_begin(st, DrawKind::Immediate) {
                 self.active = Some(Active::Shader);
                 call!(glBegin(mode));
                 return true;
             }
             return false;
         }
-        let Some(mtc) = gl().glMultiTexCoord1f else { return false };
-        let Some(unit) = self.free_unit(st) else { return false };
+        let Some(mtc) = gl().glMultiTexCoord1f else {
+            return false;
+        };
+        let Some(unit) = self.free_unit(st) else {
+            return false;
+        };
         let gpu = self.gpu.as_mut().expect("free_unit made it");
         let textured = st.units[..st.units_touched].iter().any(|u| u.any());
-        let path = if st.lighting.color_material && !textured { Path::Weights } else { Path::Colors };
+        let path = if st.lighting.color_material && !textured {
+            Path::Weights
+        } else {
+            Path::Colors
+        };
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
         let mv = st.modelview.top();
@@ -253,12 +270,20 @@ impl Draw {
         call!(glActiveTexture(e::TEXTURE0 + unit));
         call!(glEnable(e::TEXTURE_1D));
         // The unit is the shim's own; GL_MODULATE makes texel x toon colour.
-        call!(glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE as i32));
+        call!(glTexEnvi(
+            GL_TEXTURE_ENV,
+            GL_TEXTURE_ENV_MODE,
+            GL_MODULATE as i32
+        ));
         let mut tex = [0u32; 2];
         let mut alpha = 1.0;
         match path {
             Path::Colors => {
-                for (face, slot) in tex.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
+                for (face, slot) in tex
+                    .iter_mut()
+                    .enumerate()
+                    .take(if two_side { 2 } else { 1 })
+                {
                     let (cs, ci, a) = sums.colors(&lighting.materials[face]);
                     *slot = gpu.color_ramp(cs, ci);
                     if face == 0 {
@@ -278,7 +303,10 @@ impl Draw {
         if path == Path::Colors {
             call!(glColor4f(1.0, 1.0, 1.0, alpha));
         }
-        let colors = [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])];
+        let colors = [
+            sums.colors(&lighting.materials[0]),
+            sums.colors(&lighting.materials[1]),
+        ];
         self.active = Some(Active::Cpu(Box::new(Prim {
             mode,
             unit,
@@ -308,7 +336,9 @@ impl Draw {
     /// false when the caller should forward the original glVertex call.
     #[inline]
     pub fn vertex(&mut self, st: &GlState, v: [f32; 4]) -> bool {
-        let Some(Active::Cpu(p)) = self.active.as_mut() else { return false };
+        let Some(Active::Cpu(p)) = self.active.as_mut() else {
+            return false;
+        };
         let n = st.normal.to_array();
         if n != p.last_normal {
             p.last_normal = n;
@@ -316,19 +346,34 @@ impl Draw {
         }
         let eye_pos = if p.lights.needs_position() {
             let q = p.mv * Vec4::from_array(v);
-            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
+            let w = if q.w != 0.0 && q.w.is_finite() {
+                q.w
+            } else {
+                1.0
+            };
             q.truncate() / w
         } else {
             Vec3::ZERO
         };
         let (tf, tb) = p.lights.terms(p.last_eye, eye_pos);
-        let ramp = self.gpu.as_ref().map(|g| &g.ramp).expect("gpu exists while a primitive does");
+        let ramp = self
+            .gpu
+            .as_ref()
+            .map(|g| &g.ramp)
+            .expect("gpu exists while a primitive does");
         if p.path == Path::Weights && p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
-            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
+            p.colors = [
+                p.sums.colors(&st.lighting.materials[0]),
+                p.sums.colors(&st.lighting.materials[1]),
+            ];
         }
         if p.two_side {
-            self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], colors: p.colors });
+            self.record.push(Recorded {
+                v,
+                s: [ramp.coord(tf), ramp.coord(tb)],
+                colors: p.colors,
+            });
             return true;
         }
         if p.path == Path::Weights {
@@ -379,9 +424,14 @@ impl Draw {
     }
 
     fn draw_two_sided(&mut self, st: &GlState, p: &Prim) {
-        let culled = |face: u32| st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK);
+        let culled = |face: u32| {
+            st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK)
+        };
         call!(glEnable(e::CULL_FACE));
-        for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)].into_iter().enumerate() {
+        for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)]
+            .into_iter()
+            .enumerate()
+        {
             if culled(gl_face) {
                 continue;
             }

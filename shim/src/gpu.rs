@@ -2,9 +2,9 @@
 
 use crate::config;
 use crate::real::{call, gl, resolve};
+use crate::shader::ToonProgram;
 use celgl::ramp::{to_u8, Ramp};
 use glam::Vec3;
-use crate::shader::ToonProgram;
 use glow::HasContext;
 use std::collections::HashMap;
 
@@ -73,7 +73,10 @@ impl Gpu {
 
     /// The glow context and the program, borrowed together.
     pub fn glow_and_program(&mut self) -> (&glow::Context, Option<&mut ToonProgram>) {
-        (&self.glow, self.program.as_mut().and_then(|r| r.as_mut().ok()))
+        (
+            &self.glow,
+            self.program.as_mut().and_then(|r| r.as_mut().ok()),
+        )
     }
 
     /// Binds a ramp texture on the active unit (the caller has made the ramp unit active).

@@ -112,7 +112,13 @@ macro_rules! export {
 export!(
     /// glBegin: maybe taken over by the drawing side.
     fn glBegin(mode: u32) {
-        if with_current(|c| c.draw.begin(&c.state, mode)) == Some(true) {
+        let took = with_current(|c| {
+            if c.state.list_mode.is_some() {
+                c.lists().record(StateOp::Draw);
+            }
+            c.draw.begin(&c.state, mode)
+        });
+        if took == Some(true) {
             return;
         }
         call!(glBegin(mode));
@@ -159,7 +165,12 @@ export!(
 
 export!(
     fn glLighti(light: u32, pname: u32, param: i32) {
-        op(StateOp::Light(light, pname, [param as f32, 0.0, 0.0, 0.0], 1));
+        op(StateOp::Light(
+            light,
+            pname,
+            [param as f32, 0.0, 0.0, 0.0],
+            1,
+        ));
         call!(glLighti(light, pname, param));
     }
 );
@@ -231,7 +242,12 @@ export!(
 
 export!(
     fn glMateriali(face: u32, pname: u32, param: i32) {
-        op(StateOp::Material(face, pname, [param as f32, 0.0, 0.0, 0.0], 1));
+        op(StateOp::Material(
+            face,
+            pname,
+            [param as f32, 0.0, 0.0, 0.0],
+            1,
+        ));
         call!(glMateriali(face, pname, param));
     }
 );
@@ -372,14 +388,21 @@ export!(
 
 export!(
     fn glRotated(angle: f64, x: f64, y: f64, z: f64) {
-        op(StateOp::MultMatrix(rotation(angle as f32, x as f32, y as f32, z as f32)));
+        op(StateOp::MultMatrix(rotation(
+            angle as f32,
+            x as f32,
+            y as f32,
+            z as f32,
+        )));
         call!(glRotated(angle, x, y, z));
     }
 );
 
 export!(
     fn glTranslatef(x: f32, y: f32, z: f32) {
-        op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(x, y, z))));
+        op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(
+            x, y, z,
+        ))));
         call!(glTranslatef(x, y, z));
     }
 );
@@ -387,8 +410,8 @@ export!(
 export!(
     fn glTranslated(x: f64, y: f64, z: f64) {
         op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(
-                x as f32, y as f32, z as f32,
-            ))));
+            x as f32, y as f32, z as f32,
+        ))));
         call!(glTranslated(x, y, z));
     }
 );
@@ -402,7 +425,9 @@ export!(
 
 export!(
     fn glScaled(x: f64, y: f64, z: f64) {
-        op(StateOp::MultMatrix(Mat4::from_scale(Vec3::new(x as f32, y as f32, z as f32))));
+        op(StateOp::MultMatrix(Mat4::from_scale(Vec3::new(
+            x as f32, y as f32, z as f32,
+        ))));
         call!(glScaled(x, y, z));
     }
 );
@@ -477,7 +502,6 @@ export!(
     }
 );
 
-
 /// Shades a glCallList/glCallLists execution: binds the toon program around the real call
 /// when the lists leave lighting and texturing as they are, then (if `replay`) applies the
 /// lists' recorded state effects to the model.
@@ -493,20 +517,17 @@ fn call_lists(names: &[u32], replay: bool, real: impl FnOnce()) {
                 return false;
             }
         }
-        let lists = c.lists.clone();
-        let effect = {
-            let l = lists.lock().unwrap_or_else(|e| e.into_inner());
-            names.iter().map(|&n| l.shading_effect(n)).fold(celgl::ops::ShadingEffect::default(), |a, b| a.or(b))
-        };
-        if effect.disturbs {
-            c.draw.pass_reason("a display list switches lighting, texturing, fog or programs itself");
+        if !crate::config::settings().lists || c.draw.in_primitive() {
             return false;
         }
-        if !crate::config::settings().lists {
+        // The state the lists' geometry will see: the model's, plus what the lists set first.
+        let ds = c.lists().draw_state(names, &c.state);
+        let Some(first) = ds.first else { return false };
+        if !ds.uniform {
+            c.draw.pass_reason("a display list changes lighting, normalisation, colour material, texturing or fog between its draws");
             return false;
         }
-        let lit_inside = effect.enables_lighting;
-        !c.draw.in_primitive() && c.draw.shader_begin(&c.state, DrawKind::List, lit_inside)
+        c.draw.shader_begin(&first, DrawKind::List)
     }) == Some(true);
     real();
     with_current(|c| {
@@ -538,7 +559,15 @@ export!(
             call_lists_names(n.max(0) as usize, ty, &bytes, c.state.list_base)
         })
         .unwrap_or_default();
-        call_lists(&names, true, || call!(glCallLists(n, ty, lists)));
+        if names.is_empty() {
+            call!(glCallLists(n, ty, lists)); // the driver reports the bad type or count
+            return;
+        }
+        // One list at a time, so each is shaded with the state it sets up for itself; the
+        // names already include the list base, as glCallLists would compute them.
+        for name in names {
+            call_lists(&[name], true, || call!(glCallList(name)));
+        }
     }
 );
 
@@ -596,8 +625,14 @@ export!(
 
 /// Shades an array draw: the toon program around the real call.
 fn array_draw(real: impl FnOnce()) {
-    let bound = crate::config::settings().arrays
-        && with_current(|c| !c.draw.in_primitive() && c.draw.shader_begin(&c.state, DrawKind::Arrays, false)) == Some(true);
+    let bound = with_current(|c| {
+        if c.state.list_mode.is_some() {
+            c.lists().record(StateOp::Draw);
+        }
+        crate::config::settings().arrays
+            && !c.draw.in_primitive()
+            && c.draw.shader_begin(&c.state, DrawKind::Arrays)
+    }) == Some(true);
     real();
     if bound {
         with_current(|c| c.draw.shader_end());
@@ -617,7 +652,14 @@ export!(
 );
 
 export!(
-    fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
+    fn glDrawRangeElements(
+        mode: u32,
+        start: u32,
+        end: u32,
+        count: i32,
+        ty: u32,
+        indices: *const c_void,
+    ) {
         array_draw(|| call!(glDrawRangeElements(mode, start, end, count, ty, indices)));
     }
 );
@@ -629,7 +671,13 @@ export!(
 );
 
 export!(
-    fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
+    fn glMultiDrawElements(
+        mode: u32,
+        count: *const i32,
+        ty: u32,
+        indices: *const *const c_void,
+        drawcount: i32,
+    ) {
         array_draw(|| call!(glMultiDrawElements(mode, count, ty, indices, drawcount)));
     }
 );
@@ -800,12 +848,18 @@ pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
     ("glMultiDrawArrays", glMultiDrawArrays as *const c_void),
     ("glMultiDrawElements", glMultiDrawElements as *const c_void),
     ("glEnableClientState", glEnableClientState as *const c_void),
-    ("glDisableClientState", glDisableClientState as *const c_void),
+    (
+        "glDisableClientState",
+        glDisableClientState as *const c_void,
+    ),
     ("glInterleavedArrays", glInterleavedArrays as *const c_void),
     ("glTexEnvi", glTexEnvi as *const c_void),
     ("glTexEnvf", glTexEnvf as *const c_void),
     ("glTexEnviv", glTexEnviv as *const c_void),
     ("glTexEnvfv", glTexEnvfv as *const c_void),
     ("glUseProgram", glUseProgram as *const c_void),
-    ("glUseProgramObjectARB", glUseProgramObjectARB as *const c_void),
+    (
+        "glUseProgramObjectARB",
+        glUseProgramObjectARB as *const c_void,
+    ),
 ];

@@ -187,11 +187,28 @@ pub struct ToonProgram {
     last: Option<Uniforms>,
 }
 
-const NAMES: &[&str] = &["u_light", "u_light_t", "u_cm_mode", "u_cm_front", "u_cm_back", "u_nmode", "u_tex_mode", "u_per_pixel", "u_two_side", "u_ramp", "u_tex", "u_ramp_map"];
+const NAMES: &[&str] = &[
+    "u_light",
+    "u_light_t",
+    "u_cm_mode",
+    "u_cm_front",
+    "u_cm_back",
+    "u_nmode",
+    "u_tex_mode",
+    "u_per_pixel",
+    "u_two_side",
+    "u_ramp",
+    "u_tex",
+    "u_ramp_map",
+];
 
 impl ToonProgram {
     /// Compiles and links the program. Err carries the driver's log.
-    pub fn new(g: &glow::Context, ramp_unit: u32, ramp_map: (f32, f32)) -> Result<ToonProgram, String> {
+    pub fn new(
+        g: &glow::Context,
+        ramp_unit: u32,
+        ramp_map: (f32, f32),
+    ) -> Result<ToonProgram, String> {
         let v = g.version();
         if (v.major, v.minor) < (2, 0) || v.is_embedded {
             return Err("GL below 2.0".into());
@@ -235,7 +252,11 @@ impl ToonProgram {
             g.uniform_1_i32(loc[10].as_ref(), 0);
             g.uniform_2_f32(loc[11].as_ref(), ramp_map.0, ramp_map.1);
             g.use_program(None);
-            Ok(ToonProgram { program: p, loc, last: None })
+            Ok(ToonProgram {
+                program: p,
+                loc,
+                last: None,
+            })
         }
     }
 
@@ -252,7 +273,11 @@ impl ToonProgram {
             return Err(Decline::TexGen);
         }
         let u0 = used[0];
-        if used[1..].iter().any(|u| u.any()) || u0.enabled_1d && !u0.enabled_2d || u0.enabled_3d || u0.enabled_cube {
+        if used[1..].iter().any(|u| u.any())
+            || u0.enabled_1d && !u0.enabled_2d
+            || u0.enabled_3d
+            || u0.enabled_cube
+        {
             return Err(Decline::OtherTextureUnits);
         }
         Ok(())

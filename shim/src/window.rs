@@ -49,7 +49,11 @@ real_fn!(real_glx_swap, c"glXSwapBuffers", GlxSwap);
 real_fn!(real_glx_query_drawable, c"glXQueryDrawable", GlxQuery);
 real_fn!(real_egl_swap, c"eglSwapBuffers", EglSwap);
 real_fn!(real_egl_query_surface, c"eglQuerySurface", EglQuery);
-real_fn!(real_osmesa_create_ext, c"OSMesaCreateContextExt", OsmCreateExt);
+real_fn!(
+    real_osmesa_create_ext,
+    c"OSMesaCreateContextExt",
+    OsmCreateExt
+);
 real_fn!(real_osmesa_create, c"OSMesaCreateContext", OsmCreate);
 real_fn!(real_glx_create, c"glXCreateContext", GlxCreate);
 real_fn!(real_glx_create_new, c"glXCreateNewContext", GlxCreateNew);
@@ -62,8 +66,10 @@ type EglQuery = unsafe extern "C" fn(*mut c_void, *mut c_void, i32, *mut i32) ->
 type OsmCreateExt = unsafe extern "C" fn(u32, i32, i32, i32, *mut c_void) -> *mut c_void;
 type OsmCreate = unsafe extern "C" fn(u32, *mut c_void) -> *mut c_void;
 type GlxCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, i32) -> *mut c_void;
-type GlxCreateNew = unsafe extern "C" fn(*mut c_void, *mut c_void, i32, *mut c_void, i32) -> *mut c_void;
-type EglCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *const i32) -> *mut c_void;
+type GlxCreateNew =
+    unsafe extern "C" fn(*mut c_void, *mut c_void, i32, *mut c_void, i32) -> *mut c_void;
+type EglCreate =
+    unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *const i32) -> *mut c_void;
 
 /// Exported glXSwapBuffers: capture (when asked) before the real swap.
 #[no_mangle]
@@ -108,8 +114,16 @@ pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) 
 
 /// Exported OSMesaCreateContextExt: the real one, then the share group is noted.
 #[no_mangle]
-pub unsafe extern "C" fn OSMesaCreateContextExt(format: u32, depth: i32, stencil: i32, accum: i32, share: *mut c_void) -> *mut c_void {
-    let Some(f) = real_osmesa_create_ext() else { return std::ptr::null_mut() };
+pub unsafe extern "C" fn OSMesaCreateContextExt(
+    format: u32,
+    depth: i32,
+    stencil: i32,
+    accum: i32,
+    share: *mut c_void,
+) -> *mut c_void {
+    let Some(f) = real_osmesa_create_ext() else {
+        return std::ptr::null_mut();
+    };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(format, depth, stencil, accum, share) };
     context::created(ctx as usize, share as usize);
@@ -119,7 +133,9 @@ pub unsafe extern "C" fn OSMesaCreateContextExt(format: u32, depth: i32, stencil
 /// Exported OSMesaCreateContext.
 #[no_mangle]
 pub unsafe extern "C" fn OSMesaCreateContext(format: u32, share: *mut c_void) -> *mut c_void {
-    let Some(f) = real_osmesa_create() else { return std::ptr::null_mut() };
+    let Some(f) = real_osmesa_create() else {
+        return std::ptr::null_mut();
+    };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(format, share) };
     context::created(ctx as usize, share as usize);
@@ -128,8 +144,15 @@ pub unsafe extern "C" fn OSMesaCreateContext(format: u32, share: *mut c_void) ->
 
 /// Exported glXCreateContext.
 #[no_mangle]
-pub unsafe extern "C" fn glXCreateContext(dpy: *mut c_void, vis: *mut c_void, share: *mut c_void, direct: i32) -> *mut c_void {
-    let Some(f) = real_glx_create() else { return std::ptr::null_mut() };
+pub unsafe extern "C" fn glXCreateContext(
+    dpy: *mut c_void,
+    vis: *mut c_void,
+    share: *mut c_void,
+    direct: i32,
+) -> *mut c_void {
+    let Some(f) = real_glx_create() else {
+        return std::ptr::null_mut();
+    };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(dpy, vis, share, direct) };
     context::created(ctx as usize, share as usize);
@@ -138,8 +161,16 @@ pub unsafe extern "C" fn glXCreateContext(dpy: *mut c_void, vis: *mut c_void, sh
 
 /// Exported glXCreateNewContext.
 #[no_mangle]
-pub unsafe extern "C" fn glXCreateNewContext(dpy: *mut c_void, config: *mut c_void, ty: i32, share: *mut c_void, direct: i32) -> *mut c_void {
-    let Some(f) = real_glx_create_new() else { return std::ptr::null_mut() };
+pub unsafe extern "C" fn glXCreateNewContext(
+    dpy: *mut c_void,
+    config: *mut c_void,
+    ty: i32,
+    share: *mut c_void,
+    direct: i32,
+) -> *mut c_void {
+    let Some(f) = real_glx_create_new() else {
+        return std::ptr::null_mut();
+    };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(dpy, config, ty, share, direct) };
     context::created(ctx as usize, share as usize);
@@ -148,8 +179,15 @@ pub unsafe extern "C" fn glXCreateNewContext(dpy: *mut c_void, config: *mut c_vo
 
 /// Exported eglCreateContext.
 #[no_mangle]
-pub unsafe extern "C" fn eglCreateContext(dpy: *mut c_void, config: *mut c_void, share: *mut c_void, attribs: *const i32) -> *mut c_void {
-    let Some(f) = real_egl_create() else { return std::ptr::null_mut() };
+pub unsafe extern "C" fn eglCreateContext(
+    dpy: *mut c_void,
+    config: *mut c_void,
+    share: *mut c_void,
+    attribs: *const i32,
+) -> *mut c_void {
+    let Some(f) = real_egl_create() else {
+        return std::ptr::null_mut();
+    };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(dpy, config, share, attribs) };
     context::created(ctx as usize, share as usize);

@@ -55,7 +55,7 @@ pub fn scene_binary() -> &'static Path {
             .arg(&src)
             .arg("-o")
             .arg(&tmp)
-            .args(["-lOSMesa", "-lGLU", "-lm"])
+            .args(["-lOSMesa", "-lGLU", "-lm", "-lpthread"])
             .output()
             .expect("run gcc");
         if !out.status.success() {
@@ -162,6 +162,76 @@ pub fn artifact_dir() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-offscreen");
     let _ = std::fs::create_dir_all(&d);
     d
+}
+
+/// As `render`, for scenes that write more than one image: OUT, then one
+/// image per suffix (OUT + suffix, e.g. ".b" for two_contexts / two_threads).
+pub fn render_multi(
+    scene: &str,
+    w: usize,
+    h: usize,
+    config: Option<&str>,
+    extra_env: &[(&str, &str)],
+    suffixes: &[&str],
+) -> (Render, Vec<Image>) {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let bin = scene_binary();
+    let out = artifact_dir().join(format!(
+        "{}-{}-m{}.rgba",
+        scene,
+        std::process::id(),
+        N.fetch_add(1, Ordering::SeqCst)
+    ));
+    let mut cmd = Command::new(bin);
+    cmd.arg(scene)
+        .arg(w.to_string())
+        .arg(h.to_string())
+        .arg(&out);
+    cmd.env_remove("LD_PRELOAD");
+    for (k, _) in std::env::vars_os() {
+        if k.to_string_lossy().starts_with("CELGL_") {
+            cmd.env_remove(&k);
+        }
+    }
+    if let Some(c) = config {
+        cmd.env("LD_PRELOAD", shim_path());
+        cmd.env("CELGL_CONFIG", c);
+    }
+    for (k, v) in extra_env {
+        cmd.env(k, v);
+    }
+    let res = cmd.output().expect("run scene program");
+    let stdout = String::from_utf8_lossy(&res.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&res.stderr).into_owned();
+    if !res.status.success() {
+        panic!(
+            "scene {scene} (config {config:?}) failed: {}\nstdout:\n{stdout}\nstderr:\n{stderr}",
+            res.status
+        );
+    }
+    let read = |p: &Path| {
+        let data = std::fs::read(p).unwrap_or_else(|e| panic!("read {}: {e}", p.display()));
+        let _ = std::fs::remove_file(p);
+        assert_eq!(data.len(), w * h * 4, "scene {scene}: wrong output size");
+        Image { w, h, data }
+    };
+    let first = read(&out);
+    let extra = suffixes
+        .iter()
+        .map(|suf| {
+            let mut p = out.clone().into_os_string();
+            p.push(suf);
+            read(Path::new(&p))
+        })
+        .collect();
+    (
+        Render {
+            image: first,
+            stdout,
+            stderr,
+        },
+        extra,
+    )
 }
 
 /// Run `scene NAME W H OUT` in a child process.  `config: Some(c)` preloads the
@@ -1103,4 +1173,102 @@ pub fn gouraud_match(img: &Image, e: &Expectation, tol: i32) -> (usize, usize) {
         }
     }
     (ok, total)
+}
+
+// ---------------------------------------------------------------------------
+// Display lists, arrays, contexts: expectations and shared checks
+// ---------------------------------------------------------------------------
+
+/// Light of the second image of two_contexts / two_threads.
+pub const LIGHT_B: [f64; 4] = [-1.0, 0.5, 1.0, 0.0];
+
+/// Checks `img` against `e` and asserts the standard toon assertions.
+pub fn check_expect(name: &str, img: &Image, e: &Expectation) -> Report {
+    let r = check_toon(img, e);
+    r.assert_toon(name, img);
+    r
+}
+
+/// Whether a report passes every assertion of `Report::assert_toon`.
+pub fn toon_passes(r: &Report) -> bool {
+    r.considered() > 0
+        && r.fraction() >= 0.995
+        && r.background_bad == 0
+        && r.groups
+            .iter()
+            .all(|g| g.lit * 10 >= g.surface && g.shadow * 10 >= g.surface && g.other == 0)
+}
+
+/// The negative control: the same check must fail clearly on `img` (e.g. a
+/// render with lists=off / arrays=off, where the draw is stock Gouraud):
+/// well below 99.5% matching, or many pixels of neither band colour.
+pub fn assert_check_fails(name: &str, img: &Image, e: &Expectation) -> Report {
+    let r = check_toon(img, e);
+    r.print(name);
+    let other: usize = r.groups.iter().map(|g| g.other).sum();
+    let colours = img.distinct_colours();
+    eprintln!(
+        "[{name}] negative control: fraction {:.4} other {} distinct colours {}",
+        r.fraction(),
+        other,
+        colours
+    );
+    assert!(
+        !toon_passes(&r),
+        "[{name}] the check passed on an image it must reject"
+    );
+    assert!(
+        r.fraction() < 0.95 || other * 20 > r.considered(),
+        "[{name}] the check fails only marginally (fraction {:.4}, other {other}): not a strong control",
+        r.fraction()
+    );
+    r
+}
+
+/// list_rotated / list_rotated_cae: the ellipsoid of ellipsoid_normalize
+/// rotated by 90 degrees about z, i.e. semi-axes (0.5, 1, 0.8).
+pub fn ellipsoid_rotated_sample(u: f64, v: f64) -> Sample {
+    ellipsoid_sample(u, v, [0.5, 1.0, 0.8], 0)
+}
+
+pub fn expect_ellipsoid_rotated() -> Expectation<'static> {
+    let s = [1.0, 0.5, 0.8];
+    // rotation by +90 degrees about z: (x, y, z) -> (-y, x, z)
+    let rot = |p: V3| [-p[1], p[0], p[2]];
+    let mesh = sphere_mesh(
+        LAT,
+        LON,
+        0,
+        LON,
+        &move |p| rot([p[0] * s[0], p[1] * s[1], p[2] * s[2]]),
+        &move |n| rot([n[0] / s[0], n[1] / s[1], n[2] / s[2]]),
+    );
+    base(
+        values::std_lighting([1.0, 1.0, 1.0, 0.0]),
+        vec![values::STD_MATERIAL],
+        &ellipsoid_rotated_sample,
+        mesh,
+    )
+}
+
+/// list_material: x < 0 standard material (group 0), x > 0 the "back"
+/// material values used as front material (group 1).
+pub fn halves_sample(u: f64, v: f64) -> Sample {
+    let mut s = sphere_sample(u, v, [0.0, 0.0], 1.0, 0);
+    s.edge = s.edge.min(u.abs());
+    if let Some(f) = s.surf.as_mut() {
+        if u > 0.0 {
+            f.group = 1;
+        }
+    }
+    s
+}
+
+pub fn expect_list_material() -> Expectation<'static> {
+    base(
+        values::std_lighting([1.0, 1.0, 1.0, 0.0]),
+        vec![values::STD_MATERIAL, values::BACK_MATERIAL],
+        &halves_sample,
+        unit_sphere_mesh(),
+    )
 }

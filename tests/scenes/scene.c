@@ -5,8 +5,11 @@
  * named scene with immediate-mode GL 1.x and writes the raw RGBA bytes
  * (W*H*4, bottom row first, as glReadPixels/OSMesa give them) to OUT.
  *
- *   gcc -O1 scene.c -o scene -lOSMesa -lGLU -lm
+ *   gcc -O1 scene.c -o scene -lOSMesa -lGLU -lm -lpthread
  *   scene NAME W H OUT.rgba
+ *
+ * Scenes with two images (two_contexts, two_threads) write the second one,
+ * in the same format, to OUT.b (OUT with ".b" appended).
  *
  * Environment:
  *   SCENE_LAT, SCENE_LON   sphere tessellation (default 32 x 64)
@@ -17,6 +20,7 @@
  * wound counter-clockwise seen from outside.  The viewer looks down -z
  * (glOrtho), so the visible hemisphere is z > 0.
  */
+#define GL_GLEXT_PROTOTYPES 1
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <GL/glu.h>
@@ -24,6 +28,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <pthread.h>
 
 static int LAT = 32, LON = 64;
 static int W, H;
@@ -580,6 +585,519 @@ static void scene_variants(void)
     glDisable(GL_COLOR_MATERIAL);
 }
 
+
+/* ------------------------------------------------------------------------- */
+/* Display lists, vertex arrays, buffer objects, several contexts / threads.  */
+/* ------------------------------------------------------------------------- */
+
+/*
+ * The ellipsoid of ellipsoid_normalize as a self-contained piece that can go
+ * into a display list: push, glScalef(1, 0.5, 0.8), GL_NORMALIZE on, unit
+ * sphere, pop.
+ */
+static void ellipsoid_piece(int normalize)
+{
+    glPushMatrix();
+    if (normalize) glEnable(GL_NORMALIZE);
+    glScalef(1.0f, 0.5f, 0.8f);
+    sphere(1.0, 1.0f, 0);
+    glPopMatrix();
+}
+
+/*
+ * list_rotated: the ellipsoid piece compiled (GL_COMPILE) into a list at an
+ * identity modelview with lighting as sphere_dir, then glRotatef(90, 0,0,1)
+ * and glCallList.  The image is the ellipsoid with semi-axes (0.5, 1, 0.8)
+ * (x and y swapped), lit by (1,1,1,0) in eye space.  Before compiling, the
+ * modelview is a different rotation (-90 about z) and the light is set after
+ * loading identity, so shading baked at compile time would show.
+ */
+static void scene_list_rotated(int outside)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint l = glGenLists(1);
+    glPushMatrix();
+    glRotatef(-90.0f, 0, 0, 1);
+    glNewList(l, GL_COMPILE);
+    ellipsoid_piece(!outside);
+    glEndList();
+    glPopMatrix();
+    glLoadIdentity();
+    glRotatef(90.0f, 0, 0, 1);
+    if (outside) glEnable(GL_NORMALIZE);
+    glCallList(l);
+    glDisable(GL_NORMALIZE);
+}
+
+/*
+ * list_rotated_cae: as list_rotated, but glRotatef(90, 0,0,1) is set first
+ * and the list is built with GL_COMPILE_AND_EXECUTE: the execution during
+ * compilation is the frame (the list is not called again).
+ */
+static void scene_list_rotated_cae(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint l = glGenLists(1);
+    glRotatef(90.0f, 0, 0, 1);
+    glNewList(l, GL_COMPILE_AND_EXECUTE);
+    ellipsoid_piece(1);
+    glEndList();
+    glDisable(GL_NORMALIZE);
+}
+
+/*
+ * list_material: lighting as sphere_dir; the current material is then set to
+ * a third material (ambient (0,0.4,0), diffuse (0.1,0.1,0.9)) that must not
+ * show.  One list holds: glMaterialfv(FRONT_AND_BACK) ambient/diffuse to the
+ * standard material, the left half of the unit sphere (phi in [pi/2, 3pi/2),
+ * x <= 0), then glMaterialfv to the "back" material values (ambient
+ * (0.1,0.2,0.3), diffuse (0.2,0.6,0.9)) and the right half (x >= 0).
+ * Called once.
+ */
+static void scene_list_material(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint l = glGenLists(1);
+    glNewList(l, GL_COMPILE);
+    mat4(GL_FRONT_AND_BACK, GL_AMBIENT, 0.3f, 0.2f, 0.1f, 1.0f);
+    mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 0.9f, 0.5f, 0.2f, 1.0f);
+    sphere_part(1.0, 1.0f, 0, 0, LAT, LON / 4, 3 * LON / 4);
+    mat4(GL_FRONT_AND_BACK, GL_AMBIENT, 0.1f, 0.2f, 0.3f, 1.0f);
+    mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 0.2f, 0.6f, 0.9f, 1.0f);
+    sphere_part(1.0, 1.0f, 0, 0, LAT, 3 * LON / 4, 5 * LON / 4);
+    glEndList();
+    mat4(GL_FRONT_AND_BACK, GL_AMBIENT, 0.0f, 0.4f, 0.0f, 1.0f);
+    mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 0.1f, 0.1f, 0.9f, 1.0f);
+    glCallList(l);
+}
+
+/*
+ * list_nested: the colormat scene from lists.  List S = sphere(0.55).  Lists
+ * base+0..3 (glGenLists(4)) each hold: the colormat state for sphere k
+ * (sphere 3's list also holds the colour-material changes: disable, ambient
+ * material (0.3,0.2,0.1), glColorMaterial(GL_FRONT, GL_DIFFUSE), enable),
+ * glColor4fv, push, glTranslatef, glCallList(S) (nested), pop.  Colour
+ * material GL_FRONT AMBIENT_AND_DIFFUSE is enabled outside the lists.  Drawn
+ * with glListBase(base) and glCallLists(4, GL_UNSIGNED_BYTE, {0,1,2,3}).
+ * Same expected image as colormat.
+ */
+static void scene_list_nested(void)
+{
+    static const float cols[4][4] = {
+        {1.0f, 0.2f, 0.2f, 1.0f},
+        {0.2f, 1.0f, 0.3f, 1.0f},
+        {0.3f, 0.4f, 1.0f, 1.0f},
+        {1.0f, 1.0f, 0.0f, 0.6f},
+    };
+    static const float ctr[4][2] = {{-0.6f, -0.6f}, {0.6f, -0.6f}, {-0.6f, 0.6f}, {0.6f, 0.6f}};
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint s = glGenLists(1);
+    glNewList(s, GL_COMPILE);
+    sphere(0.55, 1.0f, 0);
+    glEndList();
+    GLuint base = glGenLists(4);
+    for (int k = 0; k < 4; k++) {
+        glNewList(base + k, GL_COMPILE);
+        if (k == 3) {
+            glDisable(GL_COLOR_MATERIAL);
+            mat4(GL_FRONT, GL_AMBIENT, 0.3f, 0.2f, 0.1f, 1.0f);
+            glColorMaterial(GL_FRONT, GL_DIFFUSE);
+            glEnable(GL_COLOR_MATERIAL);
+        }
+        glColor4fv(cols[k]);
+        glPushMatrix();
+        glTranslatef(ctr[k][0], ctr[k][1], 0.0f);
+        glCallList(s);
+        glPopMatrix();
+        glEndList();
+    }
+    glColorMaterial(GL_FRONT, GL_AMBIENT_AND_DIFFUSE);
+    glEnable(GL_COLOR_MATERIAL);
+    static const GLubyte ids[4] = {0, 1, 2, 3};
+    glListBase(base);
+    glCallLists(4, GL_UNSIGNED_BYTE, ids);
+    glListBase(0);
+    glDisable(GL_COLOR_MATERIAL);
+}
+
+/*
+ * Sphere arrays.  Grid vertex (i, j), i in [0, LAT], j in [0, LON], index
+ * i * (LON + 1) + j, position r * ring_point(i, j), normal ring_point(i, j).
+ * Triangles per band as the immediate sphere: caps (b0, a0, b1) and
+ * (b0, a0, a1); other quads split (b0, a0, a1), (b0, a1, b1), where
+ * a = ring i, b = ring i + 1, 0/1 = j, j + 1.
+ */
+typedef struct {
+    int nv, nt;          /* grid vertices, triangles */
+    float *pos, *nrm;    /* grid, 3 floats each */
+    unsigned *idx;       /* 3 * nt */
+    float *tpos, *tnrm;  /* un-indexed triangle list, 9 floats per triangle each */
+} SphereArrays;
+
+static void sphere_arrays(SphereArrays *sa, double r)
+{
+    int cols = LON + 1;
+    sa->nv = (LAT + 1) * cols;
+    sa->pos = malloc(sizeof(float) * 3 * sa->nv);
+    sa->nrm = malloc(sizeof(float) * 3 * sa->nv);
+    for (int i = 0; i <= LAT; i++)
+        for (int j = 0; j <= LON; j++) {
+            double p[3];
+            ring_point(i, j, p);
+            for (int k = 0; k < 3; k++) {
+                sa->pos[(i * cols + j) * 3 + k] = (float)(p[k] * r);
+                sa->nrm[(i * cols + j) * 3 + k] = (float)p[k];
+            }
+        }
+    sa->idx = malloc(sizeof(unsigned) * 6 * LAT * LON);
+    int t = 0;
+    for (int i = 0; i < LAT; i++)
+        for (int j = 0; j < LON; j++) {
+            unsigned a0 = i * cols + j, a1 = i * cols + j + 1;
+            unsigned b0 = (i + 1) * cols + j, b1 = (i + 1) * cols + j + 1;
+            unsigned *q = &sa->idx[t * 3];
+            if (i == 0) {
+                q[0] = b0; q[1] = a0; q[2] = b1; t++;
+            } else if (i == LAT - 1) {
+                q[0] = b0; q[1] = a0; q[2] = a1; t++;
+            } else {
+                q[0] = b0; q[1] = a0; q[2] = a1;
+                q[3] = b0; q[4] = a1; q[5] = b1; t += 2;
+            }
+        }
+    sa->nt = t;
+    sa->tpos = malloc(sizeof(float) * 9 * t);
+    sa->tnrm = malloc(sizeof(float) * 9 * t);
+    for (int k = 0; k < 3 * t; k++) {
+        memcpy(&sa->tpos[k * 3], &sa->pos[sa->idx[k] * 3], sizeof(float) * 3);
+        memcpy(&sa->tnrm[k * 3], &sa->nrm[sa->idx[k] * 3], sizeof(float) * 3);
+    }
+}
+
+static void free_sphere_arrays(SphereArrays *sa)
+{
+    free(sa->pos); free(sa->nrm); free(sa->idx); free(sa->tpos); free(sa->tnrm);
+}
+
+/* The unit sphere from client arrays, glDrawArrays(GL_TRIANGLES). */
+static void draw_sphere_arrays(const SphereArrays *sa)
+{
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, sa->tpos);
+    glNormalPointer(GL_FLOAT, 0, sa->tnrm);
+    glDrawArrays(GL_TRIANGLES, 0, 3 * sa->nt);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+}
+
+/* arrays_sphere: sphere_dir drawn with glDrawArrays(GL_TRIANGLES). */
+static void scene_arrays_sphere(void)
+{
+    SphereArrays sa;
+    sphere_arrays(&sa, 1.0);
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    draw_sphere_arrays(&sa);
+    free_sphere_arrays(&sa);
+}
+
+/*
+ * elements_sphere: sphere_dir from the indexed grid: the first half of the
+ * triangles with glDrawElements(GL_UNSIGNED_INT), the rest with
+ * glDrawRangeElements(GL_UNSIGNED_SHORT).
+ */
+static void scene_elements_sphere(void)
+{
+    SphereArrays sa;
+    sphere_arrays(&sa, 1.0);
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    int half = sa.nt / 2;
+    int rest = sa.nt - half;
+    GLushort *s = malloc(sizeof(GLushort) * 3 * rest);
+    for (int k = 0; k < 3 * rest; k++) s[k] = (GLushort)sa.idx[3 * half + k];
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, sa.pos);
+    glNormalPointer(GL_FLOAT, 0, sa.nrm);
+    glDrawElements(GL_TRIANGLES, 3 * half, GL_UNSIGNED_INT, sa.idx);
+    glDrawRangeElements(GL_TRIANGLES, 0, sa.nv - 1, 3 * rest, GL_UNSIGNED_SHORT, s);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    free(s);
+    free_sphere_arrays(&sa);
+}
+
+/*
+ * vbo_sphere: sphere_dir from buffer objects: one GL_ARRAY_BUFFER holding the
+ * grid positions then normals (pointers as offsets), one
+ * GL_ELEMENT_ARRAY_BUFFER of GL_UNSIGNED_INT indices, glDrawElements with a
+ * zero offset.  Buffers unbound and deleted afterwards.
+ */
+static void scene_vbo_sphere(void)
+{
+    SphereArrays sa;
+    sphere_arrays(&sa, 1.0);
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint b[2];
+    glGenBuffers(2, b);
+    size_t vbytes = sizeof(float) * 3 * sa.nv;
+    glBindBuffer(GL_ARRAY_BUFFER, b[0]);
+    glBufferData(GL_ARRAY_BUFFER, 2 * vbytes, NULL, GL_STATIC_DRAW);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, vbytes, sa.pos);
+    glBufferSubData(GL_ARRAY_BUFFER, vbytes, vbytes, sa.nrm);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, b[1]);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof(unsigned) * 3 * sa.nt, sa.idx, GL_STATIC_DRAW);
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, (const void *)0);
+    glNormalPointer(GL_FLOAT, 0, (const void *)vbytes);
+    glDrawElements(GL_TRIANGLES, 3 * sa.nt, GL_UNSIGNED_INT, (const void *)0);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+    glDeleteBuffers(2, b);
+    free_sphere_arrays(&sa);
+}
+
+/*
+ * interleaved_sphere: sphere_dir from glInterleavedArrays(GL_N3F_V3F): caps as
+ * GL_TRIANGLES, each other band as one glDrawArrays(GL_QUAD_STRIP) over the
+ * same vertex order as the immediate sphere (b_j, a_j, b_j+1, a_j+1, ...).
+ */
+static void scene_interleaved_sphere(void)
+{
+    int per_band = 2 * (LON + 1);
+    int capn = 3 * LON;
+    int total = 2 * capn + (LAT - 2) * per_band;
+    float *d = malloc(sizeof(float) * 6 * total);
+    int n = 0;
+    double a[3], b[3], c[3];
+#define PUT(p) do { for (int k_ = 0; k_ < 3; k_++) { d[n * 6 + k_] = (float)(p)[k_]; d[n * 6 + 3 + k_] = (float)(p)[k_]; } n++; } while (0)
+    for (int j = 0; j < LON; j++) {
+        ring_point(1, j, b); ring_point(0, j, a); ring_point(1, j + 1, c);
+        PUT(b); PUT(a); PUT(c);
+    }
+    for (int j = 0; j < LON; j++) {
+        ring_point(LAT, j, a); ring_point(LAT - 1, j, b); ring_point(LAT - 1, j + 1, c);
+        PUT(a); PUT(b); PUT(c);
+    }
+    for (int i = 1; i < LAT - 1; i++)
+        for (int j = 0; j <= LON; j++) {
+            ring_point(i + 1, j, b); ring_point(i, j, a);
+            PUT(b); PUT(a);
+        }
+#undef PUT
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glInterleavedArrays(GL_N3F_V3F, 0, d);
+    glDrawArrays(GL_TRIANGLES, 0, 2 * capn);
+    for (int i = 1; i < LAT - 1; i++)
+        glDrawArrays(GL_QUAD_STRIP, 2 * capn + (i - 1) * per_band, per_band);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    free(d);
+}
+
+/*
+ * colorarray_spheres: the colormat scene from arrays: a sphere of radius 0.55
+ * (glDrawArrays(GL_TRIANGLES)) with a GL_FLOAT RGBA colour array, constant per
+ * sphere (the colormat colours), colour material as colormat (sphere 3:
+ * diffuse only, ambient material (0.3,0.2,0.1)); glTranslatef per sphere.
+ * The current colour is (0,0,0,1) throughout (must not show).
+ */
+static void scene_colorarray_spheres(void)
+{
+    static const float cols[4][4] = {
+        {1.0f, 0.2f, 0.2f, 1.0f},
+        {0.2f, 1.0f, 0.3f, 1.0f},
+        {0.3f, 0.4f, 1.0f, 1.0f},
+        {1.0f, 1.0f, 0.0f, 0.6f},
+    };
+    static const float ctr[4][2] = {{-0.6f, -0.6f}, {0.6f, -0.6f}, {-0.6f, 0.6f}, {0.6f, 0.6f}};
+    SphereArrays sa;
+    sphere_arrays(&sa, 0.55);
+    int nvert = 3 * sa.nt;
+    float *c = malloc(sizeof(float) * 4 * nvert);
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glColor4f(0, 0, 0, 1);
+    glColorMaterial(GL_FRONT, GL_AMBIENT_AND_DIFFUSE);
+    glEnable(GL_COLOR_MATERIAL);
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glEnableClientState(GL_COLOR_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, sa.tpos);
+    glNormalPointer(GL_FLOAT, 0, sa.tnrm);
+    glColorPointer(4, GL_FLOAT, 0, c);
+    for (int k = 0; k < 4; k++) {
+        if (k == 3) {
+            glDisable(GL_COLOR_MATERIAL);
+            mat4(GL_FRONT, GL_AMBIENT, 0.3f, 0.2f, 0.1f, 1.0f);
+            glColorMaterial(GL_FRONT, GL_DIFFUSE);
+            glEnable(GL_COLOR_MATERIAL);
+        }
+        for (int v = 0; v < nvert; v++) memcpy(&c[v * 4], cols[k], sizeof(float) * 4);
+        glPushMatrix();
+        glTranslatef(ctr[k][0], ctr[k][1], 0.0f);
+        glDrawArrays(GL_TRIANGLES, 0, nvert);
+        glPopMatrix();
+    }
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    glDisableClientState(GL_COLOR_ARRAY);
+    glDisable(GL_COLOR_MATERIAL);
+    free(c);
+    free_sphere_arrays(&sa);
+}
+
+/* Light of the second image of two_contexts / two_threads. */
+#define LIGHT_B -1.0f, 0.5f, 1.0f, 0.0f
+
+/*
+ * two_contexts: a second OSMesa context B with its own buffer (OUT.b); the
+ * main context A writes OUT.  Both: common setup and standard lighting, A
+ * with light (1,1,1,0), B with (-1,0.5,1,0).  Sequence:
+ *   A: compile the unit sphere into a list (GL_COMPILE), call it;
+ *   B: the sphere with glDrawArrays;
+ *   A: clear, call the list again;
+ *   B: clear, the immediate-mode sphere.
+ * Expected: OUT = sphere_dir, OUT.b = the sphere lit by (-1,0.5,1,0).
+ */
+static OSMesaContext g_ctx_a;
+static unsigned char *g_buf_a;
+static unsigned char *g_buf_b;
+
+static void clear_frame(void)
+{
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+}
+
+static int scene_two_contexts(void)
+{
+    OSMesaContext b = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
+    g_buf_b = calloc((size_t)W * H * 4, 1);
+    if (!b || !g_buf_b) return 0;
+    SphereArrays sa;
+    sphere_arrays(&sa, 1.0);
+
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint l = glGenLists(1);
+    glNewList(l, GL_COMPILE);
+    sphere(1.0, 1.0f, 0);
+    glEndList();
+    glCallList(l);
+    glFinish();
+
+    if (!OSMesaMakeCurrent(b, g_buf_b, GL_UNSIGNED_BYTE, W, H)) return 0;
+    common_setup();
+    standard_lighting(LIGHT_B);
+    draw_sphere_arrays(&sa);
+    glFinish();
+
+    if (!OSMesaMakeCurrent(g_ctx_a, g_buf_a, GL_UNSIGNED_BYTE, W, H)) return 0;
+    clear_frame();
+    glCallList(l);
+    glFinish();
+
+    if (!OSMesaMakeCurrent(b, g_buf_b, GL_UNSIGNED_BYTE, W, H)) return 0;
+    clear_frame();
+    sphere(1.0, 1.0f, 0);
+    glFinish();
+    if (glGetError() != GL_NO_ERROR) return 0;
+
+    if (!OSMesaMakeCurrent(g_ctx_a, g_buf_a, GL_UNSIGNED_BYTE, W, H)) return 0;
+    OSMesaDestroyContext(b);
+    free_sphere_arrays(&sa);
+    return 1;
+}
+
+
+/*
+ * two_threads: two pthreads, each with its own OSMesa context and buffer,
+ * current at the same time.  Thread 0 uses light (1,1,1,0) and writes OUT,
+ * thread 1 light (-1,0.5,1,0) and writes OUT.b.  Each runs 6 frames, kept in
+ * step with a barrier: clear, then the unit sphere drawn with method
+ * frame % 3 (0 immediate, 1 display list compiled in frame 0, 2 glDrawArrays),
+ * glFinish.  The last frame (5, arrays) is the image.
+ */
+typedef struct {
+    int id;
+    unsigned char *buf;
+    int ok;
+} ThreadJob;
+
+static pthread_barrier_t g_barrier;
+
+static void *thread_main(void *arg)
+{
+    ThreadJob *job = arg;
+    job->ok = 0;
+    OSMesaContext c = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
+    int made = c && OSMesaMakeCurrent(c, job->buf, GL_UNSIGNED_BYTE, W, H);
+    SphereArrays sa;
+    sphere_arrays(&sa, 1.0);
+    GLuint l = 0;
+    if (made) {
+        common_setup();
+        if (job->id == 0) standard_lighting(1, 1, 1, 0);
+        else standard_lighting(LIGHT_B);
+        l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        sphere(1.0, 1.0f, 0);
+        glEndList();
+    }
+    for (int f = 0; f < 6; f++) {
+        pthread_barrier_wait(&g_barrier);
+        if (!made) continue;
+        clear_frame();
+        switch (f % 3) {
+        case 0: sphere(1.0, 1.0f, 0); break;
+        case 1: glCallList(l); break;
+        default: draw_sphere_arrays(&sa); break;
+        }
+        glFinish();
+    }
+    if (made && glGetError() == GL_NO_ERROR) job->ok = 1;
+    free_sphere_arrays(&sa);
+    if (c) {
+        OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
+        OSMesaDestroyContext(c);
+    }
+    return NULL;
+}
+
+static int scene_two_threads(void)
+{
+    ThreadJob jobs[2];
+    pthread_t th[2];
+    g_buf_b = calloc((size_t)W * H * 4, 1);
+    unsigned char *b0 = calloc((size_t)W * H * 4, 1);
+    if (!g_buf_b || !b0) return 0;
+    pthread_barrier_init(&g_barrier, NULL, 2);
+    jobs[0] = (ThreadJob){0, b0, 0};
+    jobs[1] = (ThreadJob){1, g_buf_b, 0};
+    for (int k = 0; k < 2; k++)
+        if (pthread_create(&th[k], NULL, thread_main, &jobs[k])) return 0;
+    for (int k = 0; k < 2; k++) pthread_join(th[k], NULL);
+    pthread_barrier_destroy(&g_barrier);
+    memcpy(g_buf_a, b0, (size_t)W * H * 4);
+    free(b0);
+    if (!jobs[0].ok || !jobs[1].ok) {
+        fprintf(stderr, "two_threads: thread failed (%d %d)\n", jobs[0].ok, jobs[1].ok);
+        return 0;
+    }
+    return 1;
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 5) {
@@ -625,6 +1143,25 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "two_lights")) scene_two_lights();
     else if (!strcmp(name, "two_sided")) scene_two_sided();
     else if (!strcmp(name, "variants")) scene_variants();
+    else if (!strcmp(name, "list_rotated")) scene_list_rotated(0);
+    else if (!strcmp(name, "list_rotated_outside")) scene_list_rotated(1);
+    else if (!strcmp(name, "list_rotated_cae")) scene_list_rotated_cae();
+    else if (!strcmp(name, "list_material")) scene_list_material();
+    else if (!strcmp(name, "list_nested")) scene_list_nested();
+    else if (!strcmp(name, "arrays_sphere")) scene_arrays_sphere();
+    else if (!strcmp(name, "elements_sphere")) scene_elements_sphere();
+    else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();
+    else if (!strcmp(name, "interleaved_sphere")) scene_interleaved_sphere();
+    else if (!strcmp(name, "colorarray_spheres")) scene_colorarray_spheres();
+    else if (!strcmp(name, "two_contexts") || !strcmp(name, "two_threads")) {
+        g_ctx_a = ctx;
+        g_buf_a = buf;
+        int ok = !strcmp(name, "two_contexts") ? scene_two_contexts() : scene_two_threads();
+        if (!ok) {
+            fprintf(stderr, "%s failed\n", name);
+            return 4;
+        }
+    }
     else {
         fprintf(stderr, "unknown scene %s\n", name);
         return 2;
@@ -642,6 +1179,20 @@ int main(int argc, char **argv)
     if (!fp || fwrite(buf, 1, (size_t)W * H * 4, fp) != (size_t)W * H * 4 || fclose(fp)) {
         fprintf(stderr, "cannot write %s\n", argv[4]);
         return 5;
+    }
+    /* Scenes with a second image (two_contexts, two_threads) write OUT.b. */
+    if (g_buf_b) {
+        size_t len = strlen(argv[4]);
+        char *pb = malloc(len + 3);
+        memcpy(pb, argv[4], len);
+        memcpy(pb + len, ".b", 3);
+        FILE *fb = fopen(pb, "wb");
+        if (!fb || fwrite(g_buf_b, 1, (size_t)W * H * 4, fb) != (size_t)W * H * 4 || fclose(fb)) {
+            fprintf(stderr, "cannot write %s\n", pb);
+            return 5;
+        }
+        free(pb);
+        free(g_buf_b);
     }
     OSMesaDestroyContext(ctx);
     free(buf);

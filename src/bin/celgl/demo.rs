@@ -27,9 +27,11 @@ pub fn demo(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
                     return Err("--size must be 16..2048".into());
                 }
             }
-            other => return Err(format!(
+            other => {
+                return Err(format!(
                 "unknown demo option '{other}' (valid: --out FILE.png, --size N, --set KEY=VALUE)"
-            )),
+            ))
+            }
         }
     }
     let shim = shim_path()?;

@@ -65,14 +65,23 @@ pub fn read_png(path: &Path) -> Result<Rgba, String> {
     let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut dec = png::Decoder::new(std::io::BufReader::new(f));
     dec.set_transformations(png::Transformations::EXPAND);
-    let mut r = dec.read_info().map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut r = dec
+        .read_info()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     let mut buf = vec![0; r.output_buffer_size()];
-    let info = r.next_frame(&mut buf).map_err(|e| format!("{}: {e}", path.display()))?;
+    let info = r
+        .next_frame(&mut buf)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     let (w, h) = (info.width as usize, info.height as usize);
     let ch = match info.color_type {
         png::ColorType::Rgba => 4,
         png::ColorType::Rgb => 3,
-        other => return Err(format!("{}: unsupported PNG colour type {other:?}", path.display())),
+        other => {
+            return Err(format!(
+                "{}: unsupported PNG colour type {other:?}",
+                path.display()
+            ))
+        }
     };
     let mut data = vec![0u8; w * h * 4];
     for y in 0..h {

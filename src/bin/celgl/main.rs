@@ -147,7 +147,9 @@ fn main() -> ExitCode {
         "run" => run(args),
         "demo" => take_sets(&mut args).and_then(|sets| demo::demo(args, &sets)),
         "snap" => take_sets(&mut args).and_then(|sets| snap::snap(args, &sets)),
-        other => Err(format!("unknown command '{other}' (valid: run, snap, demo, settings, --help)")),
+        other => Err(format!(
+            "unknown command '{other}' (valid: run, snap, demo, settings, --help)"
+        )),
     };
     match result {
         Ok(code) => code,

@@ -18,7 +18,9 @@ impl Xvfb {
     /// Starts Xvfb on the first free display number from 90.
     pub fn start() -> Result<Xvfb, String> {
         for n in 90..200 {
-            if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+            if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
+                || Path::new(&format!("/tmp/.X{n}-lock")).exists()
+            {
                 continue;
             }
             let child = Command::new("Xvfb")
@@ -28,7 +30,10 @@ impl Xvfb {
                 .stderr(Stdio::null())
                 .spawn()
                 .map_err(|e| format!("cannot start Xvfb (apt-get install xvfb): {e}"))?;
-            let mut x = Xvfb { child, display: format!(":{n}") };
+            let mut x = Xvfb {
+                child,
+                display: format!(":{n}"),
+            };
             let t0 = Instant::now();
             while t0.elapsed() < Duration::from_secs(10) {
                 if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
@@ -55,7 +60,15 @@ impl Drop for Xvfb {
 
 /// Runs `prog` with the shim and capture settings until the capture report appears (or the
 /// timeout), then stops it. Returns the report text.
-pub fn capture(prog: &str, args: &[String], display: &str, sets: &[String], png: &Path, frame: u32, timeout: Duration) -> Result<String, String> {
+pub fn capture(
+    prog: &str,
+    args: &[String],
+    display: &str,
+    sets: &[String],
+    png: &Path,
+    frame: u32,
+    timeout: Duration,
+) -> Result<String, String> {
     let shim = shim_path()?;
     let mut sets = sets.to_vec();
     sets.push(format!("capture={}", png.display()));
@@ -80,7 +93,10 @@ pub fn capture(prog: &str, args: &[String], display: &str, sets: &[String], png:
             break Err(format!("{prog} exited ({st}) before frame {frame}"));
         }
         if t0.elapsed() > timeout {
-            break Err(format!("{prog} did not reach frame {frame} in {}s", timeout.as_secs()));
+            break Err(format!(
+                "{prog} did not reach frame {frame} in {}s",
+                timeout.as_secs()
+            ));
         }
         std::thread::sleep(Duration::from_millis(50));
     };
@@ -144,10 +160,18 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let a = read_png(&stock_png)?;
     let b = read_png(&cel_png)?;
     if (a.w, a.h) != (b.w, b.h) {
-        return Err(format!("the two frames differ in size ({}x{} and {}x{})", a.w, a.h, b.w, b.h));
+        return Err(format!(
+            "the two frames differ in size ({}x{} and {}x{})",
+            a.w, a.h, b.w, b.h
+        ));
     }
     write_grid(&out, &[vec![a, b]])?;
-    println!("wrote {} (stock | celgl), {} and {}", out.display(), stock_png.display(), cel_png.display());
+    println!(
+        "wrote {} (stock | celgl), {} and {}",
+        out.display(),
+        stock_png.display(),
+        cel_png.display()
+    );
     println!("--- celgl report ---\n{}", cel_report.trim_end());
     let _ = stock_report;
     Ok(ExitCode::SUCCESS)
