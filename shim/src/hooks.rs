@@ -102,7 +102,7 @@ fn int_param(pname: u32, v: i32, colour_param: bool) -> f32 {
 }
 
 macro_rules! export {
-    ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),*) $body:block) => {
+    ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
         $(#[$m])*
         #[no_mangle]
         pub unsafe extern "C" fn $name($($p: $t),*) $body
