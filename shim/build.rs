@@ -4,6 +4,7 @@
 //! - `variants.rs`: the exported glVertex*/glNormal*/glColor* entry points (every type and
 //!   vector form), each converting its arguments to floats as the GL specification says and
 //!   handing them to the hand-written hooks, then forwarding the original call unchanged.
+//!
 //! Edit this generator, not the generated files.
 
 use std::collections::{BTreeMap, BTreeSet};

@@ -1,6 +1,5 @@
 //! The GL enum values the core needs, from the OpenGL 1.x specification (gl.xml).
 //! The core is GL-free: it only needs these numbers to interpret the calls the shim forwards.
-#![allow(missing_docs)]
 
 pub type GLenum = u32;
 

@@ -2,6 +2,8 @@
 //! ([`toon`]), ramps ([`ramp`]) and settings ([`settings`]). Nothing here calls GL; the shim
 //! (`shim/`) feeds it the calls it intercepts and turns its answers into GL.
 #![deny(missing_docs)]
+// `!(x > 0.0)` is used on purpose throughout: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 #[allow(missing_docs)]
 pub mod gl;

@@ -87,7 +87,7 @@ impl NormalTransform {
             }
             let m = inv_t.as_mat3();
             let big = max_abs(inv_t);
-            if m.is_finite() && big >= 1e-30 && big <= 1e30 {
+            if m.is_finite() && (1e-30..=1e30).contains(&big) {
                 return NormalTransform { m, normalize };
             }
             // The exact lengths do not fit f32: keep the direction only.
@@ -121,7 +121,7 @@ impl NormalTransform {
             return robust_normalize(e);
         }
         let len2 = e.length_squared();
-        if len2 >= SANE_MIN * SANE_MIN && len2 <= SANE_MAX * SANE_MAX {
+        if (SANE_MIN * SANE_MIN..=SANE_MAX * SANE_MAX).contains(&len2) {
             Some(e)
         } else {
             robust_normalize(e)

@@ -1,3 +1,4 @@
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // NaN-aware comparisons on purpose
 //! Property tests of celgl's GL-free core: the toon math (celgl::toon), ramps (celgl::ramp)
 //! and the state model (celgl::state), against an independent f64 reference.
 //!

@@ -10,6 +10,7 @@
 //! - `Path::Weights`: under glColorMaterial, where the colour may change at every vertex, a
 //!   ramp of weights w; each vertex carries C_i - C_s as primary and C_s as secondary colour,
 //!   so GL draws C_s + w (C_i - C_s), still decided per pixel.
+//!
 //! With two-sided lighting the primitive is recorded and drawn twice, culling each face in
 //! turn, so back faces get the back material and -n as GL's two-sided lighting would.
 //!

@@ -41,7 +41,7 @@ impl Gpu {
         gl().glActiveTexture?;
         // SAFETY: the loader returns the real driver's functions (or null); a context is
         // current (we are inside the program's GL call on this thread).
-        let glow = unsafe { glow::Context::from_loader_function_cstr(|n| resolve(n)) };
+        let glow = unsafe { glow::Context::from_loader_function_cstr(resolve) };
         let mut units = 0i32;
         call!(glGetIntegerv(GL_MAX_TEXTURE_UNITS, &mut units));
         let v = glow.version();

@@ -5,6 +5,7 @@
 //! state of the moment of execution. Two variants share the source:
 //! - per vertex (`mode=vertex`): t = L.n at each vertex, interpolated signed, as the CPU path;
 //! - per pixel (`mode=pixel`): t from the interpolated, renormalised normal at each pixel.
+//!
 //! The band weight comes from the same ramp texture as the CPU path, so the boundary and the
 //! colours are the same.
 

@@ -195,7 +195,7 @@ pub unsafe extern "C" fn eglCreateContext(
 }
 
 /// The shim's own function for a GL name, if it hooks it.
-pub fn own_function(name: *const c_char) -> Option<*const c_void> {
+fn own_function(name: *const c_char) -> Option<*const c_void> {
     if name.is_null() {
         return None;
     }

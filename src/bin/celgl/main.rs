@@ -1,5 +1,6 @@
 //! The celgl launcher: runs programs with the shim preloaded, and renders the demo.
 
+mod bench;
 mod demo;
 mod image;
 mod snap;
@@ -25,6 +26,10 @@ USAGE:
       Render built-in scenes offscreen (OSMesa) with the stock driver and under celgl and
       write them side by side into FILE.png (default celgl-demo.png). Needs a C compiler
       and the OSMesa development files (libosmesa6-dev).
+  celgl bench [--quick] [--out-dir DIR]
+      Time scripts/bench/bench.c scenes stock, with mode=off, vertex and pixel, measure the
+      bands' accuracy against the exact sphere, and glxgears FPS; write DIR/bench.md and
+      DIR/bench.svg (default bench-results/). Needs a C compiler, libosmesa6-dev, Xvfb.
   celgl settings
       List the settings.
   celgl --help | -h
@@ -147,8 +152,9 @@ fn main() -> ExitCode {
         "run" => run(args),
         "demo" => take_sets(&mut args).and_then(|sets| demo::demo(args, &sets)),
         "snap" => take_sets(&mut args).and_then(|sets| snap::snap(args, &sets)),
+        "bench" => bench::bench(args),
         other => Err(format!(
-            "unknown command '{other}' (valid: run, snap, demo, settings, --help)"
+            "unknown command '{other}' (valid: run, snap, demo, bench, settings, --help)"
         )),
     };
     match result {
