@@ -115,8 +115,7 @@ impl DisplayLists {
         if let Some((_, ops)) = self.compiling.as_mut() {
             let same_kind = matches!(
                 (ops.last(), &op),
-                (Some(StateOp::Color(_)), StateOp::Color(_))
-                    | (Some(StateOp::Normal(_)), StateOp::Normal(_))
+                (Some(StateOp::Color(_)), StateOp::Color(_)) | (Some(StateOp::Normal(_)), StateOp::Normal(_))
             );
             if same_kind {
                 *ops.last_mut().expect("non-empty") = op;
@@ -146,8 +145,7 @@ impl DisplayLists {
             }
         } else {
             let end = first as u64 + range as u64;
-            self.lists
-                .retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+            self.lists.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
         }
     }
 
@@ -182,10 +180,7 @@ impl DisplayLists {
     /// draw nothing), `uniform` says every later draw sees the same shading conditions
     /// ([`GlState::shading_key`]), so one toon program binding can shade them all.
     pub fn draw_state(&self, names: &[u32], st: &GlState) -> ListDrawState {
-        let mut walk = ListDrawState {
-            first: None,
-            uniform: true,
-        };
+        let mut walk = ListDrawState { first: None, uniform: true };
         let mut sim = st.clone();
         let mut key = None;
         for &n in names {
@@ -296,27 +291,15 @@ mod tests {
         lists.begin(1);
         lists.record(StateOp::PushMatrix);
         lists.record(StateOp::MultMatrix(Mat4::from_translation(Vec3::X)));
-        lists.record(StateOp::Material(
-            gl::FRONT,
-            gl::DIFFUSE,
-            [1.0, 0.0, 0.0, 1.0],
-            4,
-        ));
+        lists.record(StateOp::Material(gl::FRONT, gl::DIFFUSE, [1.0, 0.0, 0.0, 1.0], 4));
         lists.record(StateOp::PopMatrix);
         lists.record(StateOp::MultMatrix(rotation(90.0, 0.0, 0.0, 1.0)));
         assert_eq!(lists.end(), Some(1));
-        assert_eq!(
-            st.modelview.top(),
-            Mat4::IDENTITY,
-            "compiling changes nothing"
-        );
+        assert_eq!(st.modelview.top(), Mat4::IDENTITY, "compiling changes nothing");
         st.mult_matrix(rotation(30.0, 0.0, 1.0, 0.0));
         let before = st.modelview.top();
         lists.call(1, &mut st);
-        assert_eq!(
-            st.lighting.materials[0].diffuse,
-            Vec4::new(1.0, 0.0, 0.0, 1.0)
-        );
+        assert_eq!(st.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
         let want = before * rotation(90.0, 0.0, 0.0, 1.0);
         assert!(
             (st.modelview
@@ -350,10 +333,7 @@ mod tests {
         lists.end();
         let mut st = GlState::default();
         lists.call(4, &mut st);
-        assert_eq!(
-            st.modelview.top().x_axis.x,
-            2f32.powi(MAX_LIST_NESTING as i32)
-        );
+        assert_eq!(st.modelview.top().x_axis.x, 2f32.powi(MAX_LIST_NESTING as i32));
     }
 
     #[test]
@@ -363,11 +343,7 @@ mod tests {
         lists.record(StateOp::Color(Vec4::ZERO));
         lists.record(StateOp::Color(Vec4::ONE));
         lists.end();
-        assert_eq!(
-            lists.lists[&5],
-            vec![StateOp::Color(Vec4::ONE)],
-            "only the last colour"
-        );
+        assert_eq!(lists.lists[&5], vec![StateOp::Color(Vec4::ONE)], "only the last colour");
         lists.begin(5);
         lists.end();
         assert!(lists.lists[&5].is_empty());
@@ -389,10 +365,7 @@ mod tests {
         let st = GlState::default();
         let d = lists.draw_state(&[1], &st);
         let first = d.first.expect("draws");
-        assert!(
-            d.uniform,
-            "a matrix change does not change the shading conditions"
-        );
+        assert!(d.uniform, "a matrix change does not change the shading conditions");
         assert!(first.transform.normalize);
         assert_eq!(first.lighting.color_material_mode, gl::DIFFUSE);
         assert!(!st.transform.normalize, "the real state is not touched");
@@ -418,30 +391,15 @@ mod tests {
     fn call_lists_names_every_type() {
         let base = 100;
         assert_eq!(call_lists_names(2, 0x1400, &[0xff, 2], base), vec![99, 102]);
-        assert_eq!(
-            call_lists_names(2, 0x1401, &[0xff, 2], base),
-            vec![355, 102]
-        );
-        assert_eq!(
-            call_lists_names(1, 0x1403, &7u16.to_ne_bytes(), base),
-            vec![107]
-        );
-        assert_eq!(
-            call_lists_names(1, 0x1402, &(-7i16).to_ne_bytes(), base),
-            vec![93]
-        );
+        assert_eq!(call_lists_names(2, 0x1401, &[0xff, 2], base), vec![355, 102]);
+        assert_eq!(call_lists_names(1, 0x1403, &7u16.to_ne_bytes(), base), vec![107]);
+        assert_eq!(call_lists_names(1, 0x1402, &(-7i16).to_ne_bytes(), base), vec![93]);
         assert_eq!(call_lists_names(1, 0x1404, &5i32.to_ne_bytes(), 0), vec![5]);
         assert_eq!(call_lists_names(1, 0x1405, &5u32.to_ne_bytes(), 0), vec![5]);
-        assert_eq!(
-            call_lists_names(1, 0x1406, &5.0f32.to_ne_bytes(), 0),
-            vec![5]
-        );
+        assert_eq!(call_lists_names(1, 0x1406, &5.0f32.to_ne_bytes(), 0), vec![5]);
         assert_eq!(call_lists_names(1, 0x1407, &[1, 2], 0), vec![258]);
         assert_eq!(call_lists_names(1, 0x1408, &[1, 2, 3], 0), vec![0x010203]);
-        assert_eq!(
-            call_lists_names(1, 0x1409, &[0, 1, 2, 3], 0),
-            vec![0x010203]
-        );
+        assert_eq!(call_lists_names(1, 0x1409, &[0, 1, 2, 3], 0), vec![0x010203]);
         assert!(call_lists_names(3, 0x9999, &[0; 12], 0).is_empty());
         assert_eq!(call_lists_bytes(3, 0x1408), 9);
     }

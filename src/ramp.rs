@@ -33,37 +33,15 @@ pub const FINE_TEXELS: usize = 1024;
 impl Ramp {
     /// Builds the ramp for a style and threshold.
     pub fn new(style: Style, threshold: f32) -> Ramp {
-        let th = if threshold.is_finite() {
-            threshold.clamp(-1.0, 1.0)
-        } else {
-            0.5
-        };
+        let th = if threshold.is_finite() { threshold.clamp(-1.0, 1.0) } else { 0.5 };
         let bands = match style {
-            Style::TwoTone => vec![
-                Band {
-                    start: f32::NEG_INFINITY,
-                    weight: 0.0,
-                },
-                Band {
-                    start: th,
-                    weight: 1.0,
-                },
-            ],
+            Style::TwoTone => vec![Band { start: f32::NEG_INFINITY, weight: 0.0 }, Band { start: th, weight: 1.0 }],
             Style::ThreeTone => {
                 let hi = th + (1.0 - th) * 0.5;
                 vec![
-                    Band {
-                        start: f32::NEG_INFINITY,
-                        weight: 0.0,
-                    },
-                    Band {
-                        start: th,
-                        weight: 0.5,
-                    },
-                    Band {
-                        start: hi,
-                        weight: 1.0,
-                    },
+                    Band { start: f32::NEG_INFINITY, weight: 0.0 },
+                    Band { start: th, weight: 0.5 },
+                    Band { start: hi, weight: 1.0 },
                 ]
             }
         };
@@ -78,19 +56,9 @@ impl Ramp {
         if bands.len() == 2 {
             // s = 0.5 + (t - th) / 2: t = th lands on the texel edge, t = th +- 0.5 on centres.
             let th = bands[1].start;
-            Ramp {
-                bands,
-                texels: 2,
-                scale: 0.5,
-                offset: 0.5 - th * 0.5,
-            }
+            Ramp { bands, texels: 2, scale: 0.5, offset: 0.5 - th * 0.5 }
         } else {
-            Ramp {
-                bands,
-                texels: FINE_TEXELS,
-                scale: 0.25,
-                offset: 0.5,
-            }
+            Ramp { bands, texels: FINE_TEXELS, scale: 0.25, offset: 0.5 }
         }
     }
 
@@ -115,8 +83,7 @@ impl Ramp {
     /// The band weight the texture gives at coordinate s (what NEAREST sampling with
     /// CLAMP_TO_EDGE returns): used by tests and by CPU fallbacks.
     pub fn weight_at_coord(&self, s: f32) -> f32 {
-        let i =
-            ((s * self.texels as f32).floor() as isize).clamp(0, self.texels as isize - 1) as usize;
+        let i = ((s * self.texels as f32).floor() as isize).clamp(0, self.texels as isize - 1) as usize;
         self.texel_weights()[i]
     }
 

@@ -83,6 +83,9 @@ pub struct Settings {
     pub capture_frame: u32,
     /// PNG file for the captured frame; a report goes beside it (FILE.txt).
     pub capture: Option<String>,
+    /// Test knob: an internal error injected at the Nth vertex of a shaded primitive, to
+    /// exercise the fallback (the context then passes everything through).
+    pub fault: Option<u64>,
 }
 
 impl Default for Settings {
@@ -96,6 +99,7 @@ impl Default for Settings {
             arrays: true,
             capture_frame: 10,
             capture: None,
+            fault: None,
         }
     }
 }
@@ -113,43 +117,21 @@ impl fmt::Display for SettingError {
 /// Every key, with a one-line description, for messages and `celgl --help`.
 pub const KEYS: &[(&str, &str)] = &[
     ("style", "ramp style: two-tone (default) or three-tone"),
-    (
-        "threshold",
-        "L.n where the lit band starts, -1..1 (default 0.5)",
-    ),
-    (
-        "mode",
-        "vertex (default): per-vertex L.n; pixel: per-pixel L.n (GLSL); off: pass through",
-    ),
-    (
-        "log",
-        "off (default), stderr, or a file path to append log lines to",
-    ),
-    (
-        "lists",
-        "on (default) or off: shade display lists (off draws them as stock)",
-    ),
-    (
-        "arrays",
-        "on (default) or off: shade vertex-array and buffer draws",
-    ),
-    (
-        "capture",
-        "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)",
-    ),
-    (
-        "capture_frame",
-        "which swap to capture, 1 = first (default 10)",
-    ),
+    ("threshold", "L.n where the lit band starts, -1..1 (default 0.5)"),
+    ("mode", "vertex (default): per-vertex L.n; pixel: per-pixel L.n (GLSL); off: pass through"),
+    ("log", "off (default), stderr, or a file path to append log lines to"),
+    ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
+    ("arrays", "on (default) or off: shade vertex-array and buffer draws"),
+    ("capture", "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)"),
+    ("capture_frame", "which swap to capture, 1 = first (default 10)"),
+    ("fault", "test only: inject an internal error at the Nth shaded vertex (default none)"),
 ];
 
 fn on_off(key: &str, value: &str) -> Result<bool, SettingError> {
     match value {
         "on" | "1" | "true" | "yes" => Ok(true),
         "off" | "0" | "false" | "no" => Ok(false),
-        _ => Err(SettingError(format!(
-            "invalid value '{value}' for {key} (valid: on, off)"
-        ))),
+        _ => Err(SettingError(format!("invalid value '{value}' for {key} (valid: on, off)"))),
     }
 }
 
@@ -165,18 +147,12 @@ impl Settings {
         match key {
             "style" => {
                 self.style = Style::parse(value).ok_or_else(|| {
-                    SettingError(format!(
-                        "invalid value '{value}' for style (valid: {})",
-                        Style::NAMES.join(", ")
-                    ))
+                    SettingError(format!("invalid value '{value}' for style (valid: {})", Style::NAMES.join(", ")))
                 })?
             }
             "mode" => {
                 self.mode = Mode::parse(value).ok_or_else(|| {
-                    SettingError(format!(
-                        "invalid value '{value}' for mode (valid: {})",
-                        Mode::NAMES.join(", ")
-                    ))
+                    SettingError(format!("invalid value '{value}' for mode (valid: {})", Mode::NAMES.join(", ")))
                 })?
             }
             "threshold" => match value.parse::<f32>() {
@@ -196,6 +172,12 @@ impl Settings {
             }
             "lists" => self.lists = on_off(key, value)?,
             "arrays" => self.arrays = on_off(key, value)?,
+            "fault" => {
+                self.fault =
+                    Some(value.parse::<u64>().map_err(|_| {
+                        SettingError(format!("invalid value '{value}' for fault (valid: a whole number)"))
+                    })?)
+            }
             "capture" => self.capture = (!value.is_empty()).then(|| value.to_string()),
             "capture_frame" => match value.parse::<u32>() {
                 Ok(n) if n >= 1 => self.capture_frame = n,
@@ -205,12 +187,7 @@ impl Settings {
                     )))
                 }
             },
-            _ => {
-                return Err(SettingError(format!(
-                    "unknown setting '{key}' (valid: {})",
-                    key_names()
-                )))
-            }
+            _ => return Err(SettingError(format!("unknown setting '{key}' (valid: {})", key_names()))),
         }
         Ok(())
     }
@@ -262,9 +239,7 @@ impl Settings {
         if let Some(path) = config_file.filter(|p| !p.is_empty()) {
             match std::fs::read_to_string(path) {
                 Ok(text) => s.apply_file_text(path, &text, &mut errors),
-                Err(e) => errors.push(SettingError(format!(
-                    "cannot read CELGL_CONFIG_FILE {path}: {e}"
-                ))),
+                Err(e) => errors.push(SettingError(format!("cannot read CELGL_CONFIG_FILE {path}: {e}"))),
             }
         }
         if let Some(list) = config {
@@ -301,20 +276,14 @@ mod tests {
         let (s, e) = Settings::load(Some("bogus=1,threshold=0.3"), None);
         assert_eq!(e.len(), 1);
         let msg = e[0].to_string();
-        assert!(
-            msg.contains("'bogus'") && msg.contains("style") && msg.contains("threshold"),
-            "{msg}"
-        );
+        assert!(msg.contains("'bogus'") && msg.contains("style") && msg.contains("threshold"), "{msg}");
         assert!(!msg.contains('\n'));
         assert_eq!(s.threshold, 0.3);
     }
 
     #[test]
     fn bad_values_keep_default() {
-        let (s, e) = Settings::load(
-            Some("style=plaid,threshold=7,threshold=NaN,mode=warp"),
-            None,
-        );
+        let (s, e) = Settings::load(Some("style=plaid,threshold=7,threshold=NaN,mode=warp"), None);
         assert_eq!(e.len(), 4);
         assert!(e[0].to_string().contains("two-tone, three-tone"));
         assert!(e[3].to_string().contains("vertex"));
@@ -328,11 +297,7 @@ mod tests {
         s.apply_file_text("my.conf", "# comment\nthreshold=0.2\n\nwat\n", &mut e);
         assert_eq!(s.threshold, 0.2);
         assert_eq!(e.len(), 1);
-        assert!(
-            e[0].to_string().starts_with("celgl: my.conf:4:"),
-            "{}",
-            e[0]
-        );
+        assert!(e[0].to_string().starts_with("celgl: my.conf:4:"), "{}", e[0]);
         s.apply_list("threshold=0.7", &mut e);
         assert_eq!(s.threshold, 0.7);
     }

@@ -22,11 +22,7 @@ pub struct Light {
 
 impl Light {
     fn default_for(index: usize) -> Light {
-        let one = if index == 0 {
-            Vec4::ONE
-        } else {
-            Vec4::new(0.0, 0.0, 0.0, 1.0)
-        };
+        let one = if index == 0 { Vec4::ONE } else { Vec4::new(0.0, 0.0, 0.0, 1.0) };
         Light {
             enabled: false,
             ambient: Vec4::new(0.0, 0.0, 0.0, 1.0),
@@ -153,10 +149,7 @@ pub struct MatrixStack {
 
 impl MatrixStack {
     fn new(max: usize) -> Self {
-        MatrixStack {
-            stack: vec![Mat4::IDENTITY],
-            max,
-        }
+        MatrixStack { stack: vec![Mat4::IDENTITY], max }
     }
     /// The current (top) matrix.
     pub fn top(&self) -> Mat4 {
@@ -258,11 +251,7 @@ impl Default for GlState {
     fn default() -> Self {
         GlState {
             lighting: Lighting::default(),
-            transform: Transform {
-                matrix_mode: gl::MODELVIEW,
-                normalize: false,
-                rescale_normal: false,
-            },
+            transform: Transform { matrix_mode: gl::MODELVIEW, normalize: false, rescale_normal: false },
             modelview: MatrixStack::new(gl::MAX_MODELVIEW_STACK_DEPTH),
             projection: MatrixStack::new(gl::MAX_PROJECTION_STACK_DEPTH),
             color_matrix: MatrixStack::new(gl::MAX_COLOR_STACK_DEPTH),
@@ -412,15 +401,7 @@ impl GlState {
         if faces(face).is_empty() {
             return;
         }
-        if ![
-            gl::AMBIENT,
-            gl::DIFFUSE,
-            gl::SPECULAR,
-            gl::EMISSION,
-            gl::AMBIENT_AND_DIFFUSE,
-        ]
-        .contains(&mode)
-        {
+        if ![gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::EMISSION, gl::AMBIENT_AND_DIFFUSE].contains(&mode) {
             return;
         }
         self.lighting.color_material_face = face;
@@ -444,9 +425,7 @@ impl GlState {
                     m.ambient = v4();
                     m.diffuse = v4();
                 }
-                gl::SHININESS if !v.is_empty() && (0.0..=128.0).contains(&v[0]) => {
-                    m.shininess = v[0]
-                }
+                gl::SHININESS if !v.is_empty() && (0.0..=128.0).contains(&v[0]) => m.shininess = v[0],
                 _ => {}
             }
         }
@@ -482,9 +461,7 @@ impl GlState {
                 l.spot_direction = Mat3::from_mat4(mv) * Vec3::new(v[0], v[1], v[2]);
             }
             gl::SPOT_EXPONENT if (0.0..=128.0).contains(&v[0]) => l.spot_exponent = v[0],
-            gl::SPOT_CUTOFF if (0.0..=90.0).contains(&v[0]) || v[0] == 180.0 => {
-                l.spot_cutoff = v[0]
-            }
+            gl::SPOT_CUTOFF if (0.0..=90.0).contains(&v[0]) || v[0] == 180.0 => l.spot_cutoff = v[0],
             gl::CONSTANT_ATTENUATION if v[0] >= 0.0 => l.attenuation[0] = v[0],
             gl::LINEAR_ATTENUATION if v[0] >= 0.0 => l.attenuation[1] = v[0],
             gl::QUADRATIC_ATTENUATION if v[0] >= 0.0 => l.attenuation[2] = v[0],
@@ -500,9 +477,7 @@ impl GlState {
         }
         let m = &mut self.lighting.model;
         match pname {
-            gl::LIGHT_MODEL_AMBIENT if v.len() >= 4 => {
-                m.ambient = Vec4::new(v[0], v[1], v[2], v[3])
-            }
+            gl::LIGHT_MODEL_AMBIENT if v.len() >= 4 => m.ambient = Vec4::new(v[0], v[1], v[2], v[3]),
             gl::LIGHT_MODEL_TWO_SIDE => m.two_side = v[0] != 0.0,
             gl::LIGHT_MODEL_LOCAL_VIEWER => m.local_viewer = v[0] != 0.0,
             gl::LIGHT_MODEL_COLOR_CONTROL => m.separate_specular = v[0] as u32 == 0x81FA,
@@ -574,12 +549,7 @@ impl GlState {
             // The enable group holds the lighting enables but not the light parameters.
             self.lighting.enabled = s.lighting.enabled;
             self.lighting.color_material = s.lighting.color_material;
-            for (l, sl) in self
-                .lighting
-                .lights
-                .iter_mut()
-                .zip(s.lighting.lights.iter())
-            {
+            for (l, sl) in self.lighting.lights.iter_mut().zip(s.lighting.lights.iter()) {
                 l.enabled = sl.enabled;
             }
         }
@@ -625,9 +595,7 @@ impl GlState {
             lights: std::array::from_fn(|i| l.lights[i].enabled),
             normalize: self.transform.normalize,
             rescale: self.transform.rescale_normal,
-            color_material: l
-                .color_material
-                .then_some((l.color_material_face, l.color_material_mode)),
+            color_material: l.color_material.then_some((l.color_material_face, l.color_material_mode)),
             two_side: l.model.two_side,
             fog: self.fog,
             program: self.program,
@@ -724,14 +692,8 @@ mod tests {
         assert_eq!(s.lighting.lights[0].diffuse, Vec4::ONE);
         assert_eq!(s.lighting.lights[1].diffuse, Vec4::new(0.0, 0.0, 0.0, 1.0));
         assert_eq!(s.lighting.lights[0].position, Vec4::new(0.0, 0.0, 1.0, 0.0));
-        assert_eq!(
-            s.lighting.materials[0].ambient,
-            Vec4::new(0.2, 0.2, 0.2, 1.0)
-        );
-        assert_eq!(
-            s.lighting.materials[1].diffuse,
-            Vec4::new(0.8, 0.8, 0.8, 1.0)
-        );
+        assert_eq!(s.lighting.materials[0].ambient, Vec4::new(0.2, 0.2, 0.2, 1.0));
+        assert_eq!(s.lighting.materials[1].diffuse, Vec4::new(0.8, 0.8, 0.8, 1.0));
         assert_eq!(s.lighting.model.ambient, Vec4::new(0.2, 0.2, 0.2, 1.0));
         assert_eq!(s.lighting.color_material_mode, gl::AMBIENT_AND_DIFFUSE);
         assert_eq!(s.transform.matrix_mode, gl::MODELVIEW);
@@ -745,15 +707,9 @@ mod tests {
         s.light(gl::LIGHT0 + 1, gl::POSITION, &[0.0, 0.0, 1.0, 0.0]);
         // Later changes to the modelview do not move the light.
         s.load_matrix(Mat4::IDENTITY);
-        assert!(close(
-            s.lighting.lights[0].position,
-            Vec4::new(1.0, 2.0, 3.0, 1.0)
-        ));
+        assert!(close(s.lighting.lights[0].position, Vec4::new(1.0, 2.0, 3.0, 1.0)));
         // Directions ignore translation.
-        assert!(close(
-            s.lighting.lights[1].position,
-            Vec4::new(0.0, 0.0, 1.0, 0.0)
-        ));
+        assert!(close(s.lighting.lights[1].position, Vec4::new(0.0, 0.0, 1.0, 0.0)));
     }
 
     #[test]
@@ -815,11 +771,7 @@ mod tests {
                 }
             };
             assert_eq!(got, c, "mode {mode:#x}");
-            assert_eq!(
-                s.lighting.materials[1],
-                Material::default(),
-                "back untouched"
-            );
+            assert_eq!(s.lighting.materials[1], Material::default(), "back untouched");
         }
     }
 
@@ -834,10 +786,7 @@ mod tests {
         assert!(s.pop_attrib());
         assert!(!s.lighting.enabled && !s.lighting.lights[3].enabled && !s.transform.normalize);
         // ENABLE_BIT does not hold materials.
-        assert_eq!(
-            s.lighting.materials[0].diffuse,
-            Vec4::new(1.0, 0.0, 0.0, 1.0)
-        );
+        assert_eq!(s.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
 
         s.push_attrib(gl::LIGHTING_BIT);
         s.material(gl::FRONT, gl::DIFFUSE, &[0.0, 1.0, 0.0, 1.0]);
@@ -845,16 +794,10 @@ mod tests {
         s.set_enabled(gl::LIGHTING, true);
         s.set_enabled(gl::NORMALIZE, true);
         assert!(s.pop_attrib());
-        assert_eq!(
-            s.lighting.materials[0].diffuse,
-            Vec4::new(1.0, 0.0, 0.0, 1.0)
-        );
+        assert_eq!(s.lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
         assert_eq!(s.lighting.lights[0].diffuse, Vec4::ONE);
         assert!(!s.lighting.enabled);
-        assert!(
-            s.transform.normalize,
-            "LIGHTING_BIT does not hold NORMALIZE"
-        );
+        assert!(s.transform.normalize, "LIGHTING_BIT does not hold NORMALIZE");
         assert!(!s.pop_attrib(), "underflow");
 
         s.push_attrib(gl::TRANSFORM_BIT | gl::TEXTURE_BIT | gl::CURRENT_BIT);
@@ -867,10 +810,7 @@ mod tests {
         assert_eq!(s.active_texture, 0);
         assert!(!s.units[2].enabled_2d);
         assert_eq!(s.color, Vec4::ONE);
-        assert_eq!(
-            s.units_touched, 3,
-            "the program used unit 2 once: never pick it"
-        );
+        assert_eq!(s.units_touched, 3, "the program used unit 2 once: never pick it");
     }
 
     #[test]

@@ -36,11 +36,7 @@ pub fn robust_normalize(v: Vec3) -> Option<Vec3> {
 }
 
 fn max_abs(m: DMat3) -> f64 {
-    m.x_axis
-        .abs()
-        .max_element()
-        .max(m.y_axis.abs().max_element())
-        .max(m.z_axis.abs().max_element())
+    m.x_axis.abs().max_element().max(m.y_axis.abs().max_element()).max(m.z_axis.abs().max_element())
 }
 
 fn inf_sign(c: f32) -> f32 {
@@ -91,10 +87,7 @@ impl NormalTransform {
                 return NormalTransform { m, normalize };
             }
             // The exact lengths do not fit f32: keep the direction only.
-            return NormalTransform {
-                m: (inv_t * (1.0 / big)).as_mat3(),
-                normalize: true,
-            };
+            return NormalTransform { m: (inv_t * (1.0 / big)).as_mat3(), normalize: true };
         }
         // Singular or non-finite modelview: only the direction of the cofactors means anything.
         let big = max_abs(cof);
@@ -111,11 +104,7 @@ impl NormalTransform {
     /// The eye-space normal used for lighting, or None where the input has no direction.
     #[inline]
     pub fn eye_normal(&self, n: Vec3) -> Option<Vec3> {
-        let n = if n.is_finite() {
-            n
-        } else {
-            robust_normalize(n)?
-        };
+        let n = if n.is_finite() { n } else { robust_normalize(n)? };
         let e = self.m * n;
         if self.normalize {
             return robust_normalize(e);
@@ -160,8 +149,7 @@ impl Lights {
                 let pt = p.truncate() / p.w;
                 let pt = if pt.is_finite() { pt } else { p.truncate() };
                 let spot = if l.spot_cutoff != 180.0 {
-                    robust_normalize(l.spot_direction)
-                        .map(|d| (d, l.spot_cutoff.to_radians().cos()))
+                    robust_normalize(l.spot_direction).map(|d| (d, l.spot_cutoff.to_radians().cos()))
                 } else {
                     None
                 };
@@ -256,11 +244,7 @@ impl LightSums {
         let base = finite3(m.emission) + self.ambient * finite3(m.ambient);
         let lit = base + self.diffuse * finite3(m.diffuse);
         let a = m.diffuse.w;
-        let a = if a.is_finite() {
-            a.clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
+        let a = if a.is_finite() { a.clamp(0.0, 1.0) } else { 1.0 };
         (clamp01(base), clamp01(lit), a)
     }
 }
@@ -268,11 +252,7 @@ impl LightSums {
 #[inline]
 fn finite3(v: Vec4) -> Vec3 {
     let v = v.truncate();
-    Vec3::select(
-        v.cmpeq(v) & v.abs().cmplt(Vec3::splat(f32::INFINITY)),
-        v,
-        Vec3::ZERO,
-    )
+    Vec3::select(v.cmpeq(v) & v.abs().cmplt(Vec3::splat(f32::INFINITY)), v, Vec3::ZERO)
 }
 
 #[inline]
@@ -341,10 +321,7 @@ mod tests {
         assert!((lights.terms(n, Vec3::ZERO).0 - 1.0).abs() < 1e-6);
         let (f, _) = lights.terms(n, Vec3::new(2.0, 0.0, 2.0));
         assert!(f.abs() < 1e-6, "light beside the vertex: grazing");
-        assert_eq!(
-            lights.terms(n, Vec3::new(0.0, 0.0, 2.0)),
-            (NO_LIGHT, NO_LIGHT)
-        );
+        assert_eq!(lights.terms(n, Vec3::new(0.0, 0.0, 2.0)), (NO_LIGHT, NO_LIGHT));
     }
 
     #[test]
@@ -355,10 +332,7 @@ mod tests {
         s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[10.0]);
         let lights = Lights::new(&s.lighting);
         assert!(lights.terms(Some(Vec3::Z), Vec3::ZERO).0 > 0.99);
-        assert_eq!(
-            lights.terms(Some(Vec3::Z), Vec3::new(4.0, 0.0, 0.0)).0,
-            NO_LIGHT
-        );
+        assert_eq!(lights.terms(Some(Vec3::Z), Vec3::new(4.0, 0.0, 0.0)).0, NO_LIGHT);
     }
 
     #[test]
@@ -379,21 +353,14 @@ mod tests {
         let nx = NormalTransform::new(mv, false, true);
         let e = nx.eye_normal(Vec3::X).unwrap();
         assert!((e.length() - 1.0).abs() < 1e-5);
-        let raw = NormalTransform::new(mv, false, false)
-            .eye_normal(Vec3::X)
-            .unwrap();
-        assert!(
-            (raw.length() - 0.25).abs() < 1e-6,
-            "without rescale GL lights with |n| = 1/4"
-        );
+        let raw = NormalTransform::new(mv, false, false).eye_normal(Vec3::X).unwrap();
+        assert!((raw.length() - 0.25).abs() < 1e-6, "without rescale GL lights with |n| = 1/4");
     }
 
     #[test]
     fn mirrored_transform_flips_normal_like_gl() {
         let mv = Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0));
-        let e = NormalTransform::new(mv, true, false)
-            .eye_normal(Vec3::X)
-            .unwrap();
+        let e = NormalTransform::new(mv, true, false).eye_normal(Vec3::X).unwrap();
         assert!((e - Vec3::NEG_X).length() < 1e-6);
     }
 
@@ -408,10 +375,7 @@ mod tests {
             let want = (v64 / v64.length()).as_vec3();
             let e = nx.eye_normal(v).unwrap();
             assert!((e - want).length() < 1e-5, "scale {scale}: {e} vs {want}");
-            assert!(
-                (e - d).length() < 0.1,
-                "scale {scale}: same band as the unit normal"
-            );
+            assert!((e - d).length() < 0.1, "scale {scale}: same band as the unit normal");
         }
         assert_eq!(nx.eye_normal(Vec3::ZERO), None);
         assert_eq!(nx.eye_normal(Vec3::new(f32::NAN, 0.0, 1.0)), None);
@@ -450,9 +414,6 @@ mod tests {
     fn no_lights_means_shadow() {
         let s = GlState::default();
         let lights = Lights::new(&s.lighting);
-        assert_eq!(
-            lights.terms(Some(Vec3::Z), Vec3::ZERO),
-            (NO_LIGHT, NO_LIGHT)
-        );
+        assert_eq!(lights.terms(Some(Vec3::Z), Vec3::ZERO), (NO_LIGHT, NO_LIGHT));
     }
 }

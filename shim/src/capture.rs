@@ -67,15 +67,7 @@ pub fn before_swap(size: Option<(i32, i32)>) {
     call!(glPixelStorei(GL_PACK_ROW_LENGTH, 0));
     call!(glPixelStorei(GL_PACK_SKIP_ROWS, 0));
     call!(glPixelStorei(GL_PACK_SKIP_PIXELS, 0));
-    call!(glReadPixels(
-        0,
-        0,
-        w,
-        h,
-        GL_RGBA,
-        GL_UNSIGNED_BYTE,
-        px.as_mut_ptr() as *mut _
-    ));
+    call!(glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, px.as_mut_ptr() as *mut _));
     call!(glReadBuffer(saved[0] as u32));
     call!(glPixelStorei(GL_PACK_ALIGNMENT, saved[1]));
     call!(glPixelStorei(GL_PACK_ROW_LENGTH, saved[2]));

@@ -38,11 +38,7 @@ pub fn log(msg: &str) {
                 return;
             };
             if guard.is_none() {
-                *guard = std::fs::OpenOptions::new()
-                    .create(true)
-                    .append(true)
-                    .open(path)
-                    .ok();
+                *guard = std::fs::OpenOptions::new().create(true).append(true).open(path).ok();
             }
             if let Some(f) = guard.as_mut() {
                 let _ = writeln!(f, "celgl[{}]: {msg}", std::process::id());

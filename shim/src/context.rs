@@ -31,6 +31,8 @@ pub struct Context {
     /// A list begun with GL_COMPILE_AND_EXECUTE: compiled only, then called at glEndList so
     /// that its execution is shaded like any glCallList.
     pub deferred_execute: Option<u32>,
+    /// A primitive abandoned after an internal failure: put back after the program's glEnd.
+    pub pending_restore: Option<crate::draw::PendingRestore>,
 }
 
 impl Context {
@@ -43,6 +45,7 @@ impl Context {
             broken: false,
             lists,
             deferred_execute: None,
+            pending_restore: None,
         })
     }
 
@@ -88,11 +91,9 @@ pub fn created(key: usize, share: usize) {
             .or_else(|| {
                 CURRENT
                     .try_with(|slot| {
-                        slot.try_borrow().ok().and_then(|s| {
-                            s.as_ref()
-                                .filter(|c| c.key == share)
-                                .map(|c| c.lists.clone())
-                        })
+                        slot.try_borrow()
+                            .ok()
+                            .and_then(|s| s.as_ref().filter(|c| c.key == share).map(|c| c.lists.clone()))
                     })
                     .ok()
                     .flatten()
@@ -131,8 +132,7 @@ pub fn make_current(key: usize) {
             return;
         }
         let old = slot.take();
-        let new = (key != 0)
-            .then(|| with_parked(|p| p.remove(&key)).unwrap_or_else(|| Context::new(key)));
+        let new = (key != 0).then(|| with_parked(|p| p.remove(&key)).unwrap_or_else(|| Context::new(key)));
         if let Some(old) = old {
             if old.key != 0 {
                 with_parked(|p| p.insert(old.key, old));
@@ -155,6 +155,38 @@ pub fn destroy(key: usize) {
     });
 }
 
+/// After the program's glEnd on a context that failed inside that primitive: put back what
+/// the abandoned primitive changed.
+pub fn finish_abandoned_primitive() {
+    let pending = CURRENT
+        .try_with(|slot| slot.try_borrow_mut().ok().and_then(|mut s| s.as_mut().and_then(|c| c.pending_restore.take())))
+        .ok()
+        .flatten();
+    if let Some(p) = pending {
+        let _ = catch_unwind(AssertUnwindSafe(|| p.run()));
+    }
+}
+
+thread_local! {
+    /// Set while celgl's own code runs on this thread, so the panic hook stays quiet about
+    /// celgl's (caught and logged) panics and leaves the program's own to its hook.
+    static IN_CELGL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Installs, once, a panic hook that is silent for panics inside celgl (they are caught and
+/// logged) and hands every other panic to the hook that was there before.
+fn install_quiet_hook() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !IN_CELGL.try_with(|f| f.get()).unwrap_or(false) {
+                previous(info);
+            }
+        }));
+    });
+}
+
 /// Runs `f` on the current context. None when there is nothing to do it on (no context
 /// slot, re-entered, context broken, thread exiting) or when `f` panicked: the caller then
 /// passes the call through. A panic marks the context broken and is logged once.
@@ -167,7 +199,11 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
             if ctx.broken {
                 return None;
             }
-            match catch_unwind(AssertUnwindSafe(|| f(ctx))) {
+            install_quiet_hook();
+            let _ = IN_CELGL.try_with(|f| f.set(true));
+            let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
+            let _ = IN_CELGL.try_with(|f| f.set(false));
+            match r {
                 Ok(r) => Some(r),
                 Err(e) => {
                     ctx.broken = true;
@@ -176,11 +212,10 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
                         .map(|s| s.to_string())
                         .or_else(|| e.downcast_ref::<String>().cloned())
                         .unwrap_or_default();
-                    config::log(&format!(
-                        "internal error ({msg}); context {:#x} passes through from now on",
-                        ctx.key
-                    ));
-                    let _ = catch_unwind(AssertUnwindSafe(|| ctx.draw.abandon(&mut ctx.state)));
+                    config::log(&format!("internal error ({msg}); context {:#x} passes through from now on", ctx.key));
+                    let st = &ctx.state;
+                    let draw = &mut ctx.draw;
+                    ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| draw.abandon(st))).ok().flatten();
                     None
                 }
             }

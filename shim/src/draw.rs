@@ -114,6 +114,8 @@ pub struct Draw {
     active: Option<Active>,
     record: Vec<Recorded>,
     warned: HashSet<&'static str>,
+    /// Vertices shaded on the CPU path so far (for the `fault` test knob).
+    vertices: u64,
     /// What happened so far.
     pub stats: Stats,
 }
@@ -127,6 +129,7 @@ impl Draw {
             active: None,
             record: Vec::new(),
             warned: HashSet::new(),
+            vertices: 0,
             stats: Stats::default(),
         }
     }
@@ -257,11 +260,7 @@ impl Draw {
         };
         let gpu = self.gpu.as_mut().expect("free_unit made it");
         let textured = st.units[..st.units_touched].iter().any(|u| u.any());
-        let path = if st.lighting.color_material && !textured {
-            Path::Weights
-        } else {
-            Path::Colors
-        };
+        let path = if st.lighting.color_material && !textured { Path::Weights } else { Path::Colors };
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
         let mv = st.modelview.top();
@@ -271,20 +270,12 @@ impl Draw {
         call!(glActiveTexture(e::TEXTURE0 + unit));
         call!(glEnable(e::TEXTURE_1D));
         // The unit is the shim's own; GL_MODULATE makes texel x toon colour.
-        call!(glTexEnvi(
-            GL_TEXTURE_ENV,
-            GL_TEXTURE_ENV_MODE,
-            GL_MODULATE as i32
-        ));
+        call!(glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE as i32));
         let mut tex = [0u32; 2];
         let mut alpha = 1.0;
         match path {
             Path::Colors => {
-                for (face, slot) in tex
-                    .iter_mut()
-                    .enumerate()
-                    .take(if two_side { 2 } else { 1 })
-                {
+                for (face, slot) in tex.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
                     let (cs, ci, a) = sums.colors(&lighting.materials[face]);
                     *slot = gpu.color_ramp(cs, ci);
                     if face == 0 {
@@ -304,10 +295,7 @@ impl Draw {
         if path == Path::Colors {
             call!(glColor4f(1.0, 1.0, 1.0, alpha));
         }
-        let colors = [
-            sums.colors(&lighting.materials[0]),
-            sums.colors(&lighting.materials[1]),
-        ];
+        let colors = [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])];
         self.active = Some(Active::Cpu(Box::new(Prim {
             mode,
             unit,
@@ -340,6 +328,10 @@ impl Draw {
         let Some(Active::Cpu(p)) = self.active.as_mut() else {
             return false;
         };
+        self.vertices += 1;
+        if config::settings().fault == Some(self.vertices) {
+            panic!("fault injected at vertex {} (the fault setting)", self.vertices);
+        }
         let n = st.normal.to_array();
         if n != p.last_normal {
             p.last_normal = n;
@@ -347,34 +339,19 @@ impl Draw {
         }
         let eye_pos = if p.lights.needs_position() {
             let q = p.mv * Vec4::from_array(v);
-            let w = if q.w != 0.0 && q.w.is_finite() {
-                q.w
-            } else {
-                1.0
-            };
+            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
             q.truncate() / w
         } else {
             Vec3::ZERO
         };
         let (tf, tb) = p.lights.terms(p.last_eye, eye_pos);
-        let ramp = self
-            .gpu
-            .as_ref()
-            .map(|g| &g.ramp)
-            .expect("gpu exists while a primitive does");
+        let ramp = self.gpu.as_ref().map(|g| &g.ramp).expect("gpu exists while a primitive does");
         if p.path == Path::Weights && p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
-            p.colors = [
-                p.sums.colors(&st.lighting.materials[0]),
-                p.sums.colors(&st.lighting.materials[1]),
-            ];
+            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
         }
         if p.two_side {
-            self.record.push(Recorded {
-                v,
-                s: [ramp.coord(tf), ramp.coord(tb)],
-                colors: p.colors,
-            });
+            self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], colors: p.colors });
             return true;
         }
         if p.path == Path::Weights {
@@ -408,31 +385,34 @@ impl Draw {
     }
 
     /// After an internal failure: end and undo a primitive in progress, best effort.
-    pub fn abandon(&mut self, st: &mut GlState) {
-        match self.active.take() {
-            None => {}
-            Some(Active::Shader) => {
-                call!(glEnd());
-                self.shader_end();
-            }
-            Some(Active::Cpu(p)) => {
-                if !p.two_side {
-                    call!(glEnd());
+    /// After an internal failure inside a primitive: leave the driver inside the primitive
+    /// the program began (its remaining vertices and its glEnd pass straight through, so the
+    /// program sees no GL error), and return what to put back once that glEnd has run.
+    pub fn abandon(&mut self, st: &GlState) -> Option<PendingRestore> {
+        match self.active.take()? {
+            Active::Shader => Some(PendingRestore { unbind_program: true, cpu: None }),
+            Active::Cpu(p) => {
+                if p.two_side {
+                    call!(glBegin(p.mode)); // the recorded part is lost; the rest draws stock
                 }
-                restore(st, &p);
+                Some(PendingRestore {
+                    unbind_program: false,
+                    cpu: Some(CpuRestore {
+                        unit: p.unit,
+                        weights: p.path == Path::Weights,
+                        active_texture: st.active_texture as u32,
+                        color_sum: st.color_sum,
+                        color: st.color,
+                    }),
+                })
             }
         }
     }
 
     fn draw_two_sided(&mut self, st: &GlState, p: &Prim) {
-        let culled = |face: u32| {
-            st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK)
-        };
+        let culled = |face: u32| st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK);
         call!(glEnable(e::CULL_FACE));
-        for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)]
-            .into_iter()
-            .enumerate()
-        {
+        for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)].into_iter().enumerate() {
             if culled(gl_face) {
                 continue;
             }
@@ -477,19 +457,48 @@ fn emit_weight_colors((cs, ci, a): (Vec3, Vec3, f32)) {
     call!(glSecondaryColor3f(cs.x, cs.y, cs.z));
 }
 
+/// What a primitive abandoned after an internal failure still has to put back.
+pub struct PendingRestore {
+    unbind_program: bool,
+    cpu: Option<CpuRestore>,
+}
+
+struct CpuRestore {
+    unit: u32,
+    weights: bool,
+    active_texture: u32,
+    color_sum: bool,
+    color: Vec4,
+}
+
+impl PendingRestore {
+    /// Runs after the program's glEnd: plain GL calls only.
+    pub fn run(self) {
+        if self.unbind_program {
+            call!(glUseProgram(0));
+        }
+        if let Some(r) = self.cpu {
+            restore_state(r.unit, r.weights, r.active_texture, r.color_sum, r.color);
+        }
+    }
+}
+
 /// Puts back everything the CPU path's `begin` changed, from the program's state as the
 /// model holds it.
 fn restore(st: &GlState, p: &Prim) {
+    restore_state(p.unit, p.path == Path::Weights, st.active_texture as u32, st.color_sum, st.color);
+}
+
+fn restore_state(unit: u32, weights: bool, active_texture: u32, color_sum: bool, c: Vec4) {
     call!(glEnable(e::LIGHTING));
-    call!(glActiveTexture(e::TEXTURE0 + p.unit));
+    call!(glActiveTexture(e::TEXTURE0 + unit));
     call!(glDisable(e::TEXTURE_1D));
-    call!(glActiveTexture(e::TEXTURE0 + st.active_texture as u32));
-    if p.path == Path::Weights {
-        if !st.color_sum {
+    call!(glActiveTexture(e::TEXTURE0 + active_texture));
+    if weights {
+        if !color_sum {
             call!(glDisable(GL_COLOR_SUM));
         }
         call!(glSecondaryColor3f(0.0, 0.0, 0.0));
     }
-    let c = st.color;
     call!(glColor4f(c.x, c.y, c.z, c.w));
 }

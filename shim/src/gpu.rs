@@ -73,10 +73,7 @@ impl Gpu {
 
     /// The glow context and the program, borrowed together.
     pub fn glow_and_program(&mut self) -> (&glow::Context, Option<&mut ToonProgram>) {
-        (
-            &self.glow,
-            self.program.as_mut().and_then(|r| r.as_mut().ok()),
-        )
+        (&self.glow, self.program.as_mut().and_then(|r| r.as_mut().ok()))
     }
 
     /// Binds a ramp texture on the active unit (the caller has made the ramp unit active).
@@ -88,14 +85,7 @@ impl Gpu {
     /// The ramp texture of a material's shadow and lit colours, made and uploaded the first
     /// time these colours are seen. Leaves it bound on the active unit when it was made.
     pub fn color_ramp(&mut self, shadow: Vec3, lit: Vec3) -> u32 {
-        let key = [
-            to_u8(shadow.x),
-            to_u8(shadow.y),
-            to_u8(shadow.z),
-            to_u8(lit.x),
-            to_u8(lit.y),
-            to_u8(lit.z),
-        ];
+        let key = [to_u8(shadow.x), to_u8(shadow.y), to_u8(shadow.z), to_u8(lit.x), to_u8(lit.y), to_u8(lit.z)];
         if let Some(&t) = self.color_ramps.get(&key) {
             return t;
         }
@@ -133,21 +123,9 @@ impl Gpu {
                 Err(_) => return 0,
             };
             g.bind_texture(glow::TEXTURE_1D, Some(tex));
-            g.tex_parameter_i32(
-                glow::TEXTURE_1D,
-                glow::TEXTURE_MIN_FILTER,
-                glow::NEAREST as i32,
-            );
-            g.tex_parameter_i32(
-                glow::TEXTURE_1D,
-                glow::TEXTURE_MAG_FILTER,
-                glow::NEAREST as i32,
-            );
-            g.tex_parameter_i32(
-                glow::TEXTURE_1D,
-                glow::TEXTURE_WRAP_S,
-                glow::CLAMP_TO_EDGE as i32,
-            );
+            g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MIN_FILTER, glow::NEAREST as i32);
+            g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MAG_FILTER, glow::NEAREST as i32);
+            g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_WRAP_S, glow::CLAMP_TO_EDGE as i32);
             let saved: Vec<(u32, i32)> = [
                 glow::UNPACK_ALIGNMENT,
                 glow::UNPACK_SKIP_PIXELS,
@@ -158,11 +136,7 @@ impl Gpu {
             .iter()
             .map(|&p| (p, g.get_parameter_i32(p)))
             .collect();
-            let pbo = if self.has_unpack_buffer {
-                g.get_parameter_i32(GL_PIXEL_UNPACK_BUFFER_BINDING)
-            } else {
-                0
-            };
+            let pbo = if self.has_unpack_buffer { g.get_parameter_i32(GL_PIXEL_UNPACK_BUFFER_BINDING) } else { 0 };
             if pbo != 0 {
                 call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0));
             }

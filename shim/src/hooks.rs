@@ -132,6 +132,7 @@ export!(
             return;
         }
         call!(glEnd());
+        crate::context::finish_abandoned_primitive();
     }
 );
 
@@ -165,12 +166,7 @@ export!(
 
 export!(
     fn glLighti(light: u32, pname: u32, param: i32) {
-        op(StateOp::Light(
-            light,
-            pname,
-            [param as f32, 0.0, 0.0, 0.0],
-            1,
-        ));
+        op(StateOp::Light(light, pname, [param as f32, 0.0, 0.0, 0.0], 1));
         call!(glLighti(light, pname, param));
     }
 );
@@ -242,12 +238,7 @@ export!(
 
 export!(
     fn glMateriali(face: u32, pname: u32, param: i32) {
-        op(StateOp::Material(
-            face,
-            pname,
-            [param as f32, 0.0, 0.0, 0.0],
-            1,
-        ));
+        op(StateOp::Material(face, pname, [param as f32, 0.0, 0.0, 0.0], 1));
         call!(glMateriali(face, pname, param));
     }
 );
@@ -388,30 +379,21 @@ export!(
 
 export!(
     fn glRotated(angle: f64, x: f64, y: f64, z: f64) {
-        op(StateOp::MultMatrix(rotation(
-            angle as f32,
-            x as f32,
-            y as f32,
-            z as f32,
-        )));
+        op(StateOp::MultMatrix(rotation(angle as f32, x as f32, y as f32, z as f32)));
         call!(glRotated(angle, x, y, z));
     }
 );
 
 export!(
     fn glTranslatef(x: f32, y: f32, z: f32) {
-        op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(
-            x, y, z,
-        ))));
+        op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(x, y, z))));
         call!(glTranslatef(x, y, z));
     }
 );
 
 export!(
     fn glTranslated(x: f64, y: f64, z: f64) {
-        op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(
-            x as f32, y as f32, z as f32,
-        ))));
+        op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(x as f32, y as f32, z as f32))));
         call!(glTranslated(x, y, z));
     }
 );
@@ -425,9 +407,7 @@ export!(
 
 export!(
     fn glScaled(x: f64, y: f64, z: f64) {
-        op(StateOp::MultMatrix(Mat4::from_scale(Vec3::new(
-            x as f32, y as f32, z as f32,
-        ))));
+        op(StateOp::MultMatrix(Mat4::from_scale(Vec3::new(x as f32, y as f32, z as f32))));
         call!(glScaled(x, y, z));
     }
 );
@@ -524,7 +504,9 @@ fn call_lists(names: &[u32], replay: bool, real: impl FnOnce()) {
         let ds = c.lists().draw_state(names, &c.state);
         let Some(first) = ds.first else { return false };
         if !ds.uniform {
-            c.draw.pass_reason("a display list changes lighting, normalisation, colour material, texturing or fog between its draws");
+            c.draw.pass_reason(
+                "a display list changes lighting, normalisation, colour material, texturing or fog between its draws",
+            );
             return false;
         }
         c.draw.shader_begin(&first, DrawKind::List)
@@ -629,9 +611,7 @@ fn array_draw(real: impl FnOnce()) {
         if c.state.list_mode.is_some() {
             c.lists().record(StateOp::Draw);
         }
-        crate::config::settings().arrays
-            && !c.draw.in_primitive()
-            && c.draw.shader_begin(&c.state, DrawKind::Arrays)
+        crate::config::settings().arrays && !c.draw.in_primitive() && c.draw.shader_begin(&c.state, DrawKind::Arrays)
     }) == Some(true);
     real();
     if bound {
@@ -652,14 +632,7 @@ export!(
 );
 
 export!(
-    fn glDrawRangeElements(
-        mode: u32,
-        start: u32,
-        end: u32,
-        count: i32,
-        ty: u32,
-        indices: *const c_void,
-    ) {
+    fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
         array_draw(|| call!(glDrawRangeElements(mode, start, end, count, ty, indices)));
     }
 );
@@ -671,13 +644,7 @@ export!(
 );
 
 export!(
-    fn glMultiDrawElements(
-        mode: u32,
-        count: *const i32,
-        ty: u32,
-        indices: *const *const c_void,
-        drawcount: i32,
-    ) {
+    fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
         array_draw(|| call!(glMultiDrawElements(mode, count, ty, indices, drawcount)));
     }
 );
@@ -798,22 +765,10 @@ pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
     ("glLoadMatrixd", glLoadMatrixd as *const c_void),
     ("glMultMatrixf", glMultMatrixf as *const c_void),
     ("glMultMatrixd", glMultMatrixd as *const c_void),
-    (
-        "glLoadTransposeMatrixf",
-        glLoadTransposeMatrixf as *const c_void,
-    ),
-    (
-        "glLoadTransposeMatrixd",
-        glLoadTransposeMatrixd as *const c_void,
-    ),
-    (
-        "glMultTransposeMatrixf",
-        glMultTransposeMatrixf as *const c_void,
-    ),
-    (
-        "glMultTransposeMatrixd",
-        glMultTransposeMatrixd as *const c_void,
-    ),
+    ("glLoadTransposeMatrixf", glLoadTransposeMatrixf as *const c_void),
+    ("glLoadTransposeMatrixd", glLoadTransposeMatrixd as *const c_void),
+    ("glMultTransposeMatrixf", glMultTransposeMatrixf as *const c_void),
+    ("glMultTransposeMatrixd", glMultTransposeMatrixd as *const c_void),
     ("glRotatef", glRotatef as *const c_void),
     ("glRotated", glRotated as *const c_void),
     ("glTranslatef", glTranslatef as *const c_void),
@@ -828,14 +783,8 @@ pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
     ("glPopAttrib", glPopAttrib as *const c_void),
     ("glActiveTexture", glActiveTexture as *const c_void),
     ("glActiveTextureARB", glActiveTextureARB as *const c_void),
-    (
-        "glClientActiveTexture",
-        glClientActiveTexture as *const c_void,
-    ),
-    (
-        "glClientActiveTextureARB",
-        glClientActiveTextureARB as *const c_void,
-    ),
+    ("glClientActiveTexture", glClientActiveTexture as *const c_void),
+    ("glClientActiveTextureARB", glClientActiveTextureARB as *const c_void),
     ("glCallList", glCallList as *const c_void),
     ("glCallLists", glCallLists as *const c_void),
     ("glListBase", glListBase as *const c_void),
@@ -848,18 +797,12 @@ pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
     ("glMultiDrawArrays", glMultiDrawArrays as *const c_void),
     ("glMultiDrawElements", glMultiDrawElements as *const c_void),
     ("glEnableClientState", glEnableClientState as *const c_void),
-    (
-        "glDisableClientState",
-        glDisableClientState as *const c_void,
-    ),
+    ("glDisableClientState", glDisableClientState as *const c_void),
     ("glInterleavedArrays", glInterleavedArrays as *const c_void),
     ("glTexEnvi", glTexEnvi as *const c_void),
     ("glTexEnvf", glTexEnvf as *const c_void),
     ("glTexEnviv", glTexEnviv as *const c_void),
     ("glTexEnvfv", glTexEnvfv as *const c_void),
     ("glUseProgram", glUseProgram as *const c_void),
-    (
-        "glUseProgramObjectARB",
-        glUseProgramObjectARB as *const c_void,
-    ),
+    ("glUseProgramObjectARB", glUseProgramObjectARB as *const c_void),
 ];

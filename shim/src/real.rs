@@ -21,18 +21,14 @@ type GetProc = unsafe extern "C" fn(*const c_char) -> *const c_void;
 fn get_procs() -> &'static [GetProc] {
     static PROCS: OnceLock<Vec<GetProc>> = OnceLock::new();
     PROCS.get_or_init(|| {
-        [
-            c"OSMesaGetProcAddress",
-            c"glXGetProcAddressARB",
-            c"eglGetProcAddress",
-        ]
-        .iter()
-        .filter_map(|n| {
-            let p = next_symbol(n);
-            // SAFETY: these names have the signature GetProc in their specifications.
-            (!p.is_null()).then(|| unsafe { core::mem::transmute::<*const c_void, GetProc>(p) })
-        })
-        .collect()
+        [c"OSMesaGetProcAddress", c"glXGetProcAddressARB", c"eglGetProcAddress"]
+            .iter()
+            .filter_map(|n| {
+                let p = next_symbol(n);
+                // SAFETY: these names have the signature GetProc in their specifications.
+                (!p.is_null()).then(|| unsafe { core::mem::transmute::<*const c_void, GetProc>(p) })
+            })
+            .collect()
     })
 }
 

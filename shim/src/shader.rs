@@ -205,11 +205,7 @@ const NAMES: &[&str] = &[
 
 impl ToonProgram {
     /// Compiles and links the program. Err carries the driver's log.
-    pub fn new(
-        g: &glow::Context,
-        ramp_unit: u32,
-        ramp_map: (f32, f32),
-    ) -> Result<ToonProgram, String> {
+    pub fn new(g: &glow::Context, ramp_unit: u32, ramp_map: (f32, f32)) -> Result<ToonProgram, String> {
         let v = g.version();
         if (v.major, v.minor) < (2, 0) || v.is_embedded {
             return Err("GL below 2.0".into());
@@ -253,11 +249,7 @@ impl ToonProgram {
             g.uniform_1_i32(loc[10].as_ref(), 0);
             g.uniform_2_f32(loc[11].as_ref(), ramp_map.0, ramp_map.1);
             g.use_program(None);
-            Ok(ToonProgram {
-                program: p,
-                loc,
-                last: None,
-            })
+            Ok(ToonProgram { program: p, loc, last: None })
         }
     }
 
@@ -274,11 +266,7 @@ impl ToonProgram {
             return Err(Decline::TexGen);
         }
         let u0 = used[0];
-        if used[1..].iter().any(|u| u.any())
-            || u0.enabled_1d && !u0.enabled_2d
-            || u0.enabled_3d
-            || u0.enabled_cube
-        {
+        if used[1..].iter().any(|u| u.any()) || u0.enabled_1d && !u0.enabled_2d || u0.enabled_3d || u0.enabled_cube {
             return Err(Decline::OtherTextureUnits);
         }
         Ok(())

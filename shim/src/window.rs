@@ -34,11 +34,7 @@ real_fn!(real_osmesa_make_current, c"OSMesaMakeCurrent", OsmMake);
 real_fn!(real_osmesa_destroy, c"OSMesaDestroyContext", OsmDestroy);
 real_fn!(real_osmesa_get_proc, c"OSMesaGetProcAddress", GetProc);
 real_fn!(real_glx_make_current, c"glXMakeCurrent", GlxMake);
-real_fn!(
-    real_glx_make_context_current,
-    c"glXMakeContextCurrent",
-    GlxMakeCtx
-);
+real_fn!(real_glx_make_context_current, c"glXMakeContextCurrent", GlxMakeCtx);
 real_fn!(real_glx_destroy, c"glXDestroyContext", GlxDestroy);
 real_fn!(real_glx_get_proc, c"glXGetProcAddress", GetProc);
 real_fn!(real_glx_get_proc_arb, c"glXGetProcAddressARB", GetProc);
@@ -49,11 +45,7 @@ real_fn!(real_glx_swap, c"glXSwapBuffers", GlxSwap);
 real_fn!(real_glx_query_drawable, c"glXQueryDrawable", GlxQuery);
 real_fn!(real_egl_swap, c"eglSwapBuffers", EglSwap);
 real_fn!(real_egl_query_surface, c"eglQuerySurface", EglQuery);
-real_fn!(
-    real_osmesa_create_ext,
-    c"OSMesaCreateContextExt",
-    OsmCreateExt
-);
+real_fn!(real_osmesa_create_ext, c"OSMesaCreateContextExt", OsmCreateExt);
 real_fn!(real_osmesa_create, c"OSMesaCreateContext", OsmCreate);
 real_fn!(real_glx_create, c"glXCreateContext", GlxCreate);
 real_fn!(real_glx_create_new, c"glXCreateNewContext", GlxCreateNew);
@@ -66,10 +58,8 @@ type EglQuery = unsafe extern "C" fn(*mut c_void, *mut c_void, i32, *mut i32) ->
 type OsmCreateExt = unsafe extern "C" fn(u32, i32, i32, i32, *mut c_void) -> *mut c_void;
 type OsmCreate = unsafe extern "C" fn(u32, *mut c_void) -> *mut c_void;
 type GlxCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, i32) -> *mut c_void;
-type GlxCreateNew =
-    unsafe extern "C" fn(*mut c_void, *mut c_void, i32, *mut c_void, i32) -> *mut c_void;
-type EglCreate =
-    unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *const i32) -> *mut c_void;
+type GlxCreateNew = unsafe extern "C" fn(*mut c_void, *mut c_void, i32, *mut c_void, i32) -> *mut c_void;
+type EglCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *const i32) -> *mut c_void;
 
 /// Exported glXSwapBuffers: capture (when asked) before the real swap.
 #[no_mangle]
@@ -245,13 +235,7 @@ pub unsafe extern "C" fn eglGetProcAddress(name: *const c_char) -> *const c_void
 
 /// Exported OSMesaMakeCurrent: the real one, then the shim follows the context.
 #[no_mangle]
-pub unsafe extern "C" fn OSMesaMakeCurrent(
-    ctx: *mut c_void,
-    buffer: *mut c_void,
-    ty: u32,
-    w: i32,
-    h: i32,
-) -> u8 {
+pub unsafe extern "C" fn OSMesaMakeCurrent(ctx: *mut c_void, buffer: *mut c_void, ty: u32, w: i32, h: i32) -> u8 {
     let Some(f) = real_osmesa_make_current() else {
         return 0;
     };
@@ -275,11 +259,7 @@ pub unsafe extern "C" fn OSMesaDestroyContext(ctx: *mut c_void) {
 
 /// Exported glXMakeCurrent.
 #[no_mangle]
-pub unsafe extern "C" fn glXMakeCurrent(
-    dpy: *mut c_void,
-    drawable: usize,
-    ctx: *mut c_void,
-) -> i32 {
+pub unsafe extern "C" fn glXMakeCurrent(dpy: *mut c_void, drawable: usize, ctx: *mut c_void) -> i32 {
     let Some(f) = real_glx_make_current() else {
         return 0;
     };
@@ -293,12 +273,7 @@ pub unsafe extern "C" fn glXMakeCurrent(
 
 /// Exported glXMakeContextCurrent.
 #[no_mangle]
-pub unsafe extern "C" fn glXMakeContextCurrent(
-    dpy: *mut c_void,
-    draw: usize,
-    read: usize,
-    ctx: *mut c_void,
-) -> i32 {
+pub unsafe extern "C" fn glXMakeContextCurrent(dpy: *mut c_void, draw: usize, read: usize, ctx: *mut c_void) -> i32 {
     let Some(f) = real_glx_make_context_current() else {
         return 0;
     };

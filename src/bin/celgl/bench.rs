@@ -31,12 +31,8 @@ use std::time::{Duration, Instant};
 const BENCH_C: &str = include_str!("../../../scripts/bench/bench.c");
 
 /// The variants, in table order. `None`: stock, no preload.
-const VARIANTS: &[(&str, Option<&str>)] = &[
-    ("stock", None),
-    ("off", Some("mode=off")),
-    ("vertex", Some("mode=vertex")),
-    ("pixel", Some("mode=pixel")),
-];
+const VARIANTS: &[(&str, Option<&str>)] =
+    &[("stock", None), ("off", Some("mode=off")), ("vertex", Some("mode=vertex")), ("pixel", Some("mode=pixel"))];
 
 /// One timed scene.
 struct Scene {
@@ -54,16 +50,96 @@ struct Scene {
 }
 
 const SCENES: &[Scene] = &[
-    Scene { label: "immediate", scene: "immediate", size: 64, frames: (42, 12), env: &[], sphere: true, what: "160k vertices, glBegin/glEnd, 64x64 (vertex-bound)" },
-    Scene { label: "list", scene: "list", size: 64, frames: (42, 12), env: &[], sphere: true, what: "the same in a display list" },
-    Scene { label: "arrays", scene: "arrays", size: 64, frames: (42, 12), env: &[], sphere: true, what: "the same, client arrays + glDrawArrays" },
-    Scene { label: "vbo", scene: "vbo", size: 64, frames: (42, 12), env: &[], sphere: true, what: "the same from a buffer object" },
-    Scene { label: "unlit", scene: "unlit", size: 64, frames: (42, 12), env: &[], sphere: false, what: "immediate with lighting off (pass-through)" },
-    Scene { label: "fill", scene: "fill", size: 1024, frames: (12, 5), env: &[], sphere: false, what: "1024x1024, 8 full-screen lit layers (fill-bound)" },
-    Scene { label: "materials", scene: "materials", size: 256, frames: (22, 6), env: &[], sphere: false, what: "20k quads, a glMaterialfv before each glBegin" },
-    Scene { label: "forward", scene: "forward", size: 64, frames: (9, 4), env: &[], sphere: false, what: "10M glColor4f outside glBegin/glEnd, lighting off" },
-    Scene { label: "accuracy 8x16", scene: "accuracy", size: 256, frames: (102, 22), env: &[("BENCH_LAT", "8"), ("BENCH_LON", "16")], sphere: true, what: "the accuracy sphere, 8x16 bands, 256x256" },
-    Scene { label: "accuracy 32x64", scene: "accuracy", size: 256, frames: (102, 22), env: &[("BENCH_LAT", "32"), ("BENCH_LON", "64")], sphere: true, what: "the accuracy sphere, 32x64 bands, 256x256" },
+    Scene {
+        label: "immediate",
+        scene: "immediate",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "160k vertices, glBegin/glEnd, 64x64 (vertex-bound)",
+    },
+    Scene {
+        label: "list",
+        scene: "list",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "the same in a display list",
+    },
+    Scene {
+        label: "arrays",
+        scene: "arrays",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "the same, client arrays + glDrawArrays",
+    },
+    Scene {
+        label: "vbo",
+        scene: "vbo",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "the same from a buffer object",
+    },
+    Scene {
+        label: "unlit",
+        scene: "unlit",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: false,
+        what: "immediate with lighting off (pass-through)",
+    },
+    Scene {
+        label: "fill",
+        scene: "fill",
+        size: 1024,
+        frames: (12, 5),
+        env: &[],
+        sphere: false,
+        what: "1024x1024, 8 full-screen lit layers (fill-bound)",
+    },
+    Scene {
+        label: "materials",
+        scene: "materials",
+        size: 256,
+        frames: (22, 6),
+        env: &[],
+        sphere: false,
+        what: "20k quads, a glMaterialfv before each glBegin",
+    },
+    Scene {
+        label: "forward",
+        scene: "forward",
+        size: 64,
+        frames: (9, 4),
+        env: &[],
+        sphere: false,
+        what: "10M glColor4f outside glBegin/glEnd, lighting off",
+    },
+    Scene {
+        label: "accuracy 8x16",
+        scene: "accuracy",
+        size: 256,
+        frames: (102, 22),
+        env: &[("BENCH_LAT", "8"), ("BENCH_LON", "16")],
+        sphere: true,
+        what: "the accuracy sphere, 8x16 bands, 256x256",
+    },
+    Scene {
+        label: "accuracy 32x64",
+        scene: "accuracy",
+        size: 256,
+        frames: (102, 22),
+        env: &[("BENCH_LAT", "32"), ("BENCH_LON", "64")],
+        sphere: true,
+        what: "the accuracy sphere, 32x64 bands, 256x256",
+    },
 ];
 
 const WARMUP: usize = 2;
@@ -149,7 +225,15 @@ impl Bench {
     }
 
     /// Runs one scene in one variant; `out`: where the last frame goes.
-    fn run(&self, scene: &str, size: usize, frames: usize, env: &[(&str, &str)], variant: Option<&str>, out: Option<&Path>) -> Result<RunOut, String> {
+    fn run(
+        &self,
+        scene: &str,
+        size: usize,
+        frames: usize,
+        env: &[(&str, &str)],
+        variant: Option<&str>,
+        out: Option<&Path>,
+    ) -> Result<RunOut, String> {
         let mut cmd = Command::new(&self.bin);
         cmd.arg(scene).arg(size.to_string()).arg(size.to_string()).arg(frames.to_string());
         match out {
@@ -166,7 +250,11 @@ impl Bench {
         let o = cmd.stderr(Stdio::piped()).output().map_err(|e| format!("cannot run bench: {e}"))?;
         let name = variant.unwrap_or("stock");
         if !o.status.success() {
-            return Err(format!("bench {scene} ({name}) failed ({}): {}", o.status, String::from_utf8_lossy(&o.stderr).trim()));
+            return Err(format!(
+                "bench {scene} ({name}) failed ({}): {}",
+                o.status,
+                String::from_utf8_lossy(&o.stderr).trim()
+            ));
         }
         let text = String::from_utf8_lossy(&o.stdout);
         let mut r = RunOut { frames: Vec::new(), facts: BTreeMap::new() };
@@ -220,7 +308,12 @@ fn sphere_triangles(lat: usize, lon: usize) -> Vec<[[f64; 3]; 3]> {
     let mut t = Vec::new();
     for i in 0..lat {
         for j in 0..lon {
-            let (a, b, c, d) = (ring_point(lat, lon, i, j), ring_point(lat, lon, i + 1, j), ring_point(lat, lon, i + 1, j + 1), ring_point(lat, lon, i, j + 1));
+            let (a, b, c, d) = (
+                ring_point(lat, lon, i, j),
+                ring_point(lat, lon, i + 1, j),
+                ring_point(lat, lon, i + 1, j + 1),
+                ring_point(lat, lon, i, j + 1),
+            );
             if i != lat - 1 {
                 t.push([a, b, c]);
             }
@@ -277,7 +370,8 @@ fn floors(tris: &[[[f64; 3]; 3]], n: usize) -> (Vec<Option<bool>>, Vec<Option<bo
         for y in lo_y..hi_y {
             for x in lo_x..hi_x {
                 let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
-                let e = |i: usize, j: usize| (s[j][0] - s[i][0]) * (py - s[i][1]) - (s[j][1] - s[i][1]) * (px - s[i][0]);
+                let e =
+                    |i: usize, j: usize| (s[j][0] - s[i][0]) * (py - s[i][1]) - (s[j][1] - s[i][1]) * (px - s[i][0]);
                 // w_k: weight of vertex k = edge opposite k over the area.
                 let w = [e(1, 2) / area, e(2, 0) / area, e(0, 1) / area];
                 if w.iter().any(|&wk| wk < 0.0) {
@@ -377,7 +471,10 @@ fn accuracy(observed: &[Option<Option<bool>>], exact: &[Option<bool>], n: usize)
             Some(lit) if lit != e => {
                 acc.wrong += 1;
                 let (x, y) = ((k % n) as f64, (k / n) as f64);
-                let d2 = of_band[*lit as usize].iter().map(|(a, b)| (a - x).powi(2) + (b - y).powi(2)).fold(f64::INFINITY, f64::min);
+                let d2 = of_band[*lit as usize]
+                    .iter()
+                    .map(|(a, b)| (a - x).powi(2) + (b - y).powi(2))
+                    .fold(f64::INFINITY, f64::min);
                 dist.push(d2.sqrt());
             }
             _ => {}
@@ -437,11 +534,19 @@ fn error_map(img: &Rgba, classes: &[Class], exact: &[Option<bool>]) -> Rgba {
 /// Runs glxgears ~11 s on `display` and returns the FPS of its second report.
 fn gears_fps(display: &str, shim: &Path, variant: Option<&str>) -> Result<f64, String> {
     let mut cmd = Command::new("glxgears");
-    cmd.env("DISPLAY", display).env("vblank_mode", "0").env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG").env_remove("CELGL_CONFIG_FILE");
+    cmd.env("DISPLAY", display)
+        .env("vblank_mode", "0")
+        .env_remove("LD_PRELOAD")
+        .env_remove("CELGL_CONFIG")
+        .env_remove("CELGL_CONFIG_FILE");
     if let Some(set) = variant {
         cmd.envs(preload_env(shim, &[set.to_string()]));
     }
-    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::null()).spawn().map_err(|e| format!("cannot run glxgears (apt-get install mesa-utils): {e}"))?;
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .map_err(|e| format!("cannot run glxgears (apt-get install mesa-utils): {e}"))?;
     let stdout = child.stdout.take().expect("piped");
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
@@ -458,14 +563,25 @@ fn gears_fps(display: &str, shim: &Path, variant: Option<&str>) -> Result<f64, S
         match rx.recv_timeout(left) {
             Ok(line) => {
                 // "N frames in 5.0 seconds = X FPS"
-                if let Some(fps) = line.split('=').nth(1).and_then(|r| r.trim().strip_suffix("FPS")).and_then(|f| f.trim().parse::<f64>().ok()) {
+                if let Some(fps) = line
+                    .split('=')
+                    .nth(1)
+                    .and_then(|r| r.trim().strip_suffix("FPS"))
+                    .and_then(|f| f.trim().parse::<f64>().ok())
+                {
                     reports.push(fps);
                     if reports.len() == 2 {
                         break Ok(fps);
                     }
                 }
             }
-            Err(_) => break Err(format!("glxgears ({}) gave {} FPS reports in 25 s", variant.unwrap_or("stock"), reports.len())),
+            Err(_) => {
+                break Err(format!(
+                    "glxgears ({}) gave {} FPS reports in 25 s",
+                    variant.unwrap_or("stock"),
+                    reports.len()
+                ))
+            }
         }
     };
     let _ = child.kill();
@@ -494,27 +610,83 @@ fn svg_plot(points: &[Point]) -> String {
         let v = v.max(1e-9);
         let e = 10f64.powf(v.log10().floor());
         let m = v / e;
-        (if m <= 1.0 { 1.0 } else if m <= 2.0 { 2.0 } else if m <= 5.0 { 5.0 } else { 10.0 }) * e
+        (if m <= 1.0 {
+            1.0
+        } else if m <= 2.0 {
+            2.0
+        } else if m <= 5.0 {
+            5.0
+        } else {
+            10.0
+        }) * e
     };
     let xtop = nice(xmax * 1.1);
     let ytop = nice(ymax * 1.1);
     let sx = |v: f64| l + v / xtop * pw;
     let sy = |v: f64| t + ph - v / ytop * ph;
     let mut s = String::new();
-    let _ = writeln!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#);
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+    );
     let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-    let _ = writeln!(s, r#"<text x="{}" y="22" text-anchor="middle" font-size="14">celgl: run time vs band accuracy</text>"#, l + pw / 2.0);
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="22" text-anchor="middle" font-size="14">celgl: run time vs band accuracy</text>"#,
+        l + pw / 2.0
+    );
     for i in 0..=5 {
         let xv = xtop * i as f64 / 5.0;
         let yv = ytop * i as f64 / 5.0;
-        let _ = writeln!(s, r##"<line x1="{x}" y1="{}" x2="{x}" y2="{}" stroke="#ddd"/><text x="{x}" y="{}" text-anchor="middle">{}</text>"##, t, t + ph, t + ph + 16.0, trim_num(xv), x = sx(xv));
-        let _ = writeln!(s, r##"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="#ddd"/><text x="{}" y="{}" text-anchor="end">{}</text>"##, l, l + pw, l - 6.0, sy(yv) + 4.0, trim_num(yv), y = sy(yv));
+        let _ = writeln!(
+            s,
+            r##"<line x1="{x}" y1="{}" x2="{x}" y2="{}" stroke="#ddd"/><text x="{x}" y="{}" text-anchor="middle">{}</text>"##,
+            t,
+            t + ph,
+            t + ph + 16.0,
+            trim_num(xv),
+            x = sx(xv)
+        );
+        let _ = writeln!(
+            s,
+            r##"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="#ddd"/><text x="{}" y="{}" text-anchor="end">{}</text>"##,
+            l,
+            l + pw,
+            l - 6.0,
+            sy(yv) + 4.0,
+            trim_num(yv),
+            y = sy(yv)
+        );
     }
-    let _ = writeln!(s, r##"<line x1="{l}" y1="{}" x2="{}" y2="{}" stroke="black"/><line x1="{l}" y1="{t}" x2="{l}" y2="{}" stroke="black"/>"##, t + ph, l + pw, t + ph, t + ph);
+    let _ = writeln!(
+        s,
+        r##"<line x1="{l}" y1="{}" x2="{}" y2="{}" stroke="black"/><line x1="{l}" y1="{t}" x2="{l}" y2="{}" stroke="black"/>"##,
+        t + ph,
+        l + pw,
+        t + ph,
+        t + ph
+    );
     // stock = 1
-    let _ = writeln!(s, r##"<line x1="{l}" y1="{y}" x2="{}" y2="{y}" stroke="#888" stroke-dasharray="4 3"/><text x="{}" y="{}" fill="#666">stock</text>"##, l + pw, l + pw - 36.0, sy(1.0) - 4.0, y = sy(1.0));
-    let _ = writeln!(s, r#"<text x="{}" y="{}" text-anchor="middle">surface pixels in the wrong band (%)</text>"#, l + pw / 2.0, h - 18.0);
-    let _ = writeln!(s, r#"<text x="20" y="{}" text-anchor="middle" transform="rotate(-90 20 {})">frame time / stock</text>"#, t + ph / 2.0, t + ph / 2.0);
+    let _ = writeln!(
+        s,
+        r##"<line x1="{l}" y1="{y}" x2="{}" y2="{y}" stroke="#888" stroke-dasharray="4 3"/><text x="{}" y="{}" fill="#666">stock</text>"##,
+        l + pw,
+        l + pw - 36.0,
+        sy(1.0) - 4.0,
+        y = sy(1.0)
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle">surface pixels in the wrong band (%)</text>"#,
+        l + pw / 2.0,
+        h - 18.0
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="20" y="{}" text-anchor="middle" transform="rotate(-90 20 {})">frame time / stock</text>"#,
+        t + ph / 2.0,
+        t + ph / 2.0
+    );
     let color = |m: &str| if m == "vertex" { "#d9480f" } else { "#1971c2" };
     let mut scenes: Vec<String> = Vec::new();
     for p in points {
@@ -525,7 +697,14 @@ fn svg_plot(points: &[Point]) -> String {
     let marker = |i: usize, x: f64, y: f64, c: &str| match i % 3 {
         0 => format!(r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="{c}"/>"#),
         1 => format!(r#"<rect x="{:.1}" y="{:.1}" width="11" height="11" fill="{c}"/>"#, x - 5.5, y - 5.5),
-        _ => format!(r#"<path d="M{x:.1},{:.1} L{:.1},{:.1} L{:.1},{:.1} Z" fill="{c}"/>"#, y - 7.0, x + 6.5, y + 5.0, x - 6.5, y + 5.0),
+        _ => format!(
+            r#"<path d="M{x:.1},{:.1} L{:.1},{:.1} L{:.1},{:.1} Z" fill="{c}"/>"#,
+            y - 7.0,
+            x + 6.5,
+            y + 5.0,
+            x - 6.5,
+            y + 5.0
+        ),
     };
     for p in points {
         if !(p.share.is_finite() && p.ratio.is_finite()) {
@@ -540,13 +719,27 @@ fn svg_plot(points: &[Point]) -> String {
     let _ = writeln!(s, r#"<text x="{lx}" y="{ly}" font-weight="bold">mode (colour)</text>"#);
     for m in ["vertex", "pixel"] {
         ly += 20.0;
-        let _ = writeln!(s, r#"<rect x="{lx}" y="{}" width="12" height="12" fill="{}"/><text x="{}" y="{}">{m}</text>"#, ly - 10.0, color(m), lx + 18.0, ly);
+        let _ = writeln!(
+            s,
+            r#"<rect x="{lx}" y="{}" width="12" height="12" fill="{}"/><text x="{}" y="{}">{m}</text>"#,
+            ly - 10.0,
+            color(m),
+            lx + 18.0,
+            ly
+        );
     }
     ly += 30.0;
     let _ = writeln!(s, r#"<text x="{lx}" y="{ly}" font-weight="bold">scene (shape)</text>"#);
     for (i, sc) in scenes.iter().enumerate() {
         ly += 20.0;
-        let _ = writeln!(s, "{}<text x=\"{}\" y=\"{}\">{}</text>", marker(i, lx + 6.0, ly - 4.0, "#444"), lx + 18.0, ly, sc);
+        let _ = writeln!(
+            s,
+            "{}<text x=\"{}\" y=\"{}\">{}</text>",
+            marker(i, lx + 6.0, ly - 4.0, "#444"),
+            lx + 18.0,
+            ly,
+            sc
+        );
     }
     s.push_str("</svg>\n");
     s
@@ -555,7 +748,11 @@ fn svg_plot(points: &[Point]) -> String {
 fn trim_num(v: f64) -> String {
     let s = format!("{v:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s.is_empty() { "0".into() } else { s.to_string() }
+    if s.is_empty() {
+        "0".into()
+    } else {
+        s.to_string()
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -576,7 +773,11 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
     let load_before = loadavg();
     let bench = Bench::new()?;
     let reps = if quick { 2 } else { 5 };
-    eprintln!("celgl bench: {} run, {reps} repetitions, shim {}", if quick { "quick" } else { "full" }, bench.shim.display());
+    eprintln!(
+        "celgl bench: {} run, {reps} repetitions, shim {}",
+        if quick { "quick" } else { "full" },
+        bench.shim.display()
+    );
 
     // ---- timing ----
     // ns[scene][variant][rep]
@@ -647,7 +848,9 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         floor_rows.push(((lat, lon), floor_a.clone(), floor_b.clone()));
         let (ls, lo) = (lat.to_string(), lon.to_string());
         let mut row_maps = Vec::new();
-        for (mode, floor, floor_name) in [("vertex", floor_a, "(a) interpolated L.n"), ("pixel", floor_b, "(b) renormalised normal")] {
+        for (mode, floor, floor_name) in
+            [("vertex", floor_a, "(a) interpolated L.n"), ("pixel", floor_b, "(b) renormalised normal")]
+        {
             let set = format!("mode={mode}");
             let render = |tag: &str, jitter: Option<&str>| -> Result<(Rgba, Vec<Class>), String> {
                 let p = bench.dir.path().join(format!("acc-{lat}x{lon}-{mode}-{tag}.rgba"));
@@ -667,7 +870,15 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
             let acc = accuracy(&observed_of(&ca), &exact, n);
             row_maps.push(img_a.clone_rgba());
             row_maps.push(error_map(&img_a, &ca, &exact));
-            acc_rows.push(AccRow { tess: (lat, lon), mode, acc, floor, floor_name, flips_static: flips(&ca, &cb), flips_jitter: flips(&cj0, &cj1) });
+            acc_rows.push(AccRow {
+                tess: (lat, lon),
+                mode,
+                acc,
+                floor,
+                floor_name,
+                flips_static: flips(&ca, &cb),
+                flips_jitter: flips(&cj0, &cj1),
+            });
         }
         maps.push(row_maps);
     }
@@ -679,7 +890,8 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
     let imm_n = SCENES[imm].size;
     let imm_exact = exact_bands(imm_n);
     let (imm_fa, imm_fb) = floors(&sphere_triangles(IMMEDIATE_TESS.0, IMMEDIATE_TESS.1), imm_n);
-    let imm_floor = [accuracy(&floor_observed(&imm_fa), &imm_exact, imm_n), accuracy(&floor_observed(&imm_fb), &imm_exact, imm_n)];
+    let imm_floor =
+        [accuracy(&floor_observed(&imm_fa), &imm_exact, imm_n), accuracy(&floor_observed(&imm_fb), &imm_exact, imm_n)];
     let mut imm_acc = Vec::new();
     for (vi, (name, _)) in VARIANTS.iter().enumerate() {
         if *name == "vertex" || *name == "pixel" {
@@ -731,7 +943,8 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
     }
     let _ = writeln!(md);
     for (si, sc) in SCENES.iter().enumerate() {
-        let per = facts[si].get("calls").map(|c| ("call", *c)).or_else(|| facts[si].get("vertices").map(|c| ("vertex", *c)));
+        let per =
+            facts[si].get("calls").map(|c| ("call", *c)).or_else(|| facts[si].get("vertices").map(|c| ("vertex", *c)));
         if let Some((unit, count)) = per {
             if sc.label == "forward" || sc.label == "immediate" || sc.label == "unlit" {
                 let _ = write!(md, "- {}: ns per {unit}:", sc.label);
@@ -762,17 +975,48 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         let _ = writeln!(
             md,
             "| {}x{} | {} | {:.3}% ({} / {}) | {:.3}% {} | {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {} | {} | {} |",
-            r.tess.0, r.tess.1, r.mode, r.acc.share() * 100.0, r.acc.wrong, r.acc.surface, r.floor.share() * 100.0, r.floor_name,
-            r.acc.share() / r.floor.share(), r.acc.p95, r.acc.max, r.floor.p95, r.floor.max, r.acc.off_ramp, r.flips_static, r.flips_jitter
+            r.tess.0,
+            r.tess.1,
+            r.mode,
+            r.acc.share() * 100.0,
+            r.acc.wrong,
+            r.acc.surface,
+            r.floor.share() * 100.0,
+            r.floor_name,
+            r.acc.share() / r.floor.share(),
+            r.acc.p95,
+            r.acc.max,
+            r.floor.p95,
+            r.floor.max,
+            r.acc.off_ramp,
+            r.flips_static,
+            r.flips_jitter
         );
     }
     let _ = writeln!(md);
     for ((lat, lon), fa, fb) in &floor_rows {
-        let _ = writeln!(md, "- floors at {lat}x{lon}: (a) {:.3}% ({} / {} px), (b) {:.3}% ({} / {} px)", fa.share() * 100.0, fa.wrong, fa.surface, fb.share() * 100.0, fb.wrong, fb.surface);
+        let _ = writeln!(
+            md,
+            "- floors at {lat}x{lon}: (a) {:.3}% ({} / {} px), (b) {:.3}% ({} / {} px)",
+            fa.share() * 100.0,
+            fa.wrong,
+            fa.surface,
+            fb.share() * 100.0,
+            fb.wrong,
+            fb.surface
+        );
     }
-    let _ = write!(md, "- vertex-bound scene ({}x{} sphere at {imm_n}x{imm_n}): floors (a) {:.3}% (b) {:.3}%;", IMMEDIATE_TESS.0, IMMEDIATE_TESS.1, imm_floor[0].share() * 100.0, imm_floor[1].share() * 100.0);
+    let _ = write!(
+        md,
+        "- vertex-bound scene ({}x{} sphere at {imm_n}x{imm_n}): floors (a) {:.3}% (b) {:.3}%;",
+        IMMEDIATE_TESS.0,
+        IMMEDIATE_TESS.1,
+        imm_floor[0].share() * 100.0,
+        imm_floor[1].share() * 100.0
+    );
     for (name, _, a) in &imm_acc {
-        let _ = write!(md, " {name} {:.3}% ({} / {} px, off-ramp {});", a.share() * 100.0, a.wrong, a.surface, a.off_ramp);
+        let _ =
+            write!(md, " {name} {:.3}% ({} / {} px, off-ramp {});", a.share() * 100.0, a.wrong, a.surface, a.off_ramp);
     }
     let _ = writeln!(md, "\n- error maps: {} (per row: bands 8x16, 32x64; columns: vertex render, its errors, pixel render, its errors; red = wrong band, blue = off-ramp)\n", maps_png.display());
 
@@ -783,7 +1027,13 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         let stock_fps = median(&gears[0]);
         for (vi, (v, _)) in VARIANTS.iter().enumerate() {
             let f = median(&gears[vi]);
-            let _ = writeln!(md, "| {v} | {:.1} ({}) | {:.2}x |", f, gears[vi].iter().map(|x| format!("{x:.0}")).collect::<Vec<_>>().join(", "), stock_fps / f);
+            let _ = writeln!(
+                md,
+                "| {v} | {:.1} ({}) | {:.2}x |",
+                f,
+                gears[vi].iter().map(|x| format!("{x:.0}")).collect::<Vec<_>>().join(", "),
+                stock_fps / f
+            );
         }
         if !gears_note.is_empty() {
             let _ = writeln!(md, "\nglxgears incomplete: {gears_note}");
@@ -800,12 +1050,22 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         points.push(Point { mode: r.mode, scene: label, share: r.acc.share(), ratio: ratio[si][vi] });
     }
     for (name, vi, a) in &imm_acc {
-        points.push(Point { mode: name, scene: format!("immediate ({imm_n}x{imm_n})"), share: a.share(), ratio: ratio[imm][*vi] });
+        points.push(Point {
+            mode: name,
+            scene: format!("immediate ({imm_n}x{imm_n})"),
+            share: a.share(),
+            ratio: ratio[imm][*vi],
+        });
     }
     let svg = out_dir.join("bench.svg");
     std::fs::write(&svg, svg_plot(&points)).map_err(|e| format!("{}: {e}", svg.display()))?;
     let mdp = out_dir.join("bench.md");
-    let _ = writeln!(md, "Plot: {} (frame time ratio against wrong-band share). Total time {:.0} s.", svg.display(), started.elapsed().as_secs_f64());
+    let _ = writeln!(
+        md,
+        "Plot: {} (frame time ratio against wrong-band share). Total time {:.0} s.",
+        svg.display(),
+        started.elapsed().as_secs_f64()
+    );
     std::fs::write(&mdp, &md).map_err(|e| format!("{}: {e}", mdp.display()))?;
     print!("{md}");
     println!("wrote {} and {}", mdp.display(), svg.display());

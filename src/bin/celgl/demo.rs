@@ -19,18 +19,13 @@ pub fn demo(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
         match a.as_str() {
             "--out" if !args.is_empty() => out = PathBuf::from(args.remove(0)),
             "--size" if !args.is_empty() => {
-                size = args
-                    .remove(0)
-                    .parse()
-                    .map_err(|_| "--size needs a number".to_string())?;
+                size = args.remove(0).parse().map_err(|_| "--size needs a number".to_string())?;
                 if !(16..=2048).contains(&size) {
                     return Err("--size must be 16..2048".into());
                 }
             }
             other => {
-                return Err(format!(
-                "unknown demo option '{other}' (valid: --out FILE.png, --size N, --set KEY=VALUE)"
-            ))
+                return Err(format!("unknown demo option '{other}' (valid: --out FILE.png, --size N, --set KEY=VALUE)"))
             }
         }
     }
@@ -50,15 +45,10 @@ pub fn demo(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     if !st.success() {
         return Err("compiling the demo scene failed (is libosmesa6-dev installed?)".into());
     }
-    let mut columns: Vec<(String, Option<Vec<String>>)> = vec![
-        ("stock".into(), None),
-        ("celgl".into(), Some(sets.to_vec())),
-    ];
+    let mut columns: Vec<(String, Option<Vec<String>>)> =
+        vec![("stock".into(), None), ("celgl".into(), Some(sets.to_vec()))];
     if sets.is_empty() {
-        columns.push((
-            "celgl three-tone".into(),
-            Some(vec!["style=three-tone".into()]),
-        ));
+        columns.push(("celgl three-tone".into(), Some(vec!["style=three-tone".into()])));
     }
     let mut grid = Vec::new();
     for scene in SCENES {
@@ -66,10 +56,7 @@ pub fn demo(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
         for (i, (_, cfg)) in columns.iter().enumerate() {
             let raw = dir.path().join(format!("{scene}-{i}.rgba"));
             let mut cmd = Command::new(&bin);
-            cmd.arg(scene)
-                .arg(size.to_string())
-                .arg(size.to_string())
-                .arg(&raw);
+            cmd.arg(scene).arg(size.to_string()).arg(size.to_string()).arg(&raw);
             cmd.env_remove("LD_PRELOAD");
             if let Some(sets) = cfg {
                 cmd.envs(preload_env(&shim, sets));
@@ -84,11 +71,6 @@ pub fn demo(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     }
     write_grid(&out, &grid)?;
     let names: Vec<&str> = columns.iter().map(|c| c.0.as_str()).collect();
-    println!(
-        "wrote {} (rows: {}; columns: {})",
-        out.display(),
-        SCENES.join(", "),
-        names.join(" | ")
-    );
+    println!("wrote {} (rows: {}; columns: {})", out.display(), SCENES.join(", "), names.join(" | "));
     Ok(ExitCode::SUCCESS)
 }

@@ -14,12 +14,7 @@ impl Rgba {
     pub fn read_raw(path: &Path, w: usize, h: usize) -> Result<Rgba, String> {
         let data = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
         if data.len() != w * h * 4 {
-            return Err(format!(
-                "{}: {} bytes, expected {}",
-                path.display(),
-                data.len(),
-                w * h * 4
-            ));
+            return Err(format!("{}: {} bytes, expected {}", path.display(), data.len(), w * h * 4));
         }
         Ok(Rgba { w, h, data })
     }
@@ -30,10 +25,7 @@ pub fn write_grid(path: &Path, grid: &[Vec<Rgba>]) -> Result<(), String> {
     let gap = 4;
     let (cw, ch) = (grid[0][0].w, grid[0][0].h);
     let cols = grid.iter().map(|r| r.len()).max().unwrap_or(1);
-    let (w, h) = (
-        cols * cw + (cols - 1) * gap,
-        grid.len() * ch + (grid.len() - 1) * gap,
-    );
+    let (w, h) = (cols * cw + (cols - 1) * gap, grid.len() * ch + (grid.len() - 1) * gap);
     let mut out = vec![255u8; w * h * 3];
     for (r, row) in grid.iter().enumerate() {
         for (c, img) in row.iter().enumerate() {
@@ -65,23 +57,14 @@ pub fn read_png(path: &Path) -> Result<Rgba, String> {
     let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut dec = png::Decoder::new(std::io::BufReader::new(f));
     dec.set_transformations(png::Transformations::EXPAND);
-    let mut r = dec
-        .read_info()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut r = dec.read_info().map_err(|e| format!("{}: {e}", path.display()))?;
     let mut buf = vec![0; r.output_buffer_size()];
-    let info = r
-        .next_frame(&mut buf)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let info = r.next_frame(&mut buf).map_err(|e| format!("{}: {e}", path.display()))?;
     let (w, h) = (info.width as usize, info.height as usize);
     let ch = match info.color_type {
         png::ColorType::Rgba => 4,
         png::ColorType::Rgb => 3,
-        other => {
-            return Err(format!(
-                "{}: unsupported PNG colour type {other:?}",
-                path.display()
-            ))
-        }
+        other => return Err(format!("{}: unsupported PNG colour type {other:?}", path.display())),
     };
     let mut data = vec![0u8; w * h * 4];
     for y in 0..h {

@@ -54,16 +54,12 @@ pub fn shim_path() -> Result<PathBuf, String> {
     if let Some(p) = std::env::var_os("CELGL_SHIM") {
         return Ok(PathBuf::from(p));
     }
-    let exe =
-        std::env::current_exe().map_err(|e| format!("cannot find this program's path: {e}"))?;
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this program's path: {e}"))?;
     let p = exe.with_file_name("libcelgl_shim.so");
     if p.exists() {
         Ok(p)
     } else {
-        Err(format!(
-            "{} not found (build with `cargo build --release`, or set CELGL_SHIM)",
-            p.display()
-        ))
+        Err(format!("{} not found (build with `cargo build --release`, or set CELGL_SHIM)", p.display()))
     }
 }
 
@@ -104,16 +100,9 @@ pub fn preload_env(shim: &std::path::Path, sets: &[String]) -> Vec<(String, Stri
             preload = format!("{preload}:{old}");
         }
     }
-    let mut config: Vec<String> = std::env::var("CELGL_CONFIG")
-        .ok()
-        .filter(|c| !c.is_empty())
-        .into_iter()
-        .collect();
+    let mut config: Vec<String> = std::env::var("CELGL_CONFIG").ok().filter(|c| !c.is_empty()).into_iter().collect();
     config.extend(sets.iter().cloned());
-    vec![
-        ("LD_PRELOAD".into(), preload),
-        ("CELGL_CONFIG".into(), config.join(",")),
-    ]
+    vec![("LD_PRELOAD".into(), preload), ("CELGL_CONFIG".into(), config.join(","))]
 }
 
 fn run(mut args: Vec<String>) -> Result<ExitCode, String> {
@@ -126,10 +115,7 @@ fn run(mut args: Vec<String>) -> Result<ExitCode, String> {
     }
     let prog = args.get(dd + 1).ok_or("no PROGRAM after --")?;
     let shim = shim_path()?;
-    let err = Command::new(prog)
-        .args(&args[dd + 2..])
-        .envs(preload_env(&shim, &sets))
-        .exec();
+    let err = Command::new(prog).args(&args[dd + 2..]).envs(preload_env(&shim, &sets)).exec();
     Err(format!("cannot run {prog}: {err}"))
 }
 
@@ -153,9 +139,7 @@ fn main() -> ExitCode {
         "demo" => take_sets(&mut args).and_then(|sets| demo::demo(args, &sets)),
         "snap" => take_sets(&mut args).and_then(|sets| snap::snap(args, &sets)),
         "bench" => bench::bench(args),
-        other => Err(format!(
-            "unknown command '{other}' (valid: run, snap, demo, bench, settings, --help)"
-        )),
+        other => Err(format!("unknown command '{other}' (valid: run, snap, demo, bench, settings, --help)")),
     };
     match result {
         Ok(code) => code,

@@ -18,9 +18,7 @@ impl Xvfb {
     /// Starts Xvfb on the first free display number from 90.
     pub fn start() -> Result<Xvfb, String> {
         for n in 90..200 {
-            if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
-                || Path::new(&format!("/tmp/.X{n}-lock")).exists()
-            {
+            if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
                 continue;
             }
             let child = Command::new("Xvfb")
@@ -30,10 +28,7 @@ impl Xvfb {
                 .stderr(Stdio::null())
                 .spawn()
                 .map_err(|e| format!("cannot start Xvfb (apt-get install xvfb): {e}"))?;
-            let mut x = Xvfb {
-                child,
-                display: format!(":{n}"),
-            };
+            let mut x = Xvfb { child, display: format!(":{n}") };
             let t0 = Instant::now();
             while t0.elapsed() < Duration::from_secs(10) {
                 if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
@@ -93,10 +88,7 @@ pub fn capture(
             break Err(format!("{prog} exited ({st}) before frame {frame}"));
         }
         if t0.elapsed() > timeout {
-            break Err(format!(
-                "{prog} did not reach frame {frame} in {}s",
-                timeout.as_secs()
-            ));
+            break Err(format!("{prog} did not reach frame {frame} in {}s", timeout.as_secs()));
         }
         std::thread::sleep(Duration::from_millis(50));
     };
@@ -124,7 +116,10 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let mut frame = 10u32;
     let mut timeout = 60u64;
     let Some(dd) = args.iter().position(|a| a == "--") else {
-        return Err("usage: celgl snap [--frame N] [--out FILE.png] [--timeout S] [--set KEY=VALUE]... -- PROGRAM [ARGS...]".into());
+        return Err(
+            "usage: celgl snap [--frame N] [--out FILE.png] [--timeout S] [--set KEY=VALUE]... -- PROGRAM [ARGS...]"
+                .into(),
+        );
     };
     let rest = args.split_off(dd);
     let mut opts = args.into_iter();
@@ -134,7 +129,11 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
             "--out" => out = PathBuf::from(val()?),
             "--frame" => frame = val()?.parse().ok().filter(|&n| n >= 1).ok_or("--frame needs a number from 1")?,
             "--timeout" => timeout = val()?.parse().map_err(|_| "--timeout needs seconds")?,
-            other => return Err(format!("unknown snap option '{other}' (valid: --frame N, --out FILE.png, --timeout S, --set KEY=VALUE)")),
+            other => {
+                return Err(format!(
+                    "unknown snap option '{other}' (valid: --frame N, --out FILE.png, --timeout S, --set KEY=VALUE)"
+                ))
+            }
         }
     }
     let prog = rest.get(1).ok_or("no PROGRAM after --")?.clone();
@@ -160,18 +159,10 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let a = read_png(&stock_png)?;
     let b = read_png(&cel_png)?;
     if (a.w, a.h) != (b.w, b.h) {
-        return Err(format!(
-            "the two frames differ in size ({}x{} and {}x{})",
-            a.w, a.h, b.w, b.h
-        ));
+        return Err(format!("the two frames differ in size ({}x{} and {}x{})", a.w, a.h, b.w, b.h));
     }
     write_grid(&out, &[vec![a, b]])?;
-    println!(
-        "wrote {} (stock | celgl), {} and {}",
-        out.display(),
-        stock_png.display(),
-        cel_png.display()
-    );
+    println!("wrote {} (stock | celgl), {} and {}", out.display(), stock_png.display(), cel_png.display());
     println!("--- celgl report ---\n{}", cel_report.trim_end());
     let _ = stock_report;
     Ok(ExitCode::SUCCESS)
