@@ -48,10 +48,7 @@ fn passes_and_fails(scene: &str, e: &Expectation, off: &str) {
     if res.is_err() {
         failures.push(format!("{} (negative control)", label(scene, off)));
     }
-    assert!(
-        failures.is_empty(),
-        "failed: {failures:?} (see the messages above)"
-    );
+    assert!(failures.is_empty(), "failed: {failures:?} (see the messages above)");
 }
 
 // --- the harness: the new scenes' geometry, validated against stock GL --------
@@ -112,11 +109,7 @@ fn list_rotated() {
 /// call (the list holds only the scale and the sphere).
 #[test]
 fn list_rotated_normalize_outside() {
-    passes_and_fails(
-        "list_rotated_outside",
-        &expect_ellipsoid_rotated(),
-        "lists=off",
-    );
+    passes_and_fails("list_rotated_outside", &expect_ellipsoid_rotated(), "lists=off");
 }
 
 /// GL_COMPILE_AND_EXECUTE: the execution while compiling is the frame.
@@ -156,41 +149,25 @@ fn list_nested() {
 
 #[test]
 fn arrays_sphere() {
-    passes_and_fails(
-        "arrays_sphere",
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-        "arrays=off",
-    );
+    passes_and_fails("arrays_sphere", &expect_sphere([1.0, 1.0, 1.0, 0.0]), "arrays=off");
 }
 
 /// glDrawElements (GL_UNSIGNED_INT) and glDrawRangeElements (GL_UNSIGNED_SHORT).
 #[test]
 fn elements_sphere() {
-    passes_and_fails(
-        "elements_sphere",
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-        "arrays=off",
-    );
+    passes_and_fails("elements_sphere", &expect_sphere([1.0, 1.0, 1.0, 0.0]), "arrays=off");
 }
 
 /// GL_ARRAY_BUFFER + GL_ELEMENT_ARRAY_BUFFER, pointers as offsets.
 #[test]
 fn vbo_sphere() {
-    passes_and_fails(
-        "vbo_sphere",
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-        "arrays=off",
-    );
+    passes_and_fails("vbo_sphere", &expect_sphere([1.0, 1.0, 1.0, 0.0]), "arrays=off");
 }
 
 /// glInterleavedArrays(GL_N3F_V3F), GL_TRIANGLES and GL_QUAD_STRIP draws.
 #[test]
 fn interleaved_sphere() {
-    passes_and_fails(
-        "interleaved_sphere",
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-        "arrays=off",
-    );
+    passes_and_fails("interleaved_sphere", &expect_sphere([1.0, 1.0, 1.0, 0.0]), "arrays=off");
 }
 
 /// A colour array under glColorMaterial (AMBIENT_AND_DIFFUSE, then DIFFUSE).
@@ -224,11 +201,7 @@ fn two_contexts() {
     }
     // A's final frame is a display list: lists=off makes it stock.
     let (r, _) = render_multi("two_contexts", N, N, Some("lists=off"), &[], &[".b"]);
-    assert_check_fails(
-        "two_contexts[lists_off].a",
-        &r.image,
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-    );
+    assert_check_fails("two_contexts[lists_off].a", &r.image, &expect_sphere([1.0, 1.0, 1.0, 0.0]));
 }
 
 /// Two threads, each with its own context current at the same time, drawing
@@ -242,10 +215,6 @@ fn two_threads() {
         }
     }
     let (r, b) = render_multi("two_threads", N, N, Some("arrays=off"), &[], &[".b"]);
-    assert_check_fails(
-        "two_threads[arrays_off].a",
-        &r.image,
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-    );
+    assert_check_fails("two_threads[arrays_off].a", &r.image, &expect_sphere([1.0, 1.0, 1.0, 0.0]));
     assert_check_fails("two_threads[arrays_off].b", &b[0], &expect_sphere(LIGHT_B));
 }

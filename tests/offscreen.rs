@@ -57,18 +57,14 @@ fn stock_sphere_is_gouraud_not_two_tone() {
             let (a, b) = (shade(lo.min(t)), shade(hi.max(t)));
             let got = img.px(x, y);
             total += 1;
-            if (0..4).all(|k| got[k] as i32 >= a[k] as i32 - 2 && got[k] as i32 <= b[k] as i32 + 2)
-            {
+            if (0..4).all(|k| got[k] as i32 >= a[k] as i32 - 2 && got[k] as i32 <= b[k] as i32 + 2) {
                 ok += 1;
             }
         }
     }
     eprintln!("stock gouraud: {ok}/{total}");
     assert!(total > 30000);
-    assert!(
-        ok as f64 >= 0.99 * total as f64,
-        "stock Gouraud model: {ok}/{total}"
-    );
+    assert!(ok as f64 >= 0.99 * total as f64, "stock Gouraud model: {ok}/{total}");
 
     // And the toon check rejects it.
     let r = check_toon(&img, &e);
@@ -99,14 +95,8 @@ fn stock_scenes_follow_gouraud_model() {
         if (ok as f64) < 0.98 * total as f64 {
             img.save_png(&artifact_dir().join(format!("stock_{name}.png")));
         }
-        assert!(
-            total > 10000,
-            "[stock {name}] too few surface pixels: {total}"
-        );
-        assert!(
-            ok as f64 >= 0.98 * total as f64,
-            "[stock {name}] Gouraud model: {ok}/{total}"
-        );
+        assert!(total > 10000, "[stock {name}] too few surface pixels: {total}");
+        assert!(ok as f64 >= 0.98 * total as f64, "[stock {name}] Gouraud model: {ok}/{total}");
     }
 }
 
@@ -190,18 +180,9 @@ fn threshold_moves_boundary() {
     let mut e = expect_sphere([1.0, 1.0, 1.0, 0.0]);
     e.threshold = 0.3;
     let r = check("threshold_0.3", &img, &e);
-    let d = check_toon(
-        &cel("sphere_dir").image,
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-    );
-    eprintln!(
-        "lit pixels: threshold 0.3 {} vs default {}",
-        r.groups[0].lit, d.groups[0].lit
-    );
-    assert!(
-        r.groups[0].lit > d.groups[0].lit + 1000,
-        "lower threshold must light more of the sphere"
-    );
+    let d = check_toon(&cel("sphere_dir").image, &expect_sphere([1.0, 1.0, 1.0, 0.0]));
+    eprintln!("lit pixels: threshold 0.3 {} vs default {}", r.groups[0].lit, d.groups[0].lit);
+    assert!(r.groups[0].lit > d.groups[0].lit + 1000, "lower threshold must light more of the sphere");
 }
 
 // --- degenerate normals --------------------------------------------------------
@@ -247,19 +228,9 @@ fn degenerate_zero_and_nan_normals() {
             p.display().to_string()
         };
         assert_eq!(bg_bad, 0, "[{name}] background changed ({})", save());
-        assert_eq!(
-            n_s + n_i,
-            surface,
-            "[{name}] pixels of neither band colour ({})",
-            save()
-        );
+        assert_eq!(n_s + n_i, surface, "[{name}] pixels of neither band colour ({})", save());
         if name == "degenerate_zero" {
-            assert_eq!(
-                n_s,
-                surface,
-                "[{name}] zero normals must give C_s everywhere ({})",
-                save()
-            );
+            assert_eq!(n_s, surface, "[{name}] zero normals must give C_s everywhere ({})", save());
         }
     }
 }
@@ -270,10 +241,7 @@ fn degenerate_zero_and_nan_normals() {
 fn unlit_is_bit_identical() {
     let a = stock("unlit").image;
     let b = cel("unlit").image;
-    assert!(
-        a.distinct_colours() > 50,
-        "unlit scene is too plain to be a test"
-    );
+    assert!(a.distinct_colours() > 50, "unlit scene is too plain to be a test");
     let d = a.diff_count(&b);
     if d != 0 {
         a.save_png(&artifact_dir().join("unlit_stock.png"));
@@ -286,15 +254,8 @@ fn unlit_is_bit_identical() {
 fn mixed_restores_state() {
     let s = stock("mixed");
     let c = cel("mixed");
-    assert!(
-        s.stdout.starts_with("state "),
-        "stock stdout: {:?}",
-        s.stdout
-    );
-    assert_eq!(
-        c.stdout, s.stdout,
-        "GL state after drawing differs from stock"
-    );
+    assert!(s.stdout.starts_with("state "), "stock stdout: {:?}", s.stdout);
+    assert_eq!(c.stdout, s.stdout, "GL state after drawing differs from stock");
 
     // Outside the sphere (and its 2-pixel rim) the image must equal stock.
     let mut diff = 0;
@@ -310,18 +271,12 @@ fn mixed_restores_state() {
             diff += (a != b) as usize;
         }
     }
-    assert!(
-        nonblack > 1000,
-        "the unlit parts of mixed are missing ({nonblack} pixels)"
-    );
+    assert!(nonblack > 1000, "the unlit parts of mixed are missing ({nonblack} pixels)");
     if diff != 0 {
         s.image.save_png(&artifact_dir().join("mixed_stock.png"));
         c.image.save_png(&artifact_dir().join("mixed_cel.png"));
     }
-    assert_eq!(
-        diff, 0,
-        "unlit parts of mixed differ from stock in {diff} pixels"
-    );
+    assert_eq!(diff, 0, "unlit parts of mixed differ from stock in {diff} pixels");
 
     // The sphere itself is cel-shaded; the corners are not background here,
     // so check only the sphere's pixels.
@@ -329,10 +284,7 @@ fn mixed_restores_state() {
         let s = sphere_sample_unit(u, v);
         if s.surf.is_none() {
             // Outside: not checked here (compared with stock above).
-            Sample {
-                surf: None,
-                edge: 0.0,
-            }
+            Sample { surf: None, edge: 0.0 }
         } else {
             s
         }
@@ -349,18 +301,9 @@ fn unknown_config_key_warns_once() {
     let r = render("sphere_dir", N, N, Some("bogus=1"), &[]);
     eprintln!("stderr with bogus=1: {:?}", r.stderr);
     let naming: Vec<&str> = r.stderr.lines().filter(|l| l.contains("bogus")).collect();
-    assert_eq!(
-        naming.len(),
-        1,
-        "expected exactly one stderr line naming `bogus`, stderr was {:?}",
-        r.stderr
-    );
+    assert_eq!(naming.len(), 1, "expected exactly one stderr line naming `bogus`, stderr was {:?}", r.stderr);
     let d = cel("sphere_dir").image;
     assert_eq!(r.image.diff_count(&d), 0, "bogus=1 changed the image");
     // And it is still the cel image, not stock.
-    check(
-        "bogus_config",
-        &r.image,
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-    );
+    check("bogus_config", &r.image, &expect_sphere([1.0, 1.0, 1.0, 0.0]));
 }

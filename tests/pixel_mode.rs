@@ -23,29 +23,17 @@ fn check(name: &str, img: &Image, e: &Expectation) -> Report {
 
 #[test]
 fn sphere_dir() {
-    check(
-        "sphere_dir",
-        &pixel("sphere_dir"),
-        &expect_sphere([1.0, 1.0, 1.0, 0.0]),
-    );
+    check("sphere_dir", &pixel("sphere_dir"), &expect_sphere([1.0, 1.0, 1.0, 0.0]));
 }
 
 #[test]
 fn sphere_pos() {
-    check(
-        "sphere_pos",
-        &pixel("sphere_pos"),
-        &expect_sphere([2.0, 1.5, 3.0, 1.0]),
-    );
+    check("sphere_pos", &pixel("sphere_pos"), &expect_sphere([2.0, 1.5, 3.0, 1.0]));
 }
 
 #[test]
 fn ellipsoid_normalize() {
-    check(
-        "ellipsoid_normalize",
-        &pixel("ellipsoid_normalize"),
-        &expect_ellipsoid(),
-    );
+    check("ellipsoid_normalize", &pixel("ellipsoid_normalize"), &expect_ellipsoid());
 }
 
 #[test]
@@ -99,10 +87,7 @@ fn pixel_differs_from_vertex_on_coarse_sphere() {
     let v = render("sphere_dir", N, N, Some(""), &env).image;
     let d = p.diff_count(&v);
     eprintln!("coarse sphere: pixel vs vertex differ in {d} pixels");
-    assert!(
-        d > 50,
-        "mode=pixel and mode=vertex images differ in only {d} pixels"
-    );
+    assert!(d > 50, "mode=pixel and mode=vertex images differ in only {d} pixels");
 }
 
 /// Unlit drawing is untouched in mode=pixel as well.
@@ -115,8 +100,5 @@ fn unlit_is_bit_identical() {
         a.save_png(&artifact_dir().join("pixel_unlit_stock.png"));
         b.save_png(&artifact_dir().join("pixel_unlit_cel.png"));
     }
-    assert_eq!(
-        d, 0,
-        "unlit scene differs from stock in {d} pixels (mode=pixel)"
-    );
+    assert_eq!(d, 0, "unlit scene differs from stock in {d} pixels (mode=pixel)");
 }

@@ -24,15 +24,8 @@ mod stream {
 
 /// `cases` per property, or PROPTEST_CASES when set (for long runs).
 fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(cases);
-    ProptestConfig {
-        cases,
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
+    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(cases);
+    ProptestConfig { cases, failure_persistence: None, ..ProptestConfig::default() }
 }
 
 // --- strategies ---------------------------------------------------------------------------
@@ -133,33 +126,23 @@ fn any_mv() -> impl Strategy<Value = Mat4> {
 
 /// A light: directional or positional (possibly a spot), with arbitrary colours.
 fn any_light() -> impl Strategy<Value = Light> {
-    (
-        any_vec4(),
-        prop_oneof![Just(180.0f32), 0.0f32..=90.0],
-        any_vec3(),
-        any_vec4(),
-        any_vec4(),
+    (any_vec4(), prop_oneof![Just(180.0f32), 0.0f32..=90.0], any_vec3(), any_vec4(), any_vec4()).prop_map(
+        |(position, spot_cutoff, spot_direction, ambient, diffuse)| Light {
+            enabled: true,
+            ambient,
+            diffuse,
+            specular: Vec4::ONE,
+            position,
+            spot_direction,
+            spot_exponent: 0.0,
+            spot_cutoff,
+            attenuation: [1.0, 0.0, 0.0],
+        },
     )
-        .prop_map(
-            |(position, spot_cutoff, spot_direction, ambient, diffuse)| Light {
-                enabled: true,
-                ambient,
-                diffuse,
-                specular: Vec4::ONE,
-                position,
-                spot_direction,
-                spot_exponent: 0.0,
-                spot_cutoff,
-                attenuation: [1.0, 0.0, 0.0],
-            },
-        )
 }
 
 fn lighting_with(lights: &[Light]) -> Lighting {
-    let mut l = Lighting {
-        enabled: true,
-        ..Lighting::default()
-    };
+    let mut l = Lighting { enabled: true, ..Lighting::default() };
     for (slot, light) in l.lights.iter_mut().zip(lights) {
         *slot = *light;
     }
@@ -206,11 +189,7 @@ fn ref_eye_normal(mv: Mat4, normalize: bool, rescale: bool, n: Vec3) -> Option<D
     let singular = !(det.abs() >= f32::MIN_POSITIVE as f64) || !det.is_finite();
     if singular {
         // celgl: only the direction, through the cofactor matrix.
-        let cof = DMat3::from_cols(
-            a.y_axis.cross(a.z_axis),
-            a.z_axis.cross(a.x_axis),
-            a.x_axis.cross(a.y_axis),
-        );
+        let cof = DMat3::from_cols(a.y_axis.cross(a.z_axis), a.z_axis.cross(a.x_axis), a.x_axis.cross(a.y_axis));
         let e = cof * n;
         return (e.length() > 0.0).then(|| e.normalize());
     }
@@ -239,11 +218,7 @@ fn ref_terms(lights: &[Light], e: Option<DVec3>, v: Vec3) -> (f64, f64) {
     let (mut f, mut b) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     for l in lights {
         let p = l.position.as_dvec4();
-        let d = if p.w == 0.0 {
-            p.truncate()
-        } else {
-            p.truncate() / p.w - v.as_dvec3()
-        };
+        let d = if p.w == 0.0 { p.truncate() } else { p.truncate() / p.w - v.as_dvec3() };
         if d.length() > 0.0 {
             let t = d.normalize().dot(e);
             f = f.max(t);
@@ -263,27 +238,15 @@ fn ref_terms(lights: &[Light], e: Option<DVec3>, v: Vec3) -> (f64, f64) {
 /// Condition number up to which the ill-conditioned property asks for the reference's band
 /// (CELGL_MAX_COND overrides, for probing).
 fn max_cond() -> f64 {
-    std::env::var("CELGL_MAX_COND")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(1e4)
+    std::env::var("CELGL_MAX_COND").ok().and_then(|v| v.parse().ok()).unwrap_or(1e4)
 }
 
 fn near_boundary(ramp: &Ramp, t: f64, eps: f64) -> bool {
-    ramp.bands()[1..]
-        .iter()
-        .any(|b| (t - b.start as f64).abs() < eps)
+    ramp.bands()[1..].iter().any(|b| (t - b.start as f64).abs() < eps)
 }
 
 fn ramp_for(three: bool, th: f32) -> Ramp {
-    Ramp::new(
-        if three {
-            Style::ThreeTone
-        } else {
-            Style::TwoTone
-        },
-        th,
-    )
+    Ramp::new(if three { Style::ThreeTone } else { Style::TwoTone }, th)
 }
 
 /// Largest |t - t_ref| seen for well-conditioned inputs (f32 bits; positive floats order as
@@ -712,11 +675,7 @@ fn no_light_is_shadow_for_every_threshold() {
     for th in [-1.0f32, -0.999, -0.5, 0.0, 0.5, 1.0] {
         for three in [false, true] {
             let r = ramp_for(three, th);
-            assert_eq!(
-                r.weight(NO_LIGHT),
-                0.0,
-                "weight(NO_LIGHT), threshold {th}, three-tone {three}"
-            );
+            assert_eq!(r.weight(NO_LIGHT), 0.0, "weight(NO_LIGHT), threshold {th}, three-tone {three}");
             assert_eq!(
                 r.weight_at_coord(r.coord(NO_LIGHT)),
                 0.0,
@@ -734,11 +693,7 @@ fn color_matrix_mode_leaves_the_modelview_alone() {
     s.matrix_mode(gl::COLOR);
     s.load_matrix(Mat4::from_scale(Vec3::new(-1.0, 0.0, 1.0)));
     s.push_matrix();
-    assert_eq!(
-        s.modelview.top(),
-        Mat4::IDENTITY,
-        "glLoadMatrix in GL_COLOR mode"
-    );
+    assert_eq!(s.modelview.top(), Mat4::IDENTITY, "glLoadMatrix in GL_COLOR mode");
     assert_eq!(s.modelview.depth(), 1, "glPushMatrix in GL_COLOR mode");
 }
 
@@ -747,19 +702,11 @@ fn color_matrix_mode_leaves_the_modelview_alone() {
 #[test]
 fn tiny_or_huge_uniform_modelview_keeps_the_normal_direction() {
     let nx = NormalTransform::new(Mat4::from_scale(Vec3::splat(1e-25)), true, false);
-    assert_eq!(
-        nx.eye_normal(Vec3::Z),
-        Some(Vec3::Z),
-        "modelview scaled by 1e-25"
-    );
+    assert_eq!(nx.eye_normal(Vec3::Z), Some(Vec3::Z), "modelview scaled by 1e-25");
     let r = Mat3::from_rotation_z(1.0);
     let nx = NormalTransform::new(Mat4::from_mat3(r * 1e20), true, false);
     let e = nx.eye_normal(Vec3::X).unwrap();
-    assert!(
-        (e - r * Vec3::X).length() < 1e-5,
-        "modelview R * 1e20: {e} vs {}",
-        r * Vec3::X
-    );
+    assert!((e - r * Vec3::X).length() < 1e-5, "modelview R * 1e20: {e} vs {}", r * Vec3::X);
 }
 
 /// For condition numbers from about 1e5 (well inside f32's 1 / EPSILON = 8e6) the f32
@@ -774,11 +721,6 @@ fn ill_conditioned_modelview_keeps_the_normal_side() {
     ); // cond_F 2.2e5; det 3.6e-19 < 0 in f64, +4.9e-18 in f32
     let n = Vec3::new(0.3, 0.5, 0.8).normalize();
     let want = ref_eye_normal(Mat4::from_mat3(a), true, false, n).unwrap();
-    let got = NormalTransform::new(Mat4::from_mat3(a), true, false)
-        .eye_normal(n)
-        .unwrap();
-    assert!(
-        got.as_dvec3().dot(want) > 0.99,
-        "eye normal {got} vs f64 {want}"
-    );
+    let got = NormalTransform::new(Mat4::from_mat3(a), true, false).eye_normal(n).unwrap();
+    assert!(got.as_dvec3().dot(want) > 0.99, "eye normal {got} vs f64 {want}");
 }

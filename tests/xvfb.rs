@@ -24,17 +24,12 @@ fn out_dir() -> PathBuf {
 
 /// RGB pixels of a PNG.
 fn read_png(path: &Path) -> Vec<[u8; 3]> {
-    let dec = png::Decoder::new(
-        std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
-    );
+    let dec = png::Decoder::new(std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())));
     let mut r = dec.read_info().unwrap();
     let mut buf = vec![0; r.output_buffer_size()];
     let info = r.next_frame(&mut buf).unwrap();
     let ch = info.color_type.samples();
-    buf[..info.buffer_size()]
-        .chunks(ch)
-        .map(|p| [p[0], p[1], p[2]])
-        .collect()
+    buf[..info.buffer_size()].chunks(ch).map(|p| [p[0], p[1], p[2]]).collect()
 }
 
 /// (distinct colours covering 90% of the foreground, foreground pixels). The background is
@@ -66,161 +61,69 @@ struct Snap {
 fn snap(name: &str, frame: u32, sets: &[&str], prog: &str, args: &[&str]) -> Snap {
     let out = out_dir().join(format!("{name}.png"));
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_celgl"));
-    cmd.arg("snap")
-        .arg("--frame")
-        .arg(frame.to_string())
-        .arg("--out")
-        .arg(&out)
-        .args(["--timeout", "90"]);
+    cmd.arg("snap").arg("--frame").arg(frame.to_string()).arg("--out").arg(&out).args(["--timeout", "90"]);
     for s in sets {
         cmd.args(["--set", s]);
     }
     cmd.arg("--").arg(prog).args(args);
-    cmd.env_remove("DISPLAY")
-        .env_remove("LD_PRELOAD")
-        .env_remove("CELGL_CONFIG");
-    cmd.env(
-        "CELGL_SHIM",
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/target/release/libcelgl_shim.so"
-        ),
-    );
+    cmd.env_remove("DISPLAY").env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG");
+    cmd.env("CELGL_SHIM", concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/libcelgl_shim.so"));
     let o = cmd.output().expect("run celgl snap");
     let text = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(
-        o.status.success(),
-        "celgl snap {prog} failed: {}\n{text}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "celgl snap {prog} failed: {}\n{text}", String::from_utf8_lossy(&o.stderr));
     let stock = colour_spread(&read_png(&out.with_extension("stock.png")));
     let cel = colour_spread(&read_png(&out.with_extension("cel.png")));
-    eprintln!(
-        "{name}: stock {stock:?}, cel {cel:?} (colours covering 90%, foreground pixels)\n{text}"
-    );
-    Snap {
-        stock,
-        cel,
-        report: text,
-    }
+    eprintln!("{name}: stock {stock:?}, cel {cel:?} (colours covering 90%, foreground pixels)\n{text}");
+    Snap { stock, cel, report: text }
 }
 
 fn report_count(report: &str, key: &str) -> u64 {
-    report
-        .lines()
-        .find_map(|l| l.strip_prefix(&format!("{key}: ")))
-        .and_then(|v| v.trim().parse().ok())
-        .unwrap_or(0)
+    report.lines().find_map(|l| l.strip_prefix(&format!("{key}: "))).and_then(|v| v.trim().parse().ok()).unwrap_or(0)
 }
 
 /// A cel-like frame: a few colours per object where stock needs many, and the objects still
 /// there (foreground of comparable size).
 fn assert_cel_like(s: &Snap, objects: usize) {
-    assert!(
-        s.stock.0 >= 4 * objects,
-        "stock should be smooth: {:?}",
-        s.stock
-    );
-    assert!(
-        s.cel.0 <= 3 * objects,
-        "cel frame should have ~2 colours per object, got {:?}",
-        s.cel
-    );
-    assert!(
-        s.stock.0 >= 3 * s.cel.0,
-        "stock {:?} vs cel {:?}",
-        s.stock,
-        s.cel
-    );
-    assert!(
-        s.cel.1 * 4 >= s.stock.1 && s.cel.1 <= s.stock.1 * 4,
-        "objects missing? {:?} {:?}",
-        s.stock,
-        s.cel
-    );
+    assert!(s.stock.0 >= 4 * objects, "stock should be smooth: {:?}", s.stock);
+    assert!(s.cel.0 <= 3 * objects, "cel frame should have ~2 colours per object, got {:?}", s.cel);
+    assert!(s.stock.0 >= 3 * s.cel.0, "stock {:?} vs cel {:?}", s.stock, s.cel);
+    assert!(s.cel.1 * 4 >= s.stock.1 && s.cel.1 <= s.stock.1 * 4, "objects missing? {:?} {:?}", s.stock, s.cel);
 }
 
 #[test]
 fn glxgears_is_cel_shaded_through_its_display_lists() {
-    assert!(
-        have("/usr/bin/glxgears"),
-        "glxgears missing: apt-get install mesa-utils"
-    );
+    assert!(have("/usr/bin/glxgears"), "glxgears missing: apt-get install mesa-utils");
     let s = snap("glxgears", 30, &[], "glxgears", &["-geometry", "300x300"]);
     assert!(report_count(&s.report, "lists") > 0, "{}", s.report);
     assert_cel_like(&s, 3);
     // The same measure on a frame celgl did not shade fails: the test can fail.
-    let off = snap(
-        "glxgears-lists-off",
-        30,
-        &["lists=off"],
-        "glxgears",
-        &["-geometry", "300x300"],
-    );
-    assert!(
-        off.cel.0 > 3 * 3,
-        "with lists=off glxgears stays smooth: {:?}",
-        off.cel
-    );
+    let off = snap("glxgears-lists-off", 30, &["lists=off"], "glxgears", &["-geometry", "300x300"]);
+    assert!(off.cel.0 > 3 * 3, "with lists=off glxgears stays smooth: {:?}", off.cel);
 }
 
 #[test]
 fn glxgears_in_pixel_mode() {
-    let s = snap(
-        "glxgears-pixel",
-        30,
-        &["mode=pixel"],
-        "glxgears",
-        &["-geometry", "300x300"],
-    );
+    let s = snap("glxgears-pixel", 30, &["mode=pixel"], "glxgears", &["-geometry", "300x300"]);
     assert_cel_like(&s, 3);
 }
 
 #[test]
 fn xscreensaver_gears_is_cel_shaded() {
     let hack = "/usr/libexec/xscreensaver/gears";
-    assert!(
-        have(hack),
-        "{hack} missing: apt-get install xscreensaver-gl"
-    );
-    let s = snap(
-        "xs-gears",
-        30,
-        &[],
-        hack,
-        &["-window", "-geometry", "640x480+0+0"],
-    );
+    assert!(have(hack), "{hack} missing: apt-get install xscreensaver-gl");
+    let s = snap("xs-gears", 30, &[], hack, &["-window", "-geometry", "640x480+0+0"]);
     assert!(report_count(&s.report, "lists") > 0, "{}", s.report);
     // A random number of gears (up to about eight) in random colours.
-    assert!(
-        s.cel.0 <= 24 && s.stock.0 >= 3 * s.cel.0,
-        "stock {:?} cel {:?}",
-        s.stock,
-        s.cel
-    );
+    assert!(s.cel.0 <= 24 && s.stock.0 >= 3 * s.cel.0, "stock {:?} cel {:?}", s.stock, s.cel);
 }
 
 #[test]
 fn xscreensaver_superquadrics_is_cel_shaded() {
     let hack = "/usr/libexec/xscreensaver/superquadrics";
-    assert!(
-        have(hack),
-        "{hack} missing: apt-get install xscreensaver-gl"
-    );
-    let s = snap(
-        "xs-superquadrics",
-        30,
-        &[],
-        hack,
-        &["-window", "-geometry", "640x480+0+0"],
-    );
+    assert!(have(hack), "{hack} missing: apt-get install xscreensaver-gl");
+    let s = snap("xs-superquadrics", 30, &[], hack, &["-window", "-geometry", "640x480+0+0"]);
     assert!(report_count(&s.report, "immediate_cpu") > 0, "{}", s.report);
-    assert!(
-        s.cel.0 <= 8 && s.stock.0 >= 5 * s.cel.0,
-        "stock {:?} cel {:?}",
-        s.stock,
-        s.cel
-    );
+    assert!(s.cel.0 <= 8 && s.stock.0 >= 5 * s.cel.0, "stock {:?} cel {:?}", s.stock, s.cel);
 }
 
 #[test]
@@ -240,9 +143,5 @@ fn freeglut_solid_shapes_from_vertex_arrays() {
     assert!(report_count(&s.report, "arrays") > 0, "{}", s.report);
     assert_cel_like(&s, 3);
     let off = snap("glut-shapes-arrays-off", 5, &["arrays=off"], prog, &[]);
-    assert!(
-        off.cel.0 > 9,
-        "with arrays=off the shapes stay smooth: {:?}",
-        off.cel
-    );
+    assert!(off.cel.0 > 9, "with arrays=off the shapes stay smooth: {:?}", off.cel);
 }

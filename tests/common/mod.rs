@@ -31,10 +31,7 @@ pub fn scene_binary() -> &'static Path {
     BIN.get_or_init(|| {
         let src = manifest_dir().join("tests/scenes/scene.c");
         assert!(src.exists(), "missing {}", src.display());
-        let have_gcc = Command::new("gcc")
-            .arg("--version")
-            .output()
-            .map(|o| o.status.success());
+        let have_gcc = Command::new("gcc").arg("--version").output().map(|o| o.status.success());
         if !matches!(have_gcc, Ok(true)) {
             panic!("gcc is required to build tests/scenes/scene.c (apt-get install gcc)");
         }
@@ -76,10 +73,7 @@ pub fn shim_path() -> PathBuf {
         None => manifest_dir().join("target/release/libcelgl_shim.so"),
     };
     if !p.exists() {
-        panic!(
-            "shim not found at {}: run `cargo build --release` first",
-            p.display()
-        );
+        panic!("shim not found at {}: run `cargo build --release` first", p.display());
     }
     p
 }
@@ -102,20 +96,11 @@ impl Image {
     /// Pixel at (x, y), y = 0 at the bottom.
     pub fn px(&self, x: usize, y: usize) -> [u8; 4] {
         let i = (y * self.w + x) * 4;
-        [
-            self.data[i],
-            self.data[i + 1],
-            self.data[i + 2],
-            self.data[i + 3],
-        ]
+        [self.data[i], self.data[i + 1], self.data[i + 2], self.data[i + 3]]
     }
 
     pub fn distinct_colours(&self) -> usize {
-        let mut v: Vec<[u8; 4]> = self
-            .data
-            .chunks(4)
-            .map(|c| [c[0], c[1], c[2], c[3]])
-            .collect();
+        let mut v: Vec<[u8; 4]> = self.data.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
         v.sort_unstable();
         v.dedup();
         v.len()
@@ -126,8 +111,7 @@ impl Image {
         let Ok(file) = std::fs::File::create(path) else {
             return;
         };
-        let mut enc =
-            png::Encoder::new(std::io::BufWriter::new(file), self.w as u32, self.h as u32);
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(file), self.w as u32, self.h as u32);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
         let Ok(mut wr) = enc.write_header() else {
@@ -143,11 +127,7 @@ impl Image {
     /// Number of pixels that differ.
     pub fn diff_count(&self, other: &Image) -> usize {
         assert_eq!((self.w, self.h), (other.w, other.h));
-        self.data
-            .chunks(4)
-            .zip(other.data.chunks(4))
-            .filter(|(a, b)| a != b)
-            .count()
+        self.data.chunks(4).zip(other.data.chunks(4)).filter(|(a, b)| a != b).count()
     }
 }
 
@@ -176,17 +156,10 @@ pub fn render_multi(
 ) -> (Render, Vec<Image>) {
     static N: AtomicUsize = AtomicUsize::new(0);
     let bin = scene_binary();
-    let out = artifact_dir().join(format!(
-        "{}-{}-m{}.rgba",
-        scene,
-        std::process::id(),
-        N.fetch_add(1, Ordering::SeqCst)
-    ));
+    let out =
+        artifact_dir().join(format!("{}-{}-m{}.rgba", scene, std::process::id(), N.fetch_add(1, Ordering::SeqCst)));
     let mut cmd = Command::new(bin);
-    cmd.arg(scene)
-        .arg(w.to_string())
-        .arg(h.to_string())
-        .arg(&out);
+    cmd.arg(scene).arg(w.to_string()).arg(h.to_string()).arg(&out);
     cmd.env_remove("LD_PRELOAD");
     for (k, _) in std::env::vars_os() {
         if k.to_string_lossy().starts_with("CELGL_") {
@@ -204,10 +177,7 @@ pub fn render_multi(
     let stdout = String::from_utf8_lossy(&res.stdout).into_owned();
     let stderr = String::from_utf8_lossy(&res.stderr).into_owned();
     if !res.status.success() {
-        panic!(
-            "scene {scene} (config {config:?}) failed: {}\nstdout:\n{stdout}\nstderr:\n{stderr}",
-            res.status
-        );
+        panic!("scene {scene} (config {config:?}) failed: {}\nstdout:\n{stdout}\nstderr:\n{stderr}", res.status);
     }
     let read = |p: &Path| {
         let data = std::fs::read(p).unwrap_or_else(|e| panic!("read {}: {e}", p.display()));
@@ -224,39 +194,19 @@ pub fn render_multi(
             read(Path::new(&p))
         })
         .collect();
-    (
-        Render {
-            image: first,
-            stdout,
-            stderr,
-        },
-        extra,
-    )
+    (Render { image: first, stdout, stderr }, extra)
 }
 
 /// Run `scene NAME W H OUT` in a child process.  `config: Some(c)` preloads the
 /// shim with `CELGL_CONFIG=c`; `None` runs stock (no preload).  Inherited
 /// `LD_PRELOAD` and `CELGL_*` variables are removed first.
-pub fn render(
-    scene: &str,
-    w: usize,
-    h: usize,
-    config: Option<&str>,
-    extra_env: &[(&str, &str)],
-) -> Render {
+pub fn render(scene: &str, w: usize, h: usize, config: Option<&str>, extra_env: &[(&str, &str)]) -> Render {
     static N: AtomicUsize = AtomicUsize::new(0);
     let bin = scene_binary();
-    let out = artifact_dir().join(format!(
-        "{}-{}-{}.rgba",
-        scene,
-        std::process::id(),
-        N.fetch_add(1, Ordering::SeqCst)
-    ));
+    let out =
+        artifact_dir().join(format!("{}-{}-{}.rgba", scene, std::process::id(), N.fetch_add(1, Ordering::SeqCst)));
     let mut cmd = Command::new(bin);
-    cmd.arg(scene)
-        .arg(w.to_string())
-        .arg(h.to_string())
-        .arg(&out);
+    cmd.arg(scene).arg(w.to_string()).arg(h.to_string()).arg(&out);
     cmd.env_remove("LD_PRELOAD");
     for (k, _) in std::env::vars_os() {
         if k.to_string_lossy().starts_with("CELGL_") {
@@ -274,19 +224,12 @@ pub fn render(
     let stdout = String::from_utf8_lossy(&res.stdout).into_owned();
     let stderr = String::from_utf8_lossy(&res.stderr).into_owned();
     if !res.status.success() {
-        panic!(
-            "scene {scene} (config {config:?}) failed: {}\nstdout:\n{stdout}\nstderr:\n{stderr}",
-            res.status
-        );
+        panic!("scene {scene} (config {config:?}) failed: {}\nstdout:\n{stdout}\nstderr:\n{stderr}", res.status);
     }
     let data = std::fs::read(&out).expect("read scene output");
     let _ = std::fs::remove_file(&out);
     assert_eq!(data.len(), w * h * 4, "scene {scene}: wrong output size");
-    Render {
-        image: Image { w, h, data },
-        stdout,
-        stderr,
-    }
+    Render { image: Image { w, h, data }, stdout, stderr }
 }
 
 // ---------------------------------------------------------------------------
@@ -336,29 +279,18 @@ impl Lighting {
         if l.pos[3] == 0.0 {
             norm([l.pos[0], l.pos[1], l.pos[2]])
         } else {
-            norm(sub(
-                [
-                    l.pos[0] / l.pos[3],
-                    l.pos[1] / l.pos[3],
-                    l.pos[2] / l.pos[3],
-                ],
-                p,
-            ))
+            norm(sub([l.pos[0] / l.pos[3], l.pos[1] / l.pos[3], l.pos[2] / l.pos[3]], p))
         }
     }
 
     /// L_k·n for each light (`n` unit).
     pub fn dots(&self, p: V3, n: V3) -> Vec<f64> {
-        (0..self.lights.len())
-            .map(|k| dot(self.l_dir(k, p), n))
-            .collect()
+        (0..self.lights.len()).map(|k| dot(self.l_dir(k, p), n)).collect()
     }
 
     /// t = max over lights of L_k·n.
     pub fn t(&self, p: V3, n: V3) -> f64 {
-        self.dots(p, n)
-            .into_iter()
-            .fold(f64::NEG_INFINITY, f64::max)
+        self.dots(p, n).into_iter().fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// (C_s, C_i) as floats, clamped to [0,1]; alpha = material diffuse alpha.
@@ -406,30 +338,17 @@ pub fn close(a: [u8; 4], b: [u8; 4], tol: i32) -> bool {
 pub mod values {
     use super::*;
 
-    pub const STD_MATERIAL: Material = Material {
-        ambient: [0.3, 0.2, 0.1, 1.0],
-        diffuse: [0.9, 0.5, 0.2, 1.0],
-        emission: [0.0, 0.0, 0.0, 1.0],
-    };
-    pub const BACK_MATERIAL: Material = Material {
-        ambient: [0.1, 0.2, 0.3, 1.0],
-        diffuse: [0.2, 0.6, 0.9, 1.0],
-        emission: [0.0, 0.0, 0.0, 1.0],
-    };
+    pub const STD_MATERIAL: Material =
+        Material { ambient: [0.3, 0.2, 0.1, 1.0], diffuse: [0.9, 0.5, 0.2, 1.0], emission: [0.0, 0.0, 0.0, 1.0] };
+    pub const BACK_MATERIAL: Material =
+        Material { ambient: [0.1, 0.2, 0.3, 1.0], diffuse: [0.2, 0.6, 0.9, 1.0], emission: [0.0, 0.0, 0.0, 1.0] };
 
     pub fn std_light(pos: [f64; 4]) -> Light {
-        Light {
-            pos,
-            ambient: [0.1, 0.1, 0.1, 1.0],
-            diffuse: [0.8, 0.8, 0.8, 1.0],
-        }
+        Light { pos, ambient: [0.1, 0.1, 0.1, 1.0], diffuse: [0.8, 0.8, 0.8, 1.0] }
     }
 
     pub fn std_lighting(pos: [f64; 4]) -> Lighting {
-        Lighting {
-            model_ambient: [0.2, 0.2, 0.2, 1.0],
-            lights: vec![std_light(pos)],
-        }
+        Lighting { model_ambient: [0.2, 0.2, 0.2, 1.0], lights: vec![std_light(pos)] }
     }
 
     pub fn two_lights() -> Lighting {
@@ -437,11 +356,7 @@ pub mod values {
             model_ambient: [0.2, 0.2, 0.2, 1.0],
             lights: vec![
                 std_light([1.0, 0.0, 0.3, 0.0]),
-                Light {
-                    pos: [-1.0, 0.0, 0.3, 0.0],
-                    ambient: [0.05, 0.05, 0.05, 1.0],
-                    diffuse: [0.3, 0.4, 0.5, 1.0],
-                },
+                Light { pos: [-1.0, 0.0, 0.3, 0.0], ambient: [0.05, 0.05, 0.05, 1.0], diffuse: [0.3, 0.4, 0.5, 1.0] },
             ],
         }
     }
@@ -457,19 +372,12 @@ pub mod values {
         }
     }
 
-    pub const WHITE_MATERIAL: Material = Material {
-        ambient: [1.0; 4],
-        diffuse: [1.0; 4],
-        emission: [0.0, 0.0, 0.0, 1.0],
-    };
+    pub const WHITE_MATERIAL: Material =
+        Material { ambient: [1.0; 4], diffuse: [1.0; 4], emission: [0.0, 0.0, 0.0, 1.0] };
 
     /// colormat: (centre, material) of the four spheres of radius 0.55.
     pub fn colormat_objects() -> Vec<([f64; 2], Material)> {
-        let ad = |c: [f64; 4]| Material {
-            ambient: c,
-            diffuse: c,
-            emission: [0.0, 0.0, 0.0, 1.0],
-        };
+        let ad = |c: [f64; 4]| Material { ambient: c, diffuse: c, emission: [0.0, 0.0, 0.0, 1.0] };
         vec![
             ([-0.6, -0.6], ad([1.0, 0.2, 0.2, 1.0])),
             ([0.6, -0.6], ad([0.2, 1.0, 0.3, 1.0])),
@@ -495,10 +403,7 @@ pub mod values {
 
 /// Ortho coordinates of pixel centre (x, y) for glOrtho(-1.2,1.2,-1.2,1.2).
 pub fn pixel_uv(x: usize, y: usize, w: usize, h: usize) -> (f64, f64) {
-    (
-        -1.2 + 2.4 * (x as f64 + 0.5) / w as f64,
-        -1.2 + 2.4 * (y as f64 + 0.5) / h as f64,
-    )
+    (-1.2 + 2.4 * (x as f64 + 0.5) / w as f64, -1.2 + 2.4 * (y as f64 + 0.5) / h as f64)
 }
 
 /// What the analytic model says is at a pixel centre.
@@ -527,36 +432,20 @@ pub fn sphere_sample(u: f64, v: f64, c: [f64; 2], r: f64, group: usize) -> Sampl
         return Sample { surf: None, edge };
     }
     let w = (1.0 - d2).sqrt();
-    Sample {
-        surf: Some(Surf {
-            p: [u, v, w * r],
-            n: [du, dv, w],
-            group,
-        }),
-        edge,
-    }
+    Sample { surf: Some(Surf { p: [u, v, w * r], n: [du, dv, w], group }), edge }
 }
 
 /// Unit sphere scaled by s (x²/sx² + y²/sy² + z²/sz² = 1), seen from +z.
 pub fn ellipsoid_sample(u: f64, v: f64, s: V3, group: usize) -> Sample {
     let g = (u * u / (s[0] * s[0]) + v * v / (s[1] * s[1])).sqrt();
-    let grad = ((u / (s[0] * s[0] * g.max(1e-9))).powi(2)
-        + (v / (s[1] * s[1] * g.max(1e-9))).powi(2))
-    .sqrt();
+    let grad = ((u / (s[0] * s[0] * g.max(1e-9))).powi(2) + (v / (s[1] * s[1] * g.max(1e-9))).powi(2)).sqrt();
     let edge = (g - 1.0).abs() / grad.max(1e-9);
     if g >= 1.0 {
         return Sample { surf: None, edge };
     }
     let z = s[2] * (1.0 - g * g).sqrt();
     let n = norm([u / (s[0] * s[0]), v / (s[1] * s[1]), z / (s[2] * s[2])]);
-    Sample {
-        surf: Some(Surf {
-            p: [u, v, z],
-            n,
-            group,
-        }),
-        edge,
-    }
+    Sample { surf: Some(Surf { p: [u, v, z], n, group }), edge }
 }
 
 /// two_sided: x < 0 front cap (group 0, normal n), x > 0 inside of the bowl
@@ -572,19 +461,13 @@ pub fn two_sided_sample(u: f64, v: f64) -> Sample {
                 f.p = [u, v, -f.p[2]];
                 f.n = [-f.n[0], -f.n[1], f.n[2]];
             }
-            Sample {
-                surf: Some(f),
-                edge,
-            }
+            Sample { surf: Some(f), edge }
         }
     }
 }
 
 pub fn colormat_sample(u: f64, v: f64) -> Sample {
-    let mut best = Sample {
-        surf: None,
-        edge: f64::INFINITY,
-    };
+    let mut best = Sample { surf: None, edge: f64::INFINITY };
     for (k, (c, _)) in values::colormat_objects().iter().enumerate() {
         let s = sphere_sample(u, v, *c, 0.55, k);
         if s.surf.is_some() {
@@ -626,10 +509,7 @@ pub fn sphere_mesh(
     nrm: &dyn Fn(V3) -> V3,
 ) -> Vec<Tri> {
     let mut out = Vec::new();
-    let mk = |a: V3, b: V3, c: V3| Tri {
-        p: [pos(a), pos(b), pos(c)],
-        n: [norm(nrm(a)), norm(nrm(b)), norm(nrm(c))],
-    };
+    let mk = |a: V3, b: V3, c: V3| Tri { p: [pos(a), pos(b), pos(c)], n: [norm(nrm(a)), norm(nrm(b)), norm(nrm(c))] };
     for i in 0..lat {
         for j in j0..j1 {
             let a0 = ring_point(i, j, lat, lon);
@@ -666,47 +546,24 @@ pub fn t_bounds(mesh: &[Tri], lighting: &Lighting, w: usize, h: usize) -> Vec<Op
     for pass in 0..2 {
         for tri in mesh {
             let s = tri.p.map(to_px);
-            let area =
-                (s[1].0 - s[0].0) * (s[2].1 - s[0].1) - (s[2].0 - s[0].0) * (s[1].1 - s[0].1);
+            let area = (s[1].0 - s[0].0) * (s[2].1 - s[0].1) - (s[2].0 - s[0].0) * (s[1].1 - s[0].1);
             if area.abs() < 1e-12 {
                 continue;
             }
             let flip = if area < 0.0 { -1.0 } else { 1.0 };
             let n = tri.n.map(|n| [n[0] * flip, n[1] * flip, n[2] * flip]);
             let tv: Vec<Vec<f64>> = (0..3).map(|k| lighting.dots(tri.p[k], n[k])).collect();
-            let xmin = s
-                .iter()
-                .map(|q| q.0)
-                .fold(f64::INFINITY, f64::min)
-                .floor()
-                .max(0.0) as usize;
-            let xmax = (s
-                .iter()
-                .map(|q| q.0)
-                .fold(f64::NEG_INFINITY, f64::max)
-                .ceil() as isize)
-                .min(w as isize - 1);
-            let ymin = s
-                .iter()
-                .map(|q| q.1)
-                .fold(f64::INFINITY, f64::min)
-                .floor()
-                .max(0.0) as usize;
-            let ymax = (s
-                .iter()
-                .map(|q| q.1)
-                .fold(f64::NEG_INFINITY, f64::max)
-                .ceil() as isize)
-                .min(h as isize - 1);
+            let xmin = s.iter().map(|q| q.0).fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+            let xmax = (s.iter().map(|q| q.0).fold(f64::NEG_INFINITY, f64::max).ceil() as isize).min(w as isize - 1);
+            let ymin = s.iter().map(|q| q.1).fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+            let ymax = (s.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max).ceil() as isize).min(h as isize - 1);
             if xmax < 0 || ymax < 0 {
                 continue;
             }
             for y in ymin..=ymax as usize {
                 for x in xmin..=xmax as usize {
                     let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
-                    let e = |a: (f64, f64), b: (f64, f64)| {
-                        (b.0 - a.0) * (py - a.1) - (px - a.0) * (b.1 - a.1)
-                    };
+                    let e = |a: (f64, f64), b: (f64, f64)| (b.0 - a.0) * (py - a.1) - (px - a.0) * (b.1 - a.1);
                     let l0 = e(s[1], s[2]) / area;
                     let l1 = e(s[2], s[0]) / area;
                     let l2 = e(s[0], s[1]) / area;
@@ -728,11 +585,7 @@ pub fn t_bounds(mesh: &[Tri], lighting: &Lighting, w: usize, h: usize) -> Vec<Op
                     }
                     let mut vals = Vec::with_capacity(4);
                     // interpolated max of per-vertex t
-                    vals.push(
-                        (0..3)
-                            .map(|k| l[k] * tv[k].iter().cloned().fold(f64::NEG_INFINITY, f64::max))
-                            .sum(),
-                    );
+                    vals.push((0..3).map(|k| l[k] * tv[k].iter().cloned().fold(f64::NEG_INFINITY, f64::max)).sum());
                     // max over lights of interpolated per-light dots
                     vals.push(
                         (0..lighting.lights.len())
@@ -744,12 +597,7 @@ pub fn t_bounds(mesh: &[Tri], lighting: &Lighting, w: usize, h: usize) -> Vec<Op
                     let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * n[k][c]).sum::<f64>());
                     vals.push(lighting.t(ip, norm(inn)));
                     // per-pixel without renormalising the interpolated normal
-                    vals.push(
-                        lighting
-                            .dots(ip, inn)
-                            .into_iter()
-                            .fold(f64::NEG_INFINITY, f64::max),
-                    );
+                    vals.push(lighting.dots(ip, inn).into_iter().fold(f64::NEG_INFINITY, f64::max));
                     let lo = vals.iter().cloned().fold(f64::INFINITY, f64::min);
                     let hi = vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
                     bounds[idx] = Some(match bounds[idx] {
@@ -850,11 +698,7 @@ impl Report {
             img.save_png(&p);
             format!("(image saved to {})", p.display())
         };
-        assert!(
-            self.considered() > 0,
-            "[{name}] no pixels considered {}",
-            bad()
-        );
+        assert!(self.considered() > 0, "[{name}] no pixels considered {}", bad());
         assert!(
             self.fraction() >= 0.995,
             "[{name}] only {:.3}% of considered pixels match the toon expectation {}",
@@ -870,32 +714,17 @@ impl Report {
                 g.surface,
                 bad()
             );
-            assert_eq!(
-                g.other,
-                0,
-                "[{name}] group {k}: {} pixels of neither band colour {}",
-                g.other,
-                bad()
-            );
+            assert_eq!(g.other, 0, "[{name}] group {k}: {} pixels of neither band colour {}", g.other, bad());
         }
-        assert_eq!(
-            self.background_bad,
-            0,
-            "[{name}] background pixels changed {}",
-            bad()
-        );
+        assert_eq!(self.background_bad, 0, "[{name}] background pixels changed {}", bad());
     }
 }
 
 pub fn check_toon(img: &Image, e: &Expectation) -> Report {
     let (w, h) = (img.w, img.h);
     let bounds = t_bounds(&e.mesh, &e.lighting, w, h);
-    let bands: Vec<([f64; 4], [f64; 4])> =
-        e.materials.iter().map(|m| e.lighting.bands_f(m)).collect();
-    let mut r = Report {
-        groups: vec![GroupStats::default(); e.materials.len()],
-        ..Default::default()
-    };
+    let bands: Vec<([f64; 4], [f64; 4])> = e.materials.iter().map(|m| e.lighting.bands_f(m)).collect();
+    let mut r = Report { groups: vec![GroupStats::default(); e.materials.len()], ..Default::default() };
     let px_size = 2.4 / w.min(h) as f64;
     for y in 0..h {
         for x in 0..w {
@@ -992,17 +821,7 @@ fn base<'a>(
     sample: &'a dyn Fn(f64, f64) -> Sample,
     mesh: Vec<Tri>,
 ) -> Expectation<'a> {
-    Expectation {
-        lighting,
-        materials,
-        sample,
-        mesh,
-        threshold: 0.5,
-        eps: 0.005,
-        edge_px: 1.5,
-        texture: None,
-        tol: 1,
-    }
+    Expectation { lighting, materials, sample, mesh, threshold: 0.5, eps: 0.005, edge_px: 1.5, texture: None, tol: 1 }
 }
 
 pub fn expect_sphere(light_pos: [f64; 4]) -> Expectation<'static> {
@@ -1025,20 +844,10 @@ pub fn ellipsoid_sample_std(u: f64, v: f64) -> Sample {
 
 pub fn expect_ellipsoid() -> Expectation<'static> {
     let s = [1.0, 0.5, 0.8];
-    let mesh = sphere_mesh(
-        LAT,
-        LON,
-        0,
-        LON,
-        &move |p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]],
-        &move |n| [n[0] / s[0], n[1] / s[1], n[2] / s[2]],
-    );
-    base(
-        values::std_lighting([1.0, 1.0, 1.0, 0.0]),
-        vec![values::STD_MATERIAL],
-        &ellipsoid_sample_std,
-        mesh,
-    )
+    let mesh = sphere_mesh(LAT, LON, 0, LON, &move |p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]], &move |n| {
+        [n[0] / s[0], n[1] / s[1], n[2] / s[2]]
+    });
+    base(values::std_lighting([1.0, 1.0, 1.0, 0.0]), vec![values::STD_MATERIAL], &ellipsoid_sample_std, mesh)
 }
 
 pub fn expect_colormat() -> Expectation<'static> {
@@ -1055,12 +864,7 @@ pub fn expect_colormat() -> Expectation<'static> {
             &|n| n,
         ));
     }
-    base(
-        values::std_lighting([1.0, 1.0, 1.0, 0.0]),
-        objs.iter().map(|o| o.1).collect(),
-        &colormat_sample,
-        mesh,
-    )
+    base(values::std_lighting([1.0, 1.0, 1.0, 0.0]), objs.iter().map(|o| o.1).collect(), &colormat_sample, mesh)
 }
 
 /// Texel of the textured scene at (u, v): s = (u+1)/2, t = (v+1)/2 on an 8x8
@@ -1076,11 +880,7 @@ pub fn checker_texel(u: f64, v: f64) -> Option<[u8; 4]> {
         return None;
     }
     let (i, j) = (s.floor() as i64, t.floor() as i64);
-    Some(if (i + j).rem_euclid(2) == 0 {
-        values::TEX_A
-    } else {
-        values::TEX_B
-    })
+    Some(if (i + j).rem_euclid(2) == 0 { values::TEX_A } else { values::TEX_B })
 }
 
 pub fn expect_textured() -> Expectation<'static> {
@@ -1090,12 +890,7 @@ pub fn expect_textured() -> Expectation<'static> {
 }
 
 pub fn expect_two_lights() -> Expectation<'static> {
-    base(
-        values::two_lights(),
-        vec![values::STD_MATERIAL],
-        &sphere_sample_unit,
-        unit_sphere_mesh(),
-    )
+    base(values::two_lights(), vec![values::STD_MATERIAL], &sphere_sample_unit, unit_sphere_mesh())
 }
 
 pub fn expect_two_sided() -> Expectation<'static> {
@@ -1110,12 +905,8 @@ pub fn expect_two_sided() -> Expectation<'static> {
 }
 
 pub fn expect_variants() -> Expectation<'static> {
-    let mut e = base(
-        values::variants_lighting(),
-        vec![values::WHITE_MATERIAL],
-        &sphere_sample_unit,
-        unit_sphere_mesh(),
-    );
+    let mut e =
+        base(values::variants_lighting(), vec![values::WHITE_MATERIAL], &sphere_sample_unit, unit_sphere_mesh());
     // byte normals: quantisation (1/254) and the (2c+1)/255 mapping move the
     // normal direction by up to ~0.01.
     e.eps = 0.015;
@@ -1194,9 +985,7 @@ pub fn toon_passes(r: &Report) -> bool {
     r.considered() > 0
         && r.fraction() >= 0.995
         && r.background_bad == 0
-        && r.groups
-            .iter()
-            .all(|g| g.lit * 10 >= g.surface && g.shadow * 10 >= g.surface && g.other == 0)
+        && r.groups.iter().all(|g| g.lit * 10 >= g.surface && g.shadow * 10 >= g.surface && g.other == 0)
 }
 
 /// The negative control: the same check must fail clearly on `img` (e.g. a
@@ -1207,16 +996,8 @@ pub fn assert_check_fails(name: &str, img: &Image, e: &Expectation) -> Report {
     r.print(name);
     let other: usize = r.groups.iter().map(|g| g.other).sum();
     let colours = img.distinct_colours();
-    eprintln!(
-        "[{name}] negative control: fraction {:.4} other {} distinct colours {}",
-        r.fraction(),
-        other,
-        colours
-    );
-    assert!(
-        !toon_passes(&r),
-        "[{name}] the check passed on an image it must reject"
-    );
+    eprintln!("[{name}] negative control: fraction {:.4} other {} distinct colours {}", r.fraction(), other, colours);
+    assert!(!toon_passes(&r), "[{name}] the check passed on an image it must reject");
     assert!(
         r.fraction() < 0.95 || other * 20 > r.considered(),
         "[{name}] the check fails only marginally (fraction {:.4}, other {other}): not a strong control",
@@ -1235,20 +1016,10 @@ pub fn expect_ellipsoid_rotated() -> Expectation<'static> {
     let s = [1.0, 0.5, 0.8];
     // rotation by +90 degrees about z: (x, y, z) -> (-y, x, z)
     let rot = |p: V3| [-p[1], p[0], p[2]];
-    let mesh = sphere_mesh(
-        LAT,
-        LON,
-        0,
-        LON,
-        &move |p| rot([p[0] * s[0], p[1] * s[1], p[2] * s[2]]),
-        &move |n| rot([n[0] / s[0], n[1] / s[1], n[2] / s[2]]),
-    );
-    base(
-        values::std_lighting([1.0, 1.0, 1.0, 0.0]),
-        vec![values::STD_MATERIAL],
-        &ellipsoid_rotated_sample,
-        mesh,
-    )
+    let mesh = sphere_mesh(LAT, LON, 0, LON, &move |p| rot([p[0] * s[0], p[1] * s[1], p[2] * s[2]]), &move |n| {
+        rot([n[0] / s[0], n[1] / s[1], n[2] / s[2]])
+    });
+    base(values::std_lighting([1.0, 1.0, 1.0, 0.0]), vec![values::STD_MATERIAL], &ellipsoid_rotated_sample, mesh)
 }
 
 /// list_material: x < 0 standard material (group 0), x > 0 the "back"
