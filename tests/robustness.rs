@@ -68,3 +68,37 @@ fn settings_file_errors_name_the_file_and_line() {
     assert_eq!(missing.stderr.lines().count(), 1, "{:?}", missing.stderr);
     assert_eq!(missing.image.data, default.image.data, "defaults still apply");
 }
+
+/// A program that dlopens libOSMesa with RTLD_LOCAL and dlsyms every function (as SDL, GLEW
+/// and glad load GL) is cel-shaded too: its surface shows exactly the seed's two colours,
+/// computed here from the light and material it sets.
+#[test]
+fn program_loading_gl_with_dlopen_and_dlsym() {
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/dlopen_osmesa.c");
+    let bin = artifact_dir().join("dlopen_osmesa");
+    let st = std::process::Command::new("gcc").arg(src).arg("-o").arg(&bin).args(["-ldl", "-lm"]).status().unwrap();
+    assert!(st.success());
+    let run = |preload: bool| {
+        let out = artifact_dir().join(format!("dlopen-{preload}.rgba"));
+        let mut cmd = std::process::Command::new(&bin);
+        cmd.args(["128", "128"]).arg(&out).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG");
+        if preload {
+            cmd.env("LD_PRELOAD", shim_path());
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(&out).unwrap()
+    };
+    let (cs, ci) = values::std_lighting([1.0, 1.0, 1.0, 0.0]).bands(&values::STD_MATERIAL);
+    let surface = |img: &[u8]| -> Vec<[u8; 4]> { img.chunks(4).filter(|p| p[3] != 0).map(|p| [p[0], p[1], p[2], p[3]]).collect() };
+    let cel = surface(&run(true));
+    let lit = cel.iter().filter(|p| close(**p, ci, 1)).count();
+    let shadow = cel.iter().filter(|p| close(**p, cs, 1)).count();
+    assert!(cel.len() > 5000, "sphere drawn");
+    assert_eq!(lit + shadow, cel.len(), "only the two band colours {cs:?} {ci:?}");
+    assert!(lit > cel.len() / 10 && shadow > cel.len() / 10, "both bands: lit {lit} shadow {shadow}");
+    // Without the shim the same program is smoothly lit: the check above would fail.
+    let stock = surface(&run(false));
+    let two = stock.iter().filter(|p| close(**p, ci, 1) || close(**p, cs, 1)).count();
+    assert!(two < stock.len() / 2, "stock is not two-tone");
+}

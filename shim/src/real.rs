@@ -3,7 +3,7 @@
 //! a fallback for names the next library does not export.
 
 use core::ffi::{c_char, c_void, CStr};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 
 include!(concat!(env!("OUT_DIR"), "/real_gl.rs"));
 
@@ -16,31 +16,71 @@ pub fn next_symbol(name: &CStr) -> *const c_void {
 }
 
 type GetProc = unsafe extern "C" fn(*const c_char) -> *const c_void;
+type Dlsym = unsafe extern "C" fn(*mut c_void, *const c_char) -> *mut c_void;
 
-/// The real GetProcAddress functions of the window systems, in the order tried.
-fn get_procs() -> &'static [GetProc] {
-    static PROCS: OnceLock<Vec<GetProc>> = OnceLock::new();
-    PROCS.get_or_init(|| {
-        [c"OSMesaGetProcAddress", c"glXGetProcAddressARB", c"eglGetProcAddress"]
-            .iter()
-            .filter_map(|n| {
-                let p = next_symbol(n);
-                // SAFETY: these names have the signature GetProc in their specifications.
-                (!p.is_null()).then(|| unsafe { core::mem::transmute::<*const c_void, GetProc>(p) })
-            })
-            .collect()
-    })
+/// The C library's dlsym, found with dlvsym (the shim exports a dlsym of its own).
+pub fn real_dlsym() -> Option<Dlsym> {
+    static P: OnceLock<usize> = OnceLock::new();
+    let p = *P.get_or_init(|| {
+        for ver in [c"GLIBC_2.34", c"GLIBC_2.2.5", c"GLIBC_2.17"] {
+            // SAFETY: dlvsym with RTLD_NEXT and valid C strings; null when absent.
+            let p = unsafe { libc::dlvsym(libc::RTLD_NEXT, c"dlsym".as_ptr(), ver.as_ptr()) };
+            if !p.is_null() {
+                return p as usize;
+            }
+        }
+        0
+    });
+    // SAFETY: the address of the C library's dlsym, whose signature is Dlsym.
+    (p != 0).then(|| unsafe { std::mem::transmute::<usize, Dlsym>(p) })
 }
 
-/// Resolves a GL function of the real driver.
-pub fn resolve(name: &CStr) -> *const c_void {
+/// Library handles a program looked GL functions up in with dlsym (it loaded libGL or
+/// libOSMesa itself, possibly RTLD_LOCAL, where RTLD_NEXT cannot see them). Global because
+/// libraries are per process; a handful of entries at most.
+static GL_HANDLES: Mutex<Vec<usize>> = Mutex::new(Vec::new());
+
+/// Notes a handle the program found a GL function in.
+pub fn note_gl_handle(handle: *mut c_void) {
+    let mut h = GL_HANDLES.lock().unwrap_or_else(|e| e.into_inner());
+    if !h.contains(&(handle as usize)) && h.len() < 16 {
+        h.push(handle as usize);
+    }
+}
+
+/// A real function: what the program would have bound (RTLD_NEXT), or what the libraries it
+/// opened itself hold.
+pub fn find_real(name: &CStr) -> *const c_void {
     let p = next_symbol(name);
     if !p.is_null() {
         return p;
     }
-    for gp in get_procs() {
-        // SAFETY: a real GetProcAddress called with a valid C string.
-        let p = unsafe { gp(name.as_ptr()) };
+    let Some(dl) = real_dlsym() else { return core::ptr::null() };
+    let handles = GL_HANDLES.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    for h in handles {
+        // SAFETY: the C library's dlsym on a handle the program obtained from dlopen.
+        let p = unsafe { dl(h as *mut c_void, name.as_ptr()) };
+        if !p.is_null() {
+            return p;
+        }
+    }
+    core::ptr::null()
+}
+
+/// Resolves a GL function of the real driver: by symbol, then through the window systems'
+/// GetProcAddress.
+pub fn resolve(name: &CStr) -> *const c_void {
+    let p = find_real(name);
+    if !p.is_null() {
+        return p;
+    }
+    for gp in [c"OSMesaGetProcAddress", c"glXGetProcAddressARB", c"eglGetProcAddress"] {
+        let g = find_real(gp);
+        if g.is_null() {
+            continue;
+        }
+        // SAFETY: these functions have the signature GetProc; called with a valid C string.
+        let p = unsafe { core::mem::transmute::<*const c_void, GetProc>(g)(name.as_ptr()) };
         if !p.is_null() {
             return p;
         }

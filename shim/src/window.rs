@@ -3,17 +3,23 @@
 //! run time reach the shim's hooks too).
 
 use crate::context;
-use crate::real::next_symbol;
+use crate::real::find_real;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::ffi::{c_char, c_void, CStr};
-use std::sync::OnceLock;
 
 /// A lazily resolved real function of the window system. The OnceLock holds the address
 /// (global: the dynamic linker's answer is process-wide and never changes).
 macro_rules! real_fn {
     ($getter:ident, $sym:literal, $ty:ty) => {
         fn $getter() -> Option<$ty> {
-            static P: OnceLock<usize> = OnceLock::new();
-            let p = *P.get_or_init(|| next_symbol($sym) as usize);
+            // Cached once found; looked up again while absent (the library may be dlopened
+            // by the program later).
+            static P: AtomicUsize = AtomicUsize::new(0);
+            let mut p = P.load(Ordering::Acquire);
+            if p == 0 {
+                p = find_real($sym) as usize;
+                P.store(p, Ordering::Release);
+            }
             // SAFETY: non-null addresses come from dlsym for a symbol whose specified
             // signature is $ty.
             (p != 0).then(|| unsafe { std::mem::transmute::<usize, $ty>(p) })
@@ -191,11 +197,61 @@ fn own_function(name: *const c_char) -> Option<*const c_void> {
     }
     // SAFETY: GetProcAddress takes a NUL-terminated string; null was checked.
     let name = unsafe { CStr::from_ptr(name) }.to_bytes();
+    own_by_name(name, false)
+}
+
+/// Looks a name up among the shim's exports: the GL ones, and with `window` also the
+/// window-system ones (for dlsym on a library handle).
+fn own_by_name(name: &[u8], window: bool) -> Option<*const c_void> {
+    let window_exports: &[(&str, *const c_void)] = if window { WINDOW_EXPORTS } else { &[] };
     crate::hooks::HAND_EXPORTS
         .iter()
         .chain(crate::generated::GENERATED_EXPORTS.iter())
+        .chain(window_exports.iter())
         .find(|(n, _)| n.as_bytes() == name)
         .map(|&(_, p)| p)
+}
+
+const WINDOW_EXPORTS: &[(&str, *const c_void)] = &[
+    ("OSMesaGetProcAddress", OSMesaGetProcAddress as *const c_void),
+    ("OSMesaMakeCurrent", OSMesaMakeCurrent as *const c_void),
+    ("OSMesaDestroyContext", OSMesaDestroyContext as *const c_void),
+    ("OSMesaCreateContext", OSMesaCreateContext as *const c_void),
+    ("OSMesaCreateContextExt", OSMesaCreateContextExt as *const c_void),
+    ("glXGetProcAddress", glXGetProcAddress as *const c_void),
+    ("glXGetProcAddressARB", glXGetProcAddressARB as *const c_void),
+    ("glXMakeCurrent", glXMakeCurrent as *const c_void),
+    ("glXMakeContextCurrent", glXMakeContextCurrent as *const c_void),
+    ("glXDestroyContext", glXDestroyContext as *const c_void),
+    ("glXCreateContext", glXCreateContext as *const c_void),
+    ("glXCreateNewContext", glXCreateNewContext as *const c_void),
+    ("glXSwapBuffers", glXSwapBuffers as *const c_void),
+    ("eglGetProcAddress", eglGetProcAddress as *const c_void),
+    ("eglMakeCurrent", eglMakeCurrent as *const c_void),
+    ("eglDestroyContext", eglDestroyContext as *const c_void),
+    ("eglCreateContext", eglCreateContext as *const c_void),
+    ("eglSwapBuffers", eglSwapBuffers as *const c_void),
+];
+
+/// Exported dlsym: programs that dlopen libGL or libOSMesa themselves (SDL, GLEW, glad) and
+/// look GL functions up in that handle get the shim's hooks, as a plain preload gives them to
+/// programs linked with the library. Lookups in RTLD_DEFAULT/RTLD_NEXT, and names that are not
+/// GL, EGL, GLX or OSMesa functions, are the C library's answer unchanged.
+#[no_mangle]
+pub unsafe extern "C" fn dlsym(handle: *mut c_void, name: *const c_char) -> *mut c_void {
+    let Some(real) = crate::real::real_dlsym() else { return std::ptr::null_mut() };
+    // SAFETY: the C library's dlsym with the caller's arguments.
+    let p = unsafe { real(handle, name) };
+    if p.is_null() || name.is_null() || handle == libc::RTLD_NEXT || handle == libc::RTLD_DEFAULT {
+        return p;
+    }
+    // SAFETY: dlsym takes a NUL-terminated name; null was checked.
+    let n = unsafe { CStr::from_ptr(name) }.to_bytes();
+    if !(n.starts_with(b"gl") || n.starts_with(b"egl") || n.starts_with(b"OSMesa")) {
+        return p;
+    }
+    crate::real::note_gl_handle(handle);
+    std::panic::catch_unwind(|| own_by_name(n, true)).ok().flatten().map(|o| o as *mut c_void).unwrap_or(p)
 }
 
 fn wrap_get_proc(real: Option<GetProc>, name: *const c_char) -> *const c_void {
