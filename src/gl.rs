@@ -31,6 +31,11 @@ pub const FOG: GLenum = 0x0B60;
 pub const TEXTURE_GEN_S: GLenum = 0x0C60;
 pub const TEXTURE_GEN_Q: GLenum = 0x0C63;
 pub const MODULATE: GLenum = 0x2100;
+pub const SMOOTH: GLenum = 0x1D01;
+pub const FLAT: GLenum = 0x1D00;
+pub const POINT_MODE: GLenum = 0x1B00;
+pub const LINE_MODE: GLenum = 0x1B01;
+pub const FILL: GLenum = 0x1B02;
 pub const REPLACE: GLenum = 0x1E01;
 pub const DECAL: GLenum = 0x2101;
 

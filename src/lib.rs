@@ -12,5 +12,7 @@ pub mod ops;
 pub mod ramp;
 pub mod settings;
 #[allow(missing_docs)]
+pub mod split;
+#[allow(missing_docs)]
 pub mod state;
 pub mod toon;

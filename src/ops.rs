@@ -34,6 +34,9 @@ pub enum StateOp {
     CallList(u32),
     /// glListBase.
     ListBase(u32),
+    ShadeModel(GLenum),
+    PolygonMode(GLenum, GLenum),
+    TexCoord(Vec4),
     /// A draw (glBegin, glDraw*) compiled into a list: marks where the list's geometry sees
     /// the state.
     Draw,
@@ -82,6 +85,9 @@ impl GlState {
             StateOp::Normal(n) => self.normal = n,
             StateOp::UseProgram(p) => self.program = p,
             StateOp::ListBase(b) => self.list_base = b,
+            StateOp::ShadeModel(m) => self.shade_model(m),
+            StateOp::PolygonMode(f, m) => self.polygon_mode(f, m),
+            StateOp::TexCoord(t) => self.texcoord = t,
             StateOp::CallList(_) | StateOp::Draw => {} // handled by DisplayLists
         }
     }

@@ -35,18 +35,26 @@ pub enum Mode {
     Vertex,
     /// The band decided per pixel by a GLSL program from the interpolated normal.
     Pixel,
+    /// Immediate mode split along the band boundaries on the CPU (Claes et al.), pieces
+    /// filled with flat band colours; lists and arrays as in `Vertex`.
+    Split,
+    /// Per draw, the cheapest mode that meets the accuracy of `Vertex`: `Split` for
+    /// immediate mode where it applies, else `Vertex`.
+    Auto,
     /// Pass every call through untouched (celgl loaded but inactive).
     Off,
 }
 
 impl Mode {
     /// Every mode's setting name.
-    pub const NAMES: &'static [&'static str] = &["vertex", "pixel", "off"];
+    pub const NAMES: &'static [&'static str] = &["auto", "vertex", "pixel", "split", "off"];
 
     fn parse(s: &str) -> Option<Mode> {
         match s {
             "vertex" => Some(Mode::Vertex),
             "pixel" => Some(Mode::Pixel),
+            "split" => Some(Mode::Split),
+            "auto" => Some(Mode::Auto),
             "off" => Some(Mode::Off),
             _ => None,
         }

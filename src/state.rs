@@ -203,6 +203,9 @@ struct SavedAttrib {
     active_texture: usize,
     color: Vec4,
     normal: Vec3,
+    texcoord: Vec4,
+    shade_model: GLenum,
+    polygon_mode: [GLenum; 2],
     cull_face: bool,
     cull_face_mode: GLenum,
     color_sum: bool,
@@ -242,6 +245,12 @@ pub struct GlState {
     pub program: u32,
     /// glListBase.
     pub list_base: u32,
+    /// The current texture coordinate of unit 0.
+    pub texcoord: Vec4,
+    /// glShadeModel.
+    pub shade_model: GLenum,
+    /// glPolygonMode of [front, back].
+    pub polygon_mode: [GLenum; 2],
     /// glEnableClientState(GL_NORMAL_ARRAY): normals may come from an array, which the
     /// per-vertex CPU path cannot see.
     pub normal_array: bool,
@@ -273,6 +282,9 @@ impl Default for GlState {
             program: 0,
             list_base: 0,
             normal_array: false,
+            texcoord: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            shade_model: gl::SMOOTH,
+            polygon_mode: [gl::FILL; 2],
         }
     }
 }
@@ -529,6 +541,9 @@ impl GlState {
             active_texture: self.active_texture,
             color: self.color,
             normal: self.normal,
+            texcoord: self.texcoord,
+            shade_model: self.shade_model,
+            polygon_mode: self.polygon_mode,
             cull_face: self.cull_face,
             cull_face_mode: self.cull_face_mode,
             color_sum: self.color_sum,
@@ -582,6 +597,13 @@ impl GlState {
         if m & gl::CURRENT_BIT != 0 {
             self.color = s.color;
             self.normal = s.normal;
+            self.texcoord = s.texcoord;
+        }
+        if m & gl::LIGHTING_BIT != 0 {
+            self.shade_model = s.shade_model;
+        }
+        if m & gl::POLYGON_BIT != 0 {
+            self.polygon_mode = s.polygon_mode;
         }
         self.color_epoch += 1;
         true
@@ -606,6 +628,22 @@ impl GlState {
     /// glTexEnv(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, mode) on the active unit.
     pub fn tex_env_mode(&mut self, mode: GLenum) {
         self.units[self.active_texture].env_mode = mode;
+    }
+
+    /// glPolygonMode.
+    pub fn polygon_mode(&mut self, face: GLenum, mode: GLenum) {
+        if [gl::POINT_MODE, gl::LINE_MODE, gl::FILL].contains(&mode) {
+            for &f in faces(face) {
+                self.polygon_mode[f] = mode;
+            }
+        }
+    }
+
+    /// glShadeModel.
+    pub fn shade_model(&mut self, mode: GLenum) {
+        if mode == gl::SMOOTH || mode == gl::FLAT {
+            self.shade_model = mode;
+        }
     }
 
     /// glCullFace.

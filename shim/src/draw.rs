@@ -25,6 +25,7 @@ use crate::shader::{Decline, ToonProgram};
 use celgl::gl as e;
 use celgl::settings::Mode;
 use celgl::state::GlState;
+use celgl::split::{Output, Splitter};
 use celgl::toon::{LightSums, Lights, NormalTransform};
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashSet;
@@ -52,6 +53,8 @@ pub enum DrawKind {
 pub struct Stats {
     /// Lit glBegin/glEnd primitives shaded on the CPU path.
     pub immediate_cpu: u64,
+    /// Lit glBegin/glEnd primitives split into bands on the CPU.
+    pub immediate_split: u64,
     /// Lit glBegin/glEnd primitives shaded by the program.
     pub immediate_shader: u64,
     /// glCallList(s) shaded by the program.
@@ -105,6 +108,22 @@ struct Prim {
 enum Active {
     Cpu(Box<Prim>),
     Shader,
+    Split(Box<SplitPrim>),
+}
+
+/// A primitive being recorded for splitting (see `celgl::split`).
+struct SplitPrim {
+    mode: u32,
+    nx: NormalTransform,
+    lights: Lights,
+    sums: LightSums,
+    mv: Mat4,
+    two_side: bool,
+    last_normal: [f32; 3],
+    last_eye: Option<Vec3>,
+    color_epoch: u64,
+    colors: [(Vec3, Vec3, f32); 2],
+    flat_ok: bool,
 }
 
 /// The drawing side of a context.
@@ -116,6 +135,10 @@ pub struct Draw {
     warned: HashSet<&'static str>,
     /// Vertices shaded on the CPU path so far (for the `fault` test knob).
     vertices: u64,
+    /// The split path's band splitter, its recorded vertices (front, back) and its output.
+    splitter: Option<Splitter>,
+    split_in: [Vec<celgl::split::Vtx>; 2],
+    split_out: Vec<f32>,
     /// What happened so far.
     pub stats: Stats,
 }
@@ -130,6 +153,9 @@ impl Draw {
             record: Vec::new(),
             warned: HashSet::new(),
             vertices: 0,
+            splitter: None,
+            split_in: [Vec::new(), Vec::new()],
+            split_out: Vec::new(),
             stats: Stats::default(),
         }
     }
@@ -137,7 +163,7 @@ impl Draw {
     /// Whether the shim supplies the colours of the primitive in progress (glColor calls are
     /// then tracked, not forwarded).
     pub fn consumes_color(&self) -> bool {
-        matches!(self.active, Some(Active::Cpu(_)))
+        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_)))
     }
 
     /// Whether any shaded primitive is in progress.
@@ -252,6 +278,10 @@ impl Draw {
             }
             return false;
         }
+        let mode_setting = config::settings().mode;
+        if matches!(mode_setting, Mode::Split | Mode::Auto) && st.polygon_mode == [e::FILL; 2] {
+            return self.split_begin(st, mode);
+        }
         let Some(mtc) = gl().glMultiTexCoord1f else {
             return false;
         };
@@ -321,10 +351,126 @@ impl Draw {
         true
     }
 
+    /// Starts recording a primitive for the split path: nothing reaches the driver until
+    /// glEnd.
+    fn split_begin(&mut self, st: &GlState, mode: u32) -> bool {
+        if celgl::split::output_for(mode).is_none() {
+            return false; // GL_INVALID_ENUM: the driver reports it
+        }
+        if self.splitter.is_none() {
+            let s = config::settings();
+            self.splitter = Some(Splitter::new(&celgl::ramp::Ramp::new(s.style, s.threshold)));
+        }
+        let lighting = &st.lighting;
+        let sums = LightSums::new(lighting);
+        let mv = st.modelview.top();
+        self.split_in[0].clear();
+        self.split_in[1].clear();
+        self.active = Some(Active::Split(Box::new(SplitPrim {
+            mode,
+            nx: NormalTransform::new(mv, st.transform.normalize, st.transform.rescale_normal),
+            lights: Lights::new(lighting),
+            sums,
+            mv,
+            two_side: lighting.model.two_side,
+            last_normal: [f32::NAN; 3],
+            last_eye: None,
+            color_epoch: st.color_epoch,
+            colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
+            // Constant colours per piece: flat shading is exact and cheaper to fill.
+            flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH,
+        })));
+        self.stats.immediate_split += 1;
+        true
+    }
+
+    fn split_vertex(&mut self, st: &GlState, v: [f32; 4]) -> bool {
+        let Some(Active::Split(p)) = self.active.as_mut() else {
+            return false;
+        };
+        let n = st.normal.to_array();
+        if n != p.last_normal {
+            p.last_normal = n;
+            p.last_eye = p.nx.eye_normal(st.normal);
+        }
+        let eye_pos = if p.lights.needs_position() {
+            let q = p.mv * Vec4::from_array(v);
+            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
+            q.truncate() / w
+        } else {
+            Vec3::ZERO
+        };
+        let (tf, tb) = p.lights.terms(p.last_eye, eye_pos);
+        if p.color_epoch != st.color_epoch {
+            p.color_epoch = st.color_epoch;
+            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
+        }
+        let faces = if p.two_side { 2 } else { 1 };
+        for face in 0..faces {
+            let (cs, ci, a) = p.colors[face];
+            let tex = st.texcoord.to_array();
+            let t = if face == 0 { tf } else { tb };
+            self.split_in[face].push([
+                v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
+            ]);
+        }
+        true
+    }
+
+    /// Splits the recorded primitive and draws the pieces from client arrays with lighting
+    /// off; puts back everything it changes.
+    fn split_end(&mut self, st: &GlState, p: &SplitPrim) {
+        let Some(out_kind) = celgl::split::output_for(p.mode) else { return };
+        let splitter = self.splitter.as_mut().expect("made at begin");
+        let culled = |face: u32| st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK);
+        let faces: &[(usize, u32, u32)] =
+            if p.two_side && out_kind == Output::Triangles { &[(0, e::FRONT, e::BACK), (1, e::BACK, e::FRONT)] } else { &[(0, 0, 0)] };
+        let mut out = std::mem::take(&mut self.split_out);
+        call!(glDisable(e::LIGHTING));
+        if p.flat_ok {
+            call!(glShadeModel(e::FLAT));
+        }
+        for &(face, gl_face, cull) in faces {
+            if gl_face != 0 && culled(gl_face) {
+                continue;
+            }
+            out.clear();
+            let verts = &self.split_in[face];
+            celgl::split::for_each_primitive(p.mode, verts.len(), |idx| {
+                let vs: [&celgl::split::Vtx; 3] = std::array::from_fn(|k| &verts[idx[k.min(idx.len() - 1)]]);
+                splitter.push(&vs[..idx.len()], &mut out);
+            });
+            if out.is_empty() {
+                continue;
+            }
+            if gl_face != 0 {
+                call!(glEnable(e::CULL_FACE));
+                call!(glCullFace(cull));
+            }
+            draw_arrays(st, out_kind.gl_mode(), &out);
+        }
+        if p.two_side && out_kind == Output::Triangles {
+            if !st.cull_face {
+                call!(glDisable(e::CULL_FACE));
+            }
+            call!(glCullFace(st.cull_face_mode));
+        }
+        if p.flat_ok {
+            call!(glShadeModel(e::SMOOTH));
+        }
+        call!(glEnable(e::LIGHTING));
+        let c = st.color;
+        call!(glColor4f(c.x, c.y, c.z, c.w));
+        self.split_out = out;
+    }
+
     /// A vertex of the current primitive. True when consumed (recorded for two-sided drawing);
     /// false when the caller should forward the original glVertex call.
     #[inline]
     pub fn vertex(&mut self, st: &GlState, v: [f32; 4]) -> bool {
+        if matches!(self.active, Some(Active::Split(_))) {
+            return self.split_vertex(st, v);
+        }
         let Some(Active::Cpu(p)) = self.active.as_mut() else {
             return false;
         };
@@ -372,6 +518,10 @@ impl Draw {
                 self.shader_end();
                 true
             }
+            Some(Active::Split(p)) => {
+                self.split_end(st, &p);
+                true
+            }
             Some(Active::Cpu(p)) => {
                 if p.two_side {
                     self.draw_two_sided(st, &p);
@@ -391,6 +541,11 @@ impl Draw {
     pub fn abandon(&mut self, st: &GlState) -> Option<PendingRestore> {
         match self.active.take()? {
             Active::Shader => Some(PendingRestore { unbind_program: true, cpu: None }),
+            Active::Split(p) => {
+                // Nothing reached the driver yet: begin the program's primitive for it.
+                call!(glBegin(p.mode));
+                None
+            }
             Active::Cpu(p) => {
                 if p.two_side {
                     call!(glBegin(p.mode)); // the recorded part is lost; the rest draws stock
@@ -501,4 +656,40 @@ fn restore_state(unit: u32, weights: bool, active_texture: u32, color_sum: bool,
         call!(glSecondaryColor3f(0.0, 0.0, 0.0));
     }
     call!(glColor4f(c.x, c.y, c.z, c.w));
+}
+
+const GL_CLIENT_VERTEX_ARRAY_BIT: u32 = 0x0000_0002;
+const GL_ARRAY_BUFFER: u32 = 0x8892;
+const GL_FLOAT: u32 = 0x1406;
+const GL_VERTEX_ARRAY: u32 = 0x8074;
+const GL_COLOR_ARRAY: u32 = 0x8076;
+const GL_TEXTURE_COORD_ARRAY: u32 = 0x8078;
+/// Client arrays the program may have enabled that must not feed the shim's draw.
+const OTHER_ARRAYS: [u32; 5] = [0x8075, 0x8077, 0x8079, 0x8457, 0x845E]; // normal, index, edge flag, fog, secondary
+
+/// Draws output vertices of `celgl::split` (position, colour, texture coordinate) from client
+/// arrays. The program's client array state is saved and put back with glPush/PopClientAttrib.
+fn draw_arrays(st: &GlState, mode: u32, out: &[f32]) {
+    let stride = (celgl::split::OUT * 4) as i32;
+    let base = out.as_ptr();
+    call!(glPushClientAttrib(GL_CLIENT_VERTEX_ARRAY_BIT));
+    call!(glBindBuffer(GL_ARRAY_BUFFER, 0));
+    for a in OTHER_ARRAYS {
+        call!(glDisableClientState(a));
+    }
+    for unit in 1..st.units_touched.max(1) {
+        call!(glClientActiveTexture(e::TEXTURE0 + unit as u32));
+        call!(glDisableClientState(GL_TEXTURE_COORD_ARRAY));
+    }
+    call!(glClientActiveTexture(e::TEXTURE0));
+    call!(glEnableClientState(GL_VERTEX_ARRAY));
+    call!(glEnableClientState(GL_COLOR_ARRAY));
+    call!(glEnableClientState(GL_TEXTURE_COORD_ARRAY));
+    // SAFETY (pointer arithmetic): offsets 4 and 8 floats lie inside every vertex of `out`;
+    // the driver reads the arrays during glDrawArrays only, while `out` is alive.
+    call!(glVertexPointer(4, GL_FLOAT, stride, base as *const _));
+    call!(glColorPointer(4, GL_FLOAT, stride, base.wrapping_add(4) as *const _));
+    call!(glTexCoordPointer(4, GL_FLOAT, stride, base.wrapping_add(8) as *const _));
+    call!(glDrawArrays(mode, 0, (out.len() / celgl::split::OUT) as i32));
+    call!(glPopClientAttrib());
 }

@@ -40,6 +40,19 @@ pub fn color(rgba: [f32; 4]) -> bool {
     .unwrap_or(false)
 }
 
+/// The target of the generated glTexCoord* exports (always forwarded).
+#[inline]
+pub fn texcoord(t: [f32; 4]) -> bool {
+    with_current(|c| {
+        if c.state.list_mode.is_none() {
+            c.state.texcoord = Vec4::from_array(t);
+        } else {
+            c.track(StateOp::TexCoord(Vec4::from_array(t)));
+        }
+    });
+    false
+}
+
 /// A state call: into the model (or the list being compiled).
 #[inline]
 fn op(o: StateOp) {
@@ -726,6 +739,20 @@ export!(
 );
 
 export!(
+    fn glShadeModel(mode: u32) {
+        op(StateOp::ShadeModel(mode));
+        call!(glShadeModel(mode));
+    }
+);
+
+export!(
+    fn glPolygonMode(face: u32, mode: u32) {
+        op(StateOp::PolygonMode(face, mode));
+        call!(glPolygonMode(face, mode));
+    }
+);
+
+export!(
     fn glUseProgram(program: u32) {
         op(StateOp::UseProgram(program));
         call!(glUseProgram(program));
@@ -804,5 +831,7 @@ pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
     ("glTexEnviv", glTexEnviv as *const c_void),
     ("glTexEnvfv", glTexEnvfv as *const c_void),
     ("glUseProgram", glUseProgram as *const c_void),
+    ("glShadeModel", glShadeModel as *const c_void),
+    ("glPolygonMode", glPolygonMode as *const c_void),
     ("glUseProgramObjectARB", glUseProgramObjectARB as *const c_void),
 ];

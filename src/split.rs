@@ -1,0 +1,364 @@
+//! Claes-style band splitting (Claes et al. 2001, the seed's "sub-division"): each triangle
+//! whose vertices fall in different bands is cut along the iso-lines of the linearly
+//! interpolated signed t = L.n, and every piece is filled with its band's colour. The boundary
+//! is exactly where the per-vertex mode puts it (linear interpolation of the signed t, which is
+//! also perspective-correct because the cut is made in object space), but nothing varies per
+//! fragment but the colour: no ramp texture, no per-pixel program.
+
+use crate::gl::{self, GLenum};
+use crate::ramp::Ramp;
+
+/// Floats of one input vertex: position (4), texture coordinate (4), shadow colour (3), lit
+/// colour (3), alpha, t.
+pub const IN: usize = 16;
+/// Floats of one output vertex: position (4), colour (4), texture coordinate (4).
+pub const OUT: usize = 12;
+
+/// An input vertex.
+pub type Vtx = [f32; IN];
+
+/// Offsets into [`Vtx`].
+pub const POS: usize = 0;
+pub const TEX: usize = 4;
+pub const CS: usize = 8;
+pub const CI: usize = 11;
+pub const ALPHA: usize = 14;
+pub const T: usize = 15;
+
+/// What the pieces are drawn as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Output {
+    Triangles,
+    Lines,
+    Points,
+}
+
+impl Output {
+    /// The GL primitive to draw the output with.
+    pub fn gl_mode(self) -> GLenum {
+        match self {
+            Output::Triangles => gl::TRIANGLES,
+            Output::Lines => gl::LINES,
+            Output::Points => gl::POINTS,
+        }
+    }
+}
+
+/// The output primitive for a glBegin mode; None for invalid modes.
+pub fn output_for(mode: GLenum) -> Option<Output> {
+    match mode {
+        gl::POINTS => Some(Output::Points),
+        gl::LINES | gl::LINE_STRIP | gl::LINE_LOOP => Some(Output::Lines),
+        gl::TRIANGLES | gl::TRIANGLE_STRIP | gl::TRIANGLE_FAN | gl::QUADS | gl::QUAD_STRIP | gl::POLYGON => {
+            Some(Output::Triangles)
+        }
+        _ => None,
+    }
+}
+
+/// Calls `f` with the vertex indices of each triangle (or segment, or point) a glBegin mode
+/// makes of `n` vertices, keeping GL's winding.
+pub fn for_each_primitive(mode: GLenum, n: usize, mut f: impl FnMut(&[usize])) {
+    match mode {
+        gl::POINTS => (0..n).for_each(|i| f(&[i])),
+        gl::LINES => (0..n / 2).for_each(|i| f(&[2 * i, 2 * i + 1])),
+        gl::LINE_STRIP => (1..n).for_each(|i| f(&[i - 1, i])),
+        gl::LINE_LOOP => {
+            (1..n).for_each(|i| f(&[i - 1, i]));
+            if n > 2 {
+                f(&[n - 1, 0]);
+            }
+        }
+        gl::TRIANGLES => (0..n / 3).for_each(|i| f(&[3 * i, 3 * i + 1, 3 * i + 2])),
+        gl::TRIANGLE_STRIP => (2..n).for_each(|i| {
+            if i % 2 == 0 {
+                f(&[i - 2, i - 1, i])
+            } else {
+                f(&[i - 1, i - 2, i])
+            }
+        }),
+        gl::TRIANGLE_FAN | gl::POLYGON => (2..n).for_each(|i| f(&[0, i - 1, i])),
+        gl::QUADS => (0..n / 4).for_each(|q| {
+            let b = 4 * q;
+            f(&[b, b + 1, b + 2]);
+            f(&[b, b + 2, b + 3]);
+        }),
+        gl::QUAD_STRIP => (0..n.saturating_sub(2) / 2).for_each(|q| {
+            let b = 2 * q;
+            f(&[b, b + 1, b + 3]);
+            f(&[b, b + 3, b + 2]);
+        }),
+        _ => {}
+    }
+}
+
+/// The point where the edge a-b crosses t = c. Computed from the endpoints in a canonical
+/// order, so the two triangles that share an edge get the same point (no cracks).
+#[inline]
+fn crossing(a: &Vtx, b: &Vtx, c: f32) -> Vtx {
+    let (a, b) = if key(a) <= key(b) { (a, b) } else { (b, a) };
+    let d = b[T] - a[T];
+    let s = if d != 0.0 { ((c - a[T]) / d).clamp(0.0, 1.0) } else { 0.0 };
+    let mut v = [0.0; IN];
+    for k in 0..IN {
+        v[k] = a[k] + (b[k] - a[k]) * s;
+    }
+    v[T] = c;
+    v
+}
+
+#[inline]
+fn key(v: &Vtx) -> [u32; 4] {
+    [v[0].to_bits(), v[1].to_bits(), v[2].to_bits(), v[3].to_bits()]
+}
+
+/// Clips a convex polygon to t >= c (keep_above) or t < c, in place into `out`.
+fn clip(poly: &[Vtx], c: f32, keep_above: bool, out: &mut Vec<Vtx>) {
+    out.clear();
+    let inside = |v: &Vtx| if keep_above { v[T] >= c } else { v[T] < c };
+    for i in 0..poly.len() {
+        let a = &poly[i];
+        let b = &poly[(i + 1) % poly.len()];
+        let (ia, ib) = (inside(a), inside(b));
+        if ia {
+            out.push(*a);
+        }
+        if ia != ib {
+            out.push(crossing(a, b, c));
+        }
+    }
+}
+
+/// Splits primitives into single-band pieces and writes them as output vertices.
+pub struct Splitter {
+    /// Band starts above -infinity, with each band's weight (first band: `first_weight`).
+    cuts: Vec<(f32, f32)>,
+    first_weight: f32,
+    a: Vec<Vtx>,
+    b: Vec<Vtx>,
+}
+
+impl Splitter {
+    /// For a ramp's bands.
+    pub fn new(ramp: &Ramp) -> Splitter {
+        let bands = ramp.bands();
+        Splitter {
+            cuts: bands[1..].iter().map(|b| (b.start, b.weight)).collect(),
+            first_weight: bands[0].weight,
+            a: Vec::with_capacity(8),
+            b: Vec::with_capacity(8),
+        }
+    }
+
+    fn weight(&self, t: f32) -> f32 {
+        let mut w = self.first_weight;
+        for &(c, wk) in &self.cuts {
+            if t >= c {
+                w = wk;
+            }
+        }
+        w
+    }
+
+    #[inline]
+    fn emit(out: &mut Vec<f32>, v: &Vtx, w: f32) {
+        out.extend_from_slice(&v[POS..POS + 4]);
+        for k in 0..3 {
+            out.push(v[CS + k] + (v[CI + k] - v[CS + k]) * w);
+        }
+        out.push(v[ALPHA]);
+        out.extend_from_slice(&v[TEX..TEX + 4]);
+    }
+
+    /// Appends the pieces of one primitive (1, 2 or 3 vertices) to `out`.
+    pub fn push(&mut self, verts: &[&Vtx], out: &mut Vec<f32>) {
+        match verts.len() {
+            1 => Self::emit(out, verts[0], self.weight(verts[0][T])),
+            2 => self.push_segment(verts[0], verts[1], out),
+            3 => self.push_triangle(verts, out),
+            _ => {}
+        }
+    }
+
+    fn push_segment(&mut self, a: &Vtx, b: &Vtx, out: &mut Vec<f32>) {
+        let (lo, hi) = if a[T] <= b[T] { (a, b) } else { (b, a) };
+        let mut start = *lo;
+        for &(c, _) in &self.cuts {
+            if c > lo[T] && c <= hi[T] {
+                let x = crossing(lo, hi, c);
+                let w = self.weight(start[T]);
+                Self::emit(out, &start, w);
+                Self::emit(out, &x, w);
+                start = x;
+            }
+        }
+        let w = self.weight(start[T].max(lo[T]));
+        Self::emit(out, &start, w);
+        Self::emit(out, hi, w);
+    }
+
+    fn push_triangle(&mut self, v: &[&Vtx], out: &mut Vec<f32>) {
+        let (mut lo, mut hi) = (v[0][T], v[0][T]);
+        for x in &v[1..] {
+            lo = lo.min(x[T]);
+            hi = hi.max(x[T]);
+        }
+        // Fast path: the whole triangle in one band.
+        let (wl, wh) = (self.weight(lo), self.weight(hi));
+        if wl == wh && !self.cuts.iter().any(|&(c, _)| c > lo && c <= hi) {
+            for x in v {
+                Self::emit(out, x, wl);
+            }
+            return;
+        }
+        let mut a = std::mem::take(&mut self.a);
+        let mut b = std::mem::take(&mut self.b);
+        let bounds: Vec<(f32, Option<f32>, f32)> = {
+            let mut r = Vec::with_capacity(self.cuts.len() + 1);
+            let mut from = f32::NEG_INFINITY;
+            let mut w = self.first_weight;
+            for &(c, wk) in &self.cuts {
+                r.push((from, Some(c), w));
+                from = c;
+                w = wk;
+            }
+            r.push((from, None, w));
+            r
+        };
+        for (from, to, w) in bounds {
+            if to.is_some_and(|t| t <= lo) || from > hi {
+                continue;
+            }
+            a.clear();
+            a.extend(v.iter().map(|x| **x));
+            if from > f32::NEG_INFINITY {
+                clip(&a, from, true, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            if let Some(t) = to {
+                clip(&a, t, false, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            for i in 2..a.len() {
+                Self::emit(out, &a[0], w);
+                Self::emit(out, &a[i - 1], w);
+                Self::emit(out, &a[i], w);
+            }
+        }
+        self.a = a;
+        self.b = b;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::settings::Style;
+
+    fn vtx(x: f32, y: f32, t: f32) -> Vtx {
+        let mut v = [0.0; IN];
+        v[0] = x;
+        v[1] = y;
+        v[3] = 1.0;
+        v[CI..CI + 3].copy_from_slice(&[1.0, 1.0, 1.0]);
+        v[ALPHA] = 1.0;
+        v[T] = t;
+        v
+    }
+
+    fn area(out: &[f32]) -> f32 {
+        out.chunks(OUT * 3)
+            .map(|t| {
+                let (a, b, c) = (&t[0..2], &t[OUT..OUT + 2], &t[2 * OUT..2 * OUT + 2]);
+                0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]))
+            })
+            .sum()
+    }
+
+    #[test]
+    fn straddling_triangle_is_cut_at_the_threshold() {
+        let ramp = Ramp::new(Style::TwoTone, 0.5);
+        let mut s = Splitter::new(&ramp);
+        let (a, b, c) = (vtx(0.0, 0.0, 0.0), vtx(1.0, 0.0, 1.0), vtx(0.0, 1.0, 0.0));
+        let mut out = Vec::new();
+        s.push(&[&a, &b, &c], &mut out);
+        assert_eq!(out.len() % (3 * OUT), 0);
+        assert!((area(&out) - 0.5).abs() < 1e-6, "pieces cover the triangle with its winding");
+        // Lit pieces (colour 1) lie where x >= 0.5 (t = x), shadow pieces where x <= 0.5.
+        for v in out.chunks(OUT) {
+            let lit = v[4] == 1.0;
+            assert!(if lit { v[0] >= 0.5 - 1e-6 } else { v[0] <= 0.5 + 1e-6 }, "{v:?}");
+        }
+        let lit_area: f32 =
+            out.chunks(OUT * 3).filter(|t| t[4] == 1.0).map(|t| area(t)).sum();
+        assert!((lit_area - 0.125).abs() < 1e-6, "{lit_area}");
+    }
+
+    #[test]
+    fn one_band_triangles_pass_unchanged() {
+        let ramp = Ramp::new(Style::TwoTone, 0.5);
+        let mut s = Splitter::new(&ramp);
+        let mut out = Vec::new();
+        let (a, b, c) = (vtx(0.0, 0.0, 0.6), vtx(1.0, 0.0, 0.9), vtx(0.0, 1.0, 0.7));
+        s.push(&[&a, &b, &c], &mut out);
+        assert_eq!(out.len(), 3 * OUT);
+        assert_eq!(&out[0..2], &[0.0, 0.0]);
+        assert_eq!(&out[OUT..OUT + 2], &[1.0, 0.0]);
+    }
+
+    #[test]
+    fn three_bands_and_shared_edges_meet_exactly() {
+        let ramp = Ramp::new(Style::ThreeTone, 0.4);
+        let mut s = Splitter::new(&ramp);
+        let (a, b, c, d) = (vtx(0.0, 0.0, -1.0), vtx(1.0, 0.0, 1.0), vtx(0.0, 1.0, 1.0), vtx(1.0, 1.0, -0.5));
+        let mut out1 = Vec::new();
+        let mut out2 = Vec::new();
+        s.push(&[&a, &b, &c], &mut out1);
+        s.push(&[&c, &b, &d], &mut out2);
+        assert!((area(&out1) - 0.5).abs() < 1e-5 && (area(&out2) - 0.5).abs() < 1e-5);
+        // Points on the shared edge b-c from both triangles are bit-identical.
+        let on_edge = |out: &[f32]| -> Vec<[u32; 2]> {
+            let mut v: Vec<[u32; 2]> = out
+                .chunks(OUT)
+                .filter(|v| (v[0] + v[1] - 1.0).abs() < 1e-6)
+                .map(|v| [v[0].to_bits(), v[1].to_bits()])
+                .collect();
+            v.sort();
+            v.dedup();
+            v
+        };
+        assert_eq!(on_edge(&out1), on_edge(&out2));
+        let weights: std::collections::BTreeSet<u32> = out1.chunks(OUT).map(|v| v[4].to_bits()).collect();
+        assert_eq!(weights.len(), 3, "three bands present");
+    }
+
+    #[test]
+    fn primitives_of_every_mode() {
+        let count = |mode, n| {
+            let mut k = 0;
+            for_each_primitive(mode, n, |_| k += 1);
+            k
+        };
+        assert_eq!(count(gl::TRIANGLE_STRIP, 6), 4);
+        assert_eq!(count(gl::QUAD_STRIP, 6), 4);
+        assert_eq!(count(gl::QUADS, 8), 4);
+        assert_eq!(count(gl::POLYGON, 5), 3);
+        assert_eq!(count(gl::LINE_LOOP, 4), 4);
+        assert_eq!(count(gl::LINES, 5), 2);
+        let mut strip = Vec::new();
+        for_each_primitive(gl::TRIANGLE_STRIP, 4, |t| strip.push(t.to_vec()));
+        assert_eq!(strip, vec![vec![0, 1, 2], vec![2, 1, 3]], "winding kept");
+    }
+
+    #[test]
+    fn segments_split_at_band_starts() {
+        let ramp = Ramp::new(Style::TwoTone, 0.5);
+        let mut s = Splitter::new(&ramp);
+        let mut out = Vec::new();
+        s.push(&[&vtx(0.0, 0.0, 0.0), &vtx(1.0, 0.0, 1.0)], &mut out);
+        assert_eq!(out.len(), 4 * OUT);
+        assert_eq!(out[OUT], 0.5);
+        assert_eq!(out[4], 0.0);
+        assert_eq!(out[3 * OUT + 4], 1.0);
+    }
+}
