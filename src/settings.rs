@@ -101,7 +101,7 @@ impl Default for Settings {
         Settings {
             style: Style::TwoTone,
             threshold: 0.5,
-            mode: Mode::Vertex,
+            mode: Mode::Auto,
             log: LogTarget::Off,
             lists: true,
             arrays: true,
@@ -126,7 +126,7 @@ impl fmt::Display for SettingError {
 pub const KEYS: &[(&str, &str)] = &[
     ("style", "ramp style: two-tone (default) or three-tone"),
     ("threshold", "L.n where the lit band starts, -1..1 (default 0.5)"),
-    ("mode", "vertex (default): per-vertex L.n; pixel: per-pixel L.n (GLSL); off: pass through"),
+    ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
     ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
     ("arrays", "on (default) or off: shade vertex-array and buffer draws"),

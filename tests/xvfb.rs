@@ -122,7 +122,8 @@ fn xscreensaver_superquadrics_is_cel_shaded() {
     let hack = "/usr/libexec/xscreensaver/superquadrics";
     assert!(have(hack), "{hack} missing: apt-get install xscreensaver-gl");
     let s = snap("xs-superquadrics", 30, &[], hack, &["-window", "-geometry", "640x480+0+0"]);
-    assert!(report_count(&s.report, "immediate_cpu") > 0, "{}", s.report);
+    let immediate = report_count(&s.report, "immediate_cpu") + report_count(&s.report, "immediate_split");
+    assert!(immediate > 0, "{}", s.report);
     assert!(s.cel.0 <= 8 && s.stock.0 >= 5 * s.cel.0, "stock {:?} cel {:?}", s.stock, s.cel);
 }
 

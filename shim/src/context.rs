@@ -37,6 +37,7 @@ pub struct Context {
 
 impl Context {
     fn new(key: usize) -> Box<Context> {
+        install_quiet_hook();
         let lists = with_groups(|g| g.get(&key).cloned()).unwrap_or_default();
         Box::new(Context {
             key,
@@ -199,7 +200,6 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
             if ctx.broken {
                 return None;
             }
-            install_quiet_hook();
             let _ = IN_CELGL.try_with(|f| f.set(true));
             let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
             let _ = IN_CELGL.try_with(|f| f.set(false));

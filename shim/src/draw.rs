@@ -468,16 +468,18 @@ impl Draw {
     /// false when the caller should forward the original glVertex call.
     #[inline]
     pub fn vertex(&mut self, st: &GlState, v: [f32; 4]) -> bool {
+        if matches!(self.active, Some(Active::Cpu(_) | Active::Split(_))) {
+            self.vertices += 1;
+            if config::settings().fault == Some(self.vertices) {
+                panic!("fault injected at vertex {} (the fault setting)", self.vertices);
+            }
+        }
         if matches!(self.active, Some(Active::Split(_))) {
             return self.split_vertex(st, v);
         }
         let Some(Active::Cpu(p)) = self.active.as_mut() else {
             return false;
         };
-        self.vertices += 1;
-        if config::settings().fault == Some(self.vertices) {
-            panic!("fault injected at vertex {} (the fault setting)", self.vertices);
-        }
         let n = st.normal.to_array();
         if n != p.last_normal {
             p.last_normal = n;
