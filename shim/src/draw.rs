@@ -221,6 +221,9 @@ impl Draw {
             // Compiled as stock; shaded when the list is called.
             return false;
         }
+        if config::settings().mode == Mode::Auto && self.warned.insert("auto: program") {
+            config::log("auto: display lists and array draws take the toon program, per vertex");
+        }
         if let Err(d) = ToonProgram::check(st) {
             self.pass(d.reason());
             return false;
@@ -280,7 +283,13 @@ impl Draw {
         }
         let mode_setting = config::settings().mode;
         if matches!(mode_setting, Mode::Split | Mode::Auto) && st.polygon_mode == [e::FILL; 2] {
+            if mode_setting == Mode::Auto && self.warned.insert("auto: split") {
+                config::log("auto: immediate-mode primitives are split into bands on the CPU");
+            }
             return self.split_begin(st, mode);
+        }
+        if mode_setting == Mode::Auto && self.warned.insert("auto: vertex") {
+            config::log("auto: polygon mode is not fill, immediate mode takes the per-vertex ramp coordinate");
         }
         let Some(mtc) = gl().glMultiTexCoord1f else {
             return false;
