@@ -102,3 +102,15 @@ fn program_loading_gl_with_dlopen_and_dlsym() {
     let two = stock.iter().filter(|p| close(**p, ci, 1) || close(**p, cs, 1)).count();
     assert!(two < stock.len() / 2, "stock is not two-tone");
 }
+
+/// A driver without what a mode needs: mode=pixel on a GL 1.5 driver (no GLSL) falls back to
+/// the per-vertex mode for immediate drawing, with one log line saying so.
+#[test]
+fn pixel_mode_falls_back_to_vertex_without_glsl() {
+    let old_gl = [("MESA_GL_VERSION_OVERRIDE", "1.5")];
+    let pixel = render("sphere_dir", 96, 96, Some("mode=pixel,log=stderr"), &old_gl);
+    let vertex = render("sphere_dir", 96, 96, Some("mode=vertex"), &[]);
+    assert_eq!(pixel.image.data, vertex.image.data);
+    let lines: Vec<&str> = pixel.stderr.lines().filter(|l| l.contains("falls back")).collect();
+    assert_eq!(lines.len(), 1, "{}", pixel.stderr);
+}

@@ -234,7 +234,9 @@ impl Draw {
         let per_pixel = config::settings().mode == Mode::Pixel;
         let gpu = self.gpu.as_mut().expect("free_unit made it");
         if gpu.program().is_none() {
-            self.pass(Decline::NoGlsl.reason());
+            if kind != DrawKind::Immediate {
+                self.pass(Decline::NoGlsl.reason()); // immediate mode falls back instead
+            }
             return false;
         }
         call!(glActiveTexture(e::TEXTURE0 + unit));
@@ -279,7 +281,13 @@ impl Draw {
                 call!(glBegin(mode));
                 return true;
             }
-            return false;
+            if st.normal_array || !self.gpu.as_mut().is_some_and(|g| g.program().is_none()) {
+                return false;
+            }
+            // The driver cannot run the program: per-vertex on the CPU instead.
+            if self.warned.insert("pixel: fallback") {
+                config::log("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex");
+            }
         }
         let mode_setting = config::settings().mode;
         if matches!(mode_setting, Mode::Split | Mode::Auto) && st.polygon_mode == [e::FILL; 2] {
