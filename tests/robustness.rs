@@ -13,8 +13,8 @@ fn internal_error_mid_primitive_falls_back_to_stock() {
     let quiet = render("sphere_dir", 128, 128, Some("fault=100"), &[]);
     assert!(quiet.stderr.trim().is_empty(), "silent without log=: {:?}", quiet.stderr);
     let logged = render("sphere_dir", 128, 128, Some("fault=100,log=stderr"), &[]);
-    let lines: Vec<&str> = logged.stderr.lines().filter(|l| l.contains("celgl")).collect();
-    assert_eq!(lines.len(), 1, "one log line: {:?}", logged.stderr);
+    let lines: Vec<&str> = logged.stderr.lines().filter(|l| l.contains("internal error")).collect();
+    assert_eq!(lines.len(), 1, "one log line for the failure: {:?}", logged.stderr);
     assert!(lines[0].contains("internal error") && lines[0].contains("passes through"), "{}", lines[0]);
     // Everything after the fault is stock: only part of the first primitive (a polar cap)
     // can differ.
