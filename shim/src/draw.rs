@@ -166,6 +166,13 @@ impl Draw {
         matches!(self.active, Some(Active::Cpu(_) | Active::Split(_)))
     }
 
+    /// Whether glNormal and glTexCoord calls need not reach the driver now (the split path
+    /// records them and sets the final values once at glEnd).
+    #[inline]
+    pub fn consumes_attributes(&self) -> bool {
+        matches!(self.active, Some(Active::Split(_)))
+    }
+
     /// Whether any shaded primitive is in progress.
     pub fn in_primitive(&self) -> bool {
         self.active.is_some()
@@ -290,14 +297,18 @@ impl Draw {
             }
         }
         let mode_setting = config::settings().mode;
-        if matches!(mode_setting, Mode::Split | Mode::Auto) && st.polygon_mode == [e::FILL; 2] {
+        let used = &st.units[..st.units_touched.max(1)];
+        let splittable = st.polygon_mode == [e::FILL; 2]
+            && !used.iter().any(|u| u.any_texgen() && u.any())
+            && !used[1..].iter().any(|u| u.any());
+        if matches!(mode_setting, Mode::Split | Mode::Auto) && splittable {
             if mode_setting == Mode::Auto && self.warned.insert("auto: split") {
                 config::log("auto: immediate-mode primitives are split into bands on the CPU");
             }
             return self.split_begin(st, mode);
         }
         if mode_setting == Mode::Auto && self.warned.insert("auto: vertex") {
-            config::log("auto: polygon mode is not fill, immediate mode takes the per-vertex ramp coordinate");
+            config::log("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate");
         }
         let Some(mtc) = gl().glMultiTexCoord1f else {
             return false;
@@ -476,8 +487,10 @@ impl Draw {
             call!(glShadeModel(e::SMOOTH));
         }
         call!(glEnable(e::LIGHTING));
-        let c = st.color;
+        let (c, n, t) = (st.color, st.normal, st.texcoord);
         call!(glColor4f(c.x, c.y, c.z, c.w));
+        call!(glNormal3f(n.x, n.y, n.z));
+        call!(glTexCoord4f(t.x, t.y, t.z, t.w));
         self.split_out = out;
     }
 

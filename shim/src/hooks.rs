@@ -16,17 +16,19 @@ pub fn vertex(v: [f32; 4]) -> bool {
     with_current(|c| c.draw.vertex(&c.state, v)).unwrap_or(false)
 }
 
-/// The target of the generated glNormal* exports (always forwarded).
+/// The target of the generated glNormal* exports (forwarded unless the split path records).
 #[inline]
 pub fn normal(n: [f32; 3]) -> bool {
     with_current(|c| {
         if c.state.list_mode.is_none() {
             c.state.normal = Vec3::from_array(n); // the hot path: no op enum needed
+            c.draw.consumes_attributes()
         } else {
             c.track(StateOp::Normal(Vec3::from_array(n)));
+            false
         }
-    });
-    false
+    })
+    .unwrap_or(false)
 }
 
 /// The target of the generated glColor* exports. Inside a primitive on the CPU path the shim
@@ -40,17 +42,19 @@ pub fn color(rgba: [f32; 4]) -> bool {
     .unwrap_or(false)
 }
 
-/// The target of the generated glTexCoord* exports (always forwarded).
+/// The target of the generated glTexCoord* exports (forwarded unless the split path records).
 #[inline]
 pub fn texcoord(t: [f32; 4]) -> bool {
     with_current(|c| {
         if c.state.list_mode.is_none() {
             c.state.texcoord = Vec4::from_array(t);
+            c.draw.consumes_attributes()
         } else {
             c.track(StateOp::TexCoord(Vec4::from_array(t)));
+            false
         }
-    });
-    false
+    })
+    .unwrap_or(false)
 }
 
 /// A state call: into the model (or the list being compiled).
