@@ -114,3 +114,30 @@ fn pixel_mode_falls_back_to_vertex_without_glsl() {
     let lines: Vec<&str> = pixel.stderr.lines().filter(|l| l.contains("falls back")).collect();
     assert_eq!(lines.len(), 1, "{}", pixel.stderr);
 }
+
+/// A program's own shader is left alone: immediate mode, a display list and an array draw,
+/// all lit and all with the program's GLSL program bound, are bit-identical to stock in every
+/// mode.
+#[test]
+fn programs_own_shader_is_left_exactly_as_it_is() {
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/own_shader.c");
+    let bin = artifact_dir().join("own_shader");
+    let st = std::process::Command::new("gcc").arg(src).arg("-o").arg(&bin).args(["-lOSMesa", "-lm"]).status().unwrap();
+    assert!(st.success());
+    let run = |config: Option<&str>| {
+        let out = artifact_dir().join(format!("own-shader-{}.rgba", config.unwrap_or("stock").replace('=', "_")));
+        let mut cmd = std::process::Command::new(&bin);
+        cmd.args(["192", "64"]).arg(&out).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG");
+        if let Some(c) = config {
+            cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{config:?}: {}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(&out).unwrap()
+    };
+    let stock = run(None);
+    assert!(stock.chunks(4).filter(|p| p[3] != 0).count() > 3000, "three spheres drawn");
+    for mode in ["mode=auto", "mode=vertex", "mode=split", "mode=pixel"] {
+        assert!(run(Some(mode)) == stock, "{mode}: the program's shaded draws changed");
+    }
+}

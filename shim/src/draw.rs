@@ -281,6 +281,10 @@ impl Draw {
         if st.list_mode.is_some() {
             return false; // compiled as stock, shaded at glCallList
         }
+        if st.program != 0 {
+            self.pass(Decline::ProgramShader.reason());
+            return false; // the program's own shader draws it, untouched
+        }
         if config::settings().mode == Mode::Pixel || st.normal_array {
             // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
             if self.shader_begin(st, DrawKind::Immediate) {
