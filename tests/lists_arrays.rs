@@ -112,6 +112,12 @@ fn list_rotated_normalize_outside() {
     passes_and_fails("list_rotated_outside", &expect_ellipsoid_rotated(), "lists=off");
 }
 
+/// A list compiled in one context and called from another that shares its lists.
+#[test]
+fn list_shared_between_contexts() {
+    passes_and_fails("list_shared", &expect_ellipsoid_rotated(), "lists=off");
+}
+
 /// GL_COMPILE_AND_EXECUTE: the execution while compiling is the frame.
 #[test]
 fn list_rotated_compile_and_execute() {

@@ -980,6 +980,34 @@ static void clear_frame(void)
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 }
 
+/*
+ * list_shared: the list_rotated_outside frame, but the list is compiled in the main context
+ * and called from a second context created sharing its display lists, which draws into the
+ * same buffer (its lights and modelview set up anew). Expected: as list_rotated_outside.
+ */
+static int scene_list_shared(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint l = glGenLists(1);
+    glPushMatrix();
+    glRotatef(-90.0f, 0, 0, 1);
+    glNewList(l, GL_COMPILE);
+    ellipsoid_piece(0);
+    glEndList();
+    glPopMatrix();
+    OSMesaContext b = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, g_ctx_a);
+    if (!b || !OSMesaMakeCurrent(b, g_buf_a, GL_UNSIGNED_BYTE, W, H)) return 0;
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glRotatef(90.0f, 0, 0, 1);
+    glEnable(GL_NORMALIZE);
+    glCallList(l);
+    glDisable(GL_NORMALIZE);
+    glFinish();
+    return 1;
+}
+
 static int scene_two_contexts(void)
 {
     OSMesaContext b = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
@@ -1153,10 +1181,11 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();
     else if (!strcmp(name, "interleaved_sphere")) scene_interleaved_sphere();
     else if (!strcmp(name, "colorarray_spheres")) scene_colorarray_spheres();
-    else if (!strcmp(name, "two_contexts") || !strcmp(name, "two_threads")) {
+    else if (!strcmp(name, "two_contexts") || !strcmp(name, "two_threads") || !strcmp(name, "list_shared")) {
         g_ctx_a = ctx;
         g_buf_a = buf;
-        int ok = !strcmp(name, "two_contexts") ? scene_two_contexts() : scene_two_threads();
+        int ok = !strcmp(name, "two_contexts") ? scene_two_contexts()
+                 : !strcmp(name, "list_shared") ? scene_list_shared() : scene_two_threads();
         if (!ok) {
             fprintf(stderr, "%s failed\n", name);
             return 4;
