@@ -31,8 +31,22 @@ use std::time::{Duration, Instant};
 const BENCH_C: &str = include_str!("../../../scripts/bench/bench.c");
 
 /// The variants, in table order. `None`: stock, no preload.
-const VARIANTS: &[(&str, Option<&str>)] =
-    &[("stock", None), ("off", Some("mode=off")), ("vertex", Some("mode=vertex")), ("pixel", Some("mode=pixel"))];
+const VARIANTS: &[(&str, Option<&str>)] = &[
+    ("stock", None),
+    ("off", Some("mode=off")),
+    ("vertex", Some("mode=vertex")),
+    ("pixel", Some("mode=pixel")),
+    ("split", Some("mode=split")),
+    ("auto", Some("mode=auto")),
+];
+
+/// The cel-shading variants measured for accuracy, with the floor each should reach: split
+/// cuts along the boundary of the interpolated L.n, so its floor is (a); auto is compared
+/// with (a) as well (what it picks differs per draw).
+const ACC_MODES: &[(&str, bool)] = &[("vertex", false), ("pixel", true), ("split", false), ("auto", false)];
+
+/// glxgears draws display lists, which split does not cut: it is left out there.
+const GEARS_SKIP: &[&str] = &["split"];
 
 /// One timed scene.
 struct Scene {
@@ -511,10 +525,7 @@ fn error_map(img: &Rgba, classes: &[Class], exact: &[Option<bool>]) -> Rgba {
     let mut out = Rgba { w: img.w, h: img.h, data: img.data.clone() };
     for (k, px) in out.data.chunks_mut(4).enumerate() {
         let c = classes[k];
-        let wrong = match (c, exact[k]) {
-            (Class::Lit, Some(false)) | (Class::Shadow, Some(true)) => true,
-            _ => false,
-        };
+        let wrong = matches!((c, exact[k]), (Class::Lit, Some(false)) | (Class::Shadow, Some(true)));
         if wrong {
             px.copy_from_slice(&[255, 0, 0, 255]);
         } else if c == Class::OffRamp {
@@ -687,7 +698,12 @@ fn svg_plot(points: &[Point]) -> String {
         t + ph / 2.0,
         t + ph / 2.0
     );
-    let color = |m: &str| if m == "vertex" { "#d9480f" } else { "#1971c2" };
+    let color = |m: &str| match m {
+        "vertex" => "#d9480f",
+        "pixel" => "#1971c2",
+        "split" => "#2f9e44",
+        _ => "#9c36b5",
+    };
     let mut scenes: Vec<String> = Vec::new();
     for p in points {
         if !scenes.contains(&p.scene) {
@@ -717,7 +733,7 @@ fn svg_plot(points: &[Point]) -> String {
     let lx = l + pw + 20.0;
     let mut ly = t + 10.0;
     let _ = writeln!(s, r#"<text x="{lx}" y="{ly}" font-weight="bold">mode (colour)</text>"#);
-    for m in ["vertex", "pixel"] {
+    for m in ACC_MODES.iter().map(|m| m.0) {
         ly += 20.0;
         let _ = writeln!(
             s,
@@ -785,6 +801,7 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
     let mut facts: Vec<BTreeMap<String, f64>> = vec![BTreeMap::new(); SCENES.len()];
     let mut banded = vec![vec![f64::NAN; VARIANTS.len()]; SCENES.len()];
     let mut last_images: BTreeMap<(usize, usize), PathBuf> = BTreeMap::new();
+    #[allow(clippy::needless_range_loop)] // rep indexes the innermost level
     for rep in 0..reps {
         eprintln!("  repetition {}/{reps} ({:.0} s)", rep + 1, started.elapsed().as_secs_f64());
         for (si, sc) in SCENES.iter().enumerate() {
@@ -813,13 +830,13 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         if !sc.sphere {
             continue;
         }
-        for vi in 0..VARIANTS.len() {
+        for (vi, share) in banded[si].iter_mut().enumerate() {
             if let Some(p) = last_images.get(&(si, vi)) {
                 let img = Rgba::read_raw(p, sc.size, sc.size)?;
                 let c = classify(&img);
                 let surf = c.iter().filter(|c| **c != Class::Background).count();
                 let band = c.iter().filter(|c| matches!(c, Class::Lit | Class::Shadow)).count();
-                banded[si][vi] = band as f64 / surf.max(1) as f64;
+                *share = band as f64 / surf.max(1) as f64;
             }
         }
     }
@@ -848,9 +865,13 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         floor_rows.push(((lat, lon), floor_a.clone(), floor_b.clone()));
         let (ls, lo) = (lat.to_string(), lon.to_string());
         let mut row_maps = Vec::new();
-        for (mode, floor, floor_name) in
-            [("vertex", floor_a, "(a) interpolated L.n"), ("pixel", floor_b, "(b) renormalised normal")]
-        {
+        for (mode, floor, floor_name) in ACC_MODES.iter().map(|&(m, b)| {
+            if b {
+                (m, floor_b.clone(), "(b) renormalised normal")
+            } else {
+                (m, floor_a.clone(), "(a) interpolated L.n")
+            }
+        }) {
             let set = format!("mode={mode}");
             let render = |tag: &str, jitter: Option<&str>| -> Result<(Rgba, Vec<Class>), String> {
                 let p = bench.dir.path().join(format!("acc-{lat}x{lon}-{mode}-{tag}.rgba"));
@@ -894,7 +915,7 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         [accuracy(&floor_observed(&imm_fa), &imm_exact, imm_n), accuracy(&floor_observed(&imm_fb), &imm_exact, imm_n)];
     let mut imm_acc = Vec::new();
     for (vi, (name, _)) in VARIANTS.iter().enumerate() {
-        if *name == "vertex" || *name == "pixel" {
+        if ACC_MODES.iter().any(|m| m.0 == *name) {
             let img = Rgba::read_raw(&last_images[&(imm, vi)], imm_n, imm_n)?;
             imm_acc.push((*name, vi, accuracy(&observed_of(&classify(&img)), &imm_exact, imm_n)));
         }
@@ -910,6 +931,9 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
                 'reps: for rep in 0..3 {
                     for k in 0..VARIANTS.len() {
                         let vi = (k + rep) % VARIANTS.len();
+                        if GEARS_SKIP.contains(&VARIANTS[vi].0) {
+                            continue;
+                        }
                         match gears_fps(&x.display, &bench.shim, VARIANTS[vi].1) {
                             Ok(f) => gears[vi].push(f),
                             Err(e) => {
@@ -1018,7 +1042,7 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         let _ =
             write!(md, " {name} {:.3}% ({} / {} px, off-ramp {});", a.share() * 100.0, a.wrong, a.surface, a.off_ramp);
     }
-    let _ = writeln!(md, "\n- error maps: {} (per row: bands 8x16, 32x64; columns: vertex render, its errors, pixel render, its errors; red = wrong band, blue = off-ramp)\n", maps_png.display());
+    let _ = writeln!(md, "\n- error maps: {} (per row: bands 8x16, 32x64; columns: each of {} rendered, then its errors; red = wrong band, blue = off-ramp)\n", maps_png.display(), ACC_MODES.iter().map(|m| m.0).collect::<Vec<_>>().join(", "));
 
     if !quick {
         let _ = writeln!(md, "## glxgears\n");
@@ -1026,6 +1050,9 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
         let _ = writeln!(md, "| variant | FPS | frame time ratio |\n|---|---|---|");
         let stock_fps = median(&gears[0]);
         for (vi, (v, _)) in VARIANTS.iter().enumerate() {
+            if GEARS_SKIP.contains(v) {
+                continue;
+            }
             let f = median(&gears[vi]);
             let _ = writeln!(
                 md,
