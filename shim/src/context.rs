@@ -8,9 +8,10 @@ use crate::config;
 use crate::draw::Draw;
 use celgl::ops::{DisplayLists, StateOp};
 use celgl::state::GlState;
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The display lists of one share group (contexts created sharing lists share this).
@@ -33,6 +34,8 @@ pub struct Context {
     pub deferred_execute: Option<u32>,
     /// A primitive abandoned after an internal failure: put back after the program's glEnd.
     pub pending_restore: Option<crate::draw::PendingRestore>,
+    /// Counted in [`TRACKING`]: this context's current attributes are being followed.
+    tracked: bool,
 }
 
 impl Context {
@@ -47,6 +50,7 @@ impl Context {
             lists,
             deferred_execute: None,
             pending_restore: None,
+            tracked: false,
         })
     }
 
@@ -132,13 +136,20 @@ pub fn make_current(key: usize) {
         if slot.as_ref().map(|c| c.key) == Some(key) && key != 0 {
             return;
         }
-        let old = slot.take();
-        let new = (key != 0).then(|| with_parked(|p| p.remove(&key)).unwrap_or_else(|| Context::new(key)));
+        let mut old = slot.take();
+        if let Some(o) = old.as_mut() {
+            if !o.broken {
+                sync_in(o); // its current attributes live in the fast path while current
+            }
+            update_tracking(o, false); // not current: nothing to follow
+        }
+        let mut new = (key != 0).then(|| with_parked(|p| p.remove(&key)).unwrap_or_else(|| Context::new(key)));
         if let Some(old) = old {
             if old.key != 0 {
                 with_parked(|p| p.insert(old.key, old));
             }
         }
+        sync_out(new.as_deref_mut());
         *slot = new;
     });
 }
@@ -150,7 +161,11 @@ pub fn destroy(key: usize) {
     let _ = CURRENT.try_with(|slot| {
         if let Ok(mut slot) = slot.try_borrow_mut() {
             if slot.as_ref().map(|c| c.key) == Some(key) {
+                if let Some(c) = slot.as_mut() {
+                    update_tracking(c, false);
+                }
                 *slot = None;
+                sync_out(None);
             }
         }
     });
@@ -188,6 +203,137 @@ fn install_quiet_hook() {
     });
 }
 
+/// What the per-vertex hooks do with an attribute, decided after every slow-path call.
+pub const FORWARD: u8 = 0; // remember it and let it reach the driver
+pub const CONSUME: u8 = 1; // remember it; the shim supplies it to the driver itself
+pub const SLOW: u8 = 2; // the state model must see it (a list compiles, colour material tracks)
+
+/// The current context's current attributes and what the hot hooks must do, per thread, so
+/// that glNormal/glColor/glTexCoord/glVertex outside shaded primitives cost one thread-local
+/// load and store. Const-initialised and without destructor: the cheapest thread-local there
+/// is. The context's `GlState` is brought up to date from it on every slow-path call.
+pub struct Fast {
+    /// A shaded primitive is in progress: vertices take the slow path.
+    pub vertex_slow: Cell<bool>,
+    /// For glNormal and glTexCoord: FORWARD, CONSUME or SLOW.
+    pub attr_mode: Cell<u8>,
+    /// For glColor: FORWARD, CONSUME or SLOW.
+    pub color_mode: Cell<u8>,
+    pub normal: Cell<[f32; 3]>,
+    pub color: Cell<[f32; 4]>,
+    pub texcoord: Cell<[f32; 4]>,
+}
+
+thread_local! {
+    /// The fast-path state of this thread (see [`Fast`]).
+    pub static FAST: Fast = const {
+        Fast {
+            vertex_slow: Cell::new(false),
+            attr_mode: Cell::new(FORWARD),
+            color_mode: Cell::new(FORWARD),
+            normal: Cell::new([0.0, 0.0, 1.0]),
+            color: Cell::new([1.0; 4]),
+            texcoord: Cell::new([0.0, 0.0, 0.0, 1.0]),
+        }
+    };
+}
+
+/// How many current contexts need their current attributes followed (lighting on, or a list
+/// being compiled). While none does, the per-vertex hooks forward at the cost of one relaxed
+/// load: no thread-local access at all (a preloaded library's thread-locals go through
+/// __tls_get_addr). Global because the hooks must decide before they know their context.
+pub static TRACKING: AtomicUsize = AtomicUsize::new(0);
+
+/// Whether a context's current attributes must be followed.
+fn needs_tracking(c: &Context) -> bool {
+    !c.broken && (c.state.lighting.enabled || c.state.list_mode.is_some())
+}
+
+/// Starts or stops counting a context in TRACKING. On start, the current colour, normal and
+/// texture coordinate (not followed while untracked) are read back from the driver once.
+fn update_tracking(c: &mut Context, need: bool) {
+    if need == c.tracked {
+        return;
+    }
+    c.tracked = need;
+    if need {
+        TRACKING.fetch_add(1, Ordering::AcqRel);
+        fetch_current_attributes(&mut c.state);
+    } else {
+        TRACKING.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+const GL_CURRENT_COLOR: u32 = 0x0B00;
+const GL_CURRENT_NORMAL: u32 = 0x0B02;
+const GL_CURRENT_TEXTURE_COORDS: u32 = 0x0B03;
+
+fn fetch_current_attributes(s: &mut GlState) {
+    if s.list_mode == Some(celgl::gl::COMPILE) {
+        return; // the queries would not be compiled, but nothing drawn needs them yet either
+    }
+    let mut c = [0f32; 4];
+    let mut n = [0f32; 3];
+    let mut t = [0f32; 4];
+    crate::real::call!(glGetFloatv(GL_CURRENT_COLOR, c.as_mut_ptr()));
+    crate::real::call!(glGetFloatv(GL_CURRENT_NORMAL, n.as_mut_ptr()));
+    s.set_color(glam::Vec4::from_array(c));
+    s.normal = glam::Vec3::from_array(n);
+    if s.active_texture == 0 {
+        crate::real::call!(glGetFloatv(GL_CURRENT_TEXTURE_COORDS, t.as_mut_ptr()));
+        s.texcoord = glam::Vec4::from_array(t);
+    }
+}
+
+/// Copies the fast path's attributes into the model.
+fn sync_in(ctx: &mut Context) {
+    let _ = FAST.try_with(|f| {
+        let s = &mut ctx.state;
+        s.normal = glam::Vec3::from_array(f.normal.get());
+        s.color = glam::Vec4::from_array(f.color.get());
+        s.texcoord = glam::Vec4::from_array(f.texcoord.get());
+    });
+}
+
+/// Publishes the model's attributes and the hooks' modes to the fast path, and counts the
+/// context in TRACKING when it needs following.
+fn sync_out(mut ctx: Option<&mut Context>) {
+    if let Some(c) = ctx.as_deref_mut() {
+        let need = needs_tracking(c);
+        update_tracking(c, need);
+    }
+    let ctx = ctx.as_deref();
+    let _ = FAST.try_with(|f| match ctx {
+        Some(c) if !c.broken => {
+            let s = &c.state;
+            f.normal.set(s.normal.to_array());
+            f.color.set(s.color.to_array());
+            f.texcoord.set(s.texcoord.to_array());
+            f.vertex_slow.set(c.draw.in_primitive());
+            let compiling = s.list_mode.is_some();
+            f.attr_mode.set(if compiling {
+                SLOW
+            } else if c.draw.consumes_attributes() {
+                CONSUME
+            } else {
+                FORWARD
+            });
+            f.color_mode.set(if compiling || s.lighting.color_material {
+                SLOW
+            } else if c.draw.consumes_color() {
+                CONSUME
+            } else {
+                FORWARD
+            });
+        }
+        _ => {
+            f.vertex_slow.set(false);
+            f.attr_mode.set(FORWARD);
+            f.color_mode.set(FORWARD);
+        }
+    });
+}
+
 /// Runs `f` on the current context. None when there is nothing to do it on (no context
 /// slot, re-entered, context broken, thread exiting) or when `f` panicked: the caller then
 /// passes the call through. A panic marks the context broken and is logged once.
@@ -200,11 +346,15 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
             if ctx.broken {
                 return None;
             }
+            sync_in(ctx);
             let _ = IN_CELGL.try_with(|f| f.set(true));
             let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
             let _ = IN_CELGL.try_with(|f| f.set(false));
             match r {
-                Ok(r) => Some(r),
+                Ok(r) => {
+                    sync_out(Some(ctx));
+                    Some(r)
+                }
                 Err(e) => {
                     ctx.broken = true;
                     let msg = e
@@ -216,6 +366,7 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
                     let st = &ctx.state;
                     let draw = &mut ctx.draw;
                     ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| draw.abandon(st))).ok().flatten();
+                    sync_out(Some(ctx)); // broken: every hook forwards from now on
                     None
                 }
             }

@@ -578,7 +578,12 @@ impl Draw {
         match self.active.take()? {
             Active::Shader => Some(PendingRestore { unbind_program: true, cpu: None }),
             Active::Split(p) => {
-                // Nothing reached the driver yet: begin the program's primitive for it.
+                // Nothing reached the driver yet: give it the current attributes and begin
+                // the program's primitive for it.
+                let (c, n, t) = (st.color, st.normal, st.texcoord);
+                call!(glColor4f(c.x, c.y, c.z, c.w));
+                call!(glNormal3f(n.x, n.y, n.z));
+                call!(glTexCoord4f(t.x, t.y, t.z, t.w));
                 call!(glBegin(p.mode));
                 None
             }

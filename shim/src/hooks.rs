@@ -2,7 +2,8 @@
 //! (unless a display list is only being compiled) and forwards the call unchanged, except
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
-use crate::context::with_current;
+use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
+use std::sync::atomic::Ordering;
 use crate::draw::DrawKind;
 use crate::real::call;
 use celgl::ops::{call_lists_bytes, call_lists_names, StateOp};
@@ -13,12 +14,37 @@ use std::ffi::c_void;
 /// The target of the generated glVertex* exports. True: consumed, do not forward.
 #[inline]
 pub fn vertex(v: [f32; 4]) -> bool {
+    if TRACKING.load(Ordering::Relaxed) == 0 {
+        return false; // no current context follows its attributes: straight to the driver
+    }
+    if !FAST.try_with(|f| f.vertex_slow.get()).unwrap_or(false) {
+        return false; // no shaded primitive: straight to the driver
+    }
     with_current(|c| c.draw.vertex(&c.state, v)).unwrap_or(false)
+}
+
+/// The fast path of an attribute hook: Some(consumed) when it handled the call.
+#[inline]
+fn fast_attr(mode: impl Fn(&Fast) -> u8, store: impl Fn(&Fast)) -> Option<bool> {
+    FAST.try_with(|f| match mode(f) {
+        SLOW => None,
+        m => {
+            store(f);
+            Some(m == CONSUME)
+        }
+    })
+    .unwrap_or(Some(false))
 }
 
 /// The target of the generated glNormal* exports (forwarded unless the split path records).
 #[inline]
 pub fn normal(n: [f32; 3]) -> bool {
+    if TRACKING.load(Ordering::Relaxed) == 0 {
+        return false; // no current context follows its attributes: straight to the driver
+    }
+    if let Some(consumed) = fast_attr(|f| f.attr_mode.get(), |f| f.normal.set(n)) {
+        return consumed;
+    }
     with_current(|c| {
         if c.state.list_mode.is_none() {
             c.state.normal = Vec3::from_array(n); // the hot path: no op enum needed
@@ -35,6 +61,12 @@ pub fn normal(n: [f32; 3]) -> bool {
 /// supplies the colours itself, so the call is consumed.
 #[inline]
 pub fn color(rgba: [f32; 4]) -> bool {
+    if TRACKING.load(Ordering::Relaxed) == 0 {
+        return false; // no current context follows its attributes: straight to the driver
+    }
+    if let Some(consumed) = fast_attr(|f| f.color_mode.get(), |f| f.color.set(rgba)) {
+        return consumed;
+    }
     with_current(|c| {
         c.track(StateOp::Color(Vec4::from_array(rgba)));
         c.draw.consumes_color() && !c.state.compiling_only()
@@ -45,6 +77,12 @@ pub fn color(rgba: [f32; 4]) -> bool {
 /// The target of the generated glTexCoord* exports (forwarded unless the split path records).
 #[inline]
 pub fn texcoord(t: [f32; 4]) -> bool {
+    if TRACKING.load(Ordering::Relaxed) == 0 {
+        return false; // no current context follows its attributes: straight to the driver
+    }
+    if let Some(consumed) = fast_attr(|f| f.attr_mode.get(), |f| f.texcoord.set(t)) {
+        return consumed;
+    }
     with_current(|c| {
         if c.state.list_mode.is_none() {
             c.state.texcoord = Vec4::from_array(t);
