@@ -70,13 +70,9 @@ pub fn for_each_primitive(mode: GLenum, n: usize, mut f: impl FnMut(&[usize])) {
             }
         }
         gl::TRIANGLES => (0..n / 3).for_each(|i| f(&[3 * i, 3 * i + 1, 3 * i + 2])),
-        gl::TRIANGLE_STRIP => (2..n).for_each(|i| {
-            if i % 2 == 0 {
-                f(&[i - 2, i - 1, i])
-            } else {
-                f(&[i - 1, i - 2, i])
-            }
-        }),
+        gl::TRIANGLE_STRIP => {
+            (2..n).for_each(|i| if i % 2 == 0 { f(&[i - 2, i - 1, i]) } else { f(&[i - 1, i - 2, i]) })
+        }
         gl::TRIANGLE_FAN | gl::POLYGON => (2..n).for_each(|i| f(&[0, i - 1, i])),
         gl::QUADS => (0..n / 4).for_each(|q| {
             let b = 4 * q;
@@ -289,8 +285,7 @@ mod tests {
             let lit = v[4] == 1.0;
             assert!(if lit { v[0] >= 0.5 - 1e-6 } else { v[0] <= 0.5 + 1e-6 }, "{v:?}");
         }
-        let lit_area: f32 =
-            out.chunks(OUT * 3).filter(|t| t[4] == 1.0).map(|t| area(t)).sum();
+        let lit_area: f32 = out.chunks(OUT * 3).filter(|t| t[4] == 1.0).map(area).sum();
         assert!((lit_area - 0.125).abs() < 1e-6, "{lit_area}");
     }
 

@@ -90,7 +90,9 @@ fn program_loading_gl_with_dlopen_and_dlsym() {
         std::fs::read(&out).unwrap()
     };
     let (cs, ci) = values::std_lighting([1.0, 1.0, 1.0, 0.0]).bands(&values::STD_MATERIAL);
-    let surface = |img: &[u8]| -> Vec<[u8; 4]> { img.chunks(4).filter(|p| p[3] != 0).map(|p| [p[0], p[1], p[2], p[3]]).collect() };
+    let surface = |img: &[u8]| -> Vec<[u8; 4]> {
+        img.chunks(4).filter(|p| p[3] != 0).map(|p| [p[0], p[1], p[2], p[3]]).collect()
+    };
     let cel = surface(&run(true));
     let lit = cel.iter().filter(|p| close(**p, ci, 1)).count();
     let shadow = cel.iter().filter(|p| close(**p, cs, 1)).count();

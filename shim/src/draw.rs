@@ -21,11 +21,11 @@
 use crate::config;
 use crate::gpu::{Gpu, GL_COLOR_SUM};
 use crate::real::{call, gl};
-use crate::shader::{Decline, ToonProgram};
+use crate::shader::{Decline, ToonPrograms, Variant};
 use celgl::gl as e;
 use celgl::settings::Mode;
-use celgl::state::GlState;
 use celgl::split::{Output, Splitter};
+use celgl::state::GlState;
 use celgl::toon::{LightSums, Lights, NormalTransform};
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashSet;
@@ -231,7 +231,7 @@ impl Draw {
         if config::settings().mode == Mode::Auto && self.warned.insert("auto: program") {
             config::log("auto: display lists and array draws take the toon program, per vertex");
         }
-        if let Err(d) = ToonProgram::check(st) {
+        if let Err(d) = ToonPrograms::check(st) {
             self.pass(d.reason());
             return false;
         }
@@ -240,7 +240,7 @@ impl Draw {
         };
         let per_pixel = config::settings().mode == Mode::Pixel;
         let gpu = self.gpu.as_mut().expect("free_unit made it");
-        if gpu.program().is_none() {
+        if !gpu.bind_program(&Variant::for_state(st, per_pixel)) {
             if kind != DrawKind::Immediate {
                 self.pass(Decline::NoGlsl.reason()); // immediate mode falls back instead
             }
@@ -250,10 +250,6 @@ impl Draw {
         let w = gpu.weight_ramp();
         gpu.bind(w);
         call!(glActiveTexture(e::TEXTURE0 + st.active_texture as u32));
-        let (glow, prog) = gpu.glow_and_program();
-        if let Some(p) = prog {
-            p.bind(glow, st, per_pixel);
-        }
         match kind {
             DrawKind::Immediate => self.stats.immediate_shader += 1,
             DrawKind::List => self.stats.lists += 1,
@@ -265,10 +261,7 @@ impl Draw {
     /// Unbinds the toon program after a draw `shader_begin` bound it for.
     pub fn shader_end(&mut self) {
         if let Some(gpu) = self.gpu.as_mut() {
-            let (glow, prog) = gpu.glow_and_program();
-            if let Some(p) = prog {
-                p.unbind(glow);
-            }
+            gpu.unbind_program();
         }
     }
 
@@ -292,7 +285,7 @@ impl Draw {
                 call!(glBegin(mode));
                 return true;
             }
-            if st.normal_array || !self.gpu.as_mut().is_some_and(|g| g.program().is_none()) {
+            if st.normal_array || self.gpu.as_mut().is_none_or(|g| g.glsl_available()) {
                 return false;
             }
             // The driver cannot run the program: per-vertex on the CPU instead.
@@ -455,8 +448,11 @@ impl Draw {
         let Some(out_kind) = celgl::split::output_for(p.mode) else { return };
         let splitter = self.splitter.as_mut().expect("made at begin");
         let culled = |face: u32| st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK);
-        let faces: &[(usize, u32, u32)] =
-            if p.two_side && out_kind == Output::Triangles { &[(0, e::FRONT, e::BACK), (1, e::BACK, e::FRONT)] } else { &[(0, 0, 0)] };
+        let faces: &[(usize, u32, u32)] = if p.two_side && out_kind == Output::Triangles {
+            &[(0, e::FRONT, e::BACK), (1, e::BACK, e::FRONT)]
+        } else {
+            &[(0, 0, 0)]
+        };
         let mut out = std::mem::take(&mut self.split_out);
         call!(glDisable(e::LIGHTING));
         if p.flat_ok {

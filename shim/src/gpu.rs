@@ -2,7 +2,7 @@
 
 use crate::config;
 use crate::real::{call, gl, resolve};
-use crate::shader::ToonProgram;
+use crate::shader::{ToonPrograms, Variant};
 use celgl::ramp::{to_u8, Ramp};
 use glam::Vec3;
 use glow::HasContext;
@@ -29,7 +29,7 @@ pub struct Gpu {
     weight_ramp: Option<u32>,
     has_unpack_buffer: bool,
     /// The toon program: built on first use; Err once it failed (logged).
-    program: Option<Result<ToonProgram, ()>>,
+    programs: Option<ToonPrograms>,
 }
 
 impl Gpu {
@@ -54,26 +54,34 @@ impl Gpu {
             color_ramps: HashMap::new(),
             weight_ramp: None,
             has_unpack_buffer,
-            program: None,
+            programs: None,
         })
     }
 
-    /// The toon program, compiled on first use. None when the driver cannot build it.
-    pub fn program(&mut self) -> Option<&mut ToonProgram> {
-        if self.program.is_none() {
-            let unit = self.max_units.saturating_sub(1);
-            let map = self.ramp.coord_map();
-            let r = ToonProgram::new(&self.glow, unit, map).map_err(|log| {
-                config::log(&format!("cannot build the toon program: {}", log.trim()));
-            });
-            self.program = Some(r);
-        }
-        self.program.as_mut().and_then(|r| r.as_mut().ok())
+    fn programs(&mut self) -> &mut ToonPrograms {
+        let unit = self.max_units.saturating_sub(1);
+        let map = self.ramp.coord_map();
+        let glow = &self.glow;
+        self.programs.get_or_insert_with(|| ToonPrograms::new(glow, unit, map))
     }
 
-    /// The glow context and the program, borrowed together.
-    pub fn glow_and_program(&mut self) -> (&glow::Context, Option<&mut ToonProgram>) {
-        (&self.glow, self.program.as_mut().and_then(|r| r.as_mut().ok()))
+    /// Whether the driver can run toon programs at all.
+    pub fn glsl_available(&mut self) -> bool {
+        self.programs().available
+    }
+
+    /// Binds the toon program variant for a draw; false when it cannot be built.
+    pub fn bind_program(&mut self, v: &Variant) -> bool {
+        self.programs();
+        let (glow, progs) = (&self.glow, self.programs.as_mut().expect("made above"));
+        progs.bind(glow, v)
+    }
+
+    /// Back to fixed function after a toon-program draw.
+    pub fn unbind_program(&mut self) {
+        if let Some(p) = self.programs.as_ref() {
+            p.unbind(&self.glow);
+        }
     }
 
     /// Binds a ramp texture on the active unit (the caller has made the ramp unit active).

@@ -3,13 +3,13 @@
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
 use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
-use std::sync::atomic::Ordering;
 use crate::draw::DrawKind;
 use crate::real::call;
 use celgl::ops::{call_lists_bytes, call_lists_names, StateOp};
 use celgl::state::{frustum, ortho, rotation};
 use glam::{Mat4, Vec3, Vec4};
 use std::ffi::c_void;
+use std::sync::atomic::Ordering;
 
 /// The target of the generated glVertex* exports. True: consumed, do not forward.
 #[inline]

@@ -12,139 +12,242 @@
 use celgl::gl as e;
 use celgl::state::GlState;
 use glow::HasContext;
+use std::collections::HashMap;
 
-const VERTEX: &str = r#"
-uniform int u_light[8];
-uniform int u_cm_mode;   // 0 none, 1 ambient, 2 diffuse, 3 ambient and diffuse, 4 emission
-uniform int u_cm_front;
-uniform int u_cm_back;
-uniform int u_nmode;     // 0 as given, 1 GL_NORMALIZE, 2 GL_RESCALE_NORMAL
-varying vec3 v_n;
-varying vec3 v_eye;
-varying vec4 v_cs;
-varying vec4 v_ci;
-varying vec4 v_cs_b;
-varying vec4 v_ci_b;
-varying vec2 v_t;
+/// How one enabled light enters the program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum LightKind {
+    Directional,
+    Positional,
+    Spot,
+}
 
-TERMS
+/// Everything the generated program depends on. Each distinct variant is compiled once per
+/// context and cached: the program has no loops over absent lights, no branches on state, and
+/// no per-draw uniforms.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Variant {
+    per_pixel: bool,
+    lights: Vec<(u8, LightKind)>,
+    /// Colour material: (0 ambient, 1 diffuse, 2 both, 3 emission; front; back).
+    color_material: Option<(u8, bool, bool)>,
+    /// 0 as given, 1 GL_NORMALIZE, 2 GL_RESCALE_NORMAL.
+    nmode: u8,
+    /// 0 none, 1 modulate, 2 replace, 3 decal: the program's texture on unit 0.
+    tex_mode: u8,
+    two_side: bool,
+}
 
-void colours(bool back, out vec4 cs, out vec4 ci) {
-    vec4 am = back ? gl_BackMaterial.ambient : gl_FrontMaterial.ambient;
-    vec4 dm = back ? gl_BackMaterial.diffuse : gl_FrontMaterial.diffuse;
-    vec4 em = back ? gl_BackMaterial.emission : gl_FrontMaterial.emission;
-    if ((back ? u_cm_back : u_cm_front) != 0) {
-        if (u_cm_mode == 1 || u_cm_mode == 3) am = gl_Color;
-        if (u_cm_mode == 2 || u_cm_mode == 3) dm = gl_Color;
-        if (u_cm_mode == 4) em = gl_Color;
-    }
-    vec3 amb = gl_LightModel.ambient.rgb;
-    vec3 dif = vec3(0.0);
-    for (int i = 0; i < 8; i++) {
-        if (u_light[i] != 0) {
-            amb += gl_LightSource[i].ambient.rgb;
-            dif += gl_LightSource[i].diffuse.rgb;
+impl Variant {
+    /// The variant for a draw made with this state.
+    pub fn for_state(st: &GlState, per_pixel: bool) -> Variant {
+        let l = &st.lighting;
+        let lights = l
+            .lights
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.enabled)
+            .map(|(i, x)| {
+                let kind = if x.position.w == 0.0 {
+                    LightKind::Directional
+                } else if x.spot_cutoff != 180.0 {
+                    LightKind::Spot
+                } else {
+                    LightKind::Positional
+                };
+                (i as u8, kind)
+            })
+            .collect();
+        let color_material = l
+            .color_material
+            .then(|| {
+                let mode = match l.color_material_mode {
+                    e::AMBIENT => 0,
+                    e::DIFFUSE => 1,
+                    e::AMBIENT_AND_DIFFUSE => 2,
+                    e::EMISSION => 3,
+                    _ => return None,
+                };
+                Some((mode, l.color_material_face != e::BACK, l.color_material_face != e::FRONT))
+            })
+            .flatten();
+        let u0 = st.units[0];
+        Variant {
+            per_pixel,
+            lights,
+            color_material,
+            nmode: if st.transform.normalize {
+                1
+            } else if st.transform.rescale_normal {
+                2
+            } else {
+                0
+            },
+            tex_mode: if !u0.enabled_2d {
+                0
+            } else {
+                match u0.env_mode {
+                    e::REPLACE => 2,
+                    e::DECAL => 3,
+                    _ => 1,
+                }
+            },
+            two_side: l.model.two_side,
         }
     }
-    vec3 base = em.rgb + amb * am.rgb;
-    cs = vec4(clamp(base, 0.0, 1.0), clamp(dm.a, 0.0, 1.0));
-    ci = vec4(clamp(base + dif * dm.rgb, 0.0, 1.0), cs.a);
-}
 
-void main() {
-    vec4 eye = gl_ModelViewMatrix * gl_Vertex;
-    gl_Position = ftransform();
-    gl_ClipVertex = eye;
-    gl_TexCoord[0] = gl_TextureMatrix[0] * gl_MultiTexCoord0;
-    vec3 n = gl_NormalMatrix * gl_Normal;
-    if (u_nmode == 2) n *= gl_NormalScale;
-    vec4 dn = direction(n);
-    if (u_nmode == 1 || dn.w < 0.5) n = dn.xyz; // normalised, or degenerate length
-    v_n = n;
-    v_eye = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;
-    v_t = dn.w > 0.0 ? terms(n, v_eye) : vec2(-2.0);
-    colours(false, v_cs, v_ci);
-    colours(true, v_cs_b, v_ci_b);
-    gl_FrontColor = v_ci;
-}
-"#;
-
-/// Shared by both stages: the robust direction of a vector and the signed diffuse terms.
-const TERMS: &str = r#"
-uniform int u_light_t[8];
-// xyz: unit direction; w: 1 usable as is, 0.25 usable but degenerate length, 0 none.
-vec4 direction(vec3 v) {
-    float m = max(abs(v.x), max(abs(v.y), abs(v.z)));
-    if (!(m > 0.0) || m > 3.0e38) return vec4(0.0);
-    vec3 u = v / m;
-    float l = length(u);
-    if (!(l > 0.0)) return vec4(0.0);
-    return vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25);
-}
-vec2 terms(vec3 n, vec3 p) {
-    float f = -3.0e38;
-    float b = -3.0e38;
-    for (int i = 0; i < 8; i++) {
-        if (u_light_t[i] != 0) {
-            vec4 lp = gl_LightSource[i].position;
-            vec3 d = lp.w == 0.0 ? lp.xyz : lp.xyz / lp.w - p;
-            vec4 dl = direction(d);
-            if (dl.w > 0.0 && lp.w != 0.0 && gl_LightSource[i].spotCutoff != 180.0) {
-                vec4 sd = direction(gl_LightSource[i].spotDirection);
-                if (dot(-dl.xyz, sd.xyz) < gl_LightSource[i].spotCosCutoff) dl.w = 0.0;
+    /// The GLSL 1.20 sources (vertex, fragment).
+    fn sources(&self) -> (String, String) {
+        use std::fmt::Write as _;
+        let mut terms = String::from(
+            "vec4 direction(vec3 v) {\n\
+             \x20   float m = max(abs(v.x), max(abs(v.y), abs(v.z)));\n\
+             \x20   if (!(m > 0.0) || m > 3.0e38) return vec4(0.0);\n\
+             \x20   vec3 u = v / m;\n\
+             \x20   float l = length(u);\n\
+             \x20   if (!(l > 0.0)) return vec4(0.0);\n\
+             \x20   return vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25);\n\
+             }\n\
+             vec2 terms(vec3 n, vec3 p) {\n\
+             \x20   float f = -3.0e38;\n\
+             \x20   float b = -3.0e38;\n\
+             \x20   vec4 dl;\n",
+        );
+        for &(i, kind) in &self.lights {
+            let src = format!("gl_LightSource[{i}]");
+            match kind {
+                LightKind::Directional => writeln!(terms, "    dl = direction({src}.position.xyz);").unwrap(),
+                _ => writeln!(terms, "    dl = direction({src}.position.xyz / {src}.position.w - p);").unwrap(),
             }
-            if (dl.w > 0.0) {
-                float t = dot(dl.xyz, n);
-                f = max(f, t);
-                b = max(b, -t);
+            if kind == LightKind::Spot {
+                writeln!(
+                    terms,
+                    "    if (dl.w > 0.0 && dot(-dl.xyz, direction({src}.spotDirection).xyz) < {src}.spotCosCutoff) dl.w = 0.0;"
+                )
+                .unwrap();
             }
+            terms.push_str("    if (dl.w > 0.0) { float t = dot(dl.xyz, n); f = max(f, t); b = max(b, -t); }\n");
         }
+        terms.push_str(
+            "    if (f < -1.0e38) f = -2.0; // no light reaches: below every threshold\n\
+             \x20   if (b < -1.0e38) b = -2.0;\n\
+             \x20   return clamp(vec2(f, b), -2.0, 2.0);\n\
+             }\n",
+        );
+        let mut colours = String::new();
+        for (face, name) in [(0, "Front"), (1, "Back")] {
+            if face == 1 && !self.two_side {
+                break;
+            }
+            let cm = self.color_material.filter(|&(_, f, b)| if face == 0 { f } else { b });
+            let mat = if face == 0 { "gl_FrontMaterial" } else { "gl_BackMaterial" };
+            let out = if face == 0 { ("v_cs", "v_ci") } else { ("v_cs_b", "v_ci_b") };
+            match cm {
+                None => {
+                    // The driver's own products of light and material, as the list or draw sets them.
+                    write!(colours, "    vec3 base{face} = gl_{name}LightModelProduct.sceneColor.rgb").unwrap();
+                    for &(i, _) in &self.lights {
+                        write!(colours, " + gl_{name}LightProduct[{i}].ambient.rgb").unwrap();
+                    }
+                    colours.push_str(";\n");
+                    write!(colours, "    vec3 lit{face} = base{face}").unwrap();
+                    for &(i, _) in &self.lights {
+                        write!(colours, " + gl_{name}LightProduct[{i}].diffuse.rgb").unwrap();
+                    }
+                    colours.push_str(";\n");
+                    writeln!(colours, "    float a{face} = {mat}.diffuse.a;").unwrap();
+                }
+                Some((mode, _, _)) => {
+                    let am = if mode == 0 || mode == 2 { "gl_Color".to_string() } else { format!("{mat}.ambient") };
+                    let dm = if mode == 1 || mode == 2 { "gl_Color".to_string() } else { format!("{mat}.diffuse") };
+                    let em = if mode == 3 { "gl_Color".to_string() } else { format!("{mat}.emission") };
+                    write!(colours, "    vec3 amb{face} = gl_LightModel.ambient.rgb").unwrap();
+                    for &(i, _) in &self.lights {
+                        write!(colours, " + gl_LightSource[{i}].ambient.rgb").unwrap();
+                    }
+                    colours.push_str(";\n");
+                    write!(colours, "    vec3 dif{face} = vec3(0.0)").unwrap();
+                    for &(i, _) in &self.lights {
+                        write!(colours, " + gl_LightSource[{i}].diffuse.rgb").unwrap();
+                    }
+                    colours.push_str(";\n");
+                    writeln!(colours, "    vec3 base{face} = {em}.rgb + amb{face} * {am}.rgb;").unwrap();
+                    writeln!(colours, "    vec3 lit{face} = base{face} + dif{face} * {dm}.rgb;").unwrap();
+                    writeln!(colours, "    float a{face} = {dm}.a;").unwrap();
+                }
+            }
+            writeln!(colours, "    {} = vec4(clamp(base{face}, 0.0, 1.0), clamp(a{face}, 0.0, 1.0));", out.0).unwrap();
+            writeln!(colours, "    {} = vec4(clamp(lit{face}, 0.0, 1.0), {}.a);", out.1, out.0).unwrap();
+        }
+        let two = self.two_side;
+        let mut varyings = String::from("varying vec4 v_cs;\nvarying vec4 v_ci;\n");
+        if two {
+            varyings.push_str("varying vec4 v_cs_b;\nvarying vec4 v_ci_b;\n");
+        }
+        if self.per_pixel {
+            varyings.push_str("varying vec3 v_n;\nvarying vec3 v_eye;\n");
+        } else {
+            varyings.push_str("varying vec2 v_t;\n");
+        }
+        let normal = match self.nmode {
+            1 => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
+            2 => "    n *= gl_NormalScale;\n    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz;\n",
+            _ => "    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n",
+        };
+        let per_vertex_terms = if self.per_pixel {
+            "    v_n = n;\n    v_eye = eye3;\n".to_string()
+        } else {
+            "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n".to_string()
+        };
+        let tex =
+            if self.tex_mode != 0 { "    gl_TexCoord[0] = gl_TextureMatrix[0] * gl_MultiTexCoord0;\n" } else { "" };
+        let vs = format!(
+            "#version 120\n{varyings}{terms}void main() {{\n\
+             \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
+             \x20   gl_Position = ftransform();\n\
+             \x20   gl_ClipVertex = eye;\n\
+             {tex}\
+             \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
+             \x20   vec3 n = gl_NormalMatrix * gl_Normal;\n\
+             {normal}{per_vertex_terms}{colours}\
+             \x20   gl_FrontColor = v_ci;\n\
+             }}\n"
+        );
+        let back = if two { "!gl_FrontFacing" } else { "false" };
+        let t = if self.per_pixel {
+            "    vec4 dn = direction(v_n);\n    float t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;\n"
+        } else if two {
+            "    float t = back ? v_t.y : v_t.x;\n"
+        } else {
+            "    float t = v_t.x;\n"
+        };
+        let pick = if two {
+            "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n"
+        } else {
+            "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
+        };
+        let texturing = match self.tex_mode {
+            1 => "    c *= texture2D(u_tex, gl_TexCoord[0].st);\n",
+            2 => "    c = texture2D(u_tex, gl_TexCoord[0].st);\n",
+            3 => "    vec4 tx = texture2D(u_tex, gl_TexCoord[0].st);\n    c = vec4(mix(c.rgb, tx.rgb, tx.a), c.a);\n",
+            _ => "",
+        };
+        let fs_terms = if self.per_pixel { terms.as_str() } else { "" };
+        let fs = format!(
+            "#version 120\nuniform sampler1D u_ramp;\nuniform sampler2D u_tex;\nuniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
+             void main() {{\n\
+             \x20   bool back = {back};\n\
+             {t}\
+             \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
+             {pick}\
+             \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n\
+             {texturing}\
+             \x20   gl_FragColor = c;\n\
+             }}\n"
+        );
+        (vs, fs)
     }
-    if (f < -1.0e38) f = -2.0; // no light reaches: below every threshold
-    if (b < -1.0e38) b = -2.0;
-    return clamp(vec2(f, b), -2.0, 2.0);
 }
-"#;
-
-const FRAGMENT: &str = r#"
-uniform sampler1D u_ramp;
-uniform sampler2D u_tex;
-uniform int u_tex_mode;  // 0 none, 1 modulate, 2 replace, 3 decal
-uniform int u_per_pixel;
-uniform int u_two_side;
-uniform vec2 u_ramp_map;
-varying vec3 v_n;
-varying vec3 v_eye;
-varying vec4 v_cs;
-varying vec4 v_ci;
-varying vec4 v_cs_b;
-varying vec4 v_ci_b;
-varying vec2 v_t;
-
-TERMS
-
-void main() {
-    bool back = u_two_side != 0 && !gl_FrontFacing;
-    float t;
-    if (u_per_pixel != 0) {
-        vec4 dn = direction(v_n);
-        t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;
-    } else {
-        t = back ? v_t.y : v_t.x;
-    }
-    float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;
-    vec4 cs = back ? v_cs_b : v_cs;
-    vec4 ci = back ? v_ci_b : v_ci;
-    vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);
-    if (u_tex_mode != 0) {
-        vec4 tx = texture2D(u_tex, gl_TexCoord[0].st);
-        if (u_tex_mode == 1) c *= tx;
-        else if (u_tex_mode == 2) c = tx;
-        else c = vec4(mix(c.rgb, tx.rgb, tx.a), c.a);
-    }
-    gl_FragColor = c;
-}
-"#;
 
 /// Why the shader path declined a draw (then it is drawn as stock).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -169,87 +272,27 @@ impl Decline {
     }
 }
 
-#[derive(Default, PartialEq, Clone)]
-struct Uniforms {
-    light: [i32; 8],
-    cm_mode: i32,
-    cm_front: i32,
-    cm_back: i32,
-    nmode: i32,
-    tex_mode: i32,
-    per_pixel: i32,
-    two_side: i32,
+/// The toon programs of one context, by variant.
+pub struct ToonPrograms {
+    ramp_unit: u32,
+    ramp_map: (f32, f32),
+    cache: HashMap<Variant, Option<glow::NativeProgram>>,
+    /// The driver offers GLSL 1.20 (GL 2.0 or later, not ES).
+    pub available: bool,
 }
 
-/// The linked program and its uniform locations.
-pub struct ToonProgram {
-    program: glow::NativeProgram,
-    loc: Vec<Option<glow::NativeUniformLocation>>,
-    last: Option<Uniforms>,
-}
+/// At most this many variants per context; past it the cache starts over.
+const MAX_VARIANTS: usize = 64;
 
-const NAMES: &[&str] = &[
-    "u_light",
-    "u_light_t",
-    "u_cm_mode",
-    "u_cm_front",
-    "u_cm_back",
-    "u_nmode",
-    "u_tex_mode",
-    "u_per_pixel",
-    "u_two_side",
-    "u_ramp",
-    "u_tex",
-    "u_ramp_map",
-];
-
-impl ToonProgram {
-    /// Compiles and links the program. Err carries the driver's log.
-    pub fn new(g: &glow::Context, ramp_unit: u32, ramp_map: (f32, f32)) -> Result<ToonProgram, String> {
+impl ToonPrograms {
+    /// For the ramp on `ramp_unit`, sampled at s = t * map.0 + map.1.
+    pub fn new(g: &glow::Context, ramp_unit: u32, ramp_map: (f32, f32)) -> ToonPrograms {
         let v = g.version();
-        if (v.major, v.minor) < (2, 0) || v.is_embedded {
-            return Err("GL below 2.0".into());
-        }
-        let header = "#version 120\n";
-        let vs = format!("{header}{}", VERTEX.replace("TERMS", TERMS));
-        let fs = format!("{header}{}", FRAGMENT.replace("TERMS", TERMS));
-        // SAFETY: plain GL object creation on the current context; every object is checked
-        // and deleted on failure.
-        unsafe {
-            let p = g.create_program()?;
-            let mut shaders = Vec::new();
-            for (ty, src) in [(glow::VERTEX_SHADER, &vs), (glow::FRAGMENT_SHADER, &fs)] {
-                let s = g.create_shader(ty)?;
-                g.shader_source(s, src);
-                g.compile_shader(s);
-                if !g.get_shader_compile_status(s) {
-                    let log = g.get_shader_info_log(s);
-                    g.delete_shader(s);
-                    g.delete_program(p);
-                    return Err(log);
-                }
-                g.attach_shader(p, s);
-                shaders.push(s);
-            }
-            g.link_program(p);
-            for s in shaders {
-                g.detach_shader(p, s);
-                g.delete_shader(s);
-            }
-            if !g.get_program_link_status(p) {
-                let log = g.get_program_info_log(p);
-                g.delete_program(p);
-                return Err(log);
-            }
-            let loc: Vec<_> = NAMES.iter().map(|n| g.get_uniform_location(p, n)).collect();
-            // Constant uniforms, set once. glUseProgram is restored by the caller's protocol:
-            // this runs only while the program has no program of its own bound.
-            g.use_program(Some(p));
-            g.uniform_1_i32(loc[9].as_ref(), ramp_unit as i32);
-            g.uniform_1_i32(loc[10].as_ref(), 0);
-            g.uniform_2_f32(loc[11].as_ref(), ramp_map.0, ramp_map.1);
-            g.use_program(None);
-            Ok(ToonProgram { program: p, loc, last: None })
+        ToonPrograms {
+            ramp_unit,
+            ramp_map,
+            cache: HashMap::new(),
+            available: (v.major, v.minor) >= (2, 0) && !v.is_embedded,
         }
     }
 
@@ -272,61 +315,33 @@ impl ToonProgram {
         Ok(())
     }
 
-    /// Binds the program with uniforms for this state.
-    pub fn bind(&mut self, g: &glow::Context, st: &GlState, per_pixel: bool) {
-        let l = &st.lighting;
-        let cm = if l.color_material {
-            match l.color_material_mode {
-                e::AMBIENT => 1,
-                e::DIFFUSE => 2,
-                e::AMBIENT_AND_DIFFUSE => 3,
-                e::EMISSION => 4,
-                _ => 0,
-            }
-        } else {
-            0
-        };
-        let u0 = st.units[0];
-        let u = Uniforms {
-            light: std::array::from_fn(|i| l.lights[i].enabled as i32),
-            cm_mode: cm,
-            cm_front: (l.color_material_face != e::BACK) as i32,
-            cm_back: (l.color_material_face != e::FRONT) as i32,
-            nmode: if st.transform.normalize {
-                1
-            } else if st.transform.rescale_normal {
-                2
-            } else {
-                0
-            },
-            tex_mode: if !u0.enabled_2d {
-                0
-            } else {
-                match u0.env_mode {
-                    e::REPLACE => 2,
-                    e::DECAL => 3,
-                    _ => 1,
+    /// Binds the program for this variant, building it on first use. False when it cannot be
+    /// built (logged once per variant).
+    pub fn bind(&mut self, g: &glow::Context, v: &Variant) -> bool {
+        if !self.available {
+            return false;
+        }
+        if !self.cache.contains_key(v) {
+            if self.cache.len() >= MAX_VARIANTS {
+                for (_, p) in self.cache.drain() {
+                    if let Some(p) = p {
+                        // SAFETY: a program this context created and no longer binds.
+                        unsafe { g.delete_program(p) };
+                    }
                 }
-            },
-            per_pixel: per_pixel as i32,
-            two_side: l.model.two_side as i32,
-        };
-        // SAFETY: the program is a valid linked program of this context; uniforms match the
-        // declared types.
-        unsafe {
-            g.use_program(Some(self.program));
-            if self.last.as_ref() != Some(&u) {
-                g.uniform_1_i32_slice(self.loc[0].as_ref(), &u.light);
-                g.uniform_1_i32_slice(self.loc[1].as_ref(), &u.light);
-                g.uniform_1_i32(self.loc[2].as_ref(), u.cm_mode);
-                g.uniform_1_i32(self.loc[3].as_ref(), u.cm_front);
-                g.uniform_1_i32(self.loc[4].as_ref(), u.cm_back);
-                g.uniform_1_i32(self.loc[5].as_ref(), u.nmode);
-                g.uniform_1_i32(self.loc[6].as_ref(), u.tex_mode);
-                g.uniform_1_i32(self.loc[7].as_ref(), u.per_pixel);
-                g.uniform_1_i32(self.loc[8].as_ref(), u.two_side);
-                self.last = Some(u);
             }
+            let p = build(g, v, self.ramp_unit, self.ramp_map)
+                .map_err(|log| crate::config::log(&format!("cannot build the toon program: {}", log.trim())))
+                .ok();
+            self.cache.insert(v.clone(), p);
+        }
+        match self.cache.get(v).copied().flatten() {
+            Some(p) => {
+                // SAFETY: a linked program of this context.
+                unsafe { g.use_program(Some(p)) };
+                true
+            }
+            None => false,
         }
     }
 
@@ -334,5 +349,70 @@ impl ToonProgram {
     pub fn unbind(&self, g: &glow::Context) {
         // SAFETY: returning to fixed function, the state `check` found.
         unsafe { g.use_program(None) }
+    }
+}
+
+fn build(g: &glow::Context, v: &Variant, ramp_unit: u32, ramp_map: (f32, f32)) -> Result<glow::NativeProgram, String> {
+    let (vs, fs) = v.sources();
+    // SAFETY: plain GL object creation on the current context; every object is checked and
+    // deleted on failure. The program is bound only to set its constant uniforms, while the
+    // program has none of its own bound (the caller's protocol), and unbound again.
+    unsafe {
+        let p = g.create_program()?;
+        let mut shaders = Vec::new();
+        for (ty, src) in [(glow::VERTEX_SHADER, &vs), (glow::FRAGMENT_SHADER, &fs)] {
+            let s = g.create_shader(ty)?;
+            g.shader_source(s, src);
+            g.compile_shader(s);
+            if !g.get_shader_compile_status(s) {
+                let log = g.get_shader_info_log(s);
+                g.delete_shader(s);
+                g.delete_program(p);
+                return Err(log);
+            }
+            g.attach_shader(p, s);
+            shaders.push(s);
+        }
+        g.link_program(p);
+        for s in shaders {
+            g.detach_shader(p, s);
+            g.delete_shader(s);
+        }
+        if !g.get_program_link_status(p) {
+            let log = g.get_program_info_log(p);
+            g.delete_program(p);
+            return Err(log);
+        }
+        g.use_program(Some(p));
+        g.uniform_1_i32(g.get_uniform_location(p, "u_ramp").as_ref(), ramp_unit as i32);
+        g.uniform_1_i32(g.get_uniform_location(p, "u_tex").as_ref(), 0);
+        g.uniform_2_f32(g.get_uniform_location(p, "u_ramp_map").as_ref(), ramp_map.0, ramp_map.1);
+        g.use_program(None);
+        Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variants_follow_the_state() {
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        st.set_enabled(e::LIGHT0 + 2, true);
+        st.light(e::LIGHT0 + 2, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
+        let v = Variant::for_state(&st, false);
+        assert_eq!(v.lights, vec![(0, LightKind::Directional), (2, LightKind::Positional)]);
+        let (vs, fs) = v.sources();
+        assert!(vs.contains("gl_LightSource[2].position.xyz / gl_LightSource[2].position.w"));
+        assert!(!vs.contains("gl_LightSource[1]"), "absent lights cost nothing");
+        assert!(!fs.contains("terms("), "per-vertex variant: no per-pixel terms");
+        assert!(!vs.contains("v_cs_b"), "one-sided: no back colours");
+        let p = Variant::for_state(&st, true);
+        assert!(p.sources().1.contains("terms("));
+        st.set_enabled(e::COLOR_MATERIAL, true);
+        assert!(Variant::for_state(&st, false).sources().0.contains("gl_Color"));
     }
 }

@@ -4,8 +4,8 @@
 
 use crate::context;
 use crate::real::find_real;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::ffi::{c_char, c_void, CStr};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A lazily resolved real function of the window system. The OnceLock holds the address
 /// (global: the dynamic linker's answer is process-wide and never changes).

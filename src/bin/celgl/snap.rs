@@ -17,8 +17,8 @@ pub struct Xvfb {
 impl Xvfb {
     /// Starts Xvfb on the first free display number from 90.
     pub fn start() -> Result<Xvfb, String> {
-        for n in 90..200 {
-            if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+        for n in 90u32..200 {
+            if display_in_use(n) {
                 continue;
             }
             let child = Command::new("Xvfb")
@@ -46,8 +46,29 @@ impl Xvfb {
     }
 }
 
+/// A display is taken when its lock file names a live process (a stale lock or socket left
+/// by a killed server is not: Xvfb replaces them).
+fn display_in_use(n: u32) -> bool {
+    let Ok(text) = std::fs::read_to_string(format!("/tmp/.X{n}-lock")) else { return false };
+    match text.trim().parse::<i32>() {
+        // SAFETY: kill(pid, 0) only checks that the process exists.
+        Ok(pid) if pid > 0 => unsafe { libc_kill(pid, 0) == 0 },
+        _ => true,
+    }
+}
+
 impl Drop for Xvfb {
     fn drop(&mut self) {
+        // SIGTERM lets Xvfb remove its lock and socket; SIGKILL only if it does not stop.
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe { libc_kill(self.child.id() as i32, 15) };
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(3) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
