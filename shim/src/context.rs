@@ -183,11 +183,6 @@ pub fn finish_abandoned_primitive() {
     }
 }
 
-thread_local! {
-    /// Set while celgl's own code runs on this thread, so the panic hook stays quiet about
-    /// celgl's (caught and logged) panics and leaves the program's own to its hook.
-    static IN_CELGL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
 
 /// Installs, once, a panic hook that is silent for panics inside celgl (they are caught and
 /// logged) and hands every other panic to the hook that was there before.
@@ -196,7 +191,7 @@ fn install_quiet_hook() {
     ONCE.call_once(|| {
         let previous = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
-            if !IN_CELGL.try_with(|f| f.get()).unwrap_or(false) {
+            if !FAST.try_with(|f| f.in_celgl.get()).unwrap_or(false) {
                 previous(info);
             }
         }));
@@ -222,6 +217,9 @@ pub struct Fast {
     pub normal: Cell<[f32; 3]>,
     pub color: Cell<[f32; 4]>,
     pub texcoord: Cell<[f32; 4]>,
+    /// Set while celgl's own code runs on this thread, so the panic hook stays quiet about
+    /// celgl's (caught and logged) panics and leaves the program's own to its hook.
+    in_celgl: Cell<bool>,
 }
 
 thread_local! {
@@ -234,6 +232,7 @@ thread_local! {
             normal: Cell::new([0.0, 0.0, 1.0]),
             color: Cell::new([1.0; 4]),
             texcoord: Cell::new([0.0, 0.0, 0.0, 1.0]),
+            in_celgl: Cell::new(false),
         }
     };
 }
@@ -287,23 +286,29 @@ fn fetch_current_attributes(s: &mut GlState) {
 
 /// Copies the fast path's attributes into the model.
 fn sync_in(ctx: &mut Context) {
-    let _ = FAST.try_with(|f| {
-        let s = &mut ctx.state;
-        s.normal = glam::Vec3::from_array(f.normal.get());
-        s.color = glam::Vec4::from_array(f.color.get());
-        s.texcoord = glam::Vec4::from_array(f.texcoord.get());
-    });
+    let _ = FAST.try_with(|f| sync_in_from(f, ctx));
+}
+
+fn sync_in_from(f: &Fast, ctx: &mut Context) {
+    let s = &mut ctx.state;
+    s.normal = glam::Vec3::from_array(f.normal.get());
+    s.color = glam::Vec4::from_array(f.color.get());
+    s.texcoord = glam::Vec4::from_array(f.texcoord.get());
 }
 
 /// Publishes the model's attributes and the hooks' modes to the fast path, and counts the
 /// context in TRACKING when it needs following.
-fn sync_out(mut ctx: Option<&mut Context>) {
+fn sync_out(ctx: Option<&mut Context>) {
+    let _ = FAST.try_with(|f| sync_out_to(f, ctx));
+}
+
+fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
     if let Some(c) = ctx.as_deref_mut() {
         let need = needs_tracking(c);
         update_tracking(c, need);
     }
     let ctx = ctx.as_deref();
-    let _ = FAST.try_with(|f| match ctx {
+    match ctx {
         Some(c) if !c.broken => {
             let s = &c.state;
             f.normal.set(s.normal.to_array());
@@ -331,7 +336,7 @@ fn sync_out(mut ctx: Option<&mut Context>) {
             f.attr_mode.set(FORWARD);
             f.color_mode.set(FORWARD);
         }
-    });
+    }
 }
 
 /// Runs `f` on the current context. None when there is nothing to do it on (no context
@@ -339,38 +344,43 @@ fn sync_out(mut ctx: Option<&mut Context>) {
 /// passes the call through. A panic marks the context broken and is logged once.
 #[inline]
 pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
-    CURRENT
-        .try_with(|slot| {
-            let mut slot = slot.try_borrow_mut().ok()?;
-            let ctx = slot.get_or_insert_with(|| Context::new(0));
-            if ctx.broken {
-                return None;
-            }
-            sync_in(ctx);
-            let _ = IN_CELGL.try_with(|f| f.set(true));
-            let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
-            let _ = IN_CELGL.try_with(|f| f.set(false));
-            match r {
-                Ok(r) => {
-                    sync_out(Some(ctx));
-                    Some(r)
+    // Two thread-local lookups per call (each is a __tls_get_addr call in a preloaded library).
+    FAST.try_with(|fast| {
+        CURRENT
+            .try_with(|slot| {
+                let mut slot = slot.try_borrow_mut().ok()?;
+                let ctx = slot.get_or_insert_with(|| Context::new(0));
+                if ctx.broken {
+                    return None;
                 }
-                Err(e) => {
-                    ctx.broken = true;
-                    let msg = e
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| e.downcast_ref::<String>().cloned())
-                        .unwrap_or_default();
-                    config::log(&format!("internal error ({msg}); context {:#x} passes through from now on", ctx.key));
-                    let st = &ctx.state;
-                    let draw = &mut ctx.draw;
-                    ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| draw.abandon(st))).ok().flatten();
-                    sync_out(Some(ctx)); // broken: every hook forwards from now on
-                    None
+                sync_in_from(fast, ctx);
+                fast.in_celgl.set(true);
+                let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
+                fast.in_celgl.set(false);
+                match r {
+                    Ok(r) => {
+                        sync_out_to(fast, Some(ctx));
+                        Some(r)
+                    }
+                    Err(e) => {
+                        ctx.broken = true;
+                        let msg = e
+                            .downcast_ref::<&str>()
+                            .map(|s| s.to_string())
+                            .or_else(|| e.downcast_ref::<String>().cloned())
+                            .unwrap_or_default();
+                        config::log(&format!("internal error ({msg}); context {:#x} passes through from now on", ctx.key));
+                        let st = &ctx.state;
+                        let draw = &mut ctx.draw;
+                        ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| draw.abandon(st))).ok().flatten();
+                        sync_out_to(fast, Some(ctx)); // broken: every hook forwards from now on
+                        None
+                    }
                 }
-            }
-        })
-        .ok()
-        .flatten()
+            })
+            .ok()
+            .flatten()
+    })
+    .ok()
+    .flatten()
 }
