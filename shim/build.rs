@@ -276,6 +276,39 @@ fn main() {
         writeln!(v, "        unsafe {{ f({}) }}\n    }}\n}}", call_args.join(", ")).unwrap();
         exported.push(name.clone());
     }
+    // Every other GL command: a pass-through that first draws the split path's pending batch,
+    // so the batch keeps its place in the program's command order. Hand-written hooks
+    // (shim/src/hooks.rs) are skipped.
+    let hooks_src = std::fs::read_to_string("src/hooks.rs").unwrap();
+    let hand: BTreeSet<String> = hooks_src
+        .lines()
+        .filter_map(|l| l.trim_start().strip_prefix("fn gl"))
+        .filter_map(|rest| rest.split('(').next())
+        .map(|n| format!("gl{n}"))
+        .collect();
+    for name in &wanted {
+        if exported.contains(name) || hand.contains(name) {
+            continue;
+        }
+        let c = &commands[name];
+        let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
+        let ret = rust_type(&c.ret);
+        writeln!(v, "\n/// Exported `{name}`: the pending batch first, then the driver's.").unwrap();
+        writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+        writeln!(v, "    crate::batch::flush_pending();").unwrap();
+        writeln!(v, "    match crate::real::gl().{name} {{").unwrap();
+        writeln!(v, "        // SAFETY: the real driver's function of the same signature, with the caller's arguments.").unwrap();
+        writeln!(v, "        Some(f) => unsafe {{ f({}) }},", call_args.join(", ")).unwrap();
+        if ret == "()" {
+            writeln!(v, "        None => {{}}").unwrap();
+        } else {
+            writeln!(v, "        // SAFETY: the driver lacks the function: an all-zero value (0, null) of its type.").unwrap();
+            writeln!(v, "        None => unsafe {{ core::mem::zeroed() }},").unwrap();
+        }
+        writeln!(v, "    }}\n}}").unwrap();
+        exported.push(name.clone());
+    }
+    println!("cargo:rerun-if-changed=src/hooks.rs");
     writeln!(v, "\n/// The names and addresses of the generated exports, for the GetProcAddress wrappers.").unwrap();
     writeln!(v, "pub const GENERATED_EXPORTS: &[(&str, *const core::ffi::c_void)] = &[").unwrap();
     for e in &exported {

@@ -245,7 +245,7 @@ pub static TRACKING: AtomicUsize = AtomicUsize::new(0);
 
 /// Whether a context's current attributes must be followed.
 fn needs_tracking(c: &Context) -> bool {
-    !c.broken && (c.state.lighting.enabled || c.state.list_mode.is_some())
+    !c.broken && config::settings().mode != celgl::settings::Mode::Off && (c.state.lighting.enabled || c.state.list_mode.is_some())
 }
 
 /// Starts or stops counting a context in TRACKING. On start, the current colour, normal and
@@ -372,7 +372,13 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
                         config::log(&format!("internal error ({msg}); context {:#x} passes through from now on", ctx.key));
                         let st = &ctx.state;
                         let draw = &mut ctx.draw;
-                        ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| draw.abandon(st))).ok().flatten();
+                        ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| {
+                            draw.flush(st); // what was batched before the failure is drawn
+                            draw.abandon(st)
+                        }))
+                        .ok()
+                        .flatten();
+                        ctx.draw.drop_batch();
                         sync_out_to(fast, Some(ctx)); // broken: every hook forwards from now on
                         None
                     }

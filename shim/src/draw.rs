@@ -139,6 +139,10 @@ pub struct Draw {
     splitter: Option<Splitter>,
     split_in: [Vec<celgl::split::Vtx>; 2],
     split_out: Vec<f32>,
+    /// Split triangles waiting to be drawn (see `batch.rs`), and whether all may be drawn flat.
+    batch: Vec<f32>,
+    batch_flat: bool,
+    batch_pending: bool,
     /// What happened so far.
     pub stats: Stats,
 }
@@ -156,6 +160,9 @@ impl Draw {
             splitter: None,
             split_in: [Vec::new(), Vec::new()],
             split_out: Vec::new(),
+            batch: Vec::new(),
+            batch_flat: true,
+            batch_pending: false,
             stats: Stats::default(),
         }
     }
@@ -278,7 +285,20 @@ impl Draw {
             self.pass(Decline::ProgramShader.reason());
             return false; // the program's own shader draws it, untouched
         }
-        if config::settings().mode == Mode::Pixel || st.normal_array {
+        let mode_setting = config::settings().mode;
+        let used = &st.units[..st.units_touched.max(1)];
+        let splittable = st.polygon_mode == [e::FILL; 2]
+            && !used.iter().any(|u| u.any_texgen() && u.any())
+            && !used[1..].iter().any(|u| u.any());
+        if matches!(mode_setting, Mode::Split | Mode::Auto) && splittable && !st.normal_array {
+            if mode_setting == Mode::Auto && self.warned.insert("auto: split") {
+                config::log("auto: immediate-mode primitives are split into bands on the CPU");
+            }
+            return self.split_begin(st, mode);
+        }
+        // Anything else draws now: the batch goes first.
+        self.flush(st);
+        if mode_setting == Mode::Pixel || st.normal_array {
             // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
             if self.shader_begin(st, DrawKind::Immediate) {
                 self.active = Some(Active::Shader);
@@ -292,17 +312,6 @@ impl Draw {
             if self.warned.insert("pixel: fallback") {
                 config::log("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex");
             }
-        }
-        let mode_setting = config::settings().mode;
-        let used = &st.units[..st.units_touched.max(1)];
-        let splittable = st.polygon_mode == [e::FILL; 2]
-            && !used.iter().any(|u| u.any_texgen() && u.any())
-            && !used[1..].iter().any(|u| u.any());
-        if matches!(mode_setting, Mode::Split | Mode::Auto) && splittable {
-            if mode_setting == Mode::Auto && self.warned.insert("auto: split") {
-                config::log("auto: immediate-mode primitives are split into bands on the CPU");
-            }
-            return self.split_begin(st, mode);
         }
         if mode_setting == Mode::Auto && self.warned.insert("auto: vertex") {
             config::log("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate");
@@ -453,6 +462,24 @@ impl Draw {
         } else {
             &[(0, 0, 0)]
         };
+        if faces.len() == 1 && out_kind == Output::Triangles {
+            // One-sided triangles join the batch, drawn by the next call that needs it.
+            let verts = &self.split_in[0];
+            let batch = &mut self.batch;
+            celgl::split::for_each_primitive(p.mode, verts.len(), |idx| {
+                splitter.push(&[&verts[idx[0]], &verts[idx[1]], &verts[idx[2]]], batch);
+            });
+            self.batch_flat &= p.flat_ok;
+            let was = self.batch_pending;
+            self.batch_pending = !self.batch.is_empty();
+            crate::batch::set_pending(was, self.batch_pending);
+            if self.batch.len() > MAX_BATCH_FLOATS {
+                self.flush(st);
+            }
+            return;
+        }
+        self.flush(st);
+        let splitter = self.splitter.as_mut().expect("made at begin");
         let mut out = std::mem::take(&mut self.split_out);
         call!(glDisable(e::LIGHTING));
         if p.flat_ok {
@@ -487,11 +514,42 @@ impl Draw {
             call!(glShadeModel(e::SMOOTH));
         }
         call!(glEnable(e::LIGHTING));
-        let (c, n, t) = (st.color, st.normal, st.texcoord);
-        call!(glColor4f(c.x, c.y, c.z, c.w));
-        call!(glNormal3f(n.x, n.y, n.z));
-        call!(glTexCoord4f(t.x, t.y, t.z, t.w));
+        restore_current(st);
         self.split_out = out;
+    }
+
+    /// Draws the batch of split triangles, if any, with lighting off, and puts back what it
+    /// changed. Called before anything that could observe or change how the batch is drawn.
+    pub fn flush(&mut self, st: &GlState) {
+        if !self.batch_pending {
+            return;
+        }
+        call!(glDisable(e::LIGHTING));
+        let flat = self.batch_flat && st.shade_model == e::SMOOTH;
+        if flat {
+            call!(glShadeModel(e::FLAT));
+        }
+        draw_arrays(st, e::TRIANGLES, &self.batch);
+        if flat {
+            call!(glShadeModel(e::SMOOTH));
+        }
+        if st.lighting.enabled {
+            call!(glEnable(e::LIGHTING));
+        }
+        restore_current(st);
+        self.batch.clear();
+        self.batch_flat = true;
+        self.batch_pending = false;
+        crate::batch::set_pending(true, false);
+    }
+
+    /// Drops a pending batch without drawing it (its context is going away).
+    pub fn drop_batch(&mut self) {
+        if self.batch_pending {
+            self.batch.clear();
+            self.batch_pending = false;
+            crate::batch::set_pending(true, false);
+        }
     }
 
     /// A vertex of the current primitive. True when consumed (recorded for two-sided drawing);
@@ -693,6 +751,18 @@ fn restore_state(unit: u32, weights: bool, active_texture: u32, color_sum: bool,
         call!(glSecondaryColor3f(0.0, 0.0, 0.0));
     }
     call!(glColor4f(c.x, c.y, c.z, c.w));
+}
+
+/// A batch is drawn once it holds this many floats (about 1.6 MB), bounding its memory.
+const MAX_BATCH_FLOATS: usize = 400_000;
+
+/// The current colour, normal and texture coordinate the program set, given back to the driver
+/// after the shim drew with arrays of its own (which leave them undefined) or consumed them.
+fn restore_current(st: &GlState) {
+    let (c, n, t) = (st.color, st.normal, st.texcoord);
+    call!(glColor4f(c.x, c.y, c.z, c.w));
+    call!(glNormal3f(n.x, n.y, n.z));
+    call!(glTexCoord4f(t.x, t.y, t.z, t.w));
 }
 
 const GL_CLIENT_VERTEX_ARRAY_BIT: u32 = 0x0000_0002;

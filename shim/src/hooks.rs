@@ -156,15 +156,27 @@ fn int_param(pname: u32, v: i32, colour_param: bool) -> f32 {
     }
 }
 
+/// A hand-written export. It first draws the split path's pending batch (so the batch keeps its
+/// place in the command order), except with `keep_batch` for calls that cannot change how the
+/// batched geometry is drawn (lights and materials are baked into its colours).
 macro_rules! export {
-    ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+    (keep_batch; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
         $(#[$m])*
         #[no_mangle]
         pub unsafe extern "C" fn $name($($p: $t),*) $body
     };
+    ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        $(#[$m])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $name($($p: $t),*) {
+            crate::batch::flush_pending();
+            $body
+        }
+    };
 }
 
 export!(
+    keep_batch;
     /// glBegin: maybe taken over by the drawing side.
     fn glBegin(mode: u32) {
         let took = with_current(|c| {
@@ -176,11 +188,13 @@ export!(
         if took == Some(true) {
             return;
         }
+        crate::batch::flush_pending();
         call!(glBegin(mode));
     }
 );
 
 export!(
+    keep_batch;
     /// glEnd: the drawing side ends its primitive and puts the state back.
     fn glEnd() {
         if with_current(|c| c.draw.end(&c.state)) == Some(true) {
@@ -213,6 +227,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glLightf(light: u32, pname: u32, param: f32) {
         op(StateOp::Light(light, pname, [param, 0.0, 0.0, 0.0], 1));
         call!(glLightf(light, pname, param));
@@ -220,6 +235,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glLighti(light: u32, pname: u32, param: i32) {
         op(StateOp::Light(light, pname, [param as f32, 0.0, 0.0, 0.0], 1));
         call!(glLighti(light, pname, param));
@@ -227,6 +243,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glLightfv(light: u32, pname: u32, params: *const f32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let v = unsafe { read(params, light_param_count(pname)) };
@@ -237,6 +254,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glLightiv(light: u32, pname: u32, params: *const i32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let raw = unsafe { read(params, light_param_count(pname)) };
@@ -249,6 +267,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glLightModelf(pname: u32, param: f32) {
         op(StateOp::LightModel(pname, [param, 0.0, 0.0, 0.0], 1));
         call!(glLightModelf(pname, param));
@@ -256,6 +275,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glLightModeli(pname: u32, param: i32) {
         op(StateOp::LightModel(pname, [param as f32, 0.0, 0.0, 0.0], 1));
         call!(glLightModeli(pname, param));
@@ -263,6 +283,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glLightModelfv(pname: u32, params: *const f32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let v = unsafe { read(params, light_model_count(pname)) };
@@ -273,6 +294,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glLightModeliv(pname: u32, params: *const i32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let raw = unsafe { read(params, light_model_count(pname)) };
@@ -285,6 +307,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glMaterialf(face: u32, pname: u32, param: f32) {
         op(StateOp::Material(face, pname, [param, 0.0, 0.0, 0.0], 1));
         call!(glMaterialf(face, pname, param));
@@ -292,6 +315,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glMateriali(face: u32, pname: u32, param: i32) {
         op(StateOp::Material(face, pname, [param as f32, 0.0, 0.0, 0.0], 1));
         call!(glMateriali(face, pname, param));
@@ -299,6 +323,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glMaterialfv(face: u32, pname: u32, params: *const f32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let v = unsafe { read(params, material_param_count(pname)) };
@@ -309,6 +334,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glMaterialiv(face: u32, pname: u32, params: *const i32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let raw = unsafe { read(params, material_param_count(pname)) };
@@ -321,6 +347,7 @@ export!(
 );
 
 export!(
+    keep_batch;
     fn glColorMaterial(face: u32, mode: u32) {
         op(StateOp::ColorMaterial(face, mode));
         call!(glColorMaterial(face, mode));

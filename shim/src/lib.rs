@@ -7,6 +7,7 @@
 //! says why it is sound.
 #![allow(clippy::missing_safety_doc)] // The exports' contract is the GL specification's.
 
+pub mod batch;
 pub mod capture;
 pub mod config;
 pub mod context;

@@ -70,6 +70,7 @@ type EglCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *co
 /// Exported glXSwapBuffers: capture (when asked) before the real swap.
 #[no_mangle]
 pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     let size = real_glx_query_drawable().map(|q| {
         let (mut w, mut h) = (0u32, 0u32);
         // SAFETY: glXQueryDrawable with the program's display and drawable; GLX_WIDTH and
@@ -90,6 +91,7 @@ pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
 /// Exported eglSwapBuffers: capture (when asked) before the real swap.
 #[no_mangle]
 pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) -> u32 {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     let size = real_egl_query_surface().map(|q| {
         let (mut w, mut h) = (0i32, 0i32);
         // SAFETY: eglQuerySurface with the program's display and surface; EGL_WIDTH and
@@ -292,6 +294,7 @@ pub unsafe extern "C" fn eglGetProcAddress(name: *const c_char) -> *const c_void
 /// Exported OSMesaMakeCurrent: the real one, then the shim follows the context.
 #[no_mangle]
 pub unsafe extern "C" fn OSMesaMakeCurrent(ctx: *mut c_void, buffer: *mut c_void, ty: u32, w: i32, h: i32) -> u8 {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     let Some(f) = real_osmesa_make_current() else {
         return 0;
     };
@@ -306,6 +309,7 @@ pub unsafe extern "C" fn OSMesaMakeCurrent(ctx: *mut c_void, buffer: *mut c_void
 /// Exported OSMesaDestroyContext.
 #[no_mangle]
 pub unsafe extern "C" fn OSMesaDestroyContext(ctx: *mut c_void) {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     context::destroy(ctx as usize);
     if let Some(f) = real_osmesa_destroy() {
         // SAFETY: the real function with the caller's argument.
@@ -316,6 +320,7 @@ pub unsafe extern "C" fn OSMesaDestroyContext(ctx: *mut c_void) {
 /// Exported glXMakeCurrent.
 #[no_mangle]
 pub unsafe extern "C" fn glXMakeCurrent(dpy: *mut c_void, drawable: usize, ctx: *mut c_void) -> i32 {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     let Some(f) = real_glx_make_current() else {
         return 0;
     };
@@ -330,6 +335,7 @@ pub unsafe extern "C" fn glXMakeCurrent(dpy: *mut c_void, drawable: usize, ctx: 
 /// Exported glXMakeContextCurrent.
 #[no_mangle]
 pub unsafe extern "C" fn glXMakeContextCurrent(dpy: *mut c_void, draw: usize, read: usize, ctx: *mut c_void) -> i32 {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     let Some(f) = real_glx_make_context_current() else {
         return 0;
     };
@@ -344,6 +350,7 @@ pub unsafe extern "C" fn glXMakeContextCurrent(dpy: *mut c_void, draw: usize, re
 /// Exported glXDestroyContext.
 #[no_mangle]
 pub unsafe extern "C" fn glXDestroyContext(dpy: *mut c_void, ctx: *mut c_void) {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     context::destroy(ctx as usize);
     if let Some(f) = real_glx_destroy() {
         // SAFETY: the real function with the caller's arguments.
@@ -359,6 +366,7 @@ pub unsafe extern "C" fn eglMakeCurrent(
     read: *mut c_void,
     ctx: *mut c_void,
 ) -> u32 {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     let Some(f) = real_egl_make_current() else {
         return 0;
     };
@@ -373,6 +381,7 @@ pub unsafe extern "C" fn eglMakeCurrent(
 /// Exported eglDestroyContext.
 #[no_mangle]
 pub unsafe extern "C" fn eglDestroyContext(dpy: *mut c_void, ctx: *mut c_void) -> u32 {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
     context::destroy(ctx as usize);
     match real_egl_destroy() {
         // SAFETY: the real function with the caller's arguments.
