@@ -297,12 +297,17 @@ fn main() {
         writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
         writeln!(v, "    crate::batch::flush_pending();").unwrap();
         writeln!(v, "    match crate::real::gl().{name} {{").unwrap();
-        writeln!(v, "        // SAFETY: the real driver's function of the same signature, with the caller's arguments.").unwrap();
+        writeln!(
+            v,
+            "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
+        )
+        .unwrap();
         writeln!(v, "        Some(f) => unsafe {{ f({}) }},", call_args.join(", ")).unwrap();
         if ret == "()" {
             writeln!(v, "        None => {{}}").unwrap();
         } else {
-            writeln!(v, "        // SAFETY: the driver lacks the function: an all-zero value (0, null) of its type.").unwrap();
+            writeln!(v, "        // SAFETY: the driver lacks the function: an all-zero value (0, null) of its type.")
+                .unwrap();
             writeln!(v, "        None => unsafe {{ core::mem::zeroed() }},").unwrap();
         }
         writeln!(v, "    }}\n}}").unwrap();

@@ -25,7 +25,9 @@ const GL_RGBA: u32 = 0x1908;
 const GL_UNSIGNED_BYTE: u32 = 0x1401;
 
 /// Called before the real swap with the drawable's size (None: unknown, use the viewport).
-pub fn before_swap(size: Option<(i32, i32)>) {
+/// `size` asks the window system for the drawable's size; called only for the captured frame
+/// (it costs round trips to the X server).
+pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
     let n = FRAMES.fetch_add(1, Ordering::Relaxed) + 1;
     let s = config::settings();
     let Some(path) = s.capture.as_deref() else {
@@ -34,6 +36,7 @@ pub fn before_swap(size: Option<(i32, i32)>) {
     if n != s.capture_frame {
         return;
     }
+    let size = size();
     let (w, h) = size.filter(|&(w, h)| w > 0 && h > 0).unwrap_or_else(|| {
         let mut vp = [0i32; 4];
         call!(glGetIntegerv(GL_VIEWPORT, vp.as_mut_ptr()));

@@ -183,7 +183,6 @@ pub fn finish_abandoned_primitive() {
     }
 }
 
-
 /// Installs, once, a panic hook that is silent for panics inside celgl (they are caught and
 /// logged) and hands every other panic to the hook that was there before.
 fn install_quiet_hook() {
@@ -245,7 +244,9 @@ pub static TRACKING: AtomicUsize = AtomicUsize::new(0);
 
 /// Whether a context's current attributes must be followed.
 fn needs_tracking(c: &Context) -> bool {
-    !c.broken && config::settings().mode != celgl::settings::Mode::Off && (c.state.lighting.enabled || c.state.list_mode.is_some())
+    !c.broken
+        && config::settings().mode != celgl::settings::Mode::Off
+        && (c.state.lighting.enabled || c.state.list_mode.is_some())
 }
 
 /// Starts or stops counting a context in TRACKING. On start, the current colour, normal and
@@ -369,7 +370,10 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
                             .map(|s| s.to_string())
                             .or_else(|| e.downcast_ref::<String>().cloned())
                             .unwrap_or_default();
-                        config::log(&format!("internal error ({msg}); context {:#x} passes through from now on", ctx.key));
+                        config::log(&format!(
+                            "internal error ({msg}); context {:#x} passes through from now on",
+                            ctx.key
+                        ));
                         let st = &ctx.state;
                         let draw = &mut ctx.draw;
                         ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| {

@@ -71,16 +71,18 @@ type EglCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *co
 #[no_mangle]
 pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
     crate::batch::flush_pending(); // the batch belongs to the context current now
-    let size = real_glx_query_drawable().map(|q| {
-        let (mut w, mut h) = (0u32, 0u32);
-        // SAFETY: glXQueryDrawable with the program's display and drawable; GLX_WIDTH and
-        // GLX_HEIGHT write one unsigned int each.
-        unsafe {
-            q(dpy, drawable, 0x801D, &mut w);
-            q(dpy, drawable, 0x801E, &mut h);
-        }
-        (w as i32, h as i32)
-    });
+    let size = || {
+        real_glx_query_drawable().map(|q| {
+            let (mut w, mut h) = (0u32, 0u32);
+            // SAFETY: glXQueryDrawable with the program's display and drawable; GLX_WIDTH and
+            // GLX_HEIGHT write one unsigned int each.
+            unsafe {
+                q(dpy, drawable, 0x801D, &mut w);
+                q(dpy, drawable, 0x801E, &mut h);
+            }
+            (w as i32, h as i32)
+        })
+    };
     let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
     if let Some(f) = real_glx_swap() {
         // SAFETY: the real function with the caller's arguments.
@@ -92,16 +94,18 @@ pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
 #[no_mangle]
 pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) -> u32 {
     crate::batch::flush_pending(); // the batch belongs to the context current now
-    let size = real_egl_query_surface().map(|q| {
-        let (mut w, mut h) = (0i32, 0i32);
-        // SAFETY: eglQuerySurface with the program's display and surface; EGL_WIDTH and
-        // EGL_HEIGHT write one int each.
-        unsafe {
-            q(dpy, surface, 0x3057, &mut w);
-            q(dpy, surface, 0x3056, &mut h);
-        }
-        (w, h)
-    });
+    let size = || {
+        real_egl_query_surface().map(|q| {
+            let (mut w, mut h) = (0i32, 0i32);
+            // SAFETY: eglQuerySurface with the program's display and surface; EGL_WIDTH and
+            // EGL_HEIGHT write one int each.
+            unsafe {
+                q(dpy, surface, 0x3057, &mut w);
+                q(dpy, surface, 0x3056, &mut h);
+            }
+            (w, h)
+        })
+    };
     let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
     match real_egl_swap() {
         // SAFETY: the real function with the caller's arguments.

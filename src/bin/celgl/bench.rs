@@ -773,21 +773,136 @@ fn trim_num(v: f64) -> String {
 
 // ---------------------------------------------------------------------------------------
 
+/// One row of the accuracy table.
+struct AccRow {
+    tess: (usize, usize),
+    mode: &'static str,
+    acc: Accuracy,
+    floor: Accuracy,
+    floor_name: &'static str,
+    flips_static: usize,
+    flips_jitter: usize,
+}
+
+/// Floors of one tessellation: (bands, floor (a), floor (b)).
+type FloorRow = ((usize, usize), Accuracy, Accuracy);
+
+/// The rows, the floors and the error maps of the accuracy measurement.
+type AccuracyResults = (Vec<AccRow>, Vec<FloorRow>, Vec<Vec<Rgba>>);
+
+/// Renders the accuracy sphere in every accuracy mode at every tessellation and measures it
+/// against the exact bands and the floors. Returns the rows, the floors and the error maps.
+fn accuracy_rows(
+    bench: &Bench,
+    n: usize,
+    exact: &[Option<bool>],
+) -> Result<AccuracyResults, String> {
+    let mut acc_rows = Vec::new();
+    let mut floor_rows = Vec::new();
+    let mut maps = Vec::new();
+    for &(lat, lon) in TESSELLATIONS {
+        let tris = sphere_triangles(lat, lon);
+        let (fa, fb) = floors(&tris, n);
+        let floor_a = accuracy(&floor_observed(&fa), exact, n);
+        let floor_b = accuracy(&floor_observed(&fb), exact, n);
+        floor_rows.push(((lat, lon), floor_a.clone(), floor_b.clone()));
+        let (ls, lo) = (lat.to_string(), lon.to_string());
+        let mut row_maps = Vec::new();
+        for (mode, floor, floor_name) in ACC_MODES.iter().map(|&(m, b)| {
+            if b {
+                (m, floor_b.clone(), "(b) renormalised normal")
+            } else {
+                (m, floor_a.clone(), "(a) interpolated L.n")
+            }
+        }) {
+            let set = format!("mode={mode}");
+            let render = |tag: &str, jitter: Option<&str>| -> Result<(Rgba, Vec<Class>), String> {
+                let p = bench.dir.path().join(format!("acc-{lat}x{lon}-{mode}-{tag}.rgba"));
+                let mut env: Vec<(&str, &str)> = vec![("BENCH_LAT", &ls), ("BENCH_LON", &lo)];
+                if let Some(j) = jitter {
+                    env.push(("BENCH_JITTER", j));
+                }
+                bench.run("accuracy", n, 3, &env, Some(&set), Some(&p))?;
+                let img = Rgba::read_raw(&p, n, n)?;
+                let c = classify(&img);
+                Ok((img, c))
+            };
+            let (img_a, ca) = render("a", None)?;
+            let (_, cb) = render("b", None)?;
+            let (_, cj0) = render("j0", Some("0"))?;
+            let (_, cj1) = render("j1", Some("1e-4"))?;
+            let acc = accuracy(&observed_of(&ca), exact, n);
+            row_maps.push(img_a.clone_rgba());
+            row_maps.push(error_map(&img_a, &ca, exact));
+            acc_rows.push(AccRow {
+                tess: (lat, lon),
+                mode,
+                acc,
+                floor,
+                floor_name,
+                flips_static: flips(&ca, &cb),
+                flips_jitter: flips(&cj0, &cj1),
+            });
+        }
+        maps.push(row_maps);
+    }
+    Ok((acc_rows, floor_rows, maps))
+}
+
+/// `celgl bench --accuracy`: the accuracy table only; with `--check`, exit 1 unless every mode
+/// is within 10% of its floor with no off-ramp pixel and identical frames of a static scene.
+fn accuracy_only(bench: &Bench, check: bool) -> Result<ExitCode, String> {
+    let n = ACC_SIZE;
+    let exact = exact_bands(n);
+    let (rows, _, _) = accuracy_rows(bench, n, &exact)?;
+    let mut ok = true;
+    for r in &rows {
+        let within = r.acc.wrong as f64 <= r.floor.wrong as f64 * 1.10 + 1e-9;
+        let good = within && r.acc.off_ramp == 0 && r.flips_static == 0;
+        ok &= good;
+        println!(
+            "{}x{} {:<6} wrong {:.3}% floor {:.3}% {} off-ramp {} static flips {} jitter flips {} {}",
+            r.tess.0,
+            r.tess.1,
+            r.mode,
+            100.0 * r.acc.share(),
+            100.0 * r.floor.share(),
+            r.floor_name,
+            r.acc.off_ramp,
+            r.flips_static,
+            r.flips_jitter,
+            if good { "ok" } else { "MISSED" }
+        );
+    }
+    Ok(if ok || !check { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
 pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
     let mut quick = false;
+    let mut accuracy_table_only = false;
+    let mut check = false;
     let mut out_dir = PathBuf::from("bench-results");
     let mut it = args.into_iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--quick" => quick = true,
+            "--accuracy" => accuracy_table_only = true,
+            "--check" => check = true,
             "--out-dir" => out_dir = PathBuf::from(it.next().ok_or("--out-dir needs a folder")?),
-            other => return Err(format!("unknown bench option '{other}' (valid: --quick, --out-dir DIR)")),
+            other => {
+                return Err(format!(
+                    "unknown bench option '{other}' (valid: --quick, --accuracy, --check, --out-dir DIR)"
+                ))
+            }
         }
     }
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let started = Instant::now();
     let load_before = loadavg();
     let bench = Bench::new()?;
+    if accuracy_table_only {
+        return accuracy_only(&bench, check);
+    }
     let reps = if quick { 2 } else { 5 };
     eprintln!(
         "celgl bench: {} run, {reps} repetitions, shim {}",
@@ -845,64 +960,7 @@ pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
     eprintln!("  accuracy ({:.0} s)", started.elapsed().as_secs_f64());
     let n = ACC_SIZE;
     let exact = exact_bands(n);
-    struct AccRow {
-        tess: (usize, usize),
-        mode: &'static str,
-        acc: Accuracy,
-        floor: Accuracy,
-        floor_name: &'static str,
-        flips_static: usize,
-        flips_jitter: usize,
-    }
-    let mut acc_rows = Vec::new();
-    let mut floor_rows = Vec::new();
-    let mut maps = Vec::new();
-    for &(lat, lon) in TESSELLATIONS {
-        let tris = sphere_triangles(lat, lon);
-        let (fa, fb) = floors(&tris, n);
-        let floor_a = accuracy(&floor_observed(&fa), &exact, n);
-        let floor_b = accuracy(&floor_observed(&fb), &exact, n);
-        floor_rows.push(((lat, lon), floor_a.clone(), floor_b.clone()));
-        let (ls, lo) = (lat.to_string(), lon.to_string());
-        let mut row_maps = Vec::new();
-        for (mode, floor, floor_name) in ACC_MODES.iter().map(|&(m, b)| {
-            if b {
-                (m, floor_b.clone(), "(b) renormalised normal")
-            } else {
-                (m, floor_a.clone(), "(a) interpolated L.n")
-            }
-        }) {
-            let set = format!("mode={mode}");
-            let render = |tag: &str, jitter: Option<&str>| -> Result<(Rgba, Vec<Class>), String> {
-                let p = bench.dir.path().join(format!("acc-{lat}x{lon}-{mode}-{tag}.rgba"));
-                let mut env: Vec<(&str, &str)> = vec![("BENCH_LAT", &ls), ("BENCH_LON", &lo)];
-                if let Some(j) = jitter {
-                    env.push(("BENCH_JITTER", j));
-                }
-                bench.run("accuracy", n, 3, &env, Some(&set), Some(&p))?;
-                let img = Rgba::read_raw(&p, n, n)?;
-                let c = classify(&img);
-                Ok((img, c))
-            };
-            let (img_a, ca) = render("a", None)?;
-            let (_, cb) = render("b", None)?;
-            let (_, cj0) = render("j0", Some("0"))?;
-            let (_, cj1) = render("j1", Some("1e-4"))?;
-            let acc = accuracy(&observed_of(&ca), &exact, n);
-            row_maps.push(img_a.clone_rgba());
-            row_maps.push(error_map(&img_a, &ca, &exact));
-            acc_rows.push(AccRow {
-                tess: (lat, lon),
-                mode,
-                acc,
-                floor,
-                floor_name,
-                flips_static: flips(&ca, &cb),
-                flips_jitter: flips(&cj0, &cj1),
-            });
-        }
-        maps.push(row_maps);
-    }
+    let (acc_rows, floor_rows, maps) = accuracy_rows(&bench, n, &exact)?;
     let maps_png = out_dir.join("accuracy.png");
     write_grid(&maps_png, &maps)?;
 
