@@ -269,14 +269,14 @@ fn note_error(err: f32, normalize: bool, case: impl FnOnce() -> String) {
 /// The epsilon of property (c). For modelviews whose upper 3x3 has 2-norm condition number
 /// below 1e3, with GL_NORMALIZE, celgl's f32 t agrees with the f64 reference's to within
 /// EPS_T, so the band agrees wherever the reference's t is at least EPS_T from a band
-/// boundary. Over 3 * 10^6 cases the error stayed below 1.74 * cond * f32::EPSILON (worst
-/// absolute 5.5e-5, at cond 359); 2.5e-4 is about 2.1 * 1e3 * f32::EPSILON.
-/// `report_worst_error` prints the worst of each run.
-const EPS_T: f64 = 2.5e-4;
-/// Without GL_NORMALIZE (GL_RESCALE_NORMAL or neither) the normal's length comes from the
-/// f32 determinant, whose relative error grows with the condition number: t agrees to
-/// EPS_RAW * max(1, |t_ref|). Worst seen in 3 * 10^6 cases: 7.3e-3 relative.
-const EPS_RAW: f64 = 2e-2;
+/// boundary. celgl builds the normal matrix in f64 (an f32 determinant flipped normals of
+/// ill-conditioned matrices and lost tiny or huge scales); the error left is f32 rounding of
+/// the normal and the dot product: worst seen 1.8e-6 in 20,000-case runs (0.75 * cond *
+/// f32::EPSILON). `report_worst_error` prints the worst of each run.
+const EPS_T: f64 = 2e-5;
+/// Without GL_NORMALIZE (GL_RESCALE_NORMAL or neither) t carries the normal's length: it
+/// agrees to EPS_RAW * max(1, |t_ref|). Worst seen: 3.2e-6 relative.
+const EPS_RAW: f64 = 1e-4;
 
 // --- properties -----------------------------------------------------------------------------
 
