@@ -73,6 +73,17 @@ impl Context {
     }
 }
 
+impl Drop for Context {
+    /// A context going away (destroyed, or its thread exiting while it is current) stops
+    /// counting in the hot path's counters.
+    fn drop(&mut self) {
+        if self.tracked {
+            TRACKING.fetch_sub(1, Ordering::AcqRel);
+        }
+        self.draw.drop_batch();
+    }
+}
+
 /// Which share group each context belongs to, by handle. Global because sharing is between
 /// contexts, which can be current on any thread; taken only at create and destroy time.
 static GROUPS: Mutex<Option<HashMap<usize, SharedLists>>> = Mutex::new(None);
