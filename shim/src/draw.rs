@@ -89,16 +89,11 @@ struct Prim {
     mode: u32,
     unit: u32,
     path: Path,
-    nx: NormalTransform,
-    lights: Lights,
+    eval: VertexTerms,
     sums: LightSums,
-    mv: Mat4,
     two_side: bool,
     /// Ramp textures of the front and back material (Colors path).
     tex: [u32; 2],
-    /// Last normal seen and its eye-space form: consecutive vertices often share a normal.
-    last_normal: [f32; 3],
-    last_eye: Option<Vec3>,
     /// Colours for the last colour epoch (Weights path).
     color_epoch: u64,
     colors: [(Vec3, Vec3, f32); 2],
@@ -111,16 +106,53 @@ enum Active {
     Split(Box<SplitPrim>),
 }
 
+/// The per-vertex half of the toon math for one primitive: t = L.n front and back.
+struct VertexTerms {
+    nx: NormalTransform,
+    lights: Lights,
+    mv: Mat4,
+    /// Last normal seen and its eye-space form: consecutive vertices often share a normal.
+    last_normal: [f32; 3],
+    last_eye: Option<Vec3>,
+}
+
+impl VertexTerms {
+    fn new(st: &GlState) -> VertexTerms {
+        let mv = st.modelview.top();
+        VertexTerms {
+            nx: NormalTransform::new(mv, st.transform.normalize, st.transform.rescale_normal),
+            lights: Lights::new(&st.lighting),
+            mv,
+            last_normal: [f32::NAN; 3],
+            last_eye: None,
+        }
+    }
+
+    /// (front, back) signed diffuse terms of a vertex with this normal.
+    #[inline]
+    fn terms(&mut self, normal: Vec3, v: [f32; 4]) -> (f32, f32) {
+        let n = normal.to_array();
+        if n != self.last_normal {
+            self.last_normal = n;
+            self.last_eye = self.nx.eye_normal(normal);
+        }
+        let eye_pos = if self.lights.needs_position() {
+            let q = self.mv * Vec4::from_array(v);
+            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
+            q.truncate() / w
+        } else {
+            Vec3::ZERO
+        };
+        self.lights.terms(self.last_eye, eye_pos)
+    }
+}
+
 /// A primitive being recorded for splitting (see `celgl::split`).
 struct SplitPrim {
     mode: u32,
-    nx: NormalTransform,
-    lights: Lights,
+    eval: VertexTerms,
     sums: LightSums,
-    mv: Mat4,
     two_side: bool,
-    last_normal: [f32; 3],
-    last_eye: Option<Vec3>,
     color_epoch: u64,
     colors: [(Vec3, Vec3, f32); 2],
     flat_ok: bool,
@@ -327,7 +359,6 @@ impl Draw {
         let path = if st.lighting.color_material && !textured { Path::Weights } else { Path::Colors };
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
-        let mv = st.modelview.top();
         let two_side = lighting.model.two_side;
 
         call!(glDisable(e::LIGHTING));
@@ -364,14 +395,10 @@ impl Draw {
             mode,
             unit,
             path,
-            nx: NormalTransform::new(mv, st.transform.normalize, st.transform.rescale_normal),
-            lights: Lights::new(lighting),
+            eval: VertexTerms::new(st),
             sums,
-            mv,
             two_side,
             tex,
-            last_normal: [f32::NAN; 3],
-            last_eye: None,
             color_epoch: st.color_epoch,
             colors,
             mtc,
@@ -397,18 +424,13 @@ impl Draw {
         }
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
-        let mv = st.modelview.top();
         self.split_in[0].clear();
         self.split_in[1].clear();
         self.active = Some(Active::Split(Box::new(SplitPrim {
             mode,
-            nx: NormalTransform::new(mv, st.transform.normalize, st.transform.rescale_normal),
-            lights: Lights::new(lighting),
+            eval: VertexTerms::new(st),
             sums,
-            mv,
             two_side: lighting.model.two_side,
-            last_normal: [f32::NAN; 3],
-            last_eye: None,
             color_epoch: st.color_epoch,
             colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
             // Constant colours per piece: flat shading is exact and cheaper to fill.
@@ -422,19 +444,7 @@ impl Draw {
         let Some(Active::Split(p)) = self.active.as_mut() else {
             return false;
         };
-        let n = st.normal.to_array();
-        if n != p.last_normal {
-            p.last_normal = n;
-            p.last_eye = p.nx.eye_normal(st.normal);
-        }
-        let eye_pos = if p.lights.needs_position() {
-            let q = p.mv * Vec4::from_array(v);
-            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
-            q.truncate() / w
-        } else {
-            Vec3::ZERO
-        };
-        let (tf, tb) = p.lights.terms(p.last_eye, eye_pos);
+        let (tf, tb) = p.eval.terms(st.normal, v);
         if p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
             p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
@@ -568,19 +578,7 @@ impl Draw {
         let Some(Active::Cpu(p)) = self.active.as_mut() else {
             return false;
         };
-        let n = st.normal.to_array();
-        if n != p.last_normal {
-            p.last_normal = n;
-            p.last_eye = p.nx.eye_normal(st.normal);
-        }
-        let eye_pos = if p.lights.needs_position() {
-            let q = p.mv * Vec4::from_array(v);
-            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
-            q.truncate() / w
-        } else {
-            Vec3::ZERO
-        };
-        let (tf, tb) = p.lights.terms(p.last_eye, eye_pos);
+        let (tf, tb) = p.eval.terms(st.normal, v);
         let ramp = self.gpu.as_ref().map(|g| &g.ramp).expect("gpu exists while a primitive does");
         if p.path == Path::Weights && p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;

@@ -201,35 +201,7 @@ pub fn render_multi(
 /// shim with `CELGL_CONFIG=c`; `None` runs stock (no preload).  Inherited
 /// `LD_PRELOAD` and `CELGL_*` variables are removed first.
 pub fn render(scene: &str, w: usize, h: usize, config: Option<&str>, extra_env: &[(&str, &str)]) -> Render {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let bin = scene_binary();
-    let out =
-        artifact_dir().join(format!("{}-{}-{}.rgba", scene, std::process::id(), N.fetch_add(1, Ordering::SeqCst)));
-    let mut cmd = Command::new(bin);
-    cmd.arg(scene).arg(w.to_string()).arg(h.to_string()).arg(&out);
-    cmd.env_remove("LD_PRELOAD");
-    for (k, _) in std::env::vars_os() {
-        if k.to_string_lossy().starts_with("CELGL_") {
-            cmd.env_remove(&k);
-        }
-    }
-    if let Some(c) = config {
-        cmd.env("LD_PRELOAD", shim_path());
-        cmd.env("CELGL_CONFIG", c);
-    }
-    for (k, v) in extra_env {
-        cmd.env(k, v);
-    }
-    let res = cmd.output().expect("run scene program");
-    let stdout = String::from_utf8_lossy(&res.stdout).into_owned();
-    let stderr = String::from_utf8_lossy(&res.stderr).into_owned();
-    if !res.status.success() {
-        panic!("scene {scene} (config {config:?}) failed: {}\nstdout:\n{stdout}\nstderr:\n{stderr}", res.status);
-    }
-    let data = std::fs::read(&out).expect("read scene output");
-    let _ = std::fs::remove_file(&out);
-    assert_eq!(data.len(), w * h * 4, "scene {scene}: wrong output size");
-    Render { image: Image { w, h, data }, stdout, stderr }
+    render_multi(scene, w, h, config, extra_env, &[]).0
 }
 
 // ---------------------------------------------------------------------------
