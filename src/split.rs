@@ -11,8 +11,21 @@ use crate::ramp::Ramp;
 /// Floats of one input vertex: position (4), texture coordinate (4), shadow colour (3), lit
 /// colour (3), alpha, t.
 pub const IN: usize = 16;
-/// Floats of one output vertex: position (4), colour (4), texture coordinate (4).
-pub const OUT: usize = 12;
+/// 32-bit words of one output vertex: position (4 floats), colour (4 bytes, RGBA in memory
+/// order), and, for textured primitives, the texture coordinate (4 floats). Compact, because
+/// the driver copies every vertex of a client-array draw.
+pub const OUT_PLAIN: usize = 5;
+/// Words of a textured output vertex.
+pub const OUT_TEX: usize = 9;
+
+/// Words per output vertex.
+pub const fn out_words(textured: bool) -> usize {
+    if textured {
+        OUT_TEX
+    } else {
+        OUT_PLAIN
+    }
+}
 
 /// An input vertex.
 pub type Vtx = [f32; IN];
@@ -130,6 +143,8 @@ pub struct Splitter {
     /// Band starts above -infinity, with each band's weight (first band: `first_weight`).
     cuts: Vec<(f32, f32)>,
     first_weight: f32,
+    /// Whether output vertices carry the texture coordinate (set per primitive).
+    pub textured: bool,
     a: Vec<Vtx>,
     b: Vec<Vtx>,
 }
@@ -141,6 +156,7 @@ impl Splitter {
         Splitter {
             cuts: bands[1..].iter().map(|b| (b.start, b.weight)).collect(),
             first_weight: bands[0].weight,
+            textured: false,
             a: Vec::with_capacity(8),
             b: Vec::with_capacity(8),
         }
@@ -157,43 +173,43 @@ impl Splitter {
     }
 
     #[inline]
-    fn emit(out: &mut Vec<f32>, v: &Vtx, w: f32) {
-        out.extend_from_slice(&v[POS..POS + 4]);
-        for k in 0..3 {
-            out.push(v[CS + k] + (v[CI + k] - v[CS + k]) * w);
+    fn emit(&self, out: &mut Vec<u32>, v: &Vtx, w: f32) {
+        out.extend(v[POS..POS + 4].iter().map(|x| x.to_bits()));
+        let c = |k: usize| crate::ramp::to_u8(v[CS + k] + (v[CI + k] - v[CS + k]) * w);
+        out.push(u32::from_ne_bytes([c(0), c(1), c(2), crate::ramp::to_u8(v[ALPHA])]));
+        if self.textured {
+            out.extend(v[TEX..TEX + 4].iter().map(|x| x.to_bits()));
         }
-        out.push(v[ALPHA]);
-        out.extend_from_slice(&v[TEX..TEX + 4]);
     }
 
     /// Appends the pieces of one primitive (1, 2 or 3 vertices) to `out`.
-    pub fn push(&mut self, verts: &[&Vtx], out: &mut Vec<f32>) {
+    pub fn push(&mut self, verts: &[&Vtx], out: &mut Vec<u32>) {
         match verts.len() {
-            1 => Self::emit(out, verts[0], self.weight(verts[0][T])),
+            1 => self.emit(out, verts[0], self.weight(verts[0][T])),
             2 => self.push_segment(verts[0], verts[1], out),
             3 => self.push_triangle(verts, out),
             _ => {}
         }
     }
 
-    fn push_segment(&mut self, a: &Vtx, b: &Vtx, out: &mut Vec<f32>) {
+    fn push_segment(&mut self, a: &Vtx, b: &Vtx, out: &mut Vec<u32>) {
         let (lo, hi) = if a[T] <= b[T] { (a, b) } else { (b, a) };
         let mut start = *lo;
         for &(c, _) in &self.cuts {
             if c > lo[T] && c <= hi[T] {
                 let x = crossing(lo, hi, c);
                 let w = self.weight(start[T]);
-                Self::emit(out, &start, w);
-                Self::emit(out, &x, w);
+                self.emit(out, &start, w);
+                self.emit(out, &x, w);
                 start = x;
             }
         }
         let w = self.weight(start[T].max(lo[T]));
-        Self::emit(out, &start, w);
-        Self::emit(out, hi, w);
+        self.emit(out, &start, w);
+        self.emit(out, hi, w);
     }
 
-    fn push_triangle(&mut self, v: &[&Vtx], out: &mut Vec<f32>) {
+    fn push_triangle(&mut self, v: &[&Vtx], out: &mut Vec<u32>) {
         let (mut lo, mut hi) = (v[0][T], v[0][T]);
         for x in &v[1..] {
             lo = lo.min(x[T]);
@@ -203,7 +219,7 @@ impl Splitter {
         let (wl, wh) = (self.weight(lo), self.weight(hi));
         if wl == wh && !self.cuts.iter().any(|&(c, _)| c > lo && c <= hi) {
             for x in v {
-                Self::emit(out, x, wl);
+                self.emit(out, x, wl);
             }
             return;
         }
@@ -236,9 +252,9 @@ impl Splitter {
                 std::mem::swap(&mut a, &mut b);
             }
             for i in 2..a.len() {
-                Self::emit(out, &a[0], w);
-                Self::emit(out, &a[i - 1], w);
-                Self::emit(out, &a[i], w);
+                self.emit(out, &a[0], w);
+                self.emit(out, &a[i - 1], w);
+                self.emit(out, &a[i], w);
             }
         }
         self.a = a;
@@ -262,9 +278,21 @@ mod tests {
         v
     }
 
-    fn area(out: &[f32]) -> f32 {
+    const OUT: usize = OUT_PLAIN;
+
+    fn f(out: &[u32]) -> Vec<f32> {
+        out.iter().map(|&b| f32::from_bits(b)).collect()
+    }
+
+    /// The red byte of an output vertex.
+    fn red(v: &[u32]) -> u8 {
+        v[4].to_ne_bytes()[0]
+    }
+
+    fn area(out: &[u32]) -> f32 {
         out.chunks(OUT * 3)
             .map(|t| {
+                let t = f(t);
                 let (a, b, c) = (&t[0..2], &t[OUT..OUT + 2], &t[2 * OUT..2 * OUT + 2]);
                 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]))
             })
@@ -282,10 +310,11 @@ mod tests {
         assert!((area(&out) - 0.5).abs() < 1e-6, "pieces cover the triangle with its winding");
         // Lit pieces (colour 1) lie where x >= 0.5 (t = x), shadow pieces where x <= 0.5.
         for v in out.chunks(OUT) {
-            let lit = v[4] == 1.0;
-            assert!(if lit { v[0] >= 0.5 - 1e-6 } else { v[0] <= 0.5 + 1e-6 }, "{v:?}");
+            let lit = red(v) == 255;
+            let x = f32::from_bits(v[0]);
+            assert!(if lit { x >= 0.5 - 1e-6 } else { x <= 0.5 + 1e-6 }, "{v:?}");
         }
-        let lit_area: f32 = out.chunks(OUT * 3).filter(|t| t[4] == 1.0).map(area).sum();
+        let lit_area: f32 = out.chunks(OUT * 3).filter(|t| red(t) == 255).map(area).sum();
         assert!((lit_area - 0.125).abs() < 1e-6, "{lit_area}");
     }
 
@@ -297,8 +326,8 @@ mod tests {
         let (a, b, c) = (vtx(0.0, 0.0, 0.6), vtx(1.0, 0.0, 0.9), vtx(0.0, 1.0, 0.7));
         s.push(&[&a, &b, &c], &mut out);
         assert_eq!(out.len(), 3 * OUT);
-        assert_eq!(&out[0..2], &[0.0, 0.0]);
-        assert_eq!(&out[OUT..OUT + 2], &[1.0, 0.0]);
+        assert_eq!(&f(&out[0..2]), &[0.0, 0.0]);
+        assert_eq!(&f(&out[OUT..OUT + 2]), &[1.0, 0.0]);
     }
 
     #[test]
@@ -312,18 +341,18 @@ mod tests {
         s.push(&[&c, &b, &d], &mut out2);
         assert!((area(&out1) - 0.5).abs() < 1e-5 && (area(&out2) - 0.5).abs() < 1e-5);
         // Points on the shared edge b-c from both triangles are bit-identical.
-        let on_edge = |out: &[f32]| -> Vec<[u32; 2]> {
+        let on_edge = |out: &[u32]| -> Vec<[u32; 2]> {
             let mut v: Vec<[u32; 2]> = out
                 .chunks(OUT)
-                .filter(|v| (v[0] + v[1] - 1.0).abs() < 1e-6)
-                .map(|v| [v[0].to_bits(), v[1].to_bits()])
+                .filter(|v| (f32::from_bits(v[0]) + f32::from_bits(v[1]) - 1.0).abs() < 1e-6)
+                .map(|v| [v[0], v[1]])
                 .collect();
             v.sort();
             v.dedup();
             v
         };
         assert_eq!(on_edge(&out1), on_edge(&out2));
-        let weights: std::collections::BTreeSet<u32> = out1.chunks(OUT).map(|v| v[4].to_bits()).collect();
+        let weights: std::collections::BTreeSet<u8> = out1.chunks(OUT).map(red).collect();
         assert_eq!(weights.len(), 3, "three bands present");
     }
 
@@ -352,8 +381,21 @@ mod tests {
         let mut out = Vec::new();
         s.push(&[&vtx(0.0, 0.0, 0.0), &vtx(1.0, 0.0, 1.0)], &mut out);
         assert_eq!(out.len(), 4 * OUT);
-        assert_eq!(out[OUT], 0.5);
-        assert_eq!(out[4], 0.0);
-        assert_eq!(out[3 * OUT + 4], 1.0);
+        assert_eq!(f32::from_bits(out[OUT]), 0.5);
+        assert_eq!(red(&out[0..OUT]), 0);
+        assert_eq!(red(&out[3 * OUT..]), 255);
+    }
+
+    #[test]
+    fn textured_output_carries_the_texture_coordinate() {
+        let ramp = Ramp::new(Style::TwoTone, 0.5);
+        let mut s = Splitter::new(&ramp);
+        s.textured = true;
+        let mut v = vtx(0.0, 0.0, 0.9);
+        v[TEX..TEX + 4].copy_from_slice(&[0.25, 0.75, 0.0, 1.0]);
+        let mut out = Vec::new();
+        s.push(&[&v], &mut out);
+        assert_eq!(out.len(), OUT_TEX);
+        assert_eq!(f(&out[5..9]), vec![0.25, 0.75, 0.0, 1.0]);
     }
 }

@@ -170,10 +170,11 @@ pub struct Draw {
     /// The split path's band splitter, its recorded vertices (front, back) and its output.
     splitter: Option<Splitter>,
     split_in: [Vec<celgl::split::Vtx>; 2],
-    split_out: Vec<f32>,
+    split_out: Vec<u32>,
     /// Split triangles waiting to be drawn (see `batch.rs`), and whether all may be drawn flat.
-    batch: Vec<f32>,
+    batch: Vec<u32>,
     batch_flat: bool,
+    batch_textured: bool,
     batch_pending: bool,
     /// What happened so far.
     pub stats: Stats,
@@ -194,6 +195,7 @@ impl Draw {
             split_out: Vec::new(),
             batch: Vec::new(),
             batch_flat: true,
+            batch_textured: false,
             batch_pending: false,
             stats: Stats::default(),
         }
@@ -465,13 +467,18 @@ impl Draw {
     /// off; puts back everything it changes.
     fn split_end(&mut self, st: &GlState, p: &SplitPrim) {
         let Some(out_kind) = celgl::split::output_for(p.mode) else { return };
-        let splitter = self.splitter.as_mut().expect("made at begin");
         let culled = |face: u32| st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK);
         let faces: &[(usize, u32, u32)] = if p.two_side && out_kind == Output::Triangles {
             &[(0, e::FRONT, e::BACK), (1, e::BACK, e::FRONT)]
         } else {
             &[(0, 0, 0)]
         };
+        let textured = st.units[0].any();
+        if self.batch_pending && self.batch_textured != textured {
+            self.flush(st);
+        }
+        let splitter = self.splitter.as_mut().expect("made at begin");
+        splitter.textured = textured;
         if faces.len() == 1 && out_kind == Output::Triangles {
             // One-sided triangles join the batch, drawn by the next call that needs it.
             let verts = &self.split_in[0];
@@ -480,6 +487,7 @@ impl Draw {
                 splitter.push(&[&verts[idx[0]], &verts[idx[1]], &verts[idx[2]]], batch);
             });
             self.batch_flat &= p.flat_ok;
+            self.batch_textured = textured;
             let was = self.batch_pending;
             self.batch_pending = !self.batch.is_empty();
             crate::batch::set_pending(was, self.batch_pending);
@@ -512,7 +520,7 @@ impl Draw {
                 call!(glEnable(e::CULL_FACE));
                 call!(glCullFace(cull));
             }
-            draw_arrays(st, out_kind.gl_mode(), &out);
+            draw_arrays(st, out_kind.gl_mode(), &out, textured);
         }
         if p.two_side && out_kind == Output::Triangles {
             if !st.cull_face {
@@ -539,7 +547,7 @@ impl Draw {
         if flat {
             call!(glShadeModel(e::FLAT));
         }
-        draw_arrays(st, e::TRIANGLES, &self.batch);
+        draw_arrays(st, e::TRIANGLES, &self.batch, self.batch_textured);
         if flat {
             call!(glShadeModel(e::SMOOTH));
         }
@@ -751,7 +759,7 @@ fn restore_state(unit: u32, weights: bool, active_texture: u32, color_sum: bool,
     call!(glColor4f(c.x, c.y, c.z, c.w));
 }
 
-/// A batch is drawn once it holds this many floats (about 1.6 MB), bounding its memory.
+/// A batch is drawn once it holds this many words (about 1.6 MB), bounding its memory.
 const MAX_BATCH_FLOATS: usize = 400_000;
 
 /// The current colour, normal and texture coordinate the program set, given back to the driver
@@ -766,6 +774,7 @@ fn restore_current(st: &GlState) {
 const GL_CLIENT_VERTEX_ARRAY_BIT: u32 = 0x0000_0002;
 const GL_ARRAY_BUFFER: u32 = 0x8892;
 const GL_FLOAT: u32 = 0x1406;
+const GL_UNSIGNED_BYTE: u32 = 0x1401;
 const GL_VERTEX_ARRAY: u32 = 0x8074;
 const GL_COLOR_ARRAY: u32 = 0x8076;
 const GL_TEXTURE_COORD_ARRAY: u32 = 0x8078;
@@ -774,8 +783,9 @@ const OTHER_ARRAYS: [u32; 5] = [0x8075, 0x8077, 0x8079, 0x8457, 0x845E]; // norm
 
 /// Draws output vertices of `celgl::split` (position, colour, texture coordinate) from client
 /// arrays. The program's client array state is saved and put back with glPush/PopClientAttrib.
-fn draw_arrays(st: &GlState, mode: u32, out: &[f32]) {
-    let stride = (celgl::split::OUT * 4) as i32;
+fn draw_arrays(st: &GlState, mode: u32, out: &[u32], textured: bool) {
+    let words = celgl::split::out_words(textured);
+    let stride = (words * 4) as i32;
     let base = out.as_ptr();
     call!(glPushClientAttrib(GL_CLIENT_VERTEX_ARRAY_BIT));
     call!(glBindBuffer(GL_ARRAY_BUFFER, 0));
@@ -789,12 +799,16 @@ fn draw_arrays(st: &GlState, mode: u32, out: &[f32]) {
     call!(glClientActiveTexture(e::TEXTURE0));
     call!(glEnableClientState(GL_VERTEX_ARRAY));
     call!(glEnableClientState(GL_COLOR_ARRAY));
-    call!(glEnableClientState(GL_TEXTURE_COORD_ARRAY));
-    // SAFETY (pointer arithmetic): offsets 4 and 8 floats lie inside every vertex of `out`;
-    // the driver reads the arrays during glDrawArrays only, while `out` is alive.
+    // The pointers stay inside `out` (offsets 4 and 5 words lie inside every vertex); the
+    // driver reads the arrays during glDrawArrays only, while `out` is alive.
     call!(glVertexPointer(4, GL_FLOAT, stride, base as *const _));
-    call!(glColorPointer(4, GL_FLOAT, stride, base.wrapping_add(4) as *const _));
-    call!(glTexCoordPointer(4, GL_FLOAT, stride, base.wrapping_add(8) as *const _));
-    call!(glDrawArrays(mode, 0, (out.len() / celgl::split::OUT) as i32));
+    call!(glColorPointer(4, GL_UNSIGNED_BYTE, stride, base.wrapping_add(4) as *const _));
+    if textured {
+        call!(glEnableClientState(GL_TEXTURE_COORD_ARRAY));
+        call!(glTexCoordPointer(4, GL_FLOAT, stride, base.wrapping_add(5) as *const _));
+    } else {
+        call!(glDisableClientState(GL_TEXTURE_COORD_ARRAY));
+    }
+    call!(glDrawArrays(mode, 0, (out.len() / words) as i32));
     call!(glPopClientAttrib());
 }

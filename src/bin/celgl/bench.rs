@@ -792,11 +792,7 @@ type AccuracyResults = (Vec<AccRow>, Vec<FloorRow>, Vec<Vec<Rgba>>);
 
 /// Renders the accuracy sphere in every accuracy mode at every tessellation and measures it
 /// against the exact bands and the floors. Returns the rows, the floors and the error maps.
-fn accuracy_rows(
-    bench: &Bench,
-    n: usize,
-    exact: &[Option<bool>],
-) -> Result<AccuracyResults, String> {
+fn accuracy_rows(bench: &Bench, n: usize, exact: &[Option<bool>]) -> Result<AccuracyResults, String> {
     let mut acc_rows = Vec::new();
     let mut floor_rows = Vec::new();
     let mut maps = Vec::new();
