@@ -32,6 +32,15 @@ fn read_png(path: &Path) -> Vec<[u8; 3]> {
     buf[..info.buffer_size()].chunks(ch).map(|p| [p[0], p[1], p[2]]).collect()
 }
 
+/// Distinct colours that cover at least 3 pixels each (single stray pixels at edges aside).
+fn distinct(px: &[[u8; 3]]) -> usize {
+    let mut counts: HashMap<[u8; 3], usize> = HashMap::new();
+    for p in px {
+        *counts.entry(*p).or_default() += 1;
+    }
+    counts.values().filter(|&&n| n >= 3).count()
+}
+
 /// (distinct colours covering 90% of the foreground, foreground pixels). The background is
 /// the most common colour.
 fn colour_spread(px: &[[u8; 3]]) -> (usize, usize) {
@@ -55,6 +64,8 @@ fn colour_spread(px: &[[u8; 3]]) -> (usize, usize) {
 struct Snap {
     stock: (usize, usize),
     cel: (usize, usize),
+    /// Distinct colours of (stock, cel) frames.
+    distinct: (usize, usize),
     report: String,
 }
 
@@ -71,10 +82,11 @@ fn snap(name: &str, frame: u32, sets: &[&str], prog: &str, args: &[&str]) -> Sna
     let o = cmd.output().expect("run celgl snap");
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "celgl snap {prog} failed: {}\n{text}", String::from_utf8_lossy(&o.stderr));
-    let stock = colour_spread(&read_png(&out.with_extension("stock.png")));
-    let cel = colour_spread(&read_png(&out.with_extension("cel.png")));
-    eprintln!("{name}: stock {stock:?}, cel {cel:?} (colours covering 90%, foreground pixels)\n{text}");
-    Snap { stock, cel, report: text }
+    let (sp, cp) = (read_png(&out.with_extension("stock.png")), read_png(&out.with_extension("cel.png")));
+    let (stock, cel) = (colour_spread(&sp), colour_spread(&cp));
+    let d = (distinct(&sp), distinct(&cp));
+    eprintln!("{name}: stock {stock:?}, cel {cel:?} (colours covering 90%, foreground pixels), distinct {d:?}\n{text}");
+    Snap { stock, cel, distinct: d, report: text }
 }
 
 fn report_count(report: &str, key: &str) -> u64 {
@@ -113,8 +125,10 @@ fn xscreensaver_gears_is_cel_shaded() {
     assert!(have(hack), "{hack} missing: apt-get install xscreensaver-gl");
     let s = snap("xs-gears", 30, &[], hack, &["-window", "-geometry", "640x480+0+0"]);
     assert!(report_count(&s.report, "lists") > 0, "{}", s.report);
-    // A random number of gears (up to about eight) in random colours.
-    assert!(s.cel.0 <= 24 && s.stock.0 >= 3 * s.cel.0, "stock {:?} cel {:?}", s.stock, s.cel);
+    // A random number of gears (up to about eight) in random colours, a random scene each run:
+    // few colours cover the cel frame, and smooth stock shading has many more in all.
+    assert!(s.cel.0 <= 24 && s.distinct.1 <= 80, "cel {:?} distinct {:?}", s.cel, s.distinct);
+    assert!(s.distinct.0 >= 3 * s.distinct.1, "stock {:?} cel {:?} distinct {:?}", s.stock, s.cel, s.distinct);
 }
 
 #[test]

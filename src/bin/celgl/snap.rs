@@ -15,45 +15,26 @@ pub struct Xvfb {
 }
 
 impl Xvfb {
-    /// Starts Xvfb on the first free display number from 90.
+    /// Starts Xvfb on a display number it picks itself (-displayfd), so concurrent starts
+    /// never race for the same number.
     pub fn start() -> Result<Xvfb, String> {
-        for n in 90u32..200 {
-            if display_in_use(n) {
-                continue;
+        use std::io::BufRead;
+        let mut child = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .map_err(|e| format!("cannot start Xvfb (apt-get install xvfb): {e}"))?;
+        let mut line = String::new();
+        let read = child.stdout.take().map(|out| std::io::BufReader::new(out).read_line(&mut line));
+        match (read, line.trim().parse::<u32>()) {
+            (Some(Ok(_)), Ok(n)) => Ok(Xvfb { child, display: format!(":{n}") }),
+            _ => {
+                let _ = child.kill();
+                let _ = child.wait();
+                Err("Xvfb did not start (no display number from -displayfd)".into())
             }
-            let child = Command::new("Xvfb")
-                .arg(format!(":{n}"))
-                .args(["-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn()
-                .map_err(|e| format!("cannot start Xvfb (apt-get install xvfb): {e}"))?;
-            let mut x = Xvfb { child, display: format!(":{n}") };
-            let t0 = Instant::now();
-            while t0.elapsed() < Duration::from_secs(10) {
-                if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
-                    std::thread::sleep(Duration::from_millis(200));
-                    return Ok(x);
-                }
-                if let Ok(Some(_)) = x.child.try_wait() {
-                    break; // lost a race for this number: try the next
-                }
-                std::thread::sleep(Duration::from_millis(50));
-            }
-            let _ = x.child.kill();
         }
-        Err("no free X display for Xvfb".into())
-    }
-}
-
-/// A display is taken when its lock file names a live process (a stale lock or socket left
-/// by a killed server is not: Xvfb replaces them).
-fn display_in_use(n: u32) -> bool {
-    let Ok(text) = std::fs::read_to_string(format!("/tmp/.X{n}-lock")) else { return false };
-    match text.trim().parse::<i32>() {
-        // SAFETY: kill(pid, 0) only checks that the process exists.
-        Ok(pid) if pid > 0 => unsafe { libc_kill(pid, 0) == 0 },
-        _ => true,
     }
 }
 
