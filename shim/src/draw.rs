@@ -474,10 +474,10 @@ impl Draw {
                 let c = Vec4::from_array(color);
                 p.colors = [p.sums.colors(&st.material_with_color(0, c)), p.sums.colors(&st.material_with_color(1, c))];
             }
-            for face in 0..faces {
+            for (face, out) in split_in.iter_mut().enumerate().take(faces) {
                 let (cs, ci, a) = p.colors[face];
                 let t = if face == 0 { tf } else { tb };
-                split_in[face].push([
+                out.push([
                     v[0], v[1], v[2], v[3], r[11], r[12], r[13], r[14], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
                 ]);
             }
