@@ -408,32 +408,6 @@ impl GlState {
         self.color_epoch += 1;
     }
 
-    /// The material of `face` (0 front, 1 back) as it is while the current colour is `c`:
-    /// under GL_COLOR_MATERIAL the tracked parameters are `c`, the others as set.
-    pub fn material_with_color(&self, face: usize, c: Vec4) -> Material {
-        let mut m = self.lighting.materials[face];
-        let l = &self.lighting;
-        let tracks = match l.color_material_face {
-            gl::FRONT => face == 0,
-            gl::BACK => face == 1,
-            _ => true,
-        };
-        if l.color_material && tracks {
-            match l.color_material_mode {
-                gl::AMBIENT => m.ambient = c,
-                gl::DIFFUSE => m.diffuse = c,
-                gl::SPECULAR => m.specular = c,
-                gl::EMISSION => m.emission = c,
-                gl::AMBIENT_AND_DIFFUSE => {
-                    m.ambient = c;
-                    m.diffuse = c;
-                }
-                _ => {}
-            }
-        }
-        m
-    }
-
     /// glColorMaterial(face, mode). Invalid enums are GL errors that change nothing.
     pub fn color_material(&mut self, face: GLenum, mode: GLenum) {
         if faces(face).is_empty() {

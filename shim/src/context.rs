@@ -208,28 +208,6 @@ fn install_quiet_hook() {
     });
 }
 
-/// A vertex as recorded for the split path: position (4), normal (3), colour (4), texture
-/// coordinate (4).
-pub type RawVertex = [f32; 15];
-
-/// Records a vertex of the split primitive with the given attributes.
-#[inline]
-pub fn record_raw(f: &Fast, v: [f32; 4], n: [f32; 3], c: [f32; 4], t: [f32; 4]) {
-    if let Ok(mut r) = f.recorded.try_borrow_mut() {
-        r.push([v[0], v[1], v[2], v[3], n[0], n[1], n[2], c[0], c[1], c[2], c[3], t[0], t[1], t[2], t[3]]);
-    }
-}
-
-/// Moves this thread's recorded split vertices into `out` (which is cleared first).
-pub fn take_recorded(out: &mut Vec<RawVertex>) {
-    out.clear();
-    let _ = FAST.try_with(|f| {
-        if let Ok(mut r) = f.recorded.try_borrow_mut() {
-            std::mem::swap(&mut *r, out);
-        }
-    });
-}
-
 /// What the per-vertex hooks do with an attribute, decided after every slow-path call.
 pub const FORWARD: u8 = 0; // remember it and let it reach the driver
 pub const CONSUME: u8 = 1; // remember it; the shim supplies it to the driver itself
@@ -242,11 +220,6 @@ pub const SLOW: u8 = 2; // the state model must see it (a list compiles, colour 
 pub struct Fast {
     /// A shaded primitive is in progress: vertices take the slow path.
     pub vertex_slow: Cell<bool>,
-    /// A split primitive is being recorded: vertices go into `recorded` with the current
-    /// attributes, and are evaluated together at glEnd.
-    pub vertex_record: Cell<bool>,
-    /// The raw vertices of the split primitive being recorded (see [`RawVertex`]).
-    pub recorded: RefCell<Vec<RawVertex>>,
     /// For glNormal and glTexCoord: FORWARD, CONSUME or SLOW.
     pub attr_mode: Cell<u8>,
     /// For glColor: FORWARD, CONSUME or SLOW.
@@ -264,8 +237,6 @@ thread_local! {
     pub static FAST: Fast = const {
         Fast {
             vertex_slow: Cell::new(false),
-            vertex_record: Cell::new(false),
-            recorded: RefCell::new(Vec::new()),
             attr_mode: Cell::new(FORWARD),
             color_mode: Cell::new(FORWARD),
             normal: Cell::new([0.0, 0.0, 1.0]),
@@ -355,9 +326,7 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
             f.normal.set(s.normal.to_array());
             f.color.set(s.color.to_array());
             f.texcoord.set(s.texcoord.to_array());
-            let record = c.draw.records_vertices();
-            f.vertex_record.set(record);
-            f.vertex_slow.set(c.draw.in_primitive() && !record);
+            f.vertex_slow.set(c.draw.in_primitive());
             let compiling = s.list_mode.is_some();
             f.attr_mode.set(if compiling {
                 SLOW
@@ -376,7 +345,6 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
         }
         _ => {
             f.vertex_slow.set(false);
-            f.vertex_record.set(false);
             f.attr_mode.set(FORWARD);
             f.color_mode.set(FORWARD);
         }

@@ -153,6 +153,7 @@ struct SplitPrim {
     eval: VertexTerms,
     sums: LightSums,
     two_side: bool,
+    color_epoch: u64,
     colors: [(Vec3, Vec3, f32); 2],
     flat_ok: bool,
 }
@@ -169,8 +170,6 @@ pub struct Draw {
     /// The split path's band splitter, its recorded vertices (front, back) and its output.
     splitter: Option<Splitter>,
     split_in: [Vec<celgl::split::Vtx>; 2],
-    /// The recorded vertices being evaluated (a buffer kept between primitives).
-    raw: Vec<crate::context::RawVertex>,
     split_out: Vec<u32>,
     /// Split triangles waiting to be drawn (see `batch.rs`), and whether all may be drawn flat.
     batch: Vec<u32>,
@@ -193,7 +192,6 @@ impl Draw {
             vertices: 0,
             splitter: None,
             split_in: [Vec::new(), Vec::new()],
-            raw: Vec::new(),
             split_out: Vec::new(),
             batch: Vec::new(),
             batch_flat: true,
@@ -430,12 +428,12 @@ impl Draw {
         let sums = LightSums::new(lighting);
         self.split_in[0].clear();
         self.split_in[1].clear();
-        crate::context::take_recorded(&mut self.raw); // nothing left from an abandoned one
         self.active = Some(Active::Split(Box::new(SplitPrim {
             mode,
             eval: VertexTerms::new(st),
             sums,
             two_side: lighting.model.two_side,
+            color_epoch: st.color_epoch,
             colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
             // Constant colours per piece: flat shading is exact and cheaper to fill.
             flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH,
@@ -444,49 +442,25 @@ impl Draw {
         true
     }
 
-    /// A vertex of a split primitive that reached the slow path: recorded like the fast path's.
     fn split_vertex(&mut self, st: &GlState, v: [f32; 4]) -> bool {
-        let (n, c, t) = (st.normal.to_array(), st.color.to_array(), st.texcoord.to_array());
-        crate::context::FAST.try_with(|f| crate::context::record_raw(f, v, n, c, t)).is_ok()
-    }
-
-    /// Evaluates the recorded vertices of a split primitive: t front and back, and the band
-    /// colours of each face (per vertex under glColorMaterial).
-    fn split_evaluate(&mut self, st: &GlState) {
-        let Draw { active, raw, split_in, vertices, .. } = self;
-        let Some(Active::Split(p)) = active.as_mut() else {
-            return;
+        let Some(Active::Split(p)) = self.active.as_mut() else {
+            return false;
         };
-        crate::context::take_recorded(raw);
-        let faces = if p.two_side { 2 } else { 1 };
-        let cm = st.lighting.color_material;
-        let mut last_color = [f32::NAN; 4];
-        for r in raw.iter() {
-            *vertices += 1;
-            if config::settings().fault == Some(*vertices) {
-                panic!("fault injected at vertex {} (the fault setting)", *vertices);
-            }
-            let v = [r[0], r[1], r[2], r[3]];
-            let (tf, tb) = p.eval.terms(Vec3::new(r[4], r[5], r[6]), v);
-            let color = [r[7], r[8], r[9], r[10]];
-            if cm && color != last_color {
-                last_color = color;
-                let c = Vec4::from_array(color);
-                p.colors = [p.sums.colors(&st.material_with_color(0, c)), p.sums.colors(&st.material_with_color(1, c))];
-            }
-            for (face, out) in split_in.iter_mut().enumerate().take(faces) {
-                let (cs, ci, a) = p.colors[face];
-                let t = if face == 0 { tf } else { tb };
-                out.push([
-                    v[0], v[1], v[2], v[3], r[11], r[12], r[13], r[14], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
-                ]);
-            }
+        let (tf, tb) = p.eval.terms(st.normal, v);
+        if p.color_epoch != st.color_epoch {
+            p.color_epoch = st.color_epoch;
+            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
         }
-    }
-
-    /// Whether vertices are being recorded for the split path (the fast path records them).
-    pub fn records_vertices(&self) -> bool {
-        matches!(self.active, Some(Active::Split(_)))
+        let faces = if p.two_side { 2 } else { 1 };
+        for face in 0..faces {
+            let (cs, ci, a) = p.colors[face];
+            let tex = st.texcoord.to_array();
+            let t = if face == 0 { tf } else { tb };
+            self.split_in[face].push([
+                v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
+            ]);
+        }
+        true
     }
 
     /// Splits the recorded primitive and draws the pieces from client arrays with lighting
@@ -600,7 +574,7 @@ impl Draw {
     /// false when the caller should forward the original glVertex call.
     #[inline]
     pub fn vertex(&mut self, st: &GlState, v: [f32; 4]) -> bool {
-        if matches!(self.active, Some(Active::Cpu(_))) {
+        if matches!(self.active, Some(Active::Cpu(_) | Active::Split(_))) {
             self.vertices += 1;
             if config::settings().fault == Some(self.vertices) {
                 panic!("fault injected at vertex {} (the fault setting)", self.vertices);
@@ -633,8 +607,6 @@ impl Draw {
 
     /// glEnd. True when the shim ended the primitive itself and put the state back.
     pub fn end(&mut self, st: &GlState) -> bool {
-        // Evaluated while still active: a failure here is abandoned like one mid-primitive.
-        self.split_evaluate(st);
         match self.active.take() {
             None => false,
             Some(Active::Shader) => {

@@ -17,22 +17,10 @@ pub fn vertex(v: [f32; 4]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    let fast = FAST.try_with(|f| {
-        if f.vertex_record.get() {
-            // A split primitive: remember the vertex with its attributes; evaluated at glEnd.
-            crate::context::record_raw(f, v, f.normal.get(), f.color.get(), f.texcoord.get());
-            Some(true)
-        } else if f.vertex_slow.get() {
-            None
-        } else {
-            Some(false) // no shaded primitive: straight to the driver
-        }
-    });
-    match fast {
-        Ok(Some(consumed)) => consumed,
-        Ok(None) => with_current(|c| c.draw.vertex(&c.state, v)).unwrap_or(false),
-        Err(_) => false,
+    if !FAST.try_with(|f| f.vertex_slow.get()).unwrap_or(false) {
+        return false; // no shaded primitive: straight to the driver
     }
+    with_current(|c| c.draw.vertex(&c.state, v)).unwrap_or(false)
 }
 
 /// The fast path of an attribute hook: Some(consumed) when it handled the call.
