@@ -4,6 +4,7 @@
 
 use crate::config;
 use crate::context::with_current;
+use crate::glc::*;
 use crate::real::call;
 use std::io::Write;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -11,18 +12,6 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// Swaps seen in this process. Global because a program's frames are counted across its
 /// windows and threads; only ever incremented.
 static FRAMES: AtomicU32 = AtomicU32::new(0);
-
-const GL_BACK: u32 = 0x0405;
-const GL_READ_BUFFER: u32 = 0x0C02;
-const GL_PACK_ALIGNMENT: u32 = 0x0D05;
-const GL_PACK_ROW_LENGTH: u32 = 0x0D02;
-const GL_PACK_SKIP_ROWS: u32 = 0x0D03;
-const GL_PACK_SKIP_PIXELS: u32 = 0x0D04;
-const GL_PIXEL_PACK_BUFFER: u32 = 0x88EB;
-const GL_PIXEL_PACK_BUFFER_BINDING: u32 = 0x88ED;
-const GL_VIEWPORT: u32 = 0x0BA2;
-const GL_RGBA: u32 = 0x1908;
-const GL_UNSIGNED_BYTE: u32 = 0x1401;
 
 /// Called before the real swap with the drawable's size (None: unknown, use the viewport).
 /// `size` asks the window system for the drawable's size; called only for the captured frame

@@ -6,6 +6,7 @@
 
 use crate::config;
 use crate::draw::Draw;
+use crate::glc::*;
 use celgl::ops::{DisplayLists, StateOp};
 use celgl::state::GlState;
 use std::cell::{Cell, RefCell};
@@ -274,10 +275,6 @@ fn update_tracking(c: &mut Context, need: bool) {
         TRACKING.fetch_sub(1, Ordering::AcqRel);
     }
 }
-
-const GL_CURRENT_COLOR: u32 = 0x0B00;
-const GL_CURRENT_NORMAL: u32 = 0x0B02;
-const GL_CURRENT_TEXTURE_COORDS: u32 = 0x0B03;
 
 fn fetch_current_attributes(s: &mut GlState) {
     if s.list_mode == Some(celgl::gl::COMPILE) {

@@ -19,7 +19,8 @@
 //! state as the driver executes it.
 
 use crate::config;
-use crate::gpu::{Gpu, GL_COLOR_SUM};
+use crate::glc::*;
+use crate::gpu::Gpu;
 use crate::real::{call, gl};
 use crate::shader::{Decline, ToonPrograms, Variant};
 use celgl::gl as e;
@@ -29,10 +30,6 @@ use celgl::state::GlState;
 use celgl::toon::{LightSums, Lights, NormalTransform};
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashSet;
-
-const GL_TEXTURE_ENV: u32 = 0x2300;
-const GL_TEXTURE_ENV_MODE: u32 = 0x2200;
-const GL_MODULATE: u32 = 0x2100;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Path {
@@ -491,7 +488,7 @@ impl Draw {
             let was = self.batch_pending;
             self.batch_pending = !self.batch.is_empty();
             crate::batch::set_pending(was, self.batch_pending);
-            if self.batch.len() > MAX_BATCH_FLOATS {
+            if self.batch.len() > MAX_BATCH_WORDS {
                 self.flush(st);
             }
             return;
@@ -760,7 +757,7 @@ fn restore_state(unit: u32, weights: bool, active_texture: u32, color_sum: bool,
 }
 
 /// A batch is drawn once it holds this many words (about 1.6 MB), bounding its memory.
-const MAX_BATCH_FLOATS: usize = 400_000;
+const MAX_BATCH_WORDS: usize = 400_000;
 
 /// The current colour, normal and texture coordinate the program set, given back to the driver
 /// after the shim drew with arrays of its own (which leave them undefined) or consumed them.
@@ -771,13 +768,6 @@ fn restore_current(st: &GlState) {
     call!(glTexCoord4f(t.x, t.y, t.z, t.w));
 }
 
-const GL_CLIENT_VERTEX_ARRAY_BIT: u32 = 0x0000_0002;
-const GL_ARRAY_BUFFER: u32 = 0x8892;
-const GL_FLOAT: u32 = 0x1406;
-const GL_UNSIGNED_BYTE: u32 = 0x1401;
-const GL_VERTEX_ARRAY: u32 = 0x8074;
-const GL_COLOR_ARRAY: u32 = 0x8076;
-const GL_TEXTURE_COORD_ARRAY: u32 = 0x8078;
 /// Client arrays the program may have enabled that must not feed the shim's draw.
 const OTHER_ARRAYS: [u32; 5] = [0x8075, 0x8077, 0x8079, 0x8457, 0x845E]; // normal, index, edge flag, fog, secondary
 

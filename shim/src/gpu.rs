@@ -1,18 +1,13 @@
 //! The shim's own GL objects, made with glow through the real driver: the ramp textures.
 
 use crate::config;
+use crate::glc::*;
 use crate::real::{call, gl, resolve};
 use crate::shader::{ToonPrograms, Variant};
 use celgl::ramp::{to_u8, Ramp};
 use glam::Vec3;
 use glow::HasContext;
 use std::collections::HashMap;
-
-/// GL_COLOR_SUM (GL 1.4).
-pub const GL_COLOR_SUM: u32 = 0x8458;
-const GL_MAX_TEXTURE_UNITS: u32 = 0x84E2;
-const GL_PIXEL_UNPACK_BUFFER: u32 = 0x88EC;
-const GL_PIXEL_UNPACK_BUFFER_BINDING: u32 = 0x88EF;
 
 /// At most this many cached colour ramps per context; past it the cache starts over, so a
 /// program animating its material colours cannot grow memory without bound.

@@ -4,6 +4,7 @@
 
 use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
 use crate::draw::DrawKind;
+use crate::glc::*;
 use crate::real::call;
 use celgl::ops::{call_lists_bytes, call_lists_names, StateOp};
 use celgl::state::{frustum, ortho, rotation};
@@ -731,8 +732,6 @@ export!(
     }
 );
 
-const GL_NORMAL_ARRAY: u32 = 0x8075;
-
 export!(
     fn glEnableClientState(cap: u32) {
         if cap == GL_NORMAL_ARRAY {
@@ -759,9 +758,6 @@ export!(
         call!(glInterleavedArrays(format, stride, pointer));
     }
 );
-
-const GL_TEXTURE_ENV: u32 = 0x2300;
-const GL_TEXTURE_ENV_MODE: u32 = 0x2200;
 
 fn tex_env(target: u32, pname: u32, value: f32) {
     if target == GL_TEXTURE_ENV && pname == GL_TEXTURE_ENV_MODE {
