@@ -143,3 +143,22 @@ fn programs_own_shader_is_left_exactly_as_it_is() {
         assert!(run(Some(mode)) == stock, "{mode}: the program's shaded draws changed");
     }
 }
+
+/// The program's glPixelTransfer scale and bias (which apply to texture uploads) do not leak
+/// into celgl's ramp textures: the sphere still shows exactly the seed's two colours in every
+/// mode that uploads ramps.
+#[test]
+fn pixel_transfer_does_not_reach_the_ramp() {
+    for mode in ["mode=vertex", "mode=pixel", "mode=auto"] {
+        let plain = render("sphere_dir", 96, 96, Some(mode), &[]);
+        let with = render("pixel_transfer", 96, 96, Some(mode), &[]);
+        let d = plain.image.diff_count(&with.image);
+        assert_eq!(d, 0, "{mode}: {d} pixels differ");
+    }
+    let stock = render("pixel_transfer", 96, 96, None, &[]);
+    assert_eq!(
+        stock.image.diff_count(&render("sphere_dir", 96, 96, None, &[]).image),
+        0,
+        "stock lit drawing ignores it"
+    );
+}

@@ -9,6 +9,20 @@ use glam::Vec3;
 use glow::HasContext;
 use std::collections::HashMap;
 
+/// The pixel-transfer parameters that alter an RGBA upload, with their identity values:
+/// GL_MAP_COLOR, then red, green, blue and alpha scale and bias.
+const PIXEL_TRANSFER: [(u32, f32); 9] = [
+    (0x0D10, 0.0),
+    (0x0D14, 1.0),
+    (0x0D15, 0.0),
+    (0x0D18, 1.0),
+    (0x0D19, 0.0),
+    (0x0D1A, 1.0),
+    (0x0D1B, 0.0),
+    (0x0D1C, 1.0),
+    (0x0D1D, 0.0),
+];
+
 /// At most this many cached colour ramps per context; past it the cache starts over, so a
 /// program animating its material colours cannot grow memory without bound.
 const MAX_RAMPS: usize = 4096;
@@ -146,6 +160,15 @@ impl Gpu {
             for &(p, _) in &saved {
                 g.pixel_store_i32(p, if p == glow::UNPACK_ALIGNMENT { 4 } else { 0 });
             }
+            // Pixel transfer (scale, bias, colour maps) applies to texture uploads too: set to
+            // the identity for the ramp, the program's values put back after.
+            let mut transfer = [0f32; PIXEL_TRANSFER.len()];
+            for (v, &(p, identity)) in transfer.iter_mut().zip(PIXEL_TRANSFER.iter()) {
+                call!(glGetFloatv(p, v));
+                if *v != identity {
+                    call!(glPixelTransferf(p, identity));
+                }
+            }
             g.tex_image_1d(
                 glow::TEXTURE_1D,
                 0,
@@ -158,6 +181,11 @@ impl Gpu {
             );
             for &(p, v) in &saved {
                 g.pixel_store_i32(p, v);
+            }
+            for (&v, &(p, identity)) in transfer.iter().zip(PIXEL_TRANSFER.iter()) {
+                if v != identity {
+                    call!(glPixelTransferf(p, v));
+                }
             }
             if pbo != 0 {
                 call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, pbo as u32));

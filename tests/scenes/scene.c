@@ -150,6 +150,19 @@ static void scene_sphere_dir(void)
     sphere(1.0, 1.0f, 0);
 }
 
+/*
+ * pixel_transfer: sphere_dir drawn while the program has glPixelTransfer scale and bias set
+ * (they apply to pixel uploads, never to lit drawing). Expected: as sphere_dir.
+ */
+static void scene_pixel_transfer(void)
+{
+    glPixelTransferf(GL_RED_SCALE, 0.25f);
+    glPixelTransferf(GL_GREEN_BIAS, 0.5f);
+    scene_sphere_dir();
+    glPixelTransferf(GL_RED_SCALE, 1.0f);
+    glPixelTransferf(GL_GREEN_BIAS, 0.0f);
+}
+
 static void scene_sphere_pos(void)
 {
     common_setup();
@@ -1159,6 +1172,7 @@ int main(int argc, char **argv)
 
     if (!strcmp(name, "sphere_dir")) scene_sphere_dir();
     else if (!strcmp(name, "sphere_pos")) scene_sphere_pos();
+    else if (!strcmp(name, "pixel_transfer")) scene_pixel_transfer();
     else if (!strcmp(name, "ellipsoid_normalize")) scene_ellipsoid_normalize();
     else if (!strcmp(name, "colormat")) scene_colormat();
     else if (!strcmp(name, "textured")) scene_textured();
