@@ -394,6 +394,24 @@ mod tests {
     }
 
     #[test]
+    fn push_attrib_inside_a_list_is_replayed_in_order() {
+        let mut lists = DisplayLists::default();
+        lists.begin(7);
+        lists.record(StateOp::PushAttrib(gl::LIGHTING_BIT));
+        lists.record(StateOp::Enable(gl::LIGHT0 + 1, true));
+        lists.record(StateOp::Material(gl::FRONT, gl::DIFFUSE, [0.0, 1.0, 0.0, 1.0], 4));
+        lists.record(StateOp::PopAttrib);
+        lists.record(StateOp::Enable(gl::LIGHT0 + 2, true));
+        lists.end();
+        let mut st = GlState::default();
+        lists.call(7, &mut st);
+        assert!(!st.lighting.lights[1].enabled, "undone by the list's own glPopAttrib");
+        assert_eq!(st.lighting.materials[0].diffuse, Vec4::new(0.8, 0.8, 0.8, 1.0));
+        assert!(st.lighting.lights[2].enabled, "after the pop: kept");
+        assert_eq!(st.attrib_depth(), 0);
+    }
+
+    #[test]
     fn call_lists_names_every_type() {
         let base = 100;
         assert_eq!(call_lists_names(2, 0x1400, &[0xff, 2], base), vec![99, 102]);

@@ -27,9 +27,13 @@ USAGE:
       write them side by side into FILE.png (default celgl-demo.png). Needs a C compiler
       and the OSMesa development files (libosmesa6-dev).
   celgl bench [--quick] [--out-dir DIR]
-      Time scripts/bench/bench.c scenes stock, with mode=off, vertex and pixel, measure the
-      bands' accuracy against the exact sphere, and glxgears FPS; write DIR/bench.md and
-      DIR/bench.svg (default bench-results/). Needs a C compiler, libosmesa6-dev, Xvfb.
+      Time scripts/bench/bench.c scenes stock and in every mode (off, vertex, pixel, split,
+      auto), measure the bands' accuracy against the exact sphere, and glxgears FPS; write
+      DIR/bench.md, DIR/bench.svg and DIR/accuracy.png (default bench-results/). Needs a C
+      compiler, libosmesa6-dev, Xvfb.
+  celgl bench --accuracy [--check]
+      Only the accuracy table; with --check, exit 1 when a mode misses its floor by more
+      than 10%, draws a pixel off the ramp, or flickers on a static scene.
   celgl settings
       List the settings.
   celgl --help | -h
