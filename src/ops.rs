@@ -35,6 +35,7 @@ pub enum StateOp {
     /// glListBase.
     ListBase(u32),
     ShadeModel(GLenum),
+    Fog(GLenum, f32),
     PolygonMode(GLenum, GLenum),
     TexCoord(Vec4),
     /// A draw (glBegin, glDraw*) compiled into a list: marks where the list's geometry sees
@@ -86,6 +87,7 @@ impl GlState {
             StateOp::UseProgram(p) => self.program = p,
             StateOp::ListBase(b) => self.list_base = b,
             StateOp::ShadeModel(m) => self.shade_model(m),
+            StateOp::Fog(p, v) => self.fog_param(p, v),
             StateOp::PolygonMode(f, m) => self.polygon_mode(f, m),
             StateOp::TexCoord(t) => self.texcoord = t,
             StateOp::CallList(_) | StateOp::Draw => {} // handled by DisplayLists

@@ -188,7 +188,7 @@ pub struct ShadingKey {
     rescale: bool,
     color_material: Option<(GLenum, GLenum)>,
     two_side: bool,
-    fog: bool,
+    fog: Option<(GLenum, bool)>,
     program: u32,
     units: Vec<TexUnit>,
 }
@@ -210,6 +210,8 @@ struct SavedAttrib {
     cull_face_mode: GLenum,
     color_sum: bool,
     fog: bool,
+    fog_mode: GLenum,
+    fog_coord: bool,
 }
 
 /// Everything celgl tracks for one GL context.
@@ -241,6 +243,10 @@ pub struct GlState {
     pub color_epoch: u64,
     /// GL_FOG enable.
     pub fog: bool,
+    /// GL_FOG_MODE (GL_EXP by default).
+    pub fog_mode: GLenum,
+    /// GL_FOG_COORD_SRC is GL_FOG_COORD (not the fragment depth).
+    pub fog_coord: bool,
     /// The program object glUseProgram made current (0: fixed function).
     pub program: u32,
     /// glListBase.
@@ -279,6 +285,8 @@ impl Default for GlState {
             list_mode: None,
             color_epoch: 0,
             fog: false,
+            fog_mode: gl::EXP,
+            fog_coord: false,
             program: 0,
             list_base: 0,
             normal_array: false,
@@ -548,6 +556,8 @@ impl GlState {
             cull_face_mode: self.cull_face_mode,
             color_sum: self.color_sum,
             fog: self.fog,
+            fog_mode: self.fog_mode,
+            fog_coord: self.fog_coord,
         });
         true
     }
@@ -590,6 +600,8 @@ impl GlState {
         if m & gl::FOG_BIT != 0 {
             self.color_sum = s.color_sum;
             self.fog = s.fog;
+            self.fog_mode = s.fog_mode;
+            self.fog_coord = s.fog_coord;
         }
         if m & gl::TEXTURE_BIT != 0 {
             self.active_texture = s.active_texture;
@@ -619,9 +631,18 @@ impl GlState {
             rescale: self.transform.rescale_normal,
             color_material: l.color_material.then_some((l.color_material_face, l.color_material_mode)),
             two_side: l.model.two_side,
-            fog: self.fog,
+            fog: self.fog.then_some((self.fog_mode, self.fog_coord)),
             program: self.program,
             units: self.units[..self.units_touched.max(1)].to_vec(),
+        }
+    }
+
+    /// glFog with GL_FOG_MODE or GL_FOG_COORD_SRC (other parameters live in the driver).
+    pub fn fog_param(&mut self, pname: GLenum, v: f32) {
+        match pname {
+            gl::FOG_MODE if [gl::LINEAR, gl::EXP, gl::EXP2].contains(&(v as GLenum)) => self.fog_mode = v as GLenum,
+            gl::FOG_COORD_SRC => self.fog_coord = v as GLenum == gl::FOG_COORD,
+            _ => {}
         }
     }
 

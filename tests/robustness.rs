@@ -162,3 +162,46 @@ fn pixel_transfer_does_not_reach_the_ramp() {
         "stock lit drawing ignores it"
     );
 }
+
+/// Fog keeps working under celgl: the band colour is fogged as the driver fogs lit colour. In
+/// immediate mode the driver's own fog applies to the split pieces; from a display list the toon
+/// program fogs. Checked against the analytic expectation inside each band (linear fog, start 0,
+/// end 2, fog colour blue, distance |eye z| = the sphere's z): pixel = f C + (1 - f) blue with
+/// f = (2 - z) / 2, C the band colour; and the list and immediate images agree.
+#[test]
+fn fog_is_applied_to_the_bands() {
+    let n = 128;
+    let (cs, ci) = values::std_lighting([1.0, 1.0, 1.0, 0.0]).bands(&values::STD_MATERIAL);
+    let l = norm([1.0, 1.0, 1.0]);
+    let imm = render("fog_immediate", n, n, Some(""), &[]).image;
+    let list = render("fog_list", n, n, Some(""), &[]).image;
+    let pixel = render("fog_list", n, n, Some("mode=pixel"), &[]).image;
+    let mut checked = 0;
+    for y in 0..n {
+        for x in 0..n {
+            let (u, v) = pixel_uv(x, y, n, n);
+            let r2 = u * u + v * v;
+            if r2 > 0.9 {
+                continue; // silhouette
+            }
+            let z = (1.0 - r2).sqrt();
+            let t = dot([u, v, z], l);
+            if (t - 0.5).abs() < 0.05 {
+                continue; // band boundary
+            }
+            let c = if t >= 0.5 { ci } else { cs };
+            let f = (2.0 - z) / 2.0;
+            let want = [
+                (f * c[0] as f64).round() as u8,
+                (f * c[1] as f64).round() as u8,
+                (f * c[2] as f64 + (1.0 - f) * 255.0).round() as u8,
+                c[3],
+            ];
+            for (name, img) in [("immediate", &imm), ("list", &list), ("list, pixel mode", &pixel)] {
+                assert!(close(img.px(x, y), want, 3), "{name} at ({x},{y}): {:?} want {want:?}", img.px(x, y));
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 5000, "{checked} pixels checked");
+}

@@ -803,6 +803,55 @@ export!(
     }
 );
 
+const GL_FOG_MODE: u32 = 0x0B65;
+const GL_FOG_COORD_SRC: u32 = 0x8450;
+
+fn fog_tracked(pname: u32) -> bool {
+    pname == GL_FOG_MODE || pname == GL_FOG_COORD_SRC
+}
+
+export!(
+    fn glFogi(pname: u32, param: i32) {
+        if fog_tracked(pname) {
+            op(StateOp::Fog(pname, param as f32));
+        }
+        call!(glFogi(pname, param));
+    }
+);
+
+export!(
+    fn glFogf(pname: u32, param: f32) {
+        if fog_tracked(pname) {
+            op(StateOp::Fog(pname, param));
+        }
+        call!(glFogf(pname, param));
+    }
+);
+
+export!(
+    fn glFogiv(pname: u32, params: *const i32) {
+        if fog_tracked(pname) {
+            // SAFETY: the GL contract: one value for these parameters.
+            if let Some(&v) = unsafe { read(params, 1) }.first() {
+                op(StateOp::Fog(pname, v as f32));
+            }
+        }
+        call!(glFogiv(pname, params));
+    }
+);
+
+export!(
+    fn glFogfv(pname: u32, params: *const f32) {
+        if fog_tracked(pname) {
+            // SAFETY: the GL contract: one value for these parameters.
+            if let Some(&v) = unsafe { read(params, 1) }.first() {
+                op(StateOp::Fog(pname, v));
+            }
+        }
+        call!(glFogfv(pname, params));
+    }
+);
+
 export!(
     fn glShadeModel(mode: u32) {
         op(StateOp::ShadeModel(mode));
@@ -897,6 +946,10 @@ pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
     ("glTexEnvfv", glTexEnvfv as *const c_void),
     ("glUseProgram", glUseProgram as *const c_void),
     ("glShadeModel", glShadeModel as *const c_void),
+    ("glFogi", glFogi as *const c_void),
+    ("glFogf", glFogf as *const c_void),
+    ("glFogiv", glFogiv as *const c_void),
+    ("glFogfv", glFogfv as *const c_void),
     ("glPolygonMode", glPolygonMode as *const c_void),
     ("glUseProgramObjectARB", glUseProgramObjectARB as *const c_void),
 ];

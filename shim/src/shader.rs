@@ -36,6 +36,8 @@ pub struct Variant {
     /// 0 none, 1 modulate, 2 replace, 3 decal: the program's texture on unit 0.
     tex_mode: u8,
     two_side: bool,
+    /// Fog: 0 none, 1 linear, 2 exp, 3 exp2; and whether its distance is glFogCoord's.
+    fog: (u8, bool),
 }
 
 impl Variant {
@@ -93,6 +95,16 @@ impl Variant {
                 }
             },
             two_side: l.model.two_side,
+            fog: if !st.fog {
+                (0, false)
+            } else {
+                let mode = match st.fog_mode {
+                    e::LINEAR => 1,
+                    e::EXP2 => 3,
+                    _ => 2,
+                };
+                (mode, st.fog_coord)
+            },
         }
     }
 
@@ -201,12 +213,29 @@ impl Variant {
         };
         let tex =
             if self.tex_mode != 0 { "    gl_TexCoord[0] = gl_TextureMatrix[0] * gl_MultiTexCoord0;\n" } else { "" };
+        let fog_vs = match self.fog {
+            (0, _) => "",
+            (_, true) => "    gl_FogFragCoord = gl_FogCoord;\n",
+            _ => "    gl_FogFragCoord = abs(eye.z);\n",
+        };
+        // As the fixed-function pipeline fogs: the fog colour mixed in by the fog factor.
+        let fog_factor = match self.fog.0 {
+            1 => "    float fog = (gl_Fog.end - gl_FogFragCoord) * gl_Fog.scale;\n",
+            2 => "    float fog = exp(-gl_Fog.density * gl_FogFragCoord);\n",
+            3 => "    float fog = exp(-pow(gl_Fog.density * gl_FogFragCoord, 2.0));\n",
+            _ => "",
+        };
+        let fog_fs = if fog_factor.is_empty() {
+            String::new()
+        } else {
+            format!("{fog_factor}    c.rgb = mix(gl_Fog.color.rgb, c.rgb, clamp(fog, 0.0, 1.0));\n")
+        };
         let vs = format!(
             "#version 120\n{varyings}{terms}void main() {{\n\
              \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
              \x20   gl_Position = ftransform();\n\
              \x20   gl_ClipVertex = eye;\n\
-             {tex}\
+             {tex}{fog_vs}\
              \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
              \x20   vec3 n = gl_NormalMatrix * gl_Normal;\n\
              {normal}{per_vertex_terms}{colours}\
@@ -241,7 +270,7 @@ impl Variant {
              \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
              {pick}\
              \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n\
-             {texturing}\
+             {texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
              }}\n"
         );
@@ -253,7 +282,6 @@ impl Variant {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Decline {
     ProgramShader,
-    Fog,
     TexGen,
     OtherTextureUnits,
     NoGlsl,
@@ -264,7 +292,6 @@ impl Decline {
     pub fn reason(self) -> &'static str {
         match self {
             Decline::ProgramShader => "the program's own shader is bound",
-            Decline::Fog => "fog is on",
             Decline::TexGen => "texture coordinate generation is on",
             Decline::OtherTextureUnits => "textures on units other than 0, or not 2D",
             Decline::NoGlsl => "the driver has no GLSL 1.20",
@@ -300,9 +327,6 @@ impl ToonPrograms {
     pub fn check(st: &GlState) -> Result<(), Decline> {
         if st.program != 0 {
             return Err(Decline::ProgramShader);
-        }
-        if st.fog {
-            return Err(Decline::Fog);
         }
         let used = &st.units[..st.units_touched.max(1)];
         if used.iter().any(|u| u.any_texgen() && u.any()) {

@@ -163,6 +163,38 @@ static void scene_pixel_transfer(void)
     glPixelTransferf(GL_GREEN_BIAS, 0.0f);
 }
 
+/*
+ * fog_immediate / fog_list: sphere_dir with linear fog, colour (0,0,1), start 0, end 2. The
+ * fog distance is |eye z|, the sphere's z, so the fog factor (2 - z) / 2 is 1 at the silhouette
+ * (z = 0) and 0.5 at the centre (z = 1). Drawn in immediate mode or from a display list.
+ */
+static void fog_setup(void)
+{
+    static const GLfloat blue[4] = {0.0f, 0.0f, 1.0f, 1.0f};
+    glEnable(GL_FOG);
+    glFogi(GL_FOG_MODE, GL_LINEAR);
+    glFogf(GL_FOG_START, 0.0f);
+    glFogf(GL_FOG_END, 2.0f);
+    glFogfv(GL_FOG_COLOR, blue);
+}
+
+static void scene_fog(int list)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    fog_setup();
+    if (list) {
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        sphere(1.0, 1.0f, 0);
+        glEndList();
+        glCallList(l);
+    } else {
+        sphere(1.0, 1.0f, 0);
+    }
+    glDisable(GL_FOG);
+}
+
 static void scene_sphere_pos(void)
 {
     common_setup();
@@ -1173,6 +1205,8 @@ int main(int argc, char **argv)
     if (!strcmp(name, "sphere_dir")) scene_sphere_dir();
     else if (!strcmp(name, "sphere_pos")) scene_sphere_pos();
     else if (!strcmp(name, "pixel_transfer")) scene_pixel_transfer();
+    else if (!strcmp(name, "fog_immediate")) scene_fog(0);
+    else if (!strcmp(name, "fog_list")) scene_fog(1);
     else if (!strcmp(name, "ellipsoid_normalize")) scene_ellipsoid_normalize();
     else if (!strcmp(name, "colormat")) scene_colormat();
     else if (!strcmp(name, "textured")) scene_textured();
