@@ -128,7 +128,7 @@ pub unsafe extern "C" fn OSMesaCreateContextExt(
     };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(format, depth, stencil, accum, share) };
-    context::created(ctx as usize, share as usize);
+    guard(|| context::created(ctx as usize, share as usize));
     ctx
 }
 
@@ -140,7 +140,7 @@ pub unsafe extern "C" fn OSMesaCreateContext(format: u32, share: *mut c_void) ->
     };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(format, share) };
-    context::created(ctx as usize, share as usize);
+    guard(|| context::created(ctx as usize, share as usize));
     ctx
 }
 
@@ -157,7 +157,7 @@ pub unsafe extern "C" fn glXCreateContext(
     };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(dpy, vis, share, direct) };
-    context::created(ctx as usize, share as usize);
+    guard(|| context::created(ctx as usize, share as usize));
     ctx
 }
 
@@ -175,7 +175,7 @@ pub unsafe extern "C" fn glXCreateNewContext(
     };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(dpy, config, ty, share, direct) };
-    context::created(ctx as usize, share as usize);
+    guard(|| context::created(ctx as usize, share as usize));
     ctx
 }
 
@@ -192,8 +192,14 @@ pub unsafe extern "C" fn eglCreateContext(
     };
     // SAFETY: the real function with the caller's arguments.
     let ctx = unsafe { f(dpy, config, share, attribs) };
-    context::created(ctx as usize, share as usize);
+    guard(|| context::created(ctx as usize, share as usize));
     ctx
+}
+
+/// Runs celgl's bookkeeping for a window-system call; a failure in it is contained (the real
+/// call has been or will be made regardless).
+fn guard(f: impl FnOnce() + std::panic::UnwindSafe) {
+    let _ = std::panic::catch_unwind(f);
 }
 
 /// The shim's own function for a GL name, if it hooks it.
@@ -256,7 +262,8 @@ pub unsafe extern "C" fn dlsym(handle: *mut c_void, name: *const c_char) -> *mut
     if !(n.starts_with(b"gl") || n.starts_with(b"egl") || n.starts_with(b"OSMesa")) {
         return p;
     }
-    crate::real::note_gl_handle(handle);
+    let h = handle as usize;
+    guard(|| crate::real::note_gl_handle(h as *mut c_void));
     std::panic::catch_unwind(|| own_by_name(n, true)).ok().flatten().map(|o| o as *mut c_void).unwrap_or(p)
 }
 
@@ -305,7 +312,7 @@ pub unsafe extern "C" fn OSMesaMakeCurrent(ctx: *mut c_void, buffer: *mut c_void
     // SAFETY: the real function with the caller's arguments.
     let ok = unsafe { f(ctx, buffer, ty, w, h) };
     if ok != 0 {
-        context::make_current(ctx as usize);
+        guard(|| context::make_current(ctx as usize));
     }
     ok
 }
@@ -314,7 +321,7 @@ pub unsafe extern "C" fn OSMesaMakeCurrent(ctx: *mut c_void, buffer: *mut c_void
 #[no_mangle]
 pub unsafe extern "C" fn OSMesaDestroyContext(ctx: *mut c_void) {
     crate::batch::flush_pending(); // the batch belongs to the context current now
-    context::destroy(ctx as usize);
+    guard(|| context::destroy(ctx as usize));
     if let Some(f) = real_osmesa_destroy() {
         // SAFETY: the real function with the caller's argument.
         unsafe { f(ctx) }
@@ -331,7 +338,7 @@ pub unsafe extern "C" fn glXMakeCurrent(dpy: *mut c_void, drawable: usize, ctx: 
     // SAFETY: the real function with the caller's arguments.
     let ok = unsafe { f(dpy, drawable, ctx) };
     if ok != 0 {
-        context::make_current(ctx as usize);
+        guard(|| context::make_current(ctx as usize));
     }
     ok
 }
@@ -346,7 +353,7 @@ pub unsafe extern "C" fn glXMakeContextCurrent(dpy: *mut c_void, draw: usize, re
     // SAFETY: the real function with the caller's arguments.
     let ok = unsafe { f(dpy, draw, read, ctx) };
     if ok != 0 {
-        context::make_current(ctx as usize);
+        guard(|| context::make_current(ctx as usize));
     }
     ok
 }
@@ -355,7 +362,7 @@ pub unsafe extern "C" fn glXMakeContextCurrent(dpy: *mut c_void, draw: usize, re
 #[no_mangle]
 pub unsafe extern "C" fn glXDestroyContext(dpy: *mut c_void, ctx: *mut c_void) {
     crate::batch::flush_pending(); // the batch belongs to the context current now
-    context::destroy(ctx as usize);
+    guard(|| context::destroy(ctx as usize));
     if let Some(f) = real_glx_destroy() {
         // SAFETY: the real function with the caller's arguments.
         unsafe { f(dpy, ctx) }
@@ -377,7 +384,7 @@ pub unsafe extern "C" fn eglMakeCurrent(
     // SAFETY: the real function with the caller's arguments.
     let ok = unsafe { f(dpy, draw, read, ctx) };
     if ok != 0 {
-        context::make_current(ctx as usize);
+        guard(|| context::make_current(ctx as usize));
     }
     ok
 }
@@ -386,7 +393,7 @@ pub unsafe extern "C" fn eglMakeCurrent(
 #[no_mangle]
 pub unsafe extern "C" fn eglDestroyContext(dpy: *mut c_void, ctx: *mut c_void) -> u32 {
     crate::batch::flush_pending(); // the batch belongs to the context current now
-    context::destroy(ctx as usize);
+    guard(|| context::destroy(ctx as usize));
     match real_egl_destroy() {
         // SAFETY: the real function with the caller's arguments.
         Some(f) => unsafe { f(dpy, ctx) },
