@@ -311,6 +311,29 @@ mod tests {
     }
 
     #[test]
+    fn every_key_parses_and_rejects_bad_values() {
+        let (s, e) = Settings::load(
+            Some("mode=split,lists=off,arrays=0,capture=/x/y.png,capture_frame=3,fault=7,log=/x/log.txt"),
+            None,
+        );
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!(s.mode, Mode::Split);
+        assert!(!s.lists && !s.arrays);
+        assert_eq!(s.capture.as_deref(), Some("/x/y.png"));
+        assert_eq!(s.capture_frame, 3);
+        assert_eq!(s.fault, Some(7));
+        assert_eq!(s.log, LogTarget::File("/x/log.txt".into()));
+        assert_eq!(Settings::default().mode, Mode::Auto);
+        let (s, e) = Settings::load(Some("lists=maybe,capture_frame=0,fault=x,mode=auto,=3"), None);
+        assert_eq!(e.len(), 4, "{e:?}");
+        assert!(e[0].to_string().contains("on, off"));
+        assert!(e[1].to_string().contains("capture_frame"));
+        assert!(e[2].to_string().contains("fault"));
+        assert!(e[3].to_string().contains("unknown setting ''"));
+        assert!(s.lists && s.capture_frame == 10 && s.fault.is_none() && s.mode == Mode::Auto);
+    }
+
+    #[test]
     fn missing_file_is_reported_not_fatal() {
         let (s, e) = Settings::load(Some("threshold=0.4"), Some("/nonexistent/celgl.conf"));
         assert_eq!(e.len(), 1);
