@@ -36,6 +36,7 @@ pub enum StateOp {
     ListBase(u32),
     ShadeModel(GLenum),
     Fog(GLenum, f32),
+    TexGenMode(GLenum, GLenum),
     PolygonMode(GLenum, GLenum),
     TexCoord(Vec4),
     /// A draw (glBegin, glDraw*) compiled into a list: marks where the list's geometry sees
@@ -88,6 +89,7 @@ impl GlState {
             StateOp::ListBase(b) => self.list_base = b,
             StateOp::ShadeModel(m) => self.shade_model(m),
             StateOp::Fog(p, v) => self.fog_param(p, v),
+            StateOp::TexGenMode(c, m) => self.texgen_mode(c, m),
             StateOp::PolygonMode(f, m) => self.polygon_mode(f, m),
             StateOp::TexCoord(t) => self.texcoord = t,
             StateOp::CallList(_) | StateOp::Draw => {} // handled by DisplayLists

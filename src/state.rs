@@ -115,6 +115,8 @@ pub struct TexUnit {
     pub enabled_cube: bool,
     /// Any of GL_TEXTURE_GEN_S/T/R/Q on.
     pub texgen: [bool; 4],
+    /// GL_TEXTURE_GEN_MODE of S, T, R, Q (0 means the default, GL_EYE_LINEAR).
+    pub texgen_mode: [GLenum; 4],
     /// GL_TEXTURE_ENV_MODE (0 means the default, GL_MODULATE).
     pub env_mode: GLenum,
 }
@@ -643,6 +645,14 @@ impl GlState {
             gl::FOG_MODE if [gl::LINEAR, gl::EXP, gl::EXP2].contains(&(v as GLenum)) => self.fog_mode = v as GLenum,
             gl::FOG_COORD_SRC => self.fog_coord = v as GLenum == gl::FOG_COORD,
             _ => {}
+        }
+    }
+
+    /// glTexGen(coord, GL_TEXTURE_GEN_MODE, mode) on the active unit.
+    pub fn texgen_mode(&mut self, coord: GLenum, mode: GLenum) {
+        let i = coord.wrapping_sub(gl::S) as usize;
+        if i < 4 {
+            self.units[self.active_texture].texgen_mode[i] = mode;
         }
     }
 

@@ -205,3 +205,21 @@ fn fog_is_applied_to_the_bands() {
     }
     assert!(checked > 5000, "{checked} pixels checked");
 }
+
+/// Sphere-map texture coordinate generation (environment mapping) keeps working: from a display
+/// list the toon program generates the coordinates itself, and the result agrees with immediate
+/// mode, where celgl leaves unit 0 to the driver's own texgen (both texel x toon colour). Only
+/// pixels on a texel edge or the band boundary may differ.
+#[test]
+fn sphere_map_texgen_matches_the_drivers() {
+    let n = 128;
+    let imm = render("texgen_immediate", n, n, Some(""), &[]).image;
+    let list = render("texgen_list", n, n, Some(""), &[]).image;
+    let surface = imm.data.chunks(4).filter(|p| p[3] != 0).count();
+    let d = imm.diff_count(&list);
+    assert!(surface > 5000, "sphere drawn");
+    assert!(d * 50 < surface, "{d} of {surface} surface pixels differ between list and immediate");
+    // And it is really textured and cel-shaded: stock (smooth) differs in most pixels.
+    let stock = render("texgen_list", n, n, None, &[]).image;
+    assert!(stock.diff_count(&list) > surface / 2);
+}

@@ -852,6 +852,59 @@ export!(
     }
 );
 
+const GL_TEXTURE_GEN_MODE: u32 = 0x2500;
+
+export!(
+    fn glTexGeni(coord: u32, pname: u32, param: i32) {
+        if pname == GL_TEXTURE_GEN_MODE {
+            op(StateOp::TexGenMode(coord, param as u32));
+        }
+        call!(glTexGeni(coord, pname, param));
+    }
+);
+
+export!(
+    fn glTexGenf(coord: u32, pname: u32, param: f32) {
+        if pname == GL_TEXTURE_GEN_MODE {
+            op(StateOp::TexGenMode(coord, param as u32));
+        }
+        call!(glTexGenf(coord, pname, param));
+    }
+);
+
+export!(
+    fn glTexGend(coord: u32, pname: u32, param: f64) {
+        if pname == GL_TEXTURE_GEN_MODE {
+            op(StateOp::TexGenMode(coord, param as u32));
+        }
+        call!(glTexGend(coord, pname, param));
+    }
+);
+
+export!(
+    fn glTexGeniv(coord: u32, pname: u32, params: *const i32) {
+        if pname == GL_TEXTURE_GEN_MODE {
+            // SAFETY: the GL contract: one value for GL_TEXTURE_GEN_MODE.
+            if let Some(&v) = unsafe { read(params, 1) }.first() {
+                op(StateOp::TexGenMode(coord, v as u32));
+            }
+        }
+        call!(glTexGeniv(coord, pname, params));
+    }
+);
+
+export!(
+    fn glTexGenfv(coord: u32, pname: u32, params: *const f32) {
+        if pname == GL_TEXTURE_GEN_MODE {
+            // SAFETY: the GL contract: one value for GL_TEXTURE_GEN_MODE.
+            if let Some(&v) = unsafe { read(params, 1) }.first() {
+                op(StateOp::TexGenMode(coord, v as u32));
+            }
+        }
+        call!(glTexGenfv(coord, pname, params));
+    }
+);
+
 export!(
     fn glShadeModel(mode: u32) {
         op(StateOp::ShadeModel(mode));
@@ -946,6 +999,11 @@ pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
     ("glTexEnvfv", glTexEnvfv as *const c_void),
     ("glUseProgram", glUseProgram as *const c_void),
     ("glShadeModel", glShadeModel as *const c_void),
+    ("glTexGeni", glTexGeni as *const c_void),
+    ("glTexGenf", glTexGenf as *const c_void),
+    ("glTexGend", glTexGend as *const c_void),
+    ("glTexGeniv", glTexGeniv as *const c_void),
+    ("glTexGenfv", glTexGenfv as *const c_void),
     ("glFogi", glFogi as *const c_void),
     ("glFogf", glFogf as *const c_void),
     ("glFogiv", glFogiv as *const c_void),

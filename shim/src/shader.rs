@@ -38,6 +38,9 @@ pub struct Variant {
     two_side: bool,
     /// Fog: 0 none, 1 linear, 2 exp, 3 exp2; and whether its distance is glFogCoord's.
     fog: (u8, bool),
+    /// Texture coordinate generation of S and T on unit 0: 0 off, 1 object linear, 2 eye linear,
+    /// 3 sphere map.
+    texgen: [u8; 2],
 }
 
 impl Variant {
@@ -95,6 +98,17 @@ impl Variant {
                 }
             },
             two_side: l.model.two_side,
+            texgen: std::array::from_fn(|i| {
+                if !u0.texgen[i] {
+                    0
+                } else {
+                    match u0.texgen_mode[i] {
+                        e::OBJECT_LINEAR => 1,
+                        e::SPHERE_MAP => 3,
+                        _ => 2,
+                    }
+                }
+            }),
             fog: if !st.fog {
                 (0, false)
             } else {
@@ -211,8 +225,29 @@ impl Variant {
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n".to_string()
         };
-        let tex =
-            if self.tex_mode != 0 { "    gl_TexCoord[0] = gl_TextureMatrix[0] * gl_MultiTexCoord0;\n" } else { "" };
+        let tex = if self.tex_mode == 0 {
+            String::new()
+        } else {
+            let mut t = String::from("    vec4 tc = gl_MultiTexCoord0;\n");
+            if self.texgen.contains(&3) {
+                // Sphere map (spec 2.11.4): r = u - 2 n (n.u), m = 2 |r + (0,0,1)|.
+                t.push_str(
+                    "    vec3 su = normalize(eye.xyz);\n\
+                     \x20   vec3 sr = reflect(su, normalize(gl_NormalMatrix * gl_Normal));\n\
+                     \x20   vec2 sm = sr.xy / (2.0 * length(sr + vec3(0.0, 0.0, 1.0))) + 0.5;\n",
+                );
+            }
+            for (i, (c, plane)) in [("s", "S"), ("t", "T")].into_iter().enumerate() {
+                match self.texgen[i] {
+                    1 => t.push_str(&format!("    tc.{c} = dot(gl_ObjectPlane{plane}[0], gl_Vertex);\n")),
+                    2 => t.push_str(&format!("    tc.{c} = dot(gl_EyePlane{plane}[0], eye);\n")),
+                    3 => t.push_str(&format!("    tc.{c} = sm.{};\n", if i == 0 { "x" } else { "y" })),
+                    _ => {}
+                }
+            }
+            t.push_str("    gl_TexCoord[0] = gl_TextureMatrix[0] * tc;\n");
+            t
+        };
         let fog_vs = match self.fog {
             (0, _) => "",
             (_, true) => "    gl_FogFragCoord = gl_FogCoord;\n",
@@ -292,7 +327,7 @@ impl Decline {
     pub fn reason(self) -> &'static str {
         match self {
             Decline::ProgramShader => "the program's own shader is bound",
-            Decline::TexGen => "texture coordinate generation is on",
+            Decline::TexGen => "texture coordinate generation other than S/T object, eye or sphere map on unit 0",
             Decline::OtherTextureUnits => "textures on units other than 0, or not 2D",
             Decline::NoGlsl => "the driver has no GLSL 1.20",
         }
@@ -329,7 +364,16 @@ impl ToonPrograms {
             return Err(Decline::ProgramShader);
         }
         let used = &st.units[..st.units_touched.max(1)];
-        if used.iter().any(|u| u.any_texgen() && u.any()) {
+        // Generated S and T on unit 0 (object, eye linear, sphere map) are reproduced; R, Q,
+        // other modes and other units are not.
+        let u0 = used[0];
+        let supported = |i: usize| {
+            !u0.texgen[i] || matches!(u0.texgen_mode[i], 0 | e::EYE_LINEAR | e::OBJECT_LINEAR | e::SPHERE_MAP)
+        };
+        if u0.any() && (u0.texgen[2] || u0.texgen[3] || !supported(0) || !supported(1)) {
+            return Err(Decline::TexGen);
+        }
+        if used[1..].iter().any(|u| u.any_texgen() && u.any()) {
             return Err(Decline::TexGen);
         }
         let u0 = used[0];

@@ -278,6 +278,35 @@ static void make_checker(void)
     glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
 }
 
+/*
+ * texgen_immediate / texgen_list: the lit sphere of sphere_dir with the checker texture
+ * applied by sphere-map texture coordinate generation (S and T), GL_MODULATE: environment
+ * mapping as the old demos do it. Drawn in immediate mode or from a display list.
+ */
+static void scene_texgen(int list)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    make_checker();
+    glEnable(GL_TEXTURE_2D);
+    glTexGeni(GL_S, GL_TEXTURE_GEN_MODE, GL_SPHERE_MAP);
+    glTexGeni(GL_T, GL_TEXTURE_GEN_MODE, GL_SPHERE_MAP);
+    glEnable(GL_TEXTURE_GEN_S);
+    glEnable(GL_TEXTURE_GEN_T);
+    if (list) {
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        sphere(1.0, 1.0f, 0);
+        glEndList();
+        glCallList(l);
+    } else {
+        sphere(1.0, 1.0f, 0);
+    }
+    glDisable(GL_TEXTURE_GEN_S);
+    glDisable(GL_TEXTURE_GEN_T);
+    glDisable(GL_TEXTURE_2D);
+}
+
 static void scene_textured(void)
 {
     common_setup();
@@ -1207,6 +1236,8 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "pixel_transfer")) scene_pixel_transfer();
     else if (!strcmp(name, "fog_immediate")) scene_fog(0);
     else if (!strcmp(name, "fog_list")) scene_fog(1);
+    else if (!strcmp(name, "texgen_immediate")) scene_texgen(0);
+    else if (!strcmp(name, "texgen_list")) scene_texgen(1);
     else if (!strcmp(name, "ellipsoid_normalize")) scene_ellipsoid_normalize();
     else if (!strcmp(name, "colormat")) scene_colormat();
     else if (!strcmp(name, "textured")) scene_textured();
