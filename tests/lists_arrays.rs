@@ -130,17 +130,7 @@ fn list_rotated_compile_and_execute() {
 fn list_material() {
     let e = expect_list_material();
     // The two halves' band colours are all distinct.
-    let mut cols: Vec<[u8; 4]> = e
-        .materials
-        .iter()
-        .flat_map(|m| {
-            let (s, i) = e.lighting.bands(m);
-            [s, i]
-        })
-        .collect();
-    cols.sort();
-    cols.dedup();
-    assert_eq!(cols.len(), 4);
+    assert_eq!(distinct_band_colours(&e), 4);
     passes_and_fails("list_material", &e, "lists=off");
 }
 

@@ -127,17 +127,7 @@ fn colormat() {
     // assert_toon checks every group (sphere) shows both of its own bands.
     check("colormat", &img, &e);
     // The four objects' band colours are all distinct from each other.
-    let mut cols: Vec<[u8; 4]> = e
-        .materials
-        .iter()
-        .flat_map(|m| {
-            let (s, i) = e.lighting.bands(m);
-            [s, i]
-        })
-        .collect();
-    cols.sort();
-    cols.dedup();
-    assert_eq!(cols.len(), 8);
+    assert_eq!(distinct_band_colours(&e), 8);
 }
 
 #[test]

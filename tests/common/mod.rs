@@ -1015,3 +1015,19 @@ pub fn expect_list_material() -> Expectation<'static> {
         unit_sphere_mesh(),
     )
 }
+
+/// How many distinct colours the bands of an expectation's materials have (shadow and lit of
+/// each).
+pub fn distinct_band_colours(e: &Expectation) -> usize {
+    let mut cols: Vec<[u8; 4]> = e
+        .materials
+        .iter()
+        .flat_map(|m| {
+            let (s, i) = e.lighting.bands(m);
+            [s, i]
+        })
+        .collect();
+    cols.sort();
+    cols.dedup();
+    cols.len()
+}
