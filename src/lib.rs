@@ -9,8 +9,10 @@
 pub mod gl;
 #[allow(missing_docs)]
 pub mod ops;
+pub mod plan;
 pub mod ramp;
 pub mod settings;
+pub mod shading;
 #[allow(missing_docs)]
 pub mod split;
 #[allow(missing_docs)]

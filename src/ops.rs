@@ -25,7 +25,6 @@ pub enum StateOp {
     PushAttrib(u32),
     PopAttrib,
     ActiveTexture(GLenum),
-    TouchUnit(GLenum),
     TexEnvMode(GLenum),
     Color(Vec4),
     Normal(Vec3),
@@ -81,7 +80,6 @@ impl GlState {
                 self.pop_attrib();
             }
             StateOp::ActiveTexture(u) => self.active_texture(u),
-            StateOp::TouchUnit(u) => self.touch_unit(u),
             StateOp::TexEnvMode(m) => self.tex_env_mode(m),
             StateOp::Color(c) => self.set_color(c),
             StateOp::Normal(n) => self.normal = n,
@@ -112,11 +110,6 @@ impl DisplayLists {
     /// glNewList.
     pub fn begin(&mut self, list: u32) {
         self.compiling = Some((list, Vec::new()));
-    }
-
-    /// Whether a list is being compiled.
-    pub fn is_compiling(&self) -> bool {
-        self.compiling.is_some()
     }
 
     /// Appends an op to the list being compiled. Consecutive colour or normal changes keep
@@ -188,7 +181,7 @@ impl DisplayLists {
     /// The state the lists' draws will see, found by replaying their recorded effects on a
     /// copy of `st` up to each draw: `first` is the state at the first draw (None: the lists
     /// draw nothing), `uniform` says every later draw sees the same shading conditions
-    /// ([`GlState::shading_key`]), so one toon program binding can shade them all.
+    /// ([`crate::shading::ShadingKey`]), so one toon program binding can shade them all.
     pub fn draw_state(&self, names: &[u32], st: &GlState) -> ListDrawState {
         let mut walk = ListDrawState { first: None, uniform: true };
         let mut sim = st.clone();
@@ -204,7 +197,7 @@ impl DisplayLists {
         list: u32,
         sim: &mut GlState,
         out: &mut ListDrawState,
-        key: &mut Option<crate::state::ShadingKey>,
+        key: &mut Option<crate::shading::ShadingKey>,
         depth: usize,
     ) {
         if depth >= MAX_LIST_NESTING || !out.uniform {
@@ -217,7 +210,7 @@ impl DisplayLists {
             match *op {
                 StateOp::CallList(l) => self.walk(l, sim, out, key, depth + 1),
                 StateOp::Draw => {
-                    let k = sim.shading_key();
+                    let k = crate::shading::ShadingKey::of(sim);
                     match key {
                         None => {
                             *key = Some(k);
@@ -235,15 +228,6 @@ impl DisplayLists {
         }
     }
 
-    /// Number of lists known.
-    pub fn len(&self) -> usize {
-        self.lists.len()
-    }
-
-    /// No lists known.
-    pub fn is_empty(&self) -> bool {
-        self.lists.is_empty()
-    }
 }
 
 /// Decodes glCallLists' array: `n` names of type `ty` (GL_BYTE .. GL_4_BYTES), each offset

@@ -181,20 +181,6 @@ impl MatrixStack {
     }
 }
 
-/// Everything a toon program binding depends on: draws with equal keys can share one.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ShadingKey {
-    lighting: bool,
-    lights: [bool; gl::MAX_LIGHTS],
-    normalize: bool,
-    rescale: bool,
-    color_material: Option<(GLenum, GLenum)>,
-    two_side: bool,
-    fog: Option<(GLenum, bool)>,
-    program: u32,
-    units: Vec<TexUnit>,
-}
-
 /// What glPushAttrib saved: the mask and a copy of the groups it names.
 #[derive(Clone, Debug)]
 struct SavedAttrib {
@@ -354,23 +340,6 @@ impl GlState {
             _ => return false,
         }
         true
-    }
-
-    /// glIsEnabled for the capabilities the model knows.
-    pub fn is_enabled(&self, cap: GLenum) -> Option<bool> {
-        Some(match cap {
-            gl::LIGHTING => self.lighting.enabled,
-            c if (gl::LIGHT0..gl::LIGHT0 + gl::MAX_LIGHTS as u32).contains(&c) => {
-                self.lighting.lights[(c - gl::LIGHT0) as usize].enabled
-            }
-            gl::NORMALIZE => self.transform.normalize,
-            gl::RESCALE_NORMAL => self.transform.rescale_normal,
-            gl::COLOR_MATERIAL => self.lighting.color_material,
-            gl::CULL_FACE => self.cull_face,
-            gl::TEXTURE_1D => self.units[self.active_texture].enabled_1d,
-            gl::TEXTURE_2D => self.units[self.active_texture].enabled_2d,
-            _ => return None,
-        })
     }
 
     /// glActiveTexture(GL_TEXTUREi).
@@ -621,22 +590,6 @@ impl GlState {
         }
         self.color_epoch += 1;
         true
-    }
-
-    /// The shading conditions of a draw made now (see [`ShadingKey`]).
-    pub fn shading_key(&self) -> ShadingKey {
-        let l = &self.lighting;
-        ShadingKey {
-            lighting: l.enabled,
-            lights: std::array::from_fn(|i| l.lights[i].enabled),
-            normalize: self.transform.normalize,
-            rescale: self.transform.rescale_normal,
-            color_material: l.color_material.then_some((l.color_material_face, l.color_material_mode)),
-            two_side: l.model.two_side,
-            fog: self.fog.then_some((self.fog_mode, self.fog_coord)),
-            program: self.program,
-            units: self.units[..self.units_touched.max(1)].to_vec(),
-        }
     }
 
     /// glFog with GL_FOG_MODE or GL_FOG_COORD_SRC (other parameters live in the driver).

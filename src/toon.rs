@@ -3,7 +3,7 @@
 //!
 //! Robust by construction: every function returns a finite value for any input (zero, tiny,
 //! huge, NaN or infinite normals; singular matrices; a light at the vertex). Where there is no
-//! direction at all the term is -1, which the ramp maps to the shadow band.
+//! direction at all the term is [`NO_LIGHT`] (-2), which the ramp maps to the shadow band.
 
 use crate::state::{Lighting, Material};
 use glam::{DMat3, Mat3, Mat4, Vec3, Vec4};
@@ -162,16 +162,6 @@ impl Lights {
     /// Whether any light needs the eye-space vertex position.
     pub fn needs_position(&self) -> bool {
         self.positional
-    }
-
-    /// Number of enabled lights.
-    pub fn len(&self) -> usize {
-        self.lights.len()
-    }
-
-    /// No light enabled.
-    pub fn is_empty(&self) -> bool {
-        self.lights.is_empty()
     }
 
     /// The signed diffuse terms (front, back) = max over lights of L.n and L.(-n). With

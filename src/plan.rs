@@ -1,0 +1,494 @@
+//! The draw plan: for each draw the program makes, what celgl does with it. One pure function,
+//! [`plan`], of the settings, the state model, what the driver can do and the kind of draw,
+//! decides the path (split, the CPU ramp, the toon program per vertex or per pixel, or stock
+//! with a reason), the passes, and the resources the path needs. The shim's executors
+//! (`shim/src/draw/`) carry the plan out and decide nothing themselves.
+//!
+//! Which path when (the README's table):
+//!
+//! | draw | mode | when | path |
+//! |---|---|---|---|
+//! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
+//! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
+//! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
+//! | immediate | pixel; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] |
+//! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
+//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (per-material ramp; weights under colour material, untextured) |
+//! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode) |
+//! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode) |
+//!
+//! The program path and the CPU ramp need the ramp's texture unit (the last one, if the
+//! program leaves it free) and the program path needs GLSL 1.20; otherwise the draw is stock
+//! with the reason.
+
+use crate::settings::Mode;
+use crate::shading::{ShadingKey, Unsupported};
+use crate::state::GlState;
+use crate::{gl, split};
+
+/// The kind of draw call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DrawKind {
+    /// glBegin with this primitive mode.
+    Immediate(gl::GLenum),
+    /// glCallList(s); `uniform`: every draw inside sees the same shading key.
+    List {
+        /// Every draw of the lists has the same [`ShadingKey`].
+        uniform: bool,
+    },
+    /// glDraw*, glMultiDraw*.
+    Arrays,
+}
+
+/// What the driver offers, found once per context.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Driver {
+    /// 1D textures and multitexture (glTexImage1D, glActiveTexture, glMultiTexCoord1f).
+    pub multitexture: bool,
+    /// GL_MAX_TEXTURE_UNITS.
+    pub max_units: u32,
+    /// GLSL 1.20 (GL 2.0 or later, not ES).
+    pub glsl: bool,
+}
+
+/// The settings the plan depends on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlanSettings {
+    /// The `mode` setting.
+    pub mode: Mode,
+    /// `lists=on`.
+    pub lists: bool,
+    /// `arrays=on`.
+    pub arrays: bool,
+}
+
+impl From<&crate::settings::Settings> for PlanSettings {
+    fn from(s: &crate::settings::Settings) -> PlanSettings {
+        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays }
+    }
+}
+
+/// How the CPU ramp path colours its bands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CpuColors {
+    /// A ramp texture of the material's own shadow and lit colours, primary colour white: the
+    /// seed's per-material texture; exact under the program's own texture (GL_MODULATE).
+    PerMaterial,
+    /// Under glColorMaterial (untextured): a ramp of weights, with C_i - C_s as primary and
+    /// C_s as secondary colour per vertex.
+    Weights,
+}
+
+/// Where a shaded draw is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Path {
+    /// Immediate mode cut along the band boundaries on the CPU, pieces in flat band colours.
+    Split,
+    /// Immediate mode with lighting off and a ramp coordinate per vertex (the seed's path).
+    CpuRamp {
+        /// How the bands get their colours.
+        colors: CpuColors,
+        /// Two-sided lighting: the primitive is recorded and drawn once per face.
+        two_side: bool,
+    },
+    /// The toon GLSL program bound around the draw.
+    Program {
+        /// Bands decided per pixel from the interpolated normal (else per vertex).
+        per_pixel: bool,
+    },
+}
+
+/// One pass over the draw's geometry. Today every plan has one; outlines and hatching will
+/// add more.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    /// The toon bands.
+    Bands,
+}
+
+/// What a shaded draw needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Plan {
+    /// The path.
+    pub path: Path,
+    /// The passes, in order.
+    pub passes: &'static [Pass],
+    /// The texture unit the ramp goes on (the program path and the CPU ramp).
+    pub ramp_unit: Option<u32>,
+    /// The shading key (the program path builds its variant from it).
+    pub key: ShadingKey,
+    /// Why this path, for the log (said once per distinct note).
+    pub note: Option<&'static str>,
+}
+
+/// Why a lit draw is drawn as stock, counted in the reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PassReason {
+    /// The program's own shader draws it.
+    ProgramShader,
+    /// Texture generation the program cannot reproduce.
+    TexGen,
+    /// Textures on other units, or not 2D.
+    OtherTextureUnits,
+    /// No GLSL 1.20.
+    NoGlsl,
+    /// No multitexture or 1D textures.
+    NoMultitexture,
+    /// No texture unit left for the ramp.
+    AllUnitsUsed,
+    /// A list's draws need different programs.
+    ListNotUniform,
+    /// The toon program failed to build (logged).
+    ProgramFailed,
+}
+
+impl PassReason {
+    /// For the log and reports.
+    pub fn text(self) -> &'static str {
+        match self {
+            PassReason::ProgramShader => "the program's own shader is bound",
+            PassReason::TexGen => "texture coordinate generation other than S/T object, eye or sphere map on unit 0",
+            PassReason::OtherTextureUnits => "textures on units other than 0, or not 2D",
+            PassReason::NoGlsl => "the driver has no GLSL 1.20",
+            PassReason::NoMultitexture => "the driver lacks multitexture or 1D textures",
+            PassReason::AllUnitsUsed => "the program uses every texture unit",
+            PassReason::ListNotUniform => {
+                "a display list changes lighting, lights, normalisation, colour material, texturing or fog between its draws"
+            }
+            PassReason::ProgramFailed => "the toon program could not be built",
+        }
+    }
+}
+
+impl From<Unsupported> for PassReason {
+    fn from(u: Unsupported) -> PassReason {
+        match u {
+            Unsupported::TexGen => PassReason::TexGen,
+            Unsupported::OtherTextureUnits => PassReason::OtherTextureUnits,
+        }
+    }
+}
+
+/// Why a draw is not shaded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stock {
+    /// Nothing to shade (lighting off, mode=off, lists or arrays switched off, a list that
+    /// draws nothing, an invalid primitive the driver will report): not counted.
+    Silent,
+    /// Being compiled into a display list: shaded when the list is called.
+    Compiling,
+    /// A lit draw celgl cannot shade, counted with its reason.
+    Pass(PassReason),
+}
+
+/// The decision for one draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Decision {
+    /// Shade it so.
+    Shade(Plan),
+    /// Draw it as stock.
+    Stock(Stock),
+}
+
+const BANDS: &[Pass] = &[Pass::Bands];
+
+/// The plan for one draw made with state `st` (for a list: the state its first draw sees).
+/// `driver` is asked only for draws that need it (the split path needs nothing of it).
+pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, driver: impl FnOnce() -> Option<Driver>) -> Decision {
+    use Decision::Stock as No;
+    if !st.lighting.enabled || s.mode == Mode::Off {
+        return No(Stock::Silent);
+    }
+    if st.list_mode.is_some() {
+        return No(Stock::Compiling);
+    }
+    let key = ShadingKey::of(st);
+    let per_pixel = s.mode == Mode::Pixel;
+    let shade = |path, ramp_unit, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key, note });
+    match kind {
+        DrawKind::Immediate(mode) => {
+            if split::output_for(mode).is_none() {
+                return No(Stock::Silent); // GL_INVALID_ENUM: the driver reports it
+            }
+            if key.own_program {
+                return No(Stock::Pass(PassReason::ProgramShader));
+            }
+            if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
+                let note = (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
+                return shade(Path::Split, None, note);
+            }
+            let d = driver();
+            if per_pixel || st.normal_array {
+                // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
+                match program_unit(st, &key, d) {
+                    Ok(unit) => return shade(Path::Program { per_pixel }, Some(unit), None),
+                    Err(PassReason::NoGlsl) if !st.normal_array => {} // per vertex on the CPU instead
+                    Err(why) => return No(Stock::Pass(why)),
+                }
+            }
+            let unit = match ramp_unit(st, d) {
+                Ok(u) => u,
+                Err(why) => return No(Stock::Pass(why)),
+            };
+            let textured = st.units[..st.units_touched].iter().any(|u| u.any());
+            let colors = if st.lighting.color_material && !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
+            let note = match s.mode {
+                Mode::Auto => Some("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate"),
+                Mode::Pixel => Some("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex"),
+                _ => None,
+            };
+            shade(Path::CpuRamp { colors, two_side: key.two_side }, Some(unit), note)
+        }
+        DrawKind::List { .. } if !s.lists => No(Stock::Silent),
+        DrawKind::Arrays if !s.arrays => No(Stock::Silent),
+        DrawKind::List { uniform: false } => No(Stock::Pass(PassReason::ListNotUniform)),
+        DrawKind::List { .. } | DrawKind::Arrays => {
+            if key.own_program {
+                return No(Stock::Pass(PassReason::ProgramShader));
+            }
+            match program_unit(st, &key, driver()) {
+                Ok(unit) => {
+                    let note = (s.mode == Mode::Auto)
+                        .then_some("auto: display lists and array draws take the toon program, per vertex");
+                    shade(Path::Program { per_pixel }, Some(unit), note)
+                }
+                Err(why) => No(Stock::Pass(why)),
+            }
+        }
+    }
+}
+
+/// Whether an immediate-mode primitive can be split on the CPU: filled polygons, no texture
+/// coordinate generation, textures (if any) on unit 0 only, normals from glNormal.
+fn splittable(st: &GlState) -> bool {
+    let used = &st.units[..st.units_touched.max(1)];
+    st.polygon_mode == [gl::FILL; 2]
+        && !used.iter().any(|u| u.any_texgen() && u.any())
+        && !used[1..].iter().any(|u| u.any())
+        && !st.normal_array
+}
+
+/// The ramp's unit for the toon program, or why the program cannot shade.
+fn program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>) -> Result<u32, PassReason> {
+    if let Some(u) = key.unsupported {
+        return Err(u.into());
+    }
+    let Some(d) = d.filter(|d| d.multitexture) else {
+        return Err(PassReason::NoMultitexture);
+    };
+    let unit = free_unit(d, st.units_touched)?;
+    if !d.glsl {
+        return Err(PassReason::NoGlsl);
+    }
+    Ok(unit)
+}
+
+/// The ramp's unit for the CPU path.
+fn ramp_unit(st: &GlState, d: Option<Driver>) -> Result<u32, PassReason> {
+    let Some(d) = d.filter(|d| d.multitexture) else {
+        return Err(PassReason::NoMultitexture);
+    };
+    free_unit(d, st.units_touched)
+}
+
+/// The last texture unit, when the program has never selected it.
+fn free_unit(d: Driver, units_touched: usize) -> Result<u32, PassReason> {
+    let unit = d.max_units.saturating_sub(1);
+    if unit == 0 || (unit as usize) < units_touched {
+        return Err(PassReason::AllUnitsUsed);
+    }
+    Ok(unit)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shading::TexEnv;
+
+    const GOOD: Driver = Driver { multitexture: true, max_units: 8, glsl: true };
+
+    fn settings(mode: Mode) -> PlanSettings {
+        PlanSettings { mode, lists: true, arrays: true }
+    }
+
+    fn lit() -> GlState {
+        let mut st = GlState::default();
+        st.set_enabled(gl::LIGHTING, true);
+        st.set_enabled(gl::LIGHT0, true);
+        st
+    }
+
+    fn path(d: Decision) -> Path {
+        match d {
+            Decision::Shade(p) => p.path,
+            other => panic!("expected a shaded draw, got {other:?}"),
+        }
+    }
+
+    fn reason(d: Decision) -> PassReason {
+        match d {
+            Decision::Stock(Stock::Pass(r)) => r,
+            other => panic!("expected a counted pass-through, got {other:?}"),
+        }
+    }
+
+    const TRI: DrawKind = DrawKind::Immediate(gl::TRIANGLES);
+    const LIST: DrawKind = DrawKind::List { uniform: true };
+    const MODES: [Mode; 4] = [Mode::Auto, Mode::Split, Mode::Vertex, Mode::Pixel];
+
+    #[test]
+    fn unlit_off_and_compiling_are_stock_silently() {
+        let unlit = GlState::default();
+        for m in MODES {
+            for k in [TRI, LIST, DrawKind::Arrays] {
+                assert_eq!(plan(settings(m), &unlit, k, || Some(GOOD)), Decision::Stock(Stock::Silent));
+            }
+        }
+        for k in [TRI, LIST, DrawKind::Arrays] {
+            assert_eq!(plan(settings(Mode::Off), &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
+        }
+        let mut compiling = lit();
+        compiling.list_mode = Some(gl::COMPILE);
+        assert_eq!(plan(settings(Mode::Auto), &compiling, TRI, || Some(GOOD)), Decision::Stock(Stock::Compiling));
+        let invalid = DrawKind::Immediate(0x0F00);
+        assert_eq!(plan(settings(Mode::Vertex), &lit(), invalid, || Some(GOOD)), Decision::Stock(Stock::Silent));
+    }
+
+    #[test]
+    fn immediate_split_and_auto_split_filled_polygons_without_asking_the_driver() {
+        for m in [Mode::Auto, Mode::Split] {
+            let d = plan(settings(m), &lit(), TRI, || panic!("split needs nothing of the driver"));
+            assert_eq!(path(d), Path::Split);
+        }
+        // A 2D texture on unit 0 still splits (texel x band colour).
+        let mut st = lit();
+        st.set_enabled(gl::TEXTURE_2D, true);
+        assert_eq!(path(plan(settings(Mode::Auto), &st, TRI, || None)), Path::Split);
+    }
+
+    #[test]
+    fn immediate_where_split_does_not_apply_takes_the_cpu_ramp() {
+        let one_sided = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
+        let mut lines = lit();
+        lines.polygon_mode = [0x1B01; 2]; // GL_LINE
+        let mut texgen = lit();
+        texgen.set_enabled(gl::TEXTURE_2D, true);
+        texgen.set_enabled(gl::TEXTURE_GEN_S, true);
+        let mut unit1 = lit();
+        unit1.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 1));
+        unit1.set_enabled(gl::TEXTURE_2D, true);
+        for m in [Mode::Auto, Mode::Split] {
+            for st in [&lines, &texgen, &unit1] {
+                let d = plan(settings(m), st, TRI, || Some(GOOD));
+                assert_eq!(path(d), one_sided, "{m:?}");
+                let Decision::Shade(p) = d else { unreachable!() };
+                assert_eq!(p.ramp_unit, Some(7), "the last unit");
+            }
+        }
+        assert_eq!(path(plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD))), one_sided);
+    }
+
+    #[test]
+    fn cpu_ramp_colours_follow_colour_material_and_texturing() {
+        let mut cm = lit();
+        cm.set_enabled(gl::COLOR_MATERIAL, true);
+        let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false });
+        cm.set_enabled(gl::TEXTURE_2D, true);
+        let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false });
+        let mut two = lit();
+        two.light_model(gl::LIGHT_MODEL_TWO_SIDE, &[1.0]);
+        let d = plan(settings(Mode::Vertex), &two, TRI, || Some(GOOD));
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: true });
+    }
+
+    #[test]
+    fn immediate_pixel_takes_the_program_and_falls_back_without_glsl() {
+        let d = plan(settings(Mode::Pixel), &lit(), TRI, || Some(GOOD));
+        assert_eq!(path(d), Path::Program { per_pixel: true });
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        let d = plan(settings(Mode::Pixel), &lit(), TRI, || Some(no_glsl));
+        assert!(matches!(path(d), Path::CpuRamp { .. }));
+        // Normals from an array (glArrayElement) only the program sees: per vertex in vertex
+        // mode, and stock without GLSL.
+        let mut arr = lit();
+        arr.normal_array = true;
+        for m in MODES {
+            let d = plan(settings(m), &arr, TRI, || Some(GOOD));
+            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel });
+        }
+        assert_eq!(reason(plan(settings(Mode::Auto), &arr, TRI, || Some(no_glsl))), PassReason::NoGlsl);
+    }
+
+    #[test]
+    fn lists_and_arrays_take_the_program() {
+        for m in MODES {
+            for k in [LIST, DrawKind::Arrays] {
+                let d = plan(settings(m), &lit(), k, || Some(GOOD));
+                let Decision::Shade(p) = d else { panic!("{d:?}") };
+                assert_eq!(p.path, Path::Program { per_pixel: m == Mode::Pixel });
+                assert_eq!(p.ramp_unit, Some(7));
+                assert_eq!(p.passes, &[Pass::Bands]);
+                assert_eq!(p.key, ShadingKey::of(&lit()));
+            }
+        }
+        let mut textured = lit();
+        textured.set_enabled(gl::TEXTURE_2D, true);
+        let Decision::Shade(p) = plan(settings(Mode::Auto), &textured, DrawKind::Arrays, || Some(GOOD)) else {
+            panic!()
+        };
+        assert_eq!(p.key.tex_env, TexEnv::Modulate);
+    }
+
+    #[test]
+    fn lists_and_arrays_switched_off_are_stock_silently() {
+        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false };
+        for k in [LIST, DrawKind::List { uniform: false }, DrawKind::Arrays] {
+            assert_eq!(plan(off, &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
+        }
+    }
+
+    #[test]
+    fn every_reason_for_passing_through() {
+        let s = settings(Mode::Auto);
+        let mut own = lit();
+        own.program = 3;
+        for k in [TRI, LIST, DrawKind::Arrays] {
+            assert_eq!(reason(plan(s, &own, k, || Some(GOOD))), PassReason::ProgramShader);
+        }
+        let mut texgen_r = lit();
+        texgen_r.set_enabled(gl::TEXTURE_2D, true);
+        texgen_r.set_enabled(gl::TEXTURE_GEN_S + 2, true);
+        assert_eq!(reason(plan(s, &texgen_r, DrawKind::Arrays, || Some(GOOD))), PassReason::TexGen);
+        let mut tex3d = lit();
+        tex3d.set_enabled(gl::TEXTURE_3D, true);
+        assert_eq!(reason(plan(s, &tex3d, LIST, || Some(GOOD))), PassReason::OtherTextureUnits);
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert_eq!(reason(plan(s, &lit(), DrawKind::Arrays, || Some(no_glsl))), PassReason::NoGlsl);
+        let no_mt = Driver { multitexture: false, ..GOOD };
+        assert_eq!(reason(plan(s, &lit(), DrawKind::Arrays, || Some(no_mt))), PassReason::NoMultitexture);
+        assert_eq!(reason(plan(settings(Mode::Vertex), &lit(), TRI, || None)), PassReason::NoMultitexture);
+        let mut all_units = lit();
+        all_units.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 7));
+        for (m, k) in [(Mode::Vertex, TRI), (Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays)] {
+            assert_eq!(reason(plan(settings(m), &all_units, k, || Some(GOOD))), PassReason::AllUnitsUsed);
+        }
+        let one_unit = Driver { max_units: 1, ..GOOD };
+        assert_eq!(reason(plan(settings(Mode::Vertex), &lit(), TRI, || Some(one_unit))), PassReason::AllUnitsUsed);
+        assert_eq!(reason(plan(s, &lit(), DrawKind::List { uniform: false }, || Some(GOOD))), PassReason::ListNotUniform);
+        // ProgramFailed comes from the executor (the driver refused the generated program).
+        for r in [
+            PassReason::ProgramShader,
+            PassReason::TexGen,
+            PassReason::OtherTextureUnits,
+            PassReason::NoGlsl,
+            PassReason::NoMultitexture,
+            PassReason::AllUnitsUsed,
+            PassReason::ListNotUniform,
+            PassReason::ProgramFailed,
+        ] {
+            assert!(!r.text().is_empty());
+        }
+    }
+}
