@@ -227,7 +227,6 @@ impl DisplayLists {
             }
         }
     }
-
 }
 
 /// Decodes glCallLists' array: `n` names of type `ty` (GL_BYTE .. GL_4_BYTES), each offset

@@ -214,7 +214,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, driver: impl FnOnce()
                 return No(Stock::Pass(PassReason::ProgramShader));
             }
             if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
-                let note = (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
+                let note =
+                    (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
                 return shade(Path::Split, None, note);
             }
             let d = driver();
@@ -231,7 +232,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, driver: impl FnOnce()
                 Err(why) => return No(Stock::Pass(why)),
             };
             let textured = st.units[..st.units_touched].iter().any(|u| u.any());
-            let colors = if st.lighting.color_material && !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
+            let colors =
+                if st.lighting.color_material && !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
             let note = match s.mode {
                 Mode::Auto => Some("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate"),
                 Mode::Pixel => Some("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex"),
@@ -476,7 +478,10 @@ mod tests {
         }
         let one_unit = Driver { max_units: 1, ..GOOD };
         assert_eq!(reason(plan(settings(Mode::Vertex), &lit(), TRI, || Some(one_unit))), PassReason::AllUnitsUsed);
-        assert_eq!(reason(plan(s, &lit(), DrawKind::List { uniform: false }, || Some(GOOD))), PassReason::ListNotUniform);
+        assert_eq!(
+            reason(plan(s, &lit(), DrawKind::List { uniform: false }, || Some(GOOD))),
+            PassReason::ListNotUniform
+        );
         // ProgramFailed comes from the executor (the driver refused the generated program).
         for r in [
             PassReason::ProgramShader,

@@ -216,7 +216,7 @@ impl ShadingKey {
                 }
             }),
             two_side: l.model.two_side,
-            fog: st.fog.then(|| Fog {
+            fog: st.fog.then_some(Fog {
                 mode: match st.fog_mode {
                     gl::LINEAR => FogMode::Linear,
                     gl::EXP2 => FogMode::Exp2,
@@ -238,7 +238,9 @@ impl ShadingKey {
 fn unsupported(st: &GlState) -> Option<Unsupported> {
     let used = &st.units[..st.units_touched.max(1)];
     let u0 = used[0];
-    let supported = |i: usize| !u0.texgen[i] || matches!(u0.texgen_mode[i], 0 | gl::EYE_LINEAR | gl::OBJECT_LINEAR | gl::SPHERE_MAP);
+    let supported = |i: usize| {
+        !u0.texgen[i] || matches!(u0.texgen_mode[i], 0 | gl::EYE_LINEAR | gl::OBJECT_LINEAR | gl::SPHERE_MAP)
+    };
     if u0.any() && (u0.texgen[2] || u0.texgen[3] || !supported(0) || !supported(1)) {
         return Some(Unsupported::TexGen);
     }

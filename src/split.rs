@@ -140,6 +140,8 @@ fn clip(poly: &[Vtx], c: f32, keep_above: bool, out: &mut Vec<Vtx>) {
 
 /// Splits primitives into single-band pieces and writes them as output vertices.
 pub struct Splitter {
+    /// The ramp whose bands the pieces follow.
+    ramp: Ramp,
     /// Band starts above -infinity, with each band's weight (first band: `first_weight`).
     cuts: Vec<(f32, f32)>,
     first_weight: f32,
@@ -154,6 +156,7 @@ impl Splitter {
     pub fn new(ramp: &Ramp) -> Splitter {
         let bands = ramp.bands();
         Splitter {
+            ramp: ramp.clone(),
             cuts: bands[1..].iter().map(|b| (b.start, b.weight)).collect(),
             first_weight: bands[0].weight,
             textured: false,
@@ -163,13 +166,7 @@ impl Splitter {
     }
 
     fn weight(&self, t: f32) -> f32 {
-        let mut w = self.first_weight;
-        for &(c, wk) in &self.cuts {
-            if t >= c {
-                w = wk;
-            }
-        }
-        w
+        self.ramp.weight(t)
     }
 
     #[inline]

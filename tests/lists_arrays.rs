@@ -2,7 +2,7 @@
 //! under celgl (tests/scenes/scene.c scenes list_*, *_sphere(s), two_*),
 //! checked against the same independent toon model as tests/offscreen.rs.
 //!
-//! Every scene must pass in the default mode (vertex) and in mode=pixel, and
+//! Every scene must pass in the default mode (auto: the program per vertex for lists and arrays) and in mode=pixel, and
 //! the same check must fail clearly on the render with the feature switched
 //! off (lists=off / arrays=off: drawn as stock), which shows it can fail.
 //!
@@ -213,4 +213,24 @@ fn two_threads() {
     let (r, b) = render_multi("two_threads", N, N, Some("arrays=off"), &[], &[".b"]);
     assert_check_fails("two_threads[arrays_off].a", &r.image, &expect_sphere([1.0, 1.0, 1.0, 0.0]));
     assert_check_fails("two_threads[arrays_off].b", &b[0], &expect_sphere(LIGHT_B));
+}
+
+/// A list that turns its light from directional to positional between two draws needs two
+/// toon programs; one binding cannot shade it, so celgl draws it exactly as stock and says
+/// why. (With the light's kind missing from the shading key, the second half was shaded
+/// with the first half's directional program: a different image.)
+#[test]
+fn list_changing_a_light_kind_between_draws_is_drawn_stock() {
+    let stock = render("list_light_kind", N, N, None, &[]).image;
+    for cfg in PASSING {
+        let cel = run("list_light_kind", cfg);
+        let diff = cel.diff_count(&stock);
+        if diff != 0 {
+            cel.save_png(&artifact_dir().join(format!("{}.png", label("list_light_kind", cfg))));
+        }
+        assert_eq!(diff, 0, "{}: {diff} pixels differ from stock", label("list_light_kind", cfg));
+    }
+    // The same list with one light kind throughout is shaded (the check above can fail).
+    let shaded = run("list_material", "");
+    assert_ne!(shaded.diff_count(&render("list_material", N, N, None, &[]).image), 0);
 }

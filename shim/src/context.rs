@@ -81,7 +81,11 @@ impl Drop for Context {
         if self.tracked {
             TRACKING.fetch_sub(1, Ordering::AcqRel);
         }
-        self.draw.drop_batch();
+        // Nothing may be drawn or put back on a context that is going away.
+        self.draw.forget();
+        if let Some(p) = self.pending_restore.take() {
+            p.forget();
+        }
     }
 }
 
@@ -390,7 +394,7 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
                         }))
                         .ok()
                         .flatten();
-                        ctx.draw.drop_batch();
+                        let _ = catch_unwind(AssertUnwindSafe(|| ctx.draw.fail()));
                         sync_out_to(fast, Some(ctx)); // broken: every hook forwards from now on
                         None
                     }

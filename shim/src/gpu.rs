@@ -1,6 +1,6 @@
-//! The shim's own GL objects, made with glow through the real driver: the ramp textures.
+//! The shim's own GL objects, made with glow through the real driver: the ramp textures and
+//! the toon programs. The ramp they realise is the context's (`Draw`), handed in.
 
-use crate::config;
 use crate::glc::*;
 use crate::real::{call, gl, resolve};
 use crate::shader::{ToonPrograms, Variant};
@@ -32,8 +32,8 @@ pub struct Gpu {
     glow: glow::Context,
     /// GL_MAX_TEXTURE_UNITS: the ramp goes on the last one.
     pub max_units: u32,
-    /// The ramp every texture realises (from the settings).
-    pub ramp: Ramp,
+    /// The driver offers GLSL 1.20 (GL 2.0 or later, not ES).
+    pub glsl: bool,
     color_ramps: HashMap<[u8; 6], u32>,
     weight_ramp: Option<u32>,
     has_unpack_buffer: bool,
@@ -42,8 +42,8 @@ pub struct Gpu {
 }
 
 impl Gpu {
-    /// Prepares the shim's GL side for the current context. None when the driver lacks what
-    /// the vertex mode needs (then lit drawing passes through).
+    /// Prepares the shim's GL side for the current context. None when the driver lacks
+    /// multitexture or 1D textures (then lit drawing that needs them passes through).
     pub fn new() -> Option<Gpu> {
         gl().glTexImage1D?;
         gl().glMultiTexCoord1f?;
@@ -55,11 +55,11 @@ impl Gpu {
         call!(glGetIntegerv(GL_MAX_TEXTURE_UNITS, &mut units));
         let v = glow.version();
         let has_unpack_buffer = (v.major, v.minor) >= (2, 1);
-        let s = config::settings();
+        let glsl = (v.major, v.minor) >= (2, 0) && !v.is_embedded;
         Some(Gpu {
             glow,
             max_units: units.clamp(0, 32) as u32,
-            ramp: Ramp::new(s.style, s.threshold),
+            glsl,
             color_ramps: HashMap::new(),
             weight_ramp: None,
             has_unpack_buffer,
@@ -67,30 +67,15 @@ impl Gpu {
         })
     }
 
-    fn programs(&mut self) -> &mut ToonPrograms {
-        let unit = self.max_units.saturating_sub(1);
-        let map = self.ramp.coord_map();
-        let glow = &self.glow;
-        self.programs.get_or_insert_with(|| ToonPrograms::new(glow, unit, map))
-    }
-
-    /// Whether the driver can run toon programs at all.
-    pub fn glsl_available(&mut self) -> bool {
-        self.programs().available
-    }
-
-    /// Binds the toon program variant for a draw; false when it cannot be built.
-    pub fn bind_program(&mut self, v: &Variant) -> bool {
-        self.programs();
-        let (glow, progs) = (&self.glow, self.programs.as_mut().expect("made above"));
-        progs.bind(glow, v)
-    }
-
-    /// Back to fixed function after a toon-program draw.
-    pub fn unbind_program(&mut self) {
-        if let Some(p) = self.programs.as_ref() {
-            p.unbind(&self.glow);
+    /// Binds the toon program variant for a draw, with `ramp` on `unit`; false when it
+    /// cannot be built (or the driver has no GLSL).
+    pub fn bind_program(&mut self, ramp: &Ramp, unit: u32, v: &Variant) -> bool {
+        if !self.glsl {
+            return false;
         }
+        let glow = &self.glow;
+        let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map()));
+        progs.bind(glow, v)
     }
 
     /// Binds a ramp texture on the active unit (the caller has made the ramp unit active).
@@ -101,7 +86,7 @@ impl Gpu {
 
     /// The ramp texture of a material's shadow and lit colours, made and uploaded the first
     /// time these colours are seen. Leaves it bound on the active unit when it was made.
-    pub fn color_ramp(&mut self, shadow: Vec3, lit: Vec3) -> u32 {
+    pub fn color_ramp(&mut self, ramp: &Ramp, shadow: Vec3, lit: Vec3) -> u32 {
         let key = [to_u8(shadow.x), to_u8(shadow.y), to_u8(shadow.z), to_u8(lit.x), to_u8(lit.y), to_u8(lit.z)];
         if let Some(&t) = self.color_ramps.get(&key) {
             return t;
@@ -111,18 +96,18 @@ impl Gpu {
                 call!(glDeleteTextures(1, &t));
             }
         }
-        let texels = self.ramp.color_texels(shadow, lit);
+        let texels = ramp.color_texels(shadow, lit);
         let t = self.upload(&texels);
         self.color_ramps.insert(key, t);
         t
     }
 
     /// The ramp of band weights (for per-vertex colours).
-    pub fn weight_ramp(&mut self) -> u32 {
+    pub fn weight_ramp(&mut self, ramp: &Ramp) -> u32 {
         if let Some(t) = self.weight_ramp {
             return t;
         }
-        let texels = self.ramp.weight_texels();
+        let texels = ramp.weight_texels();
         let t = self.upload(&texels);
         self.weight_ramp = Some(t);
         t

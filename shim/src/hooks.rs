@@ -3,10 +3,10 @@
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
 use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
-use crate::draw::DrawKind;
 use crate::glc::*;
 use crate::real::call;
 use celgl::ops::{call_lists_bytes, call_lists_names, StateOp};
+use celgl::plan::DrawKind;
 use celgl::state::{frustum, ortho, rotation};
 use glam::{Mat4, Vec3, Vec4};
 use std::ffi::c_void;
@@ -580,24 +580,15 @@ fn call_lists(names: &[u32], replay: bool, real: impl FnOnce()) {
                 return false;
             }
         }
-        if !crate::config::settings().lists || c.draw.in_primitive() {
-            return false;
-        }
         // The state the lists' geometry will see: the model's, plus what the lists set first.
         let ds = c.lists().draw_state(names, &c.state);
         let Some(first) = ds.first else { return false };
-        if !ds.uniform {
-            c.draw.pass_reason(
-                "a display list changes lighting, normalisation, colour material, texturing or fog between its draws",
-            );
-            return false;
-        }
-        c.draw.shader_begin(&first, DrawKind::List)
+        c.draw.program_begin(&first, DrawKind::List { uniform: ds.uniform })
     }) == Some(true);
     real();
     with_current(|c| {
         if bound {
-            c.draw.shader_end();
+            c.draw.program_end();
         }
         if replay && !c.state.compiling_only() {
             let lists = c.lists.clone();
@@ -694,11 +685,11 @@ fn array_draw(real: impl FnOnce()) {
         if c.state.list_mode.is_some() {
             c.lists().record(StateOp::Draw);
         }
-        crate::config::settings().arrays && !c.draw.in_primitive() && c.draw.shader_begin(&c.state, DrawKind::Arrays)
+        c.draw.program_begin(&c.state, DrawKind::Arrays)
     }) == Some(true);
     real();
     if bound {
-        with_current(|c| c.draw.shader_end());
+        with_current(|c| c.draw.program_end());
     }
 }
 

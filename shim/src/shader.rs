@@ -9,203 +9,39 @@
 //! The band weight comes from the same ramp texture as the CPU path, so the boundary and the
 //! colours are the same.
 
-use celgl::gl as e;
-use celgl::state::GlState;
+use celgl::shading::{ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, TexEnv, TexGen};
 use glow::HasContext;
 use std::collections::HashMap;
+use std::fmt::Write as _;
 
-/// How one enabled light enters the program.
+/// Everything the generated program depends on: the draw's shading key and where the band is
+/// decided. Each distinct variant is compiled once per context and cached: the program has no
+/// loops over absent lights, no branches on state, and no per-draw uniforms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-enum LightKind {
-    Directional,
-    Positional,
-    Spot,
+pub struct Variant {
+    /// The draw's shading key.
+    pub key: ShadingKey,
+    /// Bands per pixel (else per vertex).
+    pub per_pixel: bool,
 }
 
-/// Everything the generated program depends on. Each distinct variant is compiled once per
-/// context and cached: the program has no loops over absent lights, no branches on state, and
-/// no per-draw uniforms.
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
-pub struct Variant {
-    per_pixel: bool,
-    lights: Vec<(u8, LightKind)>,
-    /// Colour material: (0 ambient, 1 diffuse, 2 both, 3 emission; front; back).
-    color_material: Option<(u8, bool, bool)>,
-    /// 0 as given, 1 GL_NORMALIZE, 2 GL_RESCALE_NORMAL.
-    nmode: u8,
-    /// 0 none, 1 modulate, 2 replace, 3 decal: the program's texture on unit 0.
-    tex_mode: u8,
-    two_side: bool,
-    /// Fog: 0 none, 1 linear, 2 exp, 3 exp2; and whether its distance is glFogCoord's.
-    fog: (u8, bool),
-    /// Texture coordinate generation of S and T on unit 0: 0 off, 1 object linear, 2 eye linear,
-    /// 3 sphere map.
-    texgen: [u8; 2],
-}
+/// Robust direction of a vector (w: 1 for a usable length, 0.25 for extreme ones, 0 for none)
+/// and the signed terms (front, back) of the enabled lights.
+const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
+    \x20   float m = max(abs(v.x), max(abs(v.y), abs(v.z)));\n\
+    \x20   if (!(m > 0.0) || m > 3.0e38) return vec4(0.0);\n\
+    \x20   vec3 u = v / m;\n\
+    \x20   float l = length(u);\n\
+    \x20   if (!(l > 0.0)) return vec4(0.0);\n\
+    \x20   return vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25);\n\
+    }\n";
 
 impl Variant {
-    /// The variant for a draw made with this state.
-    pub fn for_state(st: &GlState, per_pixel: bool) -> Variant {
-        let l = &st.lighting;
-        let lights = l
-            .lights
-            .iter()
-            .enumerate()
-            .filter(|(_, x)| x.enabled)
-            .map(|(i, x)| {
-                let kind = if x.position.w == 0.0 {
-                    LightKind::Directional
-                } else if x.spot_cutoff != 180.0 {
-                    LightKind::Spot
-                } else {
-                    LightKind::Positional
-                };
-                (i as u8, kind)
-            })
-            .collect();
-        let color_material = l
-            .color_material
-            .then(|| {
-                let mode = match l.color_material_mode {
-                    e::AMBIENT => 0,
-                    e::DIFFUSE => 1,
-                    e::AMBIENT_AND_DIFFUSE => 2,
-                    e::EMISSION => 3,
-                    _ => return None,
-                };
-                Some((mode, l.color_material_face != e::BACK, l.color_material_face != e::FRONT))
-            })
-            .flatten();
-        let u0 = st.units[0];
-        Variant {
-            per_pixel,
-            lights,
-            color_material,
-            nmode: if st.transform.normalize {
-                1
-            } else if st.transform.rescale_normal {
-                2
-            } else {
-                0
-            },
-            tex_mode: if !u0.enabled_2d {
-                0
-            } else {
-                match u0.env_mode {
-                    e::REPLACE => 2,
-                    e::DECAL => 3,
-                    _ => 1,
-                }
-            },
-            two_side: l.model.two_side,
-            texgen: std::array::from_fn(|i| {
-                if !u0.texgen[i] {
-                    0
-                } else {
-                    match u0.texgen_mode[i] {
-                        e::OBJECT_LINEAR => 1,
-                        e::SPHERE_MAP => 3,
-                        _ => 2,
-                    }
-                }
-            }),
-            fog: if !st.fog {
-                (0, false)
-            } else {
-                let mode = match st.fog_mode {
-                    e::LINEAR => 1,
-                    e::EXP2 => 3,
-                    _ => 2,
-                };
-                (mode, st.fog_coord)
-            },
-        }
-    }
-
     /// The GLSL 1.20 sources (vertex, fragment).
     fn sources(&self) -> (String, String) {
-        use std::fmt::Write as _;
-        let mut terms = String::from(
-            "vec4 direction(vec3 v) {\n\
-             \x20   float m = max(abs(v.x), max(abs(v.y), abs(v.z)));\n\
-             \x20   if (!(m > 0.0) || m > 3.0e38) return vec4(0.0);\n\
-             \x20   vec3 u = v / m;\n\
-             \x20   float l = length(u);\n\
-             \x20   if (!(l > 0.0)) return vec4(0.0);\n\
-             \x20   return vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25);\n\
-             }\n\
-             vec2 terms(vec3 n, vec3 p) {\n\
-             \x20   float f = -3.0e38;\n\
-             \x20   float b = -3.0e38;\n\
-             \x20   vec4 dl;\n",
-        );
-        for &(i, kind) in &self.lights {
-            let src = format!("gl_LightSource[{i}]");
-            match kind {
-                LightKind::Directional => writeln!(terms, "    dl = direction({src}.position.xyz);").unwrap(),
-                _ => writeln!(terms, "    dl = direction({src}.position.xyz / {src}.position.w - p);").unwrap(),
-            }
-            if kind == LightKind::Spot {
-                writeln!(
-                    terms,
-                    "    if (dl.w > 0.0 && dot(-dl.xyz, direction({src}.spotDirection).xyz) < {src}.spotCosCutoff) dl.w = 0.0;"
-                )
-                .unwrap();
-            }
-            terms.push_str("    if (dl.w > 0.0) { float t = dot(dl.xyz, n); f = max(f, t); b = max(b, -t); }\n");
-        }
-        terms.push_str(
-            "    if (f < -1.0e38) f = -2.0; // no light reaches: below every threshold\n\
-             \x20   if (b < -1.0e38) b = -2.0;\n\
-             \x20   return clamp(vec2(f, b), -2.0, 2.0);\n\
-             }\n",
-        );
-        let mut colours = String::new();
-        for (face, name) in [(0, "Front"), (1, "Back")] {
-            if face == 1 && !self.two_side {
-                break;
-            }
-            let cm = self.color_material.filter(|&(_, f, b)| if face == 0 { f } else { b });
-            let mat = if face == 0 { "gl_FrontMaterial" } else { "gl_BackMaterial" };
-            let out = if face == 0 { ("v_cs", "v_ci") } else { ("v_cs_b", "v_ci_b") };
-            match cm {
-                None => {
-                    // The driver's own products of light and material, as the list or draw sets them.
-                    write!(colours, "    vec3 base{face} = gl_{name}LightModelProduct.sceneColor.rgb").unwrap();
-                    for &(i, _) in &self.lights {
-                        write!(colours, " + gl_{name}LightProduct[{i}].ambient.rgb").unwrap();
-                    }
-                    colours.push_str(";\n");
-                    write!(colours, "    vec3 lit{face} = base{face}").unwrap();
-                    for &(i, _) in &self.lights {
-                        write!(colours, " + gl_{name}LightProduct[{i}].diffuse.rgb").unwrap();
-                    }
-                    colours.push_str(";\n");
-                    writeln!(colours, "    float a{face} = {mat}.diffuse.a;").unwrap();
-                }
-                Some((mode, _, _)) => {
-                    let am = if mode == 0 || mode == 2 { "gl_Color".to_string() } else { format!("{mat}.ambient") };
-                    let dm = if mode == 1 || mode == 2 { "gl_Color".to_string() } else { format!("{mat}.diffuse") };
-                    let em = if mode == 3 { "gl_Color".to_string() } else { format!("{mat}.emission") };
-                    write!(colours, "    vec3 amb{face} = gl_LightModel.ambient.rgb").unwrap();
-                    for &(i, _) in &self.lights {
-                        write!(colours, " + gl_LightSource[{i}].ambient.rgb").unwrap();
-                    }
-                    colours.push_str(";\n");
-                    write!(colours, "    vec3 dif{face} = vec3(0.0)").unwrap();
-                    for &(i, _) in &self.lights {
-                        write!(colours, " + gl_LightSource[{i}].diffuse.rgb").unwrap();
-                    }
-                    colours.push_str(";\n");
-                    writeln!(colours, "    vec3 base{face} = {em}.rgb + amb{face} * {am}.rgb;").unwrap();
-                    writeln!(colours, "    vec3 lit{face} = base{face} + dif{face} * {dm}.rgb;").unwrap();
-                    writeln!(colours, "    float a{face} = {dm}.a;").unwrap();
-                }
-            }
-            writeln!(colours, "    {} = vec4(clamp(base{face}, 0.0, 1.0), clamp(a{face}, 0.0, 1.0));", out.0).unwrap();
-            writeln!(colours, "    {} = vec4(clamp(lit{face}, 0.0, 1.0), {}.a);", out.1, out.0).unwrap();
-        }
-        let two = self.two_side;
+        let key = &self.key;
+        let terms = light_terms(key);
+        let two = key.two_side;
         let mut varyings = String::from("varying vec4 v_cs;\nvarying vec4 v_ci;\n");
         if two {
             varyings.push_str("varying vec4 v_cs_b;\nvarying vec4 v_ci_b;\n");
@@ -215,58 +51,25 @@ impl Variant {
         } else {
             varyings.push_str("varying vec2 v_t;\n");
         }
-        let normal = match self.nmode {
-            1 => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
-            2 => "    n *= gl_NormalScale;\n    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz;\n",
-            _ => "    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n",
+        let normal = match key.normal {
+            NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
+            NormalMode::Rescale => {
+                "    n *= gl_NormalScale;\n    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz;\n"
+            }
+            NormalMode::AsGiven => {
+                "    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n"
+            }
         };
         let per_vertex_terms = if self.per_pixel {
-            "    v_n = n;\n    v_eye = eye3;\n".to_string()
+            "    v_n = n;\n    v_eye = eye3;\n"
         } else {
-            "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n".to_string()
+            "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
-        let tex = if self.tex_mode == 0 {
-            String::new()
-        } else {
-            let mut t = String::from("    vec4 tc = gl_MultiTexCoord0;\n");
-            if self.texgen.contains(&3) {
-                // Sphere map (spec 2.11.4): r = u - 2 n (n.u), m = 2 |r + (0,0,1)|.
-                t.push_str(
-                    "    vec3 su = normalize(eye.xyz);\n\
-                     \x20   vec3 sr = reflect(su, normalize(gl_NormalMatrix * gl_Normal));\n\
-                     \x20   vec2 sm = sr.xy / (2.0 * length(sr + vec3(0.0, 0.0, 1.0))) + 0.5;\n",
-                );
-            }
-            for (i, (c, plane)) in [("s", "S"), ("t", "T")].into_iter().enumerate() {
-                match self.texgen[i] {
-                    1 => t.push_str(&format!("    tc.{c} = dot(gl_ObjectPlane{plane}[0], gl_Vertex);\n")),
-                    2 => t.push_str(&format!("    tc.{c} = dot(gl_EyePlane{plane}[0], eye);\n")),
-                    3 => t.push_str(&format!("    tc.{c} = sm.{};\n", if i == 0 { "x" } else { "y" })),
-                    _ => {}
-                }
-            }
-            t.push_str("    gl_TexCoord[0] = gl_TextureMatrix[0] * tc;\n");
-            t
-        };
-        let fog_vs = match self.fog {
-            (0, _) => "",
-            (_, true) => "    gl_FogFragCoord = gl_FogCoord;\n",
-            _ => "    gl_FogFragCoord = abs(eye.z);\n",
-        };
-        // As the fixed-function pipeline fogs: the fog colour mixed in by the fog factor.
-        let fog_factor = match self.fog.0 {
-            1 => "    float fog = (gl_Fog.end - gl_FogFragCoord) * gl_Fog.scale;\n",
-            2 => "    float fog = exp(-gl_Fog.density * gl_FogFragCoord);\n",
-            3 => "    float fog = exp(-pow(gl_Fog.density * gl_FogFragCoord, 2.0));\n",
-            _ => "",
-        };
-        let fog_fs = if fog_factor.is_empty() {
-            String::new()
-        } else {
-            format!("{fog_factor}    c.rgb = mix(gl_Fog.color.rgb, c.rgb, clamp(fog, 0.0, 1.0));\n")
-        };
+        let colours = colours(key);
+        let tex = texture_coordinates(key);
+        let (fog_vs, fog_fs) = fog(key);
         let vs = format!(
-            "#version 120\n{varyings}{terms}void main() {{\n\
+            "#version 120\n{varyings}{DIRECTION}{terms}void main() {{\n\
              \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
              \x20   gl_Position = ftransform();\n\
              \x20   gl_ClipVertex = eye;\n\
@@ -290,13 +93,15 @@ impl Variant {
         } else {
             "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
         };
-        let texturing = match self.tex_mode {
-            1 => "    c *= texture2D(u_tex, gl_TexCoord[0].st);\n",
-            2 => "    c = texture2D(u_tex, gl_TexCoord[0].st);\n",
-            3 => "    vec4 tx = texture2D(u_tex, gl_TexCoord[0].st);\n    c = vec4(mix(c.rgb, tx.rgb, tx.a), c.a);\n",
-            _ => "",
+        let texturing = match key.tex_env {
+            TexEnv::Modulate => "    c *= texture2D(u_tex, gl_TexCoord[0].st);\n",
+            TexEnv::Replace => "    c = texture2D(u_tex, gl_TexCoord[0].st);\n",
+            TexEnv::Decal => {
+                "    vec4 tx = texture2D(u_tex, gl_TexCoord[0].st);\n    c = vec4(mix(c.rgb, tx.rgb, tx.a), c.a);\n"
+            }
+            TexEnv::None => "",
         };
-        let fs_terms = if self.per_pixel { terms.as_str() } else { "" };
+        let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}") } else { String::new() };
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\nuniform sampler2D u_tex;\nuniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
@@ -313,25 +118,128 @@ impl Variant {
     }
 }
 
-/// Why the shader path declined a draw (then it is drawn as stock).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Decline {
-    ProgramShader,
-    TexGen,
-    OtherTextureUnits,
-    NoGlsl,
+/// `terms(n, p)`: the signed diffuse terms (front, back) of the enabled lights at eye position
+/// p, the best-lit light's; -2 where no light reaches.
+fn light_terms(key: &ShadingKey) -> String {
+    let mut terms = String::from(
+        "vec2 terms(vec3 n, vec3 p) {\n\
+         \x20   float f = -3.0e38;\n\
+         \x20   float b = -3.0e38;\n\
+         \x20   vec4 dl;\n",
+    );
+    for (i, kind) in key.enabled_lights() {
+        let src = format!("gl_LightSource[{i}]");
+        match kind {
+            LightKind::Directional => writeln!(terms, "    dl = direction({src}.position.xyz);"),
+            _ => writeln!(terms, "    dl = direction({src}.position.xyz / {src}.position.w - p);"),
+        }
+        .expect("a String takes every write");
+        if kind == LightKind::Spot {
+            writeln!(
+                terms,
+                "    if (dl.w > 0.0 && dot(-dl.xyz, direction({src}.spotDirection).xyz) < {src}.spotCosCutoff) dl.w = 0.0;"
+            )
+            .expect("a String takes every write");
+        }
+        terms.push_str("    if (dl.w > 0.0) { float t = dot(dl.xyz, n); f = max(f, t); b = max(b, -t); }\n");
+    }
+    terms.push_str(
+        "    if (f < -1.0e38) f = -2.0; // no light reaches: below every threshold\n\
+         \x20   if (b < -1.0e38) b = -2.0;\n\
+         \x20   return clamp(vec2(f, b), -2.0, 2.0);\n\
+         }\n",
+    );
+    terms
 }
 
-impl Decline {
-    /// For the log and reports.
-    pub fn reason(self) -> &'static str {
-        match self {
-            Decline::ProgramShader => "the program's own shader is bound",
-            Decline::TexGen => "texture coordinate generation other than S/T object, eye or sphere map on unit 0",
-            Decline::OtherTextureUnits => "textures on units other than 0, or not 2D",
-            Decline::NoGlsl => "the driver has no GLSL 1.20",
+/// The band colours C_s and C_i of each face, into v_cs/v_ci (and v_cs_b/v_ci_b).
+fn colours(key: &ShadingKey) -> String {
+    let mut out = String::new();
+    let w = "a String takes every write";
+    for (face, name) in [(0, "Front"), (1, "Back")] {
+        if face == 1 && !key.two_side {
+            break;
+        }
+        let cm = key.color_material.filter(|c| if face == 0 { c.front } else { c.back });
+        let mat = if face == 0 { "gl_FrontMaterial" } else { "gl_BackMaterial" };
+        let vary = if face == 0 { ("v_cs", "v_ci") } else { ("v_cs_b", "v_ci_b") };
+        match cm {
+            None => {
+                // The driver's own products of light and material, as the list or draw sets them.
+                write!(out, "    vec3 base{face} = gl_{name}LightModelProduct.sceneColor.rgb").expect(w);
+                for (i, _) in key.enabled_lights() {
+                    write!(out, " + gl_{name}LightProduct[{i}].ambient.rgb").expect(w);
+                }
+                out.push_str(";\n");
+                write!(out, "    vec3 lit{face} = base{face}").expect(w);
+                for (i, _) in key.enabled_lights() {
+                    write!(out, " + gl_{name}LightProduct[{i}].diffuse.rgb").expect(w);
+                }
+                out.push_str(";\n");
+                writeln!(out, "    float a{face} = {mat}.diffuse.a;").expect(w);
+            }
+            Some(c) => {
+                let p = c.property;
+                let am = if p.ambient() { "gl_Color".to_string() } else { format!("{mat}.ambient") };
+                let dm = if p.diffuse() { "gl_Color".to_string() } else { format!("{mat}.diffuse") };
+                let em = if p == ColorProperty::Emission { "gl_Color".to_string() } else { format!("{mat}.emission") };
+                write!(out, "    vec3 amb{face} = gl_LightModel.ambient.rgb").expect(w);
+                for (i, _) in key.enabled_lights() {
+                    write!(out, " + gl_LightSource[{i}].ambient.rgb").expect(w);
+                }
+                out.push_str(";\n");
+                write!(out, "    vec3 dif{face} = vec3(0.0)").expect(w);
+                for (i, _) in key.enabled_lights() {
+                    write!(out, " + gl_LightSource[{i}].diffuse.rgb").expect(w);
+                }
+                out.push_str(";\n");
+                writeln!(out, "    vec3 base{face} = {em}.rgb + amb{face} * {am}.rgb;").expect(w);
+                writeln!(out, "    vec3 lit{face} = base{face} + dif{face} * {dm}.rgb;").expect(w);
+                writeln!(out, "    float a{face} = {dm}.a;").expect(w);
+            }
+        }
+        writeln!(out, "    {} = vec4(clamp(base{face}, 0.0, 1.0), clamp(a{face}, 0.0, 1.0));", vary.0).expect(w);
+        writeln!(out, "    {} = vec4(clamp(lit{face}, 0.0, 1.0), {}.a);", vary.1, vary.0).expect(w);
+    }
+    out
+}
+
+/// The program's texture coordinate on unit 0, generated as fixed function would.
+fn texture_coordinates(key: &ShadingKey) -> String {
+    if key.tex_env == TexEnv::None {
+        return String::new();
+    }
+    let mut t = String::from("    vec4 tc = gl_MultiTexCoord0;\n");
+    if key.texgen.contains(&TexGen::SphereMap) {
+        // Sphere map (spec 2.11.4): r = u - 2 n (n.u), m = 2 |r + (0,0,1)|.
+        t.push_str(
+            "    vec3 su = normalize(eye.xyz);\n\
+             \x20   vec3 sr = reflect(su, normalize(gl_NormalMatrix * gl_Normal));\n\
+             \x20   vec2 sm = sr.xy / (2.0 * length(sr + vec3(0.0, 0.0, 1.0))) + 0.5;\n",
+        );
+    }
+    for (i, (c, plane)) in [("s", "S"), ("t", "T")].into_iter().enumerate() {
+        match key.texgen[i] {
+            TexGen::ObjectLinear => t.push_str(&format!("    tc.{c} = dot(gl_ObjectPlane{plane}[0], gl_Vertex);\n")),
+            TexGen::EyeLinear => t.push_str(&format!("    tc.{c} = dot(gl_EyePlane{plane}[0], eye);\n")),
+            TexGen::SphereMap => t.push_str(&format!("    tc.{c} = sm.{};\n", if i == 0 { "x" } else { "y" })),
+            TexGen::Off => {}
         }
     }
+    t.push_str("    gl_TexCoord[0] = gl_TextureMatrix[0] * tc;\n");
+    t
+}
+
+/// Fog as the fixed-function pipeline fogs: (vertex part, fragment part).
+fn fog(key: &ShadingKey) -> (&'static str, String) {
+    let Some(f) = key.fog else { return ("", String::new()) };
+    let vs = if f.coord { "    gl_FogFragCoord = gl_FogCoord;\n" } else { "    gl_FogFragCoord = abs(eye.z);\n" };
+    let factor = match f.mode {
+        FogMode::Linear => "    float fog = (gl_Fog.end - gl_FogFragCoord) * gl_Fog.scale;\n",
+        FogMode::Exp => "    float fog = exp(-gl_Fog.density * gl_FogFragCoord);\n",
+        FogMode::Exp2 => "    float fog = exp(-pow(gl_Fog.density * gl_FogFragCoord, 2.0));\n",
+    };
+    (vs, format!("{factor}    c.rgb = mix(gl_Fog.color.rgb, c.rgb, clamp(fog, 0.0, 1.0));\n"))
 }
 
 /// The toon programs of one context, by variant.
@@ -339,8 +247,6 @@ pub struct ToonPrograms {
     ramp_unit: u32,
     ramp_map: (f32, f32),
     cache: HashMap<Variant, Option<glow::NativeProgram>>,
-    /// The driver offers GLSL 1.20 (GL 2.0 or later, not ES).
-    pub available: bool,
 }
 
 /// At most this many variants per context; past it the cache starts over.
@@ -348,47 +254,13 @@ const MAX_VARIANTS: usize = 64;
 
 impl ToonPrograms {
     /// For the ramp on `ramp_unit`, sampled at s = t * map.0 + map.1.
-    pub fn new(g: &glow::Context, ramp_unit: u32, ramp_map: (f32, f32)) -> ToonPrograms {
-        let v = g.version();
-        ToonPrograms {
-            ramp_unit,
-            ramp_map,
-            cache: HashMap::new(),
-            available: (v.major, v.minor) >= (2, 0) && !v.is_embedded,
-        }
-    }
-
-    /// Whether the program can shade a draw made with this state.
-    pub fn check(st: &GlState) -> Result<(), Decline> {
-        if st.program != 0 {
-            return Err(Decline::ProgramShader);
-        }
-        let used = &st.units[..st.units_touched.max(1)];
-        // Generated S and T on unit 0 (object, eye linear, sphere map) are reproduced; R, Q,
-        // other modes and other units are not.
-        let u0 = used[0];
-        let supported = |i: usize| {
-            !u0.texgen[i] || matches!(u0.texgen_mode[i], 0 | e::EYE_LINEAR | e::OBJECT_LINEAR | e::SPHERE_MAP)
-        };
-        if u0.any() && (u0.texgen[2] || u0.texgen[3] || !supported(0) || !supported(1)) {
-            return Err(Decline::TexGen);
-        }
-        if used[1..].iter().any(|u| u.any_texgen() && u.any()) {
-            return Err(Decline::TexGen);
-        }
-        let u0 = used[0];
-        if used[1..].iter().any(|u| u.any()) || u0.enabled_1d && !u0.enabled_2d || u0.enabled_3d || u0.enabled_cube {
-            return Err(Decline::OtherTextureUnits);
-        }
-        Ok(())
+    pub fn new(ramp_unit: u32, ramp_map: (f32, f32)) -> ToonPrograms {
+        ToonPrograms { ramp_unit, ramp_map, cache: HashMap::new() }
     }
 
     /// Binds the program for this variant, building it on first use. False when it cannot be
     /// built (logged once per variant).
     pub fn bind(&mut self, g: &glow::Context, v: &Variant) -> bool {
-        if !self.available {
-            return false;
-        }
         if !self.cache.contains_key(v) {
             if self.cache.len() >= MAX_VARIANTS {
                 for (_, p) in self.cache.drain() {
@@ -401,22 +273,17 @@ impl ToonPrograms {
             let p = build(g, v, self.ramp_unit, self.ramp_map)
                 .map_err(|log| crate::config::log(&format!("cannot build the toon program: {}", log.trim())))
                 .ok();
-            self.cache.insert(v.clone(), p);
+            self.cache.insert(*v, p);
         }
         match self.cache.get(v).copied().flatten() {
             Some(p) => {
-                // SAFETY: a linked program of this context.
+                // SAFETY: a linked program of this context; the program had none of its own
+                // bound (the plan passes such draws through).
                 unsafe { g.use_program(Some(p)) };
                 true
             }
             None => false,
         }
-    }
-
-    /// Unbinds (the program had none of its own bound, see `check`).
-    pub fn unbind(&self, g: &glow::Context) {
-        // SAFETY: returning to fixed function, the state `check` found.
-        unsafe { g.use_program(None) }
     }
 }
 
@@ -466,21 +333,24 @@ mod tests {
 
     #[test]
     fn variants_follow_the_state() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
         st.set_enabled(e::LIGHT0 + 2, true);
         st.light(e::LIGHT0 + 2, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
-        let v = Variant::for_state(&st, false);
-        assert_eq!(v.lights, vec![(0, LightKind::Directional), (2, LightKind::Positional)]);
+        let v = Variant { key: ShadingKey::of(&st), per_pixel: false };
+        let lights: Vec<_> = v.key.enabled_lights().collect();
+        assert_eq!(lights, vec![(0, LightKind::Directional), (2, LightKind::Positional)]);
         let (vs, fs) = v.sources();
         assert!(vs.contains("gl_LightSource[2].position.xyz / gl_LightSource[2].position.w"));
         assert!(!vs.contains("gl_LightSource[1]"), "absent lights cost nothing");
         assert!(!fs.contains("terms("), "per-vertex variant: no per-pixel terms");
         assert!(!vs.contains("v_cs_b"), "one-sided: no back colours");
-        let p = Variant::for_state(&st, true);
+        let p = Variant { per_pixel: true, ..v };
         assert!(p.sources().1.contains("terms("));
         st.set_enabled(e::COLOR_MATERIAL, true);
-        assert!(Variant::for_state(&st, false).sources().0.contains("gl_Color"));
+        assert!(Variant { key: ShadingKey::of(&st), per_pixel: false }.sources().0.contains("gl_Color"));
     }
 }

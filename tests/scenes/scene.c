@@ -749,6 +749,27 @@ static void scene_list_material(void)
 }
 
 /*
+ * list_light_kind: lighting as sphere_dir. One list holds the left half of the unit sphere
+ * (x <= 0) under the directional light (1,1,1,0), then glLightfv(GL_LIGHT0, GL_POSITION)
+ * making the light positional at (2,0,2,1) (identity modelview when called), then the right
+ * half (x >= 0). The two draws need different toon programs, so one program binding cannot
+ * shade the list: celgl must draw it exactly as stock (before the shading key held each
+ * light's kind, the right half was shaded with the left half's directional program).
+ */
+static void scene_list_light_kind(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint l = glGenLists(1);
+    glNewList(l, GL_COMPILE);
+    sphere_part(1.0, 1.0f, 0, 0, LAT, LON / 4, 3 * LON / 4);
+    v4(GL_POSITION, GL_LIGHT0, 2.0f, 0.0f, 2.0f, 1.0f);
+    sphere_part(1.0, 1.0f, 0, 0, LAT, 3 * LON / 4, 5 * LON / 4);
+    glEndList();
+    glCallList(l);
+}
+
+/*
  * list_nested: the colormat scene from lists.  List S = sphere(0.55).  Lists
  * base+0..3 (glGenLists(4)) each hold: the colormat state for sphere k
  * (sphere 3's list also holds the colour-material changes: disable, ambient
@@ -1255,6 +1276,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "list_rotated_cae")) scene_list_rotated_cae();
     else if (!strcmp(name, "list_material")) scene_list_material();
     else if (!strcmp(name, "list_nested")) scene_list_nested();
+    else if (!strcmp(name, "list_light_kind")) scene_list_light_kind();
     else if (!strcmp(name, "arrays_sphere")) scene_arrays_sphere();
     else if (!strcmp(name, "elements_sphere")) scene_elements_sphere();
     else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();

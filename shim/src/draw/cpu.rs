@@ -1,0 +1,201 @@
+//! The CPU ramp executor (`Path::CpuRamp`), the seed's runtime step: at glBegin lighting goes
+//! off and the toon ramp goes on the plan's texture unit; each vertex gets the ramp coordinate
+//! of its signed L.n before the program's glVertex is forwarded; glEnd puts everything back.
+//! Two ways to colour the bands (`CpuColors`):
+//! - per material: a ramp texture holding the material's own shadow and lit colours, primary
+//!   colour white; exact for constant materials and under the program's own texture;
+//! - weights: under glColorMaterial, where the colour may change at every vertex, a ramp of
+//!   weights w; each vertex carries C_i - C_s as primary and C_s as secondary colour, so GL
+//!   draws C_s + w (C_i - C_s), still decided per pixel.
+//!
+//! With two-sided lighting the primitive is recorded and drawn twice, culling each face in
+//! turn, so back faces get the back material and -n as GL's two-sided lighting would.
+//!
+//! Needs from the plan: the colour scheme, two-sidedness and the ramp unit.
+
+use super::scope::{program_culls, Culling, LightingOff, RampUnit};
+use super::VertexTerms;
+use crate::gpu::Gpu;
+use crate::real::{call, gl};
+use celgl::gl as e;
+use celgl::plan::CpuColors;
+use celgl::ramp::Ramp;
+use celgl::state::GlState;
+use celgl::toon::LightSums;
+use glam::{Vec3, Vec4};
+
+type MultiTexCoord1f = unsafe extern "C" fn(u32, f32);
+
+/// What the primitive changed, put back when dropped.
+pub struct Scopes {
+    _ramp_unit: RampUnit,
+    _lighting: LightingOff,
+}
+
+/// A primitive in progress on the CPU ramp path.
+pub struct Prim {
+    mode: u32,
+    unit: u32,
+    colors_kind: CpuColors,
+    eval: VertexTerms,
+    sums: LightSums,
+    two_side: bool,
+    /// Ramp textures of the front and back material (per-material colours).
+    tex: [u32; 2],
+    /// Colours for the last colour epoch (weights).
+    color_epoch: u64,
+    colors: [(Vec3, Vec3, f32); 2],
+    mtc: MultiTexCoord1f,
+    scopes: Scopes,
+}
+
+struct Recorded {
+    v: [f32; 4],
+    s: [f32; 2],
+    colors: [(Vec3, Vec3, f32); 2],
+}
+
+/// What the CPU ramp needs from the plan.
+pub struct Setup {
+    /// The ramp's texture unit.
+    pub unit: u32,
+    /// How the bands get their colours.
+    pub colors: CpuColors,
+    /// Two-sided lighting.
+    pub two_side: bool,
+}
+
+/// The CPU ramp path of one context: the record of a two-sided primitive.
+#[derive(Default)]
+pub struct CpuPath {
+    record: Vec<Recorded>,
+}
+
+impl CpuPath {
+    /// Sets the state up and begins the program's primitive (or, two-sided, starts
+    /// recording). None when the driver lacks glMultiTexCoord1f.
+    pub fn begin(&mut self, gpu: &mut Gpu, ramp: &Ramp, st: &GlState, mode: u32, setup: Setup) -> Option<Box<Prim>> {
+        let Setup { unit, colors: colors_kind, two_side } = setup;
+        let mtc = gl().glMultiTexCoord1f?;
+        let lighting = &st.lighting;
+        let sums = LightSums::new(lighting);
+        let weights = colors_kind == CpuColors::Weights;
+        let scope_lighting = LightingOff::new(st);
+        let mut tex = [0u32; 2];
+        let ramp_unit = RampUnit::new(unit, weights, st, || {
+            // Made while the ramp unit is active, so an upload binds nothing on the program's.
+            match colors_kind {
+                CpuColors::PerMaterial => {
+                    for (face, slot) in tex.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
+                        let (cs, ci, _) = sums.colors(&lighting.materials[face]);
+                        *slot = gpu.color_ramp(ramp, cs, ci);
+                    }
+                }
+                CpuColors::Weights => tex = [gpu.weight_ramp(ramp); 2],
+            }
+            tex[0]
+        });
+        if colors_kind == CpuColors::PerMaterial {
+            let alpha = sums.colors(&lighting.materials[0]).2;
+            call!(glColor4f(1.0, 1.0, 1.0, alpha));
+        }
+        let colors = [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])];
+        if two_side {
+            self.record.clear();
+        } else {
+            call!(glBegin(mode));
+        }
+        Some(Box::new(Prim {
+            mode,
+            unit,
+            colors_kind,
+            eval: VertexTerms::new(st),
+            sums,
+            two_side,
+            tex,
+            color_epoch: st.color_epoch,
+            colors,
+            mtc,
+            scopes: Scopes { _ramp_unit: ramp_unit, _lighting: scope_lighting },
+        }))
+    }
+
+    /// A vertex: true when consumed (recorded for two-sided drawing), false when the caller
+    /// forwards the program's glVertex (its ramp coordinate has been given).
+    #[inline]
+    pub fn vertex(&mut self, p: &mut Prim, ramp: &Ramp, st: &GlState, v: [f32; 4]) -> bool {
+        let (tf, tb) = p.eval.terms(st.normal, v);
+        let weights = p.colors_kind == CpuColors::Weights;
+        if weights && p.color_epoch != st.color_epoch {
+            p.color_epoch = st.color_epoch;
+            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
+        }
+        if p.two_side {
+            self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], colors: p.colors });
+            return true;
+        }
+        if weights {
+            emit_weight_colors(p.colors[0]);
+        }
+        // SAFETY: the real glMultiTexCoord1f, resolved non-null at glBegin, inside the
+        // primitive the program began; the unit exists (below GL_MAX_TEXTURE_UNITS).
+        unsafe { (p.mtc)(e::TEXTURE0 + p.unit, ramp.coord(tf)) };
+        false
+    }
+
+    /// glEnd: ends (or, two-sided, draws) the primitive and puts the state back.
+    pub fn end(&mut self, st: &GlState, p: Box<Prim>) {
+        if p.two_side {
+            self.draw_two_sided(st, &p);
+        } else {
+            call!(glEnd());
+        }
+        drop(p);
+        call!(glColor4f(st.color.x, st.color.y, st.color.z, st.color.w));
+    }
+
+    fn draw_two_sided(&mut self, st: &GlState, p: &Prim) {
+        let culling = Culling::new(st);
+        for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)].into_iter().enumerate() {
+            if program_culls(st, gl_face) {
+                continue;
+            }
+            culling.cull(cull);
+            let weights = p.colors_kind == CpuColors::Weights;
+            if !weights && face == 1 {
+                p.scopes._ramp_unit.bind(p.tex[1], st);
+                let a = p.sums.colors(&st.lighting.materials[1]).2;
+                call!(glColor4f(1.0, 1.0, 1.0, a));
+            }
+            call!(glBegin(p.mode));
+            for r in &self.record {
+                if weights {
+                    emit_weight_colors(r.colors[face]);
+                }
+                // SAFETY: as in `vertex`.
+                unsafe { (p.mtc)(e::TEXTURE0 + p.unit, r.s[face]) };
+                call!(glVertex4f(r.v[0], r.v[1], r.v[2], r.v[3]));
+            }
+            call!(glEnd());
+        }
+    }
+}
+
+impl Prim {
+    /// After an internal failure inside the primitive: the driver is left inside the
+    /// primitive the program began (its remaining vertices and its glEnd pass through), and
+    /// what to put back after that glEnd is returned.
+    pub fn abandon(self: Box<Self>, st: &GlState) -> (Scopes, Vec4) {
+        if self.two_side {
+            call!(glBegin(self.mode)); // the recorded part is lost; the rest draws stock
+        }
+        (self.scopes, st.color)
+    }
+}
+
+#[inline]
+fn emit_weight_colors((cs, ci, a): (Vec3, Vec3, f32)) {
+    let d = ci - cs;
+    call!(glColor4f(d.x, d.y, d.z, a));
+    call!(glSecondaryColor3f(cs.x, cs.y, cs.z));
+}

@@ -1,0 +1,390 @@
+//! The drawing side of a context: asks the plan (`celgl::plan`) what to do with each lit draw
+//! and hands it to the executor of the chosen path, one file each:
+//! - `split.rs`: immediate mode cut into bands on the CPU, batched (the default for
+//!   immediate mode);
+//! - `cpu.rs`: immediate mode with a ramp coordinate per vertex (the seed's path);
+//! - `program.rs`: the toon GLSL program around lists, arrays and per-pixel immediate mode.
+//!
+//! `scope.rs` holds the guards that put back whatever an executor changes. The ramp is built
+//! once, from the settings, and handed to the executors that use it.
+
+mod cpu;
+mod program;
+pub mod scope;
+pub mod split;
+
+use crate::config;
+use crate::gpu::Gpu;
+use celgl::plan::{self, Decision, DrawKind, Driver, PassReason, Path, Plan, PlanSettings, Stock};
+use celgl::ramp::Ramp;
+use celgl::state::GlState;
+use celgl::toon::{Lights, NormalTransform};
+use glam::{Mat4, Vec3, Vec4};
+use scope::ProgramBound;
+use std::collections::HashSet;
+
+/// Counters for the log and reports.
+#[derive(Clone, Debug, Default)]
+pub struct Stats {
+    /// Lit glBegin/glEnd primitives shaded on the CPU path.
+    pub immediate_cpu: u64,
+    /// Lit glBegin/glEnd primitives split into bands on the CPU.
+    pub immediate_split: u64,
+    /// Lit glBegin/glEnd primitives shaded by the program.
+    pub immediate_shader: u64,
+    /// glCallList(s) shaded by the program.
+    pub lists: u64,
+    /// glDraw* shaded by the program.
+    pub arrays: u64,
+    /// Lit draws passed through as stock, with the reason.
+    pub passed: Vec<(&'static str, u64)>,
+}
+
+impl Stats {
+    fn pass(&mut self, why: &'static str) {
+        match self.passed.iter_mut().find(|(w, _)| *w == why) {
+            Some((_, n)) => *n += 1,
+            None => self.passed.push((why, 1)),
+        }
+    }
+}
+
+/// The primitive in progress between glBegin and glEnd.
+enum Active {
+    Cpu(Box<cpu::Prim>),
+    Program(ProgramBound),
+    Split(Box<split::Prim>),
+}
+
+/// The drawing side of a context.
+pub struct Draw {
+    settings: PlanSettings,
+    fault: Option<u64>,
+    ramp: Ramp,
+    gpu: Option<Gpu>,
+    gpu_failed: bool,
+    active: Option<Active>,
+    /// The program bound around a list or array draw, between `program_begin` and
+    /// `program_end`.
+    bound: Option<ProgramBound>,
+    cpu: cpu::CpuPath,
+    split: split::SplitPath,
+    /// Log lines said once.
+    said: HashSet<&'static str>,
+    /// Vertices shaded on the CPU paths so far (for the `fault` test knob).
+    vertices: u64,
+    /// What happened so far.
+    pub stats: Stats,
+}
+
+impl Draw {
+    /// A context's drawing side before its first lit primitive, with the process's settings.
+    pub fn new() -> Draw {
+        let s = config::settings();
+        let ramp = Ramp::new(s.style, s.threshold);
+        Draw {
+            settings: PlanSettings::from(s),
+            fault: s.fault,
+            split: split::SplitPath::new(&ramp),
+            ramp,
+            gpu: None,
+            gpu_failed: false,
+            active: None,
+            bound: None,
+            cpu: cpu::CpuPath::default(),
+            said: HashSet::new(),
+            vertices: 0,
+            stats: Stats::default(),
+        }
+    }
+
+    /// Whether celgl supplies the colours of the primitive in progress (glColor calls are
+    /// then tracked, not forwarded).
+    pub fn consumes_color(&self) -> bool {
+        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_)))
+    }
+
+    /// Whether glNormal and glTexCoord calls need not reach the driver now (the split path
+    /// records them and sets the final values once at glEnd).
+    #[inline]
+    pub fn consumes_attributes(&self) -> bool {
+        matches!(self.active, Some(Active::Split(_)))
+    }
+
+    /// Whether any shaded primitive is in progress.
+    pub fn in_primitive(&self) -> bool {
+        self.active.is_some()
+    }
+
+    fn say_once(&mut self, line: &'static str) {
+        if self.said.insert(line) {
+            config::log(line);
+        }
+    }
+
+    /// Counts (and logs once) a lit draw passed through as stock.
+    fn pass(&mut self, why: PassReason) {
+        let text = why.text();
+        self.stats.pass(text);
+        if self.said.insert(text) && config::logging() {
+            config::log(&format!("passing lit drawing through: {text}"));
+        }
+    }
+
+    fn gpu(&mut self) -> Option<&mut Gpu> {
+        if self.gpu.is_none() && !self.gpu_failed {
+            self.gpu = Gpu::new();
+            self.gpu_failed = self.gpu.is_none();
+        }
+        self.gpu.as_mut()
+    }
+
+    /// The plan for a draw, with its pass-through counted and its note logged.
+    fn decide(&mut self, st: &GlState, kind: DrawKind) -> Option<Plan> {
+        let settings = self.settings;
+        let d = plan::plan(settings, st, kind, || {
+            self.gpu().map(|g| Driver { multitexture: true, max_units: g.max_units, glsl: g.glsl })
+        });
+        match d {
+            Decision::Shade(p) => {
+                if let Some(n) = p.note {
+                    self.say_once(n);
+                }
+                Some(p)
+            }
+            Decision::Stock(Stock::Pass(why)) => {
+                self.pass(why);
+                None
+            }
+            Decision::Stock(_) => None,
+        }
+    }
+
+    /// Binds the program around a list or array draw the driver evaluates. True when bound:
+    /// the caller must call `program_end` after the draw. `st` is the state the draw's
+    /// geometry sees (for a list: after what the list sets first).
+    pub fn program_begin(&mut self, st: &GlState, kind: DrawKind) -> bool {
+        if self.active.is_some() {
+            return false;
+        }
+        let Some(p) = self.decide(st, kind) else { return false };
+        let Path::Program { per_pixel } = p.path else { return false };
+        let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
+        match program::bind(gpu, &self.ramp, &p, per_pixel, st) {
+            Ok(b) => {
+                self.bound = Some(b);
+                match kind {
+                    DrawKind::List { .. } => self.stats.lists += 1,
+                    _ => self.stats.arrays += 1,
+                }
+                true
+            }
+            Err(why) => {
+                self.pass(why);
+                false
+            }
+        }
+    }
+
+    /// Back to fixed function after a draw `program_begin` bound the program for.
+    pub fn program_end(&mut self) {
+        self.bound = None;
+    }
+
+    /// glBegin. True when celgl took the primitive over (it has called the real glBegin
+    /// itself, or is recording).
+    pub fn begin(&mut self, st: &GlState, mode: u32) -> bool {
+        if self.active.is_some() {
+            return false;
+        }
+        let Some(p) = self.decide(st, DrawKind::Immediate(mode)) else { return false };
+        if p.path == Path::Split {
+            self.active = Some(Active::Split(self.split.begin(st, mode)));
+            self.stats.immediate_split += 1;
+            return true;
+        }
+        // Anything else draws now: the batch goes first.
+        self.split.flush(st);
+        let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
+        match p.path {
+            Path::Program { per_pixel } => match program::bind(gpu, &self.ramp, &p, per_pixel, st) {
+                Ok(b) => {
+                    self.active = Some(Active::Program(b));
+                    self.stats.immediate_shader += 1;
+                    crate::real::call!(glBegin(mode));
+                    true
+                }
+                Err(why) => {
+                    self.pass(why);
+                    false
+                }
+            },
+            Path::CpuRamp { colors, two_side } => {
+                let unit = p.ramp_unit.expect("the CPU ramp has a unit");
+                let setup = cpu::Setup { unit, colors, two_side };
+                match self.cpu.begin(gpu, &self.ramp, st, mode, setup) {
+                    Some(prim) => {
+                        self.active = Some(Active::Cpu(prim));
+                        self.stats.immediate_cpu += 1;
+                        true
+                    }
+                    None => false,
+                }
+            }
+            Path::Split => unreachable!("handled above"),
+        }
+    }
+
+    /// A vertex of the current primitive. True when consumed; false when the caller should
+    /// forward the program's glVertex call.
+    #[inline]
+    pub fn vertex(&mut self, st: &GlState, v: [f32; 4]) -> bool {
+        match self.active.as_mut() {
+            Some(Active::Split(p)) => {
+                count_vertex(&mut self.vertices, self.fault);
+                self.split.vertex(p, st, v);
+                true
+            }
+            Some(Active::Cpu(p)) => {
+                count_vertex(&mut self.vertices, self.fault);
+                self.cpu.vertex(p, &self.ramp, st, v)
+            }
+            _ => false,
+        }
+    }
+
+    /// glEnd. True when celgl ended the primitive itself and put the state back.
+    pub fn end(&mut self, st: &GlState) -> bool {
+        match self.active.take() {
+            None => false,
+            Some(Active::Program(bound)) => {
+                crate::real::call!(glEnd());
+                drop(bound);
+                true
+            }
+            Some(Active::Split(p)) => {
+                self.split.end(st, &p);
+                true
+            }
+            Some(Active::Cpu(p)) => {
+                self.cpu.end(st, p);
+                true
+            }
+        }
+    }
+
+    /// Draws the split batch, if any (before anything that could observe it).
+    pub fn flush(&mut self, st: &GlState) {
+        self.split.flush(st);
+    }
+
+    /// After an internal failure inside a primitive: leave the driver inside the primitive
+    /// the program began (its remaining vertices and its glEnd pass straight through, so the
+    /// program sees no GL error), and return what to put back once that glEnd has run.
+    pub fn abandon(&mut self, st: &GlState) -> Option<PendingRestore> {
+        match self.active.take()? {
+            Active::Program(bound) => Some(PendingRestore { program: Some(bound), cpu: None }),
+            Active::Split(p) => {
+                // Nothing reached the driver yet: give it the current attributes and begin
+                // the program's primitive for it.
+                split::restore_current(st);
+                crate::real::call!(glBegin(p.mode()));
+                None
+            }
+            Active::Cpu(p) => Some(PendingRestore { program: None, cpu: Some(p.abandon(st)) }),
+        }
+    }
+
+    /// After an internal failure (the primitive in progress abandoned first): a program bound
+    /// around a list or array draw is unbound now (the hook that would have unbound it passes
+    /// through from now on), and the batch is dropped.
+    pub fn fail(&mut self) {
+        self.bound = None;
+        self.split.drop_batch();
+    }
+
+    /// The context is going away (destroyed, or its thread exiting): nothing may be drawn or
+    /// put back on it, so the guards of a primitive in progress are forgotten, not run.
+    pub fn forget(&mut self) {
+        std::mem::forget(self.active.take());
+        std::mem::forget(self.bound.take());
+        self.split.drop_batch();
+    }
+}
+
+impl Default for Draw {
+    fn default() -> Self {
+        Draw::new()
+    }
+}
+
+#[inline]
+fn count_vertex(n: &mut u64, fault: Option<u64>) {
+    *n += 1;
+    if fault == Some(*n) {
+        panic!("fault injected at vertex {n} (the fault setting)");
+    }
+}
+
+/// What a primitive abandoned after an internal failure still has to put back.
+pub struct PendingRestore {
+    program: Option<ProgramBound>,
+    cpu: Option<(cpu::Scopes, Vec4)>,
+}
+
+impl PendingRestore {
+    /// Runs after the program's glEnd: plain GL calls only.
+    pub fn run(self) {
+        drop(self.program);
+        if let Some((scopes, c)) = self.cpu {
+            drop(scopes);
+            crate::real::call!(glColor4f(c.x, c.y, c.z, c.w));
+        }
+    }
+
+    /// The context is going away: put nothing back.
+    pub fn forget(self) {
+        std::mem::forget(self);
+    }
+}
+
+/// The per-vertex half of the toon math for one primitive: t = L.n front and back.
+struct VertexTerms {
+    nx: NormalTransform,
+    lights: Lights,
+    mv: Mat4,
+    /// Last normal seen and its eye-space form: consecutive vertices often share a normal.
+    last_normal: [f32; 3],
+    last_eye: Option<Vec3>,
+}
+
+impl VertexTerms {
+    fn new(st: &GlState) -> VertexTerms {
+        let mv = st.modelview.top();
+        VertexTerms {
+            nx: NormalTransform::new(mv, st.transform.normalize, st.transform.rescale_normal),
+            lights: Lights::new(&st.lighting),
+            mv,
+            last_normal: [f32::NAN; 3],
+            last_eye: None,
+        }
+    }
+
+    /// (front, back) signed diffuse terms of a vertex with this normal.
+    #[inline]
+    fn terms(&mut self, normal: Vec3, v: [f32; 4]) -> (f32, f32) {
+        let n = normal.to_array();
+        if n != self.last_normal {
+            self.last_normal = n;
+            self.last_eye = self.nx.eye_normal(normal);
+        }
+        let eye_pos = if self.lights.needs_position() {
+            let q = self.mv * Vec4::from_array(v);
+            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
+            q.truncate() / w
+        } else {
+            Vec3::ZERO
+        };
+        self.lights.terms(self.last_eye, eye_pos)
+    }
+}

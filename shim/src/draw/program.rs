@@ -1,0 +1,33 @@
+//! The program executor (`Path::Program`): the toon GLSL program (`crate::shader`) bound around
+//! a draw the driver evaluates: a display list, an array draw, or an immediate-mode primitive
+//! in pixel mode or with normals from an array. The program reads the fixed-function state as
+//! the driver executes the draw, so lists and buffers need nothing special.
+//!
+//! Needs from the plan: the shading key, per-pixel or per-vertex, and the ramp unit.
+
+use super::scope::{ActiveUnit, ProgramBound};
+use crate::gpu::Gpu;
+use crate::shader::Variant;
+use celgl::plan::{PassReason, Plan};
+use celgl::ramp::Ramp;
+use celgl::state::GlState;
+
+/// Binds the variant the plan names and the weight ramp on its unit. The binding lasts as
+/// long as the returned guard.
+pub fn bind(
+    gpu: &mut Gpu,
+    ramp: &Ramp,
+    plan: &Plan,
+    per_pixel: bool,
+    st: &GlState,
+) -> Result<ProgramBound, PassReason> {
+    let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
+    if !gpu.bind_program(ramp, unit, &Variant { key: plan.key, per_pixel }) {
+        return Err(PassReason::ProgramFailed);
+    }
+    let bound = ProgramBound::bound();
+    let _unit = ActiveUnit::select(unit, st);
+    let w = gpu.weight_ramp(ramp);
+    gpu.bind(w);
+    Ok(bound)
+}

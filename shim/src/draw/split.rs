@@ -1,0 +1,269 @@
+//! The split executor (`Path::Split`): a lit immediate-mode primitive is recorded, cut along
+//! the band boundaries on the CPU (`celgl::split`, after Claes et al.), and its pieces drawn
+//! in flat band colours from client arrays with lighting off. One-sided triangles of
+//! consecutive primitives are collected in a batch and drawn together by the next call that
+//! could observe or change how they are drawn (see `crate::batch`); this module owns the batch
+//! and the count of contexts that hold one.
+//!
+//! Needs from the plan: nothing but the decision; the ramp comes at construction.
+
+use super::scope::{program_culls, ClientArrays, Culling, FlatShading, LightingOff};
+use super::VertexTerms;
+use crate::glc::*;
+use crate::real::call;
+use celgl::gl as e;
+use celgl::ramp::Ramp;
+use celgl::split::{Output, Splitter, Vtx};
+use celgl::state::GlState;
+use celgl::toon::LightSums;
+use glam::Vec3;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// How many contexts hold a batch not yet drawn. Global so that the check every GL export
+/// makes is one relaxed load and touches no thread-local while nothing is pending anywhere.
+static PENDING: AtomicUsize = AtomicUsize::new(0);
+
+/// Whether any context may hold a pending batch (then the caller asks its own).
+#[inline]
+pub fn any_pending() -> bool {
+    PENDING.load(Ordering::Relaxed) != 0
+}
+
+/// A batch is drawn once it holds this many words (about 1.6 MB), bounding its memory.
+const MAX_BATCH_WORDS: usize = 400_000;
+
+/// Client arrays the program may have enabled that must not feed celgl's draw: normal, index,
+/// edge flag, fog coordinate, secondary colour.
+const OTHER_ARRAYS: [u32; 5] = [0x8075, 0x8077, 0x8079, 0x8457, 0x845E];
+
+/// A primitive being recorded.
+pub struct Prim {
+    mode: u32,
+    eval: VertexTerms,
+    sums: LightSums,
+    two_side: bool,
+    color_epoch: u64,
+    colors: [(Vec3, Vec3, f32); 2],
+    /// Constant colours per piece: flat shading is exact and cheaper to fill.
+    flat_ok: bool,
+}
+
+impl Prim {
+    /// The program's primitive mode.
+    pub fn mode(&self) -> u32 {
+        self.mode
+    }
+}
+
+/// Split triangles waiting to be drawn.
+struct Batch {
+    words: Vec<u32>,
+    flat: bool,
+    textured: bool,
+    pending: bool,
+}
+
+impl Batch {
+    fn set_pending(&mut self, now: bool) {
+        match (self.pending, now) {
+            (false, true) => {
+                PENDING.fetch_add(1, Ordering::AcqRel);
+            }
+            (true, false) => {
+                PENDING.fetch_sub(1, Ordering::AcqRel);
+            }
+            _ => {}
+        }
+        self.pending = now;
+    }
+}
+
+/// The split path of one context.
+pub struct SplitPath {
+    splitter: Splitter,
+    /// Recorded vertices of the primitive in progress, front and back.
+    inputs: [Vec<Vtx>; 2],
+    out: Vec<u32>,
+    batch: Batch,
+}
+
+impl SplitPath {
+    /// For the ramp's bands.
+    pub fn new(ramp: &Ramp) -> SplitPath {
+        SplitPath {
+            splitter: Splitter::new(ramp),
+            inputs: [Vec::new(), Vec::new()],
+            out: Vec::new(),
+            batch: Batch { words: Vec::new(), flat: true, textured: false, pending: false },
+        }
+    }
+
+    /// Starts recording a primitive (the plan made sure `mode` is valid): nothing reaches the
+    /// driver until glEnd.
+    pub fn begin(&mut self, st: &GlState, mode: u32) -> Box<Prim> {
+        let lighting = &st.lighting;
+        let sums = LightSums::new(lighting);
+        self.inputs[0].clear();
+        self.inputs[1].clear();
+        Box::new(Prim {
+            mode,
+            eval: VertexTerms::new(st),
+            sums,
+            two_side: lighting.model.two_side,
+            color_epoch: st.color_epoch,
+            colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
+            flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH,
+        })
+    }
+
+    /// Records a vertex with the current attributes.
+    pub fn vertex(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        let (tf, tb) = p.eval.terms(st.normal, v);
+        if p.color_epoch != st.color_epoch {
+            p.color_epoch = st.color_epoch;
+            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
+        }
+        let faces = if p.two_side { 2 } else { 1 };
+        let tex = st.texcoord.to_array();
+        for face in 0..faces {
+            let (cs, ci, a) = p.colors[face];
+            let t = if face == 0 { tf } else { tb };
+            self.inputs[face].push([
+                v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
+            ]);
+        }
+    }
+
+    /// Splits the recorded primitive: one-sided triangles join the batch; anything else is
+    /// drawn now with lighting off, everything it changes put back.
+    pub fn end(&mut self, st: &GlState, p: &Prim) {
+        let Some(out_kind) = celgl::split::output_for(p.mode) else { return };
+        let two_faces = p.two_side && out_kind == Output::Triangles;
+        let textured = st.units[0].any();
+        if self.batch.pending && self.batch.textured != textured {
+            self.flush(st);
+        }
+        self.splitter.textured = textured;
+        if !two_faces && out_kind == Output::Triangles {
+            let verts = &self.inputs[0];
+            let (splitter, batch) = (&mut self.splitter, &mut self.batch);
+            celgl::split::for_each_primitive(p.mode, verts.len(), |idx| {
+                splitter.push(&[&verts[idx[0]], &verts[idx[1]], &verts[idx[2]]], &mut batch.words);
+            });
+            batch.flat &= p.flat_ok;
+            batch.textured = textured;
+            let now = !batch.words.is_empty();
+            batch.set_pending(now);
+            if batch.words.len() > MAX_BATCH_WORDS {
+                self.flush(st);
+            }
+            return;
+        }
+        self.flush(st);
+        let mut out = std::mem::take(&mut self.out);
+        {
+            let _lighting = LightingOff::new(st);
+            let _flat = FlatShading::new(p.flat_ok, st);
+            let culling = two_faces.then(|| Culling::new(st));
+            let faces: &[(usize, u32, u32)] =
+                if two_faces { &[(0, e::FRONT, e::BACK), (1, e::BACK, e::FRONT)] } else { &[(0, 0, 0)] };
+            for &(face, gl_face, cull) in faces {
+                if gl_face != 0 && program_culls(st, gl_face) {
+                    continue;
+                }
+                out.clear();
+                let verts = &self.inputs[face];
+                let splitter = &mut self.splitter;
+                celgl::split::for_each_primitive(p.mode, verts.len(), |idx| {
+                    let vs: [&Vtx; 3] = std::array::from_fn(|k| &verts[idx[k.min(idx.len() - 1)]]);
+                    splitter.push(&vs[..idx.len()], &mut out);
+                });
+                if out.is_empty() {
+                    continue;
+                }
+                if let Some(c) = culling.as_ref() {
+                    c.cull(cull);
+                }
+                draw_arrays(st, out_kind.gl_mode(), &out, textured);
+            }
+        }
+        restore_current(st);
+        self.out = out;
+    }
+
+    /// Whether this context holds a batch not yet drawn.
+    pub fn pending(&self) -> bool {
+        self.batch.pending
+    }
+
+    /// Draws the batch, if any, with lighting off, and puts back what it changed. Called
+    /// before anything that could observe or change how the batch is drawn.
+    pub fn flush(&mut self, st: &GlState) {
+        if !self.batch.pending {
+            return;
+        }
+        {
+            // The batch was made with lighting on; the program may have switched it off since
+            // only through a call that flushed first.
+            let _lighting = LightingOff::new(st);
+            let _flat = FlatShading::new(self.batch.flat, st);
+            draw_arrays(st, e::TRIANGLES, &self.batch.words, self.batch.textured);
+        }
+        restore_current(st);
+        self.batch.words.clear();
+        self.batch.flat = true;
+        self.batch.set_pending(false);
+    }
+
+    /// Drops a pending batch without drawing it (its context is going away or failed).
+    pub fn drop_batch(&mut self) {
+        self.batch.words.clear();
+        self.batch.set_pending(false);
+    }
+}
+
+impl Drop for SplitPath {
+    fn drop(&mut self) {
+        self.batch.set_pending(false);
+    }
+}
+
+/// The current colour, normal and texture coordinate the program set, given back to the driver
+/// after celgl drew with arrays of its own (which leave them undefined) or consumed them.
+pub fn restore_current(st: &GlState) {
+    let (c, n, t) = (st.color, st.normal, st.texcoord);
+    call!(glColor4f(c.x, c.y, c.z, c.w));
+    call!(glNormal3f(n.x, n.y, n.z));
+    call!(glTexCoord4f(t.x, t.y, t.z, t.w));
+}
+
+/// Draws output vertices of `celgl::split` (position, colour, texture coordinate) from client
+/// arrays; the program's client array state is saved and put back.
+fn draw_arrays(st: &GlState, mode: u32, out: &[u32], textured: bool) {
+    let words = celgl::split::out_words(textured);
+    let stride = (words * 4) as i32;
+    let base = out.as_ptr();
+    let _arrays = ClientArrays::save();
+    call!(glBindBuffer(GL_ARRAY_BUFFER, 0));
+    for a in OTHER_ARRAYS {
+        call!(glDisableClientState(a));
+    }
+    for unit in 1..st.units_touched.max(1) {
+        call!(glClientActiveTexture(e::TEXTURE0 + unit as u32));
+        call!(glDisableClientState(GL_TEXTURE_COORD_ARRAY));
+    }
+    call!(glClientActiveTexture(e::TEXTURE0));
+    call!(glEnableClientState(GL_VERTEX_ARRAY));
+    call!(glEnableClientState(GL_COLOR_ARRAY));
+    // The pointers stay inside `out` (offsets 4 and 5 words lie inside every vertex); the
+    // driver reads the arrays during glDrawArrays only, while `out` is alive.
+    call!(glVertexPointer(4, GL_FLOAT, stride, base as *const _));
+    call!(glColorPointer(4, GL_UNSIGNED_BYTE, stride, base.wrapping_add(4) as *const _));
+    if textured {
+        call!(glEnableClientState(GL_TEXTURE_COORD_ARRAY));
+        call!(glTexCoordPointer(4, GL_FLOAT, stride, base.wrapping_add(5) as *const _));
+    } else {
+        call!(glDisableClientState(GL_TEXTURE_COORD_ARRAY));
+    }
+    call!(glDrawArrays(mode, 0, (out.len() / words) as i32));
+}
