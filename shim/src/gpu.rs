@@ -9,20 +9,6 @@ use glam::Vec3;
 use glow::HasContext;
 use std::collections::HashMap;
 
-/// The pixel-transfer parameters that alter an RGBA upload, with their identity values:
-/// GL_MAP_COLOR, then red, green, blue and alpha scale and bias.
-const PIXEL_TRANSFER: [(u32, f32); 9] = [
-    (0x0D10, 0.0),
-    (0x0D14, 1.0),
-    (0x0D15, 0.0),
-    (0x0D18, 1.0),
-    (0x0D19, 0.0),
-    (0x0D1A, 1.0),
-    (0x0D1B, 0.0),
-    (0x0D1C, 1.0),
-    (0x0D1D, 0.0),
-];
-
 /// At most this many cached colour ramps per context; past it the cache starts over, so a
 /// program animating its material colours cannot grow memory without bound.
 const MAX_RAMPS: usize = 4096;
@@ -128,32 +114,7 @@ impl Gpu {
             g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MIN_FILTER, glow::NEAREST as i32);
             g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MAG_FILTER, glow::NEAREST as i32);
             g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_WRAP_S, glow::CLAMP_TO_EDGE as i32);
-            let saved: Vec<(u32, i32)> = [
-                glow::UNPACK_ALIGNMENT,
-                glow::UNPACK_SKIP_PIXELS,
-                glow::UNPACK_ROW_LENGTH,
-                glow::UNPACK_SWAP_BYTES,
-                glow::UNPACK_LSB_FIRST,
-            ]
-            .iter()
-            .map(|&p| (p, g.get_parameter_i32(p)))
-            .collect();
-            let pbo = if self.has_unpack_buffer { g.get_parameter_i32(GL_PIXEL_UNPACK_BUFFER_BINDING) } else { 0 };
-            if pbo != 0 {
-                call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0));
-            }
-            for &(p, _) in &saved {
-                g.pixel_store_i32(p, if p == glow::UNPACK_ALIGNMENT { 4 } else { 0 });
-            }
-            // Pixel transfer (scale, bias, colour maps) applies to texture uploads too: set to
-            // the identity for the ramp, the program's values put back after.
-            let mut transfer = [0f32; PIXEL_TRANSFER.len()];
-            for (v, &(p, identity)) in transfer.iter_mut().zip(PIXEL_TRANSFER.iter()) {
-                call!(glGetFloatv(p, v));
-                if *v != identity {
-                    call!(glPixelTransferf(p, identity));
-                }
-            }
+            let _unpack = UnpackDefaults::set(g, self.has_unpack_buffer);
             g.tex_image_1d(
                 glow::TEXTURE_1D,
                 0,
@@ -164,18 +125,81 @@ impl Gpu {
                 glow::UNSIGNED_BYTE,
                 Some(&bytes),
             );
-            for &(p, v) in &saved {
-                g.pixel_store_i32(p, v);
-            }
-            for (&v, &(p, identity)) in transfer.iter().zip(PIXEL_TRANSFER.iter()) {
-                if v != identity {
-                    call!(glPixelTransferf(p, v));
-                }
-            }
-            if pbo != 0 {
-                call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, pbo as u32));
-            }
             tex.0.get()
+        }
+    }
+}
+
+/// The pixel-transfer parameters that alter an RGBA upload, with their identity values:
+/// GL_MAP_COLOR, then red, green, blue and alpha scale and bias.
+const PIXEL_TRANSFER: [(u32, f32); 9] = [
+    (0x0D10, 0.0),
+    (0x0D14, 1.0),
+    (0x0D15, 0.0),
+    (0x0D18, 1.0),
+    (0x0D19, 0.0),
+    (0x0D1A, 1.0),
+    (0x0D1B, 0.0),
+    (0x0D1C, 1.0),
+    (0x0D1D, 0.0),
+];
+
+/// The unpack state an upload of celgl's reads (alignment, row length, skips, byte order, the
+/// unpack buffer, and the pixel-transfer scale, bias and maps) set to GL's defaults; the
+/// program's values put back on drop.
+struct UnpackDefaults<'a> {
+    g: &'a glow::Context,
+    store: [(u32, i32); 5],
+    transfer: [f32; PIXEL_TRANSFER.len()],
+    pbo: i32,
+}
+
+impl<'a> UnpackDefaults<'a> {
+    fn set(g: &'a glow::Context, has_unpack_buffer: bool) -> UnpackDefaults<'a> {
+        let names = [
+            glow::UNPACK_ALIGNMENT,
+            glow::UNPACK_SKIP_PIXELS,
+            glow::UNPACK_ROW_LENGTH,
+            glow::UNPACK_SWAP_BYTES,
+            glow::UNPACK_LSB_FIRST,
+        ];
+        // SAFETY: queries and settings of pixel-store state with valid enums on the current
+        // context.
+        let store = names.map(|p| (p, unsafe { g.get_parameter_i32(p) }));
+        // SAFETY: as above.
+        let pbo = if has_unpack_buffer { unsafe { g.get_parameter_i32(GL_PIXEL_UNPACK_BUFFER_BINDING) } } else { 0 };
+        if pbo != 0 {
+            call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0));
+        }
+        for &(p, _) in &store {
+            // SAFETY: as above.
+            unsafe { g.pixel_store_i32(p, if p == glow::UNPACK_ALIGNMENT { 4 } else { 0 }) };
+        }
+        // Pixel transfer (scale, bias, colour maps) applies to texture uploads too.
+        let mut transfer = [0f32; PIXEL_TRANSFER.len()];
+        for (v, &(p, identity)) in transfer.iter_mut().zip(PIXEL_TRANSFER.iter()) {
+            call!(glGetFloatv(p, v));
+            if *v != identity {
+                call!(glPixelTransferf(p, identity));
+            }
+        }
+        UnpackDefaults { g, store, transfer, pbo }
+    }
+}
+
+impl Drop for UnpackDefaults<'_> {
+    fn drop(&mut self) {
+        for &(p, v) in &self.store {
+            // SAFETY: restoring a pixel-store value read from this context.
+            unsafe { self.g.pixel_store_i32(p, v) };
+        }
+        for (&v, &(p, identity)) in self.transfer.iter().zip(PIXEL_TRANSFER.iter()) {
+            if v != identity {
+                call!(glPixelTransferf(p, v));
+            }
+        }
+        if self.pbo != 0 {
+            call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, self.pbo as u32));
         }
     }
 }
