@@ -20,7 +20,6 @@ use celgl::ramp::Ramp;
 use celgl::state::GlState;
 use celgl::toon::{Lights, NormalTransform};
 use glam::{Mat4, Vec3, Vec4};
-use scope::ProgramBound;
 use std::collections::HashSet;
 
 /// Counters for the log and reports.
@@ -52,7 +51,7 @@ impl Stats {
 /// The primitive in progress between glBegin and glEnd.
 enum Active {
     Cpu(Box<cpu::Prim>),
-    Program(ProgramBound),
+    Program(program::Binding),
     Split(Box<split::Prim>),
 }
 
@@ -66,7 +65,7 @@ pub struct Draw {
     active: Option<Active>,
     /// The program bound around a list or array draw, between `program_begin` and
     /// `program_end`.
-    bound: Option<ProgramBound>,
+    bound: Option<program::Binding>,
     cpu: cpu::CpuPath,
     split: split::SplitPath,
     /// Log lines said once.
@@ -328,7 +327,7 @@ fn count_vertex(n: &mut u64, fault: Option<u64>) {
 
 /// What a primitive abandoned after an internal failure still has to put back.
 pub struct PendingRestore {
-    program: Option<ProgramBound>,
+    program: Option<program::Binding>,
     cpu: Option<(cpu::Scopes, Vec4)>,
 }
 

@@ -5,29 +5,26 @@
 //!
 //! Needs from the plan: the shading key, per-pixel or per-vertex, and the ramp unit.
 
-use super::scope::{ActiveUnit, ProgramBound};
+use super::scope::{ProgramBound, RampBound};
 use crate::gpu::Gpu;
 use crate::shader::Variant;
 use celgl::plan::{PassReason, Plan};
 use celgl::ramp::Ramp;
 use celgl::state::GlState;
 
+/// The program and its ramp, bound until dropped (the ramp is unbound first).
+pub struct Binding {
+    _ramp: RampBound,
+    _program: ProgramBound,
+}
+
 /// Binds the variant the plan names and the weight ramp on its unit. The binding lasts as
 /// long as the returned guard.
-pub fn bind(
-    gpu: &mut Gpu,
-    ramp: &Ramp,
-    plan: &Plan,
-    per_pixel: bool,
-    st: &GlState,
-) -> Result<ProgramBound, PassReason> {
+pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, per_pixel: bool, st: &GlState) -> Result<Binding, PassReason> {
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     if !gpu.bind_program(ramp, unit, &Variant { key: plan.key, per_pixel }) {
         return Err(PassReason::ProgramFailed);
     }
-    let bound = ProgramBound::bound();
-    let _unit = ActiveUnit::select(unit, st);
-    let w = gpu.weight_ramp(ramp);
-    gpu.bind(w);
-    Ok(bound)
+    let program = ProgramBound::bound();
+    Ok(Binding { _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)), _program: program })
 }

@@ -111,20 +111,120 @@ pub fn program_culls(st: &GlState, face: u32) -> bool {
     st.cull_face && (st.cull_face_mode == face || st.cull_face_mode == e::FRONT_AND_BACK)
 }
 
-/// The program's client vertex-array state, saved and put back on drop.
-pub struct ClientArrays(());
+/// One client array's pointer as the program set it.
+struct Pointer {
+    size: i32,
+    ty: i32,
+    stride: i32,
+    ptr: *mut std::ffi::c_void,
+    buffer: i32,
+}
+
+impl Pointer {
+    fn query(size: u32, ty: u32, stride: u32, ptr: u32, buffer: u32, has_size: bool) -> Pointer {
+        let mut p = Pointer { size: 4, ty: 0, stride: 0, ptr: std::ptr::null_mut(), buffer: 0 };
+        if has_size {
+            call!(glGetIntegerv(size, &mut p.size));
+        }
+        call!(glGetIntegerv(ty, &mut p.ty));
+        call!(glGetIntegerv(stride, &mut p.stride));
+        call!(glGetPointerv(ptr, &mut p.ptr));
+        call!(glGetIntegerv(buffer, &mut p.buffer));
+        p
+    }
+}
+
+/// The client vertex-array state celgl's own array draw changes, read from the driver and put
+/// back on drop. Saved by queries, not glPushClientAttrib, so a program whose client-attribute
+/// stack is full (or that counts on its depth) is not disturbed. celgl's draw uses the vertex,
+/// colour and unit-0 texture coordinate arrays with lighting off and textures on unit 0 only,
+/// so the other arrays either cannot affect it (normals, colour index, edge flags, other
+/// units' coordinates) or are disabled for it (fog coordinate, secondary colour).
+pub struct ClientArrays {
+    array_buffer: i32,
+    client_unit: i32,
+    enabled: [bool; 5],
+    vertex: Pointer,
+    color: Pointer,
+    texcoord: Pointer,
+}
+
+/// The arrays whose enables celgl changes: vertex, colour, texture coordinate (unit 0), fog
+/// coordinate, secondary colour.
+const CHANGED_ARRAYS: [u32; 5] = [0x8074, 0x8076, 0x8078, 0x8457, 0x845E];
 
 impl ClientArrays {
-    /// Saves the client vertex-array state.
+    /// Saves the client state celgl's draw changes, and selects client unit 0.
     pub fn save() -> ClientArrays {
-        call!(glPushClientAttrib(GL_CLIENT_VERTEX_ARRAY_BIT));
-        ClientArrays(())
+        let mut array_buffer = 0;
+        let mut client_unit = e::TEXTURE0 as i32;
+        call!(glGetIntegerv(0x8894, &mut array_buffer)); // GL_ARRAY_BUFFER_BINDING
+        call!(glGetIntegerv(0x84E1, &mut client_unit)); // GL_CLIENT_ACTIVE_TEXTURE
+        if client_unit != e::TEXTURE0 as i32 {
+            call!(glClientActiveTexture(e::TEXTURE0));
+        }
+        let enabled = CHANGED_ARRAYS.map(|a| {
+            let mut on = 0u8;
+            call!(glGetBooleanv(a, &mut on));
+            on != 0
+        });
+        ClientArrays {
+            array_buffer,
+            client_unit,
+            enabled,
+            // GL_VERTEX_ARRAY_{SIZE, TYPE, STRIDE, POINTER, BUFFER_BINDING}, and the same of
+            // the colour and texture coordinate arrays.
+            vertex: Pointer::query(0x807A, 0x807B, 0x807C, 0x808E, 0x8896, true),
+            color: Pointer::query(0x8081, 0x8082, 0x8083, 0x8090, 0x8898, true),
+            texcoord: Pointer::query(0x8088, 0x8089, 0x808A, 0x8092, 0x889A, true),
+        }
     }
 }
 
 impl Drop for ClientArrays {
     fn drop(&mut self) {
-        call!(glPopClientAttrib());
+        let set = |p: &Pointer, f: fn(&Pointer)| {
+            call!(glBindBuffer(GL_ARRAY_BUFFER, p.buffer as u32));
+            f(p);
+        };
+        set(&self.vertex, |p| call!(glVertexPointer(p.size, p.ty as u32, p.stride, p.ptr)));
+        set(&self.color, |p| call!(glColorPointer(p.size, p.ty as u32, p.stride, p.ptr)));
+        set(&self.texcoord, |p| call!(glTexCoordPointer(p.size, p.ty as u32, p.stride, p.ptr)));
+        call!(glBindBuffer(GL_ARRAY_BUFFER, self.array_buffer as u32));
+        for (&a, &on) in CHANGED_ARRAYS.iter().zip(self.enabled.iter()) {
+            if on {
+                call!(glEnableClientState(a));
+            } else {
+                call!(glDisableClientState(a));
+            }
+        }
+        if self.client_unit != e::TEXTURE0 as i32 {
+            call!(glClientActiveTexture(self.client_unit as u32));
+        }
+    }
+}
+
+/// The weight ramp bound on the ramp unit for a program draw; unbound on drop (the program
+/// never selected that unit, so its binding there is the default).
+pub struct RampBound {
+    unit: u32,
+    back: u32,
+}
+
+impl RampBound {
+    /// Binds `tex` on `unit` (made by `tex` while the unit is active).
+    pub fn new(unit: u32, st: &GlState, tex: impl FnOnce() -> u32) -> RampBound {
+        let _unit = ActiveUnit::select(unit, st);
+        call!(glBindTexture(e::TEXTURE_1D, tex()));
+        RampBound { unit, back: st.active_texture as u32 }
+    }
+}
+
+impl Drop for RampBound {
+    fn drop(&mut self) {
+        call!(glActiveTexture(e::TEXTURE0 + self.unit));
+        call!(glBindTexture(e::TEXTURE_1D, 0));
+        call!(glActiveTexture(e::TEXTURE0 + self.back));
     }
 }
 
@@ -146,14 +246,16 @@ impl Drop for ProgramBound {
 }
 
 /// The CPU ramp path's texture unit: 1D texturing with the ramp, GL_MODULATE, and (weights)
-/// colour sum; all switched off on drop, the colour sum as the program had it and its
-/// secondary colour back to 0.
+/// colour sum; all switched off on drop, the ramp unbound, the colour sum and the secondary
+/// colour as the program had them.
 pub struct RampUnit {
     unit: u32,
     /// The program's active unit (it cannot change inside a primitive).
     back: u32,
     weights: bool,
     color_sum: bool,
+    /// The program's secondary colour (weights carry C_s in it).
+    secondary: [f32; 4],
 }
 
 impl RampUnit {
@@ -165,10 +267,12 @@ impl RampUnit {
         // The unit is celgl's own; GL_MODULATE makes texel x toon colour.
         call!(glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE as i32));
         call!(glBindTexture(e::TEXTURE_1D, tex()));
+        let mut secondary = [0f32; 4];
         if weights {
             call!(glEnable(GL_COLOR_SUM));
+            call!(glGetFloatv(0x8459, secondary.as_mut_ptr())); // GL_CURRENT_SECONDARY_COLOR
         }
-        RampUnit { unit, back: st.active_texture as u32, weights, color_sum: st.color_sum }
+        RampUnit { unit, back: st.active_texture as u32, weights, color_sum: st.color_sum, secondary }
     }
 
     /// Binds another ramp texture on the unit.
@@ -182,12 +286,15 @@ impl Drop for RampUnit {
     fn drop(&mut self) {
         call!(glActiveTexture(e::TEXTURE0 + self.unit));
         call!(glDisable(e::TEXTURE_1D));
+        // The program never selected this unit: its binding there is the default.
+        call!(glBindTexture(e::TEXTURE_1D, 0));
         call!(glActiveTexture(e::TEXTURE0 + self.back));
         if self.weights {
             if !self.color_sum {
                 call!(glDisable(GL_COLOR_SUM));
             }
-            call!(glSecondaryColor3f(0.0, 0.0, 0.0));
+            let c = self.secondary;
+            call!(glSecondaryColor3f(c[0], c[1], c[2]));
         }
     }
 }

@@ -32,9 +32,9 @@ pub fn any_pending() -> bool {
 /// A batch is drawn once it holds this many words (about 1.6 MB), bounding its memory.
 const MAX_BATCH_WORDS: usize = 400_000;
 
-/// Client arrays the program may have enabled that must not feed celgl's draw: normal, index,
-/// edge flag, fog coordinate, secondary colour.
-const OTHER_ARRAYS: [u32; 5] = [0x8075, 0x8077, 0x8079, 0x8457, 0x845E];
+/// Client arrays the program may have enabled that would change celgl's draw: fog coordinate
+/// and secondary colour (see `scope::ClientArrays` for why the others cannot).
+const OTHER_ARRAYS: [u32; 2] = [0x8457, 0x845E];
 
 /// A primitive being recorded.
 pub struct Prim {
@@ -184,7 +184,7 @@ impl SplitPath {
                 if let Some(c) = culling.as_ref() {
                     c.cull(cull);
                 }
-                draw_arrays(st, out_kind.gl_mode(), &out, textured);
+                draw_arrays(out_kind.gl_mode(), &out, textured);
             }
         }
         restore_current(st);
@@ -207,7 +207,7 @@ impl SplitPath {
             // only through a call that flushed first.
             let _lighting = LightingOff::new(st);
             let _flat = FlatShading::new(self.batch.flat, st);
-            draw_arrays(st, e::TRIANGLES, &self.batch.words, self.batch.textured);
+            draw_arrays(e::TRIANGLES, &self.batch.words, self.batch.textured);
         }
         restore_current(st);
         self.batch.words.clear();
@@ -239,7 +239,7 @@ pub fn restore_current(st: &GlState) {
 
 /// Draws output vertices of `celgl::split` (position, colour, texture coordinate) from client
 /// arrays; the program's client array state is saved and put back.
-fn draw_arrays(st: &GlState, mode: u32, out: &[u32], textured: bool) {
+fn draw_arrays(mode: u32, out: &[u32], textured: bool) {
     let words = celgl::split::out_words(textured);
     let stride = (words * 4) as i32;
     let base = out.as_ptr();
@@ -248,11 +248,6 @@ fn draw_arrays(st: &GlState, mode: u32, out: &[u32], textured: bool) {
     for a in OTHER_ARRAYS {
         call!(glDisableClientState(a));
     }
-    for unit in 1..st.units_touched.max(1) {
-        call!(glClientActiveTexture(e::TEXTURE0 + unit as u32));
-        call!(glDisableClientState(GL_TEXTURE_COORD_ARRAY));
-    }
-    call!(glClientActiveTexture(e::TEXTURE0));
     call!(glEnableClientState(GL_VERTEX_ARRAY));
     call!(glEnableClientState(GL_COLOR_ARRAY));
     // The pointers stay inside `out` (offsets 4 and 5 words lie inside every vertex); the

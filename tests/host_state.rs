@@ -1,0 +1,68 @@
+//! The program's own GL state and objects are not disturbed by celgl (issue 8, items 4-7):
+//! tests/programs/host_state.c draws lit geometry in ways that stress them and prints the GL
+//! errors and the state it can query; under celgl, in every mode, it must print exactly what
+//! it prints stock (the stock driver is the oracle).
+//!
+//! Needs gcc, libosmesa6-dev, and `cargo build --release`.
+
+mod common;
+
+use common::*;
+use std::process::Command;
+
+fn program() -> std::path::PathBuf {
+    static BIN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    BIN.get_or_init(compile).clone()
+}
+
+fn compile() -> std::path::PathBuf {
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/host_state.c");
+    let bin = artifact_dir().join("host_state");
+    let st = Command::new("gcc").arg(src).arg("-o").arg(&bin).args(["-lOSMesa", "-lm"]).status().expect("gcc");
+    assert!(st.success(), "gcc failed on {src}");
+    bin
+}
+
+fn run(bin: &std::path::Path, case: &str, config: Option<&str>) -> String {
+    let mut cmd = Command::new(bin);
+    cmd.arg(case).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG").env_remove("CELGL_CONFIG_FILE");
+    if let Some(c) = config {
+        cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
+    }
+    let o = cmd.output().expect("run host_state");
+    assert!(o.status.success(), "{case} {config:?}: {}\n{}", o.status, String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn same_as_stock(case: &str) {
+    let bin = program();
+    let stock = run(&bin, case, None);
+    assert!(stock.lines().count() >= 3, "{case}: the program printed too little:\n{stock}");
+    let mut bad = Vec::new();
+    for mode in ["mode=auto", "mode=vertex", "mode=split", "mode=pixel"] {
+        let cel = run(&bin, case, Some(mode));
+        if cel != stock {
+            bad.push(format!("{mode}:\n--- stock\n{stock}--- celgl\n{cel}"));
+        }
+    }
+    assert!(bad.is_empty(), "{case} differs from stock:\n{}", bad.join("\n"));
+}
+
+/// Item 6: with the client-attribute stack full, lit draws add no GL_STACK_OVERFLOW and leave
+/// the program's entries alone (celgl saves the client arrays it uses by queries).
+#[test]
+fn a_full_client_attribute_stack_is_left_alone() {
+    same_as_stock("client_stack_full");
+}
+
+/// Item 5: after the program selected GL_TEXTURE15 once, lit draws add no GL_INVALID_ENUM.
+#[test]
+fn a_high_texture_unit_selected_once_adds_no_errors() {
+    same_as_stock("high_unit");
+}
+
+/// Item 7: the secondary colour survives lit draws, and no ramp texture stays bound on any unit.
+#[test]
+fn secondary_colour_and_spare_unit_bindings_survive_lit_draws() {
+    same_as_stock("secondary_colour");
+}

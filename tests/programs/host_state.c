@@ -1,0 +1,159 @@
+/* host_state CASE: a small OSMesa program that draws lit geometry (immediate mode, a display
+ * list and a vertex array) in ways that stress the state celgl must not disturb, then prints
+ * the GL errors and the state it can query. The test runs it stock and under celgl and
+ * compares the printed lines: celgl may change colours, never these.
+ *   client_stack_full  the client-attribute stack full during lit draws
+ *   high_unit          GL_TEXTURE15 selected once before lit draws
+ *   own_texture_names  texture names chosen by the program (1, 2) without glGenTextures
+ *   secondary_colour   the secondary colour and the texture bound on the last unit
+ */
+#define GL_GLEXT_PROTOTYPES
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define W 64
+#define H 64
+
+static void errors(const char *where)
+{
+    GLenum e;
+    int n = 0;
+    printf("%s: errors", where);
+    while ((e = glGetError()) != GL_NO_ERROR && n < 8) {
+        printf(" 0x%04x", e);
+        n++;
+    }
+    printf("%s\n", n ? "" : " none");
+}
+
+static void lit_setup(void)
+{
+    GLfloat pos[4] = {1, 1, 1, 0};
+    glLightfv(GL_LIGHT0, GL_POSITION, pos);
+    glEnable(GL_LIGHTING);
+    glEnable(GL_LIGHT0);
+}
+
+static const GLfloat tri[9] = {-1, -1, 0, 1, -1, 0, 0, 1, 0};
+static const GLfloat nrm[9] = {0, 0, 1, 0, 0, 1, 0.5f, 0.5f, 0.7f};
+
+static void lit_draws(GLuint list)
+{
+    glBegin(GL_TRIANGLES);
+    for (int i = 0; i < 3; i++) {
+        glNormal3fv(nrm + 3 * i);
+        glVertex3fv(tri + 3 * i);
+    }
+    glEnd();
+    glCallList(list);
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, tri);
+    glNormalPointer(GL_FLOAT, 0, nrm);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glFinish();
+}
+
+static GLuint make_list(void)
+{
+    GLuint l = glGenLists(1);
+    glNewList(l, GL_COMPILE);
+    glBegin(GL_TRIANGLES);
+    for (int i = 0; i < 3; i++) {
+        glNormal3fv(nrm + 3 * i);
+        glVertex3fv(tri + 3 * i);
+    }
+    glEnd();
+    glEndList();
+    return l;
+}
+
+int main(int argc, char **argv)
+{
+    const char *c = argc > 1 ? argv[1] : "";
+    OSMesaContext ctx = OSMesaCreateContextExt(OSMESA_RGBA, 16, 0, 0, NULL);
+    static unsigned char buf[W * H * 4];
+    if (!ctx || !OSMesaMakeCurrent(ctx, buf, GL_UNSIGNED_BYTE, W, H)) return 2;
+    GLuint list = make_list();
+    lit_setup();
+    errors("setup");
+    if (!strcmp(c, "client_stack_full")) {
+        GLint max = 0, depth = 0;
+        glGetIntegerv(GL_MAX_CLIENT_ATTRIB_STACK_DEPTH, &max);
+        for (int i = 0; i < max; i++) glPushClientAttrib(GL_CLIENT_VERTEX_ARRAY_BIT);
+        errors("pushed");
+        lit_draws(list);
+        errors("lit draws");
+        glGetIntegerv(GL_CLIENT_ATTRIB_STACK_DEPTH, &depth);
+        printf("depth %d of %d\n", depth, max);
+        for (int i = 0; i < max; i++) glPopClientAttrib();
+        errors("popped");
+    } else if (!strcmp(c, "high_unit")) {
+        glActiveTexture(GL_TEXTURE15);
+        glClientActiveTexture(GL_TEXTURE15);
+        errors("selected unit 15");
+        glActiveTexture(GL_TEXTURE0);
+        glClientActiveTexture(GL_TEXTURE0);
+        for (int k = 0; k < 3; k++) {
+            lit_draws(list);
+            errors("lit draws");
+        }
+    } else if (!strcmp(c, "own_texture_names")) {
+        lit_draws(list);
+        errors("lit draws");
+        /* GL 1.1: names need not come from glGenTextures. */
+        unsigned char red[4 * 4] = {255, 0, 0, 255, 255, 0, 0, 255, 255, 0, 0, 255, 255, 0, 0, 255};
+        unsigned char blue[4 * 4] = {0, 0, 255, 255, 0, 0, 255, 255, 0, 0, 255, 255, 0, 0, 255, 255};
+        glBindTexture(GL_TEXTURE_2D, 1);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 2, 2, 0, GL_RGBA, GL_UNSIGNED_BYTE, red);
+        glBindTexture(GL_TEXTURE_2D, 2);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 2, 2, 0, GL_RGBA, GL_UNSIGNED_BYTE, blue);
+        errors("own textures");
+        lit_draws(list);
+        glDisable(GL_LIGHTING);
+        glBindTexture(GL_TEXTURE_2D, 1);
+        glEnable(GL_TEXTURE_2D);
+        glClear(GL_COLOR_BUFFER_BIT);
+        glBegin(GL_QUADS);
+        glTexCoord2f(0, 0); glVertex2f(-1, -1);
+        glTexCoord2f(1, 0); glVertex2f(1, -1);
+        glTexCoord2f(1, 1); glVertex2f(1, 1);
+        glTexCoord2f(0, 1); glVertex2f(-1, 1);
+        glEnd();
+        glFinish();
+        errors("textured quad");
+        printf("centre %d %d %d\n", buf[(H / 2 * W + W / 2) * 4], buf[(H / 2 * W + W / 2) * 4 + 1], buf[(H / 2 * W + W / 2) * 4 + 2]);
+        printf("texture 1 is %s\n", glIsTexture(1) ? "a texture" : "not a texture");
+    } else if (!strcmp(c, "secondary_colour")) {
+        glEnable(GL_COLOR_MATERIAL);
+        glSecondaryColor3f(0.25f, 0.5f, 0.75f);
+        lit_draws(list);
+        errors("lit draws");
+        GLfloat s[4];
+        glGetFloatv(GL_CURRENT_SECONDARY_COLOR, s);
+        printf("secondary %.3f %.3f %.3f\n", s[0], s[1], s[2]);
+        GLint units = 0;
+        glGetIntegerv(GL_MAX_TEXTURE_UNITS, &units);
+        for (int u = 0; u < units; u++) {
+            GLint b1 = 0;
+            glActiveTexture(GL_TEXTURE0 + u);
+            glGetIntegerv(GL_TEXTURE_BINDING_1D, &b1);
+            printf("unit %d: 1D binding %d, 1D %s\n", u, b1, glIsEnabled(GL_TEXTURE_1D) ? "on" : "off");
+        }
+        glActiveTexture(GL_TEXTURE0);
+        errors("queries");
+    } else {
+        fprintf(stderr, "unknown case %s\n", c);
+        return 2;
+    }
+    OSMesaDestroyContext(ctx);
+    return 0;
+}
