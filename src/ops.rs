@@ -3,7 +3,7 @@
 //! records it in the list, so that glCallList can replay the list's effect on the model at
 //! execution time (the driver executes the list itself; the model must follow it).
 
-use crate::gl::GLenum;
+use crate::gl::{self, GLenum};
 use crate::state::GlState;
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashMap;
@@ -250,10 +250,10 @@ impl DisplayLists {
 /// by the list base. Unknown types give no names (GL_INVALID_ENUM).
 pub fn call_lists_names(n: usize, ty: GLenum, bytes: &[u8], base: u32) -> Vec<u32> {
     let size = match ty {
-        0x1400 | 0x1401 => 1,                   // BYTE, UNSIGNED_BYTE
-        0x1402 | 0x1403 | 0x1407 => 2,          // SHORT, UNSIGNED_SHORT, 2_BYTES
-        0x1408 => 3,                            // 3_BYTES
-        0x1404 | 0x1405 | 0x1406 | 0x1409 => 4, // INT, UNSIGNED_INT, FLOAT, 4_BYTES
+        gl::BYTE | gl::UNSIGNED_BYTE => 1,
+        gl::SHORT | gl::UNSIGNED_SHORT | gl::GL_2_BYTES => 2,
+        gl::GL_3_BYTES => 3,
+        gl::INT | gl::UNSIGNED_INT | gl::FLOAT | gl::GL_4_BYTES => 4,
         _ => return Vec::new(),
     };
     let n = n.min(bytes.len() / size);
@@ -261,13 +261,13 @@ pub fn call_lists_names(n: usize, ty: GLenum, bytes: &[u8], base: u32) -> Vec<u3
         .map(|i| {
             let b = &bytes[i * size..(i + 1) * size];
             let v: i64 = match ty {
-                0x1400 => b[0] as i8 as i64,
-                0x1401 => b[0] as i64,
-                0x1402 => i16::from_ne_bytes([b[0], b[1]]) as i64,
-                0x1403 => u16::from_ne_bytes([b[0], b[1]]) as i64,
-                0x1404 => i32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
-                0x1405 => u32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
-                0x1406 => f32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
+                gl::BYTE => b[0] as i8 as i64,
+                gl::UNSIGNED_BYTE => b[0] as i64,
+                gl::SHORT => i16::from_ne_bytes([b[0], b[1]]) as i64,
+                gl::UNSIGNED_SHORT => u16::from_ne_bytes([b[0], b[1]]) as i64,
+                gl::INT => i32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
+                gl::UNSIGNED_INT => u32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
+                gl::FLOAT => f32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
                 // The n_BYTES types are big-endian byte sequences (spec 5.4).
                 _ => b.iter().fold(0i64, |acc, &x| (acc << 8) | x as i64),
             };
@@ -279,10 +279,10 @@ pub fn call_lists_names(n: usize, ty: GLenum, bytes: &[u8], base: u32) -> Vec<u3
 /// The byte size of glCallLists' array for `n` names of type `ty` (0 for unknown types).
 pub fn call_lists_bytes(n: usize, ty: GLenum) -> usize {
     n * match ty {
-        0x1400 | 0x1401 => 1,
-        0x1402 | 0x1403 | 0x1407 => 2,
-        0x1408 => 3,
-        0x1404 | 0x1405 | 0x1406 | 0x1409 => 4,
+        gl::BYTE | gl::UNSIGNED_BYTE => 1,
+        gl::SHORT | gl::UNSIGNED_SHORT | gl::GL_2_BYTES => 2,
+        gl::GL_3_BYTES => 3,
+        gl::INT | gl::UNSIGNED_INT | gl::FLOAT | gl::GL_4_BYTES => 4,
         _ => 0,
     }
 }
@@ -418,17 +418,17 @@ mod tests {
     #[test]
     fn call_lists_names_every_type() {
         let base = 100;
-        assert_eq!(call_lists_names(2, 0x1400, &[0xff, 2], base), vec![99, 102]);
-        assert_eq!(call_lists_names(2, 0x1401, &[0xff, 2], base), vec![355, 102]);
-        assert_eq!(call_lists_names(1, 0x1403, &7u16.to_ne_bytes(), base), vec![107]);
-        assert_eq!(call_lists_names(1, 0x1402, &(-7i16).to_ne_bytes(), base), vec![93]);
-        assert_eq!(call_lists_names(1, 0x1404, &5i32.to_ne_bytes(), 0), vec![5]);
-        assert_eq!(call_lists_names(1, 0x1405, &5u32.to_ne_bytes(), 0), vec![5]);
-        assert_eq!(call_lists_names(1, 0x1406, &5.0f32.to_ne_bytes(), 0), vec![5]);
-        assert_eq!(call_lists_names(1, 0x1407, &[1, 2], 0), vec![258]);
-        assert_eq!(call_lists_names(1, 0x1408, &[1, 2, 3], 0), vec![0x010203]);
-        assert_eq!(call_lists_names(1, 0x1409, &[0, 1, 2, 3], 0), vec![0x010203]);
+        assert_eq!(call_lists_names(2, gl::BYTE, &[0xff, 2], base), vec![99, 102]);
+        assert_eq!(call_lists_names(2, gl::UNSIGNED_BYTE, &[0xff, 2], base), vec![355, 102]);
+        assert_eq!(call_lists_names(1, gl::UNSIGNED_SHORT, &7u16.to_ne_bytes(), base), vec![107]);
+        assert_eq!(call_lists_names(1, gl::SHORT, &(-7i16).to_ne_bytes(), base), vec![93]);
+        assert_eq!(call_lists_names(1, gl::INT, &5i32.to_ne_bytes(), 0), vec![5]);
+        assert_eq!(call_lists_names(1, gl::UNSIGNED_INT, &5u32.to_ne_bytes(), 0), vec![5]);
+        assert_eq!(call_lists_names(1, gl::FLOAT, &5.0f32.to_ne_bytes(), 0), vec![5]);
+        assert_eq!(call_lists_names(1, gl::GL_2_BYTES, &[1, 2], 0), vec![258]);
+        assert_eq!(call_lists_names(1, gl::GL_3_BYTES, &[1, 2, 3], 0), vec![0x010203]);
+        assert_eq!(call_lists_names(1, gl::GL_4_BYTES, &[0, 1, 2, 3], 0), vec![0x010203]);
         assert!(call_lists_names(3, 0x9999, &[0; 12], 0).is_empty());
-        assert_eq!(call_lists_bytes(3, 0x1408), 9);
+        assert_eq!(call_lists_bytes(3, gl::GL_3_BYTES), 9);
     }
 }

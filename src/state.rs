@@ -502,7 +502,7 @@ impl GlState {
             gl::LIGHT_MODEL_AMBIENT if v.len() >= 4 => m.ambient = Vec4::new(v[0], v[1], v[2], v[3]),
             gl::LIGHT_MODEL_TWO_SIDE => m.two_side = v[0] != 0.0,
             gl::LIGHT_MODEL_LOCAL_VIEWER => m.local_viewer = v[0] != 0.0,
-            gl::LIGHT_MODEL_COLOR_CONTROL => m.separate_specular = v[0] as u32 == 0x81FA,
+            gl::LIGHT_MODEL_COLOR_CONTROL => m.separate_specular = v[0] as u32 == gl::SEPARATE_SPECULAR_COLOR,
             _ => {}
         }
         self.color_epoch += 1;

@@ -4,8 +4,8 @@
 
 use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
 use crate::draw::DrawKind;
-use crate::glc::*;
 use crate::real::call;
+use celgl::gl;
 use celgl::ops::{call_lists_bytes, call_lists_names, StateOp};
 use celgl::state::{frustum, ortho, rotation};
 use glam::{Mat4, Vec3, Vec4};
@@ -124,22 +124,22 @@ unsafe fn read<T: Copy>(p: *const T, n: usize) -> Vec<T> {
 
 fn light_param_count(pname: u32) -> usize {
     match pname {
-        0x1200..=0x1203 => 4, // AMBIENT, DIFFUSE, SPECULAR, POSITION
-        0x1204 => 3,          // SPOT_DIRECTION
+        gl::AMBIENT | gl::DIFFUSE | gl::SPECULAR | gl::POSITION => 4,
+        gl::SPOT_DIRECTION => 3,
         _ => 1,
     }
 }
 
 fn material_param_count(pname: u32) -> usize {
     match pname {
-        0x1601 => 1, // SHININESS
-        0x1603 => 3, // COLOR_INDEXES
+        gl::SHININESS => 1,
+        gl::COLOR_INDEXES => 3,
         _ => 4,
     }
 }
 
 fn light_model_count(pname: u32) -> usize {
-    if pname == celgl::gl::LIGHT_MODEL_AMBIENT {
+    if pname == gl::LIGHT_MODEL_AMBIENT {
         4
     } else {
         1
@@ -259,7 +259,7 @@ export!(
     fn glLightiv(light: u32, pname: u32, params: *const i32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let raw = unsafe { read(params, light_param_count(pname)) };
-        let colour = (0x1200..=0x1202).contains(&pname);
+        let colour = matches!(pname, gl::AMBIENT | gl::DIFFUSE | gl::SPECULAR);
         let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
         let (a, n) = pack(&v);
         op(StateOp::Light(light, pname, a, n));
@@ -299,7 +299,7 @@ export!(
     fn glLightModeliv(pname: u32, params: *const i32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let raw = unsafe { read(params, light_model_count(pname)) };
-        let colour = pname == celgl::gl::LIGHT_MODEL_AMBIENT;
+        let colour = pname == gl::LIGHT_MODEL_AMBIENT;
         let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
         let (a, n) = pack(&v);
         op(StateOp::LightModel(pname, a, n));
@@ -339,7 +339,7 @@ export!(
     fn glMaterialiv(face: u32, pname: u32, params: *const i32) {
         // SAFETY: the GL contract: params holds the values pname needs.
         let raw = unsafe { read(params, material_param_count(pname)) };
-        let colour = pname != 0x1601 && pname != 0x1603;
+        let colour = pname != gl::SHININESS && pname != gl::COLOR_INDEXES;
         let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
         let (a, n) = pack(&v);
         op(StateOp::Material(face, pname, a, n));
@@ -660,9 +660,9 @@ export!(
             }
             c.state.list_mode = Some(mode);
             c.lists().begin(list);
-            if mode == celgl::gl::COMPILE_AND_EXECUTE {
+            if mode == gl::COMPILE_AND_EXECUTE {
                 c.deferred_execute = Some(list);
-                celgl::gl::COMPILE
+                gl::COMPILE
             } else {
                 mode
             }
@@ -734,7 +734,7 @@ export!(
 
 export!(
     fn glEnableClientState(cap: u32) {
-        if cap == GL_NORMAL_ARRAY {
+        if cap == gl::NORMAL_ARRAY {
             with_current(|c| c.state.normal_array = true);
         }
         call!(glEnableClientState(cap));
@@ -743,7 +743,7 @@ export!(
 
 export!(
     fn glDisableClientState(cap: u32) {
-        if cap == GL_NORMAL_ARRAY {
+        if cap == gl::NORMAL_ARRAY {
             with_current(|c| c.state.normal_array = false);
         }
         call!(glDisableClientState(cap));
@@ -753,14 +753,17 @@ export!(
 export!(
     /// glInterleavedArrays enables the arrays its format names, normals among them.
     fn glInterleavedArrays(format: u32, stride: i32, pointer: *const c_void) {
-        let normals = matches!(format, 0x2A25 | 0x2A26 | 0x2A2B | 0x2A2C | 0x2A2D);
+        let normals = matches!(
+            format,
+            gl::N3F_V3F | gl::C4F_N3F_V3F | gl::T2F_N3F_V3F | gl::T2F_C4F_N3F_V3F | gl::T4F_C4F_N3F_V4F
+        );
         with_current(|c| c.state.normal_array = normals);
         call!(glInterleavedArrays(format, stride, pointer));
     }
 );
 
 fn tex_env(target: u32, pname: u32, value: f32) {
-    if target == GL_TEXTURE_ENV && pname == GL_TEXTURE_ENV_MODE {
+    if target == gl::TEXTURE_ENV && pname == gl::TEXTURE_ENV_MODE {
         op(StateOp::TexEnvMode(value as u32));
     }
 }
@@ -781,7 +784,7 @@ export!(
 
 export!(
     fn glTexEnviv(target: u32, pname: u32, params: *const i32) {
-        if pname == GL_TEXTURE_ENV_MODE {
+        if pname == gl::TEXTURE_ENV_MODE {
             // SAFETY: the GL contract: one value for GL_TEXTURE_ENV_MODE.
             if let Some(&v) = unsafe { read(params, 1) }.first() {
                 tex_env(target, pname, v as f32);
@@ -793,7 +796,7 @@ export!(
 
 export!(
     fn glTexEnvfv(target: u32, pname: u32, params: *const f32) {
-        if pname == GL_TEXTURE_ENV_MODE {
+        if pname == gl::TEXTURE_ENV_MODE {
             // SAFETY: the GL contract: one value for GL_TEXTURE_ENV_MODE.
             if let Some(&v) = unsafe { read(params, 1) }.first() {
                 tex_env(target, pname, v);
@@ -803,11 +806,8 @@ export!(
     }
 );
 
-const GL_FOG_MODE: u32 = 0x0B65;
-const GL_FOG_COORD_SRC: u32 = 0x8450;
-
 fn fog_tracked(pname: u32) -> bool {
-    pname == GL_FOG_MODE || pname == GL_FOG_COORD_SRC
+    pname == gl::FOG_MODE || pname == gl::FOG_COORD_SRC
 }
 
 export!(
@@ -852,11 +852,9 @@ export!(
     }
 );
 
-const GL_TEXTURE_GEN_MODE: u32 = 0x2500;
-
 export!(
     fn glTexGeni(coord: u32, pname: u32, param: i32) {
-        if pname == GL_TEXTURE_GEN_MODE {
+        if pname == gl::TEXTURE_GEN_MODE {
             op(StateOp::TexGenMode(coord, param as u32));
         }
         call!(glTexGeni(coord, pname, param));
@@ -865,7 +863,7 @@ export!(
 
 export!(
     fn glTexGenf(coord: u32, pname: u32, param: f32) {
-        if pname == GL_TEXTURE_GEN_MODE {
+        if pname == gl::TEXTURE_GEN_MODE {
             op(StateOp::TexGenMode(coord, param as u32));
         }
         call!(glTexGenf(coord, pname, param));
@@ -874,7 +872,7 @@ export!(
 
 export!(
     fn glTexGend(coord: u32, pname: u32, param: f64) {
-        if pname == GL_TEXTURE_GEN_MODE {
+        if pname == gl::TEXTURE_GEN_MODE {
             op(StateOp::TexGenMode(coord, param as u32));
         }
         call!(glTexGend(coord, pname, param));
@@ -883,7 +881,7 @@ export!(
 
 export!(
     fn glTexGeniv(coord: u32, pname: u32, params: *const i32) {
-        if pname == GL_TEXTURE_GEN_MODE {
+        if pname == gl::TEXTURE_GEN_MODE {
             // SAFETY: the GL contract: one value for GL_TEXTURE_GEN_MODE.
             if let Some(&v) = unsafe { read(params, 1) }.first() {
                 op(StateOp::TexGenMode(coord, v as u32));
@@ -895,7 +893,7 @@ export!(
 
 export!(
     fn glTexGenfv(coord: u32, pname: u32, params: *const f32) {
-        if pname == GL_TEXTURE_GEN_MODE {
+        if pname == gl::TEXTURE_GEN_MODE {
             // SAFETY: the GL contract: one value for GL_TEXTURE_GEN_MODE.
             if let Some(&v) = unsafe { read(params, 1) }.first() {
                 op(StateOp::TexGenMode(coord, v as u32));

@@ -4,6 +4,7 @@
 
 use crate::context;
 use crate::real::find_real;
+use celgl::gl;
 use std::ffi::{c_char, c_void, CStr};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -77,8 +78,8 @@ pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
             // SAFETY: glXQueryDrawable with the program's display and drawable; GLX_WIDTH and
             // GLX_HEIGHT write one unsigned int each.
             unsafe {
-                q(dpy, drawable, 0x801D, &mut w);
-                q(dpy, drawable, 0x801E, &mut h);
+                q(dpy, drawable, gl::GLX_WIDTH, &mut w);
+                q(dpy, drawable, gl::GLX_HEIGHT, &mut h);
             }
             (w as i32, h as i32)
         })
@@ -100,8 +101,8 @@ pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) 
             // SAFETY: eglQuerySurface with the program's display and surface; EGL_WIDTH and
             // EGL_HEIGHT write one int each.
             unsafe {
-                q(dpy, surface, 0x3057, &mut w);
-                q(dpy, surface, 0x3056, &mut h);
+                q(dpy, surface, gl::EGL_WIDTH, &mut w);
+                q(dpy, surface, gl::EGL_HEIGHT, &mut h);
             }
             (w, h)
         })
