@@ -19,7 +19,8 @@ pub mod real;
 pub mod shader;
 pub mod window;
 
-/// The generated per-type entry points (glVertex*, glNormal*, glColor*).
+/// The generated entry points (glVertex*, glNormal*, glColor*, glTexCoord*, the pass-throughs)
+/// and the tables of every export by name.
 #[allow(non_snake_case, clippy::all)]
 pub mod generated {
     include!(concat!(env!("OUT_DIR"), "/variants.rs"));
