@@ -127,6 +127,197 @@ fn hand_exports(path: &str) -> BTreeSet<String> {
     names
 }
 
+/// How the values of a parameter reach the hook.
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    /// As floats; integer forms convert directly (positions, exponents, modes as numbers).
+    Plain,
+    /// As floats; the integer vector form maps [-2^31, 2^31-1] linearly to [-1, 1] (spec
+    /// 2.14.2, colours of glLightiv, glMaterialiv, glLightModeliv).
+    Colour,
+    /// As a GLenum (u32), every form converted directly from its own type.
+    Enum,
+}
+
+/// A family of state calls glX{f,i,d,fv,iv,dv} that differ only in the type of their values.
+struct Family {
+    /// The command without its type suffix.
+    cmd: &'static str,
+    /// The hand-written hook in hooks.rs: its leading arguments, then the values as a slice.
+    hook: &'static str,
+    /// Lights and materials are baked into the split path's batch: it is not drawn first.
+    keep_batch: bool,
+    /// The parameter-count table: pnames (names in celgl::gl), how many values each takes,
+    /// and how they convert.
+    rows: &'static [(&'static [&'static str], usize, Kind)],
+    /// The count and kind of every other pname; count 0: celgl does not follow it (the values
+    /// are not read and the hook is not called).
+    other: (usize, Kind),
+}
+
+const FAMILIES: &[Family] = &[
+    Family {
+        cmd: "glLight",
+        hook: "light",
+        keep_batch: true,
+        rows: &[
+            (&["AMBIENT", "DIFFUSE", "SPECULAR"], 4, Kind::Colour),
+            (&["POSITION"], 4, Kind::Plain),
+            (&["SPOT_DIRECTION"], 3, Kind::Plain),
+        ],
+        other: (1, Kind::Plain),
+    },
+    Family {
+        cmd: "glMaterial",
+        hook: "material",
+        keep_batch: true,
+        rows: &[(&["SHININESS"], 1, Kind::Plain), (&["COLOR_INDEXES"], 3, Kind::Plain)],
+        other: (4, Kind::Colour),
+    },
+    Family {
+        cmd: "glLightModel",
+        hook: "light_model",
+        keep_batch: true,
+        rows: &[(&["LIGHT_MODEL_AMBIENT"], 4, Kind::Colour)],
+        other: (1, Kind::Plain),
+    },
+    Family {
+        cmd: "glTexEnv",
+        hook: "tex_env",
+        keep_batch: false,
+        rows: &[(&["TEXTURE_ENV_MODE"], 1, Kind::Plain)],
+        other: (0, Kind::Plain),
+    },
+    Family {
+        cmd: "glFog",
+        hook: "fog",
+        keep_batch: false,
+        rows: &[(&["FOG_MODE", "FOG_COORD_SRC"], 1, Kind::Plain)],
+        other: (0, Kind::Plain),
+    },
+    Family {
+        cmd: "glTexGen",
+        hook: "tex_gen",
+        keep_batch: false,
+        rows: &[(&["TEXTURE_GEN_MODE"], 1, Kind::Enum)],
+        other: (0, Kind::Enum),
+    },
+];
+
+/// Writes the exports of the [`FAMILIES`]: each reads as many values as the table says for
+/// its pname, converts them and hands them to its hook, then forwards the original call. Also
+/// `<hook>_count` and `<hook>_int`, the table and the integer conversion, for the exports
+/// and the unit tests.
+fn families(
+    v: &mut String,
+    commands: &BTreeMap<String, Command>,
+    wanted: &BTreeSet<String>,
+    hand: &BTreeSet<String>,
+    exported: &mut Vec<String>,
+    sig: &dyn Fn(&Command, bool) -> String,
+) {
+    let pat = |names: &[&str]| names.iter().map(|n| format!("celgl::gl::{n}")).collect::<Vec<_>>().join(" | ");
+    for f in FAMILIES {
+        let Family { cmd, hook, keep_batch, rows, other } = f;
+        let enum_valued = other.1 == Kind::Enum;
+        assert!(
+            rows.iter().all(|r| (r.2 == Kind::Enum) == enum_valued && r.1 <= 4),
+            "{cmd}: one value type, at most 4"
+        );
+        let ty = if enum_valued { "u32" } else { "f32" };
+        writeln!(v, "\n/// How many values {cmd}*v takes for `pname` as celgl follows it (0: not followed).").unwrap();
+        writeln!(v, "pub fn {hook}_count(pname: u32) -> usize {{\n    match pname {{").unwrap();
+        for (names, n, _) in rows.iter() {
+            writeln!(v, "        {} => {n},", pat(names)).unwrap();
+        }
+        writeln!(v, "        _ => {},\n    }}\n}}", other.0).unwrap();
+        let colour: Vec<&str> = rows.iter().filter(|r| r.2 == Kind::Colour).flat_map(|r| r.0.iter().copied()).collect();
+        let plain: Vec<&str> = rows.iter().filter(|r| r.2 != Kind::Colour).flat_map(|r| r.0.iter().copied()).collect();
+        let normalised = "((2.0 * x as f64 + 1.0) / 4294967295.0) as f32";
+        writeln!(
+            v,
+            "\n/// One integer value of {cmd}iv for `pname` as celgl records it (colours normalised, spec 2.14.2)."
+        )
+        .unwrap();
+        writeln!(v, "pub fn {hook}_int(pname: u32, x: i32) -> {ty} {{").unwrap();
+        if other.1 == Kind::Colour {
+            writeln!(
+                v,
+                "    if matches!(pname, {}) {{\n        x as f32\n    }} else {{\n        {normalised}\n    }}\n}}",
+                pat(&plain)
+            )
+            .unwrap();
+        } else if !colour.is_empty() {
+            writeln!(
+                v,
+                "    if matches!(pname, {}) {{\n        {normalised}\n    }} else {{\n        x as f32\n    }}\n}}",
+                pat(&colour)
+            )
+            .unwrap();
+        } else {
+            writeln!(v, "    let _ = pname;\n    x as {ty}\n}}").unwrap();
+        }
+        for suffix in ["f", "i", "d", "fv", "iv", "dv"] {
+            let name = format!("{cmd}{suffix}");
+            if !wanted.contains(&name) {
+                continue;
+            }
+            assert!(!hand.contains(&name), "{name} is generated: remove it from hooks.rs");
+            let c = &commands[&name];
+            let (last, lead) = c.params.split_last().unwrap();
+            assert!(lead.iter().any(|p| p.name == "pname"), "{name} has a pname");
+            let lead_args: Vec<String> = lead.iter().map(|p| format!("p_{}", p.name)).collect();
+            let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
+            let vector = suffix.ends_with('v');
+            let conv = |x: &str| -> String {
+                match (suffix.chars().next().unwrap(), enum_valued) {
+                    ('i', _) if vector => format!("{hook}_int(p_pname, {x})"),
+                    ('f', false) => x.to_string(),
+                    _ => format!("{x} as {ty}"),
+                }
+            };
+            writeln!(
+                v,
+                "\n/// Exported `{name}`: its values (by the count table) to `hooks::{hook}`, then the driver's."
+            )
+            .unwrap();
+            writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+            if !keep_batch {
+                writeln!(v, "    crate::batch::flush_pending();").unwrap();
+            }
+            let p = format!("p_{}", last.name);
+            if vector {
+                writeln!(v, "    let n = {hook}_count(p_pname);\n    if n > 0 {{").unwrap();
+                writeln!(v, "        let raw: &[_] = if {p}.is_null() {{\n            &[]\n        }} else {{")
+                    .unwrap();
+                writeln!(v, "            // SAFETY: the GL contract for {name}: {p} holds the n values pname takes; null was checked.").unwrap();
+                writeln!(v, "            unsafe {{ core::slice::from_raw_parts({p}, n) }}\n        }};").unwrap();
+                writeln!(v, "        let mut v = [0 as {ty}; 4];").unwrap();
+                writeln!(
+                    v,
+                    "        for (o, &x) in v.iter_mut().zip(raw) {{\n            *o = {};\n        }}",
+                    conv("x")
+                )
+                .unwrap();
+                writeln!(v, "        crate::hooks::{hook}({}, &v[..raw.len()]);\n    }}", lead_args.join(", "))
+                    .unwrap();
+            } else {
+                writeln!(v, "    if {hook}_count(p_pname) > 0 {{").unwrap();
+                writeln!(v, "        crate::hooks::{hook}({}, &[{}]);\n    }}", lead_args.join(", "), conv(&p))
+                    .unwrap();
+            }
+            writeln!(v, "    if let Some(f) = crate::real::gl().{name} {{").unwrap();
+            writeln!(
+                v,
+                "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
+            )
+            .unwrap();
+            writeln!(v, "        unsafe {{ f({}) }}\n    }}\n}}", call_args.join(", ")).unwrap();
+            exported.push(name);
+        }
+    }
+}
+
 fn main() {
     let xml = std::str::from_utf8(khronos_api::GL_XML).unwrap();
     let doc = roxmltree::Document::parse(xml).unwrap();
@@ -320,11 +511,13 @@ fn main() {
         writeln!(v, "        unsafe {{ f({}) }}\n    }}\n}}", call_args.join(", ")).unwrap();
         exported.push(name.clone());
     }
+    let hand = hand_exports("src/hooks.rs");
+    let window = hand_exports("src/window.rs");
+    families(&mut v, &commands, &wanted, &hand, &mut exported, &sig);
+
     // Every other GL command: a pass-through that first draws the split path's pending batch,
     // so the batch keeps its place in the program's command order. Hand-written hooks
     // (shim/src/hooks.rs) are skipped.
-    let hand = hand_exports("src/hooks.rs");
-    let window = hand_exports("src/window.rs");
     for name in &wanted {
         if exported.contains(name) || hand.contains(name) {
             continue;

@@ -122,38 +122,49 @@ unsafe fn read<T: Copy>(p: *const T, n: usize) -> Vec<T> {
     unsafe { std::slice::from_raw_parts(p, n).to_vec() }
 }
 
-fn light_param_count(pname: u32) -> usize {
-    match pname {
-        gl::AMBIENT | gl::DIFFUSE | gl::SPECULAR | gl::POSITION => 4,
-        gl::SPOT_DIRECTION => 3,
-        _ => 1,
+/// The glLight* hook: the generated exports read and convert the values (shim/build.rs,
+/// FAMILIES); here they become the light's parameter.
+pub fn light(light: u32, pname: u32, v: &[f32]) {
+    let (a, n) = pack(v);
+    op(StateOp::Light(light, pname, a, n));
+}
+
+/// The glMaterial* hook.
+pub fn material(face: u32, pname: u32, v: &[f32]) {
+    let (a, n) = pack(v);
+    op(StateOp::Material(face, pname, a, n));
+}
+
+/// The glLightModel* hook.
+pub fn light_model(pname: u32, v: &[f32]) {
+    let (a, n) = pack(v);
+    op(StateOp::LightModel(pname, a, n));
+}
+
+/// The glTexEnv* hook: the texture environment mode of the active unit.
+pub fn tex_env(target: u32, pname: u32, v: &[f32]) {
+    if target == gl::TEXTURE_ENV && pname == gl::TEXTURE_ENV_MODE {
+        if let Some(&m) = v.first() {
+            op(StateOp::TexEnvMode(m as u32));
+        }
     }
 }
 
-fn material_param_count(pname: u32) -> usize {
-    match pname {
-        gl::SHININESS => 1,
-        gl::COLOR_INDEXES => 3,
-        _ => 4,
+/// The glFog* hook: the fog mode and the fog coordinate source.
+pub fn fog(pname: u32, v: &[f32]) {
+    if pname == gl::FOG_MODE || pname == gl::FOG_COORD_SRC {
+        if let Some(&x) = v.first() {
+            op(StateOp::Fog(pname, x));
+        }
     }
 }
 
-fn light_model_count(pname: u32) -> usize {
-    if pname == gl::LIGHT_MODEL_AMBIENT {
-        4
-    } else {
-        1
-    }
-}
-
-/// Integer colours of glLightiv / glMaterialiv map [-2^31, 2^31-1] to [-1, 1]; positions and
-/// other values convert directly (spec 2.14.2).
-fn int_param(pname: u32, v: i32, colour_param: bool) -> f32 {
-    let _ = pname;
-    if colour_param {
-        ((2.0 * v as f64 + 1.0) / 4294967295.0) as f32
-    } else {
-        v as f32
+/// The glTexGen* hook: the generation mode of a coordinate.
+pub fn tex_gen(coord: u32, pname: u32, v: &[u32]) {
+    if pname == gl::TEXTURE_GEN_MODE {
+        if let Some(&m) = v.first() {
+            op(StateOp::TexGenMode(coord, m));
+        }
     }
 }
 
@@ -224,126 +235,6 @@ export!(
     fn glCullFace(mode: u32) {
         op(StateOp::CullFace(mode));
         call!(glCullFace(mode));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightf(light: u32, pname: u32, param: f32) {
-        op(StateOp::Light(light, pname, [param, 0.0, 0.0, 0.0], 1));
-        call!(glLightf(light, pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLighti(light: u32, pname: u32, param: i32) {
-        op(StateOp::Light(light, pname, [param as f32, 0.0, 0.0, 0.0], 1));
-        call!(glLighti(light, pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightfv(light: u32, pname: u32, params: *const f32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let v = unsafe { read(params, light_param_count(pname)) };
-        let (a, n) = pack(&v);
-        op(StateOp::Light(light, pname, a, n));
-        call!(glLightfv(light, pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightiv(light: u32, pname: u32, params: *const i32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let raw = unsafe { read(params, light_param_count(pname)) };
-        let colour = matches!(pname, gl::AMBIENT | gl::DIFFUSE | gl::SPECULAR);
-        let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        let (a, n) = pack(&v);
-        op(StateOp::Light(light, pname, a, n));
-        call!(glLightiv(light, pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightModelf(pname: u32, param: f32) {
-        op(StateOp::LightModel(pname, [param, 0.0, 0.0, 0.0], 1));
-        call!(glLightModelf(pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightModeli(pname: u32, param: i32) {
-        op(StateOp::LightModel(pname, [param as f32, 0.0, 0.0, 0.0], 1));
-        call!(glLightModeli(pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightModelfv(pname: u32, params: *const f32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let v = unsafe { read(params, light_model_count(pname)) };
-        let (a, n) = pack(&v);
-        op(StateOp::LightModel(pname, a, n));
-        call!(glLightModelfv(pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightModeliv(pname: u32, params: *const i32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let raw = unsafe { read(params, light_model_count(pname)) };
-        let colour = pname == gl::LIGHT_MODEL_AMBIENT;
-        let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        let (a, n) = pack(&v);
-        op(StateOp::LightModel(pname, a, n));
-        call!(glLightModeliv(pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glMaterialf(face: u32, pname: u32, param: f32) {
-        op(StateOp::Material(face, pname, [param, 0.0, 0.0, 0.0], 1));
-        call!(glMaterialf(face, pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glMateriali(face: u32, pname: u32, param: i32) {
-        op(StateOp::Material(face, pname, [param as f32, 0.0, 0.0, 0.0], 1));
-        call!(glMateriali(face, pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glMaterialfv(face: u32, pname: u32, params: *const f32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let v = unsafe { read(params, material_param_count(pname)) };
-        let (a, n) = pack(&v);
-        op(StateOp::Material(face, pname, a, n));
-        call!(glMaterialfv(face, pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glMaterialiv(face: u32, pname: u32, params: *const i32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let raw = unsafe { read(params, material_param_count(pname)) };
-        let colour = pname != gl::SHININESS && pname != gl::COLOR_INDEXES;
-        let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        let (a, n) = pack(&v);
-        op(StateOp::Material(face, pname, a, n));
-        call!(glMaterialiv(face, pname, params));
     }
 );
 
@@ -762,147 +653,6 @@ export!(
     }
 );
 
-fn tex_env(target: u32, pname: u32, value: f32) {
-    if target == gl::TEXTURE_ENV && pname == gl::TEXTURE_ENV_MODE {
-        op(StateOp::TexEnvMode(value as u32));
-    }
-}
-
-export!(
-    fn glTexEnvi(target: u32, pname: u32, param: i32) {
-        tex_env(target, pname, param as f32);
-        call!(glTexEnvi(target, pname, param));
-    }
-);
-
-export!(
-    fn glTexEnvf(target: u32, pname: u32, param: f32) {
-        tex_env(target, pname, param);
-        call!(glTexEnvf(target, pname, param));
-    }
-);
-
-export!(
-    fn glTexEnviv(target: u32, pname: u32, params: *const i32) {
-        if pname == gl::TEXTURE_ENV_MODE {
-            // SAFETY: the GL contract: one value for GL_TEXTURE_ENV_MODE.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                tex_env(target, pname, v as f32);
-            }
-        }
-        call!(glTexEnviv(target, pname, params));
-    }
-);
-
-export!(
-    fn glTexEnvfv(target: u32, pname: u32, params: *const f32) {
-        if pname == gl::TEXTURE_ENV_MODE {
-            // SAFETY: the GL contract: one value for GL_TEXTURE_ENV_MODE.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                tex_env(target, pname, v);
-            }
-        }
-        call!(glTexEnvfv(target, pname, params));
-    }
-);
-
-fn fog_tracked(pname: u32) -> bool {
-    pname == gl::FOG_MODE || pname == gl::FOG_COORD_SRC
-}
-
-export!(
-    fn glFogi(pname: u32, param: i32) {
-        if fog_tracked(pname) {
-            op(StateOp::Fog(pname, param as f32));
-        }
-        call!(glFogi(pname, param));
-    }
-);
-
-export!(
-    fn glFogf(pname: u32, param: f32) {
-        if fog_tracked(pname) {
-            op(StateOp::Fog(pname, param));
-        }
-        call!(glFogf(pname, param));
-    }
-);
-
-export!(
-    fn glFogiv(pname: u32, params: *const i32) {
-        if fog_tracked(pname) {
-            // SAFETY: the GL contract: one value for these parameters.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                op(StateOp::Fog(pname, v as f32));
-            }
-        }
-        call!(glFogiv(pname, params));
-    }
-);
-
-export!(
-    fn glFogfv(pname: u32, params: *const f32) {
-        if fog_tracked(pname) {
-            // SAFETY: the GL contract: one value for these parameters.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                op(StateOp::Fog(pname, v));
-            }
-        }
-        call!(glFogfv(pname, params));
-    }
-);
-
-export!(
-    fn glTexGeni(coord: u32, pname: u32, param: i32) {
-        if pname == gl::TEXTURE_GEN_MODE {
-            op(StateOp::TexGenMode(coord, param as u32));
-        }
-        call!(glTexGeni(coord, pname, param));
-    }
-);
-
-export!(
-    fn glTexGenf(coord: u32, pname: u32, param: f32) {
-        if pname == gl::TEXTURE_GEN_MODE {
-            op(StateOp::TexGenMode(coord, param as u32));
-        }
-        call!(glTexGenf(coord, pname, param));
-    }
-);
-
-export!(
-    fn glTexGend(coord: u32, pname: u32, param: f64) {
-        if pname == gl::TEXTURE_GEN_MODE {
-            op(StateOp::TexGenMode(coord, param as u32));
-        }
-        call!(glTexGend(coord, pname, param));
-    }
-);
-
-export!(
-    fn glTexGeniv(coord: u32, pname: u32, params: *const i32) {
-        if pname == gl::TEXTURE_GEN_MODE {
-            // SAFETY: the GL contract: one value for GL_TEXTURE_GEN_MODE.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                op(StateOp::TexGenMode(coord, v as u32));
-            }
-        }
-        call!(glTexGeniv(coord, pname, params));
-    }
-);
-
-export!(
-    fn glTexGenfv(coord: u32, pname: u32, params: *const f32) {
-        if pname == gl::TEXTURE_GEN_MODE {
-            // SAFETY: the GL contract: one value for GL_TEXTURE_GEN_MODE.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                op(StateOp::TexGenMode(coord, v as u32));
-            }
-        }
-        call!(glTexGenfv(coord, pname, params));
-    }
-);
-
 export!(
     fn glShadeModel(mode: u32) {
         op(StateOp::ShadeModel(mode));
@@ -930,3 +680,70 @@ export!(
         call!(glUseProgramObjectARB(program));
     }
 );
+
+#[cfg(test)]
+mod tests {
+    use crate::generated::*;
+    use celgl::gl;
+
+    /// The integer-to-float conversion of colours (spec 2.14.2): [-2^31, 2^31-1] to [-1, 1].
+    fn normalised(x: i32) -> f32 {
+        ((2.0 * x as f64 + 1.0) / 4294967295.0) as f32
+    }
+
+    const SAMPLES: [i32; 7] = [i32::MIN, -65536, -1, 0, 1, 1 << 20, i32::MAX];
+
+    #[test]
+    fn parameter_counts() {
+        assert_eq!([gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::POSITION].map(light_count), [4; 4]);
+        assert_eq!(light_count(gl::SPOT_DIRECTION), 3);
+        assert_eq!([gl::SPOT_EXPONENT, gl::SPOT_CUTOFF, gl::QUADRATIC_ATTENUATION].map(light_count), [1; 3]);
+        assert_eq!(material_count(gl::SHININESS), 1);
+        assert_eq!(material_count(gl::COLOR_INDEXES), 3);
+        assert_eq!(
+            [gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::EMISSION, gl::AMBIENT_AND_DIFFUSE].map(material_count),
+            [4; 5]
+        );
+        assert_eq!(light_model_count(gl::LIGHT_MODEL_AMBIENT), 4);
+        assert_eq!(
+            [gl::LIGHT_MODEL_TWO_SIDE, gl::LIGHT_MODEL_LOCAL_VIEWER, gl::LIGHT_MODEL_COLOR_CONTROL]
+                .map(light_model_count),
+            [1; 3]
+        );
+        // Parameters celgl does not follow are not read.
+        assert_eq!((tex_env_count(gl::TEXTURE_ENV_MODE), tex_env_count(gl::TEXTURE_ENV_COLOR)), (1, 0));
+        assert_eq!([gl::FOG_MODE, gl::FOG_COORD_SRC, gl::FOG_COLOR, gl::FOG_DENSITY].map(fog_count), [1, 1, 0, 0]);
+        assert_eq!((tex_gen_count(gl::TEXTURE_GEN_MODE), tex_gen_count(gl::OBJECT_PLANE)), (1, 0));
+    }
+
+    #[test]
+    fn integer_values_convert_as_the_specification_says() {
+        for x in SAMPLES {
+            // Colours are normalised ...
+            for p in [gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR] {
+                assert_eq!(light_int(p, x), normalised(x));
+            }
+            for p in [gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::EMISSION, gl::AMBIENT_AND_DIFFUSE] {
+                assert_eq!(material_int(p, x), normalised(x));
+            }
+            assert_eq!(light_model_int(gl::LIGHT_MODEL_AMBIENT, x), normalised(x));
+            // ... everything else converts directly.
+            for p in [gl::POSITION, gl::SPOT_DIRECTION, gl::SPOT_EXPONENT, gl::SPOT_CUTOFF, gl::CONSTANT_ATTENUATION] {
+                assert_eq!(light_int(p, x), x as f32);
+            }
+            for p in [gl::SHININESS, gl::COLOR_INDEXES] {
+                assert_eq!(material_int(p, x), x as f32);
+            }
+            for p in [gl::LIGHT_MODEL_TWO_SIDE, gl::LIGHT_MODEL_LOCAL_VIEWER, gl::LIGHT_MODEL_COLOR_CONTROL] {
+                assert_eq!(light_model_int(p, x), x as f32);
+            }
+            assert_eq!(fog_int(gl::FOG_MODE, x), x as f32);
+            assert_eq!(tex_env_int(gl::TEXTURE_ENV_MODE, x), x as f32);
+            assert_eq!(tex_gen_int(gl::TEXTURE_GEN_MODE, x), x as u32);
+        }
+        assert_eq!(light_int(gl::DIFFUSE, i32::MAX), 1.0);
+        assert_eq!(light_int(gl::DIFFUSE, i32::MIN), -1.0);
+        assert_eq!(material_int(gl::SHININESS, 50), 50.0);
+        assert_eq!(tex_gen_int(gl::TEXTURE_GEN_MODE, gl::SPHERE_MAP as i32), gl::SPHERE_MAP);
+    }
+}
