@@ -4,8 +4,11 @@
 //! - `variants.rs`: the exported glVertex*/glNormal*/glColor*/glTexCoord* entry points (every
 //!   type and vector form), each converting its arguments to floats as the GL specification
 //!   says and handing them to the hand-written hooks, then forwarding the original call
-//!   unchanged; a pass-through export for every other GL 1.0-2.1 command that hooks.rs does
-//!   not write by hand (it draws the split path's pending batch first); and the tables of
+//!   unchanged; the glLight/glMaterial/glLightModel/glTexEnv/glFog/glTexGen {f,i,d,fv,iv,dv}
+//!   exports, which read as many values as the parameter-count table (`FAMILIES`) gives for
+//!   their pname, convert them and hand them to one hook each; a pass-through export for
+//!   every other GL 1.0-2.1 command that hooks.rs does not write by hand (it draws the split
+//!   path's pending batch first); and the tables of
 //!   every export by name that the GetProcAddress wrappers and the dlsym hook hand back
 //!   (`GL_EXPORTS`, `WINDOW_EXPORTS`), from the same scan of hooks.rs and window.rs that
 //!   decides which commands are hand-written.
