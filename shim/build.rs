@@ -1,9 +1,17 @@
 //! Generates the mechanical part of the shim from Khronos gl.xml (crate khronos_api):
-//! - `real_gl.rs`: the table of the real driver's GL 1.0-1.5 (+ ARB_multitexture) entry
-//!   points, typed from the XML;
-//! - `variants.rs`: the exported glVertex*/glNormal*/glColor* entry points (every type and
-//!   vector form), each converting its arguments to floats as the GL specification says and
-//!   handing them to the hand-written hooks, then forwarding the original call unchanged.
+//! - `real_gl.rs`: the table of the real driver's GL 1.0-2.1 (+ ARB_multitexture,
+//!   ARB_shader_objects) entry points, typed from the XML;
+//! - `variants.rs`: the exported glVertex*/glNormal*/glColor*/glTexCoord* entry points (every
+//!   type and vector form), each converting its arguments to floats as the GL specification
+//!   says and handing them to the hand-written hooks, then forwarding the original call
+//!   unchanged; the glLight/glMaterial/glLightModel/glTexEnv/glFog/glTexGen {f,i,d,fv,iv,dv}
+//!   exports, which read as many values as the parameter-count table (`FAMILIES`) gives for
+//!   their pname, convert them and hand them to one hook each; a pass-through export for
+//!   every other GL 1.0-2.1 command that hooks.rs does not write by hand (it draws the split
+//!   path's pending batch first); and the tables of
+//!   every export by name that the GetProcAddress wrappers and the dlsym hook hand back
+//!   (`GL_EXPORTS`, `WINDOW_EXPORTS`), from the same scan of hooks.rs and window.rs that
+//!   decides which commands are hand-written.
 //!
 //! Edit this generator, not the generated files.
 
@@ -87,6 +95,232 @@ fn text_without_name(node: roxmltree::Node) -> (String, String) {
     (ty, name)
 }
 
+/// The C functions a hand-written source file exports: every `fn` of an `export!` (the macro
+/// of hooks.rs adds `#[no_mangle]`) and every `#[no_mangle]` `extern "C" fn`.
+fn hand_exports(path: &str) -> BTreeSet<String> {
+    let src = std::fs::read_to_string(path).unwrap();
+    let mut names = BTreeSet::new();
+    let (mut in_export, mut no_mangle) = (false, false);
+    let ident = |rest: &str| -> Option<String> {
+        let n: String = rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+        (!n.is_empty() && rest[n.len()..].starts_with('(')).then_some(n)
+    };
+    for line in src.lines() {
+        let l = line.trim_start();
+        if l.starts_with("export!(") {
+            in_export = true;
+        } else if l.starts_with("#[no_mangle]") {
+            no_mangle = true;
+        } else if l.starts_with("#[") || l.starts_with("///") {
+            // attributes and doc comments between #[no_mangle] and the fn
+        } else if let Some(rest) = l.strip_prefix("fn ").filter(|_| in_export) {
+            names.extend(ident(rest));
+            in_export = false;
+        } else if let Some(rest) =
+            l.strip_prefix("pub unsafe extern \"C\" fn ").or_else(|| l.strip_prefix("pub extern \"C\" fn "))
+        {
+            if no_mangle {
+                names.extend(ident(rest));
+            }
+            no_mangle = false;
+        } else {
+            no_mangle = false;
+        }
+    }
+    names
+}
+
+/// How the values of a parameter reach the hook.
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    /// As floats; integer forms convert directly (positions, exponents, modes as numbers).
+    Plain,
+    /// As floats; the integer vector form maps [-2^31, 2^31-1] linearly to [-1, 1] (spec
+    /// 2.14.2, colours of glLightiv, glMaterialiv, glLightModeliv).
+    Colour,
+    /// As a GLenum (u32), every form converted directly from its own type.
+    Enum,
+}
+
+/// A family of state calls glX{f,i,d,fv,iv,dv} that differ only in the type of their values.
+struct Family {
+    /// The command without its type suffix.
+    cmd: &'static str,
+    /// The hand-written hook in hooks.rs: its leading arguments, then the values as a slice.
+    hook: &'static str,
+    /// Lights and materials are baked into the split path's batch: it is not drawn first.
+    keep_batch: bool,
+    /// The parameter-count table: pnames (names in celgl::gl), how many values each takes,
+    /// and how they convert.
+    rows: &'static [(&'static [&'static str], usize, Kind)],
+    /// The count and kind of every other pname; count 0: celgl does not follow it (the values
+    /// are not read and the hook is not called).
+    other: (usize, Kind),
+}
+
+const FAMILIES: &[Family] = &[
+    Family {
+        cmd: "glLight",
+        hook: "light",
+        keep_batch: true,
+        rows: &[
+            (&["AMBIENT", "DIFFUSE", "SPECULAR"], 4, Kind::Colour),
+            (&["POSITION"], 4, Kind::Plain),
+            (&["SPOT_DIRECTION"], 3, Kind::Plain),
+        ],
+        other: (1, Kind::Plain),
+    },
+    Family {
+        cmd: "glMaterial",
+        hook: "material",
+        keep_batch: true,
+        rows: &[(&["SHININESS"], 1, Kind::Plain), (&["COLOR_INDEXES"], 3, Kind::Plain)],
+        other: (4, Kind::Colour),
+    },
+    Family {
+        cmd: "glLightModel",
+        hook: "light_model",
+        keep_batch: true,
+        rows: &[(&["LIGHT_MODEL_AMBIENT"], 4, Kind::Colour)],
+        other: (1, Kind::Plain),
+    },
+    Family {
+        cmd: "glTexEnv",
+        hook: "tex_env",
+        keep_batch: false,
+        rows: &[(&["TEXTURE_ENV_MODE"], 1, Kind::Plain)],
+        other: (0, Kind::Plain),
+    },
+    Family {
+        cmd: "glFog",
+        hook: "fog",
+        keep_batch: false,
+        rows: &[(&["FOG_MODE", "FOG_COORD_SRC"], 1, Kind::Plain)],
+        other: (0, Kind::Plain),
+    },
+    Family {
+        cmd: "glTexGen",
+        hook: "tex_gen",
+        keep_batch: false,
+        rows: &[(&["TEXTURE_GEN_MODE"], 1, Kind::Enum)],
+        other: (0, Kind::Enum),
+    },
+];
+
+/// Writes the exports of the [`FAMILIES`]: each reads as many values as the table says for
+/// its pname, converts them and hands them to its hook, then forwards the original call. Also
+/// `<hook>_count` and `<hook>_int`, the table and the integer conversion, for the exports
+/// and the unit tests.
+fn families(
+    v: &mut String,
+    commands: &BTreeMap<String, Command>,
+    wanted: &BTreeSet<String>,
+    hand: &BTreeSet<String>,
+    exported: &mut Vec<String>,
+    sig: &dyn Fn(&Command, bool) -> String,
+) {
+    let pat = |names: &[&str]| names.iter().map(|n| format!("celgl::gl::{n}")).collect::<Vec<_>>().join(" | ");
+    for f in FAMILIES {
+        let Family { cmd, hook, keep_batch, rows, other } = f;
+        let enum_valued = other.1 == Kind::Enum;
+        assert!(
+            rows.iter().all(|r| (r.2 == Kind::Enum) == enum_valued && r.1 <= 4),
+            "{cmd}: one value type, at most 4"
+        );
+        let ty = if enum_valued { "u32" } else { "f32" };
+        writeln!(v, "\n/// How many values {cmd}*v takes for `pname` as celgl follows it (0: not followed).").unwrap();
+        writeln!(v, "pub fn {hook}_count(pname: u32) -> usize {{\n    match pname {{").unwrap();
+        for (names, n, _) in rows.iter() {
+            writeln!(v, "        {} => {n},", pat(names)).unwrap();
+        }
+        writeln!(v, "        _ => {},\n    }}\n}}", other.0).unwrap();
+        let colour: Vec<&str> = rows.iter().filter(|r| r.2 == Kind::Colour).flat_map(|r| r.0.iter().copied()).collect();
+        let plain: Vec<&str> = rows.iter().filter(|r| r.2 != Kind::Colour).flat_map(|r| r.0.iter().copied()).collect();
+        let normalised = "((2.0 * x as f64 + 1.0) / 4294967295.0) as f32";
+        writeln!(
+            v,
+            "\n/// One integer value of {cmd}iv for `pname` as celgl records it (colours normalised, spec 2.14.2)."
+        )
+        .unwrap();
+        writeln!(v, "pub fn {hook}_int(pname: u32, x: i32) -> {ty} {{").unwrap();
+        if other.1 == Kind::Colour {
+            writeln!(
+                v,
+                "    if matches!(pname, {}) {{\n        x as f32\n    }} else {{\n        {normalised}\n    }}\n}}",
+                pat(&plain)
+            )
+            .unwrap();
+        } else if !colour.is_empty() {
+            writeln!(
+                v,
+                "    if matches!(pname, {}) {{\n        {normalised}\n    }} else {{\n        x as f32\n    }}\n}}",
+                pat(&colour)
+            )
+            .unwrap();
+        } else {
+            writeln!(v, "    let _ = pname;\n    x as {ty}\n}}").unwrap();
+        }
+        for suffix in ["f", "i", "d", "fv", "iv", "dv"] {
+            let name = format!("{cmd}{suffix}");
+            if !wanted.contains(&name) {
+                continue;
+            }
+            assert!(!hand.contains(&name), "{name} is generated: remove it from hooks.rs");
+            let c = &commands[&name];
+            let (last, lead) = c.params.split_last().unwrap();
+            assert!(lead.iter().any(|p| p.name == "pname"), "{name} has a pname");
+            let lead_args: Vec<String> = lead.iter().map(|p| format!("p_{}", p.name)).collect();
+            let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
+            let vector = suffix.ends_with('v');
+            let conv = |x: &str| -> String {
+                match (suffix.chars().next().unwrap(), enum_valued) {
+                    ('i', _) if vector => format!("{hook}_int(p_pname, {x})"),
+                    ('f', false) => x.to_string(),
+                    _ => format!("{x} as {ty}"),
+                }
+            };
+            writeln!(
+                v,
+                "\n/// Exported `{name}`: its values (by the count table) to `hooks::{hook}`, then the driver's."
+            )
+            .unwrap();
+            writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+            if !keep_batch {
+                writeln!(v, "    crate::batch::flush_pending();").unwrap();
+            }
+            let p = format!("p_{}", last.name);
+            if vector {
+                writeln!(v, "    let n = {hook}_count(p_pname);\n    if n > 0 {{").unwrap();
+                writeln!(v, "        let raw: &[_] = if {p}.is_null() {{\n            &[]\n        }} else {{")
+                    .unwrap();
+                writeln!(v, "            // SAFETY: the GL contract for {name}: {p} holds the n values pname takes; null was checked.").unwrap();
+                writeln!(v, "            unsafe {{ core::slice::from_raw_parts({p}, n) }}\n        }};").unwrap();
+                writeln!(v, "        let mut v = [0 as {ty}; 4];").unwrap();
+                writeln!(
+                    v,
+                    "        for (o, &x) in v.iter_mut().zip(raw) {{\n            *o = {};\n        }}",
+                    conv("x")
+                )
+                .unwrap();
+                writeln!(v, "        crate::hooks::{hook}({}, &v[..raw.len()]);\n    }}", lead_args.join(", "))
+                    .unwrap();
+            } else {
+                writeln!(v, "    if {hook}_count(p_pname) > 0 {{").unwrap();
+                writeln!(v, "        crate::hooks::{hook}({}, &[{}]);\n    }}", lead_args.join(", "), conv(&p))
+                    .unwrap();
+            }
+            writeln!(v, "    if let Some(f) = crate::real::gl().{name} {{").unwrap();
+            writeln!(
+                v,
+                "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
+            )
+            .unwrap();
+            writeln!(v, "        unsafe {{ f({}) }}\n    }}\n}}", call_args.join(", ")).unwrap();
+            exported.push(name);
+        }
+    }
+}
+
 fn main() {
     let xml = std::str::from_utf8(khronos_api::GL_XML).unwrap();
     let doc = roxmltree::Document::parse(xml).unwrap();
@@ -151,8 +385,12 @@ fn main() {
     // The real-function table.
     let mut t = String::new();
     writeln!(t, "// @generated by shim/build.rs from Khronos gl.xml: edit the generator, not this file.").unwrap();
-    writeln!(t, "/// The real driver's entry points ({} commands of GL 1.0-1.5 and ARB_multitexture).", wanted.len())
-        .unwrap();
+    writeln!(
+        t,
+        "/// The real driver's entry points ({} commands of GL 1.0-2.1, ARB_multitexture and ARB_shader_objects).",
+        wanted.len()
+    )
+    .unwrap();
     writeln!(t, "#[allow(non_snake_case, dead_code, clippy::type_complexity)]\npub struct RealGl {{").unwrap();
     for name in &wanted {
         let c = &commands[name];
@@ -276,16 +514,13 @@ fn main() {
         writeln!(v, "        unsafe {{ f({}) }}\n    }}\n}}", call_args.join(", ")).unwrap();
         exported.push(name.clone());
     }
+    let hand = hand_exports("src/hooks.rs");
+    let window = hand_exports("src/window.rs");
+    families(&mut v, &commands, &wanted, &hand, &mut exported, &sig);
+
     // Every other GL command: a pass-through that first draws the split path's pending batch,
     // so the batch keeps its place in the program's command order. Hand-written hooks
     // (shim/src/hooks.rs) are skipped.
-    let hooks_src = std::fs::read_to_string("src/hooks.rs").unwrap();
-    let hand: BTreeSet<String> = hooks_src
-        .lines()
-        .filter_map(|l| l.trim_start().strip_prefix("fn gl"))
-        .filter_map(|rest| rest.split('(').next())
-        .map(|n| format!("gl{n}"))
-        .collect();
     for name in &wanted {
         if exported.contains(name) || hand.contains(name) {
             continue;
@@ -314,12 +549,39 @@ fn main() {
         exported.push(name.clone());
     }
     println!("cargo:rerun-if-changed=src/hooks.rs");
-    writeln!(v, "\n/// The names and addresses of the generated exports, for the GetProcAddress wrappers.").unwrap();
-    writeln!(v, "pub const GENERATED_EXPORTS: &[(&str, *const core::ffi::c_void)] = &[").unwrap();
-    for e in &exported {
-        writeln!(v, "    (\"{e}\", {e} as *const core::ffi::c_void),").unwrap();
+    println!("cargo:rerun-if-changed=src/window.rs");
+
+    // The tables the GetProcAddress wrappers and the dlsym hook hand out, from the same lists
+    // that made the exports: sorted by name for a binary search.
+    let mut gl_table: Vec<(String, String)> = exported.iter().map(|e| (e.clone(), e.clone())).collect();
+    gl_table.extend(hand.iter().map(|h| (h.clone(), format!("crate::hooks::{h}"))));
+    let window_table: Vec<(String, String)> = window
+        .iter()
+        .filter(|w| w.starts_with("gl") || w.starts_with("egl") || w.starts_with("OSMesa"))
+        .map(|w| (w.clone(), format!("crate::window::{w}")))
+        .collect();
+    for (table, doc) in [
+        (
+            (gl_table, "GL_EXPORTS"),
+            "Every GL export (generated here or hand-written in hooks.rs) by name, sorted: what the GetProcAddress wrappers hand back.",
+        ),
+        (
+            (window_table, "WINDOW_EXPORTS"),
+            "The window-system exports of window.rs by name, sorted: what the dlsym hook also hands back.",
+        ),
+    ] {
+        let ((mut rows, name), doc) = (table, doc);
+        rows.sort();
+        for w in rows.windows(2) {
+            assert!(w[0].0 != w[1].0, "{} exported twice", w[0].0);
+        }
+        writeln!(v, "\n/// {doc}").unwrap();
+        writeln!(v, "pub const {name}: &[(&str, *const core::ffi::c_void)] = &[").unwrap();
+        for (n, path) in &rows {
+            writeln!(v, "    (\"{n}\", {path} as *const core::ffi::c_void),").unwrap();
+        }
+        writeln!(v, "];").unwrap();
     }
-    writeln!(v, "];").unwrap();
 
     let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap());
     std::fs::write(out.join("real_gl.rs"), t).unwrap();

@@ -3,8 +3,8 @@
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
 use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
-use crate::glc::*;
 use crate::real::call;
+use celgl::gl;
 use celgl::ops::{call_lists_bytes, call_lists_names, StateOp};
 use celgl::plan::DrawKind;
 use celgl::state::{frustum, ortho, rotation};
@@ -122,38 +122,49 @@ unsafe fn read<T: Copy>(p: *const T, n: usize) -> Vec<T> {
     unsafe { std::slice::from_raw_parts(p, n).to_vec() }
 }
 
-fn light_param_count(pname: u32) -> usize {
-    match pname {
-        0x1200..=0x1203 => 4, // AMBIENT, DIFFUSE, SPECULAR, POSITION
-        0x1204 => 3,          // SPOT_DIRECTION
-        _ => 1,
+/// The glLight* hook: the generated exports read and convert the values (shim/build.rs,
+/// FAMILIES); here they become the light's parameter.
+pub fn light(light: u32, pname: u32, v: &[f32]) {
+    let (a, n) = pack(v);
+    op(StateOp::Light(light, pname, a, n));
+}
+
+/// The glMaterial* hook.
+pub fn material(face: u32, pname: u32, v: &[f32]) {
+    let (a, n) = pack(v);
+    op(StateOp::Material(face, pname, a, n));
+}
+
+/// The glLightModel* hook.
+pub fn light_model(pname: u32, v: &[f32]) {
+    let (a, n) = pack(v);
+    op(StateOp::LightModel(pname, a, n));
+}
+
+/// The glTexEnv* hook: the texture environment mode of the active unit.
+pub fn tex_env(target: u32, pname: u32, v: &[f32]) {
+    if target == gl::TEXTURE_ENV && pname == gl::TEXTURE_ENV_MODE {
+        if let Some(&m) = v.first() {
+            op(StateOp::TexEnvMode(m as u32));
+        }
     }
 }
 
-fn material_param_count(pname: u32) -> usize {
-    match pname {
-        0x1601 => 1, // SHININESS
-        0x1603 => 3, // COLOR_INDEXES
-        _ => 4,
+/// The glFog* hook: the fog mode and the fog coordinate source.
+pub fn fog(pname: u32, v: &[f32]) {
+    if pname == gl::FOG_MODE || pname == gl::FOG_COORD_SRC {
+        if let Some(&x) = v.first() {
+            op(StateOp::Fog(pname, x));
+        }
     }
 }
 
-fn light_model_count(pname: u32) -> usize {
-    if pname == celgl::gl::LIGHT_MODEL_AMBIENT {
-        4
-    } else {
-        1
-    }
-}
-
-/// Integer colours of glLightiv / glMaterialiv map [-2^31, 2^31-1] to [-1, 1]; positions and
-/// other values convert directly (spec 2.14.2).
-fn int_param(pname: u32, v: i32, colour_param: bool) -> f32 {
-    let _ = pname;
-    if colour_param {
-        ((2.0 * v as f64 + 1.0) / 4294967295.0) as f32
-    } else {
-        v as f32
+/// The glTexGen* hook: the generation mode of a coordinate.
+pub fn tex_gen(coord: u32, pname: u32, v: &[u32]) {
+    if pname == gl::TEXTURE_GEN_MODE {
+        if let Some(&m) = v.first() {
+            op(StateOp::TexGenMode(coord, m));
+        }
     }
 }
 
@@ -224,126 +235,6 @@ export!(
     fn glCullFace(mode: u32) {
         op(StateOp::CullFace(mode));
         call!(glCullFace(mode));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightf(light: u32, pname: u32, param: f32) {
-        op(StateOp::Light(light, pname, [param, 0.0, 0.0, 0.0], 1));
-        call!(glLightf(light, pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLighti(light: u32, pname: u32, param: i32) {
-        op(StateOp::Light(light, pname, [param as f32, 0.0, 0.0, 0.0], 1));
-        call!(glLighti(light, pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightfv(light: u32, pname: u32, params: *const f32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let v = unsafe { read(params, light_param_count(pname)) };
-        let (a, n) = pack(&v);
-        op(StateOp::Light(light, pname, a, n));
-        call!(glLightfv(light, pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightiv(light: u32, pname: u32, params: *const i32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let raw = unsafe { read(params, light_param_count(pname)) };
-        let colour = (0x1200..=0x1202).contains(&pname);
-        let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        let (a, n) = pack(&v);
-        op(StateOp::Light(light, pname, a, n));
-        call!(glLightiv(light, pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightModelf(pname: u32, param: f32) {
-        op(StateOp::LightModel(pname, [param, 0.0, 0.0, 0.0], 1));
-        call!(glLightModelf(pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightModeli(pname: u32, param: i32) {
-        op(StateOp::LightModel(pname, [param as f32, 0.0, 0.0, 0.0], 1));
-        call!(glLightModeli(pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightModelfv(pname: u32, params: *const f32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let v = unsafe { read(params, light_model_count(pname)) };
-        let (a, n) = pack(&v);
-        op(StateOp::LightModel(pname, a, n));
-        call!(glLightModelfv(pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glLightModeliv(pname: u32, params: *const i32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let raw = unsafe { read(params, light_model_count(pname)) };
-        let colour = pname == celgl::gl::LIGHT_MODEL_AMBIENT;
-        let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        let (a, n) = pack(&v);
-        op(StateOp::LightModel(pname, a, n));
-        call!(glLightModeliv(pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glMaterialf(face: u32, pname: u32, param: f32) {
-        op(StateOp::Material(face, pname, [param, 0.0, 0.0, 0.0], 1));
-        call!(glMaterialf(face, pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glMateriali(face: u32, pname: u32, param: i32) {
-        op(StateOp::Material(face, pname, [param as f32, 0.0, 0.0, 0.0], 1));
-        call!(glMateriali(face, pname, param));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glMaterialfv(face: u32, pname: u32, params: *const f32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let v = unsafe { read(params, material_param_count(pname)) };
-        let (a, n) = pack(&v);
-        op(StateOp::Material(face, pname, a, n));
-        call!(glMaterialfv(face, pname, params));
-    }
-);
-
-export!(
-    keep_batch;
-    fn glMaterialiv(face: u32, pname: u32, params: *const i32) {
-        // SAFETY: the GL contract: params holds the values pname needs.
-        let raw = unsafe { read(params, material_param_count(pname)) };
-        let colour = pname != 0x1601 && pname != 0x1603;
-        let v: Vec<f32> = raw.iter().map(|&x| int_param(pname, x, colour)).collect();
-        let (a, n) = pack(&v);
-        op(StateOp::Material(face, pname, a, n));
-        call!(glMaterialiv(face, pname, params));
     }
 );
 
@@ -651,9 +542,9 @@ export!(
             }
             c.state.list_mode = Some(mode);
             c.lists().begin(list);
-            if mode == celgl::gl::COMPILE_AND_EXECUTE {
+            if mode == gl::COMPILE_AND_EXECUTE {
                 c.deferred_execute = Some(list);
-                celgl::gl::COMPILE
+                gl::COMPILE
             } else {
                 mode
             }
@@ -725,7 +616,7 @@ export!(
 
 export!(
     fn glEnableClientState(cap: u32) {
-        if cap == GL_NORMAL_ARRAY {
+        if cap == gl::NORMAL_ARRAY {
             with_current(|c| c.state.normal_array = true);
         }
         call!(glEnableClientState(cap));
@@ -734,7 +625,7 @@ export!(
 
 export!(
     fn glDisableClientState(cap: u32) {
-        if cap == GL_NORMAL_ARRAY {
+        if cap == gl::NORMAL_ARRAY {
             with_current(|c| c.state.normal_array = false);
         }
         call!(glDisableClientState(cap));
@@ -744,155 +635,12 @@ export!(
 export!(
     /// glInterleavedArrays enables the arrays its format names, normals among them.
     fn glInterleavedArrays(format: u32, stride: i32, pointer: *const c_void) {
-        let normals = matches!(format, 0x2A25 | 0x2A26 | 0x2A2B | 0x2A2C | 0x2A2D);
+        let normals = matches!(
+            format,
+            gl::N3F_V3F | gl::C4F_N3F_V3F | gl::T2F_N3F_V3F | gl::T2F_C4F_N3F_V3F | gl::T4F_C4F_N3F_V4F
+        );
         with_current(|c| c.state.normal_array = normals);
         call!(glInterleavedArrays(format, stride, pointer));
-    }
-);
-
-fn tex_env(target: u32, pname: u32, value: f32) {
-    if target == GL_TEXTURE_ENV && pname == GL_TEXTURE_ENV_MODE {
-        op(StateOp::TexEnvMode(value as u32));
-    }
-}
-
-export!(
-    fn glTexEnvi(target: u32, pname: u32, param: i32) {
-        tex_env(target, pname, param as f32);
-        call!(glTexEnvi(target, pname, param));
-    }
-);
-
-export!(
-    fn glTexEnvf(target: u32, pname: u32, param: f32) {
-        tex_env(target, pname, param);
-        call!(glTexEnvf(target, pname, param));
-    }
-);
-
-export!(
-    fn glTexEnviv(target: u32, pname: u32, params: *const i32) {
-        if pname == GL_TEXTURE_ENV_MODE {
-            // SAFETY: the GL contract: one value for GL_TEXTURE_ENV_MODE.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                tex_env(target, pname, v as f32);
-            }
-        }
-        call!(glTexEnviv(target, pname, params));
-    }
-);
-
-export!(
-    fn glTexEnvfv(target: u32, pname: u32, params: *const f32) {
-        if pname == GL_TEXTURE_ENV_MODE {
-            // SAFETY: the GL contract: one value for GL_TEXTURE_ENV_MODE.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                tex_env(target, pname, v);
-            }
-        }
-        call!(glTexEnvfv(target, pname, params));
-    }
-);
-
-const GL_FOG_MODE: u32 = 0x0B65;
-const GL_FOG_COORD_SRC: u32 = 0x8450;
-
-fn fog_tracked(pname: u32) -> bool {
-    pname == GL_FOG_MODE || pname == GL_FOG_COORD_SRC
-}
-
-export!(
-    fn glFogi(pname: u32, param: i32) {
-        if fog_tracked(pname) {
-            op(StateOp::Fog(pname, param as f32));
-        }
-        call!(glFogi(pname, param));
-    }
-);
-
-export!(
-    fn glFogf(pname: u32, param: f32) {
-        if fog_tracked(pname) {
-            op(StateOp::Fog(pname, param));
-        }
-        call!(glFogf(pname, param));
-    }
-);
-
-export!(
-    fn glFogiv(pname: u32, params: *const i32) {
-        if fog_tracked(pname) {
-            // SAFETY: the GL contract: one value for these parameters.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                op(StateOp::Fog(pname, v as f32));
-            }
-        }
-        call!(glFogiv(pname, params));
-    }
-);
-
-export!(
-    fn glFogfv(pname: u32, params: *const f32) {
-        if fog_tracked(pname) {
-            // SAFETY: the GL contract: one value for these parameters.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                op(StateOp::Fog(pname, v));
-            }
-        }
-        call!(glFogfv(pname, params));
-    }
-);
-
-const GL_TEXTURE_GEN_MODE: u32 = 0x2500;
-
-export!(
-    fn glTexGeni(coord: u32, pname: u32, param: i32) {
-        if pname == GL_TEXTURE_GEN_MODE {
-            op(StateOp::TexGenMode(coord, param as u32));
-        }
-        call!(glTexGeni(coord, pname, param));
-    }
-);
-
-export!(
-    fn glTexGenf(coord: u32, pname: u32, param: f32) {
-        if pname == GL_TEXTURE_GEN_MODE {
-            op(StateOp::TexGenMode(coord, param as u32));
-        }
-        call!(glTexGenf(coord, pname, param));
-    }
-);
-
-export!(
-    fn glTexGend(coord: u32, pname: u32, param: f64) {
-        if pname == GL_TEXTURE_GEN_MODE {
-            op(StateOp::TexGenMode(coord, param as u32));
-        }
-        call!(glTexGend(coord, pname, param));
-    }
-);
-
-export!(
-    fn glTexGeniv(coord: u32, pname: u32, params: *const i32) {
-        if pname == GL_TEXTURE_GEN_MODE {
-            // SAFETY: the GL contract: one value for GL_TEXTURE_GEN_MODE.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                op(StateOp::TexGenMode(coord, v as u32));
-            }
-        }
-        call!(glTexGeniv(coord, pname, params));
-    }
-);
-
-export!(
-    fn glTexGenfv(coord: u32, pname: u32, params: *const f32) {
-        if pname == GL_TEXTURE_GEN_MODE {
-            // SAFETY: the GL contract: one value for GL_TEXTURE_GEN_MODE.
-            if let Some(&v) = unsafe { read(params, 1) }.first() {
-                op(StateOp::TexGenMode(coord, v as u32));
-            }
-        }
-        call!(glTexGenfv(coord, pname, params));
     }
 );
 
@@ -924,81 +672,69 @@ export!(
     }
 );
 
-/// The hand-written exports, for the GetProcAddress wrappers.
-pub const HAND_EXPORTS: &[(&str, *const c_void)] = &[
-    ("glBegin", glBegin as *const c_void),
-    ("glEnd", glEnd as *const c_void),
-    ("glEnable", glEnable as *const c_void),
-    ("glDisable", glDisable as *const c_void),
-    ("glCullFace", glCullFace as *const c_void),
-    ("glLightf", glLightf as *const c_void),
-    ("glLighti", glLighti as *const c_void),
-    ("glLightfv", glLightfv as *const c_void),
-    ("glLightiv", glLightiv as *const c_void),
-    ("glLightModelf", glLightModelf as *const c_void),
-    ("glLightModeli", glLightModeli as *const c_void),
-    ("glLightModelfv", glLightModelfv as *const c_void),
-    ("glLightModeliv", glLightModeliv as *const c_void),
-    ("glMaterialf", glMaterialf as *const c_void),
-    ("glMateriali", glMateriali as *const c_void),
-    ("glMaterialfv", glMaterialfv as *const c_void),
-    ("glMaterialiv", glMaterialiv as *const c_void),
-    ("glColorMaterial", glColorMaterial as *const c_void),
-    ("glMatrixMode", glMatrixMode as *const c_void),
-    ("glLoadIdentity", glLoadIdentity as *const c_void),
-    ("glLoadMatrixf", glLoadMatrixf as *const c_void),
-    ("glLoadMatrixd", glLoadMatrixd as *const c_void),
-    ("glMultMatrixf", glMultMatrixf as *const c_void),
-    ("glMultMatrixd", glMultMatrixd as *const c_void),
-    ("glLoadTransposeMatrixf", glLoadTransposeMatrixf as *const c_void),
-    ("glLoadTransposeMatrixd", glLoadTransposeMatrixd as *const c_void),
-    ("glMultTransposeMatrixf", glMultTransposeMatrixf as *const c_void),
-    ("glMultTransposeMatrixd", glMultTransposeMatrixd as *const c_void),
-    ("glRotatef", glRotatef as *const c_void),
-    ("glRotated", glRotated as *const c_void),
-    ("glTranslatef", glTranslatef as *const c_void),
-    ("glTranslated", glTranslated as *const c_void),
-    ("glScalef", glScalef as *const c_void),
-    ("glScaled", glScaled as *const c_void),
-    ("glFrustum", glFrustum as *const c_void),
-    ("glOrtho", glOrtho as *const c_void),
-    ("glPushMatrix", glPushMatrix as *const c_void),
-    ("glPopMatrix", glPopMatrix as *const c_void),
-    ("glPushAttrib", glPushAttrib as *const c_void),
-    ("glPopAttrib", glPopAttrib as *const c_void),
-    ("glActiveTexture", glActiveTexture as *const c_void),
-    ("glActiveTextureARB", glActiveTextureARB as *const c_void),
-    ("glClientActiveTexture", glClientActiveTexture as *const c_void),
-    ("glClientActiveTextureARB", glClientActiveTextureARB as *const c_void),
-    ("glCallList", glCallList as *const c_void),
-    ("glCallLists", glCallLists as *const c_void),
-    ("glListBase", glListBase as *const c_void),
-    ("glDeleteLists", glDeleteLists as *const c_void),
-    ("glNewList", glNewList as *const c_void),
-    ("glEndList", glEndList as *const c_void),
-    ("glDrawArrays", glDrawArrays as *const c_void),
-    ("glDrawElements", glDrawElements as *const c_void),
-    ("glDrawRangeElements", glDrawRangeElements as *const c_void),
-    ("glMultiDrawArrays", glMultiDrawArrays as *const c_void),
-    ("glMultiDrawElements", glMultiDrawElements as *const c_void),
-    ("glEnableClientState", glEnableClientState as *const c_void),
-    ("glDisableClientState", glDisableClientState as *const c_void),
-    ("glInterleavedArrays", glInterleavedArrays as *const c_void),
-    ("glTexEnvi", glTexEnvi as *const c_void),
-    ("glTexEnvf", glTexEnvf as *const c_void),
-    ("glTexEnviv", glTexEnviv as *const c_void),
-    ("glTexEnvfv", glTexEnvfv as *const c_void),
-    ("glUseProgram", glUseProgram as *const c_void),
-    ("glShadeModel", glShadeModel as *const c_void),
-    ("glTexGeni", glTexGeni as *const c_void),
-    ("glTexGenf", glTexGenf as *const c_void),
-    ("glTexGend", glTexGend as *const c_void),
-    ("glTexGeniv", glTexGeniv as *const c_void),
-    ("glTexGenfv", glTexGenfv as *const c_void),
-    ("glFogi", glFogi as *const c_void),
-    ("glFogf", glFogf as *const c_void),
-    ("glFogiv", glFogiv as *const c_void),
-    ("glFogfv", glFogfv as *const c_void),
-    ("glPolygonMode", glPolygonMode as *const c_void),
-    ("glUseProgramObjectARB", glUseProgramObjectARB as *const c_void),
-];
+#[cfg(test)]
+mod tests {
+    use crate::generated::*;
+    use celgl::gl;
+
+    /// The integer-to-float conversion of colours (spec 2.14.2): [-2^31, 2^31-1] to [-1, 1].
+    fn normalised(x: i32) -> f32 {
+        ((2.0 * x as f64 + 1.0) / 4294967295.0) as f32
+    }
+
+    const SAMPLES: [i32; 7] = [i32::MIN, -65536, -1, 0, 1, 1 << 20, i32::MAX];
+
+    #[test]
+    fn parameter_counts() {
+        assert_eq!([gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::POSITION].map(light_count), [4; 4]);
+        assert_eq!(light_count(gl::SPOT_DIRECTION), 3);
+        assert_eq!([gl::SPOT_EXPONENT, gl::SPOT_CUTOFF, gl::QUADRATIC_ATTENUATION].map(light_count), [1; 3]);
+        assert_eq!(material_count(gl::SHININESS), 1);
+        assert_eq!(material_count(gl::COLOR_INDEXES), 3);
+        assert_eq!(
+            [gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::EMISSION, gl::AMBIENT_AND_DIFFUSE].map(material_count),
+            [4; 5]
+        );
+        assert_eq!(light_model_count(gl::LIGHT_MODEL_AMBIENT), 4);
+        assert_eq!(
+            [gl::LIGHT_MODEL_TWO_SIDE, gl::LIGHT_MODEL_LOCAL_VIEWER, gl::LIGHT_MODEL_COLOR_CONTROL]
+                .map(light_model_count),
+            [1; 3]
+        );
+        // Parameters celgl does not follow are not read.
+        assert_eq!((tex_env_count(gl::TEXTURE_ENV_MODE), tex_env_count(gl::TEXTURE_ENV_COLOR)), (1, 0));
+        assert_eq!([gl::FOG_MODE, gl::FOG_COORD_SRC, gl::FOG_COLOR, gl::FOG_DENSITY].map(fog_count), [1, 1, 0, 0]);
+        assert_eq!((tex_gen_count(gl::TEXTURE_GEN_MODE), tex_gen_count(gl::OBJECT_PLANE)), (1, 0));
+    }
+
+    #[test]
+    fn integer_values_convert_as_the_specification_says() {
+        for x in SAMPLES {
+            // Colours are normalised ...
+            for p in [gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR] {
+                assert_eq!(light_int(p, x), normalised(x));
+            }
+            for p in [gl::AMBIENT, gl::DIFFUSE, gl::SPECULAR, gl::EMISSION, gl::AMBIENT_AND_DIFFUSE] {
+                assert_eq!(material_int(p, x), normalised(x));
+            }
+            assert_eq!(light_model_int(gl::LIGHT_MODEL_AMBIENT, x), normalised(x));
+            // ... everything else converts directly.
+            for p in [gl::POSITION, gl::SPOT_DIRECTION, gl::SPOT_EXPONENT, gl::SPOT_CUTOFF, gl::CONSTANT_ATTENUATION] {
+                assert_eq!(light_int(p, x), x as f32);
+            }
+            for p in [gl::SHININESS, gl::COLOR_INDEXES] {
+                assert_eq!(material_int(p, x), x as f32);
+            }
+            for p in [gl::LIGHT_MODEL_TWO_SIDE, gl::LIGHT_MODEL_LOCAL_VIEWER, gl::LIGHT_MODEL_COLOR_CONTROL] {
+                assert_eq!(light_model_int(p, x), x as f32);
+            }
+            assert_eq!(fog_int(gl::FOG_MODE, x), x as f32);
+            assert_eq!(tex_env_int(gl::TEXTURE_ENV_MODE, x), x as f32);
+            assert_eq!(tex_gen_int(gl::TEXTURE_GEN_MODE, x), x as u32);
+        }
+        assert_eq!(light_int(gl::DIFFUSE, i32::MAX), 1.0);
+        assert_eq!(light_int(gl::DIFFUSE, i32::MIN), -1.0);
+        assert_eq!(material_int(gl::SHININESS, 50), 50.0);
+        assert_eq!(tex_gen_int(gl::TEXTURE_GEN_MODE, gl::SPHERE_MAP as i32), gl::SPHERE_MAP);
+    }
+}
