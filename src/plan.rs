@@ -372,7 +372,7 @@ mod tests {
     fn immediate_where_split_does_not_apply_takes_the_cpu_ramp() {
         let one_sided = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
         let mut lines = lit();
-        lines.polygon_mode = [0x1B01; 2]; // GL_LINE
+        lines.polygon_mode = [gl::LINE; 2];
         let mut texgen = lit();
         texgen.set_enabled(gl::TEXTURE_2D, true);
         texgen.set_enabled(gl::TEXTURE_GEN_S, true);

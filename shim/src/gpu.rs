@@ -4,6 +4,7 @@
 use crate::glc::*;
 use crate::real::{call, gl, resolve};
 use crate::shader::{ToonPrograms, Variant};
+use celgl::gl as e;
 use celgl::ramp::{to_u8, Ramp};
 use glam::Vec3;
 use glow::HasContext;
@@ -133,15 +134,15 @@ impl Gpu {
 /// The pixel-transfer parameters that alter an RGBA upload, with their identity values:
 /// GL_MAP_COLOR, then red, green, blue and alpha scale and bias.
 const PIXEL_TRANSFER: [(u32, f32); 9] = [
-    (0x0D10, 0.0),
-    (0x0D14, 1.0),
-    (0x0D15, 0.0),
-    (0x0D18, 1.0),
-    (0x0D19, 0.0),
-    (0x0D1A, 1.0),
-    (0x0D1B, 0.0),
-    (0x0D1C, 1.0),
-    (0x0D1D, 0.0),
+    (e::MAP_COLOR, 0.0),
+    (e::RED_SCALE, 1.0),
+    (e::RED_BIAS, 0.0),
+    (e::GREEN_SCALE, 1.0),
+    (e::GREEN_BIAS, 0.0),
+    (e::BLUE_SCALE, 1.0),
+    (e::BLUE_BIAS, 0.0),
+    (e::ALPHA_SCALE, 1.0),
+    (e::ALPHA_BIAS, 0.0),
 ];
 
 /// The unpack state an upload of celgl's reads (alignment, row length, skips, byte order, the

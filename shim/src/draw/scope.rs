@@ -121,11 +121,10 @@ struct Pointer {
 }
 
 impl Pointer {
-    fn query(size: u32, ty: u32, stride: u32, ptr: u32, buffer: u32, has_size: bool) -> Pointer {
+    /// Reads an array's size, type, stride, pointer and buffer, given those five queries.
+    fn query([size, ty, stride, ptr, buffer]: [u32; 5]) -> Pointer {
         let mut p = Pointer { size: 4, ty: 0, stride: 0, ptr: std::ptr::null_mut(), buffer: 0 };
-        if has_size {
-            call!(glGetIntegerv(size, &mut p.size));
-        }
+        call!(glGetIntegerv(size, &mut p.size));
         call!(glGetIntegerv(ty, &mut p.ty));
         call!(glGetIntegerv(stride, &mut p.stride));
         call!(glGetPointerv(ptr, &mut p.ptr));
@@ -151,15 +150,16 @@ pub struct ClientArrays {
 
 /// The arrays whose enables celgl changes: vertex, colour, texture coordinate (unit 0), fog
 /// coordinate, secondary colour.
-const CHANGED_ARRAYS: [u32; 5] = [0x8074, 0x8076, 0x8078, 0x8457, 0x845E];
+const CHANGED_ARRAYS: [u32; 5] =
+    [e::VERTEX_ARRAY, e::COLOR_ARRAY, e::TEXTURE_COORD_ARRAY, e::FOG_COORD_ARRAY, e::SECONDARY_COLOR_ARRAY];
 
 impl ClientArrays {
     /// Saves the client state celgl's draw changes, and selects client unit 0.
     pub fn save() -> ClientArrays {
         let mut array_buffer = 0;
         let mut client_unit = e::TEXTURE0 as i32;
-        call!(glGetIntegerv(0x8894, &mut array_buffer)); // GL_ARRAY_BUFFER_BINDING
-        call!(glGetIntegerv(0x84E1, &mut client_unit)); // GL_CLIENT_ACTIVE_TEXTURE
+        call!(glGetIntegerv(e::ARRAY_BUFFER_BINDING, &mut array_buffer));
+        call!(glGetIntegerv(e::CLIENT_ACTIVE_TEXTURE, &mut client_unit));
         if client_unit != e::TEXTURE0 as i32 {
             call!(glClientActiveTexture(e::TEXTURE0));
         }
@@ -172,11 +172,27 @@ impl ClientArrays {
             array_buffer,
             client_unit,
             enabled,
-            // GL_VERTEX_ARRAY_{SIZE, TYPE, STRIDE, POINTER, BUFFER_BINDING}, and the same of
-            // the colour and texture coordinate arrays.
-            vertex: Pointer::query(0x807A, 0x807B, 0x807C, 0x808E, 0x8896, true),
-            color: Pointer::query(0x8081, 0x8082, 0x8083, 0x8090, 0x8898, true),
-            texcoord: Pointer::query(0x8088, 0x8089, 0x808A, 0x8092, 0x889A, true),
+            vertex: Pointer::query([
+                e::VERTEX_ARRAY_SIZE,
+                e::VERTEX_ARRAY_TYPE,
+                e::VERTEX_ARRAY_STRIDE,
+                e::VERTEX_ARRAY_POINTER,
+                e::VERTEX_ARRAY_BUFFER_BINDING,
+            ]),
+            color: Pointer::query([
+                e::COLOR_ARRAY_SIZE,
+                e::COLOR_ARRAY_TYPE,
+                e::COLOR_ARRAY_STRIDE,
+                e::COLOR_ARRAY_POINTER,
+                e::COLOR_ARRAY_BUFFER_BINDING,
+            ]),
+            texcoord: Pointer::query([
+                e::TEXTURE_COORD_ARRAY_SIZE,
+                e::TEXTURE_COORD_ARRAY_TYPE,
+                e::TEXTURE_COORD_ARRAY_STRIDE,
+                e::TEXTURE_COORD_ARRAY_POINTER,
+                e::TEXTURE_COORD_ARRAY_BUFFER_BINDING,
+            ]),
         }
     }
 }
@@ -270,7 +286,7 @@ impl RampUnit {
         let mut secondary = [0f32; 4];
         if weights {
             call!(glEnable(GL_COLOR_SUM));
-            call!(glGetFloatv(0x8459, secondary.as_mut_ptr())); // GL_CURRENT_SECONDARY_COLOR
+            call!(glGetFloatv(e::CURRENT_SECONDARY_COLOR, secondary.as_mut_ptr()));
         }
         RampUnit { unit, back: st.active_texture as u32, weights, color_sum: st.color_sum, secondary }
     }

@@ -34,7 +34,7 @@ const MAX_BATCH_WORDS: usize = 400_000;
 
 /// Client arrays the program may have enabled that would change celgl's draw: fog coordinate
 /// and secondary colour (see `scope::ClientArrays` for why the others cannot).
-const OTHER_ARRAYS: [u32; 2] = [0x8457, 0x845E];
+const OTHER_ARRAYS: [u32; 2] = [e::FOG_COORD_ARRAY, e::SECONDARY_COLOR_ARRAY];
 
 /// A primitive being recorded.
 pub struct Prim {
