@@ -16,10 +16,20 @@ pub fn settings() -> &'static Settings {
         let file = std::env::var("CELGL_CONFIG_FILE").ok();
         let (s, errors) = Settings::load(config.as_deref(), file.as_deref());
         for e in errors {
-            eprintln!("{e}");
+            say(&e.to_string());
         }
         s
     })
+}
+
+/// Writes one line on stderr, in one write, ignoring failure (stderr may be closed, full, or
+/// a pipe nobody reads; none of that is the program's problem). Never panics, unlike
+/// `eprintln!`.
+pub fn say(line: &str) {
+    let mut buf = String::with_capacity(line.len() + 1);
+    buf.push_str(line);
+    buf.push('\n');
+    let _ = std::io::stderr().lock().write_all(buf.as_bytes());
 }
 
 /// The open log file, if `log=` names one. Global for the same reason as the settings; the
@@ -31,7 +41,7 @@ pub fn log(msg: &str) {
     match &settings().log {
         LogTarget::Off => {}
         LogTarget::Stderr => {
-            let _ = writeln!(std::io::stderr(), "celgl: {msg}");
+            say(&format!("celgl: {msg}"));
         }
         LogTarget::File(path) => {
             let Ok(mut guard) = LOG_FILE.lock() else {
