@@ -114,12 +114,87 @@ impl Default for Settings {
 
 /// One problem found while parsing: printed as a single line.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SettingError(pub String);
+pub struct SettingError {
+    /// Where: `FILE:LINE` for a settings file line, `CELGL_CONFIG`, or none.
+    pub place: Option<String>,
+    /// What is wrong, naming the setting and the valid choices.
+    pub what: String,
+}
+
+impl SettingError {
+    /// A problem with no place attached (yet).
+    pub fn new(what: impl Into<String>) -> SettingError {
+        SettingError { place: None, what: what.into() }
+    }
+
+    /// A problem at `place`.
+    pub fn at(place: impl Into<String>, what: impl Into<String>) -> SettingError {
+        SettingError { place: Some(place.into()), what: what.into() }
+    }
+}
+
+/// `s` with control characters escaped, so that a message stays one line whatever a setting
+/// or a file name contains.
+pub fn one_line(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
 
 impl fmt::Display for SettingError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "celgl: {}", self.0)
+        f.write_str("celgl: ")?;
+        if let Some(p) = &self.place {
+            write!(f, "{}: ", one_line(p))?;
+        }
+        f.write_str(&one_line(&self.what))
     }
+}
+
+/// Settings files larger than this are refused whole: a settings file is a few lines, and a
+/// larger one is a mistake (a log, an image, a device) whose contents must not be read.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// At most this many distinct problems are printed, one line each; the rest are counted in
+/// one more line (see [`messages`]).
+pub const MAX_MESSAGES: usize = 8;
+
+/// The lines to print for `errors`: one per distinct problem (the same message at several
+/// places is printed once, at its first place, with how many more there are), at most
+/// [`MAX_MESSAGES`] of them, then one line counting the problems not shown.
+pub fn messages(errors: &[SettingError]) -> Vec<String> {
+    // (index of the first occurrence, further occurrences), in order of first occurrence.
+    let mut groups: Vec<(usize, usize)> = Vec::new();
+    let mut seen: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    for (i, e) in errors.iter().enumerate() {
+        match seen.get(e.what.as_str()) {
+            Some(&g) => groups[g].1 += 1,
+            None => {
+                seen.insert(&e.what, groups.len());
+                groups.push((i, 0));
+            }
+        }
+    }
+    let mut lines: Vec<String> = groups
+        .iter()
+        .take(MAX_MESSAGES)
+        .map(|&(i, more)| match more {
+            0 => errors[i].to_string(),
+            n => format!("{} (and {n} more like it)", errors[i]),
+        })
+        .collect();
+    let hidden: usize = groups.iter().skip(MAX_MESSAGES).map(|&(_, more)| more + 1).sum();
+    if hidden > 0 {
+        let kinds = groups.len() - MAX_MESSAGES;
+        lines.push(format!("celgl: ... and {hidden} more problems with the settings ({kinds} distinct, not shown)"));
+    }
+    lines
 }
 
 /// Every key, with a one-line description, for messages and `celgl --help`.
@@ -139,7 +214,7 @@ fn on_off(key: &str, value: &str) -> Result<bool, SettingError> {
     match value {
         "on" | "1" | "true" | "yes" => Ok(true),
         "off" | "0" | "false" | "no" => Ok(false),
-        _ => Err(SettingError(format!("invalid value '{value}' for {key} (valid: on, off)"))),
+        _ => Err(SettingError::new(format!("invalid value '{value}' for {key} (valid: on, off)"))),
     }
 }
 
@@ -155,18 +230,18 @@ impl Settings {
         match key {
             "style" => {
                 self.style = Style::parse(value).ok_or_else(|| {
-                    SettingError(format!("invalid value '{value}' for style (valid: {})", Style::NAMES.join(", ")))
+                    SettingError::new(format!("invalid value '{value}' for style (valid: {})", Style::NAMES.join(", ")))
                 })?
             }
             "mode" => {
                 self.mode = Mode::parse(value).ok_or_else(|| {
-                    SettingError(format!("invalid value '{value}' for mode (valid: {})", Mode::NAMES.join(", ")))
+                    SettingError::new(format!("invalid value '{value}' for mode (valid: {})", Mode::NAMES.join(", ")))
                 })?
             }
             "threshold" => match value.parse::<f32>() {
                 Ok(t) if (-1.0..=1.0).contains(&t) => self.threshold = t,
                 _ => {
-                    return Err(SettingError(format!(
+                    return Err(SettingError::new(format!(
                         "invalid value '{value}' for threshold (valid: a number from -1 to 1)"
                     )))
                 }
@@ -181,21 +256,20 @@ impl Settings {
             "lists" => self.lists = on_off(key, value)?,
             "arrays" => self.arrays = on_off(key, value)?,
             "fault" => {
-                self.fault =
-                    Some(value.parse::<u64>().map_err(|_| {
-                        SettingError(format!("invalid value '{value}' for fault (valid: a whole number)"))
-                    })?)
+                self.fault = Some(value.parse::<u64>().map_err(|_| {
+                    SettingError::new(format!("invalid value '{value}' for fault (valid: a whole number)"))
+                })?)
             }
             "capture" => self.capture = (!value.is_empty()).then(|| value.to_string()),
             "capture_frame" => match value.parse::<u32>() {
                 Ok(n) if n >= 1 => self.capture_frame = n,
                 _ => {
-                    return Err(SettingError(format!(
+                    return Err(SettingError::new(format!(
                         "invalid value '{value}' for capture_frame (valid: a whole number from 1)"
                     )))
                 }
             },
-            _ => return Err(SettingError(format!("unknown setting '{key}' (valid: {})", key_names()))),
+            _ => return Err(SettingError::new(format!("unknown setting '{key}' (valid: {})", key_names()))),
         }
         Ok(())
     }
@@ -207,14 +281,44 @@ impl Settings {
         }
     }
 
+    /// Applies `CELGL_CONFIG` as the environment holds it (bytes): an item that is not UTF-8
+    /// is rejected alone, with one message; the others apply.
+    pub fn apply_list_bytes(&mut self, list: &[u8], errors: &mut Vec<SettingError>) {
+        for item in list.split(|&b| b == b',') {
+            match std::str::from_utf8(item) {
+                Ok(item) => self.apply_item(item, errors),
+                Err(_) => errors.push(SettingError::at(
+                    "CELGL_CONFIG",
+                    format!("item '{}' is not UTF-8 text; ignored", String::from_utf8_lossy(item).trim()),
+                )),
+            }
+        }
+    }
+
     /// Applies the lines of a settings file: `key=value`, blank lines and `#` comments.
     pub fn apply_file_text(&mut self, name: &str, text: &str, errors: &mut Vec<SettingError>) {
-        for (i, line) in text.lines().enumerate() {
-            let line = line.split('#').next().unwrap_or("");
+        self.apply_file_bytes(name, text.as_bytes(), errors)
+    }
+
+    /// Applies a settings file's bytes: a UTF-8 byte-order mark at the start is skipped (it
+    /// would otherwise be an invisible part of the first key); a line that is not UTF-8 text
+    /// is rejected alone. Messages are placed at `name:LINE`.
+    pub fn apply_file_bytes(&mut self, name: &str, bytes: &[u8], errors: &mut Vec<SettingError>) {
+        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+        let mut lines = bytes.split(|&b| b == b'\n');
+        if bytes.ends_with(b"\n") {
+            lines.next_back(); // the empty piece after the last newline is not a line
+        }
+        for (i, line) in lines.enumerate() {
+            // '#' is ASCII, so never part of a multi-byte character: a comment may hold any bytes.
+            let line = line.split(|&b| b == b'#').next().unwrap_or(b"");
             let before = errors.len();
-            self.apply_item(line, errors);
+            match std::str::from_utf8(line) {
+                Ok(line) => self.apply_item(line, errors),
+                Err(_) => errors.push(SettingError::new("line is not UTF-8 text; ignored")),
+            }
             for e in &mut errors[before..] {
-                e.0 = format!("{name}:{}: {}", i + 1, e.0);
+                e.place = Some(format!("{name}:{}", i + 1));
             }
         }
     }
@@ -227,7 +331,7 @@ impl Settings {
         let (k, v) = match item.split_once('=') {
             Some(kv) => kv,
             None => {
-                errors.push(SettingError(format!(
+                errors.push(SettingError::new(format!(
                     "setting '{item}' has no '=' (expected key=value; valid keys: {})",
                     key_names()
                 )));
@@ -239,19 +343,22 @@ impl Settings {
         }
     }
 
-    /// Reads the settings the way the shim does: the file named by `config_file` (if any),
-    /// then the `config` list on top.
-    pub fn load(config: Option<&str>, config_file: Option<&str>) -> (Settings, Vec<SettingError>) {
+    /// Builds the settings the way the shim does: the settings file first (`file`: its name
+    /// and its bytes, or why it could not be read), then the `config` list (CELGL_CONFIG's
+    /// bytes) on top. Reading the file is the caller's: the shim opens it so that a FIFO or
+    /// a device cannot block or flood the host (see `shim/src/config.rs`).
+    pub fn load(config: Option<&[u8]>, file: Option<(&str, Result<Vec<u8>, String>)>) -> (Settings, Vec<SettingError>) {
         let mut s = Settings::default();
         let mut errors = Vec::new();
-        if let Some(path) = config_file.filter(|p| !p.is_empty()) {
-            match std::fs::read_to_string(path) {
-                Ok(text) => s.apply_file_text(path, &text, &mut errors),
-                Err(e) => errors.push(SettingError(format!("cannot read CELGL_CONFIG_FILE {path}: {e}"))),
+        match file {
+            Some((name, Ok(bytes))) => s.apply_file_bytes(name, &bytes, &mut errors),
+            Some((name, Err(why))) => {
+                errors.push(SettingError::new(format!("cannot read CELGL_CONFIG_FILE {name}: {why}")))
             }
+            None => {}
         }
         if let Some(list) = config {
-            s.apply_list(list, &mut errors);
+            s.apply_list_bytes(list, &mut errors);
         }
         (s, errors)
     }
@@ -260,6 +367,10 @@ impl Settings {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn load_list(list: &str) -> (Settings, Vec<SettingError>) {
+        Settings::load(Some(list.as_bytes()), None)
+    }
 
     #[test]
     fn defaults() {
@@ -272,7 +383,7 @@ mod tests {
 
     #[test]
     fn parses_list() {
-        let (s, e) = Settings::load(Some("style=three-tone, threshold=0.25,log=stderr,"), None);
+        let (s, e) = load_list("style=three-tone, threshold=0.25,log=stderr,");
         assert!(e.is_empty(), "{e:?}");
         assert_eq!(s.style, Style::ThreeTone);
         assert_eq!(s.threshold, 0.25);
@@ -281,7 +392,7 @@ mod tests {
 
     #[test]
     fn unknown_key_names_it_and_choices_and_keeps_defaults() {
-        let (s, e) = Settings::load(Some("bogus=1,threshold=0.3"), None);
+        let (s, e) = load_list("bogus=1,threshold=0.3");
         assert_eq!(e.len(), 1);
         let msg = e[0].to_string();
         assert!(msg.contains("'bogus'") && msg.contains("style") && msg.contains("threshold"), "{msg}");
@@ -291,7 +402,7 @@ mod tests {
 
     #[test]
     fn bad_values_keep_default() {
-        let (s, e) = Settings::load(Some("style=plaid,threshold=7,threshold=NaN,mode=warp"), None);
+        let (s, e) = load_list("style=plaid,threshold=7,threshold=NaN,mode=warp");
         assert_eq!(e.len(), 4);
         assert!(e[0].to_string().contains("two-tone, three-tone"));
         assert!(e[3].to_string().contains("vertex"));
@@ -312,10 +423,7 @@ mod tests {
 
     #[test]
     fn every_key_parses_and_rejects_bad_values() {
-        let (s, e) = Settings::load(
-            Some("mode=split,lists=off,arrays=0,capture=/x/y.png,capture_frame=3,fault=7,log=/x/log.txt"),
-            None,
-        );
+        let (s, e) = load_list("mode=split,lists=off,arrays=0,capture=/x/y.png,capture_frame=3,fault=7,log=/x/log.txt");
         assert!(e.is_empty(), "{e:?}");
         assert_eq!(s.mode, Mode::Split);
         assert!(!s.lists && !s.arrays);
@@ -324,7 +432,7 @@ mod tests {
         assert_eq!(s.fault, Some(7));
         assert_eq!(s.log, LogTarget::File("/x/log.txt".into()));
         assert_eq!(Settings::default().mode, Mode::Auto);
-        let (s, e) = Settings::load(Some("lists=maybe,capture_frame=0,fault=x,mode=auto,=3"), None);
+        let (s, e) = load_list("lists=maybe,capture_frame=0,fault=x,mode=auto,=3");
         assert_eq!(e.len(), 4, "{e:?}");
         assert!(e[0].to_string().contains("on, off"));
         assert!(e[1].to_string().contains("capture_frame"));
@@ -335,8 +443,62 @@ mod tests {
 
     #[test]
     fn missing_file_is_reported_not_fatal() {
-        let (s, e) = Settings::load(Some("threshold=0.4"), Some("/nonexistent/celgl.conf"));
+        let file = ("/nonexistent/celgl.conf", Err("No such file or directory".to_string()));
+        let (s, e) = Settings::load(Some(b"threshold=0.4"), Some(file));
         assert_eq!(e.len(), 1);
+        assert!(e[0].to_string().contains("/nonexistent/celgl.conf"), "{}", e[0]);
         assert_eq!(s.threshold, 0.4);
+    }
+
+    #[test]
+    fn non_utf8_item_is_rejected_alone() {
+        let (s, e) = Settings::load(Some(b"threshold=0.3,style=\xff\xfe,mode=split"), None);
+        assert_eq!(e.len(), 1, "{e:?}");
+        let msg = e[0].to_string();
+        assert!(msg.starts_with("celgl: CELGL_CONFIG: item 'style=") && msg.contains("UTF-8"), "{msg}");
+        assert_eq!((s.threshold, s.mode, s.style), (0.3, Mode::Split, Style::TwoTone));
+        let mut s = Settings::default();
+        let mut e = Vec::new();
+        s.apply_file_bytes("f", b"threshold=0.2\nstyle=\xc3\n# caf\xe9\nmode=pixel # \xff\n", &mut e);
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert!(e[0].to_string().starts_with("celgl: f:2: line is not UTF-8"), "{}", e[0]);
+        assert_eq!((s.threshold, s.mode), (0.2, Mode::Pixel));
+    }
+
+    #[test]
+    fn byte_order_mark_is_skipped() {
+        let mut s = Settings::default();
+        let mut e = Vec::new();
+        s.apply_file_text("f", "\u{feff}threshold=0.2\r\nmode=split\r\n", &mut e);
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!((s.threshold, s.mode), (0.2, Mode::Split));
+        // Only at the start: elsewhere it is part of a key, and named.
+        s.apply_file_text("f", "mode=auto\n\u{feff}style=three-tone\n", &mut e);
+        assert_eq!(e.len(), 1);
+    }
+
+    #[test]
+    fn messages_are_one_line_each_and_capped() {
+        let (_, e) = load_list("a\nb=1,style=x\ty");
+        let lines = messages(&e);
+        assert_eq!(lines.len(), 2);
+        assert!(lines.iter().all(|l| !l.contains('\n') && !l.contains('\t')), "{lines:?}");
+        assert!(lines[0].contains("a\\nb"), "{}", lines[0]);
+        // The same problem on many lines: once, with a count.
+        let mut s = Settings::default();
+        let mut e = Vec::new();
+        s.apply_file_text("f", &"style=plaid\n".repeat(1000), &mut e);
+        let lines = messages(&e);
+        assert_eq!(
+            lines,
+            ["celgl: f:1: invalid value 'plaid' for style (valid: two-tone, three-tone) (and 999 more like it)"]
+        );
+        // Many distinct problems: MAX_MESSAGES lines, then a count of the rest.
+        let list: String = (0..100).map(|i| format!("k{i}=1,")).collect();
+        let (_, e) = load_list(&list);
+        let lines = messages(&e);
+        assert_eq!(lines.len(), MAX_MESSAGES + 1);
+        assert!(lines[MAX_MESSAGES].contains(&format!("{} more problems", 100 - MAX_MESSAGES)), "{lines:?}");
+        assert!(messages(&[]).is_empty());
     }
 }

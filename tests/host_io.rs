@@ -4,7 +4,12 @@
 //! it refused in one line each.
 //!
 //! * stderr on /dev/full or a pipe whose reader has gone (SIGPIPE ignored): a bad setting's
-//!   message cannot be written, and that is not the program's problem.
+//!   message cannot be written, and that is not the program's problem;
+//! * CELGL_CONFIG_FILE or log= naming a FIFO, /dev/zero or a huge file: refused, no hang, no
+//!   unbounded read;
+//! * a log= name that cannot be opened is reported once; a non-UTF-8 item in CELGL_CONFIG is
+//!   rejected alone; a UTF-8 byte-order mark in a settings file is skipped;
+//! * a symbolic link planted at a log= name is refused and its target untouched.
 //!
 //! The reference for every image is the same scene rendered with plain settings through the
 //! ordinary helper; the programs are `tests/scenes/scene.c` and `tests/programs/stderr_wrap.c`.
@@ -14,6 +19,7 @@ use common::*;
 
 use std::collections::HashMap;
 use std::ffi::OsStr;
+use std::os::unix::ffi::OsStrExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -103,6 +109,11 @@ fn run(argv: &[&OsStr], out: &Path, env: &[(&str, &OsStr)]) -> Run {
 const W: usize = 64;
 const H: usize = 64;
 
+/// `scene sphere_dir` with the shim and `env`.
+fn scene(dir: &Path, env: &[(&str, &OsStr)]) -> Run {
+    scene_via(None, dir, env)
+}
+
 fn scene_via(wrap: Option<&str>, dir: &Path, env: &[(&str, &OsStr)]) -> Run {
     static N: AtomicUsize = AtomicUsize::new(0);
     let out = dir.join(format!("scene-{}.rgba", N.fetch_add(1, Ordering::SeqCst)));
@@ -131,6 +142,10 @@ fn assert_ok(r: &Run, what: &str) {
     assert_eq!(r.image.len(), W * H * 4, "{what}: no image");
 }
 
+fn lines(s: &str) -> Vec<&str> {
+    s.lines().collect()
+}
+
 // --- 1. stderr that cannot be written ---------------------------------------------------------
 
 #[test]
@@ -147,4 +162,155 @@ fn bad_setting_with_unwritable_stderr_does_not_hurt_the_host() {
             }
         }
     }
+}
+
+// --- 2. files that are not regular, or too big -----------------------------------------------
+
+/// Makes a FIFO with mkfifo(1) (no reader or writer ever opens it but celgl).
+fn fifo(dir: &Path, name: &str) -> PathBuf {
+    let p = dir.join(name);
+    let st = Command::new("mkfifo").arg(&p).status().expect("mkfifo");
+    assert!(st.success());
+    p
+}
+
+#[test]
+fn fifo_as_settings_file_is_refused_without_hanging() {
+    let dir = scratch("fifo-conf");
+    let f = fifo(&dir, "celgl.conf");
+    let r = scene(&dir, &[("CELGL_CONFIG", os("")), ("CELGL_CONFIG_FILE", f.as_os_str())]);
+    assert_ok(&r, "CELGL_CONFIG_FILE=FIFO");
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains(f.to_str().unwrap()) && l[0].contains("not a regular file"), "{}", l[0]);
+    assert!(r.image == reference(""), "defaults apply");
+}
+
+#[test]
+fn fifo_as_log_file_is_refused_without_hanging() {
+    let dir = scratch("fifo-log");
+    let f = fifo(&dir, "celgl.log");
+    // mode=auto logs a line at the first split primitive: the log is opened then.
+    let config = format!("log={}", f.display());
+    let r = scene(&dir, &[("CELGL_CONFIG", os(&config))]);
+    assert_ok(&r, "log=FIFO");
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains(f.to_str().unwrap()) && l[0].contains("not a regular file"), "{}", l[0]);
+    assert!(r.image == reference(""));
+}
+
+#[test]
+fn dev_zero_as_settings_file_is_refused() {
+    let dir = scratch("zero");
+    let r = scene(&dir, &[("CELGL_CONFIG", os("")), ("CELGL_CONFIG_FILE", os("/dev/zero"))]);
+    assert_ok(&r, "CELGL_CONFIG_FILE=/dev/zero");
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains("/dev/zero") && l[0].contains("not a regular file"), "{}", l[0]);
+    assert!(r.image == reference(""));
+}
+
+#[test]
+fn settings_file_over_one_mib_is_refused_whole() {
+    let dir = scratch("big");
+    let file = dir.join("big.conf");
+    // 2 MiB of a valid setting: the file is refused, so threshold stays at its default.
+    let line = "threshold=0.3\n";
+    std::fs::write(&file, line.repeat(2 * 1024 * 1024 / line.len() + 1)).unwrap();
+    let r = scene(&dir, &[("CELGL_CONFIG", os("")), ("CELGL_CONFIG_FILE", file.as_os_str())]);
+    assert_ok(&r, "2 MiB settings file");
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains(file.to_str().unwrap()) && l[0].contains("1 MiB"), "{}", l[0]);
+    assert!(r.image == reference(""), "nothing of the refused file applies");
+    assert!(reference("threshold=0.3") != reference(""), "the setting would show");
+}
+
+#[test]
+fn repeated_problems_are_capped() {
+    let dir = scratch("many");
+    let file = dir.join("many.conf");
+    // 60,000 bad lines of 3 kinds (one of them different on every line) after a good one,
+    // under 1 MiB in all.
+    let mut text = String::from("threshold=0.3\n");
+    for i in 0..20_000 {
+        text.push_str(&format!("style=plaid\nnonsense\nbogus{i}=1\n"));
+    }
+    assert!(text.len() < 1 << 20);
+    std::fs::write(&file, &text).unwrap();
+    let list: String = (0..5_000).map(|i| format!("x{i}=1,")).collect();
+    let r = scene(&dir, &[("CELGL_CONFIG", os(&list)), ("CELGL_CONFIG_FILE", file.as_os_str())]);
+    assert_ok(&r, "many bad lines");
+    let l = lines(&r.stderr);
+    assert!(l.len() <= 12, "at most a dozen lines, got {}: {:?}", l.len(), &l[..l.len().min(20)]);
+    assert!(l.iter().any(|s| s.contains("plaid") && s.contains("more")), "{l:?}");
+    assert!(l.iter().any(|s| s.contains("more")), "{l:?}");
+    assert!(r.image == reference("threshold=0.3"), "the good line applies");
+}
+
+// --- 3. an unopenable log name, non-UTF-8 and BOM --------------------------------------------------
+
+#[test]
+fn log_file_that_cannot_be_opened_is_reported_once() {
+    let dir = scratch("log-missing");
+    let path = dir.join("no-such-folder/celgl.log");
+    let config = format!("log={},fault=100", path.display()); // several log lines would follow
+    let r = scene(&dir, &[("CELGL_CONFIG", os(&config))]);
+    assert_ok(&r, "unopenable log");
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains(path.to_str().unwrap()) && l[0].starts_with("celgl: "), "{}", l[0]);
+}
+
+#[test]
+fn non_utf8_item_in_celgl_config_rejects_only_that_item() {
+    let dir = scratch("utf8");
+    let r = scene(&dir, &[("CELGL_CONFIG", OsStr::from_bytes(b"threshold=0.3,style=\xffplaid,mode=auto"))]);
+    assert_ok(&r, "non-UTF-8 CELGL_CONFIG");
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains("CELGL_CONFIG") && l[0].contains("UTF-8"), "{}", l[0]);
+    assert!(r.image == reference("threshold=0.3"), "the other items apply");
+}
+
+#[test]
+fn byte_order_mark_in_settings_file_is_skipped() {
+    let dir = scratch("bom");
+    let file = dir.join("bom.conf");
+    std::fs::write(&file, "\u{feff}threshold=0.3\n").unwrap();
+    let r = scene(&dir, &[("CELGL_CONFIG", os("")), ("CELGL_CONFIG_FILE", file.as_os_str())]);
+    assert_ok(&r, "settings file with a BOM");
+    assert!(r.stderr.is_empty(), "no message: {:?}", r.stderr);
+    assert!(r.image == reference("threshold=0.3"), "the first line applies");
+}
+
+// --- 4. a symbolic link at the log name --------------------------------------------------------
+
+const PRECIOUS: &str = "precious contents\n";
+
+/// A file with known contents and a symbolic link to it at `link`.
+fn planted_link(dir: &Path, link: &Path) -> PathBuf {
+    let target = dir.join("target.txt");
+    std::fs::write(&target, PRECIOUS).unwrap();
+    std::os::unix::fs::symlink(&target, link).unwrap();
+    target
+}
+
+fn assert_untouched(target: &Path, link: &Path) {
+    assert_eq!(std::fs::read_to_string(target).unwrap(), PRECIOUS, "the link's target was written");
+    assert!(std::fs::symlink_metadata(link).unwrap().file_type().is_symlink(), "the link was replaced");
+}
+
+#[test]
+fn symlink_at_log_name_is_refused() {
+    let dir = scratch("log-link");
+    let log = dir.join("celgl.log");
+    let target = planted_link(&dir, &log);
+    let r = scene(&dir, &[("CELGL_CONFIG", os(&format!("log={}", log.display())))]);
+    assert_ok(&r, "log= symlink");
+    assert_untouched(&target, &log);
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains(log.to_str().unwrap()) && l[0].contains("symbolic link"), "{}", l[0]);
 }
