@@ -7,12 +7,13 @@
 //!   message cannot be written, and that is not the program's problem;
 //! * CELGL_CONFIG_FILE or log= naming a FIFO, /dev/zero or a huge file: refused, no hang, no
 //!   unbounded read;
-//! * a log= name that cannot be opened is reported once; a non-UTF-8 item in CELGL_CONFIG is
-//!   rejected alone; a UTF-8 byte-order mark in a settings file is skipped;
-//! * a symbolic link planted at a log= name is refused and its target untouched.
+//! * log= and capture= names that cannot be opened are reported once; a non-UTF-8 item in
+//!   CELGL_CONFIG is rejected alone; a UTF-8 byte-order mark in a settings file is skipped;
+//! * a symbolic link planted at a log= or capture= name is refused and its target untouched.
 //!
 //! The reference for every image is the same scene rendered with plain settings through the
-//! ordinary helper; the programs are `tests/scenes/scene.c` and `tests/programs/stderr_wrap.c`.
+//! ordinary helper; the programs are `tests/scenes/scene.c` and two small ones in
+//! `tests/programs/`.
 
 mod common;
 use common::*;
@@ -48,6 +49,10 @@ fn program(name: &str, libs: &[&str]) -> PathBuf {
 
 fn stderr_wrap() -> PathBuf {
     program("stderr_wrap", &[])
+}
+
+fn swap_capture() -> PathBuf {
+    program("swap_capture", &["-lOSMesa", "-lGLU", "-lm"])
 }
 
 /// A fresh folder for one test's files.
@@ -249,7 +254,7 @@ fn repeated_problems_are_capped() {
     assert!(r.image == reference("threshold=0.3"), "the good line applies");
 }
 
-// --- 3. an unopenable log name, non-UTF-8 and BOM --------------------------------------------------
+// --- 3. unopenable names, non-UTF-8 and BOM --------------------------------------------------
 
 #[test]
 fn log_file_that_cannot_be_opened_is_reported_once() {
@@ -261,6 +266,57 @@ fn log_file_that_cannot_be_opened_is_reported_once() {
     let l = lines(&r.stderr);
     assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
     assert!(l[0].contains(path.to_str().unwrap()) && l[0].starts_with("celgl: "), "{}", l[0]);
+}
+
+/// Runs swap_capture with `config` (capture at the first swap).
+fn capture_run(dir: &Path, config: &str) -> Run {
+    let out = dir.join("frame.rgba");
+    let bin = swap_capture();
+    run(&[bin.as_os_str(), os(&W.to_string()), os(&H.to_string())], &out, &[("CELGL_CONFIG", os(config))])
+}
+
+/// RGBA rows of a PNG, bottom row first (as the program's buffer).
+fn png_bottom_up(path: &Path) -> Vec<u8> {
+    let dec = png::Decoder::new(std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())));
+    let mut r = dec.read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width as usize, info.height as usize), (W, H));
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    buf[..info.buffer_size()].chunks(W * 4).rev().flatten().copied().collect()
+}
+
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn capture_writes_the_frame_and_leaves_no_temporary_files() {
+    let dir = scratch("capture");
+    let cap = dir.join("shot");
+    std::fs::create_dir(&cap).unwrap();
+    let png = cap.join("c.png");
+    let r = capture_run(&dir, &format!("capture={},capture_frame=1", png.display()));
+    assert_ok(&r, "capture");
+    assert!(r.stderr.is_empty(), "silent: {:?}", r.stderr);
+    assert_eq!(png_bottom_up(&png), r.image, "the PNG is the frame the program drew");
+    let report = std::fs::read_to_string(cap.join("c.png.txt")).unwrap();
+    assert!(report.starts_with("frames: 1\nsize: 64x64\n"), "{report}");
+    assert_eq!(names_in(&cap), ["c.png", "c.png.txt"], "nothing else left in the folder");
+}
+
+#[test]
+fn capture_file_that_cannot_be_written_is_reported_once() {
+    let dir = scratch("capture-missing");
+    let png = dir.join("no-such-folder/c.png");
+    let r = capture_run(&dir, &format!("capture={},capture_frame=1", png.display()));
+    assert_ok(&r, "unwritable capture");
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains(png.to_str().unwrap()) && l[0].starts_with("celgl: "), "{}", l[0]);
 }
 
 #[test]
@@ -285,7 +341,7 @@ fn byte_order_mark_in_settings_file_is_skipped() {
     assert!(r.image == reference("threshold=0.3"), "the first line applies");
 }
 
-// --- 4. a symbolic link at the log name --------------------------------------------------------
+// --- 4. symbolic links at output names --------------------------------------------------------
 
 const PRECIOUS: &str = "precious contents\n";
 
@@ -313,4 +369,33 @@ fn symlink_at_log_name_is_refused() {
     let l = lines(&r.stderr);
     assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
     assert!(l[0].contains(log.to_str().unwrap()) && l[0].contains("symbolic link"), "{}", l[0]);
+}
+
+#[test]
+fn symlink_at_capture_name_is_refused() {
+    let dir = scratch("capture-link");
+    let png = dir.join("c.png");
+    let target = planted_link(&dir, &png);
+    let r = capture_run(&dir, &format!("capture={},capture_frame=1", png.display()));
+    assert_ok(&r, "capture= symlink");
+    assert_untouched(&target, &png);
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains(png.to_str().unwrap()) && l[0].contains("symbolic link"), "{}", l[0]);
+    assert!(!dir.join("c.png.txt").exists(), "no report for a frame not written");
+}
+
+#[test]
+fn symlink_at_capture_report_name_is_refused() {
+    let dir = scratch("report-link");
+    let png = dir.join("c.png");
+    let txt = dir.join("c.png.txt");
+    let target = planted_link(&dir, &txt);
+    let r = capture_run(&dir, &format!("capture={},capture_frame=1", png.display()));
+    assert_ok(&r, "capture report symlink");
+    assert_untouched(&target, &txt);
+    assert_eq!(png_bottom_up(&png), r.image, "the PNG itself is written");
+    let l = lines(&r.stderr);
+    assert_eq!(l.len(), 1, "one line: {:?}", r.stderr);
+    assert!(l[0].contains(txt.to_str().unwrap()) && l[0].contains("symbolic link"), "{}", l[0]);
 }

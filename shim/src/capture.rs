@@ -1,12 +1,17 @@
 //! Frame capture at swap time (`capture=FILE.png`, `capture_frame=N`): the back buffer is
 //! read with glReadPixels just before the program's swap, so no X screenshot is needed, and
-//! written as a PNG with a report (FILE.png.txt) of what the shim did.
+//! written as a PNG with a report (FILE.png.txt) of what the shim did. Both are written to a
+//! temporary file beside them and renamed into place (never through a symbolic link); a
+//! failure is one line on stderr.
 
 use crate::config;
 use crate::context::with_current;
 use crate::glc::*;
 use crate::real::call;
+use std::fs::{File, OpenOptions};
 use std::io::Write;
+use std::os::unix::fs::OpenOptionsExt;
+use std::path::Path;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Swaps seen in this process. Global because a program's frames are counted across its
@@ -32,7 +37,7 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
         (vp[0] + vp[2], vp[1] + vp[3])
     });
     if w <= 0 || h <= 0 || w > 16384 || h > 16384 {
-        config::log("capture: drawable size unknown, nothing written");
+        config::problem(&format!("capture: {path}: drawable size unknown, nothing written"));
         return;
     }
     let mut px = vec![0u8; w as usize * h as usize * 4];
@@ -80,30 +85,82 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
         r
     })
     .unwrap_or_else(|| format!("frames: {n}\nsize: {w}x{h}\n(no context state)\n"));
-    match write_png(path, w as usize, h as usize, &px) {
+    match write_replacing(path, |f| write_png(f, w as usize, h as usize, &px)) {
         Ok(()) => {
             // The report is written last: its presence tells a waiting launcher the PNG is done.
             let txt = format!("{path}.txt");
-            let ok = std::fs::File::create(&txt).and_then(|mut f| f.write_all(report.as_bytes()));
-            if let Err(e) = ok {
-                config::log(&format!("capture: cannot write {txt}: {e}"));
+            match write_replacing(&txt, |f| f.write_all(report.as_bytes()).map_err(|e| e.to_string())) {
+                Ok(()) => config::log(&format!("captured frame {n} to {path}")),
+                Err(e) => config::problem(&format!("capture: {txt}: {e}")),
             }
-            config::log(&format!("captured frame {n} to {path}"));
         }
-        Err(e) => config::log(&format!("capture: cannot write {path}: {e}")),
+        Err(e) => config::problem(&format!("capture: {path}: {e}")),
     }
 }
 
+/// Temporary names in this process, so that two captures never pick the same one.
+/// Global because names must be unique across threads; only ever incremented.
+static TEMP_COUNTER: AtomicU32 = AtomicU32::new(0);
+
+/// Writes a file at `path` without ever writing through a symbolic link or leaving a partial
+/// file under the final name: `write` fills a new temporary file in the same folder (created
+/// exclusively, O_EXCL | O_NOFOLLOW, under a name no other process can predict and
+/// pre-plant), which is then renamed over `path`. A symbolic link at `path` is refused (the
+/// user may have meant its target, but a planted link must not redirect celgl's writes), and
+/// so is anything else that is not a regular file.
+fn write_replacing(path: &str, write: impl FnOnce(&mut File) -> Result<(), String>) -> Result<(), String> {
+    let target = Path::new(path);
+    match std::fs::symlink_metadata(target) {
+        Ok(md) if md.file_type().is_symlink() => return Err("is a symbolic link; not followed, nothing written".into()),
+        Ok(md) if !md.is_file() => return Err("exists and is not a regular file; nothing written".into()),
+        _ => {}
+    }
+    let name = target.file_name().ok_or_else(|| "names no file; nothing written".to_string())?;
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
+    let mut last = String::new();
+    for _ in 0..8 {
+        let mut tmp_name = std::ffi::OsString::from(".");
+        tmp_name.push(name);
+        let k = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+        tmp_name.push(format!(".celgl-{}-{nanos:x}-{k}.tmp", std::process::id()));
+        let tmp = dir.join(tmp_name);
+        let mut f = match OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+            .open(&tmp)
+        {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                last = e.to_string();
+                continue;
+            }
+            Err(e) => return Err(format!("cannot create a file in {}: {e}", dir.display())),
+        };
+        let done = write(&mut f).and_then(|()| std::fs::rename(&tmp, target).map_err(|e| e.to_string()));
+        if done.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        return done;
+    }
+    Err(format!("no free temporary name in {}: {last}", dir.display()))
+}
+
 /// Writes bottom-first RGBA rows as a top-first PNG.
-fn write_png(path: &str, w: usize, h: usize, px: &[u8]) -> Result<(), String> {
+fn write_png(f: &mut File, w: usize, h: usize, px: &[u8]) -> Result<(), String> {
     let mut flipped = Vec::with_capacity(px.len());
     for y in (0..h).rev() {
         flipped.extend_from_slice(&px[y * w * 4..(y + 1) * w * 4]);
     }
-    let f = std::fs::File::create(path).map_err(|e| e.to_string())?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w as u32, h as u32);
     enc.set_color(png::ColorType::Rgba);
     enc.set_depth(png::BitDepth::Eight);
     let mut wr = enc.write_header().map_err(|e| e.to_string())?;
-    wr.write_image_data(&flipped).map_err(|e| e.to_string())
+    wr.write_image_data(&flipped).map_err(|e| e.to_string())?;
+    // Finish explicitly: errors of the last writes must not be lost in a drop.
+    wr.finish().map_err(|e| e.to_string())
 }
