@@ -6,6 +6,11 @@
 //! seen for well-conditioned inputs. The `#[ignore]`d tests are a long run of the fuzz
 //! decoder (fuzz/stream.rs, shared with the cargo-fuzz target) and reproducers of known core
 //! bugs; run them with `-- --ignored`.
+//!
+//! Every property runs on one fixed seed, so CI sees the same cases every run; to look for
+//! new failures, `CELGL_PROPTEST_SEED=random` (or `=N`, or proptest's `PROPTEST_RNG_SEED=N`).
+//! A failure prints the seed (reproduce with `CELGL_PROPTEST_SEED=N`) and the minimal
+//! failing case.
 
 use celgl::gl;
 use celgl::ramp::Ramp;
@@ -14,18 +19,44 @@ use celgl::state::{GlState, Light, Lighting, Material};
 use celgl::toon::{LightSums, Lights, NormalTransform, NO_LIGHT};
 use glam::{DMat3, DVec3, Mat3, Mat4, Vec3, Vec4};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use std::sync::atomic::{AtomicU32, Ordering};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 #[allow(dead_code)]
 mod stream {
     include!("../fuzz/stream.rs");
 }
 
-/// `cases` per property, or PROPTEST_CASES when set (for long runs).
+/// The seed of a run when none is asked for: CI runs every property on the same cases.
+const DEFAULT_SEED: u64 = 0xCE16_0008;
+
+/// The seed every property of this test process runs on (one number reproduces a whole
+/// run): DEFAULT_SEED; or CELGL_PROPTEST_SEED=N (or proptest's own PROPTEST_RNG_SEED=N);
+/// or CELGL_PROPTEST_SEED=random for a fresh one, to look for new failures by hand.
+fn seed() -> u64 {
+    static SEED: OnceLock<u64> = OnceLock::new();
+    *SEED.get_or_init(|| {
+        let var = std::env::var("CELGL_PROPTEST_SEED").or_else(|_| std::env::var("PROPTEST_RNG_SEED"));
+        match var.as_deref() {
+            Err(_) => DEFAULT_SEED,
+            Ok("random") => {
+                use std::hash::{BuildHasher, Hasher};
+                std::collections::hash_map::RandomState::new().build_hasher().finish()
+            }
+            Ok(n) => n.parse().unwrap_or_else(|_| panic!("CELGL_PROPTEST_SEED={n}: expected a number or 'random'")),
+        }
+    })
+}
+
+/// `cases` per property, or PROPTEST_CASES when set (for long runs), on [`seed`]. The seed is
+/// printed (libtest shows it with a failure, next to proptest's minimal failing input), so a
+/// failure says how to reproduce it.
 fn config(cases: u32) -> ProptestConfig {
     let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(cases);
-    ProptestConfig { cases, failure_persistence: None, ..ProptestConfig::default() }
+    let seed = seed();
+    eprintln!("proptest: seed {seed}, {cases} cases; reproduce with CELGL_PROPTEST_SEED={seed} PROPTEST_CASES={cases}");
+    ProptestConfig { cases, failure_persistence: None, rng_seed: RngSeed::Fixed(seed), ..ProptestConfig::default() }
 }
 
 // --- strategies ---------------------------------------------------------------------------
@@ -255,7 +286,7 @@ static WORST: AtomicU32 = AtomicU32::new(0);
 static WORST_CASE: Mutex<String> = Mutex::new(String::new());
 /// Largest |t - t_ref| / (cond * f32::EPSILON) seen (f32 bits).
 static WORST_RATIO: AtomicU32 = AtomicU32::new(0);
-/// The same without GL_NORMALIZE: absolute, and relative to max(1, |t_ref|).
+/// The same without GL_NORMALIZE: absolute, and as a fraction of the bound ([`raw_bound`]).
 static WORST_RAW_ABS: AtomicU32 = AtomicU32::new(0);
 static WORST_RAW: AtomicU32 = AtomicU32::new(0);
 
@@ -274,9 +305,68 @@ fn note_error(err: f32, normalize: bool, case: impl FnOnce() -> String) {
 /// the normal and the dot product: worst seen 1.8e-6 in 20,000-case runs (0.75 * cond *
 /// f32::EPSILON). `report_worst_error` prints the worst of each run.
 const EPS_T: f64 = 2e-5;
-/// Without GL_NORMALIZE (GL_RESCALE_NORMAL or neither) t carries the normal's length: it
-/// agrees to EPS_RAW * max(1, |t_ref|). Worst seen: 3.2e-6 relative.
-const EPS_RAW: f64 = 1e-4;
+
+/// f32's unit roundoff u: a rounded f32 operation's relative error is at most this.
+const U: f64 = f32::EPSILON as f64 / 2.0;
+
+/// gamma_k = k u / (1 - k u): the relative error bound of k rounded operations in a row
+/// (Higham, Accuracy and Stability of Numerical Algorithms, 3.1).
+fn gamma(k: f64) -> f64 {
+    k * U / (1.0 - k * U)
+}
+
+/// The bound of property (c) without GL_NORMALIZE (GL_RESCALE_NORMAL or neither), derived
+/// from what f32 arithmetic can deliver, not tuned. There t = L.e carries the eye normal's
+/// length |e| (thousands for a modelview scaled by 1e-3, while t itself can be near 0 when e
+/// is nearly perpendicular to L), so the error can only be bounded relative to |L| |e|, not
+/// to |t|. celgl computes, in f32, from the same f32 inputs as the f64 reference:
+///
+/// 1. e = M n, M the f64 normal matrix rounded to f32 (1 rounding per entry), each component
+///    3 products and 2 sums: |e_i' - e_i| <= gamma_4 (|M| |n|)_i. Write
+///    S = || |M| |n| || (|M|: entrywise absolute values); S >= |e|, with equality up to the
+///    cancellation in M n, so S is "the eye normal's length" as far as rounding can tell;
+///    and |e'| <= (1 + gamma_4) S.
+/// 2. L, the unit light vector: robust_normalize rounds the division by the largest
+///    component (u), the sum of squares (gamma_3, halved by the square root, plus u for the
+///    root) and the division by the length (u): at most 4.5 u per component relative to it,
+///    so |L' - L| <= 4.5 u (|L| = 1). A positional light first takes p / w (exact for w = 1,
+///    else at most u |p / w|) and p - v (one rounding of the result, u |p - v|); a relative
+///    perturbation r of a vector moves its direction by at most 2 r. So
+///    |L' - L| <= lambda u with lambda = 4.5 for a directional light and
+///    4.5 + 2 (|p / w| [w != 1] + |p - v|) / |p - v| for a positional one.
+/// 3. The dot product L'.e': 3 products and 2 sums, at most gamma_3 |L'| |e'|.
+///
+/// Together, per light (first-order terms; the products of two small errors are kept too):
+///   |t' - t| <= |L| |e' - e| + |L' - L| |e'| + gamma_3 |L'| |e'|
+///            <= (gamma_4 + (lambda u + gamma_3 (1 + lambda u)) (1 + gamma_4)) S.
+/// The max over lights and the clamp to [-2, 2] do not increase differences. The f64
+/// reference's own error (~1e-15 S) is covered by a margin of 16 f64 ulps of S. For a
+/// directional light the bound is about 12 u S = 7e-7 S; `report_worst_error` prints the
+/// worst error seen as a fraction of it.
+fn raw_bound(mv: Mat4, rescale: bool, n: Vec3, lights: &[Light], v: Vec3) -> f64 {
+    let inv_t = d3(mv).inverse().transpose();
+    let m = if rescale { inv_t / inv_t.z_axis.length() } else { inv_t };
+    let abs = DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+    let s = (abs * n.as_dvec3().abs()).length();
+    let mut lambda: f64 = 0.0;
+    for l in lights {
+        let p = l.position.as_dvec4();
+        let k = if p.w == 0.0 {
+            4.5
+        } else {
+            let pt = p.truncate() / p.w;
+            let d = (pt - v.as_dvec3()).length();
+            if d == 0.0 {
+                continue; // no direction: the light is skipped by both
+            }
+            let div = if p.w == 1.0 { 0.0 } else { pt.length() };
+            4.5 + 2.0 * (div + d) / d
+        };
+        lambda = lambda.max(k);
+    }
+    let lu = lambda * U;
+    (gamma(4.0) + (lu + gamma(3.0) * (1.0 + lu)) * (1.0 + gamma(4.0))) * s + 16.0 * f64::EPSILON * s
+}
 
 // --- properties -----------------------------------------------------------------------------
 
@@ -403,20 +493,21 @@ proptest! {
         let (f, b) = l.terms(nx.eye_normal(n), v);
         let (rf, rb) = ref_terms(&lights, ref_eye_normal(mv, normalize, rescale, n), v);
         let r = ramp_for(three, th);
+        let raw_eps = raw_bound(mv, rescale, n, &lights, v);
         for (t, tr) in [(f, rf), (b, rb)] {
             let err = (t as f64 - tr).abs() as f32;
             if normalize {
                 WORST_RATIO.fetch_max((err / (cond * f32::EPSILON)).to_bits(), Ordering::Relaxed);
             } else {
-                // Without GL_NORMALIZE |n| (so t) is not bounded by 1; the error is relative.
-                WORST_RAW.fetch_max((err / (tr.abs() as f32).max(1.0)).to_bits(), Ordering::Relaxed);
+                // Without GL_NORMALIZE |e| (so the error) is not bounded by 1: see raw_bound.
+                WORST_RAW.fetch_max((((err as f64) / raw_eps) as f32).to_bits(), Ordering::Relaxed);
             }
             note_error(err, normalize, || format!(
                 "err {err:e}: t {t} ref {tr} cond {cond} normalize {normalize} rescale {rescale} \
                  n {n} v {v} mv {mv:?} lights {:?}",
                 lights.iter().map(|l| l.position).collect::<Vec<_>>()));
-            let eps = if normalize { EPS_T } else { EPS_RAW * tr.abs().max(1.0) };
-            prop_assert!(err as f64 <= eps, "t {t} ref {tr} (err {err:e}), cond {cond}");
+            let eps = if normalize { EPS_T } else { raw_eps };
+            prop_assert!(err as f64 <= eps, "t {t} ref {tr} (err {err:e}, bound {eps:e}), cond {cond}");
             if !near_boundary(&r, tr, eps) {
                 prop_assert_eq!(r.weight(t), r.weight(tr as f32));
             }
@@ -634,13 +725,16 @@ fn report_worst_error() {
     let ratio = f32::from_bits(WORST_RATIO.load(Ordering::Relaxed));
     let raw_abs = f32::from_bits(WORST_RAW_ABS.load(Ordering::Relaxed));
     let raw = f32::from_bits(WORST_RAW.load(Ordering::Relaxed));
-    eprintln!("property (c) without GL_NORMALIZE: epsilon {EPS_RAW:e} relative; worst |t - t_ref| {raw_abs:e}, relative {raw:e}");
+    eprintln!(
+        "property (c) without GL_NORMALIZE: bound raw_bound (about 12 u S); worst |t - t_ref| {raw_abs:e}, \
+         worst fraction of the bound {raw:.2}"
+    );
     eprintln!(
         "property (c) with GL_NORMALIZE: epsilon {EPS_T:e} for cond < 1e3; worst |t - t_ref| seen {w:e} \
          (worst |t - t_ref| / (cond * f32::EPSILON): {ratio:.2})\n  worst case: {}",
         WORST_CASE.lock().unwrap()
     );
-    assert!((w as f64) <= EPS_T && (raw as f64) <= EPS_RAW);
+    assert!((w as f64) <= EPS_T && raw <= 1.0, "worst {w:e} (normalize), {raw} of the bound (raw)");
 }
 
 proptest! {
@@ -666,6 +760,30 @@ proptest! {
             prop_assert_eq!(ramp.weight(t1), ramp.weight(tk), "t {} vs {} at k = {:e}, r {:?}", t1, tk, k, r);
         }
     }
+}
+
+/// A reproducer of the old relative bound's failure (1e-4 max(1, |t|), issue 8 item 17): a
+/// modelview scaled by 1e-3 without GL_NORMALIZE makes |e| about 1,400 while t = -0.02; f32
+/// delivers t to a few ulps of |e| (1.7e-4 here), far above 1e-4 but within raw_bound.
+#[test]
+fn long_eye_normal_nearly_perpendicular_to_the_light_meets_the_f32_bound() {
+    let mv = Mat4::from_cols(
+        Vec4::new(-0.0004446902, -0.00027784685, 0.0007451, 0.0),
+        Vec4::new(-0.00034022302, 0.0008888463, -0.00048444828, 0.0),
+        Vec4::new(0.00067603757, -0.0009807977, -0.00014471682, 0.0),
+        Vec4::W,
+    );
+    let n = Vec3::new(0.67946464, 0.71834546, 0.14935713);
+    let v = Vec3::new(5.5632777, -2.4078448, -6.055984);
+    let lights = [Light { enabled: true, position: Vec4::new(0.0, 0.0, 0.0, 1.0), ..Light::default_light() }];
+    let e = NormalTransform::new(mv, false, false).eye_normal(n);
+    let (t, _) = Lights::new(&lighting_with(&lights)).terms(e, v);
+    let (tr, _) = ref_terms(&lights, ref_eye_normal(mv, false, false, n), v);
+    let err = (t as f64 - tr).abs();
+    let bound = raw_bound(mv, false, n, &lights, v);
+    let len = e.unwrap().length();
+    assert!(len > 1000.0 && tr.abs() < 0.05 && err > 1e-4, "the case: |e| {len}, t {tr}, err {err:e}");
+    assert!(err <= bound, "t {t} ref {tr}: err {err:e} over the f32 bound {bound:e} (|e| {len})");
 }
 
 /// NO_LIGHT (no usable normal, no light reaching the vertex) is documented as the shadow
