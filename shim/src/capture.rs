@@ -103,11 +103,13 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
 static TEMP_COUNTER: AtomicU32 = AtomicU32::new(0);
 
 /// Writes a file at `path` without ever writing through a symbolic link or leaving a partial
-/// file under the final name: `write` fills a new temporary file in the same folder (created
-/// exclusively, O_EXCL | O_NOFOLLOW, under a name no other process can predict and
-/// pre-plant), which is then renamed over `path`. A symbolic link at `path` is refused (the
-/// user may have meant its target, but a planted link must not redirect celgl's writes), and
-/// so is anything else that is not a regular file.
+/// file under the final name: `write` fills a new temporary file in the same folder, which
+/// is then renamed over `path` (rename replaces a name, it never writes through it). The
+/// temporary file is created exclusively (O_EXCL | O_NOFOLLOW) under a name of this process
+/// (pid, time, counter), so a file or link planted at that name makes it try another name,
+/// never write through the plant. A symbolic link at `path` is refused (the user may have
+/// meant its target, but a planted link must not redirect celgl's writes), and so is anything
+/// else that is not a regular file.
 fn write_replacing(path: &str, write: impl FnOnce(&mut File) -> Result<(), String>) -> Result<(), String> {
     let target = Path::new(path);
     match std::fs::symlink_metadata(target) {
