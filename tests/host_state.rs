@@ -66,3 +66,11 @@ fn a_high_texture_unit_selected_once_adds_no_errors() {
 fn secondary_colour_and_spare_unit_bindings_survive_lit_draws() {
     same_as_stock("secondary_colour");
 }
+
+/// Item 4: texture names the program picks itself (1 and 2, without glGenTextures) after lit
+/// list and array draws get the program's own textures: no GL_INVALID_OPERATION, the red
+/// texture shows red, and glIsTexture answers as stock.
+#[test]
+fn texture_names_the_program_picks_are_its_own() {
+    same_as_stock("own_texture_names");
+}

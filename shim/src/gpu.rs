@@ -8,7 +8,7 @@ use celgl::gl as e;
 use celgl::ramp::{to_u8, Ramp};
 use glam::Vec3;
 use glow::HasContext;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// At most this many cached colour ramps per context; past it the cache starts over, so a
 /// program animating its material colours cannot grow memory without bound.
@@ -23,6 +23,9 @@ pub struct Gpu {
     pub glsl: bool,
     color_ramps: HashMap<[u8; 6], u32>,
     weight_ramp: Option<u32>,
+    /// Texture names the program has bound or deleted itself (GL 1.1 lets it pick names
+    /// without glGenTextures): celgl never takes one of these for a ramp.
+    program_names: HashSet<u32>,
     has_unpack_buffer: bool,
     /// The toon program: built on first use; Err once it failed (logged).
     programs: Option<ToonPrograms>,
@@ -49,6 +52,7 @@ impl Gpu {
             glsl,
             color_ramps: HashMap::new(),
             weight_ramp: None,
+            program_names: HashSet::new(),
             has_unpack_buffer,
             programs: None,
         })
@@ -100,6 +104,39 @@ impl Gpu {
         t
     }
 
+    /// The program binds or deletes texture `name`. If celgl's ramp has that name, the ramp
+    /// is deleted first (and made again under another name when next needed), so the program
+    /// gets what stock GL gives it: a new texture object, or the deletion of nothing.
+    pub fn program_uses_texture(&mut self, name: u32) {
+        if name == 0 || !self.program_names.insert(name) && !self.owns_texture(name) {
+            return;
+        }
+        if self.weight_ramp == Some(name) {
+            self.weight_ramp = None;
+        } else if let Some(key) = self.color_ramps.iter().find(|(_, &t)| t == name).map(|(k, _)| *k) {
+            self.color_ramps.remove(&key);
+        } else {
+            return;
+        }
+        call!(glDeleteTextures(1, &name));
+    }
+
+    /// Whether `name` is one of celgl's ramp textures.
+    pub fn owns_texture(&self, name: u32) -> bool {
+        name != 0 && (self.weight_ramp == Some(name) || self.color_ramps.values().any(|&t| t == name))
+    }
+
+    /// A new texture name that the program has never used itself.
+    fn new_texture_name(&self) -> Option<u32> {
+        let mut names = [0u32; 8];
+        call!(glGenTextures(names.len() as i32, names.as_mut_ptr()));
+        let pick = names.iter().copied().find(|&n| n != 0 && !self.program_names.contains(&n));
+        for n in names.iter().filter(|&&n| n != 0 && Some(n) != pick) {
+            call!(glDeleteTextures(1, n));
+        }
+        pick
+    }
+
     /// Makes a 1D RGBA texture, NEAREST and clamped to its edges. The program's unpack state is set aside for the upload and put back.
     fn upload(&self, texels: &[[u8; 4]]) -> u32 {
         let g = &self.glow;
@@ -107,9 +144,8 @@ impl Gpu {
         // SAFETY: plain GL calls on the current context with valid enums; the slice holds
         // exactly width * 4 bytes for an RGBA / UNSIGNED_BYTE image.
         unsafe {
-            let tex = match g.create_texture() {
-                Ok(t) => t,
-                Err(_) => return 0,
+            let Some(tex) = self.new_texture_name().and_then(std::num::NonZeroU32::new).map(glow::NativeTexture) else {
+                return 0;
             };
             g.bind_texture(glow::TEXTURE_1D, Some(tex));
             g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MIN_FILTER, glow::NEAREST as i32);

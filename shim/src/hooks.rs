@@ -185,6 +185,14 @@ macro_rules! export {
             $body
         }
     };
+    ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) -> $ret:ty $body:block) => {
+        $(#[$m])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $name($($p: $t),*) -> $ret {
+            crate::batch::flush_pending();
+            $body
+        }
+    };
 }
 
 export!(
@@ -453,6 +461,38 @@ export!(
     fn glClientActiveTextureARB(texture: u32) {
         with_current(|c| c.state.touch_unit(texture)); // client state: never compiled
         call!(glClientActiveTextureARB(texture));
+    }
+);
+
+export!(
+    /// glBindTexture: a name the program picks itself never reaches one of celgl's ramps.
+    fn glBindTexture(target: u32, texture: u32) {
+        with_current(|c| c.draw.program_uses_texture(texture));
+        call!(glBindTexture(target, texture));
+    }
+);
+
+export!(
+    /// glDeleteTextures: deleting a name celgl's ramp has deletes the ramp, which celgl then
+    /// forgets, as if the program had deleted an unused name.
+    fn glDeleteTextures(n: i32, textures: *const u32) {
+        if n > 0 && !textures.is_null() {
+            // SAFETY: the GL contract: `textures` holds n names.
+            let names = unsafe { std::slice::from_raw_parts(textures, n as usize) };
+            with_current(|c| names.iter().for_each(|&t| c.draw.program_uses_texture(t)));
+        }
+        call!(glDeleteTextures(n, textures));
+    }
+);
+
+export!(
+    /// glIsTexture: celgl's own ramps are not the program's textures.
+    fn glIsTexture(texture: u32) -> u8 {
+        if with_current(|c| c.draw.owns_texture(texture)) == Some(true) {
+            return 0;
+        }
+        // SAFETY: the real glIsTexture, called with its GL signature on the program's thread.
+        crate::real::gl().glIsTexture.map_or(0, |f| unsafe { f(texture) })
     }
 );
 

@@ -138,6 +138,18 @@ impl Draw {
         self.gpu.as_mut()
     }
 
+    /// The program binds or deletes a texture name (see `Gpu::program_uses_texture`).
+    pub fn program_uses_texture(&mut self, name: u32) {
+        if let Some(g) = self.gpu.as_mut() {
+            g.program_uses_texture(name);
+        }
+    }
+
+    /// Whether a texture name is celgl's own (the program's glIsTexture answers false).
+    pub fn owns_texture(&self, name: u32) -> bool {
+        self.gpu.as_ref().is_some_and(|g| g.owns_texture(name))
+    }
+
     /// The plan for a draw, with its pass-through counted and its note logged.
     fn decide(&mut self, st: &GlState, kind: DrawKind) -> Option<Plan> {
         let settings = self.settings;
