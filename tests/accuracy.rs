@@ -11,7 +11,7 @@ use std::process::Command;
 #[test]
 fn every_mode_reaches_its_floor() {
     let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-accuracy");
-    let o = Command::new(env!("CARGO_BIN_EXE_celgl"))
+    let o = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/celgl"))
         .args(["bench", "--accuracy", "--check", "--out-dir"])
         .arg(&out)
         .env("CELGL_SHIM", concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/libcelgl_shim.so"))

@@ -71,7 +71,7 @@ struct Snap {
 
 fn snap(name: &str, frame: u32, sets: &[&str], prog: &str, args: &[&str]) -> Snap {
     let out = out_dir().join(format!("{name}.png"));
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_celgl"));
+    let mut cmd = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/celgl"));
     cmd.arg("snap").arg("--frame").arg(frame.to_string()).arg("--out").arg(&out).args(["--timeout", "90"]);
     for s in sets {
         cmd.args(["--set", s]);
