@@ -5,6 +5,7 @@
 //! files are named with their line.
 
 mod common;
+use celgl_launcher::cc::compile_c;
 use common::*;
 
 #[test]
@@ -76,8 +77,7 @@ fn settings_file_errors_name_the_file_and_line() {
 fn program_loading_gl_with_dlopen_and_dlsym() {
     let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/dlopen_osmesa.c");
     let bin = artifact_dir().join("dlopen_osmesa");
-    let st = std::process::Command::new("gcc").arg(src).arg("-o").arg(&bin).args(["-ldl", "-lm"]).status().unwrap();
-    assert!(st.success());
+    compile_c(std::path::Path::new(src), &bin, &[], &["dl", "m"]).unwrap_or_else(|e| panic!("{e}"));
     let run = |preload: bool| {
         let out = artifact_dir().join(format!("dlopen-{preload}.rgba"));
         let mut cmd = std::process::Command::new(&bin);
@@ -124,8 +124,7 @@ fn pixel_mode_falls_back_to_vertex_without_glsl() {
 fn programs_own_shader_is_left_exactly_as_it_is() {
     let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/own_shader.c");
     let bin = artifact_dir().join("own_shader");
-    let st = std::process::Command::new("gcc").arg(src).arg("-o").arg(&bin).args(["-lOSMesa", "-lm"]).status().unwrap();
-    assert!(st.success());
+    compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "m"]).unwrap_or_else(|e| panic!("{e}"));
     let run = |config: Option<&str>| {
         let out = artifact_dir().join(format!("own-shader-{}.rgba", config.unwrap_or("stock").replace('=', "_")));
         let mut cmd = std::process::Command::new(&bin);

@@ -8,6 +8,7 @@
 //! non-background pixels. Smooth stock lighting needs many; a cel-shaded frame needs about
 //! two per object.
 
+use celgl_launcher::cc::compile_c;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -145,14 +146,7 @@ fn xscreensaver_superquadrics_is_cel_shaded() {
 fn freeglut_solid_shapes_from_vertex_arrays() {
     let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/glut_shapes.c");
     let bin = out_dir().join("glut_shapes");
-    let st = Command::new("gcc")
-        .arg(src)
-        .arg("-o")
-        .arg(&bin)
-        .args(["-lglut", "-lGLU", "-lGL", "-lm"])
-        .status()
-        .expect("gcc");
-    assert!(st.success(), "building glut_shapes.c needs freeglut3-dev");
+    compile_c(Path::new(src), &bin, &[], &["glut", "GLU", "GL", "m"]).unwrap_or_else(|e| panic!("{e}"));
     let prog = bin.to_str().unwrap();
     let s = snap("glut-shapes", 5, &[], prog, &[]);
     assert!(report_count(&s.report, "arrays") > 0, "{}", s.report);

@@ -31,37 +31,19 @@ pub fn scene_binary() -> &'static Path {
     BIN.get_or_init(|| {
         let src = manifest_dir().join("tests/scenes/scene.c");
         assert!(src.exists(), "missing {}", src.display());
-        let have_gcc = Command::new("gcc").arg("--version").output().map(|o| o.status.success());
-        if !matches!(have_gcc, Ok(true)) {
-            panic!("gcc is required to build tests/scenes/scene.c (apt-get install gcc)");
-        }
         if !Path::new("/usr/include/GL/osmesa.h").exists() {
             panic!(
                 "OSMesa headers missing: /usr/include/GL/osmesa.h \
                  (apt-get install libosmesa6-dev libglu1-mesa-dev)"
             );
         }
-        // Build to a per-process name, then rename into place (atomic), so
-        // parallel test processes never run a half-written binary.
+        // compile_c builds under a per-process name and renames it into place, so parallel
+        // test processes never run a half-written binary.
         let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-scene");
         std::fs::create_dir_all(&dir).expect("create scene build dir");
         let bin = dir.join("scene");
-        let tmp = dir.join(format!("scene.{}.tmp", std::process::id()));
-        let out = Command::new("gcc")
-            .arg("-O1")
-            .arg(&src)
-            .arg("-o")
-            .arg(&tmp)
-            .args(["-lOSMesa", "-lGLU", "-lm", "-lpthread"])
-            .output()
-            .expect("run gcc");
-        if !out.status.success() {
-            panic!(
-                "compiling scene.c failed (is libosmesa6-dev installed?):\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::fs::rename(&tmp, &bin).expect("move scene binary into place");
+        celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["OSMesa", "GLU", "m", "pthread"])
+            .unwrap_or_else(|e| panic!("{e}"));
         bin
     })
 }

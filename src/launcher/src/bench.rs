@@ -21,6 +21,7 @@
 use crate::image::{write_grid, Rgba};
 use crate::snap::Xvfb;
 use crate::{preload_env, shim_path};
+use celgl_launcher::cc::compile_c;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::BufRead;
@@ -221,20 +222,7 @@ impl Bench {
         let src = dir.path().join("bench.c");
         let bin = dir.path().join("bench");
         std::fs::write(&src, BENCH_C).map_err(|e| e.to_string())?;
-        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-        let out = Command::new(&cc)
-            .args(["-O2", "-o"])
-            .arg(&bin)
-            .arg(&src)
-            .args(["-lOSMesa", "-lm"])
-            .output()
-            .map_err(|e| format!("cannot run the C compiler '{cc}': {e}"))?;
-        if !out.status.success() {
-            return Err(format!(
-                "compiling bench.c failed (is libosmesa6-dev installed?):\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            ));
-        }
+        compile_c(&src, &bin, &["-O2"], &["OSMesa", "m"])?;
         Ok(Bench { dir, bin, shim })
     }
 

@@ -3,6 +3,7 @@
 
 use crate::image::{write_grid, Rgba};
 use crate::{preload_env, shim_path};
+use celgl_launcher::cc::compile_c;
 use std::path::PathBuf;
 use std::process::{Command, ExitCode};
 
@@ -34,17 +35,7 @@ pub fn demo(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let src = dir.path().join("scene.c");
     let bin = dir.path().join("scene");
     std::fs::write(&src, SCENE_C).map_err(|e| e.to_string())?;
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let st = Command::new(&cc)
-        .args(["-O1", "-o"])
-        .arg(&bin)
-        .arg(&src)
-        .args(["-lOSMesa", "-lGLU", "-lm"])
-        .status()
-        .map_err(|e| format!("cannot run the C compiler '{cc}': {e}"))?;
-    if !st.success() {
-        return Err("compiling the demo scene failed (is libosmesa6-dev installed?)".into());
-    }
+    compile_c(&src, &bin, &["-O1"], &["OSMesa", "GLU", "m"])?;
     let mut columns: Vec<(String, Option<Vec<String>>)> =
         vec![("stock".into(), None), ("celgl".into(), Some(sets.to_vec()))];
     if sets.is_empty() {
