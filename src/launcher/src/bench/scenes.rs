@@ -1,0 +1,192 @@
+//! The timed scenes and variants, and the timing loop.
+
+use super::accuracy::{classify, Class};
+use super::median;
+use super::program::Bench;
+use crate::image::Rgba;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The variants, in table order. `None`: stock, no preload.
+pub(super) const VARIANTS: &[(&str, Option<&str>)] = &[
+    ("stock", None),
+    ("off", Some("mode=off")),
+    ("vertex", Some("mode=vertex")),
+    ("pixel", Some("mode=pixel")),
+    ("split", Some("mode=split")),
+    ("auto", Some("mode=auto")),
+];
+
+/// One timed scene.
+pub(super) struct Scene {
+    /// Row label.
+    pub(super) label: &'static str,
+    /// bench.c scene name.
+    pub(super) scene: &'static str,
+    pub(super) size: usize,
+    /// Frames per run (full, quick), warm-up included.
+    pub(super) frames: (usize, usize),
+    pub(super) env: &'static [(&'static str, &'static str)],
+    /// The image is the unit sphere with the standard light: check the bands.
+    pub(super) sphere: bool,
+    pub(super) what: &'static str,
+}
+
+pub(super) const SCENES: &[Scene] = &[
+    Scene {
+        label: "immediate",
+        scene: "immediate",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "160k vertices, glBegin/glEnd, 64x64 (vertex-bound)",
+    },
+    Scene {
+        label: "list",
+        scene: "list",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "the same in a display list",
+    },
+    Scene {
+        label: "arrays",
+        scene: "arrays",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "the same, client arrays + glDrawArrays",
+    },
+    Scene {
+        label: "vbo",
+        scene: "vbo",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "the same from a buffer object",
+    },
+    Scene {
+        label: "unlit",
+        scene: "unlit",
+        size: 64,
+        frames: (42, 12),
+        env: &[],
+        sphere: false,
+        what: "immediate with lighting off (pass-through)",
+    },
+    Scene {
+        label: "fill",
+        scene: "fill",
+        size: 1024,
+        frames: (12, 5),
+        env: &[],
+        sphere: false,
+        what: "1024x1024, 8 full-screen lit layers (fill-bound)",
+    },
+    Scene {
+        label: "materials",
+        scene: "materials",
+        size: 256,
+        frames: (22, 6),
+        env: &[],
+        sphere: false,
+        what: "20k quads, a glMaterialfv before each glBegin",
+    },
+    Scene {
+        label: "forward",
+        scene: "forward",
+        size: 64,
+        frames: (9, 4),
+        env: &[],
+        sphere: false,
+        what: "10M glColor4f outside glBegin/glEnd, lighting off",
+    },
+    Scene {
+        label: "accuracy 8x16",
+        scene: "accuracy",
+        size: 256,
+        frames: (102, 22),
+        env: &[("BENCH_LAT", "8"), ("BENCH_LON", "16")],
+        sphere: true,
+        what: "the accuracy sphere, 8x16 bands, 256x256",
+    },
+    Scene {
+        label: "accuracy 32x64",
+        scene: "accuracy",
+        size: 256,
+        frames: (102, 22),
+        env: &[("BENCH_LAT", "32"), ("BENCH_LON", "64")],
+        sphere: true,
+        what: "the accuracy sphere, 32x64 bands, 256x256",
+    },
+];
+
+/// What the timing runs measured, per scene and variant (indices into SCENES, VARIANTS).
+pub(super) struct Timing {
+    /// The median over repetitions of each run's median frame time, ms.
+    pub(super) med_ms: Vec<Vec<f64>>,
+    /// The median over repetitions of the variant's time over stock's in the same repetition.
+    pub(super) ratio: Vec<Vec<f64>>,
+    /// The `# key value` facts of each scene's last run.
+    pub(super) facts: Vec<BTreeMap<String, f64>>,
+    /// The share of the sphere's surface pixels in one of the two band colours (sphere
+    /// scenes, last repetition; NaN otherwise).
+    pub(super) banded: Vec<Vec<f64>>,
+    /// The last frame of the last repetition.
+    pub(super) last_images: BTreeMap<(usize, usize), PathBuf>,
+}
+
+/// Runs every scene in every variant `reps` times, the variants in a rotated order within
+/// each repetition.
+pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Instant) -> Result<Timing, String> {
+    // ns[scene][variant][rep]
+    let mut ns = vec![vec![vec![f64::NAN; reps]; VARIANTS.len()]; SCENES.len()];
+    let mut facts: Vec<BTreeMap<String, f64>> = vec![BTreeMap::new(); SCENES.len()];
+    let mut banded = vec![vec![f64::NAN; VARIANTS.len()]; SCENES.len()];
+    let mut last_images: BTreeMap<(usize, usize), PathBuf> = BTreeMap::new();
+    #[allow(clippy::needless_range_loop)] // rep indexes the innermost level
+    for rep in 0..reps {
+        eprintln!("  repetition {}/{reps} ({:.0} s)", rep + 1, started.elapsed().as_secs_f64());
+        for (si, sc) in SCENES.iter().enumerate() {
+            let frames = if quick { sc.frames.1 } else { sc.frames.0 };
+            for k in 0..VARIANTS.len() {
+                let vi = (k + rep + si) % VARIANTS.len();
+                let (_, set) = VARIANTS[vi];
+                let img = (rep == reps - 1).then(|| bench.dir.path().join(format!("t{si}-{vi}.rgba")));
+                let r = bench.run(sc.scene, sc.size, frames, sc.env, set, img.as_deref())?;
+                ns[si][vi][rep] = r.median_ns();
+                facts[si] = r.facts;
+                if let Some(p) = img {
+                    last_images.insert((si, vi), p);
+                }
+            }
+        }
+    }
+    let med_ms: Vec<Vec<f64>> = ns.iter().map(|s| s.iter().map(|v| median(v) / 1e6).collect()).collect();
+    let ratio: Vec<Vec<f64>> = ns
+        .iter()
+        .map(|s| s.iter().map(|v| median(&v.iter().zip(&s[0]).map(|(a, b)| a / b).collect::<Vec<_>>())).collect())
+        .collect();
+    // Which share of the sphere's surface pixels show one of the two band colours (a check
+    // that the variant really shaded the scene).
+    for (si, sc) in SCENES.iter().enumerate() {
+        if !sc.sphere {
+            continue;
+        }
+        for (vi, share) in banded[si].iter_mut().enumerate() {
+            if let Some(p) = last_images.get(&(si, vi)) {
+                let img = Rgba::read_raw(p, sc.size, sc.size)?;
+                let c = classify(&img);
+                let surf = c.iter().filter(|c| **c != Class::Background).count();
+                let band = c.iter().filter(|c| matches!(c, Class::Lit | Class::Shadow)).count();
+                *share = band as f64 / surf.max(1) as f64;
+            }
+        }
+    }
+    Ok(Timing { med_ms, ratio, facts, banded, last_images })
+}
