@@ -7,7 +7,7 @@ mod snap;
 
 use celgl::settings::{Settings, KEYS};
 use std::os::unix::process::CommandExt;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 const HELP: &str = "\
@@ -53,22 +53,57 @@ fn settings_text() -> String {
     s
 }
 
-/// The shim next to this executable, or CELGL_SHIM.
+/// The shim next to this executable, or CELGL_SHIM; refused when the dynamic loader could not
+/// preload it from there.
 pub fn shim_path() -> Result<PathBuf, String> {
-    if let Some(p) = std::env::var_os("CELGL_SHIM") {
-        return Ok(PathBuf::from(p));
+    let p = match std::env::var_os("CELGL_SHIM") {
+        Some(p) => PathBuf::from(p),
+        None => {
+            let exe = std::env::current_exe().map_err(|e| format!("cannot find this program's path: {e}"))?;
+            exe.with_file_name("libcelgl_shim.so")
+        }
+    };
+    preloadable(&p)?;
+    if !p.exists() {
+        return Err(if std::env::var_os("CELGL_SHIM").is_some() {
+            format!("CELGL_SHIM names {}, which does not exist", p.display())
+        } else {
+            format!("{} not found (build with `cargo build --release`, or set CELGL_SHIM)", p.display())
+        });
     }
-    let exe = std::env::current_exe().map_err(|e| format!("cannot find this program's path: {e}"))?;
-    let p = exe.with_file_name("libcelgl_shim.so");
-    if p.exists() {
-        Ok(p)
-    } else {
-        Err(format!("{} not found (build with `cargo build --release`, or set CELGL_SHIM)", p.display()))
+    Ok(p)
+}
+
+/// The dynamic loader splits LD_PRELOAD on spaces and colons, so a shim whose path has one is
+/// never loaded and the program would run unshaded without a word: refuse instead.
+fn preloadable(p: &Path) -> Result<(), String> {
+    use std::os::unix::ffi::OsStrExt;
+    if p.as_os_str().as_bytes().iter().any(|&b| b == b' ' || b == b':') {
+        return Err(format!(
+            "the shim's path '{}' has a space or a colon, where LD_PRELOAD splits, so it would not be preloaded; \
+             install celgl under a path without them, or set CELGL_SHIM to a copy of libcelgl_shim.so there",
+            p.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Checks one `--set` value against the settings parser, so that a mistake is reported
+/// before the program starts.
+fn check_set(kv: &str) -> Result<String, String> {
+    if kv.trim().is_empty() {
+        return Err("--set needs KEY=VALUE".into());
+    }
+    let mut errors = Vec::new();
+    Settings::default().apply_list(kv, &mut errors);
+    match errors.first() {
+        // The error's Display starts "celgl: " (for the shim's log lines); main adds its own.
+        Some(e) => Err(e.0.clone()),
+        None => Ok(kv.to_string()),
     }
 }
 
-/// Parses `--set KEY=VALUE` options, checking each against the settings parser so that a
-/// mistake is reported before the program starts.
+/// Takes the `--set KEY=VALUE` and `--set=KEY=VALUE` options before `--`, each checked.
 fn take_sets(args: &mut Vec<String>) -> Result<Vec<String>, String> {
     let mut sets = Vec::new();
     let mut i = 0;
@@ -77,16 +112,11 @@ fn take_sets(args: &mut Vec<String>) -> Result<Vec<String>, String> {
             break;
         }
         if args[i] == "--set" {
-            let kv = args.get(i + 1).cloned().ok_or("--set needs KEY=VALUE")?;
-            let mut errors = Vec::new();
-            Settings::default().apply_list(&kv, &mut errors);
-            if let Some(e) = errors.first() {
-                return Err(e.to_string());
-            }
-            sets.push(kv);
+            let kv = args.get(i + 1).ok_or("--set needs KEY=VALUE")?;
+            sets.push(check_set(kv)?);
             args.drain(i..i + 2);
         } else if let Some(kv) = args[i].strip_prefix("--set=") {
-            sets.push(kv.to_string());
+            sets.push(check_set(kv)?);
             args.remove(i);
         } else {
             i += 1;
@@ -97,7 +127,7 @@ fn take_sets(args: &mut Vec<String>) -> Result<Vec<String>, String> {
 
 /// The environment for a preloaded child: LD_PRELOAD with the shim first, CELGL_CONFIG with
 /// the --set values appended.
-pub fn preload_env(shim: &std::path::Path, sets: &[String]) -> Vec<(String, String)> {
+pub fn preload_env(shim: &Path, sets: &[String]) -> Vec<(String, String)> {
     let mut preload = shim.display().to_string();
     if let Ok(old) = std::env::var("LD_PRELOAD") {
         if !old.is_empty() {

@@ -140,6 +140,8 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     }
     let prog = rest.get(1).ok_or("no PROGRAM after --")?.clone();
     let pargs = rest[2..].to_vec();
+    // Before anything starts: a shim that cannot be preloaded is refused.
+    shim_path()?;
     let _xvfb;
     let display = match std::env::var("DISPLAY").ok().filter(|d| !d.is_empty()) {
         Some(d) => d,

@@ -1,0 +1,109 @@
+//! The launcher on a shared host (issue 8): `celgl snap` never writes through a symlink at
+//! its output names, leaves no process behind however it is stopped, and `celgl run`/`snap`
+//! refuse, in one line, what would make the preload fail silently or a setting be ignored.
+//!
+//! What is checked is independent of celgl: file contents and link targets read back from
+//! the file system, processes read from /proc, exit statuses and the lines on stderr.
+//! Needs `cargo build --release` (target/release/celgl and libcelgl_shim.so), Xvfb and
+//! glxgears (mesa-utils).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn release(name: &str) -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/release").join(name);
+    assert!(p.exists(), "{} not found: run `cargo build --release` first", p.display());
+    p
+}
+
+fn celgl() -> PathBuf {
+    release("celgl")
+}
+
+fn shim() -> PathBuf {
+    release("libcelgl_shim.so")
+}
+
+/// A fresh, empty folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-launcher").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The launcher with a clean environment: no display (snap starts its own Xvfb), no
+/// inherited preload or settings, the shim from this build.
+fn launcher(exe: &Path) -> Command {
+    let mut cmd = Command::new(exe);
+    cmd.env_remove("DISPLAY")
+        .env_remove("LD_PRELOAD")
+        .env_remove("CELGL_CONFIG")
+        .env_remove("CELGL_CONFIG_FILE")
+        .env("CELGL_SHIM", shim());
+    cmd
+}
+
+/// Asserts a refusal: a non-zero exit with exactly one line on stderr, which starts
+/// "celgl: " once and contains every one of `words`; the program must not have run.
+fn assert_refused(o: &Output, words: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!o.status.success(), "expected a refusal, got {}; stderr: {err}", o.status);
+    assert_eq!(err.lines().count(), 1, "one line expected: {err:?}");
+    assert!(err.starts_with("celgl: ") && !err.starts_with("celgl: celgl:"), "{err:?}");
+    for w in words {
+        assert!(err.contains(w), "{w:?} missing from {err:?}");
+    }
+    assert!(!out.contains("PROGRAM RAN"), "the program ran: {out:?}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 15: what would be silently ignored.
+
+/// Hard-links (or copies) `from` to `to`.
+fn place(from: &Path, to: &Path) {
+    if std::fs::hard_link(from, to).is_err() {
+        std::fs::copy(from, to).unwrap();
+    }
+}
+
+/// LD_PRELOAD splits on spaces and colons: a shim installed under such a path would not be
+/// preloaded, and the program would run unshaded without a word. `run` and `snap` refuse,
+/// whether the path comes from where the launcher is installed or from CELGL_SHIM.
+#[test]
+fn a_shim_path_with_a_space_or_colon_is_refused() {
+    for (i, folder) in ["with space", "with:colon"].into_iter().enumerate() {
+        let dir = scratch(&format!("path-{i}")).join(folder);
+        std::fs::create_dir_all(&dir).unwrap();
+        place(&celgl(), &dir.join("celgl"));
+        place(&shim(), &dir.join("libcelgl_shim.so"));
+        let prog = ["--", "sh", "-c", "echo PROGRAM RAN"];
+        // Installed there: the shim next to the launcher.
+        let o = launcher(&dir.join("celgl")).env_remove("CELGL_SHIM").arg("run").args(prog).output().unwrap();
+        assert_refused(&o, &[folder, "LD_PRELOAD"]);
+        let o = launcher(&dir.join("celgl")).env_remove("CELGL_SHIM").arg("snap").args(prog).output().unwrap();
+        assert_refused(&o, &[folder, "LD_PRELOAD"]);
+        // Named by CELGL_SHIM.
+        let o =
+            launcher(&celgl()).env("CELGL_SHIM", dir.join("libcelgl_shim.so")).arg("run").args(prog).output().unwrap();
+        assert_refused(&o, &[folder, "LD_PRELOAD"]);
+    }
+    // The same check passes an ordinary path: the program runs.
+    let o = launcher(&celgl()).args(["run", "--", "sh", "-c", "echo PROGRAM RAN"]).output().unwrap();
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("PROGRAM RAN"), "{o:?}");
+}
+
+/// `--set=KEY=VALUE` is checked as `--set KEY=VALUE` is, with the same one-line message,
+/// before the program starts.
+#[test]
+fn set_with_an_equals_sign_is_checked_like_set_with_a_space() {
+    let prog = ["--", "sh", "-c", "echo PROGRAM RAN"];
+    let spaced = launcher(&celgl()).args(["run", "--set", "mode=bogus"]).args(prog).output().unwrap();
+    let joined = launcher(&celgl()).args(["run", "--set=mode=bogus"]).args(prog).output().unwrap();
+    assert_refused(&spaced, &["mode", "bogus"]);
+    assert_refused(&joined, &["mode", "bogus"]);
+    assert_eq!(spaced.stderr, joined.stderr);
+    let snap = launcher(&celgl()).args(["snap", "--set=threshold=2"]).args(prog).output().unwrap();
+    assert_refused(&snap, &["threshold"]);
+}
