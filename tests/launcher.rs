@@ -7,6 +7,7 @@
 //! Needs `cargo build --release` (target/release/celgl and libcelgl_shim.so), Xvfb and
 //! glxgears (mesa-utils).
 
+use std::os::unix::fs::symlink;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -56,6 +57,66 @@ fn assert_refused(o: &Output, words: &[&str]) {
         assert!(err.contains(w), "{w:?} missing from {err:?}");
     }
     assert!(!out.contains("PROGRAM RAN"), "the program ran: {out:?}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 13: output names that are symlinks.
+
+const PRECIOUS: &str = "precious, must not be overwritten\n";
+
+/// A symlink already at any of the three output names is refused before anything runs, and
+/// the file it points at is left as it was.
+#[test]
+fn snap_refuses_an_output_name_that_is_a_symlink() {
+    for name in ["shot.png", "shot.stock.png", "shot.cel.png"] {
+        let dir = scratch(&format!("symlink-{name}"));
+        let victim = dir.join("victim.txt");
+        std::fs::write(&victim, PRECIOUS).unwrap();
+        symlink(&victim, dir.join(name)).unwrap();
+        let o = launcher(&celgl())
+            .args(["snap", "--frame", "2", "--timeout", "60", "--out"])
+            .arg(dir.join("shot.png"))
+            .args(["--", "sh", "-c", "echo PROGRAM RAN; exec glxgears -geometry 64x64"])
+            .output()
+            .unwrap();
+        assert_refused(&o, &[name, "symbolic link"]);
+        assert!(std::fs::read(&victim).unwrap() == PRECIOUS.as_bytes(), "{name}: the link's target was written");
+        assert!(std::fs::symlink_metadata(dir.join(name)).unwrap().file_type().is_symlink());
+    }
+}
+
+/// A symlink planted at the output names while the program runs (here by the program
+/// itself) is replaced by the new file, not followed: each output is written to a
+/// temporary file in the same folder and renamed over the final name.
+#[test]
+fn snap_replaces_a_symlink_planted_while_it_runs_instead_of_following_it() {
+    let dir = scratch("symlink-planted");
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, PRECIOUS).unwrap();
+    let plant = format!(
+        "ln -s {v} {d}/shot.png 2>/dev/null; ln -s {v} {d}/shot.cel.png 2>/dev/null; exec glxgears -geometry 64x64",
+        v = victim.display(),
+        d = dir.display()
+    );
+    let o = launcher(&celgl())
+        .args(["snap", "--frame", "2", "--timeout", "60", "--out"])
+        .arg(dir.join("shot.png"))
+        .args(["--", "sh", "-c", &plant])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "snap failed: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&victim).unwrap() == PRECIOUS.as_bytes(), "a planted link was followed");
+    for name in ["shot.png", "shot.stock.png", "shot.cel.png"] {
+        let m = std::fs::symlink_metadata(dir.join(name)).unwrap();
+        assert!(m.file_type().is_file(), "{name} should be a regular file now");
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{name} is not a PNG");
+    }
+    // Nothing else is left in the folder: no temporary files, no reports.
+    let mut left: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    left.sort();
+    assert_eq!(left, ["shot.cel.png", "shot.png", "shot.stock.png", "victim.txt"]);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -142,6 +142,37 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let pargs = rest[2..].to_vec();
     // Before anything starts: a shim that cannot be preloaded is refused.
     shim_path()?;
+    let stem = out.with_extension("");
+    let stock_png = PathBuf::from(format!("{}.stock.png", stem.display()));
+    let cel_png = PathBuf::from(format!("{}.cel.png", stem.display()));
+    // A link at an output name would have the file it points at overwritten: refuse it.
+    for p in [&out, &stock_png, &cel_png] {
+        if std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink()) {
+            return Err(format!(
+                "{} is a symbolic link; refusing to write through it (remove it or choose another --out)",
+                p.display()
+            ));
+        }
+    }
+    // Everything is written into a private folder beside the outputs, then renamed over the
+    // final names: rename(2) replaces whatever is at the name, a link planted meanwhile too,
+    // and never writes through it.
+    let folder = match out.parent() {
+        Some(f) if !f.as_os_str().is_empty() => f.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let work = tempfile::Builder::new()
+        .prefix(".celgl-snap-")
+        .tempdir_in(&folder)
+        .map_err(|e| format!("cannot make a temporary folder in {}: {e}", folder.display()))?;
+    if work.path().to_string_lossy().contains(',') {
+        return Err(format!(
+            "the output folder {} has a comma in its path, which the capture setting cannot carry",
+            folder.display()
+        ));
+    }
+    let (stock_tmp, cel_tmp, out_tmp) =
+        (work.path().join("stock.png"), work.path().join("cel.png"), work.path().join("snap.png"));
     let _xvfb;
     let display = match std::env::var("DISPLAY").ok().filter(|d| !d.is_empty()) {
         Some(d) => d,
@@ -152,22 +183,21 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
             d
         }
     };
-    let stem = out.with_extension("");
-    let stock_png = PathBuf::from(format!("{}.stock.png", stem.display()));
-    let cel_png = PathBuf::from(format!("{}.cel.png", stem.display()));
     let t = Duration::from_secs(timeout);
     let mut stock_sets = sets.to_vec();
     stock_sets.push("mode=off".into());
-    let stock_report = capture(&prog, &pargs, &display, &stock_sets, &stock_png, frame, t)?;
-    let cel_report = capture(&prog, &pargs, &display, sets, &cel_png, frame, t)?;
-    let a = read_png(&stock_png)?;
-    let b = read_png(&cel_png)?;
+    let _stock_report = capture(&prog, &pargs, &display, &stock_sets, &stock_tmp, frame, t)?;
+    let cel_report = capture(&prog, &pargs, &display, sets, &cel_tmp, frame, t)?;
+    let a = read_png(&stock_tmp)?;
+    let b = read_png(&cel_tmp)?;
     if (a.w, a.h) != (b.w, b.h) {
         return Err(format!("the two frames differ in size ({}x{} and {}x{})", a.w, a.h, b.w, b.h));
     }
-    write_grid(&out, &[vec![a, b]])?;
+    write_grid(&out_tmp, &[vec![a, b]])?;
+    for (from, to) in [(&stock_tmp, &stock_png), (&cel_tmp, &cel_png), (&out_tmp, &out)] {
+        std::fs::rename(from, to).map_err(|e| format!("cannot write {}: {e}", to.display()))?;
+    }
     println!("wrote {} (stock | celgl), {} and {}", out.display(), stock_png.display(), cel_png.display());
     println!("--- celgl report ---\n{}", cel_report.trim_end());
-    let _ = stock_report;
     Ok(ExitCode::SUCCESS)
 }
