@@ -9,7 +9,8 @@
 
 use std::os::unix::fs::symlink;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 fn release(name: &str) -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/release").join(name);
@@ -117,6 +118,133 @@ fn snap_replaces_a_symlink_planted_while_it_runs_instead_of_following_it() {
         std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     left.sort();
     assert_eq!(left, ["shot.cel.png", "shot.png", "shot.stock.png", "victim.txt"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 14: nothing survives the launcher.
+
+/// (parent pid, start time in clock ticks, command name) of a live process; None when it is
+/// gone or a zombie (a zombie has ended; only its entry waits to be reaped).
+fn proc_stat(pid: u32) -> Option<(u32, u64, String)> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let (open, close) = (s.find('(')?, s.rfind(')')?);
+    let comm = s[open + 1..close].to_string();
+    let f: Vec<&str> = s[close + 2..].split_whitespace().collect();
+    // After the command: state, ppid, ..., starttime is field 22 of the whole line.
+    if f[0] == "Z" || f[0] == "X" {
+        return None;
+    }
+    Some((f[1].parse().ok()?, f[19].parse().ok()?, comm))
+}
+
+/// Every live descendant of `root`: (pid, start time, name).
+fn descendants(root: u32) -> Vec<(u32, u64, String)> {
+    let all: Vec<(u32, (u32, u64, String))> = std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter_map(|pid| Some((pid, proc_stat(pid)?)))
+        .collect();
+    let mut found = vec![root];
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < found.len() {
+        for (pid, (ppid, start, comm)) in &all {
+            if *ppid == found[i] && !found.contains(pid) {
+                found.push(*pid);
+                out.push((*pid, *start, comm.clone()));
+            }
+        }
+        i += 1;
+    }
+    out
+}
+
+/// Those of `procs` still alive (same pid and start time, so a reused pid does not count).
+fn survivors(procs: &[(u32, u64, String)]) -> Vec<(u32, u64, String)> {
+    procs.iter().filter(|(pid, start, _)| proc_stat(*pid).is_some_and(|s| s.1 == *start)).cloned().collect()
+}
+
+fn wait_with_timeout(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if let Ok(Some(st)) = child.try_wait() {
+            return Some(st);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    None
+}
+
+/// Starts `celgl snap` on a wrapper program that forks (a shell with two background
+/// sleeps, never drawing), waits until Xvfb and the sleeps run, stops the launcher with
+/// `signal`, and checks that no process it started (Xvfb, the shell, its children) is
+/// left, by pid and start time, and no temporary file.
+fn nothing_survives(signal: i32) {
+    let dir = scratch(&format!("signal-{signal}"));
+    let mut child = launcher(&celgl())
+        .args(["snap", "--timeout", "300", "--out"])
+        .arg(dir.join("shot.png"))
+        .args(["--", "sh", "-c", "sleep 300 & sleep 301 & wait"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let procs = loop {
+        let d = descendants(child.id());
+        let sleeps = d.iter().filter(|p| p.2 == "sleep").count();
+        if sleeps == 2 && d.iter().any(|p| p.2 == "Xvfb") {
+            break d;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "the program did not start: {d:?}");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    // SAFETY: kill(2) on our own child, which we have not yet reaped, so its pid is still ours.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+    let status = wait_with_timeout(&mut child, Duration::from_secs(10));
+    if status.is_none() {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let t1 = Instant::now();
+    let mut left = survivors(&procs);
+    while !left.is_empty() && t1.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(50));
+        left = survivors(&procs);
+    }
+    for (pid, _, _) in &left {
+        // SAFETY: kill(2) on a process this test started (through the launcher), identified
+        // by pid and start time just above; cleaning up after a failure.
+        unsafe { libc::kill(*pid as i32, libc::SIGKILL) };
+    }
+    let status = status.unwrap_or_else(|| panic!("the launcher did not stop on signal {signal}"));
+    assert!(!status.success(), "signal {signal}: {status}");
+    assert!(left.is_empty(), "signal {signal}: left running {left:?} (of {procs:?})");
+    // Nor its temporary folder beside the output.
+    let mut files = Vec::new();
+    while t1.elapsed() < Duration::from_secs(5) {
+        files = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect::<Vec<_>>();
+        if files.is_empty() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(files.is_empty(), "signal {signal}: left {files:?}");
+}
+
+#[test]
+fn nothing_survives_sigterm() {
+    nothing_survives(libc::SIGTERM);
+}
+
+#[test]
+fn nothing_survives_sigint() {
+    nothing_survives(libc::SIGINT);
+}
+
+#[test]
+fn nothing_survives_sigkill() {
+    nothing_survives(libc::SIGKILL);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 mod bench;
 mod demo;
 mod image;
+mod procs;
 mod snap;
 
 use celgl::settings::{Settings, KEYS};
@@ -161,6 +162,8 @@ fn main() -> ExitCode {
     }
     let cmd = args.remove(0);
     let result = match cmd.as_str() {
+        // Not a user command: the helper `celgl snap` starts (see procs.rs).
+        procs::WATCHDOG => return procs::run_watchdog(),
         "-h" | "--help" | "help" => {
             print!("{HELP}\n{}", settings_text());
             Ok(ExitCode::SUCCESS)
@@ -179,7 +182,8 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("celgl: {e}");
-            ExitCode::from(2)
+            // Stopped by a signal: the conventional 128 + its number.
+            procs::caught().map_or(ExitCode::from(2), |sig| ExitCode::from(128 + sig as u8))
         }
     }
 }

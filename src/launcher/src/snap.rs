@@ -3,61 +3,67 @@
 //! two frames side by side with the shim's reports.
 
 use crate::image::{read_png, write_grid};
+use crate::procs::{catch_stop_signals, check_stop, end_group, own_group_dying_with_us, Group, Watchdog};
 use crate::{preload_env, shim_path};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
 
-/// A private X server, stopped on drop.
-pub struct Xvfb {
+/// A private X server in its own process group, stopped on drop (and by the watchdog, when
+/// there is one, if the launcher dies).
+pub struct Xvfb<'w> {
     child: Child,
     pub display: String,
+    watchdog: Option<&'w Watchdog>,
 }
 
-impl Xvfb {
+impl<'w> Xvfb<'w> {
     /// Starts Xvfb on a display number it picks itself (-displayfd), so concurrent starts
     /// never race for the same number.
-    pub fn start() -> Result<Xvfb, String> {
+    pub fn start(watchdog: Option<&'w Watchdog>) -> Result<Xvfb<'w>, String> {
         use std::io::BufRead;
-        let mut child = Command::new("Xvfb")
-            .args(["-displayfd", "1", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+        let mut cmd = Command::new("Xvfb");
+        cmd.args(["-displayfd", "1", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+            .stdin(Stdio::null())
             .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .map_err(|e| format!("cannot start Xvfb (apt-get install xvfb): {e}"))?;
+            .stderr(Stdio::null());
+        // SIGTERM lets Xvfb remove its lock and socket.
+        own_group_dying_with_us(&mut cmd, libc::SIGTERM);
+        let child = cmd.spawn().map_err(|e| format!("cannot start Xvfb (apt-get install xvfb): {e}"))?;
+        if let Some(w) = watchdog {
+            w.watch(child.id());
+        }
+        let mut x = Xvfb { child, display: String::new(), watchdog };
         let mut line = String::new();
-        let read = child.stdout.take().map(|out| std::io::BufReader::new(out).read_line(&mut line));
+        let read = x.child.stdout.take().map(|out| std::io::BufReader::new(out).read_line(&mut line));
         match (read, line.trim().parse::<u32>()) {
-            (Some(Ok(_)), Ok(n)) => Ok(Xvfb { child, display: format!(":{n}") }),
-            _ => {
-                let _ = child.kill();
-                let _ = child.wait();
-                Err("Xvfb did not start (no display number from -displayfd)".into())
+            (Some(Ok(_)), Ok(n)) => {
+                x.display = format!(":{n}");
+                Ok(x)
             }
+            // Dropping x ends it.
+            _ => Err("Xvfb did not start (no display number from -displayfd)".into()),
         }
     }
 }
 
-impl Drop for Xvfb {
+impl Drop for Xvfb<'_> {
     fn drop(&mut self) {
-        // SIGTERM lets Xvfb remove its lock and socket; SIGKILL only if it does not stop.
-        // SAFETY: kill(2) on our own child's pid.
-        unsafe { libc_kill(self.child.id() as i32, 15) };
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(3) {
-            if let Ok(Some(_)) = self.child.try_wait() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(20));
+        // SIGTERM, then SIGKILL only if it does not stop in 3 s.
+        end_group(&mut self.child, Duration::from_secs(3));
+        if let Some(w) = self.watchdog {
+            w.unwatch(self.child.id());
         }
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 
-/// Runs `prog` with the shim and capture settings until the capture report appears (or the
-/// timeout), then stops it. Returns the report text.
+/// Runs `prog` with the shim and capture settings, in its own process group, until the
+/// capture report appears (or the timeout, or a stop signal), then ends the group. Returns
+/// the report text.
+#[allow(clippy::too_many_arguments)]
 pub fn capture(
+    watchdog: &Watchdog,
+    shim: &Path,
     prog: &str,
     args: &[String],
     display: &str,
@@ -66,51 +72,39 @@ pub fn capture(
     frame: u32,
     timeout: Duration,
 ) -> Result<String, String> {
-    let shim = shim_path()?;
+    check_stop()?;
     let mut sets = sets.to_vec();
     sets.push(format!("capture={}", png.display()));
     sets.push(format!("capture_frame={frame}"));
     let report = PathBuf::from(format!("{}.txt", png.display()));
     let _ = std::fs::remove_file(&report);
-    let mut child = Command::new(prog)
-        .args(args)
+    let mut cmd = Command::new(prog);
+    cmd.args(args)
         .env("DISPLAY", display)
-        .envs(preload_env(&shim, &sets))
+        .envs(preload_env(shim, &sets))
+        // Not in the terminal's foreground group: it must not read from the terminal.
+        .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .map_err(|e| format!("cannot run {prog}: {e}"))?;
+        .stderr(Stdio::inherit());
+    own_group_dying_with_us(&mut cmd, libc::SIGKILL);
+    let mut group =
+        Group::spawn(&mut cmd, watchdog, Duration::from_secs(2)).map_err(|e| format!("cannot run {prog}: {e}"))?;
     let t0 = Instant::now();
-    let result = loop {
+    loop {
+        check_stop()?;
         if report.exists() {
             std::thread::sleep(Duration::from_millis(50));
-            break std::fs::read_to_string(&report).map_err(|e| e.to_string());
+            return std::fs::read_to_string(&report).map_err(|e| e.to_string());
         }
-        if let Ok(Some(st)) = child.try_wait() {
-            break Err(format!("{prog} exited ({st}) before frame {frame}"));
+        if let Ok(Some(st)) = group.child.try_wait() {
+            return Err(format!("{prog} exited ({st}) before frame {frame}"));
         }
         if t0.elapsed() > timeout {
-            break Err(format!("{prog} did not reach frame {frame} in {}s", timeout.as_secs()));
+            return Err(format!("{prog} did not reach frame {frame} in {}s", timeout.as_secs()));
         }
         std::thread::sleep(Duration::from_millis(50));
-    };
-    // SAFETY: kill(2) on the child's own pid with SIGTERM; a gentle stop before SIGKILL.
-    unsafe { libc_kill(child.id() as i32, 15) };
-    let t1 = Instant::now();
-    while t1.elapsed() < Duration::from_secs(2) {
-        if let Ok(Some(_)) = child.try_wait() {
-            return result;
-        }
-        std::thread::sleep(Duration::from_millis(20));
     }
-    let _ = child.kill();
-    let _ = child.wait();
-    result
-}
-
-extern "C" {
-    #[link_name = "kill"]
-    fn libc_kill(pid: i32, sig: i32) -> i32;
+    // Dropping the group ends the program and whatever it forked.
 }
 
 pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> {
@@ -141,7 +135,7 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let prog = rest.get(1).ok_or("no PROGRAM after --")?.clone();
     let pargs = rest[2..].to_vec();
     // Before anything starts: a shim that cannot be preloaded is refused.
-    shim_path()?;
+    let shim = shim_path()?;
     let stem = out.with_extension("");
     let stock_png = PathBuf::from(format!("{}.stock.png", stem.display()));
     let cel_png = PathBuf::from(format!("{}.cel.png", stem.display()));
@@ -173,11 +167,16 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     }
     let (stock_tmp, cel_tmp, out_tmp) =
         (work.path().join("stock.png"), work.path().join("cel.png"), work.path().join("snap.png"));
+    // From here on a stop signal ends what was started (the guards' Drop) before exiting;
+    // the watchdog, dropped last, covers the launcher's own death.
+    catch_stop_signals();
+    let watchdog = Watchdog::start()?;
+    watchdog.remove_on_death(work.path());
     let _xvfb;
     let display = match std::env::var("DISPLAY").ok().filter(|d| !d.is_empty()) {
         Some(d) => d,
         None => {
-            let x = Xvfb::start()?;
+            let x = Xvfb::start(Some(&watchdog))?;
             let d = x.display.clone();
             _xvfb = x;
             d
@@ -186,14 +185,15 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let t = Duration::from_secs(timeout);
     let mut stock_sets = sets.to_vec();
     stock_sets.push("mode=off".into());
-    let _stock_report = capture(&prog, &pargs, &display, &stock_sets, &stock_tmp, frame, t)?;
-    let cel_report = capture(&prog, &pargs, &display, sets, &cel_tmp, frame, t)?;
+    let _stock_report = capture(&watchdog, &shim, &prog, &pargs, &display, &stock_sets, &stock_tmp, frame, t)?;
+    let cel_report = capture(&watchdog, &shim, &prog, &pargs, &display, sets, &cel_tmp, frame, t)?;
     let a = read_png(&stock_tmp)?;
     let b = read_png(&cel_tmp)?;
     if (a.w, a.h) != (b.w, b.h) {
         return Err(format!("the two frames differ in size ({}x{} and {}x{})", a.w, a.h, b.w, b.h));
     }
     write_grid(&out_tmp, &[vec![a, b]])?;
+    check_stop()?;
     for (from, to) in [(&stock_tmp, &stock_png), (&cel_tmp, &cel_png), (&out_tmp, &out)] {
         std::fs::rename(from, to).map_err(|e| format!("cannot write {}: {e}", to.display()))?;
     }

@@ -75,7 +75,7 @@ pub(super) fn gears_runs(shim: &Path) -> (Vec<Vec<f64>>, String) {
     let mut gears: Vec<Vec<f64>> = vec![Vec::new(); VARIANTS.len()];
     let mut gears_note = String::new();
     {
-        match Xvfb::start() {
+        match Xvfb::start(None) {
             Ok(x) => {
                 'reps: for rep in 0..3 {
                     for k in 0..VARIANTS.len() {
