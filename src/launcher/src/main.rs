@@ -23,6 +23,9 @@ USAGE:
       (default 10) from inside the shim at swap time; write both side by side to FILE.png
       (default celgl-snap.png), each alone to FILE.stock.png / FILE.cel.png, and print the
       shim's report (frames seen, draws shaded by kind, draws passed through and why).
+      An output name that is a symbolic link is refused; the files are written beside it and
+      renamed into place. The program runs in its own process group: when snap ends, however
+      it ends (Ctrl-C, SIGTERM, even SIGKILL), the program, whatever it forked, and Xvfb end.
   celgl demo [--out FILE.png] [--size N] [--set KEY=VALUE]...
       Render built-in scenes offscreen (OSMesa) with the stock driver and under celgl and
       write them side by side into FILE.png (default celgl-demo.png). Needs a C compiler
@@ -43,7 +46,8 @@ USAGE:
 ENVIRONMENT:
   CELGL_CONFIG       comma-separated KEY=VALUE settings, read by the shim
   CELGL_CONFIG_FILE  a file of KEY=VALUE lines (# comments), read first
-  CELGL_SHIM         path of libcelgl_shim.so (default: next to this program)
+  CELGL_SHIM         path of libcelgl_shim.so (default: next to this program); every command
+                     refuses a path with a space or a colon, which LD_PRELOAD cannot carry
 ";
 
 fn settings_text() -> String {
