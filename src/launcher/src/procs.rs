@@ -60,7 +60,7 @@ pub fn caught() -> Option<i32> {
 pub fn check_stop() -> Result<(), String> {
     match caught() {
         None => Ok(()),
-        Some(s) => Err(format!("stopped by {}; ended the program and Xvfb", signal_name(s))),
+        Some(s) => Err(format!("stopped by {}; ended what it had started", signal_name(s))),
     }
 }
 
@@ -117,8 +117,10 @@ pub fn end_group(child: &mut Child, grace: Duration) {
             std::thread::sleep(Duration::from_millis(20));
         }
     }
-    // The leader may be gone while a child it forked still holds the group (then the group
-    // id is not reused); SIGKILL reaches those stragglers.
+    // The leader may be gone while a child it forked still holds the group; SIGKILL reaches
+    // those stragglers. (A group id is not reused while a member lives; with none left the
+    // kill finds no group, short of the id being reused in the moment since the leader was
+    // reaped.)
     signal_group(pgid, libc::SIGKILL);
     let _ = child.wait();
 }
