@@ -74,27 +74,25 @@ pub(super) fn gears_fps(display: &str, shim: &Path, variant: Option<&str>) -> Re
 pub(super) fn gears_runs(shim: &Path) -> (Vec<Vec<f64>>, String) {
     let mut gears: Vec<Vec<f64>> = vec![Vec::new(); VARIANTS.len()];
     let mut gears_note = String::new();
-    {
-        match Xvfb::start(None) {
-            Ok(x) => {
-                'reps: for rep in 0..3 {
-                    for k in 0..VARIANTS.len() {
-                        let vi = (k + rep) % VARIANTS.len();
-                        if GEARS_SKIP.contains(&VARIANTS[vi].0) {
-                            continue;
-                        }
-                        match gears_fps(&x.display, shim, VARIANTS[vi].1) {
-                            Ok(f) => gears[vi].push(f),
-                            Err(e) => {
-                                gears_note = e;
-                                break 'reps;
-                            }
+    match Xvfb::start(None) {
+        Ok(x) => {
+            'reps: for rep in 0..3 {
+                for k in 0..VARIANTS.len() {
+                    let vi = (k + rep) % VARIANTS.len();
+                    if GEARS_SKIP.contains(&VARIANTS[vi].0) {
+                        continue;
+                    }
+                    match gears_fps(&x.display, shim, VARIANTS[vi].1) {
+                        Ok(f) => gears[vi].push(f),
+                        Err(e) => {
+                            gears_note = e;
+                            break 'reps;
                         }
                     }
                 }
             }
-            Err(e) => gears_note = e,
         }
+        Err(e) => gears_note = e,
     }
     (gears, gears_note)
 }
