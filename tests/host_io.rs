@@ -39,10 +39,7 @@ fn program(name: &str, libs: &[&str]) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-programs");
     std::fs::create_dir_all(&dir).unwrap();
     let bin = dir.join(name);
-    let tmp = dir.join(format!("{name}.{}.tmp", std::process::id()));
-    let out = Command::new("gcc").arg("-O1").arg(&src).arg("-o").arg(&tmp).args(libs).output().expect("run gcc");
-    assert!(out.status.success(), "compiling {name}.c failed:\n{}", String::from_utf8_lossy(&out.stderr));
-    std::fs::rename(&tmp, &bin).unwrap();
+    celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], libs).unwrap_or_else(|e| panic!("{e}"));
     built.as_mut().unwrap().insert(name.to_string(), bin.clone());
     bin
 }
@@ -52,7 +49,7 @@ fn stderr_wrap() -> PathBuf {
 }
 
 fn swap_capture() -> PathBuf {
-    program("swap_capture", &["-lOSMesa", "-lGLU", "-lm"])
+    program("swap_capture", &["OSMesa", "GLU", "m"])
 }
 
 /// A fresh folder for one test's files.

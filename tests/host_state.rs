@@ -18,8 +18,8 @@ fn program() -> std::path::PathBuf {
 fn compile() -> std::path::PathBuf {
     let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/host_state.c");
     let bin = artifact_dir().join("host_state");
-    let st = Command::new("gcc").arg(src).arg("-o").arg(&bin).args(["-lOSMesa", "-lm"]).status().expect("gcc");
-    assert!(st.success(), "gcc failed on {src}");
+    celgl_launcher::cc::compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "m"])
+        .unwrap_or_else(|e| panic!("{e}"));
     bin
 }
 

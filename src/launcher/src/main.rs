@@ -3,11 +3,12 @@
 mod bench;
 mod demo;
 mod image;
+mod procs;
 mod snap;
 
 use celgl::settings::{Settings, KEYS};
 use std::os::unix::process::CommandExt;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 const HELP: &str = "\
@@ -22,6 +23,9 @@ USAGE:
       (default 10) from inside the shim at swap time; write both side by side to FILE.png
       (default celgl-snap.png), each alone to FILE.stock.png / FILE.cel.png, and print the
       shim's report (frames seen, draws shaded by kind, draws passed through and why).
+      An output name that is a symbolic link is refused; the files are written beside it and
+      renamed into place. The program runs in its own process group: when snap ends, however
+      it ends (Ctrl-C, SIGTERM, even SIGKILL), the program, whatever it forked, and Xvfb end.
   celgl demo [--out FILE.png] [--size N] [--set KEY=VALUE]...
       Render built-in scenes offscreen (OSMesa) with the stock driver and under celgl and
       write them side by side into FILE.png (default celgl-demo.png). Needs a C compiler
@@ -42,7 +46,8 @@ USAGE:
 ENVIRONMENT:
   CELGL_CONFIG       comma-separated KEY=VALUE settings, read by the shim
   CELGL_CONFIG_FILE  a file of KEY=VALUE lines (# comments), read first
-  CELGL_SHIM         path of libcelgl_shim.so (default: next to this program)
+  CELGL_SHIM         path of libcelgl_shim.so (default: next to this program); every command
+                     refuses a path with a space or a colon, which LD_PRELOAD cannot carry
 ";
 
 fn settings_text() -> String {
@@ -53,22 +58,57 @@ fn settings_text() -> String {
     s
 }
 
-/// The shim next to this executable, or CELGL_SHIM.
+/// The shim next to this executable, or CELGL_SHIM; refused when the dynamic loader could not
+/// preload it from there.
 pub fn shim_path() -> Result<PathBuf, String> {
-    if let Some(p) = std::env::var_os("CELGL_SHIM") {
-        return Ok(PathBuf::from(p));
+    let p = match std::env::var_os("CELGL_SHIM") {
+        Some(p) => PathBuf::from(p),
+        None => {
+            let exe = std::env::current_exe().map_err(|e| format!("cannot find this program's path: {e}"))?;
+            exe.with_file_name("libcelgl_shim.so")
+        }
+    };
+    preloadable(&p)?;
+    if !p.exists() {
+        return Err(if std::env::var_os("CELGL_SHIM").is_some() {
+            format!("CELGL_SHIM names {}, which does not exist", p.display())
+        } else {
+            format!("{} not found (build with `cargo build --release`, or set CELGL_SHIM)", p.display())
+        });
     }
-    let exe = std::env::current_exe().map_err(|e| format!("cannot find this program's path: {e}"))?;
-    let p = exe.with_file_name("libcelgl_shim.so");
-    if p.exists() {
-        Ok(p)
-    } else {
-        Err(format!("{} not found (build with `cargo build --release`, or set CELGL_SHIM)", p.display()))
+    Ok(p)
+}
+
+/// The dynamic loader splits LD_PRELOAD on spaces and colons, so a shim whose path has one is
+/// never loaded and the program would run unshaded without a word: refuse instead.
+fn preloadable(p: &Path) -> Result<(), String> {
+    use std::os::unix::ffi::OsStrExt;
+    if p.as_os_str().as_bytes().iter().any(|&b| b == b' ' || b == b':') {
+        return Err(format!(
+            "the shim's path '{}' has a space or a colon, where LD_PRELOAD splits, so it would not be preloaded; \
+             install celgl under a path without them, or set CELGL_SHIM to a copy of libcelgl_shim.so there",
+            p.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Checks one `--set` value against the settings parser, so that a mistake is reported
+/// before the program starts.
+fn check_set(kv: &str) -> Result<String, String> {
+    if kv.trim().is_empty() {
+        return Err("--set needs KEY=VALUE".into());
+    }
+    let mut errors = Vec::new();
+    Settings::default().apply_list(kv, &mut errors);
+    match errors.first() {
+        // The error's Display starts "celgl: " (for the shim's log lines); main adds its own.
+        Some(e) => Err(e.what.clone()),
+        None => Ok(kv.to_string()),
     }
 }
 
-/// Parses `--set KEY=VALUE` options, checking each against the settings parser so that a
-/// mistake is reported before the program starts.
+/// Takes the `--set KEY=VALUE` and `--set=KEY=VALUE` options before `--`, each checked.
 fn take_sets(args: &mut Vec<String>) -> Result<Vec<String>, String> {
     let mut sets = Vec::new();
     let mut i = 0;
@@ -77,16 +117,11 @@ fn take_sets(args: &mut Vec<String>) -> Result<Vec<String>, String> {
             break;
         }
         if args[i] == "--set" {
-            let kv = args.get(i + 1).cloned().ok_or("--set needs KEY=VALUE")?;
-            let mut errors = Vec::new();
-            Settings::default().apply_list(&kv, &mut errors);
-            if let Some(e) = errors.first() {
-                return Err(e.to_string());
-            }
-            sets.push(kv);
+            let kv = args.get(i + 1).ok_or("--set needs KEY=VALUE")?;
+            sets.push(check_set(kv)?);
             args.drain(i..i + 2);
         } else if let Some(kv) = args[i].strip_prefix("--set=") {
-            sets.push(kv.to_string());
+            sets.push(check_set(kv)?);
             args.remove(i);
         } else {
             i += 1;
@@ -97,7 +132,7 @@ fn take_sets(args: &mut Vec<String>) -> Result<Vec<String>, String> {
 
 /// The environment for a preloaded child: LD_PRELOAD with the shim first, CELGL_CONFIG with
 /// the --set values appended.
-pub fn preload_env(shim: &std::path::Path, sets: &[String]) -> Vec<(String, String)> {
+pub fn preload_env(shim: &Path, sets: &[String]) -> Vec<(String, String)> {
     let mut preload = shim.display().to_string();
     if let Ok(old) = std::env::var("LD_PRELOAD") {
         if !old.is_empty() {
@@ -131,6 +166,8 @@ fn main() -> ExitCode {
     }
     let cmd = args.remove(0);
     let result = match cmd.as_str() {
+        // Not a user command: the helper `celgl snap` starts (see procs.rs).
+        procs::WATCHDOG => return procs::run_watchdog(),
         "-h" | "--help" | "help" => {
             print!("{HELP}\n{}", settings_text());
             Ok(ExitCode::SUCCESS)
@@ -149,7 +186,8 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("celgl: {e}");
-            ExitCode::from(2)
+            // Stopped by a signal: the conventional 128 + its number.
+            procs::caught().map_or(ExitCode::from(2), |sig| ExitCode::from(128 + sig as u8))
         }
     }
 }

@@ -1,0 +1,298 @@
+//! The launcher on a shared host (issue 8): `celgl snap` never writes through a symlink at
+//! its output names, leaves no process behind however it is stopped, and `celgl run`/`snap`
+//! refuse, in one line, what would make the preload fail silently or a setting be ignored.
+//!
+//! What is checked is independent of celgl: file contents and link targets read back from
+//! the file system, processes read from /proc, exit statuses and the lines on stderr.
+//! Needs `cargo build --release` (target/release/celgl and libcelgl_shim.so), Xvfb and
+//! glxgears (mesa-utils).
+
+use std::os::unix::fs::symlink;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn release(name: &str) -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/release").join(name);
+    assert!(p.exists(), "{} not found: run `cargo build --release` first", p.display());
+    p
+}
+
+fn celgl() -> PathBuf {
+    release("celgl")
+}
+
+fn shim() -> PathBuf {
+    release("libcelgl_shim.so")
+}
+
+/// A fresh, empty folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-launcher").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The launcher with a clean environment: no display (snap starts its own Xvfb), no
+/// inherited preload or settings, the shim from this build.
+fn launcher(exe: &Path) -> Command {
+    let mut cmd = Command::new(exe);
+    cmd.env_remove("DISPLAY")
+        .env_remove("LD_PRELOAD")
+        .env_remove("CELGL_CONFIG")
+        .env_remove("CELGL_CONFIG_FILE")
+        .env("CELGL_SHIM", shim());
+    cmd
+}
+
+/// Asserts a refusal: a non-zero exit with exactly one line on stderr, which starts
+/// "celgl: " once and contains every one of `words`; the program must not have run.
+fn assert_refused(o: &Output, words: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!o.status.success(), "expected a refusal, got {}; stderr: {err}", o.status);
+    assert_eq!(err.lines().count(), 1, "one line expected: {err:?}");
+    assert!(err.starts_with("celgl: ") && !err.starts_with("celgl: celgl:"), "{err:?}");
+    for w in words {
+        assert!(err.contains(w), "{w:?} missing from {err:?}");
+    }
+    assert!(!out.contains("PROGRAM RAN"), "the program ran: {out:?}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 13: output names that are symlinks.
+
+const PRECIOUS: &str = "precious, must not be overwritten\n";
+
+/// A symlink already at any of the three output names is refused before anything runs, and
+/// the file it points at is left as it was.
+#[test]
+fn snap_refuses_an_output_name_that_is_a_symlink() {
+    for name in ["shot.png", "shot.stock.png", "shot.cel.png"] {
+        let dir = scratch(&format!("symlink-{name}"));
+        let victim = dir.join("victim.txt");
+        std::fs::write(&victim, PRECIOUS).unwrap();
+        symlink(&victim, dir.join(name)).unwrap();
+        let o = launcher(&celgl())
+            .args(["snap", "--frame", "2", "--timeout", "60", "--out"])
+            .arg(dir.join("shot.png"))
+            .args(["--", "sh", "-c", "echo PROGRAM RAN; exec glxgears -geometry 64x64"])
+            .output()
+            .unwrap();
+        assert_refused(&o, &[name, "symbolic link"]);
+        assert!(std::fs::read(&victim).unwrap() == PRECIOUS.as_bytes(), "{name}: the link's target was written");
+        assert!(std::fs::symlink_metadata(dir.join(name)).unwrap().file_type().is_symlink());
+    }
+}
+
+/// A symlink planted at the output names while the program runs (here by the program
+/// itself) is replaced by the new file, not followed: each output is written to a
+/// temporary file in the same folder and renamed over the final name.
+#[test]
+fn snap_replaces_a_symlink_planted_while_it_runs_instead_of_following_it() {
+    let dir = scratch("symlink-planted");
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, PRECIOUS).unwrap();
+    let plant = format!(
+        "ln -s {v} {d}/shot.png 2>/dev/null; ln -s {v} {d}/shot.cel.png 2>/dev/null; exec glxgears -geometry 64x64",
+        v = victim.display(),
+        d = dir.display()
+    );
+    let o = launcher(&celgl())
+        .args(["snap", "--frame", "2", "--timeout", "60", "--out"])
+        .arg(dir.join("shot.png"))
+        .args(["--", "sh", "-c", &plant])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "snap failed: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&victim).unwrap() == PRECIOUS.as_bytes(), "a planted link was followed");
+    for name in ["shot.png", "shot.stock.png", "shot.cel.png"] {
+        let m = std::fs::symlink_metadata(dir.join(name)).unwrap();
+        assert!(m.file_type().is_file(), "{name} should be a regular file now");
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{name} is not a PNG");
+    }
+    // Nothing else is left in the folder: no temporary files, no reports.
+    let mut left: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    left.sort();
+    assert_eq!(left, ["shot.cel.png", "shot.png", "shot.stock.png", "victim.txt"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 14: nothing survives the launcher.
+
+/// (parent pid, start time in clock ticks, command name) of a live process; None when it is
+/// gone or a zombie (a zombie has ended; only its entry waits to be reaped).
+fn proc_stat(pid: u32) -> Option<(u32, u64, String)> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let (open, close) = (s.find('(')?, s.rfind(')')?);
+    let comm = s[open + 1..close].to_string();
+    let f: Vec<&str> = s[close + 2..].split_whitespace().collect();
+    // After the command: state, ppid, ..., starttime is field 22 of the whole line.
+    if f[0] == "Z" || f[0] == "X" {
+        return None;
+    }
+    Some((f[1].parse().ok()?, f[19].parse().ok()?, comm))
+}
+
+/// Every live descendant of `root`: (pid, start time, name).
+fn descendants(root: u32) -> Vec<(u32, u64, String)> {
+    let all: Vec<(u32, (u32, u64, String))> = std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter_map(|pid| Some((pid, proc_stat(pid)?)))
+        .collect();
+    let mut found = vec![root];
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < found.len() {
+        for (pid, (ppid, start, comm)) in &all {
+            if *ppid == found[i] && !found.contains(pid) {
+                found.push(*pid);
+                out.push((*pid, *start, comm.clone()));
+            }
+        }
+        i += 1;
+    }
+    out
+}
+
+/// Those of `procs` still alive (same pid and start time, so a reused pid does not count).
+fn survivors(procs: &[(u32, u64, String)]) -> Vec<(u32, u64, String)> {
+    procs.iter().filter(|(pid, start, _)| proc_stat(*pid).is_some_and(|s| s.1 == *start)).cloned().collect()
+}
+
+fn wait_with_timeout(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if let Ok(Some(st)) = child.try_wait() {
+            return Some(st);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    None
+}
+
+/// Starts `celgl snap` on a wrapper program that forks (a shell with two background
+/// sleeps, never drawing), waits until Xvfb and the sleeps run, stops the launcher with
+/// `signal`, and checks that no process it started (Xvfb, the shell, its children) is
+/// left, by pid and start time, and no temporary file.
+fn nothing_survives(signal: i32) {
+    let dir = scratch(&format!("signal-{signal}"));
+    let mut child = launcher(&celgl())
+        .args(["snap", "--timeout", "300", "--out"])
+        .arg(dir.join("shot.png"))
+        .args(["--", "sh", "-c", "sleep 300 & sleep 301 & wait"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let procs = loop {
+        let d = descendants(child.id());
+        let sleeps = d.iter().filter(|p| p.2 == "sleep").count();
+        if sleeps == 2 && d.iter().any(|p| p.2 == "Xvfb") {
+            break d;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "the program did not start: {d:?}");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    // SAFETY: kill(2) on our own child, which we have not yet reaped, so its pid is still ours.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+    let status = wait_with_timeout(&mut child, Duration::from_secs(10));
+    if status.is_none() {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let t1 = Instant::now();
+    let mut left = survivors(&procs);
+    while !left.is_empty() && t1.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(50));
+        left = survivors(&procs);
+    }
+    for (pid, _, _) in &left {
+        // SAFETY: kill(2) on a process this test started (through the launcher), identified
+        // by pid and start time just above; cleaning up after a failure.
+        unsafe { libc::kill(*pid as i32, libc::SIGKILL) };
+    }
+    let status = status.unwrap_or_else(|| panic!("the launcher did not stop on signal {signal}"));
+    assert!(!status.success(), "signal {signal}: {status}");
+    assert!(left.is_empty(), "signal {signal}: left running {left:?} (of {procs:?})");
+    // Nor its temporary folder beside the output.
+    let mut files = Vec::new();
+    while t1.elapsed() < Duration::from_secs(5) {
+        files = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect::<Vec<_>>();
+        if files.is_empty() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(files.is_empty(), "signal {signal}: left {files:?}");
+}
+
+#[test]
+fn nothing_survives_sigterm() {
+    nothing_survives(libc::SIGTERM);
+}
+
+#[test]
+fn nothing_survives_sigint() {
+    nothing_survives(libc::SIGINT);
+}
+
+#[test]
+fn nothing_survives_sigkill() {
+    nothing_survives(libc::SIGKILL);
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 15: what would be silently ignored.
+
+/// Hard-links (or copies) `from` to `to`.
+fn place(from: &Path, to: &Path) {
+    if std::fs::hard_link(from, to).is_err() {
+        std::fs::copy(from, to).unwrap();
+    }
+}
+
+/// LD_PRELOAD splits on spaces and colons: a shim installed under such a path would not be
+/// preloaded, and the program would run unshaded without a word. `run` and `snap` refuse,
+/// whether the path comes from where the launcher is installed or from CELGL_SHIM.
+#[test]
+fn a_shim_path_with_a_space_or_colon_is_refused() {
+    for (i, folder) in ["with space", "with:colon"].into_iter().enumerate() {
+        let dir = scratch(&format!("path-{i}")).join(folder);
+        std::fs::create_dir_all(&dir).unwrap();
+        place(&celgl(), &dir.join("celgl"));
+        place(&shim(), &dir.join("libcelgl_shim.so"));
+        let prog = ["--", "sh", "-c", "echo PROGRAM RAN"];
+        // Installed there: the shim next to the launcher.
+        let o = launcher(&dir.join("celgl")).env_remove("CELGL_SHIM").arg("run").args(prog).output().unwrap();
+        assert_refused(&o, &[folder, "LD_PRELOAD"]);
+        let o = launcher(&dir.join("celgl")).env_remove("CELGL_SHIM").arg("snap").args(prog).output().unwrap();
+        assert_refused(&o, &[folder, "LD_PRELOAD"]);
+        // Named by CELGL_SHIM.
+        let o =
+            launcher(&celgl()).env("CELGL_SHIM", dir.join("libcelgl_shim.so")).arg("run").args(prog).output().unwrap();
+        assert_refused(&o, &[folder, "LD_PRELOAD"]);
+    }
+    // The same check passes an ordinary path: the program runs.
+    let o = launcher(&celgl()).args(["run", "--", "sh", "-c", "echo PROGRAM RAN"]).output().unwrap();
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("PROGRAM RAN"), "{o:?}");
+}
+
+/// `--set=KEY=VALUE` is checked as `--set KEY=VALUE` is, with the same one-line message,
+/// before the program starts.
+#[test]
+fn set_with_an_equals_sign_is_checked_like_set_with_a_space() {
+    let prog = ["--", "sh", "-c", "echo PROGRAM RAN"];
+    let spaced = launcher(&celgl()).args(["run", "--set", "mode=bogus"]).args(prog).output().unwrap();
+    let joined = launcher(&celgl()).args(["run", "--set=mode=bogus"]).args(prog).output().unwrap();
+    assert_refused(&spaced, &["mode", "bogus"]);
+    assert_refused(&joined, &["mode", "bogus"]);
+    assert_eq!(spaced.stderr, joined.stderr);
+    let snap = launcher(&celgl()).args(["snap", "--set=threshold=2"]).args(prog).output().unwrap();
+    assert_refused(&snap, &["threshold"]);
+}
