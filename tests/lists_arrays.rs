@@ -234,3 +234,20 @@ fn list_changing_a_light_kind_between_draws_is_drawn_stock() {
     let shaded = run("list_material", "");
     assert_ne!(shaded.diff_count(&render("list_material", N, N, None, &[]).image), 0);
 }
+
+/// A thread that exits with a context current does not take celgl's model of that context
+/// with it: drawn on the main thread afterwards, the context is shaded with the state the
+/// thread set (issue 8, item 11). Before, the model died with the thread and the sphere was
+/// shaded from default state (here: drawn stock, as the model thought lighting was off).
+#[test]
+fn a_context_outlives_the_thread_it_was_current_on() {
+    let stock = render("thread_exit_current", N, N, None, &[]).image;
+    assert_eq!(stock.diff_count(&render("sphere_dir", N, N, None, &[]).image), 0, "the scene itself is sphere_dir");
+    for cfg in PASSING {
+        let cel = run("thread_exit_current", cfg);
+        let want = run("sphere_dir", cfg);
+        let diff = cel.diff_count(&want);
+        assert_eq!(diff, 0, "{}: {diff} pixels differ from sphere_dir under celgl", label("thread_exit_current", cfg));
+        assert_ne!(cel.diff_count(&stock), 0, "{cfg}: shaded");
+    }
+}

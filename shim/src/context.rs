@@ -133,9 +133,39 @@ pub fn created(key: usize, share: usize) {
 /// threads; the mutex is taken only in MakeCurrent and Destroy, never per draw call.
 static PARKED: Mutex<Option<HashMap<usize, Box<Context>>>> = Mutex::new(None);
 
+/// A thread's slot for its current context. The model belongs to the context, not the
+/// thread: a thread that exits with a context still current parks it, as MakeCurrent would,
+/// so the context made current elsewhere later keeps its state.
+struct Slot(RefCell<Option<Box<Context>>>);
+
+impl std::ops::Deref for Slot {
+    type Target = RefCell<Option<Box<Context>>>;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        let Some(mut c) = self.0.get_mut().take() else { return };
+        if c.key == 0 {
+            return; // never made current through a hooked MakeCurrent: nothing to find it by
+        }
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            if !c.broken {
+                sync_in(&mut c); // the fast path's attributes (no destructor: still readable)
+            }
+            update_tracking(&mut c, false);
+        }));
+        // No GL call here: the driver's own per-thread state may be gone already. A pending
+        // batch stays pending and is drawn by the next call on the context, wherever it is.
+        with_parked(|p| p.insert(c.key, c));
+    }
+}
+
 thread_local! {
     /// The context current on this thread.
-    static CURRENT: RefCell<Option<Box<Context>>> = const { RefCell::new(None) };
+    static CURRENT: Slot = const { Slot(RefCell::new(None)) };
 }
 
 fn with_parked<R>(f: impl FnOnce(&mut HashMap<usize, Box<Context>>) -> R) -> R {

@@ -1198,6 +1198,35 @@ static void *thread_main(void *arg)
     return NULL;
 }
 
+/*
+ * thread_exit_current: a thread makes the main context current, sets up sphere_dir's state
+ * (projection, lights, material) and exits with the context still current; the main thread
+ * then makes the context current again and draws the sphere. The state belongs to the
+ * context, not the thread: expected exactly sphere_dir's image (stock and under celgl).
+ */
+static void *thread_exit_main(void *arg)
+{
+    int *ok = arg;
+    *ok = OSMesaMakeCurrent(g_ctx_a, g_buf_a, GL_UNSIGNED_BYTE, W, H);
+    if (*ok) {
+        common_setup();
+        standard_lighting(1, 1, 1, 0);
+    }
+    return NULL; /* exits with the context current */
+}
+
+static int scene_thread_exit_current(void)
+{
+    pthread_t th;
+    int ok = 0;
+    OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
+    if (pthread_create(&th, NULL, thread_exit_main, &ok)) return 0;
+    pthread_join(th, NULL);
+    if (!ok || !OSMesaMakeCurrent(g_ctx_a, g_buf_a, GL_UNSIGNED_BYTE, W, H)) return 0;
+    sphere(1.0, 1.0f, 0);
+    return 1;
+}
+
 static int scene_two_threads(void)
 {
     ThreadJob jobs[2];
@@ -1282,11 +1311,14 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();
     else if (!strcmp(name, "interleaved_sphere")) scene_interleaved_sphere();
     else if (!strcmp(name, "colorarray_spheres")) scene_colorarray_spheres();
-    else if (!strcmp(name, "two_contexts") || !strcmp(name, "two_threads") || !strcmp(name, "list_shared")) {
+    else if (!strcmp(name, "two_contexts") || !strcmp(name, "two_threads") || !strcmp(name, "list_shared")
+             || !strcmp(name, "thread_exit_current")) {
         g_ctx_a = ctx;
         g_buf_a = buf;
-        int ok = !strcmp(name, "two_contexts") ? scene_two_contexts()
-                 : !strcmp(name, "list_shared") ? scene_list_shared() : scene_two_threads();
+        int ok = !strcmp(name, "two_contexts")          ? scene_two_contexts()
+                 : !strcmp(name, "list_shared")         ? scene_list_shared()
+                 : !strcmp(name, "thread_exit_current") ? scene_thread_exit_current()
+                                                        : scene_two_threads();
         if (!ok) {
             fprintf(stderr, "%s failed\n", name);
             return 4;
