@@ -41,37 +41,9 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
         return;
     }
     let mut px = vec![0u8; w as usize * h as usize * 4];
-    // Save what glReadPixels depends on, read the back buffer, put it all back.
-    let mut saved = [0i32; 6];
-    for (i, p) in [
-        GL_READ_BUFFER,
-        GL_PACK_ALIGNMENT,
-        GL_PACK_ROW_LENGTH,
-        GL_PACK_SKIP_ROWS,
-        GL_PACK_SKIP_PIXELS,
-        GL_PIXEL_PACK_BUFFER_BINDING,
-    ]
-    .iter()
-    .enumerate()
     {
-        call!(glGetIntegerv(*p, &mut saved[i]));
-    }
-    if saved[5] != 0 {
-        call!(glBindBuffer(GL_PIXEL_PACK_BUFFER, 0));
-    }
-    call!(glReadBuffer(GL_BACK));
-    call!(glPixelStorei(GL_PACK_ALIGNMENT, 1));
-    call!(glPixelStorei(GL_PACK_ROW_LENGTH, 0));
-    call!(glPixelStorei(GL_PACK_SKIP_ROWS, 0));
-    call!(glPixelStorei(GL_PACK_SKIP_PIXELS, 0));
-    call!(glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, px.as_mut_ptr() as *mut _));
-    call!(glReadBuffer(saved[0] as u32));
-    call!(glPixelStorei(GL_PACK_ALIGNMENT, saved[1]));
-    call!(glPixelStorei(GL_PACK_ROW_LENGTH, saved[2]));
-    call!(glPixelStorei(GL_PACK_SKIP_ROWS, saved[3]));
-    call!(glPixelStorei(GL_PACK_SKIP_PIXELS, saved[4]));
-    if saved[5] != 0 {
-        call!(glBindBuffer(GL_PIXEL_PACK_BUFFER, saved[5] as u32));
+        let _pack = crate::draw::scope::ReadBackDefaults::set();
+        call!(glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, px.as_mut_ptr() as *mut _));
     }
     let report = with_current(|c| {
         let st = &c.draw.stats;

@@ -314,3 +314,51 @@ impl Drop for RampUnit {
         }
     }
 }
+
+/// The state glReadPixels depends on (read buffer, pack alignment, row length and skips, the
+/// pack buffer) set for reading the back buffer tightly into client memory; the program's
+/// values put back on drop.
+pub struct ReadBackDefaults {
+    saved: [i32; 6],
+}
+
+const READ_BACK_STATE: [u32; 6] = [
+    GL_READ_BUFFER,
+    GL_PACK_ALIGNMENT,
+    GL_PACK_ROW_LENGTH,
+    GL_PACK_SKIP_ROWS,
+    GL_PACK_SKIP_PIXELS,
+    GL_PIXEL_PACK_BUFFER_BINDING,
+];
+
+impl ReadBackDefaults {
+    /// Reads the back buffer, RGBA rows packed with no padding, into client memory.
+    pub fn set() -> ReadBackDefaults {
+        let mut saved = [0i32; 6];
+        for (v, &p) in saved.iter_mut().zip(READ_BACK_STATE.iter()) {
+            call!(glGetIntegerv(p, v));
+        }
+        if saved[5] != 0 {
+            call!(glBindBuffer(GL_PIXEL_PACK_BUFFER, 0));
+        }
+        call!(glReadBuffer(GL_BACK));
+        call!(glPixelStorei(GL_PACK_ALIGNMENT, 1));
+        call!(glPixelStorei(GL_PACK_ROW_LENGTH, 0));
+        call!(glPixelStorei(GL_PACK_SKIP_ROWS, 0));
+        call!(glPixelStorei(GL_PACK_SKIP_PIXELS, 0));
+        ReadBackDefaults { saved }
+    }
+}
+
+impl Drop for ReadBackDefaults {
+    fn drop(&mut self) {
+        let s = self.saved;
+        call!(glReadBuffer(s[0] as u32));
+        for (&p, &v) in READ_BACK_STATE[1..5].iter().zip(s[1..5].iter()) {
+            call!(glPixelStorei(p, v));
+        }
+        if s[5] != 0 {
+            call!(glBindBuffer(GL_PIXEL_PACK_BUFFER, s[5] as u32));
+        }
+    }
+}
