@@ -166,16 +166,12 @@ fn colours(key: &ShadingKey) -> String {
         match cm {
             None => {
                 // The driver's own products of light and material, as the list or draw sets them.
-                write!(out, "    vec3 base{face} = gl_{name}LightModelProduct.sceneColor.rgb").expect(w);
-                for (i, _) in key.enabled_lights() {
-                    write!(out, " + gl_{name}LightProduct[{i}].ambient.rgb").expect(w);
-                }
-                out.push_str(";\n");
-                write!(out, "    vec3 lit{face} = base{face}").expect(w);
-                for (i, _) in key.enabled_lights() {
-                    write!(out, " + gl_{name}LightProduct[{i}].diffuse.rgb").expect(w);
-                }
-                out.push_str(";\n");
+                let base = sum_over_lights(key, &format!("gl_{name}LightModelProduct.sceneColor.rgb"), |i| {
+                    format!("gl_{name}LightProduct[{i}].ambient.rgb")
+                });
+                let lit =
+                    sum_over_lights(key, &format!("base{face}"), |i| format!("gl_{name}LightProduct[{i}].diffuse.rgb"));
+                writeln!(out, "    vec3 base{face} = {base};\n    vec3 lit{face} = {lit};").expect(w);
                 writeln!(out, "    float a{face} = {mat}.diffuse.a;").expect(w);
             }
             Some(c) => {
@@ -183,16 +179,10 @@ fn colours(key: &ShadingKey) -> String {
                 let am = if p.ambient() { "gl_Color".to_string() } else { format!("{mat}.ambient") };
                 let dm = if p.diffuse() { "gl_Color".to_string() } else { format!("{mat}.diffuse") };
                 let em = if p == ColorProperty::Emission { "gl_Color".to_string() } else { format!("{mat}.emission") };
-                write!(out, "    vec3 amb{face} = gl_LightModel.ambient.rgb").expect(w);
-                for (i, _) in key.enabled_lights() {
-                    write!(out, " + gl_LightSource[{i}].ambient.rgb").expect(w);
-                }
-                out.push_str(";\n");
-                write!(out, "    vec3 dif{face} = vec3(0.0)").expect(w);
-                for (i, _) in key.enabled_lights() {
-                    write!(out, " + gl_LightSource[{i}].diffuse.rgb").expect(w);
-                }
-                out.push_str(";\n");
+                let amb =
+                    sum_over_lights(key, "gl_LightModel.ambient.rgb", |i| format!("gl_LightSource[{i}].ambient.rgb"));
+                let dif = sum_over_lights(key, "vec3(0.0)", |i| format!("gl_LightSource[{i}].diffuse.rgb"));
+                writeln!(out, "    vec3 amb{face} = {amb};\n    vec3 dif{face} = {dif};").expect(w);
                 writeln!(out, "    vec3 base{face} = {em}.rgb + amb{face} * {am}.rgb;").expect(w);
                 writeln!(out, "    vec3 lit{face} = base{face} + dif{face} * {dm}.rgb;").expect(w);
                 writeln!(out, "    float a{face} = {dm}.a;").expect(w);
@@ -202,6 +192,16 @@ fn colours(key: &ShadingKey) -> String {
         writeln!(out, "    {} = vec4(clamp(lit{face}, 0.0, 1.0), {}.a);", vary.1, vary.0).expect(w);
     }
     out
+}
+
+/// `first` plus `term(i)` for every enabled light i, as a GLSL expression.
+fn sum_over_lights(key: &ShadingKey, first: &str, term: impl Fn(usize) -> String) -> String {
+    let mut e = first.to_string();
+    for (i, _) in key.enabled_lights() {
+        e.push_str(" + ");
+        e.push_str(&term(i));
+    }
+    e
 }
 
 /// The program's texture coordinate on unit 0, generated as fixed function would.
