@@ -79,7 +79,11 @@ fn snap(name: &str, frame: u32, sets: &[&str], prog: &str, args: &[&str]) -> Sna
     }
     cmd.arg("--").arg(prog).args(args);
     cmd.env_remove("DISPLAY").env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG");
-    cmd.env("CELGL_SHIM", concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/libcelgl_shim.so"));
+    cmd.env(
+        "CELGL_SHIM",
+        std::env::var("CELGL_TEST_SHIM")
+            .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/libcelgl_shim.so").into()),
+    );
     let o = cmd.output().expect("run celgl snap");
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "celgl snap {prog} failed: {}\n{text}", String::from_utf8_lossy(&o.stderr));
@@ -153,4 +157,17 @@ fn freeglut_solid_shapes_from_vertex_arrays() {
     assert_cel_like(&s, 3);
     let off = snap("glut-shapes-arrays-off", 5, &["arrays=off"], prog, &[]);
     assert!(off.cel.0 > 9, "with arrays=off the shapes stay smooth: {:?}", off.cel);
+}
+
+/// A program that fetches glXSwapBuffers and glXMakeCurrent through glXGetProcAddress (as
+/// SDL2 does) still has its swaps and context seen: the capture is taken at frame 5 (before,
+/// snap said the program exited before frame 5) and the batched lit geometry is in it.
+#[test]
+fn swaps_fetched_through_get_proc_address_are_seen() {
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/getproc_swap.c");
+    let bin = out_dir().join("getproc_swap");
+    compile_c(Path::new(src), &bin, &[], &["GL", "GLU", "X11", "m"]).unwrap_or_else(|e| panic!("{e}"));
+    let s = snap("getproc-swap", 5, &[], bin.to_str().unwrap(), &[]);
+    assert!(report_count(&s.report, "immediate_split") > 0, "{}", s.report);
+    assert_cel_like(&s, 1);
 }

@@ -203,14 +203,18 @@ fn guard(f: impl FnOnce() + std::panic::UnwindSafe) {
     let _ = std::panic::catch_unwind(f);
 }
 
-/// The shim's own function for a GL name, if it hooks it.
+/// The shim's own function for a name asked of GetProcAddress, if it hooks it: GL functions,
+/// and the window-system ones (glXSwapBuffers, glXMakeCurrent, eglSwapBuffers, ...), which
+/// programs such as SDL2 fetch this way; without them celgl would miss those swaps and
+/// context changes.
 fn own_function(name: *const c_char) -> Option<*const c_void> {
     if name.is_null() {
         return None;
     }
     // SAFETY: GetProcAddress takes a NUL-terminated string; null was checked.
     let name = unsafe { CStr::from_ptr(name) }.to_bytes();
-    own_by_name(name, false)
+    let window = name.starts_with(b"glX") || name.starts_with(b"egl") || name.starts_with(b"OSMesa");
+    own_by_name(name, window)
 }
 
 /// Looks a name up among the shim's exports: the GL ones, and with `window` also the
