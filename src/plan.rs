@@ -146,7 +146,7 @@ impl PassReason {
     /// For the log and reports.
     pub fn text(self) -> &'static str {
         match self {
-            PassReason::ProgramShader => "the program's own shader is bound",
+            PassReason::ProgramShader => "the program draws with its own shaders: left as it is",
             PassReason::TexGen => "texture coordinate generation other than S/T object, eye or sphere map on unit 0",
             PassReason::OtherTextureUnits => "textures on units other than 0, or not 2D",
             PassReason::NoGlsl => "the driver has no GLSL 1.20",

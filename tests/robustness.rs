@@ -134,13 +134,17 @@ fn programs_own_shader_is_left_exactly_as_it_is() {
         }
         let o = cmd.output().unwrap();
         assert!(o.status.success(), "{config:?}: {}", String::from_utf8_lossy(&o.stderr));
-        std::fs::read(&out).unwrap()
+        (std::fs::read(&out).unwrap(), String::from_utf8_lossy(&o.stderr).into_owned())
     };
-    let stock = run(None);
+    let (stock, _) = run(None);
     assert!(stock.chunks(4).filter(|p| p[3] != 0).count() > 3000, "three spheres drawn");
     for mode in ["mode=auto", "mode=vertex", "mode=split", "mode=pixel"] {
-        assert!(run(Some(mode)) == stock, "{mode}: the program's shaded draws changed");
+        assert!(run(Some(mode)).0 == stock, "{mode}: the program's shaded draws changed");
     }
+    // And the log says so, once (issue 9, item 11).
+    let (_, log) = run(Some("log=stderr"));
+    let said = log.lines().filter(|l| l.contains("the program draws with its own shaders: left as it is")).count();
+    assert_eq!(said, 1, "{log}");
 }
 
 /// The program's glPixelTransfer scale and bias (which apply to texture uploads) do not leak
