@@ -51,6 +51,28 @@ pub struct Driver {
     pub glsl: bool,
 }
 
+/// What the plan may ask of the driver, asked only for draws that need it (the split path
+/// needs nothing of it). A closure returning the capabilities serves where every texture is
+/// complete (the unit tests).
+pub trait Facts {
+    /// The driver's capabilities; None when it lacks what celgl's own GL objects need.
+    fn driver(&mut self) -> Option<Driver>;
+    /// Whether the 2D texture bound on unit 0 is complete. GL samples an incomplete texture
+    /// (texture 0, a name with no image, a mipmap filter without the mipmaps) as if texturing
+    /// were off; the toon program must do the same.
+    fn unit0_texture_complete(&mut self) -> bool;
+}
+
+impl<F: FnMut() -> Option<Driver>> Facts for F {
+    fn driver(&mut self) -> Option<Driver> {
+        self()
+    }
+
+    fn unit0_texture_complete(&mut self) -> bool {
+        true
+    }
+}
+
 /// The settings the plan depends on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PlanSettings {
@@ -193,8 +215,8 @@ pub enum Decision {
 const BANDS: &[Pass] = &[Pass::Bands];
 
 /// The plan for one draw made with state `st` (for a list: the state its first draw sees).
-/// `driver` is asked only for draws that need it (the split path needs nothing of it).
-pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, driver: impl FnOnce() -> Option<Driver>) -> Decision {
+/// `facts` is asked only for draws that need it (the split path needs nothing of it).
+pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts) -> Decision {
     use Decision::Stock as No;
     if !st.lighting.enabled || s.mode == Mode::Off {
         return No(Stock::Silent);
@@ -204,7 +226,16 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, driver: impl FnOnce()
     }
     let key = ShadingKey::of(st);
     let per_pixel = s.mode == Mode::Pixel;
-    let shade = |path, ramp_unit, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key, note });
+    let shade = |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key, note });
+    // The program samples the texture itself: an incomplete one must count as none, as GL
+    // counts it.
+    let program_key = |facts: &mut dyn Facts| {
+        if key.tex_env != crate::shading::TexEnv::None && !facts.unit0_texture_complete() {
+            key.untextured()
+        } else {
+            key
+        }
+    };
     match kind {
         DrawKind::Immediate(mode) => {
             if split::output_for(mode).is_none() {
@@ -216,13 +247,13 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, driver: impl FnOnce()
             if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
                 let note =
                     (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
-                return shade(Path::Split, None, note);
+                return shade(Path::Split, None, key, note);
             }
-            let d = driver();
+            let d = facts.driver();
             if per_pixel || st.normal_array {
                 // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
                 match program_unit(st, &key, d) {
-                    Ok(unit) => return shade(Path::Program { per_pixel }, Some(unit), None),
+                    Ok(unit) => return shade(Path::Program { per_pixel }, Some(unit), program_key(&mut facts), None),
                     Err(PassReason::NoGlsl) if !st.normal_array => {} // per vertex on the CPU instead
                     Err(why) => return No(Stock::Pass(why)),
                 }
@@ -239,7 +270,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, driver: impl FnOnce()
                 Mode::Pixel => Some("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex"),
                 _ => None,
             };
-            shade(Path::CpuRamp { colors, two_side: key.two_side }, Some(unit), note)
+            shade(Path::CpuRamp { colors, two_side: key.two_side }, Some(unit), key, note)
         }
         DrawKind::List { .. } if !s.lists => No(Stock::Silent),
         DrawKind::Arrays if !s.arrays => No(Stock::Silent),
@@ -248,11 +279,11 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, driver: impl FnOnce()
             if key.own_program {
                 return No(Stock::Pass(PassReason::ProgramShader));
             }
-            match program_unit(st, &key, driver()) {
+            match program_unit(st, &key, facts.driver()) {
                 Ok(unit) => {
                     let note = (s.mode == Mode::Auto)
                         .then_some("auto: display lists and array draws take the toon program, per vertex");
-                    shade(Path::Program { per_pixel }, Some(unit), note)
+                    shade(Path::Program { per_pixel }, Some(unit), program_key(&mut facts), note)
                 }
                 Err(why) => No(Stock::Pass(why)),
             }
@@ -440,6 +471,35 @@ mod tests {
         let Decision::Shade(p) = plan(settings(Mode::Auto), &textured, DrawKind::Arrays, || Some(GOOD)) else {
             panic!()
         };
+        assert_eq!(p.key.tex_env, TexEnv::Modulate);
+    }
+
+    struct Incomplete;
+
+    impl Facts for Incomplete {
+        fn driver(&mut self) -> Option<Driver> {
+            Some(GOOD)
+        }
+
+        fn unit0_texture_complete(&mut self) -> bool {
+            false
+        }
+    }
+
+    #[test]
+    fn an_incomplete_texture_counts_as_none_on_the_program_path() {
+        let mut st = lit();
+        st.set_enabled(gl::TEXTURE_2D, true);
+        st.set_enabled(gl::TEXTURE_GEN_S, true);
+        for (m, k) in [(Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays), (Mode::Pixel, TRI)] {
+            let Decision::Shade(p) = plan(settings(m), &st, k, Incomplete) else { panic!() };
+            assert_eq!(p.key.tex_env, TexEnv::None, "{m:?} {k:?}");
+            assert_eq!(p.key.texgen, [crate::shading::TexGen::Off; 2]);
+            let Decision::Shade(p) = plan(settings(m), &st, k, || Some(GOOD)) else { panic!() };
+            assert_eq!(p.key.tex_env, TexEnv::Modulate, "complete: textured");
+        }
+        // Fixed function (the CPU paths) lets the driver decide: nothing to ask.
+        let Decision::Shade(p) = plan(settings(Mode::Vertex), &st, TRI, Incomplete) else { panic!() };
         assert_eq!(p.key.tex_env, TexEnv::Modulate);
     }
 

@@ -227,6 +227,12 @@ impl ShadingKey {
         }
     }
 
+    /// The same key with unit 0's texture counted as absent (it is incomplete, so GL draws
+    /// as if texturing were off).
+    pub fn untextured(self) -> ShadingKey {
+        ShadingKey { tex_env: TexEnv::None, texgen: [TexGen::Off; 2], ..self }
+    }
+
     /// The enabled lights, by index, with their kinds.
     pub fn enabled_lights(&self) -> impl Iterator<Item = (usize, LightKind)> + '_ {
         self.lights.iter().copied().enumerate().filter(|&(_, k)| k != LightKind::Off)

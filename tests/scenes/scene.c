@@ -125,6 +125,20 @@ static void common_setup(void)
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glShadeModel(GL_SMOOTH);
+    /* SCENE_TEX_INCOMPLETE=zero: GL_TEXTURE_2D enabled with texture 0 (no image) bound, as
+     * xscreensaver's text code leaves it; =mipmap: a texture with only level 0 under the
+     * default mipmap filter. Both are incomplete: GL draws as if texturing were off. */
+    const char *inc = getenv("SCENE_TEX_INCOMPLETE");
+    if (inc) {
+        static const unsigned char red[4 * 4 * 4] = {255, 0, 0, 255};
+        glEnable(GL_TEXTURE_2D);
+        if (!strcmp(inc, "mipmap")) {
+            glBindTexture(GL_TEXTURE_2D, 7);
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 4, 4, 0, GL_RGBA, GL_UNSIGNED_BYTE, red);
+        } else {
+            glBindTexture(GL_TEXTURE_2D, 0);
+        }
+    }
 }
 
 static void standard_lighting(float lx, float ly, float lz, float lw)

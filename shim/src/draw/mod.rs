@@ -153,9 +153,7 @@ impl Draw {
     /// The plan for a draw, with its pass-through counted and its note logged.
     fn decide(&mut self, st: &GlState, kind: DrawKind) -> Option<Plan> {
         let settings = self.settings;
-        let d = plan::plan(settings, st, kind, || {
-            self.gpu().map(|g| Driver { multitexture: true, max_units: g.max_units, glsl: g.glsl })
-        });
+        let d = plan::plan(settings, st, kind, ShimFacts { draw: self, st });
         match d {
             Decision::Shade(p) => {
                 if let Some(n) = p.note {
@@ -327,6 +325,49 @@ impl Default for Draw {
     fn default() -> Self {
         Draw::new()
     }
+}
+
+/// What the plan asks of the driver, answered from the context's GL side.
+struct ShimFacts<'a> {
+    draw: &'a mut Draw,
+    st: &'a GlState,
+}
+
+impl plan::Facts for ShimFacts<'_> {
+    fn driver(&mut self) -> Option<Driver> {
+        self.draw.gpu().map(|g| Driver { multitexture: true, max_units: g.max_units, glsl: g.glsl })
+    }
+
+    fn unit0_texture_complete(&mut self) -> bool {
+        unit0_texture_2d_complete(self.st)
+    }
+}
+
+/// Whether the 2D texture bound on unit 0 is complete, asked of the driver: its base level has
+/// an image, and under a mipmap filter (without GL_GENERATE_MIPMAP) the next level and the
+/// 1x1 level exist too. (A full chain check would cost a query per level on every draw; a
+/// missing chain is missing from level 1 on in practice.)
+fn unit0_texture_2d_complete(st: &GlState) -> bool {
+    let _unit0 = (st.active_texture != 0).then(|| scope::ActiveUnit::select(0, st));
+    let int = |f: &dyn Fn(&mut i32)| {
+        let mut v = 0;
+        f(&mut v);
+        v
+    };
+    let tex = |p: u32| int(&|v| crate::real::call!(glGetTexParameteriv(celgl::gl::TEXTURE_2D, p, v)));
+    let level = |l: i32, p: u32| int(&|v| crate::real::call!(glGetTexLevelParameteriv(celgl::gl::TEXTURE_2D, l, p, v)));
+    let base = tex(celgl::gl::TEXTURE_BASE_LEVEL).max(0);
+    let (w, h) = (level(base, celgl::gl::TEXTURE_WIDTH), level(base, celgl::gl::TEXTURE_HEIGHT));
+    if w <= 0 || h <= 0 {
+        return false;
+    }
+    let min = tex(celgl::gl::TEXTURE_MIN_FILTER) as u32;
+    if min == celgl::gl::NEAREST || min == celgl::gl::LINEAR || tex(celgl::gl::GENERATE_MIPMAP) != 0 {
+        return true;
+    }
+    let top = base + (31 - (w.max(h) as u32).leading_zeros()) as i32; // the 1x1 level
+    let last = top.min(tex(celgl::gl::TEXTURE_MAX_LEVEL));
+    [base + 1, last].iter().filter(|&&l| l > base && l <= last).all(|&l| level(l, celgl::gl::TEXTURE_WIDTH) > 0)
 }
 
 #[inline]
