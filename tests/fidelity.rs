@@ -34,3 +34,36 @@ fn an_incomplete_texture_draws_as_untextured() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// Infinite and subnormal normals get the band of their direction, as the CPU paths give it:
+/// a quad facing +z with normal (0,0,+inf) or (0,0,1e-40) is lit (L.n = 0.577 > 0.5) and with
+/// (0,0,-inf) in shadow, in every mode, immediate and from a list (issue 9, item 7: the program
+/// gave infinite normals the shadow band). Subnormal normals are checked where celgl's CPU sees
+/// them (immediate mode outside pixel mode): llvmpipe flushes subnormal vertex attributes to
+/// zero before a shader runs, and GLSL 1.20 cannot see their bits (README, what does not work).
+#[test]
+fn infinite_and_subnormal_normals_get_the_band_of_their_direction() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let (cs, ci) = l.bands(&values::STD_MATERIAL);
+    let mut bad = Vec::new();
+    for (nz, want) in [("inf", ci), ("-inf", cs), ("1", ci), ("-1", cs), ("1e-40", ci), ("-1e-40", cs)] {
+        for list in [false, true] {
+            for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
+                let program_path = list || cfg == "mode=pixel";
+                if nz.contains("e-40") && program_path {
+                    continue;
+                }
+                let mut env = vec![("SCENE_NZ", nz)];
+                if list {
+                    env.push(("SCENE_LIST", "1"));
+                }
+                let img = render("normal_quad", N, N, Some(cfg), &env).image;
+                let centre = img.px(N / 2, N / 2);
+                if !close(centre, want, 2) {
+                    bad.push(format!("nz={nz} list={list} [{cfg}]: centre {centre:?}, want {want:?}"));
+                }
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

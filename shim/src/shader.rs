@@ -34,6 +34,18 @@ const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
     \x20   float l = length(u);\n\
     \x20   if (!(l > 0.0)) return vec4(0.0);\n\
     \x20   return vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25);\n\
+    }\n\
+    vec3 object_normal(vec3 v) {\n\
+    \x20   // As the CPU paths: an infinite normal's direction is that of its infinite components,\n\
+    \x20   // a NaN one has none, a tiny one (below f32's normal range after the matrix) keeps its\n\
+    \x20   // direction.\n\
+    \x20   if (any(greaterThan(abs(v), vec3(3.0e38)))) {\n\
+    \x20       if (!all(equal(v, v))) return vec3(0.0);\n\
+    \x20       return normalize(vec3(abs(v.x) > 3.0e38 ? sign(v.x) : 0.0, abs(v.y) > 3.0e38 ? sign(v.y) : 0.0,\n\
+    \x20                             abs(v.z) > 3.0e38 ? sign(v.z) : 0.0));\n\
+    \x20   }\n\
+    \x20   float m = max(abs(v.x), max(abs(v.y), abs(v.z)));\n\
+    \x20   return (m > 0.0 && m < 1.0e-30) ? normalize(v * 1.0e30) : v;\n\
     }\n";
 
 impl Variant {
@@ -75,7 +87,7 @@ impl Variant {
              \x20   gl_ClipVertex = eye;\n\
              {tex}{fog_vs}\
              \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
-             \x20   vec3 n = gl_NormalMatrix * gl_Normal;\n\
+             \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
              {normal}{per_vertex_terms}{colours}\
              \x20   gl_FrontColor = v_ci;\n\
              }}\n"

@@ -456,6 +456,36 @@ static void scene_degenerate(float nscale)
 }
 
 /*
+ * normal_quad: lighting as sphere_dir; a quad over the middle of the frame (x, y in
+ * [-0.5, 0.5]) with one normal (0, 0, SCENE_NZ) for all four vertices (SCENE_NZ read with
+ * strtof: "inf", "-inf", "1e-40" (subnormal), ...), in immediate mode, or compiled into a
+ * display list and called when SCENE_LIST is set. L.n of the direction (0,0,+-1) is +-0.577.
+ */
+static void scene_normal_quad(void)
+{
+    const char *nz_s = getenv("SCENE_NZ");
+    float nz = nz_s ? strtof(nz_s, NULL) : 1.0f;
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint l = 0;
+    if (getenv("SCENE_LIST")) {
+        l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+    }
+    glBegin(GL_QUADS);
+    glNormal3f(0.0f, 0.0f, nz);
+    glVertex3f(-0.5f, -0.5f, 0.0f);
+    glVertex3f(0.5f, -0.5f, 0.0f);
+    glVertex3f(0.5f, 0.5f, 0.0f);
+    glVertex3f(-0.5f, 0.5f, 0.0f);
+    glEnd();
+    if (l) {
+        glEndList();
+        glCallList(l);
+    }
+}
+
+/*
  * Two directional lights, both specular 0:
  *   LIGHT0 at (1,0,0.3,0), ambient (0.1,0.1,0.1,1), diffuse (0.8,0.8,0.8,1)
  *   LIGHT1 at (-1,0,0.3,0), ambient (0.05,0.05,0.05,1), diffuse (0.3,0.4,0.5,1)
@@ -1312,6 +1342,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "degenerate_zero")) scene_degenerate(0.0f);
     else if (!strcmp(name, "degenerate_nan")) scene_degenerate(nanf(""));
     else if (!strcmp(name, "two_lights")) scene_two_lights();
+    else if (!strcmp(name, "normal_quad")) scene_normal_quad();
     else if (!strcmp(name, "two_sided")) scene_two_sided();
     else if (!strcmp(name, "variants")) scene_variants();
     else if (!strcmp(name, "list_rotated")) scene_list_rotated(0);
