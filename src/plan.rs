@@ -11,11 +11,11 @@
 //! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
 //! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
 //! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
-//! | immediate | pixel; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] |
+//! | immediate | pixel; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
 //! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (per-material ramp; weights under colour material, untextured) |
-//! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode) |
-//! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode) |
+//! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
+//! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //!
 //! The program path and the CPU ramp need the ramp's texture unit (the last one, if the
 //! program leaves it free) and the program path needs GLSL 1.20; otherwise the draw is stock
@@ -225,7 +225,9 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         return No(Stock::Compiling);
     }
     let key = ShadingKey::of(st);
-    let per_pixel = s.mode == Mode::Pixel;
+    // Under glShadeModel(GL_FLAT) GL lights each face once, at its provoking vertex: the
+    // per-vertex program, whose t the driver flat-shades, is exactly that, in pixel mode too.
+    let per_pixel = s.mode == Mode::Pixel && st.shade_model != gl::FLAT;
     let shade = |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key, note });
     // The program samples the texture itself: an incomplete one must count as none, as GL
     // counts it.
@@ -250,7 +252,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 return shade(Path::Split, None, key, note);
             }
             let d = facts.driver();
-            if per_pixel || st.normal_array {
+            if s.mode == Mode::Pixel || st.normal_array {
                 // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
                 match program_unit(st, &key, d) {
                     Ok(unit) => return shade(Path::Program { per_pixel }, Some(unit), program_key(&mut facts), None),
@@ -501,6 +503,15 @@ mod tests {
         // Fixed function (the CPU paths) lets the driver decide: nothing to ask.
         let Decision::Shade(p) = plan(settings(Mode::Vertex), &st, TRI, Incomplete) else { panic!() };
         assert_eq!(p.key.tex_env, TexEnv::Modulate);
+    }
+
+    #[test]
+    fn flat_shading_takes_the_per_vertex_program_in_pixel_mode() {
+        let mut flat = lit();
+        flat.shade_model = gl::FLAT;
+        for k in [TRI, LIST, DrawKind::Arrays] {
+            assert_eq!(path(plan(settings(Mode::Pixel), &flat, k, || Some(GOOD))), Path::Program { per_pixel: false });
+        }
     }
 
     #[test]

@@ -67,3 +67,62 @@ fn infinite_and_subnormal_normals_get_the_band_of_their_direction() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// glShadeModel(GL_FLAT): GL lights a flat-shaded triangle once, at its provoking vertex (the
+/// third of each GL_TRIANGLES triple), and fills it with that colour; celgl must give each face
+/// the band of its provoking vertex (issue 9, item 4). The stock driver draws the same mesh
+/// with one colour per triangle to say which pixel belongs to which triangle; the band of each
+/// triangle comes from its provoking vertex's L.n in f64. Checked on the program path: display
+/// lists, and immediate mode in pixel mode.
+#[test]
+fn flat_shading_gives_each_face_the_band_of_its_provoking_vertex() {
+    const LAT: usize = 6;
+    const LON: usize = 12;
+    let vertex = |i: usize, j: usize| {
+        let (th, ph) =
+            (std::f64::consts::PI * i as f64 / LAT as f64, 2.0 * std::f64::consts::PI * j as f64 / LON as f64);
+        [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]
+    };
+    // Triangle k's provoking vertex, in the scene's order.
+    let mut provoking = Vec::new();
+    for i in 0..LAT {
+        for j in 0..LON {
+            provoking.push(vertex(i + 1, j + 1));
+            provoking.push(vertex(i, j + 1));
+        }
+    }
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let (cs, ci) = l.bands(&values::STD_MATERIAL);
+    let mut bad = Vec::new();
+    for (list, cfg) in [(true, ""), (true, "mode=vertex"), (true, "mode=pixel"), (false, "mode=pixel")] {
+        let mut env = vec![];
+        if list {
+            env.push(("SCENE_LIST", "1"));
+        }
+        let mut id_env = env.clone();
+        id_env.push(("SCENE_IDS", "1"));
+        let ids = render("flat_mesh", N, N, None, &id_env).image;
+        let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
+        let (mut checked, mut wrong) = (0, 0);
+        for y in 0..N {
+            for x in 0..N {
+                let id = ids.px(x, y);
+                let k = (id[0] as usize | (id[1] as usize) << 8).wrapping_sub(1);
+                let Some(&p) = provoking.get(k) else { continue };
+                let t = l.t(p, p);
+                if (t - 0.5).abs() < 1e-3 {
+                    continue; // f32 against f64 at the threshold
+                }
+                checked += 1;
+                if !close(cel.px(x, y), if t >= 0.5 { ci } else { cs }, 2) {
+                    wrong += 1;
+                }
+            }
+        }
+        assert!(checked > 5000, "list={list} [{cfg}]: only {checked} pixels on the mesh");
+        if wrong != 0 {
+            bad.push(format!("list={list} [{cfg}]: {wrong} of {checked} pixels not their face's band"));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

@@ -61,7 +61,9 @@ impl Variant {
         if self.per_pixel {
             varyings.push_str("varying vec3 v_n;\nvarying vec3 v_eye;\n");
         } else {
-            varyings.push_str("varying vec2 v_t;\n");
+            // t travels in the secondary colour, a built-in colour varying, so that
+            // glShadeModel(GL_FLAT) flat-shades it as GL flat-shades lit colour: one band per
+            // face, from the provoking vertex. Mapped from [-2, 2] into the colour range.
         }
         let normal = match key.normal {
             NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
@@ -75,7 +77,7 @@ impl Variant {
         let per_vertex_terms = if self.per_pixel {
             "    v_n = n;\n    v_eye = eye3;\n"
         } else {
-            "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
+            "    gl_FrontSecondaryColor = vec4((dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0)) * 0.25 + 0.5, 0.0, 1.0);\n"
         };
         let colours = colours(key);
         let tex = texture_coordinates(key);
@@ -96,9 +98,9 @@ impl Variant {
         let t = if self.per_pixel {
             "    vec4 dn = direction(v_n);\n    float t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;\n"
         } else if two {
-            "    float t = back ? v_t.y : v_t.x;\n"
+            "    vec2 v_t = gl_SecondaryColor.rg * 4.0 - 2.0;\n    float t = back ? v_t.y : v_t.x;\n"
         } else {
-            "    float t = v_t.x;\n"
+            "    float t = gl_SecondaryColor.r * 4.0 - 2.0;\n"
         };
         let pick = if two {
             "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n"

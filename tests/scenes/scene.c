@@ -486,6 +486,54 @@ static void scene_normal_quad(void)
 }
 
 /*
+ * flat_mesh: lighting as sphere_dir under glShadeModel(GL_FLAT); a unit sphere of FLAT_LAT x
+ * FLAT_LON grid cells, two GL_TRIANGLES per cell in the order of flat_vertex() below (cell
+ * (i, j): (i,j) (i+1,j) (i+1,j+1), then (i,j) (i+1,j+1) (i,j+1); the third vertex provokes),
+ * normal = position. Drawn in immediate mode, or from a list (SCENE_LIST). With SCENE_IDS,
+ * lighting is off and triangle k has the colour (k+1) & 255, (k+1) >> 8, 0: the stock driver's
+ * own map from pixels to triangles.
+ */
+#define FLAT_LAT 6
+#define FLAT_LON 12
+static void flat_vertex(int i, int j)
+{
+    double th = M_PI * i / FLAT_LAT, ph = 2.0 * M_PI * j / FLAT_LON;
+    float x = (float)(sin(th) * cos(ph)), y = (float)(sin(th) * sin(ph)), z = (float)cos(th);
+    glNormal3f(x, y, z);
+    glVertex3f(x, y, z);
+}
+
+static void scene_flat_mesh(void)
+{
+    int ids = getenv("SCENE_IDS") != NULL;
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    if (ids) glDisable(GL_LIGHTING);
+    glShadeModel(GL_FLAT);
+    GLuint l = 0;
+    if (getenv("SCENE_LIST")) {
+        l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+    }
+    int k = 0;
+    glBegin(GL_TRIANGLES);
+    for (int i = 0; i < FLAT_LAT; i++)
+        for (int j = 0; j < FLAT_LON; j++) {
+            static const int tri[2][3][2] = {{{0, 0}, {1, 0}, {1, 1}}, {{0, 0}, {1, 1}, {0, 1}}};
+            for (int t = 0; t < 2; t++, k++) {
+                if (ids) glColor3ub((GLubyte)((k + 1) & 255), (GLubyte)((k + 1) >> 8), 0);
+                for (int v = 0; v < 3; v++) flat_vertex(i + tri[t][v][0], j + tri[t][v][1]);
+            }
+        }
+    glEnd();
+    if (l) {
+        glEndList();
+        glCallList(l);
+    }
+    glShadeModel(GL_SMOOTH);
+}
+
+/*
  * Two directional lights, both specular 0:
  *   LIGHT0 at (1,0,0.3,0), ambient (0.1,0.1,0.1,1), diffuse (0.8,0.8,0.8,1)
  *   LIGHT1 at (-1,0,0.3,0), ambient (0.05,0.05,0.05,1), diffuse (0.3,0.4,0.5,1)
@@ -1343,6 +1391,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "degenerate_nan")) scene_degenerate(nanf(""));
     else if (!strcmp(name, "two_lights")) scene_two_lights();
     else if (!strcmp(name, "normal_quad")) scene_normal_quad();
+    else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "two_sided")) scene_two_sided();
     else if (!strcmp(name, "variants")) scene_variants();
     else if (!strcmp(name, "list_rotated")) scene_list_rotated(0);
