@@ -4,8 +4,8 @@
 //!
 //! What is checked is independent of celgl: file contents and link targets read back from
 //! the file system, processes read from /proc, exit statuses and the lines on stderr.
-//! Needs `cargo build --release` (target/release/celgl and libcelgl_shim.so), Xvfb and
-//! glxgears (mesa-utils).
+//! Needs `cargo build --release` (target/release/celgl, libcelgl_shim.so and
+//! libcelgl_sameseed.so), Xvfb, glxgears (mesa-utils) and a C compiler.
 
 use std::os::unix::fs::symlink;
 use std::path::{Path, PathBuf};
@@ -295,4 +295,79 @@ fn set_with_an_equals_sign_is_checked_like_set_with_a_space() {
     assert_eq!(spaced.stderr, joined.stderr);
     let snap = launcher(&celgl()).args(["snap", "--set=threshold=2"]).args(prog).output().unwrap();
     assert_refused(&snap, &["threshold"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Issue 9, item 12: snap's same seed (libcelgl_sameseed.so).
+
+/// A program that reads the wall clock three ways and its pid, itself and through a shared
+/// library, then reads the clock again after the still period.
+const SEEDED_C: &str = r#"
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <sys/syscall.h>
+#include <sys/time.h>
+#include <time.h>
+#include <unistd.h>
+int lib_getpid(void);
+static double wall(void) { struct timeval tv; gettimeofday(&tv, 0); return tv.tv_sec + tv.tv_usec * 1e-6; }
+int main(void) {
+  struct timeval tv; gettimeofday(&tv, 0);
+  struct timespec ts; clock_gettime(CLOCK_REALTIME, &ts);
+  printf("wall %ld.%06ld %ld.%09ld %ld\n", (long)tv.tv_sec, (long)tv.tv_usec, (long)ts.tv_sec, ts.tv_nsec, (long)time(0));
+  printf("pid %d lib %d real %ld\n", getpid(), lib_getpid(), (long)syscall(SYS_getpid));
+  printf("kill-esrch %d\n", kill(getpid(), 0) == -1 && errno == ESRCH);
+  fflush(stdout);
+  for (int i = 0; i < 100; i++) wall();
+  usleep(2200000);
+  double a = wall(); usleep(300000); double b = wall();
+  printf("runs %.0f\n", (b - a) * 1000);
+  return 0;
+}
+"#;
+
+/// Under libcelgl_sameseed.so two runs read the same wall clock (the fixed epoch, to the
+/// microsecond) and the same pid from the program itself, where the real ones differ; a
+/// library's getpid is the real pid (libglvnd and Mesa use theirs), the program's cannot
+/// reach another process, and after the still period the clock runs at the real rate.
+#[test]
+fn sameseed_fixes_the_clock_and_the_programs_pid_at_start() {
+    use celgl_launcher::cc::compile_c;
+    let d = scratch("sameseed");
+    std::fs::write(d.join("lib.c"), "#include <unistd.h>\nint lib_getpid(void) { return getpid(); }\n").unwrap();
+    std::fs::write(d.join("seeded.c"), SEEDED_C).unwrap();
+    compile_c(&d.join("lib.c"), &d.join("libpidof.so"), &["-shared", "-fPIC"], &[]).unwrap_or_else(|e| panic!("{e}"));
+    let (l, rpath) = (format!("-L{}", d.display()), format!("-Wl,-rpath,{}", d.display()));
+    compile_c(&d.join("seeded.c"), &d.join("seeded"), &[&l, &rpath], &["pidof"]).unwrap_or_else(|e| panic!("{e}"));
+    let run = |preload: bool| {
+        let mut cmd = Command::new(d.join("seeded"));
+        cmd.env_remove("LD_PRELOAD");
+        if preload {
+            cmd.env("LD_PRELOAD", release("libcelgl_sameseed.so"));
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{o:?}");
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let field = |out: &str, key: &str| -> Vec<String> {
+        let line = out.lines().find(|l| l.starts_with(key)).unwrap_or_else(|| panic!("{key} in {out}"));
+        line.split_whitespace().skip(1).map(String::from).collect()
+    };
+    let (a, b) = (run(true), run(true));
+    assert_eq!(field(&a, "wall"), ["1700000000.000000", "1700000000.000000000", "1700000000"], "{a}");
+    assert_eq!(field(&a, "wall"), field(&b, "wall"));
+    for out in [&a, &b] {
+        let pid = field(out, "pid");
+        assert_eq!(pid[0], "4198400", "the program's own pid: {out}");
+        assert_eq!(pid[2], pid[4], "a library's getpid must be the real pid: {out}");
+        assert_eq!(field(out, "kill-esrch"), ["1"], "{out}");
+        let ms: f64 = field(out, "runs")[0].parse().unwrap();
+        assert!((250.0..2000.0).contains(&ms), "after the still period 300 ms should pass, not {ms}: {out}");
+    }
+    // Without it: the real clock and pid, different in two runs (the test can fail).
+    let (x, y) = (run(false), run(false));
+    assert_ne!(field(&x, "wall"), field(&a, "wall"), "{x}");
+    assert_ne!(field(&x, "pid")[0], field(&y, "pid")[0], "{x}{y}");
+    assert_eq!(field(&x, "pid")[0], field(&x, "pid")[4], "{x}");
 }
