@@ -371,3 +371,23 @@ fn sameseed_fixes_the_clock_and_the_programs_pid_at_start() {
     assert_ne!(field(&x, "pid")[0], field(&y, "pid")[0], "{x}{y}");
     assert_eq!(field(&x, "pid")[0], field(&x, "pid")[4], "{x}");
 }
+
+/// snap preloads the same-seed library by default: where it is missing, snap refuses in one
+/// line naming it and --no-same-seed, before the program runs; `--help` documents the option.
+#[test]
+fn snap_without_the_sameseed_library_is_refused_unless_told() {
+    let dir = scratch("no-sameseed");
+    place(&celgl(), &dir.join("celgl"));
+    place(&shim(), &dir.join("libcelgl_shim.so"));
+    let o = launcher(&dir.join("celgl"))
+        .env("CELGL_SHIM", dir.join("libcelgl_shim.so"))
+        .args(["snap", "--out"])
+        .arg(dir.join("shot.png"))
+        .args(["--", "sh", "-c", "echo PROGRAM RAN"])
+        .output()
+        .unwrap();
+    assert_refused(&o, &["libcelgl_sameseed.so", "--no-same-seed"]);
+    let help = launcher(&celgl()).arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(help.contains("--no-same-seed") && help.contains("same clock and pid"), "{help}");
+}

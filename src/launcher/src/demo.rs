@@ -50,7 +50,7 @@ pub fn demo(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
             cmd.arg(scene).arg(size.to_string()).arg(size.to_string()).arg(&raw);
             cmd.env_remove("LD_PRELOAD");
             if let Some(sets) = cfg {
-                cmd.envs(preload_env(&shim, sets));
+                cmd.envs(preload_env(&[&shim], sets));
             }
             let st = cmd.status().map_err(|e| e.to_string())?;
             if !st.success() {

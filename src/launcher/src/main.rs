@@ -18,11 +18,16 @@ USAGE:
   celgl run [--set KEY=VALUE]... -- PROGRAM [ARGS...]
       Run PROGRAM with libcelgl_shim.so preloaded (prepended to any LD_PRELOAD) and the
       settings passed on in CELGL_CONFIG (after any CELGL_CONFIG already set).
-  celgl snap [--frame N] [--out FILE.png] [--timeout S] [--set KEY=VALUE]... -- PROGRAM [ARGS...]
+  celgl snap [--frame N] [--out FILE.png] [--timeout S] [--no-same-seed] [--set KEY=VALUE]...
+             -- PROGRAM [ARGS...]
       Run PROGRAM twice, stock and cel-shaded, on $DISPLAY or a private Xvfb; capture frame N
       (default 10) from inside the shim at swap time; write both side by side to FILE.png
       (default celgl-snap.png), each alone to FILE.stock.png / FILE.cel.png, and print the
       shim's report (frames seen, draws shaded by kind, draws passed through and why).
+      Both runs see the same clock and pid at start (libcelgl_sameseed.so, preloaded too): the
+      wall clock stands still at 2023-11-14 22:13:20 UTC for the first 64 reads and 2 s, then
+      runs; the program's own getpid calls answer 4198400. So a scene seeded from them (the
+      xscreensaver hacks) is the same in both frames. --no-same-seed: the real clock and pid.
       An output name that is a symbolic link is refused; the files are written beside it and
       renamed into place. The program runs in its own process group: when snap ends, however
       it ends (Ctrl-C, SIGTERM, even SIGKILL), the program, whatever it forked, and Xvfb end.
@@ -130,10 +135,26 @@ fn take_sets(args: &mut Vec<String>) -> Result<Vec<String>, String> {
     Ok(sets)
 }
 
-/// The environment for a preloaded child: LD_PRELOAD with the shim first, CELGL_CONFIG with
-/// the --set values appended.
-pub fn preload_env(shim: &Path, sets: &[String]) -> Vec<(String, String)> {
-    let mut preload = shim.display().to_string();
+/// `libcelgl_sameseed.so` (src/sameseed/), which `snap` preloads into both runs so that they
+/// see the same wall clock and pid at start: beside the shim, else beside this executable.
+pub fn sameseed_path(shim: &Path) -> Result<PathBuf, String> {
+    const NAME: &str = "libcelgl_sameseed.so";
+    let exe = std::env::current_exe().map(|e| e.with_file_name(NAME));
+    let p = [Ok(shim.with_file_name(NAME)), exe].into_iter().flatten().find(|p| p.exists()).ok_or_else(|| {
+        format!(
+            "{NAME} not found beside {} (build with `cargo build --release`), \
+             or pass --no-same-seed to let the two runs seed their scenes as they like",
+            shim.display()
+        )
+    })?;
+    preloadable(&p)?;
+    Ok(p)
+}
+
+/// The environment for a preloaded child: LD_PRELOAD with `libs` (the shim, and for `snap` the
+/// same-seed library) first, CELGL_CONFIG with the --set values appended.
+pub fn preload_env(libs: &[&Path], sets: &[String]) -> Vec<(String, String)> {
+    let mut preload = libs.iter().map(|l| l.display().to_string()).collect::<Vec<_>>().join(":");
     if let Ok(old) = std::env::var("LD_PRELOAD") {
         if !old.is_empty() {
             preload = format!("{preload}:{old}");
@@ -154,7 +175,7 @@ fn run(mut args: Vec<String>) -> Result<ExitCode, String> {
     }
     let prog = args.get(dd + 1).ok_or("no PROGRAM after --")?;
     let shim = shim_path()?;
-    let err = Command::new(prog).args(&args[dd + 2..]).envs(preload_env(&shim, &sets)).exec();
+    let err = Command::new(prog).args(&args[dd + 2..]).envs(preload_env(&[&shim], &sets)).exec();
     Err(format!("cannot run {prog}: {err}"))
 }
 

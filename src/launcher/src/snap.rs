@@ -4,7 +4,7 @@
 
 use crate::image::{read_png, write_grid};
 use crate::procs::{catch_stop_signals, check_stop, end_group, own_group_dying_with_us, Group, Watchdog};
-use crate::{preload_env, shim_path};
+use crate::{preload_env, sameseed_path, shim_path};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
@@ -57,13 +57,13 @@ impl Drop for Xvfb<'_> {
     }
 }
 
-/// Runs `prog` with the shim and capture settings, in its own process group, until the
-/// capture report appears (or the timeout, or a stop signal), then ends the group. Returns
+/// Runs `prog` with `preload` (the shim first) and the capture settings, in its own process
+/// group, until the capture report appears (or the timeout, or a stop signal), then ends the group. Returns
 /// the report text.
 #[allow(clippy::too_many_arguments)]
 pub fn capture(
     watchdog: &Watchdog,
-    shim: &Path,
+    preload: &[&Path],
     prog: &str,
     args: &[String],
     display: &str,
@@ -81,7 +81,7 @@ pub fn capture(
     let mut cmd = Command::new(prog);
     cmd.args(args)
         .env("DISPLAY", display)
-        .envs(preload_env(shim, &sets))
+        .envs(preload_env(preload, &sets))
         // Not in the terminal's foreground group: it must not read from the terminal.
         .stdin(Stdio::null())
         .stdout(Stdio::null())
@@ -111,9 +111,10 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let mut out = PathBuf::from("celgl-snap.png");
     let mut frame = 10u32;
     let mut timeout = 60u64;
+    let mut same_seed = true;
     let Some(dd) = args.iter().position(|a| a == "--") else {
         return Err(
-            "usage: celgl snap [--frame N] [--out FILE.png] [--timeout S] [--set KEY=VALUE]... -- PROGRAM [ARGS...]"
+            "usage: celgl snap [--frame N] [--out FILE.png] [--timeout S] [--no-same-seed] [--set KEY=VALUE]... -- PROGRAM [ARGS...]"
                 .into(),
         );
     };
@@ -125,9 +126,11 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
             "--out" => out = PathBuf::from(val()?),
             "--frame" => frame = val()?.parse().ok().filter(|&n| n >= 1).ok_or("--frame needs a number from 1")?,
             "--timeout" => timeout = val()?.parse().map_err(|_| "--timeout needs seconds")?,
+            "--no-same-seed" => same_seed = false,
             other => {
                 return Err(format!(
-                    "unknown snap option '{other}' (valid: --frame N, --out FILE.png, --timeout S, --set KEY=VALUE)"
+                    "unknown snap option '{other}' \
+                     (valid: --frame N, --out FILE.png, --timeout S, --no-same-seed, --set KEY=VALUE)"
                 ))
             }
         }
@@ -136,6 +139,10 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let pargs = rest[2..].to_vec();
     // Before anything starts: a shim that cannot be preloaded is refused.
     let shim = shim_path()?;
+    // Both runs see the same wall clock and pid at start, so that a program seeding its scene
+    // from them (the xscreensaver hacks: gettimeofday and getpid) draws the same scene twice.
+    let sameseed = if same_seed { Some(sameseed_path(&shim)?) } else { None };
+    let preload: Vec<&Path> = std::iter::once(shim.as_path()).chain(sameseed.as_deref()).collect();
     let stem = out.with_extension("");
     let stock_png = PathBuf::from(format!("{}.stock.png", stem.display()));
     let cel_png = PathBuf::from(format!("{}.cel.png", stem.display()));
@@ -185,8 +192,8 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let t = Duration::from_secs(timeout);
     let mut stock_sets = sets.to_vec();
     stock_sets.push("mode=off".into());
-    let _stock_report = capture(&watchdog, &shim, &prog, &pargs, &display, &stock_sets, &stock_tmp, frame, t)?;
-    let cel_report = capture(&watchdog, &shim, &prog, &pargs, &display, sets, &cel_tmp, frame, t)?;
+    let _stock_report = capture(&watchdog, &preload, &prog, &pargs, &display, &stock_sets, &stock_tmp, frame, t)?;
+    let cel_report = capture(&watchdog, &preload, &prog, &pargs, &display, sets, &cel_tmp, frame, t)?;
     let a = read_png(&stock_tmp)?;
     let b = read_png(&cel_tmp)?;
     if (a.w, a.h) != (b.w, b.h) {

@@ -20,7 +20,7 @@ pub(super) fn gears_fps(display: &str, shim: &Path, variant: Option<&str>) -> Re
         .env_remove("CELGL_CONFIG")
         .env_remove("CELGL_CONFIG_FILE");
     if let Some(set) = variant {
-        cmd.envs(preload_env(shim, &[set.to_string()]));
+        cmd.envs(preload_env(&[shim], &[set.to_string()]));
     }
     let mut child = cmd
         .stdout(Stdio::piped())

@@ -65,7 +65,7 @@ impl Bench {
             cmd.env(k, v);
         }
         if let Some(set) = variant {
-            cmd.envs(preload_env(&self.shim, &[set.to_string()]));
+            cmd.envs(preload_env(&[&self.shim], &[set.to_string()]));
         }
         let o = cmd.stderr(Stdio::piped()).output().map_err(|e| format!("cannot run bench: {e}"))?;
         let name = variant.unwrap_or("stock");
