@@ -7,6 +7,10 @@
 //! The measure, independent of celgl: the number of distinct colours that cover 90% of the
 //! non-background pixels. Smooth stock lighting needs many; a cel-shaded frame needs about
 //! two per object.
+//!
+//! snap runs both with the same clock and pid at start (libcelgl_sameseed.so), so the
+//! xscreensaver hacks, which seed their random scene from them, draw the same scene twice:
+//! the two frames are compared on the same gears.
 
 use celgl_launcher::cc::compile_c;
 use std::collections::HashMap;
@@ -63,6 +67,8 @@ fn colour_spread(px: &[[u8; 3]]) -> (usize, usize) {
 }
 
 struct Snap {
+    /// The pixels of the stock and cel frames.
+    px: (Vec<[u8; 3]>, Vec<[u8; 3]>),
     stock: (usize, usize),
     cel: (usize, usize),
     /// Distinct colours of (stock, cel) frames.
@@ -71,9 +77,15 @@ struct Snap {
 }
 
 fn snap(name: &str, frame: u32, sets: &[&str], prog: &str, args: &[&str]) -> Snap {
+    snap_with(name, frame, &[], sets, prog, args)
+}
+
+/// `snap` with further snap options (`opts`, such as `--no-same-seed`).
+fn snap_with(name: &str, frame: u32, opts: &[&str], sets: &[&str], prog: &str, args: &[&str]) -> Snap {
     let out = out_dir().join(format!("{name}.png"));
     let mut cmd = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/celgl"));
     cmd.arg("snap").arg("--frame").arg(frame.to_string()).arg("--out").arg(&out).args(["--timeout", "90"]);
+    cmd.args(opts);
     for s in sets {
         cmd.args(["--set", s]);
     }
@@ -87,7 +99,7 @@ fn snap(name: &str, frame: u32, sets: &[&str], prog: &str, args: &[&str]) -> Sna
     let (stock, cel) = (colour_spread(&sp), colour_spread(&cp));
     let d = (distinct(&sp), distinct(&cp));
     eprintln!("{name}: stock {stock:?}, cel {cel:?} (colours covering 90%, foreground pixels), distinct {d:?}\n{text}");
-    Snap { stock, cel, distinct: d, report: text }
+    Snap { px: (sp, cp), stock, cel, distinct: d, report: text }
 }
 
 fn report_count(report: &str, key: &str) -> u64 {
@@ -120,16 +132,69 @@ fn glxgears_in_pixel_mode() {
     assert_cel_like(&s, 3);
 }
 
+/// Intersection over union of the foreground (not the most common colour) of two frames of
+/// the same size: 1 when the same pixels are covered. Over the foreground rather than the
+/// whole frame, where the background (94% of a gears frame) would hide a different scene.
+fn foreground_iou(a: &[[u8; 3]], b: &[[u8; 3]]) -> f64 {
+    assert_eq!(a.len(), b.len(), "frames of different sizes");
+    let background = |px: &[[u8; 3]]| {
+        let mut counts: HashMap<[u8; 3], usize> = HashMap::new();
+        for p in px {
+            *counts.entry(*p).or_default() += 1;
+        }
+        counts.into_iter().max_by_key(|&(_, n)| n).map(|(c, _)| c).unwrap()
+    };
+    let (ba, bb) = (background(a), background(b));
+    let (mut both, mut either) = (0usize, 0usize);
+    for (p, q) in a.iter().zip(b) {
+        let (fa, fb) = (*p != ba, *q != bb);
+        both += (fa && fb) as usize;
+        either += (fa || fb) as usize;
+    }
+    both as f64 / either.max(1) as f64
+}
+
+const GEARS: &str = "/usr/libexec/xscreensaver/gears";
+const GEARS_ARGS: [&str; 3] = ["-window", "-geometry", "640x480+0+0"];
+
 #[test]
 fn xscreensaver_gears_is_cel_shaded() {
-    let hack = "/usr/libexec/xscreensaver/gears";
-    assert!(have(hack), "{hack} missing: apt-get install xscreensaver-gl");
-    let s = snap("xs-gears", 30, &[], hack, &["-window", "-geometry", "640x480+0+0"]);
+    assert!(have(GEARS), "{GEARS} missing: apt-get install xscreensaver-gl");
+    let s = snap("xs-gears", 30, &[], GEARS, &GEARS_ARGS);
     assert!(report_count(&s.report, "lists") > 0, "{}", s.report);
-    // A random number of gears (up to about eight) in random colours, a random scene each run:
-    // few colours cover the cel frame, and smooth stock shading has many more in all.
+    // A random number of gears (up to about eight) in random colours, but the same scene in
+    // both frames (snap's same seed, checked here): few colours cover the cel frame, and
+    // smooth stock shading of the same gears has many more in all.
+    let iou = foreground_iou(&s.px.0, &s.px.1);
+    assert!(iou >= 0.97, "stock and cel frames show different scenes (foreground IoU {iou:.4})");
     assert!(s.cel.0 <= 24 && s.distinct.1 <= 80, "cel {:?} distinct {:?}", s.cel, s.distinct);
     assert!(s.distinct.0 >= 3 * s.distinct.1, "stock {:?} cel {:?} distinct {:?}", s.stock, s.cel, s.distinct);
+}
+
+/// snap's same seed (issue 9, item 12): gears seeds its scene from gettimeofday and getpid
+/// (yarandom.c), and animates per frame, so with the same clock and pid at start two snaps
+/// give the same stock frame 30, pixel for pixel (the same calls on the same software
+/// rasteriser: nothing is left to differ, so no tolerance), and each snap's stock and cel
+/// frames cover the same pixels: cel bands recolour surfaces and never move a silhouette, so
+/// only a pixel whose band colour equals the background could leave the mask (measured:
+/// none, IoU 1.0); 0.97 leaves room for that. Without the same seed, two runs' stock frames
+/// are different scenes (measured IoU 0.2-0.5), so the test can fail.
+#[test]
+fn xscreensaver_gears_same_seed_same_scene() {
+    assert!(have(GEARS), "{GEARS} missing: apt-get install xscreensaver-gl");
+    let a = snap("xs-gears-seed-a", 30, &[], GEARS, &GEARS_ARGS);
+    let b = snap("xs-gears-seed-b", 30, &[], GEARS, &GEARS_ARGS);
+    let differing = a.px.0.iter().zip(&b.px.0).filter(|(p, q)| p != q).count();
+    assert_eq!(differing, 0, "two snaps with the same seed: {differing} stock pixels differ");
+    for s in [&a, &b] {
+        let iou = foreground_iou(&s.px.0, &s.px.1);
+        assert!(iou >= 0.97, "stock and cel silhouettes differ: foreground IoU {iou:.4}");
+    }
+    let x = snap_with("xs-gears-noseed-a", 30, &["--no-same-seed"], &[], GEARS, &GEARS_ARGS);
+    let y = snap_with("xs-gears-noseed-b", 30, &["--no-same-seed"], &[], GEARS, &GEARS_ARGS);
+    let iou = foreground_iou(&x.px.0, &y.px.0);
+    assert!(x.px.0 != y.px.0, "without the same seed two runs drew the same scene (IoU {iou:.4})");
+    eprintln!("without the same seed: stock frames of two runs, foreground IoU {iou:.4}");
 }
 
 #[test]
