@@ -178,7 +178,7 @@ fn xscreensaver_gears_is_cel_shaded() {
 /// frames cover the same pixels: cel bands recolour surfaces and never move a silhouette, so
 /// only a pixel whose band colour equals the background could leave the mask (measured:
 /// none, IoU 1.0); 0.97 leaves room for that. Without the same seed, two runs' stock frames
-/// are different scenes (measured IoU 0.2-0.5), so the test can fail.
+/// are different scenes (measured foreground IoU 0.11-0.42 over 7 pairs), so the test can fail.
 #[test]
 fn xscreensaver_gears_same_seed_same_scene() {
     assert!(have(GEARS), "{GEARS} missing: apt-get install xscreensaver-gl");
