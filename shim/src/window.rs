@@ -227,12 +227,67 @@ pub fn own_by_name(name: &[u8], window: bool) -> Option<*const c_void> {
     find(crate::generated::GL_EXPORTS).or_else(|| if window { find(crate::generated::WINDOW_EXPORTS) } else { None })
 }
 
+/// The C library's dlsym, for the exported dlsym's jump (0 until the shim's constructor has
+/// run). Global because the jump runs before any context exists; written once at load.
+static REAL_DLSYM: AtomicUsize = AtomicUsize::new(0);
+
+/// Runs when the shim is loaded: finds the C library's dlsym for the exported dlsym's jump.
+extern "C" fn find_real_dlsym() {
+    if let Some(f) = crate::real::real_dlsym() {
+        REAL_DLSYM.store(f as usize, Ordering::Release);
+    }
+}
+
+/// The loader runs the functions in .init_array when it loads the shim.
+#[used]
+#[link_section = ".init_array"]
+static FIND_REAL_DLSYM: extern "C" fn() = find_real_dlsym;
+
 /// Exported dlsym: programs that dlopen libGL or libOSMesa themselves (SDL, GLEW, glad) and
 /// look GL functions up in that handle get the shim's hooks, as a plain preload gives them to
-/// programs linked with the library. Lookups in RTLD_DEFAULT/RTLD_NEXT, and names that are not
-/// GL, EGL, GLX or OSMesa functions, are the C library's answer unchanged.
+/// programs linked with the library.
+///
+/// Lookups in RTLD_NEXT and RTLD_DEFAULT jump straight to the C library's dlsym, leaving the
+/// caller's return address in place: glibc answers RTLD_NEXT relative to the object that
+/// called it, so a preload loaded after celgl that wraps a function with
+/// dlsym(RTLD_NEXT, name) gets the next definition after itself, not its own (it recursed).
+/// A call through Rust code would make celgl the caller, hence the jump.
+#[cfg(target_arch = "x86_64")]
+#[unsafe(naked)]
 #[no_mangle]
 pub unsafe extern "C" fn dlsym(handle: *mut c_void, name: *const c_char) -> *mut c_void {
+    // SAFETY (the whole body): only the handle register is read; the C library's dlsym is
+    // entered with the caller's arguments, stack and return address untouched (a tail jump),
+    // and the Rust path is entered the same way, as if the caller had called it.
+    core::arch::naked_asm!(
+        "test rdi, rdi", // RTLD_DEFAULT
+        "je 2f",
+        "cmp rdi, -1", // RTLD_NEXT
+        "jne 3f",
+        "2:",
+        "mov rax, qword ptr [rip + {real}]",
+        "test rax, rax",
+        "jz 3f", // before the constructor ran: the Rust path (answers relative to celgl)
+        "jmp rax",
+        "3:",
+        "jmp {hooked}",
+        real = sym REAL_DLSYM,
+        hooked = sym dlsym_hooked,
+    )
+}
+
+/// Exported dlsym where the shim cannot jump (not x86-64): RTLD_NEXT is answered relative to
+/// celgl.
+#[cfg(not(target_arch = "x86_64"))]
+#[no_mangle]
+pub unsafe extern "C" fn dlsym(handle: *mut c_void, name: *const c_char) -> *mut c_void {
+    // SAFETY: the caller's arguments, passed on.
+    unsafe { dlsym_hooked(handle, name) }
+}
+
+/// dlsym on a library handle: the C library's answer, or the shim's hook for GL, EGL, GLX and
+/// OSMesa names. Names that are not GL are the C library's answer unchanged.
+unsafe extern "C" fn dlsym_hooked(handle: *mut c_void, name: *const c_char) -> *mut c_void {
     let Some(real) = crate::real::real_dlsym() else { return std::ptr::null_mut() };
     // SAFETY: the C library's dlsym with the caller's arguments.
     let p = unsafe { real(handle, name) };
