@@ -101,6 +101,150 @@ pub fn for_each_primitive(mode: GLenum, n: usize, mut f: impl FnMut(&[usize])) {
     }
 }
 
+/// Calls `f` with the vertex indices of each primitive that the `c`-th vertex of a glBegin
+/// `mode` completes (`c` counts from 1), in [`for_each_primitive`]'s order. A line loop's
+/// closing segment is not among them: it comes at the end ([`PrimStream::finish`]).
+pub fn for_each_completed(mode: GLenum, c: usize, mut f: impl FnMut(&[usize])) {
+    let i = c.wrapping_sub(1);
+    match mode {
+        gl::POINTS if c >= 1 => f(&[i]),
+        gl::LINES if c >= 2 && c & 1 == 0 => f(&[i - 1, i]),
+        gl::LINE_STRIP | gl::LINE_LOOP if c >= 2 => f(&[i - 1, i]),
+        gl::TRIANGLES if c >= 3 && c / 3 * 3 == c => f(&[i - 2, i - 1, i]),
+        gl::TRIANGLE_STRIP if c >= 3 => {
+            if i & 1 == 0 {
+                f(&[i - 2, i - 1, i])
+            } else {
+                f(&[i - 1, i - 2, i])
+            }
+        }
+        gl::TRIANGLE_FAN | gl::POLYGON if c >= 3 => f(&[0, i - 1, i]),
+        gl::QUADS if c >= 4 && c & 3 == 0 => {
+            let b = c - 4;
+            f(&[b, b + 1, b + 2]);
+            f(&[b, b + 2, b + 3]);
+        }
+        gl::QUAD_STRIP if c >= 4 && c & 1 == 0 => {
+            let b = c - 4;
+            f(&[b, b + 1, b + 3]);
+            f(&[b, b + 3, b + 2]);
+        }
+        _ => {}
+    }
+}
+
+/// A glBegin/glEnd primitive decomposed as its vertices arrive, holding a bounded window of
+/// them however long the primitive is: the vertices since the last [`PrimStream::drain`],
+/// the three before (every mode's next primitive needs at most the three latest vertices)
+/// and the first (fans, polygons and line loops). Draining at any points and finishing gives
+/// exactly [`for_each_primitive`]'s primitives in its order.
+#[derive(Clone, Debug)]
+pub struct PrimStream<V> {
+    mode: GLenum,
+    window: Vec<V>,
+    /// The index in the primitive of `window[0]`.
+    base: usize,
+    /// Vertices whose primitives have been given out.
+    done: usize,
+    first: Option<V>,
+}
+
+impl<V: Clone> PrimStream<V> {
+    /// Vertices to keep before a drain is due ([`PrimStream::full`]).
+    pub const CHUNK: usize = 4096;
+
+    /// An empty stream.
+    pub fn new() -> Self {
+        PrimStream { mode: gl::POINTS, window: Vec::new(), base: 0, done: 0, first: None }
+    }
+
+    /// Starts a primitive of `mode` (forgetting anything of the last one).
+    pub fn begin(&mut self, mode: GLenum) {
+        self.mode = mode;
+        self.window.clear();
+        self.base = 0;
+        self.done = 0;
+        self.first = None;
+    }
+
+    /// The primitive's mode.
+    pub fn mode(&self) -> GLenum {
+        self.mode
+    }
+
+    /// Vertices so far.
+    pub fn len(&self) -> usize {
+        self.base + self.window.len()
+    }
+
+    /// Whether no vertex has arrived.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Appends a vertex.
+    #[inline]
+    pub fn push(&mut self, v: V) {
+        self.window.push(v);
+    }
+
+    /// Whether enough vertices wait that the caller should drain.
+    #[inline]
+    pub fn full(&self) -> bool {
+        self.window.len() >= Self::CHUNK
+    }
+
+    /// Gives `f` the vertices of every primitive completed since the last drain, then keeps
+    /// only what later primitives can still need.
+    pub fn drain(&mut self, mut f: impl FnMut(&[&V])) {
+        let n = self.len();
+        for c in self.done + 1..=n {
+            for_each_completed(self.mode, c, |idx| self.give(idx, &mut f));
+        }
+        self.done = n;
+        let keep = 3.min(self.window.len());
+        if self.first.is_none() && !self.window.is_empty() && self.base == 0 {
+            self.first = Some(self.window[0].clone());
+        }
+        let cut = self.window.len() - keep;
+        self.window.drain(..cut);
+        self.base += cut;
+    }
+
+    /// glEnd: drains, closes a line loop, and forgets the primitive.
+    pub fn finish(&mut self, mut f: impl FnMut(&[&V])) {
+        self.drain(&mut f);
+        let n = self.len();
+        if self.mode == gl::LINE_LOOP && n > 2 {
+            self.give(&[n - 1, 0], &mut f);
+        }
+        self.begin(self.mode);
+    }
+
+    fn give(&self, idx: &[usize], f: &mut impl FnMut(&[&V])) {
+        let at = |j: usize| -> &V {
+            if j >= self.base {
+                &self.window[j - self.base]
+            } else {
+                debug_assert_eq!(j, 0, "only the first vertex is kept from before the window");
+                self.first.as_ref().expect("the first vertex is kept")
+            }
+        };
+        match *idx {
+            [a] => f(&[at(a)]),
+            [a, b] => f(&[at(a), at(b)]),
+            [a, b, c] => f(&[at(a), at(b), at(c)]),
+            _ => {}
+        }
+    }
+}
+
+impl<V: Clone> Default for PrimStream<V> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// The point where the edge a-b crosses t = c. Computed from the endpoints in a canonical
 /// order, so the two triangles that share an edge get the same point (no cracks).
 #[inline]
@@ -394,5 +538,51 @@ mod tests {
         s.push(&[&v], &mut out);
         assert_eq!(out.len(), OUT_TEX);
         assert_eq!(f(&out[5..9]), vec![0.25, 0.75, 0.0, 1.0]);
+    }
+
+    /// The streaming decomposition, drained at random points, gives exactly the
+    /// whole-primitive decomposition for every mode and many lengths (fixed seed).
+    #[test]
+    fn streaming_decomposition_matches_the_whole_primitive() {
+        let modes = [
+            gl::POINTS,
+            gl::LINES,
+            gl::LINE_STRIP,
+            gl::LINE_LOOP,
+            gl::TRIANGLES,
+            gl::TRIANGLE_STRIP,
+            gl::TRIANGLE_FAN,
+            gl::QUADS,
+            gl::QUAD_STRIP,
+            gl::POLYGON,
+        ];
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rand = |m: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % m as u64) as usize
+        };
+        let mut stream = PrimStream::<usize>::new();
+        for &mode in &modes {
+            for round in 0..300 {
+                let n = if round < 12 { round } else { rand(if round % 10 == 0 { 20_000 } else { 300 }) };
+                let mut whole = Vec::new();
+                for_each_primitive(mode, n, |idx| whole.push(idx.to_vec()));
+                let mut streamed = Vec::new();
+                stream.begin(mode);
+                // Drain every vertex, never, or at random points.
+                let every = [1, usize::MAX, 1 + rand(40)][round % 3];
+                for v in 0..n {
+                    stream.push(v);
+                    if (v + 1) % every == 0 || (every > 1 && rand(every) == 0) || stream.full() {
+                        stream.drain(|vs| streamed.push(vs.iter().map(|&&x| x).collect::<Vec<_>>()));
+                    }
+                }
+                stream.finish(|vs| streamed.push(vs.iter().map(|&&x| x).collect::<Vec<_>>()));
+                assert_eq!(streamed, whole, "mode {mode:#x}, {n} vertices");
+                assert!(stream.window.capacity() <= 2 * PrimStream::<usize>::CHUNK + 8);
+            }
+        }
     }
 }

@@ -128,3 +128,22 @@ fn pixel_differs_from_vertex_on_coarse_sphere() {
     eprintln!("coarse sphere: pixel vs vertex differ in {d} pixels");
     assert!(d > 50, "mode=pixel and mode=vertex images differ in only {d} pixels");
 }
+
+/// Primitives far longer than the split path's streaming chunk (a triangle strip, a
+/// two-sided quad strip, a line strip; `long_prims` in scene.c) give, pixel for pixel, the
+/// image of the same triangles and segments drawn as many short primitives: streaming cuts
+/// and draws exactly what splitting the whole primitive would. The CPU path (`mode=vertex`),
+/// which draws a two-sided primitive in chunks, is held to the same.
+#[test]
+fn long_primitives_match_short_ones() {
+    for config in ["mode=split", "mode=vertex"] {
+        let long = render("long_prims", N, N, Some(config), &[]).image;
+        let short = render("long_prims", N, N, Some(config), &[("SCENE_LONG_SHORT", "1")]).image;
+        let d = long.diff_count(&short);
+        eprintln!("long_prims {config}: long vs short primitives differ in {d} pixels");
+        assert_eq!(d, 0, "{config}: one long primitive and short ones differ in {d} pixels");
+        assert!(long.distinct_colours() >= 4, "{config}: the scene shows its bands");
+    }
+    let stock = render("long_prims", N, N, None, &[]).image;
+    assert!(stock.diff_count(&render("long_prims", N, N, Some("mode=split"), &[]).image) > 1000, "celgl shades it");
+}

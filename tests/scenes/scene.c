@@ -1145,6 +1145,99 @@ static int scene_two_contexts(void)
 
 
 /*
+ * long_prims: primitives far longer than celgl's streaming chunk (4096 vertices), each in
+ * one glBegin/glEnd; SCENE_LONG_SHORT=1 draws exactly the same triangles (segments) in the
+ * same order as many short primitives of GL_TRIANGLES (GL_LINES) instead.
+ *   left:  a GL_TRIANGLE_STRIP of LONG_ROWS rows of LONG_COLS columns, one row after another
+ *          (the turn between rows makes a few long thin triangles), one-sided;
+ *   right: a GL_QUAD_STRIP of one tall row of LONG_QCOLS thin quads, mirrored so that every
+ *          quad faces away (nothing it draws overlaps, so the order of its pieces does not
+ *          matter), with two-sided lighting (back material blue);
+ *   top:   a GL_LINE_STRIP zigzag.
+ * Normals: a bump, n ~ (x, y, 1 - 0.4 (x^2 + y^2)), normalised.
+ */
+#define LONG_COLS 60
+#define LONG_ROWS 70
+#define LONG_QCOLS 4500
+static void long_vertex(double x, double y)
+{
+    float px = (float)x, py = (float)y;
+    float nz = 1.0f - 0.4f * (px * px + py * py);
+    float l = sqrtf(px * px + py * py + nz * nz);
+    glNormal3f(px / l, py / l, nz / l);
+    glVertex3f(px, py, 0);
+}
+
+/* Vertex k of the strip grid: columns left to right (x0 + c * dx, dx < 0 mirrors it). */
+static void long_grid(int k, double x0, double dx, double y0, double dy)
+{
+    int c = (k / 2) % (LONG_COLS + 1), r = (k / 2) / (LONG_COLS + 1);
+    long_vertex(x0 + c * dx, y0 + (r + ((k & 1) ? 0 : 1)) * dy);
+}
+
+static void scene_long_prims(void)
+{
+    const char *e = getenv("SCENE_LONG_SHORT");
+    int shortp = e && *e == '1';
+    int n = 2 * (LONG_COLS + 1) * LONG_ROWS; /* 8540 vertices */
+    double dy = 2.2 / LONG_ROWS;
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    mat4(GL_BACK, GL_AMBIENT, 0.1f, 0.2f, 0.3f, 1.0f);
+    mat4(GL_BACK, GL_DIFFUSE, 0.2f, 0.6f, 0.9f, 1.0f);
+    glDisable(GL_CULL_FACE);
+    /* left: triangle strip; triangle i = (i, i+1, i+2), odd ones (i+1, i, i+2) */
+    double lx = -1.1, ldx = 1.05 / LONG_COLS;
+    if (!shortp) {
+        glBegin(GL_TRIANGLE_STRIP);
+        for (int k = 0; k < n; k++) long_grid(k, lx, ldx, -1.1, dy);
+        glEnd();
+    } else {
+        for (int i = 0; i + 2 < n; i++) {
+            if (i % 300 == 0) glBegin(GL_TRIANGLES);
+            int a = (i & 1) ? i + 1 : i, b = (i & 1) ? i : i + 1;
+            long_grid(a, lx, ldx, -1.1, dy);
+            long_grid(b, lx, ldx, -1.1, dy);
+            long_grid(i + 2, lx, ldx, -1.1, dy);
+            if (i % 300 == 299 || i + 3 == n) glEnd();
+        }
+    }
+    /* right: quad strip, mirrored, two-sided; quad q = (2q, 2q+1, 2q+3), (2q, 2q+3, 2q+2) */
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
+    int nq = 2 * (LONG_QCOLS + 1); /* 9002 vertices */
+#define QV(k) long_vertex(1.1 - 1.05 * ((k) / 2) / LONG_QCOLS, ((k) & 1) ? -1.1 : 1.1)
+    if (!shortp) {
+        glBegin(GL_QUAD_STRIP);
+        for (int k = 0; k < nq; k++) QV(k);
+        glEnd();
+    } else {
+        for (int q = 0; 2 * q + 3 < nq; q++) {
+            if (q % 100 == 0) glBegin(GL_TRIANGLES);
+            int b = 2 * q;
+            int idx[6] = {b, b + 1, b + 3, b, b + 3, b + 2};
+            for (int t = 0; t < 6; t++) QV(idx[t]);
+            if (q % 100 == 99 || 2 * q + 5 >= nq) glEnd();
+        }
+    }
+#undef QV
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_FALSE);
+    /* top: line strip zigzag, 6000 vertices, drawn over the grids */
+    int m = 6000;
+    if (!shortp) {
+        glBegin(GL_LINE_STRIP);
+        for (int k = 0; k < m; k++) long_vertex(-1.1 + 2.2 * k / m, 0.6 + ((k & 1) ? 0.3 : 0.0));
+        glEnd();
+    } else {
+        for (int k = 1; k < m; k++) {
+            if (k % 500 == 1) glBegin(GL_LINES);
+            long_vertex(-1.1 + 2.2 * (k - 1) / m, 0.6 + (((k - 1) & 1) ? 0.3 : 0.0));
+            long_vertex(-1.1 + 2.2 * k / m, 0.6 + ((k & 1) ? 0.3 : 0.0));
+            if (k % 500 == 0 || k + 1 == m) glEnd();
+        }
+    }
+}
+
+/*
  * two_threads: two pthreads, each with its own OSMesa context and buffer,
  * current at the same time.  Thread 0 uses light (1,1,1,0) and writes OUT,
  * thread 1 light (-1,0.5,1,0) and writes OUT.b.  Each runs 6 frames, kept in
@@ -1270,6 +1363,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "degenerate_nan")) scene_degenerate(nanf(""));
     else if (!strcmp(name, "two_lights")) scene_two_lights();
     else if (!strcmp(name, "two_sided")) scene_two_sided();
+    else if (!strcmp(name, "long_prims")) scene_long_prims();
     else if (!strcmp(name, "variants")) scene_variants();
     else if (!strcmp(name, "list_rotated")) scene_list_rotated(0);
     else if (!strcmp(name, "list_rotated_outside")) scene_list_rotated(1);

@@ -13,7 +13,7 @@ use crate::glc::*;
 use crate::real::call;
 use celgl::gl as e;
 use celgl::ramp::Ramp;
-use celgl::split::{Output, Splitter, Vtx};
+use celgl::split::{Output, PrimStream, Splitter, Vtx};
 use celgl::state::GlState;
 use celgl::toon::LightSums;
 use glam::Vec3;
@@ -41,7 +41,11 @@ pub struct Prim {
     mode: u32,
     eval: VertexTerms,
     sums: LightSums,
-    two_side: bool,
+    /// What the pieces are drawn as (None: an invalid mode, nothing is drawn).
+    out_kind: Option<Output>,
+    /// Faces recorded: 2 for two-sided triangles (each face drawn with its own colours and
+    /// culling), else 1.
+    faces: usize,
     color_epoch: u64,
     colors: [(Vec3, Vec3, f32); 2],
     /// Constant colours per piece: flat shading is exact and cheaper to fill.
@@ -81,8 +85,10 @@ impl Batch {
 /// The split path of one context.
 pub struct SplitPath {
     splitter: Splitter,
-    /// Recorded vertices of the primitive in progress, front and back.
-    inputs: [Vec<Vtx>; 2],
+    /// The primitive in progress, front and back, decomposed as it arrives: every
+    /// `PrimStream::CHUNK` vertices its completed triangles (segments, points) are split and
+    /// join the batch or are drawn, so a primitive of any length holds a few hundred KB.
+    inputs: [PrimStream<Vtx>; 2],
     out: Vec<u32>,
     batch: Batch,
 }
@@ -92,24 +98,32 @@ impl SplitPath {
     pub fn new(ramp: &Ramp) -> SplitPath {
         SplitPath {
             splitter: Splitter::new(ramp),
-            inputs: [Vec::new(), Vec::new()],
+            inputs: [PrimStream::new(), PrimStream::new()],
             out: Vec::new(),
             batch: Batch { words: Vec::new(), flat: true, textured: false, pending: false },
         }
     }
 
     /// Starts recording a primitive (the plan made sure `mode` is valid): nothing reaches the
-    /// driver until glEnd.
+    /// driver until glEnd or until a chunk of its vertices is complete.
     pub fn begin(&mut self, st: &GlState, mode: u32) -> Box<Prim> {
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
-        self.inputs[0].clear();
-        self.inputs[1].clear();
+        self.inputs[0].begin(mode);
+        self.inputs[1].begin(mode);
+        let out_kind = celgl::split::output_for(mode);
+        let two_side = lighting.model.two_side;
+        let textured = st.units[0].any();
+        if self.batch.pending && self.batch.textured != textured {
+            self.flush(st);
+        }
+        self.splitter.textured = textured;
         Box::new(Prim {
             mode,
             eval: VertexTerms::new(st),
             sums,
-            two_side: lighting.model.two_side,
+            out_kind,
+            faces: if two_side && out_kind == Some(Output::Triangles) { 2 } else { 1 },
             color_epoch: st.color_epoch,
             colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
             flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH,
@@ -123,33 +137,45 @@ impl SplitPath {
             p.color_epoch = st.color_epoch;
             p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
         }
-        let faces = if p.two_side { 2 } else { 1 };
         let tex = st.texcoord.to_array();
-        for face in 0..faces {
+        for face in 0..p.faces {
             let (cs, ci, a) = p.colors[face];
             let t = if face == 0 { tf } else { tb };
             self.inputs[face].push([
                 v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
             ]);
         }
+        if self.inputs[0].full() {
+            self.drain(st, p, false);
+        }
     }
 
-    /// Splits the recorded primitive: one-sided triangles join the batch; anything else is
-    /// drawn now with lighting off, everything it changes put back.
+    /// glEnd: splits what is left of the primitive.
     pub fn end(&mut self, st: &GlState, p: &Prim) {
-        let Some(out_kind) = celgl::split::output_for(p.mode) else { return };
-        let two_faces = p.two_side && out_kind == Output::Triangles;
-        let textured = st.units[0].any();
-        if self.batch.pending && self.batch.textured != textured {
-            self.flush(st);
-        }
-        self.splitter.textured = textured;
+        self.drain(st, p, true);
+    }
+
+    /// Splits the primitives completed so far (at glEnd, `finish`: all of them): one-sided
+    /// triangles join the batch; anything else is drawn now with lighting off, everything it
+    /// changes put back. The pieces and their order are those of splitting the whole
+    /// primitive at once; only a primitive longer than a chunk is drawn in several calls.
+    fn drain(&mut self, st: &GlState, p: &Prim, finish: bool) {
+        let take = |stream: &mut PrimStream<Vtx>, f: &mut dyn FnMut(&[&Vtx])| {
+            if finish {
+                stream.finish(f)
+            } else {
+                stream.drain(f)
+            }
+        };
+        let Some(out_kind) = p.out_kind else {
+            take(&mut self.inputs[0], &mut |_| {});
+            return;
+        };
+        let two_faces = p.faces == 2;
+        let textured = self.splitter.textured;
         if !two_faces && out_kind == Output::Triangles {
-            let verts = &self.inputs[0];
             let (splitter, batch) = (&mut self.splitter, &mut self.batch);
-            celgl::split::for_each_primitive(p.mode, verts.len(), |idx| {
-                splitter.push(&[&verts[idx[0]], &verts[idx[1]], &verts[idx[2]]], &mut batch.words);
-            });
+            take(&mut self.inputs[0], &mut |vs| splitter.push(vs, &mut batch.words));
             batch.flat &= p.flat_ok;
             batch.textured = textured;
             let now = !batch.words.is_empty();
@@ -168,16 +194,13 @@ impl SplitPath {
             let faces: &[(usize, u32, u32)] =
                 if two_faces { &[(0, e::FRONT, e::BACK), (1, e::BACK, e::FRONT)] } else { &[(0, 0, 0)] };
             for &(face, gl_face, cull) in faces {
+                out.clear();
                 if gl_face != 0 && program_culls(st, gl_face) {
+                    take(&mut self.inputs[face], &mut |_| {});
                     continue;
                 }
-                out.clear();
-                let verts = &self.inputs[face];
                 let splitter = &mut self.splitter;
-                celgl::split::for_each_primitive(p.mode, verts.len(), |idx| {
-                    let vs: [&Vtx; 3] = std::array::from_fn(|k| &verts[idx[k.min(idx.len() - 1)]]);
-                    splitter.push(&vs[..idx.len()], &mut out);
-                });
+                take(&mut self.inputs[face], &mut |vs| splitter.push(vs, &mut out));
                 if out.is_empty() {
                     continue;
                 }
@@ -188,6 +211,7 @@ impl SplitPath {
             }
         }
         restore_current(st);
+        out.clear();
         self.out = out;
     }
 
