@@ -52,6 +52,49 @@ pub struct ListDrawState {
     pub uniform: bool,
 }
 
+/// What a run of lists (one glCallLists) does, from [`DisplayLists::run`].
+#[derive(Clone, Debug)]
+pub struct ListRun {
+    /// The state at the first draw; None when the lists draw nothing.
+    pub first: Option<GlState>,
+    /// Every draw sees the same shading conditions.
+    pub uniform: bool,
+    /// The state after every list of the run, when the walk went through them all (it stops
+    /// at the first draw that breaks uniformity): what replaying the run would give.
+    pub after: Option<GlState>,
+}
+
+impl StateOp {
+    /// Whether applying this op can change the state's [`crate::shading::ShadingKey`]
+    /// (colours, normals, texture coordinates, matrices and materials cannot).
+    fn may_change_key(&self) -> bool {
+        !matches!(
+            self,
+            StateOp::Color(_)
+                | StateOp::Normal(_)
+                | StateOp::TexCoord(_)
+                | StateOp::MatrixMode(_)
+                | StateOp::LoadMatrix(_)
+                | StateOp::MultMatrix(_)
+                | StateOp::PushMatrix
+                | StateOp::PopMatrix
+                | StateOp::Material(..)
+                | StateOp::ListBase(_)
+                | StateOp::Draw
+        )
+    }
+}
+
+/// The walk of [`DisplayLists::run`]: the simulated state and what the draws saw so far.
+struct Walk {
+    sim: GlState,
+    first: Option<GlState>,
+    uniform: bool,
+    key: Option<crate::shading::ShadingKey>,
+    /// An op that may change the key was applied since `key` was taken.
+    dirty: bool,
+}
+
 impl GlState {
     /// Applies one state change, as the driver would on executing the call.
     pub fn apply(&mut self, op: &StateOp) {
@@ -183,66 +226,109 @@ impl DisplayLists {
     /// draw nothing), `uniform` says every later draw sees the same shading conditions
     /// ([`crate::shading::ShadingKey`]), so one toon program binding can shade them all.
     pub fn draw_state(&self, names: &[u32], st: &GlState) -> ListDrawState {
-        let mut walk = ListDrawState { first: None, uniform: true };
-        let mut sim = st.clone();
-        let mut key = None;
-        for &n in names {
-            self.walk(n, &mut sim, &mut walk, &mut key, 0);
-        }
-        walk
+        let r = self.run(names.iter().copied(), st);
+        ListDrawState { first: r.first, uniform: r.uniform }
     }
 
-    fn walk(
-        &self,
-        list: u32,
-        sim: &mut GlState,
-        out: &mut ListDrawState,
-        key: &mut Option<crate::shading::ShadingKey>,
-        depth: usize,
-    ) {
-        if depth >= MAX_LIST_NESTING || !out.uniform {
-            return;
+    /// [`DisplayLists::draw_state`] for a run of names in one pass, also giving the state
+    /// after the run (so the caller need not replay it). The state is cloned once, not per
+    /// name; a name repeating the one before skips the lookup, and a draw after nothing that
+    /// could change the shading key skips computing it, so a long run of small lists costs
+    /// little more than applying their ops.
+    pub fn run(&self, names: impl IntoIterator<Item = u32>, st: &GlState) -> ListRun {
+        let mut w = Walk { sim: st.clone(), first: None, uniform: true, key: None, dirty: true };
+        let mut last: Option<(u32, Option<&[StateOp]>)> = None;
+        for n in names {
+            let ops = match last {
+                Some((l, ops)) if l == n => ops,
+                _ => {
+                    let ops = self.lists.get(&n).map(Vec::as_slice);
+                    last = Some((n, ops));
+                    ops
+                }
+            };
+            if let Some(ops) = ops {
+                self.walk_ops(ops, &mut w, 0);
+            }
+            if !w.uniform {
+                return ListRun { first: w.first, uniform: false, after: None };
+            }
         }
-        let Some(ops) = self.lists.get(&list) else {
-            return;
-        };
+        ListRun { first: w.first, uniform: true, after: Some(w.sim) }
+    }
+
+    fn walk_ops(&self, ops: &[StateOp], w: &mut Walk, depth: usize) {
         for op in ops {
             match *op {
-                StateOp::CallList(l) => self.walk(l, sim, out, key, depth + 1),
-                StateOp::Draw => {
-                    let k = crate::shading::ShadingKey::of(sim);
-                    match key {
-                        None => {
-                            *key = Some(k);
-                            out.first = Some(sim.clone());
+                StateOp::CallList(l) => {
+                    if depth + 1 < MAX_LIST_NESTING {
+                        if let Some(inner) = self.lists.get(&l) {
+                            self.walk_ops(inner, w, depth + 1);
                         }
-                        Some(k0) if *k0 != k => {
-                            out.uniform = false;
+                    }
+                    if !w.uniform {
+                        return;
+                    }
+                }
+                StateOp::Draw => {
+                    if w.key.is_some() && !w.dirty {
+                        continue;
+                    }
+                    let k = crate::shading::ShadingKey::of(&w.sim);
+                    w.dirty = false;
+                    match w.key {
+                        None => {
+                            w.key = Some(k);
+                            w.first = Some(w.sim.clone());
+                        }
+                        Some(k0) if k0 != k => {
+                            w.uniform = false;
                             return;
                         }
                         _ => {}
                     }
                 }
-                _ => sim.apply(op),
+                _ => {
+                    w.dirty |= op.may_change_key();
+                    w.sim.apply(op);
+                }
             }
         }
     }
 }
 
-/// Decodes glCallLists' array: `n` names of type `ty` (GL_BYTE .. GL_4_BYTES), each offset
-/// by the list base. Unknown types give no names (GL_INVALID_ENUM).
-pub fn call_lists_names(n: usize, ty: GLenum, bytes: &[u8], base: u32) -> Vec<u32> {
-    let size = match ty {
-        gl::BYTE | gl::UNSIGNED_BYTE => 1,
-        gl::SHORT | gl::UNSIGNED_SHORT | gl::GL_2_BYTES => 2,
-        gl::GL_3_BYTES => 3,
-        gl::INT | gl::UNSIGNED_INT | gl::FLOAT | gl::GL_4_BYTES => 4,
-        _ => return Vec::new(),
-    };
-    let n = n.min(bytes.len() / size);
-    (0..n)
-        .map(|i| {
-            let b = &bytes[i * size..(i + 1) * size];
+/// glCallLists' array read in place: `n` names of type `ty` (GL_BYTE .. GL_4_BYTES), each
+/// offset by the list base, decoded as they are iterated (a run of 10^7 names is not copied).
+#[derive(Clone, Copy, Debug)]
+pub struct ListNames<'a> {
+    bytes: &'a [u8],
+    ty: GLenum,
+    size: usize,
+    base: u32,
+}
+
+impl<'a> ListNames<'a> {
+    /// The names of `bytes` (at most `n`); None for an unknown type (GL_INVALID_ENUM).
+    pub fn new(n: usize, ty: GLenum, bytes: &'a [u8], base: u32) -> Option<ListNames<'a>> {
+        let size = name_size(ty)?;
+        let n = n.min(bytes.len() / size);
+        Some(ListNames { bytes: &bytes[..n * size], ty, size, base })
+    }
+
+    /// How many names.
+    pub fn len(&self) -> usize {
+        self.bytes.len() / self.size
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.bytes.is_empty()
+    }
+
+    /// The names, list base included, as glCallLists computes them.
+    pub fn iter(&self) -> impl Iterator<Item = u32> + 'a {
+        let (ty, base) = (self.ty, self.base);
+        self.bytes.chunks_exact(self.size).map(move |b| {
             let v: i64 = match ty {
                 gl::BYTE => b[0] as i8 as i64,
                 gl::UNSIGNED_BYTE => b[0] as i64,
@@ -256,18 +342,27 @@ pub fn call_lists_names(n: usize, ty: GLenum, bytes: &[u8], base: u32) -> Vec<u3
             };
             (base as i64).wrapping_add(v) as u32
         })
-        .collect()
+    }
 }
 
-/// The byte size of glCallLists' array for `n` names of type `ty` (0 for unknown types).
-pub fn call_lists_bytes(n: usize, ty: GLenum) -> usize {
-    n * match ty {
+fn name_size(ty: GLenum) -> Option<usize> {
+    Some(match ty {
         gl::BYTE | gl::UNSIGNED_BYTE => 1,
         gl::SHORT | gl::UNSIGNED_SHORT | gl::GL_2_BYTES => 2,
         gl::GL_3_BYTES => 3,
         gl::INT | gl::UNSIGNED_INT | gl::FLOAT | gl::GL_4_BYTES => 4,
-        _ => 0,
-    }
+        _ => return None,
+    })
+}
+
+/// Decodes glCallLists' array into a vector (see [`ListNames`]). Unknown types give no names.
+pub fn call_lists_names(n: usize, ty: GLenum, bytes: &[u8], base: u32) -> Vec<u32> {
+    ListNames::new(n, ty, bytes, base).map(|l| l.iter().collect()).unwrap_or_default()
+}
+
+/// The byte size of glCallLists' array for `n` names of type `ty` (0 for unknown types).
+pub fn call_lists_bytes(n: usize, ty: GLenum) -> usize {
+    n * name_size(ty).unwrap_or(0)
 }
 
 #[cfg(test)]
@@ -413,5 +508,47 @@ mod tests {
         assert_eq!(call_lists_names(1, gl::GL_4_BYTES, &[0, 1, 2, 3], 0), vec![0x010203]);
         assert!(call_lists_names(3, 0x9999, &[0; 12], 0).is_empty());
         assert_eq!(call_lists_bytes(3, gl::GL_3_BYTES), 9);
+    }
+
+    /// A run walked in one pass gives the state replaying each list gives, sees the draws'
+    /// uniformity across lists (also when the key changes in a list repeated from the one
+    /// before), and its first state is that of the first draw.
+    #[test]
+    fn run_of_lists_in_one_pass() {
+        let mut lists = DisplayLists::default();
+        lists.begin(1); // draws, moves
+        lists.record(StateOp::Draw);
+        lists.record(StateOp::Normal(Vec3::Y));
+        lists.record(StateOp::MultMatrix(Mat4::from_translation(Vec3::X)));
+        lists.end();
+        lists.begin(2); // sets a material only
+        lists.record(StateOp::Material(gl::FRONT, gl::DIFFUSE, [1.0, 0.0, 0.0, 1.0], 4));
+        lists.end();
+        lists.begin(3); // toggles GL_NORMALIZE, then draws
+        lists.record(StateOp::Enable(gl::NORMALIZE, true));
+        lists.record(StateOp::Draw);
+        lists.record(StateOp::Enable(gl::NORMALIZE, false));
+        lists.end();
+        let mut st = GlState::default();
+        st.set_enabled(gl::LIGHTING, true);
+        let names = [2, 1, 1, 2, 1, 99, 1];
+        let r = lists.run(names, &st);
+        assert!(r.uniform);
+        let mut replayed = st.clone();
+        for n in names {
+            lists.call(n, &mut replayed);
+        }
+        let after = r.after.expect("walked through");
+        assert_eq!(after.modelview.top(), replayed.modelview.top());
+        assert_eq!(after.normal, Vec3::Y);
+        assert_eq!(after.lighting.materials[0].diffuse, replayed.lighting.materials[0].diffuse);
+        assert_eq!(r.first.expect("draws").lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
+        assert!(!lists.run([1, 1, 3, 1], &st).uniform, "list 3's draw sees GL_NORMALIZE");
+        assert!(lists.run([3, 3], &st).uniform, "both draws see GL_NORMALIZE");
+        let none = lists.run([2, 99], &st);
+        assert!(none.first.is_none() && none.uniform && none.after.is_some());
+        let names = ListNames::new(3, gl::UNSIGNED_BYTE, &[1, 2, 3, 4], 10).expect("known type");
+        assert_eq!((names.len(), names.iter().collect::<Vec<_>>()), (3, vec![11, 12, 13]));
+        assert!(ListNames::new(1, 0x9999, &[0; 4], 0).is_none());
     }
 }

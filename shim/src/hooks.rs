@@ -5,7 +5,7 @@
 use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
 use crate::real::call;
 use celgl::gl;
-use celgl::ops::{call_lists_bytes, call_lists_names, StateOp};
+use celgl::ops::{call_lists_bytes, ListNames, StateOp};
 use celgl::plan::DrawKind;
 use celgl::state::{frustum, ortho, rotation};
 use glam::{Mat4, Vec3, Vec4};
@@ -497,63 +497,98 @@ export!(
 );
 
 /// Shades a glCallList/glCallLists execution: binds the toon program around the real call
-/// when the lists leave lighting and texturing as they are, then (if `replay`) applies the
-/// lists' recorded state effects to the model.
-fn call_lists(names: &[u32], replay: bool, real: impl FnOnce()) {
-    let bound = with_current(|c| {
-        if c.state.list_mode.is_some() {
-            let mut lists = c.lists();
-            for &l in names {
-                lists.record(StateOp::CallList(l));
+/// when the lists' draws share one shading key, then (if `replay`) brings the model to the
+/// state after the lists. The run is walked once (`DisplayLists::run`), so a glCallLists of
+/// many names costs one walk, one binding and one real call. With `whole_run`, a run whose
+/// draws do not share one key does nothing and returns false (the caller goes list by list).
+fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnce()) -> bool {
+    let step = with_current(|c| {
+        if !c.state.compiling_only() {
+            let run = c.lists().run(names.iter(), &c.state);
+            if whole_run && !run.uniform {
+                return None;
             }
-            drop(lists);
-            if c.state.compiling_only() {
-                return false;
-            }
+            record_calls(c, names);
+            let bound = match &run.first {
+                Some(first) => c.draw.program_begin(first, DrawKind::List { uniform: run.uniform }),
+                None => false,
+            };
+            return Some((bound, run.after));
         }
-        // The state the lists' geometry will see: the model's, plus what the lists set first.
-        let ds = c.lists().draw_state(names, &c.state);
-        let Some(first) = ds.first else { return false };
-        c.draw.program_begin(&first, DrawKind::List { uniform: ds.uniform })
-    }) == Some(true);
+        record_calls(c, names);
+        Some((false, None))
+    });
+    let (bound, after) = match step {
+        Some(None) => return false,
+        Some(Some(s)) => s,
+        None => (false, None),
+    };
     real();
     with_current(|c| {
         if bound {
             c.draw.program_end();
         }
         if replay && !c.state.compiling_only() {
-            let lists = c.lists.clone();
-            let l = lists.lock().unwrap_or_else(|e| e.into_inner());
-            for &n in names {
-                l.call(n, &mut c.state);
+            match after {
+                Some(after) => c.state = after,
+                None => {
+                    let lists = c.lists.clone();
+                    let l = lists.lock().unwrap_or_else(|e| e.into_inner());
+                    for n in names.iter() {
+                        l.call(n, &mut c.state);
+                    }
+                }
             }
         }
     });
+    true
+}
+
+/// While a list compiles, glCallList(s) inside it are recorded.
+fn record_calls(c: &mut crate::context::Context, names: &ListNames) {
+    if c.state.list_mode.is_some() {
+        let mut lists = c.lists();
+        for l in names.iter() {
+            lists.record(StateOp::CallList(l));
+        }
+    }
+}
+
+/// One list's name as a run of one.
+fn one_name(list: &[u8; 4]) -> ListNames<'_> {
+    ListNames::new(1, gl::UNSIGNED_INT, list, 0).expect("a known type")
 }
 
 export!(
     fn glCallList(list: u32) {
-        call_lists(&[list], true, || call!(glCallList(list)));
+        call_lists(&one_name(&list.to_ne_bytes()), true, false, || call!(glCallList(list)));
     }
 );
 
 export!(
     fn glCallLists(n: i32, ty: u32, lists: *const c_void) {
-        let names = with_current(|c| {
-            let len = call_lists_bytes(n.max(0) as usize, ty);
-            // SAFETY: the GL contract: `lists` holds n names of type `ty`.
-            let bytes = unsafe { read(lists as *const u8, len) };
-            call_lists_names(n.max(0) as usize, ty, &bytes, c.state.list_base)
-        })
-        .unwrap_or_default();
-        if names.is_empty() {
+        let len = call_lists_bytes(n.max(0) as usize, ty);
+        let base = with_current(|c| c.state.list_base);
+        let (Some(base), false) = (base, len == 0 || lists.is_null()) else {
             call!(glCallLists(n, ty, lists)); // the driver reports the bad type or count
             return;
+        };
+        // SAFETY: the GL contract: `lists` holds n names of type `ty`; they are read while
+        // this call runs, as the driver reads them.
+        let bytes = unsafe { std::slice::from_raw_parts(lists as *const u8, len) };
+        let Some(names) = ListNames::new(n as usize, ty, bytes, base) else {
+            call!(glCallLists(n, ty, lists));
+            return;
+        };
+        // The whole run at once, with the program's own array, when its draws share one
+        // shading key.
+        if call_lists(&names, true, true, || call!(glCallLists(n, ty, lists))) {
+            return;
         }
-        // One list at a time, so each is shaded with the state it sets up for itself; the
-        // names already include the list base, as glCallLists would compute them.
-        for name in names {
-            call_lists(&[name], true, || call!(glCallList(name)));
+        // Otherwise one list at a time, so each is shaded with the state it sets up for
+        // itself; the names already include the list base, as glCallLists would compute them.
+        for name in names.iter() {
+            call_lists(&one_name(&name.to_ne_bytes()), true, false, || call!(glCallList(name)));
         }
     }
 );
@@ -605,7 +640,7 @@ export!(
         .flatten();
         if let Some(list) = deferred {
             // Its state effects were applied to the model while it was compiled.
-            call_lists(&[list], false, || call!(glCallList(list)));
+            call_lists(&one_name(&list.to_ne_bytes()), false, false, || call!(glCallList(list)));
         }
     }
 );
