@@ -9,7 +9,11 @@
 //!   draws C_s + w (C_i - C_s), still decided per pixel.
 //!
 //! With two-sided lighting the primitive is recorded and drawn twice, culling each face in
-//! turn, so back faces get the back material and -n as GL's two-sided lighting would.
+//! turn, so back faces get the back material and -n as GL's two-sided lighting would. A long
+//! one is drawn in chunks of about `CHUNK` vertices, each cut where restarting the mode gives
+//! the same triangles (after whole triangles or quads; strips after an even count, carrying
+//! the last two vertices; fans carrying the first and the last), so the record stays
+//! bounded. Polygons, points and lines are recorded whole.
 //!
 //! Needs from the plan: the colour scheme, two-sidedness and the ramp unit.
 
@@ -25,6 +29,22 @@ use celgl::toon::LightSums;
 use glam::{Vec3, Vec4};
 
 type MultiTexCoord1f = unsafe extern "C" fn(u32, f32);
+
+/// Recorded vertices of a two-sided primitive after which a chunk is drawn (when the mode
+/// can be cut there).
+const CHUNK: usize = 4096;
+
+/// Where a two-sided primitive of `mode` can be cut after `len` recorded vertices: the
+/// vertices to carry into the next chunk (`usize::MAX`: a fan's first and last), or None.
+fn cut(mode: u32, len: usize) -> Option<usize> {
+    match mode {
+        e::TRIANGLES if len / 3 * 3 == len => Some(0),
+        e::QUADS if len & 3 == 0 => Some(0),
+        e::TRIANGLE_STRIP | e::QUAD_STRIP if len & 1 == 0 => Some(2),
+        e::TRIANGLE_FAN => Some(usize::MAX),
+        _ => None,
+    }
+}
 
 /// What the primitive changed, put back when dropped.
 pub struct Scopes {
@@ -46,6 +66,8 @@ pub struct Prim {
     color_epoch: u64,
     colors: [(Vec3, Vec3, f32); 2],
     mtc: MultiTexCoord1f,
+    /// A chunk of the two-sided primitive has been drawn (the front ramp must be bound again).
+    drawn: bool,
     scopes: Scopes,
 }
 
@@ -116,6 +138,7 @@ impl CpuPath {
             color_epoch: st.color_epoch,
             colors,
             mtc,
+            drawn: false,
             scopes: Scopes { _ramp_unit: ramp_unit, _lighting: scope_lighting },
         }))
     }
@@ -132,6 +155,18 @@ impl CpuPath {
         }
         if p.two_side {
             self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], colors: p.colors });
+            if self.record.len() >= CHUNK {
+                if let Some(carry) = cut(p.mode, self.record.len()) {
+                    self.draw_two_sided(st, p);
+                    let n = self.record.len();
+                    if carry == usize::MAX {
+                        self.record.swap(1, n - 1);
+                        self.record.truncate(2);
+                    } else {
+                        self.record.drain(..n - carry);
+                    }
+                }
+            }
             return true;
         }
         if weights {
@@ -144,9 +179,9 @@ impl CpuPath {
     }
 
     /// glEnd: ends (or, two-sided, draws) the primitive and puts the state back.
-    pub fn end(&mut self, st: &GlState, p: Box<Prim>) {
+    pub fn end(&mut self, st: &GlState, mut p: Box<Prim>) {
         if p.two_side {
-            self.draw_two_sided(st, &p);
+            self.draw_two_sided(st, &mut p);
         } else {
             call!(glEnd());
         }
@@ -154,7 +189,7 @@ impl CpuPath {
         call!(glColor4f(st.color.x, st.color.y, st.color.z, st.color.w));
     }
 
-    fn draw_two_sided(&mut self, st: &GlState, p: &Prim) {
+    fn draw_two_sided(&mut self, st: &GlState, p: &mut Prim) {
         let culling = Culling::new(st);
         for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)].into_iter().enumerate() {
             if program_culls(st, gl_face) {
@@ -162,9 +197,9 @@ impl CpuPath {
             }
             culling.cull(cull);
             let weights = p.colors_kind == CpuColors::Weights;
-            if !weights && face == 1 {
-                p.scopes._ramp_unit.bind(p.tex[1], st);
-                let a = p.sums.colors(&st.lighting.materials[1]).2;
+            if !weights && (face == 1 || p.drawn) {
+                p.scopes._ramp_unit.bind(p.tex[face], st);
+                let a = p.sums.colors(&st.lighting.materials[face]).2;
                 call!(glColor4f(1.0, 1.0, 1.0, a));
             }
             call!(glBegin(p.mode));
@@ -178,6 +213,7 @@ impl CpuPath {
             }
             call!(glEnd());
         }
+        p.drawn = true;
     }
 }
 
