@@ -42,6 +42,15 @@
  *              glLightfv, i.e. the camera moves: object and light rotate together, so the
  *              exact image is (nearly) unchanged and any band flip between BENCH_JITTER=0
  *              and a tiny angle is numerical instability in the shading.
+ *   longprim   one glBegin/glEnd of BENCH_N vertices (default 1,000,000), glNormal3f +
+ *              glVertex3f each, computed on the fly (the program holds none of them):
+ *              BENCH_MODE=triangles (default; a 1000-column grid of cells, two triangles
+ *              each) or strip (GL_TRIANGLE_STRIP, the grid's rows one after another)
+ *   calllists  one glCallLists(BENCH_N, GL_UNSIGNED_INT, names) per frame (default 1,000,000
+ *              names), every name the same list: BENCH_LIST=small (default; a glNormal3f and
+ *              one lit triangle of a few pixels, the same triangle every time) or empty (a
+ *              list with nothing in it)
+ * Every run ends with "# maxrss_kb N", the process's peak resident memory.
  */
 #define GL_GLEXT_PROTOTYPES 1
 #include <GL/osmesa.h>
@@ -52,6 +61,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sys/resource.h>
 
 static int W, H;
 
@@ -179,6 +189,30 @@ static void draw_materials(void)
     }
 }
 
+/* longprim: vertex k of n, as a point and normal of the grid (see the header). */
+#define LONG_COLS 1000
+static void long_vertex(GLenum mode, long k, long n)
+{
+    double x, y;
+    if (mode == GL_TRIANGLES) {
+        static const int corner[6][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 0}, {1, 1}, {0, 1}};
+        long cells = n / 6 > 0 ? n / 6 : 1, rows = (cells + LONG_COLS - 1) / LONG_COLS;
+        long cell = k / 6, c = cell % LONG_COLS, r = cell / LONG_COLS;
+        x = (double)(c + corner[k % 6][0]) / LONG_COLS;
+        y = (double)(r + corner[k % 6][1]) / rows;
+    } else {
+        long per_row = 2 * (LONG_COLS + 1), rows = (n + per_row - 1) / per_row;
+        long c = (k / 2) % (LONG_COLS + 1), r = (k / 2) / (LONG_COLS + 1);
+        x = (double)c / LONG_COLS;
+        y = (double)(r + ((k & 1) ? 0 : 1)) / rows;
+    }
+    float px = (float)(-1.1 + 2.2 * x), py = (float)(-1.1 + 2.2 * y);
+    float nz = 1.0f - 0.4f * (px * px + py * py);
+    float l = sqrtf(px * px + py * py + nz * nz);
+    glNormal3f(px / l, py / l, nz / l);
+    glVertex3f(px, py, 0);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 6) {
@@ -209,7 +243,7 @@ int main(int argc, char **argv)
     glClearColor(0, 0, 0, 0);
     glEnable(GL_DEPTH_TEST);
 
-    enum { IMMEDIATE, LIST, ARRAYS, VBO, UNLIT, FILL, MATERIALS, FORWARD, ACCURACY } kind;
+    enum { IMMEDIATE, LIST, ARRAYS, VBO, UNLIT, FILL, MATERIALS, FORWARD, ACCURACY, LONGPRIM, CALLLISTS } kind;
     if (!strcmp(scene, "immediate")) kind = IMMEDIATE;
     else if (!strcmp(scene, "list")) kind = LIST;
     else if (!strcmp(scene, "arrays")) kind = ARRAYS;
@@ -219,9 +253,11 @@ int main(int argc, char **argv)
     else if (!strcmp(scene, "materials")) kind = MATERIALS;
     else if (!strcmp(scene, "forward")) kind = FORWARD;
     else if (!strcmp(scene, "accuracy")) kind = ACCURACY;
+    else if (!strcmp(scene, "longprim")) kind = LONGPRIM;
+    else if (!strcmp(scene, "calllists")) kind = CALLLISTS;
     else {
         fprintf(stderr, "bench: unknown scene '%s' (valid: immediate, list, arrays, vbo, unlit, "
-                        "fill, materials, forward, accuracy)\n", scene);
+                        "fill, materials, forward, accuracy, longprim, calllists)\n", scene);
         return 2;
     }
 
@@ -236,6 +272,12 @@ int main(int argc, char **argv)
 
     GLuint list = 0;
     long long calls = 0;
+    long long_n = env_int("BENCH_N", 1000000);
+    const char *long_mode = getenv("BENCH_MODE");
+    GLenum long_prim = long_mode && !strcmp(long_mode, "strip") ? GL_TRIANGLE_STRIP : GL_TRIANGLES;
+    const char *list_kind = getenv("BENCH_LIST");
+    int empty_list = list_kind && !strcmp(list_kind, "empty");
+    GLuint *names = NULL;
     switch (kind) {
     case IMMEDIATE: case LIST: case ARRAYS: case VBO: case UNLIT:
         build_sphere(128, 210, 1.0);
@@ -256,6 +298,28 @@ int main(int argc, char **argv)
     case FORWARD:
         calls = 10000000;
         printf("# calls %lld\n", calls);
+        break;
+    case LONGPRIM:
+        printf("# vertices %ld\n", long_n);
+        break;
+    case CALLLISTS:
+        printf("# calls %ld\n", long_n);
+        list = glGenLists(1);
+        glNewList(list, GL_COMPILE);
+        if (!empty_list) {
+            glBegin(GL_TRIANGLES);
+            glNormal3f(0.3f, 0.3f, 0.9f);
+            glVertex3f(-0.05f, -0.05f, 0);
+            glVertex3f(0.05f, -0.05f, 0);
+            glVertex3f(0, 0.05f, 0);
+            glEnd();
+        }
+        glEndList();
+        names = malloc(sizeof(GLuint) * (size_t)(long_n > 0 ? long_n : 1));
+        for (long i = 0; i < long_n; i++)
+            names[i] = list;
+        break;
+    default:
         break;
     }
     if (kind == LIST) {
@@ -309,6 +373,15 @@ int main(int argc, char **argv)
         case MATERIALS:
             draw_materials();
             break;
+        case LONGPRIM:
+            glBegin(long_prim);
+            for (long k = 0; k < long_n; k++)
+                long_vertex(long_prim, k, long_n);
+            glEnd();
+            break;
+        case CALLLISTS:
+            glCallLists((GLsizei)long_n, GL_UNSIGNED_INT, names);
+            break;
         case FORWARD: {
             for (long long i = 0; i < calls; i++) {
                 float c = (float)(i & 255) * (1.0f / 255.0f);
@@ -335,5 +408,8 @@ int main(int argc, char **argv)
         }
     }
     OSMesaDestroyContext(ctx);
+    struct rusage ru;
+    if (getrusage(RUSAGE_SELF, &ru) == 0)
+        printf("# maxrss_kb %ld\n", ru.ru_maxrss);
     return 0;
 }

@@ -217,7 +217,7 @@ pub(super) fn markdown(r: &Results) -> String {
         gears_note,
         ..
     } = *r;
-    let Timing { med_ms, ratio, facts, banded, .. } = timing;
+    let Timing { med_ms, ratio, facts, banded, peak_mb, .. } = timing;
     let mut md = String::new();
     let _ = writeln!(md, "# celgl bench ({})\n", if quick { "quick" } else { "full" });
     let _ = writeln!(md, "OSMesa (llvmpipe), {} CPUs, load average before {load_before}, after {}; {reps} repetitions, variants alternating within each; per run the median frame time after {WARMUP} warm-up frames; ms = median over repetitions, ratio = median over repetitions of (variant / stock of the same repetition).\n", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0), loadavg());
@@ -239,13 +239,24 @@ pub(super) fn markdown(r: &Results) -> String {
         let per =
             facts[si].get("calls").map(|c| ("call", *c)).or_else(|| facts[si].get("vertices").map(|c| ("vertex", *c)));
         if let Some((unit, count)) = per {
-            if sc.label == "forward" || sc.label == "immediate" || sc.label == "unlit" {
+            if ["forward", "immediate", "unlit", "long primitive", "long strip", "glCallLists", "glCallLists empty"]
+                .contains(&sc.label)
+            {
                 let _ = write!(md, "- {}: ns per {unit}:", sc.label);
                 for (vi, (v, _)) in VARIANTS.iter().enumerate() {
                     let _ = write!(md, " {v} {:.2}", med_ms[si][vi] * 1e6 / count);
                 }
                 let _ = writeln!(md);
             }
+        }
+    }
+    for (si, sc) in SCENES.iter().enumerate() {
+        if sc.label.starts_with("long") || sc.label.starts_with("glCallLists") {
+            let _ = write!(md, "- {}: peak resident memory (MB):", sc.label);
+            for (vi, (v, _)) in VARIANTS.iter().enumerate() {
+                let _ = write!(md, " {v} {:.0}", peak_mb[si][vi]);
+            }
+            let _ = writeln!(md);
         }
     }
     let _ = write!(md, "- share of surface pixels in one of the two band colours (last repetition; a check that the scene was shaded):");

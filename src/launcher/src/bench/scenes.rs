@@ -124,6 +124,42 @@ pub(super) const SCENES: &[Scene] = &[
         sphere: true,
         what: "the accuracy sphere, 32x64 bands, 256x256",
     },
+    Scene {
+        label: "long primitive",
+        scene: "longprim",
+        size: 64,
+        frames: (7, 4),
+        env: &[("BENCH_N", "1000000"), ("BENCH_MODE", "triangles")],
+        sphere: false,
+        what: "one glBegin(GL_TRIANGLES)/glEnd of 10^6 vertices",
+    },
+    Scene {
+        label: "long strip",
+        scene: "longprim",
+        size: 64,
+        frames: (7, 4),
+        env: &[("BENCH_N", "300000"), ("BENCH_MODE", "strip")],
+        sphere: false,
+        what: "one glBegin(GL_TRIANGLE_STRIP)/glEnd of 3x10^5 vertices",
+    },
+    Scene {
+        label: "glCallLists",
+        scene: "calllists",
+        size: 64,
+        frames: (7, 4),
+        env: &[("BENCH_N", "30000"), ("BENCH_LIST", "small")],
+        sphere: false,
+        what: "one glCallLists of 3x10^4 names of a one-triangle lit list",
+    },
+    Scene {
+        label: "glCallLists empty",
+        scene: "calllists",
+        size: 64,
+        frames: (7, 4),
+        env: &[("BENCH_N", "1000000"), ("BENCH_LIST", "empty")],
+        sphere: false,
+        what: "one glCallLists of 10^6 names of an empty list",
+    },
 ];
 
 /// What the timing runs measured, per scene and variant (indices into SCENES, VARIANTS).
@@ -137,6 +173,8 @@ pub(super) struct Timing {
     /// The share of the sphere's surface pixels in one of the two band colours (sphere
     /// scenes, last repetition; NaN otherwise).
     pub(super) banded: Vec<Vec<f64>>,
+    /// The largest peak resident memory (MB) of each scene and variant's runs (`# maxrss_kb`).
+    pub(super) peak_mb: Vec<Vec<f64>>,
     /// The last frame of the last repetition.
     pub(super) last_images: BTreeMap<(usize, usize), PathBuf>,
 }
@@ -148,6 +186,7 @@ pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Inst
     let mut ns = vec![vec![vec![f64::NAN; reps]; VARIANTS.len()]; SCENES.len()];
     let mut facts: Vec<BTreeMap<String, f64>> = vec![BTreeMap::new(); SCENES.len()];
     let mut banded = vec![vec![f64::NAN; VARIANTS.len()]; SCENES.len()];
+    let mut peak_mb = vec![vec![f64::NAN; VARIANTS.len()]; SCENES.len()];
     let mut last_images: BTreeMap<(usize, usize), PathBuf> = BTreeMap::new();
     #[allow(clippy::needless_range_loop)] // rep indexes the innermost level
     for rep in 0..reps {
@@ -160,6 +199,9 @@ pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Inst
                 let img = (rep == reps - 1).then(|| bench.dir.path().join(format!("t{si}-{vi}.rgba")));
                 let r = bench.run(sc.scene, sc.size, frames, sc.env, set, img.as_deref())?;
                 ns[si][vi][rep] = r.median_ns();
+                if let Some(kb) = r.facts.get("maxrss_kb") {
+                    peak_mb[si][vi] = peak_mb[si][vi].max(kb / 1024.0);
+                }
                 facts[si] = r.facts;
                 if let Some(p) = img {
                     last_images.insert((si, vi), p);
@@ -188,5 +230,5 @@ pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Inst
             }
         }
     }
-    Ok(Timing { med_ms, ratio, facts, banded, last_images })
+    Ok(Timing { med_ms, ratio, facts, banded, peak_mb, last_images })
 }
