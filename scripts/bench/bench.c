@@ -45,7 +45,8 @@
  *   longprim   one glBegin/glEnd of BENCH_N vertices (default 1,000,000), glNormal3f +
  *              glVertex3f each, computed on the fly (the program holds none of them):
  *              BENCH_MODE=triangles (default; a 1000-column grid of cells, two triangles
- *              each) or strip (GL_TRIANGLE_STRIP, the grid's rows one after another)
+ *              each) or strip (GL_TRIANGLE_STRIP, the grid's rows one after another);
+ *              BENCH_TWO_SIDE=1 turns two-sided lighting on
  *   calllists  one glCallLists(BENCH_N, GL_UNSIGNED_INT, names) per frame (default 1,000,000
  *              names), every name the same list: BENCH_LIST=small (default; a glNormal3f and
  *              one lit triangle of a few pixels, the same triangle every time) or empty (a
@@ -301,6 +302,8 @@ int main(int argc, char **argv)
         break;
     case LONGPRIM:
         printf("# vertices %ld\n", long_n);
+        if (env_int("BENCH_TWO_SIDE", 0))
+            glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
         break;
     case CALLLISTS:
         printf("# calls %ld\n", long_n);
