@@ -97,6 +97,37 @@ fn text_without_name(node: roxmltree::Node) -> (String, String) {
 
 /// The C functions a hand-written source file exports: every `fn` of an `export!` (the macro
 /// of hooks.rs adds `#[no_mangle]`) and every `#[no_mangle]` `extern "C" fn`.
+/// Whether GL allows the command between glBegin and glEnd (spec 2.6.3): the vertex and its
+/// attributes, glArrayElement, glEvalCoord/glEvalPoint, glMaterial, glEdgeFlag, glCallList(s).
+/// Any other command raises GL_INVALID_OPERATION there (see shim/src/begin_end.rs).
+fn allowed_in_begin_end(name: &str) -> bool {
+    let numbered = [
+        "glVertexAttrib",
+        "glVertex",
+        "glNormal",
+        "glColor",
+        "glSecondaryColor",
+        "glTexCoord",
+        "glMultiTexCoord",
+        "glEvalCoord",
+        "glEvalPoint",
+    ];
+    let next = |prefix: &str| name.strip_prefix(prefix).and_then(|r| r.chars().next());
+    numbered.iter().any(|p| next(p).is_some_and(|c| c.is_ascii_digit()))
+        || next("glFogCoord").is_some_and(|c| c == 'f' || c == 'd')
+        || next("glIndex").is_some_and(|c| "sifdu".contains(c))
+        || name.starts_with("glMaterial")
+        || ["glEdgeFlag", "glEdgeFlagv", "glArrayElement", "glCallList", "glCallLists"].contains(&name)
+}
+
+/// Allowed between glBegin and glEnd, but makes vertices celgl does not see: a recorded
+/// primitive is handed to the driver first.
+fn makes_vertices(name: &str) -> bool {
+    allowed_in_begin_end(name)
+        && (name == "glArrayElement"
+            || ["glEvalCoord", "glEvalPoint", "glVertexAttrib"].iter().any(|p| name.starts_with(p)))
+}
+
 fn hand_exports(path: &str) -> BTreeSet<String> {
     let src = std::fs::read_to_string(path).unwrap();
     let mut names = BTreeSet::new();
@@ -285,6 +316,18 @@ fn families(
             )
             .unwrap();
             writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+            if !allowed_in_begin_end(&name) {
+                // Only forwarded between glBegin and glEnd: the driver rejects it.
+                writeln!(v, "    if crate::begin_end::rejected() {{").unwrap();
+                writeln!(v, "        if let Some(f) = crate::real::gl().{name} {{").unwrap();
+                writeln!(v, "            // SAFETY: the real driver's function, with the caller's arguments.").unwrap();
+                writeln!(
+                    v,
+                    "            unsafe {{ f({}) }};\n        }}\n        return;\n    }}",
+                    call_args.join(", ")
+                )
+                .unwrap();
+            }
             if !keep_batch {
                 writeln!(v, "    crate::batch::flush_pending();").unwrap();
             }
@@ -530,7 +573,16 @@ fn main() {
         let ret = rust_type(&c.ret);
         writeln!(v, "\n/// Exported `{name}`: the pending batch first, then the driver's.").unwrap();
         writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
-        writeln!(v, "    crate::batch::flush_pending();").unwrap();
+        if makes_vertices(name) {
+            writeln!(v, "    crate::begin_end::hand_over();").unwrap();
+            writeln!(v, "    crate::batch::flush_pending();").unwrap();
+        } else if allowed_in_begin_end(name) {
+            writeln!(v, "    crate::batch::flush_pending();").unwrap();
+        } else {
+            // Between glBegin and glEnd the driver gets it as is, and rejects it.
+            writeln!(v, "    if !crate::begin_end::rejected() {{\n        crate::batch::flush_pending();\n    }}")
+                .unwrap();
+        }
         writeln!(v, "    match crate::real::gl().{name} {{").unwrap();
         writeln!(
             v,

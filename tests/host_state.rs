@@ -1,4 +1,4 @@
-//! The program's own GL state and objects are not disturbed by celgl (issue 8, items 4-7):
+//! The program's own GL state and objects are not disturbed by celgl (issue 8, items 4-10):
 //! tests/programs/host_state.c draws lit geometry in ways that stress them and prints the GL
 //! errors and the state it can query; under celgl, in every mode, it must print exactly what
 //! it prints stock (the stock driver is the oracle).
@@ -73,4 +73,12 @@ fn secondary_colour_and_spare_unit_bindings_survive_lit_draws() {
 #[test]
 fn texture_names_the_program_picks_are_its_own() {
     same_as_stock("own_texture_names");
+}
+
+/// Item 10: calls GL rejects between glBegin and glEnd (glDisable, matrix calls, a query,
+/// glGetError, a nested glBegin, glDrawArrays, glNewList) raise GL_INVALID_OPERATION and change
+/// nothing under celgl either, and the primitive around them is still drawn.
+#[test]
+fn calls_rejected_between_begin_and_end_are_rejected_as_stock() {
+    same_as_stock("begin_end");
 }

@@ -168,19 +168,48 @@ pub fn tex_gen(coord: u32, pname: u32, v: &[u32]) {
     }
 }
 
-/// A hand-written export. It first draws the split path's pending batch (so the batch keeps its
-/// place in the command order), except with `keep_batch` for calls that cannot change how the
-/// batched geometry is drawn (lights and materials are baked into its colours).
+/// A hand-written export. A command GL does not allow between glBegin and glEnd (every form
+/// but `begin_end` and `hands_over`) is only forwarded while the program is between them, for
+/// the driver to reject it (see `crate::begin_end`). Otherwise it first draws the split path's
+/// pending batch (so the batch keeps its place in the command order), except with
+/// `keep_batch` for calls that cannot change how the batched geometry is drawn (lights and
+/// materials are baked into its colours). `begin_end`: allowed between glBegin and glEnd,
+/// the body does everything; `hands_over`: allowed there, but makes vertices celgl cannot
+/// record, so a recorded primitive is handed to the driver first.
 macro_rules! export {
-    (keep_batch; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+    (begin_end; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
         $(#[$m])*
         #[no_mangle]
         pub unsafe extern "C" fn $name($($p: $t),*) $body
+    };
+    (hands_over; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        $(#[$m])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $name($($p: $t),*) {
+            crate::begin_end::hand_over();
+            crate::batch::flush_pending();
+            $body
+        }
+    };
+    (keep_batch; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        $(#[$m])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $name($($p: $t),*) {
+            if crate::begin_end::rejected() {
+                call!($name($($p),*));
+                return;
+            }
+            $body
+        }
     };
     ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
         $(#[$m])*
         #[no_mangle]
         pub unsafe extern "C" fn $name($($p: $t),*) {
+            if crate::begin_end::rejected() {
+                call!($name($($p),*));
+                return;
+            }
             crate::batch::flush_pending();
             $body
         }
@@ -189,6 +218,14 @@ macro_rules! export {
         $(#[$m])*
         #[no_mangle]
         pub unsafe extern "C" fn $name($($p: $t),*) -> $ret {
+            if crate::begin_end::rejected() {
+                return match crate::real::gl().$name {
+                    // SAFETY: the real driver's function, with the caller's arguments.
+                    Some(f) => unsafe { f($($p),*) },
+                    // SAFETY: the driver lacks it: the all-zero value of its type.
+                    None => unsafe { core::mem::zeroed() },
+                };
+            }
             crate::batch::flush_pending();
             $body
         }
@@ -197,7 +234,8 @@ macro_rules! export {
 
 export!(
     keep_batch;
-    /// glBegin: maybe taken over by the drawing side.
+    /// glBegin: maybe taken over by the drawing side. A nested glBegin is rejected (the
+    /// outer primitive goes on, as stock).
     fn glBegin(mode: u32) {
         let took = with_current(|c| {
             if c.state.list_mode.is_some() {
@@ -214,7 +252,7 @@ export!(
 );
 
 export!(
-    keep_batch;
+    begin_end;
     /// glEnd: the drawing side ends its primitive and puts the state back.
     fn glEnd() {
         if with_current(|c| c.draw.end(&c.state)) == Some(true) {
@@ -532,12 +570,14 @@ fn call_lists(names: &[u32], replay: bool, real: impl FnOnce()) {
 }
 
 export!(
+    hands_over;
     fn glCallList(list: u32) {
         call_lists(&[list], true, || call!(glCallList(list)));
     }
 );
 
 export!(
+    hands_over;
     fn glCallLists(n: i32, ty: u32, lists: *const c_void) {
         let names = with_current(|c| {
             let len = call_lists_bytes(n.max(0) as usize, ty);

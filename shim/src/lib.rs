@@ -8,6 +8,7 @@
 #![allow(clippy::missing_safety_doc)] // The exports' contract is the GL specification's.
 
 pub mod batch;
+pub mod begin_end;
 pub mod capture;
 pub mod config;
 pub mod context;

@@ -6,6 +6,8 @@
  *   high_unit          GL_TEXTURE15 selected once before lit draws
  *   own_texture_names  texture names chosen by the program (1, 2) without glGenTextures
  *   secondary_colour   the secondary colour and the texture bound on the last unit
+ *   begin_end          calls GL rejects between glBegin and glEnd (a state change, matrix
+ *                      calls, glGetError, a nested glBegin, glDrawArrays, glNewList)
  */
 #define GL_GLEXT_PROTOTYPES
 #include <GL/osmesa.h>
@@ -28,6 +30,21 @@ static void errors(const char *where)
         n++;
     }
     printf("%s\n", n ? "" : " none");
+}
+
+static unsigned char *fb;
+
+/* Whether a few points inside the test triangle were drawn (not the colours: celgl's differ). */
+static void samples(const char *what)
+{
+    static const int pts[4][2] = {{32, 20}, {20, 10}, {44, 10}, {32, 40}};
+    glFinish();
+    printf("%s drawn at", what);
+    for (int i = 0; i < 4; i++) {
+        const unsigned char *p = fb + (pts[i][1] * W + pts[i][0]) * 4;
+        printf(" %s", p[0] | p[1] | p[2] ? "yes" : "no");
+    }
+    printf("\n");
 }
 
 static void lit_setup(void)
@@ -80,6 +97,7 @@ int main(int argc, char **argv)
     OSMesaContext ctx = OSMesaCreateContextExt(OSMESA_RGBA, 16, 0, 0, NULL);
     static unsigned char buf[W * H * 4];
     if (!ctx || !OSMesaMakeCurrent(ctx, buf, GL_UNSIGNED_BYTE, W, H)) return 2;
+    fb = buf;
     GLuint list = make_list();
     lit_setup();
     errors("setup");
@@ -150,6 +168,60 @@ int main(int argc, char **argv)
         }
         glActiveTexture(GL_TEXTURE0);
         errors("queries");
+    } else if (!strcmp(c, "begin_end")) {
+        /* Issue 8 item 10: each rejected call raises GL_INVALID_OPERATION and changes nothing;
+         * glGetError there answers 0; the triangle is still drawn. */
+        glClear(GL_COLOR_BUFFER_BIT);
+        glBegin(GL_TRIANGLES);
+        glNormal3fv(nrm);
+        glVertex3fv(tri);
+        glDisable(GL_LIGHTING);
+        glMatrixMode(GL_PROJECTION);
+        glTranslatef(5, 0, 0);
+        GLfloat unread[4] = {-1, -1, -1, -1};
+        glGetFloatv(GL_CURRENT_NORMAL, unread);
+        GLenum inside = glGetError();
+        glNormal3fv(nrm + 3);
+        glVertex3fv(tri + 3);
+        glBegin(GL_POINTS); /* nested: rejected, the triangle goes on */
+        glNormal3fv(nrm + 6);
+        glVertex3fv(tri + 6);
+        glEnd();
+        printf("glGetError inside: 0x%04x, glGetFloatv inside wrote %s\n", inside, unread[0] == -1 ? "nothing" : "a value");
+        errors("rejected calls");
+        samples("triangle");
+        GLint mm = 0;
+        GLfloat m[16];
+        glGetIntegerv(GL_MATRIX_MODE, &mm);
+        glGetFloatv(GL_MODELVIEW_MATRIX, m);
+        printf("lighting %s, matrix mode 0x%04x, modelview x %.2f\n", glIsEnabled(GL_LIGHTING) ? "on" : "off", mm, m[12]);
+        glEnd();
+        errors("a second glEnd");
+
+        glClear(GL_COLOR_BUFFER_BIT);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, tri);
+        glBegin(GL_TRIANGLES);
+        glNormal3fv(nrm);
+        glVertex3fv(tri);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glNewList(list + 1, GL_COMPILE);
+        glVertex3fv(tri + 3);
+        glVertex3fv(tri + 6);
+        glEnd();
+        glDisableClientState(GL_VERTEX_ARRAY);
+        errors("glDrawArrays and glNewList inside");
+        samples("triangle");
+        printf("list %s\n", glIsList(list + 1) ? "made" : "not made");
+        glEndList();
+        errors("glEndList");
+
+        /* Still lit afterwards. */
+        glClear(GL_COLOR_BUFFER_BIT);
+        lit_draws(list);
+        errors("lit draws after");
+        samples("lit draws");
+        printf("lighting %s\n", glIsEnabled(GL_LIGHTING) ? "on" : "off");
     } else {
         fprintf(stderr, "unknown case %s\n", c);
         return 2;

@@ -154,6 +154,25 @@ impl CpuPath {
         call!(glColor4f(st.color.x, st.color.y, st.color.z, st.color.w));
     }
 
+    /// A command that needs the driver inside the program's primitive (`Draw::hand_over`): a
+    /// two-sided primitive, recorded so far, is begun and given its front face's vertices, and
+    /// goes on one-sided; a one-sided one is inside already.
+    pub fn hand_over(&mut self, p: &mut Prim) {
+        if !p.two_side {
+            return;
+        }
+        p.two_side = false;
+        call!(glBegin(p.mode));
+        for r in self.record.drain(..) {
+            if p.colors_kind == CpuColors::Weights {
+                emit_weight_colors(r.colors[0]);
+            }
+            // SAFETY: as in `vertex`.
+            unsafe { (p.mtc)(e::TEXTURE0 + p.unit, r.s[0]) };
+            call!(glVertex4f(r.v[0], r.v[1], r.v[2], r.v[3]));
+        }
+    }
+
     fn draw_two_sided(&mut self, st: &GlState, p: &Prim) {
         let culling = Culling::new(st);
         for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)].into_iter().enumerate() {

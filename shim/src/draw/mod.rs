@@ -72,6 +72,11 @@ pub struct Draw {
     said: HashSet<&'static str>,
     /// Vertices shaded on the CPU paths so far (for the `fault` test knob).
     vertices: u64,
+    /// The program is between glBegin and glEnd (see `crate::begin_end`).
+    inside: crate::begin_end::Inside,
+    /// The program's vertices of the split primitive in progress, as it gave them, for
+    /// handing the primitive to the driver (`hand_over`, `abandon`).
+    given: Vec<Given>,
     /// What happened so far.
     pub stats: Stats,
 }
@@ -93,6 +98,8 @@ impl Draw {
             cpu: cpu::CpuPath::default(),
             said: HashSet::new(),
             vertices: 0,
+            inside: Default::default(),
+            given: Vec::new(),
             stats: Stats::default(),
         }
     }
@@ -204,12 +211,17 @@ impl Draw {
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin
     /// itself, or is recording).
+    /// The caller has handed over any recorded primitive and forwarded a nested glBegin.
     pub fn begin(&mut self, st: &GlState, mode: u32) -> bool {
-        if self.active.is_some() {
+        if self.active.is_some() || self.inside.is_inside() {
             return false;
+        }
+        if celgl::split::output_for(mode).is_some() {
+            self.inside.enter(mode); // else GL_INVALID_ENUM: not inside
         }
         let Some(p) = self.decide(st, DrawKind::Immediate(mode)) else { return false };
         if p.path == Path::Split {
+            self.given.clear();
             self.active = Some(Active::Split(self.split.begin(st, mode)));
             self.stats.immediate_split += 1;
             return true;
@@ -253,6 +265,7 @@ impl Draw {
         match self.active.as_mut() {
             Some(Active::Split(p)) => {
                 count_vertex(&mut self.vertices, self.fault);
+                self.given.push(Given { v, normal: st.normal, color: st.color, texcoord: st.texcoord });
                 self.split.vertex(p, st, v);
                 true
             }
@@ -266,6 +279,7 @@ impl Draw {
 
     /// glEnd. True when celgl ended the primitive itself and put the state back.
     pub fn end(&mut self, st: &GlState) -> bool {
+        self.inside.leave();
         match self.active.take() {
             None => false,
             Some(Active::Program(bound)) => {
@@ -296,20 +310,56 @@ impl Draw {
         match self.active.take()? {
             Active::Program(bound) => Some(PendingRestore { program: Some(bound), cpu: None }),
             Active::Split(p) => {
-                // Nothing reached the driver yet: give it the current attributes and begin
-                // the program's primitive for it.
-                split::restore_current(st);
-                crate::real::call!(glBegin(p.mode()));
+                // Nothing reached the driver yet: begin the program's primitive for it.
+                self.give_split(st, &p);
                 None
             }
             Active::Cpu(p) => Some(PendingRestore { program: None, cpu: Some(p.abandon(st)) }),
         }
     }
 
+    /// Before a command GL does not allow between glBegin and glEnd, or one that makes
+    /// vertices celgl cannot see (see `crate::begin_end`): a primitive celgl is recording
+    /// rather than drawing is handed to the driver, which is then inside the program's
+    /// primitive as stock GL would be. A split primitive is given to the driver as the
+    /// program gave it (the real glBegin, its vertices so far, the current attributes) and
+    /// draws as stock from here; a two-sided CPU primitive goes on one-sided. True when the
+    /// program is between glBegin and glEnd.
+    pub fn hand_over(&mut self, st: &GlState) -> bool {
+        match self.active.take() {
+            Some(Active::Split(p)) => {
+                self.split.flush(st); // the primitives before this one keep their place
+                self.give_split(st, &p);
+            }
+            Some(Active::Cpu(mut p)) => {
+                self.cpu.hand_over(&mut p);
+                self.active = Some(Active::Cpu(p));
+            }
+            other => self.active = other,
+        }
+        self.inside.is_inside()
+    }
+
+    /// The driver begins the split primitive `p` and gets its vertices so far, then the
+    /// current attributes the program set.
+    fn give_split(&mut self, st: &GlState, p: &split::Prim) {
+        use crate::real::call;
+        call!(glBegin(p.mode()));
+        for g in self.given.drain(..) {
+            let (c, n, t, v) = (g.color, g.normal, g.texcoord, g.v);
+            call!(glColor4f(c.x, c.y, c.z, c.w));
+            call!(glNormal3f(n.x, n.y, n.z));
+            call!(glTexCoord4f(t.x, t.y, t.z, t.w));
+            call!(glVertex4f(v[0], v[1], v[2], v[3]));
+        }
+        split::restore_current(st);
+    }
+
     /// After an internal failure (the primitive in progress abandoned first): a program bound
     /// around a list or array draw is unbound now (the hook that would have unbound it passes
     /// through from now on), and the batch is dropped.
     pub fn fail(&mut self) {
+        self.inside.leave();
         self.bound = None;
         self.split.drop_batch();
     }
@@ -317,6 +367,7 @@ impl Draw {
     /// The context is going away (destroyed, or its thread exiting): nothing may be drawn or
     /// put back on it, so the guards of a primitive in progress are forgotten, not run.
     pub fn forget(&mut self) {
+        self.inside.leave();
         std::mem::forget(self.active.take());
         std::mem::forget(self.bound.take());
         self.split.drop_batch();
@@ -335,6 +386,14 @@ fn count_vertex(n: &mut u64, fault: Option<u64>) {
     if fault == Some(*n) {
         panic!("fault injected at vertex {n} (the fault setting)");
     }
+}
+
+/// A vertex of a split primitive as the program gave it.
+struct Given {
+    v: [f32; 4],
+    normal: Vec3,
+    color: Vec4,
+    texcoord: Vec4,
 }
 
 /// What a primitive abandoned after an internal failure still has to put back.
