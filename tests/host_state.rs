@@ -82,3 +82,23 @@ fn texture_names_the_program_picks_are_its_own() {
 fn calls_rejected_between_begin_and_end_are_rejected_as_stock() {
     same_as_stock("begin_end");
 }
+
+/// Item 9: a glNewList GL refuses (inside another list, then of list 0, with a bad mode, or
+/// between glBegin and glEnd) starts no list in celgl's model either: the lit sphere after it
+/// is shaded exactly as without it, in every mode.
+#[test]
+fn a_refused_new_list_leaves_shading_on() {
+    let mut bad = Vec::new();
+    for mode in ["mode=auto", "mode=split", "mode=vertex", "mode=pixel"] {
+        let plain = render("sphere_dir", 96, 96, Some(mode), &[]);
+        for scene in ["failed_new_list_zero", "failed_new_list_mode", "failed_new_list_begin"] {
+            let d = plain.image.diff_count(&render(scene, 96, 96, Some(mode), &[]).image);
+            if d != 0 {
+                bad.push(format!("{scene} {mode}: {d} pixels differ from sphere_dir"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+    let stock = render("failed_new_list_zero", 96, 96, None, &[]);
+    assert_eq!(stock.image.diff_count(&render("sphere_dir", 96, 96, None, &[]).image), 0, "stock draws sphere_dir");
+}

@@ -617,8 +617,13 @@ export!(
     /// its execution is shaded like any glCallList.
     fn glNewList(list: u32, mode: u32) {
         let real_mode = with_current(|c| {
-            if c.state.list_mode.is_some() {
-                return mode; // GL_INVALID_OPERATION: the driver reports it
+            // The model starts a list only where GL does: not of list 0 (GL_INVALID_VALUE),
+            // not with another mode (GL_INVALID_ENUM), not inside a list being compiled (nor
+            // between glBegin and glEnd, where the export only forwards the call; both
+            // GL_INVALID_OPERATION). The driver reports the error.
+            let valid = list != 0 && matches!(mode, gl::COMPILE | gl::COMPILE_AND_EXECUTE);
+            if !valid || c.state.list_mode.is_some() {
+                return mode;
             }
             c.state.list_mode = Some(mode);
             c.lists().begin(list);

@@ -151,6 +151,30 @@ static void scene_sphere_dir(void)
 }
 
 /*
+ * failed_new_list_zero / _mode / _begin: a glNewList GL refuses inside another list
+ * (GL_INVALID_OPERATION), then one more: of list 0 (GL_INVALID_VALUE), with a bad mode
+ * (GL_INVALID_ENUM), or between glBegin and glEnd (GL_INVALID_OPERATION); the errors drained,
+ * then sphere_dir. Expected: as sphere_dir (no list is being compiled).
+ */
+static void scene_failed_new_list(int how)
+{
+    GLuint l = glGenLists(2);
+    glNewList(l, GL_COMPILE);
+    glNewList(l + 1, GL_COMPILE_AND_EXECUTE);
+    glEndList();
+    if (how == 0) glNewList(0, GL_COMPILE);
+    if (how == 1) glNewList(l, 0x1234);
+    if (how == 2) {
+        glBegin(GL_TRIANGLES);
+        glNewList(l, GL_COMPILE);
+        glEnd();
+    }
+    while (glGetError() != GL_NO_ERROR) {
+    }
+    scene_sphere_dir();
+}
+
+/*
  * pixel_transfer: sphere_dir drawn while the program has glPixelTransfer scale and bias set
  * (they apply to pixel uploads, never to lit drawing). Expected: as sphere_dir.
  */
@@ -1255,6 +1279,9 @@ int main(int argc, char **argv)
     if (!strcmp(name, "sphere_dir")) scene_sphere_dir();
     else if (!strcmp(name, "sphere_pos")) scene_sphere_pos();
     else if (!strcmp(name, "pixel_transfer")) scene_pixel_transfer();
+    else if (!strcmp(name, "failed_new_list_zero")) scene_failed_new_list(0);
+    else if (!strcmp(name, "failed_new_list_mode")) scene_failed_new_list(1);
+    else if (!strcmp(name, "failed_new_list_begin")) scene_failed_new_list(2);
     else if (!strcmp(name, "fog_immediate")) scene_fog(0);
     else if (!strcmp(name, "fog_list")) scene_fog(1);
     else if (!strcmp(name, "texgen_immediate")) scene_texgen(0);
