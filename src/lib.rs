@@ -10,6 +10,7 @@ pub mod gl;
 #[allow(missing_docs)]
 pub mod ops;
 pub mod plan;
+pub mod query;
 pub mod ramp;
 pub mod settings;
 pub mod shading;

@@ -83,6 +83,14 @@ fn calls_rejected_between_begin_and_end_are_rejected_as_stock() {
     same_as_stock("begin_end");
 }
 
+/// Item 8: inside a GL_COMPILE_AND_EXECUTE list (which celgl compiles only and executes at
+/// glEndList, shaded) glIsEnabled, glGet*v, glGetMaterialfv and glGetLightfv see the list's own
+/// calls, as stock, and the list's triangle is drawn.
+#[test]
+fn queries_inside_a_compile_and_execute_list_see_its_calls() {
+    same_as_stock("compile_and_execute");
+}
+
 /// Item 9: a glNewList GL refuses (inside another list, then of list 0, with a bad mode, or
 /// between glBegin and glEnd) starts no list in celgl's model either: the lit sphere after it
 /// is shaded exactly as without it, in every mode.

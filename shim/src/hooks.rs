@@ -614,7 +614,13 @@ export!(
 
 export!(
     /// glNewList. GL_COMPILE_AND_EXECUTE is compiled only and called at glEndList, so that
-    /// its execution is shaded like any glCallList.
+    /// its execution is shaded like any glCallList (unless lists are never shaded: then it
+    /// is the driver's own). Until then the driver has not executed the list's calls, so
+    /// queries there are answered from the model where it can (see `celgl::query` and the
+    /// query hooks below). The alternatives are worse: compiled with the driver's
+    /// GL_COMPILE_AND_EXECUTE, the execution could not be shaded (whatever celgl did around
+    /// it would be compiled too), and GL has no way to execute a call without compiling it
+    /// while a list compiles, or to execute the part of a list compiled so far.
     fn glNewList(list: u32, mode: u32) {
         let real_mode = with_current(|c| {
             // The model starts a list only where GL does: not of list 0 (GL_INVALID_VALUE),
@@ -627,7 +633,8 @@ export!(
             }
             c.state.list_mode = Some(mode);
             c.lists().begin(list);
-            if mode == gl::COMPILE_AND_EXECUTE {
+            let s = crate::config::settings();
+            if mode == gl::COMPILE_AND_EXECUTE && s.lists && s.mode != celgl::settings::Mode::Off {
                 c.deferred_execute = Some(list);
                 gl::COMPILE
             } else {
@@ -651,6 +658,101 @@ export!(
         if let Some(list) = deferred {
             // Its state effects were applied to the model while it was compiled.
             call_lists(&[list], false, || call!(glCallList(list)));
+        }
+    }
+);
+
+/// Inside a GL_COMPILE_AND_EXECUTE list that celgl compiles only (see glNewList), the answer
+/// the model has for a query (the driver's would be from before the list); None elsewhere.
+fn deferred_answer<R>(f: impl FnOnce(&celgl::state::GlState) -> Option<R>) -> Option<R> {
+    with_current(|c| c.deferred_execute.and_then(|_| f(&c.state))).flatten()
+}
+
+/// Writes a query's values through the program's pointer.
+///
+/// # Safety
+/// `out` is null or holds as many values as GL writes for the query (the GL contract).
+unsafe fn write<T: Copy>(out: *mut T, v: &[T]) {
+    if !out.is_null() {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::ptr::copy_nonoverlapping(v.as_ptr(), out, v.len()) };
+    }
+}
+
+export!(
+    /// glIsEnabled: from the model inside a list being compiled and executed (glNewList).
+    fn glIsEnabled(cap: u32) -> u8 {
+        if let Some(on) = deferred_answer(|st| celgl::query::is_enabled(st, cap)) {
+            return on as u8;
+        }
+        // SAFETY: the real glIsEnabled, called with its GL signature on the program's thread.
+        crate::real::gl().glIsEnabled.map_or(0, |f| unsafe { f(cap) })
+    }
+);
+
+export!(
+    /// glGetBooleanv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetBooleanv(pname: u32, data: *mut u8) {
+        match deferred_answer(|st| celgl::query::get(st, pname)) {
+            // SAFETY: `data` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(data, &v.as_bool()) },
+            None => call!(glGetBooleanv(pname, data)),
+        }
+    }
+);
+
+export!(
+    /// glGetIntegerv: from the model inside a list being compiled and executed (glNewList),
+    /// for integer-valued state.
+    fn glGetIntegerv(pname: u32, data: *mut i32) {
+        match deferred_answer(|st| celgl::query::get(st, pname).and_then(|v| v.as_i32())) {
+            // SAFETY: `data` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(data, &v) },
+            None => call!(glGetIntegerv(pname, data)),
+        }
+    }
+);
+
+export!(
+    /// glGetFloatv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetFloatv(pname: u32, data: *mut f32) {
+        match deferred_answer(|st| celgl::query::get(st, pname)) {
+            // SAFETY: `data` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(data, v.as_f32()) },
+            None => call!(glGetFloatv(pname, data)),
+        }
+    }
+);
+
+export!(
+    /// glGetDoublev: from the model inside a list being compiled and executed (glNewList).
+    fn glGetDoublev(pname: u32, data: *mut f64) {
+        match deferred_answer(|st| celgl::query::get(st, pname)) {
+            // SAFETY: `data` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(data, &v.as_f32().iter().map(|&x| x as f64).collect::<Vec<_>>()) },
+            None => call!(glGetDoublev(pname, data)),
+        }
+    }
+);
+
+export!(
+    /// glGetMaterialfv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetMaterialfv(face: u32, pname: u32, params: *mut f32) {
+        match deferred_answer(|st| celgl::query::material(st, face, pname)) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, v.as_f32()) },
+            None => call!(glGetMaterialfv(face, pname, params)),
+        }
+    }
+);
+
+export!(
+    /// glGetLightfv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetLightfv(light: u32, pname: u32, params: *mut f32) {
+        match deferred_answer(|st| celgl::query::light(st, light, pname)) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, v.as_f32()) },
+            None => call!(glGetLightfv(light, pname, params)),
         }
     }
 );

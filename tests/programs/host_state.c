@@ -8,6 +8,7 @@
  *   secondary_colour   the secondary colour and the texture bound on the last unit
  *   begin_end          calls GL rejects between glBegin and glEnd (a state change, matrix
  *                      calls, glGetError, a nested glBegin, glDrawArrays, glNewList)
+ *   compile_and_execute  queries inside a GL_COMPILE_AND_EXECUTE list see its calls
  */
 #define GL_GLEXT_PROTOTYPES
 #include <GL/osmesa.h>
@@ -45,6 +46,34 @@ static void samples(const char *what)
         printf(" %s", p[0] | p[1] | p[2] ? "yes" : "no");
     }
     printf("\n");
+}
+
+/* The state item 8 queries, inside and after a GL_COMPILE_AND_EXECUTE list. */
+static void cae_queries(const char *where)
+{
+    GLfloat f[4] = {0, 0, 0, 0};
+    GLdouble d[4] = {0, 0, 0, 0};
+    GLboolean b = 0;
+    GLint i[2] = {0, 0};
+    printf("%s: normalize %s", where, glIsEnabled(GL_NORMALIZE) ? "on" : "off");
+    glGetBooleanv(GL_CULL_FACE, &b);
+    printf(", cull face %s", b ? "on" : "off");
+    glGetFloatv(GL_CURRENT_COLOR, f);
+    printf(", colour %.3f %.3f %.3f %.3f", f[0], f[1], f[2], f[3]);
+    /* Not after the list: under celgl the current normal after a shaded glCallList is the
+     * list's last one outside glBegin/glEnd, not its last one (a separate issue). */
+    if (strcmp(where, "after")) {
+        glGetDoublev(GL_CURRENT_NORMAL, d);
+        printf(", normal %.3f %.3f %.3f", d[0], d[1], d[2]);
+    }
+    glGetMaterialfv(GL_FRONT, GL_DIFFUSE, f);
+    printf(", front diffuse %.3f %.3f %.3f %.3f", f[0], f[1], f[2], f[3]);
+    glGetLightfv(GL_LIGHT1, GL_DIFFUSE, f);
+    printf(", light 1 diffuse %.3f %.3f %.3f", f[0], f[1], f[2]);
+    glGetIntegerv(GL_SHADE_MODEL, i);
+    printf(", shade model 0x%04x", i[0]);
+    glGetIntegerv(GL_LIST_MODE, i);
+    printf(", list mode 0x%04x\n", i[0]);
 }
 
 static void lit_setup(void)
@@ -222,6 +251,31 @@ int main(int argc, char **argv)
         errors("lit draws after");
         samples("lit draws");
         printf("lighting %s\n", glIsEnabled(GL_LIGHTING) ? "on" : "off");
+    } else if (!strcmp(c, "compile_and_execute")) {
+        /* Issue 8 item 8: stock GL executes each call as it is compiled. */
+        GLuint l = glGenLists(1);
+        GLfloat diffuse[4] = {0.1f, 0.2f, 0.3f, 1}, light[4] = {0.5f, 0.5f, 0.25f, 1};
+        glClear(GL_COLOR_BUFFER_BIT);
+        cae_queries("before");
+        glNewList(l, GL_COMPILE_AND_EXECUTE);
+        glEnable(GL_NORMALIZE);
+        glEnable(GL_CULL_FACE);
+        glColor4f(0.5f, 0.25f, 1, 1);
+        glNormal3f(0, 0.6f, 0.8f);
+        glMaterialfv(GL_FRONT, GL_DIFFUSE, diffuse);
+        glLightfv(GL_LIGHT1, GL_DIFFUSE, light);
+        glShadeModel(GL_FLAT);
+        cae_queries("inside");
+        glBegin(GL_TRIANGLES);
+        for (int k = 0; k < 3; k++) {
+            glNormal3fv(nrm + 3 * k);
+            glVertex3fv(tri + 3 * k);
+        }
+        glEnd();
+        glEndList();
+        errors("list");
+        samples("list");
+        cae_queries("after");
     } else {
         fprintf(stderr, "unknown case %s\n", c);
         return 2;

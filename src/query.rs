@@ -1,0 +1,171 @@
+//! Queries answered from the state model, for the one place where the driver's answer lags
+//! what the program did: inside a GL_COMPILE_AND_EXECUTE list, which celgl compiles with
+//! GL_COMPILE and executes at glEndList (so that its execution is shaded like any
+//! glCallList). Stock GL executes each call as it is compiled, so a glIsEnabled or glGet
+//! there sees the list's own calls; the driver has not run them yet, the model has.
+//!
+//! Only state the model follows exactly, as the program gave it, is answered: enables, the
+//! current colour, normal and texture coordinate, materials, light colours and attenuation,
+//! the light model, and the enum-valued state (matrix mode, shade model, cull face, colour
+//! material, fog mode, polygon mode, list mode and base). Nothing computed (matrices, light
+//! positions, which the driver transforms in its own arithmetic), and no colour as an
+//! integer (GL's integer mapping of colours is the driver's): those the driver answers.
+
+use crate::gl::{self, GLenum};
+use crate::state::GlState;
+use glam::Vec4;
+
+/// A value of the model, with how GL converts it for glGetBooleanv/Integerv/Float(Double)v.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Value {
+    /// The values, `n` of them.
+    pub v: [f32; 4],
+    /// How many.
+    pub n: usize,
+    /// Integers, enums or booleans (exact as integers); otherwise colours, normals or
+    /// coordinates, which glGetIntegerv converts in the driver's own way (not answered).
+    pub integral: bool,
+}
+
+impl Value {
+    fn floats(v: Vec4, n: usize) -> Value {
+        Value { v: v.to_array(), n, integral: false }
+    }
+
+    fn int(x: u32) -> Value {
+        Value { v: [x as f32, 0.0, 0.0, 0.0], n: 1, integral: true }
+    }
+
+    fn bool(b: bool) -> Value {
+        Value::int(b as u32)
+    }
+
+    /// As glGetFloatv writes it.
+    pub fn as_f32(&self) -> &[f32] {
+        &self.v[..self.n]
+    }
+
+    /// As glGetIntegerv writes it; None for colours and coordinates.
+    pub fn as_i32(&self) -> Option<Vec<i32>> {
+        self.integral.then(|| self.as_f32().iter().map(|&x| x as i32).collect())
+    }
+
+    /// As glGetBooleanv writes it (GL_TRUE for every non-zero value).
+    pub fn as_bool(&self) -> Vec<u8> {
+        self.as_f32().iter().map(|&x| (x != 0.0) as u8).collect()
+    }
+}
+
+/// glIsEnabled(cap), for the capabilities the model follows.
+pub fn is_enabled(st: &GlState, cap: GLenum) -> Option<bool> {
+    let unit = &st.units[st.active_texture];
+    Some(match cap {
+        gl::LIGHTING => st.lighting.enabled,
+        c if (gl::LIGHT0..gl::LIGHT0 + gl::MAX_LIGHTS as u32).contains(&c) => {
+            st.lighting.lights[(c - gl::LIGHT0) as usize].enabled
+        }
+        gl::NORMALIZE => st.transform.normalize,
+        gl::RESCALE_NORMAL => st.transform.rescale_normal,
+        gl::COLOR_MATERIAL => st.lighting.color_material,
+        gl::CULL_FACE => st.cull_face,
+        gl::COLOR_SUM => st.color_sum,
+        gl::FOG => st.fog,
+        c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => unit.texgen[(c - gl::TEXTURE_GEN_S) as usize],
+        gl::TEXTURE_1D => unit.enabled_1d,
+        gl::TEXTURE_2D => unit.enabled_2d,
+        gl::TEXTURE_3D => unit.enabled_3d,
+        gl::TEXTURE_CUBE_MAP => unit.enabled_cube,
+        _ => return None,
+    })
+}
+
+/// glGet*v(pname), for the state the model follows as given.
+pub fn get(st: &GlState, pname: GLenum) -> Option<Value> {
+    if let Some(on) = is_enabled(st, pname) {
+        return Some(Value::bool(on));
+    }
+    let l = &st.lighting;
+    Some(match pname {
+        gl::CURRENT_COLOR => Value::floats(st.color, 4),
+        gl::CURRENT_NORMAL => Value::floats(st.normal.extend(0.0), 3),
+        gl::CURRENT_TEXTURE_COORDS if st.active_texture == 0 => Value::floats(st.texcoord, 4),
+        gl::LIGHT_MODEL_AMBIENT => Value::floats(l.model.ambient, 4),
+        gl::LIGHT_MODEL_TWO_SIDE => Value::bool(l.model.two_side),
+        gl::LIGHT_MODEL_LOCAL_VIEWER => Value::bool(l.model.local_viewer),
+        gl::COLOR_MATERIAL_FACE => Value::int(l.color_material_face),
+        gl::COLOR_MATERIAL_PARAMETER => Value::int(l.color_material_mode),
+        gl::MATRIX_MODE => Value::int(st.transform.matrix_mode),
+        gl::SHADE_MODEL => Value::int(st.shade_model),
+        gl::CULL_FACE_MODE => Value::int(st.cull_face_mode),
+        gl::FOG_MODE => Value::int(st.fog_mode),
+        gl::POLYGON_MODE => {
+            Value { v: [st.polygon_mode[0] as f32, st.polygon_mode[1] as f32, 0.0, 0.0], n: 2, integral: true }
+        }
+        gl::LIST_MODE => Value::int(st.list_mode.unwrap_or(0)),
+        gl::LIST_BASE => Value::int(st.list_base),
+        _ => return None,
+    })
+}
+
+/// glGetMaterialfv(face, pname); None for an invalid face (the driver reports it).
+pub fn material(st: &GlState, face: GLenum, pname: GLenum) -> Option<Value> {
+    let m = match face {
+        gl::FRONT => &st.lighting.materials[0],
+        gl::BACK => &st.lighting.materials[1],
+        _ => return None,
+    };
+    Some(match pname {
+        gl::AMBIENT => Value::floats(m.ambient, 4),
+        gl::DIFFUSE => Value::floats(m.diffuse, 4),
+        gl::SPECULAR => Value::floats(m.specular, 4),
+        gl::EMISSION => Value::floats(m.emission, 4),
+        gl::SHININESS => Value::floats(Vec4::splat(m.shininess), 1),
+        _ => return None,
+    })
+}
+
+/// glGetLightfv(light, pname), for the colours and the parameters GL stores as given.
+pub fn light(st: &GlState, light: GLenum, pname: GLenum) -> Option<Value> {
+    let i = light.wrapping_sub(gl::LIGHT0) as usize;
+    let l = st.lighting.lights.get(i)?;
+    let one = |x: f32| Value::floats(Vec4::splat(x), 1);
+    Some(match pname {
+        gl::AMBIENT => Value::floats(l.ambient, 4),
+        gl::DIFFUSE => Value::floats(l.diffuse, 4),
+        gl::SPECULAR => Value::floats(l.specular, 4),
+        gl::SPOT_EXPONENT => one(l.spot_exponent),
+        gl::SPOT_CUTOFF => one(l.spot_cutoff),
+        gl::CONSTANT_ATTENUATION => one(l.attenuation[0]),
+        gl::LINEAR_ATTENUATION => one(l.attenuation[1]),
+        gl::QUADRATIC_ATTENUATION => one(l.attenuation[2]),
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ops::StateOp;
+
+    #[test]
+    fn the_model_answers_what_it_follows_as_given() {
+        let mut st = GlState::default();
+        st.list_mode = Some(gl::COMPILE_AND_EXECUTE);
+        st.apply(&StateOp::Enable(gl::NORMALIZE, true));
+        st.apply(&StateOp::Color(Vec4::new(0.5, 0.25, 1.0, 1.0)));
+        st.apply(&StateOp::Material(gl::FRONT, gl::DIFFUSE, [0.1, 0.2, 0.3, 1.0], 4));
+        st.apply(&StateOp::ShadeModel(gl::FLAT));
+        assert_eq!(is_enabled(&st, gl::NORMALIZE), Some(true));
+        assert_eq!(get(&st, gl::NORMALIZE).unwrap().as_bool(), [1]);
+        assert_eq!(get(&st, gl::CURRENT_COLOR).unwrap().as_f32(), [0.5, 0.25, 1.0, 1.0]);
+        assert_eq!(get(&st, gl::CURRENT_COLOR).unwrap().as_i32(), None, "the driver converts colours");
+        assert_eq!(material(&st, gl::FRONT, gl::DIFFUSE).unwrap().as_f32(), [0.1, 0.2, 0.3, 1.0]);
+        assert_eq!(material(&st, gl::BACK, gl::DIFFUSE).unwrap().as_f32(), [0.8, 0.8, 0.8, 1.0]);
+        assert_eq!(material(&st, gl::FRONT_AND_BACK, gl::DIFFUSE), None, "GL_INVALID_ENUM");
+        assert_eq!(get(&st, gl::SHADE_MODEL).unwrap().as_i32(), Some(vec![gl::FLAT as i32]));
+        assert_eq!(get(&st, gl::LIST_MODE).unwrap().as_i32(), Some(vec![gl::COMPILE_AND_EXECUTE as i32]));
+        assert_eq!(get(&st, gl::MODELVIEW_MATRIX), None, "computed: the driver answers");
+        assert_eq!(light(&st, gl::LIGHT0, gl::POSITION), None, "transformed: the driver answers");
+        assert_eq!(light(&st, gl::LIGHT0, gl::DIFFUSE).unwrap().as_f32(), [1.0; 4]);
+    }
+}
