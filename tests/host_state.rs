@@ -81,6 +81,7 @@ fn texture_names_the_program_picks_are_its_own() {
 #[test]
 fn calls_rejected_between_begin_and_end_are_rejected_as_stock() {
     same_as_stock("begin_end");
+    same_as_stock("begin_end_two_sided");
 }
 
 /// Item 8: inside a GL_COMPILE_AND_EXECUTE list (which celgl compiles only and executes at

@@ -8,6 +8,7 @@
  *   secondary_colour   the secondary colour and the texture bound on the last unit
  *   begin_end          calls GL rejects between glBegin and glEnd (a state change, matrix
  *                      calls, glGetError, a nested glBegin, glDrawArrays, glNewList)
+ *   begin_end_two_sided  the same with two-sided lighting
  *   compile_and_execute  queries inside a GL_COMPILE_AND_EXECUTE list see its calls
  */
 #define GL_GLEXT_PROTOTYPES
@@ -197,9 +198,11 @@ int main(int argc, char **argv)
         }
         glActiveTexture(GL_TEXTURE0);
         errors("queries");
-    } else if (!strcmp(c, "begin_end")) {
+    } else if (!strcmp(c, "begin_end") || !strcmp(c, "begin_end_two_sided")) {
         /* Issue 8 item 10: each rejected call raises GL_INVALID_OPERATION and changes nothing;
-         * glGetError there answers 0; the triangle is still drawn. */
+         * glGetError there answers 0; the triangle is still drawn. Two-sided lighting: the
+         * CPU ramp records the primitive too. */
+        glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, !strcmp(c, "begin_end_two_sided"));
         glClear(GL_COLOR_BUFFER_BIT);
         glBegin(GL_TRIANGLES);
         glNormal3fv(nrm);
