@@ -84,6 +84,13 @@ fn calls_rejected_between_begin_and_end_are_rejected_as_stock() {
     same_as_stock("begin_end_two_sided");
 }
 
+/// Item 10, the other way round: glCallList and glArrayElement are allowed between glBegin and
+/// glEnd and make vertices celgl cannot record; they land in the primitive, as stock.
+#[test]
+fn vertices_from_a_list_or_an_array_element_join_the_primitive() {
+    same_as_stock("begin_end_vertices");
+}
+
 /// Item 8: inside a GL_COMPILE_AND_EXECUTE list (which celgl compiles only and executes at
 /// glEndList, shaded) glIsEnabled, glGet*v, glGetMaterialfv and glGetLightfv see the list's own
 /// calls, as stock, and the list's triangle is drawn.

@@ -9,6 +9,7 @@
  *   begin_end          calls GL rejects between glBegin and glEnd (a state change, matrix
  *                      calls, glGetError, a nested glBegin, glDrawArrays, glNewList)
  *   begin_end_two_sided  the same with two-sided lighting
+ *   begin_end_vertices   glCallList and glArrayElement between glBegin and glEnd
  *   compile_and_execute  queries inside a GL_COMPILE_AND_EXECUTE list see its calls
  */
 #define GL_GLEXT_PROTOTYPES
@@ -254,6 +255,29 @@ int main(int argc, char **argv)
         errors("lit draws after");
         samples("lit draws");
         printf("lighting %s\n", glIsEnabled(GL_LIGHTING) ? "on" : "off");
+    } else if (!strcmp(c, "begin_end_vertices")) {
+        /* Allowed between glBegin and glEnd, and making vertices celgl cannot record: a
+         * list's, glArrayElement's. They land in the primitive, as stock. */
+        GLuint vl = glGenLists(1);
+        glNewList(vl, GL_COMPILE);
+        glNormal3fv(nrm + 3);
+        glVertex3fv(tri + 3);
+        glEndList();
+        glClear(GL_COLOR_BUFFER_BIT);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, tri);
+        glBegin(GL_TRIANGLES);
+        glNormal3fv(nrm);
+        glVertex3fv(tri);
+        glCallList(vl);
+        glArrayElement(2);
+        glEnd();
+        glDisableClientState(GL_VERTEX_ARRAY);
+        errors("glCallList and glArrayElement inside");
+        samples("triangle");
+
+        lit_draws(list);
+        errors("lit draws after");
     } else if (!strcmp(c, "compile_and_execute")) {
         /* Issue 8 item 8: stock GL executes each call as it is compiled. */
         GLuint l = glGenLists(1);

@@ -180,9 +180,10 @@ impl Draw {
 
     /// Binds the program around a list or array draw the driver evaluates. True when bound:
     /// the caller must call `program_end` after the draw. `st` is the state the draw's
-    /// geometry sees (for a list: after what the list sets first).
+    /// geometry sees (for a list: after what the list sets first). Never between the
+    /// program's glBegin and glEnd (a glCallList there): the driver would reject the binding.
     pub fn program_begin(&mut self, st: &GlState, kind: DrawKind) -> bool {
-        if self.active.is_some() {
+        if self.active.is_some() || self.inside.is_inside() {
             return false;
         }
         let Some(p) = self.decide(st, kind) else { return false };
