@@ -91,6 +91,20 @@ fn vertices_from_a_list_or_an_array_element_join_the_primitive() {
     same_as_stock("begin_end_vertices");
 }
 
+/// Item 10's limit: a glBegin compiled into a list is not the driver being inside a primitive
+/// once the list ends (GL ends both at glEndList): the lit sphere after such a list is shaded
+/// exactly as without it.
+#[test]
+fn a_glbegin_compiled_without_its_glend_ends_with_the_list() {
+    for mode in ["mode=auto", "mode=vertex", "mode=pixel"] {
+        let plain = render("sphere_dir", 96, 96, Some(mode), &[]);
+        let d = plain.image.diff_count(&render("begin_in_list", 96, 96, Some(mode), &[]).image);
+        assert_eq!(d, 0, "{mode}: {d} pixels differ from sphere_dir");
+    }
+    let stock = render("begin_in_list", 96, 96, None, &[]);
+    assert_eq!(stock.image.diff_count(&render("sphere_dir", 96, 96, None, &[]).image), 0, "stock draws sphere_dir");
+}
+
 /// Item 8: inside a GL_COMPILE_AND_EXECUTE list (which celgl compiles only and executes at
 /// glEndList, shaded) glIsEnabled, glGet*v, glGetMaterialfv and glGetLightfv see the list's own
 /// calls, as stock, and the list's triangle is drawn.

@@ -647,9 +647,17 @@ export!(
 );
 
 export!(
+    begin_end;
+    /// glEndList. GL ends a list being compiled even inside a glBegin compiled into it, and the
+    /// primitive with it; without a list it raises GL_INVALID_OPERATION, inside a primitive or
+    /// not (so a recorded one is not handed over).
     fn glEndList() {
+        crate::batch::flush_pending();
         call!(glEndList());
         let deferred = with_current(|c| {
+            if c.state.list_mode.is_some() {
+                c.draw.list_ended();
+            }
             c.state.list_mode = None;
             c.lists().end();
             c.deferred_execute.take()

@@ -175,6 +175,20 @@ static void scene_failed_new_list(int how)
 }
 
 /*
+ * begin_in_list: a list holding a glBegin and a vertex but no glEnd (GL ends the primitive
+ * with the list, without an error), then sphere_dir. Expected: as sphere_dir.
+ */
+static void scene_begin_in_list(void)
+{
+    GLuint l = glGenLists(1);
+    glNewList(l, GL_COMPILE);
+    glBegin(GL_TRIANGLES);
+    glVertex2f(0, 0);
+    glEndList();
+    scene_sphere_dir();
+}
+
+/*
  * pixel_transfer: sphere_dir drawn while the program has glPixelTransfer scale and bias set
  * (they apply to pixel uploads, never to lit drawing). Expected: as sphere_dir.
  */
@@ -1279,6 +1293,7 @@ int main(int argc, char **argv)
     if (!strcmp(name, "sphere_dir")) scene_sphere_dir();
     else if (!strcmp(name, "sphere_pos")) scene_sphere_pos();
     else if (!strcmp(name, "pixel_transfer")) scene_pixel_transfer();
+    else if (!strcmp(name, "begin_in_list")) scene_begin_in_list();
     else if (!strcmp(name, "failed_new_list_zero")) scene_failed_new_list(0);
     else if (!strcmp(name, "failed_new_list_mode")) scene_failed_new_list(1);
     else if (!strcmp(name, "failed_new_list_begin")) scene_failed_new_list(2);

@@ -299,6 +299,12 @@ impl Draw {
         }
     }
 
+    /// glEndList of a list being compiled: a glBegin compiled into it without its glEnd ends
+    /// with it.
+    pub fn list_ended(&mut self) {
+        self.inside.leave();
+    }
+
     /// Draws the split batch, if any (before anything that could observe it).
     pub fn flush(&mut self, st: &GlState) {
         self.split.flush(st);
