@@ -15,6 +15,10 @@
 //! that make vertices celgl cannot record (glArrayElement, glEvalCoord/Point,
 //! glVertexAttrib, glCallList(s)) hand the primitive over with [`hand_over`] and go on.
 //!
+//! A glBegin compiled into a list counts too, until its glEnd or the glEndList (GL ends both
+//! there, so glEndList is allowed): the driver compiles what the export forwards, and the
+//! model records nothing of it (executed, GL would reject it).
+//!
 //! Which commands are allowed is decided once, by name, in shim/build.rs for the generated
 //! exports and by the `export!` form in hooks.rs for the hand-written ones.
 
