@@ -1,4 +1,4 @@
-//! The program's own GL state and objects are not disturbed by celgl (issue 8, items 4-7):
+//! The program's own GL state and objects are not disturbed by celgl (issue 8, items 4-10):
 //! tests/programs/host_state.c draws lit geometry in ways that stress them and prints the GL
 //! errors and the state it can query; under celgl, in every mode, it must print exactly what
 //! it prints stock (the stock driver is the oracle).
@@ -73,4 +73,62 @@ fn secondary_colour_and_spare_unit_bindings_survive_lit_draws() {
 #[test]
 fn texture_names_the_program_picks_are_its_own() {
     same_as_stock("own_texture_names");
+}
+
+/// Item 10: calls GL rejects between glBegin and glEnd (glDisable, matrix calls, a query,
+/// glGetError, a nested glBegin, glDrawArrays, glNewList) raise GL_INVALID_OPERATION and change
+/// nothing under celgl either, and the primitive around them is still drawn.
+#[test]
+fn calls_rejected_between_begin_and_end_are_rejected_as_stock() {
+    same_as_stock("begin_end");
+    same_as_stock("begin_end_two_sided");
+}
+
+/// Item 10, the other way round: glCallList and glArrayElement are allowed between glBegin and
+/// glEnd and make vertices celgl cannot record; they land in the primitive, as stock.
+#[test]
+fn vertices_from_a_list_or_an_array_element_join_the_primitive() {
+    same_as_stock("begin_end_vertices");
+}
+
+/// Item 10's limit: a glBegin compiled into a list is not the driver being inside a primitive
+/// once the list ends (GL ends both at glEndList): the lit sphere after such a list is shaded
+/// exactly as without it.
+#[test]
+fn a_glbegin_compiled_without_its_glend_ends_with_the_list() {
+    for mode in ["mode=auto", "mode=vertex", "mode=pixel"] {
+        let plain = render("sphere_dir", 96, 96, Some(mode), &[]);
+        let d = plain.image.diff_count(&render("begin_in_list", 96, 96, Some(mode), &[]).image);
+        assert_eq!(d, 0, "{mode}: {d} pixels differ from sphere_dir");
+    }
+    let stock = render("begin_in_list", 96, 96, None, &[]);
+    assert_eq!(stock.image.diff_count(&render("sphere_dir", 96, 96, None, &[]).image), 0, "stock draws sphere_dir");
+}
+
+/// Item 8: inside a GL_COMPILE_AND_EXECUTE list (which celgl compiles only and executes at
+/// glEndList, shaded) glIsEnabled, glGet*v, glGetMaterialfv and glGetLightfv see the list's own
+/// calls, as stock, and the list's triangle is drawn.
+#[test]
+fn queries_inside_a_compile_and_execute_list_see_its_calls() {
+    same_as_stock("compile_and_execute");
+}
+
+/// Item 9: a glNewList GL refuses (inside another list, then of list 0, with a bad mode, or
+/// between glBegin and glEnd) starts no list in celgl's model either: the lit sphere after it
+/// is shaded exactly as without it, in every mode.
+#[test]
+fn a_refused_new_list_leaves_shading_on() {
+    let mut bad = Vec::new();
+    for mode in ["mode=auto", "mode=split", "mode=vertex", "mode=pixel"] {
+        let plain = render("sphere_dir", 96, 96, Some(mode), &[]);
+        for scene in ["failed_new_list_zero", "failed_new_list_mode", "failed_new_list_begin"] {
+            let d = plain.image.diff_count(&render(scene, 96, 96, Some(mode), &[]).image);
+            if d != 0 {
+                bad.push(format!("{scene} {mode}: {d} pixels differ from sphere_dir"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+    let stock = render("failed_new_list_zero", 96, 96, None, &[]);
+    assert_eq!(stock.image.diff_count(&render("sphere_dir", 96, 96, None, &[]).image), 0, "stock draws sphere_dir");
 }

@@ -168,19 +168,48 @@ pub fn tex_gen(coord: u32, pname: u32, v: &[u32]) {
     }
 }
 
-/// A hand-written export. It first draws the split path's pending batch (so the batch keeps its
-/// place in the command order), except with `keep_batch` for calls that cannot change how the
-/// batched geometry is drawn (lights and materials are baked into its colours).
+/// A hand-written export. A command GL does not allow between glBegin and glEnd (every form
+/// but `begin_end` and `hands_over`) is only forwarded while the program is between them, for
+/// the driver to reject it (see `crate::begin_end`). Otherwise it first draws the split path's
+/// pending batch (so the batch keeps its place in the command order), except with
+/// `keep_batch` for calls that cannot change how the batched geometry is drawn (lights and
+/// materials are baked into its colours). `begin_end`: allowed between glBegin and glEnd,
+/// the body does everything; `hands_over`: allowed there, but makes vertices celgl cannot
+/// record, so a recorded primitive is handed to the driver first.
 macro_rules! export {
-    (keep_batch; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+    (begin_end; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
         $(#[$m])*
         #[no_mangle]
         pub unsafe extern "C" fn $name($($p: $t),*) $body
+    };
+    (hands_over; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        $(#[$m])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $name($($p: $t),*) {
+            crate::begin_end::hand_over();
+            crate::batch::flush_pending();
+            $body
+        }
+    };
+    (keep_batch; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        $(#[$m])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $name($($p: $t),*) {
+            if crate::begin_end::rejected() {
+                call!($name($($p),*));
+                return;
+            }
+            $body
+        }
     };
     ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
         $(#[$m])*
         #[no_mangle]
         pub unsafe extern "C" fn $name($($p: $t),*) {
+            if crate::begin_end::rejected() {
+                call!($name($($p),*));
+                return;
+            }
             crate::batch::flush_pending();
             $body
         }
@@ -189,6 +218,14 @@ macro_rules! export {
         $(#[$m])*
         #[no_mangle]
         pub unsafe extern "C" fn $name($($p: $t),*) -> $ret {
+            if crate::begin_end::rejected() {
+                return match crate::real::gl().$name {
+                    // SAFETY: the real driver's function, with the caller's arguments.
+                    Some(f) => unsafe { f($($p),*) },
+                    // SAFETY: the driver lacks it: the all-zero value of its type.
+                    None => unsafe { core::mem::zeroed() },
+                };
+            }
             crate::batch::flush_pending();
             $body
         }
@@ -197,7 +234,8 @@ macro_rules! export {
 
 export!(
     keep_batch;
-    /// glBegin: maybe taken over by the drawing side.
+    /// glBegin: maybe taken over by the drawing side. A nested glBegin is rejected (the
+    /// outer primitive goes on, as stock).
     fn glBegin(mode: u32) {
         let took = with_current(|c| {
             if c.state.list_mode.is_some() {
@@ -214,7 +252,7 @@ export!(
 );
 
 export!(
-    keep_batch;
+    begin_end;
     /// glEnd: the drawing side ends its primitive and puts the state back.
     fn glEnd() {
         if with_current(|c| c.draw.end(&c.state)) == Some(true) {
@@ -560,12 +598,14 @@ fn one_name(list: &[u8; 4]) -> ListNames<'_> {
 }
 
 export!(
+    hands_over;
     fn glCallList(list: u32) {
         call_lists(&one_name(&list.to_ne_bytes()), true, false, || call!(glCallList(list)));
     }
 );
 
 export!(
+    hands_over;
     fn glCallLists(n: i32, ty: u32, lists: *const c_void) {
         let len = call_lists_bytes(n.max(0) as usize, ty);
         let base = with_current(|c| c.state.list_base);
@@ -609,15 +649,27 @@ export!(
 
 export!(
     /// glNewList. GL_COMPILE_AND_EXECUTE is compiled only and called at glEndList, so that
-    /// its execution is shaded like any glCallList.
+    /// its execution is shaded like any glCallList (unless lists are never shaded: then it
+    /// is the driver's own). Until then the driver has not executed the list's calls, so
+    /// queries there are answered from the model where it can (see `celgl::query` and the
+    /// query hooks below). The alternatives are worse: compiled with the driver's
+    /// GL_COMPILE_AND_EXECUTE, the execution could not be shaded (whatever celgl did around
+    /// it would be compiled too), and GL has no way to execute a call without compiling it
+    /// while a list compiles, or to execute the part of a list compiled so far.
     fn glNewList(list: u32, mode: u32) {
         let real_mode = with_current(|c| {
-            if c.state.list_mode.is_some() {
-                return mode; // GL_INVALID_OPERATION: the driver reports it
+            // The model starts a list only where GL does: not of list 0 (GL_INVALID_VALUE),
+            // not with another mode (GL_INVALID_ENUM), not inside a list being compiled (nor
+            // between glBegin and glEnd, where the export only forwards the call; both
+            // GL_INVALID_OPERATION). The driver reports the error.
+            let valid = list != 0 && matches!(mode, gl::COMPILE | gl::COMPILE_AND_EXECUTE);
+            if !valid || c.state.list_mode.is_some() {
+                return mode;
             }
             c.state.list_mode = Some(mode);
             c.lists().begin(list);
-            if mode == gl::COMPILE_AND_EXECUTE {
+            let s = crate::config::settings();
+            if mode == gl::COMPILE_AND_EXECUTE && s.lists && s.mode != celgl::settings::Mode::Off {
                 c.deferred_execute = Some(list);
                 gl::COMPILE
             } else {
@@ -630,9 +682,17 @@ export!(
 );
 
 export!(
+    begin_end;
+    /// glEndList. GL ends a list being compiled even inside a glBegin compiled into it, and the
+    /// primitive with it; without a list it raises GL_INVALID_OPERATION, inside a primitive or
+    /// not (so a recorded one is not handed over).
     fn glEndList() {
+        crate::batch::flush_pending();
         call!(glEndList());
         let deferred = with_current(|c| {
+            if c.state.list_mode.is_some() {
+                c.draw.list_ended();
+            }
             c.state.list_mode = None;
             c.lists().end();
             c.deferred_execute.take()
@@ -641,6 +701,101 @@ export!(
         if let Some(list) = deferred {
             // Its state effects were applied to the model while it was compiled.
             call_lists(&one_name(&list.to_ne_bytes()), false, false, || call!(glCallList(list)));
+        }
+    }
+);
+
+/// Inside a GL_COMPILE_AND_EXECUTE list that celgl compiles only (see glNewList), the answer
+/// the model has for a query (the driver's would be from before the list); None elsewhere.
+fn deferred_answer<R>(f: impl FnOnce(&celgl::state::GlState) -> Option<R>) -> Option<R> {
+    with_current(|c| c.deferred_execute.and_then(|_| f(&c.state))).flatten()
+}
+
+/// Writes a query's values through the program's pointer.
+///
+/// # Safety
+/// `out` is null or holds as many values as GL writes for the query (the GL contract).
+unsafe fn write<T: Copy>(out: *mut T, v: &[T]) {
+    if !out.is_null() {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::ptr::copy_nonoverlapping(v.as_ptr(), out, v.len()) };
+    }
+}
+
+export!(
+    /// glIsEnabled: from the model inside a list being compiled and executed (glNewList).
+    fn glIsEnabled(cap: u32) -> u8 {
+        if let Some(on) = deferred_answer(|st| celgl::query::is_enabled(st, cap)) {
+            return on as u8;
+        }
+        // SAFETY: the real glIsEnabled, called with its GL signature on the program's thread.
+        crate::real::gl().glIsEnabled.map_or(0, |f| unsafe { f(cap) })
+    }
+);
+
+export!(
+    /// glGetBooleanv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetBooleanv(pname: u32, data: *mut u8) {
+        match deferred_answer(|st| celgl::query::get(st, pname)) {
+            // SAFETY: `data` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(data, &v.as_bool()) },
+            None => call!(glGetBooleanv(pname, data)),
+        }
+    }
+);
+
+export!(
+    /// glGetIntegerv: from the model inside a list being compiled and executed (glNewList),
+    /// for integer-valued state.
+    fn glGetIntegerv(pname: u32, data: *mut i32) {
+        match deferred_answer(|st| celgl::query::get(st, pname).and_then(|v| v.as_i32())) {
+            // SAFETY: `data` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(data, &v) },
+            None => call!(glGetIntegerv(pname, data)),
+        }
+    }
+);
+
+export!(
+    /// glGetFloatv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetFloatv(pname: u32, data: *mut f32) {
+        match deferred_answer(|st| celgl::query::get(st, pname)) {
+            // SAFETY: `data` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(data, v.as_f32()) },
+            None => call!(glGetFloatv(pname, data)),
+        }
+    }
+);
+
+export!(
+    /// glGetDoublev: from the model inside a list being compiled and executed (glNewList).
+    fn glGetDoublev(pname: u32, data: *mut f64) {
+        match deferred_answer(|st| celgl::query::get(st, pname)) {
+            // SAFETY: `data` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(data, &v.as_f32().iter().map(|&x| x as f64).collect::<Vec<_>>()) },
+            None => call!(glGetDoublev(pname, data)),
+        }
+    }
+);
+
+export!(
+    /// glGetMaterialfv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetMaterialfv(face: u32, pname: u32, params: *mut f32) {
+        match deferred_answer(|st| celgl::query::material(st, face, pname)) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, v.as_f32()) },
+            None => call!(glGetMaterialfv(face, pname, params)),
+        }
+    }
+);
+
+export!(
+    /// glGetLightfv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetLightfv(light: u32, pname: u32, params: *mut f32) {
+        match deferred_answer(|st| celgl::query::light(st, light, pname)) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, v.as_f32()) },
+            None => call!(glGetLightfv(light, pname, params)),
         }
     }
 );

@@ -6,6 +6,11 @@
  *   high_unit          GL_TEXTURE15 selected once before lit draws
  *   own_texture_names  texture names chosen by the program (1, 2) without glGenTextures
  *   secondary_colour   the secondary colour and the texture bound on the last unit
+ *   begin_end          calls GL rejects between glBegin and glEnd (a state change, matrix
+ *                      calls, glGetError, a nested glBegin, glDrawArrays, glNewList)
+ *   begin_end_two_sided  the same with two-sided lighting
+ *   begin_end_vertices   glCallList and glArrayElement between glBegin and glEnd
+ *   compile_and_execute  queries inside a GL_COMPILE_AND_EXECUTE list see its calls
  */
 #define GL_GLEXT_PROTOTYPES
 #include <GL/osmesa.h>
@@ -28,6 +33,49 @@ static void errors(const char *where)
         n++;
     }
     printf("%s\n", n ? "" : " none");
+}
+
+static unsigned char *fb;
+
+/* Whether a few points inside the test triangle were drawn (not the colours: celgl's differ). */
+static void samples(const char *what)
+{
+    static const int pts[4][2] = {{32, 20}, {20, 10}, {44, 10}, {32, 40}};
+    glFinish();
+    printf("%s drawn at", what);
+    for (int i = 0; i < 4; i++) {
+        const unsigned char *p = fb + (pts[i][1] * W + pts[i][0]) * 4;
+        printf(" %s", p[0] | p[1] | p[2] ? "yes" : "no");
+    }
+    printf("\n");
+}
+
+/* The state item 8 queries, inside and after a GL_COMPILE_AND_EXECUTE list. */
+static void cae_queries(const char *where)
+{
+    GLfloat f[4] = {0, 0, 0, 0};
+    GLdouble d[4] = {0, 0, 0, 0};
+    GLboolean b = 0;
+    GLint i[2] = {0, 0};
+    printf("%s: normalize %s", where, glIsEnabled(GL_NORMALIZE) ? "on" : "off");
+    glGetBooleanv(GL_CULL_FACE, &b);
+    printf(", cull face %s", b ? "on" : "off");
+    glGetFloatv(GL_CURRENT_COLOR, f);
+    printf(", colour %.3f %.3f %.3f %.3f", f[0], f[1], f[2], f[3]);
+    /* Not after the list: under celgl the current normal after a shaded glCallList is the
+     * list's last one outside glBegin/glEnd, not its last one (a separate issue). */
+    if (strcmp(where, "after")) {
+        glGetDoublev(GL_CURRENT_NORMAL, d);
+        printf(", normal %.3f %.3f %.3f", d[0], d[1], d[2]);
+    }
+    glGetMaterialfv(GL_FRONT, GL_DIFFUSE, f);
+    printf(", front diffuse %.3f %.3f %.3f %.3f", f[0], f[1], f[2], f[3]);
+    glGetLightfv(GL_LIGHT1, GL_DIFFUSE, f);
+    printf(", light 1 diffuse %.3f %.3f %.3f", f[0], f[1], f[2]);
+    glGetIntegerv(GL_SHADE_MODEL, i);
+    printf(", shade model 0x%04x", i[0]);
+    glGetIntegerv(GL_LIST_MODE, i);
+    printf(", list mode 0x%04x\n", i[0]);
 }
 
 static void lit_setup(void)
@@ -80,6 +128,7 @@ int main(int argc, char **argv)
     OSMesaContext ctx = OSMesaCreateContextExt(OSMESA_RGBA, 16, 0, 0, NULL);
     static unsigned char buf[W * H * 4];
     if (!ctx || !OSMesaMakeCurrent(ctx, buf, GL_UNSIGNED_BYTE, W, H)) return 2;
+    fb = buf;
     GLuint list = make_list();
     lit_setup();
     errors("setup");
@@ -150,6 +199,110 @@ int main(int argc, char **argv)
         }
         glActiveTexture(GL_TEXTURE0);
         errors("queries");
+    } else if (!strcmp(c, "begin_end") || !strcmp(c, "begin_end_two_sided")) {
+        /* Issue 8 item 10: each rejected call raises GL_INVALID_OPERATION and changes nothing;
+         * glGetError there answers 0; the triangle is still drawn. Two-sided lighting: the
+         * CPU ramp records the primitive too. */
+        glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, !strcmp(c, "begin_end_two_sided"));
+        glClear(GL_COLOR_BUFFER_BIT);
+        glBegin(GL_TRIANGLES);
+        glNormal3fv(nrm);
+        glVertex3fv(tri);
+        glDisable(GL_LIGHTING);
+        glMatrixMode(GL_PROJECTION);
+        glTranslatef(5, 0, 0);
+        GLfloat unread[4] = {-1, -1, -1, -1};
+        glGetFloatv(GL_CURRENT_NORMAL, unread);
+        GLenum inside = glGetError();
+        glNormal3fv(nrm + 3);
+        glVertex3fv(tri + 3);
+        glBegin(GL_POINTS); /* nested: rejected, the triangle goes on */
+        glNormal3fv(nrm + 6);
+        glVertex3fv(tri + 6);
+        glEnd();
+        printf("glGetError inside: 0x%04x, glGetFloatv inside wrote %s\n", inside, unread[0] == -1 ? "nothing" : "a value");
+        errors("rejected calls");
+        samples("triangle");
+        GLint mm = 0;
+        GLfloat m[16];
+        glGetIntegerv(GL_MATRIX_MODE, &mm);
+        glGetFloatv(GL_MODELVIEW_MATRIX, m);
+        printf("lighting %s, matrix mode 0x%04x, modelview x %.2f\n", glIsEnabled(GL_LIGHTING) ? "on" : "off", mm, m[12]);
+        glEnd();
+        errors("a second glEnd");
+
+        glClear(GL_COLOR_BUFFER_BIT);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, tri);
+        glBegin(GL_TRIANGLES);
+        glNormal3fv(nrm);
+        glVertex3fv(tri);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glNewList(list + 1, GL_COMPILE);
+        glVertex3fv(tri + 3);
+        glVertex3fv(tri + 6);
+        glEnd();
+        glDisableClientState(GL_VERTEX_ARRAY);
+        errors("glDrawArrays and glNewList inside");
+        samples("triangle");
+        printf("list %s\n", glIsList(list + 1) ? "made" : "not made");
+        glEndList();
+        errors("glEndList");
+
+        /* Still lit afterwards. */
+        glClear(GL_COLOR_BUFFER_BIT);
+        lit_draws(list);
+        errors("lit draws after");
+        samples("lit draws");
+        printf("lighting %s\n", glIsEnabled(GL_LIGHTING) ? "on" : "off");
+    } else if (!strcmp(c, "begin_end_vertices")) {
+        /* Allowed between glBegin and glEnd, and making vertices celgl cannot record: a
+         * list's, glArrayElement's. They land in the primitive, as stock. */
+        GLuint vl = glGenLists(1);
+        glNewList(vl, GL_COMPILE);
+        glNormal3fv(nrm + 3);
+        glVertex3fv(tri + 3);
+        glEndList();
+        glClear(GL_COLOR_BUFFER_BIT);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, tri);
+        glBegin(GL_TRIANGLES);
+        glNormal3fv(nrm);
+        glVertex3fv(tri);
+        glCallList(vl);
+        glArrayElement(2);
+        glEnd();
+        glDisableClientState(GL_VERTEX_ARRAY);
+        errors("glCallList and glArrayElement inside");
+        samples("triangle");
+
+        lit_draws(list);
+        errors("lit draws after");
+    } else if (!strcmp(c, "compile_and_execute")) {
+        /* Issue 8 item 8: stock GL executes each call as it is compiled. */
+        GLuint l = glGenLists(1);
+        GLfloat diffuse[4] = {0.1f, 0.2f, 0.3f, 1}, light[4] = {0.5f, 0.5f, 0.25f, 1};
+        glClear(GL_COLOR_BUFFER_BIT);
+        cae_queries("before");
+        glNewList(l, GL_COMPILE_AND_EXECUTE);
+        glEnable(GL_NORMALIZE);
+        glEnable(GL_CULL_FACE);
+        glColor4f(0.5f, 0.25f, 1, 1);
+        glNormal3f(0, 0.6f, 0.8f);
+        glMaterialfv(GL_FRONT, GL_DIFFUSE, diffuse);
+        glLightfv(GL_LIGHT1, GL_DIFFUSE, light);
+        glShadeModel(GL_FLAT);
+        cae_queries("inside");
+        glBegin(GL_TRIANGLES);
+        for (int k = 0; k < 3; k++) {
+            glNormal3fv(nrm + 3 * k);
+            glVertex3fv(tri + 3 * k);
+        }
+        glEnd();
+        glEndList();
+        errors("list");
+        samples("list");
+        cae_queries("after");
     } else {
         fprintf(stderr, "unknown case %s\n", c);
         return 2;

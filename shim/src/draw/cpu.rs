@@ -189,6 +189,32 @@ impl CpuPath {
         call!(glColor4f(st.color.x, st.color.y, st.color.z, st.color.w));
     }
 
+    /// A command that needs the driver inside the program's primitive (`Draw::hand_over`): a
+    /// two-sided primitive, recorded so far, is begun and given its front face's vertices, and
+    /// goes on one-sided; a one-sided one is inside already.
+    pub fn hand_over(&mut self, st: &GlState, p: &mut Prim) {
+        if !p.two_side {
+            return;
+        }
+        p.two_side = false;
+        let weights = p.colors_kind == CpuColors::Weights;
+        if p.drawn && !weights {
+            // Earlier chunks were drawn: the back face's ramp may be bound.
+            p.scopes._ramp_unit.bind(p.tex[0], st);
+            let a = p.sums.colors(&st.lighting.materials[0]).2;
+            call!(glColor4f(1.0, 1.0, 1.0, a));
+        }
+        call!(glBegin(p.mode));
+        for r in self.record.drain(..) {
+            if weights {
+                emit_weight_colors(r.colors[0]);
+            }
+            // SAFETY: as in `vertex`.
+            unsafe { (p.mtc)(e::TEXTURE0 + p.unit, r.s[0]) };
+            call!(glVertex4f(r.v[0], r.v[1], r.v[2], r.v[3]));
+        }
+    }
+
     fn draw_two_sided(&mut self, st: &GlState, p: &mut Prim) {
         let culling = Culling::new(st);
         for (face, (gl_face, cull)) in [(e::FRONT, e::BACK), (e::BACK, e::FRONT)].into_iter().enumerate() {
