@@ -610,13 +610,14 @@ export!(
     }
 );
 
-/// Shades an array draw: the toon program around the real call.
-fn array_draw(real: impl FnOnce()) {
+/// Shades an array draw: the toon program around the real call. `before` runs only when the
+/// program is about to be bound.
+fn array_draw(before: impl FnOnce(), real: impl FnOnce()) {
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
             c.lists().record(StateOp::Draw);
         }
-        c.draw.program_begin(&c.state, DrawKind::Arrays)
+        c.draw.program_begin_then(&c.state, DrawKind::Arrays, before)
     }) == Some(true);
     real();
     if bound {
@@ -624,33 +625,169 @@ fn array_draw(real: impl FnOnce()) {
     }
 }
 
+/// A glDrawRangeElements whose indices fall outside its [start, end]: they are clamped into
+/// the range. The driver trusts the range: llvmpipe, given a range no larger than the count,
+/// shades only the vertices start..=end and looks every index up among them, so an index
+/// outside reads past the shaded vertices, the further the larger a shaded vertex is. Fixed
+/// function's are small enough that stock often survives; the toon program's (more outputs)
+/// are not, and drawing such a call as stock is no cure either (whether the read faults
+/// depends on what lies past the buffer). The results are undefined by the specification;
+/// clamped, no read goes past what the driver fetched, so celgl's draw is safer than stock.
+/// Indices inside the range but past the arrays are harmless (the driver clamps its fetches).
+/// None (the call as made) when every index is inside, or the indices cannot be read without
+/// a GL error (a mapped element buffer, indices past its end: the driver has the last word).
+fn clamped_indices(start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) -> Option<Vec<u32>> {
+    let size = match ty {
+        gl::UNSIGNED_BYTE => 1,
+        gl::UNSIGNED_SHORT => 2,
+        gl::UNSIGNED_INT => 4,
+        _ => return None, // the driver reports the bad type and draws nothing
+    };
+    if count <= 0 || end < start {
+        return None; // nothing drawn, or GL_INVALID_VALUE
+    }
+    let src = IndexSource::of(count as usize * size, indices)?;
+    let mut outside = false;
+    src.each_piece(size, |b| outside |= any_outside(b, size, start, end));
+    if !outside {
+        return None;
+    }
+    let mut out = Vec::with_capacity(count as usize);
+    src.each_piece(size, |b| each_index(b, size, |i| out.push(i.clamp(start, end))));
+    Some(out)
+}
+
+/// Where an element draw's indices are: client memory, or a range of the bound element buffer.
+enum IndexSource<'a> {
+    Client(&'a [u8]),
+    Buffer { offset: usize, len: usize, read: unsafe extern "C" fn(u32, isize, isize, *mut c_void) },
+}
+
+impl IndexSource<'_> {
+    /// The `len` bytes of indices at `indices`; None when they cannot be read without a GL
+    /// error (a mapped element buffer, a range past its end: the driver has the last word).
+    fn of(len: usize, indices: *const c_void) -> Option<IndexSource<'static>> {
+        let mut buffer = 0;
+        call!(glGetIntegerv(gl::ELEMENT_ARRAY_BUFFER_BINDING, &mut buffer));
+        if buffer == 0 {
+            if indices.is_null() {
+                return None; // the program's own fault, the same with or without celgl
+            }
+            // SAFETY: the GL contract: client indices are `len` bytes of values of the call's
+            // type (the driver reads the same bytes).
+            return Some(IndexSource::Client(unsafe { std::slice::from_raw_parts(indices as *const u8, len) }));
+        }
+        let real = crate::real::gl();
+        let (Some(param), Some(read)) = (real.glGetBufferParameteriv, real.glGetBufferSubData) else {
+            return None;
+        };
+        let (mut have, mut mapped) = (0, 0);
+        // SAFETY: queries of the bound element buffer, each writing one integer.
+        unsafe {
+            param(gl::ELEMENT_ARRAY_BUFFER, gl::BUFFER_SIZE, &mut have);
+            param(gl::ELEMENT_ARRAY_BUFFER, gl::BUFFER_MAPPED, &mut mapped);
+        }
+        let offset = indices as usize;
+        if mapped != 0 || offset.checked_add(len).is_none_or(|e| e > have.max(0) as usize) {
+            return None;
+        }
+        Some(IndexSource::Buffer { offset, len, read })
+    }
+
+    /// The indices, a whole number of `size`-byte indices at a time, into `f`.
+    fn each_piece(&self, size: usize, mut f: impl FnMut(&[u8])) {
+        match *self {
+            IndexSource::Client(bytes) => f(bytes),
+            IndexSource::Buffer { offset, len, read } => {
+                // In pieces, so that checking a large draw needs no allocation.
+                let mut chunk = [0u8; 16384];
+                let step = chunk.len() / size * size;
+                let mut at = 0;
+                while at < len {
+                    let n = step.min(len - at);
+                    let p = chunk.as_mut_ptr().cast();
+                    // SAFETY: a range inside the bound, unmapped element buffer, into `chunk`.
+                    unsafe { read(gl::ELEMENT_ARRAY_BUFFER, (offset + at) as isize, n as isize, p) };
+                    f(&chunk[..n]);
+                    at += n;
+                }
+            }
+        }
+    }
+}
+
+/// Calls `f` with each index in `bytes`, each `size` bytes long.
+#[inline(always)]
+fn each_index(bytes: &[u8], size: usize, mut f: impl FnMut(u32)) {
+    match size {
+        1 => bytes.iter().for_each(|&b| f(b as u32)),
+        2 => bytes.as_chunks::<2>().0.iter().for_each(|c| f(u16::from_ne_bytes(*c) as u32)),
+        _ => bytes.as_chunks::<4>().0.iter().for_each(|c| f(u32::from_ne_bytes(*c))),
+    }
+}
+
+/// Whether any index in `bytes` (each `size` bytes long) lies outside [start, end]. No early
+/// exit and no min/max: the comparison with the span vectorises (about 0.1 ns an index).
+fn any_outside(bytes: &[u8], size: usize, start: u32, end: u32) -> bool {
+    let span = end - start;
+    let mut outside = false;
+    each_index(bytes, size, |i| outside |= i.wrapping_sub(start) > span);
+    outside
+}
+
+/// Draws `indices` (clamped ones, in client memory) in place of the program's, with its
+/// element buffer unbound around the call.
+fn draw_clamped(mode: u32, start: u32, end: u32, indices: &[u32]) {
+    let mut buffer = 0;
+    call!(glGetIntegerv(gl::ELEMENT_ARRAY_BUFFER_BINDING, &mut buffer));
+    if buffer != 0 {
+        call!(glBindBuffer(gl::ELEMENT_ARRAY_BUFFER, 0));
+    }
+    call!(glDrawRangeElements(mode, start, end, indices.len() as i32, gl::UNSIGNED_INT, indices.as_ptr().cast()));
+    if buffer != 0 {
+        call!(glBindBuffer(gl::ELEMENT_ARRAY_BUFFER, buffer as u32));
+    }
+}
+
 export!(
     fn glDrawArrays(mode: u32, first: i32, count: i32) {
-        array_draw(|| call!(glDrawArrays(mode, first, count)));
+        array_draw(|| (), || call!(glDrawArrays(mode, first, count)));
     }
 );
 
 export!(
     fn glDrawElements(mode: u32, count: i32, ty: u32, indices: *const c_void) {
-        array_draw(|| call!(glDrawElements(mode, count, ty, indices)));
+        array_draw(|| (), || call!(glDrawElements(mode, count, ty, indices)));
     }
 );
 
 export!(
     fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
-        array_draw(|| call!(glDrawRangeElements(mode, start, end, count, ty, indices)));
+        let clamped = std::cell::Cell::new(None);
+        array_draw(
+            || clamped.set(clamped_indices(start, end, count, ty, indices)),
+            || match clamped.take() {
+                Some(ix) => {
+                    with_current(|c| {
+                        c.draw.say_once("glDrawRangeElements with indices outside [start, end]: clamped into it")
+                    });
+                    draw_clamped(mode, start, end, &ix);
+                }
+                None => call!(glDrawRangeElements(mode, start, end, count, ty, indices)),
+            },
+        );
     }
 );
 
 export!(
     fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
-        array_draw(|| call!(glMultiDrawArrays(mode, first, count, drawcount)));
+        array_draw(|| (), || call!(glMultiDrawArrays(mode, first, count, drawcount)));
     }
 );
 
 export!(
     fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
-        array_draw(|| call!(glMultiDrawElements(mode, count, ty, indices, drawcount)));
+        array_draw(|| (), || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)));
     }
 );
 
@@ -723,6 +860,22 @@ mod tests {
     }
 
     const SAMPLES: [i32; 7] = [i32::MIN, -65536, -1, 0, 1, 1 << 20, i32::MAX];
+
+    #[test]
+    fn indices_outside_a_range_are_found_in_every_index_type() {
+        use super::{any_outside, each_index};
+        let ints: [u32; 4] = [3, 7, 5, 70000];
+        let bytes: Vec<u8> = ints.iter().flat_map(|i| i.to_ne_bytes()).collect();
+        assert!(!any_outside(&bytes, 4, 3, 70000));
+        assert!(any_outside(&bytes, 4, 3, 69999));
+        assert!(any_outside(&bytes, 4, 4, 70000));
+        let shorts: Vec<u8> = [3u16, 7, 65535].iter().flat_map(|i| i.to_ne_bytes()).collect();
+        assert!(!any_outside(&shorts, 2, 0, 65535) && any_outside(&shorts, 2, 4, 65535));
+        assert!(!any_outside(&[0, 2, 255], 1, 0, 255) && any_outside(&[0, 2, 255], 1, 1, 255));
+        let mut seen = Vec::new();
+        each_index(&shorts, 2, |i| seen.push(i.clamp(4, 10)));
+        assert_eq!(seen, [4, 7, 10]);
+    }
 
     #[test]
     fn parameter_counts() {

@@ -115,7 +115,8 @@ impl Draw {
         self.active.is_some()
     }
 
-    fn say_once(&mut self, line: &'static str) {
+    /// Logs a line once per context.
+    pub fn say_once(&mut self, line: &'static str) {
         if self.said.insert(line) {
             config::log(line);
         }
@@ -175,11 +176,17 @@ impl Draw {
     /// the caller must call `program_end` after the draw. `st` is the state the draw's
     /// geometry sees (for a list: after what the list sets first).
     pub fn program_begin(&mut self, st: &GlState, kind: DrawKind) -> bool {
+        self.program_begin_then(st, kind, || ())
+    }
+
+    /// As `program_begin`, running `before` just before the program is bound (only then).
+    pub fn program_begin_then(&mut self, st: &GlState, kind: DrawKind, before: impl FnOnce()) -> bool {
         if self.active.is_some() {
             return false;
         }
         let Some(p) = self.decide(st, kind) else { return false };
         let Path::Program { per_pixel } = p.path else { return false };
+        before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match program::bind(gpu, &self.ramp, &p, per_pixel, st) {
             Ok(b) => {
