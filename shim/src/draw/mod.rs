@@ -126,7 +126,8 @@ impl Draw {
         self.active.is_some()
     }
 
-    fn say_once(&mut self, line: &'static str) {
+    /// Logs a line once per context.
+    pub fn say_once(&mut self, line: &'static str) {
         if self.said.insert(line) {
             config::log(line);
         }
@@ -185,11 +186,17 @@ impl Draw {
     /// geometry sees (for a list: after what the list sets first). Never between the
     /// program's glBegin and glEnd (a glCallList there): the driver would reject the binding.
     pub fn program_begin(&mut self, st: &GlState, kind: DrawKind) -> bool {
+        self.program_begin_then(st, kind, || ())
+    }
+
+    /// As `program_begin`, running `before` just before the program is bound (only then).
+    pub fn program_begin_then(&mut self, st: &GlState, kind: DrawKind, before: impl FnOnce()) -> bool {
         if self.active.is_some() || self.inside.is_inside() {
             return false;
         }
         let Some(p) = self.decide(st, kind) else { return false };
         let Path::Program { per_pixel } = p.path else { return false };
+        before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match program::bind(gpu, &self.ramp, &p, per_pixel, st) {
             Ok(b) => {
