@@ -31,7 +31,7 @@ use celgl_shim::hooks::*;
 use celgl_shim::window::{OSMesaCreateContextExt, OSMesaMakeCurrent};
 use libfuzzer_sys::fuzz_target;
 use std::ffi::c_void;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 /// Vertices in the client arrays; every index and range stays below it.
@@ -87,19 +87,84 @@ fn note(what: impl FnOnce() -> String) {
     }
 }
 
-/// One call of a shim export, traced when asked. Arguments are plain values (evaluated twice
-/// when tracing).
+/// One call of a shim export, traced when asked; with CELGL_FUZZ_STOCK=1 the driver's own
+/// function of that name instead (the same stream without celgl, to tell whose crash a crash
+/// is). Arguments are plain values (evaluated twice when tracing).
 macro_rules! gl {
     ($f:ident($($a:expr),* $(,)?)) => {{
         if TRACE.load(Ordering::Relaxed) {
             trace_call(stringify!($f), &[$(Show::show(&$a)),*]);
         }
+        #[allow(unused_mut)]
+        let mut fp: unsafe extern "C" fn($(gl!(@ty $a)),*) -> _ = $f;
+        if STOCK.load(Ordering::Relaxed) {
+            static P: AtomicUsize = AtomicUsize::new(0);
+            // SAFETY: the driver's function of the same name, whose signature is the export's.
+            fp = unsafe { std::mem::transmute::<usize, _>(stock_fn(&P, concat!(stringify!($f), "\0"))) };
+        }
         #[allow(unused_unsafe)]
         // SAFETY: a GL call with arguments the driver accepts or rejects with an error: every
         // pointer is a harness buffer at least as large as the call reads.
-        let r = unsafe { $f($($a),*) };
+        let r = unsafe { fp($($a),*) };
         r
     }};
+    (@ty $a:expr) => { _ };
+}
+
+static STOCK: AtomicBool = AtomicBool::new(false);
+/// CELGL_FUZZ_RECURSIVE_LISTS=1: lists may call any list (to replay artifacts found so).
+static RECURSIVE_LISTS: AtomicBool = AtomicBool::new(false);
+/// The dlopen handle of libOSMesa.
+static OSMESA: AtomicUsize = AtomicUsize::new(0);
+
+/// The driver's own function `name` (NUL-terminated), cached in `cache`.
+fn stock_fn(cache: &AtomicUsize, name: &str) -> usize {
+    let mut p = cache.load(Ordering::Relaxed);
+    if p == 0 {
+        // The C library's dlsym: this executable's own dlsym is the shim's hook.
+        let dlsym = celgl_shim::real::real_dlsym().expect("dlsym");
+        let h = OSMESA.load(Ordering::Relaxed) as *mut c_void;
+        // SAFETY: dlsym on the handle dlopen gave, with a NUL-terminated name.
+        p = unsafe { dlsym(h, name.as_ptr() as *const std::ffi::c_char) } as usize;
+        assert!(p != 0, "libOSMesa has no {name}");
+        cache.store(p, Ordering::Relaxed);
+    }
+    p
+}
+
+/// A buffer whose end touches an inaccessible page: values put there can be read exactly as
+/// far as GL reads them, and a read beyond (by celgl) faults.
+struct Fence(usize);
+
+impl Fence {
+    fn new() -> Fence {
+        // SAFETY: an anonymous private mapping of two pages, the second made inaccessible.
+        unsafe {
+            let p = libc::mmap(
+                std::ptr::null_mut(),
+                8192,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+                -1,
+                0,
+            );
+            assert!(p != libc::MAP_FAILED);
+            assert_eq!(libc::mprotect((p as *mut u8).add(4096) as *mut c_void, 4096, libc::PROT_NONE), 0);
+            Fence(p as usize)
+        }
+    }
+    /// `v` placed so that its last element ends at the inaccessible page.
+    fn put<T: Copy>(&self, v: &[T]) -> *const T {
+        let bytes = std::mem::size_of_val(v);
+        assert!(bytes <= 4096);
+        // SAFETY: within the accessible first page; aligned for T since 4096 and the size
+        // are multiples of T's alignment (T is at most 8 bytes here).
+        unsafe {
+            let dst = (self.0 as *mut u8).add(4096 - bytes) as *mut T;
+            std::ptr::copy_nonoverlapping(v.as_ptr(), dst, v.len());
+            dst
+        }
+    }
 }
 
 struct Bytes<'a> {
@@ -397,6 +462,7 @@ struct World {
     /// coordinate, edge flag, colour index, interleaved.
     arrays: Vec<usize>,
     pristine: Vec<u8>,
+    fence: [Fence; 2],
 }
 
 fn array_ptr(w: &World, k: usize) -> *mut u8 {
@@ -423,7 +489,10 @@ fn make_current(w: &World, i: usize) -> bool {
 fn world() -> &'static World {
     static WORLD: OnceLock<World> = OnceLock::new();
     WORLD.get_or_init(|| {
-        TRACE.store(std::env::var_os("CELGL_FUZZ_TRACE").is_some_and(|v| v != "0"), Ordering::Relaxed);
+        let flag = |k| std::env::var_os(k).is_some_and(|v| v != "0");
+        TRACE.store(flag("CELGL_FUZZ_TRACE"), Ordering::Relaxed);
+        STOCK.store(flag("CELGL_FUZZ_STOCK"), Ordering::Relaxed);
+        RECURSIVE_LISTS.store(flag("CELGL_FUZZ_RECURSIVE_LISTS"), Ordering::Relaxed);
         // Before the first shim call: llvmpipe on this thread, no disk shader cache.
         for (k, v) in [("LP_NUM_THREADS", "0"), ("MESA_SHADER_CACHE_DISABLE", "true")] {
             if std::env::var_os(k).is_none() {
@@ -440,10 +509,15 @@ fn world() -> &'static World {
             }
         }
         assert!(!lib.is_null(), "shim_stream needs libOSMesa (scripts/setup-deps installs libosmesa6-dev)");
-        eprintln!(
-            "shim_stream: CELGL_CONFIG={:?}",
-            std::env::var("CELGL_CONFIG").unwrap_or_else(|_| "(unset: mode=auto)".into())
-        );
+        OSMESA.store(lib as usize, Ordering::Relaxed);
+        if STOCK.load(Ordering::Relaxed) {
+            eprintln!("shim_stream: CELGL_FUZZ_STOCK: calling the driver directly, without celgl");
+        } else {
+            eprintln!(
+                "shim_stream: CELGL_CONFIG={:?}",
+                std::env::var("CELGL_CONFIG").unwrap_or_else(|_| "(unset: mode=auto)".into())
+            );
+        }
         const OSMESA_RGBA: u32 = e::RGBA;
         let c0 = gl!(OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, std::ptr::null_mut::<c_void>()));
         assert!(!c0.is_null(), "OSMesaCreateContextExt failed");
@@ -452,14 +526,14 @@ fn world() -> &'static World {
         let color = || Box::leak(vec![0u8; (W * H * 4) as usize].into_boxed_slice()).as_mut_ptr() as usize;
         let pristine = pristine();
         let arrays = (0..9).map(|_| Box::leak(pristine.clone().into_boxed_slice()).as_mut_ptr() as usize).collect();
-        let w = World { ctx: [c0 as usize, c1 as usize], buf: [color(), color()], arrays, pristine };
+        let w = World { ctx: [c0 as usize, c1 as usize], buf: [color(), color()], arrays, pristine, fence: [Fence::new(), Fence::new()] };
         for i in [1, 0] {
             assert!(make_current(&w, i), "OSMesaMakeCurrent failed");
             default_pointers(&w);
         }
         // Real GL resolved through the shim's table, not back into the harness's own hooks.
         let real = celgl_shim::real::gl().glBegin.map(|f| f as usize);
-        assert!(real.is_some_and(|p| p != glBegin as *const () as usize), "the shim's real glBegin is its own export");
+        assert!(STOCK.load(Ordering::Relaxed) ||real.is_some_and(|p| p != glBegin as *const () as usize), "the shim's real glBegin is its own export");
         w
     })
 }
@@ -489,6 +563,47 @@ struct Touched {
     textures: Vec<u32>,
     lists: Vec<u32>,
     second_context: bool,
+    /// The context current now (None after a release), and per context whether a list may be
+    /// compiling and a glBegin may be open (set by any such call, so erring on "yes").
+    cur: Option<usize>,
+    compiling: [bool; 2],
+    begun: [bool; 2],
+    /// Whether the list compiling may hold a glCallList(s).
+    list_called: [bool; 2],
+    /// The name of the list compiling and how many glCallList it holds.
+    compiling_name: [u32; 2],
+    calls_in_list: [usize; 2],
+}
+
+impl Touched {
+    fn set(&mut self, f: impl FnOnce(&mut Touched, usize)) {
+        if let Some(c) = self.cur {
+            f(self, c)
+        }
+    }
+    /// Stock Mesa (22.3) itself crashes at glEndList after glCallList(s) between a compiled
+    /// glBegin and glEnd: such calls are left out.
+    fn list_call_crashes_mesa(&self) -> bool {
+        self.cur.is_some_and(|c| self.compiling[c] && self.begun[c])
+    }
+    /// Stock Mesa also crashes at glEndList with a compiled glBegin still open when the list
+    /// holds a glCallList(s): the harness ends the primitive first.
+    fn end_list_crashes_mesa(&self) -> bool {
+        self.cur.is_some_and(|c| self.compiling[c] && self.begun[c] && self.list_called[c])
+    }
+    fn list_called(&mut self) {
+        self.set(|t, c| {
+            t.list_called[c] |= t.compiling[c];
+            t.calls_in_list[c] += 1;
+        });
+    }
+    /// Lists only call lists of lower names, at most 4 times each: the list graph stays
+    /// acyclic and small. A list that calls itself twice makes glCallList exponential in
+    /// stock Mesa too (2^64 executions at its nesting limit of 64).
+    fn list_call_allowed(&self, name: u32) -> bool {
+        RECURSIVE_LISTS.load(Ordering::Relaxed)
+            || self.cur.is_none_or(|c| !self.compiling[c] || (name < self.compiling_name[c] && self.calls_in_list[c] < 4))
+    }
 }
 
 /// Scratch buffers the calls read from or write into; larger than any call reads or writes.
@@ -498,6 +613,66 @@ struct Scratch {
     i: [i32; 64],
     u: [u32; 64],
     b: [u8; 256],
+    fence: [&'static Fence; 2],
+}
+
+impl Scratch {
+    /// The first `n` floats, fenced: GL may read exactly `n`.
+    fn ff(&self, n: usize) -> *const f32 {
+        self.fence[0].put(&self.f[..n])
+    }
+    fn fd(&self, n: usize) -> *const f64 {
+        self.fence[0].put(&self.d[..n])
+    }
+    fn fi(&self, n: usize) -> *const i32 {
+        self.fence[0].put(&self.i[..n])
+    }
+    fn fu(&self, n: usize) -> *const u32 {
+        self.fence[0].put(&self.u[..n])
+    }
+    fn fb(&self, n: usize) -> *const c_void {
+        self.fence[0].put(&self.b[..n]) as *const c_void
+    }
+}
+
+/// How many values glLight*v reads for `pname` (4 for names GL rejects).
+fn light_count(pname: u32) -> usize {
+    match pname {
+        e::SPOT_DIRECTION => 3,
+        e::SPOT_EXPONENT | e::SPOT_CUTOFF | e::CONSTANT_ATTENUATION | e::LINEAR_ATTENUATION | e::QUADRATIC_ATTENUATION => 1,
+        _ => 4,
+    }
+}
+
+/// How many values glMaterial*v reads for `pname` (4 for names GL rejects).
+fn material_count(pname: u32) -> usize {
+    match pname {
+        e::SHININESS => 1,
+        e::COLOR_INDEXES => 3,
+        _ => 4,
+    }
+}
+
+/// How many values glLightModel*v reads: 4, for every pname (stock Mesa's display-list
+/// compile reads four whatever the pname).
+fn light_model_count(_pname: u32) -> usize {
+    4
+}
+
+/// How many bytes glCallLists reads (64 when GL rejects the call).
+fn call_lists_bytes(n: i32, ty: u32) -> usize {
+    let size = match ty {
+        e::BYTE | e::UNSIGNED_BYTE => 1,
+        e::SHORT | e::UNSIGNED_SHORT | e::GL_2_BYTES => 2,
+        e::GL_3_BYTES => 3,
+        e::INT | e::UNSIGNED_INT | e::FLOAT | e::GL_4_BYTES => 4,
+        _ => return 64,
+    };
+    if n < 0 {
+        64
+    } else {
+        n as usize * size
+    }
 }
 
 fn fill_f(b: &mut Bytes, s: &mut Scratch, n: usize) {
@@ -571,7 +746,7 @@ fn vertex(b: &mut Bytes, s: &mut Scratch) {
         }
         5 => {
             fill_f(b, s, 3);
-            gl!(glVertex3fv(s.f.as_ptr()));
+            gl!(glVertex3fv(s.ff(3)));
         }
         6 => {
             let (x, y, z) = (b.f64(), b.f64(), b.f64());
@@ -587,7 +762,7 @@ fn vertex(b: &mut Bytes, s: &mut Scratch) {
         }
         _ => {
             fill_d(b, s, 4);
-            gl!(glVertex4dv(s.d.as_ptr()));
+            gl!(glVertex4dv(s.fd(4)));
         }
     }
 }
@@ -600,7 +775,7 @@ fn normal(b: &mut Bytes, s: &mut Scratch) {
         }
         2 => {
             fill_f(b, s, 3);
-            gl!(glNormal3fv(s.f.as_ptr()));
+            gl!(glNormal3fv(s.ff(3)));
         }
         3 => {
             let (x, y, z) = (b.u8() as i8, b.u8() as i8, b.u8() as i8);
@@ -641,7 +816,7 @@ fn color(b: &mut Bytes, s: &mut Scratch) {
         }
         5 => {
             fill_f(b, s, 4);
-            gl!(glColor4fv(s.f.as_ptr()));
+            gl!(glColor4fv(s.ff(4)));
         }
         6 => {
             let (r, g, bl) = (b.f64(), b.f64(), b.f64());
@@ -682,7 +857,7 @@ fn texcoord(b: &mut Bytes, s: &mut Scratch) {
         }
         5 => {
             fill_f(b, s, 2);
-            gl!(glTexCoord2fv(s.f.as_ptr()));
+            gl!(glTexCoord2fv(s.ff(2)));
         }
         6 => {
             let (x, y) = (b.f64(), b.f64());
@@ -696,7 +871,7 @@ fn texcoord(b: &mut Bytes, s: &mut Scratch) {
         _ => {
             let unit = tex_unit(b);
             fill_f(b, s, 4);
-            gl!(glMultiTexCoord4fv(unit, s.f.as_ptr()));
+            gl!(glMultiTexCoord4fv(unit, s.ff(4)));
         }
     }
 }
@@ -728,7 +903,7 @@ fn light_call(b: &mut Bytes, s: &mut Scratch) {
     match b.u8() % 4 {
         0 | 1 => {
             fill_f(b, s, 4);
-            gl!(glLightfv(light, pname, s.f.as_ptr()));
+            gl!(glLightfv(light, pname, s.ff(light_count(pname))));
         }
         2 => {
             let v = b.f32();
@@ -736,7 +911,7 @@ fn light_call(b: &mut Bytes, s: &mut Scratch) {
         }
         _ => {
             fill_i(b, s, 4);
-            gl!(glLightiv(light, pname, s.i.as_ptr()));
+            gl!(glLightiv(light, pname, s.fi(light_count(pname))));
         }
     }
 }
@@ -746,7 +921,7 @@ fn material_call(b: &mut Bytes, s: &mut Scratch) {
     match b.u8() % 4 {
         0 | 1 => {
             fill_f(b, s, 4);
-            gl!(glMaterialfv(face, pname, s.f.as_ptr()));
+            gl!(glMaterialfv(face, pname, s.ff(material_count(pname))));
         }
         2 => {
             let v = b.f32();
@@ -754,7 +929,7 @@ fn material_call(b: &mut Bytes, s: &mut Scratch) {
         }
         _ => {
             fill_i(b, s, 4);
-            gl!(glMaterialiv(face, pname, s.i.as_ptr()));
+            gl!(glMaterialiv(face, pname, s.fi(material_count(pname))));
         }
     }
 }
@@ -764,7 +939,7 @@ fn light_model_call(b: &mut Bytes, s: &mut Scratch) {
     match b.u8() % 3 {
         0 => {
             fill_f(b, s, 4);
-            gl!(glLightModelfv(pname, s.f.as_ptr()));
+            gl!(glLightModelfv(pname, s.ff(light_model_count(pname))));
         }
         1 => {
             let v = if pname == e::LIGHT_MODEL_COLOR_CONTROL { b.pick(COLOR_CONTROLS) as i32 } else { b.i32() };
@@ -782,19 +957,19 @@ fn matrix_call(b: &mut Bytes, s: &mut Scratch) {
         0 => gl!(glLoadIdentity()),
         1 => {
             fill_matrix(b, s);
-            gl!(glLoadMatrixf(s.f.as_ptr()));
+            gl!(glLoadMatrixf(s.ff(16)));
         }
         2 => {
             fill_matrix(b, s);
-            gl!(glMultMatrixf(s.f.as_ptr()));
+            gl!(glMultMatrixf(s.ff(16)));
         }
         3 => {
             fill_matrix(b, s);
-            gl!(glLoadMatrixd(s.d.as_ptr()));
+            gl!(glLoadMatrixd(s.fd(16)));
         }
         4 => {
             fill_matrix(b, s);
-            gl!(glMultTransposeMatrixd(s.d.as_ptr()));
+            gl!(glMultTransposeMatrixd(s.fd(16)));
         }
         5 => {
             let (a, x, y, z) = (b.f32(), b.f32(), b.f32(), b.f32());
@@ -832,21 +1007,62 @@ fn list_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
         0 | 1 => {
             let (name, mode) = (b.pick(LIST_NAMES), b.pick(LIST_MODES));
             t.lists.push(name);
+            t.set(|t, c| {
+                if !t.compiling[c] {
+                    // A new list (an error while one is compiling).
+                    t.list_called[c] = false;
+                    t.compiling_name[c] = name;
+                    t.calls_in_list[c] = 0;
+                }
+                t.compiling[c] = true;
+            });
             gl!(glNewList(name, mode));
         }
-        2 => gl!(glEndList()),
+        2 => {
+            if t.end_list_crashes_mesa() {
+                note(|| "glEnd first (stock Mesa crashes at this glEndList otherwise)".into());
+                t.set(|t, c| t.begun[c] = false);
+                gl!(glEnd());
+            }
+            t.set(|t, c| {
+                if !t.begun[c] {
+                    // Ended (not inside glBegin/glEnd, where glEndList is an error).
+                    t.compiling[c] = false;
+                    t.list_called[c] = false;
+                }
+            });
+            gl!(glEndList());
+        }
         3 | 4 => {
             let name = b.pick(LIST_NAMES);
+            if t.list_call_crashes_mesa() {
+                note(|| format!("left out: glCallList({name}) (stock Mesa crashes on it here)"));
+                return;
+            }
+            if !t.list_call_allowed(name) {
+                note(|| format!("left out: glCallList({name}) (lists call only lower names, 4 times)"));
+                return;
+            }
+            t.list_called();
             gl!(glCallList(name));
         }
         5 => {
-            let n = b.u8() as i32 % 17 - 1; // -1 ..= 16: at most 64 bytes read
+            let n = b.u8() as i32 % 8 - 1; // -1 ..= 6: at most 24 bytes read
             let ty = b.pick(CALL_LISTS_TYPES);
             for k in 0..64 {
                 s.b[k] = if b.u8() < 200 { b.below(6) as u8 } else { b.u8() };
             }
             note(|| format!("names (bytes) {:?}", &s.b[..64]));
-            gl!(glCallLists(n, ty, s.b.as_ptr() as *const c_void));
+            if t.list_call_crashes_mesa() {
+                note(|| "left out: glCallLists (stock Mesa crashes on it here)".into());
+                return;
+            }
+            if !t.list_call_allowed(u32::MAX) {
+                note(|| "left out: glCallLists while compiling (any name could recurse)".into());
+                return;
+            }
+            t.list_called();
+            gl!(glCallLists(n, ty, s.fb(call_lists_bytes(n, ty))));
         }
         6 => {
             let (name, range) = (b.pick(LIST_NAMES), b.u8() as i32 % 8 - 1);
@@ -951,36 +1167,21 @@ fn array_call(b: &mut Bytes, w: &World, s: &mut Scratch) {
                 s.i[8 + k] = b.below(N - first + 1) as i32;
             }
             note(|| format!("firsts {:?} counts {:?}", &s.i[..4], &s.i[8..12]));
-            let (firsts, counts) = (s.i.as_ptr(), s.i[8..].as_ptr());
+            let n = drawcount as usize;
+            let (firsts, counts) = (s.fence[0].put(&s.i[..n]), s.fence[1].put(&s.i[8..8 + n]));
             gl!(glMultiDrawArrays(mode, firsts, counts, drawcount));
         }
     }
 }
 
-/// `count` indices below N in the scratch buffer, of type `ty`.
+/// `count` indices below N of type `ty`, fenced.
 fn indices(b: &mut Bytes, s: &mut Scratch, count: usize, ty: u32) -> *const c_void {
     let v: Vec<u32> = (0..count).map(|_| b.below(N) as u32).collect();
     note(|| format!("indices {v:?}"));
     match ty {
-        e::UNSIGNED_BYTE => {
-            for (k, x) in v.iter().enumerate() {
-                s.b[k] = *x as u8;
-            }
-            s.b.as_ptr() as *const c_void
-        }
-        e::UNSIGNED_SHORT => {
-            // The u16 indices live in the bytes of the u32 buffer (64 u16s fit in 64 u32s).
-            let p = s.u.as_mut_ptr() as *mut u16;
-            for (k, x) in v.iter().enumerate() {
-                // SAFETY: k < 64, within the buffer.
-                unsafe { *p.add(k) = *x as u16 };
-            }
-            p as *const c_void
-        }
-        _ => {
-            s.u[..count].copy_from_slice(&v);
-            s.u.as_ptr() as *const c_void
-        }
+        e::UNSIGNED_BYTE => s.fence[0].put(&v.iter().map(|&x| x as u8).collect::<Vec<_>>()) as *const c_void,
+        e::UNSIGNED_SHORT => s.fence[0].put(&v.iter().map(|&x| x as u16).collect::<Vec<_>>()) as *const c_void,
+        _ => s.fence[0].put(&v) as *const c_void,
     }
 }
 
@@ -1001,7 +1202,7 @@ fn texture_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
                 s.u[k] = tex_name(b);
             }
             note(|| format!("names {:?}", &s.u[..n as usize]));
-            gl!(glDeleteTextures(n, s.u.as_ptr()));
+            gl!(glDeleteTextures(n, s.fu(n as usize)));
         }
         5 => {
             let n = b.below(4) as i32;
@@ -1014,11 +1215,12 @@ fn texture_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
             for k in 0..64 {
                 s.b[k] = b.u8();
             }
-            let px = s.b.as_ptr() as *const c_void;
             if b.u8() & 1 == 0 {
+                let px = s.fb(wd as usize * ht as usize * 4);
                 gl!(glTexImage2D(e::TEXTURE_2D, 0, e::RGBA as i32, wd, ht, 0, e::RGBA, e::UNSIGNED_BYTE, px));
                 gl!(glTexParameteri(e::TEXTURE_2D, e::TEXTURE_MIN_FILTER, e::NEAREST as i32));
             } else {
+                let px = s.fb(wd as usize * 4);
                 gl!(glTexImage1D(e::TEXTURE_1D, 0, e::RGBA as i32, wd, 0, e::RGBA, e::UNSIGNED_BYTE, px));
                 gl!(glTexParameteri(e::TEXTURE_1D, e::TEXTURE_MIN_FILTER, e::NEAREST as i32));
             }
@@ -1035,7 +1237,7 @@ fn texture_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
             let coord = b.pick(COORDS);
             let pname = [e::OBJECT_PLANE, e::EYE_PLANE][b.below(2)];
             fill_f(b, s, 4);
-            gl!(glTexGenfv(coord, pname, s.f.as_ptr()));
+            gl!(glTexGenfv(coord, pname, s.ff(4)));
         }
     }
 }
@@ -1053,7 +1255,7 @@ fn fog_call(b: &mut Bytes, s: &mut Scratch) {
         }
         2 => {
             fill_f(b, s, 4);
-            gl!(glFogfv(e::FOG_COLOR, s.f.as_ptr()));
+            gl!(glFogfv(e::FOG_COLOR, s.ff(4)));
         }
         _ => {
             let src = b.pick(FOG_SOURCES) as i32;
@@ -1098,9 +1300,13 @@ fn op(b: &mut Bytes, w: &World, s: &mut Scratch, t: &mut Touched) {
     match b.u8() % 40 {
         0..=2 => {
             let mode = b.pick(PRIMS);
+            t.set(|t, c| t.begun[c] = true);
             gl!(glBegin(mode));
         }
-        3..=4 => gl!(glEnd()),
+        3..=4 => {
+            t.set(|t, c| t.begun[c] = false);
+            gl!(glEnd());
+        }
         5..=10 => vertex(b, s),
         11..=13 => normal(b, s),
         14 => color(b, s),
@@ -1204,13 +1410,16 @@ fn op(b: &mut Bytes, w: &World, s: &mut Scratch, t: &mut Touched) {
             match b.u8() % 4 {
                 0 | 1 => {
                     t.second_context = true;
+                    t.cur = Some(1);
                     make_current(w, 1);
                 }
                 2 => {
+                    t.cur = None;
                     let none = std::ptr::null_mut::<c_void>();
                     gl!(OSMesaMakeCurrent(none, none, 0, 0, 0));
                 }
                 _ => {
+                    t.cur = Some(0);
                     make_current(w, 0);
                 }
             }
@@ -1349,8 +1558,8 @@ fuzz_target!(|data: &[u8]| {
             break;
         }
     }
-    let mut s = Scratch { f: [0.0; 64], d: [0.0; 64], i: [0; 64], u: [0; 64], b: [0; 256] };
-    let mut t = Touched::default();
+    let mut s = Scratch { f: [0.0; 64], d: [0.0; 64], i: [0; 64], u: [0; 64], b: [0; 256], fence: [&w.fence[0], &w.fence[1]] };
+    let mut t = Touched { cur: Some(0), ..Touched::default() };
     let mut b = Bytes { d: data, i: 0 };
     let mut ops = 0;
     while !b.done() && ops < MAX_OPS {
