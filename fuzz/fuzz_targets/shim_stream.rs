@@ -95,6 +95,8 @@ macro_rules! gl {
         if TRACE.load(Ordering::Relaxed) {
             trace_call(stringify!($f), &[$(Show::show(&$a)),*]);
         }
+        static NAME: &str = stringify!($f);
+        LAST_CALL.store(&NAME as *const &str as *mut &str, Ordering::Relaxed);
         #[allow(unused_mut)]
         let mut fp: unsafe extern "C" fn($(gl!(@ty $a)),*) -> _ = $f;
         if STOCK.load(Ordering::Relaxed) {
@@ -114,6 +116,39 @@ macro_rules! gl {
 static STOCK: AtomicBool = AtomicBool::new(false);
 /// CELGL_FUZZ_RECURSIVE_LISTS=1: lists may call any list (to replay artifacts found so).
 static RECURSIVE_LISTS: AtomicBool = AtomicBool::new(false);
+/// The name of the call made last (for the watchdog).
+static LAST_CALL: std::sync::atomic::AtomicPtr<&str> = std::sync::atomic::AtomicPtr::new(std::ptr::null_mut());
+
+/// When the input running now started (ms since the epoch; 0 between inputs).
+static STARTED_MS: AtomicUsize = AtomicUsize::new(0);
+
+fn now_ms() -> usize {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_millis() as usize).unwrap_or(0)
+}
+
+/// CELGL_FUZZ_WATCHDOG=SECONDS: when one input runs longer, gdb prints every thread's stack
+/// (once), to see where a slow input spends its time.
+fn start_watchdog() {
+    let Some(secs) = std::env::var("CELGL_FUZZ_WATCHDOG").ok().and_then(|v| v.parse::<usize>().ok()) else {
+        return;
+    };
+    std::thread::spawn(move || loop {
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        let t = STARTED_MS.load(Ordering::Relaxed);
+        if t != 0 && now_ms().saturating_sub(t) > secs * 1000 {
+            let last = LAST_CALL.load(Ordering::Relaxed);
+            // SAFETY: null or the address of one of the macro's static names.
+            let last = if last.is_null() { "none" } else { unsafe { *last } };
+            eprintln!("shim_stream: watchdog: one input has run for over {secs} s, in {last}; stacks:");
+            let pid = std::process::id().to_string();
+            let _ = std::process::Command::new("gdb")
+                .args(["-batch", "-p", &pid, "-ex", "thread apply all bt 40"])
+                .status();
+            return;
+        }
+    });
+}
+
 /// The dlopen handle of libOSMesa.
 static OSMESA: AtomicUsize = AtomicUsize::new(0);
 
@@ -493,6 +528,7 @@ fn world() -> &'static World {
         TRACE.store(flag("CELGL_FUZZ_TRACE"), Ordering::Relaxed);
         STOCK.store(flag("CELGL_FUZZ_STOCK"), Ordering::Relaxed);
         RECURSIVE_LISTS.store(flag("CELGL_FUZZ_RECURSIVE_LISTS"), Ordering::Relaxed);
+        start_watchdog();
         // Before the first shim call: llvmpipe on this thread, no disk shader cache.
         for (k, v) in [("LP_NUM_THREADS", "0"), ("MESA_SHADER_CACHE_DISABLE", "true")] {
             if std::env::var_os(k).is_none() {
@@ -1300,6 +1336,12 @@ fn op(b: &mut Bytes, w: &World, s: &mut Scratch, t: &mut Touched) {
     match b.u8() % 40 {
         0..=2 => {
             let mode = b.pick(PRIMS);
+            if mode > e::POLYGON && t.cur.is_some_and(|c| t.compiling[c] && t.list_called[c]) {
+                // Stock Mesa crashes at glEndList after an invalid glBegin compiled into a
+                // list holding a glCallList, even with the glEnd.
+                note(|| format!("left out: glBegin({mode:#x}) (stock Mesa crashes on it here)"));
+                return;
+            }
             t.set(|t, c| t.begun[c] = true);
             gl!(glBegin(mode));
         }
@@ -1548,6 +1590,7 @@ fn reset(w: &World, t: &Touched) {
 
 fuzz_target!(|data: &[u8]| {
     let w = world();
+    STARTED_MS.store(now_ms(), Ordering::Relaxed);
     // SAFETY: the arrays are the harness's, written only here and in array_call.
     for &a in &w.arrays {
         unsafe { std::ptr::copy_nonoverlapping(w.pristine.as_ptr(), a as *mut u8, ARRAY_BYTES) };
@@ -1573,4 +1616,5 @@ fuzz_target!(|data: &[u8]| {
     make_current(w, 0);
     reset(w, &t);
     note(|| "end of input".into());
+    STARTED_MS.store(0, Ordering::Relaxed);
 });
