@@ -925,12 +925,13 @@ fn tex_unit(b: &mut Bytes) -> u32 {
 }
 
 /// A texture name: small ones (likely to meet celgl's ramps, which the driver names from 1),
-/// 0, or anything.
+/// 0, or any below 65536. (With names up to 2^32, glGenTextures ran for over 8 s inside stock
+/// Mesa, no celgl frame on the stack, in long runs.)
 fn tex_name(b: &mut Bytes) -> u32 {
     match b.u8() % 6 {
         0..=3 => b.below(12) as u32,
         4 => 1000 + b.below(4) as u32,
-        _ => b.u32(),
+        _ => b.u32() & 0xffff,
     }
 }
 
@@ -1049,6 +1050,10 @@ fn list_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
                     t.list_called[c] = false;
                     t.compiling_name[c] = name;
                     t.calls_in_list[c] = 0;
+                } else {
+                    // Either list may be the one compiling (glEndList between a compiled
+                    // glBegin and glEnd ends the list in GL, not here): the lower name rules.
+                    t.compiling_name[c] = t.compiling_name[c].min(name);
                 }
                 t.compiling[c] = true;
             });
@@ -1336,9 +1341,9 @@ fn op(b: &mut Bytes, w: &World, s: &mut Scratch, t: &mut Touched) {
     match b.u8() % 40 {
         0..=2 => {
             let mode = b.pick(PRIMS);
-            if mode > e::POLYGON && t.cur.is_some_and(|c| t.compiling[c] && t.list_called[c]) {
-                // Stock Mesa crashes at glEndList after an invalid glBegin compiled into a
-                // list holding a glCallList, even with the glEnd.
+            if t.cur.is_some_and(|c| t.compiling[c] && t.list_called[c]) {
+                // Stock Mesa crashes at glEndList after a glBegin compiled into a list after
+                // a glCallList, even with its glEnd (an invalid mode, GL_COMPILE_AND_EXECUTE).
                 note(|| format!("left out: glBegin({mode:#x}) (stock Mesa crashes on it here)"));
                 return;
             }
