@@ -602,30 +602,36 @@ struct Touched {
     /// The context current now (None after a release), and per context whether a list may be
     /// compiling and a glBegin may be open (set by any such call, so erring on "yes").
     cur: Option<usize>,
-    compiling: [bool; 2],
-    begun: [bool; 2],
+    /// Index 2: no context current, where celgl still follows the calls (in a context of
+    /// its own) though the driver ignores them.
+    compiling: [bool; 3],
+    begun: [bool; 3],
     /// Whether the list compiling may hold a glCallList(s).
-    list_called: [bool; 2],
+    list_called: [bool; 3],
     /// The name of the list compiling and how many glCallList it holds.
-    compiling_name: [u32; 2],
-    calls_in_list: [usize; 2],
+    compiling_name: [u32; 3],
+    calls_in_list: [usize; 3],
+    released: bool,
 }
 
 impl Touched {
+    fn slot(&self) -> usize {
+        self.cur.unwrap_or(2)
+    }
     fn set(&mut self, f: impl FnOnce(&mut Touched, usize)) {
-        if let Some(c) = self.cur {
-            f(self, c)
-        }
+        f(self, self.slot())
     }
     /// Stock Mesa (22.3) itself crashes at glEndList after glCallList(s) between a compiled
     /// glBegin and glEnd: such calls are left out.
     fn list_call_crashes_mesa(&self) -> bool {
-        self.cur.is_some_and(|c| self.compiling[c] && self.begun[c])
+        let c = self.slot();
+        self.compiling[c] && self.begun[c]
     }
     /// Stock Mesa also crashes at glEndList with a compiled glBegin still open when the list
     /// holds a glCallList(s): the harness ends the primitive first.
     fn end_list_crashes_mesa(&self) -> bool {
-        self.cur.is_some_and(|c| self.compiling[c] && self.begun[c] && self.list_called[c])
+        let c = self.slot();
+        self.compiling[c] && self.begun[c] && self.list_called[c]
     }
     fn list_called(&mut self) {
         self.set(|t, c| {
@@ -638,7 +644,10 @@ impl Touched {
     /// stock Mesa too (2^64 executions at its nesting limit of 64).
     fn list_call_allowed(&self, name: u32) -> bool {
         RECURSIVE_LISTS.load(Ordering::Relaxed)
-            || self.cur.is_none_or(|c| !self.compiling[c] || (name < self.compiling_name[c] && self.calls_in_list[c] < 4))
+            || {
+                let c = self.slot();
+                !self.compiling[c] || (name < self.compiling_name[c] && self.calls_in_list[c] < 4)
+            }
     }
 }
 
@@ -1341,7 +1350,7 @@ fn op(b: &mut Bytes, w: &World, s: &mut Scratch, t: &mut Touched) {
     match b.u8() % 40 {
         0..=2 => {
             let mode = b.pick(PRIMS);
-            if t.cur.is_some_and(|c| t.compiling[c] && t.list_called[c]) {
+            if t.compiling[t.slot()] && t.list_called[t.slot()] {
                 // Stock Mesa crashes at glEndList after a glBegin compiled into a list after
                 // a glCallList, even with its glEnd (an invalid mode, GL_COMPILE_AND_EXECUTE).
                 note(|| format!("left out: glBegin({mode:#x}) (stock Mesa crashes on it here)"));
@@ -1462,6 +1471,7 @@ fn op(b: &mut Bytes, w: &World, s: &mut Scratch, t: &mut Touched) {
                 }
                 2 => {
                     t.cur = None;
+                    t.released = true;
                     let none = std::ptr::null_mut::<c_void>();
                     gl!(OSMesaMakeCurrent(none, none, 0, 0, 0));
                 }
@@ -1613,6 +1623,18 @@ fuzz_target!(|data: &[u8]| {
     while !b.done() && ops < MAX_OPS {
         op(&mut b, w, &mut s, &mut t);
         ops += 1;
+    }
+    if t.released {
+        // What celgl followed with no context current: the list (and primitive) ended, the
+        // input's lists deleted.
+        let none = std::ptr::null_mut::<c_void>();
+        gl!(OSMesaMakeCurrent(none, none, 0, 0, 0));
+        gl!(glEnd());
+        gl!(glEndList());
+        for &name in &t.lists {
+            gl!(glDeleteLists(name, 1));
+        }
+        gl!(glDeleteLists(1, 8));
     }
     if t.second_context {
         make_current(w, 1);
