@@ -933,6 +933,18 @@ fn tex_unit(b: &mut Bytes) -> u32 {
     }
 }
 
+/// A unit for glActiveTexture: the first 8 (those with coordinates and matrices), or values
+/// GL rejects. (Stock Mesa 22.3 crashes on glActiveTexture(GL_TEXTURE0 + 42);
+/// glMatrixMode(GL_TEXTURE); glLoadIdentity(): a high image unit has no texture matrix.)
+fn image_unit(b: &mut Bytes) -> u32 {
+    match b.u8() % 8 {
+        0..=4 => e::TEXTURE0 + b.below(2) as u32,
+        5 => e::TEXTURE0 + b.below(8) as u32,
+        6 => [0, e::TEXTURE0 - 1, e::TEXTURE0 + 0x1000, u32::MAX][b.below(4)],
+        _ => b.u32() | 0x8000_0000,
+    }
+}
+
 /// A texture name: small ones (likely to meet celgl's ramps, which the driver names from 1),
 /// 0, or any below 65536. (With names up to 2^32, glGenTextures ran for over 8 s inside stock
 /// Mesa, no celgl frame on the stack, in long runs.)
@@ -1238,7 +1250,7 @@ fn indices(b: &mut Bytes, s: &mut Scratch, count: usize, ty: u32) -> *const c_vo
 fn texture_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
     match b.u8() % 10 {
         0 | 1 => {
-            let unit = tex_unit(b);
+            let unit = image_unit(b);
             gl!(glActiveTexture(unit));
         }
         2 | 3 => {
