@@ -93,6 +93,8 @@ struct Walk {
     key: Option<crate::shading::ShadingKey>,
     /// An op that may change the key was applied since `key` was taken.
     dirty: bool,
+    /// Ops still to visit ([`MAX_WALK_OPS`]).
+    budget: usize,
 }
 
 impl GlState {
@@ -140,6 +142,12 @@ impl GlState {
 
 /// GL's limit on glCallList nesting (GL_MAX_LIST_NESTING is at least 64).
 pub const MAX_LIST_NESTING: usize = 64;
+
+/// The most recorded ops one replay or walk visits. Nesting alone does not bound the work: a
+/// list that calls itself twice is 2^64 calls deep down to GL's nesting limit (the driver
+/// never finishes such a list either). Past the budget the model stops following: the walk
+/// calls the lists not uniform (drawn stock) and the replay stops where it got to.
+pub const MAX_WALK_OPS: usize = 1 << 20;
 
 /// The state effects of every display list of one share group.
 #[derive(Clone, Debug, Default)]
@@ -203,10 +211,11 @@ impl DisplayLists {
     /// glCallList: applies the list's recorded effects to `st`, nested lists included, up to
     /// GL's nesting limit. Unknown lists do nothing, as in GL.
     pub fn call(&self, list: u32, st: &mut GlState) {
-        self.call_nested(list, st, 0);
+        let mut budget = MAX_WALK_OPS;
+        self.call_nested(list, st, 0, &mut budget);
     }
 
-    fn call_nested(&self, list: u32, st: &mut GlState, depth: usize) {
+    fn call_nested(&self, list: u32, st: &mut GlState, depth: usize, budget: &mut usize) {
         if depth >= MAX_LIST_NESTING {
             return;
         }
@@ -214,11 +223,40 @@ impl DisplayLists {
             return;
         };
         for op in ops {
+            if *budget == 0 {
+                return;
+            }
+            *budget -= 1;
             match *op {
-                StateOp::CallList(l) => self.call_nested(l, st, depth + 1),
+                StateOp::CallList(l) => self.call_nested(l, st, depth + 1, budget),
                 _ => st.apply(op),
             }
         }
+    }
+
+    /// Whether list `list` calls itself, directly or through the lists it calls (as far as
+    /// the budget reaches; past it, yes).
+    pub fn calls_itself(&self, list: u32) -> bool {
+        let mut seen = std::collections::HashSet::new();
+        let mut todo = vec![list];
+        let mut budget = MAX_WALK_OPS;
+        while let Some(l) = todo.pop() {
+            for op in self.lists.get(&l).map(Vec::as_slice).unwrap_or(&[]) {
+                if budget == 0 {
+                    return true;
+                }
+                budget -= 1;
+                if let StateOp::CallList(inner) = *op {
+                    if inner == list {
+                        return true;
+                    }
+                    if seen.insert(inner) {
+                        todo.push(inner);
+                    }
+                }
+            }
+        }
+        false
     }
 
     /// The state the lists' draws will see, found by replaying their recorded effects on a
@@ -236,7 +274,7 @@ impl DisplayLists {
     /// could change the shading key skips computing it, so a long run of small lists costs
     /// little more than applying their ops.
     pub fn run(&self, names: impl IntoIterator<Item = u32>, st: &GlState) -> ListRun {
-        let mut w = Walk { sim: st.clone(), first: None, uniform: true, key: None, dirty: true };
+        let mut w = Walk { sim: st.clone(), first: None, uniform: true, key: None, dirty: true, budget: MAX_WALK_OPS };
         let mut last: Option<(u32, Option<&[StateOp]>)> = None;
         for n in names {
             let ops = match last {
@@ -259,6 +297,11 @@ impl DisplayLists {
 
     fn walk_ops(&self, ops: &[StateOp], w: &mut Walk, depth: usize) {
         for op in ops {
+            if w.budget == 0 {
+                w.uniform = false;
+                return;
+            }
+            w.budget -= 1;
             match *op {
                 StateOp::CallList(l) => {
                     if depth + 1 < MAX_LIST_NESTING {
@@ -370,6 +413,29 @@ mod tests {
     use super::*;
     use crate::gl;
     use crate::state::rotation;
+
+    #[test]
+    fn a_list_that_calls_itself_twice_is_walked_and_replayed_in_bounded_time() {
+        let mut lists = DisplayLists::default();
+        let mut st = GlState::default();
+        st.set_enabled(gl::LIGHTING, true);
+        lists.begin(2);
+        lists.record(StateOp::Draw);
+        lists.record(StateOp::CallList(2));
+        lists.record(StateOp::CallList(2));
+        lists.end();
+        lists.begin(3);
+        lists.record(StateOp::CallList(4));
+        lists.end();
+        assert!(lists.calls_itself(2));
+        assert!(!lists.calls_itself(3));
+        let t = std::time::Instant::now();
+        let r = lists.run([2], &st);
+        lists.call(2, &mut st);
+        // 2^64 visits unbounded; the budget is 2^20 ops each, well under a second.
+        assert!(t.elapsed() < std::time::Duration::from_secs(5), "{:?}", t.elapsed());
+        assert!(r.first.is_some());
+    }
 
     #[test]
     fn list_compiled_at_identity_called_under_rotation() {

@@ -24,8 +24,14 @@ fn compile() -> std::path::PathBuf {
 }
 
 fn run(bin: &std::path::Path, case: &str, config: Option<&str>) -> String {
-    let mut cmd = Command::new(bin);
-    cmd.arg(case).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG").env_remove("CELGL_CONFIG_FILE");
+    // A hang is a failure too: coreutils' timeout ends the program (exit 124).
+    let mut cmd = Command::new("timeout");
+    cmd.arg("60")
+        .arg(bin)
+        .arg(case)
+        .env_remove("LD_PRELOAD")
+        .env_remove("CELGL_CONFIG")
+        .env_remove("CELGL_CONFIG_FILE");
     if let Some(c) = config {
         cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
     }
@@ -131,4 +137,12 @@ fn a_refused_new_list_leaves_shading_on() {
     assert!(bad.is_empty(), "{}", bad.join("\n"));
     let stock = render("failed_new_list_zero", 96, 96, None, &[]);
     assert_eq!(stock.image.diff_count(&render("sphere_dir", 96, 96, None, &[]).image), 0, "stock draws sphere_dir");
+}
+
+/// A display list that calls itself (found by the shim_stream fuzz target, fuzz/regressions):
+/// compiled with GL_COMPILE_AND_EXECUTE, and with no context current, it must finish as it does
+/// stock (celgl walked 2^64 nested calls and hung).
+#[test]
+fn a_list_that_calls_itself_finishes_as_stock() {
+    same_as_stock("self_calling_list");
 }

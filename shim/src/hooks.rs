@@ -695,7 +695,16 @@ export!(
             }
             c.state.list_mode = None;
             c.lists().end();
-            c.deferred_execute.take()
+            let list = c.deferred_execute.take()?;
+            // A list that calls itself, run now that it is complete, would recurse down to
+            // GL's nesting limit (2^64 calls for two self-calls: the driver hangs); stock GL
+            // ran those inner calls against the name's old contents while compiling. Its
+            // execution is left out (logged).
+            if c.lists().calls_itself(list) {
+                crate::config::log("a GL_COMPILE_AND_EXECUTE list calls itself: its first execution is left out");
+                return None;
+            }
+            Some(list)
         })
         .flatten();
         if let Some(list) = deferred {

@@ -181,6 +181,24 @@ int main(int argc, char **argv)
         errors("textured quad");
         printf("centre %d %d %d\n", buf[(H / 2 * W + W / 2) * 4], buf[(H / 2 * W + W / 2) * 4 + 1], buf[(H / 2 * W + W / 2) * 4 + 2]);
         printf("texture 1 is %s\n", glIsTexture(1) ? "a texture" : "not a texture");
+    } else if (!strcmp(c, "self_calling_list")) {
+        /* A GL_COMPILE_AND_EXECUTE list that calls itself twice: stock runs the inner calls
+         * against the name's old (empty) contents and finishes at once. Then the same with no
+         * context current, where GL ignores every call. */
+        glNewList(20, GL_COMPILE_AND_EXECUTE);
+        glCallList(20);
+        glCallList(20);
+        glEndList();
+        errors("self-calling list");
+        OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
+        glNewList(21, GL_COMPILE_AND_EXECUTE);
+        glCallList(21);
+        glCallList(21);
+        glEndList();
+        if (!OSMesaMakeCurrent(ctx, buf, GL_UNSIGNED_BYTE, W, H)) return 3;
+        errors("no context");
+        lit_draws(list);
+        errors("lit draws");
     } else if (!strcmp(c, "secondary_colour")) {
         glEnable(GL_COLOR_MATERIAL);
         glSecondaryColor3f(0.25f, 0.5f, 0.75f);
