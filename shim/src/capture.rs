@@ -6,8 +6,8 @@
 
 use crate::config;
 use crate::context::with_current;
-use crate::glc::*;
 use crate::real::call;
+use celgl::gl as e;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::os::unix::fs::OpenOptionsExt;
@@ -33,7 +33,7 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
     let size = size();
     let (w, h) = size.filter(|&(w, h)| w > 0 && h > 0).unwrap_or_else(|| {
         let mut vp = [0i32; 4];
-        call!(glGetIntegerv(GL_VIEWPORT, vp.as_mut_ptr()));
+        call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
         (vp[0] + vp[2], vp[1] + vp[3])
     });
     if w <= 0 || h <= 0 || w > 16384 || h > 16384 {
@@ -43,7 +43,7 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
     let mut px = vec![0u8; w as usize * h as usize * 4];
     {
         let _pack = crate::draw::scope::ReadBackDefaults::set();
-        call!(glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, px.as_mut_ptr() as *mut _));
+        call!(glReadPixels(0, 0, w, h, e::RGBA, e::UNSIGNED_BYTE, px.as_mut_ptr() as *mut _));
     }
     let report = with_current(|c| {
         let st = &c.draw.stats;

@@ -6,7 +6,7 @@
 
 use crate::config;
 use crate::draw::Draw;
-use crate::glc::*;
+use celgl::gl as e;
 use celgl::ops::{DisplayLists, StateOp};
 use celgl::state::GlState;
 use std::cell::{Cell, RefCell};
@@ -30,7 +30,7 @@ pub struct Context {
     pub broken: bool,
     /// The state effects of this share group's display lists.
     pub lists: SharedLists,
-    /// A list begun with GL_COMPILE_AND_EXECUTE: compiled only, then called at glEndList so
+    /// A list begun with e::COMPILE_AND_EXECUTE: compiled only, then called at glEndList so
     /// that its execution is shaded like any glCallList.
     pub deferred_execute: Option<u32>,
     /// A primitive abandoned after an internal failure: put back after the program's glEnd.
@@ -317,12 +317,12 @@ fn fetch_current_attributes(s: &mut GlState) {
     let mut c = [0f32; 4];
     let mut n = [0f32; 3];
     let mut t = [0f32; 4];
-    crate::real::call!(glGetFloatv(GL_CURRENT_COLOR, c.as_mut_ptr()));
-    crate::real::call!(glGetFloatv(GL_CURRENT_NORMAL, n.as_mut_ptr()));
+    crate::real::call!(glGetFloatv(e::CURRENT_COLOR, c.as_mut_ptr()));
+    crate::real::call!(glGetFloatv(e::CURRENT_NORMAL, n.as_mut_ptr()));
     s.set_color(glam::Vec4::from_array(c));
     s.normal = glam::Vec3::from_array(n);
     if s.active_texture == 0 {
-        crate::real::call!(glGetFloatv(GL_CURRENT_TEXTURE_COORDS, t.as_mut_ptr()));
+        crate::real::call!(glGetFloatv(e::CURRENT_TEXTURE_COORDS, t.as_mut_ptr()));
         s.texcoord = glam::Vec4::from_array(t);
     }
 }

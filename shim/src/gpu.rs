@@ -1,7 +1,6 @@
 //! The shim's own GL objects, made with glow through the real driver: the ramp textures and
 //! the toon programs. The ramp they realise is the context's (`Draw`), handed in.
 
-use crate::glc::*;
 use crate::real::{call, gl, resolve};
 use crate::shader::{ToonPrograms, Variant};
 use celgl::gl as e;
@@ -42,7 +41,7 @@ impl Gpu {
         // current (we are inside the program's GL call on this thread).
         let glow = unsafe { glow::Context::from_loader_function_cstr(resolve) };
         let mut units = 0i32;
-        call!(glGetIntegerv(GL_MAX_TEXTURE_UNITS, &mut units));
+        call!(glGetIntegerv(e::prefixed::GL_MAX_TEXTURE_UNITS, &mut units));
         let v = glow.version();
         let has_unpack_buffer = (v.major, v.minor) >= (2, 1);
         let glsl = (v.major, v.minor) >= (2, 0) && !v.is_embedded;
@@ -168,7 +167,7 @@ impl Gpu {
 }
 
 /// The pixel-transfer parameters that alter an RGBA upload, with their identity values:
-/// GL_MAP_COLOR, then red, green, blue and alpha scale and bias.
+/// e::MAP_COLOR, then red, green, blue and alpha scale and bias.
 const PIXEL_TRANSFER: [(u32, f32); 9] = [
     (e::MAP_COLOR, 0.0),
     (e::RED_SCALE, 1.0),
@@ -204,9 +203,9 @@ impl<'a> UnpackDefaults<'a> {
         // context.
         let store = names.map(|p| (p, unsafe { g.get_parameter_i32(p) }));
         // SAFETY: as above.
-        let pbo = if has_unpack_buffer { unsafe { g.get_parameter_i32(GL_PIXEL_UNPACK_BUFFER_BINDING) } } else { 0 };
+        let pbo = if has_unpack_buffer { unsafe { g.get_parameter_i32(e::PIXEL_UNPACK_BUFFER_BINDING) } } else { 0 };
         if pbo != 0 {
-            call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0));
+            call!(glBindBuffer(e::PIXEL_UNPACK_BUFFER, 0));
         }
         for &(p, _) in &store {
             // SAFETY: as above.
@@ -236,7 +235,7 @@ impl Drop for UnpackDefaults<'_> {
             }
         }
         if self.pbo != 0 {
-            call!(glBindBuffer(GL_PIXEL_UNPACK_BUFFER, self.pbo as u32));
+            call!(glBindBuffer(e::PIXEL_UNPACK_BUFFER, self.pbo as u32));
         }
     }
 }

@@ -13,7 +13,6 @@ pub mod capture;
 pub mod config;
 pub mod context;
 pub mod draw;
-pub mod glc;
 pub mod gpu;
 pub mod hooks;
 pub mod real;

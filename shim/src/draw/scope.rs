@@ -8,7 +8,6 @@
 //! The current colour, normal and texture coordinate are not in a guard: they are put back
 //! from the model at the end of the draw (the program may set them inside the primitive).
 
-use crate::glc::*;
 use crate::real::call;
 use celgl::gl as e;
 use celgl::state::GlState;
@@ -200,13 +199,13 @@ impl ClientArrays {
 impl Drop for ClientArrays {
     fn drop(&mut self) {
         let set = |p: &Pointer, f: fn(&Pointer)| {
-            call!(glBindBuffer(GL_ARRAY_BUFFER, p.buffer as u32));
+            call!(glBindBuffer(e::ARRAY_BUFFER, p.buffer as u32));
             f(p);
         };
         set(&self.vertex, |p| call!(glVertexPointer(p.size, p.ty as u32, p.stride, p.ptr)));
         set(&self.color, |p| call!(glColorPointer(p.size, p.ty as u32, p.stride, p.ptr)));
         set(&self.texcoord, |p| call!(glTexCoordPointer(p.size, p.ty as u32, p.stride, p.ptr)));
-        call!(glBindBuffer(GL_ARRAY_BUFFER, self.array_buffer as u32));
+        call!(glBindBuffer(e::ARRAY_BUFFER, self.array_buffer as u32));
         for (&a, &on) in CHANGED_ARRAYS.iter().zip(self.enabled.iter()) {
             if on {
                 call!(glEnableClientState(a));
@@ -261,7 +260,7 @@ impl Drop for ProgramBound {
     }
 }
 
-/// The CPU ramp path's texture unit: 1D texturing with the ramp, GL_MODULATE, and (weights)
+/// The CPU ramp path's texture unit: 1D texturing with the ramp, e::MODULATE, and (weights)
 /// colour sum; all switched off on drop, the ramp unbound, the colour sum and the secondary
 /// colour as the program had them.
 pub struct RampUnit {
@@ -280,12 +279,12 @@ impl RampUnit {
     pub fn new(unit: u32, weights: bool, st: &GlState, tex: impl FnOnce() -> u32) -> RampUnit {
         let _unit = ActiveUnit::select(unit, st);
         call!(glEnable(e::TEXTURE_1D));
-        // The unit is celgl's own; GL_MODULATE makes texel x toon colour.
-        call!(glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE as i32));
+        // The unit is celgl's own; e::MODULATE makes texel x toon colour.
+        call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::MODULATE as i32));
         call!(glBindTexture(e::TEXTURE_1D, tex()));
         let mut secondary = [0f32; 4];
         if weights {
-            call!(glEnable(GL_COLOR_SUM));
+            call!(glEnable(e::COLOR_SUM));
             call!(glGetFloatv(e::CURRENT_SECONDARY_COLOR, secondary.as_mut_ptr()));
         }
         RampUnit { unit, back: st.active_texture as u32, weights, color_sum: st.color_sum, secondary }
@@ -307,7 +306,7 @@ impl Drop for RampUnit {
         call!(glActiveTexture(e::TEXTURE0 + self.back));
         if self.weights {
             if !self.color_sum {
-                call!(glDisable(GL_COLOR_SUM));
+                call!(glDisable(e::COLOR_SUM));
             }
             let c = self.secondary;
             call!(glSecondaryColor3f(c[0], c[1], c[2]));
@@ -323,12 +322,12 @@ pub struct ReadBackDefaults {
 }
 
 const READ_BACK_STATE: [u32; 6] = [
-    GL_READ_BUFFER,
-    GL_PACK_ALIGNMENT,
-    GL_PACK_ROW_LENGTH,
-    GL_PACK_SKIP_ROWS,
-    GL_PACK_SKIP_PIXELS,
-    GL_PIXEL_PACK_BUFFER_BINDING,
+    e::READ_BUFFER,
+    e::PACK_ALIGNMENT,
+    e::PACK_ROW_LENGTH,
+    e::PACK_SKIP_ROWS,
+    e::PACK_SKIP_PIXELS,
+    e::PIXEL_PACK_BUFFER_BINDING,
 ];
 
 impl ReadBackDefaults {
@@ -339,13 +338,13 @@ impl ReadBackDefaults {
             call!(glGetIntegerv(p, v));
         }
         if saved[5] != 0 {
-            call!(glBindBuffer(GL_PIXEL_PACK_BUFFER, 0));
+            call!(glBindBuffer(e::PIXEL_PACK_BUFFER, 0));
         }
-        call!(glReadBuffer(GL_BACK));
-        call!(glPixelStorei(GL_PACK_ALIGNMENT, 1));
-        call!(glPixelStorei(GL_PACK_ROW_LENGTH, 0));
-        call!(glPixelStorei(GL_PACK_SKIP_ROWS, 0));
-        call!(glPixelStorei(GL_PACK_SKIP_PIXELS, 0));
+        call!(glReadBuffer(e::BACK));
+        call!(glPixelStorei(e::PACK_ALIGNMENT, 1));
+        call!(glPixelStorei(e::PACK_ROW_LENGTH, 0));
+        call!(glPixelStorei(e::PACK_SKIP_ROWS, 0));
+        call!(glPixelStorei(e::PACK_SKIP_PIXELS, 0));
         ReadBackDefaults { saved }
     }
 }
@@ -358,7 +357,7 @@ impl Drop for ReadBackDefaults {
             call!(glPixelStorei(p, v));
         }
         if s[5] != 0 {
-            call!(glBindBuffer(GL_PIXEL_PACK_BUFFER, s[5] as u32));
+            call!(glBindBuffer(e::PIXEL_PACK_BUFFER, s[5] as u32));
         }
     }
 }

@@ -9,7 +9,6 @@
 
 use super::scope::{program_culls, ClientArrays, Culling, FlatShading, LightingOff};
 use super::VertexTerms;
-use crate::glc::*;
 use crate::real::call;
 use celgl::gl as e;
 use celgl::ramp::Ramp;
@@ -268,21 +267,21 @@ fn draw_arrays(mode: u32, out: &[u32], textured: bool) {
     let stride = (words * 4) as i32;
     let base = out.as_ptr();
     let _arrays = ClientArrays::save();
-    call!(glBindBuffer(GL_ARRAY_BUFFER, 0));
+    call!(glBindBuffer(e::ARRAY_BUFFER, 0));
     for a in OTHER_ARRAYS {
         call!(glDisableClientState(a));
     }
-    call!(glEnableClientState(GL_VERTEX_ARRAY));
-    call!(glEnableClientState(GL_COLOR_ARRAY));
+    call!(glEnableClientState(e::VERTEX_ARRAY));
+    call!(glEnableClientState(e::COLOR_ARRAY));
     // The pointers stay inside `out` (offsets 4 and 5 words lie inside every vertex); the
     // driver reads the arrays during glDrawArrays only, while `out` is alive.
-    call!(glVertexPointer(4, GL_FLOAT, stride, base as *const _));
-    call!(glColorPointer(4, GL_UNSIGNED_BYTE, stride, base.wrapping_add(4) as *const _));
+    call!(glVertexPointer(4, e::FLOAT, stride, base as *const _));
+    call!(glColorPointer(4, e::UNSIGNED_BYTE, stride, base.wrapping_add(4) as *const _));
     if textured {
-        call!(glEnableClientState(GL_TEXTURE_COORD_ARRAY));
-        call!(glTexCoordPointer(4, GL_FLOAT, stride, base.wrapping_add(5) as *const _));
+        call!(glEnableClientState(e::TEXTURE_COORD_ARRAY));
+        call!(glTexCoordPointer(4, e::FLOAT, stride, base.wrapping_add(5) as *const _));
     } else {
-        call!(glDisableClientState(GL_TEXTURE_COORD_ARRAY));
+        call!(glDisableClientState(e::TEXTURE_COORD_ARRAY));
     }
     call!(glDrawArrays(mode, 0, (out.len() / words) as i32));
 }
