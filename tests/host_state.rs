@@ -146,3 +146,11 @@ fn a_refused_new_list_leaves_shading_on() {
 fn a_list_that_calls_itself_finishes_as_stock() {
     same_as_stock("self_calling_list");
 }
+
+/// The current normal and colour after a lit display list are the list's last ones, as stock,
+/// with the toon program bound around the list (a guard: Mesa 22.3 was seen to keep the
+/// normal set outside the list's glBegin when a program of the application's own is bound).
+#[test]
+fn current_attributes_after_a_lit_list_are_the_lists_last() {
+    same_as_stock("current_after_list");
+}

@@ -167,7 +167,7 @@ impl Gpu {
 }
 
 /// The pixel-transfer parameters that alter an RGBA upload, with their identity values:
-/// e::MAP_COLOR, then red, green, blue and alpha scale and bias.
+/// GL_MAP_COLOR, then red, green, blue and alpha scale and bias.
 const PIXEL_TRANSFER: [(u32, f32); 9] = [
     (e::MAP_COLOR, 0.0),
     (e::RED_SCALE, 1.0),

@@ -181,6 +181,30 @@ int main(int argc, char **argv)
         errors("textured quad");
         printf("centre %d %d %d\n", buf[(H / 2 * W + W / 2) * 4], buf[(H / 2 * W + W / 2) * 4 + 1], buf[(H / 2 * W + W / 2) * 4 + 2]);
         printf("texture 1 is %s\n", glIsTexture(1) ? "a texture" : "not a texture");
+    } else if (!strcmp(c, "current_after_list")) {
+        /* The current normal and colour after a lit list are the list's last ones, set inside
+         * its glBegin/glEnd after one set outside. */
+        GLuint l2 = glGenLists(1);
+        glNewList(l2, GL_COMPILE);
+        glNormal3f(0.0f, 0.6f, 0.8f);
+        glColor4f(0.5f, 0.5f, 0.5f, 1.0f);
+        glBegin(GL_TRIANGLES);
+        glNormal3f(0.5f, 0.5f, 0.7f);
+        glColor4f(0.25f, 0.5f, 0.75f, 1.0f);
+        glVertex2f(0, 0);
+        glVertex2f(1, 0);
+        glVertex2f(0, 1);
+        glEnd();
+        glEndList();
+        glNormal3f(1, 0, 0);
+        glColor4f(1, 1, 1, 1);
+        glCallList(l2);
+        GLfloat n[3], col[4];
+        glGetFloatv(GL_CURRENT_NORMAL, n);
+        glGetFloatv(GL_CURRENT_COLOR, col);
+        printf("normal %.3f %.3f %.3f\n", n[0], n[1], n[2]);
+        printf("colour %.3f %.3f %.3f %.3f\n", col[0], col[1], col[2], col[3]);
+        errors("queries");
     } else if (!strcmp(c, "self_calling_list")) {
         /* A GL_COMPILE_AND_EXECUTE list that calls itself twice: stock runs the inner calls
          * against the name's old (empty) contents and finishes at once. Then the same with no
