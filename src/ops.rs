@@ -59,6 +59,8 @@ pub struct ListRun {
     pub first: Option<GlState>,
     /// Every draw sees the same shading conditions.
     pub uniform: bool,
+    /// Some draw of the run (as far as the walk went) is flat-shaded.
+    pub flat: bool,
     /// The state after every list of the run, when the walk went through them all (it stops
     /// at the first draw that breaks uniformity): what replaying the run would give.
     pub after: Option<GlState>,
@@ -95,6 +97,8 @@ struct Walk {
     dirty: bool,
     /// Ops still to visit ([`MAX_WALK_OPS`]).
     budget: usize,
+    /// A draw saw glShadeModel(GL_FLAT).
+    flat: bool,
 }
 
 impl GlState {
@@ -274,7 +278,15 @@ impl DisplayLists {
     /// could change the shading key skips computing it, so a long run of small lists costs
     /// little more than applying their ops.
     pub fn run(&self, names: impl IntoIterator<Item = u32>, st: &GlState) -> ListRun {
-        let mut w = Walk { sim: st.clone(), first: None, uniform: true, key: None, dirty: true, budget: MAX_WALK_OPS };
+        let mut w = Walk {
+            sim: st.clone(),
+            first: None,
+            uniform: true,
+            key: None,
+            dirty: true,
+            budget: MAX_WALK_OPS,
+            flat: false,
+        };
         let mut last: Option<(u32, Option<&[StateOp]>)> = None;
         for n in names {
             let ops = match last {
@@ -289,10 +301,10 @@ impl DisplayLists {
                 self.walk_ops(ops, &mut w, 0);
             }
             if !w.uniform {
-                return ListRun { first: w.first, uniform: false, after: None };
+                return ListRun { first: w.first, uniform: false, flat: w.flat, after: None };
             }
         }
-        ListRun { first: w.first, uniform: true, after: Some(w.sim) }
+        ListRun { first: w.first, uniform: true, flat: w.flat, after: Some(w.sim) }
     }
 
     fn walk_ops(&self, ops: &[StateOp], w: &mut Walk, depth: usize) {
@@ -314,6 +326,7 @@ impl DisplayLists {
                     }
                 }
                 StateOp::Draw => {
+                    w.flat |= w.sim.shade_model == gl::FLAT;
                     if w.key.is_some() && !w.dirty {
                         continue;
                     }

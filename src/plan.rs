@@ -35,6 +35,8 @@ pub enum DrawKind {
     List {
         /// Every draw of the lists has the same [`ShadingKey`].
         uniform: bool,
+        /// Some draw of the lists is flat-shaded.
+        flat: bool,
     },
     /// glDraw*, glMultiDraw*.
     Arrays,
@@ -117,6 +119,9 @@ pub enum Path {
     Program {
         /// Bands decided per pixel from the interpolated normal (else per vertex).
         per_pixel: bool,
+        /// Some draw is flat-shaded: t travels in a varying the driver flat-shades (costs a
+        /// little on llvmpipe, so only then).
+        flat: bool,
     },
 }
 
@@ -228,6 +233,10 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     // Under glShadeModel(GL_FLAT) GL lights each face once, at its provoking vertex: the
     // per-vertex program, whose t the driver flat-shades, is exactly that, in pixel mode too.
     let per_pixel = s.mode == Mode::Pixel && st.shade_model != gl::FLAT;
+    let flat = match kind {
+        DrawKind::List { flat, .. } => flat,
+        _ => st.shade_model == gl::FLAT,
+    };
     let shade = |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key, note });
     // The program samples the texture itself: an incomplete one must count as none, as GL
     // counts it.
@@ -255,7 +264,9 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             if s.mode == Mode::Pixel || st.normal_array {
                 // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
                 match program_unit(st, &key, d) {
-                    Ok(unit) => return shade(Path::Program { per_pixel }, Some(unit), program_key(&mut facts), None),
+                    Ok(unit) => {
+                        return shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), None)
+                    }
                     Err(PassReason::NoGlsl) if !st.normal_array => {} // per vertex on the CPU instead
                     Err(why) => return No(Stock::Pass(why)),
                 }
@@ -276,7 +287,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         }
         DrawKind::List { .. } if !s.lists => No(Stock::Silent),
         DrawKind::Arrays if !s.arrays => No(Stock::Silent),
-        DrawKind::List { uniform: false } => No(Stock::Pass(PassReason::ListNotUniform)),
+        DrawKind::List { uniform: false, .. } => No(Stock::Pass(PassReason::ListNotUniform)),
         DrawKind::List { .. } | DrawKind::Arrays => {
             if key.own_program {
                 return No(Stock::Pass(PassReason::ProgramShader));
@@ -285,7 +296,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 Ok(unit) => {
                     let note = (s.mode == Mode::Auto)
                         .then_some("auto: display lists and array draws take the toon program, per vertex");
-                    shade(Path::Program { per_pixel }, Some(unit), program_key(&mut facts), note)
+                    shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), note)
                 }
                 Err(why) => No(Stock::Pass(why)),
             }
@@ -368,7 +379,7 @@ mod tests {
     }
 
     const TRI: DrawKind = DrawKind::Immediate(gl::TRIANGLES);
-    const LIST: DrawKind = DrawKind::List { uniform: true };
+    const LIST: DrawKind = DrawKind::List { uniform: true, flat: false };
     const MODES: [Mode; 4] = [Mode::Auto, Mode::Split, Mode::Vertex, Mode::Pixel];
 
     #[test]
@@ -441,7 +452,7 @@ mod tests {
     #[test]
     fn immediate_pixel_takes_the_program_and_falls_back_without_glsl() {
         let d = plan(settings(Mode::Pixel), &lit(), TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::Program { per_pixel: true });
+        assert_eq!(path(d), Path::Program { per_pixel: true, flat: false });
         let no_glsl = Driver { glsl: false, ..GOOD };
         let d = plan(settings(Mode::Pixel), &lit(), TRI, || Some(no_glsl));
         assert!(matches!(path(d), Path::CpuRamp { .. }));
@@ -451,7 +462,7 @@ mod tests {
         arr.normal_array = true;
         for m in MODES {
             let d = plan(settings(m), &arr, TRI, || Some(GOOD));
-            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel });
+            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel, flat: false });
         }
         assert_eq!(reason(plan(settings(Mode::Auto), &arr, TRI, || Some(no_glsl))), PassReason::NoGlsl);
     }
@@ -462,7 +473,7 @@ mod tests {
             for k in [LIST, DrawKind::Arrays] {
                 let d = plan(settings(m), &lit(), k, || Some(GOOD));
                 let Decision::Shade(p) = d else { panic!("{d:?}") };
-                assert_eq!(p.path, Path::Program { per_pixel: m == Mode::Pixel });
+                assert_eq!(p.path, Path::Program { per_pixel: m == Mode::Pixel, flat: false });
                 assert_eq!(p.ramp_unit, Some(7));
                 assert_eq!(p.passes, &[Pass::Bands]);
                 assert_eq!(p.key, ShadingKey::of(&lit()));
@@ -509,15 +520,22 @@ mod tests {
     fn flat_shading_takes_the_per_vertex_program_in_pixel_mode() {
         let mut flat = lit();
         flat.shade_model = gl::FLAT;
-        for k in [TRI, LIST, DrawKind::Arrays] {
-            assert_eq!(path(plan(settings(Mode::Pixel), &flat, k, || Some(GOOD))), Path::Program { per_pixel: false });
+        for k in [TRI, DrawKind::List { uniform: true, flat: true }, DrawKind::Arrays] {
+            assert_eq!(
+                path(plan(settings(Mode::Pixel), &flat, k, || Some(GOOD))),
+                Path::Program { per_pixel: false, flat: true }
+            );
         }
+        // A list whose first draw is smooth but a later one flat needs the flat-capable
+        // variant too.
+        let d = plan(settings(Mode::Auto), &lit(), DrawKind::List { uniform: true, flat: true }, || Some(GOOD));
+        assert_eq!(path(d), Path::Program { per_pixel: false, flat: true });
     }
 
     #[test]
     fn lists_and_arrays_switched_off_are_stock_silently() {
         let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false };
-        for k in [LIST, DrawKind::List { uniform: false }, DrawKind::Arrays] {
+        for k in [LIST, DrawKind::List { uniform: false, flat: false }, DrawKind::Arrays] {
             assert_eq!(plan(off, &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
         }
     }
@@ -550,7 +568,7 @@ mod tests {
         let one_unit = Driver { max_units: 1, ..GOOD };
         assert_eq!(reason(plan(settings(Mode::Vertex), &lit(), TRI, || Some(one_unit))), PassReason::AllUnitsUsed);
         assert_eq!(
-            reason(plan(s, &lit(), DrawKind::List { uniform: false }, || Some(GOOD))),
+            reason(plan(s, &lit(), DrawKind::List { uniform: false, flat: false }, || Some(GOOD))),
             PassReason::ListNotUniform
         );
         // ProgramFailed comes from the executor (the driver refused the generated program).

@@ -548,7 +548,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
             }
             record_calls(c, names);
             let bound = match &run.first {
-                Some(first) => c.draw.program_begin(first, DrawKind::List { uniform: run.uniform }),
+                Some(first) => c.draw.program_begin(first, DrawKind::List { uniform: run.uniform, flat: run.flat }),
                 None => false,
             };
             return Some((bound, run.after));

@@ -23,6 +23,8 @@ pub struct Variant {
     pub key: ShadingKey,
     /// Bands per pixel (else per vertex).
     pub per_pixel: bool,
+    /// Some draw is flat-shaded (per vertex only): t travels in the secondary colour.
+    pub flat: bool,
 }
 
 /// Robust direction of a vector (w: 1 for a usable length, 0.25 for extreme ones, 0 for none)
@@ -60,11 +62,13 @@ impl Variant {
         }
         if self.per_pixel {
             varyings.push_str("varying vec3 v_n;\nvarying vec3 v_eye;\n");
-        } else {
-            // t travels in the secondary colour, a built-in colour varying, so that
-            // glShadeModel(GL_FLAT) flat-shades it as GL flat-shades lit colour: one band per
-            // face, from the provoking vertex. Mapped from [-2, 2] into the colour range.
+        } else if !self.flat {
+            varyings.push_str("varying vec2 v_t;\n");
         }
+        // With flat draws, t travels in the secondary colour instead, a built-in colour
+        // varying, so that glShadeModel(GL_FLAT) flat-shades it as GL flat-shades lit colour:
+        // one band per face, from the provoking vertex; mapped from [-2, 2] into the colour
+        // range. (Only then: on llvmpipe it costs about a tenth on vertex-bound draws.)
         let normal = match key.normal {
             NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
             NormalMode::Rescale => {
@@ -76,8 +80,10 @@ impl Variant {
         };
         let per_vertex_terms = if self.per_pixel {
             "    v_n = n;\n    v_eye = eye3;\n"
-        } else {
+        } else if self.flat {
             "    gl_FrontSecondaryColor = vec4((dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0)) * 0.25 + 0.5, 0.0, 1.0);\n"
+        } else {
+            "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
         let colours = colours(key);
         let tex = texture_coordinates(key);
@@ -97,10 +103,14 @@ impl Variant {
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
             "    vec4 dn = direction(v_n);\n    float t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;\n"
-        } else if two {
+        } else if self.flat && two {
             "    vec2 v_t = gl_SecondaryColor.rg * 4.0 - 2.0;\n    float t = back ? v_t.y : v_t.x;\n"
-        } else {
+        } else if self.flat {
             "    float t = gl_SecondaryColor.r * 4.0 - 2.0;\n"
+        } else if two {
+            "    float t = back ? v_t.y : v_t.x;\n"
+        } else {
+            "    float t = v_t.x;\n"
         };
         let pick = if two {
             "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n"
@@ -354,7 +364,7 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         st.set_enabled(e::LIGHT0 + 2, true);
         st.light(e::LIGHT0 + 2, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
-        let v = Variant { key: ShadingKey::of(&st), per_pixel: false };
+        let v = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false };
         let lights: Vec<_> = v.key.enabled_lights().collect();
         assert_eq!(lights, vec![(0, LightKind::Directional), (2, LightKind::Positional)]);
         let (vs, fs) = v.sources();
@@ -365,6 +375,8 @@ mod tests {
         let p = Variant { per_pixel: true, ..v };
         assert!(p.sources().1.contains("terms("));
         st.set_enabled(e::COLOR_MATERIAL, true);
-        assert!(Variant { key: ShadingKey::of(&st), per_pixel: false }.sources().0.contains("gl_Color"));
+        assert!(Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false }.sources().0.contains("gl_Color"));
+        let f = Variant { flat: true, ..v };
+        assert!(f.sources().0.contains("gl_FrontSecondaryColor") && !f.sources().0.contains("v_t"));
     }
 }

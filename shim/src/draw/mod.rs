@@ -195,10 +195,12 @@ impl Draw {
             return false;
         }
         let Some(p) = self.decide(st, kind) else { return false };
-        let Path::Program { per_pixel } = p.path else { return false };
+        if !matches!(p.path, Path::Program { .. }) {
+            return false;
+        }
         before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
-        match program::bind(gpu, &self.ramp, &p, per_pixel, st) {
+        match program::bind(gpu, &self.ramp, &p, st) {
             Ok(b) => {
                 self.bound = Some(b);
                 match kind {
@@ -240,7 +242,7 @@ impl Draw {
         self.split.flush(st);
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
-            Path::Program { per_pixel } => match program::bind(gpu, &self.ramp, &p, per_pixel, st) {
+            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st) {
                 Ok(b) => {
                     self.active = Some(Active::Program(b));
                     self.stats.immediate_shader += 1;

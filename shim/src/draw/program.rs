@@ -8,7 +8,7 @@
 use super::scope::{ProgramBound, RampBound};
 use crate::gpu::Gpu;
 use crate::shader::Variant;
-use celgl::plan::{PassReason, Plan};
+use celgl::plan::{PassReason, Path, Plan};
 use celgl::ramp::Ramp;
 use celgl::state::GlState;
 
@@ -20,9 +20,10 @@ pub struct Binding {
 
 /// Binds the variant the plan names and the weight ramp on its unit. The binding lasts as
 /// long as the returned guard.
-pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, per_pixel: bool, st: &GlState) -> Result<Binding, PassReason> {
+pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<Binding, PassReason> {
+    let Path::Program { per_pixel, flat } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
-    if !gpu.bind_program(ramp, unit, &Variant { key: plan.key, per_pixel }) {
+    if !gpu.bind_program(ramp, unit, &Variant { key: plan.key, per_pixel, flat }) {
         return Err(PassReason::ProgramFailed);
     }
     let program = ProgramBound::bound();
