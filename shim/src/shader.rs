@@ -40,14 +40,15 @@ const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
     vec3 object_normal(vec3 v) {\n\
     \x20   // As the CPU paths: an infinite normal's direction is that of its infinite components,\n\
     \x20   // a NaN one has none, a tiny one (below f32's normal range after the matrix) keeps its\n\
-    \x20   // direction.\n\
-    \x20   if (any(greaterThan(abs(v), vec3(3.0e38)))) {\n\
+    \x20   // direction. One max and two compares in the usual case (the branch is rarely taken).\n\
+    \x20   vec3 a = abs(v);\n\
+    \x20   float m = max(a.x, max(a.y, a.z));\n\
+    \x20   if (m > 3.0e38 || (m > 0.0 && m < 1.0e-30)) {\n\
+    \x20       if (m < 1.0) return normalize(v * 1.0e30);\n\
     \x20       if (!all(equal(v, v))) return vec3(0.0);\n\
-    \x20       return normalize(vec3(abs(v.x) > 3.0e38 ? sign(v.x) : 0.0, abs(v.y) > 3.0e38 ? sign(v.y) : 0.0,\n\
-    \x20                             abs(v.z) > 3.0e38 ? sign(v.z) : 0.0));\n\
+    \x20       return normalize(step(3.0e38, a) * sign(v));\n\
     \x20   }\n\
-    \x20   float m = max(abs(v.x), max(abs(v.y), abs(v.z)));\n\
-    \x20   return (m > 0.0 && m < 1.0e-30) ? normalize(v * 1.0e30) : v;\n\
+    \x20   return v;\n\
     }\n";
 
 impl Variant {
