@@ -12,18 +12,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-/// The GL versions and extensions whose enums are generated.
-const FEATURES: &[&str] = &[
-    "GL_VERSION_1_0",
-    "GL_VERSION_1_1",
-    "GL_VERSION_1_2",
-    "GL_VERSION_1_3",
-    "GL_VERSION_1_4",
-    "GL_VERSION_1_5",
-    "GL_VERSION_2_0",
-    "GL_VERSION_2_1",
-];
-const EXTENSIONS: &[&str] = &["GL_ARB_multitexture", "GL_ARB_shader_objects"];
+// FEATURES and EXTENSIONS: the GL versions and extensions whose enums are generated.
+include!("src/gl_features.rs");
 
 /// Names `src/gl.rs` keeps for the implementation limits the model uses (numbers, not the
 /// glGet enums of the same name, which stay available as `prefixed::GL_MAX_LIGHTS` etc.).
@@ -136,4 +126,5 @@ fn main() {
     let path = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("gl_enums.rs");
     std::fs::write(path, out).unwrap();
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=src/gl_features.rs");
 }

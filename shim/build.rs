@@ -18,6 +18,8 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
+// FEATURES and EXTENSIONS: the GL versions and extensions whose commands are generated.
+include!("../src/gl_features.rs");
 struct Param {
     name: String,
     ty: String,
@@ -387,20 +389,8 @@ fn main() {
     let mut wanted: BTreeSet<String> = BTreeSet::new();
     for f in doc.descendants().filter(|n| n.has_tag_name("feature") || n.has_tag_name("extension")) {
         let name = f.attribute("name").unwrap_or("");
-        let core = f.has_tag_name("feature")
-            && f.attribute("api") == Some("gl")
-            && [
-                "GL_VERSION_1_0",
-                "GL_VERSION_1_1",
-                "GL_VERSION_1_2",
-                "GL_VERSION_1_3",
-                "GL_VERSION_1_4",
-                "GL_VERSION_1_5",
-                "GL_VERSION_2_0",
-                "GL_VERSION_2_1",
-            ]
-            .contains(&name);
-        let ext = name == "GL_ARB_multitexture" || name == "GL_ARB_shader_objects";
+        let core = f.has_tag_name("feature") && f.attribute("api") == Some("gl") && FEATURES.contains(&name);
+        let ext = EXTENSIONS.contains(&name);
         if !(core || ext) {
             continue;
         }
@@ -639,4 +629,5 @@ fn main() {
     std::fs::write(out.join("real_gl.rs"), t).unwrap();
     std::fs::write(out.join("variants.rs"), v).unwrap();
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=../src/gl_features.rs");
 }
