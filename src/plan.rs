@@ -142,8 +142,9 @@ pub struct Plan {
     pub passes: &'static [Pass],
     /// The texture unit the ramp goes on (the program path and the CPU ramp).
     pub ramp_unit: Option<u32>,
-    /// The shading key (the program path builds its variant from it).
-    pub key: ShadingKey,
+    /// The shading key (the program path builds its variant from it); None for the split
+    /// path, which needs none (not computing it per primitive keeps glBegin cheap).
+    pub key: Option<ShadingKey>,
     /// Why this path, for the log (said once per distinct note).
     pub note: Option<&'static str>,
 }
@@ -229,6 +230,19 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     if st.list_mode.is_some() {
         return No(Stock::Compiling);
     }
+    if let DrawKind::Immediate(mode) = kind {
+        if split::output_for(mode).is_none() {
+            return No(Stock::Silent); // GL_INVALID_ENUM: the driver reports it
+        }
+        if st.program != 0 {
+            return No(Stock::Pass(PassReason::ProgramShader));
+        }
+        if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
+            let note =
+                (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
+            return Decision::Shade(Plan { path: Path::Split, passes: BANDS, ramp_unit: None, key: None, note });
+        }
+    }
     let key = ShadingKey::of(st);
     // Under glShadeModel(GL_FLAT) GL lights each face once, at its provoking vertex: the
     // per-vertex program, whose t the driver flat-shades, is exactly that, in pixel mode too.
@@ -237,7 +251,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         DrawKind::List { flat, .. } => flat,
         _ => st.shade_model == gl::FLAT,
     };
-    let shade = |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key, note });
+    let shade =
+        |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key: Some(key), note });
     // The program samples the texture itself: an incomplete one must count as none, as GL
     // counts it.
     let program_key = |facts: &mut dyn Facts| {
@@ -248,18 +263,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         }
     };
     match kind {
-        DrawKind::Immediate(mode) => {
-            if split::output_for(mode).is_none() {
-                return No(Stock::Silent); // GL_INVALID_ENUM: the driver reports it
-            }
-            if key.own_program {
-                return No(Stock::Pass(PassReason::ProgramShader));
-            }
-            if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
-                let note =
-                    (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
-                return shade(Path::Split, None, key, note);
-            }
+        DrawKind::Immediate(_) => {
             let d = facts.driver();
             if s.mode == Mode::Pixel || st.normal_array {
                 // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
@@ -476,7 +480,7 @@ mod tests {
                 assert_eq!(p.path, Path::Program { per_pixel: m == Mode::Pixel, flat: false });
                 assert_eq!(p.ramp_unit, Some(7));
                 assert_eq!(p.passes, &[Pass::Bands]);
-                assert_eq!(p.key, ShadingKey::of(&lit()));
+                assert_eq!(p.key, Some(ShadingKey::of(&lit())));
             }
         }
         let mut textured = lit();
@@ -484,7 +488,7 @@ mod tests {
         let Decision::Shade(p) = plan(settings(Mode::Auto), &textured, DrawKind::Arrays, || Some(GOOD)) else {
             panic!()
         };
-        assert_eq!(p.key.tex_env, TexEnv::Modulate);
+        assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate);
     }
 
     struct Incomplete;
@@ -506,14 +510,14 @@ mod tests {
         st.set_enabled(gl::TEXTURE_GEN_S, true);
         for (m, k) in [(Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays), (Mode::Pixel, TRI)] {
             let Decision::Shade(p) = plan(settings(m), &st, k, Incomplete) else { panic!() };
-            assert_eq!(p.key.tex_env, TexEnv::None, "{m:?} {k:?}");
-            assert_eq!(p.key.texgen, [crate::shading::TexGen::Off; 2]);
+            assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::None, "{m:?} {k:?}");
+            assert_eq!(p.key.expect("a program plan has a key").texgen, [crate::shading::TexGen::Off; 2]);
             let Decision::Shade(p) = plan(settings(m), &st, k, || Some(GOOD)) else { panic!() };
-            assert_eq!(p.key.tex_env, TexEnv::Modulate, "complete: textured");
+            assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate, "complete: textured");
         }
         // Fixed function (the CPU paths) lets the driver decide: nothing to ask.
         let Decision::Shade(p) = plan(settings(Mode::Vertex), &st, TRI, Incomplete) else { panic!() };
-        assert_eq!(p.key.tex_env, TexEnv::Modulate);
+        assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate);
     }
 
     #[test]

@@ -23,7 +23,7 @@ pub struct Binding {
 pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<Binding, PassReason> {
     let Path::Program { per_pixel, flat } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
-    if !gpu.bind_program(ramp, unit, &Variant { key: plan.key, per_pixel, flat }) {
+    if !gpu.bind_program(ramp, unit, &Variant { key: plan.key.ok_or(PassReason::ProgramFailed)?, per_pixel, flat }) {
         return Err(PassReason::ProgramFailed);
     }
     let program = ProgramBound::bound();
