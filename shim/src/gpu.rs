@@ -68,12 +68,6 @@ impl Gpu {
         progs.bind(glow, v)
     }
 
-    /// Binds a ramp texture on the active unit (the caller has made the ramp unit active).
-    #[inline]
-    pub fn bind(&self, tex: u32) {
-        call!(glBindTexture(celgl::gl::TEXTURE_1D, tex));
-    }
-
     /// The ramp texture of a material's shadow and lit colours, made and uploaded the first
     /// time these colours are seen. Leaves it bound on the active unit when it was made.
     pub fn color_ramp(&mut self, ramp: &Ramp, shadow: Vec3, lit: Vec3) -> u32 {

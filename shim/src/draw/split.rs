@@ -214,11 +214,6 @@ impl SplitPath {
         self.out = out;
     }
 
-    /// Whether this context holds a batch not yet drawn.
-    pub fn pending(&self) -> bool {
-        self.batch.pending
-    }
-
     /// Draws the batch, if any, with lighting off, and puts back what it changed. Called
     /// before anything that could observe or change how the batch is drawn.
     pub fn flush(&mut self, st: &GlState) {
