@@ -31,6 +31,9 @@ pub enum StateOp {
     UseProgram(u32),
     /// glCallList inside a list: replayed recursively.
     CallList(u32),
+    /// One name of a glCallLists inside a list: the list base current when the list is
+    /// executed (not when it was compiled) plus this offset, wrapping as GL's unsigned sum.
+    CallListOffset(u32),
     /// glListBase.
     ListBase(u32),
     ShadeModel(GLenum),
@@ -139,7 +142,7 @@ impl GlState {
             StateOp::TexGenMode(c, m) => self.texgen_mode(c, m),
             StateOp::PolygonMode(f, m) => self.polygon_mode(f, m),
             StateOp::TexCoord(t) => self.texcoord = t,
-            StateOp::CallList(_) | StateOp::Draw => {} // handled by DisplayLists
+            StateOp::CallList(_) | StateOp::CallListOffset(_) | StateOp::Draw => {} // handled by DisplayLists
         }
     }
 }
@@ -233,24 +236,44 @@ impl DisplayLists {
             *budget -= 1;
             match *op {
                 StateOp::CallList(l) => self.call_nested(l, st, depth + 1, budget),
+                StateOp::CallListOffset(o) => self.call_nested(st.list_base.wrapping_add(o), st, depth + 1, budget),
                 _ => st.apply(op),
             }
         }
     }
 
-    /// Whether list `list` calls itself, directly or through the lists it calls (as far as
-    /// the budget reaches; past it, yes).
-    pub fn calls_itself(&self, list: u32) -> bool {
+    /// Whether list `list`, executed with list base `base`, calls itself, directly or
+    /// through the lists it calls (as far as the budget reaches; past it, yes). A glCallLists
+    /// inside is resolved with `base`; where some list reached also sets the base (the names
+    /// would depend on the order of execution), the answer is a conservative yes.
+    pub fn calls_itself(&self, list: u32, base: u32) -> bool {
         let mut seen = std::collections::HashSet::new();
         let mut todo = vec![list];
         let mut budget = MAX_WALK_OPS;
+        let mut base_set = false;
+        let mut relative = false;
         while let Some(l) = todo.pop() {
             for op in self.lists.get(&l).map(Vec::as_slice).unwrap_or(&[]) {
                 if budget == 0 {
                     return true;
                 }
                 budget -= 1;
-                if let StateOp::CallList(inner) = *op {
+                let inner = match *op {
+                    StateOp::CallList(inner) => Some(inner),
+                    StateOp::CallListOffset(o) => {
+                        relative = true;
+                        Some(base.wrapping_add(o))
+                    }
+                    StateOp::ListBase(_) => {
+                        base_set = true;
+                        None
+                    }
+                    _ => None,
+                };
+                if relative && base_set {
+                    return true;
+                }
+                if let Some(inner) = inner {
                     if inner == list {
                         return true;
                     }
@@ -314,8 +337,13 @@ impl DisplayLists {
                 return;
             }
             w.budget -= 1;
-            match *op {
-                StateOp::CallList(l) => {
+            let called = match *op {
+                StateOp::CallList(l) => Some(l),
+                StateOp::CallListOffset(o) => Some(w.sim.list_base.wrapping_add(o)),
+                _ => None,
+            };
+            match (called, op) {
+                (Some(l), _) => {
                     if depth + 1 < MAX_LIST_NESTING {
                         if let Some(inner) = self.lists.get(&l) {
                             self.walk_ops(inner, w, depth + 1);
@@ -325,7 +353,7 @@ impl DisplayLists {
                         return;
                     }
                 }
-                StateOp::Draw => {
+                (None, StateOp::Draw) => {
                     w.flat |= w.sim.shade_model == gl::FLAT;
                     if w.key.is_some() && !w.dirty {
                         continue;
@@ -344,7 +372,7 @@ impl DisplayLists {
                         _ => {}
                     }
                 }
-                _ => {
+                (None, _) => {
                     w.dirty |= op.may_change_key();
                     w.sim.apply(op);
                 }
@@ -361,14 +389,28 @@ pub struct ListNames<'a> {
     ty: GLenum,
     size: usize,
     base: u32,
+    /// glCallLists' names (offsets from the list base), not one glCallList's.
+    relative: bool,
 }
 
 impl<'a> ListNames<'a> {
-    /// The names of `bytes` (at most `n`); None for an unknown type (GL_INVALID_ENUM).
+    /// The names of glCallLists' `bytes` (at most `n`); None for an unknown type
+    /// (GL_INVALID_ENUM).
     pub fn new(n: usize, ty: GLenum, bytes: &'a [u8], base: u32) -> Option<ListNames<'a>> {
         let size = name_size(ty)?;
         let n = n.min(bytes.len() / size);
-        Some(ListNames { bytes: &bytes[..n * size], ty, size, base })
+        Some(ListNames { bytes: &bytes[..n * size], ty, size, base, relative: true })
+    }
+
+    /// glCallList's one name (its native-endian bytes), which no list base offsets.
+    pub fn single(name: &'a [u8; 4]) -> ListNames<'a> {
+        ListNames { bytes: name, ty: gl::UNSIGNED_INT, size: 4, base: 0, relative: false }
+    }
+
+    /// glCallLists' offsets from the list base (the names without it); None for one
+    /// glCallList's name.
+    pub fn offsets(&self) -> Option<impl Iterator<Item = u32> + 'a> {
+        self.relative.then(|| ListNames { base: 0, ..*self }.iter())
     }
 
     /// How many names.
@@ -440,8 +482,8 @@ mod tests {
         lists.begin(3);
         lists.record(StateOp::CallList(4));
         lists.end();
-        assert!(lists.calls_itself(2));
-        assert!(!lists.calls_itself(3));
+        assert!(lists.calls_itself(2, 0));
+        assert!(!lists.calls_itself(3, 0));
         let t = std::time::Instant::now();
         let r = lists.run([2], &st);
         lists.call(2, &mut st);
@@ -629,5 +671,46 @@ mod tests {
         let names = ListNames::new(3, gl::UNSIGNED_BYTE, &[1, 2, 3, 4], 10).expect("known type");
         assert_eq!((names.len(), names.iter().collect::<Vec<_>>()), (3, vec![11, 12, 13]));
         assert!(ListNames::new(1, 0x9999, &[0; 4], 0).is_none());
+    }
+
+    /// A glCallLists compiled into a list names its lists with the list base current when
+    /// the list runs (spec 5.4), not the one at compile time: replay, the one-pass walk and
+    /// the self-call check all resolve it then, a glListBase inside the list included.
+    #[test]
+    fn call_lists_in_a_list_use_the_base_at_execution() {
+        let mut lists = DisplayLists::default();
+        lists.begin(10); // lights
+        lists.record(StateOp::Enable(gl::LIGHTING, true));
+        lists.record(StateOp::Draw);
+        lists.end();
+        lists.begin(20); // darkens
+        lists.record(StateOp::Enable(gl::LIGHTING, false));
+        lists.record(StateOp::Draw);
+        lists.end();
+        lists.begin(1); // glCallLists(1, .., {0})
+        lists.record(StateOp::CallListOffset(0));
+        lists.end();
+        let names = ListNames::new(1, gl::UNSIGNED_BYTE, &[5], 7).expect("known type");
+        assert_eq!(names.offsets().expect("glCallLists").collect::<Vec<_>>(), vec![5]);
+        assert!(ListNames::single(&3u32.to_ne_bytes()).offsets().is_none());
+        for (base, lit) in [(10, true), (20, false)] {
+            let mut st = GlState::default();
+            st.list_base = base;
+            let r = lists.run([1], &st);
+            assert_eq!(r.first.expect("draws").lighting.enabled, lit, "walk, base {base}");
+            let mut replayed = st.clone();
+            lists.call(1, &mut replayed);
+            assert_eq!(replayed.lighting.enabled, lit, "replay, base {base}");
+        }
+        lists.begin(2); // glListBase(0) then glCallLists({2}): itself
+        lists.record(StateOp::ListBase(0));
+        lists.record(StateOp::CallListOffset(2));
+        lists.end();
+        assert!(!lists.calls_itself(1, 10) && lists.calls_itself(1, 1), "resolved with the base given");
+        assert!(lists.calls_itself(2, 50), "a base set inside: conservatively yes");
+        let mut st = GlState::default();
+        st.list_base = 50;
+        lists.call(2, &mut st); // bounded, with the base the list itself sets
+        assert_eq!(st.list_base, 0);
     }
 }

@@ -126,3 +126,30 @@ fn flat_shading_gives_each_face_the_band_of_its_provoking_vertex() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// glCallLists compiled into a display list names its lists with the list base current when
+/// the list runs, not when it was compiled (spec 5.4; issue 9, item 5). The list is compiled
+/// under the base of a lit list and run under the base of one that turns lighting off: stock
+/// draws the unlit sphere and celgl must leave it exactly so (before, the model followed the
+/// compile-time name, bound the toon program for a lit draw and shaded the unlit sphere).
+/// Run under the lit list's base, it is shaded: the background and the two toon bands.
+#[test]
+fn call_lists_in_a_list_use_the_base_at_execution() {
+    let mut bad = Vec::new();
+    let stock = render("list_base_exec", N, N, None, &[]).image;
+    let lit_env = [("SCENE_BASE_LIT", "1")];
+    let stock_lit = render("list_base_exec", N, N, None, &lit_env).image;
+    assert!(stock.distinct_colours() <= 2, "stock: the unlit sphere is one colour on the background");
+    assert!(stock.diff_count(&stock_lit) > 1000, "the two lists draw differently");
+    for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
+        let d = render("list_base_exec", N, N, Some(cfg), &[]).image.diff_count(&stock);
+        if d != 0 {
+            bad.push(format!("unlit [{cfg}]: {d} pixels differ from stock"));
+        }
+        let lit = render("list_base_exec", N, N, Some(cfg), &lit_env).image;
+        if lit.distinct_colours() > 3 {
+            bad.push(format!("lit [{cfg}]: {} colours, not the toon bands", lit.distinct_colours()));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

@@ -582,19 +582,21 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
     true
 }
 
-/// While a list compiles, glCallList(s) inside it are recorded.
+/// While a list compiles, glCallList(s) inside it are recorded: a glCallList by its name, a
+/// glCallLists by its offsets, since GL adds the list base current at execution time.
 fn record_calls(c: &mut crate::context::Context, names: &ListNames) {
     if c.state.list_mode.is_some() {
         let mut lists = c.lists();
-        for l in names.iter() {
-            lists.record(StateOp::CallList(l));
+        match names.offsets() {
+            Some(offsets) => offsets.for_each(|o| lists.record(StateOp::CallListOffset(o))),
+            None => names.iter().for_each(|l| lists.record(StateOp::CallList(l))),
         }
     }
 }
 
 /// One list's name as a run of one.
 fn one_name(list: &[u8; 4]) -> ListNames<'_> {
-    ListNames::new(1, gl::UNSIGNED_INT, list, 0).expect("a known type")
+    ListNames::single(list)
 }
 
 export!(
@@ -700,7 +702,7 @@ export!(
             // GL's nesting limit (2^64 calls for two self-calls: the driver hangs); stock GL
             // ran those inner calls against the name's old contents while compiling. Its
             // execution is left out (logged).
-            if c.lists().calls_itself(list) {
+            if c.lists().calls_itself(list, c.state.list_base) {
                 crate::config::log("a GL_COMPILE_AND_EXECUTE list calls itself: its first execution is left out");
                 return None;
             }

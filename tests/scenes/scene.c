@@ -950,6 +950,39 @@ static void scene_list_nested(void)
 }
 
 /*
+ * list_base_exec: glCallLists compiled into a list names its lists with the
+ * list base current when the list runs (spec 5.4).  List LIT draws the lit
+ * sphere; list UNLIT disables lighting and draws it in flat grey.  List A holds
+ * glCallLists(1, GL_UNSIGNED_BYTE, {0}) and is compiled while glListBase(LIT);
+ * it is run under glListBase(UNLIT), or under glListBase(LIT) with
+ * SCENE_BASE_LIT set.  Stock draws UNLIT's unlit sphere (or LIT's sphere).
+ */
+static void scene_list_base_exec(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    GLuint lit = glGenLists(2), unlit = lit + 1, a = glGenLists(1);
+    glNewList(lit, GL_COMPILE);
+    glEnable(GL_LIGHTING);
+    sphere(1.0, 1.0f, 0);
+    glEndList();
+    glNewList(unlit, GL_COMPILE);
+    glDisable(GL_LIGHTING);
+    glColor3f(0.6f, 0.6f, 0.6f);
+    sphere(1.0, 1.0f, 0);
+    glEnable(GL_LIGHTING);
+    glEndList();
+    static const GLubyte zero[1] = {0};
+    glListBase(lit);
+    glNewList(a, GL_COMPILE);
+    glCallLists(1, GL_UNSIGNED_BYTE, zero);
+    glEndList();
+    glListBase(getenv("SCENE_BASE_LIT") ? lit : unlit);
+    glCallList(a);
+    glListBase(0);
+}
+
+/*
  * Sphere arrays.  Grid vertex (i, j), i in [0, LAT], j in [0, LON], index
  * i * (LON + 1) + j, position r * ring_point(i, j), normal ring_point(i, j).
  * Triangles per band as the immediate sphere: caps (b0, a0, b1) and
@@ -1535,6 +1568,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "list_rotated_cae")) scene_list_rotated_cae();
     else if (!strcmp(name, "list_material")) scene_list_material();
     else if (!strcmp(name, "list_nested")) scene_list_nested();
+    else if (!strcmp(name, "list_base_exec")) scene_list_base_exec();
     else if (!strcmp(name, "list_light_kind")) scene_list_light_kind();
     else if (!strcmp(name, "arrays_sphere")) scene_arrays_sphere();
     else if (!strcmp(name, "elements_sphere")) scene_elements_sphere();
