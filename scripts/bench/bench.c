@@ -51,6 +51,8 @@
  *              names), every name the same list: BENCH_LIST=small (default; a glNormal3f and
  *              one lit triangle of a few pixels, the same triangle every time) or empty (a
  *              list with nothing in it)
+ *   pertri     a 36x72 sphere (5040 triangles), each triangle in its own glBegin/glEnd, as
+ *              xscreensaver's splodesic draws (use W=H=256)
  * Every run ends with "# maxrss_kb N", the process's peak resident memory.
  */
 #define GL_GLEXT_PROTOTYPES 1
@@ -121,6 +123,20 @@ static void draw_immediate(void)
         glVertex3f(p[0], p[1], p[2]);
     }
     glEnd();
+}
+
+/* pertri: the same triangles, one glBegin/glEnd each (as xscreensaver's splodesic draws) */
+static void draw_per_triangle(void)
+{
+    const float *p = g_pos, *n = g_nrm;
+    for (int v = 0; v + 2 < g_n; v += 3) {
+        glBegin(GL_TRIANGLES);
+        for (int k = 0; k < 3; k++, p += 3, n += 3) {
+            glNormal3f(n[0], n[1], n[2]);
+            glVertex3f(p[0], p[1], p[2]);
+        }
+        glEnd();
+    }
 }
 
 static void lights(void)
@@ -244,7 +260,7 @@ int main(int argc, char **argv)
     glClearColor(0, 0, 0, 0);
     glEnable(GL_DEPTH_TEST);
 
-    enum { IMMEDIATE, LIST, ARRAYS, VBO, UNLIT, FILL, MATERIALS, FORWARD, ACCURACY, LONGPRIM, CALLLISTS } kind;
+    enum { IMMEDIATE, LIST, ARRAYS, VBO, UNLIT, FILL, MATERIALS, FORWARD, ACCURACY, LONGPRIM, CALLLISTS, PERTRI } kind;
     if (!strcmp(scene, "immediate")) kind = IMMEDIATE;
     else if (!strcmp(scene, "list")) kind = LIST;
     else if (!strcmp(scene, "arrays")) kind = ARRAYS;
@@ -256,9 +272,10 @@ int main(int argc, char **argv)
     else if (!strcmp(scene, "accuracy")) kind = ACCURACY;
     else if (!strcmp(scene, "longprim")) kind = LONGPRIM;
     else if (!strcmp(scene, "calllists")) kind = CALLLISTS;
+    else if (!strcmp(scene, "pertri")) kind = PERTRI;
     else {
         fprintf(stderr, "bench: unknown scene '%s' (valid: immediate, list, arrays, vbo, unlit, "
-                        "fill, materials, forward, accuracy, longprim, calllists)\n", scene);
+                        "fill, materials, forward, accuracy, longprim, calllists, pertri)\n", scene);
         return 2;
     }
 
@@ -283,6 +300,10 @@ int main(int argc, char **argv)
     case IMMEDIATE: case LIST: case ARRAYS: case VBO: case UNLIT:
         build_sphere(128, 210, 1.0);
         printf("# vertices %d\n", g_n);
+        break;
+    case PERTRI:
+        build_sphere(36, 72, 1.0);
+        printf("# primitives %d\n", g_n / 3);
         break;
     case FILL:
         build_sphere(4, 8, 2.0);
@@ -375,6 +396,9 @@ int main(int argc, char **argv)
             break;
         case MATERIALS:
             draw_materials();
+            break;
+        case PERTRI:
+            draw_per_triangle();
             break;
         case LONGPRIM:
             glBegin(long_prim);

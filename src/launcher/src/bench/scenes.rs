@@ -98,6 +98,15 @@ pub(super) const SCENES: &[Scene] = &[
         what: "20k quads, a glMaterialfv before each glBegin",
     },
     Scene {
+        label: "per triangle",
+        scene: "pertri",
+        size: 256,
+        frames: (42, 12),
+        env: &[],
+        sphere: true,
+        what: "5040 triangles, one glBegin/glEnd each (as splodesic), 256x256",
+    },
+    Scene {
         label: "forward",
         scene: "forward",
         size: 64,
