@@ -154,3 +154,12 @@ fn a_list_that_calls_itself_finishes_as_stock() {
 fn current_attributes_after_a_lit_list_are_the_lists_last() {
     same_as_stock("current_after_list");
 }
+
+/// A glEndList between the glBegin and glEnd of a GL_COMPILE_AND_EXECUTE list is rejected as
+/// stock rejects it (the glBegin was executed): GL_INVALID_OPERATION, and the list goes on
+/// (piglit gl-1.0-beginend-coverage; before, celgl's compile-only list ended there).
+#[test]
+fn an_end_list_inside_a_compile_and_execute_primitive_is_rejected() {
+    same_as_stock("end_list_inside_cae");
+    same_as_stock("end_list_inside_cae_unlit");
+}

@@ -690,6 +690,17 @@ export!(
     /// not (so a recorded one is not handed over).
     fn glEndList() {
         crate::batch::flush_pending();
+        // A GL_COMPILE_AND_EXECUTE list's glBegin is executed by stock GL, so a glEndList
+        // before its glEnd is a command issued inside glBegin/glEnd: Mesa raises
+        // GL_INVALID_OPERATION and ends the list, leaving the primitive going on. The driver,
+        // compiling only (see glNewList), would raise nothing: it first gets a glNewList,
+        // which GL rejects while a list compiles with that error and no other effect (spec
+        // 5.4). The list is then executed plainly (below), its glBegin left open for the
+        // program's vertices and glEnd, as stock.
+        let open_primitive = with_current(|c| c.deferred_execute.is_some() && c.draw.is_inside()) == Some(true);
+        if open_primitive {
+            call!(glNewList(1, gl::COMPILE));
+        }
         call!(glEndList());
         let deferred = with_current(|c| {
             if c.state.list_mode.is_some() {
@@ -709,7 +720,9 @@ export!(
             Some(list)
         })
         .flatten();
-        if let Some(list) = deferred {
+        if let (Some(list), true) = (deferred, open_primitive) {
+            call!(glCallList(list));
+        } else if let Some(list) = deferred {
             // Its state effects were applied to the model while it was compiled.
             call_lists(&one_name(&list.to_ne_bytes()), false, false, || call!(glCallList(list)));
         }

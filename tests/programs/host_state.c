@@ -345,6 +345,29 @@ int main(int argc, char **argv)
         errors("list");
         samples("list");
         cae_queries("after");
+    } else if (!strcmp(c, "end_list_inside_cae") || !strcmp(c, "end_list_inside_cae_unlit")) {
+        /* piglit gl-1.0-beginend-coverage: a GL_COMPILE_AND_EXECUTE list's glBegin is
+         * executed, so a glEndList before its glEnd is rejected and the list goes on. */
+        GLuint l = glGenLists(1);
+        if (strstr(c, "unlit"))
+            glDisable(GL_LIGHTING);
+        glClear(GL_COLOR_BUFFER_BIT);
+        glNewList(l, GL_COMPILE_AND_EXECUTE);
+        glBegin(GL_TRIANGLES);
+        glEndList();
+        for (int k = 0; k < 3; k++) {
+            glNormal3fv(nrm + 3 * k);
+            glVertex3fv(tri + 3 * k);
+        }
+        glEnd();
+        errors("inside");
+        glEndList();
+        errors("list");
+        samples("list");
+        glClear(GL_COLOR_BUFFER_BIT);
+        glCallList(l);
+        errors("call");
+        samples("call");
     } else {
         fprintf(stderr, "unknown case %s\n", c);
         return 2;

@@ -319,6 +319,11 @@ impl Draw {
         self.inside.leave();
     }
 
+    /// Whether the program is between glBegin and glEnd (one compiled into a list counts).
+    pub fn is_inside(&self) -> bool {
+        self.inside.is_inside()
+    }
+
     /// Draws the split batch, if any (before anything that could observe it).
     pub fn flush(&mut self, st: &GlState) {
         self.split.flush(st);
