@@ -19,7 +19,9 @@
 //!
 //! The program path and the CPU ramp need the ramp's texture unit (the last one, if the
 //! program leaves it free) and the program path needs GLSL 1.20; otherwise the draw is stock
-//! with the reason.
+//! with the reason. The program reproduces textures of every target on units 0-3 with the
+//! modulate, replace, decal, add and blend environments and every coordinate generation
+//! mode; a texture past unit 3 or GL_COMBINE is stock with the reason.
 
 use crate::settings::Mode;
 use crate::shading::{ShadingKey, Unsupported};
@@ -59,10 +61,10 @@ pub struct Driver {
 pub trait Facts {
     /// The driver's capabilities; None when it lacks what celgl's own GL objects need.
     fn driver(&mut self) -> Option<Driver>;
-    /// Whether the 2D texture bound on unit 0 is complete. GL samples an incomplete texture
-    /// (texture 0, a name with no image, a mipmap filter without the mipmaps) as if texturing
-    /// were off; the toon program must do the same.
-    fn unit0_texture_complete(&mut self) -> bool;
+    /// Whether the texture of `target` bound on unit `unit` is complete. GL samples an
+    /// incomplete texture (texture 0, a name with no image, a mipmap filter without the
+    /// mipmaps) as if texturing were off on that unit; the toon program must do the same.
+    fn texture_complete(&mut self, unit: usize, target: crate::shading::TexTarget) -> bool;
 }
 
 impl<F: FnMut() -> Option<Driver>> Facts for F {
@@ -70,7 +72,7 @@ impl<F: FnMut() -> Option<Driver>> Facts for F {
         self()
     }
 
-    fn unit0_texture_complete(&mut self) -> bool {
+    fn texture_complete(&mut self, _unit: usize, _target: crate::shading::TexTarget) -> bool {
         true
     }
 }
@@ -156,8 +158,10 @@ pub enum PassReason {
     ProgramShader,
     /// Texture generation the program cannot reproduce.
     TexGen,
-    /// Textures on other units, or not 2D.
+    /// Textures on units past the ones the program reproduces.
     OtherTextureUnits,
+    /// A texture environment the program does not reproduce (GL_COMBINE).
+    TexCombine,
     /// No GLSL 1.20.
     NoGlsl,
     /// No multitexture or 1D textures.
@@ -175,8 +179,9 @@ impl PassReason {
     pub fn text(self) -> &'static str {
         match self {
             PassReason::ProgramShader => "the program draws with its own shaders: left as it is",
-            PassReason::TexGen => "texture coordinate generation other than S/T object, eye or sphere map on unit 0",
-            PassReason::OtherTextureUnits => "textures on units other than 0, or not 2D",
+            PassReason::TexGen => "texture coordinate generation in a mode GL does not allow for the coordinate",
+            PassReason::OtherTextureUnits => "textures on units past the fourth",
+            PassReason::TexCombine => "a texture environment other than modulate, replace, decal, add or blend (GL_COMBINE)",
             PassReason::NoGlsl => "the driver has no GLSL 1.20",
             PassReason::NoMultitexture => "the driver lacks multitexture or 1D textures",
             PassReason::AllUnitsUsed => "the program uses every texture unit",
@@ -193,6 +198,7 @@ impl From<Unsupported> for PassReason {
         match u {
             Unsupported::TexGen => PassReason::TexGen,
             Unsupported::OtherTextureUnits => PassReason::OtherTextureUnits,
+            Unsupported::TexCombine => PassReason::TexCombine,
         }
     }
 }
@@ -256,11 +262,13 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     // The program samples the texture itself: an incomplete one must count as none, as GL
     // counts it.
     let program_key = |facts: &mut dyn Facts| {
-        if key.tex_env != crate::shading::TexEnv::None && !facts.unit0_texture_complete() {
-            key.untextured()
-        } else {
-            key
+        let mut k = key;
+        for (i, u) in key.textured_units() {
+            if !facts.texture_complete(i, u.target) {
+                k = k.without_unit(i);
+            }
         }
+        k
     };
     match kind {
         DrawKind::Immediate(_) => {
@@ -353,7 +361,7 @@ fn free_unit(d: Driver, units_touched: usize) -> Result<u32, PassReason> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shading::TexEnv;
+    use crate::shading::{TexTarget, UnitKey};
 
     const GOOD: Driver = Driver { multitexture: true, max_units: 8, glsl: true };
 
@@ -488,7 +496,7 @@ mod tests {
         let Decision::Shade(p) = plan(settings(Mode::Auto), &textured, DrawKind::Arrays, || Some(GOOD)) else {
             panic!()
         };
-        assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate);
+        assert_eq!(p.key.expect("a program plan has a key").units[0].target, TexTarget::D2);
     }
 
     struct Incomplete;
@@ -498,8 +506,8 @@ mod tests {
             Some(GOOD)
         }
 
-        fn unit0_texture_complete(&mut self) -> bool {
-            false
+        fn texture_complete(&mut self, unit: usize, _target: TexTarget) -> bool {
+            unit != 0
         }
     }
 
@@ -508,16 +516,22 @@ mod tests {
         let mut st = lit();
         st.set_enabled(gl::TEXTURE_2D, true);
         st.set_enabled(gl::TEXTURE_GEN_S, true);
+        st.active_texture(gl::TEXTURE0 + 1);
+        st.set_enabled(gl::TEXTURE_1D, true);
+        st.active_texture(gl::TEXTURE0);
         for (m, k) in [(Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays), (Mode::Pixel, TRI)] {
             let Decision::Shade(p) = plan(settings(m), &st, k, Incomplete) else { panic!() };
-            assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::None, "{m:?} {k:?}");
-            assert_eq!(p.key.expect("a program plan has a key").texgen, [crate::shading::TexGen::Off; 2]);
+            let key = p.key.expect("a program plan has a key");
+            assert_eq!(key.units[0], UnitKey::NONE, "{m:?} {k:?}: unit 0 incomplete, texgen with it");
+            assert_eq!(key.units[1].target, TexTarget::D1, "{m:?} {k:?}: unit 1 complete");
             let Decision::Shade(p) = plan(settings(m), &st, k, || Some(GOOD)) else { panic!() };
-            assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate, "complete: textured");
+            assert_eq!(p.key.expect("a program plan has a key").units[0].target, TexTarget::D2, "complete: textured");
         }
         // Fixed function (the CPU paths) lets the driver decide: nothing to ask.
+        let mut st = lit();
+        st.set_enabled(gl::TEXTURE_2D, true);
         let Decision::Shade(p) = plan(settings(Mode::Vertex), &st, TRI, Incomplete) else { panic!() };
-        assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate);
+        assert_eq!(p.key.expect("a program plan has a key").units[0].target, TexTarget::D2);
     }
 
     #[test]
@@ -555,10 +569,16 @@ mod tests {
         let mut texgen_r = lit();
         texgen_r.set_enabled(gl::TEXTURE_2D, true);
         texgen_r.set_enabled(gl::TEXTURE_GEN_S + 2, true);
+        texgen_r.texgen_mode(gl::R, gl::SPHERE_MAP);
         assert_eq!(reason(plan(s, &texgen_r, DrawKind::Arrays, || Some(GOOD))), PassReason::TexGen);
-        let mut tex3d = lit();
-        tex3d.set_enabled(gl::TEXTURE_3D, true);
-        assert_eq!(reason(plan(s, &tex3d, LIST, || Some(GOOD))), PassReason::OtherTextureUnits);
+        let mut unit4 = lit();
+        unit4.active_texture(gl::TEXTURE0 + 4);
+        unit4.set_enabled(gl::TEXTURE_3D, true);
+        assert_eq!(reason(plan(s, &unit4, LIST, || Some(GOOD))), PassReason::OtherTextureUnits);
+        let mut combine = lit();
+        combine.set_enabled(gl::TEXTURE_2D, true);
+        combine.tex_env_mode(gl::COMBINE);
+        assert_eq!(reason(plan(s, &combine, LIST, || Some(GOOD))), PassReason::TexCombine);
         let no_glsl = Driver { glsl: false, ..GOOD };
         assert_eq!(reason(plan(s, &lit(), DrawKind::Arrays, || Some(no_glsl))), PassReason::NoGlsl);
         let no_mt = Driver { multitexture: false, ..GOOD };
@@ -580,6 +600,7 @@ mod tests {
             PassReason::ProgramShader,
             PassReason::TexGen,
             PassReason::OtherTextureUnits,
+            PassReason::TexCombine,
             PassReason::NoGlsl,
             PassReason::NoMultitexture,
             PassReason::AllUnitsUsed,

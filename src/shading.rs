@@ -70,20 +70,42 @@ pub struct ColorMaterial {
     pub back: bool,
 }
 
-/// The program's texture environment on unit 0 (2D textures).
+/// The texture units the toon program reproduces; a texture on a unit past them is
+/// [`Unsupported::OtherTextureUnits`].
+pub const KEY_UNITS: usize = 4;
+
+/// The texture target a unit samples: the enabled target of the highest priority (cube map,
+/// then 3D, 2D, 1D, as GL picks).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TexTarget {
+    /// No texturing on the unit (none enabled, or the one enabled is incomplete).
+    None,
+    /// GL_TEXTURE_1D.
+    D1,
+    /// GL_TEXTURE_2D.
+    D2,
+    /// GL_TEXTURE_3D.
+    D3,
+    /// GL_TEXTURE_CUBE_MAP.
+    Cube,
+}
+
+/// A unit's texture environment (GL_TEXTURE_ENV_MODE), fixed-function spec table 3.22.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TexEnv {
-    /// No texture.
-    None,
-    /// GL_MODULATE (and modes celgl treats as it).
+    /// GL_MODULATE.
     Modulate,
     /// GL_REPLACE.
     Replace,
     /// GL_DECAL.
     Decal,
+    /// GL_ADD.
+    Add,
+    /// GL_BLEND (with the unit's environment colour).
+    Blend,
 }
 
-/// Texture coordinate generation of one coordinate on unit 0.
+/// Texture coordinate generation of one coordinate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TexGen {
     /// Not generated.
@@ -92,8 +114,28 @@ pub enum TexGen {
     ObjectLinear,
     /// GL_EYE_LINEAR.
     EyeLinear,
-    /// GL_SPHERE_MAP.
+    /// GL_SPHERE_MAP (S and T only).
     SphereMap,
+    /// GL_NORMAL_MAP (S, T, R).
+    NormalMap,
+    /// GL_REFLECTION_MAP (S, T, R).
+    ReflectionMap,
+}
+
+/// One texture unit as it affects shading.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct UnitKey {
+    /// What the unit samples.
+    pub target: TexTarget,
+    /// How its texel combines with the colour so far.
+    pub env: TexEnv,
+    /// Generation of S, T, R, Q (all Off when the unit samples nothing).
+    pub texgen: [TexGen; 4],
+}
+
+impl UnitKey {
+    /// A unit that samples nothing.
+    pub const NONE: UnitKey = UnitKey { target: TexTarget::None, env: TexEnv::Modulate, texgen: [TexGen::Off; 4] };
 }
 
 /// The fog equation.
@@ -119,10 +161,13 @@ pub struct Fog {
 /// What in the state the toon program cannot reproduce (the draw is then drawn as stock).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Unsupported {
-    /// Texture coordinate generation of R or Q, of another mode, or on another unit.
+    /// Texture coordinate generation of a mode GL does not allow for the coordinate (sphere
+    /// map of R or Q, normal or reflection map of Q) or unknown.
     TexGen,
-    /// Textures on units other than 0, or not 2D.
+    /// A texture on a unit past [`KEY_UNITS`].
     OtherTextureUnits,
+    /// A texture environment the program does not reproduce (GL_COMBINE, unknown modes).
+    TexCombine,
 }
 
 /// Everything about the state that decides how a lit draw is shaded (module docs).
@@ -140,10 +185,8 @@ pub struct ShadingKey {
     pub normal: NormalMode,
     /// glColorMaterial, when enabled with a known property.
     pub color_material: Option<ColorMaterial>,
-    /// The texture environment on unit 0.
-    pub tex_env: TexEnv,
-    /// Generation of S and T on unit 0 (Off when no texture uses them).
-    pub texgen: [TexGen; 2],
+    /// Texture units 0 .. KEY_UNITS.
+    pub units: [UnitKey; KEY_UNITS],
     /// Two-sided lighting.
     pub two_side: bool,
     /// Fog, when enabled.
@@ -154,16 +197,6 @@ impl ShadingKey {
     /// The key of a draw made now with this state.
     pub fn of(st: &GlState) -> ShadingKey {
         let l = &st.lighting;
-        let u0 = st.units[0];
-        let tex_env = if !u0.enabled_2d {
-            TexEnv::None
-        } else {
-            match u0.env_mode {
-                gl::REPLACE => TexEnv::Replace,
-                gl::DECAL => TexEnv::Decal,
-                _ => TexEnv::Modulate,
-            }
-        };
         ShadingKey {
             lit: l.enabled,
             own_program: st.program != 0,
@@ -203,18 +236,7 @@ impl ShadingKey {
                     back: l.color_material_face != gl::FRONT,
                 })
             },
-            tex_env,
-            texgen: std::array::from_fn(|i| {
-                if tex_env == TexEnv::None || !u0.texgen[i] {
-                    TexGen::Off
-                } else {
-                    match u0.texgen_mode[i] {
-                        gl::OBJECT_LINEAR => TexGen::ObjectLinear,
-                        gl::SPHERE_MAP => TexGen::SphereMap,
-                        _ => TexGen::EyeLinear,
-                    }
-                }
-            }),
+            units: std::array::from_fn(|i| unit_key(&st.units[i])),
             two_side: l.model.two_side,
             fog: st.fog.then_some(Fog {
                 mode: match st.fog_mode {
@@ -227,10 +249,21 @@ impl ShadingKey {
         }
     }
 
-    /// The same key with unit 0's texture counted as absent (it is incomplete, so GL draws
-    /// as if texturing were off).
-    pub fn untextured(self) -> ShadingKey {
-        ShadingKey { tex_env: TexEnv::None, texgen: [TexGen::Off; 2], ..self }
+    /// The same key with unit `i`'s texture counted as absent (it is incomplete, so GL draws
+    /// as if texturing were off on that unit).
+    pub fn without_unit(mut self, i: usize) -> ShadingKey {
+        self.units[i] = UnitKey::NONE;
+        self
+    }
+
+    /// The units that sample a texture, by index.
+    pub fn textured_units(&self) -> impl Iterator<Item = (usize, UnitKey)> + '_ {
+        self.units.iter().copied().enumerate().filter(|(_, u)| u.target != TexTarget::None)
+    }
+
+    /// Whether some unit samples a texture.
+    pub fn textured(&self) -> bool {
+        self.textured_units().next().is_some()
     }
 
     /// The enabled lights, by index, with their kinds.
@@ -239,22 +272,61 @@ impl ShadingKey {
     }
 }
 
-/// What the toon program cannot reproduce in this state. Generated S and T on unit 0 (object,
-/// eye linear, sphere map) are reproduced; R, Q, other modes and other units are not.
+/// A unit's key from the model (before completeness, which only the driver knows).
+fn unit_key(u: &crate::state::TexUnit) -> UnitKey {
+    let target = if u.enabled_cube {
+        TexTarget::Cube
+    } else if u.enabled_3d {
+        TexTarget::D3
+    } else if u.enabled_2d {
+        TexTarget::D2
+    } else if u.enabled_1d {
+        TexTarget::D1
+    } else {
+        return UnitKey::NONE;
+    };
+    let env = match u.env_mode {
+        gl::REPLACE => TexEnv::Replace,
+        gl::DECAL => TexEnv::Decal,
+        gl::ADD => TexEnv::Add,
+        gl::BLEND => TexEnv::Blend,
+        _ => TexEnv::Modulate, // GL_MODULATE, the default (0); others are Unsupported
+    };
+    let texgen = std::array::from_fn(|i| match (u.texgen[i], u.texgen_mode[i]) {
+        (false, _) => TexGen::Off,
+        (true, gl::OBJECT_LINEAR) => TexGen::ObjectLinear,
+        (true, gl::SPHERE_MAP) => TexGen::SphereMap,
+        (true, gl::NORMAL_MAP) => TexGen::NormalMap,
+        (true, gl::REFLECTION_MAP) => TexGen::ReflectionMap,
+        (true, _) => TexGen::EyeLinear,
+    });
+    UnitKey { target, env, texgen }
+}
+
+/// What the toon program cannot reproduce in this state: a texture past [`KEY_UNITS`], a
+/// texture environment other than the five fixed-function modes, or a coordinate generated
+/// in a mode GL does not allow for it. Everything else about textures is reproduced, on
+/// every unit up to [`KEY_UNITS`] and for every target.
 fn unsupported(st: &GlState) -> Option<Unsupported> {
     let used = &st.units[..st.units_touched.max(1)];
-    let u0 = used[0];
-    let supported = |i: usize| {
-        !u0.texgen[i] || matches!(u0.texgen_mode[i], 0 | gl::EYE_LINEAR | gl::OBJECT_LINEAR | gl::SPHERE_MAP)
-    };
-    if u0.any() && (u0.texgen[2] || u0.texgen[3] || !supported(0) || !supported(1)) {
-        return Some(Unsupported::TexGen);
-    }
-    if used[1..].iter().any(|u| u.any_texgen() && u.any()) {
-        return Some(Unsupported::TexGen);
-    }
-    if used[1..].iter().any(|u| u.any()) || u0.enabled_1d && !u0.enabled_2d || u0.enabled_3d || u0.enabled_cube {
+    if used.iter().skip(KEY_UNITS).any(|u| u.any()) {
         return Some(Unsupported::OtherTextureUnits);
+    }
+    for u in used.iter().take(KEY_UNITS).filter(|u| u.any()) {
+        if !matches!(u.env_mode, 0 | gl::MODULATE | gl::REPLACE | gl::DECAL | gl::ADD | gl::BLEND) {
+            return Some(Unsupported::TexCombine);
+        }
+        for i in 0..4 {
+            let ok = match u.texgen_mode[i] {
+                0 | gl::EYE_LINEAR | gl::OBJECT_LINEAR => true,
+                gl::SPHERE_MAP => i < 2,
+                gl::NORMAL_MAP | gl::REFLECTION_MAP => i < 3,
+                _ => false,
+            };
+            if u.texgen[i] && !ok {
+                return Some(Unsupported::TexGen);
+            }
+        }
     }
     None
 }
@@ -304,12 +376,33 @@ mod tests {
         let mut st = lit();
         st.set_enabled(gl::TEXTURE_2D, true);
         assert_eq!(ShadingKey::of(&st).unsupported, None);
-        assert_eq!(ShadingKey::of(&st).tex_env, TexEnv::Modulate);
-        st.set_enabled(gl::TEXTURE_GEN_S + 2, true); // R
+        assert_eq!(ShadingKey::of(&st).units[0], UnitKey { target: TexTarget::D2, ..UnitKey::NONE });
+        st.set_enabled(gl::TEXTURE_GEN_S + 2, true); // R, eye linear: reproduced
+        assert_eq!(ShadingKey::of(&st).unsupported, None);
+        st.texgen_mode(gl::R, gl::SPHERE_MAP); // GL rejects this mode for R
         assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexGen));
         let mut st = lit();
         st.set_enabled(gl::TEXTURE_3D, true);
+        st.set_enabled(gl::TEXTURE_2D, true);
+        st.tex_env_mode(gl::COMBINE);
+        assert_eq!(ShadingKey::of(&st).units[0].target, TexTarget::D3, "3D wins over 2D");
+        assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexCombine));
+        let mut st = lit();
+        st.active_texture(gl::TEXTURE0 + KEY_UNITS as u32);
+        st.set_enabled(gl::TEXTURE_CUBE_MAP, true);
         assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::OtherTextureUnits));
+        let mut st = lit();
+        st.active_texture(gl::TEXTURE0 + 2);
+        st.set_enabled(gl::TEXTURE_CUBE_MAP, true);
+        st.set_enabled(gl::TEXTURE_GEN_S, true);
+        st.texgen_mode(gl::S, gl::REFLECTION_MAP);
+        st.tex_env_mode(gl::ADD);
+        let k = ShadingKey::of(&st);
+        assert_eq!(k.unsupported, None);
+        assert_eq!(k.units[2].target, TexTarget::Cube);
+        assert_eq!((k.units[2].env, k.units[2].texgen[0]), (TexEnv::Add, TexGen::ReflectionMap));
+        assert_eq!(k.textured_units().map(|(i, _)| i).collect::<Vec<_>>(), vec![2]);
+        assert!(!k.without_unit(2).textured());
     }
 
     #[test]

@@ -153,3 +153,58 @@ fn call_lists_in_a_list_use_the_base_at_execution() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// Textures on several units, of every target, with every texture-coordinate generation
+/// mode and texture environment the program reproduces, are shaded, not passed through
+/// (issue 9, item 10): the sphere with a 2D checker (object linear, modulate), a 1D ramp (eye
+/// linear, add) and a cube map (reflection map, decal). The oracle is the stock driver's own
+/// texturing: at each pixel celgl's band colour (its untextured image, C_s or C_i) must come
+/// out of the texture units exactly as stock textures that colour on unlit geometry. A pixel
+/// may differ by 2 per channel: the driver's fixed-function texturing and the toon program
+/// each round once to 8 bits (1 each), and neither filters (nearest texels). A texel boundary
+/// lies where the interpolated coordinate is within rounding of it, so a few pixels may pick
+/// the neighbouring texel: at most one pixel in 200 of the sphere.
+#[test]
+fn textures_on_every_unit_and_target_are_shaded_as_fixed_function_textures_them() {
+    let m = values::STD_MATERIAL;
+    let (cs, ci) = values::std_lighting([1.0, 1.0, 1.0, 0.0]).bands(&m);
+    let colour = |c: [u8; 4]| format!("{},{},{}", c[0] as f64 / 255.0, c[1] as f64 / 255.0, c[2] as f64 / 255.0);
+    let mut bad = Vec::new();
+    for list in [false, true] {
+        let mut env = vec![];
+        if list {
+            env.push(("SCENE_LIST", "1"));
+        }
+        let (cs_s, ci_s) = (colour(cs), colour(ci));
+        let unlit = |c: &str| render("multitex", N, N, None, &[env.clone(), vec![("SCENE_UNLIT", c)]].concat()).image;
+        let (stock_s, stock_i) = (unlit(&cs_s), unlit(&ci_s));
+        let configs: &[&str] = if list { &["", "mode=vertex", "mode=pixel"] } else { &["mode=pixel"] };
+        for cfg in configs {
+            let bands = render("sphere_dir", N, N, Some(cfg), &[]).image;
+            let cel = render("multitex", N, N, Some(cfg), &env).image;
+            let (mut wrong, mut sphere) = (0, 0);
+            for y in 0..N {
+                for x in 0..N {
+                    let b = bands.px(x, y);
+                    let oracle = if b == cs {
+                        stock_s.px(x, y)
+                    } else if b == ci {
+                        stock_i.px(x, y)
+                    } else {
+                        continue; // background
+                    };
+                    sphere += 1;
+                    if !close(cel.px(x, y), oracle, 2) {
+                        wrong += 1;
+                    }
+                }
+            }
+            eprintln!("list {list} [{cfg}]: {wrong} of {sphere}");
+            if sphere < N * N / 3 || wrong * 200 > sphere {
+                cel.save_png(&artifact_dir().join(format!("multitex-{list}-{cfg}.png")));
+                bad.push(format!("list {list} [{cfg}]: {wrong} of {sphere} sphere pixels differ"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

@@ -9,7 +9,7 @@
 //! The band weight comes from the same ramp texture as the CPU path, so the boundary and the
 //! colours are the same.
 
-use celgl::shading::{ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, TexEnv, TexGen};
+use celgl::shading::{ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, TexEnv, TexGen, TexTarget, UnitKey};
 use glow::HasContext;
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -118,17 +118,10 @@ impl Variant {
         } else {
             "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
         };
-        let texturing = match key.tex_env {
-            TexEnv::Modulate => "    c *= texture2D(u_tex, gl_TexCoord[0].st);\n",
-            TexEnv::Replace => "    c = texture2D(u_tex, gl_TexCoord[0].st);\n",
-            TexEnv::Decal => {
-                "    vec4 tx = texture2D(u_tex, gl_TexCoord[0].st);\n    c = vec4(mix(c.rgb, tx.rgb, tx.a), c.a);\n"
-            }
-            TexEnv::None => "",
-        };
+        let (samplers, texturing) = texturing(key);
         let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}") } else { String::new() };
         let fs = format!(
-            "#version 120\nuniform sampler1D u_ramp;\nuniform sampler2D u_tex;\nuniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
+            "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {t}\
@@ -229,30 +222,75 @@ fn sum_over_lights(key: &ShadingKey, first: &str, term: impl Fn(usize) -> String
     e
 }
 
-/// The program's texture coordinate on unit 0, generated as fixed function would.
+/// The program's texture coordinates on every textured unit, generated and transformed as
+/// fixed function would (spec 2.11.4): object and eye linear planes, the sphere map, the
+/// normal and reflection maps, then the unit's texture matrix.
 fn texture_coordinates(key: &ShadingKey) -> String {
-    if key.tex_env == TexEnv::None {
-        return String::new();
-    }
-    let mut t = String::from("    vec4 tc = gl_MultiTexCoord0;\n");
-    if key.texgen.contains(&TexGen::SphereMap) {
-        // Sphere map (spec 2.11.4): r = u - 2 n (n.u), m = 2 |r + (0,0,1)|.
+    let mut t = String::new();
+    let w = "a String takes every write";
+    let uses = |g: TexGen| key.textured_units().any(|(_, u)| u.texgen.contains(&g));
+    if uses(TexGen::SphereMap) || uses(TexGen::NormalMap) || uses(TexGen::ReflectionMap) {
+        // The eye-space unit normal and the reflection of the eye direction about it.
         t.push_str(
-            "    vec3 su = normalize(eye.xyz);\n\
-             \x20   vec3 sr = reflect(su, normalize(gl_NormalMatrix * gl_Normal));\n\
-             \x20   vec2 sm = sr.xy / (2.0 * length(sr + vec3(0.0, 0.0, 1.0))) + 0.5;\n",
+            "    vec3 gn = normalize(gl_NormalMatrix * gl_Normal);\n\
+             \x20   vec3 gr = reflect(normalize(eye.xyz), gn);\n",
         );
     }
-    for (i, (c, plane)) in [("s", "S"), ("t", "T")].into_iter().enumerate() {
-        match key.texgen[i] {
-            TexGen::ObjectLinear => t.push_str(&format!("    tc.{c} = dot(gl_ObjectPlane{plane}[0], gl_Vertex);\n")),
-            TexGen::EyeLinear => t.push_str(&format!("    tc.{c} = dot(gl_EyePlane{plane}[0], eye);\n")),
-            TexGen::SphereMap => t.push_str(&format!("    tc.{c} = sm.{};\n", if i == 0 { "x" } else { "y" })),
-            TexGen::Off => {}
-        }
+    if uses(TexGen::SphereMap) {
+        // Sphere map: m = 2 |r + (0,0,1)|, (s, t) = r.xy / m + 1/2.
+        t.push_str("    vec2 sm = gr.xy / (2.0 * length(gr + vec3(0.0, 0.0, 1.0))) + 0.5;\n");
     }
-    t.push_str("    gl_TexCoord[0] = gl_TextureMatrix[0] * tc;\n");
+    for (i, u) in key.textured_units() {
+        writeln!(t, "    vec4 tc{i} = gl_MultiTexCoord{i};").expect(w);
+        for (c, (name, plane)) in [("s", "S"), ("t", "T"), ("p", "R"), ("q", "Q")].into_iter().enumerate() {
+            let xyz = ["x", "y", "z", "w"][c];
+            match u.texgen[c] {
+                TexGen::ObjectLinear => writeln!(t, "    tc{i}.{name} = dot(gl_ObjectPlane{plane}[{i}], gl_Vertex);"),
+                TexGen::EyeLinear => writeln!(t, "    tc{i}.{name} = dot(gl_EyePlane{plane}[{i}], eye);"),
+                TexGen::SphereMap => writeln!(t, "    tc{i}.{name} = sm.{xyz};"),
+                TexGen::NormalMap => writeln!(t, "    tc{i}.{name} = gn.{xyz};"),
+                TexGen::ReflectionMap => writeln!(t, "    tc{i}.{name} = gr.{xyz};"),
+                TexGen::Off => Ok(()),
+            }
+            .expect(w);
+        }
+        writeln!(t, "    gl_TexCoord[{i}] = gl_TextureMatrix[{i}] * tc{i};").expect(w);
+    }
     t
+}
+
+/// The samplers of the textured units (`uniform samplerXD u_texI;`), and the fragment part
+/// that applies each unit in turn to the colour `c`, as fixed-function texture
+/// environments do (spec table 3.22; for RGBA textures).
+fn texturing(key: &ShadingKey) -> (String, String) {
+    let (mut decl, mut apply) = (String::new(), String::new());
+    let w = "a String takes every write";
+    for (i, u) in key.textured_units() {
+        let (ty, sample) = sampler(&u, i);
+        writeln!(decl, "uniform {ty} u_tex{i};").expect(w);
+        writeln!(apply, "    vec4 tx{i} = {sample};").expect(w);
+        let x = format!("tx{i}");
+        let op = match u.env {
+            TexEnv::Modulate => format!("    c *= {x};\n"),
+            TexEnv::Replace => format!("    c = {x};\n"),
+            TexEnv::Decal => format!("    c = vec4(mix(c.rgb, {x}.rgb, {x}.a), c.a);\n"),
+            TexEnv::Add => format!("    c = vec4(min(c.rgb + {x}.rgb, 1.0), c.a * {x}.a);\n"),
+            TexEnv::Blend => format!("    c = vec4(mix(c.rgb, gl_TextureEnvColor[{i}].rgb, {x}.rgb), c.a * {x}.a);\n"),
+        };
+        apply.push_str(&op);
+    }
+    (decl, apply)
+}
+
+/// The sampler type and the sampling expression of unit `i` (projective where GL divides by
+/// q: every target but the cube map, whose coordinate is a direction).
+fn sampler(u: &UnitKey, i: usize) -> (&'static str, String) {
+    match u.target {
+        TexTarget::D1 => ("sampler1D", format!("texture1DProj(u_tex{i}, gl_TexCoord[{i}])")),
+        TexTarget::D3 => ("sampler3D", format!("texture3DProj(u_tex{i}, gl_TexCoord[{i}])")),
+        TexTarget::Cube => ("samplerCube", format!("textureCube(u_tex{i}, gl_TexCoord[{i}].stp)")),
+        TexTarget::D2 | TexTarget::None => ("sampler2D", format!("texture2DProj(u_tex{i}, gl_TexCoord[{i}])")),
+    }
 }
 
 /// Fog as the fixed-function pipeline fogs: (vertex part, fragment part).
@@ -345,7 +383,9 @@ fn build(g: &glow::Context, v: &Variant, ramp_unit: u32, ramp_map: (f32, f32)) -
         }
         g.use_program(Some(p));
         g.uniform_1_i32(g.get_uniform_location(p, "u_ramp").as_ref(), ramp_unit as i32);
-        g.uniform_1_i32(g.get_uniform_location(p, "u_tex").as_ref(), 0);
+        for (i, _) in v.key.textured_units() {
+            g.uniform_1_i32(g.get_uniform_location(p, &format!("u_tex{i}")).as_ref(), i as i32);
+        }
         g.uniform_2_f32(g.get_uniform_location(p, "u_ramp_map").as_ref(), ramp_map.0, ramp_map.1);
         g.use_program(None);
         Ok(p)

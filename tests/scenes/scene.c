@@ -331,6 +331,97 @@ static void make_checker(void)
 }
 
 /*
+ * multitex: the sphere of sphere_dir textured on three units at once, every coordinate
+ * generated (issue 9, item 10):
+ *   unit 0: the 8x8 checker (2D), GL_MODULATE, S and T object linear, planes (2,0,0,0) and
+ *           (0,2,0,0);
+ *   unit 1: an 8-texel 1D ramp (0.3 k/7, 0.15, 0.3 - 0.3 k/7, 1), GL_ADD, S eye linear,
+ *           plane (0, 0.5, 0, 0.5);
+ *   unit 2: a cube map, each face one colour with alpha 0.5, GL_DECAL, S, T, R reflection
+ *           map.
+ * Nearest filtering throughout. SCENE_UNLIT="r,g,b": lighting off and glColor(r,g,b) (the
+ * fixed-function texturing of a flat colour: the test's oracle). SCENE_LIST: from a list.
+ */
+static void scene_multitex(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    make_checker();
+    glEnable(GL_TEXTURE_2D);
+    GLfloat sp[4] = {2, 0, 0, 0}, tp[4] = {0, 2, 0, 0}, ep[4] = {0, 0.5f, 0, 0.5f};
+    glTexGeni(GL_S, GL_TEXTURE_GEN_MODE, GL_OBJECT_LINEAR);
+    glTexGeni(GL_T, GL_TEXTURE_GEN_MODE, GL_OBJECT_LINEAR);
+    glTexGenfv(GL_S, GL_OBJECT_PLANE, sp);
+    glTexGenfv(GL_T, GL_OBJECT_PLANE, tp);
+    glEnable(GL_TEXTURE_GEN_S);
+    glEnable(GL_TEXTURE_GEN_T);
+
+    glActiveTexture(GL_TEXTURE1);
+    static unsigned char ramp[8 * 4];
+    for (int k = 0; k < 8; k++) {
+        ramp[4 * k] = (unsigned char)(0.3 * 255 * k / 7);
+        ramp[4 * k + 1] = 38;
+        ramp[4 * k + 2] = (unsigned char)(0.3 * 255 * (7 - k) / 7);
+        ramp[4 * k + 3] = 255;
+    }
+    GLuint t1;
+    glGenTextures(1, &t1);
+    glBindTexture(GL_TEXTURE_1D, t1);
+    glTexImage1D(GL_TEXTURE_1D, 0, GL_RGBA, 8, 0, GL_RGBA, GL_UNSIGNED_BYTE, ramp);
+    glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_ADD);
+    glTexGeni(GL_S, GL_TEXTURE_GEN_MODE, GL_EYE_LINEAR);
+    glTexGenfv(GL_S, GL_EYE_PLANE, ep); /* identity modelview: eye plane as given */
+    glEnable(GL_TEXTURE_GEN_S);
+    glEnable(GL_TEXTURE_1D);
+
+    glActiveTexture(GL_TEXTURE2);
+    static const unsigned char faces[6][4] = {
+        {255, 0, 0, 128}, {0, 255, 0, 128}, {0, 0, 255, 128},
+        {255, 255, 0, 128}, {0, 255, 255, 128}, {255, 0, 255, 128},
+    };
+    GLuint t2;
+    glGenTextures(1, &t2);
+    glBindTexture(GL_TEXTURE_CUBE_MAP, t2);
+    for (int f = 0; f < 6; f++) {
+        unsigned char img[2 * 2 * 4];
+        for (int k = 0; k < 4; k++)
+            memcpy(img + 4 * k, faces[f], 4);
+        glTexImage2D(GL_TEXTURE_CUBE_MAP_POSITIVE_X + f, 0, GL_RGBA, 2, 2, 0, GL_RGBA, GL_UNSIGNED_BYTE, img);
+    }
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_DECAL);
+    glTexGeni(GL_S, GL_TEXTURE_GEN_MODE, GL_REFLECTION_MAP);
+    glTexGeni(GL_T, GL_TEXTURE_GEN_MODE, GL_REFLECTION_MAP);
+    glTexGeni(GL_R, GL_TEXTURE_GEN_MODE, GL_REFLECTION_MAP);
+    glEnable(GL_TEXTURE_GEN_S);
+    glEnable(GL_TEXTURE_GEN_T);
+    glEnable(GL_TEXTURE_GEN_R);
+    glEnable(GL_TEXTURE_CUBE_MAP);
+    glActiveTexture(GL_TEXTURE0);
+
+    const char *unlit = getenv("SCENE_UNLIT");
+    if (unlit) {
+        float r = 0, g = 0, b = 0;
+        sscanf(unlit, "%f,%f,%f", &r, &g, &b);
+        glDisable(GL_LIGHTING);
+        glColor4f(r, g, b, 1.0f);
+    }
+    if (getenv("SCENE_LIST")) {
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        sphere(1.0, 1.0f, 0);
+        glEndList();
+        glCallList(l);
+    } else {
+        sphere(1.0, 1.0f, 0);
+    }
+}
+
+/*
  * texgen_immediate / texgen_list: the lit sphere of sphere_dir with the checker texture
  * applied by sphere-map texture coordinate generation (S and T), GL_MODULATE: environment
  * mapping as the old demos do it. Drawn in immediate mode or from a display list.
@@ -1551,6 +1642,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "ellipsoid_normalize")) scene_ellipsoid_normalize();
     else if (!strcmp(name, "colormat")) scene_colormat();
     else if (!strcmp(name, "textured")) scene_textured();
+    else if (!strcmp(name, "multitex")) scene_multitex();
     else if (!strcmp(name, "unlit")) scene_unlit();
     else if (!strcmp(name, "mixed")) scene_mixed();
     else if (!strcmp(name, "degenerate_small")) scene_degenerate(1e-30f);

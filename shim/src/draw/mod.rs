@@ -17,6 +17,7 @@ use crate::config;
 use crate::gpu::Gpu;
 use celgl::plan::{self, Decision, DrawKind, Driver, PassReason, Path, Plan, PlanSettings, Stock};
 use celgl::ramp::Ramp;
+use celgl::shading::TexTarget;
 use celgl::state::GlState;
 use celgl::toon::{Lights, NormalTransform};
 use glam::{Mat4, Vec3, Vec4};
@@ -417,36 +418,46 @@ impl plan::Facts for ShimFacts<'_> {
         self.draw.gpu().map(|g| Driver { multitexture: true, max_units: g.max_units, glsl: g.glsl })
     }
 
-    fn unit0_texture_complete(&mut self) -> bool {
-        unit0_texture_2d_complete(self.st)
+    fn texture_complete(&mut self, unit: usize, target: TexTarget) -> bool {
+        texture_complete(self.st, unit, target)
     }
 }
 
-/// Whether the 2D texture bound on unit 0 is complete, asked of the driver: its base level has
-/// an image, and under a mipmap filter (without GL_GENERATE_MIPMAP) the next level and the
-/// 1x1 level exist too. (A full chain check would cost a query per level on every draw; a
-/// missing chain is missing from level 1 on in practice.)
-fn unit0_texture_2d_complete(st: &GlState) -> bool {
-    let _unit0 = (st.active_texture != 0).then(|| scope::ActiveUnit::select(0, st));
+/// Whether the texture of `target` bound on unit `unit` is complete, asked of the driver: its
+/// base level has an image (a cube map: its +X face), and under a mipmap filter (without
+/// GL_GENERATE_MIPMAP) the next level and the 1x1 level exist too. (A full chain check would
+/// cost a query per level on every draw; a missing chain is missing from level 1 on in
+/// practice.)
+fn texture_complete(st: &GlState, unit: usize, target: TexTarget) -> bool {
+    use celgl::gl as e;
+    let (bind, image) = match target {
+        TexTarget::None => return false,
+        TexTarget::D1 => (e::TEXTURE_1D, e::TEXTURE_1D),
+        TexTarget::D2 => (e::TEXTURE_2D, e::TEXTURE_2D),
+        TexTarget::D3 => (e::TEXTURE_3D, e::TEXTURE_3D),
+        TexTarget::Cube => (e::TEXTURE_CUBE_MAP, e::TEXTURE_CUBE_MAP_POSITIVE_X),
+    };
+    let _unit = (st.active_texture != unit).then(|| scope::ActiveUnit::select(unit as u32, st));
     let int = |f: &dyn Fn(&mut i32)| {
         let mut v = 0;
         f(&mut v);
         v
     };
-    let tex = |p: u32| int(&|v| crate::real::call!(glGetTexParameteriv(celgl::gl::TEXTURE_2D, p, v)));
-    let level = |l: i32, p: u32| int(&|v| crate::real::call!(glGetTexLevelParameteriv(celgl::gl::TEXTURE_2D, l, p, v)));
-    let base = tex(celgl::gl::TEXTURE_BASE_LEVEL).max(0);
-    let (w, h) = (level(base, celgl::gl::TEXTURE_WIDTH), level(base, celgl::gl::TEXTURE_HEIGHT));
-    if w <= 0 || h <= 0 {
+    let tex = |p: u32| int(&|v| crate::real::call!(glGetTexParameteriv(bind, p, v)));
+    let level = |l: i32, p: u32| int(&|v| crate::real::call!(glGetTexLevelParameteriv(image, l, p, v)));
+    let base = tex(e::TEXTURE_BASE_LEVEL).max(0);
+    let (w, h) = (level(base, e::TEXTURE_WIDTH), level(base, e::TEXTURE_HEIGHT));
+    let d = if target == TexTarget::D3 { level(base, e::TEXTURE_DEPTH) } else { 1 };
+    if w <= 0 || h <= 0 || d <= 0 {
         return false;
     }
-    let min = tex(celgl::gl::TEXTURE_MIN_FILTER) as u32;
-    if min == celgl::gl::NEAREST || min == celgl::gl::LINEAR || tex(celgl::gl::GENERATE_MIPMAP) != 0 {
+    let min = tex(e::TEXTURE_MIN_FILTER) as u32;
+    if min == e::NEAREST || min == e::LINEAR || tex(e::GENERATE_MIPMAP) != 0 {
         return true;
     }
-    let top = base + (31 - (w.max(h) as u32).leading_zeros()) as i32; // the 1x1 level
-    let last = top.min(tex(celgl::gl::TEXTURE_MAX_LEVEL));
-    [base + 1, last].iter().filter(|&&l| l > base && l <= last).all(|&l| level(l, celgl::gl::TEXTURE_WIDTH) > 0)
+    let top = base + (31 - (w.max(h).max(d) as u32).leading_zeros()) as i32; // the 1x1 level
+    let last = top.min(tex(e::TEXTURE_MAX_LEVEL));
+    [base + 1, last].iter().filter(|&&l| l > base && l <= last).all(|&l| level(l, e::TEXTURE_WIDTH) > 0)
 }
 
 #[inline]
