@@ -250,6 +250,7 @@ fn families(
     wanted: &BTreeSet<String>,
     hand: &BTreeSet<String>,
     exported: &mut Vec<String>,
+    slots: &mut Slots,
     sig: &dyn Fn(&Command, bool) -> String,
 ) {
     let pat = |names: &[&str]| names.iter().map(|n| format!("celgl::gl::{n}")).collect::<Vec<_>>().join(" | ");
@@ -317,7 +318,7 @@ fn families(
                 "\n/// Exported `{name}`: its values (by the count table) to `hooks::{hook}`, then the driver's."
             )
             .unwrap();
-            writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+            slotted(v, slots, &name, c, Slot::State, sig);
             if !allowed_in_begin_end(&name) {
                 // Only forwarded between glBegin and glEnd: the driver rejects it.
                 writeln!(v, "    if crate::begin_end::rejected() {{").unwrap();
@@ -364,6 +365,54 @@ fn families(
             exported.push(name);
         }
     }
+}
+
+/// How a slotted export's slot is switched (see shim/src/slots.rs).
+#[derive(Clone, Copy, PartialEq)]
+enum Slot {
+    /// Needed only while a current context is followed: the real function while none is.
+    Follow,
+    /// A state call the model must always see: the real function only under mode=off.
+    State,
+}
+
+/// The slotted exports so far: (name, how its slot is switched), in slot order.
+type Slots = Vec<(String, Slot)>;
+
+/// Writes the exported `name` as a trampoline through its slot (x86-64: one `jmp`), and the
+/// head of its hook `hook_<name>` (the caller writes the body and the closing brace).
+fn slotted(
+    v: &mut String,
+    slots: &mut Slots,
+    name: &str,
+    c: &Command,
+    kind: Slot,
+    sig: &dyn Fn(&Command, bool) -> String,
+) {
+    let index = slots.len();
+    slots.push((name.to_string(), kind));
+    let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
+    writeln!(v, "\n/// Exported `{name}`: a jump through its slot (`hook_{name}` or the driver's `{name}`).").unwrap();
+    writeln!(v, "#[cfg(target_arch = \"x86_64\")]\n#[unsafe(naked)]\n#[no_mangle]").unwrap();
+    writeln!(v, "pub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+    writeln!(
+        v,
+        "    // SAFETY: a tail jump to the slot's target, a function of this signature (the hook or the driver's): arguments, stack and return address are the caller's."
+    )
+    .unwrap();
+    writeln!(
+        v,
+        "    core::arch::naked_asm!(\"jmp qword ptr [rip + {{slots}} + {}]\", slots = sym crate::generated::SLOTS)\n}}",
+        index * 8
+    )
+    .unwrap();
+    writeln!(v, "\n/// Exported `{name}` (no trampoline on this architecture): its hook.").unwrap();
+    writeln!(v, "#[cfg(not(target_arch = \"x86_64\"))]\n#[no_mangle]").unwrap();
+    writeln!(v, "pub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+    writeln!(v, "    // SAFETY: the hook of the same signature, with the caller's arguments.").unwrap();
+    writeln!(v, "    unsafe {{ hook_{name}({}) }}\n}}", call_args.join(", ")).unwrap();
+    writeln!(v, "\n/// The hook behind `{name}`'s slot.").unwrap();
+    writeln!(v, "pub unsafe extern \"C\" fn hook_{name}{} {{", sig(c, true)).unwrap();
 }
 
 fn main() {
@@ -448,6 +497,7 @@ fn main() {
     let re_families: [(&str, &str); 4] =
         [("glVertex", "vertex"), ("glNormal", "normal"), ("glColor", "color"), ("glTexCoord", "texcoord")];
     let mut exported = Vec::new();
+    let mut slots: Slots = Vec::new();
     for name in &wanted {
         let Some((prefix, hook)) = re_families.iter().find(|(p, _)| name.starts_with(p)) else {
             continue;
@@ -526,7 +576,7 @@ fn main() {
             "\n/// Exported `{name}`: converted and handed to `hooks::{hook}`, then forwarded unless consumed."
         )
         .unwrap();
-        writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+        slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
         if vector {
             let p = &c.params[0].name;
             writeln!(v, "    if p_{p}.is_null() {{\n        return;\n    }}").unwrap();
@@ -549,7 +599,7 @@ fn main() {
     }
     let hand = hand_exports("src/hooks.rs");
     let window = hand_exports("src/window.rs");
-    families(&mut v, &commands, &wanted, &hand, &mut exported, &sig);
+    families(&mut v, &commands, &wanted, &hand, &mut exported, &mut slots, &sig);
 
     // Every other GL command: a pass-through that first draws the split path's pending batch,
     // so the batch keeps its place in the program's command order. Hand-written hooks
@@ -562,7 +612,7 @@ fn main() {
         let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
         let ret = rust_type(&c.ret);
         writeln!(v, "\n/// Exported `{name}`: the pending batch first, then the driver's.").unwrap();
-        writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+        slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
         if makes_vertices(name) {
             writeln!(v, "    crate::begin_end::hand_over();").unwrap();
             writeln!(v, "    crate::batch::flush_pending();").unwrap();
@@ -590,6 +640,29 @@ fn main() {
         writeln!(v, "    }}\n}}").unwrap();
         exported.push(name.clone());
     }
+    // The slots, and the switch between each slot's hook and its real function.
+    writeln!(v, "\n/// The slot of every slotted export, in the order of `SLOT_NAMES`: the address its trampoline jumps to (its hook until `retarget`).").unwrap();
+    writeln!(v, "pub static SLOTS: [core::sync::atomic::AtomicPtr<core::ffi::c_void>; {}] = [", slots.len()).unwrap();
+    for (name, _) in &slots {
+        writeln!(v, "    core::sync::atomic::AtomicPtr::new(hook_{name} as *mut core::ffi::c_void),").unwrap();
+    }
+    writeln!(v, "];").unwrap();
+    writeln!(v, "\n/// The slotted exports by name, in slot order, with whether each is a state call (`true`: the real function only under mode=off).").unwrap();
+    writeln!(v, "pub const SLOT_NAMES: &[(&str, bool)] = &[").unwrap();
+    for (name, kind) in &slots {
+        writeln!(v, "    (\"{name}\", {}),", *kind == Slot::State).unwrap();
+    }
+    writeln!(v, "];").unwrap();
+    writeln!(v, "\n/// Points every slot at its hook, or at the driver's function (where it has one) for the slots that need no hook now: with `follow_real` the ones needed only while a context is followed, with `state_real` the state calls too.").unwrap();
+    writeln!(v, "pub fn retarget(r: &crate::real::RealGl, follow_real: bool, state_real: bool) {{").unwrap();
+    writeln!(v, "    use core::ffi::c_void;\n    let set = |i: usize, hook: *mut c_void, real: Option<*mut c_void>, to_real: bool| {{").unwrap();
+    writeln!(v, "        let target = if to_real {{ real.unwrap_or(hook) }} else {{ hook }};").unwrap();
+    writeln!(v, "        SLOTS[i].store(target, core::sync::atomic::Ordering::Relaxed);\n    }};").unwrap();
+    for (i, (name, kind)) in slots.iter().enumerate() {
+        let flag = if *kind == Slot::State { "state_real" } else { "follow_real" };
+        writeln!(v, "    set({i}, hook_{name} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});").unwrap();
+    }
+    writeln!(v, "}}").unwrap();
     println!("cargo:rerun-if-changed=src/hooks.rs");
     println!("cargo:rerun-if-changed=src/window.rs");
 

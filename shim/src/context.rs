@@ -12,7 +12,7 @@ use celgl::state::GlState;
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::AtomicUsize;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The display lists of one share group (contexts created sharing lists share this).
@@ -79,7 +79,7 @@ impl Drop for Context {
     /// counting in the hot path's counters.
     fn drop(&mut self) {
         if self.tracked {
-            TRACKING.fetch_sub(1, Ordering::AcqRel);
+            crate::slots::track(false);
         }
         // Nothing may be drawn or put back on a context that is going away.
         self.draw.forget();
@@ -175,6 +175,7 @@ fn with_parked<R>(f: impl FnOnce(&mut HashMap<usize, Box<Context>>) -> R) -> R {
 
 /// Called after a successful MakeCurrent of `key` (0: no context) on this thread.
 pub fn make_current(key: usize) {
+    crate::slots::arm();
     let _ = CURRENT.try_with(|slot| {
         let Ok(mut slot) = slot.try_borrow_mut() else {
             return;
@@ -302,11 +303,9 @@ fn update_tracking(c: &mut Context, need: bool) {
         return;
     }
     c.tracked = need;
+    crate::slots::track(need);
     if need {
-        TRACKING.fetch_add(1, Ordering::AcqRel);
         fetch_current_attributes(&mut c.state);
-    } else {
-        TRACKING.fetch_sub(1, Ordering::AcqRel);
     }
 }
 

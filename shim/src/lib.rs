@@ -17,6 +17,7 @@ pub mod gpu;
 pub mod hooks;
 pub mod real;
 pub mod shader;
+pub mod slots;
 pub mod window;
 
 /// The generated entry points (glVertex*, glNormal*, glColor*, glTexCoord*, the pass-throughs)

@@ -1,0 +1,57 @@
+//! Free forwarding. Most exports (shim/build.rs: the generated ones) are trampolines, one
+//! `jmp *slot(%rip)` on x86-64, through a process-wide slot that holds either the export's
+//! hook or the driver's function. A slot points at the driver's function only while no call
+//! of that export can matter to celgl in any thread:
+//! - `Follow` slots (vertex attributes and every pass-through): while no current context is
+//!   followed ([`crate::context::TRACKING`] is zero). Their hooks do something only for a
+//!   followed context: the attribute hooks return at once when TRACKING is zero, and the
+//!   pass-throughs only draw a pending split batch or hand a recorded primitive over, both of
+//!   which exist only on a lit, current, unbroken context, which is followed. The current
+//!   attributes missed meanwhile are read back from the driver when following starts.
+//! - `State` slots (the state calls the model follows): only under mode=off, where the model
+//!   is never used.
+//!
+//! Hooks are always correct; the real function is the optimisation. So the slots start at
+//! the hooks and are switched only once the driver's table has been resolved, at the first
+//! MakeCurrent ([`arm`]); every later change of TRACKING goes through [`track`], which
+//! switches them under one lock when TRACKING leaves or reaches zero, before the thread that
+//! changed it makes its next call. A hook is still entered by threads whose context is not
+//! followed while another's is: each checks its own thread's context (as before).
+
+use crate::context::TRACKING;
+use std::sync::atomic::Ordering;
+use std::sync::Mutex;
+
+/// Whether the slots have been armed (the driver's table is resolved). Global because the
+/// slots are process-wide; the lock also orders every change of TRACKING with the switch.
+static SWITCH: Mutex<bool> = Mutex::new(false);
+
+/// Points the slots at what the current TRACKING and settings allow (nothing before arming).
+fn apply(armed: bool) {
+    if !armed {
+        return;
+    }
+    let off = crate::config::settings().mode == celgl::settings::Mode::Off;
+    let none_followed = TRACKING.load(Ordering::Acquire) == 0;
+    crate::generated::retarget(crate::real::gl(), off || none_followed, off);
+}
+
+/// At MakeCurrent: the driver is loaded; from now on the slots follow TRACKING.
+pub fn arm() {
+    let mut armed = SWITCH.lock().unwrap_or_else(|e| e.into_inner());
+    if !*armed {
+        *armed = true;
+        apply(true);
+    }
+}
+
+/// Counts a context in or out of TRACKING (`start`: in), switching the slots when it
+/// reaches or leaves zero.
+pub fn track(start: bool) {
+    let armed = SWITCH.lock().unwrap_or_else(|e| e.into_inner());
+    let before = if start { TRACKING.fetch_add(1, Ordering::AcqRel) } else { TRACKING.fetch_sub(1, Ordering::AcqRel) };
+    let after = if start { before + 1 } else { before - 1 };
+    if (before == 0) != (after == 0) {
+        apply(*armed);
+    }
+}
