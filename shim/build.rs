@@ -640,11 +640,26 @@ fn main() {
         writeln!(v, "    }}\n}}").unwrap();
         exported.push(name.clone());
     }
+    // The hand-written exports of hooks.rs are trampolines too (its `export!` macro): state
+    // slots, whose hooks are `crate::hooks::<name>::hook`; their offsets by name.
+    writeln!(v, "\n/// The slot of each hand-written export of hooks.rs, by name.\n#[allow(non_upper_case_globals)]\npub mod slot {{").unwrap();
+    for h in &hand {
+        writeln!(v, "    pub const {h}: usize = {};", slots.len()).unwrap();
+        slots.push((h.clone(), Slot::State));
+    }
+    writeln!(v, "}}").unwrap();
+    let hook_path = |name: &str| {
+        if hand.contains(name) {
+            format!("crate::hooks::{name}::hook")
+        } else {
+            format!("hook_{name}")
+        }
+    };
     // The slots, and the switch between each slot's hook and its real function.
     writeln!(v, "\n/// The slot of every slotted export, in the order of `SLOT_NAMES`: the address its trampoline jumps to (its hook until `retarget`).").unwrap();
     writeln!(v, "pub static SLOTS: [core::sync::atomic::AtomicPtr<core::ffi::c_void>; {}] = [", slots.len()).unwrap();
     for (name, _) in &slots {
-        writeln!(v, "    core::sync::atomic::AtomicPtr::new(hook_{name} as *mut core::ffi::c_void),").unwrap();
+        writeln!(v, "    core::sync::atomic::AtomicPtr::new({} as *mut core::ffi::c_void),", hook_path(name)).unwrap();
     }
     writeln!(v, "];").unwrap();
     writeln!(v, "\n/// The slotted exports by name, in slot order, with whether each is a state call (`true`: the real function only under mode=off).").unwrap();
@@ -660,7 +675,7 @@ fn main() {
     writeln!(v, "        SLOTS[i].store(target, core::sync::atomic::Ordering::Relaxed);\n    }};").unwrap();
     for (i, (name, kind)) in slots.iter().enumerate() {
         let flag = if *kind == Slot::State { "state_real" } else { "follow_real" };
-        writeln!(v, "    set({i}, hook_{name} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});").unwrap();
+        writeln!(v, "    set({i}, {} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});", hook_path(name)).unwrap();
     }
     writeln!(v, "}}").unwrap();
     println!("cargo:rerun-if-changed=src/hooks.rs");

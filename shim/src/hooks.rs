@@ -176,48 +176,71 @@ pub fn tex_gen(coord: u32, pname: u32, v: &[u32]) {
 /// materials are baked into its colours). `begin_end`: allowed between glBegin and glEnd,
 /// the body does everything; `hands_over`: allowed there, but makes vertices celgl cannot
 /// record, so a recorded primitive is handed to the driver first.
+///
+/// The export itself is a trampoline through its slot (`crate::slots`, a state slot: the
+/// driver's function only under mode=off); the body is the hook `<name>::hook`.
 macro_rules! export {
-    (begin_end; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+    (@slotted $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),*) $(-> $ret:ty)? $body:block) => {
         $(#[$m])*
+        #[cfg(target_arch = "x86_64")]
+        #[unsafe(naked)]
         #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) $body
+        pub unsafe extern "C" fn $name($($p: $t),*) $(-> $ret)? {
+            // SAFETY: a tail jump to the slot's target, a function of this signature (the hook
+            // or the driver's): arguments, stack and return address are the caller's.
+            core::arch::naked_asm!(
+                "jmp qword ptr [rip + {slots} + {offset}]",
+                slots = sym crate::generated::SLOTS,
+                offset = const crate::generated::slot::$name * 8,
+            )
+        }
+        $(#[$m])*
+        #[cfg(not(target_arch = "x86_64"))]
+        #[no_mangle]
+        pub unsafe extern "C" fn $name($($p: $t),*) $(-> $ret)? {
+            // SAFETY: the hook of the same signature, with the caller's arguments.
+            unsafe { $name::hook($($p),*) }
+        }
+        /// The hook behind the export's slot.
+        #[allow(non_snake_case)]
+        pub mod $name {
+            #[allow(unused_imports)]
+            use super::*;
+            /// The hook: what the export does while its slot points here.
+            pub unsafe extern "C" fn hook($($p: $t),*) $(-> $ret)? $body
+        }
+    };
+    (begin_end; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) $body);
     };
     (hands_over; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
-        $(#[$m])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
             crate::begin_end::hand_over();
             crate::batch::flush_pending();
             $body
-        }
+        });
     };
     (keep_batch; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
-        $(#[$m])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
             if crate::begin_end::rejected() {
                 call!($name($($p),*));
                 return;
             }
             $body
-        }
+        });
     };
     ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
-        $(#[$m])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
             if crate::begin_end::rejected() {
                 call!($name($($p),*));
                 return;
             }
             crate::batch::flush_pending();
             $body
-        }
+        });
     };
     ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) -> $ret:ty $body:block) => {
-        $(#[$m])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) -> $ret {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) -> $ret {
             if crate::begin_end::rejected() {
                 return match crate::real::gl().$name {
                     // SAFETY: the real driver's function, with the caller's arguments.
@@ -228,7 +251,7 @@ macro_rules! export {
             }
             crate::batch::flush_pending();
             $body
-        }
+        });
     };
 }
 

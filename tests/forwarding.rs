@@ -1,0 +1,65 @@
+//! Free forwarding (shim/src/slots.rs): every export is a one-instruction trampoline whose slot
+//! holds the driver's function while nothing needs the call, and celgl's hook otherwise.
+//! tests/programs/forwarding.c prints, at each point of a small program, where a few exports
+//! send their calls; the expectations are the rules of the design: attribute and pass-through
+//! calls reach the driver directly while no current context has lighting on or a list
+//! compiling, state calls always reach the model (except under mode=off, where everything
+//! goes to the driver); x86-64 only (elsewhere the exports are ordinary functions).
+//!
+//! Needs gcc, libosmesa6-dev, and `cargo build --release`.
+#![cfg(target_arch = "x86_64")]
+
+mod common;
+
+use common::*;
+use std::process::Command;
+
+fn run(config: Option<&str>) -> String {
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/forwarding.c");
+    let bin = artifact_dir().join("forwarding");
+    celgl_launcher::cc::compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "dl"])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut cmd = Command::new("timeout");
+    cmd.arg("60").arg(&bin).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG").env_remove("CELGL_CONFIG_FILE");
+    if let Some(c) = config {
+        cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
+    }
+    let o = cmd.output().expect("run forwarding");
+    assert!(o.status.success(), "{config:?}: {}\n{}", o.status, String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// What each phase should print for each name under `mode`.
+fn expected(mode: &str) -> String {
+    let follow = ["glVertex3f", "glNormal3f", "glColor4f", "glTexCoord2f", "glClear", "glViewport"];
+    let state = ["glEnable", "glLightfv", "glMaterialfv", "glBegin", "glCallList"];
+    let mut out = String::new();
+    for (phase, followed) in [
+        ("unlit", false),
+        ("lit", true),
+        ("unlit_again", false),
+        ("compiling", true),
+        ("compiled", false),
+        ("none_current", false),
+    ] {
+        for n in follow {
+            let w = if followed && mode != "off" { "celgl" } else { "driver" };
+            out += &format!("{phase} {n} {w}\n");
+        }
+        for n in state {
+            let w = if mode == "off" { "driver" } else { "celgl" };
+            out += &format!("{phase} {n} {w}\n");
+        }
+    }
+    out
+}
+
+#[test]
+fn exports_jump_to_the_driver_while_nothing_is_followed() {
+    let stock = run(None);
+    assert!(stock.lines().all(|l| l.ends_with(" stock")) && stock.lines().count() == 66, "{stock}");
+    for mode in ["auto", "split", "vertex", "pixel", "off"] {
+        let got = run(Some(&format!("mode={mode}")));
+        assert_eq!(got, expected(mode), "mode={mode}");
+    }
+}
