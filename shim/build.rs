@@ -675,7 +675,8 @@ fn main() {
     writeln!(v, "        SLOTS[i].store(target, core::sync::atomic::Ordering::Relaxed);\n    }};").unwrap();
     for (i, (name, kind)) in slots.iter().enumerate() {
         let flag = if *kind == Slot::State { "state_real" } else { "follow_real" };
-        writeln!(v, "    set({i}, {} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});", hook_path(name)).unwrap();
+        writeln!(v, "    set({i}, {} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});", hook_path(name))
+            .unwrap();
     }
     writeln!(v, "}}").unwrap();
     println!("cargo:rerun-if-changed=src/hooks.rs");

@@ -69,7 +69,7 @@ pub struct ListRun {
 impl StateOp {
     /// Whether applying this op can change the state's [`crate::shading::ShadingKey`]
     /// (colours, normals, texture coordinates, matrices and materials cannot).
-    fn may_change_key(&self) -> bool {
+    pub fn may_change_key(&self) -> bool {
         !matches!(
             self,
             StateOp::Color(_)
@@ -205,6 +205,11 @@ impl DisplayLists {
             let end = first as u64 + range as u64;
             self.lists.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
         }
+    }
+
+    /// The recorded ops of list `l` (None: unknown).
+    pub fn ops(&self, l: u32) -> Option<&[StateOp]> {
+        self.lists.get(&l).map(Vec::as_slice)
     }
 
     /// Whether the model knows list `l`.

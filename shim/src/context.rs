@@ -6,8 +6,9 @@
 
 use crate::config;
 use crate::draw::Draw;
+use crate::lists::Lists;
 use celgl::gl as e;
-use celgl::ops::{DisplayLists, StateOp};
+use celgl::ops::StateOp;
 use celgl::state::GlState;
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
@@ -16,7 +17,7 @@ use std::sync::atomic::AtomicUsize;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The display lists of one share group (contexts created sharing lists share this).
-pub type SharedLists = Arc<Mutex<DisplayLists>>;
+pub type SharedLists = Arc<Mutex<Lists>>;
 
 /// Everything celgl keeps for one GL context.
 pub struct Context {
@@ -57,7 +58,7 @@ impl Context {
 
     /// The share group's lists, locked (a panic elsewhere cannot leave them half-updated in
     /// a way that matters, so a poisoned lock is taken over).
-    pub fn lists(&self) -> MutexGuard<'_, DisplayLists> {
+    pub fn lists(&self) -> MutexGuard<'_, Lists> {
         self.lists.lock().unwrap_or_else(|e| e.into_inner())
     }
 

@@ -564,6 +564,9 @@ export!(
 /// draws do not share one key does nothing and returns false (the caller goes list by list).
 fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnce()) -> bool {
     let step = with_current(|c| {
+        if let Some(bound) = call_summarised(c, names) {
+            return Some((bound, None)); // the model replays the list in place afterwards
+        }
         if !c.state.compiling_only() {
             let run = c.lists().run(names.iter(), &c.state);
             if whole_run && !run.uniform {
@@ -603,6 +606,26 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
         }
     });
     true
+}
+
+/// A call of one list with a summary (`crate::lists::Summary`: it cannot change the shading
+/// key and calls no list), outside list compilation: the program is bound for it as the walk
+/// of `call_lists` would bind it, without the walk. Its first draw sees the state as it is now
+/// but for the shade model, which the summary gives. None: not such a call.
+fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option<bool> {
+    if c.state.list_mode.is_some() || names.len() != 1 {
+        return None;
+    }
+    let s = c.lists().summary(names.iter().next()?)?;
+    if !s.draws {
+        return Some(false);
+    }
+    let entry = c.state.shade_model;
+    let flat = s.flat[(entry == gl::FLAT) as usize];
+    c.state.shade_model = s.first_shade.unwrap_or(entry);
+    let bound = c.draw.program_begin(&c.state, DrawKind::List { uniform: true, flat });
+    c.state.shade_model = entry;
+    Some(bound)
 }
 
 /// While a list compiles, glCallList(s) inside it are recorded.

@@ -11,7 +11,6 @@
 
 use celgl::shading::{ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, TexEnv, TexGen};
 use glow::HasContext;
-use std::collections::HashMap;
 use std::fmt::Write as _;
 
 /// Everything the generated program depends on: the draw's shading key and where the band is
@@ -271,7 +270,7 @@ fn fog(key: &ShadingKey) -> (&'static str, String) {
 pub struct ToonPrograms {
     ramp_unit: u32,
     ramp_map: (f32, f32),
-    cache: HashMap<Variant, Option<glow::NativeProgram>>,
+    cache: crate::lists::FxHashMap<Variant, Option<glow::NativeProgram>>,
 }
 
 /// At most this many variants per context; past it the cache starts over.
@@ -280,7 +279,7 @@ const MAX_VARIANTS: usize = 64;
 impl ToonPrograms {
     /// For the ramp on `ramp_unit`, sampled at s = t * map.0 + map.1.
     pub fn new(ramp_unit: u32, ramp_map: (f32, f32)) -> ToonPrograms {
-        ToonPrograms { ramp_unit, ramp_map, cache: HashMap::new() }
+        ToonPrograms { ramp_unit, ramp_map, cache: Default::default() }
     }
 
     /// Binds the program for this variant, building it on first use. False when it cannot be

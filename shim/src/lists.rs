@@ -1,0 +1,239 @@
+//! A share group's display lists: the model's recorded state effects (`celgl::ops`), and a
+//! per-list summary computed once and dropped when the list is recompiled or deleted, so that
+//! a glCallList of a list whose ops cannot change the shading key costs no walk on a copy of
+//! the state (two `GlState` clones) and no lookup through SipHash.
+
+use celgl::gl;
+use celgl::ops::{DisplayLists, StateOp, MAX_WALK_OPS};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A cheap hasher for small integer-like keys (list names, shading variants): the Fx hash of
+/// rustc (multiply-rotate per word). Not DoS-resistant, which nothing here needs.
+#[derive(Default, Clone, Copy)]
+pub struct FxHasher(u64);
+
+impl Hasher for FxHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        for c in bytes.chunks(8) {
+            let mut w = [0u8; 8];
+            w[..c.len()].copy_from_slice(c);
+            self.write_u64(u64::from_le_bytes(w));
+        }
+    }
+    #[inline]
+    fn write_u8(&mut self, i: u8) {
+        self.write_u64(i as u64);
+    }
+    #[inline]
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(i as u64);
+    }
+    #[inline]
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    #[inline]
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+    #[inline]
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// A `HashMap` with [`FxHasher`].
+pub type FxHashMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+
+/// What a list's execution needs from the model, for a list none of whose ops can change the
+/// shading key (`StateOp::may_change_key`, glShadeModel aside: the key does not include it)
+/// and that calls no other list: its first draw then sees the key and everything the plan
+/// reads as they are when it is called, except the shade model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Summary {
+    /// The list draws something.
+    pub draws: bool,
+    /// The shade model at its first draw, when the list sets it before.
+    pub first_shade: Option<u32>,
+    /// Some draw is flat-shaded when it is called under GL_SMOOTH, and under GL_FLAT.
+    pub flat: [bool; 2],
+}
+
+impl Summary {
+    /// The summary of a list's ops; None when it does not qualify (the caller walks it).
+    pub fn of(ops: &[StateOp]) -> Option<Summary> {
+        if ops.len() >= MAX_WALK_OPS {
+            return None; // the walk's budget decides such a list
+        }
+        let mut s = Summary { draws: false, first_shade: None, flat: [false; 2] };
+        let mut shade = [gl::SMOOTH, gl::FLAT];
+        for op in ops {
+            match *op {
+                StateOp::CallList(_) => return None,
+                StateOp::ShadeModel(m) => {
+                    if m == gl::FLAT || m == gl::SMOOTH {
+                        shade = [m; 2];
+                        if !s.draws {
+                            s.first_shade = Some(m);
+                        }
+                    }
+                }
+                StateOp::Draw => {
+                    s.draws = true;
+                    for (f, &m) in s.flat.iter_mut().zip(&shade) {
+                        *f |= m == gl::FLAT;
+                    }
+                }
+                ref o if o.may_change_key() => return None,
+                _ => {}
+            }
+        }
+        Some(s)
+    }
+}
+
+/// The display lists of one share group, with their summaries.
+#[derive(Default)]
+pub struct Lists {
+    ops: DisplayLists,
+    summaries: FxHashMap<u32, Option<Summary>>,
+}
+
+impl Lists {
+    /// The summary of list `l` (None: unknown, or it does not qualify), computed on first use.
+    pub fn summary(&mut self, l: u32) -> Option<Summary> {
+        if let Some(s) = self.summaries.get(&l) {
+            return *s;
+        }
+        let s = Summary::of(self.ops.ops(l)?);
+        self.summaries.insert(l, s);
+        s
+    }
+
+    /// glEndList: the list is replaced, its summary dropped.
+    pub fn end(&mut self) -> Option<u32> {
+        let l = self.ops.end()?;
+        self.summaries.remove(&l);
+        Some(l)
+    }
+
+    /// glDeleteLists: the lists and their summaries go.
+    pub fn delete(&mut self, first: u32, range: i32) {
+        self.ops.delete(first, range);
+        let end = first as u64 + range.max(0) as u64;
+        self.summaries.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+    }
+}
+
+impl std::ops::Deref for Lists {
+    type Target = DisplayLists;
+    fn deref(&self) -> &DisplayLists {
+        &self.ops
+    }
+}
+
+impl std::ops::DerefMut for Lists {
+    /// For recording (`begin`, `record`): a list's ops change only at `end`, which drops its
+    /// summary.
+    fn deref_mut(&mut self) -> &mut DisplayLists {
+        &mut self.ops
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Vec3, Vec4};
+
+    #[test]
+    fn summaries_follow_the_shade_model_and_refuse_key_changes() {
+        let n = StateOp::Normal(Vec3::Z);
+        let flat = StateOp::ShadeModel(gl::FLAT);
+        let smooth = StateOp::ShadeModel(gl::SMOOTH);
+        let gears = [flat.clone(), n.clone(), StateOp::Draw, smooth.clone(), StateOp::Draw];
+        assert_eq!(Summary::of(&gears), Some(Summary { draws: true, first_shade: Some(gl::FLAT), flat: [true, true] }));
+        let plain = [StateOp::Color(Vec4::ONE), StateOp::Draw];
+        assert_eq!(Summary::of(&plain), Some(Summary { draws: true, first_shade: None, flat: [false, true] }));
+        let late = [StateOp::Draw, smooth];
+        assert_eq!(Summary::of(&late), Some(Summary { draws: true, first_shade: None, flat: [false, true] }));
+        assert_eq!(Summary::of(&[n]), Some(Summary { draws: false, first_shade: None, flat: [false; 2] }));
+        assert_eq!(Summary::of(&[StateOp::Enable(gl::LIGHT1, true), StateOp::Draw]), None);
+        assert_eq!(Summary::of(&[StateOp::CallList(3)]), None);
+    }
+
+    #[test]
+    fn a_recompiled_or_deleted_list_loses_its_summary() {
+        let mut l = Lists::default();
+        l.begin(1);
+        l.record(StateOp::Draw);
+        l.end();
+        assert!(l.summary(1).is_some_and(|s| s.draws));
+        l.begin(1);
+        l.record(StateOp::Enable(gl::FOG, true));
+        l.record(StateOp::Draw);
+        l.end();
+        assert_eq!(l.summary(1), None, "recompiled: the old summary is gone");
+        l.begin(2);
+        l.record(StateOp::Draw);
+        l.end();
+        assert!(l.summary(2).is_some());
+        l.delete(2, 1);
+        assert_eq!(l.summary(2), None);
+    }
+
+    /// The summary against the model's own walk (`DisplayLists::run`), on lists of random ops
+    /// (fixed seed) called under both shade models with lighting on: where a summary exists,
+    /// the walk agrees on everything the call needs from it.
+    #[test]
+    fn summaries_agree_with_the_walk() {
+        use celgl::shading::ShadingKey;
+        use celgl::state::GlState;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |n: u64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed % n
+        };
+        let (mut checked, mut refused) = (0, 0);
+        for _ in 0..2000 {
+            let ops: Vec<StateOp> = (0..next(8))
+                .map(|_| match next(8) {
+                    0 => StateOp::ShadeModel(gl::FLAT),
+                    1 => StateOp::ShadeModel(gl::SMOOTH),
+                    2 | 3 => StateOp::Draw,
+                    4 => StateOp::Normal(Vec3::new(next(3) as f32, 1.0, 0.0)),
+                    5 => StateOp::Material(gl::FRONT, gl::DIFFUSE, [0.5; 4], 4),
+                    6 => StateOp::PushMatrix,
+                    _ => StateOp::Enable(gl::LIGHT0 + next(2) as u32, next(2) == 0),
+                })
+                .collect();
+            let mut l = Lists::default();
+            l.begin(7);
+            ops.iter().for_each(|o| l.record(o.clone()));
+            l.end();
+            let Some(s) = l.summary(7) else {
+                refused += 1;
+                continue;
+            };
+            for entry in [gl::SMOOTH, gl::FLAT] {
+                let mut st = GlState::default();
+                st.apply(&StateOp::Enable(gl::LIGHTING, true));
+                st.apply(&StateOp::Enable(gl::LIGHT0, true));
+                st.apply(&StateOp::ShadeModel(entry));
+                let run = l.run([7], &st);
+                assert!(run.uniform, "{ops:?}");
+                assert_eq!(run.first.is_some(), s.draws, "{ops:?}");
+                if let Some(first) = run.first {
+                    assert_eq!(ShadingKey::of(&first), ShadingKey::of(&st), "{ops:?}");
+                    assert_eq!(first.shade_model, s.first_shade.unwrap_or(entry), "{ops:?}");
+                    assert_eq!(run.flat, s.flat[(entry == gl::FLAT) as usize], "{ops:?}");
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 500 && refused > 500, "{checked} checked, {refused} refused");
+    }
+}
