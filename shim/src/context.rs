@@ -38,6 +38,8 @@ pub struct Context {
     pub pending_restore: Option<crate::draw::PendingRestore>,
     /// Counted in [`TRACKING`]: this context's current attributes are being followed.
     tracked: bool,
+    /// mode=off (read once from the settings, not on every call).
+    off: bool,
 }
 
 impl Context {
@@ -53,6 +55,7 @@ impl Context {
             deferred_execute: None,
             pending_restore: None,
             tracked: false,
+            off: config::settings().mode == celgl::settings::Mode::Off,
         })
     }
 
@@ -111,9 +114,10 @@ pub fn created(key: usize, share: usize) {
         with_groups(|g| g.get(&share).cloned())
             .or_else(|| with_parked(|p| p.get(&share).map(|c| c.lists.clone())))
             .or_else(|| {
-                CURRENT
-                    .try_with(|slot| {
-                        slot.try_borrow()
+                THREAD
+                    .try_with(|t| {
+                        t.slot
+                            .try_borrow()
                             .ok()
                             .and_then(|s| s.as_ref().filter(|c| c.key == share).map(|c| c.lists.clone()))
                     })
@@ -134,27 +138,30 @@ pub fn created(key: usize, share: usize) {
 /// threads; the mutex is taken only in MakeCurrent and Destroy, never per draw call.
 static PARKED: Mutex<Option<HashMap<usize, Box<Context>>>> = Mutex::new(None);
 
-/// A thread's slot for its current context. The model belongs to the context, not the
-/// thread: a thread that exits with a context still current parks it, as MakeCurrent would,
-/// so the context made current elsewhere later keeps its state.
-struct Slot(RefCell<Option<Box<Context>>>);
-
-impl std::ops::Deref for Slot {
-    type Target = RefCell<Option<Box<Context>>>;
-    fn deref(&self) -> &Self::Target {
-        &self.0
-    }
+/// A thread's share of celgl: its current context and the hot hooks' state, in one
+/// thread-local so that a hook costs one thread-local lookup (a `__tls_get_addr` call in a
+/// preloaded library: Rust has no stable way to ask for the initial-exec model).
+///
+/// The model belongs to the context, not the thread: a thread that exits with a context
+/// still current parks it, as MakeCurrent would, so the context made current elsewhere later
+/// keeps its state.
+pub struct Thread {
+    /// The per-vertex hooks' state (see [`Fast`]).
+    pub fast: Fast,
+    /// The context current on this thread.
+    slot: RefCell<Option<Box<Context>>>,
 }
 
-impl Drop for Slot {
+impl Drop for Thread {
     fn drop(&mut self) {
-        let Some(mut c) = self.0.get_mut().take() else { return };
+        let Some(mut c) = self.slot.get_mut().take() else { return };
         if c.key == 0 {
             return; // never made current through a hooked MakeCurrent: nothing to find it by
         }
+        let fast = &self.fast;
         let _ = catch_unwind(AssertUnwindSafe(|| {
             if !c.broken {
-                sync_in(&mut c); // the fast path's attributes (no destructor: still readable)
+                sync_in_from(fast, &mut c); // the fast path's attributes
             }
             update_tracking(&mut c, false);
         }));
@@ -165,8 +172,27 @@ impl Drop for Slot {
 }
 
 thread_local! {
-    /// The context current on this thread.
-    static CURRENT: Slot = const { Slot(RefCell::new(None)) };
+    /// This thread's current context and hot-hook state.
+    static THREAD: Thread = const {
+        Thread {
+            fast: Fast {
+                vertex_slow: Cell::new(false),
+                attr_mode: Cell::new(FORWARD),
+                color_mode: Cell::new(FORWARD),
+                normal: Cell::new([0.0, 0.0, 1.0]),
+                color: Cell::new([1.0; 4]),
+                texcoord: Cell::new([0.0, 0.0, 0.0, 1.0]),
+                in_celgl: Cell::new(false),
+            },
+            slot: RefCell::new(None),
+        }
+    };
+}
+
+/// Runs `f` on this thread's hot-hook state; None while the thread-local is gone (thread exit).
+#[inline(always)]
+pub fn with_fast<R>(f: impl FnOnce(&Fast) -> R) -> Option<R> {
+    THREAD.try_with(|t| f(&t.fast)).ok()
 }
 
 fn with_parked<R>(f: impl FnOnce(&mut HashMap<usize, Box<Context>>) -> R) -> R {
@@ -177,8 +203,8 @@ fn with_parked<R>(f: impl FnOnce(&mut HashMap<usize, Box<Context>>) -> R) -> R {
 /// Called after a successful MakeCurrent of `key` (0: no context) on this thread.
 pub fn make_current(key: usize) {
     crate::slots::arm();
-    let _ = CURRENT.try_with(|slot| {
-        let Ok(mut slot) = slot.try_borrow_mut() else {
+    let _ = THREAD.try_with(|t| {
+        let Ok(mut slot) = t.slot.try_borrow_mut() else {
             return;
         };
         if slot.as_ref().map(|c| c.key) == Some(key) && key != 0 {
@@ -187,7 +213,7 @@ pub fn make_current(key: usize) {
         let mut old = slot.take();
         if let Some(o) = old.as_mut() {
             if !o.broken {
-                sync_in(o); // its current attributes live in the fast path while current
+                sync_in_from(&t.fast, o); // its current attributes live in the fast path while current
             }
             update_tracking(o, false); // not current: nothing to follow
         }
@@ -197,7 +223,7 @@ pub fn make_current(key: usize) {
                 with_parked(|p| p.insert(old.key, old));
             }
         }
-        sync_out(new.as_deref_mut());
+        sync_out_to(&t.fast, new.as_deref_mut());
         *slot = new;
     });
 }
@@ -206,14 +232,14 @@ pub fn make_current(key: usize) {
 pub fn destroy(key: usize) {
     with_parked(|p| p.remove(&key));
     with_groups(|g| g.remove(&key));
-    let _ = CURRENT.try_with(|slot| {
-        if let Ok(mut slot) = slot.try_borrow_mut() {
+    let _ = THREAD.try_with(|t| {
+        if let Ok(mut slot) = t.slot.try_borrow_mut() {
             if slot.as_ref().map(|c| c.key) == Some(key) {
                 if let Some(c) = slot.as_mut() {
                     update_tracking(c, false);
                 }
                 *slot = None;
-                sync_out(None);
+                sync_out_to(&t.fast, None);
             }
         }
     });
@@ -222,8 +248,8 @@ pub fn destroy(key: usize) {
 /// After the program's glEnd on a context that failed inside that primitive: put back what
 /// the abandoned primitive changed.
 pub fn finish_abandoned_primitive() {
-    let pending = CURRENT
-        .try_with(|slot| slot.try_borrow_mut().ok().and_then(|mut s| s.as_mut().and_then(|c| c.pending_restore.take())))
+    let pending = THREAD
+        .try_with(|t| t.slot.try_borrow_mut().ok().and_then(|mut s| s.as_mut().and_then(|c| c.pending_restore.take())))
         .ok()
         .flatten();
     if let Some(p) = pending {
@@ -238,7 +264,7 @@ fn install_quiet_hook() {
     ONCE.call_once(|| {
         let previous = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
-            if !FAST.try_with(|f| f.in_celgl.get()).unwrap_or(false) {
+            if !with_fast(|f| f.in_celgl.get()).unwrap_or(false) {
                 previous(info);
             }
         }));
@@ -252,8 +278,8 @@ pub const SLOW: u8 = 2; // the state model must see it (a list compiles, colour 
 
 /// The current context's current attributes and what the hot hooks must do, per thread, so
 /// that glNormal/glColor/glTexCoord/glVertex outside shaded primitives cost one thread-local
-/// load and store. Const-initialised and without destructor: the cheapest thread-local there
-/// is. The context's `GlState` is brought up to date from it on every slow-path call.
+/// load and store (part of [`Thread`], const-initialised). The context's `GlState` is brought
+/// up to date from it on every slow-path call.
 pub struct Fast {
     /// A shaded primitive is in progress: vertices take the slow path.
     pub vertex_slow: Cell<bool>,
@@ -269,21 +295,6 @@ pub struct Fast {
     in_celgl: Cell<bool>,
 }
 
-thread_local! {
-    /// The fast-path state of this thread (see [`Fast`]).
-    pub static FAST: Fast = const {
-        Fast {
-            vertex_slow: Cell::new(false),
-            attr_mode: Cell::new(FORWARD),
-            color_mode: Cell::new(FORWARD),
-            normal: Cell::new([0.0, 0.0, 1.0]),
-            color: Cell::new([1.0; 4]),
-            texcoord: Cell::new([0.0, 0.0, 0.0, 1.0]),
-            in_celgl: Cell::new(false),
-        }
-    };
-}
-
 /// How many current contexts need their current attributes followed (lighting on, or a list
 /// being compiled). While none does, the per-vertex hooks forward at the cost of one relaxed
 /// load: no thread-local access at all (a preloaded library's thread-locals go through
@@ -292,9 +303,7 @@ pub static TRACKING: AtomicUsize = AtomicUsize::new(0);
 
 /// Whether a context's current attributes must be followed.
 fn needs_tracking(c: &Context) -> bool {
-    !c.broken
-        && config::settings().mode != celgl::settings::Mode::Off
-        && (c.state.lighting.enabled || c.state.list_mode.is_some())
+    !c.broken && !c.off && (c.state.lighting.enabled || c.state.list_mode.is_some())
 }
 
 /// Starts or stops counting a context in TRACKING. On start, the current colour, normal and
@@ -328,10 +337,6 @@ fn fetch_current_attributes(s: &mut GlState) {
 }
 
 /// Copies the fast path's attributes into the model.
-fn sync_in(ctx: &mut Context) {
-    let _ = FAST.try_with(|f| sync_in_from(f, ctx));
-}
-
 fn sync_in_from(f: &Fast, ctx: &mut Context) {
     let s = &mut ctx.state;
     s.normal = glam::Vec3::from_array(f.normal.get());
@@ -341,10 +346,6 @@ fn sync_in_from(f: &Fast, ctx: &mut Context) {
 
 /// Publishes the model's attributes and the hooks' modes to the fast path, and counts the
 /// context in TRACKING when it needs following.
-fn sync_out(ctx: Option<&mut Context>) {
-    let _ = FAST.try_with(|f| sync_out_to(f, ctx));
-}
-
 fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
     if let Some(c) = ctx.as_deref_mut() {
         let need = needs_tracking(c);
@@ -387,52 +388,70 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
 /// passes the call through. A panic marks the context broken and is logged once.
 #[inline]
 pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
-    // Two thread-local lookups per call (each is a __tls_get_addr call in a preloaded library).
-    FAST.try_with(|fast| {
-        CURRENT
-            .try_with(|slot| {
-                let mut slot = slot.try_borrow_mut().ok()?;
-                let ctx = slot.get_or_insert_with(|| Context::new(0));
-                if ctx.broken {
-                    return None;
+    THREAD.try_with(|t| t.run(f, true)).ok().flatten()
+}
+
+/// The glVertex hook on a followed context: while the thread's context has a shaded primitive
+/// in progress, the vertex goes to its drawing side. One thread-local lookup, and the hooks'
+/// state is not published again afterwards (a vertex changes neither the current attributes
+/// nor what the hooks must do). True: consumed.
+#[inline]
+pub fn vertex(v: [f32; 4]) -> bool {
+    THREAD
+        .try_with(|t| t.fast.vertex_slow.get() && t.run(|c| c.draw.vertex(&c.state, v), false).unwrap_or(false))
+        .unwrap_or(false)
+}
+
+impl Thread {
+    /// [`with_current`] on this thread's slot; with `publish` the hooks' state is published
+    /// from the model afterwards (every call that may change the current attributes, the
+    /// primitive in progress or the tracking).
+    #[inline(always)]
+    fn run<R>(&self, f: impl FnOnce(&mut Context) -> R, publish: bool) -> Option<R> {
+        let fast = &self.fast;
+        let mut slot = self.slot.try_borrow_mut().ok()?;
+        let ctx = slot.get_or_insert_with(|| Context::new(0));
+        if ctx.broken {
+            return None;
+        }
+        sync_in_from(fast, ctx);
+        fast.in_celgl.set(true);
+        let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
+        fast.in_celgl.set(false);
+        match r {
+            Ok(r) => {
+                if publish {
+                    sync_out_to(fast, Some(ctx));
                 }
-                sync_in_from(fast, ctx);
-                fast.in_celgl.set(true);
-                let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
-                fast.in_celgl.set(false);
-                match r {
-                    Ok(r) => {
-                        sync_out_to(fast, Some(ctx));
-                        Some(r)
-                    }
-                    Err(e) => {
-                        ctx.broken = true;
-                        let msg = e
-                            .downcast_ref::<&str>()
-                            .map(|s| s.to_string())
-                            .or_else(|| e.downcast_ref::<String>().cloned())
-                            .unwrap_or_default();
-                        config::log(&format!(
-                            "internal error ({msg}); context {:#x} passes through from now on",
-                            ctx.key
-                        ));
-                        let st = &ctx.state;
-                        let draw = &mut ctx.draw;
-                        ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| {
-                            draw.flush(st); // what was batched before the failure is drawn
-                            draw.abandon(st)
-                        }))
-                        .ok()
-                        .flatten();
-                        let _ = catch_unwind(AssertUnwindSafe(|| ctx.draw.fail()));
-                        sync_out_to(fast, Some(ctx)); // broken: every hook forwards from now on
-                        None
-                    }
-                }
-            })
-            .ok()
-            .flatten()
-    })
+                Some(r)
+            }
+            Err(e) => {
+                failed(fast, ctx, e);
+                None
+            }
+        }
+    }
+}
+
+/// After a panic in celgl on `ctx`: it is marked broken and passes through from now on.
+#[cold]
+#[inline(never)]
+fn failed(fast: &Fast, ctx: &mut Context, e: Box<dyn std::any::Any + Send>) {
+    ctx.broken = true;
+    let msg = e
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| e.downcast_ref::<String>().cloned())
+        .unwrap_or_default();
+    config::log(&format!("internal error ({msg}); context {:#x} passes through from now on", ctx.key));
+    let st = &ctx.state;
+    let draw = &mut ctx.draw;
+    ctx.pending_restore = catch_unwind(AssertUnwindSafe(|| {
+        draw.flush(st); // what was batched before the failure is drawn
+        draw.abandon(st)
+    }))
     .ok()
-    .flatten()
+    .flatten();
+    let _ = catch_unwind(AssertUnwindSafe(|| ctx.draw.fail()));
+    sync_out_to(fast, Some(ctx)); // broken: every hook forwards from now on
 }

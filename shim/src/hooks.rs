@@ -2,7 +2,7 @@
 //! (unless a display list is only being compiled) and forwards the call unchanged, except
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
-use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
+use crate::context::{with_current, with_fast, Fast, CONSUME, SLOW, TRACKING};
 use crate::real::call;
 use celgl::gl;
 use celgl::ops::{call_lists_bytes, ListNames, StateOp};
@@ -13,21 +13,18 @@ use std::ffi::c_void;
 use std::sync::atomic::Ordering;
 
 /// The target of the generated glVertex* exports. True: consumed, do not forward.
-#[inline]
+#[inline(always)]
 pub fn vertex(v: [f32; 4]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    if !FAST.try_with(|f| f.vertex_slow.get()).unwrap_or(false) {
-        return false; // no shaded primitive: straight to the driver
-    }
-    with_current(|c| c.draw.vertex(&c.state, v)).unwrap_or(false)
+    crate::context::vertex(v)
 }
 
 /// The fast path of an attribute hook: Some(consumed) when it handled the call.
-#[inline]
+#[inline(always)]
 fn fast_attr(mode: impl Fn(&Fast) -> u8, store: impl Fn(&Fast)) -> Option<bool> {
-    FAST.try_with(|f| match mode(f) {
+    with_fast(|f| match mode(f) {
         SLOW => None,
         m => {
             store(f);
@@ -38,17 +35,21 @@ fn fast_attr(mode: impl Fn(&Fast) -> u8, store: impl Fn(&Fast)) -> Option<bool> 
 }
 
 /// The target of the generated glNormal* exports (forwarded unless the split path records).
-#[inline]
+#[inline(always)]
 pub fn normal(n: [f32; 3]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    if let Some(consumed) = fast_attr(|f| f.attr_mode.get(), |f| f.normal.set(n)) {
-        return consumed;
-    }
+    fast_attr(|f| f.attr_mode.get(), |f| f.normal.set(n)).unwrap_or_else(|| normal_slow(n))
+}
+
+/// glNormal while a list compiles.
+#[cold]
+#[inline(never)]
+fn normal_slow(n: [f32; 3]) -> bool {
     with_current(|c| {
         if c.state.list_mode.is_none() {
-            c.state.normal = Vec3::from_array(n); // the hot path: no op enum needed
+            c.state.normal = Vec3::from_array(n);
             c.draw.consumes_attributes()
         } else {
             c.track(StateOp::Normal(Vec3::from_array(n)));
@@ -60,14 +61,17 @@ pub fn normal(n: [f32; 3]) -> bool {
 
 /// The target of the generated glColor* exports. Inside a primitive on the CPU path the shim
 /// supplies the colours itself, so the call is consumed.
-#[inline]
+#[inline(always)]
 pub fn color(rgba: [f32; 4]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    if let Some(consumed) = fast_attr(|f| f.color_mode.get(), |f| f.color.set(rgba)) {
-        return consumed;
-    }
+    fast_attr(|f| f.color_mode.get(), |f| f.color.set(rgba)).unwrap_or_else(|| color_slow(rgba))
+}
+
+/// glColor while a list compiles or colour material follows it (not cold: per vertex there).
+#[inline(never)]
+fn color_slow(rgba: [f32; 4]) -> bool {
     with_current(|c| {
         c.track(StateOp::Color(Vec4::from_array(rgba)));
         c.draw.consumes_color() && !c.state.compiling_only()
@@ -76,14 +80,18 @@ pub fn color(rgba: [f32; 4]) -> bool {
 }
 
 /// The target of the generated glTexCoord* exports (forwarded unless the split path records).
-#[inline]
+#[inline(always)]
 pub fn texcoord(t: [f32; 4]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    if let Some(consumed) = fast_attr(|f| f.attr_mode.get(), |f| f.texcoord.set(t)) {
-        return consumed;
-    }
+    fast_attr(|f| f.attr_mode.get(), |f| f.texcoord.set(t)).unwrap_or_else(|| texcoord_slow(t))
+}
+
+/// glTexCoord while a list compiles.
+#[cold]
+#[inline(never)]
+fn texcoord_slow(t: [f32; 4]) -> bool {
     with_current(|c| {
         if c.state.list_mode.is_none() {
             c.state.texcoord = Vec4::from_array(t);
