@@ -318,11 +318,11 @@ fn families(
                 "\n/// Exported `{name}`: its values (by the count table) to `hooks::{hook}`, then the driver's."
             )
             .unwrap();
-            slotted(v, slots, &name, c, Slot::State, sig);
+            let slot = slotted(v, slots, &name, c, Slot::State, sig);
             if !allowed_in_begin_end(&name) {
                 // Only forwarded between glBegin and glEnd: the driver rejects it.
                 writeln!(v, "    if crate::begin_end::rejected() {{").unwrap();
-                writeln!(v, "        if let Some(f) = crate::real::gl().{name} {{").unwrap();
+                writeln!(v, "        if let Some(f) = crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
                 writeln!(v, "            // SAFETY: the real driver's function, with the caller's arguments.").unwrap();
                 writeln!(
                     v,
@@ -355,7 +355,7 @@ fn families(
                 writeln!(v, "        crate::hooks::{hook}({}, &[{}]);\n    }}", lead_args.join(", "), conv(&p))
                     .unwrap();
             }
-            writeln!(v, "    if let Some(f) = crate::real::gl().{name} {{").unwrap();
+            writeln!(v, "    if let Some(f) = crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
             writeln!(
                 v,
                 "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
@@ -388,7 +388,7 @@ fn slotted(
     c: &Command,
     kind: Slot,
     sig: &dyn Fn(&Command, bool) -> String,
-) {
+) -> usize {
     let index = slots.len();
     slots.push((name.to_string(), kind));
     let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
@@ -413,6 +413,7 @@ fn slotted(
     writeln!(v, "    unsafe {{ hook_{name}({}) }}\n}}", call_args.join(", ")).unwrap();
     writeln!(v, "\n/// The hook behind `{name}`'s slot.").unwrap();
     writeln!(v, "pub unsafe extern \"C\" fn hook_{name}{} {{", sig(c, true)).unwrap();
+    index
 }
 
 fn main() {
@@ -576,7 +577,7 @@ fn main() {
             "\n/// Exported `{name}`: converted and handed to `hooks::{hook}`, then forwarded unless consumed."
         )
         .unwrap();
-        slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
+        let slot = slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
         if vector {
             let p = &c.params[0].name;
             writeln!(v, "    if p_{p}.is_null() {{\n        return;\n    }}").unwrap();
@@ -588,7 +589,7 @@ fn main() {
             writeln!(v, "    let v = unsafe {{ core::slice::from_raw_parts(p_{p}, {n}) }};").unwrap();
         }
         writeln!(v, "    if crate::hooks::{hook}({args}) {{\n        return;\n    }}").unwrap();
-        writeln!(v, "    if let Some(f) = crate::real::gl().{name} {{").unwrap();
+        writeln!(v, "    if let Some(f) = crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
         writeln!(
             v,
             "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
@@ -612,7 +613,7 @@ fn main() {
         let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
         let ret = rust_type(&c.ret);
         writeln!(v, "\n/// Exported `{name}`: the pending batch first, then the driver's.").unwrap();
-        slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
+        let slot = slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
         if makes_vertices(name) {
             writeln!(v, "    crate::begin_end::hand_over();").unwrap();
             writeln!(v, "    crate::batch::flush_pending();").unwrap();
@@ -623,7 +624,7 @@ fn main() {
             writeln!(v, "    if !crate::begin_end::rejected() {{\n        crate::batch::flush_pending();\n    }}")
                 .unwrap();
         }
-        writeln!(v, "    match crate::real::gl().{name} {{").unwrap();
+        writeln!(v, "    match crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
         writeln!(
             v,
             "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
@@ -662,6 +663,8 @@ fn main() {
         writeln!(v, "    core::sync::atomic::AtomicPtr::new({} as *mut core::ffi::c_void),", hook_path(name)).unwrap();
     }
     writeln!(v, "];").unwrap();
+    writeln!(v, "\n/// The driver's function of every slot, for the hooks' forwarding (null until the first MakeCurrent, see `crate::real::slot_real`).").unwrap();
+    writeln!(v, "pub static REALS: [core::sync::atomic::AtomicPtr<core::ffi::c_void>; {}] = [const {{ core::sync::atomic::AtomicPtr::new(core::ptr::null_mut()) }}; {}];", slots.len(), slots.len()).unwrap();
     writeln!(v, "\n/// The slotted exports by name, in slot order, with whether each is a state call (`true`: the real function only under mode=off).").unwrap();
     writeln!(v, "pub const SLOT_NAMES: &[(&str, bool)] = &[").unwrap();
     for (name, kind) in &slots {

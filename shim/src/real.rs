@@ -101,6 +101,28 @@ pub fn gl() -> &'static RealGl {
     })
 }
 
+/// The driver's function behind slot `slot` (`crate::generated::REALS`), for a generated hook's
+/// forwarding: one load, filled at the first MakeCurrent (`crate::slots::arm`), so the table is
+/// not checked for initialisation on every call. Before that, or where the driver lacks the
+/// function, the table's entry through `get`.
+#[inline(always)]
+pub fn slot_real<F: Copy>(slot: usize, get: impl FnOnce(&'static RealGl) -> Option<F>) -> Option<F> {
+    const { assert!(core::mem::size_of::<F>() == core::mem::size_of::<*mut c_void>()) };
+    let p = crate::generated::REALS[slot].load(core::sync::atomic::Ordering::Relaxed);
+    if p.is_null() {
+        return from_table(get);
+    }
+    // SAFETY: REALS[slot] holds null or the driver's function of the slot's export, whose
+    // type is F (`get` names the same table entry), and a function pointer has a pointer's size.
+    Some(unsafe { core::mem::transmute_copy::<*mut c_void, F>(&p) })
+}
+
+#[cold]
+#[inline(never)]
+fn from_table<F>(get: impl FnOnce(&'static RealGl) -> Option<F>) -> Option<F> {
+    get(gl())
+}
+
 /// Calls a real GL function if the driver has it; does nothing otherwise.
 macro_rules! call {
     ($name:ident ( $($arg:expr),* $(,)? )) => {
