@@ -72,14 +72,13 @@ impl Summary {
         for op in ops {
             match *op {
                 StateOp::CallList(_) => return None,
-                StateOp::ShadeModel(m) => {
-                    if m == gl::FLAT || m == gl::SMOOTH {
-                        shade = [m; 2];
-                        if !s.draws {
-                            s.first_shade = Some(m);
-                        }
+                StateOp::ShadeModel(m) if m == gl::FLAT || m == gl::SMOOTH => {
+                    shade = [m; 2];
+                    if !s.draws {
+                        s.first_shade = Some(m);
                     }
                 }
+                StateOp::ShadeModel(_) => {} // GL_INVALID_ENUM: the model ignores it too
                 StateOp::Draw => {
                     s.draws = true;
                     for (f, &m) in s.flat.iter_mut().zip(&shade) {
