@@ -15,12 +15,30 @@ use common::*;
 use std::process::Command;
 
 fn run(config: Option<&str>) -> String {
-    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/forwarding.c");
-    let bin = artifact_dir().join("forwarding");
-    celgl_launcher::cc::compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "dl"])
-        .unwrap_or_else(|e| panic!("{e}"));
+    run_case(&[], config)
+}
+
+/// The program, compiled once for both tests.
+fn program() -> &'static std::path::Path {
+    static BIN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    BIN.get_or_init(|| {
+        let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/forwarding.c");
+        let bin = artifact_dir().join("forwarding");
+        celgl_launcher::cc::compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "dl", "pthread"])
+            .unwrap_or_else(|e| panic!("{e}"));
+        bin
+    })
+}
+
+fn run_case(args: &[&str], config: Option<&str>) -> String {
+    let bin = program();
     let mut cmd = Command::new("timeout");
-    cmd.arg("60").arg(&bin).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG").env_remove("CELGL_CONFIG_FILE");
+    cmd.arg("60")
+        .arg(bin)
+        .args(args)
+        .env_remove("LD_PRELOAD")
+        .env_remove("CELGL_CONFIG")
+        .env_remove("CELGL_CONFIG_FILE");
     if let Some(c) = config {
         cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
     }
@@ -61,5 +79,27 @@ fn exports_jump_to_the_driver_while_nothing_is_followed() {
     for mode in ["auto", "split", "vertex", "pixel", "off"] {
         let got = run(Some(&format!("mode={mode}")));
         assert_eq!(got, expected(mode), "mode={mode}");
+    }
+}
+
+/// Slots are process-wide: while thread A's context has lighting on, thread B's unlit context
+/// also goes through celgl's hooks, which must still forward B's calls as stock (B's image is
+/// the stock driver's, byte for byte); when A's lighting goes off, B's calls reach the driver
+/// directly again.
+#[test]
+fn an_unlit_thread_beside_a_lit_one_draws_as_stock() {
+    let image_lines = |out: &str| out.lines().filter(|l| l.contains(" image ")).map(String::from).collect::<Vec<_>>();
+    let stock = run_case(&["threads"], None);
+    assert_eq!(image_lines(&stock).len(), 3, "{stock}");
+    for mode in ["auto", "vertex", "pixel", "off"] {
+        let got = run_case(&["threads"], Some(&format!("mode={mode}")));
+        assert_eq!(image_lines(&got), image_lines(&stock), "mode={mode}: B's images");
+        for (phase, a_lit) in [("b_a_unlit", false), ("b_a_lit", true), ("b_a_unlit_again", false)] {
+            for name in ["glVertex3f", "glColor4f", "glClear"] {
+                let w = if a_lit && mode != "off" { "celgl" } else { "driver" };
+                let line = format!("{phase} {name} {w}");
+                assert!(got.lines().any(|l| l == line), "mode={mode}: no '{line}' in\n{got}");
+            }
+        }
     }
 }

@@ -7,12 +7,18 @@
  *   stock    the name is not celgl's (no preload);
  *   other    celgl's export is not such a trampoline.
  *
- *   gcc forwarding.c -o forwarding -lOSMesa -ldl
+ * With the argument "threads": two threads, each with its own context current. Thread A turns
+ * lighting on and off; thread B, unlit throughout, prints where the exports go at each step
+ * (slots are process-wide: A's lighting decides) and draws an unlit, coloured triangle each
+ * time, then prints a checksum of its image, which celgl must leave exactly as stock.
+ *
+ *   gcc forwarding.c -o forwarding -lOSMesa -ldl -lpthread
  */
 #define _GNU_SOURCE
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <dlfcn.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,8 +53,72 @@ static void where(const char *phase)
     }
 }
 
-int main(void)
+static pthread_barrier_t step;
+
+static void *thread_a(void *arg)
 {
+    (void)arg;
+    static unsigned char buf[16 * 16 * 4];
+    OSMesaContext c = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
+    int ok = c && OSMesaMakeCurrent(c, buf, GL_UNSIGNED_BYTE, 16, 16);
+    pthread_barrier_wait(&step); /* 1: both current, A unlit */
+    pthread_barrier_wait(&step);
+    if (ok) glEnable(GL_LIGHTING);
+    pthread_barrier_wait(&step); /* 2: A lit */
+    pthread_barrier_wait(&step);
+    if (ok) glDisable(GL_LIGHTING);
+    pthread_barrier_wait(&step); /* 3: A unlit again */
+    pthread_barrier_wait(&step);
+    if (c) {
+        OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
+        OSMesaDestroyContext(c);
+    }
+    return NULL;
+}
+
+static void b_draws(unsigned char *buf, const char *phase)
+{
+    where(phase);
+    glClear(GL_COLOR_BUFFER_BIT);
+    glBegin(GL_TRIANGLES);
+    glColor4f(0.25f, 0.5f, 1.0f, 1.0f);
+    glNormal3f(0, 0, 1);
+    glVertex3f(-1, -1, 0);
+    glColor4f(1.0f, 0.5f, 0.25f, 1.0f);
+    glVertex3f(1, -1, 0);
+    glVertex3f(0, 1, 0);
+    glEnd();
+    glFinish();
+    unsigned long sum = 0;
+    for (int i = 0; i < 16 * 16 * 4; i++) sum = sum * 31 + buf[i];
+    printf("%s image %lu\n", phase, sum);
+}
+
+static int threads(void)
+{
+    static unsigned char buf[16 * 16 * 4];
+    pthread_t a;
+    pthread_barrier_init(&step, NULL, 2);
+    if (pthread_create(&a, NULL, thread_a, NULL)) return 1;
+    OSMesaContext c = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
+    int ok = c && OSMesaMakeCurrent(c, buf, GL_UNSIGNED_BYTE, 16, 16);
+    pthread_barrier_wait(&step);
+    if (ok) b_draws(buf, "b_a_unlit");
+    pthread_barrier_wait(&step);
+    pthread_barrier_wait(&step);
+    if (ok) b_draws(buf, "b_a_lit");
+    pthread_barrier_wait(&step);
+    pthread_barrier_wait(&step);
+    if (ok) b_draws(buf, "b_a_unlit_again");
+    pthread_barrier_wait(&step);
+    pthread_join(a, NULL);
+    if (c) OSMesaDestroyContext(c);
+    return ok ? 0 : 1;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc > 1 && !strcmp(argv[1], "threads")) return threads();
     static unsigned char buf[16 * 16 * 4];
     OSMesaContext c = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
     if (!c || !OSMesaMakeCurrent(c, buf, GL_UNSIGNED_BYTE, 16, 16)) return 1;
