@@ -636,19 +636,21 @@ fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option
     Some(bound)
 }
 
-/// While a list compiles, glCallList(s) inside it are recorded.
+/// While a list compiles, glCallList(s) inside it are recorded: a glCallList by its name, a
+/// glCallLists by its offsets, since GL adds the list base current at execution time.
 fn record_calls(c: &mut crate::context::Context, names: &ListNames) {
     if c.state.list_mode.is_some() {
         let mut lists = c.lists();
-        for l in names.iter() {
-            lists.record(StateOp::CallList(l));
+        match names.offsets() {
+            Some(offsets) => offsets.for_each(|o| lists.record(StateOp::CallListOffset(o))),
+            None => names.iter().for_each(|l| lists.record(StateOp::CallList(l))),
         }
     }
 }
 
 /// One list's name as a run of one.
 fn one_name(list: &[u8; 4]) -> ListNames<'_> {
-    ListNames::new(1, gl::UNSIGNED_INT, list, 0).expect("a known type")
+    ListNames::single(list)
 }
 
 export!(
@@ -742,6 +744,17 @@ export!(
     /// not (so a recorded one is not handed over).
     fn glEndList() {
         crate::batch::flush_pending();
+        // A GL_COMPILE_AND_EXECUTE list's glBegin is executed by stock GL, so a glEndList
+        // before its glEnd is a command issued inside glBegin/glEnd: Mesa raises
+        // GL_INVALID_OPERATION and ends the list, leaving the primitive going on. The driver,
+        // compiling only (see glNewList), would raise nothing: it first gets a glNewList,
+        // which GL rejects while a list compiles with that error and no other effect (spec
+        // 5.4). The list is then executed plainly (below), its glBegin left open for the
+        // program's vertices and glEnd, as stock.
+        let open_primitive = with_current(|c| c.deferred_execute.is_some() && c.draw.is_inside()) == Some(true);
+        if open_primitive {
+            call!(glNewList(1, gl::COMPILE));
+        }
         call!(glEndList());
         let deferred = with_current(|c| {
             if c.state.list_mode.is_some() {
@@ -754,14 +767,16 @@ export!(
             // GL's nesting limit (2^64 calls for two self-calls: the driver hangs); stock GL
             // ran those inner calls against the name's old contents while compiling. Its
             // execution is left out (logged).
-            if c.lists().calls_itself(list) {
+            if c.lists().calls_itself(list, c.state.list_base) {
                 crate::config::log("a GL_COMPILE_AND_EXECUTE list calls itself: its first execution is left out");
                 return None;
             }
             Some(list)
         })
         .flatten();
-        if let Some(list) = deferred {
+        if let (Some(list), true) = (deferred, open_primitive) {
+            call!(glCallList(list));
+        } else if let Some(list) = deferred {
             // Its state effects were applied to the model while it was compiled.
             call_lists(&one_name(&list.to_ne_bytes()), false, false, || call!(glCallList(list)));
         }

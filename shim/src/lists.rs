@@ -71,7 +71,7 @@ impl Summary {
         let mut shade = [gl::SMOOTH, gl::FLAT];
         for op in ops {
             match *op {
-                StateOp::CallList(_) => return None,
+                StateOp::CallList(_) | StateOp::CallListOffset(_) => return None,
                 StateOp::ShadeModel(m) if m == gl::FLAT || m == gl::SMOOTH => {
                     shade = [m; 2];
                     if !s.draws {
