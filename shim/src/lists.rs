@@ -47,6 +47,9 @@ impl Hasher for FxHasher {
 /// A `HashMap` with [`FxHasher`].
 pub type FxHashMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
 
+/// A `HashSet` with [`FxHasher`].
+pub type FxHashSet<K> = std::collections::HashSet<K, BuildHasherDefault<FxHasher>>;
+
 /// What a list's execution needs from the model, for a list none of whose ops can change the
 /// shading key (`StateOp::may_change_key`, glShadeModel aside: the key does not include it)
 /// and that calls no other list: its first draw then sees the key and everything the plan

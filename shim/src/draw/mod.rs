@@ -21,7 +21,6 @@ use celgl::shading::TexTarget;
 use celgl::state::GlState;
 use celgl::toon::{Lights, NormalTransform};
 use glam::{Mat4, Vec3, Vec4};
-use std::collections::HashSet;
 
 /// Counters for the log and reports.
 #[derive(Clone, Debug, Default)]
@@ -70,7 +69,10 @@ pub struct Draw {
     cpu: cpu::CpuPath,
     split: split::SplitPath,
     /// Log lines said once.
-    said: HashSet<&'static str>,
+    said: crate::lists::FxHashSet<&'static str>,
+    /// The address and length of the line said last: a plan's note comes with every draw of
+    /// its kind, and is found again without hashing it.
+    last_said: (usize, usize),
     /// Vertices shaded on the CPU paths so far (for the `fault` test knob).
     vertices: u64,
     /// The program is between glBegin and glEnd (see `crate::begin_end`).
@@ -101,7 +103,8 @@ impl Draw {
             active: None,
             bound: None,
             cpu: cpu::CpuPath::default(),
-            said: HashSet::new(),
+            said: Default::default(),
+            last_said: (0, 0),
             vertices: 0,
             inside: Default::default(),
             given: Vec::new(),
@@ -129,9 +132,14 @@ impl Draw {
 
     /// Logs a line once per context.
     pub fn say_once(&mut self, line: &'static str) {
+        let id = (line.as_ptr() as usize, line.len());
+        if id == self.last_said {
+            return; // said already
+        }
         if self.said.insert(line) {
             config::log(line);
         }
+        self.last_said = id;
     }
 
     /// Counts (and logs once) a lit draw passed through as stock.
