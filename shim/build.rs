@@ -250,6 +250,7 @@ fn families(
     wanted: &BTreeSet<String>,
     hand: &BTreeSet<String>,
     exported: &mut Vec<String>,
+    slots: &mut Slots,
     sig: &dyn Fn(&Command, bool) -> String,
 ) {
     let pat = |names: &[&str]| names.iter().map(|n| format!("celgl::gl::{n}")).collect::<Vec<_>>().join(" | ");
@@ -317,11 +318,11 @@ fn families(
                 "\n/// Exported `{name}`: its values (by the count table) to `hooks::{hook}`, then the driver's."
             )
             .unwrap();
-            writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+            let slot = slotted(v, slots, &name, c, Slot::State, sig);
             if !allowed_in_begin_end(&name) {
                 // Only forwarded between glBegin and glEnd: the driver rejects it.
                 writeln!(v, "    if crate::begin_end::rejected() {{").unwrap();
-                writeln!(v, "        if let Some(f) = crate::real::gl().{name} {{").unwrap();
+                writeln!(v, "        if let Some(f) = crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
                 writeln!(v, "            // SAFETY: the real driver's function, with the caller's arguments.").unwrap();
                 writeln!(
                     v,
@@ -354,7 +355,7 @@ fn families(
                 writeln!(v, "        crate::hooks::{hook}({}, &[{}]);\n    }}", lead_args.join(", "), conv(&p))
                     .unwrap();
             }
-            writeln!(v, "    if let Some(f) = crate::real::gl().{name} {{").unwrap();
+            writeln!(v, "    if let Some(f) = crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
             writeln!(
                 v,
                 "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
@@ -364,6 +365,55 @@ fn families(
             exported.push(name);
         }
     }
+}
+
+/// How a slotted export's slot is switched (see shim/src/slots.rs).
+#[derive(Clone, Copy, PartialEq)]
+enum Slot {
+    /// Needed only while a current context is followed: the real function while none is.
+    Follow,
+    /// A state call the model must always see: the real function only under mode=off.
+    State,
+}
+
+/// The slotted exports so far: (name, how its slot is switched), in slot order.
+type Slots = Vec<(String, Slot)>;
+
+/// Writes the exported `name` as a trampoline through its slot (x86-64: one `jmp`), and the
+/// head of its hook `hook_<name>` (the caller writes the body and the closing brace).
+fn slotted(
+    v: &mut String,
+    slots: &mut Slots,
+    name: &str,
+    c: &Command,
+    kind: Slot,
+    sig: &dyn Fn(&Command, bool) -> String,
+) -> usize {
+    let index = slots.len();
+    slots.push((name.to_string(), kind));
+    let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
+    writeln!(v, "\n/// Exported `{name}`: a jump through its slot (`hook_{name}` or the driver's `{name}`).").unwrap();
+    writeln!(v, "#[cfg(target_arch = \"x86_64\")]\n#[unsafe(naked)]\n#[no_mangle]").unwrap();
+    writeln!(v, "pub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+    writeln!(
+        v,
+        "    // SAFETY: a tail jump to the slot's target, a function of this signature (the hook or the driver's): arguments, stack and return address are the caller's."
+    )
+    .unwrap();
+    writeln!(
+        v,
+        "    core::arch::naked_asm!(\"jmp qword ptr [rip + {{slots}} + {}]\", slots = sym crate::generated::SLOTS)\n}}",
+        index * 8
+    )
+    .unwrap();
+    writeln!(v, "\n/// Exported `{name}` (no trampoline on this architecture): its hook.").unwrap();
+    writeln!(v, "#[cfg(not(target_arch = \"x86_64\"))]\n#[no_mangle]").unwrap();
+    writeln!(v, "pub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+    writeln!(v, "    // SAFETY: the hook of the same signature, with the caller's arguments.").unwrap();
+    writeln!(v, "    unsafe {{ hook_{name}({}) }}\n}}", call_args.join(", ")).unwrap();
+    writeln!(v, "\n/// The hook behind `{name}`'s slot.").unwrap();
+    writeln!(v, "pub unsafe extern \"C\" fn hook_{name}{} {{", sig(c, true)).unwrap();
+    index
 }
 
 fn main() {
@@ -448,6 +498,7 @@ fn main() {
     let re_families: [(&str, &str); 4] =
         [("glVertex", "vertex"), ("glNormal", "normal"), ("glColor", "color"), ("glTexCoord", "texcoord")];
     let mut exported = Vec::new();
+    let mut slots: Slots = Vec::new();
     for name in &wanted {
         let Some((prefix, hook)) = re_families.iter().find(|(p, _)| name.starts_with(p)) else {
             continue;
@@ -526,7 +577,7 @@ fn main() {
             "\n/// Exported `{name}`: converted and handed to `hooks::{hook}`, then forwarded unless consumed."
         )
         .unwrap();
-        writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+        let slot = slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
         if vector {
             let p = &c.params[0].name;
             writeln!(v, "    if p_{p}.is_null() {{\n        return;\n    }}").unwrap();
@@ -538,7 +589,7 @@ fn main() {
             writeln!(v, "    let v = unsafe {{ core::slice::from_raw_parts(p_{p}, {n}) }};").unwrap();
         }
         writeln!(v, "    if crate::hooks::{hook}({args}) {{\n        return;\n    }}").unwrap();
-        writeln!(v, "    if let Some(f) = crate::real::gl().{name} {{").unwrap();
+        writeln!(v, "    if let Some(f) = crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
         writeln!(
             v,
             "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
@@ -549,7 +600,7 @@ fn main() {
     }
     let hand = hand_exports("src/hooks.rs");
     let window = hand_exports("src/window.rs");
-    families(&mut v, &commands, &wanted, &hand, &mut exported, &sig);
+    families(&mut v, &commands, &wanted, &hand, &mut exported, &mut slots, &sig);
 
     // Every other GL command: a pass-through that first draws the split path's pending batch,
     // so the batch keeps its place in the program's command order. Hand-written hooks
@@ -562,7 +613,7 @@ fn main() {
         let call_args: Vec<String> = c.params.iter().map(|p| format!("p_{}", p.name)).collect();
         let ret = rust_type(&c.ret);
         writeln!(v, "\n/// Exported `{name}`: the pending batch first, then the driver's.").unwrap();
-        writeln!(v, "#[no_mangle]\npub unsafe extern \"C\" fn {name}{} {{", sig(c, true)).unwrap();
+        let slot = slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
         if makes_vertices(name) {
             writeln!(v, "    crate::begin_end::hand_over();").unwrap();
             writeln!(v, "    crate::batch::flush_pending();").unwrap();
@@ -573,7 +624,7 @@ fn main() {
             writeln!(v, "    if !crate::begin_end::rejected() {{\n        crate::batch::flush_pending();\n    }}")
                 .unwrap();
         }
-        writeln!(v, "    match crate::real::gl().{name} {{").unwrap();
+        writeln!(v, "    match crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
         writeln!(
             v,
             "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
@@ -590,6 +641,47 @@ fn main() {
         writeln!(v, "    }}\n}}").unwrap();
         exported.push(name.clone());
     }
+    // The hand-written exports of hooks.rs are trampolines too (its `export!` macro): state
+    // slots, whose hooks are `crate::hooks::<name>::hook`; their offsets by name.
+    writeln!(v, "\n/// The slot of each hand-written export of hooks.rs, by name.\n#[allow(non_upper_case_globals)]\npub mod slot {{").unwrap();
+    for h in &hand {
+        writeln!(v, "    pub const {h}: usize = {};", slots.len()).unwrap();
+        slots.push((h.clone(), Slot::State));
+    }
+    writeln!(v, "}}").unwrap();
+    let hook_path = |name: &str| {
+        if hand.contains(name) {
+            format!("crate::hooks::{name}::hook")
+        } else {
+            format!("hook_{name}")
+        }
+    };
+    // The slots, and the switch between each slot's hook and its real function.
+    writeln!(v, "\n/// The slot of every slotted export, in the order of `SLOT_NAMES`: the address its trampoline jumps to (its hook until `retarget`).").unwrap();
+    writeln!(v, "pub static SLOTS: [core::sync::atomic::AtomicPtr<core::ffi::c_void>; {}] = [", slots.len()).unwrap();
+    for (name, _) in &slots {
+        writeln!(v, "    core::sync::atomic::AtomicPtr::new({} as *mut core::ffi::c_void),", hook_path(name)).unwrap();
+    }
+    writeln!(v, "];").unwrap();
+    writeln!(v, "\n/// The driver's function of every slot, for the hooks' forwarding (null until the first MakeCurrent, see `crate::real::slot_real`).").unwrap();
+    writeln!(v, "pub static REALS: [core::sync::atomic::AtomicPtr<core::ffi::c_void>; {}] = [const {{ core::sync::atomic::AtomicPtr::new(core::ptr::null_mut()) }}; {}];", slots.len(), slots.len()).unwrap();
+    writeln!(v, "\n/// The slotted exports by name, in slot order, with whether each is a state call (`true`: the real function only under mode=off).").unwrap();
+    writeln!(v, "pub const SLOT_NAMES: &[(&str, bool)] = &[").unwrap();
+    for (name, kind) in &slots {
+        writeln!(v, "    (\"{name}\", {}),", *kind == Slot::State).unwrap();
+    }
+    writeln!(v, "];").unwrap();
+    writeln!(v, "\n/// Points every slot at its hook, or at the driver's function (where it has one) for the slots that need no hook now: with `follow_real` the ones needed only while a context is followed, with `state_real` the state calls too.").unwrap();
+    writeln!(v, "pub fn retarget(r: &crate::real::RealGl, follow_real: bool, state_real: bool) {{").unwrap();
+    writeln!(v, "    use core::ffi::c_void;\n    let set = |i: usize, hook: *mut c_void, real: Option<*mut c_void>, to_real: bool| {{").unwrap();
+    writeln!(v, "        let target = if to_real {{ real.unwrap_or(hook) }} else {{ hook }};").unwrap();
+    writeln!(v, "        SLOTS[i].store(target, core::sync::atomic::Ordering::Relaxed);\n    }};").unwrap();
+    for (i, (name, kind)) in slots.iter().enumerate() {
+        let flag = if *kind == Slot::State { "state_real" } else { "follow_real" };
+        writeln!(v, "    set({i}, {} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});", hook_path(name))
+            .unwrap();
+    }
+    writeln!(v, "}}").unwrap();
     println!("cargo:rerun-if-changed=src/hooks.rs");
     println!("cargo:rerun-if-changed=src/window.rs");
 

@@ -2,7 +2,7 @@
 //! (unless a display list is only being compiled) and forwards the call unchanged, except
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
-use crate::context::{with_current, Fast, CONSUME, FAST, SLOW, TRACKING};
+use crate::context::{with_current, with_fast, Fast, CONSUME, SLOW, TRACKING};
 use crate::real::call;
 use celgl::gl;
 use celgl::ops::{call_lists_bytes, ListNames, StateOp};
@@ -13,21 +13,18 @@ use std::ffi::c_void;
 use std::sync::atomic::Ordering;
 
 /// The target of the generated glVertex* exports. True: consumed, do not forward.
-#[inline]
+#[inline(always)]
 pub fn vertex(v: [f32; 4]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    if !FAST.try_with(|f| f.vertex_slow.get()).unwrap_or(false) {
-        return false; // no shaded primitive: straight to the driver
-    }
-    with_current(|c| c.draw.vertex(&c.state, v)).unwrap_or(false)
+    crate::context::vertex(v)
 }
 
 /// The fast path of an attribute hook: Some(consumed) when it handled the call.
-#[inline]
+#[inline(always)]
 fn fast_attr(mode: impl Fn(&Fast) -> u8, store: impl Fn(&Fast)) -> Option<bool> {
-    FAST.try_with(|f| match mode(f) {
+    with_fast(|f| match mode(f) {
         SLOW => None,
         m => {
             store(f);
@@ -38,17 +35,21 @@ fn fast_attr(mode: impl Fn(&Fast) -> u8, store: impl Fn(&Fast)) -> Option<bool> 
 }
 
 /// The target of the generated glNormal* exports (forwarded unless the split path records).
-#[inline]
+#[inline(always)]
 pub fn normal(n: [f32; 3]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    if let Some(consumed) = fast_attr(|f| f.attr_mode.get(), |f| f.normal.set(n)) {
-        return consumed;
-    }
+    fast_attr(|f| f.attr_mode.get(), |f| f.normal.set(n)).unwrap_or_else(|| normal_slow(n))
+}
+
+/// glNormal while a list compiles.
+#[cold]
+#[inline(never)]
+fn normal_slow(n: [f32; 3]) -> bool {
     with_current(|c| {
         if c.state.list_mode.is_none() {
-            c.state.normal = Vec3::from_array(n); // the hot path: no op enum needed
+            c.state.normal = Vec3::from_array(n);
             c.draw.consumes_attributes()
         } else {
             c.track(StateOp::Normal(Vec3::from_array(n)));
@@ -60,14 +61,17 @@ pub fn normal(n: [f32; 3]) -> bool {
 
 /// The target of the generated glColor* exports. Inside a primitive on the CPU path the shim
 /// supplies the colours itself, so the call is consumed.
-#[inline]
+#[inline(always)]
 pub fn color(rgba: [f32; 4]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    if let Some(consumed) = fast_attr(|f| f.color_mode.get(), |f| f.color.set(rgba)) {
-        return consumed;
-    }
+    fast_attr(|f| f.color_mode.get(), |f| f.color.set(rgba)).unwrap_or_else(|| color_slow(rgba))
+}
+
+/// glColor while a list compiles or colour material follows it (not cold: per vertex there).
+#[inline(never)]
+fn color_slow(rgba: [f32; 4]) -> bool {
     with_current(|c| {
         c.track(StateOp::Color(Vec4::from_array(rgba)));
         c.draw.consumes_color() && !c.state.compiling_only()
@@ -76,14 +80,18 @@ pub fn color(rgba: [f32; 4]) -> bool {
 }
 
 /// The target of the generated glTexCoord* exports (forwarded unless the split path records).
-#[inline]
+#[inline(always)]
 pub fn texcoord(t: [f32; 4]) -> bool {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return false; // no current context follows its attributes: straight to the driver
     }
-    if let Some(consumed) = fast_attr(|f| f.attr_mode.get(), |f| f.texcoord.set(t)) {
-        return consumed;
-    }
+    fast_attr(|f| f.attr_mode.get(), |f| f.texcoord.set(t)).unwrap_or_else(|| texcoord_slow(t))
+}
+
+/// glTexCoord while a list compiles.
+#[cold]
+#[inline(never)]
+fn texcoord_slow(t: [f32; 4]) -> bool {
     with_current(|c| {
         if c.state.list_mode.is_none() {
             c.state.texcoord = Vec4::from_array(t);
@@ -176,48 +184,71 @@ pub fn tex_gen(coord: u32, pname: u32, v: &[u32]) {
 /// materials are baked into its colours). `begin_end`: allowed between glBegin and glEnd,
 /// the body does everything; `hands_over`: allowed there, but makes vertices celgl cannot
 /// record, so a recorded primitive is handed to the driver first.
+///
+/// The export itself is a trampoline through its slot (`crate::slots`, a state slot: the
+/// driver's function only under mode=off); the body is the hook `<name>::hook`.
 macro_rules! export {
-    (begin_end; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+    (@slotted $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),*) $(-> $ret:ty)? $body:block) => {
         $(#[$m])*
+        #[cfg(target_arch = "x86_64")]
+        #[unsafe(naked)]
         #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) $body
+        pub unsafe extern "C" fn $name($($p: $t),*) $(-> $ret)? {
+            // SAFETY: a tail jump to the slot's target, a function of this signature (the hook
+            // or the driver's): arguments, stack and return address are the caller's.
+            core::arch::naked_asm!(
+                "jmp qword ptr [rip + {slots} + {offset}]",
+                slots = sym crate::generated::SLOTS,
+                offset = const crate::generated::slot::$name * 8,
+            )
+        }
+        $(#[$m])*
+        #[cfg(not(target_arch = "x86_64"))]
+        #[no_mangle]
+        pub unsafe extern "C" fn $name($($p: $t),*) $(-> $ret)? {
+            // SAFETY: the hook of the same signature, with the caller's arguments.
+            unsafe { $name::hook($($p),*) }
+        }
+        /// The hook behind the export's slot.
+        #[allow(non_snake_case)]
+        pub mod $name {
+            #[allow(unused_imports)]
+            use super::*;
+            /// The hook: what the export does while its slot points here.
+            pub unsafe extern "C" fn hook($($p: $t),*) $(-> $ret)? $body
+        }
+    };
+    (begin_end; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) $body);
     };
     (hands_over; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
-        $(#[$m])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
             crate::begin_end::hand_over();
             crate::batch::flush_pending();
             $body
-        }
+        });
     };
     (keep_batch; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
-        $(#[$m])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
             if crate::begin_end::rejected() {
                 call!($name($($p),*));
                 return;
             }
             $body
-        }
+        });
     };
     ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
-        $(#[$m])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
             if crate::begin_end::rejected() {
                 call!($name($($p),*));
                 return;
             }
             crate::batch::flush_pending();
             $body
-        }
+        });
     };
     ($(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) -> $ret:ty $body:block) => {
-        $(#[$m])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name($($p: $t),*) -> $ret {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) -> $ret {
             if crate::begin_end::rejected() {
                 return match crate::real::gl().$name {
                     // SAFETY: the real driver's function, with the caller's arguments.
@@ -228,7 +259,7 @@ macro_rules! export {
             }
             crate::batch::flush_pending();
             $body
-        }
+        });
     };
 }
 
@@ -541,6 +572,9 @@ export!(
 /// draws do not share one key does nothing and returns false (the caller goes list by list).
 fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnce()) -> bool {
     let step = with_current(|c| {
+        if let Some(bound) = call_summarised(c, names) {
+            return Some((bound, None)); // the model replays the list in place afterwards
+        }
         if !c.state.compiling_only() {
             let run = c.lists().run(names.iter(), &c.state);
             if whole_run && !run.uniform {
@@ -580,6 +614,26 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
         }
     });
     true
+}
+
+/// A call of one list with a summary (`crate::lists::Summary`: it cannot change the shading
+/// key and calls no list), outside list compilation: the program is bound for it as the walk
+/// of `call_lists` would bind it, without the walk. Its first draw sees the state as it is now
+/// but for the shade model, which the summary gives. None: not such a call.
+fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option<bool> {
+    if c.state.list_mode.is_some() || names.len() != 1 {
+        return None;
+    }
+    let s = c.lists().summary(names.iter().next()?)?;
+    if !s.draws {
+        return Some(false);
+    }
+    let entry = c.state.shade_model;
+    let flat = s.flat[(entry == gl::FLAT) as usize];
+    c.state.shade_model = s.first_shade.unwrap_or(entry);
+    let bound = c.draw.program_begin(&c.state, DrawKind::List { uniform: true, flat });
+    c.state.shade_model = entry;
+    Some(bound)
 }
 
 /// While a list compiles, glCallList(s) inside it are recorded: a glCallList by its name, a
