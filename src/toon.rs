@@ -124,9 +124,25 @@ enum PreparedLight {
     /// Directional: one L for the whole primitive.
     Directional(Option<Vec3>),
     /// Positional: L from the vertex to this eye-space point, optionally limited by a cone
-    /// (spot direction, cos cutoff).
-    Positional { p: Vec3, spot: Option<(Vec3, f32)> },
+    /// (spot direction, cos cutoff, exponent), attenuated unless the factors are GL's
+    /// defaults (1, 0, 0).
+    Positional { p: Vec3, spot: Option<(Vec3, f32, f32)>, atten: Option<[f32; 3]> },
 }
+
+/// One light's part at a vertex: the signed diffuse term t = L.n of the front face (the back
+/// face's is -t) and the light's GL factor f, its attenuation times its spot factor (1 for a
+/// directional light). f does not depend on the normal: it scales the light's ambient too.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LightTerm {
+    /// L.n, or [`NO_LIGHT`] where there is no direction (no normal, the light at the vertex).
+    pub t: f32,
+    /// Attenuation times spot factor, finite and in [0, [`MAX_FACTOR`]].
+    pub f: f32,
+}
+
+/// The largest light factor used: an attenuation that divides by zero (all factors 0 at the
+/// light) saturates whatever it lights instead of giving infinities.
+pub const MAX_FACTOR: f32 = 1.0e6;
 
 /// The enabled lights of a context, prepared once per primitive.
 #[derive(Clone, Debug, PartialEq)]
@@ -149,11 +165,13 @@ impl Lights {
                 let pt = p.truncate() / p.w;
                 let pt = if pt.is_finite() { pt } else { p.truncate() };
                 let spot = if l.spot_cutoff != 180.0 {
-                    robust_normalize(l.spot_direction).map(|d| (d, l.spot_cutoff.to_radians().cos()))
+                    let e = if l.spot_exponent.is_finite() { l.spot_exponent.max(0.0) } else { 0.0 };
+                    robust_normalize(l.spot_direction).map(|d| (d, l.spot_cutoff.to_radians().cos(), e))
                 } else {
                     None
                 };
-                lights.push(PreparedLight::Positional { p: pt, spot });
+                let atten = (l.attenuation != [1.0, 0.0, 0.0]).then_some(l.attenuation);
+                lights.push(PreparedLight::Positional { p: pt, spot, atten });
             }
         }
         Lights { lights, positional }
@@ -177,10 +195,10 @@ impl Lights {
         for l in &self.lights {
             let dir = match *l {
                 PreparedLight::Directional(d) => d,
-                PreparedLight::Positional { p, spot } => {
+                PreparedLight::Positional { p, spot, .. } => {
                     let d = robust_normalize(p - eye_pos);
                     match (d, spot) {
-                        (Some(d), Some((axis, cos_cut))) if (-d).dot(axis) < cos_cut => None,
+                        (Some(d), Some((axis, cos_cut, _))) if (-d).dot(axis) < cos_cut => None,
                         (d, _) => d,
                     }
                 }
@@ -192,6 +210,82 @@ impl Lights {
             }
         }
         (sanitize(front), sanitize(back))
+    }
+
+    /// Number of enabled lights.
+    pub fn count(&self) -> usize {
+        self.lights.len()
+    }
+
+    /// Whether some light's factor f varies over a surface (an attenuation other than a
+    /// constant one, or a spot cone): then a piece of one band has no single colour.
+    pub fn factors_vary(&self) -> bool {
+        self.lights.iter().any(|l| match *l {
+            PreparedLight::Directional(_) => false,
+            PreparedLight::Positional { spot, atten, .. } => {
+                spot.is_some() || atten.is_some_and(|[_, k1, k2]| k1 != 0.0 || k2 != 0.0)
+            }
+        })
+    }
+
+    /// Each enabled light's (t, f) at a vertex, in the order of the enabled lights, into
+    /// `out` (which must hold [`Lights::count`] terms; extra entries are left alone). With no
+    /// normal t is [`NO_LIGHT`] but f is still the light's factor (it scales the ambient).
+    /// `eye_pos` is only read for positional lights.
+    #[inline]
+    pub fn per_light(&self, n: Option<Vec3>, eye_pos: Vec3, out: &mut [LightTerm]) {
+        for (l, o) in self.lights.iter().zip(out.iter_mut()) {
+            let (dir, f) = match *l {
+                PreparedLight::Directional(d) => (d, 1.0),
+                PreparedLight::Positional { p, spot, atten } => {
+                    let v = p - eye_pos;
+                    let d = robust_normalize(v);
+                    let mut f = match atten {
+                        None => 1.0,
+                        Some([k0, k1, k2]) => {
+                            let dist = v.length();
+                            attenuation(k0 + k1 * dist + k2 * dist * dist)
+                        }
+                    };
+                    if let Some((axis, cos_cut, exponent)) = spot {
+                        f *= match d {
+                            Some(d) => spot_factor((-d).dot(axis), cos_cut, exponent),
+                            None => 0.0,
+                        };
+                    }
+                    (d, f)
+                }
+            };
+            let t = match (dir, n) {
+                (Some(d), Some(n)) => sanitize(d.dot(n)),
+                _ => NO_LIGHT,
+            };
+            *o = LightTerm { t, f: if f.is_finite() { f.clamp(0.0, MAX_FACTOR) } else { 0.0 } };
+        }
+    }
+}
+
+/// GL's attenuation 1 / (k0 + k1 d + k2 d^2) for the denominator given, finite.
+#[inline]
+fn attenuation(den: f32) -> f32 {
+    if den > 0.0 {
+        (1.0 / den).min(MAX_FACTOR)
+    } else if den == 0.0 {
+        MAX_FACTOR
+    } else {
+        0.0 // GL rejects negative factors; only NaN or an overflow gets here
+    }
+}
+
+/// GL's spot factor for c = -L.axis: 0 outside the cone, c^exponent inside (spec 2.14.1).
+#[inline]
+fn spot_factor(c: f32, cos_cut: f32, exponent: f32) -> f32 {
+    if !(c >= cos_cut) {
+        0.0
+    } else if exponent == 0.0 {
+        1.0
+    } else {
+        c.max(0.0).powf(exponent)
     }
 }
 
@@ -236,6 +330,80 @@ impl LightSums {
         let a = m.diffuse.w;
         let a = if a.is_finite() { a.clamp(0.0, 1.0) } else { 1.0 };
         (clamp01(base), clamp01(lit), a)
+    }
+}
+
+/// The lights' colours for the per-light toon formula (each light its own band, as three.js
+/// and Godot toon shading do):
+/// C = e_m + a_m (a_scene + sum_i f_i a_i) + d_m sum_i w(t_i) f_i d_i, clamped to [0, 1],
+/// with w the ramp's weight and f_i the light's factor ([`LightTerm`]). With one light of
+/// factor 1 and the two tones it is exactly the seed's C_s and C_i ([`LightSums::colors`]):
+/// the sums are formed in the same order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightColors {
+    /// a_scene, the light model's ambient.
+    scene: Vec3,
+    /// Each enabled light's (ambient, diffuse), in the order of [`Lights`].
+    lights: Vec<(Vec3, Vec3)>,
+}
+
+impl LightColors {
+    /// The enabled lights' colours.
+    pub fn new(lighting: &Lighting) -> LightColors {
+        let lights =
+            lighting.lights.iter().filter(|l| l.enabled).map(|l| (finite3(l.ambient), finite3(l.diffuse))).collect();
+        LightColors { scene: finite3(lighting.model.ambient), lights }
+    }
+
+    /// Number of enabled lights.
+    pub fn count(&self) -> usize {
+        self.lights.len()
+    }
+
+    /// Light `i`'s diffuse colour d_i.
+    pub fn diffuse(&self, i: usize) -> Vec3 {
+        self.lights[i].1
+    }
+
+    /// The part of the colour no band changes, unclamped: e_m + a_m (a_scene + sum f_i a_i).
+    #[inline]
+    pub fn base(&self, m: &Material, terms: &[LightTerm]) -> Vec3 {
+        let mut amb = self.scene;
+        for ((a, _), t) in self.lights.iter().zip(terms) {
+            amb += *a * t.f;
+        }
+        finite3(m.emission) + amb * finite3(m.ambient)
+    }
+
+    /// The colour (clamped) and alpha for the weight function `w` of the ramp.
+    pub fn color(&self, m: &Material, terms: &[LightTerm], w: impl Fn(f32) -> f32) -> (Vec3, f32) {
+        let mut dif = Vec3::ZERO;
+        for ((_, d), t) in self.lights.iter().zip(terms) {
+            dif += *d * (w(t.t) * t.f);
+        }
+        (clamp01(self.base(m, terms) + dif * finite3(m.diffuse)), alpha(m))
+    }
+
+    /// With one light of factor `f`: the two tones (C_s, C_i, alpha) of [`LightSums::colors`]
+    /// with the light's ambient and diffuse scaled by f.
+    #[inline]
+    pub fn tones(&self, m: &Material, f: f32) -> (Vec3, Vec3, f32) {
+        let (a, d) = self.lights.first().copied().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+        let (a, d) = if f == 1.0 { (a, d) } else { (a * f, d * f) };
+        let base = finite3(m.emission) + (self.scene + a) * finite3(m.ambient);
+        let lit = base + d * finite3(m.diffuse);
+        (clamp01(base), clamp01(lit), alpha(m))
+    }
+}
+
+/// A material's alpha as GL takes it: the diffuse alpha, clamped.
+#[inline]
+fn alpha(m: &Material) -> f32 {
+    let a = m.diffuse.w;
+    if a.is_finite() {
+        a.clamp(0.0, 1.0)
+    } else {
+        1.0
     }
 }
 
@@ -398,6 +566,140 @@ mod tests {
         assert_eq!(lights.terms(Some(Vec3::X), Vec3::ZERO).0, 1.0);
         assert_eq!(lights.terms(Some(Vec3::NEG_X), Vec3::ZERO).0, 1.0);
         assert!(lights.terms(Some(Vec3::Z), Vec3::ZERO).0.abs() < 1e-6);
+    }
+
+    fn terms_of(l: &Lights, n: Option<Vec3>, eye: Vec3) -> Vec<LightTerm> {
+        let mut out = vec![LightTerm::default(); l.count()];
+        l.per_light(n, eye, &mut out);
+        out
+    }
+
+    fn two_tone(t: f32) -> f32 {
+        if t >= 0.5 {
+            1.0
+        } else {
+            0.0
+        }
+    }
+
+    #[test]
+    fn one_directional_light_gives_exactly_the_seed_colours() {
+        let mut s = lit_state();
+        s.light(gl::LIGHT0, gl::AMBIENT, &[0.1, 0.2, 0.3, 1.0]);
+        s.light(gl::LIGHT0, gl::DIFFUSE, &[0.5, 0.7, 0.9, 1.0]);
+        s.light(gl::LIGHT0, gl::POSITION, &[1.0, 1.0, 1.0, 0.0]);
+        s.light_model(gl::LIGHT_MODEL_AMBIENT, &[0.2, 0.2, 0.2, 1.0]);
+        s.material(gl::FRONT, gl::AMBIENT, &[1.0, 0.5, 0.25, 1.0]);
+        s.material(gl::FRONT, gl::DIFFUSE, &[0.8, 0.4, 0.2, 0.5]);
+        s.material(gl::FRONT, gl::EMISSION, &[0.01, 0.02, 0.03, 1.0]);
+        let m = &s.lighting.materials[0];
+        let (cs, ci, a) = LightSums::new(&s.lighting).colors(m);
+        let lc = LightColors::new(&s.lighting);
+        assert_eq!(lc.tones(m, 1.0), (cs, ci, a), "bit for bit");
+        let lights = Lights::new(&s.lighting);
+        assert!(!lights.factors_vary());
+        for n in [Vec3::new(1.0, 1.0, 1.0).normalize(), Vec3::Z, Vec3::NEG_X] {
+            let t = terms_of(&lights, Some(n), Vec3::ZERO);
+            assert_eq!(t[0].f, 1.0);
+            assert_eq!(t[0].t, lights.terms(Some(n), Vec3::ZERO).0, "the same t as the seed's");
+            let want = if t[0].t >= 0.5 { ci } else { cs };
+            assert_eq!(lc.color(m, &t, two_tone), (want, a));
+        }
+    }
+
+    /// Red light from +x, blue from +y: each light's diffuse counts only where its own t
+    /// passes the threshold, so four tones; every light's ambient counts everywhere.
+    #[test]
+    fn two_lights_give_four_tones_each_from_its_own_band() {
+        let mut s = lit_state();
+        s.set_enabled(gl::LIGHT0 + 1, true);
+        s.light(gl::LIGHT0, gl::POSITION, &[1.0, 0.0, 0.0, 0.0]);
+        s.light(gl::LIGHT0, gl::DIFFUSE, &[0.8, 0.0, 0.0, 1.0]);
+        s.light(gl::LIGHT0, gl::AMBIENT, &[0.1, 0.0, 0.0, 1.0]);
+        s.light(gl::LIGHT0 + 1, gl::POSITION, &[0.0, 1.0, 0.0, 0.0]);
+        s.light(gl::LIGHT0 + 1, gl::DIFFUSE, &[0.0, 0.0, 0.6, 1.0]);
+        s.light(gl::LIGHT0 + 1, gl::AMBIENT, &[0.0, 0.0, 0.2, 1.0]);
+        s.light_model(gl::LIGHT_MODEL_AMBIENT, &[0.1, 0.1, 0.1, 1.0]);
+        s.material(gl::FRONT, gl::AMBIENT, &[1.0, 1.0, 1.0, 1.0]);
+        s.material(gl::FRONT, gl::DIFFUSE, &[1.0, 1.0, 1.0, 1.0]);
+        let m = &s.lighting.materials[0];
+        let lights = Lights::new(&s.lighting);
+        let lc = LightColors::new(&s.lighting);
+        let base = Vec3::new(0.2, 0.1, 0.3);
+        let cases = [
+            (Vec3::new(1.0, 1.0, 0.0).normalize(), Vec3::new(1.0, 0.1, 0.9)),
+            (Vec3::X, Vec3::new(1.0, 0.1, 0.3)),
+            (Vec3::Y, Vec3::new(0.2, 0.1, 0.9)),
+            (Vec3::Z, base),
+        ];
+        for (n, want) in cases {
+            let (c, _) = lc.color(m, &terms_of(&lights, Some(n), Vec3::ZERO), two_tone);
+            assert!((c - want).length() < 1e-6, "n {n}: {c} vs {want}");
+        }
+        // No normal: the shadow tone, ambient still counted.
+        let (c, _) = lc.color(m, &terms_of(&lights, None, Vec3::ZERO), two_tone);
+        assert!((c - base).length() < 1e-6);
+    }
+
+    #[test]
+    fn attenuation_scales_ambient_and_diffuse() {
+        let mut s = lit_state();
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 4.0, 1.0]);
+        s.light(gl::LIGHT0, gl::AMBIENT, &[0.4, 0.4, 0.4, 1.0]);
+        s.light(gl::LIGHT0, gl::CONSTANT_ATTENUATION, &[1.0]);
+        s.light(gl::LIGHT0, gl::LINEAR_ATTENUATION, &[0.5]);
+        s.light(gl::LIGHT0, gl::QUADRATIC_ATTENUATION, &[0.25]);
+        s.light_model(gl::LIGHT_MODEL_AMBIENT, &[0.0, 0.0, 0.0, 1.0]);
+        s.material(gl::FRONT, gl::AMBIENT, &[1.0, 1.0, 1.0, 1.0]);
+        s.material(gl::FRONT, gl::DIFFUSE, &[1.0, 1.0, 1.0, 1.0]);
+        let lights = Lights::new(&s.lighting);
+        assert!(lights.factors_vary());
+        // d = 2: 1 / (1 + 1 + 1) = 1/3.
+        let t = terms_of(&lights, Some(Vec3::Z), Vec3::new(0.0, 0.0, 2.0));
+        assert!((t[0].f - 1.0 / 3.0).abs() < 1e-6 && (t[0].t - 1.0).abs() < 1e-6);
+        let lc = LightColors::new(&s.lighting);
+        let (c, _) = lc.color(&s.lighting.materials[0], &t, two_tone);
+        assert!((c - Vec3::splat(1.4 / 3.0)).length() < 1e-6, "{c}");
+        let (cs, ci, _) = lc.tones(&s.lighting.materials[0], t[0].f);
+        assert!((cs - Vec3::splat(0.4 / 3.0)).length() < 1e-6 && (ci - c).length() < 1e-6);
+        // Only a constant factor: f is the same everywhere.
+        s.light(gl::LIGHT0, gl::LINEAR_ATTENUATION, &[0.0]);
+        s.light(gl::LIGHT0, gl::QUADRATIC_ATTENUATION, &[0.0]);
+        s.light(gl::LIGHT0, gl::CONSTANT_ATTENUATION, &[2.0]);
+        let lights = Lights::new(&s.lighting);
+        assert!(!lights.factors_vary());
+        assert_eq!(terms_of(&lights, Some(Vec3::Z), Vec3::ZERO)[0].f, 0.5);
+        // All factors zero at the light: finite, saturating.
+        s.light(gl::LIGHT0, gl::CONSTANT_ATTENUATION, &[0.0]);
+        let t = terms_of(&Lights::new(&s.lighting), Some(Vec3::Z), Vec3::new(0.0, 0.0, 4.0));
+        assert_eq!(t[0], LightTerm { t: NO_LIGHT, f: MAX_FACTOR });
+    }
+
+    #[test]
+    fn spot_factor_is_zero_outside_the_cone_and_a_power_inside() {
+        let mut s = lit_state();
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 5.0, 1.0]);
+        s.light(gl::LIGHT0, gl::SPOT_DIRECTION, &[0.0, 0.0, -2.0]);
+        s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[30.0]);
+        s.light(gl::LIGHT0, gl::SPOT_EXPONENT, &[4.0]);
+        s.light(gl::LIGHT0, gl::AMBIENT, &[0.5, 0.5, 0.5, 1.0]);
+        s.light_model(gl::LIGHT_MODEL_AMBIENT, &[0.0, 0.0, 0.0, 1.0]);
+        s.material(gl::FRONT, gl::AMBIENT, &[1.0, 1.0, 1.0, 1.0]);
+        let lights = Lights::new(&s.lighting);
+        assert!(lights.factors_vary());
+        assert!((terms_of(&lights, Some(Vec3::Z), Vec3::ZERO)[0].f - 1.0).abs() < 1e-6);
+        // 2 off axis at distance 5 below: cos = 5 / sqrt(29) = 0.928 (inside 30 degrees,
+        // cos 30 = 0.866), f = cos^4.
+        let c = 5.0 / 29f32.sqrt();
+        let t = terms_of(&lights, Some(Vec3::Z), Vec3::new(2.0, 0.0, 0.0));
+        assert!((t[0].f - c.powi(4)).abs() < 1e-5, "{:?}", t[0]);
+        // Outside the cone the light's ambient is gone too.
+        let out = terms_of(&lights, Some(Vec3::Z), Vec3::new(4.0, 0.0, 0.0));
+        assert_eq!(out[0].f, 0.0);
+        assert!(out[0].t > 0.0, "t stays L.n: the band is the geometry's, the factor removes the light");
+        let lc = LightColors::new(&s.lighting);
+        let (c, _) = lc.color(&s.lighting.materials[0], &out, two_tone);
+        assert_eq!(c, Vec3::ZERO);
     }
 
     #[test]
