@@ -13,6 +13,7 @@
 //! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
 //! | immediate | pixel; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
+//! | immediate | vertex; split or auto where split does not apply | several lights, or an attenuated or spot light, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
 //! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (per-material ramp; weights under colour material, untextured) |
 //! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
@@ -275,6 +276,15 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     Err(why) => return No(Stock::Pass(why)),
                 }
             }
+            // The CPU ramp has one coordinate per vertex: several lights' bands, or a light
+            // whose factor varies, take the program where the driver has one (without, the CPU
+            // ramp follows the best-lit light, unattenuated).
+            if crate::toon::needs_per_light(&st.lighting) {
+                if let Ok(unit) = program_unit(st, &key, d) {
+                    let note = Some("several lights, or an attenuated or spot light: immediate mode takes the toon program, which gives each light its band");
+                    return shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), note);
+                }
+            }
             let unit = match ramp_unit(st, d) {
                 Ok(u) => u,
                 Err(why) => return No(Stock::Pass(why)),
@@ -436,6 +446,31 @@ mod tests {
             }
         }
         assert_eq!(path(plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD))), one_sided);
+    }
+
+    #[test]
+    fn several_lights_or_a_varying_factor_take_the_program_instead_of_the_cpu_ramp() {
+        let mut two = lit();
+        two.set_enabled(gl::LIGHT0 + 1, true);
+        let mut spot = lit();
+        spot.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 2.0, 1.0]);
+        spot.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[30.0]);
+        let mut lines = two.clone();
+        lines.polygon_mode = [gl::LINE; 2];
+        for (m, st) in [(Mode::Vertex, &two), (Mode::Vertex, &spot), (Mode::Auto, &lines), (Mode::Split, &lines)] {
+            let d = plan(settings(m), st, TRI, || Some(GOOD));
+            assert_eq!(path(d), Path::Program { per_pixel: false, flat: false }, "{m:?}");
+        }
+        // Split cuts along every light's boundary itself.
+        for m in [Mode::Auto, Mode::Split] {
+            assert_eq!(path(plan(settings(m), &two, TRI, || Some(GOOD))), Path::Split);
+            assert_eq!(path(plan(settings(m), &spot, TRI, || Some(GOOD))), Path::Split);
+        }
+        // Without GLSL the CPU ramp stays.
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert!(matches!(path(plan(settings(Mode::Vertex), &two, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
+        // One directional light: the CPU ramp, as before.
+        assert!(matches!(path(plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD))), Path::CpuRamp { .. }));
     }
 
     #[test]

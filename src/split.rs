@@ -7,10 +7,15 @@
 
 use crate::gl::{self, GLenum};
 use crate::ramp::Ramp;
+use glam::Vec3;
 
 /// Floats of one input vertex: position (4), texture coordinate (4), shadow colour (3), lit
-/// colour (3), alpha, t.
-pub const IN: usize = 16;
+/// colour (3), alpha, t; with several lights ([`Splitter::set_lights`]) the t of lights 1 to 7
+/// and the factor f of lights 0 to 7 follow ([`t_slot`], [`f_slot`]), and the colour slots
+/// hold the band-independent colour (unclamped) and the diffuse material instead.
+pub const IN: usize = 32;
+/// Floats a vertex uses with one light: only these are interpolated then.
+const IN_ONE: usize = 16;
 /// 32-bit words of one output vertex: position (4 floats), colour (4 bytes, RGBA in memory
 /// order), and, for textured primitives, the texture coordinate (4 floats). Compact, because
 /// the driver copies every vertex of a client-array draw.
@@ -37,6 +42,20 @@ pub const CS: usize = 8;
 pub const CI: usize = 11;
 pub const ALPHA: usize = 14;
 pub const T: usize = 15;
+/// With several lights: the base colour e_m + a_m (a_scene + sum f_i a_i), unclamped.
+pub const BASE: usize = CS;
+/// With several lights: the diffuse material d_m.
+pub const DM: usize = CI;
+
+/// The slot of the t of the `k`-th enabled light (light 0's is [`T`]).
+pub const fn t_slot(k: usize) -> usize {
+    T + k
+}
+
+/// The slot of the factor f of the `k`-th enabled light.
+pub const fn f_slot(k: usize) -> usize {
+    T + crate::gl::MAX_LIGHTS + k
+}
 
 /// What the pieces are drawn as.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -249,14 +268,20 @@ impl<V: Clone> Default for PrimStream<V> {
 /// order, so the two triangles that share an edge get the same point (no cracks).
 #[inline]
 fn crossing(a: &Vtx, b: &Vtx, c: f32) -> Vtx {
+    crossing_at(a, b, c, T, IN_ONE)
+}
+
+/// [`crossing`] of the value in `slot`, interpolating the first `width` floats.
+#[inline]
+fn crossing_at(a: &Vtx, b: &Vtx, c: f32, slot: usize, width: usize) -> Vtx {
     let (a, b) = if key(a) <= key(b) { (a, b) } else { (b, a) };
-    let d = b[T] - a[T];
-    let s = if d != 0.0 { ((c - a[T]) / d).clamp(0.0, 1.0) } else { 0.0 };
+    let d = b[slot] - a[slot];
+    let s = if d != 0.0 { ((c - a[slot]) / d).clamp(0.0, 1.0) } else { 0.0 };
     let mut v = [0.0; IN];
-    for k in 0..IN {
+    for k in 0..width {
         v[k] = a[k] + (b[k] - a[k]) * s;
     }
-    v[T] = c;
+    v[slot] = c;
     v
 }
 
@@ -267,8 +292,13 @@ fn key(v: &Vtx) -> [u32; 4] {
 
 /// Clips a convex polygon to t >= c (keep_above) or t < c, in place into `out`.
 fn clip(poly: &[Vtx], c: f32, keep_above: bool, out: &mut Vec<Vtx>) {
+    clip_at(poly, c, keep_above, T, IN_ONE, out)
+}
+
+/// [`clip`] by the value in `slot`, interpolating the first `width` floats.
+fn clip_at(poly: &[Vtx], c: f32, keep_above: bool, slot: usize, width: usize, out: &mut Vec<Vtx>) {
     out.clear();
-    let inside = |v: &Vtx| if keep_above { v[T] >= c } else { v[T] < c };
+    let inside = |v: &Vtx| if keep_above { v[slot] >= c } else { v[slot] < c };
     for i in 0..poly.len() {
         let a = &poly[i];
         let b = &poly[(i + 1) % poly.len()];
@@ -277,7 +307,7 @@ fn clip(poly: &[Vtx], c: f32, keep_above: bool, out: &mut Vec<Vtx>) {
             out.push(*a);
         }
         if ia != ib {
-            out.push(crossing(a, b, c));
+            out.push(crossing_at(a, b, c, slot, width));
         }
     }
 }
@@ -293,6 +323,9 @@ pub struct Splitter {
     pub textured: bool,
     a: Vec<Vtx>,
     b: Vec<Vtx>,
+    /// With several lights, each light's diffuse d_i (per primitive; empty: one light, the
+    /// seed's two colours).
+    lights: Vec<Vec3>,
 }
 
 impl Splitter {
@@ -306,7 +339,135 @@ impl Splitter {
             textured: false,
             a: Vec::with_capacity(8),
             b: Vec::with_capacity(8),
+            lights: Vec::new(),
         }
+    }
+
+    /// The lights of the primitives that follow: with one light or none (`diffuse` shorter
+    /// than 2) vertices carry the seed's two colours and one t; with several, every light gets
+    /// its own band: vertices carry each light's t and f, the base colour and the diffuse
+    /// material, and a piece's colour is clamp(base + d_m sum_i w(t_i) f_i d_i).
+    pub fn set_lights(&mut self, diffuse: &[Vec3]) {
+        self.lights.clear();
+        if diffuse.len() >= 2 {
+            self.lights.extend_from_slice(&diffuse[..diffuse.len().min(crate::gl::MAX_LIGHTS)]);
+        }
+    }
+
+    /// Floats of a vertex that the pieces interpolate.
+    fn width(&self) -> usize {
+        f_slot(self.lights.len())
+    }
+
+    /// Emits a vertex of several lights' bands with the weights `w` (one per light).
+    #[inline]
+    fn emit_multi(&self, out: &mut Vec<u32>, v: &Vtx, w: &[f32]) {
+        let mut d = Vec3::ZERO;
+        for (k, dk) in self.lights.iter().enumerate() {
+            d += *dk * (w[k] * v[f_slot(k)]);
+        }
+        let base = Vec3::new(v[BASE], v[BASE + 1], v[BASE + 2]);
+        let dm = Vec3::new(v[DM], v[DM + 1], v[DM + 2]);
+        let c = base + d * dm;
+        out.extend(v[POS..POS + 4].iter().map(|x| x.to_bits()));
+        let b = crate::ramp::to_u8;
+        out.push(u32::from_ne_bytes([b(c.x), b(c.y), b(c.z), b(v[ALPHA])]));
+        if self.textured {
+            out.extend(v[TEX..TEX + 4].iter().map(|x| x.to_bits()));
+        }
+    }
+
+    /// The band weights of light `k`'s ramp over [lo, hi]: each band (from, to, weight) that
+    /// the range meets.
+    fn bands_over(&self, lo: f32, hi: f32, f: &mut impl FnMut(f32, Option<f32>, f32)) {
+        let mut from = f32::NEG_INFINITY;
+        let mut w = self.first_weight;
+        for &(c, wk) in &self.cuts {
+            if c > lo && from <= hi {
+                f(from, Some(c), w);
+            }
+            from = c;
+            w = wk;
+        }
+        if from <= hi {
+            f(from, None, w);
+        }
+    }
+
+    /// Several lights: cuts the convex polygon along light `k`'s band boundaries, then each
+    /// piece along the next light's, and emits every final piece with its weights.
+    fn split_multi(&self, poly: &[Vtx], k: usize, w: &mut [f32; crate::gl::MAX_LIGHTS], out: &mut Vec<u32>) {
+        if k == self.lights.len() {
+            for i in 2..poly.len() {
+                self.emit_multi(out, &poly[0], w);
+                self.emit_multi(out, &poly[i - 1], w);
+                self.emit_multi(out, &poly[i], w);
+            }
+            return;
+        }
+        let slot = t_slot(k);
+        let (mut lo, mut hi) = (poly[0][slot], poly[0][slot]);
+        for x in &poly[1..] {
+            lo = lo.min(x[slot]);
+            hi = hi.max(x[slot]);
+        }
+        let (wl, wh) = (self.weight(lo), self.weight(hi));
+        if wl == wh && !self.cuts.iter().any(|&(c, _)| c > lo && c <= hi) {
+            w[k] = wl;
+            self.split_multi(poly, k + 1, w, out);
+            return;
+        }
+        let width = self.width();
+        let mut pieces: Vec<(Vec<Vtx>, f32)> = Vec::new();
+        self.bands_over(lo, hi, &mut |from, to, wb| {
+            let mut a = poly.to_vec();
+            let mut b = Vec::with_capacity(poly.len() + 2);
+            if from > f32::NEG_INFINITY {
+                clip_at(&a, from, true, slot, width, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            if let Some(t) = to {
+                clip_at(&a, t, false, slot, width, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            if a.len() >= 3 {
+                pieces.push((a, wb));
+            }
+        });
+        for (piece, wb) in pieces {
+            w[k] = wb;
+            self.split_multi(&piece, k + 1, w, out);
+        }
+    }
+
+    /// Several lights: a segment cut along every light's band boundaries.
+    fn split_segment_multi(
+        &self,
+        a: &Vtx,
+        b: &Vtx,
+        k: usize,
+        w: &mut [f32; crate::gl::MAX_LIGHTS],
+        out: &mut Vec<u32>,
+    ) {
+        if k == self.lights.len() {
+            self.emit_multi(out, a, w);
+            self.emit_multi(out, b, w);
+            return;
+        }
+        let slot = t_slot(k);
+        let (lo, hi) = if a[slot] <= b[slot] { (a, b) } else { (b, a) };
+        let width = self.width();
+        let mut start = *lo;
+        for &(c, _) in &self.cuts {
+            if c > lo[slot] && c <= hi[slot] {
+                let x = crossing_at(lo, hi, c, slot, width);
+                w[k] = self.weight(start[slot]);
+                self.split_segment_multi(&start, &x, k + 1, w, out);
+                start = x;
+            }
+        }
+        w[k] = self.weight(start[slot].max(lo[slot]));
+        self.split_segment_multi(&start, hi, k + 1, w, out);
     }
 
     fn weight(&self, t: f32) -> f32 {
@@ -325,6 +486,21 @@ impl Splitter {
 
     /// Appends the pieces of one primitive (1, 2 or 3 vertices) to `out`.
     pub fn push(&mut self, verts: &[&Vtx], out: &mut Vec<u32>) {
+        if !self.lights.is_empty() {
+            let mut w = [0.0; crate::gl::MAX_LIGHTS];
+            match *verts {
+                [a] => {
+                    for (k, wk) in w.iter_mut().enumerate().take(self.lights.len()) {
+                        *wk = self.weight(a[t_slot(k)]);
+                    }
+                    self.emit_multi(out, a, &w);
+                }
+                [a, b] => self.split_segment_multi(a, b, 0, &mut w, out),
+                [a, b, c] => self.split_multi(&[*a, *b, *c], 0, &mut w, out),
+                _ => {}
+            }
+            return;
+        }
         match verts.len() {
             1 => self.emit(out, verts[0], self.weight(verts[0][T])),
             2 => self.push_segment(verts[0], verts[1], out),

@@ -265,6 +265,22 @@ impl Lights {
     }
 }
 
+/// Whether the lights need more than the seed's one ramp coordinate per vertex: several
+/// enabled lights (each its own band), or a light whose factor varies over a surface (an
+/// attenuation other than a constant one, or a spot cone). The same test as
+/// [`Lights::count`] and [`Lights::factors_vary`], without preparing the lights.
+pub fn needs_per_light(lighting: &Lighting) -> bool {
+    let mut enabled = lighting.lights.iter().filter(|l| l.enabled);
+    let Some(first) = enabled.next() else { return false };
+    if enabled.next().is_some() {
+        return true;
+    }
+    let p = first.position;
+    let directional = p.w == 0.0 || !p.w.is_finite();
+    let [_, k1, k2] = first.attenuation;
+    !directional && (first.spot_cutoff != 180.0 || k1 != 0.0 || k2 != 0.0)
+}
+
 /// GL's attenuation 1 / (k0 + k1 d + k2 d^2) for the denominator given, finite.
 #[inline]
 fn attenuation(den: f32) -> f32 {
@@ -700,6 +716,31 @@ mod tests {
         let lc = LightColors::new(&s.lighting);
         let (c, _) = lc.color(&s.lighting.materials[0], &out, two_tone);
         assert_eq!(c, Vec3::ZERO);
+    }
+
+    #[test]
+    fn needs_per_light_agrees_with_the_prepared_lights() {
+        let mut s = lit_state();
+        let check = |s: &GlState| {
+            let l = Lights::new(&s.lighting);
+            assert_eq!(needs_per_light(&s.lighting), l.count() >= 2 || l.factors_vary());
+            needs_per_light(&s.lighting)
+        };
+        assert!(!check(&s));
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 2.0, 1.0]);
+        assert!(!check(&s), "a point light without attenuation: one coordinate");
+        s.light(gl::LIGHT0, gl::QUADRATIC_ATTENUATION, &[0.1]);
+        assert!(check(&s));
+        s.light(gl::LIGHT0, gl::QUADRATIC_ATTENUATION, &[0.0]);
+        s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[30.0]);
+        assert!(check(&s));
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 2.0, 0.0]);
+        assert!(!check(&s), "a directional light's spot and attenuation are not modelled");
+        s.set_enabled(gl::LIGHT0 + 3, true);
+        assert!(check(&s));
+        s.set_enabled(gl::LIGHT0, false);
+        s.set_enabled(gl::LIGHT0 + 3, false);
+        assert!(!check(&s));
     }
 
     #[test]

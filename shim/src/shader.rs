@@ -55,6 +55,9 @@ impl Variant {
     /// The GLSL 1.20 sources (vertex, fragment).
     fn sources(&self) -> (String, String) {
         let key = &self.key;
+        if per_light_bands(self) {
+            return self.per_light_sources();
+        }
         let terms = light_terms(key);
         let two = key.two_side;
         let mut varyings = String::from("varying vec4 v_cs;\nvarying vec4 v_ci;\n");
@@ -144,28 +147,20 @@ impl Variant {
 }
 
 /// `terms(n, p)`: the signed diffuse terms (front, back) of the enabled lights at eye position
-/// p, the best-lit light's; -2 where no light reaches.
+/// p (this form serves at most one light: several take [`Variant::per_light_sources`]); -2
+/// where no light reaches. A spot light's cone is in its factor (`factor{i}`), not here: t is
+/// L.n, as in `celgl::toon::Lights::per_light`. Also the factor functions of the positional
+/// lights.
 fn light_terms(key: &ShadingKey) -> String {
-    let mut terms = String::from(
+    let mut terms = light_factors(key);
+    terms.push_str(
         "vec2 terms(vec3 n, vec3 p) {\n\
          \x20   float f = -3.0e38;\n\
          \x20   float b = -3.0e38;\n\
          \x20   vec4 dl;\n",
     );
     for (i, kind) in key.enabled_lights() {
-        let src = format!("gl_LightSource[{i}]");
-        match kind {
-            LightKind::Directional => writeln!(terms, "    dl = direction({src}.position.xyz);"),
-            _ => writeln!(terms, "    dl = direction({src}.position.xyz / {src}.position.w - p);"),
-        }
-        .expect("a String takes every write");
-        if kind == LightKind::Spot {
-            writeln!(
-                terms,
-                "    if (dl.w > 0.0 && dot(-dl.xyz, direction({src}.spotDirection).xyz) < {src}.spotCosCutoff) dl.w = 0.0;"
-            )
-            .expect("a String takes every write");
-        }
+        terms.push_str(&light_vector(i, kind));
         terms.push_str("    if (dl.w > 0.0) { float t = dot(dl.xyz, n); f = max(f, t); b = max(b, -t); }\n");
     }
     terms.push_str(
@@ -181,6 +176,13 @@ fn light_terms(key: &ShadingKey) -> String {
 fn colours(key: &ShadingKey) -> String {
     let mut out = String::new();
     let w = "a String takes every write";
+    // Positional lights are attenuated (and coned) at the vertex, ambient included, as GL
+    // does; a directional light's factor is 1 and costs nothing.
+    for (i, kind) in key.enabled_lights() {
+        if kind != LightKind::Directional {
+            writeln!(out, "    float f{i} = factor{i}(eye3);").expect(w);
+        }
+    }
     for (face, name) in [(0, "Front"), (1, "Back")] {
         if face == 1 && !key.two_side {
             break;
@@ -192,10 +194,11 @@ fn colours(key: &ShadingKey) -> String {
             None => {
                 // The driver's own products of light and material, as the list or draw sets them.
                 let base = sum_over_lights(key, &format!("gl_{name}LightModelProduct.sceneColor.rgb"), |i| {
-                    format!("gl_{name}LightProduct[{i}].ambient.rgb")
+                    format!("{}gl_{name}LightProduct[{i}].ambient.rgb", factor(key, i))
                 });
-                let lit =
-                    sum_over_lights(key, &format!("base{face}"), |i| format!("gl_{name}LightProduct[{i}].diffuse.rgb"));
+                let lit = sum_over_lights(key, &format!("base{face}"), |i| {
+                    format!("{}gl_{name}LightProduct[{i}].diffuse.rgb", factor(key, i))
+                });
                 writeln!(out, "    vec3 base{face} = {base};\n    vec3 lit{face} = {lit};").expect(w);
                 writeln!(out, "    float a{face} = {mat}.diffuse.a;").expect(w);
             }
@@ -204,9 +207,11 @@ fn colours(key: &ShadingKey) -> String {
                 let am = if p.ambient() { "gl_Color".to_string() } else { format!("{mat}.ambient") };
                 let dm = if p.diffuse() { "gl_Color".to_string() } else { format!("{mat}.diffuse") };
                 let em = if p == ColorProperty::Emission { "gl_Color".to_string() } else { format!("{mat}.emission") };
-                let amb =
-                    sum_over_lights(key, "gl_LightModel.ambient.rgb", |i| format!("gl_LightSource[{i}].ambient.rgb"));
-                let dif = sum_over_lights(key, "vec3(0.0)", |i| format!("gl_LightSource[{i}].diffuse.rgb"));
+                let amb = sum_over_lights(key, "gl_LightModel.ambient.rgb", |i| {
+                    format!("{}gl_LightSource[{i}].ambient.rgb", factor(key, i))
+                });
+                let dif =
+                    sum_over_lights(key, "vec3(0.0)", |i| format!("{}gl_LightSource[{i}].diffuse.rgb", factor(key, i)));
                 writeln!(out, "    vec3 amb{face} = {amb};\n    vec3 dif{face} = {dif};").expect(w);
                 writeln!(out, "    vec3 base{face} = {em}.rgb + amb{face} * {am}.rgb;").expect(w);
                 writeln!(out, "    vec3 lit{face} = base{face} + dif{face} * {dm}.rgb;").expect(w);
@@ -217,6 +222,262 @@ fn colours(key: &ShadingKey) -> String {
         writeln!(out, "    {} = vec4(clamp(lit{face}, 0.0, 1.0), {}.a);", vary.1, vary.0).expect(w);
     }
     out
+}
+
+/// `"f{i} * "` for a positional light i (its factor, a local of `main`), "" for a directional one.
+fn factor(key: &ShadingKey, i: usize) -> String {
+    if key.lights[i] == LightKind::Directional {
+        String::new()
+    } else {
+        format!("f{i} * ")
+    }
+}
+
+/// `dl = ...;`: the robust direction from eye position p to light i (w 0: none).
+fn light_vector(i: usize, kind: LightKind) -> String {
+    let src = format!("gl_LightSource[{i}]");
+    match kind {
+        LightKind::Directional => format!("    dl = direction({src}.position.xyz);\n"),
+        _ => format!("    dl = direction({src}.position.xyz / {src}.position.w - p);\n"),
+    }
+}
+
+/// `float factor{i}(vec3 p)` for each positional light i: GL's attenuation
+/// 1 / (k0 + k1 d + k2 d^2) times the spot factor (0 outside the cone, max(-L.axis, 0)^exponent
+/// inside), read from gl_LightSource as the draw executes (`celgl::toon::Lights::per_light`).
+fn light_factors(key: &ShadingKey) -> String {
+    let mut out = String::new();
+    for (i, kind) in key.enabled_lights() {
+        if kind == LightKind::Directional {
+            continue;
+        }
+        let src = format!("gl_LightSource[{i}]");
+        write!(
+            out,
+            "float factor{i}(vec3 p) {{\n\
+             \x20   vec3 v = {src}.position.xyz / {src}.position.w - p;\n\
+             \x20   float d = length(v);\n\
+             \x20   float den = {src}.constantAttenuation + d * ({src}.linearAttenuation + d * {src}.quadraticAttenuation);\n\
+             \x20   float f = 1.0 / max(den, 1.0e-6);\n"
+        )
+        .expect("a String takes every write");
+        if kind == LightKind::Spot {
+            write!(
+                out,
+                "    float c = dot(-direction(v).xyz, direction({src}.spotDirection).xyz);\n\
+                 \x20   f *= c >= {src}.spotCosCutoff ? ({src}.spotExponent > 0.0 ? pow(max(c, 1.0e-30), {src}.spotExponent) : 1.0) : 0.0;\n"
+            )
+            .expect("a String takes every write");
+        }
+        out.push_str("    return f;\n}\n");
+    }
+    out
+}
+
+/// Whether a variant gives each light its own band ([`Variant::per_light_sources`]): several
+/// lights, or per pixel a positional light (whose factor then varies per pixel). One
+/// directional light keeps the seed's two-colour form, unchanged.
+fn per_light_bands(v: &Variant) -> bool {
+    let mut lights = v.key.enabled_lights();
+    let first = lights.next();
+    lights.next().is_some() || (v.per_pixel && first.is_some_and(|(_, k)| k != LightKind::Directional))
+}
+
+/// The flat variant carries the t of this many lights in the secondary colour (rgb); further
+/// lights' t are smooth varyings.
+const FLAT_LIGHTS: usize = 3;
+
+impl Variant {
+    /// The sources of a variant where each light gets its own band:
+    /// C = e_m + a_m (a_scene + sum_i f_i a_i) + d_m sum_i w(t_i) f_i d_i, clamped
+    /// (`celgl::toon::LightColors`). Per vertex the vertex shader computes t_i, f_i and the
+    /// band-independent part; per pixel the fragment shader computes t_i and f_i from the
+    /// interpolated normal and position. The fragment shader looks up each light's weight in the
+    /// ramp. The back face takes -t_i and its own material.
+    fn per_light_sources(&self) -> (String, String) {
+        let key = &self.key;
+        let w = "a String takes every write";
+        let two = key.two_side;
+        let lights: Vec<(usize, LightKind)> = key.enabled_lights().collect();
+        let positional = |k: LightKind| k != LightKind::Directional;
+        let faces: &[usize] = if two { &[0, 1] } else { &[0] };
+        // Varyings: per face the band-independent colour (rgb, alpha), the ambient material (per
+        // pixel) and the diffuse material; per light t (per vertex) and f (positional, per vertex).
+        let mut varyings = String::new();
+        for &face in faces {
+            writeln!(varyings, "varying vec4 v_base{face};\nvarying vec3 v_dm{face};").expect(w);
+            if self.per_pixel {
+                writeln!(varyings, "varying vec3 v_am{face};").expect(w);
+            }
+        }
+        if self.per_pixel {
+            varyings.push_str("varying vec3 v_n;\nvarying vec3 v_eye;\n");
+        } else {
+            for (k, &(i, kind)) in lights.iter().enumerate() {
+                if !(self.flat && k < FLAT_LIGHTS) {
+                    writeln!(varyings, "varying float v_t{i};").expect(w);
+                }
+                if positional(kind) {
+                    writeln!(varyings, "varying float v_f{i};").expect(w);
+                }
+            }
+        }
+        let normal = match key.normal {
+            NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
+            NormalMode::Rescale => {
+                "    n *= gl_NormalScale;\n    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz;\n"
+            }
+            NormalMode::AsGiven => {
+                "    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n"
+            }
+        };
+        // Per light: t_i and f_i at a point (vertex or pixel) into locals t{i}, f{i}.
+        let eval = |pos: &str, nrm: &str, has_n: &str| {
+            let mut e = String::from("    vec4 dl;\n");
+            for &(i, kind) in &lights {
+                e.push_str(&light_vector(i, kind).replace("- p)", &format!("- {pos})")));
+                writeln!(e, "    float t{i} = (dl.w > 0.0 && {has_n}) ? clamp(dot(dl.xyz, {nrm}), -2.0, 2.0) : -2.0;")
+                    .expect(w);
+                if positional(kind) {
+                    writeln!(e, "    float f{i} = factor{i}({pos});").expect(w);
+                }
+            }
+            e
+        };
+        // The material of each face: (emission, ambient, diffuse) rgb and alpha expressions.
+        let material = |face: usize| {
+            let cm = key.color_material.filter(|c| if face == 0 { c.front } else { c.back });
+            let mat = if face == 0 { "gl_FrontMaterial" } else { "gl_BackMaterial" };
+            let pick = |yes: bool, prop: &str| if yes { "gl_Color".to_string() } else { format!("{mat}.{prop}") };
+            let p = cm.map(|c| c.property);
+            (
+                pick(p == Some(ColorProperty::Emission), "emission"),
+                pick(p.is_some_and(|p| p.ambient()), "ambient"),
+                pick(p.is_some_and(|p| p.diffuse()), "diffuse"),
+            )
+        };
+        let mut vs_body = String::new();
+        if self.per_pixel {
+            vs_body.push_str("    v_n = n;\n    v_eye = eye3;\n");
+        } else {
+            vs_body.push_str(&eval("eye3", "n", "dn.w > 0.0"));
+            for (k, &(i, kind)) in lights.iter().enumerate() {
+                if !(self.flat && k < FLAT_LIGHTS) {
+                    writeln!(vs_body, "    v_t{i} = t{i};").expect(w);
+                }
+                if positional(kind) {
+                    writeln!(vs_body, "    v_f{i} = f{i};").expect(w);
+                }
+            }
+            if self.flat {
+                let ch: Vec<String> = (0..FLAT_LIGHTS)
+                    .map(|k| lights.get(k).map_or("-2.0".to_string(), |&(i, _)| format!("t{i}")))
+                    .collect();
+                writeln!(vs_body, "    gl_FrontSecondaryColor = vec4(vec3({}) * 0.25 + 0.5, 1.0);", ch.join(", "))
+                    .expect(w);
+            }
+        }
+        for &face in faces {
+            let (em, am, dm) = material(face);
+            let mut amb = String::from("gl_LightModel.ambient.rgb");
+            if !self.per_pixel {
+                for &(i, kind) in &lights {
+                    let f = if positional(kind) { format!("f{i} * ") } else { String::new() };
+                    write!(amb, " + {f}gl_LightSource[{i}].ambient.rgb").expect(w);
+                }
+            }
+            writeln!(vs_body, "    v_base{face} = vec4({em}.rgb + ({amb}) * {am}.rgb, {dm}.a);").expect(w);
+            writeln!(vs_body, "    v_dm{face} = {dm}.rgb;").expect(w);
+            if self.per_pixel {
+                writeln!(vs_body, "    v_am{face} = {am}.rgb;").expect(w);
+            }
+        }
+        let tex = texture_coordinates(key);
+        let (fog_vs, fog_fs) = fog(key);
+        let factors = light_factors(key);
+        let vs_factors = if self.per_pixel { String::new() } else { factors.clone() };
+        let vs = format!(
+            "#version 120\n{varyings}{DIRECTION}{vs_factors}void main() {{\n\
+             \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
+             \x20   gl_Position = ftransform();\n\
+             \x20   gl_ClipVertex = eye;\n\
+             {tex}{fog_vs}\
+             \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
+             \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
+             {normal}{vs_body}\
+             \x20   gl_FrontColor = vec4(clamp(v_base0.rgb, 0.0, 1.0), v_base0.a);\n\
+             }}\n"
+        );
+        // Fragment: t_i, f_i (per pixel: evaluated here), then the sum over the lights.
+        let back = if two { "!gl_FrontFacing" } else { "false" };
+        let mut fs_body = String::new();
+        if self.per_pixel {
+            fs_body.push_str(
+                "    vec4 dn = direction(v_n);\n    vec3 p = v_eye;\n    vec3 n = back ? -dn.xyz : dn.xyz;\n",
+            );
+            fs_body.push_str(&eval("p", "n", "dn.w > 0.0"));
+        } else {
+            for (k, &(i, kind)) in lights.iter().enumerate() {
+                if self.flat && k < FLAT_LIGHTS {
+                    let c = ["r", "g", "b"][k];
+                    writeln!(fs_body, "    float t{i} = gl_SecondaryColor.{c} * 4.0 - 2.0;").expect(w);
+                } else {
+                    writeln!(fs_body, "    float t{i} = v_t{i};").expect(w);
+                }
+                if !self.per_pixel && two {
+                    // No light at the vertex (-2) stays no light on the back face.
+                    writeln!(fs_body, "    if (back && t{i} > -2.0) t{i} = -t{i};").expect(w);
+                }
+                if positional(kind) {
+                    writeln!(fs_body, "    float f{i} = v_f{i};").expect(w);
+                }
+            }
+        }
+        fs_body.push_str("    vec3 amb = vec3(0.0);\n    vec3 dif = vec3(0.0);\n");
+        for &(i, kind) in &lights {
+            let f = if positional(kind) { format!("f{i} * ") } else { String::new() };
+            if self.per_pixel {
+                writeln!(fs_body, "    amb += {f}gl_LightSource[{i}].ambient.rgb;").expect(w);
+            }
+            writeln!(
+                fs_body,
+                "    dif += {f}texture1D(u_ramp, t{i} * u_ramp_map.x + u_ramp_map.y).r * gl_LightSource[{i}].diffuse.rgb;"
+            )
+            .expect(w);
+        }
+        let pick = |v: &str| if two { format!("(back ? {v}1 : {v}0)") } else { format!("{v}0") };
+        let am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
+        writeln!(
+            fs_body,
+            "    vec4 base = {};\n    vec4 c = vec4(clamp(base.rgb{am_part} + dif * {}, 0.0, 1.0), clamp(base.a, 0.0, 1.0));",
+            pick("v_base"),
+            pick("v_dm")
+        )
+        .expect(w);
+        let texturing = texturing(key);
+        let fs_fns = if self.per_pixel { format!("{DIRECTION}{factors}") } else { String::new() };
+        let fs = format!(
+            "#version 120\nuniform sampler1D u_ramp;\nuniform sampler2D u_tex;\nuniform vec2 u_ramp_map;\n{varyings}{fs_fns}\
+             void main() {{\n\
+             \x20   bool back = {back};\n\
+             {fs_body}{texturing}{fog_fs}\
+             \x20   gl_FragColor = c;\n\
+             }}\n"
+        );
+        (vs, fs)
+    }
+}
+
+/// The program's texture applied to the toon colour c, as its environment says.
+fn texturing(key: &ShadingKey) -> &'static str {
+    match key.tex_env {
+        TexEnv::Modulate => "    c *= texture2D(u_tex, gl_TexCoord[0].st);\n",
+        TexEnv::Replace => "    c = texture2D(u_tex, gl_TexCoord[0].st);\n",
+        TexEnv::Decal => {
+            "    vec4 tx = texture2D(u_tex, gl_TexCoord[0].st);\n    c = vec4(mix(c.rgb, tx.rgb, tx.a), c.a);\n"
+        }
+        TexEnv::None => "",
+    }
 }
 
 /// `first` plus `term(i)` for every enabled light i, as a GLSL expression.

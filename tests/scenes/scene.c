@@ -1200,6 +1200,91 @@ static OSMesaContext g_ctx_a;
 static unsigned char *g_buf_a;
 static unsigned char *g_buf_b;
 
+/*
+ * lights: the unit sphere under lights of tests/lights.rs, all specular 0, light model
+ * ambient (0.1,0.1,0.1,1), material ambient (0.5,0.5,0.5,1), diffuse (1,1,1,1), specular 0,
+ * emission 0. SCENE_LIGHTS picks the lights:
+ *   rgb   (default) LIGHT0 directional from +x+z (1,0,1,0), ambient (0.1,0,0,1), diffuse
+ *         (0.7,0,0,1); LIGHT1 directional from +y+z (0,1,1,0), ambient (0,0,0.1,1), diffuse
+ *         (0,0,0.7,1);
+ *   spot  LIGHT0 at (0,0,3,1), spot direction (0,0,-1), cutoff 15, exponent 0, ambient
+ *         (0.6,0.6,0.6,1), diffuse (0.8,0.8,0.8,1);
+ *   atten LIGHT0 at (1,1,1.5,1), attenuation (0.5, 0.4, 0.3), ambient (0.6,0.3,0.3,1),
+ *         diffuse (0.9,0.9,0.6,1); LIGHT1 directional from -x (-1,0,0,0), ambient 0, diffuse
+ *         (0,0.5,0,1).
+ * SCENE_DRAW: immediate (default), list (compiled, then called) or arrays (glDrawArrays).
+ * SCENE_CM=1: the same diffuse set through glColorMaterial: GL_DIFFUSE tracks the current
+ * colour (1,1,1,1).
+ */
+static void scene_lights(void)
+{
+    const char *which = getenv("SCENE_LIGHTS");
+    const char *draw = getenv("SCENE_DRAW");
+    which = which ? which : "rgb";
+    draw = draw ? draw : "immediate";
+    SphereArrays sa;
+    if (!strcmp(draw, "arrays")) sphere_arrays(&sa, 1.0);
+    common_setup();
+    GLfloat gamb[4] = {0.1f, 0.1f, 0.1f, 1.0f};
+    glLightModelfv(GL_LIGHT_MODEL_AMBIENT, gamb);
+    for (int k = 0; k < 2; k++) v4(GL_SPECULAR, GL_LIGHT0 + k, 0, 0, 0, 1.0f);
+    if (!strcmp(which, "spot")) {
+        v4(GL_POSITION, GL_LIGHT0, 0, 0, 3, 1);
+        GLfloat dir[3] = {0, 0, -1};
+        glLightfv(GL_LIGHT0, GL_SPOT_DIRECTION, dir);
+        glLightf(GL_LIGHT0, GL_SPOT_CUTOFF, 15.0f);
+        glLightf(GL_LIGHT0, GL_SPOT_EXPONENT, 0.0f);
+        v4(GL_AMBIENT, GL_LIGHT0, 0.6f, 0.6f, 0.6f, 1.0f);
+        v4(GL_DIFFUSE, GL_LIGHT0, 0.8f, 0.8f, 0.8f, 1.0f);
+        glEnable(GL_LIGHT0);
+    } else if (!strcmp(which, "atten")) {
+        v4(GL_POSITION, GL_LIGHT0, 1, 1, 1.5f, 1);
+        glLightf(GL_LIGHT0, GL_CONSTANT_ATTENUATION, 0.5f);
+        glLightf(GL_LIGHT0, GL_LINEAR_ATTENUATION, 0.4f);
+        glLightf(GL_LIGHT0, GL_QUADRATIC_ATTENUATION, 0.3f);
+        v4(GL_AMBIENT, GL_LIGHT0, 0.6f, 0.3f, 0.3f, 1.0f);
+        v4(GL_DIFFUSE, GL_LIGHT0, 0.9f, 0.9f, 0.6f, 1.0f);
+        v4(GL_POSITION, GL_LIGHT1, -1, 0, 0, 0);
+        v4(GL_AMBIENT, GL_LIGHT1, 0, 0, 0, 1.0f);
+        v4(GL_DIFFUSE, GL_LIGHT1, 0, 0.5f, 0, 1.0f);
+        glEnable(GL_LIGHT0);
+        glEnable(GL_LIGHT1);
+    } else {
+        v4(GL_POSITION, GL_LIGHT0, 1, 0, 1, 0);
+        v4(GL_AMBIENT, GL_LIGHT0, 0.1f, 0, 0, 1.0f);
+        v4(GL_DIFFUSE, GL_LIGHT0, 0.7f, 0, 0, 1.0f);
+        v4(GL_POSITION, GL_LIGHT1, 0, 1, 1, 0);
+        v4(GL_AMBIENT, GL_LIGHT1, 0, 0, 0.1f, 1.0f);
+        v4(GL_DIFFUSE, GL_LIGHT1, 0, 0, 0.7f, 1.0f);
+        glEnable(GL_LIGHT0);
+        glEnable(GL_LIGHT1);
+    }
+    mat4(GL_FRONT_AND_BACK, GL_AMBIENT, 0.5f, 0.5f, 0.5f, 1.0f);
+    mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 1, 1, 1, 1.0f);
+    mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0, 0, 0, 1.0f);
+    mat4(GL_FRONT_AND_BACK, GL_EMISSION, 0, 0, 0, 1.0f);
+    if (getenv("SCENE_CM")) {
+        /* glColorMaterial copies the current colour at once, and again at every glColor. */
+        glColorMaterial(GL_FRONT_AND_BACK, GL_DIFFUSE);
+        glEnable(GL_COLOR_MATERIAL);
+        glColor4f(1, 1, 1, 1.0f);
+    }
+    glEnable(GL_LIGHTING);
+    if (!strcmp(draw, "arrays")) {
+        draw_sphere_arrays(&sa);
+        free_sphere_arrays(&sa);
+    } else if (!strcmp(draw, "list")) {
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        sphere(1.0, 1.0f, 0);
+        glEndList();
+        glCallList(l);
+    } else {
+        sphere(1.0, 1.0f, 0);
+    }
+    glDisable(GL_COLOR_MATERIAL);
+}
+
 static void clear_frame(void)
 {
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -1525,6 +1610,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "degenerate_zero")) scene_degenerate(0.0f);
     else if (!strcmp(name, "degenerate_nan")) scene_degenerate(nanf(""));
     else if (!strcmp(name, "two_lights")) scene_two_lights();
+    else if (!strcmp(name, "lights")) scene_lights();
     else if (!strcmp(name, "normal_quad")) scene_normal_quad();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "two_sided")) scene_two_sided();

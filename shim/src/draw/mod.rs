@@ -521,4 +521,22 @@ impl VertexTerms {
         };
         self.lights.terms(self.last_eye, eye_pos)
     }
+
+    /// Each enabled light's (t, f) at a vertex with this normal (`Lights::per_light`).
+    #[inline]
+    fn per_light(&mut self, normal: Vec3, v: [f32; 4], out: &mut [celgl::toon::LightTerm]) {
+        let n = normal.to_array();
+        if n != self.last_normal {
+            self.last_normal = n;
+            self.last_eye = self.nx.eye_normal(normal);
+        }
+        let eye_pos = if self.lights.needs_position() {
+            let q = self.mv * Vec4::from_array(v);
+            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
+            q.truncate() / w
+        } else {
+            Vec3::ZERO
+        };
+        self.lights.per_light(self.last_eye, eye_pos, out)
+    }
 }

@@ -14,7 +14,7 @@ use celgl::gl as e;
 use celgl::ramp::Ramp;
 use celgl::split::{Output, PrimStream, Splitter, Vtx};
 use celgl::state::GlState;
-use celgl::toon::LightSums;
+use celgl::toon::{LightColors, LightSums, LightTerm};
 use glam::Vec3;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -49,6 +49,17 @@ pub struct Prim {
     colors: [(Vec3, Vec3, f32); 2],
     /// Constant colours per piece: flat shading is exact and cheaper to fill.
     flat_ok: bool,
+    /// Each light its own band (several lights), or one light whose factor varies: the
+    /// per-light terms and colours, computed per vertex.
+    per_light: Option<PerLight>,
+}
+
+/// The per-light evaluation of a primitive (`celgl::toon::LightColors`).
+struct PerLight {
+    colors: LightColors,
+    terms: [LightTerm; e::MAX_LIGHTS],
+    /// Several lights (else one, with a varying factor: the seed's two colours scaled by f).
+    several: bool,
 }
 
 impl Prim {
@@ -117,20 +128,39 @@ impl SplitPath {
             self.flush(st);
         }
         self.splitter.textured = textured;
+        let eval = VertexTerms::new(st);
+        let count = eval.lights.count();
+        let varies = eval.lights.factors_vary();
+        let per_light = (count >= 2 || varies).then(|| {
+            let colors = LightColors::new(lighting);
+            PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors }
+        });
+        match &per_light {
+            Some(p) if p.several => {
+                let d: Vec<Vec3> = (0..p.colors.count()).map(|i| p.colors.diffuse(i)).collect();
+                self.splitter.set_lights(&d);
+            }
+            _ => self.splitter.set_lights(&[]),
+        }
         Box::new(Prim {
             mode,
-            eval: VertexTerms::new(st),
+            eval,
             sums,
             out_kind,
             faces: if two_side && out_kind == Some(Output::Triangles) { 2 } else { 1 },
             color_epoch: st.color_epoch,
             colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
-            flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH,
+            flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH && !varies,
+            per_light,
         })
     }
 
     /// Records a vertex with the current attributes.
     pub fn vertex(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        if p.per_light.is_some() {
+            self.vertex_per_light(p, st, v);
+            return;
+        }
         let (tf, tb) = p.eval.terms(st.normal, v);
         if p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
@@ -140,9 +170,52 @@ impl SplitPath {
         for face in 0..p.faces {
             let (cs, ci, a) = p.colors[face];
             let t = if face == 0 { tf } else { tb };
-            self.inputs[face].push([
+            let mut x = [0.0; celgl::split::IN];
+            x[..16].copy_from_slice(&[
                 v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
             ]);
+            self.inputs[face].push(x);
+        }
+        if self.inputs[0].full() {
+            self.drain(st, p, false);
+        }
+    }
+
+    /// [`SplitPath::vertex`] where each light gets its own band or a factor varies: t and f
+    /// of every light at this vertex. One light: the seed's two colours scaled by its factor
+    /// here; several: the base colour, the diffuse material, and each light's t and f (the back
+    /// face takes -t and its own material).
+    fn vertex_per_light(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        let Some(pl) = p.per_light.as_mut() else { return };
+        let n = pl.colors.count();
+        p.eval.per_light(st.normal, v, &mut pl.terms[..n]);
+        let terms = &pl.terms[..n];
+        let tex = st.texcoord.to_array();
+        for face in 0..p.faces {
+            let m = &st.lighting.materials[face];
+            let mut x = [0.0; celgl::split::IN];
+            x[..4].copy_from_slice(&v);
+            x[4..8].copy_from_slice(&tex);
+            let flip = |t: f32| if face == 1 && t > celgl::toon::NO_LIGHT { -t } else { t };
+            if pl.several {
+                let base = pl.colors.base(m, terms);
+                let dm = m.diffuse.truncate();
+                let dm = if dm.is_finite() { dm } else { Vec3::ZERO };
+                x[celgl::split::BASE..celgl::split::BASE + 3].copy_from_slice(&base.to_array());
+                x[celgl::split::DM..celgl::split::DM + 3].copy_from_slice(&dm.to_array());
+                x[celgl::split::ALPHA] = pl.colors.color(m, &[], |_| 0.0).1;
+                for (k, t) in terms.iter().enumerate() {
+                    x[celgl::split::t_slot(k)] = flip(t.t);
+                    x[celgl::split::f_slot(k)] = t.f;
+                }
+            } else {
+                let (cs, ci, a) = pl.colors.tones(m, terms[0].f);
+                x[celgl::split::CS..celgl::split::CS + 3].copy_from_slice(&cs.to_array());
+                x[celgl::split::CI..celgl::split::CI + 3].copy_from_slice(&ci.to_array());
+                x[celgl::split::ALPHA] = a;
+                x[celgl::split::T] = flip(terms[0].t);
+            }
+            self.inputs[face].push(x);
         }
         if self.inputs[0].full() {
             self.drain(st, p, false);
