@@ -65,6 +65,18 @@ fn setup(which: &str) -> Setup {
             Light { attenuation: [0.5, 0.4, 0.3], ..dir_light([1.0, 1.0, 1.5, 1.0], [0.6, 0.3, 0.3], [0.9, 0.9, 0.6]) },
             dir_light([-1.0, 0.0, 0.0, 0.0], [0.0; 3], [0.0, 0.5, 0.0]),
         ],
+        // scene.c's two_lights, material and light model as sphere_dir.
+        "two_lights" => {
+            return Setup {
+                scene_ambient: [0.2; 3],
+                lights: vec![
+                    dir_light([1.0, 0.0, 0.3, 0.0], [0.1; 3], [0.8; 3]),
+                    dir_light([-1.0, 0.0, 0.3, 0.0], [0.05; 3], [0.3, 0.4, 0.5]),
+                ],
+                m_ambient: [0.3, 0.2, 0.1],
+                m_diffuse: [0.9, 0.5, 0.2],
+            }
+        }
         _ => unreachable!(),
     };
     Setup { scene_ambient: [0.1; 3], lights, m_ambient: [0.5; 3], m_diffuse: [1.0; 3] }
@@ -175,8 +187,8 @@ fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Allow>> {
                         for t in [ti, pp[j].0, pu[j].0] {
                             widen(&mut a.t[j], t);
                         }
-                        for k in 0..3 {
-                            widen(&mut a.f[j], tv[k][j].1);
+                        for tk in &tv {
+                            widen(&mut a.f[j], tk[j].1);
                         }
                         widen(&mut a.f[j], pp[j].1);
                     }
@@ -352,6 +364,18 @@ fn attenuated_light_with_a_directional_one() {
             let img = render_lights("atten", draw, Some(config), &[]);
             assert_passes(&format!("atten_{mode}_{draw}"), &img, &check(&img, &s), &[0, 1, 2]);
         }
+    }
+}
+
+/// scene.c's `two_lights` (lights from either side, white and blue-grey): three tones, each
+/// light's diffuse only on its own side. (tests/offscreen.rs and tests/modes.rs checked this
+/// scene against the former rule, the best-lit light's band with every light's diffuse.)
+#[test]
+fn two_lights_scene_in_every_mode() {
+    let s = setup("two_lights");
+    for (mode, config) in MODES {
+        let img = render("two_lights", N, N, Some(config), &[]).image;
+        assert_passes(&format!("two_lights_{mode}"), &img, &check(&img, &s), &[0, 1, 2]);
     }
 }
 

@@ -57,11 +57,6 @@ macro_rules! mode_tests {
             }
 
             #[test]
-            fn two_lights() {
-                check("two_lights", &draw("two_lights"), &expect_two_lights());
-            }
-
-            #[test]
             fn two_sided() {
                 check("two_sided", &draw("two_sided"), &expect_two_sided());
             }

@@ -137,12 +137,6 @@ fn textured() {
 }
 
 #[test]
-fn two_lights() {
-    let img = cel("two_lights").image;
-    check("two_lights", &img, &expect_two_lights());
-}
-
-#[test]
 fn two_sided() {
     let img = cel("two_sided").image;
     check("two_sided", &img, &expect_two_sided());

@@ -635,10 +635,42 @@ mod tests {
         assert!(!fs.contains("terms("), "per-vertex variant: no per-pixel terms");
         assert!(!vs.contains("v_cs_b"), "one-sided: no back colours");
         let p = Variant { per_pixel: true, ..v };
-        assert!(p.sources().1.contains("terms("));
+        assert!(p.sources().1.contains("direction(v_n)"), "per-pixel: the terms in the fragment shader");
         st.set_enabled(e::COLOR_MATERIAL, true);
         assert!(Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false }.sources().0.contains("gl_Color"));
         let f = Variant { flat: true, ..v };
         assert!(f.sources().0.contains("gl_FrontSecondaryColor") && !f.sources().0.contains("v_t"));
+    }
+
+    #[test]
+    fn each_light_gets_its_band_and_positional_lights_their_factor() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let one = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false };
+        let (vs, fs) = one.sources();
+        assert!(!vs.contains("factor") && !fs.contains("factor"), "one directional light: no factor");
+        assert_eq!(fs.matches("texture1D(u_ramp").count(), 1);
+        assert!(fs.contains("mix(cs.rgb, ci.rgb, w)"), "one light: the seed's two colours");
+        st.set_enabled(e::LIGHT0 + 1, true);
+        st.light(e::LIGHT0 + 1, e::POSITION, &[0.0, 0.0, 3.0, 1.0]);
+        st.light(e::LIGHT0 + 1, e::SPOT_CUTOFF, &[20.0]);
+        for per_pixel in [false, true] {
+            let two = Variant { key: ShadingKey::of(&st), per_pixel, flat: false };
+            let (vs, fs) = two.sources();
+            assert_eq!(fs.matches("texture1D(u_ramp").count(), 2, "a ramp weight per light");
+            let fns = if per_pixel { &fs } else { &vs };
+            assert!(fns.contains("float factor1(vec3 p)") && fns.contains("spotCosCutoff"));
+            assert!(!fns.contains("factor0"), "the directional light has none");
+            assert!(fs.contains("dif += f1 * texture1D"), "the factor scales the diffuse");
+            assert!(fns.contains("f1 * gl_LightSource[1].ambient"), "and the ambient");
+        }
+        // The flat variant carries every light's t in the secondary colour.
+        let flat = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: true };
+        let (vs, fs) = flat.sources();
+        assert!(vs.contains("gl_FrontSecondaryColor = vec4(vec3(t0, t1, -2.0)"));
+        assert!(fs.contains("gl_SecondaryColor.g"));
     }
 }
