@@ -45,6 +45,8 @@ struct Setup {
     lights: Vec<Light>,
     m_ambient: V3,
     m_diffuse: V3,
+    /// The back material (ambient, diffuse) of the two-sided form (group 1).
+    back: (V3, V3),
 }
 
 fn dir_light(pos: [f64; 4], ambient: V3, diffuse: V3) -> Light {
@@ -75,11 +77,18 @@ fn setup(which: &str) -> Setup {
                 ],
                 m_ambient: [0.3, 0.2, 0.1],
                 m_diffuse: [0.9, 0.5, 0.2],
+                back: ([0.0; 3], [0.0; 3]),
             }
         }
         _ => unreachable!(),
     };
-    Setup { scene_ambient: [0.1; 3], lights, m_ambient: [0.5; 3], m_diffuse: [1.0; 3] }
+    Setup {
+        scene_ambient: [0.1; 3],
+        lights,
+        m_ambient: [0.5; 3],
+        m_diffuse: [1.0; 3],
+        back: ([0.3; 3], [0.5, 1.0, 0.5]),
+    }
 }
 
 impl Setup {
@@ -106,8 +115,9 @@ impl Setup {
             .collect()
     }
 
-    /// The colour (0-1) for bands `lit` and factors `f`.
-    fn colour(&self, lit: &[bool], f: &[f64]) -> V3 {
+    /// The colour (0-1) for bands `lit` and factors `f` of the material of `group` (1: back).
+    fn colour(&self, lit: &[bool], f: &[f64], group: usize) -> V3 {
+        let (ma, md) = if group == 1 { self.back } else { (self.m_ambient, self.m_diffuse) };
         [0, 1, 2].map(|c| {
             let mut amb = self.scene_ambient[c];
             let mut dif = 0.0;
@@ -117,7 +127,7 @@ impl Setup {
                     dif += f[k] * l.diffuse[c];
                 }
             }
-            (self.m_ambient[c] * amb + self.m_diffuse[c] * dif).clamp(0.0, 1.0)
+            (ma[c] * amb + md[c] * dif).clamp(0.0, 1.0)
         })
     }
 }
@@ -147,10 +157,14 @@ fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Allow>> {
         for tri in mesh {
             let q = tri.p.map(to_px);
             let area = (q[1].0 - q[0].0) * (q[2].1 - q[0].1) - (q[2].0 - q[0].0) * (q[1].1 - q[0].1);
-            if area <= 1e-12 {
-                continue; // back-facing or degenerate: not visible in this one-sided scene
+            if area.abs() <= 1e-12 {
+                continue;
             }
-            let tv: Vec<Vec<(f64, f64)>> = (0..3).map(|k| s.terms(tri.p[k], tri.n[k])).collect();
+            // Back-facing (screen clockwise): lit with -n, as two-sided lighting does (a
+            // one-sided scene's back faces are hidden behind its front faces anyway).
+            let flip = if area < 0.0 { -1.0 } else { 1.0 };
+            let nrm = tri.n.map(|n| n.map(|c| c * flip));
+            let tv: Vec<Vec<(f64, f64)>> = (0..3).map(|k| s.terms(tri.p[k], nrm[k])).collect();
             let xs = q.map(|a| a.0);
             let ys = q.map(|a| a.1);
             let x0 = xs.iter().cloned().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
@@ -175,7 +189,7 @@ fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Allow>> {
                         continue;
                     }
                     let ip = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.p[k][c]).sum::<f64>());
-                    let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.n[k][c]).sum::<f64>());
+                    let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * nrm[k][c]).sum::<f64>());
                     let pp = s.terms(ip, norm(inn));
                     let pu = s.terms(ip, inn);
                     let a = out[idx].get_or_insert_with(|| Allow {
@@ -212,14 +226,24 @@ struct Tally {
 
 /// Compares every pixel with the model; returns the tally.
 fn check(img: &Image, s: &Setup) -> Tally {
-    let mesh = unit_sphere_mesh();
-    let allow = allowances(s, &mesh);
+    check_with(img, s, &sphere_sample_unit, &unit_sphere_mesh())
+}
+
+/// [`check`] of the two-sided form (tests/common's two_sided geometry).
+fn check_two_sided(img: &Image, s: &Setup) -> Tally {
+    let mut mesh = sphere_mesh(LAT, LON, LON / 2, LON, &|p| p, &|p| p);
+    mesh.extend(sphere_mesh(LAT, LON, LON / 4, LON / 2, &|p| p, &|p| p));
+    check_with(img, s, &two_sided_sample, &mesh)
+}
+
+fn check_with(img: &Image, s: &Setup, sample: &dyn Fn(f64, f64) -> Sample, mesh: &[Tri]) -> Tally {
+    let allow = allowances(s, mesh);
     let px_size = 2.4 / N as f64;
     let mut r = Tally::default();
     for y in 0..N {
         for x in 0..N {
             let (u, v) = pixel_uv(x, y, N, N);
-            let smp = sphere_sample_unit(u, v);
+            let smp = sample(u, v);
             let got = img.px(x, y);
             if smp.edge < 1.5 * px_size {
                 continue;
@@ -243,8 +267,8 @@ fn check(img: &Image, s: &Setup) -> Tally {
                 continue;
             }
             let lit: Vec<bool> = exact.iter().map(|&(t, _)| t >= THRESHOLD).collect();
-            let lo = s.colour(&lit, &f_range.iter().map(|r| r.0).collect::<Vec<_>>());
-            let hi = s.colour(&lit, &f_range.iter().map(|r| r.1).collect::<Vec<_>>());
+            let lo = s.colour(&lit, &f_range.iter().map(|r| r.0).collect::<Vec<_>>(), surf.group);
+            let hi = s.colour(&lit, &f_range.iter().map(|r| r.1).collect::<Vec<_>>(), surf.group);
             r.considered += 1;
             let tone = lit.iter().enumerate().filter(|(_, &l)| l).map(|(k, _)| 1 << k).sum::<usize>();
             r.tones[tone.min(3)] += 1;
@@ -329,6 +353,58 @@ fn two_coloured_lights_under_colour_material() {
         for draw in ["immediate", "arrays"] {
             let img = render_lights("rgb", draw, Some(config), &[("SCENE_CM", "1")]);
             assert_passes(&format!("rgb_cm_{mode}_{draw}"), &img, &check(&img, &s), &[0, 1, 2, 3]);
+        }
+    }
+}
+
+/// Two-sided lighting under the two coloured lights: the inside of the bowl takes the back
+/// material and -n, each light its own band on either face.
+#[test]
+fn two_coloured_lights_two_sided() {
+    let s = setup("rgb");
+    for (mode, config) in MODES {
+        for draw in ["immediate", "list"] {
+            let img = render_lights("rgb", draw, Some(config), &[("SCENE_TWO_SIDED", "1")]);
+            assert_passes(&format!("rgb_two_sided_{mode}_{draw}"), &img, &check_two_sided(&img, &s), &[0, 2, 3]);
+        }
+    }
+}
+
+/// Under glShadeModel(GL_FLAT) (the program's flat variant carries every light's t in the
+/// secondary colour, which the driver flat-shades): every surface pixel away from the
+/// silhouette is one of the four tones (the band of a face comes from its provoking vertex,
+/// so no per-pixel band is checked), and all four appear.
+#[test]
+fn two_coloured_lights_flat_shaded_give_only_the_four_tones() {
+    let s = setup("rgb");
+    let tones: Vec<[u8; 4]> = (0..4)
+        .map(|k| {
+            let c = s.colour(&[k & 1 != 0, k & 2 != 0], &[1.0, 1.0], 0);
+            to_bytes([c[0], c[1], c[2], 1.0])
+        })
+        .collect();
+    for (mode, config) in MODES {
+        for draw in DRAWS {
+            let name = format!("rgb_flat_{mode}_{draw}");
+            let img = render_lights("rgb", draw, Some(config), &[("SCENE_FLAT", "1")]);
+            let (mut surface, mut seen) = (0, [0usize; 4]);
+            for y in 0..N {
+                for x in 0..N {
+                    let (u, v) = pixel_uv(x, y, N, N);
+                    let smp = sphere_sample_unit(u, v);
+                    if smp.surf.is_none() || smp.edge < 1.5 * 2.4 / N as f64 {
+                        continue;
+                    }
+                    surface += 1;
+                    if let Some(k) = tones.iter().position(|&t| close(img.px(x, y), t, 1)) {
+                        seen[k] += 1;
+                    }
+                }
+            }
+            eprintln!("[{name}] surface {surface} tones {seen:?}");
+            let matched: usize = seen.iter().sum();
+            assert!(matched as f64 >= 0.995 * surface as f64, "[{name}] {matched} of {surface} pixels are tones");
+            assert!(seen.iter().all(|&n| n * 20 >= surface), "[{name}] a tone is missing: {seen:?}");
         }
     }
 }

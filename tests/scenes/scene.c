@@ -1215,6 +1215,10 @@ static unsigned char *g_buf_b;
  * SCENE_DRAW: immediate (default), list (compiled, then called) or arrays (glDrawArrays).
  * SCENE_CM=1: the same diffuse set through glColorMaterial: GL_DIFFUSE tracks the current
  * colour (1,1,1,1).
+ * SCENE_FLAT=1: glShadeModel(GL_FLAT) for the draw.
+ * SCENE_TWO_SIDED=1 (immediate or list): two-sided lighting, back material ambient
+ * (0.3,0.3,0.3,1), diffuse (0.5,1,0.5,1), and two_sided's geometry: the far hemisphere (a bowl
+ * whose inside, back-facing, faces the viewer) and the near hemisphere's left quarter.
  */
 static void scene_lights(void)
 {
@@ -1269,20 +1273,37 @@ static void scene_lights(void)
         glEnable(GL_COLOR_MATERIAL);
         glColor4f(1, 1, 1, 1.0f);
     }
+    if (getenv("SCENE_FLAT")) glShadeModel(GL_FLAT);
+    int two = getenv("SCENE_TWO_SIDED") != NULL;
+    if (two) {
+        mat4(GL_BACK, GL_AMBIENT, 0.3f, 0.3f, 0.3f, 1.0f);
+        mat4(GL_BACK, GL_DIFFUSE, 0.5f, 1.0f, 0.5f, 1.0f);
+        glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
+    }
     glEnable(GL_LIGHTING);
     if (!strcmp(draw, "arrays")) {
         draw_sphere_arrays(&sa);
         free_sphere_arrays(&sa);
-    } else if (!strcmp(draw, "list")) {
-        GLuint l = glGenLists(1);
-        glNewList(l, GL_COMPILE);
-        sphere(1.0, 1.0f, 0);
-        glEndList();
-        glCallList(l);
     } else {
-        sphere(1.0, 1.0f, 0);
+        GLuint l = 0;
+        if (!strcmp(draw, "list")) {
+            l = glGenLists(1);
+            glNewList(l, GL_COMPILE);
+        }
+        if (two) {
+            sphere_part(1.0, 1.0f, 0, 0, LAT, LON / 2, LON);
+            sphere_part(1.0, 1.0f, 0, 0, LAT, LON / 4, LON / 2);
+        } else {
+            sphere(1.0, 1.0f, 0);
+        }
+        if (l) {
+            glEndList();
+            glCallList(l);
+        }
     }
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_FALSE);
     glDisable(GL_COLOR_MATERIAL);
+    glShadeModel(GL_SMOOTH);
 }
 
 static void clear_frame(void)
