@@ -10,12 +10,12 @@ use crate::ramp::Ramp;
 use glam::Vec3;
 
 /// Floats of one input vertex: position (4), texture coordinate (4), shadow colour (3), lit
-/// colour (3), alpha, t; with several lights ([`Splitter::set_lights`]) the t of lights 1 to 7
-/// and the factor f of lights 0 to 7 follow ([`t_slot`], [`f_slot`]), and the colour slots
-/// hold the band-independent colour (unclamped) and the diffuse material instead.
-pub const IN: usize = 32;
-/// Floats a vertex uses with one light: only these are interpolated then.
-const IN_ONE: usize = 16;
+/// colour (3), alpha, t.
+pub const IN: usize = 16;
+/// Floats of one input vertex with several lights ([`VtxMulti`]): as [`Vtx`], then the t of
+/// lights 1 to 7 and the factor f of lights 0 to 7 ([`t_slot`], [`f_slot`]); the colour slots
+/// hold the band-independent colour (unclamped, [`BASE`]) and the diffuse material ([`DM`]).
+pub const IN_MULTI: usize = 32;
 /// 32-bit words of one output vertex: position (4 floats), colour (4 bytes, RGBA in memory
 /// order), and, for textured primitives, the texture coordinate (4 floats). Compact, because
 /// the driver copies every vertex of a client-array draw.
@@ -34,6 +34,8 @@ pub const fn out_words(textured: bool) -> usize {
 
 /// An input vertex.
 pub type Vtx = [f32; IN];
+/// An input vertex with several lights (each its own band).
+pub type VtxMulti = [f32; IN_MULTI];
 
 /// Offsets into [`Vtx`].
 pub const POS: usize = 0;
@@ -268,17 +270,17 @@ impl<V: Clone> Default for PrimStream<V> {
 /// order, so the two triangles that share an edge get the same point (no cracks).
 #[inline]
 fn crossing(a: &Vtx, b: &Vtx, c: f32) -> Vtx {
-    crossing_at(a, b, c, T, IN_ONE)
+    crossing_at(a, b, c, T)
 }
 
-/// [`crossing`] of the value in `slot`, interpolating the first `width` floats.
+/// [`crossing`] of the value in `slot`, for vertices of any width.
 #[inline]
-fn crossing_at(a: &Vtx, b: &Vtx, c: f32, slot: usize, width: usize) -> Vtx {
+fn crossing_at<const W: usize>(a: &[f32; W], b: &[f32; W], c: f32, slot: usize) -> [f32; W] {
     let (a, b) = if key(a) <= key(b) { (a, b) } else { (b, a) };
     let d = b[slot] - a[slot];
     let s = if d != 0.0 { ((c - a[slot]) / d).clamp(0.0, 1.0) } else { 0.0 };
-    let mut v = [0.0; IN];
-    for k in 0..width {
+    let mut v = [0.0; W];
+    for k in 0..W {
         v[k] = a[k] + (b[k] - a[k]) * s;
     }
     v[slot] = c;
@@ -286,19 +288,19 @@ fn crossing_at(a: &Vtx, b: &Vtx, c: f32, slot: usize, width: usize) -> Vtx {
 }
 
 #[inline]
-fn key(v: &Vtx) -> [u32; 4] {
+fn key<const W: usize>(v: &[f32; W]) -> [u32; 4] {
     [v[0].to_bits(), v[1].to_bits(), v[2].to_bits(), v[3].to_bits()]
 }
 
 /// Clips a convex polygon to t >= c (keep_above) or t < c, in place into `out`.
 fn clip(poly: &[Vtx], c: f32, keep_above: bool, out: &mut Vec<Vtx>) {
-    clip_at(poly, c, keep_above, T, IN_ONE, out)
+    clip_at(poly, c, keep_above, T, out)
 }
 
-/// [`clip`] by the value in `slot`, interpolating the first `width` floats.
-fn clip_at(poly: &[Vtx], c: f32, keep_above: bool, slot: usize, width: usize, out: &mut Vec<Vtx>) {
+/// [`clip`] by the value in `slot`, for vertices of any width.
+fn clip_at<const W: usize>(poly: &[[f32; W]], c: f32, keep_above: bool, slot: usize, out: &mut Vec<[f32; W]>) {
     out.clear();
-    let inside = |v: &Vtx| if keep_above { v[slot] >= c } else { v[slot] < c };
+    let inside = |v: &[f32; W]| if keep_above { v[slot] >= c } else { v[slot] < c };
     for i in 0..poly.len() {
         let a = &poly[i];
         let b = &poly[(i + 1) % poly.len()];
@@ -307,7 +309,7 @@ fn clip_at(poly: &[Vtx], c: f32, keep_above: bool, slot: usize, width: usize, ou
             out.push(*a);
         }
         if ia != ib {
-            out.push(crossing_at(a, b, c, slot, width));
+            out.push(crossing_at(a, b, c, slot));
         }
     }
 }
@@ -354,14 +356,9 @@ impl Splitter {
         }
     }
 
-    /// Floats of a vertex that the pieces interpolate.
-    fn width(&self) -> usize {
-        f_slot(self.lights.len())
-    }
-
     /// Emits a vertex of several lights' bands with the weights `w` (one per light).
     #[inline]
-    fn emit_multi(&self, out: &mut Vec<u32>, v: &Vtx, w: &[f32]) {
+    fn emit_multi(&self, out: &mut Vec<u32>, v: &VtxMulti, w: &[f32]) {
         let mut d = Vec3::ZERO;
         for (k, dk) in self.lights.iter().enumerate() {
             d += *dk * (w[k] * v[f_slot(k)]);
@@ -396,7 +393,7 @@ impl Splitter {
 
     /// Several lights: cuts the convex polygon along light `k`'s band boundaries, then each
     /// piece along the next light's, and emits every final piece with its weights.
-    fn split_multi(&self, poly: &[Vtx], k: usize, w: &mut [f32; crate::gl::MAX_LIGHTS], out: &mut Vec<u32>) {
+    fn split_multi(&self, poly: &[VtxMulti], k: usize, w: &mut [f32; crate::gl::MAX_LIGHTS], out: &mut Vec<u32>) {
         if k == self.lights.len() {
             for i in 2..poly.len() {
                 self.emit_multi(out, &poly[0], w);
@@ -417,17 +414,16 @@ impl Splitter {
             self.split_multi(poly, k + 1, w, out);
             return;
         }
-        let width = self.width();
-        let mut pieces: Vec<(Vec<Vtx>, f32)> = Vec::new();
+        let mut pieces: Vec<(Vec<VtxMulti>, f32)> = Vec::new();
         self.bands_over(lo, hi, &mut |from, to, wb| {
             let mut a = poly.to_vec();
             let mut b = Vec::with_capacity(poly.len() + 2);
             if from > f32::NEG_INFINITY {
-                clip_at(&a, from, true, slot, width, &mut b);
+                clip_at(&a, from, true, slot, &mut b);
                 std::mem::swap(&mut a, &mut b);
             }
             if let Some(t) = to {
-                clip_at(&a, t, false, slot, width, &mut b);
+                clip_at(&a, t, false, slot, &mut b);
                 std::mem::swap(&mut a, &mut b);
             }
             if a.len() >= 3 {
@@ -443,8 +439,8 @@ impl Splitter {
     /// Several lights: a segment cut along every light's band boundaries.
     fn split_segment_multi(
         &self,
-        a: &Vtx,
-        b: &Vtx,
+        a: &VtxMulti,
+        b: &VtxMulti,
         k: usize,
         w: &mut [f32; crate::gl::MAX_LIGHTS],
         out: &mut Vec<u32>,
@@ -456,11 +452,10 @@ impl Splitter {
         }
         let slot = t_slot(k);
         let (lo, hi) = if a[slot] <= b[slot] { (a, b) } else { (b, a) };
-        let width = self.width();
         let mut start = *lo;
         for &(c, _) in &self.cuts {
             if c > lo[slot] && c <= hi[slot] {
-                let x = crossing_at(lo, hi, c, slot, width);
+                let x = crossing_at(lo, hi, c, slot);
                 w[k] = self.weight(start[slot]);
                 self.split_segment_multi(&start, &x, k + 1, w, out);
                 start = x;
@@ -484,8 +479,9 @@ impl Splitter {
         }
     }
 
-    /// Appends the pieces of one primitive (1, 2 or 3 vertices) to `out`.
-    pub fn push(&mut self, verts: &[&Vtx], out: &mut Vec<u32>) {
+    /// Appends the pieces of one primitive (1, 2 or 3 vertices) of several lights' bands to
+    /// `out` (after [`Splitter::set_lights`] with several lights; with fewer, nothing).
+    pub fn push_multi(&mut self, verts: &[&VtxMulti], out: &mut Vec<u32>) {
         if !self.lights.is_empty() {
             let mut w = [0.0; crate::gl::MAX_LIGHTS];
             match *verts {
@@ -499,8 +495,11 @@ impl Splitter {
                 [a, b, c] => self.split_multi(&[*a, *b, *c], 0, &mut w, out),
                 _ => {}
             }
-            return;
         }
+    }
+
+    /// Appends the pieces of one primitive (1, 2 or 3 vertices) to `out`.
+    pub fn push(&mut self, verts: &[&Vtx], out: &mut Vec<u32>) {
         match verts.len() {
             1 => self.emit(out, verts[0], self.weight(verts[0][T])),
             2 => self.push_segment(verts[0], verts[1], out),
@@ -671,6 +670,68 @@ mod tests {
         assert_eq!(on_edge(&out1), on_edge(&out2));
         let weights: std::collections::BTreeSet<u8> = out1.chunks(OUT).map(red).collect();
         assert_eq!(weights.len(), 3, "three bands present");
+    }
+
+    /// A multi-light vertex at (x, y) with t0 = x, t1 = y, f = 1, base 0, diffuse material 1.
+    fn vtx2(x: f32, y: f32) -> VtxMulti {
+        let mut v = [0.0; IN_MULTI];
+        v[0] = x;
+        v[1] = y;
+        v[3] = 1.0;
+        v[DM..DM + 3].copy_from_slice(&[1.0, 1.0, 1.0]);
+        v[ALPHA] = 1.0;
+        v[t_slot(0)] = x;
+        v[t_slot(1)] = y;
+        v[f_slot(0)] = 1.0;
+        v[f_slot(1)] = 1.0;
+        v
+    }
+
+    /// Two lights, red with t0 = x and blue with t1 = y: the square [0,1]^2 is cut along x = 0.5
+    /// and y = 0.5 into four tones, each a quarter of the area, shared edges bit-identical.
+    #[test]
+    fn several_lights_cut_along_every_lights_boundary() {
+        let ramp = Ramp::new(Style::TwoTone, 0.5);
+        let mut s = Splitter::new(&ramp);
+        s.set_lights(&[Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0)]);
+        let (a, b, c, d) = (vtx2(0.0, 0.0), vtx2(1.0, 0.0), vtx2(1.0, 1.0), vtx2(0.0, 1.0));
+        let (mut out1, mut out2) = (Vec::new(), Vec::new());
+        s.push_multi(&[&a, &b, &c], &mut out1);
+        s.push_multi(&[&a, &c, &d], &mut out2);
+        let out: Vec<u32> = out1.iter().chain(&out2).copied().collect();
+        assert!((area(&out) - 1.0).abs() < 1e-6, "pieces cover the square");
+        let tone = |v: &[u32]| {
+            let [r, _, b, _] = v[4].to_ne_bytes();
+            (r, b)
+        };
+        for (want, (x0, y0)) in
+            [((0, 0), (0.0, 0.0)), ((255, 0), (0.5, 0.0)), ((0, 255), (0.0, 0.5)), ((255, 255), (0.5, 0.5))]
+        {
+            let a: f32 = out.chunks(OUT * 3).filter(|t| tone(t) == want).map(area).sum();
+            assert!((a - 0.25).abs() < 1e-6, "tone {want:?}: area {a}");
+            for v in out.chunks(OUT).filter(|v| tone(v) == want) {
+                let (x, y) = (f32::from_bits(v[0]), f32::from_bits(v[1]));
+                assert!(x >= x0 - 1e-6 && x <= x0 + 0.5 + 1e-6 && y >= y0 - 1e-6 && y <= y0 + 0.5 + 1e-6);
+            }
+        }
+        // Cut points on the shared diagonal a-c are the same in both triangles.
+        let on_diag = |out: &[u32]| -> Vec<[u32; 2]> {
+            let mut v: Vec<[u32; 2]> = out
+                .chunks(OUT)
+                .filter(|v| (f32::from_bits(v[0]) - f32::from_bits(v[1])).abs() < 1e-6)
+                .map(|v| [v[0], v[1]])
+                .collect();
+            v.sort();
+            v.dedup();
+            v
+        };
+        assert_eq!(on_diag(&out1), on_diag(&out2));
+        // A light's factor scales its diffuse: f0 = 0.5 halves red.
+        let mut e = vtx2(0.9, 0.1);
+        e[f_slot(0)] = 0.5;
+        let mut p = Vec::new();
+        s.push_multi(&[&e], &mut p);
+        assert_eq!(tone(&p), (128, 0));
     }
 
     #[test]

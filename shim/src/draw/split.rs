@@ -12,7 +12,7 @@ use super::VertexTerms;
 use crate::real::call;
 use celgl::gl as e;
 use celgl::ramp::Ramp;
-use celgl::split::{Output, PrimStream, Splitter, Vtx};
+use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti};
 use celgl::state::GlState;
 use celgl::toon::{LightColors, LightSums, LightTerm};
 use glam::Vec3;
@@ -99,6 +99,8 @@ pub struct SplitPath {
     /// `PrimStream::CHUNK` vertices its completed triangles (segments, points) are split and
     /// join the batch or are drawn, so a primitive of any length holds a few hundred KB.
     inputs: [PrimStream<Vtx>; 2],
+    /// As `inputs`, for primitives under several lights (each its own band): wider vertices.
+    inputs_multi: [PrimStream<VtxMulti>; 2],
     out: Vec<u32>,
     batch: Batch,
 }
@@ -109,6 +111,7 @@ impl SplitPath {
         SplitPath {
             splitter: Splitter::new(ramp),
             inputs: [PrimStream::new(), PrimStream::new()],
+            inputs_multi: [PrimStream::new(), PrimStream::new()],
             out: Vec::new(),
             batch: Batch { words: Vec::new(), flat: true, textured: false, pending: false },
         }
@@ -119,8 +122,10 @@ impl SplitPath {
     pub fn begin(&mut self, st: &GlState, mode: u32) -> Box<Prim> {
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
-        self.inputs[0].begin(mode);
-        self.inputs[1].begin(mode);
+        for i in 0..2 {
+            self.inputs[i].begin(mode);
+            self.inputs_multi[i].begin(mode);
+        }
         let out_kind = celgl::split::output_for(mode);
         let two_side = lighting.model.two_side;
         let textured = st.units[0].any();
@@ -170,11 +175,9 @@ impl SplitPath {
         for face in 0..p.faces {
             let (cs, ci, a) = p.colors[face];
             let t = if face == 0 { tf } else { tb };
-            let mut x = [0.0; celgl::split::IN];
-            x[..16].copy_from_slice(&[
+            self.inputs[face].push([
                 v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
             ]);
-            self.inputs[face].push(x);
         }
         if self.inputs[0].full() {
             self.drain(st, p, false);
@@ -191,33 +194,38 @@ impl SplitPath {
         p.eval.per_light(st.normal, v, &mut pl.terms[..n]);
         let terms = &pl.terms[..n];
         let tex = st.texcoord.to_array();
+        use celgl::split::{f_slot, t_slot, ALPHA, BASE, CI, CS, DM, IN_MULTI, T};
         for face in 0..p.faces {
             let m = &st.lighting.materials[face];
-            let mut x = [0.0; celgl::split::IN];
-            x[..4].copy_from_slice(&v);
-            x[4..8].copy_from_slice(&tex);
             let flip = |t: f32| if face == 1 && t > celgl::toon::NO_LIGHT { -t } else { t };
             if pl.several {
+                let mut x = [0.0; IN_MULTI];
+                x[..4].copy_from_slice(&v);
+                x[4..8].copy_from_slice(&tex);
                 let base = pl.colors.base(m, terms);
                 let dm = m.diffuse.truncate();
                 let dm = if dm.is_finite() { dm } else { Vec3::ZERO };
-                x[celgl::split::BASE..celgl::split::BASE + 3].copy_from_slice(&base.to_array());
-                x[celgl::split::DM..celgl::split::DM + 3].copy_from_slice(&dm.to_array());
-                x[celgl::split::ALPHA] = pl.colors.color(m, &[], |_| 0.0).1;
+                x[BASE..BASE + 3].copy_from_slice(&base.to_array());
+                x[DM..DM + 3].copy_from_slice(&dm.to_array());
+                x[ALPHA] = pl.colors.color(m, &[], |_| 0.0).1;
                 for (k, t) in terms.iter().enumerate() {
-                    x[celgl::split::t_slot(k)] = flip(t.t);
-                    x[celgl::split::f_slot(k)] = t.f;
+                    x[t_slot(k)] = flip(t.t);
+                    x[f_slot(k)] = t.f;
                 }
+                self.inputs_multi[face].push(x);
             } else {
+                let mut x = [0.0; celgl::split::IN];
+                x[..4].copy_from_slice(&v);
+                x[4..8].copy_from_slice(&tex);
                 let (cs, ci, a) = pl.colors.tones(m, terms[0].f);
-                x[celgl::split::CS..celgl::split::CS + 3].copy_from_slice(&cs.to_array());
-                x[celgl::split::CI..celgl::split::CI + 3].copy_from_slice(&ci.to_array());
-                x[celgl::split::ALPHA] = a;
-                x[celgl::split::T] = flip(terms[0].t);
+                x[CS..CS + 3].copy_from_slice(&cs.to_array());
+                x[CI..CI + 3].copy_from_slice(&ci.to_array());
+                x[ALPHA] = a;
+                x[T] = flip(terms[0].t);
+                self.inputs[face].push(x);
             }
-            self.inputs[face].push(x);
         }
-        if self.inputs[0].full() {
+        if self.inputs[0].full() || self.inputs_multi[0].full() {
             self.drain(st, p, false);
         }
     }
@@ -232,7 +240,27 @@ impl SplitPath {
     /// changes put back. The pieces and their order are those of splitting the whole
     /// primitive at once; only a primitive longer than a chunk is drawn in several calls.
     fn drain(&mut self, st: &GlState, p: &Prim, finish: bool) {
-        let take = |stream: &mut PrimStream<Vtx>, f: &mut dyn FnMut(&[&Vtx])| {
+        if p.per_light.as_ref().is_some_and(|pl| pl.several) {
+            let mut inputs = std::mem::take(&mut self.inputs_multi);
+            self.drain_streams(&mut inputs, st, p, finish, Splitter::push_multi);
+            self.inputs_multi = inputs;
+        } else {
+            let mut inputs = std::mem::take(&mut self.inputs);
+            self.drain_streams(&mut inputs, st, p, finish, Splitter::push);
+            self.inputs = inputs;
+        }
+    }
+
+    /// [`SplitPath::drain`] of the streams of one vertex width.
+    fn drain_streams<V: Clone>(
+        &mut self,
+        inputs: &mut [PrimStream<V>; 2],
+        st: &GlState,
+        p: &Prim,
+        finish: bool,
+        push: fn(&mut Splitter, &[&V], &mut Vec<u32>),
+    ) {
+        let take = |stream: &mut PrimStream<V>, f: &mut dyn FnMut(&[&V])| {
             if finish {
                 stream.finish(f)
             } else {
@@ -240,14 +268,14 @@ impl SplitPath {
             }
         };
         let Some(out_kind) = p.out_kind else {
-            take(&mut self.inputs[0], &mut |_| {});
+            take(&mut inputs[0], &mut |_| {});
             return;
         };
         let two_faces = p.faces == 2;
         let textured = self.splitter.textured;
         if !two_faces && out_kind == Output::Triangles {
             let (splitter, batch) = (&mut self.splitter, &mut self.batch);
-            take(&mut self.inputs[0], &mut |vs| splitter.push(vs, &mut batch.words));
+            take(&mut inputs[0], &mut |vs| push(splitter, vs, &mut batch.words));
             batch.flat &= p.flat_ok;
             batch.textured = textured;
             let now = !batch.words.is_empty();
@@ -268,11 +296,11 @@ impl SplitPath {
             for &(face, gl_face, cull) in faces {
                 out.clear();
                 if gl_face != 0 && program_culls(st, gl_face) {
-                    take(&mut self.inputs[face], &mut |_| {});
+                    take(&mut inputs[face], &mut |_| {});
                     continue;
                 }
                 let splitter = &mut self.splitter;
-                take(&mut self.inputs[face], &mut |vs| splitter.push(vs, &mut out));
+                take(&mut inputs[face], &mut |vs| push(splitter, vs, &mut out));
                 if out.is_empty() {
                     continue;
                 }
