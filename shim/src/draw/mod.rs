@@ -507,36 +507,32 @@ impl VertexTerms {
     /// (front, back) signed diffuse terms of a vertex with this normal.
     #[inline]
     fn terms(&mut self, normal: Vec3, v: [f32; 4]) -> (f32, f32) {
-        let n = normal.to_array();
-        if n != self.last_normal {
-            self.last_normal = n;
-            self.last_eye = self.nx.eye_normal(normal);
-        }
-        let eye_pos = if self.lights.needs_position() {
-            let q = self.mv * Vec4::from_array(v);
-            let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
-            q.truncate() / w
-        } else {
-            Vec3::ZERO
-        };
+        let eye_pos = self.eye(normal, v);
         self.lights.terms(self.last_eye, eye_pos)
     }
 
     /// Each enabled light's (t, f) at a vertex with this normal (`Lights::per_light`).
-    #[inline]
     fn per_light(&mut self, normal: Vec3, v: [f32; 4], out: &mut [celgl::toon::LightTerm]) {
+        let eye_pos = self.eye(normal, v);
+        self.lights.per_light(self.last_eye, eye_pos, out)
+    }
+
+    /// Updates the eye-space normal for this normal and returns the eye-space position (only
+    /// computed where a light needs it). Always inlined: with two callers the compiler would
+    /// otherwise keep the normal transform out of line on the one-light hot path.
+    #[inline(always)]
+    fn eye(&mut self, normal: Vec3, v: [f32; 4]) -> Vec3 {
         let n = normal.to_array();
         if n != self.last_normal {
             self.last_normal = n;
             self.last_eye = self.nx.eye_normal(normal);
         }
-        let eye_pos = if self.lights.needs_position() {
+        if self.lights.needs_position() {
             let q = self.mv * Vec4::from_array(v);
             let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
             q.truncate() / w
         } else {
             Vec3::ZERO
-        };
-        self.lights.per_light(self.last_eye, eye_pos, out)
+        }
     }
 }

@@ -188,6 +188,7 @@ impl SplitPath {
     /// of every light at this vertex. One light: the seed's two colours scaled by its factor
     /// here; several: the base colour, the diffuse material, and each light's t and f (the back
     /// face takes -t and its own material).
+    #[inline(never)] // kept out of `vertex`, so the one-light path inlines as before
     fn vertex_per_light(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
         let Some(pl) = p.per_light.as_mut() else { return };
         let n = pl.colors.count();
@@ -258,7 +259,7 @@ impl SplitPath {
         st: &GlState,
         p: &Prim,
         finish: bool,
-        push: fn(&mut Splitter, &[&V], &mut Vec<u32>),
+        push: impl Fn(&mut Splitter, &[&V], &mut Vec<u32>) + Copy,
     ) {
         let take = |stream: &mut PrimStream<V>, f: &mut dyn FnMut(&[&V])| {
             if finish {
