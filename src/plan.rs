@@ -279,11 +279,9 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             // The CPU ramp has one coordinate per vertex: several lights' bands, or a light
             // whose factor varies, take the program where the driver has one (without, the CPU
             // ramp follows the best-lit light, unattenuated).
-            if crate::toon::needs_per_light(&st.lighting) {
-                if let Ok(unit) = program_unit(st, &key, d) {
-                    let note = Some("several lights, or an attenuated or spot light: immediate mode takes the toon program, which gives each light its band");
-                    return shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), note);
-                }
+            if let Some(unit) = per_light_program_unit(st, &key, d) {
+                let note = Some("several lights, or an attenuated or spot light: immediate mode takes the toon program, which gives each light its band");
+                return shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), note);
             }
             let unit = match ramp_unit(st, d) {
                 Ok(u) => u,
@@ -315,6 +313,18 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 Err(why) => No(Stock::Pass(why)),
             }
         }
+    }
+}
+
+/// The ramp's unit for the toon program where the lights need more than the CPU ramp's one
+/// coordinate and the program can shade the draw. Out of line: it keeps [`plan`] as small as
+/// before for the draws it does not concern (the split path's glBegin).
+#[inline(never)]
+fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>) -> Option<u32> {
+    if crate::toon::needs_per_light(&st.lighting) {
+        program_unit(st, key, d).ok()
+    } else {
+        None
     }
 }
 

@@ -350,7 +350,9 @@ impl Splitter {
     /// its own band: vertices carry each light's t and f, the base colour and the diffuse
     /// material, and a piece's colour is clamp(base + d_m sum_i w(t_i) f_i d_i).
     pub fn set_lights(&mut self, diffuse: &[Vec3]) {
-        self.lights.clear();
+        if !self.lights.is_empty() {
+            self.lights.clear();
+        }
         if diffuse.len() >= 2 {
             self.lights.extend_from_slice(&diffuse[..diffuse.len().min(crate::gl::MAX_LIGHTS)]);
         }

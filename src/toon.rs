@@ -149,6 +149,8 @@ pub const MAX_FACTOR: f32 = 1.0e6;
 pub struct Lights {
     lights: Vec<PreparedLight>,
     positional: bool,
+    /// Some light's factor varies over a surface ([`Lights::factors_vary`]).
+    varies: bool,
 }
 
 impl Lights {
@@ -174,7 +176,13 @@ impl Lights {
                 lights.push(PreparedLight::Positional { p: pt, spot, atten });
             }
         }
-        Lights { lights, positional }
+        let varies = lights.iter().any(|l| match *l {
+            PreparedLight::Directional(_) => false,
+            PreparedLight::Positional { spot, atten, .. } => {
+                spot.is_some() || atten.is_some_and(|[_, k1, k2]| k1 != 0.0 || k2 != 0.0)
+            }
+        });
+        Lights { lights, positional, varies }
     }
 
     /// Whether any light needs the eye-space vertex position.
@@ -220,12 +228,7 @@ impl Lights {
     /// Whether some light's factor f varies over a surface (an attenuation other than a
     /// constant one, or a spot cone): then a piece of one band has no single colour.
     pub fn factors_vary(&self) -> bool {
-        self.lights.iter().any(|l| match *l {
-            PreparedLight::Directional(_) => false,
-            PreparedLight::Positional { spot, atten, .. } => {
-                spot.is_some() || atten.is_some_and(|[_, k1, k2]| k1 != 0.0 || k2 != 0.0)
-            }
-        })
+        self.varies
     }
 
     /// Each enabled light's (t, f) at a vertex, in the order of the enabled lights, into

@@ -51,7 +51,7 @@ pub struct Prim {
     flat_ok: bool,
     /// Each light its own band (several lights), or one light whose factor varies: the
     /// per-light terms and colours, computed per vertex.
-    per_light: Option<PerLight>,
+    per_light: Option<Box<PerLight>>,
 }
 
 /// The per-light evaluation of a primitive (`celgl::toon::LightColors`).
@@ -94,13 +94,19 @@ impl Batch {
 
 /// The split path of one context.
 pub struct SplitPath {
-    splitter: Splitter,
+    core: Core,
     /// The primitive in progress, front and back, decomposed as it arrives: every
     /// `PrimStream::CHUNK` vertices its completed triangles (segments, points) are split and
     /// join the batch or are drawn, so a primitive of any length holds a few hundred KB.
     inputs: [PrimStream<Vtx>; 2],
     /// As `inputs`, for primitives under several lights (each its own band): wider vertices.
     inputs_multi: [PrimStream<VtxMulti>; 2],
+}
+
+/// The split path's splitter, output buffer and batch (apart from the input streams, so that
+/// draining a stream borrows both).
+struct Core {
+    splitter: Splitter,
     out: Vec<u32>,
     batch: Batch,
 }
@@ -109,11 +115,13 @@ impl SplitPath {
     /// For the ramp's bands.
     pub fn new(ramp: &Ramp) -> SplitPath {
         SplitPath {
-            splitter: Splitter::new(ramp),
+            core: Core {
+                splitter: Splitter::new(ramp),
+                out: Vec::new(),
+                batch: Batch { words: Vec::new(), flat: true, textured: false, pending: false },
+            },
             inputs: [PrimStream::new(), PrimStream::new()],
             inputs_multi: [PrimStream::new(), PrimStream::new()],
-            out: Vec::new(),
-            batch: Batch { words: Vec::new(), flat: true, textured: false, pending: false },
         }
     }
 
@@ -122,30 +130,30 @@ impl SplitPath {
     pub fn begin(&mut self, st: &GlState, mode: u32) -> Box<Prim> {
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
-        for i in 0..2 {
-            self.inputs[i].begin(mode);
-            self.inputs_multi[i].begin(mode);
-        }
+        self.inputs[0].begin(mode);
+        self.inputs[1].begin(mode);
         let out_kind = celgl::split::output_for(mode);
         let two_side = lighting.model.two_side;
         let textured = st.units[0].any();
-        if self.batch.pending && self.batch.textured != textured {
+        if self.core.batch.pending && self.core.batch.textured != textured {
             self.flush(st);
         }
-        self.splitter.textured = textured;
+        self.core.splitter.textured = textured;
         let eval = VertexTerms::new(st);
         let count = eval.lights.count();
         let varies = eval.lights.factors_vary();
         let per_light = (count >= 2 || varies).then(|| {
             let colors = LightColors::new(lighting);
-            PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors }
+            Box::new(PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors })
         });
         match &per_light {
             Some(p) if p.several => {
+                self.inputs_multi[0].begin(mode);
+                self.inputs_multi[1].begin(mode);
                 let d: Vec<Vec3> = (0..p.colors.count()).map(|i| p.colors.diffuse(i)).collect();
-                self.splitter.set_lights(&d);
+                self.core.splitter.set_lights(&d);
             }
-            _ => self.splitter.set_lights(&[]),
+            _ => self.core.splitter.set_lights(&[]),
         }
         Box::new(Prim {
             mode,
@@ -242,16 +250,26 @@ impl SplitPath {
     /// primitive at once; only a primitive longer than a chunk is drawn in several calls.
     fn drain(&mut self, st: &GlState, p: &Prim, finish: bool) {
         if p.per_light.as_ref().is_some_and(|pl| pl.several) {
-            let mut inputs = std::mem::take(&mut self.inputs_multi);
-            self.drain_streams(&mut inputs, st, p, finish, Splitter::push_multi);
-            self.inputs_multi = inputs;
+            self.core.drain_streams(&mut self.inputs_multi, st, p, finish, Splitter::push_multi);
         } else {
-            let mut inputs = std::mem::take(&mut self.inputs);
-            self.drain_streams(&mut inputs, st, p, finish, Splitter::push);
-            self.inputs = inputs;
+            self.core.drain_streams(&mut self.inputs, st, p, finish, Splitter::push);
         }
     }
 
+    /// Draws the batch, if any, with lighting off, and puts back what it changed. Called
+    /// before anything that could observe or change how the batch is drawn.
+    pub fn flush(&mut self, st: &GlState) {
+        self.core.flush(st)
+    }
+
+    /// Drops a pending batch without drawing it (its context is going away or failed).
+    pub fn drop_batch(&mut self) {
+        self.core.batch.words.clear();
+        self.core.batch.set_pending(false);
+    }
+}
+
+impl Core {
     /// [`SplitPath::drain`] of the streams of one vertex width.
     fn drain_streams<V: Clone>(
         &mut self,
@@ -316,9 +334,8 @@ impl SplitPath {
         self.out = out;
     }
 
-    /// Draws the batch, if any, with lighting off, and puts back what it changed. Called
-    /// before anything that could observe or change how the batch is drawn.
-    pub fn flush(&mut self, st: &GlState) {
+    /// [`SplitPath::flush`].
+    fn flush(&mut self, st: &GlState) {
         if !self.batch.pending {
             return;
         }
@@ -334,17 +351,11 @@ impl SplitPath {
         self.batch.flat = true;
         self.batch.set_pending(false);
     }
-
-    /// Drops a pending batch without drawing it (its context is going away or failed).
-    pub fn drop_batch(&mut self) {
-        self.batch.words.clear();
-        self.batch.set_pending(false);
-    }
 }
 
 impl Drop for SplitPath {
     fn drop(&mut self) {
-        self.batch.set_pending(false);
+        self.core.batch.set_pending(false);
     }
 }
 
