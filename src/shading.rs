@@ -17,6 +17,9 @@ pub enum LightKind {
     Off,
     /// w = 0: a direction.
     Directional,
+    /// w = 0 with a cone: GL applies the spot factor to a directional light too, from its
+    /// direction (one factor for the whole draw).
+    DirectionalSpot,
     /// A point light (cut-off 180).
     Positional,
     /// A point light with a cone.
@@ -172,6 +175,8 @@ impl ShadingKey {
                 let x = &l.lights[i];
                 if !x.enabled {
                     LightKind::Off
+                } else if x.position.w == 0.0 && x.spot_cutoff != 180.0 {
+                    LightKind::DirectionalSpot
                 } else if x.position.w == 0.0 {
                     LightKind::Directional
                 } else if x.spot_cutoff != 180.0 {
@@ -282,6 +287,8 @@ mod tests {
         assert_ne!(k0, k1, "a change of light kind changes the key");
         st.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[30.0]);
         assert_eq!(ShadingKey::of(&st).lights[0], LightKind::Spot);
+        st.light(gl::LIGHT0, gl::POSITION, &[1.0, 2.0, 3.0, 0.0]);
+        assert_eq!(ShadingKey::of(&st).lights[0], LightKind::DirectionalSpot, "GL cones directional lights too");
     }
 
     #[test]

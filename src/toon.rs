@@ -121,8 +121,9 @@ impl NormalTransform {
 /// One enabled light, ready for per-vertex use.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum PreparedLight {
-    /// Directional: one L for the whole primitive.
-    Directional(Option<Vec3>),
+    /// Directional: one L for the whole primitive, and one factor: GL cones a directional
+    /// light too (its spot factor from L), and never attenuates it.
+    Directional { d: Option<Vec3>, f: f32 },
     /// Positional: L from the vertex to this eye-space point, optionally limited by a cone
     /// (spot direction, cos cutoff, exponent), attenuated unless the factors are GL's
     /// defaults (1, 0, 0).
@@ -151,6 +152,8 @@ pub struct Lights {
     positional: bool,
     /// Some light's factor varies over a surface ([`Lights::factors_vary`]).
     varies: bool,
+    /// Every light's factor is 1 everywhere ([`Lights::factors_one`]).
+    ones: bool,
 }
 
 impl Lights {
@@ -161,7 +164,17 @@ impl Lights {
         for l in lighting.lights.iter().filter(|l| l.enabled) {
             let p = l.position;
             if p.w == 0.0 || !p.w.is_finite() {
-                lights.push(PreparedLight::Directional(robust_normalize(p.truncate())));
+                let d = robust_normalize(p.truncate());
+                let f = if l.spot_cutoff != 180.0 {
+                    let e = if l.spot_exponent.is_finite() { l.spot_exponent.max(0.0) } else { 0.0 };
+                    match (d, robust_normalize(l.spot_direction)) {
+                        (Some(d), Some(axis)) => spot_factor((-d).dot(axis), l.spot_cutoff.to_radians().cos(), e),
+                        _ => 0.0,
+                    }
+                } else {
+                    1.0
+                };
+                lights.push(PreparedLight::Directional { d, f });
             } else {
                 positional = true;
                 let pt = p.truncate() / p.w;
@@ -177,12 +190,16 @@ impl Lights {
             }
         }
         let varies = lights.iter().any(|l| match *l {
-            PreparedLight::Directional(_) => false,
+            PreparedLight::Directional { .. } => false,
             PreparedLight::Positional { spot, atten, .. } => {
                 spot.is_some() || atten.is_some_and(|[_, k1, k2]| k1 != 0.0 || k2 != 0.0)
             }
         });
-        Lights { lights, positional, varies }
+        let ones = lights.iter().all(|l| match *l {
+            PreparedLight::Directional { f, .. } => f == 1.0,
+            PreparedLight::Positional { spot, atten, .. } => spot.is_none() && atten.is_none(),
+        });
+        Lights { lights, positional, varies, ones }
     }
 
     /// Whether any light needs the eye-space vertex position.
@@ -202,7 +219,7 @@ impl Lights {
         let mut back = f32::NEG_INFINITY;
         for l in &self.lights {
             let dir = match *l {
-                PreparedLight::Directional(d) => d,
+                PreparedLight::Directional { d, .. } => d,
                 PreparedLight::Positional { p, spot, .. } => {
                     let d = robust_normalize(p - eye_pos);
                     match (d, spot) {
@@ -231,6 +248,12 @@ impl Lights {
         self.varies
     }
 
+    /// Whether every light's factor is 1 everywhere (no attenuation, no cone): then the
+    /// seed's colours need no factor.
+    pub fn factors_one(&self) -> bool {
+        self.ones
+    }
+
     /// Each enabled light's (t, f) at a vertex, in the order of the enabled lights, into
     /// `out` (which must hold [`Lights::count`] terms; extra entries are left alone). With no
     /// normal t is [`NO_LIGHT`] but f is still the light's factor (it scales the ambient).
@@ -239,7 +262,7 @@ impl Lights {
     pub fn per_light(&self, n: Option<Vec3>, eye_pos: Vec3, out: &mut [LightTerm]) {
         for (l, o) in self.lights.iter().zip(out.iter_mut()) {
             let (dir, f) = match *l {
-                PreparedLight::Directional(d) => (d, 1.0),
+                PreparedLight::Directional { d, f } => (d, f),
                 PreparedLight::Positional { p, spot, atten } => {
                     let v = p - eye_pos;
                     let d = robust_normalize(v);
@@ -268,10 +291,11 @@ impl Lights {
     }
 }
 
-/// Whether the lights need more than the seed's one ramp coordinate per vertex: several
-/// enabled lights (each its own band), or a light whose factor varies over a surface (an
-/// attenuation other than a constant one, or a spot cone). The same test as
-/// [`Lights::count`] and [`Lights::factors_vary`], without preparing the lights.
+/// Whether the lights need more than the seed's one ramp coordinate per vertex and its two
+/// colours: several enabled lights (each its own band), or a light with a factor (an
+/// attenuation, a spot cone; a directional light's cone too). Without preparing the lights:
+/// true where [`Lights::count`] is 2 or more or a light has a cone or attenuation factors
+/// other than GL's defaults (then [`Lights::factors_one`] may be false).
 pub fn needs_per_light(lighting: &Lighting) -> bool {
     let mut enabled = lighting.lights.iter().filter(|l| l.enabled);
     let Some(first) = enabled.next() else { return false };
@@ -280,8 +304,7 @@ pub fn needs_per_light(lighting: &Lighting) -> bool {
     }
     let p = first.position;
     let directional = p.w == 0.0 || !p.w.is_finite();
-    let [_, k1, k2] = first.attenuation;
-    !directional && (first.spot_cutoff != 180.0 || k1 != 0.0 || k2 != 0.0)
+    first.spot_cutoff != 180.0 || (!directional && first.attenuation != [1.0, 0.0, 0.0])
 }
 
 /// GL's attenuation 1 / (k0 + k1 d + k2 d^2) for the denominator given, finite.
@@ -721,12 +744,32 @@ mod tests {
         assert_eq!(c, Vec3::ZERO);
     }
 
+    /// GL cones a directional light as well (piglit infinite-spot-light): its spot factor
+    /// comes from its direction, the same everywhere.
+    #[test]
+    fn a_directional_light_has_a_constant_spot_factor() {
+        let mut s = lit_state();
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 1.0, 0.0]);
+        s.light(gl::LIGHT0, gl::SPOT_DIRECTION, &[0.0, -(3f32.sqrt()), -1.0]);
+        s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[70.0]);
+        s.light(gl::LIGHT0, gl::SPOT_EXPONENT, &[1.0]);
+        let l = Lights::new(&s.lighting);
+        assert!(!l.factors_vary() && !l.factors_one());
+        for n in [Vec3::Z, Vec3::X] {
+            let t = terms_of(&l, Some(n), Vec3::new(5.0, 1.0, 0.0));
+            assert!((t[0].f - 0.5).abs() < 1e-6, "cos 60 = 0.5: {:?}", t[0]);
+        }
+        s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[50.0]);
+        assert_eq!(terms_of(&Lights::new(&s.lighting), Some(Vec3::Z), Vec3::ZERO)[0].f, 0.0, "outside the cone");
+    }
+
     #[test]
     fn needs_per_light_agrees_with_the_prepared_lights() {
         let mut s = lit_state();
         let check = |s: &GlState| {
             let l = Lights::new(&s.lighting);
-            assert_eq!(needs_per_light(&s.lighting), l.count() >= 2 || l.factors_vary());
+            let prepared = l.count() >= 2 || !l.factors_one();
+            assert!(needs_per_light(&s.lighting) || !prepared, "never false where the lights need it");
             needs_per_light(&s.lighting)
         };
         assert!(!check(&s));
@@ -738,7 +781,15 @@ mod tests {
         s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[30.0]);
         assert!(check(&s));
         s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 2.0, 0.0]);
-        assert!(!check(&s), "a directional light's spot and attenuation are not modelled");
+        s.light(gl::LIGHT0, gl::SPOT_DIRECTION, &[1.0, 0.0, -1.0]);
+        assert!(check(&s), "a directional light's cone counts");
+        assert_eq!(terms_of(&Lights::new(&s.lighting), Some(Vec3::Z), Vec3::ZERO)[0].f, 0.0);
+        s.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[180.0]);
+        s.light(gl::LIGHT0, gl::CONSTANT_ATTENUATION, &[2.0]);
+        assert!(!check(&s), "a directional light is never attenuated");
+        s.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 2.0, 1.0]);
+        assert!(check(&s), "a constant attenuation scales the colours");
+        s.light(gl::LIGHT0, gl::CONSTANT_ATTENUATION, &[1.0]);
         s.set_enabled(gl::LIGHT0 + 3, true);
         assert!(check(&s));
         s.set_enabled(gl::LIGHT0, false);

@@ -63,6 +63,10 @@ fn setup(which: &str) -> Setup {
             spot: Some(([0.0, 0.0, -1.0], 15.0, 0.0)),
             ..dir_light([0.0, 0.0, 3.0, 1.0], [0.6; 3], [0.8; 3])
         }],
+        "dirspot" => vec![Light {
+            spot: Some(([0.0, -(3f64.sqrt()), -1.0], 70.0, 1.0)),
+            ..dir_light([0.0, 0.0, 1.0, 0.0], [0.4; 3], [0.8; 3])
+        }],
         "atten" => vec![
             Light { attenuation: [0.5, 0.4, 0.3], ..dir_light([1.0, 1.0, 1.5, 1.0], [0.6, 0.3, 0.3], [0.9, 0.9, 0.6]) },
             dir_light([-1.0, 0.0, 0.0, 0.0], [0.0; 3], [0.0, 0.5, 0.0]),
@@ -99,7 +103,20 @@ impl Setup {
             .iter()
             .map(|l| {
                 if l.pos[3] == 0.0 {
-                    return (dot(norm([l.pos[0], l.pos[1], l.pos[2]]), n), 1.0);
+                    // Never attenuated; a cone applies with L the light's direction.
+                    let ld = norm([l.pos[0], l.pos[1], l.pos[2]]);
+                    let f = match l.spot {
+                        None => 1.0,
+                        Some((axis, cutoff, e)) => {
+                            let c = -dot(ld, norm(axis));
+                            if c < cutoff.to_radians().cos() {
+                                0.0
+                            } else {
+                                c.max(0.0).powf(e)
+                            }
+                        }
+                    };
+                    return (dot(ld, n), f);
                 }
                 let v = sub([l.pos[0] / l.pos[3], l.pos[1] / l.pos[3], l.pos[2] / l.pos[3]], p);
                 let d = dot(v, v).sqrt();
@@ -426,6 +443,19 @@ fn spot_light_ambient_is_zero_outside_the_cone() {
                 let got = img.px(px, N / 2);
                 assert!(close(got, to_bytes([0.05, 0.05, 0.05, 1.0]), 1), "[spot_{mode}_{draw}] outside: {got:?}");
             }
+        }
+    }
+}
+
+/// A directional light with a cone: GL applies the spot factor from its direction (piglit
+/// infinite-spot-light), here 0.5 on ambient and diffuse alike.
+#[test]
+fn directional_light_with_a_cone_is_scaled_by_its_spot_factor() {
+    let s = setup("dirspot");
+    for (mode, config) in MODES {
+        for draw in DRAWS {
+            let img = render_lights("dirspot", draw, Some(config), &[]);
+            assert_passes(&format!("dirspot_{mode}_{draw}"), &img, &check(&img, &s), &[0, 1]);
         }
     }
 }

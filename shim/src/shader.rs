@@ -237,7 +237,7 @@ fn factor(key: &ShadingKey, i: usize) -> String {
 fn light_vector(i: usize, kind: LightKind) -> String {
     let src = format!("gl_LightSource[{i}]");
     match kind {
-        LightKind::Directional => format!("    dl = direction({src}.position.xyz);\n"),
+        LightKind::Directional | LightKind::DirectionalSpot => format!("    dl = direction({src}.position.xyz);\n"),
         _ => format!("    dl = direction({src}.position.xyz / {src}.position.w - p);\n"),
     }
 }
@@ -252,6 +252,18 @@ fn light_factors(key: &ShadingKey) -> String {
             continue;
         }
         let src = format!("gl_LightSource[{i}]");
+        let spot = format!("{src}.spotExponent > 0.0 ? pow(max(c, 1.0e-30), {src}.spotExponent) : 1.0) : 0.0;\n");
+        if kind == LightKind::DirectionalSpot {
+            // Never attenuated; coned by its direction (one factor for the draw).
+            write!(
+                out,
+                "float factor{i}(vec3 p) {{\n\
+                 \x20   float c = dot(-direction({src}.position.xyz).xyz, direction({src}.spotDirection).xyz);\n\
+                 \x20   return c >= {src}.spotCosCutoff ? ({spot}}}\n"
+            )
+            .expect("a String takes every write");
+            continue;
+        }
         write!(
             out,
             "float factor{i}(vec3 p) {{\n\
@@ -265,7 +277,7 @@ fn light_factors(key: &ShadingKey) -> String {
             write!(
                 out,
                 "    float c = dot(-direction(v).xyz, direction({src}.spotDirection).xyz);\n\
-                 \x20   f *= c >= {src}.spotCosCutoff ? ({src}.spotExponent > 0.0 ? pow(max(c, 1.0e-30), {src}.spotExponent) : 1.0) : 0.0;\n"
+                 \x20   f *= c >= {src}.spotCosCutoff ? ({spot}"
             )
             .expect("a String takes every write");
         }

@@ -1209,6 +1209,9 @@ static unsigned char *g_buf_b;
  *         (0,0,0.7,1);
  *   spot  LIGHT0 at (0,0,3,1), spot direction (0,0,-1), cutoff 15, exponent 0, ambient
  *         (0.6,0.6,0.6,1), diffuse (0.8,0.8,0.8,1);
+ *   dirspot LIGHT0 directional from +z (0,0,1,0) with a cone: spot direction (0,-sqrt 3,-1),
+ *         cutoff 70, exponent 1 (GL's spot factor of a directional light: cos 60 = 0.5),
+ *         ambient (0.4,0.4,0.4,1), diffuse (0.8,0.8,0.8,1);
  *   atten LIGHT0 at (1,1,1.5,1), attenuation (0.5, 0.4, 0.3), ambient (0.6,0.3,0.3,1),
  *         diffuse (0.9,0.9,0.6,1); LIGHT1 directional from -x (-1,0,0,0), ambient 0, diffuse
  *         (0,0.5,0,1).
@@ -1239,6 +1242,15 @@ static void scene_lights(void)
         glLightf(GL_LIGHT0, GL_SPOT_CUTOFF, 15.0f);
         glLightf(GL_LIGHT0, GL_SPOT_EXPONENT, 0.0f);
         v4(GL_AMBIENT, GL_LIGHT0, 0.6f, 0.6f, 0.6f, 1.0f);
+        v4(GL_DIFFUSE, GL_LIGHT0, 0.8f, 0.8f, 0.8f, 1.0f);
+        glEnable(GL_LIGHT0);
+    } else if (!strcmp(which, "dirspot")) {
+        v4(GL_POSITION, GL_LIGHT0, 0, 0, 1, 0);
+        GLfloat dir[3] = {0, -1.7320508f, -1};
+        glLightfv(GL_LIGHT0, GL_SPOT_DIRECTION, dir);
+        glLightf(GL_LIGHT0, GL_SPOT_CUTOFF, 70.0f);
+        glLightf(GL_LIGHT0, GL_SPOT_EXPONENT, 1.0f);
+        v4(GL_AMBIENT, GL_LIGHT0, 0.4f, 0.4f, 0.4f, 1.0f);
         v4(GL_DIFFUSE, GL_LIGHT0, 0.8f, 0.8f, 0.8f, 1.0f);
         glEnable(GL_LIGHT0);
     } else if (!strcmp(which, "atten")) {

@@ -142,7 +142,7 @@ impl SplitPath {
         let eval = VertexTerms::new(st);
         let count = eval.lights.count();
         let varies = eval.lights.factors_vary();
-        let per_light = (count >= 2 || varies).then(|| {
+        let per_light = (count >= 2 || !eval.lights.factors_one()).then(|| {
             let colors = LightColors::new(lighting);
             Box::new(PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors })
         });
