@@ -160,7 +160,7 @@ impl Lights {
     /// Prepares every enabled light.
     pub fn new(lighting: &Lighting) -> Lights {
         let mut lights = Vec::new();
-        let mut positional = false;
+        let (mut positional, mut varies, mut ones) = (false, false, true);
         for l in lighting.lights.iter().filter(|l| l.enabled) {
             let p = l.position;
             if p.w == 0.0 || !p.w.is_finite() {
@@ -174,6 +174,7 @@ impl Lights {
                 } else {
                     1.0
                 };
+                ones &= f == 1.0;
                 lights.push(PreparedLight::Directional { d, f });
             } else {
                 positional = true;
@@ -186,19 +187,11 @@ impl Lights {
                     None
                 };
                 let atten = (l.attenuation != [1.0, 0.0, 0.0]).then_some(l.attenuation);
+                varies |= spot.is_some() || atten.is_some_and(|[_, k1, k2]| k1 != 0.0 || k2 != 0.0);
+                ones &= spot.is_none() && atten.is_none();
                 lights.push(PreparedLight::Positional { p: pt, spot, atten });
             }
         }
-        let varies = lights.iter().any(|l| match *l {
-            PreparedLight::Directional { .. } => false,
-            PreparedLight::Positional { spot, atten, .. } => {
-                spot.is_some() || atten.is_some_and(|[_, k1, k2]| k1 != 0.0 || k2 != 0.0)
-            }
-        });
-        let ones = lights.iter().all(|l| match *l {
-            PreparedLight::Directional { f, .. } => f == 1.0,
-            PreparedLight::Positional { spot, atten, .. } => spot.is_none() && atten.is_none(),
-        });
         Lights { lights, positional, varies, ones }
     }
 
