@@ -403,18 +403,33 @@ impl GlState {
     }
 
     /// glMaterial{f,i}[v]. `v` holds 1 or 4 values as the parameter needs.
+    /// While GL_COLOR_MATERIAL is on, the properties it tracks follow the current colour
+    /// (spec 2.14.3): a glMaterial of one of them changes nothing, as Mesa ignores it
+    /// (piglit's dlist-color-material), the others still change.
     pub fn material(&mut self, face: GLenum, pname: GLenum, v: &[f32]) {
         let v4 = || Vec4::new(v[0], v[1], v[2], v[3]);
+        let l = &self.lighting;
+        let tracked_faces = if l.color_material { faces(l.color_material_face) } else { &[] };
+        let cm = l.color_material_mode;
         for &f in faces(face) {
+            let tracked = tracked_faces.contains(&f);
+            let (amb, dif) = (
+                !(tracked && matches!(cm, gl::AMBIENT | gl::AMBIENT_AND_DIFFUSE)),
+                !(tracked && matches!(cm, gl::DIFFUSE | gl::AMBIENT_AND_DIFFUSE)),
+            );
             let m = &mut self.lighting.materials[f];
             match pname {
-                gl::AMBIENT if v.len() >= 4 => m.ambient = v4(),
-                gl::DIFFUSE if v.len() >= 4 => m.diffuse = v4(),
-                gl::SPECULAR if v.len() >= 4 => m.specular = v4(),
-                gl::EMISSION if v.len() >= 4 => m.emission = v4(),
+                gl::AMBIENT if v.len() >= 4 && amb => m.ambient = v4(),
+                gl::DIFFUSE if v.len() >= 4 && dif => m.diffuse = v4(),
+                gl::SPECULAR if v.len() >= 4 && !(tracked && cm == gl::SPECULAR) => m.specular = v4(),
+                gl::EMISSION if v.len() >= 4 && !(tracked && cm == gl::EMISSION) => m.emission = v4(),
                 gl::AMBIENT_AND_DIFFUSE if v.len() >= 4 => {
-                    m.ambient = v4();
-                    m.diffuse = v4();
+                    if amb {
+                        m.ambient = v4();
+                    }
+                    if dif {
+                        m.diffuse = v4();
+                    }
                 }
                 gl::SHININESS if !v.is_empty() && (0.0..=128.0).contains(&v[0]) => m.shininess = v[0],
                 _ => {}
@@ -795,6 +810,23 @@ mod tests {
             assert_eq!(got, c, "mode {mode:#x}");
             assert_eq!(s.lighting.materials[1], Material::default(), "back untouched");
         }
+    }
+
+    #[test]
+    fn a_material_of_a_tracked_property_changes_nothing_while_colour_material_is_on() {
+        let red = [1.0, 0.0, 0.0, 1.0];
+        let mut s = GlState::default();
+        s.color_material(gl::FRONT, gl::DIFFUSE);
+        s.set_enabled(gl::COLOR_MATERIAL, true);
+        s.set_color(Vec4::new(0.0, 1.0, 0.0, 1.0));
+        s.material(gl::FRONT_AND_BACK, gl::AMBIENT_AND_DIFFUSE, &red);
+        let [front, back] = &s.lighting.materials;
+        assert_eq!(front.diffuse, Vec4::new(0.0, 1.0, 0.0, 1.0), "tracked: follows the colour");
+        assert_eq!(front.ambient, Vec4::from_array(red), "untracked property changes");
+        assert_eq!(back.diffuse, Vec4::from_array(red), "untracked face changes");
+        s.set_enabled(gl::COLOR_MATERIAL, false);
+        s.material(gl::FRONT, gl::DIFFUSE, &red);
+        assert_eq!(s.lighting.materials[0].diffuse, Vec4::from_array(red), "colour material off");
     }
 
     #[test]
