@@ -41,6 +41,10 @@ pub enum StateOp {
     /// A draw (glBegin, glDraw*) compiled into a list: marks where the list's geometry sees
     /// the state.
     Draw,
+    /// A glMaterial compiled between glBegin and glEnd (recorded after its `Material`): the
+    /// list's draws need the material per vertex, which the toon program cannot read from
+    /// gl_FrontMaterial (the driver gives a program the material current at glBegin).
+    MaterialInPrimitive,
 }
 
 /// What a display list's draws see, from [`DisplayLists::draw_state`].
@@ -61,6 +65,9 @@ pub struct ListRun {
     pub uniform: bool,
     /// Some draw of the run (as far as the walk went) is flat-shaded.
     pub flat: bool,
+    /// Some primitive of the run (as far as the walk went) changes the material between its
+    /// glBegin and glEnd.
+    pub vertex_material: bool,
     /// The state after every list of the run, when the walk went through them all (it stops
     /// at the first draw that breaks uniformity): what replaying the run would give.
     pub after: Option<GlState>,
@@ -83,6 +90,7 @@ impl StateOp {
                 | StateOp::Material(..)
                 | StateOp::ListBase(_)
                 | StateOp::Draw
+                | StateOp::MaterialInPrimitive
         )
     }
 }
@@ -99,6 +107,8 @@ struct Walk {
     budget: usize,
     /// A draw saw glShadeModel(GL_FLAT).
     flat: bool,
+    /// A primitive changes the material inside it.
+    vertex_material: bool,
 }
 
 impl GlState {
@@ -139,7 +149,7 @@ impl GlState {
             StateOp::TexGenMode(c, m) => self.texgen_mode(c, m),
             StateOp::PolygonMode(f, m) => self.polygon_mode(f, m),
             StateOp::TexCoord(t) => self.texcoord = t,
-            StateOp::CallList(_) | StateOp::Draw => {} // handled by DisplayLists
+            StateOp::CallList(_) | StateOp::Draw | StateOp::MaterialInPrimitive => {} // handled by DisplayLists
         }
     }
 }
@@ -286,6 +296,7 @@ impl DisplayLists {
             dirty: true,
             budget: MAX_WALK_OPS,
             flat: false,
+            vertex_material: false,
         };
         let mut last: Option<(u32, Option<&[StateOp]>)> = None;
         for n in names {
@@ -301,10 +312,16 @@ impl DisplayLists {
                 self.walk_ops(ops, &mut w, 0);
             }
             if !w.uniform {
-                return ListRun { first: w.first, uniform: false, flat: w.flat, after: None };
+                return ListRun {
+                    first: w.first,
+                    uniform: false,
+                    flat: w.flat,
+                    vertex_material: w.vertex_material,
+                    after: None,
+                };
             }
         }
-        ListRun { first: w.first, uniform: true, flat: w.flat, after: Some(w.sim) }
+        ListRun { first: w.first, uniform: true, flat: w.flat, vertex_material: w.vertex_material, after: Some(w.sim) }
     }
 
     fn walk_ops(&self, ops: &[StateOp], w: &mut Walk, depth: usize) {
@@ -325,6 +342,7 @@ impl DisplayLists {
                         return;
                     }
                 }
+                StateOp::MaterialInPrimitive => w.vertex_material = true,
                 StateOp::Draw => {
                     w.flat |= w.sim.shade_model == gl::FLAT;
                     if w.key.is_some() && !w.dirty {
@@ -629,5 +647,32 @@ mod tests {
         let names = ListNames::new(3, gl::UNSIGNED_BYTE, &[1, 2, 3, 4], 10).expect("known type");
         assert_eq!((names.len(), names.iter().collect::<Vec<_>>()), (3, vec![11, 12, 13]));
         assert!(ListNames::new(1, 0x9999, &[0; 4], 0).is_none());
+    }
+
+    #[test]
+    fn a_material_inside_a_primitive_is_seen_through_nesting() {
+        let mut lists = DisplayLists::default();
+        lists.begin(1); // a primitive that switches material inside
+        lists.record(StateOp::Draw);
+        lists.record(StateOp::Material(gl::FRONT, gl::DIFFUSE, [0.0, 0.0, 1.0, 1.0], 4));
+        lists.record(StateOp::MaterialInPrimitive);
+        lists.end();
+        lists.begin(2); // calls it
+        lists.record(StateOp::CallList(1));
+        lists.end();
+        lists.begin(3); // a material outside its primitive
+        lists.record(StateOp::Material(gl::FRONT, gl::DIFFUSE, [0.0, 0.0, 1.0, 1.0], 4));
+        lists.record(StateOp::Draw);
+        lists.end();
+        let mut st = GlState::default();
+        st.set_enabled(gl::LIGHTING, true);
+        for (names, want) in [(&[1][..], true), (&[2], true), (&[3], false), (&[3, 2], true), (&[99], false)] {
+            let r = lists.run(names.iter().copied(), &st);
+            assert_eq!(r.vertex_material, want, "{names:?}");
+            assert!(r.uniform, "materials never change the shading key");
+        }
+        let mut replayed = st.clone();
+        lists.call(2, &mut replayed);
+        assert_eq!(replayed.lighting.materials[0].diffuse, Vec4::new(0.0, 0.0, 1.0, 1.0), "the marker is no state");
     }
 }

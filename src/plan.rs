@@ -11,9 +11,9 @@
 //! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
 //! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
 //! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
-//! | immediate | pixel; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
+//! | immediate | pixel; GL_FLAT; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
-//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (per-material ramp; weights under colour material, untextured) |
+//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (per-material ramp when textured; weights untextured) |
 //! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //!
@@ -37,6 +37,8 @@ pub enum DrawKind {
         uniform: bool,
         /// Some draw of the lists is flat-shaded.
         flat: bool,
+        /// Some primitive of the lists changes the material between glBegin and glEnd.
+        vertex_material: bool,
     },
     /// glDraw*, glMultiDraw*.
     Arrays,
@@ -96,10 +98,12 @@ impl From<&crate::settings::Settings> for PlanSettings {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CpuColors {
     /// A ramp texture of the material's own shadow and lit colours, primary colour white: the
-    /// seed's per-material texture; exact under the program's own texture (GL_MODULATE).
+    /// seed's per-material texture; exact under the program's own texture (GL_MODULATE), where
+    /// the material of the primitive is the one at glBegin.
     PerMaterial,
-    /// Under glColorMaterial (untextured): a ramp of weights, with C_i - C_s as primary and
-    /// C_s as secondary colour per vertex.
+    /// Untextured: a ramp of weights, with C_i - C_s as primary and C_s as secondary colour,
+    /// set again whenever the material changes (glMaterial, or glColor under glColorMaterial,
+    /// between glBegin and glEnd).
     Weights,
 }
 
@@ -122,6 +126,11 @@ pub enum Path {
         /// Some draw is flat-shaded: t travels in a varying the driver flat-shades (costs a
         /// little on llvmpipe, so only then).
         flat: bool,
+        /// The material may change between glBegin and glEnd: the program reads it from
+        /// generic vertex attributes the executor keeps equal to the material (the driver
+        /// gives a program gl_FrontMaterial as it was at glBegin). Immediate mode always (it
+        /// cannot be known at glBegin), lists that do it.
+        vertex_material: bool,
     },
 }
 
@@ -237,10 +246,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         if st.program != 0 {
             return No(Stock::Pass(PassReason::ProgramShader));
         }
-        if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
-            let note =
-                (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
-            return Decision::Shade(Plan { path: Path::Split, passes: BANDS, ramp_unit: None, key: None, note });
+        if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) && st.shade_model != gl::FLAT {
+            return split_plan(s);
         }
     }
     let key = ShadingKey::of(st);
@@ -250,6 +257,11 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     let flat = match kind {
         DrawKind::List { flat, .. } => flat,
         _ => st.shade_model == gl::FLAT,
+    };
+    let vertex_material = match kind {
+        DrawKind::List { vertex_material, .. } => vertex_material,
+        DrawKind::Immediate(_) => true,
+        DrawKind::Arrays => false,
     };
     let shade =
         |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key: Some(key), note });
@@ -265,14 +277,23 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     match kind {
         DrawKind::Immediate(_) => {
             let d = facts.driver();
-            if s.mode == Mode::Pixel || st.normal_array {
-                // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
+            // Per-pixel bands, normals the CPU cannot see (glArrayElement), or flat shading
+            // (the program's t is flat-shaded by the driver with GL's own provoking vertex):
+            // the program.
+            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT {
                 match program_unit(st, &key, d) {
                     Ok(unit) => {
-                        return shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), None)
+                        let path = Path::Program { per_pixel, flat, vertex_material };
+                        let note = (s.mode != Mode::Pixel && !st.normal_array)
+                            .then_some("flat-shaded immediate mode takes the toon program, per vertex");
+                        return shade(path, Some(unit), program_key(&mut facts), note);
                     }
                     Err(PassReason::NoGlsl) if !st.normal_array => {} // per vertex on the CPU instead
-                    Err(why) => return No(Stock::Pass(why)),
+                    Err(why) if st.normal_array || s.mode == Mode::Pixel => return No(Stock::Pass(why)),
+                    Err(_) => {} // flat shading the program cannot reproduce: as smooth
+                }
+                if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
+                    return split_plan(s);
                 }
             }
             let unit = match ramp_unit(st, d) {
@@ -280,8 +301,9 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 Err(why) => return No(Stock::Pass(why)),
             };
             let textured = st.units[..st.units_touched].iter().any(|u| u.any());
-            let colors =
-                if st.lighting.color_material && !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
+            // Weights whenever untextured: the colours then travel per vertex, so a glMaterial
+            // (or a tracked glColor) between glBegin and glEnd shows from the next vertex on.
+            let colors = if !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
             let note = match s.mode {
                 Mode::Auto => Some("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate"),
                 Mode::Pixel => Some("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex"),
@@ -300,12 +322,17 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 Ok(unit) => {
                     let note = (s.mode == Mode::Auto)
                         .then_some("auto: display lists and array draws take the toon program, per vertex");
-                    shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), note)
+                    shade(Path::Program { per_pixel, flat, vertex_material }, Some(unit), program_key(&mut facts), note)
                 }
                 Err(why) => No(Stock::Pass(why)),
             }
         }
     }
+}
+
+fn split_plan(s: PlanSettings) -> Decision {
+    let note = (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
+    Decision::Shade(Plan { path: Path::Split, passes: BANDS, ramp_unit: None, key: None, note })
 }
 
 /// Whether an immediate-mode primitive can be split on the CPU: filled polygons, no texture
@@ -383,7 +410,7 @@ mod tests {
     }
 
     const TRI: DrawKind = DrawKind::Immediate(gl::TRIANGLES);
-    const LIST: DrawKind = DrawKind::List { uniform: true, flat: false };
+    const LIST: DrawKind = DrawKind::List { uniform: true, flat: false, vertex_material: false };
     const MODES: [Mode; 4] = [Mode::Auto, Mode::Split, Mode::Vertex, Mode::Pixel];
 
     #[test]
@@ -418,7 +445,7 @@ mod tests {
 
     #[test]
     fn immediate_where_split_does_not_apply_takes_the_cpu_ramp() {
-        let one_sided = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
+        let one_sided = Path::CpuRamp { colors: CpuColors::Weights, two_side: false };
         let mut lines = lit();
         lines.polygon_mode = [gl::LINE; 2];
         let mut texgen = lit();
@@ -430,7 +457,13 @@ mod tests {
         for m in [Mode::Auto, Mode::Split] {
             for st in [&lines, &texgen, &unit1] {
                 let d = plan(settings(m), st, TRI, || Some(GOOD));
-                assert_eq!(path(d), one_sided, "{m:?}");
+                let textured = st.units.iter().any(|u| u.any());
+                let want = if textured {
+                    Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false }
+                } else {
+                    one_sided
+                };
+                assert_eq!(path(d), want, "{m:?}");
                 let Decision::Shade(p) = d else { unreachable!() };
                 assert_eq!(p.ramp_unit, Some(7), "the last unit");
             }
@@ -447,16 +480,18 @@ mod tests {
         cm.set_enabled(gl::TEXTURE_2D, true);
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
         assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false });
+        let d = plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD));
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false }, "untextured: weights");
         let mut two = lit();
         two.light_model(gl::LIGHT_MODEL_TWO_SIDE, &[1.0]);
         let d = plan(settings(Mode::Vertex), &two, TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: true });
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: true });
     }
 
     #[test]
     fn immediate_pixel_takes_the_program_and_falls_back_without_glsl() {
         let d = plan(settings(Mode::Pixel), &lit(), TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::Program { per_pixel: true, flat: false });
+        assert_eq!(path(d), Path::Program { per_pixel: true, flat: false, vertex_material: true });
         let no_glsl = Driver { glsl: false, ..GOOD };
         let d = plan(settings(Mode::Pixel), &lit(), TRI, || Some(no_glsl));
         assert!(matches!(path(d), Path::CpuRamp { .. }));
@@ -466,7 +501,7 @@ mod tests {
         arr.normal_array = true;
         for m in MODES {
             let d = plan(settings(m), &arr, TRI, || Some(GOOD));
-            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel, flat: false });
+            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel, flat: false, vertex_material: true });
         }
         assert_eq!(reason(plan(settings(Mode::Auto), &arr, TRI, || Some(no_glsl))), PassReason::NoGlsl);
     }
@@ -477,7 +512,7 @@ mod tests {
             for k in [LIST, DrawKind::Arrays] {
                 let d = plan(settings(m), &lit(), k, || Some(GOOD));
                 let Decision::Shade(p) = d else { panic!("{d:?}") };
-                assert_eq!(p.path, Path::Program { per_pixel: m == Mode::Pixel, flat: false });
+                assert_eq!(p.path, Path::Program { per_pixel: m == Mode::Pixel, flat: false, vertex_material: false });
                 assert_eq!(p.ramp_unit, Some(7));
                 assert_eq!(p.passes, &[Pass::Bands]);
                 assert_eq!(p.key, Some(ShadingKey::of(&lit())));
@@ -521,25 +556,47 @@ mod tests {
     }
 
     #[test]
-    fn flat_shading_takes_the_per_vertex_program_in_pixel_mode() {
+    fn flat_shading_takes_the_per_vertex_program_in_every_mode() {
         let mut flat = lit();
         flat.shade_model = gl::FLAT;
-        for k in [TRI, DrawKind::List { uniform: true, flat: true }, DrawKind::Arrays] {
-            assert_eq!(
-                path(plan(settings(Mode::Pixel), &flat, k, || Some(GOOD))),
-                Path::Program { per_pixel: false, flat: true }
-            );
+        let flat_list = DrawKind::List { uniform: true, flat: true, vertex_material: false };
+        for m in MODES {
+            for k in [TRI, flat_list, DrawKind::Arrays] {
+                assert_eq!(
+                    path(plan(settings(m), &flat, k, || Some(GOOD))),
+                    Path::Program { per_pixel: false, flat: true, vertex_material: k == TRI },
+                    "{m:?} {k:?}"
+                );
+            }
         }
         // A list whose first draw is smooth but a later one flat needs the flat-capable
         // variant too.
-        let d = plan(settings(Mode::Auto), &lit(), DrawKind::List { uniform: true, flat: true }, || Some(GOOD));
-        assert_eq!(path(d), Path::Program { per_pixel: false, flat: true });
+        let d = plan(settings(Mode::Auto), &lit(), flat_list, || Some(GOOD));
+        assert_eq!(path(d), Path::Program { per_pixel: false, flat: true, vertex_material: false });
+        // Without GLSL, or with state the program cannot reproduce, flat immediate mode is
+        // split or takes the CPU ramp as before (smooth bands).
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert_eq!(path(plan(settings(Mode::Auto), &flat, TRI, || Some(no_glsl))), Path::Split);
+        let mut texgen_r = flat.clone();
+        texgen_r.set_enabled(gl::TEXTURE_2D, true);
+        texgen_r.set_enabled(gl::TEXTURE_GEN_S + 2, true);
+        assert!(matches!(path(plan(settings(Mode::Auto), &texgen_r, TRI, || Some(GOOD))), Path::CpuRamp { .. }));
+        assert!(matches!(path(plan(settings(Mode::Vertex), &flat, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
+    }
+
+    #[test]
+    fn lists_that_change_the_material_inside_a_primitive_read_it_per_vertex() {
+        let k = DrawKind::List { uniform: true, flat: false, vertex_material: true };
+        for m in MODES {
+            let d = plan(settings(m), &lit(), k, || Some(GOOD));
+            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel, flat: false, vertex_material: true });
+        }
     }
 
     #[test]
     fn lists_and_arrays_switched_off_are_stock_silently() {
         let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false };
-        for k in [LIST, DrawKind::List { uniform: false, flat: false }, DrawKind::Arrays] {
+        for k in [LIST, DrawKind::List { uniform: false, flat: false, vertex_material: false }, DrawKind::Arrays] {
             assert_eq!(plan(off, &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
         }
     }
@@ -572,7 +629,9 @@ mod tests {
         let one_unit = Driver { max_units: 1, ..GOOD };
         assert_eq!(reason(plan(settings(Mode::Vertex), &lit(), TRI, || Some(one_unit))), PassReason::AllUnitsUsed);
         assert_eq!(
-            reason(plan(s, &lit(), DrawKind::List { uniform: false, flat: false }, || Some(GOOD))),
+            reason(plan(s, &lit(), DrawKind::List { uniform: false, flat: false, vertex_material: false }, || Some(
+                GOOD
+            ))),
             PassReason::ListNotUniform
         );
         // ProgramFailed comes from the executor (the driver refused the generated program).

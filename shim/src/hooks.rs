@@ -129,10 +129,17 @@ pub fn light(light: u32, pname: u32, v: &[f32]) {
     op(StateOp::Light(light, pname, a, n));
 }
 
-/// The glMaterial* hook.
+/// The glMaterial* hook. The drawing side also sees it (the toon program's per-vertex material,
+/// see `draw::program`); one inside a primitive of a list being compiled is marked in the list.
 pub fn material(face: u32, pname: u32, v: &[f32]) {
     let (a, n) = pack(v);
-    op(StateOp::Material(face, pname, a, n));
+    with_current(|c| {
+        c.track(StateOp::Material(face, pname, a, n));
+        let compiling = c.state.list_mode.is_some();
+        if c.draw.material(compiling, face, pname, &a[..n as usize]) {
+            c.lists().record(StateOp::MaterialInPrimitive);
+        }
+    });
 }
 
 /// The glLightModel* hook.
@@ -548,7 +555,10 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
             }
             record_calls(c, names);
             let bound = match &run.first {
-                Some(first) => c.draw.program_begin(first, DrawKind::List { uniform: run.uniform, flat: run.flat }),
+                Some(first) => c.draw.program_begin(
+                    first,
+                    DrawKind::List { uniform: run.uniform, flat: run.flat, vertex_material: run.vertex_material },
+                ),
                 None => false,
             };
             return Some((bound, run.after));

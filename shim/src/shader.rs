@@ -25,7 +25,20 @@ pub struct Variant {
     pub per_pixel: bool,
     /// Some draw is flat-shaded (per vertex only): t travels in the secondary colour.
     pub flat: bool,
+    /// The material may change between glBegin and glEnd: its emission, ambient and diffuse
+    /// come from the generic attributes [`MATERIAL_ATTRIBS`] (the driver gives a program
+    /// gl_FrontMaterial as it was at glBegin), which the executor keeps equal to the material.
+    pub vertex_material: bool,
 }
+
+/// The generic vertex attributes that carry the material to a `vertex_material` variant, per
+/// face: emission, ambient, diffuse. High indices, which programs rarely use (GL 2.0 has at
+/// least 16).
+pub const MATERIAL_ATTRIBS: [[u32; 3]; 2] = [[10, 11, 12], [13, 14, 15]];
+
+/// The GLSL names of [`MATERIAL_ATTRIBS`].
+const MATERIAL_ATTRIB_NAMES: [[&str; 3]; 2] =
+    [["celgl_e0", "celgl_a0", "celgl_d0"], ["celgl_e1", "celgl_a1", "celgl_d1"]];
 
 /// Robust direction of a vector (w: 1 for a usable length, 0.25 for extreme ones, 0 for none)
 /// and the signed terms (front, back) of the enabled lights.
@@ -86,11 +99,17 @@ impl Variant {
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
-        let colours = colours(key);
+        let colours = colours(key, self.vertex_material);
+        let attributes = if self.vertex_material {
+            let faces = if two { 2 } else { 1 };
+            MATERIAL_ATTRIB_NAMES[..faces].iter().flatten().map(|n| format!("attribute vec4 {n};\n")).collect()
+        } else {
+            String::new()
+        };
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
         let vs = format!(
-            "#version 120\n{varyings}{DIRECTION}{terms}void main() {{\n\
+            "#version 120\n{attributes}{varyings}{DIRECTION}{terms}void main() {{\n\
              \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
              \x20   gl_Position = ftransform();\n\
              \x20   gl_ClipVertex = eye;\n\
@@ -177,8 +196,9 @@ fn light_terms(key: &ShadingKey) -> String {
     terms
 }
 
-/// The band colours C_s and C_i of each face, into v_cs/v_ci (and v_cs_b/v_ci_b).
-fn colours(key: &ShadingKey) -> String {
+/// The band colours C_s and C_i of each face, into v_cs/v_ci (and v_cs_b/v_ci_b). With
+/// `vertex_material`, the material's untracked properties come from the attributes.
+fn colours(key: &ShadingKey, vertex_material: bool) -> String {
     let mut out = String::new();
     let w = "a String takes every write";
     for (face, name) in [(0, "Front"), (1, "Back")] {
@@ -189,7 +209,7 @@ fn colours(key: &ShadingKey) -> String {
         let mat = if face == 0 { "gl_FrontMaterial" } else { "gl_BackMaterial" };
         let vary = if face == 0 { ("v_cs", "v_ci") } else { ("v_cs_b", "v_ci_b") };
         match cm {
-            None => {
+            None if !vertex_material => {
                 // The driver's own products of light and material, as the list or draw sets them.
                 let base = sum_over_lights(key, &format!("gl_{name}LightModelProduct.sceneColor.rgb"), |i| {
                     format!("gl_{name}LightProduct[{i}].ambient.rgb")
@@ -199,11 +219,17 @@ fn colours(key: &ShadingKey) -> String {
                 writeln!(out, "    vec3 base{face} = {base};\n    vec3 lit{face} = {lit};").expect(w);
                 writeln!(out, "    float a{face} = {mat}.diffuse.a;").expect(w);
             }
-            Some(c) => {
-                let p = c.property;
-                let am = if p.ambient() { "gl_Color".to_string() } else { format!("{mat}.ambient") };
-                let dm = if p.diffuse() { "gl_Color".to_string() } else { format!("{mat}.diffuse") };
-                let em = if p == ColorProperty::Emission { "gl_Color".to_string() } else { format!("{mat}.emission") };
+            _ => {
+                let names = &MATERIAL_ATTRIB_NAMES[face];
+                let source = |tracked: bool, attr: &str, field: &str| match (tracked, vertex_material) {
+                    (true, _) => "gl_Color".to_string(),
+                    (false, true) => attr.to_string(),
+                    (false, false) => format!("{mat}.{field}"),
+                };
+                let p = cm.map(|c| c.property);
+                let am = source(p.is_some_and(|p| p.ambient()), names[1], "ambient");
+                let dm = source(p.is_some_and(|p| p.diffuse()), names[2], "diffuse");
+                let em = source(p == Some(ColorProperty::Emission), names[0], "emission");
                 let amb =
                     sum_over_lights(key, "gl_LightModel.ambient.rgb", |i| format!("gl_LightSource[{i}].ambient.rgb"));
                 let dif = sum_over_lights(key, "vec3(0.0)", |i| format!("gl_LightSource[{i}].diffuse.rgb"));
@@ -333,6 +359,11 @@ fn build(g: &glow::Context, v: &Variant, ramp_unit: u32, ramp_map: (f32, f32)) -
             g.attach_shader(p, s);
             shaders.push(s);
         }
+        for (face, names) in MATERIAL_ATTRIB_NAMES.iter().enumerate() {
+            for (i, name) in names.iter().enumerate() {
+                g.bind_attrib_location(p, MATERIAL_ATTRIBS[face][i], name);
+            }
+        }
         g.link_program(p);
         for s in shaders {
             g.detach_shader(p, s);
@@ -365,7 +396,7 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         st.set_enabled(e::LIGHT0 + 2, true);
         st.light(e::LIGHT0 + 2, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
-        let v = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false };
+        let v = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false };
         let lights: Vec<_> = v.key.enabled_lights().collect();
         assert_eq!(lights, vec![(0, LightKind::Directional), (2, LightKind::Positional)]);
         let (vs, fs) = v.sources();
@@ -376,8 +407,11 @@ mod tests {
         let p = Variant { per_pixel: true, ..v };
         assert!(p.sources().1.contains("terms("));
         st.set_enabled(e::COLOR_MATERIAL, true);
-        assert!(Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false }.sources().0.contains("gl_Color"));
+        assert!(Variant { key: ShadingKey::of(&st), ..v }.sources().0.contains("gl_Color"));
         let f = Variant { flat: true, ..v };
         assert!(f.sources().0.contains("gl_FrontSecondaryColor") && !f.sources().0.contains("v_t"));
+        assert!(!v.sources().0.contains("celgl_d0"), "the material from gl_FrontLightProduct");
+        let m = Variant { vertex_material: true, ..v };
+        assert!(m.sources().0.contains("attribute vec4 celgl_d0") && !m.sources().0.contains("gl_FrontLightProduct"));
     }
 }

@@ -1473,6 +1473,102 @@ static int scene_two_threads(void)
     return 1;
 }
 
+/*
+ * glMaterial between glBegin and glEnd (issue 9, item 2). Two GL_QUAD_STRIPs of 16 quads along
+ * x in [-1, 1]: the upper one (y in [0.15, 0.85]) with normal (0,0,1), lit under
+ * standard_lighting(1,1,1,0) (L.n = 0.577); the lower one (y in [-0.85, -0.15]) with normal
+ * (-0.6,-0.6,0.529), in shadow (L.n < 0). Each strip begins with GL_AMBIENT_AND_DIFFUSE red
+ * (0.9,0.1,0.1,1) (the upper one set before the list, the lower one inside its primitive) and
+ * switches, inside the primitive, before the vertex pair at x = 0, to blue
+ * (0.1,0.2,0.9,0.5), so the quad over x in [-0.125, 0] blends the two. Blending
+ * (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over black shows the blue part's per-vertex alpha.
+ * SCENE_LIST: compiled into a list and called; SCENE_LINE: glPolygonMode(GL_LINE) on both
+ * faces, without blending (shared edges are drawn twice).
+ */
+static void material_strip(float y0, float y1, float nx, float ny, float nz, int red_inside)
+{
+    glBegin(GL_QUAD_STRIP);
+    if (red_inside) mat4(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, 0.9f, 0.1f, 0.1f, 1.0f);
+    glNormal3f(nx, ny, nz);
+    for (int i = 0; i <= 16; i++) {
+        float x = -1.0f + 0.125f * (float)i;
+        if (i == 8) mat4(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, 0.1f, 0.2f, 0.9f, 0.5f);
+        glVertex3f(x, y0, 0.0f);
+        glVertex3f(x, y1, 0.0f);
+    }
+    glEnd();
+}
+
+static void scene_material_strip(void)
+{
+    int line = getenv("SCENE_LINE") != NULL;
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glDisable(GL_DEPTH_TEST);
+    if (line) {
+        glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+    } else {
+        glEnable(GL_BLEND);
+        glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    }
+    /* The upper strip begins with the red set before the list (and its primitive), the lower
+     * one sets it inside its primitive. */
+    mat4(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, 0.9f, 0.1f, 0.1f, 1.0f);
+    GLuint l = 0;
+    if (getenv("SCENE_LIST")) {
+        l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+    }
+    material_strip(0.15f, 0.85f, 0.0f, 0.0f, 1.0f, 0);
+    material_strip(-0.85f, -0.15f, -0.6f, -0.6f, 0.529f, 1);
+    if (l) {
+        glEndList();
+        glCallList(l);
+    }
+    glDisable(GL_BLEND);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+}
+
+/*
+ * piglit's dlist-color-material: under glColorMaterial(GL_FRONT_AND_BACK, P) (P = GL_DIFFUSE,
+ * or GL_AMBIENT with SCENE_CM=ambient) and glColor green (0,1,0,1), a display list sets
+ * glMaterial(P) red; GL keeps the tracked property following the current colour (spec
+ * 2.14.3), so a quad with normal (0,0,1) over the whole view, drawn after the list (immediate
+ * mode, or SCENE_LIST: inside a second list), is lit with P green. standard_lighting(1,1,1,0).
+ */
+static void scene_dlist_color_material(void)
+{
+    const char *cm = getenv("SCENE_CM");
+    GLenum p = cm && !strcmp(cm, "ambient") ? GL_AMBIENT : GL_DIFFUSE;
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    /* Whether enabling tracks the current colour at once (the spec) or from the next glColor
+     * that changes it (Mesa 22.3), only P follows the colour, and it ends green. */
+    glColorMaterial(GL_FRONT_AND_BACK, p);
+    glColor4f(0, 0, 0, 1);
+    glEnable(GL_COLOR_MATERIAL);
+    glColor4f(0, 1, 0, 1);
+    GLuint l = glGenLists(2);
+    glNewList(l, GL_COMPILE);
+    mat4(GL_FRONT_AND_BACK, p, 1, 0, 0, 1);
+    glEndList();
+    glCallList(l);
+    int list = getenv("SCENE_LIST") != NULL;
+    if (list) glNewList(l + 1, GL_COMPILE);
+    glBegin(GL_QUADS);
+    glNormal3f(0, 0, 1);
+    glVertex2f(-1.2f, -1.2f);
+    glVertex2f(1.2f, -1.2f);
+    glVertex2f(1.2f, 1.2f);
+    glVertex2f(-1.2f, 1.2f);
+    glEnd();
+    if (list) {
+        glEndList();
+        glCallList(l + 1);
+    }
+    glDisable(GL_COLOR_MATERIAL);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 5) {
@@ -1527,6 +1623,8 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "two_lights")) scene_two_lights();
     else if (!strcmp(name, "normal_quad")) scene_normal_quad();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
+    else if (!strcmp(name, "material_strip")) scene_material_strip();
+    else if (!strcmp(name, "dlist_color_material")) scene_dlist_color_material();
     else if (!strcmp(name, "two_sided")) scene_two_sided();
     else if (!strcmp(name, "long_prims")) scene_long_prims();
     else if (!strcmp(name, "variants")) scene_variants();

@@ -4,9 +4,10 @@
 //! Two ways to colour the bands (`CpuColors`):
 //! - per material: a ramp texture holding the material's own shadow and lit colours, primary
 //!   colour white; exact for constant materials and under the program's own texture;
-//! - weights: under glColorMaterial, where the colour may change at every vertex, a ramp of
-//!   weights w; each vertex carries C_i - C_s as primary and C_s as secondary colour, so GL
-//!   draws C_s + w (C_i - C_s), still decided per pixel.
+//! - weights: untextured, where the material may change at every vertex (glMaterial between
+//!   glBegin and glEnd, glColor under glColorMaterial), a ramp of weights w; the vertices carry
+//!   C_i - C_s as primary and C_s as secondary colour, set at glBegin and again after each
+//!   change, so GL draws C_s + w (C_i - C_s), still decided per pixel.
 //!
 //! With two-sided lighting the primitive is recorded and drawn twice, culling each face in
 //! turn, so back faces get the back material and -n as GL's two-sided lighting would. A long
@@ -117,11 +118,14 @@ impl CpuPath {
             }
             tex[0]
         });
-        if colors_kind == CpuColors::PerMaterial {
-            let alpha = sums.colors(&lighting.materials[0]).2;
-            call!(glColor4f(1.0, 1.0, 1.0, alpha));
-        }
         let colors = [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])];
+        match colors_kind {
+            CpuColors::PerMaterial => call!(glColor4f(1.0, 1.0, 1.0, colors[0].2)),
+            // The current colours carry into the primitive; `vertex` sets them again only
+            // when the material changes.
+            CpuColors::Weights if !two_side => emit_weight_colors(colors[0]),
+            CpuColors::Weights => {}
+        }
         if two_side {
             self.record.clear();
         } else {
@@ -150,8 +154,12 @@ impl CpuPath {
         let (tf, tb) = p.eval.terms(st.normal, v);
         let weights = p.colors_kind == CpuColors::Weights;
         if weights && p.color_epoch != st.color_epoch {
+            // A glMaterial, or a glColor under glColorMaterial, since the last vertex.
             p.color_epoch = st.color_epoch;
             p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
+            if !p.two_side {
+                emit_weight_colors(p.colors[0]);
+            }
         }
         if p.two_side {
             self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], colors: p.colors });
@@ -168,9 +176,6 @@ impl CpuPath {
                 }
             }
             return true;
-        }
-        if weights {
-            emit_weight_colors(p.colors[0]);
         }
         // SAFETY: the real glMultiTexCoord1f, resolved non-null at glBegin, inside the
         // primitive the program began; the unit exists (below GL_MAX_TEXTURE_UNITS).

@@ -313,6 +313,22 @@ impl Draw {
         }
     }
 
+    /// A glMaterial call (after the model took it), before it reaches the driver. While a
+    /// list is compiled (`compiling`), the toon program's material attributes are compiled
+    /// beside it, so a list that changes the material inside a primitive can be shaded per
+    /// vertex; true when the call is inside a primitive of the list (the list records that).
+    /// Inside a primitive the program path draws, the attributes are set now.
+    pub fn material(&mut self, compiling: bool, face: u32, pname: u32, v: &[f32]) -> bool {
+        if compiling {
+            program::material_call(face, pname, v);
+            return self.inside.is_inside();
+        }
+        if matches!(self.active, Some(Active::Program(_))) {
+            program::material_call(face, pname, v);
+        }
+        false
+    }
+
     /// glEndList of a list being compiled: a glBegin compiled into it without its glEnd ends
     /// with it.
     pub fn list_ended(&mut self) {

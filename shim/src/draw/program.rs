@@ -3,11 +3,20 @@
 //! in pixel mode or with normals from an array. The program reads the fixed-function state as
 //! the driver executes the draw, so lists and buffers need nothing special.
 //!
+//! A `vertex_material` variant reads the material from generic attributes (the driver gives a
+//! program gl_FrontMaterial as it was at glBegin, so a glMaterial between glBegin and glEnd
+//! would not show): they are set from the model when the program is bound, and every
+//! glMaterial between glBegin and glEnd of a program-path primitive, and every glMaterial
+//! compiled into a list, sets them too ([`material_call`]), so they follow the material as
+//! the driver executes the calls.
+//!
 //! Needs from the plan: the shading key, per-pixel or per-vertex, and the ramp unit.
 
 use super::scope::{ProgramBound, RampBound};
 use crate::gpu::Gpu;
-use crate::shader::Variant;
+use crate::real::call;
+use crate::shader::{Variant, MATERIAL_ATTRIBS};
+use celgl::gl as e;
 use celgl::plan::{PassReason, Path, Plan};
 use celgl::ramp::Ramp;
 use celgl::state::GlState;
@@ -21,11 +30,49 @@ pub struct Binding {
 /// Binds the variant the plan names and the weight ramp on its unit. The binding lasts as
 /// long as the returned guard.
 pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<Binding, PassReason> {
-    let Path::Program { per_pixel, flat } = plan.path else { return Err(PassReason::ProgramFailed) };
+    let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
-    if !gpu.bind_program(ramp, unit, &Variant { key: plan.key.ok_or(PassReason::ProgramFailed)?, per_pixel, flat }) {
+    let key = plan.key.ok_or(PassReason::ProgramFailed)?;
+    if !gpu.bind_program(ramp, unit, &Variant { key, per_pixel, flat, vertex_material }) {
         return Err(PassReason::ProgramFailed);
+    }
+    if vertex_material {
+        material_attributes(st);
     }
     let program = ProgramBound::bound();
     Ok(Binding { _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)), _program: program })
+}
+
+/// Sets the material attributes of both faces to the model's material.
+pub fn material_attributes(st: &GlState) {
+    for (face, m) in st.lighting.materials.iter().enumerate() {
+        let [ie, ia, id] = MATERIAL_ATTRIBS[face];
+        for (i, c) in [(ie, m.emission), (ia, m.ambient), (id, m.diffuse)] {
+            call!(glVertexAttrib4f(i, c.x, c.y, c.z, c.w));
+        }
+    }
+}
+
+/// The material attributes a glMaterial(face, pname, v) sets, as given (while a list is
+/// compiled the calls go into the list beside the glMaterial, and execute where it does).
+pub fn material_call(face: u32, pname: u32, v: &[f32]) {
+    let Some(&[r, g, b, a]) = v.get(..4).map(|s| <&[f32; 4]>::try_from(s).expect("four")) else { return };
+    let faces: &[usize] = match face {
+        e::FRONT => &[0],
+        e::BACK => &[1],
+        e::FRONT_AND_BACK => &[0, 1],
+        _ => return,
+    };
+    let props: &[usize] = match pname {
+        e::EMISSION => &[0],
+        e::AMBIENT => &[1],
+        e::DIFFUSE => &[2],
+        e::AMBIENT_AND_DIFFUSE => &[1, 2],
+        _ => return,
+    };
+    for &f in faces {
+        for &p in props {
+            call!(glVertexAttrib4f(MATERIAL_ATTRIBS[f][p], r, g, b, a));
+        }
+    }
 }
