@@ -1483,7 +1483,8 @@ static int scene_two_threads(void)
  * (0.1,0.2,0.9,0.5), so the quad over x in [-0.125, 0] blends the two. Blending
  * (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over black shows the blue part's per-vertex alpha.
  * SCENE_LIST: compiled into a list and called; SCENE_LINE: glPolygonMode(GL_LINE) on both
- * faces, without blending (shared edges are drawn twice).
+ * faces, without blending (shared edges are drawn twice); SCENE_TWO_SIDE: two-sided lighting
+ * (the strips face the viewer: the same image, by other paths), as xscreensaver's moebius.
  */
 static void material_strip(float y0, float y1, float nx, float ny, float nz, int red_inside)
 {
@@ -1493,8 +1494,8 @@ static void material_strip(float y0, float y1, float nx, float ny, float nz, int
     for (int i = 0; i <= 16; i++) {
         float x = -1.0f + 0.125f * (float)i;
         if (i == 8) mat4(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, 0.1f, 0.2f, 0.9f, 0.5f);
+        glVertex3f(x, y1, 0.0f); /* top first: counter-clockwise, front-facing */
         glVertex3f(x, y0, 0.0f);
-        glVertex3f(x, y1, 0.0f);
     }
     glEnd();
 }
@@ -1504,6 +1505,7 @@ static void scene_material_strip(void)
     int line = getenv("SCENE_LINE") != NULL;
     common_setup();
     standard_lighting(1, 1, 1, 0);
+    if (getenv("SCENE_TWO_SIDE")) glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 1);
     glDisable(GL_DEPTH_TEST);
     if (line) {
         glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
@@ -1527,6 +1529,7 @@ static void scene_material_strip(void)
     }
     glDisable(GL_BLEND);
     glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 0);
 }
 
 /*
