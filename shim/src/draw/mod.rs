@@ -320,7 +320,12 @@ impl Draw {
     /// Inside a primitive the program path draws, the attributes are set now.
     pub fn material(&mut self, compiling: bool, face: u32, pname: u32, v: &[f32]) -> bool {
         if compiling {
-            program::material_call(face, pname, v);
+            // Only where the toon program exists: a GL 1.x driver would raise an error the
+            // program could see. (Gpu::new only asks; it makes no GL object, so nothing is
+            // compiled into the list.)
+            if self.gpu().is_some_and(|g| g.glsl) {
+                program::material_call(face, pname, v);
+            }
             return self.inside.is_inside();
         }
         if matches!(self.active, Some(Active::Program(_))) {
