@@ -11,9 +11,9 @@
 //! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
 //! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
 //! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
-//! | immediate | pixel; GL_FLAT; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
+//! | immediate | pixel; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
-//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (per-material ramp when textured; weights untextured) |
+//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (weights untextured; per-material ramp textured, where the program cannot) |
 //! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //!
@@ -277,20 +277,30 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     match kind {
         DrawKind::Immediate(_) => {
             let d = facts.driver();
-            // Per-pixel bands, normals the CPU cannot see (glArrayElement), or flat shading
-            // (the program's t is flat-shaded by the driver with GL's own provoking vertex):
-            // the program.
-            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT {
+            let textured = st.units[..st.units_touched].iter().any(|u| u.any());
+            // Per-pixel bands, normals the CPU cannot see (glArrayElement), flat shading (the
+            // program's t is flat-shaded by the driver with GL's own provoking vertex), or a
+            // texture (the CPU ramp's per-material texture would keep the material of glBegin
+            // where a glMaterial or a tracked glColor changes it inside the primitive): the
+            // program.
+            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT || textured {
                 match program_unit(st, &key, d) {
                     Ok(unit) => {
                         let path = Path::Program { per_pixel, flat, vertex_material };
-                        let note = (s.mode != Mode::Pixel && !st.normal_array)
-                            .then_some("flat-shaded immediate mode takes the toon program, per vertex");
+                        let note = match () {
+                            _ if s.mode == Mode::Pixel || st.normal_array => None,
+                            _ if st.shade_model == gl::FLAT => {
+                                Some("flat-shaded immediate mode takes the toon program, per vertex")
+                            }
+                            _ => {
+                                Some("textured immediate mode the split path cannot take: the toon program, per vertex")
+                            }
+                        };
                         return shade(path, Some(unit), program_key(&mut facts), note);
                     }
                     Err(PassReason::NoGlsl) if !st.normal_array => {} // per vertex on the CPU instead
                     Err(why) if st.normal_array || s.mode == Mode::Pixel => return No(Stock::Pass(why)),
-                    Err(_) => {} // flat shading the program cannot reproduce: as smooth
+                    Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
                 }
                 if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
                     return split_plan(s);
@@ -300,7 +310,6 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 Ok(u) => u,
                 Err(why) => return No(Stock::Pass(why)),
             };
-            let textured = st.units[..st.units_touched].iter().any(|u| u.any());
             // Weights whenever untextured: the colours then travel per vertex, so a glMaterial
             // (or a tracked glColor) between glBegin and glEnd shows from the next vertex on.
             let colors = if !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
@@ -454,18 +463,21 @@ mod tests {
         let mut unit1 = lit();
         unit1.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 1));
         unit1.set_enabled(gl::TEXTURE_2D, true);
+        let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
+        let program = Path::Program { per_pixel: false, flat: false, vertex_material: true };
+        let no_glsl = Driver { glsl: false, ..GOOD };
         for m in [Mode::Auto, Mode::Split] {
-            for st in [&lines, &texgen, &unit1] {
-                let d = plan(settings(m), st, TRI, || Some(GOOD));
-                let textured = st.units.iter().any(|u| u.any());
-                let want = if textured {
-                    Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false }
-                } else {
-                    one_sided
-                };
-                assert_eq!(path(d), want, "{m:?}");
-                let Decision::Shade(p) = d else { unreachable!() };
-                assert_eq!(p.ramp_unit, Some(7), "the last unit");
+            // Textured where split does not apply: the program (texgen S/T it reproduces);
+            // with textures on unit 1, or without GLSL, the per-material ramp texture.
+            for (st, want, without_glsl) in
+                [(&lines, one_sided, one_sided), (&texgen, program, per_material), (&unit1, per_material, per_material)]
+            {
+                for (d, want) in [(GOOD, want), (no_glsl, without_glsl)] {
+                    let d = plan(settings(m), st, TRI, || Some(d));
+                    assert_eq!(path(d), want, "{m:?}");
+                    let Decision::Shade(p) = d else { unreachable!() };
+                    assert_eq!(p.ramp_unit, Some(7), "the last unit");
+                }
             }
         }
         assert_eq!(path(plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD))), one_sided);
@@ -478,8 +490,10 @@ mod tests {
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
         assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false });
         cm.set_enabled(gl::TEXTURE_2D, true);
+        let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(Driver { glsl: false, ..GOOD }));
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false }, "textured, no GLSL");
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false });
+        assert_eq!(path(d), Path::Program { per_pixel: false, flat: false, vertex_material: true }, "textured");
         let d = plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD));
         assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false }, "untextured: weights");
         let mut two = lit();
@@ -543,16 +557,13 @@ mod tests {
         let mut st = lit();
         st.set_enabled(gl::TEXTURE_2D, true);
         st.set_enabled(gl::TEXTURE_GEN_S, true);
-        for (m, k) in [(Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays), (Mode::Pixel, TRI)] {
+        for (m, k) in [(Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays), (Mode::Pixel, TRI), (Mode::Vertex, TRI)] {
             let Decision::Shade(p) = plan(settings(m), &st, k, Incomplete) else { panic!() };
             assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::None, "{m:?} {k:?}");
             assert_eq!(p.key.expect("a program plan has a key").texgen, [crate::shading::TexGen::Off; 2]);
             let Decision::Shade(p) = plan(settings(m), &st, k, || Some(GOOD)) else { panic!() };
             assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate, "complete: textured");
         }
-        // Fixed function (the CPU paths) lets the driver decide: nothing to ask.
-        let Decision::Shade(p) = plan(settings(Mode::Vertex), &st, TRI, Incomplete) else { panic!() };
-        assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate);
     }
 
     #[test]

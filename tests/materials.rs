@@ -37,7 +37,8 @@ fn strip_part(x: usize, y: usize) -> Option<(bool, bool)> {
 /// 2.6.3, 2.14.3): a strip switching from red to blue (alpha 0.5, blended over black) in the
 /// middle of the primitive shows red's band on its left part and blue's, at half intensity, on
 /// its right, in immediate mode and in a display list, filled and under glPolygonMode(GL_LINE),
-/// one- and two-sided (moebius draws its net so), in every mode. The upper strip is lit (L.n = 0.577), the lower in shadow (L.n < 0): the
+/// one- and two-sided (moebius draws its net so), untextured and under a white texture
+/// (GL_MODULATE: the same colours, by the textured paths), in every mode. The upper strip is lit (L.n = 0.577), the lower in shadow (L.n < 0): the
 /// lit and the shadow colour of both materials are checked. Stock draws the same scene with
 /// Gouraud lighting of the same materials (checked first, on the same pixels).
 #[test]
@@ -46,15 +47,17 @@ fn material_changes_inside_a_primitive_show_in_the_bands() {
     let lit_dir = [0.0, 0.0, 1.0];
     let shadow_dir = norm([-0.6, -0.6, 0.529]);
     let mut bad = Vec::new();
-    for (list, line, two_side) in (0..8).map(|i| (i & 1 != 0, i & 2 != 0, i & 4 != 0)) {
+    for (list, line, two_side, tex) in (0..16).map(|i| (i & 1 != 0, i & 2 != 0, i & 4 != 0, i & 8 != 0)) {
         {
             let mut env = vec![];
-            for (on, var) in [(list, "SCENE_LIST"), (line, "SCENE_LINE"), (two_side, "SCENE_TWO_SIDE")] {
+            for (on, var) in
+                [(list, "SCENE_LIST"), (line, "SCENE_LINE"), (two_side, "SCENE_TWO_SIDE"), (tex, "SCENE_TEX")]
+            {
                 if on {
                     env.push((var, "1"));
                 }
             }
-            let what = format!("list={list} line={line} two_side={two_side}");
+            let what = format!("list={list} line={line} two_side={two_side} tex={tex}");
             // The expectation of a pixel: (Gouraud, toon band), alpha applied as blending does.
             let expect = |upper: bool, left: bool| {
                 let m = if left { red() } else { blue() };
@@ -96,7 +99,9 @@ fn material_changes_inside_a_primitive_show_in_the_bands() {
                     }
                 }
                 if wrong.iter().any(|&w| w != 0) {
-                    cel.save_png(&artifact_dir().join(format!("material_strip_{list}_{line}_{two_side}_{cfg}.png")));
+                    cel.save_png(
+                        &artifact_dir().join(format!("material_strip_{list}_{line}_{two_side}_{tex}_{cfg}.png")),
+                    );
                     bad.push(format!(
                         "{what} [{cfg}]: wrong pixels (lower blue, lower red, upper blue, upper red) = {wrong:?} of {}",
                         drawn.len()

@@ -1484,7 +1484,8 @@ static int scene_two_threads(void)
  * (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over black shows the blue part's per-vertex alpha.
  * SCENE_LIST: compiled into a list and called; SCENE_LINE: glPolygonMode(GL_LINE) on both
  * faces, without blending (shared edges are drawn twice); SCENE_TWO_SIDE: two-sided lighting
- * (the strips face the viewer: the same image, by other paths), as xscreensaver's moebius.
+ * (the strips face the viewer: the same image, by other paths), as xscreensaver's moebius;
+ * SCENE_TEX: a white 1x1 texture, GL_MODULATE (the same image, by the textured paths).
  */
 static void material_strip(float y0, float y1, float nx, float ny, float nz, int red_inside)
 {
@@ -1506,6 +1507,15 @@ static void scene_material_strip(void)
     common_setup();
     standard_lighting(1, 1, 1, 0);
     if (getenv("SCENE_TWO_SIDE")) glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 1);
+    if (getenv("SCENE_TEX")) {
+        static const unsigned char white[4] = {255, 255, 255, 255};
+        glBindTexture(GL_TEXTURE_2D, 5);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 1, 1, 0, GL_RGBA, GL_UNSIGNED_BYTE, white);
+        glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
+        glEnable(GL_TEXTURE_2D);
+        glTexCoord2f(0.5f, 0.5f);
+    }
     glDisable(GL_DEPTH_TEST);
     if (line) {
         glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
@@ -1530,6 +1540,7 @@ static void scene_material_strip(void)
     glDisable(GL_BLEND);
     glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 0);
+    glDisable(GL_TEXTURE_2D);
 }
 
 /*
