@@ -11,10 +11,10 @@
 //! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
 //! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
 //! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
-//! | immediate | pixel; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
+//! | immediate | pixel; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
 //! | immediate | vertex; split or auto where split does not apply | several lights, or an attenuated or spot light, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
-//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (per-material ramp; weights under colour material, untextured) |
+//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (weights untextured; per-material ramp textured, where the program cannot) |
 //! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //!
@@ -40,6 +40,8 @@ pub enum DrawKind {
         uniform: bool,
         /// Some draw of the lists is flat-shaded.
         flat: bool,
+        /// Some primitive of the lists changes the material between glBegin and glEnd.
+        vertex_material: bool,
     },
     /// glDraw*, glMultiDraw*.
     Arrays,
@@ -99,10 +101,12 @@ impl From<&crate::settings::Settings> for PlanSettings {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CpuColors {
     /// A ramp texture of the material's own shadow and lit colours, primary colour white: the
-    /// seed's per-material texture; exact under the program's own texture (GL_MODULATE).
+    /// seed's per-material texture; exact under the program's own texture (GL_MODULATE), where
+    /// the material of the primitive is the one at glBegin.
     PerMaterial,
-    /// Under glColorMaterial (untextured): a ramp of weights, with C_i - C_s as primary and
-    /// C_s as secondary colour per vertex.
+    /// Untextured: a ramp of weights, with C_i - C_s as primary and C_s as secondary colour,
+    /// set again whenever the material changes (glMaterial, or glColor under glColorMaterial,
+    /// between glBegin and glEnd).
     Weights,
 }
 
@@ -125,6 +129,11 @@ pub enum Path {
         /// Some draw is flat-shaded: t travels in a varying the driver flat-shades (costs a
         /// little on llvmpipe, so only then).
         flat: bool,
+        /// The material may change between glBegin and glEnd: the program reads it from
+        /// generic vertex attributes the executor keeps equal to the material (the driver
+        /// gives a program gl_FrontMaterial as it was at glBegin). Immediate mode always (it
+        /// cannot be known at glBegin), lists that do it.
+        vertex_material: bool,
     },
 }
 
@@ -244,10 +253,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         if st.program != 0 {
             return No(Stock::Pass(PassReason::ProgramShader));
         }
-        if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
-            let note =
-                (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
-            return Decision::Shade(Plan { path: Path::Split, passes: BANDS, ramp_unit: None, key: None, note });
+        if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) && st.shade_model != gl::FLAT {
+            return split_plan(s);
         }
     }
     let key = ShadingKey::of(st);
@@ -257,6 +264,11 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     let flat = match kind {
         DrawKind::List { flat, .. } => flat,
         _ => st.shade_model == gl::FLAT,
+    };
+    let vertex_material = match kind {
+        DrawKind::List { vertex_material, .. } => vertex_material,
+        DrawKind::Immediate(_) => true,
+        DrawKind::Arrays => false,
     };
     let shade =
         |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key: Some(key), note });
@@ -274,14 +286,33 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     match kind {
         DrawKind::Immediate(_) => {
             let d = facts.driver();
-            if s.mode == Mode::Pixel || st.normal_array {
-                // Per-pixel bands, or normals the CPU cannot see (glArrayElement): the program.
+            let textured = st.units[..st.units_touched].iter().any(|u| u.any());
+            // Per-pixel bands, normals the CPU cannot see (glArrayElement), flat shading (the
+            // program's t is flat-shaded by the driver with GL's own provoking vertex), or a
+            // texture (the CPU ramp's per-material texture would keep the material of glBegin
+            // where a glMaterial or a tracked glColor changes it inside the primitive): the
+            // program.
+            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT || textured {
                 match program_unit(st, &key, d) {
                     Ok(unit) => {
-                        return shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), None)
+                        let path = Path::Program { per_pixel, flat, vertex_material };
+                        let note = match () {
+                            _ if s.mode == Mode::Pixel || st.normal_array => None,
+                            _ if st.shade_model == gl::FLAT => {
+                                Some("flat-shaded immediate mode takes the toon program, per vertex")
+                            }
+                            _ => {
+                                Some("textured immediate mode the split path cannot take: the toon program, per vertex")
+                            }
+                        };
+                        return shade(path, Some(unit), program_key(&mut facts), note);
                     }
                     Err(PassReason::NoGlsl) if !st.normal_array => {} // per vertex on the CPU instead
-                    Err(why) => return No(Stock::Pass(why)),
+                    Err(why) if st.normal_array || s.mode == Mode::Pixel => return No(Stock::Pass(why)),
+                    Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
+                }
+                if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
+                    return split_plan(s);
                 }
             }
             // The CPU ramp has one coordinate per vertex: several lights' bands, or a light
@@ -289,15 +320,20 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             // ramp follows the best-lit light, unattenuated).
             if let Some(unit) = per_light_program_unit(st, &key, d) {
                 let note = Some("several lights, or an attenuated or spot light: immediate mode takes the toon program, which gives each light its band");
-                return shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), note);
+                return shade(
+                    Path::Program { per_pixel, flat, vertex_material },
+                    Some(unit),
+                    program_key(&mut facts),
+                    note,
+                );
             }
             let unit = match ramp_unit(st, d) {
                 Ok(u) => u,
                 Err(why) => return No(Stock::Pass(why)),
             };
-            let textured = st.units[..st.units_touched].iter().any(|u| u.any());
-            let colors =
-                if st.lighting.color_material && !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
+            // Weights whenever untextured: the colours then travel per vertex, so a glMaterial
+            // (or a tracked glColor) between glBegin and glEnd shows from the next vertex on.
+            let colors = if !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
             let note = match s.mode {
                 Mode::Auto => Some("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate"),
                 Mode::Pixel => Some("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex"),
@@ -316,7 +352,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 Ok(unit) => {
                     let note = (s.mode == Mode::Auto)
                         .then_some("auto: display lists and array draws take the toon program, per vertex");
-                    shade(Path::Program { per_pixel, flat }, Some(unit), program_key(&mut facts), note)
+                    shade(Path::Program { per_pixel, flat, vertex_material }, Some(unit), program_key(&mut facts), note)
                 }
                 Err(why) => No(Stock::Pass(why)),
             }
@@ -334,6 +370,11 @@ fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>) -> 
     } else {
         None
     }
+}
+
+fn split_plan(s: PlanSettings) -> Decision {
+    let note = (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
+    Decision::Shade(Plan { path: Path::Split, passes: BANDS, ramp_unit: None, key: None, note })
 }
 
 /// Whether an immediate-mode primitive can be split on the CPU: filled polygons, no texture
@@ -411,7 +452,7 @@ mod tests {
     }
 
     const TRI: DrawKind = DrawKind::Immediate(gl::TRIANGLES);
-    const LIST: DrawKind = DrawKind::List { uniform: true, flat: false };
+    const LIST: DrawKind = DrawKind::List { uniform: true, flat: false, vertex_material: false };
     const MODES: [Mode; 4] = [Mode::Auto, Mode::Split, Mode::Vertex, Mode::Pixel];
 
     #[test]
@@ -446,7 +487,7 @@ mod tests {
 
     #[test]
     fn immediate_where_split_does_not_apply_takes_the_cpu_ramp() {
-        let one_sided = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
+        let one_sided = Path::CpuRamp { colors: CpuColors::Weights, two_side: false };
         let mut lines = lit();
         lines.polygon_mode = [gl::LINE; 2];
         let mut texgen = lit();
@@ -455,12 +496,27 @@ mod tests {
         let mut unit1 = lit();
         unit1.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 1));
         unit1.set_enabled(gl::TEXTURE_2D, true);
+        let mut unit4 = lit();
+        unit4.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 4));
+        unit4.set_enabled(gl::TEXTURE_2D, true);
+        let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
+        let program = Path::Program { per_pixel: false, flat: false, vertex_material: true };
+        let no_glsl = Driver { glsl: false, ..GOOD };
         for m in [Mode::Auto, Mode::Split] {
-            for st in [&lines, &texgen, &unit1] {
-                let d = plan(settings(m), st, TRI, || Some(GOOD));
-                assert_eq!(path(d), one_sided, "{m:?}");
-                let Decision::Shade(p) = d else { unreachable!() };
-                assert_eq!(p.ramp_unit, Some(7), "the last unit");
+            // Textured where split does not apply: the program (texgen and units 0-3 it
+            // reproduces); with a texture on unit 4, or without GLSL, the per-material ramp.
+            for (st, want, without_glsl) in [
+                (&lines, one_sided, one_sided),
+                (&texgen, program, per_material),
+                (&unit1, program, per_material),
+                (&unit4, per_material, per_material),
+            ] {
+                for (d, want) in [(GOOD, want), (no_glsl, without_glsl)] {
+                    let d = plan(settings(m), st, TRI, || Some(d));
+                    assert_eq!(path(d), want, "{m:?}");
+                    let Decision::Shade(p) = d else { unreachable!() };
+                    assert_eq!(p.ramp_unit, Some(7), "the last unit");
+                }
             }
         }
         assert_eq!(path(plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD))), one_sided);
@@ -477,7 +533,7 @@ mod tests {
         lines.polygon_mode = [gl::LINE; 2];
         for (m, st) in [(Mode::Vertex, &two), (Mode::Vertex, &spot), (Mode::Auto, &lines), (Mode::Split, &lines)] {
             let d = plan(settings(m), st, TRI, || Some(GOOD));
-            assert_eq!(path(d), Path::Program { per_pixel: false, flat: false }, "{m:?}");
+            assert_eq!(path(d), Path::Program { per_pixel: false, flat: false, vertex_material: true }, "{m:?}");
         }
         // Split cuts along every light's boundary itself.
         for m in [Mode::Auto, Mode::Split] {
@@ -498,18 +554,22 @@ mod tests {
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
         assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false });
         cm.set_enabled(gl::TEXTURE_2D, true);
+        let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(Driver { glsl: false, ..GOOD }));
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false }, "textured, no GLSL");
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false });
+        assert_eq!(path(d), Path::Program { per_pixel: false, flat: false, vertex_material: true }, "textured");
+        let d = plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD));
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false }, "untextured: weights");
         let mut two = lit();
         two.light_model(gl::LIGHT_MODEL_TWO_SIDE, &[1.0]);
         let d = plan(settings(Mode::Vertex), &two, TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: true });
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: true });
     }
 
     #[test]
     fn immediate_pixel_takes_the_program_and_falls_back_without_glsl() {
         let d = plan(settings(Mode::Pixel), &lit(), TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::Program { per_pixel: true, flat: false });
+        assert_eq!(path(d), Path::Program { per_pixel: true, flat: false, vertex_material: true });
         let no_glsl = Driver { glsl: false, ..GOOD };
         let d = plan(settings(Mode::Pixel), &lit(), TRI, || Some(no_glsl));
         assert!(matches!(path(d), Path::CpuRamp { .. }));
@@ -519,7 +579,7 @@ mod tests {
         arr.normal_array = true;
         for m in MODES {
             let d = plan(settings(m), &arr, TRI, || Some(GOOD));
-            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel, flat: false });
+            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel, flat: false, vertex_material: true });
         }
         assert_eq!(reason(plan(settings(Mode::Auto), &arr, TRI, || Some(no_glsl))), PassReason::NoGlsl);
     }
@@ -530,7 +590,7 @@ mod tests {
             for k in [LIST, DrawKind::Arrays] {
                 let d = plan(settings(m), &lit(), k, || Some(GOOD));
                 let Decision::Shade(p) = d else { panic!("{d:?}") };
-                assert_eq!(p.path, Path::Program { per_pixel: m == Mode::Pixel, flat: false });
+                assert_eq!(p.path, Path::Program { per_pixel: m == Mode::Pixel, flat: false, vertex_material: false });
                 assert_eq!(p.ramp_unit, Some(7));
                 assert_eq!(p.passes, &[Pass::Bands]);
                 assert_eq!(p.key, Some(ShadingKey::of(&lit())));
@@ -564,7 +624,7 @@ mod tests {
         st.active_texture(gl::TEXTURE0 + 1);
         st.set_enabled(gl::TEXTURE_1D, true);
         st.active_texture(gl::TEXTURE0);
-        for (m, k) in [(Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays), (Mode::Pixel, TRI)] {
+        for (m, k) in [(Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays), (Mode::Pixel, TRI), (Mode::Vertex, TRI)] {
             let Decision::Shade(p) = plan(settings(m), &st, k, Incomplete) else { panic!() };
             let key = p.key.expect("a program plan has a key");
             assert_eq!(key.units[0], UnitKey::NONE, "{m:?} {k:?}: unit 0 incomplete, texgen with it");
@@ -572,33 +632,51 @@ mod tests {
             let Decision::Shade(p) = plan(settings(m), &st, k, || Some(GOOD)) else { panic!() };
             assert_eq!(p.key.expect("a program plan has a key").units[0].target, TexTarget::D2, "complete: textured");
         }
-        // Fixed function (the CPU paths) lets the driver decide: nothing to ask.
-        let mut st = lit();
-        st.set_enabled(gl::TEXTURE_2D, true);
-        let Decision::Shade(p) = plan(settings(Mode::Vertex), &st, TRI, Incomplete) else { panic!() };
-        assert_eq!(p.key.expect("a program plan has a key").units[0].target, TexTarget::D2);
     }
 
     #[test]
-    fn flat_shading_takes_the_per_vertex_program_in_pixel_mode() {
+    fn flat_shading_takes_the_per_vertex_program_in_every_mode() {
         let mut flat = lit();
         flat.shade_model = gl::FLAT;
-        for k in [TRI, DrawKind::List { uniform: true, flat: true }, DrawKind::Arrays] {
-            assert_eq!(
-                path(plan(settings(Mode::Pixel), &flat, k, || Some(GOOD))),
-                Path::Program { per_pixel: false, flat: true }
-            );
+        let flat_list = DrawKind::List { uniform: true, flat: true, vertex_material: false };
+        for m in MODES {
+            for k in [TRI, flat_list, DrawKind::Arrays] {
+                assert_eq!(
+                    path(plan(settings(m), &flat, k, || Some(GOOD))),
+                    Path::Program { per_pixel: false, flat: true, vertex_material: k == TRI },
+                    "{m:?} {k:?}"
+                );
+            }
         }
         // A list whose first draw is smooth but a later one flat needs the flat-capable
         // variant too.
-        let d = plan(settings(Mode::Auto), &lit(), DrawKind::List { uniform: true, flat: true }, || Some(GOOD));
-        assert_eq!(path(d), Path::Program { per_pixel: false, flat: true });
+        let d = plan(settings(Mode::Auto), &lit(), flat_list, || Some(GOOD));
+        assert_eq!(path(d), Path::Program { per_pixel: false, flat: true, vertex_material: false });
+        // Without GLSL, or with state the program cannot reproduce, flat immediate mode is
+        // split or takes the CPU ramp as before (smooth bands).
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert_eq!(path(plan(settings(Mode::Auto), &flat, TRI, || Some(no_glsl))), Path::Split);
+        let mut texgen_r = flat.clone();
+        texgen_r.set_enabled(gl::TEXTURE_2D, true);
+        texgen_r.set_enabled(gl::TEXTURE_GEN_S + 2, true);
+        texgen_r.texgen_mode(gl::R, gl::SPHERE_MAP); // a mode GL refuses for R: not reproduced
+        assert!(matches!(path(plan(settings(Mode::Auto), &texgen_r, TRI, || Some(GOOD))), Path::CpuRamp { .. }));
+        assert!(matches!(path(plan(settings(Mode::Vertex), &flat, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
+    }
+
+    #[test]
+    fn lists_that_change_the_material_inside_a_primitive_read_it_per_vertex() {
+        let k = DrawKind::List { uniform: true, flat: false, vertex_material: true };
+        for m in MODES {
+            let d = plan(settings(m), &lit(), k, || Some(GOOD));
+            assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel, flat: false, vertex_material: true });
+        }
     }
 
     #[test]
     fn lists_and_arrays_switched_off_are_stock_silently() {
         let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false };
-        for k in [LIST, DrawKind::List { uniform: false, flat: false }, DrawKind::Arrays] {
+        for k in [LIST, DrawKind::List { uniform: false, flat: false, vertex_material: false }, DrawKind::Arrays] {
             assert_eq!(plan(off, &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
         }
     }
@@ -637,7 +715,9 @@ mod tests {
         let one_unit = Driver { max_units: 1, ..GOOD };
         assert_eq!(reason(plan(settings(Mode::Vertex), &lit(), TRI, || Some(one_unit))), PassReason::AllUnitsUsed);
         assert_eq!(
-            reason(plan(s, &lit(), DrawKind::List { uniform: false, flat: false }, || Some(GOOD))),
+            reason(plan(s, &lit(), DrawKind::List { uniform: false, flat: false, vertex_material: false }, || Some(
+                GOOD
+            ))),
             PassReason::ListNotUniform
         );
         // ProgramFailed comes from the executor (the driver refused the generated program).

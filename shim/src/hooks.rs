@@ -137,10 +137,17 @@ pub fn light(light: u32, pname: u32, v: &[f32]) {
     op(StateOp::Light(light, pname, a, n));
 }
 
-/// The glMaterial* hook.
+/// The glMaterial* hook. The drawing side also sees it (the toon program's per-vertex material,
+/// see `draw::program`); one inside a primitive of a list being compiled is marked in the list.
 pub fn material(face: u32, pname: u32, v: &[f32]) {
     let (a, n) = pack(v);
-    op(StateOp::Material(face, pname, a, n));
+    with_current(|c| {
+        c.track(StateOp::Material(face, pname, a, n));
+        let compiling = c.state.list_mode.is_some();
+        if c.draw.material(compiling, face, pname, &a[..n as usize]) {
+            c.lists().record(StateOp::MaterialInPrimitive);
+        }
+    });
 }
 
 /// The glLightModel* hook.
@@ -582,7 +589,10 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
             }
             record_calls(c, names);
             let bound = match &run.first {
-                Some(first) => c.draw.program_begin(first, DrawKind::List { uniform: run.uniform, flat: run.flat }),
+                Some(first) => c.draw.program_begin(
+                    first,
+                    DrawKind::List { uniform: run.uniform, flat: run.flat, vertex_material: run.vertex_material },
+                ),
                 None => false,
             };
             return Some((bound, run.after));
@@ -631,7 +641,7 @@ fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option
     let entry = c.state.shade_model;
     let flat = s.flat[(entry == gl::FLAT) as usize];
     c.state.shade_model = s.first_shade.unwrap_or(entry);
-    let bound = c.draw.program_begin(&c.state, DrawKind::List { uniform: true, flat });
+    let bound = c.draw.program_begin(&c.state, DrawKind::List { uniform: true, flat, vertex_material: false });
     c.state.shade_model = entry;
     Some(bound)
 }

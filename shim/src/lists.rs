@@ -74,7 +74,9 @@ impl Summary {
         let mut shade = [gl::SMOOTH, gl::FLAT];
         for op in ops {
             match *op {
-                StateOp::CallList(_) | StateOp::CallListOffset(_) => return None,
+                // Nested lists, and a material changed inside a primitive (the program then
+                // reads the material from attributes): the walk decides.
+                StateOp::CallList(_) | StateOp::CallListOffset(_) | StateOp::MaterialInPrimitive => return None,
                 StateOp::ShadeModel(m) if m == gl::FLAT || m == gl::SMOOTH => {
                     shade = [m; 2];
                     if !s.draws {
@@ -163,6 +165,7 @@ mod tests {
         assert_eq!(Summary::of(&[n]), Some(Summary { draws: false, first_shade: None, flat: [false; 2] }));
         assert_eq!(Summary::of(&[StateOp::Enable(gl::LIGHT1, true), StateOp::Draw]), None);
         assert_eq!(Summary::of(&[StateOp::CallList(3)]), None);
+        assert_eq!(Summary::of(&[StateOp::Draw, StateOp::MaterialInPrimitive]), None);
     }
 
     #[test]

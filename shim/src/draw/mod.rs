@@ -322,6 +322,27 @@ impl Draw {
         }
     }
 
+    /// A glMaterial call (after the model took it), before it reaches the driver. While a
+    /// list is compiled (`compiling`), the toon program's material attributes are compiled
+    /// beside it, so a list that changes the material inside a primitive can be shaded per
+    /// vertex; true when the call is inside a primitive of the list (the list records that).
+    /// Inside a primitive the program path draws, the attributes are set now.
+    pub fn material(&mut self, compiling: bool, face: u32, pname: u32, v: &[f32]) -> bool {
+        if compiling {
+            // Only where the toon program exists: a GL 1.x driver would raise an error the
+            // program could see. (Gpu::new only asks; it makes no GL object, so nothing is
+            // compiled into the list.)
+            if self.gpu().is_some_and(|g| g.glsl) {
+                program::material_call(face, pname, v);
+            }
+            return self.inside.is_inside();
+        }
+        if matches!(self.active, Some(Active::Program(_))) {
+            program::material_call(face, pname, v);
+        }
+        false
+    }
+
     /// glEndList of a list being compiled: a glBegin compiled into it without its glEnd ends
     /// with it.
     pub fn list_ended(&mut self) {
