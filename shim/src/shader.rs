@@ -458,10 +458,10 @@ impl Variant {
             pick("v_dm")
         )
         .expect(w);
-        let texturing = texturing(key);
+        let (samplers, texturing) = texturing(key);
         let fs_fns = if self.per_pixel { format!("{DIRECTION}{factors}") } else { String::new() };
         let fs = format!(
-            "#version 120\nuniform sampler1D u_ramp;\nuniform sampler2D u_tex;\nuniform vec2 u_ramp_map;\n{varyings}{fs_fns}\
+            "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_fns}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {fs_body}{texturing}{fog_fs}\
@@ -469,18 +469,6 @@ impl Variant {
              }}\n"
         );
         (vs, fs)
-    }
-}
-
-/// The program's texture applied to the toon colour c, as its environment says.
-fn texturing(key: &ShadingKey) -> &'static str {
-    match key.tex_env {
-        TexEnv::Modulate => "    c *= texture2D(u_tex, gl_TexCoord[0].st);\n",
-        TexEnv::Replace => "    c = texture2D(u_tex, gl_TexCoord[0].st);\n",
-        TexEnv::Decal => {
-            "    vec4 tx = texture2D(u_tex, gl_TexCoord[0].st);\n    c = vec4(mix(c.rgb, tx.rgb, tx.a), c.a);\n"
-        }
-        TexEnv::None => "",
     }
 }
 
