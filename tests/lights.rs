@@ -253,7 +253,17 @@ fn check_two_sided(img: &Image, s: &Setup) -> Tally {
     check_with(img, s, &two_sided_sample, &mesh)
 }
 
+/// [`check`] of the textured form: the expected colours modulated by the checker's texel
+/// (tests/common's `checker_texel`; pixels near a texel edge are skipped).
+fn check_textured(img: &Image, s: &Setup) -> Tally {
+    check_full(img, s, &sphere_sample_unit, &unit_sphere_mesh(), true)
+}
+
 fn check_with(img: &Image, s: &Setup, sample: &dyn Fn(f64, f64) -> Sample, mesh: &[Tri]) -> Tally {
+    check_full(img, s, sample, mesh, false)
+}
+
+fn check_full(img: &Image, s: &Setup, sample: &dyn Fn(f64, f64) -> Sample, mesh: &[Tri], textured: bool) -> Tally {
     let allow = allowances(s, mesh);
     let px_size = 2.4 / N as f64;
     let mut r = Tally::default();
@@ -283,9 +293,18 @@ fn check_with(img: &Image, s: &Setup, sample: &dyn Fn(f64, f64) -> Sample, mesh:
                 r.margin += 1;
                 continue;
             }
+            let texel = match textured.then(|| checker_texel(u, v)) {
+                None => [255u8; 4],
+                Some(Some(t)) => t,
+                Some(None) => {
+                    r.margin += 1;
+                    continue;
+                }
+            };
             let lit: Vec<bool> = exact.iter().map(|&(t, _)| t >= THRESHOLD).collect();
-            let lo = s.colour(&lit, &f_range.iter().map(|r| r.0).collect::<Vec<_>>(), surf.group);
-            let hi = s.colour(&lit, &f_range.iter().map(|r| r.1).collect::<Vec<_>>(), surf.group);
+            let scale = |c: V3| [0, 1, 2].map(|k| c[k] * texel[k] as f64 / 255.0);
+            let lo = scale(s.colour(&lit, &f_range.iter().map(|r| r.0).collect::<Vec<_>>(), surf.group));
+            let hi = scale(s.colour(&lit, &f_range.iter().map(|r| r.1).collect::<Vec<_>>(), surf.group));
             r.considered += 1;
             let tone = lit.iter().enumerate().filter(|(_, &l)| l).map(|(k, _)| 1 << k).sum::<usize>();
             r.tones[tone.min(3)] += 1;
@@ -383,6 +402,18 @@ fn two_coloured_lights_two_sided() {
         for draw in ["immediate", "list"] {
             let img = render_lights("rgb", draw, Some(config), &[("SCENE_TWO_SIDED", "1")]);
             assert_passes(&format!("rgb_two_sided_{mode}_{draw}"), &img, &check_two_sided(&img, &s), &[0, 2, 3]);
+        }
+    }
+}
+
+/// Textured (GL_MODULATE) under the two coloured lights: each tone times the texel.
+#[test]
+fn two_coloured_lights_textured() {
+    let s = setup("rgb");
+    for (mode, config) in MODES {
+        for draw in ["immediate", "list"] {
+            let img = render_lights("rgb", draw, Some(config), &[("SCENE_TEX", "1")]);
+            assert_passes(&format!("rgb_tex_{mode}_{draw}"), &img, &check_textured(&img, &s), &[0, 1, 2, 3]);
         }
     }
 }

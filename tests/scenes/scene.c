@@ -1343,6 +1343,8 @@ static unsigned char *g_buf_b;
  * SCENE_CM=1: the same diffuse set through glColorMaterial: GL_DIFFUSE tracks the current
  * colour (1,1,1,1).
  * SCENE_FLAT=1: glShadeModel(GL_FLAT) for the draw.
+ * SCENE_TEX=1 (immediate or list): textured as `textured` (the 8x8 checker, GL_MODULATE,
+ * s = (x+1)/2, t = (y+1)/2).
  * SCENE_TWO_SIDED=1 (immediate or list): two-sided lighting, back material ambient
  * (0.3,0.3,0.3,1), diffuse (0.5,1,0.5,1), and two_sided's geometry: the far hemisphere (a bowl
  * whose inside, back-facing, faces the viewer) and the near hemisphere's left quarter.
@@ -1421,21 +1423,27 @@ static void scene_lights(void)
         draw_sphere_arrays(&sa);
         free_sphere_arrays(&sa);
     } else {
+        int tex = getenv("SCENE_TEX") != NULL;
+        if (tex) {
+            make_checker();
+            glEnable(GL_TEXTURE_2D);
+        }
         GLuint l = 0;
         if (!strcmp(draw, "list")) {
             l = glGenLists(1);
             glNewList(l, GL_COMPILE);
         }
         if (two) {
-            sphere_part(1.0, 1.0f, 0, 0, LAT, LON / 2, LON);
-            sphere_part(1.0, 1.0f, 0, 0, LAT, LON / 4, LON / 2);
+            sphere_part(1.0, 1.0f, tex, 0, LAT, LON / 2, LON);
+            sphere_part(1.0, 1.0f, tex, 0, LAT, LON / 4, LON / 2);
         } else {
-            sphere(1.0, 1.0f, 0);
+            sphere(1.0, 1.0f, tex);
         }
         if (l) {
             glEndList();
             glCallList(l);
         }
+        glDisable(GL_TEXTURE_2D);
     }
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_FALSE);
     glDisable(GL_COLOR_MATERIAL);
