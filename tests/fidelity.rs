@@ -208,3 +208,61 @@ fn textures_on_every_unit_and_target_are_shaded_as_fixed_function_textures_them(
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// Under glShadeModel(GL_FLAT) the whole lit colour of a face is its provoking vertex's, the
+/// material's colour included: with glColorMaterial and a colour per vertex, each face of the
+/// faceted mesh takes the band colours of its provoking vertex's colour (crackberg's terrain;
+/// before, the band was flat but the colours were interpolated across the face). Same bounds
+/// as the test above: every pixel, to 2 per channel.
+#[test]
+fn flat_shading_takes_the_provoking_vertex_colour_too() {
+    const LAT: usize = 6;
+    const LON: usize = 12;
+    let vertex = |i: usize, j: usize| {
+        let (th, ph) =
+            (std::f64::consts::PI * i as f64 / LAT as f64, 2.0 * std::f64::consts::PI * j as f64 / LON as f64);
+        // As the scene computes it, in f32.
+        [(th.sin() * ph.cos()) as f32 as f64, (th.sin() * ph.sin()) as f32 as f64, th.cos() as f32 as f64]
+    };
+    let mut provoking = Vec::new();
+    for i in 0..LAT {
+        for j in 0..LON {
+            provoking.push(vertex(i + 1, j + 1));
+            provoking.push(vertex(i, j + 1));
+        }
+    }
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let mut bad = Vec::new();
+    for (list, cfg) in [(true, ""), (true, "mode=vertex"), (true, "mode=pixel"), (false, ""), (false, "mode=pixel")] {
+        let mut env = vec![("SCENE_CM", "1")];
+        if list {
+            env.push(("SCENE_LIST", "1"));
+        }
+        let ids = render("flat_mesh", N, N, None, &[("SCENE_IDS", "1")]).image;
+        let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
+        let (mut checked, mut wrong) = (0, 0);
+        for y in 0..N {
+            for x in 0..N {
+                let id = ids.px(x, y);
+                let k = (id[0] as usize | (id[1] as usize) << 8).wrapping_sub(1);
+                let Some(&p) = provoking.get(k) else { continue };
+                let t = l.t(p, p);
+                if (t - 0.5).abs() < 1e-3 {
+                    continue;
+                }
+                let c = [0.5 + 0.5 * p[0], 0.5 + 0.5 * p[1], 0.5 + 0.5 * p[2], 1.0];
+                let m = Material { ambient: c, diffuse: c, emission: [0.0, 0.0, 0.0, 1.0] };
+                let (cs, ci) = l.bands(&m);
+                checked += 1;
+                if !close(cel.px(x, y), if t >= 0.5 { ci } else { cs }, 2) {
+                    wrong += 1;
+                }
+            }
+        }
+        assert!(checked > 5000, "list={list} [{cfg}]: only {checked} pixels on the mesh");
+        if wrong != 0 {
+            bad.push(format!("list {list} [{cfg}]: {wrong} of {checked} pixels not the provoking vertex's colour"));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

@@ -97,7 +97,7 @@ impl Variant {
         let per_vertex_terms = if self.per_pixel {
             "    v_n = n;\n    v_eye = eye3;\n"
         } else if self.flat {
-            "    gl_FrontSecondaryColor = vec4((dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0)) * 0.25 + 0.5, 0.0, 1.0);\n"
+            "    vec2 ft = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
@@ -110,34 +110,56 @@ impl Variant {
         };
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
+        // Flat draws: GL flat-shades the whole lit colour, the material's (a colour per vertex
+        // under glColorMaterial) with the band, so the vertex shader picks each vertex's band
+        // colour and hands it on in the built-in colours, which GL_FLAT takes from the
+        // provoking vertex: front in the primary, back in the secondary colour.
+        let (vs_ramp, out_colour) = if self.flat {
+            let w = |c: &str| format!("texture1D(u_ramp, ft.{c} * u_ramp_map.x + u_ramp_map.y).r");
+            let mut o = format!("    gl_FrontColor = vec4(mix(v_cs.rgb, v_ci.rgb, {}), v_ci.a);\n", w("x"));
+            if two {
+                o.push_str(&format!(
+                    "    gl_FrontSecondaryColor = vec4(mix(v_cs_b.rgb, v_ci_b.rgb, {}), v_ci_b.a);\n",
+                    w("y")
+                ));
+            }
+            ("uniform sampler1D u_ramp;\nuniform vec2 u_ramp_map;\n", o)
+        } else {
+            ("", "    gl_FrontColor = v_ci;\n".to_string())
+        };
         let vs = format!(
-            "#version 120\n{attributes}{varyings}{DIRECTION}{terms}void main() {{\n\
+            "#version 120\n{vs_ramp}{attributes}{varyings}{DIRECTION}{terms}void main() {{\n\
              \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
              \x20   gl_Position = ftransform();\n\
              \x20   gl_ClipVertex = eye;\n\
              {tex}{fog_vs}\
              \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
              \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
-             {normal}{per_vertex_terms}{colours}\
-             \x20   gl_FrontColor = v_ci;\n\
+             {normal}{per_vertex_terms}{colours}{out_colour}\
              }}\n"
         );
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
             "    vec4 dn = direction(v_n);\n    float t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;\n"
-        } else if self.flat && two {
-            "    vec2 v_t = gl_SecondaryColor.rg * 4.0 - 2.0;\n    float t = back ? v_t.y : v_t.x;\n"
         } else if self.flat {
-            "    float t = gl_SecondaryColor.r * 4.0 - 2.0;\n"
+            "" // the band colour is the interpolated (flat) colour itself
         } else if two {
             "    float t = back ? v_t.y : v_t.x;\n"
         } else {
             "    float t = v_t.x;\n"
         };
-        let pick = if two {
-            "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n"
+        let pick = if self.flat && two {
+            "    vec4 c = back ? gl_SecondaryColor : gl_Color;\n"
+        } else if self.flat {
+            "    vec4 c = gl_Color;\n"
+        } else if two {
+            "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n\
+             \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
+             \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n"
         } else {
-            "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
+            "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n\
+             \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
+             \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n"
         };
         let (samplers, texturing) = texturing(key);
         let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}") } else { String::new() };
@@ -145,10 +167,7 @@ impl Variant {
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
-             {t}\
-             \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
-             {pick}\
-             \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n\
+             {t}{pick}\
              {texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
              }}\n"

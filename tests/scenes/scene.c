@@ -624,10 +624,13 @@ static void scene_normal_quad(void)
  */
 #define FLAT_LAT 6
 #define FLAT_LON 12
+static int flat_cm; /* SCENE_CM: each vertex its own colour, under glColorMaterial */
 static void flat_vertex(int i, int j)
 {
     double th = M_PI * i / FLAT_LAT, ph = 2.0 * M_PI * j / FLAT_LON;
     float x = (float)(sin(th) * cos(ph)), y = (float)(sin(th) * sin(ph)), z = (float)cos(th);
+    if (flat_cm)
+        glColor3f(0.5f + 0.5f * x, 0.5f + 0.5f * y, 0.5f + 0.5f * z);
     glNormal3f(x, y, z);
     glVertex3f(x, y, z);
 }
@@ -637,6 +640,8 @@ static void scene_flat_mesh(void)
     int ids = getenv("SCENE_IDS") != NULL;
     common_setup();
     standard_lighting(1, 1, 1, 0);
+    flat_cm = !ids && getenv("SCENE_CM") != NULL;
+    if (flat_cm) glEnable(GL_COLOR_MATERIAL);
     if (ids) glDisable(GL_LIGHTING);
     glShadeModel(GL_FLAT);
     GLuint l = 0;
