@@ -56,7 +56,7 @@ pub fn material_attributes(st: &GlState) {
 /// The material attributes a glMaterial(face, pname, v) sets, as given (while a list is
 /// compiled the calls go into the list beside the glMaterial, and execute where it does).
 pub fn material_call(face: u32, pname: u32, v: &[f32]) {
-    let Some(&[r, g, b, a]) = v.get(..4).map(|s| <&[f32; 4]>::try_from(s).expect("four")) else { return };
+    let &[r, g, b, a, ..] = v else { return };
     let faces: &[usize] = match face {
         e::FRONT => &[0],
         e::BACK => &[1],
