@@ -157,7 +157,8 @@ fn a_listed_material_of_a_tracked_property_changes_nothing() {
 /// `flat_mesh` has one colour, the band of its provoking vertex's normal. The stock driver
 /// draws the mesh unlit with one colour per triangle to say which pixel belongs to which.
 /// Checked in every mode for immediate mode (the split and CPU paths drew smooth bands
-/// across flat faces) and for the list.
+/// across flat faces) and for the list, with one material, and with a colour per vertex under
+/// glColorMaterial (as crackberg): the face takes its provoking vertex's colour too.
 #[test]
 fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
     const LAT: usize = 6;
@@ -167,21 +168,28 @@ fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
             (std::f64::consts::PI * i as f64 / LAT as f64, 2.0 * std::f64::consts::PI * j as f64 / LON as f64);
         [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]
     };
+    // Triangle k's provoking vertex (i, j), in the scene's order.
     let mut provoking = Vec::new();
     for i in 0..LAT {
         for j in 0..LON {
-            provoking.push(vertex(i + 1, j + 1));
-            provoking.push(vertex(i, j + 1));
+            provoking.push((i + 1, j + 1));
+            provoking.push((i, j + 1));
         }
     }
     let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
-    let (cs, ci) = l.bands(&values::STD_MATERIAL);
+    let colour = |i: usize, j: usize| {
+        let c = [[0.9, 0.2, 0.2, 1.0], [0.2, 0.9, 0.3, 1.0], [0.2, 0.3, 0.9, 1.0]][(i + j) % 3];
+        Material { ambient: c, diffuse: c, emission: [0.0, 0.0, 0.0, 1.0] }
+    };
     let mut bad = Vec::new();
-    for list in [false, true] {
-        let env: Vec<(&str, &str)> = if list { vec![("SCENE_LIST", "1")] } else { vec![] };
+    for (list, colours) in [(false, false), (true, false), (false, true), (true, true)] {
+        let mut env: Vec<(&str, &str)> = if list { vec![("SCENE_LIST", "1")] } else { vec![] };
         let mut id_env = env.clone();
         id_env.push(("SCENE_IDS", "1"));
         let ids = render("flat_mesh", N, N, None, &id_env).image;
+        if colours {
+            env.push(("SCENE_FLAT_COLORS", "1"));
+        }
         for cfg in MODES {
             let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
             let (mut checked, mut wrong) = (0, 0);
@@ -189,20 +197,24 @@ fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
                 for x in 0..N {
                     let id = ids.px(x, y);
                     let k = (id[0] as usize | (id[1] as usize) << 8).wrapping_sub(1);
-                    let Some(&p) = provoking.get(k) else { continue };
+                    let Some(&(i, j)) = provoking.get(k) else { continue };
+                    let p = vertex(i, j);
                     let t = l.t(p, p);
                     if (t - 0.5).abs() < 1e-3 {
                         continue; // f32 against f64 at the threshold
                     }
+                    let (cs, ci) = l.bands(&if colours { colour(i, j) } else { values::STD_MATERIAL });
                     checked += 1;
                     if !close(cel.px(x, y), if t >= 0.5 { ci } else { cs }, 2) {
                         wrong += 1;
                     }
                 }
             }
-            assert!(checked > 5000, "list={list} [{cfg}]: only {checked} pixels on the mesh");
+            assert!(checked > 5000, "list={list} colours={colours} [{cfg}]: only {checked} pixels on the mesh");
             if wrong != 0 {
-                bad.push(format!("list={list} [{cfg}]: {wrong} of {checked} pixels not their face's band"));
+                bad.push(format!(
+                    "list={list} colours={colours} [{cfg}]: {wrong} of {checked} pixels not their face's band"
+                ));
             }
         }
     }

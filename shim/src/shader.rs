@@ -99,7 +99,13 @@ impl Variant {
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
-        let colours = colours(key, self.vertex_material);
+        let mut colours = colours(key, self.vertex_material);
+        if self.flat && !self.per_pixel && !two {
+            // One-sided flat: the colours travel flat-shaded too (GL fills a flat face with
+            // the provoking vertex's lit colour, colour material included): C_i in the
+            // primary colour, C_s beside t in the secondary.
+            colours.push_str("    gl_FrontSecondaryColor.gba = v_cs.rgb;\n");
+        }
         let attributes = if self.vertex_material {
             let faces = if two { 2 } else { 1 };
             MATERIAL_ATTRIB_NAMES[..faces].iter().flatten().map(|n| format!("attribute vec4 {n};\n")).collect()
@@ -132,7 +138,9 @@ impl Variant {
         } else {
             "    float t = v_t.x;\n"
         };
-        let pick = if two {
+        let pick = if self.flat && !self.per_pixel && !two {
+            "    vec4 ci = gl_Color;\n    vec4 cs = vec4(gl_SecondaryColor.gba, gl_Color.a);\n"
+        } else if two {
             "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n"
         } else {
             "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"

@@ -533,10 +533,15 @@ static void scene_normal_quad(void)
  */
 #define FLAT_LAT 6
 #define FLAT_LON 12
+static int g_flat_colors;
 static void flat_vertex(int i, int j)
 {
     double th = M_PI * i / FLAT_LAT, ph = 2.0 * M_PI * j / FLAT_LON;
     float x = (float)(sin(th) * cos(ph)), y = (float)(sin(th) * sin(ph)), z = (float)cos(th);
+    if (g_flat_colors) {
+        static const float c[3][3] = {{0.9f, 0.2f, 0.2f}, {0.2f, 0.9f, 0.3f}, {0.2f, 0.3f, 0.9f}};
+        glColor3fv(c[(i + j) % 3]);
+    }
     glNormal3f(x, y, z);
     glVertex3f(x, y, z);
 }
@@ -547,6 +552,10 @@ static void scene_flat_mesh(void)
     common_setup();
     standard_lighting(1, 1, 1, 0);
     if (ids) glDisable(GL_LIGHTING);
+    /* SCENE_FLAT_COLORS (not with SCENE_IDS): glColorMaterial (GL_AMBIENT_AND_DIFFUSE) with a
+     * colour per vertex, red, green or blue by (i + j) % 3, as crackberg colours its terrain. */
+    g_flat_colors = !ids && getenv("SCENE_FLAT_COLORS") != NULL;
+    if (g_flat_colors) glEnable(GL_COLOR_MATERIAL);
     glShadeModel(GL_FLAT);
     GLuint l = 0;
     if (getenv("SCENE_LIST")) {
@@ -569,6 +578,7 @@ static void scene_flat_mesh(void)
         glCallList(l);
     }
     glShadeModel(GL_SMOOTH);
+    glDisable(GL_COLOR_MATERIAL);
 }
 
 /*
