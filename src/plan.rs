@@ -13,13 +13,16 @@
 //! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
 //! | immediate | pixel; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
+//! | immediate | vertex; split or auto where split does not apply | several lights, or an attenuated or spot light, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
 //! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (weights untextured; per-material ramp textured, where the program cannot) |
 //! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //!
 //! The program path and the CPU ramp need the ramp's texture unit (the last one, if the
 //! program leaves it free) and the program path needs GLSL 1.20; otherwise the draw is stock
-//! with the reason.
+//! with the reason. The program reproduces textures of every target on units 0-3 with the
+//! modulate, replace, decal, add and blend environments and every coordinate generation
+//! mode; a texture past unit 3 or GL_COMBINE is stock with the reason.
 
 use crate::settings::Mode;
 use crate::shading::{ShadingKey, Unsupported};
@@ -61,10 +64,10 @@ pub struct Driver {
 pub trait Facts {
     /// The driver's capabilities; None when it lacks what celgl's own GL objects need.
     fn driver(&mut self) -> Option<Driver>;
-    /// Whether the 2D texture bound on unit 0 is complete. GL samples an incomplete texture
-    /// (texture 0, a name with no image, a mipmap filter without the mipmaps) as if texturing
-    /// were off; the toon program must do the same.
-    fn unit0_texture_complete(&mut self) -> bool;
+    /// Whether the texture of `target` bound on unit `unit` is complete. GL samples an
+    /// incomplete texture (texture 0, a name with no image, a mipmap filter without the
+    /// mipmaps) as if texturing were off on that unit; the toon program must do the same.
+    fn texture_complete(&mut self, unit: usize, target: crate::shading::TexTarget) -> bool;
 }
 
 impl<F: FnMut() -> Option<Driver>> Facts for F {
@@ -72,7 +75,7 @@ impl<F: FnMut() -> Option<Driver>> Facts for F {
         self()
     }
 
-    fn unit0_texture_complete(&mut self) -> bool {
+    fn texture_complete(&mut self, _unit: usize, _target: crate::shading::TexTarget) -> bool {
         true
     }
 }
@@ -165,8 +168,10 @@ pub enum PassReason {
     ProgramShader,
     /// Texture generation the program cannot reproduce.
     TexGen,
-    /// Textures on other units, or not 2D.
+    /// Textures on units past the ones the program reproduces.
     OtherTextureUnits,
+    /// A texture environment the program does not reproduce (GL_COMBINE).
+    TexCombine,
     /// No GLSL 1.20.
     NoGlsl,
     /// No multitexture or 1D textures.
@@ -184,8 +189,9 @@ impl PassReason {
     pub fn text(self) -> &'static str {
         match self {
             PassReason::ProgramShader => "the program draws with its own shaders: left as it is",
-            PassReason::TexGen => "texture coordinate generation other than S/T object, eye or sphere map on unit 0",
-            PassReason::OtherTextureUnits => "textures on units other than 0, or not 2D",
+            PassReason::TexGen => "texture coordinate generation in a mode GL does not allow for the coordinate",
+            PassReason::OtherTextureUnits => "textures on units past the fourth",
+            PassReason::TexCombine => "a texture environment other than modulate, replace, decal, add or blend (GL_COMBINE)",
             PassReason::NoGlsl => "the driver has no GLSL 1.20",
             PassReason::NoMultitexture => "the driver lacks multitexture or 1D textures",
             PassReason::AllUnitsUsed => "the program uses every texture unit",
@@ -202,6 +208,7 @@ impl From<Unsupported> for PassReason {
         match u {
             Unsupported::TexGen => PassReason::TexGen,
             Unsupported::OtherTextureUnits => PassReason::OtherTextureUnits,
+            Unsupported::TexCombine => PassReason::TexCombine,
         }
     }
 }
@@ -268,11 +275,13 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     // The program samples the texture itself: an incomplete one must count as none, as GL
     // counts it.
     let program_key = |facts: &mut dyn Facts| {
-        if key.tex_env != crate::shading::TexEnv::None && !facts.unit0_texture_complete() {
-            key.untextured()
-        } else {
-            key
+        let mut k = key;
+        for (i, u) in key.textured_units() {
+            if !facts.texture_complete(i, u.target) {
+                k = k.without_unit(i);
+            }
         }
+        k
     };
     match kind {
         DrawKind::Immediate(_) => {
@@ -306,6 +315,18 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     return split_plan(s);
                 }
             }
+            // The CPU ramp has one coordinate per vertex: several lights' bands, or a light
+            // whose factor varies, take the program where the driver has one (without, the CPU
+            // ramp follows the best-lit light, unattenuated).
+            if let Some(unit) = per_light_program_unit(st, &key, d) {
+                let note = Some("several lights, or an attenuated or spot light: immediate mode takes the toon program, which gives each light its band");
+                return shade(
+                    Path::Program { per_pixel, flat, vertex_material },
+                    Some(unit),
+                    program_key(&mut facts),
+                    note,
+                );
+            }
             let unit = match ramp_unit(st, d) {
                 Ok(u) => u,
                 Err(why) => return No(Stock::Pass(why)),
@@ -336,6 +357,18 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 Err(why) => No(Stock::Pass(why)),
             }
         }
+    }
+}
+
+/// The ramp's unit for the toon program where the lights need more than the CPU ramp's one
+/// coordinate and the program can shade the draw. Out of line: it keeps [`plan`] as small as
+/// before for the draws it does not concern (the split path's glBegin).
+#[inline(never)]
+fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>) -> Option<u32> {
+    if crate::toon::needs_per_light(&st.lighting) {
+        program_unit(st, key, d).ok()
+    } else {
+        None
     }
 }
 
@@ -389,7 +422,7 @@ fn free_unit(d: Driver, units_touched: usize) -> Result<u32, PassReason> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shading::TexEnv;
+    use crate::shading::{TexTarget, UnitKey};
 
     const GOOD: Driver = Driver { multitexture: true, max_units: 8, glsl: true };
 
@@ -463,15 +496,21 @@ mod tests {
         let mut unit1 = lit();
         unit1.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 1));
         unit1.set_enabled(gl::TEXTURE_2D, true);
+        let mut unit4 = lit();
+        unit4.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 4));
+        unit4.set_enabled(gl::TEXTURE_2D, true);
         let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
         let program = Path::Program { per_pixel: false, flat: false, vertex_material: true };
         let no_glsl = Driver { glsl: false, ..GOOD };
         for m in [Mode::Auto, Mode::Split] {
-            // Textured where split does not apply: the program (texgen S/T it reproduces);
-            // with textures on unit 1, or without GLSL, the per-material ramp texture.
-            for (st, want, without_glsl) in
-                [(&lines, one_sided, one_sided), (&texgen, program, per_material), (&unit1, per_material, per_material)]
-            {
+            // Textured where split does not apply: the program (texgen and units 0-3 it
+            // reproduces); with a texture on unit 4, or without GLSL, the per-material ramp.
+            for (st, want, without_glsl) in [
+                (&lines, one_sided, one_sided),
+                (&texgen, program, per_material),
+                (&unit1, program, per_material),
+                (&unit4, per_material, per_material),
+            ] {
                 for (d, want) in [(GOOD, want), (no_glsl, without_glsl)] {
                     let d = plan(settings(m), st, TRI, || Some(d));
                     assert_eq!(path(d), want, "{m:?}");
@@ -481,6 +520,31 @@ mod tests {
             }
         }
         assert_eq!(path(plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD))), one_sided);
+    }
+
+    #[test]
+    fn several_lights_or_a_varying_factor_take_the_program_instead_of_the_cpu_ramp() {
+        let mut two = lit();
+        two.set_enabled(gl::LIGHT0 + 1, true);
+        let mut spot = lit();
+        spot.light(gl::LIGHT0, gl::POSITION, &[0.0, 0.0, 2.0, 1.0]);
+        spot.light(gl::LIGHT0, gl::SPOT_CUTOFF, &[30.0]);
+        let mut lines = two.clone();
+        lines.polygon_mode = [gl::LINE; 2];
+        for (m, st) in [(Mode::Vertex, &two), (Mode::Vertex, &spot), (Mode::Auto, &lines), (Mode::Split, &lines)] {
+            let d = plan(settings(m), st, TRI, || Some(GOOD));
+            assert_eq!(path(d), Path::Program { per_pixel: false, flat: false, vertex_material: true }, "{m:?}");
+        }
+        // Split cuts along every light's boundary itself.
+        for m in [Mode::Auto, Mode::Split] {
+            assert_eq!(path(plan(settings(m), &two, TRI, || Some(GOOD))), Path::Split);
+            assert_eq!(path(plan(settings(m), &spot, TRI, || Some(GOOD))), Path::Split);
+        }
+        // Without GLSL the CPU ramp stays.
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert!(matches!(path(plan(settings(Mode::Vertex), &two, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
+        // One directional light: the CPU ramp, as before.
+        assert!(matches!(path(plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD))), Path::CpuRamp { .. }));
     }
 
     #[test]
@@ -537,7 +601,7 @@ mod tests {
         let Decision::Shade(p) = plan(settings(Mode::Auto), &textured, DrawKind::Arrays, || Some(GOOD)) else {
             panic!()
         };
-        assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate);
+        assert_eq!(p.key.expect("a program plan has a key").units[0].target, TexTarget::D2);
     }
 
     struct Incomplete;
@@ -547,8 +611,8 @@ mod tests {
             Some(GOOD)
         }
 
-        fn unit0_texture_complete(&mut self) -> bool {
-            false
+        fn texture_complete(&mut self, unit: usize, _target: TexTarget) -> bool {
+            unit != 0
         }
     }
 
@@ -557,12 +621,16 @@ mod tests {
         let mut st = lit();
         st.set_enabled(gl::TEXTURE_2D, true);
         st.set_enabled(gl::TEXTURE_GEN_S, true);
+        st.active_texture(gl::TEXTURE0 + 1);
+        st.set_enabled(gl::TEXTURE_1D, true);
+        st.active_texture(gl::TEXTURE0);
         for (m, k) in [(Mode::Auto, LIST), (Mode::Auto, DrawKind::Arrays), (Mode::Pixel, TRI), (Mode::Vertex, TRI)] {
             let Decision::Shade(p) = plan(settings(m), &st, k, Incomplete) else { panic!() };
-            assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::None, "{m:?} {k:?}");
-            assert_eq!(p.key.expect("a program plan has a key").texgen, [crate::shading::TexGen::Off; 2]);
+            let key = p.key.expect("a program plan has a key");
+            assert_eq!(key.units[0], UnitKey::NONE, "{m:?} {k:?}: unit 0 incomplete, texgen with it");
+            assert_eq!(key.units[1].target, TexTarget::D1, "{m:?} {k:?}: unit 1 complete");
             let Decision::Shade(p) = plan(settings(m), &st, k, || Some(GOOD)) else { panic!() };
-            assert_eq!(p.key.expect("a program plan has a key").tex_env, TexEnv::Modulate, "complete: textured");
+            assert_eq!(p.key.expect("a program plan has a key").units[0].target, TexTarget::D2, "complete: textured");
         }
     }
 
@@ -591,6 +659,7 @@ mod tests {
         let mut texgen_r = flat.clone();
         texgen_r.set_enabled(gl::TEXTURE_2D, true);
         texgen_r.set_enabled(gl::TEXTURE_GEN_S + 2, true);
+        texgen_r.texgen_mode(gl::R, gl::SPHERE_MAP); // a mode GL refuses for R: not reproduced
         assert!(matches!(path(plan(settings(Mode::Auto), &texgen_r, TRI, || Some(GOOD))), Path::CpuRamp { .. }));
         assert!(matches!(path(plan(settings(Mode::Vertex), &flat, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
     }
@@ -623,10 +692,16 @@ mod tests {
         let mut texgen_r = lit();
         texgen_r.set_enabled(gl::TEXTURE_2D, true);
         texgen_r.set_enabled(gl::TEXTURE_GEN_S + 2, true);
+        texgen_r.texgen_mode(gl::R, gl::SPHERE_MAP);
         assert_eq!(reason(plan(s, &texgen_r, DrawKind::Arrays, || Some(GOOD))), PassReason::TexGen);
-        let mut tex3d = lit();
-        tex3d.set_enabled(gl::TEXTURE_3D, true);
-        assert_eq!(reason(plan(s, &tex3d, LIST, || Some(GOOD))), PassReason::OtherTextureUnits);
+        let mut unit4 = lit();
+        unit4.active_texture(gl::TEXTURE0 + 4);
+        unit4.set_enabled(gl::TEXTURE_3D, true);
+        assert_eq!(reason(plan(s, &unit4, LIST, || Some(GOOD))), PassReason::OtherTextureUnits);
+        let mut combine = lit();
+        combine.set_enabled(gl::TEXTURE_2D, true);
+        combine.tex_env_mode(gl::COMBINE);
+        assert_eq!(reason(plan(s, &combine, LIST, || Some(GOOD))), PassReason::TexCombine);
         let no_glsl = Driver { glsl: false, ..GOOD };
         assert_eq!(reason(plan(s, &lit(), DrawKind::Arrays, || Some(no_glsl))), PassReason::NoGlsl);
         let no_mt = Driver { multitexture: false, ..GOOD };
@@ -650,6 +725,7 @@ mod tests {
             PassReason::ProgramShader,
             PassReason::TexGen,
             PassReason::OtherTextureUnits,
+            PassReason::TexCombine,
             PassReason::NoGlsl,
             PassReason::NoMultitexture,
             PassReason::AllUnitsUsed,

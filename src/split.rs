@@ -7,10 +7,15 @@
 
 use crate::gl::{self, GLenum};
 use crate::ramp::Ramp;
+use glam::Vec3;
 
 /// Floats of one input vertex: position (4), texture coordinate (4), shadow colour (3), lit
 /// colour (3), alpha, t.
 pub const IN: usize = 16;
+/// Floats of one input vertex with several lights ([`VtxMulti`]): as [`Vtx`], then the t of
+/// lights 1 to 7 and the factor f of lights 0 to 7 ([`t_slot`], [`f_slot`]); the colour slots
+/// hold the band-independent colour (unclamped, [`BASE`]) and the diffuse material ([`DM`]).
+pub const IN_MULTI: usize = 32;
 /// 32-bit words of one output vertex: position (4 floats), colour (4 bytes, RGBA in memory
 /// order), and, for textured primitives, the texture coordinate (4 floats). Compact, because
 /// the driver copies every vertex of a client-array draw.
@@ -29,6 +34,8 @@ pub const fn out_words(textured: bool) -> usize {
 
 /// An input vertex.
 pub type Vtx = [f32; IN];
+/// An input vertex with several lights (each its own band).
+pub type VtxMulti = [f32; IN_MULTI];
 
 /// Offsets into [`Vtx`].
 pub const POS: usize = 0;
@@ -37,6 +44,20 @@ pub const CS: usize = 8;
 pub const CI: usize = 11;
 pub const ALPHA: usize = 14;
 pub const T: usize = 15;
+/// With several lights: the base colour e_m + a_m (a_scene + sum f_i a_i), unclamped.
+pub const BASE: usize = CS;
+/// With several lights: the diffuse material d_m.
+pub const DM: usize = CI;
+
+/// The slot of the t of the `k`-th enabled light (light 0's is [`T`]).
+pub const fn t_slot(k: usize) -> usize {
+    T + k
+}
+
+/// The slot of the factor f of the `k`-th enabled light.
+pub const fn f_slot(k: usize) -> usize {
+    T + crate::gl::MAX_LIGHTS + k
+}
 
 /// What the pieces are drawn as.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -249,26 +270,37 @@ impl<V: Clone> Default for PrimStream<V> {
 /// order, so the two triangles that share an edge get the same point (no cracks).
 #[inline]
 fn crossing(a: &Vtx, b: &Vtx, c: f32) -> Vtx {
+    crossing_at(a, b, c, T)
+}
+
+/// [`crossing`] of the value in `slot`, for vertices of any width.
+#[inline]
+fn crossing_at<const W: usize>(a: &[f32; W], b: &[f32; W], c: f32, slot: usize) -> [f32; W] {
     let (a, b) = if key(a) <= key(b) { (a, b) } else { (b, a) };
-    let d = b[T] - a[T];
-    let s = if d != 0.0 { ((c - a[T]) / d).clamp(0.0, 1.0) } else { 0.0 };
-    let mut v = [0.0; IN];
-    for k in 0..IN {
+    let d = b[slot] - a[slot];
+    let s = if d != 0.0 { ((c - a[slot]) / d).clamp(0.0, 1.0) } else { 0.0 };
+    let mut v = [0.0; W];
+    for k in 0..W {
         v[k] = a[k] + (b[k] - a[k]) * s;
     }
-    v[T] = c;
+    v[slot] = c;
     v
 }
 
 #[inline]
-fn key(v: &Vtx) -> [u32; 4] {
+fn key<const W: usize>(v: &[f32; W]) -> [u32; 4] {
     [v[0].to_bits(), v[1].to_bits(), v[2].to_bits(), v[3].to_bits()]
 }
 
 /// Clips a convex polygon to t >= c (keep_above) or t < c, in place into `out`.
 fn clip(poly: &[Vtx], c: f32, keep_above: bool, out: &mut Vec<Vtx>) {
+    clip_at(poly, c, keep_above, T, out)
+}
+
+/// [`clip`] by the value in `slot`, for vertices of any width.
+fn clip_at<const W: usize>(poly: &[[f32; W]], c: f32, keep_above: bool, slot: usize, out: &mut Vec<[f32; W]>) {
     out.clear();
-    let inside = |v: &Vtx| if keep_above { v[T] >= c } else { v[T] < c };
+    let inside = |v: &[f32; W]| if keep_above { v[slot] >= c } else { v[slot] < c };
     for i in 0..poly.len() {
         let a = &poly[i];
         let b = &poly[(i + 1) % poly.len()];
@@ -277,7 +309,7 @@ fn clip(poly: &[Vtx], c: f32, keep_above: bool, out: &mut Vec<Vtx>) {
             out.push(*a);
         }
         if ia != ib {
-            out.push(crossing(a, b, c));
+            out.push(crossing_at(a, b, c, slot));
         }
     }
 }
@@ -293,6 +325,9 @@ pub struct Splitter {
     pub textured: bool,
     a: Vec<Vtx>,
     b: Vec<Vtx>,
+    /// With several lights, each light's diffuse d_i (per primitive; empty: one light, the
+    /// seed's two colours).
+    lights: Vec<Vec3>,
 }
 
 impl Splitter {
@@ -306,7 +341,130 @@ impl Splitter {
             textured: false,
             a: Vec::with_capacity(8),
             b: Vec::with_capacity(8),
+            lights: Vec::new(),
         }
+    }
+
+    /// The lights of the primitives that follow: with one light or none (`diffuse` shorter
+    /// than 2) vertices carry the seed's two colours and one t; with several, every light gets
+    /// its own band: vertices carry each light's t and f, the base colour and the diffuse
+    /// material, and a piece's colour is clamp(base + d_m sum_i w(t_i) f_i d_i).
+    pub fn set_lights(&mut self, diffuse: &[Vec3]) {
+        if !self.lights.is_empty() {
+            self.lights.clear();
+        }
+        if diffuse.len() >= 2 {
+            self.lights.extend_from_slice(&diffuse[..diffuse.len().min(crate::gl::MAX_LIGHTS)]);
+        }
+    }
+
+    /// Emits a vertex of several lights' bands with the weights `w` (one per light).
+    #[inline]
+    fn emit_multi(&self, out: &mut Vec<u32>, v: &VtxMulti, w: &[f32]) {
+        let mut d = Vec3::ZERO;
+        for (k, dk) in self.lights.iter().enumerate() {
+            d += *dk * (w[k] * v[f_slot(k)]);
+        }
+        let base = Vec3::new(v[BASE], v[BASE + 1], v[BASE + 2]);
+        let dm = Vec3::new(v[DM], v[DM + 1], v[DM + 2]);
+        let c = base + d * dm;
+        out.extend(v[POS..POS + 4].iter().map(|x| x.to_bits()));
+        let b = crate::ramp::to_u8;
+        out.push(u32::from_ne_bytes([b(c.x), b(c.y), b(c.z), b(v[ALPHA])]));
+        if self.textured {
+            out.extend(v[TEX..TEX + 4].iter().map(|x| x.to_bits()));
+        }
+    }
+
+    /// The band weights of light `k`'s ramp over [lo, hi]: each band (from, to, weight) that
+    /// the range meets.
+    fn bands_over(&self, lo: f32, hi: f32, f: &mut impl FnMut(f32, Option<f32>, f32)) {
+        let mut from = f32::NEG_INFINITY;
+        let mut w = self.first_weight;
+        for &(c, wk) in &self.cuts {
+            if c > lo && from <= hi {
+                f(from, Some(c), w);
+            }
+            from = c;
+            w = wk;
+        }
+        if from <= hi {
+            f(from, None, w);
+        }
+    }
+
+    /// Several lights: cuts the convex polygon along light `k`'s band boundaries, then each
+    /// piece along the next light's, and emits every final piece with its weights.
+    fn split_multi(&self, poly: &[VtxMulti], k: usize, w: &mut [f32; crate::gl::MAX_LIGHTS], out: &mut Vec<u32>) {
+        if k == self.lights.len() {
+            for i in 2..poly.len() {
+                self.emit_multi(out, &poly[0], w);
+                self.emit_multi(out, &poly[i - 1], w);
+                self.emit_multi(out, &poly[i], w);
+            }
+            return;
+        }
+        let slot = t_slot(k);
+        let (mut lo, mut hi) = (poly[0][slot], poly[0][slot]);
+        for x in &poly[1..] {
+            lo = lo.min(x[slot]);
+            hi = hi.max(x[slot]);
+        }
+        let (wl, wh) = (self.weight(lo), self.weight(hi));
+        if wl == wh && !self.cuts.iter().any(|&(c, _)| c > lo && c <= hi) {
+            w[k] = wl;
+            self.split_multi(poly, k + 1, w, out);
+            return;
+        }
+        let mut pieces: Vec<(Vec<VtxMulti>, f32)> = Vec::new();
+        self.bands_over(lo, hi, &mut |from, to, wb| {
+            let mut a = poly.to_vec();
+            let mut b = Vec::with_capacity(poly.len() + 2);
+            if from > f32::NEG_INFINITY {
+                clip_at(&a, from, true, slot, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            if let Some(t) = to {
+                clip_at(&a, t, false, slot, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            if a.len() >= 3 {
+                pieces.push((a, wb));
+            }
+        });
+        for (piece, wb) in pieces {
+            w[k] = wb;
+            self.split_multi(&piece, k + 1, w, out);
+        }
+    }
+
+    /// Several lights: a segment cut along every light's band boundaries.
+    fn split_segment_multi(
+        &self,
+        a: &VtxMulti,
+        b: &VtxMulti,
+        k: usize,
+        w: &mut [f32; crate::gl::MAX_LIGHTS],
+        out: &mut Vec<u32>,
+    ) {
+        if k == self.lights.len() {
+            self.emit_multi(out, a, w);
+            self.emit_multi(out, b, w);
+            return;
+        }
+        let slot = t_slot(k);
+        let (lo, hi) = if a[slot] <= b[slot] { (a, b) } else { (b, a) };
+        let mut start = *lo;
+        for &(c, _) in &self.cuts {
+            if c > lo[slot] && c <= hi[slot] {
+                let x = crossing_at(lo, hi, c, slot);
+                w[k] = self.weight(start[slot]);
+                self.split_segment_multi(&start, &x, k + 1, w, out);
+                start = x;
+            }
+        }
+        w[k] = self.weight(start[slot].max(lo[slot]));
+        self.split_segment_multi(&start, hi, k + 1, w, out);
     }
 
     fn weight(&self, t: f32) -> f32 {
@@ -320,6 +478,25 @@ impl Splitter {
         out.push(u32::from_ne_bytes([c(0), c(1), c(2), crate::ramp::to_u8(v[ALPHA])]));
         if self.textured {
             out.extend(v[TEX..TEX + 4].iter().map(|x| x.to_bits()));
+        }
+    }
+
+    /// Appends the pieces of one primitive (1, 2 or 3 vertices) of several lights' bands to
+    /// `out` (after [`Splitter::set_lights`] with several lights; with fewer, nothing).
+    pub fn push_multi(&mut self, verts: &[&VtxMulti], out: &mut Vec<u32>) {
+        if !self.lights.is_empty() {
+            let mut w = [0.0; crate::gl::MAX_LIGHTS];
+            match *verts {
+                [a] => {
+                    for (k, wk) in w.iter_mut().enumerate().take(self.lights.len()) {
+                        *wk = self.weight(a[t_slot(k)]);
+                    }
+                    self.emit_multi(out, a, &w);
+                }
+                [a, b] => self.split_segment_multi(a, b, 0, &mut w, out),
+                [a, b, c] => self.split_multi(&[*a, *b, *c], 0, &mut w, out),
+                _ => {}
+            }
         }
     }
 
@@ -495,6 +672,68 @@ mod tests {
         assert_eq!(on_edge(&out1), on_edge(&out2));
         let weights: std::collections::BTreeSet<u8> = out1.chunks(OUT).map(red).collect();
         assert_eq!(weights.len(), 3, "three bands present");
+    }
+
+    /// A multi-light vertex at (x, y) with t0 = x, t1 = y, f = 1, base 0, diffuse material 1.
+    fn vtx2(x: f32, y: f32) -> VtxMulti {
+        let mut v = [0.0; IN_MULTI];
+        v[0] = x;
+        v[1] = y;
+        v[3] = 1.0;
+        v[DM..DM + 3].copy_from_slice(&[1.0, 1.0, 1.0]);
+        v[ALPHA] = 1.0;
+        v[t_slot(0)] = x;
+        v[t_slot(1)] = y;
+        v[f_slot(0)] = 1.0;
+        v[f_slot(1)] = 1.0;
+        v
+    }
+
+    /// Two lights, red with t0 = x and blue with t1 = y: the square [0,1]^2 is cut along x = 0.5
+    /// and y = 0.5 into four tones, each a quarter of the area, shared edges bit-identical.
+    #[test]
+    fn several_lights_cut_along_every_lights_boundary() {
+        let ramp = Ramp::new(Style::TwoTone, 0.5);
+        let mut s = Splitter::new(&ramp);
+        s.set_lights(&[Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0)]);
+        let (a, b, c, d) = (vtx2(0.0, 0.0), vtx2(1.0, 0.0), vtx2(1.0, 1.0), vtx2(0.0, 1.0));
+        let (mut out1, mut out2) = (Vec::new(), Vec::new());
+        s.push_multi(&[&a, &b, &c], &mut out1);
+        s.push_multi(&[&a, &c, &d], &mut out2);
+        let out: Vec<u32> = out1.iter().chain(&out2).copied().collect();
+        assert!((area(&out) - 1.0).abs() < 1e-6, "pieces cover the square");
+        let tone = |v: &[u32]| {
+            let [r, _, b, _] = v[4].to_ne_bytes();
+            (r, b)
+        };
+        for (want, (x0, y0)) in
+            [((0, 0), (0.0, 0.0)), ((255, 0), (0.5, 0.0)), ((0, 255), (0.0, 0.5)), ((255, 255), (0.5, 0.5))]
+        {
+            let a: f32 = out.chunks(OUT * 3).filter(|t| tone(t) == want).map(area).sum();
+            assert!((a - 0.25).abs() < 1e-6, "tone {want:?}: area {a}");
+            for v in out.chunks(OUT).filter(|v| tone(v) == want) {
+                let (x, y) = (f32::from_bits(v[0]), f32::from_bits(v[1]));
+                assert!(x >= x0 - 1e-6 && x <= x0 + 0.5 + 1e-6 && y >= y0 - 1e-6 && y <= y0 + 0.5 + 1e-6);
+            }
+        }
+        // Cut points on the shared diagonal a-c are the same in both triangles.
+        let on_diag = |out: &[u32]| -> Vec<[u32; 2]> {
+            let mut v: Vec<[u32; 2]> = out
+                .chunks(OUT)
+                .filter(|v| (f32::from_bits(v[0]) - f32::from_bits(v[1])).abs() < 1e-6)
+                .map(|v| [v[0], v[1]])
+                .collect();
+            v.sort();
+            v.dedup();
+            v
+        };
+        assert_eq!(on_diag(&out1), on_diag(&out2));
+        // A light's factor scales its diffuse: f0 = 0.5 halves red.
+        let mut e = vtx2(0.9, 0.1);
+        e[f_slot(0)] = 0.5;
+        let mut p = Vec::new();
+        s.push_multi(&[&e], &mut p);
+        assert_eq!(tone(&p), (128, 0));
     }
 
     #[test]

@@ -15,8 +15,10 @@ pub mod context;
 pub mod draw;
 pub mod gpu;
 pub mod hooks;
+pub mod lists;
 pub mod real;
 pub mod shader;
+pub mod slots;
 pub mod window;
 
 /// The generated entry points (glVertex*, glNormal*, glColor*, glTexCoord*, the pass-throughs)

@@ -17,10 +17,10 @@ use crate::config;
 use crate::gpu::Gpu;
 use celgl::plan::{self, Decision, DrawKind, Driver, PassReason, Path, Plan, PlanSettings, Stock};
 use celgl::ramp::Ramp;
+use celgl::shading::TexTarget;
 use celgl::state::GlState;
 use celgl::toon::{Lights, NormalTransform};
 use glam::{Mat4, Vec3, Vec4};
-use std::collections::HashSet;
 
 /// Counters for the log and reports.
 #[derive(Clone, Debug, Default)]
@@ -69,7 +69,10 @@ pub struct Draw {
     cpu: cpu::CpuPath,
     split: split::SplitPath,
     /// Log lines said once.
-    said: HashSet<&'static str>,
+    said: crate::lists::FxHashSet<&'static str>,
+    /// The address and length of the line said last: a plan's note comes with every draw of
+    /// its kind, and is found again without hashing it.
+    last_said: (usize, usize),
     /// Vertices shaded on the CPU paths so far (for the `fault` test knob).
     vertices: u64,
     /// The program is between glBegin and glEnd (see `crate::begin_end`).
@@ -100,7 +103,8 @@ impl Draw {
             active: None,
             bound: None,
             cpu: cpu::CpuPath::default(),
-            said: HashSet::new(),
+            said: Default::default(),
+            last_said: (0, 0),
             vertices: 0,
             inside: Default::default(),
             given: Vec::new(),
@@ -128,9 +132,14 @@ impl Draw {
 
     /// Logs a line once per context.
     pub fn say_once(&mut self, line: &'static str) {
+        let id = (line.as_ptr() as usize, line.len());
+        if id == self.last_said {
+            return; // said already
+        }
         if self.said.insert(line) {
             config::log(line);
         }
+        self.last_said = id;
     }
 
     /// Counts (and logs once) a lit draw passed through as stock.
@@ -340,6 +349,11 @@ impl Draw {
         self.inside.leave();
     }
 
+    /// Whether the program is between glBegin and glEnd (one compiled into a list counts).
+    pub fn is_inside(&self) -> bool {
+        self.inside.is_inside()
+    }
+
     /// Draws the split batch, if any (before anything that could observe it).
     pub fn flush(&mut self, st: &GlState) {
         self.split.flush(st);
@@ -433,36 +447,46 @@ impl plan::Facts for ShimFacts<'_> {
         self.draw.gpu().map(|g| Driver { multitexture: true, max_units: g.max_units, glsl: g.glsl })
     }
 
-    fn unit0_texture_complete(&mut self) -> bool {
-        unit0_texture_2d_complete(self.st)
+    fn texture_complete(&mut self, unit: usize, target: TexTarget) -> bool {
+        texture_complete(self.st, unit, target)
     }
 }
 
-/// Whether the 2D texture bound on unit 0 is complete, asked of the driver: its base level has
-/// an image, and under a mipmap filter (without GL_GENERATE_MIPMAP) the next level and the
-/// 1x1 level exist too. (A full chain check would cost a query per level on every draw; a
-/// missing chain is missing from level 1 on in practice.)
-fn unit0_texture_2d_complete(st: &GlState) -> bool {
-    let _unit0 = (st.active_texture != 0).then(|| scope::ActiveUnit::select(0, st));
+/// Whether the texture of `target` bound on unit `unit` is complete, asked of the driver: its
+/// base level has an image (a cube map: its +X face), and under a mipmap filter (without
+/// GL_GENERATE_MIPMAP) the next level and the 1x1 level exist too. (A full chain check would
+/// cost a query per level on every draw; a missing chain is missing from level 1 on in
+/// practice.)
+fn texture_complete(st: &GlState, unit: usize, target: TexTarget) -> bool {
+    use celgl::gl as e;
+    let (bind, image) = match target {
+        TexTarget::None => return false,
+        TexTarget::D1 => (e::TEXTURE_1D, e::TEXTURE_1D),
+        TexTarget::D2 => (e::TEXTURE_2D, e::TEXTURE_2D),
+        TexTarget::D3 => (e::TEXTURE_3D, e::TEXTURE_3D),
+        TexTarget::Cube => (e::TEXTURE_CUBE_MAP, e::TEXTURE_CUBE_MAP_POSITIVE_X),
+    };
+    let _unit = (st.active_texture != unit).then(|| scope::ActiveUnit::select(unit as u32, st));
     let int = |f: &dyn Fn(&mut i32)| {
         let mut v = 0;
         f(&mut v);
         v
     };
-    let tex = |p: u32| int(&|v| crate::real::call!(glGetTexParameteriv(celgl::gl::TEXTURE_2D, p, v)));
-    let level = |l: i32, p: u32| int(&|v| crate::real::call!(glGetTexLevelParameteriv(celgl::gl::TEXTURE_2D, l, p, v)));
-    let base = tex(celgl::gl::TEXTURE_BASE_LEVEL).max(0);
-    let (w, h) = (level(base, celgl::gl::TEXTURE_WIDTH), level(base, celgl::gl::TEXTURE_HEIGHT));
-    if w <= 0 || h <= 0 {
+    let tex = |p: u32| int(&|v| crate::real::call!(glGetTexParameteriv(bind, p, v)));
+    let level = |l: i32, p: u32| int(&|v| crate::real::call!(glGetTexLevelParameteriv(image, l, p, v)));
+    let base = tex(e::TEXTURE_BASE_LEVEL).max(0);
+    let (w, h) = (level(base, e::TEXTURE_WIDTH), level(base, e::TEXTURE_HEIGHT));
+    let d = if target == TexTarget::D3 { level(base, e::TEXTURE_DEPTH) } else { 1 };
+    if w <= 0 || h <= 0 || d <= 0 {
         return false;
     }
-    let min = tex(celgl::gl::TEXTURE_MIN_FILTER) as u32;
-    if min == celgl::gl::NEAREST || min == celgl::gl::LINEAR || tex(celgl::gl::GENERATE_MIPMAP) != 0 {
+    let min = tex(e::TEXTURE_MIN_FILTER) as u32;
+    if min == e::NEAREST || min == e::LINEAR || tex(e::GENERATE_MIPMAP) != 0 {
         return true;
     }
-    let top = base + (31 - (w.max(h) as u32).leading_zeros()) as i32; // the 1x1 level
-    let last = top.min(tex(celgl::gl::TEXTURE_MAX_LEVEL));
-    [base + 1, last].iter().filter(|&&l| l > base && l <= last).all(|&l| level(l, celgl::gl::TEXTURE_WIDTH) > 0)
+    let top = base + (31 - (w.max(h).max(d) as u32).leading_zeros()) as i32; // the 1x1 level
+    let last = top.min(tex(e::TEXTURE_MAX_LEVEL));
+    [base + 1, last].iter().filter(|&&l| l > base && l <= last).all(|&l| level(l, e::TEXTURE_WIDTH) > 0)
 }
 
 #[inline]
@@ -528,18 +552,32 @@ impl VertexTerms {
     /// (front, back) signed diffuse terms of a vertex with this normal.
     #[inline]
     fn terms(&mut self, normal: Vec3, v: [f32; 4]) -> (f32, f32) {
+        let eye_pos = self.eye(normal, v);
+        self.lights.terms(self.last_eye, eye_pos)
+    }
+
+    /// Each enabled light's (t, f) at a vertex with this normal (`Lights::per_light`).
+    fn per_light(&mut self, normal: Vec3, v: [f32; 4], out: &mut [celgl::toon::LightTerm]) {
+        let eye_pos = self.eye(normal, v);
+        self.lights.per_light(self.last_eye, eye_pos, out)
+    }
+
+    /// Updates the eye-space normal for this normal and returns the eye-space position (only
+    /// computed where a light needs it). Always inlined: with two callers the compiler would
+    /// otherwise keep the normal transform out of line on the one-light hot path.
+    #[inline(always)]
+    fn eye(&mut self, normal: Vec3, v: [f32; 4]) -> Vec3 {
         let n = normal.to_array();
         if n != self.last_normal {
             self.last_normal = n;
             self.last_eye = self.nx.eye_normal(normal);
         }
-        let eye_pos = if self.lights.needs_position() {
+        if self.lights.needs_position() {
             let q = self.mv * Vec4::from_array(v);
             let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
             q.truncate() / w
         } else {
             Vec3::ZERO
-        };
-        self.lights.terms(self.last_eye, eye_pos)
+        }
     }
 }

@@ -12,9 +12,9 @@ use super::VertexTerms;
 use crate::real::call;
 use celgl::gl as e;
 use celgl::ramp::Ramp;
-use celgl::split::{Output, PrimStream, Splitter, Vtx};
+use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti};
 use celgl::state::GlState;
-use celgl::toon::LightSums;
+use celgl::toon::{LightColors, LightSums, LightTerm};
 use glam::Vec3;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -49,6 +49,17 @@ pub struct Prim {
     colors: [(Vec3, Vec3, f32); 2],
     /// Constant colours per piece: flat shading is exact and cheaper to fill.
     flat_ok: bool,
+    /// Each light its own band (several lights), or one light whose factor varies: the
+    /// per-light terms and colours, computed per vertex.
+    per_light: Option<Box<PerLight>>,
+}
+
+/// The per-light evaluation of a primitive (`celgl::toon::LightColors`).
+struct PerLight {
+    colors: LightColors,
+    terms: [LightTerm; e::MAX_LIGHTS],
+    /// Several lights (else one, with a varying factor: the seed's two colours scaled by f).
+    several: bool,
 }
 
 impl Prim {
@@ -83,11 +94,19 @@ impl Batch {
 
 /// The split path of one context.
 pub struct SplitPath {
-    splitter: Splitter,
+    core: Core,
     /// The primitive in progress, front and back, decomposed as it arrives: every
     /// `PrimStream::CHUNK` vertices its completed triangles (segments, points) are split and
     /// join the batch or are drawn, so a primitive of any length holds a few hundred KB.
     inputs: [PrimStream<Vtx>; 2],
+    /// As `inputs`, for primitives under several lights (each its own band): wider vertices.
+    inputs_multi: [PrimStream<VtxMulti>; 2],
+}
+
+/// The split path's splitter, output buffer and batch (apart from the input streams, so that
+/// draining a stream borrows both).
+struct Core {
+    splitter: Splitter,
     out: Vec<u32>,
     batch: Batch,
 }
@@ -96,10 +115,13 @@ impl SplitPath {
     /// For the ramp's bands.
     pub fn new(ramp: &Ramp) -> SplitPath {
         SplitPath {
-            splitter: Splitter::new(ramp),
+            core: Core {
+                splitter: Splitter::new(ramp),
+                out: Vec::new(),
+                batch: Batch { words: Vec::new(), flat: true, textured: false, pending: false },
+            },
             inputs: [PrimStream::new(), PrimStream::new()],
-            out: Vec::new(),
-            batch: Batch { words: Vec::new(), flat: true, textured: false, pending: false },
+            inputs_multi: [PrimStream::new(), PrimStream::new()],
         }
     }
 
@@ -113,24 +135,45 @@ impl SplitPath {
         let out_kind = celgl::split::output_for(mode);
         let two_side = lighting.model.two_side;
         let textured = st.units[0].any();
-        if self.batch.pending && self.batch.textured != textured {
+        if self.core.batch.pending && self.core.batch.textured != textured {
             self.flush(st);
         }
-        self.splitter.textured = textured;
+        self.core.splitter.textured = textured;
+        let eval = VertexTerms::new(st);
+        let count = eval.lights.count();
+        let varies = eval.lights.factors_vary();
+        let per_light = (count >= 2 || !eval.lights.factors_one()).then(|| {
+            let colors = LightColors::new(lighting);
+            Box::new(PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors })
+        });
+        match &per_light {
+            Some(p) if p.several => {
+                self.inputs_multi[0].begin(mode);
+                self.inputs_multi[1].begin(mode);
+                let d: Vec<Vec3> = (0..p.colors.count()).map(|i| p.colors.diffuse(i)).collect();
+                self.core.splitter.set_lights(&d);
+            }
+            _ => self.core.splitter.set_lights(&[]),
+        }
         Box::new(Prim {
             mode,
-            eval: VertexTerms::new(st),
+            eval,
             sums,
             out_kind,
             faces: if two_side && out_kind == Some(Output::Triangles) { 2 } else { 1 },
             color_epoch: st.color_epoch,
             colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
-            flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH,
+            flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH && !varies,
+            per_light,
         })
     }
 
     /// Records a vertex with the current attributes.
     pub fn vertex(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        if p.per_light.is_some() {
+            self.vertex_per_light(p, st, v);
+            return;
+        }
         let (tf, tb) = p.eval.terms(st.normal, v);
         if p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
@@ -149,6 +192,53 @@ impl SplitPath {
         }
     }
 
+    /// [`SplitPath::vertex`] where each light gets its own band or a factor varies: t and f
+    /// of every light at this vertex. One light: the seed's two colours scaled by its factor
+    /// here; several: the base colour, the diffuse material, and each light's t and f (the back
+    /// face takes -t and its own material).
+    #[inline(never)] // kept out of `vertex`, so the one-light path inlines as before
+    fn vertex_per_light(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        let Some(pl) = p.per_light.as_mut() else { return };
+        let n = pl.colors.count();
+        p.eval.per_light(st.normal, v, &mut pl.terms[..n]);
+        let terms = &pl.terms[..n];
+        let tex = st.texcoord.to_array();
+        use celgl::split::{f_slot, t_slot, ALPHA, BASE, CI, CS, DM, IN_MULTI, T};
+        for face in 0..p.faces {
+            let m = &st.lighting.materials[face];
+            let flip = |t: f32| if face == 1 && t > celgl::toon::NO_LIGHT { -t } else { t };
+            if pl.several {
+                let mut x = [0.0; IN_MULTI];
+                x[..4].copy_from_slice(&v);
+                x[4..8].copy_from_slice(&tex);
+                let base = pl.colors.base(m, terms);
+                let dm = m.diffuse.truncate();
+                let dm = if dm.is_finite() { dm } else { Vec3::ZERO };
+                x[BASE..BASE + 3].copy_from_slice(&base.to_array());
+                x[DM..DM + 3].copy_from_slice(&dm.to_array());
+                x[ALPHA] = pl.colors.color(m, &[], |_| 0.0).1;
+                for (k, t) in terms.iter().enumerate() {
+                    x[t_slot(k)] = flip(t.t);
+                    x[f_slot(k)] = t.f;
+                }
+                self.inputs_multi[face].push(x);
+            } else {
+                let mut x = [0.0; celgl::split::IN];
+                x[..4].copy_from_slice(&v);
+                x[4..8].copy_from_slice(&tex);
+                let (cs, ci, a) = pl.colors.tones(m, terms[0].f);
+                x[CS..CS + 3].copy_from_slice(&cs.to_array());
+                x[CI..CI + 3].copy_from_slice(&ci.to_array());
+                x[ALPHA] = a;
+                x[T] = flip(terms[0].t);
+                self.inputs[face].push(x);
+            }
+        }
+        if self.inputs[0].full() || self.inputs_multi[0].full() {
+            self.drain(st, p, false);
+        }
+    }
+
     /// glEnd: splits what is left of the primitive.
     pub fn end(&mut self, st: &GlState, p: &Prim) {
         self.drain(st, p, true);
@@ -159,7 +249,37 @@ impl SplitPath {
     /// changes put back. The pieces and their order are those of splitting the whole
     /// primitive at once; only a primitive longer than a chunk is drawn in several calls.
     fn drain(&mut self, st: &GlState, p: &Prim, finish: bool) {
-        let take = |stream: &mut PrimStream<Vtx>, f: &mut dyn FnMut(&[&Vtx])| {
+        if p.per_light.as_ref().is_some_and(|pl| pl.several) {
+            self.core.drain_streams(&mut self.inputs_multi, st, p, finish, Splitter::push_multi);
+        } else {
+            self.core.drain_streams(&mut self.inputs, st, p, finish, Splitter::push);
+        }
+    }
+
+    /// Draws the batch, if any, with lighting off, and puts back what it changed. Called
+    /// before anything that could observe or change how the batch is drawn.
+    pub fn flush(&mut self, st: &GlState) {
+        self.core.flush(st)
+    }
+
+    /// Drops a pending batch without drawing it (its context is going away or failed).
+    pub fn drop_batch(&mut self) {
+        self.core.batch.words.clear();
+        self.core.batch.set_pending(false);
+    }
+}
+
+impl Core {
+    /// [`SplitPath::drain`] of the streams of one vertex width.
+    fn drain_streams<V: Clone>(
+        &mut self,
+        inputs: &mut [PrimStream<V>; 2],
+        st: &GlState,
+        p: &Prim,
+        finish: bool,
+        push: impl Fn(&mut Splitter, &[&V], &mut Vec<u32>) + Copy,
+    ) {
+        let take = |stream: &mut PrimStream<V>, f: &mut dyn FnMut(&[&V])| {
             if finish {
                 stream.finish(f)
             } else {
@@ -167,14 +287,14 @@ impl SplitPath {
             }
         };
         let Some(out_kind) = p.out_kind else {
-            take(&mut self.inputs[0], &mut |_| {});
+            take(&mut inputs[0], &mut |_| {});
             return;
         };
         let two_faces = p.faces == 2;
         let textured = self.splitter.textured;
         if !two_faces && out_kind == Output::Triangles {
             let (splitter, batch) = (&mut self.splitter, &mut self.batch);
-            take(&mut self.inputs[0], &mut |vs| splitter.push(vs, &mut batch.words));
+            take(&mut inputs[0], &mut |vs| push(splitter, vs, &mut batch.words));
             batch.flat &= p.flat_ok;
             batch.textured = textured;
             let now = !batch.words.is_empty();
@@ -195,11 +315,11 @@ impl SplitPath {
             for &(face, gl_face, cull) in faces {
                 out.clear();
                 if gl_face != 0 && program_culls(st, gl_face) {
-                    take(&mut self.inputs[face], &mut |_| {});
+                    take(&mut inputs[face], &mut |_| {});
                     continue;
                 }
                 let splitter = &mut self.splitter;
-                take(&mut self.inputs[face], &mut |vs| splitter.push(vs, &mut out));
+                take(&mut inputs[face], &mut |vs| push(splitter, vs, &mut out));
                 if out.is_empty() {
                     continue;
                 }
@@ -214,9 +334,8 @@ impl SplitPath {
         self.out = out;
     }
 
-    /// Draws the batch, if any, with lighting off, and puts back what it changed. Called
-    /// before anything that could observe or change how the batch is drawn.
-    pub fn flush(&mut self, st: &GlState) {
+    /// [`SplitPath::flush`].
+    fn flush(&mut self, st: &GlState) {
         if !self.batch.pending {
             return;
         }
@@ -232,17 +351,11 @@ impl SplitPath {
         self.batch.flat = true;
         self.batch.set_pending(false);
     }
-
-    /// Drops a pending batch without drawing it (its context is going away or failed).
-    pub fn drop_batch(&mut self) {
-        self.batch.words.clear();
-        self.batch.set_pending(false);
-    }
 }
 
 impl Drop for SplitPath {
     fn drop(&mut self) {
-        self.batch.set_pending(false);
+        self.core.batch.set_pending(false);
     }
 }
 
