@@ -158,7 +158,8 @@ fn a_listed_material_of_a_tracked_property_changes_nothing() {
 /// draws the mesh unlit with one colour per triangle to say which pixel belongs to which.
 /// Checked in every mode for immediate mode (the split and CPU paths drew smooth bands
 /// across flat faces) and for the list, with one material, and with a colour per vertex under
-/// glColorMaterial (as crackberg): the face takes its provoking vertex's colour too.
+/// glColorMaterial, one- and two-sided (crackberg does both): the face takes its provoking
+/// vertex's colour too.
 #[test]
 fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
     const LAT: usize = 6;
@@ -182,13 +183,19 @@ fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
         Material { ambient: c, diffuse: c, emission: [0.0, 0.0, 0.0, 1.0] }
     };
     let mut bad = Vec::new();
-    for (list, colours) in [(false, false), (true, false), (false, true), (true, true)] {
+    for (list, colours, two_side) in (0..8).map(|i| (i & 1 != 0, i & 2 != 0, i & 4 != 0)) {
         let mut env: Vec<(&str, &str)> = if list { vec![("SCENE_LIST", "1")] } else { vec![] };
         let mut id_env = env.clone();
         id_env.push(("SCENE_IDS", "1"));
         let ids = render("flat_mesh", N, N, None, &id_env).image;
         if colours {
             env.push(("SCENE_FLAT_COLORS", "1"));
+        }
+        if two_side {
+            // The faces seen are front faces: stock draws the same image two-sided.
+            let one = render("flat_mesh", N, N, None, &env).image;
+            env.push(("SCENE_TWO_SIDE", "1"));
+            assert_eq!(render("flat_mesh", N, N, None, &env).image.diff_count(&one), 0, "stock, two-sided");
         }
         for cfg in MODES {
             let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
@@ -210,11 +217,10 @@ fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
                     }
                 }
             }
-            assert!(checked > 5000, "list={list} colours={colours} [{cfg}]: only {checked} pixels on the mesh");
+            let what = format!("list={list} colours={colours} two_side={two_side} [{cfg}]");
+            assert!(checked > 5000, "{what}: only {checked} pixels on the mesh");
             if wrong != 0 {
-                bad.push(format!(
-                    "list={list} colours={colours} [{cfg}]: {wrong} of {checked} pixels not their face's band"
-                ));
+                bad.push(format!("{what}: {wrong} of {checked} pixels not their face's band"));
             }
         }
     }

@@ -65,6 +65,13 @@ const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
 
 impl Variant {
     /// The GLSL 1.20 sources (vertex, fragment).
+    /// Whether this variant's back faces take the back colour varyings, which the driver
+    /// picks only with GL_VERTEX_PROGRAM_TWO_SIDE on: the flat two-sided variant of the seed's
+    /// two bands (the executor enables it around the draw).
+    pub fn back_colours(&self) -> bool {
+        self.flat && !self.per_pixel && self.key.two_side && !per_light_bands(self)
+    }
+
     fn sources(&self) -> (String, String) {
         let key = &self.key;
         if per_light_bands(self) {
@@ -97,16 +104,23 @@ impl Variant {
         let per_vertex_terms = if self.per_pixel {
             "    v_n = n;\n    v_eye = eye3;\n"
         } else if self.flat {
-            "    gl_FrontSecondaryColor = vec4((dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0)) * 0.25 + 0.5, 0.0, 1.0);\n"
+            "    vec2 tt = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n    gl_FrontSecondaryColor = vec4(tt * 0.25 + 0.5, 0.0, 1.0);\n"
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
         let mut colours = colours(key, self.vertex_material);
-        if self.flat && !self.per_pixel && !two {
-            // One-sided flat: the colours travel flat-shaded too (GL fills a flat face with
-            // the provoking vertex's lit colour, colour material included): C_i in the
-            // primary colour, C_s beside t in the secondary.
+        if self.flat && !self.per_pixel {
+            // Flat: the colours travel flat-shaded too (GL fills a flat face with the
+            // provoking vertex's lit colour, colour material included): C_i in the primary
+            // colour, C_s beside t in the secondary; two-sided, the back face's in the back
+            // colours, which the driver picks for back faces (the executor enables
+            // GL_VERTEX_PROGRAM_TWO_SIDE for this variant).
             colours.push_str("    gl_FrontSecondaryColor.gba = v_cs.rgb;\n");
+            if two {
+                colours.push_str(
+                    "    gl_BackSecondaryColor = vec4(tt.y * 0.25 + 0.5, v_cs_b.rgb);\n    gl_BackColor = v_ci_b;\n",
+                );
+            }
         }
         let attributes = if self.vertex_material {
             let faces = if two { 2 } else { 1 };
@@ -131,8 +145,6 @@ impl Variant {
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
             "    vec4 dn = direction(v_n);\n    float t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;\n"
-        } else if self.flat && two {
-            "    vec2 v_t = gl_SecondaryColor.rg * 4.0 - 2.0;\n    float t = back ? v_t.y : v_t.x;\n"
         } else if self.flat {
             "    float t = gl_SecondaryColor.r * 4.0 - 2.0;\n"
         } else if two {
@@ -140,7 +152,7 @@ impl Variant {
         } else {
             "    float t = v_t.x;\n"
         };
-        let pick = if self.flat && !self.per_pixel && !two {
+        let pick = if self.flat && !self.per_pixel {
             "    vec4 ci = gl_Color;\n    vec4 cs = vec4(gl_SecondaryColor.gba, gl_Color.a);\n"
         } else if two {
             "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n"

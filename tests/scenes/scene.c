@@ -647,6 +647,8 @@ static void scene_flat_mesh(void)
      * colour per vertex, red, green or blue by (i + j) % 3, as crackberg colours its terrain. */
     g_flat_colors = !ids && getenv("SCENE_FLAT_COLORS") != NULL;
     if (g_flat_colors) glEnable(GL_COLOR_MATERIAL);
+    /* SCENE_TWO_SIDE: two-sided lighting (as crackberg); the faces seen are front faces. */
+    if (getenv("SCENE_TWO_SIDE")) glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 1);
     glShadeModel(GL_FLAT);
     GLuint l = 0;
     if (getenv("SCENE_LIST")) {
@@ -670,6 +672,7 @@ static void scene_flat_mesh(void)
     }
     glShadeModel(GL_SMOOTH);
     glDisable(GL_COLOR_MATERIAL);
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 0);
 }
 
 /*

@@ -25,6 +25,33 @@ use celgl::state::GlState;
 pub struct Binding {
     _ramp: RampBound,
     _program: ProgramBound,
+    _two_side: Option<TwoSideColours>,
+}
+
+/// GL_VERTEX_PROGRAM_TWO_SIDE on while the flat two-sided variant draws (the driver then takes
+/// the back colours for back faces, flat-shaded as the front ones); the program's setting put
+/// back on drop.
+struct TwoSideColours {
+    was: bool,
+}
+
+impl TwoSideColours {
+    fn new() -> TwoSideColours {
+        let mut v = 0i32;
+        call!(glGetIntegerv(e::VERTEX_PROGRAM_TWO_SIDE, &mut v));
+        if v == 0 {
+            call!(glEnable(e::VERTEX_PROGRAM_TWO_SIDE));
+        }
+        TwoSideColours { was: v != 0 }
+    }
+}
+
+impl Drop for TwoSideColours {
+    fn drop(&mut self) {
+        if !self.was {
+            call!(glDisable(e::VERTEX_PROGRAM_TWO_SIDE));
+        }
+    }
 }
 
 /// Binds the variant the plan names and the weight ramp on its unit. The binding lasts as
@@ -33,14 +60,16 @@ pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<Bin
     let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
-    if !gpu.bind_program(ramp, unit, &Variant { key, per_pixel, flat, vertex_material }) {
+    let variant = Variant { key, per_pixel, flat, vertex_material };
+    if !gpu.bind_program(ramp, unit, &variant) {
         return Err(PassReason::ProgramFailed);
     }
     if vertex_material {
         material_attributes(st);
     }
     let program = ProgramBound::bound();
-    Ok(Binding { _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)), _program: program })
+    let two_side = variant.back_colours().then(TwoSideColours::new);
+    Ok(Binding { _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)), _program: program, _two_side: two_side })
 }
 
 /// Sets the material attributes of both faces to the model's material.
