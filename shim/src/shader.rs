@@ -65,6 +65,13 @@ const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
 
 impl Variant {
     /// The GLSL 1.20 sources (vertex, fragment).
+    /// Whether this variant's back faces take the back colour varyings, which the driver
+    /// picks only with GL_VERTEX_PROGRAM_TWO_SIDE on: the flat two-sided variant of the seed's
+    /// two bands (the executor enables it around the draw).
+    pub fn back_colours(&self) -> bool {
+        self.flat && !self.per_pixel && self.key.two_side && !per_light_bands(self)
+    }
+
     fn sources(&self) -> (String, String) {
         let key = &self.key;
         if per_light_bands(self) {
@@ -97,11 +104,24 @@ impl Variant {
         let per_vertex_terms = if self.per_pixel {
             "    v_n = n;\n    v_eye = eye3;\n"
         } else if self.flat {
-            "    vec2 ft = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
+            "    vec2 tt = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n    gl_FrontSecondaryColor = vec4(tt * 0.25 + 0.5, 0.0, 1.0);\n"
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
-        let colours = colours(key, self.vertex_material);
+        let mut colours = colours(key, self.vertex_material);
+        if self.flat && !self.per_pixel {
+            // Flat: the colours travel flat-shaded too (GL fills a flat face with the
+            // provoking vertex's lit colour, colour material included): C_i in the primary
+            // colour, C_s beside t in the secondary; two-sided, the back face's in the back
+            // colours, which the driver picks for back faces (the executor enables
+            // GL_VERTEX_PROGRAM_TWO_SIDE for this variant).
+            colours.push_str("    gl_FrontSecondaryColor.gba = v_cs.rgb;\n");
+            if two {
+                colours.push_str(
+                    "    gl_BackSecondaryColor = vec4(tt.y * 0.25 + 0.5, v_cs_b.rgb);\n    gl_BackColor = v_ci_b;\n",
+                );
+            }
+        }
         let attributes = if self.vertex_material {
             let faces = if two { 2 } else { 1 };
             MATERIAL_ATTRIB_NAMES[..faces].iter().flatten().map(|n| format!("attribute vec4 {n};\n")).collect()
@@ -110,56 +130,34 @@ impl Variant {
         };
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
-        // Flat draws: GL flat-shades the whole lit colour, the material's (a colour per vertex
-        // under glColorMaterial) with the band, so the vertex shader picks each vertex's band
-        // colour and hands it on in the built-in colours, which GL_FLAT takes from the
-        // provoking vertex: front in the primary, back in the secondary colour.
-        let (vs_ramp, out_colour) = if self.flat {
-            let w = |c: &str| format!("texture1D(u_ramp, ft.{c} * u_ramp_map.x + u_ramp_map.y).r");
-            let mut o = format!("    gl_FrontColor = vec4(mix(v_cs.rgb, v_ci.rgb, {}), v_ci.a);\n", w("x"));
-            if two {
-                o.push_str(&format!(
-                    "    gl_FrontSecondaryColor = vec4(mix(v_cs_b.rgb, v_ci_b.rgb, {}), v_ci_b.a);\n",
-                    w("y")
-                ));
-            }
-            ("uniform sampler1D u_ramp;\nuniform vec2 u_ramp_map;\n", o)
-        } else {
-            ("", "    gl_FrontColor = v_ci;\n".to_string())
-        };
         let vs = format!(
-            "#version 120\n{vs_ramp}{attributes}{varyings}{DIRECTION}{terms}void main() {{\n\
+            "#version 120\n{attributes}{varyings}{DIRECTION}{terms}void main() {{\n\
              \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
              \x20   gl_Position = ftransform();\n\
              \x20   gl_ClipVertex = eye;\n\
              {tex}{fog_vs}\
              \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
              \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
-             {normal}{per_vertex_terms}{colours}{out_colour}\
+             {normal}{per_vertex_terms}{colours}\
+             \x20   gl_FrontColor = v_ci;\n\
              }}\n"
         );
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
             "    vec4 dn = direction(v_n);\n    float t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;\n"
         } else if self.flat {
-            "" // the band colour is the interpolated (flat) colour itself
+            "    float t = gl_SecondaryColor.r * 4.0 - 2.0;\n"
         } else if two {
             "    float t = back ? v_t.y : v_t.x;\n"
         } else {
             "    float t = v_t.x;\n"
         };
-        let pick = if self.flat && two {
-            "    vec4 c = back ? gl_SecondaryColor : gl_Color;\n"
-        } else if self.flat {
-            "    vec4 c = gl_Color;\n"
+        let pick = if self.flat && !self.per_pixel {
+            "    vec4 ci = gl_Color;\n    vec4 cs = vec4(gl_SecondaryColor.gba, gl_Color.a);\n"
         } else if two {
-            "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n\
-             \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
-             \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n"
+            "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n"
         } else {
-            "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n\
-             \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
-             \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n"
+            "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
         };
         let (samplers, texturing) = texturing(key);
         let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}") } else { String::new() };
@@ -167,7 +165,10 @@ impl Variant {
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
-             {t}{pick}\
+             {t}\
+             \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
+             {pick}\
+             \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n\
              {texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
              }}\n"
