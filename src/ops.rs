@@ -41,6 +41,8 @@ pub enum StateOp {
     TexGenMode(GLenum, GLenum),
     PolygonMode(GLenum, GLenum),
     TexCoord(Vec4),
+    /// glBindTexture(target, name) on the active unit.
+    BindTexture(GLenum, u32),
     /// A draw (glBegin, glDraw*) compiled into a list: marks where the list's geometry sees
     /// the state.
     Draw,
@@ -92,6 +94,7 @@ impl StateOp {
                 | StateOp::PopMatrix
                 | StateOp::Material(..)
                 | StateOp::ListBase(_)
+                | StateOp::BindTexture(..)
                 | StateOp::Draw
                 | StateOp::MaterialInPrimitive
         )
@@ -152,6 +155,7 @@ impl GlState {
             StateOp::TexGenMode(c, m) => self.texgen_mode(c, m),
             StateOp::PolygonMode(f, m) => self.polygon_mode(f, m),
             StateOp::TexCoord(t) => self.texcoord = t,
+            StateOp::BindTexture(t, n) => self.bind_texture(t, n),
             StateOp::CallList(_) | StateOp::CallListOffset(_) | StateOp::Draw | StateOp::MaterialInPrimitive => {} // handled by DisplayLists
         }
     }

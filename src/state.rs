@@ -119,12 +119,25 @@ pub struct TexUnit {
     pub texgen_mode: [GLenum; 4],
     /// GL_TEXTURE_ENV_MODE (0 means the default, GL_MODULATE).
     pub env_mode: GLenum,
+    /// The texture names bound to GL_TEXTURE_1D, 2D, 3D and CUBE_MAP ([`TexUnit::target_index`]).
+    pub bound: [u32; 4],
 }
 
 impl TexUnit {
     /// Any target enabled on this unit.
     pub fn any(&self) -> bool {
         self.enabled_1d || self.enabled_2d || self.enabled_3d || self.enabled_cube
+    }
+
+    /// The index of a texture target in [`TexUnit::bound`].
+    pub fn target_index(target: GLenum) -> Option<usize> {
+        match target {
+            gl::TEXTURE_1D => Some(0),
+            gl::TEXTURE_2D => Some(1),
+            gl::TEXTURE_3D => Some(2),
+            gl::TEXTURE_CUBE_MAP => Some(3),
+            _ => None,
+        }
     }
 
     /// Any texture coordinate generated on this unit.
@@ -572,7 +585,12 @@ impl GlState {
             self.transform.matrix_mode = s.transform.matrix_mode;
         }
         if m & (gl::ENABLE_BIT | gl::TEXTURE_BIT) != 0 {
+            let bound: Vec<[u32; 4]> = self.units.iter().map(|u| u.bound).collect();
             self.units = s.units.clone();
+            if m & gl::TEXTURE_BIT == 0 {
+                // The enable group holds no bindings.
+                self.units.iter_mut().zip(bound).for_each(|(u, b)| u.bound = b);
+            }
         }
         if m & gl::ENABLE_BIT != 0 {
             self.cull_face = s.cull_face;
@@ -621,6 +639,13 @@ impl GlState {
         let i = coord.wrapping_sub(gl::S) as usize;
         if i < 4 {
             self.units[self.active_texture].texgen_mode[i] = mode;
+        }
+    }
+
+    /// glBindTexture on the active unit (unknown targets are GL errors and change nothing).
+    pub fn bind_texture(&mut self, target: GLenum, name: u32) {
+        if let Some(i) = TexUnit::target_index(target) {
+            self.units[self.active_texture].bound[i] = name;
         }
     }
 

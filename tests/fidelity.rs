@@ -18,7 +18,11 @@ const N: usize = 128;
 fn an_incomplete_texture_draws_as_untextured() {
     let mut bad = Vec::new();
     for scene in ["sphere_dir", "list_rotated", "arrays_sphere"] {
-        for inc in ["zero", "mipmap"] {
+        // list_zero: a complete texture bound outside, texture 0 bound inside the list before
+        // its draw (winduprobot's floor grid; before, the list's draw sampled texture 0 black).
+        let cases: &[&str] =
+            if scene == "list_rotated" { &["zero", "mipmap", "list_zero"] } else { &["zero", "mipmap"] };
+        for &inc in cases {
             let env = [("SCENE_TEX_INCOMPLETE", inc)];
             let stock = render(scene, N, N, None, &env).image;
             assert_eq!(stock.diff_count(&render(scene, N, N, None, &[]).image), 0, "{scene} {inc}: GL's rule, stock");

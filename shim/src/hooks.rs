@@ -544,6 +544,7 @@ export!(
     /// glBindTexture: a name the program picks itself never reaches one of celgl's ramps.
     fn glBindTexture(target: u32, texture: u32) {
         with_current(|c| c.draw.program_uses_texture(texture));
+        op(StateOp::BindTexture(target, texture));
         call!(glBindTexture(target, texture));
     }
 );

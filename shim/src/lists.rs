@@ -76,7 +76,11 @@ impl Summary {
             match *op {
                 // Nested lists, and a material changed inside a primitive (the program then
                 // reads the material from attributes): the walk decides.
-                StateOp::CallList(_) | StateOp::CallListOffset(_) | StateOp::MaterialInPrimitive => return None,
+                // A texture bound in the list decides whether its first draw is textured.
+                StateOp::CallList(_)
+                | StateOp::CallListOffset(_)
+                | StateOp::MaterialInPrimitive
+                | StateOp::BindTexture(..) => return None,
                 StateOp::ShadeModel(m) if m == gl::FLAT || m == gl::SMOOTH => {
                     shade = [m; 2];
                     if !s.draws {

@@ -132,7 +132,13 @@ static void common_setup(void)
     if (inc) {
         static const unsigned char red[4 * 4 * 4] = {255, 0, 0, 255};
         glEnable(GL_TEXTURE_2D);
-        if (!strcmp(inc, "mipmap")) {
+        if (!strcmp(inc, "list_zero")) {
+            /* A complete red texture bound now; the scene's display list binds texture 0
+             * before it draws (list_rotated), as xscreensaver's winduprobot does. */
+            glBindTexture(GL_TEXTURE_2D, 7);
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 4, 4, 0, GL_RGBA, GL_UNSIGNED_BYTE, red);
+            glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        } else if (!strcmp(inc, "mipmap")) {
             glBindTexture(GL_TEXTURE_2D, 7);
             glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 4, 4, 0, GL_RGBA, GL_UNSIGNED_BYTE, red);
         } else {
@@ -933,6 +939,9 @@ static void scene_list_rotated(int outside)
     glPushMatrix();
     glRotatef(-90.0f, 0, 0, 1);
     glNewList(l, GL_COMPILE);
+    const char *inc = getenv("SCENE_TEX_INCOMPLETE");
+    if (inc && !strcmp(inc, "list_zero"))
+        glBindTexture(GL_TEXTURE_2D, 0);
     ellipsoid_piece(!outside);
     glEndList();
     glPopMatrix();

@@ -472,6 +472,20 @@ fn texture_complete(st: &GlState, unit: usize, target: TexTarget) -> bool {
         f(&mut v);
         v
     };
+    // The draw sees the texture the model has bound (a display list may bind one before its
+    // first draw; the driver still has the one from before the list). Texture 0 is asked for by
+    // binding it for the queries (binding 0 never fails); another name the driver has not bound
+    // yet is not bound here (it could be of another target: an error the program would see),
+    // and the driver's binding is asked instead.
+    let binding = match target {
+        TexTarget::D1 => e::TEXTURE_BINDING_1D,
+        TexTarget::D3 => e::TEXTURE_BINDING_3D,
+        TexTarget::Cube => e::TEXTURE_BINDING_CUBE_MAP,
+        _ => e::TEXTURE_BINDING_2D,
+    };
+    let model = celgl::state::TexUnit::target_index(bind).map_or(0, |i| st.units[unit].bound[i]);
+    let driver = int(&|v| crate::real::call!(glGetIntegerv(binding, v))) as u32;
+    let _zero = (model == 0 && driver != 0).then(|| scope::BoundTexture::zero(bind, driver));
     let tex = |p: u32| int(&|v| crate::real::call!(glGetTexParameteriv(bind, p, v)));
     let level = |l: i32, p: u32| int(&|v| crate::real::call!(glGetTexLevelParameteriv(image, l, p, v)));
     let base = tex(e::TEXTURE_BASE_LEVEL).max(0);

@@ -25,6 +25,26 @@ impl ActiveUnit {
     }
 }
 
+/// Texture 0 bound to a target of the active unit; the program's texture bound again on drop.
+pub struct BoundTexture {
+    target: u32,
+    back: u32,
+}
+
+impl BoundTexture {
+    /// Binds texture 0 to `target` until dropped; `back` is the name bound now.
+    pub fn zero(target: u32, back: u32) -> BoundTexture {
+        call!(glBindTexture(target, 0));
+        BoundTexture { target, back }
+    }
+}
+
+impl Drop for BoundTexture {
+    fn drop(&mut self) {
+        call!(glBindTexture(self.target, self.back));
+    }
+}
+
 impl Drop for ActiveUnit {
     fn drop(&mut self) {
         call!(glActiveTexture(e::TEXTURE0 + self.back));
