@@ -80,21 +80,8 @@ fn infinite_and_subnormal_normals_get_the_band_of_their_direction() {
 /// lists, and immediate mode in pixel mode.
 #[test]
 fn flat_shading_gives_each_face_the_band_of_its_provoking_vertex() {
-    const LAT: usize = 6;
-    const LON: usize = 12;
-    let vertex = |i: usize, j: usize| {
-        let (th, ph) =
-            (std::f64::consts::PI * i as f64 / LAT as f64, 2.0 * std::f64::consts::PI * j as f64 / LON as f64);
-        [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]
-    };
     // Triangle k's provoking vertex, in the scene's order.
-    let mut provoking = Vec::new();
-    for i in 0..LAT {
-        for j in 0..LON {
-            provoking.push(vertex(i + 1, j + 1));
-            provoking.push(vertex(i, j + 1));
-        }
-    }
+    let provoking: Vec<V3> = flat_provoking().into_iter().map(|(i, j)| flat_vertex(i, j)).collect();
     let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
     let (cs, ci) = l.bands(&values::STD_MATERIAL);
     let mut bad = Vec::new();
@@ -220,21 +207,9 @@ fn textures_on_every_unit_and_target_are_shaded_as_fixed_function_textures_them(
 /// as the test above: every pixel, to 2 per channel.
 #[test]
 fn flat_shading_takes_the_provoking_vertex_colour_too() {
-    const LAT: usize = 6;
-    const LON: usize = 12;
-    let vertex = |i: usize, j: usize| {
-        let (th, ph) =
-            (std::f64::consts::PI * i as f64 / LAT as f64, 2.0 * std::f64::consts::PI * j as f64 / LON as f64);
-        // As the scene computes it, in f32.
-        [(th.sin() * ph.cos()) as f32 as f64, (th.sin() * ph.sin()) as f32 as f64, th.cos() as f32 as f64]
-    };
-    let mut provoking = Vec::new();
-    for i in 0..LAT {
-        for j in 0..LON {
-            provoking.push(vertex(i + 1, j + 1));
-            provoking.push(vertex(i, j + 1));
-        }
-    }
+    // As the scene computes the vertex (and its colour from it), in f32.
+    let provoking: Vec<V3> =
+        flat_provoking().into_iter().map(|(i, j)| flat_vertex(i, j).map(|c| c as f32 as f64)).collect();
     let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
     let mut bad = Vec::new();
     for (list, cfg) in [(true, ""), (true, "mode=vertex"), (true, "mode=pixel"), (false, ""), (false, "mode=pixel")] {

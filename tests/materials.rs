@@ -162,21 +162,9 @@ fn a_listed_material_of_a_tracked_property_changes_nothing() {
 /// vertex's colour too.
 #[test]
 fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
-    const LAT: usize = 6;
-    const LON: usize = 12;
-    let vertex = |i: usize, j: usize| {
-        let (th, ph) =
-            (std::f64::consts::PI * i as f64 / LAT as f64, 2.0 * std::f64::consts::PI * j as f64 / LON as f64);
-        [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]
-    };
+    let vertex = flat_vertex;
     // Triangle k's provoking vertex (i, j), in the scene's order.
-    let mut provoking = Vec::new();
-    for i in 0..LAT {
-        for j in 0..LON {
-            provoking.push((i + 1, j + 1));
-            provoking.push((i, j + 1));
-        }
-    }
+    let provoking = flat_provoking();
     let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
     let colour = |i: usize, j: usize| {
         let c = [[0.9, 0.2, 0.2, 1.0], [0.2, 0.9, 0.3, 1.0], [0.2, 0.3, 0.9, 1.0]][(i + j) % 3];

@@ -130,17 +130,10 @@ impl Variant {
         };
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
-        let vs = format!(
-            "#version 120\n{attributes}{varyings}{DIRECTION}{terms}void main() {{\n\
-             \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
-             \x20   gl_Position = ftransform();\n\
-             \x20   gl_ClipVertex = eye;\n\
-             {tex}{fog_vs}\
-             \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
-             \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
-             {normal}{per_vertex_terms}{colours}\
-             \x20   gl_FrontColor = v_ci;\n\
-             }}\n"
+        let vs = vertex_shader(
+            &format!("{attributes}{varyings}{DIRECTION}{terms}"),
+            &format!("{tex}{fog_vs}"),
+            &format!("{normal}{per_vertex_terms}{colours}    gl_FrontColor = v_ci;\n"),
         );
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
@@ -175,6 +168,23 @@ impl Variant {
         );
         (vs, fs)
     }
+}
+
+/// A vertex shader of the toon program: the declarations, then in main the eye-space position,
+/// the clip position, `coords` (texture coordinates and fog), the eye-space point `eye3` and
+/// normal `n`, then `body`.
+fn vertex_shader(decls: &str, coords: &str, body: &str) -> String {
+    format!(
+        "#version 120\n{decls}void main() {{\n\
+         \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
+         \x20   gl_Position = ftransform();\n\
+         \x20   gl_ClipVertex = eye;\n\
+         {coords}\
+         \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
+         \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
+         {body}\
+         }}\n"
+    )
 }
 
 /// `terms(n, p)`: the signed diffuse terms (front, back) of the enabled lights at eye position
@@ -458,17 +468,10 @@ impl Variant {
         } else {
             String::new()
         };
-        let vs = format!(
-            "#version 120\n{attributes}{varyings}{DIRECTION}{vs_factors}void main() {{\n\
-             \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
-             \x20   gl_Position = ftransform();\n\
-             \x20   gl_ClipVertex = eye;\n\
-             {tex}{fog_vs}\
-             \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
-             \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
-             {normal}{vs_body}\
-             \x20   gl_FrontColor = vec4(clamp(v_base0.rgb, 0.0, 1.0), v_base0.a);\n\
-             }}\n"
+        let vs = vertex_shader(
+            &format!("{attributes}{varyings}{DIRECTION}{vs_factors}"),
+            &format!("{tex}{fog_vs}"),
+            &format!("{normal}{vs_body}    gl_FrontColor = vec4(clamp(v_base0.rgb, 0.0, 1.0), v_base0.a);\n"),
         );
         // Fragment: t_i, f_i (per pixel: evaluated here), then the sum over the lights.
         let back = if two { "!gl_FrontFacing" } else { "false" };

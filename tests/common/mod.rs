@@ -1013,3 +1013,25 @@ pub fn distinct_band_colours(e: &Expectation) -> usize {
     cols.dedup();
     cols.len()
 }
+
+/// The `flat_mesh` scene's grid (scene.c FLAT_LAT x FLAT_LON): vertex (i, j) of the unit
+/// sphere, which is also its normal, in f64.
+pub fn flat_vertex(i: usize, j: usize) -> V3 {
+    const LAT: f64 = 6.0;
+    const LON: f64 = 12.0;
+    let (th, ph) = (std::f64::consts::PI * i as f64 / LAT, 2.0 * std::f64::consts::PI * j as f64 / LON);
+    [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]
+}
+
+/// The grid indices (i, j) of each `flat_mesh` triangle's provoking vertex (the third of each
+/// GL_TRIANGLES triple), in the scene's order: triangle k is drawn with id colour k + 1.
+pub fn flat_provoking() -> Vec<(usize, usize)> {
+    let mut p = Vec::new();
+    for i in 0..6 {
+        for j in 0..12 {
+            p.push((i + 1, j + 1));
+            p.push((i, j + 1));
+        }
+    }
+    p
+}
