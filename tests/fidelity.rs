@@ -94,22 +94,12 @@ fn flat_shading_gives_each_face_the_band_of_its_provoking_vertex() {
         id_env.push(("SCENE_IDS", "1"));
         let ids = render("flat_mesh", N, N, None, &id_env).image;
         let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
-        let (mut checked, mut wrong) = (0, 0);
-        for y in 0..N {
-            for x in 0..N {
-                let id = ids.px(x, y);
-                let k = (id[0] as usize | (id[1] as usize) << 8).wrapping_sub(1);
-                let Some(&p) = provoking.get(k) else { continue };
-                let t = l.t(p, p);
-                if (t - 0.5).abs() < 1e-3 {
-                    continue; // f32 against f64 at the threshold
-                }
-                checked += 1;
-                if !close(cel.px(x, y), if t >= 0.5 { ci } else { cs }, 2) {
-                    wrong += 1;
-                }
-            }
-        }
+        let (checked, wrong) = check_faces(&ids, &cel, |k| {
+            let &p = provoking.get(k)?;
+            let t = l.t(p, p);
+            // f32 against f64 at the threshold: not checked.
+            ((t - 0.5).abs() >= 1e-3).then_some(if t >= 0.5 { ci } else { cs })
+        });
         assert!(checked > 5000, "list={list} [{cfg}]: only {checked} pixels on the mesh");
         if wrong != 0 {
             bad.push(format!("list={list} [{cfg}]: {wrong} of {checked} pixels not their face's band"));
@@ -219,25 +209,16 @@ fn flat_shading_takes_the_provoking_vertex_colour_too() {
         }
         let ids = render("flat_mesh", N, N, None, &[("SCENE_IDS", "1")]).image;
         let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
-        let (mut checked, mut wrong) = (0, 0);
-        for y in 0..N {
-            for x in 0..N {
-                let id = ids.px(x, y);
-                let k = (id[0] as usize | (id[1] as usize) << 8).wrapping_sub(1);
-                let Some(&p) = provoking.get(k) else { continue };
-                let t = l.t(p, p);
-                if (t - 0.5).abs() < 1e-3 {
-                    continue;
-                }
-                let c = [0.5 + 0.5 * p[0], 0.5 + 0.5 * p[1], 0.5 + 0.5 * p[2], 1.0];
-                let m = Material { ambient: c, diffuse: c, emission: [0.0, 0.0, 0.0, 1.0] };
-                let (cs, ci) = l.bands(&m);
-                checked += 1;
-                if !close(cel.px(x, y), if t >= 0.5 { ci } else { cs }, 2) {
-                    wrong += 1;
-                }
+        let (checked, wrong) = check_faces(&ids, &cel, |k| {
+            let &p = provoking.get(k)?;
+            let t = l.t(p, p);
+            if (t - 0.5).abs() < 1e-3 {
+                return None;
             }
-        }
+            let c = [0.5 + 0.5 * p[0], 0.5 + 0.5 * p[1], 0.5 + 0.5 * p[2], 1.0];
+            let (cs, ci) = l.bands(&Material { ambient: c, diffuse: c, emission: [0.0, 0.0, 0.0, 1.0] });
+            Some(if t >= 0.5 { ci } else { cs })
+        });
         assert!(checked > 5000, "list={list} [{cfg}]: only {checked} pixels on the mesh");
         if wrong != 0 {
             bad.push(format!("list {list} [{cfg}]: {wrong} of {checked} pixels not the provoking vertex's colour"));

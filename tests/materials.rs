@@ -187,24 +187,16 @@ fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
         }
         for cfg in MODES {
             let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
-            let (mut checked, mut wrong) = (0, 0);
-            for y in 0..N {
-                for x in 0..N {
-                    let id = ids.px(x, y);
-                    let k = (id[0] as usize | (id[1] as usize) << 8).wrapping_sub(1);
-                    let Some(&(i, j)) = provoking.get(k) else { continue };
-                    let p = vertex(i, j);
-                    let t = l.t(p, p);
-                    if (t - 0.5).abs() < 1e-3 {
-                        continue; // f32 against f64 at the threshold
-                    }
-                    let (cs, ci) = l.bands(&if colours { colour(i, j) } else { values::STD_MATERIAL });
-                    checked += 1;
-                    if !close(cel.px(x, y), if t >= 0.5 { ci } else { cs }, 2) {
-                        wrong += 1;
-                    }
+            let (checked, wrong) = check_faces(&ids, &cel, |k| {
+                let &(i, j) = provoking.get(k)?;
+                let p = vertex(i, j);
+                let t = l.t(p, p);
+                if (t - 0.5).abs() < 1e-3 {
+                    return None; // f32 against f64 at the threshold
                 }
-            }
+                let (cs, ci) = l.bands(&if colours { colour(i, j) } else { values::STD_MATERIAL });
+                Some(if t >= 0.5 { ci } else { cs })
+            });
             let what = format!("list={list} colours={colours} two_side={two_side} [{cfg}]");
             assert!(checked > 5000, "{what}: only {checked} pixels on the mesh");
             if wrong != 0 {

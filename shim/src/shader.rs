@@ -92,15 +92,7 @@ impl Variant {
         // varying, so that glShadeModel(GL_FLAT) flat-shades it as GL flat-shades lit colour:
         // one band per face, from the provoking vertex; mapped from [-2, 2] into the colour
         // range. (Only then: on llvmpipe it costs about a tenth on vertex-bound draws.)
-        let normal = match key.normal {
-            NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
-            NormalMode::Rescale => {
-                "    n *= gl_NormalScale;\n    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz;\n"
-            }
-            NormalMode::AsGiven => {
-                "    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n"
-            }
-        };
+        let normal = normal_treatment(key.normal);
         let per_vertex_terms = if self.per_pixel {
             "    v_n = n;\n    v_eye = eye3;\n"
         } else if self.flat {
@@ -167,6 +159,20 @@ impl Variant {
              }}\n"
         );
         (vs, fs)
+    }
+}
+
+/// The eye-space normal's treatment (`n` in, `n` and its robust direction `dn` out), as the
+/// driver's GL_NORMALIZE, GL_RESCALE_NORMAL or neither.
+fn normal_treatment(mode: NormalMode) -> &'static str {
+    match mode {
+        NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
+        NormalMode::Rescale => {
+            "    n *= gl_NormalScale;\n    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz;\n"
+        }
+        NormalMode::AsGiven => {
+            "    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n"
+        }
     }
 }
 
@@ -382,15 +388,7 @@ impl Variant {
                 }
             }
         }
-        let normal = match key.normal {
-            NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
-            NormalMode::Rescale => {
-                "    n *= gl_NormalScale;\n    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz;\n"
-            }
-            NormalMode::AsGiven => {
-                "    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n"
-            }
-        };
+        let normal = normal_treatment(key.normal);
         // Per light: t_i and f_i at a point (vertex or pixel) into locals t{i}, f{i}.
         let eval = |pos: &str, nrm: &str, has_n: &str| {
             let mut e = String::from("    vec4 dl;\n");

@@ -1035,3 +1035,21 @@ pub fn flat_provoking() -> Vec<(usize, usize)> {
     }
     p
 }
+
+/// Compares each pixel of `cel` that `ids` (the `flat_mesh` drawn with SCENE_IDS: triangle k in
+/// colour k + 1) gives to a triangle with `want(k)` (None: not checked), to 2 per channel.
+/// Returns (pixels checked, pixels wrong).
+pub fn check_faces(ids: &Image, cel: &Image, want: impl Fn(usize) -> Option<[u8; 4]>) -> (usize, usize) {
+    let (mut checked, mut wrong) = (0, 0);
+    for y in 0..ids.h {
+        for x in 0..ids.w {
+            let id = ids.px(x, y);
+            let k = (id[0] as usize | (id[1] as usize) << 8).wrapping_sub(1);
+            if let Some(c) = want(k) {
+                checked += 1;
+                wrong += !close(cel.px(x, y), c, 2) as usize;
+            }
+        }
+    }
+    (checked, wrong)
+}
