@@ -94,6 +94,56 @@ pub struct Settings {
     /// Test knob: an internal error injected at the Nth vertex of a shaded primitive, to
     /// exercise the fallback (the context then passes everything through).
     pub fault: Option<u64>,
+    /// The key combination that switches between stock and cel-shaded while the program runs
+    /// (read from the keyboard at swap time); None: no key.
+    pub toggle_key: Option<ToggleKey>,
+    /// Re-read the settings files when they change (checked at swaps, a few times a second).
+    pub reload: bool,
+}
+
+/// A key combination for `toggle-key`: modifiers and one key named as X names it (its keysym
+/// name: F12, Home, t, ...). Parsed from `shift+f12`, `ctrl+alt+t`, `F11`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ToggleKey {
+    /// Shift held.
+    pub shift: bool,
+    /// Control held.
+    pub ctrl: bool,
+    /// Alt (Mod1) held.
+    pub alt: bool,
+    /// The keysym name, as XStringToKeysym takes it (function keys upper-case: `F12`).
+    pub key: String,
+}
+
+impl ToggleKey {
+    /// Parses `[shift+][ctrl+][alt+]KEY` (case-insensitive modifiers, any order); `off`/`none`
+    /// is Ok(None).
+    pub fn parse(value: &str) -> Result<Option<ToggleKey>, String> {
+        let v = value.trim();
+        if matches!(v, "off" | "none" | "") {
+            return Ok(None);
+        }
+        let mut k = ToggleKey { shift: false, ctrl: false, alt: false, key: String::new() };
+        let parts: Vec<&str> = v.split('+').map(str::trim).collect();
+        let (last, mods) = parts.split_last().expect("split yields at least one piece");
+        for m in mods {
+            match m.to_ascii_lowercase().as_str() {
+                "shift" => k.shift = true,
+                "ctrl" | "control" => k.ctrl = true,
+                "alt" => k.alt = true,
+                other => return Err(format!("unknown modifier '{other}' (valid: shift, ctrl, alt)")),
+            }
+        }
+        if last.is_empty() || !last.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(format!("'{last}' is not a key name"));
+        }
+        // Function keys are written F1..F35 in X's keysym names; people write f12 too.
+        let fkey = last.len() > 1
+            && last[..1].eq_ignore_ascii_case("f")
+            && last[1..].parse::<u32>().is_ok_and(|n| (1..=35).contains(&n));
+        k.key = if fkey { format!("F{}", &last[1..]) } else { last.to_string() };
+        Ok(Some(k))
+    }
 }
 
 impl Default for Settings {
@@ -108,8 +158,21 @@ impl Default for Settings {
             capture_frame: 10,
             capture: None,
             fault: None,
+            toggle_key: Some(ToggleKey { shift: true, ctrl: false, alt: false, key: "F12".into() }),
+            reload: true,
         }
     }
+}
+
+/// One settings file for [`Settings::load_layers`]: what it is (for messages), its name, and
+/// its bytes or why it could not be read.
+pub struct Layer<'a> {
+    /// What kind of file, for messages ("CELGL_CONFIG_FILE", "program settings file").
+    pub what: &'a str,
+    /// Its path as given.
+    pub name: &'a str,
+    /// Its bytes, or why it could not be read.
+    pub bytes: Result<Vec<u8>, String>,
 }
 
 /// One problem found while parsing: printed as a single line.
@@ -207,6 +270,11 @@ pub const KEYS: &[(&str, &str)] = &[
     ("arrays", "on (default) or off: shade vertex-array and buffer draws"),
     ("capture", "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)"),
     ("capture_frame", "which swap to capture, 1 = first (default 10)"),
+    (
+        "toggle-key",
+        "key switching stock/cel-shaded in a running X program, e.g. ctrl+alt+t, or off (default shift+F12)",
+    ),
+    ("reload", "on (default) or off: re-read changed settings files while the program runs"),
     ("fault", "test only: inject an internal error at the Nth shaded vertex (default none)"),
 ];
 
@@ -254,6 +322,14 @@ impl Settings {
                 }
             }
             "lists" => self.lists = on_off(key, value)?,
+            "reload" => self.reload = on_off(key, value)?,
+            "toggle-key" => {
+                self.toggle_key = ToggleKey::parse(value).map_err(|why| {
+                    SettingError::new(format!(
+                        "invalid value '{value}' for toggle-key: {why} (valid: [shift+][ctrl+][alt+]KEY, e.g. shift+F12, or off)"
+                    ))
+                })?
+            }
             "arrays" => self.arrays = on_off(key, value)?,
             "fault" => {
                 self.fault = Some(value.parse::<u64>().map_err(|_| {
@@ -348,14 +424,22 @@ impl Settings {
     /// bytes) on top. Reading the file is the caller's: the shim opens it so that a FIFO or
     /// a device cannot block or flood the host (see `shim/src/config.rs`).
     pub fn load(config: Option<&[u8]>, file: Option<(&str, Result<Vec<u8>, String>)>) -> (Settings, Vec<SettingError>) {
+        let layers: Vec<Layer> =
+            file.into_iter().map(|(name, bytes)| Layer { what: "CELGL_CONFIG_FILE", name, bytes }).collect();
+        Settings::load_layers(config, layers)
+    }
+
+    /// Builds the settings from several files, each applied on top of the ones before it (the
+    /// shim: the general file in the user's config folder, then the program's own, then
+    /// CELGL_CONFIG_FILE), and the `config` list on top of them all.
+    pub fn load_layers(config: Option<&[u8]>, files: Vec<Layer<'_>>) -> (Settings, Vec<SettingError>) {
         let mut s = Settings::default();
         let mut errors = Vec::new();
-        match file {
-            Some((name, Ok(bytes))) => s.apply_file_bytes(name, &bytes, &mut errors),
-            Some((name, Err(why))) => {
-                errors.push(SettingError::new(format!("cannot read CELGL_CONFIG_FILE {name}: {why}")))
+        for f in files {
+            match f.bytes {
+                Ok(bytes) => s.apply_file_bytes(f.name, &bytes, &mut errors),
+                Err(why) => errors.push(SettingError::new(format!("cannot read {} {}: {why}", f.what, f.name))),
             }
-            None => {}
         }
         if let Some(list) = config {
             s.apply_list_bytes(list, &mut errors);
@@ -370,6 +454,42 @@ mod tests {
 
     fn load_list(list: &str) -> (Settings, Vec<SettingError>) {
         Settings::load(Some(list.as_bytes()), None)
+    }
+
+    #[test]
+    fn toggle_key_parses_modifiers_and_function_keys() {
+        let k = |v: &str| ToggleKey::parse(v);
+        assert_eq!(
+            k("shift+f12").unwrap(),
+            Some(ToggleKey { shift: true, ctrl: false, alt: false, key: "F12".into() })
+        );
+        assert_eq!(k("Ctrl+Alt+t").unwrap(), Some(ToggleKey { shift: false, ctrl: true, alt: true, key: "t".into() }));
+        assert_eq!(k("F1").unwrap().unwrap().key, "F1");
+        assert_eq!(k("f").unwrap().unwrap().key, "f"); // the letter, not a function key
+        assert_eq!(k("off").unwrap(), None);
+        assert!(k("hyper+x").is_err());
+        assert!(k("shift+").is_err());
+        let (s, e) = load_list("toggle-key=meta+q");
+        assert_eq!(e.len(), 1);
+        let m = e[0].to_string();
+        assert!(m.contains("toggle-key") && m.contains("meta") && m.contains("shift+F12"), "{m}");
+        assert_eq!(s.toggle_key, Settings::default().toggle_key);
+        assert_eq!(load_list("toggle-key=off").0.toggle_key, None);
+    }
+
+    #[test]
+    fn layers_apply_in_order_and_the_list_wins() {
+        let layer =
+            |name: &'static str, text: &str| Layer { what: "settings file", name, bytes: Ok(text.as_bytes().to_vec()) };
+        let (s, e) = Settings::load_layers(
+            Some(b"mode=vertex"),
+            vec![layer("general", "threshold=0.1\nmode=pixel\nstyle=three-tone"), layer("program", "threshold=0.2")],
+        );
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!((s.threshold, s.mode, s.style), (0.2, Mode::Vertex, Style::ThreeTone));
+        let bad = Layer { what: "program settings file", name: "/x/y.conf", bytes: Err("denied".into()) };
+        let (_, e) = Settings::load_layers(None, vec![bad]);
+        assert_eq!(e[0].to_string(), "celgl: cannot read program settings file /x/y.conf: denied");
     }
 
     #[test]

@@ -38,7 +38,7 @@ pub struct Context {
     pub pending_restore: Option<crate::draw::PendingRestore>,
     /// Counted in [`TRACKING`]: this context's current attributes are being followed.
     tracked: bool,
-    /// mode=off (read once from the settings, not on every call).
+    /// mode=off when the program started (fixed: see `config::started_off`).
     off: bool,
 }
 
@@ -55,7 +55,7 @@ impl Context {
             deferred_execute: None,
             pending_restore: None,
             tracked: false,
-            off: config::settings().mode == celgl::settings::Mode::Off,
+            off: config::started_off(),
         })
     }
 
@@ -203,6 +203,7 @@ fn with_parked<R>(f: impl FnOnce(&mut HashMap<usize, Box<Context>>) -> R) -> R {
 /// Called after a successful MakeCurrent of `key` (0: no context) on this thread.
 pub fn make_current(key: usize) {
     crate::slots::arm();
+    config::install_toggle_signal();
     let _ = THREAD.try_with(|t| {
         let Ok(mut slot) = t.slot.try_borrow_mut() else {
             return;

@@ -86,6 +86,20 @@ impl Gpu {
         t
     }
 
+    /// The ramp changed (the settings were read again): the ramp textures and the programs
+    /// (which hold the ramp's coordinate map) are deleted, made again when next needed.
+    pub fn ramp_changed(&mut self) {
+        for (_, t) in self.color_ramps.drain() {
+            call!(glDeleteTextures(1, &t));
+        }
+        if let Some(t) = self.weight_ramp.take() {
+            call!(glDeleteTextures(1, &t));
+        }
+        if let Some(p) = self.programs.take() {
+            p.delete(&self.glow);
+        }
+    }
+
     /// The ramp of band weights (for per-vertex colours).
     pub fn weight_ramp(&mut self, ramp: &Ramp) -> u32 {
         if let Some(t) = self.weight_ramp {

@@ -736,7 +736,7 @@ export!(
             c.state.list_mode = Some(mode);
             c.lists().begin(list);
             let s = crate::config::settings();
-            if mode == gl::COMPILE_AND_EXECUTE && s.lists && s.mode != celgl::settings::Mode::Off {
+            if mode == gl::COMPILE_AND_EXECUTE && s.lists && !crate::config::started_off() {
                 c.deferred_execute = Some(list);
                 gl::COMPILE
             } else {
@@ -1097,6 +1097,15 @@ export!(
         );
         with_current(|c| c.state.normal_array = normals);
         call!(glInterleavedArrays(format, stride, pointer));
+    }
+);
+
+export!(
+    /// glFinish: the end of a frame for programs without a window (OSMesa), so the toggle
+    /// signal and changed settings files are acted on here as at a swap.
+    fn glFinish() {
+        let _ = std::panic::catch_unwind(crate::config::at_frame);
+        call!(glFinish());
     }
 );
 

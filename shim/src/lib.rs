@@ -15,6 +15,7 @@ pub mod context;
 pub mod draw;
 pub mod gpu;
 pub mod hooks;
+pub mod keys;
 pub mod lists;
 pub mod real;
 pub mod shader;

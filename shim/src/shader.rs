@@ -640,6 +640,15 @@ impl ToonPrograms {
         ToonPrograms { ramp_unit, ramp_map, cache: Default::default() }
     }
 
+    /// Deletes every program (none may be bound: called between draws).
+    pub fn delete(self, g: &glow::Context) {
+        for p in self.cache.into_values().flatten() {
+            // SAFETY: a program this context created; celgl binds programs only around its
+            // draws, so none of these is bound now.
+            unsafe { g.delete_program(p) };
+        }
+    }
+
     /// Binds the program for this variant, building it on first use. False when it cannot be
     /// built (logged once per variant).
     pub fn bind(&mut self, g: &glow::Context, v: &Variant) -> bool {

@@ -31,7 +31,7 @@ fn apply(armed: bool) {
     if !armed {
         return;
     }
-    let off = crate::config::settings().mode == celgl::settings::Mode::Off;
+    let off = crate::config::started_off();
     let none_followed = TRACKING.load(Ordering::Acquire) == 0;
     crate::generated::retarget(crate::real::gl(), off || none_followed, off);
 }

@@ -85,6 +85,11 @@ pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
         })
     };
     let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
+    let _ = std::panic::catch_unwind(|| {
+        crate::config::at_frame();
+        // SAFETY: the program's display, as it passed it to glXSwapBuffers (or null).
+        unsafe { crate::keys::at_glx_swap(dpy) };
+    });
     if let Some(f) = real_glx_swap() {
         // SAFETY: the real function with the caller's arguments.
         unsafe { f(dpy, drawable) }
@@ -108,6 +113,7 @@ pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) 
         })
     };
     let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
+    let _ = std::panic::catch_unwind(crate::config::at_frame);
     match real_egl_swap() {
         // SAFETY: the real function with the caller's arguments.
         Some(f) => unsafe { f(dpy, surface) },

@@ -48,6 +48,16 @@ impl Stats {
     }
 }
 
+/// What the plan gets of the settings: with cel-shading toggled off, mode=off (every draw
+/// as stock, the model still following).
+fn plan_settings(s: &celgl::settings::Settings) -> PlanSettings {
+    let mut p = PlanSettings::from(s);
+    if !config::shading() {
+        p.mode = celgl::settings::Mode::Off;
+    }
+    p
+}
+
 /// The primitive in progress between glBegin and glEnd.
 enum Active {
     Cpu(Box<cpu::Prim>),
@@ -58,6 +68,9 @@ enum Active {
 /// The drawing side of a context.
 pub struct Draw {
     settings: PlanSettings,
+    /// The settings generation these settings, the ramp and the GPU objects were made for
+    /// (see `config::generation`).
+    generation: u32,
     fault: Option<u64>,
     ramp: Ramp,
     gpu: Option<Gpu>,
@@ -92,9 +105,11 @@ impl Draw {
     /// A context's drawing side before its first lit primitive, with the process's settings.
     pub fn new() -> Draw {
         let s = config::settings();
+        let generation = config::generation();
         let ramp = Ramp::new(s.style, s.threshold);
         Draw {
-            settings: PlanSettings::from(s),
+            settings: plan_settings(s),
+            generation,
             fault: s.fault,
             split: split::SplitPath::new(&ramp),
             ramp,
@@ -159,6 +174,25 @@ impl Draw {
         self.gpu.as_mut()
     }
 
+    /// The settings changed (a reload) or shading was toggled: the batch drawn with the old
+    /// ramp, then the settings, the ramp and everything made from it (ramp textures, programs)
+    /// made again from the new ones, lazily as draws need them.
+    fn reconfigure(&mut self, st: &GlState) {
+        self.split.flush(st);
+        self.generation = config::generation();
+        let s = config::settings();
+        self.settings = plan_settings(s);
+        self.fault = s.fault;
+        let ramp = Ramp::new(s.style, s.threshold);
+        if ramp != self.ramp {
+            self.split = split::SplitPath::new(&ramp);
+            if let Some(g) = self.gpu.as_mut() {
+                g.ramp_changed();
+            }
+            self.ramp = ramp;
+        }
+    }
+
     /// The program binds or deletes a texture name (see `Gpu::program_uses_texture`).
     pub fn program_uses_texture(&mut self, name: u32) {
         if let Some(g) = self.gpu.as_mut() {
@@ -173,6 +207,9 @@ impl Draw {
 
     /// The plan for a draw, with its pass-through counted and its note logged.
     fn decide(&mut self, st: &GlState, kind: DrawKind) -> Option<Plan> {
+        if self.generation != config::generation() && self.active.is_none() && self.bound.is_none() {
+            self.reconfigure(st);
+        }
         let settings = self.settings;
         let d = plan::plan(settings, st, kind, ShimFacts { draw: self, st });
         match d {

@@ -1,0 +1,211 @@
+//! Changing celgl in a running program: SIGUSR1 and the toggle key switch between stock and
+//! cel-shaded, a settings file is read again when it changes, and settings files are found
+//! per program in the user's config folder.
+//!
+//! The program (tests/programs/live.c, toggle_key.c) draws one lit quad with L.n = 0.8 and
+//! prints its centre pixel each frame. The expectations are independent of celgl: GL's own
+//! lighting for stock (diffuse factor 0.8), and the seed's colours for cel-shaded (lit:
+//! C_i = a_g a_m + d_l d_m; shadow: C_s = a_g a_m), from GL's default ambient terms.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Builds a test program once per test process (tests run in parallel threads).
+fn program(name: &str, libs: &[&str]) -> PathBuf {
+    static BUILT: std::sync::Mutex<Vec<(String, PathBuf)>> = std::sync::Mutex::new(Vec::new());
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = built.iter().find(|(n, _)| n == name) {
+        return p.clone();
+    }
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/programs/{name}.c"));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-live");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bin = dir.join(name);
+    celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], libs).unwrap_or_else(|e| panic!("{e}"));
+    built.push((name.to_string(), bin.clone()));
+    bin
+}
+
+fn shim() -> PathBuf {
+    std::env::var_os("CELGL_TEST_SHIM")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release/libcelgl_shim.so"))
+}
+
+/// A fresh folder (also the config home, so no user's settings files apply).
+fn scratch(test: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "celgl-live-{test}-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const LIT: [f64; 3] = [0.04 + 0.8, 0.04 + 0.4, 0.04 + 0.2];
+const SHADOW: [f64; 3] = [0.04; 3];
+const STOCK: [f64; 3] = [0.04 + 0.8 * 0.8, 0.04 + 0.8 * 0.4, 0.04 + 0.8 * 0.2];
+
+/// Runs a program with the shim and `env`; the frames' centre pixels, and stderr.
+fn run(bin: &Path, args: &[&str], env: &[(&str, &str)], home: &Path) -> (Vec<[u8; 3]>, String) {
+    let mut cmd = Command::new(bin);
+    cmd.args(args)
+        .env("LD_PRELOAD", shim())
+        .env("XDG_CONFIG_HOME", home)
+        .env_remove("CELGL_CONFIG")
+        .env_remove("CELGL_CONFIG_FILE")
+        .stdin(Stdio::null());
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{} {args:?} failed: {:?}\n{stdout}{stderr}", bin.display(), out.status);
+    let frames = stdout
+        .lines()
+        .filter_map(|l| {
+            let v: Vec<u8> = l.strip_prefix("frame ")?.split(' ').skip(1).filter_map(|x| x.parse().ok()).collect();
+            (v.len() == 3).then(|| [v[0], v[1], v[2]])
+        })
+        .collect();
+    (frames, stderr)
+}
+
+/// Whether a pixel is the colour `c` (0..1), to within GL's conversion (1/255, either way it
+/// rounds).
+fn is(px: [u8; 3], c: [f64; 3]) -> bool {
+    px.iter().zip(c).all(|(&p, c)| (p as f64 - c * 255.0).abs() <= 1.0)
+}
+
+#[track_caller]
+fn expect(frames: &[[u8; 3]], want: &[(&str, [f64; 3])], stderr: &str) {
+    assert_eq!(frames.len(), want.len(), "frames {frames:?}\n{stderr}");
+    for (i, (px, (name, c))) in frames.iter().zip(want).enumerate() {
+        assert!(is(*px, *c), "frame {}: {px:?} is not {name} {c:?} (frames {frames:?})\n{stderr}", i + 1);
+    }
+}
+
+#[test]
+fn sigusr1_toggles_between_stock_and_cel_shaded() {
+    let home = scratch("signal");
+    let bin = program("live", &["OSMesa"]);
+    let (f, err) = run(&bin, &["signal"], &[], &home);
+    expect(&f, &[("lit", LIT), ("stock", STOCK), ("lit", LIT)], &err);
+    assert!(err.is_empty(), "celgl must stay silent: {err}");
+}
+
+#[test]
+fn a_changed_settings_file_is_read_again() {
+    let home = scratch("reload");
+    let bin = program("live", &["OSMesa"]);
+    let file = home.join("settings.conf");
+    std::fs::write(&file, "threshold=0.5\n").unwrap();
+    let f = file.to_str().unwrap();
+    // L.n = 0.8: lit under threshold 0.5, shadow under 0.9.
+    let (frames, err) = run(&bin, &["file", f, "threshold=0.9\n"], &[("CELGL_CONFIG_FILE", f)], &home);
+    expect(&frames, &[("lit", LIT), ("shadow", SHADOW)], &err);
+    // A live mode=off draws as stock (the model keeps following, so it could come back).
+    std::fs::write(&file, "threshold=0.5\n").unwrap();
+    let (frames, err) = run(&bin, &["file", f, "mode=off\n"], &[("CELGL_CONFIG_FILE", f)], &home);
+    expect(&frames, &[("lit", LIT), ("stock", STOCK)], &err);
+    // reload=off: the change is not seen.
+    std::fs::write(&file, "reload=off\n").unwrap();
+    let (frames, err) = run(&bin, &["file", f, "threshold=0.9\n"], &[("CELGL_CONFIG_FILE", f)], &home);
+    expect(&frames, &[("lit", LIT), ("lit", LIT)], &err);
+    // Bad text in the new file: one line naming the setting, the rest applies.
+    std::fs::write(&file, "threshold=0.5\n").unwrap();
+    let (frames, err) = run(&bin, &["file", f, "threshold=0.9\nstyle=bogus\n"], &[("CELGL_CONFIG_FILE", f)], &home);
+    expect(&frames, &[("lit", LIT), ("shadow", SHADOW)], &err);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("style") && err.contains("two-tone"), "{err}");
+}
+
+#[test]
+fn mode_off_at_start_stays_off() {
+    // Under mode=off from the start the state calls were never followed: shading cannot be
+    // turned on correctly later, so it is not (at a window-system swap celgl says so; this
+    // program has none, and under mode=off its glFinish goes straight to the driver).
+    let home = scratch("started-off");
+    let bin = program("live", &["OSMesa"]);
+    let file = home.join("settings.conf");
+    std::fs::write(&file, "mode=off\n").unwrap();
+    let f = file.to_str().unwrap();
+    let (frames, err) = run(&bin, &["file", f, "mode=vertex\n"], &[("CELGL_CONFIG_FILE", f)], &home);
+    expect(&frames, &[("stock", STOCK), ("stock", STOCK)], &err);
+}
+
+#[test]
+fn settings_files_per_program_in_the_config_folder() {
+    let home = scratch("xdg");
+    let bin = program("live", &["OSMesa"]);
+    let dir = home.join("celgl");
+    std::fs::create_dir_all(&dir).unwrap();
+    // The general file alone.
+    std::fs::write(dir.join("celgl.conf"), "threshold=0.9\n").unwrap();
+    let (f, err) = run(&bin, &["once"], &[], &home);
+    expect(&f, &[("shadow", SHADOW)], &err);
+    // The program's own file (named after argv[0]) over the general one.
+    std::fs::write(dir.join("live.conf"), "# for live\nthreshold=0.5\n").unwrap();
+    let (f, err) = run(&bin, &["once"], &[], &home);
+    expect(&f, &[("lit", LIT)], &err);
+    // CELGL_CONFIG over both; another program's file does not apply.
+    let (f, err) = run(&bin, &["once"], &[("CELGL_CONFIG", "threshold=0.9")], &home);
+    expect(&f, &[("shadow", SHADOW)], &err);
+    std::fs::remove_file(dir.join("live.conf")).unwrap();
+    std::fs::write(dir.join("other.conf"), "threshold=0.5\n").unwrap();
+    let (f, err) = run(&bin, &["once"], &[], &home);
+    expect(&f, &[("shadow", SHADOW)], &err);
+    // A bad line names the file and the line.
+    std::fs::write(dir.join("live.conf"), "threshold=0.5\nbands=x=y\n").unwrap();
+    let (f, err) = run(&bin, &["once"], &[], &home);
+    expect(&f, &[("lit", LIT)], &err);
+    assert!(err.contains("live.conf:2"), "{err}");
+}
+
+/// A private Xvfb (display number from -displayfd), ended on drop.
+struct Xvfb(std::process::Child, String);
+
+impl Xvfb {
+    fn start() -> Option<Xvfb> {
+        use std::io::BufRead;
+        let mut c = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        let mut line = String::new();
+        std::io::BufReader::new(c.stdout.take()?).read_line(&mut line).ok()?;
+        let n: u32 = line.trim().parse().ok()?;
+        Some(Xvfb(c, format!(":{n}")))
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        // SAFETY: signalling our own child process by its pid.
+        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn the_toggle_key_switches_a_glx_program() {
+    let home = scratch("key");
+    let bin = program("toggle_key", &["GL", "X11", "dl"]);
+    let x = Xvfb::start().expect("Xvfb (apt-get install xvfb)");
+    let (f, err) = run(&bin, &[], &[("DISPLAY", &x.1)], &home);
+    expect(&f, &[("lit", LIT), ("stock", STOCK), ("lit", LIT)], &err);
+    // toggle-key=off: the same presses change nothing.
+    let (f, err) = run(&bin, &[], &[("DISPLAY", &x.1), ("CELGL_CONFIG", "toggle-key=off")], &home);
+    expect(&f, &[("lit", LIT), ("lit", LIT), ("lit", LIT)], &err);
+    // Another combination: Shift+F12 is then not it.
+    let (f, err) = run(&bin, &[], &[("DISPLAY", &x.1), ("CELGL_CONFIG", "toggle-key=ctrl+F11")], &home);
+    expect(&f, &[("lit", LIT), ("lit", LIT), ("lit", LIT)], &err);
+}
