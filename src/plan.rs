@@ -64,10 +64,11 @@ pub struct Driver {
 pub trait Facts {
     /// The driver's capabilities; None when it lacks what celgl's own GL objects need.
     fn driver(&mut self) -> Option<Driver>;
-    /// Whether the texture of `target` bound on unit `unit` is complete. GL samples an
-    /// incomplete texture (texture 0, a name with no image, a mipmap filter without the
-    /// mipmaps) as if texturing were off on that unit; the toon program must do the same.
-    fn texture_complete(&mut self, unit: usize, target: crate::shading::TexTarget) -> bool;
+    /// The base format of the texture of `target` bound on unit `unit`, None when it is
+    /// incomplete. GL samples an incomplete texture (texture 0, a name with no image, a
+    /// mipmap filter without the mipmaps) as if texturing were off on that unit, and combines
+    /// a complete one by its base format; the toon program must do the same.
+    fn texture_format(&mut self, unit: usize, target: crate::shading::TexTarget) -> Option<crate::shading::TexFormat>;
 }
 
 impl<F: FnMut() -> Option<Driver>> Facts for F {
@@ -75,8 +76,12 @@ impl<F: FnMut() -> Option<Driver>> Facts for F {
         self()
     }
 
-    fn texture_complete(&mut self, _unit: usize, _target: crate::shading::TexTarget) -> bool {
-        true
+    fn texture_format(
+        &mut self,
+        _unit: usize,
+        _target: crate::shading::TexTarget,
+    ) -> Option<crate::shading::TexFormat> {
+        Some(crate::shading::TexFormat::Rgba)
     }
 }
 
@@ -277,8 +282,9 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     let program_key = |facts: &mut dyn Facts| {
         let mut k = key;
         for (i, u) in key.textured_units() {
-            if !facts.texture_complete(i, u.target) {
-                k = k.without_unit(i);
+            match facts.texture_format(i, u.target) {
+                Some(f) => k.units[i].format = f,
+                None => k = k.without_unit(i),
             }
         }
         k
@@ -611,8 +617,8 @@ mod tests {
             Some(GOOD)
         }
 
-        fn texture_complete(&mut self, unit: usize, _target: TexTarget) -> bool {
-            unit != 0
+        fn texture_format(&mut self, unit: usize, _target: TexTarget) -> Option<crate::shading::TexFormat> {
+            (unit != 0).then_some(crate::shading::TexFormat::Alpha)
         }
     }
 

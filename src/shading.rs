@@ -108,6 +108,112 @@ pub enum TexEnv {
     Blend,
 }
 
+/// The base format of a unit's texture, which decides how its texel combines with the
+/// fragment (GL 2.1 tables 3.22-3.23). Known only to the program path, which asks the driver
+/// per draw; from the model alone it is `Rgba`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TexFormat {
+    /// GL_ALPHA: no colour components (the fragment keeps its colour).
+    Alpha,
+    /// GL_LUMINANCE (and depth textures, sampled as luminance by default): no alpha.
+    Luminance,
+    /// GL_LUMINANCE_ALPHA.
+    LuminanceAlpha,
+    /// GL_INTENSITY: one value for all four components.
+    Intensity,
+    /// GL_RGB: no alpha.
+    Rgb,
+    /// GL_RGBA.
+    Rgba,
+}
+
+impl TexFormat {
+    /// The base format of a texture's internal format (the value of
+    /// GL_TEXTURE_INTERNAL_FORMAT: 1-4, a base or sized format of GL 1.x-2.1, or a compressed
+    /// one); None for one this table does not know.
+    pub fn of_internal(f: u32) -> Option<TexFormat> {
+        use crate::gl::prefixed as g;
+        Some(match f {
+            g::GL_ALPHA | g::GL_ALPHA4 | g::GL_ALPHA8 | g::GL_ALPHA12 | g::GL_ALPHA16 | g::GL_COMPRESSED_ALPHA => {
+                TexFormat::Alpha
+            }
+            1
+            | g::GL_LUMINANCE
+            | g::GL_LUMINANCE4
+            | g::GL_LUMINANCE8
+            | g::GL_LUMINANCE12
+            | g::GL_LUMINANCE16
+            | g::GL_COMPRESSED_LUMINANCE
+            | g::GL_SLUMINANCE
+            | g::GL_SLUMINANCE8
+            | g::GL_COMPRESSED_SLUMINANCE
+            | g::GL_DEPTH_COMPONENT
+            | g::GL_DEPTH_COMPONENT16
+            | g::GL_DEPTH_COMPONENT24
+            | g::GL_DEPTH_COMPONENT32 => TexFormat::Luminance,
+            2
+            | g::GL_LUMINANCE_ALPHA
+            | g::GL_LUMINANCE4_ALPHA4
+            | g::GL_LUMINANCE6_ALPHA2
+            | g::GL_LUMINANCE8_ALPHA8
+            | g::GL_LUMINANCE12_ALPHA4
+            | g::GL_LUMINANCE12_ALPHA12
+            | g::GL_LUMINANCE16_ALPHA16
+            | g::GL_COMPRESSED_LUMINANCE_ALPHA
+            | g::GL_SLUMINANCE_ALPHA
+            | g::GL_SLUMINANCE8_ALPHA8
+            | g::GL_COMPRESSED_SLUMINANCE_ALPHA => TexFormat::LuminanceAlpha,
+            g::GL_INTENSITY
+            | g::GL_INTENSITY4
+            | g::GL_INTENSITY8
+            | g::GL_INTENSITY12
+            | g::GL_INTENSITY16
+            | g::GL_COMPRESSED_INTENSITY => TexFormat::Intensity,
+            3
+            | g::GL_RGB
+            | g::GL_R3_G3_B2
+            | g::GL_RGB4
+            | g::GL_RGB5
+            | g::GL_RGB8
+            | g::GL_RGB10
+            | g::GL_RGB12
+            | g::GL_RGB16
+            | g::GL_COMPRESSED_RGB
+            | g::GL_SRGB
+            | g::GL_SRGB8
+            | g::GL_COMPRESSED_SRGB => TexFormat::Rgb,
+            4
+            | g::GL_RGBA
+            | g::GL_RGBA2
+            | g::GL_RGBA4
+            | g::GL_RGB5_A1
+            | g::GL_RGBA8
+            | g::GL_RGB10_A2
+            | g::GL_RGBA12
+            | g::GL_RGBA16
+            | g::GL_COMPRESSED_RGBA
+            | g::GL_SRGB_ALPHA
+            | g::GL_SRGB8_ALPHA8
+            | g::GL_COMPRESSED_SRGB_ALPHA => TexFormat::Rgba,
+            _ => return None,
+        })
+    }
+
+    /// The base format from the component sizes the driver reports (red, alpha, luminance,
+    /// intensity; for a format [`TexFormat::of_internal`] does not know, e.g. S3TC).
+    pub fn of_sizes(red: i32, alpha: i32, luminance: i32, intensity: i32) -> TexFormat {
+        match () {
+            _ if intensity > 0 => TexFormat::Intensity,
+            _ if luminance > 0 && alpha > 0 => TexFormat::LuminanceAlpha,
+            _ if luminance > 0 => TexFormat::Luminance,
+            _ if red > 0 && alpha > 0 => TexFormat::Rgba,
+            _ if red > 0 => TexFormat::Rgb,
+            _ if alpha > 0 => TexFormat::Alpha,
+            _ => TexFormat::Luminance, // depth
+        }
+    }
+}
+
 /// Texture coordinate generation of one coordinate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TexGen {
@@ -134,11 +240,14 @@ pub struct UnitKey {
     pub env: TexEnv,
     /// Generation of S, T, R, Q (all Off when the unit samples nothing).
     pub texgen: [TexGen; 4],
+    /// The texture's base format (set by the program path, see [`TexFormat`]).
+    pub format: TexFormat,
 }
 
 impl UnitKey {
     /// A unit that samples nothing.
-    pub const NONE: UnitKey = UnitKey { target: TexTarget::None, env: TexEnv::Modulate, texgen: [TexGen::Off; 4] };
+    pub const NONE: UnitKey =
+        UnitKey { target: TexTarget::None, env: TexEnv::Modulate, texgen: [TexGen::Off; 4], format: TexFormat::Rgba };
 }
 
 /// The fog equation.
@@ -305,7 +414,7 @@ fn unit_key(u: &crate::state::TexUnit) -> UnitKey {
         (true, gl::REFLECTION_MAP) => TexGen::ReflectionMap,
         (true, _) => TexGen::EyeLinear,
     });
-    UnitKey { target, env, texgen }
+    UnitKey { target, env, texgen, format: TexFormat::Rgba }
 }
 
 /// What the toon program cannot reproduce in this state: a texture past [`KEY_UNITS`], a

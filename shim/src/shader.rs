@@ -9,7 +9,9 @@
 //! The band weight comes from the same ramp texture as the CPU path, so the boundary and the
 //! colours are the same.
 
-use celgl::shading::{ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, TexEnv, TexGen, TexTarget, UnitKey};
+use celgl::shading::{
+    ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, TexEnv, TexFormat, TexGen, TexTarget, UnitKey,
+};
 use glow::HasContext;
 use std::fmt::Write as _;
 
@@ -588,17 +590,47 @@ fn texturing(key: &ShadingKey) -> (String, String) {
         let (ty, sample) = sampler(&u, i);
         writeln!(decl, "uniform {ty} u_tex{i};").expect(w);
         writeln!(apply, "    vec4 tx{i} = {sample};").expect(w);
-        let x = format!("tx{i}");
-        let op = match u.env {
-            TexEnv::Modulate => format!("    c *= {x};\n"),
-            TexEnv::Replace => format!("    c = {x};\n"),
-            TexEnv::Decal => format!("    c = vec4(mix(c.rgb, {x}.rgb, {x}.a), c.a);\n"),
-            TexEnv::Add => format!("    c = vec4(min(c.rgb + {x}.rgb, 1.0), c.a * {x}.a);\n"),
-            TexEnv::Blend => format!("    c = vec4(mix(c.rgb, gl_TextureEnvColor[{i}].rgb, {x}.rgb), c.a * {x}.a);\n"),
-        };
-        apply.push_str(&op);
+        apply.push_str(&tex_env(u.env, u.format, &format!("tx{i}"), i));
     }
     (decl, apply)
+}
+
+/// One unit's texture environment on the colour `c`, by the texture's base format (GL 2.1
+/// tables 3.22-3.23), with `x` the sampled texel as GLSL gives it: (0, 0, 0, A) for ALPHA,
+/// (L, L, L, 1) for LUMINANCE, (L, L, L, A), (I, I, I, I), (R, G, B, 1), (R, G, B, A). A
+/// format without colour leaves the colour, one without alpha the alpha (except INTENSITY,
+/// whose alpha is I), and DECAL (defined for RGB and RGBA only) mixes by the texel's alpha.
+fn tex_env(env: TexEnv, format: TexFormat, x: &str, i: usize) -> String {
+    match (env, format) {
+        (TexEnv::Modulate, TexFormat::Rgba) => return format!("    c *= {x};\n"),
+        (TexEnv::Replace, TexFormat::Rgba) => return format!("    c = {x};\n"),
+        _ => {}
+    }
+    let no_colour = format == TexFormat::Alpha;
+    let no_alpha = matches!(format, TexFormat::Luminance | TexFormat::Rgb);
+    let intensity = format == TexFormat::Intensity;
+    let cc = format!("gl_TextureEnvColor[{i}]");
+    let (rgb, a) = match env {
+        TexEnv::Modulate => (format!("c.rgb * {x}.rgb"), format!("c.a * {x}.a")),
+        TexEnv::Replace => (format!("{x}.rgb"), format!("{x}.a")),
+        TexEnv::Decal => (format!("mix(c.rgb, {x}.rgb, {x}.a)"), "c.a".to_string()),
+        TexEnv::Add => (
+            format!("min(c.rgb + {x}.rgb, 1.0)"),
+            if intensity { format!("min(c.a + {x}.a, 1.0)") } else { format!("c.a * {x}.a") },
+        ),
+        TexEnv::Blend => (
+            format!("mix(c.rgb, {cc}.rgb, {x}.rgb)"),
+            if intensity { format!("mix(c.a, {cc}.a, {x}.a)") } else { format!("c.a * {x}.a") },
+        ),
+    };
+    let rgb = if no_colour && env != TexEnv::Decal { "c.rgb".to_string() } else { rgb };
+    let a = if no_alpha && env != TexEnv::Decal { "c.a".to_string() } else { a };
+    match (rgb.as_str(), a.as_str()) {
+        ("c.rgb", "c.a") => String::new(),
+        ("c.rgb", a) => format!("    c.a = {a};\n"),
+        (rgb, "c.a") => format!("    c.rgb = {rgb};\n"),
+        (rgb, a) => format!("    c = vec4({rgb}, {a});\n"),
+    }
 }
 
 /// The sampler type and the sampling expression of unit `i` (projective where GL divides by

@@ -484,20 +484,21 @@ impl plan::Facts for ShimFacts<'_> {
         self.draw.gpu().map(|g| Driver { multitexture: true, max_units: g.max_units, glsl: g.glsl })
     }
 
-    fn texture_complete(&mut self, unit: usize, target: TexTarget) -> bool {
-        texture_complete(self.st, unit, target)
+    fn texture_format(&mut self, unit: usize, target: TexTarget) -> Option<celgl::shading::TexFormat> {
+        texture_format(self.st, unit, target)
     }
 }
 
-/// Whether the texture of `target` bound on unit `unit` is complete, asked of the driver: its
-/// base level has an image (a cube map: its +X face), and under a mipmap filter (without
-/// GL_GENERATE_MIPMAP) the next level and the 1x1 level exist too. (A full chain check would
-/// cost a query per level on every draw; a missing chain is missing from level 1 on in
-/// practice.)
-fn texture_complete(st: &GlState, unit: usize, target: TexTarget) -> bool {
+/// The base format of the texture of `target` bound on unit `unit`, None when it is not
+/// complete, asked of the driver: complete when its base level has an image (a cube map: its
+/// +X face), and under a mipmap filter (without GL_GENERATE_MIPMAP) the next level and the 1x1
+/// level exist too. (A full chain check would cost a query per level on every draw; a missing
+/// chain is missing from level 1 on in practice.) The format is the base level's.
+fn texture_format(st: &GlState, unit: usize, target: TexTarget) -> Option<celgl::shading::TexFormat> {
     use celgl::gl as e;
+    use celgl::shading::TexFormat;
     let (bind, image) = match target {
-        TexTarget::None => return false,
+        TexTarget::None => return None,
         TexTarget::D1 => (e::TEXTURE_1D, e::TEXTURE_1D),
         TexTarget::D2 => (e::TEXTURE_2D, e::TEXTURE_2D),
         TexTarget::D3 => (e::TEXTURE_3D, e::TEXTURE_3D),
@@ -529,15 +530,28 @@ fn texture_complete(st: &GlState, unit: usize, target: TexTarget) -> bool {
     let (w, h) = (level(base, e::TEXTURE_WIDTH), level(base, e::TEXTURE_HEIGHT));
     let d = if target == TexTarget::D3 { level(base, e::TEXTURE_DEPTH) } else { 1 };
     if w <= 0 || h <= 0 || d <= 0 {
-        return false;
+        return None;
     }
     let min = tex(e::TEXTURE_MIN_FILTER) as u32;
-    if min == e::NEAREST || min == e::LINEAR || tex(e::GENERATE_MIPMAP) != 0 {
-        return true;
+    if min != e::NEAREST && min != e::LINEAR && tex(e::GENERATE_MIPMAP) == 0 {
+        let top = base + (31 - (w.max(h).max(d) as u32).leading_zeros()) as i32; // the 1x1 level
+        let last = top.min(tex(e::TEXTURE_MAX_LEVEL));
+        let chain =
+            [base + 1, last].iter().filter(|&&l| l > base && l <= last).all(|&l| level(l, e::TEXTURE_WIDTH) > 0);
+        if !chain {
+            return None;
+        }
     }
-    let top = base + (31 - (w.max(h).max(d) as u32).leading_zeros()) as i32; // the 1x1 level
-    let last = top.min(tex(e::TEXTURE_MAX_LEVEL));
-    [base + 1, last].iter().filter(|&&l| l > base && l <= last).all(|&l| level(l, e::TEXTURE_WIDTH) > 0)
+    let internal = level(base, e::TEXTURE_INTERNAL_FORMAT) as u32;
+    Some(TexFormat::of_internal(internal).unwrap_or_else(|| {
+        let size = |p| level(base, p);
+        TexFormat::of_sizes(
+            size(e::TEXTURE_RED_SIZE),
+            size(e::TEXTURE_ALPHA_SIZE),
+            size(e::TEXTURE_LUMINANCE_SIZE),
+            size(e::TEXTURE_INTENSITY_SIZE),
+        )
+    }))
 }
 
 #[inline]
