@@ -2,6 +2,7 @@
 
 mod bench;
 mod demo;
+mod elf;
 mod image;
 mod procs;
 mod snap;
@@ -82,6 +83,25 @@ pub fn shim_path() -> Result<PathBuf, String> {
         });
     }
     Ok(p)
+}
+
+/// The shim for running `prog`: [`shim_path`] for a 64-bit program (or a script, whose
+/// interpreter is taken to be the machine's own class), the 32-bit shim for a 32-bit one.
+pub fn shim_for(prog: &str) -> Result<PathBuf, String> {
+    let file = elf::resolve(prog);
+    if file.as_deref().and_then(elf::class) != Some(32) {
+        return shim_path();
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this program's path: {e}"))?;
+    let tried = elf::shim32_candidates(&exe);
+    let p = tried.iter().find(|p| p.exists()).ok_or_else(|| {
+        format!(
+            "{prog} is a 32-bit program and the 32-bit shim is not built (looked for {}); build it with              `rustup target add i686-unknown-linux-gnu && cargo build --release --target i686-unknown-linux-gnu              -p celgl_shim -p celgl-sameseed` (needs gcc-multilib), or set CELGL_SHIM32",
+            tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        )
+    })?;
+    preloadable(p)?;
+    Ok(p.clone())
 }
 
 /// The dynamic loader splits LD_PRELOAD on spaces and colons, so a shim whose path has one is
@@ -174,7 +194,7 @@ fn run(mut args: Vec<String>) -> Result<ExitCode, String> {
         return Err(format!("unexpected argument '{extra}' before --"));
     }
     let prog = args.get(dd + 1).ok_or("no PROGRAM after --")?;
-    let shim = shim_path()?;
+    let shim = shim_for(prog)?;
     let err = Command::new(prog).args(&args[dd + 2..]).envs(preload_env(&[&shim], &sets)).exec();
     Err(format!("cannot run {prog}: {err}"))
 }

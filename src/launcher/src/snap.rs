@@ -4,7 +4,7 @@
 
 use crate::image::{read_png, write_grid};
 use crate::procs::{catch_stop_signals, check_stop, end_group, own_group_dying_with_us, Group, Watchdog};
-use crate::{preload_env, sameseed_path, shim_path};
+use crate::{preload_env, sameseed_path};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
@@ -138,7 +138,7 @@ pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> 
     let prog = rest.get(1).ok_or("no PROGRAM after --")?.clone();
     let pargs = rest[2..].to_vec();
     // Before anything starts: a shim that cannot be preloaded is refused.
-    let shim = shim_path()?;
+    let shim = crate::shim_for(&prog)?;
     // Both runs see the same wall clock and pid at start, so that a program seeding its scene
     // from them (the xscreensaver hacks: gettimeofday and getpid) draws the same scene twice.
     let sameseed = if same_seed { Some(sameseed_path(&shim)?) } else { None };
