@@ -91,6 +91,9 @@ pub struct Settings {
     pub capture_frame: u32,
     /// PNG file for the captured frame; a report goes beside it (FILE.txt).
     pub capture: Option<String>,
+    /// A report of what the program draws with and what celgl did, rewritten at swaps (at
+    /// most once a second) to this file (`celgl doctor` reads it).
+    pub report: Option<String>,
     /// Test knob: an internal error injected at the Nth vertex of a shaded primitive, to
     /// exercise the fallback (the context then passes everything through).
     pub fault: Option<u64>,
@@ -157,6 +160,7 @@ impl Default for Settings {
             arrays: true,
             capture_frame: 10,
             capture: None,
+            report: None,
             fault: None,
             toggle_key: Some(ToggleKey { shift: true, ctrl: false, alt: false, key: "F12".into() }),
             reload: true,
@@ -270,6 +274,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("arrays", "on (default) or off: shade vertex-array and buffer draws"),
     ("capture", "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)"),
     ("capture_frame", "which swap to capture, 1 = first (default 10)"),
+    ("report", "a file to write, at swaps (once a second), what the program draws with and what celgl did"),
     (
         "toggle-key",
         "key switching stock/cel-shaded in a running X program, e.g. ctrl+alt+t, or off (default shift+F12)",
@@ -337,6 +342,7 @@ impl Settings {
                 })?)
             }
             "capture" => self.capture = (!value.is_empty()).then(|| value.to_string()),
+            "report" => self.report = (!value.is_empty()).then(|| value.to_string()),
             "capture_frame" => match value.parse::<u32>() {
                 Ok(n) if n >= 1 => self.capture_frame = n,
                 _ => {

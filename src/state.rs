@@ -211,6 +211,7 @@ struct SavedAttrib {
     cull_face_mode: GLenum,
     color_sum: bool,
     fog: bool,
+    blend: bool,
     fog_mode: GLenum,
     fog_coord: bool,
 }
@@ -244,6 +245,8 @@ pub struct GlState {
     pub color_epoch: u64,
     /// GL_FOG enable.
     pub fog: bool,
+    /// GL_BLEND enable (not used for shading: for the census of what a program uses).
+    pub blend: bool,
     /// GL_FOG_MODE (GL_EXP by default).
     pub fog_mode: GLenum,
     /// GL_FOG_COORD_SRC is GL_FOG_COORD (not the fragment depth).
@@ -286,6 +289,7 @@ impl Default for GlState {
             list_mode: None,
             color_epoch: 0,
             fog: false,
+            blend: false,
             fog_mode: gl::EXP,
             fog_coord: false,
             program: 0,
@@ -343,6 +347,7 @@ impl GlState {
             gl::CULL_FACE => self.cull_face = on,
             gl::COLOR_SUM => self.color_sum = on,
             gl::FOG => self.fog = on,
+            gl::BLEND => self.blend = on,
             c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => {
                 self.units[self.active_texture].texgen[(c - gl::TEXTURE_GEN_S) as usize] = on
             }
@@ -555,6 +560,7 @@ impl GlState {
             cull_face_mode: self.cull_face_mode,
             color_sum: self.color_sum,
             fog: self.fog,
+            blend: self.blend,
             fog_mode: self.fog_mode,
             fog_coord: self.fog_coord,
         });
@@ -591,6 +597,9 @@ impl GlState {
                 // The enable group holds no bindings.
                 self.units.iter_mut().zip(bound).for_each(|(u, b)| u.bound = b);
             }
+        }
+        if m & (gl::ENABLE_BIT | gl::COLOR_BUFFER_BIT) != 0 {
+            self.blend = s.blend;
         }
         if m & gl::ENABLE_BIT != 0 {
             self.cull_face = s.cull_face;
@@ -746,6 +755,18 @@ mod tests {
 
     fn close(a: Vec4, b: Vec4) -> bool {
         (a - b).abs().max_element() < 1e-5
+    }
+
+    #[test]
+    fn blend_is_saved_by_the_enable_and_colour_buffer_groups_only() {
+        for (mask, kept) in [(gl::ENABLE_BIT, true), (gl::COLOR_BUFFER_BIT, true), (gl::LIGHTING_BIT, false)] {
+            let mut s = GlState::default();
+            s.set_enabled(gl::BLEND, true);
+            s.push_attrib(mask);
+            s.set_enabled(gl::BLEND, false);
+            s.pop_attrib();
+            assert_eq!(s.blend, kept, "mask {mask:#x}");
+        }
     }
 
     #[test]

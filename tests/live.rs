@@ -209,3 +209,55 @@ fn the_toggle_key_switches_a_glx_program() {
     let (f, err) = run(&bin, &[], &[("DISPLAY", &x.1), ("CELGL_CONFIG", "toggle-key=ctrl+F11")], &home);
     expect(&f, &[("lit", LIT), ("lit", LIT), ("lit", LIT)], &err);
 }
+
+/// `report=`: written at the first swap (and then once a second), with what the program drew.
+/// toggle_key.c draws one lit glBegin/glEnd quad before its first swap, with one light.
+#[test]
+fn the_report_counts_what_the_program_drew() {
+    let home = scratch("report");
+    let bin = program("toggle_key", &["GL", "X11", "dl"]);
+    let x = Xvfb::start().expect("Xvfb (apt-get install xvfb)");
+    let report = home.join("report.txt");
+    let config = format!("report={},toggle-key=off", report.display());
+    run(&bin, &[], &[("DISPLAY", &x.1), ("CELGL_CONFIG", &config)], &home);
+    let r = std::fs::read_to_string(&report).unwrap();
+    for line in [
+        "frames: 1\n",
+        "contexts: 1\n",
+        "threads: 1\n",
+        "draws_immediate: 1 (1 lit)\n",
+        "draws_lists: 0 (0 lit)\n",
+        "lights_max: 1\n",
+        "immediate_split: 1\n",
+    ] {
+        assert!(r.contains(line), "{line:?} missing in\n{r}");
+    }
+    assert!(!r.contains("passed:"), "{r}");
+}
+
+/// `celgl doctor` on glxgears (its gears are display lists, flat-shaded, one light: see its
+/// source), on a private display.
+#[test]
+fn doctor_tells_what_glxgears_uses() {
+    if !Path::new("/usr/bin/glxgears").exists() {
+        panic!("glxgears missing (apt-get install mesa-utils)");
+    }
+    let x = Xvfb::start().expect("Xvfb (apt-get install xvfb)");
+    let home = scratch("doctor");
+    let celgl = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release/celgl");
+    let out = Command::new(celgl)
+        .args(["doctor", "--seconds", "1.5", "--", "glxgears"])
+        .env("DISPLAY", &x.1)
+        .env("XDG_CONFIG_HOME", &home)
+        .env_remove("CELGL_CONFIG")
+        .output()
+        .unwrap();
+    let t = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{t}{}", String::from_utf8_lossy(&out.stderr));
+    let lists = t.lines().find(|l| l.contains("glCallList(s) runs")).unwrap_or_else(|| panic!("{t}"));
+    let n: Vec<u64> = lists.split(|c: char| !c.is_ascii_digit()).filter_map(|x| x.parse().ok()).collect();
+    assert!(n.len() >= 2 && n[0] > 0 && n[0] == n[1], "every list call lit: {lists}\n{t}");
+    assert!(t.contains("flat shading") && t.contains("up to 1"), "{t}");
+    assert!(t.contains("passed through as stock: none"), "{t}");
+    assert!(t.contains("Frame time, median of the swaps: stock"), "{t}");
+}

@@ -8,11 +8,14 @@ use crate::config;
 use crate::context::with_current;
 use crate::real::call;
 use celgl::gl as e;
+use std::fmt::Write as _;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::Path;
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
 
 /// Swaps seen in this process. Global because a program's frames are counted across its
 /// windows and threads; only ever incremented.
@@ -24,6 +27,9 @@ static FRAMES: AtomicU32 = AtomicU32::new(0);
 pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
     let n = FRAMES.fetch_add(1, Ordering::Relaxed) + 1;
     let s = config::settings();
+    if let Some(path) = s.report.as_deref() {
+        report_at_swap(path, n);
+    }
     let Some(path) = s.capture.as_deref() else {
         return;
     };
@@ -67,6 +73,79 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
             }
         }
         Err(e) => config::problem(&format!("capture: {path}: {e}")),
+    }
+}
+
+/// The swaps' times for `report=`: the intervals between swaps (the last [`KEPT`]) and when
+/// the report was last written. Global because frames are counted per process; the lock is
+/// taken once a swap, only while `report=` is set.
+static CLOCK: Mutex<Option<FrameClock>> = Mutex::new(None);
+
+/// Frame intervals kept for the report's median (about 18 minutes at 60 frames a second).
+const KEPT: usize = 1 << 16;
+
+struct FrameClock {
+    start: Instant,
+    last: Instant,
+    intervals: Vec<f32>,
+    next: usize,
+    written: Instant,
+}
+
+/// At a swap under `report=`: the frame's interval noted, and the report rewritten when a
+/// second has passed since the last time (so a program that is killed leaves a recent one).
+fn report_at_swap(path: &str, n: u32) {
+    let now = Instant::now();
+    let mut g = CLOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let c = g.get_or_insert_with(|| FrameClock { start: now, last: now, intervals: Vec::new(), next: 0, written: now });
+    let ms = (now - c.last).as_secs_f32() * 1000.0;
+    if n > 1 {
+        if c.intervals.len() < KEPT {
+            c.intervals.push(ms);
+        } else {
+            c.intervals[c.next] = ms;
+            c.next = (c.next + 1) % KEPT;
+        }
+    }
+    c.last = now;
+    if n > 1 && (now - c.written).as_secs_f32() < 1.0 {
+        return;
+    }
+    c.written = now;
+    let mut sorted = c.intervals.clone();
+    sorted.sort_by(f32::total_cmp);
+    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    let mean =
+        if sorted.is_empty() { 0.0 } else { sorted.iter().map(|&x| x as f64).sum::<f64>() / sorted.len() as f64 };
+    let elapsed = (now - c.start).as_secs_f64();
+    drop(g);
+    let (stats, census) = crate::context::counts();
+    let mut r = String::new();
+    let w = "a String takes every write";
+    writeln!(r, "frames: {n}").expect(w);
+    writeln!(r, "seconds: {elapsed:.3}").expect(w);
+    writeln!(r, "frame_ms_median: {median:.3}").expect(w);
+    writeln!(r, "frame_ms_mean: {mean:.3}").expect(w);
+    writeln!(r, "mode: {:?}", config::settings().mode).expect(w);
+    writeln!(r, "shading: {}", if config::shading() { "on" } else { "toggled off" }).expect(w);
+    writeln!(r, "contexts: {}", crate::context::CONTEXTS_SEEN.load(Ordering::Relaxed)).expect(w);
+    writeln!(r, "threads: {}", crate::context::THREADS_SEEN.load(Ordering::Relaxed)).expect(w);
+    census.lines(&mut r);
+    writeln!(
+        r,
+        "immediate_cpu: {}\nimmediate_split: {}\nimmediate_shader: {}\nlists: {}\narrays: {}",
+        stats.immediate_cpu, stats.immediate_split, stats.immediate_shader, stats.lists, stats.arrays
+    )
+    .expect(w);
+    for (why, k) in &stats.passed {
+        writeln!(r, "passed: {k} ({why})").expect(w);
+    }
+    if let Err(e) = write_replacing(path, |f| f.write_all(r.as_bytes()).map_err(|e| e.to_string())) {
+        // Said once: the next attempts, a second apart, would only repeat it.
+        static SAID: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+        if !SAID.swap(true, Ordering::Relaxed) {
+            config::problem(&format!("report: {path}: {e}"));
+        }
     }
 }
 

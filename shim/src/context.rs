@@ -13,7 +13,7 @@ use celgl::state::GlState;
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The display lists of one share group (contexts created sharing lists share this).
@@ -183,6 +183,7 @@ thread_local! {
                 color: Cell::new([1.0; 4]),
                 texcoord: Cell::new([0.0, 0.0, 0.0, 1.0]),
                 in_celgl: Cell::new(false),
+                made_current: Cell::new(false),
             },
             slot: RefCell::new(None),
         }
@@ -218,7 +219,15 @@ pub fn make_current(key: usize) {
             }
             update_tracking(o, false); // not current: nothing to follow
         }
-        let mut new = (key != 0).then(|| with_parked(|p| p.remove(&key)).unwrap_or_else(|| Context::new(key)));
+        let mut new = (key != 0).then(|| {
+            with_parked(|p| p.remove(&key)).unwrap_or_else(|| {
+                CONTEXTS_SEEN.fetch_add(1, Ordering::Relaxed);
+                Context::new(key)
+            })
+        });
+        if key != 0 && !t.fast.made_current.replace(true) {
+            THREADS_SEEN.fetch_add(1, Ordering::Relaxed);
+        }
         if let Some(old) = old {
             if old.key != 0 {
                 with_parked(|p| p.insert(old.key, old));
@@ -227,6 +236,33 @@ pub fn make_current(key: usize) {
         sync_out_to(&t.fast, new.as_deref_mut());
         *slot = new;
     });
+}
+
+/// Contexts celgl has followed, and threads that made one current: for the report. Global:
+/// counts of the process; only ever incremented.
+pub static CONTEXTS_SEEN: AtomicUsize = AtomicUsize::new(0);
+pub static THREADS_SEEN: AtomicUsize = AtomicUsize::new(0);
+
+/// The counts of every context not current on another thread (this thread's and the parked
+/// ones), summed, for the report: (what celgl did, what the program drew with).
+pub fn counts() -> (crate::draw::Stats, crate::census::Census) {
+    let mut stats = crate::draw::Stats::default();
+    let mut census = crate::census::Census::default();
+    let _ = THREAD.try_with(|t| {
+        if let Ok(slot) = t.slot.try_borrow() {
+            if let Some(c) = slot.as_ref() {
+                stats.add(&c.draw.stats);
+                census.add(&c.draw.census);
+            }
+        }
+    });
+    with_parked(|p| {
+        for c in p.values() {
+            stats.add(&c.draw.stats);
+            census.add(&c.draw.census);
+        }
+    });
+    (stats, census)
 }
 
 /// Called when a context is destroyed: its state goes (its GL objects die with it).
@@ -294,6 +330,8 @@ pub struct Fast {
     /// Set while celgl's own code runs on this thread, so the panic hook stays quiet about
     /// celgl's (caught and logged) panics and leaves the program's own to its hook.
     in_celgl: Cell<bool>,
+    /// This thread has made a context current (counted once in THREADS_SEEN).
+    made_current: Cell<bool>,
 }
 
 /// How many current contexts need their current attributes followed (lighting on, or a list

@@ -10,6 +10,7 @@
 pub mod batch;
 pub mod begin_end;
 pub mod capture;
+pub mod census;
 pub mod config;
 pub mod context;
 pub mod draw;

@@ -40,6 +40,21 @@ pub struct Stats {
 }
 
 impl Stats {
+    /// Adds another context's counts.
+    pub fn add(&mut self, o: &Stats) {
+        self.immediate_cpu += o.immediate_cpu;
+        self.immediate_split += o.immediate_split;
+        self.immediate_shader += o.immediate_shader;
+        self.lists += o.lists;
+        self.arrays += o.arrays;
+        for &(why, n) in &o.passed {
+            match self.passed.iter_mut().find(|(w, _)| *w == why) {
+                Some((_, k)) => *k += n,
+                None => self.passed.push((why, n)),
+            }
+        }
+    }
+
     fn pass(&mut self, why: &'static str) {
         match self.passed.iter_mut().find(|(w, _)| *w == why) {
             Some((_, n)) => *n += 1,
@@ -99,6 +114,8 @@ pub struct Draw {
     given: Vec<Given>,
     /// What happened so far.
     pub stats: Stats,
+    /// What the program draws with (for `report=`).
+    pub census: crate::census::Census,
 }
 
 impl Draw {
@@ -124,6 +141,7 @@ impl Draw {
             inside: Default::default(),
             given: Vec::new(),
             stats: Stats::default(),
+            census: Default::default(),
         }
     }
 
@@ -210,6 +228,7 @@ impl Draw {
         if self.generation != config::generation() && self.active.is_none() && self.bound.is_none() {
             self.reconfigure(st);
         }
+        self.census.note(st, &kind);
         let settings = self.settings;
         let d = plan::plan(settings, st, kind, ShimFacts { draw: self, st });
         match d {

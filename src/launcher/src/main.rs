@@ -2,6 +2,7 @@
 
 mod bench;
 mod demo;
+mod doctor;
 mod elf;
 mod image;
 mod procs;
@@ -32,6 +33,12 @@ USAGE:
       An output name that is a symbolic link is refused; the files are written beside it and
       renamed into place. The program runs in its own process group: when snap ends, however
       it ends (Ctrl-C, SIGTERM, even SIGKILL), the program, whatever it forked, and Xvfb end.
+  celgl doctor [--seconds S] [--set KEY=VALUE]... -- PROGRAM [ARGS...]
+      Run PROGRAM for S seconds (default 5) stock, then S seconds cel-shaded, on $DISPLAY or
+      a private Xvfb, and print what GL it used (contexts, threads, immediate mode, lists,
+      arrays; texturing, blending, fog, colour material, two-sided, flat, its own shaders,
+      lights), what celgl shaded by path, what it passed through and why, and the frame time
+      (median and mean of the swaps) against stock.
   celgl demo [--out FILE.png] [--size N] [--set KEY=VALUE]...
       Render built-in scenes offscreen (OSMesa) with the stock driver and under celgl and
       write them side by side into FILE.png (default celgl-demo.png). Needs a C compiler
@@ -221,7 +228,8 @@ fn main() -> ExitCode {
         "demo" => take_sets(&mut args).and_then(|sets| demo::demo(args, &sets)),
         "snap" => take_sets(&mut args).and_then(|sets| snap::snap(args, &sets)),
         "bench" => bench::bench(args),
-        other => Err(format!("unknown command '{other}' (valid: run, snap, demo, bench, settings, --help)")),
+        "doctor" => take_sets(&mut args).and_then(|sets| doctor::doctor(args, &sets)),
+        other => Err(format!("unknown command '{other}' (valid: run, snap, doctor, demo, bench, settings, --help)")),
     };
     match result {
         Ok(code) => code,

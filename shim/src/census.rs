@@ -1,0 +1,128 @@
+//! What a program draws with, counted per context at each draw (`report=FILE`, and `celgl
+//! doctor`): draws by kind, lit or not, and the features the lit ones use. Counting is a few
+//! compares and additions per draw (never per vertex), done on the context's own counters.
+
+use celgl::gl as e;
+use celgl::plan::DrawKind;
+use celgl::state::GlState;
+use std::fmt::Write;
+
+/// One context's counts (summed over contexts for the report).
+#[derive(Clone, Debug, Default)]
+pub struct Census {
+    /// glBegin/glEnd primitives: all, lit.
+    pub immediate: [u64; 2],
+    /// glCallList(s) runs: all, lit.
+    pub lists: [u64; 2],
+    /// glDraw* (client arrays or buffer objects): all, lit.
+    pub arrays: [u64; 2],
+    /// Lit draws with: texturing, blending, fog, colour material, two-sided lighting, flat
+    /// shading, the program's own GLSL program, polygons as lines or points.
+    pub textured: u64,
+    pub blended: u64,
+    pub fogged: u64,
+    pub color_material: u64,
+    pub two_sided: u64,
+    pub flat: u64,
+    pub own_program: u64,
+    pub wireframe: u64,
+    /// The most lights on in one lit draw.
+    pub max_lights: u32,
+}
+
+impl Census {
+    /// Counts one draw.
+    pub fn note(&mut self, st: &GlState, kind: &DrawKind) {
+        if st.compiling_only() {
+            return; // compiled into a list, not drawn
+        }
+        let lit = st.lighting.enabled;
+        let slot = match kind {
+            DrawKind::Immediate(_) => &mut self.immediate,
+            DrawKind::List { .. } => &mut self.lists,
+            DrawKind::Arrays => &mut self.arrays,
+        };
+        slot[0] += 1;
+        if !lit {
+            return;
+        }
+        slot[1] += 1;
+        let units = &st.units[..st.units_touched];
+        self.textured += units.iter().any(|u| u.any()) as u64;
+        self.blended += st.blend as u64;
+        self.fogged += st.fog as u64;
+        self.color_material += st.lighting.color_material as u64;
+        self.two_sided += st.lighting.model.two_side as u64;
+        self.flat += (st.shade_model == e::FLAT) as u64;
+        self.own_program += (st.program != 0) as u64;
+        self.wireframe += st.polygon_mode.iter().any(|&m| m != e::FILL) as u64;
+        let on = st.lighting.lights.iter().filter(|l| l.enabled).count() as u32;
+        self.max_lights = self.max_lights.max(on);
+    }
+
+    /// Adds another context's counts.
+    pub fn add(&mut self, o: &Census) {
+        for (a, b) in [(&mut self.immediate, &o.immediate), (&mut self.lists, &o.lists), (&mut self.arrays, &o.arrays)]
+        {
+            a[0] += b[0];
+            a[1] += b[1];
+        }
+        self.textured += o.textured;
+        self.blended += o.blended;
+        self.fogged += o.fogged;
+        self.color_material += o.color_material;
+        self.two_sided += o.two_sided;
+        self.flat += o.flat;
+        self.own_program += o.own_program;
+        self.wireframe += o.wireframe;
+        self.max_lights = self.max_lights.max(o.max_lights);
+    }
+
+    /// The report's lines: `key: value`, one a line.
+    pub fn lines(&self, out: &mut String) {
+        let w = "a String takes every write";
+        for (k, v) in [("immediate", self.immediate), ("lists", self.lists), ("arrays", self.arrays)] {
+            writeln!(out, "draws_{k}: {} ({} lit)", v[0], v[1]).expect(w);
+        }
+        for (k, v) in [
+            ("textured", self.textured),
+            ("blended", self.blended),
+            ("fog", self.fogged),
+            ("color_material", self.color_material),
+            ("two_sided", self.two_sided),
+            ("flat", self.flat),
+            ("own_program", self.own_program),
+            ("wireframe", self.wireframe),
+        ] {
+            writeln!(out, "lit_{k}: {v}").expect(w);
+        }
+        writeln!(out, "lights_max: {}", self.max_lights).expect(w);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_lit_draws_and_their_features() {
+        let mut st = GlState::default();
+        let mut c = Census::default();
+        c.note(&st, &DrawKind::Immediate(e::TRIANGLES));
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        st.set_enabled(e::LIGHT0 + 2, true);
+        st.set_enabled(e::BLEND, true);
+        c.note(&st, &DrawKind::Arrays);
+        c.note(&st, &DrawKind::List { uniform: true, flat: false, vertex_material: false });
+        assert_eq!((c.immediate, c.lists, c.arrays), ([1, 0], [1, 1], [1, 1]));
+        assert_eq!((c.blended, c.textured, c.max_lights), (2, 0, 2));
+        let mut sum = Census::default();
+        sum.add(&c);
+        sum.add(&c);
+        assert_eq!((sum.lists, sum.blended, sum.max_lights), ([2, 2], 4, 2));
+        let mut text = String::new();
+        sum.lines(&mut text);
+        assert!(text.contains("draws_lists: 2 (2 lit)\n") && text.contains("lit_blended: 4\n"), "{text}");
+    }
+}
