@@ -8,15 +8,31 @@
 
 use crate::context::with_current;
 
-/// Draws the current context's pending batch, if any context has one.
+/// Draws the current context's pending batch and unbinds its kept program, if any context
+/// has either.
 #[inline]
 pub fn flush_pending() {
-    if crate::draw::split::any_pending() {
+    if crate::draw::split::any_pending() || crate::draw::program::any_kept() {
         flush_now();
+    }
+}
+
+/// Draws the current context's pending batch, keeping a kept program bound: for the calls
+/// the toon program follows through GL's built-in state (matrices) and the draws, which
+/// reuse the kept program or unbind it themselves.
+#[inline]
+pub fn flush_batch() {
+    if crate::draw::split::any_pending() {
+        flush_batch_now();
     }
 }
 
 #[cold]
 fn flush_now() {
     with_current(|c| c.draw.flush(&c.state));
+}
+
+#[cold]
+fn flush_batch_now() {
+    with_current(|c| c.draw.flush_batch(&c.state));
 }

@@ -397,7 +397,7 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
             f.normal.set(s.normal.to_array());
             f.color.set(s.color.to_array());
             f.texcoord.set(s.texcoord.to_array());
-            f.vertex_slow.set(c.draw.in_primitive());
+            f.vertex_slow.set(c.draw.takes_vertices());
             let compiling = s.list_mode.is_some();
             f.attr_mode.set(if compiling {
                 SLOW

@@ -190,7 +190,10 @@ pub fn tex_gen(coord: u32, pname: u32, v: &[u32]) {
 /// `keep_batch` for calls that cannot change how the batched geometry is drawn (lights and
 /// materials are baked into its colours). `begin_end`: allowed between glBegin and glEnd,
 /// the body does everything; `hands_over`: allowed there, but makes vertices celgl cannot
-/// record, so a recorded primitive is handed to the driver first.
+/// record, so a recorded primitive is handed to the driver first. `keeps_program` (matrix
+/// calls, array draws) and `draws_lists` (glCallList(s), otherwise as `hands_over`) draw the
+/// batch but leave a kept toon program bound (`draw::program::Kept`): the program reads the
+/// matrices from GL's built-in state, and the draws reuse or unbind it themselves.
 ///
 /// The export itself is a trampoline through its slot (`crate::slots`, a state slot: the
 /// driver's function only under mode=off); the body is the hook `<name>::hook`.
@@ -232,6 +235,23 @@ macro_rules! export {
         export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
             crate::begin_end::hand_over();
             crate::batch::flush_pending();
+            $body
+        });
+    };
+    (keeps_program; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
+            if crate::begin_end::rejected() {
+                call!($name($($p),*));
+                return;
+            }
+            crate::batch::flush_batch();
+            $body
+        });
+    };
+    (draws_lists; $(#[$m:meta])* fn $name:ident($($p:ident: $t:ty),* $(,)?) $body:block) => {
+        export!(@slotted $(#[$m])* fn $name($($p: $t),*) {
+            crate::begin_end::hand_over();
+            crate::batch::flush_batch();
             $body
         });
     };
@@ -331,6 +351,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glMatrixMode(mode: u32) {
         op(StateOp::MatrixMode(mode));
         call!(glMatrixMode(mode));
@@ -338,6 +359,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glLoadIdentity() {
         op(StateOp::LoadMatrix(Mat4::IDENTITY));
         call!(glLoadIdentity());
@@ -357,6 +379,7 @@ fn mat_d(m: *const f64) -> Option<Mat4> {
 }
 
 export!(
+    keeps_program;
     fn glLoadMatrixf(m: *const f32) {
         if let Some(mm) = mat_f(m) {
             op(StateOp::LoadMatrix(mm));
@@ -366,6 +389,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glLoadMatrixd(m: *const f64) {
         if let Some(mm) = mat_d(m) {
             op(StateOp::LoadMatrix(mm));
@@ -375,6 +399,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glMultMatrixf(m: *const f32) {
         if let Some(mm) = mat_f(m) {
             op(StateOp::MultMatrix(mm));
@@ -384,6 +409,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glMultMatrixd(m: *const f64) {
         if let Some(mm) = mat_d(m) {
             op(StateOp::MultMatrix(mm));
@@ -393,6 +419,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glLoadTransposeMatrixf(m: *const f32) {
         if let Some(mm) = mat_f(m) {
             op(StateOp::LoadMatrix(mm.transpose()));
@@ -402,6 +429,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glLoadTransposeMatrixd(m: *const f64) {
         if let Some(mm) = mat_d(m) {
             op(StateOp::LoadMatrix(mm.transpose()));
@@ -411,6 +439,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glMultTransposeMatrixf(m: *const f32) {
         if let Some(mm) = mat_f(m) {
             op(StateOp::MultMatrix(mm.transpose()));
@@ -420,6 +449,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glMultTransposeMatrixd(m: *const f64) {
         if let Some(mm) = mat_d(m) {
             op(StateOp::MultMatrix(mm.transpose()));
@@ -429,6 +459,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glRotatef(angle: f32, x: f32, y: f32, z: f32) {
         op(StateOp::MultMatrix(rotation(angle, x, y, z)));
         call!(glRotatef(angle, x, y, z));
@@ -436,6 +467,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glRotated(angle: f64, x: f64, y: f64, z: f64) {
         op(StateOp::MultMatrix(rotation(angle as f32, x as f32, y as f32, z as f32)));
         call!(glRotated(angle, x, y, z));
@@ -443,6 +475,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glTranslatef(x: f32, y: f32, z: f32) {
         op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(x, y, z))));
         call!(glTranslatef(x, y, z));
@@ -450,6 +483,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glTranslated(x: f64, y: f64, z: f64) {
         op(StateOp::MultMatrix(Mat4::from_translation(Vec3::new(x as f32, y as f32, z as f32))));
         call!(glTranslated(x, y, z));
@@ -457,6 +491,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glScalef(x: f32, y: f32, z: f32) {
         op(StateOp::MultMatrix(Mat4::from_scale(Vec3::new(x, y, z))));
         call!(glScalef(x, y, z));
@@ -464,6 +499,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glScaled(x: f64, y: f64, z: f64) {
         op(StateOp::MultMatrix(Mat4::from_scale(Vec3::new(x as f32, y as f32, z as f32))));
         call!(glScaled(x, y, z));
@@ -471,6 +507,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glFrustum(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) {
         op(StateOp::MultMatrix(frustum(l, r, b, t, n, f)));
         call!(glFrustum(l, r, b, t, n, f));
@@ -478,6 +515,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glOrtho(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) {
         op(StateOp::MultMatrix(ortho(l, r, b, t, n, f)));
         call!(glOrtho(l, r, b, t, n, f));
@@ -485,6 +523,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glPushMatrix() {
         op(StateOp::PushMatrix);
         call!(glPushMatrix());
@@ -492,6 +531,7 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glPopMatrix() {
         op(StateOp::PopMatrix);
         call!(glPopMatrix());
@@ -601,6 +641,11 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
         record_calls(c, names);
         Some((false, None))
     });
+    if matches!(step, Some(Some((false, _)))) {
+        // Drawn as stock (or compiled): a toon program kept from an earlier draw must not
+        // shade it.
+        with_current(|c| c.draw.release_kept());
+    }
     let (bound, after) = match step {
         Some(None) => return false,
         Some(Some(s)) => s,
@@ -665,14 +710,14 @@ fn one_name(list: &[u8; 4]) -> ListNames<'_> {
 }
 
 export!(
-    hands_over;
+    draws_lists;
     fn glCallList(list: u32) {
         call_lists(&one_name(&list.to_ne_bytes()), true, false, || call!(glCallList(list)));
     }
 );
 
 export!(
-    hands_over;
+    draws_lists;
     fn glCallLists(n: i32, ty: u32, lists: *const c_void) {
         let len = call_lists_bytes(n.max(0) as usize, ty);
         let base = with_current(|c| c.state.list_base);
@@ -1029,18 +1074,21 @@ fn draw_clamped(mode: u32, start: u32, end: u32, indices: &[u32]) {
 }
 
 export!(
+    keeps_program;
     fn glDrawArrays(mode: u32, first: i32, count: i32) {
         array_draw(|| (), || call!(glDrawArrays(mode, first, count)));
     }
 );
 
 export!(
+    keeps_program;
     fn glDrawElements(mode: u32, count: i32, ty: u32, indices: *const c_void) {
         array_draw(|| (), || call!(glDrawElements(mode, count, ty, indices)));
     }
 );
 
 export!(
+    keeps_program;
     fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
         let clamped = std::cell::Cell::new(None);
         array_draw(
@@ -1059,12 +1107,14 @@ export!(
 );
 
 export!(
+    keeps_program;
     fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
         array_draw(|| (), || call!(glMultiDrawArrays(mode, first, count, drawcount)));
     }
 );
 
 export!(
+    keeps_program;
     fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
         array_draw(|| (), || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)));
     }

@@ -9,7 +9,7 @@
 //! once, from the settings, and handed to the executors that use it.
 
 mod cpu;
-mod program;
+pub mod program;
 pub mod scope;
 pub mod split;
 
@@ -94,6 +94,8 @@ pub struct Draw {
     /// The program bound around a list or array draw, between `program_begin` and
     /// `program_end`.
     bound: Option<program::Binding>,
+    /// The binding of the last program draw, kept for the next one (see `program::Kept`).
+    kept: Option<program::Kept>,
     cpu: cpu::CpuPath,
     split: split::SplitPath,
     /// Log lines said once.
@@ -134,6 +136,7 @@ impl Draw {
             gpu_failed: false,
             active: None,
             bound: None,
+            kept: None,
             cpu: cpu::CpuPath::default(),
             said: Default::default(),
             last_said: (0, 0),
@@ -158,9 +161,10 @@ impl Draw {
         matches!(self.active, Some(Active::Split(_)))
     }
 
-    /// Whether any shaded primitive is in progress.
-    pub fn in_primitive(&self) -> bool {
-        self.active.is_some()
+    /// Whether a shaded primitive in progress needs its vertices (the split and CPU paths
+    /// record or colour them; the program path's go to the driver untouched).
+    pub fn takes_vertices(&self) -> bool {
+        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_)))
     }
 
     /// Logs a line once per context.
@@ -196,6 +200,7 @@ impl Draw {
     /// ramp, then the settings, the ramp and everything made from it (ramp textures, programs)
     /// made again from the new ones, lazily as draws need them.
     fn reconfigure(&mut self, st: &GlState) {
+        self.kept = None; // its ramp texture and program may go
         self.split.flush(st);
         self.generation = config::generation();
         let s = config::settings();
@@ -259,13 +264,14 @@ impl Draw {
         if self.active.is_some() || self.inside.is_inside() {
             return false;
         }
-        let Some(p) = self.decide(st, kind) else { return false };
-        if !matches!(p.path, Path::Program { .. }) {
+        let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
+        let Some(p) = p else {
+            self.kept = None; // the driver draws this as stock: fixed function
             return false;
-        }
+        };
         before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
-        match program::bind(gpu, &self.ramp, &p, st) {
+        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept) {
             Ok(b) => {
                 self.bound = Some(b);
                 match kind {
@@ -281,9 +287,15 @@ impl Draw {
         }
     }
 
-    /// Back to fixed function after a draw `program_begin` bound the program for.
+    /// After a draw `program_begin` bound the program for: the binding is kept for the next
+    /// draw (see `program::Kept`).
     pub fn program_end(&mut self) {
-        self.bound = None;
+        self.kept = self.bound.take().map(program::Kept::new);
+    }
+
+    /// Fixed function again now (a kept binding is unbound).
+    pub fn release_kept(&mut self) {
+        self.kept = None;
     }
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin
@@ -296,7 +308,13 @@ impl Draw {
         if celgl::split::output_for(mode).is_some() {
             self.inside.enter(mode); // else GL_INVALID_ENUM: not inside
         }
-        let Some(p) = self.decide(st, DrawKind::Immediate(mode)) else { return false };
+        let Some(p) = self.decide(st, DrawKind::Immediate(mode)) else {
+            self.kept = None;
+            return false;
+        };
+        if !matches!(p.path, Path::Program { .. }) {
+            self.kept = None; // the split batch and the CPU ramp draw with fixed function
+        }
         if p.path == Path::Split {
             self.given.clear();
             self.active = Some(Active::Split(self.split.begin(st, mode)));
@@ -307,7 +325,7 @@ impl Draw {
         self.split.flush(st);
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
-            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st) {
+            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept) {
                 Ok(b) => {
                     self.active = Some(Active::Program(b));
                     self.stats.immediate_shader += 1;
@@ -364,7 +382,7 @@ impl Draw {
             None => false,
             Some(Active::Program(bound)) => {
                 crate::real::call!(glEnd());
-                drop(bound);
+                self.kept = Some(program::Kept::new(bound));
                 true
             }
             Some(Active::Split(p)) => {
@@ -410,8 +428,17 @@ impl Draw {
         self.inside.is_inside()
     }
 
-    /// Draws the split batch, if any (before anything that could observe it).
+    /// Draws the split batch, if any, and unbinds a kept program (before anything that could
+    /// observe either).
     pub fn flush(&mut self, st: &GlState) {
+        self.kept = None;
+        self.split.flush(st);
+    }
+
+    /// Draws the split batch, if any, keeping a kept program (before a call the program
+    /// follows through GL's built-in state: a matrix call, a list or array draw). The two
+    /// are never both there: a split primitive unbinds a kept program when it begins.
+    pub fn flush_batch(&mut self, st: &GlState) {
         self.split.flush(st);
     }
 
@@ -473,6 +500,7 @@ impl Draw {
     pub fn fail(&mut self) {
         self.inside.leave();
         self.bound = None;
+        self.kept = None;
         self.split.drop_batch();
     }
 
@@ -482,6 +510,9 @@ impl Draw {
         self.inside.leave();
         std::mem::forget(self.active.take());
         std::mem::forget(self.bound.take());
+        if let Some(k) = self.kept.take() {
+            k.forget();
+        }
         self.split.drop_batch();
     }
 }

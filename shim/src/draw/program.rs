@@ -20,12 +20,56 @@ use celgl::gl as e;
 use celgl::plan::{PassReason, Path, Plan};
 use celgl::ramp::Ramp;
 use celgl::state::GlState;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The program and its ramp, bound until dropped (the ramp is unbound first).
 pub struct Binding {
+    variant: Variant,
+    unit: u32,
     _ramp: RampBound,
     _program: ProgramBound,
     _two_side: Option<TwoSideColours>,
+}
+
+/// How many contexts keep a binding between draws. Global so that every export's check is one
+/// relaxed load while none does (as the split batch's `PENDING`).
+static KEPT: AtomicUsize = AtomicUsize::new(0);
+
+/// Whether any context may keep a program bound between draws (then the caller asks its own).
+#[inline]
+pub fn any_kept() -> bool {
+    KEPT.load(Ordering::Relaxed) != 0
+}
+
+/// A binding kept after its draw, so that the next draw of the same variant binds nothing:
+/// binding and unbinding a program costs the driver more than a small draw (about 4 us each
+/// in llvmpipe). Unbound (dropped) by the next call that could see it or needs fixed function:
+/// every export draws a pending batch and drops a kept binding first, except the ones that
+/// the program reads from GL's built-in state as it draws (vertex attributes, lights,
+/// materials, matrices) and the draws themselves, which reuse it or drop it.
+pub struct Kept(Option<Binding>);
+
+impl Kept {
+    pub fn new(b: Binding) -> Kept {
+        KEPT.fetch_add(1, Ordering::AcqRel);
+        Kept(Some(b))
+    }
+
+    fn take(mut self) -> Binding {
+        self.0.take().expect("a kept binding holds one until taken")
+    }
+
+    /// The context is going away: nothing may be unbound on it.
+    pub fn forget(mut self) {
+        std::mem::forget(self.0.take());
+    }
+}
+
+impl Drop for Kept {
+    fn drop(&mut self) {
+        KEPT.fetch_sub(1, Ordering::AcqRel);
+        // The binding (if still held) drops after this: unbound.
+    }
 }
 
 /// GL_VERTEX_PROGRAM_TWO_SIDE on while the flat two-sided variant draws (the driver then takes
@@ -56,11 +100,28 @@ impl Drop for TwoSideColours {
 
 /// Binds the variant the plan names and the weight ramp on its unit. The binding lasts as
 /// long as the returned guard.
-pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<Binding, PassReason> {
+/// A binding `kept` from an earlier draw is reused when it is this variant on this unit (the
+/// material attributes set again: glMaterial outside a primitive does not set them), and
+/// unbound otherwise.
+pub fn bind(
+    gpu: &mut Gpu,
+    ramp: &Ramp,
+    plan: &Plan,
+    st: &GlState,
+    kept: &mut Option<Kept>,
+) -> Result<Binding, PassReason> {
     let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
     let variant = Variant { key, per_pixel, flat, vertex_material };
+    if let Some(k) = kept.take() {
+        if k.0.as_ref().is_some_and(|b| b.variant == variant && b.unit == unit) {
+            if vertex_material {
+                material_attributes(st);
+            }
+            return Ok(k.take());
+        }
+    }
     if !gpu.bind_program(ramp, unit, &variant) {
         return Err(PassReason::ProgramFailed);
     }
@@ -69,7 +130,13 @@ pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<Bin
     }
     let program = ProgramBound::bound();
     let two_side = variant.back_colours().then(TwoSideColours::new);
-    Ok(Binding { _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)), _program: program, _two_side: two_side })
+    Ok(Binding {
+        variant,
+        unit,
+        _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)),
+        _program: program,
+        _two_side: two_side,
+    })
 }
 
 /// Sets the material attributes of both faces to the model's material.
