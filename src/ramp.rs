@@ -3,7 +3,7 @@
 //! into a 1D texture and maps t to a texture coordinate with [`Ramp::coord`]; nothing in the
 //! hot path knows which style produced the ramp.
 
-use crate::settings::Style;
+use crate::settings::{Settings, Style};
 use glam::Vec3;
 
 /// One band: from `start` (in t = L.n units) up to the next band's start.
@@ -30,21 +30,57 @@ pub struct Ramp {
 /// exact to 4 / FINE_TEXELS in t, and texel 0 (t = -2, no light) is always shadow.
 pub const FINE_TEXELS: usize = 1024;
 
+/// The upper edge of the first texel of a fine ramp in t: below it is "no light" (t = -2),
+/// always shadow.
+pub const NO_LIGHT_EDGE: f32 = -2.0 + 4.0 / FINE_TEXELS as f32;
+
+/// The largest band weight (a highlight factor): the weight textures hold weight / 4 at most.
+pub const MAX_WEIGHT: f32 = 4.0;
+
 impl Ramp {
-    /// Builds the ramp for a style and threshold.
+    /// Builds the ramp for a style and threshold (the other settings at their defaults).
     pub fn new(style: Style, threshold: f32) -> Ramp {
-        let th = if threshold.is_finite() { threshold.clamp(-1.0, 1.0) } else { 0.5 };
-        let bands = match style {
-            Style::TwoTone => vec![Band { start: f32::NEG_INFINITY, weight: 0.0 }, Band { start: th, weight: 1.0 }],
-            Style::ThreeTone => {
-                let hi = th + (1.0 - th) * 0.5;
-                vec![
-                    Band { start: f32::NEG_INFINITY, weight: 0.0 },
-                    Band { start: th, weight: 0.5 },
-                    Band { start: hi, weight: 1.0 },
-                ]
+        Ramp::from_settings(&Settings { style, threshold, ..Settings::default() })
+    }
+
+    /// Builds the ramp the settings describe: the style's bands (or `bands=N` equal ones), at
+    /// `thresholds=` where given, then a diffuse highlight band from `highlight-threshold` up
+    /// where `highlight=` is on. The default settings give exactly `Ramp::new(TwoTone, 0.5)`.
+    pub fn from_settings(s: &Settings) -> Ramp {
+        let th = if s.threshold.is_finite() { s.threshold.clamp(-1.0, 1.0) } else { 0.5 };
+        let weights: Vec<f32> = match (s.bands, s.style) {
+            (Some(n), _) => {
+                let n = n.clamp(2, crate::settings::MAX_BANDS);
+                (0..n).map(|i| i as f32 / (n - 1) as f32).collect()
             }
+            (None, Style::TwoTone | Style::DarkComic) => vec![0.0, 1.0],
+            (None, Style::ThreeTone) => vec![0.0, 0.5, 1.0],
+            (None, Style::DoubleSource) => vec![1.0, 0.0, 1.0],
         };
+        let given = s.thresholds.as_ref().filter(|t| t.len() + 1 == weights.len());
+        let starts: Vec<f32> = match (given, s.bands, s.style) {
+            (Some(t), _, _) => t.clone(),
+            // The seed's map of N texels over L.n in [0, 1]: band k from k / N.
+            (None, Some(_), _) => (1..weights.len()).map(|k| k as f32 / weights.len() as f32).collect(),
+            (None, None, Style::TwoTone) => vec![th],
+            (None, None, Style::DarkComic) => vec![0.75],
+            (None, None, Style::ThreeTone) => vec![th, th + (1.0 - th) * 0.5],
+            (None, None, Style::DoubleSource) => vec![-th.abs(), th.abs()],
+        };
+        let mut bands = vec![Band { start: f32::NEG_INFINITY, weight: weights[0] }];
+        bands.extend(starts.iter().zip(&weights[1..]).map(|(&start, &weight)| Band { start, weight }));
+        if let Some(k) = s.highlight.filter(|k| k.is_finite() && *k > 0.0) {
+            let h = if s.highlight_threshold.is_finite() { s.highlight_threshold.clamp(-1.0, 1.0) } else { 0.9 };
+            bands.retain(|b| b.start < h);
+            bands.push(Band { start: h, weight: k.min(MAX_WEIGHT) });
+        }
+        if bands[0].weight != 0.0 {
+            // No light at all (t = NO_LIGHT, -2: no normal, the light at the vertex) stays
+            // shadow whatever the lowest band is: a band of its own below the first texel's
+            // upper edge.
+            bands[0].start = NO_LIGHT_EDGE;
+            bands.insert(0, Band { start: f32::NEG_INFINITY, weight: 0.0 });
+        }
         Ramp::from_bands(bands)
     }
 
@@ -65,6 +101,21 @@ impl Ramp {
     /// The bands.
     pub fn bands(&self) -> &[Band] {
         &self.bands
+    }
+
+    /// What the weight textures' texels are multiplied by to give the weight: 1 for ramps
+    /// whose weights stay in [0, 1] (the texel is the weight), else 2 or 4 (a highlight band
+    /// above the lit colour: the texel holds weight / scale, and the CPU path scales with
+    /// GL_COMBINE's RGB_SCALE, which takes only 1, 2 and 4).
+    pub fn weight_scale(&self) -> f32 {
+        let top = self.bands.iter().map(|b| b.weight).fold(0.0f32, f32::max);
+        if top <= 1.0 {
+            1.0
+        } else if top <= 2.0 {
+            2.0
+        } else {
+            4.0
+        }
     }
 
     /// The texture coordinate for a signed diffuse term t. Finite for every input: NaN maps to
@@ -128,13 +179,14 @@ impl Ramp {
             .collect()
     }
 
-    /// RGBA8 texels holding the weight itself (for per-vertex colours: the shim draws
-    /// C_s + weight * (C_i - C_s) with the weight from this texture).
+    /// RGBA8 texels holding the weight divided by [`Ramp::weight_scale`] (for per-vertex
+    /// colours: the shim draws C_s + weight * (C_i - C_s) with the weight from this texture).
     pub fn weight_texels(&self) -> Vec<[u8; 4]> {
+        let scale = self.weight_scale();
         self.texel_weights()
             .into_iter()
             .map(|w| {
-                let v = to_u8(w);
+                let v = to_u8(if scale == 1.0 { w } else { w / scale });
                 [v, v, v, 255]
             })
             .collect()
@@ -195,5 +247,94 @@ mod tests {
         assert_eq!(w.len(), FINE_TEXELS);
         assert!(w.windows(2).all(|p| p[0] <= p[1]));
         assert_eq!(r.weight_at_coord(r.coord(0.45)), 0.5);
+    }
+
+    fn ramp_of(list: &str) -> Ramp {
+        let (s, e) = Settings::load(Some(list.as_bytes()), None);
+        assert!(e.is_empty(), "{e:?}");
+        Ramp::from_settings(&s)
+    }
+
+    /// Every ramp's texture gives the exact weight away from its boundaries: NEAREST sampling
+    /// moves a boundary by at most half a texel, 2 / FINE_TEXELS in t on fine ramps.
+    fn texture_agrees(r: &Ramp) {
+        let half = 2.0 / FINE_TEXELS as f32 + 1e-6;
+        let starts: Vec<f32> = r.bands()[1..].iter().map(|b| b.start).collect();
+        for i in 0..=4000 {
+            let t = -2.0 + i as f32 * 0.001;
+            if starts.iter().any(|&b| (t - b).abs() <= half) {
+                continue;
+            }
+            let want = r.weight(t);
+            let tex_w = r.weight_texels()[((r.coord(t) * r.texel_count() as f32) as usize).min(r.texel_count() - 1)][0];
+            assert_eq!(r.weight_at_coord(r.coord(t)), want, "t = {t}");
+            // The weight texels hold weight / scale, rounded to a byte.
+            assert!((tex_w as f32 / 255.0 * r.weight_scale() - want).abs() <= 0.5 / 255.0 * r.weight_scale() + 1e-6);
+        }
+    }
+
+    #[test]
+    fn default_settings_give_the_two_tone_ramp_unchanged() {
+        let r = Ramp::from_settings(&Settings::default());
+        assert_eq!(r, Ramp::new(Style::TwoTone, 0.5));
+        assert_eq!(r.bands(), &[Band { start: f32::NEG_INFINITY, weight: 0.0 }, Band { start: 0.5, weight: 1.0 }]);
+        assert_eq!((r.texel_count(), r.coord_map(), r.weight_scale()), (2, (0.5, 0.25), 1.0));
+        assert_eq!(r.weight_texels(), vec![[0, 0, 0, 255], [255, 255, 255, 255]]);
+    }
+
+    #[test]
+    fn dark_comic_is_lit_only_from_three_quarters() {
+        let r = ramp_of("style=dark-comic");
+        assert_eq!(r.texel_count(), 2);
+        assert_eq!(r.coord(0.75), 0.5);
+        assert_eq!((r.weight(0.7499), r.weight(0.75), r.weight(1.0)), (0.0, 1.0, 1.0));
+        texture_agrees(&r);
+    }
+
+    #[test]
+    fn double_source_lights_both_ends_and_never_no_light() {
+        let r = ramp_of("style=double-source");
+        for (t, w) in [(-1.0, 1.0), (-0.5, 0.0), (-0.51, 1.0), (0.0, 0.0), (0.49, 0.0), (0.5, 1.0), (1.0, 1.0)] {
+            assert_eq!(r.weight(t), w, "t = {t}");
+        }
+        // No light (no normal, the light at the vertex) is shadow, in the texture too.
+        assert_eq!(r.weight(crate::toon::NO_LIGHT), 0.0);
+        assert_eq!(r.weight_at_coord(r.coord(crate::toon::NO_LIGHT)), 0.0);
+        assert_eq!(r.weight_at_coord(r.coord(f32::NAN)), 0.0);
+        texture_agrees(&r);
+        let r = ramp_of("style=double-source,thresholds=-0.2:0.6");
+        assert_eq!((r.weight(-0.21), r.weight(-0.2), r.weight(0.59), r.weight(0.6)), (1.0, 0.0, 0.0, 1.0));
+    }
+
+    #[test]
+    fn n_equal_bands_follow_the_seeds_texel_map_or_the_thresholds() {
+        let r = ramp_of("bands=4");
+        let w: Vec<(f32, f32)> = r.bands().iter().map(|b| (b.start, b.weight)).collect();
+        assert_eq!(w, vec![(f32::NEG_INFINITY, 0.0), (0.25, 1.0 / 3.0), (0.5, 2.0 / 3.0), (0.75, 1.0)]);
+        texture_agrees(&r);
+        let r = ramp_of("bands=3,thresholds=-0.3:0.4");
+        assert_eq!((r.weight(-0.31), r.weight(-0.3), r.weight(0.4)), (0.0, 0.5, 1.0));
+        texture_agrees(&r);
+        let r = ramp_of("bands=2");
+        assert_eq!(r, Ramp::new(Style::TwoTone, 0.5), "two equal bands are the seed's map");
+        let r = ramp_of("style=three-tone,thresholds=0.1:0.2");
+        assert_eq!((r.weight(0.09), r.weight(0.1), r.weight(0.2)), (0.0, 0.5, 1.0));
+    }
+
+    #[test]
+    fn highlight_band_brightens_the_lit_end() {
+        let r = ramp_of("highlight=1.3,highlight-threshold=0.9");
+        assert_eq!((r.weight(0.0), r.weight(0.6), r.weight(0.8999), r.weight(0.9)), (0.0, 1.0, 1.0, 1.3));
+        assert_eq!(r.weight_scale(), 2.0);
+        assert_eq!(r.weight_texels()[FINE_TEXELS - 1][0], to_u8(0.65));
+        texture_agrees(&r);
+        // The highlight replaces the bands it covers.
+        let r = ramp_of("bands=4,highlight=3,highlight-threshold=0.6");
+        let w: Vec<f32> = r.bands().iter().map(|b| b.weight).collect();
+        assert_eq!(w, vec![0.0, 1.0 / 3.0, 2.0 / 3.0, 3.0]);
+        assert_eq!(r.weight_scale(), 4.0);
+        texture_agrees(&r);
+        // Below 1, a darker band.
+        assert_eq!(ramp_of("highlight=0.5").weight_scale(), 1.0);
     }
 }

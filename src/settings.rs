@@ -13,17 +13,32 @@ pub enum Style {
     TwoTone,
     /// Shadow, a half-lit middle band, and lit.
     ThreeTone,
+    /// The seed's 'dark comic' map (three of four texels shadow): lit only where L.n >= 0.75.
+    DarkComic,
+    /// The seed's double-source map (both ends lit, shadow in the middle): lit where
+    /// |L.n| >= threshold, as if a second light shone from the opposite side (after Hogarth).
+    DoubleSource,
 }
 
 impl Style {
     /// Every style's setting name, for messages and `--help`.
-    pub const NAMES: &'static [&'static str] = &["two-tone", "three-tone"];
+    pub const NAMES: &'static [&'static str] = &["two-tone", "three-tone", "dark-comic", "double-source"];
 
     fn parse(s: &str) -> Option<Style> {
         match s {
             "two-tone" => Some(Style::TwoTone),
             "three-tone" => Some(Style::ThreeTone),
+            "dark-comic" => Some(Style::DarkComic),
+            "double-source" => Some(Style::DoubleSource),
             _ => None,
+        }
+    }
+
+    /// How many bands the style has (what `thresholds=` must give one less of).
+    pub fn band_count(self) -> usize {
+        match self {
+            Style::TwoTone | Style::DarkComic => 2,
+            Style::ThreeTone | Style::DoubleSource => 3,
         }
     }
 }
@@ -79,6 +94,17 @@ pub struct Settings {
     pub style: Style,
     /// L.n at which the shadow band ends and the lit band starts.
     pub threshold: f32,
+    /// `bands=N`: N equal bands between C_s and C_i (weights 0, 1/(N-1), ..., 1), in place
+    /// of the style's.
+    pub bands: Option<u32>,
+    /// `thresholds=a:b:...`: where each band starts (one less than the bands), in place of
+    /// the style's or `bands`' own boundaries.
+    pub thresholds: Option<Vec<f32>>,
+    /// `highlight=K`: a diffuse highlight band at the lit end, C_s + K (C_i - C_s) (the lit
+    /// colour with its diffuse part times K).
+    pub highlight: Option<f32>,
+    /// Where the highlight band starts, in L.n.
+    pub highlight_threshold: f32,
     /// Evaluation mode.
     pub mode: Mode,
     /// Logging.
@@ -101,6 +127,10 @@ impl Default for Settings {
         Settings {
             style: Style::TwoTone,
             threshold: 0.5,
+            bands: None,
+            thresholds: None,
+            highlight: None,
+            highlight_threshold: 0.9,
             mode: Mode::Auto,
             log: LogTarget::Off,
             lists: true,
@@ -199,8 +229,12 @@ pub fn messages(errors: &[SettingError]) -> Vec<String> {
 
 /// Every key, with a one-line description, for messages and `celgl --help`.
 pub const KEYS: &[(&str, &str)] = &[
-    ("style", "ramp style: two-tone (default) or three-tone"),
+    ("style", "ramp style: two-tone (default), three-tone, dark-comic (lit only where L.n >= 0.75) or double-source (lit where |L.n| >= threshold)"),
     ("threshold", "L.n where the lit band starts, -1..1 (default 0.5)"),
+    ("bands", "N equal bands from shadow to lit, 2..16, in place of the style's (default: the style's)"),
+    ("thresholds", "where each band starts, increasing numbers -1..1 separated by ':', one fewer than the bands (default: the style's)"),
+    ("highlight", "off (default) or K, 0..4: a diffuse highlight band C_s + K (C_i - C_s) at the lit end"),
+    ("highlight-threshold", "L.n where the highlight band starts, -1..1 (default 0.9)"),
     ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
     ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
@@ -243,6 +277,41 @@ impl Settings {
                 _ => {
                     return Err(SettingError::new(format!(
                         "invalid value '{value}' for threshold (valid: a number from -1 to 1)"
+                    )))
+                }
+            },
+            "bands" => match value.parse::<u32>() {
+                Ok(n) if (2..=MAX_BANDS).contains(&n) => self.bands = Some(n),
+                _ => {
+                    return Err(SettingError::new(format!(
+                        "invalid value '{value}' for bands (valid: a whole number from 2 to {MAX_BANDS})"
+                    )))
+                }
+            },
+            "thresholds" => match parse_thresholds(value) {
+                Some(t) => self.thresholds = Some(t),
+                None => {
+                    return Err(SettingError::new(format!(
+                        "invalid value '{value}' for thresholds (valid: increasing numbers from -1 to 1 separated by ':', one fewer than the bands)"
+                    )))
+                }
+            },
+            "highlight" => match value {
+                "off" | "0" | "no" | "false" => self.highlight = None,
+                _ => match value.parse::<f32>() {
+                    Ok(k) if k > 0.0 && k <= 4.0 => self.highlight = Some(k),
+                    _ => {
+                        return Err(SettingError::new(format!(
+                            "invalid value '{value}' for highlight (valid: off, or a factor above 0 up to 4)"
+                        )))
+                    }
+                },
+            },
+            "highlight-threshold" | "highlight_threshold" => match value.parse::<f32>() {
+                Ok(t) if (-1.0..=1.0).contains(&t) => self.highlight_threshold = t,
+                _ => {
+                    return Err(SettingError::new(format!(
+                        "invalid value '{value}' for highlight-threshold (valid: a number from -1 to 1)"
                     )))
                 }
             },
@@ -360,8 +429,44 @@ impl Settings {
         if let Some(list) = config {
             s.apply_list_bytes(list, &mut errors);
         }
+        s.check_thresholds(&mut errors);
         (s, errors)
     }
+
+    /// How many bands the ramp has before any highlight: `bands=N`, else the style's.
+    pub fn band_count(&self) -> usize {
+        self.bands.map_or(self.style.band_count(), |n| n as usize)
+    }
+
+    /// `thresholds=` must give one boundary fewer than the bands; otherwise it is reported
+    /// (one line) and the style's own boundaries are kept.
+    pub fn check_thresholds(&mut self, errors: &mut Vec<SettingError>) {
+        let want = self.band_count() - 1;
+        if let Some(t) = self.thresholds.as_ref().filter(|t| t.len() != want) {
+            let given = t.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(":");
+            let of = match self.bands {
+                Some(n) => format!("bands={n}"),
+                None => format!("style={}", Style::NAMES[self.style as usize]),
+            };
+            errors.push(SettingError::new(format!(
+                "invalid value '{given}' for thresholds (valid: {want} increasing numbers from -1 to 1 separated by ':', for {of}); the style's own are kept"
+            )));
+            self.thresholds = None;
+        }
+    }
+}
+
+/// The most bands `bands=` takes.
+pub const MAX_BANDS: u32 = 16;
+
+/// `a:b:...`: finite numbers in -1..1, strictly increasing, at most [`MAX_BANDS`] - 1.
+fn parse_thresholds(value: &str) -> Option<Vec<f32>> {
+    let t: Vec<f32> = value.split(':').map(|x| x.trim().parse::<f32>().ok()).collect::<Option<_>>()?;
+    let ok = !t.is_empty()
+        && t.len() < MAX_BANDS as usize
+        && t.iter().all(|x| (-1.0..=1.0).contains(x))
+        && t.windows(2).all(|w| w[0] < w[1]);
+    ok.then_some(t)
 }
 
 #[cfg(test)]
@@ -491,7 +596,7 @@ mod tests {
         let lines = messages(&e);
         assert_eq!(
             lines,
-            ["celgl: f:1: invalid value 'plaid' for style (valid: two-tone, three-tone) (and 999 more like it)"]
+            ["celgl: f:1: invalid value 'plaid' for style (valid: two-tone, three-tone, dark-comic, double-source) (and 999 more like it)"]
         );
         // Many distinct problems: MAX_MESSAGES lines, then a count of the rest.
         let list: String = (0..100).map(|i| format!("k{i}=1,")).collect();
@@ -500,5 +605,47 @@ mod tests {
         assert_eq!(lines.len(), MAX_MESSAGES + 1);
         assert!(lines[MAX_MESSAGES].contains(&format!("{} more problems", 100 - MAX_MESSAGES)), "{lines:?}");
         assert!(messages(&[]).is_empty());
+    }
+
+    #[test]
+    fn tone_keys_parse_and_bad_values_keep_defaults() {
+        let (s, e) =
+            load_list("style=dark-comic,bands=5,thresholds=-0.5:0:0.5:0.9,highlight=1.3,highlight-threshold=0.95");
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!(s.style, Style::DarkComic);
+        assert_eq!(s.bands, Some(5));
+        assert_eq!(s.thresholds, Some(vec![-0.5, 0.0, 0.5, 0.9]));
+        assert_eq!((s.highlight, s.highlight_threshold), (Some(1.3), 0.95));
+        let (s, e) = load_list("style=double-source,highlight=off,highlight_threshold=0.8");
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!((s.style, s.highlight, s.highlight_threshold), (Style::DoubleSource, None, 0.8));
+        let (s, e) = load_list("bands=1,bands=x,thresholds=0.5:0.2,thresholds=a,highlight=9,highlight-threshold=2");
+        assert_eq!(e.len(), 6, "{e:?}");
+        for (m, key, valid) in [
+            (0, "bands", "2 to 16"),
+            (1, "bands", "2 to 16"),
+            (2, "thresholds", "increasing"),
+            (3, "thresholds", "':'"),
+            (4, "highlight", "off"),
+            (5, "highlight-threshold", "-1 to 1"),
+        ] {
+            let msg = e[m].to_string();
+            assert!(msg.contains(key) && msg.contains(valid) && !msg.contains('\n'), "{msg}");
+        }
+        assert_eq!(s, Settings::default());
+    }
+
+    #[test]
+    fn thresholds_must_match_the_band_count() {
+        let (s, e) = load_list("thresholds=0.2:0.6");
+        assert_eq!(e.len(), 1, "{e:?}");
+        let msg = e[0].to_string();
+        assert!(msg.contains("thresholds") && msg.contains("1 increasing") && msg.contains("style=two-tone"), "{msg}");
+        assert_eq!(s, Settings::default());
+        let (s, e) = load_list("thresholds=0.2:0.6,style=three-tone");
+        assert!(e.is_empty(), "the count is checked after every setting: {e:?}");
+        assert_eq!(s.thresholds, Some(vec![0.2, 0.6]));
+        let (_, e) = load_list("bands=4,thresholds=0.2:0.6");
+        assert!(e.len() == 1 && e[0].to_string().contains("for bands=4"), "{e:?}");
     }
 }

@@ -2,7 +2,7 @@
 //! the toon programs. The ramp they realise is the context's (`Draw`), handed in.
 
 use crate::real::{call, gl, resolve};
-use crate::shader::{ToonPrograms, Variant};
+use crate::shader::{RampGlsl, ToonPrograms, Variant};
 use celgl::gl as e;
 use celgl::ramp::{to_u8, Ramp};
 use glam::Vec3;
@@ -64,7 +64,7 @@ impl Gpu {
             return false;
         }
         let glow = &self.glow;
-        let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map()));
+        let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), RampGlsl::of(ramp)));
         progs.bind(glow, v)
     }
 

@@ -30,6 +30,38 @@ pub struct Variant {
     pub vertex_material: bool,
 }
 
+/// What of the ramp the generated sources depend on beyond its texture and coordinate map
+/// (one ramp per process, so the same for every variant of a context).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RampGlsl {
+    /// The weight texture holds weight / this ([`celgl::ramp::Ramp::weight_scale`]): 1, or
+    /// 2 or 4 for a highlight band above the lit colour. At 1 the sources are as without it.
+    pub weight_scale: f32,
+}
+
+impl Default for RampGlsl {
+    fn default() -> Self {
+        RampGlsl { weight_scale: 1.0 }
+    }
+}
+
+impl RampGlsl {
+    /// For a ramp.
+    pub fn of(ramp: &celgl::ramp::Ramp) -> RampGlsl {
+        RampGlsl { weight_scale: ramp.weight_scale() }
+    }
+
+    /// The band weight at ramp coordinate of `t` (a GLSL float expression).
+    fn weight(&self, t: &str) -> String {
+        let lookup = format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).r");
+        if self.weight_scale == 1.0 {
+            lookup
+        } else {
+            format!("({lookup} * {:.1})", self.weight_scale)
+        }
+    }
+}
+
 /// The generic vertex attributes that carry the material to a `vertex_material` variant, per
 /// face: emission, ambient, diffuse. High indices, which programs rarely use (GL 2.0 has at
 /// least 16).
@@ -72,10 +104,16 @@ impl Variant {
         self.flat && !self.per_pixel && self.key.two_side && !per_light_bands(self)
     }
 
+    #[cfg(test)]
     fn sources(&self) -> (String, String) {
+        self.sources_for(&RampGlsl::default())
+    }
+
+    /// The GLSL 1.20 sources (vertex, fragment) for the ramp `r`.
+    fn sources_for(&self, r: &RampGlsl) -> (String, String) {
         let key = &self.key;
         if per_light_bands(self) {
-            return self.per_light_sources();
+            return self.per_light_sources(r);
         }
         let terms = light_terms(key);
         let two = key.two_side;
@@ -146,14 +184,18 @@ impl Variant {
         };
         let (samplers, texturing) = texturing(key);
         let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}") } else { String::new() };
+        let weight = r.weight("t");
+        // A weight above 1 (a highlight) goes past C_i: clamped as GL clamps the lit colour.
+        let mixed =
+            if r.weight_scale == 1.0 { "mix(cs.rgb, ci.rgb, w)" } else { "clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)" };
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {t}\
-             \x20   float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n\
+             \x20   float w = {weight};\n\
              {pick}\
-             \x20   vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);\n\
+             \x20   vec4 c = vec4({mixed}, ci.a);\n\
              {texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
              }}\n"
@@ -360,7 +402,7 @@ impl Variant {
     /// band-independent part; per pixel the fragment shader computes t_i and f_i from the
     /// interpolated normal and position. The fragment shader looks up each light's weight in the
     /// ramp. The back face takes -t_i and its own material.
-    fn per_light_sources(&self) -> (String, String) {
+    fn per_light_sources(&self, r: &RampGlsl) -> (String, String) {
         let key = &self.key;
         let w = "a String takes every write";
         let two = key.two_side;
@@ -502,11 +544,8 @@ impl Variant {
             if self.per_pixel {
                 writeln!(fs_body, "    amb += {f}gl_LightSource[{i}].ambient.rgb;").expect(w);
             }
-            writeln!(
-                fs_body,
-                "    dif += {f}texture1D(u_ramp, t{i} * u_ramp_map.x + u_ramp_map.y).r * gl_LightSource[{i}].diffuse.rgb;"
-            )
-            .expect(w);
+            writeln!(fs_body, "    dif += {f}{} * gl_LightSource[{i}].diffuse.rgb;", r.weight(&format!("t{i}")))
+                .expect(w);
         }
         let pick = |v: &str| if two { format!("(back ? {v}1 : {v}0)") } else { format!("{v}0") };
         let am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
@@ -628,6 +667,7 @@ fn fog(key: &ShadingKey) -> (&'static str, String) {
 pub struct ToonPrograms {
     ramp_unit: u32,
     ramp_map: (f32, f32),
+    ramp: RampGlsl,
     cache: crate::lists::FxHashMap<Variant, Option<glow::NativeProgram>>,
 }
 
@@ -636,8 +676,8 @@ const MAX_VARIANTS: usize = 64;
 
 impl ToonPrograms {
     /// For the ramp on `ramp_unit`, sampled at s = t * map.0 + map.1.
-    pub fn new(ramp_unit: u32, ramp_map: (f32, f32)) -> ToonPrograms {
-        ToonPrograms { ramp_unit, ramp_map, cache: Default::default() }
+    pub fn new(ramp_unit: u32, ramp_map: (f32, f32), ramp: RampGlsl) -> ToonPrograms {
+        ToonPrograms { ramp_unit, ramp_map, ramp, cache: Default::default() }
     }
 
     /// Binds the program for this variant, building it on first use. False when it cannot be
@@ -652,7 +692,7 @@ impl ToonPrograms {
                     }
                 }
             }
-            let p = build(g, v, self.ramp_unit, self.ramp_map)
+            let p = build(g, v, self.ramp_unit, self.ramp_map, &self.ramp)
                 .map_err(|log| crate::config::log(&format!("cannot build the toon program: {}", log.trim())))
                 .ok();
             self.cache.insert(*v, p);
@@ -669,8 +709,14 @@ impl ToonPrograms {
     }
 }
 
-fn build(g: &glow::Context, v: &Variant, ramp_unit: u32, ramp_map: (f32, f32)) -> Result<glow::NativeProgram, String> {
-    let (vs, fs) = v.sources();
+fn build(
+    g: &glow::Context,
+    v: &Variant,
+    ramp_unit: u32,
+    ramp_map: (f32, f32),
+    ramp: &RampGlsl,
+) -> Result<glow::NativeProgram, String> {
+    let (vs, fs) = v.sources_for(ramp);
     // SAFETY: plain GL object creation on the current context; every object is checked and
     // deleted on failure. The program is bound only to set its constant uniforms, while the
     // program has none of its own bound (the caller's protocol), and unbound again.
@@ -778,5 +824,26 @@ mod tests {
         let (vs, fs) = flat.sources();
         assert!(vs.contains("gl_FrontSecondaryColor = vec4(vec3(t0, t1, -2.0)"));
         assert!(fs.contains("gl_SecondaryColor.g"));
+    }
+
+    #[test]
+    fn weights_above_one_are_scaled_and_clamped_and_the_default_is_unchanged() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let one = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false };
+        let (_, fs) = one.sources_for(&RampGlsl::default());
+        assert!(fs.contains("float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n"));
+        assert!(fs.contains("vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);"));
+        let scaled = RampGlsl { weight_scale: 2.0 };
+        let (_, fs) = one.sources_for(&scaled);
+        assert!(fs.contains("float w = (texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r * 2.0);"), "{fs}");
+        assert!(fs.contains("clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)"), "clamped before texturing, as GL clamps");
+        st.set_enabled(e::LIGHT0 + 1, true);
+        let two = Variant { key: ShadingKey::of(&st), ..one };
+        let (_, fs) = two.sources_for(&scaled);
+        assert_eq!(fs.matches(".r * 2.0)").count(), 2, "{fs}");
     }
 }

@@ -1363,6 +1363,8 @@ static unsigned char *g_buf_b;
  *   dirspot LIGHT0 directional from +z (0,0,1,0) with a cone: spot direction (0,-sqrt 3,-1),
  *         cutoff 70, exponent 1 (GL's spot factor of a directional light: cos 60 = 0.5),
  *         ambient (0.4,0.4,0.4,1), diffuse (0.8,0.8,0.8,1);
+ *   dir   LIGHT0 directional from (1,0.5,0.5,0), ambient (0.1,0.1,0.1,1), diffuse
+ *         (0.5,0.4,0.3,1) (one light: the seed's two colours, tests/tones.rs);
  *   atten LIGHT0 at (1,1,1.5,1), attenuation (0.5, 0.4, 0.3), ambient (0.6,0.3,0.3,1),
  *         diffuse (0.9,0.9,0.6,1); LIGHT1 directional from -x (-1,0,0,0), ambient 0, diffuse
  *         (0,0.5,0,1).
@@ -1405,6 +1407,11 @@ static void scene_lights(void)
         glLightf(GL_LIGHT0, GL_SPOT_EXPONENT, 1.0f);
         v4(GL_AMBIENT, GL_LIGHT0, 0.4f, 0.4f, 0.4f, 1.0f);
         v4(GL_DIFFUSE, GL_LIGHT0, 0.8f, 0.8f, 0.8f, 1.0f);
+        glEnable(GL_LIGHT0);
+    } else if (!strcmp(which, "dir")) {
+        v4(GL_POSITION, GL_LIGHT0, 1, 0.5f, 0.5f, 0);
+        v4(GL_AMBIENT, GL_LIGHT0, 0.1f, 0.1f, 0.1f, 1.0f);
+        v4(GL_DIFFUSE, GL_LIGHT0, 0.5f, 0.4f, 0.3f, 1.0f);
         glEnable(GL_LIGHT0);
     } else if (!strcmp(which, "atten")) {
         v4(GL_POSITION, GL_LIGHT0, 1, 1, 1.5f, 1);

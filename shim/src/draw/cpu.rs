@@ -105,7 +105,8 @@ impl CpuPath {
         let weights = colors_kind == CpuColors::Weights;
         let scope_lighting = LightingOff::new(st);
         let mut tex = [0u32; 2];
-        let ramp_unit = RampUnit::new(unit, weights, st, || {
+        let scale = if weights { ramp.weight_scale() } else { 1.0 };
+        let ramp_unit = RampUnit::new(unit, weights, scale, st, || {
             // Made while the ramp unit is active, so an upload binds nothing on the program's.
             match colors_kind {
                 CpuColors::PerMaterial => {

@@ -92,7 +92,7 @@ impl Draw {
     /// A context's drawing side before its first lit primitive, with the process's settings.
     pub fn new() -> Draw {
         let s = config::settings();
-        let ramp = Ramp::new(s.style, s.threshold);
+        let ramp = Ramp::from_settings(s);
         Draw {
             settings: PlanSettings::from(s),
             fault: s.fault,

@@ -288,6 +288,9 @@ pub struct RampUnit {
     /// The program's active unit (it cannot change inside a primitive).
     back: u32,
     weights: bool,
+    /// GL_COMBINE with this RGB_SCALE instead of GL_MODULATE (2 or 4: weights above 1,
+    /// stored divided by it); 1: GL_MODULATE.
+    scale: f32,
     color_sum: bool,
     /// The program's secondary colour (weights carry C_s in it).
     secondary: [f32; 4],
@@ -295,19 +298,26 @@ pub struct RampUnit {
 
 impl RampUnit {
     /// Sets the unit up for the ramp texture that `tex` makes (it runs while the unit is
-    /// active); `weights` also enables colour sum.
-    pub fn new(unit: u32, weights: bool, st: &GlState, tex: impl FnOnce() -> u32) -> RampUnit {
+    /// active); `weights` also enables colour sum. `scale` (1, 2 or 4) multiplies texel x
+    /// colour: above 1 the unit combines (GL_COMBINE's defaults are GL_MODULATE of the texture
+    /// and the previous unit's colour) with that RGB_SCALE.
+    pub fn new(unit: u32, weights: bool, scale: f32, st: &GlState, tex: impl FnOnce() -> u32) -> RampUnit {
         let _unit = ActiveUnit::select(unit, st);
         call!(glEnable(e::TEXTURE_1D));
         // The unit is celgl's own; e::MODULATE makes texel x toon colour.
-        call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::MODULATE as i32));
+        if scale == 1.0 {
+            call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::MODULATE as i32));
+        } else {
+            call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::COMBINE as i32));
+            call!(glTexEnvf(e::TEXTURE_ENV, e::RGB_SCALE, scale));
+        }
         call!(glBindTexture(e::TEXTURE_1D, tex()));
         let mut secondary = [0f32; 4];
         if weights {
             call!(glEnable(e::COLOR_SUM));
             call!(glGetFloatv(e::CURRENT_SECONDARY_COLOR, secondary.as_mut_ptr()));
         }
-        RampUnit { unit, back: st.active_texture as u32, weights, color_sum: st.color_sum, secondary }
+        RampUnit { unit, back: st.active_texture as u32, weights, scale, color_sum: st.color_sum, secondary }
     }
 
     /// Binds another ramp texture on the unit.
@@ -321,6 +331,11 @@ impl Drop for RampUnit {
     fn drop(&mut self) {
         call!(glActiveTexture(e::TEXTURE0 + self.unit));
         call!(glDisable(e::TEXTURE_1D));
+        if self.scale != 1.0 {
+            // Back to the defaults, which the program may find if it ever selects the unit.
+            call!(glTexEnvf(e::TEXTURE_ENV, e::RGB_SCALE, 1.0));
+            call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::MODULATE as i32));
+        }
         // The program never selected this unit: its binding there is the default.
         call!(glBindTexture(e::TEXTURE_1D, 0));
         call!(glActiveTexture(e::TEXTURE0 + self.back));

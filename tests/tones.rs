@@ -1,0 +1,317 @@
+//! Ramps of any resolution (issue 11, "Highlights and tone, from the seed"): `style=dark-comic`,
+//! `style=double-source`, `bands=N`, `thresholds=`, and the diffuse highlight band
+//! (`highlight=K`, `highlight-threshold=`), checked on the analytic sphere against this
+//! independent f64 model (no celgl code): each light's band weight w(t) from the ramp the
+//! settings describe, as the README documents it, and per light
+//!     C = a_m (a_scene + sum_i a_i) + d_m sum_i w(t_i) d_i, clamped
+//! (one light: C_s + w (C_i - C_s), clamped). The scene is `lights` of tests/scenes/scene.c,
+//! drawn in immediate mode, from a display list and from arrays, in every mode.
+//!
+//! Where the tessellation lets a correct implementation differ from the analytic value, a
+//! pixel is skipped when some light's t may fall on either side of any band boundary: the
+//! range of t at the pixel comes from rasterising the scene's own tessellation (vertex values
+//! interpolated, per-pixel values from the interpolated normal, renormalised or not), as
+//! tests/lights.rs does, widened by EPS. At least 99.5% of the remaining pixels must match, as
+//! the other toon checks require, and every band of the ramp must show.
+//!
+//! Needs gcc, libosmesa6-dev, libglu1-mesa-dev, and `cargo build --release`.
+
+mod common;
+
+use common::*;
+
+const N: usize = 256;
+/// Slack in L.n units: tests/lights.rs's 0.005 on top of the tessellation's bounds, plus half
+/// a texel of a fine ramp (4 / 1024 in t per texel: NEAREST sampling moves a boundary that
+/// falls inside a texel by at most half of one).
+const EPS: f64 = 0.005 + 2.0 / 1024.0;
+
+/// The model's ramp: band starts (the first band from -infinity) and weights.
+#[derive(Clone, Debug)]
+struct RampModel {
+    starts: Vec<f64>,
+    weights: Vec<f64>,
+}
+
+impl RampModel {
+    fn new(starts: &[f64], weights: &[f64]) -> RampModel {
+        assert_eq!(starts.len() + 1, weights.len());
+        RampModel { starts: starts.to_vec(), weights: weights.to_vec() }
+    }
+
+    /// The band index at t.
+    fn band(&self, t: f64) -> usize {
+        self.starts.iter().filter(|&&s| t >= s).count()
+    }
+
+    fn weight(&self, t: f64) -> f64 {
+        self.weights[self.band(t)]
+    }
+
+    /// 1, 2 or 4: weights above 1 are stored divided by the next of these in 8 bits.
+    fn scale(&self) -> f64 {
+        let top = self.weights.iter().cloned().fold(0.0, f64::max);
+        [1.0, 2.0, 4.0].into_iter().find(|&s| top <= s).unwrap_or(4.0)
+    }
+
+    /// Colour tolerance per channel in bytes: the driver's rounding (1, as tests/lights.rs),
+    /// plus the weight texture's: a weight is stored as a byte of weight / scale, off by at
+    /// most half a byte times the scale, and |d_m d_i| <= 1 scales that into the colour.
+    fn tol(&self) -> f64 {
+        1.0 + 0.5 * self.scale()
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Light {
+    dir: V3,
+    ambient: V3,
+    diffuse: V3,
+}
+
+/// The scene's lights and material (scene.c's comment on `lights`).
+struct Setup {
+    scene_ambient: V3,
+    lights: Vec<Light>,
+    m_ambient: V3,
+    m_diffuse: V3,
+}
+
+fn setup(which: &str) -> Setup {
+    let lights = match which {
+        "dir" => vec![Light { dir: [1.0, 0.5, 0.5], ambient: [0.1; 3], diffuse: [0.5, 0.4, 0.3] }],
+        "rgb" => vec![
+            Light { dir: [1.0, 0.0, 1.0], ambient: [0.1, 0.0, 0.0], diffuse: [0.7, 0.0, 0.0] },
+            Light { dir: [0.0, 1.0, 1.0], ambient: [0.0, 0.0, 0.1], diffuse: [0.0, 0.0, 0.7] },
+        ],
+        _ => unreachable!(),
+    };
+    Setup { scene_ambient: [0.1; 3], lights, m_ambient: [0.5; 3], m_diffuse: [1.0; 3] }
+}
+
+impl Setup {
+    /// t_i = L_i.n of every light (directional: independent of the point).
+    fn terms(&self, n: V3) -> Vec<f64> {
+        self.lights.iter().map(|l| dot(norm(l.dir), n)).collect()
+    }
+
+    fn colour(&self, w: &[f64]) -> V3 {
+        [0, 1, 2].map(|c| {
+            let mut amb = self.scene_ambient[c];
+            let mut dif = 0.0;
+            for (k, l) in self.lights.iter().enumerate() {
+                amb += l.ambient[c];
+                dif += w[k] * l.diffuse[c];
+            }
+            (self.m_ambient[c] * amb + self.m_diffuse[c] * dif).clamp(0.0, 1.0)
+        })
+    }
+}
+
+fn widen(r: &mut (f64, f64), x: f64) {
+    r.0 = r.0.min(x);
+    r.1 = r.1.max(x);
+}
+
+/// Per pixel and light, the range of t a correct implementation may use there (front-most
+/// triangles of the scene's tessellation, each quad with both diagonals).
+fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
+    let to_px = |p: V3| ((p[0] + 1.2) / 2.4 * N as f64, (p[1] + 1.2) / 2.4 * N as f64);
+    let nl = s.lights.len();
+    let mut zbuf = vec![f64::NEG_INFINITY; N * N];
+    let mut out: Vec<Option<Vec<(f64, f64)>>> = vec![None; N * N];
+    for pass in 0..2 {
+        for tri in mesh {
+            let q = tri.p.map(to_px);
+            let area = (q[1].0 - q[0].0) * (q[2].1 - q[0].1) - (q[2].0 - q[0].0) * (q[1].1 - q[0].1);
+            if area <= 1e-12 {
+                continue; // back-facing: hidden behind the front of the one-sided sphere
+            }
+            let tv: Vec<Vec<f64>> = (0..3).map(|k| s.terms(tri.n[k])).collect();
+            let xs = q.map(|a| a.0);
+            let ys = q.map(|a| a.1);
+            let x0 = xs.iter().cloned().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+            let x1 = (xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(N - 1);
+            let y0 = ys.iter().cloned().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+            let y1 = (ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(N - 1);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                    let e = |a: (f64, f64), b: (f64, f64)| (b.0 - a.0) * (py - a.1) - (px - a.0) * (b.1 - a.1);
+                    let l = [e(q[1], q[2]) / area, e(q[2], q[0]) / area, e(q[0], q[1]) / area];
+                    if l.iter().any(|&v| v < -1e-6) {
+                        continue;
+                    }
+                    let z: f64 = (0..3).map(|k| l[k] * tri.p[k][2]).sum();
+                    let idx = y * N + x;
+                    if pass == 0 {
+                        zbuf[idx] = zbuf[idx].max(z);
+                        continue;
+                    }
+                    if z < zbuf[idx] - 1e-3 {
+                        continue;
+                    }
+                    let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.n[k][c]).sum::<f64>());
+                    let (pp, pu) = (s.terms(norm(inn)), s.terms(inn));
+                    let a = out[idx].get_or_insert_with(|| vec![(f64::INFINITY, f64::NEG_INFINITY); nl]);
+                    for j in 0..nl {
+                        let ti: f64 = (0..3).map(|k| l[k] * tv[k][j]).sum();
+                        for t in [ti, pp[j], pu[j]] {
+                            widen(&mut a[j], t);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[derive(Debug, Default)]
+struct Tally {
+    considered: usize,
+    matched: usize,
+    margin: usize,
+    background_bad: usize,
+    /// Considered pixels per band of light 0.
+    bands: Vec<usize>,
+    first: Vec<String>,
+}
+
+fn check(img: &Image, s: &Setup, ramp: &RampModel) -> Tally {
+    let allow = allowances(s, &unit_sphere_mesh());
+    let px_size = 2.4 / N as f64;
+    let tol = ramp.tol();
+    let mut r = Tally { bands: vec![0; ramp.weights.len()], ..Default::default() };
+    for y in 0..N {
+        for x in 0..N {
+            let (u, v) = pixel_uv(x, y, N, N);
+            let smp = sphere_sample_unit(u, v);
+            let got = img.px(x, y);
+            if smp.edge < 1.5 * px_size {
+                continue;
+            }
+            let Some(surf) = smp.surf else {
+                if got != [0, 0, 0, 0] {
+                    r.background_bad += 1;
+                }
+                continue;
+            };
+            let Some(a) = &allow[y * N + x] else { continue };
+            let exact = s.terms(surf.n);
+            let near = exact.iter().zip(a).any(|(&t, &(lo, hi))| {
+                let (lo, hi) = (lo.min(t) - EPS, hi.max(t) + EPS);
+                ramp.starts.iter().any(|&b| b >= lo && b <= hi)
+            });
+            if near {
+                r.margin += 1;
+                continue;
+            }
+            let w: Vec<f64> = exact.iter().map(|&t| ramp.weight(t)).collect();
+            let want = s.colour(&w);
+            r.considered += 1;
+            r.bands[ramp.band(exact[0])] += 1;
+            let ok = (0..3).all(|c| (got[c] as f64 - want[c] * 255.0).abs() <= tol + 0.5) && got[3] == 255;
+            if ok {
+                r.matched += 1;
+            } else if r.first.len() < 8 {
+                r.first.push(format!(
+                    "({x},{y}) n={:.3?} t={exact:.4?} w={w:?} got {got:?} expected {:?}",
+                    surf.n,
+                    want.map(|c| c * 255.0)
+                ));
+            }
+        }
+    }
+    r
+}
+
+/// 99.5% of the considered pixels match, the background is untouched, and every band of
+/// light 0's ramp covers at least 100 considered pixels (the disc has about 40,000).
+fn assert_passes(name: &str, img: &Image, r: &Tally) {
+    eprintln!(
+        "[{name}] considered {} matched {} margin {} background bad {} bands {:?}",
+        r.considered, r.matched, r.margin, r.background_bad, r.bands
+    );
+    for m in &r.first {
+        eprintln!("[{name}]   {m}");
+    }
+    let keep = || {
+        let p = artifact_dir().join(format!("tones_{name}.png"));
+        img.save_png(&p);
+        p.display().to_string()
+    };
+    assert!(r.considered > 20_000, "[{name}] too few pixels considered ({})", r.considered);
+    assert!(
+        r.matched as f64 >= 0.995 * r.considered as f64,
+        "[{name}] {} of {} pixels match (image {})",
+        r.matched,
+        r.considered,
+        keep()
+    );
+    assert_eq!(r.background_bad, 0, "[{name}] background changed (image {})", keep());
+    assert!(r.bands.iter().all(|&b| b >= 100), "[{name}] a band is missing: {:?} (image {})", r.bands, keep());
+}
+
+const MODES: [(&str, &str); 4] =
+    [("auto", ""), ("split", "mode=split"), ("vertex", "mode=vertex"), ("pixel", "mode=pixel")];
+const DRAWS: [&str; 3] = ["immediate", "list", "arrays"];
+
+/// Renders the `lights` scene with `which` lights under `style` in every mode and kind of draw
+/// and checks each image against the model.
+fn check_everywhere(which: &str, style: &str, ramp: &RampModel) {
+    let s = setup(which);
+    for (mode, config) in MODES {
+        for draw in DRAWS {
+            let cfg = if config.is_empty() { style.to_string() } else { format!("{style},{config}") };
+            let img = render("lights", N, N, Some(&cfg), &[("SCENE_LIGHTS", which), ("SCENE_DRAW", draw)]).image;
+            let name = format!("{which}_{}_{mode}_{draw}", style.replace([',', '=', ':'], "_"));
+            assert_passes(&name, &img, &check(&img, &s, ramp));
+        }
+    }
+}
+
+/// The seed's four-texel map with three texels of shadow: lit only where L.n >= 0.75.
+#[test]
+fn dark_comic_is_lit_only_from_three_quarters() {
+    check_everywhere("dir", "style=dark-comic", &RampModel::new(&[0.75], &[0.0, 1.0]));
+}
+
+/// Both ends lit, shadow in the middle: lit where |L.n| >= the threshold.
+#[test]
+fn double_source_lights_both_ends() {
+    check_everywhere("dir", "style=double-source", &RampModel::new(&[-0.5, 0.5], &[1.0, 0.0, 1.0]));
+    check_everywhere("dir", "style=double-source,threshold=0.3", &RampModel::new(&[-0.3, 0.3], &[1.0, 0.0, 1.0]));
+}
+
+/// N equal bands between C_s and C_i, at the seed's N-texel map (band k from k / N) or at
+/// the thresholds given.
+#[test]
+fn n_equal_bands_at_their_thresholds() {
+    let third = 1.0 / 3.0;
+    check_everywhere("dir", "bands=4", &RampModel::new(&[0.25, 0.5, 0.75], &[0.0, third, 2.0 * third, 1.0]));
+    check_everywhere("dir", "style=three-tone,thresholds=0.2:0.6", &RampModel::new(&[0.2, 0.6], &[0.0, 0.5, 1.0]));
+}
+
+/// A diffuse highlight band, C_s + K (C_i - C_s), from its threshold up.
+#[test]
+fn diffuse_highlight_band() {
+    check_everywhere("dir", "highlight=1.3,highlight-threshold=0.9", &RampModel::new(&[0.5, 0.9], &[0.0, 1.0, 1.3]));
+    check_everywhere(
+        "dir",
+        "bands=3,thresholds=-0.2:0.4,highlight=2.5,highlight-threshold=0.85",
+        &RampModel::new(&[-0.2, 0.4, 0.85], &[0.0, 0.5, 1.0, 2.5]),
+    );
+}
+
+/// Several lights, each its own band, under ramps of more bands, a non-monotonic one and a
+/// highlight.
+#[test]
+fn each_light_takes_the_ramp() {
+    check_everywhere("rgb", "style=double-source", &RampModel::new(&[-0.5, 0.5], &[1.0, 0.0, 1.0]));
+    check_everywhere(
+        "rgb",
+        "bands=3,highlight=1.4,highlight-threshold=0.9",
+        &RampModel::new(&[1.0 / 3.0, 2.0 / 3.0, 0.9], &[0.0, 0.5, 1.0, 1.4]),
+    );
+}
