@@ -10,10 +10,10 @@
 //! |---|---|---|---|
 //! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
 //! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
-//! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
+//! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal; no specular highlight to draw (`specular=on` with a specular light and material) | [`Path::Split`] |
 //! | immediate | pixel; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
-//! | immediate | vertex; split or auto where split does not apply | several lights, or an attenuated or spot light, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
+//! | immediate | vertex; split or auto where split does not apply | several lights, an attenuated or spot light, or a specular highlight to draw, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
 //! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (weights untextured; per-material ramp textured, where the program cannot) |
 //! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
@@ -89,11 +89,14 @@ pub struct PlanSettings {
     pub lists: bool,
     /// `arrays=on`.
     pub arrays: bool,
+    /// `specular=on`: immediate-mode draws whose lights and material have a specular colour
+    /// take the toon program, which draws the highlights.
+    pub specular: bool,
 }
 
 impl From<&crate::settings::Settings> for PlanSettings {
     fn from(s: &crate::settings::Settings) -> PlanSettings {
-        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays }
+        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays, specular: s.specular }
     }
 }
 
@@ -253,7 +256,11 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         if st.program != 0 {
             return No(Stock::Pass(PassReason::ProgramShader));
         }
-        if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) && st.shade_model != gl::FLAT {
+        if matches!(s.mode, Mode::Split | Mode::Auto)
+            && splittable(st)
+            && st.shade_model != gl::FLAT
+            && !(s.specular && crate::toon::has_specular(&st.lighting))
+        {
             return split_plan(s);
         }
     }
@@ -318,7 +325,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             // The CPU ramp has one coordinate per vertex: several lights' bands, or a light
             // whose factor varies, take the program where the driver has one (without, the CPU
             // ramp follows the best-lit light, unattenuated).
-            if let Some(unit) = per_light_program_unit(st, &key, d) {
+            if let Some(unit) = per_light_program_unit(st, &key, d, s.specular) {
                 let note = Some("several lights, or an attenuated or spot light: immediate mode takes the toon program, which gives each light its band");
                 return shade(
                     Path::Program { per_pixel, flat, vertex_material },
@@ -364,8 +371,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
 /// coordinate and the program can shade the draw. Out of line: it keeps [`plan`] as small as
 /// before for the draws it does not concern (the split path's glBegin).
 #[inline(never)]
-fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>) -> Option<u32> {
-    if crate::toon::needs_per_light(&st.lighting) {
+fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>, specular: bool) -> Option<u32> {
+    if crate::toon::needs_per_light(&st.lighting) || (specular && crate::toon::has_specular(&st.lighting)) {
         program_unit(st, key, d).ok()
     } else {
         None
@@ -427,7 +434,7 @@ mod tests {
     const GOOD: Driver = Driver { multitexture: true, max_units: 8, glsl: true };
 
     fn settings(mode: Mode) -> PlanSettings {
-        PlanSettings { mode, lists: true, arrays: true }
+        PlanSettings { mode, lists: true, arrays: true, specular: false }
     }
 
     fn lit() -> GlState {
@@ -675,7 +682,7 @@ mod tests {
 
     #[test]
     fn lists_and_arrays_switched_off_are_stock_silently() {
-        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false };
+        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false, specular: false };
         for k in [LIST, DrawKind::List { uniform: false, flat: false, vertex_material: false }, DrawKind::Arrays] {
             assert_eq!(plan(off, &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
         }
@@ -734,5 +741,31 @@ mod tests {
         ] {
             assert!(!r.text().is_empty());
         }
+    }
+
+    #[test]
+    fn specular_highlights_take_immediate_mode_to_the_program_only_where_they_show() {
+        let spec = |mode| PlanSettings { specular: true, ..settings(mode) };
+        let mut st = lit();
+        // LIGHT0's specular is white by default; the material's is black: nothing to draw.
+        for m in [Mode::Auto, Mode::Split] {
+            assert_eq!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Split);
+        }
+        assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(GOOD))), Path::CpuRamp { .. }));
+        st.material(gl::FRONT, gl::SPECULAR, &[0.5, 0.5, 0.5, 1.0]);
+        for m in [Mode::Auto, Mode::Split, Mode::Vertex] {
+            assert!(
+                matches!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Program { per_pixel: false, .. }),
+                "{m:?}"
+            );
+            // Off (the default), the path is as before.
+            assert!(!matches!(path(plan(settings(m), &st, TRI, || Some(GOOD))), Path::Program { .. }), "{m:?}");
+        }
+        // Without GLSL the highlight cannot be drawn: the path it had.
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
+        // A light without specular: nothing to draw.
+        st.light(gl::LIGHT0, gl::SPECULAR, &[0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(path(plan(spec(Mode::Auto), &st, TRI, || Some(GOOD))), Path::Split);
     }
 }

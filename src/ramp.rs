@@ -24,6 +24,9 @@ pub struct Ramp {
     /// Texture coordinate s = t * scale + offset.
     scale: f32,
     offset: f32,
+    /// The second ramp, over GL's specular term (N.H)^shininess: the specular colour from
+    /// this threshold up (`specular=on`), none below.
+    specular: Option<f32>,
 }
 
 /// Resolution of ramps with more than two bands, laid over t in [-2, 2]: boundaries are
@@ -81,7 +84,17 @@ impl Ramp {
             bands[0].start = NO_LIGHT_EDGE;
             bands.insert(0, Band { start: f32::NEG_INFINITY, weight: 0.0 });
         }
-        Ramp::from_bands(bands)
+        let mut r = Ramp::from_bands(bands);
+        if s.specular {
+            r.specular =
+                Some(if s.specular_threshold.is_finite() { s.specular_threshold.clamp(0.0, 1.0) } else { 0.5 });
+        }
+        r
+    }
+
+    /// The specular ramp's threshold in (N.H)^shininess, when specular highlights are on.
+    pub fn specular(&self) -> Option<f32> {
+        self.specular
     }
 
     /// Builds a ramp from bands (sorted by start). Two bands use a two-texel texture with the
@@ -92,9 +105,9 @@ impl Ramp {
         if bands.len() == 2 {
             // s = 0.5 + (t - th) / 2: t = th lands on the texel edge, t = th +- 0.5 on centres.
             let th = bands[1].start;
-            Ramp { bands, texels: 2, scale: 0.5, offset: 0.5 - th * 0.5 }
+            Ramp { bands, texels: 2, scale: 0.5, offset: 0.5 - th * 0.5, specular: None }
         } else {
-            Ramp { bands, texels: FINE_TEXELS, scale: 0.25, offset: 0.5 }
+            Ramp { bands, texels: FINE_TEXELS, scale: 0.25, offset: 0.5, specular: None }
         }
     }
 
@@ -336,5 +349,14 @@ mod tests {
         texture_agrees(&r);
         // Below 1, a darker band.
         assert_eq!(ramp_of("highlight=0.5").weight_scale(), 1.0);
+    }
+
+    #[test]
+    fn the_specular_ramp_is_off_unless_asked_for() {
+        assert_eq!(Ramp::from_settings(&Settings::default()).specular(), None);
+        assert_eq!(ramp_of("specular=on").specular(), Some(0.5));
+        let r = ramp_of("specular=on,specular-threshold=0.7,style=dark-comic");
+        assert_eq!(r.specular(), Some(0.7));
+        assert_eq!(r.bands(), Ramp::new(Style::DarkComic, 0.5).bands(), "the diffuse bands are the style's");
     }
 }

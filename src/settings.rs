@@ -105,6 +105,11 @@ pub struct Settings {
     pub highlight: Option<f32>,
     /// Where the highlight band starts, in L.n.
     pub highlight_threshold: f32,
+    /// `specular=on`: view-dependent specular highlights, a second ramp over GL's specular
+    /// term (N.H)^shininess, hard-edged at `specular_threshold`.
+    pub specular: bool,
+    /// Where the specular highlight starts, in (N.H)^shininess.
+    pub specular_threshold: f32,
     /// Evaluation mode.
     pub mode: Mode,
     /// Logging.
@@ -131,6 +136,8 @@ impl Default for Settings {
             thresholds: None,
             highlight: None,
             highlight_threshold: 0.9,
+            specular: false,
+            specular_threshold: 0.5,
             mode: Mode::Auto,
             log: LogTarget::Off,
             lists: true,
@@ -235,6 +242,8 @@ pub const KEYS: &[(&str, &str)] = &[
     ("thresholds", "where each band starts, increasing numbers -1..1 separated by ':', one fewer than the bands (default: the style's)"),
     ("highlight", "off (default) or K, 0..4: a diffuse highlight band C_s + K (C_i - C_s) at the lit end"),
     ("highlight-threshold", "L.n where the highlight band starts, -1..1 (default 0.9)"),
+    ("specular", "off (default) or on: hard-edged view-dependent specular highlights from the material's specular and shininess (toon program)"),
+    ("specular-threshold", "(N.H)^shininess where the specular highlight starts, 0..1 (default 0.5)"),
     ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
     ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
@@ -312,6 +321,15 @@ impl Settings {
                 _ => {
                     return Err(SettingError::new(format!(
                         "invalid value '{value}' for highlight-threshold (valid: a number from -1 to 1)"
+                    )))
+                }
+            },
+            "specular" => self.specular = on_off(key, value)?,
+            "specular-threshold" | "specular_threshold" => match value.parse::<f32>() {
+                Ok(t) if (0.0..=1.0).contains(&t) => self.specular_threshold = t,
+                _ => {
+                    return Err(SettingError::new(format!(
+                        "invalid value '{value}' for specular-threshold (valid: a number from 0 to 1)"
                     )))
                 }
             },
@@ -632,6 +650,14 @@ mod tests {
             let msg = e[m].to_string();
             assert!(msg.contains(key) && msg.contains(valid) && !msg.contains('\n'), "{msg}");
         }
+        assert_eq!(s, Settings::default());
+        let (s, e) = load_list("specular=on,specular-threshold=0.8");
+        assert!(e.is_empty(), "{e:?}");
+        assert!(s.specular && s.specular_threshold == 0.8);
+        let (s, e) = load_list("specular=shiny,specular-threshold=1.5");
+        assert_eq!(e.len(), 2, "{e:?}");
+        assert!(e[0].to_string().contains("specular") && e[0].to_string().contains("on, off"));
+        assert!(e[1].to_string().contains("specular-threshold") && e[1].to_string().contains("0 to 1"));
         assert_eq!(s, Settings::default());
     }
 

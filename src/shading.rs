@@ -173,6 +173,25 @@ pub enum Unsupported {
     TexCombine,
 }
 
+/// What of the state decides how specular highlights are drawn (`specular=on`; the shim's
+/// program variant carries it beside the [`ShadingKey`], which it leaves alone, so that the
+/// draws and lists of programs without highlights are keyed, cached and shaded as before).
+/// Whether a material or light has a specular colour is not part of it: the program skips a
+/// light's term on a uniform test of its specular product, so a material without specular
+/// costs no variant and almost nothing per fragment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SpecularKey {
+    /// GL_LIGHT_MODEL_LOCAL_VIEWER: the eye direction from each point (else (0, 0, 1)).
+    pub local_viewer: bool,
+}
+
+impl SpecularKey {
+    /// The key of a draw made now with this state.
+    pub fn of(st: &GlState) -> SpecularKey {
+        SpecularKey { local_viewer: st.lighting.model.local_viewer }
+    }
+}
+
 /// Everything about the state that decides how a lit draw is shaded (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ShadingKey {

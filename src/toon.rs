@@ -300,6 +300,18 @@ pub fn needs_per_light(lighting: &Lighting) -> bool {
     first.spot_cutoff != 180.0 || (!directional && first.attenuation != [1.0, 0.0, 0.0])
 }
 
+/// Whether GL's specular term can show in a draw made now: some enabled light and the
+/// material (front, or back under two-sided lighting; or glColorMaterial(GL_SPECULAR)) have a
+/// specular colour. Where it cannot, specular highlights cost nothing: the draw keeps its path.
+pub fn has_specular(lighting: &Lighting) -> bool {
+    let rgb = |c: glam::Vec4| c.truncate() != Vec3::ZERO;
+    let lights = lighting.lights.iter().any(|l| l.enabled && rgb(l.specular));
+    let faces = if lighting.model.two_side { 2 } else { 1 };
+    let material = lighting.materials[..faces].iter().any(|m| rgb(m.specular))
+        || (lighting.color_material && lighting.color_material_mode == crate::gl::SPECULAR);
+    lights && material
+}
+
 /// GL's attenuation 1 / (k0 + k1 d + k2 d^2) for the denominator given, finite.
 #[inline]
 fn attenuation(den: f32) -> f32 {

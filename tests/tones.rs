@@ -69,12 +69,25 @@ struct Light {
     diffuse: V3,
 }
 
+/// The scene's specular colours (scene.c's SCENE_SPEC) and the highlight's settings.
+#[derive(Clone, Debug)]
+struct Spec {
+    /// Each light's specular colour.
+    light: Vec<V3>,
+    material: V3,
+    shininess: f64,
+    local_viewer: bool,
+    /// Where the highlight starts in (N.H)^shininess.
+    threshold: f64,
+}
+
 /// The scene's lights and material (scene.c's comment on `lights`).
 struct Setup {
     scene_ambient: V3,
     lights: Vec<Light>,
     m_ambient: V3,
     m_diffuse: V3,
+    spec: Option<Spec>,
 }
 
 fn setup(which: &str) -> Setup {
@@ -86,24 +99,57 @@ fn setup(which: &str) -> Setup {
         ],
         _ => unreachable!(),
     };
-    Setup { scene_ambient: [0.1; 3], lights, m_ambient: [0.5; 3], m_diffuse: [1.0; 3] }
+    Setup { scene_ambient: [0.1; 3], lights, m_ambient: [0.5; 3], m_diffuse: [1.0; 3], spec: None }
+}
+
+/// The setup with scene.c's SCENE_SPEC colours.
+fn with_spec(mut s: Setup, shininess: f64, local_viewer: bool, threshold: f64) -> Setup {
+    let light = [[0.5; 3], [0.3; 3]][..s.lights.len()].to_vec();
+    s.spec = Some(Spec { light, material: [0.8, 0.6, 0.4], shininess, local_viewer, threshold });
+    s
 }
 
 impl Setup {
-    /// t_i = L_i.n of every light (directional: independent of the point).
-    fn terms(&self, n: V3) -> Vec<f64> {
+    /// t_i = L_i.n of every light at point p (directional: independent of the point).
+    fn terms(&self, _p: V3, n: V3) -> Vec<f64> {
         self.lights.iter().map(|l| dot(norm(l.dir), n)).collect()
     }
 
-    fn colour(&self, w: &[f64]) -> V3 {
+    /// GL's specular term of every light at point p with normal n: (max(n.h, 0))^shininess
+    /// with h = normalize(L + V), V = (0, 0, 1) or, local viewer, from p to the eye at the
+    /// origin; where n.L <= 0, -1 (GL adds no specular there). Empty without specular.
+    fn spec_terms(&self, p: V3, n: V3) -> Vec<f64> {
+        let Some(sp) = &self.spec else { return Vec::new() };
+        let v = if sp.local_viewer { norm([-p[0], -p[1], -p[2]]) } else { [0.0, 0.0, 1.0] };
+        self.lights
+            .iter()
+            .map(|l| {
+                let ld = norm(l.dir);
+                if dot(ld, n) <= 0.0 {
+                    return -1.0;
+                }
+                let h = norm([ld[0] + v[0], ld[1] + v[1], ld[2] + v[2]]);
+                dot(n, h).max(0.0).powf(sp.shininess)
+            })
+            .collect()
+    }
+
+    /// The colour for band weights `w` and specular terms `s` (one per light each).
+    fn colour(&self, w: &[f64], s: &[f64]) -> V3 {
         [0, 1, 2].map(|c| {
             let mut amb = self.scene_ambient[c];
             let mut dif = 0.0;
+            let mut spec = 0.0;
             for (k, l) in self.lights.iter().enumerate() {
                 amb += l.ambient[c];
                 dif += w[k] * l.diffuse[c];
+                if let Some(sp) = &self.spec {
+                    if s[k] >= sp.threshold {
+                        spec += sp.light[k][c] * sp.material[c];
+                    }
+                }
             }
-            (self.m_ambient[c] * amb + self.m_diffuse[c] * dif).clamp(0.0, 1.0)
+            (self.m_ambient[c] * amb + self.m_diffuse[c] * dif + spec).clamp(0.0, 1.0)
         })
     }
 }
@@ -114,10 +160,16 @@ fn widen(r: &mut (f64, f64), x: f64) {
 }
 
 /// Per pixel and light, the range of t a correct implementation may use there (front-most
-/// triangles of the scene's tessellation, each quad with both diagonals).
+/// triangles of the scene's tessellation, each quad with both diagonals), then the range of
+/// each light's specular term likewise.
 fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
     let to_px = |p: V3| ((p[0] + 1.2) / 2.4 * N as f64, (p[1] + 1.2) / 2.4 * N as f64);
-    let nl = s.lights.len();
+    let nl = s.lights.len() * if s.spec.is_some() { 2 } else { 1 };
+    let all = |p: V3, n: V3| {
+        let mut v = s.terms(p, n);
+        v.extend(s.spec_terms(p, n));
+        v
+    };
     let mut zbuf = vec![f64::NEG_INFINITY; N * N];
     let mut out: Vec<Option<Vec<(f64, f64)>>> = vec![None; N * N];
     for pass in 0..2 {
@@ -127,7 +179,7 @@ fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
             if area <= 1e-12 {
                 continue; // back-facing: hidden behind the front of the one-sided sphere
             }
-            let tv: Vec<Vec<f64>> = (0..3).map(|k| s.terms(tri.n[k])).collect();
+            let tv: Vec<Vec<f64>> = (0..3).map(|k| all(tri.p[k], tri.n[k])).collect();
             let xs = q.map(|a| a.0);
             let ys = q.map(|a| a.1);
             let x0 = xs.iter().cloned().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
@@ -151,8 +203,9 @@ fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
                     if z < zbuf[idx] - 1e-3 {
                         continue;
                     }
+                    let ip = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.p[k][c]).sum::<f64>());
                     let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.n[k][c]).sum::<f64>());
-                    let (pp, pu) = (s.terms(norm(inn)), s.terms(inn));
+                    let (pp, pu) = (all(ip, norm(inn)), all(ip, inn));
                     let a = out[idx].get_or_insert_with(|| vec![(f64::INFINITY, f64::NEG_INFINITY); nl]);
                     for j in 0..nl {
                         let ti: f64 = (0..3).map(|k| l[k] * tv[k][j]).sum();
@@ -175,6 +228,8 @@ struct Tally {
     background_bad: usize,
     /// Considered pixels per band of light 0.
     bands: Vec<usize>,
+    /// Considered pixels in light 0's specular highlight.
+    highlight: usize,
     first: Vec<String>,
 }
 
@@ -198,17 +253,28 @@ fn check(img: &Image, s: &Setup, ramp: &RampModel) -> Tally {
                 continue;
             };
             let Some(a) = &allow[y * N + x] else { continue };
-            let exact = s.terms(surf.n);
+            let exact = s.terms(surf.p, surf.n);
+            let spec = s.spec_terms(surf.p, surf.n);
             let near = exact.iter().zip(a).any(|(&t, &(lo, hi))| {
                 let (lo, hi) = (lo.min(t) - EPS, hi.max(t) + EPS);
                 ramp.starts.iter().any(|&b| b >= lo && b <= hi)
             });
-            if near {
+            // The highlight's edge: no texture, so the slack is tests/lights.rs's alone.
+            let near_spec = spec.iter().zip(&a[exact.len()..]).any(|(&x, &(lo, hi))| {
+                let th = s.spec.as_ref().expect("specular terms come with it").threshold;
+                th >= lo.min(x) - 0.005 && th <= hi.max(x) + 0.005
+            });
+            if near || near_spec {
                 r.margin += 1;
                 continue;
             }
             let w: Vec<f64> = exact.iter().map(|&t| ramp.weight(t)).collect();
-            let want = s.colour(&w);
+            let want = s.colour(&w, &spec);
+            if let Some(sp) = &s.spec {
+                if spec.first().is_some_and(|&x| x >= sp.threshold) {
+                    r.highlight += 1;
+                }
+            }
             r.considered += 1;
             r.bands[ramp.band(exact[0])] += 1;
             let ok = (0..3).all(|c| (got[c] as f64 - want[c] * 255.0).abs() <= tol + 0.5) && got[3] == 255;
@@ -230,8 +296,8 @@ fn check(img: &Image, s: &Setup, ramp: &RampModel) -> Tally {
 /// light 0's ramp covers at least 100 considered pixels (the disc has about 40,000).
 fn assert_passes(name: &str, img: &Image, r: &Tally) {
     eprintln!(
-        "[{name}] considered {} matched {} margin {} background bad {} bands {:?}",
-        r.considered, r.matched, r.margin, r.background_bad, r.bands
+        "[{name}] considered {} matched {} margin {} background bad {} bands {:?} highlight {}",
+        r.considered, r.matched, r.margin, r.background_bad, r.bands, r.highlight
     );
     for m in &r.first {
         eprintln!("[{name}]   {m}");
@@ -260,15 +326,26 @@ const DRAWS: [&str; 3] = ["immediate", "list", "arrays"];
 /// Renders the `lights` scene with `which` lights under `style` in every mode and kind of draw
 /// and checks each image against the model.
 fn check_everywhere(which: &str, style: &str, ramp: &RampModel) {
-    let s = setup(which);
+    check_scene(&setup(which), which, style, ramp, &[]);
+}
+
+/// [`check_everywhere`] with a setup and scene variables of its own.
+fn check_scene(s: &Setup, which: &str, style: &str, ramp: &RampModel, env: &[(&str, &str)]) -> Vec<Tally> {
+    let mut tallies = Vec::new();
     for (mode, config) in MODES {
         for draw in DRAWS {
             let cfg = if config.is_empty() { style.to_string() } else { format!("{style},{config}") };
-            let img = render("lights", N, N, Some(&cfg), &[("SCENE_LIGHTS", which), ("SCENE_DRAW", draw)]).image;
-            let name = format!("{which}_{}_{mode}_{draw}", style.replace([',', '=', ':'], "_"));
-            assert_passes(&name, &img, &check(&img, &s, ramp));
+            let mut vars = vec![("SCENE_LIGHTS", which), ("SCENE_DRAW", draw)];
+            vars.extend_from_slice(env);
+            let img = render("lights", N, N, Some(&cfg), &vars).image;
+            let extra: String = env.iter().map(|(k, v)| format!("_{}{v}", k.trim_start_matches("SCENE_"))).collect();
+            let name = format!("{which}_{}{extra}_{mode}_{draw}", style.replace([',', '=', ':'], "_"));
+            let r = check(&img, s, ramp);
+            assert_passes(&name, &img, &r);
+            tallies.push(r);
         }
     }
+    tallies
 }
 
 /// The seed's four-texel map with three texels of shadow: lit only where L.n >= 0.75.
@@ -314,4 +391,49 @@ fn each_light_takes_the_ramp() {
         "bands=3,highlight=1.4,highlight-threshold=0.9",
         &RampModel::new(&[1.0 / 3.0, 2.0 / 3.0, 0.9], &[0.0, 0.5, 1.0, 1.4]),
     );
+}
+
+/// View-dependent specular highlights: the specular colour (light times material) where GL's
+/// specular term (N.H)^shininess reaches the threshold and N.L > 0, hard-edged, in every mode
+/// and draw; the disc follows the shininess and the threshold.
+#[test]
+fn specular_highlight_is_the_disc_where_the_specular_term_passes_the_threshold() {
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let spec = [("SCENE_SPEC", "1")];
+    for (shininess, threshold, cfg) in [(20.0, 0.5, "specular=on"), (20.0, 0.8, "specular=on,specular-threshold=0.8")] {
+        let s = with_spec(setup("dir"), shininess, false, threshold);
+        for r in check_scene(&s, "dir", cfg, &two, &spec) {
+            assert!(r.highlight >= 100, "the highlight shows: {}", r.highlight);
+        }
+    }
+    let s = with_spec(setup("dir"), 5.0, false, 0.5);
+    for r in check_scene(&s, "dir", "specular=on", &two, &[("SCENE_SPEC", "1"), ("SCENE_SHININESS", "5")]) {
+        assert!(r.highlight >= 100, "the highlight shows: {}", r.highlight);
+    }
+    // Two lights, each its own highlight, over a ramp of more bands.
+    let s = with_spec(setup("rgb"), 20.0, false, 0.5);
+    check_scene(&s, "rgb", "specular=on,bands=3", &RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]), &spec);
+}
+
+/// GL_LIGHT_MODEL_LOCAL_VIEWER: the eye direction from each point. The scene's eye (the
+/// origin) is at the unit sphere's centre, so V = -n everywhere, N.H <= 0 and GL's term never
+/// passes the threshold: no highlight, where the infinite viewer's disc would be.
+#[test]
+fn specular_highlight_follows_the_local_viewer() {
+    let s = with_spec(setup("dir"), 20.0, true, 0.5);
+    check_scene(
+        &s,
+        "dir",
+        "specular=on",
+        &RampModel::new(&[0.5], &[0.0, 1.0]),
+        &[("SCENE_SPEC", "1"), ("SCENE_LOCAL_VIEWER", "1")],
+    );
+}
+
+/// With specular off (the default) the specular colours change nothing: the seed's bands.
+#[test]
+fn specular_off_draws_no_highlight() {
+    let mut s = with_spec(setup("dir"), 20.0, false, 2.0);
+    s.spec.as_mut().expect("set").threshold = 2.0; // never reached
+    check_scene(&s, "dir", "", &RampModel::new(&[0.5], &[0.0, 1.0]), &[("SCENE_SPEC", "1")]);
 }

@@ -9,7 +9,9 @@
 //! The band weight comes from the same ramp texture as the CPU path, so the boundary and the
 //! colours are the same.
 
-use celgl::shading::{ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, TexEnv, TexGen, TexTarget, UnitKey};
+use celgl::shading::{
+    ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, SpecularKey, TexEnv, TexGen, TexTarget, UnitKey,
+};
 use glow::HasContext;
 use std::fmt::Write as _;
 
@@ -28,6 +30,8 @@ pub struct Variant {
     /// come from the generic attributes [`MATERIAL_ATTRIBS`] (the driver gives a program
     /// gl_FrontMaterial as it was at glBegin), which the executor keeps equal to the material.
     pub vertex_material: bool,
+    /// Specular highlights are drawn (`specular=on`; never on flat variants), so.
+    pub specular: Option<SpecularKey>,
 }
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
@@ -37,18 +41,20 @@ pub struct RampGlsl {
     /// The weight texture holds weight / this ([`celgl::ramp::Ramp::weight_scale`]): 1, or
     /// 2 or 4 for a highlight band above the lit colour. At 1 the sources are as without it.
     pub weight_scale: f32,
+    /// The specular ramp's threshold in (N.H)^shininess (`specular=on`).
+    pub specular: Option<f32>,
 }
 
 impl Default for RampGlsl {
     fn default() -> Self {
-        RampGlsl { weight_scale: 1.0 }
+        RampGlsl { weight_scale: 1.0, specular: None }
     }
 }
 
 impl RampGlsl {
     /// For a ramp.
     pub fn of(ramp: &celgl::ramp::Ramp) -> RampGlsl {
-        RampGlsl { weight_scale: ramp.weight_scale() }
+        RampGlsl { weight_scale: ramp.weight_scale(), specular: ramp.specular() }
     }
 
     /// The band weight at ramp coordinate of `t` (a GLSL float expression).
@@ -115,6 +121,7 @@ impl Variant {
         if per_light_bands(self) {
             return self.per_light_sources(r);
         }
+        let spec = Specular::of(self, r);
         let terms = light_terms(key);
         let two = key.two_side;
         let mut varyings = String::from("varying vec4 v_cs;\nvarying vec4 v_ci;\n");
@@ -125,6 +132,9 @@ impl Variant {
             varyings.push_str("varying vec3 v_n;\nvarying vec3 v_eye;\n");
         } else if !self.flat {
             varyings.push_str("varying vec2 v_t;\n");
+            if spec.is_some() {
+                varyings.push_str(&Specular::varyings(key));
+            }
         }
         // With flat draws, t travels in the secondary colour instead, a built-in colour
         // varying, so that glShadeModel(GL_FLAT) flat-shades it as GL flat-shades lit colour:
@@ -160,10 +170,15 @@ impl Variant {
         };
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
+        let (spec_vs_fns, spec_vs, spec_fs_fns) = match &spec {
+            Some(sp) if self.per_pixel => (String::new(), String::new(), sp.functions(key)),
+            Some(sp) => (sp.functions(key), Specular::vertex(key), String::new()),
+            None => (String::new(), String::new(), String::new()),
+        };
         let vs = vertex_shader(
-            &format!("{attributes}{varyings}{DIRECTION}{terms}"),
+            &format!("{attributes}{varyings}{DIRECTION}{terms}{spec_vs_fns}"),
             &format!("{tex}{fog_vs}"),
-            &format!("{normal}{per_vertex_terms}{colours}    gl_FrontColor = v_ci;\n"),
+            &format!("{normal}{per_vertex_terms}{colours}{spec_vs}    gl_FrontColor = v_ci;\n"),
         );
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
@@ -183,18 +198,34 @@ impl Variant {
             "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
         };
         let (samplers, texturing) = texturing(key);
-        let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}") } else { String::new() };
+        let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}{spec_fs_fns}") } else { String::new() };
         let weight = r.weight("t");
         // A weight above 1 (a highlight) goes past C_i: clamped as GL clamps the lit colour.
-        let mixed =
-            if r.weight_scale == 1.0 { "mix(cs.rgb, ci.rgb, w)" } else { "clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)" };
+        let mixed = match &spec {
+            None if r.weight_scale == 1.0 => "mix(cs.rgb, ci.rgb, w)",
+            None => "clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)",
+            Some(_) => "clamp(mix(cs.rgb, ci.rgb, w) + spec, 0.0, 1.0)",
+        };
+        // The specular highlight adds to the band's colour before texturing, as GL's
+        // single-colour light model adds specular to the lit colour.
+        let spec_fs = match &spec {
+            // One directional light per pixel: its factor is 1; the unit normal and point.
+            Some(sp) if self.per_pixel => {
+                format!(
+                    "    vec3 n = back ? -dn.xyz : dn.xyz;\n    vec3 p = v_eye;\n{}",
+                    sp.fragment(key, true, |_| String::new())
+                )
+            }
+            Some(sp) => sp.fragment(key, false, |_| String::new()),
+            None => String::new(),
+        };
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {t}\
              \x20   float w = {weight};\n\
-             {pick}\
+             {pick}{spec_fs}\
              \x20   vec4 c = vec4({mixed}, ci.a);\n\
              {texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
@@ -406,6 +437,7 @@ impl Variant {
         let key = &self.key;
         let w = "a String takes every write";
         let two = key.two_side;
+        let spec = Specular::of(self, r);
         let lights: Vec<(usize, LightKind)> = key.enabled_lights().collect();
         let positional = |k: LightKind| k != LightKind::Directional;
         let faces: &[usize] = if two { &[0, 1] } else { &[0] };
@@ -428,6 +460,9 @@ impl Variant {
                 if positional(kind) {
                     writeln!(varyings, "varying float v_f{i};").expect(w);
                 }
+            }
+            if spec.is_some() {
+                varyings.push_str(&Specular::varyings(key));
             }
         }
         let normal = normal_treatment(key.normal);
@@ -502,7 +537,14 @@ impl Variant {
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
         let factors = light_factors(key);
-        let vs_factors = if self.per_pixel { String::new() } else { factors.clone() };
+        let vs_factors = match &spec {
+            Some(sp) if !self.per_pixel => format!("{factors}{}", sp.functions(key)),
+            _ if self.per_pixel => String::new(),
+            _ => factors.clone(),
+        };
+        if spec.is_some() && !self.per_pixel {
+            vs_body.push_str(&Specular::vertex(key));
+        }
         let attributes: String = if self.vertex_material {
             MATERIAL_ATTRIB_NAMES[..faces.len()].iter().flatten().map(|n| format!("attribute vec4 {n};\n")).collect()
         } else {
@@ -548,7 +590,11 @@ impl Variant {
                 .expect(w);
         }
         let pick = |v: &str| if two { format!("(back ? {v}1 : {v}0)") } else { format!("{v}0") };
-        let am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
+        let mut am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
+        if let Some(sp) = &spec {
+            fs_body.push_str(&sp.fragment(key, self.per_pixel, |i| factor(key, i)));
+            am_part.push_str(" + spec");
+        }
         writeln!(
             fs_body,
             "    vec4 base = {};\n    vec4 c = vec4(clamp(base.rgb{am_part} + dif * {}, 0.0, 1.0), clamp(base.a, 0.0, 1.0));",
@@ -557,7 +603,11 @@ impl Variant {
         )
         .expect(w);
         let (samplers, texturing) = texturing(key);
-        let fs_fns = if self.per_pixel { format!("{DIRECTION}{factors}") } else { String::new() };
+        let spec_fns = match &spec {
+            Some(sp) if self.per_pixel => sp.functions(key),
+            _ => String::new(),
+        };
+        let fs_fns = if self.per_pixel { format!("{DIRECTION}{factors}{spec_fns}") } else { String::new() };
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_fns}\
              void main() {{\n\
@@ -567,6 +617,110 @@ impl Variant {
              }}\n"
         );
         (vs, fs)
+    }
+}
+
+/// The specular part of a variant that draws highlights (`Variant::specular` and the ramp's
+/// threshold): the second ramp of the seed, over GL's specular term.
+struct Specular {
+    key: SpecularKey,
+    threshold: f32,
+}
+
+impl Specular {
+    fn of(v: &Variant, r: &RampGlsl) -> Option<Specular> {
+        match (v.specular, r.specular) {
+            (Some(key), Some(threshold)) if !v.flat => Some(Specular { key, threshold }),
+            _ => None,
+        }
+    }
+
+    /// `float spec{i}(vec3 n, vec3 p, float shin)` for every enabled light: GL's specular term
+    /// (max(n.h, 0))^shin with h the unit bisector of the unit light and eye directions (eye
+    /// (0, 0, 1), or from p towards the eye under GL_LIGHT_MODEL_LOCAL_VIEWER), where
+    /// n.L > 0 (GL's rule); -1, below every threshold, elsewhere.
+    fn functions(&self, key: &ShadingKey) -> String {
+        let eye = if self.key.local_viewer { "direction(-p).xyz" } else { "vec3(0.0, 0.0, 1.0)" };
+        let mut out = String::new();
+        for (i, kind) in key.enabled_lights() {
+            write!(
+                out,
+                "float spec{i}(vec3 n, vec3 p, float shin) {{\n\
+                 \x20   vec4 dl;\n{}\
+                 \x20   if (!(dl.w > 0.0) || !(dot(dl.xyz, n) > 0.0)) return -1.0;\n\
+                 \x20   vec4 h = direction(dl.xyz + {eye});\n\
+                 \x20   if (!(h.w > 0.0)) return -1.0;\n\
+                 \x20   float nh = max(dot(n, h.xyz), 0.0);\n\
+                 \x20   return shin > 0.0 ? pow(nh, shin) : 1.0;\n\
+                 }}\n",
+                light_vector(i, kind)
+            )
+            .expect("a String takes every write");
+        }
+        out
+    }
+
+    /// Whether light i's specular product (light times material) is non-zero for either face:
+    /// a uniform condition, so a material without specular skips the term.
+    fn any(key: &ShadingKey, i: usize) -> String {
+        let front = format!("gl_FrontLightProduct[{i}].specular.rgb != vec3(0.0)");
+        if key.two_side {
+            format!("({front} || gl_BackLightProduct[{i}].specular.rgb != vec3(0.0))")
+        } else {
+            front
+        }
+    }
+
+    /// Per vertex: the varyings `v_s{i}` (front term, back term, light factor).
+    fn varyings(key: &ShadingKey) -> String {
+        key.enabled_lights().map(|(i, _)| format!("varying vec3 v_s{i};\n")).collect()
+    }
+
+    /// Per vertex: sets `v_s{i}` at the vertex (n, eye3; the factor f{i} of a positional light
+    /// already computed).
+    fn vertex(key: &ShadingKey) -> String {
+        let mut out = String::new();
+        for (i, kind) in key.enabled_lights() {
+            let back =
+                if key.two_side { format!("spec{i}(-n, eye3, gl_BackMaterial.shininess)") } else { "-1.0".into() };
+            let f = if kind == LightKind::Directional { "1.0".to_string() } else { format!("f{i}") };
+            writeln!(
+                out,
+                "    v_s{i} = {} ? vec3(spec{i}(n, eye3, gl_FrontMaterial.shininess), {back}, {f}) : vec3(-1.0, -1.0, 0.0);",
+                Specular::any(key, i)
+            )
+            .expect("a String takes every write");
+        }
+        out
+    }
+
+    /// The fragment part: `vec3 spec`, the sum over the lights of the specular product (times
+    /// the light's factor) where its term reaches the threshold. Per pixel the terms are
+    /// evaluated here at unit normal `n` and point `p` (`factor(i)`: the light's factor
+    /// expression with its `*`, or "").
+    fn fragment(&self, key: &ShadingKey, per_pixel: bool, factor: impl Fn(usize) -> String) -> String {
+        let mut out = String::from("    vec3 spec = vec3(0.0);\n");
+        let th = self.threshold;
+        for (i, _) in key.enabled_lights() {
+            let product = if key.two_side {
+                format!("(back ? gl_BackLightProduct[{i}].specular.rgb : gl_FrontLightProduct[{i}].specular.rgb)")
+            } else {
+                format!("gl_FrontLightProduct[{i}].specular.rgb")
+            };
+            let (s, f) = if per_pixel {
+                let shin = if key.two_side {
+                    "back ? gl_BackMaterial.shininess : gl_FrontMaterial.shininess"
+                } else {
+                    "gl_FrontMaterial.shininess"
+                };
+                (format!("{} ? spec{i}(n, p, {shin}) : -1.0", Specular::any(key, i)), factor(i))
+            } else {
+                (format!("back ? v_s{i}.y : v_s{i}.x"), format!("v_s{i}.z * "))
+            };
+            writeln!(out, "    float s{i} = {s};\n    spec += step({th:?}, s{i}) * {f}{product};")
+                .expect("a String takes every write");
+        }
+        out
     }
 }
 
@@ -775,7 +929,8 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         st.set_enabled(e::LIGHT0 + 2, true);
         st.light(e::LIGHT0 + 2, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
-        let v = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false };
+        let v =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
         let lights: Vec<_> = v.key.enabled_lights().collect();
         assert_eq!(lights, vec![(0, LightKind::Directional), (2, LightKind::Positional)]);
         let (vs, fs) = v.sources();
@@ -801,7 +956,8 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let one = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false };
+        let one =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
         let (vs, fs) = one.sources();
         assert!(!vs.contains("factor") && !fs.contains("factor"), "one directional light: no factor");
         assert_eq!(fs.matches("texture1D(u_ramp").count(), 1);
@@ -810,7 +966,8 @@ mod tests {
         st.light(e::LIGHT0 + 1, e::POSITION, &[0.0, 0.0, 3.0, 1.0]);
         st.light(e::LIGHT0 + 1, e::SPOT_CUTOFF, &[20.0]);
         for per_pixel in [false, true] {
-            let two = Variant { key: ShadingKey::of(&st), per_pixel, flat: false, vertex_material: false };
+            let two =
+                Variant { key: ShadingKey::of(&st), per_pixel, flat: false, vertex_material: false, specular: None };
             let (vs, fs) = two.sources();
             assert_eq!(fs.matches("texture1D(u_ramp").count(), 2, "a ramp weight per light");
             let fns = if per_pixel { &fs } else { &vs };
@@ -820,7 +977,8 @@ mod tests {
             assert!(fns.contains("f1 * gl_LightSource[1].ambient"), "and the ambient");
         }
         // The flat variant carries every light's t in the secondary colour.
-        let flat = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: true, vertex_material: false };
+        let flat =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: true, vertex_material: false, specular: None };
         let (vs, fs) = flat.sources();
         assert!(vs.contains("gl_FrontSecondaryColor = vec4(vec3(t0, t1, -2.0)"));
         assert!(fs.contains("gl_SecondaryColor.g"));
@@ -833,11 +991,12 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let one = Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false };
+        let one =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
         let (_, fs) = one.sources_for(&RampGlsl::default());
         assert!(fs.contains("float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n"));
         assert!(fs.contains("vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);"));
-        let scaled = RampGlsl { weight_scale: 2.0 };
+        let scaled = RampGlsl { weight_scale: 2.0, specular: None };
         let (_, fs) = one.sources_for(&scaled);
         assert!(fs.contains("float w = (texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r * 2.0);"), "{fs}");
         assert!(fs.contains("clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)"), "clamped before texturing, as GL clamps");
@@ -845,5 +1004,44 @@ mod tests {
         let two = Variant { key: ShadingKey::of(&st), ..one };
         let (_, fs) = two.sources_for(&scaled);
         assert_eq!(fs.matches(".r * 2.0)").count(), 2, "{fs}");
+    }
+
+    #[test]
+    fn specular_variants_add_the_second_ramp_and_others_are_unchanged() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let plain =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let on = RampGlsl { specular: Some(0.5), ..RampGlsl::default() };
+        assert_eq!(plain.sources_for(&on), plain.sources(), "no specular key: the sources as before");
+        let infinite = SpecularKey { local_viewer: false };
+        for per_pixel in [false, true] {
+            let v = Variant { per_pixel, specular: Some(infinite), ..plain };
+            let (vs, fs) = v.sources_for(&on);
+            let fns = if per_pixel { &fs } else { &vs };
+            assert!(fns.contains("float spec0(vec3 n, vec3 p, float shin)") && fns.contains("vec3(0.0, 0.0, 1.0)"));
+            assert!(
+                fs.contains("spec += step(0.5, s0) * ") && fs.contains("gl_FrontLightProduct[0].specular.rgb;"),
+                "{fs}"
+            );
+            assert!(fs.contains("+ spec, 0.0, 1.0)"));
+            assert!(fns.contains("gl_FrontLightProduct[0].specular.rgb != vec3(0.0) ?"), "skipped without specular");
+            let local = Variant { specular: Some(SpecularKey { local_viewer: true }), ..v };
+            let (vs, fs) = local.sources_for(&on);
+            assert!((if per_pixel { &fs } else { &vs }).contains("direction(-p).xyz"));
+            // Without the setting, the variant draws none.
+            assert_eq!(v.sources_for(&RampGlsl::default()), v.sources());
+            assert!(!v.sources().1.contains("spec"));
+        }
+        st.set_enabled(e::LIGHT0 + 1, true);
+        let two = Variant { key: ShadingKey::of(&st), specular: Some(infinite), ..plain };
+        let (_, fs) = two.sources_for(&on);
+        assert!(fs.contains("s1 = back ? v_s1.y : v_s1.x") && fs.contains("+ spec + dif"), "{fs}");
+        // Flat variants carry their colours in the built-in ones: no highlight.
+        let flat = Variant { flat: true, ..two };
+        assert!(!flat.sources_for(&on).1.contains("spec"));
     }
 }

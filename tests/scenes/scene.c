@@ -1372,6 +1372,7 @@ static unsigned char *g_buf_b;
  * SCENE_CM=1: the same diffuse set through glColorMaterial: GL_DIFFUSE tracks the current
  * colour (1,1,1,1).
  * SCENE_FLAT=1: glShadeModel(GL_FLAT) for the draw.
+ * SCENE_SPEC=1: light and material specular colours (see the code; tests/tones.rs).
  * SCENE_TEX=1 (immediate or list): textured as `textured` (the 8x8 checker, GL_MODULATE,
  * s = (x+1)/2, t = (y+1)/2).
  * SCENE_TWO_SIDED=1 (immediate or list): two-sided lighting, back material ambient
@@ -1439,6 +1440,16 @@ static void scene_lights(void)
     mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 1, 1, 1, 1.0f);
     mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0, 0, 0, 1.0f);
     mat4(GL_FRONT_AND_BACK, GL_EMISSION, 0, 0, 0, 1.0f);
+    if (getenv("SCENE_SPEC")) {
+        /* Specular: light 0 (0.5,0.5,0.5), light 1 (0.3,0.3,0.3), material (0.8,0.6,0.4),
+         * shininess SCENE_SHININESS (default 20); SCENE_LOCAL_VIEWER=1: a local viewer. */
+        const char *sh = getenv("SCENE_SHININESS");
+        v4(GL_SPECULAR, GL_LIGHT0, 0.5f, 0.5f, 0.5f, 1.0f);
+        v4(GL_SPECULAR, GL_LIGHT1, 0.3f, 0.3f, 0.3f, 1.0f);
+        mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0.8f, 0.6f, 0.4f, 1.0f);
+        glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, sh ? (float)atof(sh) : 20.0f);
+        if (getenv("SCENE_LOCAL_VIEWER")) glLightModeli(GL_LIGHT_MODEL_LOCAL_VIEWER, GL_TRUE);
+    }
     if (getenv("SCENE_CM")) {
         /* glColorMaterial copies the current colour at once, and again at every glColor. */
         glColorMaterial(GL_FRONT_AND_BACK, GL_DIFFUSE);
@@ -1480,6 +1491,7 @@ static void scene_lights(void)
         glDisable(GL_TEXTURE_2D);
     }
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_FALSE);
+    glLightModeli(GL_LIGHT_MODEL_LOCAL_VIEWER, GL_FALSE);
     glDisable(GL_COLOR_MATERIAL);
     glShadeModel(GL_SMOOTH);
 }

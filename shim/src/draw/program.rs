@@ -60,7 +60,8 @@ pub fn bind(gpu: &mut Gpu, ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<Bin
     let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
-    let variant = Variant { key, per_pixel, flat, vertex_material };
+    let specular = (ramp.specular().is_some() && !flat).then(|| celgl::shading::SpecularKey::of(st));
+    let variant = Variant { key, per_pixel, flat, vertex_material, specular };
     if !gpu.bind_program(ramp, unit, &variant) {
         return Err(PassReason::ProgramFailed);
     }
