@@ -92,11 +92,14 @@ pub struct PlanSettings {
     /// `specular=on`: immediate-mode draws whose lights and material have a specular colour
     /// take the toon program, which draws the highlights.
     pub specular: bool,
+    /// `border=W` above 0: smoothed borders, which the split path's flat pieces cannot draw
+    /// (immediate mode then takes the per-vertex ramp, or the program per pixel).
+    pub smooth: bool,
 }
 
 impl From<&crate::settings::Settings> for PlanSettings {
     fn from(s: &crate::settings::Settings) -> PlanSettings {
-        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays, specular: s.specular }
+        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays, specular: s.specular, smooth: s.border > 0.0 }
     }
 }
 
@@ -257,6 +260,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             return No(Stock::Pass(PassReason::ProgramShader));
         }
         if matches!(s.mode, Mode::Split | Mode::Auto)
+            && !s.smooth
             && splittable(st)
             && st.shade_model != gl::FLAT
             && !(s.specular && crate::toon::has_specular(&st.lighting))
@@ -318,7 +322,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     Err(why) if st.normal_array || s.mode == Mode::Pixel => return No(Stock::Pass(why)),
                     Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
                 }
-                if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
+                if matches!(s.mode, Mode::Split | Mode::Auto) && !s.smooth && splittable(st) {
                     return split_plan(s);
                 }
             }
@@ -434,7 +438,7 @@ mod tests {
     const GOOD: Driver = Driver { multitexture: true, max_units: 8, glsl: true };
 
     fn settings(mode: Mode) -> PlanSettings {
-        PlanSettings { mode, lists: true, arrays: true, specular: false }
+        PlanSettings { mode, lists: true, arrays: true, specular: false, smooth: false }
     }
 
     fn lit() -> GlState {
@@ -682,7 +686,7 @@ mod tests {
 
     #[test]
     fn lists_and_arrays_switched_off_are_stock_silently() {
-        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false, specular: false };
+        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false, specular: false, smooth: false };
         for k in [LIST, DrawKind::List { uniform: false, flat: false, vertex_material: false }, DrawKind::Arrays] {
             assert_eq!(plan(off, &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
         }
@@ -767,5 +771,18 @@ mod tests {
         // A light without specular: nothing to draw.
         st.light(gl::LIGHT0, gl::SPECULAR, &[0.0, 0.0, 0.0, 1.0]);
         assert_eq!(path(plan(spec(Mode::Auto), &st, TRI, || Some(GOOD))), Path::Split);
+    }
+
+    #[test]
+    fn smoothed_borders_take_immediate_mode_off_the_split_path() {
+        let smooth = |mode| PlanSettings { smooth: true, ..settings(mode) };
+        for m in [Mode::Auto, Mode::Split, Mode::Vertex] {
+            assert!(matches!(path(plan(smooth(m), &lit(), TRI, || Some(GOOD))), Path::CpuRamp { .. }), "{m:?}");
+        }
+        assert!(matches!(
+            path(plan(smooth(Mode::Pixel), &lit(), TRI, || Some(GOOD))),
+            Path::Program { per_pixel: true, .. }
+        ));
+        assert_eq!(path(plan(settings(Mode::Auto), &lit(), TRI, || Some(GOOD))), Path::Split);
     }
 }

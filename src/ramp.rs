@@ -27,6 +27,10 @@ pub struct Ramp {
     /// The second ramp, over GL's specular term (N.H)^shininess: the specular colour from
     /// this threshold up (`specular=on`), none below.
     specular: Option<f32>,
+    /// `border=W`: each boundary a linear ramp from one band's weight to the next over W
+    /// (centred on it), in L.n units for the textures (sampled with linear filtering), in
+    /// pixels per pixel; 0: hard.
+    border: f32,
 }
 
 /// Resolution of ramps with more than two bands, laid over t in [-2, 2]: boundaries are
@@ -84,12 +88,51 @@ impl Ramp {
             bands[0].start = NO_LIGHT_EDGE;
             bands.insert(0, Band { start: f32::NEG_INFINITY, weight: 0.0 });
         }
-        let mut r = Ramp::from_bands(bands);
+        let border = if s.border.is_finite() { s.border.clamp(0.0, crate::settings::MAX_BORDER) } else { 0.0 };
+        let mut r = if border > 0.0 {
+            // Smoothed: always the fine layout, so the ramp between texels is the border's.
+            let mut r = Ramp::from_bands_fine(bands);
+            r.border = border;
+            r
+        } else {
+            Ramp::from_bands(bands)
+        };
         if s.specular {
             r.specular =
                 Some(if s.specular_threshold.is_finite() { s.specular_threshold.clamp(0.0, 1.0) } else { 0.5 });
         }
         r
+    }
+
+    /// The border width (`border=`; 0: hard borders, NEAREST sampling).
+    pub fn border(&self) -> f32 {
+        self.border
+    }
+
+    /// The smoothed weight of the per-vertex textures: each boundary b a linear ramp from the
+    /// weight below to the one above over [b - border/2, b + border/2] (the hard weight where
+    /// the border is 0). Where zones overlap their steps add.
+    pub fn smooth_weight(&self, t: f32) -> f32 {
+        if self.border <= 0.0 {
+            return self.weight(t);
+        }
+        if !(t > -2.0) {
+            return self.bands[0].weight;
+        }
+        let mut w = self.bands[0].weight;
+        for k in 1..self.bands.len() {
+            let b = self.bands[k].start;
+            let step = self.bands[k].weight - self.bands[k - 1].weight;
+            if b == NO_LIGHT_EDGE {
+                // The no-light band stays hard.
+                if t >= b {
+                    w += step;
+                }
+                continue;
+            }
+            w += step * ((t - b) / self.border + 0.5).clamp(0.0, 1.0);
+        }
+        w
     }
 
     /// The specular ramp's threshold in (N.H)^shininess, when specular highlights are on.
@@ -105,10 +148,16 @@ impl Ramp {
         if bands.len() == 2 {
             // s = 0.5 + (t - th) / 2: t = th lands on the texel edge, t = th +- 0.5 on centres.
             let th = bands[1].start;
-            Ramp { bands, texels: 2, scale: 0.5, offset: 0.5 - th * 0.5, specular: None }
+            Ramp { bands, texels: 2, scale: 0.5, offset: 0.5 - th * 0.5, specular: None, border: 0.0 }
         } else {
-            Ramp { bands, texels: FINE_TEXELS, scale: 0.25, offset: 0.5, specular: None }
+            Ramp::from_bands_fine(bands)
         }
+    }
+
+    /// A ramp of [`FINE_TEXELS`] texels over t in [-2, 2], whatever the band count.
+    fn from_bands_fine(bands: Vec<Band>) -> Ramp {
+        assert!(!bands.is_empty());
+        Ramp { bands, texels: FINE_TEXELS, scale: 0.25, offset: 0.5, specular: None, border: 0.0 }
     }
 
     /// The bands.
@@ -176,7 +225,12 @@ impl Ramp {
         (0..self.texels)
             .map(|i| {
                 let s_centre = (i as f32 + 0.5) / self.texels as f32;
-                self.weight((s_centre - self.offset) / self.scale)
+                let t = (s_centre - self.offset) / self.scale;
+                if i == 0 {
+                    self.bands[0].weight // no light: never part of a border
+                } else {
+                    self.smooth_weight(t)
+                }
             })
             .collect()
     }
@@ -358,5 +412,28 @@ mod tests {
         let r = ramp_of("specular=on,specular-threshold=0.7,style=dark-comic");
         assert_eq!(r.specular(), Some(0.7));
         assert_eq!(r.bands(), Ramp::new(Style::DarkComic, 0.5).bands(), "the diffuse bands are the style's");
+    }
+
+    #[test]
+    fn borders_are_linear_ramps_in_the_fine_texture() {
+        let r = ramp_of("border=0.2");
+        assert_eq!((r.texel_count(), r.border()), (FINE_TEXELS, 0.2));
+        for (t, w) in [(0.0, 0.0), (0.4, 0.0), (0.45, 0.25), (0.5, 0.5), (0.55, 0.75), (0.6, 1.0), (1.0, 1.0)] {
+            assert!((r.smooth_weight(t) - w).abs() < 1e-5, "t = {t}: {}", r.smooth_weight(t));
+        }
+        let tex = r.texel_weights();
+        assert!(tex.windows(2).all(|p| p[0] <= p[1]), "monotone");
+        assert_eq!(tex[0], 0.0);
+        // The hard weight (the split path's) is unchanged; the default stays hard.
+        assert_eq!((r.weight(0.49), r.weight(0.5)), (0.0, 1.0));
+        assert_eq!(Ramp::from_settings(&Settings::default()).border(), 0.0);
+        // Double source: both borders smoothed, no light stays hard shadow.
+        let r = ramp_of("style=double-source,border=0.1");
+        assert!((r.smooth_weight(-0.5) - 0.5).abs() < 1e-5 && (r.smooth_weight(0.5) - 0.5).abs() < 1e-5);
+        assert_eq!(
+            (r.smooth_weight(0.0), r.smooth_weight(-1.0), r.smooth_weight(crate::toon::NO_LIGHT)),
+            (0.0, 1.0, 0.0)
+        );
+        assert_eq!(r.texel_weights()[0], 0.0);
     }
 }

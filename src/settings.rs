@@ -110,6 +110,9 @@ pub struct Settings {
     pub specular: bool,
     /// Where the specular highlight starts, in (N.H)^shininess.
     pub specular_threshold: f32,
+    /// `border=W`: band borders smoothed over W (L.n units on the per-vertex paths, screen
+    /// pixels in `mode=pixel`); 0, hard, by default.
+    pub border: f32,
     /// Evaluation mode.
     pub mode: Mode,
     /// Logging.
@@ -138,6 +141,7 @@ impl Default for Settings {
             highlight_threshold: 0.9,
             specular: false,
             specular_threshold: 0.5,
+            border: 0.0,
             mode: Mode::Auto,
             log: LogTarget::Off,
             lists: true,
@@ -244,6 +248,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("highlight-threshold", "L.n where the highlight band starts, -1..1 (default 0.9)"),
     ("specular", "off (default) or on: hard-edged view-dependent specular highlights from the material's specular and shininess (toon program)"),
     ("specular-threshold", "(N.H)^shininess where the specular highlight starts, 0..1 (default 0.5)"),
+    ("border", "0 (default, hard) or W: band borders smoothed over W, in L.n units (0..1) per vertex, in screen pixels (up to 16) in mode=pixel"),
     ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
     ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
@@ -325,6 +330,14 @@ impl Settings {
                 }
             },
             "specular" => self.specular = on_off(key, value)?,
+            "border" => match value.parse::<f32>() {
+                Ok(w) if (0.0..=MAX_BORDER).contains(&w) => self.border = w,
+                _ => {
+                    return Err(SettingError::new(format!(
+                        "invalid value '{value}' for border (valid: 0 for hard borders, or a width up to {MAX_BORDER}: L.n units per vertex, pixels in mode=pixel)"
+                    )))
+                }
+            },
             "specular-threshold" | "specular_threshold" => match value.parse::<f32>() {
                 Ok(t) if (0.0..=1.0).contains(&t) => self.specular_threshold = t,
                 _ => {
@@ -473,6 +486,10 @@ impl Settings {
         }
     }
 }
+
+/// The widest `border=`: 16 pixels in mode=pixel (per vertex, widths past 1 in L.n units
+/// blur the whole ramp).
+pub const MAX_BORDER: f32 = 16.0;
 
 /// The most bands `bands=` takes.
 pub const MAX_BANDS: u32 = 16;
@@ -654,6 +671,12 @@ mod tests {
         let (s, e) = load_list("specular=on,specular-threshold=0.8");
         assert!(e.is_empty(), "{e:?}");
         assert!(s.specular && s.specular_threshold == 0.8);
+        let (s, e) = load_list("border=0.1");
+        assert!(e.is_empty() && s.border == 0.1, "{e:?}");
+        let (s, e) = load_list("border=-1,border=wide,border=17");
+        assert_eq!(e.len(), 3, "{e:?}");
+        assert!(e.iter().all(|e| e.to_string().contains("for border (valid: 0 for hard borders")), "{e:?}");
+        assert_eq!(s, Settings::default());
         let (s, e) = load_list("specular=shiny,specular-threshold=1.5");
         assert_eq!(e.len(), 2, "{e:?}");
         assert!(e[0].to_string().contains("specular") && e[0].to_string().contains("on, off"));

@@ -437,3 +437,176 @@ fn specular_off_draws_no_highlight() {
     s.spec.as_mut().expect("set").threshold = 2.0; // never reached
     check_scene(&s, "dir", "", &RampModel::new(&[0.5], &[0.0, 1.0]), &[("SCENE_SPEC", "1")]);
 }
+
+/// Smoothed borders (`border=W`): two-tone at 0.5 with each border a linear ramp of the weight
+/// from 0 to 1 over W. Per vertex W is in L.n units: the weight at t is
+/// clamp((t - 0.5) / W + 0.5, 0, 1), realised by the fine ramp texture (4 / 1024 in t per
+/// texel) under linear filtering, so the t a pixel may use is its tessellation range widened
+/// by one texel (linear interpolation between texel centres of a piecewise-linear ramp is
+/// exact but within a texel of its kinks), and its colour lies between the colours at the
+/// ends of that range (the weight is monotone in t). Per pixel W is in screen pixels: the
+/// weight is clamp((t - 0.5) / (W fwidth(t)) + 0.5, 0, 1), with fwidth(t) = |dt/dx| + |dt/dy|
+/// as the driver's 2x2 quads difference t (fine or coarse: any of the differences between
+/// horizontal, and vertical, neighbours within the rows and columns next to the pixel), of
+/// the covering triangle's own per-pixel t; the colour lies between the colours at the
+/// corners of the (t, fwidth) box (monotone in each).
+#[test]
+fn smoothed_borders_ramp_over_their_width() {
+    let s = setup("dir");
+    let (cs, ci) = (s.colour(&[0.0], &[]), s.colour(&[1.0], &[]));
+    let texel = 4.0 / 1024.0;
+    for (mode, config, width) in
+        [("auto", "border=0.2", 0.2), ("vertex", "border=0.1,mode=vertex", 0.1), ("pixel", "border=4,mode=pixel", 4.0)]
+    {
+        let per_pixel = mode == "pixel";
+        let boxes = border_boxes(&s);
+        for draw in DRAWS {
+            let img = render("lights", N, N, Some(config), &[("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", draw)]).image;
+            let name = format!("border_{mode}_{draw}");
+            let (mut considered, mut matched, mut inside) = (0usize, 0usize, 0usize);
+            let mut first = Vec::new();
+            let px_size = 2.4 / N as f64;
+            for y in 0..N {
+                for x in 0..N {
+                    let (u, v) = pixel_uv(x, y, N, N);
+                    let smp = sphere_sample_unit(u, v);
+                    let got = img.px(x, y);
+                    if smp.edge < 1.5 * px_size {
+                        continue;
+                    }
+                    let Some(surf) = smp.surf else { continue };
+                    let Some(bx) = &boxes[y * N + x] else { continue };
+                    let t = s.terms(surf.p, surf.n)[0];
+                    let (lo, hi) = (bx.t.0.min(t) - EPS, bx.t.1.max(t) + EPS);
+                    let w = |t: f64, fw: f64| {
+                        let scale = if per_pixel { (width * fw).max(1e-6) } else { width };
+                        ((t - 0.5) / scale + 0.5).clamp(0.0, 1.0)
+                    };
+                    let (wl, wh) = if per_pixel {
+                        let c = [w(lo, bx.fw.0), w(lo, bx.fw.1), w(hi, bx.fw.0), w(hi, bx.fw.1)];
+                        (c.iter().cloned().fold(1.0, f64::min), c.iter().cloned().fold(0.0, f64::max))
+                    } else {
+                        (w(lo - texel, 0.0), w(hi + texel, 0.0))
+                    };
+                    considered += 1;
+                    if wh > 0.0 && wl < 1.0 {
+                        inside += 1;
+                    }
+                    // Tolerance: the driver's rounding (1) and the weight texture's byte (half
+                    // a byte of weight times |C_i - C_s| <= 1).
+                    let ok = (0..3).all(|k| {
+                        let a = (cs[k] + (ci[k] - cs[k]) * wl) * 255.0;
+                        let b = (cs[k] + (ci[k] - cs[k]) * wh) * 255.0;
+                        let g = got[k] as f64;
+                        g >= a.min(b) - 2.0 && g <= a.max(b) + 2.0
+                    });
+                    if ok {
+                        matched += 1;
+                    } else if first.len() < 8 {
+                        first.push(format!("({x},{y}) t={t:.4} box={bx:?} w {wl:.3}..{wh:.3} got {got:?}"));
+                    }
+                }
+            }
+            eprintln!("[{name}] considered {considered} matched {matched} in the border {inside}");
+            for f in &first {
+                eprintln!("[{name}]   {f}");
+            }
+            let keep = || {
+                let p = artifact_dir().join(format!("tones_{name}.png"));
+                img.save_png(&p);
+                p.display().to_string()
+            };
+            assert!(
+                matched as f64 >= 0.995 * considered as f64,
+                "[{name}] {matched} of {considered} (image {})",
+                keep()
+            );
+            // The border is as wide as asked: per vertex W / |grad t| pixels; on this sphere
+            // well over a thousand pixels for W = 0.1, and per pixel about 4 pixels along the
+            // terminator's length of some 250 pixels.
+            assert!(inside >= 500, "[{name}] only {inside} pixels in the border (image {})", keep());
+        }
+    }
+}
+
+/// The (t, fwidth) box of a pixel for [`smoothed_borders_ramp_over_their_width`].
+#[derive(Clone, Debug)]
+struct BorderBox {
+    t: (f64, f64),
+    fw: (f64, f64),
+}
+
+/// Per pixel: the range of light 0's t over the covering front-most triangles (vertex values
+/// interpolated, per-pixel values from the interpolated normal, renormalised or not), and the
+/// range of fwidth of the per-pixel t of those triangles (their own plane, as the helper
+/// pixels of a 2x2 quad evaluate it).
+fn border_boxes(s: &Setup) -> Vec<Option<BorderBox>> {
+    let to_px = |p: V3| ((p[0] + 1.2) / 2.4 * N as f64, (p[1] + 1.2) / 2.4 * N as f64);
+    let mesh = unit_sphere_mesh();
+    let mut zbuf = vec![f64::NEG_INFINITY; N * N];
+    let mut out: Vec<Option<BorderBox>> = vec![None; N * N];
+    for pass in 0..2 {
+        for tri in &mesh {
+            let q = tri.p.map(to_px);
+            let area = (q[1].0 - q[0].0) * (q[2].1 - q[0].1) - (q[2].0 - q[0].0) * (q[1].1 - q[0].1);
+            if area <= 1e-12 {
+                continue;
+            }
+            let bary = |px: f64, py: f64| {
+                let e = |a: (f64, f64), b: (f64, f64)| (b.0 - a.0) * (py - a.1) - (px - a.0) * (b.1 - a.1);
+                [e(q[1], q[2]) / area, e(q[2], q[0]) / area, e(q[0], q[1]) / area]
+            };
+            let t_at = |px: f64, py: f64| {
+                let l = bary(px, py);
+                let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.n[k][c]).sum::<f64>());
+                s.terms([0.0; 3], norm(inn))[0]
+            };
+            let xs = q.map(|a| a.0);
+            let ys = q.map(|a| a.1);
+            let x0 = xs.iter().cloned().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+            let x1 = (xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(N - 1);
+            let y0 = ys.iter().cloned().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+            let y1 = (ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(N - 1);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                    let l = bary(px, py);
+                    if l.iter().any(|&v| v < -1e-6) {
+                        continue;
+                    }
+                    let z: f64 = (0..3).map(|k| l[k] * tri.p[k][2]).sum();
+                    let idx = y * N + x;
+                    if pass == 0 {
+                        zbuf[idx] = zbuf[idx].max(z);
+                        continue;
+                    }
+                    if z < zbuf[idx] - 1e-3 {
+                        continue;
+                    }
+                    let tv: Vec<f64> = (0..3).map(|k| s.terms([0.0; 3], tri.n[k])[0]).collect();
+                    let ti: f64 = (0..3).map(|k| l[k] * tv[k]).sum();
+                    let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.n[k][c]).sum::<f64>());
+                    let ts = [ti, s.terms([0.0; 3], norm(inn))[0], s.terms([0.0; 3], inn)[0]];
+                    // Differences within the 2x2 quads the pixel can belong to.
+                    let mut dx = (f64::INFINITY, 0.0f64);
+                    let mut dy = (f64::INFINITY, 0.0f64);
+                    for a in [-1.0, 0.0] {
+                        for b in [-1.0, 0.0, 1.0] {
+                            let ddx = (t_at(px + a + 1.0, py + b) - t_at(px + a, py + b)).abs();
+                            let ddy = (t_at(px + b, py + a + 1.0) - t_at(px + b, py + a)).abs();
+                            dx = (dx.0.min(ddx), dx.1.max(ddx));
+                            dy = (dy.0.min(ddy), dy.1.max(ddy));
+                        }
+                    }
+                    let fw = (dx.0 + dy.0, dx.1 + dy.1);
+                    let b = out[idx].get_or_insert(BorderBox { t: (f64::INFINITY, f64::NEG_INFINITY), fw });
+                    for t in ts {
+                        widen(&mut b.t, t);
+                    }
+                    b.fw = (b.fw.0.min(fw.0), b.fw.1.max(fw.1));
+                }
+            }
+        }
+    }
+    out
+}

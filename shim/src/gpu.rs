@@ -81,7 +81,7 @@ impl Gpu {
             }
         }
         let texels = ramp.color_texels(shadow, lit);
-        let t = self.upload(&texels);
+        let t = self.upload(&texels, ramp.border() > 0.0);
         self.color_ramps.insert(key, t);
         t
     }
@@ -92,7 +92,7 @@ impl Gpu {
             return t;
         }
         let texels = ramp.weight_texels();
-        let t = self.upload(&texels);
+        let t = self.upload(&texels, ramp.border() > 0.0);
         self.weight_ramp = Some(t);
         t
     }
@@ -131,7 +131,7 @@ impl Gpu {
     }
 
     /// Makes a 1D RGBA texture, NEAREST and clamped to its edges. The program's unpack state is set aside for the upload and put back.
-    fn upload(&self, texels: &[[u8; 4]]) -> u32 {
+    fn upload(&self, texels: &[[u8; 4]], linear: bool) -> u32 {
         let g = &self.glow;
         let bytes: Vec<u8> = texels.iter().flatten().copied().collect();
         // SAFETY: plain GL calls on the current context with valid enums; the slice holds
@@ -141,8 +141,10 @@ impl Gpu {
                 return 0;
             };
             g.bind_texture(glow::TEXTURE_1D, Some(tex));
-            g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MIN_FILTER, glow::NEAREST as i32);
-            g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MAG_FILTER, glow::NEAREST as i32);
+            // Smoothed borders (`border=`): the fine ramp's texels filtered linearly.
+            let filter = if linear { glow::LINEAR } else { glow::NEAREST } as i32;
+            g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MIN_FILTER, filter);
+            g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_MAG_FILTER, filter);
             g.tex_parameter_i32(glow::TEXTURE_1D, glow::TEXTURE_WRAP_S, glow::CLAMP_TO_EDGE as i32);
             let _unpack = UnpackDefaults::set(g, self.has_unpack_buffer);
             g.tex_image_1d(

@@ -36,25 +36,55 @@ pub struct Variant {
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
 /// (one ramp per process, so the same for every variant of a context).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RampGlsl {
     /// The weight texture holds weight / this ([`celgl::ramp::Ramp::weight_scale`]): 1, or
     /// 2 or 4 for a highlight band above the lit colour. At 1 the sources are as without it.
     pub weight_scale: f32,
     /// The specular ramp's threshold in (N.H)^shininess (`specular=on`).
     pub specular: Option<f32>,
+    /// `border=W` in pixels for per-pixel variants, with the band steps (boundary, weight
+    /// step) it smooths: the weight is then computed, not sampled.
+    pub border: Option<(f32, Vec<(f32, f32)>)>,
+    /// The weight of the first band.
+    pub first: f32,
 }
 
 impl Default for RampGlsl {
     fn default() -> Self {
-        RampGlsl { weight_scale: 1.0, specular: None }
+        RampGlsl { weight_scale: 1.0, specular: None, border: None, first: 0.0 }
     }
 }
 
 impl RampGlsl {
     /// For a ramp.
     pub fn of(ramp: &celgl::ramp::Ramp) -> RampGlsl {
-        RampGlsl { weight_scale: ramp.weight_scale(), specular: ramp.specular() }
+        let b = ramp.bands();
+        let steps = (1..b.len()).map(|k| (b[k].start, b[k].weight - b[k - 1].weight)).collect();
+        RampGlsl {
+            weight_scale: ramp.weight_scale(),
+            specular: ramp.specular(),
+            border: (ramp.border() > 0.0).then(|| (ramp.border(), steps)),
+            first: b[0].weight,
+        }
+    }
+
+    /// The band weight at `t` per pixel: with a border, each boundary b a linear ramp of
+    /// `border` pixels, from the screen-space derivative of t (fwidth), the no-light band
+    /// hard; without, [`RampGlsl::weight`].
+    fn weight_per_pixel(&self, t: &str) -> String {
+        let Some((px, steps)) = &self.border else { return self.weight(t) };
+        let mut e = format!("({:?}", self.first);
+        for &(b, step) in steps {
+            if b == celgl::ramp::NO_LIGHT_EDGE {
+                write!(e, " + {step:?} * step({b:?}, {t})").expect("a String takes every write");
+            } else {
+                write!(e, " + {step:?} * clamp(({t} - {b:?}) / max({px:?} * fwidth({t}), 1.0e-6) + 0.5, 0.0, 1.0)")
+                    .expect("a String takes every write");
+            }
+        }
+        e.push(')');
+        e
     }
 
     /// The band weight at ramp coordinate of `t` (a GLSL float expression).
@@ -199,7 +229,7 @@ impl Variant {
         };
         let (samplers, texturing) = texturing(key);
         let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}{spec_fs_fns}") } else { String::new() };
-        let weight = r.weight("t");
+        let weight = if self.per_pixel { r.weight_per_pixel("t") } else { r.weight("t") };
         // A weight above 1 (a highlight) goes past C_i: clamped as GL clamps the lit colour.
         let mixed = match &spec {
             None if r.weight_scale == 1.0 => "mix(cs.rgb, ci.rgb, w)",
@@ -586,8 +616,8 @@ impl Variant {
             if self.per_pixel {
                 writeln!(fs_body, "    amb += {f}gl_LightSource[{i}].ambient.rgb;").expect(w);
             }
-            writeln!(fs_body, "    dif += {f}{} * gl_LightSource[{i}].diffuse.rgb;", r.weight(&format!("t{i}")))
-                .expect(w);
+            let wt = if self.per_pixel { r.weight_per_pixel(&format!("t{i}")) } else { r.weight(&format!("t{i}")) };
+            writeln!(fs_body, "    dif += {f}{wt} * gl_LightSource[{i}].diffuse.rgb;").expect(w);
         }
         let pick = |v: &str| if two { format!("(back ? {v}1 : {v}0)") } else { format!("{v}0") };
         let mut am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
@@ -996,7 +1026,7 @@ mod tests {
         let (_, fs) = one.sources_for(&RampGlsl::default());
         assert!(fs.contains("float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n"));
         assert!(fs.contains("vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);"));
-        let scaled = RampGlsl { weight_scale: 2.0, specular: None };
+        let scaled = RampGlsl { weight_scale: 2.0, ..RampGlsl::default() };
         let (_, fs) = one.sources_for(&scaled);
         assert!(fs.contains("float w = (texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r * 2.0);"), "{fs}");
         assert!(fs.contains("clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)"), "clamped before texturing, as GL clamps");
@@ -1043,5 +1073,26 @@ mod tests {
         // Flat variants carry their colours in the built-in ones: no highlight.
         let flat = Variant { flat: true, ..two };
         assert!(!flat.sources_for(&on).1.contains("spec"));
+    }
+
+    #[test]
+    fn borders_per_pixel_use_the_screen_derivative() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let (s, _) = celgl::settings::Settings::load(Some(b"border=3"), None);
+        let r = RampGlsl::of(&celgl::ramp::Ramp::from_settings(&s));
+        let v =
+            Variant { key: ShadingKey::of(&st), per_pixel: true, flat: false, vertex_material: false, specular: None };
+        let fs = v.sources_for(&r).1;
+        assert!(
+            fs.contains("float w = (0.0 + 1.0 * clamp((t - 0.5) / max(3.0 * fwidth(t), 1.0e-6) + 0.5, 0.0, 1.0));"),
+            "{fs}"
+        );
+        // Per vertex the texture (filtered linearly) smooths: the sources are as without.
+        let pv = Variant { per_pixel: false, ..v };
+        assert_eq!(pv.sources_for(&r), pv.sources());
     }
 }
