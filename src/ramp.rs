@@ -64,8 +64,12 @@ impl Ramp {
             (None, Style::ThreeTone) => vec![0.0, 0.5, 1.0],
             (None, Style::DoubleSource) => vec![1.0, 0.0, 1.0],
         };
-        let given = s.thresholds.as_ref().filter(|t| t.len() + 1 == weights.len());
+        let image = s.ramp_weights.as_ref().filter(|w| !w.is_empty());
+        let weights = image.cloned().unwrap_or(weights);
+        let given = s.thresholds.as_ref().filter(|t| t.len() + 1 == weights.len() && image.is_none());
         let starts: Vec<f32> = match (given, s.bands, s.style) {
+            // The image: texel k of N from k / N, as the seed's map over max(L.n, 0).
+            _ if image.is_some() => (1..weights.len()).map(|k| k as f32 / weights.len() as f32).collect(),
             (Some(t), _, _) => t.clone(),
             // The seed's map of N texels over L.n in [0, 1]: band k from k / N.
             (None, Some(_), _) => (1..weights.len()).map(|k| k as f32 / weights.len() as f32).collect(),
@@ -75,7 +79,12 @@ impl Ramp {
             (None, None, Style::DoubleSource) => vec![-th.abs(), th.abs()],
         };
         let mut bands = vec![Band { start: f32::NEG_INFINITY, weight: weights[0] }];
-        bands.extend(starts.iter().zip(&weights[1..]).map(|(&start, &weight)| Band { start, weight }));
+        for (&start, &weight) in starts.iter().zip(&weights[1..]) {
+            // Neighbouring texels of one weight are one band.
+            if bands.last().is_some_and(|b| b.weight != weight) {
+                bands.push(Band { start, weight });
+            }
+        }
         if let Some(k) = s.highlight.filter(|k| k.is_finite() && *k > 0.0) {
             let h = if s.highlight_threshold.is_finite() { s.highlight_threshold.clamp(-1.0, 1.0) } else { 0.9 };
             bands.retain(|b| b.start < h);
@@ -260,6 +269,19 @@ impl Ramp {
     }
 }
 
+/// The most texels `ramp-image` takes: the fine ramp has 256 over L.n in [0, 1].
+pub const MAX_IMAGE_TEXELS: usize = FINE_TEXELS / 4;
+
+/// The weights of a ramp image's first row of RGBA texels: each texel's grey level (the mean
+/// of red, green and blue) from 0 (shadow) to 1 (lit). Why not, for a row that is empty or
+/// longer than [`MAX_IMAGE_TEXELS`].
+pub fn image_weights(row: &[[u8; 4]]) -> Result<Vec<f32>, String> {
+    if row.is_empty() || row.len() > MAX_IMAGE_TEXELS {
+        return Err(format!("{} texels wide (valid: 1 to {MAX_IMAGE_TEXELS})", row.len()));
+    }
+    Ok(row.iter().map(|p| (p[0] as f32 + p[1] as f32 + p[2] as f32) / (3.0 * 255.0)).collect())
+}
+
 /// Converts a colour channel to a byte as GL does for unsigned normalized values (clamped,
 /// rounded to nearest).
 pub fn to_u8(c: f32) -> u8 {
@@ -435,5 +457,25 @@ mod tests {
             (0.0, 1.0, 0.0)
         );
         assert_eq!(r.texel_weights()[0], 0.0);
+    }
+
+    #[test]
+    fn an_image_row_is_the_seeds_map_over_l_dot_n() {
+        let grey = |g: u8| [g, g, g, 255];
+        let w = image_weights(&[grey(0), grey(0), grey(0), grey(255)]).expect("four texels");
+        let mut s = Settings { ramp_weights: Some(w), ..Settings::default() };
+        let r = Ramp::from_settings(&s);
+        assert_eq!(r.bands(), Ramp::new(Style::DarkComic, 0.5).bands(), "three of four texels shadow: dark comic");
+        s.ramp_weights = image_weights(&[grey(0), grey(85), grey(170), grey(255)]).ok();
+        let (b, _) = Settings::load(Some(b"bands=4"), None);
+        assert_eq!(Ramp::from_settings(&s).bands(), Ramp::from_settings(&b).bands(), "a gradient: equal bands");
+        // The image replaces the style and its thresholds; highlights still apply.
+        s.style = Style::DoubleSource;
+        s.thresholds = Some(vec![0.1, 0.2]);
+        s.highlight = Some(2.0);
+        let r = Ramp::from_settings(&s);
+        assert_eq!((r.weight(0.3), r.weight(0.95)), (1.0 / 3.0, 2.0));
+        assert!((image_weights(&[[255, 0, 0, 255]]).expect("one")[0] - 1.0 / 3.0).abs() < 1e-6, "the grey level");
+        assert!(image_weights(&[]).is_err() && image_weights(&[grey(1); 257]).is_err());
     }
 }

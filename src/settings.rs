@@ -110,6 +110,13 @@ pub struct Settings {
     pub specular: bool,
     /// Where the specular highlight starts, in (N.H)^shininess.
     pub specular_threshold: f32,
+    /// `ramp-image=PATH`: a PNG whose first row of texels is the ramp (read by the shim, see
+    /// [`Settings::ramp_weights`]).
+    pub ramp_image: Option<String>,
+    /// The weights of `ramp-image`'s texels ([`crate::ramp::image_weights`]), once read: in
+    /// place of the style's bands, texel i of N from L.n = i / N (the seed's 1D map over
+    /// max(L.n, 0)).
+    pub ramp_weights: Option<Vec<f32>>,
     /// `border=W`: band borders smoothed over W (L.n units on the per-vertex paths, screen
     /// pixels in `mode=pixel`); 0, hard, by default.
     pub border: f32,
@@ -142,6 +149,8 @@ impl Default for Settings {
             specular: false,
             specular_threshold: 0.5,
             border: 0.0,
+            ramp_image: None,
+            ramp_weights: None,
             mode: Mode::Auto,
             log: LogTarget::Off,
             lists: true,
@@ -248,6 +257,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("highlight-threshold", "L.n where the highlight band starts, -1..1 (default 0.9)"),
     ("specular", "off (default) or on: hard-edged view-dependent specular highlights from the material's specular and shininess (toon program)"),
     ("specular-threshold", "(N.H)^shininess where the specular highlight starts, 0..1 (default 0.5)"),
+    ("ramp-image", "a PNG file whose first row (at most 256 texels) is the ramp: each texel's grey level the weight from shadow (black) to lit (white), over L.n from 0 to 1 (default none)"),
     ("border", "0 (default, hard) or W: band borders smoothed over W, in L.n units (0..1) per vertex, in screen pixels (up to 16) in mode=pixel"),
     ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
@@ -330,6 +340,7 @@ impl Settings {
                 }
             },
             "specular" => self.specular = on_off(key, value)?,
+            "ramp-image" | "ramp_image" => self.ramp_image = (!value.is_empty()).then(|| value.to_string()),
             "border" => match value.parse::<f32>() {
                 Ok(w) if (0.0..=MAX_BORDER).contains(&w) => self.border = w,
                 _ => {

@@ -610,3 +610,49 @@ fn border_boxes(s: &Setup) -> Vec<Option<BorderBox>> {
     }
     out
 }
+
+/// Writes a PNG of one row of grey texels (any height: the first row counts).
+fn grey_png(name: &str, row: &[u8], height: u32) -> std::path::PathBuf {
+    let path = artifact_dir().join(format!("tones-{}-{name}.png", std::process::id()));
+    let file = std::fs::File::create(&path).expect("create the PNG");
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), row.len() as u32, height);
+    enc.set_color(png::ColorType::Grayscale);
+    let mut w = enc.write_header().expect("PNG header");
+    let data: Vec<u8> = (0..height).flat_map(|y| row.iter().map(move |&g| if y == 0 { g } else { 255 - g })).collect();
+    w.write_image_data(&data).expect("PNG data");
+    path
+}
+
+/// `ramp-image=`: the first row of a PNG is the ramp, texel k of N from L.n = k / N, each
+/// texel's grey level the weight: three black texels and a white one are the seed's dark
+/// comic map, a four-texel gradient four equal bands (the rows below are the inverse, and
+/// ignored).
+#[test]
+fn a_ramp_image_is_the_seeds_texture_map() {
+    let dark = grey_png("dark", &[0, 0, 0, 255], 3);
+    check_everywhere("dir", &format!("ramp-image={}", dark.display()), &RampModel::new(&[0.75], &[0.0, 1.0]));
+    let ramp = grey_png("gradient", &[0, 85, 170, 255], 1);
+    let w = [0.0, 85.0 / 255.0, 170.0 / 255.0, 1.0];
+    check_everywhere("dir", &format!("ramp-image={}", ramp.display()), &RampModel::new(&[0.25, 0.5, 0.75], &w));
+}
+
+/// A missing or malformed `ramp-image`: one line naming the file, and the default ramp.
+#[test]
+fn a_bad_ramp_image_is_one_line_and_the_default_ramp() {
+    let junk = artifact_dir().join(format!("tones-{}-junk.png", std::process::id()));
+    std::fs::write(&junk, b"not a png").expect("write");
+    let wide = grey_png("wide", &[128; 300], 1);
+    let s = setup("dir");
+    for path in [std::path::PathBuf::from("/nonexistent/ramp.png"), junk, wide] {
+        let cfg = format!("ramp-image={}", path.display());
+        let r = render("lights", N, N, Some(&cfg), &[("SCENE_LIGHTS", "dir")]);
+        let lines: Vec<&str> = r.stderr.lines().filter(|l| l.contains("ramp-image")).collect();
+        assert_eq!(lines.len(), 1, "{}", r.stderr);
+        assert!(lines[0].contains(&path.display().to_string()) && lines[0].contains("kept"), "{}", lines[0]);
+        assert_passes(
+            &format!("bad_image_{}", lines.len()),
+            &r.image,
+            &check(&r.image, &s, &RampModel::new(&[0.5], &[0.0, 1.0])),
+        );
+    }
+}

@@ -31,9 +31,15 @@ pub fn settings() -> &'static Settings {
             (Some(p), Some(n)) => Some((n.as_ref(), read_settings_file(p))),
             _ => None,
         };
-        let (s, errors) = Settings::load(config.as_deref().map(OsStr::as_bytes), file);
+        let (mut s, errors) = Settings::load(config.as_deref().map(OsStr::as_bytes), file);
         for line in messages(&errors) {
             say(&line);
+        }
+        if let Some(path) = s.ramp_image.clone() {
+            match read_ramp_image(OsStr::new(&path)) {
+                Ok(w) => s.ramp_weights = Some(w),
+                Err(why) => say(&format!("celgl: ramp-image {}: {why}; the style's ramp is kept", one_line(&path))),
+            }
         }
         s
     })
@@ -97,6 +103,33 @@ fn read_settings_file(path: &OsStr) -> Result<Vec<u8>, String> {
         return Err(too_big(buf.len() as u64)); // it grew while being read
     }
     Ok(buf)
+}
+
+/// The weights of a `ramp-image` PNG's first row (`celgl::ramp::image_weights`): read as a
+/// settings file is (a regular file, at most 1 MiB, never blocking), at most 256 by 256
+/// texels decoded.
+fn read_ramp_image(path: &OsStr) -> Result<Vec<f32>, String> {
+    let bytes = read_settings_file(path)?;
+    let mut dec = png::Decoder::new(std::io::Cursor::new(bytes));
+    dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = dec.read_info().map_err(|e| format!("not a PNG celgl can read ({e})"))?;
+    let (w, h) = (reader.info().width as usize, reader.info().height as usize);
+    let max = celgl::ramp::MAX_IMAGE_TEXELS;
+    if w == 0 || w > max || h == 0 || h > max {
+        return Err(format!("{w}x{h} texels (valid: 1 to {max} wide and high; the first row is the ramp)"));
+    }
+    let mut buf = vec![0u8; reader.output_buffer_size()];
+    let frame = reader.next_frame(&mut buf).map_err(|e| format!("not a PNG celgl can read ({e})"))?;
+    let (ct, _) = reader.output_color_type();
+    let row = &buf[..frame.line_size];
+    let texels: Vec<[u8; 4]> = match ct {
+        png::ColorType::Grayscale => row.iter().map(|&g| [g, g, g, 255]).collect(),
+        png::ColorType::GrayscaleAlpha => row.chunks_exact(2).map(|c| [c[0], c[0], c[0], c[1]]).collect(),
+        png::ColorType::Rgb => row.chunks_exact(3).map(|c| [c[0], c[1], c[2], 255]).collect(),
+        png::ColorType::Rgba => row.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
+        png::ColorType::Indexed => return Err("a palette PNG the decoder did not expand".into()),
+    };
+    celgl::ramp::image_weights(&texels)
 }
 
 /// Opens `path` to append to or to create: never through a symbolic link (O_NOFOLLOW, and a
