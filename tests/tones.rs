@@ -87,6 +87,8 @@ struct Setup {
     lights: Vec<Light>,
     m_ambient: V3,
     m_diffuse: V3,
+    /// The back material (ambient, diffuse) of SCENE_TWO_SIDED.
+    back: (V3, V3),
     spec: Option<Spec>,
 }
 
@@ -99,7 +101,14 @@ fn setup(which: &str) -> Setup {
         ],
         _ => unreachable!(),
     };
-    Setup { scene_ambient: [0.1; 3], lights, m_ambient: [0.5; 3], m_diffuse: [1.0; 3], spec: None }
+    Setup {
+        scene_ambient: [0.1; 3],
+        lights,
+        m_ambient: [0.5; 3],
+        m_diffuse: [1.0; 3],
+        back: ([0.3; 3], [0.5, 1.0, 0.5]),
+        spec: None,
+    }
 }
 
 /// The setup with scene.c's SCENE_SPEC colours.
@@ -136,6 +145,12 @@ impl Setup {
 
     /// The colour for band weights `w` and specular terms `s` (one per light each).
     fn colour(&self, w: &[f64], s: &[f64]) -> V3 {
+        self.colour_of(w, s, 0)
+    }
+
+    /// [`Setup::colour`] of the material of `group` (1: the back material).
+    fn colour_of(&self, w: &[f64], s: &[f64], group: usize) -> V3 {
+        let (ma, md) = if group == 1 { self.back } else { (self.m_ambient, self.m_diffuse) };
         [0, 1, 2].map(|c| {
             let mut amb = self.scene_ambient[c];
             let mut dif = 0.0;
@@ -149,7 +164,7 @@ impl Setup {
                     }
                 }
             }
-            (self.m_ambient[c] * amb + self.m_diffuse[c] * dif + spec).clamp(0.0, 1.0)
+            (ma[c] * amb + md[c] * dif + spec).clamp(0.0, 1.0)
         })
     }
 }
@@ -176,10 +191,14 @@ fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
         for tri in mesh {
             let q = tri.p.map(to_px);
             let area = (q[1].0 - q[0].0) * (q[2].1 - q[0].1) - (q[2].0 - q[0].0) * (q[1].1 - q[0].1);
-            if area <= 1e-12 {
-                continue; // back-facing: hidden behind the front of the one-sided sphere
+            if area.abs() <= 1e-12 {
+                continue;
             }
-            let tv: Vec<Vec<f64>> = (0..3).map(|k| all(tri.p[k], tri.n[k])).collect();
+            // Back-facing (screen clockwise): lit with -n, as two-sided lighting does (a
+            // one-sided sphere's back faces are hidden behind its front anyway).
+            let flip = if area < 0.0 { -1.0 } else { 1.0 };
+            let nrm = tri.n.map(|n| n.map(|c| c * flip));
+            let tv: Vec<Vec<f64>> = (0..3).map(|k| all(tri.p[k], nrm[k])).collect();
             let xs = q.map(|a| a.0);
             let ys = q.map(|a| a.1);
             let x0 = xs.iter().cloned().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
@@ -204,7 +223,7 @@ fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
                         continue;
                     }
                     let ip = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.p[k][c]).sum::<f64>());
-                    let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * tri.n[k][c]).sum::<f64>());
+                    let inn = [0, 1, 2].map(|c| (0..3).map(|k| l[k] * nrm[k][c]).sum::<f64>());
                     let (pp, pu) = (all(ip, norm(inn)), all(ip, inn));
                     let a = out[idx].get_or_insert_with(|| vec![(f64::INFINITY, f64::NEG_INFINITY); nl]);
                     for j in 0..nl {
@@ -233,15 +252,38 @@ struct Tally {
     first: Vec<String>,
 }
 
+/// The forms of the `lights` scene a check knows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Form {
+    /// The unit sphere.
+    Plain,
+    /// SCENE_TEX: the sphere under the 8x8 checker, GL_MODULATE.
+    Textured,
+    /// SCENE_TWO_SIDED: the bowl (the far hemisphere, its inside facing the viewer, back
+    /// material, -n) and the near hemisphere's left quarter.
+    TwoSided,
+}
+
 fn check(img: &Image, s: &Setup, ramp: &RampModel) -> Tally {
-    let allow = allowances(s, &unit_sphere_mesh());
+    check_form(img, s, ramp, Form::Plain)
+}
+
+fn check_form(img: &Image, s: &Setup, ramp: &RampModel, form: Form) -> Tally {
+    let mesh = if form == Form::TwoSided {
+        let mut m = sphere_mesh(LAT, LON, LON / 2, LON, &|p| p, &|p| p);
+        m.extend(sphere_mesh(LAT, LON, LON / 4, LON / 2, &|p| p, &|p| p));
+        m
+    } else {
+        unit_sphere_mesh()
+    };
+    let allow = allowances(s, &mesh);
     let px_size = 2.4 / N as f64;
     let tol = ramp.tol();
     let mut r = Tally { bands: vec![0; ramp.weights.len()], ..Default::default() };
     for y in 0..N {
         for x in 0..N {
             let (u, v) = pixel_uv(x, y, N, N);
-            let smp = sphere_sample_unit(u, v);
+            let smp = if form == Form::TwoSided { two_sided_sample(u, v) } else { sphere_sample_unit(u, v) };
             let got = img.px(x, y);
             if smp.edge < 1.5 * px_size {
                 continue;
@@ -253,6 +295,14 @@ fn check(img: &Image, s: &Setup, ramp: &RampModel) -> Tally {
                 continue;
             };
             let Some(a) = &allow[y * N + x] else { continue };
+            let texel = match (form == Form::Textured).then(|| checker_texel(u, v)) {
+                None => [255u8; 4],
+                Some(Some(t)) => t,
+                Some(None) => {
+                    r.margin += 1; // near a texel edge
+                    continue;
+                }
+            };
             let exact = s.terms(surf.p, surf.n);
             let spec = s.spec_terms(surf.p, surf.n);
             let near = exact.iter().zip(a).any(|(&t, &(lo, hi))| {
@@ -269,7 +319,8 @@ fn check(img: &Image, s: &Setup, ramp: &RampModel) -> Tally {
                 continue;
             }
             let w: Vec<f64> = exact.iter().map(|&t| ramp.weight(t)).collect();
-            let want = s.colour(&w, &spec);
+            let want = s.colour_of(&w, &spec, surf.group).map(|c| c);
+            let want = [0, 1, 2].map(|k| want[k] * texel[k] as f64 / 255.0);
             if let Some(sp) = &s.spec {
                 if spec.first().is_some_and(|&x| x >= sp.threshold) {
                     r.highlight += 1;
@@ -654,5 +705,33 @@ fn a_bad_ramp_image_is_one_line_and_the_default_ramp() {
             &r.image,
             &check(&r.image, &s, &RampModel::new(&[0.5], &[0.0, 1.0])),
         );
+    }
+}
+
+/// Two-sided lighting (the back face takes -n, so -t, and the back material) and textures
+/// (GL_MODULATE) under a non-monotonic ramp and a highlight band.
+#[test]
+fn ramps_two_sided_and_textured() {
+    let s = setup("dir");
+    for (style, ramp) in [
+        ("style=double-source", RampModel::new(&[-0.5, 0.5], &[1.0, 0.0, 1.0])),
+        // Low boundaries: the two-sided form shows little of the sphere facing the light.
+        (
+            "bands=3,thresholds=-0.6:0.1,highlight=1.3,highlight-threshold=0.4",
+            RampModel::new(&[-0.6, 0.1, 0.4], &[0.0, 0.5, 1.0, 1.3]),
+        ),
+    ] {
+        for (mode, config) in MODES {
+            for (form, var) in [(Form::TwoSided, "SCENE_TWO_SIDED"), (Form::Textured, "SCENE_TEX")] {
+                for draw in ["immediate", "list"] {
+                    let cfg = if config.is_empty() { style.to_string() } else { format!("{style},{config}") };
+                    let env = [("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", draw), (var, "1")];
+                    let img = render("lights", N, N, Some(&cfg), &env).image;
+                    let name = format!("{}_{var}_{mode}_{draw}", style.replace([',', '=', ':'], "_"));
+                    let r = check_form(&img, &s, &ramp, form);
+                    assert_passes(&name, &img, &r);
+                }
+            }
+        }
     }
 }
