@@ -330,7 +330,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             // whose factor varies, take the program where the driver has one (without, the CPU
             // ramp follows the best-lit light, unattenuated).
             if let Some(unit) = per_light_program_unit(st, &key, d, s.specular) {
-                let note = Some("several lights, or an attenuated or spot light: immediate mode takes the toon program, which gives each light its band");
+                let note = Some("several lights, an attenuated or spot light, or specular highlights: immediate mode takes the toon program, which gives each light its band and highlight");
                 return shade(
                     Path::Program { per_pixel, flat, vertex_material },
                     Some(unit),
