@@ -125,7 +125,7 @@ impl Draw {
     pub fn new() -> Draw {
         let s = config::settings();
         let generation = config::generation();
-        let ramp = Ramp::new(s.style, s.threshold);
+        let ramp = Ramp::from_settings(s);
         Draw {
             settings: plan_settings(s),
             generation,
@@ -206,7 +206,7 @@ impl Draw {
         let s = config::settings();
         self.settings = plan_settings(s);
         self.fault = s.fault;
-        let ramp = Ramp::new(s.style, s.threshold);
+        let ramp = Ramp::from_settings(s);
         if ramp != self.ramp {
             self.split = split::SplitPath::new(&ramp);
             if let Some(g) = self.gpu.as_mut() {

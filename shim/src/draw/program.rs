@@ -113,7 +113,8 @@ pub fn bind(
     let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
-    let variant = Variant { key, per_pixel, flat, vertex_material };
+    let specular = (ramp.specular().is_some() && !flat).then(|| celgl::shading::SpecularKey::of(st));
+    let variant = Variant { key, per_pixel, flat, vertex_material, specular };
     if let Some(k) = kept.take() {
         if k.0.as_ref().is_some_and(|b| b.variant == variant && b.unit == unit) {
             if vertex_material {
