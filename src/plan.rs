@@ -100,11 +100,21 @@ pub struct PlanSettings {
     /// `border=W` above 0: smoothed borders, which the split path's flat pieces cannot draw
     /// (immediate mode then takes the per-vertex ramp, or the program per pixel).
     pub smooth: bool,
+    /// `immediate=program`: auto mode draws immediate-mode primitives with the toon program
+    /// per vertex (the vertices go to the driver untouched) instead of splitting them.
+    pub immediate_program: bool,
 }
 
 impl From<&crate::settings::Settings> for PlanSettings {
     fn from(s: &crate::settings::Settings) -> PlanSettings {
-        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays, specular: s.specular, smooth: s.border > 0.0 }
+        PlanSettings {
+            mode: s.mode,
+            lists: s.lists,
+            arrays: s.arrays,
+            specular: s.specular,
+            smooth: s.border > 0.0,
+            immediate_program: s.immediate_program,
+        }
     }
 }
 
@@ -264,7 +274,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         if st.program != 0 {
             return No(Stock::Pass(PassReason::ProgramShader));
         }
-        if matches!(s.mode, Mode::Split | Mode::Auto)
+        let auto_split = s.mode == Mode::Split || (s.mode == Mode::Auto && !s.immediate_program);
+        if auto_split
             && !s.smooth
             && splittable(st)
             && st.shade_model != gl::FLAT
@@ -309,12 +320,16 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             // texture (the CPU ramp's per-material texture would keep the material of glBegin
             // where a glMaterial or a tracked glColor changes it inside the primitive): the
             // program.
-            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT || textured {
+            let program_first = s.mode == Mode::Auto && s.immediate_program;
+            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT || textured || program_first {
                 match program_unit(st, &key, d) {
                     Ok(unit) => {
                         let path = Path::Program { per_pixel, flat, vertex_material };
                         let note = match () {
                             _ if s.mode == Mode::Pixel || st.normal_array => None,
+                            _ if program_first => {
+                                Some("auto (immediate=program): immediate mode takes the toon program, per vertex")
+                            }
                             _ if st.shade_model == gl::FLAT => {
                                 Some("flat-shaded immediate mode takes the toon program, per vertex")
                             }
@@ -328,7 +343,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     Err(why) if st.normal_array || s.mode == Mode::Pixel => return No(Stock::Pass(why)),
                     Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
                 }
-                if matches!(s.mode, Mode::Split | Mode::Auto) && !s.smooth && splittable(st) {
+                let auto_split = s.mode == Mode::Split || (s.mode == Mode::Auto && !s.immediate_program);
+                if auto_split && !s.smooth && splittable(st) {
                     return split_plan(s);
                 }
             }

@@ -143,6 +143,9 @@ pub struct Settings {
     pub toggle_key: Option<ToggleKey>,
     /// Re-read the settings files when they change (checked at swaps, a few times a second).
     pub reload: bool,
+    /// `immediate=program`: under mode=auto, immediate mode takes the toon program per vertex
+    /// (`immediate=split`: split on the CPU).
+    pub immediate_program: bool,
 }
 
 /// A key combination for `toggle-key`: modifiers and one key named as X names it (its keysym
@@ -214,6 +217,7 @@ impl Default for Settings {
             fault: None,
             toggle_key: Some(ToggleKey { shift: true, ctrl: false, alt: false, key: "F12".into() }),
             reload: true,
+            immediate_program: false,
         }
     }
 }
@@ -338,6 +342,7 @@ pub const KEYS: &[(&str, &str)] = &[
         "key switching stock/cel-shaded in a running X program, e.g. ctrl+alt+t, or off (default shift+F12)",
     ),
     ("reload", "on (default) or off: re-read changed settings files while the program runs"),
+    ("immediate", "how mode=auto draws immediate mode: split (default: cut into bands on the CPU) or program (the toon program per vertex)"),
     ("fault", "test only: inject an internal error at the Nth shaded vertex (default none)"),
 ];
 
@@ -439,6 +444,17 @@ impl Settings {
             }
             "lists" => self.lists = on_off(key, value)?,
             "reload" => self.reload = on_off(key, value)?,
+            "immediate" => {
+                self.immediate_program = match value {
+                    "split" => false,
+                    "program" => true,
+                    _ => {
+                        return Err(SettingError::new(format!(
+                            "invalid value '{value}' for immediate (valid: split, program)"
+                        )))
+                    }
+                }
+            }
             "toggle-key" => {
                 self.toggle_key = ToggleKey::parse(value).map_err(|why| {
                     SettingError::new(format!(
