@@ -4,7 +4,6 @@
 use crate::image::{write_grid, Rgba};
 use crate::{preload_env, shim_path};
 use celgl_launcher::cc::compile_c;
-use std::path::PathBuf;
 use std::process::{Command, ExitCode};
 
 const SCENE_C: &str = include_str!("../../../tests/scenes/scene.c");
@@ -12,24 +11,8 @@ const SCENE_C: &str = include_str!("../../../tests/scenes/scene.c");
 /// Scenes shown, one row each.
 const SCENES: &[&str] = &["sphere_dir", "colormat", "textured", "two_sided"];
 
-pub fn demo(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> {
-    let mut out = PathBuf::from("celgl-demo.png");
-    let mut size = 256usize;
-    while !args.is_empty() {
-        let a = args.remove(0);
-        match a.as_str() {
-            "--out" if !args.is_empty() => out = PathBuf::from(args.remove(0)),
-            "--size" if !args.is_empty() => {
-                size = args.remove(0).parse().map_err(|_| "--size needs a number".to_string())?;
-                if !(16..=2048).contains(&size) {
-                    return Err("--size must be 16..2048".into());
-                }
-            }
-            other => {
-                return Err(format!("unknown demo option '{other}' (valid: --out FILE.png, --size N, --set KEY=VALUE)"))
-            }
-        }
-    }
+pub fn demo(args: crate::cli::DemoArgs) -> Result<ExitCode, String> {
+    let (out, size, sets) = (args.out, args.size as usize, &args.sets.set[..]);
     let shim = shim_path()?;
     let dir = tempfile::tempdir().map_err(|e| format!("cannot make a temporary folder: {e}"))?;
     let src = dir.path().join("scene.c");

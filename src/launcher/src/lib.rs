@@ -3,3 +3,4 @@
 //! `celgl demo`, `celgl bench` and the tests run.
 
 pub mod cc;
+pub mod model;

@@ -1,59 +1,18 @@
 //! The celgl launcher: runs programs with the shim preloaded, and renders the demo.
 
 mod bench;
+mod cli;
 mod demo;
 mod image;
 mod procs;
 mod snap;
+mod view;
 
 use celgl::settings::{Settings, KEYS};
+use cli::Cmd;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
-
-const HELP: &str = "\
-celgl: cel-shade unmodified legacy OpenGL 1.x programs
-
-USAGE:
-  celgl run [--set KEY=VALUE]... -- PROGRAM [ARGS...]
-      Run PROGRAM with libcelgl_shim.so preloaded (prepended to any LD_PRELOAD) and the
-      settings passed on in CELGL_CONFIG (after any CELGL_CONFIG already set).
-  celgl snap [--frame N] [--out FILE.png] [--timeout S] [--no-same-seed] [--set KEY=VALUE]...
-             -- PROGRAM [ARGS...]
-      Run PROGRAM twice, stock and cel-shaded, on $DISPLAY or a private Xvfb; capture frame N
-      (default 10) from inside the shim at swap time; write both side by side to FILE.png
-      (default celgl-snap.png), each alone to FILE.stock.png / FILE.cel.png, and print the
-      shim's report (frames seen, draws shaded by kind, draws passed through and why).
-      Both runs see the same clock and pid at start (libcelgl_sameseed.so, preloaded too): the
-      wall clock stands still at 2023-11-14 22:13:20 UTC for the first 64 reads and 2 s, then
-      runs; the program's own getpid calls answer 4198400. So a scene seeded from them (the
-      xscreensaver hacks) is the same in both frames. --no-same-seed: the real clock and pid.
-      An output name that is a symbolic link is refused; the files are written beside it and
-      renamed into place. The program runs in its own process group: when snap ends, however
-      it ends (Ctrl-C, SIGTERM, even SIGKILL), the program, whatever it forked, and Xvfb end.
-  celgl demo [--out FILE.png] [--size N] [--set KEY=VALUE]...
-      Render built-in scenes offscreen (OSMesa) with the stock driver and under celgl and
-      write them side by side into FILE.png (default celgl-demo.png). Needs a C compiler
-      and the OSMesa development files (libosmesa6-dev).
-  celgl bench [--quick] [--out-dir DIR]
-      Time scripts/bench/bench.c scenes stock and in every mode (off, vertex, pixel, split,
-      auto), measure the bands' accuracy against the exact sphere, and glxgears FPS; write
-      DIR/bench.md, DIR/bench.svg and DIR/accuracy.png (default bench-results/). Needs a C
-      compiler, libosmesa6-dev, Xvfb.
-  celgl bench --accuracy [--check]
-      Only the accuracy table; with --check, exit 1 when a mode misses its floor by more
-      than 10%, draws a pixel off the ramp, or flickers on a static scene.
-  celgl settings
-      List the settings.
-  celgl --help | -h
-      This text.
-
-ENVIRONMENT:
-  CELGL_CONFIG       comma-separated KEY=VALUE settings, read by the shim
-  CELGL_CONFIG_FILE  a file of KEY=VALUE lines (# comments), read first
-  CELGL_SHIM         path of libcelgl_shim.so (default: next to this program); every command
-                     refuses a path with a space or a colon, which LD_PRELOAD cannot carry
-";
 
 fn settings_text() -> String {
     let mut s = String::from("SETTINGS (KEY=VALUE):\n");
@@ -100,7 +59,7 @@ fn preloadable(p: &Path) -> Result<(), String> {
 
 /// Checks one `--set` value against the settings parser, so that a mistake is reported
 /// before the program starts.
-fn check_set(kv: &str) -> Result<String, String> {
+pub(crate) fn check_set(kv: &str) -> Result<String, String> {
     if kv.trim().is_empty() {
         return Err("--set needs KEY=VALUE".into());
     }
@@ -111,28 +70,6 @@ fn check_set(kv: &str) -> Result<String, String> {
         Some(e) => Err(e.what.clone()),
         None => Ok(kv.to_string()),
     }
-}
-
-/// Takes the `--set KEY=VALUE` and `--set=KEY=VALUE` options before `--`, each checked.
-fn take_sets(args: &mut Vec<String>) -> Result<Vec<String>, String> {
-    let mut sets = Vec::new();
-    let mut i = 0;
-    while i < args.len() {
-        if args[i] == "--" {
-            break;
-        }
-        if args[i] == "--set" {
-            let kv = args.get(i + 1).ok_or("--set needs KEY=VALUE")?;
-            sets.push(check_set(kv)?);
-            args.drain(i..i + 2);
-        } else if let Some(kv) = args[i].strip_prefix("--set=") {
-            sets.push(check_set(kv)?);
-            args.remove(i);
-        } else {
-            i += 1;
-        }
-    }
-    Ok(sets)
 }
 
 /// `libcelgl_sameseed.so` (src/sameseed/), which `snap` preloads into both runs so that they
@@ -165,43 +102,80 @@ pub fn preload_env(libs: &[&Path], sets: &[String]) -> Vec<(String, String)> {
     vec![("LD_PRELOAD".into(), preload), ("CELGL_CONFIG".into(), config.join(","))]
 }
 
-fn run(mut args: Vec<String>) -> Result<ExitCode, String> {
-    let sets = take_sets(&mut args)?;
-    let Some(dd) = args.iter().position(|a| a == "--") else {
-        return Err("usage: celgl run [--set KEY=VALUE]... -- PROGRAM [ARGS...]".into());
-    };
-    if let Some(extra) = args[..dd].first() {
-        return Err(format!("unexpected argument '{extra}' before --"));
-    }
-    let prog = args.get(dd + 1).ok_or("no PROGRAM after --")?;
+fn run(args: cli::RunArgs) -> Result<ExitCode, String> {
+    let (prog, rest) = args.program.split_first().ok_or("no PROGRAM after --")?;
     let shim = shim_path()?;
-    let err = Command::new(prog).args(&args[dd + 2..]).envs(preload_env(&[&shim], &sets)).exec();
+    let err = Command::new(prog).args(rest).envs(preload_env(&[&shim], &args.sets.set)).exec();
     Err(format!("cannot run {prog}: {err}"))
 }
 
-fn main() -> ExitCode {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
-    if args.is_empty() {
-        eprint!("{HELP}");
-        return ExitCode::from(2);
-    }
-    let cmd = args.remove(0);
-    let result = match cmd.as_str() {
-        // Not a user command: the helper `celgl snap` starts (see procs.rs).
-        procs::WATCHDOG => return procs::run_watchdog(),
-        "-h" | "--help" | "help" => {
-            print!("{HELP}\n{}", settings_text());
-            Ok(ExitCode::SUCCESS)
+/// The user commands, for pointing at their `--help`.
+const KNOWN: &[&str] = &["run", "snap", "view", "demo", "bench", "settings", "completions"];
+
+/// The arguments, parsed; help and clap's errors printed here. A usage error is one line,
+/// "celgl: ...", naming the argument, with exit code 2 as every refusal of the launcher.
+fn parse_args() -> Result<cli::Cli, ExitCode> {
+    use clap::error::ErrorKind;
+    use clap::{CommandFactory, FromArgMatches};
+    let overview = format!("{}\n{}", cli::OVERVIEW, settings_text());
+    let cmd = cli::Cli::command().after_long_help(overview.clone()).after_help(overview);
+    let e = match cmd.try_get_matches().and_then(|m| cli::Cli::from_arg_matches(&m)) {
+        Ok(c) => return Ok(c),
+        Err(e) => e,
+    };
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            let _ = e.print();
+            Err(ExitCode::SUCCESS)
         }
-        "settings" => {
+        // `celgl` alone: the help, on stderr, exit code 2.
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            Err(ExitCode::from(2))
+        }
+        _ => {
+            // The first line and the indented ones after it (the arguments it names).
+            let text = e.render().to_string();
+            let mut lines = text.lines();
+            let first = lines.next().unwrap_or("invalid arguments");
+            let mut msg = first.strip_prefix("error: ").unwrap_or(first).to_string();
+            for l in lines.take_while(|l| l.starts_with("  ") && !l.trim_start().starts_with("tip:")) {
+                msg.push(' ');
+                msg.push_str(l.trim());
+            }
+            let cmd = std::env::args().nth(1).filter(|a| !a.starts_with('-') && KNOWN.contains(&a.as_str()));
+            let help = cmd.map_or("celgl --help".to_string(), |c| format!("celgl {c} --help"));
+            eprintln!("celgl: {msg} (see {help})");
+            Err(ExitCode::from(2))
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    // Not a user command: the helper `celgl snap` starts (see procs.rs).
+    if std::env::args().nth(1).as_deref() == Some(procs::WATCHDOG) {
+        return procs::run_watchdog();
+    }
+    let cli = match parse_args() {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let result = match cli.command {
+        Cmd::Settings => {
             print!("{}", settings_text());
             Ok(ExitCode::SUCCESS)
         }
-        "run" => run(args),
-        "demo" => take_sets(&mut args).and_then(|sets| demo::demo(args, &sets)),
-        "snap" => take_sets(&mut args).and_then(|sets| snap::snap(args, &sets)),
-        "bench" => bench::bench(args),
-        other => Err(format!("unknown command '{other}' (valid: run, snap, demo, bench, settings, --help)")),
+        Cmd::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(shell, &mut cli::Cli::command(), "celgl", &mut std::io::stdout());
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Run(a) => run(a),
+        Cmd::Demo(a) => demo::demo(a),
+        Cmd::Snap(a) => snap::snap(a),
+        Cmd::Bench(a) => bench::bench(a),
+        Cmd::View(a) => view::view(a),
+        Cmd::ViewWindow(a) => view::window(a),
     };
     match result {
         Ok(code) => code,

@@ -107,36 +107,11 @@ pub fn capture(
     // Dropping the group ends the program and whatever it forked.
 }
 
-pub fn snap(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> {
-    let mut out = PathBuf::from("celgl-snap.png");
-    let mut frame = 10u32;
-    let mut timeout = 60u64;
-    let mut same_seed = true;
-    let Some(dd) = args.iter().position(|a| a == "--") else {
-        return Err(
-            "usage: celgl snap [--frame N] [--out FILE.png] [--timeout S] [--no-same-seed] [--set KEY=VALUE]... -- PROGRAM [ARGS...]"
-                .into(),
-        );
-    };
-    let rest = args.split_off(dd);
-    let mut opts = args.into_iter();
-    while let Some(a) = opts.next() {
-        let mut val = || opts.next().ok_or_else(|| format!("{a} needs a value"));
-        match a.as_str() {
-            "--out" => out = PathBuf::from(val()?),
-            "--frame" => frame = val()?.parse().ok().filter(|&n| n >= 1).ok_or("--frame needs a number from 1")?,
-            "--timeout" => timeout = val()?.parse().map_err(|_| "--timeout needs seconds")?,
-            "--no-same-seed" => same_seed = false,
-            other => {
-                return Err(format!(
-                    "unknown snap option '{other}' \
-                     (valid: --frame N, --out FILE.png, --timeout S, --no-same-seed, --set KEY=VALUE)"
-                ))
-            }
-        }
-    }
-    let prog = rest.get(1).ok_or("no PROGRAM after --")?.clone();
-    let pargs = rest[2..].to_vec();
+pub fn snap(args: crate::cli::SnapArgs) -> Result<ExitCode, String> {
+    let (out, frame, timeout, same_seed, sets) =
+        (args.out, args.frame, args.timeout, !args.no_same_seed, &args.sets.set[..]);
+    let (prog, pargs) = args.program.split_first().ok_or("no PROGRAM after --")?;
+    let (prog, pargs) = (prog.clone(), pargs.to_vec());
     // Before anything starts: a shim that cannot be preloaded is refused.
     let shim = shim_path()?;
     // Both runs see the same wall clock and pid at start, so that a program seeding its scene

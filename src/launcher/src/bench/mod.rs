@@ -34,7 +34,6 @@ use program::Bench;
 use report::{markdown, plot_points, svg_plot, Results};
 use scenes::{time_scenes, SCENES, VARIANTS};
 use std::fmt::Write as _;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -71,25 +70,8 @@ pub(super) fn loadavg() -> String {
         .unwrap_or_else(|_| "?".into())
 }
 
-pub fn bench(args: Vec<String>) -> Result<ExitCode, String> {
-    let mut quick = false;
-    let mut accuracy_table_only = false;
-    let mut check = false;
-    let mut out_dir = PathBuf::from("bench-results");
-    let mut it = args.into_iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--quick" => quick = true,
-            "--accuracy" => accuracy_table_only = true,
-            "--check" => check = true,
-            "--out-dir" => out_dir = PathBuf::from(it.next().ok_or("--out-dir needs a folder")?),
-            other => {
-                return Err(format!(
-                    "unknown bench option '{other}' (valid: --quick, --accuracy, --check, --out-dir DIR)"
-                ))
-            }
-        }
-    }
+pub fn bench(args: crate::cli::BenchArgs) -> Result<ExitCode, String> {
+    let (quick, accuracy_table_only, check, out_dir) = (args.quick, args.accuracy, args.check, args.out_dir);
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let started = Instant::now();
     let load_before = loadavg();

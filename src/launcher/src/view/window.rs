@@ -1,0 +1,493 @@
+//! The viewer's window (winit + glutin, GLX on X11) and its drawing: the tutorial's way, legacy
+//! immediate mode compiled once into display lists (one per material, its glMaterial colours
+//! inside), called each frame under a fixed light. Mouse: orbit, pan, zoom; keys rewrite the
+//! settings file the shim reads.
+
+use super::gl::Gl;
+use crate::cli::ViewArgs;
+use celgl::gl as c;
+use celgl_launcher::model::Model;
+use glutin::config::{Config, ConfigTemplateBuilder, GlConfig};
+use glutin::context::{ContextApi, ContextAttributesBuilder, PossiblyCurrentContext, Version};
+use glutin::display::{GetGlDisplay, GlDisplay};
+use glutin::prelude::{GlSurface, NotCurrentGlContext};
+use glutin::surface::{Surface, SwapInterval, WindowSurface};
+use glutin_winit::{DisplayBuilder, GlWindow};
+use raw_window_handle::HasWindowHandle;
+use std::num::NonZeroU32;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+/// Keys a `--keys` script may press.
+pub const SCRIPT_KEYS: &[&str] = &["s", "m", "o", "l", "r", "up", "down"];
+
+const MODES: &[&str] = &["auto", "vertex", "pixel", "split", "off"];
+const STYLES: &[&str] = &["two-tone", "three-tone"];
+const OUTLINES: &[&str] = &["off", "1", "2", "3"];
+/// Light directions (eye space, towards the light) the `l` key steps through.
+const LIGHTS: &[[f32; 3]] = &[[0.4, 0.6, 1.0], [-0.8, 0.5, 0.6], [0.0, 1.0, 0.2], [1.0, -0.3, 0.5]];
+/// Triangles per glBegin/glEnd inside a list.
+const CHUNK: usize = 1 << 16;
+
+/// The settings the keys switch, and the file they are written to.
+struct Live {
+    file: Option<PathBuf>,
+    /// The file's lines that are not the viewer's (the user's own settings file, copied).
+    base: String,
+    style: usize,
+    mode: usize,
+    threshold: f32,
+    outline: usize,
+    has_outline: bool,
+}
+
+impl Live {
+    fn read(file: Option<PathBuf>) -> Live {
+        let text = file.as_ref().and_then(|f| std::fs::read_to_string(f).ok()).unwrap_or_default();
+        let mut live = Live {
+            file,
+            base: String::new(),
+            style: 0,
+            mode: 0,
+            threshold: 0.5,
+            outline: 0,
+            has_outline: super::managed_keys().contains(&"outline"),
+        };
+        let managed = super::managed_keys();
+        for line in text.lines() {
+            let item = line.split_once('=').map(|(k, v)| (k.trim(), v.trim()));
+            match item {
+                Some((k, v)) if managed.contains(&k) => match k {
+                    "style" => live.style = STYLES.iter().position(|s| *s == v).unwrap_or(live.style),
+                    "mode" => live.mode = MODES.iter().position(|s| *s == v).unwrap_or(live.mode),
+                    "threshold" => live.threshold = v.parse().unwrap_or(live.threshold),
+                    _ => live.outline = OUTLINES.iter().position(|s| *s == v).unwrap_or(live.outline),
+                },
+                _ => {
+                    if !line.starts_with("# celgl view") {
+                        live.base.push_str(line);
+                        live.base.push('\n');
+                    }
+                }
+            }
+        }
+        live
+    }
+
+    fn text(&self) -> String {
+        let mut s = format!(
+            "{}# celgl view: the settings its keys switch\nstyle={}\nmode={}\nthreshold={:.2}\n",
+            self.base, STYLES[self.style], MODES[self.mode], self.threshold
+        );
+        if self.has_outline {
+            s.push_str(&format!("outline={}\n", OUTLINES[self.outline]));
+        }
+        s
+    }
+
+    /// Rewrites the file whole, through a temporary file and a rename, so the shim never reads
+    /// half of it.
+    fn write(&self) {
+        let Some(f) = &self.file else { return };
+        let tmp = f.with_extension("tmp");
+        if let Err(e) = std::fs::write(&tmp, self.text()).and_then(|_| std::fs::rename(&tmp, f)) {
+            eprintln!("celgl view: cannot write {}: {e}", f.display());
+        }
+    }
+
+    fn summary(&self) -> String {
+        let mut s = format!("{} · mode {} · threshold {:.2}", STYLES[self.style], MODES[self.mode], self.threshold);
+        if self.has_outline {
+            s.push_str(&format!(" · outline {}", OUTLINES[self.outline]));
+        }
+        s
+    }
+}
+
+/// The camera: orbit angles, distance, pan.
+#[derive(Clone, Copy)]
+struct Camera {
+    yaw: f32,
+    pitch: f32,
+    dist: f32,
+    pan: [f32; 2],
+}
+
+impl Default for Camera {
+    fn default() -> Camera {
+        Camera { yaw: 20.0, pitch: 25.0, dist: 3.2, pan: [0.0, 0.0] }
+    }
+}
+
+struct Gfx {
+    window: Window,
+    surface: Surface<WindowSurface>,
+    context: PossiblyCurrentContext,
+    gl: Gl,
+    lists: Vec<u32>,
+}
+
+struct App {
+    args: ViewArgs,
+    model: Option<Model>,
+    gfx: Option<Gfx>,
+    error: Option<String>,
+    live: Live,
+    camera: Camera,
+    light: usize,
+    size: (u32, u32),
+    cursor: (f64, f64),
+    dragging: Option<MouseButton>,
+    frames: u64,
+    /// Frame times since the title last changed.
+    times: Vec<Duration>,
+    title_at: Instant,
+    last_frame: Option<Instant>,
+}
+
+fn pick_config(configs: Box<dyn Iterator<Item = Config> + '_>) -> Config {
+    // A depth buffer and no multisampling (the bands' edges stay as the shim draws them).
+    configs
+        .max_by_key(|c| ((c.depth_size() >= 16) as u8, (c.num_samples() == 0) as u8, c.depth_size().min(24)))
+        .expect("the display offers no GL configuration")
+}
+
+impl Gfx {
+    fn new(el: &ActiveEventLoop, args: &ViewArgs, model: &Model) -> Result<Gfx, String> {
+        let (w, h) = args.size;
+        let attrs = Window::default_attributes()
+            .with_title(format!("celgl view: {}", model.name))
+            .with_inner_size(winit::dpi::PhysicalSize::new(w, h));
+        let template = ConfigTemplateBuilder::new().with_depth_size(24);
+        let (window, config) = DisplayBuilder::new()
+            .with_window_attributes(Some(attrs))
+            .build(el, template, pick_config)
+            .map_err(|e| format!("cannot open a GL window: {e}"))?;
+        let window = window.ok_or("cannot open a window")?;
+        let handle = window.window_handle().map_err(|e| format!("no window handle: {e}"))?.as_raw();
+        let display = config.display();
+        let legacy = ContextAttributesBuilder::new()
+            .with_context_api(ContextApi::OpenGl(Some(Version::new(2, 1))))
+            .build(Some(handle));
+        let any = ContextAttributesBuilder::new().build(Some(handle));
+        // SAFETY: the config comes from this display and the handle from a live window.
+        let not_current = unsafe { display.create_context(&config, &legacy) }
+            .or_else(|_| unsafe { display.create_context(&config, &any) })
+            .map_err(|e| format!("cannot make a GL context: {e}"))?;
+        let sattrs =
+            window.build_surface_attributes(Default::default()).map_err(|e| format!("no window handle: {e}"))?;
+        // SAFETY: the surface attributes name the live window built for this config.
+        let surface = unsafe { display.create_window_surface(&config, &sattrs) }
+            .map_err(|e| format!("cannot make a GL surface: {e}"))?;
+        let context =
+            not_current.make_current(&surface).map_err(|e| format!("cannot make the GL context current: {e}"))?;
+        // Scripted runs (--frames) draw as fast as they can; people get the display's rate.
+        let interval = if args.frames.is_some() { SwapInterval::DontWait } else { SwapInterval::Wait(NonZeroU32::MIN) };
+        let _ = surface.set_swap_interval(&context, interval);
+        let gl = Gl::load(|name| display.get_proc_address(name))?;
+        let lists = compile(&gl, model);
+        Ok(Gfx { window, surface, context, gl, lists })
+    }
+}
+
+/// Compiles the model into display lists once: per material, its glMaterial colours and its
+/// triangles in immediate mode. Progress on stderr for big models.
+fn compile(gl: &Gl, model: &Model) -> Vec<u32> {
+    let mut progress = celgl_launcher::model::Progress::new(
+        "compiling display lists",
+        // Progress counts triangles; shown from about 150,000 (the 4 MiB threshold over 28).
+        model.triangles as u64 * 28,
+        true,
+    );
+    let mut done = 0u64;
+    let mut lists = Vec::new();
+    // SAFETY (every block below): the functions were loaded from the current context's GL, the
+    // pointers passed point at arrays of the length GL reads (4 floats for colours, 3 for
+    // normals and vertices), alive for the call.
+    unsafe {
+        (gl.enable)(c::DEPTH_TEST);
+        (gl.enable)(c::LIGHTING);
+        (gl.enable)(c::LIGHT0);
+        (gl.shade_model)(c::SMOOTH);
+        (gl.light_modelfv)(c::LIGHT_MODEL_AMBIENT, [0.2f32, 0.2, 0.2, 1.0].as_ptr());
+        // Some light in the shadow band: ambient from the light as well.
+        (gl.lightfv)(c::LIGHT0, c::AMBIENT, [0.3f32, 0.3, 0.3, 1.0].as_ptr());
+    }
+    for g in &model.groups {
+        let m = &model.materials[g.material];
+        // SAFETY: as above.
+        let list = unsafe { (gl.gen_lists)(1) };
+        if list == 0 {
+            eprintln!("celgl view: glGenLists failed; drawing nothing");
+            break;
+        }
+        // SAFETY: as above.
+        unsafe {
+            (gl.new_list)(list, c::COMPILE);
+            (gl.materialfv)(c::FRONT_AND_BACK, c::AMBIENT, m.ambient.as_ptr());
+            (gl.materialfv)(c::FRONT_AND_BACK, c::DIFFUSE, m.diffuse.as_ptr());
+            (gl.materialfv)(c::FRONT_AND_BACK, c::SPECULAR, m.specular.as_ptr());
+            (gl.materialf)(c::FRONT_AND_BACK, c::SHININESS, m.shininess);
+        }
+        for (pos, nrm) in g.positions.chunks(CHUNK * 3).zip(g.normals.chunks(CHUNK * 3)) {
+            // SAFETY: as above.
+            unsafe {
+                (gl.begin)(c::TRIANGLES);
+                for (p, n) in pos.iter().zip(nrm) {
+                    (gl.normal3fv)(n.as_ptr());
+                    (gl.vertex3fv)(p.as_ptr());
+                }
+                (gl.end)();
+            }
+            done += (pos.len() / 3) as u64 * 28;
+            progress.at(done);
+        }
+        // SAFETY: as above.
+        unsafe { (gl.end_list)() };
+        lists.push(list);
+    }
+    progress.done();
+    // SAFETY: as above.
+    let err = unsafe { (gl.get_error)() };
+    if err != 0 {
+        eprintln!("celgl view: GL error 0x{err:04x} while compiling the lists");
+    }
+    lists
+}
+
+impl App {
+    fn draw(&mut self) {
+        let Some(g) = &self.gfx else { return };
+        let gl = &g.gl;
+        let (w, h) = (self.size.0.max(1), self.size.1.max(1));
+        let cam = self.camera;
+        let l = LIGHTS[self.light];
+        let aspect = w as f64 / h as f64;
+        let (near, far) = (0.1f64, 50.0f64);
+        let t = (20f64).to_radians().tan() * near;
+        // SAFETY: functions of the current context's GL; the pointers point at 4 floats.
+        unsafe {
+            (gl.viewport)(0, 0, w as i32, h as i32);
+            (gl.clear_color)(0.94, 0.94, 0.9, 1.0);
+            (gl.clear)(c::COLOR_BUFFER_BIT | c::DEPTH_BUFFER_BIT);
+            (gl.matrix_mode)(c::PROJECTION);
+            (gl.load_identity)();
+            (gl.frustum)(-t * aspect, t * aspect, -t, t, near, far);
+            (gl.matrix_mode)(c::MODELVIEW);
+            (gl.load_identity)();
+            // A directional light fixed to the eye.
+            (gl.lightfv)(c::LIGHT0, c::POSITION, [l[0], l[1], l[2], 0.0].as_ptr());
+            (gl.translatef)(cam.pan[0], cam.pan[1], -cam.dist);
+            (gl.rotatef)(cam.pitch, 1.0, 0.0, 0.0);
+            (gl.rotatef)(cam.yaw, 0.0, 1.0, 0.0);
+            for &list in &g.lists {
+                (gl.call_list)(list);
+            }
+        }
+        if let Err(e) = g.surface.swap_buffers(&g.context) {
+            eprintln!("celgl view: swap failed: {e}");
+        }
+    }
+
+    fn update_title(&mut self) {
+        let Some(g) = &self.gfx else { return };
+        if self.times.is_empty() || self.title_at.elapsed() < Duration::from_millis(500) {
+            return;
+        }
+        let mean = self.times.iter().sum::<Duration>().as_secs_f64() / self.times.len() as f64;
+        let name = self.model.as_ref().map(|m| m.name.as_str()).unwrap_or("");
+        g.window.set_title(&format!(
+            "celgl view: {name} · {:.2} ms/frame · {} · keys s m ↑↓{} l r q",
+            mean * 1e3,
+            self.live.summary(),
+            if self.live.has_outline { " o" } else { "" }
+        ));
+        self.times.clear();
+        self.title_at = Instant::now();
+    }
+
+    /// A key, typed or scripted; true when it changed a setting.
+    fn key(&mut self, k: &str, el: &ActiveEventLoop) {
+        let live = &mut self.live;
+        let changed = match k {
+            "s" => {
+                live.style = (live.style + 1) % STYLES.len();
+                true
+            }
+            "m" => {
+                live.mode = (live.mode + 1) % MODES.len();
+                true
+            }
+            "o" if live.has_outline => {
+                live.outline = (live.outline + 1) % OUTLINES.len();
+                true
+            }
+            "up" | "down" => {
+                let d = if k == "up" { 0.05 } else { -0.05 };
+                live.threshold = ((live.threshold + d) * 100.0).round().clamp(-100.0, 100.0) / 100.0;
+                true
+            }
+            "l" => {
+                self.light = (self.light + 1) % LIGHTS.len();
+                false
+            }
+            "r" => {
+                self.camera = Camera::default();
+                false
+            }
+            "q" | "escape" => {
+                el.exit();
+                false
+            }
+            _ => false,
+        };
+        if changed {
+            self.live.write();
+            eprintln!("celgl view: {}", self.live.summary());
+        }
+        // The title shows the new settings at once.
+        self.title_at = Instant::now() - Duration::from_secs(1);
+        self.update_title();
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        if self.gfx.is_some() {
+            return;
+        }
+        let Some(model) = &self.model else { return };
+        match Gfx::new(el, &self.args, model) {
+            Ok(g) => {
+                self.size = g.window.inner_size().into();
+                self.gfx = Some(g);
+                // The lists hold the geometry now.
+                if let Some(m) = self.model.as_mut() {
+                    m.groups.clear();
+                }
+            }
+            Err(e) => {
+                self.error = Some(e);
+                el.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => el.exit(),
+            WindowEvent::Resized(s) => {
+                self.size = (s.width, s.height);
+                if let Some(g) = &self.gfx {
+                    g.window.resize_surface(&g.surface, &g.context);
+                }
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                self.dragging = (state == ElementState::Pressed).then_some(button);
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                let (dx, dy) = ((position.x - self.cursor.0) as f32, (position.y - self.cursor.1) as f32);
+                self.cursor = (position.x, position.y);
+                let cam = &mut self.camera;
+                match self.dragging {
+                    Some(MouseButton::Left) => {
+                        cam.yaw += dx * 0.4;
+                        cam.pitch = (cam.pitch + dy * 0.4).clamp(-89.0, 89.0);
+                    }
+                    Some(MouseButton::Right) | Some(MouseButton::Middle) => {
+                        let s = cam.dist * 0.0015;
+                        cam.pan = [cam.pan[0] + dx * s, cam.pan[1] - dy * s];
+                    }
+                    _ => {}
+                }
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                };
+                self.camera.dist = (self.camera.dist * 0.9f32.powf(steps)).clamp(1.05, 30.0);
+            }
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                let k = match &event.logical_key {
+                    Key::Named(NamedKey::ArrowUp) => "up".to_string(),
+                    Key::Named(NamedKey::ArrowDown) => "down".to_string(),
+                    Key::Named(NamedKey::Escape) => "escape".to_string(),
+                    Key::Character(s) => s.to_lowercase(),
+                    _ => String::new(),
+                };
+                self.key(&k, el);
+            }
+            WindowEvent::RedrawRequested => {
+                self.draw();
+                self.frames += 1;
+                let now = Instant::now();
+                if let Some(prev) = self.last_frame.replace(now) {
+                    self.times.push(now - prev);
+                }
+                self.update_title();
+                let due: Vec<String> = self
+                    .args
+                    .keys
+                    .iter()
+                    .flatten()
+                    .filter(|(f, _)| *f == self.frames)
+                    .map(|(_, k)| k.clone())
+                    .collect();
+                for k in due {
+                    self.key(&k, el);
+                }
+                if self.args.frames.is_some_and(|n| self.frames >= n) {
+                    el.exit();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _el: &ActiveEventLoop) {
+        if let Some(g) = &self.gfx {
+            g.window.request_redraw();
+        }
+    }
+}
+
+pub fn run(args: ViewArgs, model: Model, settings: Option<PathBuf>) -> Result<ExitCode, String> {
+    let live = Live::read(settings);
+    eprintln!(
+        "celgl view: keys: s style, m mode, Up/Down threshold,{} l light, r reset view, q quit; \
+         mouse: left drag orbits, right drag pans, wheel zooms",
+        if live.has_outline { " o outline," } else { "" }
+    );
+    let el = EventLoop::new().map_err(|e| format!("cannot open a window (is DISPLAY set?): {e}"))?;
+    el.set_control_flow(ControlFlow::Poll);
+    let mut app = App {
+        args,
+        model: Some(model),
+        gfx: None,
+        error: None,
+        live,
+        camera: Camera::default(),
+        light: 0,
+        size: (1, 1),
+        cursor: (0.0, 0.0),
+        dragging: None,
+        frames: 0,
+        times: Vec::new(),
+        title_at: Instant::now(),
+        last_frame: None,
+    };
+    el.run_app(&mut app).map_err(|e| format!("the window's event loop failed: {e}"))?;
+    if let Some(e) = app.error {
+        return Err(e);
+    }
+    // The context and window go before the event loop's display connection.
+    drop(app.gfx.take());
+    Ok(ExitCode::SUCCESS)
+}
