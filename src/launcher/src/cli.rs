@@ -83,9 +83,15 @@ pub enum Cmd {
         /// The shell to complete for
         shell: clap_complete::Shell,
     },
-    /// The window side of `celgl view`, run with the shim preloaded (not a user command)
-    #[command(name = crate::view::WINDOW_CMD, hide = true)]
-    ViewWindow(ViewArgs),
+}
+
+/// The window side of `celgl view` (`celgl __view-window ARGS`), run with the shim preloaded;
+/// not a user command, so parsed apart (and absent from help and completions).
+#[derive(Parser, Debug)]
+#[command(name = "celgl __view-window")]
+pub struct WindowCli {
+    #[command(flatten)]
+    pub args: ViewArgs,
 }
 
 /// `--set KEY=VALUE`, repeatable, each checked against the settings parser.
@@ -141,10 +147,14 @@ pub struct ViewArgs {
     /// Quit after N frames (for scripted runs and tests)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub frames: Option<u64>,
+    /// At least MS milliseconds per frame (a frame-rate cap; scripted runs use it to give the
+    /// shim time to see a key's settings)
+    #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub frame_ms: Option<u64>,
     /// Keys pressed at given frames, as FRAME:KEY,... (keys: s, m, o, l, r, up, down), as if
     /// typed; for scripted runs and tests
     #[arg(long, value_name = "FRAME:KEY,...", value_parser = crate::view::parse_script)]
-    pub keys: Option<Vec<(u64, String)>>,
+    pub keys: Option<crate::view::KeyScript>,
     #[command(flatten)]
     pub sets: Sets,
 }

@@ -156,6 +156,24 @@ fn main() -> ExitCode {
     if std::env::args().nth(1).as_deref() == Some(procs::WATCHDOG) {
         return procs::run_watchdog();
     }
+    // Not a user command either: the window process `celgl view` starts.
+    if std::env::args().nth(1).as_deref() == Some(view::WINDOW_CMD) {
+        use clap::Parser;
+        let args = match cli::WindowCli::try_parse_from(std::env::args().skip(1)) {
+            Ok(a) => a.args,
+            Err(e) => {
+                eprintln!("celgl: {}", e.render().to_string().lines().next().unwrap_or("bad arguments"));
+                return ExitCode::from(2);
+            }
+        };
+        return match view::window_guarded(args) {
+            Ok(code) => code,
+            Err(e) => {
+                eprintln!("celgl: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
     let cli = match parse_args() {
         Ok(c) => c,
         Err(code) => return code,
@@ -175,7 +193,6 @@ fn main() -> ExitCode {
         Cmd::Snap(a) => snap::snap(a),
         Cmd::Bench(a) => bench::bench(a),
         Cmd::View(a) => view::view(a),
-        Cmd::ViewWindow(a) => view::window(a),
     };
     match result {
         Ok(code) => code,

@@ -25,8 +25,11 @@ pub fn managed_keys() -> Vec<&'static str> {
         .collect()
 }
 
-/// `--keys 3:m,10:s`: (frame, key) pairs.
-pub fn parse_script(s: &str) -> Result<Vec<(u64, String)>, String> {
+/// `--keys 3:m,10:s`: keys pressed at frames, as (frame, key) pairs.
+#[derive(Debug, Clone)]
+pub struct KeyScript(pub Vec<(u64, String)>);
+
+pub fn parse_script(s: &str) -> Result<KeyScript, String> {
     s.split(',')
         .filter(|i| !i.trim().is_empty())
         .map(|item| {
@@ -38,7 +41,8 @@ pub fn parse_script(s: &str) -> Result<Vec<(u64, String)>, String> {
             }
             Ok((f, k))
         })
-        .collect()
+        .collect::<Result<Vec<_>, String>>()
+        .map(KeyScript)
 }
 
 /// Reads the model the arguments name (the built-in one without), with progress on stderr.
@@ -71,9 +75,10 @@ pub fn view(args: ViewArgs) -> Result<ExitCode, String> {
         }
     };
     eprintln!(
-        "celgl view: {} read: {} triangles, {} material{}, {} ({:.2} s)",
+        "celgl view: {} read: {} triangle{}, {} material{}, {} ({:.2} s)",
         m.name,
         m.triangles,
+        if m.triangles == 1 { "" } else { "s" },
         m.groups.len(),
         if m.groups.len() == 1 { "" } else { "s" },
         if m.computed_normals > 0 {
@@ -144,4 +149,29 @@ pub fn window(args: ViewArgs) -> Result<ExitCode, String> {
     };
     let settings = std::env::var_os("CELGL_CONFIG_FILE").map(PathBuf::from);
     window::run(args, m, settings)
+}
+
+/// [`window`], with a panic in the window stack (a library winit needs missing, say) turned
+/// into one line instead of a backtrace.
+pub fn window_guarded(args: ViewArgs) -> Result<ExitCode, String> {
+    use std::sync::{Arc, Mutex};
+    let message = Arc::new(Mutex::new(String::new()));
+    let m = message.clone();
+    std::panic::set_hook(Box::new(move |info| {
+        let text = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        if let Ok(mut g) = m.lock() {
+            *g = text;
+        }
+    }));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| window(args)));
+    let _ = std::panic::take_hook();
+    r.unwrap_or_else(|_| {
+        let text = message.lock().map(|g| g.clone()).unwrap_or_default();
+        Err(format!("the viewer failed: {}", text.lines().next().unwrap_or("")))
+    })
 }

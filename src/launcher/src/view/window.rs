@@ -425,6 +425,7 @@ impl ApplicationHandler for App {
                 self.key(&k, el);
             }
             WindowEvent::RedrawRequested => {
+                let started = Instant::now();
                 self.draw();
                 self.frames += 1;
                 let now = Instant::now();
@@ -436,7 +437,7 @@ impl ApplicationHandler for App {
                     .args
                     .keys
                     .iter()
-                    .flatten()
+                    .flat_map(|k| k.0.iter())
                     .filter(|(f, _)| *f == self.frames)
                     .map(|(_, k)| k.clone())
                     .collect();
@@ -445,6 +446,9 @@ impl ApplicationHandler for App {
                 }
                 if self.args.frames.is_some_and(|n| self.frames >= n) {
                     el.exit();
+                }
+                if let Some(ms) = self.args.frame_ms {
+                    std::thread::sleep(Duration::from_millis(ms).saturating_sub(started.elapsed()));
                 }
             }
             _ => {}
@@ -465,7 +469,10 @@ pub fn run(args: ViewArgs, model: Model, settings: Option<PathBuf>) -> Result<Ex
          mouse: left drag orbits, right drag pans, wheel zooms",
         if live.has_outline { " o outline," } else { "" }
     );
-    let el = EventLoop::new().map_err(|e| format!("cannot open a window (is DISPLAY set?): {e}"))?;
+    if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
+        return Err("cannot open a window: DISPLAY is not set (celgl view needs an X display)".into());
+    }
+    let el = EventLoop::new().map_err(|e| format!("cannot open a window on {:?}: {e}", std::env::var("DISPLAY")))?;
     el.set_control_flow(ControlFlow::Poll);
     let mut app = App {
         args,
