@@ -368,6 +368,7 @@ struct Counting<'a> {
     inner: &'a [u8],
     consumed: usize,
     newlines: usize,
+    progress: Option<Progress>,
 }
 
 impl Read for Counting<'_> {
@@ -386,7 +387,11 @@ impl BufRead for Counting<'_> {
     fn consume(&mut self, amt: usize) {
         let amt = amt.min(self.inner.len() - self.consumed);
         self.newlines += self.inner[self.consumed..self.consumed + amt].iter().filter(|&&b| b == b'\n').count();
+        let before = self.consumed >> 20;
         self.consumed += amt;
+        if let Some(p) = self.progress.as_mut().filter(|_| self.consumed >> 20 != before) {
+            p.at(self.consumed as u64);
+        }
     }
 }
 
@@ -443,7 +448,8 @@ pub fn load(src: &Source, crease_deg: f32, show_progress: bool) -> Result<Model,
 
     // tobj reads what the check let through; its materials come from the texts read above.
     let opts = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
-    let mut reader = Counting { inner: &bytes, consumed: 0, newlines: 0 };
+    let reading = Progress::new(format!("reading {name}"), bytes.len() as u64, show_progress);
+    let mut reader = Counting { inner: &bytes, consumed: 0, newlines: 0, progress: Some(reading) };
     let mtl_error = std::cell::RefCell::new(None::<LoadError>);
     let loaded = no_panic(|| {
         tobj::load_obj_buf(&mut reader, &opts, |p| {
@@ -451,7 +457,7 @@ pub fn load(src: &Source, crease_deg: f32, show_progress: bool) -> Result<Model,
             let Some((_, text)) = checked.mtls.iter().find(|(n, _)| *n == lib) else {
                 return Err(tobj::LoadError::OpenFileFailed);
             };
-            let mut r = Counting { inner: text, consumed: 0, newlines: 0 };
+            let mut r = Counting { inner: text, consumed: 0, newlines: 0, progress: None };
             let res = tobj::load_mtl_buf(&mut r);
             if let Err(e) = &res {
                 *mtl_error.borrow_mut() = Some(LoadError::at(&lib, r.line(), tobj_why(*e)));
@@ -460,6 +466,9 @@ pub fn load(src: &Source, crease_deg: f32, show_progress: bool) -> Result<Model,
         })
     });
     let line = reader.line();
+    if let Some(p) = reader.progress.as_mut() {
+        p.done();
+    }
     let (models, materials) = match loaded {
         None => return Err(LoadError::whole(&name, "the OBJ reader failed on this file")),
         Some(Err(e)) => return Err(LoadError::at(&name, line, tobj_why(e))),

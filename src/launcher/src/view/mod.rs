@@ -5,6 +5,7 @@
 //! (CELGL_CONFIG_FILE for the window process), rewritten at each key, which the shim reads.
 
 mod gl;
+mod live;
 mod window;
 
 use crate::cli::ViewArgs;
@@ -15,15 +16,6 @@ use std::process::{Command, ExitCode};
 
 /// The hidden subcommand of the window process.
 pub const WINDOW_CMD: &str = "__view-window";
-
-/// The settings the viewer's keys switch: written to its settings file, not to CELGL_CONFIG
-/// (which the shim applies after the file, so a value there would pin the key's setting).
-pub fn managed_keys() -> Vec<&'static str> {
-    ["style", "mode", "threshold", "outline"]
-        .into_iter()
-        .filter(|k| celgl::settings::KEYS.iter().any(|(name, _)| name == k))
-        .collect()
-}
 
 /// `--keys 3:m,10:s`: keys pressed at frames, as (frame, key) pairs.
 #[derive(Debug, Clone)]
@@ -93,7 +85,7 @@ pub fn view(args: ViewArgs) -> Result<ExitCode, String> {
 
     // The settings: the viewer's keys in its own file (after the user's file's lines, which it
     // copies), everything else in CELGL_CONFIG as `celgl run` passes it.
-    let managed = managed_keys();
+    let managed = live::managed();
     let mut file = String::new();
     if let Some(user) = std::env::var_os("CELGL_CONFIG_FILE").filter(|v| !v.is_empty()) {
         let text = std::fs::read_to_string(&user).map_err(|e| {

@@ -4,6 +4,7 @@
 //! settings file the shim reads.
 
 use super::gl::Gl;
+use super::live::Live;
 use crate::cli::ViewArgs;
 use celgl::gl as c;
 use celgl_launcher::model::Model;
@@ -25,90 +26,12 @@ use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
 /// Keys a `--keys` script may press.
-pub const SCRIPT_KEYS: &[&str] = &["s", "m", "o", "l", "r", "up", "down"];
+pub const SCRIPT_KEYS: &[&str] = &["s", "m", "o", "b", "h", "l", "r", "up", "down"];
 
-const MODES: &[&str] = &["auto", "vertex", "pixel", "split", "off"];
-const STYLES: &[&str] = &["two-tone", "three-tone"];
-const OUTLINES: &[&str] = &["off", "1", "2", "3"];
 /// Light directions (eye space, towards the light) the `l` key steps through.
 const LIGHTS: &[[f32; 3]] = &[[0.4, 0.6, 1.0], [-0.8, 0.5, 0.6], [0.0, 1.0, 0.2], [1.0, -0.3, 0.5]];
 /// Triangles per glBegin/glEnd inside a list.
 const CHUNK: usize = 1 << 16;
-
-/// The settings the keys switch, and the file they are written to.
-struct Live {
-    file: Option<PathBuf>,
-    /// The file's lines that are not the viewer's (the user's own settings file, copied).
-    base: String,
-    style: usize,
-    mode: usize,
-    threshold: f32,
-    outline: usize,
-    has_outline: bool,
-}
-
-impl Live {
-    fn read(file: Option<PathBuf>) -> Live {
-        let text = file.as_ref().and_then(|f| std::fs::read_to_string(f).ok()).unwrap_or_default();
-        let mut live = Live {
-            file,
-            base: String::new(),
-            style: 0,
-            mode: 0,
-            threshold: 0.5,
-            outline: 0,
-            has_outline: super::managed_keys().contains(&"outline"),
-        };
-        let managed = super::managed_keys();
-        for line in text.lines() {
-            let item = line.split_once('=').map(|(k, v)| (k.trim(), v.trim()));
-            match item {
-                Some((k, v)) if managed.contains(&k) => match k {
-                    "style" => live.style = STYLES.iter().position(|s| *s == v).unwrap_or(live.style),
-                    "mode" => live.mode = MODES.iter().position(|s| *s == v).unwrap_or(live.mode),
-                    "threshold" => live.threshold = v.parse().unwrap_or(live.threshold),
-                    _ => live.outline = OUTLINES.iter().position(|s| *s == v).unwrap_or(live.outline),
-                },
-                _ => {
-                    if !line.starts_with("# celgl view") {
-                        live.base.push_str(line);
-                        live.base.push('\n');
-                    }
-                }
-            }
-        }
-        live
-    }
-
-    fn text(&self) -> String {
-        let mut s = format!(
-            "{}# celgl view: the settings its keys switch\nstyle={}\nmode={}\nthreshold={:.2}\n",
-            self.base, STYLES[self.style], MODES[self.mode], self.threshold
-        );
-        if self.has_outline {
-            s.push_str(&format!("outline={}\n", OUTLINES[self.outline]));
-        }
-        s
-    }
-
-    /// Rewrites the file whole, through a temporary file and a rename, so the shim never reads
-    /// half of it.
-    fn write(&self) {
-        let Some(f) = &self.file else { return };
-        let tmp = f.with_extension("tmp");
-        if let Err(e) = std::fs::write(&tmp, self.text()).and_then(|_| std::fs::rename(&tmp, f)) {
-            eprintln!("celgl view: cannot write {}: {e}", f.display());
-        }
-    }
-
-    fn summary(&self) -> String {
-        let mut s = format!("{} · mode {} · threshold {:.2}", STYLES[self.style], MODES[self.mode], self.threshold);
-        if self.has_outline {
-            s.push_str(&format!(" · outline {}", OUTLINES[self.outline]));
-        }
-        s
-    }
-}
 
 /// The camera: orbit angles, distance, pan.
 #[derive(Clone, Copy)]
@@ -149,6 +72,8 @@ struct App {
     times: Vec<Duration>,
     title_at: Instant,
     last_frame: Option<Instant>,
+    /// All frame times after the first, for the line printed at the end.
+    total: (Duration, u64),
 }
 
 fn pick_config(configs: Box<dyn Iterator<Item = Config> + '_>) -> Config {
@@ -302,37 +227,14 @@ impl App {
         }
         let mean = self.times.iter().sum::<Duration>().as_secs_f64() / self.times.len() as f64;
         let name = self.model.as_ref().map(|m| m.name.as_str()).unwrap_or("");
-        g.window.set_title(&format!(
-            "celgl view: {name} · {:.2} ms/frame · {} · keys s m ↑↓{} l r q",
-            mean * 1e3,
-            self.live.summary(),
-            if self.live.has_outline { " o" } else { "" }
-        ));
+        g.window.set_title(&format!("celgl view: {name} · {:.2} ms/frame · {}", mean * 1e3, self.live.summary()));
         self.times.clear();
         self.title_at = Instant::now();
     }
 
-    /// A key, typed or scripted; true when it changed a setting.
+    /// A key, typed or scripted.
     fn key(&mut self, k: &str, el: &ActiveEventLoop) {
-        let live = &mut self.live;
         let changed = match k {
-            "s" => {
-                live.style = (live.style + 1) % STYLES.len();
-                true
-            }
-            "m" => {
-                live.mode = (live.mode + 1) % MODES.len();
-                true
-            }
-            "o" if live.has_outline => {
-                live.outline = (live.outline + 1) % OUTLINES.len();
-                true
-            }
-            "up" | "down" => {
-                let d = if k == "up" { 0.05 } else { -0.05 };
-                live.threshold = ((live.threshold + d) * 100.0).round().clamp(-100.0, 100.0) / 100.0;
-                true
-            }
             "l" => {
                 self.light = (self.light + 1) % LIGHTS.len();
                 false
@@ -345,7 +247,7 @@ impl App {
                 el.exit();
                 false
             }
-            _ => false,
+            _ => self.live.press(k),
         };
         if changed {
             self.live.write();
@@ -431,6 +333,7 @@ impl ApplicationHandler for App {
                 let now = Instant::now();
                 if let Some(prev) = self.last_frame.replace(now) {
                     self.times.push(now - prev);
+                    self.total = (self.total.0 + (now - prev), self.total.1 + 1);
                 }
                 self.update_title();
                 let due: Vec<String> = self
@@ -465,9 +368,8 @@ impl ApplicationHandler for App {
 pub fn run(args: ViewArgs, model: Model, settings: Option<PathBuf>) -> Result<ExitCode, String> {
     let live = Live::read(settings);
     eprintln!(
-        "celgl view: keys: s style, m mode, Up/Down threshold,{} l light, r reset view, q quit; \
-         mouse: left drag orbits, right drag pans, wheel zooms",
-        if live.has_outline { " o outline," } else { "" }
+        "celgl view: keys: {}, l light, r reset view, q quit; mouse: left drag orbits, right drag pans, wheel zooms",
+        live.legend()
     );
     if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
         return Err("cannot open a window: DISPLAY is not set (celgl view needs an X display)".into());
@@ -489,6 +391,7 @@ pub fn run(args: ViewArgs, model: Model, settings: Option<PathBuf>) -> Result<Ex
         times: Vec::new(),
         title_at: Instant::now(),
         last_frame: None,
+        total: (Duration::ZERO, 0),
     };
     el.run_app(&mut app).map_err(|e| format!("the window's event loop failed: {e}"))?;
     if let Some(e) = app.error {
@@ -496,5 +399,12 @@ pub fn run(args: ViewArgs, model: Model, settings: Option<PathBuf>) -> Result<Ex
     }
     // The context and window go before the event loop's display connection.
     drop(app.gfx.take());
+    if app.total.1 > 0 {
+        eprintln!(
+            "celgl view: {} frames, {:.3} ms a frame (mean from frame to frame, after the first)",
+            app.frames,
+            app.total.0.as_secs_f64() * 1e3 / app.total.1 as f64
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
