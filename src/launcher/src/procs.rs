@@ -76,8 +76,14 @@ fn signal_name(sig: i32) -> String {
 /// Sets `cmd` up to run in its own process group and to receive `death_signal` when the
 /// launcher dies.
 pub fn own_group_dying_with_us(cmd: &mut Command, death_signal: i32) {
-    let parent = std::process::id() as libc::pid_t;
     cmd.process_group(0);
+    dying_with_us(cmd, death_signal);
+}
+
+/// The child gets `death_signal` when the launcher dies (PR_SET_PDEATHSIG), staying in the
+/// launcher's process group (so the terminal's Ctrl-C reaches both, as for `celgl view`).
+pub fn dying_with_us(cmd: &mut Command, death_signal: i32) {
+    let parent = std::process::id() as libc::pid_t;
     // SAFETY: the closure runs in the child between fork and exec, where only
     // async-signal-safe calls are allowed: prctl(2) and getppid(2) are plain system calls,
     // and io::Error::last_os_error / from_raw_os_error only read errno and build a value

@@ -116,14 +116,15 @@ pub fn view(args: ViewArgs) -> Result<ExitCode, String> {
     let mut env = preload_env(&[&shim], &[]);
     // CELGL_CONFIG as built here: the inherited items less the managed ones, then --set's.
     env.retain(|(k, _)| k != "CELGL_CONFIG");
-    let st = Command::new(&exe)
-        .arg(WINDOW_CMD)
+    let mut cmd = Command::new(&exe);
+    cmd.arg(WINDOW_CMD)
         .args(&rest)
         .envs(env)
         .env("CELGL_CONFIG", env_items.join(","))
-        .env("CELGL_CONFIG_FILE", &settings)
-        .status()
-        .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
+        .env("CELGL_CONFIG_FILE", &settings);
+    // Killed with the launcher, however it ends.
+    crate::procs::dying_with_us(&mut cmd, libc::SIGTERM);
+    let st = cmd.status().map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
     Ok(match st.code() {
         Some(c) => ExitCode::from(c.clamp(0, 255) as u8),
         None => ExitCode::from(2),
