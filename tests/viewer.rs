@@ -194,6 +194,63 @@ fn view_keys_switch_the_mode_live() {
     assert!(styled.iter().zip(&cel).any(|(a, b)| a != b), "the s key changed nothing");
 }
 
+/// Builds tests/programs/xinput.c (a user at the keyboard and mouse, through XTEST).
+fn xinput() -> PathBuf {
+    let dir = scratch("xinput-bin");
+    let bin = dir.join("xinput");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/programs/xinput.c");
+    celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["X11", "dl"]).unwrap_or_else(|e| panic!("{e}"));
+    bin
+}
+
+/// Runs the viewer for 60 frames at 50 ms (3 s) and, meanwhile, `actions` typed and dragged
+/// into its window by xinput as soon as it is up; returns frame 58.
+fn view_with_input(x: &Xvfb, dir: &Path, name: &str, xinput: &Path, actions: &[&str]) -> Vec<[u8; 3]> {
+    let png = dir.join(format!("{name}.png"));
+    let mut viewer = celgl()
+        .env("DISPLAY", &x.display)
+        .args(["view", "--size", "320x240", "--frames", "60", "--frame-ms", "50"])
+        .args(["--set", &format!("capture={}", png.display()), "--set", "capture_frame=58"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = Command::new(xinput).env("DISPLAY", &x.display).arg("celgl view").args(actions).output().unwrap();
+    let st = viewer.wait().unwrap();
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut viewer.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(o.status.success(), "xinput: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(st.success(), "celgl view failed ({st}): {err}");
+    read_png(&png).0
+}
+
+/// Typed keys and a mouse drag, as X events from XTEST (winit's keyboard and pointer
+/// handling, not the --keys script): four presses of m give a frame identical to stock
+/// (mode off); a drag with the left button orbits the model (another view, still in the
+/// band colours). The shim looks at the settings file at most every 200 ms; the input is over
+/// about half a second after the window maps, and frame 58 comes at about 2.9 s.
+#[test]
+fn view_takes_typed_keys_and_mouse_drags() {
+    let x = Xvfb::start();
+    let dir = scratch("typed");
+    let xinput = xinput();
+    let cel = view_with_input(&x, &dir, "cel-untouched", &xinput, &[]);
+    let typed = view_with_input(&x, &dir, "typed-m4", &xinput, &["key:m", "key:m", "key:m", "key:m"]);
+    let differ = typed.iter().zip(&cel).filter(|(a, b)| a != b).count();
+    // The untouched run is cel-shaded; the typed one must match a stock frame instead.
+    let stock_off = view_capture(&x, &dir, "stock-off", 58, 60, &["--set", "mode=off", "--frame-ms", "50"]);
+    let differ_off = typed.iter().zip(&stock_off).filter(|(a, b)| a != b).count();
+    assert!(differ > 0, "typing m four times changed nothing");
+    assert_eq!(differ_off, 0, "after typing m four times (mode off) frame 58 should be stock");
+
+    let dragged = view_with_input(&x, &dir, "dragged", &xinput, &["drag:80:0"]);
+    // 80 pixels at 0.4 degrees each: 32 degrees of yaw, which moves the knot's points by up
+    // to 2 sin 16° = 0.55 of its radius: far more than a tenth of its pixels change.
+    let moved = dragged.iter().zip(&cel).filter(|(a, b)| a != b).count();
+    let (counts, model) = band_counts(&dragged, &expected_bands());
+    assert!(moved * 10 > model, "a drag of 80 pixels should orbit the view: {moved} of {model} pixels changed");
+    assert_eq!(counts.iter().sum::<usize>(), model, "the orbited view is cel-shaded too: {counts:?} of {model}");
+}
+
 /// Asserts a refusal of a model: exit code 1, one line on stderr starting "celgl: " and
 /// holding each of `words` (the file, the line, what is wrong).
 fn assert_refused(o: &Output, words: &[&str]) {
