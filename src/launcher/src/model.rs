@@ -264,6 +264,8 @@ type MtlOf<'a> = dyn Fn(&str) -> Result<(String, Vec<u8>), String> + 'a;
 struct Checked {
     mtls: Vec<(String, Vec<u8>)>,
     faces: usize,
+    /// Faces with a corner that has no normal index (tobj would give it its neighbour's).
+    faces_without_normals: usize,
 }
 
 /// Checks the OBJ line by line before tobj reads it, so that every error names its line.
@@ -273,6 +275,7 @@ fn check_obj(file: &str, bytes: &[u8], mtl_of: &MtlOf, progress: &mut Progress) 
     }
     let mut counts = [0usize; 3];
     let mut faces = 0;
+    let mut faces_without_normals = 0;
     let mut mtls: Vec<(String, Vec<u8>)> = Vec::new();
     for l in lines(file, bytes) {
         let (n, offset, text) = l?;
@@ -335,6 +338,9 @@ fn check_obj(file: &str, bytes: &[u8], mtl_of: &MtlOf, progress: &mut Progress) 
                     check_corner(file, n, t, counts)?;
                 }
                 faces += 1;
+                if rest.iter().any(|t| t.split('/').nth(2).is_none_or(str::is_empty)) {
+                    faces_without_normals += 1;
+                }
             }
             "l" | "p" => {
                 for t in &rest {
@@ -359,7 +365,7 @@ fn check_obj(file: &str, bytes: &[u8], mtl_of: &MtlOf, progress: &mut Progress) 
     if faces == 0 {
         return Err(LoadError::whole(file, "has no faces (f lines): nothing to show"));
     }
-    Ok(Checked { mtls, faces })
+    Ok(Checked { mtls, faces, faces_without_normals })
 }
 
 /// A reader that counts the lines tobj has taken, so that an error tobj finds (after the
@@ -419,8 +425,9 @@ fn no_panic<T>(f: impl FnOnce() -> T) -> Option<T> {
     r.ok()
 }
 
-/// Reads and checks a model, groups its triangles by material, computes normals where it has
-/// none (faces meeting at more than `crease_deg` degrees keep a hard edge), and scales it
+/// Reads and checks a model, groups its triangles by material, computes normals unless every
+/// face corner has one (faces meeting at more than `crease_deg` degrees keep a hard edge),
+/// and scales it
 /// into the unit sphere around the origin.
 pub fn load(src: &Source, crease_deg: f32, show_progress: bool) -> Result<Model, LoadError> {
     let (name, bytes, dir): (String, Vec<u8>, Option<PathBuf>) = match src {
@@ -489,7 +496,11 @@ pub fn load(src: &Source, crease_deg: f32, show_progress: bool) -> Result<Model,
         let mesh = &m.mesh;
         let pos: Vec<[f32; 3]> = mesh.positions.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         let tris: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        let has_normals = !mesh.normals.is_empty() && mesh.normal_indices.len() == mesh.indices.len();
+        // The file's normals only where every face of the file has them at every corner:
+        // tobj fills a missing one with the previous corner's, which would be wrong.
+        let has_normals = checked.faces_without_normals == 0
+            && !mesh.normals.is_empty()
+            && mesh.normal_indices.len() == mesh.indices.len();
         let normals: Vec<[f32; 3]> = if has_normals {
             let nrm: Vec<[f32; 3]> = mesh.normals.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
             mesh.normal_indices.iter().map(|&i| nrm.get(i as usize).copied().unwrap_or([0.0, 0.0, 1.0])).collect()
@@ -733,6 +744,20 @@ mod tests {
         let r =
             m.groups[0].positions.iter().map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()).fold(0.0, f32::max);
         assert!((r - 1.0).abs() < 1e-6, "{r}");
+    }
+
+    #[test]
+    fn normals_in_the_file_are_used_as_given() {
+        // Deliberately not the face normal (+z): the file's normals must win, per corner.
+        let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 1 0\nvn 1 0 0\nf 1//1 2//2 3//1\n";
+        let m = load_file("vn", &[("n.obj", obj.as_bytes())]).unwrap();
+        assert_eq!(m.computed_normals, 0);
+        assert_eq!(m.groups[0].normals, [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+        // Where some corners lack one, all normals are computed (tobj would hand the missing
+        // ones the previous corner's).
+        let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 1 0\nf 1//1 2//1 3//1\nf 1 3 2\n";
+        let m = load_file("vn-partial", &[("n.obj", obj.as_bytes())]).unwrap();
+        assert_eq!(m.computed_normals, 2, "{:?}", m.groups[0].normals);
     }
 
     #[test]
