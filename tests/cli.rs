@@ -28,6 +28,7 @@ fn every_command_has_its_own_help() {
     let cases: &[(&str, &[&str])] = &[
         ("run", &["--set", "PROGRAM"]),
         ("snap", &["--frame", "--out", "--timeout", "--no-same-seed", "--set"]),
+        ("doctor", &["--seconds", "--set", "PROGRAM"]),
         ("view", &["MODEL", "--crease", "--size", "--frames", "--keys", "--set"]),
         ("demo", &["--out", "--size", "--set"]),
         ("bench", &["--quick", "--accuracy", "--check", "--out-dir"]),
@@ -59,6 +60,7 @@ fn usage_errors_are_one_line_naming_the_argument() {
         (&["run", "--set", "threshold=7", "--", "true"], &["--set", "threshold"]),
         (&["run", "stray", "--", "true"], &["stray"]),
         (&["run"], &["PROGRAM"]),
+        (&["doctor", "--seconds", "0.1", "--", "true"], &["--seconds", "0.1", "celgl doctor --help"]),
         (&["view", "--crease", "200"], &["--crease", "200", "0..=180"]),
         (&["view", "--size", "wide"], &["--size", "wide"]),
         (&["view", "--keys", "3:z"], &["--keys", "'z'"]),
@@ -85,7 +87,7 @@ fn completions_know_the_commands() {
         let o = celgl(&["completions", shell]);
         let out = text(&o.stdout);
         assert!(o.status.success(), "{shell}: {}", text(&o.stderr));
-        for w in ["snap", "view", "no-same-seed", "crease"] {
+        for w in ["snap", "doctor", "view", "no-same-seed", "crease"] {
             assert!(out.contains(w), "{shell} completions lack {w}");
         }
         // The hidden window command is not offered.

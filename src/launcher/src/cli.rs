@@ -24,6 +24,12 @@ COMMANDS IN DETAIL:
       An output name that is a symbolic link is refused; the files are written beside it and
       renamed into place. The program runs in its own process group: when snap ends, however
       it ends (Ctrl-C, SIGTERM, even SIGKILL), the program, whatever it forked, and Xvfb end.
+  celgl doctor [--seconds S] [--set KEY=VALUE]... -- PROGRAM [ARGS...]
+      Run PROGRAM for S seconds (default 5) stock, then S seconds cel-shaded, on $DISPLAY or
+      a private Xvfb, and print what GL it used (contexts, threads, immediate mode, lists,
+      arrays; texturing, blending, fog, colour material, two-sided, flat, its own shaders,
+      lights), what celgl shaded by path, what it passed through and why, and the frame time
+      (median and mean of the swaps) against stock.
   celgl view [MODEL.obj] [--crease DEG] [--size WxH] [--frames N] [--set KEY=VALUE]...
       Show MODEL.obj (default: the built-in torus knot) in a window, drawn in legacy immediate
       mode compiled into display lists, with the shim preloaded so that it does the shading.
@@ -70,6 +76,8 @@ pub enum Cmd {
     Run(RunArgs),
     /// Run PROGRAM stock and cel-shaded, capture frame N of each, write them side by side
     Snap(SnapArgs),
+    /// Run PROGRAM stock then cel-shaded and report what GL it used and what celgl did
+    Doctor(DoctorArgs),
     /// Show an OBJ model in a window, cel-shaded by the shim, with live switches
     View(ViewArgs),
     /// Render the built-in offscreen scenes stock and under celgl into one image
@@ -133,6 +141,18 @@ pub struct SnapArgs {
     pub program: Vec<String>,
 }
 
+#[derive(Args, Debug)]
+pub struct DoctorArgs {
+    /// Seconds each run lasts, 0.5..=600
+    #[arg(long, value_name = "S", default_value_t = 5.0, value_parser = seconds)]
+    pub seconds: f64,
+    #[command(flatten)]
+    pub sets: Sets,
+    /// The program and its arguments, after --
+    #[arg(last = true, required = true, value_name = "PROGRAM [ARGS]")]
+    pub program: Vec<String>,
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct ViewArgs {
     /// The model (Wavefront OBJ, with its MTL materials); default: the built-in torus knot
@@ -185,6 +205,13 @@ pub struct BenchArgs {
     /// Where bench.md, bench.svg and accuracy.png go
     #[arg(long, value_name = "DIR", default_value = "bench-results")]
     pub out_dir: PathBuf,
+}
+
+fn seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (0.5..=600.0).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a number of seconds from 0.5 to 600")),
+    }
 }
 
 fn crease_angle(s: &str) -> Result<f32, String> {

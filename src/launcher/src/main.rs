@@ -3,6 +3,8 @@
 mod bench;
 mod cli;
 mod demo;
+mod doctor;
+mod elf;
 mod image;
 mod procs;
 mod snap;
@@ -41,6 +43,25 @@ pub fn shim_path() -> Result<PathBuf, String> {
         });
     }
     Ok(p)
+}
+
+/// The shim for running `prog`: [`shim_path`] for a 64-bit program (or a script, whose
+/// interpreter is taken to be the machine's own class), the 32-bit shim for a 32-bit one.
+pub fn shim_for(prog: &str) -> Result<PathBuf, String> {
+    let file = elf::resolve(prog);
+    if file.as_deref().and_then(elf::class) != Some(32) {
+        return shim_path();
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this program's path: {e}"))?;
+    let tried = elf::shim32_candidates(&exe);
+    let p = tried.iter().find(|p| p.exists()).ok_or_else(|| {
+        format!(
+            "{prog} is a 32-bit program and the 32-bit shim is not built (looked for {}); build it with              `rustup target add i686-unknown-linux-gnu && cargo build --release --target i686-unknown-linux-gnu              -p celgl_shim -p celgl-sameseed` (needs gcc-multilib), or set CELGL_SHIM32",
+            tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        )
+    })?;
+    preloadable(p)?;
+    Ok(p.clone())
 }
 
 /// The dynamic loader splits LD_PRELOAD on spaces and colons, so a shim whose path has one is
@@ -104,13 +125,13 @@ pub fn preload_env(libs: &[&Path], sets: &[String]) -> Vec<(String, String)> {
 
 fn run(args: cli::RunArgs) -> Result<ExitCode, String> {
     let (prog, rest) = args.program.split_first().ok_or("no PROGRAM after --")?;
-    let shim = shim_path()?;
+    let shim = shim_for(prog)?;
     let err = Command::new(prog).args(rest).envs(preload_env(&[&shim], &args.sets.set)).exec();
     Err(format!("cannot run {prog}: {err}"))
 }
 
 /// The user commands, for pointing at their `--help`.
-const KNOWN: &[&str] = &["run", "snap", "view", "demo", "bench", "settings", "completions"];
+const KNOWN: &[&str] = &["run", "snap", "doctor", "view", "demo", "bench", "settings", "completions"];
 
 /// The arguments, parsed; help and clap's errors printed here. A usage error is one line,
 /// "celgl: ...", naming the argument, with exit code 2 as every refusal of the launcher.
@@ -192,6 +213,7 @@ fn main() -> ExitCode {
         Cmd::Demo(a) => demo::demo(a),
         Cmd::Snap(a) => snap::snap(a),
         Cmd::Bench(a) => bench::bench(a),
+        Cmd::Doctor(a) => doctor::doctor(a),
         Cmd::View(a) => view::view(a),
     };
     match result {
