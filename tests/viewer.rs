@@ -194,6 +194,26 @@ fn view_keys_switch_the_mode_live() {
     assert!(styled.iter().zip(&cel).any(|(a, b)| a != b), "the s key changed nothing");
 }
 
+/// `--split`: a stock window beside the cel-shaded one. The stock side is pinned to mode=off
+/// and follows the cel-shaded side's view (here a light change by a key at frame 3, which the
+/// stock side does not take itself): its frame 25 is pixel-identical to a plain mode=off run
+/// with the same key, and the cel-shaded side's to a plain cel-shaded run. The stock side's
+/// capture goes to FILE.stock.png.
+#[test]
+fn view_split_shows_stock_beside_cel_shaded_following_its_view() {
+    let x = Xvfb::start();
+    let dir = scratch("split");
+    let keys = ["--keys", "3:l", "--frame-ms", "50"];
+    let cel = view_capture(&x, &dir, "split", 25, 30, &[&["--split"][..], &keys].concat());
+    let stock = read_png(&dir.join("split.stock.png")).0;
+    let ref_stock = view_capture(&x, &dir, "ref-stock", 25, 30, &[&keys[..], &["--set", "mode=off"]].concat());
+    let ref_cel = view_capture(&x, &dir, "ref-cel", 25, 30, &keys);
+    let unmoved = view_capture(&x, &dir, "ref-unmoved", 25, 30, &["--set", "mode=off"]);
+    assert!(unmoved != ref_stock, "the l key should move the light");
+    assert!(stock == ref_stock, "the stock side should be stock, with the light moved by the other side");
+    assert!(cel == ref_cel, "the cel-shaded side should be as a plain run");
+}
+
 /// Builds tests/programs/xinput.c (a user at the keyboard and mouse, through XTEST).
 fn xinput() -> PathBuf {
     let dir = scratch("xinput-bin");

@@ -30,14 +30,15 @@ COMMANDS IN DETAIL:
       arrays; texturing, blending, fog, colour material, two-sided, flat, its own shaders,
       lights), what celgl shaded by path, what it passed through and why, and the frame time
       (median and mean of the swaps) against stock.
-  celgl view [MODEL.obj] [--crease DEG] [--size WxH] [--frames N] [--set KEY=VALUE]...
+  celgl view [MODEL.obj] [--crease DEG] [--size WxH] [--split] [--frames N] [--set KEY=VALUE]...
       Show MODEL.obj (default: the built-in torus knot) in a window, drawn in legacy immediate
       mode compiled into display lists, with the shim preloaded so that it does the shading.
       The model is read before any window opens: a missing, empty, truncated or malformed OBJ
       or MTL is reported in one line naming the file and the line, exit code 1. Mouse: left
       drag orbits, right drag pans, the wheel zooms. Keys: s style, m mode, Up/Down threshold,
       o outline (where the shim has it), r reset the view, q or Escape quit. The settings
-      the keys switch are written to a file the shim reads (CELGL_CONFIG_FILE).
+      the keys switch are written to a file the shim reads (CELGL_CONFIG_FILE). --split: a
+      stock window beside the cel-shaded one, following its view.
   celgl demo [--out FILE.png] [--size N] [--set KEY=VALUE]...
       Render built-in scenes offscreen (OSMesa) with the stock driver and under celgl and
       write them side by side into FILE.png (default celgl-demo.png). Needs a C compiler
@@ -164,6 +165,10 @@ pub struct ViewArgs {
     /// Window size
     #[arg(long, value_name = "WxH", default_value = "800x600", value_parser = window_size)]
     pub size: (u32, u32),
+    /// Two windows side by side: stock (left) and cel-shaded (right, which takes the mouse and
+    /// keys; the stock one follows its view)
+    #[arg(long)]
+    pub split: bool,
     /// Quit after N frames (for scripted runs and tests)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub frames: Option<u64>,

@@ -116,19 +116,60 @@ pub fn view(args: ViewArgs) -> Result<ExitCode, String> {
     let mut env = preload_env(&[&shim], &[]);
     // CELGL_CONFIG as built here: the inherited items less the managed ones, then --set's.
     env.retain(|(k, _)| k != "CELGL_CONFIG");
-    let mut cmd = Command::new(&exe);
-    cmd.arg(WINDOW_CMD)
-        .args(&rest)
-        .envs(env)
-        .env("CELGL_CONFIG", env_items.join(","))
-        .env("CELGL_CONFIG_FILE", &settings);
-    // Killed with the launcher, however it ends.
-    crate::procs::dying_with_us(&mut cmd, libc::SIGTERM);
-    let st = cmd.status().map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
-    Ok(match st.code() {
+    let spawn = |extra: &[(&str, String)], config: String| -> Result<std::process::Child, String> {
+        let mut cmd = Command::new(&exe);
+        cmd.arg(WINDOW_CMD)
+            .args(&rest)
+            .envs(env.clone())
+            .env("CELGL_CONFIG", config)
+            .env("CELGL_CONFIG_FILE", &settings)
+            .envs(extra.iter().map(|(k, v)| (k, v)));
+        // Killed with the launcher, however it ends.
+        crate::procs::dying_with_us(&mut cmd, libc::SIGTERM);
+        cmd.spawn().map_err(|e| format!("cannot run {}: {e}", exe.display()))
+    };
+    let code = |st: std::io::Result<std::process::ExitStatus>| match st.ok().and_then(|s| s.code()) {
         Some(c) => ExitCode::from(c.clamp(0, 255) as u8),
         None => ExitCode::from(2),
-    })
+    };
+    if !args.split {
+        return Ok(code(spawn(&[], env_items.join(","))?.wait()));
+    }
+    // Split: the stock window on the left, pinned to mode=off (CELGL_CONFIG wins over the
+    // file the keys write), capturing to FILE.stock.png where a capture is asked for; the
+    // cel-shaded window on the right takes the input and writes its camera for the other.
+    let camera = dir.path().join("camera.txt").display().to_string();
+    let stock_items: Vec<String> = env_items
+        .iter()
+        .map(|i| match i.split_once('=') {
+            Some(("capture", f)) => format!("capture={}.stock.png", f.strip_suffix(".png").unwrap_or(f)),
+            _ => i.clone(),
+        })
+        .chain(["mode=off".to_string()])
+        .collect();
+    let mut stock = spawn(
+        &[("CELGL_VIEW_ROLE", "follow".into()), ("CELGL_VIEW_CAMERA", camera.clone()), ("CELGL_VIEW_AT", "0,0".into())],
+        stock_items.join(","),
+    )?;
+    let cel = spawn(
+        &[
+            ("CELGL_VIEW_ROLE", "lead".into()),
+            ("CELGL_VIEW_CAMERA", camera),
+            ("CELGL_VIEW_AT", format!("{},0", args.size.0 + 8)),
+        ],
+        env_items.join(","),
+    );
+    let st = match cel {
+        Ok(mut c) => c.wait(),
+        Err(e) => Err(std::io::Error::other(e)),
+    };
+    // With --frames both stop by themselves; otherwise the stock side ends with the other.
+    if args.frames.is_none() {
+        // SAFETY: kill(2) on the pid of a child this process started and has not waited for.
+        unsafe { libc::kill(stock.id() as libc::pid_t, libc::SIGTERM) };
+    }
+    let _ = stock.wait();
+    Ok(code(st))
 }
 
 /// The window process: the model read again (it is a new process), then the window.

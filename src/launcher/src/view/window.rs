@@ -34,7 +34,7 @@ const LIGHTS: &[[f32; 3]] = &[[0.4, 0.6, 1.0], [-0.8, 0.5, 0.6], [0.0, 1.0, 0.2]
 const CHUNK: usize = 1 << 16;
 
 /// The camera: orbit angles, distance, pan.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 struct Camera {
     yaw: f32,
     pitch: f32,
@@ -45,6 +45,52 @@ struct Camera {
 impl Default for Camera {
     fn default() -> Camera {
         Camera { yaw: 20.0, pitch: 25.0, dist: 3.2, pan: [0.0, 0.0] }
+    }
+}
+
+/// What this window process is: alone, or one side of `celgl view --split` (the cel-shaded
+/// side leads: it takes the input and writes its camera to a file the stock side follows).
+#[derive(Clone, Copy, PartialEq)]
+pub enum Role {
+    Solo,
+    Lead,
+    Follow,
+}
+
+/// The camera file of a split view: "yaw pitch dist pan_x pan_y light", written whole
+/// through a rename; the follower reads it when its inode, size or time changed.
+struct CameraFile {
+    path: PathBuf,
+    stamp: Option<(u64, u64, i64, i64)>,
+    written: Option<(Camera, usize)>,
+}
+
+impl CameraFile {
+    fn write(&mut self, cam: Camera, light: usize) {
+        if self.written == Some((cam, light)) {
+            return;
+        }
+        self.written = Some((cam, light));
+        let text = format!("{} {} {} {} {} {light}\n", cam.yaw, cam.pitch, cam.dist, cam.pan[0], cam.pan[1]);
+        let tmp = self.path.with_extension("tmp");
+        let _ = std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, &self.path));
+    }
+
+    fn read(&mut self) -> Option<(Camera, usize)> {
+        use std::os::unix::fs::MetadataExt;
+        let m = std::fs::metadata(&self.path).ok()?;
+        let stamp = Some((m.ino(), m.size(), m.mtime(), m.mtime_nsec()));
+        if stamp == self.stamp {
+            return None;
+        }
+        self.stamp = stamp;
+        let text = std::fs::read_to_string(&self.path).ok()?;
+        let v: Vec<f32> = text.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+        if v.len() != 6 {
+            return None;
+        }
+        let cam = Camera { yaw: v[0], pitch: v[1], dist: v[2], pan: [v[3], v[4]] };
+        Some((cam, (v[5] as usize).min(LIGHTS.len() - 1)))
     }
 }
 
@@ -74,6 +120,9 @@ struct App {
     last_frame: Option<Instant>,
     /// All frame times after the first, for the line printed at the end.
     total: (Duration, u64),
+    role: Role,
+    camera_file: Option<CameraFile>,
+    position: Option<(i32, i32)>,
 }
 
 fn pick_config(configs: Box<dyn Iterator<Item = Config> + '_>) -> Config {
@@ -84,11 +133,14 @@ fn pick_config(configs: Box<dyn Iterator<Item = Config> + '_>) -> Config {
 }
 
 impl Gfx {
-    fn new(el: &ActiveEventLoop, args: &ViewArgs, model: &Model) -> Result<Gfx, String> {
+    fn new(el: &ActiveEventLoop, args: &ViewArgs, model: &Model, at: Option<(i32, i32)>) -> Result<Gfx, String> {
         let (w, h) = args.size;
-        let attrs = Window::default_attributes()
+        let mut attrs = Window::default_attributes()
             .with_title(format!("celgl view: {}", model.name))
             .with_inner_size(winit::dpi::PhysicalSize::new(w, h));
+        if let Some((x, y)) = at {
+            attrs = attrs.with_position(winit::dpi::PhysicalPosition::new(x, y));
+        }
         let template = ConfigTemplateBuilder::new().with_depth_size(24);
         let (window, config) = DisplayBuilder::new()
             .with_window_attributes(Some(attrs))
@@ -227,13 +279,21 @@ impl App {
         }
         let mean = self.times.iter().sum::<Duration>().as_secs_f64() / self.times.len() as f64;
         let name = self.model.as_ref().map(|m| m.name.as_str()).unwrap_or("");
-        g.window.set_title(&format!("celgl view: {name} · {:.2} ms/frame · {}", mean * 1e3, self.live.summary()));
+        let what = if self.role == Role::Follow {
+            "stock (follows the cel-shaded window)".to_string()
+        } else {
+            self.live.summary()
+        };
+        g.window.set_title(&format!("celgl view: {name} · {:.2} ms/frame · {what}", mean * 1e3));
         self.times.clear();
         self.title_at = Instant::now();
     }
 
-    /// A key, typed or scripted.
+    /// A key, typed or scripted. The stock side of a split view takes only q and Escape.
     fn key(&mut self, k: &str, el: &ActiveEventLoop) {
+        if self.role == Role::Follow && k != "q" && k != "escape" {
+            return;
+        }
         let changed = match k {
             "l" => {
                 self.light = (self.light + 1) % LIGHTS.len();
@@ -265,7 +325,7 @@ impl ApplicationHandler for App {
             return;
         }
         let Some(model) = &self.model else { return };
-        match Gfx::new(el, &self.args, model) {
+        match Gfx::new(el, &self.args, model, self.position) {
             Ok(g) => {
                 self.size = g.window.inner_size().into();
                 self.gfx = Some(g);
@@ -290,6 +350,7 @@ impl ApplicationHandler for App {
                     g.window.resize_surface(&g.surface, &g.context);
                 }
             }
+            WindowEvent::MouseInput { .. } | WindowEvent::MouseWheel { .. } if self.role == Role::Follow => {}
             WindowEvent::MouseInput { state, button, .. } => {
                 self.dragging = (state == ElementState::Pressed).then_some(button);
             }
@@ -328,6 +389,18 @@ impl ApplicationHandler for App {
             }
             WindowEvent::RedrawRequested => {
                 let started = Instant::now();
+                if let Some(f) = self.camera_file.as_mut() {
+                    match self.role {
+                        Role::Lead => f.write(self.camera, self.light),
+                        Role::Follow => {
+                            if let Some((cam, light)) = f.read() {
+                                self.camera = cam;
+                                self.light = light;
+                            }
+                        }
+                        Role::Solo => {}
+                    }
+                }
                 self.draw();
                 self.frames += 1;
                 let now = Instant::now();
@@ -365,6 +438,26 @@ impl ApplicationHandler for App {
     }
 }
 
+/// The split view's plumbing, from the parent `celgl view --split`: the role, the camera file
+/// and the window's position (CELGL_VIEW_ROLE, CELGL_VIEW_CAMERA, CELGL_VIEW_AT "X,Y").
+fn split_env() -> (Role, Option<CameraFile>, Option<(i32, i32)>) {
+    let role = match std::env::var("CELGL_VIEW_ROLE").as_deref() {
+        Ok("lead") => Role::Lead,
+        Ok("follow") => Role::Follow,
+        _ => Role::Solo,
+    };
+    let file = std::env::var_os("CELGL_VIEW_CAMERA").filter(|_| role != Role::Solo).map(|p| CameraFile {
+        path: PathBuf::from(p),
+        stamp: None,
+        written: None,
+    });
+    let at = std::env::var("CELGL_VIEW_AT").ok().and_then(|v| {
+        let (x, y) = v.split_once(',')?;
+        Some((x.trim().parse().ok()?, y.trim().parse().ok()?))
+    });
+    (role, file, at)
+}
+
 pub fn run(args: ViewArgs, model: Model, settings: Option<PathBuf>) -> Result<ExitCode, String> {
     let live = Live::read(settings);
     eprintln!(
@@ -374,6 +467,7 @@ pub fn run(args: ViewArgs, model: Model, settings: Option<PathBuf>) -> Result<Ex
     if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
         return Err("cannot open a window: DISPLAY is not set (celgl view needs an X display)".into());
     }
+    let (role, camera_file, position) = split_env();
     let el = EventLoop::new().map_err(|e| format!("cannot open a window on {:?}: {e}", std::env::var("DISPLAY")))?;
     el.set_control_flow(ControlFlow::Poll);
     let mut app = App {
@@ -392,6 +486,9 @@ pub fn run(args: ViewArgs, model: Model, settings: Option<PathBuf>) -> Result<Ex
         title_at: Instant::now(),
         last_frame: None,
         total: (Duration::ZERO, 0),
+        role,
+        camera_file,
+        position,
     };
     el.run_app(&mut app).map_err(|e| format!("the window's event loop failed: {e}"))?;
     if let Some(e) = app.error {
