@@ -81,7 +81,7 @@ fn view_capture(x: &Xvfb, dir: &Path, name: &str, at: u32, frames: u32, extra: &
     let png = dir.join(format!("{name}.png"));
     let o = celgl()
         .env("DISPLAY", &x.display)
-        .args(["view", "--size", "320x240", "--frames", &frames.to_string()])
+        .args(["view", "--no-legend", "--size", "320x240", "--frames", &frames.to_string()])
         .args(["--set", &format!("capture={}", png.display()), "--set", &format!("capture_frame={at}")])
         .args(extra)
         .output()
@@ -214,6 +214,38 @@ fn view_split_shows_stock_beside_cel_shaded_following_its_view() {
     assert!(cel == ref_cel, "the cel-shaded side should be as a plain run");
 }
 
+/// The key legend (the X server's "fixed" font through glXUseXFont, drawn unlit after the
+/// model): frames with and without it differ only in the three text lines at the top left
+/// (14 pixels each, the font's 13-pixel cells, from 6 pixels in), and every differing pixel
+/// there has the legend's grey (0.25), over the background or the model alike.
+#[test]
+fn view_draws_a_key_legend_in_the_corner() {
+    let x = Xvfb::start();
+    let dir = scratch("legend");
+    let plain = view_capture(&x, &dir, "plain", 10, 12, &[]);
+    let png = dir.join("legend.png");
+    let o = celgl()
+        .env("DISPLAY", &x.display)
+        .args(["view", "--size", "320x240", "--frames", "12"])
+        .args(["--set", &format!("capture={}", png.display()), "--set", "capture_frame=10"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let legend = read_png(&png).0;
+    let grey = [64, 64, 64];
+    let mut inside = 0;
+    for (i, (a, b)) in legend.iter().zip(&plain).enumerate() {
+        if a == b {
+            continue;
+        }
+        let (px, py) = (i % 320, i / 320);
+        assert!(py < 3 * 14 + 4, "pixel ({px}, {py}) changed below the legend's lines");
+        assert!(near(*a, grey, 1), "pixel ({px}, {py}) is {a:?}, not the legend's grey");
+        inside += 1;
+    }
+    assert!(inside > 200, "only {inside} legend pixels");
+}
+
 /// Builds tests/programs/xinput.c (a user at the keyboard and mouse, through XTEST).
 fn xinput() -> PathBuf {
     let dir = scratch("xinput-bin");
@@ -229,7 +261,7 @@ fn view_with_input(x: &Xvfb, dir: &Path, name: &str, xinput: &Path, actions: &[&
     let png = dir.join(format!("{name}.png"));
     let mut viewer = celgl()
         .env("DISPLAY", &x.display)
-        .args(["view", "--size", "320x240", "--frames", "60", "--frame-ms", "50"])
+        .args(["view", "--no-legend", "--size", "320x240", "--frames", "60", "--frame-ms", "50"])
         .args(["--set", &format!("capture={}", png.display()), "--set", "capture_frame=58"])
         .stderr(Stdio::piped())
         .spawn()

@@ -169,6 +169,9 @@ pub struct ViewArgs {
     /// keys; the stock one follows its view)
     #[arg(long)]
     pub split: bool,
+    /// No key legend drawn in the window's corner
+    #[arg(long)]
+    pub no_legend: bool,
     /// Quit after N frames (for scripted runs and tests)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub frames: Option<u64>,

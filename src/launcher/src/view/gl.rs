@@ -53,4 +53,13 @@ gl_functions! {
     normal3fv = c"glNormal3fv": fn(*const f32);
     vertex3fv = c"glVertex3fv": fn(*const f32);
     get_error = c"glGetError": fn() -> u32;
+    disable = c"glDisable": fn(u32);
+    ortho = c"glOrtho": fn(f64, f64, f64, f64, f64, f64);
+    color3f = c"glColor3f": fn(f32, f32, f32);
+    raster_pos2i = c"glRasterPos2i": fn(i32, i32);
+    list_base = c"glListBase": fn(u32);
+    call_lists = c"glCallLists": fn(i32, u32, *const std::ffi::c_void);
+    push_attrib = c"glPushAttrib": fn(u32);
+    pop_attrib = c"glPopAttrib": fn();
+    bitmap = c"glBitmap": fn(i32, i32, f32, f32, f32, f32, *const u8);
 }

@@ -100,6 +100,54 @@ struct Gfx {
     context: PossiblyCurrentContext,
     gl: Gl,
     lists: Vec<u32>,
+    /// Display lists of the X font's glyphs 32..127 for the legend (glXUseXFont), and the
+    /// font's advance (its space may draw as an empty list), if any.
+    font: Option<(u32, f32)>,
+}
+
+/// The legend's font: the X server's "fixed" font as bitmaps in display lists (glXUseXFont),
+/// the classic GLX way. None where the server has no such font or GLX lacks the function.
+fn x_font(window: &Window, display: &glutin::display::Display, gl: &Gl) -> Option<(u32, f32)> {
+    use raw_window_handle::{HasDisplayHandle, RawDisplayHandle};
+    let RawDisplayHandle::Xlib(h) = window.display_handle().ok()?.as_raw() else { return None };
+    let dpy = h.display?.as_ptr() as *mut x11_dl::xlib::Display;
+    let xlib = x11_dl::xlib::Xlib::open().ok()?;
+    let use_x_font = display.get_proc_address(c"glXUseXFont");
+    if use_x_font.is_null() {
+        return None;
+    }
+    // SAFETY: glXUseXFont's C signature (GLX 1.4 spec, 3.3.10); the pointer came from
+    // glXGetProcAddress for that name.
+    let use_x_font: unsafe extern "C" fn(u64, i32, i32, i32) =
+        unsafe { std::mem::transmute::<*const std::ffi::c_void, unsafe extern "C" fn(u64, i32, i32, i32)>(use_x_font) };
+    // SAFETY: dpy is the live display connection of this window; the name is NUL-terminated;
+    // XListFonts is asked first so that XLoadFont never fails (an X error would be fatal);
+    // the list it returns is freed. The GL calls run on the current context.
+    unsafe {
+        let mut n = 0;
+        let names = (xlib.XListFonts)(dpy, c"fixed".as_ptr(), 1, &mut n);
+        if names.is_null() {
+            return None;
+        }
+        (xlib.XFreeFontNames)(names);
+        if n < 1 {
+            return None;
+        }
+        let font = (xlib.XLoadFont)(dpy, c"fixed".as_ptr());
+        let info = (xlib.XQueryFont)(dpy, font);
+        let advance = if info.is_null() { 6.0 } else { (*info).max_bounds.width.max(1) as f32 };
+        if !info.is_null() {
+            (xlib.XFreeFontInfo)(std::ptr::null_mut(), info, 1);
+        }
+        let base = (gl.gen_lists)(96);
+        if base == 0 {
+            (xlib.XUnloadFont)(dpy, font);
+            return None;
+        }
+        use_x_font(font, 32, 96, base as i32);
+        (xlib.XUnloadFont)(dpy, font);
+        Some((base, advance))
+    }
 }
 
 struct App {
@@ -169,7 +217,8 @@ impl Gfx {
         let _ = surface.set_swap_interval(&context, interval);
         let gl = Gl::load(|name| display.get_proc_address(name))?;
         let lists = compile(&gl, model);
-        Ok(Gfx { window, surface, context, gl, lists })
+        let font = if args.no_legend { None } else { x_font(&window, &display, &gl) };
+        Ok(Gfx { window, surface, context, gl, lists, font })
     }
 }
 
@@ -267,9 +316,51 @@ impl App {
                 (gl.call_list)(list);
             }
         }
+        if let Some((base, advance)) = g.font {
+            let lines = self.legend_lines();
+            // SAFETY: as above; each line is ASCII text of the given length, and the font's
+            // lists cover 32..127 from `base`.
+            unsafe {
+                (gl.push_attrib)(c::ENABLE_BIT | c::CURRENT_BIT | c::LIST_BIT);
+                (gl.disable)(c::LIGHTING);
+                (gl.disable)(c::DEPTH_TEST);
+                (gl.matrix_mode)(c::PROJECTION);
+                (gl.load_identity)();
+                (gl.ortho)(0.0, w as f64, 0.0, h as f64, -1.0, 1.0);
+                (gl.matrix_mode)(c::MODELVIEW);
+                (gl.load_identity)();
+                (gl.color3f)(0.25, 0.25, 0.25);
+                (gl.list_base)(base - 32);
+                for (i, l) in lines.iter().enumerate() {
+                    (gl.raster_pos2i)(6, h as i32 - 14 * (i as i32 + 1));
+                    // Word by word, a space as a bare advance of the raster position.
+                    for (k, word) in l.split(' ').enumerate() {
+                        if k > 0 {
+                            (gl.bitmap)(0, 0, 0.0, 0.0, advance, 0.0, std::ptr::null());
+                        }
+                        (gl.call_lists)(word.len() as i32, c::UNSIGNED_BYTE, word.as_ptr().cast());
+                    }
+                }
+                (gl.pop_attrib)();
+            }
+        }
         if let Err(e) = g.surface.swap_buffers(&g.context) {
             eprintln!("celgl view: swap failed: {e}");
         }
+    }
+
+    /// The legend's lines: the keys and the settings now (ASCII, for the X font).
+    fn legend_lines(&self) -> Vec<String> {
+        let ascii =
+            |s: String| s.chars().map(|c| if c.is_ascii() && !c.is_ascii_control() { c } else { '-' }).collect();
+        if self.role == Role::Follow {
+            return vec!["stock: follows the cel-shaded window".into()];
+        }
+        vec![
+            ascii(format!("keys: {}", self.live.legend())),
+            "l light, r reset, q quit; drag: orbit (left), pan (right); wheel: zoom".into(),
+            ascii(self.live.summary()),
+        ]
     }
 
     fn update_title(&mut self) {
