@@ -29,7 +29,10 @@ fn every_command_has_its_own_help() {
         ("run", &["--set", "PROGRAM"]),
         ("snap", &["--frame", "--out", "--timeout", "--no-same-seed", "--set"]),
         ("doctor", &["--seconds", "--set", "PROGRAM"]),
-        ("view", &["MODEL", "--crease", "--size", "--frames", "--keys", "--set"]),
+        (
+            "view",
+            &["MODEL", "--crease", "--size", "--split", "--no-legend", "--frames", "--frame-ms", "--keys", "--set"],
+        ),
         ("demo", &["--out", "--size", "--set"]),
         ("bench", &["--quick", "--accuracy", "--check", "--out-dir"]),
         ("completions", &["SHELL", "bash"]),

@@ -246,6 +246,31 @@ fn view_draws_a_key_legend_in_the_corner() {
     assert!(inside > 200, "only {inside} legend pixels");
 }
 
+/// `celgl snap -- celgl view`: the viewer as any program under snap, whose same-seed library
+/// answers the program's getpid with a fixed number (the window process's death signal must
+/// not depend on it: it failed to start with ESRCH when it did). The cel frame is banded,
+/// the stock one is not.
+#[test]
+fn snap_runs_the_viewer() {
+    let dir = scratch("snap");
+    let out = dir.join("knot.png");
+    let o = celgl()
+        .args(["snap", "--frame", "10", "--timeout", "60", "--out"])
+        .arg(&out)
+        .arg("--")
+        .arg(release("celgl"))
+        .args(["view", "--no-legend", "--size", "320x240"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "snap failed: {}", String::from_utf8_lossy(&o.stderr));
+    let bands = expected_bands();
+    let (cel, stock) = (read_png(&dir.join("knot.cel.png")).0, read_png(&dir.join("knot.stock.png")).0);
+    let (c, model) = band_counts(&cel, &bands);
+    assert_eq!(c.iter().sum::<usize>(), model, "cel frame: {c:?} of {model}");
+    let (s, s_model) = band_counts(&stock, &bands);
+    assert!(s.iter().sum::<usize>() * 2 < s_model, "stock frame: {s:?} of {s_model}");
+}
+
 /// Builds tests/programs/xinput.c (a user at the keyboard and mouse, through XTEST).
 fn xinput() -> PathBuf {
     let dir = scratch("xinput-bin");

@@ -83,7 +83,10 @@ pub fn own_group_dying_with_us(cmd: &mut Command, death_signal: i32) {
 /// The child gets `death_signal` when the launcher dies (PR_SET_PDEATHSIG), staying in the
 /// launcher's process group (so the terminal's Ctrl-C reaches both, as for `celgl view`).
 pub fn dying_with_us(cmd: &mut Command, death_signal: i32) {
-    let parent = std::process::id() as libc::pid_t;
+    // The real pid from the kernel: under libcelgl_sameseed.so (`celgl snap -- celgl view`)
+    // getpid answers a fixed number, which the child's getppid would never match.
+    // SAFETY: the getpid system call takes no arguments and cannot fail.
+    let parent = unsafe { libc::syscall(libc::SYS_getpid) } as libc::pid_t;
     // SAFETY: the closure runs in the child between fork and exec, where only
     // async-signal-safe calls are allowed: prctl(2) and getppid(2) are plain system calls,
     // and io::Error::last_os_error / from_raw_os_error only read errno and build a value
