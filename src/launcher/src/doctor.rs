@@ -143,27 +143,10 @@ fn table(prog: &str, secs: f64, stock: &Report, cel: &Report) -> String {
     t
 }
 
-pub fn doctor(mut args: Vec<String>, sets: &[String]) -> Result<ExitCode, String> {
-    let Some(dd) = args.iter().position(|a| a == "--") else {
-        return Err("usage: celgl doctor [--seconds S] [--set KEY=VALUE]... -- PROGRAM [ARGS...]".into());
-    };
-    let rest = args.split_off(dd);
-    let mut secs = 5.0;
-    let mut opts = args.into_iter();
-    while let Some(a) = opts.next() {
-        match a.as_str() {
-            "--seconds" => {
-                secs = opts
-                    .next()
-                    .and_then(|v| v.parse::<f64>().ok())
-                    .filter(|s| (0.5..=600.0).contains(s))
-                    .ok_or("--seconds needs a number from 0.5 to 600")?
-            }
-            other => return Err(format!("unknown doctor option '{other}' (valid: --seconds S, --set KEY=VALUE)")),
-        }
-    }
-    let prog = rest.get(1).ok_or("no PROGRAM after --")?.clone();
-    let pargs = rest[2..].to_vec();
+pub fn doctor(args: crate::cli::DoctorArgs) -> Result<ExitCode, String> {
+    let (secs, sets) = (args.seconds, &args.sets.set[..]);
+    let (prog, pargs) = args.program.split_first().ok_or("no PROGRAM after --")?;
+    let (prog, pargs) = (prog.clone(), pargs.to_vec());
     let shim = shim_for(&prog)?;
     catch_stop_signals();
     let watchdog = Watchdog::start()?;
