@@ -460,7 +460,7 @@ mod tests {
     const GOOD: Driver = Driver { multitexture: true, max_units: 8, glsl: true };
 
     fn settings(mode: Mode) -> PlanSettings {
-        PlanSettings { mode, lists: true, arrays: true, specular: false, smooth: false }
+        PlanSettings { mode, lists: true, arrays: true, specular: false, smooth: false, immediate_program: false }
     }
 
     fn lit() -> GlState {
@@ -708,7 +708,14 @@ mod tests {
 
     #[test]
     fn lists_and_arrays_switched_off_are_stock_silently() {
-        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false, specular: false, smooth: false };
+        let off = PlanSettings {
+            mode: Mode::Auto,
+            lists: false,
+            arrays: false,
+            specular: false,
+            smooth: false,
+            immediate_program: false,
+        };
         for k in [LIST, DrawKind::List { uniform: false, flat: false, vertex_material: false }, DrawKind::Arrays] {
             assert_eq!(plan(off, &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
         }
