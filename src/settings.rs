@@ -222,6 +222,25 @@ impl Default for Settings {
     }
 }
 
+/// The user's celgl config folder: `XDG_CONFIG_HOME/celgl` when that is an absolute path (as
+/// the XDG rules require), else `HOME/.config/celgl`; the variables' values are passed in.
+pub fn config_dir(
+    xdg_config_home: Option<&std::ffi::OsStr>,
+    home: Option<&std::ffi::OsStr>,
+) -> Option<std::path::PathBuf> {
+    let abs = |v: &std::ffi::OsStr| Some(std::path::PathBuf::from(v)).filter(|p| p.is_absolute());
+    xdg_config_home.and_then(abs).or_else(|| home.and_then(abs).map(|h| h.join(".config"))).map(|d| d.join("celgl"))
+}
+
+/// The name of a program's own settings file, `NAME.conf` in the config folder, from its
+/// argv[0]: the last part, when it is a plain file name (not hidden, at most 200 bytes, UTF-8);
+/// never `celgl` (`celgl.conf` is the general file).
+pub fn program_settings_name(argv0: &std::ffi::OsStr) -> Option<String> {
+    let base = std::path::Path::new(argv0).file_name()?.to_str()?;
+    let plain = !base.is_empty() && !base.starts_with('.') && base.len() <= 200 && base != "celgl";
+    plain.then(|| format!("{base}.conf"))
+}
+
 /// One settings file for [`Settings::load_layers`]: what it is (for messages), its name, and
 /// its bytes or why it could not be read.
 pub struct Layer<'a> {
@@ -648,6 +667,21 @@ mod tests {
         assert!(m.contains("toggle-key") && m.contains("meta") && m.contains("shift+F12"), "{m}");
         assert_eq!(s.toggle_key, Settings::default().toggle_key);
         assert_eq!(load_list("toggle-key=off").0.toggle_key, None);
+    }
+
+    #[test]
+    fn the_config_folder_and_the_programs_file() {
+        use std::ffi::OsStr;
+        let d = |x: Option<&str>, h: Option<&str>| config_dir(x.map(OsStr::new), h.map(OsStr::new));
+        assert_eq!(d(Some("/x"), Some("/home/u")).unwrap(), std::path::Path::new("/x/celgl"));
+        assert_eq!(d(Some("rel"), Some("/home/u")).unwrap(), std::path::Path::new("/home/u/.config/celgl"));
+        assert_eq!(d(None, Some("/home/u")).unwrap(), std::path::Path::new("/home/u/.config/celgl"));
+        assert_eq!(d(None, None), None);
+        let n = |a: &str| program_settings_name(OsStr::new(a));
+        assert_eq!(n("/usr/games/glxgears").as_deref(), Some("glxgears.conf"));
+        assert_eq!(n("./celgl"), None);
+        assert_eq!(n(".hidden"), None);
+        assert_eq!(n("/"), None);
     }
 
     #[test]

@@ -261,3 +261,33 @@ fn doctor_tells_what_glxgears_uses() {
     assert!(t.contains("passed through as stock: none"), "{t}");
     assert!(t.contains("Frame time, median of the swaps: stock"), "{t}");
 }
+
+/// `celgl run --dry-run` says which files apply to a program and the values they give, as the
+/// shim finds them (the same folder and names), and runs nothing.
+#[test]
+fn dry_run_shows_the_files_and_values_that_apply() {
+    let home = scratch("dry-run");
+    let bin = program("live", &["OSMesa"]);
+    let dir = home.join("celgl");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("live.conf"), "threshold=0.25\nstyle=bogus\n").unwrap();
+    let celgl = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release/celgl");
+    let out = Command::new(celgl)
+        .args(["run", "--dry-run", "--set", "mode=pixel", "--"])
+        .arg(&bin)
+        .arg("once")
+        .env("XDG_CONFIG_HOME", &home)
+        .env_remove("CELGL_CONFIG")
+        .env_remove("CELGL_CONFIG_FILE")
+        .output()
+        .unwrap();
+    let t = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{t}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!t.contains("frame 1"), "ran the program: {t}");
+    let general = dir.join("celgl.conf");
+    assert!(t.contains(&format!("settings file {}: absent", general.display())), "{t}");
+    assert!(t.contains(&format!("program settings file {}: 2 lines", dir.join("live.conf").display())), "{t}");
+    assert!(t.contains("live.conf:2") && t.contains("'bogus'"), "{t}");
+    assert!(t.contains("  threshold: 0.25\n") && t.contains("  mode: Pixel\n"), "{t}");
+    assert!(t.contains("CELGL_CONFIG=mode=pixel"), "{t}");
+}

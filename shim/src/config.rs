@@ -120,8 +120,9 @@ fn sources() -> Vec<Source> {
     let mut files = Vec::new();
     if let Some(dir) = config_dir() {
         files.push(Source { what: "settings file", path: dir.join("celgl.conf"), stamp: None });
-        if let Some(name) = program_name() {
-            files.push(Source { what: "program settings file", path: dir.join(format!("{name}.conf")), stamp: None });
+        let argv0 = std::env::args_os().next();
+        if let Some(name) = argv0.as_deref().and_then(celgl::settings::program_settings_name) {
+            files.push(Source { what: "program settings file", path: dir.join(name), stamp: None });
         }
     }
     if let Some(p) = std::env::var_os("CELGL_CONFIG_FILE").filter(|p| !p.is_empty()) {
@@ -133,23 +134,9 @@ fn sources() -> Vec<Source> {
     files
 }
 
-/// `$XDG_CONFIG_HOME/celgl` (an absolute path, as the XDG rules require), else
-/// `$HOME/.config/celgl`.
+/// The user's config folder (see `celgl::settings::config_dir`).
 pub fn config_dir() -> Option<std::path::PathBuf> {
-    let abs = |v: std::ffi::OsString| Some(std::path::PathBuf::from(v)).filter(|p| p.is_absolute());
-    std::env::var_os("XDG_CONFIG_HOME")
-        .and_then(abs)
-        .or_else(|| std::env::var_os("HOME").and_then(abs).map(|h| h.join(".config")))
-        .map(|d| d.join("celgl"))
-}
-
-/// The program's name for its settings file: the last part of argv[0] (what the user typed),
-/// when it is a plain file name; never `celgl` (that is the general file).
-fn program_name() -> Option<String> {
-    let a0 = std::env::args_os().next()?;
-    let base = std::path::Path::new(&a0).file_name()?.to_str()?.to_string();
-    let plain = !base.is_empty() && !base.starts_with('.') && base.len() <= 200 && base != "celgl";
-    plain.then_some(base)
+    celgl::settings::config_dir(std::env::var_os("XDG_CONFIG_HOME").as_deref(), std::env::var_os("HOME").as_deref())
 }
 
 /// Reads and parses the files (the general, the program's, CELGL_CONFIG_FILE) and

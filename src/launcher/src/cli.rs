@@ -115,6 +115,9 @@ pub struct Sets {
 pub struct RunArgs {
     #[command(flatten)]
     pub sets: Sets,
+    /// Print which shim, settings files and values would apply, and run nothing
+    #[arg(long)]
+    pub dry_run: bool,
     /// The program and its arguments, after --
     #[arg(last = true, required = true, value_name = "PROGRAM [ARGS]")]
     pub program: Vec<String>,

@@ -126,8 +126,83 @@ pub fn preload_env(libs: &[&Path], sets: &[String]) -> Vec<(String, String)> {
 fn run(args: cli::RunArgs) -> Result<ExitCode, String> {
     let (prog, rest) = args.program.split_first().ok_or("no PROGRAM after --")?;
     let shim = shim_for(prog)?;
+    if args.dry_run {
+        print!("{}", dry_run(prog, &shim, &args.sets.set));
+        return Ok(ExitCode::SUCCESS);
+    }
     let err = Command::new(prog).args(rest).envs(preload_env(&[&shim], &args.sets.set)).exec();
     Err(format!("cannot run {prog}: {err}"))
+}
+
+/// `celgl run --dry-run`: what the program would get: the shim, the environment, the settings
+/// files in the order they apply (as the shim finds them), their problems, and the values.
+fn dry_run(prog: &str, shim: &Path, sets: &[String]) -> String {
+    use std::fmt::Write as _;
+    let w = "a String takes every write";
+    let mut t = String::new();
+    writeln!(t, "program: {prog}").expect(w);
+    writeln!(t, "shim: {}", shim.display()).expect(w);
+    let env = preload_env(&[shim], sets);
+    for (k, v) in &env {
+        writeln!(t, "{k}={v}").expect(w);
+    }
+    let mut files: Vec<(&str, PathBuf)> = Vec::new();
+    let home = std::env::var_os("HOME");
+    if let Some(dir) = celgl::settings::config_dir(std::env::var_os("XDG_CONFIG_HOME").as_deref(), home.as_deref()) {
+        files.push(("settings file", dir.join("celgl.conf")));
+        if let Some(name) = celgl::settings::program_settings_name(std::ffi::OsStr::new(prog)) {
+            files.push(("program settings file", dir.join(name)));
+        }
+    }
+    if let Some(p) = std::env::var_os("CELGL_CONFIG_FILE").filter(|p| !p.is_empty()) {
+        files.push(("CELGL_CONFIG_FILE", PathBuf::from(p)));
+    }
+    writeln!(t, "settings files, in the order they apply (CELGL_CONFIG last):").expect(w);
+    let names: Vec<String> = files.iter().map(|(_, p)| p.display().to_string()).collect();
+    let mut layers = Vec::new();
+    for ((what, path), name) in files.iter().zip(&names) {
+        match std::fs::read(path) {
+            Ok(bytes) => {
+                writeln!(
+                    t,
+                    "  {what} {name}: {} lines",
+                    bytes.split(|&b| b == b'\n').filter(|l| !l.is_empty()).count()
+                )
+                .expect(w);
+                layers.push(celgl::settings::Layer { what, name, bytes: Ok(bytes) });
+            }
+            Err(e) if *what == "CELGL_CONFIG_FILE" => {
+                writeln!(t, "  {what} {name}: {e}").expect(w);
+                layers.push(celgl::settings::Layer { what, name, bytes: Err(e.to_string()) });
+            }
+            Err(_) => writeln!(t, "  {what} {name}: absent").expect(w),
+        }
+    }
+    let config = env.iter().find(|(k, _)| k == "CELGL_CONFIG").map(|(_, v)| v.as_bytes());
+    let (s, errors) = Settings::load_layers(config, layers);
+    for line in celgl::settings::messages(&errors) {
+        writeln!(t, "{line}").expect(w);
+    }
+    writeln!(t, "settings in force:").expect(w);
+    // One line a field: the one-line form split at its top-level commas.
+    let dbg = format!("{s:?}");
+    let body = dbg.strip_prefix("Settings { ").and_then(|b| b.strip_suffix(" }")).unwrap_or(&dbg);
+    let (mut depth, mut quoted, mut start) = (0i32, false, 0);
+    let bytes = body.as_bytes();
+    for (i, &b) in bytes.iter().enumerate() {
+        match b {
+            b'"' => quoted = !quoted,
+            b'(' | b'{' | b'[' if !quoted => depth += 1,
+            b')' | b'}' | b']' if !quoted => depth -= 1,
+            b',' if !quoted && depth == 0 => {
+                writeln!(t, "  {}", body[start..i].trim()).expect(w);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    writeln!(t, "  {}", body[start..].trim()).expect(w);
+    t
 }
 
 /// The user commands, for pointing at their `--help`.
