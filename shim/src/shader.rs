@@ -155,7 +155,18 @@ impl Variant {
         let spec = Specular::of(self, r);
         let terms = light_terms(key);
         let two = key.two_side;
-        let mut varyings = String::from("varying vec4 v_cs;\nvarying vec4 v_ci;\n");
+        // Lean: where the band colours are the same at every vertex of a draw (no colour
+        // material, no material per vertex, directional lights only, one face), the fragment
+        // shader computes them from GL's built-in light and material products, which the
+        // driver sets per draw (a glMaterial between a list's draws included), and t is the
+        // only thing the vertices hand on: on llvmpipe every vertex output costs per vertex
+        // and per fragment, the arithmetic little.
+        let lean = !self.vertex_material
+            && key.color_material.is_none()
+            && !two
+            && spec.is_none()
+            && key.enabled_lights().all(|(_, k)| k == LightKind::Directional);
+        let mut varyings = String::from(if lean { "" } else { "varying vec4 v_cs;\nvarying vec4 v_ci;\n" });
         if two {
             varyings.push_str("varying vec4 v_cs_b;\nvarying vec4 v_ci_b;\n");
         }
@@ -180,7 +191,8 @@ impl Variant {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
         let mut colours = colours(key, self.vertex_material);
-        if self.flat && !self.per_pixel {
+        let fs_colours = if lean { format!("    vec4 v_cs;\n    vec4 v_ci;\n{}", std::mem::take(&mut colours)) } else { String::new() };
+        if self.flat && !self.per_pixel && !lean {
             // Flat: the colours travel flat-shaded too (GL fills a flat face with the
             // provoking vertex's lit colour, colour material included): C_i in the primary
             // colour, C_s beside t in the secondary; two-sided, the back face's in the back
@@ -209,7 +221,10 @@ impl Variant {
         let vs = vertex_shader(
             &format!("{attributes}{varyings}{DIRECTION}{terms}{spec_vs_fns}"),
             &format!("{tex}{fog_vs}"),
-            &format!("{normal}{per_vertex_terms}{colours}{spec_vs}    gl_FrontColor = v_ci;\n"),
+            &format!(
+                "{normal}{per_vertex_terms}{colours}{spec_vs}{}",
+                if lean { "" } else { "    gl_FrontColor = v_ci;\n" }
+            ),
         );
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
@@ -221,7 +236,9 @@ impl Variant {
         } else {
             "    float t = v_t.x;\n"
         };
-        let pick = if self.flat && !self.per_pixel {
+        let pick = if lean {
+            "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
+        } else if self.flat && !self.per_pixel {
             "    vec4 ci = gl_Color;\n    vec4 cs = vec4(gl_SecondaryColor.gba, gl_Color.a);\n"
         } else if two {
             "    vec4 cs = back ? v_cs_b : v_cs;\n    vec4 ci = back ? v_ci_b : v_ci;\n"
@@ -256,7 +273,7 @@ impl Variant {
              \x20   bool back = {back};\n\
              {t}\
              \x20   float w = {weight};\n\
-             {pick}{spec_fs}\
+             {fs_colours}{pick}{spec_fs}\
              \x20   vec4 c = vec4({mixed}, ci.a);\n\
              {texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
@@ -1134,5 +1151,23 @@ mod tests {
         // Per vertex the texture (filtered linearly) smooths: the sources are as without.
         let pv = Variant { per_pixel: false, ..v };
         assert_eq!(pv.sources_for(&r), pv.sources());
+    }
+}
+#[cfg(test)]
+mod dump {
+    #[test]
+    #[ignore]
+    fn dump_basic() {
+        use super::*;
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        for flat in [false, true] {
+            let v = Variant { key: ShadingKey::of(&st), per_pixel: false, flat, vertex_material: false, specular: None };
+            let (vs, fs) = v.sources();
+            println!("=== flat {flat}\n{vs}\n---\n{fs}");
+        }
     }
 }
