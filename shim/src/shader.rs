@@ -1153,21 +1153,3 @@ mod tests {
         assert_eq!(pv.sources_for(&r), pv.sources());
     }
 }
-#[cfg(test)]
-mod dump {
-    #[test]
-    #[ignore]
-    fn dump_basic() {
-        use super::*;
-        use celgl::gl as e;
-        use celgl::state::GlState;
-        let mut st = GlState::default();
-        st.set_enabled(e::LIGHTING, true);
-        st.set_enabled(e::LIGHT0, true);
-        for flat in [false, true] {
-            let v = Variant { key: ShadingKey::of(&st), per_pixel: false, flat, vertex_material: false, specular: None };
-            let (vs, fs) = v.sources();
-            println!("=== flat {flat}\n{vs}\n---\n{fs}");
-        }
-    }
-}
