@@ -191,7 +191,11 @@ impl Variant {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
         let mut colours = colours(key, self.vertex_material);
-        let fs_colours = if lean { format!("    vec4 v_cs;\n    vec4 v_ci;\n{}", std::mem::take(&mut colours)) } else { String::new() };
+        let fs_colours = if lean {
+            format!("    vec4 v_cs;\n    vec4 v_ci;\n{}", std::mem::take(&mut colours))
+        } else {
+            String::new()
+        };
         if self.flat && !self.per_pixel && !lean {
             // Flat: the colours travel flat-shaded too (GL fills a flat face with the
             // provoking vertex's lit colour, colour material included): C_i in the primary
@@ -1151,5 +1155,34 @@ mod tests {
         // Per vertex the texture (filtered linearly) smooths: the sources are as without.
         let pv = Variant { per_pixel: false, ..v };
         assert_eq!(pv.sources_for(&r), pv.sources());
+    }
+
+    #[test]
+    fn lean_variants_hand_on_only_t_where_the_colours_are_per_draw() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let v = |st: &GlState, flat, vertex_material| Variant {
+            key: ShadingKey::of(st),
+            per_pixel: false,
+            flat,
+            vertex_material,
+            specular: None,
+        };
+        for flat in [false, true] {
+            let (vs, fs) = v(&st, flat, false).sources();
+            assert!(!vs.contains("v_cs") && !vs.contains("gl_FrontColor"), "lean vertex shader:\n{vs}");
+            assert!(fs.contains("gl_FrontLightProduct[0].diffuse"), "colours per fragment:\n{fs}");
+        }
+        // A material per vertex, colour material, a positional light: the colours per vertex.
+        assert!(v(&st, false, true).sources().0.contains("v_cs ="));
+        let mut cm = st.clone();
+        cm.set_enabled(e::COLOR_MATERIAL, true);
+        assert!(v(&cm, false, false).sources().0.contains("v_cs ="));
+        let mut pos = st.clone();
+        pos.light(e::LIGHT0, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
+        assert!(v(&pos, false, false).sources().0.contains("v_cs ="));
     }
 }
