@@ -7,6 +7,7 @@
 
 #[allow(missing_docs)]
 pub mod gl;
+pub mod ink;
 #[allow(missing_docs)]
 pub mod ops;
 pub mod plan;

@@ -42,6 +42,9 @@ pub enum DrawKind {
         flat: bool,
         /// Some primitive of the lists changes the material between glBegin and glEnd.
         vertex_material: bool,
+        /// Calling the lists a second time is harmless (`crate::ink::repeatable`): they can
+        /// be outlined. Only asked for when outlines are on.
+        repeatable: bool,
     },
     /// glDraw*, glMultiDraw*.
     Arrays,
@@ -89,11 +92,13 @@ pub struct PlanSettings {
     pub lists: bool,
     /// `arrays=on`.
     pub arrays: bool,
+    /// `outline` above 0: lit polygons get an ink pass.
+    pub outline: bool,
 }
 
 impl From<&crate::settings::Settings> for PlanSettings {
     fn from(s: &crate::settings::Settings) -> PlanSettings {
-        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays }
+        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays, outline: s.outline > 0 }
     }
 }
 
@@ -137,12 +142,17 @@ pub enum Path {
     },
 }
 
-/// One pass over the draw's geometry. Today every plan has one; outlines and hatching will
-/// add more.
+/// One pass over the draw's geometry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pass {
     /// The toon bands.
     Bands,
+    /// Ink outlines, after the bands (`crate::ink`): the geometry again, front faces culled,
+    /// back faces as wide lines in the ink colour from a program of its own. Only for filled
+    /// polygons under the depth test, one-sided lighting, where the driver has GLSL; for
+    /// immediate mode, polygon primitives whose vertices celgl sees; for lists, lists that can
+    /// be called again ([`DrawKind::List`]'s `repeatable`).
+    Ink,
 }
 
 /// What a shaded draw needs.
@@ -235,6 +245,30 @@ pub enum Decision {
 }
 
 const BANDS: &[Pass] = &[Pass::Bands];
+const BANDS_INK: &[Pass] = &[Pass::Bands, Pass::Ink];
+
+/// The passes of a shaded draw: the bands, and ink where outlines are on and apply (see
+/// [`Pass::Ink`]). The driver is asked only where outlines are on.
+fn passes(s: PlanSettings, st: &GlState, kind: DrawKind, facts: &mut dyn Facts) -> &'static [Pass] {
+    if !s.outline || !ink_applies(st, kind) || !facts.driver().is_some_and(|d| d.glsl) {
+        return BANDS;
+    }
+    BANDS_INK
+}
+
+/// Whether an ink pass applies to a lit draw, from the state alone. Two-sided lighting marks
+/// open surfaces whose back faces show (moebius, a leaf): outlining back faces would cover
+/// them, so it gets none. Without the depth test the lines behind the front surface would
+/// show. Lines and points have no faces; under glPolygonMode lines or points the program
+/// draws edges itself.
+fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
+    let geometry = match kind {
+        DrawKind::Immediate(mode) => !st.normal_array && split::output_for(mode) == Some(split::Output::Triangles),
+        DrawKind::List { repeatable, .. } => repeatable,
+        DrawKind::Arrays => true,
+    };
+    geometry && st.depth_test && !st.lighting.model.two_side && st.polygon_mode == [gl::FILL; 2]
+}
 
 /// The plan for one draw made with state `st` (for a list: the state its first draw sees).
 /// `facts` is asked only for draws that need it (the split path needs nothing of it).
@@ -254,7 +288,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             return No(Stock::Pass(PassReason::ProgramShader));
         }
         if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) && st.shade_model != gl::FLAT {
-            return split_plan(s);
+            return split_plan(s, passes(s, st, kind, &mut facts));
         }
     }
     let key = ShadingKey::of(st);
@@ -270,8 +304,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         DrawKind::Immediate(_) => true,
         DrawKind::Arrays => false,
     };
-    let shade =
-        |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes: BANDS, ramp_unit, key: Some(key), note });
+    let passes = passes(s, st, kind, &mut facts);
+    let shade = |path, ramp_unit, key, note| Decision::Shade(Plan { path, passes, ramp_unit, key: Some(key), note });
     // The program samples the texture itself: an incomplete one must count as none, as GL
     // counts it.
     let program_key = |facts: &mut dyn Facts| {
@@ -312,7 +346,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
                 }
                 if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
-                    return split_plan(s);
+                    return split_plan(s, passes);
                 }
             }
             // The CPU ramp has one coordinate per vertex: several lights' bands, or a light
@@ -372,9 +406,9 @@ fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>) -> 
     }
 }
 
-fn split_plan(s: PlanSettings) -> Decision {
+fn split_plan(s: PlanSettings, passes: &'static [Pass]) -> Decision {
     let note = (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
-    Decision::Shade(Plan { path: Path::Split, passes: BANDS, ramp_unit: None, key: None, note })
+    Decision::Shade(Plan { path: Path::Split, passes, ramp_unit: None, key: None, note })
 }
 
 /// Whether an immediate-mode primitive can be split on the CPU: filled polygons, no texture
@@ -427,7 +461,7 @@ mod tests {
     const GOOD: Driver = Driver { multitexture: true, max_units: 8, glsl: true };
 
     fn settings(mode: Mode) -> PlanSettings {
-        PlanSettings { mode, lists: true, arrays: true }
+        PlanSettings { mode, lists: true, arrays: true, outline: false }
     }
 
     fn lit() -> GlState {
@@ -452,7 +486,7 @@ mod tests {
     }
 
     const TRI: DrawKind = DrawKind::Immediate(gl::TRIANGLES);
-    const LIST: DrawKind = DrawKind::List { uniform: true, flat: false, vertex_material: false };
+    const LIST: DrawKind = DrawKind::List { uniform: true, flat: false, vertex_material: false, repeatable: true };
     const MODES: [Mode; 4] = [Mode::Auto, Mode::Split, Mode::Vertex, Mode::Pixel];
 
     #[test]
@@ -638,7 +672,7 @@ mod tests {
     fn flat_shading_takes_the_per_vertex_program_in_every_mode() {
         let mut flat = lit();
         flat.shade_model = gl::FLAT;
-        let flat_list = DrawKind::List { uniform: true, flat: true, vertex_material: false };
+        let flat_list = DrawKind::List { uniform: true, flat: true, vertex_material: false, repeatable: true };
         for m in MODES {
             for k in [TRI, flat_list, DrawKind::Arrays] {
                 assert_eq!(
@@ -666,17 +700,101 @@ mod tests {
 
     #[test]
     fn lists_that_change_the_material_inside_a_primitive_read_it_per_vertex() {
-        let k = DrawKind::List { uniform: true, flat: false, vertex_material: true };
+        let k = DrawKind::List { uniform: true, flat: false, vertex_material: true, repeatable: true };
         for m in MODES {
             let d = plan(settings(m), &lit(), k, || Some(GOOD));
             assert_eq!(path(d), Path::Program { per_pixel: m == Mode::Pixel, flat: false, vertex_material: true });
         }
     }
 
+    fn passes_of(d: Decision) -> &'static [Pass] {
+        match d {
+            Decision::Shade(p) => p.passes,
+            other => panic!("expected a shaded draw, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn outlines_add_an_ink_pass_to_lit_filled_polygons_under_the_depth_test() {
+        let ink = |m| PlanSettings { outline: true, ..settings(m) };
+        let mut st = lit();
+        st.set_enabled(gl::DEPTH_TEST, true);
+        let both: &[Pass] = &[Pass::Bands, Pass::Ink];
+        let quads = DrawKind::Immediate(gl::QUADS);
+        // Every path: split, CPU ramp, program per vertex and per pixel, lists, arrays.
+        for m in MODES {
+            for k in [
+                TRI,
+                quads,
+                DrawKind::Immediate(gl::TRIANGLE_STRIP),
+                DrawKind::Immediate(gl::POLYGON),
+                LIST,
+                DrawKind::Arrays,
+            ] {
+                assert_eq!(passes_of(plan(ink(m), &st, k, || Some(GOOD))), both, "{m:?} {k:?}");
+                assert_eq!(passes_of(plan(settings(m), &st, k, || Some(GOOD))), BANDS, "outline off: {m:?} {k:?}");
+            }
+        }
+        let mut flat = st.clone();
+        flat.shade_model = gl::FLAT;
+        let mut textured = st.clone();
+        textured.set_enabled(gl::TEXTURE_2D, true);
+        let mut lines = st.clone();
+        lines.set_enabled(gl::LIGHT0 + 1, true);
+        for (what, st) in [("flat", &flat), ("textured", &textured), ("two lights", &lines)] {
+            for k in [TRI, LIST, DrawKind::Arrays] {
+                assert_eq!(passes_of(plan(ink(Mode::Auto), st, k, || Some(GOOD))), both, "{what} {k:?}");
+            }
+        }
+        // None on lines, points, GL_LINE/GL_POINT polygon modes, two-sided lighting, without
+        // the depth test, for glArrayElement's normals, for lists that cannot be called again,
+        // or without GLSL (the ink program).
+        for mode in [gl::POINTS, gl::LINES, gl::LINE_STRIP, gl::LINE_LOOP] {
+            for m in MODES {
+                assert_eq!(passes_of(plan(ink(m), &st, DrawKind::Immediate(mode), || Some(GOOD))), BANDS, "{mode:#x}");
+            }
+        }
+        let mut wire = st.clone();
+        wire.polygon_mode = [gl::LINE; 2];
+        let mut dots = st.clone();
+        dots.polygon_mode = [gl::FILL, gl::POINT];
+        let mut two_side = st.clone();
+        two_side.light_model(gl::LIGHT_MODEL_TWO_SIDE, &[1.0]);
+        let no_depth = lit();
+        let mut elements = st.clone();
+        elements.normal_array = true;
+        for (what, st) in [("lines", &wire), ("points", &dots), ("two-sided", &two_side), ("no depth test", &no_depth)]
+        {
+            for m in MODES {
+                for k in [TRI, LIST, DrawKind::Arrays] {
+                    assert_eq!(passes_of(plan(ink(m), st, k, || Some(GOOD))), BANDS, "{what} {m:?} {k:?}");
+                }
+            }
+        }
+        assert_eq!(passes_of(plan(ink(Mode::Auto), &elements, TRI, || Some(GOOD))), BANDS, "glArrayElement");
+        assert_eq!(passes_of(plan(ink(Mode::Auto), &elements, DrawKind::Arrays, || Some(GOOD))), both);
+        let moving = DrawKind::List { uniform: true, flat: false, vertex_material: false, repeatable: false };
+        assert_eq!(passes_of(plan(ink(Mode::Auto), &st, moving, || Some(GOOD))), BANDS);
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        for m in [Mode::Auto, Mode::Vertex] {
+            assert_eq!(passes_of(plan(ink(m), &st, TRI, || Some(no_glsl))), BANDS, "{m:?}");
+        }
+        // The split path asks the driver only for the ink program.
+        assert_eq!(passes_of(plan(settings(Mode::Auto), &st, TRI, || panic!("not asked"))), BANDS);
+        // Unlit and stock draws have no passes at all.
+        let mut unlit = st.clone();
+        unlit.set_enabled(gl::LIGHTING, false);
+        assert_eq!(plan(ink(Mode::Auto), &unlit, TRI, || Some(GOOD)), Decision::Stock(Stock::Silent));
+    }
+
     #[test]
     fn lists_and_arrays_switched_off_are_stock_silently() {
-        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false };
-        for k in [LIST, DrawKind::List { uniform: false, flat: false, vertex_material: false }, DrawKind::Arrays] {
+        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false, outline: false };
+        for k in [
+            LIST,
+            DrawKind::List { uniform: false, flat: false, vertex_material: false, repeatable: true },
+            DrawKind::Arrays,
+        ] {
             assert_eq!(plan(off, &lit(), k, || Some(GOOD)), Decision::Stock(Stock::Silent));
         }
     }
@@ -715,9 +833,12 @@ mod tests {
         let one_unit = Driver { max_units: 1, ..GOOD };
         assert_eq!(reason(plan(settings(Mode::Vertex), &lit(), TRI, || Some(one_unit))), PassReason::AllUnitsUsed);
         assert_eq!(
-            reason(plan(s, &lit(), DrawKind::List { uniform: false, flat: false, vertex_material: false }, || Some(
-                GOOD
-            ))),
+            reason(plan(
+                s,
+                &lit(),
+                DrawKind::List { uniform: false, flat: false, vertex_material: false, repeatable: true },
+                || Some(GOOD)
+            )),
             PassReason::ListNotUniform
         );
         // ProgramFailed comes from the executor (the driver refused the generated program).

@@ -68,6 +68,7 @@ pub fn is_enabled(st: &GlState, cap: GLenum) -> Option<bool> {
         gl::RESCALE_NORMAL => st.transform.rescale_normal,
         gl::COLOR_MATERIAL => st.lighting.color_material,
         gl::CULL_FACE => st.cull_face,
+        gl::DEPTH_TEST => st.depth_test,
         gl::COLOR_SUM => st.color_sum,
         gl::FOG => st.fog,
         c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => unit.texgen[(c - gl::TEXTURE_GEN_S) as usize],

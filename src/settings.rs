@@ -94,6 +94,11 @@ pub struct Settings {
     /// Test knob: an internal error injected at the Nth vertex of a shaded primitive, to
     /// exercise the fallback (the context then passes everything through).
     pub fault: Option<u64>,
+    /// Ink outlines (silhouettes) of lit geometry: the width in screen pixels outside the
+    /// silhouette, 0 = none (see `crate::plan::Pass::Ink`).
+    pub outline: u32,
+    /// The outline's colour, RGB.
+    pub outline_color: [u8; 3],
 }
 
 impl Default for Settings {
@@ -108,6 +113,8 @@ impl Default for Settings {
             capture_frame: 10,
             capture: None,
             fault: None,
+            outline: 0,
+            outline_color: [0, 0, 0],
         }
     }
 }
@@ -207,6 +214,8 @@ pub const KEYS: &[(&str, &str)] = &[
     ("arrays", "on (default) or off: shade vertex-array and buffer draws"),
     ("capture", "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)"),
     ("capture_frame", "which swap to capture, 1 = first (default 10)"),
+    ("outline", "ink outline width in screen pixels, 0 (default, none) to 16"),
+    ("outline_color", "ink outline colour as RRGGBB hex (default 000000, black)"),
     ("fault", "test only: inject an internal error at the Nth shaded vertex (default none)"),
 ];
 
@@ -216,6 +225,19 @@ fn on_off(key: &str, value: &str) -> Result<bool, SettingError> {
         "off" | "0" | "false" | "no" => Ok(false),
         _ => Err(SettingError::new(format!("invalid value '{value}' for {key} (valid: on, off)"))),
     }
+}
+
+/// The widest outline: wider lines than this are not offered by every driver.
+pub const MAX_OUTLINE: u32 = 16;
+
+/// `RRGGBB` (an optional leading `#`) as three bytes.
+fn parse_rgb(v: &str) -> Option<[u8; 3]> {
+    let v = v.strip_prefix('#').unwrap_or(v);
+    if v.len() != 6 || !v.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return None;
+    }
+    let byte = |i: usize| u8::from_str_radix(&v[i..i + 2], 16).ok();
+    Some([byte(0)?, byte(2)?, byte(4)?])
 }
 
 fn key_names() -> String {
@@ -259,6 +281,21 @@ impl Settings {
                 self.fault = Some(value.parse::<u64>().map_err(|_| {
                     SettingError::new(format!("invalid value '{value}' for fault (valid: a whole number)"))
                 })?)
+            }
+            "outline" => match value.parse::<u32>() {
+                Ok(n) if n <= MAX_OUTLINE => self.outline = n,
+                _ => {
+                    return Err(SettingError::new(format!(
+                        "invalid value '{value}' for outline (valid: a whole number of pixels from 0 to {MAX_OUTLINE})"
+                    )))
+                }
+            },
+            "outline_color" | "outline-color" => {
+                self.outline_color = parse_rgb(value).ok_or_else(|| {
+                    SettingError::new(format!(
+                        "invalid value '{value}' for outline_color (valid: six hex digits RRGGBB, e.g. 000000)"
+                    ))
+                })?
             }
             "capture" => self.capture = (!value.is_empty()).then(|| value.to_string()),
             "capture_frame" => match value.parse::<u32>() {
@@ -439,6 +476,31 @@ mod tests {
         assert!(e[2].to_string().contains("fault"));
         assert!(e[3].to_string().contains("unknown setting ''"));
         assert!(s.lists && s.capture_frame == 10 && s.fault.is_none() && s.mode == Mode::Auto);
+    }
+
+    #[test]
+    fn outline_width_and_colour() {
+        let d = Settings::default();
+        assert_eq!((d.outline, d.outline_color), (0, [0, 0, 0]), "off and black by default");
+        let (s, e) = load_list("outline=3,outline_color=FF8000");
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!((s.outline, s.outline_color), (3, [255, 128, 0]));
+        let (s, e) = load_list("outline=16,outline-color=#0a0B0c");
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!((s.outline, s.outline_color), (16, [10, 11, 12]));
+        let (s, e) =
+            load_list("outline=17,outline=-1,outline=2.5,outline_color=red,outline_color=12345,outline_color=GG0000");
+        assert_eq!(e.len(), 6, "{e:?}");
+        for m in &e[..3] {
+            let m = m.to_string();
+            assert!(m.contains("for outline (valid: a whole number of pixels from 0 to 16)"), "{m}");
+        }
+        for m in &e[3..] {
+            let m = m.to_string();
+            assert!(m.contains("for outline_color (valid: six hex digits RRGGBB"), "{m}");
+        }
+        assert!(e.iter().all(|m| !m.to_string().contains('\n')));
+        assert_eq!((s.outline, s.outline_color), (0, [0, 0, 0]), "bad values keep the defaults");
     }
 
     #[test]

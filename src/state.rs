@@ -209,6 +209,7 @@ struct SavedAttrib {
     polygon_mode: [GLenum; 2],
     cull_face: bool,
     cull_face_mode: GLenum,
+    depth_test: bool,
     color_sum: bool,
     fog: bool,
     fog_mode: GLenum,
@@ -235,6 +236,8 @@ pub struct GlState {
     pub cull_face: bool,
     /// glCullFace's face.
     pub cull_face_mode: GLenum,
+    /// GL_DEPTH_TEST enable (ink outlines need it: their hidden half is hidden by depth).
+    pub depth_test: bool,
     /// GL_COLOR_SUM enable.
     pub color_sum: bool,
     attrib_stack: Vec<SavedAttrib>,
@@ -281,6 +284,7 @@ impl Default for GlState {
             normal: Vec3::Z,
             cull_face: false,
             cull_face_mode: gl::BACK,
+            depth_test: false,
             color_sum: false,
             attrib_stack: Vec::new(),
             list_mode: None,
@@ -341,6 +345,7 @@ impl GlState {
                 }
             }
             gl::CULL_FACE => self.cull_face = on,
+            gl::DEPTH_TEST => self.depth_test = on,
             gl::COLOR_SUM => self.color_sum = on,
             gl::FOG => self.fog = on,
             c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => {
@@ -553,6 +558,7 @@ impl GlState {
             polygon_mode: self.polygon_mode,
             cull_face: self.cull_face,
             cull_face_mode: self.cull_face_mode,
+            depth_test: self.depth_test,
             color_sum: self.color_sum,
             fog: self.fog,
             fog_mode: self.fog_mode,
@@ -591,6 +597,9 @@ impl GlState {
                 // The enable group holds no bindings.
                 self.units.iter_mut().zip(bound).for_each(|(u, b)| u.bound = b);
             }
+        }
+        if m & (gl::ENABLE_BIT | gl::DEPTH_BUFFER_BIT) != 0 {
+            self.depth_test = s.depth_test;
         }
         if m & gl::ENABLE_BIT != 0 {
             self.cull_face = s.cull_face;
