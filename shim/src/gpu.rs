@@ -28,6 +28,9 @@ pub struct Gpu {
     has_unpack_buffer: bool,
     /// The toon program: built on first use; Err once it failed (logged).
     programs: Option<ToonPrograms>,
+    /// The ink program (`celgl::ink`): None until first asked for, then the program or why
+    /// not (logged once).
+    ink: Option<Option<u32>>,
 }
 
 impl Gpu {
@@ -54,6 +57,7 @@ impl Gpu {
             program_names: HashSet::new(),
             has_unpack_buffer,
             programs: None,
+            ink: None,
         })
     }
 
@@ -66,6 +70,22 @@ impl Gpu {
         let glow = &self.glow;
         let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map()));
         progs.bind(glow, v)
+    }
+
+    /// The ink program of colour `rgb`, built on first use; None where the driver has no GLSL
+    /// or the program failed (logged once).
+    pub fn ink_program(&mut self, rgb: [u8; 3]) -> Option<u32> {
+        if !self.glsl {
+            return None;
+        }
+        let glow = &self.glow;
+        *self.ink.get_or_insert_with(|| match crate::shader::build_ink(glow, rgb) {
+            Ok(p) => Some(p.0.get()),
+            Err(log) => {
+                crate::config::log(&format!("cannot build the ink program: {}", log.trim()));
+                None
+            }
+        })
     }
 
     /// The ramp texture of a material's shadow and lit colours, made and uploaded the first

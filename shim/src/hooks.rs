@@ -578,7 +578,7 @@ export!(
 /// state after the lists. The run is walked once (`DisplayLists::run`), so a glCallLists of
 /// many names costs one walk, one binding and one real call. With `whole_run`, a run whose
 /// draws do not share one key does nothing and returns false (the caller goes list by list).
-fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnce()) -> bool {
+fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn()) -> bool {
     let step = with_current(|c| {
         if let Some(bound) = call_summarised(c, names) {
             return Some((bound, None)); // the model replays the list in place afterwards
@@ -589,10 +589,16 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
                 return None;
             }
             record_calls(c, names);
+            let repeatable = repeatable(c, names);
             let bound = match &run.first {
                 Some(first) => c.draw.program_begin(
                     first,
-                    DrawKind::List { uniform: run.uniform, flat: run.flat, vertex_material: run.vertex_material },
+                    DrawKind::List {
+                        uniform: run.uniform,
+                        flat: run.flat,
+                        vertex_material: run.vertex_material,
+                        repeatable,
+                    },
                 ),
                 None => false,
             };
@@ -607,10 +613,10 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
         None => (false, None),
     };
     real();
-    with_current(|c| {
-        if bound {
-            c.draw.program_end();
-        }
+    let ink = with_current(|c| {
+        // The ink pass, if the plan has one, with the state the lists were called in (a
+        // repeatable list leaves what the ink state sets as it found it).
+        let ink = if bound { c.draw.program_end(&c.state) } else { None };
         if replay && !c.state.compiling_only() {
             match after {
                 Some(after) => c.state = after,
@@ -623,8 +629,23 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
                 }
             }
         }
-    });
+        ink
+    })
+    .flatten();
+    if let Some(_ink) = ink {
+        real(); // the lists' state effects run twice in the driver, harmlessly (`repeatable`)
+    }
     true
+}
+
+/// Whether the lists can be called a second time for their outline (`celgl::ink::repeatable`);
+/// only looked at where outlines are on.
+fn repeatable(c: &crate::context::Context, names: &ListNames) -> bool {
+    if !c.draw.outlines() {
+        return false;
+    }
+    let lists = c.lists();
+    celgl::ink::repeatable(names.iter(), c.state.transform.matrix_mode, &|l| lists.ops(l))
 }
 
 /// A call of one list with a summary (`crate::lists::Summary`: it cannot change the shading
@@ -642,7 +663,9 @@ fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option
     let entry = c.state.shade_model;
     let flat = s.flat[(entry == gl::FLAT) as usize];
     c.state.shade_model = s.first_shade.unwrap_or(entry);
-    let bound = c.draw.program_begin(&c.state, DrawKind::List { uniform: true, flat, vertex_material: false });
+    let repeatable = repeatable(c, names);
+    let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable };
+    let bound = c.draw.program_begin(&c.state, kind);
     c.state.shade_model = entry;
     Some(bound)
 }
@@ -891,7 +914,7 @@ export!(
 
 /// Shades an array draw: the toon program around the real call. `before` runs only when the
 /// program is about to be bound.
-fn array_draw(before: impl FnOnce(), real: impl FnOnce()) {
+fn array_draw(before: impl FnOnce(), real: impl Fn()) {
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
             c.lists().record(StateOp::Draw);
@@ -900,7 +923,10 @@ fn array_draw(before: impl FnOnce(), real: impl FnOnce()) {
     }) == Some(true);
     real();
     if bound {
-        with_current(|c| c.draw.program_end());
+        // The ink pass, if the plan has one: the same draw again under the ink state.
+        if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
+            real();
+        }
     }
 }
 
@@ -1042,15 +1068,15 @@ export!(
 
 export!(
     fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
-        let clamped = std::cell::Cell::new(None);
+        let clamped = std::cell::RefCell::new(None);
         array_draw(
-            || clamped.set(clamped_indices(start, end, count, ty, indices)),
-            || match clamped.take() {
+            || *clamped.borrow_mut() = clamped_indices(start, end, count, ty, indices),
+            || match clamped.borrow().as_ref() {
                 Some(ix) => {
                     with_current(|c| {
                         c.draw.say_once("glDrawRangeElements with indices outside [start, end]: clamped into it")
                     });
-                    draw_clamped(mode, start, end, &ix);
+                    draw_clamped(mode, start, end, ix);
                 }
                 None => call!(glDrawRangeElements(mode, start, end, count, ty, indices)),
             },

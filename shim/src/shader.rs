@@ -716,9 +716,68 @@ fn build(g: &glow::Context, v: &Variant, ramp_unit: u32, ramp_map: (f32, f32)) -
     }
 }
 
+/// The ink program's sources (`celgl::ink`): the position as fixed function computes it
+/// (ftransform, so the lines lie exactly where the bands' pass put the surface), the clip
+/// vertex for the program's clip planes, and one constant colour, so nothing a display list
+/// sets (glColor, glMaterial, textures, fog) changes it. Fragments of front-facing primitives
+/// are discarded: GL counts points and lines as front-facing, so a lit line or point inside a
+/// list or an array draw gets no ink, while the back faces drawn as lines (the outline) keep
+/// theirs.
+pub fn ink_sources(rgb: [u8; 3]) -> (String, String) {
+    let c = rgb.map(|x| x as f32 / 255.0);
+    let vs = "#version 120\nvoid main() {\n    gl_Position = ftransform();\n    gl_ClipVertex = gl_ModelViewMatrix * gl_Vertex;\n}\n".to_string();
+    let fs = format!(
+        "#version 120\nvoid main() {{\n    if (gl_FrontFacing) discard;\n    gl_FragColor = vec4({:?}, {:?}, {:?}, 1.0);\n}}\n",
+        c[0], c[1], c[2]
+    );
+    (vs, fs)
+}
+
+/// Builds the ink program of colour `rgb` (see [`ink_sources`]).
+pub fn build_ink(g: &glow::Context, rgb: [u8; 3]) -> Result<glow::NativeProgram, String> {
+    let (vs, fs) = ink_sources(rgb);
+    // SAFETY: plain GL object creation on the current context; every object is checked and
+    // deleted on failure.
+    unsafe {
+        let p = g.create_program()?;
+        let mut shaders = Vec::new();
+        for (ty, src) in [(glow::VERTEX_SHADER, &vs), (glow::FRAGMENT_SHADER, &fs)] {
+            let s = g.create_shader(ty)?;
+            g.shader_source(s, src);
+            g.compile_shader(s);
+            if !g.get_shader_compile_status(s) {
+                let log = g.get_shader_info_log(s);
+                g.delete_shader(s);
+                g.delete_program(p);
+                return Err(log);
+            }
+            g.attach_shader(p, s);
+            shaders.push(s);
+        }
+        g.link_program(p);
+        for s in shaders {
+            g.detach_shader(p, s);
+            g.delete_shader(s);
+        }
+        if !g.get_program_link_status(p) {
+            let log = g.get_program_info_log(p);
+            g.delete_program(p);
+            return Err(log);
+        }
+        Ok(p)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_ink_colour_is_a_constant_of_the_program() {
+        let (vs, fs) = ink_sources([255, 0, 51]);
+        assert!(vs.contains("ftransform()") && vs.contains("gl_ClipVertex"), "{vs}");
+        assert!(fs.contains("vec4(1.0, 0.0, 0.2, 1.0)") && fs.contains("gl_FrontFacing"), "{fs}");
+    }
 
     #[test]
     fn variants_follow_the_state() {

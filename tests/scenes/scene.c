@@ -1860,6 +1860,103 @@ static void scene_dlist_color_material(void)
     glDisable(GL_COLOR_MATERIAL);
 }
 
+/*
+ * ink_sphere: the sphere_dir sphere drawn as SCENE_DRAW says: "immediate" (as sphere_dir),
+ * "list" (compiled into a list with GL_COMPILE, inside glPushMatrix, a rotation about the
+ * view axis and glPopMatrix, and a glMaterial, then called), "arrays" (glDrawArrays),
+ * "vbo" (glDrawElements from buffers). The rotation about z leaves the silhouette the unit
+ * circle. Then a lit line and lit points away from the sphere (corners, |x|,|y| > 1.05), as
+ * an array draw and inside a list: lines and points get no ink. Prints the state celgl's ink
+ * pass changes, as the program sees it afterwards.
+ */
+static void scene_ink_sphere(void)
+{
+    const char *draw = getenv("SCENE_DRAW");
+    if (!draw) draw = "immediate";
+    SphereArrays sa;
+    sphere_arrays(&sa, 1.0);
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glLineWidth(1.5f);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+    if (!strcmp(draw, "list")) {
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        glPushMatrix();
+        glRotatef(30.0f, 0, 0, 1);
+        mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 0.9f, 0.5f, 0.2f, 1.0f);
+        sphere(1.0, 1.0f, 0);
+        glPopMatrix();
+        glEndList();
+        glCallList(l);
+        glDeleteLists(l, 1);
+    } else if (!strcmp(draw, "arrays")) {
+        draw_sphere_arrays(&sa);
+    } else if (!strcmp(draw, "vbo")) {
+        GLuint b[2];
+        glGenBuffers(2, b);
+        size_t vbytes = sizeof(float) * 3 * sa.nv;
+        glBindBuffer(GL_ARRAY_BUFFER, b[0]);
+        glBufferData(GL_ARRAY_BUFFER, 2 * vbytes, NULL, GL_STATIC_DRAW);
+        glBufferSubData(GL_ARRAY_BUFFER, 0, vbytes, sa.pos);
+        glBufferSubData(GL_ARRAY_BUFFER, vbytes, vbytes, sa.nrm);
+        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, b[1]);
+        glBufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof(unsigned) * 3 * sa.nt, sa.idx, GL_STATIC_DRAW);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, (const void *)0);
+        glNormalPointer(GL_FLOAT, 0, (const void *)vbytes);
+        glDrawElements(GL_TRIANGLES, 3 * sa.nt, GL_UNSIGNED_INT, (const void *)0);
+        glDisableClientState(GL_VERTEX_ARRAY);
+        glDisableClientState(GL_NORMAL_ARRAY);
+        glBindBuffer(GL_ARRAY_BUFFER, 0);
+        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+        glDeleteBuffers(2, b);
+    } else {
+        sphere(1.0, 1.0f, 0);
+    }
+    free_sphere_arrays(&sa);
+
+    /* Lit lines and points in the corners, from an array and from a list. */
+    static const float seg[] = {-1.15f, -1.15f, 0, -1.15f, -0.5f, 0, 1.15f, 1.15f, 0, 1.15f, 0.5f, 0};
+    static const float nrm[] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, seg);
+    glNormalPointer(GL_FLOAT, 0, nrm);
+    glDrawArrays(GL_LINES, 0, 4);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    GLuint pl = glGenLists(1);
+    glNewList(pl, GL_COMPILE);
+    glPointSize(3.0f);
+    glBegin(GL_POINTS);
+    glNormal3f(0, 0, 1);
+    for (int k = 0; k < 8; k++) glVertex3f(-1.1f + 0.05f * k, 1.12f, 0);
+    glEnd();
+    glBegin(GL_LINES);
+    glVertex3f(0.5f, -1.15f, 0);
+    glVertex3f(1.15f, -1.15f, 0);
+    glEnd();
+    glEndList();
+    glCallList(pl);
+    glDeleteLists(pl, 1);
+    glFinish();
+
+    GLfloat lw = 0, mv[16];
+    GLint pm[2] = {0, 0}, cull = 0, prog = -1;
+    glGetFloatv(GL_LINE_WIDTH, &lw);
+    glGetIntegerv(GL_POLYGON_MODE, pm);
+    glGetIntegerv(GL_CULL_FACE_MODE, &cull);
+    glGetIntegerv(GL_CURRENT_PROGRAM, &prog);
+    glGetFloatv(GL_MODELVIEW_MATRIX, mv);
+    printf("state line_width=%g polygon_mode=0x%x,0x%x cull=%d cull_mode=0x%x program=%d stipple=%d "
+           "mv=%g,%g,%g,%g\n",
+           lw, (unsigned)pm[0], (unsigned)pm[1], (int)glIsEnabled(GL_CULL_FACE), (unsigned)cull, prog,
+           (int)glIsEnabled(GL_LINE_STIPPLE), mv[0], mv[1], mv[4], mv[5]);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 5) {
@@ -1928,6 +2025,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "list_nested")) scene_list_nested();
     else if (!strcmp(name, "list_base_exec")) scene_list_base_exec();
     else if (!strcmp(name, "list_light_kind")) scene_list_light_kind();
+    else if (!strcmp(name, "ink_sphere")) scene_ink_sphere();
     else if (!strcmp(name, "arrays_sphere")) scene_arrays_sphere();
     else if (!strcmp(name, "elements_sphere")) scene_elements_sphere();
     else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();

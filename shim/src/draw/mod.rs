@@ -9,13 +9,14 @@
 //! once, from the settings, and handed to the executors that use it.
 
 mod cpu;
+pub mod ink;
 mod program;
 pub mod scope;
 pub mod split;
 
 use crate::config;
 use crate::gpu::Gpu;
-use celgl::plan::{self, Decision, DrawKind, Driver, PassReason, Path, Plan, PlanSettings, Stock};
+use celgl::plan::{self, Decision, DrawKind, Driver, Pass, PassReason, Path, Plan, PlanSettings, Stock};
 use celgl::ramp::Ramp;
 use celgl::shading::TexTarget;
 use celgl::state::GlState;
@@ -35,6 +36,8 @@ pub struct Stats {
     pub lists: u64,
     /// glDraw* shaded by the program.
     pub arrays: u64,
+    /// Draws outlined (an ink pass drawn).
+    pub inked: u64,
     /// Lit draws passed through as stock, with the reason.
     pub passed: Vec<(&'static str, u64)>,
 }
@@ -66,6 +69,13 @@ pub struct Draw {
     /// The program bound around a list or array draw, between `program_begin` and
     /// `program_end`.
     bound: Option<program::Binding>,
+    /// The outline width and colour (`outline`, `outline_color`); width 0: none.
+    outline: (u32, [u8; 3]),
+    /// The plan of the list or array draw in progress has an ink pass.
+    ink_after: bool,
+    /// The vertices of the immediate-mode primitive in progress on the program or CPU path,
+    /// kept for its ink pass (None: it gets none).
+    ink_verts: Option<(u32, Vec<[f32; 4]>)>,
     cpu: cpu::CpuPath,
     split: split::SplitPath,
     /// Log lines said once.
@@ -102,6 +112,9 @@ impl Draw {
             gpu_failed: false,
             active: None,
             bound: None,
+            outline: (s.outline, s.outline_color),
+            ink_after: false,
+            ink_verts: None,
             cpu: cpu::CpuPath::default(),
             said: Default::default(),
             last_said: (0, 0),
@@ -212,6 +225,7 @@ impl Draw {
         match program::bind(gpu, &self.ramp, &p, st) {
             Ok(b) => {
                 self.bound = Some(b);
+                self.ink_after = p.passes.contains(&Pass::Ink);
                 match kind {
                     DrawKind::List { .. } => self.stats.lists += 1,
                     _ => self.stats.arrays += 1,
@@ -225,9 +239,29 @@ impl Draw {
         }
     }
 
-    /// Back to fixed function after a draw `program_begin` bound the program for.
-    pub fn program_end(&mut self) {
+    /// Back to fixed function after a draw `program_begin` bound the program for. When the
+    /// plan has an ink pass, the ink state for drawing the same call again (`st`: the state
+    /// it was made in): the caller draws it while the guard lives.
+    pub fn program_end(&mut self, st: &GlState) -> Option<scope::InkState> {
         self.bound = None;
+        if !std::mem::take(&mut self.ink_after) {
+            return None;
+        }
+        let ink = self.ink()?;
+        self.stats.inked += 1;
+        Some(ink.state(st))
+    }
+
+    /// Whether outlines are on (`outline` above 0).
+    pub fn outlines(&self) -> bool {
+        self.outline.0 > 0
+    }
+
+    /// The ink program and width, the program built on first use; None where it cannot be.
+    fn ink(&mut self) -> Option<ink::Ink> {
+        let (width, rgb) = self.outline;
+        let program = self.gpu()?.ink_program(rgb)?;
+        Some(ink::Ink { program, width: celgl::ink::line_width(width) })
     }
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin
@@ -241,14 +275,17 @@ impl Draw {
             self.inside.enter(mode); // else GL_INVALID_ENUM: not inside
         }
         let Some(p) = self.decide(st, DrawKind::Immediate(mode)) else { return false };
+        let inked = p.passes.contains(&Pass::Ink);
         if p.path == Path::Split {
             self.given.clear();
-            self.active = Some(Active::Split(self.split.begin(st, mode)));
+            let ink = if inked { self.ink() } else { None };
+            self.active = Some(Active::Split(self.split.begin(st, mode, ink)));
             self.stats.immediate_split += 1;
             return true;
         }
         // Anything else draws now: the batch goes first.
         self.split.flush(st);
+        self.ink_verts = inked.then(|| (mode, Vec::new()));
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
             Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st) {
@@ -295,9 +332,28 @@ impl Draw {
             }
             Some(Active::Cpu(p)) => {
                 count_vertex(&mut self.vertices, self.fault);
+                if let Some((_, k)) = self.ink_verts.as_mut() {
+                    ink::keep(k, v);
+                }
                 self.cpu.vertex(p, &self.ramp, st, v)
             }
-            _ => false,
+            Some(Active::Program(_)) => {
+                if let Some((_, k)) = self.ink_verts.as_mut() {
+                    ink::keep(k, v);
+                }
+                false
+            }
+            None => false,
+        }
+    }
+
+    /// The ink pass of the immediate-mode primitive just ended on the program or CPU path,
+    /// if it has one: its vertices again under the ink state.
+    fn ink_primitive(&mut self, st: &GlState) {
+        let Some((mode, verts)) = self.ink_verts.take() else { return };
+        if let Some(ink) = self.ink() {
+            ink.primitive(st, mode, &verts);
+            self.stats.inked += 1;
         }
     }
 
@@ -309,6 +365,7 @@ impl Draw {
             Some(Active::Program(bound)) => {
                 crate::real::call!(glEnd());
                 drop(bound);
+                self.ink_primitive(st);
                 true
             }
             Some(Active::Split(p)) => {
@@ -317,6 +374,7 @@ impl Draw {
             }
             Some(Active::Cpu(p)) => {
                 self.cpu.end(st, p);
+                self.ink_primitive(st);
                 true
             }
         }
@@ -363,6 +421,7 @@ impl Draw {
     /// the program began (its remaining vertices and its glEnd pass straight through, so the
     /// program sees no GL error), and return what to put back once that glEnd has run.
     pub fn abandon(&mut self, st: &GlState) -> Option<PendingRestore> {
+        self.ink_verts = None;
         match self.active.take()? {
             Active::Program(bound) => Some(PendingRestore { program: Some(bound), cpu: None }),
             Active::Split(p) => {
@@ -382,6 +441,8 @@ impl Draw {
     /// draws as stock from here; a two-sided CPU primitive goes on one-sided. True when the
     /// program is between glBegin and glEnd.
     pub fn hand_over(&mut self, st: &GlState) -> bool {
+        // The driver may now make vertices celgl does not see: no ink for this primitive.
+        self.ink_verts = None;
         match self.active.take() {
             Some(Active::Split(p)) => {
                 self.split.flush(st); // the primitives before this one keep their place
@@ -417,6 +478,8 @@ impl Draw {
     pub fn fail(&mut self) {
         self.inside.leave();
         self.bound = None;
+        self.ink_after = false;
+        self.ink_verts = None;
         self.split.drop_batch();
     }
 

@@ -381,3 +381,60 @@ impl Drop for ReadBackDefaults {
         }
     }
 }
+
+/// The state of the ink pass (`celgl::ink`): front faces culled, both faces as lines of the
+/// ink width, line stipple and smoothing off, the ink program bound. On drop the program's
+/// culling, polygon modes, line width, stipple and smoothing are put back and fixed function
+/// is current again (the program had no program of its own bound: the plan passes such draws
+/// through). Culling and polygon modes come from the model; the line state, which the model
+/// does not follow, is read from the driver.
+pub struct InkState {
+    _culling: Culling,
+    polygon_mode: [u32; 2],
+    line_width: f32,
+    stipple: bool,
+    smooth: bool,
+}
+
+impl InkState {
+    /// Sets the ink state with `program` bound and lines `width` pixels wide.
+    pub fn new(st: &GlState, program: u32, width: f32) -> InkState {
+        let culling = Culling::new(st);
+        culling.cull(e::FRONT);
+        call!(glPolygonMode(e::FRONT_AND_BACK, e::LINE));
+        let mut line_width = 1.0f32;
+        call!(glGetFloatv(e::LINE_WIDTH, &mut line_width));
+        call!(glLineWidth(width));
+        let enabled = |cap: u32| {
+            let mut on = 0u8;
+            call!(glGetBooleanv(cap, &mut on));
+            if on != 0 {
+                call!(glDisable(cap));
+            }
+            on != 0
+        };
+        let (stipple, smooth) = (enabled(e::LINE_STIPPLE), enabled(e::LINE_SMOOTH));
+        call!(glUseProgram(program));
+        InkState { _culling: culling, polygon_mode: st.polygon_mode, line_width, stipple, smooth }
+    }
+}
+
+impl Drop for InkState {
+    fn drop(&mut self) {
+        call!(glUseProgram(0));
+        let [front, back] = self.polygon_mode;
+        if front == back {
+            call!(glPolygonMode(e::FRONT_AND_BACK, front));
+        } else {
+            call!(glPolygonMode(e::FRONT, front));
+            call!(glPolygonMode(e::BACK, back));
+        }
+        call!(glLineWidth(self.line_width));
+        if self.stipple {
+            call!(glEnable(e::LINE_STIPPLE));
+        }
+        if self.smooth {
+            call!(glEnable(e::LINE_SMOOTH));
+        }
+    }
+}

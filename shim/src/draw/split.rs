@@ -7,6 +7,7 @@
 //!
 //! Needs from the plan: nothing but the decision; the ramp comes at construction.
 
+use super::ink::Ink;
 use super::scope::{program_culls, ClientArrays, Culling, FlatShading, LightingOff};
 use super::VertexTerms;
 use crate::real::call;
@@ -52,6 +53,8 @@ pub struct Prim {
     /// Each light its own band (several lights), or one light whose factor varies: the
     /// per-light terms and colours, computed per vertex.
     per_light: Option<Box<PerLight>>,
+    /// The primitive's own triangles join the batch's ink (the plan has an ink pass).
+    ink: bool,
 }
 
 /// The per-light evaluation of a primitive (`celgl::toon::LightColors`).
@@ -72,6 +75,9 @@ impl Prim {
 /// Split triangles waiting to be drawn.
 struct Batch {
     words: Vec<u32>,
+    /// The positions (4 floats) of the batched primitives' own triangles, for their ink pass
+    /// (drawn with the ink the batch holds, after the bands).
+    ink: Vec<f32>,
     flat: bool,
     textured: bool,
     pending: bool,
@@ -109,6 +115,9 @@ struct Core {
     splitter: Splitter,
     out: Vec<u32>,
     batch: Batch,
+    /// The ink of the batch's outlined primitives (the same for every primitive: the
+    /// settings' width and colour).
+    ink: Option<Ink>,
 }
 
 impl SplitPath {
@@ -118,7 +127,8 @@ impl SplitPath {
             core: Core {
                 splitter: Splitter::new(ramp),
                 out: Vec::new(),
-                batch: Batch { words: Vec::new(), flat: true, textured: false, pending: false },
+                batch: Batch { words: Vec::new(), ink: Vec::new(), flat: true, textured: false, pending: false },
+                ink: None,
             },
             inputs: [PrimStream::new(), PrimStream::new()],
             inputs_multi: [PrimStream::new(), PrimStream::new()],
@@ -126,8 +136,12 @@ impl SplitPath {
     }
 
     /// Starts recording a primitive (the plan made sure `mode` is valid): nothing reaches the
-    /// driver until glEnd or until a chunk of its vertices is complete.
-    pub fn begin(&mut self, st: &GlState, mode: u32) -> Box<Prim> {
+    /// driver until glEnd or until a chunk of its vertices is complete. With `ink`, the
+    /// primitive's triangles are outlined when the batch is drawn.
+    pub fn begin(&mut self, st: &GlState, mode: u32, ink: Option<Ink>) -> Box<Prim> {
+        if ink.is_some() {
+            self.core.ink = ink;
+        }
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
         self.inputs[0].begin(mode);
@@ -165,6 +179,7 @@ impl SplitPath {
             colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
             flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH && !varies,
             per_light,
+            ink: ink.is_some(),
         })
     }
 
@@ -265,13 +280,14 @@ impl SplitPath {
     /// Drops a pending batch without drawing it (its context is going away or failed).
     pub fn drop_batch(&mut self) {
         self.core.batch.words.clear();
+        self.core.batch.ink.clear();
         self.core.batch.set_pending(false);
     }
 }
 
 impl Core {
     /// [`SplitPath::drain`] of the streams of one vertex width.
-    fn drain_streams<V: Clone>(
+    fn drain_streams<V: Clone + AsRef<[f32]>>(
         &mut self,
         inputs: &mut [PrimStream<V>; 2],
         st: &GlState,
@@ -294,10 +310,17 @@ impl Core {
         let textured = self.splitter.textured;
         if !two_faces && out_kind == Output::Triangles {
             let (splitter, batch) = (&mut self.splitter, &mut self.batch);
-            take(&mut inputs[0], &mut |vs| push(splitter, vs, &mut batch.words));
+            if p.ink {
+                take(&mut inputs[0], &mut |vs| {
+                    push(splitter, vs, &mut batch.words);
+                    vs.iter().for_each(|v| batch.ink.extend_from_slice(&v.as_ref()[..4]));
+                });
+            } else {
+                take(&mut inputs[0], &mut |vs| push(splitter, vs, &mut batch.words));
+            }
             batch.flat &= p.flat_ok;
             batch.textured = textured;
-            let now = !batch.words.is_empty();
+            let now = !batch.words.is_empty() || !batch.ink.is_empty();
             batch.set_pending(now);
             if batch.words.len() > MAX_BATCH_WORDS {
                 self.flush(st);
@@ -345,6 +368,10 @@ impl Core {
             let _lighting = LightingOff::new(st);
             let _flat = FlatShading::new(self.batch.flat, st);
             draw_arrays(e::TRIANGLES, &self.batch.words, self.batch.textured);
+        }
+        if let (Some(ink), false) = (self.ink, self.batch.ink.is_empty()) {
+            ink.triangles(st, &self.batch.ink);
+            self.batch.ink.clear();
         }
         restore_current(st);
         self.batch.words.clear();

@@ -1,0 +1,72 @@
+//! The ink pass (`celgl::plan::Pass::Ink`, the method in `celgl::ink`): the draw's geometry
+//! again with its front faces culled and its back faces as wide lines of the ink program.
+//! Lists and arrays are drawn again by their hooks under [`InkState`]; immediate-mode
+//! primitives from the vertices kept as they came ([`Ink::primitive`]) or, on the split path,
+//! from the primitive's own triangles batched beside its band pieces ([`Ink::triangles`]),
+//! never from the pieces (their cut edges would be outlined too).
+
+use super::scope::{ClientArrays, InkState};
+use crate::real::call;
+use celgl::gl as e;
+use celgl::state::GlState;
+
+/// At most this many vertices of one primitive are kept for its outline; a longer primitive
+/// is drawn without one (its memory stays bounded).
+pub const MAX_KEPT: usize = 1 << 20;
+
+/// Keeps a vertex for the outline, up to [`MAX_KEPT`] (a primitive with more gets none).
+#[inline]
+pub fn keep(kept: &mut Vec<[f32; 4]>, v: [f32; 4]) {
+    if kept.len() < MAX_KEPT {
+        kept.push(v);
+    }
+}
+
+/// What the ink pass draws with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ink {
+    /// The ink program (`crate::shader::build_ink`).
+    pub program: u32,
+    /// The line width in pixels (`celgl::ink::line_width`).
+    pub width: f32,
+}
+
+impl Ink {
+    /// The ink state for drawing again, until dropped.
+    pub fn state(self, st: &GlState) -> InkState {
+        InkState::new(st, self.program, self.width)
+    }
+
+    /// An immediate-mode primitive again from its kept vertices (positions only: the ink
+    /// program reads nothing else). The current attributes are untouched.
+    pub fn primitive(self, st: &GlState, mode: u32, verts: &[[f32; 4]]) {
+        if verts.is_empty() || verts.len() >= MAX_KEPT {
+            return;
+        }
+        let _ink = self.state(st);
+        call!(glBegin(mode));
+        for v in verts {
+            call!(glVertex4f(v[0], v[1], v[2], v[3]));
+        }
+        call!(glEnd());
+    }
+
+    /// Triangles again from client memory, 4 floats a vertex; the program's client arrays
+    /// put back.
+    pub fn triangles(self, st: &GlState, xyzw: &[f32]) {
+        let n = xyzw.len() / 4;
+        if n == 0 {
+            return;
+        }
+        let _ink = self.state(st);
+        let _arrays = ClientArrays::save();
+        call!(glBindBuffer(e::ARRAY_BUFFER, 0));
+        for a in [e::COLOR_ARRAY, e::TEXTURE_COORD_ARRAY, e::FOG_COORD_ARRAY, e::SECONDARY_COLOR_ARRAY] {
+            call!(glDisableClientState(a));
+        }
+        call!(glEnableClientState(e::VERTEX_ARRAY));
+        // The driver reads the array during glDrawArrays only, while `xyzw` is alive.
+        call!(glVertexPointer(4, e::FLOAT, 16, xyzw.as_ptr() as *const _));
+        call!(glDrawArrays(e::TRIANGLES, 0, n as i32));
+    }
+}
