@@ -25,26 +25,57 @@ const MAX_NESTING: usize = 8;
 /// outlined only if it is cheaper to look at than this).
 const MAX_OPS: usize = 1 << 16;
 
-/// Whether calling display lists a second time, right after the first call, draws the same
-/// geometry under the same transforms and leaves the driver's state as one call leaves it,
-/// with the ink state (culling, polygon mode, depth test, program) kept: no matrix operation
-/// outside a glPushMatrix/glPopMatrix pair of its own (a glTranslate would move the second
-/// drawing and the program's matrix), no change of culling, polygon mode, depth test or
-/// program, no attribute push left unbalanced, and nested lists the same (glCallLists
-/// offsets depend on a list base the first call may change: not repeatable). `start_mode` is
-/// the matrix mode when the lists are called; `ops_of` gives a list's recorded ops (None: an
-/// empty or unknown list, which does nothing).
+/// Whether display lists can be called a second time for their outline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Repeat {
+    /// No: the second call would draw elsewhere or leave the driver's state otherwise.
+    No,
+    /// Yes, as they are.
+    AsTheyAre,
+    /// Yes, with the modelview matrix of the first call loaded for the second inside a
+    /// glPushMatrix/glPopMatrix of celgl's: the lists multiply or load the modelview matrix
+    /// outside a push of their own (xscreensaver's molecule scales at the start of its list),
+    /// which a plain second call would apply twice.
+    FromTheModelview,
+}
+
+impl Repeat {
+    /// Whether the lists can be called again at all.
+    pub fn possible(self) -> bool {
+        self != Repeat::No
+    }
+}
+
+/// Whether calling display lists a second time, right after the first call, can draw the same
+/// geometry under the same transforms and leave the driver's state as one call leaves it,
+/// with the ink state (culling, polygon mode, depth test, program) kept: matrix operations
+/// only inside a glPushMatrix/glPopMatrix pair of their own, or on the modelview matrix
+/// when the lists are called and end in modelview mode ([`Repeat::FromTheModelview`]); no
+/// change of culling, polygon mode, depth test or program; no attribute push left
+/// unbalanced; nested lists the same (glCallLists offsets depend on a list base the first call
+/// may change: no). `start_mode` is the matrix mode when the lists are called; `ops_of` gives
+/// a list's recorded ops (None: an empty or unknown list, which does nothing).
 pub fn repeatable<'a>(
     lists: impl IntoIterator<Item = u32>,
     start_mode: gl::GLenum,
     ops_of: &impl Fn(u32) -> Option<&'a [StateOp]>,
-) -> bool {
-    let mut w = Repeat { mode: start_mode, unit: 0, depths: Vec::new(), attrib: 0, budget: MAX_OPS };
-    lists.into_iter().all(|l| w.list(l, 0, ops_of)) && w.depths.iter().all(|&(_, d)| d == 0) && w.attrib == 0
+) -> Repeat {
+    let mut w =
+        Walk { start_mode, mode: start_mode, unit: 0, depths: Vec::new(), attrib: 0, budget: MAX_OPS, moves: false };
+    let ok = lists.into_iter().all(|l| w.list(l, 0, ops_of))
+        && w.depths.iter().all(|&(_, d)| d == 0)
+        && w.attrib == 0
+        && (!w.moves || w.mode == gl::MODELVIEW);
+    match (ok, w.moves) {
+        (false, _) => Repeat::No,
+        (true, false) => Repeat::AsTheyAre,
+        (true, true) => Repeat::FromTheModelview,
+    }
 }
 
 /// The walk of [`repeatable`].
-struct Repeat {
+struct Walk {
+    start_mode: gl::GLenum,
     mode: gl::GLenum,
     /// The active texture unit relative to the call's (texture matrix stacks are per unit).
     unit: u32,
@@ -52,9 +83,11 @@ struct Repeat {
     depths: Vec<((gl::GLenum, u32), i32)>,
     attrib: i32,
     budget: usize,
+    /// The modelview matrix is multiplied or loaded outside a push of the lists' own.
+    moves: bool,
 }
 
-impl Repeat {
+impl Walk {
     fn depth(&mut self) -> &mut i32 {
         let key = (self.mode, if self.mode == gl::TEXTURE { self.unit } else { 0 });
         let i = match self.depths.iter().position(|&(k, _)| k == key) {
@@ -93,7 +126,16 @@ impl Repeat {
                     *d -= 1;
                     *d >= 0
                 }
-                StateOp::LoadMatrix(_) | StateOp::MultMatrix(_) => *self.depth() > 0,
+                StateOp::LoadMatrix(_) | StateOp::MultMatrix(_) => {
+                    if *self.depth() > 0 {
+                        true
+                    } else {
+                        // The modelview stack the lists were called with: celgl can load its
+                        // matrix again for the second call.
+                        self.moves = true;
+                        self.mode == gl::MODELVIEW && self.start_mode == gl::MODELVIEW
+                    }
+                }
                 StateOp::PushAttrib(_) => {
                     self.attrib += 1;
                     true
@@ -122,8 +164,31 @@ mod tests {
     use glam::{Mat4, Vec3};
 
     fn check(lists: &[Vec<StateOp>], call: &[u32]) -> bool {
+        repeat(lists, call, gl::MODELVIEW) == Repeat::AsTheyAre
+    }
+
+    fn repeat(lists: &[Vec<StateOp>], call: &[u32], mode: gl::GLenum) -> Repeat {
         let of = |l: u32| lists.get(l as usize).map(|v| v.as_slice());
-        repeatable(call.iter().copied(), gl::MODELVIEW, &of)
+        repeatable(call.iter().copied(), mode, &of)
+    }
+
+    #[test]
+    fn lists_that_move_the_modelview_are_repeated_from_its_matrix() {
+        let m = Mat4::from_scale(Vec3::splat(0.9));
+        let scaled = vec![StateOp::MultMatrix(m), StateOp::Draw];
+        let loaded = vec![StateOp::LoadMatrix(m), StateOp::Draw];
+        let projection =
+            vec![StateOp::MatrixMode(gl::PROJECTION), StateOp::MultMatrix(m), StateOp::MatrixMode(gl::MODELVIEW)];
+        let ends_elsewhere = vec![StateOp::MultMatrix(m), StateOp::MatrixMode(gl::PROJECTION)];
+        let pops_below = vec![StateOp::MultMatrix(m), StateOp::PopMatrix];
+        let lists = vec![scaled, loaded, projection, ends_elsewhere, pops_below];
+        assert_eq!(repeat(&lists, &[0], gl::MODELVIEW), Repeat::FromTheModelview, "molecule's glScalef");
+        assert_eq!(repeat(&lists, &[1], gl::MODELVIEW), Repeat::FromTheModelview);
+        assert_eq!(repeat(&lists, &[0], gl::PROJECTION), Repeat::No, "called in another mode");
+        for l in 2..5 {
+            assert_eq!(repeat(&lists, &[l], gl::MODELVIEW), Repeat::No, "list {l}");
+        }
+        assert!(Repeat::FromTheModelview.possible() && Repeat::AsTheyAre.possible() && !Repeat::No.possible());
     }
 
     #[test]

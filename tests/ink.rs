@@ -126,6 +126,8 @@ fn immediate_mode_cpu_ramp_and_program_paths_outline_the_silhouette() {
 fn display_lists_are_outlined_by_calling_them_again() {
     check_sphere("list", "", &[("SCENE_DRAW", "list")], 2);
     check_sphere("list-3", "", &[("SCENE_DRAW", "list")], 3);
+    // A list that scales the modelview itself: called again from the first call's matrix.
+    check_sphere("list-scaled", "", &[("SCENE_DRAW", "list_scaled")], 2);
 }
 
 #[test]
@@ -136,7 +138,7 @@ fn arrays_and_buffers_are_outlined() {
 
 #[test]
 fn the_program_reads_back_its_own_state() {
-    for draw in ["immediate", "list", "arrays", "vbo"] {
+    for draw in ["immediate", "list", "list_scaled", "arrays", "vbo"] {
         let stock = render("ink_sphere", W, W, None, &[("SCENE_DRAW", draw)]);
         let inked = render("ink_sphere", W, W, Some(&config("", 2)), &[("SCENE_DRAW", draw)]);
         assert!(stock.stdout.starts_with("state "), "{}", stock.stdout);

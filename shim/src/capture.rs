@@ -48,8 +48,8 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
     let report = with_current(|c| {
         let st = &c.draw.stats;
         let mut r = format!(
-            "frames: {n}\nsize: {w}x{h}\nmode: {:?}\nimmediate_cpu: {}\nimmediate_split: {}\nimmediate_shader: {}\nlists: {}\narrays: {}\n",
-            s.mode, st.immediate_cpu, st.immediate_split, st.immediate_shader, st.lists, st.arrays
+            "frames: {n}\nsize: {w}x{h}\nmode: {:?}\nimmediate_cpu: {}\nimmediate_split: {}\nimmediate_shader: {}\nlists: {}\narrays: {}\ninked: {}\n",
+            s.mode, st.immediate_cpu, st.immediate_split, st.immediate_shader, st.lists, st.arrays, st.inked
         );
         for (why, k) in &st.passed {
             r.push_str(&format!("passed: {k} ({why})\n"));

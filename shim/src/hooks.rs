@@ -580,8 +580,8 @@ export!(
 /// draws do not share one key does nothing and returns false (the caller goes list by list).
 fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn()) -> bool {
     let step = with_current(|c| {
-        if let Some(bound) = call_summarised(c, names) {
-            return Some((bound, None)); // the model replays the list in place afterwards
+        if let Some((bound, m0)) = call_summarised(c, names) {
+            return Some((bound, None, m0)); // the model replays the list in place afterwards
         }
         if !c.state.compiling_only() {
             let run = c.lists().run(names.iter(), &c.state);
@@ -589,7 +589,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                 return None;
             }
             record_calls(c, names);
-            let repeatable = repeatable(c, names);
+            let (repeatable, m0) = repeatable(c, names);
             let bound = match &run.first {
                 Some(first) => c.draw.program_begin(
                     first,
@@ -602,15 +602,15 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                 ),
                 None => false,
             };
-            return Some((bound, run.after));
+            return Some((bound, run.after, m0));
         }
         record_calls(c, names);
-        Some((false, None))
+        Some((false, None, None))
     });
-    let (bound, after) = match step {
+    let (bound, after, m0) = match step {
         Some(None) => return false,
         Some(Some(s)) => s,
-        None => (false, None),
+        None => (false, None, None),
     };
     real();
     let ink = with_current(|c| {
@@ -633,41 +633,55 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
     })
     .flatten();
     if let Some(_ink) = ink {
-        real(); // the lists' state effects run twice in the driver, harmlessly (`repeatable`)
+        // The lists' state effects run twice in the driver, harmlessly (`repeatable`).
+        let _from = m0.map(crate::draw::scope::ModelviewAgain::load);
+        real();
     }
     true
 }
 
-/// Whether the lists can be called a second time for their outline (`celgl::ink::repeatable`);
-/// only looked at where outlines are on.
-fn repeatable(c: &crate::context::Context, names: &ListNames) -> bool {
+/// Whether the lists can be called a second time for their outline (`celgl::ink::repeatable`),
+/// and the modelview matrix to call them with when they move it themselves (read from the
+/// driver before the first call); only looked at where outlines are on. The second call then
+/// needs one free place on the modelview stack.
+fn repeatable(c: &crate::context::Context, names: &ListNames) -> (bool, Option<[f32; 16]>) {
+    use celgl::ink::Repeat;
     if !c.draw.outlines() {
-        return false;
+        return (false, None);
     }
     let lists = c.lists();
-    celgl::ink::repeatable(names.iter(), c.state.transform.matrix_mode, &|l| lists.ops(l))
+    match celgl::ink::repeatable(names.iter(), c.state.transform.matrix_mode, &|l| lists.ops(l)) {
+        Repeat::No => (false, None),
+        Repeat::AsTheyAre => (true, None),
+        Repeat::FromTheModelview if c.state.modelview.depth() < gl::MAX_MODELVIEW_STACK_DEPTH => {
+            let mut m = [0f32; 16];
+            call!(glGetFloatv(gl::MODELVIEW_MATRIX, m.as_mut_ptr()));
+            (true, Some(m))
+        }
+        Repeat::FromTheModelview => (false, None),
+    }
 }
 
 /// A call of one list with a summary (`crate::lists::Summary`: it cannot change the shading
 /// key and calls no list), outside list compilation: the program is bound for it as the walk
 /// of `call_lists` would bind it, without the walk. Its first draw sees the state as it is now
 /// but for the shade model, which the summary gives. None: not such a call.
-fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option<bool> {
+fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option<(bool, Option<[f32; 16]>)> {
     if c.state.list_mode.is_some() || names.len() != 1 {
         return None;
     }
     let s = c.lists().summary(names.iter().next()?)?;
     if !s.draws {
-        return Some(false);
+        return Some((false, None));
     }
     let entry = c.state.shade_model;
     let flat = s.flat[(entry == gl::FLAT) as usize];
     c.state.shade_model = s.first_shade.unwrap_or(entry);
-    let repeatable = repeatable(c, names);
+    let (repeatable, m0) = repeatable(c, names);
     let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable };
     let bound = c.draw.program_begin(&c.state, kind);
     c.state.shade_model = entry;
-    Some(bound)
+    Some((bound, m0))
 }
 
 /// While a list compiles, glCallList(s) inside it are recorded: a glCallList by its name, a

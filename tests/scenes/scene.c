@@ -1864,7 +1864,8 @@ static void scene_dlist_color_material(void)
  * ink_sphere: the sphere_dir sphere drawn as SCENE_DRAW says: "immediate" (as sphere_dir),
  * "list" (compiled into a list with GL_COMPILE, inside glPushMatrix, a rotation about the
  * view axis and glPopMatrix, and a glMaterial, then called), "arrays" (glDrawArrays),
- * "vbo" (glDrawElements from buffers). The rotation about z leaves the silhouette the unit
+ * "vbo" (glDrawElements from buffers), "list_scaled" (a list that scales the modelview
+ * outside a push, drawing a sphere of radius 2 at half scale). The rotation about z leaves the silhouette the unit
  * circle. Then a lit line and lit points away from the sphere (corners, |x|,|y| > 1.05), as
  * an array draw and inside a list: lines and points get no ink. Prints the state celgl's ink
  * pass changes, as the program sees it afterwards.
@@ -1888,6 +1889,16 @@ static void scene_ink_sphere(void)
         mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 0.9f, 0.5f, 0.2f, 1.0f);
         sphere(1.0, 1.0f, 0);
         glPopMatrix();
+        glEndList();
+        glCallList(l);
+        glDeleteLists(l, 1);
+    } else if (!strcmp(draw, "list_scaled")) {
+        /* A list that scales the modelview itself, outside a push (as xscreensaver's
+         * molecule does): a sphere of radius 2 scaled by 0.5, normals given at length 0.5. */
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        glScalef(0.5f, 0.5f, 0.5f);
+        sphere(2.0, 0.5f, 0);
         glEndList();
         glCallList(l);
         glDeleteLists(l, 1);

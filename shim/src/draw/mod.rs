@@ -36,7 +36,7 @@ pub struct Stats {
     pub lists: u64,
     /// glDraw* shaded by the program.
     pub arrays: u64,
-    /// Draws outlined (an ink pass drawn).
+    /// Draws outlined (an ink pass drawn; split primitives counted as they are outlined).
     pub inked: u64,
     /// Lit draws passed through as stock, with the reason.
     pub passed: Vec<(&'static str, u64)>,
@@ -279,6 +279,7 @@ impl Draw {
         if p.path == Path::Split {
             self.given.clear();
             let ink = if inked { self.ink() } else { None };
+            self.stats.inked += ink.is_some() as u64;
             self.active = Some(Active::Split(self.split.begin(st, mode, ink)));
             self.stats.immediate_split += 1;
             return true;

@@ -438,3 +438,24 @@ impl Drop for InkState {
         }
     }
 }
+
+/// The modelview matrix of a display list's first call loaded for its second (the ink
+/// pass's), on a place of its own on the modelview stack: the list moves the matrix itself
+/// (`celgl::ink::Repeat::FromTheModelview`), and the matrix it left is popped back on drop.
+/// The matrix mode is modelview (the list ends in it).
+pub struct ModelviewAgain(());
+
+impl ModelviewAgain {
+    /// Pushes the modelview stack and loads `m` (column-major, as glGetFloatv gives it).
+    pub fn load(m: [f32; 16]) -> ModelviewAgain {
+        call!(glPushMatrix());
+        call!(glLoadMatrixf(m.as_ptr()));
+        ModelviewAgain(())
+    }
+}
+
+impl Drop for ModelviewAgain {
+    fn drop(&mut self) {
+        call!(glPopMatrix());
+    }
+}
