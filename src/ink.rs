@@ -51,7 +51,7 @@ impl Repeat {
 /// with the ink state (culling, polygon mode, depth test, program) kept: matrix operations
 /// only inside a glPushMatrix/glPopMatrix pair of their own, or on the modelview matrix
 /// when the lists are called and end in modelview mode ([`Repeat::FromTheModelview`]); no
-/// change of culling, polygon mode, depth test or program; no attribute push left
+/// culled face, polygon mode or program set, culling and the depth test not switched off; no attribute push left
 /// unbalanced; nested lists the same (glCallLists offsets depend on a list base the first call
 /// may change: no). `start_mode` is the matrix mode when the lists are called; `ops_of` gives
 /// a list's recorded ops (None: an empty or unknown list, which does nothing).
@@ -144,7 +144,10 @@ impl Walk {
                     self.attrib -= 1;
                     self.attrib >= 0
                 }
-                StateOp::Enable(cap, _) => ![gl::CULL_FACE, gl::DEPTH_TEST, gl::LIGHTING].contains(&cap),
+                // Culling and the depth test switched on again change nothing the ink state
+                // needs (molecule enables culling in its list); off, the second call would
+                // draw every face's edges, or the hidden ones.
+                StateOp::Enable(cap, on) => on || ![gl::CULL_FACE, gl::DEPTH_TEST].contains(&cap),
                 StateOp::CullFace(_) | StateOp::PolygonMode(..) | StateOp::UseProgram(_) => false,
                 StateOp::CallListOffset(_) | StateOp::ListBase(_) => false,
                 StateOp::CallList(n) => self.list(n, nesting + 1, ops_of),
@@ -208,12 +211,13 @@ mod tests {
             StateOp::PopMatrix,
         ];
         let culls = vec![StateOp::Enable(gl::CULL_FACE, false), StateOp::Draw];
+        let enables = vec![StateOp::Enable(gl::CULL_FACE, true), StateOp::Enable(gl::DEPTH_TEST, true), StateOp::Draw];
+        let faces = vec![StateOp::CullFace(gl::BACK), StateOp::Draw];
         let textured = vec![StateOp::Enable(gl::TEXTURE_2D, true), StateOp::BindTexture(gl::TEXTURE_2D, 3)];
-        let lists = vec![gears, pushed, moved, loaded, unbalanced, popped, other_mode, culls, textured];
-        for (l, want) in
-            [(0, true), (1, true), (2, false), (3, false), (4, false), (5, false), (6, false), (7, false), (8, true)]
-        {
-            assert_eq!(check(&lists, &[l]), want, "list {l}");
+        let lists = vec![gears, pushed, moved, loaded, unbalanced, popped, other_mode, culls, textured, enables, faces];
+        let wants = [true, true, false, false, false, false, false, false, true, true, false];
+        for (l, want) in wants.into_iter().enumerate() {
+            assert_eq!(check(&lists, &[l as u32]), want, "list {l}");
         }
         assert!(check(&lists, &[0, 1, 8, 99]), "a run of repeatable lists (99: unknown, draws nothing)");
         assert!(!check(&lists, &[0, 2]));

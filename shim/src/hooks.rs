@@ -614,9 +614,9 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
     };
     real();
     let ink = with_current(|c| {
-        // The ink pass, if the plan has one, with the state the lists were called in (a
-        // repeatable list leaves what the ink state sets as it found it).
-        let ink = if bound { c.draw.program_end(&c.state) } else { None };
+        if bound {
+            c.draw.program_end_bands();
+        }
         if replay && !c.state.compiling_only() {
             match after {
                 Some(after) => c.state = after,
@@ -629,7 +629,13 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                 }
             }
         }
-        ink
+        // The ink pass, if the plan has one, set up from the state after the lists (what the
+        // driver has now, and what the ink state's guards put back).
+        if bound {
+            c.draw.ink_again(&c.state)
+        } else {
+            None
+        }
     })
     .flatten();
     if let Some(_ink) = ink {

@@ -243,7 +243,18 @@ impl Draw {
     /// plan has an ink pass, the ink state for drawing the same call again (`st`: the state
     /// it was made in): the caller draws it while the guard lives.
     pub fn program_end(&mut self, st: &GlState) -> Option<scope::InkState> {
+        self.program_end_bands();
+        self.ink_again(st)
+    }
+
+    /// The first half of `program_end`: back to fixed function.
+    pub fn program_end_bands(&mut self) {
         self.bound = None;
+    }
+
+    /// The second half of `program_end`: the ink state, if the plan has an ink pass (`st`:
+    /// the state after the draw).
+    pub fn ink_again(&mut self, st: &GlState) -> Option<scope::InkState> {
         if !std::mem::take(&mut self.ink_after) {
             return None;
         }
