@@ -28,9 +28,9 @@ pub struct Gpu {
     has_unpack_buffer: bool,
     /// The toon program: built on first use; Err once it failed (logged).
     programs: Option<ToonPrograms>,
-    /// The ink program (`celgl::ink`): None until first asked for, then the program or why
-    /// not (logged once).
-    ink: Option<Option<u32>>,
+    /// The ink program (`celgl::ink`) and its colour: None until first asked for, then the
+    /// program, or None when it failed (logged once per colour).
+    ink: Option<([u8; 3], Option<u32>)>,
 }
 
 impl Gpu {
@@ -78,14 +78,20 @@ impl Gpu {
         if !self.glsl {
             return None;
         }
-        let glow = &self.glow;
-        *self.ink.get_or_insert_with(|| match crate::shader::build_ink(glow, rgb) {
+        match self.ink {
+            Some((c, p)) if c == rgb => return p,
+            Some((_, Some(old))) => call!(glDeleteProgram(old)), // the colour changed (a reload)
+            _ => {}
+        }
+        let p = match crate::shader::build_ink(&self.glow, rgb) {
             Ok(p) => Some(p.0.get()),
             Err(log) => {
                 crate::config::log(&format!("cannot build the ink program: {}", log.trim()));
                 None
             }
-        })
+        };
+        self.ink = Some((rgb, p));
+        p
     }
 
     /// The ramp texture of a material's shadow and lit colours, made and uploaded the first
@@ -104,6 +110,20 @@ impl Gpu {
         let t = self.upload(&texels);
         self.color_ramps.insert(key, t);
         t
+    }
+
+    /// The ramp changed (the settings were read again): the ramp textures and the programs
+    /// (which hold the ramp's coordinate map) are deleted, made again when next needed.
+    pub fn ramp_changed(&mut self) {
+        for (_, t) in self.color_ramps.drain() {
+            call!(glDeleteTextures(1, &t));
+        }
+        if let Some(t) = self.weight_ramp.take() {
+            call!(glDeleteTextures(1, &t));
+        }
+        if let Some(p) = self.programs.take() {
+            p.delete(&self.glow);
+        }
     }
 
     /// The ramp of band weights (for per-vertex colours).
