@@ -28,6 +28,30 @@ impl Style {
     }
 }
 
+/// How ink outlines are drawn (see `crate::ink`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutlineMethod {
+    /// Back faces as wide lines: exact on any mesh, whatever its normals.
+    Lines,
+    /// Back faces filled, pushed out along their normals in screen space (an inverted hull):
+    /// cheaper, but needs smooth normals (hard edges open gaps); display lists and arrays
+    /// only, immediate mode keeps lines.
+    Hull,
+}
+
+impl OutlineMethod {
+    /// Every method's setting name.
+    pub const NAMES: &'static [&'static str] = &["lines", "hull"];
+
+    fn parse(s: &str) -> Option<OutlineMethod> {
+        match s {
+            "lines" => Some(OutlineMethod::Lines),
+            "hull" => Some(OutlineMethod::Hull),
+            _ => None,
+        }
+    }
+}
+
 /// How the band is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
@@ -99,6 +123,8 @@ pub struct Settings {
     pub outline: u32,
     /// The outline's colour, RGB.
     pub outline_color: [u8; 3],
+    /// How outlines are drawn.
+    pub outline_method: OutlineMethod,
     /// The key combination that switches between stock and cel-shaded while the program runs
     /// (read from the keyboard at swap time); None: no key.
     pub toggle_key: Option<ToggleKey>,
@@ -165,6 +191,7 @@ impl Default for Settings {
             fault: None,
             outline: 0,
             outline_color: [0, 0, 0],
+            outline_method: OutlineMethod::Lines,
             toggle_key: Some(ToggleKey { shift: true, ctrl: false, alt: false, key: "F12".into() }),
             reload: true,
         }
@@ -279,6 +306,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("capture_frame", "which swap to capture, 1 = first (default 10)"),
     ("outline", "ink outline width in screen pixels, 0 (default, none) to 16"),
     ("outline-color", "ink outline colour as RRGGBB hex (default 000000, black)"),
+    ("outline-method", "lines (default: back faces as wide lines) or hull (lists and arrays pushed out along normals)"),
     (
         "toggle-key",
         "key switching stock/cel-shaded in a running X program, e.g. ctrl+alt+t, or off (default shift+F12)",
@@ -366,6 +394,14 @@ impl Settings {
                     )))
                 }
             },
+            "outline-method" => {
+                self.outline_method = OutlineMethod::parse(value).ok_or_else(|| {
+                    SettingError::new(format!(
+                        "invalid value '{value}' for outline-method (valid: {})",
+                        OutlineMethod::NAMES.join(", ")
+                    ))
+                })?
+            }
             "outline-color" | "outline_color" => {
                 self.outline_color = parse_rgb(value).ok_or_else(|| {
                     SettingError::new(format!(
@@ -620,6 +656,11 @@ mod tests {
             assert!(m.contains("for outline-color (valid: six hex digits RRGGBB"), "{m}");
         }
         assert!(e.iter().all(|m| !m.to_string().contains('\n')));
+        let (s, e) = load_list("outline-method=hull");
+        assert!(e.is_empty() && s.outline_method == OutlineMethod::Hull, "{e:?}");
+        let (s, e) = load_list("outline-method=fur");
+        assert!(e[0].to_string().contains("for outline-method (valid: lines, hull)"), "{e:?}");
+        assert_eq!(s.outline_method, OutlineMethod::Lines, "lines by default");
         assert_eq!((s.outline, s.outline_color), (0, [0, 0, 0]), "bad values keep the defaults");
     }
 

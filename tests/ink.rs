@@ -137,12 +137,24 @@ fn arrays_and_buffers_are_outlined() {
 }
 
 #[test]
+fn the_hull_method_outlines_lists_and_arrays_within_the_same_bounds() {
+    for draw in ["list", "list_scaled", "arrays", "vbo"] {
+        check_sphere(&format!("hull-{draw}"), ",outline-method=hull", &[("SCENE_DRAW", draw)], 2);
+    }
+    // Immediate mode keeps lines under the hull setting (its normals are not kept).
+    check_sphere("hull-immediate", ",outline-method=hull", &[("SCENE_DRAW", "immediate")], 2);
+}
+
+#[test]
 fn the_program_reads_back_its_own_state() {
     for draw in ["immediate", "list", "list_scaled", "arrays", "vbo"] {
         let stock = render("ink_sphere", W, W, None, &[("SCENE_DRAW", draw)]);
-        let inked = render("ink_sphere", W, W, Some(&config("", 2)), &[("SCENE_DRAW", draw)]);
         assert!(stock.stdout.starts_with("state "), "{}", stock.stdout);
-        assert_eq!(inked.stdout, stock.stdout, "{draw}");
+        for method in ["lines", "hull"] {
+            let set = config(&format!(",outline-method={method}"), 2);
+            let inked = render("ink_sphere", W, W, Some(&set), &[("SCENE_DRAW", draw)]);
+            assert_eq!(inked.stdout, stock.stdout, "{draw} {method}");
+        }
     }
 }
 

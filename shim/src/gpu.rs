@@ -31,6 +31,8 @@ pub struct Gpu {
     /// The ink program (`celgl::ink`) and its colour: None until first asked for, then the
     /// program, or None when it failed (logged once per colour).
     ink: Option<([u8; 3], Option<u32>)>,
+    /// The hull ink program, as `ink`, with its offset uniform's location.
+    ink_hull: Option<([u8; 3], Option<(u32, i32)>)>,
 }
 
 impl Gpu {
@@ -58,6 +60,7 @@ impl Gpu {
             has_unpack_buffer,
             programs: None,
             ink: None,
+            ink_hull: None,
         })
     }
 
@@ -83,7 +86,7 @@ impl Gpu {
             Some((_, Some(old))) => call!(glDeleteProgram(old)), // the colour changed (a reload)
             _ => {}
         }
-        let p = match crate::shader::build_ink(&self.glow, rgb) {
+        let p = match crate::shader::build_ink(&self.glow, rgb, false) {
             Ok(p) => Some(p.0.get()),
             Err(log) => {
                 crate::config::log(&format!("cannot build the ink program: {}", log.trim()));
@@ -91,6 +94,32 @@ impl Gpu {
             }
         };
         self.ink = Some((rgb, p));
+        p
+    }
+
+    /// The hull ink program of colour `rgb` and the location of its `u_offset`, as
+    /// [`Gpu::ink_program`].
+    pub fn ink_hull_program(&mut self, rgb: [u8; 3]) -> Option<(u32, i32)> {
+        if !self.glsl {
+            return None;
+        }
+        match self.ink_hull {
+            Some((c, p)) if c == rgb => return p,
+            Some((_, Some((old, _)))) => call!(glDeleteProgram(old)),
+            _ => {}
+        }
+        let p = match crate::shader::build_ink(&self.glow, rgb, true) {
+            Ok(p) => {
+                // SAFETY: a query of a linked program of this context.
+                let loc = unsafe { self.glow.get_uniform_location(p, "u_offset") }.map_or(-1, |l| l.0 as i32);
+                Some((p.0.get(), loc))
+            }
+            Err(log) => {
+                crate::config::log(&format!("cannot build the ink program: {}", log.trim()));
+                None
+            }
+        };
+        self.ink_hull = Some((rgb, p));
         p
     }
 

@@ -764,9 +764,21 @@ fn build(g: &glow::Context, v: &Variant, ramp_unit: u32, ramp_map: (f32, f32)) -
 /// are discarded: GL counts points and lines as front-facing, so a lit line or point inside a
 /// list or an array draw gets no ink, while the back faces drawn as lines (the outline) keep
 /// theirs.
-pub fn ink_sources(rgb: [u8; 3]) -> (String, String) {
+///
+/// The hull variant moves each vertex out along its normal's direction on the screen by
+/// `u_offset` (the width in clip units per pixel, x and y, scaled by w so it is in pixels at
+/// any distance): back faces then show as a band of that width beyond the silhouette.
+pub fn ink_sources(rgb: [u8; 3], hull: bool) -> (String, String) {
     let c = rgb.map(|x| x as f32 / 255.0);
-    let vs = "#version 120\nvoid main() {\n    gl_Position = ftransform();\n    gl_ClipVertex = gl_ModelViewMatrix * gl_Vertex;\n}\n".to_string();
+    let vs = if hull {
+        "#version 120\nuniform vec2 u_offset;\nvoid main() {\n    vec4 p = ftransform();\n    \
+         vec2 d = (gl_ProjectionMatrix * vec4(gl_NormalMatrix * gl_Normal, 0.0)).xy;\n    \
+         float l = length(d);\n    if (l > 0.0) p.xy += d / l * u_offset * p.w;\n    gl_Position = p;\n    \
+         gl_ClipVertex = gl_ModelViewMatrix * gl_Vertex;\n}\n"
+            .to_string()
+    } else {
+        "#version 120\nvoid main() {\n    gl_Position = ftransform();\n    gl_ClipVertex = gl_ModelViewMatrix * gl_Vertex;\n}\n".to_string()
+    };
     let fs = format!(
         "#version 120\nvoid main() {{\n    if (gl_FrontFacing) discard;\n    gl_FragColor = vec4({:?}, {:?}, {:?}, 1.0);\n}}\n",
         c[0], c[1], c[2]
@@ -775,8 +787,8 @@ pub fn ink_sources(rgb: [u8; 3]) -> (String, String) {
 }
 
 /// Builds the ink program of colour `rgb` (see [`ink_sources`]).
-pub fn build_ink(g: &glow::Context, rgb: [u8; 3]) -> Result<glow::NativeProgram, String> {
-    let (vs, fs) = ink_sources(rgb);
+pub fn build_ink(g: &glow::Context, rgb: [u8; 3], hull: bool) -> Result<glow::NativeProgram, String> {
+    let (vs, fs) = ink_sources(rgb, hull);
     // SAFETY: plain GL object creation on the current context; every object is checked and
     // deleted on failure.
     unsafe {
@@ -815,7 +827,7 @@ mod tests {
 
     #[test]
     fn the_ink_colour_is_a_constant_of_the_program() {
-        let (vs, fs) = ink_sources([255, 0, 51]);
+        let (vs, fs) = ink_sources([255, 0, 51], false);
         assert!(vs.contains("ftransform()") && vs.contains("gl_ClipVertex"), "{vs}");
         assert!(fs.contains("vec4(1.0, 0.0, 0.2, 1.0)") && fs.contains("gl_FrontFacing"), "{fs}");
     }

@@ -27,14 +27,16 @@ pub fn keep(kept: &mut Vec<[f32; 4]>, v: [f32; 4]) {
 pub struct Ink {
     /// The ink program (`crate::shader::build_ink`).
     pub program: u32,
-    /// The line width in pixels (`celgl::ink::line_width`).
+    /// The line width in pixels (`celgl::ink::line_width`), or the hull's offset.
     pub width: f32,
+    /// The hull method: the location of the program's offset uniform (else lines).
+    pub hull: Option<i32>,
 }
 
 impl Ink {
     /// The ink state for drawing again, until dropped.
     pub fn state(self, st: &GlState) -> InkState {
-        InkState::new(st, self.program, self.width)
+        InkState::new(st, self.program, self.width, self.hull)
     }
 
     /// An immediate-mode primitive again from its kept vertices (positions only: the ink

@@ -82,8 +82,9 @@ pub struct Draw {
     /// The program bound around a list or array draw, between `program_begin` and
     /// `program_end`.
     bound: Option<program::Binding>,
-    /// The outline width and colour (`outline`, `outline_color`); width 0: none.
-    outline: (u32, [u8; 3]),
+    /// The outline width, colour and method (`outline`, `outline-color`, `outline-method`);
+    /// width 0: none.
+    outline: (u32, [u8; 3], celgl::settings::OutlineMethod),
     /// The plan of the list or array draw in progress has an ink pass.
     ink_after: bool,
     /// The vertices of the immediate-mode primitive in progress on the program or CPU path,
@@ -127,7 +128,7 @@ impl Draw {
             gpu_failed: false,
             active: None,
             bound: None,
-            outline: (s.outline, s.outline_color),
+            outline: (s.outline, s.outline_color, s.outline_method),
             ink_after: false,
             ink_verts: None,
             cpu: cpu::CpuPath::default(),
@@ -196,7 +197,7 @@ impl Draw {
         let s = config::settings();
         self.settings = plan_settings(s);
         self.fault = s.fault;
-        self.outline = (s.outline, s.outline_color);
+        self.outline = (s.outline, s.outline_color, s.outline_method);
         let ramp = Ramp::new(s.style, s.threshold);
         if ramp != self.ramp {
             self.split = split::SplitPath::new(&ramp);
@@ -296,7 +297,7 @@ impl Draw {
         if !std::mem::take(&mut self.ink_after) {
             return None;
         }
-        let ink = self.ink()?;
+        let ink = self.ink(true)?;
         self.stats.inked += 1;
         Some(ink.state(st))
     }
@@ -307,10 +308,16 @@ impl Draw {
     }
 
     /// The ink program and width, the program built on first use; None where it cannot be.
-    fn ink(&mut self) -> Option<ink::Ink> {
-        let (width, rgb) = self.outline;
+    /// `driver_draw`: a list or array draw, which the hull method can take (the driver has
+    /// its normals); immediate mode is outlined with lines.
+    fn ink(&mut self, driver_draw: bool) -> Option<ink::Ink> {
+        let (width, rgb, method) = self.outline;
+        if driver_draw && method == celgl::settings::OutlineMethod::Hull {
+            let (program, loc) = self.gpu()?.ink_hull_program(rgb)?;
+            return Some(ink::Ink { program, width: width as f32, hull: Some(loc) });
+        }
         let program = self.gpu()?.ink_program(rgb)?;
-        Some(ink::Ink { program, width: celgl::ink::line_width(width) })
+        Some(ink::Ink { program, width: celgl::ink::line_width(width), hull: None })
     }
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin
@@ -327,7 +334,7 @@ impl Draw {
         let inked = p.passes.contains(&Pass::Ink);
         if p.path == Path::Split {
             self.given.clear();
-            let ink = if inked { self.ink() } else { None };
+            let ink = if inked { self.ink(false) } else { None };
             self.stats.inked += ink.is_some() as u64;
             self.active = Some(Active::Split(self.split.begin(st, mode, ink)));
             self.stats.immediate_split += 1;
@@ -401,7 +408,7 @@ impl Draw {
     /// if it has one: its vertices again under the ink state.
     fn ink_primitive(&mut self, st: &GlState) {
         let Some((mode, verts)) = self.ink_verts.take() else { return };
-        if let Some(ink) = self.ink() {
+        if let Some(ink) = self.ink(false) {
             ink.primitive(st, mode, &verts);
             self.stats.inked += 1;
         }

@@ -382,14 +382,20 @@ impl Drop for ReadBackDefaults {
     }
 }
 
-/// The state of the ink pass (`celgl::ink`): front faces culled, both faces as lines of the
-/// ink width, line stipple and smoothing off, the ink program bound. On drop the program's
-/// culling, polygon modes, line width, stipple and smoothing are put back and fixed function
-/// is current again (the program had no program of its own bound: the plan passes such draws
-/// through). Culling and polygon modes come from the model; the line state, which the model
-/// does not follow, is read from the driver.
+/// The state of the ink pass (`celgl::ink`): front faces culled, the ink program bound and,
+/// for lines, both faces as lines of the ink width with line stipple and smoothing off; for
+/// the hull, its offset set from the viewport. On drop the program's culling, polygon modes,
+/// line width, stipple and smoothing are put back and fixed function is current again (the
+/// program had no program of its own bound: the plan passes such draws through). Culling and
+/// polygon modes come from the model; the line state, which the model does not follow, is
+/// read from the driver.
 pub struct InkState {
     _culling: Culling,
+    /// What the lines changed (None for the hull).
+    lines: Option<LineState>,
+}
+
+struct LineState {
     polygon_mode: [u32; 2],
     line_width: f32,
     stipple: bool,
@@ -397,10 +403,19 @@ pub struct InkState {
 }
 
 impl InkState {
-    /// Sets the ink state with `program` bound and lines `width` pixels wide.
-    pub fn new(st: &GlState, program: u32, width: f32) -> InkState {
+    /// Sets the ink state with `program` bound: lines `width` pixels wide, or (`hull`: the
+    /// location of its offset uniform) faces pushed out `width` pixels.
+    pub fn new(st: &GlState, program: u32, width: f32, hull: Option<i32>) -> InkState {
         let culling = Culling::new(st);
         culling.cull(e::FRONT);
+        call!(glUseProgram(program));
+        if let Some(loc) = hull {
+            let mut vp = [0i32; 4];
+            call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
+            let per = |n: i32| if n > 0 { 2.0 * width / n as f32 } else { 0.0 };
+            call!(glUniform2f(loc, per(vp[2]), per(vp[3])));
+            return InkState { _culling: culling, lines: None };
+        }
         call!(glPolygonMode(e::FRONT_AND_BACK, e::LINE));
         let mut line_width = 1.0f32;
         call!(glGetFloatv(e::LINE_WIDTH, &mut line_width));
@@ -414,26 +429,27 @@ impl InkState {
             on != 0
         };
         let (stipple, smooth) = (enabled(e::LINE_STIPPLE), enabled(e::LINE_SMOOTH));
-        call!(glUseProgram(program));
-        InkState { _culling: culling, polygon_mode: st.polygon_mode, line_width, stipple, smooth }
+        let lines = LineState { polygon_mode: st.polygon_mode, line_width, stipple, smooth };
+        InkState { _culling: culling, lines: Some(lines) }
     }
 }
 
 impl Drop for InkState {
     fn drop(&mut self) {
         call!(glUseProgram(0));
-        let [front, back] = self.polygon_mode;
+        let Some(l) = self.lines.as_ref() else { return };
+        let [front, back] = l.polygon_mode;
         if front == back {
             call!(glPolygonMode(e::FRONT_AND_BACK, front));
         } else {
             call!(glPolygonMode(e::FRONT, front));
             call!(glPolygonMode(e::BACK, back));
         }
-        call!(glLineWidth(self.line_width));
-        if self.stipple {
+        call!(glLineWidth(l.line_width));
+        if l.stipple {
             call!(glEnable(e::LINE_STIPPLE));
         }
-        if self.smooth {
+        if l.smooth {
             call!(glEnable(e::LINE_SMOOTH));
         }
     }
