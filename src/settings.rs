@@ -656,12 +656,12 @@ mod tests {
             assert!(m.contains("for outline-color (valid: six hex digits RRGGBB"), "{m}");
         }
         assert!(e.iter().all(|m| !m.to_string().contains('\n')));
+        assert_eq!((s.outline, s.outline_color), (0, [0, 0, 0]), "bad values keep the defaults");
         let (s, e) = load_list("outline-method=hull");
         assert!(e.is_empty() && s.outline_method == OutlineMethod::Hull, "{e:?}");
         let (s, e) = load_list("outline-method=fur");
         assert!(e[0].to_string().contains("for outline-method (valid: lines, hull)"), "{e:?}");
         assert_eq!(s.outline_method, OutlineMethod::Lines, "lines by default");
-        assert_eq!((s.outline, s.outline_color), (0, [0, 0, 0]), "bad values keep the defaults");
     }
 
     #[test]

@@ -13,6 +13,9 @@ use std::collections::{HashMap, HashSet};
 /// program animating its material colours cannot grow memory without bound.
 const MAX_RAMPS: usize = 4096;
 
+/// The hull ink program and the location of its offset uniform.
+type HullProgram = (u32, i32);
+
 /// A context's ramp textures and what it learned about the driver.
 pub struct Gpu {
     glow: glow::Context,
@@ -32,7 +35,7 @@ pub struct Gpu {
     /// program, or None when it failed (logged once per colour).
     ink: Option<([u8; 3], Option<u32>)>,
     /// The hull ink program, as `ink`, with its offset uniform's location.
-    ink_hull: Option<([u8; 3], Option<(u32, i32)>)>,
+    ink_hull: Option<([u8; 3], Option<HullProgram>)>,
 }
 
 impl Gpu {
@@ -99,7 +102,7 @@ impl Gpu {
 
     /// The hull ink program of colour `rgb` and the location of its `u_offset`, as
     /// [`Gpu::ink_program`].
-    pub fn ink_hull_program(&mut self, rgb: [u8; 3]) -> Option<(u32, i32)> {
+    pub fn ink_hull_program(&mut self, rgb: [u8; 3]) -> Option<HullProgram> {
         if !self.glsl {
             return None;
         }
