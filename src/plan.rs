@@ -10,10 +10,10 @@
 //! |---|---|---|---|
 //! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
 //! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
-//! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal | [`Path::Split`] |
+//! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal; no specular highlight to draw (`specular=on` with a specular light and material) | [`Path::Split`] |
 //! | immediate | pixel; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
-//! | immediate | vertex; split or auto where split does not apply | several lights, or an attenuated or spot light, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
+//! | immediate | vertex; split or auto where split does not apply | several lights, an attenuated or spot light, or a specular highlight to draw, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
 //! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (weights untextured; per-material ramp textured, where the program cannot) |
 //! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
@@ -99,11 +99,28 @@ pub struct PlanSettings {
     pub arrays: bool,
     /// `outline` above 0: lit polygons get an ink pass.
     pub outline: bool,
+    /// `specular=on`: immediate-mode draws whose lights and material have a specular colour
+    /// take the toon program, which draws the highlights.
+    pub specular: bool,
+    /// `border=W` above 0: smoothed borders, which the split path's flat pieces cannot draw
+    /// (immediate mode then takes the per-vertex ramp, or the program per pixel).
+    pub smooth: bool,
+    /// `immediate=program`: auto mode draws immediate-mode primitives with the toon program
+    /// per vertex (the vertices go to the driver untouched) instead of splitting them.
+    pub immediate_program: bool,
 }
 
 impl From<&crate::settings::Settings> for PlanSettings {
     fn from(s: &crate::settings::Settings) -> PlanSettings {
-        PlanSettings { mode: s.mode, lists: s.lists, arrays: s.arrays, outline: s.outline > 0 }
+        PlanSettings {
+            mode: s.mode,
+            lists: s.lists,
+            arrays: s.arrays,
+            specular: s.specular,
+            smooth: s.border > 0.0,
+            immediate_program: s.immediate_program,
+            outline: s.outline > 0,
+        }
     }
 }
 
@@ -292,7 +309,13 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         if st.program != 0 {
             return No(Stock::Pass(PassReason::ProgramShader));
         }
-        if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) && st.shade_model != gl::FLAT {
+        let auto_split = s.mode == Mode::Split || (s.mode == Mode::Auto && !s.immediate_program);
+        if auto_split
+            && !s.smooth
+            && splittable(st)
+            && st.shade_model != gl::FLAT
+            && !(s.specular && crate::toon::has_specular(&st.lighting))
+        {
             return split_plan(s, passes(s, st, kind, &mut facts));
         }
     }
@@ -332,12 +355,16 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             // texture (the CPU ramp's per-material texture would keep the material of glBegin
             // where a glMaterial or a tracked glColor changes it inside the primitive): the
             // program.
-            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT || textured {
+            let program_first = s.mode == Mode::Auto && s.immediate_program;
+            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT || textured || program_first {
                 match program_unit(st, &key, d) {
                     Ok(unit) => {
                         let path = Path::Program { per_pixel, flat, vertex_material };
                         let note = match () {
                             _ if s.mode == Mode::Pixel || st.normal_array => None,
+                            _ if program_first => {
+                                Some("auto (immediate=program): immediate mode takes the toon program, per vertex")
+                            }
                             _ if st.shade_model == gl::FLAT => {
                                 Some("flat-shaded immediate mode takes the toon program, per vertex")
                             }
@@ -351,15 +378,16 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     Err(why) if st.normal_array || s.mode == Mode::Pixel => return No(Stock::Pass(why)),
                     Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
                 }
-                if matches!(s.mode, Mode::Split | Mode::Auto) && splittable(st) {
+                let auto_split = s.mode == Mode::Split || (s.mode == Mode::Auto && !s.immediate_program);
+                if auto_split && !s.smooth && splittable(st) {
                     return split_plan(s, passes);
                 }
             }
             // The CPU ramp has one coordinate per vertex: several lights' bands, or a light
             // whose factor varies, take the program where the driver has one (without, the CPU
             // ramp follows the best-lit light, unattenuated).
-            if let Some(unit) = per_light_program_unit(st, &key, d) {
-                let note = Some("several lights, or an attenuated or spot light: immediate mode takes the toon program, which gives each light its band");
+            if let Some(unit) = per_light_program_unit(st, &key, d, s.specular) {
+                let note = Some("several lights, an attenuated or spot light, or specular highlights: immediate mode takes the toon program, which gives each light its band and highlight");
                 return shade(
                     Path::Program { per_pixel, flat, vertex_material },
                     Some(unit),
@@ -404,8 +432,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
 /// coordinate and the program can shade the draw. Out of line: it keeps [`plan`] as small as
 /// before for the draws it does not concern (the split path's glBegin).
 #[inline(never)]
-fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>) -> Option<u32> {
-    if crate::toon::needs_per_light(&st.lighting) {
+fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>, specular: bool) -> Option<u32> {
+    if crate::toon::needs_per_light(&st.lighting) || (specular && crate::toon::has_specular(&st.lighting)) {
         program_unit(st, key, d).ok()
     } else {
         None
@@ -467,7 +495,15 @@ mod tests {
     const GOOD: Driver = Driver { multitexture: true, max_units: 8, glsl: true };
 
     fn settings(mode: Mode) -> PlanSettings {
-        PlanSettings { mode, lists: true, arrays: true, outline: false }
+        PlanSettings {
+            mode,
+            lists: true,
+            arrays: true,
+            specular: false,
+            smooth: false,
+            immediate_program: false,
+            outline: false,
+        }
     }
 
     fn lit() -> GlState {
@@ -795,7 +831,15 @@ mod tests {
 
     #[test]
     fn lists_and_arrays_switched_off_are_stock_silently() {
-        let off = PlanSettings { mode: Mode::Auto, lists: false, arrays: false, outline: false };
+        let off = PlanSettings {
+            mode: Mode::Auto,
+            lists: false,
+            arrays: false,
+            specular: false,
+            smooth: false,
+            immediate_program: false,
+            outline: false,
+        };
         for k in [
             LIST,
             DrawKind::List { uniform: false, flat: false, vertex_material: false, repeatable: true },
@@ -861,5 +905,44 @@ mod tests {
         ] {
             assert!(!r.text().is_empty());
         }
+    }
+
+    #[test]
+    fn specular_highlights_take_immediate_mode_to_the_program_only_where_they_show() {
+        let spec = |mode| PlanSettings { specular: true, ..settings(mode) };
+        let mut st = lit();
+        // LIGHT0's specular is white by default; the material's is black: nothing to draw.
+        for m in [Mode::Auto, Mode::Split] {
+            assert_eq!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Split);
+        }
+        assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(GOOD))), Path::CpuRamp { .. }));
+        st.material(gl::FRONT, gl::SPECULAR, &[0.5, 0.5, 0.5, 1.0]);
+        for m in [Mode::Auto, Mode::Split, Mode::Vertex] {
+            assert!(
+                matches!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Program { per_pixel: false, .. }),
+                "{m:?}"
+            );
+            // Off (the default), the path is as before.
+            assert!(!matches!(path(plan(settings(m), &st, TRI, || Some(GOOD))), Path::Program { .. }), "{m:?}");
+        }
+        // Without GLSL the highlight cannot be drawn: the path it had.
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
+        // A light without specular: nothing to draw.
+        st.light(gl::LIGHT0, gl::SPECULAR, &[0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(path(plan(spec(Mode::Auto), &st, TRI, || Some(GOOD))), Path::Split);
+    }
+
+    #[test]
+    fn smoothed_borders_take_immediate_mode_off_the_split_path() {
+        let smooth = |mode| PlanSettings { smooth: true, ..settings(mode) };
+        for m in [Mode::Auto, Mode::Split, Mode::Vertex] {
+            assert!(matches!(path(plan(smooth(m), &lit(), TRI, || Some(GOOD))), Path::CpuRamp { .. }), "{m:?}");
+        }
+        assert!(matches!(
+            path(plan(smooth(Mode::Pixel), &lit(), TRI, || Some(GOOD))),
+            Path::Program { per_pixel: true, .. }
+        ));
+        assert_eq!(path(plan(settings(Mode::Auto), &lit(), TRI, || Some(GOOD))), Path::Split);
     }
 }

@@ -212,6 +212,7 @@ struct SavedAttrib {
     depth_test: bool,
     color_sum: bool,
     fog: bool,
+    blend: bool,
     fog_mode: GLenum,
     fog_coord: bool,
 }
@@ -247,6 +248,8 @@ pub struct GlState {
     pub color_epoch: u64,
     /// GL_FOG enable.
     pub fog: bool,
+    /// GL_BLEND enable (not used for shading: for the census of what a program uses).
+    pub blend: bool,
     /// GL_FOG_MODE (GL_EXP by default).
     pub fog_mode: GLenum,
     /// GL_FOG_COORD_SRC is GL_FOG_COORD (not the fragment depth).
@@ -290,6 +293,7 @@ impl Default for GlState {
             list_mode: None,
             color_epoch: 0,
             fog: false,
+            blend: false,
             fog_mode: gl::EXP,
             fog_coord: false,
             program: 0,
@@ -348,6 +352,7 @@ impl GlState {
             gl::DEPTH_TEST => self.depth_test = on,
             gl::COLOR_SUM => self.color_sum = on,
             gl::FOG => self.fog = on,
+            gl::BLEND => self.blend = on,
             c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => {
                 self.units[self.active_texture].texgen[(c - gl::TEXTURE_GEN_S) as usize] = on
             }
@@ -561,6 +566,7 @@ impl GlState {
             depth_test: self.depth_test,
             color_sum: self.color_sum,
             fog: self.fog,
+            blend: self.blend,
             fog_mode: self.fog_mode,
             fog_coord: self.fog_coord,
         });
@@ -600,6 +606,9 @@ impl GlState {
         }
         if m & (gl::ENABLE_BIT | gl::DEPTH_BUFFER_BIT) != 0 {
             self.depth_test = s.depth_test;
+        }
+        if m & (gl::ENABLE_BIT | gl::COLOR_BUFFER_BIT) != 0 {
+            self.blend = s.blend;
         }
         if m & gl::ENABLE_BIT != 0 {
             self.cull_face = s.cull_face;
@@ -755,6 +764,18 @@ mod tests {
 
     fn close(a: Vec4, b: Vec4) -> bool {
         (a - b).abs().max_element() < 1e-5
+    }
+
+    #[test]
+    fn blend_is_saved_by_the_enable_and_colour_buffer_groups_only() {
+        for (mask, kept) in [(gl::ENABLE_BIT, true), (gl::COLOR_BUFFER_BIT, true), (gl::LIGHTING_BIT, false)] {
+            let mut s = GlState::default();
+            s.set_enabled(gl::BLEND, true);
+            s.push_attrib(mask);
+            s.set_enabled(gl::BLEND, false);
+            s.pop_attrib();
+            assert_eq!(s.blend, kept, "mask {mask:#x}");
+        }
     }
 
     #[test]

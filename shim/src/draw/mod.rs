@@ -10,7 +10,7 @@
 
 mod cpu;
 pub mod ink;
-mod program;
+pub mod program;
 pub mod scope;
 pub mod split;
 
@@ -43,6 +43,22 @@ pub struct Stats {
 }
 
 impl Stats {
+    /// Adds another context's counts.
+    pub fn add(&mut self, o: &Stats) {
+        self.immediate_cpu += o.immediate_cpu;
+        self.immediate_split += o.immediate_split;
+        self.immediate_shader += o.immediate_shader;
+        self.lists += o.lists;
+        self.arrays += o.arrays;
+        self.inked += o.inked;
+        for &(why, n) in &o.passed {
+            match self.passed.iter_mut().find(|(w, _)| *w == why) {
+                Some((_, k)) => *k += n,
+                None => self.passed.push((why, n)),
+            }
+        }
+    }
+
     fn pass(&mut self, why: &'static str) {
         match self.passed.iter_mut().find(|(w, _)| *w == why) {
             Some((_, n)) => *n += 1,
@@ -90,6 +106,8 @@ pub struct Draw {
     /// The vertices of the immediate-mode primitive in progress on the program or CPU path,
     /// kept for its ink pass (None: it gets none).
     ink_verts: Option<(u32, Vec<[f32; 4]>)>,
+    /// The binding of the last program draw, kept for the next one (see `program::Kept`).
+    kept: Option<program::Kept>,
     cpu: cpu::CpuPath,
     split: split::SplitPath,
     /// Log lines said once.
@@ -110,6 +128,8 @@ pub struct Draw {
     given: Vec<Given>,
     /// What happened so far.
     pub stats: Stats,
+    /// What the program draws with (for `report=`).
+    pub census: crate::census::Census,
 }
 
 impl Draw {
@@ -117,7 +137,7 @@ impl Draw {
     pub fn new() -> Draw {
         let s = config::settings();
         let generation = config::generation();
-        let ramp = Ramp::new(s.style, s.threshold);
+        let ramp = Ramp::from_settings(s);
         Draw {
             settings: plan_settings(s),
             generation,
@@ -131,6 +151,7 @@ impl Draw {
             outline: (s.outline, s.outline_color, s.outline_method),
             ink_after: false,
             ink_verts: None,
+            kept: None,
             cpu: cpu::CpuPath::default(),
             said: Default::default(),
             last_said: (0, 0),
@@ -138,6 +159,7 @@ impl Draw {
             inside: Default::default(),
             given: Vec::new(),
             stats: Stats::default(),
+            census: Default::default(),
         }
     }
 
@@ -154,9 +176,10 @@ impl Draw {
         matches!(self.active, Some(Active::Split(_)))
     }
 
-    /// Whether any shaded primitive is in progress.
-    pub fn in_primitive(&self) -> bool {
-        self.active.is_some()
+    /// Whether a shaded primitive in progress needs its vertices (the split and CPU paths
+    /// record or colour them; the program path's go to the driver untouched).
+    pub fn takes_vertices(&self) -> bool {
+        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_))) || self.ink_verts.is_some()
     }
 
     /// Logs a line once per context.
@@ -192,13 +215,14 @@ impl Draw {
     /// ramp, then the settings, the ramp and everything made from it (ramp textures, programs)
     /// made again from the new ones, lazily as draws need them.
     fn reconfigure(&mut self, st: &GlState) {
+        self.kept = None; // its ramp texture and program may go
         self.split.flush(st);
         self.generation = config::generation();
         let s = config::settings();
         self.settings = plan_settings(s);
         self.fault = s.fault;
         self.outline = (s.outline, s.outline_color, s.outline_method);
-        let ramp = Ramp::new(s.style, s.threshold);
+        let ramp = Ramp::from_settings(s);
         if ramp != self.ramp {
             self.split = split::SplitPath::new(&ramp);
             if let Some(g) = self.gpu.as_mut() {
@@ -225,6 +249,7 @@ impl Draw {
         if self.generation != config::generation() && self.active.is_none() && self.bound.is_none() {
             self.reconfigure(st);
         }
+        self.census.note(st, &kind);
         let settings = self.settings;
         let d = plan::plan(settings, st, kind, ShimFacts { draw: self, st });
         match d {
@@ -255,13 +280,14 @@ impl Draw {
         if self.active.is_some() || self.inside.is_inside() {
             return false;
         }
-        let Some(p) = self.decide(st, kind) else { return false };
-        if !matches!(p.path, Path::Program { .. }) {
+        let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
+        let Some(p) = p else {
+            self.kept = None; // the driver draws this as stock: fixed function
             return false;
-        }
+        };
         before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
-        match program::bind(gpu, &self.ramp, &p, st) {
+        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept) {
             Ok(b) => {
                 self.bound = Some(b);
                 self.ink_after = p.passes.contains(&Pass::Ink);
@@ -278,17 +304,28 @@ impl Draw {
         }
     }
 
-    /// Back to fixed function after a draw `program_begin` bound the program for. When the
-    /// plan has an ink pass, the ink state for drawing the same call again (`st`: the state
-    /// it was made in): the caller draws it while the guard lives.
+    /// After a draw `program_begin` bound the program for: the binding is kept for the next
+    /// draw (see `program::Kept`), unless the plan has an ink pass: then fixed function again,
+    /// and the ink state for drawing the same call again (`st`: the state after the draw); the
+    /// caller draws it while the guard lives.
     pub fn program_end(&mut self, st: &GlState) -> Option<scope::InkState> {
         self.program_end_bands();
         self.ink_again(st)
     }
 
-    /// The first half of `program_end`: back to fixed function.
+    /// The first half of `program_end`: the binding kept, or (an ink pass follows) dropped.
     pub fn program_end_bands(&mut self) {
-        self.bound = None;
+        if self.ink_after {
+            self.bound = None;
+            self.kept = None;
+        } else {
+            self.kept = self.bound.take().map(program::Kept::new);
+        }
+    }
+
+    /// Fixed function again now (a kept binding is unbound).
+    pub fn release_kept(&mut self) {
+        self.kept = None;
     }
 
     /// The second half of `program_end`: the ink state, if the plan has an ink pass (`st`:
@@ -330,7 +367,13 @@ impl Draw {
         if celgl::split::output_for(mode).is_some() {
             self.inside.enter(mode); // else GL_INVALID_ENUM: not inside
         }
-        let Some(p) = self.decide(st, DrawKind::Immediate(mode)) else { return false };
+        let Some(p) = self.decide(st, DrawKind::Immediate(mode)) else {
+            self.kept = None;
+            return false;
+        };
+        if !matches!(p.path, Path::Program { .. }) {
+            self.kept = None; // the split batch and the CPU ramp draw with fixed function
+        }
         let inked = p.passes.contains(&Pass::Ink);
         if p.path == Path::Split {
             self.given.clear();
@@ -345,7 +388,7 @@ impl Draw {
         self.ink_verts = inked.then(|| (mode, Vec::new()));
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
-            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st) {
+            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept) {
                 Ok(b) => {
                     self.active = Some(Active::Program(b));
                     self.stats.immediate_shader += 1;
@@ -421,8 +464,12 @@ impl Draw {
             None => false,
             Some(Active::Program(bound)) => {
                 crate::real::call!(glEnd());
-                drop(bound);
-                self.ink_primitive(st);
+                if self.ink_verts.is_some() {
+                    drop(bound); // fixed function for the ink pass
+                    self.ink_primitive(st);
+                } else {
+                    self.kept = Some(program::Kept::new(bound));
+                }
                 true
             }
             Some(Active::Split(p)) => {
@@ -469,8 +516,17 @@ impl Draw {
         self.inside.is_inside()
     }
 
-    /// Draws the split batch, if any (before anything that could observe it).
+    /// Draws the split batch, if any, and unbinds a kept program (before anything that could
+    /// observe either).
     pub fn flush(&mut self, st: &GlState) {
+        self.kept = None;
+        self.split.flush(st);
+    }
+
+    /// Draws the split batch, if any, keeping a kept program (before a call the program
+    /// follows through GL's built-in state: a matrix call, a list or array draw). The two
+    /// are never both there: a split primitive unbinds a kept program when it begins.
+    pub fn flush_batch(&mut self, st: &GlState) {
         self.split.flush(st);
     }
 
@@ -537,6 +593,7 @@ impl Draw {
         self.bound = None;
         self.ink_after = false;
         self.ink_verts = None;
+        self.kept = None;
         self.split.drop_batch();
     }
 
@@ -546,6 +603,9 @@ impl Draw {
         self.inside.leave();
         std::mem::forget(self.active.take());
         std::mem::forget(self.bound.take());
+        if let Some(k) = self.kept.take() {
+            k.forget();
+        }
         self.split.drop_batch();
     }
 }
