@@ -120,6 +120,8 @@ fn immediate_mode_split_path_outlines_the_silhouette() {
 fn immediate_mode_cpu_ramp_and_program_paths_outline_the_silhouette() {
     check_sphere("immediate-vertex", ",mode=vertex", &[("SCENE_DRAW", "immediate")], 2);
     check_sphere("immediate-pixel", ",mode=pixel", &[("SCENE_DRAW", "immediate")], 2);
+    // immediate=program: the toon program per vertex under auto (its vertices kept for the ink).
+    check_sphere("immediate-program", ",immediate=program", &[("SCENE_DRAW", "immediate")], 2);
 }
 
 #[test]
