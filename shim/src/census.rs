@@ -114,7 +114,7 @@ mod tests {
         st.set_enabled(e::LIGHT0 + 2, true);
         st.set_enabled(e::BLEND, true);
         c.note(&st, &DrawKind::Arrays);
-        c.note(&st, &DrawKind::List { uniform: true, flat: false, vertex_material: false });
+        c.note(&st, &DrawKind::List { uniform: true, flat: false, vertex_material: false, repeatable: true });
         assert_eq!((c.immediate, c.lists, c.arrays), ([1, 0], [1, 1], [1, 1]));
         assert_eq!((c.blended, c.textured, c.max_lights), (2, 0, 2));
         let mut sum = Census::default();

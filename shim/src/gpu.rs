@@ -13,6 +13,9 @@ use std::collections::{HashMap, HashSet};
 /// program animating its material colours cannot grow memory without bound.
 const MAX_RAMPS: usize = 4096;
 
+/// The hull ink program and the location of its offset uniform.
+type HullProgram = (u32, i32);
+
 /// A context's ramp textures and what it learned about the driver.
 pub struct Gpu {
     glow: glow::Context,
@@ -28,6 +31,11 @@ pub struct Gpu {
     has_unpack_buffer: bool,
     /// The toon program: built on first use; Err once it failed (logged).
     programs: Option<ToonPrograms>,
+    /// The ink program (`celgl::ink`) and its colour: None until first asked for, then the
+    /// program, or None when it failed (logged once per colour).
+    ink: Option<([u8; 3], Option<u32>)>,
+    /// The hull ink program, as `ink`, with its offset uniform's location.
+    ink_hull: Option<([u8; 3], Option<HullProgram>)>,
 }
 
 impl Gpu {
@@ -54,6 +62,8 @@ impl Gpu {
             program_names: HashSet::new(),
             has_unpack_buffer,
             programs: None,
+            ink: None,
+            ink_hull: None,
         })
     }
 
@@ -66,6 +76,54 @@ impl Gpu {
         let glow = &self.glow;
         let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), RampGlsl::of(ramp)));
         progs.bind(glow, v)
+    }
+
+    /// The ink program of colour `rgb`, built on first use; None where the driver has no GLSL
+    /// or the program failed (logged once).
+    pub fn ink_program(&mut self, rgb: [u8; 3]) -> Option<u32> {
+        if !self.glsl {
+            return None;
+        }
+        match self.ink {
+            Some((c, p)) if c == rgb => return p,
+            Some((_, Some(old))) => call!(glDeleteProgram(old)), // the colour changed (a reload)
+            _ => {}
+        }
+        let p = match crate::shader::build_ink(&self.glow, rgb, false) {
+            Ok(p) => Some(p.0.get()),
+            Err(log) => {
+                crate::config::log(&format!("cannot build the ink program: {}", log.trim()));
+                None
+            }
+        };
+        self.ink = Some((rgb, p));
+        p
+    }
+
+    /// The hull ink program of colour `rgb` and the location of its `u_offset`, as
+    /// [`Gpu::ink_program`].
+    pub fn ink_hull_program(&mut self, rgb: [u8; 3]) -> Option<HullProgram> {
+        if !self.glsl {
+            return None;
+        }
+        match self.ink_hull {
+            Some((c, p)) if c == rgb => return p,
+            Some((_, Some((old, _)))) => call!(glDeleteProgram(old)),
+            _ => {}
+        }
+        let p = match crate::shader::build_ink(&self.glow, rgb, true) {
+            Ok(p) => {
+                // SAFETY: a query of a linked program of this context.
+                let loc = unsafe { self.glow.get_uniform_location(p, "u_offset") }.map_or(-1, |l| l.0 as i32);
+                Some((p.0.get(), loc))
+            }
+            Err(log) => {
+                crate::config::log(&format!("cannot build the ink program: {}", log.trim()));
+                None
+            }
+        };
+        self.ink_hull = Some((rgb, p));
+        p
     }
 
     /// The ramp texture of a material's shadow and lit colours, made and uploaded the first

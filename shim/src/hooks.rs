@@ -618,10 +618,10 @@ export!(
 /// state after the lists. The run is walked once (`DisplayLists::run`), so a glCallLists of
 /// many names costs one walk, one binding and one real call. With `whole_run`, a run whose
 /// draws do not share one key does nothing and returns false (the caller goes list by list).
-fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnce()) -> bool {
+fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn()) -> bool {
     let step = with_current(|c| {
-        if let Some(bound) = call_summarised(c, names) {
-            return Some((bound, None)); // the model replays the list in place afterwards
+        if let Some((bound, m0)) = call_summarised(c, names) {
+            return Some((bound, None, m0)); // the model replays the list in place afterwards
         }
         if !c.state.compiling_only() {
             let run = c.lists().run(names.iter(), &c.state);
@@ -629,32 +629,38 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
                 return None;
             }
             record_calls(c, names);
+            let (repeatable, m0) = repeatable(c, names);
             let bound = match &run.first {
                 Some(first) => c.draw.program_begin(
                     first,
-                    DrawKind::List { uniform: run.uniform, flat: run.flat, vertex_material: run.vertex_material },
+                    DrawKind::List {
+                        uniform: run.uniform,
+                        flat: run.flat,
+                        vertex_material: run.vertex_material,
+                        repeatable,
+                    },
                 ),
                 None => false,
             };
-            return Some((bound, run.after));
+            return Some((bound, run.after, m0));
         }
         record_calls(c, names);
-        Some((false, None))
+        Some((false, None, None))
     });
-    if matches!(step, Some(Some((false, _)))) {
+    if matches!(step, Some(Some((false, _, _)))) {
         // Drawn as stock (or compiled): a toon program kept from an earlier draw must not
         // shade it.
         with_current(|c| c.draw.release_kept());
     }
-    let (bound, after) = match step {
+    let (bound, after, m0) = match step {
         Some(None) => return false,
         Some(Some(s)) => s,
-        None => (false, None),
+        None => (false, None, None),
     };
     real();
-    with_current(|c| {
+    let ink = with_current(|c| {
         if bound {
-            c.draw.program_end();
+            c.draw.program_end_bands();
         }
         if replay && !c.state.compiling_only() {
             match after {
@@ -668,28 +674,65 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl FnOnc
                 }
             }
         }
-    });
+        // The ink pass, if the plan has one, set up from the state after the lists (what the
+        // driver has now, and what the ink state's guards put back).
+        if bound {
+            c.draw.ink_again(&c.state)
+        } else {
+            None
+        }
+    })
+    .flatten();
+    if let Some(_ink) = ink {
+        // The lists' state effects run twice in the driver, harmlessly (`repeatable`).
+        let _from = m0.map(crate::draw::scope::ModelviewAgain::load);
+        real();
+    }
     true
+}
+
+/// Whether the lists can be called a second time for their outline (`celgl::ink::repeatable`),
+/// and the modelview matrix to call them with when they move it themselves (read from the
+/// driver before the first call); only looked at where outlines are on. The second call then
+/// needs one free place on the modelview stack.
+fn repeatable(c: &crate::context::Context, names: &ListNames) -> (bool, Option<[f32; 16]>) {
+    use celgl::ink::Repeat;
+    if !c.draw.outlines() {
+        return (false, None);
+    }
+    let lists = c.lists();
+    match celgl::ink::repeatable(names.iter(), c.state.transform.matrix_mode, &|l| lists.ops(l)) {
+        Repeat::No => (false, None),
+        Repeat::AsTheyAre => (true, None),
+        Repeat::FromTheModelview if c.state.modelview.depth() < gl::MAX_MODELVIEW_STACK_DEPTH => {
+            let mut m = [0f32; 16];
+            call!(glGetFloatv(gl::MODELVIEW_MATRIX, m.as_mut_ptr()));
+            (true, Some(m))
+        }
+        Repeat::FromTheModelview => (false, None),
+    }
 }
 
 /// A call of one list with a summary (`crate::lists::Summary`: it cannot change the shading
 /// key and calls no list), outside list compilation: the program is bound for it as the walk
 /// of `call_lists` would bind it, without the walk. Its first draw sees the state as it is now
 /// but for the shade model, which the summary gives. None: not such a call.
-fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option<bool> {
+fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option<(bool, Option<[f32; 16]>)> {
     if c.state.list_mode.is_some() || names.len() != 1 {
         return None;
     }
     let s = c.lists().summary(names.iter().next()?)?;
     if !s.draws {
-        return Some(false);
+        return Some((false, None));
     }
     let entry = c.state.shade_model;
     let flat = s.flat[(entry == gl::FLAT) as usize];
     c.state.shade_model = s.first_shade.unwrap_or(entry);
-    let bound = c.draw.program_begin(&c.state, DrawKind::List { uniform: true, flat, vertex_material: false });
+    let (repeatable, m0) = repeatable(c, names);
+    let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable };
+    let bound = c.draw.program_begin(&c.state, kind);
     c.state.shade_model = entry;
-    Some(bound)
+    Some((bound, m0))
 }
 
 /// While a list compiles, glCallList(s) inside it are recorded: a glCallList by its name, a
@@ -936,7 +979,7 @@ export!(
 
 /// Shades an array draw: the toon program around the real call. `before` runs only when the
 /// program is about to be bound.
-fn array_draw(before: impl FnOnce(), real: impl FnOnce()) {
+fn array_draw(before: impl FnOnce(), real: impl Fn()) {
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
             c.lists().record(StateOp::Draw);
@@ -945,7 +988,10 @@ fn array_draw(before: impl FnOnce(), real: impl FnOnce()) {
     }) == Some(true);
     real();
     if bound {
-        with_current(|c| c.draw.program_end());
+        // The ink pass, if the plan has one: the same draw again under the ink state.
+        if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
+            real();
+        }
     }
 }
 
@@ -1090,15 +1136,15 @@ export!(
 export!(
     keeps_program;
     fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
-        let clamped = std::cell::Cell::new(None);
+        let clamped = std::cell::RefCell::new(None);
         array_draw(
-            || clamped.set(clamped_indices(start, end, count, ty, indices)),
-            || match clamped.take() {
+            || *clamped.borrow_mut() = clamped_indices(start, end, count, ty, indices),
+            || match clamped.borrow().as_ref() {
                 Some(ix) => {
                     with_current(|c| {
                         c.draw.say_once("glDrawRangeElements with indices outside [start, end]: clamped into it")
                     });
-                    draw_clamped(mode, start, end, &ix);
+                    draw_clamped(mode, start, end, ix);
                 }
                 None => call!(glDrawRangeElements(mode, start, end, count, ty, indices)),
             },

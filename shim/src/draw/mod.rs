@@ -9,13 +9,14 @@
 //! once, from the settings, and handed to the executors that use it.
 
 mod cpu;
+pub mod ink;
 pub mod program;
 pub mod scope;
 pub mod split;
 
 use crate::config;
 use crate::gpu::Gpu;
-use celgl::plan::{self, Decision, DrawKind, Driver, PassReason, Path, Plan, PlanSettings, Stock};
+use celgl::plan::{self, Decision, DrawKind, Driver, Pass, PassReason, Path, Plan, PlanSettings, Stock};
 use celgl::ramp::Ramp;
 use celgl::shading::TexTarget;
 use celgl::state::GlState;
@@ -35,6 +36,8 @@ pub struct Stats {
     pub lists: u64,
     /// glDraw* shaded by the program.
     pub arrays: u64,
+    /// Draws outlined (an ink pass drawn; split primitives counted as they are outlined).
+    pub inked: u64,
     /// Lit draws passed through as stock, with the reason.
     pub passed: Vec<(&'static str, u64)>,
 }
@@ -47,6 +50,7 @@ impl Stats {
         self.immediate_shader += o.immediate_shader;
         self.lists += o.lists;
         self.arrays += o.arrays;
+        self.inked += o.inked;
         for &(why, n) in &o.passed {
             match self.passed.iter_mut().find(|(w, _)| *w == why) {
                 Some((_, k)) => *k += n,
@@ -94,6 +98,14 @@ pub struct Draw {
     /// The program bound around a list or array draw, between `program_begin` and
     /// `program_end`.
     bound: Option<program::Binding>,
+    /// The outline width, colour and method (`outline`, `outline-color`, `outline-method`);
+    /// width 0: none.
+    outline: (u32, [u8; 3], celgl::settings::OutlineMethod),
+    /// The plan of the list or array draw in progress has an ink pass.
+    ink_after: bool,
+    /// The vertices of the immediate-mode primitive in progress on the program or CPU path,
+    /// kept for its ink pass (None: it gets none).
+    ink_verts: Option<(u32, Vec<[f32; 4]>)>,
     /// The binding of the last program draw, kept for the next one (see `program::Kept`).
     kept: Option<program::Kept>,
     cpu: cpu::CpuPath,
@@ -136,6 +148,9 @@ impl Draw {
             gpu_failed: false,
             active: None,
             bound: None,
+            outline: (s.outline, s.outline_color, s.outline_method),
+            ink_after: false,
+            ink_verts: None,
             kept: None,
             cpu: cpu::CpuPath::default(),
             said: Default::default(),
@@ -164,7 +179,7 @@ impl Draw {
     /// Whether a shaded primitive in progress needs its vertices (the split and CPU paths
     /// record or colour them; the program path's go to the driver untouched).
     pub fn takes_vertices(&self) -> bool {
-        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_)))
+        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_))) || self.ink_verts.is_some()
     }
 
     /// Logs a line once per context.
@@ -206,6 +221,7 @@ impl Draw {
         let s = config::settings();
         self.settings = plan_settings(s);
         self.fault = s.fault;
+        self.outline = (s.outline, s.outline_color, s.outline_method);
         let ramp = Ramp::from_settings(s);
         if ramp != self.ramp {
             self.split = split::SplitPath::new(&ramp);
@@ -274,6 +290,7 @@ impl Draw {
         match program::bind(gpu, &self.ramp, &p, st, &mut self.kept) {
             Ok(b) => {
                 self.bound = Some(b);
+                self.ink_after = p.passes.contains(&Pass::Ink);
                 match kind {
                     DrawKind::List { .. } => self.stats.lists += 1,
                     _ => self.stats.arrays += 1,
@@ -288,14 +305,56 @@ impl Draw {
     }
 
     /// After a draw `program_begin` bound the program for: the binding is kept for the next
-    /// draw (see `program::Kept`).
-    pub fn program_end(&mut self) {
-        self.kept = self.bound.take().map(program::Kept::new);
+    /// draw (see `program::Kept`), unless the plan has an ink pass: then fixed function again,
+    /// and the ink state for drawing the same call again (`st`: the state after the draw); the
+    /// caller draws it while the guard lives.
+    pub fn program_end(&mut self, st: &GlState) -> Option<scope::InkState> {
+        self.program_end_bands();
+        self.ink_again(st)
+    }
+
+    /// The first half of `program_end`: the binding kept, or (an ink pass follows) dropped.
+    pub fn program_end_bands(&mut self) {
+        if self.ink_after {
+            self.bound = None;
+            self.kept = None;
+        } else {
+            self.kept = self.bound.take().map(program::Kept::new);
+        }
     }
 
     /// Fixed function again now (a kept binding is unbound).
     pub fn release_kept(&mut self) {
         self.kept = None;
+    }
+
+    /// The second half of `program_end`: the ink state, if the plan has an ink pass (`st`:
+    /// the state after the draw).
+    pub fn ink_again(&mut self, st: &GlState) -> Option<scope::InkState> {
+        if !std::mem::take(&mut self.ink_after) {
+            return None;
+        }
+        let ink = self.ink(true)?;
+        self.stats.inked += 1;
+        Some(ink.state(st))
+    }
+
+    /// Whether outlines are on (`outline` above 0).
+    pub fn outlines(&self) -> bool {
+        self.outline.0 > 0
+    }
+
+    /// The ink program and width, the program built on first use; None where it cannot be.
+    /// `driver_draw`: a list or array draw, which the hull method can take (the driver has
+    /// its normals); immediate mode is outlined with lines.
+    fn ink(&mut self, driver_draw: bool) -> Option<ink::Ink> {
+        let (width, rgb, method) = self.outline;
+        if driver_draw && method == celgl::settings::OutlineMethod::Hull {
+            let (program, loc) = self.gpu()?.ink_hull_program(rgb)?;
+            return Some(ink::Ink { program, width: width as f32, hull: Some(loc) });
+        }
+        let program = self.gpu()?.ink_program(rgb)?;
+        Some(ink::Ink { program, width: celgl::ink::line_width(width), hull: None })
     }
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin
@@ -315,14 +374,18 @@ impl Draw {
         if !matches!(p.path, Path::Program { .. }) {
             self.kept = None; // the split batch and the CPU ramp draw with fixed function
         }
+        let inked = p.passes.contains(&Pass::Ink);
         if p.path == Path::Split {
             self.given.clear();
-            self.active = Some(Active::Split(self.split.begin(st, mode)));
+            let ink = if inked { self.ink(false) } else { None };
+            self.stats.inked += ink.is_some() as u64;
+            self.active = Some(Active::Split(self.split.begin(st, mode, ink)));
             self.stats.immediate_split += 1;
             return true;
         }
         // Anything else draws now: the batch goes first.
         self.split.flush(st);
+        self.ink_verts = inked.then(|| (mode, Vec::new()));
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
             Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept) {
@@ -369,9 +432,28 @@ impl Draw {
             }
             Some(Active::Cpu(p)) => {
                 count_vertex(&mut self.vertices, self.fault);
+                if let Some((_, k)) = self.ink_verts.as_mut() {
+                    ink::keep(k, v);
+                }
                 self.cpu.vertex(p, &self.ramp, st, v)
             }
-            _ => false,
+            Some(Active::Program(_)) => {
+                if let Some((_, k)) = self.ink_verts.as_mut() {
+                    ink::keep(k, v);
+                }
+                false
+            }
+            None => false,
+        }
+    }
+
+    /// The ink pass of the immediate-mode primitive just ended on the program or CPU path,
+    /// if it has one: its vertices again under the ink state.
+    fn ink_primitive(&mut self, st: &GlState) {
+        let Some((mode, verts)) = self.ink_verts.take() else { return };
+        if let Some(ink) = self.ink(false) {
+            ink.primitive(st, mode, &verts);
+            self.stats.inked += 1;
         }
     }
 
@@ -382,7 +464,12 @@ impl Draw {
             None => false,
             Some(Active::Program(bound)) => {
                 crate::real::call!(glEnd());
-                self.kept = Some(program::Kept::new(bound));
+                if self.ink_verts.is_some() {
+                    drop(bound); // fixed function for the ink pass
+                    self.ink_primitive(st);
+                } else {
+                    self.kept = Some(program::Kept::new(bound));
+                }
                 true
             }
             Some(Active::Split(p)) => {
@@ -391,6 +478,7 @@ impl Draw {
             }
             Some(Active::Cpu(p)) => {
                 self.cpu.end(st, p);
+                self.ink_primitive(st);
                 true
             }
         }
@@ -446,6 +534,7 @@ impl Draw {
     /// the program began (its remaining vertices and its glEnd pass straight through, so the
     /// program sees no GL error), and return what to put back once that glEnd has run.
     pub fn abandon(&mut self, st: &GlState) -> Option<PendingRestore> {
+        self.ink_verts = None;
         match self.active.take()? {
             Active::Program(bound) => Some(PendingRestore { program: Some(bound), cpu: None }),
             Active::Split(p) => {
@@ -465,6 +554,8 @@ impl Draw {
     /// draws as stock from here; a two-sided CPU primitive goes on one-sided. True when the
     /// program is between glBegin and glEnd.
     pub fn hand_over(&mut self, st: &GlState) -> bool {
+        // The driver may now make vertices celgl does not see: no ink for this primitive.
+        self.ink_verts = None;
         match self.active.take() {
             Some(Active::Split(p)) => {
                 self.split.flush(st); // the primitives before this one keep their place
@@ -500,6 +591,8 @@ impl Draw {
     pub fn fail(&mut self) {
         self.inside.leave();
         self.bound = None;
+        self.ink_after = false;
+        self.ink_verts = None;
         self.kept = None;
         self.split.drop_batch();
     }

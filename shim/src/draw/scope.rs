@@ -396,3 +396,97 @@ impl Drop for ReadBackDefaults {
         }
     }
 }
+
+/// The state of the ink pass (`celgl::ink`): front faces culled, the ink program bound and,
+/// for lines, both faces as lines of the ink width with line stipple and smoothing off; for
+/// the hull, its offset set from the viewport. On drop the program's culling, polygon modes,
+/// line width, stipple and smoothing are put back and fixed function is current again (the
+/// program had no program of its own bound: the plan passes such draws through). Culling and
+/// polygon modes come from the model; the line state, which the model does not follow, is
+/// read from the driver.
+pub struct InkState {
+    _culling: Culling,
+    /// What the lines changed (None for the hull).
+    lines: Option<LineState>,
+}
+
+struct LineState {
+    polygon_mode: [u32; 2],
+    line_width: f32,
+    stipple: bool,
+    smooth: bool,
+}
+
+impl InkState {
+    /// Sets the ink state with `program` bound: lines `width` pixels wide, or (`hull`: the
+    /// location of its offset uniform) faces pushed out `width` pixels.
+    pub fn new(st: &GlState, program: u32, width: f32, hull: Option<i32>) -> InkState {
+        let culling = Culling::new(st);
+        culling.cull(e::FRONT);
+        call!(glUseProgram(program));
+        if let Some(loc) = hull {
+            let mut vp = [0i32; 4];
+            call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
+            let per = |n: i32| if n > 0 { 2.0 * width / n as f32 } else { 0.0 };
+            call!(glUniform2f(loc, per(vp[2]), per(vp[3])));
+            return InkState { _culling: culling, lines: None };
+        }
+        call!(glPolygonMode(e::FRONT_AND_BACK, e::LINE));
+        let mut line_width = 1.0f32;
+        call!(glGetFloatv(e::LINE_WIDTH, &mut line_width));
+        call!(glLineWidth(width));
+        let enabled = |cap: u32| {
+            let mut on = 0u8;
+            call!(glGetBooleanv(cap, &mut on));
+            if on != 0 {
+                call!(glDisable(cap));
+            }
+            on != 0
+        };
+        let (stipple, smooth) = (enabled(e::LINE_STIPPLE), enabled(e::LINE_SMOOTH));
+        let lines = LineState { polygon_mode: st.polygon_mode, line_width, stipple, smooth };
+        InkState { _culling: culling, lines: Some(lines) }
+    }
+}
+
+impl Drop for InkState {
+    fn drop(&mut self) {
+        call!(glUseProgram(0));
+        let Some(l) = self.lines.as_ref() else { return };
+        let [front, back] = l.polygon_mode;
+        if front == back {
+            call!(glPolygonMode(e::FRONT_AND_BACK, front));
+        } else {
+            call!(glPolygonMode(e::FRONT, front));
+            call!(glPolygonMode(e::BACK, back));
+        }
+        call!(glLineWidth(l.line_width));
+        if l.stipple {
+            call!(glEnable(e::LINE_STIPPLE));
+        }
+        if l.smooth {
+            call!(glEnable(e::LINE_SMOOTH));
+        }
+    }
+}
+
+/// The modelview matrix of a display list's first call loaded for its second (the ink
+/// pass's), on a place of its own on the modelview stack: the list moves the matrix itself
+/// (`celgl::ink::Repeat::FromTheModelview`), and the matrix it left is popped back on drop.
+/// The matrix mode is modelview (the list ends in it).
+pub struct ModelviewAgain(());
+
+impl ModelviewAgain {
+    /// Pushes the modelview stack and loads `m` (column-major, as glGetFloatv gives it).
+    pub fn load(m: [f32; 16]) -> ModelviewAgain {
+        call!(glPushMatrix());
+        call!(glLoadMatrixf(m.as_ptr()));
+        ModelviewAgain(())
+    }
+}
+
+impl Drop for ModelviewAgain {
+    fn drop(&mut self) {
+        call!(glPopMatrix());
+    }
+}

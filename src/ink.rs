@@ -1,0 +1,247 @@
+//! Ink outlines (silhouettes) drawn from the intercepted geometry: the lit geometry drawn a
+//! second time with its front faces culled and its back faces as wide lines in the ink colour.
+//! Where a back face meets a front face (the silhouette) half of each line lies outside the
+//! model and shows; the other half, and every other back-face line, lies behind the front
+//! surface and is hidden by the depth test. The plan asks for it as [`crate::plan::Pass::Ink`].
+//!
+//! A display list is outlined by calling it again. Its state effects then run twice in the
+//! driver: [`repeatable`] says whether that is harmless (every effect sets a value, so running
+//! it again gives the same state, and the second run's geometry sees the first run's
+//! transforms), and the model replays them once, as before.
+
+use crate::gl;
+use crate::ops::StateOp;
+
+/// The width of the lines drawn for an outline `outline` pixels wide outside the silhouette:
+/// the line is centred on the silhouette edge, so half of it shows.
+pub fn line_width(outline: u32) -> f32 {
+    2.0 * outline as f32
+}
+
+/// How deep nested lists are followed before a list counts as not repeatable.
+const MAX_NESTING: usize = 8;
+
+/// How many ops are looked at before a list counts as not repeatable (a list of more is
+/// outlined only if it is cheaper to look at than this).
+const MAX_OPS: usize = 1 << 16;
+
+/// Whether display lists can be called a second time for their outline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Repeat {
+    /// No: the second call would draw elsewhere or leave the driver's state otherwise.
+    No,
+    /// Yes, as they are.
+    AsTheyAre,
+    /// Yes, with the modelview matrix of the first call loaded for the second inside a
+    /// glPushMatrix/glPopMatrix of celgl's: the lists multiply or load the modelview matrix
+    /// outside a push of their own (xscreensaver's molecule scales at the start of its list),
+    /// which a plain second call would apply twice.
+    FromTheModelview,
+}
+
+impl Repeat {
+    /// Whether the lists can be called again at all.
+    pub fn possible(self) -> bool {
+        self != Repeat::No
+    }
+}
+
+/// Whether calling display lists a second time, right after the first call, can draw the same
+/// geometry under the same transforms and leave the driver's state as one call leaves it,
+/// with the ink state (culling, polygon mode, depth test, program) kept: matrix operations
+/// only inside a glPushMatrix/glPopMatrix pair of their own, or on the modelview matrix
+/// when the lists are called and end in modelview mode ([`Repeat::FromTheModelview`]); no
+/// culled face, polygon mode or program set, culling and the depth test not switched off; no attribute push left
+/// unbalanced; nested lists the same (glCallLists offsets depend on a list base the first call
+/// may change: no). `start_mode` is the matrix mode when the lists are called; `ops_of` gives
+/// a list's recorded ops (None: an empty or unknown list, which does nothing).
+pub fn repeatable<'a>(
+    lists: impl IntoIterator<Item = u32>,
+    start_mode: gl::GLenum,
+    ops_of: &impl Fn(u32) -> Option<&'a [StateOp]>,
+) -> Repeat {
+    let mut w =
+        Walk { start_mode, mode: start_mode, unit: 0, depths: Vec::new(), attrib: 0, budget: MAX_OPS, moves: false };
+    let ok = lists.into_iter().all(|l| w.list(l, 0, ops_of))
+        && w.depths.iter().all(|&(_, d)| d == 0)
+        && w.attrib == 0
+        && (!w.moves || w.mode == gl::MODELVIEW);
+    match (ok, w.moves) {
+        (false, _) => Repeat::No,
+        (true, false) => Repeat::AsTheyAre,
+        (true, true) => Repeat::FromTheModelview,
+    }
+}
+
+/// The walk of [`repeatable`].
+struct Walk {
+    start_mode: gl::GLenum,
+    mode: gl::GLenum,
+    /// The active texture unit relative to the call's (texture matrix stacks are per unit).
+    unit: u32,
+    /// Pushes not yet popped, per matrix stack (mode, unit).
+    depths: Vec<((gl::GLenum, u32), i32)>,
+    attrib: i32,
+    budget: usize,
+    /// The modelview matrix is multiplied or loaded outside a push of the lists' own.
+    moves: bool,
+}
+
+impl Walk {
+    fn depth(&mut self) -> &mut i32 {
+        let key = (self.mode, if self.mode == gl::TEXTURE { self.unit } else { 0 });
+        let i = match self.depths.iter().position(|&(k, _)| k == key) {
+            Some(i) => i,
+            None => {
+                self.depths.push((key, 0));
+                self.depths.len() - 1
+            }
+        };
+        &mut self.depths[i].1
+    }
+
+    fn list<'a>(&mut self, l: u32, nesting: usize, ops_of: &impl Fn(u32) -> Option<&'a [StateOp]>) -> bool {
+        let Some(ops) = ops_of(l) else { return true };
+        if nesting >= MAX_NESTING || ops.len() > self.budget {
+            return false;
+        }
+        self.budget -= ops.len();
+        for op in ops {
+            let ok = match *op {
+                StateOp::MatrixMode(m) => {
+                    self.mode = m;
+                    true
+                }
+                StateOp::ActiveTexture(u) => {
+                    // Relative to the unit active at the call: only equality matters.
+                    self.unit = u.wrapping_add(1);
+                    true
+                }
+                StateOp::PushMatrix => {
+                    *self.depth() += 1;
+                    true
+                }
+                StateOp::PopMatrix => {
+                    let d = self.depth();
+                    *d -= 1;
+                    *d >= 0
+                }
+                StateOp::LoadMatrix(_) | StateOp::MultMatrix(_) => {
+                    if *self.depth() > 0 {
+                        true
+                    } else {
+                        // The modelview stack the lists were called with: celgl can load its
+                        // matrix again for the second call.
+                        self.moves = true;
+                        self.mode == gl::MODELVIEW && self.start_mode == gl::MODELVIEW
+                    }
+                }
+                StateOp::PushAttrib(_) => {
+                    self.attrib += 1;
+                    true
+                }
+                StateOp::PopAttrib => {
+                    self.attrib -= 1;
+                    self.attrib >= 0
+                }
+                // Culling and the depth test switched on again change nothing the ink state
+                // needs (molecule enables culling in its list); off, the second call would
+                // draw every face's edges, or the hidden ones.
+                StateOp::Enable(cap, on) => on || ![gl::CULL_FACE, gl::DEPTH_TEST].contains(&cap),
+                StateOp::CullFace(_) | StateOp::PolygonMode(..) | StateOp::UseProgram(_) => false,
+                StateOp::CallListOffset(_) | StateOp::ListBase(_) => false,
+                StateOp::CallList(n) => self.list(n, nesting + 1, ops_of),
+                _ => true,
+            };
+            if !ok {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Mat4, Vec3};
+
+    fn check(lists: &[Vec<StateOp>], call: &[u32]) -> bool {
+        repeat(lists, call, gl::MODELVIEW) == Repeat::AsTheyAre
+    }
+
+    fn repeat(lists: &[Vec<StateOp>], call: &[u32], mode: gl::GLenum) -> Repeat {
+        let of = |l: u32| lists.get(l as usize).map(|v| v.as_slice());
+        repeatable(call.iter().copied(), mode, &of)
+    }
+
+    #[test]
+    fn lists_that_move_the_modelview_are_repeated_from_its_matrix() {
+        let m = Mat4::from_scale(Vec3::splat(0.9));
+        let scaled = vec![StateOp::MultMatrix(m), StateOp::Draw];
+        let loaded = vec![StateOp::LoadMatrix(m), StateOp::Draw];
+        let projection =
+            vec![StateOp::MatrixMode(gl::PROJECTION), StateOp::MultMatrix(m), StateOp::MatrixMode(gl::MODELVIEW)];
+        let ends_elsewhere = vec![StateOp::MultMatrix(m), StateOp::MatrixMode(gl::PROJECTION)];
+        let pops_below = vec![StateOp::MultMatrix(m), StateOp::PopMatrix];
+        let lists = vec![scaled, loaded, projection, ends_elsewhere, pops_below];
+        assert_eq!(repeat(&lists, &[0], gl::MODELVIEW), Repeat::FromTheModelview, "molecule's glScalef");
+        assert_eq!(repeat(&lists, &[1], gl::MODELVIEW), Repeat::FromTheModelview);
+        assert_eq!(repeat(&lists, &[0], gl::PROJECTION), Repeat::No, "called in another mode");
+        for l in 2..5 {
+            assert_eq!(repeat(&lists, &[l], gl::MODELVIEW), Repeat::No, "list {l}");
+        }
+        assert!(Repeat::FromTheModelview.possible() && Repeat::AsTheyAre.possible() && !Repeat::No.possible());
+    }
+
+    #[test]
+    fn set_only_lists_are_repeatable_relative_matrix_changes_are_not() {
+        let m = Mat4::from_translation(Vec3::X);
+        let gears = vec![StateOp::ShadeModel(gl::FLAT), StateOp::Normal(Vec3::Z), StateOp::Draw];
+        let pushed = vec![StateOp::PushMatrix, StateOp::MultMatrix(m), StateOp::Draw, StateOp::PopMatrix];
+        let moved = vec![StateOp::MultMatrix(m), StateOp::Draw];
+        let loaded = vec![StateOp::LoadMatrix(m), StateOp::Draw];
+        let unbalanced = vec![StateOp::PushMatrix, StateOp::Draw];
+        let popped = vec![StateOp::PopMatrix, StateOp::Draw];
+        let other_mode = vec![
+            StateOp::PushMatrix,
+            StateOp::MatrixMode(gl::PROJECTION),
+            StateOp::MultMatrix(m),
+            StateOp::MatrixMode(gl::MODELVIEW),
+            StateOp::PopMatrix,
+        ];
+        let culls = vec![StateOp::Enable(gl::CULL_FACE, false), StateOp::Draw];
+        let enables = vec![StateOp::Enable(gl::CULL_FACE, true), StateOp::Enable(gl::DEPTH_TEST, true), StateOp::Draw];
+        let faces = vec![StateOp::CullFace(gl::BACK), StateOp::Draw];
+        let textured = vec![StateOp::Enable(gl::TEXTURE_2D, true), StateOp::BindTexture(gl::TEXTURE_2D, 3)];
+        let lists = vec![gears, pushed, moved, loaded, unbalanced, popped, other_mode, culls, textured, enables, faces];
+        let wants = [true, true, false, false, false, false, false, false, true, true, false];
+        for (l, want) in wants.into_iter().enumerate() {
+            assert_eq!(check(&lists, &[l as u32]), want, "list {l}");
+        }
+        assert!(check(&lists, &[0, 1, 8, 99]), "a run of repeatable lists (99: unknown, draws nothing)");
+        assert!(!check(&lists, &[0, 2]));
+        // Nested: a list calling a repeatable one is; calling one that moves is not.
+        let nested =
+            vec![vec![StateOp::CallList(1)], pushed_list(m), vec![StateOp::CallList(3)], vec![StateOp::MultMatrix(m)]];
+        assert!(check(&nested, &[0]));
+        assert!(!check(&nested, &[2]));
+        // A list that calls itself is cut off at the nesting limit.
+        let selfish = vec![vec![StateOp::CallList(0)]];
+        assert!(!check(&selfish, &[0]));
+        // A push in one list popped by the next of the run balances.
+        let split = vec![vec![StateOp::PushMatrix, StateOp::MultMatrix(m)], vec![StateOp::PopMatrix]];
+        assert!(check(&split, &[0, 1]));
+        assert!(!check(&split, &[0]));
+    }
+
+    fn pushed_list(m: Mat4) -> Vec<StateOp> {
+        vec![StateOp::PushMatrix, StateOp::MultMatrix(m), StateOp::Draw, StateOp::PopMatrix]
+    }
+
+    #[test]
+    fn the_line_is_twice_the_outline() {
+        assert_eq!(line_width(0), 0.0);
+        assert_eq!(line_width(3), 6.0);
+    }
+}
