@@ -363,7 +363,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                         let note = match () {
                             _ if s.mode == Mode::Pixel || st.normal_array => None,
                             _ if program_first => {
-                                Some("auto (immediate=program): immediate mode takes the toon program, per vertex")
+                                Some("auto: long immediate-mode primitives (or immediate=program) take the toon program, per vertex")
                             }
                             _ if st.shade_model == gl::FLAT => {
                                 Some("flat-shaded immediate mode takes the toon program, per vertex")
@@ -378,8 +378,8 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     Err(why) if st.normal_array || s.mode == Mode::Pixel => return No(Stock::Pass(why)),
                     Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
                 }
-                let auto_split = s.mode == Mode::Split || (s.mode == Mode::Auto && !s.immediate_program);
-                if auto_split && !s.smooth && splittable(st) {
+                // No program for it: split where that can draw it (also under immediate=program).
+                if matches!(s.mode, Mode::Split | Mode::Auto) && !s.smooth && splittable(st) {
                     return split_plan(s, passes);
                 }
             }

@@ -20,7 +20,7 @@ fn program() -> &'static PathBuf {
         let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-kept");
         std::fs::create_dir_all(&dir).unwrap();
         let bin = dir.join("kept");
-        celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["OSMesa"]).unwrap_or_else(|e| panic!("{e}"));
+        celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["OSMesa", "m"]).unwrap_or_else(|e| panic!("{e}"));
         bin
     })
 }
@@ -78,4 +78,42 @@ fn a_kept_program_changes_no_draw_after_it() {
             assert_eq!(diff, 0, "{mode} {case}: {diff} pixels differ from the same draw made first");
         }
     }
+}
+
+/// mode=auto measures immediate-mode primitives: after a long one (600 vertices) the next goes
+/// to the toon program, per vertex, and says so in the log. Its pixels are the seed's two band
+/// colours, as the split one's: C_s = a_g a_m = 0.04 and C_i = C_s + d_m (GL's default ambient
+/// terms; material diffuse (0.8, 0.4, 0.2), light diffuse 1).
+#[test]
+fn auto_gives_long_primitives_to_the_program_in_the_seeds_colours() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("celgl-kept/long-{}.rgba", std::process::id()));
+    let run = Command::new(program())
+        .args(["long", "0", out.to_str().unwrap()])
+        .env("LD_PRELOAD", shim())
+        .env("CELGL_CONFIG", "mode=auto,log=stderr")
+        .env("XDG_CONFIG_HOME", env!("CARGO_TARGET_TMPDIR"))
+        .env_remove("CELGL_CONFIG_FILE")
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{log}");
+    assert!(log.contains("split into bands") && log.contains("long immediate-mode primitives"), "{log}");
+    let px = std::fs::read(&out).unwrap();
+    let _ = std::fs::remove_file(&out);
+    let to8 = |c: f64| (c * 255.0).round() as i32;
+    let cs = [to8(0.04); 3];
+    let ci = [to8(0.84), to8(0.44), to8(0.24)];
+    let near = |p: &[u8], c: [i32; 3]| p.iter().zip(c).all(|(&a, b)| (a as i32 - b).abs() <= 1);
+    let (mut lit, mut shadow) = (0, 0);
+    for y in 6..H - 6 {
+        for x in W / 2 + 3..W - 3 {
+            let p = &px[(y * W + x) * 4..(y * W + x) * 4 + 3];
+            match () {
+                _ if near(p, ci) => lit += 1,
+                _ if near(p, cs) => shadow += 1,
+                _ => panic!("pixel ({x}, {y}) = {p:?} is neither band colour {cs:?} nor {ci:?}"),
+            }
+        }
+    }
+    assert!(lit > 20 && shadow > 20, "both bands: {lit} lit, {shadow} shadow");
 }

@@ -7,6 +7,9 @@
  *   arrays_unlit  glDisable(GL_LIGHTING), glDrawArrays, glEnable(GL_LIGHTING)
  *   immediate   a lit glBegin/glEnd quad (celgl's split path: fixed function)
  *   translated  glTranslatef, then the lit list again (the kept program is reused)
+ *   long        a lit GL_TRIANGLE_STRIP of 600 vertices, twice over the same place (under
+ *               mode=auto celgl splits the first, and gives the second, after a long one,
+ *               to its toon program)
  *   gcc kept.c -o kept -lOSMesa
  */
 #include <GL/gl.h>
@@ -14,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <math.h>
 
 static void quad(float x0, float x1)
 {
@@ -74,6 +78,17 @@ int main(int argc, char **argv)
         glEnable(GL_LIGHTING);
     } else if (!strcmp(c, "immediate")) {
         quad(0.05f, 0.95f);
+    } else if (!strcmp(c, "long")) {
+        for (int k = 0; k < 2; k++) {
+            glBegin(GL_TRIANGLE_STRIP);
+            for (int i = 0; i < 300; i++) {
+                float x = 0.05f + 0.9f * i / 299.0f, a = -1.2f + 2.4f * i / 299.0f;
+                glNormal3f(sinf(a), 0.0f, cosf(a));
+                glVertex2f(x, -0.8f);
+                glVertex2f(x, 0.8f);
+            }
+            glEnd();
+        }
     } else if (!strcmp(c, "translated")) {
         glTranslatef(1.0f, 0.0f, 0.0f);
         glCallList(1);

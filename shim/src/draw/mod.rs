@@ -130,6 +130,38 @@ pub struct Draw {
     pub stats: Stats,
     /// What the program draws with (for `report=`).
     pub census: crate::census::Census,
+    /// Under mode=auto: long immediate-mode primitives to the toon program, short ones split.
+    imm: ImmChoice,
+    /// Vertices of the split primitive in progress.
+    prim_vertices: u32,
+}
+
+/// How mode=auto draws immediate mode, from what it measures: split primitives are counted, and
+/// after one of at least [`ImmChoice::LONG`] vertices the next [`ImmChoice::RUN`] primitives take
+/// the toon program (their vertices go to the driver untouched, uncounted), then one is split
+/// and measured again. Long primitives cost less in the program (no CPU work per vertex, and on
+/// llvmpipe the driver's own per-vertex work); short ones less split, where the batch draws many
+/// at once (measured in the benchmark: README, Measured).
+#[derive(Default)]
+struct ImmChoice {
+    program_left: u32,
+}
+
+impl ImmChoice {
+    const LONG: u32 = 256;
+    const RUN: u32 = 64;
+
+    fn take_program(&mut self) -> bool {
+        let p = self.program_left > 0;
+        self.program_left = self.program_left.saturating_sub(1);
+        p
+    }
+
+    fn measured(&mut self, vertices: u32) {
+        if vertices >= Self::LONG {
+            self.program_left = Self::RUN;
+        }
+    }
 }
 
 impl Draw {
@@ -160,6 +192,8 @@ impl Draw {
             given: Vec::new(),
             stats: Stats::default(),
             census: Default::default(),
+            imm: ImmChoice::default(),
+            prim_vertices: 0,
         }
     }
 
@@ -367,7 +401,14 @@ impl Draw {
         if celgl::split::output_for(mode).is_some() {
             self.inside.enter(mode); // else GL_INVALID_ENUM: not inside
         }
-        let Some(p) = self.decide(st, DrawKind::Immediate(mode)) else {
+        // mode=auto: a long primitive before this one takes the program for a while.
+        let program_first = self.settings.mode == celgl::settings::Mode::Auto
+            && !self.settings.immediate_program
+            && self.imm.take_program();
+        self.settings.immediate_program |= program_first;
+        let p = self.decide(st, DrawKind::Immediate(mode));
+        self.settings.immediate_program &= !program_first;
+        let Some(p) = p else {
             self.kept = None;
             return false;
         };
@@ -377,6 +418,7 @@ impl Draw {
         let inked = p.passes.contains(&Pass::Ink);
         if p.path == Path::Split {
             self.given.clear();
+            self.prim_vertices = 0;
             let ink = if inked { self.ink(false) } else { None };
             self.stats.inked += ink.is_some() as u64;
             self.active = Some(Active::Split(self.split.begin(st, mode, ink)));
@@ -423,6 +465,7 @@ impl Draw {
         match self.active.as_mut() {
             Some(Active::Split(p)) => {
                 count_vertex(&mut self.vertices, self.fault);
+                self.prim_vertices = self.prim_vertices.saturating_add(1);
                 if self.given.len() >= celgl::split::PrimStream::<celgl::split::Vtx>::CHUNK {
                     self.given.clear();
                 }
@@ -474,6 +517,7 @@ impl Draw {
             }
             Some(Active::Split(p)) => {
                 self.split.end(st, &p);
+                self.imm.measured(self.prim_vertices);
                 true
             }
             Some(Active::Cpu(p)) => {
