@@ -160,8 +160,11 @@ impl Variant {
         // shader computes them from GL's built-in light and material products, which the
         // driver sets per draw (a glMaterial between a list's draws included), and t is the
         // only thing the vertices hand on: on llvmpipe every vertex output costs per vertex
-        // and per fragment, the arithmetic little.
+        // and per fragment, the arithmetic little. Not for flat draws: their colours already
+        // travel in flat colour varyings, which cost the fragments nothing to interpolate, and
+        // computing them per fragment instead made glxgears (flat, fill-heavy) 1.4x slower.
         let lean = !self.vertex_material
+            && !self.flat
             && key.color_material.is_none()
             && !two
             && spec.is_none()
@@ -1242,11 +1245,11 @@ mod tests {
             vertex_material,
             specular: None,
         };
-        for flat in [false, true] {
-            let (vs, fs) = v(&st, flat, false).sources();
-            assert!(!vs.contains("v_cs") && !vs.contains("gl_FrontColor"), "lean vertex shader:\n{vs}");
-            assert!(fs.contains("gl_FrontLightProduct[0].diffuse"), "colours per fragment:\n{fs}");
-        }
+        let (vs, fs) = v(&st, false, false).sources();
+        assert!(!vs.contains("v_cs") && !vs.contains("gl_FrontColor"), "lean vertex shader:\n{vs}");
+        assert!(fs.contains("gl_FrontLightProduct[0].diffuse"), "colours per fragment:\n{fs}");
+        // Flat: the colours in the flat colour varyings, as before.
+        assert!(v(&st, true, false).sources().0.contains("gl_FrontSecondaryColor.gba = v_cs.rgb;"));
         // A material per vertex, colour material, a positional light: the colours per vertex.
         assert!(v(&st, false, true).sources().0.contains("v_cs ="));
         let mut cm = st.clone();
