@@ -280,11 +280,22 @@ impl Draw {
 
     /// The plan for a draw, with its pass-through counted and its note logged.
     fn decide(&mut self, st: &GlState, kind: DrawKind) -> Option<Plan> {
+        self.decide_with(st, kind, |s| s)
+    }
+
+    /// As `decide`, with the plan's settings for this draw adjusted by `adjust` (taken after a
+    /// reload has replaced them).
+    fn decide_with(
+        &mut self,
+        st: &GlState,
+        kind: DrawKind,
+        adjust: impl FnOnce(PlanSettings) -> PlanSettings,
+    ) -> Option<Plan> {
         if self.generation != config::generation() && self.active.is_none() && self.bound.is_none() {
             self.reconfigure(st);
         }
         self.census.note(st, &kind);
-        let settings = self.settings;
+        let settings = adjust(self.settings);
         let d = plan::plan(settings, st, kind, ShimFacts { draw: self, st });
         match d {
             Decision::Shade(p) => {
@@ -405,9 +416,10 @@ impl Draw {
         let program_first = self.settings.mode == celgl::settings::Mode::Auto
             && !self.settings.immediate_program
             && self.imm.take_program();
-        self.settings.immediate_program |= program_first;
-        let p = self.decide(st, DrawKind::Immediate(mode));
-        self.settings.immediate_program &= !program_first;
+        let p = self.decide_with(st, DrawKind::Immediate(mode), |mut s| {
+            s.immediate_program |= program_first;
+            s
+        });
         let Some(p) = p else {
             self.kept = None;
             return false;

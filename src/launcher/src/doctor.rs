@@ -3,12 +3,12 @@
 //! and what celgl did, see shim/src/census.rs), and prints what GL the program used, what
 //! celgl shaded by path, what it passed through and why, and the frame time against stock.
 
-use crate::procs::{catch_stop_signals, check_stop, own_group_dying_with_us, Group, Watchdog};
+use crate::procs::{catch_stop_signals, check_stop, Watchdog};
+use crate::shim_for;
 use crate::snap::Xvfb;
-use crate::{preload_env, shim_for};
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Command, ExitCode, Stdio};
+use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 /// A report as key -> values (a key such as `passed` may repeat).
@@ -47,16 +47,7 @@ fn one_run(
     check_stop()?;
     let mut sets = sets.to_vec();
     sets.push(format!("report={}", report.display()));
-    let mut cmd = Command::new(prog);
-    cmd.args(args)
-        .env("DISPLAY", display)
-        .envs(preload_env(&[shim], &sets))
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::inherit());
-    own_group_dying_with_us(&mut cmd, libc::SIGKILL);
-    let mut group =
-        Group::spawn(&mut cmd, watchdog, Duration::from_secs(2)).map_err(|e| format!("cannot run {prog}: {e}"))?;
+    let mut group = crate::snap::spawn_preloaded(watchdog, &[shim], prog, args, display, &sets)?;
     let t0 = Instant::now();
     let mut exited = None;
     while t0.elapsed().as_secs_f64() < secs {

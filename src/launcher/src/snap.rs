@@ -57,6 +57,29 @@ impl Drop for Xvfb<'_> {
     }
 }
 
+/// Starts `prog` on `display` with `preload` and the settings `sets`, in its own process group
+/// that ends with the launcher (and with the returned group when it is dropped); its output
+/// goes nowhere, its stdin is not the terminal's.
+pub fn spawn_preloaded<'w>(
+    watchdog: &'w Watchdog,
+    preload: &[&Path],
+    prog: &str,
+    args: &[String],
+    display: &str,
+    sets: &[String],
+) -> Result<Group<'w>, String> {
+    let mut cmd = Command::new(prog);
+    cmd.args(args)
+        .env("DISPLAY", display)
+        .envs(preload_env(preload, sets))
+        // Not in the terminal's foreground group: it must not read from the terminal.
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit());
+    own_group_dying_with_us(&mut cmd, libc::SIGKILL);
+    Group::spawn(&mut cmd, watchdog, Duration::from_secs(2)).map_err(|e| format!("cannot run {prog}: {e}"))
+}
+
 /// Runs `prog` with `preload` (the shim first) and the capture settings, in its own process
 /// group, until the capture report appears (or the timeout, or a stop signal), then ends the group. Returns
 /// the report text.
@@ -78,17 +101,7 @@ pub fn capture(
     sets.push(format!("capture_frame={frame}"));
     let report = PathBuf::from(format!("{}.txt", png.display()));
     let _ = std::fs::remove_file(&report);
-    let mut cmd = Command::new(prog);
-    cmd.args(args)
-        .env("DISPLAY", display)
-        .envs(preload_env(preload, &sets))
-        // Not in the terminal's foreground group: it must not read from the terminal.
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::inherit());
-    own_group_dying_with_us(&mut cmd, libc::SIGKILL);
-    let mut group =
-        Group::spawn(&mut cmd, watchdog, Duration::from_secs(2)).map_err(|e| format!("cannot run {prog}: {e}"))?;
+    let mut group = spawn_preloaded(watchdog, preload, prog, args, display, &sets)?;
     let t0 = Instant::now();
     loop {
         check_stop()?;
