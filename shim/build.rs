@@ -663,7 +663,7 @@ fn main() {
         writeln!(v, "    core::sync::atomic::AtomicPtr::new({} as *mut core::ffi::c_void),", hook_path(name)).unwrap();
     }
     writeln!(v, "];").unwrap();
-    writeln!(v, "\n/// The driver's function of every slot, for the hooks' forwarding (null until the first MakeCurrent, see `crate::real::slot_real`).").unwrap();
+    writeln!(v, "\n/// The driver's function of every slot, for the hooks' forwarding (null until `retarget` runs at the first MakeCurrent, or where the driver lacks it; see `crate::real::slot_real`).").unwrap();
     writeln!(v, "pub static REALS: [core::sync::atomic::AtomicPtr<core::ffi::c_void>; {}] = [const {{ core::sync::atomic::AtomicPtr::new(core::ptr::null_mut()) }}; {}];", slots.len(), slots.len()).unwrap();
     writeln!(v, "\n/// The slotted exports by name, in slot order, with whether each is a state call (`true`: the real function only under mode=off).").unwrap();
     writeln!(v, "pub const SLOT_NAMES: &[(&str, bool)] = &[").unwrap();
@@ -671,11 +671,12 @@ fn main() {
         writeln!(v, "    (\"{name}\", {}),", *kind == Slot::State).unwrap();
     }
     writeln!(v, "];").unwrap();
-    writeln!(v, "\n/// Points every slot at its hook, or at the driver's function (where it has one) for the slots that need no hook now: with `follow_real` the ones needed only while a context is followed, with `state_real` the state calls too.").unwrap();
+    writeln!(v, "\n/// Points every slot at its hook, or at the driver's function (where it has one) for the slots that need no hook now: with `follow_real` the ones needed only while a context is followed, with `state_real` the state calls too. Also fills `REALS`, the hooks' way to the driver.").unwrap();
     writeln!(v, "pub fn retarget(r: &crate::real::RealGl, follow_real: bool, state_real: bool) {{").unwrap();
     writeln!(v, "    use core::ffi::c_void;\n    let set = |i: usize, hook: *mut c_void, real: Option<*mut c_void>, to_real: bool| {{").unwrap();
     writeln!(v, "        let target = if to_real {{ real.unwrap_or(hook) }} else {{ hook }};").unwrap();
-    writeln!(v, "        SLOTS[i].store(target, core::sync::atomic::Ordering::Relaxed);\n    }};").unwrap();
+    writeln!(v, "        SLOTS[i].store(target, core::sync::atomic::Ordering::Relaxed);").unwrap();
+    writeln!(v, "        REALS[i].store(real.unwrap_or(core::ptr::null_mut()), core::sync::atomic::Ordering::Relaxed);\n    }};").unwrap();
     for (i, (name, kind)) in slots.iter().enumerate() {
         let flag = if *kind == Slot::State { "state_real" } else { "follow_real" };
         writeln!(v, "    set({i}, {} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});", hook_path(name))

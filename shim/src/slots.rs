@@ -55,3 +55,44 @@ pub fn track(start: bool) {
         apply(*armed);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::generated::{retarget, REALS, SLOTS, SLOT_NAMES};
+    use core::ffi::c_void;
+    use std::sync::atomic::Ordering;
+
+    extern "C" fn stand_in() {}
+
+    /// `retarget` gives the hooks their way to the driver (REALS) whichever way the slot points;
+    /// before this was filled, every forwarded call looked the driver's table up again.
+    #[test]
+    fn retarget_fills_the_hooks_way_to_the_driver() {
+        let fake = stand_in as *const c_void;
+        // SAFETY: the resolver returns null or one valid function address; the table is only
+        // compared, never called (its glNormal3f entry would not have the right signature).
+        let r =
+            unsafe { crate::real::RealGl::load(&mut |n| if n == c"glNormal3f" { fake } else { core::ptr::null() }) };
+        let i = SLOT_NAMES.iter().position(|(n, _)| *n == "glNormal3f").expect("glNormal3f is slotted");
+        let j = SLOT_NAMES.iter().position(|(n, _)| *n == "glVertex3f").expect("glVertex3f is slotted");
+        retarget(&r, false, false);
+        assert_eq!(
+            REALS[i].load(Ordering::Relaxed),
+            fake as *mut c_void,
+            "hooked slot: REALS holds the driver's function"
+        );
+        assert_ne!(
+            SLOTS[i].load(Ordering::Relaxed),
+            fake as *mut c_void,
+            "hooked slot: the trampoline goes to the hook"
+        );
+        assert!(REALS[j].load(Ordering::Relaxed).is_null(), "a function the driver lacks stays null");
+        retarget(&r, true, false);
+        assert_eq!(
+            SLOTS[i].load(Ordering::Relaxed),
+            fake as *mut c_void,
+            "followed-only slot, nothing followed: the driver's"
+        );
+        assert_eq!(REALS[i].load(Ordering::Relaxed), fake as *mut c_void);
+    }
+}
