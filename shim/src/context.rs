@@ -139,8 +139,10 @@ pub fn created(key: usize, share: usize) {
 static PARKED: Mutex<Option<HashMap<usize, Box<Context>>>> = Mutex::new(None);
 
 /// A thread's share of celgl: its current context and the hot hooks' state, in one
-/// thread-local so that a hook costs one thread-local lookup (a `__tls_get_addr` call in a
-/// preloaded library: Rust has no stable way to ask for the initial-exec model).
+/// thread-local so that a hook costs one thread-local lookup. Rust's thread-locals in a shared
+/// library are general-dynamic (a `__tls_get_addr` call each) and stable Rust cannot ask for
+/// the initial-exec model, so on x86-64 the hooks find this through [`ie`], an initial-exec
+/// pointer of celgl's own (two instructions), and fall back to the thread-local.
 ///
 /// The model belongs to the context, not the thread: a thread that exits with a context
 /// still current parks it, as MakeCurrent would, so the context made current elsewhere later
@@ -154,6 +156,7 @@ pub struct Thread {
 
 impl Drop for Thread {
     fn drop(&mut self) {
+        ie::set(core::ptr::null()); // from here on the hooks go the thread-local's way (gone)
         let Some(mut c) = self.slot.get_mut().take() else { return };
         if c.key == 0 {
             return; // never made current through a hooked MakeCurrent: nothing to find it by
@@ -190,10 +193,106 @@ thread_local! {
     };
 }
 
+/// Runs `f` on this thread's [`Thread`]; None while the thread-local is gone (thread exit).
+#[inline(always)]
+fn with_thread<R>(f: impl FnOnce(&Thread) -> R) -> Option<R> {
+    let p = ie::get();
+    if !p.is_null() {
+        // SAFETY: `ie` holds null or the address of this thread's THREAD, stored below while
+        // it was alive and cleared first thing in its destructor, so it is alive now; only
+        // shared references are made (its fields are Cells and a RefCell), on this thread.
+        return Some(f(unsafe { &*p }));
+    }
+    with_thread_slow(f)
+}
+
+/// [`with_thread`] the first time on a thread (or without the initial-exec pointer): through
+/// the thread-local, noting its address for the next call.
+#[cold]
+#[inline(never)]
+fn with_thread_slow<R>(f: impl FnOnce(&Thread) -> R) -> Option<R> {
+    THREAD
+        .try_with(|t| {
+            ie::set(t);
+            f(t)
+        })
+        .ok()
+}
+
 /// Runs `f` on this thread's hot-hook state; None while the thread-local is gone (thread exit).
 #[inline(always)]
 pub fn with_fast<R>(f: impl FnOnce(&Fast) -> R) -> Option<R> {
-    THREAD.try_with(|t| f(&t.fast)).ok()
+    with_thread(|t| f(&t.fast))
+}
+
+/// The thread's [`Thread`] address in an initial-exec thread-local of celgl's own, defined in
+/// assembly (stable Rust has no `#[thread_local]` static): read with one GOT load and one
+/// %fs-relative load. Initial-exec is valid for a library loaded at start-up (LD_PRELOAD, or
+/// linked): the dynamic linker gives it static TLS space; glibc's surplus covers these 8
+/// bytes if the library is ever dlopen()ed. Only this module touches the symbol (global for the
+/// other codegen units the accessors are inlined into, hidden: not exported from the library).
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+mod ie {
+    use super::Thread;
+
+    core::arch::global_asm!(
+        ".section .tbss,\"awT\",@nobits",
+        ".p2align 3",
+        ".globl celgl_ie_thread",
+        ".hidden celgl_ie_thread",
+        ".type celgl_ie_thread,@object",
+        ".size celgl_ie_thread,8",
+        "celgl_ie_thread:",
+        ".zero 8",
+        ".text",
+    );
+
+    /// This thread's pointer (null until [`set`]).
+    #[inline(always)]
+    pub fn get() -> *const Thread {
+        let p: *const Thread;
+        // SAFETY: reads the calling thread's 8-byte TLS slot defined above through its
+        // initial-exec offset (the linker's GOT entry): no writes, no stack, flags untouched.
+        unsafe {
+            core::arch::asm!(
+                "mov {p}, qword ptr [rip + celgl_ie_thread@GOTTPOFF]",
+                "mov {p}, qword ptr fs:[{p}]",
+                p = out(reg) p,
+                options(nostack, readonly, preserves_flags),
+            );
+        }
+        p
+    }
+
+    /// Sets this thread's pointer.
+    #[inline(always)]
+    pub fn set(t: *const Thread) {
+        // SAFETY: writes the calling thread's own 8-byte TLS slot defined above (initial-exec
+        // offset from the GOT); nothing else refers to it.
+        unsafe {
+            core::arch::asm!(
+                "mov {o}, qword ptr [rip + celgl_ie_thread@GOTTPOFF]",
+                "mov qword ptr fs:[{o}], {t}",
+                o = out(reg) _,
+                t = in(reg) t,
+                options(nostack, preserves_flags),
+            );
+        }
+    }
+}
+
+/// Elsewhere: no pointer, every lookup through the thread-local.
+#[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
+mod ie {
+    use super::Thread;
+
+    #[inline(always)]
+    pub fn get() -> *const Thread {
+        core::ptr::null()
+    }
+
+    #[inline(always)]
+    pub fn set(_: *const Thread) {}
 }
 
 fn with_parked<R>(f: impl FnOnce(&mut HashMap<usize, Box<Context>>) -> R) -> R {
@@ -427,7 +526,7 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
 /// passes the call through. A panic marks the context broken and is logged once.
 #[inline]
 pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
-    THREAD.try_with(|t| t.run(f, true)).ok().flatten()
+    with_thread(|t| t.run(f, true)).flatten()
 }
 
 /// The glVertex hook on a followed context: while the thread's context has a shaded primitive
@@ -436,8 +535,7 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
 /// nor what the hooks must do). True: consumed.
 #[inline]
 pub fn vertex(v: [f32; 4]) -> bool {
-    THREAD
-        .try_with(|t| t.fast.vertex_slow.get() && t.run(|c| c.draw.vertex(&c.state, v), false).unwrap_or(false))
+    with_thread(|t| t.fast.vertex_slow.get() && t.run(|c| c.draw.vertex(&c.state, v), false).unwrap_or(false))
         .unwrap_or(false)
 }
 
