@@ -72,6 +72,13 @@ pub trait Facts {
     /// mipmap filter without the mipmaps) as if texturing were off on that unit, and combines
     /// a complete one by its base format; the toon program must do the same.
     fn texture_format(&mut self, unit: usize, target: crate::shading::TexTarget) -> Option<crate::shading::TexFormat>;
+    /// Whether an immediate-mode primitive drawn by the toon program may see glMaterial
+    /// between its glBegin and glEnd (the driver gives a program the material as it was at
+    /// glBegin, so such a primitive reads it from per-vertex attributes, at a cost). True
+    /// unless the context knows better.
+    fn materials_in_primitives(&mut self) -> bool {
+        true
+    }
 }
 
 impl<F: FnMut() -> Option<Driver>> Facts for F {
@@ -329,7 +336,9 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     };
     let vertex_material = match kind {
         DrawKind::List { vertex_material, .. } => vertex_material,
-        DrawKind::Immediate(_) => true,
+        // Per pixel (the accuracy mode) always; otherwise where glMaterial inside a
+        // primitive can happen, as far as the context knows.
+        DrawKind::Immediate(_) => per_pixel || facts.materials_in_primitives(),
         DrawKind::Arrays => false,
     };
     let passes = passes(s, st, kind, &mut facts);
@@ -547,6 +556,35 @@ mod tests {
         assert_eq!(plan(settings(Mode::Auto), &compiling, TRI, || Some(GOOD)), Decision::Stock(Stock::Compiling));
         let invalid = DrawKind::Immediate(0x0F00);
         assert_eq!(plan(settings(Mode::Vertex), &lit(), invalid, || Some(GOOD)), Decision::Stock(Stock::Silent));
+    }
+
+    /// Facts of a context that has seen no glMaterial inside a primitive.
+    struct NoMaterialsInside;
+
+    impl Facts for NoMaterialsInside {
+        fn driver(&mut self) -> Option<Driver> {
+            Some(GOOD)
+        }
+
+        fn texture_format(&mut self, _: usize, _: TexTarget) -> Option<crate::shading::TexFormat> {
+            Some(crate::shading::TexFormat::Rgba)
+        }
+
+        fn materials_in_primitives(&mut self) -> bool {
+            false
+        }
+    }
+
+    #[test]
+    fn immediate_program_draws_read_the_material_per_vertex_unless_the_context_knows_better() {
+        let mut program = settings(Mode::Auto);
+        program.immediate_program = true;
+        let want = |vertex_material| Path::Program { per_pixel: false, flat: false, vertex_material };
+        assert_eq!(path(plan(program, &lit(), TRI, || Some(GOOD))), want(true), "by default");
+        assert_eq!(path(plan(program, &lit(), TRI, NoMaterialsInside)), want(false), "none seen");
+        // Per pixel (the accuracy mode) always per vertex.
+        let d = plan(settings(Mode::Pixel), &lit(), TRI, NoMaterialsInside);
+        assert_eq!(path(d), Path::Program { per_pixel: true, flat: false, vertex_material: true });
     }
 
     #[test]

@@ -86,9 +86,35 @@ fn a_kept_program_changes_no_draw_after_it() {
 /// terms; material diffuse (0.8, 0.4, 0.2), light diffuse 1).
 #[test]
 fn auto_gives_long_primitives_to_the_program_in_the_seeds_colours() {
-    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("celgl-kept/long-{}.rgba", std::process::id()));
+    let px = long_strips("long");
+    let to8 = |c: f64| (c * 255.0).round() as i32;
+    let ci = [to8(0.84), to8(0.44), to8(0.24)];
+    let (lit, shadow) = count_bands(&px, W / 2 + 3..W - 3, ci);
+    assert!(lit > 20 && shadow > 20, "both bands: {lit} lit, {shadow} shadow");
+}
+
+/// The same, with a glMaterial halfway along each strip, between glBegin and glEnd. The split
+/// first strip sees it, so the program draws the second with the material per vertex (the
+/// lean variant, whose colours are those at glBegin, would keep the first diffuse all along):
+/// left of the change the lit band is C_s + (0.8, 0.4, 0.2), right of it C_s + (0.2, 0.8, 0.4).
+/// The change falls between x = 0.4985 and 0.5015 (pixel 47.9 to 48.05), so the columns 46 to 50
+/// are left out.
+#[test]
+fn auto_long_primitives_follow_a_glmaterial_inside_them() {
+    let px = long_strips("long_material");
+    let to8 = |c: f64| (c * 255.0).round() as i32;
+    let (lit, shadow) = count_bands(&px, W / 2 + 3..46, [to8(0.84), to8(0.44), to8(0.24)]);
+    assert!(lit > 10 && shadow > 10, "left of the change, both bands: {lit} lit, {shadow} shadow");
+    let (lit, shadow) = count_bands(&px, 51..W - 3, [to8(0.24), to8(0.84), to8(0.44)]);
+    assert!(lit > 5 && shadow > 5, "right of the change, both bands: {lit} lit, {shadow} shadow");
+}
+
+/// Runs kept.c's CASE (two long strips) under mode=auto, checks the log says the first was split
+/// and the second drawn by the program, and returns the frame.
+fn long_strips(case: &str) -> Vec<u8> {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("celgl-kept/{case}-{}.rgba", std::process::id()));
     let run = Command::new(program())
-        .args(["long", "0", out.to_str().unwrap()])
+        .args([case, "0", out.to_str().unwrap()])
         .env("LD_PRELOAD", shim())
         .env("CELGL_CONFIG", "mode=auto,log=stderr")
         .env("XDG_CONFIG_HOME", env!("CARGO_TARGET_TMPDIR"))
@@ -100,13 +126,17 @@ fn auto_gives_long_primitives_to_the_program_in_the_seeds_colours() {
     assert!(log.contains("split into bands") && log.contains("long immediate-mode primitives"), "{log}");
     let px = std::fs::read(&out).unwrap();
     let _ = std::fs::remove_file(&out);
-    let to8 = |c: f64| (c * 255.0).round() as i32;
-    let cs = [to8(0.04); 3];
-    let ci = [to8(0.84), to8(0.44), to8(0.24)];
+    px
+}
+
+/// Counts the pixels of the columns `xs` (rows clear of the strips' ends) in the lit band `ci`
+/// and the shadow band C_s = 0.04; any other colour fails.
+fn count_bands(px: &[u8], xs: std::ops::Range<usize>, ci: [i32; 3]) -> (usize, usize) {
+    let cs = [(0.04f64 * 255.0).round() as i32; 3];
     let near = |p: &[u8], c: [i32; 3]| p.iter().zip(c).all(|(&a, b)| (a as i32 - b).abs() <= 1);
     let (mut lit, mut shadow) = (0, 0);
     for y in 6..H - 6 {
-        for x in W / 2 + 3..W - 3 {
+        for x in xs.clone() {
             let p = &px[(y * W + x) * 4..(y * W + x) * 4 + 3];
             match () {
                 _ if near(p, ci) => lit += 1,
@@ -115,5 +145,5 @@ fn auto_gives_long_primitives_to_the_program_in_the_seeds_colours() {
             }
         }
     }
-    assert!(lit > 20 && shadow > 20, "both bands: {lit} lit, {shadow} shadow");
+    (lit, shadow)
 }

@@ -533,10 +533,16 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
 /// in progress, the vertex goes to its drawing side. One thread-local lookup, and the hooks'
 /// state is not published again afterwards (a vertex changes neither the current attributes
 /// nor what the hooks must do). True: consumed.
-#[inline]
+/// The check is inlined into the hooks and the work is out of line: a vertex the driver takes
+/// untouched (the program path) costs a load and a compare, not the slow path's frame.
+#[inline(always)]
 pub fn vertex(v: [f32; 4]) -> bool {
-    with_thread(|t| t.fast.vertex_slow.get() && t.run(|c| c.draw.vertex(&c.state, v), false).unwrap_or(false))
-        .unwrap_or(false)
+    with_thread(|t| t.fast.vertex_slow.get() && vertex_slow(t, v)).unwrap_or(false)
+}
+
+#[inline(never)]
+fn vertex_slow(t: &Thread, v: [f32; 4]) -> bool {
+    t.run(|c| c.draw.vertex(&c.state, v), false).unwrap_or(false)
 }
 
 impl Thread {

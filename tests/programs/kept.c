@@ -10,6 +10,9 @@
  *   long        a lit GL_TRIANGLE_STRIP of 600 vertices, twice over the same place (under
  *               mode=auto celgl splits the first, and gives the second, after a long one,
  *               to its toon program)
+ *   long_material  the same two strips, each begun with the diffuse (0.8, 0.4, 0.2) and
+ *               switched to (0.2, 0.8, 0.4) by a glMaterial halfway along it, between its
+ *               glBegin and glEnd
  *   gcc kept.c -o kept -lOSMesa
  */
 #include <GL/gl.h>
@@ -78,10 +81,15 @@ int main(int argc, char **argv)
         glEnable(GL_LIGHTING);
     } else if (!strcmp(c, "immediate")) {
         quad(0.05f, 0.95f);
-    } else if (!strcmp(c, "long")) {
+    } else if (!strcmp(c, "long") || !strcmp(c, "long_material")) {
+        int material = !strcmp(c, "long_material");
+        GLfloat green[] = {0.2f, 0.8f, 0.4f, 1.0f};
         for (int k = 0; k < 2; k++) {
+            glMaterialfv(GL_FRONT, GL_DIFFUSE, diffuse);
             glBegin(GL_TRIANGLE_STRIP);
             for (int i = 0; i < 300; i++) {
+                if (material && i == 150)
+                    glMaterialfv(GL_FRONT, GL_DIFFUSE, green);
                 float x = 0.05f + 0.9f * i / 299.0f, a = -1.2f + 2.4f * i / 299.0f;
                 glNormal3f(sinf(a), 0.0f, cosf(a));
                 glVertex2f(x, -0.8f);

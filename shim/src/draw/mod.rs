@@ -134,6 +134,13 @@ pub struct Draw {
     imm: ImmChoice,
     /// Vertices of the split primitive in progress.
     prim_vertices: u32,
+    /// The program has called glMaterial between glBegin and glEnd (outside a list being
+    /// compiled) on this context: from then on its immediate-mode program draws read the
+    /// material per vertex. Until then they take the lean variant, whose colours are per draw.
+    materials_in_primitives: bool,
+    /// The primitive being planned is one mode=auto sends to the program after measuring a long
+    /// split one (which would have seen a glMaterial inside it).
+    measured_run: bool,
 }
 
 /// How mode=auto draws immediate mode, from what it measures: split primitives are counted, and
@@ -194,6 +201,8 @@ impl Draw {
             census: Default::default(),
             imm: ImmChoice::default(),
             prim_vertices: 0,
+            materials_in_primitives: false,
+            measured_run: false,
         }
     }
 
@@ -416,6 +425,7 @@ impl Draw {
         let program_first = self.settings.mode == celgl::settings::Mode::Auto
             && !self.settings.immediate_program
             && self.imm.take_program();
+        self.measured_run = program_first;
         let p = self.decide_with(st, DrawKind::Immediate(mode), |mut s| {
             s.immediate_program |= program_first;
             s
@@ -555,6 +565,16 @@ impl Draw {
             }
             return self.inside.is_inside();
         }
+        if self.inside.is_inside() && !self.materials_in_primitives {
+            self.materials_in_primitives = true;
+            if matches!(&self.active, Some(Active::Program(b)) if !b.vertex_material()) {
+                // The first glMaterial inside a primitive on this context came while the lean
+                // variant draws one (a primitive of the toon program chosen after a long split
+                // one, which saw none): the rest of this primitive keeps the material it began
+                // with; the next takes the material per vertex.
+                self.say_once("a glMaterial between glBegin and glEnd on a primitive the lean toon program draws: the rest of it keeps the material at glBegin, later primitives follow it per vertex");
+            }
+        }
         if matches!(self.active, Some(Active::Program(_))) {
             program::material_call(face, pname, v);
         }
@@ -685,6 +705,14 @@ impl plan::Facts for ShimFacts<'_> {
 
     fn texture_format(&mut self, unit: usize, target: TexTarget) -> Option<celgl::shading::TexFormat> {
         texture_format(self.st, unit, target)
+    }
+
+    /// Once the program has done it on this context, and for every immediate-mode program draw
+    /// but those mode=auto sends to the program after a long split primitive (with
+    /// `immediate=program`, textured or wireframe primitives, the first primitive of all goes
+    /// to the program, before a split one could have seen a glMaterial inside).
+    fn materials_in_primitives(&mut self) -> bool {
+        self.draw.materials_in_primitives || !self.draw.measured_run
     }
 }
 

@@ -31,6 +31,13 @@ pub struct Binding {
     _two_side: Option<TwoSideColours>,
 }
 
+impl Binding {
+    /// Whether the bound variant reads the material from the per-vertex attributes.
+    pub fn vertex_material(&self) -> bool {
+        self.variant.vertex_material
+    }
+}
+
 /// How many contexts keep a binding between draws. Global so that every export's check is one
 /// relaxed load while none does (as the split batch's `PENDING`).
 static KEPT: AtomicUsize = AtomicUsize::new(0);
