@@ -578,24 +578,44 @@ fn main() {
         )
         .unwrap();
         let slot = slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
-        if vector {
-            let p = &c.params[0].name;
-            writeln!(v, "    if p_{p}.is_null() {{\n        return;\n    }}").unwrap();
+        // The hook in two halves: the fast one inline, with the arguments in their registers
+        // and the forwarding a tail call; the slow one (the model, the drawing side) out of
+        // line, forwarding itself.
+        let prelude = |v: &mut String| {
+            if vector {
+                let p = &c.params[0].name;
+                writeln!(v, "    if p_{p}.is_null() {{\n        return;\n    }}").unwrap();
+                writeln!(
+                    v,
+                    "    // SAFETY: the GL contract for {name}: the pointer addresses {n} values; null was checked."
+                )
+                .unwrap();
+                writeln!(v, "    let v = unsafe {{ core::slice::from_raw_parts(p_{p}, {n}) }};").unwrap();
+            }
+        };
+        let forward = |v: &mut String, indent: &str| {
+            writeln!(v, "{indent}if let Some(f) = crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
             writeln!(
                 v,
-                "    // SAFETY: the GL contract for {name}: the pointer addresses {n} values; null was checked."
+                "{indent}    // SAFETY: the real driver's function of the same signature, with the caller's arguments."
             )
             .unwrap();
-            writeln!(v, "    let v = unsafe {{ core::slice::from_raw_parts(p_{p}, {n}) }};").unwrap();
-        }
-        writeln!(v, "    if crate::hooks::{hook}({args}) {{\n        return;\n    }}").unwrap();
-        writeln!(v, "    if let Some(f) = crate::real::slot_real({slot}, |r| r.{name}) {{").unwrap();
-        writeln!(
-            v,
-            "        // SAFETY: the real driver's function of the same signature, with the caller's arguments."
-        )
-        .unwrap();
-        writeln!(v, "        unsafe {{ f({}) }}\n    }}\n}}", call_args.join(", ")).unwrap();
+            writeln!(v, "{indent}    unsafe {{ f({}) }}\n{indent}}}", call_args.join(", ")).unwrap();
+        };
+        prelude(&mut v);
+        writeln!(v, "    match crate::hooks::{hook}_fast({args}) {{").unwrap();
+        writeln!(v, "        Some(true) => {{}}").unwrap();
+        writeln!(v, "        Some(false) => {{").unwrap();
+        forward(&mut v, "            ");
+        writeln!(v, "        }}").unwrap();
+        writeln!(v, "        // SAFETY: the caller's arguments, as this hook was given them.").unwrap();
+        writeln!(v, "        None => unsafe {{ slow_{name}({}) }},\n    }}\n}}", call_args.join(", ")).unwrap();
+        writeln!(v, "\n/// The slow half of `hook_{name}`: the model and the drawing side, then the forwarding unless consumed.").unwrap();
+        writeln!(v, "#[inline(never)]\nunsafe fn slow_{name}{} {{", sig(c, true)).unwrap();
+        prelude(&mut v);
+        writeln!(v, "    if crate::hooks::{hook}_slow({args}) {{\n        return;\n    }}").unwrap();
+        forward(&mut v, "    ");
+        writeln!(v, "}}").unwrap();
         exported.push(name.clone());
     }
     let hand = hand_exports("src/hooks.rs");

@@ -196,27 +196,34 @@ thread_local! {
 /// Runs `f` on this thread's [`Thread`]; None while the thread-local is gone (thread exit).
 #[inline(always)]
 fn with_thread<R>(f: impl FnOnce(&Thread) -> R) -> Option<R> {
-    let p = ie::get();
-    if !p.is_null() {
-        // SAFETY: `ie` holds null or the address of this thread's THREAD, stored below while
-        // it was alive and cleared first thing in its destructor, so it is alive now; only
-        // shared references are made (its fields are Cells and a RefCell), on this thread.
-        return Some(f(unsafe { &*p }));
+    let mut p = ie::get();
+    if p.is_null() {
+        p = thread_address();
+        if p.is_null() {
+            return None;
+        }
     }
-    with_thread_slow(f)
+    // SAFETY: `p` is the address of this thread's THREAD: from `ie`, which holds null or that
+    // address, stored by `thread_address` while it was alive and cleared first thing in its
+    // destructor, or from `thread_address` just now. It stays alive until this thread's
+    // thread-local destructors run, never during `f`; only shared references are made (its
+    // fields are Cells and a RefCell), on this thread.
+    Some(f(unsafe { &*p }))
 }
 
-/// [`with_thread`] the first time on a thread (or without the initial-exec pointer): through
-/// the thread-local, noting its address for the next call.
+/// The address of this thread's THREAD through the thread-local (null once it is gone), noted
+/// in `ie` for the next lookup: the first time on a thread, or every time where there is no
+/// initial-exec pointer. Out of line and closure-free, so the hooks' arguments stay in their
+/// registers on the fast path.
 #[cold]
 #[inline(never)]
-fn with_thread_slow<R>(f: impl FnOnce(&Thread) -> R) -> Option<R> {
+fn thread_address() -> *const Thread {
     THREAD
         .try_with(|t| {
             ie::set(t);
-            f(t)
+            t as *const Thread
         })
-        .ok()
+        .unwrap_or(core::ptr::null())
 }
 
 /// Runs `f` on this thread's hot-hook state; None while the thread-local is gone (thread exit).
@@ -533,16 +540,22 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
 /// in progress, the vertex goes to its drawing side. One thread-local lookup, and the hooks'
 /// state is not published again afterwards (a vertex changes neither the current attributes
 /// nor what the hooks must do). True: consumed.
-/// The check is inlined into the hooks and the work is out of line: a vertex the driver takes
-/// untouched (the program path) costs a load and a compare, not the slow path's frame.
+/// The check is inlined into the hooks ([`vertex_fast`]: Some(false), forward it, unless the
+/// vertex must go to the drawing side) and the work is out of line ([`vertex_taken`]): a
+/// vertex the driver takes untouched (the program path) costs a load and a compare.
 #[inline(always)]
-pub fn vertex(v: [f32; 4]) -> bool {
-    with_thread(|t| t.fast.vertex_slow.get() && vertex_slow(t, v)).unwrap_or(false)
+pub fn vertex_fast() -> Option<bool> {
+    match with_thread(|t| t.fast.vertex_slow.get()) {
+        Some(true) => None,
+        _ => Some(false),
+    }
 }
 
-#[inline(never)]
-fn vertex_slow(t: &Thread, v: [f32; 4]) -> bool {
-    t.run(|c| c.draw.vertex(&c.state, v), false).unwrap_or(false)
+/// The vertex on the drawing side (see [`vertex_fast`]). True: consumed.
+#[inline]
+pub fn vertex_taken(v: [f32; 4]) -> bool {
+    with_thread(|t| t.fast.vertex_slow.get() && t.run(|c| c.draw.vertex(&c.state, v), false).unwrap_or(false))
+        .unwrap_or(false)
 }
 
 impl Thread {

@@ -12,13 +12,24 @@ use glam::{Mat4, Vec3, Vec4};
 use std::ffi::c_void;
 use std::sync::atomic::Ordering;
 
-/// The target of the generated glVertex* exports. True: consumed, do not forward.
+// The generated attribute exports call `X_fast` inline: Some(consumed) when the call was
+// handled without the model, None when `X_slow` (out of line) must take it. Consumed: not
+// forwarded.
+
+/// The fast half of the generated glVertex* exports.
 #[inline(always)]
-pub fn vertex(v: [f32; 4]) -> bool {
+pub fn vertex_fast(_: [f32; 4]) -> Option<bool> {
     if TRACKING.load(Ordering::Relaxed) == 0 {
-        return false; // no current context follows its attributes: straight to the driver
+        return Some(false); // no current context follows its attributes: straight to the driver
     }
-    crate::context::vertex(v)
+    crate::context::vertex_fast()
+}
+
+/// The slow half of the generated glVertex* exports: the vertex of a primitive celgl records
+/// or colours (per vertex on those paths: not cold).
+#[inline(never)]
+pub fn vertex_slow(v: [f32; 4]) -> bool {
+    crate::context::vertex_taken(v)
 }
 
 /// The fast path of an attribute hook: Some(consumed) when it handled the call.
@@ -34,19 +45,19 @@ fn fast_attr(mode: impl Fn(&Fast) -> u8, store: impl Fn(&Fast)) -> Option<bool> 
     .unwrap_or(Some(false))
 }
 
-/// The target of the generated glNormal* exports (forwarded unless the split path records).
+/// The fast half of the generated glNormal* exports (forwarded unless the split path records).
 #[inline(always)]
-pub fn normal(n: [f32; 3]) -> bool {
+pub fn normal_fast(n: [f32; 3]) -> Option<bool> {
     if TRACKING.load(Ordering::Relaxed) == 0 {
-        return false; // no current context follows its attributes: straight to the driver
+        return Some(false); // no current context follows its attributes: straight to the driver
     }
-    fast_attr(|f| f.attr_mode.get(), |f| f.normal.set(n)).unwrap_or_else(|| normal_slow(n))
+    fast_attr(|f| f.attr_mode.get(), |f| f.normal.set(n))
 }
 
 /// glNormal while a list compiles.
 #[cold]
 #[inline(never)]
-fn normal_slow(n: [f32; 3]) -> bool {
+pub fn normal_slow(n: [f32; 3]) -> bool {
     with_current(|c| {
         if c.state.list_mode.is_none() {
             c.state.normal = Vec3::from_array(n);
@@ -59,19 +70,19 @@ fn normal_slow(n: [f32; 3]) -> bool {
     .unwrap_or(false)
 }
 
-/// The target of the generated glColor* exports. Inside a primitive on the CPU path the shim
-/// supplies the colours itself, so the call is consumed.
+/// The fast half of the generated glColor* exports. Inside a primitive on the CPU path the
+/// shim supplies the colours itself, so the call is consumed.
 #[inline(always)]
-pub fn color(rgba: [f32; 4]) -> bool {
+pub fn color_fast(rgba: [f32; 4]) -> Option<bool> {
     if TRACKING.load(Ordering::Relaxed) == 0 {
-        return false; // no current context follows its attributes: straight to the driver
+        return Some(false); // no current context follows its attributes: straight to the driver
     }
-    fast_attr(|f| f.color_mode.get(), |f| f.color.set(rgba)).unwrap_or_else(|| color_slow(rgba))
+    fast_attr(|f| f.color_mode.get(), |f| f.color.set(rgba))
 }
 
 /// glColor while a list compiles or colour material follows it (not cold: per vertex there).
 #[inline(never)]
-fn color_slow(rgba: [f32; 4]) -> bool {
+pub fn color_slow(rgba: [f32; 4]) -> bool {
     with_current(|c| {
         c.track(StateOp::Color(Vec4::from_array(rgba)));
         c.draw.consumes_color() && !c.state.compiling_only()
@@ -79,19 +90,20 @@ fn color_slow(rgba: [f32; 4]) -> bool {
     .unwrap_or(false)
 }
 
-/// The target of the generated glTexCoord* exports (forwarded unless the split path records).
+/// The fast half of the generated glTexCoord* exports (forwarded unless the split path
+/// records).
 #[inline(always)]
-pub fn texcoord(t: [f32; 4]) -> bool {
+pub fn texcoord_fast(t: [f32; 4]) -> Option<bool> {
     if TRACKING.load(Ordering::Relaxed) == 0 {
-        return false; // no current context follows its attributes: straight to the driver
+        return Some(false); // no current context follows its attributes: straight to the driver
     }
-    fast_attr(|f| f.attr_mode.get(), |f| f.texcoord.set(t)).unwrap_or_else(|| texcoord_slow(t))
+    fast_attr(|f| f.attr_mode.get(), |f| f.texcoord.set(t))
 }
 
 /// glTexCoord while a list compiles.
 #[cold]
 #[inline(never)]
-fn texcoord_slow(t: [f32; 4]) -> bool {
+pub fn texcoord_slow(t: [f32; 4]) -> bool {
     with_current(|c| {
         if c.state.list_mode.is_none() {
             c.state.texcoord = Vec4::from_array(t);
