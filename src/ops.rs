@@ -50,6 +50,24 @@ pub enum StateOp {
     /// list's draws need the material per vertex, which the toon program cannot read from
     /// gl_FrontMaterial (the driver gives a program the material current at glBegin).
     MaterialInPrimitive,
+    /// A glCallList of celgl's own "switch" list, compiled into the program's list just
+    /// before a draw or call that follows a change of the shading state after an earlier draw
+    /// of the same list ([`DisplayLists::wants_switch`]). Before each execution the shim
+    /// records in it what the segment it opens needs (the toon program's variant, or
+    /// fixed function), so one list can switch between shaded and stock draws.
+    Switch(u32),
+}
+
+/// One segment of a list run that switches shading between its draws: the draws after a
+/// [`StateOp::Switch`] up to the next one, from [`DisplayLists::run`].
+#[derive(Clone, Debug)]
+pub struct SwitchSegment {
+    /// The switch list that opens the segment.
+    pub list: u32,
+    /// The state at the switch (the state its first draw sees).
+    pub state: GlState,
+    /// Some draw of the segment is flat-shaded.
+    pub flat: bool,
 }
 
 /// What a display list's draws see, from [`DisplayLists::draw_state`].
@@ -76,6 +94,11 @@ pub struct ListRun {
     /// The state after every list of the run, when the walk went through them all (it stops
     /// at the first draw that breaks uniformity): what replaying the run would give.
     pub after: Option<GlState>,
+    /// The segments opened by switch lists ([`StateOp::Switch`]), each switch once (a run
+    /// that reaches one switch with two different shading states is not uniform); `first`
+    /// is the state of the draws before the first switch. `uniform` then means every draw
+    /// sees the shading state of its segment.
+    pub switches: Vec<SwitchSegment>,
 }
 
 impl StateOp {
@@ -97,7 +120,37 @@ impl StateOp {
                 | StateOp::BindTexture(..)
                 | StateOp::Draw
                 | StateOp::MaterialInPrimitive
+                | StateOp::Switch(_)
         )
+    }
+
+    /// Whether this op, compiled into a list after one of its draws, makes the list's next
+    /// draw or call take a switch ([`StateOp::Switch`]): it can change the shading key or the
+    /// texture a draw samples. The shade model, the active unit and pushing attributes
+    /// cannot by themselves.
+    pub fn opens_segment(&self) -> bool {
+        match self {
+            StateOp::BindTexture(..) => true,
+            StateOp::ShadeModel(_) | StateOp::ActiveTexture(_) | StateOp::PushAttrib(_) => false,
+            o => o.may_change_key(),
+        }
+    }
+}
+
+/// What makes two draws of a switching list need the same switch content: the shading key
+/// and the textures bound on the units it covers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SegmentKey {
+    key: crate::shading::ShadingKey,
+    textures: [[u32; 4]; crate::shading::KEY_UNITS],
+}
+
+impl SegmentKey {
+    fn of(st: &GlState) -> SegmentKey {
+        SegmentKey {
+            key: crate::shading::ShadingKey::of(st),
+            textures: std::array::from_fn(|i| st.units.get(i).map_or([0; 4], |u| u.bound)),
+        }
     }
 }
 
@@ -115,6 +168,10 @@ struct Walk {
     flat: bool,
     /// A primitive changes the material inside it.
     vertex_material: bool,
+    /// The segments opened by the switches reached so far, with their keys.
+    switches: Vec<(SwitchSegment, SegmentKey)>,
+    /// The segment the walk is in (an index into `switches`; None: before any switch).
+    segment: Option<usize>,
 }
 
 impl GlState {
@@ -156,7 +213,11 @@ impl GlState {
             StateOp::PolygonMode(f, m) => self.polygon_mode(f, m),
             StateOp::TexCoord(t) => self.texcoord = t,
             StateOp::BindTexture(t, n) => self.bind_texture(t, n),
-            StateOp::CallList(_) | StateOp::CallListOffset(_) | StateOp::Draw | StateOp::MaterialInPrimitive => {} // handled by DisplayLists
+            StateOp::CallList(_)
+            | StateOp::CallListOffset(_)
+            | StateOp::Draw
+            | StateOp::MaterialInPrimitive
+            | StateOp::Switch(_) => {} // handled by DisplayLists
         }
     }
 }
@@ -198,6 +259,53 @@ impl DisplayLists {
                 ops.push(op);
             }
         }
+    }
+
+    /// Whether the list being compiled needs a switch ([`StateOp::Switch`]) before the draw or
+    /// call it is about to record: some op since its last draw, call or switch
+    /// [`StateOp::opens_segment`], and there was such a draw or call before it. (Before its
+    /// first draw, the state the list sets up is seen by the walk of the run that calls it.)
+    pub fn wants_switch(&self) -> bool {
+        let Some((_, ops)) = self.compiling.as_ref() else { return false };
+        let mut opened = false;
+        for op in ops.iter().rev() {
+            match op {
+                StateOp::Draw | StateOp::CallList(_) | StateOp::CallListOffset(_) | StateOp::Switch(_) => {
+                    return opened;
+                }
+                o if o.opens_segment() => opened = true,
+                _ => {}
+            }
+        }
+        false
+    }
+
+    /// The switch lists recorded in list `l` (what goes when the list is replaced or deleted).
+    pub fn switches_of(&self, l: u32) -> impl Iterator<Item = u32> + '_ {
+        self.lists.get(&l).into_iter().flatten().filter_map(|op| match *op {
+            StateOp::Switch(s) => Some(s),
+            _ => None,
+        })
+    }
+
+    /// The switch lists of the lists `first .. first + range` (as glDeleteLists names them).
+    pub fn switches_in_range(&self, first: u32, range: i32) -> Vec<u32> {
+        let end = first as u64 + range.max(0) as u64;
+        let mut out = Vec::new();
+        for (&k, ops) in &self.lists {
+            if (k as u64) >= first as u64 && (k as u64) < end {
+                out.extend(ops.iter().filter_map(|op| match *op {
+                    StateOp::Switch(s) => Some(s),
+                    _ => None,
+                }));
+            }
+        }
+        out
+    }
+
+    /// The name of the list being compiled.
+    pub fn compiling_name(&self) -> Option<u32> {
+        self.compiling.as_ref().map(|(l, _)| *l)
     }
 
     /// glEndList: the list now exists (replacing any old one). Returns its name.
@@ -329,6 +437,8 @@ impl DisplayLists {
             budget: MAX_WALK_OPS,
             flat: false,
             vertex_material: false,
+            switches: Vec::new(),
+            segment: None,
         };
         let mut last: Option<(u32, Option<&[StateOp]>)> = None;
         for n in names {
@@ -350,10 +460,18 @@ impl DisplayLists {
                     flat: w.flat,
                     vertex_material: w.vertex_material,
                     after: None,
+                    switches: w.switches.into_iter().map(|(s, _)| s).collect(),
                 };
             }
         }
-        ListRun { first: w.first, uniform: true, flat: w.flat, vertex_material: w.vertex_material, after: Some(w.sim) }
+        ListRun {
+            first: w.first,
+            uniform: true,
+            flat: w.flat,
+            vertex_material: w.vertex_material,
+            after: Some(w.sim),
+            switches: w.switches.into_iter().map(|(s, _)| s).collect(),
+        }
     }
 
     fn walk_ops(&self, ops: &[StateOp], w: &mut Walk, depth: usize) {
@@ -380,6 +498,36 @@ impl DisplayLists {
                     }
                 }
                 (None, StateOp::MaterialInPrimitive) => w.vertex_material = true,
+                (None, &StateOp::Switch(s)) => {
+                    let k = SegmentKey::of(&w.sim);
+                    w.dirty = false;
+                    match w.switches.iter().position(|(seg, _)| seg.list == s) {
+                        Some(i) if w.switches[i].1 != k => {
+                            // One switch list cannot hold two contents in one execution.
+                            w.uniform = false;
+                            return;
+                        }
+                        Some(i) => w.segment = Some(i),
+                        None => {
+                            w.switches.push((SwitchSegment { list: s, state: w.sim.clone(), flat: false }, k));
+                            w.segment = Some(w.switches.len() - 1);
+                        }
+                    }
+                }
+                (None, StateOp::Draw) if w.segment.is_some() => {
+                    let i = w.segment.expect("in a segment");
+                    w.switches[i].0.flat |= w.sim.shade_model == gl::FLAT;
+                    if w.first.is_none() {
+                        w.first = Some(w.sim.clone());
+                    }
+                    if w.dirty {
+                        w.dirty = false;
+                        if SegmentKey::of(&w.sim) != w.switches[i].1 {
+                            w.uniform = false; // a change no switch covers
+                            return;
+                        }
+                    }
+                }
                 (None, StateOp::Draw) => {
                     w.flat |= w.sim.shade_model == gl::FLAT;
                     if w.key.is_some() && !w.dirty {
@@ -400,7 +548,7 @@ impl DisplayLists {
                     }
                 }
                 (None, _) => {
-                    w.dirty |= op.may_change_key();
+                    w.dirty |= op.may_change_key() || matches!(op, StateOp::BindTexture(..));
                     w.sim.apply(op);
                 }
             }
@@ -495,6 +643,74 @@ mod tests {
     use super::*;
     use crate::gl;
     use crate::state::rotation;
+
+    /// A list that switches lighting and texturing between its draws wants a switch before
+    /// each draw after a change (not before its first draw), and its run gives each switch's
+    /// segment the state its draws see; a change with no switch before the draw it reaches, or
+    /// one switch reached with two states, is not uniform.
+    #[test]
+    fn switch_lists_open_segments_of_a_list_that_switches_shading() {
+        let mut lists = DisplayLists::default();
+        let mut st = GlState::default();
+        st.set_enabled(gl::LIGHTING, true);
+        lists.begin(1);
+        lists.record(StateOp::Enable(gl::LIGHTING, false));
+        assert!(!lists.wants_switch(), "before the first draw");
+        lists.record(StateOp::Draw);
+        assert!(!lists.wants_switch(), "nothing changed since the draw");
+        lists.record(StateOp::ShadeModel(gl::FLAT));
+        assert!(!lists.wants_switch(), "the shade model alone");
+        lists.record(StateOp::Enable(gl::LIGHTING, true));
+        assert!(lists.wants_switch());
+        lists.record(StateOp::Switch(100));
+        lists.record(StateOp::Draw);
+        lists.record(StateOp::BindTexture(gl::TEXTURE_2D, 3));
+        assert!(lists.wants_switch(), "another texture");
+        lists.record(StateOp::Enable(gl::TEXTURE_2D, true));
+        lists.record(StateOp::Switch(101));
+        lists.record(StateOp::CallList(2));
+        lists.record(StateOp::Enable(gl::TEXTURE_2D, false));
+        lists.end();
+        lists.begin(2);
+        lists.record(StateOp::Draw);
+        lists.end();
+        assert_eq!(lists.switches_of(1).collect::<Vec<_>>(), [100, 101]);
+        assert_eq!(lists.switches_in_range(0, 3), [100, 101]);
+
+        let r = lists.run([1], &st);
+        assert!(r.uniform);
+        assert!(!r.first.as_ref().expect("draws").lighting.enabled, "the first draw is unlit");
+        assert_eq!(r.switches.len(), 2);
+        let (a, b) = (&r.switches[0], &r.switches[1]);
+        assert_eq!((a.list, b.list), (100, 101));
+        assert!(a.state.lighting.enabled && a.flat && !a.state.units[0].enabled_2d);
+        assert!(b.state.units[0].enabled_2d && b.state.units[0].bound[1] == 3, "list 2's draw is textured");
+        assert!(!r.after.expect("walked").units[0].enabled_2d);
+
+        // Called twice in one run, its first draw (no switch before it) would see the second
+        // time the segment the first call ended in: not uniform (glCallLists then goes name by
+        // name, each with its own binding).
+        assert!(!lists.run([1, 1], &st).uniform);
+        // A list that changes the key between draws without a switch.
+        lists.begin(3);
+        lists.record(StateOp::Draw);
+        lists.record(StateOp::Enable(gl::LIGHTING, false));
+        lists.record(StateOp::Draw);
+        lists.end();
+        assert!(!lists.run([3], &st).uniform);
+        // A switch reached with two states: list 4 switches, list 5 calls it lit and unlit.
+        lists.begin(4);
+        lists.record(StateOp::Switch(102));
+        lists.record(StateOp::Draw);
+        lists.end();
+        lists.begin(5);
+        lists.record(StateOp::CallList(4));
+        lists.record(StateOp::Enable(gl::LIGHTING, false));
+        lists.record(StateOp::CallList(4));
+        lists.end();
+        assert!(lists.run([4, 4], &st).uniform);
+        assert!(!lists.run([5], &st).uniform);
+    }
 
     #[test]
     fn a_list_that_calls_itself_twice_is_walked_and_replayed_in_bounded_time() {

@@ -226,3 +226,69 @@ fn flat_shading_takes_the_provoking_vertex_colour_too() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// A display list that switches lighting and texturing between its own draws (xscreensaver's
+/// lavalite; issue 9, item 10): an unlit textured quad, the lit sphere, an unlit grey quad.
+/// The lit sphere must get the seed's two colours by L.n at every pixel (before, the whole list
+/// was drawn stock: smooth Gouraud shading), the unlit quads and the background exactly the
+/// stock driver's pixels, and the state after the list (current program, lighting, texturing,
+/// binding, active unit, errors) what stock leaves. Also with the draws in lists of their own
+/// called between the switches, compiled with GL_COMPILE_AND_EXECUTE, called twice, and called
+/// under the program's own shader (drawn with it throughout, as stock) and then without.
+#[test]
+fn a_list_that_switches_lighting_between_its_draws_shades_its_lit_draws() {
+    let e = expect_sphere([1.0, 1.0, 1.0, 0.0]);
+    let state = |out: &str| out.lines().find(|l| l.starts_with("state ")).unwrap_or("").to_string();
+    let px_size = 2.4 / N as f64;
+    let mut bad = Vec::new();
+    for how in ["", "nested", "cae", "twice", "own"] {
+        let env = [("SCENE_SWITCH", how)];
+        let stock = render("list_switch", N, N, None, &env);
+        assert!(state(&stock.stdout).contains("program=0 lighting=1 texture_2d=0"), "{}", stock.stdout);
+        let corners = (0..N * N).filter(|&i| stock.image.px(i % N, i / N) != [0, 0, 0, 0]).count();
+        let sphere = check_toon(&stock.image, &e);
+        assert!(sphere.fraction() < 0.5, "[{how}] stock is not toon-shaded: the check tells them apart");
+        assert!(corners > sphere.groups[0].surface + 200, "[{how}] stock draws the corner quads");
+        for cfg in ["", "mode=vertex", "mode=pixel", "mode=split", "mode=off"] {
+            let r = render("list_switch", N, N, Some(cfg), &env);
+            if state(&r.stdout) != state(&stock.stdout) {
+                bad.push(format!(
+                    "[{how}] [{cfg}] after the list: {} (stock: {})",
+                    state(&r.stdout),
+                    state(&stock.stdout)
+                ));
+            }
+            let mut off_sphere = 0;
+            for y in 0..N {
+                for x in 0..N {
+                    let (u, v) = pixel_uv(x, y, N, N);
+                    let s = sphere_sample_unit(u, v);
+                    let sphere_or_edge = s.surf.is_some() || s.edge < e.edge_px * px_size;
+                    if cfg == "mode=off" || how == "own" || !sphere_or_edge {
+                        off_sphere += (r.image.px(x, y) != stock.image.px(x, y)) as usize;
+                    }
+                }
+            }
+            if off_sphere != 0 {
+                bad.push(format!("[{how}] [{cfg}]: {off_sphere} pixels off the lit sphere differ from stock"));
+            }
+            if cfg == "mode=off" || how == "own" {
+                continue; // the own shader's frame is all stock's
+            }
+            let rep = check_toon(&r.image, &e);
+            let g = &rep.groups[0];
+            let banded = g.lit * 10 >= g.surface && g.shadow * 10 >= g.surface && g.other == 0;
+            if rep.fraction() < 0.995 || !banded {
+                bad.push(format!(
+                    "[{how}] [{cfg}]: sphere {:.3} of pixels match the toon bands (lit {} shadow {} other {} of {})",
+                    rep.fraction(),
+                    g.lit,
+                    g.shadow,
+                    g.other,
+                    g.surface
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

@@ -216,23 +216,43 @@ fn two_threads() {
 }
 
 /// A list that turns its light from directional to positional between two draws needs two
-/// toon programs; one binding cannot shade it, so celgl draws it exactly as stock and says
-/// why. (With the light's kind missing from the shading key, the second half was shaded
-/// with the first half's directional program: a different image.)
+/// toon programs: a switch list between the draws gives each its own (issue 9, item 1), so each
+/// half of the sphere has the seed's two bands under its own light: the left half under the
+/// directional light (1,1,1,0), the right under the positional (2,0,2,1). (Before, the list
+/// was drawn stock; before that, the right half was shaded with the directional program.)
 #[test]
-fn list_changing_a_light_kind_between_draws_is_drawn_stock() {
+fn list_changing_a_light_kind_between_draws_shades_each_draw_with_its_light() {
     let stock = render("list_light_kind", N, N, None, &[]).image;
-    for cfg in PASSING {
+    for cfg in ["", "mode=pixel", "mode=vertex"] {
         let cel = run("list_light_kind", cfg);
-        let diff = cel.diff_count(&stock);
-        if diff != 0 {
-            cel.save_png(&artifact_dir().join(format!("{}.png", label("list_light_kind", cfg))));
+        assert_ne!(cel.diff_count(&stock), 0, "{}: shaded", label("list_light_kind", cfg));
+        for (light, j0, left) in [([1.0, 1.0, 1.0, 0.0], LON / 4, true), ([2.0, 0.0, 2.0, 1.0], 3 * LON / 4, false)] {
+            let sample = move |u: f64, v: f64| {
+                let mut s = sphere_sample_unit(u, v);
+                if (u < 0.0) != left {
+                    s.surf = None; // the other half
+                }
+                s.edge = s.edge.min(u.abs());
+                s
+            };
+            let e = Expectation {
+                lighting: values::std_lighting(light),
+                materials: vec![values::STD_MATERIAL],
+                sample: &sample,
+                mesh: sphere_mesh(LAT, LON, j0, j0 + LON / 2, &|p| p, &|p| p),
+                threshold: 0.5,
+                eps: 0.005,
+                edge_px: 1.5,
+                texture: None,
+                tol: 1,
+            };
+            let rep = check_toon(&cel, &e);
+            let g = &rep.groups[0];
+            let name = format!("{} left={left}", label("list_light_kind", cfg));
+            rep.print(&name);
+            assert!(rep.fraction() >= 0.995 && g.other == 0 && g.lit > 0, "{name}: not the toon bands of its light");
         }
-        assert_eq!(diff, 0, "{}: {diff} pixels differ from stock", label("list_light_kind", cfg));
     }
-    // The same list with one light kind throughout is shaded (the check above can fail).
-    let shaded = run("list_material", "");
-    assert_ne!(shaded.diff_count(&render("list_material", N, N, None, &[]).image), 0);
 }
 
 /// A thread that exits with a context current does not take celgl's model of that context

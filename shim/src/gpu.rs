@@ -78,6 +78,19 @@ impl Gpu {
         progs.bind(glow, v)
     }
 
+    /// The name of the toon program variant for a draw with `ramp` on `unit`, built on first
+    /// use but not bound (building binds and unbinds it), with the cache's drain count after:
+    /// names taken under one count are all alive. None where it cannot be built.
+    pub fn program_name(&mut self, ramp: &Ramp, unit: u32, v: &Variant) -> Option<(u32, u32)> {
+        if !self.glsl {
+            return None;
+        }
+        let glow = &self.glow;
+        let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), RampGlsl::of(ramp)));
+        let p = progs.program(glow, v)?;
+        Some((p.0.get(), progs.drains()))
+    }
+
     /// The ink program of colour `rgb`, built on first use; None where the driver has no GLSL
     /// or the program failed (logged once).
     pub fn ink_program(&mut self, rgb: [u8; 3]) -> Option<u32> {

@@ -297,6 +297,7 @@ export!(
     fn glBegin(mode: u32) {
         let took = with_current(|c| {
             if c.state.list_mode.is_some() {
+                compile_switch(c);
                 c.lists().record(StateOp::Draw);
             }
             c.draw.begin(&c.state, mode)
@@ -629,12 +630,21 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                 return None;
             }
             record_calls(c, names);
+            let executing = c.state.list_mode.is_none();
+            if executing && !run.switches.is_empty() {
+                if switched(c, &run) {
+                    return Some((true, run.after, None));
+                }
+                empty_switches(c); // drawn stock, below
+            } else if executing && !run.uniform {
+                empty_switches(c);
+            }
             let (repeatable, m0) = repeatable(c, names);
             let bound = match &run.first {
                 Some(first) => c.draw.program_begin(
                     first,
                     DrawKind::List {
-                        uniform: run.uniform,
+                        uniform: run.uniform && run.switches.is_empty(),
                         flat: run.flat,
                         vertex_material: run.vertex_material,
                         repeatable,
@@ -739,11 +749,94 @@ fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option
 /// glCallLists by its offsets, since GL adds the list base current at execution time.
 fn record_calls(c: &mut crate::context::Context, names: &ListNames) {
     if c.state.list_mode.is_some() {
+        compile_switch(c);
         let mut lists = c.lists();
         match names.offsets() {
             Some(offsets) => offsets.for_each(|o| lists.record(StateOp::CallListOffset(o))),
             None => names.iter().for_each(|l| lists.record(StateOp::CallList(l))),
         }
+    }
+}
+
+/// While a list compiles: before the draw or call about to be compiled, a call of a new switch
+/// list where the list needs one (`DisplayLists::wants_switch`: it changed its shading state
+/// since an earlier draw), so that each execution can give the draws after it their own
+/// program (`switched`). Only where lists are shaded at all.
+fn compile_switch(c: &mut crate::context::Context) {
+    let s = crate::config::settings();
+    if !s.lists || crate::config::started_off() {
+        return;
+    }
+    let mut lists = c.lists();
+    if !lists.wants_switch() {
+        return;
+    }
+    let is_list = |n: u32| {
+        // SAFETY: the real glIsList, called with its GL signature on the program's thread
+        // (not compiled into the list: GL executes queries at once).
+        crate::real::gl().glIsList.is_some_and(|f| unsafe { f(n) } != 0)
+    };
+    let Some(n) = lists.new_switch(is_list) else { return };
+    lists.record(StateOp::Switch(n));
+    drop(lists);
+    call!(glCallList(n));
+}
+
+/// A run of lists with switch lists in it, outside any list compilation: each segment's
+/// program recorded into its switch list (only where it changed) and the binding made for
+/// the run (`Draw::program_begin_switched`). False: nothing bound (the caller draws it stock).
+fn switched(c: &mut crate::context::Context, run: &celgl::ops::ListRun) -> bool {
+    use crate::lists::SwitchContent;
+    if !run.uniform || run.vertex_material || run.after.as_ref().is_none_or(|a| a.program != 0) {
+        return false;
+    }
+    if run.switches.iter().any(|s| c.lists().switch(s.list).is_none()) {
+        return false; // the program took a switch's name for a list of its own
+    }
+    let Some(first) = run.first.as_ref() else { return false };
+    let Some(names) = c.draw.program_begin_switched(first, run.flat, &run.switches) else { return false };
+    let want: Vec<_> = run.switches.iter().zip(names).map(|(s, p)| (s.list, SwitchContent::Program(p))).collect();
+    fill_switches(c, &want);
+    true
+}
+
+/// Records into each switch list what it must hold, where it holds something else.
+fn fill_switches(c: &crate::context::Context, want: &[(u32, crate::lists::SwitchContent)]) {
+    let mut lists = c.lists();
+    for &(n, content) in want {
+        if lists.switch(n).is_some_and(|held| held != content) {
+            call!(glNewList(n, gl::COMPILE));
+            if let crate::lists::SwitchContent::Program(p) = content {
+                call!(glUseProgram(p));
+            }
+            call!(glEndList());
+            lists.set_switch(n, content);
+        }
+    }
+}
+
+/// Every switch list empty (a run drawn stock executes as the program compiled it).
+fn empty_switches(c: &crate::context::Context) {
+    let full = c.lists().full_switches();
+    if !full.is_empty() {
+        let want: Vec<_> = full.into_iter().map(|n| (n, crate::lists::SwitchContent::Empty)).collect();
+        fill_switches(c, &want);
+    }
+}
+
+/// After glEndList or glDeleteLists: the switch lists taken while the list compiled are made
+/// (empty), and those of replaced or deleted lists deleted.
+fn settle_switches(c: &crate::context::Context) {
+    let (unmade, dropped) = {
+        let mut lists = c.lists();
+        (lists.take_unmade(), lists.take_dropped())
+    };
+    for n in unmade {
+        call!(glNewList(n, gl::COMPILE));
+        call!(glEndList());
+    }
+    for n in dropped {
+        call!(glDeleteLists(n, 1));
     }
 }
 
@@ -797,8 +890,17 @@ export!(
 
 export!(
     fn glDeleteLists(list: u32, range: i32) {
-        with_current(|c| c.lists().delete(list, range));
+        with_current(|c| {
+            let mut lists = c.lists();
+            lists.delete(list, range);
+            lists.program_takes(list, range.max(0) as u32);
+        });
         call!(glDeleteLists(list, range));
+        with_current(|c| {
+            if c.state.list_mode.is_none() {
+                settle_switches(c);
+            }
+        });
     }
 );
 
@@ -822,7 +924,10 @@ export!(
                 return mode;
             }
             c.state.list_mode = Some(mode);
-            c.lists().begin(list);
+            let mut lists = c.lists();
+            lists.program_takes(list, 1); // a switch list's name is the program's now
+            lists.begin(list);
+            drop(lists);
             let s = crate::config::settings();
             if mode == gl::COMPILE_AND_EXECUTE && s.lists && !crate::config::started_off() {
                 c.deferred_execute = Some(list);
@@ -861,6 +966,9 @@ export!(
             }
             c.state.list_mode = None;
             c.lists().end();
+            if !open_primitive {
+                settle_switches(c);
+            }
             let list = c.deferred_execute.take()?;
             // A list that calls itself, run now that it is complete, would recurse down to
             // GL's nesting limit (2^64 calls for two self-calls: the driver hangs); stock GL
@@ -982,6 +1090,7 @@ export!(
 fn array_draw(before: impl FnOnce(), real: impl Fn()) {
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
+            compile_switch(c);
             c.lists().record(StateOp::Draw);
         }
         c.draw.program_begin_then(&c.state, DrawKind::Arrays, before)

@@ -80,6 +80,7 @@ impl Summary {
                 StateOp::CallList(_)
                 | StateOp::CallListOffset(_)
                 | StateOp::MaterialInPrimitive
+                | StateOp::Switch(_)
                 | StateOp::BindTexture(..) => return None,
                 StateOp::ShadeModel(m) if m == gl::FLAT || m == gl::SMOOTH => {
                     shade = [m; 2];
@@ -107,6 +108,98 @@ impl Summary {
 pub struct Lists {
     ops: DisplayLists,
     summaries: FxHashMap<u32, Option<Summary>>,
+    /// celgl's switch lists (`StateOp::Switch`) and what each holds now.
+    switches: FxHashMap<u32, SwitchContent>,
+    /// Switch names taken while a list compiled, made at its glEndList (a list cannot be
+    /// made while another compiles; until made, calling one does nothing).
+    unmade: Vec<u32>,
+    /// Switch lists of replaced or deleted lists, for the driver to delete.
+    dropped: Vec<u32>,
+    /// Switch names the program compiled or deleted itself: never recorded again (the
+    /// lists holding them draw stock).
+    lost: FxHashSet<u32>,
+    /// The next switch name to try.
+    next_switch: u32,
+}
+
+/// What a switch list holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchContent {
+    /// Nothing: the list around it executes as the program compiled it.
+    Empty,
+    /// glUseProgram of this name (0: fixed function).
+    Program(u32),
+}
+
+/// Where celgl's switch list names start: far above the names programs pick themselves
+/// (small integers), so one the program compiles without glGenLists is not one of them.
+pub const SWITCH_NAMES: u32 = 0x4000_0000;
+
+impl Lists {
+    /// A name for a new switch list (while a list compiles): one neither the model nor the
+    /// driver (`in_use`, glIsList) has, from [`SWITCH_NAMES`] up; made at glEndList.
+    pub fn new_switch(&mut self, in_use: impl Fn(u32) -> bool) -> Option<u32> {
+        let mut n = self.next_switch.max(SWITCH_NAMES);
+        for _ in 0..64 {
+            let free = !self.ops.contains(n) && !self.switches.contains_key(&n) && !self.unmade.contains(&n);
+            if free && !self.lost.contains(&n) && !in_use(n) {
+                self.next_switch = n.wrapping_add(1);
+                self.unmade.push(n);
+                return Some(n);
+            }
+            n = n.wrapping_add(1).max(SWITCH_NAMES);
+        }
+        None
+    }
+
+    /// The switch names to make now (after glEndList), each then empty.
+    pub fn take_unmade(&mut self) -> Vec<u32> {
+        let v = std::mem::take(&mut self.unmade);
+        for &n in &v {
+            self.switches.insert(n, SwitchContent::Empty);
+        }
+        v
+    }
+
+    /// Switch lists of replaced or deleted lists, to delete in the driver now.
+    pub fn take_dropped(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.dropped)
+    }
+
+    /// What switch list `n` holds; None: not one (or lost).
+    pub fn switch(&self, n: u32) -> Option<SwitchContent> {
+        self.switches.get(&n).copied()
+    }
+
+    /// Switch list `n` now holds `c`.
+    pub fn set_switch(&mut self, n: u32, c: SwitchContent) {
+        if let Some(s) = self.switches.get_mut(&n) {
+            *s = c;
+        }
+    }
+
+    /// The switch lists that hold something.
+    pub fn full_switches(&self) -> Vec<u32> {
+        self.switches.iter().filter(|(_, c)| **c != SwitchContent::Empty).map(|(&n, _)| n).collect()
+    }
+
+    /// The program compiles (or deletes) list names `first .. first + range` itself: the
+    /// switch lists among them are no longer celgl's.
+    pub fn program_takes(&mut self, first: u32, range: u32) {
+        let end = first as u64 + range as u64;
+        let mine = |n: u32| (n as u64) >= first as u64 && (n as u64) < end;
+        let taken: Vec<u32> = self.switches.keys().copied().filter(|&n| mine(n)).collect();
+        for n in taken {
+            self.switches.remove(&n);
+            self.lost.insert(n);
+        }
+        self.dropped.retain(|&n| !mine(n));
+    }
+
+    /// Whether switch name `n` was taken by the program.
+    pub fn lost(&self, n: u32) -> bool {
+        self.lost.contains(&n)
+    }
 }
 
 impl Lists {
@@ -120,15 +213,29 @@ impl Lists {
         s
     }
 
-    /// glEndList: the list is replaced, its summary dropped.
+    /// glEndList: the list is replaced, its summary dropped (and its old switch lists).
     pub fn end(&mut self) -> Option<u32> {
+        if let Some(l) = self.ops.compiling_name() {
+            let old: Vec<u32> = self.ops.switches_of(l).collect();
+            self.drop_switches(old);
+        }
         let l = self.ops.end()?;
         self.summaries.remove(&l);
         Some(l)
     }
 
-    /// glDeleteLists: the lists and their summaries go.
+    fn drop_switches(&mut self, names: Vec<u32>) {
+        for n in names {
+            if self.switches.remove(&n).is_some() {
+                self.dropped.push(n);
+            }
+        }
+    }
+
+    /// glDeleteLists: the lists and their summaries go (and their switch lists).
     pub fn delete(&mut self, first: u32, range: i32) {
+        let old = self.ops.switches_in_range(first, range);
+        self.drop_switches(old);
         self.ops.delete(first, range);
         let end = first as u64 + range.max(0) as u64;
         self.summaries.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);

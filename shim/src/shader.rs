@@ -908,6 +908,8 @@ pub struct ToonPrograms {
     ramp_map: (f32, f32),
     ramp: RampGlsl,
     cache: crate::lists::FxHashMap<Variant, Option<glow::NativeProgram>>,
+    /// How many times the cache started over (a program name taken before may be gone).
+    drains: u32,
 }
 
 /// At most this many variants per context; past it the cache starts over.
@@ -916,7 +918,7 @@ const MAX_VARIANTS: usize = 64;
 impl ToonPrograms {
     /// For the ramp on `ramp_unit`, sampled at s = t * map.0 + map.1.
     pub fn new(ramp_unit: u32, ramp_map: (f32, f32), ramp: RampGlsl) -> ToonPrograms {
-        ToonPrograms { ramp_unit, ramp_map, ramp, cache: Default::default() }
+        ToonPrograms { ramp_unit, ramp_map, ramp, cache: Default::default(), drains: 0 }
     }
 
     /// Deletes every program (none may be bound: called between draws).
@@ -931,8 +933,23 @@ impl ToonPrograms {
     /// Binds the program for this variant, building it on first use. False when it cannot be
     /// built (logged once per variant).
     pub fn bind(&mut self, g: &glow::Context, v: &Variant) -> bool {
+        match self.program(g, v) {
+            Some(p) => {
+                // SAFETY: a linked program of this context; the program had none of its own
+                // bound (the plan passes such draws through).
+                unsafe { g.use_program(Some(p)) };
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The program of this variant, built on first use (building binds it to set its
+    /// constant uniforms and unbinds it: nothing of celgl's may be bound meanwhile).
+    pub fn program(&mut self, g: &glow::Context, v: &Variant) -> Option<glow::NativeProgram> {
         if !self.cache.contains_key(v) {
             if self.cache.len() >= MAX_VARIANTS {
+                self.drains += 1;
                 for (_, p) in self.cache.drain() {
                     if let Some(p) = p {
                         // SAFETY: a program this context created and no longer binds.
@@ -945,15 +962,12 @@ impl ToonPrograms {
                 .ok();
             self.cache.insert(*v, p);
         }
-        match self.cache.get(v).copied().flatten() {
-            Some(p) => {
-                // SAFETY: a linked program of this context; the program had none of its own
-                // bound (the plan passes such draws through).
-                unsafe { g.use_program(Some(p)) };
-                true
-            }
-            None => false,
-        }
+        self.cache.get(v).copied().flatten()
+    }
+
+    /// How many times the cache started over so far.
+    pub fn drains(&self) -> u32 {
+        self.drains
     }
 }
 

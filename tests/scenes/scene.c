@@ -171,6 +171,104 @@ static void scene_sphere_dir(void)
 }
 
 /*
+ * list_switch: one display list that switches lighting and texturing between its own draws
+ * (xscreensaver's lavalite): an unlit textured quad in the lower-left corner, the lit sphere,
+ * an unlit grey quad in the upper-right corner, lighting left on. SCENE_SWITCH=nested: the
+ * three draws are lists of their own, called from the outer list between the switches;
+ * =cae: the list is compiled with GL_COMPILE_AND_EXECUTE (its execution is the frame);
+ * =twice: called twice (the second time the switch lists already hold their programs; the
+ * depth test keeps the first call's pixels); =own: cleared and called under the program's own
+ * shader, then again without. Prints the state after the list.
+ */
+static void corner_quad(float x0, float y0, float x1, float y1)
+{
+    glBegin(GL_QUADS);
+    glTexCoord2f(0, 0); glVertex3f(x0, y0, 0);
+    glTexCoord2f(1, 0); glVertex3f(x1, y0, 0);
+    glTexCoord2f(1, 1); glVertex3f(x1, y1, 0);
+    glTexCoord2f(0, 1); glVertex3f(x0, y1, 0);
+    glEnd();
+}
+
+static void scene_list_switch(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    static const unsigned char checker[4 * 4 * 4] = {
+        255, 0, 0, 255,  0, 255, 0, 255,  255, 0, 0, 255,  0, 255, 0, 255,
+        0, 0, 255, 255,  255, 255, 0, 255,  0, 0, 255, 255,  255, 255, 0, 255,
+        255, 0, 0, 255,  0, 255, 0, 255,  255, 0, 0, 255,  0, 255, 0, 255,
+        0, 0, 255, 255,  255, 255, 0, 255,  0, 0, 255, 255,  255, 255, 0, 255,
+    };
+    glBindTexture(GL_TEXTURE_2D, 5);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 4, 4, 0, GL_RGBA, GL_UNSIGNED_BYTE, checker);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    const char *how = getenv("SCENE_SWITCH");
+    how = how ? how : "";
+    int nested = !strcmp(how, "nested");
+    GLuint l = glGenLists(4);
+    if (nested) {
+        glNewList(l + 1, GL_COMPILE);
+        corner_quad(-1.2f, -1.2f, -0.8f, -0.8f);
+        glEndList();
+        glNewList(l + 2, GL_COMPILE);
+        sphere(1.0, 1.0f, 0);
+        glEndList();
+        glNewList(l + 3, GL_COMPILE);
+        glColor3f(0.6f, 0.6f, 0.6f);
+        corner_quad(0.8f, 0.8f, 1.2f, 1.2f);
+        glEndList();
+    }
+    glNewList(l, !strcmp(how, "cae") ? GL_COMPILE_AND_EXECUTE : GL_COMPILE);
+    glDisable(GL_LIGHTING);
+    glEnable(GL_TEXTURE_2D);
+    glColor3f(1, 1, 1);
+    if (nested) glCallList(l + 1); else corner_quad(-1.2f, -1.2f, -0.8f, -0.8f);
+    glDisable(GL_TEXTURE_2D);
+    glEnable(GL_LIGHTING);
+    if (nested) glCallList(l + 2); else sphere(1.0, 1.0f, 0);
+    glDisable(GL_LIGHTING);
+    if (nested) {
+        glCallList(l + 3);
+    } else {
+        glColor3f(0.6f, 0.6f, 0.6f);
+        corner_quad(0.8f, 0.8f, 1.2f, 1.2f);
+    }
+    glEnable(GL_LIGHTING);
+    glEndList();
+    if (strcmp(how, "cae")) glCallList(l);
+    if (!strcmp(how, "twice")) glCallList(l);
+    if (!strcmp(how, "own")) {
+        /* Then under the program's own shader (a constant colour): GL draws every draw of the
+         * list with it, lit or not; the switch lists must not put celgl's programs in. */
+        static const char *vs = "void main() { gl_Position = ftransform(); }";
+        static const char *fs = "void main() { gl_FragColor = vec4(0.25, 0.5, 0.75, 1.0); }";
+        GLuint p = glCreateProgram();
+        const char *src[2] = {vs, fs};
+        GLenum ty[2] = {GL_VERTEX_SHADER, GL_FRAGMENT_SHADER};
+        for (int i = 0; i < 2; i++) {
+            GLuint sh = glCreateShader(ty[i]);
+            glShaderSource(sh, 1, &src[i], NULL);
+            glCompileShader(sh);
+            glAttachShader(p, sh);
+        }
+        glLinkProgram(p);
+        glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        glUseProgram(p);
+        glCallList(l);
+        glUseProgram(0);
+        glCallList(l);
+    }
+    GLint program = -1, binding = -1, active = -1;
+    glGetIntegerv(GL_CURRENT_PROGRAM, &program);
+    glGetIntegerv(GL_TEXTURE_BINDING_2D, &binding);
+    glGetIntegerv(GL_ACTIVE_TEXTURE, &active);
+    printf("state program=%d lighting=%d texture_2d=%d binding=%d active=0x%x islist=%d error=0x%x\n", program,
+           glIsEnabled(GL_LIGHTING), glIsEnabled(GL_TEXTURE_2D), binding, active, glIsList(l), glGetError());
+}
+
+/*
  * failed_new_list_zero / _mode / _begin: a glNewList GL refuses inside another list
  * (GL_INVALID_OPERATION), then one more: of list 0 (GL_INVALID_VALUE), with a bad mode
  * (GL_INVALID_ENUM), or between glBegin and glEnd (GL_INVALID_OPERATION); the errors drained,
@@ -1000,9 +1098,8 @@ static void scene_list_material(void)
  * list_light_kind: lighting as sphere_dir. One list holds the left half of the unit sphere
  * (x <= 0) under the directional light (1,1,1,0), then glLightfv(GL_LIGHT0, GL_POSITION)
  * making the light positional at (2,0,2,1) (identity modelview when called), then the right
- * half (x >= 0). The two draws need different toon programs, so one program binding cannot
- * shade the list: celgl must draw it exactly as stock (before the shading key held each
- * light's kind, the right half was shaded with the left half's directional program).
+ * half (x >= 0). The two draws need different toon programs: celgl shades each half with its
+ * own (a switch list between them).
  */
 static void scene_list_light_kind(void)
 {
@@ -2038,6 +2135,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "degenerate_small")) scene_degenerate(1e-30f);
     else if (!strcmp(name, "degenerate_huge")) scene_degenerate(1e30f);
     else if (!strcmp(name, "degenerate_zero")) scene_degenerate(0.0f);
+    else if (!strcmp(name, "list_switch")) scene_list_switch();
     else if (!strcmp(name, "degenerate_nan")) scene_degenerate(nanf(""));
     else if (!strcmp(name, "two_lights")) scene_two_lights();
     else if (!strcmp(name, "lights")) scene_lights();

@@ -103,6 +103,9 @@ pub struct Draw {
     outline: (u32, [u8; 3], celgl::settings::OutlineMethod),
     /// The plan of the list or array draw in progress has an ink pass.
     ink_after: bool,
+    /// The list run in progress switches programs inside itself (`program_begin_switched`):
+    /// what is bound after it is not the binding's variant, so it is not kept.
+    switched: bool,
     /// The vertices of the immediate-mode primitive in progress on the program or CPU path,
     /// kept for its ink pass (None: it gets none).
     ink_verts: Option<(u32, Vec<[f32; 4]>)>,
@@ -182,6 +185,7 @@ impl Draw {
             bound: None,
             outline: (s.outline, s.outline_color, s.outline_method),
             ink_after: false,
+            switched: false,
             ink_verts: None,
             kept: None,
             cpu: cpu::CpuPath::default(),
@@ -349,6 +353,88 @@ impl Draw {
         }
     }
 
+    /// Binds the toon program around a list run whose draws switch shading between them
+    /// (`celgl::ops::ListRun::switches`: `first` is the state of the draws before the first
+    /// switch, `flat` whether one of them is flat-shaded). Each segment gets its own plan;
+    /// where one is shaded, the binding (program and weight ramp) is made for the first shaded
+    /// one, the draws before the first switch get theirs (fixed function where they are
+    /// stock), and the returned names are what each switch list must bind: a toon program
+    /// variant, or 0 (fixed function) for a stock segment. None: the run draws stock (no
+    /// segment shaded, a state the program itself drives with its own shader, the plans need
+    /// two ramp units or colour modes, or a variant failed). No ink pass: the outline pass
+    /// would run the switches again.
+    pub fn program_begin_switched(
+        &mut self,
+        first: &GlState,
+        flat: bool,
+        segments: &[celgl::ops::SwitchSegment],
+    ) -> Option<Vec<u32>> {
+        if self.active.is_some() || self.inside.is_inside() || self.bound.is_some() {
+            return None;
+        }
+        self.kept = None; // nothing of celgl's bound while variants are built
+        let states = std::iter::once((first, flat)).chain(segments.iter().map(|s| (&s.state, s.flat)));
+        let mut plans = Vec::with_capacity(segments.len() + 1);
+        for (st, flat) in states {
+            if st.program != 0 {
+                return None; // the program's own shader: fixed function is not what it set
+            }
+            let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable: false };
+            let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
+            let v = match &p {
+                Some(p) => Some(program::variant_of(&self.ramp, p, st).ok()?),
+                None => None,
+            };
+            plans.push((p, v));
+        }
+        let outer = plans.iter().position(|(p, _)| p.is_some())?;
+        let (unit, two_side) = plans[outer].1.map(|(v, u)| (u, v.back_colours()))?;
+        if plans.iter().filter_map(|(_, v)| *v).any(|(v, u)| u != unit || v.back_colours() != two_side) {
+            return None;
+        }
+        let ramp = &self.ramp;
+        let gpu = self.gpu.as_mut()?;
+        let mut names = Vec::with_capacity(segments.len());
+        let mut drains = None;
+        for (_, v) in &plans[1..] {
+            names.push(match v {
+                Some((v, u)) => {
+                    let (name, d) = gpu.program_name(ramp, *u, v)?;
+                    drains.get_or_insert(d);
+                    if drains != Some(d) {
+                        return None; // the cache started over: an earlier name may be gone
+                    }
+                    name
+                }
+                None => 0,
+            });
+        }
+        let p = plans[outer].0.expect("a shaded plan");
+        let st = if outer == 0 { first } else { &segments[outer - 1].state };
+        let bound = program::bind(gpu, ramp, &p, st, &mut self.kept);
+        let b = match bound {
+            Ok(b) => b,
+            Err(why) => {
+                self.pass(why);
+                return None;
+            }
+        };
+        // Binding may have built the outer variant: the names taken must still be alive.
+        let (v, u) = plans[outer].1.expect("a shaded plan");
+        let gpu = self.gpu.as_mut()?;
+        if drains.is_some_and(|d| gpu.program_name(&self.ramp, u, &v).map(|(_, d2)| d2) != Some(d)) {
+            return None; // `b` drops: fixed function again
+        }
+        if outer != 0 {
+            crate::real::call!(glUseProgram(0)); // the draws before the first switch are stock
+        }
+        self.bound = Some(b);
+        self.switched = true;
+        self.ink_after = false;
+        self.stats.lists += 1;
+        Some(names)
+    }
+
     /// After a draw `program_begin` bound the program for: the binding is kept for the next
     /// draw (see `program::Kept`), unless the plan has an ink pass: then fixed function again,
     /// and the ink state for drawing the same call again (`st`: the state after the draw); the
@@ -360,7 +446,10 @@ impl Draw {
 
     /// The first half of `program_end`: the binding kept, or (an ink pass follows) dropped.
     pub fn program_end_bands(&mut self) {
-        if self.ink_after {
+        if std::mem::take(&mut self.switched) {
+            self.bound = None; // fixed function again (ProgramBound)
+            self.kept = None;
+        } else if self.ink_after {
             self.bound = None;
             self.kept = None;
         } else {

@@ -110,11 +110,8 @@ pub fn bind(
     st: &GlState,
     kept: &mut Option<Kept>,
 ) -> Result<Binding, PassReason> {
-    let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
-    let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
-    let key = plan.key.ok_or(PassReason::ProgramFailed)?;
-    let specular = (ramp.specular().is_some() && !flat).then(|| celgl::shading::SpecularKey::of(st));
-    let variant = Variant { key, per_pixel, flat, vertex_material, specular };
+    let (variant, unit) = variant_of(ramp, plan, st)?;
+    let vertex_material = variant.vertex_material;
     if let Some(k) = kept.take() {
         if k.0.as_ref().is_some_and(|b| b.variant == variant && b.unit == unit) {
             if vertex_material {
@@ -138,6 +135,15 @@ pub fn bind(
         _program: program,
         _two_side: two_side,
     })
+}
+
+/// The variant and ramp unit a program plan names for a draw seeing `st`.
+pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<(Variant, u32), PassReason> {
+    let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
+    let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
+    let key = plan.key.ok_or(PassReason::ProgramFailed)?;
+    let specular = (ramp.specular().is_some() && !flat).then(|| celgl::shading::SpecularKey::of(st));
+    Ok((Variant { key, per_pixel, flat, vertex_material, specular }, unit))
 }
 
 /// Sets the material attributes of both faces to the model's material.
