@@ -292,3 +292,15 @@ fn a_list_that_switches_lighting_between_its_draws_shades_its_lit_draws() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// A display list that binds its texture itself (another name than the one bound when it is
+/// called, here texture 0) is shaded with that texture: the sphere's band colours modulated by
+/// the checker, as the immediate-mode textured scene (issue 9: the list's draws were judged by
+/// the texture bound before the list, incomplete, and drawn untextured).
+#[test]
+fn a_list_that_binds_its_own_texture_is_shaded_with_it() {
+    for cfg in ["", "mode=pixel", "mode=vertex"] {
+        let img = render("textured", N, N, Some(cfg), &[("SCENE_TEX_IN_LIST", "1")]).image;
+        check_toon(&img, &expect_textured()).assert_toon(&format!("textured_in_list[{cfg}]"), &img);
+    }
+}

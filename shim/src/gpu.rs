@@ -36,6 +36,45 @@ pub struct Gpu {
     ink: Option<([u8; 3], Option<u32>)>,
     /// The hull ink program, as `ink`, with its offset uniform's location.
     ink_hull: Option<([u8; 3], Option<HullProgram>)>,
+    /// Texture queries by name (GL 4.5 or ARB_direct_state_access), where the driver has them.
+    pub texture_queries: Option<TextureQueries>,
+}
+
+/// glGetTextureParameteriv and glGetTextureLevelParameteriv: a texture's parameters asked
+/// by its name, without binding it (the program's binding and error state stay as they are).
+#[derive(Clone, Copy)]
+pub struct TextureQueries {
+    pub parameter: unsafe extern "C" fn(u32, u32, *mut i32),
+    pub level_parameter: unsafe extern "C" fn(u32, i32, u32, *mut i32),
+}
+
+impl TextureQueries {
+    /// The functions, where the context offers them (GetProcAddress alone says nothing:
+    /// Mesa hands out every name).
+    fn of(glow: &glow::Context) -> Option<TextureQueries> {
+        let v = glow.version();
+        let offered = ((v.major, v.minor) >= (4, 5) && !v.is_embedded)
+            || glow.supported_extensions().contains("GL_ARB_direct_state_access");
+        if !offered {
+            return None;
+        }
+        let p = resolve(c"glGetTextureParameteriv");
+        let l = resolve(c"glGetTextureLevelParameteriv");
+        if p.is_null() || l.is_null() {
+            return None;
+        }
+        // SAFETY: non-null addresses the driver gave for these names, whose GL signatures
+        // these are (GL 4.5 section 8.11).
+        unsafe {
+            Some(TextureQueries {
+                parameter: std::mem::transmute::<*const std::ffi::c_void, unsafe extern "C" fn(u32, u32, *mut i32)>(p),
+                level_parameter: std::mem::transmute::<
+                    *const std::ffi::c_void,
+                    unsafe extern "C" fn(u32, i32, u32, *mut i32),
+                >(l),
+            })
+        }
+    }
 }
 
 impl Gpu {
@@ -54,7 +93,6 @@ impl Gpu {
         let has_unpack_buffer = (v.major, v.minor) >= (2, 1);
         let glsl = (v.major, v.minor) >= (2, 0) && !v.is_embedded;
         Some(Gpu {
-            glow,
             max_units: units.clamp(0, 32) as u32,
             glsl,
             color_ramps: HashMap::new(),
@@ -64,6 +102,8 @@ impl Gpu {
             programs: None,
             ink: None,
             ink_hull: None,
+            texture_queries: TextureQueries::of(&glow),
+            glow,
         })
     }
 

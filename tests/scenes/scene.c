@@ -554,11 +554,27 @@ static void scene_texgen(int list)
     glDisable(GL_TEXTURE_2D);
 }
 
+/* SCENE_TEX_IN_LIST=1: texture 0 bound outside, the sphere drawn from a display list that
+ * binds the checker itself before its draw (issue 9: a list that binds another name). */
 static void scene_textured(void)
 {
     common_setup();
     standard_lighting(1, 1, 1, 0);
     make_checker();
+    if (getenv("SCENE_TEX_IN_LIST")) {
+        GLint id = 0;
+        glGetIntegerv(GL_TEXTURE_BINDING_2D, &id);
+        glBindTexture(GL_TEXTURE_2D, 0);
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        glBindTexture(GL_TEXTURE_2D, (GLuint)id);
+        glEnable(GL_TEXTURE_2D);
+        sphere(1.0, 1.0f, 1);
+        glDisable(GL_TEXTURE_2D);
+        glEndList();
+        glCallList(l);
+        return;
+    }
     glEnable(GL_TEXTURE_2D);
     sphere(1.0, 1.0f, 1);
     glDisable(GL_TEXTURE_2D);

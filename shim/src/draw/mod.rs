@@ -773,7 +773,8 @@ impl plan::Facts for ShimFacts<'_> {
     }
 
     fn texture_format(&mut self, unit: usize, target: TexTarget) -> Option<celgl::shading::TexFormat> {
-        texture_format(self.st, unit, target)
+        let by_name = self.draw.gpu.as_ref().and_then(|g| g.texture_queries);
+        texture_format(self.st, unit, target, by_name)
     }
 }
 
@@ -782,7 +783,14 @@ impl plan::Facts for ShimFacts<'_> {
 /// +X face), and under a mipmap filter (without GL_GENERATE_MIPMAP) the next level and the 1x1
 /// level exist too. (A full chain check would cost a query per level on every draw; a missing
 /// chain is missing from level 1 on in practice.) The format is the base level's.
-fn texture_format(st: &GlState, unit: usize, target: TexTarget) -> Option<celgl::shading::TexFormat> {
+/// `by_name`: the driver's queries by texture name, for a texture the model has bound that
+/// the driver has not yet (a display list binds it before its draw).
+fn texture_format(
+    st: &GlState,
+    unit: usize,
+    target: TexTarget,
+    by_name: Option<crate::gpu::TextureQueries>,
+) -> Option<celgl::shading::TexFormat> {
     use celgl::gl as e;
     use celgl::shading::TexFormat;
     let (bind, image) = match target {
@@ -812,8 +820,28 @@ fn texture_format(st: &GlState, unit: usize, target: TexTarget) -> Option<celgl:
     let model = celgl::state::TexUnit::target_index(bind).map_or(0, |i| st.units[unit].bound[i]);
     let driver = int(&|v| crate::real::call!(glGetIntegerv(binding, v))) as u32;
     let _zero = (model == 0 && driver != 0).then(|| scope::BoundTexture::zero(bind, driver));
-    let tex = |p: u32| int(&|v| crate::real::call!(glGetTexParameteriv(bind, p, v)));
-    let level = |l: i32, p: u32| int(&|v| crate::real::call!(glGetTexLevelParameteriv(image, l, p, v)));
+    // Another name than the driver's, asked by name where the driver can (not a cube map,
+    // whose faces the by-name queries do not take in GL 4.5): a name that is no texture
+    // object yet becomes an empty one when the list binds it, incomplete.
+    let named = by_name.filter(|_| model != 0 && model != driver && target != TexTarget::Cube);
+    if named.is_some() {
+        // SAFETY: the real glIsTexture, called with its GL signature on the program's thread.
+        let object = crate::real::gl().glIsTexture.is_some_and(|f| unsafe { f(model) } != 0);
+        if !object {
+            return None;
+        }
+    }
+    let tex = |p: u32| match named {
+        // SAFETY: the driver's glGetTextureParameteriv (`TextureQueries`), with a texture
+        // object's name (glIsTexture above) and one int written.
+        Some(q) => int(&|v| unsafe { (q.parameter)(model, p, v) }),
+        None => int(&|v| crate::real::call!(glGetTexParameteriv(bind, p, v))),
+    };
+    let level = |l: i32, p: u32| match named {
+        // SAFETY: as `tex`, glGetTextureLevelParameteriv of a texture object, one int written.
+        Some(q) => int(&|v| unsafe { (q.level_parameter)(model, l, p, v) }),
+        None => int(&|v| crate::real::call!(glGetTexLevelParameteriv(image, l, p, v))),
+    };
     let base = tex(e::TEXTURE_BASE_LEVEL).max(0);
     let (w, h) = (level(base, e::TEXTURE_WIDTH), level(base, e::TEXTURE_HEIGHT));
     let d = if target == TexTarget::D3 { level(base, e::TEXTURE_DEPTH) } else { 1 };
