@@ -304,3 +304,73 @@ fn a_list_that_binds_its_own_texture_is_shaded_with_it() {
         check_toon(&img, &expect_textured()).assert_toon(&format!("textured_in_list[{cfg}]"), &img);
     }
 }
+
+/// glShadeModel(GL_FLAT) with four lights, each its own band, and a colour per vertex
+/// (glColorMaterial): GL fills each face with its provoking vertex's colour, so each face must
+/// have the per-light toon colour of its provoking vertex, C = a_m (a_scene + sum a_i) +
+/// d_m sum_i [t_i >= 0.5] d_i (issue 9: only the first three lights' t were flat, and the
+/// colours were interpolated across the face). From a list and in immediate mode, every mode,
+/// one- and two-sided.
+#[test]
+fn flat_shading_with_four_lights_takes_the_provoking_vertex_bands_and_colour() {
+    let provoking: Vec<V3> =
+        flat_provoking().into_iter().map(|(i, j)| flat_vertex(i, j).map(|c| c as f32 as f64)).collect();
+    let mut l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    for (pos, d) in [
+        ([-1.0, 0.3, 0.5, 0.0], [0.3, 0.1, 0.1, 1.0]),
+        ([0.0, -1.0, 0.4, 0.0], [0.1, 0.3, 0.1, 1.0]),
+        ([-0.5, -0.5, 1.0, 0.0], [0.1, 0.1, 0.3, 1.0]),
+    ] {
+        // As the scene gives them, in f32.
+        let pos = pos.map(|c: f64| c as f32 as f64);
+        let diffuse = d.map(|c: f64| c as f32 as f64);
+        l.lights.push(Light { pos, ambient: [0.0, 0.0, 0.0, 1.0], diffuse });
+    }
+    let mut bad = Vec::new();
+    let cases = [
+        (true, ""),
+        (true, "mode=vertex"),
+        (true, "mode=pixel"),
+        (false, ""),
+        (false, "mode=vertex"),
+        (false, "mode=pixel"),
+    ];
+    let ids = render("flat_mesh", N, N, None, &[("SCENE_IDS", "1")]).image;
+    for ((list, cfg), two) in cases.into_iter().flat_map(|c| [(c, false), (c, true)]) {
+        let mut env = vec![("SCENE_CM", "1"), ("SCENE_FLAT_LIGHTS", "1")];
+        if list {
+            env.push(("SCENE_LIST", "1"));
+        }
+        if two {
+            env.push(("SCENE_TWO_SIDE", "1")); // the faces seen are front faces
+        }
+        let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
+        let (checked, wrong) = check_faces(&ids, &cel, |k| {
+            let &p = provoking.get(k)?;
+            let dots = l.dots(p, p);
+            if dots.iter().any(|t| (t - 0.5).abs() < 1e-3) {
+                return None; // f32 against f64 at a threshold
+            }
+            let c = [0.5 + 0.5 * p[0], 0.5 + 0.5 * p[1], 0.5 + 0.5 * p[2], 1.0];
+            let mut out = [0.0, 0.0, 0.0, 1.0];
+            for (ch, o) in out.iter_mut().enumerate().take(3) {
+                let mut v = l.model_ambient[ch] * c[ch];
+                for (li, t) in l.lights.iter().zip(&dots) {
+                    v += li.ambient[ch] * c[ch];
+                    if *t >= 0.5 {
+                        v += li.diffuse[ch] * c[ch];
+                    }
+                }
+                *o = v;
+            }
+            Some(to_bytes(out))
+        });
+        assert!(checked > 5000, "list={list} [{cfg}]: only {checked} pixels on the mesh");
+        if wrong != 0 {
+            bad.push(format!(
+                "list {list} two-sided {two} [{cfg}]: {wrong} of {checked} pixels not the provoking vertex's colour"
+            ));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

@@ -90,7 +90,15 @@ impl RampGlsl {
 
     /// The band weight at ramp coordinate of `t` (a GLSL float expression).
     fn weight(&self, t: &str) -> String {
-        let lookup = format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).r");
+        self.scaled(format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).r"))
+    }
+
+    /// As `weight`, in a vertex shader (the ramp's base level).
+    fn weight_lod(&self, t: &str) -> String {
+        self.scaled(format!("texture1DLod(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y, 0.0).r"))
+    }
+
+    fn scaled(&self, lookup: String) -> String {
         if self.weight_scale == 1.0 {
             lookup
         } else {
@@ -138,7 +146,7 @@ impl Variant {
     /// picks only with GL_VERTEX_PROGRAM_TWO_SIDE on: the flat two-sided variant of the seed's
     /// two bands (the executor enables it around the draw).
     pub fn back_colours(&self) -> bool {
-        self.flat && !self.per_pixel && self.key.two_side && !per_light_bands(self)
+        self.flat && !self.per_pixel && self.key.two_side
     }
 
     #[cfg(test)]
@@ -477,11 +485,93 @@ fn per_light_bands(v: &Variant) -> bool {
     lights.next().is_some() || (v.per_pixel && first.is_some_and(|(_, k)| k != LightKind::Directional))
 }
 
-/// The flat variant carries the t of this many lights in the secondary colour (rgb); further
-/// lights' t are smooth varyings.
-const FLAT_LIGHTS: usize = 3;
-
 impl Variant {
+    /// The material of a face as GLSL: (emission, ambient, diffuse) vec4 expressions.
+    fn material_exprs(&self, face: usize) -> (String, String, String) {
+        let cm = self.key.color_material.filter(|c| if face == 0 { c.front } else { c.back });
+        let mat = if face == 0 { "gl_FrontMaterial" } else { "gl_BackMaterial" };
+        let names = &MATERIAL_ATTRIB_NAMES[face];
+        // Tracked by glColorMaterial: the colour; else the material, from the attributes
+        // where it may change inside a primitive.
+        let pick = |yes: bool, k: usize, prop: &str| match (yes, self.vertex_material) {
+            (true, _) => "gl_Color".to_string(),
+            (false, true) => names[k].to_string(),
+            (false, false) => format!("{mat}.{prop}"),
+        };
+        let p = cm.map(|c| c.property);
+        (
+            pick(p == Some(ColorProperty::Emission), 0, "emission"),
+            pick(p.is_some_and(|p| p.ambient()), 1, "ambient"),
+            pick(p.is_some_and(|p| p.diffuse()), 2, "diffuse"),
+        )
+    }
+
+    /// The flat per-light variant: the vertex shader computes each face's whole toon colour
+    /// (every light's t_i, f_i and ramp weight, looked up in the vertex shader) into the
+    /// built-in colours, which the driver flat-shades from the provoking vertex as it does lit
+    /// colour; two-sided, the back face's into the back colours (with -t_i and the back
+    /// material; the executor enables GL_VERTEX_PROGRAM_TWO_SIDE). The fragment shader only
+    /// textures and fogs that colour. Any number of lights, colour material included.
+    fn per_light_flat_sources(&self, r: &RampGlsl) -> (String, String) {
+        let key = &self.key;
+        let w = "a String takes every write";
+        let lights: Vec<(usize, LightKind)> = key.enabled_lights().collect();
+        let positional = |k: LightKind| k != LightKind::Directional;
+        let faces: &[usize] = if key.two_side { &[0, 1] } else { &[0] };
+        let mut body = String::from("    vec4 dl;\n");
+        for &(i, kind) in &lights {
+            body.push_str(&light_vector(i, kind).replace("- p)", "- eye3)"));
+            writeln!(body, "    float t{i} = (dl.w > 0.0 && dn.w > 0.0) ? clamp(dot(dl.xyz, n), -2.0, 2.0) : -2.0;")
+                .expect(w);
+            if positional(kind) {
+                writeln!(body, "    float f{i} = factor{i}(eye3);").expect(w);
+            }
+        }
+        for &face in faces {
+            let (em, am, dm) = self.material_exprs(face);
+            let mut amb = String::from("gl_LightModel.ambient.rgb");
+            let mut dif = String::from("vec3(0.0)");
+            for &(i, kind) in &lights {
+                let f = if positional(kind) { format!("f{i} * ") } else { String::new() };
+                write!(amb, " + {f}gl_LightSource[{i}].ambient.rgb").expect(w);
+                // No light at the vertex (-2) stays no light on the back face.
+                let t = if face == 0 { format!("t{i}") } else { format!("(t{i} > -2.0 ? -t{i} : t{i})") };
+                write!(dif, " + {f}{} * gl_LightSource[{i}].diffuse.rgb", r.weight_lod(&t)).expect(w);
+            }
+            let out = if face == 0 { "gl_FrontColor" } else { "gl_BackColor" };
+            writeln!(
+                body,
+                "    {out} = vec4(clamp({em}.rgb + ({amb}) * {am}.rgb + ({dif}) * {dm}.rgb, 0.0, 1.0), \
+                 clamp({dm}.a, 0.0, 1.0));"
+            )
+            .expect(w);
+        }
+        let attributes: String = if self.vertex_material {
+            MATERIAL_ATTRIB_NAMES[..faces.len()].iter().flatten().map(|n| format!("attribute vec4 {n};\n")).collect()
+        } else {
+            String::new()
+        };
+        let tex = texture_coordinates(key);
+        let (fog_vs, fog_fs) = fog(key);
+        let factors = light_factors(key);
+        let normal = normal_treatment(key.normal);
+        let vs = vertex_shader(
+            &format!("uniform sampler1D u_ramp;\nuniform vec2 u_ramp_map;\n{attributes}{DIRECTION}{factors}"),
+            &format!("{tex}{fog_vs}"),
+            &format!("{normal}{body}"),
+        );
+        let (samplers, texturing) = texturing(key);
+        let fs = format!(
+            "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n\
+             void main() {{\n\
+             \x20   vec4 c = gl_Color;\n\
+             {texturing}{fog_fs}\
+             \x20   gl_FragColor = c;\n\
+             }}\n"
+        );
+        (vs, fs)
+    }
+
     /// The sources of a variant where each light gets its own band:
     /// C = e_m + a_m (a_scene + sum_i f_i a_i) + d_m sum_i w(t_i) f_i d_i, clamped
     /// (`celgl::toon::LightColors`). Per vertex the vertex shader computes t_i, f_i and the
@@ -489,6 +579,9 @@ impl Variant {
     /// interpolated normal and position. The fragment shader looks up each light's weight in the
     /// ramp. The back face takes -t_i and its own material.
     fn per_light_sources(&self, r: &RampGlsl) -> (String, String) {
+        if self.flat && !self.per_pixel {
+            return self.per_light_flat_sources(r);
+        }
         let key = &self.key;
         let w = "a String takes every write";
         let two = key.two_side;
@@ -508,10 +601,8 @@ impl Variant {
         if self.per_pixel {
             varyings.push_str("varying vec3 v_n;\nvarying vec3 v_eye;\n");
         } else {
-            for (k, &(i, kind)) in lights.iter().enumerate() {
-                if !(self.flat && k < FLAT_LIGHTS) {
-                    writeln!(varyings, "varying float v_t{i};").expect(w);
-                }
+            for &(i, kind) in &lights {
+                writeln!(varyings, "varying float v_t{i};").expect(w);
                 if positional(kind) {
                     writeln!(varyings, "varying float v_f{i};").expect(w);
                 }
@@ -534,44 +625,17 @@ impl Variant {
             }
             e
         };
-        // The material of each face: (emission, ambient, diffuse) rgb and alpha expressions.
-        let material = |face: usize| {
-            let cm = key.color_material.filter(|c| if face == 0 { c.front } else { c.back });
-            let mat = if face == 0 { "gl_FrontMaterial" } else { "gl_BackMaterial" };
-            let names = &MATERIAL_ATTRIB_NAMES[face];
-            // Tracked by glColorMaterial: the colour; else the material, from the attributes
-            // where it may change inside a primitive.
-            let pick = |yes: bool, k: usize, prop: &str| match (yes, self.vertex_material) {
-                (true, _) => "gl_Color".to_string(),
-                (false, true) => names[k].to_string(),
-                (false, false) => format!("{mat}.{prop}"),
-            };
-            let p = cm.map(|c| c.property);
-            (
-                pick(p == Some(ColorProperty::Emission), 0, "emission"),
-                pick(p.is_some_and(|p| p.ambient()), 1, "ambient"),
-                pick(p.is_some_and(|p| p.diffuse()), 2, "diffuse"),
-            )
-        };
+        let material = |face: usize| self.material_exprs(face);
         let mut vs_body = String::new();
         if self.per_pixel {
             vs_body.push_str("    v_n = n;\n    v_eye = eye3;\n");
         } else {
             vs_body.push_str(&eval("eye3", "n", "dn.w > 0.0"));
-            for (k, &(i, kind)) in lights.iter().enumerate() {
-                if !(self.flat && k < FLAT_LIGHTS) {
-                    writeln!(vs_body, "    v_t{i} = t{i};").expect(w);
-                }
+            for &(i, kind) in &lights {
+                writeln!(vs_body, "    v_t{i} = t{i};").expect(w);
                 if positional(kind) {
                     writeln!(vs_body, "    v_f{i} = f{i};").expect(w);
                 }
-            }
-            if self.flat {
-                let ch: Vec<String> = (0..FLAT_LIGHTS)
-                    .map(|k| lights.get(k).map_or("-2.0".to_string(), |&(i, _)| format!("t{i}")))
-                    .collect();
-                writeln!(vs_body, "    gl_FrontSecondaryColor = vec4(vec3({}) * 0.25 + 0.5, 1.0);", ch.join(", "))
-                    .expect(w);
             }
         }
         for &face in faces {
@@ -619,13 +683,8 @@ impl Variant {
             );
             fs_body.push_str(&eval("p", "n", "dn.w > 0.0"));
         } else {
-            for (k, &(i, kind)) in lights.iter().enumerate() {
-                if self.flat && k < FLAT_LIGHTS {
-                    let c = ["r", "g", "b"][k];
-                    writeln!(fs_body, "    float t{i} = gl_SecondaryColor.{c} * 4.0 - 2.0;").expect(w);
-                } else {
-                    writeln!(fs_body, "    float t{i} = v_t{i};").expect(w);
-                }
+            for &(i, kind) in &lights {
+                writeln!(fs_body, "    float t{i} = v_t{i};").expect(w);
                 if !self.per_pixel && two {
                     // No light at the vertex (-2) stays no light on the back face.
                     writeln!(fs_body, "    if (back && t{i} > -2.0) t{i} = -t{i};").expect(w);
@@ -1121,8 +1180,11 @@ mod tests {
         assert!(p.sources().1.contains("direction(v_n)"), "per-pixel: the terms in the fragment shader");
         st.set_enabled(e::COLOR_MATERIAL, true);
         assert!(Variant { key: ShadingKey::of(&st), ..v }.sources().0.contains("gl_Color"));
+        // Flat with several lights: the whole colour at the vertex, in the flat colour.
         let f = Variant { flat: true, ..v };
-        assert!(f.sources().0.contains("gl_FrontSecondaryColor") && !f.sources().0.contains("v_t"));
+        let (fvs, ffs) = f.sources();
+        assert!(fvs.contains("gl_FrontColor = vec4(clamp(") && fvs.contains("texture1DLod(u_ramp, t2"));
+        assert!(!fvs.contains("v_t") && ffs.contains("vec4 c = gl_Color;"));
         assert!(!v.sources().0.contains("celgl_d0"), "the material from gl_FrontLightProduct");
         let m = Variant { vertex_material: true, ..v };
         assert!(m.sources().0.contains("attribute vec4 celgl_d0") && !m.sources().0.contains("gl_FrontLightProduct"));
@@ -1155,12 +1217,16 @@ mod tests {
             assert!(fs.contains("dif += f1 * texture1D"), "the factor scales the diffuse");
             assert!(fns.contains("f1 * gl_LightSource[1].ambient"), "and the ambient");
         }
-        // The flat variant carries every light's t in the secondary colour.
+        // The flat variant computes every light's band at the vertex into the flat colour
+        // (the back face's too, two-sided, for GL_VERTEX_PROGRAM_TWO_SIDE).
         let flat =
             Variant { key: ShadingKey::of(&st), per_pixel: false, flat: true, vertex_material: false, specular: None };
         let (vs, fs) = flat.sources();
-        assert!(vs.contains("gl_FrontSecondaryColor = vec4(vec3(t0, t1, -2.0)"));
-        assert!(fs.contains("gl_SecondaryColor.g"));
+        assert!(vs.contains("texture1DLod(u_ramp, t0") && vs.contains("texture1DLod(u_ramp, t1"));
+        assert!(!fs.contains("texture1D(u_ramp"), "the fragments only texture and fog the colour");
+        st.light_model(e::LIGHT_MODEL_TWO_SIDE, &[1.0]);
+        let two = Variant { key: ShadingKey::of(&st), ..flat };
+        assert!(two.back_colours() && two.sources().0.contains("gl_BackColor = vec4(clamp("));
     }
 
     #[test]

@@ -774,6 +774,21 @@ static void scene_flat_mesh(void)
     if (g_flat_colors) glEnable(GL_COLOR_MATERIAL);
     /* SCENE_TWO_SIDE: two-sided lighting (as crackberg); the faces seen are front faces. */
     if (getenv("SCENE_TWO_SIDE")) glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 1);
+    /* SCENE_FLAT_LIGHTS: three more directional lights, ambient 0, specular 0:
+     * LIGHT1 (-1,0.3,0.5,0) diffuse (0.3,0.1,0.1), LIGHT2 (0,-1,0.4,0) diffuse (0.1,0.3,0.1),
+     * LIGHT3 (-0.5,-0.5,1,0) diffuse (0.1,0.1,0.3). */
+    if (!ids && getenv("SCENE_FLAT_LIGHTS")) {
+        static const float pos[3][4] = {{-1, 0.3f, 0.5f, 0}, {0, -1, 0.4f, 0}, {-0.5f, -0.5f, 1, 0}};
+        static const float dif[3][4] = {{0.3f, 0.1f, 0.1f, 1}, {0.1f, 0.3f, 0.1f, 1}, {0.1f, 0.1f, 0.3f, 1}};
+        for (int k = 0; k < 3; k++) {
+            GLenum L = GL_LIGHT1 + k;
+            v4(GL_AMBIENT, L, 0, 0, 0, 1);
+            v4(GL_SPECULAR, L, 0, 0, 0, 1);
+            glLightfv(L, GL_DIFFUSE, dif[k]);
+            glLightfv(L, GL_POSITION, pos[k]);
+            glEnable(L);
+        }
+    }
     glShadeModel(GL_FLAT);
     GLuint l = 0;
     if (getenv("SCENE_LIST")) {
@@ -798,6 +813,7 @@ static void scene_flat_mesh(void)
     glShadeModel(GL_SMOOTH);
     glDisable(GL_COLOR_MATERIAL);
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 0);
+    for (int k = 1; k < 4; k++) glDisable(GL_LIGHT1 + k - 1);
 }
 
 /*
