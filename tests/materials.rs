@@ -206,3 +206,56 @@ fn flat_shading_in_immediate_mode_gives_each_face_its_provoking_band() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// A diffuse alpha that fades across a primitive (a glMaterial per vertex, or a glColor under
+/// glColorMaterial: xscreensaver sonar's sweep) fades in the toon colour as GL interpolates it:
+/// every pixel of the lit strip is the lit band C_i times the alpha interpolated linearly in x,
+/// blended over black, in every mode, immediate and from a list (issue 9: the split path drew
+/// each piece in one colour, its last vertex's, so the fade came in steps). Stock draws the
+/// same fade on its Gouraud colour (checked first).
+#[test]
+fn an_alpha_that_fades_inside_a_primitive_fades_in_the_band() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let t = l.t([0.0; 3], [0.0, 0.0, 1.0]);
+    let (_, ci) = l.bands_f(&values::STD_MATERIAL);
+    let gouraud: Vec<f64> = (0..3)
+        .map(|k| {
+            let m = &values::STD_MATERIAL;
+            let s = m.emission[k] + (l.model_ambient[k] + l.lights[0].ambient[k]) * m.ambient[k];
+            (s + t * l.lights[0].diffuse[k] * m.diffuse[k]).min(1.0)
+        })
+        .collect();
+    let px = 2.4 / N as f64;
+    let mut bad = Vec::new();
+    for (cm, list) in [(false, false), (false, true), (true, false), (true, true)] {
+        let mut env = vec![];
+        if cm {
+            env.push(("SCENE_CM", "1"));
+        }
+        if list {
+            env.push(("SCENE_LIST", "1"));
+        }
+        // Pixels inside the strip (a pixel from its edges), with the alpha GL interpolates there.
+        let pixels: Vec<(usize, usize, f64)> = (0..N * N)
+            .filter_map(|i| {
+                let (x, y) = (i % N, i / N);
+                let (u, v) = pixel_uv(x, y, N, N);
+                (u.abs() < 1.0 - px && v.abs() < 0.5 - px).then_some((x, y, (1.0 - u) / 2.0))
+            })
+            .collect();
+        let faded = |c: &[f64], a: f64| to_bytes([c[0] * a, c[1] * a, c[2] * a, 1.0]);
+        let rgb = |p: [u8; 4]| [p[0], p[1], p[2], 255];
+        let stock = render("alpha_fade", N, N, None, &env).image;
+        let stock_wrong =
+            pixels.iter().filter(|&&(x, y, a)| !close(rgb(stock.px(x, y)), faded(&gouraud, a), 2)).count();
+        assert_eq!(stock_wrong, 0, "cm={cm} list={list}: stock is not the fade the test assumes");
+        for cfg in MODES {
+            let cel = render("alpha_fade", N, N, Some(cfg), &env).image;
+            let wrong = pixels.iter().filter(|&&(x, y, a)| !close(rgb(cel.px(x, y)), faded(&ci, a), 2)).count();
+            if wrong != 0 {
+                bad.push(format!("cm={cm} list={list} [{cfg}]: {wrong} of {} pixels not C_i faded", pixels.len()));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

@@ -269,6 +269,50 @@ static void scene_list_switch(void)
 }
 
 /*
+ * alpha_fade: lighting as sphere_dir; a lit quad strip (normal +z: L.n = 0.577) from x = -1 to
+ * 1, y in [-0.5, 0.5], in 8 segments, blended over black, whose diffuse alpha falls linearly
+ * from 1 at x = -1 to 0 at x = 1: glMaterial(GL_FRONT, GL_DIFFUSE) per vertex pair (diffuse
+ * (0.9, 0.5, 0.2, a)), or with SCENE_CM glColor4f under glColorMaterial(GL_FRONT, GL_DIFFUSE)
+ * (sonar's fading sweep). SCENE_LIST: from a display list.
+ */
+static void scene_alpha_fade(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glDisable(GL_DEPTH_TEST);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    int cm = getenv("SCENE_CM") != NULL;
+    if (cm) {
+        glColorMaterial(GL_FRONT, GL_DIFFUSE);
+        glEnable(GL_COLOR_MATERIAL);
+    }
+    GLuint l = 0;
+    if (getenv("SCENE_LIST")) {
+        l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+    }
+    glNormal3f(0, 0, 1);
+    glBegin(GL_QUAD_STRIP);
+    for (int i = 0; i <= 8; i++) {
+        float a = 1.0f - i / 8.0f, x = -1.0f + i / 4.0f;
+        if (cm)
+            glColor4f(0.9f, 0.5f, 0.2f, a);
+        else
+            mat4(GL_FRONT, GL_DIFFUSE, 0.9f, 0.5f, 0.2f, a);
+        glVertex2f(x, -0.5f);
+        glVertex2f(x, 0.5f);
+    }
+    glEnd();
+    if (l) {
+        glEndList();
+        glCallList(l);
+    }
+    glDisable(GL_BLEND);
+    glDisable(GL_COLOR_MATERIAL);
+}
+
+/*
  * failed_new_list_zero / _mode / _begin: a glNewList GL refuses inside another list
  * (GL_INVALID_OPERATION), then one more: of list 0 (GL_INVALID_VALUE), with a bad mode
  * (GL_INVALID_ENUM), or between glBegin and glEnd (GL_INVALID_OPERATION); the errors drained,
@@ -2168,6 +2212,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "degenerate_huge")) scene_degenerate(1e30f);
     else if (!strcmp(name, "degenerate_zero")) scene_degenerate(0.0f);
     else if (!strcmp(name, "list_switch")) scene_list_switch();
+    else if (!strcmp(name, "alpha_fade")) scene_alpha_fade();
     else if (!strcmp(name, "degenerate_nan")) scene_degenerate(nanf(""));
     else if (!strcmp(name, "two_lights")) scene_two_lights();
     else if (!strcmp(name, "lights")) scene_lights();

@@ -185,13 +185,21 @@ impl SplitPath {
 
     /// Records a vertex with the current attributes.
     pub fn vertex(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        // A material (or alpha) changed inside the primitive: the pieces' colours vary across
+        // it, so they are no longer one colour each (flat shading would give each piece its
+        // last vertex's colour: a fading alpha drawn in steps).
         if p.per_light.is_some() {
+            if p.color_epoch != st.color_epoch {
+                p.color_epoch = st.color_epoch;
+                p.flat_ok = false;
+            }
             self.vertex_per_light(p, st, v);
             return;
         }
         let (tf, tb) = p.eval.terms(st.normal, v);
         if p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
+            p.flat_ok = false;
             p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
         }
         let tex = st.texcoord.to_array();
