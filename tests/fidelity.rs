@@ -226,3 +226,151 @@ fn flat_shading_takes_the_provoking_vertex_colour_too() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// A display list that switches lighting and texturing between its own draws (xscreensaver's
+/// lavalite; issue 9, item 10): an unlit textured quad, the lit sphere, an unlit grey quad.
+/// The lit sphere must get the seed's two colours by L.n at every pixel (before, the whole list
+/// was drawn stock: smooth Gouraud shading), the unlit quads and the background exactly the
+/// stock driver's pixels, and the state after the list (current program, lighting, texturing,
+/// binding, active unit, errors) what stock leaves. Also with the draws in lists of their own
+/// called between the switches, compiled with GL_COMPILE_AND_EXECUTE, called twice, and called
+/// under the program's own shader (drawn with it throughout, as stock) and then without.
+#[test]
+fn a_list_that_switches_lighting_between_its_draws_shades_its_lit_draws() {
+    let e = expect_sphere([1.0, 1.0, 1.0, 0.0]);
+    let state = |out: &str| out.lines().find(|l| l.starts_with("state ")).unwrap_or("").to_string();
+    let px_size = 2.4 / N as f64;
+    let mut bad = Vec::new();
+    for how in ["", "nested", "cae", "twice", "own"] {
+        let env = [("SCENE_SWITCH", how)];
+        let stock = render("list_switch", N, N, None, &env);
+        assert!(state(&stock.stdout).contains("program=0 lighting=1 texture_2d=0"), "{}", stock.stdout);
+        let corners = (0..N * N).filter(|&i| stock.image.px(i % N, i / N) != [0, 0, 0, 0]).count();
+        let sphere = check_toon(&stock.image, &e);
+        assert!(sphere.fraction() < 0.5, "[{how}] stock is not toon-shaded: the check tells them apart");
+        assert!(corners > sphere.groups[0].surface + 200, "[{how}] stock draws the corner quads");
+        for cfg in ["", "mode=vertex", "mode=pixel", "mode=split", "mode=off"] {
+            let r = render("list_switch", N, N, Some(cfg), &env);
+            if state(&r.stdout) != state(&stock.stdout) {
+                bad.push(format!(
+                    "[{how}] [{cfg}] after the list: {} (stock: {})",
+                    state(&r.stdout),
+                    state(&stock.stdout)
+                ));
+            }
+            let mut off_sphere = 0;
+            for y in 0..N {
+                for x in 0..N {
+                    let (u, v) = pixel_uv(x, y, N, N);
+                    let s = sphere_sample_unit(u, v);
+                    let sphere_or_edge = s.surf.is_some() || s.edge < e.edge_px * px_size;
+                    if cfg == "mode=off" || how == "own" || !sphere_or_edge {
+                        off_sphere += (r.image.px(x, y) != stock.image.px(x, y)) as usize;
+                    }
+                }
+            }
+            if off_sphere != 0 {
+                bad.push(format!("[{how}] [{cfg}]: {off_sphere} pixels off the lit sphere differ from stock"));
+            }
+            if cfg == "mode=off" || how == "own" {
+                continue; // the own shader's frame is all stock's
+            }
+            let rep = check_toon(&r.image, &e);
+            let g = &rep.groups[0];
+            let banded = g.lit * 10 >= g.surface && g.shadow * 10 >= g.surface && g.other == 0;
+            if rep.fraction() < 0.995 || !banded {
+                bad.push(format!(
+                    "[{how}] [{cfg}]: sphere {:.3} of pixels match the toon bands (lit {} shadow {} other {} of {})",
+                    rep.fraction(),
+                    g.lit,
+                    g.shadow,
+                    g.other,
+                    g.surface
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// A display list that binds its texture itself (another name than the one bound when it is
+/// called, here texture 0) is shaded with that texture: the sphere's band colours modulated by
+/// the checker, as the immediate-mode textured scene (issue 9: the list's draws were judged by
+/// the texture bound before the list, incomplete, and drawn untextured).
+#[test]
+fn a_list_that_binds_its_own_texture_is_shaded_with_it() {
+    for cfg in ["", "mode=pixel", "mode=vertex"] {
+        let img = render("textured", N, N, Some(cfg), &[("SCENE_TEX_IN_LIST", "1")]).image;
+        check_toon(&img, &expect_textured()).assert_toon(&format!("textured_in_list[{cfg}]"), &img);
+    }
+}
+
+/// glShadeModel(GL_FLAT) with four lights, each its own band, and a colour per vertex
+/// (glColorMaterial): GL fills each face with its provoking vertex's colour, so each face must
+/// have the per-light toon colour of its provoking vertex, C = a_m (a_scene + sum a_i) +
+/// d_m sum_i [t_i >= 0.5] d_i (issue 9: only the first three lights' t were flat, and the
+/// colours were interpolated across the face). From a list and in immediate mode, every mode,
+/// one- and two-sided.
+#[test]
+fn flat_shading_with_four_lights_takes_the_provoking_vertex_bands_and_colour() {
+    let provoking: Vec<V3> =
+        flat_provoking().into_iter().map(|(i, j)| flat_vertex(i, j).map(|c| c as f32 as f64)).collect();
+    let mut l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    for (pos, d) in [
+        ([-1.0, 0.3, 0.5, 0.0], [0.3, 0.1, 0.1, 1.0]),
+        ([0.0, -1.0, 0.4, 0.0], [0.1, 0.3, 0.1, 1.0]),
+        ([-0.5, -0.5, 1.0, 0.0], [0.1, 0.1, 0.3, 1.0]),
+    ] {
+        // As the scene gives them, in f32.
+        let pos = pos.map(|c: f64| c as f32 as f64);
+        let diffuse = d.map(|c: f64| c as f32 as f64);
+        l.lights.push(Light { pos, ambient: [0.0, 0.0, 0.0, 1.0], diffuse });
+    }
+    let mut bad = Vec::new();
+    let cases = [
+        (true, ""),
+        (true, "mode=vertex"),
+        (true, "mode=pixel"),
+        (false, ""),
+        (false, "mode=vertex"),
+        (false, "mode=pixel"),
+    ];
+    let ids = render("flat_mesh", N, N, None, &[("SCENE_IDS", "1")]).image;
+    for ((list, cfg), two) in cases.into_iter().flat_map(|c| [(c, false), (c, true)]) {
+        let mut env = vec![("SCENE_CM", "1"), ("SCENE_FLAT_LIGHTS", "1")];
+        if list {
+            env.push(("SCENE_LIST", "1"));
+        }
+        if two {
+            env.push(("SCENE_TWO_SIDE", "1")); // the faces seen are front faces
+        }
+        let cel = render("flat_mesh", N, N, Some(cfg), &env).image;
+        let (checked, wrong) = check_faces(&ids, &cel, |k| {
+            let &p = provoking.get(k)?;
+            let dots = l.dots(p, p);
+            if dots.iter().any(|t| (t - 0.5).abs() < 1e-3) {
+                return None; // f32 against f64 at a threshold
+            }
+            let c = [0.5 + 0.5 * p[0], 0.5 + 0.5 * p[1], 0.5 + 0.5 * p[2], 1.0];
+            let mut out = [0.0, 0.0, 0.0, 1.0];
+            for (ch, o) in out.iter_mut().enumerate().take(3) {
+                let mut v = l.model_ambient[ch] * c[ch];
+                for (li, t) in l.lights.iter().zip(&dots) {
+                    v += li.ambient[ch] * c[ch];
+                    if *t >= 0.5 {
+                        v += li.diffuse[ch] * c[ch];
+                    }
+                }
+                *o = v;
+            }
+            Some(to_bytes(out))
+        });
+        assert!(checked > 5000, "list={list} [{cfg}]: only {checked} pixels on the mesh");
+        if wrong != 0 {
+            bad.push(format!(
+                "list {list} two-sided {two} [{cfg}]: {wrong} of {checked} pixels not the provoking vertex's colour"
+            ));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
