@@ -119,7 +119,8 @@ impl From<&crate::settings::Settings> for PlanSettings {
             specular: s.specular,
             smooth: s.border > 0.0,
             immediate_program: s.immediate_program,
-            outline: s.outline > 0,
+            // Screen outlines are drawn at the swap, not as a pass of each draw.
+            outline: s.outline > 0 && s.outline_method != crate::settings::OutlineMethod::Screen,
         }
     }
 }
@@ -290,6 +291,17 @@ fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
         DrawKind::Arrays => true,
     };
     geometry && st.depth_test && !st.lighting.model.two_side && st.polygon_mode == [gl::FILL; 2]
+}
+
+/// Whether a shaded draw counts as lit geometry for screen outlines
+/// (`outline-method=screen`): filled polygons under the depth test (the outlines are found in
+/// the depth buffer). Lines and points drawn alone have no silhouette of their own.
+pub fn screen_ink_applies(st: &GlState, kind: DrawKind) -> bool {
+    let polygons = match kind {
+        DrawKind::Immediate(mode) => split::output_for(mode) == Some(split::Output::Triangles),
+        DrawKind::List { .. } | DrawKind::Arrays => true,
+    };
+    polygons && st.depth_test && st.polygon_mode == [gl::FILL; 2]
 }
 
 /// The plan for one draw made with state `st` (for a list: the state its first draw sees).
@@ -754,6 +766,25 @@ mod tests {
             Decision::Shade(p) => p.passes,
             other => panic!("expected a shaded draw, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn screen_outlines_are_no_pass_of_a_draw_and_count_filled_polygons_under_the_depth_test() {
+        let mut set = crate::settings::Settings { outline: 2, ..Default::default() };
+        assert!(PlanSettings::from(&set).outline, "lines: an ink pass");
+        set.outline_method = crate::settings::OutlineMethod::Screen;
+        assert!(!PlanSettings::from(&set).outline, "screen: drawn at the swap, no pass");
+        let mut st = lit();
+        assert!(!screen_ink_applies(&st, TRI), "no depth test: no depth edges to find");
+        st.set_enabled(gl::DEPTH_TEST, true);
+        for k in [TRI, DrawKind::Immediate(gl::QUAD_STRIP), LIST, DrawKind::Arrays] {
+            assert!(screen_ink_applies(&st, k), "{k:?}");
+        }
+        for mode in [gl::LINES, gl::LINE_STRIP, gl::POINTS] {
+            assert!(!screen_ink_applies(&st, DrawKind::Immediate(mode)), "{mode:#x}");
+        }
+        st.polygon_mode = [gl::LINE; 2];
+        assert!(!screen_ink_applies(&st, DrawKind::Arrays), "wireframe");
     }
 
     #[test]

@@ -52,16 +52,20 @@ pub enum OutlineMethod {
     /// cheaper, but needs smooth normals (hard edges open gaps); display lists and arrays
     /// only, immediate mode keeps lines.
     Hull,
+    /// Edges found in the depth buffer at swap time and drawn into the frame before it is
+    /// shown (`outline-finish` also at glFinish, for OSMesa programs, which never swap).
+    Screen,
 }
 
 impl OutlineMethod {
     /// Every method's setting name.
-    pub const NAMES: &'static [&'static str] = &["lines", "hull"];
+    pub const NAMES: &'static [&'static str] = &["lines", "hull", "screen"];
 
     fn parse(s: &str) -> Option<OutlineMethod> {
         match s {
             "lines" => Some(OutlineMethod::Lines),
             "hull" => Some(OutlineMethod::Hull),
+            "screen" => Some(OutlineMethod::Screen),
             _ => None,
         }
     }
@@ -169,6 +173,8 @@ pub struct Settings {
     pub outline_color: [u8; 3],
     /// How outlines are drawn.
     pub outline_method: OutlineMethod,
+    /// `outline-finish=on`: screen outlines also at glFinish (see [`OutlineMethod::Screen`]).
+    pub outline_finish: bool,
     /// The key combination that switches between stock and cel-shaded while the program runs
     /// (read from the keyboard at swap time); None: no key.
     pub toggle_key: Option<ToggleKey>,
@@ -249,6 +255,7 @@ impl Default for Settings {
             outline: 0,
             outline_color: [0, 0, 0],
             outline_method: OutlineMethod::Lines,
+            outline_finish: false,
             toggle_key: Some(ToggleKey { shift: true, ctrl: false, alt: false, key: "F12".into() }),
             reload: true,
             immediate_program: false,
@@ -391,7 +398,8 @@ pub const KEYS: &[(&str, &str)] = &[
     ("capture_frame", "which swap to capture, 1 = first (default 10)"),
     ("outline", "ink outline width in screen pixels, 0 (default, none) to 16"),
     ("outline-color", "ink outline colour as RRGGBB hex (default 000000, black)"),
-    ("outline-method", "lines (default: back faces as wide lines) or hull (lists and arrays pushed out along normals)"),
+    ("outline-method", "lines (default: back faces as wide lines), hull (lists and arrays pushed out along normals) or screen (edges of the depth buffer at swap time)"),
+    ("outline-finish", "off (default) or on: outline-method=screen also draws at glFinish (OSMesa programs, which have no swap)"),
     ("report", "a file to write, at swaps (once a second), what the program draws with and what celgl did"),
     (
         "toggle-key",
@@ -553,6 +561,7 @@ impl Settings {
                     ))
                 })?
             }
+            "outline-finish" => self.outline_finish = on_off(key, value)?,
             "outline-color" | "outline_color" => {
                 self.outline_color = parse_rgb(value).ok_or_else(|| {
                     SettingError::new(format!(
@@ -867,8 +876,13 @@ mod tests {
         let (s, e) = load_list("outline-method=hull");
         assert!(e.is_empty() && s.outline_method == OutlineMethod::Hull, "{e:?}");
         let (s, e) = load_list("outline-method=fur");
-        assert!(e[0].to_string().contains("for outline-method (valid: lines, hull)"), "{e:?}");
+        assert!(e[0].to_string().contains("for outline-method (valid: lines, hull, screen)"), "{e:?}");
         assert_eq!(s.outline_method, OutlineMethod::Lines, "lines by default");
+        assert!(!s.outline_finish, "outline-finish off by default");
+        let (s, e) = load_list("outline-method=screen,outline-finish=on");
+        assert!(e.is_empty() && s.outline_method == OutlineMethod::Screen && s.outline_finish, "{e:?}");
+        let (_, e) = load_list("outline-finish=sometimes");
+        assert!(e[0].to_string().contains("for outline-finish (valid: on, off)"), "{e:?}");
     }
 
     #[test]

@@ -183,3 +183,173 @@ fn outline_off_draws_as_without_the_setting() {
         assert_eq!(off.image, default.image, "{scene}");
     }
 }
+
+// ---------------------------------------------------------------------------
+// Screen outlines (`outline-method=screen`)
+// ---------------------------------------------------------------------------
+
+/// Where screen outlines may lie (see `shim/src/draw/screen.rs`): a pixel is inked when a lit
+/// pixel within N (pixel centres, integer offsets of length at most N) is nearer by more than
+/// a surface tilted 85 degrees from the viewer can be. That lit pixel's centre is covered by
+/// the tessellated sphere, so it lies inside the circle: ink lies at most N outside it. Inside,
+/// ink could only come where the sphere's depth rises by more than tan(85 deg) = 11.4 pixel
+/// footprints over one pixel (the surface within a tenth of a pixel of the rim for R = 100,
+/// plus the last facet's sag): the lines' inner bound (R - sag - sqrt(2)/2) holds.
+fn screen_bounds() -> (f64, f64) {
+    let sag = R * (1.0 - (std::f64::consts::PI / (2.0 * LAT as f64)).cos());
+    (R - sag - std::f64::consts::SQRT_2 / 2.0, R)
+}
+
+/// (ink pixels, inside, outside, directions without ink outside `skip` (an angle range in
+/// radians that something covers), min and max distance) for screen outlines of width `n`.
+fn screen_ring(img: &Image, n: u32, skip: Option<(f64, f64)>) -> Ring {
+    let (lo, r) = screen_bounds();
+    let hi = r + n as f64 + 1e-9;
+    let bins = 360;
+    let mut hit = vec![false; bins];
+    let mut ring = Ring { ink: 0, inside: 0, outside: 0, open_bins: 0, min_d: f64::MAX, max_d: 0.0 };
+    for y in 0..img.h {
+        for x in 0..img.w {
+            if img.px(x, y) != INK {
+                continue;
+            }
+            let (d, a) = polar(x, y);
+            ring.ink += 1;
+            ring.min_d = ring.min_d.min(d);
+            ring.max_d = ring.max_d.max(d);
+            ring.inside += (d < lo) as usize;
+            ring.outside += (d > hi) as usize;
+            let b = ((a + std::f64::consts::PI) / std::f64::consts::TAU * bins as f64) as usize;
+            hit[b.min(bins - 1)] = true;
+        }
+    }
+    let centre = |b: usize| (b as f64 + 0.5) / bins as f64 * std::f64::consts::TAU - std::f64::consts::PI;
+    ring.open_bins =
+        (0..bins).filter(|&b| !hit[b] && !skip.is_some_and(|(a0, a1)| (a0..=a1).contains(&centre(b)))).count();
+    ring
+}
+
+#[test]
+fn screen_outlines_in_osmesa_programs_at_glfinish_when_asked() {
+    let screen = ",outline-method=screen";
+    for draw in ["immediate", "list", "list_scaled", "arrays", "vbo"] {
+        let env = [("SCENE_DRAW", draw), ("SCENE_NO_CORNERS", "1")];
+        let render = |scene: &str, w, h, c: Option<&str>, _: &[(&str, &str)]| render(scene, w, h, c, &env);
+        let scene = "ink_sphere";
+        let plain = render(scene, W, W, Some("outline=0"), &[]);
+        // No swap, no outlines: as outline=0.
+        let unasked = render(scene, W, W, Some(&config(screen, 2)), &[]);
+        assert_eq!(unasked.image, plain.image, "{draw}: drawn without outline-finish");
+        for n in [1, 2, 4] {
+            let inked = render(scene, W, W, Some(&config(&format!("{screen},outline-finish=on"), n)), &[]);
+            save(&format!("screen-{draw}-{n}"), &inked.image);
+            let r = screen_ring(&inked.image, n, None);
+            println!(
+                "{draw} {n}: {} ink pixels, {} inside, {} outside, {} open, d in [{:.2}, {:.2}]",
+                r.ink, r.inside, r.outside, r.open_bins, r.min_d, r.max_d
+            );
+            assert!(r.ink > 0 && r.inside == 0 && r.outside == 0 && r.open_bins == 0, "{draw} {n}");
+            let changed = (0..W * W).filter(|&i| {
+                let (x, y) = (i % W, i / W);
+                inked.image.px(x, y) != plain.image.px(x, y) && inked.image.px(x, y) != INK
+            });
+            assert_eq!(changed.count(), 0, "{draw} {n}: pixels changed that are not ink");
+            assert_eq!(inked.stdout, plain.stdout, "{draw} {n}: the program's state");
+        }
+    }
+}
+
+/// A private Xvfb (display number from -displayfd), ended on drop.
+struct Xvfb(std::process::Child, String);
+
+impl Xvfb {
+    fn start() -> Option<Xvfb> {
+        use std::io::BufRead;
+        let mut c = std::process::Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp"])
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .ok()?;
+        let mut line = String::new();
+        std::io::BufReader::new(c.stdout.take()?).read_line(&mut line).ok()?;
+        let n: u32 = line.trim().parse().ok()?;
+        Some(Xvfb(c, format!(":{n}")))
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        // SAFETY: signalling our own child process by its pid.
+        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
+        let _ = self.0.wait();
+    }
+}
+
+/// Runs tests/programs/screen_ink.c on `display` under the shim with `config`: its printed
+/// state lines and the window's pixels after the swap.
+fn screen_ink_run(display: &str, config: &str) -> (String, Image) {
+    let src = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/programs/screen_ink.c");
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-ink");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bin = dir.join("screen_ink");
+    if !bin.exists() {
+        celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["GL", "X11", "m"]).unwrap_or_else(|e| panic!("{e}"));
+    }
+    let out = dir.join(format!("screen-{}-{}.rgba", std::process::id(), config.len()));
+    let res = std::process::Command::new(&bin)
+        .arg(W.to_string())
+        .arg(&out)
+        .env("DISPLAY", display)
+        .env("LD_PRELOAD", common::shim_path())
+        .env("CELGL_CONFIG", config)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&res.stdout).into_owned();
+    assert!(res.status.success(), "{config}: {stdout}{}", String::from_utf8_lossy(&res.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    (stdout, Image { w: W, h: W, data: bytes })
+}
+
+/// A GLX program's frame, outlined at its swap: the ink lies within N of the true circle and
+/// never inside, on every side but where the unlit quad covers the silhouette; the unlit quad
+/// in front, the unlit wireframe in a corner and the line and bitmap text (drawn without depth
+/// writes) get none; every other pixel is outline=0's; the state the program reads after the
+/// swap is what it read before.
+#[test]
+fn screen_outlines_at_a_glx_swap() {
+    let x = Xvfb::start().expect("Xvfb (apt-get install xvfb)");
+    let (plain_state, plain) = screen_ink_run(&x.1, "outline=0");
+    // The quad covers x 0.6..1.15, y -0.25..0.25: the silhouette within asin(0.25) of angle 0.
+    let covered = (0.25f64).asin() + 0.02;
+    for n in [2, 3] {
+        let (state, inked) = screen_ink_run(&x.1, &config(",outline-method=screen", n));
+        save(&format!("screen-glx-{n}"), &inked);
+        let r = screen_ring(&inked, n, Some((-covered, covered)));
+        println!(
+            "glx {n}: {} ink pixels, {} inside, {} outside, {} open, d in [{:.2}, {:.2}]",
+            r.ink, r.inside, r.outside, r.open_bins, r.min_d, r.max_d
+        );
+        assert!(r.ink > 0, "no ink");
+        assert_eq!((r.inside, r.outside, r.open_bins), (0, 0, 0), "ink inside, outside, or the ring open");
+        let mut changed = 0;
+        for y in 0..W {
+            for x in 0..W {
+                let (a, b) = (inked.px(x, y), plain.px(x, y));
+                changed += (a != b && a != INK) as usize;
+                // The quad's pixels (x 0.6..1.15, y -0.25..0.25 in scene units) stay blue.
+                let (sx, sy) = ((x as f64 + 0.5) / R - 1.2, (y as f64 + 0.5) / R - 1.2);
+                if (0.61..1.14).contains(&sx) && (-0.24..0.24).contains(&sy) {
+                    assert_eq!(a, [0, 0, 255, 255], "the unlit quad at ({x}, {y})");
+                }
+            }
+        }
+        assert_eq!(changed, 0, "pixels changed that are not ink");
+        let lines: Vec<&str> = state.lines().collect();
+        assert_eq!(lines.len(), 2, "{state}");
+        assert_eq!(lines[0].strip_prefix("before"), lines[1].strip_prefix("after"), "state after the swap");
+        assert!(lines[1].ends_with("error=0x0"), "{state}");
+        assert_eq!(plain_state.lines().count(), 2, "{plain_state}");
+    }
+}

@@ -74,7 +74,11 @@ impl Context {
                 return;
             }
         }
+        let lit = self.state.lighting.enabled;
         self.state.apply(&op);
+        if lit && !self.state.lighting.enabled {
+            self.draw.screen_lighting_off(); // screen outlines copy the lit depth
+        }
     }
 }
 

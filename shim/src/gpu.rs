@@ -36,6 +36,9 @@ pub struct Gpu {
     ink: Option<([u8; 3], Option<u32>)>,
     /// The hull ink program, as `ink`, with its offset uniform's location.
     ink_hull: Option<([u8; 3], Option<HullProgram>)>,
+    /// The depth textures of screen outlines (`crate::draw::screen`): name (0: none yet) and
+    /// the size it was allocated at.
+    pub screen_tex: [(u32, (i32, i32)); 2],
 }
 
 impl Gpu {
@@ -64,6 +67,7 @@ impl Gpu {
             programs: None,
             ink: None,
             ink_hull: None,
+            screen_tex: [(0, (0, 0)); 2],
         })
     }
 
@@ -178,6 +182,8 @@ impl Gpu {
         }
         if self.weight_ramp == Some(name) {
             self.weight_ramp = None;
+        } else if let Some(t) = self.screen_tex.iter_mut().find(|t| t.0 == name) {
+            *t = (0, (0, 0));
         } else if let Some(key) = self.color_ramps.iter().find(|(_, &t)| t == name).map(|(k, _)| *k) {
             self.color_ramps.remove(&key);
         } else {
@@ -188,11 +194,19 @@ impl Gpu {
 
     /// Whether `name` is one of celgl's ramp textures.
     pub fn owns_texture(&self, name: u32) -> bool {
-        name != 0 && (self.weight_ramp == Some(name) || self.color_ramps.values().any(|&t| t == name))
+        name != 0
+            && (self.weight_ramp == Some(name)
+                || self.color_ramps.values().any(|&t| t == name)
+                || self.screen_tex.iter().any(|t| t.0 == name))
+    }
+
+    /// The glow context (for building celgl's own programs).
+    pub fn glow(&self) -> &glow::Context {
+        &self.glow
     }
 
     /// A new texture name that the program has never used itself.
-    fn new_texture_name(&self) -> Option<u32> {
+    pub fn new_texture_name(&self) -> Option<u32> {
         let mut names = [0u32; 8];
         call!(glGenTextures(names.len() as i32, names.as_mut_ptr()));
         let pick = names.iter().copied().find(|&n| n != 0 && !self.program_names.contains(&n));

@@ -1042,12 +1042,17 @@ pub fn ink_sources(rgb: [u8; 3], hull: bool) -> (String, String) {
 /// Builds the ink program of colour `rgb` (see [`ink_sources`]).
 pub fn build_ink(g: &glow::Context, rgb: [u8; 3], hull: bool) -> Result<glow::NativeProgram, String> {
     let (vs, fs) = ink_sources(rgb, hull);
+    build_from(g, &vs, &fs)
+}
+
+/// Builds a program of celgl's own from its vertex and fragment shader sources.
+pub fn build_from(g: &glow::Context, vs: &str, fs: &str) -> Result<glow::NativeProgram, String> {
     // SAFETY: plain GL object creation on the current context; every object is checked and
     // deleted on failure.
     unsafe {
         let p = g.create_program()?;
         let mut shaders = Vec::new();
-        for (ty, src) in [(glow::VERTEX_SHADER, &vs), (glow::FRAGMENT_SHADER, &fs)] {
+        for (ty, src) in [(glow::VERTEX_SHADER, vs), (glow::FRAGMENT_SHADER, fs)] {
             let s = g.create_shader(ty)?;
             g.shader_source(s, src);
             g.compile_shader(s);

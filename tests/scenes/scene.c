@@ -1948,7 +1948,12 @@ static void scene_ink_sphere(void)
     }
     free_sphere_arrays(&sa);
 
-    /* Lit lines and points in the corners, from an array and from a list. */
+    /* Lit lines and points in the corners, from an array and from a list (none with
+     * SCENE_NO_CORNERS set: screen outlines count lit lines as lit geometry). */
+    if (getenv("SCENE_NO_CORNERS")) {
+        glFinish();
+        return;
+    }
     static const float seg[] = {-1.15f, -1.15f, 0, -1.15f, -0.5f, 0, 1.15f, 1.15f, 0, 1.15f, 0.5f, 0};
     static const float nrm[] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
     glEnableClientState(GL_VERTEX_ARRAY);

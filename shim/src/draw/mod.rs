@@ -12,6 +12,7 @@ mod cpu;
 pub mod ink;
 pub mod program;
 pub mod scope;
+pub mod screen;
 pub mod split;
 
 use crate::config;
@@ -134,6 +135,8 @@ pub struct Draw {
     imm: ImmChoice,
     /// Vertices of the split primitive in progress.
     prim_vertices: u32,
+    /// Screen outlines (`outline-method=screen`).
+    screen: screen::ScreenInk,
 }
 
 /// How mode=auto draws immediate mode, from what it measures: split primitives are counted, and
@@ -194,6 +197,7 @@ impl Draw {
             census: Default::default(),
             imm: ImmChoice::default(),
             prim_vertices: 0,
+            screen: Default::default(),
         }
     }
 
@@ -297,6 +301,9 @@ impl Draw {
         self.census.note(st, &kind);
         let settings = adjust(self.settings);
         let d = plan::plan(settings, st, kind, ShimFacts { draw: self, st });
+        if !matches!(d, Decision::Stock(Stock::Silent)) {
+            self.screen_note(st, kind);
+        }
         match d {
             Decision::Shade(p) => {
                 if let Some(n) = p.note {
