@@ -161,9 +161,118 @@ impl Walk {
     }
 }
 
+/// The triangles of a glBegin/glEnd primitive of `mode` from its vertices (x, y, z, w), as
+/// positions divided by w (triangles with a vertex at w = 0 are left out). Modes without
+/// triangles give none.
+pub fn triangles_of(mode: gl::GLenum, verts: &[[f32; 4]]) -> Vec<[glam::Vec3; 3]> {
+    let mut out = Vec::new();
+    if crate::split::output_for(mode) != Some(crate::split::Output::Triangles) {
+        return out;
+    }
+    let at = |i: usize| {
+        let v = verts[i];
+        (v[3] != 0.0).then(|| glam::Vec3::new(v[0], v[1], v[2]) / v[3])
+    };
+    crate::split::for_each_primitive(mode, verts.len(), |idx| {
+        if let [a, b, c] = *idx {
+            if let (Some(a), Some(b), Some(c)) = (at(a), at(b), at(c)) {
+                out.push([a, b, c]);
+            }
+        }
+    });
+    out
+}
+
+/// The crease edges of a triangle mesh: the edges two triangles share (their end points equal
+/// to the bit) whose faces' normals are more than `degrees` apart (the dihedral angle between
+/// the faces less than 180 - `degrees`). Normals come from the triangles' winding, so a mesh
+/// must be wound consistently (a flipped neighbour turns a flat edge into a crease). Edges of
+/// one triangle only (the mesh's border), of more than two, and of degenerate triangles and
+/// slivers are none. Deterministic: edges in the order of their first triangle.
+pub fn creases(tris: &[[glam::Vec3; 3]], degrees: f32) -> Vec<[glam::Vec3; 2]> {
+    use std::collections::HashMap;
+    let cos_max = degrees.to_radians().cos();
+    let key = |a: glam::Vec3, b: glam::Vec3| {
+        let (ka, kb) = (a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits));
+        if ka <= kb {
+            (ka, kb)
+        } else {
+            (kb, ka)
+        }
+    };
+    // Per edge: (first triangle's normal, its end points, triangles sharing it, crease).
+    type Seen = (glam::Vec3, [glam::Vec3; 2], u32, bool);
+    let mut edges: HashMap<([u32; 3], [u32; 3]), usize> = HashMap::new();
+    let mut seen: Vec<Seen> = Vec::new();
+    for t in tris {
+        let (u, v) = (t[1] - t[0], t[2] - t[0]);
+        let n = u.cross(v);
+        let len = n.length();
+        // Degenerate triangles and slivers (the sine of their angle at t[0] under 1e-4, as at
+        // a pole whose vertices differ by rounding) have no direction of their own.
+        if !(len > 1e-4 * u.length() * v.length() && len.is_finite()) {
+            continue;
+        }
+        let n = n / len;
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            match edges.entry(key(a, b)) {
+                std::collections::hash_map::Entry::Occupied(e) => {
+                    let s = &mut seen[*e.get()];
+                    s.2 += 1;
+                    s.3 = s.0.dot(n) < cos_max;
+                }
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(seen.len());
+                    seen.push((n, [a, b], 1, false));
+                }
+            }
+        }
+    }
+    seen.into_iter().filter(|s| s.2 == 2 && s.3).map(|s| s.1).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cube_has_twelve_creases_a_smooth_sphere_none() {
+        use glam::Vec3;
+        // The unit cube as quads wound counter-clockwise seen from outside.
+        let c = |x: f32, y: f32, z: f32| [x, y, z, 1.0];
+        let faces = [
+            [c(0., 0., 0.), c(0., 1., 0.), c(1., 1., 0.), c(1., 0., 0.)],
+            [c(0., 0., 1.), c(1., 0., 1.), c(1., 1., 1.), c(0., 1., 1.)],
+            [c(0., 0., 0.), c(1., 0., 0.), c(1., 0., 1.), c(0., 0., 1.)],
+            [c(0., 1., 0.), c(0., 1., 1.), c(1., 1., 1.), c(1., 1., 0.)],
+            [c(0., 0., 0.), c(0., 0., 1.), c(0., 1., 1.), c(0., 1., 0.)],
+            [c(1., 0., 0.), c(1., 1., 0.), c(1., 1., 1.), c(1., 0., 1.)],
+        ];
+        let verts: Vec<[f32; 4]> = faces.iter().flatten().copied().collect();
+        let tris = triangles_of(gl::QUADS, &verts);
+        assert_eq!(tris.len(), 12);
+        let e = creases(&tris, 60.0);
+        assert_eq!(e.len(), 12, "{e:?}");
+        for [a, b] in &e {
+            let d = (*a - *b).abs();
+            assert!((d.x + d.y + d.z - 1.0).abs() < 1e-6, "a cube edge, not a diagonal: {a} {b}");
+        }
+        assert!(creases(&tris, 90.0).is_empty(), "the cube's faces are exactly 90 degrees apart");
+        // A sphere of 16 x 32 quads: neighbours at most 360/32 degrees apart.
+        let p = |i: usize, j: usize| {
+            let (th, ph) = (std::f32::consts::PI * i as f32 / 16.0, std::f32::consts::TAU * j as f32 / 32.0);
+            let v = Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin());
+            [v.x, v.y, v.z, 1.0]
+        };
+        let mut sphere = Vec::new();
+        for i in 0..16 {
+            let strip: Vec<[f32; 4]> = (0..=32).flat_map(|j| [p(i, j % 32), p(i + 1, j % 32)]).collect();
+            sphere.extend(triangles_of(gl::QUAD_STRIP, &strip));
+        }
+        assert!(creases(&sphere, 60.0).is_empty());
+        assert!(!creases(&sphere, 5.0).is_empty(), "finer than its facets: creases");
+        assert!(triangles_of(gl::LINES, &verts).is_empty());
+    }
     use glam::{Mat4, Vec3};
 
     fn check(lists: &[Vec<StateOp>], call: &[u32]) -> bool {

@@ -200,6 +200,11 @@ impl DisplayLists {
         }
     }
 
+    /// How many ops the list being compiled has so far (0 when none is).
+    pub fn recorded(&self) -> usize {
+        self.compiling.as_ref().map_or(0, |(_, ops)| ops.len())
+    }
+
     /// glEndList: the list now exists (replacing any old one). Returns its name.
     pub fn end(&mut self) -> Option<u32> {
         let (list, ops) = self.compiling.take()?;

@@ -97,7 +97,8 @@ pub struct PlanSettings {
     pub lists: bool,
     /// `arrays=on`.
     pub arrays: bool,
-    /// `outline` above 0: lit polygons get an ink pass.
+    /// `outline` above 0: lit polygons get an ink pass (under `outline-method=screen` only
+    /// with `crease`, for the creases).
     pub outline: bool,
     /// `specular=on`: immediate-mode draws whose lights and material have a specular colour
     /// take the toon program, which draws the highlights.
@@ -119,8 +120,10 @@ impl From<&crate::settings::Settings> for PlanSettings {
             specular: s.specular,
             smooth: s.border > 0.0,
             immediate_program: s.immediate_program,
-            // Screen outlines are drawn at the swap, not as a pass of each draw.
-            outline: s.outline > 0 && s.outline_method != crate::settings::OutlineMethod::Screen,
+            // Screen outlines are drawn at the swap, not as a pass of each draw; creases are
+            // (drawn by the ink pass, without silhouettes under the screen method).
+            outline: s.outline > 0
+                && (s.outline_method != crate::settings::OutlineMethod::Screen || s.crease.is_some()),
         }
     }
 }
@@ -774,6 +777,8 @@ mod tests {
         assert!(PlanSettings::from(&set).outline, "lines: an ink pass");
         set.outline_method = crate::settings::OutlineMethod::Screen;
         assert!(!PlanSettings::from(&set).outline, "screen: drawn at the swap, no pass");
+        set.crease = Some(60.0);
+        assert!(PlanSettings::from(&set).outline, "screen with creases: an ink pass for them");
         let mut st = lit();
         assert!(!screen_ink_applies(&st, TRI), "no depth test: no depth edges to find");
         st.set_enabled(gl::DEPTH_TEST, true);

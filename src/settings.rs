@@ -175,6 +175,9 @@ pub struct Settings {
     pub outline_method: OutlineMethod,
     /// `outline-finish=on`: screen outlines also at glFinish (see [`OutlineMethod::Screen`]).
     pub outline_finish: bool,
+    /// `crease=DEG`: edges whose faces' normals are more than DEG degrees apart are inked
+    /// (`crate::ink::creases`), as lines `outline` pixels wide; None: off.
+    pub crease: Option<f32>,
     /// The key combination that switches between stock and cel-shaded while the program runs
     /// (read from the keyboard at swap time); None: no key.
     pub toggle_key: Option<ToggleKey>,
@@ -256,6 +259,7 @@ impl Default for Settings {
             outline_color: [0, 0, 0],
             outline_method: OutlineMethod::Lines,
             outline_finish: false,
+            crease: None,
             toggle_key: Some(ToggleKey { shift: true, ctrl: false, alt: false, key: "F12".into() }),
             reload: true,
             immediate_program: false,
@@ -400,6 +404,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("outline-color", "ink outline colour as RRGGBB hex (default 000000, black)"),
     ("outline-method", "lines (default: back faces as wide lines), hull (lists and arrays pushed out along normals) or screen (edges of the depth buffer at swap time)"),
     ("outline-finish", "off (default) or on: outline-method=screen also draws at glFinish (OSMesa programs, which have no swap)"),
+    ("crease", "off (default) or DEG, 1..179: ink edges whose faces turn by more than DEG degrees (immediate mode and display lists), outline pixels wide"),
     ("report", "a file to write, at swaps (once a second), what the program draws with and what celgl did"),
     (
         "toggle-key",
@@ -562,6 +567,19 @@ impl Settings {
                 })?
             }
             "outline-finish" => self.outline_finish = on_off(key, value)?,
+            "crease" => {
+                self.crease = match value {
+                    "off" => None,
+                    _ => match value.parse::<f32>() {
+                        Ok(d) if (1.0..=179.0).contains(&d) => Some(d),
+                        _ => {
+                            return Err(SettingError::new(format!(
+                                "invalid value '{value}' for crease (valid: off, or an angle in degrees from 1 to 179)"
+                            )))
+                        }
+                    },
+                }
+            }
             "outline-color" | "outline_color" => {
                 self.outline_color = parse_rgb(value).ok_or_else(|| {
                     SettingError::new(format!(
@@ -883,6 +901,17 @@ mod tests {
         assert!(e.is_empty() && s.outline_method == OutlineMethod::Screen && s.outline_finish, "{e:?}");
         let (_, e) = load_list("outline-finish=sometimes");
         assert!(e[0].to_string().contains("for outline-finish (valid: on, off)"), "{e:?}");
+        assert_eq!(Settings::default().crease, None, "creases off by default");
+        let (s, e) = load_list("crease=60");
+        assert!(e.is_empty() && s.crease == Some(60.0), "{e:?}");
+        let (s, e) = load_list("crease=30,crease=off");
+        assert!(e.is_empty() && s.crease.is_none(), "{e:?}");
+        let (s, e) = load_list("crease=0,crease=180,crease=sharp");
+        assert_eq!(e.len(), 3);
+        assert!(e
+            .iter()
+            .all(|m| m.to_string().contains("for crease (valid: off, or an angle in degrees from 1 to 179)")));
+        assert!(s.crease.is_none());
     }
 
     #[test]

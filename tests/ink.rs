@@ -353,3 +353,114 @@ fn screen_outlines_at_a_glx_swap() {
         assert_eq!(plain_state.lines().count(), 2, "{plain_state}");
     }
 }
+
+// ---------------------------------------------------------------------------
+// Creases (`crease=DEG`)
+// ---------------------------------------------------------------------------
+
+/// The crease_cube scene's cube (see scene.c), its edges projected: (end points in pixels,
+/// whether a face beside the edge faces the viewer).
+fn cube_edges() -> Vec<([[f64; 2]; 2], bool)> {
+    let v: [[f64; 3]; 8] = [
+        [-0.6, -0.6, -0.6],
+        [0.6, -0.6, -0.6],
+        [0.6, 0.6, -0.6],
+        [-0.6, 0.6, -0.6],
+        [-0.6, -0.6, 0.6],
+        [0.6, -0.6, 0.6],
+        [0.6, 0.6, 0.6],
+        [-0.6, 0.6, 0.6],
+    ];
+    let faces = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [3, 7, 6, 2], [0, 4, 7, 3], [1, 2, 6, 5]];
+    let normals = [[0., 0., -1.], [0., 0., 1.], [0., -1., 0.], [0., 1., 0.], [-1., 0., 0.], [1., 0., 0.]];
+    // glRotatef(30, 1, 0, 0) then glRotatef(40, 0, 1, 0): p' = Rx(30) Ry(40) p.
+    let rot = |p: [f64; 3]| {
+        let (a, b) = (30f64.to_radians(), 40f64.to_radians());
+        let (x, z) = (p[0] * b.cos() + p[2] * b.sin(), -p[0] * b.sin() + p[2] * b.cos());
+        [x, p[1] * a.cos() - z * a.sin(), p[1] * a.sin() + z * a.cos()]
+    };
+    let px = |p: [f64; 3]| {
+        let q = rot(p);
+        [(q[0] + 1.2) / 2.4 * W as f64, (q[1] + 1.2) / 2.4 * W as f64]
+    };
+    let mut edges: Vec<((usize, usize), bool)> = Vec::new();
+    for (f, idx) in faces.iter().enumerate() {
+        let front = rot(normals[f])[2] > 0.0;
+        for k in 0..4 {
+            let (a, b) = (idx[k], idx[(k + 1) % 4]);
+            let key = (a.min(b), a.max(b));
+            match edges.iter_mut().find(|(e, _)| *e == key) {
+                Some((_, vis)) => *vis |= front,
+                None => edges.push((key, front)),
+            }
+        }
+    }
+    assert_eq!(edges.len(), 12);
+    edges.into_iter().map(|((a, b), vis)| ([px(v[a]), px(v[b])], vis)).collect()
+}
+
+/// Distance from point `p` to the segment `s`.
+fn to_segment(p: [f64; 2], s: [[f64; 2]; 2]) -> f64 {
+    let (d, w) = ([s[1][0] - s[0][0], s[1][1] - s[0][1]], [p[0] - s[0][0], p[1] - s[0][1]]);
+    let t = ((w[0] * d[0] + w[1] * d[1]) / (d[0] * d[0] + d[1] * d[1])).clamp(0.0, 1.0);
+    (w[0] - t * d[0]).hypot(w[1] - t * d[1])
+}
+
+/// Creases of the cube, immediate and from a list, with outline-method=screen (whose
+/// silhouettes OSMesa programs get only at glFinish under outline-finish, so the ink here is
+/// the creases'): every ink pixel lies within N/2 + 1 of a visible edge (a line N wide covers
+/// pixel centres N/2 across its centre line, plus half a pixel of rounding across and along
+/// it); along the middle 80% of each visible edge an ink pixel centre lies within sqrt(2)/2 of
+/// every point (a line 2 wide covers the pixel the point is in, or a neighbour); the hidden
+/// edges' middles, away from the visible ones, get none; outside the ink the image is
+/// outline=0's. A smooth sphere at crease=60 gets none.
+#[test]
+fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
+    let n = 2u32;
+    let edges = cube_edges();
+    let ink_set = config(",outline-method=screen,crease=60", n);
+    for draw in ["immediate", "list"] {
+        let env = [("SCENE_DRAW", draw)];
+        let inked = render("crease_cube", W, W, Some(&ink_set), &env);
+        let plain = render("crease_cube", W, W, Some("outline=0"), &env);
+        save(&format!("crease-cube-{draw}"), &inked.image);
+        let ink: Vec<[f64; 2]> = (0..W * W)
+            .filter(|&i| inked.image.px(i % W, i / W) == INK)
+            .map(|i| [(i % W) as f64 + 0.5, (i / W) as f64 + 0.5])
+            .collect();
+        assert!(!ink.is_empty(), "{draw}: no crease ink");
+        let reach = n as f64 / 2.0 + 1.0;
+        let stray = ink.iter().filter(|p| !edges.iter().any(|(s, vis)| *vis && to_segment(**p, *s) <= reach)).count();
+        assert_eq!(stray, 0, "{draw}: ink away from the visible edges");
+        for (s, vis) in &edges {
+            for k in 1..10 {
+                let t = 0.1 + 0.8 * k as f64 / 10.0;
+                let p = [s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])];
+                let near = ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= std::f64::consts::SQRT_2 / 2.0);
+                let clear = edges.iter().all(|(o, ov)| !ov || to_segment(p, *o) > reach + 1.0);
+                if *vis {
+                    assert!(near, "{draw}: no ink at {p:?} on a visible edge");
+                } else if clear {
+                    assert!(
+                        !ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= reach),
+                        "{draw}: a hidden edge inked"
+                    );
+                }
+            }
+        }
+        let changed = (0..W * W)
+            .filter(|&i| {
+                let (a, b) = (inked.image.px(i % W, i / W), plain.image.px(i % W, i / W));
+                a != b && a != INK
+            })
+            .count();
+        assert_eq!(changed, 0, "{draw}: pixels changed that are not ink");
+    }
+    // The smooth sphere (facets 5.6 degrees apart), immediate and from a list: none.
+    for draw in ["immediate", "list"] {
+        let env = [("SCENE_DRAW", draw), ("SCENE_NO_CORNERS", "1")];
+        let inked = render("ink_sphere", W, W, Some(&ink_set), &env);
+        let plain = render("ink_sphere", W, W, Some("outline=0"), &env);
+        assert_eq!(inked.image, plain.image, "{draw}: the sphere got creases");
+    }
+}

@@ -69,6 +69,7 @@ impl Context {
     /// the list is only compiled.
     pub fn track(&mut self, op: StateOp) {
         if self.state.list_mode.is_some() {
+            self.draw.crease_recorded(&op);
             self.lists().record(op.clone());
             if self.state.compiling_only() {
                 return;

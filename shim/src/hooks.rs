@@ -297,7 +297,12 @@ export!(
     fn glBegin(mode: u32) {
         let took = with_current(|c| {
             if c.state.list_mode.is_some() {
-                c.lists().record(StateOp::Draw);
+                let at = {
+                    let mut l = c.lists();
+                    l.record(StateOp::Draw);
+                    l.recorded().saturating_sub(1)
+                };
+                c.draw.crease_begin(mode, at);
             }
             c.draw.begin(&c.state, mode)
         });
@@ -662,6 +667,8 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
         if bound {
             c.draw.program_end_bands();
         }
+        // Where the lists' creases are drawn from: the state they were called with.
+        let called = (bound && c.draw.creases_on()).then(|| crate::draw::crease::CalledWith::of(&c.state));
         if replay && !c.state.compiling_only() {
             match after {
                 Some(after) => c.state = after,
@@ -672,6 +679,14 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                         l.call(n, &mut c.state);
                     }
                 }
+            }
+        }
+        if let Some(called) = called {
+            let lists = c.lists.clone();
+            let l = lists.lock().unwrap_or_else(|e| e.into_inner());
+            if l.has_creases() {
+                let of = |n: u32| (l.ops(n), l.creases(n));
+                c.draw.list_creases(called, names.iter(), &of);
             }
         }
         // The ink pass, if the plan has one, set up from the state after the lists (what the
@@ -823,6 +838,7 @@ export!(
             }
             c.state.list_mode = Some(mode);
             c.lists().begin(list);
+            c.draw.crease_list_begin();
             let s = crate::config::settings();
             if mode == gl::COMPILE_AND_EXECUTE && s.lists && !crate::config::started_off() {
                 c.deferred_execute = Some(list);
@@ -860,7 +876,12 @@ export!(
                 c.draw.list_ended();
             }
             c.state.list_mode = None;
-            c.lists().end();
+            let creases = c.draw.crease_list_end();
+            let mut lists = c.lists();
+            if let Some(l) = lists.end() {
+                lists.set_creases(l, creases);
+            }
+            drop(lists);
             let list = c.deferred_execute.take()?;
             // A list that calls itself, run now that it is complete, would recurse down to
             // GL's nesting limit (2^64 calls for two self-calls: the driver hangs); stock GL

@@ -107,6 +107,8 @@ impl Summary {
 pub struct Lists {
     ops: DisplayLists,
     summaries: FxHashMap<u32, Option<Summary>>,
+    /// The lists' creases (`crate::draw::crease`), where they have some.
+    creases: FxHashMap<u32, crate::draw::crease::ListCreases>,
 }
 
 impl Lists {
@@ -127,11 +129,31 @@ impl Lists {
         Some(l)
     }
 
-    /// glDeleteLists: the lists and their summaries go.
+    /// glDeleteLists: the lists, their summaries and creases go.
     pub fn delete(&mut self, first: u32, range: i32) {
         self.ops.delete(first, range);
         let end = first as u64 + range.max(0) as u64;
         self.summaries.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+        self.creases.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+    }
+
+    /// glEndList of list `l`: its creases replace the old ones (none: removed).
+    pub fn set_creases(&mut self, l: u32, creases: crate::draw::crease::ListCreases) {
+        if creases.is_empty() || l == 0 {
+            self.creases.remove(&l);
+        } else {
+            self.creases.insert(l, creases);
+        }
+    }
+
+    /// List `l`'s creases.
+    pub fn creases(&self, l: u32) -> Option<&crate::draw::crease::ListCreases> {
+        self.creases.get(&l)
+    }
+
+    /// Whether any list has creases.
+    pub fn has_creases(&self) -> bool {
+        !self.creases.is_empty()
     }
 }
 

@@ -1992,6 +1992,47 @@ static void scene_ink_sphere(void)
            (int)glIsEnabled(GL_LINE_STIPPLE), mv[0], mv[1], mv[4], mv[5]);
 }
 
+/*
+ * crease_cube: the cube [-0.6, 0.6]^3, its faces wound counter-clockwise from outside with
+ * flat normals, under glRotatef(30, 1, 0, 0) then glRotatef(40, 0, 1, 0), lit along z, drawn
+ * as SCENE_DRAW says: "immediate" (one GL_QUADS primitive) or "list" (the same compiled into
+ * a list with GL_COMPILE, the rotation inside it within glPushMatrix/glPopMatrix, then
+ * called). Creases: its 12 edges, the visible ones where a face adjacent to them faces +z.
+ */
+static void scene_crease_cube(void)
+{
+    static const float v[8][3] = {{-0.6f, -0.6f, -0.6f}, {0.6f, -0.6f, -0.6f}, {0.6f, 0.6f, -0.6f},
+                                  {-0.6f, 0.6f, -0.6f},  {-0.6f, -0.6f, 0.6f}, {0.6f, -0.6f, 0.6f},
+                                  {0.6f, 0.6f, 0.6f},    {-0.6f, 0.6f, 0.6f}};
+    static const int f[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}};
+    static const float n[6][3] = {{0, 0, -1}, {0, 0, 1}, {0, -1, 0}, {0, 1, 0}, {-1, 0, 0}, {1, 0, 0}};
+    const char *draw = getenv("SCENE_DRAW");
+    int list = draw && !strcmp(draw, "list");
+    common_setup();
+    standard_lighting(0, 0, 1, 0);
+    GLuint l = 0;
+    if (list) {
+        l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+    }
+    glPushMatrix();
+    glRotatef(30.0f, 1, 0, 0);
+    glRotatef(40.0f, 0, 1, 0);
+    glBegin(GL_QUADS);
+    for (int i = 0; i < 6; i++) {
+        glNormal3fv(n[i]);
+        for (int k = 0; k < 4; k++) glVertex3fv(v[f[i][k]]);
+    }
+    glEnd();
+    glPopMatrix();
+    if (list) {
+        glEndList();
+        glCallList(l);
+        glDeleteLists(l, 1);
+    }
+    glFinish();
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 5) {
@@ -2061,6 +2102,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "list_base_exec")) scene_list_base_exec();
     else if (!strcmp(name, "list_light_kind")) scene_list_light_kind();
     else if (!strcmp(name, "ink_sphere")) scene_ink_sphere();
+    else if (!strcmp(name, "crease_cube")) scene_crease_cube();
     else if (!strcmp(name, "arrays_sphere")) scene_arrays_sphere();
     else if (!strcmp(name, "elements_sphere")) scene_elements_sphere();
     else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();

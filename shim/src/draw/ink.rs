@@ -31,6 +31,10 @@ pub struct Ink {
     pub width: f32,
     /// The hull method: the location of the program's offset uniform (else lines).
     pub hull: Option<i32>,
+    /// Silhouettes drawn (false under `outline-method=screen`, which draws them at the swap).
+    pub silhouette: bool,
+    /// Creases drawn too (`crease=DEG`, immediate mode: from the same vertices).
+    pub crease: Option<super::crease::Crease>,
 }
 
 impl Ink {
@@ -45,12 +49,17 @@ impl Ink {
         if verts.is_empty() || verts.len() >= MAX_KEPT {
             return;
         }
-        let _ink = self.state(st);
-        call!(glBegin(mode));
-        for v in verts {
-            call!(glVertex4f(v[0], v[1], v[2], v[3]));
+        if self.silhouette {
+            let _ink = self.state(st);
+            call!(glBegin(mode));
+            for v in verts {
+                call!(glVertex4f(v[0], v[1], v[2], v[3]));
+            }
+            call!(glEnd());
         }
-        call!(glEnd());
+        if let Some(c) = self.crease {
+            c.draw_triangles(&celgl::ink::triangles_of(mode, verts));
+        }
     }
 
     /// Triangles again from client memory, 4 floats a vertex; the program's client arrays
@@ -58,6 +67,13 @@ impl Ink {
     pub fn triangles(self, st: &GlState, xyzw: &[f32]) {
         let n = xyzw.len() / 4;
         if n == 0 {
+            return;
+        }
+        if let Some(c) = self.crease {
+            let verts: Vec<[f32; 4]> = xyzw.chunks_exact(4).map(|v| [v[0], v[1], v[2], v[3]]).collect();
+            c.draw_triangles(&celgl::ink::triangles_of(e::TRIANGLES, &verts));
+        }
+        if !self.silhouette {
             return;
         }
         let _ink = self.state(st);

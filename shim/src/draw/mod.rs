@@ -9,6 +9,7 @@
 //! once, from the settings, and handed to the executors that use it.
 
 mod cpu;
+pub mod crease;
 pub mod ink;
 pub mod program;
 pub mod scope;
@@ -137,6 +138,12 @@ pub struct Draw {
     prim_vertices: u32,
     /// Screen outlines (`outline-method=screen`).
     screen: screen::ScreenInk,
+    /// `crease=DEG`.
+    crease_deg: Option<f32>,
+    /// The crease program for a colour (None inside: it failed), with its lift uniform.
+    crease_program: Option<crease::Built>,
+    /// The primitives of the list being compiled, for its creases.
+    crease_rec: Option<crease::CreaseRec>,
 }
 
 /// How mode=auto draws immediate mode, from what it measures: split primitives are counted, and
@@ -198,6 +205,9 @@ impl Draw {
             imm: ImmChoice::default(),
             prim_vertices: 0,
             screen: Default::default(),
+            crease_deg: s.crease,
+            crease_program: None,
+            crease_rec: None,
         }
     }
 
@@ -217,7 +227,9 @@ impl Draw {
     /// Whether a shaded primitive in progress needs its vertices (the split and CPU paths
     /// record or colour them; the program path's go to the driver untouched).
     pub fn takes_vertices(&self) -> bool {
-        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_))) || self.ink_verts.is_some()
+        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_)))
+            || self.ink_verts.is_some()
+            || self.crease_takes_vertices()
     }
 
     /// Logs a line once per context.
@@ -260,6 +272,7 @@ impl Draw {
         self.settings = plan_settings(s);
         self.fault = s.fault;
         self.outline = (s.outline, s.outline_color, s.outline_method);
+        self.crease_deg = s.crease;
         let ramp = Ramp::from_settings(s);
         if ramp != self.ramp {
             self.split = split::SplitPath::new(&ramp);
@@ -301,7 +314,7 @@ impl Draw {
         self.census.note(st, &kind);
         let settings = adjust(self.settings);
         let d = plan::plan(settings, st, kind, ShimFacts { draw: self, st });
-        if !matches!(d, Decision::Stock(Stock::Silent)) {
+        if matches!(d, Decision::Shade(_) | Decision::Stock(Stock::Pass(_))) {
             self.screen_note(st, kind);
         }
         match d {
@@ -388,7 +401,7 @@ impl Draw {
         }
         let ink = self.ink(true)?;
         self.stats.inked += 1;
-        Some(ink.state(st))
+        ink.silhouette.then(|| ink.state(st)) // creases of lists: `crease::list_creases`
     }
 
     /// Whether outlines are on (`outline` above 0).
@@ -400,13 +413,20 @@ impl Draw {
     /// `driver_draw`: a list or array draw, which the hull method can take (the driver has
     /// its normals); immediate mode is outlined with lines.
     fn ink(&mut self, driver_draw: bool) -> Option<ink::Ink> {
+        use celgl::settings::OutlineMethod;
         let (width, rgb, method) = self.outline;
-        if driver_draw && method == celgl::settings::OutlineMethod::Hull {
+        // Lists' creases are drawn from their recorded edges, not by this ink.
+        let crease = if driver_draw { None } else { self.crease() };
+        if method == OutlineMethod::Screen {
+            let ink = ink::Ink { program: 0, width: 0.0, hull: None, silhouette: false, crease };
+            return (crease.is_some() || driver_draw && self.crease_deg.is_some()).then_some(ink);
+        }
+        if driver_draw && method == OutlineMethod::Hull {
             let (program, loc) = self.gpu()?.ink_hull_program(rgb)?;
-            return Some(ink::Ink { program, width: width as f32, hull: Some(loc) });
+            return Some(ink::Ink { program, width: width as f32, hull: Some(loc), silhouette: true, crease });
         }
         let program = self.gpu()?.ink_program(rgb)?;
-        Some(ink::Ink { program, width: celgl::ink::line_width(width), hull: None })
+        Some(ink::Ink { program, width: celgl::ink::line_width(width), hull: None, silhouette: true, crease })
     }
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin
@@ -505,7 +525,10 @@ impl Draw {
                 }
                 false
             }
-            None => false,
+            None => {
+                self.crease_vertex(v); // a list compiling, for its creases
+                false
+            }
         }
     }
 
@@ -523,7 +546,10 @@ impl Draw {
     pub fn end(&mut self, st: &GlState) -> bool {
         self.inside.leave();
         match self.active.take() {
-            None => false,
+            None => {
+                self.crease_end();
+                false
+            }
             Some(Active::Program(bound)) => {
                 crate::real::call!(glEnd());
                 if self.ink_verts.is_some() {

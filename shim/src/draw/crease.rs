@@ -1,0 +1,397 @@
+//! Creases (`crease=DEG`): the edges of lit immediate-mode and display-list geometry whose two
+//! faces turn by more than DEG degrees (`celgl::ink::creases`), inked as lines `outline`
+//! pixels wide with the crease program, under the depth test.
+//!
+//! Immediate mode: from the ink pass's own triangles (the split batch's, which holds the
+//! consecutive primitives drawn under one set of matrices, or one primitive's kept vertices on
+//! the program and CPU paths). Display lists: from the vertices of the glBegin/glEnd
+//! primitives celgl sees while the list compiles, in object space, one crease set per run of
+//! primitives with no matrix call or list call between them; stored per list
+//! (`crate::lists::Lists::creases`), dropped when the list is compiled again or deleted, and
+//! drawn after the list's bands under the modelview matrix each run had (the list's own matrix
+//! calls walked from the matrix it is called with). Array draws inside lists are not seen.
+//!
+//! A line lies on its edge, where the faces' depth equals its own: the crease program moves
+//! each vertex towards the eye by twice the line's width in pixel footprints, so the line wins
+//! the depth test against faces turned up to atan(4) = 76 degrees from the viewer across its
+//! half width, and loses it against any surface in front by more than that.
+
+use super::Draw;
+use crate::real::call;
+use celgl::gl as e;
+use celgl::ops::StateOp;
+use celgl::state::GlState;
+use glam::{Mat4, Vec3};
+
+/// The crease program built for a colour: its name and lift uniform (None: it failed).
+pub type Built = ([u8; 3], Option<(u32, i32)>);
+
+/// Crease segments of one run of primitives: the index of its first draw op in the list.
+pub type ListCreases = Vec<(usize, Vec<[Vec3; 2]>)>;
+
+/// The crease program: vertices lifted towards the eye by `u_lift` / |P11| clip w eye units
+/// (`u_lift` = 4 N / H: 2 N pixel footprints of 2 w / (|P11| H)), along the view ray under a
+/// perspective projection and along +z under an orthographic one.
+const VERTEX: &str = "#version 120
+uniform float u_lift;
+void main() {
+    vec4 e = gl_ModelViewMatrix * gl_Vertex;
+    vec3 p = e.xyz / e.w;
+    float wc = abs((gl_ProjectionMatrix * vec4(p, 1.0)).w);
+    vec3 toward = gl_ProjectionMatrix[2][3] != 0.0 ? -normalize(p) : vec3(0.0, 0.0, 1.0);
+    p += toward * (u_lift / abs(gl_ProjectionMatrix[1][1]) * wc);
+    gl_Position = gl_ProjectionMatrix * vec4(p, 1.0);
+    gl_ClipVertex = vec4(p, 1.0);
+}
+";
+
+fn fragment(rgb: [u8; 3]) -> String {
+    let c = rgb.map(|x| x as f32 / 255.0);
+    format!("#version 120\nvoid main() {{\n    gl_FragColor = vec4({:?}, {:?}, {:?}, 1.0);\n}}\n", c[0], c[1], c[2])
+}
+
+/// What creases are drawn with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crease {
+    program: u32,
+    lift: i32,
+    /// The angle (`crease=DEG`).
+    pub degrees: f32,
+    /// The line width in pixels (`outline`).
+    width: f32,
+}
+
+impl Crease {
+    /// Draws crease segments (object space, under the current matrices) as lines.
+    pub fn draw(self, segs: &[[Vec3; 2]]) {
+        if segs.is_empty() {
+            return;
+        }
+        let _s = CreaseState::new(self);
+        lines(segs);
+    }
+
+    /// The creases of triangles (see `celgl::ink::creases`), drawn.
+    pub fn draw_triangles(self, tris: &[[Vec3; 3]]) {
+        self.draw(&celgl::ink::creases(tris, self.degrees));
+    }
+}
+
+fn lines(segs: &[[Vec3; 2]]) {
+    call!(glBegin(e::LINES));
+    for [a, b] in segs {
+        call!(glVertex3f(a.x, a.y, a.z));
+        call!(glVertex3f(b.x, b.y, b.z));
+    }
+    call!(glEnd());
+}
+
+/// The crease program bound, lines of the width without stipple or smoothing; put back on
+/// drop (fixed function again: the plan passes draws with a program of the program's own
+/// through, and a kept toon binding is released before).
+struct CreaseState {
+    line_width: f32,
+    stipple: bool,
+    smooth: bool,
+}
+
+impl CreaseState {
+    fn new(c: Crease) -> CreaseState {
+        let mut line_width = 1.0f32;
+        call!(glGetFloatv(e::LINE_WIDTH, &mut line_width));
+        call!(glLineWidth(c.width));
+        let enabled = |cap: u32| {
+            let mut on = 0u8;
+            call!(glGetBooleanv(cap, &mut on));
+            if on != 0 {
+                call!(glDisable(cap));
+            }
+            on != 0
+        };
+        let (stipple, smooth) = (enabled(e::LINE_STIPPLE), enabled(e::LINE_SMOOTH));
+        call!(glUseProgram(c.program));
+        let mut vp = [0i32; 4];
+        call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
+        call!(glUniform1f(c.lift, if vp[3] > 0 { 4.0 * c.width / vp[3] as f32 } else { 0.0 }));
+        CreaseState { line_width, stipple, smooth }
+    }
+}
+
+impl Drop for CreaseState {
+    fn drop(&mut self) {
+        call!(glUseProgram(0));
+        call!(glLineWidth(self.line_width));
+        if self.stipple {
+            call!(glEnable(e::LINE_STIPPLE));
+        }
+        if self.smooth {
+            call!(glEnable(e::LINE_SMOOTH));
+        }
+    }
+}
+
+/// A list's primitives as they compile, for its creases.
+#[derive(Default)]
+pub struct CreaseRec {
+    /// The primitive in progress: its mode and vertices.
+    cur: Option<(u32, Vec<[f32; 4]>)>,
+    /// The triangles of the run so far, and the op index of its first draw.
+    run: Vec<[Vec3; 3]>,
+    run_at: usize,
+    out: ListCreases,
+}
+
+/// At most this many vertices of a list are kept for its creases (a longer list gets creases
+/// for its first runs only).
+const MAX_LIST_VERTICES: usize = 1 << 20;
+
+impl CreaseRec {
+    fn close_run(&mut self, degrees: f32) {
+        if !self.run.is_empty() {
+            let segs = celgl::ink::creases(&self.run, degrees);
+            if !segs.is_empty() {
+                self.out.push((self.run_at, segs));
+            }
+            self.run.clear();
+        }
+    }
+}
+
+/// Whether a recorded op ends a run of primitives under one matrix.
+fn breaks_run(op: &StateOp) -> bool {
+    matches!(
+        op,
+        StateOp::MatrixMode(_)
+            | StateOp::LoadMatrix(_)
+            | StateOp::MultMatrix(_)
+            | StateOp::PushMatrix
+            | StateOp::PopMatrix
+            | StateOp::CallList(_)
+            | StateOp::CallListOffset(_)
+    )
+}
+
+impl Draw {
+    /// The crease program (built on first use) for `crease=DEG`; None where off or it cannot be.
+    pub(super) fn crease(&mut self) -> Option<Crease> {
+        let degrees = self.crease_deg?;
+        let (width, rgb, _) = self.outline;
+        if width == 0 {
+            return None;
+        }
+        if let Some((c, p)) = self.crease_program {
+            if c == rgb {
+                return p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32 });
+            }
+            if let Some((old, _)) = p {
+                call!(glDeleteProgram(old));
+            }
+        }
+        let g = self.gpu().filter(|g| g.glsl)?;
+        let p = match crate::shader::build_from(g.glow(), VERTEX, &fragment(rgb)) {
+            Ok(p) => {
+                let id = p.0.get();
+                let mut lift = -1;
+                if let Some(f) = crate::real::gl().glGetUniformLocation {
+                    // SAFETY: a linked program of this context and a NUL-terminated name.
+                    lift = unsafe { f(id, c"u_lift".as_ptr()) };
+                }
+                Some((id, lift))
+            }
+            Err(log) => {
+                crate::config::log(&format!("cannot build the crease program: {}", log.trim()));
+                None
+            }
+        };
+        self.crease_program = Some((rgb, p));
+        p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32 })
+    }
+
+    /// glNewList: the list's primitives are recorded for its creases when creases are on.
+    pub fn crease_list_begin(&mut self) {
+        self.crease_rec = (self.crease_deg.is_some() && self.outline.0 > 0).then(CreaseRec::default);
+    }
+
+    /// glBegin while a list compiles; `at`: the index of its draw op in the list.
+    pub fn crease_begin(&mut self, mode: u32, at: usize) {
+        if let Some(r) = self.crease_rec.as_mut() {
+            if celgl::split::output_for(mode) == Some(celgl::split::Output::Triangles) {
+                if r.run.is_empty() {
+                    r.run_at = at;
+                }
+                r.cur = Some((mode, Vec::new()));
+            }
+        }
+    }
+
+    /// A vertex while a list compiles (the caller forwards it).
+    pub(super) fn crease_vertex(&mut self, v: [f32; 4]) {
+        if let Some((_, verts)) = self.crease_rec.as_mut().and_then(|r| r.cur.as_mut()) {
+            if verts.len() < MAX_LIST_VERTICES {
+                verts.push(v);
+            }
+        }
+    }
+
+    /// glEnd while a list compiles.
+    pub(super) fn crease_end(&mut self) {
+        if let Some(r) = self.crease_rec.as_mut() {
+            if let Some((mode, verts)) = r.cur.take() {
+                if r.run.len() < MAX_LIST_VERTICES {
+                    r.run.extend(celgl::ink::triangles_of(mode, &verts));
+                }
+            }
+        }
+    }
+
+    /// An op recorded into the list being compiled: a matrix or list call ends the run.
+    pub fn crease_recorded(&mut self, op: &StateOp) {
+        let degrees = self.crease_deg.unwrap_or(180.0);
+        if let Some(r) = self.crease_rec.as_mut().filter(|_| breaks_run(op)) {
+            r.close_run(degrees);
+        }
+    }
+
+    /// glEndList: the list's creases (empty: none).
+    pub fn crease_list_end(&mut self) -> ListCreases {
+        let degrees = self.crease_deg.unwrap_or(180.0);
+        match self.crease_rec.take() {
+            Some(mut r) => {
+                r.cur = None;
+                r.close_run(degrees);
+                r.out
+            }
+            None => Vec::new(),
+        }
+    }
+
+    /// Whether the vertices of a list being compiled are wanted.
+    pub(super) fn crease_takes_vertices(&self) -> bool {
+        self.crease_rec.as_ref().is_some_and(|r| r.cur.is_some())
+    }
+
+    /// After lists the plan shaded were called: their creases drawn under the modelview
+    /// matrix each run had, walked from `st` (the state they were called with). `of` gives a
+    /// list's ops and creases.
+    pub fn list_creases<'a>(
+        &mut self,
+        st: CalledWith,
+        names: impl IntoIterator<Item = u32>,
+        of: &impl Fn(u32) -> (Option<&'a [StateOp]>, Option<&'a ListCreases>),
+    ) {
+        if !st.drawable || self.crease_deg.is_none() {
+            return;
+        }
+        let mut runs: Vec<(Mat4, &'a [[Vec3; 2]])> = Vec::new();
+        let mut w = Walk { mode: st.mode, stack: vec![st.modelview] };
+        for l in names {
+            w.list(l, 0, of, &mut runs);
+        }
+        if runs.is_empty() {
+            return;
+        }
+        let Some(c) = self.crease() else { return };
+        self.release_kept();
+        let _s = CreaseState::new(c);
+        let mut st = st;
+        let mut mode = 0i32;
+        call!(glGetIntegerv(e::MATRIX_MODE, &mut mode));
+        st.mode_after = mode as u32;
+        if st.mode_after != e::MODELVIEW {
+            call!(glMatrixMode(e::MODELVIEW));
+        }
+        call!(glPushMatrix());
+        for (m, segs) in runs {
+            call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
+            lines(segs);
+        }
+        call!(glPopMatrix());
+        if st.mode_after != e::MODELVIEW {
+            call!(glMatrixMode(st.mode_after));
+        }
+    }
+
+    /// Whether creases are on (`crease=DEG` and an outline width).
+    pub fn creases_on(&self) -> bool {
+        self.crease_deg.is_some() && self.outline.0 > 0
+    }
+}
+
+/// What list creases need of the state lists are called with.
+#[derive(Clone, Copy)]
+pub struct CalledWith {
+    modelview: Mat4,
+    mode: u32,
+    /// The matrix mode after the lists (set again after the creases).
+    mode_after: u32,
+    /// Under the depth test, filled, with a free place on the modelview stack.
+    drawable: bool,
+}
+
+impl CalledWith {
+    /// From the state before the lists' effects are replayed (the matrix mode after them is
+    /// taken at drawing time from the driver's state: the lists may change it).
+    pub fn of(st: &GlState) -> CalledWith {
+        CalledWith {
+            modelview: st.modelview.top(),
+            mode: st.transform.matrix_mode,
+            mode_after: st.transform.matrix_mode,
+            drawable: st.depth_test
+                && st.polygon_mode == [e::FILL; 2]
+                && st.modelview.depth() < e::MAX_MODELVIEW_STACK_DEPTH,
+        }
+    }
+}
+
+/// The modelview matrix through a list's ops.
+struct Walk {
+    mode: u32,
+    stack: Vec<Mat4>,
+}
+
+impl Walk {
+    fn set_top(&mut self, m: Mat4) {
+        if let Some(t) = self.stack.last_mut() {
+            *t = m;
+        }
+    }
+
+    fn list<'a>(
+        &mut self,
+        l: u32,
+        nesting: usize,
+        of: &impl Fn(u32) -> (Option<&'a [StateOp]>, Option<&'a ListCreases>),
+        out: &mut Vec<(Mat4, &'a [[Vec3; 2]])>,
+    ) {
+        let (Some(ops), creases) = of(l) else { return };
+        if nesting >= 8 {
+            return;
+        }
+        let mut next = creases.map(|c| c.iter().peekable());
+        for (i, op) in ops.iter().enumerate() {
+            let mv = self.mode == e::MODELVIEW;
+            let top = *self.stack.last().expect("never empty");
+            match *op {
+                StateOp::MatrixMode(m) => self.mode = m,
+                StateOp::LoadMatrix(m) if mv => self.set_top(m),
+                StateOp::MultMatrix(m) if mv => self.set_top(top * m),
+                StateOp::PushMatrix if mv => self.stack.push(top),
+                StateOp::PopMatrix if mv && self.stack.len() > 1 => {
+                    self.stack.pop();
+                }
+                StateOp::CallList(n) => self.list(n, nesting + 1, of, out),
+                StateOp::Draw => {
+                    if let Some(it) = next.as_mut() {
+                        while it.peek().is_some_and(|(at, _)| *at < i) {
+                            it.next();
+                        }
+                        if let Some((_, segs)) = it.next_if(|(at, _)| *at == i) {
+                            out.push((top, segs));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+}
