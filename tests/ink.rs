@@ -293,12 +293,14 @@ fn screen_ink_run(display: &str, config: &str) -> (String, Image) {
     let src = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/programs/screen_ink.c");
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-ink");
     std::fs::create_dir_all(&dir).unwrap();
-    let bin = dir.join("screen_ink");
-    if !bin.exists() {
+    static BUILT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    let bin = BUILT.get_or_init(|| {
+        let bin = dir.join("screen_ink");
         celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["GL", "X11", "m"]).unwrap_or_else(|e| panic!("{e}"));
-    }
+        bin
+    });
     let out = dir.join(format!("screen-{}-{}.rgba", std::process::id(), config.len()));
-    let res = std::process::Command::new(&bin)
+    let res = std::process::Command::new(bin)
         .arg(W.to_string())
         .arg(&out)
         .env("DISPLAY", display)

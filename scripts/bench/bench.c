@@ -53,7 +53,8 @@
  *              list with nothing in it)
  *   pertri     a 36x72 sphere (5040 triangles), each triangle in its own glBegin/glEnd, as
  *              xscreensaver's splodesic draws (use W=H=256)
- * Every run ends with "# maxrss_kb N", the process's peak resident memory.
+ * Every run ends with "# maxrss_kb N", the process's peak resident memory. Env
+ * BENCH_PASSES=N draws the scene N times a frame (default 1).
  */
 #define GL_GLEXT_PROTOTYPES 1
 #include <GL/osmesa.h>
@@ -377,9 +378,14 @@ int main(int argc, char **argv)
     }
     setvbuf(stdout, NULL, _IOLBF, 0);
 
+    /* BENCH_PASSES=N: the scene drawn N times a frame (default 1), to measure what one
+     * extra lit pass costs (a pass the depth test rejects under GL_LESS still costs its
+     * vertex work; fill's GL_LEQUAL lets it shade every pixel again). */
+    int passes = getenv("BENCH_PASSES") ? atoi(getenv("BENCH_PASSES")) : 1;
     for (int f = 0; f < frames; f++) {
         long long t0 = now_ns();
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        for (int pass = 0; pass < passes; pass++)
         switch (kind) {
         case IMMEDIATE: case UNLIT: case ACCURACY:
             draw_immediate();

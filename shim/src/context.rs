@@ -77,8 +77,10 @@ impl Context {
         }
         let lit = self.state.lighting.enabled;
         self.state.apply(&op);
-        if lit && !self.state.lighting.enabled {
-            self.draw.screen_lighting_off(); // screen outlines copy the lit depth
+        if lit && !self.state.lighting.enabled && self.state.list_mode.is_none() {
+            // Screen outlines copy the lit depth (never while a list compiles: the copy would
+            // be compiled into it).
+            self.draw.screen_lighting_off();
         }
     }
 }

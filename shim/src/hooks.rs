@@ -1221,7 +1221,7 @@ export!(
     /// glFinish: the end of a frame for programs without a window (OSMesa), so the toggle
     /// signal and changed settings files are acted on here as at a swap.
     fn glFinish() {
-        with_current(|c| c.draw.screen_at_frame_end(true)); // outline-finish=on
+        crate::draw::screen::at_finish();
         let _ = std::panic::catch_unwind(crate::config::at_frame);
         call!(glFinish());
     }

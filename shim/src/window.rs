@@ -84,7 +84,7 @@ pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
             (w as i32, h as i32)
         })
     };
-    crate::context::with_current(|c| c.draw.screen_at_frame_end(false)); // screen outlines
+    crate::draw::screen::at_swap();
     let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
     let _ = std::panic::catch_unwind(|| {
         crate::config::at_frame();
@@ -113,7 +113,7 @@ pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) 
             (w, h)
         })
     };
-    crate::context::with_current(|c| c.draw.screen_at_frame_end(false)); // screen outlines
+    crate::draw::screen::at_swap();
     let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
     let _ = std::panic::catch_unwind(crate::config::at_frame);
     match real_egl_swap() {

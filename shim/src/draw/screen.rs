@@ -111,6 +111,25 @@ void main() {{
     )
 }
 
+/// At a GLX or EGL swap, before the real one: the current context's screen outlines.
+pub fn at_swap() {
+    frame_end(false);
+}
+
+/// At glFinish: the same under `outline-finish=on`.
+pub fn at_finish() {
+    frame_end(true);
+}
+
+fn frame_end(finish: bool) {
+    crate::context::with_current(|c| {
+        // Never while a list compiles: the GL calls would be compiled into it.
+        if c.state.list_mode.is_none() {
+            c.draw.screen_at_frame_end(finish);
+        }
+    });
+}
+
 fn get_i(p: u32) -> i32 {
     let mut v = 0i32;
     call!(glGetIntegerv(p, &mut v));
