@@ -183,3 +183,286 @@ fn outline_off_draws_as_without_the_setting() {
         assert_eq!(off.image, default.image, "{scene}");
     }
 }
+
+// ---------------------------------------------------------------------------
+// Screen outlines (`outline-method=screen`)
+// ---------------------------------------------------------------------------
+
+/// Where screen outlines may lie (see `shim/src/draw/screen.rs`): a pixel is inked when a lit
+/// pixel within N (pixel centres, integer offsets of length at most N) is nearer by more than
+/// a surface tilted 85 degrees from the viewer can be. That lit pixel's centre is covered by
+/// the tessellated sphere, so it lies inside the circle: ink lies at most N outside it. Inside,
+/// ink could only come where the sphere's depth rises by more than tan(85 deg) = 11.4 pixel
+/// footprints over one pixel (the surface within a tenth of a pixel of the rim for R = 100,
+/// plus the last facet's sag): the lines' inner bound (R - sag - sqrt(2)/2) holds.
+fn screen_bounds() -> (f64, f64) {
+    let sag = R * (1.0 - (std::f64::consts::PI / (2.0 * LAT as f64)).cos());
+    (R - sag - std::f64::consts::SQRT_2 / 2.0, R)
+}
+
+/// (ink pixels, inside, outside, directions without ink outside `skip` (an angle range in
+/// radians that something covers), min and max distance) for screen outlines of width `n`.
+fn screen_ring(img: &Image, n: u32, skip: Option<(f64, f64)>) -> Ring {
+    let (lo, r) = screen_bounds();
+    let hi = r + n as f64 + 1e-9;
+    let bins = 360;
+    let mut hit = vec![false; bins];
+    let mut ring = Ring { ink: 0, inside: 0, outside: 0, open_bins: 0, min_d: f64::MAX, max_d: 0.0 };
+    for y in 0..img.h {
+        for x in 0..img.w {
+            if img.px(x, y) != INK {
+                continue;
+            }
+            let (d, a) = polar(x, y);
+            ring.ink += 1;
+            ring.min_d = ring.min_d.min(d);
+            ring.max_d = ring.max_d.max(d);
+            ring.inside += (d < lo) as usize;
+            ring.outside += (d > hi) as usize;
+            let b = ((a + std::f64::consts::PI) / std::f64::consts::TAU * bins as f64) as usize;
+            hit[b.min(bins - 1)] = true;
+        }
+    }
+    let centre = |b: usize| (b as f64 + 0.5) / bins as f64 * std::f64::consts::TAU - std::f64::consts::PI;
+    ring.open_bins =
+        (0..bins).filter(|&b| !hit[b] && !skip.is_some_and(|(a0, a1)| (a0..=a1).contains(&centre(b)))).count();
+    ring
+}
+
+#[test]
+fn screen_outlines_in_osmesa_programs_at_glfinish_when_asked() {
+    let screen = ",outline-method=screen";
+    for draw in ["immediate", "list", "list_scaled", "arrays", "vbo"] {
+        let env = [("SCENE_DRAW", draw), ("SCENE_NO_CORNERS", "1")];
+        let render = |scene: &str, w, h, c: Option<&str>, _: &[(&str, &str)]| render(scene, w, h, c, &env);
+        let scene = "ink_sphere";
+        let plain = render(scene, W, W, Some("outline=0"), &[]);
+        // No swap, no outlines: as outline=0.
+        let unasked = render(scene, W, W, Some(&config(screen, 2)), &[]);
+        assert_eq!(unasked.image, plain.image, "{draw}: drawn without outline-finish");
+        for n in [1, 2, 4] {
+            let inked = render(scene, W, W, Some(&config(&format!("{screen},outline-finish=on"), n)), &[]);
+            save(&format!("screen-{draw}-{n}"), &inked.image);
+            let r = screen_ring(&inked.image, n, None);
+            println!(
+                "{draw} {n}: {} ink pixels, {} inside, {} outside, {} open, d in [{:.2}, {:.2}]",
+                r.ink, r.inside, r.outside, r.open_bins, r.min_d, r.max_d
+            );
+            assert!(r.ink > 0 && r.inside == 0 && r.outside == 0 && r.open_bins == 0, "{draw} {n}");
+            let changed = (0..W * W).filter(|&i| {
+                let (x, y) = (i % W, i / W);
+                inked.image.px(x, y) != plain.image.px(x, y) && inked.image.px(x, y) != INK
+            });
+            assert_eq!(changed.count(), 0, "{draw} {n}: pixels changed that are not ink");
+            assert_eq!(inked.stdout, plain.stdout, "{draw} {n}: the program's state");
+        }
+    }
+}
+
+/// A private Xvfb (display number from -displayfd), ended on drop.
+struct Xvfb(std::process::Child, String);
+
+impl Xvfb {
+    fn start() -> Option<Xvfb> {
+        use std::io::BufRead;
+        let mut c = std::process::Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp"])
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .ok()?;
+        let mut line = String::new();
+        std::io::BufReader::new(c.stdout.take()?).read_line(&mut line).ok()?;
+        let n: u32 = line.trim().parse().ok()?;
+        Some(Xvfb(c, format!(":{n}")))
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        // SAFETY: signalling our own child process by its pid.
+        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
+        let _ = self.0.wait();
+    }
+}
+
+/// Runs tests/programs/screen_ink.c on `display` under the shim with `config`: its printed
+/// state lines and the window's pixels after the swap.
+fn screen_ink_run(display: &str, config: &str) -> (String, Image) {
+    let src = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/programs/screen_ink.c");
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-ink");
+    std::fs::create_dir_all(&dir).unwrap();
+    static BUILT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    let bin = BUILT.get_or_init(|| {
+        let bin = dir.join("screen_ink");
+        celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["GL", "X11", "m"]).unwrap_or_else(|e| panic!("{e}"));
+        bin
+    });
+    let out = dir.join(format!("screen-{}-{}.rgba", std::process::id(), config.len()));
+    let res = std::process::Command::new(bin)
+        .arg(W.to_string())
+        .arg(&out)
+        .env("DISPLAY", display)
+        .env("LD_PRELOAD", common::shim_path())
+        .env("CELGL_CONFIG", config)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&res.stdout).into_owned();
+    assert!(res.status.success(), "{config}: {stdout}{}", String::from_utf8_lossy(&res.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    (stdout, Image { w: W, h: W, data: bytes })
+}
+
+/// A GLX program's frame, outlined at its swap: the ink lies within N of the true circle and
+/// never inside, on every side but where the unlit quad covers the silhouette; the unlit quad
+/// in front, the unlit wireframe in a corner and the line and bitmap text (drawn without depth
+/// writes) get none; every other pixel is outline=0's; the state the program reads after the
+/// swap is what it read before.
+#[test]
+fn screen_outlines_at_a_glx_swap() {
+    let x = Xvfb::start().expect("Xvfb (apt-get install xvfb)");
+    let (plain_state, plain) = screen_ink_run(&x.1, "outline=0");
+    // The quad covers x 0.6..1.15, y -0.25..0.25: the silhouette within asin(0.25) of angle 0.
+    let covered = (0.25f64).asin() + 0.02;
+    for n in [2, 3] {
+        let (state, inked) = screen_ink_run(&x.1, &config(",outline-method=screen", n));
+        save(&format!("screen-glx-{n}"), &inked);
+        let r = screen_ring(&inked, n, Some((-covered, covered)));
+        println!(
+            "glx {n}: {} ink pixels, {} inside, {} outside, {} open, d in [{:.2}, {:.2}]",
+            r.ink, r.inside, r.outside, r.open_bins, r.min_d, r.max_d
+        );
+        assert!(r.ink > 0, "no ink");
+        assert_eq!((r.inside, r.outside, r.open_bins), (0, 0, 0), "ink inside, outside, or the ring open");
+        let mut changed = 0;
+        for y in 0..W {
+            for x in 0..W {
+                let (a, b) = (inked.px(x, y), plain.px(x, y));
+                changed += (a != b && a != INK) as usize;
+                // The quad's pixels (x 0.6..1.15, y -0.25..0.25 in scene units) stay blue.
+                let (sx, sy) = ((x as f64 + 0.5) / R - 1.2, (y as f64 + 0.5) / R - 1.2);
+                if (0.61..1.14).contains(&sx) && (-0.24..0.24).contains(&sy) {
+                    assert_eq!(a, [0, 0, 255, 255], "the unlit quad at ({x}, {y})");
+                }
+            }
+        }
+        assert_eq!(changed, 0, "pixels changed that are not ink");
+        let lines: Vec<&str> = state.lines().collect();
+        assert_eq!(lines.len(), 2, "{state}");
+        assert_eq!(lines[0].strip_prefix("before"), lines[1].strip_prefix("after"), "state after the swap");
+        assert!(lines[1].ends_with("error=0x0"), "{state}");
+        assert_eq!(plain_state.lines().count(), 2, "{plain_state}");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Creases (`crease=DEG`)
+// ---------------------------------------------------------------------------
+
+/// The crease_cube scene's cube (see scene.c), its edges projected: (end points in pixels,
+/// whether a face beside the edge faces the viewer).
+fn cube_edges() -> Vec<([[f64; 2]; 2], bool)> {
+    let v: [[f64; 3]; 8] = [
+        [-0.6, -0.6, -0.6],
+        [0.6, -0.6, -0.6],
+        [0.6, 0.6, -0.6],
+        [-0.6, 0.6, -0.6],
+        [-0.6, -0.6, 0.6],
+        [0.6, -0.6, 0.6],
+        [0.6, 0.6, 0.6],
+        [-0.6, 0.6, 0.6],
+    ];
+    let faces = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [3, 7, 6, 2], [0, 4, 7, 3], [1, 2, 6, 5]];
+    let normals = [[0., 0., -1.], [0., 0., 1.], [0., -1., 0.], [0., 1., 0.], [-1., 0., 0.], [1., 0., 0.]];
+    // glRotatef(30, 1, 0, 0) then glRotatef(40, 0, 1, 0): p' = Rx(30) Ry(40) p.
+    let rot = |p: [f64; 3]| {
+        let (a, b) = (30f64.to_radians(), 40f64.to_radians());
+        let (x, z) = (p[0] * b.cos() + p[2] * b.sin(), -p[0] * b.sin() + p[2] * b.cos());
+        [x, p[1] * a.cos() - z * a.sin(), p[1] * a.sin() + z * a.cos()]
+    };
+    let px = |p: [f64; 3]| {
+        let q = rot(p);
+        [(q[0] + 1.2) / 2.4 * W as f64, (q[1] + 1.2) / 2.4 * W as f64]
+    };
+    let mut edges: Vec<((usize, usize), bool)> = Vec::new();
+    for (f, idx) in faces.iter().enumerate() {
+        let front = rot(normals[f])[2] > 0.0;
+        for k in 0..4 {
+            let (a, b) = (idx[k], idx[(k + 1) % 4]);
+            let key = (a.min(b), a.max(b));
+            match edges.iter_mut().find(|(e, _)| *e == key) {
+                Some((_, vis)) => *vis |= front,
+                None => edges.push((key, front)),
+            }
+        }
+    }
+    assert_eq!(edges.len(), 12);
+    edges.into_iter().map(|((a, b), vis)| ([px(v[a]), px(v[b])], vis)).collect()
+}
+
+/// Distance from point `p` to the segment `s`.
+fn to_segment(p: [f64; 2], s: [[f64; 2]; 2]) -> f64 {
+    let (d, w) = ([s[1][0] - s[0][0], s[1][1] - s[0][1]], [p[0] - s[0][0], p[1] - s[0][1]]);
+    let t = ((w[0] * d[0] + w[1] * d[1]) / (d[0] * d[0] + d[1] * d[1])).clamp(0.0, 1.0);
+    (w[0] - t * d[0]).hypot(w[1] - t * d[1])
+}
+
+/// Creases of the cube, immediate and from a list, with outline-method=screen (whose
+/// silhouettes OSMesa programs get only at glFinish under outline-finish, so the ink here is
+/// the creases'): every ink pixel lies within N/2 + 1 of a visible edge (a line N wide covers
+/// pixel centres N/2 across its centre line, plus half a pixel of rounding across and along
+/// it); along the middle 80% of each visible edge an ink pixel centre lies within sqrt(2)/2 of
+/// every point (a line 2 wide covers the pixel the point is in, or a neighbour); the hidden
+/// edges' middles, away from the visible ones, get none; outside the ink the image is
+/// outline=0's. A smooth sphere at crease=60 gets none.
+#[test]
+fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
+    let n = 2u32;
+    let edges = cube_edges();
+    let ink_set = config(",outline-method=screen,crease=60", n);
+    for draw in ["immediate", "list"] {
+        let env = [("SCENE_DRAW", draw)];
+        let inked = render("crease_cube", W, W, Some(&ink_set), &env);
+        let plain = render("crease_cube", W, W, Some("outline=0"), &env);
+        save(&format!("crease-cube-{draw}"), &inked.image);
+        let ink: Vec<[f64; 2]> = (0..W * W)
+            .filter(|&i| inked.image.px(i % W, i / W) == INK)
+            .map(|i| [(i % W) as f64 + 0.5, (i / W) as f64 + 0.5])
+            .collect();
+        assert!(!ink.is_empty(), "{draw}: no crease ink");
+        let reach = n as f64 / 2.0 + 1.0;
+        let stray = ink.iter().filter(|p| !edges.iter().any(|(s, vis)| *vis && to_segment(**p, *s) <= reach)).count();
+        assert_eq!(stray, 0, "{draw}: ink away from the visible edges");
+        for (s, vis) in &edges {
+            for k in 1..10 {
+                let t = 0.1 + 0.8 * k as f64 / 10.0;
+                let p = [s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])];
+                let near = ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= std::f64::consts::SQRT_2 / 2.0);
+                let clear = edges.iter().all(|(o, ov)| !ov || to_segment(p, *o) > reach + 1.0);
+                if *vis {
+                    assert!(near, "{draw}: no ink at {p:?} on a visible edge");
+                } else if clear {
+                    assert!(
+                        !ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= reach),
+                        "{draw}: a hidden edge inked"
+                    );
+                }
+            }
+        }
+        let changed = (0..W * W)
+            .filter(|&i| {
+                let (a, b) = (inked.image.px(i % W, i / W), plain.image.px(i % W, i / W));
+                a != b && a != INK
+            })
+            .count();
+        assert_eq!(changed, 0, "{draw}: pixels changed that are not ink");
+    }
+    // The smooth sphere (facets 5.6 degrees apart), immediate and from a list: none.
+    for draw in ["immediate", "list"] {
+        let env = [("SCENE_DRAW", draw), ("SCENE_NO_CORNERS", "1")];
+        let inked = render("ink_sphere", W, W, Some(&ink_set), &env);
+        let plain = render("ink_sphere", W, W, Some("outline=0"), &env);
+        assert_eq!(inked.image, plain.image, "{draw}: the sphere got creases");
+    }
+}

@@ -69,12 +69,19 @@ impl Context {
     /// the list is only compiled.
     pub fn track(&mut self, op: StateOp) {
         if self.state.list_mode.is_some() {
+            self.draw.crease_recorded(&op);
             self.lists().record(op.clone());
             if self.state.compiling_only() {
                 return;
             }
         }
+        let lit = self.state.lighting.enabled;
         self.state.apply(&op);
+        if lit && !self.state.lighting.enabled && self.state.list_mode.is_none() {
+            // Screen outlines copy the lit depth (never while a list compiles: the copy would
+            // be compiled into it).
+            self.draw.screen_lighting_off();
+        }
     }
 }
 

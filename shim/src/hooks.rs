@@ -310,7 +310,12 @@ export!(
         let took = with_current(|c| {
             if c.state.list_mode.is_some() {
                 compile_switch(c);
-                c.lists().record(StateOp::Draw);
+                let at = {
+                    let mut l = c.lists();
+                    l.record(StateOp::Draw);
+                    l.recorded().saturating_sub(1)
+                };
+                c.draw.crease_begin(mode, at);
             }
             c.draw.begin(&c.state, mode)
         });
@@ -684,6 +689,8 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
         if bound {
             c.draw.program_end_bands();
         }
+        // Where the lists' creases are drawn from: the state they were called with.
+        let called = (bound && c.draw.creases_on()).then(|| crate::draw::crease::CalledWith::of(&c.state));
         if replay && !c.state.compiling_only() {
             match after {
                 Some(after) => c.state = after,
@@ -694,6 +701,14 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                         l.call(n, &mut c.state);
                     }
                 }
+            }
+        }
+        if let Some(called) = called {
+            let lists = c.lists.clone();
+            let l = lists.lock().unwrap_or_else(|e| e.into_inner());
+            if l.has_creases() {
+                let of = |n: u32| (l.ops(n), l.creases(n));
+                c.draw.list_creases(called, names.iter(), &of);
             }
         }
         // The ink pass, if the plan has one, set up from the state after the lists (what the
@@ -940,6 +955,7 @@ export!(
             lists.program_takes(list, 1); // a switch list's name is the program's now
             lists.begin(list);
             drop(lists);
+            c.draw.crease_list_begin();
             let s = crate::config::settings();
             if mode == gl::COMPILE_AND_EXECUTE && s.lists && !crate::config::started_off() {
                 c.deferred_execute = Some(list);
@@ -977,7 +993,12 @@ export!(
                 c.draw.list_ended();
             }
             c.state.list_mode = None;
-            c.lists().end();
+            let creases = c.draw.crease_list_end();
+            let mut lists = c.lists();
+            if let Some(l) = lists.end() {
+                lists.set_creases(l, creases);
+            }
+            drop(lists);
             if !open_primitive {
                 settle_switches(c);
             }
@@ -1321,6 +1342,7 @@ export!(
     /// glFinish: the end of a frame for programs without a window (OSMesa), so the toggle
     /// signal and changed settings files are acted on here as at a swap.
     fn glFinish() {
+        crate::draw::screen::at_finish();
         let _ = std::panic::catch_unwind(crate::config::at_frame);
         call!(glFinish());
     }

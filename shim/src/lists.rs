@@ -120,6 +120,8 @@ pub struct Lists {
     lost: FxHashSet<u32>,
     /// The next switch name to try.
     next_switch: u32,
+    /// The lists' creases (`crate::draw::crease`), where they have some.
+    creases: FxHashMap<u32, crate::draw::crease::ListCreases>,
 }
 
 /// What a switch list holds.
@@ -232,13 +234,33 @@ impl Lists {
         }
     }
 
-    /// glDeleteLists: the lists and their summaries go (and their switch lists).
+    /// glDeleteLists: the lists, their summaries and creases go (and their switch lists).
     pub fn delete(&mut self, first: u32, range: i32) {
         let old = self.ops.switches_in_range(first, range);
         self.drop_switches(old);
         self.ops.delete(first, range);
         let end = first as u64 + range.max(0) as u64;
         self.summaries.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+        self.creases.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+    }
+
+    /// glEndList of list `l`: its creases replace the old ones (none: removed).
+    pub fn set_creases(&mut self, l: u32, creases: crate::draw::crease::ListCreases) {
+        if creases.is_empty() || l == 0 {
+            self.creases.remove(&l);
+        } else {
+            self.creases.insert(l, creases);
+        }
+    }
+
+    /// List `l`'s creases.
+    pub fn creases(&self, l: u32) -> Option<&crate::draw::crease::ListCreases> {
+        self.creases.get(&l)
+    }
+
+    /// Whether any list has creases.
+    pub fn has_creases(&self) -> bool {
+        !self.creases.is_empty()
     }
 }
 

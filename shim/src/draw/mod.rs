@@ -9,9 +9,11 @@
 //! once, from the settings, and handed to the executors that use it.
 
 mod cpu;
+pub mod crease;
 pub mod ink;
 pub mod program;
 pub mod scope;
+pub mod screen;
 pub mod split;
 
 use crate::config;
@@ -144,6 +146,14 @@ pub struct Draw {
     /// The primitive being planned is one mode=auto sends to the program after measuring a long
     /// split one (which would have seen a glMaterial inside it).
     measured_run: bool,
+    /// Screen outlines (`outline-method=screen`).
+    screen: screen::ScreenInk,
+    /// `crease=DEG`.
+    crease_deg: Option<f32>,
+    /// The crease program for a colour (None inside: it failed), with its lift uniform.
+    crease_program: Option<crease::Built>,
+    /// The primitives of the list being compiled, for its creases.
+    crease_rec: Option<crease::CreaseRec>,
 }
 
 /// How mode=auto draws immediate mode, from what it measures: split primitives are counted, and
@@ -207,6 +217,10 @@ impl Draw {
             prim_vertices: 0,
             materials_in_primitives: false,
             measured_run: false,
+            screen: Default::default(),
+            crease_deg: s.crease,
+            crease_program: None,
+            crease_rec: None,
         }
     }
 
@@ -226,7 +240,9 @@ impl Draw {
     /// Whether a shaded primitive in progress needs its vertices (the split and CPU paths
     /// record or colour them; the program path's go to the driver untouched).
     pub fn takes_vertices(&self) -> bool {
-        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_))) || self.ink_verts.is_some()
+        matches!(self.active, Some(Active::Cpu(_) | Active::Split(_)))
+            || self.ink_verts.is_some()
+            || self.crease_takes_vertices()
     }
 
     /// Logs a line once per context.
@@ -269,6 +285,7 @@ impl Draw {
         self.settings = plan_settings(s);
         self.fault = s.fault;
         self.outline = (s.outline, s.outline_color, s.outline_method);
+        self.crease_deg = s.crease;
         let ramp = Ramp::from_settings(s);
         if ramp != self.ramp {
             self.split = split::SplitPath::new(&ramp);
@@ -310,6 +327,9 @@ impl Draw {
         self.census.note(st, &kind);
         let settings = adjust(self.settings);
         let d = plan::plan(settings, st, kind, ShimFacts { draw: self, st });
+        if matches!(d, Decision::Shade(_) | Decision::Stock(Stock::Pass(_))) {
+            self.screen_note(st, kind);
+        }
         match d {
             Decision::Shade(p) => {
                 if let Some(n) = p.note {
@@ -479,7 +499,7 @@ impl Draw {
         }
         let ink = self.ink(true)?;
         self.stats.inked += 1;
-        Some(ink.state(st))
+        ink.silhouette.then(|| ink.state(st)) // creases of lists: `crease::list_creases`
     }
 
     /// Whether outlines are on (`outline` above 0).
@@ -491,13 +511,20 @@ impl Draw {
     /// `driver_draw`: a list or array draw, which the hull method can take (the driver has
     /// its normals); immediate mode is outlined with lines.
     fn ink(&mut self, driver_draw: bool) -> Option<ink::Ink> {
+        use celgl::settings::OutlineMethod;
         let (width, rgb, method) = self.outline;
-        if driver_draw && method == celgl::settings::OutlineMethod::Hull {
+        // Lists' creases are drawn from their recorded edges, not by this ink.
+        let crease = if driver_draw { None } else { self.crease() };
+        if method == OutlineMethod::Screen {
+            let ink = ink::Ink { program: 0, width: 0.0, hull: None, silhouette: false, crease };
+            return (crease.is_some() || driver_draw && self.crease_deg.is_some()).then_some(ink);
+        }
+        if driver_draw && method == OutlineMethod::Hull {
             let (program, loc) = self.gpu()?.ink_hull_program(rgb)?;
-            return Some(ink::Ink { program, width: width as f32, hull: Some(loc) });
+            return Some(ink::Ink { program, width: width as f32, hull: Some(loc), silhouette: true, crease });
         }
         let program = self.gpu()?.ink_program(rgb)?;
-        Some(ink::Ink { program, width: celgl::ink::line_width(width), hull: None })
+        Some(ink::Ink { program, width: celgl::ink::line_width(width), hull: None, silhouette: true, crease })
     }
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin
@@ -597,7 +624,10 @@ impl Draw {
                 }
                 false
             }
-            None => false,
+            None => {
+                self.crease_vertex(v); // a list compiling, for its creases
+                false
+            }
         }
     }
 
@@ -615,7 +645,10 @@ impl Draw {
     pub fn end(&mut self, st: &GlState) -> bool {
         self.inside.leave();
         match self.active.take() {
-            None => false,
+            None => {
+                self.crease_end();
+                false
+            }
             Some(Active::Program(bound)) => {
                 crate::real::call!(glEnd());
                 if self.ink_verts.is_some() {
