@@ -19,4 +19,5 @@ pub mod shading;
 pub mod split;
 #[allow(missing_docs)]
 pub mod state;
+pub mod tone;
 pub mod toon;

@@ -108,6 +108,14 @@ pub struct PlanSettings {
     /// `immediate=program`: auto mode draws immediate-mode primitives with the toon program
     /// per vertex (the vertices go to the driver untouched) instead of splitting them.
     pub immediate_program: bool,
+    /// A tone map whose lit colour can fall below its shadow colour (`style=gooch`): the CPU
+    /// ramp's weights (C_i - C_s as the primary colour, which GL clamps at 0) cannot draw it,
+    /// so immediate mode on that path takes the toon program, or without one the
+    /// per-material ramp texture.
+    pub crossing_tone: bool,
+    /// `rim=W`: a view-dependent band (N.V), which neither the split path (cut along L.n
+    /// alone) nor the CPU ramp (one coordinate) can draw: immediate mode takes the program.
+    pub rim: bool,
 }
 
 impl From<&crate::settings::Settings> for PlanSettings {
@@ -120,6 +128,8 @@ impl From<&crate::settings::Settings> for PlanSettings {
             smooth: s.border > 0.0,
             immediate_program: s.immediate_program,
             outline: s.outline > 0,
+            crossing_tone: s.style == crate::settings::Style::Gooch,
+            rim: s.rim.is_some(),
         }
     }
 }
@@ -312,6 +322,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         let auto_split = s.mode == Mode::Split || (s.mode == Mode::Auto && !s.immediate_program);
         if auto_split
             && !s.smooth
+            && !s.rim
             && splittable(st)
             && st.shade_model != gl::FLAT
             && !(s.specular && crate::toon::has_specular(&st.lighting))
@@ -379,14 +390,14 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
                 }
                 // No program for it: split where that can draw it (also under immediate=program).
-                if matches!(s.mode, Mode::Split | Mode::Auto) && !s.smooth && splittable(st) {
+                if matches!(s.mode, Mode::Split | Mode::Auto) && !s.smooth && !s.rim && splittable(st) {
                     return split_plan(s, passes);
                 }
             }
             // The CPU ramp has one coordinate per vertex: several lights' bands, or a light
             // whose factor varies, take the program where the driver has one (without, the CPU
             // ramp follows the best-lit light, unattenuated).
-            if let Some(unit) = per_light_program_unit(st, &key, d, s.specular) {
+            if let Some(unit) = per_light_program_unit(st, &key, d, s) {
                 let note = Some("several lights, an attenuated or spot light, or specular highlights: immediate mode takes the toon program, which gives each light its band and highlight");
                 return shade(
                     Path::Program { per_pixel, flat, vertex_material },
@@ -401,7 +412,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             };
             // Weights whenever untextured: the colours then travel per vertex, so a glMaterial
             // (or a tracked glColor) between glBegin and glEnd shows from the next vertex on.
-            let colors = if !textured { CpuColors::Weights } else { CpuColors::PerMaterial };
+            let colors = if !textured && !s.crossing_tone { CpuColors::Weights } else { CpuColors::PerMaterial };
             let note = match s.mode {
                 Mode::Auto => Some("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate"),
                 Mode::Pixel => Some("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex"),
@@ -432,8 +443,12 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
 /// coordinate and the program can shade the draw. Out of line: it keeps [`plan`] as small as
 /// before for the draws it does not concern (the split path's glBegin).
 #[inline(never)]
-fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>, specular: bool) -> Option<u32> {
-    if crate::toon::needs_per_light(&st.lighting) || (specular && crate::toon::has_specular(&st.lighting)) {
+fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>, s: PlanSettings) -> Option<u32> {
+    if crate::toon::needs_per_light(&st.lighting)
+        || (s.specular && crate::toon::has_specular(&st.lighting))
+        || s.crossing_tone
+        || s.rim
+    {
         program_unit(st, key, d).ok()
     } else {
         None
@@ -503,6 +518,8 @@ mod tests {
             smooth: false,
             immediate_program: false,
             outline: false,
+            crossing_tone: false,
+            rim: false,
         }
     }
 
@@ -839,6 +856,8 @@ mod tests {
             smooth: false,
             immediate_program: false,
             outline: false,
+            crossing_tone: false,
+            rim: false,
         };
         for k in [
             LIST,
@@ -944,5 +963,31 @@ mod tests {
             Path::Program { per_pixel: true, .. }
         ));
         assert_eq!(path(plan(settings(Mode::Auto), &lit(), TRI, || Some(GOOD))), Path::Split);
+    }
+
+    #[test]
+    fn gooch_keeps_the_split_path_and_takes_the_cpu_ramp_to_the_program_or_colour_textures() {
+        let gooch = |mode| PlanSettings { crossing_tone: true, ..settings(mode) };
+        assert_eq!(path(plan(gooch(Mode::Auto), &lit(), TRI, || Some(GOOD))), Path::Split);
+        assert!(matches!(
+            path(plan(gooch(Mode::Vertex), &lit(), TRI, || Some(GOOD))),
+            Path::Program { per_pixel: false, .. }
+        ));
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert!(matches!(
+            path(plan(gooch(Mode::Vertex), &lit(), TRI, || Some(no_glsl))),
+            Path::CpuRamp { colors: CpuColors::PerMaterial, .. }
+        ));
+    }
+
+    #[test]
+    fn rim_light_takes_immediate_mode_to_the_program() {
+        let rim = |mode| PlanSettings { rim: true, ..settings(mode) };
+        for m in [Mode::Auto, Mode::Split, Mode::Vertex] {
+            assert!(
+                matches!(path(plan(rim(m), &lit(), TRI, || Some(GOOD))), Path::Program { per_pixel: false, .. }),
+                "{m:?}"
+            );
+        }
     }
 }

@@ -31,6 +31,8 @@ pub struct Ramp {
     /// (centred on it), in L.n units for the textures (sampled with linear filtering), in
     /// pixels per pixel; 0: hard.
     border: f32,
+    /// What becomes of the band colours before the bands mix them (`shadow=`, `style=gooch`).
+    tone: crate::tone::ToneMap,
 }
 
 /// Resolution of ramps with more than two bands, laid over t in [-2, 2]: boundaries are
@@ -63,6 +65,10 @@ impl Ramp {
             (None, Style::TwoTone | Style::DarkComic) => vec![0.0, 1.0],
             (None, Style::ThreeTone) => vec![0.0, 0.5, 1.0],
             (None, Style::DoubleSource) => vec![1.0, 0.0, 1.0],
+            (None, Style::Gooch) => {
+                let n = crate::settings::GOOCH_BANDS;
+                (0..n).map(|i| i as f32 / (n - 1) as f32).collect()
+            }
         };
         let image = s.ramp_weights.as_ref().filter(|w| !w.is_empty());
         let weights = image.cloned().unwrap_or(weights);
@@ -71,6 +77,11 @@ impl Ramp {
             // The image: texel k of N from k / N, as the seed's map over max(L.n, 0).
             _ if image.is_some() => (1..weights.len()).map(|k| k as f32 / weights.len() as f32).collect(),
             (Some(t), _, _) => t.clone(),
+            // Gooch: equal bands of (1 + L.n) / 2, band k from L.n = -1 + 2k / N.
+            (None, _, Style::Gooch) => {
+                let n = weights.len();
+                (1..n).map(|k| -1.0 + 2.0 * k as f32 / n as f32).collect()
+            }
             // The seed's map of N texels over L.n in [0, 1]: band k from k / N.
             (None, Some(_), _) => (1..weights.len()).map(|k| k as f32 / weights.len() as f32).collect(),
             (None, None, Style::TwoTone) => vec![th],
@@ -106,6 +117,7 @@ impl Ramp {
         } else {
             Ramp::from_bands(bands)
         };
+        r.tone = crate::tone::ToneMap::of(s);
         if s.specular {
             r.specular =
                 Some(if s.specular_threshold.is_finite() { s.specular_threshold.clamp(0.0, 1.0) } else { 0.5 });
@@ -144,6 +156,11 @@ impl Ramp {
         w
     }
 
+    /// The tone map of the band colours (the identity by default).
+    pub fn tone(&self) -> crate::tone::ToneMap {
+        self.tone
+    }
+
     /// The specular ramp's threshold in (N.H)^shininess, when specular highlights are on.
     pub fn specular(&self) -> Option<f32> {
         self.specular
@@ -157,7 +174,15 @@ impl Ramp {
         if bands.len() == 2 {
             // s = 0.5 + (t - th) / 2: t = th lands on the texel edge, t = th +- 0.5 on centres.
             let th = bands[1].start;
-            Ramp { bands, texels: 2, scale: 0.5, offset: 0.5 - th * 0.5, specular: None, border: 0.0 }
+            Ramp {
+                bands,
+                texels: 2,
+                scale: 0.5,
+                offset: 0.5 - th * 0.5,
+                specular: None,
+                border: 0.0,
+                tone: Default::default(),
+            }
         } else {
             Ramp::from_bands_fine(bands)
         }
@@ -166,7 +191,15 @@ impl Ramp {
     /// A ramp of [`FINE_TEXELS`] texels over t in [-2, 2], whatever the band count.
     fn from_bands_fine(bands: Vec<Band>) -> Ramp {
         assert!(!bands.is_empty());
-        Ramp { bands, texels: FINE_TEXELS, scale: 0.25, offset: 0.5, specular: None, border: 0.0 }
+        Ramp {
+            bands,
+            texels: FINE_TEXELS,
+            scale: 0.25,
+            offset: 0.5,
+            specular: None,
+            border: 0.0,
+            tone: Default::default(),
+        }
     }
 
     /// The bands.

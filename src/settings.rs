@@ -18,11 +18,15 @@ pub enum Style {
     /// The seed's double-source map (both ends lit, shadow in the middle): lit where
     /// |L.n| >= threshold, as if a second light shone from the opposite side (after Hogarth).
     DoubleSource,
+    /// Gooch et al. 1998's warm-to-cool tone: from a cool colour (blue plus a fifth of the
+    /// diffuse) to a warm one (yellow plus three fifths) by (1 + L.n) / 2, in `bands=N` equal
+    /// bands (4 by default; see [`crate::tone`]).
+    Gooch,
 }
 
 impl Style {
     /// Every style's setting name, for messages and `--help`.
-    pub const NAMES: &'static [&'static str] = &["two-tone", "three-tone", "dark-comic", "double-source"];
+    pub const NAMES: &'static [&'static str] = &["two-tone", "three-tone", "dark-comic", "double-source", "gooch"];
 
     fn parse(s: &str) -> Option<Style> {
         match s {
@@ -30,6 +34,7 @@ impl Style {
             "three-tone" => Some(Style::ThreeTone),
             "dark-comic" => Some(Style::DarkComic),
             "double-source" => Some(Style::DoubleSource),
+            "gooch" => Some(Style::Gooch),
             _ => None,
         }
     }
@@ -39,6 +44,7 @@ impl Style {
         match self {
             Style::TwoTone | Style::DarkComic => 2,
             Style::ThreeTone | Style::DoubleSource => 3,
+            Style::Gooch => GOOCH_BANDS,
         }
     }
 }
@@ -144,6 +150,15 @@ pub struct Settings {
     /// `border=W`: band borders smoothed over W (L.n units on the per-vertex paths, screen
     /// pixels in `mode=pixel`); 0, hard, by default.
     pub border: f32,
+    /// `shadow=darker:F`: the shadow colour at least F times the lit colour (so F C_i where the
+    /// ambient terms give black), and a lit colour saturated to white taken from the shadow's
+    /// hue (see [`crate::tone`]); None (`shadow=off`, the default): the seed's colours.
+    pub shadow_darker: Option<f32>,
+    /// `rim=W`: a rim light, the band where N.V < W (N the unit normal, V towards the eye),
+    /// drawn by the toon program; None (the default): no rim.
+    pub rim: Option<f32>,
+    /// `rim-color=RRGGBB`: the rim's colour; None: the lit colour brightened halfway to white.
+    pub rim_color: Option<[u8; 3]>,
     /// Evaluation mode.
     pub mode: Mode,
     /// Logging.
@@ -236,6 +251,9 @@ impl Default for Settings {
             specular: false,
             specular_threshold: 0.5,
             border: 0.0,
+            shadow_darker: None,
+            rim: None,
+            rim_color: None,
             ramp_image: None,
             ramp_weights: None,
             mode: Mode::Auto,
@@ -373,7 +391,7 @@ pub fn messages(errors: &[SettingError]) -> Vec<String> {
 
 /// Every key, with a one-line description, for messages and `celgl --help`.
 pub const KEYS: &[(&str, &str)] = &[
-    ("style", "ramp style: two-tone (default), three-tone, dark-comic (lit only where L.n >= 0.75) or double-source (lit where |L.n| >= threshold)"),
+    ("style", "ramp style: two-tone (default), three-tone, dark-comic (lit only where L.n >= 0.75), double-source (lit where |L.n| >= threshold) or gooch (cool to warm by (1 + L.n) / 2, Gooch et al. 1998, in bands=N equal bands, default 4)"),
     ("threshold", "L.n where the lit band starts, -1..1 (default 0.5)"),
     ("bands", "N equal bands from shadow to lit, 2..16, in place of the style's (default: the style's)"),
     ("thresholds", "where each band starts, increasing numbers -1..1 separated by ':', one fewer than the bands (default: the style's)"),
@@ -382,6 +400,9 @@ pub const KEYS: &[(&str, &str)] = &[
     ("specular", "off (default) or on: hard-edged view-dependent specular highlights from the material's specular and shininess (toon program)"),
     ("specular-threshold", "(N.H)^shininess where the specular highlight starts, 0..1 (default 0.5)"),
     ("ramp-image", "a PNG file whose first row (at most 256 texels) is the ramp: each texel's grey level the weight from shadow (black) to lit (white), over L.n from 0 to 1 (default none)"),
+    ("shadow", "off (default) or darker:F, F in (0, 1]: the shadow colour at least F times the lit colour (black ambient gives F times lit), a lit colour saturated to white taken from the shadow's hue"),
+    ("rim", "off (default) or W, 0..1: a rim light where N.V < W (toon program; immediate mode takes it)"),
+    ("rim-color", "the rim light's colour as RRGGBB hex, or lit (default: the lit colour brightened halfway to white)"),
     ("border", "0 (default, hard) or W: band borders smoothed over W, in L.n units (0..1) per vertex, in screen pixels (up to 16) in mode=pixel"),
     ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
@@ -496,6 +517,34 @@ impl Settings {
                     )))
                 }
             },
+            "shadow" => {
+                self.shadow_darker = parse_shadow(value).ok_or_else(|| {
+                    SettingError::new(format!(
+                        "invalid value '{value}' for shadow (valid: off, or darker:F with F a factor above 0 up to 1, e.g. darker:0.4)"
+                    ))
+                })?
+            }
+            "rim" => match value {
+                "off" | "0" | "no" | "false" => self.rim = None,
+                _ => match value.parse::<f32>() {
+                    Ok(w) if w > 0.0 && w <= 1.0 => self.rim = Some(w),
+                    _ => {
+                        return Err(SettingError::new(format!(
+                            "invalid value '{value}' for rim (valid: off, or a width in N.V above 0 up to 1)"
+                        )))
+                    }
+                },
+            },
+            "rim-color" | "rim_color" => {
+                self.rim_color = match value {
+                    "lit" => None,
+                    _ => Some(parse_rgb(value).ok_or_else(|| {
+                        SettingError::new(format!(
+                            "invalid value '{value}' for rim-color (valid: six hex digits RRGGBB, e.g. FFFFFF, or lit)"
+                        ))
+                    })?),
+                }
+            }
             "specular-threshold" | "specular_threshold" => match value.parse::<f32>() {
                 Ok(t) if (0.0..=1.0).contains(&t) => self.specular_threshold = t,
                 _ => {
@@ -699,6 +748,21 @@ impl Settings {
 /// The widest `border=`: 16 pixels in mode=pixel (per vertex, widths past 1 in L.n units
 /// blur the whole ramp).
 pub const MAX_BORDER: f32 = 16.0;
+
+/// The bands of `style=gooch` unless `bands=` says.
+pub const GOOCH_BANDS: usize = 4;
+
+/// `off`, or `darker:F` (`darker` alone: F = 0.5) with F in (0, 1]: Some(None) for off.
+fn parse_shadow(value: &str) -> Option<Option<f32>> {
+    match value {
+        "off" | "none" => Some(None),
+        "darker" => Some(Some(0.5)),
+        _ => {
+            let f = value.strip_prefix("darker:")?.trim().parse::<f32>().ok()?;
+            (f > 0.0 && f <= 1.0).then_some(Some(f))
+        }
+    }
+}
 
 /// The most bands `bands=` takes.
 pub const MAX_BANDS: u32 = 16;
@@ -921,7 +985,7 @@ mod tests {
         let lines = messages(&e);
         assert_eq!(
             lines,
-            ["celgl: f:1: invalid value 'plaid' for style (valid: two-tone, three-tone, dark-comic, double-source) (and 999 more like it)"]
+            ["celgl: f:1: invalid value 'plaid' for style (valid: two-tone, three-tone, dark-comic, double-source, gooch) (and 999 more like it)"]
         );
         // Many distinct problems: MAX_MESSAGES lines, then a count of the rest.
         let list: String = (0..100).map(|i| format!("k{i}=1,")).collect();
@@ -972,6 +1036,27 @@ mod tests {
         assert!(e[0].to_string().contains("specular") && e[0].to_string().contains("on, off"));
         assert!(e[1].to_string().contains("specular-threshold") && e[1].to_string().contains("0 to 1"));
         assert_eq!(s, Settings::default());
+    }
+
+    #[test]
+    fn tone_map_and_rim_keys_parse_and_bad_values_keep_defaults() {
+        let (s, e) = load_list("shadow=darker:0.4,style=gooch,rim=0.3,rim-color=ff0080");
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!(
+            (s.shadow_darker, s.style, s.rim, s.rim_color),
+            (Some(0.4), Style::Gooch, Some(0.3), Some([255, 0, 128]))
+        );
+        assert_eq!(s.band_count(), GOOCH_BANDS);
+        let (s, e) = load_list("shadow=darker,rim-color=lit,rim=off");
+        assert!(e.is_empty() && s.shadow_darker == Some(0.5) && s.rim.is_none() && s.rim_color.is_none(), "{e:?}");
+        let (s, e) = load_list("shadow=darker:0,shadow=darker:1.5,shadow=lighter,rim=2,rim=x,rim-color=red");
+        assert_eq!(e.len(), 6, "{e:?}");
+        for (m, key, valid) in [(0, "shadow", "darker:F"), (3, "rim", "off, or a width"), (5, "rim-color", "RRGGBB")] {
+            let msg = e[m].to_string();
+            assert!(msg.contains(key) && msg.contains(valid) && !msg.contains('\n'), "{msg}");
+        }
+        assert_eq!(s, Settings::default());
+        assert!(load_list("style=plaid").1[0].to_string().contains("gooch"));
     }
 
     #[test]

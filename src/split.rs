@@ -358,6 +358,11 @@ impl Splitter {
         }
     }
 
+    /// The ramp's tone map (`crate::tone`).
+    pub fn tone(&self) -> crate::tone::ToneMap {
+        self.ramp.tone()
+    }
+
     /// Emits a vertex of several lights' bands with the weights `w` (one per light).
     #[inline]
     fn emit_multi(&self, out: &mut Vec<u32>, v: &VtxMulti, w: &[f32]) {
@@ -367,7 +372,17 @@ impl Splitter {
         }
         let base = Vec3::new(v[BASE], v[BASE + 1], v[BASE + 2]);
         let dm = Vec3::new(v[DM], v[DM + 1], v[DM + 2]);
-        let c = base + d * dm;
+        let mut c = base + d * dm;
+        let tone = self.ramp.tone();
+        if !tone.is_identity() {
+            // Between the colour with every weight 0 and the one with every weight 1.
+            let mut all = Vec3::ZERO;
+            for (k, dk) in self.lights.iter().enumerate() {
+                all += *dk * v[f_slot(k)];
+            }
+            let clamp = |x: Vec3| x.clamp(Vec3::ZERO, Vec3::ONE);
+            c = tone.apply_between(clamp(c), clamp(base), clamp(base + all * dm));
+        }
         out.extend(v[POS..POS + 4].iter().map(|x| x.to_bits()));
         let b = crate::ramp::to_u8;
         out.push(u32::from_ne_bytes([b(c.x), b(c.y), b(c.z), b(v[ALPHA])]));

@@ -90,6 +90,42 @@ struct Setup {
     /// The back material (ambient, diffuse) of SCENE_TWO_SIDED.
     back: (V3, V3),
     spec: Option<Spec>,
+    /// The tone map of the settings (`shadow=`, `style=gooch`), as the README documents it.
+    tone: Option<ToneModel>,
+}
+
+/// The README's tone maps of the band colours, in f64: with C_s the colour where every weight
+/// is 0 and C_i where every weight is 1 (both clamped, no specular), a colour C becomes
+/// C_s' + W (C_i' - C_s'), W = (C - C_s) / (C_i - C_s) per channel (0 where C_i = C_s), with
+/// - gooch (Gooch et al. 1998, b = y = 0.4, alpha = 0.2, beta = 0.6, D = C_i - C_s):
+///   C_s' = (0, 0, b) + alpha D, C_i' = (y, y, 0) + beta D, each clamped;
+/// - then darker:F: where every channel of C_i is 1 and C_s is not black, C_i' = C_s / max(C_s);
+///   then C_s' = max(C_s, F C_i').
+#[derive(Clone, Copy, Debug, Default)]
+struct ToneModel {
+    darker: Option<f64>,
+    gooch: bool,
+}
+
+impl ToneModel {
+    fn pair(&self, cs: V3, ci: V3) -> (V3, V3) {
+        let (mut cs, mut ci) = (cs, ci);
+        if self.gooch {
+            let d = [0, 1, 2].map(|k| ci[k] - cs[k]);
+            let cool = [0.0, 0.0, 0.4];
+            let warm = [0.4, 0.4, 0.0];
+            cs = [0, 1, 2].map(|k| (cool[k] + 0.2 * d[k]).clamp(0.0, 1.0));
+            ci = [0, 1, 2].map(|k| (warm[k] + 0.6 * d[k]).clamp(0.0, 1.0));
+        }
+        if let Some(f) = self.darker {
+            let m = cs[0].max(cs[1]).max(cs[2]);
+            if ci.iter().all(|&c| c >= 1.0) && m > 0.0 {
+                ci = cs.map(|c| c / m);
+            }
+            cs = [0, 1, 2].map(|k| cs[k].max(f * ci[k]));
+        }
+        (cs, ci)
+    }
 }
 
 fn setup(which: &str) -> Setup {
@@ -108,7 +144,28 @@ fn setup(which: &str) -> Setup {
         m_diffuse: [1.0; 3],
         back: ([0.3; 3], [0.5, 1.0, 0.5]),
         spec: None,
+        tone: None,
     }
+}
+
+/// The setup of scene.c's SCENE_TONE: `black` (every ambient 0) or `white` (light 0's
+/// diffuse 3, the material's ambient (0.5, 0.25, 0.25)).
+fn with_tone(mut s: Setup, scene: &str, tone: ToneModel) -> Setup {
+    match scene {
+        "black" => {
+            s.scene_ambient = [0.0; 3];
+            for l in &mut s.lights {
+                l.ambient = [0.0; 3];
+            }
+        }
+        "white" => {
+            s.lights[0].diffuse = [3.0; 3];
+            s.m_ambient = [0.5, 0.25, 0.25];
+        }
+        _ => unreachable!(),
+    }
+    s.tone = Some(tone);
+    s
 }
 
 /// The setup with scene.c's SCENE_SPEC colours.
@@ -148,8 +205,25 @@ impl Setup {
         self.colour_of(w, s, 0)
     }
 
-    /// [`Setup::colour`] of the material of `group` (1: the back material).
+    /// [`Setup::colour`] of the material of `group` (1: the back material), under the tone map.
     fn colour_of(&self, w: &[f64], s: &[f64], group: usize) -> V3 {
+        let Some(tone) = self.tone else { return self.colour_untoned(w, s, group) };
+        let n = self.lights.len();
+        let c = self.colour_untoned(w, &[], group);
+        let cs = self.colour_untoned(&vec![0.0; n], &[], group);
+        let ci = self.colour_untoned(&vec![1.0; n], &[], group);
+        let (s2, i2) = tone.pair(cs, ci);
+        let spec = self.colour_untoned(&vec![0.0; n], s, group);
+        [0, 1, 2].map(|k| {
+            let d = ci[k] - cs[k];
+            let wk = if d > 0.0 { (c[k] - cs[k]) / d } else { 0.0 };
+            // The specular highlight adds after the map (its part of the colour alone).
+            (s2[k] + wk * (i2[k] - s2[k]) + (spec[k] - cs[k])).clamp(0.0, 1.0)
+        })
+    }
+
+    /// The colour without the tone map.
+    fn colour_untoned(&self, w: &[f64], s: &[f64], group: usize) -> V3 {
         let (ma, md) = if group == 1 { self.back } else { (self.m_ambient, self.m_diffuse) };
         [0, 1, 2].map(|c| {
             let mut amb = self.scene_ambient[c];
@@ -734,4 +808,38 @@ fn ramps_two_sided_and_textured() {
             }
         }
     }
+}
+
+/// `shadow=darker:F` where every ambient term is 0 (the seed's shadow is black): the shadow is
+/// F times the lit colour, in every mode and draw; with two lights each channel keeps its
+/// place between the no-light and all-lit colours.
+#[test]
+fn a_black_shadow_becomes_a_darker_lit_colour() {
+    let tone = ToneModel { darker: Some(0.4), gooch: false };
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    check_scene(&with_tone(setup("dir"), "black", tone), "dir", "shadow=darker:0.4", &two, &[("SCENE_TONE", "black")]);
+    let tone = ToneModel { darker: Some(0.5), gooch: false };
+    let three = RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]);
+    let s = with_tone(setup("rgb"), "black", tone);
+    check_scene(&s, "rgb", "shadow=darker:0.5,bands=3", &three, &[("SCENE_TONE", "black")]);
+}
+
+/// `shadow=darker:F` where the lit colour saturates to white: the lit band takes the shadow's
+/// hue at full brightness, and the shadow is at least F times that.
+#[test]
+fn a_white_lit_colour_takes_the_shadows_hue() {
+    let tone = ToneModel { darker: Some(0.5), gooch: false };
+    let s = with_tone(setup("dir"), "white", tone);
+    check_scene(&s, "dir", "shadow=darker:0.5", &RampModel::new(&[0.5], &[0.0, 1.0]), &[("SCENE_TONE", "white")]);
+}
+
+/// `style=gooch`: from cool to warm by (1 + L.n) / 2 in equal bands (four by default, band k
+/// from L.n = -1 + 2k / N), the colours of Gooch et al. 1998.
+#[test]
+fn gooch_goes_from_cool_to_warm_in_equal_bands() {
+    let mut s = setup("dir");
+    s.tone = Some(ToneModel { darker: None, gooch: true });
+    let third = 1.0 / 3.0;
+    check_scene(&s, "dir", "style=gooch", &RampModel::new(&[-0.5, 0.0, 0.5], &[0.0, third, 2.0 * third, 1.0]), &[]);
+    check_scene(&s, "dir", "style=gooch,bands=3", &RampModel::new(&[-third, third], &[0.0, 0.5, 1.0]), &[]);
 }

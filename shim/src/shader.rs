@@ -49,11 +49,13 @@ pub struct RampGlsl {
     pub border: Option<(f32, Vec<(f32, f32)>)>,
     /// The weight of the first band.
     pub first: f32,
+    /// The tone map of the band colours (`celgl::tone`): the identity adds nothing.
+    pub tone: celgl::tone::ToneMap,
 }
 
 impl Default for RampGlsl {
     fn default() -> Self {
-        RampGlsl { weight_scale: 1.0, specular: None, border: None, first: 0.0 }
+        RampGlsl { weight_scale: 1.0, specular: None, border: None, first: 0.0, tone: Default::default() }
     }
 }
 
@@ -67,6 +69,7 @@ impl RampGlsl {
             specular: ramp.specular(),
             border: (ramp.border() > 0.0).then(|| (ramp.border(), steps)),
             first: b[0].weight,
+            tone: ramp.tone(),
         }
     }
 
@@ -274,13 +277,14 @@ impl Variant {
             Some(sp) => sp.fragment(key, false, |_| String::new()),
             None => String::new(),
         };
+        let tone = r.tone.glsl("cs.rgb", "ci.rgb");
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {t}\
              \x20   float w = {weight};\n\
-             {fs_colours}{pick}{spec_fs}\
+             {fs_colours}{pick}{tone}{spec_fs}\
              \x20   vec4 c = vec4({mixed}, ci.a);\n\
              {texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
@@ -636,8 +640,15 @@ impl Variant {
             }
         }
         fs_body.push_str("    vec3 amb = vec3(0.0);\n    vec3 dif = vec3(0.0);\n");
+        let toned = !r.tone.is_identity();
+        if toned {
+            fs_body.push_str("    vec3 dall = vec3(0.0);\n");
+        }
         for &(i, kind) in &lights {
             let f = if positional(kind) { format!("f{i} * ") } else { String::new() };
+            if toned {
+                writeln!(fs_body, "    dall += {f}gl_LightSource[{i}].diffuse.rgb;").expect(w);
+            }
             if self.per_pixel {
                 writeln!(fs_body, "    amb += {f}gl_LightSource[{i}].ambient.rgb;").expect(w);
             }
@@ -646,17 +657,39 @@ impl Variant {
         }
         let pick = |v: &str| if two { format!("(back ? {v}1 : {v}0)") } else { format!("{v}0") };
         let mut am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
+        if toned {
+            // The tone map between the colour with every weight 0 and with every weight 1;
+            // the specular highlight adds after it.
+            let (base, dm) = (pick("v_base"), pick("v_dm"));
+            writeln!(
+                fs_body,
+                "    vec3 tb = {base}.rgb{am_part};\n    vec3 tc = clamp(tb + dif * {dm}, 0.0, 1.0);\n    vec3 tcs = clamp(tb, 0.0, 1.0);\n    vec3 tci = clamp(tb + dall * {dm}, 0.0, 1.0);\n{}",
+                r.tone.glsl_between("tc", "tcs", "tci")
+            )
+            .expect(w);
+            // The colour is then tc (plus specular): written as a base of tc and no diffuse.
+            am_part = String::new();
+        }
         if let Some(sp) = &spec {
             fs_body.push_str(&sp.fragment(key, self.per_pixel, |i| factor(key, i)));
             am_part.push_str(" + spec");
         }
-        writeln!(
+        if toned {
+            writeln!(
+                fs_body,
+                "    vec4 base = {};\n    vec4 c = vec4(clamp(tc{am_part}, 0.0, 1.0), clamp(base.a, 0.0, 1.0));",
+                pick("v_base")
+            )
+            .expect(w);
+        } else {
+            writeln!(
             fs_body,
             "    vec4 base = {};\n    vec4 c = vec4(clamp(base.rgb{am_part} + dif * {}, 0.0, 1.0), clamp(base.a, 0.0, 1.0));",
             pick("v_base"),
             pick("v_dm")
         )
         .expect(w);
+        }
         let (samplers, texturing) = texturing(key);
         let spec_fns = match &spec {
             Some(sp) if self.per_pixel => sp.functions(key),

@@ -1369,6 +1369,9 @@ static unsigned char *g_buf_b;
  *         diffuse (0.9,0.9,0.6,1); LIGHT1 directional from -x (-1,0,0,0), ambient 0, diffuse
  *         (0,0.5,0,1).
  * SCENE_DRAW: immediate (default), list (compiled, then called) or arrays (glDrawArrays).
+ * SCENE_TONE=black: every ambient 0 (light model and lights), so the seed's shadow is black;
+ * SCENE_TONE=white: light 0's diffuse (3,3,3,1) and the material's ambient (0.5,0.25,0.25,1),
+ * so the lit colour saturates to white (tests/tones.rs's tone maps).
  * SCENE_CM=1: the same diffuse set through glColorMaterial: GL_DIFFUSE tracks the current
  * colour (1,1,1,1).
  * SCENE_FLAT=1: glShadeModel(GL_FLAT) for the draw.
@@ -1440,6 +1443,15 @@ static void scene_lights(void)
     mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 1, 1, 1, 1.0f);
     mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0, 0, 0, 1.0f);
     mat4(GL_FRONT_AND_BACK, GL_EMISSION, 0, 0, 0, 1.0f);
+    const char *tone = getenv("SCENE_TONE");
+    if (tone && !strcmp(tone, "black")) {
+        GLfloat zero[4] = {0, 0, 0, 1.0f};
+        glLightModelfv(GL_LIGHT_MODEL_AMBIENT, zero);
+        for (int k = 0; k < 2; k++) v4(GL_AMBIENT, GL_LIGHT0 + k, 0, 0, 0, 1.0f);
+    } else if (tone && !strcmp(tone, "white")) {
+        v4(GL_DIFFUSE, GL_LIGHT0, 3, 3, 3, 1.0f);
+        mat4(GL_FRONT_AND_BACK, GL_AMBIENT, 0.5f, 0.25f, 0.25f, 1.0f);
+    }
     if (getenv("SCENE_SPEC")) {
         /* Specular: light 0 (0.5,0.5,0.5), light 1 (0.3,0.3,0.3), material (0.8,0.6,0.4),
          * shininess SCENE_SHININESS (default 20); SCENE_LOCAL_VIEWER=1: a local viewer. */

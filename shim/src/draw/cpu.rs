@@ -26,6 +26,7 @@ use celgl::gl as e;
 use celgl::plan::CpuColors;
 use celgl::ramp::Ramp;
 use celgl::state::GlState;
+use celgl::tone::ToneMap;
 use celgl::toon::LightSums;
 use glam::{Vec3, Vec4};
 
@@ -67,6 +68,8 @@ pub struct Prim {
     color_epoch: u64,
     colors: [(Vec3, Vec3, f32); 2],
     mtc: MultiTexCoord1f,
+    /// The ramp's tone map, applied to the band colours as they are computed.
+    tone: ToneMap,
     /// A chunk of the two-sided primitive has been drawn (the front ramp must be bound again).
     drawn: bool,
     scopes: Scopes,
@@ -102,6 +105,7 @@ impl CpuPath {
         let mtc = gl().glMultiTexCoord1f?;
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
+        let tone = ramp.tone();
         let weights = colors_kind == CpuColors::Weights;
         let scope_lighting = LightingOff::new(st);
         let mut tex = [0u32; 2];
@@ -111,7 +115,7 @@ impl CpuPath {
             match colors_kind {
                 CpuColors::PerMaterial => {
                     for (face, slot) in tex.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
-                        let (cs, ci, _) = sums.colors(&lighting.materials[face]);
+                        let (cs, ci, _) = toned(&tone, sums.colors(&lighting.materials[face]));
                         *slot = gpu.color_ramp(ramp, cs, ci);
                     }
                 }
@@ -119,7 +123,8 @@ impl CpuPath {
             }
             tex[0]
         });
-        let colors = [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])];
+        let colors =
+            [toned(&tone, sums.colors(&lighting.materials[0])), toned(&tone, sums.colors(&lighting.materials[1]))];
         match colors_kind {
             CpuColors::PerMaterial => call!(glColor4f(1.0, 1.0, 1.0, colors[0].2)),
             // The current colours carry into the primitive; `vertex` sets them again only
@@ -143,6 +148,7 @@ impl CpuPath {
             color_epoch: st.color_epoch,
             colors,
             mtc,
+            tone,
             drawn: false,
             scopes: Scopes { _ramp_unit: ramp_unit, _lighting: scope_lighting },
         }))
@@ -157,7 +163,10 @@ impl CpuPath {
         if weights && p.color_epoch != st.color_epoch {
             // A glMaterial, or a glColor under glColorMaterial, since the last vertex.
             p.color_epoch = st.color_epoch;
-            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
+            p.colors = [
+                toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
+                toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
+            ];
             if !p.two_side {
                 emit_weight_colors(p.colors[0]);
             }
@@ -259,6 +268,16 @@ impl Prim {
         }
         (self.scopes, st.color)
     }
+}
+
+/// The band colours `c` (shadow, lit, alpha) under the tone map.
+#[inline]
+fn toned(tone: &ToneMap, c: (Vec3, Vec3, f32)) -> (Vec3, Vec3, f32) {
+    if tone.is_identity() {
+        return c;
+    }
+    let (cs, ci) = tone.apply(c.0, c.1);
+    (cs, ci, c.2)
 }
 
 #[inline]

@@ -15,6 +15,7 @@ use celgl::gl as e;
 use celgl::ramp::Ramp;
 use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti};
 use celgl::state::GlState;
+use celgl::tone::ToneMap;
 use celgl::toon::{LightColors, LightSums, LightTerm};
 use glam::Vec3;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -55,6 +56,18 @@ pub struct Prim {
     per_light: Option<Box<PerLight>>,
     /// The primitive's own triangles join the batch's ink (the plan has an ink pass).
     ink: bool,
+    /// The ramp's tone map, applied to the band colours as they are computed.
+    tone: ToneMap,
+}
+
+/// The band colours `c` (shadow, lit, alpha) under the tone map.
+#[inline]
+fn toned(tone: &ToneMap, c: (Vec3, Vec3, f32)) -> (Vec3, Vec3, f32) {
+    if tone.is_identity() {
+        return c;
+    }
+    let (cs, ci) = tone.apply(c.0, c.1);
+    (cs, ci, c.2)
 }
 
 /// The per-light evaluation of a primitive (`celgl::toon::LightColors`).
@@ -176,7 +189,11 @@ impl SplitPath {
             out_kind,
             faces: if two_side && out_kind == Some(Output::Triangles) { 2 } else { 1 },
             color_epoch: st.color_epoch,
-            colors: [sums.colors(&lighting.materials[0]), sums.colors(&lighting.materials[1])],
+            colors: {
+                let tone = self.core.splitter.tone();
+                [toned(&tone, sums.colors(&lighting.materials[0])), toned(&tone, sums.colors(&lighting.materials[1]))]
+            },
+            tone: self.core.splitter.tone(),
             flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH && !varies,
             per_light,
             ink: ink.is_some(),
@@ -192,7 +209,10 @@ impl SplitPath {
         let (tf, tb) = p.eval.terms(st.normal, v);
         if p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
-            p.colors = [p.sums.colors(&st.lighting.materials[0]), p.sums.colors(&st.lighting.materials[1])];
+            p.colors = [
+                toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
+                toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
+            ];
         }
         let tex = st.texcoord.to_array();
         for face in 0..p.faces {
@@ -241,7 +261,7 @@ impl SplitPath {
                 let mut x = [0.0; celgl::split::IN];
                 x[..4].copy_from_slice(&v);
                 x[4..8].copy_from_slice(&tex);
-                let (cs, ci, a) = pl.colors.tones(m, terms[0].f);
+                let (cs, ci, a) = toned(&p.tone, pl.colors.tones(m, terms[0].f));
                 x[CS..CS + 3].copy_from_slice(&cs.to_array());
                 x[CI..CI + 3].copy_from_slice(&ci.to_array());
                 x[ALPHA] = a;
