@@ -33,6 +33,9 @@ pub struct Ramp {
     border: f32,
     /// What becomes of the band colours before the bands mix them (`shadow=`, `style=gooch`).
     tone: crate::tone::ToneMap,
+    /// `rim=W`: the rim band where N.V < W, in its colour (None: the lit colour brightened
+    /// halfway to white); drawn by the toon program only.
+    rim: Option<(f32, Option<[u8; 3]>)>,
 }
 
 /// Resolution of ramps with more than two bands, laid over t in [-2, 2]: boundaries are
@@ -118,6 +121,7 @@ impl Ramp {
             Ramp::from_bands(bands)
         };
         r.tone = crate::tone::ToneMap::of(s);
+        r.rim = s.rim.filter(|w| w.is_finite() && *w > 0.0).map(|w| (w.min(1.0), s.rim_color));
         if s.specular {
             r.specular =
                 Some(if s.specular_threshold.is_finite() { s.specular_threshold.clamp(0.0, 1.0) } else { 0.5 });
@@ -161,6 +165,12 @@ impl Ramp {
         self.tone
     }
 
+    /// The rim band (`rim=`): its width in N.V and its colour (None: the lit colour
+    /// brightened halfway to white).
+    pub fn rim(&self) -> Option<(f32, Option<[u8; 3]>)> {
+        self.rim
+    }
+
     /// The specular ramp's threshold in (N.H)^shininess, when specular highlights are on.
     pub fn specular(&self) -> Option<f32> {
         self.specular
@@ -182,6 +192,7 @@ impl Ramp {
                 specular: None,
                 border: 0.0,
                 tone: Default::default(),
+                rim: None,
             }
         } else {
             Ramp::from_bands_fine(bands)
@@ -199,6 +210,7 @@ impl Ramp {
             specular: None,
             border: 0.0,
             tone: Default::default(),
+            rim: None,
         }
     }
 

@@ -92,6 +92,9 @@ struct Setup {
     spec: Option<Spec>,
     /// The tone map of the settings (`shadow=`, `style=gooch`), as the README documents it.
     tone: Option<ToneModel>,
+    /// `rim=W` and `rim-color` (None: the lit colour brightened halfway to white): where
+    /// N.V < W, with V = (0, 0, 1) under the scene's glOrtho, the rim colour.
+    rim: Option<(f64, Option<V3>)>,
 }
 
 /// The README's tone maps of the band colours, in f64: with C_s the colour where every weight
@@ -145,6 +148,7 @@ fn setup(which: &str) -> Setup {
         back: ([0.3; 3], [0.5, 1.0, 0.5]),
         spec: None,
         tone: None,
+        rim: None,
     }
 }
 
@@ -253,10 +257,13 @@ fn widen(r: &mut (f64, f64), x: f64) {
 /// each light's specular term likewise.
 fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
     let to_px = |p: V3| ((p[0] + 1.2) / 2.4 * N as f64, (p[1] + 1.2) / 2.4 * N as f64);
-    let nl = s.lights.len() * if s.spec.is_some() { 2 } else { 1 };
+    let nl = s.lights.len() * if s.spec.is_some() { 2 } else { 1 } + usize::from(s.rim.is_some());
     let all = |p: V3, n: V3| {
         let mut v = s.terms(p, n);
         v.extend(s.spec_terms(p, n));
+        if s.rim.is_some() {
+            v.push(n[2] / dot(n, n).sqrt());
+        }
         v
     };
     let mut zbuf = vec![f64::NEG_INFINITY; N * N];
@@ -323,6 +330,8 @@ struct Tally {
     bands: Vec<usize>,
     /// Considered pixels in light 0's specular highlight.
     highlight: usize,
+    /// Considered pixels in the rim.
+    rim: usize,
     first: Vec<String>,
 }
 
@@ -388,12 +397,23 @@ fn check_form(img: &Image, s: &Setup, ramp: &RampModel, form: Form) -> Tally {
                 let th = s.spec.as_ref().expect("specular terms come with it").threshold;
                 th >= lo.min(x) - 0.005 && th <= hi.max(x) + 0.005
             });
-            if near || near_spec {
+            // The rim's edge: N.V against its width, the same slack.
+            let nv = surf.n[2];
+            let near_rim = s.rim.is_some_and(|(width, _)| {
+                let (lo, hi) = a[exact.len() + spec.len()];
+                width >= lo.min(nv) - 0.005 && width <= hi.max(nv) + 0.005
+            });
+            if near || near_spec || near_rim {
                 r.margin += 1;
                 continue;
             }
             let w: Vec<f64> = exact.iter().map(|&t| ramp.weight(t)).collect();
-            let want = s.colour_of(&w, &spec, surf.group).map(|c| c);
+            let mut want = s.colour_of(&w, &spec, surf.group);
+            if let Some((_, colour)) = s.rim.filter(|&(width, _)| nv < width) {
+                let lit = s.colour_of(&vec![1.0; exact.len()], &[], surf.group);
+                want = colour.unwrap_or([0, 1, 2].map(|k| (lit[k] + 1.0) / 2.0));
+                r.rim += 1;
+            }
             let want = [0, 1, 2].map(|k| want[k] * texel[k] as f64 / 255.0);
             if let Some(sp) = &s.spec {
                 if spec.first().is_some_and(|&x| x >= sp.threshold) {
@@ -842,4 +862,22 @@ fn gooch_goes_from_cool_to_warm_in_equal_bands() {
     let third = 1.0 / 3.0;
     check_scene(&s, "dir", "style=gooch", &RampModel::new(&[-0.5, 0.0, 0.5], &[0.0, third, 2.0 * third, 1.0]), &[]);
     check_scene(&s, "dir", "style=gooch,bands=3", &RampModel::new(&[-third, third], &[0.0, 0.5, 1.0]), &[]);
+}
+
+/// `rim=W`: where N.V < W (V = (0, 0, 1) under the scene's glOrtho) the rim colour, the lit
+/// colour brightened halfway to white or `rim-color`, over the bands; in every mode and draw
+/// (immediate mode takes the toon program), with one light and two.
+#[test]
+fn rim_light_is_the_band_where_n_dot_v_is_small() {
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let mut s = setup("dir");
+    s.rim = Some((0.3, None));
+    for r in check_scene(&s, "dir", "rim=0.3", &two, &[]) {
+        assert!(r.rim >= 500, "the rim shows: {}", r.rim);
+    }
+    let mut s = setup("rgb");
+    s.rim = Some((0.25, Some([1.0, 128.0 / 255.0, 0.0])));
+    for r in check_scene(&s, "rgb", "rim=0.25,rim-color=ff8000", &two, &[]) {
+        assert!(r.rim >= 500, "the rim shows: {}", r.rim);
+    }
 }

@@ -51,11 +51,13 @@ pub struct RampGlsl {
     pub first: f32,
     /// The tone map of the band colours (`celgl::tone`): the identity adds nothing.
     pub tone: celgl::tone::ToneMap,
+    /// `rim=W`: the rim band where N.V < W, and its colour (None: the lit colour brightened).
+    pub rim: Option<(f32, Option<[u8; 3]>)>,
 }
 
 impl Default for RampGlsl {
     fn default() -> Self {
-        RampGlsl { weight_scale: 1.0, specular: None, border: None, first: 0.0, tone: Default::default() }
+        RampGlsl { weight_scale: 1.0, specular: None, border: None, first: 0.0, tone: Default::default(), rim: None }
     }
 }
 
@@ -70,6 +72,7 @@ impl RampGlsl {
             border: (ramp.border() > 0.0).then(|| (ramp.border(), steps)),
             first: b[0].weight,
             tone: ramp.tone(),
+            rim: ramp.rim(),
         }
     }
 
@@ -100,6 +103,34 @@ impl RampGlsl {
             format!("({lookup} * {:.1})", self.weight_scale)
         }
     }
+}
+
+/// The rim light's parts (`rim=W`): (vertex varying declaration, vertex statement, fragment
+/// statement) for a variant: N.V with N the unit normal (`dn`, -N on back faces) and V towards
+/// the eye, (0, 0, 1) under a parallel projection (the projection's last row (0, 0, 0, 1)) and
+/// from the point to the eye otherwise; per vertex N.V is interpolated, per pixel computed from
+/// the interpolated normal. Where N.V < W the colour before texturing is the rim colour: the
+/// one given, else `lit` brightened halfway to white. None without a rim.
+fn rim_parts(r: &RampGlsl, per_pixel: bool, lit: &str) -> Option<(String, String, String)> {
+    let (w, colour) = r.rim?;
+    let view = |p: &str| format!("(gl_ProjectionMatrix[2][3] == 0.0 ? vec3(0.0, 0.0, 1.0) : direction(-{p}).xyz)");
+    let colour = match colour {
+        Some(c) => {
+            let c = c.map(|x| x as f32 / 255.0);
+            format!("vec3({:?}, {:?}, {:?})", c[0], c[1], c[2])
+        }
+        None => format!("mix({lit}, vec3(1.0), 0.5)"),
+    };
+    let (decl, vs, nv) = if per_pixel {
+        (String::new(), String::new(), format!("(dn.w > 0.0 ? dot(back ? -dn.xyz : dn.xyz, {}) : 1.0)", view("v_eye")))
+    } else {
+        (
+            "varying float v_nv;\n".to_string(),
+            format!("    v_nv = dn.w > 0.0 ? dot(dn.xyz, {}) : 1.0;\n", view("eye3")),
+            "(back ? -v_nv : v_nv)".to_string(),
+        )
+    };
+    Some((decl, vs, format!("    if ({nv} < {w:?}) c.rgb = {colour};\n")))
 }
 
 /// The generic vertex attributes that carry the material to a `vertex_material` variant, per
@@ -228,11 +259,13 @@ impl Variant {
             Some(sp) => (sp.functions(key), Specular::vertex(key), String::new()),
             None => (String::new(), String::new(), String::new()),
         };
+        let (rim_decl, rim_vs, rim_fs) = rim_parts(r, self.per_pixel, "ci.rgb").unwrap_or_default();
+        varyings.push_str(&rim_decl);
         let vs = vertex_shader(
             &format!("{attributes}{varyings}{DIRECTION}{terms}{spec_vs_fns}"),
             &format!("{tex}{fog_vs}"),
             &format!(
-                "{normal}{per_vertex_terms}{colours}{spec_vs}{}",
+                "{normal}{per_vertex_terms}{colours}{spec_vs}{rim_vs}{}",
                 if lean { "" } else { "    gl_FrontColor = v_ci;\n" }
             ),
         );
@@ -286,7 +319,7 @@ impl Variant {
              \x20   float w = {weight};\n\
              {fs_colours}{pick}{tone}{spec_fs}\
              \x20   vec4 c = vec4({mixed}, ci.a);\n\
-             {texturing}{fog_fs}\
+             {rim_fs}{texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
              }}\n"
         );
@@ -609,6 +642,11 @@ impl Variant {
         } else {
             String::new()
         };
+        let rim = rim_parts(r, self.per_pixel, "rl");
+        if let Some((decl, vs, _)) = &rim {
+            varyings.push_str(decl);
+            vs_body.push_str(vs);
+        }
         let vs = vertex_shader(
             &format!("{attributes}{varyings}{DIRECTION}{vs_factors}"),
             &format!("{tex}{fog_vs}"),
@@ -641,12 +679,13 @@ impl Variant {
         }
         fs_body.push_str("    vec3 amb = vec3(0.0);\n    vec3 dif = vec3(0.0);\n");
         let toned = !r.tone.is_identity();
-        if toned {
+        let dall = toned || rim.is_some();
+        if dall {
             fs_body.push_str("    vec3 dall = vec3(0.0);\n");
         }
         for &(i, kind) in &lights {
             let f = if positional(kind) { format!("f{i} * ") } else { String::new() };
-            if toned {
+            if dall {
                 writeln!(fs_body, "    dall += {f}gl_LightSource[{i}].diffuse.rgb;").expect(w);
             }
             if self.per_pixel {
@@ -657,6 +696,16 @@ impl Variant {
         }
         let pick = |v: &str| if two { format!("(back ? {v}1 : {v}0)") } else { format!("{v}0") };
         let mut am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
+        if rim.is_some() {
+            // The rim's default colour: the colour with every light's weight 1, brightened.
+            writeln!(
+                fs_body,
+                "    vec3 rl = clamp({}.rgb{am_part} + dall * {}, 0.0, 1.0);",
+                pick("v_base"),
+                pick("v_dm")
+            )
+            .expect(w);
+        }
         if toned {
             // The tone map between the colour with every weight 0 and with every weight 1;
             // the specular highlight adds after it.
@@ -667,6 +716,9 @@ impl Variant {
                 r.tone.glsl_between("tc", "tcs", "tci")
             )
             .expect(w);
+            if rim.is_some() {
+                fs_body.push_str("    rl = tci;\n");
+            }
             // The colour is then tc (plus specular): written as a base of tc and no diffuse.
             am_part = String::new();
         }
@@ -689,6 +741,9 @@ impl Variant {
             pick("v_dm")
         )
         .expect(w);
+        }
+        if let Some((_, _, fs)) = &rim {
+            fs_body.push_str(fs);
         }
         let (samplers, texturing) = texturing(key);
         let spec_fns = match &spec {
