@@ -102,8 +102,9 @@ pub struct PlanSettings {
     /// `specular=on`: immediate-mode draws whose lights and material have a specular colour
     /// take the toon program, which draws the highlights.
     pub specular: bool,
-    /// `border=W` above 0: smoothed borders, which the split path's flat pieces cannot draw
-    /// (immediate mode then takes the per-vertex ramp, or the program per pixel).
+    /// `border=W` above 0 (smoothed borders) or `tints=` (a weight per channel), which the
+    /// split path's pieces, one scalar weight each, cannot draw (immediate mode then takes the
+    /// per-vertex ramp, or the program per pixel).
     pub smooth: bool,
     /// `immediate=program`: auto mode draws immediate-mode primitives with the toon program
     /// per vertex (the vertices go to the driver untouched) instead of splitting them.
@@ -125,7 +126,7 @@ impl From<&crate::settings::Settings> for PlanSettings {
             lists: s.lists,
             arrays: s.arrays,
             specular: s.specular,
-            smooth: s.border > 0.0,
+            smooth: s.border > 0.0 || s.tints.is_some(),
             immediate_program: s.immediate_program,
             outline: s.outline > 0,
             crossing_tone: s.style == crate::settings::Style::Gooch,

@@ -36,7 +36,14 @@ pub struct Ramp {
     /// `rim=W`: the rim band where N.V < W, in its colour (None: the lit colour brightened
     /// halfway to white); drawn by the toon program only.
     rim: Option<(f32, Option<[u8; 3]>)>,
+    /// `tints=`: the style's band starts (above -infinity) and each band's tint; a highlight
+    /// band (from its start) is untinted.
+    tints: Option<Tints>,
 }
+
+/// `tints=` of a ramp: the style's band starts (above -infinity), each band's tint, and where
+/// an untinted highlight band starts.
+type Tints = (Vec<f32>, Vec<[f32; 3]>, Option<f32>);
 
 /// Resolution of ramps with more than two bands, laid over t in [-2, 2]: boundaries are
 /// exact to 4 / FINE_TEXELS in t, and texel 0 (t = -2, no light) is always shadow.
@@ -92,10 +99,16 @@ impl Ramp {
             (None, None, Style::ThreeTone) => vec![th, th + (1.0 - th) * 0.5],
             (None, None, Style::DoubleSource) => vec![-th.abs(), th.abs()],
         };
+        let tints = s
+            .tints
+            .as_ref()
+            .filter(|t| t.len() == weights.len() && image.is_none())
+            .map(|t| (starts.clone(), t.iter().map(|c| c.map(|x| x as f32 / 255.0)).collect::<Vec<_>>()));
         let mut bands = vec![Band { start: f32::NEG_INFINITY, weight: weights[0] }];
-        for (&start, &weight) in starts.iter().zip(&weights[1..]) {
-            // Neighbouring texels of one weight are one band.
-            if bands.last().is_some_and(|b| b.weight != weight) {
+        for (k, (&start, &weight)) in starts.iter().zip(&weights[1..]).enumerate() {
+            // Neighbouring texels of one weight are one band (unless their tints differ).
+            let new_tint = tints.as_ref().is_some_and(|(_, t)| t[k] != t[k + 1]);
+            if bands.last().is_some_and(|b| b.weight != weight) || new_tint {
                 bands.push(Band { start, weight });
             }
         }
@@ -104,6 +117,13 @@ impl Ramp {
             bands.retain(|b| b.start < h);
             bands.push(Band { start: h, weight: k.min(MAX_WEIGHT) });
         }
+        let highlight_start = s.highlight.filter(|k| k.is_finite() && *k > 0.0).map(|_| {
+            if s.highlight_threshold.is_finite() {
+                s.highlight_threshold.clamp(-1.0, 1.0)
+            } else {
+                0.9
+            }
+        });
         if bands[0].weight != 0.0 {
             // No light at all (t = NO_LIGHT, -2: no normal, the light at the vertex) stays
             // shadow whatever the lowest band is: a band of its own below the first texel's
@@ -121,6 +141,7 @@ impl Ramp {
             Ramp::from_bands(bands)
         };
         r.tone = crate::tone::ToneMap::of(s);
+        r.tints = tints.map(|(starts, t)| (starts, t, highlight_start));
         r.rim = s.rim.filter(|w| w.is_finite() && *w > 0.0).map(|w| (w.min(1.0), s.rim_color));
         if s.specular {
             r.specular =
@@ -165,6 +186,32 @@ impl Ramp {
         self.tone
     }
 
+    /// Whether the bands are tinted (`tints=`): the weight textures then hold a weight per
+    /// channel.
+    pub fn tinted(&self) -> bool {
+        self.tints.is_some()
+    }
+
+    /// The tint at t (`tints=`; white without): the tint of the style's band holding t, white
+    /// in a highlight band.
+    pub fn tint(&self, t: f32) -> [f32; 3] {
+        let Some((starts, tints, highlight)) = &self.tints else { return [1.0; 3] };
+        if highlight.is_some_and(|h| t >= h) {
+            return [1.0; 3];
+        }
+        tints[starts.iter().filter(|&&s| t >= s).count()]
+    }
+
+    /// The tint of each texel, from s = 0 to s = 1 (as [`Ramp::texel_weights`]).
+    fn texel_tints(&self) -> Vec<[f32; 3]> {
+        (0..self.texels)
+            .map(|i| {
+                let s_centre = (i as f32 + 0.5) / self.texels as f32;
+                self.tint((s_centre - self.offset) / self.scale)
+            })
+            .collect()
+    }
+
     /// The rim band (`rim=`): its width in N.V and its colour (None: the lit colour
     /// brightened halfway to white).
     pub fn rim(&self) -> Option<(f32, Option<[u8; 3]>)> {
@@ -193,6 +240,7 @@ impl Ramp {
                 border: 0.0,
                 tone: Default::default(),
                 rim: None,
+                tints: None,
             }
         } else {
             Ramp::from_bands_fine(bands)
@@ -211,6 +259,7 @@ impl Ramp {
             border: 0.0,
             tone: Default::default(),
             rim: None,
+            tints: None,
         }
     }
 
@@ -291,10 +340,12 @@ impl Ramp {
 
     /// RGBA8 texels mixing the shadow and lit colours by each texel's weight.
     pub fn color_texels(&self, shadow: Vec3, lit: Vec3) -> Vec<[u8; 4]> {
+        let tints = self.texel_tints();
         self.texel_weights()
             .into_iter()
-            .map(|w| {
-                let c = shadow + (lit - shadow) * w;
+            .zip(tints)
+            .map(|(w, tint)| {
+                let c = shadow + (lit - shadow) * Vec3::from(tint) * w;
                 [to_u8(c.x), to_u8(c.y), to_u8(c.z), 255]
             })
             .collect()
@@ -304,11 +355,17 @@ impl Ramp {
     /// colours: the shim draws C_s + weight * (C_i - C_s) with the weight from this texture).
     pub fn weight_texels(&self) -> Vec<[u8; 4]> {
         let scale = self.weight_scale();
+        let tints = self.texel_tints();
         self.texel_weights()
             .into_iter()
-            .map(|w| {
-                let v = to_u8(if scale == 1.0 { w } else { w / scale });
-                [v, v, v, 255]
+            .zip(tints)
+            .map(|(w, tint)| {
+                let w = if scale == 1.0 { w } else { w / scale };
+                if self.tints.is_none() {
+                    let v = to_u8(w);
+                    return [v, v, v, 255];
+                }
+                [to_u8(w * tint[0]), to_u8(w * tint[1]), to_u8(w * tint[2]), 255]
             })
             .collect()
     }
@@ -502,6 +559,24 @@ mod tests {
             (0.0, 1.0, 0.0)
         );
         assert_eq!(r.texel_weights()[0], 0.0);
+    }
+
+    #[test]
+    fn tints_scale_each_bands_weight_texels_per_channel() {
+        let r = ramp_of("bands=3,tints=ffffff:80ff80:ffc080,highlight=1.5,highlight-threshold=0.9");
+        assert!(r.tinted());
+        assert_eq!(
+            (r.tint(0.0), r.tint(0.5), r.tint(0.8), r.tint(0.95)),
+            ([1.0; 3], [128.0 / 255.0, 1.0, 128.0 / 255.0], [1.0, 192.0 / 255.0, 128.0 / 255.0], [1.0; 3])
+        );
+        let tex = r.weight_texels();
+        let at = |t: f32| tex[((r.coord(t) * r.texel_count() as f32) as usize).min(r.texel_count() - 1)];
+        // Weight 0.5 (stored / 2) tinted (0.5, 1, 0.5); weight 1 (/ 2) tinted (1, 0.75, 0.5).
+        assert_eq!(at(0.5), [to_u8(0.25 * 128.0 / 255.0), to_u8(0.25), to_u8(0.25 * 128.0 / 255.0), 255]);
+        assert_eq!(at(0.8), [to_u8(0.5), to_u8(0.5 * 192.0 / 255.0), to_u8(0.5 * 128.0 / 255.0), 255]);
+        assert_eq!(at(0.95), [to_u8(0.75), to_u8(0.75), to_u8(0.75), 255], "the highlight untinted");
+        // Untinted ramps are as before.
+        assert!(!Ramp::from_settings(&Settings::default()).tinted());
     }
 
     #[test]

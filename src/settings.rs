@@ -159,6 +159,10 @@ pub struct Settings {
     pub rim: Option<f32>,
     /// `rim-color=RRGGBB`: the rim's colour; None: the lit colour brightened halfway to white.
     pub rim_color: Option<[u8; 3]>,
+    /// `tints=RRGGBB:...`: one tint per band of the style in force (or `bands=`), each
+    /// scaling its band's share of the diffuse light per channel: band k is
+    /// C_s + w_k tint_k (C_i - C_s) (see `crate::ramp::Ramp::tint`).
+    pub tints: Option<Vec<[u8; 3]>>,
     /// Evaluation mode.
     pub mode: Mode,
     /// Logging.
@@ -254,6 +258,7 @@ impl Default for Settings {
             shadow_darker: None,
             rim: None,
             rim_color: None,
+            tints: None,
             ramp_image: None,
             ramp_weights: None,
             mode: Mode::Auto,
@@ -403,6 +408,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("shadow", "off (default) or darker:F, F in (0, 1]: the shadow colour at least F times the lit colour (black ambient gives F times lit), a lit colour saturated to white taken from the shadow's hue"),
     ("rim", "off (default) or W, 0..1: a rim light where N.V < W (toon program; immediate mode takes it)"),
     ("rim-color", "the rim light's colour as RRGGBB hex, or lit (default: the lit colour brightened halfway to white)"),
+    ("tints", "one RRGGBB tint per band of the style, separated by ':', each scaling its band's share of the diffuse light per channel (default none: white)"),
     ("border", "0 (default, hard) or W: band borders smoothed over W, in L.n units (0..1) per vertex, in screen pixels (up to 16) in mode=pixel"),
     ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
@@ -523,6 +529,14 @@ impl Settings {
                         "invalid value '{value}' for shadow (valid: off, or darker:F with F a factor above 0 up to 1, e.g. darker:0.4)"
                     ))
                 })?
+            }
+            "tints" => {
+                let t: Option<Vec<[u8; 3]>> = value.split(':').map(|x| parse_rgb(x.trim())).collect();
+                self.tints = Some(t.filter(|t| t.len() <= MAX_BANDS as usize).ok_or_else(|| {
+                    SettingError::new(format!(
+                        "invalid value '{value}' for tints (valid: one RRGGBB per band separated by ':', e.g. ffffff:ffe0c0)"
+                    ))
+                })?)
             }
             "rim" => match value {
                 "off" | "0" | "no" | "false" => self.rim = None,
@@ -719,12 +733,30 @@ impl Settings {
             s.apply_list_bytes(list, &mut errors);
         }
         s.check_thresholds(&mut errors);
+        s.check_tints(&mut errors);
         (s, errors)
     }
 
     /// How many bands the ramp has before any highlight: `bands=N`, else the style's.
     pub fn band_count(&self) -> usize {
         self.bands.map_or(self.style.band_count(), |n| n as usize)
+    }
+
+    /// `tints=` must give one tint per band; otherwise it is reported (one line) and no band is
+    /// tinted.
+    pub fn check_tints(&mut self, errors: &mut Vec<SettingError>) {
+        let want = self.band_count();
+        if let Some(t) = self.tints.as_ref().filter(|t| t.len() != want) {
+            let of = match self.bands {
+                Some(n) => format!("bands={n}"),
+                None => format!("style={}", Style::NAMES[self.style as usize]),
+            };
+            errors.push(SettingError::new(format!(
+                "invalid value for tints: {} given (valid: {want} RRGGBB separated by ':', one per band of {of}); no band is tinted",
+                t.len()
+            )));
+            self.tints = None;
+        }
     }
 
     /// `thresholds=` must give one boundary fewer than the bands; otherwise it is reported
@@ -1057,6 +1089,25 @@ mod tests {
         }
         assert_eq!(s, Settings::default());
         assert!(load_list("style=plaid").1[0].to_string().contains("gooch"));
+    }
+
+    #[test]
+    fn tints_are_one_per_band() {
+        let (s, e) = load_list("tints=ffffff:ff8000:#000010,style=three-tone");
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!(s.tints, Some(vec![[255, 255, 255], [255, 128, 0], [0, 0, 16]]));
+        let (s, e) = load_list("tints=ffffff:ff8000:000010");
+        assert!(e.len() == 1 && s.tints.is_none(), "{e:?}");
+        let m = e[0].to_string();
+        assert!(
+            m.contains("tints") && m.contains("3 given") && m.contains("2 RRGGBB") && m.contains("style=two-tone"),
+            "{m}"
+        );
+        let (_, e) = load_list("tints=red,bands=4,tints=ffffff:ffffff");
+        assert_eq!(e.len(), 2, "{e:?}");
+        assert!(
+            e[0].to_string().contains("for tints (valid: one RRGGBB per band") && e[1].to_string().contains("bands=4")
+        );
     }
 
     #[test]

@@ -31,12 +31,26 @@ const EPS: f64 = 0.005 + 2.0 / 1024.0;
 struct RampModel {
     starts: Vec<f64>,
     weights: Vec<f64>,
+    /// `tints=`: each band's tint, scaling its weight per channel (None: white).
+    tints: Option<Vec<V3>>,
 }
 
 impl RampModel {
     fn new(starts: &[f64], weights: &[f64]) -> RampModel {
         assert_eq!(starts.len() + 1, weights.len());
-        RampModel { starts: starts.to_vec(), weights: weights.to_vec() }
+        RampModel { starts: starts.to_vec(), weights: weights.to_vec(), tints: None }
+    }
+
+    /// With each band's tint, RRGGBB bytes.
+    fn tinted(mut self, tints: &[[u8; 3]]) -> RampModel {
+        assert_eq!(tints.len(), self.weights.len());
+        self.tints = Some(tints.iter().map(|t| t.map(|x| x as f64 / 255.0)).collect());
+        self
+    }
+
+    /// The tint at t.
+    fn tint(&self, t: f64) -> V3 {
+        self.tints.as_ref().map_or([1.0; 3], |v| v[self.band(t)])
     }
 
     /// The band index at t.
@@ -228,6 +242,11 @@ impl Setup {
 
     /// The colour without the tone map.
     fn colour_untoned(&self, w: &[f64], s: &[f64], group: usize) -> V3 {
+        self.colour_tinted(w, &vec![[1.0; 3]; w.len()], s, group)
+    }
+
+    /// The colour for band weights `w` with each light's band tint `tint`, no tone map.
+    fn colour_tinted(&self, w: &[f64], tint: &[V3], s: &[f64], group: usize) -> V3 {
         let (ma, md) = if group == 1 { self.back } else { (self.m_ambient, self.m_diffuse) };
         [0, 1, 2].map(|c| {
             let mut amb = self.scene_ambient[c];
@@ -235,7 +254,7 @@ impl Setup {
             let mut spec = 0.0;
             for (k, l) in self.lights.iter().enumerate() {
                 amb += l.ambient[c];
-                dif += w[k] * l.diffuse[c];
+                dif += w[k] * tint[k][c] * l.diffuse[c];
                 if let Some(sp) = &self.spec {
                     if s[k] >= sp.threshold {
                         spec += sp.light[k][c] * sp.material[c];
@@ -408,7 +427,13 @@ fn check_form(img: &Image, s: &Setup, ramp: &RampModel, form: Form) -> Tally {
                 continue;
             }
             let w: Vec<f64> = exact.iter().map(|&t| ramp.weight(t)).collect();
-            let mut want = s.colour_of(&w, &spec, surf.group);
+            let mut want = match ramp.tints {
+                Some(_) => {
+                    let tints: Vec<V3> = exact.iter().map(|&t| ramp.tint(t)).collect();
+                    s.colour_tinted(&w, &tints, &spec, surf.group)
+                }
+                None => s.colour_of(&w, &spec, surf.group),
+            };
             if let Some((_, colour)) = s.rim.filter(|&(width, _)| nv < width) {
                 let lit = s.colour_of(&vec![1.0; exact.len()], &[], surf.group);
                 want = colour.unwrap_or([0, 1, 2].map(|k| (lit[k] + 1.0) / 2.0));
@@ -880,4 +905,18 @@ fn rim_light_is_the_band_where_n_dot_v_is_small() {
     for r in check_scene(&s, "rgb", "rim=0.25,rim-color=ff8000", &two, &[]) {
         assert!(r.rim >= 500, "the rim shows: {}", r.rim);
     }
+}
+
+/// `tints=`: each band's weight scaled per channel by its tint, C_s + w_k tint_k (C_i - C_s),
+/// in every mode and draw (immediate mode leaves the split path for the per-vertex ramp, whose
+/// weight texture holds the tinted weight per channel); with two lights each light's band is
+/// tinted.
+#[test]
+fn tinted_bands_scale_their_weight_per_channel() {
+    let three = RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]);
+    let tints = [[255, 255, 255], [128, 255, 128], [255, 192, 128]];
+    check_everywhere("dir", "bands=3,tints=ffffff:80ff80:ffc080", &three.tinted(&tints));
+    let double = RampModel::new(&[-0.5, 0.5], &[1.0, 0.0, 1.0]);
+    let tints = [[255, 128, 128], [255, 255, 255], [128, 128, 255]];
+    check_everywhere("rgb", "style=double-source,tints=ff8080:ffffff:8080ff", &double.tinted(&tints));
 }

@@ -53,11 +53,21 @@ pub struct RampGlsl {
     pub tone: celgl::tone::ToneMap,
     /// `rim=W`: the rim band where N.V < W, and its colour (None: the lit colour brightened).
     pub rim: Option<(f32, Option<[u8; 3]>)>,
+    /// `tints=`: the ramp texture holds a weight per channel (rgb), the weight is a vec3.
+    pub tinted: bool,
 }
 
 impl Default for RampGlsl {
     fn default() -> Self {
-        RampGlsl { weight_scale: 1.0, specular: None, border: None, first: 0.0, tone: Default::default(), rim: None }
+        RampGlsl {
+            weight_scale: 1.0,
+            specular: None,
+            border: None,
+            first: 0.0,
+            tone: Default::default(),
+            rim: None,
+            tinted: false,
+        }
     }
 }
 
@@ -73,6 +83,7 @@ impl RampGlsl {
             first: b[0].weight,
             tone: ramp.tone(),
             rim: ramp.rim(),
+            tinted: ramp.tinted(),
         }
     }
 
@@ -81,6 +92,11 @@ impl RampGlsl {
     /// hard; without, [`RampGlsl::weight`].
     fn weight_per_pixel(&self, t: &str) -> String {
         let Some((px, steps)) = &self.border else { return self.weight(t) };
+        if self.tinted {
+            // Computed borders carry no tint (the texture's rgb does): one weight for every
+            // channel.
+            return format!("vec3{}", RampGlsl { tinted: false, ..self.clone() }.weight_per_pixel(t));
+        }
         let mut e = format!("({:?}", self.first);
         for &(b, step) in steps {
             if b == celgl::ramp::NO_LIGHT_EDGE {
@@ -96,7 +112,8 @@ impl RampGlsl {
 
     /// The band weight at ramp coordinate of `t` (a GLSL float expression).
     fn weight(&self, t: &str) -> String {
-        let lookup = format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).r");
+        let channels = if self.tinted { "rgb" } else { "r" };
+        let lookup = format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).{channels}");
         if self.weight_scale == 1.0 {
             lookup
         } else {
@@ -311,12 +328,13 @@ impl Variant {
             None => String::new(),
         };
         let tone = r.tone.glsl("cs.rgb", "ci.rgb");
+        let wty = if r.tinted { "vec3" } else { "float" };
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {t}\
-             \x20   float w = {weight};\n\
+             \x20   {wty} w = {weight};\n\
              {fs_colours}{pick}{tone}{spec_fs}\
              \x20   vec4 c = vec4({mixed}, ci.a);\n\
              {rim_fs}{texturing}{fog_fs}\
