@@ -213,6 +213,12 @@ pub struct BenchArgs {
     /// With --accuracy: exit 1 when a mode misses its floor
     #[arg(long)]
     pub check: bool,
+    /// Only the style table (each style's cost against stock lighting)
+    #[arg(long)]
+    pub styles: bool,
+    /// Only the style rows whose label contains this (repeatable; e.g. --style gooch)
+    #[arg(long = "style", value_name = "LABEL")]
+    pub style: Vec<String>,
     /// Where bench.md, bench.svg and accuracy.png go
     #[arg(long, value_name = "DIR", default_value = "bench-results")]
     pub out_dir: PathBuf,

@@ -23,6 +23,7 @@ mod gears;
 mod program;
 mod report;
 mod scenes;
+mod styles;
 
 use crate::image::{write_grid, Rgba};
 use accuracy::{
@@ -80,6 +81,14 @@ pub fn bench(args: crate::cli::BenchArgs) -> Result<ExitCode, String> {
         return accuracy_only(&bench, check);
     }
     let reps = if quick { 2 } else { 5 };
+    if args.styles {
+        let md = styles::style_table(&bench, reps, quick, &args.style, started)?;
+        let mdp = out_dir.join("styles.md");
+        std::fs::write(&mdp, &md).map_err(|e| format!("{}: {e}", mdp.display()))?;
+        print!("{md}");
+        println!("wrote {}", mdp.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     eprintln!(
         "celgl bench: {} run, {reps} repetitions, shim {}",
         if quick { "quick" } else { "full" },
@@ -135,6 +144,8 @@ pub fn bench(args: crate::cli::BenchArgs) -> Result<ExitCode, String> {
         gears_note: &gears_note,
     };
     let mut md = markdown(&results);
+    eprintln!("  styles ({:.0} s)", started.elapsed().as_secs_f64());
+    md.push_str(&styles::style_table(&bench, reps, quick, &args.style, started)?);
     let points = plot_points(&results);
     let svg = out_dir.join("bench.svg");
     std::fs::write(&svg, svg_plot(&points)).map_err(|e| format!("{}: {e}", svg.display()))?;
