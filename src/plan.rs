@@ -114,8 +114,9 @@ pub struct PlanSettings {
     /// so immediate mode on that path takes the toon program, or without one the
     /// per-material ramp texture.
     pub crossing_tone: bool,
-    /// `rim=W`: a view-dependent band (N.V), which neither the split path (cut along L.n
-    /// alone) nor the CPU ramp (one coordinate) can draw: immediate mode takes the program.
+    /// `rim=W` (a view-dependent band, N.V) or `hatch=on` (strokes per pixel), which neither
+    /// the split path (cut along L.n alone) nor the CPU ramp (one coordinate) can draw:
+    /// immediate mode takes the program.
     pub rim: bool,
 }
 
@@ -130,7 +131,7 @@ impl From<&crate::settings::Settings> for PlanSettings {
             immediate_program: s.immediate_program,
             outline: s.outline > 0,
             crossing_tone: s.style == crate::settings::Style::Gooch,
-            rim: s.rim.is_some(),
+            rim: s.rim.is_some() || s.hatch,
         }
     }
 }

@@ -39,6 +39,8 @@ pub struct Ramp {
     /// `tints=`: the style's band starts (above -infinity) and each band's tint; a highlight
     /// band (from its start) is untinted.
     tints: Option<Tints>,
+    /// `hatch=on`: Some(object space), drawn by the toon program only.
+    hatch: Option<bool>,
 }
 
 /// `tints=` of a ramp: the style's band starts (above -infinity), each band's tint, and where
@@ -141,6 +143,7 @@ impl Ramp {
             Ramp::from_bands(bands)
         };
         r.tone = crate::tone::ToneMap::of(s);
+        r.hatch = s.hatch.then_some(s.hatch_object);
         r.tints = tints.map(|(starts, t)| (starts, t, highlight_start));
         r.rim = s.rim.filter(|w| w.is_finite() && *w > 0.0).map(|w| (w.min(1.0), s.rim_color));
         if s.specular {
@@ -184,6 +187,11 @@ impl Ramp {
     /// The tone map of the band colours (the identity by default).
     pub fn tone(&self) -> crate::tone::ToneMap {
         self.tone
+    }
+
+    /// `hatch=on`: Some(strokes in object space), None without hatching.
+    pub fn hatch(&self) -> Option<bool> {
+        self.hatch
     }
 
     /// Whether the bands are tinted (`tints=`): the weight textures then hold a weight per
@@ -241,6 +249,7 @@ impl Ramp {
                 tone: Default::default(),
                 rim: None,
                 tints: None,
+                hatch: None,
             }
         } else {
             Ramp::from_bands_fine(bands)
@@ -260,6 +269,7 @@ impl Ramp {
             tone: Default::default(),
             rim: None,
             tints: None,
+            hatch: None,
         }
     }
 

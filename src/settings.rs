@@ -163,6 +163,12 @@ pub struct Settings {
     /// scaling its band's share of the diffuse light per channel: band k is
     /// C_s + w_k tint_k (C_i - C_s) (see `crate::ramp::Ramp::tint`).
     pub tints: Option<Vec<[u8; 3]>>,
+    /// `hatch=on`: pencil-sketch hatching (after Lake et al. 2000): the band's weight picks
+    /// how many stroke directions are drawn, over the lit colour as paper (toon program).
+    pub hatch: bool,
+    /// `hatch-space=object`: strokes in object space (planes through the object, no
+    /// shower-door effect); `screen` (the default): in window pixels.
+    pub hatch_object: bool,
     /// Evaluation mode.
     pub mode: Mode,
     /// Logging.
@@ -259,6 +265,8 @@ impl Default for Settings {
             rim: None,
             rim_color: None,
             tints: None,
+            hatch: false,
+            hatch_object: false,
             ramp_image: None,
             ramp_weights: None,
             mode: Mode::Auto,
@@ -409,6 +417,8 @@ pub const KEYS: &[(&str, &str)] = &[
     ("rim", "off (default) or W, 0..1: a rim light where N.V < W (toon program; immediate mode takes it)"),
     ("rim-color", "the rim light's colour as RRGGBB hex, or lit (default: the lit colour brightened halfway to white)"),
     ("tints", "one RRGGBB tint per band of the style, separated by ':', each scaling its band's share of the diffuse light per channel (default none: white)"),
+    ("hatch", "off (default) or on: pencil-sketch hatching, more stroke directions in darker bands, over the lit colour as paper (toon program)"),
+    ("hatch-space", "screen (default: strokes in window pixels) or object (strokes fixed to the object)"),
     ("border", "0 (default, hard) or W: band borders smoothed over W, in L.n units (0..1) per vertex, in screen pixels (up to 16) in mode=pixel"),
     ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
@@ -537,6 +547,18 @@ impl Settings {
                         "invalid value '{value}' for tints (valid: one RRGGBB per band separated by ':', e.g. ffffff:ffe0c0)"
                     ))
                 })?)
+            }
+            "hatch" => self.hatch = on_off(key, value)?,
+            "hatch-space" | "hatch_space" => {
+                self.hatch_object = match value {
+                    "screen" => false,
+                    "object" => true,
+                    _ => {
+                        return Err(SettingError::new(format!(
+                            "invalid value '{value}' for hatch-space (valid: screen, object)"
+                        )))
+                    }
+                }
             }
             "rim" => match value {
                 "off" | "0" | "no" | "false" => self.rim = None,
@@ -1089,6 +1111,17 @@ mod tests {
         }
         assert_eq!(s, Settings::default());
         assert!(load_list("style=plaid").1[0].to_string().contains("gooch"));
+    }
+
+    #[test]
+    fn hatch_keys_parse() {
+        let (s, e) = load_list("hatch=on,hatch-space=object");
+        assert!(e.is_empty() && s.hatch && s.hatch_object, "{e:?}");
+        let (s, e) = load_list("hatch=pencil,hatch-space=paper");
+        assert_eq!(e.len(), 2, "{e:?}");
+        assert!(e[0].to_string().contains("hatch (valid: on, off)"));
+        assert!(e[1].to_string().contains("hatch-space (valid: screen, object)"));
+        assert_eq!(s, Settings::default());
     }
 
     #[test]

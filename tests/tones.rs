@@ -920,3 +920,113 @@ fn tinted_bands_scale_their_weight_per_channel() {
     let tints = [[255, 128, 128], [255, 255, 255], [128, 128, 255]];
     check_everywhere("rgb", "style=double-source,tints=ff8080:ffffff:8080ff", &double.tinted(&tints));
 }
+
+/// Pencil-sketch hatching (`hatch=on`, after Lake et al. 2000), as the README documents it:
+/// the band weight w picks k = floor(4 (1 - w) + 0.5) of four stroke directions, each a set
+/// of parallel strokes 0.3 of a period wide, ink 0.3 times the lit colour over the lit colour
+/// as paper. In window pixels (period 6, directions (1,1)/sqrt 2, (1,-1)/sqrt 2, (1,0),
+/// (0,1)) every pixel centre's ink is predicted here exactly (pixels within 1e-3 of a stroke
+/// edge or near a band boundary skipped); in object space (period 0.06 object units) only ink
+/// or paper can be predicted, the strokes following the tessellated surface. Both: ink covers
+/// more of each darker band (monotone in L.n), none of the lit band; unlit geometry is as
+/// stock.
+#[test]
+fn hatching_puts_more_ink_in_darker_bands() {
+    let s = setup("dir");
+    let third = 1.0 / 3.0;
+    let ramp = RampModel::new(&[0.25, 0.5, 0.75], &[0.0, third, 2.0 * third, 1.0]);
+    let strokes = |w: f64| ((1.0 - w) * 4.0 + 0.5).floor() as usize;
+    let allow = allowances(&s, &unit_sphere_mesh());
+    let lit = s.colour(&[1.0], &[]);
+    let ink_c = lit.map(|c| c * 0.3);
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let dirs = [[h, h], [h, -h], [1.0, 0.0], [0.0, 1.0]];
+    for (space, cfg) in [("screen", "hatch=on,bands=4"), ("object", "hatch=on,bands=4,hatch-space=object")] {
+        for (mode, mc) in MODES {
+            for draw in DRAWS {
+                let config = if mc.is_empty() { cfg.to_string() } else { format!("{cfg},{mc}") };
+                let img = render("lights", N, N, Some(&config), &[("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", draw)]).image;
+                let name = format!("hatch_{space}_{mode}_{draw}");
+                let (mut considered, mut matched) = (0usize, 0usize);
+                let mut per_band = [(0usize, 0usize); 4]; // (ink, pixels)
+                let mut first = Vec::new();
+                for y in 0..N {
+                    for x in 0..N {
+                        let (u, v) = pixel_uv(x, y, N, N);
+                        let smp = sphere_sample_unit(u, v);
+                        let got = img.px(x, y);
+                        if smp.edge < 1.5 * 2.4 / N as f64 {
+                            continue;
+                        }
+                        let Some(surf) = smp.surf else {
+                            assert_eq!(got, [0, 0, 0, 0], "[{name}] background at ({x},{y})");
+                            continue;
+                        };
+                        let Some(a) = &allow[y * N + x] else { continue };
+                        let t = s.terms(surf.p, surf.n)[0];
+                        let (lo, hi) = (a[0].0.min(t) - EPS, a[0].1.max(t) + EPS);
+                        if ramp.starts.iter().any(|&b| b >= lo && b <= hi) {
+                            continue;
+                        }
+                        let band = ramp.band(t);
+                        let k = strokes(ramp.weights[band]);
+                        let near = |c: V3| (0..3).all(|i| (got[i] as f64 - c[i] * 255.0).abs() <= 1.5);
+                        let is_ink = near(ink_c);
+                        let is_paper = near(lit);
+                        let want_ink = if space == "screen" {
+                            let p = [(x as f64 + 0.5) / 6.0, (y as f64 + 0.5) / 6.0];
+                            let f: Vec<f64> =
+                                dirs[..k].iter().map(|d| (p[0] * d[0] + p[1] * d[1]).rem_euclid(1.0)).collect();
+                            if f.iter().any(|&f| !(1e-3..=1.0 - 1e-3).contains(&f) || (f - 0.3).abs() < 1e-3) {
+                                continue;
+                            }
+                            Some(f.iter().any(|&f| f < 0.3))
+                        } else {
+                            None
+                        };
+                        considered += 1;
+                        let ok = match want_ink {
+                            Some(true) => is_ink,
+                            Some(false) => is_paper,
+                            None => is_ink || is_paper,
+                        };
+                        if ok {
+                            matched += 1;
+                        } else if first.len() < 8 {
+                            first.push(format!("({x},{y}) t={t:.3} band {band} want ink {want_ink:?} got {got:?}"));
+                        }
+                        per_band[band].0 += usize::from(is_ink);
+                        per_band[band].1 += 1;
+                    }
+                }
+                let cover: Vec<f64> = per_band.iter().map(|&(i, n)| i as f64 / n.max(1) as f64).collect();
+                eprintln!("[{name}] considered {considered} matched {matched} ink cover per band {cover:.3?}");
+                for f in &first {
+                    eprintln!("[{name}]   {f}");
+                }
+                let keep = || {
+                    let p = artifact_dir().join(format!("tones_{name}.png"));
+                    img.save_png(&p);
+                    p.display().to_string()
+                };
+                assert!(considered > 15_000, "[{name}] {considered} pixels considered");
+                assert!(
+                    matched as f64 >= 0.995 * considered as f64,
+                    "[{name}] {matched} of {considered} (image {})",
+                    keep()
+                );
+                assert!(per_band.iter().all(|b| b.1 >= 100), "[{name}] a band is missing: {per_band:?}");
+                assert!(
+                    cover.windows(2).all(|c| c[0] > c[1]),
+                    "[{name}] ink not monotone: {cover:?} (image {})",
+                    keep()
+                );
+                assert_eq!(per_band[3].0, 0, "[{name}] ink in the lit band");
+            }
+        }
+    }
+    // Unlit geometry: as stock.
+    let stock = render("unlit", 64, 64, None, &[]).image;
+    let hatched = render("unlit", 64, 64, Some("hatch=on"), &[]).image;
+    assert_eq!(stock.data, hatched.data, "unlit geometry changed");
+}

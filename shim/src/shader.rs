@@ -55,6 +55,8 @@ pub struct RampGlsl {
     pub rim: Option<(f32, Option<[u8; 3]>)>,
     /// `tints=`: the ramp texture holds a weight per channel (rgb), the weight is a vec3.
     pub tinted: bool,
+    /// `hatch=on`: Some(strokes in object space).
+    pub hatch: Option<bool>,
 }
 
 impl Default for RampGlsl {
@@ -67,6 +69,7 @@ impl Default for RampGlsl {
             tone: Default::default(),
             rim: None,
             tinted: false,
+            hatch: None,
         }
     }
 }
@@ -84,6 +87,7 @@ impl RampGlsl {
             tone: ramp.tone(),
             rim: ramp.rim(),
             tinted: ramp.tinted(),
+            hatch: ramp.hatch(),
         }
     }
 
@@ -148,6 +152,63 @@ fn rim_parts(r: &RampGlsl, per_pixel: bool, lit: &str) -> Option<(String, String
         )
     };
     Some((decl, vs, format!("    if ({nv} < {w:?}) c.rgb = {colour};\n")))
+}
+
+/// Hatching's stroke spacing in window pixels (`hatch-space=screen`).
+pub const HATCH_SPACING_PX: f32 = 6.0;
+/// Hatching's stroke spacing in object units (`hatch-space=object`).
+pub const HATCH_SPACING_OBJECT: f32 = 0.06;
+/// The share of each stroke period that is ink.
+pub const HATCH_STROKE: f32 = 0.3;
+/// The ink's colour: this times the lit colour.
+pub const HATCH_INK: f32 = 0.3;
+
+/// Pencil-sketch hatching (`hatch=on`, after Lake et al. 2000's pencil sketch shading):
+/// (vertex varying declaration, vertex statement, fragment statement). The band weight w picks
+/// the stroke texture: k = floor(4 (1 - w) + 0.5) of four stroke directions (none in a fully
+/// lit band, all four where w = 0), each a set of parallel strokes HATCH_STROKE of a period
+/// wide, generated here (no texture files), in window pixels (gl_FragCoord, period
+/// HATCH_SPACING_PX) or in object space (planes through the object position, period
+/// HATCH_SPACING_OBJECT, so the strokes stay on the surface as it moves). Ink is HATCH_INK
+/// times the lit colour, the paper the lit colour. None without hatching.
+fn hatch_parts(r: &RampGlsl, w: &str) -> Option<(String, String, String)> {
+    let object = r.hatch?;
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let (decl, vs, p, dirs) = if object {
+        (
+            "varying vec3 v_obj;\n".to_string(),
+            "    v_obj = gl_Vertex.w != 0.0 ? gl_Vertex.xyz / gl_Vertex.w : gl_Vertex.xyz;\n".to_string(),
+            format!("v_obj / {HATCH_SPACING_OBJECT:?}"),
+            [
+                format!("vec3({h:?}, {h:?}, 0.0)"),
+                format!("vec3({h:?}, -{h:?}, 0.0)"),
+                format!("vec3(0.0, {h:?}, {h:?})"),
+                format!("vec3({h:?}, 0.0, -{h:?})"),
+            ],
+        )
+    } else {
+        (
+            String::new(),
+            String::new(),
+            format!("gl_FragCoord.xy / {HATCH_SPACING_PX:?}"),
+            [
+                format!("vec2({h:?}, {h:?})"),
+                format!("vec2({h:?}, -{h:?})"),
+                "vec2(1.0, 0.0)".to_string(),
+                "vec2(0.0, 1.0)".to_string(),
+            ],
+        )
+    };
+    let mut fs = format!(
+        "    {{ float hk = floor((1.0 - clamp({w}, 0.0, 1.0)) * 4.0 + 0.5);\n\
+         \x20     float ink = 0.0;\n"
+    );
+    for (j, d) in dirs.iter().enumerate() {
+        writeln!(fs, "      if (hk > {j}.5 && fract(dot({p}, {d})) < {HATCH_STROKE:?}) ink = 1.0;")
+            .expect("a String takes every write");
+    }
+    writeln!(fs, "      c.rgb = ink > 0.5 ? ci.rgb * {HATCH_INK:?} : ci.rgb; }}").expect("a String takes every write");
+    Some((decl, vs, fs))
 }
 
 /// The generic vertex attributes that carry the material to a `vertex_material` variant, per
@@ -278,6 +339,11 @@ impl Variant {
         };
         let (rim_decl, rim_vs, rim_fs) = rim_parts(r, self.per_pixel, "ci.rgb").unwrap_or_default();
         varyings.push_str(&rim_decl);
+        let hatch_w = if r.tinted { "dot(w, vec3(1.0 / 3.0))" } else { "w" };
+        let (hatch_decl, hatch_vs, hatch_fs) = hatch_parts(r, hatch_w).unwrap_or_default();
+        varyings.push_str(&hatch_decl);
+        let rim_vs = format!("{rim_vs}{hatch_vs}");
+        let rim_fs = format!("{hatch_fs}{rim_fs}");
         let vs = vertex_shader(
             &format!("{attributes}{varyings}{DIRECTION}{terms}{spec_vs_fns}"),
             &format!("{tex}{fog_vs}"),
