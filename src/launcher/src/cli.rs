@@ -198,6 +198,9 @@ pub struct DemoArgs {
     /// Width and height of each scene, 16..2048
     #[arg(long, value_name = "N", default_value_t = 256, value_parser = clap::value_parser!(u32).range(16..=2048))]
     pub size: u32,
+    /// The style gallery instead: the test sphere in every style, one image
+    #[arg(long)]
+    pub styles: bool,
     #[command(flatten)]
     pub sets: Sets,
 }

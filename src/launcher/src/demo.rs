@@ -8,6 +8,60 @@ use std::process::{Command, ExitCode};
 
 const SCENE_C: &str = include_str!("../../../tests/scenes/scene.c");
 
+/// The style gallery (`celgl demo --styles`, docs/images/styles/styles.png): the `lights`
+/// scene's sphere under one directional light with a specular material, in each style;
+/// (label, settings or None for stock, scene variables). Rows of [`GALLERY_COLUMNS`].
+const GALLERY: &[(&str, Option<&str>, &[(&str, &str)])] = &[
+    ("stock", None, &[]),
+    ("two-tone", Some(""), &[]),
+    ("three-tone", Some("style=three-tone"), &[]),
+    ("dark-comic", Some("style=dark-comic"), &[]),
+    ("double-source", Some("style=double-source"), &[]),
+    ("bands=4", Some("bands=4"), &[]),
+    ("highlight", Some("highlight=1.3,highlight-threshold=0.85"), &[]),
+    ("specular", Some("specular=on"), &[]),
+    ("border", Some("border=0.15"), &[]),
+    ("gooch", Some("style=gooch"), &[]),
+    ("tints", Some("bands=3,tints=ffffff:ffb080:ffe0a0"), &[]),
+    ("rim", Some("rim=0.35"), &[]),
+    ("hatch", Some("hatch=on,bands=4"), &[]),
+    ("hatch object", Some("hatch=on,bands=4,hatch-space=object"), &[]),
+    ("no ambient, stock", None, &[("SCENE_TONE", "black")]),
+    ("shadow=darker:0.4", Some("shadow=darker:0.4"), &[("SCENE_TONE", "black")]),
+];
+
+/// Cells per gallery row.
+const GALLERY_COLUMNS: usize = 8;
+
+/// `celgl demo --styles`.
+fn gallery(bin: &std::path::Path, dir: &std::path::Path, out: &std::path::Path, size: usize) -> Result<(), String> {
+    let shim = shim_path()?;
+    let mut grid: Vec<Vec<Rgba>> = Vec::new();
+    for (i, (label, set, env)) in GALLERY.iter().enumerate() {
+        let raw = dir.join(format!("gallery-{i}.rgba"));
+        let mut cmd = Command::new(bin);
+        cmd.arg("lights").arg(size.to_string()).arg(size.to_string()).arg(&raw);
+        cmd.env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG").env_remove("CELGL_CONFIG_FILE");
+        cmd.envs([("SCENE_LIGHTS", "dir"), ("SCENE_SPEC", "1")]).envs(env.iter().copied());
+        if let Some(set) = set {
+            cmd.envs(preload_env(&[&shim], &[set.to_string()]));
+        }
+        let st = cmd.status().map_err(|e| e.to_string())?;
+        if !st.success() {
+            return Err(format!("gallery cell {label} failed ({st})"));
+        }
+        if i % GALLERY_COLUMNS == 0 {
+            grid.push(Vec::new());
+        }
+        grid.last_mut().expect("a row was pushed").push(Rgba::read_raw(&raw, size, size)?);
+    }
+    write_grid(out, &grid)?;
+    let rows: Vec<String> =
+        GALLERY.chunks(GALLERY_COLUMNS).map(|r| r.iter().map(|c| c.0).collect::<Vec<_>>().join(" | ")).collect();
+    println!("wrote {} (rows: {})", out.display(), rows.join("; "));
+    Ok(())
+}
+
 /// Scenes shown, one row each.
 const SCENES: &[&str] = &["sphere_dir", "colormat", "textured", "two_sided"];
 
@@ -19,6 +73,10 @@ pub fn demo(args: crate::cli::DemoArgs) -> Result<ExitCode, String> {
     let bin = dir.path().join("scene");
     std::fs::write(&src, SCENE_C).map_err(|e| e.to_string())?;
     compile_c(&src, &bin, &["-O1"], &["OSMesa", "GLU", "m"])?;
+    if args.styles {
+        gallery(&bin, dir.path(), &out, size)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let mut columns: Vec<(String, Option<Vec<String>>)> =
         vec![("stock".into(), None), ("celgl".into(), Some(sets.to_vec()))];
     if sets.is_empty() {
