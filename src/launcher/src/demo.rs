@@ -11,7 +11,7 @@ const SCENE_C: &str = include_str!("../../../tests/scenes/scene.c");
 /// The style gallery (`celgl demo --styles`, docs/images/styles/styles.png): the `lights`
 /// scene's sphere under one directional light with a specular material, in each style;
 /// (label, settings or None for stock, scene variables). Rows of [`GALLERY_COLUMNS`].
-const GALLERY: &[(&str, Option<&str>, &[(&str, &str)])] = &[
+const GALLERY: &[GalleryCell] = &[
     ("stock", None, &[]),
     ("two-tone", Some(""), &[]),
     ("three-tone", Some("style=three-tone"), &[]),
@@ -29,6 +29,9 @@ const GALLERY: &[(&str, Option<&str>, &[(&str, &str)])] = &[
     ("no ambient, stock", None, &[("SCENE_TONE", "black")]),
     ("shadow=darker:0.4", Some("shadow=darker:0.4"), &[("SCENE_TONE", "black")]),
 ];
+
+/// A gallery cell: its label, the settings (None: stock), the scene's variables.
+type GalleryCell = (&'static str, Option<&'static str>, &'static [(&'static str, &'static str)]);
 
 /// Cells per gallery row.
 const GALLERY_COLUMNS: usize = 8;
