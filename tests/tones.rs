@@ -929,24 +929,29 @@ fn tinted_bands_scale_their_weight_per_channel() {
 /// edge or near a band boundary skipped); in object space (period 0.06 object units) only ink
 /// or paper can be predicted, the strokes following the tessellated surface. Both: ink covers
 /// more of each darker band (monotone in L.n), none of the lit band; unlit geometry is as
-/// stock.
+/// stock. With two lights the best-lit light's weight picks the strokes, over the colour with
+/// every light's weight 1.
 #[test]
 fn hatching_puts_more_ink_in_darker_bands() {
-    let s = setup("dir");
     let third = 1.0 / 3.0;
     let ramp = RampModel::new(&[0.25, 0.5, 0.75], &[0.0, third, 2.0 * third, 1.0]);
     let strokes = |w: f64| ((1.0 - w) * 4.0 + 0.5).floor() as usize;
-    let allow = allowances(&s, &unit_sphere_mesh());
-    let lit = s.colour(&[1.0], &[]);
-    let ink_c = lit.map(|c| c * 0.3);
     let h = std::f64::consts::FRAC_1_SQRT_2;
     let dirs = [[h, h], [h, -h], [1.0, 0.0], [0.0, 1.0]];
-    for (space, cfg) in [("screen", "hatch=on,bands=4"), ("object", "hatch=on,bands=4,hatch-space=object")] {
+    for (which, space, cfg) in [
+        ("dir", "screen", "hatch=on,bands=4"),
+        ("dir", "object", "hatch=on,bands=4,hatch-space=object"),
+        ("rgb", "screen", "hatch=on,bands=4"),
+    ] {
+        let s = setup(which);
+        let allow = allowances(&s, &unit_sphere_mesh());
+        let lit = s.colour(&vec![1.0; s.lights.len()], &[]);
+        let ink_c = lit.map(|c| c * 0.3);
         for (mode, mc) in MODES {
             for draw in DRAWS {
                 let config = if mc.is_empty() { cfg.to_string() } else { format!("{cfg},{mc}") };
-                let img = render("lights", N, N, Some(&config), &[("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", draw)]).image;
-                let name = format!("hatch_{space}_{mode}_{draw}");
+                let img = render("lights", N, N, Some(&config), &[("SCENE_LIGHTS", which), ("SCENE_DRAW", draw)]).image;
+                let name = format!("hatch_{which}_{space}_{mode}_{draw}");
                 let (mut considered, mut matched) = (0usize, 0usize);
                 let mut per_band = [(0usize, 0usize); 4]; // (ink, pixels)
                 let mut first = Vec::new();
@@ -963,11 +968,16 @@ fn hatching_puts_more_ink_in_darker_bands() {
                             continue;
                         };
                         let Some(a) = &allow[y * N + x] else { continue };
-                        let t = s.terms(surf.p, surf.n)[0];
-                        let (lo, hi) = (a[0].0.min(t) - EPS, a[0].1.max(t) + EPS);
-                        if ramp.starts.iter().any(|&b| b >= lo && b <= hi) {
+                        // The best-lit light's band (the weights grow with t).
+                        let ts = s.terms(surf.p, surf.n);
+                        let near = ts.iter().zip(a).any(|(&t, &(lo, hi))| {
+                            let (lo, hi) = (lo.min(t) - EPS, hi.max(t) + EPS);
+                            ramp.starts.iter().any(|&b| b >= lo && b <= hi)
+                        });
+                        if near {
                             continue;
                         }
+                        let t = ts.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
                         let band = ramp.band(t);
                         let k = strokes(ramp.weights[band]);
                         let near = |c: V3| (0..3).all(|i| (got[i] as f64 - c[i] * 255.0).abs() <= 1.5);

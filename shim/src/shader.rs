@@ -171,7 +171,7 @@ pub const HATCH_INK: f32 = 0.3;
 /// HATCH_SPACING_PX) or in object space (planes through the object position, period
 /// HATCH_SPACING_OBJECT, so the strokes stay on the surface as it moves). Ink is HATCH_INK
 /// times the lit colour, the paper the lit colour. None without hatching.
-fn hatch_parts(r: &RampGlsl, w: &str) -> Option<(String, String, String)> {
+fn hatch_parts(r: &RampGlsl, w: &str, lit: &str) -> Option<(String, String, String)> {
     let object = r.hatch?;
     let h = std::f32::consts::FRAC_1_SQRT_2;
     let (decl, vs, p, dirs) = if object {
@@ -207,7 +207,7 @@ fn hatch_parts(r: &RampGlsl, w: &str) -> Option<(String, String, String)> {
         writeln!(fs, "      if (hk > {j}.5 && fract(dot({p}, {d})) < {HATCH_STROKE:?}) ink = 1.0;")
             .expect("a String takes every write");
     }
-    writeln!(fs, "      c.rgb = ink > 0.5 ? ci.rgb * {HATCH_INK:?} : ci.rgb; }}").expect("a String takes every write");
+    writeln!(fs, "      c.rgb = ink > 0.5 ? {lit} * {HATCH_INK:?} : {lit}; }}").expect("a String takes every write");
     Some((decl, vs, fs))
 }
 
@@ -340,7 +340,7 @@ impl Variant {
         let (rim_decl, rim_vs, rim_fs) = rim_parts(r, self.per_pixel, "ci.rgb").unwrap_or_default();
         varyings.push_str(&rim_decl);
         let hatch_w = if r.tinted { "dot(w, vec3(1.0 / 3.0))" } else { "w" };
-        let (hatch_decl, hatch_vs, hatch_fs) = hatch_parts(r, hatch_w).unwrap_or_default();
+        let (hatch_decl, hatch_vs, hatch_fs) = hatch_parts(r, hatch_w, "ci.rgb").unwrap_or_default();
         varyings.push_str(&hatch_decl);
         let rim_vs = format!("{rim_vs}{hatch_vs}");
         let rim_fs = format!("{hatch_fs}{rim_fs}");
@@ -731,6 +731,12 @@ impl Variant {
             varyings.push_str(decl);
             vs_body.push_str(vs);
         }
+        // Hatching: the strokes of the best-lit light's weight, over the all-lit colour.
+        let hatch = hatch_parts(r, "hw", "rl");
+        if let Some((decl, vs, _)) = &hatch {
+            varyings.push_str(decl);
+            vs_body.push_str(vs);
+        }
         let vs = vertex_shader(
             &format!("{attributes}{varyings}{DIRECTION}{vs_factors}"),
             &format!("{tex}{fog_vs}"),
@@ -763,9 +769,13 @@ impl Variant {
         }
         fs_body.push_str("    vec3 amb = vec3(0.0);\n    vec3 dif = vec3(0.0);\n");
         let toned = !r.tone.is_identity();
-        let dall = toned || rim.is_some();
+        let lit_all = rim.is_some() || hatch.is_some();
+        let dall = toned || lit_all;
         if dall {
             fs_body.push_str("    vec3 dall = vec3(0.0);\n");
+        }
+        if hatch.is_some() {
+            fs_body.push_str("    float hw = 0.0;\n");
         }
         for &(i, kind) in &lights {
             let f = if positional(kind) { format!("f{i} * ") } else { String::new() };
@@ -777,11 +787,16 @@ impl Variant {
             }
             let wt = if self.per_pixel { r.weight_per_pixel(&format!("t{i}")) } else { r.weight(&format!("t{i}")) };
             writeln!(fs_body, "    dif += {f}{wt} * gl_LightSource[{i}].diffuse.rgb;").expect(w);
+            if hatch.is_some() {
+                let scalar = if r.tinted { format!("dot({wt}, vec3(1.0 / 3.0))") } else { wt.clone() };
+                writeln!(fs_body, "    hw = max(hw, {scalar});").expect(w);
+            }
         }
         let pick = |v: &str| if two { format!("(back ? {v}1 : {v}0)") } else { format!("{v}0") };
         let mut am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
-        if rim.is_some() {
-            // The rim's default colour: the colour with every light's weight 1, brightened.
+        if lit_all {
+            // The colour with every light's weight 1 (the rim's default, brightened; the
+            // hatching's paper).
             writeln!(
                 fs_body,
                 "    vec3 rl = clamp({}.rgb{am_part} + dall * {}, 0.0, 1.0);",
@@ -800,7 +815,7 @@ impl Variant {
                 r.tone.glsl_between("tc", "tcs", "tci")
             )
             .expect(w);
-            if rim.is_some() {
+            if lit_all {
                 fs_body.push_str("    rl = tci;\n");
             }
             // The colour is then tc (plus specular): written as a base of tc and no diffuse.
@@ -826,7 +841,7 @@ impl Variant {
         )
         .expect(w);
         }
-        if let Some((_, _, fs)) = &rim {
+        for (_, _, fs) in [&hatch, &rim].into_iter().flatten() {
             fs_body.push_str(fs);
         }
         let (samplers, texturing) = texturing(key);
