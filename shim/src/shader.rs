@@ -1446,4 +1446,36 @@ mod tests {
         pos.light(e::LIGHT0, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
         assert!(v(&pos, false, false).sources().0.contains("v_cs ="));
     }
+
+    #[test]
+    fn tone_maps_rims_hatching_and_tints_add_to_the_sources_only_when_set() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let one =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        st.set_enabled(e::LIGHT0 + 1, true);
+        let two = Variant { key: ShadingKey::of(&st), ..one };
+        let of = |list: &str| {
+            let (s, errors) = celgl::settings::Settings::load(Some(list.as_bytes()), None);
+            assert!(errors.is_empty(), "{errors:?}");
+            RampGlsl::of(&celgl::ramp::Ramp::from_settings(&s))
+        };
+        for v in [one, two, Variant { per_pixel: true, ..one }, Variant { per_pixel: true, ..two }] {
+            let plain = v.sources_for(&of(""));
+            assert_eq!(plain, v.sources(), "the defaults add nothing");
+            let (_, fs) = v.sources_for(&of("shadow=darker:0.4,style=gooch"));
+            assert!(fs.contains("* 0.4)") && fs.contains("vec3(0.0, 0.0, 0.4) + gd * 0.2"), "{fs}");
+            let (vs, fs) = v.sources_for(&of("rim=0.3"));
+            assert!(fs.contains("< 0.3) c.rgb = mix("), "{fs}");
+            assert_eq!(vs.contains("v_nv ="), !v.per_pixel, "N.V per vertex, interpolated");
+            let (vs, fs) = v.sources_for(&of("hatch=on,hatch-space=object"));
+            assert!(vs.contains("v_obj =") && fs.contains("fract(dot(v_obj / 0.06"), "{fs}");
+            assert!(v.sources_for(&of("hatch=on")).1.contains("gl_FragCoord.xy / 6.0"));
+            let (_, fs) = v.sources_for(&of("tints=ffffff:ff8000"));
+            assert!(fs.contains("u_ramp_map.y).rgb"), "a weight per channel: {fs}");
+        }
+    }
 }
