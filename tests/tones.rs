@@ -31,12 +31,26 @@ const EPS: f64 = 0.005 + 2.0 / 1024.0;
 struct RampModel {
     starts: Vec<f64>,
     weights: Vec<f64>,
+    /// `tints=`: each band's tint, scaling its weight per channel (None: white).
+    tints: Option<Vec<V3>>,
 }
 
 impl RampModel {
     fn new(starts: &[f64], weights: &[f64]) -> RampModel {
         assert_eq!(starts.len() + 1, weights.len());
-        RampModel { starts: starts.to_vec(), weights: weights.to_vec() }
+        RampModel { starts: starts.to_vec(), weights: weights.to_vec(), tints: None }
+    }
+
+    /// With each band's tint, RRGGBB bytes.
+    fn tinted(mut self, tints: &[[u8; 3]]) -> RampModel {
+        assert_eq!(tints.len(), self.weights.len());
+        self.tints = Some(tints.iter().map(|t| t.map(|x| x as f64 / 255.0)).collect());
+        self
+    }
+
+    /// The tint at t.
+    fn tint(&self, t: f64) -> V3 {
+        self.tints.as_ref().map_or([1.0; 3], |v| v[self.band(t)])
     }
 
     /// The band index at t.
@@ -90,6 +104,45 @@ struct Setup {
     /// The back material (ambient, diffuse) of SCENE_TWO_SIDED.
     back: (V3, V3),
     spec: Option<Spec>,
+    /// The tone map of the settings (`shadow=`, `style=gooch`), as the README documents it.
+    tone: Option<ToneModel>,
+    /// `rim=W` and `rim-color` (None: the lit colour brightened halfway to white): where
+    /// N.V < W, with V = (0, 0, 1) under the scene's glOrtho, the rim colour.
+    rim: Option<(f64, Option<V3>)>,
+}
+
+/// The README's tone maps of the band colours, in f64: with C_s the colour where every weight
+/// is 0 and C_i where every weight is 1 (both clamped, no specular), a colour C becomes
+/// C_s' + W (C_i' - C_s'), W = (C - C_s) / (C_i - C_s) per channel (0 where C_i = C_s), with
+/// - gooch (Gooch et al. 1998, b = y = 0.4, alpha = 0.2, beta = 0.6, D = C_i - C_s):
+///   C_s' = (0, 0, b) + alpha D, C_i' = (y, y, 0) + beta D, each clamped;
+/// - then darker:F: where every channel of C_i is 1 and C_s is not black, C_i' = C_s / max(C_s);
+///   then C_s' = max(C_s, F C_i').
+#[derive(Clone, Copy, Debug, Default)]
+struct ToneModel {
+    darker: Option<f64>,
+    gooch: bool,
+}
+
+impl ToneModel {
+    fn pair(&self, cs: V3, ci: V3) -> (V3, V3) {
+        let (mut cs, mut ci) = (cs, ci);
+        if self.gooch {
+            let d = [0, 1, 2].map(|k| ci[k] - cs[k]);
+            let cool = [0.0, 0.0, 0.4];
+            let warm = [0.4, 0.4, 0.0];
+            cs = [0, 1, 2].map(|k| (cool[k] + 0.2 * d[k]).clamp(0.0, 1.0));
+            ci = [0, 1, 2].map(|k| (warm[k] + 0.6 * d[k]).clamp(0.0, 1.0));
+        }
+        if let Some(f) = self.darker {
+            let m = cs[0].max(cs[1]).max(cs[2]);
+            if ci.iter().all(|&c| c >= 1.0) && m > 0.0 {
+                ci = cs.map(|c| c / m);
+            }
+            cs = [0, 1, 2].map(|k| cs[k].max(f * ci[k]));
+        }
+        (cs, ci)
+    }
 }
 
 fn setup(which: &str) -> Setup {
@@ -108,7 +161,29 @@ fn setup(which: &str) -> Setup {
         m_diffuse: [1.0; 3],
         back: ([0.3; 3], [0.5, 1.0, 0.5]),
         spec: None,
+        tone: None,
+        rim: None,
     }
+}
+
+/// The setup of scene.c's SCENE_TONE: `black` (every ambient 0) or `white` (light 0's
+/// diffuse 3, the material's ambient (0.5, 0.25, 0.25)).
+fn with_tone(mut s: Setup, scene: &str, tone: ToneModel) -> Setup {
+    match scene {
+        "black" => {
+            s.scene_ambient = [0.0; 3];
+            for l in &mut s.lights {
+                l.ambient = [0.0; 3];
+            }
+        }
+        "white" => {
+            s.lights[0].diffuse = [3.0; 3];
+            s.m_ambient = [0.5, 0.25, 0.25];
+        }
+        _ => unreachable!(),
+    }
+    s.tone = Some(tone);
+    s
 }
 
 /// The setup with scene.c's SCENE_SPEC colours.
@@ -148,8 +223,30 @@ impl Setup {
         self.colour_of(w, s, 0)
     }
 
-    /// [`Setup::colour`] of the material of `group` (1: the back material).
+    /// [`Setup::colour`] of the material of `group` (1: the back material), under the tone map.
     fn colour_of(&self, w: &[f64], s: &[f64], group: usize) -> V3 {
+        let Some(tone) = self.tone else { return self.colour_untoned(w, s, group) };
+        let n = self.lights.len();
+        let c = self.colour_untoned(w, &[], group);
+        let cs = self.colour_untoned(&vec![0.0; n], &[], group);
+        let ci = self.colour_untoned(&vec![1.0; n], &[], group);
+        let (s2, i2) = tone.pair(cs, ci);
+        let spec = self.colour_untoned(&vec![0.0; n], s, group);
+        [0, 1, 2].map(|k| {
+            let d = ci[k] - cs[k];
+            let wk = if d > 0.0 { (c[k] - cs[k]) / d } else { 0.0 };
+            // The specular highlight adds after the map (its part of the colour alone).
+            (s2[k] + wk * (i2[k] - s2[k]) + (spec[k] - cs[k])).clamp(0.0, 1.0)
+        })
+    }
+
+    /// The colour without the tone map.
+    fn colour_untoned(&self, w: &[f64], s: &[f64], group: usize) -> V3 {
+        self.colour_tinted(w, &vec![[1.0; 3]; w.len()], s, group)
+    }
+
+    /// The colour for band weights `w` with each light's band tint `tint`, no tone map.
+    fn colour_tinted(&self, w: &[f64], tint: &[V3], s: &[f64], group: usize) -> V3 {
         let (ma, md) = if group == 1 { self.back } else { (self.m_ambient, self.m_diffuse) };
         [0, 1, 2].map(|c| {
             let mut amb = self.scene_ambient[c];
@@ -157,7 +254,7 @@ impl Setup {
             let mut spec = 0.0;
             for (k, l) in self.lights.iter().enumerate() {
                 amb += l.ambient[c];
-                dif += w[k] * l.diffuse[c];
+                dif += w[k] * tint[k][c] * l.diffuse[c];
                 if let Some(sp) = &self.spec {
                     if s[k] >= sp.threshold {
                         spec += sp.light[k][c] * sp.material[c];
@@ -179,10 +276,13 @@ fn widen(r: &mut (f64, f64), x: f64) {
 /// each light's specular term likewise.
 fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
     let to_px = |p: V3| ((p[0] + 1.2) / 2.4 * N as f64, (p[1] + 1.2) / 2.4 * N as f64);
-    let nl = s.lights.len() * if s.spec.is_some() { 2 } else { 1 };
+    let nl = s.lights.len() * if s.spec.is_some() { 2 } else { 1 } + usize::from(s.rim.is_some());
     let all = |p: V3, n: V3| {
         let mut v = s.terms(p, n);
         v.extend(s.spec_terms(p, n));
+        if s.rim.is_some() {
+            v.push(n[2] / dot(n, n).sqrt());
+        }
         v
     };
     let mut zbuf = vec![f64::NEG_INFINITY; N * N];
@@ -249,6 +349,8 @@ struct Tally {
     bands: Vec<usize>,
     /// Considered pixels in light 0's specular highlight.
     highlight: usize,
+    /// Considered pixels in the rim.
+    rim: usize,
     first: Vec<String>,
 }
 
@@ -314,12 +416,29 @@ fn check_form(img: &Image, s: &Setup, ramp: &RampModel, form: Form) -> Tally {
                 let th = s.spec.as_ref().expect("specular terms come with it").threshold;
                 th >= lo.min(x) - 0.005 && th <= hi.max(x) + 0.005
             });
-            if near || near_spec {
+            // The rim's edge: N.V against its width, the same slack.
+            let nv = surf.n[2];
+            let near_rim = s.rim.is_some_and(|(width, _)| {
+                let (lo, hi) = a[exact.len() + spec.len()];
+                width >= lo.min(nv) - 0.005 && width <= hi.max(nv) + 0.005
+            });
+            if near || near_spec || near_rim {
                 r.margin += 1;
                 continue;
             }
             let w: Vec<f64> = exact.iter().map(|&t| ramp.weight(t)).collect();
-            let want = s.colour_of(&w, &spec, surf.group).map(|c| c);
+            let mut want = match ramp.tints {
+                Some(_) => {
+                    let tints: Vec<V3> = exact.iter().map(|&t| ramp.tint(t)).collect();
+                    s.colour_tinted(&w, &tints, &spec, surf.group)
+                }
+                None => s.colour_of(&w, &spec, surf.group),
+            };
+            if let Some((_, colour)) = s.rim.filter(|&(width, _)| nv < width) {
+                let lit = s.colour_of(&vec![1.0; exact.len()], &[], surf.group);
+                want = colour.unwrap_or([0, 1, 2].map(|k| (lit[k] + 1.0) / 2.0));
+                r.rim += 1;
+            }
             let want = [0, 1, 2].map(|k| want[k] * texel[k] as f64 / 255.0);
             if let Some(sp) = &s.spec {
                 if spec.first().is_some_and(|&x| x >= sp.threshold) {
@@ -734,4 +853,190 @@ fn ramps_two_sided_and_textured() {
             }
         }
     }
+}
+
+/// `shadow=darker:F` where every ambient term is 0 (the seed's shadow is black): the shadow is
+/// F times the lit colour, in every mode and draw; with two lights each channel keeps its
+/// place between the no-light and all-lit colours.
+#[test]
+fn a_black_shadow_becomes_a_darker_lit_colour() {
+    let tone = ToneModel { darker: Some(0.4), gooch: false };
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    check_scene(&with_tone(setup("dir"), "black", tone), "dir", "shadow=darker:0.4", &two, &[("SCENE_TONE", "black")]);
+    let tone = ToneModel { darker: Some(0.5), gooch: false };
+    let three = RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]);
+    let s = with_tone(setup("rgb"), "black", tone);
+    check_scene(&s, "rgb", "shadow=darker:0.5,bands=3", &three, &[("SCENE_TONE", "black")]);
+}
+
+/// `shadow=darker:F` where the lit colour saturates to white: the lit band takes the shadow's
+/// hue at full brightness, and the shadow is at least F times that.
+#[test]
+fn a_white_lit_colour_takes_the_shadows_hue() {
+    let tone = ToneModel { darker: Some(0.5), gooch: false };
+    let s = with_tone(setup("dir"), "white", tone);
+    check_scene(&s, "dir", "shadow=darker:0.5", &RampModel::new(&[0.5], &[0.0, 1.0]), &[("SCENE_TONE", "white")]);
+}
+
+/// `style=gooch`: from cool to warm by (1 + L.n) / 2 in equal bands (four by default, band k
+/// from L.n = -1 + 2k / N), the colours of Gooch et al. 1998.
+#[test]
+fn gooch_goes_from_cool_to_warm_in_equal_bands() {
+    let mut s = setup("dir");
+    s.tone = Some(ToneModel { darker: None, gooch: true });
+    let third = 1.0 / 3.0;
+    check_scene(&s, "dir", "style=gooch", &RampModel::new(&[-0.5, 0.0, 0.5], &[0.0, third, 2.0 * third, 1.0]), &[]);
+    check_scene(&s, "dir", "style=gooch,bands=3", &RampModel::new(&[-third, third], &[0.0, 0.5, 1.0]), &[]);
+}
+
+/// `rim=W`: where N.V < W (V = (0, 0, 1) under the scene's glOrtho) the rim colour, the lit
+/// colour brightened halfway to white or `rim-color`, over the bands; in every mode and draw
+/// (immediate mode takes the toon program), with one light and two.
+#[test]
+fn rim_light_is_the_band_where_n_dot_v_is_small() {
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let mut s = setup("dir");
+    s.rim = Some((0.3, None));
+    for r in check_scene(&s, "dir", "rim=0.3", &two, &[]) {
+        assert!(r.rim >= 500, "the rim shows: {}", r.rim);
+    }
+    let mut s = setup("rgb");
+    s.rim = Some((0.25, Some([1.0, 128.0 / 255.0, 0.0])));
+    for r in check_scene(&s, "rgb", "rim=0.25,rim-color=ff8000", &two, &[]) {
+        assert!(r.rim >= 500, "the rim shows: {}", r.rim);
+    }
+}
+
+/// `tints=`: each band's weight scaled per channel by its tint, C_s + w_k tint_k (C_i - C_s),
+/// in every mode and draw (immediate mode leaves the split path for the per-vertex ramp, whose
+/// weight texture holds the tinted weight per channel); with two lights each light's band is
+/// tinted.
+#[test]
+fn tinted_bands_scale_their_weight_per_channel() {
+    let three = RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]);
+    let tints = [[255, 255, 255], [128, 255, 128], [255, 192, 128]];
+    check_everywhere("dir", "bands=3,tints=ffffff:80ff80:ffc080", &three.tinted(&tints));
+    let double = RampModel::new(&[-0.5, 0.5], &[1.0, 0.0, 1.0]);
+    let tints = [[255, 128, 128], [255, 255, 255], [128, 128, 255]];
+    check_everywhere("rgb", "style=double-source,tints=ff8080:ffffff:8080ff", &double.tinted(&tints));
+}
+
+/// Pencil-sketch hatching (`hatch=on`, after Lake et al. 2000), as the README documents it:
+/// the band weight w picks k = floor(4 (1 - w) + 0.5) of four stroke directions, each a set
+/// of parallel strokes 0.3 of a period wide, ink 0.3 times the lit colour over the lit colour
+/// as paper. In window pixels (period 6, directions (1,1)/sqrt 2, (1,-1)/sqrt 2, (1,0),
+/// (0,1)) every pixel centre's ink is predicted here exactly (pixels within 1e-3 of a stroke
+/// edge or near a band boundary skipped); in object space (period 0.06 object units) only ink
+/// or paper can be predicted, the strokes following the tessellated surface. Both: ink covers
+/// more of each darker band (monotone in L.n), none of the lit band; unlit geometry is as
+/// stock. With two lights the best-lit light's weight picks the strokes, over the colour with
+/// every light's weight 1.
+#[test]
+fn hatching_puts_more_ink_in_darker_bands() {
+    let third = 1.0 / 3.0;
+    let ramp = RampModel::new(&[0.25, 0.5, 0.75], &[0.0, third, 2.0 * third, 1.0]);
+    let strokes = |w: f64| ((1.0 - w) * 4.0 + 0.5).floor() as usize;
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let dirs = [[h, h], [h, -h], [1.0, 0.0], [0.0, 1.0]];
+    for (which, space, cfg) in [
+        ("dir", "screen", "hatch=on,bands=4"),
+        ("dir", "object", "hatch=on,bands=4,hatch-space=object"),
+        ("rgb", "screen", "hatch=on,bands=4"),
+    ] {
+        let s = setup(which);
+        let allow = allowances(&s, &unit_sphere_mesh());
+        let lit = s.colour(&vec![1.0; s.lights.len()], &[]);
+        let ink_c = lit.map(|c| c * 0.3);
+        for (mode, mc) in MODES {
+            for draw in DRAWS {
+                let config = if mc.is_empty() { cfg.to_string() } else { format!("{cfg},{mc}") };
+                let img = render("lights", N, N, Some(&config), &[("SCENE_LIGHTS", which), ("SCENE_DRAW", draw)]).image;
+                let name = format!("hatch_{which}_{space}_{mode}_{draw}");
+                let (mut considered, mut matched) = (0usize, 0usize);
+                let mut per_band = [(0usize, 0usize); 4]; // (ink, pixels)
+                let mut first = Vec::new();
+                for y in 0..N {
+                    for x in 0..N {
+                        let (u, v) = pixel_uv(x, y, N, N);
+                        let smp = sphere_sample_unit(u, v);
+                        let got = img.px(x, y);
+                        if smp.edge < 1.5 * 2.4 / N as f64 {
+                            continue;
+                        }
+                        let Some(surf) = smp.surf else {
+                            assert_eq!(got, [0, 0, 0, 0], "[{name}] background at ({x},{y})");
+                            continue;
+                        };
+                        let Some(a) = &allow[y * N + x] else { continue };
+                        // The best-lit light's band (the weights grow with t).
+                        let ts = s.terms(surf.p, surf.n);
+                        let near = ts.iter().zip(a).any(|(&t, &(lo, hi))| {
+                            let (lo, hi) = (lo.min(t) - EPS, hi.max(t) + EPS);
+                            ramp.starts.iter().any(|&b| b >= lo && b <= hi)
+                        });
+                        if near {
+                            continue;
+                        }
+                        let t = ts.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                        let band = ramp.band(t);
+                        let k = strokes(ramp.weights[band]);
+                        let near = |c: V3| (0..3).all(|i| (got[i] as f64 - c[i] * 255.0).abs() <= 1.5);
+                        let is_ink = near(ink_c);
+                        let is_paper = near(lit);
+                        let want_ink = if space == "screen" {
+                            let p = [(x as f64 + 0.5) / 6.0, (y as f64 + 0.5) / 6.0];
+                            let f: Vec<f64> =
+                                dirs[..k].iter().map(|d| (p[0] * d[0] + p[1] * d[1]).rem_euclid(1.0)).collect();
+                            if f.iter().any(|&f| !(1e-3..=1.0 - 1e-3).contains(&f) || (f - 0.3).abs() < 1e-3) {
+                                continue;
+                            }
+                            Some(f.iter().any(|&f| f < 0.3))
+                        } else {
+                            None
+                        };
+                        considered += 1;
+                        let ok = match want_ink {
+                            Some(true) => is_ink,
+                            Some(false) => is_paper,
+                            None => is_ink || is_paper,
+                        };
+                        if ok {
+                            matched += 1;
+                        } else if first.len() < 8 {
+                            first.push(format!("({x},{y}) t={t:.3} band {band} want ink {want_ink:?} got {got:?}"));
+                        }
+                        per_band[band].0 += usize::from(is_ink);
+                        per_band[band].1 += 1;
+                    }
+                }
+                let cover: Vec<f64> = per_band.iter().map(|&(i, n)| i as f64 / n.max(1) as f64).collect();
+                eprintln!("[{name}] considered {considered} matched {matched} ink cover per band {cover:.3?}");
+                for f in &first {
+                    eprintln!("[{name}]   {f}");
+                }
+                let keep = || {
+                    let p = artifact_dir().join(format!("tones_{name}.png"));
+                    img.save_png(&p);
+                    p.display().to_string()
+                };
+                assert!(considered > 15_000, "[{name}] {considered} pixels considered");
+                assert!(
+                    matched as f64 >= 0.995 * considered as f64,
+                    "[{name}] {matched} of {considered} (image {})",
+                    keep()
+                );
+                assert!(per_band.iter().all(|b| b.1 >= 100), "[{name}] a band is missing: {per_band:?}");
+                assert!(
+                    cover.windows(2).all(|c| c[0] > c[1]),
+                    "[{name}] ink not monotone: {cover:?} (image {})",
+                    keep()
+                );
+                assert_eq!(per_band[3].0, 0, "[{name}] ink in the lit band");
+            }
+        }
+    }
+    // Unlit geometry: as stock.
+    let stock = render("unlit", 64, 64, None, &[]).image;
+    let hatched = render("unlit", 64, 64, Some("hatch=on"), &[]).image;
+    assert_eq!(stock.data, hatched.data, "unlit geometry changed");
 }

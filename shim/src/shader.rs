@@ -49,11 +49,28 @@ pub struct RampGlsl {
     pub border: Option<(f32, Vec<(f32, f32)>)>,
     /// The weight of the first band.
     pub first: f32,
+    /// The tone map of the band colours (`celgl::tone`): the identity adds nothing.
+    pub tone: celgl::tone::ToneMap,
+    /// `rim=W`: the rim band where N.V < W, and its colour (None: the lit colour brightened).
+    pub rim: Option<(f32, Option<[u8; 3]>)>,
+    /// `tints=`: the ramp texture holds a weight per channel (rgb), the weight is a vec3.
+    pub tinted: bool,
+    /// `hatch=on`: Some(strokes in object space).
+    pub hatch: Option<bool>,
 }
 
 impl Default for RampGlsl {
     fn default() -> Self {
-        RampGlsl { weight_scale: 1.0, specular: None, border: None, first: 0.0 }
+        RampGlsl {
+            weight_scale: 1.0,
+            specular: None,
+            border: None,
+            first: 0.0,
+            tone: Default::default(),
+            rim: None,
+            tinted: false,
+            hatch: None,
+        }
     }
 }
 
@@ -67,6 +84,10 @@ impl RampGlsl {
             specular: ramp.specular(),
             border: (ramp.border() > 0.0).then(|| (ramp.border(), steps)),
             first: b[0].weight,
+            tone: ramp.tone(),
+            rim: ramp.rim(),
+            tinted: ramp.tinted(),
+            hatch: ramp.hatch(),
         }
     }
 
@@ -75,6 +96,11 @@ impl RampGlsl {
     /// hard; without, [`RampGlsl::weight`].
     fn weight_per_pixel(&self, t: &str) -> String {
         let Some((px, steps)) = &self.border else { return self.weight(t) };
+        if self.tinted {
+            // Computed borders carry no tint (the texture's rgb does): one weight for every
+            // channel.
+            return format!("vec3{}", RampGlsl { tinted: false, ..self.clone() }.weight_per_pixel(t));
+        }
         let mut e = format!("({:?}", self.first);
         for &(b, step) in steps {
             if b == celgl::ramp::NO_LIGHT_EDGE {
@@ -90,12 +116,22 @@ impl RampGlsl {
 
     /// The band weight at ramp coordinate of `t` (a GLSL float expression).
     fn weight(&self, t: &str) -> String {
-        self.scaled(format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).r"))
+        self.scaled(format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).{}", self.channels()))
     }
 
     /// As `weight`, in a vertex shader (the ramp's base level).
     fn weight_lod(&self, t: &str) -> String {
-        self.scaled(format!("texture1DLod(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y, 0.0).r"))
+        self.scaled(format!("texture1DLod(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y, 0.0).{}", self.channels()))
+    }
+
+    /// The ramp texture's channels that hold the weight: one, or one per colour channel
+    /// (`tints=`).
+    fn channels(&self) -> &'static str {
+        if self.tinted {
+            "rgb"
+        } else {
+            "r"
+        }
     }
 
     fn scaled(&self, lookup: String) -> String {
@@ -105,6 +141,91 @@ impl RampGlsl {
             format!("({lookup} * {:.1})", self.weight_scale)
         }
     }
+}
+
+/// The rim light's parts (`rim=W`): (vertex varying declaration, vertex statement, fragment
+/// statement) for a variant: N.V with N the unit normal (`dn`, -N on back faces) and V towards
+/// the eye, (0, 0, 1) under a parallel projection (the projection's last row (0, 0, 0, 1)) and
+/// from the point to the eye otherwise; per vertex N.V is interpolated, per pixel computed from
+/// the interpolated normal. Where N.V < W the colour before texturing is the rim colour: the
+/// one given, else `lit` brightened halfway to white. None without a rim.
+fn rim_parts(r: &RampGlsl, per_pixel: bool, lit: &str) -> Option<(String, String, String)> {
+    let (w, colour) = r.rim?;
+    let view = |p: &str| format!("(gl_ProjectionMatrix[2][3] == 0.0 ? vec3(0.0, 0.0, 1.0) : direction(-{p}).xyz)");
+    let colour = match colour {
+        Some(c) => {
+            let c = c.map(|x| x as f32 / 255.0);
+            format!("vec3({:?}, {:?}, {:?})", c[0], c[1], c[2])
+        }
+        None => format!("mix({lit}, vec3(1.0), 0.5)"),
+    };
+    let (decl, vs, nv) = if per_pixel {
+        (String::new(), String::new(), format!("(dn.w > 0.0 ? dot(back ? -dn.xyz : dn.xyz, {}) : 1.0)", view("v_eye")))
+    } else {
+        (
+            "varying float v_nv;\n".to_string(),
+            format!("    v_nv = dn.w > 0.0 ? dot(dn.xyz, {}) : 1.0;\n", view("eye3")),
+            "(back ? -v_nv : v_nv)".to_string(),
+        )
+    };
+    Some((decl, vs, format!("    if ({nv} < {w:?}) c.rgb = {colour};\n")))
+}
+
+/// Hatching's stroke spacing in window pixels (`hatch-space=screen`).
+pub const HATCH_SPACING_PX: f32 = 6.0;
+/// Hatching's stroke spacing in object units (`hatch-space=object`).
+pub const HATCH_SPACING_OBJECT: f32 = 0.06;
+/// The share of each stroke period that is ink.
+pub const HATCH_STROKE: f32 = 0.3;
+/// The ink's colour: this times the lit colour.
+pub const HATCH_INK: f32 = 0.3;
+
+/// Pencil-sketch hatching (`hatch=on`, after Lake et al. 2000's pencil sketch shading):
+/// (vertex varying declaration, vertex statement, fragment statement). The band weight w picks
+/// the stroke texture: k = floor(4 (1 - w) + 0.5) of four stroke directions (none in a fully
+/// lit band, all four where w = 0), each a set of parallel strokes HATCH_STROKE of a period
+/// wide, generated here (no texture files), in window pixels (gl_FragCoord, period
+/// HATCH_SPACING_PX) or in object space (planes through the object position, period
+/// HATCH_SPACING_OBJECT, so the strokes stay on the surface as it moves). Ink is HATCH_INK
+/// times the lit colour, the paper the lit colour. None without hatching.
+fn hatch_parts(r: &RampGlsl, w: &str, lit: &str) -> Option<(String, String, String)> {
+    let object = r.hatch?;
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let (decl, vs, p, dirs) = if object {
+        (
+            "varying vec3 v_obj;\n".to_string(),
+            "    v_obj = gl_Vertex.w != 0.0 ? gl_Vertex.xyz / gl_Vertex.w : gl_Vertex.xyz;\n".to_string(),
+            format!("v_obj / {HATCH_SPACING_OBJECT:?}"),
+            [
+                format!("vec3({h:?}, {h:?}, 0.0)"),
+                format!("vec3({h:?}, -{h:?}, 0.0)"),
+                format!("vec3(0.0, {h:?}, {h:?})"),
+                format!("vec3({h:?}, 0.0, -{h:?})"),
+            ],
+        )
+    } else {
+        (
+            String::new(),
+            String::new(),
+            format!("gl_FragCoord.xy / {HATCH_SPACING_PX:?}"),
+            [
+                format!("vec2({h:?}, {h:?})"),
+                format!("vec2({h:?}, -{h:?})"),
+                "vec2(1.0, 0.0)".to_string(),
+                "vec2(0.0, 1.0)".to_string(),
+            ],
+        )
+    };
+    let mut fs = format!(
+        "    {{ float hk = floor((1.0 - clamp({w}, 0.0, 1.0)) * 4.0 + 0.5);\n\
+         \x20     float ink = 0.0;\n"
+    );
+    for (j, d) in dirs.iter().enumerate() {
+        writeln!(fs, "      if (hk > {j}.5 && fract(dot({p}, {d})) < {HATCH_STROKE:?}) ink = 1.0;")
+            .expect("a String takes every write");
+    }
+    writeln!(fs, "      c.rgb = ink > 0.5 ? {lit} * {HATCH_INK:?} : {lit}; }}").expect("a String takes every write");
+    Some((decl, vs, fs))
 }
 
 /// The generic vertex attributes that carry the material to a `vertex_material` variant, per
@@ -233,11 +354,18 @@ impl Variant {
             Some(sp) => (sp.functions(key), Specular::vertex(key), String::new()),
             None => (String::new(), String::new(), String::new()),
         };
+        let (rim_decl, rim_vs, rim_fs) = rim_parts(r, self.per_pixel, "ci.rgb").unwrap_or_default();
+        varyings.push_str(&rim_decl);
+        let hatch_w = if r.tinted { "dot(w, vec3(1.0 / 3.0))" } else { "w" };
+        let (hatch_decl, hatch_vs, hatch_fs) = hatch_parts(r, hatch_w, "ci.rgb").unwrap_or_default();
+        varyings.push_str(&hatch_decl);
+        let rim_vs = format!("{rim_vs}{hatch_vs}");
+        let rim_fs = format!("{hatch_fs}{rim_fs}");
         let vs = vertex_shader(
             &format!("{attributes}{varyings}{DIRECTION}{terms}{spec_vs_fns}"),
             &format!("{tex}{fog_vs}"),
             &format!(
-                "{normal}{per_vertex_terms}{colours}{spec_vs}{}",
+                "{normal}{per_vertex_terms}{colours}{spec_vs}{rim_vs}{}",
                 if lean { "" } else { "    gl_FrontColor = v_ci;\n" }
             ),
         );
@@ -282,15 +410,17 @@ impl Variant {
             Some(sp) => sp.fragment(key, false, |_| String::new()),
             None => String::new(),
         };
+        let tone = r.tone.glsl("cs.rgb", "ci.rgb");
+        let wty = if r.tinted { "vec3" } else { "float" };
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {t}\
-             \x20   float w = {weight};\n\
-             {fs_colours}{pick}{spec_fs}\
+             \x20   {wty} w = {weight};\n\
+             {fs_colours}{pick}{tone}{spec_fs}\
              \x20   vec4 c = vec4({mixed}, ci.a);\n\
-             {texturing}{fog_fs}\
+             {rim_fs}{texturing}{fog_fs}\
              \x20   gl_FragColor = c;\n\
              }}\n"
         );
@@ -669,6 +799,17 @@ impl Variant {
         } else {
             String::new()
         };
+        let rim = rim_parts(r, self.per_pixel, "rl");
+        if let Some((decl, vs, _)) = &rim {
+            varyings.push_str(decl);
+            vs_body.push_str(vs);
+        }
+        // Hatching: the strokes of the best-lit light's weight, over the all-lit colour.
+        let hatch = hatch_parts(r, "hw", "rl");
+        if let Some((decl, vs, _)) = &hatch {
+            varyings.push_str(decl);
+            vs_body.push_str(vs);
+        }
         let vs = vertex_shader(
             &format!("{attributes}{varyings}{DIRECTION}{vs_factors}"),
             &format!("{tex}{fog_vs}"),
@@ -695,27 +836,82 @@ impl Variant {
             }
         }
         fs_body.push_str("    vec3 amb = vec3(0.0);\n    vec3 dif = vec3(0.0);\n");
+        let toned = !r.tone.is_identity();
+        let lit_all = rim.is_some() || hatch.is_some();
+        let dall = toned || lit_all;
+        if dall {
+            fs_body.push_str("    vec3 dall = vec3(0.0);\n");
+        }
+        if hatch.is_some() {
+            fs_body.push_str("    float hw = 0.0;\n");
+        }
         for &(i, kind) in &lights {
             let f = if positional(kind) { format!("f{i} * ") } else { String::new() };
+            if dall {
+                writeln!(fs_body, "    dall += {f}gl_LightSource[{i}].diffuse.rgb;").expect(w);
+            }
             if self.per_pixel {
                 writeln!(fs_body, "    amb += {f}gl_LightSource[{i}].ambient.rgb;").expect(w);
             }
             let wt = if self.per_pixel { r.weight_per_pixel(&format!("t{i}")) } else { r.weight(&format!("t{i}")) };
             writeln!(fs_body, "    dif += {f}{wt} * gl_LightSource[{i}].diffuse.rgb;").expect(w);
+            if hatch.is_some() {
+                let scalar = if r.tinted { format!("dot({wt}, vec3(1.0 / 3.0))") } else { wt.clone() };
+                writeln!(fs_body, "    hw = max(hw, {scalar});").expect(w);
+            }
         }
         let pick = |v: &str| if two { format!("(back ? {v}1 : {v}0)") } else { format!("{v}0") };
         let mut am_part = if self.per_pixel { format!(" + amb * {}", pick("v_am")) } else { String::new() };
+        if lit_all {
+            // The colour with every light's weight 1 (the rim's default, brightened; the
+            // hatching's paper).
+            writeln!(
+                fs_body,
+                "    vec3 rl = clamp({}.rgb{am_part} + dall * {}, 0.0, 1.0);",
+                pick("v_base"),
+                pick("v_dm")
+            )
+            .expect(w);
+        }
+        if toned {
+            // The tone map between the colour with every weight 0 and with every weight 1;
+            // the specular highlight adds after it.
+            let (base, dm) = (pick("v_base"), pick("v_dm"));
+            writeln!(
+                fs_body,
+                "    vec3 tb = {base}.rgb{am_part};\n    vec3 tc = clamp(tb + dif * {dm}, 0.0, 1.0);\n    vec3 tcs = clamp(tb, 0.0, 1.0);\n    vec3 tci = clamp(tb + dall * {dm}, 0.0, 1.0);\n{}",
+                r.tone.glsl_between("tc", "tcs", "tci")
+            )
+            .expect(w);
+            if lit_all {
+                fs_body.push_str("    rl = tci;\n");
+            }
+            // The colour is then tc (plus specular): written as a base of tc and no diffuse.
+            am_part = String::new();
+        }
         if let Some(sp) = &spec {
             fs_body.push_str(&sp.fragment(key, self.per_pixel, |i| factor(key, i)));
             am_part.push_str(" + spec");
         }
-        writeln!(
+        if toned {
+            writeln!(
+                fs_body,
+                "    vec4 base = {};\n    vec4 c = vec4(clamp(tc{am_part}, 0.0, 1.0), clamp(base.a, 0.0, 1.0));",
+                pick("v_base")
+            )
+            .expect(w);
+        } else {
+            writeln!(
             fs_body,
             "    vec4 base = {};\n    vec4 c = vec4(clamp(base.rgb{am_part} + dif * {}, 0.0, 1.0), clamp(base.a, 0.0, 1.0));",
             pick("v_base"),
             pick("v_dm")
         )
         .expect(w);
+        }
+        for (_, _, fs) in [&hatch, &rim].into_iter().flatten() {
+            fs_body.push_str(fs);
+        }
         let (samplers, texturing) = texturing(key);
         let spec_fns = match &spec {
             Some(sp) if self.per_pixel => sp.functions(key),
@@ -1343,5 +1539,37 @@ mod tests {
         let mut pos = st.clone();
         pos.light(e::LIGHT0, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
         assert!(v(&pos, false, false).sources().0.contains("v_cs ="));
+    }
+
+    #[test]
+    fn tone_maps_rims_hatching_and_tints_add_to_the_sources_only_when_set() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let one =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        st.set_enabled(e::LIGHT0 + 1, true);
+        let two = Variant { key: ShadingKey::of(&st), ..one };
+        let of = |list: &str| {
+            let (s, errors) = celgl::settings::Settings::load(Some(list.as_bytes()), None);
+            assert!(errors.is_empty(), "{errors:?}");
+            RampGlsl::of(&celgl::ramp::Ramp::from_settings(&s))
+        };
+        for v in [one, two, Variant { per_pixel: true, ..one }, Variant { per_pixel: true, ..two }] {
+            let plain = v.sources_for(&of(""));
+            assert_eq!(plain, v.sources(), "the defaults add nothing");
+            let (_, fs) = v.sources_for(&of("shadow=darker:0.4,style=gooch"));
+            assert!(fs.contains("* 0.4)") && fs.contains("vec3(0.0, 0.0, 0.4) + gd * 0.2"), "{fs}");
+            let (vs, fs) = v.sources_for(&of("rim=0.3"));
+            assert!(fs.contains("< 0.3) c.rgb = mix("), "{fs}");
+            assert_eq!(vs.contains("v_nv ="), !v.per_pixel, "N.V per vertex, interpolated");
+            let (vs, fs) = v.sources_for(&of("hatch=on,hatch-space=object"));
+            assert!(vs.contains("v_obj =") && fs.contains("fract(dot(v_obj / 0.06"), "{fs}");
+            assert!(v.sources_for(&of("hatch=on")).1.contains("gl_FragCoord.xy / 6.0"));
+            let (_, fs) = v.sources_for(&of("tints=ffffff:ff8000"));
+            assert!(fs.contains("u_ramp_map.y).rgb"), "a weight per channel: {fs}");
+        }
     }
 }

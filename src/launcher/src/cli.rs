@@ -198,6 +198,9 @@ pub struct DemoArgs {
     /// Width and height of each scene, 16..2048
     #[arg(long, value_name = "N", default_value_t = 256, value_parser = clap::value_parser!(u32).range(16..=2048))]
     pub size: u32,
+    /// The style gallery instead: the test sphere in every style, one image
+    #[arg(long)]
+    pub styles: bool,
     #[command(flatten)]
     pub sets: Sets,
 }
@@ -213,6 +216,12 @@ pub struct BenchArgs {
     /// With --accuracy: exit 1 when a mode misses its floor
     #[arg(long)]
     pub check: bool,
+    /// Only the style table (each style's cost against stock lighting)
+    #[arg(long)]
+    pub styles: bool,
+    /// Only the style rows whose label contains this (repeatable; e.g. --style gooch)
+    #[arg(long = "style", value_name = "LABEL")]
+    pub style: Vec<String>,
     /// Where bench.md, bench.svg and accuracy.png go
     #[arg(long, value_name = "DIR", default_value = "bench-results")]
     pub out_dir: PathBuf,
