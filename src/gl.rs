@@ -15,6 +15,8 @@ pub const LINE_MODE: GLenum = LINE;
 // Maximum depths the specification requires at least; Mesa's limits are used. (These names
 // are not generated: the glGet enums of the same names are `prefixed::GL_MAX_LIGHTS` etc.)
 pub const MAX_LIGHTS: usize = 8;
+/// The clip planes the model follows (GL_CLIP_PLANE0 + i; GL asks for at least 6, Mesa has 8).
+pub const CLIP_PLANES: u32 = 8;
 pub const MAX_TEXTURE_UNITS: usize = 32;
 pub const MAX_MODELVIEW_STACK_DEPTH: usize = 32;
 pub const MAX_PROJECTION_STACK_DEPTH: usize = 32;

@@ -66,6 +66,9 @@ pub fn is_enabled(st: &GlState, cap: GLenum) -> Option<bool> {
         }
         gl::NORMALIZE => st.transform.normalize,
         gl::RESCALE_NORMAL => st.transform.rescale_normal,
+        c if (gl::CLIP_PLANE0..gl::CLIP_PLANE0 + gl::CLIP_PLANES).contains(&c) => {
+            st.transform.clip_planes & (1 << (c - gl::CLIP_PLANE0)) != 0
+        }
         gl::COLOR_MATERIAL => st.lighting.color_material,
         gl::CULL_FACE => st.cull_face,
         gl::DEPTH_TEST => st.depth_test,

@@ -322,6 +322,9 @@ pub struct ShadingKey {
     pub two_side: bool,
     /// Fog, when enabled.
     pub fog: Option<Fog>,
+    /// A user clip plane is enabled: the program writes gl_ClipVertex (GLSL 1.20 clips
+    /// against the planes only through it; one more vertex output, so only then).
+    pub clip: bool,
 }
 
 impl ShadingKey {
@@ -371,6 +374,7 @@ impl ShadingKey {
             },
             units: std::array::from_fn(|i| unit_key(&st.units[i])),
             two_side: l.model.two_side,
+            clip: st.transform.clip_planes != 0,
             fog: st.fog.then_some(Fog {
                 mode: match st.fog_mode {
                     gl::LINEAR => FogMode::Linear,
@@ -489,6 +493,28 @@ mod tests {
         assert_eq!(ShadingKey::of(&st).lights[0], LightKind::Spot);
         st.light(gl::LIGHT0, gl::POSITION, &[1.0, 2.0, 3.0, 0.0]);
         assert_eq!(ShadingKey::of(&st).lights[0], LightKind::DirectionalSpot, "GL cones directional lights too");
+    }
+
+    #[test]
+    fn a_clip_plane_enable_is_in_the_key_through_the_attribute_stack() {
+        let mut st = lit();
+        assert!(!ShadingKey::of(&st).clip);
+        st.set_enabled(gl::CLIP_PLANE0 + 3, true);
+        assert!(ShadingKey::of(&st).clip);
+        st.push_attrib(gl::TRANSFORM_BIT);
+        st.set_enabled(gl::CLIP_PLANE0 + 3, false);
+        assert!(!ShadingKey::of(&st).clip);
+        st.pop_attrib();
+        assert!(ShadingKey::of(&st).clip, "glPopAttrib(GL_TRANSFORM_BIT) restores the enable");
+        st.push_attrib(gl::ENABLE_BIT);
+        st.set_enabled(gl::CLIP_PLANE0 + 3, false);
+        st.pop_attrib();
+        assert!(ShadingKey::of(&st).clip, "and so does GL_ENABLE_BIT");
+        st.push_attrib(gl::LIGHTING_BIT);
+        st.set_enabled(gl::CLIP_PLANE0 + 3, false);
+        st.pop_attrib();
+        assert!(!ShadingKey::of(&st).clip, "the lighting group holds no clip enables");
+        assert_eq!(crate::query::is_enabled(&st, gl::CLIP_PLANE0 + 3), Some(false));
     }
 
     #[test]

@@ -152,6 +152,9 @@ pub struct Transform {
     pub matrix_mode: GLenum,
     pub normalize: bool,
     pub rescale_normal: bool,
+    /// The enabled user clip planes, bit i for GL_CLIP_PLANE0 + i (in the transform and
+    /// enable groups).
+    pub clip_planes: u32,
 }
 
 /// A matrix stack with the specification's depth limit. Overflow and underflow are GL errors
@@ -273,7 +276,12 @@ impl Default for GlState {
     fn default() -> Self {
         GlState {
             lighting: Lighting::default(),
-            transform: Transform { matrix_mode: gl::MODELVIEW, normalize: false, rescale_normal: false },
+            transform: Transform {
+                matrix_mode: gl::MODELVIEW,
+                normalize: false,
+                rescale_normal: false,
+                clip_planes: 0,
+            },
             modelview: MatrixStack::new(gl::MAX_MODELVIEW_STACK_DEPTH),
             projection: MatrixStack::new(gl::MAX_PROJECTION_STACK_DEPTH),
             color_matrix: MatrixStack::new(gl::MAX_COLOR_STACK_DEPTH),
@@ -342,6 +350,11 @@ impl GlState {
             }
             gl::NORMALIZE => self.transform.normalize = on,
             gl::RESCALE_NORMAL => self.transform.rescale_normal = on,
+            c if (gl::CLIP_PLANE0..gl::CLIP_PLANE0 + gl::CLIP_PLANES).contains(&c) => {
+                let bit = 1 << (c - gl::CLIP_PLANE0);
+                self.transform.clip_planes =
+                    if on { self.transform.clip_planes | bit } else { self.transform.clip_planes & !bit };
+            }
             gl::COLOR_MATERIAL => {
                 self.lighting.color_material = on;
                 if on {
@@ -592,6 +605,7 @@ impl GlState {
         if m & (gl::ENABLE_BIT | gl::TRANSFORM_BIT) != 0 {
             self.transform.normalize = s.transform.normalize;
             self.transform.rescale_normal = s.transform.rescale_normal;
+            self.transform.clip_planes = s.transform.clip_planes;
         }
         if m & gl::TRANSFORM_BIT != 0 {
             self.transform.matrix_mode = s.transform.matrix_mode;

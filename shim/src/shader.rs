@@ -368,6 +368,7 @@ impl Variant {
                 "{normal}{per_vertex_terms}{colours}{spec_vs}{rim_vs}{}",
                 if lean { "" } else { "    gl_FrontColor = v_ci;\n" }
             ),
+            key.clip,
         );
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
@@ -445,17 +446,20 @@ fn normal_treatment(mode: NormalMode) -> &'static str {
 /// A vertex shader of the toon program: the declarations, then in main the eye-space position,
 /// the clip position, `coords` (texture coordinates and fog), the eye-space point `eye3` and
 /// normal `n`, then `body`.
-fn vertex_shader(decls: &str, coords: &str, body: &str) -> String {
+/// gl_ClipVertex is written only with `clip` (a user clip plane is on: GLSL 1.20 clips
+/// against them through it alone; on llvmpipe the extra vertex output costs every vertex).
+fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool) -> String {
     format!(
         "#version 120\n{decls}void main() {{\n\
          \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
          \x20   gl_Position = ftransform();\n\
-         \x20   gl_ClipVertex = eye;\n\
+         {}\
          {coords}\
          \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
          \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
          {body}\
-         }}\n"
+         }}\n",
+        if clip { "    gl_ClipVertex = eye;\n" } else { "" }
     )
 }
 
@@ -689,6 +693,7 @@ impl Variant {
             &format!("uniform sampler1D u_ramp;\nuniform vec2 u_ramp_map;\n{attributes}{DIRECTION}{factors}"),
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{body}"),
+            key.clip,
         );
         let (samplers, texturing) = texturing(key);
         let fs = format!(
@@ -814,6 +819,7 @@ impl Variant {
             &format!("{attributes}{varyings}{DIRECTION}{vs_factors}"),
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{vs_body}    gl_FrontColor = vec4(clamp(v_base0.rgb, 0.0, 1.0), v_base0.a);\n"),
+            key.clip,
         );
         // Fragment: t_i, f_i (per pixel: evaluated here), then the sum over the lights.
         let back = if two { "!gl_FrontFacing" } else { "false" };
@@ -1527,6 +1533,10 @@ mod tests {
             specular: None,
         };
         let (vs, fs) = v(&st, false, false).sources();
+        assert!(!vs.contains("gl_ClipVertex"), "no clip plane, no clip vertex:\n{vs}");
+        let mut clip = st.clone();
+        clip.set_enabled(e::CLIP_PLANE0, true);
+        assert!(v(&clip, false, false).sources().0.contains("gl_ClipVertex = eye;"));
         assert!(!vs.contains("v_cs") && !vs.contains("gl_FrontColor"), "lean vertex shader:\n{vs}");
         assert!(fs.contains("gl_FrontLightProduct[0].diffuse"), "colours per fragment:\n{fs}");
         // Flat: the colours in the flat colour varyings, as before.

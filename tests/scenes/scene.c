@@ -1542,6 +1542,8 @@ static unsigned char *g_buf_b;
  *         diffuse (0.9,0.9,0.6,1); LIGHT1 directional from -x (-1,0,0,0), ambient 0, diffuse
  *         (0,0.5,0,1).
  * SCENE_DRAW: immediate (default), list (compiled, then called) or arrays (glDrawArrays).
+ * SCENE_CLIP=1: user clip plane 0 keeps x >= 0.1 (equation (1, 0, 0, -0.1) given under the
+ * identity modelview), enabled for the draw (tests/clip_planes.rs).
  * SCENE_TONE=black: every ambient 0 (light model and lights), so the seed's shadow is black;
  * SCENE_TONE=white: light 0's diffuse (3,3,3,1) and the material's ambient (0.5,0.25,0.25,1),
  * so the lit colour saturates to white (tests/tones.rs's tone maps).
@@ -1616,6 +1618,11 @@ static void scene_lights(void)
     mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 1, 1, 1, 1.0f);
     mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0, 0, 0, 1.0f);
     mat4(GL_FRONT_AND_BACK, GL_EMISSION, 0, 0, 0, 1.0f);
+    if (getenv("SCENE_CLIP")) {
+        GLdouble eq[4] = {1, 0, 0, -0.1};
+        glClipPlane(GL_CLIP_PLANE0, eq);
+        glEnable(GL_CLIP_PLANE0);
+    }
     const char *tone = getenv("SCENE_TONE");
     if (tone && !strcmp(tone, "black")) {
         GLfloat zero[4] = {0, 0, 0, 1.0f};
