@@ -31,8 +31,9 @@ pub const MAX_TILT_DEG: f64 = 85.0;
 /// The screen outline state of a context.
 #[derive(Default)]
 pub struct ScreenInk {
-    /// The edge program for (width, colour), built on first use: None inside when it failed.
-    program: Option<(ProgramKey, Option<Program>)>,
+    /// The edge programs for (width, colour), with the lit depth and with all of it lit
+    /// (indexed by `all_lit`), built on first use: None inside when it failed.
+    program: [Option<(ProgramKey, Option<Program>)>; 2],
     /// Lit filled polygons were drawn since the last copy of the lit depth.
     lit_since: bool,
     /// The lit depth was copied this frame, over this viewport (texture 1 holds it).
@@ -51,7 +52,8 @@ struct Program {
     id: u32,
     texel: i32,
     origin: i32,
-    proj: i32,
+    lin: i32,
+    wc: i32,
     slope: i32,
     quantum: i32,
 }
@@ -60,54 +62,61 @@ struct Program {
 const VERTEX: &str = "#version 120\nvoid main() {\n    gl_Position = gl_Vertex;\n}\n";
 
 /// The edge program's fragment shader for an outline `n` pixels wide in colour `rgb`. The
-/// depth w in [0, 1] is linearised with the projection P (column-major, `u_proj` = P22, P32,
-/// P23, P33) to the eye distance d = (P32 - z P33) / (P22 - z P23), z = 2w - 1 (exact for
-/// glOrtho and glFrustum alike, depth range [0, 1]); a pixel of the surface at distance d
-/// covers 2 w_c / (P11 H) eye units (w_c = P33 - P23 d, H the viewport height), so a surface
-/// tilted by at most [`MAX_TILT_DEG`] changes d by at most k w_c `u_slope` over k pixels,
-/// `u_slope` = 2 tan(MAX_TILT_DEG) / (|P11| H). Two depth quanta (`u_quantum`) are added so the
-/// depth buffer's rounding never makes an edge.
-pub fn fragment_source(n: u32, rgb: [u8; 3]) -> String {
+/// depth w in [0, 1] is linearised with the projection P (column-major) to the eye distance
+/// d = (P32 - z P33) / (P22 - z P23), z = 2w - 1 (exact for glOrtho and glFrustum alike,
+/// depth range [0, 1]), written (A + B w) / (C + D w) with `u_lin` = (P32 + P33, -2 P33,
+/// P22 + P23, -2 P23). A pixel of the surface at distance d covers 2 w_c / (|P11| H) eye units
+/// (w_c = P33 - P23 d, `u_wc` = (P33, -P23), H the viewport height), so a surface tilted by at
+/// most [`MAX_TILT_DEG`] changes d by at most k w_c `u_slope` over k pixels, `u_slope` =
+/// 2 tan(MAX_TILT_DEG) / (|P11| H). Two depth quanta at x (`u_quantum`; at least those at the
+/// nearer q) are taken off x's distance so the depth buffer's rounding never makes an edge.
+/// The offsets within `n` are unrolled. `all_lit`: the whole depth buffer is lit geometry's
+/// (no `u_lit` to compare with).
+pub fn fragment_source(n: u32, rgb: [u8; 3], all_lit: bool) -> String {
     let c = rgb.map(|x| x as f32 / 255.0);
     let n = n.max(1) as i32;
+    let mut taps = String::new();
+    for j in -n..=n {
+        for i in -n..=n {
+            let r2 = i * i + j * j;
+            if r2 == 0 || r2 > n * n {
+                continue;
+            }
+            let k = (r2 as f64).sqrt();
+            let lit = if all_lit { String::new() } else { " * float(dq == texture2D(u_lit, q).r)".to_string() };
+            taps.push_str(&format!(
+                "    q = c + vec2({:.1}, {:.1}) * u_texel;\n    dq = texture2D(u_depth, q).r;\n    eq = eye(dq);\n    \
+                 ink = max(ink, step(eq + {k:?} * u_slope * abs(u_wc.x + u_wc.y * eq), lim){lit});\n",
+                i as f64, j as f64
+            ));
+        }
+    }
     format!(
         "#version 120
 uniform sampler2D u_depth;
 uniform sampler2D u_lit;
 uniform vec2 u_texel;
 uniform vec2 u_origin;
-uniform vec4 u_proj;
+uniform vec4 u_lin;
+uniform vec2 u_wc;
 uniform float u_slope;
 uniform float u_quantum;
 float eye(float w) {{
-    float z = 2.0 * w - 1.0;
-    return (u_proj.y - z * u_proj.w) / (u_proj.x - z * u_proj.z);
+    return (u_lin.x + u_lin.y * w) / (u_lin.z + u_lin.w * w);
 }}
 void main() {{
     vec2 c = (gl_FragCoord.xy - u_origin) * u_texel;
-    float ex = eye(texture2D(u_depth, c).r);
-    bool ink = false;
-    for (int j = -{n}; j <= {n}; j++) {{
-        for (int i = -{n}; i <= {n}; i++) {{
-            int r2 = i * i + j * j;
-            if (r2 == 0 || r2 > {n2}) continue;
-            vec2 q = c + vec2(float(i), float(j)) * u_texel;
-            float dq = texture2D(u_depth, q).r;
-            if (dq >= 1.0 || dq != texture2D(u_lit, q).r) continue;
-            float eq = eye(dq);
-            float wc = abs(u_proj.w - u_proj.z * eq);
-            float t = sqrt(float(r2)) * wc * u_slope + abs(eye(min(dq + u_quantum, 1.0)) - eq);
-            if (ex - eq > t) ink = true;
-        }}
-    }}
-    if (!ink) discard;
+    float wx = texture2D(u_depth, c).r;
+    float ex = eye(wx);
+    float lim = ex - abs(eye(min(wx + u_quantum, 1.0)) - ex);
+    float ink = 0.0;
+    vec2 q;
+    float dq, eq;
+{taps}    if (ink == 0.0) discard;
     gl_FragColor = vec4({:?}, {:?}, {:?}, 1.0);
 }}
 ",
-        c[0],
-        c[1],
-        c[2],
-        n2 = n * n
+        c[0], c[1], c[2]
     )
 }
 
@@ -218,8 +227,11 @@ impl Draw {
         if !self.screen_ready() {
             return;
         }
-        let Some(prog) = self.screen_program() else { return };
         let vp = viewport();
+        // The lit depth: the copy taken when lighting went off, if no lit drawing came after
+        // it; else everything in the depth buffer is lit.
+        let all_lit = lit || snapped != Some(vp);
+        let Some(prog) = self.screen_program(all_lit) else { return };
         if vp[2] <= 0 || vp[3] <= 0 {
             return;
         }
@@ -231,13 +243,12 @@ impl Draw {
         call!(glGetIntegerv(e::CURRENT_PROGRAM, &mut program));
         call!(glPushAttrib(e::ALL_ATTRIB_BITS));
         if self.copy_depth(0, vp) {
-            // The lit depth: the copy taken when lighting went off, if no lit drawing came
-            // after it; else everything in the depth buffer is lit.
-            let lit_unit = if !lit && snapped == Some(vp) { 1 } else { 0 };
-            let tex = self.gpu.as_ref().map_or([0; 2], |g| [g.screen_tex[0].0, g.screen_tex[lit_unit].0]);
-            call!(glActiveTexture(e::TEXTURE1));
-            call!(glBindTexture(e::TEXTURE_2D, tex[1]));
-            call!(glActiveTexture(e::TEXTURE0));
+            let tex = self.gpu.as_ref().map_or([0; 2], |g| [g.screen_tex[0].0, g.screen_tex[1].0]);
+            if !all_lit {
+                call!(glActiveTexture(e::TEXTURE1));
+                call!(glBindTexture(e::TEXTURE_2D, tex[1]));
+                call!(glActiveTexture(e::TEXTURE0));
+            }
             call!(glBindTexture(e::TEXTURE_2D, tex[0]));
             draw_quad(&prog, proj, vp, self.screen.depth_bits.unwrap_or(24));
         }
@@ -246,9 +257,10 @@ impl Draw {
     }
 
     /// The edge program of the current width and colour, built on first use.
-    fn screen_program(&mut self) -> Option<Program> {
+    fn screen_program(&mut self, all_lit: bool) -> Option<Program> {
         let key = (self.outline.0, self.outline.1);
-        if let Some((k, p)) = self.screen.program {
+        let slot = all_lit as usize;
+        if let Some((k, p)) = self.screen.program[slot] {
             if k == key {
                 return p;
             }
@@ -257,7 +269,7 @@ impl Draw {
             }
         }
         let g = self.gpu.as_ref()?;
-        let fs = fragment_source(key.0, key.1);
+        let fs = fragment_source(key.0, key.1, all_lit);
         let p = match crate::shader::build_from(g.glow(), VERTEX, &fs) {
             Ok(p) => {
                 let id = p.0.get();
@@ -273,7 +285,8 @@ impl Draw {
                     id,
                     texel: loc(c"u_texel"),
                     origin: loc(c"u_origin"),
-                    proj: loc(c"u_proj"),
+                    lin: loc(c"u_lin"),
+                    wc: loc(c"u_wc"),
                     slope: loc(c"u_slope"),
                     quantum: loc(c"u_quantum"),
                 };
@@ -290,7 +303,7 @@ impl Draw {
                 None
             }
         };
-        self.screen.program = Some((key, p));
+        self.screen.program[slot] = Some((key, p));
         p
     }
 
@@ -358,7 +371,9 @@ fn draw_quad(p: &Program, proj: Mat4, vp: [i32; 4], depth_bits: i32) {
     let (c2, c3) = (proj.col(2), proj.col(3));
     call!(glUniform2f(p.texel, 1.0 / vp[2] as f32, 1.0 / vp[3] as f32));
     call!(glUniform2f(p.origin, vp[0] as f32, vp[1] as f32));
-    call!(glUniform4f(p.proj, c2.z, c3.z, c2.w, c3.w));
+    let (p22, p32, p23, p33) = (c2.z, c3.z, c2.w, c3.w);
+    call!(glUniform4f(p.lin, p32 + p33, -2.0 * p33, p22 + p23, -2.0 * p23));
+    call!(glUniform2f(p.wc, p33, -p23));
     let slope = 2.0 * MAX_TILT_DEG.to_radians().tan() / (proj.col(1).y.abs() as f64 * vp[3] as f64);
     call!(glUniform1f(p.slope, slope as f32));
     call!(glUniform1f(p.quantum, 2.0 / (1u64 << depth_bits.clamp(8, 32)) as f32));
@@ -375,9 +390,15 @@ mod tests {
 
     #[test]
     fn the_edge_shader_bakes_width_and_colour() {
-        let s = fragment_source(3, [255, 0, 0]);
-        assert!(s.contains("for (int j = -3; j <= 3; j++)") && s.contains("r2 > 9"), "{s}");
+        let s = fragment_source(3, [255, 0, 0], true);
+        // The offsets within 3 pixels: 28 of them, (3, 0) and (2, 2) (length sqrt 8) in,
+        // (3, 1) (sqrt 10) out; no lit comparison when all is lit.
+        assert_eq!(s.matches("texture2D(u_depth, q)").count(), 28, "{s}");
+        assert!(s.contains("vec2(3.0, 0.0)") && s.contains("vec2(2.0, 2.0)") && !s.contains("vec2(3.0, 1.0)"));
+        assert!(s.contains("2.8284271247461903 * u_slope") && !s.contains("== texture2D(u_lit"), "{s}");
         assert!(s.contains("vec4(1.0, 0.0, 0.0, 1.0)"), "{s}");
+        let s = fragment_source(2, [0, 0, 0], false);
+        assert_eq!(s.matches("dq == texture2D(u_lit, q).r").count(), 12, "{s}");
         assert!((MAX_TILT_DEG.to_radians().tan() - 11.430052).abs() < 1e-5);
     }
 }
