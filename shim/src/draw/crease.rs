@@ -225,6 +225,7 @@ impl Draw {
     }
 
     /// A vertex while a list compiles (the caller forwards it).
+    #[inline]
     pub(super) fn crease_vertex(&mut self, v: [f32; 4]) {
         if let Some((_, verts)) = self.crease_rec.as_mut().and_then(|r| r.cur.as_mut()) {
             if verts.len() < MAX_LIST_VERTICES {
@@ -234,6 +235,7 @@ impl Draw {
     }
 
     /// glEnd while a list compiles.
+    #[inline]
     pub(super) fn crease_end(&mut self) {
         if let Some(r) = self.crease_rec.as_mut() {
             if let Some((mode, verts)) = r.cur.take() {
@@ -245,7 +247,11 @@ impl Draw {
     }
 
     /// An op recorded into the list being compiled: a matrix or list call ends the run.
+    #[inline]
     pub fn crease_recorded(&mut self, op: &StateOp) {
+        if self.crease_rec.is_none() {
+            return;
+        }
         let degrees = self.crease_deg.unwrap_or(180.0);
         if let Some(r) = self.crease_rec.as_mut().filter(|_| breaks_run(op)) {
             r.close_run(degrees);
@@ -266,6 +272,7 @@ impl Draw {
     }
 
     /// Whether the vertices of a list being compiled are wanted.
+    #[inline]
     pub(super) fn crease_takes_vertices(&self) -> bool {
         self.crease_rec.as_ref().is_some_and(|r| r.cur.is_some())
     }

@@ -158,6 +158,7 @@ fn attrib_room() -> bool {
 
 impl Draw {
     /// Whether screen outlines are on.
+    #[inline]
     fn screen_on(&self) -> bool {
         self.outline.0 > 0
             && self.outline.2 == OutlineMethod::Screen
@@ -166,6 +167,7 @@ impl Draw {
 
     /// A lit draw with state `st`: noted for the swap when it is filled polygons under the
     /// depth test (`celgl::plan::screen_ink_applies`).
+    #[inline]
     pub(super) fn screen_note(&mut self, st: &GlState, kind: celgl::plan::DrawKind) {
         if self.screen_on() && celgl::plan::screen_ink_applies(st, kind) {
             self.screen.lit_since = true;
