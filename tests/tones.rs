@@ -1040,3 +1040,39 @@ fn hatching_puts_more_ink_in_darker_bands() {
     let hatched = render("unlit", 64, 64, Some("hatch=on"), &[]).image;
     assert_eq!(stock.data, hatched.data, "unlit geometry changed");
 }
+
+/// The tone maps and tints on the two-sided bowl (the back face's own material and -n) and
+/// under the checker texture (GL_MODULATE after the band colour), in every mode.
+#[test]
+fn tone_maps_and_tints_two_sided_and_textured() {
+    let mut gooch = setup("dir");
+    gooch.tone = Some(ToneModel { darker: None, gooch: true });
+    let third = 1.0 / 3.0;
+    let shadow = with_tone(setup("dir"), "black", ToneModel { darker: Some(0.4), gooch: false });
+    let tints = [[255, 255, 255], [128, 255, 128], [255, 192, 128]];
+    for (s, style, ramp, tone) in [
+        (&gooch, "style=gooch", RampModel::new(&[-0.5, 0.0, 0.5], &[0.0, third, 2.0 * third, 1.0]), None),
+        (&shadow, "shadow=darker:0.4,threshold=0.1", RampModel::new(&[0.1], &[0.0, 1.0]), Some("black")),
+        (
+            &setup("dir"),
+            "bands=3,thresholds=-0.6:0.1,tints=ffffff:80ff80:ffc080",
+            RampModel::new(&[-0.6, 0.1], &[0.0, 0.5, 1.0]).tinted(&tints),
+            None,
+        ),
+    ] {
+        for (mode, config) in MODES {
+            for (form, var) in [(Form::TwoSided, "SCENE_TWO_SIDED"), (Form::Textured, "SCENE_TEX")] {
+                for draw in ["immediate", "list"] {
+                    let cfg = if config.is_empty() { style.to_string() } else { format!("{style},{config}") };
+                    let mut env = vec![("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", draw), (var, "1")];
+                    if let Some(t) = tone {
+                        env.push(("SCENE_TONE", t));
+                    }
+                    let img = render("lights", N, N, Some(&cfg), &env).image;
+                    let name = format!("{}_{var}_{mode}_{draw}", style.replace([',', '=', ':'], "_"));
+                    assert_passes(&name, &img, &check_form(&img, s, &ramp, form));
+                }
+            }
+        }
+    }
+}
