@@ -9,9 +9,9 @@ use super::program::Bench;
 use std::fmt::Write as _;
 use std::time::Instant;
 
-/// The style rows: a label and the settings that make the style. More rows are one more
-/// line each; the outline methods and creases of other work go here as they land, e.g.
-/// `("outline=2 screen", "outline=2,outline-method=screen")` and `("crease=60", "crease=60")`.
+/// The style rows: a label and the settings that make the style; more rows are one more line
+/// each. bench.c is an OSMesa program (no swaps), so screen outlines are asked at glFinish,
+/// which it calls once a frame.
 pub(super) const STYLES: &[(&str, &str)] = &[
     ("two-tone (default)", ""),
     ("three-tone", "style=three-tone"),
@@ -27,6 +27,9 @@ pub(super) const STYLES: &[(&str, &str)] = &[
     ("rim", "rim=0.3"),
     ("outline=2 lines", "outline=2"),
     ("outline=2 hull", "outline=2,outline-method=hull"),
+    ("outline=2 screen", "outline=2,outline-method=screen,outline-finish=on"),
+    ("screen + crease=60", "outline=2,outline-method=screen,outline-finish=on,crease=60"),
+    ("hatch", "hatch=on"),
 ];
 
 /// The scenes of the table: (label, bench.c scene, size, frames full, frames quick).
