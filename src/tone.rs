@@ -129,6 +129,16 @@ impl ToneMap {
     }
 }
 
+/// The band colours `c` (shadow, lit, alpha) under the tone map (the CPU paths' form).
+#[inline]
+pub fn toned(tone: &ToneMap, c: (Vec3, Vec3, f32)) -> (Vec3, Vec3, f32) {
+    if tone.is_identity() {
+        return c;
+    }
+    let (cs, ci) = tone.apply(c.0, c.1);
+    (cs, ci, c.2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{render, Image, LAT};
+use common::{render, Image, Xvfb, LAT};
 
 const W: usize = 240;
 /// The silhouette's radius in pixels: the unit sphere in a view 2.4 wide.
@@ -256,34 +256,6 @@ fn screen_outlines_in_osmesa_programs_at_glfinish_when_asked() {
             assert_eq!(changed.count(), 0, "{draw} {n}: pixels changed that are not ink");
             assert_eq!(inked.stdout, plain.stdout, "{draw} {n}: the program's state");
         }
-    }
-}
-
-/// A private Xvfb (display number from -displayfd), ended on drop.
-struct Xvfb(std::process::Child, String);
-
-impl Xvfb {
-    fn start() -> Option<Xvfb> {
-        use std::io::BufRead;
-        let mut c = std::process::Command::new("Xvfb")
-            .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp"])
-            .stdin(std::process::Stdio::null())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .ok()?;
-        let mut line = String::new();
-        std::io::BufReader::new(c.stdout.take()?).read_line(&mut line).ok()?;
-        let n: u32 = line.trim().parse().ok()?;
-        Some(Xvfb(c, format!(":{n}")))
-    }
-}
-
-impl Drop for Xvfb {
-    fn drop(&mut self) {
-        // SAFETY: signalling our own child process by its pid.
-        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
-        let _ = self.0.wait();
     }
 }
 

@@ -7,6 +7,9 @@
 //! lighting for stock (diffuse factor 0.8), and the seed's colours for cel-shaded (lit:
 //! C_i = a_g a_m + d_l d_m; shadow: C_s = a_g a_m), from GL's default ambient terms.
 
+mod common;
+
+use common::Xvfb;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -165,34 +168,6 @@ fn settings_files_per_program_in_the_config_folder() {
     let (f, err) = run(&bin, &["once"], &[], &home);
     expect(&f, &[("lit", LIT)], &err);
     assert!(err.contains("live.conf:2"), "{err}");
-}
-
-/// A private Xvfb (display number from -displayfd), ended on drop.
-struct Xvfb(std::process::Child, String);
-
-impl Xvfb {
-    fn start() -> Option<Xvfb> {
-        use std::io::BufRead;
-        let mut c = Command::new("Xvfb")
-            .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp"])
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .ok()?;
-        let mut line = String::new();
-        std::io::BufReader::new(c.stdout.take()?).read_line(&mut line).ok()?;
-        let n: u32 = line.trim().parse().ok()?;
-        Some(Xvfb(c, format!(":{n}")))
-    }
-}
-
-impl Drop for Xvfb {
-    fn drop(&mut self) {
-        // SAFETY: signalling our own child process by its pid.
-        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
-        let _ = self.0.wait();
-    }
 }
 
 #[test]

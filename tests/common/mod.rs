@@ -1053,3 +1053,32 @@ pub fn check_faces(ids: &Image, cel: &Image, want: impl Fn(usize) -> Option<[u8;
     }
     (checked, wrong)
 }
+
+/// A private Xvfb (display number from -displayfd, a 320x240 screen), ended on drop: `.1` is
+/// the display name.
+pub struct Xvfb(pub std::process::Child, pub String);
+
+impl Xvfb {
+    pub fn start() -> Option<Xvfb> {
+        use std::io::BufRead;
+        let mut c = std::process::Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp"])
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .ok()?;
+        let mut line = String::new();
+        std::io::BufReader::new(c.stdout.take()?).read_line(&mut line).ok()?;
+        let n: u32 = line.trim().parse().ok()?;
+        Some(Xvfb(c, format!(":{n}")))
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        // SAFETY: signalling our own child process by its pid.
+        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
+        let _ = self.0.wait();
+    }
+}

@@ -115,7 +115,7 @@ impl CpuPath {
             match colors_kind {
                 CpuColors::PerMaterial => {
                     for (face, slot) in tex.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
-                        let (cs, ci, _) = toned(&tone, sums.colors(&lighting.materials[face]));
+                        let (cs, ci, _) = celgl::tone::toned(&tone, sums.colors(&lighting.materials[face]));
                         *slot = gpu.color_ramp(ramp, cs, ci);
                     }
                 }
@@ -123,8 +123,10 @@ impl CpuPath {
             }
             tex[0]
         });
-        let colors =
-            [toned(&tone, sums.colors(&lighting.materials[0])), toned(&tone, sums.colors(&lighting.materials[1]))];
+        let colors = [
+            celgl::tone::toned(&tone, sums.colors(&lighting.materials[0])),
+            celgl::tone::toned(&tone, sums.colors(&lighting.materials[1])),
+        ];
         match colors_kind {
             CpuColors::PerMaterial => call!(glColor4f(1.0, 1.0, 1.0, colors[0].2)),
             // The current colours carry into the primitive; `vertex` sets them again only
@@ -164,8 +166,8 @@ impl CpuPath {
             // A glMaterial, or a glColor under glColorMaterial, since the last vertex.
             p.color_epoch = st.color_epoch;
             p.colors = [
-                toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
-                toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
+                celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
+                celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
             ];
             if !p.two_side {
                 emit_weight_colors(p.colors[0]);
@@ -268,16 +270,6 @@ impl Prim {
         }
         (self.scopes, st.color)
     }
-}
-
-/// The band colours `c` (shadow, lit, alpha) under the tone map.
-#[inline]
-fn toned(tone: &ToneMap, c: (Vec3, Vec3, f32)) -> (Vec3, Vec3, f32) {
-    if tone.is_identity() {
-        return c;
-    }
-    let (cs, ci) = tone.apply(c.0, c.1);
-    (cs, ci, c.2)
 }
 
 #[inline]

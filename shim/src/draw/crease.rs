@@ -90,43 +90,23 @@ fn lines(segs: &[[Vec3; 2]]) {
 /// drop (fixed function again: the plan passes draws with a program of the program's own
 /// through, and a kept toon binding is released before).
 struct CreaseState {
-    line_width: f32,
-    stipple: bool,
-    smooth: bool,
+    _wide: super::scope::WideLines,
 }
 
 impl CreaseState {
     fn new(c: Crease) -> CreaseState {
-        let mut line_width = 1.0f32;
-        call!(glGetFloatv(e::LINE_WIDTH, &mut line_width));
-        call!(glLineWidth(c.width));
-        let enabled = |cap: u32| {
-            let mut on = 0u8;
-            call!(glGetBooleanv(cap, &mut on));
-            if on != 0 {
-                call!(glDisable(cap));
-            }
-            on != 0
-        };
-        let (stipple, smooth) = (enabled(e::LINE_STIPPLE), enabled(e::LINE_SMOOTH));
+        let wide = super::scope::WideLines::set(c.width);
         call!(glUseProgram(c.program));
         let mut vp = [0i32; 4];
         call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
         call!(glUniform1f(c.lift, if vp[3] > 0 { 4.0 * c.width / vp[3] as f32 } else { 0.0 }));
-        CreaseState { line_width, stipple, smooth }
+        CreaseState { _wide: wide }
     }
 }
 
 impl Drop for CreaseState {
     fn drop(&mut self) {
-        call!(glUseProgram(0));
-        call!(glLineWidth(self.line_width));
-        if self.stipple {
-            call!(glEnable(e::LINE_STIPPLE));
-        }
-        if self.smooth {
-            call!(glEnable(e::LINE_SMOOTH));
-        }
+        call!(glUseProgram(0)); // then the lines' state, as the field drops
     }
 }
 

@@ -412,9 +412,45 @@ pub struct InkState {
 
 struct LineState {
     polygon_mode: [u32; 2],
+    _wide: WideLines,
+}
+
+/// Lines `width` pixels wide without stipple or smoothing (the ink's and the creases' lines);
+/// the program's width, stipple and smoothing put back on drop.
+pub struct WideLines {
     line_width: f32,
     stipple: bool,
     smooth: bool,
+}
+
+impl WideLines {
+    pub fn set(width: f32) -> WideLines {
+        let mut line_width = 1.0f32;
+        call!(glGetFloatv(e::LINE_WIDTH, &mut line_width));
+        call!(glLineWidth(width));
+        let enabled = |cap: u32| {
+            let mut on = 0u8;
+            call!(glGetBooleanv(cap, &mut on));
+            if on != 0 {
+                call!(glDisable(cap));
+            }
+            on != 0
+        };
+        let (stipple, smooth) = (enabled(e::LINE_STIPPLE), enabled(e::LINE_SMOOTH));
+        WideLines { line_width, stipple, smooth }
+    }
+}
+
+impl Drop for WideLines {
+    fn drop(&mut self) {
+        call!(glLineWidth(self.line_width));
+        if self.stipple {
+            call!(glEnable(e::LINE_STIPPLE));
+        }
+        if self.smooth {
+            call!(glEnable(e::LINE_SMOOTH));
+        }
+    }
 }
 
 impl InkState {
@@ -432,19 +468,7 @@ impl InkState {
             return InkState { _culling: culling, lines: None };
         }
         call!(glPolygonMode(e::FRONT_AND_BACK, e::LINE));
-        let mut line_width = 1.0f32;
-        call!(glGetFloatv(e::LINE_WIDTH, &mut line_width));
-        call!(glLineWidth(width));
-        let enabled = |cap: u32| {
-            let mut on = 0u8;
-            call!(glGetBooleanv(cap, &mut on));
-            if on != 0 {
-                call!(glDisable(cap));
-            }
-            on != 0
-        };
-        let (stipple, smooth) = (enabled(e::LINE_STIPPLE), enabled(e::LINE_SMOOTH));
-        let lines = LineState { polygon_mode: st.polygon_mode, line_width, stipple, smooth };
+        let lines = LineState { polygon_mode: st.polygon_mode, _wide: WideLines::set(width) };
         InkState { _culling: culling, lines: Some(lines) }
     }
 }
@@ -460,13 +484,7 @@ impl Drop for InkState {
             call!(glPolygonMode(e::FRONT, front));
             call!(glPolygonMode(e::BACK, back));
         }
-        call!(glLineWidth(l.line_width));
-        if l.stipple {
-            call!(glEnable(e::LINE_STIPPLE));
-        }
-        if l.smooth {
-            call!(glEnable(e::LINE_SMOOTH));
-        }
+        // The line width, stipple and smoothing: `WideLines` as the field drops.
     }
 }
 

@@ -60,16 +60,6 @@ pub struct Prim {
     tone: ToneMap,
 }
 
-/// The band colours `c` (shadow, lit, alpha) under the tone map.
-#[inline]
-fn toned(tone: &ToneMap, c: (Vec3, Vec3, f32)) -> (Vec3, Vec3, f32) {
-    if tone.is_identity() {
-        return c;
-    }
-    let (cs, ci) = tone.apply(c.0, c.1);
-    (cs, ci, c.2)
-}
-
 /// The per-light evaluation of a primitive (`celgl::toon::LightColors`).
 struct PerLight {
     colors: LightColors,
@@ -191,7 +181,10 @@ impl SplitPath {
             color_epoch: st.color_epoch,
             colors: {
                 let tone = self.core.splitter.tone();
-                [toned(&tone, sums.colors(&lighting.materials[0])), toned(&tone, sums.colors(&lighting.materials[1]))]
+                [
+                    celgl::tone::toned(&tone, sums.colors(&lighting.materials[0])),
+                    celgl::tone::toned(&tone, sums.colors(&lighting.materials[1])),
+                ]
             },
             tone: self.core.splitter.tone(),
             flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH && !varies,
@@ -218,8 +211,8 @@ impl SplitPath {
             p.color_epoch = st.color_epoch;
             p.flat_ok = false;
             p.colors = [
-                toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
-                toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
+                celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
+                celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
             ];
         }
         let tex = st.texcoord.to_array();
@@ -269,7 +262,7 @@ impl SplitPath {
                 let mut x = [0.0; celgl::split::IN];
                 x[..4].copy_from_slice(&v);
                 x[4..8].copy_from_slice(&tex);
-                let (cs, ci, a) = toned(&p.tone, pl.colors.tones(m, terms[0].f));
+                let (cs, ci, a) = celgl::tone::toned(&p.tone, pl.colors.tones(m, terms[0].f));
                 x[CS..CS + 3].copy_from_slice(&cs.to_array());
                 x[CI..CI + 3].copy_from_slice(&ci.to_array());
                 x[ALPHA] = a;
