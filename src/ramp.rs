@@ -239,18 +239,7 @@ impl Ramp {
         if bands.len() == 2 {
             // s = 0.5 + (t - th) / 2: t = th lands on the texel edge, t = th +- 0.5 on centres.
             let th = bands[1].start;
-            Ramp {
-                bands,
-                texels: 2,
-                scale: 0.5,
-                offset: 0.5 - th * 0.5,
-                specular: None,
-                border: 0.0,
-                tone: Default::default(),
-                rim: None,
-                tints: None,
-                hatch: None,
-            }
+            Ramp::mapped(bands, 2, 0.5, 0.5 - th * 0.5)
         } else {
             Ramp::from_bands_fine(bands)
         }
@@ -259,11 +248,17 @@ impl Ramp {
     /// A ramp of [`FINE_TEXELS`] texels over t in [-2, 2], whatever the band count.
     fn from_bands_fine(bands: Vec<Band>) -> Ramp {
         assert!(!bands.is_empty());
+        Ramp::mapped(bands, FINE_TEXELS, 0.25, 0.5)
+    }
+
+    /// A ramp of `bands` in a texture of `texels`, coordinate `scale * t + offset`, without
+    /// the extras (specular, border, tone map, rim, tints, hatching) the settings add.
+    fn mapped(bands: Vec<Band>, texels: usize, scale: f32, offset: f32) -> Ramp {
         Ramp {
             bands,
-            texels: FINE_TEXELS,
-            scale: 0.25,
-            offset: 0.5,
+            texels,
+            scale,
+            offset,
             specular: None,
             border: 0.0,
             tone: Default::default(),
