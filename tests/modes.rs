@@ -36,6 +36,14 @@ macro_rules! mode_tests {
                 check("sphere_dir", &draw("sphere_dir"), &expect_sphere([1.0, 1.0, 1.0, 0.0]));
             }
 
+            /// Each triangle its own primitive, the modelview, the light and GL_NORMALIZE
+            /// changed between them with the picture the same (the split path reuses a
+            /// primitive's light set-up for the next only where these are equal).
+            #[test]
+            fn sphere_turns() {
+                check("sphere_turns", &draw("sphere_turns"), &expect_sphere([1.0, 1.0, 1.0, 0.0]));
+            }
+
             #[test]
             fn sphere_pos() {
                 check("sphere_pos", &draw("sphere_pos"), &expect_sphere([2.0, 1.5, 3.0, 1.0]));

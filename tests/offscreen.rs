@@ -102,6 +102,13 @@ fn stock_scenes_follow_gouraud_model() {
 
 // --- lit scenes under celgl --------------------------------------------------
 
+/// tests/modes.rs `sphere_turns`, under the default settings.
+#[test]
+fn sphere_turns() {
+    let img = cel("sphere_turns").image;
+    check("sphere_turns", &img, &expect_sphere([1.0, 1.0, 1.0, 0.0]));
+}
+
 #[test]
 fn sphere_dir() {
     let img = cel("sphere_dir").image;

@@ -171,6 +171,53 @@ static void scene_sphere_dir(void)
 }
 
 /*
+ * sphere_turns: sphere_dir with each triangle in its own glBegin/glEnd (as xscreensaver's
+ * splodesic), and the state the light set-up is computed from changed between them while the
+ * picture stays the same: every other triangle is drawn under glRotatef(180, 0, 0, 1) with its
+ * positions and normals turned back (x and y negated), the light re-specified under that
+ * modelview so that it stays (1,1,1) in eye space; every third has its normals three times too
+ * long under GL_NORMALIZE, the others unit normals without it. A set-up kept from the previous
+ * primitive when one of these changed draws the wrong band there.
+ */
+static void turns_vertex(const double p[3], int turned, float scale)
+{
+    double s = turned ? -1.0 : 1.0;
+    glNormal3f((float)(s * p[0]) * scale, (float)(s * p[1]) * scale, (float)p[2] * scale);
+    glVertex3f((float)(s * p[0]), (float)(s * p[1]), (float)p[2]);
+}
+
+static void scene_sphere_turns(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    int k = 0;
+    for (int i = 0; i < LAT; i++) {
+        for (int j = 0; j < LON; j++) {
+            double q[4][3];
+            /* the quad of sphere()'s strip, counter-clockwise */
+            ring_point(i + 1, j, q[0]); ring_point(i, j, q[1]);
+            ring_point(i, j + 1, q[2]); ring_point(i + 1, j + 1, q[3]);
+            int tris[2][3] = {{0, 1, 2}, {0, 2, 3}};
+            for (int t = 0; t < 2; t++, k++) {
+                if ((i == 0 && t == 0) || (i == LAT - 1 && t == 1)) continue; /* degenerate at the poles */
+                int turned = k & 1;
+                float scale = (k % 3 == 0) ? 3.0f : 1.0f;
+                if (scale != 1.0f) glEnable(GL_NORMALIZE); else glDisable(GL_NORMALIZE);
+                glPushMatrix();
+                if (turned) glRotatef(180.0f, 0.0f, 0.0f, 1.0f);
+                float pos[4] = {turned ? -1.0f : 1.0f, turned ? -1.0f : 1.0f, 1.0f, 0.0f};
+                glLightfv(GL_LIGHT0, GL_POSITION, pos);
+                glBegin(GL_TRIANGLES);
+                for (int v = 0; v < 3; v++) turns_vertex(q[tris[t][v]], turned, scale);
+                glEnd();
+                glPopMatrix();
+            }
+        }
+    }
+    glDisable(GL_NORMALIZE);
+}
+
+/*
  * list_switch: one display list that switches lighting and texturing between its own draws
  * (xscreensaver's lavalite): an unlit textured quad in the lower-left corner, the lit sphere,
  * an unlit grey quad in the upper-right corner, lighting left on. SCENE_SWITCH=nested: the
@@ -2257,6 +2304,7 @@ int main(int argc, char **argv)
     }
 
     if (!strcmp(name, "sphere_dir")) scene_sphere_dir();
+    else if (!strcmp(name, "sphere_turns")) scene_sphere_turns();
     else if (!strcmp(name, "sphere_pos")) scene_sphere_pos();
     else if (!strcmp(name, "pixel_transfer")) scene_pixel_transfer();
     else if (!strcmp(name, "begin_in_list")) scene_begin_in_list();

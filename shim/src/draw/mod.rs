@@ -661,6 +661,7 @@ impl Draw {
             }
             Some(Active::Split(p)) => {
                 self.split.end(st, &p);
+                self.split.give_back(p);
                 self.imm.measured(self.prim_vertices);
                 true
             }

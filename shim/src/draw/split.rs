@@ -14,10 +14,10 @@ use crate::real::call;
 use celgl::gl as e;
 use celgl::ramp::Ramp;
 use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti};
-use celgl::state::GlState;
+use celgl::state::{GlState, Light, LightModel};
 use celgl::tone::ToneMap;
 use celgl::toon::{LightColors, LightSums, LightTerm};
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// How many contexts hold a batch not yet drawn. Global so that the check every GL export
@@ -110,6 +110,45 @@ pub struct SplitPath {
     inputs: [PrimStream<Vtx>; 2],
     /// As `inputs`, for primitives under several lights (each its own band): wider vertices.
     inputs_multi: [PrimStream<VtxMulti>; 2],
+    /// The last primitive's record, given back at glEnd, and what its light set-up was
+    /// computed from: the next primitive under the same lights and modelview reuses the set-up
+    /// (a material or colour change between primitives, as CAD programs and the benchmark's
+    /// material scene make, leaves it as it is) and the allocation.
+    spare: Option<Box<Prim>>,
+    spare_key: Option<SetupKey>,
+}
+
+/// What a primitive's light set-up is computed from: its `VertexTerms` (the modelview, GL_NORMALIZE
+/// and GL_RESCALE_NORMAL, the lights), `LightSums` and `LightColors` (the lights and the light
+/// model). Compared field by field with `==`, so a NaN anywhere never matches and the set-up is
+/// computed again, as before.
+struct SetupKey {
+    mv: Mat4,
+    normalize: bool,
+    rescale: bool,
+    lights: [Light; e::MAX_LIGHTS],
+    model: LightModel,
+}
+
+impl SetupKey {
+    fn of(st: &GlState) -> SetupKey {
+        SetupKey {
+            mv: st.modelview.top(),
+            normalize: st.transform.normalize,
+            rescale: st.transform.rescale_normal,
+            lights: st.lighting.lights,
+            model: st.lighting.model,
+        }
+    }
+
+    /// Whether `st` would give the same set-up (compared in place: no copy per primitive).
+    fn matches(&self, st: &GlState) -> bool {
+        self.normalize == st.transform.normalize
+            && self.rescale == st.transform.rescale_normal
+            && self.mv == st.modelview.top()
+            && self.model == st.lighting.model
+            && self.lights == st.lighting.lights
+    }
 }
 
 /// The split path's splitter, output buffer and batch (apart from the input streams, so that
@@ -135,6 +174,8 @@ impl SplitPath {
             },
             inputs: [PrimStream::new(), PrimStream::new()],
             inputs_multi: [PrimStream::new(), PrimStream::new()],
+            spare: None,
+            spare_key: None,
         }
     }
 
@@ -146,7 +187,6 @@ impl SplitPath {
             self.core.ink = ink;
         }
         let lighting = &st.lighting;
-        let sums = LightSums::new(lighting);
         self.inputs[0].begin(mode);
         self.inputs[1].begin(mode);
         let out_kind = celgl::split::output_for(mode);
@@ -156,41 +196,77 @@ impl SplitPath {
             self.flush(st);
         }
         self.core.splitter.textured = textured;
-        let eval = VertexTerms::new(st);
-        let count = eval.lights.count();
-        let varies = eval.lights.factors_vary();
-        let per_light = (count >= 2 || !eval.lights.factors_one()).then(|| {
-            let colors = LightColors::new(lighting);
-            Box::new(PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors })
-        });
-        match &per_light {
-            Some(p) if p.several => {
-                self.inputs_multi[0].begin(mode);
-                self.inputs_multi[1].begin(mode);
-                let d: Vec<Vec3> = (0..p.colors.count()).map(|i| p.colors.diffuse(i)).collect();
-                self.core.splitter.set_lights(&d);
+        let tone = self.core.splitter.tone();
+        let colors = |sums: &LightSums| {
+            [
+                celgl::tone::toned(&tone, sums.colors(&lighting.materials[0])),
+                celgl::tone::toned(&tone, sums.colors(&lighting.materials[1])),
+            ]
+        };
+        let ink = ink.is_some();
+        let faces = if two_side && out_kind == Some(Output::Triangles) { 2 } else { 1 };
+        let same = self.spare_key.as_ref().is_some_and(|k| k.matches(st));
+        let mut p = match self.spare.take() {
+            Some(mut p) if same => {
+                // The same set-up: the light terms, sums and per-light colours stand (the
+                // eye-space normal of the last normal too: it depends on the modelview only).
+                if let Some(pl) = p.per_light.as_ref().filter(|pl| pl.several) {
+                    self.inputs_multi[0].begin(mode);
+                    self.inputs_multi[1].begin(mode);
+                    let d: Vec<Vec3> = (0..pl.colors.count()).map(|i| pl.colors.diffuse(i)).collect();
+                    self.core.splitter.set_lights(&d);
+                } else {
+                    self.core.splitter.set_lights(&[]);
+                }
+                p.mode = mode;
+                p.out_kind = out_kind;
+                p.faces = faces;
+                p.color_epoch = st.color_epoch;
+                p.colors = colors(&p.sums);
+                p.tone = tone;
+                p.ink = ink;
+                p
             }
-            _ => self.core.splitter.set_lights(&[]),
-        }
-        Box::new(Prim {
-            mode,
-            eval,
-            sums,
-            out_kind,
-            faces: if two_side && out_kind == Some(Output::Triangles) { 2 } else { 1 },
-            color_epoch: st.color_epoch,
-            colors: {
-                let tone = self.core.splitter.tone();
-                [
-                    celgl::tone::toned(&tone, sums.colors(&lighting.materials[0])),
-                    celgl::tone::toned(&tone, sums.colors(&lighting.materials[1])),
-                ]
-            },
-            tone: self.core.splitter.tone(),
-            flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH && !varies,
-            per_light,
-            ink: ink.is_some(),
-        })
+            _ => {
+                let sums = LightSums::new(lighting);
+                let eval = VertexTerms::new(st);
+                let count = eval.lights.count();
+                let per_light = (count >= 2 || !eval.lights.factors_one()).then(|| {
+                    let colors = LightColors::new(lighting);
+                    Box::new(PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors })
+                });
+                match &per_light {
+                    Some(p) if p.several => {
+                        self.inputs_multi[0].begin(mode);
+                        self.inputs_multi[1].begin(mode);
+                        let d: Vec<Vec3> = (0..p.colors.count()).map(|i| p.colors.diffuse(i)).collect();
+                        self.core.splitter.set_lights(&d);
+                    }
+                    _ => self.core.splitter.set_lights(&[]),
+                }
+                self.spare_key = Some(SetupKey::of(st));
+                Box::new(Prim {
+                    mode,
+                    eval,
+                    sums,
+                    out_kind,
+                    faces,
+                    color_epoch: st.color_epoch,
+                    colors: colors(&sums),
+                    tone,
+                    flat_ok: false,
+                    per_light,
+                    ink,
+                })
+            }
+        };
+        p.flat_ok = !lighting.color_material && st.shade_model == e::SMOOTH && !p.eval.lights.factors_vary();
+        p
+    }
+
+    /// The record of a primitive that ended, for the next one (`spare`).
+    pub fn give_back(&mut self, p: Box<Prim>) {
+        self.spare = Some(p);
     }
 
     /// Records a vertex with the current attributes.
