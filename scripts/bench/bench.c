@@ -67,6 +67,20 @@
 #include <time.h>
 #include <sys/resource.h>
 
+/* Under valgrind's callgrind, each frame's counts are dumped on their own (after the frame's
+ * time is taken), so scripts/bench/instructions can take the median frame: a frame in which
+ * llvmpipe compiles a shader variant (tens of millions of instructions, once) does not count.
+ * Outside valgrind the request is a few instructions that do nothing. */
+#if defined(__has_include)
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#define FRAME_DONE() CALLGRIND_DUMP_STATS_AT("frame")
+#endif
+#endif
+#ifndef FRAME_DONE
+#define FRAME_DONE() ((void)0)
+#endif
+
 static int W, H;
 
 static float *g_pos; /* xyz per vertex; normal = position (unit sphere) or pos/R */
@@ -431,6 +445,7 @@ int main(int argc, char **argv)
         glFinish();
         long long t1 = now_ns();
         printf("%lld\n", t1 - t0);
+        FRAME_DONE();
     }
 
     if (strcmp(out, "-") != 0) {
