@@ -15,6 +15,7 @@ pub mod query;
 pub mod ramp;
 pub mod settings;
 pub mod shading;
+pub mod smooth;
 #[allow(missing_docs)]
 pub mod split;
 #[allow(missing_docs)]
