@@ -11,12 +11,13 @@
 //! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
 //! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
 //! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal; no specular highlight to draw (`specular=on` with a specular light and material) | [`Path::Split`] |
-//! | immediate | pixel; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
-//! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
+//! | immediate | smooth | as split | [`Path::Smooth`] |
+//! | immediate | pixel, smooth; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
+//! | immediate | pixel, smooth | the driver has no GLSL | [`Path::CpuRamp`] |
 //! | immediate | vertex; split or auto where split does not apply | several lights, an attenuated or spot light, or a specular highlight to draw, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
 //! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (weights untextured; per-material ramp textured, where the program cannot) |
-//! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
-//! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
+//! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel and smooth mode, per vertex under GL_FLAT) |
+//! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel and smooth mode, per vertex under GL_FLAT) |
 //!
 //! The program path and the CPU ramp need the ramp's texture unit (the last one, if the
 //! program leaves it free) and the program path needs GLSL 1.20; otherwise the draw is stock
@@ -165,6 +166,9 @@ pub enum CpuColors {
 pub enum Path {
     /// Immediate mode cut along the band boundaries on the CPU, pieces in flat band colours.
     Split,
+    /// As [`Path::Split`], each triangle first refined where its vertex normals diverge, with
+    /// the normals of the smooth surface they describe (`crate::smooth`).
+    Smooth,
     /// Immediate mode with lighting off and a ramp coordinate per vertex (the seed's path).
     CpuRamp {
         /// How the bands get their colours.
@@ -343,7 +347,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
         if st.program != 0 {
             return No(Stock::Pass(PassReason::ProgramShader));
         }
-        let auto_split = s.mode == Mode::Split || (s.mode == Mode::Auto && !s.immediate_program);
+        let auto_split = matches!(s.mode, Mode::Split | Mode::Smooth) || (s.mode == Mode::Auto && !s.immediate_program);
         if auto_split
             && !s.smooth
             && !s.rim
@@ -357,7 +361,9 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
     let key = ShadingKey::of(st);
     // Under glShadeModel(GL_FLAT) GL lights each face once, at its provoking vertex: the
     // per-vertex program, whose t the driver flat-shades, is exactly that, in pixel mode too.
-    let per_pixel = s.mode == Mode::Pixel && st.shade_model != gl::FLAT;
+    // mode=smooth: where the CPU does not refine the draw, the per-pixel program comes nearest.
+    let pixel_mode = matches!(s.mode, Mode::Pixel | Mode::Smooth);
+    let per_pixel = pixel_mode && st.shade_model != gl::FLAT;
     let flat = match kind {
         DrawKind::List { flat, .. } => flat,
         _ => st.shade_model == gl::FLAT,
@@ -393,11 +399,14 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             // where a glMaterial or a tracked glColor changes it inside the primitive): the
             // program.
             let program_first = s.mode == Mode::Auto && s.immediate_program;
-            if s.mode == Mode::Pixel || st.normal_array || st.shade_model == gl::FLAT || textured || program_first {
+            if pixel_mode || st.normal_array || st.shade_model == gl::FLAT || textured || program_first {
                 match program_unit(st, &key, d) {
                     Ok(unit) => {
                         let path = Path::Program { per_pixel, flat, vertex_material };
                         let note = match () {
+                            _ if s.mode == Mode::Smooth => {
+                                Some("smooth: immediate mode the split path cannot take: the toon program, per pixel")
+                            }
                             _ if s.mode == Mode::Pixel || st.normal_array => None,
                             _ if program_first => {
                                 Some("auto: long immediate-mode primitives (or immediate=program) take the toon program, per vertex")
@@ -412,11 +421,11 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                         return shade(path, Some(unit), program_key(&mut facts), note);
                     }
                     Err(PassReason::NoGlsl) if !st.normal_array => {} // per vertex on the CPU instead
-                    Err(why) if st.normal_array || s.mode == Mode::Pixel => return No(Stock::Pass(why)),
+                    Err(why) if st.normal_array || pixel_mode => return No(Stock::Pass(why)),
                     Err(_) => {} // flat or textured, state the program cannot reproduce: the CPU
                 }
                 // No program for it: split where that can draw it (also under immediate=program).
-                if matches!(s.mode, Mode::Split | Mode::Auto) && !s.smooth && !s.rim && splittable(st) {
+                if matches!(s.mode, Mode::Split | Mode::Auto | Mode::Smooth) && !s.smooth && !s.rim && splittable(st) {
                     return split_plan(s, passes);
                 }
             }
@@ -442,6 +451,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             let note = match s.mode {
                 Mode::Auto => Some("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate"),
                 Mode::Pixel => Some("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex"),
+                Mode::Smooth => Some("smooth: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate"),
                 _ => None,
             };
             shade(Path::CpuRamp { colors, two_side: key.two_side }, Some(unit), key, note)
@@ -455,8 +465,11 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             }
             match program_unit(st, &key, facts.driver()) {
                 Ok(unit) => {
-                    let note = (s.mode == Mode::Auto)
-                        .then_some("auto: display lists and array draws take the toon program, per vertex");
+                    let note = match s.mode {
+                        Mode::Auto => Some("auto: display lists and array draws take the toon program, per vertex"),
+                        Mode::Smooth => Some("smooth: display lists and array draws take the toon program per pixel (celgl does not see their vertices)"),
+                        _ => None,
+                    };
                     shade(Path::Program { per_pixel, flat, vertex_material }, Some(unit), program_key(&mut facts), note)
                 }
                 Err(why) => No(Stock::Pass(why)),
@@ -482,8 +495,15 @@ fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>, s: 
 }
 
 fn split_plan(s: PlanSettings, passes: &'static [Pass]) -> Decision {
-    let note = (s.mode == Mode::Auto).then_some("auto: immediate-mode primitives are split into bands on the CPU");
-    Decision::Shade(Plan { path: Path::Split, passes, ramp_unit: None, key: None, note })
+    let (path, note) = match s.mode {
+        Mode::Auto => (Path::Split, Some("auto: immediate-mode primitives are split into bands on the CPU")),
+        Mode::Smooth => (
+            Path::Smooth,
+            Some("smooth: immediate-mode triangles refined where their normals diverge, then split into bands on the CPU"),
+        ),
+        _ => (Path::Split, None),
+    };
+    Decision::Shade(Plan { path, passes, ramp_unit: None, key: None, note })
 }
 
 /// Whether an immediate-mode primitive can be split on the CPU: filled polygons, no texture
@@ -631,6 +651,47 @@ mod tests {
         let mut st = lit();
         st.set_enabled(gl::TEXTURE_2D, true);
         assert_eq!(path(plan(settings(Mode::Auto), &st, TRI, || None)), Path::Split);
+    }
+
+    #[test]
+    fn smooth_refines_immediate_mode_and_draws_lists_and_arrays_per_pixel() {
+        let sm = settings(Mode::Smooth);
+        let d = plan(sm, &lit(), TRI, || panic!("the smooth split needs nothing of the driver"));
+        assert_eq!(path(d), Path::Smooth);
+        let Decision::Shade(p) = d else { unreachable!() };
+        assert!(p.note.is_some_and(|n| n.starts_with("smooth:")), "{:?}", p.note);
+        for st in [GlState::default(), lit()] {
+            let unlit = !st.lighting.enabled;
+            for k in [TRI, LIST, DrawKind::Arrays] {
+                let d = plan(sm, &st, k, || Some(GOOD));
+                assert_eq!(unlit, d == Decision::Stock(Stock::Silent), "{k:?}");
+            }
+        }
+        // Lists and arrays, whose vertices celgl does not see: the per-pixel program.
+        for k in [LIST, DrawKind::Arrays] {
+            let want = Path::Program { per_pixel: true, flat: false, vertex_material: false };
+            assert_eq!(path(plan(sm, &lit(), k, || Some(GOOD))), want, "{k:?}");
+        }
+        // Where split does not apply (lines, a texture on unit 1, smoothed borders): per pixel;
+        // flat-shaded: per vertex (GL lights a flat face at its provoking vertex).
+        let mut lines = lit();
+        lines.polygon_mode = [gl::LINE; 2];
+        let mut unit1 = lit();
+        unit1.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 1));
+        unit1.set_enabled(gl::TEXTURE_2D, true);
+        let per_pixel = Path::Program { per_pixel: true, flat: false, vertex_material: true };
+        for st in [&lines, &unit1] {
+            assert_eq!(path(plan(sm, st, TRI, || Some(GOOD))), per_pixel);
+        }
+        let borders = PlanSettings { smooth: true, ..sm };
+        assert_eq!(path(plan(borders, &lit(), TRI, || Some(GOOD))), per_pixel);
+        let mut flat = lit();
+        flat.shade_model = gl::FLAT;
+        let d = plan(sm, &flat, TRI, || Some(GOOD));
+        assert_eq!(path(d), Path::Program { per_pixel: false, flat: true, vertex_material: true });
+        // Without GLSL, where split does not apply: the CPU ramp, as mode=pixel.
+        let no_glsl = Driver { glsl: false, ..GOOD };
+        assert!(matches!(path(plan(sm, &lines, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
     }
 
     #[test]

@@ -90,13 +90,17 @@ pub enum Mode {
     /// Per draw, the cheapest mode that meets the accuracy of `Vertex`: `Split` for
     /// immediate mode where it applies, else `Vertex`.
     Auto,
+    /// Band boundaries that follow the smooth surface the vertex normals describe
+    /// (`crate::smooth`): immediate-mode triangles refined on the CPU where their normals
+    /// diverge, then split as in `Split`; lists and arrays as in `Pixel`.
+    Smooth,
     /// Pass every call through untouched (celgl loaded but inactive).
     Off,
 }
 
 impl Mode {
     /// Every mode's setting name.
-    pub const NAMES: &'static [&'static str] = &["auto", "vertex", "pixel", "split", "off"];
+    pub const NAMES: &'static [&'static str] = &["auto", "vertex", "pixel", "split", "off", "smooth"];
 
     fn parse(s: &str) -> Option<Mode> {
         match s {
@@ -104,6 +108,7 @@ impl Mode {
             "pixel" => Some(Mode::Pixel),
             "split" => Some(Mode::Split),
             "auto" => Some(Mode::Auto),
+            "smooth" => Some(Mode::Smooth),
             "off" => Some(Mode::Off),
             _ => None,
         }
@@ -175,6 +180,9 @@ pub struct Settings {
     pub hatch_object: bool,
     /// Evaluation mode.
     pub mode: Mode,
+    /// `smooth-angle=DEG` (`mode=smooth`): an edge whose end normals differ by more is
+    /// halved (`crate::smooth::Refiner`).
+    pub smooth_angle: f32,
     /// Logging.
     pub log: LogTarget,
     /// Shade glCallList(s) (off: lists draw as stock; for comparisons and tests).
@@ -279,6 +287,7 @@ impl Default for Settings {
             ramp_image: None,
             ramp_weights: None,
             mode: Mode::Auto,
+            smooth_angle: crate::smooth::DEFAULT_ANGLE,
             log: LogTarget::Off,
             lists: true,
             arrays: true,
@@ -431,7 +440,8 @@ pub const KEYS: &[(&str, &str)] = &[
     ("hatch", "off (default) or on: pencil-sketch hatching, more stroke directions in darker bands, over the lit colour as paper (toon program)"),
     ("hatch-space", "screen (default: strokes in window pixels) or object (strokes fixed to the object)"),
     ("border", "0 (default, hard) or W: band borders smoothed over W, in L.n units (0..1) per vertex, in screen pixels (up to 16) in mode=pixel"),
-    ("mode", "auto (default), vertex, pixel, split or off (see the README)"),
+    ("mode", "auto (default), vertex, pixel, split, smooth (bands follow the smooth surface the normals describe) or off (see the README)"),
+    ("smooth-angle", "mode=smooth: the largest angle in degrees between the normals at an edge's two ends before the edge is halved, 0.5..60 (default 4)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
     ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
     ("arrays", "on (default) or off: shade vertex-array and buffer draws"),
@@ -492,6 +502,17 @@ impl Settings {
                 self.mode = Mode::parse(value).ok_or_else(|| {
                     SettingError::new(format!("invalid value '{value}' for mode (valid: {})", Mode::NAMES.join(", ")))
                 })?
+            }
+            "smooth-angle" | "smooth_angle" => {
+                let (lo, hi) = crate::smooth::ANGLE_RANGE;
+                match value.parse::<f32>() {
+                    Ok(a) if (lo..=hi).contains(&a) => self.smooth_angle = a,
+                    _ => {
+                        return Err(SettingError::new(format!(
+                            "invalid value '{value}' for smooth-angle (valid: degrees from {lo} to {hi})"
+                        )))
+                    }
+                }
             }
             "threshold" => match value.parse::<f32>() {
                 Ok(t) if (-1.0..=1.0).contains(&t) => self.threshold = t,
@@ -984,6 +1005,22 @@ mod tests {
         assert!(e[2].to_string().contains("fault"));
         assert!(e[3].to_string().contains("unknown setting ''"));
         assert!(s.lists && s.capture_frame == 10 && s.fault.is_none() && s.mode == Mode::Auto);
+    }
+
+    #[test]
+    fn smooth_mode_and_its_angle() {
+        let (s, e) = load_list("mode=smooth,smooth-angle=10");
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!((s.mode, s.smooth_angle), (Mode::Smooth, 10.0));
+        assert_eq!(Settings::default().smooth_angle, crate::smooth::DEFAULT_ANGLE);
+        let (s, e) = load_list("smooth-angle=0.1,smooth-angle=61,smooth-angle=x,smooth-angle=nan,mode=smoothe");
+        assert_eq!(e.len(), 5, "{e:?}");
+        for m in &e[..4] {
+            let m = m.to_string();
+            assert!(m.contains("for smooth-angle (valid: degrees from 0.5 to 60)"), "{m}");
+        }
+        assert!(e[4].to_string().contains("auto, vertex, pixel, split, off, smooth"), "{}", e[4]);
+        assert_eq!((s.mode, s.smooth_angle), (Mode::Auto, crate::smooth::DEFAULT_ANGLE));
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! threshold 0.5. For every mode the share of surface pixels in the wrong band (against the
 //! analytic band of the true surface at each pixel centre) must be within 10% of the floor
 //! its interpolation allows (an f64 software rasterisation of the same tessellation), with no
-//! pixel off the ramp and identical frames of a static scene. `celgl bench --accuracy --check`
+//! pixel off the ramp and identical frames of a static scene; `mode=smooth` at most half of
+//! the per-pixel floor on the 8x16 sphere and no more than it on the 32x64 one. `celgl bench --accuracy --check`
 //! does the measuring; it fails when a target is missed.
 
 use std::process::Command;
@@ -22,7 +23,7 @@ fn every_mode_reaches_its_floor() {
     let text = String::from_utf8_lossy(&o.stdout);
     eprintln!("{text}{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.status.success(), "a mode missed its accuracy target:\n{text}");
-    for mode in ["vertex", "pixel", "split", "auto"] {
+    for mode in ["vertex", "pixel", "split", "auto", "smooth"] {
         assert_eq!(
             text.lines().filter(|l| l.contains(&format!(" {mode} ")) && l.ends_with(" ok")).count(),
             2,

@@ -150,6 +150,8 @@ pub struct Draw {
     screen: screen::ScreenInk,
     /// `crease=DEG`.
     crease_deg: Option<f32>,
+    /// `smooth-angle=DEG` (`Path::Smooth`).
+    smooth_angle: f32,
     /// The crease program for a colour (None inside: it failed), with its lift uniform.
     crease_program: Option<crease::Built>,
     /// The primitives of the list being compiled, for its creases.
@@ -219,6 +221,7 @@ impl Draw {
             measured_run: false,
             screen: Default::default(),
             crease_deg: s.crease,
+            smooth_angle: s.smooth_angle,
             crease_program: None,
             crease_rec: None,
         }
@@ -286,6 +289,7 @@ impl Draw {
         self.fault = s.fault;
         self.outline = (s.outline, s.outline_color, s.outline_method);
         self.crease_deg = s.crease;
+        self.smooth_angle = s.smooth_angle;
         let ramp = Ramp::from_settings(s);
         if ramp != self.ramp {
             self.split = split::SplitPath::new(&ramp);
@@ -554,12 +558,13 @@ impl Draw {
             self.kept = None; // the split batch and the CPU ramp draw with fixed function
         }
         let inked = p.passes.contains(&Pass::Ink);
-        if p.path == Path::Split {
+        if matches!(p.path, Path::Split | Path::Smooth) {
             self.given.clear();
             self.prim_vertices = 0;
             let ink = if inked { self.ink(false) } else { None };
             self.stats.inked += ink.is_some() as u64;
-            self.active = Some(Active::Split(self.split.begin(st, mode, ink)));
+            let smooth = (p.path == Path::Smooth).then_some(self.smooth_angle);
+            self.active = Some(Active::Split(self.split.begin(st, mode, ink, smooth)));
             self.stats.immediate_split += 1;
             return true;
         }
@@ -592,7 +597,7 @@ impl Draw {
                     None => false,
                 }
             }
-            Path::Split => unreachable!("handled above"),
+            Path::Split | Path::Smooth => unreachable!("handled above"),
         }
     }
 
@@ -659,8 +664,8 @@ impl Draw {
                 }
                 true
             }
-            Some(Active::Split(p)) => {
-                self.split.end(st, &p);
+            Some(Active::Split(mut p)) => {
+                self.split.end(st, &mut p);
                 self.imm.measured(self.prim_vertices);
                 true
             }

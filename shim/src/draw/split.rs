@@ -5,6 +5,12 @@
 //! could observe or change how they are drawn (see `crate::batch`); this module owns the batch
 //! and the count of contexts that hold one.
 //!
+//! `Path::Smooth` is the same executor with each triangle refined first (`celgl::smooth`):
+//! the program's vertices are kept with their normals, every triangle they complete is
+//! refined where its normals diverge, and the sub-triangles, each sub-vertex with t from the
+//! smooth surface's normal, go on to the splitter as a GL_TRIANGLES primitive would. One light
+//! without attenuation only (the per-light vertices are split unrefined).
+//!
 //! Needs from the plan: nothing but the decision; the ramp comes at construction.
 
 use super::ink::Ink;
@@ -13,6 +19,7 @@ use super::VertexTerms;
 use crate::real::call;
 use celgl::gl as e;
 use celgl::ramp::Ramp;
+use celgl::smooth::{Corner, Refiner};
 use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti};
 use celgl::state::GlState;
 use celgl::tone::ToneMap;
@@ -58,7 +65,15 @@ pub struct Prim {
     ink: bool,
     /// The ramp's tone map, applied to the band colours as they are computed.
     tone: ToneMap,
+    /// `Path::Smooth`: how triangles are refined before they are split (None: as they come).
+    smooth: Option<Refiner>,
 }
+
+/// A vertex kept for refinement: the split input vertex ([`Vtx`], t unused), then the
+/// program's normal.
+type Raw = [f32; RAW];
+const RAW: usize = celgl::split::IN + 4;
+const NORMAL: usize = celgl::split::IN;
 
 /// The per-light evaluation of a primitive (`celgl::toon::LightColors`).
 struct PerLight {
@@ -110,6 +125,9 @@ pub struct SplitPath {
     inputs: [PrimStream<Vtx>; 2],
     /// As `inputs`, for primitives under several lights (each its own band): wider vertices.
     inputs_multi: [PrimStream<VtxMulti>; 2],
+    /// `Path::Smooth`: the program's primitive, front and back, as it arrives; the triangles
+    /// it completes are refined into `inputs` (then a GL_TRIANGLES stream).
+    raw: [PrimStream<Raw>; 2],
 }
 
 /// The split path's splitter, output buffer and batch (apart from the input streams, so that
@@ -135,13 +153,15 @@ impl SplitPath {
             },
             inputs: [PrimStream::new(), PrimStream::new()],
             inputs_multi: [PrimStream::new(), PrimStream::new()],
+            raw: [PrimStream::new(), PrimStream::new()],
         }
     }
 
     /// Starts recording a primitive (the plan made sure `mode` is valid): nothing reaches the
     /// driver until glEnd or until a chunk of its vertices is complete. With `ink`, the
-    /// primitive's triangles are outlined when the batch is drawn.
-    pub fn begin(&mut self, st: &GlState, mode: u32, ink: Option<Ink>) -> Box<Prim> {
+    /// primitive's triangles are outlined when the batch is drawn. `smooth`: `Path::Smooth`'s
+    /// angle limit (`smooth-angle`).
+    pub fn begin(&mut self, st: &GlState, mode: u32, ink: Option<Ink>, smooth: Option<f32>) -> Box<Prim> {
         if ink.is_some() {
             self.core.ink = ink;
         }
@@ -172,6 +192,13 @@ impl SplitPath {
             }
             _ => self.core.splitter.set_lights(&[]),
         }
+        let smooth = smooth.filter(|_| per_light.is_none() && out_kind == Some(Output::Triangles)).map(|angle| {
+            for f in 0..2 {
+                self.raw[f].begin(mode);
+                self.inputs[f].begin(e::TRIANGLES);
+            }
+            Refiner::new(angle, st.modelview.top(), st.projection.top())
+        });
         Box::new(Prim {
             mode,
             eval,
@@ -190,6 +217,7 @@ impl SplitPath {
             flat_ok: !lighting.color_material && st.shade_model == e::SMOOTH && !varies,
             per_light,
             ink: ink.is_some(),
+            smooth,
         })
     }
 
@@ -206,7 +234,6 @@ impl SplitPath {
             self.vertex_per_light(p, st, v);
             return;
         }
-        let (tf, tb) = p.eval.terms(st.normal, v);
         if p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
             p.flat_ok = false;
@@ -216,12 +243,38 @@ impl SplitPath {
             ];
         }
         let tex = st.texcoord.to_array();
+        if p.smooth.is_some() {
+            self.vertex_smooth(p, st, v, tex);
+            return;
+        }
+        let (tf, tb) = p.eval.terms(st.normal, v);
         for face in 0..p.faces {
             let (cs, ci, a) = p.colors[face];
             let t = if face == 0 { tf } else { tb };
             self.inputs[face].push([
                 v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
             ]);
+        }
+        if self.inputs[0].full() {
+            self.drain(st, p, false);
+        }
+    }
+
+    /// [`SplitPath::vertex`] on `Path::Smooth`: the vertex is kept with its normal, and the
+    /// triangles it completes are refined into the split input (each sub-vertex's t from the
+    /// smooth surface's normal at the point its pixel shows).
+    #[inline(never)]
+    fn vertex_smooth(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4], tex: [f32; 4]) {
+        let Some(refiner) = p.smooth else { return };
+        let n = st.normal.to_array();
+        for face in 0..p.faces {
+            let (cs, ci, a) = p.colors[face];
+            self.raw[face].push([
+                v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, 0.0,
+                n[0], n[1], n[2], 0.0,
+            ]);
+            let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
+            raw.drain(|tri| refine(&refiner, tri, face, eval, input));
         }
         if self.inputs[0].full() {
             self.drain(st, p, false);
@@ -276,7 +329,13 @@ impl SplitPath {
     }
 
     /// glEnd: splits what is left of the primitive.
-    pub fn end(&mut self, st: &GlState, p: &Prim) {
+    pub fn end(&mut self, st: &GlState, p: &mut Prim) {
+        if let Some(refiner) = p.smooth {
+            for face in 0..p.faces {
+                let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
+                raw.finish(|tri| refine(&refiner, tri, face, eval, input));
+            }
+        }
         self.drain(st, p, true);
     }
 
@@ -405,6 +464,24 @@ impl Drop for SplitPath {
     fn drop(&mut self) {
         self.core.batch.set_pending(false);
     }
+}
+
+/// Refines one triangle of a smooth primitive into split input vertices of `face` (0 front,
+/// 1 back): the corners' attributes mixed, t from the sample's normal and point.
+fn refine(refiner: &Refiner, tri: &[&Raw], face: usize, eval: &mut VertexTerms, input: &mut PrimStream<Vtx>) {
+    let [a, b, c] = tri else { return };
+    let corner =
+        |r: &Raw| Corner { pos: [r[0], r[1], r[2], r[3]], normal: Vec3::new(r[NORMAL], r[NORMAL + 1], r[NORMAL + 2]) };
+    refiner.refine([corner(a), corner(b), corner(c)], |s| {
+        for x in s {
+            let m = x.mix([*a, *b, *c]);
+            let mut v: Vtx = [0.0; celgl::split::IN];
+            v.copy_from_slice(&m[..celgl::split::IN]);
+            let (tf, tb) = eval.terms(x.normal, x.surface);
+            v[celgl::split::T] = if face == 0 { tf } else { tb };
+            input.push(v);
+        }
+    });
 }
 
 /// The current colour, normal and texture coordinate the program set, given back to the driver

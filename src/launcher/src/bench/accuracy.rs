@@ -6,10 +6,24 @@ use super::program::Bench;
 use crate::image::Rgba;
 use std::process::ExitCode;
 
-/// The cel-shading variants measured for accuracy, with the floor each should reach: split
-/// cuts along the boundary of the interpolated L.n, so its floor is (a); auto is compared
-/// with (a) as well (what it picks differs per draw).
-pub(super) const ACC_MODES: &[(&str, bool)] = &[("vertex", false), ("pixel", true), ("split", false), ("auto", false)];
+/// The cel-shading variants measured for accuracy, with the floor each is compared with
+/// (true: (b), else (a)): split cuts along the boundary of the interpolated L.n, so its floor
+/// is (a); auto is compared with (a) as well (what it picks differs per draw); smooth, which
+/// follows the smooth surface rather than the mesh, with the per-pixel floor (b) it must beat
+/// ([`allowed`]).
+pub(super) const ACC_MODES: &[(&str, bool)] =
+    &[("vertex", false), ("pixel", true), ("split", false), ("auto", false), ("smooth", true)];
+
+/// The most wrong-band pixels `--check` allows a mode, as a multiple of its floor: the
+/// interpolating modes within 10% of theirs; smooth at most half of the per-pixel floor on the
+/// 8x16 sphere and no more than it on finer ones (issue 10's targets).
+pub(super) fn allowed(mode: &str, tess: (usize, usize)) -> f64 {
+    match (mode, tess) {
+        ("smooth", (8, 16)) => 0.5,
+        ("smooth", _) => 1.0,
+        _ => 1.10,
+    }
+}
 
 pub(super) const THRESHOLD: f64 = 0.5;
 pub(super) const ACC_SIZE: usize = 256;
@@ -337,14 +351,15 @@ pub(super) fn accuracy_rows(bench: &Bench, n: usize, exact: &[Option<bool>]) -> 
 }
 
 /// `celgl bench --accuracy`: the accuracy table only; with `--check`, exit 1 unless every mode
-/// is within 10% of its floor with no off-ramp pixel and identical frames of a static scene.
+/// is within what [`allowed`] allows of its floor, with no off-ramp pixel and identical frames
+/// of a static scene.
 pub(super) fn accuracy_only(bench: &Bench, check: bool) -> Result<ExitCode, String> {
     let n = ACC_SIZE;
     let exact = exact_bands(n);
     let (rows, _, _) = accuracy_rows(bench, n, &exact)?;
     let mut ok = true;
     for r in &rows {
-        let within = r.acc.wrong as f64 <= r.floor.wrong as f64 * 1.10 + 1e-9;
+        let within = r.acc.wrong as f64 <= r.floor.wrong as f64 * allowed(r.mode, r.tess) + 1e-9;
         let good = within && r.acc.off_ramp == 0 && r.flips_static == 0;
         ok &= good;
         println!(

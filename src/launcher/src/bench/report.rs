@@ -108,6 +108,7 @@ pub(super) fn svg_plot(points: &[Point]) -> String {
         "vertex" => "#d9480f",
         "pixel" => "#1971c2",
         "split" => "#2f9e44",
+        "smooth" => "#f08c00",
         _ => "#9c36b5",
     };
     let mut scenes: Vec<String> = Vec::new();

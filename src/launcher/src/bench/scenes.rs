@@ -16,6 +16,7 @@ pub(super) const VARIANTS: &[(&str, Option<&str>)] = &[
     ("pixel", Some("mode=pixel")),
     ("split", Some("mode=split")),
     ("auto", Some("mode=auto")),
+    ("smooth", Some("mode=smooth")),
 ];
 
 /// One timed scene.
