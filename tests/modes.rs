@@ -2,7 +2,9 @@
 //! each explicit mode, with the same toon checks:
 //! - `vertex`: the seed's runtime step on the CPU, per-vertex signed L.n as a ramp coordinate;
 //! - `split`: immediate mode cut along the band boundaries on the CPU, flat band colours;
-//! - `pixel`: per-pixel L.n from the interpolated, renormalised normal (GLSL).
+//! - `pixel`: per-pixel L.n from the interpolated, renormalised normal (GLSL);
+//! - `smooth`: immediate-mode triangles refined towards the smooth surface their normals
+//!   describe, then split (lists and arrays per pixel).
 //!
 //! The skip margins come from rasterising each scene's tessellation and cover per-pixel as well
 //! as per-vertex interpolation.
@@ -100,6 +102,7 @@ macro_rules! mode_tests {
 mode_tests!(vertex, "mode=vertex");
 mode_tests!(split, "mode=split");
 mode_tests!(pixel, "mode=pixel");
+mode_tests!(smooth, "mode=smooth");
 
 fn coarse(config: &str) -> Image {
     render("sphere_dir", N, N, Some(config), &[("SCENE_LAT", "8"), ("SCENE_LON", "16")]).image
