@@ -20,7 +20,10 @@
 //! does.
 //!
 //! Where to refine: an edge is halved while the (Phong) normals at its two ends differ by more
-//! than the angle limit, down to [`MAX_DEPTH`] halvings. The decision depends only on the
+//! than the angle limit and a band boundary may pass near it (the t of its two ends, widened
+//! by a margin for how far the smooth surface's t can stray from them, [`margin`], reach a
+//! band start), down to [`MAX_DEPTH`] halvings. Far from every boundary the whole triangle is
+//! one band whatever the surface does, so it is left as it is. The decision depends only on the
 //! edge's two ends, and every value is computed with the corners in one canonical order, so two
 //! triangles that share an edge (same positions and normals) cut it at the same points, bit for
 //! bit: no T-junctions. A triangle whose normals agree (a flat face) stays one triangle, its
@@ -39,6 +42,17 @@ pub const DEFAULT_ANGLE: f32 = 4.0;
 pub const ANGLE_RANGE: (f32, f32) = (0.5, 60.0);
 /// Fixed-point steps of the view-ray search.
 const STEPS: usize = 3;
+
+/// How far from the t at an edge's two ends the smooth surface's t can be, over the edge or
+/// a triangle it bounds, for end normals `cos_phi` apart: normalising an interpolated normal
+/// lengthens it by at most 1 / cos(phi) (at an edge's middle 1 / cos(phi/2); at a triangle's
+/// centre with equal angles about 1 / (1 - (1 - cos phi) / 3)), so t moves by less than
+/// 1 / cos(phi) - 1; the view-ray correction moves the point by a fraction of the patch's
+/// height, of the same order. Twice 1 - cos(phi) covers both for phi up to 60 degrees (where
+/// 1 / cos(phi) - 1 = 1 and 2 (1 - cos(phi)) = 1), and is taken at least 1e-3 (rounding).
+pub fn margin(cos_phi: f32) -> f32 {
+    (2.0 * (1.0 - cos_phi)).max(1e-3)
+}
 
 /// A corner of a triangle as the program gave it: object-space position (homogeneous) and
 /// normal.
@@ -65,8 +79,13 @@ pub struct Sample {
     /// The point to light it at (object space, w = 1): the smooth patch's point on the view ray
     /// through the sub-vertex (at a corner, the corner).
     pub surface: [f32; 4],
+    /// t = L.n from `normal` at `surface` (the caller's lighting).
+    pub t: f32,
     /// The interpolated (uncorrected) unit normal, for the refinement decision; zero if none.
     phong: Vec3,
+    /// t from the uncorrected normal at the flat point (an edge's points depend on its two
+    /// ends only), for the refinement decision.
+    t_edge: f32,
 }
 
 impl Sample {
@@ -109,7 +128,8 @@ struct Tri {
     n: [Vec3; 3],
     len: [f32; 3],
     order: [u8; 3],
-    raw: [Corner; 3],
+    /// [`margin`] of each edge, indexed by the corner opposite it.
+    edge_margin: [f32; 3],
     /// The plane's normal (unnormalised) and the barycentric solve's terms.
     plane: Vec3,
     e1: Vec3,
@@ -136,74 +156,102 @@ impl Refiner {
     }
 
     /// Refines one triangle: `emit` gets each sub-triangle's three samples, in the
-    /// triangle's winding. A triangle that needs no refinement (normals that agree, degenerate
-    /// input: zero-area, zero or non-finite normals, w of 0) is given whole, its corners as
-    /// they came. Returns the number of sub-triangles.
-    pub fn refine(&self, c: [Corner; 3], mut emit: impl FnMut([&Sample; 3])) -> usize {
-        let corner = |k: usize| {
+    /// triangle's winding, each with its t from `t_of(normal, point)` (object space). `cuts`:
+    /// where the bands start (refinement is only needed near them). A triangle that needs no
+    /// refinement (normals that agree, no band boundary near, degenerate input: zero-area,
+    /// zero or non-finite normals, w of 0) is given whole, its corners as they came. Returns
+    /// the number of sub-triangles.
+    pub fn refine(
+        &self,
+        c: [Corner; 3],
+        cuts: &[f32],
+        t_of: &mut dyn FnMut(Vec3, [f32; 4]) -> f32,
+        mut emit: impl FnMut([&Sample; 3]),
+    ) -> usize {
+        let mut corner = |k: usize| {
             let mut bary = [0.0; 3];
             bary[k] = 1.0;
-            Sample { bary, order: [0, 1, 2], normal: c[k].normal, surface: c[k].pos, phong: Vec3::ZERO }
+            let t = t_of(c[k].normal, c[k].pos);
+            Sample { bary, order: [0, 1, 2], normal: c[k].normal, surface: c[k].pos, t, phong: Vec3::ZERO, t_edge: t }
         };
-        let whole = |emit: &mut dyn FnMut([&Sample; 3])| {
-            let (a, b, d) = (corner(0), corner(1), corner(2));
-            emit([&a, &b, &d]);
-            1
+        let s: [Sample; 3] = std::array::from_fn(&mut corner);
+        let Some(tri) = self.prepare(&c) else {
+            emit([&s[0], &s[1], &s[2]]);
+            return 1;
         };
-        let Some(t) = self.prepare(&c) else { return whole(&mut emit) };
-        let s: [Sample; 3] = std::array::from_fn(|k| {
-            let mut s = corner(k);
-            s.order = t.order;
-            s.phong = t.n[k];
-            s
+        let s = s.map(|mut x| {
+            x.order = tri.order;
+            x.phong = tri.n[x.bary.iter().position(|&w| w == 1.0).unwrap_or(0)];
+            x
         });
-        if !(0..3).any(|k| self.splits(&s[k], &s[(k + 1) % 3])) {
-            return whole(&mut emit);
+        if !(0..3).any(|k| self.splits(&tri, &s[k], &s[(k + 1) % 3], cuts)) {
+            emit([&s[0], &s[1], &s[2]]);
+            return 1;
         }
         let mut count = 0;
-        self.recurse(&t, [&s[0], &s[1], &s[2]], 0, &mut |tri| {
+        let mut counted = |x: [&Sample; 3]| {
             count += 1;
-            emit(tri)
-        });
+            emit(x)
+        };
+        let mut ctx = Ctx { tri: &tri, cuts, t_of, emit: &mut counted };
+        self.recurse(&mut ctx, [&s[0], &s[1], &s[2]], 0);
         count
     }
 
-    /// Whether the edge a-b is halved (by its two ends only).
-    fn splits(&self, a: &Sample, b: &Sample) -> bool {
+    /// Whether the edge a-b is halved (by its two ends only): their normals differ by more
+    /// than the limit and a band start lies within a margin of their t: [`margin`] of the
+    /// edge, or of the triangle's edge it lies on (the smooth surface's t near it strays from
+    /// the interpolated one by as much as over the whole edge), or inside the triangle of its
+    /// widest edge.
+    fn splits(&self, tri: &Tri, a: &Sample, b: &Sample, cuts: &[f32]) -> bool {
         let d = a.phong.dot(b.phong);
-        a.phong != Vec3::ZERO && b.phong != Vec3::ZERO && d < self.cos_limit
+        if a.phong == Vec3::ZERO || b.phong == Vec3::ZERO || !(d < self.cos_limit) {
+            return false;
+        }
+        let outer = match (0..3).find(|&j| a.bary[j] == 0.0 && b.bary[j] == 0.0) {
+            Some(j) => tri.edge_margin[j],
+            None => tri.edge_margin.iter().copied().fold(0.0, f32::max),
+        };
+        let m = margin(d).max(outer);
+        let (lo, hi) = (a.t_edge.min(b.t_edge) - m, a.t_edge.max(b.t_edge) + m);
+        // A NaN t (no light direction) compares false: no boundary known to be far.
+        !(lo <= hi) || cuts.iter().any(|&c| lo <= c && c <= hi)
     }
 
-    fn recurse(&self, t: &Tri, s: [&Sample; 3], depth: u32, emit: &mut dyn FnMut([&Sample; 3])) {
-        let split = std::array::from_fn::<bool, 3, _>(|k| depth < MAX_DEPTH && self.splits(s[k], s[(k + 1) % 3]));
+    fn recurse(&self, x: &mut Ctx, s: [&Sample; 3], depth: u32) {
+        let split = std::array::from_fn::<bool, 3, _>(|k| {
+            depth < MAX_DEPTH && self.splits(x.tri, s[k], s[(k + 1) % 3], x.cuts)
+        });
         let n = split.iter().filter(|&&x| x).count();
-        let mid = |k: usize| self.sample(t, std::array::from_fn(|i| 0.5 * (s[k].bary[i] + s[(k + 1) % 3].bary[i])));
+        let mid = |x: &mut Ctx, k: usize| {
+            self.sample(x, std::array::from_fn(|i| 0.5 * (s[k].bary[i] + s[(k + 1) % 3].bary[i])))
+        };
         let d = depth + 1;
         match n {
-            0 => emit(s),
+            0 => (x.emit)(s),
             3 => {
-                let (m0, m1, m2) = (mid(0), mid(1), mid(2));
-                self.recurse(t, [s[0], &m0, &m2], d, emit);
-                self.recurse(t, [&m0, s[1], &m1], d, emit);
-                self.recurse(t, [&m2, &m1, s[2]], d, emit);
-                self.recurse(t, [&m0, &m1, &m2], d, emit);
+                let (m0, m1, m2) = (mid(x, 0), mid(x, 1), mid(x, 2));
+                self.recurse(x, [s[0], &m0, &m2], d);
+                self.recurse(x, [&m0, s[1], &m1], d);
+                self.recurse(x, [&m2, &m1, s[2]], d);
+                self.recurse(x, [&m0, &m1, &m2], d);
             }
             1 => {
                 // Edge k (s[k]-s[k+1]) halved: two triangles through the opposite corner.
                 let k = split.iter().position(|&x| x).unwrap_or(0);
                 let (a, b, c) = (s[k], s[(k + 1) % 3], s[(k + 2) % 3]);
-                let m = mid(k);
-                self.recurse(t, [a, &m, c], d, emit);
-                self.recurse(t, [&m, b, c], d, emit);
+                let m = mid(x, k);
+                self.recurse(x, [a, &m, c], d);
+                self.recurse(x, [&m, b, c], d);
             }
             _ => {
                 // Two edges halved: k is the one left whole (c-a below is it).
                 let k = split.iter().position(|&x| !x).unwrap_or(0);
                 let (a, b, c) = (s[(k + 1) % 3], s[(k + 2) % 3], s[k]);
-                let (m0, m1) = (mid((k + 1) % 3), mid((k + 2) % 3));
-                self.recurse(t, [&m0, b, &m1], d, emit);
-                self.recurse(t, [a, &m0, &m1], d, emit);
-                self.recurse(t, [a, &m1, c], d, emit);
+                let (m0, m1) = (mid(x, (k + 1) % 3), mid(x, (k + 2) % 3));
+                self.recurse(x, [&m0, b, &m1], d);
+                self.recurse(x, [a, &m0, &m1], d);
+                self.recurse(x, [a, &m1, c], d);
             }
         }
     }
@@ -244,14 +292,14 @@ impl Refiner {
         if !(plane.length_squared() > 0.0 && den > 0.0 && den.is_finite()) {
             return None; // zero area
         }
-        Some(Tri { p, n, len, order, raw: *c, plane, e1, e2, d00, d01, d11, den })
+        let edge_margin = std::array::from_fn(|j| margin(n[(j + 1) % 3].dot(n[(j + 2) % 3])));
+        Some(Tri { p, n, len, order, edge_margin, plane, e1, e2, d00, d01, d11, den })
     }
 
-    /// The sample at barycentric weights `w` (caller's order).
-    fn sample(&self, t: &Tri, w: [f32; 3]) -> Sample {
-        if let Some(k) = w.iter().position(|&x| x == 1.0) {
-            return Sample { bary: w, order: t.order, normal: t.raw[k].normal, surface: t.raw[k].pos, phong: t.n[k] };
-        }
+    /// The sample at barycentric weights `w` (caller's order; never a corner: the corners
+    /// are given, and midpoints of distinct points are none).
+    fn sample(&self, x: &mut Ctx, w: [f32; 3]) -> Sample {
+        let t = x.tri;
         let flat = t.point(w);
         let phong = t.normal(w).normalize_or_zero();
         let mut at = w;
@@ -272,17 +320,27 @@ impl Refiner {
                 }
             }
         }
-        let n = t.normal(at);
-        let len: f32 = t.order.iter().map(|&k| at[k as usize] * t.len[k as usize]).sum();
-        let normal = n.normalize_or_zero() * len;
+        let normal = t.normal(at).normalize_or_zero() * t.sum_len(at);
         let surface = t.point(at) + t.displacement(at);
+        let flat4 = [flat.x, flat.y, flat.z, 1.0];
+        let phong_len = t.sum_len(w);
+        let t_edge = (x.t_of)(phong * phong_len, flat4);
         let (normal, surface) = if normal.is_finite() && surface.is_finite() && normal != Vec3::ZERO {
-            (normal, surface)
+            (normal, [surface.x, surface.y, surface.z, 1.0])
         } else {
-            (phong * len, flat)
+            (phong * phong_len, flat4)
         };
-        Sample { bary: w, order: t.order, normal, surface: [surface.x, surface.y, surface.z, 1.0], phong }
+        let tt = (x.t_of)(normal, surface);
+        Sample { bary: w, order: t.order, normal, surface, t: tt, phong, t_edge }
     }
+}
+
+/// What the recursion carries.
+struct Ctx<'a> {
+    tri: &'a Tri,
+    cuts: &'a [f32],
+    t_of: &'a mut dyn FnMut(Vec3, [f32; 4]) -> f32,
+    emit: &'a mut dyn FnMut([&Sample; 3]),
 }
 
 impl Tri {
@@ -296,6 +354,11 @@ impl Tri {
             }
         }
         s
+    }
+
+    /// The interpolated length of the corners' normals.
+    fn sum_len(&self, w: [f32; 3]) -> f32 {
+        self.order.iter().map(|&k| w[k as usize] * self.len[k as usize]).sum()
     }
 
     fn point(&self, w: [f32; 3]) -> Vec3 {
@@ -335,6 +398,18 @@ mod tests {
         // glOrtho(-1.2, 1.2, -1.2, 1.2, -10, 10), identity modelview.
         let p = Mat4::orthographic_rh_gl(-1.2, 1.2, -1.2, 1.2, -10.0, 10.0);
         Refiner::new(DEFAULT_ANGLE, Mat4::IDENTITY, p)
+    }
+
+    /// The accuracy bench's light: t = L.n / |n| for L = (1, 1, 1) / sqrt(3), one band start
+    /// at 0.5.
+    fn bench_t(n: Vec3, _: [f32; 4]) -> f32 {
+        n.dot(Vec3::ONE) / 3f32.sqrt() / n.length()
+    }
+    const CUTS: &[f32] = &[0.5];
+
+    /// A t that is always at a band start: refinement by the angle alone.
+    fn at_cut(_: Vec3, _: [f32; 4]) -> f32 {
+        0.5
     }
 
     fn on_sphere(p: Vec3) -> Corner {
@@ -404,7 +479,7 @@ mod tests {
             // The largest angle between corner normals.
             let cos_phi = (0..3).map(|k| c[k].normal.dot(c[(k + 1) % 3].normal)).fold(1.0f32, f32::min);
             let bound = (1.0 - cos_phi).powi(2);
-            r.refine(*c, |s| {
+            r.refine(*c, CUTS, &mut at_cut, |s| {
                 for x in s {
                     assert!(x.normal.is_finite() && (x.normal.length() - 1.0).abs() < 1e-5, "{x:?}");
                     let surf = Vec3::from_slice(&x.surface[..3]);
@@ -519,7 +594,7 @@ mod tests {
             let per_pixel = wrong_share(&raster(&flat, 256, true), 256);
             let mut refined = Vec::new();
             for c in &mesh {
-                ortho().refine(*c, |s| {
+                ortho().refine(*c, CUTS, &mut bench_t, |s| {
                     refined.push(s.map(|x| as_f64(x.mix([&c[0].pos, &c[1].pos, &c[2].pos]), x.normal)))
                 });
             }
@@ -541,7 +616,7 @@ mod tests {
             .map(|p| Corner { pos: [p[0], p[1], p[2], 1.0], normal: n });
         for tri in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
             let mut got = Vec::new();
-            assert_eq!(r.refine(tri, |s| got.push(s.map(|x| (x.bary, x.normal, x.surface)))), 1);
+            assert_eq!(r.refine(tri, CUTS, &mut at_cut, |s| got.push(s.map(|x| (x.bary, x.normal, x.surface)))), 1);
             let corners = tri.map(|c| (c.normal, c.pos));
             assert_eq!(got.len(), 1);
             for (k, (b, n, p)) in got[0].iter().enumerate() {
@@ -559,7 +634,7 @@ mod tests {
         let r = ortho();
         let edge_points = |c: [Corner; 3], a: usize, b: usize| {
             let mut pts = Vec::new();
-            r.refine(c, |s| {
+            r.refine(c, CUTS, &mut at_cut, |s| {
                 for x in s {
                     let others = (0..3).filter(|&k| k != a && k != b);
                     if others.clone().all(|k| x.bary[k] == 0.0) {
@@ -618,7 +693,7 @@ mod tests {
         let nan_angle = Refiner::new(f32::NAN, Mat4::IDENTITY, Mat4::IDENTITY);
         for c in &cases {
             for r in [r, singular, nan_angle] {
-                let n = r.refine(*c, |s| {
+                let n = r.refine(*c, CUTS, &mut bench_t, |s| {
                     for x in s {
                         let corner = x.bary.iter().position(|&w| w == 1.0);
                         assert!(x.bary.iter().all(|w| w.is_finite()), "{c:?} {x:?}");
@@ -637,7 +712,7 @@ mod tests {
         // A quarter of a great circle's worth of normals over one edge: halved until the
         // pieces turn by at most the limit.
         let tri = [on_sphere(Vec3::X), on_sphere(Vec3::Y), on_sphere(Vec3::new(1.0, 1.0, 1.0).normalize())];
-        let count = |deg: f32| Refiner::new(deg, Mat4::IDENTITY, Mat4::IDENTITY).refine(tri, |_| {});
+        let count = |deg: f32| Refiner::new(deg, Mat4::IDENTITY, Mat4::IDENTITY).refine(tri, CUTS, &mut at_cut, |_| {});
         // X-Y turns by 90 degrees: halved once (45 each); the edges to the third corner (55)
         // stay whole, and so does the new one to it (35).
         assert_eq!(count(60.0), 2);

@@ -114,6 +114,8 @@ fn check_sphere(name: &str, base: &str, env: &[(&str, &str)], n: u32) {
 #[test]
 fn immediate_mode_split_path_outlines_the_silhouette() {
     check_sphere("immediate-auto", "", &[("SCENE_DRAW", "immediate")], 2);
+    // mode=smooth: the triangles refined before they are split; the ink from the program's own.
+    check_sphere("immediate-smooth", ",mode=smooth", &[("SCENE_DRAW", "immediate")], 2);
 }
 
 #[test]

@@ -128,6 +128,8 @@ pub struct SplitPath {
     /// `Path::Smooth`: the program's primitive, front and back, as it arrives; the triangles
     /// it completes are refined into `inputs` (then a GL_TRIANGLES stream).
     raw: [PrimStream<Raw>; 2],
+    /// Where the ramp's bands start (refinement is needed only near them).
+    cuts: Vec<f32>,
 }
 
 /// The split path's splitter, output buffer and batch (apart from the input streams, so that
@@ -154,6 +156,7 @@ impl SplitPath {
             inputs: [PrimStream::new(), PrimStream::new()],
             inputs_multi: [PrimStream::new(), PrimStream::new()],
             raw: [PrimStream::new(), PrimStream::new()],
+            cuts: ramp.bands()[1..].iter().map(|b| b.start).collect(),
         }
     }
 
@@ -274,7 +277,9 @@ impl SplitPath {
                 n[0], n[1], n[2], 0.0,
             ]);
             let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
-            raw.drain(|tri| refine(&refiner, tri, face, eval, input));
+            let mut ink = (face == 0 && p.ink).then_some(&mut self.core.batch.ink);
+            let cuts = &self.cuts;
+            raw.drain(|tri| refine(&refiner, cuts, tri, face, eval, input, ink.as_deref_mut()));
         }
         if self.inputs[0].full() {
             self.drain(st, p, false);
@@ -333,7 +338,9 @@ impl SplitPath {
         if let Some(refiner) = p.smooth {
             for face in 0..p.faces {
                 let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
-                raw.finish(|tri| refine(&refiner, tri, face, eval, input));
+                let mut ink = (face == 0 && p.ink).then_some(&mut self.core.batch.ink);
+                let cuts = &self.cuts;
+                raw.finish(|tri| refine(&refiner, cuts, tri, face, eval, input, ink.as_deref_mut()));
             }
         }
         self.drain(st, p, true);
@@ -390,7 +397,9 @@ impl Core {
         let textured = self.splitter.textured;
         if !two_faces && out_kind == Output::Triangles {
             let (splitter, batch) = (&mut self.splitter, &mut self.batch);
-            if p.ink {
+            // A smooth primitive's ink comes from its own triangles, not the refined ones
+            // (`SplitPath::vertex_smooth`).
+            if p.ink && p.smooth.is_none() {
                 take(&mut inputs[0], &mut |vs| {
                     push(splitter, vs, &mut batch.words);
                     vs.iter().for_each(|v| batch.ink.extend_from_slice(&v.as_ref()[..4]));
@@ -467,18 +476,37 @@ impl Drop for SplitPath {
 }
 
 /// Refines one triangle of a smooth primitive into split input vertices of `face` (0 front,
-/// 1 back): the corners' attributes mixed, t from the sample's normal and point.
-fn refine(refiner: &Refiner, tri: &[&Raw], face: usize, eval: &mut VertexTerms, input: &mut PrimStream<Vtx>) {
+/// 1 back): the corners' attributes mixed, t from the sample's normal and point. `ink`: the
+/// batch's ink, which takes the triangle as the program gave it.
+fn refine(
+    refiner: &Refiner,
+    cuts: &[f32],
+    tri: &[&Raw],
+    face: usize,
+    eval: &mut VertexTerms,
+    input: &mut PrimStream<Vtx>,
+    ink: Option<&mut Vec<f32>>,
+) {
     let [a, b, c] = tri else { return };
+    if let Some(ink) = ink {
+        [a, b, c].iter().for_each(|v| ink.extend_from_slice(&v[..4]));
+    }
     let corner =
         |r: &Raw| Corner { pos: [r[0], r[1], r[2], r[3]], normal: Vec3::new(r[NORMAL], r[NORMAL + 1], r[NORMAL + 2]) };
-    refiner.refine([corner(a), corner(b), corner(c)], |s| {
+    let mut t_of = |n: Vec3, at: [f32; 4]| {
+        let (tf, tb) = eval.terms(n, at);
+        if face == 0 {
+            tf
+        } else {
+            tb
+        }
+    };
+    refiner.refine([corner(a), corner(b), corner(c)], cuts, &mut t_of, |s| {
         for x in s {
             let m = x.mix([*a, *b, *c]);
             let mut v: Vtx = [0.0; celgl::split::IN];
             v.copy_from_slice(&m[..celgl::split::IN]);
-            let (tf, tb) = eval.terms(x.normal, x.surface);
-            v[celgl::split::T] = if face == 0 { tf } else { tb };
+            v[celgl::split::T] = x.t;
             input.push(v);
         }
     });
