@@ -608,6 +608,53 @@ mod tests {
         }
     }
 
+    /// The smooth point of each sub-vertex lies on the view ray through it: along the view
+    /// direction under glOrtho, on the line from the eye under a perspective projection (the
+    /// eye at (0, 0, 4) in object space under a modelview that moves the sphere 4 away), for
+    /// triangles seen within 60 degrees of their normal (further off, the search need not
+    /// converge and the sub-vertex keeps the patch's normal at its own place).
+    #[test]
+    fn smooth_points_lie_on_the_view_rays() {
+        let mv = Mat4::from_translation(Vec3::new(0.0, 0.0, -4.0));
+        let persp = Mat4::perspective_rh_gl(0.6, 1.0, 1.0, 10.0);
+        let ortho_p = Mat4::orthographic_rh_gl(-1.2, 1.2, -1.2, 1.2, -10.0, 10.0);
+        for (proj, eye) in [(persp, Some(Vec3::new(0.0, 0.0, 4.0))), (ortho_p, None)] {
+            let r = Refiner::new(DEFAULT_ANGLE, mv, proj);
+            let mut checked = 0;
+            let mut worst = 0.0f32;
+            for c in sphere(8, 16) {
+                let p = c.map(|k| Vec3::from_slice(&k.pos[..3]));
+                let plane = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+                r.refine(c, CUTS, &mut at_cut, |s| {
+                    for x in s {
+                        let flat = Vec3::from_slice(&x.mix([&c[0].pos, &c[1].pos, &c[2].pos])[..3]);
+                        let surf = Vec3::from_slice(&x.surface[..3]);
+                        let along = surf - flat;
+                        if along.length() < 1e-6 {
+                            continue; // a corner, or no correction
+                        }
+                        let dir = match eye {
+                            Some(e) => flat - e,
+                            None => Vec3::Z,
+                        };
+                        if dir.normalize().dot(plane).abs() < 0.5 {
+                            continue; // seen from more than 60 degrees off the triangle's normal
+                        }
+                        let off = along.cross(dir.normalize()).length();
+                        worst = worst.max(off / along.length());
+                        checked += 1;
+                    }
+                });
+            }
+            assert!(checked > 100, "{checked}");
+            // Each fixed-point step shrinks the miss by the patch's slope over the flat
+            // triangle (below sin(phi / 2) = 0.28 for the mesh's widest angle, 32 degrees)
+            // times the tangent of the view angle (at most tan 60 degrees = 1.73): after three
+            // steps at most 0.48^3 = 0.11 of the point's offset is left.
+            assert!(worst <= 0.11, "{worst} of the offset off the ray");
+        }
+    }
+
     #[test]
     fn a_flat_quad_is_not_subdivided() {
         let r = ortho();

@@ -226,6 +226,10 @@ impl SplitPath {
 
     /// Records a vertex with the current attributes.
     pub fn vertex(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        if p.smooth.is_some() {
+            self.vertex_smooth(p, st, v);
+            return;
+        }
         // A material (or alpha) changed inside the primitive: the pieces' colours vary across
         // it, so they are no longer one colour each (flat shading would give each piece its
         // last vertex's colour: a fading alpha drawn in steps).
@@ -237,6 +241,7 @@ impl SplitPath {
             self.vertex_per_light(p, st, v);
             return;
         }
+        let (tf, tb) = p.eval.terms(st.normal, v);
         if p.color_epoch != st.color_epoch {
             p.color_epoch = st.color_epoch;
             p.flat_ok = false;
@@ -246,11 +251,6 @@ impl SplitPath {
             ];
         }
         let tex = st.texcoord.to_array();
-        if p.smooth.is_some() {
-            self.vertex_smooth(p, st, v, tex);
-            return;
-        }
-        let (tf, tb) = p.eval.terms(st.normal, v);
         for face in 0..p.faces {
             let (cs, ci, a) = p.colors[face];
             let t = if face == 0 { tf } else { tb };
@@ -267,9 +267,17 @@ impl SplitPath {
     /// triangles it completes are refined into the split input (each sub-vertex's t from the
     /// smooth surface's normal at the point its pixel shows).
     #[inline(never)]
-    fn vertex_smooth(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4], tex: [f32; 4]) {
+    fn vertex_smooth(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
         let Some(refiner) = p.smooth else { return };
-        let n = st.normal.to_array();
+        if p.color_epoch != st.color_epoch {
+            p.color_epoch = st.color_epoch;
+            p.flat_ok = false;
+            p.colors = [
+                celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
+                celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
+            ];
+        }
+        let (n, tex) = (st.normal.to_array(), st.texcoord.to_array());
         for face in 0..p.faces {
             let (cs, ci, a) = p.colors[face];
             self.raw[face].push([

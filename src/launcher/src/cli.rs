@@ -45,12 +45,13 @@ COMMANDS IN DETAIL:
       and the OSMesa development files (libosmesa6-dev).
   celgl bench [--quick] [--out-dir DIR]
       Time scripts/bench/bench.c scenes stock and in every mode (off, vertex, pixel, split,
-      auto), measure the bands' accuracy against the exact sphere, and glxgears FPS; write
+      auto, smooth), measure the bands' accuracy against the exact sphere, and glxgears FPS; write
       DIR/bench.md, DIR/bench.svg and DIR/accuracy.png (default bench-results/). Needs a C
       compiler, libosmesa6-dev, Xvfb.
   celgl bench --accuracy [--check]
       Only the accuracy table; with --check, exit 1 when a mode misses its floor by more
-      than 10%, draws a pixel off the ramp, or flickers on a static scene.
+      than 10% (smooth: more than half the per-pixel floor on the 8x16 sphere, or more than
+      it on the 32x64 one), draws a pixel off the ramp, or flickers on a static scene.
   celgl settings
       List the settings.
   celgl completions SHELL
