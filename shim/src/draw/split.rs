@@ -5,6 +5,12 @@
 //! could observe or change how they are drawn (see `crate::batch`); this module owns the batch
 //! and the count of contexts that hold one.
 //!
+//! `Path::Smooth` is the same executor with each triangle refined first (`celgl::smooth`):
+//! the program's vertices are kept with their normals, every triangle they complete is
+//! refined where its normals diverge, and the sub-triangles, each sub-vertex with t from the
+//! smooth surface's normal, go on to the splitter as a GL_TRIANGLES primitive would. One light
+//! without attenuation only (the per-light vertices are split unrefined).
+//!
 //! Needs from the plan: nothing but the decision; the ramp comes at construction.
 
 use super::ink::Ink;
@@ -13,6 +19,7 @@ use super::VertexTerms;
 use crate::real::call;
 use celgl::gl as e;
 use celgl::ramp::Ramp;
+use celgl::smooth::{Corner, Refiner};
 use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti};
 use celgl::state::{GlState, Light, LightModel};
 use celgl::tone::ToneMap;
@@ -58,7 +65,15 @@ pub struct Prim {
     ink: bool,
     /// The ramp's tone map, applied to the band colours as they are computed.
     tone: ToneMap,
+    /// `Path::Smooth`: how triangles are refined before they are split (None: as they come).
+    smooth: Option<Refiner>,
 }
+
+/// A vertex kept for refinement: the split input vertex ([`Vtx`], t unused), then the
+/// program's normal.
+type Raw = [f32; RAW];
+const RAW: usize = celgl::split::IN + 4;
+const NORMAL: usize = celgl::split::IN;
 
 /// The per-light evaluation of a primitive (`celgl::toon::LightColors`).
 struct PerLight {
@@ -116,6 +131,11 @@ pub struct SplitPath {
     /// material scene make, leaves it as it is) and the allocation.
     spare: Option<Box<Prim>>,
     spare_key: Option<SetupKey>,
+    /// `Path::Smooth`: the program's primitive, front and back, as it arrives; the triangles
+    /// it completes are refined into `inputs` (then a GL_TRIANGLES stream).
+    raw: [PrimStream<Raw>; 2],
+    /// Where the ramp's bands start (refinement is needed only near them).
+    cuts: Vec<f32>,
 }
 
 /// What a primitive's light set-up is computed from: its `VertexTerms` (the modelview, GL_NORMALIZE
@@ -176,13 +196,16 @@ impl SplitPath {
             inputs_multi: [PrimStream::new(), PrimStream::new()],
             spare: None,
             spare_key: None,
+            raw: [PrimStream::new(), PrimStream::new()],
+            cuts: ramp.bands()[1..].iter().map(|b| b.start).collect(),
         }
     }
 
     /// Starts recording a primitive (the plan made sure `mode` is valid): nothing reaches the
     /// driver until glEnd or until a chunk of its vertices is complete. With `ink`, the
-    /// primitive's triangles are outlined when the batch is drawn.
-    pub fn begin(&mut self, st: &GlState, mode: u32, ink: Option<Ink>) -> Box<Prim> {
+    /// primitive's triangles are outlined when the batch is drawn. `smooth`: `Path::Smooth`'s
+    /// angle limit (`smooth-angle`).
+    pub fn begin(&mut self, st: &GlState, mode: u32, ink: Option<Ink>, smooth: Option<f32>) -> Box<Prim> {
         if ink.is_some() {
             self.core.ink = ink;
         }
@@ -257,10 +280,18 @@ impl SplitPath {
                     flat_ok: false,
                     per_light,
                     ink,
+                    smooth: None,
                 })
             }
         };
         p.flat_ok = !lighting.color_material && st.shade_model == e::SMOOTH && !p.eval.lights.factors_vary();
+        p.smooth = smooth.filter(|_| p.per_light.is_none() && out_kind == Some(Output::Triangles)).map(|angle| {
+            for f in 0..2 {
+                self.raw[f].begin(mode);
+                self.inputs[f].begin(e::TRIANGLES);
+            }
+            Refiner::new(angle, st.modelview.top(), st.projection.top())
+        });
         p
     }
 
@@ -271,6 +302,10 @@ impl SplitPath {
 
     /// Records a vertex with the current attributes.
     pub fn vertex(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        if p.smooth.is_some() {
+            self.vertex_smooth(p, st, v);
+            return;
+        }
         // A material (or alpha) changed inside the primitive: the pieces' colours vary across
         // it, so they are no longer one colour each (flat shading would give each piece its
         // last vertex's colour: a fading alpha drawn in steps).
@@ -298,6 +333,37 @@ impl SplitPath {
             self.inputs[face].push([
                 v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t,
             ]);
+        }
+        if self.inputs[0].full() {
+            self.drain(st, p, false);
+        }
+    }
+
+    /// [`SplitPath::vertex`] on `Path::Smooth`: the vertex is kept with its normal, and the
+    /// triangles it completes are refined into the split input (each sub-vertex's t from the
+    /// smooth surface's normal at the point its pixel shows).
+    #[inline(never)]
+    fn vertex_smooth(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        let Some(refiner) = p.smooth else { return };
+        if p.color_epoch != st.color_epoch {
+            p.color_epoch = st.color_epoch;
+            p.flat_ok = false;
+            p.colors = [
+                celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
+                celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
+            ];
+        }
+        let (n, tex) = (st.normal.to_array(), st.texcoord.to_array());
+        for face in 0..p.faces {
+            let (cs, ci, a) = p.colors[face];
+            self.raw[face].push([
+                v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, 0.0,
+                n[0], n[1], n[2], 0.0,
+            ]);
+            let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
+            let mut ink = (face == 0 && p.ink).then_some(&mut self.core.batch.ink);
+            let cuts = &self.cuts;
+            raw.drain(|tri| refine(&refiner, cuts, tri, face, eval, input, ink.as_deref_mut()));
         }
         if self.inputs[0].full() {
             self.drain(st, p, false);
@@ -352,7 +418,15 @@ impl SplitPath {
     }
 
     /// glEnd: splits what is left of the primitive.
-    pub fn end(&mut self, st: &GlState, p: &Prim) {
+    pub fn end(&mut self, st: &GlState, p: &mut Prim) {
+        if let Some(refiner) = p.smooth {
+            for face in 0..p.faces {
+                let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
+                let mut ink = (face == 0 && p.ink).then_some(&mut self.core.batch.ink);
+                let cuts = &self.cuts;
+                raw.finish(|tri| refine(&refiner, cuts, tri, face, eval, input, ink.as_deref_mut()));
+            }
+        }
         self.drain(st, p, true);
     }
 
@@ -407,7 +481,9 @@ impl Core {
         let textured = self.splitter.textured;
         if !two_faces && out_kind == Output::Triangles {
             let (splitter, batch) = (&mut self.splitter, &mut self.batch);
-            if p.ink {
+            // A smooth primitive's ink comes from its own triangles, not the refined ones
+            // (`SplitPath::vertex_smooth`).
+            if p.ink && p.smooth.is_none() {
                 take(&mut inputs[0], &mut |vs| {
                     push(splitter, vs, &mut batch.words);
                     vs.iter().for_each(|v| batch.ink.extend_from_slice(&v.as_ref()[..4]));
@@ -481,6 +557,43 @@ impl Drop for SplitPath {
     fn drop(&mut self) {
         self.core.batch.set_pending(false);
     }
+}
+
+/// Refines one triangle of a smooth primitive into split input vertices of `face` (0 front,
+/// 1 back): the corners' attributes mixed, t from the sample's normal and point. `ink`: the
+/// batch's ink, which takes the triangle as the program gave it.
+fn refine(
+    refiner: &Refiner,
+    cuts: &[f32],
+    tri: &[&Raw],
+    face: usize,
+    eval: &mut VertexTerms,
+    input: &mut PrimStream<Vtx>,
+    ink: Option<&mut Vec<f32>>,
+) {
+    let [a, b, c] = tri else { return };
+    if let Some(ink) = ink {
+        [a, b, c].iter().for_each(|v| ink.extend_from_slice(&v[..4]));
+    }
+    let corner =
+        |r: &Raw| Corner { pos: [r[0], r[1], r[2], r[3]], normal: Vec3::new(r[NORMAL], r[NORMAL + 1], r[NORMAL + 2]) };
+    let mut t_of = |n: Vec3, at: [f32; 4]| {
+        let (tf, tb) = eval.terms(n, at);
+        if face == 0 {
+            tf
+        } else {
+            tb
+        }
+    };
+    refiner.refine([corner(a), corner(b), corner(c)], cuts, &mut t_of, |s| {
+        for x in s {
+            let m = x.mix([*a, *b, *c]);
+            let mut v: Vtx = [0.0; celgl::split::IN];
+            v.copy_from_slice(&m[..celgl::split::IN]);
+            v[celgl::split::T] = x.t;
+            input.push(v);
+        }
+    });
 }
 
 /// The current colour, normal and texture coordinate the program set, given back to the driver
