@@ -26,6 +26,8 @@ pub enum StateOp {
     PopAttrib,
     ActiveTexture(GLenum),
     TexEnvMode(GLenum),
+    /// glTexEnv(GL_TEXTURE_ENV, pname, v) of a GL_COMBINE parameter on the active unit.
+    TexCombine(GLenum, f32),
     Color(Vec4),
     Normal(Vec3),
     UseProgram(u32),
@@ -203,6 +205,7 @@ impl GlState {
             }
             StateOp::ActiveTexture(u) => self.active_texture(u),
             StateOp::TexEnvMode(m) => self.tex_env_mode(m),
+            StateOp::TexCombine(p, v) => self.tex_combine(p, v),
             StateOp::Color(c) => self.set_color(c),
             StateOp::Normal(n) => self.normal = n,
             StateOp::UseProgram(p) => self.program = p,

@@ -20,9 +20,10 @@
 //!
 //! The program path and the CPU ramp need the ramp's texture unit (the last one, if the
 //! program leaves it free) and the program path needs GLSL 1.20; otherwise the draw is stock
-//! with the reason. The program reproduces textures of every target on units 0-3 with the
-//! modulate, replace, decal, add and blend environments and every coordinate generation
-//! mode; a texture past unit 3 or GL_COMBINE is stock with the reason.
+//! with the reason. The program reproduces textures of every target on units 0-7 with the
+//! modulate, replace, decal, add, blend and combine environments and every coordinate
+//! generation mode; a texture past unit 7, or a combine function or source of the ATI and
+//! NV extensions, is stock with the reason.
 
 use crate::settings::Mode;
 use crate::shading::{ShadingKey, Unsupported};
@@ -225,7 +226,8 @@ pub enum PassReason {
     TexGen,
     /// Textures on units past the ones the program reproduces.
     OtherTextureUnits,
-    /// A texture environment the program does not reproduce (GL_COMBINE).
+    /// A texture environment the program does not reproduce (GL_COMBINE4_NV,
+    /// ATI_texture_env_combine3).
     TexCombine,
     /// No GLSL 1.20.
     NoGlsl,
@@ -245,8 +247,8 @@ impl PassReason {
         match self {
             PassReason::ProgramShader => "the program draws with its own shaders: left as it is",
             PassReason::TexGen => "texture coordinate generation in a mode GL does not allow for the coordinate",
-            PassReason::OtherTextureUnits => "textures on units past the fourth",
-            PassReason::TexCombine => "a texture environment other than modulate, replace, decal, add or blend (GL_COMBINE)",
+            PassReason::OtherTextureUnits => "textures on units past the eighth",
+            PassReason::TexCombine => "a texture environment other than modulate, replace, decal, add, blend or combine (GL_COMBINE4_NV, ATI_texture_env_combine3)",
             PassReason::NoGlsl => "the driver has no GLSL 1.20",
             PassReason::NoMultitexture => "the driver lacks multitexture or 1D textures",
             PassReason::AllUnitsUsed => "the program uses every texture unit",
@@ -644,20 +646,25 @@ mod tests {
         let mut unit1 = lit();
         unit1.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 1));
         unit1.set_enabled(gl::TEXTURE_2D, true);
-        let mut unit4 = lit();
-        unit4.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 4));
-        unit4.set_enabled(gl::TEXTURE_2D, true);
+        let mut unit6 = lit();
+        unit6.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 6));
+        unit6.set_enabled(gl::TEXTURE_2D, true);
+        unit6.tex_env_mode(gl::COMBINE);
+        let mut combine3 = unit6.clone();
+        combine3.tex_combine(gl::COMBINE_RGB, 0x8744 as f32); // GL_MODULATE_ADD_ATI
         let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
         let program = Path::Program { per_pixel: false, flat: false, vertex_material: true };
         let no_glsl = Driver { glsl: false, ..GOOD };
         for m in [Mode::Auto, Mode::Split] {
-            // Textured where split does not apply: the program (texgen and units 0-3 it
-            // reproduces); with a texture on unit 4, or without GLSL, the per-material ramp.
+            // Textured where split does not apply: the program (texgen, combine and units
+            // 0-7 it reproduces); with a combine function it does not, or without GLSL, the
+            // per-material ramp.
             for (st, want, without_glsl) in [
                 (&lines, one_sided, one_sided),
                 (&texgen, program, per_material),
                 (&unit1, program, per_material),
-                (&unit4, per_material, per_material),
+                (&unit6, program, per_material),
+                (&combine3, per_material, per_material),
             ] {
                 for (d, want) in [(GOOD, want), (no_glsl, without_glsl)] {
                     let d = plan(settings(m), st, TRI, || Some(d));
@@ -957,13 +964,15 @@ mod tests {
         texgen_r.set_enabled(gl::TEXTURE_GEN_S + 2, true);
         texgen_r.texgen_mode(gl::R, gl::SPHERE_MAP);
         assert_eq!(reason(plan(s, &texgen_r, DrawKind::Arrays, || Some(GOOD))), PassReason::TexGen);
-        let mut unit4 = lit();
-        unit4.active_texture(gl::TEXTURE0 + 4);
-        unit4.set_enabled(gl::TEXTURE_3D, true);
-        assert_eq!(reason(plan(s, &unit4, LIST, || Some(GOOD))), PassReason::OtherTextureUnits);
+        let mut unit8 = lit();
+        unit8.active_texture(gl::TEXTURE0 + 8);
+        unit8.set_enabled(gl::TEXTURE_3D, true);
+        assert_eq!(reason(plan(s, &unit8, LIST, || Some(GOOD))), PassReason::OtherTextureUnits);
         let mut combine = lit();
         combine.set_enabled(gl::TEXTURE_2D, true);
         combine.tex_env_mode(gl::COMBINE);
+        assert!(matches!(plan(s, &combine, LIST, || Some(GOOD)), Decision::Shade(_)), "GL_COMBINE is shaded");
+        combine.tex_env_mode(0x8503); // GL_COMBINE4_NV
         assert_eq!(reason(plan(s, &combine, LIST, || Some(GOOD))), PassReason::TexCombine);
         let no_glsl = Driver { glsl: false, ..GOOD };
         assert_eq!(reason(plan(s, &lit(), DrawKind::Arrays, || Some(no_glsl))), PassReason::NoGlsl);

@@ -73,9 +73,10 @@ pub struct ColorMaterial {
     pub back: bool,
 }
 
-/// The texture units the toon program reproduces; a texture on a unit past them is
+/// The texture units the toon program reproduces (every fixed-function unit of Mesa's
+/// drivers and of GLSL 1.20's gl_MultiTexCoord0-7); a texture on a unit past them is
 /// [`Unsupported::OtherTextureUnits`].
-pub const KEY_UNITS: usize = 4;
+pub const KEY_UNITS: usize = 8;
 
 /// The texture target a unit samples: the enabled target of the highest priority (cube map,
 /// then 3D, 2D, 1D, as GL picks).
@@ -106,6 +107,184 @@ pub enum TexEnv {
     Add,
     /// GL_BLEND (with the unit's environment colour).
     Blend,
+    /// GL_COMBINE.
+    Combine(CombineKey),
+}
+
+/// A GL_COMBINE function (GL 2.1 table 3.24).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CombineFn {
+    /// Arg0.
+    Replace,
+    /// Arg0 Arg1.
+    Modulate,
+    /// Arg0 + Arg1.
+    Add,
+    /// Arg0 + Arg1 - 0.5.
+    AddSigned,
+    /// Arg0 Arg2 + Arg1 (1 - Arg2).
+    Interpolate,
+    /// Arg0 - Arg1.
+    Subtract,
+    /// 4 ((r0 - 0.5)(r1 - 0.5) + (g0 - 0.5)(g1 - 0.5) + (b0 - 0.5)(b1 - 0.5)) in R, G, B.
+    Dot3Rgb,
+    /// The same in R, G, B and A (GL_COMBINE_ALPHA is then ignored).
+    Dot3Rgba,
+}
+
+impl CombineFn {
+    /// How many arguments it reads.
+    pub fn arguments(self) -> usize {
+        match self {
+            CombineFn::Replace => 1,
+            CombineFn::Interpolate => 3,
+            _ => 2,
+        }
+    }
+}
+
+/// Where a combine argument comes from (GL 2.1 table 3.25).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CombineSource {
+    /// The texel of a unit: GL_TEXTURE (the unit's own) or GL_TEXTUREn
+    /// (ARB_texture_env_crossbar).
+    Texture(u8),
+    /// GL_CONSTANT: the unit's GL_TEXTURE_ENV_COLOR.
+    Constant,
+    /// GL_PRIMARY_COLOR: the fragment's colour before texturing (the toon colour).
+    Primary,
+    /// GL_PREVIOUS: the previous unit's result (the primary colour on the first).
+    Previous,
+}
+
+/// How a combine argument takes its source (GL 2.1 table 3.25).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CombineOperand {
+    /// GL_SRC_COLOR.
+    Colour,
+    /// GL_ONE_MINUS_SRC_COLOR.
+    OneMinusColour,
+    /// GL_SRC_ALPHA.
+    Alpha,
+    /// GL_ONE_MINUS_SRC_ALPHA.
+    OneMinusAlpha,
+}
+
+/// One combine argument: its source and operand, in one byte (the key is copied and hashed
+/// per draw, with eight units).
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct CombineArg(u8);
+
+impl CombineArg {
+    /// What an argument the function does not read is keyed as.
+    pub const UNUSED: CombineArg = CombineArg::new(CombineSource::Previous, CombineOperand::Alpha);
+
+    /// The argument of this source and operand.
+    pub const fn new(source: CombineSource, operand: CombineOperand) -> CombineArg {
+        let s = match source {
+            CombineSource::Texture(u) => u & 7,
+            CombineSource::Constant => 8,
+            CombineSource::Primary => 9,
+            CombineSource::Previous => 10,
+        };
+        CombineArg(s | (operand as u8) << 4)
+    }
+
+    /// Where it comes from.
+    pub fn source(self) -> CombineSource {
+        match self.0 & 15 {
+            u @ 0..=7 => CombineSource::Texture(u),
+            8 => CombineSource::Constant,
+            9 => CombineSource::Primary,
+            _ => CombineSource::Previous,
+        }
+    }
+
+    /// How it takes its source.
+    pub fn operand(self) -> CombineOperand {
+        match self.0 >> 4 {
+            0 => CombineOperand::Colour,
+            1 => CombineOperand::OneMinusColour,
+            2 => CombineOperand::Alpha,
+            _ => CombineOperand::OneMinusAlpha,
+        }
+    }
+}
+
+impl std::fmt::Debug for CombineArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}/{:?}", self.source(), self.operand())
+    }
+}
+
+/// A unit's GL_COMBINE environment as the toon program reproduces it: the functions, then
+/// per function its arguments (those past the function's count are [`CombineArg::UNUSED`],
+/// so that environments differing only there share a program), and the scales (1, 2 or 4).
+/// Index 0 is RGB, 1 alpha.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct CombineKey {
+    /// GL_COMBINE_RGB, GL_COMBINE_ALPHA.
+    pub function: [CombineFn; 2],
+    /// GL_SRCn_RGB with GL_OPERANDn_RGB, GL_SRCn_ALPHA with GL_OPERANDn_ALPHA.
+    pub args: [[CombineArg; 3]; 2],
+    /// GL_RGB_SCALE, GL_ALPHA_SCALE.
+    pub scale: [u8; 2],
+}
+
+impl CombineKey {
+    /// The key of unit `unit`'s parameters; None where the program does not reproduce them
+    /// (ATI_texture_env_combine3's functions and GL_ZERO/GL_ONE sources, EXT_texture_env_dot3's
+    /// functions, a GL_TEXTUREn past [`KEY_UNITS`]).
+    pub fn of(c: &crate::state::TexCombine, unit: usize) -> Option<CombineKey> {
+        let function = |e| {
+            Some(match e {
+                gl::REPLACE => CombineFn::Replace,
+                gl::MODULATE => CombineFn::Modulate,
+                gl::ADD => CombineFn::Add,
+                gl::ADD_SIGNED => CombineFn::AddSigned,
+                gl::INTERPOLATE => CombineFn::Interpolate,
+                gl::SUBTRACT => CombineFn::Subtract,
+                gl::DOT3_RGB => CombineFn::Dot3Rgb,
+                gl::DOT3_RGBA => CombineFn::Dot3Rgba,
+                _ => return None,
+            })
+        };
+        let rgb = function(c.function[0])?;
+        // Under DOT3_RGBA the alpha is the dot product too: GL_COMBINE_ALPHA is ignored.
+        let alpha = if rgb == CombineFn::Dot3Rgba { CombineFn::Dot3Rgba } else { function(c.function[1])? };
+        let mut key = CombineKey { function: [rgb, alpha], args: [[CombineArg::UNUSED; 3]; 2], scale: c.scale };
+        for g in 0..2 {
+            let n = if key.function[g] == CombineFn::Dot3Rgba && g == 1 { 0 } else { key.function[g].arguments() };
+            for a in 0..n {
+                let source = match c.source[g][a] {
+                    gl::TEXTURE => CombineSource::Texture(unit as u8),
+                    gl::CONSTANT => CombineSource::Constant,
+                    gl::PRIMARY_COLOR => CombineSource::Primary,
+                    gl::PREVIOUS => CombineSource::Previous,
+                    e if (gl::TEXTURE0..gl::TEXTURE0 + KEY_UNITS as u32).contains(&e) => {
+                        CombineSource::Texture((e - gl::TEXTURE0) as u8)
+                    }
+                    _ => return None,
+                };
+                let operand = match c.operand[g][a] {
+                    gl::SRC_COLOR => CombineOperand::Colour,
+                    gl::ONE_MINUS_SRC_COLOR => CombineOperand::OneMinusColour,
+                    gl::ONE_MINUS_SRC_ALPHA => CombineOperand::OneMinusAlpha,
+                    _ => CombineOperand::Alpha,
+                };
+                key.args[g][a] = CombineArg::new(source, operand);
+            }
+        }
+        Some(key)
+    }
+
+    /// The units whose texels it reads.
+    pub fn textures(&self) -> impl Iterator<Item = usize> + '_ {
+        self.args.iter().flatten().filter_map(|a| match a.source() {
+            CombineSource::Texture(u) => Some(u as usize),
+            _ => None,
+        })
+    }
 }
 
 /// The base format of a unit's texture, which decides how its texel combines with the
@@ -232,7 +411,7 @@ pub enum TexGen {
 }
 
 /// One texture unit as it affects shading.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct UnitKey {
     /// What the unit samples.
     pub target: TexTarget,
@@ -242,6 +421,18 @@ pub struct UnitKey {
     pub texgen: [TexGen; 4],
     /// The texture's base format (set by the program path, see [`TexFormat`]).
     pub format: TexFormat,
+}
+
+/// Every unit that samples nothing is [`UnitKey::NONE`] (the key is hashed per draw, and most
+/// of its units sample nothing): one word for those.
+impl std::hash::Hash for UnitKey {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        if self.target == TexTarget::None {
+            h.write_u8(0);
+        } else {
+            (self.target, self.env, self.texgen, self.format).hash(h);
+        }
+    }
 }
 
 impl UnitKey {
@@ -278,7 +469,9 @@ pub enum Unsupported {
     TexGen,
     /// A texture on a unit past [`KEY_UNITS`].
     OtherTextureUnits,
-    /// A texture environment the program does not reproduce (GL_COMBINE, unknown modes).
+    /// A texture environment the program does not reproduce (GL_COMBINE4_NV, GL_COMBINE
+    /// with ATI_texture_env_combine3's or EXT_texture_env_dot3's functions or GL_ZERO/GL_ONE
+    /// sources, unknown modes).
     TexCombine,
 }
 
@@ -372,7 +565,7 @@ impl ShadingKey {
                     back: l.color_material_face != gl::FRONT,
                 })
             },
-            units: std::array::from_fn(|i| unit_key(&st.units[i])),
+            units: std::array::from_fn(|i| unit_key(&st.units[i], i)),
             two_side: l.model.two_side,
             clip: st.transform.clip_planes != 0,
             fog: st.fog.then_some(Fog {
@@ -409,8 +602,8 @@ impl ShadingKey {
     }
 }
 
-/// A unit's key from the model (before completeness, which only the driver knows).
-fn unit_key(u: &crate::state::TexUnit) -> UnitKey {
+/// Unit `unit`'s key from the model (before completeness, which only the driver knows).
+fn unit_key(u: &crate::state::TexUnit, unit: usize) -> UnitKey {
     let target = if u.enabled_cube {
         TexTarget::Cube
     } else if u.enabled_3d {
@@ -427,6 +620,8 @@ fn unit_key(u: &crate::state::TexUnit) -> UnitKey {
         gl::DECAL => TexEnv::Decal,
         gl::ADD => TexEnv::Add,
         gl::BLEND => TexEnv::Blend,
+        // Unreproduced parameters are Unsupported.
+        gl::COMBINE => CombineKey::of(&u.combine, unit).map_or(TexEnv::Modulate, TexEnv::Combine),
         _ => TexEnv::Modulate, // GL_MODULATE, the default (0); others are Unsupported
     };
     let texgen = std::array::from_fn(|i| match (u.texgen[i], u.texgen_mode[i]) {
@@ -441,7 +636,8 @@ fn unit_key(u: &crate::state::TexUnit) -> UnitKey {
 }
 
 /// What the toon program cannot reproduce in this state: a texture past [`KEY_UNITS`], a
-/// texture environment other than the five fixed-function modes, or a coordinate generated
+/// texture environment other than the five fixed-function modes and GL_COMBINE with the
+/// parameters [`CombineKey`] reproduces, or a coordinate generated
 /// in a mode GL does not allow for it. Everything else about textures is reproduced, on
 /// every unit up to [`KEY_UNITS`] and for every target.
 fn unsupported(st: &GlState) -> Option<Unsupported> {
@@ -449,8 +645,13 @@ fn unsupported(st: &GlState) -> Option<Unsupported> {
     if used.iter().skip(KEY_UNITS).any(|u| u.any()) {
         return Some(Unsupported::OtherTextureUnits);
     }
-    for u in used.iter().take(KEY_UNITS).filter(|u| u.any()) {
-        if !matches!(u.env_mode, 0 | gl::MODULATE | gl::REPLACE | gl::DECAL | gl::ADD | gl::BLEND) {
+    for (i, u) in used.iter().enumerate().take(KEY_UNITS).filter(|(_, u)| u.any()) {
+        let reproduced = match u.env_mode {
+            0 | gl::MODULATE | gl::REPLACE | gl::DECAL | gl::ADD | gl::BLEND => true,
+            gl::COMBINE => CombineKey::of(&u.combine, i).is_some(),
+            _ => false,
+        };
+        if !reproduced {
             return Some(Unsupported::TexCombine);
         }
         for i in 0..4 {
@@ -547,6 +748,20 @@ mod tests {
         st.set_enabled(gl::TEXTURE_2D, true);
         st.tex_env_mode(gl::COMBINE);
         assert_eq!(ShadingKey::of(&st).units[0].target, TexTarget::D3, "3D wins over 2D");
+        assert_eq!(ShadingKey::of(&st).unsupported, None, "GL_COMBINE is reproduced");
+        st.tex_combine(gl::COMBINE_RGB, 0x8744 as f32); // GL_MODULATE_ADD_ATI
+        assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexCombine));
+        st.tex_combine(gl::COMBINE_RGB, gl::DOT3_RGB as f32);
+        st.tex_combine(gl::SRC1_RGB, gl::ONE as f32);
+        assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexCombine), "GL_ONE is not reproduced");
+        st.tex_combine(gl::SRC1_RGB, gl::TEXTURE0 as f32 + 5.0);
+        assert_eq!(ShadingKey::of(&st).unsupported, None);
+        let TexEnv::Combine(c) = ShadingKey::of(&st).units[0].env else { panic!("combine") };
+        assert_eq!(c.function, [CombineFn::Dot3Rgb, CombineFn::Modulate]);
+        assert_eq!(c.args[0].map(CombineArg::source)[..2], [CombineSource::Texture(0), CombineSource::Texture(5)]);
+        assert_eq!(c.args[0][2], CombineArg::UNUSED);
+        assert_eq!(c.textures().collect::<Vec<_>>(), vec![0, 5, 0], "RGB reads units 0 and 5, alpha unit 0");
+        st.tex_env_mode(0x8503); // GL_COMBINE4_NV
         assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexCombine));
         let mut st = lit();
         st.active_texture(gl::TEXTURE0 + KEY_UNITS as u32);
@@ -564,6 +779,58 @@ mod tests {
         assert_eq!((k.units[2].env, k.units[2].texgen[0]), (TexEnv::Add, TexGen::ReflectionMap));
         assert_eq!(k.textured_units().map(|(i, _)| i).collect::<Vec<_>>(), vec![2]);
         assert!(!k.without_unit(2).textured());
+    }
+
+    #[test]
+    fn combine_parameters_follow_gl_and_only_what_the_function_reads_is_keyed() {
+        let mut st = lit();
+        st.active_texture(gl::TEXTURE0 + 6);
+        st.set_enabled(gl::TEXTURE_2D, true);
+        st.tex_env_mode(gl::COMBINE);
+        let k0 = ShadingKey::of(&st);
+        let TexEnv::Combine(c) = k0.units[6].env else { panic!("combine") };
+        // GL's defaults: MODULATE of (TEXTURE, PREVIOUS) colour, scales 1.
+        assert_eq!(c.function, [CombineFn::Modulate; 2]);
+        assert_eq!(c.args[0].map(CombineArg::source)[..2], [CombineSource::Texture(6), CombineSource::Previous]);
+        assert_eq!(c.args[0].map(CombineArg::operand)[..2], [CombineOperand::Colour; 2]);
+        assert_eq!(c.args[1].map(CombineArg::operand)[..2], [CombineOperand::Alpha; 2]);
+        assert_eq!(c.scale, [1, 1]);
+        // The third argument is not read by MODULATE: changing it keeps the key.
+        st.tex_combine(gl::SRC2_RGB, gl::PRIMARY_COLOR as f32);
+        assert_eq!(ShadingKey::of(&st), k0);
+        st.tex_combine(gl::COMBINE_RGB, gl::INTERPOLATE as f32);
+        let TexEnv::Combine(c) = ShadingKey::of(&st).units[6].env else { panic!("combine") };
+        assert_eq!(c.args[0][2], CombineArg::new(CombineSource::Primary, CombineOperand::Alpha));
+        for s in [CombineSource::Texture(7), CombineSource::Constant, CombineSource::Primary, CombineSource::Previous] {
+            for o in [
+                CombineOperand::Colour,
+                CombineOperand::OneMinusColour,
+                CombineOperand::Alpha,
+                CombineOperand::OneMinusAlpha,
+            ] {
+                assert_eq!((CombineArg::new(s, o).source(), CombineArg::new(s, o).operand()), (s, o));
+            }
+        }
+        // Values GL rejects change nothing.
+        let before = ShadingKey::of(&st);
+        st.tex_combine(gl::RGB_SCALE, 3.0);
+        st.tex_combine(gl::OPERAND0_ALPHA, gl::SRC_COLOR as f32);
+        st.tex_combine(gl::SRC0_RGB, gl::LIGHTING as f32);
+        assert_eq!(ShadingKey::of(&st), before);
+        st.tex_combine(gl::ALPHA_SCALE, 4.0);
+        let TexEnv::Combine(c) = ShadingKey::of(&st).units[6].env else { panic!("combine") };
+        assert_eq!(c.scale, [1, 4]);
+        // They are texture state: glPopAttrib(GL_TEXTURE_BIT) restores them, the enable group
+        // does not.
+        st.push_attrib(gl::TEXTURE_BIT);
+        st.tex_combine(gl::ALPHA_SCALE, 2.0);
+        st.pop_attrib();
+        assert_eq!(st.units[6].combine.scale, [1, 4]);
+        st.push_attrib(gl::ENABLE_BIT);
+        st.tex_combine(gl::ALPHA_SCALE, 2.0);
+        st.tex_env_mode(gl::MODULATE);
+        st.pop_attrib();
+        assert_eq!((st.units[6].combine.scale, st.units[6].env_mode), ([1, 2], gl::MODULATE));
     }
 
     #[test]

@@ -119,8 +119,93 @@ pub struct TexUnit {
     pub texgen_mode: [GLenum; 4],
     /// GL_TEXTURE_ENV_MODE (0 means the default, GL_MODULATE).
     pub env_mode: GLenum,
+    /// GL_COMBINE's parameters (used when `env_mode` is GL_COMBINE).
+    pub combine: TexCombine,
     /// The texture names bound to GL_TEXTURE_1D, 2D, 3D and CUBE_MAP ([`TexUnit::target_index`]).
     pub bound: [u32; 4],
+}
+
+/// A unit's GL_COMBINE parameters (GL 2.1 section 3.8.13, tables 3.24-3.25; with
+/// ARB_texture_env_crossbar's GL_TEXTUREn sources), as the driver keeps them: a value GL
+/// rejects leaves the parameter as it was.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TexCombine {
+    /// GL_COMBINE_RGB and GL_COMBINE_ALPHA.
+    pub function: [GLenum; 2],
+    /// GL_SRCn_RGB, then GL_SRCn_ALPHA.
+    pub source: [[GLenum; 3]; 2],
+    /// GL_OPERANDn_RGB, then GL_OPERANDn_ALPHA.
+    pub operand: [[GLenum; 3]; 2],
+    /// GL_RGB_SCALE and GL_ALPHA_SCALE: 1, 2 or 4.
+    pub scale: [u8; 2],
+}
+
+impl Default for TexCombine {
+    fn default() -> Self {
+        TexCombine {
+            function: [gl::MODULATE; 2],
+            source: [[gl::TEXTURE, gl::PREVIOUS, gl::CONSTANT]; 2],
+            operand: [[gl::SRC_COLOR, gl::SRC_COLOR, gl::SRC_ALPHA], [gl::SRC_ALPHA; 3]],
+            scale: [1; 2],
+        }
+    }
+}
+
+/// GL_MODULATE_ADD_ATI and the two others of ATI_texture_env_combine3 (Mesa offers them;
+/// the model keeps them, the toon program does not reproduce them).
+const COMBINE3_ATI: std::ops::RangeInclusive<GLenum> = 0x8744..=0x8746;
+
+impl TexCombine {
+    /// glTexEnv(GL_TEXTURE_ENV, pname, v) for a combine parameter; false for another pname.
+    pub fn set(&mut self, pname: GLenum, v: f32) -> bool {
+        let e = v as GLenum;
+        let (group, index) = match pname {
+            gl::COMBINE_RGB | gl::COMBINE_ALPHA => {
+                let rgb = pname == gl::COMBINE_RGB;
+                let ok =
+                    matches!(e, gl::REPLACE | gl::MODULATE | gl::ADD | gl::ADD_SIGNED | gl::INTERPOLATE | gl::SUBTRACT)
+                        || (rgb && matches!(e, gl::DOT3_RGB | gl::DOT3_RGBA | 0x8740 | 0x8741))
+                        || COMBINE3_ATI.contains(&e);
+                if ok {
+                    self.function[!rgb as usize] = e;
+                }
+                return true;
+            }
+            gl::RGB_SCALE | gl::ALPHA_SCALE => {
+                if v == 1.0 || v == 2.0 || v == 4.0 {
+                    self.scale[(pname == gl::ALPHA_SCALE) as usize] = v as u8;
+                }
+                return true;
+            }
+            p if (gl::SRC0_RGB..gl::SRC0_RGB + 3).contains(&p) => (0, p - gl::SRC0_RGB),
+            p if (gl::SRC0_ALPHA..gl::SRC0_ALPHA + 3).contains(&p) => (1, p - gl::SRC0_ALPHA),
+            p if (gl::OPERAND0_RGB..gl::OPERAND0_RGB + 3).contains(&p) => (2, p - gl::OPERAND0_RGB),
+            p if (gl::OPERAND0_ALPHA..gl::OPERAND0_ALPHA + 3).contains(&p) => (3, p - gl::OPERAND0_ALPHA),
+            _ => return false,
+        };
+        let i = index as usize;
+        match group {
+            0 | 1 => {
+                let ok =
+                    matches!(e, gl::TEXTURE | gl::CONSTANT | gl::PRIMARY_COLOR | gl::PREVIOUS | gl::ZERO | gl::ONE)
+                        || (gl::TEXTURE0..gl::TEXTURE0 + gl::MAX_TEXTURE_UNITS as GLenum).contains(&e);
+                if ok {
+                    self.source[group][i] = e;
+                }
+            }
+            2 => {
+                if matches!(e, gl::SRC_COLOR | gl::ONE_MINUS_SRC_COLOR | gl::SRC_ALPHA | gl::ONE_MINUS_SRC_ALPHA) {
+                    self.operand[0][i] = e;
+                }
+            }
+            _ => {
+                if matches!(e, gl::SRC_ALPHA | gl::ONE_MINUS_SRC_ALPHA) {
+                    self.operand[1][i] = e;
+                }
+            }
+        }
+        true
+    }
 }
 
 impl TexUnit {
@@ -612,10 +697,15 @@ impl GlState {
         }
         if m & (gl::ENABLE_BIT | gl::TEXTURE_BIT) != 0 {
             let bound: Vec<[u32; 4]> = self.units.iter().map(|u| u.bound).collect();
+            let now: Vec<(GLenum, TexCombine)> = self.units.iter().map(|u| (u.env_mode, u.combine)).collect();
             self.units = s.units.clone();
             if m & gl::TEXTURE_BIT == 0 {
-                // The enable group holds no bindings.
-                self.units.iter_mut().zip(bound).for_each(|(u, b)| u.bound = b);
+                // The enable group holds no bindings and no environments.
+                self.units.iter_mut().zip(bound).zip(now).for_each(|((u, b), (mode, combine))| {
+                    u.bound = b;
+                    u.env_mode = mode;
+                    u.combine = combine;
+                });
             }
         }
         if m & (gl::ENABLE_BIT | gl::DEPTH_BUFFER_BIT) != 0 {
@@ -684,6 +774,11 @@ impl GlState {
     /// glTexEnv(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, mode) on the active unit.
     pub fn tex_env_mode(&mut self, mode: GLenum) {
         self.units[self.active_texture].env_mode = mode;
+    }
+
+    /// glTexEnv(GL_TEXTURE_ENV, pname, v) of a GL_COMBINE parameter on the active unit.
+    pub fn tex_combine(&mut self, pname: GLenum, v: f32) {
+        self.units[self.active_texture].combine.set(pname, v);
     }
 
     /// glPolygonMode.

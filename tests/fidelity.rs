@@ -147,19 +147,34 @@ fn call_lists_in_a_list_use_the_base_at_execution() {
 /// the neighbouring texel: at most one pixel in 200 of the sphere.
 #[test]
 fn textures_on_every_unit_and_target_are_shaded_as_fixed_function_textures_them() {
+    textured_as_fixed_function(&[], &["mode=pixel"]);
+}
+
+/// As above with two more units past the fourth under GL_COMBINE (INTERPOLATE by the
+/// environment colour with the primary alpha; ADD_SIGNED with another unit's texel at scale
+/// 2, alpha MODULATE at scale 2): before, the lists were drawn stock and immediate mode took
+/// the CPU ramp (issue 9, fidelity 3).
+#[test]
+fn combine_environments_on_units_past_the_fourth_are_shaded_as_fixed_function_textures_them() {
+    textured_as_fixed_function(&[("SCENE_COMBINE", "1")], &["", "mode=split", "mode=vertex", "mode=pixel"]);
+}
+
+/// The multitex scene with `extra` in its environment, lists under "", vertex and pixel,
+/// immediate mode under `immediate`: each sphere pixel as stock textures its band colour.
+fn textured_as_fixed_function(extra: &[(&'static str, &'static str)], immediate: &[&str]) {
     let m = values::STD_MATERIAL;
     let (cs, ci) = values::std_lighting([1.0, 1.0, 1.0, 0.0]).bands(&m);
     let colour = |c: [u8; 4]| format!("{},{},{}", c[0] as f64 / 255.0, c[1] as f64 / 255.0, c[2] as f64 / 255.0);
     let mut bad = Vec::new();
     for list in [false, true] {
-        let mut env = vec![];
+        let mut env = extra.to_vec();
         if list {
             env.push(("SCENE_LIST", "1"));
         }
         let (cs_s, ci_s) = (colour(cs), colour(ci));
         let unlit = |c: &str| render("multitex", N, N, None, &[env.clone(), vec![("SCENE_UNLIT", c)]].concat()).image;
         let (stock_s, stock_i) = (unlit(&cs_s), unlit(&ci_s));
-        let configs: &[&str] = if list { &["", "mode=vertex", "mode=pixel"] } else { &["mode=pixel"] };
+        let configs: &[&str] = if list { &["", "mode=vertex", "mode=pixel"] } else { immediate };
         for cfg in configs {
             let bands = render("sphere_dir", N, N, Some(cfg), &[]).image;
             let cel = render("multitex", N, N, Some(cfg), &env).image;
@@ -182,7 +197,7 @@ fn textures_on_every_unit_and_target_are_shaded_as_fixed_function_textures_them(
             }
             eprintln!("list {list} [{cfg}]: {wrong} of {sphere}");
             if sphere < N * N / 3 || wrong * 200 > sphere {
-                cel.save_png(&artifact_dir().join(format!("multitex-{list}-{cfg}.png")));
+                cel.save_png(&artifact_dir().join(format!("multitex-{}{list}-{cfg}.png", extra.len())));
                 bad.push(format!("list {list} [{cfg}]: {wrong} of {sphere} sphere pixels differ"));
             }
         }

@@ -168,12 +168,14 @@ pub fn light_model(pname: u32, v: &[f32]) {
     op(StateOp::LightModel(pname, a, n));
 }
 
-/// The glTexEnv* hook: the texture environment mode of the active unit.
+/// The glTexEnv* hook: the texture environment mode of the active unit and its GL_COMBINE
+/// parameters.
 pub fn tex_env(target: u32, pname: u32, v: &[f32]) {
-    if target == gl::TEXTURE_ENV && pname == gl::TEXTURE_ENV_MODE {
-        if let Some(&m) = v.first() {
-            op(StateOp::TexEnvMode(m as u32));
-        }
+    if target != gl::TEXTURE_ENV {
+        return;
+    }
+    if let Some(&m) = v.first() {
+        op(if pname == gl::TEXTURE_ENV_MODE { StateOp::TexEnvMode(m as u32) } else { StateOp::TexCombine(pname, m) });
     }
 }
 
@@ -1423,6 +1425,10 @@ mod tests {
         );
         // Parameters celgl does not follow are not read.
         assert_eq!((tex_env_count(gl::TEXTURE_ENV_MODE), tex_env_count(gl::TEXTURE_ENV_COLOR)), (1, 0));
+        assert_eq!(
+            [gl::COMBINE_RGB, gl::SRC2_ALPHA, gl::OPERAND1_RGB, gl::RGB_SCALE, gl::ALPHA_SCALE].map(tex_env_count),
+            [1; 5]
+        );
         assert_eq!([gl::FOG_MODE, gl::FOG_COORD_SRC, gl::FOG_COLOR, gl::FOG_DENSITY].map(fog_count), [1, 1, 0, 0]);
         assert_eq!((tex_gen_count(gl::TEXTURE_GEN_MODE), tex_gen_count(gl::OBJECT_PLANE)), (1, 0));
     }

@@ -10,8 +10,8 @@
 //! colours are the same.
 
 use celgl::shading::{
-    ColorProperty, FogMode, LightKind, NormalMode, ShadingKey, SpecularKey, TexEnv, TexFormat, TexGen, TexTarget,
-    UnitKey,
+    ColorProperty, CombineFn, CombineKey, CombineOperand, CombineSource, FogMode, LightKind, NormalMode, ShadingKey,
+    SpecularKey, TexEnv, TexFormat, TexGen, TexTarget, UnitKey,
 };
 use glow::HasContext;
 use std::fmt::Write as _;
@@ -1089,7 +1089,8 @@ fn texture_coordinates(key: &ShadingKey) -> String {
 
 /// The samplers of the textured units (`uniform samplerXD u_texI;`), and the fragment part
 /// that applies each unit in turn to the colour `c`, as fixed-function texture
-/// environments do (spec table 3.22; for RGBA textures).
+/// environments do (spec table 3.22; for RGBA textures). Every texel is sampled first: a
+/// combine environment may read another unit's (ARB_texture_env_crossbar).
 fn texturing(key: &ShadingKey) -> (String, String) {
     let (mut decl, mut apply) = (String::new(), String::new());
     let w = "a String takes every write";
@@ -1097,9 +1098,76 @@ fn texturing(key: &ShadingKey) -> (String, String) {
         let (ty, sample) = sampler(&u, i);
         writeln!(decl, "uniform {ty} u_tex{i};").expect(w);
         writeln!(apply, "    vec4 tx{i} = {sample};").expect(w);
-        apply.push_str(&tex_env(u.env, u.format, &format!("tx{i}"), i));
+    }
+    let primary = |c: &CombineKey| c.args.iter().flatten().any(|a| a.source() == CombineSource::Primary);
+    if key.textured_units().any(|(_, u)| matches!(u.env, TexEnv::Combine(c) if primary(&c))) {
+        apply.push_str(
+            "    vec4 c0 = c;
+",
+        );
+    }
+    for (i, u) in key.textured_units() {
+        match u.env {
+            TexEnv::Combine(c) => apply.push_str(&combine(&c, key, i)),
+            env => apply.push_str(&tex_env(env, u.format, &format!("tx{i}"), i)),
+        }
     }
     (decl, apply)
+}
+
+/// Unit `i`'s GL_COMBINE environment on the colour `c` (GL 2.1 section 3.8.13, tables
+/// 3.24-3.25): each argument its source (a unit's texel `txN`, the environment colour, the
+/// primary colour `c0`, the previous unit's `c`) through its operand; the RGB and alpha
+/// functions; the scales, then the clamp to [0, 1]. A source naming a unit that samples no
+/// texture disables the unit's environment (ARB_texture_env_crossbar): `c` passes through.
+fn combine(c: &CombineKey, key: &ShadingKey, i: usize) -> String {
+    if c.textures().any(|u| key.units[u].target == TexTarget::None) {
+        return String::new();
+    }
+    let source = |s: CombineSource| match s {
+        CombineSource::Texture(u) => format!("tx{u}"),
+        CombineSource::Constant => format!("gl_TextureEnvColor[{i}]"),
+        CombineSource::Primary => "c0".to_string(),
+        CombineSource::Previous => "c".to_string(),
+    };
+    let arg = |g: usize, a: usize| {
+        let s = source(c.args[g][a].source());
+        match (g, c.args[g][a].operand()) {
+            (0, CombineOperand::Colour) => format!("{s}.rgb"),
+            (0, CombineOperand::OneMinusColour) => format!("(1.0 - {s}.rgb)"),
+            (0, CombineOperand::Alpha) => format!("vec3({s}.a)"),
+            (0, CombineOperand::OneMinusAlpha) => format!("vec3(1.0 - {s}.a)"),
+            (_, CombineOperand::OneMinusAlpha) => format!("(1.0 - {s}.a)"),
+            _ => format!("{s}.a"),
+        }
+    };
+    let function = |g: usize| {
+        let (a0, a1, a2) = (arg(g, 0), arg(g, 1), arg(g, 2));
+        match c.function[g] {
+            CombineFn::Replace => a0,
+            CombineFn::Modulate => format!("{a0} * {a1}"),
+            CombineFn::Add => format!("{a0} + {a1}"),
+            CombineFn::AddSigned => format!("{a0} + {a1} - 0.5"),
+            CombineFn::Interpolate => format!("mix({a1}, {a0}, {a2})"),
+            CombineFn::Subtract => format!("{a0} - {a1}"),
+            CombineFn::Dot3Rgb | CombineFn::Dot3Rgba => {
+                // The dot product of the RGB arguments, in every component it writes.
+                let d = format!("4.0 * dot({} - 0.5, {} - 0.5)", arg(0, 0), arg(0, 1));
+                if g == 0 {
+                    format!("vec3({d})")
+                } else {
+                    d
+                }
+            }
+        }
+    };
+    let [rs, als] = c.scale.map(|x| x as f32);
+    format!(
+        "    c = clamp(vec4(({}) * {rs:?}, ({}) * {als:?}), 0.0, 1.0);
+",
+        function(0),
+        function(1)
+    )
 }
 
 /// One unit's texture environment on the colour `c`, by the texture's base format (GL 2.1
@@ -1129,6 +1197,7 @@ fn tex_env(env: TexEnv, format: TexFormat, x: &str, i: usize) -> String {
             format!("mix(c.rgb, {cc}.rgb, {x}.rgb)"),
             if intensity { format!("mix(c.a, {cc}.a, {x}.a)") } else { format!("c.a * {x}.a") },
         ),
+        TexEnv::Combine(_) => ("c.rgb".to_string(), "c.a".to_string()), // `combine` writes it
     };
     let rgb = if no_colour && env != TexEnv::Decal { "c.rgb".to_string() } else { rgb };
     let a = if no_alpha && env != TexEnv::Decal { "c.a".to_string() } else { a };

@@ -487,6 +487,13 @@ static void make_checker(void)
  *           plane (0, 0.5, 0, 0.5);
  *   unit 2: a cube map, each face one colour with alpha 0.5, GL_DECAL, S, T, R reflection
  *           map.
+ * SCENE_COMBINE=1 adds two units past the fourth under GL_COMBINE, both with a 2x2 texture
+ * (red, green / blue, white; alphas 1, 0.75, 0.5, 0.25) and S, T object linear:
+ *   unit 5: planes (0,3,0,0), (0,0,3,0); RGB INTERPOLATE(TEXTURE, PREVIOUS, CONSTANT) with
+ *           GL_TEXTURE_ENV_COLOR (0.3, 0.6, 0.9, 0.4), ALPHA REPLACE(PRIMARY_COLOR);
+ *   unit 6: planes (3,0,0,0), (0,0,3,0); RGB ADD_SIGNED(PREVIOUS, 1 - TEXTURE1's colour)
+ *           (ARB_texture_env_crossbar), RGB_SCALE 2; ALPHA MODULATE(TEXTURE, PREVIOUS),
+ *           ALPHA_SCALE 2.
  * Nearest filtering throughout. SCENE_UNLIT="r,g,b": lighting off and glColor(r,g,b) (the
  * fixed-function texturing of a flat colour: the test's oracle). SCENE_LIST: from a list.
  */
@@ -549,6 +556,48 @@ static void scene_multitex(void)
     glEnable(GL_TEXTURE_GEN_T);
     glEnable(GL_TEXTURE_GEN_R);
     glEnable(GL_TEXTURE_CUBE_MAP);
+
+    if (getenv("SCENE_COMBINE")) {
+        static const unsigned char quad[4 * 4] = {255, 0, 0, 255, 0, 255, 0, 191, 0, 0, 255, 128, 255, 255, 255, 64};
+        GLuint t5;
+        glGenTextures(1, &t5);
+        for (int u = 5; u <= 6; u++) {
+            glActiveTexture(GL_TEXTURE0 + u);
+            glBindTexture(GL_TEXTURE_2D, t5);
+            if (u == 5) {
+                glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 2, 2, 0, GL_RGBA, GL_UNSIGNED_BYTE, quad);
+                glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+                glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+            }
+            GLfloat s5[4] = {0, 3, 0, 0}, s6[4] = {3, 0, 0, 0}, t56[4] = {0, 0, 3, 0};
+            glTexGeni(GL_S, GL_TEXTURE_GEN_MODE, GL_OBJECT_LINEAR);
+            glTexGeni(GL_T, GL_TEXTURE_GEN_MODE, GL_OBJECT_LINEAR);
+            glTexGenfv(GL_S, GL_OBJECT_PLANE, u == 5 ? s5 : s6);
+            glTexGenfv(GL_T, GL_OBJECT_PLANE, t56);
+            glEnable(GL_TEXTURE_GEN_S);
+            glEnable(GL_TEXTURE_GEN_T);
+            glEnable(GL_TEXTURE_2D);
+            glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_COMBINE);
+        }
+        glActiveTexture(GL_TEXTURE5);
+        GLfloat cc[4] = {0.3f, 0.6f, 0.9f, 0.4f};
+        glTexEnvfv(GL_TEXTURE_ENV, GL_TEXTURE_ENV_COLOR, cc);
+        glTexEnvi(GL_TEXTURE_ENV, GL_COMBINE_RGB, GL_INTERPOLATE);
+        glTexEnvi(GL_TEXTURE_ENV, GL_SRC0_RGB, GL_TEXTURE);
+        glTexEnvi(GL_TEXTURE_ENV, GL_SRC1_RGB, GL_PREVIOUS);
+        glTexEnvi(GL_TEXTURE_ENV, GL_SRC2_RGB, GL_CONSTANT);
+        glTexEnvi(GL_TEXTURE_ENV, GL_OPERAND2_RGB, GL_SRC_COLOR);
+        glTexEnvi(GL_TEXTURE_ENV, GL_COMBINE_ALPHA, GL_REPLACE);
+        glTexEnvi(GL_TEXTURE_ENV, GL_SRC0_ALPHA, GL_PRIMARY_COLOR);
+        glActiveTexture(GL_TEXTURE6);
+        glTexEnvi(GL_TEXTURE_ENV, GL_COMBINE_RGB, GL_ADD_SIGNED);
+        glTexEnvi(GL_TEXTURE_ENV, GL_SRC0_RGB, GL_PREVIOUS);
+        glTexEnvi(GL_TEXTURE_ENV, GL_SRC1_RGB, GL_TEXTURE1);
+        glTexEnvi(GL_TEXTURE_ENV, GL_OPERAND1_RGB, GL_ONE_MINUS_SRC_COLOR);
+        glTexEnvf(GL_TEXTURE_ENV, GL_RGB_SCALE, 2.0f);
+        glTexEnvi(GL_TEXTURE_ENV, GL_COMBINE_ALPHA, GL_MODULATE);
+        glTexEnvf(GL_TEXTURE_ENV, GL_ALPHA_SCALE, 2.0f);
+    }
     glActiveTexture(GL_TEXTURE0);
 
     const char *unlit = getenv("SCENE_UNLIT");
