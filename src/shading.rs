@@ -565,7 +565,10 @@ impl ShadingKey {
                     back: l.color_material_face != gl::FRONT,
                 })
             },
-            units: std::array::from_fn(|i| unit_key(&st.units[i], i)),
+            // Units the program never selected sample nothing (most programs use unit 0 alone).
+            units: std::array::from_fn(
+                |i| if i < st.units_touched { unit_key(&st.units[i], i) } else { UnitKey::NONE },
+            ),
             two_side: l.model.two_side,
             clip: st.transform.clip_planes != 0,
             fog: st.fog.then_some(Fog {
