@@ -22,8 +22,7 @@
 //! program leaves it free) and the program path needs GLSL 1.20; otherwise the draw is stock
 //! with the reason. The program reproduces textures of every target on units 0-7 with the
 //! modulate, replace, decal, add, blend and combine environments and every coordinate
-//! generation mode; a texture past unit 7, or a combine function or source of the ATI and
-//! NV extensions, is stock with the reason.
+//! generation mode; a texture past unit 7 or GL_COMBINE4_NV is stock with the reason.
 
 use crate::settings::Mode;
 use crate::shading::{ShadingKey, Unsupported};
@@ -226,8 +225,7 @@ pub enum PassReason {
     TexGen,
     /// Textures on units past the ones the program reproduces.
     OtherTextureUnits,
-    /// A texture environment the program does not reproduce (GL_COMBINE4_NV,
-    /// ATI_texture_env_combine3).
+    /// A texture environment the program does not reproduce (GL_COMBINE4_NV).
     TexCombine,
     /// No GLSL 1.20.
     NoGlsl,
@@ -248,7 +246,7 @@ impl PassReason {
             PassReason::ProgramShader => "the program draws with its own shaders: left as it is",
             PassReason::TexGen => "texture coordinate generation in a mode GL does not allow for the coordinate",
             PassReason::OtherTextureUnits => "textures on units past the eighth",
-            PassReason::TexCombine => "a texture environment other than modulate, replace, decal, add, blend or combine (GL_COMBINE4_NV, ATI_texture_env_combine3)",
+            PassReason::TexCombine => "a texture environment other than modulate, replace, decal, add, blend or combine (GL_COMBINE4_NV)",
             PassReason::NoGlsl => "the driver has no GLSL 1.20",
             PassReason::NoMultitexture => "the driver lacks multitexture or 1D textures",
             PassReason::AllUnitsUsed => "the program uses every texture unit",
@@ -650,21 +648,21 @@ mod tests {
         unit6.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 6));
         unit6.set_enabled(gl::TEXTURE_2D, true);
         unit6.tex_env_mode(gl::COMBINE);
-        let mut combine3 = unit6.clone();
-        combine3.tex_combine(gl::COMBINE_RGB, 0x8744 as f32); // GL_MODULATE_ADD_ATI
+        let mut combine4 = unit6.clone();
+        combine4.tex_env_mode(0x8503); // GL_COMBINE4_NV
         let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
         let program = Path::Program { per_pixel: false, flat: false, vertex_material: true };
         let no_glsl = Driver { glsl: false, ..GOOD };
         for m in [Mode::Auto, Mode::Split] {
             // Textured where split does not apply: the program (texgen, combine and units
-            // 0-7 it reproduces); with a combine function it does not, or without GLSL, the
-            // per-material ramp.
+            // 0-7 it reproduces); with an environment it does not (GL_COMBINE4_NV), or without
+            // GLSL, the per-material ramp.
             for (st, want, without_glsl) in [
                 (&lines, one_sided, one_sided),
                 (&texgen, program, per_material),
                 (&unit1, program, per_material),
                 (&unit6, program, per_material),
-                (&combine3, per_material, per_material),
+                (&combine4, per_material, per_material),
             ] {
                 for (d, want) in [(GOOD, want), (no_glsl, without_glsl)] {
                     let d = plan(settings(m), st, TRI, || Some(d));

@@ -111,7 +111,15 @@ pub enum TexEnv {
     Combine(CombineKey),
 }
 
-/// A GL_COMBINE function (GL 2.1 table 3.24).
+/// GL_DOT3_RGB_EXT and GL_DOT3_RGBA_EXT (EXT_texture_env_dot3).
+const DOT3_RGB_EXT: u32 = 0x8740;
+const DOT3_RGBA_EXT: u32 = 0x8741;
+/// ATI_texture_env_combine3's functions.
+const MODULATE_ADD_ATI: u32 = 0x8744;
+const MODULATE_SIGNED_ADD_ATI: u32 = 0x8745;
+const MODULATE_SUBTRACT_ATI: u32 = 0x8746;
+
+/// A GL_COMBINE function (GL 2.1 table 3.24; ATI_texture_env_combine3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum CombineFn {
     /// Arg0.
@@ -130,6 +138,12 @@ pub enum CombineFn {
     Dot3Rgb,
     /// The same in R, G, B and A (GL_COMBINE_ALPHA is then ignored).
     Dot3Rgba,
+    /// Arg0 Arg2 + Arg1 (GL_MODULATE_ADD_ATI, ATI_texture_env_combine3).
+    ModulateAdd,
+    /// Arg0 Arg2 + Arg1 - 0.5 (GL_MODULATE_SIGNED_ADD_ATI).
+    ModulateSignedAdd,
+    /// Arg0 Arg2 - Arg1 (GL_MODULATE_SUBTRACT_ATI).
+    ModulateSubtract,
 }
 
 impl CombineFn {
@@ -137,7 +151,10 @@ impl CombineFn {
     pub fn arguments(self) -> usize {
         match self {
             CombineFn::Replace => 1,
-            CombineFn::Interpolate => 3,
+            CombineFn::Interpolate
+            | CombineFn::ModulateAdd
+            | CombineFn::ModulateSignedAdd
+            | CombineFn::ModulateSubtract => 3,
             _ => 2,
         }
     }
@@ -155,6 +172,10 @@ pub enum CombineSource {
     Primary,
     /// GL_PREVIOUS: the previous unit's result (the primary colour on the first).
     Previous,
+    /// GL_ZERO (ATI_texture_env_combine3).
+    Zero,
+    /// GL_ONE (ATI_texture_env_combine3).
+    One,
 }
 
 /// How a combine argument takes its source (GL 2.1 table 3.25).
@@ -186,6 +207,8 @@ impl CombineArg {
             CombineSource::Constant => 8,
             CombineSource::Primary => 9,
             CombineSource::Previous => 10,
+            CombineSource::Zero => 11,
+            CombineSource::One => 12,
         };
         CombineArg(s | (operand as u8) << 4)
     }
@@ -196,7 +219,9 @@ impl CombineArg {
             u @ 0..=7 => CombineSource::Texture(u),
             8 => CombineSource::Constant,
             9 => CombineSource::Primary,
-            _ => CombineSource::Previous,
+            10 => CombineSource::Previous,
+            11 => CombineSource::Zero,
+            _ => CombineSource::One,
         }
     }
 
@@ -232,9 +257,9 @@ pub struct CombineKey {
 }
 
 impl CombineKey {
-    /// The key of unit `unit`'s parameters; None where the program does not reproduce them
-    /// (ATI_texture_env_combine3's functions and GL_ZERO/GL_ONE sources, EXT_texture_env_dot3's
-    /// functions, a GL_TEXTUREn past [`KEY_UNITS`]).
+    /// The key of unit `unit`'s parameters (ARB_texture_env_combine, _crossbar and _dot3,
+    /// ATI_texture_env_combine3, EXT_texture_env_dot3, whose functions ignore GL_RGB_SCALE and,
+    /// for DOT3_RGBA_EXT, GL_ALPHA_SCALE); None for a GL_TEXTUREn past [`KEY_UNITS`].
     pub fn of(c: &crate::state::TexCombine, unit: usize) -> Option<CombineKey> {
         let function = |e| {
             Some(match e {
@@ -244,15 +269,24 @@ impl CombineKey {
                 gl::ADD_SIGNED => CombineFn::AddSigned,
                 gl::INTERPOLATE => CombineFn::Interpolate,
                 gl::SUBTRACT => CombineFn::Subtract,
-                gl::DOT3_RGB => CombineFn::Dot3Rgb,
-                gl::DOT3_RGBA => CombineFn::Dot3Rgba,
+                gl::DOT3_RGB | DOT3_RGB_EXT => CombineFn::Dot3Rgb,
+                gl::DOT3_RGBA | DOT3_RGBA_EXT => CombineFn::Dot3Rgba,
+                MODULATE_ADD_ATI => CombineFn::ModulateAdd,
+                MODULATE_SIGNED_ADD_ATI => CombineFn::ModulateSignedAdd,
+                MODULATE_SUBTRACT_ATI => CombineFn::ModulateSubtract,
                 _ => return None,
             })
         };
         let rgb = function(c.function[0])?;
         // Under DOT3_RGBA the alpha is the dot product too: GL_COMBINE_ALPHA is ignored.
         let alpha = if rgb == CombineFn::Dot3Rgba { CombineFn::Dot3Rgba } else { function(c.function[1])? };
-        let mut key = CombineKey { function: [rgb, alpha], args: [[CombineArg::UNUSED; 3]; 2], scale: c.scale };
+        // EXT_texture_env_dot3's functions ignore the RGB scale, DOT3_RGBA_EXT the alpha's too.
+        let scale = match c.function[0] {
+            DOT3_RGB_EXT => [1, c.scale[1]],
+            DOT3_RGBA_EXT => [1, 1],
+            _ => c.scale,
+        };
+        let mut key = CombineKey { function: [rgb, alpha], args: [[CombineArg::UNUSED; 3]; 2], scale };
         for g in 0..2 {
             let n = if key.function[g] == CombineFn::Dot3Rgba && g == 1 { 0 } else { key.function[g].arguments() };
             for a in 0..n {
@@ -261,6 +295,8 @@ impl CombineKey {
                     gl::CONSTANT => CombineSource::Constant,
                     gl::PRIMARY_COLOR => CombineSource::Primary,
                     gl::PREVIOUS => CombineSource::Previous,
+                    gl::ZERO => CombineSource::Zero,
+                    gl::ONE => CombineSource::One,
                     e if (gl::TEXTURE0..gl::TEXTURE0 + KEY_UNITS as u32).contains(&e) => {
                         CombineSource::Texture((e - gl::TEXTURE0) as u8)
                     }
@@ -469,9 +505,7 @@ pub enum Unsupported {
     TexGen,
     /// A texture on a unit past [`KEY_UNITS`].
     OtherTextureUnits,
-    /// A texture environment the program does not reproduce (GL_COMBINE4_NV, GL_COMBINE
-    /// with ATI_texture_env_combine3's or EXT_texture_env_dot3's functions or GL_ZERO/GL_ONE
-    /// sources, unknown modes).
+    /// A texture environment the program does not reproduce (GL_COMBINE4_NV, unknown modes).
     TexCombine,
 }
 
@@ -639,8 +673,8 @@ fn unit_key(u: &crate::state::TexUnit, unit: usize) -> UnitKey {
 }
 
 /// What the toon program cannot reproduce in this state: a texture past [`KEY_UNITS`], a
-/// texture environment other than the five fixed-function modes and GL_COMBINE with the
-/// parameters [`CombineKey`] reproduces, or a coordinate generated
+/// texture environment other than the five fixed-function modes and GL_COMBINE ([`CombineKey`]),
+/// or a coordinate generated
 /// in a mode GL does not allow for it. Everything else about textures is reproduced, on
 /// every unit up to [`KEY_UNITS`] and for every target.
 fn unsupported(st: &GlState) -> Option<Unsupported> {
@@ -753,10 +787,18 @@ mod tests {
         assert_eq!(ShadingKey::of(&st).units[0].target, TexTarget::D3, "3D wins over 2D");
         assert_eq!(ShadingKey::of(&st).unsupported, None, "GL_COMBINE is reproduced");
         st.tex_combine(gl::COMBINE_RGB, 0x8744 as f32); // GL_MODULATE_ADD_ATI
-        assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexCombine));
-        st.tex_combine(gl::COMBINE_RGB, gl::DOT3_RGB as f32);
         st.tex_combine(gl::SRC1_RGB, gl::ONE as f32);
-        assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexCombine), "GL_ONE is not reproduced");
+        let TexEnv::Combine(c) = ShadingKey::of(&st).units[0].env else { panic!("combine") };
+        assert_eq!(c.function[0], CombineFn::ModulateAdd);
+        assert_eq!(c.args[0][1].source(), CombineSource::One);
+        st.tex_combine(gl::RGB_SCALE, 4.0);
+        st.tex_combine(gl::COMBINE_RGB, 0x8741 as f32); // GL_DOT3_RGBA_EXT: no scales
+        let TexEnv::Combine(c) = ShadingKey::of(&st).units[0].env else { panic!("combine") };
+        assert_eq!((c.function, c.scale), ([CombineFn::Dot3Rgba; 2], [1, 1]));
+        st.tex_combine(gl::RGB_SCALE, 1.0);
+        st.tex_combine(gl::COMBINE_RGB, gl::DOT3_RGB as f32);
+        st.tex_combine(gl::SRC1_RGB, gl::TEXTURE0 as f32 + 9.0);
+        assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexCombine), "unit 9 is past the key");
         st.tex_combine(gl::SRC1_RGB, gl::TEXTURE0 as f32 + 5.0);
         assert_eq!(ShadingKey::of(&st).unsupported, None);
         let TexEnv::Combine(c) = ShadingKey::of(&st).units[0].env else { panic!("combine") };
@@ -804,7 +846,14 @@ mod tests {
         st.tex_combine(gl::COMBINE_RGB, gl::INTERPOLATE as f32);
         let TexEnv::Combine(c) = ShadingKey::of(&st).units[6].env else { panic!("combine") };
         assert_eq!(c.args[0][2], CombineArg::new(CombineSource::Primary, CombineOperand::Alpha));
-        for s in [CombineSource::Texture(7), CombineSource::Constant, CombineSource::Primary, CombineSource::Previous] {
+        for s in [
+            CombineSource::Texture(7),
+            CombineSource::Constant,
+            CombineSource::Primary,
+            CombineSource::Previous,
+            CombineSource::Zero,
+            CombineSource::One,
+        ] {
             for o in [
                 CombineOperand::Colour,
                 CombineOperand::OneMinusColour,

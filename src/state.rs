@@ -151,8 +151,7 @@ impl Default for TexCombine {
     }
 }
 
-/// GL_MODULATE_ADD_ATI and the two others of ATI_texture_env_combine3 (Mesa offers them;
-/// the model keeps them, the toon program does not reproduce them).
+/// GL_MODULATE_ADD_ATI and the two others of ATI_texture_env_combine3.
 const COMBINE3_ATI: std::ops::RangeInclusive<GLenum> = 0x8744..=0x8746;
 
 impl TexCombine {

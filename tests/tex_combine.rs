@@ -2,8 +2,8 @@
 //! Before, such draws passed through stock (lists, arrays) or took the CPU ramp (immediate
 //! mode), whose lit colour is not the toon program's band.
 //!
-//! The oracle is GL 2.1 section 3.8.13 (tables 3.24-3.25, ARB_texture_env_crossbar), written
-//! here from the specification; it is checked first against the stock driver's own output
+//! The oracle is GL 2.1 section 3.8.13 (tables 3.24-3.25, ARB_texture_env_crossbar, with
+//! ATI_texture_env_combine3 and EXT_texture_env_dot3), written here from the specifications; it is checked first against the stock driver's own output
 //! (the same program under mode=off, lit by GL: the primary colour is GL's lighting), then
 //! applied to the seed's lit colour C_i for celgl's output, on lists, arrays and immediate
 //! mode in every mode.
@@ -152,6 +152,8 @@ fn oracle(case: &Case, primary: Rgba) -> Rgba {
                         "CONSTANT" => env_colour(u),
                         "PRIMARY_COLOR" => primary,
                         "PREVIOUS" => c,
+                        "ZERO" => [0.0; 4],
+                        "ONE" => [1.0; 4],
                         n => {
                             // ARB_texture_env_crossbar: a unit that samples nothing disables
                             // this unit's environment.
@@ -173,7 +175,7 @@ fn oracle(case: &Case, primary: Rgba) -> Rgba {
                 let function = |g: usize, f: &str| -> Option<[f64; 3]> {
                     let n = match f {
                         "REPLACE" => 1,
-                        "INTERPOLATE" => 3,
+                        "INTERPOLATE" | "MODULATE_ADD_ATI" | "MODULATE_SIGNED_ADD_ATI" | "MODULATE_SUBTRACT_ATI" => 3,
                         _ => 2,
                     };
                     let a: Vec<[f64; 3]> = (0..n).map(|k| arg(g, k)).collect::<Option<_>>()?;
@@ -185,7 +187,11 @@ fn oracle(case: &Case, primary: Rgba) -> Rgba {
                         "ADD_SIGNED" => each(&|i| a[0][i] + a[1][i] - 0.5),
                         "INTERPOLATE" => each(&|i| a[0][i] * a[2][i] + a[1][i] * (1.0 - a[2][i])),
                         "SUBTRACT" => each(&|i| a[0][i] - a[1][i]),
-                        "DOT3_RGB" | "DOT3_RGBA" => {
+                        // ATI_texture_env_combine3.
+                        "MODULATE_ADD_ATI" => each(&|i| a[0][i] * a[2][i] + a[1][i]),
+                        "MODULATE_SIGNED_ADD_ATI" => each(&|i| a[0][i] * a[2][i] + a[1][i] - 0.5),
+                        "MODULATE_SUBTRACT_ATI" => each(&|i| a[0][i] * a[2][i] - a[1][i]),
+                        "DOT3_RGB" | "DOT3_RGBA" | "DOT3_RGB_EXT" | "DOT3_RGBA_EXT" => {
                             [4.0 * (0..3).map(|i| (a[0][i] - 0.5) * (a[1][i] - 0.5)).sum::<f64>(); 3]
                         }
                         f => panic!("{f}"),
@@ -194,19 +200,20 @@ fn oracle(case: &Case, primary: Rgba) -> Rgba {
                 let rgb = function(0, &e.function[0]);
                 // DOT3_RGBA writes the alpha too (GL_COMBINE_ALPHA ignored); the alpha
                 // functions read the alpha of their arguments (the first component here).
-                let alpha = if e.function[0] == "DOT3_RGBA" {
+                let alpha = if e.function[0].starts_with("DOT3_RGBA") {
                     rgb.map(|v| v[0])
                 } else {
                     function(1, &e.function[1]).map(|v| v[0])
                 };
+                // EXT_texture_env_dot3 ignores GL_RGB_SCALE (and, for DOT3_RGBA_EXT, the alpha's).
+                let scale = match e.function[0].as_str() {
+                    "DOT3_RGB_EXT" => [1.0, e.scale[1]],
+                    "DOT3_RGBA_EXT" => [1.0, 1.0],
+                    _ => e.scale,
+                };
                 if let (Some(rgb), Some(alpha)) = (rgb, alpha) {
                     let cl = |x: f64| x.clamp(0.0, 1.0);
-                    c = [
-                        cl(rgb[0] * e.scale[0]),
-                        cl(rgb[1] * e.scale[0]),
-                        cl(rgb[2] * e.scale[0]),
-                        cl(alpha * e.scale[1]),
-                    ];
+                    c = [cl(rgb[0] * scale[0]), cl(rgb[1] * scale[0]), cl(rgb[2] * scale[0]), cl(alpha * scale[1])];
                 }
             }
             m => panic!("{m}"),
@@ -230,7 +237,7 @@ const LIT: Rgba = [0.04 + 0.8, 0.04 + 0.4, 0.04 + 0.2, AF];
 
 /// Environments covering every function for RGB and alpha, every source (the unit's texture,
 /// another unit's, one that samples nothing, the environment colour, the primary colour, the
-/// previous unit's result), every operand, both scales, chains of units with classic
+/// previous unit's result, zero and one), every operand, both scales, chains of units with classic
 /// environments between, and textures on units 5 and 6.
 const CASES: &[Case] = &[
     Case { units: "0", params: &["0:TEXTURE_ENV_MODE=COMBINE"] },
@@ -321,6 +328,43 @@ const CASES: &[Case] = &[
             "5:OPERAND0_RGB=ONE_MINUS_SRC_ALPHA",
             "5:COMBINE_ALPHA=MODULATE",
             "5:SRC1_ALPHA=PREVIOUS",
+        ],
+    },
+    // ATI_texture_env_combine3's functions and GL_ZERO / GL_ONE sources.
+    Case {
+        units: "01",
+        params: &[
+            "0:TEXTURE_ENV_MODE=COMBINE",
+            "0:COMBINE_RGB=MODULATE_ADD_ATI",
+            "0:SRC1_RGB=PRIMARY_COLOR",
+            "0:SRC2_RGB=CONSTANT",
+            "0:COMBINE_ALPHA=MODULATE_SUBTRACT_ATI",
+            "0:SRC1_ALPHA=ZERO",
+            "0:SRC2_ALPHA=ONE",
+            "0:OPERAND2_ALPHA=ONE_MINUS_SRC_ALPHA",
+            "1:TEXTURE_ENV_MODE=COMBINE",
+            "1:COMBINE_RGB=MODULATE_SIGNED_ADD_ATI",
+            "1:SRC0_RGB=PREVIOUS",
+            "1:SRC1_RGB=TEXTURE",
+            "1:SRC2_RGB=ONE",
+            "1:OPERAND2_RGB=SRC_COLOR",
+            "1:RGB_SCALE=2",
+        ],
+    },
+    // EXT_texture_env_dot3: the scales are ignored.
+    Case {
+        units: "05",
+        params: &[
+            "0:TEXTURE_ENV_MODE=COMBINE",
+            "0:COMBINE_RGB=DOT3_RGB_EXT",
+            "0:SRC1_RGB=PRIMARY_COLOR",
+            "0:RGB_SCALE=2",
+            "0:ALPHA_SCALE=2",
+            "5:TEXTURE_ENV_MODE=COMBINE",
+            "5:COMBINE_RGB=DOT3_RGBA_EXT",
+            "5:SRC1_RGB=CONSTANT",
+            "5:RGB_SCALE=4",
+            "5:ALPHA_SCALE=4",
         ],
     },
     // A source on a unit that samples nothing: the unit's environment is off.

@@ -1129,6 +1129,8 @@ fn combine(c: &CombineKey, key: &ShadingKey, i: usize) -> String {
         CombineSource::Constant => format!("gl_TextureEnvColor[{i}]"),
         CombineSource::Primary => "c0".to_string(),
         CombineSource::Previous => "c".to_string(),
+        CombineSource::Zero => "vec4(0.0)".to_string(),
+        CombineSource::One => "vec4(1.0)".to_string(),
     };
     let arg = |g: usize, a: usize| {
         let s = source(c.args[g][a].source());
@@ -1150,6 +1152,9 @@ fn combine(c: &CombineKey, key: &ShadingKey, i: usize) -> String {
             CombineFn::AddSigned => format!("{a0} + {a1} - 0.5"),
             CombineFn::Interpolate => format!("mix({a1}, {a0}, {a2})"),
             CombineFn::Subtract => format!("{a0} - {a1}"),
+            CombineFn::ModulateAdd => format!("{a0} * {a2} + {a1}"),
+            CombineFn::ModulateSignedAdd => format!("{a0} * {a2} + {a1} - 0.5"),
+            CombineFn::ModulateSubtract => format!("{a0} * {a2} - {a1}"),
             CombineFn::Dot3Rgb | CombineFn::Dot3Rgba => {
                 // The dot product of the RGB arguments, in every component it writes.
                 let d = format!("4.0 * dot({} - 0.5, {} - 0.5)", arg(0, 0), arg(0, 1));
