@@ -1440,6 +1440,47 @@ mod tests {
     }
 
     #[test]
+    fn combine_environments_are_generated_from_the_key() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        for u in [0, 5] {
+            st.active_texture(e::TEXTURE0 + u);
+            st.set_enabled(e::TEXTURE_2D, true);
+        }
+        st.tex_env_mode(e::COMBINE); // unit 5
+        st.tex_combine(e::COMBINE_RGB, e::INTERPOLATE as f32);
+        st.tex_combine(e::SRC1_RGB, e::TEXTURE0 as f32);
+        st.tex_combine(e::OPERAND1_RGB, e::ONE_MINUS_SRC_COLOR as f32);
+        st.tex_combine(e::SRC2_RGB, e::PRIMARY_COLOR as f32);
+        st.tex_combine(e::ALPHA_SCALE, 2.0);
+        let v =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let fs = v.sources().1;
+        // Every texel first, then each unit in order; the primary colour kept for the source.
+        let (t0, t5, c0) =
+            (fs.find("vec4 tx0 =").unwrap(), fs.find("vec4 tx5 =").unwrap(), fs.find("vec4 c0 = c;").unwrap());
+        assert!(t0 < t5 && t5 < c0, "{fs}");
+        assert!(fs.contains("c *= tx0;"), "unit 0 keeps GL_MODULATE");
+        assert!(
+            fs.contains(
+                "c = clamp(vec4((mix((1.0 - tx0.rgb), tx5.rgb, vec3(c0.a))) * 1.0, (tx5.a * c.a) * 2.0), 0.0, 1.0);"
+            ),
+            "{fs}"
+        );
+        // No PRIMARY_COLOR source: no copy of it.
+        st.tex_combine(e::SRC2_RGB, e::CONSTANT as f32);
+        let fs = Variant { key: ShadingKey::of(&st), ..v }.sources().1;
+        assert!(!fs.contains("c0") && fs.contains("vec3(gl_TextureEnvColor[5].a)"), "{fs}");
+        // A source on a unit that samples nothing turns the unit's environment off.
+        st.tex_combine(e::SRC1_RGB, (e::TEXTURE0 + 3) as f32);
+        let fs = Variant { key: ShadingKey::of(&st), ..v }.sources().1;
+        assert!(fs.contains("vec4 tx5 =") && !fs.contains("clamp(vec4("), "{fs}");
+    }
+
+    #[test]
     fn variants_follow_the_state() {
         use celgl::gl as e;
         use celgl::state::GlState;
