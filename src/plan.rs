@@ -10,7 +10,7 @@
 //! |---|---|---|---|
 //! | any | any | lighting off, `mode=off`, a list compiling | stock, silently |
 //! | immediate | any | the program's own shader bound | stock: [`PassReason::ProgramShader`] |
-//! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal; no specular highlight to draw (`specular=on` with a specular light and material) | [`Path::Split`] |
+//! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal (specular highlights are one more cut) | [`Path::Split`] |
 //! | immediate | pixel; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
 //! | immediate | vertex; split or auto where split does not apply | several lights, an attenuated or spot light, or a specular highlight to draw, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
@@ -108,7 +108,8 @@ pub struct PlanSettings {
     /// with `crease`, for the creases).
     pub outline: bool,
     /// `specular=on`: immediate-mode draws whose lights and material have a specular colour
-    /// take the toon program, which draws the highlights.
+    /// and that the split path does not take go to the toon program, which draws the
+    /// highlights (the split path cuts them itself).
     pub specular: bool,
     /// `border=W` above 0 (smoothed borders) or `tints=` (a weight per channel), which the
     /// split path's pieces, one scalar weight each, cannot draw (immediate mode then takes the
@@ -344,13 +345,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             return No(Stock::Pass(PassReason::ProgramShader));
         }
         let auto_split = s.mode == Mode::Split || (s.mode == Mode::Auto && !s.immediate_program);
-        if auto_split
-            && !s.smooth
-            && !s.rim
-            && splittable(st)
-            && st.shade_model != gl::FLAT
-            && !(s.specular && crate::toon::has_specular(&st.lighting))
-        {
+        if auto_split && !s.smooth && !s.rim && splittable(st) && st.shade_model != gl::FLAT {
             return split_plan(s, passes(s, st, kind, &mut facts));
         }
     }
@@ -1003,7 +998,7 @@ mod tests {
     }
 
     #[test]
-    fn specular_highlights_take_immediate_mode_to_the_program_only_where_they_show() {
+    fn specular_highlights_keep_split_and_take_the_cpu_ramp_to_the_program_only_where_they_show() {
         let spec = |mode| PlanSettings { specular: true, ..settings(mode) };
         let mut st = lit();
         // LIGHT0's specular is white by default; the material's is black: nothing to draw.
@@ -1012,14 +1007,15 @@ mod tests {
         }
         assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(GOOD))), Path::CpuRamp { .. }));
         st.material(gl::FRONT, gl::SPECULAR, &[0.5, 0.5, 0.5, 1.0]);
-        for m in [Mode::Auto, Mode::Split, Mode::Vertex] {
-            assert!(
-                matches!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Program { per_pixel: false, .. }),
-                "{m:?}"
-            );
-            // Off (the default), the path is as before.
-            assert!(!matches!(path(plan(settings(m), &st, TRI, || Some(GOOD))), Path::Program { .. }), "{m:?}");
+        // The split path cuts the highlight itself, with or without GLSL.
+        for m in [Mode::Auto, Mode::Split] {
+            assert_eq!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Split);
+            assert_eq!(path(plan(spec(m), &st, TRI, || Some(Driver { glsl: false, ..GOOD }))), Path::Split);
         }
+        let m = Mode::Vertex;
+        assert!(matches!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Program { per_pixel: false, .. }));
+        // Off (the default), the path is as before.
+        assert!(!matches!(path(plan(settings(m), &st, TRI, || Some(GOOD))), Path::Program { .. }));
         // Without GLSL the highlight cannot be drawn: the path it had.
         let no_glsl = Driver { glsl: false, ..GOOD };
         assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));

@@ -32,8 +32,24 @@ pub const fn out_words(textured: bool) -> usize {
     }
 }
 
+/// Floats of one input vertex with specular highlights ([`VtxSpec`]): the slots of
+/// [`VtxMulti`] (one light: [`Vtx`]'s, with the light's factor in `f_slot(0)`), the face
+/// ([`FACE`]: 0 front, 1 back) and each light's specular term ([`s_slot`]).
+pub const IN_SPEC: usize = 40;
+/// The face of a [`VtxSpec`] (0.0 front, 1.0 back): which material's specular products its
+/// highlights add.
+pub const FACE: usize = 31;
+
+/// The slot of the specular term (N.H)^shininess of the `k`-th enabled light in a [`VtxSpec`]
+/// (-1 where GL adds no specular).
+pub const fn s_slot(k: usize) -> usize {
+    IN_MULTI + k
+}
+
 /// An input vertex.
 pub type Vtx = [f32; IN];
+/// An input vertex of a primitive with specular highlights.
+pub type VtxSpec = [f32; IN_SPEC];
 /// An input vertex with several lights (each its own band).
 pub type VtxMulti = [f32; IN_MULTI];
 
@@ -328,6 +344,11 @@ pub struct Splitter {
     /// With several lights, each light's diffuse d_i (per primitive; empty: one light, the
     /// seed's two colours).
     lights: Vec<Vec3>,
+    /// Specular highlights of the primitives that follow ([`Splitter::set_specular`]): each
+    /// light's specular product for the front and the back material.
+    spec: [Vec<Vec3>; 2],
+    /// The highlight's cut: (the ramp's specular threshold, weight 1); +infinity without.
+    spec_cut: [(f32, f32); 1],
 }
 
 impl Splitter {
@@ -342,6 +363,19 @@ impl Splitter {
             a: Vec::with_capacity(8),
             b: Vec::with_capacity(8),
             lights: Vec::new(),
+            spec: [Vec::new(), Vec::new()],
+            spec_cut: [(ramp.specular().unwrap_or(f32::INFINITY), 1.0)],
+        }
+    }
+
+    /// The specular products (light specular times material specular) of every enabled light
+    /// for the front and back material of the primitives that follow, for
+    /// [`Splitter::push_spec`]: where a light's term (`s_slot`) reaches the ramp's specular
+    /// threshold, a piece adds its product times the light's factor (`f_slot`).
+    pub fn set_specular(&mut self, front: &[Vec3], back: &[Vec3]) {
+        for (slot, p) in self.spec.iter_mut().zip([front, back]) {
+            slot.clear();
+            slot.extend_from_slice(&p[..p.len().min(crate::gl::MAX_LIGHTS)]);
         }
     }
 
@@ -358,6 +392,12 @@ impl Splitter {
         }
     }
 
+    /// Whether the ramp draws specular highlights (`specular=on`): primitives whose lights and
+    /// material have a specular colour go through [`Splitter::push_spec`].
+    pub fn draws_specular(&self) -> bool {
+        self.ramp.specular().is_some()
+    }
+
     /// The ramp's tone map (`crate::tone`).
     pub fn tone(&self) -> crate::tone::ToneMap {
         self.ramp.tone()
@@ -366,6 +406,19 @@ impl Splitter {
     /// Emits a vertex of several lights' bands with the weights `w` (one per light).
     #[inline]
     fn emit_multi(&self, out: &mut Vec<u32>, v: &VtxMulti, w: &[f32]) {
+        let c = self.multi_color(v, w);
+        out.extend(v[POS..POS + 4].iter().map(|x| x.to_bits()));
+        let b = crate::ramp::to_u8;
+        out.push(u32::from_ne_bytes([b(c.x), b(c.y), b(c.z), b(v[ALPHA])]));
+        if self.textured {
+            out.extend(v[TEX..TEX + 4].iter().map(|x| x.to_bits()));
+        }
+    }
+
+    /// The colour of a vertex of several lights' bands with the weights `w` (one per light),
+    /// under the tone map (`v`: a [`VtxMulti`] or the same slots of a [`VtxSpec`]).
+    #[inline]
+    fn multi_color(&self, v: &[f32], w: &[f32]) -> Vec3 {
         let mut d = Vec3::ZERO;
         for (k, dk) in self.lights.iter().enumerate() {
             d += *dk * (w[k] * v[f_slot(k)]);
@@ -383,12 +436,7 @@ impl Splitter {
             let clamp = |x: Vec3| x.clamp(Vec3::ZERO, Vec3::ONE);
             c = tone.apply_between(clamp(c), clamp(base), clamp(base + all * dm));
         }
-        out.extend(v[POS..POS + 4].iter().map(|x| x.to_bits()));
-        let b = crate::ramp::to_u8;
-        out.push(u32::from_ne_bytes([b(c.x), b(c.y), b(c.z), b(v[ALPHA])]));
-        if self.textured {
-            out.extend(v[TEX..TEX + 4].iter().map(|x| x.to_bits()));
-        }
+        c
     }
 
     /// The band weights of light `k`'s ramp over [lo, hi]: each band (from, to, weight) that
@@ -515,6 +563,159 @@ impl Splitter {
         }
     }
 
+    /// Appends the pieces of one primitive (1, 2 or 3 vertices) with specular highlights to
+    /// `out` (after [`Splitter::set_specular`]; several lights after [`Splitter::set_lights`]).
+    /// Each piece is cut along every light's band boundaries (light 0's alone with one light,
+    /// the seed's two colours), then along each light's highlight boundary, the level set
+    /// where the linearly interpolated specular term equals the ramp's specular threshold:
+    /// the boundary the per-vertex program draws (it interpolates the same term and steps at
+    /// the threshold per fragment). A piece whose term reaches it adds the light's specular
+    /// product times its factor, after the tone map, clamped as GL clamps the lit colour.
+    pub fn push_spec(&mut self, verts: &[&VtxSpec], out: &mut Vec<u32>) {
+        if self.ramp.specular().is_none() {
+            return;
+        }
+        let nl = if self.lights.is_empty() { 1 } else { self.lights.len() };
+        let mut w = [0.0; 2 * crate::gl::MAX_LIGHTS];
+        match *verts {
+            [a] => {
+                for (level, wl) in w.iter_mut().enumerate().take(2 * nl) {
+                    let (slot, cuts, first) = self.level(level, nl);
+                    *wl = weight_in(cuts, first, a[slot]);
+                }
+                self.emit_spec(out, a, &w, nl);
+            }
+            [a, b] => self.segment_spec(a, b, 0, nl, &mut w, out),
+            [a, b, c] => self.polygon_spec(&[*a, *b, *c], 0, nl, &mut w, out),
+            _ => {}
+        }
+    }
+
+    /// Level `level` of [`Splitter::push_spec`]'s cuts: the slot cut along, the cuts (start,
+    /// weight) and the weight below the first. Levels 0..nl: each light's bands; nl..2 nl:
+    /// each light's highlight (weight 1 from the threshold up).
+    #[inline]
+    fn level(&self, level: usize, nl: usize) -> (usize, &[(f32, f32)], f32) {
+        if level < nl {
+            let slot = if self.lights.is_empty() { T } else { t_slot(level) };
+            (slot, &self.cuts, self.first_weight)
+        } else {
+            (s_slot(level - nl), &self.spec_cut, 0.0)
+        }
+    }
+
+    fn polygon_spec(
+        &self,
+        poly: &[VtxSpec],
+        level: usize,
+        nl: usize,
+        w: &mut [f32; 2 * crate::gl::MAX_LIGHTS],
+        out: &mut Vec<u32>,
+    ) {
+        if level == 2 * nl {
+            for i in 2..poly.len() {
+                self.emit_spec(out, &poly[0], w, nl);
+                self.emit_spec(out, &poly[i - 1], w, nl);
+                self.emit_spec(out, &poly[i], w, nl);
+            }
+            return;
+        }
+        let (slot, cuts, first) = self.level(level, nl);
+        let (mut lo, mut hi) = (poly[0][slot], poly[0][slot]);
+        for x in &poly[1..] {
+            lo = lo.min(x[slot]);
+            hi = hi.max(x[slot]);
+        }
+        let (wl, wh) = (weight_in(cuts, first, lo), weight_in(cuts, first, hi));
+        if wl == wh && !cuts.iter().any(|&(c, _)| c > lo && c <= hi) {
+            w[level] = wl;
+            self.polygon_spec(poly, level + 1, nl, w, out);
+            return;
+        }
+        let mut from = f32::NEG_INFINITY;
+        let mut wb = first;
+        let mut bands = Vec::with_capacity(cuts.len() + 1);
+        for &(c, wk) in cuts {
+            bands.push((from, Some(c), wb));
+            from = c;
+            wb = wk;
+        }
+        bands.push((from, None, wb));
+        for (from, to, wb) in bands {
+            if to.is_some_and(|t| t <= lo) || from > hi {
+                continue;
+            }
+            let mut a = poly.to_vec();
+            let mut b = Vec::with_capacity(poly.len() + 2);
+            if from > f32::NEG_INFINITY {
+                clip_at(&a, from, true, slot, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            if let Some(t) = to {
+                clip_at(&a, t, false, slot, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            if a.len() >= 3 {
+                w[level] = wb;
+                self.polygon_spec(&a, level + 1, nl, w, out);
+            }
+        }
+    }
+
+    fn segment_spec(
+        &self,
+        a: &VtxSpec,
+        b: &VtxSpec,
+        level: usize,
+        nl: usize,
+        w: &mut [f32; 2 * crate::gl::MAX_LIGHTS],
+        out: &mut Vec<u32>,
+    ) {
+        if level == 2 * nl {
+            self.emit_spec(out, a, w, nl);
+            self.emit_spec(out, b, w, nl);
+            return;
+        }
+        let (slot, cuts, first) = self.level(level, nl);
+        let (lo, hi) = if a[slot] <= b[slot] { (a, b) } else { (b, a) };
+        let mut start = *lo;
+        for &(c, _) in cuts {
+            if c > lo[slot] && c <= hi[slot] {
+                let x = crossing_at(lo, hi, c, slot);
+                w[level] = weight_in(cuts, first, start[slot]);
+                self.segment_spec(&start, &x, level + 1, nl, w, out);
+                start = x;
+            }
+        }
+        w[level] = weight_in(cuts, first, start[slot].max(lo[slot]));
+        self.segment_spec(&start, hi, level + 1, nl, w, out);
+    }
+
+    /// Emits a vertex of [`Splitter::push_spec`] with the weights `w` (each light's band
+    /// weight, then each light's highlight weight).
+    #[inline]
+    fn emit_spec(&self, out: &mut Vec<u32>, v: &VtxSpec, w: &[f32], nl: usize) {
+        let mut c = if self.lights.is_empty() {
+            let cs = Vec3::new(v[CS], v[CS + 1], v[CS + 2]);
+            let ci = Vec3::new(v[CI], v[CI + 1], v[CI + 2]);
+            cs + (ci - cs) * w[0]
+        } else {
+            self.multi_color(v, &w[..nl])
+        };
+        let products = &self.spec[usize::from(v[FACE] > 0.5)];
+        for (k, p) in products.iter().enumerate().take(nl) {
+            if w[nl + k] > 0.0 {
+                c += *p * v[f_slot(k)];
+            }
+        }
+        out.extend(v[POS..POS + 4].iter().map(|x| x.to_bits()));
+        let b = crate::ramp::to_u8;
+        out.push(u32::from_ne_bytes([b(c.x), b(c.y), b(c.z), b(v[ALPHA])]));
+        if self.textured {
+            out.extend(v[TEX..TEX + 4].iter().map(|x| x.to_bits()));
+        }
+    }
+
     /// Appends the pieces of one primitive (1, 2 or 3 vertices) to `out`.
     pub fn push(&mut self, verts: &[&Vtx], out: &mut Vec<u32>) {
         match verts.len() {
@@ -593,6 +794,21 @@ impl Splitter {
         self.a = a;
         self.b = b;
     }
+}
+
+/// The weight at `x` of cuts (start, weight) above a first band of weight `first`: the
+/// weight of the last cut at or below x ([`Ramp::weight`]'s rule).
+fn weight_in(cuts: &[(f32, f32)], first: f32, x: f32) -> f32 {
+    let mut w = first;
+    if !(x > -2.0) {
+        return w;
+    }
+    for &(c, wk) in cuts {
+        if x >= c {
+            w = wk;
+        }
+    }
+    w
 }
 
 #[cfg(test)]
@@ -749,6 +965,49 @@ mod tests {
         let mut p = Vec::new();
         s.push_multi(&[&e], &mut p);
         assert_eq!(tone(&p), (128, 0));
+    }
+
+    /// One light, lit everywhere (t = 0.9), specular term s = x, threshold 0.5: the
+    /// triangle is cut along x = 0.5; pieces with x >= 0.5 add the front product (0.2, 0.4,
+    /// 0.6) times the factor, the back face's vertex its own product; a segment likewise.
+    #[test]
+    fn specular_pieces_are_cut_at_the_threshold_and_add_the_product() {
+        let s = crate::settings::Settings::load(Some(b"specular=on"), None).0;
+        let ramp = Ramp::from_settings(&s);
+        let mut sp = Splitter::new(&ramp);
+        assert!(sp.draws_specular());
+        sp.set_specular(&[Vec3::new(0.2, 0.4, 0.6)], &[Vec3::new(0.0, 0.0, 0.2)]);
+        let v = |x: f32, y: f32, face: f32, f: f32| {
+            let mut a = [0.0; IN_SPEC];
+            a[..16].copy_from_slice(&vtx(x, y, 0.9));
+            a[CI..CI + 3].copy_from_slice(&[0.4, 0.4, 0.4]);
+            a[s_slot(0)] = x;
+            a[f_slot(0)] = f;
+            a[FACE] = face;
+            a
+        };
+        let (a, b, c) = (v(0.0, 0.0, 0.0, 1.0), v(1.0, 0.0, 0.0, 1.0), v(0.0, 1.0, 0.0, 1.0));
+        let mut out = Vec::new();
+        sp.push_spec(&[&a, &b, &c], &mut out);
+        assert!((area(&out) - 0.5).abs() < 1e-6, "pieces cover the triangle");
+        let hl = |v: &[u32]| v[4].to_ne_bytes() == [153, 204, 255, 255];
+        let plain = |v: &[u32]| v[4].to_ne_bytes() == [102, 102, 102, 255];
+        for v in out.chunks(OUT) {
+            let x = f32::from_bits(v[0]);
+            assert!(if hl(v) { x >= 0.5 - 1e-6 } else { plain(v) && x <= 0.5 + 1e-6 }, "{v:?}");
+        }
+        let hl_area: f32 = out.chunks(OUT * 3).filter(|t| hl(t)).map(area).sum();
+        assert!((hl_area - 0.125).abs() < 1e-6, "{hl_area}");
+        // The back face's product, times a factor of 0.5.
+        let mut out = Vec::new();
+        sp.push_spec(&[&v(0.9, 0.0, 1.0, 0.5)], &mut out);
+        assert_eq!(out[4].to_ne_bytes(), [102, 102, 128, 255]);
+        // A segment from x = 0 to 1: cut at 0.5.
+        let mut out = Vec::new();
+        sp.push_spec(&[&a, &b], &mut out);
+        assert_eq!(out.len(), 4 * OUT);
+        assert_eq!(f32::from_bits(out[OUT]), 0.5);
+        assert!(plain(&out[..OUT]) && hl(&out[3 * OUT..]));
     }
 
     #[test]

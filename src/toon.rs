@@ -284,6 +284,47 @@ impl Lights {
     }
 }
 
+impl Lights {
+    /// GL's specular term of every enabled light at a vertex (spec 2.14.1), into `out` (one
+    /// per light, in [`Lights`]' order): (max(n.h, 0))^shininess, h the unit bisector of the
+    /// unit light direction and the eye direction ((0, 0, 1), or from the vertex towards the
+    /// eye at the origin under GL_LIGHT_MODEL_LOCAL_VIEWER), where n.L > 0; -1, below every
+    /// threshold, elsewhere (GL adds no specular there) and where there is no direction. A
+    /// shininess of 0 gives 1 (GL's 0^0). The term is not scaled by the light's factor f.
+    /// The same arithmetic as the toon program's `spec{i}` (`shim/src/shader.rs`). Off the hot
+    /// path: only draws with specular highlights call it.
+    pub fn specular(&self, n: Option<Vec3>, eye_pos: Vec3, local_viewer: bool, shininess: f32, out: &mut [f32]) {
+        let eye = if local_viewer { robust_normalize(-eye_pos) } else { Some(Vec3::Z) };
+        for (l, o) in self.lights.iter().zip(out.iter_mut()) {
+            let dir = match *l {
+                PreparedLight::Directional { d, .. } => d,
+                PreparedLight::Positional { p, .. } => robust_normalize(p - eye_pos),
+            };
+            *o = match (dir, n, eye) {
+                (Some(d), Some(n), Some(v)) if d.dot(n) > 0.0 => match robust_normalize(d + v) {
+                    Some(h) => {
+                        let nh = n.dot(h).max(0.0);
+                        let s = if shininess > 0.0 { nh.powf(shininess) } else { 1.0 };
+                        if s.is_finite() {
+                            s
+                        } else {
+                            -1.0
+                        }
+                    }
+                    None => -1.0,
+                },
+                _ => -1.0,
+            };
+        }
+    }
+}
+
+/// Each enabled light's specular product (light specular times material specular, rgb), in
+/// [`Lights`]' order, for a material: the colour a highlight adds.
+pub fn specular_products(lighting: &Lighting, m: &Material) -> Vec<Vec3> {
+    lighting.lights.iter().filter(|l| l.enabled).map(|l| finite3(l.specular) * finite3(m.specular)).collect()
+}
+
 /// Whether the lights need more than the seed's one ramp coordinate per vertex and its two
 /// colours: several enabled lights (each its own band), or a light with a factor (an
 /// attenuation, a spot cone; a directional light's cone too). Without preparing the lights:

@@ -349,6 +349,8 @@ struct Tally {
     bands: Vec<usize>,
     /// Considered pixels in light 0's specular highlight.
     highlight: usize,
+    /// Of those, the pixels that match.
+    highlight_matched: usize,
     /// Considered pixels in the rim.
     rim: usize,
     first: Vec<String>,
@@ -440,14 +442,12 @@ fn check_form(img: &Image, s: &Setup, ramp: &RampModel, form: Form) -> Tally {
                 r.rim += 1;
             }
             let want = [0, 1, 2].map(|k| want[k] * texel[k] as f64 / 255.0);
-            if let Some(sp) = &s.spec {
-                if spec.first().is_some_and(|&x| x >= sp.threshold) {
-                    r.highlight += 1;
-                }
-            }
+            let in_highlight = s.spec.as_ref().is_some_and(|sp| spec.first().is_some_and(|&x| x >= sp.threshold));
+            r.highlight += usize::from(in_highlight);
             r.considered += 1;
             r.bands[ramp.band(exact[0])] += 1;
             let ok = (0..3).all(|c| (got[c] as f64 - want[c] * 255.0).abs() <= tol + 0.5) && got[3] == 255;
+            r.highlight_matched += usize::from(ok && in_highlight);
             if ok {
                 r.matched += 1;
             } else if r.first.len() < 8 {
@@ -487,6 +487,14 @@ fn assert_passes(name: &str, img: &Image, r: &Tally) {
     );
     assert_eq!(r.background_bad, 0, "[{name}] background changed (image {})", keep());
     assert!(r.bands.iter().all(|&b| b >= 100), "[{name}] a band is missing: {:?} (image {})", r.bands, keep());
+    // The highlight is a small part of the disc: it must match on its own too.
+    assert!(
+        r.highlight_matched as f64 >= 0.995 * r.highlight as f64,
+        "[{name}] {} of {} highlight pixels match (image {})",
+        r.highlight_matched,
+        r.highlight,
+        keep()
+    );
 }
 
 const MODES: [(&str, &str); 4] =
@@ -583,6 +591,53 @@ fn specular_highlight_is_the_disc_where_the_specular_term_passes_the_threshold()
     // Two lights, each its own highlight, over a ramp of more bands.
     let s = with_spec(setup("rgb"), 20.0, false, 0.5);
     check_scene(&s, "rgb", "specular=on,bands=3", &RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]), &spec);
+}
+
+/// The split path cuts the highlight itself (one more level set, of the interpolated
+/// specular term), so it needs no GLSL: on a GL 1.5 driver (MESA_GL_VERSION_OVERRIDE, no
+/// toon program) immediate mode under auto and split draws the same disc, for one light and
+/// for two (each its own highlight), at a local viewer too (none shows: see below).
+#[test]
+fn specular_highlight_is_cut_by_the_split_path_without_glsl() {
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let old_gl = ("MESA_GL_VERSION_OVERRIDE", "1.5");
+    type Case = (&'static str, Setup, &'static str, RampModel, Vec<(&'static str, &'static str)>);
+    let cases: [Case; 4] = [
+        ("dir", with_spec(setup("dir"), 20.0, false, 0.5), "specular=on", two.clone(), vec![]),
+        (
+            "dir",
+            with_spec(setup("dir"), 5.0, false, 0.8),
+            "specular=on,specular-threshold=0.8",
+            two.clone(),
+            vec![("SCENE_SHININESS", "5")],
+        ),
+        (
+            "rgb",
+            with_spec(setup("rgb"), 20.0, false, 0.5),
+            "specular=on,bands=3",
+            RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]),
+            vec![],
+        ),
+        ("dir", with_spec(setup("dir"), 20.0, true, 0.5), "specular=on", two, vec![("SCENE_LOCAL_VIEWER", "1")]),
+    ];
+    for (which, s, style, ramp, env) in cases {
+        let local = env.iter().any(|(k, _)| *k == "SCENE_LOCAL_VIEWER");
+        for (mode, config) in [("auto", ""), ("split", ",mode=split")] {
+            let mut vars = vec![("SCENE_LIGHTS", which), ("SCENE_DRAW", "immediate"), ("SCENE_SPEC", "1"), old_gl];
+            vars.extend_from_slice(&env);
+            let img = render("lights", N, N, Some(&format!("{style}{config}")), &vars).image;
+            let name = format!(
+                "{which}_{}_gl15_{mode}{}",
+                style.replace([',', '=', ':'], "_"),
+                if local { "_local" } else { "" }
+            );
+            let r = check(&img, &s, &ramp);
+            assert_passes(&name, &img, &r);
+            if !local {
+                assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
+            }
+        }
+    }
 }
 
 /// GL_LIGHT_MODEL_LOCAL_VIEWER: the eye direction from each point. The scene's eye (the

@@ -1004,6 +1004,19 @@ impl VertexTerms {
         self.lights.per_light(self.last_eye, eye_pos, out)
     }
 
+    /// The eye-space normal and the eye-space position, computed whatever the lights (the
+    /// specular term under a local viewer needs the position). Off the hot path.
+    fn eye_always(&mut self, normal: Vec3, v: [f32; 4]) -> (Option<Vec3>, Vec3) {
+        let n = normal.to_array();
+        if n != self.last_normal {
+            self.last_normal = n;
+            self.last_eye = self.nx.eye_normal(normal);
+        }
+        let q = self.mv * Vec4::from_array(v);
+        let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
+        (self.last_eye, q.truncate() / w)
+    }
+
     /// Updates the eye-space normal for this normal and returns the eye-space position (only
     /// computed where a light needs it). Always inlined: with two callers the compiler would
     /// otherwise keep the normal transform out of line on the one-light hot path.

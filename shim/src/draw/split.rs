@@ -13,7 +13,7 @@ use super::VertexTerms;
 use crate::real::call;
 use celgl::gl as e;
 use celgl::ramp::Ramp;
-use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti};
+use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti, VtxSpec};
 use celgl::state::GlState;
 use celgl::tone::ToneMap;
 use celgl::toon::{LightColors, LightSums, LightTerm};
@@ -66,6 +66,16 @@ struct PerLight {
     terms: [LightTerm; e::MAX_LIGHTS],
     /// Several lights (else one, with a varying factor: the seed's two colours scaled by f).
     several: bool,
+    /// Specular highlights are drawn (`specular=on`, and a light and the material have a
+    /// specular colour): vertices carry each light's specular term.
+    spec: Option<SpecEval>,
+}
+
+/// What a primitive with specular highlights needs per vertex: GL's specular term of each
+/// light (`celgl::toon::Lights::specular`) for the front and back material's shininess.
+struct SpecEval {
+    local_viewer: bool,
+    shininess: [f32; 2],
 }
 
 impl Prim {
@@ -110,6 +120,8 @@ pub struct SplitPath {
     inputs: [PrimStream<Vtx>; 2],
     /// As `inputs`, for primitives under several lights (each its own band): wider vertices.
     inputs_multi: [PrimStream<VtxMulti>; 2],
+    /// As `inputs`, for primitives with specular highlights (any number of lights).
+    inputs_spec: [PrimStream<VtxSpec>; 2],
 }
 
 /// The split path's splitter, output buffer and batch (apart from the input streams, so that
@@ -135,6 +147,7 @@ impl SplitPath {
             },
             inputs: [PrimStream::new(), PrimStream::new()],
             inputs_multi: [PrimStream::new(), PrimStream::new()],
+            inputs_spec: [PrimStream::new(), PrimStream::new()],
         }
     }
 
@@ -159,9 +172,17 @@ impl SplitPath {
         let eval = VertexTerms::new(st);
         let count = eval.lights.count();
         let varies = eval.lights.factors_vary();
-        let per_light = (count >= 2 || !eval.lights.factors_one()).then(|| {
+        let spec = (self.core.splitter.draws_specular() && celgl::toon::has_specular(lighting)).then(|| {
+            let m = &lighting.materials;
+            let products = |face: usize| celgl::toon::specular_products(lighting, &m[face]);
+            self.core.splitter.set_specular(&products(0), &products(1));
+            self.inputs_spec[0].begin(mode);
+            self.inputs_spec[1].begin(mode);
+            SpecEval { local_viewer: lighting.model.local_viewer, shininess: [m[0].shininess, m[1].shininess] }
+        });
+        let per_light = (count >= 2 || !eval.lights.factors_one() || spec.is_some()).then(|| {
             let colors = LightColors::new(lighting);
-            Box::new(PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors })
+            Box::new(PerLight { terms: [LightTerm::default(); e::MAX_LIGHTS], several: count >= 2, colors, spec })
         });
         match &per_light {
             Some(p) if p.several => {
@@ -234,6 +255,10 @@ impl SplitPath {
     /// face takes -t and its own material).
     #[inline(never)] // kept out of `vertex`, so the one-light path inlines as before
     fn vertex_per_light(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        if p.per_light.as_ref().is_some_and(|pl| pl.spec.is_some()) {
+            self.vertex_spec(p, st, v);
+            return;
+        }
         let Some(pl) = p.per_light.as_mut() else { return };
         let n = pl.colors.count();
         p.eval.per_light(st.normal, v, &mut pl.terms[..n]);
@@ -275,6 +300,60 @@ impl SplitPath {
         }
     }
 
+    /// [`SplitPath::vertex`] with specular highlights: as [`SplitPath::vertex_per_light`]
+    /// (several lights' terms and colours, or the seed's two colours scaled by the one light's
+    /// factor), plus each light's specular term for the face and the face itself.
+    #[inline(never)]
+    fn vertex_spec(&mut self, p: &mut Prim, st: &GlState, v: [f32; 4]) {
+        let Some(pl) = p.per_light.as_mut() else { return };
+        let Some(sp) = pl.spec.as_ref() else { return };
+        let n = pl.colors.count();
+        let (normal, eye_pos) = p.eval.eye_always(st.normal, v);
+        p.eval.lights.per_light(normal, eye_pos, &mut pl.terms[..n]);
+        let terms = &pl.terms[..n];
+        let mut s = [[-1.0f32; e::MAX_LIGHTS]; 2];
+        for (face, sf) in s.iter_mut().enumerate().take(p.faces) {
+            let nf = if face == 1 { normal.map(|x| -x) } else { normal };
+            p.eval.lights.specular(nf, eye_pos, sp.local_viewer, sp.shininess[face], &mut sf[..n]);
+        }
+        let tex = st.texcoord.to_array();
+        use celgl::split::{f_slot, s_slot, t_slot, ALPHA, BASE, CI, CS, DM, FACE, IN_SPEC, T};
+        for (face, sf) in s.iter().enumerate().take(p.faces) {
+            let m = &st.lighting.materials[face];
+            let flip = |t: f32| if face == 1 && t > celgl::toon::NO_LIGHT { -t } else { t };
+            let mut x = [0.0; IN_SPEC];
+            x[..4].copy_from_slice(&v);
+            x[4..8].copy_from_slice(&tex);
+            if pl.several {
+                let base = pl.colors.base(m, terms);
+                let dm = m.diffuse.truncate();
+                let dm = if dm.is_finite() { dm } else { Vec3::ZERO };
+                x[BASE..BASE + 3].copy_from_slice(&base.to_array());
+                x[DM..DM + 3].copy_from_slice(&dm.to_array());
+                x[ALPHA] = pl.colors.color(m, &[], |_| 0.0).1;
+                for (k, t) in terms.iter().enumerate() {
+                    x[t_slot(k)] = flip(t.t);
+                }
+            } else {
+                let f = terms.first().map_or(1.0, |t| t.f);
+                let (cs, ci, a) = celgl::tone::toned(&p.tone, pl.colors.tones(m, f));
+                x[CS..CS + 3].copy_from_slice(&cs.to_array());
+                x[CI..CI + 3].copy_from_slice(&ci.to_array());
+                x[ALPHA] = a;
+                x[T] = terms.first().map_or(celgl::toon::NO_LIGHT, |t| flip(t.t));
+            }
+            for (k, t) in terms.iter().enumerate() {
+                x[f_slot(k)] = t.f;
+                x[s_slot(k)] = sf[k];
+            }
+            x[FACE] = face as f32;
+            self.inputs_spec[face].push(x);
+        }
+        if self.inputs_spec[0].full() {
+            self.drain(st, p, false);
+        }
+    }
+
     /// glEnd: splits what is left of the primitive.
     pub fn end(&mut self, st: &GlState, p: &Prim) {
         self.drain(st, p, true);
@@ -285,7 +364,9 @@ impl SplitPath {
     /// changes put back. The pieces and their order are those of splitting the whole
     /// primitive at once; only a primitive longer than a chunk is drawn in several calls.
     fn drain(&mut self, st: &GlState, p: &Prim, finish: bool) {
-        if p.per_light.as_ref().is_some_and(|pl| pl.several) {
+        if p.per_light.as_ref().is_some_and(|pl| pl.spec.is_some()) {
+            self.core.drain_streams(&mut self.inputs_spec, st, p, finish, Splitter::push_spec);
+        } else if p.per_light.as_ref().is_some_and(|pl| pl.several) {
             self.core.drain_streams(&mut self.inputs_multi, st, p, finish, Splitter::push_multi);
         } else {
             self.core.drain_streams(&mut self.inputs, st, p, finish, Splitter::push);
