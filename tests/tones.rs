@@ -640,6 +640,133 @@ fn specular_highlight_is_cut_by_the_split_path_without_glsl() {
     }
 }
 
+/// The faces of the `lights` scene's sphere as GL flat-shades them: each face's vertices and
+/// its provoking vertex (the last of each triangle; a quad strip's quad, its fourth vertex,
+/// spec 2.14.7). Immediate mode and lists draw quad strips between the rings and triangles at
+/// the poles (scene.c's sphere_part); arrays split each quad into (b0, a0, a1) and
+/// (b0, a1, b1) (sphere_arrays). On the unit sphere a vertex's normal is its position.
+fn flat_faces(arrays: bool) -> Vec<(Vec<V3>, V3)> {
+    let r = |i: usize, j: usize| ring_point(i, j, LAT, LON);
+    let mut faces = Vec::new();
+    for i in 0..LAT {
+        for j in 0..LON {
+            let (a0, a1, b0, b1) = (r(i, j), r(i, j + 1), r(i + 1, j), r(i + 1, j + 1));
+            if i == 0 {
+                faces.push((vec![b0, a0, b1], b1));
+            } else if i == LAT - 1 {
+                faces.push((vec![b0, a0, a1], a1));
+            } else if arrays {
+                faces.push((vec![b0, a0, a1], a1));
+                faces.push((vec![b0, a1, b1], b1));
+            } else {
+                faces.push((vec![b0, a0, a1, b1], a1));
+            }
+        }
+    }
+    faces
+}
+
+/// Checks a flat-shaded image of the sphere: every pixel centre at least 0.25 pixels inside a
+/// front-facing face (so neither a rasterisation rule nor the f32 positions can give it to a
+/// neighbour) has the colour of
+/// the face's provoking vertex: its band from t = L.n there and its highlight from GL's
+/// specular term there (skipped where t lies within half a texel of a fine ramp, 2 / 1024, plus
+/// 1e-4 of a band start, or the term within 1e-4 of the threshold: f32 against f64; the
+/// program steps at the threshold exactly).
+fn check_flat(img: &Image, s: &Setup, ramp: &RampModel, arrays: bool) -> Tally {
+    let to_px = |p: V3| ((p[0] + 1.2) / 2.4 * N as f64, (p[1] + 1.2) / 2.4 * N as f64);
+    let th = s.spec.as_ref().map_or(2.0, |sp| sp.threshold);
+    let tol = ramp.tol();
+    let mut r = Tally { bands: vec![0; ramp.weights.len()], ..Default::default() };
+    for (poly, pv) in flat_faces(arrays) {
+        let q: Vec<(f64, f64)> = poly.iter().map(|&p| to_px(p)).collect();
+        let area: f64 = (0..q.len())
+            .map(|k| {
+                let (a, b) = (q[k], q[(k + 1) % q.len()]);
+                a.0 * b.1 - b.0 * a.1
+            })
+            .sum();
+        if area <= 1.0 {
+            continue; // back-facing or edge-on
+        }
+        let t = s.terms(pv, pv);
+        let sp = s.spec_terms(pv, pv);
+        if t.iter().any(|&x| ramp.starts.iter().any(|&b| (x - b).abs() < 2.0 / 1024.0 + 1e-4))
+            || sp.iter().any(|&x| (x - th).abs() < 1e-4)
+        {
+            continue;
+        }
+        let w: Vec<f64> = t.iter().map(|&x| ramp.weight(x)).collect();
+        let want = s.colour(&w, &sp);
+        let lit = sp.first().is_some_and(|&x| x >= th);
+        let xs = q.iter().map(|a| a.0);
+        let ys = q.iter().map(|a| a.1);
+        let x0 = xs.clone().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+        let x1 = (xs.fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(N - 1);
+        let y0 = ys.clone().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+        let y1 = (ys.fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(N - 1);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                // Signed distance to every edge (counter-clockwise: inside is on the left).
+                let inside = (0..q.len()).all(|k| {
+                    let (a, b) = (q[k], q[(k + 1) % q.len()]);
+                    let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+                    len == 0.0 || ((b.0 - a.0) * (py - a.1) - (px - a.0) * (b.1 - a.1)) / len >= 0.25
+                });
+                if !inside {
+                    continue;
+                }
+                let got = img.px(x, y);
+                r.considered += 1;
+                r.bands[ramp.band(t[0])] += 1;
+                r.highlight += usize::from(lit);
+                let ok = (0..3).all(|c| (got[c] as f64 - want[c] * 255.0).abs() <= tol + 0.5) && got[3] == 255;
+                r.highlight_matched += usize::from(ok && lit);
+                if ok {
+                    r.matched += 1;
+                } else if r.first.len() < 8 {
+                    r.first.push(format!(
+                        "({x},{y}) provoking {pv:.3?} t={t:.4?} s={sp:.4?} got {got:?} expected {:?}",
+                        want.map(|c| c * 255.0)
+                    ));
+                }
+            }
+        }
+    }
+    r
+}
+
+/// Flat-shaded draws (glShadeModel(GL_FLAT)) decide the highlight once per face, at the
+/// provoking vertex, as GL lights a flat face: every face whose provoking vertex's specular
+/// term reaches the threshold is all highlight, band and highlight from that vertex; in every
+/// mode and draw, one light and two (each its own highlight, the per-light flat variant).
+#[test]
+fn flat_faces_take_one_highlight_decision_each() {
+    let cases = [
+        ("dir", with_spec(setup("dir"), 20.0, false, 0.5), "specular=on", RampModel::new(&[0.5], &[0.0, 1.0])),
+        (
+            "rgb",
+            with_spec(setup("rgb"), 20.0, false, 0.5),
+            "specular=on,bands=3",
+            RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]),
+        ),
+    ];
+    for (which, s, style, ramp) in cases {
+        for (mode, config) in MODES {
+            for draw in DRAWS {
+                let cfg = if config.is_empty() { style.to_string() } else { format!("{style},{config}") };
+                let vars = [("SCENE_LIGHTS", which), ("SCENE_DRAW", draw), ("SCENE_SPEC", "1"), ("SCENE_FLAT", "1")];
+                let img = render("lights", N, N, Some(&cfg), &vars).image;
+                let name = format!("{which}_flat_{}_{mode}_{draw}", style.replace([',', '=', ':'], "_"));
+                let r = check_flat(&img, &s, &ramp, draw == "arrays");
+                assert_passes(&name, &img, &r);
+                assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
+            }
+        }
+    }
+}
+
 /// GL_LIGHT_MODEL_LOCAL_VIEWER: the eye direction from each point. The scene's eye (the
 /// origin) is at the unit sphere's centre, so V = -n everywhere, N.H <= 0 and GL's term never
 /// passes the threshold: no highlight, where the infinite viewer's disc would be.

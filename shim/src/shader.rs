@@ -310,6 +310,10 @@ impl Variant {
                 varyings.push_str(&Specular::varyings(key));
             }
         }
+        // Flat: the highlight is decided per vertex and added to both band colours, which the
+        // driver flat-shades (per pixel nothing is flat).
+        let flat_spec = spec.as_ref().filter(|_| self.flat && !self.per_pixel);
+        let spec = spec.as_ref().filter(|_| !self.flat || self.per_pixel);
         // With flat draws, t travels in the secondary colour instead, a built-in colour
         // varying, so that glShadeModel(GL_FLAT) flat-shades it as GL flat-shades lit colour:
         // one band per face, from the provoking vertex; mapped from [-2, 2] into the colour
@@ -323,6 +327,13 @@ impl Variant {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
         let mut colours = colours(key, self.vertex_material);
+        if let Some(sp) = flat_spec {
+            colours.push_str(&sp.flat_vertex(key));
+            colours.push_str("    v_cs.rgb += hl0;\n    v_ci.rgb += hl0;\n");
+            if two {
+                colours.push_str("    v_cs_b.rgb += hl1;\n    v_ci_b.rgb += hl1;\n");
+            }
+        }
         let fs_colours = if lean {
             format!("    vec4 v_cs;\n    vec4 v_ci;\n{}", std::mem::take(&mut colours))
         } else {
@@ -349,10 +360,11 @@ impl Variant {
         };
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
-        let (spec_vs_fns, spec_vs, spec_fs_fns) = match &spec {
-            Some(sp) if self.per_pixel => (String::new(), String::new(), sp.functions(key)),
-            Some(sp) => (sp.functions(key), Specular::vertex(key), String::new()),
-            None => (String::new(), String::new(), String::new()),
+        let (spec_vs_fns, spec_vs, spec_fs_fns) = match (spec, flat_spec) {
+            (Some(sp), _) if self.per_pixel => (String::new(), String::new(), sp.functions(key)),
+            (Some(sp), _) => (sp.functions(key), Specular::vertex(key), String::new()),
+            (None, Some(sp)) => (sp.functions(key), String::new(), String::new()),
+            (None, None) => (String::new(), String::new(), String::new()),
         };
         let (rim_decl, rim_vs, rim_fs) = rim_parts(r, self.per_pixel, "ci.rgb").unwrap_or_default();
         varyings.push_str(&rim_decl);
@@ -661,6 +673,12 @@ impl Variant {
                 writeln!(body, "    float f{i} = factor{i}(eye3);").expect(w);
             }
         }
+        // The highlights, decided at the vertex as GL lights a flat face at its provoking
+        // vertex: one decision per face, inside the clamp as GL adds specular.
+        let spec = Specular::of(self, r);
+        if let Some(sp) = &spec {
+            body.push_str(&sp.flat_vertex(key));
+        }
         for &face in faces {
             let (em, am, dm) = self.material_exprs(face);
             let mut amb = String::from("gl_LightModel.ambient.rgb");
@@ -673,9 +691,10 @@ impl Variant {
                 write!(dif, " + {f}{} * gl_LightSource[{i}].diffuse.rgb", r.weight_lod(&t)).expect(w);
             }
             let out = if face == 0 { "gl_FrontColor" } else { "gl_BackColor" };
+            let sp = if spec.is_some() { format!(" + hl{face}") } else { String::new() };
             writeln!(
                 body,
-                "    {out} = vec4(clamp({em}.rgb + ({amb}) * {am}.rgb + ({dif}) * {dm}.rgb, 0.0, 1.0), \
+                "    {out} = vec4(clamp({em}.rgb + ({amb}) * {am}.rgb + ({dif}) * {dm}.rgb{sp}, 0.0, 1.0), \
                  clamp({dm}.a, 0.0, 1.0));"
             )
             .expect(w);
@@ -689,8 +708,9 @@ impl Variant {
         let (fog_vs, fog_fs) = fog(key);
         let factors = light_factors(key);
         let normal = normal_treatment(key.normal);
+        let spec_fns = spec.as_ref().map(|sp| sp.functions(key)).unwrap_or_default();
         let vs = vertex_shader(
-            &format!("uniform sampler1D u_ramp;\nuniform vec2 u_ramp_map;\n{attributes}{DIRECTION}{factors}"),
+            &format!("uniform sampler1D u_ramp;\nuniform vec2 u_ramp_map;\n{attributes}{DIRECTION}{factors}{spec_fns}"),
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{body}"),
             key.clip,
@@ -946,7 +966,7 @@ struct Specular {
 impl Specular {
     fn of(v: &Variant, r: &RampGlsl) -> Option<Specular> {
         match (v.specular, r.specular) {
-            (Some(key), Some(threshold)) if !v.flat => Some(Specular { key, threshold }),
+            (Some(key), Some(threshold)) => Some(Specular { key, threshold }),
             _ => None,
         }
     }
@@ -1006,6 +1026,29 @@ impl Specular {
                 Specular::any(key, i)
             )
             .expect("a String takes every write");
+        }
+        out
+    }
+
+    /// Flat variants, in the vertex shader: `vec3 hl{face}` for each face, the sum over the
+    /// lights of the specular product (times the light's factor) where the term at this vertex
+    /// reaches the threshold. The driver flat-shades the colours it is added to from the
+    /// provoking vertex, as it flat-shades GL's lit colour: one highlight decision per face.
+    fn flat_vertex(&self, key: &ShadingKey) -> String {
+        let th = self.threshold;
+        let faces: &[usize] = if key.two_side { &[0, 1] } else { &[0] };
+        let mut out = String::new();
+        for &face in faces {
+            let (side, n) = if face == 0 { ("Front", "n") } else { ("Back", "-n") };
+            writeln!(out, "    vec3 hl{face} = vec3(0.0);").expect("a String takes every write");
+            for (i, kind) in key.enabled_lights() {
+                let f = if kind == LightKind::Directional { String::new() } else { format!("f{i} * ") };
+                writeln!(
+                    out,
+                    "    if (gl_{side}LightProduct[{i}].specular.rgb != vec3(0.0))                      hl{face} += step({th:?}, spec{i}({n}, eye3, gl_{side}Material.shininess)) * {f}gl_{side}LightProduct[{i}].specular.rgb;"
+                )
+                .expect("a String takes every write");
+            }
         }
         out
     }
@@ -1456,6 +1499,37 @@ mod tests {
         let two = Variant { key: ShadingKey::of(&st), ..one };
         let (_, fs) = two.sources_for(&scaled);
         assert_eq!(fs.matches(".r * 2.0)").count(), 2, "{fs}");
+    }
+
+    /// Flat variants decide the highlight in the vertex shader, per face, and add it to the
+    /// colours the driver flat-shades; their fragment shader has no specular part.
+    #[test]
+    fn flat_specular_variants_add_the_highlight_per_vertex() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let on = RampGlsl { specular: Some(0.5), ..RampGlsl::default() };
+        let flat = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: true,
+            vertex_material: false,
+            specular: Some(SpecularKey { local_viewer: false }),
+        };
+        let (vs, fs) = flat.sources_for(&on);
+        assert!(vs.contains("float spec0(vec3 n, vec3 p, float shin)"), "{vs}");
+        assert!(vs.contains("hl0 += step(0.5, spec0(n, eye3, gl_FrontMaterial.shininess))"), "{vs}");
+        assert!(vs.contains("v_ci.rgb += hl0;"), "{vs}");
+        assert!(!fs.contains("spec"), "{fs}");
+        st.set_enabled(e::LIGHT0 + 1, true);
+        let two = Variant { key: ShadingKey::of(&st), ..flat };
+        let (vs, fs) = two.sources_for(&on);
+        assert!(vs.contains("float spec1(vec3 n, vec3 p, float shin)"), "{vs}");
+        assert!(vs.contains("hl0 += step(0.5, spec1(n, eye3, gl_FrontMaterial.shininess))"), "{vs}");
+        assert!(vs.contains(" + hl0, 0.0, 1.0)"), "{vs}");
+        assert!(!fs.contains("spec"), "{fs}");
     }
 
     #[test]

@@ -439,7 +439,7 @@ pub struct Tri {
     pub n: [V3; 3],
 }
 
-fn ring_point(i: usize, j: usize, lat: usize, lon: usize) -> V3 {
+pub fn ring_point(i: usize, j: usize, lat: usize, lon: usize) -> V3 {
     if i == 0 {
         return [0.0, 1.0, 0.0];
     }

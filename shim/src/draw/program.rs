@@ -149,7 +149,7 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<(Variant, u3
     let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
-    let specular = (ramp.specular().is_some() && !flat).then(|| celgl::shading::SpecularKey::of(st));
+    let specular = ramp.specular().is_some().then(|| celgl::shading::SpecularKey::of(st));
     Ok((Variant { key, per_pixel, flat, vertex_material, specular }, unit))
 }
 
