@@ -13,8 +13,8 @@
 //! | immediate | split, auto | polygons filled, no texgen, textures on unit 0 only, normals from glNormal (specular highlights are one more cut) | [`Path::Split`] |
 //! | immediate | pixel; GL_FLAT; textured where split does not apply; or normals from an array (glArrayElement) | the program can shade it | [`Path::Program`] (per pixel in pixel mode, per vertex otherwise) |
 //! | immediate | pixel | the driver has no GLSL | [`Path::CpuRamp`] |
-//! | immediate | vertex; split or auto where split does not apply | several lights, an attenuated or spot light, or a specular highlight to draw, and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
-//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (weights untextured; per-material ramp textured, where the program cannot) |
+//! | immediate | vertex; split or auto where split does not apply | several lights, an attenuated or spot light, or a specular highlight the CPU ramp cannot draw (textured, or fewer than two free units), and the program can shade it | [`Path::Program`] (per vertex; the CPU ramp has one coordinate) |
+//! | immediate | vertex; split or auto where split does not apply | | [`Path::CpuRamp`] (weights untextured, with the specular ramp on the last unit where a highlight shows; per-material ramp textured, where the program cannot) |
 //! | list | not off, `lists=on` | every draw of the list has one [`ShadingKey`] | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //! | arrays | not off, `arrays=on` | | [`Path::Program`] (per pixel in pixel mode, per vertex under GL_FLAT) |
 //!
@@ -172,6 +172,9 @@ pub enum Path {
         colors: CpuColors,
         /// Two-sided lighting: the primitive is recorded and drawn once per face.
         two_side: bool,
+        /// Specular highlights (`specular=on`, one light with a specular colour, weights):
+        /// the seed's second ramp, over GL's specular term, on the unit after the ramp's.
+        specular: bool,
     },
     /// The toon GLSL program bound around the draw.
     Program {
@@ -427,19 +430,26 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                     note,
                 );
             }
-            let unit = match ramp_unit(st, d) {
-                Ok(u) => u,
-                Err(why) => return No(Stock::Pass(why)),
-            };
             // Weights whenever untextured: the colours then travel per vertex, so a glMaterial
             // (or a tracked glColor) between glBegin and glEnd shows from the next vertex on.
             let colors = if !textured && !s.crossing_tone { CpuColors::Weights } else { CpuColors::PerMaterial };
+            // Specular highlights on the unit after the ramp's, where two are free.
+            let spec_unit = (colors == CpuColors::Weights).then(|| cpu_specular_unit(s, st, d)).flatten();
+            let unit = match spec_unit.map_or_else(|| ramp_unit(st, d), Ok) {
+                Ok(u) => u,
+                Err(why) => return No(Stock::Pass(why)),
+            };
             let note = match s.mode {
                 Mode::Auto => Some("auto: polygon mode lines or points, texgen, or several texture units: immediate mode takes the per-vertex ramp coordinate"),
                 Mode::Pixel => Some("mode=pixel needs GLSL 1.20, which this driver lacks: immediate mode falls back to vertex"),
                 _ => None,
             };
-            shade(Path::CpuRamp { colors, two_side: key.two_side }, Some(unit), key, note)
+            shade(
+                Path::CpuRamp { colors, two_side: key.two_side, specular: spec_unit.is_some() },
+                Some(unit),
+                key,
+                note,
+            )
         }
         DrawKind::List { .. } if !s.lists => No(Stock::Silent),
         DrawKind::Arrays if !s.arrays => No(Stock::Silent),
@@ -466,7 +476,7 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
 #[inline(never)]
 fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>, s: PlanSettings) -> Option<u32> {
     if crate::toon::needs_per_light(&st.lighting)
-        || (s.specular && crate::toon::has_specular(&st.lighting))
+        || (s.specular && crate::toon::has_specular(&st.lighting) && cpu_specular_unit(s, st, d).is_none())
         || s.crossing_tone
         || s.rim
     {
@@ -474,6 +484,21 @@ fn per_light_program_unit(st: &GlState, key: &ShadingKey, d: Option<Driver>, s: 
     } else {
         None
     }
+}
+
+/// The CPU ramp's unit where it draws specular highlights (`specular=on` and some light and
+/// the material have a specular colour): the one before the last, the specular ramp going on
+/// the last (GL_ADD after the bands: the ramp's weights modulate only the diffuse part). Needs
+/// one light without a factor (the CPU ramp has one coordinate per ramp) and two units the
+/// program never selected; None otherwise.
+fn cpu_specular_unit(s: PlanSettings, st: &GlState, d: Option<Driver>) -> Option<u32> {
+    if !(s.specular && crate::toon::has_specular(&st.lighting)) || crate::toon::needs_per_light(&st.lighting) {
+        return None;
+    }
+    let d = d.filter(|d| d.multitexture)?;
+    let last = free_unit(d, st.units_touched).ok()?;
+    let unit = last - 1;
+    (unit >= 1 && unit as usize >= st.units_touched).then_some(unit)
 }
 
 fn split_plan(s: PlanSettings, passes: &'static [Pass]) -> Decision {
@@ -630,7 +655,7 @@ mod tests {
 
     #[test]
     fn immediate_where_split_does_not_apply_takes_the_cpu_ramp() {
-        let one_sided = Path::CpuRamp { colors: CpuColors::Weights, two_side: false };
+        let one_sided = Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false };
         let mut lines = lit();
         lines.polygon_mode = [gl::LINE; 2];
         let mut texgen = lit();
@@ -642,7 +667,7 @@ mod tests {
         let mut unit4 = lit();
         unit4.apply(&crate::ops::StateOp::ActiveTexture(gl::TEXTURE0 + 4));
         unit4.set_enabled(gl::TEXTURE_2D, true);
-        let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false };
+        let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false, specular: false };
         let program = Path::Program { per_pixel: false, flat: false, vertex_material: true };
         let no_glsl = Driver { glsl: false, ..GOOD };
         for m in [Mode::Auto, Mode::Split] {
@@ -695,18 +720,26 @@ mod tests {
         let mut cm = lit();
         cm.set_enabled(gl::COLOR_MATERIAL, true);
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false });
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false });
         cm.set_enabled(gl::TEXTURE_2D, true);
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(Driver { glsl: false, ..GOOD }));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false }, "textured, no GLSL");
+        assert_eq!(
+            path(d),
+            Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false, specular: false },
+            "textured, no GLSL"
+        );
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
         assert_eq!(path(d), Path::Program { per_pixel: false, flat: false, vertex_material: true }, "textured");
         let d = plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false }, "untextured: weights");
+        assert_eq!(
+            path(d),
+            Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false },
+            "untextured: weights"
+        );
         let mut two = lit();
         two.light_model(gl::LIGHT_MODEL_TWO_SIDE, &[1.0]);
         let d = plan(settings(Mode::Vertex), &two, TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: true });
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: true, specular: false });
     }
 
     #[test]
@@ -1012,13 +1045,29 @@ mod tests {
             assert_eq!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Split);
             assert_eq!(path(plan(spec(m), &st, TRI, || Some(Driver { glsl: false, ..GOOD }))), Path::Split);
         }
-        let m = Mode::Vertex;
-        assert!(matches!(path(plan(spec(m), &st, TRI, || Some(GOOD))), Path::Program { per_pixel: false, .. }));
-        // Off (the default), the path is as before.
-        assert!(!matches!(path(plan(settings(m), &st, TRI, || Some(GOOD))), Path::Program { .. }));
-        // Without GLSL the highlight cannot be drawn: the path it had.
+        // The CPU ramp draws it on a second unit, with or without GLSL: the ramp one before
+        // the last.
         let no_glsl = Driver { glsl: false, ..GOOD };
-        assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(no_glsl))), Path::CpuRamp { .. }));
+        let cpu_spec = Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: true };
+        for d in [GOOD, no_glsl] {
+            let p = plan(spec(Mode::Vertex), &st, TRI, || Some(d));
+            let Decision::Shade(ref sh) = p else { panic!("{p:?}") };
+            assert_eq!((sh.path, sh.ramp_unit), (cpu_spec, Some(6)));
+        }
+        // Off (the default), the path is as before.
+        assert_eq!(
+            path(plan(settings(Mode::Vertex), &st, TRI, || Some(GOOD))),
+            Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false }
+        );
+        // Two units are needed: with one free, the program (or, without GLSL, no highlight).
+        let two_units = Driver { max_units: 2, ..GOOD };
+        assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(two_units))), Path::Program { .. }));
+        let p = path(plan(spec(Mode::Vertex), &st, TRI, || Some(Driver { glsl: false, ..two_units })));
+        assert_eq!(p, Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false });
+        // Several lights: the program (the CPU ramp has one coordinate).
+        st.set_enabled(gl::LIGHT0 + 1, true);
+        assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(GOOD))), Path::Program { .. }));
+        st.set_enabled(gl::LIGHT0 + 1, false);
         // A light without specular: nothing to draw.
         st.light(gl::LIGHT0, gl::SPECULAR, &[0.0, 0.0, 0.0, 1.0]);
         assert_eq!(path(plan(spec(Mode::Auto), &st, TRI, || Some(GOOD))), Path::Split);

@@ -148,6 +148,7 @@ impl ToneModel {
 fn setup(which: &str) -> Setup {
     let lights = match which {
         "dir" => vec![Light { dir: [1.0, 0.5, 0.5], ambient: [0.1; 3], diffuse: [0.5, 0.4, 0.3] }],
+        "dirleft" => vec![Light { dir: [-1.0, 0.5, 0.5], ambient: [0.1; 3], diffuse: [0.5, 0.4, 0.3] }],
         "rgb" => vec![
             Light { dir: [1.0, 0.0, 1.0], ambient: [0.1, 0.0, 0.0], diffuse: [0.7, 0.0, 0.0] },
             Light { dir: [0.0, 1.0, 1.0], ambient: [0.0, 0.0, 0.1], diffuse: [0.0, 0.0, 0.7] },
@@ -594,11 +595,13 @@ fn specular_highlight_is_the_disc_where_the_specular_term_passes_the_threshold()
 }
 
 /// The split path cuts the highlight itself (one more level set, of the interpolated
-/// specular term), so it needs no GLSL: on a GL 1.5 driver (MESA_GL_VERSION_OVERRIDE, no
-/// toon program) immediate mode under auto and split draws the same disc, for one light and
-/// for two (each its own highlight), at a local viewer too (none shows: see below).
+/// specular term) and the CPU ramp draws it as the seed does, a second ramp by multitexturing
+/// (GL's specular term per vertex, the texel edge at the threshold), so neither needs GLSL: on
+/// a GL 1.5 driver (MESA_GL_VERSION_OVERRIDE, no toon program) immediate mode under auto,
+/// split and vertex draws the same disc, for one light and, split, for two (each its own
+/// highlight), at a local viewer too (none shows: see below).
 #[test]
-fn specular_highlight_is_cut_by_the_split_path_without_glsl() {
+fn specular_highlight_is_drawn_by_the_split_and_cpu_paths_without_glsl() {
     let two = RampModel::new(&[0.5], &[0.0, 1.0]);
     let old_gl = ("MESA_GL_VERSION_OVERRIDE", "1.5");
     type Case = (&'static str, Setup, &'static str, RampModel, Vec<(&'static str, &'static str)>);
@@ -622,7 +625,10 @@ fn specular_highlight_is_cut_by_the_split_path_without_glsl() {
     ];
     for (which, s, style, ramp, env) in cases {
         let local = env.iter().any(|(k, _)| *k == "SCENE_LOCAL_VIEWER");
-        for (mode, config) in [("auto", ""), ("split", ",mode=split")] {
+        for (mode, config) in [("auto", ""), ("split", ",mode=split"), ("vertex", ",mode=vertex")] {
+            if mode == "vertex" && which == "rgb" {
+                continue; // the CPU ramp has one coordinate per ramp: one light's
+            }
             let mut vars = vec![("SCENE_LIGHTS", which), ("SCENE_DRAW", "immediate"), ("SCENE_SPEC", "1"), old_gl];
             vars.extend_from_slice(&env);
             let img = render("lights", N, N, Some(&format!("{style}{config}")), &vars).image;
@@ -764,6 +770,40 @@ fn flat_faces_take_one_highlight_decision_each() {
                 assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
             }
         }
+    }
+}
+
+/// Two-sided lighting: the inside of the bowl (back faces, -n, the back material's
+/// shininess and specular) gets its own highlight, in every mode, immediate and list, and on
+/// a GL 1.5 driver (split and CPU ramp, each face with its own term). The light comes from
+/// the left, so that the highlight falls where the bowl shows.
+#[test]
+fn specular_highlight_on_back_faces() {
+    let s = with_spec(setup("dirleft"), 20.0, false, 0.5);
+    let ramp = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let mut runs: Vec<(&str, &str, &str)> = Vec::new();
+    for (mode, config) in MODES {
+        for draw in ["immediate", "list"] {
+            runs.push((mode, config, draw));
+        }
+    }
+    runs.extend([
+        ("auto gl15", "", "immediate"),
+        ("split gl15", "mode=split", "immediate"),
+        ("vertex gl15", "mode=vertex", "immediate"),
+    ]);
+    for (mode, config, draw) in runs {
+        let cfg = if config.is_empty() { "specular=on".to_string() } else { format!("specular=on,{config}") };
+        let mut env =
+            vec![("SCENE_LIGHTS", "dirleft"), ("SCENE_DRAW", draw), ("SCENE_SPEC", "1"), ("SCENE_TWO_SIDED", "1")];
+        if mode.ends_with("gl15") {
+            env.push(("MESA_GL_VERSION_OVERRIDE", "1.5"));
+        }
+        let img = render("lights", N, N, Some(&cfg), &env).image;
+        let name = format!("spec_two_sided_{}_{draw}", mode.replace(' ', "_"));
+        let r = check_form(&img, &s, &ramp, Form::TwoSided);
+        assert_passes(&name, &img, &r);
+        assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
     }
 }
 

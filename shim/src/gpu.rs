@@ -24,6 +24,8 @@ pub struct Gpu {
     /// The driver offers GLSL 1.20 (GL 2.0 or later, not ES).
     pub glsl: bool,
     color_ramps: HashMap<[u8; 6], u32>,
+    /// The CPU ramp's specular textures (`Gpu::specular_ramp`), by their highlight colour.
+    spec_ramps: HashMap<[u8; 3], u32>,
     weight_ramp: Option<u32>,
     /// Texture names the program has bound or deleted itself (GL 1.1 lets it pick names
     /// without glGenTextures): celgl never takes one of these for a ramp.
@@ -99,6 +101,7 @@ impl Gpu {
             max_units: units.clamp(0, 32) as u32,
             glsl,
             color_ramps: HashMap::new(),
+            spec_ramps: HashMap::new(),
             weight_ramp: None,
             program_names: HashSet::new(),
             has_unpack_buffer,
@@ -201,6 +204,26 @@ impl Gpu {
         t
     }
 
+    /// The CPU ramp's second ramp, over GL's specular term (the seed's viewer-dependent
+    /// highlights by multitexturing): two texels, none below the threshold and the highlight
+    /// colour `c` above, added to the bands (GL_ADD; alpha 1, which GL_ADD multiplies the
+    /// fragment's alpha by). Made the first time `c` is seen; leaves it
+    /// bound on the active unit when it was made.
+    pub fn specular_ramp(&mut self, c: Vec3) -> u32 {
+        let key = [to_u8(c.x), to_u8(c.y), to_u8(c.z)];
+        if let Some(&t) = self.spec_ramps.get(&key) {
+            return t;
+        }
+        if self.spec_ramps.len() >= MAX_RAMPS {
+            for (_, t) in self.spec_ramps.drain() {
+                call!(glDeleteTextures(1, &t));
+            }
+        }
+        let t = self.upload(&[[0, 0, 0, 255], [key[0], key[1], key[2], 255]], false);
+        self.spec_ramps.insert(key, t);
+        t
+    }
+
     /// The ramp changed (the settings were read again): the ramp textures and the programs
     /// (which hold the ramp's coordinate map) are deleted, made again when next needed.
     pub fn ramp_changed(&mut self) {
@@ -239,6 +262,8 @@ impl Gpu {
             *t = (0, (0, 0));
         } else if let Some(key) = self.color_ramps.iter().find(|(_, &t)| t == name).map(|(k, _)| *k) {
             self.color_ramps.remove(&key);
+        } else if let Some(key) = self.spec_ramps.iter().find(|(_, &t)| t == name).map(|(k, _)| *k) {
+            self.spec_ramps.remove(&key);
         } else {
             return;
         }
@@ -250,6 +275,7 @@ impl Gpu {
         name != 0
             && (self.weight_ramp == Some(name)
                 || self.color_ramps.values().any(|&t| t == name)
+                || self.spec_ramps.values().any(|&t| t == name)
                 || self.screen_tex.iter().any(|t| t.0 == name))
     }
 

@@ -1538,6 +1538,8 @@ static unsigned char *g_buf_b;
  *         ambient (0.4,0.4,0.4,1), diffuse (0.8,0.8,0.8,1);
  *   dir   LIGHT0 directional from (1,0.5,0.5,0), ambient (0.1,0.1,0.1,1), diffuse
  *         (0.5,0.4,0.3,1) (one light: the seed's two colours, tests/tones.rs);
+ *   dirleft as dir, from (-1,0.5,0.5,0) (its highlight on the two-sided bowl's inside lies
+ *         where the bowl shows, x > 0);
  *   atten LIGHT0 at (1,1,1.5,1), attenuation (0.5, 0.4, 0.3), ambient (0.6,0.3,0.3,1),
  *         diffuse (0.9,0.9,0.6,1); LIGHT1 directional from -x (-1,0,0,0), ambient 0, diffuse
  *         (0,0.5,0,1).
@@ -1587,8 +1589,8 @@ static void scene_lights(void)
         v4(GL_AMBIENT, GL_LIGHT0, 0.4f, 0.4f, 0.4f, 1.0f);
         v4(GL_DIFFUSE, GL_LIGHT0, 0.8f, 0.8f, 0.8f, 1.0f);
         glEnable(GL_LIGHT0);
-    } else if (!strcmp(which, "dir")) {
-        v4(GL_POSITION, GL_LIGHT0, 1, 0.5f, 0.5f, 0);
+    } else if (!strcmp(which, "dir") || !strcmp(which, "dirleft")) {
+        v4(GL_POSITION, GL_LIGHT0, strcmp(which, "dir") ? -1 : 1, 0.5f, 0.5f, 0);
         v4(GL_AMBIENT, GL_LIGHT0, 0.1f, 0.1f, 0.1f, 1.0f);
         v4(GL_DIFFUSE, GL_LIGHT0, 0.5f, 0.4f, 0.3f, 1.0f);
         glEnable(GL_LIGHT0);

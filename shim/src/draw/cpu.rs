@@ -9,6 +9,11 @@
 //!   C_i - C_s as primary and C_s as secondary colour, set at glBegin and again after each
 //!   change, so GL draws C_s + w (C_i - C_s), still decided per pixel.
 //!
+//! With specular highlights (weights, one light) the seed's second ramp goes on the unit after
+//! the ramp's: a coordinate per vertex from GL's specular term, the texel edge at the
+//! threshold, the texture adding the highlight colour (GL_ADD) after the ramp's weights have
+//! modulated the diffuse part.
+//!
 //! With two-sided lighting the primitive is recorded and drawn twice, culling each face in
 //! turn, so back faces get the back material and -n as GL's two-sided lighting would. A long
 //! one is drawn in chunks of about `CHUNK` vertices, each cut where restarting the mode gives
@@ -16,9 +21,10 @@
 //! the last two vertices; fans carrying the first and the last), so the record stays
 //! bounded. Polygons, points and lines are recorded whole.
 //!
-//! Needs from the plan: the colour scheme, two-sidedness and the ramp unit.
+//! Needs from the plan: the colour scheme, two-sidedness, whether it draws highlights and the
+//! ramp unit.
 
-use super::scope::{program_culls, Culling, LightingOff, RampUnit};
+use super::scope::{program_culls, Culling, LightingOff, RampUnit, SpecularUnit};
 use super::VertexTerms;
 use crate::gpu::Gpu;
 use crate::real::{call, gl};
@@ -51,7 +57,30 @@ fn cut(mode: u32, len: usize) -> Option<usize> {
 /// What the primitive changed, put back when dropped.
 pub struct Scopes {
     _ramp_unit: RampUnit,
+    _spec_unit: Option<SpecularUnit>,
     _lighting: LightingOff,
+}
+
+/// The seed's second ramp on the unit after the ramp's (`Setup::specular`): a coordinate per
+/// vertex from GL's specular term of the one light, mapped so that the texel edge falls at
+/// the threshold; the texture adds the highlight colour (light times material specular).
+struct Spec {
+    unit: u32,
+    threshold: f32,
+    local_viewer: bool,
+    shininess: [f32; 2],
+    /// The specular textures of the front and back material.
+    tex: [u32; 2],
+}
+
+impl Spec {
+    /// The specular ramp's coordinate of term `s`: texel 1 (the highlight) from the threshold
+    /// up, linear in s, so interpolation puts the edge where the interpolated term crosses the
+    /// threshold (as the per-vertex program steps it).
+    #[inline]
+    fn coord(&self, s: f32) -> f32 {
+        0.5 + 0.25 * (s - self.threshold)
+    }
 }
 
 /// A primitive in progress on the CPU ramp path.
@@ -72,12 +101,16 @@ pub struct Prim {
     tone: ToneMap,
     /// A chunk of the two-sided primitive has been drawn (the front ramp must be bound again).
     drawn: bool,
+    /// Specular highlights on a second unit.
+    spec: Option<Spec>,
     scopes: Scopes,
 }
 
 struct Recorded {
     v: [f32; 4],
     s: [f32; 2],
+    /// The specular ramp's coordinates (front, back), when it is drawn.
+    h: [f32; 2],
     colors: [(Vec3, Vec3, f32); 2],
 }
 
@@ -89,6 +122,8 @@ pub struct Setup {
     pub colors: CpuColors,
     /// Two-sided lighting.
     pub two_side: bool,
+    /// Specular highlights on the unit after the ramp's.
+    pub specular: bool,
 }
 
 /// The CPU ramp path of one context: the record of a two-sided primitive.
@@ -101,7 +136,7 @@ impl CpuPath {
     /// Sets the state up and begins the program's primitive (or, two-sided, starts
     /// recording). None when the driver lacks glMultiTexCoord1f.
     pub fn begin(&mut self, gpu: &mut Gpu, ramp: &Ramp, st: &GlState, mode: u32, setup: Setup) -> Option<Box<Prim>> {
-        let Setup { unit, colors: colors_kind, two_side } = setup;
+        let Setup { unit, colors: colors_kind, two_side, specular } = setup;
         let mtc = gl().glMultiTexCoord1f?;
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
@@ -127,6 +162,26 @@ impl CpuPath {
             celgl::tone::toned(&tone, sums.colors(&lighting.materials[0])),
             celgl::tone::toned(&tone, sums.colors(&lighting.materials[1])),
         ];
+        let mut spec = None;
+        let mut spec_unit = None;
+        if let (true, Some(threshold)) = (specular, ramp.specular()) {
+            let m = &lighting.materials;
+            let product = |face: usize| celgl::toon::specular_products(lighting, &m[face]).first().copied();
+            let mut stex = [0u32; 2];
+            spec_unit = Some(SpecularUnit::new(unit + 1, st, || {
+                for (face, slot) in stex.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
+                    *slot = gpu.specular_ramp(product(face).unwrap_or(Vec3::ZERO));
+                }
+                stex[0]
+            }));
+            spec = Some(Spec {
+                unit: unit + 1,
+                threshold,
+                local_viewer: lighting.model.local_viewer,
+                shininess: [m[0].shininess, m[1].shininess],
+                tex: stex,
+            });
+        }
         match colors_kind {
             CpuColors::PerMaterial => call!(glColor4f(1.0, 1.0, 1.0, colors[0].2)),
             // The current colours carry into the primitive; `vertex` sets them again only
@@ -152,7 +207,8 @@ impl CpuPath {
             mtc,
             tone,
             drawn: false,
-            scopes: Scopes { _ramp_unit: ramp_unit, _lighting: scope_lighting },
+            spec,
+            scopes: Scopes { _ramp_unit: ramp_unit, _spec_unit: spec_unit, _lighting: scope_lighting },
         }))
     }
 
@@ -173,8 +229,12 @@ impl CpuPath {
                 emit_weight_colors(p.colors[0]);
             }
         }
+        let h = match &p.spec {
+            Some(sp) => specular_coords(&mut p.eval, sp, st, v, p.two_side),
+            None => [0.0; 2],
+        };
         if p.two_side {
-            self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], colors: p.colors });
+            self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], h, colors: p.colors });
             if self.record.len() >= CHUNK {
                 if let Some(carry) = cut(p.mode, self.record.len()) {
                     self.draw_two_sided(st, p);
@@ -192,6 +252,10 @@ impl CpuPath {
         // SAFETY: the real glMultiTexCoord1f, resolved non-null at glBegin, inside the
         // primitive the program began; the unit exists (below GL_MAX_TEXTURE_UNITS).
         unsafe { (p.mtc)(e::TEXTURE0 + p.unit, ramp.coord(tf)) };
+        if let Some(sp) = &p.spec {
+            // SAFETY: as above; the plan gave the specular unit as the last one.
+            unsafe { (p.mtc)(e::TEXTURE0 + sp.unit, h[0]) };
+        }
         false
     }
 
@@ -228,6 +292,10 @@ impl CpuPath {
             }
             // SAFETY: as in `vertex`.
             unsafe { (p.mtc)(e::TEXTURE0 + p.unit, r.s[0]) };
+            if let Some(sp) = &p.spec {
+                // SAFETY: as in `vertex`.
+                unsafe { (p.mtc)(e::TEXTURE0 + sp.unit, r.h[0]) };
+            }
             call!(glVertex4f(r.v[0], r.v[1], r.v[2], r.v[3]));
         }
     }
@@ -245,6 +313,11 @@ impl CpuPath {
                 let a = p.sums.colors(&st.lighting.materials[face]).2;
                 call!(glColor4f(1.0, 1.0, 1.0, a));
             }
+            if let (Some(sp), Some(unit)) = (&p.spec, &p.scopes._spec_unit) {
+                if face == 1 || p.drawn {
+                    unit.bind(sp.tex[face], st);
+                }
+            }
             call!(glBegin(p.mode));
             for r in &self.record {
                 if weights {
@@ -252,6 +325,10 @@ impl CpuPath {
                 }
                 // SAFETY: as in `vertex`.
                 unsafe { (p.mtc)(e::TEXTURE0 + p.unit, r.s[face]) };
+                if let Some(sp) = &p.spec {
+                    // SAFETY: as in `vertex`.
+                    unsafe { (p.mtc)(e::TEXTURE0 + sp.unit, r.h[face]) };
+                }
                 call!(glVertex4f(r.v[0], r.v[1], r.v[2], r.v[3]));
             }
             call!(glEnd());
@@ -270,6 +347,22 @@ impl Prim {
         }
         (self.scopes, st.color)
     }
+}
+
+/// The specular ramp's coordinates (front, back) of a vertex: GL's term of the one light for
+/// each face's normal and shininess (`celgl::toon::Lights::specular`). Out of line: only
+/// primitives with highlights call it.
+#[inline(never)]
+fn specular_coords(eval: &mut VertexTerms, sp: &Spec, st: &GlState, v: [f32; 4], two_side: bool) -> [f32; 2] {
+    let (n, eye_pos) = eval.eye_always(st.normal, v);
+    let mut h = [0.0; 2];
+    for (face, c) in h.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
+        let nf = if face == 1 { n.map(|x| -x) } else { n };
+        let mut s = [-1.0f32];
+        eval.lights.specular(nf, eye_pos, sp.local_viewer, sp.shininess[face], &mut s);
+        *c = sp.coord(s[0]);
+    }
+    h
 }
 
 #[inline]

@@ -580,9 +580,9 @@ impl Draw {
                     false
                 }
             },
-            Path::CpuRamp { colors, two_side } => {
+            Path::CpuRamp { colors, two_side, specular } => {
                 let unit = p.ramp_unit.expect("the CPU ramp has a unit");
-                let setup = cpu::Setup { unit, colors, two_side };
+                let setup = cpu::Setup { unit, colors, two_side, specular };
                 match self.cpu.begin(gpu, &self.ramp, st, mode, setup) {
                     Some(prim) => {
                         self.active = Some(Active::Cpu(prim));

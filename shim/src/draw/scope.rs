@@ -349,6 +349,43 @@ impl Drop for RampUnit {
     }
 }
 
+/// The CPU ramp's specular unit (the one after the ramp's): 1D texturing with the specular
+/// ramp under GL_ADD, so the highlight adds to the bands the ramp unit made (and the colour
+/// sum adds C_s after both). Switched off on drop, the texture unbound, the environment back
+/// to GL's default, the program's active unit selected again.
+pub struct SpecularUnit {
+    unit: u32,
+    back: u32,
+}
+
+impl SpecularUnit {
+    /// Sets `unit` up with the texture that `tex` makes (it runs while the unit is active).
+    pub fn new(unit: u32, st: &GlState, tex: impl FnOnce() -> u32) -> SpecularUnit {
+        let _unit = ActiveUnit::select(unit, st);
+        call!(glEnable(e::TEXTURE_1D));
+        call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::ADD as i32));
+        call!(glBindTexture(e::TEXTURE_1D, tex()));
+        SpecularUnit { unit, back: st.active_texture as u32 }
+    }
+
+    /// Binds another specular texture on the unit.
+    pub fn bind(&self, tex: u32, st: &GlState) {
+        let _unit = ActiveUnit::select(self.unit, st);
+        call!(glBindTexture(e::TEXTURE_1D, tex));
+    }
+}
+
+impl Drop for SpecularUnit {
+    fn drop(&mut self) {
+        call!(glActiveTexture(e::TEXTURE0 + self.unit));
+        call!(glDisable(e::TEXTURE_1D));
+        call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::MODULATE as i32));
+        // The program never selected this unit: its binding there is the default.
+        call!(glBindTexture(e::TEXTURE_1D, 0));
+        call!(glActiveTexture(e::TEXTURE0 + self.back));
+    }
+}
+
 /// The state glReadPixels depends on (read buffer, pack alignment, row length and skips, the
 /// pack buffer) set for reading the back buffer tightly into client memory; the program's
 /// values put back on drop.
