@@ -380,7 +380,8 @@ fn to_segment(p: [f64; 2], s: [[f64; 2]; 2]) -> f64 {
     (w[0] - t * d[0]).hypot(w[1] - t * d[1])
 }
 
-/// Creases of the cube, immediate and from a list, with outline-method=screen (whose
+/// Creases of the cube, immediate, from a list and from arrays (glDrawArrays, glDrawElements,
+/// glDrawRangeElements from buffer objects), with outline-method=screen (whose
 /// silhouettes OSMesa programs get only at glFinish under outline-finish, so the ink here is
 /// the creases'): every ink pixel lies within N/2 + 1 of a visible edge (a line N wide covers
 /// pixel centres N/2 across its centre line, plus half a pixel of rounding across and along
@@ -393,7 +394,7 @@ fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
     let n = 2u32;
     let edges = cube_edges();
     let ink_set = config(",outline-method=screen,crease=60", n);
-    for draw in ["immediate", "list"] {
+    for draw in ["immediate", "list", "arrays", "elements", "vbo"] {
         let env = [("SCENE_DRAW", draw)];
         let inked = render("crease_cube", W, W, Some(&ink_set), &env);
         let plain = render("crease_cube", W, W, Some("outline=0"), &env);
@@ -430,8 +431,9 @@ fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
             .count();
         assert_eq!(changed, 0, "{draw}: pixels changed that are not ink");
     }
-    // The smooth sphere (facets 5.6 degrees apart), immediate and from a list: none.
-    for draw in ["immediate", "list"] {
+    // The smooth sphere (facets 5.6 degrees apart), immediate, from a list and from arrays:
+    // none.
+    for draw in ["immediate", "list", "arrays", "vbo"] {
         let env = [("SCENE_DRAW", draw), ("SCENE_NO_CORNERS", "1")];
         let inked = render("ink_sphere", W, W, Some(&ink_set), &env);
         let plain = render("ink_sphere", W, W, Some("outline=0"), &env);

@@ -1119,8 +1119,9 @@ export!(
 );
 
 /// Shades an array draw: the toon program around the real call. `before` runs only when the
-/// program is about to be bound.
-fn array_draw(before: impl FnOnce(), real: impl Fn()) {
+/// program is about to be bound. `vertices` gives the draw's mode and vertex indices in draw
+/// order, asked for only when its creases are drawn (`crease=`).
+fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> Option<(u32, Vec<u32>)>) {
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
             compile_switch(c);
@@ -1130,11 +1131,44 @@ fn array_draw(before: impl FnOnce(), real: impl Fn()) {
     }) == Some(true);
     real();
     if bound {
+        let crease = with_current(|c| c.draw.array_crease()).flatten();
         // The ink pass, if the plan has one: the same draw again under the ink state.
         if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
             real();
         }
+        // Its creases, from the vertices the draw read.
+        if let Some(crease) = crease {
+            if let Some((mode, idx)) = vertices() {
+                if let Some(v) = crate::draw::crease::array_positions(&idx) {
+                    crease.draw_triangles(&celgl::ink::triangles_of(mode, &v));
+                }
+            }
+        }
     }
+}
+
+/// The indices of an element draw (client memory or the bound element buffer), for its
+/// creases; None where they cannot be read without a GL error.
+fn element_indices(count: i32, ty: u32, indices: *const c_void) -> Option<Vec<u32>> {
+    let size = match ty {
+        gl::UNSIGNED_BYTE => 1,
+        gl::UNSIGNED_SHORT => 2,
+        gl::UNSIGNED_INT => 4,
+        _ => return None,
+    };
+    if count <= 0 || count as usize >= crate::draw::ink::MAX_KEPT {
+        return None;
+    }
+    let src = IndexSource::of(count as usize * size, indices)?;
+    let mut out = Vec::with_capacity(count as usize);
+    src.each_piece(size, |b| each_index(b, size, |i| out.push(i)));
+    Some(out)
+}
+
+/// The indices first..first + count of a glDrawArrays, for its creases.
+fn range_indices(first: i32, count: i32) -> Option<Vec<u32>> {
+    (first >= 0 && count > 0 && (count as usize) < crate::draw::ink::MAX_KEPT)
+        .then(|| (first as u32..).take(count as usize).collect())
 }
 
 /// A glDrawRangeElements whose indices fall outside its [start, end]: they are clamped into
@@ -1264,14 +1298,18 @@ fn draw_clamped(mode: u32, start: u32, end: u32, indices: &[u32]) {
 export!(
     keeps_program;
     fn glDrawArrays(mode: u32, first: i32, count: i32) {
-        array_draw(|| (), || call!(glDrawArrays(mode, first, count)));
+        array_draw(|| (), || call!(glDrawArrays(mode, first, count)), || Some((mode, range_indices(first, count)?)));
     }
 );
 
 export!(
     keeps_program;
     fn glDrawElements(mode: u32, count: i32, ty: u32, indices: *const c_void) {
-        array_draw(|| (), || call!(glDrawElements(mode, count, ty, indices)));
+        array_draw(
+            || (),
+            || call!(glDrawElements(mode, count, ty, indices)),
+            || Some((mode, element_indices(count, ty, indices)?)),
+        );
     }
 );
 
@@ -1290,6 +1328,13 @@ export!(
                 }
                 None => call!(glDrawRangeElements(mode, start, end, count, ty, indices)),
             },
+            || {
+                let ix = match clamped.borrow().as_ref() {
+                    Some(ix) => ix.clone(),
+                    None => element_indices(count, ty, indices)?,
+                };
+                Some((mode, ix))
+            },
         );
     }
 );
@@ -1297,14 +1342,14 @@ export!(
 export!(
     keeps_program;
     fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
-        array_draw(|| (), || call!(glMultiDrawArrays(mode, first, count, drawcount)));
+        array_draw(|| (), || call!(glMultiDrawArrays(mode, first, count, drawcount)), || None);
     }
 );
 
 export!(
     keeps_program;
     fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
-        array_draw(|| (), || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)));
+        array_draw(|| (), || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)), || None);
     }
 );
 

@@ -2191,7 +2191,12 @@ static void scene_ink_sphere(void)
  * flat normals, under glRotatef(30, 1, 0, 0) then glRotatef(40, 0, 1, 0), lit along z, drawn
  * as SCENE_DRAW says: "immediate" (one GL_QUADS primitive) or "list" (the same compiled into
  * a list with GL_COMPILE, the rotation inside it within glPushMatrix/glPopMatrix, then
- * called). Creases: its 12 edges, the visible ones where a face adjacent to them faces +z.
+ * called), or from arrays of its 24 face vertices (positions and normals): "arrays"
+ * (glDrawArrays(GL_QUADS), client memory, positions as doubles), "elements"
+ * (glDrawElements(GL_TRIANGLES), 36 unsigned short indices in client memory), "vbo"
+ * (positions and normals in one buffer object, interleaved, 36 unsigned int indices in an
+ * element buffer, glDrawRangeElements). Creases: its 12 edges, the visible ones where a face
+ * adjacent to them faces +z.
  */
 static void scene_crease_cube(void)
 {
@@ -2204,6 +2209,56 @@ static void scene_crease_cube(void)
     int list = draw && !strcmp(draw, "list");
     common_setup();
     standard_lighting(0, 0, 1, 0);
+    if (draw && (!strcmp(draw, "arrays") || !strcmp(draw, "elements") || !strcmp(draw, "vbo"))) {
+        double pos[24][3];
+        float pn[24][6]; /* interleaved position, normal */
+        float nrm[24][3];
+        unsigned short idx16[36];
+        unsigned idx32[36];
+        for (int i = 0; i < 6; i++) {
+            for (int k = 0; k < 4; k++) {
+                for (int c = 0; c < 3; c++) {
+                    pos[i * 4 + k][c] = v[f[i][k]][c];
+                    pn[i * 4 + k][c] = v[f[i][k]][c];
+                    pn[i * 4 + k][3 + c] = n[i][c];
+                    nrm[i * 4 + k][c] = n[i][c];
+                }
+            }
+            static const int q[6] = {0, 1, 2, 0, 2, 3};
+            for (int k = 0; k < 6; k++) idx16[i * 6 + k] = (unsigned short)(idx32[i * 6 + k] = i * 4 + q[k]);
+        }
+        glPushMatrix();
+        glRotatef(30.0f, 1, 0, 0);
+        glRotatef(40.0f, 0, 1, 0);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        GLuint bufs[2] = {0, 0};
+        if (!strcmp(draw, "vbo")) {
+            glGenBuffers(2, bufs);
+            glBindBuffer(GL_ARRAY_BUFFER, bufs[0]);
+            glBufferData(GL_ARRAY_BUFFER, sizeof pn, pn, GL_STATIC_DRAW);
+            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, bufs[1]);
+            glBufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof idx32, idx32, GL_STATIC_DRAW);
+            glVertexPointer(3, GL_FLOAT, 6 * sizeof(float), (const void *)0);
+            glNormalPointer(GL_FLOAT, 6 * sizeof(float), (const void *)(3 * sizeof(float)));
+            glBindBuffer(GL_ARRAY_BUFFER, 0);
+            glDrawRangeElements(GL_TRIANGLES, 0, 23, 36, GL_UNSIGNED_INT, (const void *)0);
+            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+            glDeleteBuffers(2, bufs);
+        } else {
+            glVertexPointer(3, GL_DOUBLE, 0, pos);
+            glNormalPointer(GL_FLOAT, 0, nrm);
+            if (!strcmp(draw, "arrays"))
+                glDrawArrays(GL_QUADS, 0, 24);
+            else
+                glDrawElements(GL_TRIANGLES, 36, GL_UNSIGNED_SHORT, idx16);
+        }
+        glDisableClientState(GL_VERTEX_ARRAY);
+        glDisableClientState(GL_NORMAL_ARRAY);
+        glPopMatrix();
+        glFinish();
+        return;
+    }
     GLuint l = 0;
     if (list) {
         l = glGenLists(1);

@@ -1,4 +1,4 @@
-//! Creases (`crease=DEG`): the edges of lit immediate-mode and display-list geometry whose two
+//! Creases (`crease=DEG`): the edges of lit immediate-mode, display-list and array geometry whose two
 //! faces turn by more than DEG degrees (`celgl::ink::creases`), inked as lines `outline`
 //! pixels wide with the crease program, under the depth test.
 //!
@@ -10,6 +10,10 @@
 //! (`crate::lists::Lists::creases`), dropped when the list is compiled again or deleted, and
 //! drawn after the list's bands under the modelview matrix each run had (the list's own matrix
 //! calls walked from the matrix it is called with). Array draws inside lists are not seen.
+//! Array draws (glDrawArrays, glDrawElements, glDrawRangeElements; not glMultiDraw*): from the
+//! vertices the draw read, after its bands: the indices (client memory or the element buffer)
+//! and the positions from the program's vertex array (client memory or its buffer object,
+//! [`array_positions`]), once per draw, only when creases are on.
 //!
 //! A line lies on its edge, where the faces' depth equals its own: the crease program moves
 //! each vertex towards the eye by twice the line's width in pixel footprints, so the line wins
@@ -381,4 +385,115 @@ impl Walk {
             }
         }
     }
+}
+
+impl Draw {
+    /// After an array draw the program was bound for: its crease ink, where the plan has an ink
+    /// pass and creases are on (call before `program_end`, which takes the ink pass).
+    pub fn array_crease(&mut self) -> Option<Crease> {
+        if !self.ink_after {
+            return None;
+        }
+        self.crease()
+    }
+}
+
+/// At most this many bytes of a vertex array are read for an array draw's creases (a larger
+/// span gets none).
+const MAX_ARRAY_BYTES: usize = 64 << 20;
+
+/// The positions of an array draw's vertices (`indices`, in draw order), read from the
+/// program's vertex array as the driver reads it: client memory, or the range of its buffer
+/// object (glGetBufferSubData, the program's GL_ARRAY_BUFFER binding put back). None where
+/// the array is off, of a type GL does not take for positions, mapped, or past its buffer, or
+/// the draw has more than `ink::MAX_KEPT` vertices.
+pub fn array_positions(indices: &[u32]) -> Option<Vec<[f32; 4]>> {
+    if indices.is_empty() || indices.len() >= super::ink::MAX_KEPT {
+        return None;
+    }
+    let mut on = 0u8;
+    call!(glGetBooleanv(e::VERTEX_ARRAY, &mut on));
+    if on == 0 {
+        return None;
+    }
+    let (mut size, mut ty, mut stride, mut buffer) = (4, 0, 0, 0);
+    let mut ptr: *mut std::ffi::c_void = std::ptr::null_mut();
+    call!(glGetIntegerv(e::VERTEX_ARRAY_SIZE, &mut size));
+    call!(glGetIntegerv(e::VERTEX_ARRAY_TYPE, &mut ty));
+    call!(glGetIntegerv(e::VERTEX_ARRAY_STRIDE, &mut stride));
+    call!(glGetIntegerv(e::VERTEX_ARRAY_BUFFER_BINDING, &mut buffer));
+    call!(glGetPointerv(e::VERTEX_ARRAY_POINTER, &mut ptr));
+    let elem = match ty as u32 {
+        e::SHORT => 2,
+        e::INT | e::FLOAT => 4,
+        e::DOUBLE => 8,
+        _ => return None,
+    };
+    let size = size.clamp(2, 4) as usize;
+    let step = if stride > 0 { stride as usize } else { size * elem };
+    let (lo, hi) = indices.iter().fold((u32::MAX, 0), |(lo, hi), &i| (lo.min(i), hi.max(i)));
+    let start = (lo as usize).checked_mul(step)?;
+    let len = ((hi - lo) as usize).checked_mul(step)?.checked_add(size * elem)?;
+    if len > MAX_ARRAY_BYTES {
+        return None;
+    }
+    let owned;
+    let bytes: &[u8] = if buffer == 0 {
+        if ptr.is_null() {
+            return None;
+        }
+        // SAFETY: the GL contract for the draw the driver has just made from this array: every
+        // index's vertex, `size` components of the array's type at pointer + index * stride,
+        // lies in the program's memory, so the span from the lowest index's to the end of the
+        // highest's does (the driver read it).
+        unsafe { std::slice::from_raw_parts((ptr as *const u8).add(start), len) }
+    } else {
+        owned = buffer_bytes(buffer as u32, (ptr as usize).checked_add(start)?, len)?;
+        &owned
+    };
+    let comp = |v: &[u8], k: usize| -> f32 {
+        let b = &v[k * elem..(k + 1) * elem];
+        match elem {
+            2 => i16::from_ne_bytes([b[0], b[1]]) as f32,
+            8 => f64::from_ne_bytes(b.try_into().expect("8 bytes")) as f32,
+            _ if ty as u32 == e::INT => i32::from_ne_bytes(b.try_into().expect("4 bytes")) as f32,
+            _ => f32::from_ne_bytes(b.try_into().expect("4 bytes")),
+        }
+    };
+    let mut out = Vec::with_capacity(indices.len());
+    for &i in indices {
+        let at = (i - lo) as usize * step;
+        let v = &bytes[at..at + size * elem];
+        let mut p = [0.0, 0.0, 0.0, 1.0];
+        for (k, c) in p.iter_mut().enumerate().take(size) {
+            *c = comp(v, k);
+        }
+        out.push(p);
+    }
+    Some(out)
+}
+
+/// `len` bytes at `offset` of buffer object `name`, read with GL_ARRAY_BUFFER bound to it for
+/// the read (the program's binding put back); None where it is mapped or too small.
+fn buffer_bytes(name: u32, offset: usize, len: usize) -> Option<Vec<u8>> {
+    let real = crate::real::gl();
+    let (param, read) = (real.glGetBufferParameteriv?, real.glGetBufferSubData?);
+    let mut bound = 0;
+    call!(glGetIntegerv(e::ARRAY_BUFFER_BINDING, &mut bound));
+    call!(glBindBuffer(e::ARRAY_BUFFER, name));
+    let (mut have, mut mapped) = (0, 0);
+    // SAFETY: queries of the bound array buffer, each writing one integer.
+    unsafe {
+        param(e::ARRAY_BUFFER, e::BUFFER_SIZE, &mut have);
+        param(e::ARRAY_BUFFER, e::BUFFER_MAPPED, &mut mapped);
+    }
+    let fits = mapped == 0 && offset.checked_add(len).is_some_and(|end| end <= have.max(0) as usize);
+    let out = fits.then(|| {
+        let mut v = vec![0u8; len];
+        // SAFETY: a range inside the bound, unmapped buffer, into `v` of that length.
+        unsafe { read(e::ARRAY_BUFFER, offset as isize, len as isize, v.as_mut_ptr().cast()) };
+        v
+    });
+    call!(glBindBuffer(e::ARRAY_BUFFER, bound as u32));
+    out
 }
