@@ -231,9 +231,101 @@ pub fn creases(tris: &[[glam::Vec3; 3]], degrees: f32) -> Vec<[glam::Vec3; 2]> {
     seen.into_iter().filter(|s| s.2 == 2 && s.3).map(|s| s.1).collect()
 }
 
+/// The outline of an open surface (drawn with two-sided lighting, where its back faces show)
+/// seen through `mvp` (object to clip coordinates): its border, the edges of exactly one
+/// triangle, and its silhouette where it folds over, the edges two triangles share (end points
+/// equal to the bit) that face opposite ways on the screen (the signs of their projected
+/// areas differ: which sign is the front does not matter). The back-face method cannot be used
+/// there: the back faces it draws as ink are the surface the viewer sees. Triangles with a
+/// vertex at or behind the eye (clip w <= 0) or of no projected area count for the edges they
+/// share but face neither way. Deterministic: edges in the order of their first triangle.
+pub fn open_outline(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4) -> Vec<[glam::Vec3; 2]> {
+    use std::collections::HashMap;
+    let key = |a: glam::Vec3, b: glam::Vec3| {
+        let (ka, kb) = (a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits));
+        if ka <= kb {
+            (ka, kb)
+        } else {
+            (kb, ka)
+        }
+    };
+    let facing = |t: &[glam::Vec3; 3]| -> i8 {
+        let c = t.map(|p| mvp * p.extend(1.0));
+        if c.iter().any(|c| !(c.w > 0.0)) {
+            return 0;
+        }
+        let q = c.map(|c| glam::Vec2::new(c.x / c.w, c.y / c.w));
+        let area = (q[1] - q[0]).perp_dot(q[2] - q[0]);
+        if area > 0.0 {
+            1
+        } else if area < 0.0 {
+            -1
+        } else {
+            0
+        }
+    };
+    // Per edge: its end points, the triangles sharing it, the first one's facing, and whether
+    // a later one faces the other way.
+    let mut edges: HashMap<([u32; 3], [u32; 3]), usize> = HashMap::new();
+    let mut seen: Vec<([glam::Vec3; 2], u32, i8, bool)> = Vec::new();
+    for t in tris {
+        if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
+            continue; // no edges of its own
+        }
+        let f = facing(t);
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            match edges.entry(key(a, b)) {
+                std::collections::hash_map::Entry::Occupied(e) => {
+                    let s = &mut seen[*e.get()];
+                    s.1 += 1;
+                    s.3 |= s.2 * f < 0;
+                }
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(seen.len());
+                    seen.push(([a, b], 1, f, false));
+                }
+            }
+        }
+    }
+    seen.into_iter().filter(|s| s.1 == 1 || (s.1 == 2 && s.3)).map(|s| s.0).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A square of two triangles, flat: its 4 border edges, not the diagonal. Folded (the
+    /// second triangle turned over), the diagonal too. The closed cube (no border) seen along
+    /// its diagonal: the six edges between faces turned to and from the viewer.
+    #[test]
+    fn an_open_surface_is_outlined_along_its_border_and_its_folds() {
+        use glam::{Mat4, Vec3};
+        let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+        let flat = [[v(0., 0., 0.), v(1., 0., 0.), v(1., 1., 0.)], [v(0., 0., 0.), v(1., 1., 0.), v(0., 1., 0.)]];
+        let e = open_outline(&flat, Mat4::IDENTITY);
+        assert_eq!(e.len(), 4, "{e:?}");
+        assert!(!e.iter().any(|[a, b]| (*a - *b).abs().min_element() > 0.5), "no diagonal: {e:?}");
+        // The second triangle folded over the diagonal onto the first (its far corner at
+        // (1, 0, 0.5) on screen, wound the other way): the diagonal is a silhouette.
+        let folded = [flat[0], [v(0., 0., 0.), v(1., 1., 0.), v(1., 0., 0.5)]];
+        assert_eq!(open_outline(&folded, Mat4::IDENTITY).len(), 5);
+        // The unit cube seen along its diagonal under an orthographic view: its six
+        // silhouette edges (faces turned to and from the viewer meet there), no others.
+        let c = |x: f32, y: f32, z: f32| [x, y, z, 1.0];
+        let faces = [
+            [c(0., 0., 0.), c(0., 1., 0.), c(1., 1., 0.), c(1., 0., 0.)],
+            [c(0., 0., 1.), c(1., 0., 1.), c(1., 1., 1.), c(0., 1., 1.)],
+            [c(0., 0., 0.), c(1., 0., 0.), c(1., 0., 1.), c(0., 0., 1.)],
+            [c(0., 1., 0.), c(0., 1., 1.), c(1., 1., 1.), c(1., 1., 0.)],
+            [c(0., 0., 0.), c(0., 0., 1.), c(0., 1., 1.), c(0., 1., 0.)],
+            [c(1., 0., 0.), c(1., 1., 0.), c(1., 1., 1.), c(1., 0., 1.)],
+        ];
+        let verts: Vec<[f32; 4]> = faces.iter().flatten().copied().collect();
+        let tris = triangles_of(gl::QUADS, &verts);
+        let view = Mat4::look_at_rh(Vec3::splat(3.0), Vec3::ZERO, Vec3::Y);
+        let e = open_outline(&tris, Mat4::orthographic_rh_gl(-2., 2., -2., 2., 0.1, 10.) * view);
+        assert_eq!(e.len(), 6, "{e:?}");
+    }
 
     #[test]
     fn a_cube_has_twelve_creases_a_smooth_sphere_none() {

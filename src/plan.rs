@@ -307,16 +307,19 @@ fn passes(s: PlanSettings, st: &GlState, kind: DrawKind, facts: &mut dyn Facts) 
 
 /// Whether an ink pass applies to a lit draw, from the state alone. Two-sided lighting marks
 /// open surfaces whose back faces show (moebius, a leaf): outlining back faces would cover
-/// them, so it gets none. Without the depth test the lines behind the front surface would
-/// show. Lines and points have no faces; under glPolygonMode lines or points the program
-/// draws edges itself.
+/// them, so immediate mode and lists get none there; array draws get the open surface's
+/// outline instead, its border and folds found from the vertices the draw read
+/// (`crate::ink::open_outline`). Without the depth test the lines behind the front surface
+/// would show. Lines and points have no faces; under glPolygonMode lines or points the
+/// program draws edges itself.
 fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
     let geometry = match kind {
         DrawKind::Immediate(mode) => !st.normal_array && split::output_for(mode) == Some(split::Output::Triangles),
         DrawKind::List { repeatable, .. } => repeatable,
         DrawKind::Arrays => true,
     };
-    geometry && st.depth_test && !st.lighting.model.two_side && st.polygon_mode == [gl::FILL; 2]
+    let faces = !st.lighting.model.two_side || kind == DrawKind::Arrays;
+    geometry && st.depth_test && faces && st.polygon_mode == [gl::FILL; 2]
 }
 
 /// Whether a shaded draw counts as lit geometry for screen outlines
@@ -909,8 +912,8 @@ mod tests {
                 assert_eq!(passes_of(plan(ink(Mode::Auto), st, k, || Some(GOOD))), both, "{what} {k:?}");
             }
         }
-        // None on lines, points, GL_LINE/GL_POINT polygon modes, two-sided lighting, without
-        // the depth test, for glArrayElement's normals, for lists that cannot be called again,
+        // None on lines, points, GL_LINE/GL_POINT polygon modes, two-sided lighting (but for
+        // array draws), without the depth test, for glArrayElement's normals, for lists that cannot be called again,
         // or without GLSL (the ink program).
         for mode in [gl::POINTS, gl::LINES, gl::LINE_STRIP, gl::LINE_LOOP] {
             for m in MODES {
@@ -930,7 +933,9 @@ mod tests {
         {
             for m in MODES {
                 for k in [TRI, LIST, DrawKind::Arrays] {
-                    assert_eq!(passes_of(plan(ink(m), st, k, || Some(GOOD))), BANDS, "{what} {m:?} {k:?}");
+                    // Two-sided array draws get the open surface's outline.
+                    let want = if what == "two-sided" && k == DrawKind::Arrays { both } else { BANDS };
+                    assert_eq!(passes_of(plan(ink(m), st, k, || Some(GOOD))), want, "{what} {m:?} {k:?}");
                 }
             }
         }

@@ -440,3 +440,75 @@ fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
         assert_eq!(inked.image, plain.image, "{draw}: the sphere got creases");
     }
 }
+
+/// Ink outlines of an open surface under two-sided lighting (`outline-method=lines` and
+/// `hull`, array draws): the far hemisphere of the unit sphere from glDrawElements. Facing the
+/// viewer (its inside shows) its outline is its rim, the unit circle; turned 90 degrees about
+/// x, the fold where it turns from the viewer (the upper half circle) and the rim edge-on (the
+/// diameter y = 0). Lines N wide centred on mesh edges: every ink pixel centre lies within
+/// N/2 + 1 of those curves plus the tessellation's sag (the rim and the fold are chords of the
+/// circle: 1 - cos(pi / 64) of R, under 0.15 px); along them (away from the diameter's ends)
+/// an ink centre lies within the same distance of every sampled point: the outline is closed.
+/// (Not closer: at the fold the surface in front rises faster than the line is lifted, so
+/// only the line's outer half, N/2 wide, shows; a strip 1 px wide holds a pixel centre
+/// within 0.5 + sqrt(2) of each of its points.) Every other pixel is outline=0's. Before,
+/// two-sided draws got no outline.
+#[test]
+fn open_surfaces_are_outlined_along_their_rim_and_folds() {
+    let n = 2u32;
+    let sag = R * (1.0 - (std::f64::consts::PI / 64.0).cos());
+    let reach = n as f64 / 2.0 + 1.0 + sag;
+    let c = W as f64 / 2.0;
+    for method in ["lines", "hull"] {
+        for rot in ["0", "90"] {
+            let env = [("SCENE_ROT", rot)];
+            let inked = render("open_bowl", W, W, Some(&config(&format!(",outline-method={method}"), n)), &env);
+            let plain = render("open_bowl", W, W, Some("outline=0"), &env);
+            let name = format!("open-bowl-{method}-{rot}");
+            save(&name, &inked.image);
+            let turned = rot == "90";
+            // Distance of a pixel centre from the expected outline.
+            let dist = |x: f64, y: f64| {
+                let (dx, dy) = (x - c, y - c);
+                let circle = (dx.hypot(dy) - R).abs();
+                if !turned {
+                    return circle;
+                }
+                let arc = if dy >= 0.0 { circle } else { (dx - R).hypot(dy).min((dx + R).hypot(dy)) };
+                let diameter = if dx.abs() <= R { dy.abs() } else { (dx.abs() - R).hypot(dy) };
+                arc.min(diameter)
+            };
+            let ink: Vec<[f64; 2]> = (0..W * W)
+                .filter(|&i| inked.image.px(i % W, i / W) == INK)
+                .map(|i| [(i % W) as f64 + 0.5, (i / W) as f64 + 0.5])
+                .collect();
+            assert!(!ink.is_empty(), "{name}: no ink");
+            let stray: Vec<_> = ink.iter().filter(|p| dist(p[0], p[1]) > reach).collect();
+            assert!(stray.is_empty(), "{name}: ink away from the outline: {:?}", &stray[..stray.len().min(5)]);
+            // Sample points along the expected outline.
+            let mut samples: Vec<[f64; 2]> = Vec::new();
+            for k in 0..360 {
+                let a = (k as f64 + 0.5).to_radians();
+                if !turned || a.sin() > 0.05 {
+                    samples.push([c + R * a.cos(), c + R * a.sin()]);
+                }
+            }
+            if turned {
+                for k in 1..40 {
+                    samples.push([c - 0.9 * R + 1.8 * R * k as f64 / 40.0, c]);
+                }
+            }
+            for p in &samples {
+                let near = ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= reach);
+                assert!(near, "{name}: no ink at {p:?} on the outline");
+            }
+            let changed = (0..W * W)
+                .filter(|&i| {
+                    let (a, b) = (inked.image.px(i % W, i / W), plain.image.px(i % W, i / W));
+                    a != b && a != INK
+                })
+                .count();
+            assert_eq!(changed, 0, "{name}: pixels changed that are not ink");
+        }
+    }
+}

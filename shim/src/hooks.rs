@@ -1131,16 +1131,24 @@ fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() ->
     }) == Some(true);
     real();
     if bound {
-        let crease = with_current(|c| c.draw.array_crease()).flatten();
+        let (crease, open) =
+            with_current(|c| (c.draw.array_crease(), c.draw.array_open_outline(&c.state))).unwrap_or_default();
         // The ink pass, if the plan has one: the same draw again under the ink state.
         if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
             real();
         }
-        // Its creases, from the vertices the draw read.
-        if let Some(crease) = crease {
-            if let Some((mode, idx)) = vertices() {
-                if let Some(v) = crate::draw::crease::array_positions(&idx) {
-                    crease.draw_triangles(&celgl::ink::triangles_of(mode, &v));
+        // Its creases and (two-sided) its open outline, from the vertices the draw read.
+        if crease.is_some() || open.is_some() {
+            let tris = vertices().and_then(|(mode, idx)| {
+                let v = crate::draw::crease::array_positions(&idx)?;
+                Some(celgl::ink::triangles_of(mode, &v))
+            });
+            if let Some(tris) = tris {
+                if let Some(c) = crease {
+                    c.draw_triangles(&tris);
+                }
+                if let Some(o) = open {
+                    with_current(|c| o.draw_open_outline(&c.state, &tris));
                 }
             }
         }

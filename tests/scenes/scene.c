@@ -2282,6 +2282,55 @@ static void scene_crease_cube(void)
     glFinish();
 }
 
+/*
+ * open_bowl: the far half (z <= 0) of the unit sphere, an open surface, from arrays
+ * (glDrawElements(GL_TRIANGLES), client memory), under two-sided lighting lit from +z, the
+ * back material blue-grey (ambient (0.1,0.1,0.2), diffuse (0.3,0.4,0.6)). SCENE_ROT=90: turned
+ * 90 degrees about x first, so it shows its outside from the side: its upper half (y >= 0),
+ * the rim edge-on along y = 0. Outline: unturned, the rim (the unit circle); turned, the fold
+ * where it turns from the viewer (the upper half of the unit circle, the equator ring) and the
+ * rim (the diameter y = 0).
+ */
+static void scene_open_bowl(void)
+{
+    const char *rot = getenv("SCENE_ROT");
+    common_setup();
+    standard_lighting(0, 0, 1, 0);
+    mat4(GL_BACK, GL_AMBIENT, 0.1f, 0.1f, 0.2f, 1.0f);
+    mat4(GL_BACK, GL_DIFFUSE, 0.3f, 0.4f, 0.6f, 1.0f);
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
+    int cols = LON / 2 + 1, nv = (LAT + 1) * cols;
+    float *pos = malloc(sizeof(float) * 3 * nv);
+    unsigned *idx = malloc(sizeof(unsigned) * 6 * LAT * (LON / 2));
+    for (int i = 0; i <= LAT; i++)
+        for (int j = 0; j < cols; j++) {
+            double p[3];
+            ring_point(i, LON / 2 + j, p);
+            for (int k = 0; k < 3; k++) pos[(i * cols + j) * 3 + k] = (float)p[k];
+        }
+    int t = 0;
+    for (int i = 0; i < LAT; i++)
+        for (int j = 0; j < LON / 2; j++) {
+            unsigned a0 = i * cols + j, a1 = i * cols + j + 1, b0 = (i + 1) * cols + j, b1 = (i + 1) * cols + j + 1;
+            if (i != 0) { idx[t++] = b0; idx[t++] = a0; idx[t++] = a1; }
+            if (i != LAT - 1) { idx[t++] = b0; idx[t++] = a1; idx[t++] = b1; }
+        }
+    glPushMatrix();
+    if (rot) glRotatef((float)atof(rot), 1, 0, 0);
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, pos);
+    glNormalPointer(GL_FLOAT, 0, pos);
+    glDrawElements(GL_TRIANGLES, t, GL_UNSIGNED_INT, idx);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    glPopMatrix();
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_FALSE);
+    free(pos);
+    free(idx);
+    glFinish();
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 5) {
@@ -2354,6 +2403,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "list_light_kind")) scene_list_light_kind();
     else if (!strcmp(name, "ink_sphere")) scene_ink_sphere();
     else if (!strcmp(name, "crease_cube")) scene_crease_cube();
+    else if (!strcmp(name, "open_bowl")) scene_open_bowl();
     else if (!strcmp(name, "arrays_sphere")) scene_arrays_sphere();
     else if (!strcmp(name, "elements_sphere")) scene_elements_sphere();
     else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();

@@ -159,6 +159,12 @@ impl Draw {
     /// The crease program (built on first use) for `crease=DEG`; None where off or it cannot be.
     pub(super) fn crease(&mut self) -> Option<Crease> {
         let degrees = self.crease_deg?;
+        self.edge_lines(degrees)
+    }
+
+    /// The crease program's lines (built on first use), `outline` pixels wide in the outline
+    /// colour, for creases of `degrees` or (0) any edges; None without outlines or GLSL.
+    fn edge_lines(&mut self, degrees: f32) -> Option<Crease> {
         let (width, rgb, _) = self.outline;
         if width == 0 {
             return None;
@@ -395,6 +401,27 @@ impl Draw {
             return None;
         }
         self.crease()
+    }
+
+    /// After a two-sided array draw the program was bound for, where the plan has an ink pass
+    /// and silhouettes come from the geometry (`lines`, `hull`): the lines its open surface's
+    /// outline is drawn with (`celgl::ink::open_outline`), in place of the back faces (which
+    /// show there). Call before `program_end`.
+    pub fn array_open_outline(&mut self, st: &GlState) -> Option<Crease> {
+        let screen = self.outline.2 == celgl::settings::OutlineMethod::Screen;
+        if !self.ink_after || !st.lighting.model.two_side || screen {
+            return None;
+        }
+        self.edge_lines(0.0)
+    }
+}
+
+impl Crease {
+    /// The outline of the open surface `tris` (object space) under the current matrices `st`
+    /// follows, drawn.
+    pub fn draw_open_outline(self, st: &GlState, tris: &[[Vec3; 3]]) {
+        let mvp = st.projection.top() * st.modelview.top();
+        self.draw(&celgl::ink::open_outline(tris, mvp));
     }
 }
 

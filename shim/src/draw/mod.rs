@@ -499,7 +499,9 @@ impl Draw {
         }
         let ink = self.ink(true)?;
         self.stats.inked += 1;
-        ink.silhouette.then(|| ink.state(st)) // creases of lists: `crease::list_creases`
+        // Creases of lists: `crease::list_creases`; two-sided array draws: their open outline
+        // (`crease::Draw::array_open_outline`), not their back faces, which show.
+        (ink.silhouette && !st.lighting.model.two_side).then(|| ink.state(st))
     }
 
     /// Whether outlines are on (`outline` above 0).
