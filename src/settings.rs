@@ -200,6 +200,9 @@ pub struct Settings {
     pub outline_method: OutlineMethod,
     /// `outline-finish=on`: screen outlines also at glFinish (see [`OutlineMethod::Screen`]).
     pub outline_finish: bool,
+    /// `outline-color-edges=on`: screen outlines also where the lit colour changes (band
+    /// edges, creases between faces of different bands), not only where the depth jumps.
+    pub outline_color_edges: bool,
     /// `crease=DEG`: edges whose faces' normals are more than DEG degrees apart are inked
     /// (`crate::ink::creases`), as lines `outline` pixels wide; None: off.
     pub crease: Option<f32>,
@@ -290,6 +293,7 @@ impl Default for Settings {
             outline_color: [0, 0, 0],
             outline_method: OutlineMethod::Lines,
             outline_finish: false,
+            outline_color_edges: false,
             crease: None,
             toggle_key: Some(ToggleKey { shift: true, ctrl: false, alt: false, key: "F12".into() }),
             reload: true,
@@ -441,6 +445,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("outline-color", "ink outline colour as RRGGBB hex (default 000000, black)"),
     ("outline-method", "lines (default: back faces as wide lines), hull (lists and arrays pushed out along normals) or screen (edges of the depth buffer at swap time)"),
     ("outline-finish", "off (default) or on: outline-method=screen also draws at glFinish (OSMesa programs, which have no swap)"),
+    ("outline-color-edges", "off (default) or on: outline-method=screen also inks where the lit colour changes (band edges, creases between differently lit faces), on the darker side"),
     ("crease", "off (default) or DEG, 1..179: ink edges whose faces turn by more than DEG degrees (immediate mode and display lists), outline pixels wide"),
     ("report", "a file to write, at swaps (once a second), what the program draws with and what celgl did"),
     (
@@ -652,6 +657,7 @@ impl Settings {
                 })?
             }
             "outline-finish" => self.outline_finish = on_off(key, value)?,
+            "outline-color-edges" => self.outline_color_edges = on_off(key, value)?,
             "crease" => {
                 self.crease = match value {
                     "off" => None,
@@ -1019,6 +1025,11 @@ mod tests {
         assert!(e.is_empty() && s.outline_method == OutlineMethod::Screen && s.outline_finish, "{e:?}");
         let (_, e) = load_list("outline-finish=sometimes");
         assert!(e[0].to_string().contains("for outline-finish (valid: on, off)"), "{e:?}");
+        assert!(!Settings::default().outline_color_edges, "colour edges off by default");
+        let (s, e) = load_list("outline-color-edges=on");
+        assert!(e.is_empty() && s.outline_color_edges, "{e:?}");
+        let (_, e) = load_list("outline-color-edges=1/8");
+        assert!(e[0].to_string().contains("for outline-color-edges (valid: on, off)"), "{e:?}");
         assert_eq!(Settings::default().crease, None, "creases off by default");
         let (s, e) = load_list("crease=60");
         assert!(e.is_empty() && s.crease == Some(60.0), "{e:?}");

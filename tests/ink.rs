@@ -335,6 +335,12 @@ fn screen_outlines_at_a_glx_swap() {
 /// The crease_cube scene's cube (see scene.c), its edges projected: (end points in pixels,
 /// whether a face beside the edge faces the viewer).
 fn cube_edges() -> Vec<([[f64; 2]; 2], bool)> {
+    cube_edge_faces().into_iter().map(|(s, front)| (s, front > 0)).collect()
+}
+
+/// The crease cube's 12 edges in pixels with how many of their two faces face the viewer (2:
+/// an edge inside the visible outline, where the depth is continuous; 1: on the silhouette).
+fn cube_edge_faces() -> Vec<([[f64; 2]; 2], usize)> {
     let v: [[f64; 3]; 8] = [
         [-0.6, -0.6, -0.6],
         [0.6, -0.6, -0.6],
@@ -357,20 +363,20 @@ fn cube_edges() -> Vec<([[f64; 2]; 2], bool)> {
         let q = rot(p);
         [(q[0] + 1.2) / 2.4 * W as f64, (q[1] + 1.2) / 2.4 * W as f64]
     };
-    let mut edges: Vec<((usize, usize), bool)> = Vec::new();
+    let mut edges: Vec<((usize, usize), usize)> = Vec::new();
     for (f, idx) in faces.iter().enumerate() {
-        let front = rot(normals[f])[2] > 0.0;
+        let front = usize::from(rot(normals[f])[2] > 0.0);
         for k in 0..4 {
             let (a, b) = (idx[k], idx[(k + 1) % 4]);
             let key = (a.min(b), a.max(b));
             match edges.iter_mut().find(|(e, _)| *e == key) {
-                Some((_, vis)) => *vis |= front,
+                Some((_, n)) => *n += front,
                 None => edges.push((key, front)),
             }
         }
     }
     assert_eq!(edges.len(), 12);
-    edges.into_iter().map(|((a, b), vis)| ([px(v[a]), px(v[b])], vis)).collect()
+    edges.into_iter().map(|((a, b), n)| ([px(v[a]), px(v[b])], n)).collect()
 }
 
 /// Distance from point `p` to the segment `s`.
@@ -510,5 +516,56 @@ fn open_surfaces_are_outlined_along_their_rim_and_folds() {
                 .count();
             assert_eq!(changed, 0, "{name}: pixels changed that are not ink");
         }
+    }
+}
+
+/// Screen outlines from colour edges (`outline-color-edges=on`): the crease cube lit along z
+/// under three tones with thresholds 0.53 and 0.6, so its three visible faces (L.n = 0.5,
+/// 0.557, 0.663 after the rotation) fall in three bands. The depth is continuous across the
+/// three edges between them, so depth edges alone leave those uninked (checked); with colour
+/// edges, ink lies along the middle 80% of each (an ink centre within N/2 + 1 of every sampled
+/// point: the line is N wide on the darker side), every ink pixel lies within N + 1 of a
+/// visible edge (depth ink reaches N outside the silhouette), and every other pixel is
+/// outline=0's. A crease between two faces in the same band would not be caught (their colours
+/// are the same): that is what `crease=` is for.
+#[test]
+fn colour_edges_ink_the_creases_depth_misses() {
+    let n = 2u32;
+    let style = ",style=three-tone,thresholds=0.53:0.6";
+    let plain = render("crease_cube", W, W, Some(&format!("outline=0{style}")), &[]);
+    let edges = cube_edge_faces();
+    let inner: Vec<[[f64; 2]; 2]> = edges.iter().filter(|(_, f)| *f == 2).map(|(s, _)| *s).collect();
+    assert_eq!(inner.len(), 3, "three edges between visible faces");
+    for colour in [false, true] {
+        let extra = format!(
+            ",outline-method=screen,outline-finish=on{style}{}",
+            if colour { ",outline-color-edges=on" } else { "" }
+        );
+        let inked = render("crease_cube", W, W, Some(&config(&extra, n)), &[]);
+        let name = format!("colour-edges-{colour}");
+        save(&name, &inked.image);
+        let ink: Vec<[f64; 2]> = (0..W * W)
+            .filter(|&i| inked.image.px(i % W, i / W) == INK)
+            .map(|i| [(i % W) as f64 + 0.5, (i / W) as f64 + 0.5])
+            .collect();
+        assert!(!ink.is_empty(), "{name}: no ink (the silhouette at least)");
+        let reach = n as f64 + 1.0;
+        let stray = ink.iter().filter(|p| !edges.iter().any(|(s, f)| *f > 0 && to_segment(**p, *s) <= reach)).count();
+        assert_eq!(stray, 0, "{name}: ink away from the visible edges");
+        for s in &inner {
+            for k in 1..10 {
+                let t = 0.1 + 0.8 * k as f64 / 10.0;
+                let p = [s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])];
+                let near = ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= n as f64 / 2.0 + 1.0);
+                assert_eq!(near, colour, "{name}: ink at {p:?} on an inner edge: {near}");
+            }
+        }
+        let changed = (0..W * W)
+            .filter(|&i| {
+                let (a, b) = (inked.image.px(i % W, i / W), plain.image.px(i % W, i / W));
+                a != b && a != INK
+            })
+            .count();
+        assert_eq!(changed, 0, "{name}: pixels changed that are not ink");
     }
 }

@@ -38,9 +38,9 @@ pub struct Gpu {
     ink: Option<([u8; 3], Option<u32>)>,
     /// The hull ink program, as `ink`, with its offset uniform's location.
     ink_hull: Option<([u8; 3], Option<HullProgram>)>,
-    /// The depth textures of screen outlines (`crate::draw::screen`): name (0: none yet) and
-    /// the size it was allocated at.
-    pub screen_tex: [(u32, (i32, i32)); 2],
+    /// The textures of screen outlines (`crate::draw::screen`: the depth, the lit depth, the
+    /// colour for `outline-color-edges`): name (0: none yet) and the size it was allocated at.
+    pub screen_tex: [(u32, (i32, i32)); 3],
     /// Texture queries by name (GL 4.5 or ARB_direct_state_access), where the driver has them.
     pub texture_queries: Option<TextureQueries>,
 }
@@ -109,7 +109,7 @@ impl Gpu {
             ink: None,
             ink_hull: None,
             texture_queries: TextureQueries::of(&glow),
-            screen_tex: [(0, (0, 0)); 2],
+            screen_tex: [(0, (0, 0)); 3],
             glow,
         })
     }

@@ -28,12 +28,18 @@ use glam::Mat4;
 /// a flat floor seen at a grazing angle beyond this is.
 pub const MAX_TILT_DEG: f64 = 85.0;
 
+/// `outline-color-edges`: neighbours whose colours differ by more than this in some channel
+/// (32 of 255 levels) are on two sides of a colour edge; smaller steps (dithering, texture
+/// detail, fog) are not.
+pub const COLOUR_STEP: f32 = 0.125;
+
 /// The screen outline state of a context.
 #[derive(Default)]
 pub struct ScreenInk {
-    /// The edge programs for (width, colour), with the lit depth and with all of it lit
-    /// (indexed by `all_lit`), built on first use: None inside when it failed.
-    program: [Option<(ProgramKey, Option<Program>)>; 2],
+    /// The edge programs for (width, colour), with the lit depth and with all of it lit, each
+    /// with and without colour edges (indexed by `all_lit + 2 colour`), built on first use:
+    /// None inside when it failed.
+    program: [Option<(ProgramKey, Option<Program>)>; 4],
     /// Lit filled polygons were drawn since the last copy of the lit depth.
     lit_since: bool,
     /// The lit depth was copied this frame, over this viewport (texture 1 holds it).
@@ -72,7 +78,14 @@ const VERTEX: &str = "#version 120\nvoid main() {\n    gl_Position = gl_Vertex;\
 /// nearer q) are taken off x's distance so the depth buffer's rounding never makes an edge.
 /// The offsets within `n` are unrolled. `all_lit`: the whole depth buffer is lit geometry's
 /// (no `u_lit` to compare with).
-pub fn fragment_source(n: u32, rgb: [u8; 3], all_lit: bool) -> String {
+///
+/// `colour` (`outline-color-edges=on`): a pixel x of lit geometry is also inked when a lit q
+/// within `n` lies on the same surface as far as depth can tell (no depth jump between them
+/// either way: |d_q - d_x| within x's own bound) and its colour in the frame (`u_color`, a copy
+/// of the colour buffer) differs from x's by more than [`COLOUR_STEP`] in some channel while
+/// being brighter (Rec. 601 luma, by more than 1/500): a line `n` wide on the darker side of
+/// every colour edge, band edges and creases between differently lit faces included.
+pub fn fragment_source(n: u32, rgb: [u8; 3], all_lit: bool, colour: bool) -> String {
     let c = rgb.map(|x| x as f32 / 255.0);
     let n = n.max(1) as i32;
     let mut taps = String::new();
@@ -89,11 +102,28 @@ pub fn fragment_source(n: u32, rgb: [u8; 3], all_lit: bool) -> String {
                  ink = max(ink, step(eq + {k:?} * u_slope * abs(u_wc.x + u_wc.y * eq), lim){lit});\n",
                 i as f64, j as f64
             ));
+            if colour {
+                taps.push_str(&format!(
+                    "    cq = texture2D(u_color, q).rgb;\n    dc = abs(cq - cx);\n    \
+                     ink = max(ink, litx * float(dq < 1.0){lit} * step(abs(eq - ex), {k:?} * u_slope * abs(u_wc.x + u_wc.y * ex) + (ex - lim)) \
+                     * step({COLOUR_STEP:?}, max(max(dc.r, dc.g), dc.b)) * step(lx + 0.002, dot(cq, LUMA)));\n"
+                ));
+            }
         }
     }
+    let lit_x = if all_lit { String::new() } else { " * float(wx == texture2D(u_lit, c).r)".to_string() };
+    let colour_decl =
+        if colour { "uniform sampler2D u_color;\nconst vec3 LUMA = vec3(0.299, 0.587, 0.114);\n" } else { "" };
+    let colour_x = if colour {
+        format!(
+            "    vec3 cx = texture2D(u_color, c).rgb;\n    float lx = dot(cx, LUMA);\n    float litx = float(wx < 1.0){lit_x};\n    vec3 cq, dc;\n"
+        )
+    } else {
+        String::new()
+    };
     format!(
         "#version 120
-uniform sampler2D u_depth;
+{colour_decl}uniform sampler2D u_depth;
 uniform sampler2D u_lit;
 uniform vec2 u_texel;
 uniform vec2 u_origin;
@@ -112,7 +142,7 @@ void main() {{
     float ink = 0.0;
     vec2 q;
     float dq, eq;
-{taps}    if (ink == 0.0) discard;
+{colour_x}{taps}    if (ink == 0.0) discard;
     gl_FragColor = vec4({:?}, {:?}, {:?}, 1.0);
 }}
 ",
@@ -233,7 +263,8 @@ impl Draw {
         // The lit depth: the copy taken when lighting went off, if no lit drawing came after
         // it; else everything in the depth buffer is lit.
         let all_lit = lit || snapped != Some(vp);
-        let Some(prog) = self.screen_program(all_lit) else { return };
+        let colour = crate::config::settings().outline_color_edges && self.screen_colour_ready();
+        let Some(prog) = self.screen_program(all_lit, colour) else { return };
         if vp[2] <= 0 || vp[3] <= 0 {
             return;
         }
@@ -252,16 +283,42 @@ impl Draw {
                 call!(glActiveTexture(e::TEXTURE0));
             }
             call!(glBindTexture(e::TEXTURE_2D, tex[0]));
-            draw_quad(&prog, proj, vp, self.screen.depth_bits.unwrap_or(24));
+            if !colour || self.copy_colour(vp) {
+                draw_quad(&prog, proj, vp, self.screen.depth_bits.unwrap_or(24));
+            }
         }
         call!(glUseProgram(program as u32));
         call!(glPopAttrib());
     }
 
+    /// Colour edges need a third texture unit for the fragment shader (GL 2.0 promises two);
+    /// said once where it is missing.
+    fn screen_colour_ready(&mut self) -> bool {
+        if get_i(e::MAX_TEXTURE_IMAGE_UNITS) >= 3 {
+            return true;
+        }
+        self.say_once("outline-color-edges: the driver has fewer than 3 texture image units, depth edges only");
+        false
+    }
+
+    /// Copies the colour buffer the frame was drawn into (the draw buffer, read through
+    /// glReadBuffer inside the caller's glPushAttrib) over `vp` into screen texture 2, bound on
+    /// unit 2; unit 0 active again after. False where no texture could be made.
+    fn copy_colour(&mut self, vp: [i32; 4]) -> bool {
+        let draw_buffer = get_i(e::DRAW_BUFFER);
+        if draw_buffer != 0 {
+            call!(glReadBuffer(draw_buffer as u32));
+        }
+        call!(glActiveTexture(e::TEXTURE2));
+        let ok = self.copy_to(2, vp, e::RGBA8);
+        call!(glActiveTexture(e::TEXTURE0));
+        ok
+    }
+
     /// The edge program of the current width and colour, built on first use.
-    fn screen_program(&mut self, all_lit: bool) -> Option<Program> {
+    fn screen_program(&mut self, all_lit: bool, colour: bool) -> Option<Program> {
         let key = (self.outline.0, self.outline.1);
-        let slot = all_lit as usize;
+        let slot = all_lit as usize + 2 * colour as usize;
         if let Some((k, p)) = self.screen.program[slot] {
             if k == key {
                 return p;
@@ -271,7 +328,7 @@ impl Draw {
             }
         }
         let g = self.gpu.as_ref()?;
-        let fs = fragment_source(key.0, key.1, all_lit);
+        let fs = fragment_source(key.0, key.1, all_lit, colour);
         let p = match crate::shader::build_from(g.glow(), VERTEX, &fs) {
             Ok(p) => {
                 let id = p.0.get();
@@ -297,6 +354,9 @@ impl Draw {
                 call!(glUseProgram(id));
                 call!(glUniform1i(loc(c"u_depth"), 0));
                 call!(glUniform1i(loc(c"u_lit"), 1));
+                if colour {
+                    call!(glUniform1i(loc(c"u_color"), 2));
+                }
                 call!(glUseProgram(current as u32));
                 Some(prog)
             }
@@ -313,10 +373,16 @@ impl Draw {
     /// bound on the active unit, depth scale and bias at identity. The caller has pushed the
     /// texture and pixel-mode attributes. False where no texture could be made.
     fn copy_depth(&mut self, i: usize, vp: [i32; 4]) -> bool {
-        let Some(g) = self.gpu.as_mut() else { return false };
         call!(glActiveTexture(e::TEXTURE0));
         call!(glPixelTransferf(e::DEPTH_SCALE, 1.0));
         call!(glPixelTransferf(e::DEPTH_BIAS, 0.0));
+        self.copy_to(i, vp, e::DEPTH_COMPONENT)
+    }
+
+    /// Copies the buffer of `format` (GL_DEPTH_COMPONENT or GL_RGBA8) over `vp` into screen
+    /// texture `i` (made or resized first), bound on the active unit.
+    fn copy_to(&mut self, i: usize, vp: [i32; 4], format: u32) -> bool {
+        let Some(g) = self.gpu.as_mut() else { return false };
         let (w, h) = (vp[2], vp[3]);
         let (mut name, size) = g.screen_tex[i];
         if name == 0 {
@@ -340,7 +406,7 @@ impl Draw {
         if size == (w, h) {
             call!(glCopyTexSubImage2D(e::TEXTURE_2D, 0, 0, 0, vp[0], vp[1], w, h));
         } else {
-            call!(glCopyTexImage2D(e::TEXTURE_2D, 0, e::DEPTH_COMPONENT, vp[0], vp[1], w, h, 0));
+            call!(glCopyTexImage2D(e::TEXTURE_2D, 0, format, vp[0], vp[1], w, h, 0));
         }
         g.screen_tex[i] = (name, (w, h));
         true
@@ -392,15 +458,20 @@ mod tests {
 
     #[test]
     fn the_edge_shader_bakes_width_and_colour() {
-        let s = fragment_source(3, [255, 0, 0], true);
+        let s = fragment_source(3, [255, 0, 0], true, false);
         // The offsets within 3 pixels: 28 of them, (3, 0) and (2, 2) (length sqrt 8) in,
         // (3, 1) (sqrt 10) out; no lit comparison when all is lit.
         assert_eq!(s.matches("texture2D(u_depth, q)").count(), 28, "{s}");
         assert!(s.contains("vec2(3.0, 0.0)") && s.contains("vec2(2.0, 2.0)") && !s.contains("vec2(3.0, 1.0)"));
         assert!(s.contains("2.8284271247461903 * u_slope") && !s.contains("== texture2D(u_lit"), "{s}");
         assert!(s.contains("vec4(1.0, 0.0, 0.0, 1.0)"), "{s}");
-        let s = fragment_source(2, [0, 0, 0], false);
+        let s = fragment_source(2, [0, 0, 0], false, false);
         assert_eq!(s.matches("dq == texture2D(u_lit, q).r").count(), 12, "{s}");
+        assert!(!s.contains("u_color"), "no colour edges unless asked: {s}");
+        // Colour edges: one colour fetch per offset (plus x's), the step and the luma test.
+        let s = fragment_source(2, [0, 0, 0], false, true);
+        assert_eq!(s.matches("texture2D(u_color, ").count(), 13, "{s}");
+        assert!(s.contains("step(0.125, max(max(dc.r, dc.g), dc.b))") && s.contains("step(lx + 0.002, dot(cq, LUMA))"));
         assert!((MAX_TILT_DEG.to_radians().tan() - 11.430052).abs() < 1e-5);
     }
 }
