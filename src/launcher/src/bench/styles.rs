@@ -29,6 +29,7 @@ pub(super) const STYLES: &[(&str, &str)] = &[
     ("outline=2 hull", "outline=2,outline-method=hull"),
     ("outline=2 screen", "outline=2,outline-method=screen,outline-finish=on"),
     ("screen + crease=60", "outline=2,outline-method=screen,outline-finish=on,crease=60"),
+    ("screen + colour edges", "outline=2,outline-method=screen,outline-finish=on,outline-color-edges=on"),
     ("hatch", "hatch=on"),
 ];
 
