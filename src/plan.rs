@@ -307,9 +307,9 @@ fn passes(s: PlanSettings, st: &GlState, kind: DrawKind, facts: &mut dyn Facts) 
 
 /// Whether an ink pass applies to a lit draw, from the state alone. Two-sided lighting marks
 /// open surfaces whose back faces show (moebius, a leaf): outlining back faces would cover
-/// them, so immediate mode and lists get none there; array draws get the open surface's
-/// outline instead, its border and folds found from the vertices the draw read
-/// (`crate::ink::open_outline`). Without the depth test the lines behind the front surface
+/// them, so immediate mode gets none there; array draws and lists get the open surface's
+/// outline instead, its border and folds found from the vertices the draw read or the list's
+/// recorded primitives (`crate::ink::open_outline`). Without the depth test the lines behind the front surface
 /// would show. Lines and points have no faces; under glPolygonMode lines or points the
 /// program draws edges itself.
 fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
@@ -318,7 +318,7 @@ fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
         DrawKind::List { repeatable, .. } => repeatable,
         DrawKind::Arrays => true,
     };
-    let faces = !st.lighting.model.two_side || kind == DrawKind::Arrays;
+    let faces = !st.lighting.model.two_side || !matches!(kind, DrawKind::Immediate(_));
     geometry && st.depth_test && faces && st.polygon_mode == [gl::FILL; 2]
 }
 
@@ -933,8 +933,8 @@ mod tests {
         {
             for m in MODES {
                 for k in [TRI, LIST, DrawKind::Arrays] {
-                    // Two-sided array draws get the open surface's outline.
-                    let want = if what == "two-sided" && k == DrawKind::Arrays { both } else { BANDS };
+                    // Two-sided array draws and lists get the open surface's outline.
+                    let want = if what == "two-sided" && k != TRI { both } else { BANDS };
                     assert_eq!(passes_of(plan(ink(m), st, k, || Some(GOOD))), want, "{what} {m:?} {k:?}");
                 }
             }

@@ -448,7 +448,8 @@ fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
 }
 
 /// Ink outlines of an open surface under two-sided lighting (`outline-method=lines` and
-/// `hull`, array draws): the far hemisphere of the unit sphere from glDrawElements. Facing the
+/// `hull`): the far hemisphere of the unit sphere from glDrawElements, and (lines) from a
+/// display list of one glBegin(GL_TRIANGLES). Facing the
 /// viewer (its inside shows) its outline is its rim, the unit circle; turned 90 degrees about
 /// x, the fold where it turns from the viewer (the upper half circle) and the rim edge-on (the
 /// diameter y = 0). Lines N wide centred on mesh edges: every ink pixel centre lies within
@@ -465,12 +466,19 @@ fn open_surfaces_are_outlined_along_their_rim_and_folds() {
     let sag = R * (1.0 - (std::f64::consts::PI / 64.0).cos());
     let reach = n as f64 / 2.0 + 1.0 + sag;
     let c = W as f64 / 2.0;
-    for method in ["lines", "hull"] {
-        for rot in ["0", "90"] {
-            let env = [("SCENE_ROT", rot)];
+    for (method, draw, rot) in [
+        ("lines", "arrays", "0"),
+        ("lines", "arrays", "90"),
+        ("hull", "arrays", "0"),
+        ("hull", "arrays", "90"),
+        ("lines", "list", "0"),
+        ("lines", "list", "90"),
+    ] {
+        {
+            let env = [("SCENE_ROT", rot), ("SCENE_DRAW", draw)];
             let inked = render("open_bowl", W, W, Some(&config(&format!(",outline-method={method}"), n)), &env);
             let plain = render("open_bowl", W, W, Some("outline=0"), &env);
-            let name = format!("open-bowl-{method}-{rot}");
+            let name = format!("open-bowl-{method}-{draw}-{rot}");
             save(&name, &inked.image);
             let turned = rot == "90";
             // Distance of a pixel centre from the expected outline.

@@ -690,7 +690,9 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
             c.draw.program_end_bands();
         }
         // Where the lists' creases are drawn from: the state they were called with.
-        let called = (bound && c.draw.creases_on()).then(|| crate::draw::crease::CalledWith::of(&c.state));
+        let open = bound && c.draw.list_open_outline(&c.state);
+        let called = (bound && (c.draw.creases_on() || open))
+            .then(|| crate::draw::crease::CalledWith::of(&c.state).with_open(open));
         if replay && !c.state.compiling_only() {
             match after {
                 Some(after) => c.state = after,

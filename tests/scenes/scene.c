@@ -2289,11 +2289,14 @@ static void scene_crease_cube(void)
  * 90 degrees about x first, so it shows its outside from the side: its upper half (y >= 0),
  * the rim edge-on along y = 0. Outline: unturned, the rim (the unit circle); turned, the fold
  * where it turns from the viewer (the upper half of the unit circle, the equator ring) and the
- * rim (the diameter y = 0).
+ * rim (the diameter y = 0). SCENE_DRAW=list: the same triangles as one glBegin(GL_TRIANGLES)
+ * compiled into a list (GL_COMPILE), then called.
  */
 static void scene_open_bowl(void)
 {
     const char *rot = getenv("SCENE_ROT");
+    const char *draw = getenv("SCENE_DRAW");
+    int list = draw && !strcmp(draw, "list");
     common_setup();
     standard_lighting(0, 0, 1, 0);
     mat4(GL_BACK, GL_AMBIENT, 0.1f, 0.1f, 0.2f, 1.0f);
@@ -2317,13 +2320,27 @@ static void scene_open_bowl(void)
         }
     glPushMatrix();
     if (rot) glRotatef((float)atof(rot), 1, 0, 0);
-    glEnableClientState(GL_VERTEX_ARRAY);
-    glEnableClientState(GL_NORMAL_ARRAY);
-    glVertexPointer(3, GL_FLOAT, 0, pos);
-    glNormalPointer(GL_FLOAT, 0, pos);
-    glDrawElements(GL_TRIANGLES, t, GL_UNSIGNED_INT, idx);
-    glDisableClientState(GL_VERTEX_ARRAY);
-    glDisableClientState(GL_NORMAL_ARRAY);
+    if (list) {
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        glBegin(GL_TRIANGLES);
+        for (int k = 0; k < t; k++) {
+            glNormal3fv(&pos[idx[k] * 3]);
+            glVertex3fv(&pos[idx[k] * 3]);
+        }
+        glEnd();
+        glEndList();
+        glCallList(l);
+        glDeleteLists(l, 1);
+    } else {
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, pos);
+        glNormalPointer(GL_FLOAT, 0, pos);
+        glDrawElements(GL_TRIANGLES, t, GL_UNSIGNED_INT, idx);
+        glDisableClientState(GL_VERTEX_ARRAY);
+        glDisableClientState(GL_NORMAL_ARRAY);
+    }
     glPopMatrix();
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_FALSE);
     free(pos);

@@ -15,6 +15,11 @@
 //! and the positions from the program's vertex array (client memory or its buffer object,
 //! [`array_positions`]), once per draw, only when creases are on.
 //!
+//! Open surfaces (two-sided lighting, `outline-method=lines|hull`): in place of the back faces
+//! (which show there), the border and folds (`celgl::ink::open_outline`) of array draws, from
+//! the same vertices, and of display lists, from each run's triangles kept while the list
+//! compiled (outlines on), found at each call under the run's modelview and the projection.
+//!
 //! A line lies on its edge, where the faces' depth equals its own: the crease program moves
 //! each vertex towards the eye by twice the line's width in pixel footprints, so the line wins
 //! the depth test against faces turned up to atan(4) = 76 degrees from the viewer across its
@@ -30,8 +35,10 @@ use glam::{Mat4, Vec3};
 /// The crease program built for a colour: its name and lift uniform (None: it failed).
 pub type Built = ([u8; 3], Option<(u32, i32)>);
 
-/// Crease segments of one run of primitives: the index of its first draw op in the list.
-pub type ListCreases = Vec<(usize, Vec<[Vec3; 2]>)>;
+/// One run of a list's primitives: the index of its first draw op in the list, its crease
+/// segments, and (where outlines come from the geometry) its triangles, whose open outline is
+/// found when the list is called with two-sided lighting (`celgl::ink::open_outline`).
+pub type ListCreases = Vec<(usize, Vec<[Vec3; 2]>, Vec<[Vec3; 3]>)>;
 
 /// The crease program: vertices lifted towards the eye by `u_lift` / |P11| clip w eye units
 /// (`u_lift` = 4 N / H: 2 N pixel footprints of 2 w / (|P11| H)), along the view ray under a
@@ -122,6 +129,10 @@ pub struct CreaseRec {
     /// The triangles of the run so far, and the op index of its first draw.
     run: Vec<[Vec3; 3]>,
     run_at: usize,
+    /// Creases are on (else only the triangles are kept).
+    creases: bool,
+    /// The runs' triangles are kept (outline-method lines or hull).
+    keep_triangles: bool,
     out: ListCreases,
 }
 
@@ -132,9 +143,10 @@ const MAX_LIST_VERTICES: usize = 1 << 20;
 impl CreaseRec {
     fn close_run(&mut self, degrees: f32) {
         if !self.run.is_empty() {
-            let segs = celgl::ink::creases(&self.run, degrees);
-            if !segs.is_empty() {
-                self.out.push((self.run_at, segs));
+            let segs = if self.creases { celgl::ink::creases(&self.run, degrees) } else { Vec::new() };
+            let tris = if self.keep_triangles { std::mem::take(&mut self.run) } else { Vec::new() };
+            if !segs.is_empty() || !tris.is_empty() {
+                self.out.push((self.run_at, segs, tris));
             }
             self.run.clear();
         }
@@ -197,9 +209,16 @@ impl Draw {
         p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32 })
     }
 
-    /// glNewList: the list's primitives are recorded for its creases when creases are on.
+    /// glNewList: the list's primitives are recorded for its creases when creases are on, and
+    /// for its open outline when outlines come from the geometry (`lines`, `hull`).
     pub fn crease_list_begin(&mut self) {
-        self.crease_rec = (self.crease_deg.is_some() && self.outline.0 > 0).then(CreaseRec::default);
+        let keep_triangles = self.outline.2 != celgl::settings::OutlineMethod::Screen;
+        let creases = self.crease_deg.is_some();
+        self.crease_rec = (self.outline.0 > 0 && (creases || keep_triangles)).then(|| CreaseRec {
+            creases,
+            keep_triangles,
+            ..CreaseRec::default()
+        });
     }
 
     /// glBegin while a list compiles; `at`: the index of its draw op in the list.
@@ -276,10 +295,10 @@ impl Draw {
         names: impl IntoIterator<Item = u32>,
         of: &impl Fn(u32) -> (Option<&'a [StateOp]>, Option<&'a ListCreases>),
     ) {
-        if !st.drawable || self.crease_deg.is_none() {
+        if !st.drawable || (self.crease_deg.is_none() && !st.open) {
             return;
         }
-        let mut runs: Vec<(Mat4, &'a [[Vec3; 2]])> = Vec::new();
+        let mut runs: Vec<WalkedRun<'a>> = Vec::new();
         let mut w = Walk { mode: st.mode, stack: vec![st.modelview] };
         for l in names {
             w.list(l, 0, of, &mut runs);
@@ -287,7 +306,7 @@ impl Draw {
         if runs.is_empty() {
             return;
         }
-        let Some(c) = self.crease() else { return };
+        let Some(c) = self.edge_lines(self.crease_deg.unwrap_or(0.0)) else { return };
         self.release_kept();
         let _s = CreaseState::new(c);
         let mut st = st;
@@ -298,9 +317,14 @@ impl Draw {
             call!(glMatrixMode(e::MODELVIEW));
         }
         call!(glPushMatrix());
-        for (m, segs) in runs {
+        for (m, segs, tris) in runs {
             call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
-            lines(segs);
+            if self.crease_deg.is_some() {
+                lines(segs);
+            }
+            if st.open {
+                lines(&celgl::ink::open_outline(tris, st.projection * m));
+            }
         }
         call!(glPopMatrix());
         if st.mode_after != e::MODELVIEW {
@@ -323,6 +347,10 @@ pub struct CalledWith {
     mode_after: u32,
     /// Under the depth test, filled, with a free place on the modelview stack.
     drawable: bool,
+    /// The projection (open outlines are found through it).
+    projection: Mat4,
+    /// The lists' open outlines are drawn ([`CalledWith::with_open`]).
+    open: bool,
 }
 
 impl CalledWith {
@@ -336,9 +364,19 @@ impl CalledWith {
             drawable: st.depth_test
                 && st.polygon_mode == [e::FILL; 2]
                 && st.modelview.depth() < e::MAX_MODELVIEW_STACK_DEPTH,
+            projection: st.projection.top(),
+            open: false,
         }
     }
+
+    /// With the lists' open outlines drawn too.
+    pub fn with_open(self, open: bool) -> CalledWith {
+        CalledWith { open, ..self }
+    }
 }
+
+/// A run of a list met on the walk: the modelview it draws under, its creases, its triangles.
+type WalkedRun<'a> = (Mat4, &'a [[Vec3; 2]], &'a [[Vec3; 3]]);
 
 /// The modelview matrix through a list's ops.
 struct Walk {
@@ -358,7 +396,7 @@ impl Walk {
         l: u32,
         nesting: usize,
         of: &impl Fn(u32) -> (Option<&'a [StateOp]>, Option<&'a ListCreases>),
-        out: &mut Vec<(Mat4, &'a [[Vec3; 2]])>,
+        out: &mut Vec<WalkedRun<'a>>,
     ) {
         let (Some(ops), creases) = of(l) else { return };
         if nesting >= 8 {
@@ -379,11 +417,11 @@ impl Walk {
                 StateOp::CallList(n) => self.list(n, nesting + 1, of, out),
                 StateOp::Draw => {
                     if let Some(it) = next.as_mut() {
-                        while it.peek().is_some_and(|(at, _)| *at < i) {
+                        while it.peek().is_some_and(|(at, ..)| *at < i) {
                             it.next();
                         }
-                        if let Some((_, segs)) = it.next_if(|(at, _)| *at == i) {
-                            out.push((top, segs));
+                        if let Some((_, segs, tris)) = it.next_if(|(at, ..)| *at == i) {
+                            out.push((top, segs, tris));
                         }
                     }
                 }
@@ -401,6 +439,12 @@ impl Draw {
             return None;
         }
         self.crease()
+    }
+
+    /// Whether lists the program was bound for are outlined as open surfaces: two-sided
+    /// lighting, the plan's ink pass, outlines from the geometry. Call before `ink_again`.
+    pub fn list_open_outline(&self, st: &GlState) -> bool {
+        self.ink_after && st.lighting.model.two_side && self.outline.2 != celgl::settings::OutlineMethod::Screen
     }
 
     /// After a two-sided array draw the program was bound for, where the plan has an ink pass
