@@ -337,6 +337,12 @@ fn screen_outlines_at_a_glx_swap() {
 /// The crease_cube scene's cube (see scene.c), its edges projected: (end points in pixels,
 /// whether a face beside the edge faces the viewer).
 fn cube_edges() -> Vec<([[f64; 2]; 2], bool)> {
+    cube_edge_faces().into_iter().map(|(s, front)| (s, front > 0)).collect()
+}
+
+/// The crease cube's 12 edges in pixels with how many of their two faces face the viewer (2:
+/// an edge inside the visible outline, where the depth is continuous; 1: on the silhouette).
+fn cube_edge_faces() -> Vec<([[f64; 2]; 2], usize)> {
     let v: [[f64; 3]; 8] = [
         [-0.6, -0.6, -0.6],
         [0.6, -0.6, -0.6],
@@ -359,20 +365,20 @@ fn cube_edges() -> Vec<([[f64; 2]; 2], bool)> {
         let q = rot(p);
         [(q[0] + 1.2) / 2.4 * W as f64, (q[1] + 1.2) / 2.4 * W as f64]
     };
-    let mut edges: Vec<((usize, usize), bool)> = Vec::new();
+    let mut edges: Vec<((usize, usize), usize)> = Vec::new();
     for (f, idx) in faces.iter().enumerate() {
-        let front = rot(normals[f])[2] > 0.0;
+        let front = usize::from(rot(normals[f])[2] > 0.0);
         for k in 0..4 {
             let (a, b) = (idx[k], idx[(k + 1) % 4]);
             let key = (a.min(b), a.max(b));
             match edges.iter_mut().find(|(e, _)| *e == key) {
-                Some((_, vis)) => *vis |= front,
+                Some((_, n)) => *n += front,
                 None => edges.push((key, front)),
             }
         }
     }
     assert_eq!(edges.len(), 12);
-    edges.into_iter().map(|((a, b), vis)| ([px(v[a]), px(v[b])], vis)).collect()
+    edges.into_iter().map(|((a, b), n)| ([px(v[a]), px(v[b])], n)).collect()
 }
 
 /// Distance from point `p` to the segment `s`.
@@ -382,7 +388,8 @@ fn to_segment(p: [f64; 2], s: [[f64; 2]; 2]) -> f64 {
     (w[0] - t * d[0]).hypot(w[1] - t * d[1])
 }
 
-/// Creases of the cube, immediate and from a list, with outline-method=screen (whose
+/// Creases of the cube, immediate, from a list and from arrays (glDrawArrays, glDrawElements,
+/// glDrawRangeElements from buffer objects), with outline-method=screen (whose
 /// silhouettes OSMesa programs get only at glFinish under outline-finish, so the ink here is
 /// the creases'): every ink pixel lies within N/2 + 1 of a visible edge (a line N wide covers
 /// pixel centres N/2 across its centre line, plus half a pixel of rounding across and along
@@ -395,7 +402,7 @@ fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
     let n = 2u32;
     let edges = cube_edges();
     let ink_set = config(",outline-method=screen,crease=60", n);
-    for draw in ["immediate", "list"] {
+    for draw in ["immediate", "list", "arrays", "elements", "vbo"] {
         let env = [("SCENE_DRAW", draw)];
         let inked = render("crease_cube", W, W, Some(&ink_set), &env);
         let plain = render("crease_cube", W, W, Some("outline=0"), &env);
@@ -432,11 +439,143 @@ fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
             .count();
         assert_eq!(changed, 0, "{draw}: pixels changed that are not ink");
     }
-    // The smooth sphere (facets 5.6 degrees apart), immediate and from a list: none.
-    for draw in ["immediate", "list"] {
+    // The smooth sphere (facets 5.6 degrees apart), immediate, from a list and from arrays:
+    // none.
+    for draw in ["immediate", "list", "arrays", "vbo"] {
         let env = [("SCENE_DRAW", draw), ("SCENE_NO_CORNERS", "1")];
         let inked = render("ink_sphere", W, W, Some(&ink_set), &env);
         let plain = render("ink_sphere", W, W, Some("outline=0"), &env);
         assert_eq!(inked.image, plain.image, "{draw}: the sphere got creases");
+    }
+}
+
+/// Ink outlines of an open surface under two-sided lighting (`outline-method=lines` and
+/// `hull`): the far hemisphere of the unit sphere from glDrawElements, and (lines) from a
+/// display list of one glBegin(GL_TRIANGLES). Facing the
+/// viewer (its inside shows) its outline is its rim, the unit circle; turned 90 degrees about
+/// x, the fold where it turns from the viewer (the upper half circle) and the rim edge-on (the
+/// diameter y = 0). Lines N wide centred on mesh edges: every ink pixel centre lies within
+/// N/2 + 1 of those curves plus the tessellation's sag (the rim and the fold are chords of the
+/// circle: 1 - cos(pi / 64) of R, under 0.15 px); along them (away from the diameter's ends)
+/// an ink centre lies within the same distance of every sampled point: the outline is closed.
+/// (Not closer: at the fold the surface in front rises faster than the line is lifted, so
+/// only the line's outer half, N/2 wide, shows; a strip 1 px wide holds a pixel centre
+/// within 0.5 + sqrt(2) of each of its points.) Every other pixel is outline=0's. Before,
+/// two-sided draws got no outline.
+#[test]
+fn open_surfaces_are_outlined_along_their_rim_and_folds() {
+    let n = 2u32;
+    let sag = R * (1.0 - (std::f64::consts::PI / 64.0).cos());
+    let reach = n as f64 / 2.0 + 1.0 + sag;
+    let c = W as f64 / 2.0;
+    for (method, draw, rot) in [
+        ("lines", "arrays", "0"),
+        ("lines", "arrays", "90"),
+        ("hull", "arrays", "0"),
+        ("hull", "arrays", "90"),
+        ("lines", "list", "0"),
+        ("lines", "list", "90"),
+    ] {
+        {
+            let env = [("SCENE_ROT", rot), ("SCENE_DRAW", draw)];
+            let inked = render("open_bowl", W, W, Some(&config(&format!(",outline-method={method}"), n)), &env);
+            let plain = render("open_bowl", W, W, Some("outline=0"), &env);
+            let name = format!("open-bowl-{method}-{draw}-{rot}");
+            save(&name, &inked.image);
+            let turned = rot == "90";
+            // Distance of a pixel centre from the expected outline.
+            let dist = |x: f64, y: f64| {
+                let (dx, dy) = (x - c, y - c);
+                let circle = (dx.hypot(dy) - R).abs();
+                if !turned {
+                    return circle;
+                }
+                let arc = if dy >= 0.0 { circle } else { (dx - R).hypot(dy).min((dx + R).hypot(dy)) };
+                let diameter = if dx.abs() <= R { dy.abs() } else { (dx.abs() - R).hypot(dy) };
+                arc.min(diameter)
+            };
+            let ink: Vec<[f64; 2]> = (0..W * W)
+                .filter(|&i| inked.image.px(i % W, i / W) == INK)
+                .map(|i| [(i % W) as f64 + 0.5, (i / W) as f64 + 0.5])
+                .collect();
+            assert!(!ink.is_empty(), "{name}: no ink");
+            let stray: Vec<_> = ink.iter().filter(|p| dist(p[0], p[1]) > reach).collect();
+            assert!(stray.is_empty(), "{name}: ink away from the outline: {:?}", &stray[..stray.len().min(5)]);
+            // Sample points along the expected outline.
+            let mut samples: Vec<[f64; 2]> = Vec::new();
+            for k in 0..360 {
+                let a = (k as f64 + 0.5).to_radians();
+                if !turned || a.sin() > 0.05 {
+                    samples.push([c + R * a.cos(), c + R * a.sin()]);
+                }
+            }
+            if turned {
+                for k in 1..40 {
+                    samples.push([c - 0.9 * R + 1.8 * R * k as f64 / 40.0, c]);
+                }
+            }
+            for p in &samples {
+                let near = ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= reach);
+                assert!(near, "{name}: no ink at {p:?} on the outline");
+            }
+            let changed = (0..W * W)
+                .filter(|&i| {
+                    let (a, b) = (inked.image.px(i % W, i / W), plain.image.px(i % W, i / W));
+                    a != b && a != INK
+                })
+                .count();
+            assert_eq!(changed, 0, "{name}: pixels changed that are not ink");
+        }
+    }
+}
+
+/// Screen outlines from colour edges (`outline-color-edges=on`): the crease cube lit along z
+/// under three tones with thresholds 0.53 and 0.6, so its three visible faces (L.n = 0.5,
+/// 0.557, 0.663 after the rotation) fall in three bands. The depth is continuous across the
+/// three edges between them, so depth edges alone leave those uninked (checked); with colour
+/// edges, ink lies along the middle 80% of each (an ink centre within N/2 + 1 of every sampled
+/// point: the line is N wide on the darker side), every ink pixel lies within N + 1 of a
+/// visible edge (depth ink reaches N outside the silhouette), and every other pixel is
+/// outline=0's. A crease between two faces in the same band would not be caught (their colours
+/// are the same): that is what `crease=` is for.
+#[test]
+fn colour_edges_ink_the_creases_depth_misses() {
+    let n = 2u32;
+    let style = ",style=three-tone,thresholds=0.53:0.6";
+    let plain = render("crease_cube", W, W, Some(&format!("outline=0{style}")), &[]);
+    let edges = cube_edge_faces();
+    let inner: Vec<[[f64; 2]; 2]> = edges.iter().filter(|(_, f)| *f == 2).map(|(s, _)| *s).collect();
+    assert_eq!(inner.len(), 3, "three edges between visible faces");
+    for colour in [false, true] {
+        let extra = format!(
+            ",outline-method=screen,outline-finish=on{style}{}",
+            if colour { ",outline-color-edges=on" } else { "" }
+        );
+        let inked = render("crease_cube", W, W, Some(&config(&extra, n)), &[]);
+        let name = format!("colour-edges-{colour}");
+        save(&name, &inked.image);
+        let ink: Vec<[f64; 2]> = (0..W * W)
+            .filter(|&i| inked.image.px(i % W, i / W) == INK)
+            .map(|i| [(i % W) as f64 + 0.5, (i / W) as f64 + 0.5])
+            .collect();
+        assert!(!ink.is_empty(), "{name}: no ink (the silhouette at least)");
+        let reach = n as f64 + 1.0;
+        let stray = ink.iter().filter(|p| !edges.iter().any(|(s, f)| *f > 0 && to_segment(**p, *s) <= reach)).count();
+        assert_eq!(stray, 0, "{name}: ink away from the visible edges");
+        for s in &inner {
+            for k in 1..10 {
+                let t = 0.1 + 0.8 * k as f64 / 10.0;
+                let p = [s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])];
+                let near = ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= n as f64 / 2.0 + 1.0);
+                assert_eq!(near, colour, "{name}: ink at {p:?} on an inner edge: {near}");
+            }
+        }
+        let changed = (0..W * W)
+            .filter(|&i| {
+                let (a, b) = (inked.image.px(i % W, i / W), plain.image.px(i % W, i / W));
+                a != b && a != INK
+            })
+            .count();
+        assert_eq!(changed, 0, "{name}: pixels changed that are not ink");
     }
 }

@@ -148,6 +148,7 @@ impl ToneModel {
 fn setup(which: &str) -> Setup {
     let lights = match which {
         "dir" => vec![Light { dir: [1.0, 0.5, 0.5], ambient: [0.1; 3], diffuse: [0.5, 0.4, 0.3] }],
+        "dirleft" => vec![Light { dir: [-1.0, 0.5, 0.5], ambient: [0.1; 3], diffuse: [0.5, 0.4, 0.3] }],
         "rgb" => vec![
             Light { dir: [1.0, 0.0, 1.0], ambient: [0.1, 0.0, 0.0], diffuse: [0.7, 0.0, 0.0] },
             Light { dir: [0.0, 1.0, 1.0], ambient: [0.0, 0.0, 0.1], diffuse: [0.0, 0.0, 0.7] },
@@ -349,6 +350,8 @@ struct Tally {
     bands: Vec<usize>,
     /// Considered pixels in light 0's specular highlight.
     highlight: usize,
+    /// Of those, the pixels that match.
+    highlight_matched: usize,
     /// Considered pixels in the rim.
     rim: usize,
     first: Vec<String>,
@@ -440,14 +443,12 @@ fn check_form(img: &Image, s: &Setup, ramp: &RampModel, form: Form) -> Tally {
                 r.rim += 1;
             }
             let want = [0, 1, 2].map(|k| want[k] * texel[k] as f64 / 255.0);
-            if let Some(sp) = &s.spec {
-                if spec.first().is_some_and(|&x| x >= sp.threshold) {
-                    r.highlight += 1;
-                }
-            }
+            let in_highlight = s.spec.as_ref().is_some_and(|sp| spec.first().is_some_and(|&x| x >= sp.threshold));
+            r.highlight += usize::from(in_highlight);
             r.considered += 1;
             r.bands[ramp.band(exact[0])] += 1;
             let ok = (0..3).all(|c| (got[c] as f64 - want[c] * 255.0).abs() <= tol + 0.5) && got[3] == 255;
+            r.highlight_matched += usize::from(ok && in_highlight);
             if ok {
                 r.matched += 1;
             } else if r.first.len() < 8 {
@@ -487,6 +488,14 @@ fn assert_passes(name: &str, img: &Image, r: &Tally) {
     );
     assert_eq!(r.background_bad, 0, "[{name}] background changed (image {})", keep());
     assert!(r.bands.iter().all(|&b| b >= 100), "[{name}] a band is missing: {:?} (image {})", r.bands, keep());
+    // The highlight is a small part of the disc: it must match on its own too.
+    assert!(
+        r.highlight_matched as f64 >= 0.995 * r.highlight as f64,
+        "[{name}] {} of {} highlight pixels match (image {})",
+        r.highlight_matched,
+        r.highlight,
+        keep()
+    );
 }
 
 const MODES: [(&str, &str); 4] =
@@ -583,6 +592,219 @@ fn specular_highlight_is_the_disc_where_the_specular_term_passes_the_threshold()
     // Two lights, each its own highlight, over a ramp of more bands.
     let s = with_spec(setup("rgb"), 20.0, false, 0.5);
     check_scene(&s, "rgb", "specular=on,bands=3", &RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]), &spec);
+}
+
+/// The split path cuts the highlight itself (one more level set, of the interpolated
+/// specular term) and the CPU ramp draws it as the seed does, a second ramp by multitexturing
+/// (GL's specular term per vertex, the texel edge at the threshold), so neither needs GLSL: on
+/// a GL 1.5 driver (MESA_GL_VERSION_OVERRIDE, no toon program) immediate mode under auto,
+/// split and vertex draws the same disc, for one light and, split, for two (each its own
+/// highlight), at a local viewer too (none shows: see below).
+#[test]
+fn specular_highlight_is_drawn_by_the_split_and_cpu_paths_without_glsl() {
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let old_gl = ("MESA_GL_VERSION_OVERRIDE", "1.5");
+    type Case = (&'static str, Setup, &'static str, RampModel, Vec<(&'static str, &'static str)>);
+    let cases: [Case; 4] = [
+        ("dir", with_spec(setup("dir"), 20.0, false, 0.5), "specular=on", two.clone(), vec![]),
+        (
+            "dir",
+            with_spec(setup("dir"), 5.0, false, 0.8),
+            "specular=on,specular-threshold=0.8",
+            two.clone(),
+            vec![("SCENE_SHININESS", "5")],
+        ),
+        (
+            "rgb",
+            with_spec(setup("rgb"), 20.0, false, 0.5),
+            "specular=on,bands=3",
+            RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]),
+            vec![],
+        ),
+        ("dir", with_spec(setup("dir"), 20.0, true, 0.5), "specular=on", two, vec![("SCENE_LOCAL_VIEWER", "1")]),
+    ];
+    for (which, s, style, ramp, env) in cases {
+        let local = env.iter().any(|(k, _)| *k == "SCENE_LOCAL_VIEWER");
+        for (mode, config) in [("auto", ""), ("split", ",mode=split"), ("vertex", ",mode=vertex")] {
+            if mode == "vertex" && which == "rgb" {
+                continue; // the CPU ramp has one coordinate per ramp: one light's
+            }
+            let mut vars = vec![("SCENE_LIGHTS", which), ("SCENE_DRAW", "immediate"), ("SCENE_SPEC", "1"), old_gl];
+            vars.extend_from_slice(&env);
+            let img = render("lights", N, N, Some(&format!("{style}{config}")), &vars).image;
+            let name = format!(
+                "{which}_{}_gl15_{mode}{}",
+                style.replace([',', '=', ':'], "_"),
+                if local { "_local" } else { "" }
+            );
+            let r = check(&img, &s, &ramp);
+            assert_passes(&name, &img, &r);
+            if !local {
+                assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
+            }
+        }
+    }
+}
+
+/// The faces of the `lights` scene's sphere as GL flat-shades them: each face's vertices and
+/// its provoking vertex (the last of each triangle; a quad strip's quad, its fourth vertex,
+/// spec 2.14.7). Immediate mode and lists draw quad strips between the rings and triangles at
+/// the poles (scene.c's sphere_part); arrays split each quad into (b0, a0, a1) and
+/// (b0, a1, b1) (sphere_arrays). On the unit sphere a vertex's normal is its position.
+fn flat_faces(arrays: bool) -> Vec<(Vec<V3>, V3)> {
+    let r = |i: usize, j: usize| ring_point(i, j, LAT, LON);
+    let mut faces = Vec::new();
+    for i in 0..LAT {
+        for j in 0..LON {
+            let (a0, a1, b0, b1) = (r(i, j), r(i, j + 1), r(i + 1, j), r(i + 1, j + 1));
+            if i == 0 {
+                faces.push((vec![b0, a0, b1], b1));
+            } else if i == LAT - 1 {
+                faces.push((vec![b0, a0, a1], a1));
+            } else if arrays {
+                faces.push((vec![b0, a0, a1], a1));
+                faces.push((vec![b0, a1, b1], b1));
+            } else {
+                faces.push((vec![b0, a0, a1, b1], a1));
+            }
+        }
+    }
+    faces
+}
+
+/// Checks a flat-shaded image of the sphere: every pixel centre at least 0.25 pixels inside a
+/// front-facing face (so neither a rasterisation rule nor the f32 positions can give it to a
+/// neighbour) has the colour of
+/// the face's provoking vertex: its band from t = L.n there and its highlight from GL's
+/// specular term there (skipped where t lies within half a texel of a fine ramp, 2 / 1024, plus
+/// 1e-4 of a band start, or the term within 1e-4 of the threshold: f32 against f64; the
+/// program steps at the threshold exactly).
+fn check_flat(img: &Image, s: &Setup, ramp: &RampModel, arrays: bool) -> Tally {
+    let to_px = |p: V3| ((p[0] + 1.2) / 2.4 * N as f64, (p[1] + 1.2) / 2.4 * N as f64);
+    let th = s.spec.as_ref().map_or(2.0, |sp| sp.threshold);
+    let tol = ramp.tol();
+    let mut r = Tally { bands: vec![0; ramp.weights.len()], ..Default::default() };
+    for (poly, pv) in flat_faces(arrays) {
+        let q: Vec<(f64, f64)> = poly.iter().map(|&p| to_px(p)).collect();
+        let area: f64 = (0..q.len())
+            .map(|k| {
+                let (a, b) = (q[k], q[(k + 1) % q.len()]);
+                a.0 * b.1 - b.0 * a.1
+            })
+            .sum();
+        if area <= 1.0 {
+            continue; // back-facing or edge-on
+        }
+        let t = s.terms(pv, pv);
+        let sp = s.spec_terms(pv, pv);
+        if t.iter().any(|&x| ramp.starts.iter().any(|&b| (x - b).abs() < 2.0 / 1024.0 + 1e-4))
+            || sp.iter().any(|&x| (x - th).abs() < 1e-4)
+        {
+            continue;
+        }
+        let w: Vec<f64> = t.iter().map(|&x| ramp.weight(x)).collect();
+        let want = s.colour(&w, &sp);
+        let lit = sp.first().is_some_and(|&x| x >= th);
+        let xs = q.iter().map(|a| a.0);
+        let ys = q.iter().map(|a| a.1);
+        let x0 = xs.clone().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+        let x1 = (xs.fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(N - 1);
+        let y0 = ys.clone().fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
+        let y1 = (ys.fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(N - 1);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                // Signed distance to every edge (counter-clockwise: inside is on the left).
+                let inside = (0..q.len()).all(|k| {
+                    let (a, b) = (q[k], q[(k + 1) % q.len()]);
+                    let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+                    len == 0.0 || ((b.0 - a.0) * (py - a.1) - (px - a.0) * (b.1 - a.1)) / len >= 0.25
+                });
+                if !inside {
+                    continue;
+                }
+                let got = img.px(x, y);
+                r.considered += 1;
+                r.bands[ramp.band(t[0])] += 1;
+                r.highlight += usize::from(lit);
+                let ok = (0..3).all(|c| (got[c] as f64 - want[c] * 255.0).abs() <= tol + 0.5) && got[3] == 255;
+                r.highlight_matched += usize::from(ok && lit);
+                if ok {
+                    r.matched += 1;
+                } else if r.first.len() < 8 {
+                    r.first.push(format!(
+                        "({x},{y}) provoking {pv:.3?} t={t:.4?} s={sp:.4?} got {got:?} expected {:?}",
+                        want.map(|c| c * 255.0)
+                    ));
+                }
+            }
+        }
+    }
+    r
+}
+
+/// Flat-shaded draws (glShadeModel(GL_FLAT)) decide the highlight once per face, at the
+/// provoking vertex, as GL lights a flat face: every face whose provoking vertex's specular
+/// term reaches the threshold is all highlight, band and highlight from that vertex; in every
+/// mode and draw, one light and two (each its own highlight, the per-light flat variant).
+#[test]
+fn flat_faces_take_one_highlight_decision_each() {
+    let cases = [
+        ("dir", with_spec(setup("dir"), 20.0, false, 0.5), "specular=on", RampModel::new(&[0.5], &[0.0, 1.0])),
+        (
+            "rgb",
+            with_spec(setup("rgb"), 20.0, false, 0.5),
+            "specular=on,bands=3",
+            RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]),
+        ),
+    ];
+    for (which, s, style, ramp) in cases {
+        for (mode, config) in MODES {
+            for draw in DRAWS {
+                let cfg = if config.is_empty() { style.to_string() } else { format!("{style},{config}") };
+                let vars = [("SCENE_LIGHTS", which), ("SCENE_DRAW", draw), ("SCENE_SPEC", "1"), ("SCENE_FLAT", "1")];
+                let img = render("lights", N, N, Some(&cfg), &vars).image;
+                let name = format!("{which}_flat_{}_{mode}_{draw}", style.replace([',', '=', ':'], "_"));
+                let r = check_flat(&img, &s, &ramp, draw == "arrays");
+                assert_passes(&name, &img, &r);
+                assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
+            }
+        }
+    }
+}
+
+/// Two-sided lighting: the inside of the bowl (back faces, -n, the back material's
+/// shininess and specular) gets its own highlight, in every mode, immediate and list, and on
+/// a GL 1.5 driver (split and CPU ramp, each face with its own term). The light comes from
+/// the left, so that the highlight falls where the bowl shows.
+#[test]
+fn specular_highlight_on_back_faces() {
+    let s = with_spec(setup("dirleft"), 20.0, false, 0.5);
+    let ramp = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let mut runs: Vec<(&str, &str, &str)> = Vec::new();
+    for (mode, config) in MODES {
+        for draw in ["immediate", "list"] {
+            runs.push((mode, config, draw));
+        }
+    }
+    runs.extend([
+        ("auto gl15", "", "immediate"),
+        ("split gl15", "mode=split", "immediate"),
+        ("vertex gl15", "mode=vertex", "immediate"),
+    ]);
+    for (mode, config, draw) in runs {
+        let cfg = if config.is_empty() { "specular=on".to_string() } else { format!("specular=on,{config}") };
+        let mut env =
+            vec![("SCENE_LIGHTS", "dirleft"), ("SCENE_DRAW", draw), ("SCENE_SPEC", "1"), ("SCENE_TWO_SIDED", "1")];
+        if mode.ends_with("gl15") {
+            env.push(("MESA_GL_VERSION_OVERRIDE", "1.5"));
+        }
+        let img = render("lights", N, N, Some(&cfg), &env).image;
+        let name = format!("spec_two_sided_{}_{draw}", mode.replace(' ', "_"));
+        let r = check_form(&img, &s, &ramp, Form::TwoSided);
+        assert_passes(&name, &img, &r);
+        assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
+    }
 }
 
 /// GL_LIGHT_MODEL_LOCAL_VIEWER: the eye direction from each point. The scene's eye (the

@@ -692,7 +692,9 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
             c.draw.program_end_bands();
         }
         // Where the lists' creases are drawn from: the state they were called with.
-        let called = (bound && c.draw.creases_on()).then(|| crate::draw::crease::CalledWith::of(&c.state));
+        let open = bound && c.draw.list_open_outline(&c.state);
+        let called = (bound && (c.draw.creases_on() || open))
+            .then(|| crate::draw::crease::CalledWith::of(&c.state).with_open(open));
         if replay && !c.state.compiling_only() {
             match after {
                 Some(after) => c.state = after,
@@ -1121,8 +1123,9 @@ export!(
 );
 
 /// Shades an array draw: the toon program around the real call. `before` runs only when the
-/// program is about to be bound.
-fn array_draw(before: impl FnOnce(), real: impl Fn()) {
+/// program is about to be bound. `vertices` gives the draw's mode and vertex indices in draw
+/// order, asked for only when its creases are drawn (`crease=`).
+fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> Option<(u32, Vec<u32>)>) {
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
             compile_switch(c);
@@ -1132,11 +1135,52 @@ fn array_draw(before: impl FnOnce(), real: impl Fn()) {
     }) == Some(true);
     real();
     if bound {
+        let (crease, open) =
+            with_current(|c| (c.draw.array_crease(), c.draw.array_open_outline(&c.state))).unwrap_or_default();
         // The ink pass, if the plan has one: the same draw again under the ink state.
         if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
             real();
         }
+        // Its creases and (two-sided) its open outline, from the vertices the draw read.
+        if crease.is_some() || open.is_some() {
+            let tris = vertices().and_then(|(mode, idx)| {
+                let v = crate::draw::crease::array_positions(&idx)?;
+                Some(celgl::ink::triangles_of(mode, &v))
+            });
+            if let Some(tris) = tris {
+                if let Some(c) = crease {
+                    c.draw_triangles(&tris);
+                }
+                if let Some(o) = open {
+                    with_current(|c| o.draw_open_outline(&c.state, &tris));
+                }
+            }
+        }
     }
+}
+
+/// The indices of an element draw (client memory or the bound element buffer), for its
+/// creases; None where they cannot be read without a GL error.
+fn element_indices(count: i32, ty: u32, indices: *const c_void) -> Option<Vec<u32>> {
+    let size = match ty {
+        gl::UNSIGNED_BYTE => 1,
+        gl::UNSIGNED_SHORT => 2,
+        gl::UNSIGNED_INT => 4,
+        _ => return None,
+    };
+    if count <= 0 || count as usize >= crate::draw::ink::MAX_KEPT {
+        return None;
+    }
+    let src = IndexSource::of(count as usize * size, indices)?;
+    let mut out = Vec::with_capacity(count as usize);
+    src.each_piece(size, |b| each_index(b, size, |i| out.push(i)));
+    Some(out)
+}
+
+/// The indices first..first + count of a glDrawArrays, for its creases.
+fn range_indices(first: i32, count: i32) -> Option<Vec<u32>> {
+    (first >= 0 && count > 0 && (count as usize) < crate::draw::ink::MAX_KEPT)
+        .then(|| (first as u32..).take(count as usize).collect())
 }
 
 /// A glDrawRangeElements whose indices fall outside its [start, end]: they are clamped into
@@ -1266,14 +1310,18 @@ fn draw_clamped(mode: u32, start: u32, end: u32, indices: &[u32]) {
 export!(
     keeps_program;
     fn glDrawArrays(mode: u32, first: i32, count: i32) {
-        array_draw(|| (), || call!(glDrawArrays(mode, first, count)));
+        array_draw(|| (), || call!(glDrawArrays(mode, first, count)), || Some((mode, range_indices(first, count)?)));
     }
 );
 
 export!(
     keeps_program;
     fn glDrawElements(mode: u32, count: i32, ty: u32, indices: *const c_void) {
-        array_draw(|| (), || call!(glDrawElements(mode, count, ty, indices)));
+        array_draw(
+            || (),
+            || call!(glDrawElements(mode, count, ty, indices)),
+            || Some((mode, element_indices(count, ty, indices)?)),
+        );
     }
 );
 
@@ -1292,6 +1340,13 @@ export!(
                 }
                 None => call!(glDrawRangeElements(mode, start, end, count, ty, indices)),
             },
+            || {
+                let ix = match clamped.borrow().as_ref() {
+                    Some(ix) => ix.clone(),
+                    None => element_indices(count, ty, indices)?,
+                };
+                Some((mode, ix))
+            },
         );
     }
 );
@@ -1299,14 +1354,14 @@ export!(
 export!(
     keeps_program;
     fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
-        array_draw(|| (), || call!(glMultiDrawArrays(mode, first, count, drawcount)));
+        array_draw(|| (), || call!(glMultiDrawArrays(mode, first, count, drawcount)), || None);
     }
 );
 
 export!(
     keeps_program;
     fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
-        array_draw(|| (), || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)));
+        array_draw(|| (), || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)), || None);
     }
 );
 

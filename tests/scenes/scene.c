@@ -1634,6 +1634,8 @@ static unsigned char *g_buf_b;
  *         ambient (0.4,0.4,0.4,1), diffuse (0.8,0.8,0.8,1);
  *   dir   LIGHT0 directional from (1,0.5,0.5,0), ambient (0.1,0.1,0.1,1), diffuse
  *         (0.5,0.4,0.3,1) (one light: the seed's two colours, tests/tones.rs);
+ *   dirleft as dir, from (-1,0.5,0.5,0) (its highlight on the two-sided bowl's inside lies
+ *         where the bowl shows, x > 0);
  *   atten LIGHT0 at (1,1,1.5,1), attenuation (0.5, 0.4, 0.3), ambient (0.6,0.3,0.3,1),
  *         diffuse (0.9,0.9,0.6,1); LIGHT1 directional from -x (-1,0,0,0), ambient 0, diffuse
  *         (0,0.5,0,1).
@@ -1683,8 +1685,8 @@ static void scene_lights(void)
         v4(GL_AMBIENT, GL_LIGHT0, 0.4f, 0.4f, 0.4f, 1.0f);
         v4(GL_DIFFUSE, GL_LIGHT0, 0.8f, 0.8f, 0.8f, 1.0f);
         glEnable(GL_LIGHT0);
-    } else if (!strcmp(which, "dir")) {
-        v4(GL_POSITION, GL_LIGHT0, 1, 0.5f, 0.5f, 0);
+    } else if (!strcmp(which, "dir") || !strcmp(which, "dirleft")) {
+        v4(GL_POSITION, GL_LIGHT0, strcmp(which, "dir") ? -1 : 1, 0.5f, 0.5f, 0);
         v4(GL_AMBIENT, GL_LIGHT0, 0.1f, 0.1f, 0.1f, 1.0f);
         v4(GL_DIFFUSE, GL_LIGHT0, 0.5f, 0.4f, 0.3f, 1.0f);
         glEnable(GL_LIGHT0);
@@ -2285,7 +2287,12 @@ static void scene_ink_sphere(void)
  * flat normals, under glRotatef(30, 1, 0, 0) then glRotatef(40, 0, 1, 0), lit along z, drawn
  * as SCENE_DRAW says: "immediate" (one GL_QUADS primitive) or "list" (the same compiled into
  * a list with GL_COMPILE, the rotation inside it within glPushMatrix/glPopMatrix, then
- * called). Creases: its 12 edges, the visible ones where a face adjacent to them faces +z.
+ * called), or from arrays of its 24 face vertices (positions and normals): "arrays"
+ * (glDrawArrays(GL_QUADS), client memory, positions as doubles), "elements"
+ * (glDrawElements(GL_TRIANGLES), 36 unsigned short indices in client memory), "vbo"
+ * (positions and normals in one buffer object, interleaved, 36 unsigned int indices in an
+ * element buffer, glDrawRangeElements). Creases: its 12 edges, the visible ones where a face
+ * adjacent to them faces +z.
  */
 static void scene_crease_cube(void)
 {
@@ -2298,6 +2305,56 @@ static void scene_crease_cube(void)
     int list = draw && !strcmp(draw, "list");
     common_setup();
     standard_lighting(0, 0, 1, 0);
+    if (draw && (!strcmp(draw, "arrays") || !strcmp(draw, "elements") || !strcmp(draw, "vbo"))) {
+        double pos[24][3];
+        float pn[24][6]; /* interleaved position, normal */
+        float nrm[24][3];
+        unsigned short idx16[36];
+        unsigned idx32[36];
+        for (int i = 0; i < 6; i++) {
+            for (int k = 0; k < 4; k++) {
+                for (int c = 0; c < 3; c++) {
+                    pos[i * 4 + k][c] = v[f[i][k]][c];
+                    pn[i * 4 + k][c] = v[f[i][k]][c];
+                    pn[i * 4 + k][3 + c] = n[i][c];
+                    nrm[i * 4 + k][c] = n[i][c];
+                }
+            }
+            static const int q[6] = {0, 1, 2, 0, 2, 3};
+            for (int k = 0; k < 6; k++) idx16[i * 6 + k] = (unsigned short)(idx32[i * 6 + k] = i * 4 + q[k]);
+        }
+        glPushMatrix();
+        glRotatef(30.0f, 1, 0, 0);
+        glRotatef(40.0f, 0, 1, 0);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        GLuint bufs[2] = {0, 0};
+        if (!strcmp(draw, "vbo")) {
+            glGenBuffers(2, bufs);
+            glBindBuffer(GL_ARRAY_BUFFER, bufs[0]);
+            glBufferData(GL_ARRAY_BUFFER, sizeof pn, pn, GL_STATIC_DRAW);
+            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, bufs[1]);
+            glBufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof idx32, idx32, GL_STATIC_DRAW);
+            glVertexPointer(3, GL_FLOAT, 6 * sizeof(float), (const void *)0);
+            glNormalPointer(GL_FLOAT, 6 * sizeof(float), (const void *)(3 * sizeof(float)));
+            glBindBuffer(GL_ARRAY_BUFFER, 0);
+            glDrawRangeElements(GL_TRIANGLES, 0, 23, 36, GL_UNSIGNED_INT, (const void *)0);
+            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+            glDeleteBuffers(2, bufs);
+        } else {
+            glVertexPointer(3, GL_DOUBLE, 0, pos);
+            glNormalPointer(GL_FLOAT, 0, nrm);
+            if (!strcmp(draw, "arrays"))
+                glDrawArrays(GL_QUADS, 0, 24);
+            else
+                glDrawElements(GL_TRIANGLES, 36, GL_UNSIGNED_SHORT, idx16);
+        }
+        glDisableClientState(GL_VERTEX_ARRAY);
+        glDisableClientState(GL_NORMAL_ARRAY);
+        glPopMatrix();
+        glFinish();
+        return;
+    }
     GLuint l = 0;
     if (list) {
         l = glGenLists(1);
@@ -2318,6 +2375,72 @@ static void scene_crease_cube(void)
         glCallList(l);
         glDeleteLists(l, 1);
     }
+    glFinish();
+}
+
+/*
+ * open_bowl: the far half (z <= 0) of the unit sphere, an open surface, from arrays
+ * (glDrawElements(GL_TRIANGLES), client memory), under two-sided lighting lit from +z, the
+ * back material blue-grey (ambient (0.1,0.1,0.2), diffuse (0.3,0.4,0.6)). SCENE_ROT=90: turned
+ * 90 degrees about x first, so it shows its outside from the side: its upper half (y >= 0),
+ * the rim edge-on along y = 0. Outline: unturned, the rim (the unit circle); turned, the fold
+ * where it turns from the viewer (the upper half of the unit circle, the equator ring) and the
+ * rim (the diameter y = 0). SCENE_DRAW=list: the same triangles as one glBegin(GL_TRIANGLES)
+ * compiled into a list (GL_COMPILE), then called.
+ */
+static void scene_open_bowl(void)
+{
+    const char *rot = getenv("SCENE_ROT");
+    const char *draw = getenv("SCENE_DRAW");
+    int list = draw && !strcmp(draw, "list");
+    common_setup();
+    standard_lighting(0, 0, 1, 0);
+    mat4(GL_BACK, GL_AMBIENT, 0.1f, 0.1f, 0.2f, 1.0f);
+    mat4(GL_BACK, GL_DIFFUSE, 0.3f, 0.4f, 0.6f, 1.0f);
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
+    int cols = LON / 2 + 1, nv = (LAT + 1) * cols;
+    float *pos = malloc(sizeof(float) * 3 * nv);
+    unsigned *idx = malloc(sizeof(unsigned) * 6 * LAT * (LON / 2));
+    for (int i = 0; i <= LAT; i++)
+        for (int j = 0; j < cols; j++) {
+            double p[3];
+            ring_point(i, LON / 2 + j, p);
+            for (int k = 0; k < 3; k++) pos[(i * cols + j) * 3 + k] = (float)p[k];
+        }
+    int t = 0;
+    for (int i = 0; i < LAT; i++)
+        for (int j = 0; j < LON / 2; j++) {
+            unsigned a0 = i * cols + j, a1 = i * cols + j + 1, b0 = (i + 1) * cols + j, b1 = (i + 1) * cols + j + 1;
+            if (i != 0) { idx[t++] = b0; idx[t++] = a0; idx[t++] = a1; }
+            if (i != LAT - 1) { idx[t++] = b0; idx[t++] = a1; idx[t++] = b1; }
+        }
+    glPushMatrix();
+    if (rot) glRotatef((float)atof(rot), 1, 0, 0);
+    if (list) {
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE);
+        glBegin(GL_TRIANGLES);
+        for (int k = 0; k < t; k++) {
+            glNormal3fv(&pos[idx[k] * 3]);
+            glVertex3fv(&pos[idx[k] * 3]);
+        }
+        glEnd();
+        glEndList();
+        glCallList(l);
+        glDeleteLists(l, 1);
+    } else {
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, pos);
+        glNormalPointer(GL_FLOAT, 0, pos);
+        glDrawElements(GL_TRIANGLES, t, GL_UNSIGNED_INT, idx);
+        glDisableClientState(GL_VERTEX_ARRAY);
+        glDisableClientState(GL_NORMAL_ARRAY);
+    }
+    glPopMatrix();
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_FALSE);
+    free(pos);
+    free(idx);
     glFinish();
 }
 
@@ -2394,6 +2517,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "list_light_kind")) scene_list_light_kind();
     else if (!strcmp(name, "ink_sphere")) scene_ink_sphere();
     else if (!strcmp(name, "crease_cube")) scene_crease_cube();
+    else if (!strcmp(name, "open_bowl")) scene_open_bowl();
     else if (!strcmp(name, "arrays_sphere")) scene_arrays_sphere();
     else if (!strcmp(name, "elements_sphere")) scene_elements_sphere();
     else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();

@@ -1,4 +1,4 @@
-//! Creases (`crease=DEG`): the edges of lit immediate-mode and display-list geometry whose two
+//! Creases (`crease=DEG`): the edges of lit immediate-mode, display-list and array geometry whose two
 //! faces turn by more than DEG degrees (`celgl::ink::creases`), inked as lines `outline`
 //! pixels wide with the crease program, under the depth test.
 //!
@@ -10,6 +10,15 @@
 //! (`crate::lists::Lists::creases`), dropped when the list is compiled again or deleted, and
 //! drawn after the list's bands under the modelview matrix each run had (the list's own matrix
 //! calls walked from the matrix it is called with). Array draws inside lists are not seen.
+//! Array draws (glDrawArrays, glDrawElements, glDrawRangeElements; not glMultiDraw*): from the
+//! vertices the draw read, after its bands: the indices (client memory or the element buffer)
+//! and the positions from the program's vertex array (client memory or its buffer object,
+//! [`array_positions`]), once per draw, only when creases are on.
+//!
+//! Open surfaces (two-sided lighting, `outline-method=lines|hull`): in place of the back faces
+//! (which show there), the border and folds (`celgl::ink::open_outline`) of array draws, from
+//! the same vertices, and of display lists, from each run's triangles kept while the list
+//! compiled (outlines on), found at each call under the run's modelview and the projection.
 //!
 //! A line lies on its edge, where the faces' depth equals its own: the crease program moves
 //! each vertex towards the eye by twice the line's width in pixel footprints, so the line wins
@@ -26,8 +35,10 @@ use glam::{Mat4, Vec3};
 /// The crease program built for a colour: its name and lift uniform (None: it failed).
 pub type Built = ([u8; 3], Option<(u32, i32)>);
 
-/// Crease segments of one run of primitives: the index of its first draw op in the list.
-pub type ListCreases = Vec<(usize, Vec<[Vec3; 2]>)>;
+/// One run of a list's primitives: the index of its first draw op in the list, its crease
+/// segments, and (where outlines come from the geometry) its triangles, whose open outline is
+/// found when the list is called with two-sided lighting (`celgl::ink::open_outline`).
+pub type ListCreases = Vec<(usize, Vec<[Vec3; 2]>, Vec<[Vec3; 3]>)>;
 
 /// The crease program: vertices lifted towards the eye by `u_lift` / |P11| clip w eye units
 /// (`u_lift` = 4 N / H: 2 N pixel footprints of 2 w / (|P11| H)), along the view ray under a
@@ -118,6 +129,10 @@ pub struct CreaseRec {
     /// The triangles of the run so far, and the op index of its first draw.
     run: Vec<[Vec3; 3]>,
     run_at: usize,
+    /// Creases are on (else only the triangles are kept).
+    creases: bool,
+    /// The runs' triangles are kept (outline-method lines or hull).
+    keep_triangles: bool,
     out: ListCreases,
 }
 
@@ -128,9 +143,10 @@ const MAX_LIST_VERTICES: usize = 1 << 20;
 impl CreaseRec {
     fn close_run(&mut self, degrees: f32) {
         if !self.run.is_empty() {
-            let segs = celgl::ink::creases(&self.run, degrees);
-            if !segs.is_empty() {
-                self.out.push((self.run_at, segs));
+            let segs = if self.creases { celgl::ink::creases(&self.run, degrees) } else { Vec::new() };
+            let tris = if self.keep_triangles { std::mem::take(&mut self.run) } else { Vec::new() };
+            if !segs.is_empty() || !tris.is_empty() {
+                self.out.push((self.run_at, segs, tris));
             }
             self.run.clear();
         }
@@ -155,6 +171,12 @@ impl Draw {
     /// The crease program (built on first use) for `crease=DEG`; None where off or it cannot be.
     pub(super) fn crease(&mut self) -> Option<Crease> {
         let degrees = self.crease_deg?;
+        self.edge_lines(degrees)
+    }
+
+    /// The crease program's lines (built on first use), `outline` pixels wide in the outline
+    /// colour, for creases of `degrees` or (0) any edges; None without outlines or GLSL.
+    fn edge_lines(&mut self, degrees: f32) -> Option<Crease> {
         let (width, rgb, _) = self.outline;
         if width == 0 {
             return None;
@@ -187,9 +209,16 @@ impl Draw {
         p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32 })
     }
 
-    /// glNewList: the list's primitives are recorded for its creases when creases are on.
+    /// glNewList: the list's primitives are recorded for its creases when creases are on, and
+    /// for its open outline when outlines come from the geometry (`lines`, `hull`).
     pub fn crease_list_begin(&mut self) {
-        self.crease_rec = (self.crease_deg.is_some() && self.outline.0 > 0).then(CreaseRec::default);
+        let keep_triangles = self.outline.2 != celgl::settings::OutlineMethod::Screen;
+        let creases = self.crease_deg.is_some();
+        self.crease_rec = (self.outline.0 > 0 && (creases || keep_triangles)).then(|| CreaseRec {
+            creases,
+            keep_triangles,
+            ..CreaseRec::default()
+        });
     }
 
     /// glBegin while a list compiles; `at`: the index of its draw op in the list.
@@ -266,10 +295,10 @@ impl Draw {
         names: impl IntoIterator<Item = u32>,
         of: &impl Fn(u32) -> (Option<&'a [StateOp]>, Option<&'a ListCreases>),
     ) {
-        if !st.drawable || self.crease_deg.is_none() {
+        if !st.drawable || (self.crease_deg.is_none() && !st.open) {
             return;
         }
-        let mut runs: Vec<(Mat4, &'a [[Vec3; 2]])> = Vec::new();
+        let mut runs: Vec<WalkedRun<'a>> = Vec::new();
         let mut w = Walk { mode: st.mode, stack: vec![st.modelview] };
         for l in names {
             w.list(l, 0, of, &mut runs);
@@ -277,7 +306,7 @@ impl Draw {
         if runs.is_empty() {
             return;
         }
-        let Some(c) = self.crease() else { return };
+        let Some(c) = self.edge_lines(self.crease_deg.unwrap_or(0.0)) else { return };
         self.release_kept();
         let _s = CreaseState::new(c);
         let mut st = st;
@@ -288,9 +317,14 @@ impl Draw {
             call!(glMatrixMode(e::MODELVIEW));
         }
         call!(glPushMatrix());
-        for (m, segs) in runs {
+        for (m, segs, tris) in runs {
             call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
-            lines(segs);
+            if self.crease_deg.is_some() {
+                lines(segs);
+            }
+            if st.open {
+                lines(&celgl::ink::open_outline(tris, st.projection * m));
+            }
         }
         call!(glPopMatrix());
         if st.mode_after != e::MODELVIEW {
@@ -313,6 +347,10 @@ pub struct CalledWith {
     mode_after: u32,
     /// Under the depth test, filled, with a free place on the modelview stack.
     drawable: bool,
+    /// The projection (open outlines are found through it).
+    projection: Mat4,
+    /// The lists' open outlines are drawn ([`CalledWith::with_open`]).
+    open: bool,
 }
 
 impl CalledWith {
@@ -326,9 +364,19 @@ impl CalledWith {
             drawable: st.depth_test
                 && st.polygon_mode == [e::FILL; 2]
                 && st.modelview.depth() < e::MAX_MODELVIEW_STACK_DEPTH,
+            projection: st.projection.top(),
+            open: false,
         }
     }
+
+    /// With the lists' open outlines drawn too.
+    pub fn with_open(self, open: bool) -> CalledWith {
+        CalledWith { open, ..self }
+    }
 }
+
+/// A run of a list met on the walk: the modelview it draws under, its creases, its triangles.
+type WalkedRun<'a> = (Mat4, &'a [[Vec3; 2]], &'a [[Vec3; 3]]);
 
 /// The modelview matrix through a list's ops.
 struct Walk {
@@ -348,7 +396,7 @@ impl Walk {
         l: u32,
         nesting: usize,
         of: &impl Fn(u32) -> (Option<&'a [StateOp]>, Option<&'a ListCreases>),
-        out: &mut Vec<(Mat4, &'a [[Vec3; 2]])>,
+        out: &mut Vec<WalkedRun<'a>>,
     ) {
         let (Some(ops), creases) = of(l) else { return };
         if nesting >= 8 {
@@ -369,11 +417,11 @@ impl Walk {
                 StateOp::CallList(n) => self.list(n, nesting + 1, of, out),
                 StateOp::Draw => {
                     if let Some(it) = next.as_mut() {
-                        while it.peek().is_some_and(|(at, _)| *at < i) {
+                        while it.peek().is_some_and(|(at, ..)| *at < i) {
                             it.next();
                         }
-                        if let Some((_, segs)) = it.next_if(|(at, _)| *at == i) {
-                            out.push((top, segs));
+                        if let Some((_, segs, tris)) = it.next_if(|(at, ..)| *at == i) {
+                            out.push((top, segs, tris));
                         }
                     }
                 }
@@ -381,4 +429,142 @@ impl Walk {
             }
         }
     }
+}
+
+impl Draw {
+    /// After an array draw the program was bound for: its crease ink, where the plan has an ink
+    /// pass and creases are on (call before `program_end`, which takes the ink pass).
+    pub fn array_crease(&mut self) -> Option<Crease> {
+        if !self.ink_after {
+            return None;
+        }
+        self.crease()
+    }
+
+    /// Whether lists the program was bound for are outlined as open surfaces: two-sided
+    /// lighting, the plan's ink pass, outlines from the geometry. Call before `ink_again`.
+    pub fn list_open_outline(&self, st: &GlState) -> bool {
+        self.ink_after && st.lighting.model.two_side && self.outline.2 != celgl::settings::OutlineMethod::Screen
+    }
+
+    /// After a two-sided array draw the program was bound for, where the plan has an ink pass
+    /// and silhouettes come from the geometry (`lines`, `hull`): the lines its open surface's
+    /// outline is drawn with (`celgl::ink::open_outline`), in place of the back faces (which
+    /// show there). Call before `program_end`.
+    pub fn array_open_outline(&mut self, st: &GlState) -> Option<Crease> {
+        let screen = self.outline.2 == celgl::settings::OutlineMethod::Screen;
+        if !self.ink_after || !st.lighting.model.two_side || screen {
+            return None;
+        }
+        self.edge_lines(0.0)
+    }
+}
+
+impl Crease {
+    /// The outline of the open surface `tris` (object space) under the current matrices `st`
+    /// follows, drawn.
+    pub fn draw_open_outline(self, st: &GlState, tris: &[[Vec3; 3]]) {
+        let mvp = st.projection.top() * st.modelview.top();
+        self.draw(&celgl::ink::open_outline(tris, mvp));
+    }
+}
+
+/// At most this many bytes of a vertex array are read for an array draw's creases (a larger
+/// span gets none).
+const MAX_ARRAY_BYTES: usize = 64 << 20;
+
+/// The positions of an array draw's vertices (`indices`, in draw order), read from the
+/// program's vertex array as the driver reads it: client memory, or the range of its buffer
+/// object (glGetBufferSubData, the program's GL_ARRAY_BUFFER binding put back). None where
+/// the array is off, of a type GL does not take for positions, mapped, or past its buffer, or
+/// the draw has more than `ink::MAX_KEPT` vertices.
+pub fn array_positions(indices: &[u32]) -> Option<Vec<[f32; 4]>> {
+    if indices.is_empty() || indices.len() >= super::ink::MAX_KEPT {
+        return None;
+    }
+    let mut on = 0u8;
+    call!(glGetBooleanv(e::VERTEX_ARRAY, &mut on));
+    if on == 0 {
+        return None;
+    }
+    let (mut size, mut ty, mut stride, mut buffer) = (4, 0, 0, 0);
+    let mut ptr: *mut std::ffi::c_void = std::ptr::null_mut();
+    call!(glGetIntegerv(e::VERTEX_ARRAY_SIZE, &mut size));
+    call!(glGetIntegerv(e::VERTEX_ARRAY_TYPE, &mut ty));
+    call!(glGetIntegerv(e::VERTEX_ARRAY_STRIDE, &mut stride));
+    call!(glGetIntegerv(e::VERTEX_ARRAY_BUFFER_BINDING, &mut buffer));
+    call!(glGetPointerv(e::VERTEX_ARRAY_POINTER, &mut ptr));
+    let elem = match ty as u32 {
+        e::SHORT => 2,
+        e::INT | e::FLOAT => 4,
+        e::DOUBLE => 8,
+        _ => return None,
+    };
+    let size = size.clamp(2, 4) as usize;
+    let step = if stride > 0 { stride as usize } else { size * elem };
+    let (lo, hi) = indices.iter().fold((u32::MAX, 0), |(lo, hi), &i| (lo.min(i), hi.max(i)));
+    let start = (lo as usize).checked_mul(step)?;
+    let len = ((hi - lo) as usize).checked_mul(step)?.checked_add(size * elem)?;
+    if len > MAX_ARRAY_BYTES {
+        return None;
+    }
+    let owned;
+    let bytes: &[u8] = if buffer == 0 {
+        if ptr.is_null() {
+            return None;
+        }
+        // SAFETY: the GL contract for the draw the driver has just made from this array: every
+        // index's vertex, `size` components of the array's type at pointer + index * stride,
+        // lies in the program's memory, so the span from the lowest index's to the end of the
+        // highest's does (the driver read it).
+        unsafe { std::slice::from_raw_parts((ptr as *const u8).add(start), len) }
+    } else {
+        owned = buffer_bytes(buffer as u32, (ptr as usize).checked_add(start)?, len)?;
+        &owned
+    };
+    let comp = |v: &[u8], k: usize| -> f32 {
+        let b = &v[k * elem..(k + 1) * elem];
+        match elem {
+            2 => i16::from_ne_bytes([b[0], b[1]]) as f32,
+            8 => f64::from_ne_bytes(b.try_into().expect("8 bytes")) as f32,
+            _ if ty as u32 == e::INT => i32::from_ne_bytes(b.try_into().expect("4 bytes")) as f32,
+            _ => f32::from_ne_bytes(b.try_into().expect("4 bytes")),
+        }
+    };
+    let mut out = Vec::with_capacity(indices.len());
+    for &i in indices {
+        let at = (i - lo) as usize * step;
+        let v = &bytes[at..at + size * elem];
+        let mut p = [0.0, 0.0, 0.0, 1.0];
+        for (k, c) in p.iter_mut().enumerate().take(size) {
+            *c = comp(v, k);
+        }
+        out.push(p);
+    }
+    Some(out)
+}
+
+/// `len` bytes at `offset` of buffer object `name`, read with GL_ARRAY_BUFFER bound to it for
+/// the read (the program's binding put back); None where it is mapped or too small.
+fn buffer_bytes(name: u32, offset: usize, len: usize) -> Option<Vec<u8>> {
+    let real = crate::real::gl();
+    let (param, read) = (real.glGetBufferParameteriv?, real.glGetBufferSubData?);
+    let mut bound = 0;
+    call!(glGetIntegerv(e::ARRAY_BUFFER_BINDING, &mut bound));
+    call!(glBindBuffer(e::ARRAY_BUFFER, name));
+    let (mut have, mut mapped) = (0, 0);
+    // SAFETY: queries of the bound array buffer, each writing one integer.
+    unsafe {
+        param(e::ARRAY_BUFFER, e::BUFFER_SIZE, &mut have);
+        param(e::ARRAY_BUFFER, e::BUFFER_MAPPED, &mut mapped);
+    }
+    let fits = mapped == 0 && offset.checked_add(len).is_some_and(|end| end <= have.max(0) as usize);
+    let out = fits.then(|| {
+        let mut v = vec![0u8; len];
+        // SAFETY: a range inside the bound, unmapped buffer, into `v` of that length.
+        unsafe { read(e::ARRAY_BUFFER, offset as isize, len as isize, v.as_mut_ptr().cast()) };
+        v
+    });
+    call!(glBindBuffer(e::ARRAY_BUFFER, bound as u32));
+    out
 }

@@ -503,7 +503,9 @@ impl Draw {
         }
         let ink = self.ink(true)?;
         self.stats.inked += 1;
-        ink.silhouette.then(|| ink.state(st)) // creases of lists: `crease::list_creases`
+        // Creases of lists: `crease::list_creases`; two-sided array draws: their open outline
+        // (`crease::Draw::array_open_outline`), not their back faces, which show.
+        (ink.silhouette && !st.lighting.model.two_side).then(|| ink.state(st))
     }
 
     /// Whether outlines are on (`outline` above 0).
@@ -585,9 +587,9 @@ impl Draw {
                     false
                 }
             },
-            Path::CpuRamp { colors, two_side } => {
+            Path::CpuRamp { colors, two_side, specular } => {
                 let unit = p.ramp_unit.expect("the CPU ramp has a unit");
-                let setup = cpu::Setup { unit, colors, two_side };
+                let setup = cpu::Setup { unit, colors, two_side, specular };
                 match self.cpu.begin(gpu, &self.ramp, st, mode, setup) {
                     Some(prim) => {
                         self.active = Some(Active::Cpu(prim));
@@ -1008,6 +1010,19 @@ impl VertexTerms {
     fn per_light(&mut self, normal: Vec3, v: [f32; 4], out: &mut [celgl::toon::LightTerm]) {
         let eye_pos = self.eye(normal, v);
         self.lights.per_light(self.last_eye, eye_pos, out)
+    }
+
+    /// The eye-space normal and the eye-space position, computed whatever the lights (the
+    /// specular term under a local viewer needs the position). Off the hot path.
+    fn eye_always(&mut self, normal: Vec3, v: [f32; 4]) -> (Option<Vec3>, Vec3) {
+        let n = normal.to_array();
+        if n != self.last_normal {
+            self.last_normal = n;
+            self.last_eye = self.nx.eye_normal(normal);
+        }
+        let q = self.mv * Vec4::from_array(v);
+        let w = if q.w != 0.0 && q.w.is_finite() { q.w } else { 1.0 };
+        (self.last_eye, q.truncate() / w)
     }
 
     /// Updates the eye-space normal for this normal and returns the eye-space position (only
