@@ -179,7 +179,10 @@ impl SetupKey {
             && self.rescale == st.transform.rescale_normal
             && self.mv == st.modelview.top()
             && self.model == st.lighting.model
-            && self.lights == st.lighting.lights
+            && self.lights.iter().zip(&st.lighting.lights).all(|(a, b)| {
+                // A disabled light counts for nothing in the set-up: only that it is off.
+                a.enabled == b.enabled && (!a.enabled || a == b)
+            })
     }
 }
 
