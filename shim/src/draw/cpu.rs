@@ -216,6 +216,22 @@ impl CpuPath {
     /// forwards the program's glVertex (its ramp coordinate has been given).
     #[inline]
     pub fn vertex(&mut self, p: &mut Prim, ramp: &Ramp, st: &GlState, v: [f32; 4]) -> bool {
+        if p.spec.is_some() {
+            return self.vertex_spec(p, ramp, st, v);
+        }
+        self.vertex_with::<false>(p, ramp, st, v)
+    }
+
+    /// [`CpuPath::vertex`] with specular highlights. Out of line, so the path without them
+    /// keeps its instructions.
+    #[inline(never)]
+    fn vertex_spec(&mut self, p: &mut Prim, ramp: &Ramp, st: &GlState, v: [f32; 4]) -> bool {
+        self.vertex_with::<true>(p, ramp, st, v)
+    }
+
+    /// [`CpuPath::vertex`], with the specular ramp's coordinate where `SPEC`.
+    #[inline(always)]
+    fn vertex_with<const SPEC: bool>(&mut self, p: &mut Prim, ramp: &Ramp, st: &GlState, v: [f32; 4]) -> bool {
         let (tf, tb) = p.eval.terms(st.normal, v);
         let weights = p.colors_kind == CpuColors::Weights;
         if weights && p.color_epoch != st.color_epoch {
@@ -229,9 +245,9 @@ impl CpuPath {
                 emit_weight_colors(p.colors[0]);
             }
         }
-        let h = match &p.spec {
-            Some(sp) => specular_coords(&mut p.eval, sp, st, v, p.two_side),
-            None => [0.0; 2],
+        let h = match (SPEC, &p.spec) {
+            (true, Some(sp)) => specular_coords(&mut p.eval, sp, st, v, p.two_side),
+            _ => [0.0; 2],
         };
         if p.two_side {
             self.record.push(Recorded { v, s: [ramp.coord(tf), ramp.coord(tb)], h, colors: p.colors });
@@ -252,7 +268,7 @@ impl CpuPath {
         // SAFETY: the real glMultiTexCoord1f, resolved non-null at glBegin, inside the
         // primitive the program began; the unit exists (below GL_MAX_TEXTURE_UNITS).
         unsafe { (p.mtc)(e::TEXTURE0 + p.unit, ramp.coord(tf)) };
-        if let Some(sp) = &p.spec {
+        if let (true, Some(sp)) = (SPEC, &p.spec) {
             // SAFETY: as above; the plan gave the specular unit as the last one.
             unsafe { (p.mtc)(e::TEXTURE0 + sp.unit, h[0]) };
         }
