@@ -425,7 +425,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("thresholds", "where each band starts, increasing numbers -1..1 separated by ':', one fewer than the bands (default: the style's)"),
     ("highlight", "off (default) or K, 0..4: a diffuse highlight band C_s + K (C_i - C_s) at the lit end"),
     ("highlight-threshold", "L.n where the highlight band starts, -1..1 (default 0.9)"),
-    ("specular", "off (default) or on: hard-edged view-dependent specular highlights from the material's specular and shininess (toon program)"),
+    ("specular", "off (default) or on: hard-edged view-dependent specular highlights from the material's specular and shininess (every path; flat draws: one per face)"),
     ("specular-threshold", "(N.H)^shininess where the specular highlight starts, 0..1 (default 0.5)"),
     ("ramp-image", "a PNG file whose first row (at most 256 texels) is the ramp: each texel's grey level the weight from shadow (black) to lit (white), over L.n from 0 to 1 (default none)"),
     ("shadow", "off (default) or darker:F, F in (0, 1]: the shadow colour at least F times the lit colour (black ambient gives F times lit), a lit colour saturated to white taken from the shadow's hue"),
@@ -446,7 +446,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("outline-method", "lines (default: back faces as wide lines), hull (lists and arrays pushed out along normals) or screen (edges of the depth buffer at swap time)"),
     ("outline-finish", "off (default) or on: outline-method=screen also draws at glFinish (OSMesa programs, which have no swap)"),
     ("outline-color-edges", "off (default) or on: outline-method=screen also inks where the lit colour changes (band edges, creases between differently lit faces), on the darker side"),
-    ("crease", "off (default) or DEG, 1..179: ink edges whose faces turn by more than DEG degrees (immediate mode and display lists), outline pixels wide"),
+    ("crease", "off (default) or DEG, 1..179: ink edges whose faces turn by more than DEG degrees (immediate mode, display lists, array draws), outline pixels wide"),
     ("report", "a file to write, at swaps (once a second), what the program draws with and what celgl did"),
     (
         "toggle-key",
