@@ -62,6 +62,8 @@ pub struct Corner {
     pub pos: [f32; 4],
     /// glNormal's normal (any length; GL's normalisation is the caller's).
     pub normal: Vec3,
+    /// t = L.n there (the caller's lighting, as `t_of` of [`Refiner::refine`] would give it).
+    pub t: f32,
 }
 
 /// A vertex of a refined triangle.
@@ -156,7 +158,8 @@ impl Refiner {
     }
 
     /// Refines one triangle: `emit` gets each sub-triangle's three samples, in the
-    /// triangle's winding, each with its t from `t_of(normal, point)` (object space). `cuts`:
+    /// triangle's winding, each with its t from `t_of(normal, point)` (object space; a
+    /// corner's is its own [`Corner::t`]). `cuts`:
     /// where the bands start (refinement is only needed near them). A triangle that needs no
     /// refinement (normals that agree, no band boundary near, degenerate input: zero-area,
     /// zero or non-finite normals, w of 0) is given whole, its corners as they came. Returns
@@ -168,13 +171,26 @@ impl Refiner {
         t_of: &mut dyn FnMut(Vec3, [f32; 4]) -> f32,
         mut emit: impl FnMut([&Sample; 3]),
     ) -> usize {
-        let mut corner = |k: usize| {
+        let corner = |k: usize| {
             let mut bary = [0.0; 3];
             bary[k] = 1.0;
-            let t = t_of(c[k].normal, c[k].pos);
+            let t = c[k].t;
             Sample { bary, order: [0, 1, 2], normal: c[k].normal, surface: c[k].pos, t, phong: Vec3::ZERO, t_edge: t }
         };
-        let s: [Sample; 3] = std::array::from_fn(&mut corner);
+        let s: [Sample; 3] = std::array::from_fn(corner);
+        // The common case first, without square roots: no two normals further apart than the
+        // limit (the limit is below 90 degrees, so its cosine is positive). NaN counts as apart
+        // (`prepare` then rejects it).
+        let c2 = self.cos_limit * self.cos_limit;
+        let apart = |a: Vec3, b: Vec3| {
+            let d = a.dot(b);
+            !(d > 0.0 && d * d >= c2 * a.length_squared() * b.length_squared())
+        };
+        let n = c.map(|k| k.normal);
+        if !(apart(n[0], n[1]) || apart(n[1], n[2]) || apart(n[2], n[0])) {
+            emit([&s[0], &s[1], &s[2]]);
+            return 1;
+        }
         let Some(tri) = self.prepare(&c) else {
             emit([&s[0], &s[1], &s[2]]);
             return 1;
@@ -413,7 +429,7 @@ mod tests {
     }
 
     fn on_sphere(p: Vec3) -> Corner {
-        Corner { pos: [p.x, p.y, p.z, 1.0], normal: p }
+        Corner { pos: [p.x, p.y, p.z, 1.0], normal: p, t: bench_t(p, [0.0; 4]) }
     }
 
     /// The octahedron's faces (outward winding).
@@ -476,6 +492,8 @@ mod tests {
         let r = ortho();
         let (mut off, mut worst, mut worst_flat) = (0.0f32, 0.0f32, 0.0f32);
         for c in tris {
+            // Every t at a band start: refined by the angle alone, everywhere.
+            let c = &c.map(|k| Corner { t: 0.5, ..k });
             // The largest angle between corner normals.
             let cos_phi = (0..3).map(|k| c[k].normal.dot(c[(k + 1) % 3].normal)).fold(1.0f32, f32::min);
             let bound = (1.0 - cos_phi).powi(2);
@@ -659,8 +677,11 @@ mod tests {
     fn a_flat_quad_is_not_subdivided() {
         let r = ortho();
         let n = Vec3::new(0.2, 0.3, 0.9);
-        let q = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]
-            .map(|p| Corner { pos: [p[0], p[1], p[2], 1.0], normal: n });
+        let q = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]].map(|p| Corner {
+            pos: [p[0], p[1], p[2], 1.0],
+            normal: n,
+            t: 0.5,
+        });
         for tri in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
             let mut got = Vec::new();
             assert_eq!(r.refine(tri, CUTS, &mut at_cut, |s| got.push(s.map(|x| (x.bary, x.normal, x.surface)))), 1);
@@ -677,7 +698,8 @@ mod tests {
     fn shared_edges_are_cut_at_the_same_points() {
         // Two triangles of the 8x16 sphere that share an edge, one given in another order:
         // the cut points on the edge are the same bits from both.
-        let tris = sphere(8, 16);
+        // Every t at a band start: cut by the angle alone.
+        let tris: Vec<_> = sphere(8, 16).into_iter().map(|c| c.map(|k| Corner { t: 0.5, ..k })).collect();
         let r = ortho();
         let edge_points = |c: [Corner; 3], a: usize, b: usize| {
             let mut pts = Vec::new();
@@ -709,7 +731,7 @@ mod tests {
     #[test]
     fn degenerate_input_gives_finite_output() {
         let r = ortho();
-        let good = |p: [f32; 3]| Corner { pos: [p[0], p[1], p[2], 1.0], normal: Vec3::from(p) };
+        let good = |p: [f32; 3]| Corner { pos: [p[0], p[1], p[2], 1.0], normal: Vec3::from(p), t: 0.5 };
         let cases: Vec<[Corner; 3]> = vec![
             // zero and NaN normals
             [good([1.0, 0.0, 0.0]), Corner { normal: Vec3::ZERO, ..good([0.0, 1.0, 0.0]) }, good([0.0, 0.0, 1.0])],

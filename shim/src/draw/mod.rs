@@ -1003,6 +1003,14 @@ impl VertexTerms {
         self.lights.terms(self.last_eye, eye_pos)
     }
 
+    /// [`VertexTerms::terms`] out of line, for `Path::Smooth`'s sub-vertices: a further
+    /// inlined caller would make the compiler keep the light terms out of line on the split
+    /// path's per-vertex hot path (measured: 26 instructions a vertex more).
+    #[inline(never)]
+    fn terms_out_of_line(&mut self, normal: Vec3, v: [f32; 4]) -> (f32, f32) {
+        self.terms(normal, v)
+    }
+
     /// Each enabled light's (t, f) at a vertex with this normal (`Lights::per_light`).
     fn per_light(&mut self, normal: Vec3, v: [f32; 4], out: &mut [celgl::toon::LightTerm]) {
         let eye_pos = self.eye(normal, v);

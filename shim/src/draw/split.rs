@@ -69,8 +69,8 @@ pub struct Prim {
     smooth: Option<Refiner>,
 }
 
-/// A vertex kept for refinement: the split input vertex ([`Vtx`], t unused), then the
-/// program's normal.
+/// A vertex kept for refinement: the split input vertex ([`Vtx`], with its face's t), then
+/// the program's normal.
 type Raw = [f32; RAW];
 const RAW: usize = celgl::split::IN + 4;
 const NORMAL: usize = celgl::split::IN;
@@ -278,11 +278,13 @@ impl SplitPath {
             ];
         }
         let (n, tex) = (st.normal.to_array(), st.texcoord.to_array());
+        let (tf, tb) = p.eval.terms_out_of_line(st.normal, v);
         for face in 0..p.faces {
             let (cs, ci, a) = p.colors[face];
+            let t = if face == 0 { tf } else { tb };
             self.raw[face].push([
-                v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, 0.0,
-                n[0], n[1], n[2], 0.0,
+                v[0], v[1], v[2], v[3], tex[0], tex[1], tex[2], tex[3], cs.x, cs.y, cs.z, ci.x, ci.y, ci.z, a, t, n[0],
+                n[1], n[2], 0.0,
             ]);
             let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
             let mut ink = (face == 0 && p.ink).then_some(&mut self.core.batch.ink);
@@ -499,10 +501,13 @@ fn refine(
     if let Some(ink) = ink {
         [a, b, c].iter().for_each(|v| ink.extend_from_slice(&v[..4]));
     }
-    let corner =
-        |r: &Raw| Corner { pos: [r[0], r[1], r[2], r[3]], normal: Vec3::new(r[NORMAL], r[NORMAL + 1], r[NORMAL + 2]) };
+    let corner = |r: &Raw| Corner {
+        pos: [r[0], r[1], r[2], r[3]],
+        normal: Vec3::new(r[NORMAL], r[NORMAL + 1], r[NORMAL + 2]),
+        t: r[celgl::split::T],
+    };
     let mut t_of = |n: Vec3, at: [f32; 4]| {
-        let (tf, tb) = eval.terms(n, at);
+        let (tf, tb) = eval.terms_out_of_line(n, at);
         if face == 0 {
             tf
         } else {
