@@ -9,26 +9,17 @@
 //! the stock driver's own output (the same program under mode=off, lit by GL: the fragment
 //! colour is GL's lighting), then applied to the seed's lit colour for celgl's output.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
-use std::sync::OnceLock;
 
-fn program() -> &'static PathBuf {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/programs/tex_formats.c");
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-tex-formats");
-        std::fs::create_dir_all(&dir).unwrap();
-        let bin = dir.join("tex_formats");
-        celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["OSMesa"]).unwrap_or_else(|e| panic!("{e}"));
-        bin
-    })
+fn program() -> PathBuf {
+    common::test_program("tex_formats", &["OSMesa"])
 }
 
 fn shim() -> PathBuf {
-    std::env::var_os("CELGL_TEST_SHIM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release/libcelgl_shim.so"))
+    common::shim_path()
 }
 
 fn run(format: &str, env: &str, how: &str, config: &str) -> [u8; 4] {

@@ -48,6 +48,23 @@ pub fn scene_binary() -> &'static Path {
     })
 }
 
+/// `tests/programs/NAME.c` compiled with `-O1` against `libs`, once per test process and name
+/// (compile_c writes a per-process name and renames it into place).
+pub fn test_program(name: &str, libs: &[&str]) -> PathBuf {
+    static BUILT: std::sync::Mutex<Vec<(String, PathBuf)>> = std::sync::Mutex::new(Vec::new());
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, bin)) = built.iter().find(|(n, _)| n == name) {
+        return bin.clone();
+    }
+    let src = manifest_dir().join(format!("tests/programs/{name}.c"));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("celgl-{name}"));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("create {}: {e}", dir.display()));
+    let bin = dir.join(name);
+    celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], libs).unwrap_or_else(|e| panic!("{e}"));
+    built.push((name.to_string(), bin.clone()));
+    bin
+}
+
 /// The preload library (`CELGL_TEST_SHIM` overrides the default path).
 pub fn shim_path() -> PathBuf {
     let p = match std::env::var_os("CELGL_TEST_SHIM") {
