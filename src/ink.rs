@@ -294,6 +294,21 @@ pub fn open_outline(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4) -> Vec<[glam::Vec
 mod tests {
     use super::*;
 
+    /// The unit cube as quads wound counter-clockwise seen from outside, as triangles.
+    fn unit_cube() -> Vec<[glam::Vec3; 3]> {
+        let c = |x: f32, y: f32, z: f32| [x, y, z, 1.0];
+        let faces = [
+            [c(0., 0., 0.), c(0., 1., 0.), c(1., 1., 0.), c(1., 0., 0.)],
+            [c(0., 0., 1.), c(1., 0., 1.), c(1., 1., 1.), c(0., 1., 1.)],
+            [c(0., 0., 0.), c(1., 0., 0.), c(1., 0., 1.), c(0., 0., 1.)],
+            [c(0., 1., 0.), c(0., 1., 1.), c(1., 1., 1.), c(1., 1., 0.)],
+            [c(0., 0., 0.), c(0., 0., 1.), c(0., 1., 1.), c(0., 1., 0.)],
+            [c(1., 0., 0.), c(1., 1., 0.), c(1., 1., 1.), c(1., 0., 1.)],
+        ];
+        let verts: Vec<[f32; 4]> = faces.iter().flatten().copied().collect();
+        triangles_of(gl::QUADS, &verts)
+    }
+
     /// A square of two triangles, flat: its 4 border edges, not the diagonal. Folded (the
     /// second triangle turned over), the diagonal too. The closed cube (no border) seen along
     /// its diagonal: the six edges between faces turned to and from the viewer.
@@ -311,17 +326,7 @@ mod tests {
         assert_eq!(open_outline(&folded, Mat4::IDENTITY).len(), 5);
         // The unit cube seen along its diagonal under an orthographic view: its six
         // silhouette edges (faces turned to and from the viewer meet there), no others.
-        let c = |x: f32, y: f32, z: f32| [x, y, z, 1.0];
-        let faces = [
-            [c(0., 0., 0.), c(0., 1., 0.), c(1., 1., 0.), c(1., 0., 0.)],
-            [c(0., 0., 1.), c(1., 0., 1.), c(1., 1., 1.), c(0., 1., 1.)],
-            [c(0., 0., 0.), c(1., 0., 0.), c(1., 0., 1.), c(0., 0., 1.)],
-            [c(0., 1., 0.), c(0., 1., 1.), c(1., 1., 1.), c(1., 1., 0.)],
-            [c(0., 0., 0.), c(0., 0., 1.), c(0., 1., 1.), c(0., 1., 0.)],
-            [c(1., 0., 0.), c(1., 1., 0.), c(1., 1., 1.), c(1., 0., 1.)],
-        ];
-        let verts: Vec<[f32; 4]> = faces.iter().flatten().copied().collect();
-        let tris = triangles_of(gl::QUADS, &verts);
+        let tris = unit_cube();
         let view = Mat4::look_at_rh(Vec3::splat(3.0), Vec3::ZERO, Vec3::Y);
         let e = open_outline(&tris, Mat4::orthographic_rh_gl(-2., 2., -2., 2., 0.1, 10.) * view);
         assert_eq!(e.len(), 6, "{e:?}");
@@ -330,18 +335,7 @@ mod tests {
     #[test]
     fn a_cube_has_twelve_creases_a_smooth_sphere_none() {
         use glam::Vec3;
-        // The unit cube as quads wound counter-clockwise seen from outside.
-        let c = |x: f32, y: f32, z: f32| [x, y, z, 1.0];
-        let faces = [
-            [c(0., 0., 0.), c(0., 1., 0.), c(1., 1., 0.), c(1., 0., 0.)],
-            [c(0., 0., 1.), c(1., 0., 1.), c(1., 1., 1.), c(0., 1., 1.)],
-            [c(0., 0., 0.), c(1., 0., 0.), c(1., 0., 1.), c(0., 0., 1.)],
-            [c(0., 1., 0.), c(0., 1., 1.), c(1., 1., 1.), c(1., 1., 0.)],
-            [c(0., 0., 0.), c(0., 0., 1.), c(0., 1., 1.), c(0., 1., 0.)],
-            [c(1., 0., 0.), c(1., 1., 0.), c(1., 1., 1.), c(1., 0., 1.)],
-        ];
-        let verts: Vec<[f32; 4]> = faces.iter().flatten().copied().collect();
-        let tris = triangles_of(gl::QUADS, &verts);
+        let tris = unit_cube();
         assert_eq!(tris.len(), 12);
         let e = creases(&tris, 60.0);
         assert_eq!(e.len(), 12, "{e:?}");
@@ -363,7 +357,7 @@ mod tests {
         }
         assert!(creases(&sphere, 60.0).is_empty());
         assert!(!creases(&sphere, 5.0).is_empty(), "finer than its facets: creases");
-        assert!(triangles_of(gl::LINES, &verts).is_empty());
+        assert!(triangles_of(gl::LINES, &[[0.0, 0.0, 0.0, 1.0]; 24]).is_empty());
     }
     use glam::{Mat4, Vec3};
 

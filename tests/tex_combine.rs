@@ -17,30 +17,10 @@ fn program() -> PathBuf {
     common::test_program("tex_combine", &["OSMesa"])
 }
 
-fn shim() -> PathBuf {
-    common::shim_path()
-}
-
 fn run(how: &str, case: &Case, config: &str) -> [u8; 4] {
-    let out = Command::new(program())
-        .arg(how)
-        .arg(case.units)
-        .args(case.params)
-        .env("LD_PRELOAD", shim())
-        .env("CELGL_CONFIG", config)
-        .env("XDG_CONFIG_HOME", env!("CARGO_TARGET_TMPDIR"))
-        .env_remove("CELGL_CONFIG_FILE")
-        .output()
-        .unwrap();
-    let s = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{how} {case:?} {config}: {:?} {s} {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Vec<u8> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-    [v[0], v[1], v[2], v[3]]
+    let mut cmd = Command::new(program());
+    cmd.arg(how).arg(case.units).args(case.params);
+    common::preloaded_rgba(cmd, config, &format!("{how} {case:?}"))
 }
 
 type Rgba = [f64; 4];

@@ -18,28 +18,10 @@ fn program() -> PathBuf {
     common::test_program("tex_formats", &["OSMesa"])
 }
 
-fn shim() -> PathBuf {
-    common::shim_path()
-}
-
 fn run(format: &str, env: &str, how: &str, config: &str) -> [u8; 4] {
-    let out = Command::new(program())
-        .args([format, env, how])
-        .env("LD_PRELOAD", shim())
-        .env("CELGL_CONFIG", config)
-        .env("XDG_CONFIG_HOME", env!("CARGO_TARGET_TMPDIR"))
-        .env_remove("CELGL_CONFIG_FILE")
-        .output()
-        .unwrap();
-    let s = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{format} {env} {how} {config}: {:?} {s} {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Vec<u8> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-    [v[0], v[1], v[2], v[3]]
+    let mut cmd = Command::new(program());
+    cmd.args([format, env, how]);
+    common::preloaded_rgba(cmd, config, &format!("{format} {env} {how}"))
 }
 
 /// The texel the program uploads (R, G, B, A) as each base format keeps it: (colour, alpha),

@@ -65,6 +65,23 @@ pub fn test_program(name: &str, libs: &[&str]) -> PathBuf {
     bin
 }
 
+/// Runs `cmd` (a tests/programs binary, its arguments given) with the shim preloaded under
+/// `config`, no settings file, and returns the first four numbers it prints (an RGBA pixel);
+/// `what` names the case in the failure message.
+pub fn preloaded_rgba(mut cmd: Command, config: &str, what: &str) -> [u8; 4] {
+    let out = cmd
+        .env("LD_PRELOAD", shim_path())
+        .env("CELGL_CONFIG", config)
+        .env("XDG_CONFIG_HOME", env!("CARGO_TARGET_TMPDIR"))
+        .env_remove("CELGL_CONFIG_FILE")
+        .output()
+        .unwrap();
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{what} {config}: {:?} {s} {}", out.status, String::from_utf8_lossy(&out.stderr));
+    let v: Vec<u8> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+    [v[0], v[1], v[2], v[3]]
+}
+
 /// The preload library (`CELGL_TEST_SHIM` overrides the default path).
 pub fn shim_path() -> PathBuf {
     let p = match std::env::var_os("CELGL_TEST_SHIM") {
