@@ -54,13 +54,18 @@ impl Xvfb {
         let mut line = String::new();
         std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
         let n: u32 = line.trim().parse().unwrap_or_else(|_| panic!("no display number from Xvfb: {line:?}"));
-        Xvfb { child, display: format!(":{n}") }
+        let x = Xvfb { child, display: format!(":{n}") };
+        celgl_launcher::x11::wait_ready(&x.display, std::time::Duration::from_secs(10))
+            .unwrap_or_else(|e| panic!("{e}"));
+        x
     }
 }
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
-        let _ = self.child.kill();
+        // SIGTERM (not kill()'s SIGKILL) lets Xvfb remove its lock and socket files.
+        // SAFETY: signalling our own child process by its pid.
+        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
         let _ = self.child.wait();
     }
 }

@@ -1089,11 +1089,24 @@ pub fn check_faces(ids: &Image, cel: &Image, want: impl Fn(usize) -> Option<[u8;
 }
 
 /// A private Xvfb (display number from -displayfd, a 320x240 screen), ended on drop: `.1` is
-/// the display name.
+/// the display name. Returned once it has accepted a client (celgl_launcher::x11); a server
+/// that does not in 5 s is ended and another started (3 in all). None, with the reason on
+/// stderr, when none does.
 pub struct Xvfb(pub std::process::Child, pub String);
 
 impl Xvfb {
     pub fn start() -> Option<Xvfb> {
+        for _ in 0..3 {
+            let x = Self::spawn()?;
+            match celgl_launcher::x11::wait_ready(&x.1, std::time::Duration::from_secs(5)) {
+                Ok(()) => return Some(x),
+                Err(e) => eprintln!("Xvfb not ready: {e}"),
+            }
+        }
+        None
+    }
+
+    fn spawn() -> Option<Xvfb> {
         use std::io::BufRead;
         let mut c = std::process::Command::new("Xvfb")
             .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp"])

@@ -4,3 +4,4 @@
 
 pub mod cc;
 pub mod model;
+pub mod x11;

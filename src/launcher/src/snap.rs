@@ -19,11 +19,31 @@ pub struct Xvfb<'w> {
 
 impl<'w> Xvfb<'w> {
     /// Starts Xvfb on a display number it picks itself (-displayfd), so concurrent starts
-    /// never race for the same number.
+    /// never race for the same number, and returns once it has accepted a client (an X11
+    /// connection set-up answered "success"). A server that does not, in 5 s, is ended and
+    /// another started (3 in all).
     pub fn start(watchdog: Option<&'w Watchdog>) -> Result<Xvfb<'w>, String> {
+        Self::start_screen(watchdog, "1280x1024x24")
+    }
+
+    /// As `start`, with the screen's WIDTHxHEIGHTxDEPTH.
+    pub fn start_screen(watchdog: Option<&'w Watchdog>, screen: &str) -> Result<Xvfb<'w>, String> {
+        let mut last = String::new();
+        for _ in 0..3 {
+            let x = Self::spawn(watchdog, screen)?;
+            match x.wait_ready(Duration::from_secs(5)) {
+                Ok(()) => return Ok(x),
+                // Dropping x ends it.
+                Err(e) => last = e,
+            }
+        }
+        Err(format!("Xvfb started 3 times, but never accepted a client: {last}"))
+    }
+
+    fn spawn(watchdog: Option<&'w Watchdog>, screen: &str) -> Result<Xvfb<'w>, String> {
         use std::io::BufRead;
         let mut cmd = Command::new("Xvfb");
-        cmd.args(["-displayfd", "1", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+        cmd.args(["-displayfd", "1", "-screen", "0", screen, "-nolisten", "tcp"])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::null());
@@ -44,6 +64,10 @@ impl<'w> Xvfb<'w> {
             // Dropping x ends it.
             _ => Err("Xvfb did not start (no display number from -displayfd)".into()),
         }
+    }
+
+    fn wait_ready(&self, limit: Duration) -> Result<(), String> {
+        celgl_launcher::x11::wait_ready(&self.display, limit)
     }
 }
 
