@@ -8,6 +8,7 @@
 //! libcelgl_sameseed.so), Xvfb, glxgears (mesa-utils) and a C compiler.
 
 use std::os::unix::fs::symlink;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -181,7 +182,19 @@ fn wait_with_timeout(child: &mut Child, limit: Duration) -> Option<std::process:
 /// left, by pid and start time, and no temporary file.
 fn nothing_survives(signal: i32) {
     let dir = scratch(&format!("signal-{signal}"));
-    let mut child = launcher(&celgl())
+    let mut cmd = launcher(&celgl());
+    // As from a terminal: the signal's default disposition. A background job of a
+    // non-interactive shell (nohup, `cmd &` in a script) inherits SIGINT ignored, and the
+    // launcher keeps an ignored disposition (test `an_ignored_sigint_stays_ignored`).
+    // SAFETY: between fork and exec the closure only calls signal(2), which is
+    // async-signal-safe, and allocates nothing.
+    unsafe {
+        cmd.pre_exec(move || {
+            libc::signal(signal, libc::SIG_DFL);
+            Ok(())
+        })
+    };
+    let mut child = cmd
         .args(["snap", "--timeout", "300", "--out"])
         .arg(dir.join("shot.png"))
         .args(["--", "sh", "-c", "sleep 300 & sleep 301 & wait"])
@@ -240,6 +253,63 @@ fn nothing_survives_sigterm() {
 #[test]
 fn nothing_survives_sigint() {
     nothing_survives(libc::SIGINT);
+}
+
+/// The launcher installs its stop handlers only over the default disposition: started with
+/// SIGINT ignored (nohup, a script's background job), SIGINT does not stop it, as it would
+/// not stop the program run without it; SIGTERM still does, and ends what it started.
+#[test]
+fn an_ignored_sigint_stays_ignored() {
+    let dir = scratch("sigint-ignored");
+    let mut cmd = launcher(&celgl());
+    // SAFETY: between fork and exec the closure only calls signal(2), which is
+    // async-signal-safe, and allocates nothing.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_IGN);
+            Ok(())
+        })
+    };
+    let mut child = cmd
+        .args(["snap", "--timeout", "300", "--out"])
+        .arg(dir.join("shot.png"))
+        .args(["--", "sh", "-c", "sleep 300 & wait"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !descendants(child.id()).iter().any(|p| p.2 == "sleep") {
+        assert!(t0.elapsed() < Duration::from_secs(30), "the program did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let procs = descendants(child.id());
+    // SAFETY: kill(2) on our own child, which we have not yet reaped, so its pid is still ours.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let after_int = wait_with_timeout(&mut child, Duration::from_secs(2));
+    // SAFETY: as above; the child has not been reaped unless try_wait returned its status.
+    if after_int.is_none() {
+        assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    }
+    let status = wait_with_timeout(&mut child, Duration::from_secs(10));
+    if status.is_none() {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let t1 = Instant::now();
+    let mut left = survivors(&procs);
+    while !left.is_empty() && t1.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(50));
+        left = survivors(&procs);
+    }
+    for (pid, _, _) in &left {
+        // SAFETY: kill(2) on a process this test started (through the launcher), identified
+        // by pid and start time just above; cleaning up after a failure.
+        unsafe { libc::kill(*pid as i32, libc::SIGKILL) };
+    }
+    assert!(after_int.is_none(), "an ignored SIGINT stopped the launcher: {after_int:?}");
+    assert!(status.is_some(), "SIGTERM did not stop the launcher");
+    assert!(left.is_empty(), "left running {left:?}");
 }
 
 #[test]
