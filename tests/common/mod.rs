@@ -1109,7 +1109,7 @@ impl Xvfb {
     fn spawn() -> Option<Xvfb> {
         use std::io::BufRead;
         let mut c = std::process::Command::new("Xvfb")
-            .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp"])
+            .args(["-displayfd", "1", "-screen", "0", "320x240x24", "-nolisten", "tcp", "-noreset"])
             .stdin(std::process::Stdio::null())
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::null())

@@ -43,7 +43,9 @@ impl<'w> Xvfb<'w> {
     fn spawn(watchdog: Option<&'w Watchdog>, screen: &str) -> Result<Xvfb<'w>, String> {
         use std::io::BufRead;
         let mut cmd = Command::new("Xvfb");
-        cmd.args(["-displayfd", "1", "-screen", "0", screen, "-nolisten", "tcp"])
+        // -noreset: the readiness probe is a client too; without it the server would reset
+        // when the probe (or a program run before the next) disconnects.
+        cmd.args(["-displayfd", "1", "-screen", "0", screen, "-nolisten", "tcp", "-noreset"])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::null());
