@@ -12,6 +12,14 @@ include!(concat!(env!("OUT_DIR"), "/gl_enums.rs"));
 pub const POINT_MODE: GLenum = POINT;
 pub const LINE_MODE: GLenum = LINE;
 
+// NV_texture_env_combine4 (not in gl.xml's GL 1.0-2.1 set): GL_TEXTURE_ENV_MODE's fourth-argument
+// environment and the fourth argument's pnames, which follow GL_SRC2_*/GL_OPERAND2_*.
+pub const COMBINE4_NV: GLenum = 0x8503;
+pub const SOURCE3_RGB_NV: GLenum = 0x8583;
+pub const SOURCE3_ALPHA_NV: GLenum = 0x858B;
+pub const OPERAND3_RGB_NV: GLenum = 0x8593;
+pub const OPERAND3_ALPHA_NV: GLenum = 0x859B;
+
 // Maximum depths the specification requires at least; Mesa's limits are used. (These names
 // are not generated: the glGet enums of the same names are `prefixed::GL_MAX_LIGHTS` etc.)
 pub const MAX_LIGHTS: usize = 8;
@@ -36,6 +44,8 @@ mod tests {
         assert_eq!(FOG_COORD_SRC, 0x8450);
         assert_eq!(POINT_MODE, 0x1B00);
         assert_eq!(LINE_MODE, 0x1B01);
+        assert_eq!((SOURCE3_RGB_NV, SOURCE3_ALPHA_NV), (SRC0_RGB + 3, SRC0_ALPHA + 3));
+        assert_eq!((OPERAND3_RGB_NV, OPERAND3_ALPHA_NV), (OPERAND0_RGB + 3, OPERAND0_ALPHA + 3));
         assert_eq!(GL_2_BYTES, 0x1407);
         assert_eq!(ALL_ATTRIB_BITS, 0xFFFF_FFFF);
         assert_eq!(prefixed::GL_LIGHTING, LIGHTING);

@@ -23,7 +23,8 @@
 //! program leaves it free) and the program path needs GLSL 1.20; otherwise the draw is stock
 //! with the reason. The program reproduces textures of every target on units 0-7 with the
 //! modulate, replace, decal, add, blend and combine environments and every coordinate
-//! generation mode; a texture past unit 7 or GL_COMBINE4_NV is stock with the reason.
+//! generation mode (GL_COMBINE4_NV too); a texture past unit 7, or a combine source naming one,
+//! is stock with the reason.
 
 use crate::settings::Mode;
 use crate::shading::{ShadingKey, Unsupported};
@@ -233,7 +234,7 @@ pub enum PassReason {
     TexGen,
     /// Textures on units past the ones the program reproduces.
     OtherTextureUnits,
-    /// A texture environment the program does not reproduce (GL_COMBINE4_NV).
+    /// A texture environment the program does not reproduce (a combine source past unit 7).
     TexCombine,
     /// No GLSL 1.20.
     NoGlsl,
@@ -254,7 +255,7 @@ impl PassReason {
             PassReason::ProgramShader => "the program draws with its own shaders: left as it is",
             PassReason::TexGen => "texture coordinate generation in a mode GL does not allow for the coordinate",
             PassReason::OtherTextureUnits => "textures on units past the eighth",
-            PassReason::TexCombine => "a texture environment other than modulate, replace, decal, add, blend or combine (GL_COMBINE4_NV)",
+            PassReason::TexCombine => "a texture environment the program does not reproduce (a combine source past the eighth unit)",
             PassReason::NoGlsl => "the driver has no GLSL 1.20",
             PassReason::NoMultitexture => "the driver lacks multitexture or 1D textures",
             PassReason::AllUnitsUsed => "the program uses every texture unit",
@@ -289,6 +290,8 @@ pub enum Stock {
 }
 
 /// The decision for one draw.
+// Copy, made once per draw and read where it is: a Box would allocate per draw.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Decision {
     /// Shade it so.
@@ -733,20 +736,23 @@ mod tests {
         unit6.set_enabled(gl::TEXTURE_2D, true);
         unit6.tex_env_mode(gl::COMBINE);
         let mut combine4 = unit6.clone();
-        combine4.tex_env_mode(0x8503); // GL_COMBINE4_NV
+        combine4.tex_env_mode(gl::COMBINE4_NV);
+        let mut crossbar9 = unit6.clone();
+        crossbar9.tex_combine(gl::SRC1_RGB, (gl::TEXTURE0 + 9) as f32);
         let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false, specular: false };
         let program = Path::Program { per_pixel: false, flat: false, vertex_material: true };
         let no_glsl = Driver { glsl: false, ..GOOD };
         for m in [Mode::Auto, Mode::Split] {
             // Textured where split does not apply: the program (texgen, combine and units
-            // 0-7 it reproduces); with an environment it does not (GL_COMBINE4_NV), or without
-            // GLSL, the per-material ramp.
+            // 0-7 it reproduces, GL_COMBINE4_NV); with an environment it does not (a source
+            // past unit 7), or without GLSL, the per-material ramp.
             for (st, want, without_glsl) in [
                 (&lines, one_sided, one_sided),
                 (&texgen, program, per_material),
                 (&unit1, program, per_material),
                 (&unit6, program, per_material),
-                (&combine4, per_material, per_material),
+                (&combine4, program, per_material),
+                (&crossbar9, per_material, per_material),
             ] {
                 for (d, want) in [(GOOD, want), (no_glsl, without_glsl)] {
                     let d = plan(settings(m), st, TRI, || Some(d));
@@ -1064,7 +1070,9 @@ mod tests {
         combine.set_enabled(gl::TEXTURE_2D, true);
         combine.tex_env_mode(gl::COMBINE);
         assert!(matches!(plan(s, &combine, LIST, || Some(GOOD)), Decision::Shade(_)), "GL_COMBINE is shaded");
-        combine.tex_env_mode(0x8503); // GL_COMBINE4_NV
+        combine.tex_env_mode(gl::COMBINE4_NV);
+        assert!(matches!(plan(s, &combine, LIST, || Some(GOOD)), Decision::Shade(_)), "GL_COMBINE4_NV is shaded");
+        combine.tex_combine(gl::SRC0_ALPHA, (gl::TEXTURE0 + 9) as f32);
         assert_eq!(reason(plan(s, &combine, LIST, || Some(GOOD))), PassReason::TexCombine);
         let no_glsl = Driver { glsl: false, ..GOOD };
         assert_eq!(reason(plan(s, &lit(), DrawKind::Arrays, || Some(no_glsl))), PassReason::NoGlsl);

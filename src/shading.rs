@@ -107,7 +107,8 @@ pub enum TexEnv {
     Add,
     /// GL_BLEND (with the unit's environment colour).
     Blend,
-    /// GL_COMBINE.
+    /// GL_COMBINE, or GL_COMBINE4_NV (whose ADD and ADD_SIGNED are [`CombineFn::AddProducts`]
+    /// and [`CombineFn::AddProductsSigned`]).
     Combine(CombineKey),
 }
 
@@ -144,6 +145,10 @@ pub enum CombineFn {
     ModulateSignedAdd,
     /// Arg0 Arg2 - Arg1 (GL_MODULATE_SUBTRACT_ATI).
     ModulateSubtract,
+    /// Arg0 Arg1 + Arg2 Arg3 (GL_ADD under GL_COMBINE4_NV, NV_texture_env_combine4).
+    AddProducts,
+    /// Arg0 Arg1 + Arg2 Arg3 - 0.5 (GL_ADD_SIGNED under GL_COMBINE4_NV).
+    AddProductsSigned,
 }
 
 impl CombineFn {
@@ -155,6 +160,7 @@ impl CombineFn {
             | CombineFn::ModulateAdd
             | CombineFn::ModulateSignedAdd
             | CombineFn::ModulateSubtract => 3,
+            CombineFn::AddProducts | CombineFn::AddProductsSigned => 4,
             _ => 2,
         }
     }
@@ -172,7 +178,7 @@ pub enum CombineSource {
     Primary,
     /// GL_PREVIOUS: the previous unit's result (the primary colour on the first).
     Previous,
-    /// GL_ZERO (ATI_texture_env_combine3).
+    /// GL_ZERO (ATI_texture_env_combine3, NV_texture_env_combine4).
     Zero,
     /// GL_ONE (ATI_texture_env_combine3).
     One,
@@ -250,8 +256,9 @@ impl std::fmt::Debug for CombineArg {
 pub struct CombineKey {
     /// GL_COMBINE_RGB, GL_COMBINE_ALPHA.
     pub function: [CombineFn; 2],
-    /// GL_SRCn_RGB with GL_OPERANDn_RGB, GL_SRCn_ALPHA with GL_OPERANDn_ALPHA.
-    pub args: [[CombineArg; 3]; 2],
+    /// GL_SRCn_RGB with GL_OPERANDn_RGB, GL_SRCn_ALPHA with GL_OPERANDn_ALPHA (the fourth
+    /// for GL_COMBINE4_NV's two functions only).
+    pub args: [[CombineArg; 4]; 2],
     /// GL_RGB_SCALE, GL_ALPHA_SCALE.
     pub scale: [u8; 2],
 }
@@ -259,12 +266,17 @@ pub struct CombineKey {
 impl CombineKey {
     /// The key of unit `unit`'s parameters (ARB_texture_env_combine, _crossbar and _dot3,
     /// ATI_texture_env_combine3, EXT_texture_env_dot3, whose functions ignore GL_RGB_SCALE and,
-    /// for DOT3_RGBA_EXT, GL_ALPHA_SCALE); None for a GL_TEXTUREn past [`KEY_UNITS`].
-    pub fn of(c: &crate::state::TexCombine, unit: usize) -> Option<CombineKey> {
+    /// for DOT3_RGBA_EXT, GL_ALPHA_SCALE); None for a GL_TEXTUREn past [`KEY_UNITS`]. With
+    /// `four` (GL_TEXTURE_ENV_MODE GL_COMBINE4_NV) GL_ADD and GL_ADD_SIGNED are
+    /// NV_texture_env_combine4's sums of two products; the other functions are GL_COMBINE's,
+    /// as Mesa has them under GL_COMBINE4_NV (the extension defines only those two).
+    pub fn of(c: &crate::state::TexCombine, unit: usize, four: bool) -> Option<CombineKey> {
         let function = |e| {
             Some(match e {
                 gl::REPLACE => CombineFn::Replace,
                 gl::MODULATE => CombineFn::Modulate,
+                gl::ADD if four => CombineFn::AddProducts,
+                gl::ADD_SIGNED if four => CombineFn::AddProductsSigned,
                 gl::ADD => CombineFn::Add,
                 gl::ADD_SIGNED => CombineFn::AddSigned,
                 gl::INTERPOLATE => CombineFn::Interpolate,
@@ -286,7 +298,7 @@ impl CombineKey {
             DOT3_RGBA_EXT => [1, 1],
             _ => c.scale,
         };
-        let mut key = CombineKey { function: [rgb, alpha], args: [[CombineArg::UNUSED; 3]; 2], scale };
+        let mut key = CombineKey { function: [rgb, alpha], args: [[CombineArg::UNUSED; 4]; 2], scale };
         for g in 0..2 {
             let n = if key.function[g] == CombineFn::Dot3Rgba && g == 1 { 0 } else { key.function[g].arguments() };
             for a in 0..n {
@@ -505,7 +517,8 @@ pub enum Unsupported {
     TexGen,
     /// A texture on a unit past [`KEY_UNITS`].
     OtherTextureUnits,
-    /// A texture environment the program does not reproduce (GL_COMBINE4_NV, unknown modes).
+    /// A texture environment the program does not reproduce (unknown modes, a crossbar source
+    /// past the key's units).
     TexCombine,
 }
 
@@ -658,7 +671,9 @@ fn unit_key(u: &crate::state::TexUnit, unit: usize) -> UnitKey {
         gl::ADD => TexEnv::Add,
         gl::BLEND => TexEnv::Blend,
         // Unreproduced parameters are Unsupported.
-        gl::COMBINE => CombineKey::of(&u.combine, unit).map_or(TexEnv::Modulate, TexEnv::Combine),
+        gl::COMBINE | gl::COMBINE4_NV => {
+            CombineKey::of(&u.combine, unit, u.env_mode == gl::COMBINE4_NV).map_or(TexEnv::Modulate, TexEnv::Combine)
+        }
         _ => TexEnv::Modulate, // GL_MODULATE, the default (0); others are Unsupported
     };
     let texgen = std::array::from_fn(|i| match (u.texgen[i], u.texgen_mode[i]) {
@@ -685,7 +700,7 @@ fn unsupported(st: &GlState) -> Option<Unsupported> {
     for (i, u) in used.iter().enumerate().take(KEY_UNITS).filter(|(_, u)| u.any()) {
         let reproduced = match u.env_mode {
             0 | gl::MODULATE | gl::REPLACE | gl::DECAL | gl::ADD | gl::BLEND => true,
-            gl::COMBINE => CombineKey::of(&u.combine, i).is_some(),
+            gl::COMBINE | gl::COMBINE4_NV => CombineKey::of(&u.combine, i, u.env_mode == gl::COMBINE4_NV).is_some(),
             _ => false,
         };
         if !reproduced {
@@ -806,8 +821,28 @@ mod tests {
         assert_eq!(c.args[0].map(CombineArg::source)[..2], [CombineSource::Texture(0), CombineSource::Texture(5)]);
         assert_eq!(c.args[0][2], CombineArg::UNUSED);
         assert_eq!(c.textures().collect::<Vec<_>>(), vec![0, 5, 0], "RGB reads units 0 and 5, alpha unit 0");
-        st.tex_env_mode(0x8503); // GL_COMBINE4_NV
-        assert_eq!(ShadingKey::of(&st).unsupported, Some(Unsupported::TexCombine));
+        st.tex_env_mode(gl::COMBINE4_NV); // DOT3_RGB and MODULATE as under GL_COMBINE
+        let TexEnv::Combine(c4) = ShadingKey::of(&st).units[0].env else { panic!("combine4") };
+        assert_eq!((c4, ShadingKey::of(&st).unsupported), (c, None));
+        // ADD is the sum of two products, reading the fourth argument (initially
+        // GL_CONSTANT / GL_SRC_ALPHA); under GL_COMBINE the same parameters are Arg0 + Arg1.
+        st.tex_combine(gl::COMBINE_RGB, gl::ADD as f32);
+        st.tex_combine(gl::COMBINE_ALPHA, gl::ADD_SIGNED as f32);
+        st.tex_combine(gl::SOURCE3_RGB_NV, gl::ZERO as f32);
+        st.tex_combine(gl::OPERAND3_RGB_NV, gl::ONE_MINUS_SRC_COLOR as f32);
+        st.tex_combine(gl::OPERAND3_ALPHA_NV, gl::ONE_MINUS_SRC_COLOR as f32); // rejected for alpha
+        let TexEnv::Combine(c4) = ShadingKey::of(&st).units[0].env else { panic!("combine4") };
+        assert_eq!(c4.function, [CombineFn::AddProducts, CombineFn::AddProductsSigned]);
+        assert_eq!(c4.args[0][3], CombineArg::new(CombineSource::Zero, CombineOperand::OneMinusColour));
+        assert_eq!(c4.args[1][3], CombineArg::new(CombineSource::Constant, CombineOperand::Alpha));
+        st.tex_env_mode(gl::COMBINE);
+        let TexEnv::Combine(c2) = ShadingKey::of(&st).units[0].env else { panic!("combine") };
+        assert_eq!(
+            (c2.function, [c2.args[0][2], c2.args[0][3]], c2.args[1][3]),
+            ([CombineFn::Add, CombineFn::AddSigned], [CombineArg::UNUSED; 2], CombineArg::UNUSED)
+        );
+        st.tex_env_mode(0x8502); // not a mode: GL keeps GL_COMBINE
+        assert_eq!(ShadingKey::of(&st).units[0].env, TexEnv::Combine(c2));
         let mut st = lit();
         st.active_texture(gl::TEXTURE0 + KEY_UNITS as u32);
         st.set_enabled(gl::TEXTURE_CUBE_MAP, true);

@@ -126,16 +126,16 @@ pub struct TexUnit {
 }
 
 /// A unit's GL_COMBINE parameters (GL 2.1 section 3.8.13, tables 3.24-3.25; with
-/// ARB_texture_env_crossbar's GL_TEXTUREn sources), as the driver keeps them: a value GL
-/// rejects leaves the parameter as it was.
+/// ARB_texture_env_crossbar's GL_TEXTUREn sources and NV_texture_env_combine4's fourth
+/// argument), as the driver keeps them: a value GL rejects leaves the parameter as it was.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TexCombine {
     /// GL_COMBINE_RGB and GL_COMBINE_ALPHA.
     pub function: [GLenum; 2],
-    /// GL_SRCn_RGB, then GL_SRCn_ALPHA.
-    pub source: [[GLenum; 3]; 2],
-    /// GL_OPERANDn_RGB, then GL_OPERANDn_ALPHA.
-    pub operand: [[GLenum; 3]; 2],
+    /// GL_SRCn_RGB, then GL_SRCn_ALPHA (n = 3: GL_SOURCE3_*_NV).
+    pub source: [[GLenum; 4]; 2],
+    /// GL_OPERANDn_RGB, then GL_OPERANDn_ALPHA (n = 3: GL_OPERAND3_*_NV).
+    pub operand: [[GLenum; 4]; 2],
     /// GL_RGB_SCALE and GL_ALPHA_SCALE: 1, 2 or 4.
     pub scale: [u8; 2],
 }
@@ -144,8 +144,10 @@ impl Default for TexCombine {
     fn default() -> Self {
         TexCombine {
             function: [gl::MODULATE; 2],
-            source: [[gl::TEXTURE, gl::PREVIOUS, gl::CONSTANT]; 2],
-            operand: [[gl::SRC_COLOR, gl::SRC_COLOR, gl::SRC_ALPHA], [gl::SRC_ALPHA; 3]],
+            // The fourth argument's initial values are Mesa's (glGetTexEnv answers
+            // GL_CONSTANT and GL_SRC_ALPHA for it on llvmpipe).
+            source: [[gl::TEXTURE, gl::PREVIOUS, gl::CONSTANT, gl::CONSTANT]; 2],
+            operand: [[gl::SRC_COLOR, gl::SRC_COLOR, gl::SRC_ALPHA, gl::SRC_ALPHA], [gl::SRC_ALPHA; 4]],
             scale: [1; 2],
         }
     }
@@ -176,10 +178,11 @@ impl TexCombine {
                 }
                 return true;
             }
-            p if (gl::SRC0_RGB..gl::SRC0_RGB + 3).contains(&p) => (0, p - gl::SRC0_RGB),
-            p if (gl::SRC0_ALPHA..gl::SRC0_ALPHA + 3).contains(&p) => (1, p - gl::SRC0_ALPHA),
-            p if (gl::OPERAND0_RGB..gl::OPERAND0_RGB + 3).contains(&p) => (2, p - gl::OPERAND0_RGB),
-            p if (gl::OPERAND0_ALPHA..gl::OPERAND0_ALPHA + 3).contains(&p) => (3, p - gl::OPERAND0_ALPHA),
+            // n = 0..=3: GL_SOURCE3_RGB_NV etc. follow GL_SRC2_RGB etc.
+            p if (gl::SRC0_RGB..=gl::SOURCE3_RGB_NV).contains(&p) => (0, p - gl::SRC0_RGB),
+            p if (gl::SRC0_ALPHA..=gl::SOURCE3_ALPHA_NV).contains(&p) => (1, p - gl::SRC0_ALPHA),
+            p if (gl::OPERAND0_RGB..=gl::OPERAND3_RGB_NV).contains(&p) => (2, p - gl::OPERAND0_RGB),
+            p if (gl::OPERAND0_ALPHA..=gl::OPERAND3_ALPHA_NV).contains(&p) => (3, p - gl::OPERAND0_ALPHA),
             _ => return false,
         };
         let i = index as usize;
@@ -771,8 +774,14 @@ impl GlState {
     }
 
     /// glTexEnv(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, mode) on the active unit.
+    /// A mode GL rejects leaves the environment as it was (GL_REPLACE_EXT is GL_REPLACE).
     pub fn tex_env_mode(&mut self, mode: GLenum) {
-        self.units[self.active_texture].env_mode = mode;
+        const REPLACE_EXT: GLenum = 0x8062;
+        let mode = if mode == REPLACE_EXT { gl::REPLACE } else { mode };
+        if matches!(mode, gl::MODULATE | gl::REPLACE | gl::DECAL | gl::ADD | gl::BLEND | gl::COMBINE | gl::COMBINE4_NV)
+        {
+            self.units[self.active_texture].env_mode = mode;
+        }
     }
 
     /// glTexEnv(GL_TEXTURE_ENV, pname, v) of a GL_COMBINE parameter on the active unit.

@@ -1,9 +1,11 @@
-//! GL_COMBINE texture environments and textures on units past 3 on the toon program's path.
+//! GL_COMBINE (and NV_texture_env_combine4's GL_COMBINE4_NV) texture environments and textures
+//! on units past 3 on the toon program's path.
 //! Before, such draws passed through stock (lists, arrays) or took the CPU ramp (immediate
 //! mode), whose lit colour is not the toon program's band.
 //!
 //! The oracle is GL 2.1 section 3.8.13 (tables 3.24-3.25, ARB_texture_env_crossbar, with
-//! ATI_texture_env_combine3 and EXT_texture_env_dot3), written here from the specifications; it is checked first against the stock driver's own output
+//! ATI_texture_env_combine3, EXT_texture_env_dot3 and NV_texture_env_combine4), written here
+//! from the specifications; it is checked first against the stock driver's own output
 //! (the same program under mode=off, lit by GL: the primary colour is GL's lighting), then
 //! applied to the seed's lit colour C_i for celgl's output, on lists, arrays and immediate
 //! mode in every mode.
@@ -51,20 +53,27 @@ fn env_colour(u: usize) -> Rgba {
 struct Env {
     mode: String,
     function: [String; 2],
-    source: [[String; 3]; 2],
-    operand: [[String; 3]; 2],
+    source: [[String; 4]; 2],
+    operand: [[String; 4]; 2],
     scale: [f64; 2],
 }
 
 impl Default for Env {
-    /// GL's initial values (GL 2.1 table 6.22).
+    /// GL's initial values (GL 2.1 table 6.22); the fourth argument's (GL_SOURCE3_*_NV,
+    /// GL_OPERAND3_*_NV) are Mesa's, GL_CONSTANT and GL_SRC_ALPHA (its texstate.c).
     fn default() -> Self {
-        let s = |a: &str, b: &str, c: &str| [a.to_string(), b.to_string(), c.to_string()];
+        let s = |a: &str, b: &str, c: &str, d: &str| [a.to_string(), b.to_string(), c.to_string(), d.to_string()];
         Env {
             mode: "MODULATE".into(),
             function: ["MODULATE".into(), "MODULATE".into()],
-            source: [s("TEXTURE", "PREVIOUS", "CONSTANT"), s("TEXTURE", "PREVIOUS", "CONSTANT")],
-            operand: [s("SRC_COLOR", "SRC_COLOR", "SRC_ALPHA"), s("SRC_ALPHA", "SRC_ALPHA", "SRC_ALPHA")],
+            source: [
+                s("TEXTURE", "PREVIOUS", "CONSTANT", "CONSTANT"),
+                s("TEXTURE", "PREVIOUS", "CONSTANT", "CONSTANT"),
+            ],
+            operand: [
+                s("SRC_COLOR", "SRC_COLOR", "SRC_ALPHA", "SRC_ALPHA"),
+                s("SRC_ALPHA", "SRC_ALPHA", "SRC_ALPHA", "SRC_ALPHA"),
+            ],
             scale: [1.0, 1.0],
         }
     }
@@ -94,6 +103,8 @@ fn oracle(case: &Case, primary: Rgba) -> Rgba {
     for p in case.params {
         let (u, rest) = p.split_once(':').unwrap();
         let (name, value) = rest.split_once('=').unwrap();
+        // GL_SOURCE3_RGB_NV etc. are the fourth SRCn / OPERANDn.
+        let name = &*name.replace("SOURCE3_", "SRC3_").replace("_NV", "");
         let e = &mut envs[u.parse::<usize>().unwrap()];
         let v = value.to_string();
         let idx = |prefix: &str| name.strip_prefix(prefix).and_then(|r| r[..1].parse::<usize>().ok());
@@ -116,7 +127,10 @@ fn oracle(case: &Case, primary: Rgba) -> Rgba {
             // GL 2.1 table 3.22 for the formats used here (RGBA, RGB).
             "MODULATE" => c = [c[0] * t[0], c[1] * t[1], c[2] * t[2], c[3] * t[3]],
             "DECAL" => c = [0, 1, 2, 3].map(|i| if i == 3 { c[3] } else { c[i] * (1.0 - t[3]) + t[i] * t[3] }),
-            "COMBINE" => {
+            "COMBINE" | "COMBINE4_NV" => {
+                // NV_texture_env_combine4: ADD and ADD_SIGNED sum two products of four
+                // arguments; the other functions are GL_COMBINE's (as Mesa has them).
+                let four = e.mode == "COMBINE4_NV";
                 let source = |s: &str| -> Option<Rgba> {
                     Some(match s {
                         "TEXTURE" => t,
@@ -146,6 +160,7 @@ fn oracle(case: &Case, primary: Rgba) -> Rgba {
                 let function = |g: usize, f: &str| -> Option<[f64; 3]> {
                     let n = match f {
                         "REPLACE" => 1,
+                        "ADD" | "ADD_SIGNED" if four => 4,
                         "INTERPOLATE" | "MODULATE_ADD_ATI" | "MODULATE_SIGNED_ADD_ATI" | "MODULATE_SUBTRACT_ATI" => 3,
                         _ => 2,
                     };
@@ -153,6 +168,8 @@ fn oracle(case: &Case, primary: Rgba) -> Rgba {
                     let each = |h: &dyn Fn(usize) -> f64| [h(0), h(1), h(2)];
                     Some(match f {
                         "REPLACE" => a[0],
+                        "ADD" if four => each(&|i| a[0][i] * a[1][i] + a[2][i] * a[3][i]),
+                        "ADD_SIGNED" if four => each(&|i| a[0][i] * a[1][i] + a[2][i] * a[3][i] - 0.5),
                         "MODULATE" => each(&|i| a[0][i] * a[1][i]),
                         "ADD" => each(&|i| a[0][i] + a[1][i]),
                         "ADD_SIGNED" => each(&|i| a[0][i] + a[1][i] - 0.5),
@@ -338,6 +355,48 @@ const CASES: &[Case] = &[
             "5:ALPHA_SCALE=4",
         ],
     },
+    // NV_texture_env_combine4: ADD and ADD_SIGNED over four arguments (GL_ZERO through
+    // ONE_MINUS_SRC_COLOR is one), the fourth argument's initial values, the crossbar, and
+    // functions of GL_COMBINE (MODULATE, INTERPOLATE) under GL_COMBINE4_NV.
+    Case {
+        units: "0",
+        params: &[
+            "0:TEXTURE_ENV_MODE=COMBINE4_NV",
+            "0:COMBINE_RGB=ADD",
+            "0:SRC1_RGB=PRIMARY_COLOR",
+            "0:SRC2_RGB=CONSTANT",
+            "0:OPERAND2_RGB=ONE_MINUS_SRC_COLOR",
+            "0:SOURCE3_RGB_NV=PREVIOUS",
+            "0:OPERAND3_RGB_NV=ONE_MINUS_SRC_ALPHA",
+            "0:COMBINE_ALPHA=ADD_SIGNED",
+            "0:SRC1_ALPHA=ZERO",
+            "0:OPERAND1_ALPHA=ONE_MINUS_SRC_ALPHA",
+            "0:SRC2_ALPHA=PRIMARY_COLOR",
+        ],
+    },
+    Case {
+        units: "01",
+        params: &[
+            "1:TEXTURE_ENV_MODE=COMBINE4_NV",
+            "1:COMBINE_RGB=ADD_SIGNED",
+            "1:SRC0_RGB=TEXTURE0",
+            "1:SRC1_RGB=ZERO",
+            "1:OPERAND1_RGB=ONE_MINUS_SRC_COLOR",
+            "1:SRC2_RGB=PREVIOUS",
+            "1:OPERAND2_RGB=ONE_MINUS_SRC_COLOR",
+            "1:ALPHA_SCALE=2",
+        ],
+    },
+    Case {
+        units: "06",
+        params: &[
+            "6:TEXTURE_ENV_MODE=COMBINE4_NV",
+            "6:COMBINE_RGB=INTERPOLATE",
+            "6:COMBINE_ALPHA=ADD",
+            "6:SOURCE3_ALPHA_NV=TEXTURE0",
+            "6:OPERAND3_ALPHA_NV=ONE_MINUS_SRC_ALPHA",
+        ],
+    },
     // A source on a unit that samples nothing: the unit's environment is off.
     Case { units: "01", params: &["1:TEXTURE_ENV_MODE=COMBINE", "1:COMBINE_RGB=REPLACE", "1:SRC0_RGB=TEXTURE4"] },
     // Textures past unit 3 under the classic environments.
@@ -349,7 +408,8 @@ const CASES: &[Case] = &[
 /// gives 152 where the exact value is 154, stock and celgl alike): each input up to half a
 /// step off, through a function whose slope is at most 2 in its inputs (ADD, SUBTRACT;
 /// DOT3's 4 (a - 0.5)(b - 0.5) on [0, 1]) and a scale of at most 4: 8 half steps, plus the
-/// output's own rounding.
+/// output's own rounding. (GL_COMBINE4_NV's a0 a1 + a2 a3 on [0, 1]: slope at most 4, at
+/// scales 1 and 2 here: 8 half steps too.)
 const BOUND: f64 = 0.5 + 8.0 * 0.5;
 
 #[test]

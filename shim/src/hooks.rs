@@ -1484,6 +1484,8 @@ mod tests {
             [gl::COMBINE_RGB, gl::SRC2_ALPHA, gl::OPERAND1_RGB, gl::RGB_SCALE, gl::ALPHA_SCALE].map(tex_env_count),
             [1; 5]
         );
+        let nv = [gl::SOURCE3_RGB_NV, gl::SOURCE3_ALPHA_NV, gl::OPERAND3_RGB_NV, gl::OPERAND3_ALPHA_NV];
+        assert_eq!(nv.map(tex_env_count), [1; 4], "NV_texture_env_combine4's fourth argument");
         assert_eq!([gl::FOG_MODE, gl::FOG_COORD_SRC, gl::FOG_COLOR, gl::FOG_DENSITY].map(fog_count), [1, 1, 0, 0]);
         assert_eq!((tex_gen_count(gl::TEXTURE_GEN_MODE), tex_gen_count(gl::OBJECT_PLANE)), (1, 0));
     }

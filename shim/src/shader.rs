@@ -1158,8 +1158,8 @@ fn texturing(key: &ShadingKey) -> (String, String) {
     (decl, apply)
 }
 
-/// Unit `i`'s GL_COMBINE environment on the colour `c` (GL 2.1 section 3.8.13, tables
-/// 3.24-3.25): each argument its source (a unit's texel `txN`, the environment colour, the
+/// Unit `i`'s GL_COMBINE (or GL_COMBINE4_NV) environment on the colour `c` (GL 2.1 section
+/// 3.8.13, tables 3.24-3.25; NV_texture_env_combine4): each argument its source (a unit's texel `txN`, the environment colour, the
 /// primary colour `c0`, the previous unit's `c`) through its operand; the RGB and alpha
 /// functions; the scales, then the clamp to [0, 1]. A source naming a unit that samples no
 /// texture disables the unit's environment (ARB_texture_env_crossbar): `c` passes through.
@@ -1187,7 +1187,7 @@ fn combine(c: &CombineKey, key: &ShadingKey, i: usize) -> String {
         }
     };
     let function = |g: usize| {
-        let (a0, a1, a2) = (arg(g, 0), arg(g, 1), arg(g, 2));
+        let (a0, a1, a2, a3) = (arg(g, 0), arg(g, 1), arg(g, 2), arg(g, 3));
         match c.function[g] {
             CombineFn::Replace => a0,
             CombineFn::Modulate => format!("{a0} * {a1}"),
@@ -1198,6 +1198,8 @@ fn combine(c: &CombineKey, key: &ShadingKey, i: usize) -> String {
             CombineFn::ModulateAdd => format!("{a0} * {a2} + {a1}"),
             CombineFn::ModulateSignedAdd => format!("{a0} * {a2} + {a1} - 0.5"),
             CombineFn::ModulateSubtract => format!("{a0} * {a2} - {a1}"),
+            CombineFn::AddProducts => format!("{a0} * {a1} + {a2} * {a3}"),
+            CombineFn::AddProductsSigned => format!("{a0} * {a1} + {a2} * {a3} - 0.5"),
             CombineFn::Dot3Rgb | CombineFn::Dot3Rgba => {
                 // The dot product of the RGB arguments, in every component it writes.
                 let d = format!("4.0 * dot({} - 0.5, {} - 0.5)", arg(0, 0), arg(0, 1));
@@ -1521,6 +1523,15 @@ mod tests {
         st.tex_combine(e::SRC1_RGB, (e::TEXTURE0 + 3) as f32);
         let fs = Variant { key: ShadingKey::of(&st), ..v }.sources().1;
         assert!(fs.contains("vec4 tx5 =") && !fs.contains("clamp(vec4("), "{fs}");
+        // GL_COMBINE4_NV's ADD: the sum of two products, the fourth argument included.
+        st.tex_env_mode(e::COMBINE4_NV);
+        st.tex_combine(e::COMBINE_RGB, e::ADD as f32);
+        st.tex_combine(e::SRC1_RGB, e::TEXTURE0 as f32);
+        st.tex_combine(e::SOURCE3_RGB_NV, e::ZERO as f32);
+        st.tex_combine(e::OPERAND3_RGB_NV, e::ONE_MINUS_SRC_COLOR as f32);
+        let fs = Variant { key: ShadingKey::of(&st), ..v }.sources().1;
+        let want = "((tx5.rgb * (1.0 - tx0.rgb) + vec3(gl_TextureEnvColor[5].a) * (1.0 - vec4(0.0).rgb)) * 1.0";
+        assert!(fs.contains(want), "{fs}");
     }
 
     #[test]

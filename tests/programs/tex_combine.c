@@ -41,6 +41,9 @@ static const struct { const char *name; GLenum e; } names[] = {
     {"TEXTURE6", GL_TEXTURE6}, {"TEXTURE7", GL_TEXTURE7}, {"ZERO", GL_ZERO}, {"ONE", GL_ONE},
     {"MODULATE_ADD_ATI", 0x8744}, {"MODULATE_SIGNED_ADD_ATI", 0x8745}, {"MODULATE_SUBTRACT_ATI", 0x8746},
     {"DOT3_RGB_EXT", 0x8740}, {"DOT3_RGBA_EXT", 0x8741},
+    /* NV_texture_env_combine4 */
+    {"COMBINE4_NV", 0x8503}, {"SOURCE3_RGB_NV", 0x8583}, {"SOURCE3_ALPHA_NV", 0x858B},
+    {"OPERAND3_RGB_NV", 0x8593}, {"OPERAND3_ALPHA_NV", 0x859B},
 };
 
 static int lookup(const char *s, GLenum *e)
