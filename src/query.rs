@@ -7,7 +7,9 @@
 //! Only state the model follows exactly, as the program gave it, is answered: enables, the
 //! current colour, normal and texture coordinate, materials, light colours and attenuation,
 //! the light model, and the enum-valued state (matrix mode, shade model, cull face, colour
-//! material, fog mode, polygon mode, list mode and base). Nothing computed (matrices, light
+//! material, fog mode, polygon mode, list mode and base, the active texture unit and its
+//! bindings), the texture environment's mode and combine parameters (glGetTexEnv) and the
+//! coordinate generation modes (glGetTexGen). Nothing computed (matrices, light
 //! positions, which the driver transforms in its own arithmetic), and no colour as an
 //! integer (GL's integer mapping of colours is the driver's): those the driver answers.
 
@@ -107,6 +109,20 @@ pub fn get(st: &GlState, pname: GLenum) -> Option<Value> {
         }
         gl::LIST_MODE => Value::int(st.list_mode.unwrap_or(0)),
         gl::LIST_BASE => Value::int(st.list_base),
+        gl::ACTIVE_TEXTURE => Value::int(gl::TEXTURE0 + st.active_texture as u32),
+        t @ (gl::TEXTURE_BINDING_1D
+        | gl::TEXTURE_BINDING_2D
+        | gl::TEXTURE_BINDING_3D
+        | gl::TEXTURE_BINDING_CUBE_MAP) => {
+            let target = match t {
+                gl::TEXTURE_BINDING_1D => gl::TEXTURE_1D,
+                gl::TEXTURE_BINDING_2D => gl::TEXTURE_2D,
+                gl::TEXTURE_BINDING_3D => gl::TEXTURE_3D,
+                _ => gl::TEXTURE_CUBE_MAP,
+            };
+            let i = crate::state::TexUnit::target_index(target)?;
+            Value::int(st.units[st.active_texture].bound[i])
+        }
         _ => return None,
     })
 }
@@ -146,6 +162,50 @@ pub fn light(st: &GlState, light: GLenum, pname: GLenum) -> Option<Value> {
     })
 }
 
+/// glGetTexEnv{f,i}v(GL_TEXTURE_ENV, pname) on the active unit, for the parameters the model
+/// follows: the mode and GL_COMBINE's functions, sources, operands (NV_texture_env_combine4's
+/// fourth too) and scales. Not the environment colour (the model does not keep it).
+pub fn tex_env(st: &GlState, target: GLenum, pname: GLenum) -> Option<Value> {
+    if target != gl::TEXTURE_ENV {
+        return None;
+    }
+    let u = &st.units[st.active_texture];
+    let c = &u.combine;
+    Some(Value::int(match pname {
+        gl::TEXTURE_ENV_MODE if u.env_mode == 0 => gl::MODULATE,
+        gl::TEXTURE_ENV_MODE => u.env_mode,
+        gl::COMBINE_RGB => c.function[0],
+        gl::COMBINE_ALPHA => c.function[1],
+        gl::RGB_SCALE => c.scale[0] as u32,
+        gl::ALPHA_SCALE => c.scale[1] as u32,
+        p if (gl::SRC0_RGB..=gl::SOURCE3_RGB_NV).contains(&p) => c.source[0][(p - gl::SRC0_RGB) as usize],
+        p if (gl::SRC0_ALPHA..=gl::SOURCE3_ALPHA_NV).contains(&p) => c.source[1][(p - gl::SRC0_ALPHA) as usize],
+        p if (gl::OPERAND0_RGB..=gl::OPERAND3_RGB_NV).contains(&p) => c.operand[0][(p - gl::OPERAND0_RGB) as usize],
+        p if (gl::OPERAND0_ALPHA..=gl::OPERAND3_ALPHA_NV).contains(&p) => {
+            c.operand[1][(p - gl::OPERAND0_ALPHA) as usize]
+        }
+        _ => return None,
+    }))
+}
+
+/// glGetTexGen{i,f,d}v(coord, GL_TEXTURE_GEN_MODE) on the active unit, where the model holds
+/// a mode GL accepts for that coordinate (the planes are the driver's: the eye plane is
+/// transformed).
+pub fn tex_gen(st: &GlState, coord: GLenum, pname: GLenum) -> Option<Value> {
+    let i = coord.wrapping_sub(gl::S) as usize;
+    if pname != gl::TEXTURE_GEN_MODE || i >= 4 {
+        return None;
+    }
+    let mode = match st.units[st.active_texture].texgen_mode[i] {
+        0 => gl::EYE_LINEAR,
+        m @ (gl::EYE_LINEAR | gl::OBJECT_LINEAR) => m,
+        gl::SPHERE_MAP if i < 2 => gl::SPHERE_MAP,
+        m @ (gl::NORMAL_MAP | gl::REFLECTION_MAP) if i < 3 => m,
+        _ => return None,
+    };
+    Some(Value::int(mode))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -171,5 +231,35 @@ mod tests {
         assert_eq!(get(&st, gl::MODELVIEW_MATRIX), None, "computed: the driver answers");
         assert_eq!(light(&st, gl::LIGHT0, gl::POSITION), None, "transformed: the driver answers");
         assert_eq!(light(&st, gl::LIGHT0, gl::DIFFUSE).unwrap().as_f32(), [1.0; 4]);
+    }
+
+    #[test]
+    fn texture_environment_and_generation_modes_are_answered_for_the_active_unit() {
+        let mut st = GlState::default();
+        assert_eq!(
+            tex_env(&st, gl::TEXTURE_ENV, gl::TEXTURE_ENV_MODE).unwrap().as_i32(),
+            Some(vec![gl::MODULATE as i32])
+        );
+        assert_eq!(tex_gen(&st, gl::T, gl::TEXTURE_GEN_MODE).unwrap().as_i32(), Some(vec![gl::EYE_LINEAR as i32]));
+        st.apply(&StateOp::ActiveTexture(gl::TEXTURE0 + 2));
+        st.apply(&StateOp::TexEnvMode(gl::COMBINE4_NV));
+        st.apply(&StateOp::TexCombine(gl::SOURCE3_ALPHA_NV, gl::ZERO as f32));
+        st.apply(&StateOp::TexCombine(gl::RGB_SCALE, 4.0));
+        st.apply(&StateOp::TexGenMode(gl::S, gl::SPHERE_MAP));
+        st.apply(&StateOp::TexGenMode(gl::R, gl::SPHERE_MAP)); // GL rejects it for R
+        st.apply(&StateOp::BindTexture(gl::TEXTURE_3D, 7));
+        let int = |v: Option<Value>| v.and_then(|v| v.as_i32());
+        assert_eq!(int(tex_env(&st, gl::TEXTURE_ENV, gl::TEXTURE_ENV_MODE)), Some(vec![gl::COMBINE4_NV as i32]));
+        assert_eq!(int(tex_env(&st, gl::TEXTURE_ENV, gl::SOURCE3_ALPHA_NV)), Some(vec![gl::ZERO as i32]));
+        assert_eq!(int(tex_env(&st, gl::TEXTURE_ENV, gl::OPERAND3_RGB_NV)), Some(vec![gl::SRC_ALPHA as i32]));
+        assert_eq!(tex_env(&st, gl::TEXTURE_ENV, gl::RGB_SCALE).unwrap().as_f32(), [4.0]);
+        assert_eq!(tex_env(&st, gl::TEXTURE_ENV, gl::TEXTURE_ENV_COLOR), None, "not followed");
+        assert_eq!(tex_env(&st, gl::TEXTURE_FILTER_CONTROL, gl::TEXTURE_LOD_BIAS), None);
+        assert_eq!(int(tex_gen(&st, gl::S, gl::TEXTURE_GEN_MODE)), Some(vec![gl::SPHERE_MAP as i32]));
+        assert_eq!(tex_gen(&st, gl::R, gl::TEXTURE_GEN_MODE), None, "the driver kept its mode");
+        assert_eq!(tex_gen(&st, gl::S, gl::EYE_PLANE), None);
+        assert_eq!(int(get(&st, gl::ACTIVE_TEXTURE)), Some(vec![gl::TEXTURE0 as i32 + 2]));
+        assert_eq!(int(get(&st, gl::TEXTURE_BINDING_3D)), Some(vec![7]));
+        assert_eq!(int(get(&st, gl::TEXTURE_BINDING_2D)), Some(vec![0]));
     }
 }

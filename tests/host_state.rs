@@ -119,6 +119,13 @@ fn queries_inside_a_compile_and_execute_list_see_its_calls() {
     same_as_stock("compile_and_execute");
 }
 
+/// The same for the texture state (issue 9): glGetTexEnv (the mode, GL_COMBINE4_NV's
+/// parameters, the scales, values GL rejects), glGetTexGen, the active unit and its binding.
+#[test]
+fn texture_queries_inside_a_compile_and_execute_list_see_its_calls() {
+    same_as_stock("compile_and_execute_texture");
+}
+
 /// Item 9: a glNewList GL refuses (inside another list, then of list 0, with a bad mode, or
 /// between glBegin and glEnd) starts no list in celgl's model either: the lit sphere after it
 /// is shaded exactly as without it, in every mode.

@@ -1122,6 +1122,61 @@ export!(
     }
 );
 
+export!(
+    /// glGetTexEnvfv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetTexEnvfv(target: u32, pname: u32, params: *mut f32) {
+        match deferred_answer(|st| celgl::query::tex_env(st, target, pname)) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, v.as_f32()) },
+            None => call!(glGetTexEnvfv(target, pname, params)),
+        }
+    }
+);
+
+export!(
+    /// glGetTexEnviv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetTexEnviv(target: u32, pname: u32, params: *mut i32) {
+        match deferred_answer(|st| celgl::query::tex_env(st, target, pname).and_then(|v| v.as_i32())) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, &v) },
+            None => call!(glGetTexEnviv(target, pname, params)),
+        }
+    }
+);
+
+export!(
+    /// glGetTexGeniv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetTexGeniv(coord: u32, pname: u32, params: *mut i32) {
+        match deferred_answer(|st| celgl::query::tex_gen(st, coord, pname).and_then(|v| v.as_i32())) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, &v) },
+            None => call!(glGetTexGeniv(coord, pname, params)),
+        }
+    }
+);
+
+export!(
+    /// glGetTexGenfv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetTexGenfv(coord: u32, pname: u32, params: *mut f32) {
+        match deferred_answer(|st| celgl::query::tex_gen(st, coord, pname)) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, v.as_f32()) },
+            None => call!(glGetTexGenfv(coord, pname, params)),
+        }
+    }
+);
+
+export!(
+    /// glGetTexGendv: from the model inside a list being compiled and executed (glNewList).
+    fn glGetTexGendv(coord: u32, pname: u32, params: *mut f64) {
+        match deferred_answer(|st| celgl::query::tex_gen(st, coord, pname)) {
+            // SAFETY: `params` holds the values GL writes for `pname`.
+            Some(v) => unsafe { write(params, &v.as_f32().iter().map(|&x| x as f64).collect::<Vec<_>>()) },
+            None => call!(glGetTexGendv(coord, pname, params)),
+        }
+    }
+);
+
 /// Shades an array draw: the toon program around the real call. `before` runs only when the
 /// program is about to be bound. `vertices` gives the draw's mode and vertex indices in draw
 /// order, asked for only when its creases are drawn (`crease=`).

@@ -11,6 +11,8 @@
  *   begin_end_two_sided  the same with two-sided lighting
  *   begin_end_vertices   glCallList and glArrayElement between glBegin and glEnd
  *   compile_and_execute  queries inside a GL_COMPILE_AND_EXECUTE list see its calls
+ *   compile_and_execute_texture  the same for the texture environment, coordinate
+ *                      generation, active unit and bindings (glGetTexEnv, glGetTexGen)
  */
 #define GL_GLEXT_PROTOTYPES
 #include <GL/osmesa.h>
@@ -46,6 +48,33 @@ static void samples(const char *what)
     for (int i = 0; i < 4; i++) {
         const unsigned char *p = fb + (pts[i][1] * W + pts[i][0]) * 4;
         printf(" %s", p[0] | p[1] | p[2] ? "yes" : "no");
+    }
+    printf("\n");
+}
+
+/* The texture state a program may ask for inside a GL_COMPILE_AND_EXECUTE list. */
+static void texture_queries(const char *where)
+{
+    static const GLenum env[] = {GL_TEXTURE_ENV_MODE, GL_COMBINE_RGB, GL_COMBINE_ALPHA, GL_SOURCE3_RGB_NV,
+                                 GL_OPERAND3_ALPHA_NV, GL_RGB_SCALE, GL_ALPHA_SCALE};
+    GLint i = 0;
+    GLfloat f = 0;
+    GLdouble d = 0;
+    printf("%s:", where);
+    glGetIntegerv(GL_ACTIVE_TEXTURE, &i);
+    printf(" active 0x%x", i);
+    glGetIntegerv(GL_TEXTURE_BINDING_2D, &i);
+    printf(", bound %d", i);
+    for (unsigned k = 0; k < sizeof env / sizeof *env; k++) {
+        glGetTexEnviv(GL_TEXTURE_ENV, env[k], &i);
+        glGetTexEnvfv(GL_TEXTURE_ENV, env[k], &f);
+        printf(", env 0x%x = 0x%x %g", env[k], i, f);
+    }
+    for (GLenum c = GL_S; c <= GL_Q; c++) {
+        glGetTexGeniv(c, GL_TEXTURE_GEN_MODE, &i);
+        glGetTexGenfv(c, GL_TEXTURE_GEN_MODE, &f);
+        glGetTexGendv(c, GL_TEXTURE_GEN_MODE, &d);
+        printf(", gen 0x%x = 0x%x %g %g", c, i, f, d);
     }
     printf("\n");
 }
@@ -345,6 +374,34 @@ int main(int argc, char **argv)
         errors("list");
         samples("list");
         cae_queries("after");
+    } else if (!strcmp(c, "compile_and_execute_texture")) {
+        GLuint l = glGenLists(1), tex[2];
+        glGenTextures(2, tex);
+        glClear(GL_COLOR_BUFFER_BIT);
+        texture_queries("before");
+        glNewList(l, GL_COMPILE_AND_EXECUTE);
+        glActiveTexture(GL_TEXTURE1);
+        glBindTexture(GL_TEXTURE_2D, tex[1]);
+        glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_COMBINE4_NV);
+        glTexEnvi(GL_TEXTURE_ENV, GL_COMBINE_RGB, GL_ADD);
+        glTexEnvi(GL_TEXTURE_ENV, GL_SOURCE3_RGB_NV, GL_PRIMARY_COLOR);
+        glTexEnvi(GL_TEXTURE_ENV, GL_OPERAND3_ALPHA_NV, GL_ONE_MINUS_SRC_ALPHA);
+        glTexEnvi(GL_TEXTURE_ENV, GL_OPERAND3_ALPHA_NV, GL_SRC_COLOR); /* rejected for alpha */
+        glTexEnvf(GL_TEXTURE_ENV, GL_RGB_SCALE, 2.0f);
+        glTexEnvf(GL_TEXTURE_ENV, GL_ALPHA_SCALE, 3.0f); /* rejected */
+        glTexGeni(GL_S, GL_TEXTURE_GEN_MODE, GL_SPHERE_MAP);
+        glTexGeni(GL_R, GL_TEXTURE_GEN_MODE, GL_NORMAL_MAP);
+        texture_queries("inside");
+        glBegin(GL_TRIANGLES);
+        for (int k = 0; k < 3; k++) {
+            glNormal3fv(nrm + 3 * k);
+            glVertex3fv(tri + 3 * k);
+        }
+        glEnd();
+        glEndList();
+        errors("list");
+        samples("list");
+        texture_queries("after");
     } else if (!strcmp(c, "end_list_inside_cae") || !strcmp(c, "end_list_inside_cae_unlit")) {
         /* piglit gl-1.0-beginend-coverage: a GL_COMPILE_AND_EXECUTE list's glBegin is
          * executed, so a glEndList before its glEnd is rejected and the list goes on. */
