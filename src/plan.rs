@@ -202,7 +202,8 @@ pub enum Pass {
     Bands,
     /// Ink outlines, after the bands (`crate::ink`): the geometry again, front faces culled,
     /// back faces as wide lines in the ink colour from a program of its own. Only for filled
-    /// polygons under the depth test, one-sided lighting, where the driver has GLSL; for
+    /// polygons under the depth test, one-sided lighting; lists and arrays where the driver has
+    /// GLSL (the ink program), immediate mode also without (the fixed-function outline); for
     /// immediate mode, polygon primitives whose vertices celgl sees; for lists, lists that can
     /// be called again ([`DrawKind::List`]'s `repeatable`).
     Ink,
@@ -303,7 +304,10 @@ const BANDS_INK: &[Pass] = &[Pass::Bands, Pass::Ink];
 /// The passes of a shaded draw: the bands, and ink where outlines are on and apply (see
 /// [`Pass::Ink`]). The driver is asked only where outlines are on.
 fn passes(s: PlanSettings, st: &GlState, kind: DrawKind, facts: &mut dyn Facts) -> &'static [Pass] {
-    if !s.outline || !ink_applies(st, kind) || !facts.driver().is_some_and(|d| d.glsl) {
+    // Immediate mode without GLSL takes the fixed-function outline (its inked primitives are
+    // polygons); lists and arrays need the ink program (it spares their lines and points).
+    let immediate = matches!(kind, DrawKind::Immediate(_));
+    if !s.outline || !ink_applies(st, kind) || !immediate && !facts.driver().is_some_and(|d| d.glsl) {
         return BANDS;
     }
     BANDS_INK
@@ -980,7 +984,7 @@ mod tests {
         }
         // None on lines, points, GL_LINE/GL_POINT polygon modes, two-sided lighting (but for
         // array draws), without the depth test, for glArrayElement's normals, for lists that cannot be called again,
-        // or without GLSL (the ink program).
+        // (without GLSL: below).
         for mode in [gl::POINTS, gl::LINES, gl::LINE_STRIP, gl::LINE_LOOP] {
             for m in MODES {
                 assert_eq!(passes_of(plan(ink(m), &st, DrawKind::Immediate(mode), || Some(GOOD))), BANDS, "{mode:#x}");
@@ -1009,9 +1013,14 @@ mod tests {
         assert_eq!(passes_of(plan(ink(Mode::Auto), &elements, DrawKind::Arrays, || Some(GOOD))), both);
         let moving = DrawKind::List { uniform: true, flat: false, vertex_material: false, repeatable: false };
         assert_eq!(passes_of(plan(ink(Mode::Auto), &st, moving, || Some(GOOD))), BANDS);
+        // Without GLSL immediate mode keeps its ink pass (the fixed-function outline); lists
+        // and arrays are stock there.
         let no_glsl = Driver { glsl: false, ..GOOD };
-        for m in [Mode::Auto, Mode::Vertex] {
-            assert_eq!(passes_of(plan(ink(m), &st, TRI, || Some(no_glsl))), BANDS, "{m:?}");
+        for m in [Mode::Auto, Mode::Vertex, Mode::Split] {
+            assert_eq!(passes_of(plan(ink(m), &st, TRI, || Some(no_glsl))), both, "{m:?}");
+            for k in [LIST, DrawKind::Arrays] {
+                assert_eq!(plan(ink(m), &st, k, || Some(no_glsl)), Decision::Stock(Stock::Pass(PassReason::NoGlsl)));
+            }
         }
         // The split path asks the driver only for the ink program.
         assert_eq!(passes_of(plan(settings(Mode::Auto), &st, TRI, || panic!("not asked"))), BANDS);

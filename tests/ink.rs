@@ -126,6 +126,20 @@ fn immediate_mode_cpu_ramp_and_program_paths_outline_the_silhouette() {
     check_sphere("immediate-program", ",immediate=program", &[("SCENE_DRAW", "immediate")], 2);
 }
 
+/// A driver without GLSL (GL 1.5 through MESA_GL_VERSION_OVERRIDE: no ink program) gets the
+/// classic fixed-function outline on immediate mode, split path (auto, split, smooth) and CPU
+/// ramp (vertex): the same ring bounds, the lit lines and points without ink, and the
+/// program's state (lighting, texturing, fog, colour material, depth function, current
+/// colour, line width, polygon mode, culling) read back as it set it.
+#[test]
+fn without_glsl_immediate_mode_gets_the_fixed_function_outline() {
+    let env = [("SCENE_DRAW", "immediate"), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
+    for mode in ["auto", "split", "smooth", "vertex"] {
+        check_sphere(&format!("gl15-{mode}"), &format!(",mode={mode}"), &env, 2);
+    }
+    check_sphere("gl15-vertex-3", ",mode=vertex", &env, 3);
+}
+
 #[test]
 fn display_lists_are_outlined_by_calling_them_again() {
     check_sphere("list", "", &[("SCENE_DRAW", "list")], 2);
@@ -153,7 +167,7 @@ fn the_hull_method_outlines_lists_and_arrays_within_the_same_bounds() {
 fn the_program_reads_back_its_own_state() {
     for draw in ["immediate", "list", "list_scaled", "arrays", "vbo"] {
         let stock = render("ink_sphere", W, W, None, &[("SCENE_DRAW", draw)]);
-        assert!(stock.stdout.starts_with("state "), "{}", stock.stdout);
+        assert!(stock.stdout.starts_with("fixed ") && stock.stdout.contains("\nstate "), "{}", stock.stdout);
         for method in ["lines", "hull"] {
             let set = config(&format!(",outline-method={method}"), 2);
             let inked = render("ink_sphere", W, W, Some(&set), &[("SCENE_DRAW", draw)]);

@@ -2269,8 +2269,13 @@ static void scene_ink_sphere(void)
     glDeleteLists(pl, 1);
     glFinish();
 
-    GLfloat lw = 0, mv[16];
-    GLint pm[2] = {0, 0}, cull = 0, prog = -1;
+    GLfloat lw = 0, mv[16], col[4] = {0, 0, 0, 0};
+    GLint pm[2] = {0, 0}, cull = 0, prog = -1, depth_func = 0;
+    glGetFloatv(GL_CURRENT_COLOR, col);
+    glGetIntegerv(GL_DEPTH_FUNC, &depth_func);
+    printf("fixed lighting=%d texture_2d=%d fog=%d color_material=%d depth_func=0x%x color=%g,%g,%g,%g\n",
+           (int)glIsEnabled(GL_LIGHTING), (int)glIsEnabled(GL_TEXTURE_2D), (int)glIsEnabled(GL_FOG),
+           (int)glIsEnabled(GL_COLOR_MATERIAL), (unsigned)depth_func, col[0], col[1], col[2], col[3]);
     glGetFloatv(GL_LINE_WIDTH, &lw);
     glGetIntegerv(GL_POLYGON_MODE, pm);
     glGetIntegerv(GL_CULL_FACE_MODE, &cull);

@@ -3,7 +3,9 @@
 //! Lists and arrays are drawn again by their hooks under [`InkState`]; immediate-mode
 //! primitives from the vertices kept as they came ([`Ink::primitive`]) or, on the split path,
 //! from the primitive's own triangles batched beside its band pieces ([`Ink::triangles`]),
-//! never from the pieces (their cut edges would be outlined too).
+//! never from the pieces (their cut edges would be outlined too). Without the ink program
+//! (no GLSL, or it failed to build) immediate mode gets the classic fixed-function outline
+//! under the same culling and lines (`InkState::fixed`).
 
 use super::scope::{ClientArrays, InkState};
 use crate::real::call;
@@ -35,12 +37,20 @@ pub struct Ink {
     pub silhouette: bool,
     /// Creases drawn too (`crease=DEG`, immediate mode: from the same vertices).
     pub crease: Option<super::crease::Crease>,
+    /// The classic fixed-function outline in this colour instead of the ink program (a
+    /// driver without GLSL, or the program could not be built; immediate mode only, whose
+    /// inked primitives are polygons: nothing in them is a line or a point the program's
+    /// front-face discard would have had to spare).
+    pub fixed: Option<[u8; 3]>,
 }
 
 impl Ink {
     /// The ink state for drawing again, until dropped.
     pub fn state(self, st: &GlState) -> InkState {
-        InkState::new(st, self.program, self.width, self.hull)
+        match self.fixed {
+            Some(rgb) => InkState::fixed(st, rgb, self.width),
+            None => InkState::new(st, self.program, self.width, self.hull),
+        }
     }
 
     /// An immediate-mode primitive again from its kept vertices (positions only: the ink

@@ -522,15 +522,24 @@ impl Draw {
         // Lists' creases are drawn from their recorded edges, not by this ink.
         let crease = if driver_draw { None } else { self.crease() };
         if method == OutlineMethod::Screen {
-            let ink = ink::Ink { program: 0, width: 0.0, hull: None, silhouette: false, crease };
+            let ink = ink::Ink { program: 0, width: 0.0, hull: None, silhouette: false, crease, fixed: None };
             return (crease.is_some() || driver_draw && self.crease_deg.is_some()).then_some(ink);
         }
         if driver_draw && method == OutlineMethod::Hull {
             let (program, loc) = self.gpu()?.ink_hull_program(rgb)?;
-            return Some(ink::Ink { program, width: width as f32, hull: Some(loc), silhouette: true, crease });
+            let ink = ink::Ink { program, width: width as f32, hull: Some(loc), silhouette: true, crease, fixed: None };
+            return Some(ink);
         }
-        let program = self.gpu()?.ink_program(rgb)?;
-        Some(ink::Ink { program, width: celgl::ink::line_width(width), hull: None, silhouette: true, crease })
+        let width = celgl::ink::line_width(width);
+        match self.gpu()?.ink_program(rgb) {
+            Some(program) => Some(ink::Ink { program, width, hull: None, silhouette: true, crease, fixed: None }),
+            // Immediate mode without the ink program: the fixed-function outline. Lists and
+            // arrays may hold lines and points, which only the program's discard spares.
+            None if !driver_draw => {
+                Some(ink::Ink { program: 0, width, hull: None, silhouette: true, crease, fixed: Some(rgb) })
+            }
+            None => None,
+        }
     }
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin

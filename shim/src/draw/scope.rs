@@ -445,6 +445,94 @@ pub struct InkState {
     _culling: Culling,
     /// What the lines changed (None for the hull).
     lines: Option<LineState>,
+    /// Fixed-function ink (no program bound: none to unbind); dropped after the lines.
+    fixed: Option<FixedInk>,
+}
+
+/// The classic fixed-function outline's state besides the lines (a driver without GLSL, or
+/// where the ink program cannot be built): lighting, texturing on every unit the program
+/// enabled, fog, colour sum and colour material off, the depth test GL_LEQUAL, the current
+/// colour the ink's. Put back on drop: the enables as the model has them, the depth function
+/// as the driver had it (asked once), the current colour from the model.
+pub struct FixedInk {
+    _lighting: LightingOff,
+    /// The units whose texture targets were switched off, with the targets (1D, 2D, 3D, cube).
+    textures: Vec<(u32, [bool; 4])>,
+    active_unit: u32,
+    fog: bool,
+    color_sum: bool,
+    color_material: bool,
+    depth_func: i32,
+    color: [f32; 4],
+}
+
+const TEXTURE_TARGETS: [u32; 4] = [e::TEXTURE_1D, e::TEXTURE_2D, e::TEXTURE_3D, e::TEXTURE_CUBE_MAP];
+
+impl FixedInk {
+    fn set(st: &GlState, rgb: [u8; 3]) -> FixedInk {
+        let lighting = LightingOff::new(st);
+        let mut textures = Vec::new();
+        for (i, u) in st.units.iter().enumerate().filter(|(_, u)| u.any()) {
+            let on = [u.enabled_1d, u.enabled_2d, u.enabled_3d, u.enabled_cube];
+            if st.units.len() > 1 {
+                call!(glActiveTexture(e::TEXTURE0 + i as u32));
+            }
+            for (t, _) in TEXTURE_TARGETS.iter().zip(on).filter(|(_, on)| *on) {
+                call!(glDisable(*t));
+            }
+            textures.push((i as u32, on));
+        }
+        if !textures.is_empty() && st.units.len() > 1 {
+            call!(glActiveTexture(e::TEXTURE0 + st.active_texture as u32));
+        }
+        for (cap, on) in
+            [(e::FOG, st.fog), (e::COLOR_SUM, st.color_sum), (e::COLOR_MATERIAL, st.lighting.color_material)]
+        {
+            if on {
+                call!(glDisable(cap));
+            }
+        }
+        let mut depth_func = e::LESS as i32;
+        call!(glGetIntegerv(e::DEPTH_FUNC, &mut depth_func));
+        call!(glDepthFunc(e::LEQUAL));
+        call!(glColor4ub(rgb[0], rgb[1], rgb[2], 255));
+        let c = st.color;
+        FixedInk {
+            _lighting: lighting,
+            textures,
+            active_unit: st.active_texture as u32,
+            fog: st.fog,
+            color_sum: st.color_sum,
+            color_material: st.lighting.color_material,
+            depth_func,
+            color: [c.x, c.y, c.z, c.w],
+        }
+    }
+}
+
+impl Drop for FixedInk {
+    fn drop(&mut self) {
+        // The colour first: colour material, enabled again, takes it into the material.
+        let c = self.color;
+        call!(glColor4f(c[0], c[1], c[2], c[3]));
+        call!(glDepthFunc(self.depth_func as u32));
+        for (cap, on) in [(e::FOG, self.fog), (e::COLOR_SUM, self.color_sum), (e::COLOR_MATERIAL, self.color_material)]
+        {
+            if on {
+                call!(glEnable(cap));
+            }
+        }
+        for &(unit, on) in &self.textures {
+            call!(glActiveTexture(e::TEXTURE0 + unit));
+            for (t, _) in TEXTURE_TARGETS.iter().zip(on).filter(|(_, on)| *on) {
+                call!(glEnable(*t));
+            }
+        }
+        if !self.textures.is_empty() {
+            call!(glActiveTexture(e::TEXTURE0 + self.active_unit));
+        }
+        // Lighting: `LightingOff` as the field drops.
+    }
 }
 
 struct LineState {
@@ -502,17 +590,29 @@ impl InkState {
             call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
             let per = |n: i32| if n > 0 { 2.0 * width / n as f32 } else { 0.0 };
             call!(glUniform2f(loc, per(vp[2]), per(vp[3])));
-            return InkState { _culling: culling, lines: None };
+            return InkState { _culling: culling, lines: None, fixed: None };
         }
         call!(glPolygonMode(e::FRONT_AND_BACK, e::LINE));
         let lines = LineState { polygon_mode: st.polygon_mode, _wide: WideLines::set(width) };
-        InkState { _culling: culling, lines: Some(lines) }
+        InkState { _culling: culling, lines: Some(lines), fixed: None }
+    }
+
+    /// The fixed-function ink state (no program): front faces culled, back faces as lines
+    /// `width` pixels wide in the colour `rgb`, the rest as [`FixedInk`] says.
+    pub fn fixed(st: &GlState, rgb: [u8; 3], width: f32) -> InkState {
+        let culling = Culling::new(st);
+        culling.cull(e::FRONT);
+        call!(glPolygonMode(e::FRONT_AND_BACK, e::LINE));
+        let lines = LineState { polygon_mode: st.polygon_mode, _wide: WideLines::set(width) };
+        InkState { _culling: culling, lines: Some(lines), fixed: Some(FixedInk::set(st, rgb)) }
     }
 }
 
 impl Drop for InkState {
     fn drop(&mut self) {
-        call!(glUseProgram(0));
+        if self.fixed.is_none() {
+            call!(glUseProgram(0));
+        }
         let Some(l) = self.lines.as_ref() else { return };
         let [front, back] = l.polygon_mode;
         if front == back {
