@@ -315,9 +315,9 @@ fn passes(s: PlanSettings, st: &GlState, kind: DrawKind, facts: &mut dyn Facts) 
 
 /// Whether an ink pass applies to a lit draw, from the state alone. Two-sided lighting marks
 /// open surfaces whose back faces show (moebius, a leaf): outlining back faces would cover
-/// them, so immediate mode gets none there; array draws and lists get the open surface's
-/// outline instead, its border and folds found from the vertices the draw read or the list's
-/// recorded primitives (`crate::ink::open_outline`). Without the depth test the lines behind the front surface
+/// them, so they get the open surface's outline instead, its border and folds found from the
+/// vertices the draw read, the list's recorded primitives or immediate mode's consecutive
+/// primitives (`crate::ink::open_outline`). Without the depth test the lines behind the front surface
 /// would show. Lines and points have no faces; under glPolygonMode lines or points the
 /// program draws edges itself.
 fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
@@ -326,8 +326,7 @@ fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
         DrawKind::List { repeatable, .. } => repeatable,
         DrawKind::Arrays => true,
     };
-    let faces = !st.lighting.model.two_side || !matches!(kind, DrawKind::Immediate(_));
-    geometry && st.depth_test && faces && st.polygon_mode == [gl::FILL; 2]
+    geometry && st.depth_test && st.polygon_mode == [gl::FILL; 2]
 }
 
 /// Whether a shaded draw counts as lit geometry for screen outlines
@@ -982,8 +981,8 @@ mod tests {
                 assert_eq!(passes_of(plan(ink(Mode::Auto), st, k, || Some(GOOD))), both, "{what} {k:?}");
             }
         }
-        // None on lines, points, GL_LINE/GL_POINT polygon modes, two-sided lighting (but for
-        // array draws), without the depth test, for glArrayElement's normals, for lists that cannot be called again,
+        // None on lines, points, GL_LINE/GL_POINT polygon modes (two-sided lighting: the open
+        // outline), without the depth test, for glArrayElement's normals, for lists that cannot be called again,
         // (without GLSL: below).
         for mode in [gl::POINTS, gl::LINES, gl::LINE_STRIP, gl::LINE_LOOP] {
             for m in MODES {
@@ -1003,8 +1002,8 @@ mod tests {
         {
             for m in MODES {
                 for k in [TRI, LIST, DrawKind::Arrays] {
-                    // Two-sided array draws and lists get the open surface's outline.
-                    let want = if what == "two-sided" && k != TRI { both } else { BANDS };
+                    // Two-sided draws get the open surface's outline.
+                    let want = if what == "two-sided" { both } else { BANDS };
                     assert_eq!(passes_of(plan(ink(m), st, k, || Some(GOOD))), want, "{what} {m:?} {k:?}");
                 }
             }

@@ -3,9 +3,10 @@
 //! about the centre), drawn from immediate mode (split, CPU ramp and program paths), a display
 //! list, client arrays and buffer objects, the ink pixels lie in a ring outside the true
 //! silhouette no wider than the set width (plus the margins derived below), none lies inside
-//! it, and every direction has ink (the ring is closed). Unlit geometry, lit lines and points,
-//! and two-sided lighting get none; the program's state reads back as it set it; outline=0
-//! draws what celgl draws without the setting.
+//! it, and every direction has ink (the ring is closed). Unlit geometry and lit lines and
+//! points get none; two-sided lighting gets the open surface's border and folds instead of the
+//! back faces; the program's state reads back as it set it; outline=0 draws what celgl draws
+//! without the setting.
 
 mod common;
 
@@ -177,18 +178,13 @@ fn the_program_reads_back_its_own_state() {
 }
 
 #[test]
-fn unlit_geometry_and_two_sided_lighting_get_no_ink() {
+fn unlit_geometry_gets_no_ink() {
     // Unlit: celgl passes it through, ink or not: the stock image.
     let stock = render("unlit", W, W, None, &[]);
     let inked = render("unlit", W, W, Some(&config("", 2)), &[]);
     assert_eq!(inked.image.diff_count(&stock.image), 0, "unlit geometry changed");
-    // Two-sided lighting (an open surface whose back faces show): no ink, the image of
-    // outline=0.
-    for mode in ["auto", "vertex", "pixel"] {
-        let plain = render("two_sided", W, W, Some(&format!("outline=0,mode={mode}")), &[]);
-        let inked = render("two_sided", W, W, Some(&config(&format!(",mode={mode}"), 2)), &[]);
-        assert_eq!(inked.image.diff_count(&plain.image), 0, "two-sided lighting got ink ({mode})");
-    }
+    // Two-sided lighting (an open surface whose back faces show): no back-face ink, but the
+    // open surface's outline (`open_surfaces_are_outlined_along_their_rim_and_folds`).
 }
 
 #[test]
@@ -489,11 +485,21 @@ fn open_surfaces_are_outlined_along_their_rim_and_folds() {
         ("hull", "arrays", "90"),
         ("lines", "list", "0"),
         ("lines", "list", "90"),
+        // Immediate mode, one primitive per row, on every path: split (auto), smooth, the
+        // CPU ramp (vertex), the program (pixel); hull keeps lines there.
+        ("lines", "immediate", "0"),
+        ("lines", "immediate", "90"),
+        ("hull", "immediate", "90"),
+        ("lines,mode=smooth", "immediate", "90"),
+        ("lines,mode=vertex", "immediate", "0"),
+        ("lines,mode=vertex", "immediate", "90"),
+        ("lines,mode=pixel", "immediate", "90"),
     ] {
         {
             let env = [("SCENE_ROT", rot), ("SCENE_DRAW", draw)];
             let inked = render("open_bowl", W, W, Some(&config(&format!(",outline-method={method}"), n)), &env);
-            let plain = render("open_bowl", W, W, Some("outline=0"), &env);
+            let mode = method.split_once(',').map_or(String::new(), |(_, m)| format!(",{m}"));
+            let plain = render("open_bowl", W, W, Some(&format!("outline=0{mode}")), &env);
             let name = format!("open-bowl-{method}-{draw}-{rot}");
             save(&name, &inked.image);
             let turned = rot == "90";

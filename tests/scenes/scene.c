@@ -2308,6 +2308,7 @@ static void scene_crease_cube(void)
     static const float n[6][3] = {{0, 0, -1}, {0, 0, 1}, {0, -1, 0}, {0, 1, 0}, {-1, 0, 0}, {1, 0, 0}};
     const char *draw = getenv("SCENE_DRAW");
     int list = draw && !strcmp(draw, "list");
+    int immediate = draw && !strcmp(draw, "immediate");
     common_setup();
     standard_lighting(0, 0, 1, 0);
     if (draw && (!strcmp(draw, "arrays") || !strcmp(draw, "elements") || !strcmp(draw, "vbo"))) {
@@ -2391,13 +2392,15 @@ static void scene_crease_cube(void)
  * the rim edge-on along y = 0. Outline: unturned, the rim (the unit circle); turned, the fold
  * where it turns from the viewer (the upper half of the unit circle, the equator ring) and the
  * rim (the diameter y = 0). SCENE_DRAW=list: the same triangles as one glBegin(GL_TRIANGLES)
- * compiled into a list (GL_COMPILE), then called.
+ * compiled into a list (GL_COMPILE), then called; SCENE_DRAW=immediate: the same triangles in
+ * immediate mode, one glBegin(GL_TRIANGLES) per latitude row.
  */
 static void scene_open_bowl(void)
 {
     const char *rot = getenv("SCENE_ROT");
     const char *draw = getenv("SCENE_DRAW");
     int list = draw && !strcmp(draw, "list");
+    int immediate = draw && !strcmp(draw, "immediate");
     common_setup();
     standard_lighting(0, 0, 1, 0);
     mat4(GL_BACK, GL_AMBIENT, 0.1f, 0.1f, 0.2f, 1.0f);
@@ -2421,7 +2424,20 @@ static void scene_open_bowl(void)
         }
     glPushMatrix();
     if (rot) glRotatef((float)atof(rot), 1, 0, 0);
-    if (list) {
+    if (immediate) {
+        /* One glBegin(GL_TRIANGLES) per latitude row: the open surface is made of all of
+         * them (each row's own border is not the surface's). */
+        int k = 0;
+        for (int i = 0; i < LAT; i++) {
+            int row = (i != 0) * (LON / 2) * 3 + (i != LAT - 1) * (LON / 2) * 3;
+            glBegin(GL_TRIANGLES);
+            for (int e = 0; e < row; e++, k++) {
+                glNormal3fv(&pos[idx[k] * 3]);
+                glVertex3fv(&pos[idx[k] * 3]);
+            }
+            glEnd();
+        }
+    } else if (list) {
         GLuint l = glGenLists(1);
         glNewList(l, GL_COMPILE);
         glBegin(GL_TRIANGLES);

@@ -176,7 +176,7 @@ impl Draw {
 
     /// The crease program's lines (built on first use), `outline` pixels wide in the outline
     /// colour, for creases of `degrees` or (0) any edges; None without outlines or GLSL.
-    fn edge_lines(&mut self, degrees: f32) -> Option<Crease> {
+    pub(super) fn edge_lines(&mut self, degrees: f32) -> Option<Crease> {
         let (width, rgb, _) = self.outline;
         if width == 0 {
             return None;

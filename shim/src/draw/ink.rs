@@ -42,6 +42,10 @@ pub struct Ink {
     /// inked primitives are polygons: nothing in them is a line or a point the program's
     /// front-face discard would have had to spare).
     pub fixed: Option<[u8; 3]>,
+    /// Two-sided lighting (an open surface whose back faces show): instead of the back faces,
+    /// the outline of the open surface the consecutive primitives make (its border and folds,
+    /// `celgl::ink::open_outline`), drawn with these lines when the split batch is drawn.
+    pub open: Option<super::crease::Crease>,
 }
 
 impl Ink {
@@ -69,6 +73,19 @@ impl Ink {
         }
         if let Some(c) = self.crease {
             c.draw_triangles(&celgl::ink::triangles_of(mode, verts));
+        }
+    }
+
+    /// The open surface of two-sided primitives (triangles, 4 floats a vertex, drawn under the
+    /// current matrices): its border and folds as lines, and its creases.
+    pub fn open_triangles(self, st: &GlState, xyzw: &[f32]) {
+        let verts: Vec<[f32; 4]> = xyzw.chunks_exact(4).map(|v| [v[0], v[1], v[2], v[3]]).collect();
+        let tris = celgl::ink::triangles_of(e::TRIANGLES, &verts);
+        if let Some(lines) = self.open {
+            lines.draw_open_outline(st, &tris);
+        }
+        if let Some(c) = self.crease {
+            c.draw_triangles(&tris);
         }
     }
 

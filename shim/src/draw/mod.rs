@@ -522,24 +522,52 @@ impl Draw {
         // Lists' creases are drawn from their recorded edges, not by this ink.
         let crease = if driver_draw { None } else { self.crease() };
         if method == OutlineMethod::Screen {
-            let ink = ink::Ink { program: 0, width: 0.0, hull: None, silhouette: false, crease, fixed: None };
+            let ink =
+                ink::Ink { program: 0, width: 0.0, hull: None, silhouette: false, crease, fixed: None, open: None };
             return (crease.is_some() || driver_draw && self.crease_deg.is_some()).then_some(ink);
         }
         if driver_draw && method == OutlineMethod::Hull {
             let (program, loc) = self.gpu()?.ink_hull_program(rgb)?;
-            let ink = ink::Ink { program, width: width as f32, hull: Some(loc), silhouette: true, crease, fixed: None };
+            let ink = ink::Ink {
+                program,
+                width: width as f32,
+                hull: Some(loc),
+                silhouette: true,
+                crease,
+                fixed: None,
+                open: None,
+            };
             return Some(ink);
         }
         let width = celgl::ink::line_width(width);
         match self.gpu()?.ink_program(rgb) {
-            Some(program) => Some(ink::Ink { program, width, hull: None, silhouette: true, crease, fixed: None }),
+            Some(program) => {
+                Some(ink::Ink { program, width, hull: None, silhouette: true, crease, fixed: None, open: None })
+            }
             // Immediate mode without the ink program: the fixed-function outline. Lists and
             // arrays may hold lines and points, which only the program's discard spares.
             None if !driver_draw => {
-                Some(ink::Ink { program: 0, width, hull: None, silhouette: true, crease, fixed: Some(rgb) })
+                Some(ink::Ink { program: 0, width, hull: None, silhouette: true, crease, fixed: Some(rgb), open: None })
             }
             None => None,
         }
+    }
+
+    /// The ink of an immediate-mode primitive drawn with `st`: [`Draw::ink`], or under
+    /// two-sided lighting (whose back faces show) the open surface's outline and creases
+    /// instead of the back faces (None where neither can be drawn: no GLSL).
+    fn ink_immediate(&mut self, st: &GlState) -> Option<ink::Ink> {
+        let mut ink = self.ink(false)?;
+        if st.lighting.model.two_side {
+            let screen = self.outline.2 == celgl::settings::OutlineMethod::Screen;
+            ink.open = if screen { None } else { self.edge_lines(0.0) };
+            ink.silhouette = false;
+            ink.fixed = None;
+            if ink.open.is_none() && ink.crease.is_none() {
+                return None;
+            }
+        }
+        Some(ink)
     }
 
     /// glBegin. True when celgl took the primitive over (it has called the real glBegin
@@ -572,15 +600,16 @@ impl Draw {
         if matches!(p.path, Path::Split | Path::Smooth) {
             self.given.clear();
             self.prim_vertices = 0;
-            let ink = if inked { self.ink(false) } else { None };
+            let ink = if inked { self.ink_immediate(st) } else { None };
             self.stats.inked += ink.is_some() as u64;
             let smooth = (p.path == Path::Smooth).then_some(self.smooth_angle);
             self.active = Some(Active::Split(self.split.begin(st, mode, ink, smooth)));
             self.stats.immediate_split += 1;
             return true;
         }
-        // Anything else draws now: the batch goes first.
-        self.split.flush(st);
+        // Anything else draws now: the batch goes first (an open surface's outline waits for
+        // the primitives that continue it).
+        self.split.flush_bands(st);
         self.ink_verts = inked.then(|| (mode, Vec::new()));
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
@@ -651,8 +680,12 @@ impl Draw {
     /// if it has one: its vertices again under the ink state.
     fn ink_primitive(&mut self, st: &GlState) {
         let Some((mode, verts)) = self.ink_verts.take() else { return };
-        if let Some(ink) = self.ink(false) {
-            ink.primitive(st, mode, &verts);
+        if let Some(ink) = self.ink_immediate(st) {
+            if ink.open.is_some() {
+                self.split.keep_open(st, ink, mode, &verts);
+            } else {
+                ink.primitive(st, mode, &verts);
+            }
             self.stats.inked += 1;
         }
     }
@@ -742,6 +775,9 @@ impl Draw {
     /// follows through GL's built-in state: a matrix call, a list or array draw). The two
     /// are never both there: a split primitive unbinds a kept program when it begins.
     pub fn flush_batch(&mut self, st: &GlState) {
+        if self.split.open_pending() {
+            self.kept = None; // the open outline's lines unbind it
+        }
         self.split.flush(st);
     }
 

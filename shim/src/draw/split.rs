@@ -63,6 +63,9 @@ pub struct Prim {
     per_light: Option<Box<PerLight>>,
     /// The primitive's own triangles join the batch's ink (the plan has an ink pass).
     ink: bool,
+    /// Two-sided with an ink pass: its own triangles join the batch's open surface, outlined
+    /// along its border and folds (`celgl::ink::open_outline`) when the batch is drawn.
+    open: bool,
     /// The ramp's tone map, applied to the band colours as they are computed.
     tone: ToneMap,
     /// `Path::Smooth`: how triangles are refined before they are split (None: as they come).
@@ -106,12 +109,26 @@ struct Batch {
     /// The positions (4 floats) of the batched primitives' own triangles, for their ink pass
     /// (drawn with the ink the batch holds, after the bands).
     ink: Vec<f32>,
+    /// The positions of the two-sided primitives' own triangles since the last full flush
+    /// (consecutive primitives under one set of matrices: one open surface), outlined at the
+    /// next flush that is not only of the bands (`Core::flush_bands` keeps them).
+    open: Vec<f32>,
     flat: bool,
     textured: bool,
     pending: bool,
 }
 
 impl Batch {
+    /// Where a smooth primitive's own triangles of `face` go for their ink: the one-sided
+    /// ink, the open surface (two-sided: the front face's), or nowhere.
+    fn ink_of(&mut self, (ink, open): (bool, bool), face: usize) -> Option<&mut Vec<f32>> {
+        match (face, ink, open) {
+            (0, true, _) => Some(&mut self.ink),
+            (0, _, true) => Some(&mut self.open),
+            _ => None,
+        }
+    }
+
     fn set_pending(&mut self, now: bool) {
         match (self.pending, now) {
             (false, true) => {
@@ -195,6 +212,8 @@ struct Core {
     /// The ink of the batch's outlined primitives (the same for every primitive: the
     /// settings' width and colour).
     ink: Option<Ink>,
+    /// The ink of the batch's open surface (`Batch::open`): its lines.
+    open: Option<Ink>,
 }
 
 impl SplitPath {
@@ -204,8 +223,16 @@ impl SplitPath {
             core: Core {
                 splitter: Splitter::new(ramp),
                 out: Vec::new(),
-                batch: Batch { words: Vec::new(), ink: Vec::new(), flat: true, textured: false, pending: false },
+                batch: Batch {
+                    words: Vec::new(),
+                    ink: Vec::new(),
+                    open: Vec::new(),
+                    flat: true,
+                    textured: false,
+                    pending: false,
+                },
                 ink: None,
+                open: None,
             },
             inputs: [PrimStream::new(), PrimStream::new()],
             inputs_multi: [PrimStream::new(), PrimStream::new()],
@@ -222,8 +249,11 @@ impl SplitPath {
     /// primitive's triangles are outlined when the batch is drawn. `smooth`: `Path::Smooth`'s
     /// angle limit (`smooth-angle`).
     pub fn begin(&mut self, st: &GlState, mode: u32, ink: Option<Ink>, smooth: Option<f32>) -> Box<Prim> {
-        if ink.is_some() {
-            self.core.ink = ink;
+        let open = ink.is_some_and(|i| i.open.is_some());
+        match ink {
+            Some(i) if open => self.core.open = Some(i),
+            Some(i) => self.core.ink = Some(i),
+            None => {}
         }
         let lighting = &st.lighting;
         self.inputs[0].begin(mode);
@@ -242,7 +272,7 @@ impl SplitPath {
                 celgl::tone::toned(&tone, sums.colors(&lighting.materials[1])),
             ]
         };
-        let ink = ink.is_some();
+        let ink = ink.is_some() && !open;
         let faces = if two_side && out_kind == Some(Output::Triangles) { 2 } else { 1 };
         // Specular highlights depend on the material too: their set-up is made each time.
         let same = !self.core.splitter.draws_specular() && self.spare_key.as_ref().is_some_and(|k| k.matches(st));
@@ -265,6 +295,7 @@ impl SplitPath {
                 p.colors = colors(&p.sums);
                 p.tone = tone;
                 p.ink = ink;
+                p.open = open;
                 p
             }
             _ => {
@@ -310,6 +341,7 @@ impl SplitPath {
                     flat_ok: false,
                     per_light,
                     ink,
+                    open,
                     smooth: None,
                 })
             }
@@ -393,7 +425,7 @@ impl SplitPath {
                 n[1], n[2], 0.0,
             ]);
             let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
-            let mut ink = (face == 0 && p.ink).then_some(&mut self.core.batch.ink);
+            let mut ink = self.core.batch.ink_of((p.ink, p.open), face);
             let cuts = &self.cuts;
             raw.drain(|tri| refine(&refiner, cuts, tri, face, eval, input, ink.as_deref_mut()));
         }
@@ -512,7 +544,7 @@ impl SplitPath {
         if let Some(refiner) = p.smooth {
             for face in 0..p.faces {
                 let (raw, input, eval) = (&mut self.raw[face], &mut self.inputs[face], &mut p.eval);
-                let mut ink = (face == 0 && p.ink).then_some(&mut self.core.batch.ink);
+                let mut ink = self.core.batch.ink_of((p.ink, p.open), face);
                 let cuts = &self.cuts;
                 raw.finish(|tri| refine(&refiner, cuts, tri, face, eval, input, ink.as_deref_mut()));
             }
@@ -540,10 +572,34 @@ impl SplitPath {
         self.core.flush(st)
     }
 
+    /// Draws the batch's bands (before another path draws a primitive), keeping the open
+    /// surface of two-sided primitives pending: the next primitive may continue it.
+    pub fn flush_bands(&mut self, st: &GlState) {
+        self.core.flush_bands(st)
+    }
+
+    /// Whether an open surface's outline is pending (drawn with a program of celgl's own at
+    /// the next flush).
+    pub fn open_pending(&self) -> bool {
+        !self.core.batch.open.is_empty()
+    }
+
+    /// A two-sided primitive another path drew (the CPU ramp, the program): its triangles join
+    /// the open surface, outlined with `ink` at the next flush.
+    pub fn keep_open(&mut self, st: &GlState, ink: Ink, mode: u32, verts: &[[f32; 4]]) {
+        self.core.open = Some(ink);
+        let open = &mut self.core.batch.open;
+        for t in celgl::ink::triangles_of(mode, verts) {
+            t.iter().for_each(|v| open.extend_from_slice(&[v.x, v.y, v.z, 1.0]));
+        }
+        self.core.open_pending(st);
+    }
+
     /// Drops a pending batch without drawing it (its context is going away or failed).
     pub fn drop_batch(&mut self) {
         self.core.batch.words.clear();
         self.core.batch.ink.clear();
+        self.core.batch.open.clear();
         self.core.batch.set_pending(false);
     }
 }
@@ -592,7 +648,9 @@ impl Core {
             }
             return;
         }
-        self.flush(st);
+        // The bands go first; an open surface's triangles stay for the primitives after.
+        self.flush_bands(st);
+        let open = p.open && p.smooth.is_none();
         let mut out = std::mem::take(&mut self.out);
         {
             let _lighting = LightingOff::new(st);
@@ -607,7 +665,15 @@ impl Core {
                     continue;
                 }
                 let splitter = &mut self.splitter;
-                take(&mut inputs[face], &mut |vs| push(splitter, vs, &mut out));
+                if open && face == 0 {
+                    let open = &mut self.batch.open;
+                    take(&mut inputs[face], &mut |vs| {
+                        push(splitter, vs, &mut out);
+                        vs.iter().for_each(|v| open.extend_from_slice(&v.as_ref()[..4]));
+                    });
+                } else {
+                    take(&mut inputs[face], &mut |vs| push(splitter, vs, &mut out));
+                }
                 if out.is_empty() {
                     continue;
                 }
@@ -620,6 +686,16 @@ impl Core {
         restore_current(st);
         out.clear();
         self.out = out;
+        self.open_pending(st);
+    }
+
+    /// After the open surface grew: pending, or (too many vertices) outlined now.
+    fn open_pending(&mut self, st: &GlState) {
+        if self.batch.open.len() / 4 >= super::ink::MAX_KEPT {
+            self.flush(st);
+        } else if !self.batch.open.is_empty() {
+            self.batch.set_pending(true);
+        }
     }
 
     /// [`SplitPath::flush`].
@@ -627,21 +703,39 @@ impl Core {
         if !self.batch.pending {
             return;
         }
-        {
-            // The batch was made with lighting on; the program may have switched it off since
-            // only through a call that flushed first.
-            let _lighting = LightingOff::new(st);
-            let _flat = FlatShading::new(self.batch.flat, st);
-            draw_arrays(e::TRIANGLES, &self.batch.words, self.batch.textured);
+        self.flush_bands(st);
+        if !self.batch.open.is_empty() {
+            if let Some(ink) = self.open {
+                ink.open_triangles(st, &self.batch.open);
+            }
+            self.batch.open.clear();
         }
-        if let (Some(ink), false) = (self.ink, self.batch.ink.is_empty()) {
-            ink.triangles(st, &self.batch.ink);
+        self.batch.set_pending(false);
+    }
+
+    /// The batch's bands and one-sided ink drawn, the open surface (`Batch::open`) kept
+    /// pending.
+    fn flush_bands(&mut self, st: &GlState) {
+        if !self.batch.pending {
+            return;
+        }
+        if !self.batch.words.is_empty() || !self.batch.ink.is_empty() {
+            {
+                // The batch was made with lighting on; the program may have switched it off
+                // since only through a call that flushed first.
+                let _lighting = LightingOff::new(st);
+                let _flat = FlatShading::new(self.batch.flat, st);
+                draw_arrays(e::TRIANGLES, &self.batch.words, self.batch.textured);
+            }
+            if let (Some(ink), false) = (self.ink, self.batch.ink.is_empty()) {
+                ink.triangles(st, &self.batch.ink);
+            }
             self.batch.ink.clear();
+            restore_current(st);
         }
-        restore_current(st);
         self.batch.words.clear();
         self.batch.flat = true;
-        self.batch.set_pending(false);
+        self.batch.set_pending(!self.batch.open.is_empty());
     }
 }
 
