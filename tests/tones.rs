@@ -96,6 +96,7 @@ struct Spec {
 }
 
 /// The scene's lights and material (scene.c's comment on `lights`).
+#[derive(Clone)]
 struct Setup {
     scene_ambient: V3,
     lights: Vec<Light>,
@@ -109,6 +110,8 @@ struct Setup {
     /// `rim=W` and `rim-color` (None: the lit colour brightened halfway to white): where
     /// N.V < W, with V = (0, 0, 1) under the scene's glOrtho, the rim colour.
     rim: Option<(f64, Option<V3>)>,
+    /// SCENE_SPEC_SWITCH: the specular colour and shininess below the equator (y < 0).
+    lower: Option<Spec>,
 }
 
 /// The README's tone maps of the band colours, in f64: with C_s the colour where every weight
@@ -164,6 +167,7 @@ fn setup(which: &str) -> Setup {
         spec: None,
         tone: None,
         rim: None,
+        lower: None,
     }
 }
 
@@ -195,6 +199,11 @@ fn with_spec(mut s: Setup, shininess: f64, local_viewer: bool, threshold: f64) -
 }
 
 impl Setup {
+    /// The setup below the equator (SCENE_SPEC_SWITCH), if it differs.
+    fn lower_setup(&self) -> Option<Setup> {
+        self.lower.clone().map(|sp| Setup { spec: Some(sp), lower: None, ..self.clone() })
+    }
+
     /// t_i = L_i.n of every light at point p (directional: independent of the point).
     fn terms(&self, _p: V3, n: V3) -> Vec<f64> {
         self.lights.iter().map(|l| dot(norm(l.dir), n)).collect()
@@ -278,7 +287,8 @@ fn widen(r: &mut (f64, f64), x: f64) {
 fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
     let to_px = |p: V3| ((p[0] + 1.2) / 2.4 * N as f64, (p[1] + 1.2) / 2.4 * N as f64);
     let nl = s.lights.len() * if s.spec.is_some() { 2 } else { 1 } + usize::from(s.rim.is_some());
-    let all = |p: V3, n: V3| {
+    let (upper, lower) = (s, s.lower_setup());
+    let all = |s: &Setup, p: V3, n: V3| {
         let mut v = s.terms(p, n);
         v.extend(s.spec_terms(p, n));
         if s.rim.is_some() {
@@ -290,6 +300,12 @@ fn allowances(s: &Setup, mesh: &[Tri]) -> Vec<Option<Vec<(f64, f64)>>> {
     let mut out: Vec<Option<Vec<(f64, f64)>>> = vec![None; N * N];
     for pass in 0..2 {
         for tri in mesh {
+            // SCENE_SPEC_SWITCH: the triangles below the equator have the lower material.
+            let s = match &lower {
+                Some(l) if tri.p.iter().map(|p| p[1]).sum::<f64>() < 0.0 => l,
+                _ => upper,
+            };
+            let all = |p: V3, n: V3| all(s, p, n);
             let q = tri.p.map(to_px);
             let area = (q[1].0 - q[0].0) * (q[2].1 - q[0].1) - (q[2].0 - q[0].0) * (q[1].1 - q[0].1);
             if area.abs() <= 1e-12 {
@@ -383,6 +399,7 @@ fn check_form(img: &Image, s: &Setup, ramp: &RampModel, form: Form) -> Tally {
     };
     let allow = allowances(s, &mesh);
     let px_size = 2.4 / N as f64;
+    let (upper, lower) = (s, s.lower_setup());
     let tol = ramp.tol();
     let mut r = Tally { bands: vec![0; ramp.weights.len()], ..Default::default() };
     for y in 0..N {
@@ -400,6 +417,13 @@ fn check_form(img: &Image, s: &Setup, ramp: &RampModel, form: Form) -> Tally {
                 continue;
             };
             let Some(a) = &allow[y * N + x] else { continue };
+            // SCENE_SPEC_SWITCH: the lower hemisphere's material below the equator, the line
+            // v = 0 on screen (its ring has y = 0), pixels within 1.5 of it left out.
+            let s = match &lower {
+                Some(_) if v.abs() < 1.5 * px_size => continue,
+                Some(l) if surf.p[1] < 0.0 => l,
+                _ => upper,
+            };
             let texel = match (form == Form::Textured).then(|| checker_texel(u, v)) {
                 None => [255u8; 4],
                 Some(Some(t)) => t,
@@ -592,6 +616,31 @@ fn specular_highlight_is_the_disc_where_the_specular_term_passes_the_threshold()
     // Two lights, each its own highlight, over a ramp of more bands.
     let s = with_spec(setup("rgb"), 20.0, false, 0.5);
     check_scene(&s, "rgb", "specular=on,bands=3", &RampModel::new(&[1.0 / 3.0, 2.0 / 3.0], &[0.0, 0.5, 1.0]), &spec);
+}
+
+/// A specular colour and shininess change inside a primitive (scene.c's SCENE_SPEC_SWITCH:
+/// one GL_QUADS primitive, the lower hemisphere's quads after a glMaterial of specular
+/// (0.2, 0.6, 0.9) and shininess 5, the upper's (0.8, 0.6, 0.4) and 20): the split path
+/// follows it from the next quad, with GLSL and without (GL 1.5), so the disc through the
+/// equator has the upper material's radius and colour above and the lower's below.
+#[test]
+fn a_specular_change_inside_a_primitive_is_followed_on_the_split_path() {
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let mut s = with_spec(setup("dir"), 20.0, false, 0.5);
+    let upper = s.spec.clone().expect("with_spec");
+    s.lower = Some(Spec { material: [0.2, 0.6, 0.9], shininess: 5.0, ..upper });
+    for (mode, gl15) in [("auto", false), ("split", false), ("auto", true), ("split", true)] {
+        let mut vars = vec![("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", "immediate"), ("SCENE_SPEC", "1")];
+        vars.push(("SCENE_SPEC_SWITCH", "1"));
+        if gl15 {
+            vars.push(("MESA_GL_VERSION_OVERRIDE", "1.5"));
+        }
+        let img = render("lights", N, N, Some(&format!("specular=on,mode={mode}")), &vars).image;
+        let name = format!("spec_switch_{mode}{}", if gl15 { "_gl15" } else { "" });
+        let r = check(&img, &s, &two);
+        assert_passes(&name, &img, &r);
+        assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
+    }
 }
 
 /// The split path cuts the highlight itself (one more level set, of the interpolated

@@ -156,7 +156,7 @@ pub fn material(face: u32, pname: u32, v: &[f32]) {
     with_current(|c| {
         c.track(StateOp::Material(face, pname, a, n));
         let compiling = c.state.list_mode.is_some();
-        if c.draw.material(compiling, face, pname, &a[..n as usize]) {
+        if c.draw.material(&c.state, compiling, face, pname, &a[..n as usize]) {
             c.lists().record(StateOp::MaterialInPrimitive);
         }
     });

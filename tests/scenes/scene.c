@@ -1649,6 +1649,8 @@ static unsigned char *g_buf_b;
  * colour (1,1,1,1).
  * SCENE_FLAT=1: glShadeModel(GL_FLAT) for the draw.
  * SCENE_SPEC=1: light and material specular colours (see the code; tests/tones.rs).
+ * SCENE_SPEC_SWITCH=1 (with SCENE_SPEC, immediate or list): the specular colour and shininess
+ * change inside one GL_QUADS primitive at the equator (see the code).
  * SCENE_TEX=1 (immediate or list): textured as `textured` (the 8x8 checker, GL_MODULATE,
  * s = (x+1)/2, t = (y+1)/2).
  * SCENE_TWO_SIDED=1 (immediate or list): two-sided lighting, back material ambient
@@ -1771,6 +1773,29 @@ static void scene_lights(void)
         if (two) {
             sphere_part(1.0, 1.0f, tex, 0, LAT, LON / 2, LON);
             sphere_part(1.0, 1.0f, tex, 0, LAT, LON / 4, LON / 2);
+        } else if (getenv("SCENE_SPEC_SWITCH")) {
+            /* The sphere's quads (rows 1..LAT-2) as one GL_QUADS primitive whose specular
+             * colour and shininess change inside it, before the first quad below the
+             * equator (row LAT/2): the lower hemisphere (0.2,0.6,0.9), shininess 5. */
+            double a[3], b[3], c[3], d[3];
+            sphere_part(1.0, 1.0f, tex, 0, 1, 0, LON);
+            glBegin(GL_QUADS);
+            for (int i = 1; i < LAT - 1; i++) {
+                if (i == LAT / 2) {
+                    mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0.2f, 0.6f, 0.9f, 1.0f);
+                    glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 5.0f);
+                }
+                for (int j = 0; j < LON; j++) {
+                    ring_point(i + 1, j, b); ring_point(i, j, a);
+                    ring_point(i, j + 1, c); ring_point(i + 1, j + 1, d);
+                    sphere_vertex(b, 1.0, 1.0f, tex);
+                    sphere_vertex(a, 1.0, 1.0f, tex);
+                    sphere_vertex(c, 1.0, 1.0f, tex);
+                    sphere_vertex(d, 1.0, 1.0f, tex);
+                }
+            }
+            glEnd();
+            sphere_part(1.0, 1.0f, tex, LAT - 1, LAT, 0, LON);
         } else {
             sphere(1.0, 1.0f, tex);
         }

@@ -727,7 +727,9 @@ impl Draw {
     /// beside it, so a list that changes the material inside a primitive can be shaded per
     /// vertex; true when the call is inside a primitive of the list (the list records that).
     /// Inside a primitive the program path draws, the attributes are set now.
-    pub fn material(&mut self, compiling: bool, face: u32, pname: u32, v: &[f32]) -> bool {
+    /// On the split path, a specular colour or shininess change inside a primitive with
+    /// highlights takes effect from the next completed triangle (`SplitPath::material`).
+    pub fn material(&mut self, st: &GlState, compiling: bool, face: u32, pname: u32, v: &[f32]) -> bool {
         if compiling {
             // Only where the toon program exists: a GL 1.x driver would raise an error the
             // program could see. (Gpu::new only asks; it makes no GL object, so nothing is
@@ -747,8 +749,12 @@ impl Draw {
                 self.say_once("a glMaterial between glBegin and glEnd on a primitive the lean toon program draws: the rest of it keeps the material at glBegin, later primitives follow it per vertex");
             }
         }
-        if matches!(self.active, Some(Active::Program(_))) {
-            program::material_call(face, pname, v);
+        match self.active.as_mut() {
+            Some(Active::Program(_)) => program::material_call(face, pname, v),
+            Some(Active::Split(p)) if matches!(pname, celgl::gl::SPECULAR | celgl::gl::SHININESS) => {
+                self.split.material(st, p)
+            }
+            _ => {}
         }
         false
     }

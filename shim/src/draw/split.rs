@@ -539,6 +539,27 @@ impl SplitPath {
         }
     }
 
+    /// A glMaterial(GL_SPECULAR or GL_SHININESS) inside the primitive (the model has it): the
+    /// triangles completed so far are split with the highlight they were begun with, then the
+    /// products and shininess follow the model for the vertices and triangles after (GL lights
+    /// each vertex with the material current at it: exact where the change falls between
+    /// independent triangles or quads; a strip's triangle spanning it takes the new colour,
+    /// its vertices' terms each their own shininess). A primitive begun without highlights
+    /// (no specular colour at glBegin) gets none.
+    pub fn material(&mut self, st: &GlState, p: &mut Prim) {
+        if !p.per_light.as_ref().is_some_and(|pl| pl.spec.is_some()) {
+            return;
+        }
+        self.drain(st, p, false);
+        let lighting = &st.lighting;
+        let m = &lighting.materials;
+        let products = |face: usize| celgl::toon::specular_products(lighting, &m[face]);
+        self.core.splitter.set_specular(&products(0), &products(1));
+        if let Some(spec) = p.per_light.as_mut().and_then(|pl| pl.spec.as_mut()) {
+            spec.shininess = [m[0].shininess, m[1].shininess];
+        }
+    }
+
     /// glEnd: splits what is left of the primitive.
     pub fn end(&mut self, st: &GlState, p: &mut Prim) {
         if let Some(refiner) = p.smooth {
