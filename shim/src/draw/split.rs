@@ -547,7 +547,7 @@ impl SplitPath {
     /// its vertices' terms each their own shininess). A primitive begun without highlights
     /// (no specular colour at glBegin) gets none.
     pub fn material(&mut self, st: &GlState, p: &mut Prim) {
-        if !p.per_light.as_ref().is_some_and(|pl| pl.spec.is_some()) {
+        if p.per_light.as_ref().is_none_or(|pl| pl.spec.is_none()) {
             return;
         }
         self.drain(st, p, false);
