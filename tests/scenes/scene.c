@@ -1649,6 +1649,8 @@ static unsigned char *g_buf_b;
  * colour (1,1,1,1).
  * SCENE_FLAT=1: glShadeModel(GL_FLAT) for the draw.
  * SCENE_SPEC=1: light and material specular colours (see the code; tests/tones.rs).
+ * SCENE_SPEC_SWITCH=1 (with SCENE_SPEC, immediate or list): the specular colour and shininess
+ * change inside one GL_QUADS primitive at the equator (see the code).
  * SCENE_TEX=1 (immediate or list): textured as `textured` (the 8x8 checker, GL_MODULATE,
  * s = (x+1)/2, t = (y+1)/2).
  * SCENE_TWO_SIDED=1 (immediate or list): two-sided lighting, back material ambient
@@ -1771,6 +1773,29 @@ static void scene_lights(void)
         if (two) {
             sphere_part(1.0, 1.0f, tex, 0, LAT, LON / 2, LON);
             sphere_part(1.0, 1.0f, tex, 0, LAT, LON / 4, LON / 2);
+        } else if (getenv("SCENE_SPEC_SWITCH")) {
+            /* The sphere's quads (rows 1..LAT-2) as one GL_QUADS primitive whose specular
+             * colour and shininess change inside it, before the first quad below the
+             * equator (row LAT/2): the lower hemisphere (0.2,0.6,0.9), shininess 5. */
+            double a[3], b[3], c[3], d[3];
+            sphere_part(1.0, 1.0f, tex, 0, 1, 0, LON);
+            glBegin(GL_QUADS);
+            for (int i = 1; i < LAT - 1; i++) {
+                if (i == LAT / 2) {
+                    mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0.2f, 0.6f, 0.9f, 1.0f);
+                    glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 5.0f);
+                }
+                for (int j = 0; j < LON; j++) {
+                    ring_point(i + 1, j, b); ring_point(i, j, a);
+                    ring_point(i, j + 1, c); ring_point(i + 1, j + 1, d);
+                    sphere_vertex(b, 1.0, 1.0f, tex);
+                    sphere_vertex(a, 1.0, 1.0f, tex);
+                    sphere_vertex(c, 1.0, 1.0f, tex);
+                    sphere_vertex(d, 1.0, 1.0f, tex);
+                }
+            }
+            glEnd();
+            sphere_part(1.0, 1.0f, tex, LAT - 1, LAT, 0, LON);
         } else {
             sphere(1.0, 1.0f, tex);
         }
@@ -2269,8 +2294,13 @@ static void scene_ink_sphere(void)
     glDeleteLists(pl, 1);
     glFinish();
 
-    GLfloat lw = 0, mv[16];
-    GLint pm[2] = {0, 0}, cull = 0, prog = -1;
+    GLfloat lw = 0, mv[16], col[4] = {0, 0, 0, 0};
+    GLint pm[2] = {0, 0}, cull = 0, prog = -1, depth_func = 0;
+    glGetFloatv(GL_CURRENT_COLOR, col);
+    glGetIntegerv(GL_DEPTH_FUNC, &depth_func);
+    printf("fixed lighting=%d texture_2d=%d fog=%d color_material=%d depth_func=0x%x color=%g,%g,%g,%g\n",
+           (int)glIsEnabled(GL_LIGHTING), (int)glIsEnabled(GL_TEXTURE_2D), (int)glIsEnabled(GL_FOG),
+           (int)glIsEnabled(GL_COLOR_MATERIAL), (unsigned)depth_func, col[0], col[1], col[2], col[3]);
     glGetFloatv(GL_LINE_WIDTH, &lw);
     glGetIntegerv(GL_POLYGON_MODE, pm);
     glGetIntegerv(GL_CULL_FACE_MODE, &cull);
@@ -2303,6 +2333,7 @@ static void scene_crease_cube(void)
     static const float n[6][3] = {{0, 0, -1}, {0, 0, 1}, {0, -1, 0}, {0, 1, 0}, {-1, 0, 0}, {1, 0, 0}};
     const char *draw = getenv("SCENE_DRAW");
     int list = draw && !strcmp(draw, "list");
+    int immediate = draw && !strcmp(draw, "immediate");
     common_setup();
     standard_lighting(0, 0, 1, 0);
     if (draw && (!strcmp(draw, "arrays") || !strcmp(draw, "elements") || !strcmp(draw, "vbo"))) {
@@ -2386,13 +2417,15 @@ static void scene_crease_cube(void)
  * the rim edge-on along y = 0. Outline: unturned, the rim (the unit circle); turned, the fold
  * where it turns from the viewer (the upper half of the unit circle, the equator ring) and the
  * rim (the diameter y = 0). SCENE_DRAW=list: the same triangles as one glBegin(GL_TRIANGLES)
- * compiled into a list (GL_COMPILE), then called.
+ * compiled into a list (GL_COMPILE), then called; SCENE_DRAW=immediate: the same triangles in
+ * immediate mode, one glBegin(GL_TRIANGLES) per latitude row.
  */
 static void scene_open_bowl(void)
 {
     const char *rot = getenv("SCENE_ROT");
     const char *draw = getenv("SCENE_DRAW");
     int list = draw && !strcmp(draw, "list");
+    int immediate = draw && !strcmp(draw, "immediate");
     common_setup();
     standard_lighting(0, 0, 1, 0);
     mat4(GL_BACK, GL_AMBIENT, 0.1f, 0.1f, 0.2f, 1.0f);
@@ -2416,7 +2449,20 @@ static void scene_open_bowl(void)
         }
     glPushMatrix();
     if (rot) glRotatef((float)atof(rot), 1, 0, 0);
-    if (list) {
+    if (immediate) {
+        /* One glBegin(GL_TRIANGLES) per latitude row: the open surface is made of all of
+         * them (each row's own border is not the surface's). */
+        int k = 0;
+        for (int i = 0; i < LAT; i++) {
+            int row = (i != 0) * (LON / 2) * 3 + (i != LAT - 1) * (LON / 2) * 3;
+            glBegin(GL_TRIANGLES);
+            for (int e = 0; e < row; e++, k++) {
+                glNormal3fv(&pos[idx[k] * 3]);
+                glVertex3fv(&pos[idx[k] * 3]);
+            }
+            glEnd();
+        }
+    } else if (list) {
         GLuint l = glGenLists(1);
         glNewList(l, GL_COMPILE);
         glBegin(GL_TRIANGLES);
