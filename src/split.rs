@@ -234,13 +234,11 @@ impl<V: Clone> PrimStream<V> {
     /// Gives `f` the vertices of every primitive completed since the last drain, then keeps
     /// only what later primitives can still need.
     pub fn drain(&mut self, mut f: impl FnMut(&[&V])) {
-        let n = self.len();
-        for c in self.done + 1..=n {
-            for_each_completed(self.mode, c, |idx| self.give(idx, &mut f));
-        }
-        self.done = n;
+        self.give_completed(&mut f);
         let keep = 3.min(self.window.len());
-        if self.first.is_none() && !self.window.is_empty() && self.base == 0 {
+        // Only fans, polygons and line loops go back to the first vertex.
+        let needs_first = matches!(self.mode, gl::TRIANGLE_FAN | gl::POLYGON | gl::LINE_LOOP);
+        if needs_first && self.first.is_none() && !self.window.is_empty() && self.base == 0 {
             self.first = Some(self.window[0].clone());
         }
         let cut = self.window.len() - keep;
@@ -250,12 +248,23 @@ impl<V: Clone> PrimStream<V> {
 
     /// glEnd: drains, closes a line loop, and forgets the primitive.
     pub fn finish(&mut self, mut f: impl FnMut(&[&V])) {
-        self.drain(&mut f);
+        // As a drain, without keeping anything for later primitives: there are none.
+        self.give_completed(&mut f);
         let n = self.len();
         if self.mode == gl::LINE_LOOP && n > 2 {
             self.give(&[n - 1, 0], &mut f);
         }
         self.begin(self.mode);
+    }
+
+    /// Gives `f` the primitives completed since the last drain.
+    #[inline]
+    fn give_completed(&mut self, f: &mut impl FnMut(&[&V])) {
+        let n = self.len();
+        for c in self.done + 1..=n {
+            for_each_completed(self.mode, c, |idx| self.give(idx, f));
+        }
+        self.done = n;
     }
 
     fn give(&self, idx: &[usize], f: &mut impl FnMut(&[&V])) {
@@ -349,6 +358,8 @@ pub struct Splitter {
     spec: [Vec<Vec3>; 2],
     /// The highlight's cut: (the ramp's specular threshold, weight 1); +infinity without.
     spec_cut: [(f32, f32); 1],
+    /// [`Splitter::color_word`]'s last colour: the bits it was made from, and the word.
+    last_color: ([u32; 8], u32),
 }
 
 impl Splitter {
@@ -365,6 +376,8 @@ impl Splitter {
             lights: Vec::new(),
             spec: [Vec::new(), Vec::new()],
             spec_cut: [(ramp.specular().unwrap_or(f32::INFINITY), 1.0)],
+            // All-zero slots at weight 0 pack to the zero word: a true entry.
+            last_color: ([0; 8], 0),
         }
     }
 
@@ -530,17 +543,39 @@ impl Splitter {
         self.split_segment_multi(&start, hi, k + 1, w, out);
     }
 
+    /// [`Ramp::weight`] from the splitter's copy of the band starts.
+    #[inline]
     fn weight(&self, t: f32) -> f32 {
-        self.ramp.weight(t)
+        weight_in(&self.cuts, self.first_weight, t)
+    }
+
+    /// The packed colour of `v` at weight `w`. The last one is kept with what it was made
+    /// from (the colour slots and `w`, bit for bit): the vertices of a primitive usually share
+    /// their colours, and a quad's two triangles share two vertices.
+    #[inline]
+    fn color_word(&mut self, v: &Vtx, w: f32) -> u32 {
+        let mut from = [0u32; 8];
+        for (k, x) in from[..7].iter_mut().enumerate() {
+            *x = v[CS + k].to_bits();
+        }
+        from[7] = w.to_bits();
+        if from == self.last_color.0 {
+            return self.last_color.1;
+        }
+        let c = |k: usize| crate::ramp::to_u8(v[CS + k] + (v[CI + k] - v[CS + k]) * w);
+        let word = u32::from_ne_bytes([c(0), c(1), c(2), crate::ramp::to_u8(v[ALPHA])]);
+        self.last_color = (from, word);
+        word
     }
 
     #[inline]
-    fn emit(&self, out: &mut Vec<u32>, v: &Vtx, w: f32) {
-        out.extend(v[POS..POS + 4].iter().map(|x| x.to_bits()));
-        let c = |k: usize| crate::ramp::to_u8(v[CS + k] + (v[CI + k] - v[CS + k]) * w);
-        out.push(u32::from_ne_bytes([c(0), c(1), c(2), crate::ramp::to_u8(v[ALPHA])]));
+    fn emit(&mut self, out: &mut Vec<u32>, v: &Vtx, w: f32) {
+        let c = self.color_word(v, w);
+        let b = |k: usize| v[k].to_bits();
         if self.textured {
-            out.extend(v[TEX..TEX + 4].iter().map(|x| x.to_bits()));
+            out.extend_from_slice(&[b(POS), b(POS + 1), b(POS + 2), b(POS + 3), c, b(TEX), b(TEX + 1), b(TEX + 2), b(TEX + 3)]);
+        } else {
+            out.extend_from_slice(&[b(POS), b(POS + 1), b(POS + 2), b(POS + 3), c]);
         }
     }
 
@@ -729,7 +764,8 @@ impl Splitter {
     fn push_segment(&mut self, a: &Vtx, b: &Vtx, out: &mut Vec<u32>) {
         let (lo, hi) = if a[T] <= b[T] { (a, b) } else { (b, a) };
         let mut start = *lo;
-        for &(c, _) in &self.cuts {
+        for k in 0..self.cuts.len() {
+            let c = self.cuts[k].0;
             if c > lo[T] && c <= hi[T] {
                 let x = crossing(lo, hi, c);
                 let w = self.weight(start[T]);
@@ -752,6 +788,7 @@ impl Splitter {
         // Fast path: the whole triangle in one band.
         let (wl, wh) = (self.weight(lo), self.weight(hi));
         if wl == wh && !self.cuts.iter().any(|&(c, _)| c > lo && c <= hi) {
+            out.reserve(3 * out_words(self.textured));
             for x in v {
                 self.emit(out, x, wl);
             }
@@ -759,19 +796,11 @@ impl Splitter {
         }
         let mut a = std::mem::take(&mut self.a);
         let mut b = std::mem::take(&mut self.b);
-        let bounds: Vec<(f32, Option<f32>, f32)> = {
-            let mut r = Vec::with_capacity(self.cuts.len() + 1);
-            let mut from = f32::NEG_INFINITY;
-            let mut w = self.first_weight;
-            for &(c, wk) in &self.cuts {
-                r.push((from, Some(c), w));
-                from = c;
-                w = wk;
-            }
-            r.push((from, None, w));
-            r
-        };
-        for (from, to, w) in bounds {
+        // Each band as (from, to, weight): the first from -infinity, the last to +infinity.
+        let n = self.cuts.len();
+        for k in 0..=n {
+            let (from, w) = if k == 0 { (f32::NEG_INFINITY, self.first_weight) } else { self.cuts[k - 1] };
+            let to = (k < n).then(|| self.cuts[k].0);
             if to.is_some_and(|t| t <= lo) || from > hi {
                 continue;
             }

@@ -21,7 +21,7 @@ use celgl::gl as e;
 use celgl::ramp::Ramp;
 use celgl::smooth::{Corner, Refiner};
 use celgl::split::{Output, PrimStream, Splitter, Vtx, VtxMulti, VtxSpec};
-use celgl::state::{GlState, Light, LightModel};
+use celgl::state::{GlState, Light, LightModel, Material};
 use celgl::tone::ToneMap;
 use celgl::toon::{LightColors, LightSums, LightTerm};
 use glam::{Mat4, Vec3};
@@ -56,6 +56,9 @@ pub struct Prim {
     faces: usize,
     color_epoch: u64,
     colors: [(Vec3, Vec3, f32); 2],
+    /// The materials `colors` were made from: the next primitive with the same set-up, tone
+    /// and materials keeps them (compared with `==`: a NaN never matches).
+    colors_of: [Material; 2],
     /// Constant colours per piece: flat shading is exact and cheaper to fill.
     flat_ok: bool,
     /// Each light its own band (several lights), or one light whose factor varies: the
@@ -262,7 +265,10 @@ impl SplitPath {
                 p.out_kind = out_kind;
                 p.faces = faces;
                 p.color_epoch = st.color_epoch;
-                p.colors = colors(&p.sums);
+                if p.tone != tone || p.colors_of != lighting.materials {
+                    p.colors = colors(&p.sums);
+                    p.colors_of = lighting.materials;
+                }
                 p.tone = tone;
                 p.ink = ink;
                 p
@@ -306,6 +312,7 @@ impl SplitPath {
                     faces,
                     color_epoch: st.color_epoch,
                     colors: colors(&sums),
+                    colors_of: lighting.materials,
                     tone,
                     flat_ok: false,
                     per_light,
@@ -355,6 +362,7 @@ impl SplitPath {
                 celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
                 celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
             ];
+            p.colors_of = st.lighting.materials;
         }
         let tex = st.texcoord.to_array();
         for face in 0..p.faces {
@@ -382,6 +390,7 @@ impl SplitPath {
                 celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[0])),
                 celgl::tone::toned(&p.tone, p.sums.colors(&st.lighting.materials[1])),
             ];
+            p.colors_of = st.lighting.materials;
         }
         let (n, tex) = (st.normal.to_array(), st.texcoord.to_array());
         let (tf, tb) = p.eval.terms_out_of_line(st.normal, v);
