@@ -159,6 +159,14 @@ fn combine_environments_on_units_past_the_fourth_are_shaded_as_fixed_function_te
     textured_as_fixed_function(&[("SCENE_COMBINE", "1")], &["", "mode=split", "mode=vertex", "mode=pixel"]);
 }
 
+/// The same with unit 6 under GL_COMBINE4_NV (NV_texture_env_combine4: ADD_SIGNED of two
+/// products, the fourth argument a texel's alpha, GL_ZERO through ONE_MINUS_SRC_COLOR, the
+/// crossbar): before, the lists were drawn stock and immediate mode took the CPU ramp.
+#[test]
+fn combine4_environments_are_shaded_as_fixed_function_textures_them() {
+    textured_as_fixed_function(&[("SCENE_COMBINE", "4")], &["", "mode=split", "mode=vertex", "mode=pixel"]);
+}
+
 /// The multitex scene with `extra` in its environment, lists under "", vertex and pixel,
 /// immediate mode under `immediate`: each sphere pixel as stock textures its band colour.
 fn textured_as_fixed_function(extra: &[(&'static str, &'static str)], immediate: &[&str]) {

@@ -541,6 +541,9 @@ static void make_checker(void)
  *   unit 6: planes (3,0,0,0), (0,0,3,0); RGB ADD_SIGNED(PREVIOUS, 1 - TEXTURE1's colour)
  *           (ARB_texture_env_crossbar), RGB_SCALE 2; ALPHA MODULATE(TEXTURE, PREVIOUS),
  *           ALPHA_SCALE 2.
+ * SCENE_COMBINE=4: unit 6 under GL_COMBINE4_NV (NV_texture_env_combine4) instead: RGB
+ *           ADD_SIGNED = PREVIOUS x (1 - ZERO) + (1 - TEXTURE1's colour) x TEXTURE's alpha,
+ *           RGB_SCALE 2; ALPHA MODULATE(TEXTURE, PREVIOUS), ALPHA_SCALE 2.
  * Nearest filtering throughout. SCENE_UNLIT="r,g,b": lighting off and glColor(r,g,b) (the
  * fixed-function texturing of a flat colour: the test's oracle). SCENE_LIST: from a list.
  */
@@ -626,6 +629,7 @@ static void scene_multitex(void)
             glEnable(GL_TEXTURE_2D);
             glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_COMBINE);
         }
+        int four = !strcmp(getenv("SCENE_COMBINE"), "4");
         glActiveTexture(GL_TEXTURE5);
         GLfloat cc[4] = {0.3f, 0.6f, 0.9f, 0.4f};
         glTexEnvfv(GL_TEXTURE_ENV, GL_TEXTURE_ENV_COLOR, cc);
@@ -641,6 +645,14 @@ static void scene_multitex(void)
         glTexEnvi(GL_TEXTURE_ENV, GL_SRC0_RGB, GL_PREVIOUS);
         glTexEnvi(GL_TEXTURE_ENV, GL_SRC1_RGB, GL_TEXTURE1);
         glTexEnvi(GL_TEXTURE_ENV, GL_OPERAND1_RGB, GL_ONE_MINUS_SRC_COLOR);
+        if (four) {
+            glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_COMBINE4_NV);
+            glTexEnvi(GL_TEXTURE_ENV, GL_SRC1_RGB, GL_ZERO);
+            glTexEnvi(GL_TEXTURE_ENV, GL_SRC2_RGB, GL_TEXTURE1);
+            glTexEnvi(GL_TEXTURE_ENV, GL_OPERAND2_RGB, GL_ONE_MINUS_SRC_COLOR);
+            glTexEnvi(GL_TEXTURE_ENV, GL_SOURCE3_RGB_NV, GL_TEXTURE);
+            glTexEnvi(GL_TEXTURE_ENV, GL_OPERAND3_RGB_NV, GL_SRC_ALPHA);
+        }
         glTexEnvf(GL_TEXTURE_ENV, GL_RGB_SCALE, 2.0f);
         glTexEnvi(GL_TEXTURE_ENV, GL_COMBINE_ALPHA, GL_MODULATE);
         glTexEnvf(GL_TEXTURE_ENV, GL_ALPHA_SCALE, 2.0f);
