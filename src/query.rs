@@ -7,7 +7,8 @@
 //! Only state the model follows exactly, as the program gave it, is answered: enables, the
 //! current colour, normal and texture coordinate, materials, light colours and attenuation,
 //! the light model, and the enum-valued state (matrix mode, shade model, cull face, colour
-//! material, fog mode, polygon mode, list mode and base, the active texture unit and its
+//! material, fog mode and coordinate source, polygon mode, list mode and base, the blend
+//! enable, the active texture unit and its
 //! bindings), the texture environment's mode and combine parameters (glGetTexEnv) and the
 //! coordinate generation modes (glGetTexGen). Nothing computed (matrices, light
 //! positions, which the driver transforms in its own arithmetic), and no colour as an
@@ -76,6 +77,7 @@ pub fn is_enabled(st: &GlState, cap: GLenum) -> Option<bool> {
         gl::DEPTH_TEST => st.depth_test,
         gl::COLOR_SUM => st.color_sum,
         gl::FOG => st.fog,
+        gl::BLEND => st.blend,
         c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => unit.texgen[(c - gl::TEXTURE_GEN_S) as usize],
         gl::TEXTURE_1D => unit.enabled_1d,
         gl::TEXTURE_2D => unit.enabled_2d,
@@ -104,6 +106,7 @@ pub fn get(st: &GlState, pname: GLenum) -> Option<Value> {
         gl::SHADE_MODEL => Value::int(st.shade_model),
         gl::CULL_FACE_MODE => Value::int(st.cull_face_mode),
         gl::FOG_MODE => Value::int(st.fog_mode),
+        gl::FOG_COORD_SRC => Value::int(if st.fog_coord { gl::FOG_COORD } else { gl::FRAGMENT_DEPTH }),
         gl::POLYGON_MODE => {
             Value { v: [st.polygon_mode[0] as f32, st.polygon_mode[1] as f32, 0.0, 0.0], n: 2, integral: true }
         }
@@ -261,5 +264,8 @@ mod tests {
         assert_eq!(int(get(&st, gl::ACTIVE_TEXTURE)), Some(vec![gl::TEXTURE0 as i32 + 2]));
         assert_eq!(int(get(&st, gl::TEXTURE_BINDING_3D)), Some(vec![7]));
         assert_eq!(int(get(&st, gl::TEXTURE_BINDING_2D)), Some(vec![0]));
+        st.apply(&StateOp::Fog(gl::FOG_COORD_SRC, gl::FOG_COORD as f32));
+        st.apply(&StateOp::Fog(gl::FOG_COORD_SRC, gl::FOG as f32)); // rejected
+        assert_eq!(int(get(&st, gl::FOG_COORD_SRC)), Some(vec![gl::FOG_COORD as i32]));
     }
 }

@@ -753,7 +753,10 @@ impl GlState {
     pub fn fog_param(&mut self, pname: GLenum, v: f32) {
         match pname {
             gl::FOG_MODE if [gl::LINEAR, gl::EXP, gl::EXP2].contains(&(v as GLenum)) => self.fog_mode = v as GLenum,
-            gl::FOG_COORD_SRC => self.fog_coord = v as GLenum == gl::FOG_COORD,
+            // GL rejects any other source (the fog coordinate stays as it was).
+            gl::FOG_COORD_SRC if [gl::FOG_COORD, gl::FRAGMENT_DEPTH].contains(&(v as GLenum)) => {
+                self.fog_coord = v as GLenum == gl::FOG_COORD
+            }
             _ => {}
         }
     }

@@ -60,9 +60,11 @@ static void texture_queries(const char *where)
     GLint i = 0;
     GLfloat f = 0;
     GLdouble d = 0;
-    printf("%s:", where);
+    printf("%s: blend %s", where, glIsEnabled(GL_BLEND) ? "on" : "off");
+    glGetIntegerv(GL_FOG_COORD_SRC, &i);
+    printf(", fog coordinate 0x%x", i);
     glGetIntegerv(GL_ACTIVE_TEXTURE, &i);
-    printf(" active 0x%x", i);
+    printf(", active 0x%x", i);
     glGetIntegerv(GL_TEXTURE_BINDING_2D, &i);
     printf(", bound %d", i);
     for (unsigned k = 0; k < sizeof env / sizeof *env; k++) {
@@ -391,6 +393,9 @@ int main(int argc, char **argv)
         glTexEnvf(GL_TEXTURE_ENV, GL_ALPHA_SCALE, 3.0f); /* rejected */
         glTexGeni(GL_S, GL_TEXTURE_GEN_MODE, GL_SPHERE_MAP);
         glTexGeni(GL_R, GL_TEXTURE_GEN_MODE, GL_NORMAL_MAP);
+        glEnable(GL_BLEND);
+        glFogi(GL_FOG_COORD_SRC, GL_FOG_COORD);
+        glFogi(GL_FOG_COORD_SRC, GL_FOG); /* rejected */
         texture_queries("inside");
         glBegin(GL_TRIANGLES);
         for (int k = 0; k < 3; k++) {
