@@ -399,6 +399,7 @@ fn to_segment(p: [f64; 2], s: [[f64; 2]; 2]) -> f64 {
 }
 
 /// Creases of the cube, immediate, from a list and from arrays (glDrawArrays, glDrawElements,
+/// glMultiDrawArrays, glMultiDrawElements, glDrawArrays compiled into a list,
 /// glDrawRangeElements from buffer objects), with outline-method=screen (whose
 /// silhouettes OSMesa programs get only at glFinish under outline-finish, so the ink here is
 /// the creases'): every ink pixel lies within N/2 + 1 of a visible edge (a line N wide covers
@@ -412,7 +413,9 @@ fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
     let n = 2u32;
     let edges = cube_edges();
     let ink_set = config(",outline-method=screen,crease=60", n);
-    for draw in ["immediate", "list", "arrays", "elements", "vbo"] {
+    // glMultiDraw* (each face its own fan or strip: joined, they would make triangles across
+    // faces) and arrays compiled into a list too.
+    for draw in ["immediate", "list", "arrays", "elements", "vbo", "multi", "multi_elements", "list_arrays"] {
         let env = [("SCENE_DRAW", draw)];
         let inked = render("crease_cube", W, W, Some(&ink_set), &env);
         let plain = render("crease_cube", W, W, Some("outline=0"), &env);

@@ -1122,14 +1122,34 @@ export!(
     }
 );
 
+/// The mode of an array draw and the vertex indices of each of its draws (one, or a
+/// glMultiDraw*'s each), in draw order.
+type ArrayVertices = Option<(u32, Vec<Vec<u32>>)>;
+
 /// Shades an array draw: the toon program around the real call. `before` runs only when the
-/// program is about to be bound. `vertices` gives the draw's mode and vertex indices in draw
-/// order, asked for only when its creases are drawn (`crease=`).
-fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> Option<(u32, Vec<u32>)>) {
+/// program is about to be bound. `vertices` gives the draw's mode and vertex indices, asked
+/// for only when its creases are drawn (`crease=`) or, compiled into a list, recorded for the
+/// list's creases and open outline.
+fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> ArrayVertices) {
+    let mut vertices = Some(vertices);
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
             compile_switch(c);
-            c.lists().record(StateOp::Draw);
+            let at = {
+                let mut l = c.lists();
+                l.record(StateOp::Draw);
+                l.recorded().saturating_sub(1)
+            };
+            // GL compiles the vertices the arrays hold now: read as the driver reads them.
+            if c.draw.crease_recording() {
+                if let Some((mode, draws)) = vertices.take().and_then(|f| f()) {
+                    for idx in draws {
+                        if let Some(v) = crate::draw::crease::array_positions(&idx) {
+                            c.draw.crease_primitive(mode, &v, at);
+                        }
+                    }
+                }
+            }
         }
         c.draw.program_begin_then(&c.state, DrawKind::Arrays, before)
     }) == Some(true);
@@ -1143,9 +1163,14 @@ fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() ->
         }
         // Its creases and (two-sided) its open outline, from the vertices the draw read.
         if crease.is_some() || open.is_some() {
-            let tris = vertices().and_then(|(mode, idx)| {
-                let v = crate::draw::crease::array_positions(&idx)?;
-                Some(celgl::ink::triangles_of(mode, &v))
+            let tris = vertices.take().and_then(|f| f()).map(|(mode, draws)| {
+                let mut tris = Vec::new();
+                for idx in draws {
+                    if let Some(v) = crate::draw::crease::array_positions(&idx) {
+                        tris.extend(celgl::ink::triangles_of(mode, &v));
+                    }
+                }
+                tris
             });
             if let Some(tris) = tris {
                 if let Some(c) = crease {
@@ -1175,6 +1200,19 @@ fn element_indices(count: i32, ty: u32, indices: *const c_void) -> Option<Vec<u3
     let mut out = Vec::with_capacity(count as usize);
     src.each_piece(size, |b| each_index(b, size, |i| out.push(i)));
     Some(out)
+}
+
+/// The counts of a glMultiDraw*'s `drawcount` draws (None: none, or a null array), their sum
+/// at most `ink::MAX_KEPT`.
+fn multi_counts<'a>(count: *const i32, drawcount: i32) -> Option<&'a [i32]> {
+    if count.is_null() || drawcount <= 0 || drawcount as usize >= crate::draw::ink::MAX_KEPT {
+        return None;
+    }
+    // SAFETY: GL reads `drawcount` counts from `count` for this call, which the driver just
+    // made: the program passed that many.
+    let counts = unsafe { std::slice::from_raw_parts(count, drawcount as usize) };
+    let total: i64 = counts.iter().map(|&n| n.max(0) as i64).sum();
+    (total < crate::draw::ink::MAX_KEPT as i64).then_some(counts)
 }
 
 /// The indices first..first + count of a glDrawArrays, for its creases.
@@ -1310,7 +1348,7 @@ fn draw_clamped(mode: u32, start: u32, end: u32, indices: &[u32]) {
 export!(
     keeps_program;
     fn glDrawArrays(mode: u32, first: i32, count: i32) {
-        array_draw(|| (), || call!(glDrawArrays(mode, first, count)), || Some((mode, range_indices(first, count)?)));
+        array_draw(|| (), || call!(glDrawArrays(mode, first, count)), || Some((mode, vec![range_indices(first, count)?])));
     }
 );
 
@@ -1320,7 +1358,7 @@ export!(
         array_draw(
             || (),
             || call!(glDrawElements(mode, count, ty, indices)),
-            || Some((mode, element_indices(count, ty, indices)?)),
+            || Some((mode, vec![element_indices(count, ty, indices)?])),
         );
     }
 );
@@ -1345,7 +1383,7 @@ export!(
                     Some(ix) => ix.clone(),
                     None => element_indices(count, ty, indices)?,
                 };
-                Some((mode, ix))
+                Some((mode, vec![ix]))
             },
         );
     }
@@ -1354,14 +1392,45 @@ export!(
 export!(
     keeps_program;
     fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
-        array_draw(|| (), || call!(glMultiDrawArrays(mode, first, count, drawcount)), || None);
+        array_draw(
+            || (),
+            || call!(glMultiDrawArrays(mode, first, count, drawcount)),
+            || {
+                if first.is_null() {
+                    return None;
+                }
+                let draws = multi_counts(count, drawcount)?
+                    .iter()
+                    .enumerate()
+                    // SAFETY: `first` holds `drawcount` values, as for `count` (the driver read them).
+                    .filter_map(|(k, &n)| range_indices(unsafe { *first.add(k) }, n))
+                    .collect();
+                Some((mode, draws))
+            },
+        );
     }
 );
 
 export!(
     keeps_program;
     fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
-        array_draw(|| (), || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)), || None);
+        array_draw(
+            || (),
+            || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)),
+            || {
+                if indices.is_null() {
+                    return None;
+                }
+                let draws = multi_counts(count, drawcount)?
+                    .iter()
+                    .enumerate()
+                    // SAFETY: `indices` holds `drawcount` pointers, as `count` holds counts (the
+                    // driver read them); each is read as `element_indices` reads one draw's.
+                    .filter_map(|(k, &n)| element_indices(n, ty, unsafe { *indices.add(k) }))
+                    .collect();
+                Some((mode, draws))
+            },
+        );
     }
 );
 

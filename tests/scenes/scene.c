@@ -2321,7 +2321,10 @@ static void scene_ink_sphere(void)
  * (glDrawArrays(GL_QUADS), client memory, positions as doubles), "elements"
  * (glDrawElements(GL_TRIANGLES), 36 unsigned short indices in client memory), "vbo"
  * (positions and normals in one buffer object, interleaved, 36 unsigned int indices in an
- * element buffer, glDrawRangeElements). Creases: its 12 edges, the visible ones where a face
+ * element buffer, glDrawRangeElements), "multi" (glMultiDrawArrays, a GL_TRIANGLE_FAN per
+ * face), "multi_elements" (glMultiDrawElements, a GL_TRIANGLE_STRIP per face), "list_arrays"
+ * (the glDrawArrays(GL_QUADS) of "arrays", with the rotation, compiled into a list, then
+ * called). Creases: its 12 edges, the visible ones where a face
  * adjacent to them faces +z.
  */
 static void scene_crease_cube(void)
@@ -2336,7 +2339,9 @@ static void scene_crease_cube(void)
     int immediate = draw && !strcmp(draw, "immediate");
     common_setup();
     standard_lighting(0, 0, 1, 0);
-    if (draw && (!strcmp(draw, "arrays") || !strcmp(draw, "elements") || !strcmp(draw, "vbo"))) {
+    int multi = draw && (!strcmp(draw, "multi") || !strcmp(draw, "multi_elements"));
+    int list_arrays = draw && !strcmp(draw, "list_arrays");
+    if (draw && (!strcmp(draw, "arrays") || !strcmp(draw, "elements") || !strcmp(draw, "vbo") || multi || list_arrays)) {
         double pos[24][3];
         float pn[24][6]; /* interleaved position, normal */
         float nrm[24][3];
@@ -2354,13 +2359,35 @@ static void scene_crease_cube(void)
             static const int q[6] = {0, 1, 2, 0, 2, 3};
             for (int k = 0; k < 6; k++) idx16[i * 6 + k] = (unsigned short)(idx32[i * 6 + k] = i * 4 + q[k]);
         }
+        GLuint l = 0;
+        if (list_arrays) {
+            l = glGenLists(1);
+            glNewList(l, GL_COMPILE);
+        }
         glPushMatrix();
         glRotatef(30.0f, 1, 0, 0);
         glRotatef(40.0f, 0, 1, 0);
         glEnableClientState(GL_VERTEX_ARRAY);
         glEnableClientState(GL_NORMAL_ARRAY);
         GLuint bufs[2] = {0, 0};
-        if (!strcmp(draw, "vbo")) {
+        if (multi) {
+            /* Each face its own draw: a fan of its 4 vertices (multi), or a strip of them as
+             * 0, 1, 3, 2 (multi_elements, unsigned short indices in client memory). */
+            GLint first[6], count[6] = {4, 4, 4, 4, 4, 4};
+            unsigned short strips[6][4];
+            const GLvoid *ptrs[6];
+            for (int i = 0; i < 6; i++) {
+                first[i] = 4 * i;
+                strips[i][0] = 4 * i; strips[i][1] = 4 * i + 1; strips[i][2] = 4 * i + 3; strips[i][3] = 4 * i + 2;
+                ptrs[i] = strips[i];
+            }
+            glVertexPointer(3, GL_DOUBLE, 0, pos);
+            glNormalPointer(GL_FLOAT, 0, nrm);
+            if (!strcmp(draw, "multi"))
+                glMultiDrawArrays(GL_TRIANGLE_FAN, first, count, 6);
+            else
+                glMultiDrawElements(GL_TRIANGLE_STRIP, count, GL_UNSIGNED_SHORT, ptrs, 6);
+        } else if (!strcmp(draw, "vbo")) {
             glGenBuffers(2, bufs);
             glBindBuffer(GL_ARRAY_BUFFER, bufs[0]);
             glBufferData(GL_ARRAY_BUFFER, sizeof pn, pn, GL_STATIC_DRAW);
@@ -2375,7 +2402,7 @@ static void scene_crease_cube(void)
         } else {
             glVertexPointer(3, GL_DOUBLE, 0, pos);
             glNormalPointer(GL_FLOAT, 0, nrm);
-            if (!strcmp(draw, "arrays"))
+            if (!strcmp(draw, "arrays") || list_arrays)
                 glDrawArrays(GL_QUADS, 0, 24);
             else
                 glDrawElements(GL_TRIANGLES, 36, GL_UNSIGNED_SHORT, idx16);
@@ -2383,6 +2410,11 @@ static void scene_crease_cube(void)
         glDisableClientState(GL_VERTEX_ARRAY);
         glDisableClientState(GL_NORMAL_ARRAY);
         glPopMatrix();
+        if (l) {
+            glEndList();
+            glCallList(l);
+            glDeleteLists(l, 1);
+        }
         glFinish();
         return;
     }

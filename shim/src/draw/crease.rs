@@ -280,6 +280,22 @@ impl Draw {
         }
     }
 
+    /// Whether a list being compiled records its primitives (creases, or triangles for open
+    /// outlines).
+    pub fn crease_recording(&self) -> bool {
+        self.crease_rec.is_some()
+    }
+
+    /// An array draw's vertices (`mode`, positions as the driver read them) while a list
+    /// compiles, recorded as a glBegin/glEnd primitive of the draw op at `at`.
+    pub fn crease_primitive(&mut self, mode: u32, verts: &[[f32; 4]], at: usize) {
+        self.crease_begin(mode, at);
+        if let Some((_, kept)) = self.crease_rec.as_mut().and_then(|r| r.cur.as_mut()) {
+            kept.extend_from_slice(&verts[..verts.len().min(MAX_LIST_VERTICES)]);
+        }
+        self.crease_end();
+    }
+
     /// Whether the vertices of a list being compiled are wanted.
     #[inline]
     pub(super) fn crease_takes_vertices(&self) -> bool {
