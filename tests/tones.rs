@@ -622,24 +622,37 @@ fn specular_highlight_is_the_disc_where_the_specular_term_passes_the_threshold()
 /// one GL_QUADS primitive, the lower hemisphere's quads after a glMaterial of specular
 /// (0.2, 0.6, 0.9) and shininess 5, the upper's (0.8, 0.6, 0.4) and 20): the split path
 /// follows it from the next quad, with GLSL and without (GL 1.5), so the disc through the
-/// equator has the upper material's radius and colour above and the lower's below.
+/// equator has the upper material's radius and colour above and the lower's below; a
+/// shininess change alone is followed by the CPU ramp too.
 #[test]
-fn a_specular_change_inside_a_primitive_is_followed_on_the_split_path() {
+fn a_specular_change_inside_a_primitive_is_followed_on_the_split_path_and_cpu_ramp() {
     let two = RampModel::new(&[0.5], &[0.0, 1.0]);
     let mut s = with_spec(setup("dir"), 20.0, false, 0.5);
     let upper = s.spec.clone().expect("with_spec");
-    s.lower = Some(Spec { material: [0.2, 0.6, 0.9], shininess: 5.0, ..upper });
-    for (mode, gl15) in [("auto", false), ("split", false), ("auto", true), ("split", true)] {
-        let mut vars = vec![("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", "immediate"), ("SCENE_SPEC", "1")];
-        vars.push(("SCENE_SPEC_SWITCH", "1"));
-        if gl15 {
-            vars.push(("MESA_GL_VERSION_OVERRIDE", "1.5"));
+    s.lower = Some(Spec { material: [0.2, 0.6, 0.9], shininess: 5.0, ..upper.clone() });
+    // The shininess alone also on the CPU ramp (mode=vertex), its coordinate per vertex.
+    let mut shiny = s.clone();
+    shiny.lower = Some(Spec { shininess: 5.0, ..upper });
+    let cases = [
+        ("1", &s, "auto"),
+        ("1", &s, "split"),
+        ("shininess", &shiny, "auto"),
+        ("shininess", &shiny, "split"),
+        ("shininess", &shiny, "vertex"),
+    ];
+    for (switch, s, mode) in cases {
+        for gl15 in [false, true] {
+            let mut vars = vec![("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", "immediate"), ("SCENE_SPEC", "1")];
+            vars.push(("SCENE_SPEC_SWITCH", switch));
+            if gl15 {
+                vars.push(("MESA_GL_VERSION_OVERRIDE", "1.5"));
+            }
+            let img = render("lights", N, N, Some(&format!("specular=on,mode={mode}")), &vars).image;
+            let name = format!("spec_switch_{switch}_{mode}{}", if gl15 { "_gl15" } else { "" });
+            let r = check(&img, s, &two);
+            assert_passes(&name, &img, &r);
+            assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
         }
-        let img = render("lights", N, N, Some(&format!("specular=on,mode={mode}")), &vars).image;
-        let name = format!("spec_switch_{mode}{}", if gl15 { "_gl15" } else { "" });
-        let r = check(&img, &s, &two);
-        assert_passes(&name, &img, &r);
-        assert!(r.highlight >= 100, "[{name}] the highlight shows: {}", r.highlight);
     }
 }
 

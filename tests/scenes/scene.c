@@ -1776,13 +1776,15 @@ static void scene_lights(void)
         } else if (getenv("SCENE_SPEC_SWITCH")) {
             /* The sphere's quads (rows 1..LAT-2) as one GL_QUADS primitive whose specular
              * colour and shininess change inside it, before the first quad below the
-             * equator (row LAT/2): the lower hemisphere (0.2,0.6,0.9), shininess 5. */
+             * equator (row LAT/2): the lower hemisphere (0.2,0.6,0.9), shininess 5
+             * (SCENE_SPEC_SWITCH=shininess: the shininess alone). */
             double a[3], b[3], c[3], d[3];
             sphere_part(1.0, 1.0f, tex, 0, 1, 0, LON);
             glBegin(GL_QUADS);
             for (int i = 1; i < LAT - 1; i++) {
                 if (i == LAT / 2) {
-                    mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0.2f, 0.6f, 0.9f, 1.0f);
+                    if (strcmp(getenv("SCENE_SPEC_SWITCH"), "shininess"))
+                        mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0.2f, 0.6f, 0.9f, 1.0f);
                     glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 5.0f);
                 }
                 for (int j = 0; j < LON; j++) {

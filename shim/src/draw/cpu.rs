@@ -286,6 +286,17 @@ impl CpuPath {
         call!(glColor4f(st.color.x, st.color.y, st.color.z, st.color.w));
     }
 
+    /// A glMaterial(GL_SHININESS) inside the primitive (the model has it): the specular
+    /// ramp's coordinates of the vertices after it take the new shininess, as GL lights each
+    /// vertex with the material current at it. (A specular colour change cannot follow: the
+    /// colour is the texture bound at glBegin.)
+    pub fn shininess(&mut self, st: &GlState, p: &mut Prim) {
+        if let Some(sp) = p.spec.as_mut() {
+            let m = &st.lighting.materials;
+            sp.shininess = [m[0].shininess, m[1].shininess];
+        }
+    }
+
     /// A command that needs the driver inside the program's primitive (`Draw::hand_over`): a
     /// two-sided primitive, recorded so far, is begun and given its front face's vertices, and
     /// goes on one-sided; a one-sided one is inside already.

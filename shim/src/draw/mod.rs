@@ -728,7 +728,8 @@ impl Draw {
     /// vertex; true when the call is inside a primitive of the list (the list records that).
     /// Inside a primitive the program path draws, the attributes are set now.
     /// On the split path, a specular colour or shininess change inside a primitive with
-    /// highlights takes effect from the next completed triangle (`SplitPath::material`).
+    /// highlights takes effect from the next completed triangle (`SplitPath::material`); on
+    /// the CPU ramp a shininess change from the next vertex (`CpuPath::shininess`).
     pub fn material(&mut self, st: &GlState, compiling: bool, face: u32, pname: u32, v: &[f32]) -> bool {
         if compiling {
             // Only where the toon program exists: a GL 1.x driver would raise an error the
@@ -754,6 +755,7 @@ impl Draw {
             Some(Active::Split(p)) if matches!(pname, celgl::gl::SPECULAR | celgl::gl::SHININESS) => {
                 self.split.material(st, p)
             }
+            Some(Active::Cpu(p)) if pname == celgl::gl::SHININESS => self.cpu.shininess(st, p),
             _ => {}
         }
         false
