@@ -128,6 +128,9 @@ pub struct PlanSettings {
     /// the split path (cut along L.n alone) nor the CPU ramp (one coordinate) can draw:
     /// immediate mode takes the program.
     pub rim: bool,
+    /// `rim=W` without `hatch=on`: what the CPU ramp can draw without GLSL
+    /// ([`Path::CpuRamp`]'s `rim`).
+    pub fixed_rim: bool,
 }
 
 impl From<&crate::settings::Settings> for PlanSettings {
@@ -145,6 +148,7 @@ impl From<&crate::settings::Settings> for PlanSettings {
                 && (s.outline_method != crate::settings::OutlineMethod::Screen || s.crease.is_some()),
             crossing_tone: s.style == crate::settings::Style::Gooch,
             rim: s.rim.is_some() || s.hatch,
+            fixed_rim: s.rim.is_some() && !s.hatch,
         }
     }
 }
@@ -179,6 +183,10 @@ pub enum Path {
         /// Specular highlights (`specular=on`, one light with a specular colour, weights):
         /// the seed's second ramp, over GL's specular term, on the unit after the ramp's.
         specular: bool,
+        /// The rim light without GLSL (`rim=W`, no hatching, one-sided, no highlight): a cube
+        /// map of N.V over the eye-space normal (GL_NORMAL_MAP texture coordinate generation)
+        /// under GL_DECAL on the unit after the ramp's, the colours per-material ramps.
+        rim: bool,
     },
     /// The toon GLSL program bound around the draw.
     Program {
@@ -450,7 +458,12 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
             let colors = if !textured && !s.crossing_tone { CpuColors::Weights } else { CpuColors::PerMaterial };
             // Specular highlights on the unit after the ramp's, where two are free.
             let spec_unit = (colors == CpuColors::Weights).then(|| cpu_specular_unit(s, st, d)).flatten();
-            let unit = match spec_unit.map_or_else(|| ramp_unit(st, d), Ok) {
+            // Else the rim light there (one-sided: the two-sided record keeps no normals),
+            // with per-material ramps (the weights' colour sum would add C_s after the rim).
+            let rim_unit =
+                (spec_unit.is_none() && s.fixed_rim && !key.two_side).then(|| cpu_second_unit(st, d)).flatten();
+            let colors = if rim_unit.is_some() { CpuColors::PerMaterial } else { colors };
+            let unit = match spec_unit.or(rim_unit).map_or_else(|| ramp_unit(st, d), Ok) {
                 Ok(u) => u,
                 Err(why) => return No(Stock::Pass(why)),
             };
@@ -461,7 +474,12 @@ pub fn plan(s: PlanSettings, st: &GlState, kind: DrawKind, mut facts: impl Facts
                 _ => None,
             };
             shade(
-                Path::CpuRamp { colors, two_side: key.two_side, specular: spec_unit.is_some() },
+                Path::CpuRamp {
+                    colors,
+                    two_side: key.two_side,
+                    specular: spec_unit.is_some(),
+                    rim: rim_unit.is_some(),
+                },
                 Some(unit),
                 key,
                 note,
@@ -514,6 +532,12 @@ fn cpu_specular_unit(s: PlanSettings, st: &GlState, d: Option<Driver>) -> Option
     if !(s.specular && crate::toon::has_specular(&st.lighting)) || crate::toon::needs_per_light(&st.lighting) {
         return None;
     }
+    cpu_second_unit(st, d)
+}
+
+/// The ramp's unit when the unit after it, the last, carries a second texture (the specular
+/// ramp, the rim): both never selected by the program.
+fn cpu_second_unit(st: &GlState, d: Option<Driver>) -> Option<u32> {
     let d = d.filter(|d| d.multitexture)?;
     let last = free_unit(d, st.units_touched).ok()?;
     let unit = last - 1;
@@ -592,6 +616,7 @@ mod tests {
             outline: false,
             crossing_tone: false,
             rim: false,
+            fixed_rim: false,
         }
     }
 
@@ -722,7 +747,7 @@ mod tests {
 
     #[test]
     fn immediate_where_split_does_not_apply_takes_the_cpu_ramp() {
-        let one_sided = Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false };
+        let one_sided = Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false, rim: false };
         let mut lines = lit();
         lines.polygon_mode = [gl::LINE; 2];
         let mut texgen = lit();
@@ -737,7 +762,8 @@ mod tests {
         unit6.tex_env_mode(gl::COMBINE);
         let mut combine4 = unit6.clone();
         combine4.tex_env_mode(0x8503); // GL_COMBINE4_NV
-        let per_material = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false, specular: false };
+        let per_material =
+            Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false, specular: false, rim: false };
         let program = Path::Program { per_pixel: false, flat: false, vertex_material: true };
         let no_glsl = Driver { glsl: false, ..GOOD };
         for m in [Mode::Auto, Mode::Split] {
@@ -792,12 +818,12 @@ mod tests {
         let mut cm = lit();
         cm.set_enabled(gl::COLOR_MATERIAL, true);
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false });
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false, rim: false });
         cm.set_enabled(gl::TEXTURE_2D, true);
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(Driver { glsl: false, ..GOOD }));
         assert_eq!(
             path(d),
-            Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false, specular: false },
+            Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false, specular: false, rim: false },
             "textured, no GLSL"
         );
         let d = plan(settings(Mode::Vertex), &cm, TRI, || Some(GOOD));
@@ -805,13 +831,13 @@ mod tests {
         let d = plan(settings(Mode::Vertex), &lit(), TRI, || Some(GOOD));
         assert_eq!(
             path(d),
-            Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false },
+            Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false, rim: false },
             "untextured: weights"
         );
         let mut two = lit();
         two.light_model(gl::LIGHT_MODEL_TWO_SIDE, &[1.0]);
         let d = plan(settings(Mode::Vertex), &two, TRI, || Some(GOOD));
-        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: true, specular: false });
+        assert_eq!(path(d), Path::CpuRamp { colors: CpuColors::Weights, two_side: true, specular: false, rim: false });
     }
 
     #[test]
@@ -1041,6 +1067,7 @@ mod tests {
             outline: false,
             crossing_tone: false,
             rim: false,
+            fixed_rim: false,
         };
         for k in [
             LIST,
@@ -1129,7 +1156,7 @@ mod tests {
         // The CPU ramp draws it on a second unit, with or without GLSL: the ramp one before
         // the last.
         let no_glsl = Driver { glsl: false, ..GOOD };
-        let cpu_spec = Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: true };
+        let cpu_spec = Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: true, rim: false };
         for d in [GOOD, no_glsl] {
             let p = plan(spec(Mode::Vertex), &st, TRI, || Some(d));
             let Decision::Shade(ref sh) = p else { panic!("{p:?}") };
@@ -1138,13 +1165,13 @@ mod tests {
         // Off (the default), the path is as before.
         assert_eq!(
             path(plan(settings(Mode::Vertex), &st, TRI, || Some(GOOD))),
-            Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false }
+            Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false, rim: false }
         );
         // Two units are needed: with one free, the program (or, without GLSL, no highlight).
         let two_units = Driver { max_units: 2, ..GOOD };
         assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(two_units))), Path::Program { .. }));
         let p = path(plan(spec(Mode::Vertex), &st, TRI, || Some(Driver { glsl: false, ..two_units })));
-        assert_eq!(p, Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false });
+        assert_eq!(p, Path::CpuRamp { colors: CpuColors::Weights, two_side: false, specular: false, rim: false });
         // Several lights: the program (the CPU ramp has one coordinate).
         st.set_enabled(gl::LIGHT0 + 1, true);
         assert!(matches!(path(plan(spec(Mode::Vertex), &st, TRI, || Some(GOOD))), Path::Program { .. }));
@@ -1184,12 +1211,25 @@ mod tests {
 
     #[test]
     fn rim_light_takes_immediate_mode_to_the_program() {
-        let rim = |mode| PlanSettings { rim: true, ..settings(mode) };
+        let rim = |mode| PlanSettings { rim: true, fixed_rim: true, ..settings(mode) };
         for m in [Mode::Auto, Mode::Split, Mode::Vertex] {
             assert!(
                 matches!(path(plan(rim(m), &lit(), TRI, || Some(GOOD))), Path::Program { per_pixel: false, .. }),
                 "{m:?}"
             );
+            // Without GLSL the CPU ramp draws it on a second unit, with per-material ramps;
+            // not two-sided, not with hatching.
+            let no_glsl = Driver { glsl: false, ..GOOD };
+            let want = Path::CpuRamp { colors: CpuColors::PerMaterial, two_side: false, specular: false, rim: true };
+            match plan(rim(m), &lit(), TRI, || Some(no_glsl)) {
+                Decision::Shade(p) => assert_eq!((p.path, p.ramp_unit), (want, Some(GOOD.max_units - 2)), "{m:?}"),
+                other => panic!("{other:?}"),
+            }
+            let hatch = PlanSettings { fixed_rim: false, ..rim(m) };
+            assert!(matches!(path(plan(hatch, &lit(), TRI, || Some(no_glsl))), Path::CpuRamp { rim: false, .. }));
+            let mut two = lit();
+            two.light_model(gl::LIGHT_MODEL_TWO_SIDE, &[1.0]);
+            assert!(matches!(path(plan(rim(m), &two, TRI, || Some(no_glsl))), Path::CpuRamp { rim: false, .. }));
         }
     }
 }

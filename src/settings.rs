@@ -164,7 +164,8 @@ pub struct Settings {
     /// hue (see [`crate::tone`]); None (`shadow=off`, the default): the seed's colours.
     pub shadow_darker: Option<f32>,
     /// `rim=W`: a rim light, the band where N.V < W (N the unit normal, V towards the eye),
-    /// drawn by the toon program; None (the default): no rim.
+    /// drawn by the toon program (without GLSL, immediate mode's CPU ramp: a cube map over the
+    /// eye-space normal); None (the default): no rim.
     pub rim: Option<f32>,
     /// `rim-color=RRGGBB`: the rim's colour; None: the lit colour brightened halfway to white.
     pub rim_color: Option<[u8; 3]>,
@@ -438,7 +439,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("specular-threshold", "(N.H)^shininess where the specular highlight starts, 0..1 (default 0.5)"),
     ("ramp-image", "a PNG file whose first row (at most 256 texels) is the ramp: each texel's grey level the weight from shadow (black) to lit (white), over L.n from 0 to 1 (default none)"),
     ("shadow", "off (default) or darker:F, F in (0, 1]: the shadow colour at least F times the lit colour (black ambient gives F times lit), a lit colour saturated to white taken from the shadow's hue"),
-    ("rim", "off (default) or W, 0..1: a rim light where N.V < W (toon program; immediate mode takes it)"),
+    ("rim", "off (default) or W, 0..1: a rim light where N.V < W (toon program; immediate mode takes it; without GLSL a cube map on the CPU ramp)"),
     ("rim-color", "the rim light's colour as RRGGBB hex, or lit (default: the lit colour brightened halfway to white)"),
     ("tints", "one RRGGBB tint per band of the style, separated by ':', each scaling its band's share of the diffuse light per channel (default none: white)"),
     ("hatch", "off (default) or on: pencil-sketch hatching, more stroke directions in darker bands, over the lit colour as paper (toon program)"),

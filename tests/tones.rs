@@ -1191,6 +1191,30 @@ fn rim_light_is_the_band_where_n_dot_v_is_small() {
     }
 }
 
+/// The rim light without GLSL (GL 1.5 through MESA_GL_VERSION_OVERRIDE): immediate mode under
+/// auto, split and vertex takes the CPU ramp with a second unit, a cube map of N.V looked up
+/// by the eye-space normal (GL_NORMAL_MAP coordinates) under GL_DECAL: the same band where
+/// N.V < W, in the lit colour brightened halfway to white or `rim-color`.
+#[test]
+fn rim_light_without_glsl_is_drawn_by_the_cpu_ramp() {
+    let two = RampModel::new(&[0.5], &[0.0, 1.0]);
+    let old_gl = ("MESA_GL_VERSION_OVERRIDE", "1.5");
+    for (w, colour, cfg) in
+        [(0.3, None, "rim=0.3"), (0.25, Some([1.0, 128.0 / 255.0, 0.0]), "rim=0.25,rim-color=ff8000")]
+    {
+        let mut s = setup("dir");
+        s.rim = Some((w, colour));
+        for mode in ["auto", "split", "vertex"] {
+            let vars = [("SCENE_LIGHTS", "dir"), ("SCENE_DRAW", "immediate"), old_gl];
+            let img = render("lights", N, N, Some(&format!("{cfg},mode={mode}")), &vars).image;
+            let name = format!("rim_gl15_{}_{mode}", cfg.replace([',', '=', ':'], "_"));
+            let r = check(&img, &s, &two);
+            assert_passes(&name, &img, &r);
+            assert!(r.rim >= 500, "[{name}] the rim shows: {}", r.rim);
+        }
+    }
+}
+
 /// `tints=`: each band's weight scaled per channel by its tint, C_s + w_k tint_k (C_i - C_s),
 /// in every mode and draw (immediate mode leaves the split path for the per-vertex ramp, whose
 /// weight texture holds the tinted weight per channel); with two lights each light's band is

@@ -13,6 +13,9 @@ use std::collections::{HashMap, HashSet};
 /// program animating its material colours cannot grow memory without bound.
 const MAX_RAMPS: usize = 4096;
 
+/// Texels a side of the rim cube map's faces (`Gpu::rim_cube`).
+const RIM_CUBE: usize = 256;
+
 /// The hull ink program and the location of its offset uniform.
 type HullProgram = (u32, i32);
 
@@ -26,6 +29,8 @@ pub struct Gpu {
     color_ramps: HashMap<[u8; 6], u32>,
     /// The CPU ramp's specular textures (`Gpu::specular_ramp`), by their highlight colour.
     spec_ramps: HashMap<[u8; 3], u32>,
+    /// The CPU ramp's rim cube maps (`Gpu::rim_cube`), by the rim's width (bits) and colour.
+    rim_cubes: HashMap<(u32, [u8; 3]), u32>,
     weight_ramp: Option<u32>,
     /// Texture names the program has bound or deleted itself (GL 1.1 lets it pick names
     /// without glGenTextures): celgl never takes one of these for a ramp.
@@ -102,6 +107,7 @@ impl Gpu {
             glsl,
             color_ramps: HashMap::new(),
             spec_ramps: HashMap::new(),
+            rim_cubes: HashMap::new(),
             weight_ramp: None,
             program_names: HashSet::new(),
             has_unpack_buffer,
@@ -221,6 +227,77 @@ impl Gpu {
         }
         let t = self.upload(&[[0, 0, 0, 255], [key[0], key[1], key[2], 255]], false);
         self.spec_ramps.insert(key, t);
+        t
+    }
+
+    /// The rim light's cube map for the CPU ramp (`rim=W` without GLSL): looked up by the
+    /// eye-space normal n (GL_NORMAL_MAP coordinates), a texel is the rim colour `rgb` with
+    /// alpha 1 where its direction d has d.z / |d| < `width` (N.V with V = (0, 0, 1), the
+    /// shader's view direction under glOrtho), else alpha 0: under GL_DECAL the rim replaces
+    /// the band colour there. RIM_CUBE texels a side, NEAREST: the decision is the texel
+    /// centre's, within half a texel (2 / RIM_CUBE in face coordinates, so under 0.004 in
+    /// N.V) of the exact one. Made on the active unit (binds its cube map target).
+    pub fn rim_cube(&mut self, width: f32, rgb: [u8; 3]) -> u32 {
+        let key = (width.to_bits(), rgb);
+        if let Some(&t) = self.rim_cubes.get(&key) {
+            return t;
+        }
+        if self.rim_cubes.len() >= 64 {
+            for (_, t) in self.rim_cubes.drain() {
+                call!(glDeleteTextures(1, &t));
+            }
+        }
+        let n = RIM_CUBE;
+        let g = &self.glow;
+        // SAFETY: plain GL calls on the current context with valid enums; each face's slice
+        // holds exactly n * n * 4 bytes of an RGBA / UNSIGNED_BYTE image.
+        let t = unsafe {
+            let Some(tex) = self.new_texture_name().and_then(std::num::NonZeroU32::new).map(glow::NativeTexture) else {
+                return 0;
+            };
+            g.bind_texture(glow::TEXTURE_CUBE_MAP, Some(tex));
+            for pname in [glow::TEXTURE_MIN_FILTER, glow::TEXTURE_MAG_FILTER] {
+                g.tex_parameter_i32(glow::TEXTURE_CUBE_MAP, pname, glow::NEAREST as i32);
+            }
+            for pname in [glow::TEXTURE_WRAP_S, glow::TEXTURE_WRAP_T, glow::TEXTURE_WRAP_R] {
+                g.tex_parameter_i32(glow::TEXTURE_CUBE_MAP, pname, glow::CLAMP_TO_EDGE as i32);
+            }
+            let _unpack = UnpackDefaults::set(g, self.has_unpack_buffer);
+            for face in 0..6u32 {
+                let mut bytes = Vec::with_capacity(n * n * 4);
+                for row in 0..n {
+                    for col in 0..n {
+                        // Face coordinates of the texel centre (GL 2.1 table 3.21).
+                        let sc = 2.0 * (col as f32 + 0.5) / n as f32 - 1.0;
+                        let tc = 2.0 * (row as f32 + 0.5) / n as f32 - 1.0;
+                        let d = match face {
+                            0 => [1.0, -tc, -sc],
+                            1 => [-1.0, -tc, sc],
+                            2 => [sc, 1.0, tc],
+                            3 => [sc, -1.0, -tc],
+                            4 => [sc, -tc, 1.0],
+                            _ => [-sc, -tc, -1.0],
+                        };
+                        let nv = d[2] / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                        let a = if nv < width { 255 } else { 0 };
+                        bytes.extend_from_slice(&[rgb[0], rgb[1], rgb[2], a]);
+                    }
+                }
+                g.tex_image_2d(
+                    glow::TEXTURE_CUBE_MAP_POSITIVE_X + face,
+                    0,
+                    glow::RGBA8 as i32,
+                    n as i32,
+                    n as i32,
+                    0,
+                    glow::RGBA,
+                    glow::UNSIGNED_BYTE,
+                    Some(&bytes),
+                );
+            }
+            tex.0.get()
+        };
+        self.rim_cubes.insert(key, t);
         t
     }
 

@@ -24,7 +24,7 @@
 //! Needs from the plan: the colour scheme, two-sidedness, whether it draws highlights and the
 //! ramp unit.
 
-use super::scope::{program_culls, Culling, LightingOff, RampUnit, SpecularUnit};
+use super::scope::{program_culls, Culling, LightingOff, RampUnit, RimUnit, SpecularUnit};
 use super::VertexTerms;
 use crate::gpu::Gpu;
 use crate::real::{call, gl};
@@ -58,6 +58,7 @@ fn cut(mode: u32, len: usize) -> Option<usize> {
 pub struct Scopes {
     _ramp_unit: RampUnit,
     _spec_unit: Option<SpecularUnit>,
+    _rim_unit: Option<RimUnit>,
     _lighting: LightingOff,
 }
 
@@ -124,6 +125,8 @@ pub struct Setup {
     pub two_side: bool,
     /// Specular highlights on the unit after the ramp's.
     pub specular: bool,
+    /// The rim light on the unit after the ramp's (`scope::RimUnit`).
+    pub rim: bool,
 }
 
 /// The CPU ramp path of one context: the record of a two-sided primitive.
@@ -136,7 +139,7 @@ impl CpuPath {
     /// Sets the state up and begins the program's primitive (or, two-sided, starts
     /// recording). None when the driver lacks glMultiTexCoord1f.
     pub fn begin(&mut self, gpu: &mut Gpu, ramp: &Ramp, st: &GlState, mode: u32, setup: Setup) -> Option<Box<Prim>> {
-        let Setup { unit, colors: colors_kind, two_side, specular } = setup;
+        let Setup { unit, colors: colors_kind, two_side, specular, rim } = setup;
         let mtc = gl().glMultiTexCoord1f?;
         let lighting = &st.lighting;
         let sums = LightSums::new(lighting);
@@ -182,6 +185,18 @@ impl CpuPath {
                 tex: stex,
             });
         }
+        // The rim light on the unit after the ramp's: the rim colour (or the lit colour
+        // brightened halfway to white) where N.V < W.
+        let rim_unit = match (rim, ramp.rim()) {
+            (true, Some((width, colour))) => {
+                let rgb = colour.unwrap_or_else(|| {
+                    let ci = colors[0].1;
+                    [ci.x, ci.y, ci.z].map(|c| (((c.clamp(0.0, 1.0) + 1.0) / 2.0) * 255.0).round() as u8)
+                });
+                Some(RimUnit::new(unit + 1, st, || gpu.rim_cube(width, rgb)))
+            }
+            _ => None,
+        };
         match colors_kind {
             CpuColors::PerMaterial => call!(glColor4f(1.0, 1.0, 1.0, colors[0].2)),
             // The current colours carry into the primitive; `vertex` sets them again only
@@ -208,7 +223,12 @@ impl CpuPath {
             tone,
             drawn: false,
             spec,
-            scopes: Scopes { _ramp_unit: ramp_unit, _spec_unit: spec_unit, _lighting: scope_lighting },
+            scopes: Scopes {
+                _ramp_unit: ramp_unit,
+                _spec_unit: spec_unit,
+                _rim_unit: rim_unit,
+                _lighting: scope_lighting,
+            },
         }))
     }
 

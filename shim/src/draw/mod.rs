@@ -625,9 +625,9 @@ impl Draw {
                     false
                 }
             },
-            Path::CpuRamp { colors, two_side, specular } => {
+            Path::CpuRamp { colors, two_side, specular, rim } => {
                 let unit = p.ramp_unit.expect("the CPU ramp has a unit");
-                let setup = cpu::Setup { unit, colors, two_side, specular };
+                let setup = cpu::Setup { unit, colors, two_side, specular, rim };
                 match self.cpu.begin(gpu, &self.ramp, st, mode, setup) {
                     Some(prim) => {
                         self.active = Some(Active::Cpu(prim));

@@ -386,6 +386,44 @@ impl Drop for SpecularUnit {
     }
 }
 
+/// The rim light's unit for the CPU ramp (`Gpu::rim_cube`): its cube map under GL_DECAL, the
+/// coordinates generated from the eye-space normal (GL_NORMAL_MAP on S, T, R). The program
+/// never selected the unit: its defaults are put back on drop (texgen off and
+/// GL_EYE_LINEAR, cube map off and unbound, GL_MODULATE).
+pub struct RimUnit {
+    unit: u32,
+    back: u32,
+}
+
+impl RimUnit {
+    /// Sets `unit` up with the cube map that `tex` makes (it runs while the unit is active).
+    pub fn new(unit: u32, st: &GlState, tex: impl FnOnce() -> u32) -> RimUnit {
+        let _unit = ActiveUnit::select(unit, st);
+        call!(glEnable(e::TEXTURE_CUBE_MAP));
+        call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::DECAL as i32));
+        for (coord, gen) in [(e::S, e::TEXTURE_GEN_S), (e::T, e::TEXTURE_GEN_T), (e::R, e::TEXTURE_GEN_R)] {
+            call!(glTexGeni(coord, e::TEXTURE_GEN_MODE, e::NORMAL_MAP as i32));
+            call!(glEnable(gen));
+        }
+        call!(glBindTexture(e::TEXTURE_CUBE_MAP, tex()));
+        RimUnit { unit, back: st.active_texture as u32 }
+    }
+}
+
+impl Drop for RimUnit {
+    fn drop(&mut self) {
+        call!(glActiveTexture(e::TEXTURE0 + self.unit));
+        call!(glDisable(e::TEXTURE_CUBE_MAP));
+        call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::MODULATE as i32));
+        for (coord, gen) in [(e::S, e::TEXTURE_GEN_S), (e::T, e::TEXTURE_GEN_T), (e::R, e::TEXTURE_GEN_R)] {
+            call!(glDisable(gen));
+            call!(glTexGeni(coord, e::TEXTURE_GEN_MODE, e::EYE_LINEAR as i32));
+        }
+        call!(glBindTexture(e::TEXTURE_CUBE_MAP, 0));
+        call!(glActiveTexture(e::TEXTURE0 + self.back));
+    }
+}
+
 /// The state glReadPixels depends on (read buffer, pack alignment, row length and skips, the
 /// pack buffer) set for reading the back buffer tightly into client memory; the program's
 /// values put back on drop.
