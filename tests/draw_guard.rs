@@ -12,15 +12,7 @@ use std::os::unix::process::ExitStatusExt;
 use std::process::{Command, Output};
 
 fn program() -> std::path::PathBuf {
-    static BIN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
-    BIN.get_or_init(|| {
-        let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/range_indices.c");
-        let bin = artifact_dir().join("range_indices");
-        celgl_launcher::cc::compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "m"])
-            .unwrap_or_else(|e| panic!("{e}"));
-        bin
-    })
-    .clone()
+    test_program("range_indices", &["OSMesa", "m"])
 }
 
 fn run(args: &[&str], config: Option<&str>) -> Output {

@@ -19,15 +19,8 @@ fn run(config: Option<&str>) -> String {
 }
 
 /// The program, compiled once for both tests.
-fn program() -> &'static std::path::Path {
-    static BIN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
-    BIN.get_or_init(|| {
-        let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/forwarding.c");
-        let bin = artifact_dir().join("forwarding");
-        celgl_launcher::cc::compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "dl", "pthread"])
-            .unwrap_or_else(|e| panic!("{e}"));
-        bin
-    })
+fn program() -> std::path::PathBuf {
+    test_program("forwarding", &["OSMesa", "dl", "pthread"])
 }
 
 fn run_case(args: &[&str], config: Option<&str>) -> String {

@@ -18,30 +18,17 @@
 mod common;
 use common::*;
 
-use std::collections::HashMap;
 use std::ffi::OsStr;
 use std::os::unix::ffi::OsStrExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// A program from tests/programs/, compiled once per test process (to a per-process name,
 /// renamed into place, so parallel test processes never run a half-written binary).
 fn program(name: &str, libs: &[&str]) -> PathBuf {
-    static BUILT: Mutex<Option<HashMap<String, PathBuf>>> = Mutex::new(None);
-    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(p) = built.get_or_insert_with(HashMap::new).get(name) {
-        return p.clone();
-    }
-    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/programs/{name}.c"));
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-programs");
-    std::fs::create_dir_all(&dir).unwrap();
-    let bin = dir.join(name);
-    celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], libs).unwrap_or_else(|e| panic!("{e}"));
-    built.as_mut().unwrap().insert(name.to_string(), bin.clone());
-    bin
+    test_program(name, libs)
 }
 
 fn stderr_wrap() -> PathBuf {

@@ -11,16 +11,7 @@ use common::*;
 use std::process::Command;
 
 fn program() -> std::path::PathBuf {
-    static BIN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
-    BIN.get_or_init(compile).clone()
-}
-
-fn compile() -> std::path::PathBuf {
-    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/host_state.c");
-    let bin = artifact_dir().join("host_state");
-    celgl_launcher::cc::compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "m"])
-        .unwrap_or_else(|e| panic!("{e}"));
-    bin
+    test_program("host_state", &["OSMesa", "m"])
 }
 
 fn run(bin: &std::path::Path, case: &str, config: Option<&str>) -> String {

@@ -6,29 +6,17 @@
 //! oracle is the stock driver's own output; for the ones it shades (an immediate-mode quad,
 //! the list again after a glTranslatef) it is the same draw made first, with nothing kept.
 
+mod common;
+
+use common::{shim_path, test_program};
 use std::path::PathBuf;
 use std::process::Command;
-use std::sync::OnceLock;
 
 const W: usize = 64;
 const H: usize = 32;
 
-fn program() -> &'static PathBuf {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/programs/kept.c");
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-kept");
-        std::fs::create_dir_all(&dir).unwrap();
-        let bin = dir.join("kept");
-        celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], &["OSMesa", "m"]).unwrap_or_else(|e| panic!("{e}"));
-        bin
-    })
-}
-
-fn shim() -> PathBuf {
-    std::env::var_os("CELGL_TEST_SHIM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release/libcelgl_shim.so"))
+fn program() -> PathBuf {
+    test_program("kept", &["OSMesa", "m"])
 }
 
 /// The buffer's columns [x0, x1) of every row.
@@ -40,7 +28,7 @@ fn run(case: &str, first: bool, config: &str, cols: (usize, usize)) -> Vec<u8> {
     ));
     let st = Command::new(program())
         .args([case, if first { "1" } else { "0" }, out.to_str().unwrap()])
-        .env("LD_PRELOAD", shim())
+        .env("LD_PRELOAD", shim_path())
         .env("CELGL_CONFIG", config)
         .env("XDG_CONFIG_HOME", env!("CARGO_TARGET_TMPDIR"))
         .env_remove("CELGL_CONFIG_FILE")
@@ -115,7 +103,7 @@ fn long_strips(case: &str) -> Vec<u8> {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("celgl-kept/{case}-{}.rgba", std::process::id()));
     let run = Command::new(program())
         .args([case, "0", out.to_str().unwrap()])
-        .env("LD_PRELOAD", shim())
+        .env("LD_PRELOAD", shim_path())
         .env("CELGL_CONFIG", "mode=auto,log=stderr")
         .env("XDG_CONFIG_HOME", env!("CARGO_TARGET_TMPDIR"))
         .env_remove("CELGL_CONFIG_FILE")

@@ -9,32 +9,10 @@
 
 mod common;
 
-use common::Xvfb;
+use common::{shim_path, test_program, Xvfb};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// Builds a test program once per test process (tests run in parallel threads).
-fn program(name: &str, libs: &[&str]) -> PathBuf {
-    static BUILT: std::sync::Mutex<Vec<(String, PathBuf)>> = std::sync::Mutex::new(Vec::new());
-    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some((_, p)) = built.iter().find(|(n, _)| n == name) {
-        return p.clone();
-    }
-    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/programs/{name}.c"));
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-live");
-    std::fs::create_dir_all(&dir).unwrap();
-    let bin = dir.join(name);
-    celgl_launcher::cc::compile_c(&src, &bin, &["-O1"], libs).unwrap_or_else(|e| panic!("{e}"));
-    built.push((name.to_string(), bin.clone()));
-    bin
-}
-
-fn shim() -> PathBuf {
-    std::env::var_os("CELGL_TEST_SHIM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release/libcelgl_shim.so"))
-}
 
 /// A fresh folder (also the config home, so no user's settings files apply).
 fn scratch(test: &str) -> PathBuf {
@@ -57,7 +35,7 @@ const STOCK: [f64; 3] = [0.04 + 0.8 * 0.8, 0.04 + 0.8 * 0.4, 0.04 + 0.8 * 0.2];
 fn run(bin: &Path, args: &[&str], env: &[(&str, &str)], home: &Path) -> (Vec<[u8; 3]>, String) {
     let mut cmd = Command::new(bin);
     cmd.args(args)
-        .env("LD_PRELOAD", shim())
+        .env("LD_PRELOAD", shim_path())
         .env("XDG_CONFIG_HOME", home)
         .env_remove("CELGL_CONFIG")
         .env_remove("CELGL_CONFIG_FILE")
@@ -96,7 +74,7 @@ fn expect(frames: &[[u8; 3]], want: &[(&str, [f64; 3])], stderr: &str) {
 #[test]
 fn sigusr1_toggles_between_stock_and_cel_shaded() {
     let home = scratch("signal");
-    let bin = program("live", &["OSMesa"]);
+    let bin = test_program("live", &["OSMesa"]);
     let (f, err) = run(&bin, &["signal"], &[], &home);
     expect(&f, &[("lit", LIT), ("stock", STOCK), ("lit", LIT)], &err);
     assert!(err.is_empty(), "celgl must stay silent: {err}");
@@ -105,7 +83,7 @@ fn sigusr1_toggles_between_stock_and_cel_shaded() {
 #[test]
 fn a_changed_settings_file_is_read_again() {
     let home = scratch("reload");
-    let bin = program("live", &["OSMesa"]);
+    let bin = test_program("live", &["OSMesa"]);
     let file = home.join("settings.conf");
     std::fs::write(&file, "threshold=0.5\n").unwrap();
     let f = file.to_str().unwrap();
@@ -134,7 +112,7 @@ fn mode_off_at_start_stays_off() {
     // turned on correctly later, so it is not (at a window-system swap celgl says so; this
     // program has none, and under mode=off its glFinish goes straight to the driver).
     let home = scratch("started-off");
-    let bin = program("live", &["OSMesa"]);
+    let bin = test_program("live", &["OSMesa"]);
     let file = home.join("settings.conf");
     std::fs::write(&file, "mode=off\n").unwrap();
     let f = file.to_str().unwrap();
@@ -145,7 +123,7 @@ fn mode_off_at_start_stays_off() {
 #[test]
 fn settings_files_per_program_in_the_config_folder() {
     let home = scratch("xdg");
-    let bin = program("live", &["OSMesa"]);
+    let bin = test_program("live", &["OSMesa"]);
     let dir = home.join("celgl");
     std::fs::create_dir_all(&dir).unwrap();
     // The general file alone.
@@ -173,7 +151,7 @@ fn settings_files_per_program_in_the_config_folder() {
 #[test]
 fn the_toggle_key_switches_a_glx_program() {
     let home = scratch("key");
-    let bin = program("toggle_key", &["GL", "X11", "dl"]);
+    let bin = test_program("toggle_key", &["GL", "X11", "dl"]);
     let x = Xvfb::start().expect("Xvfb (apt-get install xvfb)");
     let (f, err) = run(&bin, &[], &[("DISPLAY", &x.1)], &home);
     expect(&f, &[("lit", LIT), ("stock", STOCK), ("lit", LIT)], &err);
@@ -190,7 +168,7 @@ fn the_toggle_key_switches_a_glx_program() {
 #[test]
 fn the_report_counts_what_the_program_drew() {
     let home = scratch("report");
-    let bin = program("toggle_key", &["GL", "X11", "dl"]);
+    let bin = test_program("toggle_key", &["GL", "X11", "dl"]);
     let x = Xvfb::start().expect("Xvfb (apt-get install xvfb)");
     let report = home.join("report.txt");
     let config = format!("report={},toggle-key=off", report.display());
@@ -242,7 +220,7 @@ fn doctor_tells_what_glxgears_uses() {
 #[test]
 fn dry_run_shows_the_files_and_values_that_apply() {
     let home = scratch("dry-run");
-    let bin = program("live", &["OSMesa"]);
+    let bin = test_program("live", &["OSMesa"]);
     let dir = home.join("celgl");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("live.conf"), "threshold=0.25\nstyle=bogus\n").unwrap();
