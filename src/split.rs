@@ -573,7 +573,17 @@ impl Splitter {
         let c = self.color_word(v, w);
         let b = |k: usize| v[k].to_bits();
         if self.textured {
-            out.extend_from_slice(&[b(POS), b(POS + 1), b(POS + 2), b(POS + 3), c, b(TEX), b(TEX + 1), b(TEX + 2), b(TEX + 3)]);
+            out.extend_from_slice(&[
+                b(POS),
+                b(POS + 1),
+                b(POS + 2),
+                b(POS + 3),
+                c,
+                b(TEX),
+                b(TEX + 1),
+                b(TEX + 2),
+                b(TEX + 3),
+            ]);
         } else {
             out.extend_from_slice(&[b(POS), b(POS + 1), b(POS + 2), b(POS + 3), c]);
         }

@@ -46,6 +46,15 @@ macro_rules! mode_tests {
                 check("sphere_turns", &draw("sphere_turns"), &expect_sphere([1.0, 1.0, 1.0, 0.0]));
             }
 
+            /// Each triangle its own primitive with nothing between them that makes celgl
+            /// put back what it keeps from one to the next (mode=vertex keeps lighting off and
+            /// its ramp unit): the same sphere, and afterwards the program's state (the scene
+            /// checks the current colours, lighting, texturing and the active unit itself).
+            #[test]
+            fn sphere_pertri_kept() {
+                check("sphere_pertri_kept", &draw("sphere_pertri_kept"), &expect_sphere([1.0, 1.0, 1.0, 0.0]));
+            }
+
             #[test]
             fn sphere_pos() {
                 check("sphere_pos", &draw("sphere_pos"), &expect_sphere([2.0, 1.5, 3.0, 1.0]));

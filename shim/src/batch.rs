@@ -12,7 +12,7 @@ use crate::context::with_current;
 /// has either.
 #[inline]
 pub fn flush_pending() {
-    if crate::draw::split::any_pending() || crate::draw::program::any_kept() {
+    if crate::draw::split::any_pending() || crate::draw::program::any_kept() || crate::draw::cpu::any_kept() {
         flush_now();
     }
 }
@@ -22,7 +22,7 @@ pub fn flush_pending() {
 /// reuse the kept program or unbind it themselves.
 #[inline]
 pub fn flush_batch() {
-    if crate::draw::split::any_pending() {
+    if crate::draw::split::any_pending() || crate::draw::cpu::any_kept() {
         flush_batch_now();
     }
 }

@@ -218,6 +218,76 @@ static void scene_sphere_turns(void)
 }
 
 /*
+ * sphere_pertri_kept: sphere_dir with each triangle in its own glBegin/glEnd and, between
+ * them, only calls that do not make celgl draw or put back what it keeps from one primitive
+ * to the next (the same glMaterial again, a glColor and a glNormal outside the primitive;
+ * lighting is on, colour material off: they change nothing drawn), once a glGetError in the
+ * middle (which does). Afterwards the state the program set is checked: the current colour,
+ * lighting on, no 1D texturing on any unit, unit 0 active, the secondary colour GL's default;
+ * a difference is printed and the scene fails.
+ */
+static void scene_sphere_pertri_kept(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    int k = 0, mid = LAT * LON;
+    for (int i = 0; i < LAT; i++) {
+        for (int j = 0; j < LON; j++) {
+            double q[4][3];
+            ring_point(i + 1, j, q[0]); ring_point(i, j, q[1]);
+            ring_point(i, j + 1, q[2]); ring_point(i + 1, j + 1, q[3]);
+            int tris[2][3] = {{0, 1, 2}, {0, 2, 3}};
+            for (int t = 0; t < 2; t++, k++) {
+                if ((i == 0 && t == 0) || (i == LAT - 1 && t == 1)) continue; /* degenerate at the poles */
+                mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 0.9f, 0.5f, 0.2f, 1.0f);
+                glColor4f(0.25f, 0.5f, 0.75f, 1.0f);
+                glNormal3f(0.0f, 0.0f, 1.0f);
+                if (k == mid) glGetError();
+                glBegin(GL_TRIANGLES);
+                for (int v = 0; v < 3; v++) turns_vertex(q[tris[t][v]], 0, 1.0f);
+                glEnd();
+            }
+        }
+    }
+    int bad = 0;
+    GLfloat c[4], sc[4];
+    glGetFloatv(GL_CURRENT_COLOR, c);
+    glGetFloatv(GL_CURRENT_SECONDARY_COLOR, sc);
+    if (c[0] != 0.25f || c[1] != 0.5f || c[2] != 0.75f || c[3] != 1.0f) {
+        fprintf(stderr, "sphere_pertri_kept: current colour %g %g %g %g\n", c[0], c[1], c[2], c[3]);
+        bad = 1;
+    }
+    if (sc[0] != 0.0f || sc[1] != 0.0f || sc[2] != 0.0f) {
+        fprintf(stderr, "sphere_pertri_kept: secondary colour %g %g %g\n", sc[0], sc[1], sc[2]);
+        bad = 1;
+    }
+    if (!glIsEnabled(GL_LIGHTING)) {
+        fprintf(stderr, "sphere_pertri_kept: lighting off\n");
+        bad = 1;
+    }
+    GLint units = 1, active = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_UNITS, &units);
+    glGetIntegerv(GL_ACTIVE_TEXTURE, &active);
+    if (active != GL_TEXTURE0) {
+        fprintf(stderr, "sphere_pertri_kept: active unit %#x\n", active);
+        bad = 1;
+    }
+    for (int u = 0; u < units; u++) {
+        glActiveTexture(GL_TEXTURE0 + u);
+        if (glIsEnabled(GL_TEXTURE_1D)) {
+            fprintf(stderr, "sphere_pertri_kept: 1D texturing on unit %d\n", u);
+            bad = 1;
+        }
+    }
+    glActiveTexture(GL_TEXTURE0);
+    if (glGetError() != GL_NO_ERROR) {
+        fprintf(stderr, "sphere_pertri_kept: a GL error\n");
+        bad = 1;
+    }
+    if (bad) exit(3);
+}
+
+/*
  * list_switch: one display list that switches lighting and texturing between its own draws
  * (xscreensaver's lavalite): an unlit textured quad in the lower-left corner, the lit sphere,
  * an unlit grey quad in the upper-right corner, lighting left on. SCENE_SWITCH=nested: the
@@ -2477,6 +2547,7 @@ int main(int argc, char **argv)
 
     if (!strcmp(name, "sphere_dir")) scene_sphere_dir();
     else if (!strcmp(name, "sphere_turns")) scene_sphere_turns();
+    else if (!strcmp(name, "sphere_pertri_kept")) scene_sphere_pertri_kept();
     else if (!strcmp(name, "sphere_pos")) scene_sphere_pos();
     else if (!strcmp(name, "pixel_transfer")) scene_pixel_transfer();
     else if (!strcmp(name, "begin_in_list")) scene_begin_in_list();

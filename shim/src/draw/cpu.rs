@@ -35,6 +35,18 @@ use celgl::state::GlState;
 use celgl::tone::ToneMap;
 use celgl::toon::LightSums;
 use glam::{Vec3, Vec4};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// How many contexts keep a CPU ramp set-up after their last primitive ([`KeptScopes`]).
+/// Global, as the split batch's count is, so that the check every GL export makes
+/// (`batch::flush_pending`) is one relaxed load while nothing is kept anywhere.
+static KEPT: AtomicUsize = AtomicUsize::new(0);
+
+/// Whether any context may keep a CPU ramp set-up (then the caller asks its own).
+#[inline]
+pub fn any_kept() -> bool {
+    KEPT.load(Ordering::Relaxed) != 0
+}
 
 type MultiTexCoord1f = unsafe extern "C" fn(u32, f32);
 
@@ -56,6 +68,10 @@ fn cut(mode: u32, len: usize) -> Option<usize> {
 
 /// What the primitive changed, put back when dropped.
 pub struct Scopes {
+    /// What the scopes were made for (the next primitive with the same can take them).
+    made: Made,
+    /// The ramp (and specular) texture bound now.
+    bound: [u32; 2],
     _ramp_unit: RampUnit,
     _spec_unit: Option<SpecularUnit>,
     _lighting: LightingOff,
@@ -126,10 +142,50 @@ pub struct Setup {
     pub specular: bool,
 }
 
-/// The CPU ramp path of one context: the record of a two-sided primitive.
+/// The CPU ramp path of one context: the record of a two-sided primitive, and the set-up of
+/// the last primitive while it is kept.
 #[derive(Default)]
 pub struct CpuPath {
     record: Vec<Recorded>,
+    kept: Option<KeptScopes>,
+}
+
+/// What a primitive's scopes were made for: the next primitive with the same takes them as
+/// they are (binding its own ramp textures).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Made {
+    unit: u32,
+    weights: bool,
+    /// The ramp unit's RGB_SCALE (bits).
+    scale: u32,
+    specular: bool,
+}
+
+/// The last primitive's set-up (lighting off, the ramp's unit and the specular one), kept
+/// after its glEnd: switched off and on around every primitive, it made the driver draw and
+/// revalidate its state per primitive (in llvmpipe ~50,000 instructions each). Put back when
+/// dropped: by the next call that is not a vertex attribute, a light, a material or another
+/// primitive with the same set-up (`Draw::flush`, `Draw::flush_batch`, `Draw::begin`), as the
+/// split batch is drawn; counted in [`KEPT`] meanwhile.
+struct KeptScopes(Option<Scopes>);
+
+impl KeptScopes {
+    fn new(s: Scopes) -> KeptScopes {
+        KEPT.fetch_add(1, Ordering::AcqRel);
+        KeptScopes(Some(s))
+    }
+
+    /// The scopes, to be used again or forgotten (the count drops with `self`).
+    fn take(mut self) -> Option<Scopes> {
+        self.0.take()
+    }
+}
+
+impl Drop for KeptScopes {
+    fn drop(&mut self) {
+        KEPT.fetch_sub(1, Ordering::AcqRel);
+        // The scopes (if still held) drop after this: the state put back.
+    }
 }
 
 impl CpuPath {
@@ -142,10 +198,11 @@ impl CpuPath {
         let sums = LightSums::new(lighting);
         let tone = ramp.tone();
         let weights = colors_kind == CpuColors::Weights;
-        let scope_lighting = LightingOff::new(st);
         let mut tex = [0u32; 2];
         let scale = if weights { ramp.weight_scale() } else { 1.0 };
-        let ramp_unit = RampUnit::new(unit, weights, scale, st, || {
+        let spec_on = specular && ramp.specular().is_some();
+        let made = Made { unit, weights, scale: scale.to_bits(), specular: spec_on };
+        let mut ramp_tex = |gpu: &mut Gpu| {
             // Made while the ramp unit is active, so an upload binds nothing on the program's.
             match colors_kind {
                 CpuColors::PerMaterial => {
@@ -157,7 +214,36 @@ impl CpuPath {
                 CpuColors::Weights => tex = [gpu.weight_ramp(ramp); 2],
             }
             tex[0]
-        });
+        };
+        // The last primitive's set-up, if it was made for the same (else put back now).
+        let reused = self.kept.take().and_then(KeptScopes::take).filter(|k| k.made == made);
+        let (scope_lighting, ramp_unit, reused_spec, bound) = match reused {
+            Some(Scopes { made: _, bound, _ramp_unit: ramp_unit, _spec_unit: spec_unit, _lighting: lighting_off }) => {
+                // The weight ramp is one texture for the context, bound already: made again
+                // only after a reload, and the program's binding or deleting of its name
+                // draws first, both of which put back what is kept. (Selecting the unit alone
+                // would make the driver draw what it has buffered.) A material's ramp may be
+                // another texture, made while the ramp's unit is active.
+                let t = if weights {
+                    tex = [bound[0]; 2];
+                    bound[0]
+                } else {
+                    let t = {
+                        let _unit = super::scope::ActiveUnit::select(unit, st);
+                        ramp_tex(gpu)
+                    };
+                    ramp_unit.bind(t, st);
+                    t
+                };
+                (lighting_off, ramp_unit, spec_unit, [t, bound[1]])
+            }
+            None => {
+                let lighting_off = LightingOff::new(st);
+                let ramp_unit = RampUnit::new(unit, weights, scale, st, || ramp_tex(gpu));
+                (lighting_off, ramp_unit, None, [tex[0], 0])
+            }
+        };
+        let mut bound = bound;
         let colors = [
             celgl::tone::toned(&tone, sums.colors(&lighting.materials[0])),
             celgl::tone::toned(&tone, sums.colors(&lighting.materials[1])),
@@ -168,12 +254,24 @@ impl CpuPath {
             let m = &lighting.materials;
             let product = |face: usize| celgl::toon::specular_products(lighting, &m[face]).first().copied();
             let mut stex = [0u32; 2];
-            spec_unit = Some(SpecularUnit::new(unit + 1, st, || {
+            let mut spec_tex = |gpu: &mut Gpu| {
                 for (face, slot) in stex.iter_mut().enumerate().take(if two_side { 2 } else { 1 }) {
                     *slot = gpu.specular_ramp(product(face).unwrap_or(Vec3::ZERO));
                 }
                 stex[0]
-            }));
+            };
+            spec_unit = Some(match reused_spec {
+                Some(u) => {
+                    let t = {
+                        let _unit = super::scope::ActiveUnit::select(unit + 1, st);
+                        spec_tex(gpu)
+                    };
+                    u.bind(t, st);
+                    u
+                }
+                None => SpecularUnit::new(unit + 1, st, || spec_tex(gpu)),
+            });
+            bound[1] = stex[0];
             spec = Some(Spec {
                 unit: unit + 1,
                 threshold,
@@ -182,17 +280,21 @@ impl CpuPath {
                 tex: stex,
             });
         }
-        match colors_kind {
-            CpuColors::PerMaterial => call!(glColor4f(1.0, 1.0, 1.0, colors[0].2)),
-            // The current colours carry into the primitive; `vertex` sets them again only
-            // when the material changes.
-            CpuColors::Weights if !two_side => emit_weight_colors(colors[0]),
-            CpuColors::Weights => {}
-        }
         if two_side {
+            if colors_kind == CpuColors::PerMaterial {
+                call!(glColor4f(1.0, 1.0, 1.0, colors[0].2));
+            }
             self.record.clear();
         } else {
             call!(glBegin(mode));
+            // Set inside the primitive: outside, a colour call makes the driver draw what it
+            // has buffered (the primitives before, under a kept set-up). The current colours
+            // carry on to the vertices; `vertex` sets them again only when the material
+            // changes.
+            match colors_kind {
+                CpuColors::PerMaterial => call!(glColor4f(1.0, 1.0, 1.0, colors[0].2)),
+                CpuColors::Weights => emit_weight_colors(colors[0]),
+            }
         }
         Some(Box::new(Prim {
             mode,
@@ -208,7 +310,7 @@ impl CpuPath {
             tone,
             drawn: false,
             spec,
-            scopes: Scopes { _ramp_unit: ramp_unit, _spec_unit: spec_unit, _lighting: scope_lighting },
+            scopes: Scopes { made, bound, _ramp_unit: ramp_unit, _spec_unit: spec_unit, _lighting: scope_lighting },
         }))
     }
 
@@ -275,15 +377,46 @@ impl CpuPath {
         false
     }
 
-    /// glEnd: ends (or, two-sided, draws) the primitive and puts the state back.
-    pub fn end(&mut self, st: &GlState, mut p: Box<Prim>) {
+    /// glEnd: ends (or, two-sided, draws) the primitive and puts the state back, or with
+    /// `keep`, all of it but the current colour: the set-up is kept for the next primitive
+    /// ([`KeptScopes`]).
+    pub fn end(&mut self, st: &GlState, mut p: Box<Prim>, keep: bool) {
         if p.two_side {
             self.draw_two_sided(st, &mut p);
         } else {
             call!(glEnd());
         }
-        drop(p);
-        call!(glColor4f(st.color.x, st.color.y, st.color.z, st.color.w));
+        if keep {
+            // The program's current colour too is put back when the set-up is (a colour call
+            // outside a primitive makes the driver draw what it has buffered).
+            self.kept = Some(KeptScopes::new(p.scopes));
+        } else {
+            drop(p);
+            restore_color(st);
+        }
+    }
+
+    /// Puts back a set-up kept from the last primitive, if any, and the program's current
+    /// colour: before anything that could observe or change the state it holds
+    /// (fixed-function lighting off, the ramp's unit, the colour).
+    #[inline]
+    pub fn release(&mut self, st: &GlState) {
+        if let Some(k) = self.kept.take() {
+            drop(k);
+            restore_color(st);
+        }
+    }
+
+    /// After an internal failure: a kept set-up is put back, the current colour not.
+    pub fn drop_kept(&mut self) {
+        self.kept = None;
+    }
+
+    /// The context is going away: a kept set-up is forgotten, nothing put back.
+    pub fn forget(&mut self) {
+        if let Some(k) = self.kept.take() {
+            std::mem::forget(k.take());
+        }
     }
 
     /// A command that needs the driver inside the program's primitive (`Draw::hand_over`): a
@@ -379,6 +512,11 @@ fn specular_coords(eval: &mut VertexTerms, sp: &Spec, st: &GlState, v: [f32; 4],
         *c = sp.coord(s[0]);
     }
     h
+}
+
+/// The program's current colour, given back to the driver.
+fn restore_color(st: &GlState) {
+    call!(glColor4f(st.color.x, st.color.y, st.color.z, st.color.w));
 }
 
 #[inline]

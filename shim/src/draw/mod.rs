@@ -8,7 +8,7 @@
 //! `scope.rs` holds the guards that put back whatever an executor changes. The ramp is built
 //! once, from the settings, and handed to the executors that use it.
 
-mod cpu;
+pub(crate) mod cpu;
 pub mod crease;
 pub mod ink;
 pub mod program;
@@ -282,6 +282,7 @@ impl Draw {
     /// made again from the new ones, lazily as draws need them.
     fn reconfigure(&mut self, st: &GlState) {
         self.kept = None; // its ramp texture and program may go
+        self.cpu.release(st);
         self.split.flush(st);
         self.generation = config::generation();
         let s = config::settings();
@@ -362,6 +363,7 @@ impl Draw {
         if self.active.is_some() || self.inside.is_inside() {
             return false;
         }
+        self.cpu.release(st); // the draw sees fixed function's state as the program left it
         let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
         let Some(p) = p else {
             self.kept = None; // the driver draws this as stock: fixed function
@@ -406,6 +408,7 @@ impl Draw {
             return None;
         }
         self.kept = None; // nothing of celgl's bound while variants are built
+        self.cpu.release(first); // nothing is kept here: the list's export put it back
         let states = std::iter::once((first, flat)).chain(segments.iter().map(|s| (&s.state, s.flat)));
         let mut plans = Vec::with_capacity(segments.len() + 1);
         for (st, flat) in states {
@@ -554,10 +557,14 @@ impl Draw {
         });
         let Some(p) = p else {
             self.kept = None;
+            self.cpu.release(st);
             return false;
         };
         if !matches!(p.path, Path::Program { .. }) {
             self.kept = None; // the split batch and the CPU ramp draw with fixed function
+        }
+        if !matches!(p.path, Path::CpuRamp { .. }) {
+            self.cpu.release(st); // the CPU ramp reuses its last set-up itself when it can
         }
         let inked = p.passes.contains(&Pass::Ink);
         if matches!(p.path, Path::Split | Path::Smooth) {
@@ -673,7 +680,8 @@ impl Draw {
                 true
             }
             Some(Active::Cpu(p)) => {
-                self.cpu.end(st, p);
+                // The set-up is kept for the next primitive, unless an ink pass draws now.
+                self.cpu.end(st, p, self.ink_verts.is_none());
                 self.ink_primitive(st);
                 true
             }
@@ -726,6 +734,7 @@ impl Draw {
     /// observe either).
     pub fn flush(&mut self, st: &GlState) {
         self.kept = None;
+        self.cpu.release(st);
         self.split.flush(st);
     }
 
@@ -733,6 +742,7 @@ impl Draw {
     /// follows through GL's built-in state: a matrix call, a list or array draw). The two
     /// are never both there: a split primitive unbinds a kept program when it begins.
     pub fn flush_batch(&mut self, st: &GlState) {
+        self.cpu.release(st); // the CPU ramp's set-up is fixed function's: any draw sees it
         self.split.flush(st);
     }
 
@@ -800,6 +810,7 @@ impl Draw {
         self.ink_after = false;
         self.ink_verts = None;
         self.kept = None;
+        self.cpu.drop_kept(); // `flush` put it back with the colour before, if it could
         self.split.drop_batch();
     }
 
@@ -812,6 +823,7 @@ impl Draw {
         if let Some(k) = self.kept.take() {
             k.forget();
         }
+        self.cpu.forget();
         self.split.drop_batch();
     }
 }
