@@ -122,20 +122,8 @@ fn pixel_mode_falls_back_to_vertex_without_glsl() {
 /// mode.
 #[test]
 fn programs_own_shader_is_left_exactly_as_it_is() {
-    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/own_shader.c");
-    let bin = artifact_dir().join("own_shader");
-    compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "m"]).unwrap_or_else(|e| panic!("{e}"));
-    let run = |config: Option<&str>| {
-        let out = artifact_dir().join(format!("own-shader-{}.rgba", config.unwrap_or("stock").replace('=', "_")));
-        let mut cmd = std::process::Command::new(&bin);
-        cmd.args(["192", "64"]).arg(&out).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG");
-        if let Some(c) = config {
-            cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
-        }
-        let o = cmd.output().unwrap();
-        assert!(o.status.success(), "{config:?}: {}", String::from_utf8_lossy(&o.stderr));
-        (std::fs::read(&out).unwrap(), String::from_utf8_lossy(&o.stderr).into_owned())
-    };
+    let bin = own_shader_program("own_shader");
+    let run = |config: Option<&str>| run_own_shader(&bin, config, false);
     let (stock, _) = run(None);
     assert!(stock.chunks(4).filter(|p| p[3] != 0).count() > 3000, "three spheres drawn");
     for mode in ["mode=auto", "mode=vertex", "mode=split", "mode=pixel"] {
@@ -145,6 +133,50 @@ fn programs_own_shader_is_left_exactly_as_it_is() {
     let (_, log) = run(Some("log=stderr"));
     let said = log.lines().filter(|l| l.contains("the program draws with its own shaders: left as it is")).count();
     assert_eq!(said, 1, "{log}");
+}
+
+/// The same with lighting off (the program's shader lights the spheres itself, as hypertorus
+/// and klein do): left exactly as it is, and the log says why nothing was shaded (before, it
+/// said nothing: the draws are unlit to fixed function).
+#[test]
+fn programs_own_shader_with_lighting_off_is_left_as_it_is_and_said() {
+    let bin = own_shader_program("own_shader_unlit");
+    let run = |config: Option<&str>| run_own_shader(&bin, config, true);
+    let (stock, _) = run(None);
+    assert!(stock.chunks(4).filter(|p| p[3] != 0).count() > 3000, "three spheres drawn");
+    for mode in ["mode=auto", "mode=pixel"] {
+        assert!(run(Some(mode)).0 == stock, "{mode}: the program's draws changed");
+    }
+    let (_, log) = run(Some("log=stderr"));
+    let said = log.lines().filter(|l| l.contains("the program draws with its own shaders: left as it is")).count();
+    assert_eq!(said, 1, "{log}");
+    let (_, log) = run(Some("log=stderr,mode=off"));
+    assert!(!log.contains("its own shaders"), "mode=off says nothing of it: {log}");
+}
+
+/// own_shader.c built as `name` (each test its own: they run at once).
+fn own_shader_program(name: &str) -> std::path::PathBuf {
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/programs/own_shader.c");
+    let bin = artifact_dir().join(name);
+    compile_c(std::path::Path::new(src), &bin, &[], &["OSMesa", "m"]).unwrap_or_else(|e| panic!("{e}"));
+    bin
+}
+
+/// own_shader's image and stderr, preloaded with `config` (None: stock).
+fn run_own_shader(bin: &std::path::Path, config: Option<&str>, unlit: bool) -> (Vec<u8>, String) {
+    let tag = format!("{}{}", config.unwrap_or("stock").replace(['=', ','], "_"), if unlit { "-unlit" } else { "" });
+    let out = artifact_dir().join(format!("own-shader-{tag}.rgba"));
+    let mut cmd = std::process::Command::new(bin);
+    cmd.args(["192", "64"]).arg(&out).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG");
+    if unlit {
+        cmd.env("OWN_SHADER_UNLIT", "1");
+    }
+    if let Some(c) = config {
+        cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
+    }
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "{config:?}: {}", String::from_utf8_lossy(&o.stderr));
+    (std::fs::read(&out).unwrap(), String::from_utf8_lossy(&o.stderr).into_owned())
 }
 
 /// The program's glPixelTransfer scale and bias (which apply to texture uploads) do not leak

@@ -60,6 +60,9 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
         for (why, k) in &st.passed {
             r.push_str(&format!("passed: {k} ({why})\n"));
         }
+        if st.own_shaders > 0 {
+            r.push_str(&format!("own_shaders: {} ({})\n", st.own_shaders, celgl::plan::PassReason::ProgramShader.text()));
+        }
         r
     })
     .unwrap_or_else(|| format!("frames: {n}\nsize: {w}x{h}\n(no context state)\n"));
@@ -139,6 +142,9 @@ fn report_at_swap(path: &str, n: u32) {
     .expect(w);
     for (why, k) in &stats.passed {
         writeln!(r, "passed: {k} ({why})").expect(w);
+    }
+    if stats.own_shaders > 0 {
+        writeln!(r, "own_shaders: {} ({})", stats.own_shaders, celgl::plan::PassReason::ProgramShader.text()).expect(w);
     }
     if let Err(e) = write_replacing(path, |f| f.write_all(r.as_bytes()).map_err(|e| e.to_string())) {
         // Said once: the next attempts, a second apart, would only repeat it.

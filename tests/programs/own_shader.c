@@ -2,6 +2,7 @@
  * own_shader.c - a GL 2 program with lighting enabled that draws a sphere (immediate mode,
  * then a display list, then client arrays) with a GLSL program of its own bound. celgl must
  * leave every one of those draws exactly as the driver draws them. Knows nothing of celgl.
+ * OWN_SHADER_UNLIT=1: the same with GL_LIGHTING off (the shader lights it: hypertorus, klein).
  *   gcc own_shader.c -o own_shader -lOSMesa -lm
  *   own_shader W H OUT.rgba
  */
@@ -60,7 +61,8 @@ int main(int argc, char **argv)
     glLinkProgram(p);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
-    glEnable(GL_LIGHTING);
+    if (!getenv("OWN_SHADER_UNLIT"))
+        glEnable(GL_LIGHTING);
     glEnable(GL_LIGHT0);
     glMatrixMode(GL_PROJECTION);
     glOrtho(-3.6, 3.6, -1.2, 1.2, -10, 10);

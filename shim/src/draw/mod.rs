@@ -42,6 +42,9 @@ pub struct Stats {
     pub inked: u64,
     /// Lit draws passed through as stock, with the reason.
     pub passed: Vec<(&'static str, u64)>,
+    /// Unlit draws made with the program's own GLSL program (it may light them itself): left
+    /// as they are, counted so that a report of nothing shaded says why.
+    pub own_shaders: u64,
 }
 
 impl Stats {
@@ -53,6 +56,7 @@ impl Stats {
         self.lists += o.lists;
         self.arrays += o.arrays;
         self.inked += o.inked;
+        self.own_shaders += o.own_shaders;
         for &(why, n) in &o.passed {
             match self.passed.iter_mut().find(|(w, _)| *w == why) {
                 Some((_, k)) => *k += n,
@@ -343,6 +347,18 @@ impl Draw {
             }
             Decision::Stock(Stock::Pass(why)) => {
                 self.pass(why);
+                None
+            }
+            // An unlit draw of the program's own shader (hypertorus, klein: their GLSL
+            // lights it): said once and counted, as the lit ones are.
+            Decision::Stock(Stock::Silent)
+                if st.program != 0
+                    && !st.lighting.enabled
+                    && settings.mode != celgl::settings::Mode::Off
+                    && !st.compiling_only() =>
+            {
+                self.stats.own_shaders += 1;
+                self.say_once(PassReason::ProgramShader.text());
                 None
             }
             Decision::Stock(_) => None,
