@@ -497,13 +497,22 @@ fn open_surfaces_are_outlined_along_their_rim_and_folds() {
         ("lines,mode=vertex", "immediate", "0"),
         ("lines,mode=vertex", "immediate", "90"),
         ("lines,mode=pixel", "immediate", "90"),
+        // A glCallList inside a primitive the driver has begun, while the outline waits: it
+        // waits on (its lines would be rejected inside the primitive).
+        ("lines,mode=vertex", "immediate_call", "0"),
+        ("lines", "immediate_call", "90"),
     ] {
         {
-            let env = [("SCENE_ROT", rot), ("SCENE_DRAW", draw)];
+            let call = draw == "immediate_call";
+            let draw = if call { "immediate" } else { draw };
+            let mut env = vec![("SCENE_ROT", rot), ("SCENE_DRAW", draw)];
+            if call {
+                env.push(("SCENE_CALL_INSIDE", "1"));
+            }
             let inked = render("open_bowl", W, W, Some(&config(&format!(",outline-method={method}"), n)), &env);
             let mode = method.split_once(',').map_or(String::new(), |(_, m)| format!(",{m}"));
             let plain = render("open_bowl", W, W, Some(&format!("outline=0{mode}")), &env);
-            let name = format!("open-bowl-{method}-{draw}-{rot}");
+            let name = format!("open-bowl-{method}-{draw}{}-{rot}", if call { "-call" } else { "" });
             save(&name, &inked.image);
             let turned = rot == "90";
             // Distance of a pixel centre from the expected outline.

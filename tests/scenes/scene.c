@@ -2452,7 +2452,8 @@ static void scene_crease_cube(void)
  * where it turns from the viewer (the upper half of the unit circle, the equator ring) and the
  * rim (the diameter y = 0). SCENE_DRAW=list: the same triangles as one glBegin(GL_TRIANGLES)
  * compiled into a list (GL_COMPILE), then called; SCENE_DRAW=immediate: the same triangles in
- * immediate mode, one glBegin(GL_TRIANGLES) per latitude row.
+ * immediate mode, one glBegin(GL_TRIANGLES) per latitude row (SCENE_CALL_INSIDE=1: then a
+ * small two-sided triangle in the corner with a glCallList between its vertices).
  */
 static void scene_open_bowl(void)
 {
@@ -2481,6 +2482,14 @@ static void scene_open_bowl(void)
             if (i != 0) { idx[t++] = b0; idx[t++] = a0; idx[t++] = a1; }
             if (i != LAT - 1) { idx[t++] = b0; idx[t++] = a1; idx[t++] = b1; }
         }
+    /* SCENE_CALL_INSIDE: the empty list made before anything is drawn (the calls that make
+     * it would draw what celgl holds back). */
+    GLuint empty = 0;
+    if (immediate && getenv("SCENE_CALL_INSIDE")) {
+        empty = glGenLists(1);
+        glNewList(empty, GL_COMPILE);
+        glEndList();
+    }
     glPushMatrix();
     if (rot) glRotatef((float)atof(rot), 1, 0, 0);
     if (immediate) {
@@ -2517,7 +2526,19 @@ static void scene_open_bowl(void)
         glDisableClientState(GL_VERTEX_ARRAY);
         glDisableClientState(GL_NORMAL_ARRAY);
     }
+    if (immediate && getenv("SCENE_CALL_INSIDE")) {
+        /* One more two-sided primitive, a small triangle in the corner, with a glCallList of
+         * an empty list between its vertices (GL allows it there). */
+        glBegin(GL_TRIANGLES);
+        glNormal3f(0, 0, 1);
+        glVertex3f(1.0f, 1.0f, 0.5f);
+        glCallList(empty);
+        glVertex3f(1.15f, 1.0f, 0.5f);
+        glVertex3f(1.15f, 1.15f, 0.5f);
+        glEnd();
+    }
     glPopMatrix();
+    if (empty) glDeleteLists(empty, 1);
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_FALSE);
     free(pos);
     free(idx);

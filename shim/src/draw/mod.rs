@@ -776,17 +776,28 @@ impl Draw {
     /// observe either).
     pub fn flush(&mut self, st: &GlState) {
         self.kept = None;
-        self.split.flush(st);
+        self.flush_split(st);
+    }
+
+    /// The split batch drawn; an open surface's outline waits while the program is inside a
+    /// primitive the driver has begun (a CPU ramp or program primitive a glCallList went
+    /// into: its lines would be rejected there).
+    fn flush_split(&mut self, st: &GlState) {
+        if self.inside.is_inside() {
+            self.split.flush_bands(st);
+        } else {
+            self.split.flush(st);
+        }
     }
 
     /// Draws the split batch, if any, keeping a kept program (before a call the program
     /// follows through GL's built-in state: a matrix call, a list or array draw). The two
     /// are never both there: a split primitive unbinds a kept program when it begins.
     pub fn flush_batch(&mut self, st: &GlState) {
-        if self.split.open_pending() {
+        if self.split.open_pending() && !self.inside.is_inside() {
             self.kept = None; // the open outline's lines unbind it
         }
-        self.split.flush(st);
+        self.flush_split(st);
     }
 
     /// After an internal failure inside a primitive: leave the driver inside the primitive
