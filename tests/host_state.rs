@@ -15,6 +15,10 @@ fn program() -> std::path::PathBuf {
 }
 
 fn run(bin: &std::path::Path, case: &str, config: Option<&str>) -> String {
+    run_env(bin, case, config, &[])
+}
+
+fn run_env(bin: &std::path::Path, case: &str, config: Option<&str>, env: &[(&str, &str)]) -> String {
     // A hang is a failure too: coreutils' timeout ends the program (exit 124).
     let mut cmd = Command::new("timeout");
     cmd.arg("60")
@@ -26,18 +30,30 @@ fn run(bin: &std::path::Path, case: &str, config: Option<&str>) -> String {
     if let Some(c) = config {
         cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
     }
+    cmd.envs(env.iter().copied());
     let o = cmd.output().expect("run host_state");
     assert!(o.status.success(), "{case} {config:?}: {}\n{}", o.status, String::from_utf8_lossy(&o.stderr));
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
 fn same_as_stock(case: &str) {
+    same_as_stock_with(case, "", &[]);
+}
+
+/// `same_as_stock` with `extra` settings after each mode and `env` set for both runs.
+fn same_as_stock_with(case: &str, extra: &str, env: &[(&str, &str)]) {
+    same_as_stock_in(case, &["mode=auto", "mode=vertex", "mode=split", "mode=pixel"], extra, env);
+}
+
+/// `same_as_stock_with` in the modes given.
+fn same_as_stock_in(case: &str, modes: &[&str], extra: &str, env: &[(&str, &str)]) {
     let bin = program();
-    let stock = run(&bin, case, None);
+    let stock = run_env(&bin, case, None, env);
     assert!(stock.lines().count() >= 3, "{case}: the program printed too little:\n{stock}");
     let mut bad = Vec::new();
-    for mode in ["mode=auto", "mode=vertex", "mode=split", "mode=pixel"] {
-        let cel = run(&bin, case, Some(mode));
+    for mode in modes {
+        let mode = format!("{mode}{extra}");
+        let cel = run_env(&bin, case, Some(&mode), env);
         if cel != stock {
             bad.push(format!("{mode}:\n--- stock\n{stock}--- celgl\n{cel}"));
         }
@@ -160,4 +176,31 @@ fn current_attributes_after_a_lit_list_are_the_lists_last() {
 fn an_end_list_inside_a_compile_and_execute_primitive_is_rejected() {
     same_as_stock("end_list_inside_cae");
     same_as_stock("end_list_inside_cae_unlit");
+}
+
+/// Texture names the program picks itself after lit draws with every texture celgl makes
+/// (ramps, the specular ramp, the rim light's cube map: GL 1.5, where the CPU ramp draws rim
+/// and specular): glIsTexture answers as stock and each binds as a 2D texture without
+/// GL_INVALID_OPERATION (a celgl cube map under the name would raise it).
+#[test]
+fn names_the_program_picks_are_never_celgl_textures() {
+    same_as_stock("picked_names");
+    let gl15 = [("MESA_GL_VERSION_OVERRIDE", "1.5")];
+    same_as_stock_with("picked_names", ",rim=0.4", &gl15);
+    same_as_stock_with("picked_names", ",specular=on", &gl15);
+}
+
+/// celgl's own colour calls (the CPU ramp's white for a per-material ramp, its band weights)
+/// never reach the program's material through GL_COLOR_MATERIAL: after textured and untextured
+/// lit primitives, a glColorMaterial(GL_AMBIENT) leaves the diffuse the program's colour made
+/// it, as stock (GL 1.5: the CPU ramp draws the textured primitive; and with rim, the
+/// untextured one too). Not yet under split/auto: there a glColorMaterial right after an
+/// untextured split primitive (the batch still pending) leaves the diffuse white (README).
+#[test]
+fn celgl_colours_never_reach_the_material() {
+    let gl15 = [("MESA_GL_VERSION_OVERRIDE", "1.5")];
+    let modes = ["mode=vertex", "mode=pixel"];
+    same_as_stock_in("color_material_mode", &modes, "", &gl15);
+    same_as_stock_in("color_material_mode", &modes, ",rim=0.4", &gl15);
+    same_as_stock_in("color_material_mode", &modes, "", &[]);
 }

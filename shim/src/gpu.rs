@@ -30,7 +30,7 @@ pub struct Gpu {
     /// The CPU ramp's specular textures (`Gpu::specular_ramp`), by their highlight colour.
     spec_ramps: HashMap<[u8; 3], u32>,
     /// The CPU ramp's rim cube maps (`Gpu::rim_cube`), by the rim's width (bits) and colour.
-    rim_cubes: HashMap<(u32, [u8; 3]), u32>,
+    rim_cubes: HashMap<u32, u32>,
     weight_ramp: Option<u32>,
     /// Texture names the program has bound or deleted itself (GL 1.1 lets it pick names
     /// without glGenTextures): celgl never takes one of these for a ramp.
@@ -231,14 +231,16 @@ impl Gpu {
     }
 
     /// The rim light's cube map for the CPU ramp (`rim=W` without GLSL): looked up by the
-    /// eye-space normal n (GL_NORMAL_MAP coordinates), a texel is the rim colour `rgb` with
-    /// alpha 1 where its direction d has d.z / |d| < `width` (N.V with V = (0, 0, 1), the
-    /// shader's view direction under glOrtho), else alpha 0: under GL_DECAL the rim replaces
-    /// the band colour there. RIM_CUBE texels a side, NEAREST: the decision is the texel
-    /// centre's, within half a texel (2 / RIM_CUBE in face coordinates, so under 0.004 in
-    /// N.V) of the exact one. Made on the active unit (binds its cube map target).
-    pub fn rim_cube(&mut self, width: f32, rgb: [u8; 3]) -> u32 {
-        let key = (width.to_bits(), rgb);
+    /// eye-space normal n (GL_NORMAL_MAP coordinates), a texel's luminance is 1 where its
+    /// direction d has d.z / |d| < `width` (N.V with V = (0, 0, 1), the shader's view
+    /// direction under glOrtho), else 0: under GL_BLEND with the rim colour as the unit's
+    /// environment colour (`scope::RimUnit`) the rim replaces the band colour there and
+    /// alpha is the fragment's. One per width (the colour is not in the texture). RIM_CUBE
+    /// texels a side, NEAREST: the decision is the texel centre's, within half a texel
+    /// (2 / RIM_CUBE in face coordinates, so under 0.004 in N.V) of the exact one. Made on
+    /// the active unit (binds its cube map target).
+    pub fn rim_cube(&mut self, width: f32) -> u32 {
+        let key = width.to_bits();
         if let Some(&t) = self.rim_cubes.get(&key) {
             return t;
         }
@@ -250,7 +252,8 @@ impl Gpu {
         let n = RIM_CUBE;
         let g = &self.glow;
         // SAFETY: plain GL calls on the current context with valid enums; each face's slice
-        // holds exactly n * n * 4 bytes of an RGBA / UNSIGNED_BYTE image.
+        // holds exactly n * n bytes of a LUMINANCE / UNSIGNED_BYTE image, rows of n bytes
+        // (n a multiple of 4: the unpack alignment UnpackDefaults leaves is met).
         let t = unsafe {
             let Some(tex) = self.new_texture_name().and_then(std::num::NonZeroU32::new).map(glow::NativeTexture) else {
                 return 0;
@@ -264,7 +267,7 @@ impl Gpu {
             }
             let _unpack = UnpackDefaults::set(g, self.has_unpack_buffer);
             for face in 0..6u32 {
-                let mut bytes = Vec::with_capacity(n * n * 4);
+                let mut bytes = Vec::with_capacity(n * n);
                 for row in 0..n {
                     for col in 0..n {
                         // Face coordinates of the texel centre (GL 2.1 table 3.21).
@@ -279,18 +282,17 @@ impl Gpu {
                             _ => [-sc, -tc, -1.0],
                         };
                         let nv = d[2] / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                        let a = if nv < width { 255 } else { 0 };
-                        bytes.extend_from_slice(&[rgb[0], rgb[1], rgb[2], a]);
+                        bytes.push(if nv < width { 255 } else { 0 });
                     }
                 }
                 g.tex_image_2d(
                     glow::TEXTURE_CUBE_MAP_POSITIVE_X + face,
                     0,
-                    glow::RGBA8 as i32,
+                    0x8040, // GL_LUMINANCE8 (GL 1.1; glow has no name for it)
                     n as i32,
                     n as i32,
                     0,
-                    glow::RGBA,
+                    glow::LUMINANCE,
                     glow::UNSIGNED_BYTE,
                     Some(&bytes),
                 );
@@ -308,6 +310,9 @@ impl Gpu {
             call!(glDeleteTextures(1, &t));
         }
         if let Some(t) = self.weight_ramp.take() {
+            call!(glDeleteTextures(1, &t));
+        }
+        for (_, t) in self.rim_cubes.drain() {
             call!(glDeleteTextures(1, &t));
         }
         if let Some(p) = self.programs.take() {
@@ -341,18 +346,21 @@ impl Gpu {
             self.color_ramps.remove(&key);
         } else if let Some(key) = self.spec_ramps.iter().find(|(_, &t)| t == name).map(|(k, _)| *k) {
             self.spec_ramps.remove(&key);
+        } else if let Some(key) = self.rim_cubes.iter().find(|(_, &t)| t == name).map(|(k, _)| *k) {
+            self.rim_cubes.remove(&key);
         } else {
             return;
         }
         call!(glDeleteTextures(1, &name));
     }
 
-    /// Whether `name` is one of celgl's ramp textures.
+    /// Whether `name` is one of celgl's textures (ramps, rim cube maps, screen copies).
     pub fn owns_texture(&self, name: u32) -> bool {
         name != 0
             && (self.weight_ramp == Some(name)
                 || self.color_ramps.values().any(|&t| t == name)
                 || self.spec_ramps.values().any(|&t| t == name)
+                || self.rim_cubes.values().any(|&t| t == name)
                 || self.screen_tex.iter().any(|t| t.0 == name))
     }
 

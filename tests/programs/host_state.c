@@ -13,6 +13,11 @@
  *   compile_and_execute  queries inside a GL_COMPILE_AND_EXECUTE list see its calls
  *   compile_and_execute_texture  the same for the texture environment, coordinate
  *                      generation, active unit and bindings (glGetTexEnv, glGetTexGen)
+ *   picked_names       after lit draws, names 1-12 picked without glGenTextures: glIsTexture
+ *                      and binding each as a 2D texture (celgl's textures are not the program's)
+ *   color_material_mode  textured lit primitives under GL_COLOR_MATERIAL, then
+ *                      glColorMaterial(GL_AMBIENT): the material's diffuse keeps the colour it
+ *                      tracked (celgl's own colour calls must not reach it)
  */
 #define GL_GLEXT_PROTOTYPES
 #include <GL/osmesa.h>
@@ -430,6 +435,45 @@ int main(int argc, char **argv)
         glCallList(l);
         errors("call");
         samples("call");
+    } else if (!strcmp(c, "picked_names")) {
+        lit_draws(list);
+        lit_draws(list);
+        errors("lit draws");
+        for (GLuint n = 1; n <= 12; n++) {
+            printf("name %u: glIsTexture %d", n, glIsTexture(n));
+            glBindTexture(GL_TEXTURE_2D, n);
+            errors(", bound as 2D");
+        }
+        glBindTexture(GL_TEXTURE_2D, 0);
+    } else if (!strcmp(c, "color_material_mode")) {
+        GLfloat f[4];
+        unsigned char white[4] = {255, 255, 255, 255};
+        GLuint t;
+        glGenTextures(1, &t);
+        glBindTexture(GL_TEXTURE_2D, t);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 1, 1, 0, GL_RGBA, GL_UNSIGNED_BYTE, white);
+        glEnable(GL_COLOR_MATERIAL); /* GL_AMBIENT_AND_DIFFUSE */
+        glColor3f(0.1f, 0.2f, 0.6f);
+        for (int textured = 0; textured < 2; textured++) {
+            if (textured) glEnable(GL_TEXTURE_2D);
+            glBegin(GL_TRIANGLES);
+            for (int i = 0; i < 3; i++) {
+                glNormal3fv(nrm + 3 * i);
+                glVertex3fv(tri + 3 * i);
+            }
+            glEnd();
+            glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT);
+            glGetMaterialfv(GL_FRONT, GL_DIFFUSE, f);
+            printf("textured %d: diffuse after glColorMaterial(GL_AMBIENT) %.3f %.3f %.3f %.3f\n", textured, f[0],
+                   f[1], f[2], f[3]);
+            glGetMaterialfv(GL_FRONT, GL_AMBIENT, f);
+            printf("textured %d: ambient %.3f %.3f %.3f %.3f\n", textured, f[0], f[1], f[2], f[3]);
+            glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+        }
+        glDisable(GL_TEXTURE_2D);
+        glDisable(GL_COLOR_MATERIAL);
+        errors("color material");
     } else {
         fprintf(stderr, "unknown case %s\n", c);
         return 2;

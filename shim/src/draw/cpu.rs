@@ -24,7 +24,7 @@
 //! Needs from the plan: the colour scheme, two-sidedness, whether it draws highlights and the
 //! ramp unit.
 
-use super::scope::{program_culls, Culling, LightingOff, RampUnit, RimUnit, SpecularUnit};
+use super::scope::{program_culls, ColorMaterialOff, Culling, LightingOff, RampUnit, RimUnit, SpecularUnit};
 use super::VertexTerms;
 use crate::gpu::Gpu;
 use crate::real::{call, gl};
@@ -76,6 +76,8 @@ pub struct Scopes {
     _spec_unit: Option<SpecularUnit>,
     _rim_unit: Option<RimUnit>,
     _lighting: LightingOff,
+    /// Dropped last: GL_COLOR_MATERIAL on again just before the program's colour is put back.
+    _color_material: ColorMaterialOff,
 }
 
 /// The seed's second ramp on the unit after the ramp's (`Setup::specular`): a coordinate per
@@ -222,7 +224,7 @@ impl CpuPath {
         };
         // The last primitive's set-up, if it was made for the same (else put back now).
         let reused = self.kept.take().and_then(KeptScopes::take).filter(|k| k.made == made);
-        let (scope_lighting, ramp_unit, reused_spec, bound) = match reused {
+        let (scope_lighting, scope_color_material, ramp_unit, reused_spec, bound) = match reused {
             Some(Scopes {
                 made: _,
                 bound,
@@ -230,8 +232,9 @@ impl CpuPath {
                 _spec_unit: spec_unit,
                 _rim_unit: rim_unit,
                 _lighting: lighting_off,
+                _color_material: color_material_off,
             }) => {
-                // The rim texture follows the material's lit colour: put back, made again below.
+                // The rim colour follows the material's lit colour: put back, set up again below.
                 drop(rim_unit);
                 // The weight ramp is one texture for the context, bound already: made again
                 // only after a reload, and the program's binding or deleting of its name
@@ -249,12 +252,13 @@ impl CpuPath {
                     ramp_unit.bind(t, st);
                     t
                 };
-                (lighting_off, ramp_unit, spec_unit, [t, bound[1]])
+                (lighting_off, color_material_off, ramp_unit, spec_unit, [t, bound[1]])
             }
             None => {
                 let lighting_off = LightingOff::new(st);
+                let color_material_off = ColorMaterialOff::new(st);
                 let ramp_unit = RampUnit::new(unit, weights, scale, st, || ramp_tex(gpu));
-                (lighting_off, ramp_unit, None, [tex[0], 0])
+                (lighting_off, color_material_off, ramp_unit, None, [tex[0], 0])
             }
         };
         let mut bound = bound;
@@ -302,7 +306,7 @@ impl CpuPath {
                     let ci = colors[0].1;
                     [ci.x, ci.y, ci.z].map(|c| (((c.clamp(0.0, 1.0) + 1.0) / 2.0) * 255.0).round() as u8)
                 });
-                Some(RimUnit::new(unit + 1, st, || gpu.rim_cube(width, rgb)))
+                Some(RimUnit::new(unit + 1, st, rgb, || gpu.rim_cube(width)))
             }
             _ => None,
         };
@@ -343,6 +347,7 @@ impl CpuPath {
                 _spec_unit: spec_unit,
                 _rim_unit: rim_unit,
                 _lighting: scope_lighting,
+                _color_material: scope_color_material,
             },
         }))
     }

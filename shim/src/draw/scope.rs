@@ -72,6 +72,32 @@ impl Drop for LightingOff {
     }
 }
 
+/// GL_COLOR_MATERIAL switched off while the program has it on, so that celgl's own colour
+/// calls (the CPU ramp's white or band weights) do not reach the program's material through
+/// it; on again on drop (GL then applies the current colour to the material, which the caller
+/// sets back to the program's right after).
+pub struct ColorMaterialOff {
+    was_on: bool,
+}
+
+impl ColorMaterialOff {
+    pub fn new(st: &GlState) -> ColorMaterialOff {
+        let was_on = st.lighting.color_material;
+        if was_on {
+            call!(glDisable(e::COLOR_MATERIAL));
+        }
+        ColorMaterialOff { was_on }
+    }
+}
+
+impl Drop for ColorMaterialOff {
+    fn drop(&mut self) {
+        if self.was_on {
+            call!(glEnable(e::COLOR_MATERIAL));
+        }
+    }
+}
+
 /// Flat shading while the program's is smooth (when `wanted`).
 pub struct FlatShading {
     active: bool,
@@ -386,21 +412,26 @@ impl Drop for SpecularUnit {
     }
 }
 
-/// The rim light's unit for the CPU ramp (`Gpu::rim_cube`): its cube map under GL_DECAL, the
-/// coordinates generated from the eye-space normal (GL_NORMAL_MAP on S, T, R). The program
-/// never selected the unit: its defaults are put back on drop (texgen off and
-/// GL_EYE_LINEAR, cube map off and unbound, GL_MODULATE).
+/// The rim light's unit for the CPU ramp (`Gpu::rim_cube`): its luminance cube map under
+/// GL_BLEND with the rim colour as the environment colour (C = Cf (1 - L) + rim L, alpha the
+/// fragment's), the coordinates generated from the eye-space normal (GL_NORMAL_MAP on S, T,
+/// R). The program never selected the unit: its defaults are put back on drop (texgen off
+/// and GL_EYE_LINEAR, cube map off and unbound, GL_MODULATE, environment colour 0).
 pub struct RimUnit {
     unit: u32,
     back: u32,
 }
 
 impl RimUnit {
-    /// Sets `unit` up with the cube map that `tex` makes (it runs while the unit is active).
-    pub fn new(unit: u32, st: &GlState, tex: impl FnOnce() -> u32) -> RimUnit {
+    /// Sets `unit` up with the cube map that `tex` makes (it runs while the unit is active)
+    /// and the rim colour `rgb`.
+    pub fn new(unit: u32, st: &GlState, rgb: [u8; 3], tex: impl FnOnce() -> u32) -> RimUnit {
         let _unit = ActiveUnit::select(unit, st);
         call!(glEnable(e::TEXTURE_CUBE_MAP));
-        call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::DECAL as i32));
+        call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::BLEND as i32));
+        let c = [rgb[0] as f32 / 255.0, rgb[1] as f32 / 255.0, rgb[2] as f32 / 255.0, 1.0];
+        // `c` holds the four floats GL reads for GL_TEXTURE_ENV_COLOR.
+        call!(glTexEnvfv(e::TEXTURE_ENV, e::TEXTURE_ENV_COLOR, c.as_ptr()));
         for (coord, gen) in [(e::S, e::TEXTURE_GEN_S), (e::T, e::TEXTURE_GEN_T), (e::R, e::TEXTURE_GEN_R)] {
             call!(glTexGeni(coord, e::TEXTURE_GEN_MODE, e::NORMAL_MAP as i32));
             call!(glEnable(gen));
@@ -415,6 +446,9 @@ impl Drop for RimUnit {
         call!(glActiveTexture(e::TEXTURE0 + self.unit));
         call!(glDisable(e::TEXTURE_CUBE_MAP));
         call!(glTexEnvi(e::TEXTURE_ENV, e::TEXTURE_ENV_MODE, e::MODULATE as i32));
+        let zero = [0.0f32; 4];
+        // `zero` holds the four floats GL reads for GL_TEXTURE_ENV_COLOR.
+        call!(glTexEnvfv(e::TEXTURE_ENV, e::TEXTURE_ENV_COLOR, zero.as_ptr()));
         for (coord, gen) in [(e::S, e::TEXTURE_GEN_S), (e::T, e::TEXTURE_GEN_T), (e::R, e::TEXTURE_GEN_R)] {
             call!(glDisable(gen));
             call!(glTexGeni(coord, e::TEXTURE_GEN_MODE, e::EYE_LINEAR as i32));

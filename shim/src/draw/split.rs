@@ -14,7 +14,7 @@
 //! Needs from the plan: nothing but the decision; the ramp comes at construction.
 
 use super::ink::Ink;
-use super::scope::{program_culls, ClientArrays, Culling, FlatShading, LightingOff};
+use super::scope::{program_culls, ClientArrays, ColorMaterialOff, Culling, FlatShading, LightingOff};
 use super::VertexTerms;
 use crate::real::call;
 use celgl::gl as e;
@@ -684,6 +684,8 @@ impl Core {
         let mut out = std::mem::take(&mut self.out);
         {
             let _lighting = LightingOff::new(st);
+            // The pieces' colours must not reach the program's material.
+            let _color_material = ColorMaterialOff::new(st);
             let _flat = FlatShading::new(p.flat_ok, st);
             let culling = two_faces.then(|| Culling::new(st));
             let faces: &[(usize, u32, u32)] =
@@ -754,6 +756,8 @@ impl Core {
                 // The batch was made with lighting on; the program may have switched it off
                 // since only through a call that flushed first.
                 let _lighting = LightingOff::new(st);
+                // The batch's colours must not reach the program's material.
+                let _color_material = ColorMaterialOff::new(st);
                 let _flat = FlatShading::new(self.batch.flat, st);
                 draw_arrays(e::TRIANGLES, &self.batch.words, self.batch.textured);
             }
