@@ -14,10 +14,6 @@ fn program() -> std::path::PathBuf {
     test_program("host_state", &["OSMesa", "m"])
 }
 
-fn run(bin: &std::path::Path, case: &str, config: Option<&str>) -> String {
-    run_env(bin, case, config, &[])
-}
-
 fn run_env(bin: &std::path::Path, case: &str, config: Option<&str>, env: &[(&str, &str)]) -> String {
     // A hang is a failure too: coreutils' timeout ends the program (exit 124).
     let mut cmd = Command::new("timeout");
