@@ -25,6 +25,7 @@
 //! ramp unit.
 
 use super::scope::{program_culls, Culling, LightingOff, RampUnit, SpecularUnit};
+use super::split::SetupKey;
 use super::VertexTerms;
 use crate::gpu::Gpu;
 use crate::real::{call, gl};
@@ -104,7 +105,8 @@ pub struct Prim {
     mode: u32,
     unit: u32,
     colors_kind: CpuColors,
-    eval: VertexTerms,
+    /// The set-up key, the per-vertex terms (`eval`) and the light sums.
+    setup: Box<(SetupKey, VertexTerms, LightSums)>,
     sums: LightSums,
     two_side: bool,
     /// Ramp textures of the front and back material (per-material colours).
@@ -148,6 +150,10 @@ pub struct Setup {
 pub struct CpuPath {
     record: Vec<Recorded>,
     kept: Option<KeptScopes>,
+    /// The last primitive's light set-up and what it was computed from: the next primitive
+    /// under the same lights, light model and modelview (`SetupKey`, as the split path's)
+    /// takes it as it is.
+    spare: Option<Box<(SetupKey, VertexTerms, LightSums)>>,
 }
 
 /// What a primitive's scopes were made for: the next primitive with the same takes them as
@@ -195,7 +201,11 @@ impl CpuPath {
         let Setup { unit, colors: colors_kind, two_side, specular } = setup;
         let mtc = gl().glMultiTexCoord1f?;
         let lighting = &st.lighting;
-        let sums = LightSums::new(lighting);
+        let setup = match self.spare.take() {
+            Some(s) if s.0.matches(st) => s,
+            _ => Box::new((SetupKey::of(st), VertexTerms::new(st), LightSums::new(lighting))),
+        };
+        let sums = setup.2;
         let tone = ramp.tone();
         let weights = colors_kind == CpuColors::Weights;
         let mut tex = [0u32; 2];
@@ -300,7 +310,7 @@ impl CpuPath {
             mode,
             unit,
             colors_kind,
-            eval: VertexTerms::new(st),
+            setup,
             sums,
             two_side,
             tex,
@@ -334,7 +344,7 @@ impl CpuPath {
     /// [`CpuPath::vertex`], with the specular ramp's coordinate where `SPEC`.
     #[inline(always)]
     fn vertex_with<const SPEC: bool>(&mut self, p: &mut Prim, ramp: &Ramp, st: &GlState, v: [f32; 4]) -> bool {
-        let (tf, tb) = p.eval.terms(st.normal, v);
+        let (tf, tb) = p.setup.1.terms(st.normal, v);
         let weights = p.colors_kind == CpuColors::Weights;
         if weights && p.color_epoch != st.color_epoch {
             // A glMaterial, or a glColor under glColorMaterial, since the last vertex.
@@ -348,7 +358,7 @@ impl CpuPath {
             }
         }
         let h = match (SPEC, &p.spec) {
-            (true, Some(sp)) => specular_coords(&mut p.eval, sp, st, v, p.two_side),
+            (true, Some(sp)) => specular_coords(&mut p.setup.1, sp, st, v, p.two_side),
             _ => [0.0; 2],
         };
         if p.two_side {
@@ -386,12 +396,14 @@ impl CpuPath {
         } else {
             call!(glEnd());
         }
+        let Prim { setup, scopes, .. } = *p;
+        self.spare = Some(setup);
         if keep {
             // The program's current colour too is put back when the set-up is (a colour call
             // outside a primitive makes the driver draw what it has buffered).
-            self.kept = Some(KeptScopes::new(p.scopes));
+            self.kept = Some(KeptScopes::new(scopes));
         } else {
-            drop(p);
+            drop(scopes);
             restore_color(st);
         }
     }

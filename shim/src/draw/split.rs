@@ -157,7 +157,7 @@ pub struct SplitPath {
 /// and GL_RESCALE_NORMAL, the lights), `LightSums` and `LightColors` (the lights and the light
 /// model). Compared field by field with `==`, so a NaN anywhere never matches and the set-up is
 /// computed again, as before.
-struct SetupKey {
+pub(super) struct SetupKey {
     mv: Mat4,
     normalize: bool,
     rescale: bool,
@@ -166,7 +166,7 @@ struct SetupKey {
 }
 
 impl SetupKey {
-    fn of(st: &GlState) -> SetupKey {
+    pub(super) fn of(st: &GlState) -> SetupKey {
         SetupKey {
             mv: st.modelview.top(),
             normalize: st.transform.normalize,
@@ -177,7 +177,7 @@ impl SetupKey {
     }
 
     /// Whether `st` would give the same set-up (compared in place: no copy per primitive).
-    fn matches(&self, st: &GlState) -> bool {
+    pub(super) fn matches(&self, st: &GlState) -> bool {
         self.normalize == st.transform.normalize
             && self.rescale == st.transform.rescale_normal
             && self.mv == st.modelview.top()
