@@ -166,6 +166,7 @@ pub(super) struct SetupKey {
 }
 
 impl SetupKey {
+    #[inline]
     pub(super) fn of(st: &GlState) -> SetupKey {
         SetupKey {
             mv: st.modelview.top(),
@@ -177,6 +178,7 @@ impl SetupKey {
     }
 
     /// Whether `st` would give the same set-up (compared in place: no copy per primitive).
+    #[inline]
     pub(super) fn matches(&self, st: &GlState) -> bool {
         self.normalize == st.transform.normalize
             && self.rescale == st.transform.rescale_normal
