@@ -174,7 +174,7 @@ pub struct SplitPath {
 /// and GL_RESCALE_NORMAL, the lights), `LightSums` and `LightColors` (the lights and the light
 /// model). Compared field by field with `==`, so a NaN anywhere never matches and the set-up is
 /// computed again, as before.
-struct SetupKey {
+pub(super) struct SetupKey {
     mv: Mat4,
     normalize: bool,
     rescale: bool,
@@ -183,7 +183,8 @@ struct SetupKey {
 }
 
 impl SetupKey {
-    fn of(st: &GlState) -> SetupKey {
+    #[inline]
+    pub(super) fn of(st: &GlState) -> SetupKey {
         SetupKey {
             mv: st.modelview.top(),
             normalize: st.transform.normalize,
@@ -194,7 +195,8 @@ impl SetupKey {
     }
 
     /// Whether `st` would give the same set-up (compared in place: no copy per primitive).
-    fn matches(&self, st: &GlState) -> bool {
+    #[inline]
+    pub(super) fn matches(&self, st: &GlState) -> bool {
         self.normalize == st.transform.normalize
             && self.rescale == st.transform.rescale_normal
             && self.mv == st.modelview.top()
