@@ -776,6 +776,17 @@ impl GlState {
         }
     }
 
+    /// glDeleteTextures: a deleted name bound on any unit reverts to 0 there (GL 2.1 3.8.12).
+    pub fn textures_deleted(&mut self, names: &[u32]) {
+        for u in self.units.iter_mut() {
+            for b in u.bound.iter_mut() {
+                if *b != 0 && names.contains(b) {
+                    *b = 0;
+                }
+            }
+        }
+    }
+
     /// glTexEnv(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, mode) on the active unit.
     /// A mode GL rejects leaves the environment as it was (GL_REPLACE_EXT is GL_REPLACE).
     pub fn tex_env_mode(&mut self, mode: GLenum) {

@@ -200,3 +200,10 @@ fn celgl_colours_never_reach_the_material() {
     same_as_stock_in("color_material_mode", &modes, ",rim=0.4", &gl15);
     same_as_stock_in("color_material_mode", &modes, "", &[]);
 }
+
+/// A bound texture deleted inside a GL_COMPILE_AND_EXECUTE list: the binding GL reverts to 0
+/// is what the query inside the list answers (the model follows the deletion).
+#[test]
+fn a_texture_deleted_inside_a_list_is_unbound() {
+    same_as_stock("delete_bound_in_list");
+}

@@ -616,7 +616,10 @@ export!(
         if n > 0 && !textures.is_null() {
             // SAFETY: the GL contract: `textures` holds n names.
             let names = unsafe { std::slice::from_raw_parts(textures, n as usize) };
-            with_current(|c| names.iter().for_each(|&t| c.draw.program_uses_texture(t)));
+            with_current(|c| {
+                c.state.textures_deleted(names);
+                names.iter().for_each(|&t| c.draw.program_uses_texture(t))
+            });
         }
         call!(glDeleteTextures(n, textures));
     }

@@ -13,6 +13,8 @@
  *   compile_and_execute  queries inside a GL_COMPILE_AND_EXECUTE list see its calls
  *   compile_and_execute_texture  the same for the texture environment, coordinate
  *                      generation, active unit and bindings (glGetTexEnv, glGetTexGen)
+ *   delete_bound_in_list  a bound texture deleted inside a GL_COMPILE_AND_EXECUTE list: the
+ *                      binding queried there is 0
  *   picked_names       after lit draws, names 1-12 picked without glGenTextures: glIsTexture
  *                      and binding each as a 2D texture (celgl's textures are not the program's)
  *   color_material_mode  textured lit primitives under GL_COLOR_MATERIAL, then
@@ -435,6 +437,19 @@ int main(int argc, char **argv)
         glCallList(l);
         errors("call");
         samples("call");
+    } else if (!strcmp(c, "delete_bound_in_list")) {
+        GLuint t;
+        GLint b = -1;
+        glGenTextures(1, &t);
+        glBindTexture(GL_TEXTURE_2D, t);
+        lit_draws(list);
+        GLuint l = glGenLists(1);
+        glNewList(l, GL_COMPILE_AND_EXECUTE);
+        glDeleteTextures(1, &t);
+        glGetIntegerv(GL_TEXTURE_BINDING_2D, &b);
+        glEndList();
+        printf("binding after the delete inside the list: %d\n", b);
+        errors("delete");
     } else if (!strcmp(c, "picked_names")) {
         lit_draws(list);
         lit_draws(list);
