@@ -190,15 +190,15 @@ fn names_the_program_picks_are_never_celgl_textures() {
 /// never reach the program's material through GL_COLOR_MATERIAL: after textured and untextured
 /// lit primitives, a glColorMaterial(GL_AMBIENT) leaves the diffuse the program's colour made
 /// it, as stock (GL 1.5: the CPU ramp draws the textured primitive; and with rim, the
-/// untextured one too). Not yet under split/auto: there a glColorMaterial right after an
-/// untextured split primitive (the batch still pending) leaves the diffuse white (README).
+/// untextured one too). Under split and auto the untextured primitive never reaches the
+/// driver: Mesa takes a glColor into the material only at its next vertex flush (a glBegin
+/// does one), under the colour-material mode of then, so celgl flushes it for the driver.
 #[test]
 fn celgl_colours_never_reach_the_material() {
     let gl15 = [("MESA_GL_VERSION_OVERRIDE", "1.5")];
-    let modes = ["mode=vertex", "mode=pixel"];
-    same_as_stock_in("color_material_mode", &modes, "", &gl15);
-    same_as_stock_in("color_material_mode", &modes, ",rim=0.4", &gl15);
-    same_as_stock_in("color_material_mode", &modes, "", &[]);
+    same_as_stock_with("color_material_mode", "", &gl15);
+    same_as_stock_with("color_material_mode", ",rim=0.4", &gl15);
+    same_as_stock("color_material_mode");
 }
 
 /// A bound texture deleted inside a GL_COMPILE_AND_EXECUTE list: the binding GL reverts to 0

@@ -85,7 +85,11 @@ pub fn color_fast(rgba: [f32; 4]) -> Option<bool> {
 pub fn color_slow(rgba: [f32; 4]) -> bool {
     with_current(|c| {
         c.track(StateOp::Color(Vec4::from_array(rgba)));
-        c.draw.consumes_color() && !c.state.compiling_only()
+        let consumed = c.draw.consumes_color() && !c.state.compiling_only();
+        if !consumed && c.state.lighting.color_material && !c.draw.is_inside() {
+            c.draw.color_unflushed = true;
+        }
+        consumed
     })
     .unwrap_or(false)
 }

@@ -92,6 +92,13 @@ enum Active {
 
 /// The drawing side of a context.
 pub struct Draw {
+    /// A glColor reached the driver outside a primitive under GL_COLOR_MATERIAL since the
+    /// driver last began one. Mesa copies such a colour into the material only at its next
+    /// vertex flush (a glBegin, a query of it), under the colour-material mode then current;
+    /// a split primitive never reaches the driver, so a glColorMaterial after it would take
+    /// the colour under the new mode where stock took it under the old (`begin` asks the
+    /// driver for the current colour instead, which flushes it).
+    pub color_unflushed: bool,
     settings: PlanSettings,
     /// The settings generation these settings, the ramp and the GPU objects were made for
     /// (see `config::generation`).
@@ -197,6 +204,7 @@ impl Draw {
         let generation = config::generation();
         let ramp = Ramp::from_settings(s);
         Draw {
+            color_unflushed: false,
             settings: plan_settings(s),
             generation,
             fault: s.fault,
@@ -621,6 +629,10 @@ impl Draw {
         }
         let inked = p.passes.contains(&Pass::Ink);
         if matches!(p.path, Path::Split | Path::Smooth) {
+            if std::mem::take(&mut self.color_unflushed) {
+                let mut c = [0f32; 4];
+                crate::real::call!(glGetFloatv(celgl::gl::CURRENT_COLOR, c.as_mut_ptr()));
+            }
             self.given.clear();
             self.prim_vertices = 0;
             let ink = if inked { self.ink_immediate(st) } else { None };
