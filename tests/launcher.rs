@@ -165,6 +165,23 @@ fn survivors(procs: &[(u32, u64, String)]) -> Vec<(u32, u64, String)> {
     procs.iter().filter(|(pid, start, _)| proc_stat(*pid).is_some_and(|s| s.1 == *start)).cloned().collect()
 }
 
+/// Those of `procs` still alive after up to `limit` (polled); any left are killed (the test
+/// started them; cleaning up after a failure) and returned.
+fn survivors_after(procs: &[(u32, u64, String)], limit: Duration) -> Vec<(u32, u64, String)> {
+    let t0 = Instant::now();
+    let mut left = survivors(procs);
+    while !left.is_empty() && t0.elapsed() < limit {
+        std::thread::sleep(Duration::from_millis(50));
+        left = survivors(procs);
+    }
+    for (pid, _, _) in &left {
+        // SAFETY: kill(2) on a process this test started (through the launcher), identified
+        // by pid and start time just above.
+        unsafe { libc::kill(*pid as i32, libc::SIGKILL) };
+    }
+    left
+}
+
 fn wait_with_timeout(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
     let t0 = Instant::now();
     while t0.elapsed() < limit {
@@ -220,16 +237,7 @@ fn nothing_survives(signal: i32) {
         let _ = child.wait();
     }
     let t1 = Instant::now();
-    let mut left = survivors(&procs);
-    while !left.is_empty() && t1.elapsed() < Duration::from_secs(5) {
-        std::thread::sleep(Duration::from_millis(50));
-        left = survivors(&procs);
-    }
-    for (pid, _, _) in &left {
-        // SAFETY: kill(2) on a process this test started (through the launcher), identified
-        // by pid and start time just above; cleaning up after a failure.
-        unsafe { libc::kill(*pid as i32, libc::SIGKILL) };
-    }
+    let left = survivors_after(&procs, Duration::from_secs(5));
     let status = status.unwrap_or_else(|| panic!("the launcher did not stop on signal {signal}"));
     assert!(!status.success(), "signal {signal}: {status}");
     assert!(left.is_empty(), "signal {signal}: left running {left:?} (of {procs:?})");
@@ -286,7 +294,9 @@ fn an_ignored_sigint_stays_ignored() {
     let procs = descendants(child.id());
     // SAFETY: kill(2) on our own child, which we have not yet reaped, so its pid is still ours.
     assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
-    let after_int = wait_with_timeout(&mut child, Duration::from_secs(2));
+    // The launcher ends on a stop signal within milliseconds (its groups get SIGTERM, then
+    // SIGKILL after 3 s): 5 s without exiting is not stopping.
+    let after_int = wait_with_timeout(&mut child, Duration::from_secs(5));
     // SAFETY: as above; the child has not been reaped unless try_wait returned its status.
     if after_int.is_none() {
         assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
@@ -296,17 +306,7 @@ fn an_ignored_sigint_stays_ignored() {
         let _ = child.kill();
         let _ = child.wait();
     }
-    let t1 = Instant::now();
-    let mut left = survivors(&procs);
-    while !left.is_empty() && t1.elapsed() < Duration::from_secs(5) {
-        std::thread::sleep(Duration::from_millis(50));
-        left = survivors(&procs);
-    }
-    for (pid, _, _) in &left {
-        // SAFETY: kill(2) on a process this test started (through the launcher), identified
-        // by pid and start time just above; cleaning up after a failure.
-        unsafe { libc::kill(*pid as i32, libc::SIGKILL) };
-    }
+    let left = survivors_after(&procs, Duration::from_secs(5));
     assert!(after_int.is_none(), "an ignored SIGINT stopped the launcher: {after_int:?}");
     assert!(status.is_some(), "SIGTERM did not stop the launcher");
     assert!(left.is_empty(), "left running {left:?}");
