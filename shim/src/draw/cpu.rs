@@ -227,8 +227,9 @@ impl CpuPath {
         };
         // The last primitive's set-up, if it was made for the same (else put back now).
         let reused = self.kept.take().and_then(KeptScopes::take).filter(|k| k.made == made);
+        let reusing = reused.is_some();
         let (scope_lighting, ramp_unit, reused_spec, bound) = match reused {
-            Some(Scopes { made: _, bound, _ramp_unit: ramp_unit, _spec_unit: spec_unit, _lighting: lighting_off }) => {
+            Some(Scopes { bound, _ramp_unit: ramp_unit, _spec_unit: spec_unit, _lighting: lighting_off, .. }) => {
                 // The weight ramp is one texture for the context, bound already: made again
                 // only after a reload, and the program's binding or deleting of its name
                 // draws first, both of which put back what is kept. (Selecting the unit alone
@@ -296,14 +297,22 @@ impl CpuPath {
             }
             self.record.clear();
         } else {
-            call!(glBegin(mode));
-            // Set inside the primitive: outside, a colour call makes the driver draw what it
-            // has buffered (the primitives before, under a kept set-up). The current colours
-            // carry on to the vertices; `vertex` sets them again only when the material
-            // changes.
-            match colors_kind {
+            // The current colours carry on to the vertices; `vertex` sets them again only when
+            // the material changes. Under a kept set-up they are set inside the primitive:
+            // outside one, a colour call makes the driver draw what it has buffered (the
+            // primitives before). Without one, before glBegin: inside, the driver stores them
+            // with every vertex of the primitive (a long one pays for that). Never skipped:
+            // the program's own glColor between primitives reaches the driver.
+            let emit = || match colors_kind {
                 CpuColors::PerMaterial => call!(glColor4f(1.0, 1.0, 1.0, colors[0].2)),
                 CpuColors::Weights => emit_weight_colors(colors[0]),
+            };
+            if !reusing {
+                emit();
+            }
+            call!(glBegin(mode));
+            if reusing {
+                emit();
             }
         }
         Some(Box::new(Prim {
