@@ -51,50 +51,54 @@ impl Drop for ActiveUnit {
     }
 }
 
-/// Lighting switched off; switched on again on drop when the program had it on.
-pub struct LightingOff {
+/// A capability switched off; switched on again on drop when the program had it on.
+struct CapOff {
+    cap: u32,
     was_on: bool,
 }
 
-impl LightingOff {
-    /// Switches fixed-function lighting off.
-    pub fn new(st: &GlState) -> LightingOff {
-        call!(glDisable(e::LIGHTING));
-        LightingOff { was_on: st.lighting.enabled }
+impl CapOff {
+    /// Switches `cap` off: always, or (`always` false) only when the program has it on.
+    fn new(cap: u32, was_on: bool, always: bool) -> CapOff {
+        if was_on || always {
+            call!(glDisable(cap));
+        }
+        CapOff { cap, was_on }
     }
 }
 
-impl Drop for LightingOff {
+impl Drop for CapOff {
     fn drop(&mut self) {
         if self.was_on {
-            call!(glEnable(e::LIGHTING));
+            call!(glEnable(self.cap));
         }
+    }
+}
+
+/// Lighting switched off; switched on again on drop when the program had it on.
+pub struct LightingOff {
+    _cap: CapOff,
+}
+
+impl LightingOff {
+    /// Switches fixed-function lighting off (whatever the model says: the driver's is what
+    /// must be off for the draw).
+    pub fn new(st: &GlState) -> LightingOff {
+        LightingOff { _cap: CapOff::new(e::LIGHTING, st.lighting.enabled, true) }
     }
 }
 
 /// GL_COLOR_MATERIAL switched off while the program has it on, so that celgl's own colour
-/// calls (the CPU ramp's white or band weights) do not reach the program's material through
-/// it; on again on drop (GL then applies the current colour to the material, which the caller
-/// sets back to the program's right after).
+/// calls (the CPU ramp's white or band weights, the split batch's colours) do not reach the
+/// program's material through it; on again on drop (GL then applies the current colour to the
+/// material, which the caller sets back to the program's right after).
 pub struct ColorMaterialOff {
-    was_on: bool,
+    _cap: CapOff,
 }
 
 impl ColorMaterialOff {
     pub fn new(st: &GlState) -> ColorMaterialOff {
-        let was_on = st.lighting.color_material;
-        if was_on {
-            call!(glDisable(e::COLOR_MATERIAL));
-        }
-        ColorMaterialOff { was_on }
-    }
-}
-
-impl Drop for ColorMaterialOff {
-    fn drop(&mut self) {
-        if self.was_on {
-            call!(glEnable(e::COLOR_MATERIAL));
-        }
+        ColorMaterialOff { _cap: CapOff::new(e::COLOR_MATERIAL, st.lighting.color_material, false) }
     }
 }
 
