@@ -323,6 +323,22 @@ fn clip(poly: &[Vtx], c: f32, keep_above: bool, out: &mut Vec<Vtx>) {
 }
 
 /// [`clip`] by the value in `slot`, for vertices of any width.
+/// The part of `poly` whose slot `slot` lies in the band [from, to) (from = -inf: no lower
+/// edge; to = None: no upper edge).
+fn clip_band<const W: usize>(poly: &[[f32; W]], from: f32, to: Option<f32>, slot: usize) -> Vec<[f32; W]> {
+    let mut a = poly.to_vec();
+    let mut b = Vec::with_capacity(poly.len() + 2);
+    if from > f32::NEG_INFINITY {
+        clip_at(&a, from, true, slot, &mut b);
+        std::mem::swap(&mut a, &mut b);
+    }
+    if let Some(t) = to {
+        clip_at(&a, t, false, slot, &mut b);
+        std::mem::swap(&mut a, &mut b);
+    }
+    a
+}
+
 fn clip_at<const W: usize>(poly: &[[f32; W]], c: f32, keep_above: bool, slot: usize, out: &mut Vec<[f32; W]>) {
     out.clear();
     let inside = |v: &[f32; W]| if keep_above { v[slot] >= c } else { v[slot] < c };
@@ -494,16 +510,7 @@ impl Splitter {
         }
         let mut pieces: Vec<(Vec<VtxMulti>, f32)> = Vec::new();
         self.bands_over(lo, hi, &mut |from, to, wb| {
-            let mut a = poly.to_vec();
-            let mut b = Vec::with_capacity(poly.len() + 2);
-            if from > f32::NEG_INFINITY {
-                clip_at(&a, from, true, slot, &mut b);
-                std::mem::swap(&mut a, &mut b);
-            }
-            if let Some(t) = to {
-                clip_at(&a, t, false, slot, &mut b);
-                std::mem::swap(&mut a, &mut b);
-            }
+            let a = clip_band(poly, from, to, slot);
             if a.len() >= 3 {
                 pieces.push((a, wb));
             }
@@ -690,16 +697,7 @@ impl Splitter {
             if to.is_some_and(|t| t <= lo) || from > hi {
                 continue;
             }
-            let mut a = poly.to_vec();
-            let mut b = Vec::with_capacity(poly.len() + 2);
-            if from > f32::NEG_INFINITY {
-                clip_at(&a, from, true, slot, &mut b);
-                std::mem::swap(&mut a, &mut b);
-            }
-            if let Some(t) = to {
-                clip_at(&a, t, false, slot, &mut b);
-                std::mem::swap(&mut a, &mut b);
-            }
+            let a = clip_band(poly, from, to, slot);
             if a.len() >= 3 {
                 w[level] = wb;
                 self.polygon_spec(&a, level + 1, nl, w, out);
