@@ -61,7 +61,7 @@ impl Value {
 
 /// glIsEnabled(cap), for the capabilities the model follows.
 pub fn is_enabled(st: &GlState, cap: GLenum) -> Option<bool> {
-    let unit = &st.units[st.active_texture];
+    let unit = st.active_unit();
     Some(match cap {
         gl::LIGHTING => st.lighting.enabled,
         c if (gl::LIGHT0..gl::LIGHT0 + gl::MAX_LIGHTS as u32).contains(&c) => {
@@ -78,11 +78,11 @@ pub fn is_enabled(st: &GlState, cap: GLenum) -> Option<bool> {
         gl::COLOR_SUM => st.color_sum,
         gl::FOG => st.fog,
         gl::BLEND => st.blend,
-        c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => unit.texgen[(c - gl::TEXTURE_GEN_S) as usize],
-        gl::TEXTURE_1D => unit.enabled_1d,
-        gl::TEXTURE_2D => unit.enabled_2d,
-        gl::TEXTURE_3D => unit.enabled_3d,
-        gl::TEXTURE_CUBE_MAP => unit.enabled_cube,
+        c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => unit?.texgen[(c - gl::TEXTURE_GEN_S) as usize],
+        gl::TEXTURE_1D => unit?.enabled_1d,
+        gl::TEXTURE_2D => unit?.enabled_2d,
+        gl::TEXTURE_3D => unit?.enabled_3d,
+        gl::TEXTURE_CUBE_MAP => unit?.enabled_cube,
         _ => return None,
     })
 }
@@ -124,7 +124,7 @@ pub fn get(st: &GlState, pname: GLenum) -> Option<Value> {
                 _ => gl::TEXTURE_CUBE_MAP,
             };
             let i = crate::state::TexUnit::target_index(target)?;
-            Value::int(st.units[st.active_texture].bound[i])
+            Value::int(st.active_unit()?.bound[i])
         }
         _ => return None,
     })
@@ -172,7 +172,7 @@ pub fn tex_env(st: &GlState, target: GLenum, pname: GLenum) -> Option<Value> {
     if target != gl::TEXTURE_ENV {
         return None;
     }
-    let u = &st.units[st.active_texture];
+    let u = st.active_unit()?;
     let c = &u.combine;
     Some(Value::int(match pname {
         gl::TEXTURE_ENV_MODE if u.env_mode == 0 => gl::MODULATE,
@@ -199,7 +199,7 @@ pub fn tex_gen(st: &GlState, coord: GLenum, pname: GLenum) -> Option<Value> {
     if pname != gl::TEXTURE_GEN_MODE || i >= 4 {
         return None;
     }
-    let mode = match st.units[st.active_texture].texgen_mode[i] {
+    let mode = match st.active_unit()?.texgen_mode[i] {
         0 => gl::EYE_LINEAR,
         m @ (gl::EYE_LINEAR | gl::OBJECT_LINEAR) => m,
         gl::SPHERE_MAP if i < 2 => gl::SPHERE_MAP,

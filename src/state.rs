@@ -318,8 +318,18 @@ pub struct GlState {
     /// GL_COLOR's stack (imaging subset): tracked so it never aliases another.
     pub color_matrix: MatrixStack,
     pub units: Vec<TexUnit>,
-    /// Index of the active texture unit (glActiveTexture - GL_TEXTURE0).
+    /// Index of the active texture unit (glActiveTexture - GL_TEXTURE0). It may be past the
+    /// [`gl::MAX_TEXTURE_UNITS`] units the model keeps (a driver with more combined units, used by
+    /// shaders only): the calls scoped to such a unit are not followed (the driver answers their
+    /// queries), and celgl's draws put it back as the program had it.
     pub active_texture: usize,
+    /// How many units glActiveTexture accepts (the larger of GL_MAX_TEXTURE_COORDS and
+    /// GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS); GL rejects a unit past them. The shim sets it
+    /// from the driver the first time a program selects a unit past the model's.
+    pub unit_limit: usize,
+    /// Absorbs the texture-matrix calls made while a unit past the model's is active (GL
+    /// rejects them there: no fixed-function unit has that index); never read.
+    beyond_matrix: MatrixStack,
     /// Highest texture unit the program has ever selected, plus one (0: none but unit 0 used).
     pub units_touched: usize,
     pub color: Vec4,
@@ -377,6 +387,8 @@ impl Default for GlState {
                 .collect(),
             units: vec![TexUnit::default(); gl::MAX_TEXTURE_UNITS],
             active_texture: 0,
+            unit_limit: gl::MAX_TEXTURE_UNITS,
+            beyond_matrix: MatrixStack::new(gl::MAX_TEXTURE_STACK_DEPTH),
             units_touched: 1,
             color: Vec4::ONE,
             normal: Vec3::Z,
@@ -421,7 +433,10 @@ impl GlState {
     pub fn current_stack(&mut self) -> &mut MatrixStack {
         match self.transform.matrix_mode {
             gl::PROJECTION => &mut self.projection,
-            gl::TEXTURE => &mut self.texture_matrices[self.active_texture],
+            gl::TEXTURE => match self.texture_matrices.get_mut(self.active_texture) {
+                Some(m) => m,
+                None => &mut self.beyond_matrix,
+            },
             gl::COLOR => &mut self.color_matrix,
             _ => &mut self.modelview,
         }
@@ -454,24 +469,39 @@ impl GlState {
             gl::FOG => self.fog = on,
             gl::BLEND => self.blend = on,
             c if (gl::TEXTURE_GEN_S..=gl::TEXTURE_GEN_Q).contains(&c) => {
-                self.units[self.active_texture].texgen[(c - gl::TEXTURE_GEN_S) as usize] = on
+                if let Some(u) = self.active_unit_mut() {
+                    u.texgen[(c - gl::TEXTURE_GEN_S) as usize] = on
+                }
             }
-            gl::TEXTURE_1D => self.units[self.active_texture].enabled_1d = on,
-            gl::TEXTURE_2D => self.units[self.active_texture].enabled_2d = on,
-            gl::TEXTURE_3D => self.units[self.active_texture].enabled_3d = on,
-            gl::TEXTURE_CUBE_MAP => self.units[self.active_texture].enabled_cube = on,
+            gl::TEXTURE_1D => self.active_unit_mut().into_iter().for_each(|u| u.enabled_1d = on),
+            gl::TEXTURE_2D => self.active_unit_mut().into_iter().for_each(|u| u.enabled_2d = on),
+            gl::TEXTURE_3D => self.active_unit_mut().into_iter().for_each(|u| u.enabled_3d = on),
+            gl::TEXTURE_CUBE_MAP => self.active_unit_mut().into_iter().for_each(|u| u.enabled_cube = on),
             _ => return false,
         }
         true
     }
 
     /// glActiveTexture(GL_TEXTUREi).
+    /// A unit past [`GlState::unit_limit`] is GL_INVALID_ENUM and changes nothing; one past the
+    /// model's units becomes active without counting as touched (fixed function has none there).
     pub fn active_texture(&mut self, unit: GLenum) {
         let i = unit.wrapping_sub(gl::TEXTURE0) as usize;
-        if i < gl::MAX_TEXTURE_UNITS {
+        if i < self.unit_limit {
             self.active_texture = i;
-            self.units_touched = self.units_touched.max(i + 1);
+            if i < gl::MAX_TEXTURE_UNITS {
+                self.units_touched = self.units_touched.max(i + 1);
+            }
         }
+    }
+
+    /// The active unit's state, None while a unit past the model's is active.
+    pub fn active_unit(&self) -> Option<&TexUnit> {
+        self.units.get(self.active_texture)
+    }
+
+    fn active_unit_mut(&mut self) -> Option<&mut TexUnit> {
+        self.units.get_mut(self.active_texture)
     }
 
     /// Notes that the program used unit `i` (glMultiTexCoord, glClientActiveTexture).
@@ -765,14 +795,18 @@ impl GlState {
     pub fn texgen_mode(&mut self, coord: GLenum, mode: GLenum) {
         let i = coord.wrapping_sub(gl::S) as usize;
         if i < 4 {
-            self.units[self.active_texture].texgen_mode[i] = mode;
+            if let Some(u) = self.active_unit_mut() {
+                u.texgen_mode[i] = mode;
+            }
         }
     }
 
     /// glBindTexture on the active unit (unknown targets are GL errors and change nothing).
     pub fn bind_texture(&mut self, target: GLenum, name: u32) {
         if let Some(i) = TexUnit::target_index(target) {
-            self.units[self.active_texture].bound[i] = name;
+            if let Some(u) = self.active_unit_mut() {
+                u.bound[i] = name;
+            }
         }
     }
 
@@ -794,13 +828,17 @@ impl GlState {
         let mode = if mode == REPLACE_EXT { gl::REPLACE } else { mode };
         if matches!(mode, gl::MODULATE | gl::REPLACE | gl::DECAL | gl::ADD | gl::BLEND | gl::COMBINE | gl::COMBINE4_NV)
         {
-            self.units[self.active_texture].env_mode = mode;
+            if let Some(u) = self.active_unit_mut() {
+                u.env_mode = mode;
+            }
         }
     }
 
     /// glTexEnv(GL_TEXTURE_ENV, pname, v) of a GL_COMBINE parameter on the active unit.
     pub fn tex_combine(&mut self, pname: GLenum, v: f32) {
-        self.units[self.active_texture].combine.set(pname, v);
+        if let Some(u) = self.active_unit_mut() {
+            u.combine.set(pname, v);
+        }
     }
 
     /// glPolygonMode.
@@ -1080,5 +1118,26 @@ mod tests {
         let f = frustum(-1.0, 1.0, -1.0, 1.0, 1.0, 10.0);
         let p = f * Vec4::new(1.0, 1.0, -1.0, 1.0);
         assert!(close(p / p.w, Vec4::new(1.0, 1.0, -1.0, 1.0)));
+    }
+
+    #[test]
+    fn a_unit_past_the_models_is_active_but_not_followed_and_one_past_the_limit_is_rejected() {
+        let mut s = GlState { unit_limit: 96, ..GlState::default() };
+        s.active_texture(gl::TEXTURE0 + 1);
+        s.active_texture(gl::TEXTURE0 + 40);
+        assert_eq!(s.active_texture, 40);
+        assert_eq!(s.units_touched, 2, "no fixed-function unit 40: never counted");
+        s.set_enabled(gl::TEXTURE_2D, true);
+        s.bind_texture(gl::TEXTURE_2D, 7);
+        s.tex_env_mode(gl::ADD);
+        s.matrix_mode(gl::TEXTURE);
+        s.load_matrix(Mat4::from_scale(Vec3::splat(2.0)));
+        assert!(s.units.iter().all(|u| !u.enabled_2d && u.bound == TexUnit::default().bound && u.env_mode == 0));
+        assert!(s.texture_matrices.iter().all(|m| m.top() == Mat4::IDENTITY));
+        assert!(s.active_unit().is_none());
+        s.active_texture(gl::TEXTURE0 + 96); // GL_INVALID_ENUM
+        assert_eq!(s.active_texture, 40);
+        s.active_texture(gl::TEXTURE0 + 95);
+        assert_eq!(s.active_texture, 95);
     }
 }

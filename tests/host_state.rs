@@ -70,6 +70,14 @@ fn a_high_texture_unit_selected_once_adds_no_errors() {
     same_as_stock("high_unit");
 }
 
+/// The active unit a program selects past the 32 the model keeps (a driver with more combined
+/// units: a shader's unit), and one past the driver's last (GL_INVALID_ENUM, the unit stays): lit
+/// draws put back the program's unit, and its binding there stays.
+#[test]
+fn a_unit_past_the_models_32_stays_the_programs() {
+    same_as_stock("unit_beyond_32");
+}
+
 /// Item 7: the secondary colour survives lit draws, and no ramp texture stays bound on any unit.
 #[test]
 fn secondary_colour_and_spare_unit_bindings_survive_lit_draws() {

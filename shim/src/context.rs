@@ -40,6 +40,9 @@ pub struct Context {
     tracked: bool,
     /// mode=off when the program started (fixed: see `config::started_off`).
     off: bool,
+    /// Whether `state.unit_limit` holds the driver's limit (asked at the first glActiveTexture
+    /// of a unit other than 0).
+    unit_limit_known: bool,
 }
 
 impl Context {
@@ -56,6 +59,7 @@ impl Context {
             pending_restore: None,
             tracked: false,
             off: config::started_off(),
+            unit_limit_known: false,
         })
     }
 
@@ -63,6 +67,30 @@ impl Context {
     /// a way that matters, so a poisoned lock is taken over).
     pub fn lists(&self) -> MutexGuard<'_, Lists> {
         self.lists.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Before a glActiveTexture of `unit` (outside glBegin/glEnd: its export's prologue forwards
+    /// it alone there): the first time a unit other than 0 is selected, how many units the
+    /// driver accepts, so that the model rejects a unit past them as GL does and follows one
+    /// past its own 32 as the active unit.
+    pub fn learn_unit_limit(&mut self, unit: u32) {
+        if self.unit_limit_known || unit == e::TEXTURE0 {
+            return;
+        }
+        self.unit_limit_known = true;
+        let mut n = 0i32;
+        crate::real::call!(glGetIntegerv(e::prefixed::GL_MAX_TEXTURE_UNITS, &mut n));
+        let mut limit = n.max(1) as usize;
+        // GL 2.0's limits, asked only of a driver that says it is GL 2.0 or later (an older
+        // one would answer GL_INVALID_ENUM, an error the program never made).
+        if gl_version() >= (2, 0) {
+            for pname in [e::prefixed::GL_MAX_TEXTURE_COORDS, e::prefixed::GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS] {
+                let mut k = 0i32;
+                crate::real::call!(glGetIntegerv(pname, &mut k));
+                limit = limit.max(k.max(0) as usize);
+            }
+        }
+        self.state.unit_limit = limit;
     }
 
     /// A state call: recorded into the list being compiled, and applied to the model unless
@@ -469,6 +497,21 @@ fn update_tracking(c: &mut Context, need: bool) {
     if need {
         fetch_current_attributes(&mut c.state);
     }
+}
+
+/// The current context's GL version (major, minor) from GL_VERSION; (0, 0) if unreadable.
+fn gl_version() -> (u32, u32) {
+    let Some(get) = crate::real::gl().glGetString else { return (0, 0) };
+    // SAFETY: the real driver's glGetString, called with a valid name while a context is current.
+    let p = unsafe { get(e::VERSION) };
+    if p.is_null() {
+        return (0, 0);
+    }
+    // SAFETY: GL returns a NUL-terminated static string for GL_VERSION while a context is
+    // current (checked non-null above); it is only read here.
+    let v = unsafe { std::ffi::CStr::from_ptr(p.cast()) }.to_string_lossy();
+    let mut it = v.split(|c: char| !c.is_ascii_digit()).filter(|x| !x.is_empty()).map(|x| x.parse().unwrap_or(0));
+    (it.next().unwrap_or(0), it.next().unwrap_or(0))
 }
 
 fn fetch_current_attributes(s: &mut GlState) {

@@ -578,6 +578,7 @@ export!(
 
 export!(
     fn glActiveTexture(texture: u32) {
+        with_current(|c| c.learn_unit_limit(texture));
         op(StateOp::ActiveTexture(texture));
         call!(glActiveTexture(texture));
     }
@@ -585,6 +586,7 @@ export!(
 
 export!(
     fn glActiveTextureARB(texture: u32) {
+        with_current(|c| c.learn_unit_limit(texture));
         op(StateOp::ActiveTexture(texture));
         call!(glActiveTextureARB(texture));
     }

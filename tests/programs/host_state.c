@@ -4,6 +4,9 @@
  * compares the printed lines: celgl may change colours, never these.
  *   client_stack_full  the client-attribute stack full during lit draws
  *   high_unit          GL_TEXTURE15 selected once before lit draws
+ *   unit_beyond_32     the last unit the driver has (past 32 where it has more) selected
+ *                      during lit draws, and then one past it (GL_INVALID_ENUM): the active
+ *                      unit and its binding after each
  *   own_texture_names  texture names chosen by the program (1, 2) without glGenTextures
  *   secondary_colour   the secondary colour and the texture bound on the last unit
  *   begin_end          calls GL rejects between glBegin and glEnd (a state change, matrix
@@ -190,6 +193,39 @@ int main(int argc, char **argv)
         for (int k = 0; k < 3; k++) {
             lit_draws(list);
             errors("lit draws");
+        }
+    } else if (!strcmp(c, "unit_beyond_32")) {
+        GLint coords = 0, combined = 0, active = 0, bound = 0;
+        glGetIntegerv(GL_MAX_TEXTURE_COORDS, &coords);
+        glGetIntegerv(GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS, &combined);
+        GLint k = coords > combined ? coords : combined;
+        printf("units %d\n", k);
+        /* A texture on the last unit, bound there by the program (a shader's unit). */
+        GLuint t = 0, t0 = 0;
+        static const unsigned char grey[4 * 4] = {200, 200, 200, 255, 200, 200, 200, 255, 200, 200, 200, 255, 200, 200, 200, 255};
+        glGenTextures(1, &t0);
+        glBindTexture(GL_TEXTURE_2D, t0);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, 2, 2, 0, GL_RGBA, GL_UNSIGNED_BYTE, grey);
+        glGenTextures(1, &t);
+        glActiveTexture(GL_TEXTURE0 + k - 1);
+        glBindTexture(GL_TEXTURE_2D, t);
+        errors("last unit");
+        for (int pass = 0; pass < 4; pass++) {
+            /* passes 1 and 3 also select one past the last unit, which GL rejects (the last
+             * stays active); passes 2 and 3 draw with a texture on unit 0 (the CPU ramp and
+             * the program then select units of their own) */
+            glActiveTexture(GL_TEXTURE0);
+            if (pass & 2) glEnable(GL_TEXTURE_2D); else glDisable(GL_TEXTURE_2D);
+            glActiveTexture(GL_TEXTURE0 + k - 1);
+            if (pass & 1) glActiveTexture(GL_TEXTURE0 + k);
+            lit_draws(list);
+            lit_draws(list);
+            printf("pass %d: ", pass);
+            errors("lit draws");
+            glGetIntegerv(GL_ACTIVE_TEXTURE, &active);
+            glGetIntegerv(GL_TEXTURE_BINDING_2D, &bound);
+            printf("active unit %d, bound %s\n", (int)(active - GL_TEXTURE0), bound == (GLint)t ? "the program's" : "another");
         }
     } else if (!strcmp(c, "own_texture_names")) {
         lit_draws(list);
