@@ -327,6 +327,9 @@ pub struct GlState {
     /// GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS); GL rejects a unit past them. The shim sets it
     /// from the driver the first time a program selects a unit past the model's.
     pub unit_limit: usize,
+    /// Whether the driver has NV_texture_env_combine4 (GL_COMBINE4_NV is GL_INVALID_ENUM
+    /// without it). The shim asks the driver the first time a program sets that mode.
+    pub combine4: bool,
     /// Absorbs the texture-matrix calls made while a unit past the model's is active (GL
     /// rejects them there: no fixed-function unit has that index); never read.
     beyond_matrix: MatrixStack,
@@ -388,6 +391,7 @@ impl Default for GlState {
             units: vec![TexUnit::default(); gl::MAX_TEXTURE_UNITS],
             active_texture: 0,
             unit_limit: gl::MAX_TEXTURE_UNITS,
+            combine4: true,
             beyond_matrix: MatrixStack::new(gl::MAX_TEXTURE_STACK_DEPTH),
             units_touched: 1,
             color: Vec4::ONE,
@@ -826,7 +830,8 @@ impl GlState {
     pub fn tex_env_mode(&mut self, mode: GLenum) {
         const REPLACE_EXT: GLenum = 0x8062;
         let mode = if mode == REPLACE_EXT { gl::REPLACE } else { mode };
-        if matches!(mode, gl::MODULATE | gl::REPLACE | gl::DECAL | gl::ADD | gl::BLEND | gl::COMBINE | gl::COMBINE4_NV)
+        if matches!(mode, gl::MODULATE | gl::REPLACE | gl::DECAL | gl::ADD | gl::BLEND | gl::COMBINE)
+            || (mode == gl::COMBINE4_NV && self.combine4)
         {
             if let Some(u) = self.active_unit_mut() {
                 u.env_mode = mode;

@@ -432,3 +432,29 @@ fn the_toon_program_combines_as_gl_does() {
         }
     }
 }
+
+/// A driver without NV_texture_env_combine4 (Mesa told so by MESA_EXTENSION_OVERRIDE) rejects
+/// GL_COMBINE4_NV and its fourth arguments: the unit keeps GL_MODULATE, stock and under celgl
+/// (before, celgl's model took the mode and shaded as GL_COMBINE4_NV).
+#[test]
+fn combine4_is_rejected_where_the_driver_has_no_combine4() {
+    let asked = &CASES.iter().find(|c| c.params.first() == Some(&"0:TEXTURE_ENV_MODE=COMBINE4_NV")).expect("case");
+    let params: Vec<&'static str> =
+        asked.params.iter().copied().filter(|p| !p.contains("COMBINE4_NV") && !p.contains("3_")).collect();
+    let kept = Case { units: asked.units, params: Box::leak(params.into_boxed_slice()) };
+    let run_without = |how: &str, config: &str| {
+        let mut cmd = Command::new(program());
+        cmd.arg(how)
+            .arg(asked.units)
+            .args(asked.params)
+            .env("MESA_EXTENSION_OVERRIDE", "-GL_NV_texture_env_combine4")
+            .env("TEX_COMBINE_REJECTED", "1");
+        common::preloaded_rgba(cmd, config, &format!("{how} {asked:?} without combine4"))
+    };
+    for how in ["list", "immediate", "arrays"] {
+        check(run_without(how, "mode=off"), oracle(&kept, STOCK), BOUND, &format!("stock {how}"));
+        for config in ["mode=auto", "mode=vertex", "mode=pixel"] {
+            check(run_without(how, config), oracle(&kept, LIT), BOUND, &format!("celgl {config} {how}"));
+        }
+    }
+}

@@ -43,6 +43,8 @@ pub struct Context {
     /// Whether `state.unit_limit` holds the driver's limit (asked at the first glActiveTexture
     /// of a unit other than 0).
     unit_limit_known: bool,
+    /// Whether `state.combine4` holds the driver's answer.
+    combine4_known: bool,
 }
 
 impl Context {
@@ -60,6 +62,7 @@ impl Context {
             tracked: false,
             off: config::started_off(),
             unit_limit_known: false,
+            combine4_known: false,
         })
     }
 
@@ -91,6 +94,17 @@ impl Context {
             }
         }
         self.state.unit_limit = limit;
+    }
+
+    /// Before a glTexEnv(GL_TEXTURE_ENV_MODE, GL_COMBINE4_NV): the first time, whether the
+    /// driver has NV_texture_env_combine4 (without it GL rejects the mode, and so must the model).
+    pub fn learn_combine4(&mut self) {
+        if self.combine4_known {
+            return;
+        }
+        self.combine4_known = true;
+        self.state.combine4 = gl_string(e::EXTENSIONS)
+            .is_some_and(|x| x.split_ascii_whitespace().any(|n| n == "GL_NV_texture_env_combine4"));
     }
 
     /// A state call: recorded into the list being compiled, and applied to the model unless
@@ -499,17 +513,22 @@ fn update_tracking(c: &mut Context, need: bool) {
     }
 }
 
+/// The driver's glGetString(name), None if it has none.
+fn gl_string(name: u32) -> Option<String> {
+    let get = crate::real::gl().glGetString?;
+    // SAFETY: the real driver's glGetString, called with a valid name while a context is current.
+    let p = unsafe { get(name) };
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: GL returns a NUL-terminated static string while a context is current (checked
+    // non-null above); it is only read here, before any other GL call.
+    Some(unsafe { std::ffi::CStr::from_ptr(p.cast()) }.to_string_lossy().into_owned())
+}
+
 /// The current context's GL version (major, minor) from GL_VERSION; (0, 0) if unreadable.
 fn gl_version() -> (u32, u32) {
-    let Some(get) = crate::real::gl().glGetString else { return (0, 0) };
-    // SAFETY: the real driver's glGetString, called with a valid name while a context is current.
-    let p = unsafe { get(e::VERSION) };
-    if p.is_null() {
-        return (0, 0);
-    }
-    // SAFETY: GL returns a NUL-terminated static string for GL_VERSION while a context is
-    // current (checked non-null above); it is only read here.
-    let v = unsafe { std::ffi::CStr::from_ptr(p.cast()) }.to_string_lossy();
+    let Some(v) = gl_string(e::VERSION) else { return (0, 0) };
     let mut it = v.split(|c: char| !c.is_ascii_digit()).filter(|x| !x.is_empty()).map(|x| x.parse().unwrap_or(0));
     (it.next().unwrap_or(0), it.next().unwrap_or(0))
 }

@@ -179,6 +179,9 @@ pub fn tex_env(target: u32, pname: u32, v: &[f32]) {
         return;
     }
     if let Some(&m) = v.first() {
+        if pname == gl::TEXTURE_ENV_MODE && m as u32 == gl::COMBINE4_NV {
+            with_current(|c| c.learn_combine4());
+        }
         op(if pname == gl::TEXTURE_ENV_MODE { StateOp::TexEnvMode(m as u32) } else { StateOp::TexCombine(pname, m) });
     }
 }

@@ -148,6 +148,11 @@ int main(int argc, char **argv)
         else
             return 2;
     }
+    /* TEX_COMBINE_REJECTED=1: parameters the driver rejects (an extension it lacks) are
+     * expected; their errors are taken here, any later one still fails. */
+    if (getenv("TEX_COMBINE_REJECTED"))
+        while (glGetError() != GL_NO_ERROR)
+            ;
     glActiveTexture(GL_TEXTURE0);
     GLfloat dir[] = {0.0f, 0.0f, 1.0f, 0.0f};
     GLfloat diffuse[] = {0.8f, 0.4f, 0.2f, 0.75f};
