@@ -161,6 +161,47 @@ impl Walk {
     }
 }
 
+/// Whether display lists [`repeatable`] for the ink program can also be called again under
+/// the classic fixed-function outline (a driver without GLSL: front faces culled, back faces
+/// as lines, lighting, texturing, fog, colour sum and colour material off, the ink as the
+/// current colour), which has no program to keep the ink colour and spare lines and points:
+/// no draw of theirs has points, lines or colours from an array ([`StateOp::NoFixedInk`]),
+/// and they set no colour and switch on none of the state the outline switches off. Nested
+/// lists the same, to the same depth; a list of more ops than [`MAX_OPS`] is not.
+pub fn fixed_repeatable<'a>(
+    lists: impl IntoIterator<Item = u32>,
+    ops_of: &impl Fn(u32) -> Option<&'a [StateOp]>,
+) -> bool {
+    fn list<'a>(l: u32, nesting: usize, budget: &mut usize, ops_of: &impl Fn(u32) -> Option<&'a [StateOp]>) -> bool {
+        let Some(ops) = ops_of(l) else { return true };
+        if nesting >= MAX_NESTING || ops.len() > *budget {
+            return false;
+        }
+        *budget -= ops.len();
+        ops.iter().all(|op| match *op {
+            StateOp::NoFixedInk | StateOp::Color(_) => false,
+            StateOp::Enable(cap, on) => !on || !FIXED_INK_OFF.contains(&cap),
+            StateOp::CallList(n) => list(n, nesting + 1, budget, ops_of),
+            StateOp::CallListOffset(_) => false,
+            _ => true,
+        })
+    }
+    let mut budget = MAX_OPS;
+    lists.into_iter().all(|l| list(l, 0, &mut budget, ops_of))
+}
+
+/// What the fixed-function outline switches off for its draw (`shim::draw::scope::FixedInk`).
+const FIXED_INK_OFF: [gl::GLenum; 8] = [
+    gl::LIGHTING,
+    gl::TEXTURE_1D,
+    gl::TEXTURE_2D,
+    gl::TEXTURE_3D,
+    gl::TEXTURE_CUBE_MAP,
+    gl::FOG,
+    gl::COLOR_SUM,
+    gl::COLOR_MATERIAL,
+];
+
 /// The triangles of a glBegin/glEnd primitive of `mode` from its vertices (x, y, z, w), as
 /// positions divided by w (triangles with a vertex at w = 0 are left out). Modes without
 /// triangles give none.
@@ -428,6 +469,25 @@ mod tests {
         let split = vec![vec![StateOp::PushMatrix, StateOp::MultMatrix(m)], vec![StateOp::PopMatrix]];
         assert!(check(&split, &[0, 1]));
         assert!(!check(&split, &[0]));
+    }
+
+    #[test]
+    fn lists_with_lines_colours_or_lighting_switched_on_are_not_called_again_without_the_program() {
+        let sphere = vec![StateOp::Material(gl::FRONT, gl::DIFFUSE, [1.0; 4], 4), StateOp::Draw];
+        let points = vec![StateOp::Draw, StateOp::NoFixedInk];
+        let coloured = vec![StateOp::Color(glam::Vec4::ONE), StateOp::Draw];
+        let lit = vec![StateOp::Enable(gl::LIGHTING, true), StateOp::Draw];
+        let textured = vec![StateOp::Enable(gl::TEXTURE_2D, true), StateOp::Draw];
+        let unlit = vec![StateOp::Enable(gl::LIGHTING, false), StateOp::Enable(gl::CULL_FACE, true), StateOp::Draw];
+        let calls_points = vec![StateOp::CallList(1)];
+        let lists = [sphere, points, coloured, lit, textured, unlit, calls_points];
+        let of = |l: u32| lists.get(l as usize).map(|v| v.as_slice());
+        let wants = [true, false, false, false, false, true, false];
+        for (l, want) in wants.into_iter().enumerate() {
+            assert_eq!(fixed_repeatable([l as u32], &of), want, "list {l}");
+        }
+        assert!(fixed_repeatable([0, 5, 99], &of));
+        assert!(!fixed_repeatable([0, 1], &of));
     }
 
     fn pushed_list(m: Mat4) -> Vec<StateOp> {

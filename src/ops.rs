@@ -52,6 +52,10 @@ pub enum StateOp {
     /// list's draws need the material per vertex, which the toon program cannot read from
     /// gl_FrontMaterial (the driver gives a program the material current at glBegin).
     MaterialInPrimitive,
+    /// A draw compiled into a list (recorded after its `Draw`) that the fixed-function outline
+    /// must not draw again: points or lines (drawn again they would show in the ink colour),
+    /// or colours from an array (the ink would take them). See `crate::ink::fixed_repeatable`.
+    NoFixedInk,
     /// A glCallList of celgl's own "switch" list, compiled into the program's list just
     /// before a draw or call that follows a change of the shading state after an earlier draw
     /// of the same list ([`DisplayLists::wants_switch`]). Before each execution the shim
@@ -122,6 +126,7 @@ impl StateOp {
                 | StateOp::BindTexture(..)
                 | StateOp::Draw
                 | StateOp::MaterialInPrimitive
+                | StateOp::NoFixedInk
                 | StateOp::Switch(_)
         )
     }
@@ -220,6 +225,7 @@ impl GlState {
             | StateOp::CallListOffset(_)
             | StateOp::Draw
             | StateOp::MaterialInPrimitive
+            | StateOp::NoFixedInk
             | StateOp::Switch(_) => {} // handled by DisplayLists
         }
     }

@@ -340,6 +340,31 @@ fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
     geometry && st.depth_test && st.polygon_mode == [gl::FILL; 2]
 }
 
+/// Whether a list or array draw that [`plan`] leaves to the driver (for want of GLSL, which
+/// the shim checks) still gets the classic fixed-function outline, the draw again with its
+/// front faces culled and its back faces as lines: outlines on, lit, the lists shaded at all
+/// (`lists=on`, one shading key) or the arrays (`arrays=on`), no program of the program's own,
+/// one-sided (two-sided lighting: the back faces show), and the ink applying as it does with
+/// the ink program ([`ink_applies`]: lists repeatable, the depth test, filled polygons). What
+/// the ink program's discard would spare, the shim leaves out itself: lists with points,
+/// lines or colours of their own (`crate::ink::fixed_repeatable`), array draws of points or
+/// lines.
+pub fn fixed_ink(s: PlanSettings, st: &GlState, kind: DrawKind) -> bool {
+    let shaded = match kind {
+        DrawKind::List { uniform, .. } => s.lists && uniform,
+        DrawKind::Arrays => s.arrays,
+        DrawKind::Immediate(_) => false,
+    };
+    shaded
+        && s.outline
+        && s.mode != Mode::Off
+        && st.lighting.enabled
+        && st.list_mode.is_none()
+        && st.program == 0
+        && !st.lighting.model.two_side
+        && ink_applies(st, kind)
+}
+
 /// Whether a shaded draw counts as lit geometry for screen outlines
 /// (`outline-method=screen`): filled polygons under the depth test (the outlines are found in
 /// the depth buffer). Lines and points drawn alone have no silhouette of their own.
@@ -1059,6 +1084,46 @@ mod tests {
         let mut unlit = st.clone();
         unlit.set_enabled(gl::LIGHTING, false);
         assert_eq!(plan(ink(Mode::Auto), &unlit, TRI, || Some(GOOD)), Decision::Stock(Stock::Silent));
+    }
+
+    #[test]
+    fn lists_and_arrays_left_stock_keep_the_fixed_function_outline_where_it_applies() {
+        let ink = |m| PlanSettings { outline: true, ..settings(m) };
+        let mut st = lit();
+        st.set_enabled(gl::DEPTH_TEST, true);
+        let moving = DrawKind::List { uniform: true, flat: false, vertex_material: false, repeatable: false };
+        let mixed = DrawKind::List { uniform: false, flat: false, vertex_material: false, repeatable: true };
+        for m in [Mode::Auto, Mode::Vertex, Mode::Pixel, Mode::Split, Mode::Smooth] {
+            for k in [LIST, DrawKind::Arrays] {
+                assert!(fixed_ink(ink(m), &st, k), "{m:?} {k:?}");
+                assert!(!fixed_ink(settings(m), &st, k), "outline off: {m:?} {k:?}");
+            }
+            assert!(!fixed_ink(ink(m), &st, TRI), "immediate mode has its own ink pass");
+            assert!(!fixed_ink(ink(m), &st, moving), "a list that cannot be called again");
+            assert!(!fixed_ink(ink(m), &st, mixed), "a list of draws of several keys");
+        }
+        assert!(!fixed_ink(ink(Mode::Off), &st, LIST));
+        assert!(!fixed_ink(PlanSettings { lists: false, ..ink(Mode::Auto) }, &st, LIST));
+        assert!(!fixed_ink(PlanSettings { arrays: false, ..ink(Mode::Auto) }, &st, DrawKind::Arrays));
+        let mut two_side = st.clone();
+        two_side.light_model(gl::LIGHT_MODEL_TWO_SIDE, &[1.0]);
+        let mut wire = st.clone();
+        wire.polygon_mode = [gl::LINE; 2];
+        let mut unlit = st.clone();
+        unlit.set_enabled(gl::LIGHTING, false);
+        let mut shader = st.clone();
+        shader.program = 3;
+        for (what, s2) in [
+            ("two-sided", &two_side),
+            ("lines", &wire),
+            ("no depth", &lit()),
+            ("unlit", &unlit),
+            ("own shader", &shader),
+        ] {
+            for k in [LIST, DrawKind::Arrays] {
+                assert!(!fixed_ink(ink(Mode::Auto), s2, k), "{what} {k:?}");
+            }
+        }
     }
 
     #[test]

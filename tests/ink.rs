@@ -141,6 +141,20 @@ fn without_glsl_immediate_mode_gets_the_fixed_function_outline() {
     check_sphere("gl15-vertex-3", ",mode=vertex", &env, 3);
 }
 
+/// Without GLSL (GL 1.5) lists and arrays are drawn stock, and outlined all the same by the
+/// fixed-function outline: the list called again, the arrays drawn again, under its state. The
+/// same ring bounds; the corners' lit lines (an array draw) and points (a list) get no ink,
+/// and the program's state reads back as it set it.
+#[test]
+fn without_glsl_lists_and_arrays_get_the_fixed_function_outline() {
+    for draw in ["list", "list_scaled", "arrays", "vbo"] {
+        let env = [("SCENE_DRAW", draw), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
+        check_sphere(&format!("gl15-{draw}"), "", &env, 2);
+    }
+    let env = [("SCENE_DRAW", "list"), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
+    check_sphere("gl15-list-3-hull", ",outline-method=hull", &env, 3);
+}
+
 #[test]
 fn display_lists_are_outlined_by_calling_them_again() {
     check_sphere("list", "", &[("SCENE_DRAW", "list")], 2);

@@ -319,7 +319,11 @@ export!(
                 let at = {
                     let mut l = c.lists();
                     l.record(StateOp::Draw);
-                    l.recorded().saturating_sub(1)
+                    let at = l.recorded().saturating_sub(1);
+                    if !has_faces(mode) {
+                        l.record(StateOp::NoFixedInk);
+                    }
+                    at
                 };
                 c.draw.crease_begin(mode, at);
             }
@@ -724,10 +728,16 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
         }
         // The ink pass, if the plan has one, set up from the state after the lists (what the
         // driver has now, and what the ink state's guards put back).
+        // Drawn stock without GLSL: the fixed-function outline, where no draw of the lists
+        // has points, lines or colours of its own (`celgl::ink::fixed_repeatable`).
         if bound {
             c.draw.ink_again(&c.state)
         } else {
-            None
+            let lists = c.lists.clone();
+            c.draw.fixed_ink_again(&c.state, || {
+                let l = lists.lock().unwrap_or_else(|e| e.into_inner());
+                celgl::ink::fixed_repeatable(names.iter(), &|n| l.ops(n))
+            })
         }
     })
     .flatten();
@@ -1192,15 +1202,26 @@ type ArrayVertices = Option<(u32, Vec<Vec<u32>>)>;
 /// program is about to be bound. `vertices` gives the draw's mode and vertex indices, asked
 /// for only when its creases are drawn (`crease=`) or, compiled into a list, recorded for the
 /// list's creases and open outline.
-fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> ArrayVertices) {
+fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> ArrayVertices) {
     let mut vertices = Some(vertices);
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
             compile_switch(c);
+            // Points, lines or colours from an array, compiled into the list: no fixed-function
+            // outline for it (asked once per compiled draw; a query is not compiled).
+            let no_fixed_ink = !has_faces(mode) || {
+                let mut on = 0u8;
+                call!(glGetBooleanv(gl::COLOR_ARRAY, &mut on));
+                on != 0
+            };
             let at = {
                 let mut l = c.lists();
                 l.record(StateOp::Draw);
-                l.recorded().saturating_sub(1)
+                let at = l.recorded().saturating_sub(1);
+                if no_fixed_ink {
+                    l.record(StateOp::NoFixedInk);
+                }
+                at
             };
             // GL compiles the vertices the arrays hold now: read as the driver reads them.
             if c.draw.crease_recording() {
@@ -1216,34 +1237,46 @@ fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() ->
         c.draw.program_begin_then(&c.state, DrawKind::Arrays, before)
     }) == Some(true);
     real();
-    if bound {
-        let (crease, open) =
-            with_current(|c| (c.draw.array_crease(), c.draw.array_open_outline(&c.state))).unwrap_or_default();
-        // The ink pass, if the plan has one: the same draw again under the ink state.
-        if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
+    if !bound {
+        // Drawn stock without GLSL: the fixed-function outline, for faces only, and without
+        // the program's colour array (the ink is the current colour).
+        if let Some(_ink) = with_current(|c| c.draw.fixed_ink_again(&c.state, || has_faces(mode))).flatten() {
+            let _colors = crate::draw::scope::ColorArrayOff::set();
             real();
         }
-        // Its creases and (two-sided) its open outline, from the vertices the draw read.
-        if crease.is_some() || open.is_some() {
-            let tris = vertices.take().and_then(|f| f()).map(|(mode, draws)| {
-                let mut tris = Vec::new();
-                for idx in draws {
-                    if let Some(v) = crate::draw::crease::array_positions(&idx) {
-                        tris.extend(celgl::ink::triangles_of(mode, &v));
-                    }
+        return;
+    }
+    let (crease, open) =
+        with_current(|c| (c.draw.array_crease(), c.draw.array_open_outline(&c.state))).unwrap_or_default();
+    // The ink pass, if the plan has one: the same draw again under the ink state.
+    if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
+        real();
+    }
+    // Its creases and (two-sided) its open outline, from the vertices the draw read.
+    if crease.is_some() || open.is_some() {
+        let tris = vertices.take().and_then(|f| f()).map(|(mode, draws)| {
+            let mut tris = Vec::new();
+            for idx in draws {
+                if let Some(v) = crate::draw::crease::array_positions(&idx) {
+                    tris.extend(celgl::ink::triangles_of(mode, &v));
                 }
-                tris
-            });
-            if let Some(tris) = tris {
-                if let Some(c) = crease {
-                    c.draw_triangles(&tris);
-                }
-                if let Some(o) = open {
-                    with_current(|c| o.draw_open_outline(&c.state, &tris));
-                }
+            }
+            tris
+        });
+        if let Some(tris) = tris {
+            if let Some(c) = crease {
+                c.draw_triangles(&tris);
+            }
+            if let Some(o) = open {
+                with_current(|c| o.draw_open_outline(&c.state, &tris));
             }
         }
     }
+}
+
+/// Whether a primitive mode draws faces (triangles, quads, polygons).
+fn has_faces(mode: u32) -> bool {
+    celgl::split::output_for(mode) == Some(celgl::split::Output::Triangles)
 }
 
 /// The indices of an element draw (client memory or the bound element buffer), for its
@@ -1410,7 +1443,7 @@ fn draw_clamped(mode: u32, start: u32, end: u32, indices: &[u32]) {
 export!(
     keeps_program;
     fn glDrawArrays(mode: u32, first: i32, count: i32) {
-        array_draw(|| (), || call!(glDrawArrays(mode, first, count)), || Some((mode, vec![range_indices(first, count)?])));
+        array_draw(mode, || (), || call!(glDrawArrays(mode, first, count)), || Some((mode, vec![range_indices(first, count)?])));
     }
 );
 
@@ -1418,6 +1451,7 @@ export!(
     keeps_program;
     fn glDrawElements(mode: u32, count: i32, ty: u32, indices: *const c_void) {
         array_draw(
+            mode,
             || (),
             || call!(glDrawElements(mode, count, ty, indices)),
             || Some((mode, vec![element_indices(count, ty, indices)?])),
@@ -1430,6 +1464,7 @@ export!(
     fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
         let clamped = std::cell::RefCell::new(None);
         array_draw(
+            mode,
             || *clamped.borrow_mut() = clamped_indices(start, end, count, ty, indices),
             || match clamped.borrow().as_ref() {
                 Some(ix) => {
@@ -1455,6 +1490,7 @@ export!(
     keeps_program;
     fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
         array_draw(
+            mode,
             || (),
             || call!(glMultiDrawArrays(mode, first, count, drawcount)),
             || {
@@ -1477,6 +1513,7 @@ export!(
     keeps_program;
     fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
         array_draw(
+            mode,
             || (),
             || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)),
             || {

@@ -116,6 +116,9 @@ pub struct Draw {
     outline: (u32, [u8; 3], celgl::settings::OutlineMethod),
     /// The plan of the list or array draw in progress has an ink pass.
     ink_after: bool,
+    /// The list or array draw in progress is drawn stock and may get the fixed-function
+    /// outline ([`Draw::fixed_ink_again`], `celgl::plan::fixed_ink`).
+    fixed_ink_after: bool,
     /// The list run in progress switches programs inside itself (`program_begin_switched`):
     /// what is bound after it is not the binding's variant, so it is not kept.
     switched: bool,
@@ -216,6 +219,7 @@ impl Draw {
             bound: None,
             outline: (s.outline, s.outline_color, s.outline_method),
             ink_after: false,
+            fixed_ink_after: false,
             switched: false,
             ink_verts: None,
             kept: None,
@@ -384,6 +388,7 @@ impl Draw {
 
     /// As `program_begin`, running `before` just before the program is bound (only then).
     pub fn program_begin_then(&mut self, st: &GlState, kind: DrawKind, before: impl FnOnce()) -> bool {
+        self.fixed_ink_after = false;
         if self.active.is_some() || self.inside.is_inside() {
             return false;
         }
@@ -391,6 +396,7 @@ impl Draw {
         let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
         let Some(p) = p else {
             self.kept = None; // the driver draws this as stock: fixed function
+            self.fixed_ink_after = plan::fixed_ink(self.settings, st, kind);
             return false;
         };
         before();
@@ -533,6 +539,24 @@ impl Draw {
         // Creases of lists: `crease::list_creases`; two-sided array draws: their open outline
         // (`crease::Draw::array_open_outline`), not their back faces, which show.
         (ink.silhouette && !st.lighting.model.two_side).then(|| ink.state(st))
+    }
+
+    /// After a list or array draw `program_begin` left stock, on a driver without GLSL (no
+    /// ink program): the classic fixed-function outline's state for drawing the same call
+    /// again (`st`: the state after the draw), where the plan lets it (`celgl::plan::fixed_ink`)
+    /// and `drawable` (asked then: the caller's check that the draw has no points, lines or colours of its
+    /// own, which the state would draw in ink or which would colour it). Silhouettes only:
+    /// not under `outline-method=screen` (which needs GLSL); `hull` is drawn as lines.
+    pub fn fixed_ink_again(&mut self, st: &GlState, drawable: impl FnOnce() -> bool) -> Option<scope::InkState> {
+        if !std::mem::take(&mut self.fixed_ink_after) || !drawable() {
+            return None;
+        }
+        let (width, rgb, method) = self.outline;
+        if width == 0 || method == celgl::settings::OutlineMethod::Screen || self.gpu()?.glsl {
+            return None;
+        }
+        self.stats.inked += 1;
+        Some(scope::InkState::fixed(st, rgb, celgl::ink::line_width(width)))
     }
 
     /// Whether outlines are on (`outline` above 0).

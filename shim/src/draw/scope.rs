@@ -721,3 +721,30 @@ impl Drop for ModelviewAgain {
         call!(glPopMatrix());
     }
 }
+
+/// The program's colour array switched off for a draw of celgl's (the fixed-function outline
+/// draws the program's arrays again in the current colour), switched on again on drop where
+/// it was on (asked from the driver: the model does not follow client arrays' enables).
+pub struct ColorArrayOff {
+    was_on: bool,
+}
+
+impl ColorArrayOff {
+    /// Switches the colour array off, if it is on.
+    pub fn set() -> ColorArrayOff {
+        let mut on = 0u8;
+        call!(glGetBooleanv(e::COLOR_ARRAY, &mut on));
+        if on != 0 {
+            call!(glDisableClientState(e::COLOR_ARRAY));
+        }
+        ColorArrayOff { was_on: on != 0 }
+    }
+}
+
+impl Drop for ColorArrayOff {
+    fn drop(&mut self) {
+        if self.was_on {
+            call!(glEnableClientState(e::COLOR_ARRAY));
+        }
+    }
+}
