@@ -344,8 +344,9 @@ fn ink_applies(st: &GlState, kind: DrawKind) -> bool {
 /// the shim checks) still gets the classic fixed-function outline, the draw again with its
 /// front faces culled and its back faces as lines: outlines on, lit, the lists shaded at all
 /// (`lists=on`, one shading key) or the arrays (`arrays=on`), no program of the program's own,
-/// one-sided (two-sided lighting: the back faces show), and the ink applying as it does with
-/// the ink program ([`ink_applies`]: lists repeatable, the depth test, filled polygons). What
+/// and the ink applying as it does with the ink program ([`ink_applies`]: lists repeatable,
+/// the depth test, filled polygons). Two-sided lighting (the back faces show) gets the open
+/// outline's lines instead, creases their lines, both drawn by the shim. What
 /// the ink program's discard would spare, the shim leaves out itself: lists with points,
 /// lines or colours of their own (`crate::ink::fixed_repeatable`), array draws of points or
 /// lines.
@@ -361,7 +362,6 @@ pub fn fixed_ink(s: PlanSettings, st: &GlState, kind: DrawKind) -> bool {
         && st.lighting.enabled
         && st.list_mode.is_none()
         && st.program == 0
-        && !st.lighting.model.two_side
         && ink_applies(st, kind)
 }
 
@@ -1113,13 +1113,10 @@ mod tests {
         unlit.set_enabled(gl::LIGHTING, false);
         let mut shader = st.clone();
         shader.program = 3;
-        for (what, s2) in [
-            ("two-sided", &two_side),
-            ("lines", &wire),
-            ("no depth", &lit()),
-            ("unlit", &unlit),
-            ("own shader", &shader),
-        ] {
+        for k in [LIST, DrawKind::Arrays] {
+            assert!(fixed_ink(ink(Mode::Auto), &two_side, k), "two-sided: the open outline {k:?}");
+        }
+        for (what, s2) in [("lines", &wire), ("no depth", &lit()), ("unlit", &unlit), ("own shader", &shader)] {
             for k in [LIST, DrawKind::Arrays] {
                 assert!(!fixed_ink(ink(Mode::Auto), s2, k), "{what} {k:?}");
             }

@@ -422,49 +422,67 @@ fn to_segment(p: [f64; 2], s: [[f64; 2]; 2]) -> f64 {
 /// every point (a line 2 wide covers the pixel the point is in, or a neighbour); the hidden
 /// edges' middles, away from the visible ones, get none; outside the ink the image is
 /// outline=0's. A smooth sphere at crease=60 gets none.
+/// The crease cube's ink (`crease_cube`, drawn as `env` says, with `set`): every ink pixel
+/// near a visible cube edge, ink along every visible edge, none on hidden ones, nothing else
+/// changed from outline=0.
+fn check_crease_cube(draw: &str, set: &str, env: &[(&str, &str)], n: u32) {
+    let edges = cube_edges();
+    let inked = render("crease_cube", W, W, Some(set), env);
+    let plain = render("crease_cube", W, W, Some("outline=0"), env);
+    save(&format!("crease-cube-{draw}"), &inked.image);
+    let ink: Vec<[f64; 2]> = (0..W * W)
+        .filter(|&i| inked.image.px(i % W, i / W) == INK)
+        .map(|i| [(i % W) as f64 + 0.5, (i / W) as f64 + 0.5])
+        .collect();
+    assert!(!ink.is_empty(), "{draw}: no crease ink");
+    let reach = n as f64 / 2.0 + 1.0;
+    let stray = ink.iter().filter(|p| !edges.iter().any(|(s, vis)| *vis && to_segment(**p, *s) <= reach)).count();
+    assert_eq!(stray, 0, "{draw}: ink away from the visible edges");
+    for (s, vis) in &edges {
+        for k in 1..10 {
+            let t = 0.1 + 0.8 * k as f64 / 10.0;
+            let p = [s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])];
+            let near = ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= std::f64::consts::SQRT_2 / 2.0);
+            let clear = edges.iter().all(|(o, ov)| !ov || to_segment(p, *o) > reach + 1.0);
+            if *vis {
+                assert!(near, "{draw}: no ink at {p:?} on a visible edge");
+            } else if clear {
+                assert!(!ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= reach), "{draw}: a hidden edge inked");
+            }
+        }
+    }
+    let changed = (0..W * W)
+        .filter(|&i| {
+            let (a, b) = (inked.image.px(i % W, i / W), plain.image.px(i % W, i / W));
+            a != b && a != INK
+        })
+        .count();
+    assert_eq!(changed, 0, "{draw}: pixels changed that are not ink");
+    assert_eq!(inked.stdout, plain.stdout, "{draw}: the program's state as it reads it back");
+}
+
+/// Without GLSL (GL 1.5) the creases are fixed-function lines lifted on the CPU as the crease
+/// program lifts them: immediate mode, lists (left stock) and every array draw; the same
+/// bounds. (Under the screen method, as above: its silhouettes need GLSL, so only the
+/// creases are drawn.)
+#[test]
+fn without_glsl_creases_are_fixed_function_lines() {
+    let n = 2u32;
+    let set = config(",outline-method=screen,crease=60", n);
+    for draw in ["immediate", "list", "arrays", "elements", "vbo", "multi", "multi_elements", "list_arrays"] {
+        let env = [("SCENE_DRAW", draw), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
+        check_crease_cube(&format!("gl15-{draw}"), &set, &env, n);
+    }
+}
+
 #[test]
 fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
     let n = 2u32;
-    let edges = cube_edges();
     let ink_set = config(",outline-method=screen,crease=60", n);
     // glMultiDraw* (each face its own fan or strip: joined, they would make triangles across
     // faces) and arrays compiled into a list too.
     for draw in ["immediate", "list", "arrays", "elements", "vbo", "multi", "multi_elements", "list_arrays"] {
-        let env = [("SCENE_DRAW", draw)];
-        let inked = render("crease_cube", W, W, Some(&ink_set), &env);
-        let plain = render("crease_cube", W, W, Some("outline=0"), &env);
-        save(&format!("crease-cube-{draw}"), &inked.image);
-        let ink: Vec<[f64; 2]> = (0..W * W)
-            .filter(|&i| inked.image.px(i % W, i / W) == INK)
-            .map(|i| [(i % W) as f64 + 0.5, (i / W) as f64 + 0.5])
-            .collect();
-        assert!(!ink.is_empty(), "{draw}: no crease ink");
-        let reach = n as f64 / 2.0 + 1.0;
-        let stray = ink.iter().filter(|p| !edges.iter().any(|(s, vis)| *vis && to_segment(**p, *s) <= reach)).count();
-        assert_eq!(stray, 0, "{draw}: ink away from the visible edges");
-        for (s, vis) in &edges {
-            for k in 1..10 {
-                let t = 0.1 + 0.8 * k as f64 / 10.0;
-                let p = [s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])];
-                let near = ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= std::f64::consts::SQRT_2 / 2.0);
-                let clear = edges.iter().all(|(o, ov)| !ov || to_segment(p, *o) > reach + 1.0);
-                if *vis {
-                    assert!(near, "{draw}: no ink at {p:?} on a visible edge");
-                } else if clear {
-                    assert!(
-                        !ink.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) <= reach),
-                        "{draw}: a hidden edge inked"
-                    );
-                }
-            }
-        }
-        let changed = (0..W * W)
-            .filter(|&i| {
-                let (a, b) = (inked.image.px(i % W, i / W), plain.image.px(i % W, i / W));
-                a != b && a != INK
-            })
-            .count();
-        assert_eq!(changed, 0, "{draw}: pixels changed that are not ink");
+        check_crease_cube(draw, &ink_set, &[("SCENE_DRAW", draw)], n);
     }
     // The smooth sphere (facets 5.6 degrees apart), immediate, from a list and from arrays:
     // none.
@@ -491,31 +509,56 @@ fn creases_ink_the_cube_edges_and_not_a_smooth_sphere() {
 /// two-sided draws got no outline.
 #[test]
 fn open_surfaces_are_outlined_along_their_rim_and_folds() {
+    check_open_bowl(
+        &[
+            ("lines", "arrays", "0"),
+            ("lines", "arrays", "90"),
+            ("hull", "arrays", "0"),
+            ("hull", "arrays", "90"),
+            ("lines", "list", "0"),
+            ("lines", "list", "90"),
+            // Immediate mode, one primitive per row, on every path: split (auto), smooth, the
+            // CPU ramp (vertex), the program (pixel); hull keeps lines there.
+            ("lines", "immediate", "0"),
+            ("lines", "immediate", "90"),
+            ("hull", "immediate", "90"),
+            ("lines,mode=smooth", "immediate", "90"),
+            ("lines,mode=vertex", "immediate", "0"),
+            ("lines,mode=vertex", "immediate", "90"),
+            ("lines,mode=pixel", "immediate", "90"),
+            // A glCallList inside a primitive the driver has begun, while the outline waits: it
+            // waits on (its lines would be rejected inside the primitive).
+            ("lines,mode=vertex", "immediate_call", "0"),
+            ("lines", "immediate_call", "90"),
+        ],
+        &[],
+    );
+}
+
+/// Without GLSL (GL 1.5) the same open outlines as fixed-function lines lifted on the CPU:
+/// array draws and lists (left stock), immediate mode's split path and CPU ramp.
+#[test]
+fn without_glsl_open_surfaces_are_outlined_by_fixed_function_lines() {
+    let cases = [
+        ("lines", "arrays", "0"),
+        ("lines", "arrays", "90"),
+        ("lines", "list", "0"),
+        ("lines", "list", "90"),
+        ("lines", "immediate", "0"),
+        ("lines", "immediate", "90"),
+        ("lines,mode=vertex", "immediate", "90"),
+    ];
+    check_open_bowl(&cases, &[("MESA_GL_VERSION_OVERRIDE", "1.5")]);
+}
+
+/// The checks of `open_surfaces_are_outlined_along_their_rim_and_folds` for each (method and
+/// mode, draw, rotation), with `extra` in the scene's environment.
+fn check_open_bowl(cases: &[(&str, &str, &str)], extra: &[(&str, &str)]) {
     let n = 2u32;
     let sag = R * (1.0 - (std::f64::consts::PI / 64.0).cos());
     let reach = n as f64 / 2.0 + 1.0 + sag;
     let c = W as f64 / 2.0;
-    for (method, draw, rot) in [
-        ("lines", "arrays", "0"),
-        ("lines", "arrays", "90"),
-        ("hull", "arrays", "0"),
-        ("hull", "arrays", "90"),
-        ("lines", "list", "0"),
-        ("lines", "list", "90"),
-        // Immediate mode, one primitive per row, on every path: split (auto), smooth, the
-        // CPU ramp (vertex), the program (pixel); hull keeps lines there.
-        ("lines", "immediate", "0"),
-        ("lines", "immediate", "90"),
-        ("hull", "immediate", "90"),
-        ("lines,mode=smooth", "immediate", "90"),
-        ("lines,mode=vertex", "immediate", "0"),
-        ("lines,mode=vertex", "immediate", "90"),
-        ("lines,mode=pixel", "immediate", "90"),
-        // A glCallList inside a primitive the driver has begun, while the outline waits: it
-        // waits on (its lines would be rejected inside the primitive).
-        ("lines,mode=vertex", "immediate_call", "0"),
-        ("lines", "immediate_call", "90"),
-    ] {
+    for &(method, draw, rot) in cases {
         {
             let call = draw == "immediate_call";
             let draw = if call { "immediate" } else { draw };
@@ -523,10 +566,12 @@ fn open_surfaces_are_outlined_along_their_rim_and_folds() {
             if call {
                 env.push(("SCENE_CALL_INSIDE", "1"));
             }
+            env.extend_from_slice(extra);
             let inked = render("open_bowl", W, W, Some(&config(&format!(",outline-method={method}"), n)), &env);
             let mode = method.split_once(',').map_or(String::new(), |(_, m)| format!(",{m}"));
             let plain = render("open_bowl", W, W, Some(&format!("outline=0{mode}")), &env);
-            let name = format!("open-bowl-{method}-{draw}{}-{rot}", if call { "-call" } else { "" });
+            let gl = if extra.is_empty() { "" } else { "-gl15" };
+            let name = format!("open-bowl-{method}-{draw}{}-{rot}{gl}", if call { "-call" } else { "" });
             save(&name, &inked.image);
             let turned = rot == "90";
             // Distance of a pixel centre from the expected outline.
@@ -571,6 +616,7 @@ fn open_surfaces_are_outlined_along_their_rim_and_folds() {
                 })
                 .count();
             assert_eq!(changed, 0, "{name}: pixels changed that are not ink");
+            assert_eq!(inked.stdout, plain.stdout, "{name}: the program's state as it reads it back");
         }
     }
 }

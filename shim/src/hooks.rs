@@ -702,9 +702,11 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
         if bound {
             c.draw.program_end_bands();
         }
-        // Where the lists' creases are drawn from: the state they were called with.
-        let open = bound && c.draw.list_open_outline(&c.state);
-        let called = (bound && (c.draw.creases_on() || open))
+        // Where the lists' creases are drawn from: the state they were called with. Left
+        // stock without GLSL with the fixed-function outline pending: fixed-function lines.
+        let lined = bound || c.draw.fixed_ink_pending();
+        let open = lined && c.draw.list_open_outline(&c.state);
+        let called = (lined && (c.draw.creases_on() || open))
             .then(|| crate::draw::crease::CalledWith::of(&c.state).with_open(open));
         if replay && !c.state.compiling_only() {
             match after {
@@ -723,7 +725,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
             let l = lists.lock().unwrap_or_else(|e| e.into_inner());
             if l.has_creases() {
                 let of = |n: u32| (l.ops(n), l.creases(n));
-                c.draw.list_creases(called, names.iter(), &of);
+                c.draw.list_creases(&c.state, called, names.iter(), &of);
             }
         }
         // The ink pass, if the plan has one, set up from the state after the lists (what the
@@ -1239,11 +1241,14 @@ fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl 
     real();
     if !bound {
         // Drawn stock without GLSL: the fixed-function outline, for faces only, and without
-        // the program's colour array (the ink is the current colour).
+        // the program's colour array (the ink is the current colour); its creases and open
+        // outline as fixed-function lines.
+        let (crease, open) = with_current(|c| c.draw.fixed_array_lines(&c.state)).unwrap_or_default();
         if let Some(_ink) = with_current(|c| c.draw.fixed_ink_again(&c.state, || has_faces(mode))).flatten() {
             let _colors = crate::draw::scope::ColorArrayOff::set();
             real();
         }
+        array_lines(crease, open, vertices);
         return;
     }
     let (crease, open) =
@@ -1252,7 +1257,15 @@ fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl 
     if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
         real();
     }
-    // Its creases and (two-sided) its open outline, from the vertices the draw read.
+    array_lines(crease, open, vertices);
+}
+
+/// An array draw's creases and (two-sided) its open outline, from the vertices it read.
+fn array_lines(
+    crease: Option<crate::draw::crease::Crease>,
+    open: Option<crate::draw::crease::Crease>,
+    mut vertices: Option<impl FnOnce() -> ArrayVertices>,
+) {
     if crease.is_some() || open.is_some() {
         let tris = vertices.take().and_then(|f| f()).map(|(mode, draws)| {
             let mut tris = Vec::new();
@@ -1265,7 +1278,7 @@ fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl 
         });
         if let Some(tris) = tris {
             if let Some(c) = crease {
-                c.draw_triangles(&tris);
+                with_current(|cx| c.draw_triangles(&cx.state, &tris));
             }
             if let Some(o) = open {
                 with_current(|c| o.draw_open_outline(&c.state, &tris));

@@ -2278,6 +2278,28 @@ static void scene_dlist_color_material(void)
     glDisable(GL_COLOR_MATERIAL);
 }
 
+/* The state an ink pass changes and must put back, as the program reads it (printed by
+ * ink_sphere, crease_cube and open_bowl at their end). */
+static void print_ink_state(void)
+{
+    GLfloat lw = 0, mv[16], col[4] = {0, 0, 0, 0};
+    GLint pm[2] = {0, 0}, cull = 0, prog = -1, depth_func = 0;
+    glGetFloatv(GL_CURRENT_COLOR, col);
+    glGetIntegerv(GL_DEPTH_FUNC, &depth_func);
+    printf("fixed lighting=%d texture_2d=%d fog=%d color_material=%d depth_func=0x%x color=%g,%g,%g,%g\n",
+           (int)glIsEnabled(GL_LIGHTING), (int)glIsEnabled(GL_TEXTURE_2D), (int)glIsEnabled(GL_FOG),
+           (int)glIsEnabled(GL_COLOR_MATERIAL), (unsigned)depth_func, col[0], col[1], col[2], col[3]);
+    glGetFloatv(GL_LINE_WIDTH, &lw);
+    glGetIntegerv(GL_POLYGON_MODE, pm);
+    glGetIntegerv(GL_CULL_FACE_MODE, &cull);
+    glGetIntegerv(GL_CURRENT_PROGRAM, &prog);
+    glGetFloatv(GL_MODELVIEW_MATRIX, mv);
+    printf("state line_width=%g polygon_mode=0x%x,0x%x cull=%d cull_mode=0x%x program=%d stipple=%d "
+           "mv=%g,%g,%g,%g\n",
+           lw, (unsigned)pm[0], (unsigned)pm[1], (int)glIsEnabled(GL_CULL_FACE), (unsigned)cull, prog,
+           (int)glIsEnabled(GL_LINE_STIPPLE), mv[0], mv[1], mv[4], mv[5]);
+}
+
 /*
  * ink_sphere: the sphere_dir sphere drawn as SCENE_DRAW says: "immediate" (as sphere_dir),
  * "list" (compiled into a list with GL_COMPILE, inside glPushMatrix, a rotation about the
@@ -2378,22 +2400,7 @@ static void scene_ink_sphere(void)
     glDeleteLists(pl, 1);
     glFinish();
 
-    GLfloat lw = 0, mv[16], col[4] = {0, 0, 0, 0};
-    GLint pm[2] = {0, 0}, cull = 0, prog = -1, depth_func = 0;
-    glGetFloatv(GL_CURRENT_COLOR, col);
-    glGetIntegerv(GL_DEPTH_FUNC, &depth_func);
-    printf("fixed lighting=%d texture_2d=%d fog=%d color_material=%d depth_func=0x%x color=%g,%g,%g,%g\n",
-           (int)glIsEnabled(GL_LIGHTING), (int)glIsEnabled(GL_TEXTURE_2D), (int)glIsEnabled(GL_FOG),
-           (int)glIsEnabled(GL_COLOR_MATERIAL), (unsigned)depth_func, col[0], col[1], col[2], col[3]);
-    glGetFloatv(GL_LINE_WIDTH, &lw);
-    glGetIntegerv(GL_POLYGON_MODE, pm);
-    glGetIntegerv(GL_CULL_FACE_MODE, &cull);
-    glGetIntegerv(GL_CURRENT_PROGRAM, &prog);
-    glGetFloatv(GL_MODELVIEW_MATRIX, mv);
-    printf("state line_width=%g polygon_mode=0x%x,0x%x cull=%d cull_mode=0x%x program=%d stipple=%d "
-           "mv=%g,%g,%g,%g\n",
-           lw, (unsigned)pm[0], (unsigned)pm[1], (int)glIsEnabled(GL_CULL_FACE), (unsigned)cull, prog,
-           (int)glIsEnabled(GL_LINE_STIPPLE), mv[0], mv[1], mv[4], mv[5]);
+    print_ink_state();
 }
 
 /*
@@ -2500,6 +2507,7 @@ static void scene_crease_cube(void)
             glDeleteLists(l, 1);
         }
         glFinish();
+        print_ink_state();
         return;
     }
     GLuint l = 0;
@@ -2523,6 +2531,7 @@ static void scene_crease_cube(void)
         glDeleteLists(l, 1);
     }
     glFinish();
+    print_ink_state();
 }
 
 /*
@@ -2625,6 +2634,7 @@ static void scene_open_bowl(void)
     free(pos);
     free(idx);
     glFinish();
+    print_ink_state();
 }
 
 int main(int argc, char **argv)

@@ -70,54 +70,116 @@ pub struct Crease {
     pub degrees: f32,
     /// The line width in pixels (`outline`).
     width: f32,
+    /// Without GLSL: fixed-function lines in this colour, lifted on the CPU as the program
+    /// lifts them ([`lines`]).
+    fixed: Option<[u8; 3]>,
 }
 
 impl Crease {
-    /// Draws crease segments (object space, under the current matrices) as lines.
-    pub fn draw(self, segs: &[[Vec3; 2]]) {
+    /// Draws crease segments (object space, under the current matrices) as lines; `st`: the
+    /// program's state now (what the fixed-function lines' guards put back).
+    pub fn draw(self, st: &GlState, segs: &[[Vec3; 2]]) {
         if segs.is_empty() {
             return;
         }
-        let _s = CreaseState::new(self);
-        lines(segs);
+        let _s = CreaseState::new(self, st);
+        lines(segs, self);
     }
 
     /// The creases of triangles (see `celgl::ink::creases`), drawn.
-    pub fn draw_triangles(self, tris: &[[Vec3; 3]]) {
-        self.draw(&celgl::ink::creases(tris, self.degrees));
+    pub fn draw_triangles(self, st: &GlState, tris: &[[Vec3; 3]]) {
+        self.draw(st, &celgl::ink::creases(tris, self.degrees));
     }
 }
 
-fn lines(segs: &[[Vec3; 2]]) {
+/// The segments as lines under the current matrices. Without GLSL ([`Crease::fixed`]) each
+/// end point is lifted on the CPU exactly as the crease program lifts it (the matrices and
+/// viewport read from the driver: whatever the caller has loaded) and drawn back in object
+/// coordinates through the inverse modelview matrix, so no matrix of the program's changes;
+/// a singular modelview matrix draws nothing (nothing of the draw shows either).
+fn lines(segs: &[[Vec3; 2]], c: Crease) {
+    if c.fixed.is_none() {
+        call!(glBegin(e::LINES));
+        for [a, b] in segs {
+            call!(glVertex3f(a.x, a.y, a.z));
+            call!(glVertex3f(b.x, b.y, b.z));
+        }
+        call!(glEnd());
+        return;
+    }
+    let (mut mv, mut p, mut vp) = ([0f32; 16], [0f32; 16], [0i32; 4]);
+    call!(glGetFloatv(e::MODELVIEW_MATRIX, mv.as_mut_ptr()));
+    call!(glGetFloatv(e::PROJECTION_MATRIX, p.as_mut_ptr()));
+    call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
+    let (mv, p) = (Mat4::from_cols_array(&mv), Mat4::from_cols_array(&p));
+    let lift = if vp[3] > 0 { 4.0 * c.width / vp[3] as f32 } else { 0.0 };
+    let Some(pts) = lifted(segs, mv, p, lift) else { return };
     call!(glBegin(e::LINES));
-    for [a, b] in segs {
-        call!(glVertex3f(a.x, a.y, a.z));
-        call!(glVertex3f(b.x, b.y, b.z));
+    for v in pts {
+        call!(glVertex4f(v.x, v.y, v.z, v.w));
     }
     call!(glEnd());
 }
 
+/// The crease program's lift on the CPU: each end point in eye space moved towards the eye by
+/// `lift` / |P11| clip w (along the view ray under a perspective projection, along +z under an
+/// orthographic one), back in object coordinates (homogeneous). None: the modelview matrix
+/// cannot be inverted. End points at eye w = 0 are kept as they are.
+pub fn lifted(segs: &[[Vec3; 2]], mv: Mat4, p: Mat4, lift: f32) -> Option<Vec<glam::Vec4>> {
+    let inv = mv.inverse();
+    let det = mv.determinant();
+    if det == 0.0 || !det.is_finite() || !inv.is_finite() {
+        return None;
+    }
+    let perspective = p.z_axis.w != 0.0;
+    let p11 = p.y_axis.y.abs();
+    let out = segs
+        .iter()
+        .flatten()
+        .map(|a| {
+            let eye = mv * a.extend(1.0);
+            if eye.w == 0.0 || p11 == 0.0 {
+                return a.extend(1.0);
+            }
+            let mut q = eye.truncate() / eye.w;
+            let wc = (p * q.extend(1.0)).w.abs();
+            let toward = if perspective { -q.normalize_or_zero() } else { Vec3::Z };
+            q += toward * (lift / p11 * wc);
+            inv * q.extend(1.0)
+        })
+        .collect();
+    Some(out)
+}
+
 /// The crease program bound, lines of the width without stipple or smoothing; put back on
 /// drop (fixed function again: the plan passes draws with a program of the program's own
-/// through, and a kept toon binding is released before).
+/// through, and a kept toon binding is released before). Without GLSL the fixed-function
+/// ink state instead (`scope::FixedInk`: lighting, texturing, fog, colour sum and colour
+/// material off, the colour, GL_LEQUAL; put back).
 struct CreaseState {
     _wide: super::scope::WideLines,
+    fixed: Option<super::scope::FixedInk>,
 }
 
 impl CreaseState {
-    fn new(c: Crease) -> CreaseState {
+    fn new(c: Crease, st: &GlState) -> CreaseState {
         let wide = super::scope::WideLines::set(c.width);
+        if let Some(rgb) = c.fixed {
+            return CreaseState { _wide: wide, fixed: Some(super::scope::FixedInk::set(st, rgb)) };
+        }
         call!(glUseProgram(c.program));
         let mut vp = [0i32; 4];
         call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
         call!(glUniform1f(c.lift, if vp[3] > 0 { 4.0 * c.width / vp[3] as f32 } else { 0.0 }));
-        CreaseState { _wide: wide }
+        CreaseState { _wide: wide, fixed: None }
     }
 }
 
 impl Drop for CreaseState {
     fn drop(&mut self) {
-        call!(glUseProgram(0)); // then the lines' state, as the field drops
+        if self.fixed.is_none() {
+            call!(glUseProgram(0)); // then the lines' state, as the field drops
+        }
     }
 }
 
@@ -175,15 +237,21 @@ impl Draw {
     }
 
     /// The crease program's lines (built on first use), `outline` pixels wide in the outline
-    /// colour, for creases of `degrees` or (0) any edges; None without outlines or GLSL.
+    /// colour, for creases of `degrees` or (0) any edges; without GLSL fixed-function lines
+    /// lifted on the CPU ([`Crease::fixed`]); None without outlines or where the program
+    /// failed.
     pub(super) fn edge_lines(&mut self, degrees: f32) -> Option<Crease> {
         let (width, rgb, _) = self.outline;
         if width == 0 {
             return None;
         }
+        if !self.gpu()?.glsl {
+            let fixed = Some(rgb);
+            return Some(Crease { program: 0, lift: -1, degrees, width: width as f32, fixed });
+        }
         if let Some((c, p)) = self.crease_program {
             if c == rgb {
-                return p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32 });
+                return p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32, fixed: None });
             }
             if let Some((old, _)) = p {
                 call!(glDeleteProgram(old));
@@ -206,7 +274,7 @@ impl Draw {
             }
         };
         self.crease_program = Some((rgb, p));
-        p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32 })
+        p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32, fixed: None })
     }
 
     /// glNewList: the list's primitives are recorded for its creases when creases are on, and
@@ -307,6 +375,7 @@ impl Draw {
     /// list's ops and creases.
     pub fn list_creases<'a>(
         &mut self,
+        state: &GlState,
         st: CalledWith,
         names: impl IntoIterator<Item = u32>,
         of: &impl Fn(u32) -> (Option<&'a [StateOp]>, Option<&'a ListCreases>),
@@ -324,7 +393,7 @@ impl Draw {
         }
         let Some(c) = self.edge_lines(self.crease_deg.unwrap_or(0.0)) else { return };
         self.release_kept();
-        let _s = CreaseState::new(c);
+        let _s = CreaseState::new(c, state);
         let mut st = st;
         let mut mode = 0i32;
         call!(glGetIntegerv(e::MATRIX_MODE, &mut mode));
@@ -336,10 +405,10 @@ impl Draw {
         for (m, segs, tris) in runs {
             call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
             if self.crease_deg.is_some() {
-                lines(segs);
+                lines(segs, c);
             }
             if st.open {
-                lines(&celgl::ink::open_outline(tris, st.projection * m));
+                lines(&celgl::ink::open_outline(tris, st.projection * m), c);
             }
         }
         call!(glPopMatrix());
@@ -457,10 +526,13 @@ impl Draw {
         self.crease()
     }
 
-    /// Whether lists the program was bound for are outlined as open surfaces: two-sided
-    /// lighting, the plan's ink pass, outlines from the geometry. Call before `ink_again`.
+    /// Whether lists the program was bound for (or, without GLSL, left stock with the
+    /// fixed-function outline pending) are outlined as open surfaces: two-sided lighting, the
+    /// plan's ink pass, outlines from the geometry. Call before `ink_again`/`fixed_ink_again`.
     pub fn list_open_outline(&self, st: &GlState) -> bool {
-        self.ink_after && st.lighting.model.two_side && self.outline.2 != celgl::settings::OutlineMethod::Screen
+        (self.ink_after || self.fixed_ink_after)
+            && st.lighting.model.two_side
+            && self.outline.2 != celgl::settings::OutlineMethod::Screen
     }
 
     /// After a two-sided array draw the program was bound for, where the plan has an ink pass
@@ -481,7 +553,7 @@ impl Crease {
     /// follows, drawn.
     pub fn draw_open_outline(self, st: &GlState, tris: &[[Vec3; 3]]) {
         let mvp = st.projection.top() * st.modelview.top();
-        self.draw(&celgl::ink::open_outline(tris, mvp));
+        self.draw(st, &celgl::ink::open_outline(tris, mvp));
     }
 }
 
@@ -583,4 +655,31 @@ fn buffer_bytes(name: u32, offset: usize, len: usize) -> Option<Vec<u8>> {
     });
     call!(glBindBuffer(e::ARRAY_BUFFER, bound as u32));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The CPU lift is the crease program's: along +z under glOrtho, along the eye ray under a
+    /// perspective projection, by lift / |P11| clip w eye units; back in object space.
+    #[test]
+    fn the_cpu_lift_moves_end_points_towards_the_eye_as_the_program_does() {
+        let seg = [[Vec3::new(0.5, 0.0, -1.0), Vec3::new(0.0, 0.5, -1.0)]];
+        let ortho = Mat4::orthographic_rh_gl(-1.2, 1.2, -1.2, 1.2, -10.0, 10.0);
+        let mv = Mat4::from_scale(Vec3::splat(2.0));
+        let out = lifted(&seg, mv, ortho, 0.1).expect("invertible");
+        // Eye z of (0.5, 0, -1) is -2; lifted by 0.1 / (1 / 1.2) * 1 = 0.12 towards +z, so
+        // -1.88 in eye space, -0.94 in object space.
+        let a = out[0].truncate() / out[0].w;
+        assert!((a - Vec3::new(0.5, 0.0, -0.94)).length() < 1e-5, "{a}");
+        let persp = Mat4::perspective_rh_gl(1.0, 1.0, 0.1, 100.0);
+        let out = lifted(&seg, Mat4::IDENTITY, persp, 0.1).expect("invertible");
+        let a = out[0].truncate() / out[0].w;
+        let p = seg[0][0];
+        // Along the ray: towards the origin, by 0.1 / P11 * w_clip (w_clip = -z = 1).
+        let want = p - p.normalize() * (0.1 / persp.y_axis.y * 1.0);
+        assert!((a - want).length() < 1e-5, "{a} {want}");
+        assert!(lifted(&seg, Mat4::ZERO, ortho, 0.1).is_none(), "singular modelview: none");
+    }
 }

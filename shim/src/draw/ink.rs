@@ -72,7 +72,7 @@ impl Ink {
             call!(glEnd());
         }
         if let Some(c) = self.crease {
-            c.draw_triangles(&celgl::ink::triangles_of(mode, verts));
+            c.draw_triangles(st, &celgl::ink::triangles_of(mode, verts));
         }
     }
 
@@ -85,7 +85,7 @@ impl Ink {
             lines.draw_open_outline(st, &tris);
         }
         if let Some(c) = self.crease {
-            c.draw_triangles(&tris);
+            c.draw_triangles(st, &tris);
         }
     }
 
@@ -98,7 +98,7 @@ impl Ink {
         }
         if let Some(c) = self.crease {
             let verts: Vec<[f32; 4]> = xyzw.chunks_exact(4).map(|v| [v[0], v[1], v[2], v[3]]).collect();
-            c.draw_triangles(&celgl::ink::triangles_of(e::TRIANGLES, &verts));
+            c.draw_triangles(st, &celgl::ink::triangles_of(e::TRIANGLES, &verts));
         }
         if !self.silhouette {
             return;

@@ -396,7 +396,7 @@ impl Draw {
         let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
         let Some(p) = p else {
             self.kept = None; // the driver draws this as stock: fixed function
-            self.fixed_ink_after = plan::fixed_ink(self.settings, st, kind);
+            self.fixed_ink_after = plan::fixed_ink(self.settings, st, kind) && self.gpu().is_some_and(|g| !g.glsl);
             return false;
         };
         before();
@@ -552,11 +552,29 @@ impl Draw {
             return None;
         }
         let (width, rgb, method) = self.outline;
-        if width == 0 || method == celgl::settings::OutlineMethod::Screen || self.gpu()?.glsl {
+        // Two-sided: the open outline instead (`fixed_array_lines`, `list_open_outline`).
+        if width == 0 || method == celgl::settings::OutlineMethod::Screen || st.lighting.model.two_side {
             return None;
         }
         self.stats.inked += 1;
         Some(scope::InkState::fixed(st, rgb, celgl::ink::line_width(width)))
+    }
+
+    /// Whether the list or array draw just left stock gets the fixed-function outline's lines
+    /// (`fixed_ink_again` has not taken it yet): creases, and two-sided the open outline.
+    pub fn fixed_ink_pending(&self) -> bool {
+        self.fixed_ink_after
+    }
+
+    /// After an array draw `program_begin` left stock without GLSL, before `fixed_ink_again`:
+    /// the fixed-function lines of its creases and (two-sided) its open outline.
+    pub fn fixed_array_lines(&mut self, st: &GlState) -> (Option<crease::Crease>, Option<crease::Crease>) {
+        if !self.fixed_ink_after {
+            return (None, None);
+        }
+        let screen = self.outline.2 == celgl::settings::OutlineMethod::Screen;
+        let open = if st.lighting.model.two_side && !screen { self.edge_lines(0.0) } else { None };
+        (self.crease(), open)
     }
 
     /// Whether outlines are on (`outline` above 0).

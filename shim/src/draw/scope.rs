@@ -545,7 +545,7 @@ pub struct FixedInk {
 const TEXTURE_TARGETS: [u32; 4] = [e::TEXTURE_1D, e::TEXTURE_2D, e::TEXTURE_3D, e::TEXTURE_CUBE_MAP];
 
 impl FixedInk {
-    fn set(st: &GlState, rgb: [u8; 3]) -> FixedInk {
+    pub fn set(st: &GlState, rgb: [u8; 3]) -> FixedInk {
         let lighting = LightingOff::new(st);
         let mut textures = Vec::new();
         for (i, u) in st.units.iter().enumerate().filter(|(_, u)| u.any()) {
