@@ -322,7 +322,11 @@ export!(
                 let at = {
                     let mut l = c.lists();
                     l.record(StateOp::Draw);
-                    l.recorded().saturating_sub(1)
+                    let at = l.recorded().saturating_sub(1);
+                    if !has_faces(mode) {
+                        l.record(StateOp::NoFixedInk);
+                    }
+                    at
                 };
                 c.draw.crease_begin(mode, at);
             }
@@ -703,9 +707,11 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
         if bound {
             c.draw.program_end_bands();
         }
-        // Where the lists' creases are drawn from: the state they were called with.
-        let open = bound && c.draw.list_open_outline(&c.state);
-        let called = (bound && (c.draw.creases_on() || open))
+        // Where the lists' creases are drawn from: the state they were called with. Left
+        // stock without GLSL with the fixed-function outline pending: fixed-function lines.
+        let lined = bound || c.draw.fixed_ink_pending();
+        let open = lined && c.draw.list_open_outline(&c.state);
+        let called = (lined && (c.draw.creases_on() || open))
             .then(|| crate::draw::crease::CalledWith::of(&c.state).with_open(open));
         if replay && !c.state.compiling_only() {
             match after {
@@ -724,15 +730,21 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
             let l = lists.lock().unwrap_or_else(|e| e.into_inner());
             if l.has_creases() {
                 let of = |n: u32| (l.ops(n), l.creases(n));
-                c.draw.list_creases(called, names.iter(), &of);
+                c.draw.list_creases(&c.state, called, names.iter(), &of);
             }
         }
         // The ink pass, if the plan has one, set up from the state after the lists (what the
         // driver has now, and what the ink state's guards put back).
+        // Drawn stock without GLSL: the fixed-function outline, where no draw of the lists
+        // has points, lines or colours of its own (`celgl::ink::fixed_repeatable`).
         if bound {
             c.draw.ink_again(&c.state)
         } else {
-            None
+            let lists = c.lists.clone();
+            c.draw.fixed_ink_again(&c.state, || {
+                let l = lists.lock().unwrap_or_else(|e| e.into_inner());
+                celgl::ink::fixed_repeatable(names.iter(), &|n| l.ops(n))
+            })
         }
     })
     .flatten();
@@ -1197,15 +1209,26 @@ type ArrayVertices = Option<(u32, Vec<Vec<u32>>)>;
 /// program is about to be bound. `vertices` gives the draw's mode and vertex indices, asked
 /// for only when its creases are drawn (`crease=`) or, compiled into a list, recorded for the
 /// list's creases and open outline.
-fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> ArrayVertices) {
+fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> ArrayVertices) {
     let mut vertices = Some(vertices);
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
             compile_switch(c);
+            // Points, lines or colours from an array, compiled into the list: no fixed-function
+            // outline for it (asked once per compiled draw; a query is not compiled).
+            let no_fixed_ink = !has_faces(mode) || {
+                let mut on = 0u8;
+                call!(glGetBooleanv(gl::COLOR_ARRAY, &mut on));
+                on != 0
+            };
             let at = {
                 let mut l = c.lists();
                 l.record(StateOp::Draw);
-                l.recorded().saturating_sub(1)
+                let at = l.recorded().saturating_sub(1);
+                if no_fixed_ink {
+                    l.record(StateOp::NoFixedInk);
+                }
+                at
             };
             // GL compiles the vertices the arrays hold now: read as the driver reads them.
             if c.draw.crease_recording() {
@@ -1221,34 +1244,57 @@ fn array_draw(before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() ->
         c.draw.program_begin_then(&c.state, DrawKind::Arrays, before)
     }) == Some(true);
     real();
-    if bound {
-        let (crease, open) =
-            with_current(|c| (c.draw.array_crease(), c.draw.array_open_outline(&c.state))).unwrap_or_default();
-        // The ink pass, if the plan has one: the same draw again under the ink state.
-        if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
+    if !bound {
+        // Drawn stock without GLSL: the fixed-function outline, for faces only, and without
+        // the program's colour array (the ink is the current colour); its creases and open
+        // outline as fixed-function lines.
+        let (crease, open) = with_current(|c| c.draw.fixed_array_lines(&c.state)).unwrap_or_default();
+        if let Some(_ink) = with_current(|c| c.draw.fixed_ink_again(&c.state, || has_faces(mode))).flatten() {
+            let _colors = crate::draw::scope::ColorArrayOff::set();
             real();
         }
-        // Its creases and (two-sided) its open outline, from the vertices the draw read.
-        if crease.is_some() || open.is_some() {
-            let tris = vertices.take().and_then(|f| f()).map(|(mode, draws)| {
-                let mut tris = Vec::new();
-                for idx in draws {
-                    if let Some(v) = crate::draw::crease::array_positions(&idx) {
-                        tris.extend(celgl::ink::triangles_of(mode, &v));
-                    }
+        array_lines(crease, open, vertices);
+        return;
+    }
+    let (crease, open) =
+        with_current(|c| (c.draw.array_crease(), c.draw.array_open_outline(&c.state))).unwrap_or_default();
+    // The ink pass, if the plan has one: the same draw again under the ink state.
+    if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
+        real();
+    }
+    array_lines(crease, open, vertices);
+}
+
+/// An array draw's creases and (two-sided) its open outline, from the vertices it read.
+fn array_lines(
+    crease: Option<crate::draw::crease::Crease>,
+    open: Option<crate::draw::crease::Crease>,
+    mut vertices: Option<impl FnOnce() -> ArrayVertices>,
+) {
+    if crease.is_some() || open.is_some() {
+        let tris = vertices.take().and_then(|f| f()).map(|(mode, draws)| {
+            let mut tris = Vec::new();
+            for idx in draws {
+                if let Some(v) = crate::draw::crease::array_positions(&idx) {
+                    tris.extend(celgl::ink::triangles_of(mode, &v));
                 }
-                tris
-            });
-            if let Some(tris) = tris {
-                if let Some(c) = crease {
-                    c.draw_triangles(&tris);
-                }
-                if let Some(o) = open {
-                    with_current(|c| o.draw_open_outline(&c.state, &tris));
-                }
+            }
+            tris
+        });
+        if let Some(tris) = tris {
+            if let Some(c) = crease {
+                with_current(|cx| c.draw_triangles(&cx.state, &tris));
+            }
+            if let Some(o) = open {
+                with_current(|c| o.draw_open_outline(&c.state, &tris));
             }
         }
     }
+}
+
+/// Whether a primitive mode draws faces (triangles, quads, polygons).
+fn has_faces(mode: u32) -> bool {
+    celgl::split::output_for(mode) == Some(celgl::split::Output::Triangles)
 }
 
 /// The indices of an element draw (client memory or the bound element buffer), for its
@@ -1415,7 +1461,7 @@ fn draw_clamped(mode: u32, start: u32, end: u32, indices: &[u32]) {
 export!(
     keeps_program;
     fn glDrawArrays(mode: u32, first: i32, count: i32) {
-        array_draw(|| (), || call!(glDrawArrays(mode, first, count)), || Some((mode, vec![range_indices(first, count)?])));
+        array_draw(mode, || (), || call!(glDrawArrays(mode, first, count)), || Some((mode, vec![range_indices(first, count)?])));
     }
 );
 
@@ -1423,6 +1469,7 @@ export!(
     keeps_program;
     fn glDrawElements(mode: u32, count: i32, ty: u32, indices: *const c_void) {
         array_draw(
+            mode,
             || (),
             || call!(glDrawElements(mode, count, ty, indices)),
             || Some((mode, vec![element_indices(count, ty, indices)?])),
@@ -1435,6 +1482,7 @@ export!(
     fn glDrawRangeElements(mode: u32, start: u32, end: u32, count: i32, ty: u32, indices: *const c_void) {
         let clamped = std::cell::RefCell::new(None);
         array_draw(
+            mode,
             || *clamped.borrow_mut() = clamped_indices(start, end, count, ty, indices),
             || match clamped.borrow().as_ref() {
                 Some(ix) => {
@@ -1460,6 +1508,7 @@ export!(
     keeps_program;
     fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
         array_draw(
+            mode,
             || (),
             || call!(glMultiDrawArrays(mode, first, count, drawcount)),
             || {
@@ -1482,6 +1531,7 @@ export!(
     keeps_program;
     fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
         array_draw(
+            mode,
             || (),
             || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)),
             || {

@@ -545,7 +545,7 @@ pub struct FixedInk {
 const TEXTURE_TARGETS: [u32; 4] = [e::TEXTURE_1D, e::TEXTURE_2D, e::TEXTURE_3D, e::TEXTURE_CUBE_MAP];
 
 impl FixedInk {
-    fn set(st: &GlState, rgb: [u8; 3]) -> FixedInk {
+    pub fn set(st: &GlState, rgb: [u8; 3]) -> FixedInk {
         let lighting = LightingOff::new(st);
         let mut textures = Vec::new();
         for (i, u) in st.units.iter().enumerate().filter(|(_, u)| u.any()) {
@@ -719,5 +719,32 @@ impl ModelviewAgain {
 impl Drop for ModelviewAgain {
     fn drop(&mut self) {
         call!(glPopMatrix());
+    }
+}
+
+/// The program's colour array switched off for a draw of celgl's (the fixed-function outline
+/// draws the program's arrays again in the current colour), switched on again on drop where
+/// it was on (asked from the driver: the model does not follow client arrays' enables).
+pub struct ColorArrayOff {
+    was_on: bool,
+}
+
+impl ColorArrayOff {
+    /// Switches the colour array off, if it is on.
+    pub fn set() -> ColorArrayOff {
+        let mut on = 0u8;
+        call!(glGetBooleanv(e::COLOR_ARRAY, &mut on));
+        if on != 0 {
+            call!(glDisableClientState(e::COLOR_ARRAY));
+        }
+        ColorArrayOff { was_on: on != 0 }
+    }
+}
+
+impl Drop for ColorArrayOff {
+    fn drop(&mut self) {
+        if self.was_on {
+            call!(glEnableClientState(e::COLOR_ARRAY));
+        }
     }
 }
