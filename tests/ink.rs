@@ -526,6 +526,12 @@ fn open_surfaces_are_outlined_along_their_rim_and_folds() {
             ("lines,mode=vertex", "immediate", "0"),
             ("lines,mode=vertex", "immediate", "90"),
             ("lines,mode=pixel", "immediate", "90"),
+            // Per pixel (the ink program's back faces under two-sided lighting) from lists and
+            // arrays too: no ink on the inside that shows.
+            ("lines,mode=pixel", "arrays", "0"),
+            ("lines,mode=pixel", "list", "90"),
+            ("hull,mode=pixel", "arrays", "0"),
+            ("hull,mode=pixel", "arrays", "90"),
             // A glCallList inside a primitive the driver has begun, while the outline waits: it
             // waits on (its lines would be rejected inside the primitive).
             ("lines,mode=vertex", "immediate_call", "0"),
