@@ -224,6 +224,47 @@ pub fn triangles_of(mode: gl::GLenum, verts: &[[f32; 4]]) -> Vec<[glam::Vec3; 3]
     out
 }
 
+/// Whether a triangle has no area of its own: two vertices coincide, or all three nearly lie
+/// on a line (the sine of its angle at the first under 1e-4, as [`creases`] counts slivers), or
+/// a vertex is not finite. GL counts a triangle of zero area as back-facing (GL 2.1 2.14.1:
+/// front-facing only for a positive area), so the back-face method would draw its edges as
+/// ink across the face it lies in (glxgears' gear faces are quad strips with every other quad
+/// folded onto an edge).
+pub fn zero_area(t: &[glam::Vec3; 3]) -> bool {
+    let (u, v) = (t[1] - t[0], t[2] - t[0]);
+    let len = u.cross(v).length();
+    !(len > 1e-4 * u.length() * v.length() && len.is_finite())
+}
+
+/// The vertex indices of the triangles of a glBegin `mode` primitive of `verts` (x, y, z, w)
+/// that have an area ([`zero_area`]), three per triangle in GL's winding, or None where none
+/// lacks one (the primitive can then be drawn again as it is, its own edges outlined; the
+/// triangles also outline the diagonals GL's quads and polygons do not show). A vertex at
+/// w = 0 has no place in object space: such a triangle is kept.
+pub fn faced_triangles(mode: gl::GLenum, verts: &[[f32; 4]]) -> Option<Vec<u32>> {
+    if crate::split::output_for(mode) != Some(crate::split::Output::Triangles) {
+        return None;
+    }
+    let at = |i: usize| {
+        let v = verts[i];
+        (v[3] != 0.0).then(|| glam::Vec3::new(v[0], v[1], v[2]) / v[3])
+    };
+    let mut out = Vec::new();
+    let mut dropped = false;
+    crate::split::for_each_primitive(mode, verts.len(), |idx| {
+        if let [a, b, c] = *idx {
+            if let (Some(p), Some(q), Some(r)) = (at(a), at(b), at(c)) {
+                if zero_area(&[p, q, r]) {
+                    dropped = true;
+                    return;
+                }
+            }
+            out.extend([a as u32, b as u32, c as u32]);
+        }
+    });
+    dropped.then_some(out)
+}
+
 /// The crease edges of a triangle mesh: the edges two triangles share (their end points equal
 /// to the bit) whose faces' normals are more than `degrees` apart (the dihedral angle between
 /// the faces less than 180 - `degrees`). Normals come from the triangles' winding, so a mesh
@@ -498,5 +539,24 @@ mod tests {
     fn the_line_is_twice_the_outline() {
         assert_eq!(line_width(0), 0.0);
         assert_eq!(line_width(3), 6.0);
+    }
+
+    #[test]
+    fn zero_area_triangles_are_left_out_of_the_outline() {
+        use glam::Vec3;
+        // glxgears' face strip: inner, outer, the inner again, the next outer.
+        let v = |x: f32, y: f32| [x, y, 0.0, 1.0];
+        let strip = [v(0.3, 0.0), v(1.0, 0.0), v(0.3, 0.0), v(0.9, 0.4), v(0.2, 0.2), v(0.7, 0.7)];
+        let tris = faced_triangles(gl::QUAD_STRIP, &strip).expect("some have no area");
+        assert_eq!(tris.len() % 3, 0);
+        for t in tris.chunks(3) {
+            let p = [0, 1, 2].map(|k| Vec3::new(strip[t[k] as usize][0], strip[t[k] as usize][1], 0.0));
+            assert!(!zero_area(&p), "{t:?}");
+        }
+        // A plain quad keeps its own edges (drawn as it is).
+        assert_eq!(faced_triangles(gl::QUADS, &[v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0), v(0.0, 1.0)]), None);
+        assert!(zero_area(&[Vec3::ZERO, Vec3::X, Vec3::X * 2.0]), "collinear");
+        assert!(zero_area(&[Vec3::ZERO, Vec3::X, Vec3::splat(f32::NAN)]), "not finite");
+        assert!(!zero_area(&[Vec3::ZERO, Vec3::X, Vec3::Y]));
     }
 }

@@ -677,3 +677,29 @@ fn colour_edges_ink_the_creases_depth_misses() {
         assert_eq!(changed, 0, "{name}: pixels changed that are not ink");
     }
 }
+
+/// glxgears' gear face (the `gear_face` scene): a quad strip whose every other quad has two
+/// coincident vertices, a zero-area triangle GL counts as back-facing, on an annulus that has
+/// no back face. The back-face lines must not ink it: every pixel is outline=0's, from a list,
+/// arrays and immediate mode, in every mode. (Before, each zero-area triangle's edges were
+/// inked across the lit face, as radial spokes on glxgears' gears.)
+#[test]
+fn zero_area_triangles_on_a_lit_face_get_no_ink() {
+    let n = 2;
+    let mut bad = Vec::new();
+    for draw in ["list", "arrays", "immediate"] {
+        for mode in ["", ",mode=vertex", ",mode=pixel", ",mode=split"] {
+            let env = [("SCENE_DRAW", draw)];
+            let inked = render("gear_face", W, W, Some(&config(&format!(",outline-method=lines{mode}"), n)), &env);
+            let plain = render("gear_face", W, W, Some(&format!("outline=0{mode}")), &env);
+            let lit = (0..W * W).filter(|&i| plain.image.px(i % W, i / W) != [0, 0, 0, 255]).count();
+            assert!(lit > W * W / 4, "{draw}{mode}: the face is not drawn ({lit} pixels)");
+            let ink = (0..W * W).filter(|&i| inked.image.px(i % W, i / W) != plain.image.px(i % W, i / W)).count();
+            if ink > 0 {
+                save(&format!("gear-face-{draw}{}", mode.replace([',', '='], "-")), &inked.image);
+                bad.push(format!("{draw}{mode}: {ink} pixels inked"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}

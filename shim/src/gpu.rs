@@ -16,8 +16,8 @@ const MAX_RAMPS: usize = 4096;
 /// Texels a side of the rim cube map's faces (`Gpu::rim_cube`).
 const RIM_CUBE: usize = 256;
 
-/// The hull ink program and the location of its offset uniform.
-type HullProgram = (u32, i32);
+/// An ink program and the location of its one uniform.
+type InkProgram = (u32, i32);
 
 /// A context's ramp textures and what it learned about the driver.
 pub struct Gpu {
@@ -40,9 +40,9 @@ pub struct Gpu {
     programs: Option<ToonPrograms>,
     /// The ink program (`celgl::ink`) and its colour: None until first asked for, then the
     /// program, or None when it failed (logged once per colour).
-    ink: Option<([u8; 3], Option<u32>)>,
+    ink: Option<([u8; 3], Option<InkProgram>)>,
     /// The hull ink program, as `ink`, with its offset uniform's location.
-    ink_hull: Option<([u8; 3], Option<HullProgram>)>,
+    ink_hull: Option<([u8; 3], Option<InkProgram>)>,
     /// The textures of screen outlines (`crate::draw::screen`: the depth, the lit depth, the
     /// colour for `outline-color-edges`): name (0: none yet) and the size it was allocated at.
     pub screen_tex: [(u32, (i32, i32)); 3],
@@ -144,43 +144,24 @@ impl Gpu {
         Some((p.0.get(), progs.drains()))
     }
 
-    /// The ink program of colour `rgb`, built on first use; None where the driver has no GLSL
-    /// or the program failed (logged once).
-    pub fn ink_program(&mut self, rgb: [u8; 3]) -> Option<u32> {
+    /// The ink program of colour `rgb` (`hull`: the hull variant) and the location of its
+    /// uniform (the hull's `u_offset`, the lines' `u_facing`: `crate::shader::ink_sources`),
+    /// built on first use; None where the driver has no GLSL or the program failed (logged once).
+    pub fn ink_program(&mut self, rgb: [u8; 3], hull: bool) -> Option<InkProgram> {
         if !self.glsl {
             return None;
         }
-        match self.ink {
+        let slot = if hull { &mut self.ink_hull } else { &mut self.ink };
+        match *slot {
             Some((c, p)) if c == rgb => return p,
-            Some((_, Some(old))) => call!(glDeleteProgram(old)), // the colour changed (a reload)
+            Some((_, Some((old, _)))) => call!(glDeleteProgram(old)), // the colour changed (a reload)
             _ => {}
         }
-        let p = match crate::shader::build_ink(&self.glow, rgb, false) {
-            Ok(p) => Some(p.0.get()),
-            Err(log) => {
-                crate::config::log(&format!("cannot build the ink program: {}", log.trim()));
-                None
-            }
-        };
-        self.ink = Some((rgb, p));
-        p
-    }
-
-    /// The hull ink program of colour `rgb` and the location of its `u_offset`, as
-    /// [`Gpu::ink_program`].
-    pub fn ink_hull_program(&mut self, rgb: [u8; 3]) -> Option<HullProgram> {
-        if !self.glsl {
-            return None;
-        }
-        match self.ink_hull {
-            Some((c, p)) if c == rgb => return p,
-            Some((_, Some((old, _)))) => call!(glDeleteProgram(old)),
-            _ => {}
-        }
-        let p = match crate::shader::build_ink(&self.glow, rgb, true) {
+        let p = match crate::shader::build_ink(&self.glow, rgb, hull) {
             Ok(p) => {
+                let name = if hull { "u_offset" } else { "u_facing" };
                 // SAFETY: a query of a linked program of this context.
-                let loc = unsafe { self.glow.get_uniform_location(p, "u_offset") }.map_or(-1, |l| l.0 as i32);
+                let loc = unsafe { self.glow.get_uniform_location(p, name) }.map_or(-1, |l| l.0 as i32);
                 Some((p.0.get(), loc))
             }
             Err(log) => {
@@ -188,7 +169,7 @@ impl Gpu {
                 None
             }
         };
-        self.ink_hull = Some((rgb, p));
+        *(if hull { &mut self.ink_hull } else { &mut self.ink }) = Some((rgb, p));
         p
     }
 

@@ -1412,6 +1412,16 @@ fn build(
 /// list or an array draw gets no ink, while the back faces drawn as lines (the outline) keep
 /// theirs.
 ///
+/// The lines variant also discards the fragments of back faces whose normal turns toward the
+/// viewer (the cosine between the eye-space normal and the direction to the eye above
+/// `u_facing`): a triangle of no area counts as back-facing in GL, and so does one wound
+/// against its normal; either lies in a surface the viewer sees, and its edges are not the
+/// outline (glxgears' faces hold such triangles). The shim sets `u_facing` for each draw: 0.5
+/// for lists and arrays (a back face at the silhouette has a normal within 60 degrees of the
+/// view plane on any mesh whose steps are under 30 degrees), above 1 (nothing discarded) for
+/// immediate mode, which is drawn again from positions only (its triangles of no area are
+/// left out on the CPU: `celgl::ink::faced_triangles`).
+///
 /// The hull variant moves each vertex out along its normal's direction on the screen by
 /// `u_offset` (the width in clip units per pixel, x and y, scaled by w so it is in pixels at
 /// any distance): back faces then show as a band of that width beyond the silhouette.
@@ -1424,12 +1434,25 @@ pub fn ink_sources(rgb: [u8; 3], hull: bool) -> (String, String) {
          gl_ClipVertex = gl_ModelViewMatrix * gl_Vertex;\n}\n"
             .to_string()
     } else {
-        "#version 120\nvoid main() {\n    gl_Position = ftransform();\n    gl_ClipVertex = gl_ModelViewMatrix * gl_Vertex;\n}\n".to_string()
+        "#version 120\nvarying float v_facing;\nvoid main() {\n    gl_Position = ftransform();\n    \
+         vec4 e = gl_ModelViewMatrix * gl_Vertex;\n    gl_ClipVertex = e;\n    \
+         vec3 n = gl_NormalMatrix * gl_Normal;\n    \
+         vec3 v = gl_ProjectionMatrix[2][3] == 0.0 ? vec3(0.0, 0.0, 1.0) : -e.xyz * sign(e.w);\n    \
+         float l = length(n) * length(v);\n    v_facing = l > 0.0 ? dot(n, v) / l : 0.0;\n}\n"
+            .to_string()
     };
-    let fs = format!(
-        "#version 120\nvoid main() {{\n    if (gl_FrontFacing) discard;\n    gl_FragColor = vec4({:?}, {:?}, {:?}, 1.0);\n}}\n",
-        c[0], c[1], c[2]
-    );
+    let fs = if hull {
+        format!(
+            "#version 120\nvoid main() {{\n    if (gl_FrontFacing) discard;\n    gl_FragColor = vec4({:?}, {:?}, {:?}, 1.0);\n}}\n",
+            c[0], c[1], c[2]
+        )
+    } else {
+        format!(
+            "#version 120\nuniform float u_facing;\nvarying float v_facing;\nvoid main() {{\n    \
+             if (gl_FrontFacing || v_facing > u_facing) discard;\n    gl_FragColor = vec4({:?}, {:?}, {:?}, 1.0);\n}}\n",
+            c[0], c[1], c[2]
+        )
+    };
     (vs, fs)
 }
 

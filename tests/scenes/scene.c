@@ -2535,6 +2535,63 @@ static void scene_crease_cube(void)
 }
 
 /*
+ * gear_face: the front face of a glxgears gear, an annulus (radii 0.3 and 1) facing +z, tilted
+ * 30 degrees about x, lit from +z: one GL_QUAD_STRIP as glxgears makes it (per step the inner
+ * and outer vertex, then the inner one again and the outer one of the next tooth's angle), so
+ * every other quad has two coincident vertices: a triangle of zero area, which GL counts as
+ * back-facing. The annulus has no back face. SCENE_DRAW: list (GL_COMPILE, then called),
+ * arrays (glDrawArrays of the same vertices) or immediate.
+ */
+static void scene_gear_face(void)
+{
+    const char *draw = getenv("SCENE_DRAW");
+    int list = draw && !strcmp(draw, "list");
+    int immediate = draw && !strcmp(draw, "immediate");
+    common_setup();
+    standard_lighting(0, 0, 1, 0);
+    enum { TEETH = 20 };
+    static float pos[(4 * TEETH + 2) * 3];
+    int n = 0;
+    const double r0 = 0.3, r1 = 1.0, da = 2.0 * M_PI / TEETH / 4.0;
+    for (int i = 0; i <= TEETH; i++) {
+        double a = i * 2.0 * M_PI / TEETH;
+        double v[4][2] = {{r0 * cos(a), r0 * sin(a)}, {r1 * cos(a), r1 * sin(a)},
+                          {r0 * cos(a), r0 * sin(a)}, {r1 * cos(a + 3 * da), r1 * sin(a + 3 * da)}};
+        for (int k = 0; k < (i < TEETH ? 4 : 2); k++, n++) {
+            pos[n * 3] = (float)v[k][0];
+            pos[n * 3 + 1] = (float)v[k][1];
+            pos[n * 3 + 2] = 0.0f;
+        }
+    }
+    glPushMatrix();
+    glRotatef(30, 1, 0, 0);
+    glNormal3f(0, 0, 1);
+    if (immediate || list) {
+        GLuint l = 0;
+        if (list) {
+            l = glGenLists(1);
+            glNewList(l, GL_COMPILE);
+        }
+        glBegin(GL_QUAD_STRIP);
+        glNormal3f(0, 0, 1);
+        for (int k = 0; k < n; k++) glVertex3fv(&pos[k * 3]);
+        glEnd();
+        if (list) {
+            glEndList();
+            glCallList(l);
+            glDeleteLists(l, 1);
+        }
+    } else {
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, pos);
+        glDrawArrays(GL_QUAD_STRIP, 0, n);
+        glDisableClientState(GL_VERTEX_ARRAY);
+    }
+    glPopMatrix();
+    glFinish();
+}
+
+/*
  * open_bowl: the far half (z <= 0) of the unit sphere, an open surface, from arrays
  * (glDrawElements(GL_TRIANGLES), client memory), under two-sided lighting lit from +z, the
  * back material blue-grey (ambient (0.1,0.1,0.2), diffuse (0.3,0.4,0.6)). SCENE_ROT=90: turned
@@ -2712,6 +2769,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "ink_sphere")) scene_ink_sphere();
     else if (!strcmp(name, "crease_cube")) scene_crease_cube();
     else if (!strcmp(name, "open_bowl")) scene_open_bowl();
+    else if (!strcmp(name, "gear_face")) scene_gear_face();
     else if (!strcmp(name, "arrays_sphere")) scene_arrays_sphere();
     else if (!strcmp(name, "elements_sphere")) scene_elements_sphere();
     else if (!strcmp(name, "vbo_sphere")) scene_vbo_sphere();

@@ -33,6 +33,8 @@ pub struct Ink {
     pub width: f32,
     /// The hull method: the location of the program's offset uniform (else lines).
     pub hull: Option<i32>,
+    /// The lines' `u_facing` location and value (`crate::shader::ink_sources`).
+    pub facing: Option<(i32, f32)>,
     /// Silhouettes drawn (false under `outline-method=screen`, which draws them at the swap).
     pub silhouette: bool,
     /// Creases drawn too (`crease=DEG`, immediate mode: from the same vertices).
@@ -53,7 +55,7 @@ impl Ink {
     pub fn state(self, st: &GlState) -> InkState {
         match self.fixed {
             Some(rgb) => InkState::fixed(st, rgb, self.width),
-            None => InkState::new(st, self.program, self.width, self.hull),
+            None => InkState::new(st, self.program, self.width, self.hull, self.facing),
         }
     }
 
@@ -65,9 +67,21 @@ impl Ink {
         }
         if self.silhouette {
             let _ink = self.state(st);
-            call!(glBegin(mode));
-            for v in verts {
-                call!(glVertex4f(v[0], v[1], v[2], v[3]));
+            // Triangles of no area count as back faces: without them, as triangles.
+            match celgl::ink::faced_triangles(mode, verts) {
+                None => {
+                    call!(glBegin(mode));
+                    for v in verts {
+                        call!(glVertex4f(v[0], v[1], v[2], v[3]));
+                    }
+                }
+                Some(idx) => {
+                    call!(glBegin(e::TRIANGLES));
+                    for &i in &idx {
+                        let v = verts[i as usize];
+                        call!(glVertex4f(v[0], v[1], v[2], v[3]));
+                    }
+                }
             }
             call!(glEnd());
         }
@@ -101,6 +115,21 @@ impl Ink {
             c.draw_triangles(st, &celgl::ink::triangles_of(e::TRIANGLES, &verts));
         }
         if !self.silhouette {
+            return;
+        }
+        // Triangles of no area count as back faces: left out.
+        let faced: Vec<f32>;
+        let (xyzw, n) = {
+            let verts = xyzw.as_chunks::<4>().0;
+            match celgl::ink::faced_triangles(e::TRIANGLES, verts) {
+                None => (xyzw, n),
+                Some(idx) => {
+                    faced = idx.iter().flat_map(|&i| verts[i as usize]).collect();
+                    (&faced[..], idx.len())
+                }
+            }
+        };
+        if n == 0 {
             return;
         }
         let _ink = self.state(st);

@@ -591,16 +591,25 @@ impl Draw {
         // Lists' creases are drawn from their recorded edges, not by this ink.
         let crease = if driver_draw { None } else { self.crease() };
         if method == OutlineMethod::Screen {
-            let ink =
-                ink::Ink { program: 0, width: 0.0, hull: None, silhouette: false, crease, fixed: None, open: None };
+            let ink = ink::Ink {
+                program: 0,
+                width: 0.0,
+                hull: None,
+                facing: None,
+                silhouette: false,
+                crease,
+                fixed: None,
+                open: None,
+            };
             return (crease.is_some() || driver_draw && self.crease_deg.is_some()).then_some(ink);
         }
         if driver_draw && method == OutlineMethod::Hull {
-            let (program, loc) = self.gpu()?.ink_hull_program(rgb)?;
+            let (program, loc) = self.gpu()?.ink_program(rgb, true)?;
             let ink = ink::Ink {
                 program,
                 width: width as f32,
                 hull: Some(loc),
+                facing: None,
                 silhouette: true,
                 crease,
                 fixed: None,
@@ -609,15 +618,25 @@ impl Draw {
             return Some(ink);
         }
         let width = celgl::ink::line_width(width);
-        match self.gpu()?.ink_program(rgb) {
-            Some(program) => {
-                Some(ink::Ink { program, width, hull: None, silhouette: true, crease, fixed: None, open: None })
+        match self.gpu()?.ink_program(rgb, false) {
+            // Lists and arrays have their normals: back faces that turn toward the viewer are
+            // not inked; immediate mode is drawn from positions only (none discarded).
+            Some((program, loc)) => {
+                let facing = Some((loc, if driver_draw { 0.5 } else { 2.0 }));
+                Some(ink::Ink { program, width, hull: None, facing, silhouette: true, crease, fixed: None, open: None })
             }
             // Immediate mode without the ink program: the fixed-function outline. Lists and
             // arrays may hold lines and points, which only the program's discard spares.
-            None if !driver_draw => {
-                Some(ink::Ink { program: 0, width, hull: None, silhouette: true, crease, fixed: Some(rgb), open: None })
-            }
+            None if !driver_draw => Some(ink::Ink {
+                program: 0,
+                width,
+                hull: None,
+                facing: None,
+                silhouette: true,
+                crease,
+                fixed: Some(rgb),
+                open: None,
+            }),
             None => None,
         }
     }

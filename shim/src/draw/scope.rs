@@ -655,12 +655,16 @@ impl Drop for WideLines {
 }
 
 impl InkState {
-    /// Sets the ink state with `program` bound: lines `width` pixels wide, or (`hull`: the
-    /// location of its offset uniform) faces pushed out `width` pixels.
-    pub fn new(st: &GlState, program: u32, width: f32, hull: Option<i32>) -> InkState {
+    /// Sets the ink state with `program` bound: lines `width` pixels wide (`facing`: the
+    /// location and value of its `u_facing`), or (`hull`: the location of its offset uniform)
+    /// faces pushed out `width` pixels.
+    pub fn new(st: &GlState, program: u32, width: f32, hull: Option<i32>, facing: Option<(i32, f32)>) -> InkState {
         let culling = Culling::new(st);
         culling.cull(e::FRONT);
         call!(glUseProgram(program));
+        if let Some((loc, v)) = facing {
+            call!(glUniform1f(loc, v));
+        }
         if let Some(loc) = hull {
             let mut vp = [0i32; 4];
             call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
