@@ -70,6 +70,15 @@ fn a_high_texture_unit_selected_once_adds_no_errors() {
     same_as_stock("high_unit");
 }
 
+/// A list holding a glBegin of a mode GL rejects, then a state change and lit draws: celgl
+/// puts no call of its switch lists into it (Mesa 22.3 crashes at glEndList on a glBegin of
+/// an invalid mode followed by a call of a list not made yet; found by the shim_stream fuzz
+/// target). Before: the program died at glEndList.
+#[test]
+fn a_list_with_an_invalid_glbegin_compiles_as_stock() {
+    same_as_stock("invalid_begin_in_list");
+}
+
 /// The active unit a program selects past the 32 the model keeps (a driver with more combined
 /// units: a shader's unit), and one past the driver's last (GL_INVALID_ENUM, the unit stays): lit
 /// draws put back the program's unit, and its binding there stays.

@@ -321,6 +321,7 @@ export!(
                 compile_switch(c);
                 let at = {
                     let mut l = c.lists();
+                    l.compiled_begin(mode);
                     l.record(StateOp::Draw);
                     let at = l.recorded().saturating_sub(1);
                     if !has_faces(mode) {
@@ -981,7 +982,7 @@ export!(
             c.state.list_mode = Some(mode);
             let mut lists = c.lists();
             lists.program_takes(list, 1); // a switch list's name is the program's now
-            lists.begin(list);
+            lists.compile_start(list);
             drop(lists);
             c.draw.crease_list_begin();
             let s = crate::config::settings();

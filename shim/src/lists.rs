@@ -122,6 +122,11 @@ pub struct Lists {
     next_switch: u32,
     /// The lists' creases (`crate::draw::crease`), where they have some.
     creases: FxHashMap<u32, crate::draw::crease::ListCreases>,
+    /// The list compiling now holds a glBegin of a mode GL rejects: no switch list goes into
+    /// it. Mesa 22.3 crashes at glEndList on a list that holds such a glBegin followed by a
+    /// glCallList of a list not made yet (what a switch is until glEndList); stock, the
+    /// program's list has no such call.
+    no_switches: bool,
 }
 
 /// What a switch list holds.
@@ -141,6 +146,9 @@ impl Lists {
     /// A name for a new switch list (while a list compiles): one neither the model nor the
     /// driver (`in_use`, glIsList) has, from [`SWITCH_NAMES`] up; made at glEndList.
     pub fn new_switch(&mut self, in_use: impl Fn(u32) -> bool) -> Option<u32> {
+        if self.no_switches {
+            return None;
+        }
         let mut n = self.next_switch.max(SWITCH_NAMES);
         for _ in 0..64 {
             let free = !self.ops.contains(n) && !self.switches.contains_key(&n) && !self.unmade.contains(&n);
@@ -215,8 +223,23 @@ impl Lists {
         s
     }
 
+    /// A glBegin of `mode` compiled into the list being compiled: one GL rejects keeps switch
+    /// lists out of the rest of it (see `no_switches`).
+    pub fn compiled_begin(&mut self, mode: u32) {
+        if celgl::split::output_for(mode).is_none() {
+            self.no_switches = true;
+        }
+    }
+
+    /// glNewList: a list starts compiling (`begin` records it).
+    pub fn compile_start(&mut self, list: u32) {
+        self.no_switches = false;
+        self.ops.begin(list);
+    }
+
     /// glEndList: the list is replaced, its summary dropped (and its old switch lists).
     pub fn end(&mut self) -> Option<u32> {
+        self.no_switches = false;
         if let Some(l) = self.ops.compiling_name() {
             let old: Vec<u32> = self.ops.switches_of(l).collect();
             self.drop_switches(old);

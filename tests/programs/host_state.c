@@ -4,6 +4,9 @@
  * compares the printed lines: celgl may change colours, never these.
  *   client_stack_full  the client-attribute stack full during lit draws
  *   high_unit          GL_TEXTURE15 selected once before lit draws
+ *   invalid_begin_in_list  a list holding a glBegin of an invalid mode, then a light
+ *                      switched off and a lit draw (Mesa 22.3 crashes at glEndList if a call
+ *                      of a list not made yet follows such a glBegin: celgl must add none)
  *   unit_beyond_32     the last unit the driver has (past 32 where it has more) selected
  *                      during lit draws, and then one past it (GL_INVALID_ENUM): the active
  *                      unit and its binding after each
@@ -279,6 +282,32 @@ int main(int argc, char **argv)
         printf("normal %.3f %.3f %.3f\n", n[0], n[1], n[2]);
         printf("colour %.3f %.3f %.3f %.3f\n", col[0], col[1], col[2], col[3]);
         errors("queries");
+    } else if (!strcmp(c, "invalid_begin_in_list")) {
+        static const GLubyte idx[3] = {0, 1, 2};
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, tri);
+        glNormalPointer(GL_FLOAT, 0, nrm);
+        glNewList(30, GL_COMPILE);
+        glBegin(0x000A); /* no such mode */
+        glDisable(GL_LIGHT0);
+        glEnable(GL_LIGHT0);
+        glDrawElements(GL_TRIANGLES, 3, GL_UNSIGNED_BYTE, idx);
+        glEnd();
+        glBegin(GL_TRIANGLES);
+        for (int i = 0; i < 3; i++) {
+            glNormal3fv(nrm + 3 * i);
+            glVertex3fv(tri + 3 * i);
+        }
+        glEnd();
+        glEndList();
+        glDisableClientState(GL_NORMAL_ARRAY);
+        glDisableClientState(GL_VERTEX_ARRAY);
+        errors("compiled");
+        glClear(GL_COLOR_BUFFER_BIT);
+        glCallList(30);
+        errors("called");
+        samples("list");
     } else if (!strcmp(c, "self_calling_list")) {
         /* A GL_COMPILE_AND_EXECUTE list that calls itself twice: stock runs the inner calls
          * against the name's old (empty) contents and finishes at once. Then the same with no
