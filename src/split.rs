@@ -261,10 +261,36 @@ impl<V: Clone> PrimStream<V> {
     #[inline]
     fn give_completed(&mut self, f: &mut impl FnMut(&[&V])) {
         let n = self.len();
-        for c in self.done + 1..=n {
-            for_each_completed(self.mode, c, |idx| self.give(idx, f));
+        match self.mode {
+            gl::TRIANGLES => self.give_independent::<3>(n, f),
+            gl::QUADS => self.give_independent::<4>(n, f),
+            _ => {
+                for c in self.done + 1..=n {
+                    for_each_completed(self.mode, c, |idx| self.give(idx, f));
+                }
+            }
         }
         self.done = n;
+    }
+
+    /// [`PrimStream::give_completed`] of independent triangles (`W` = 3) or quads (4): the
+    /// primitives that end at a multiple of `W` in `done + 1 ..= n`, taken straight from the
+    /// window, without asking [`for_each_completed`] at every vertex (the short primitives of
+    /// immediate mode, one glBegin per triangle or quad, pay that per primitive). A primitive
+    /// not complete at the last drain had at most `W - 1` <= 3 vertices then, all of which the
+    /// window kept: all its vertices are in the window.
+    #[inline]
+    fn give_independent<const W: usize>(&self, n: usize, f: &mut impl FnMut(&[&V])) {
+        let mut c = (self.done / W + 1) * W;
+        while c <= n {
+            let a = c - W - self.base;
+            let v = &self.window[a..a + W];
+            f(&[&v[0], &v[1], &v[2]]);
+            if W == 4 {
+                f(&[&v[0], &v[2], &v[3]]);
+            }
+            c += W;
+        }
     }
 
     fn give(&self, idx: &[usize], f: &mut impl FnMut(&[&V])) {
