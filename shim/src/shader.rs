@@ -240,25 +240,23 @@ const MATERIAL_ATTRIB_NAMES: [[&str; 3]; 2] =
 /// Robust direction of a vector (w: 1 for a usable length, 0.25 for extreme ones, 0 for none)
 /// and the signed terms (front, back) of the enabled lights.
 const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
+    \x20   // Selects, no early exit: llvmpipe runs every branch of a shader under a lane\n\
+    \x20   // mask, so the fewer operations in all, the cheaper (0 for no usable length).\n\
     \x20   float m = max(abs(v.x), max(abs(v.y), abs(v.z)));\n\
-    \x20   if (!(m > 0.0) || m > 3.0e38) return vec4(0.0);\n\
     \x20   vec3 u = v / m;\n\
     \x20   float l = length(u);\n\
-    \x20   if (!(l > 0.0)) return vec4(0.0);\n\
-    \x20   return vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25);\n\
+    \x20   bool usable = m > 0.0 && m <= 3.0e38 && l > 0.0;\n\
+    \x20   return usable ? vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25) : vec4(0.0);\n\
     }\n\
     vec3 object_normal(vec3 v) {\n\
     \x20   // As the CPU paths: an infinite normal's direction is that of its infinite components,\n\
     \x20   // a NaN one has none, a tiny one (below f32's normal range after the matrix) keeps its\n\
-    \x20   // direction. One max and two compares in the usual case (the branch is rarely taken).\n\
+    \x20   // direction. One normalize for both rare cases (llvmpipe runs both sides of a branch).\n\
     \x20   vec3 a = abs(v);\n\
     \x20   float m = max(a.x, max(a.y, a.z));\n\
-    \x20   if (m > 3.0e38 || (m > 0.0 && m < 1.0e-30)) {\n\
-    \x20       if (m < 1.0) return normalize(v * 1.0e30);\n\
-    \x20       if (!all(equal(v, v))) return vec3(0.0);\n\
-    \x20       return normalize(step(3.0e38, a) * sign(v));\n\
-    \x20   }\n\
-    \x20   return v;\n\
+    \x20   vec3 s = m < 1.0 ? v * 1.0e30 : step(3.0e38, a) * sign(v);\n\
+    \x20   bool none = m >= 1.0 && !all(equal(v, v));\n\
+    \x20   return (m > 3.0e38 || (m > 0.0 && m < 1.0e-30)) ? (none ? vec3(0.0) : normalize(s)) : v;\n\
     }\n";
 
 impl Variant {
@@ -305,7 +303,7 @@ impl Variant {
         if self.per_pixel {
             varyings.push_str("varying vec3 v_n;\nvarying vec3 v_eye;\n");
         } else if !self.flat {
-            varyings.push_str("varying vec2 v_t;\n");
+            varyings.push_str(if !two { "varying float v_t;\n" } else { "varying vec2 v_t;\n" });
             if spec.is_some() {
                 varyings.push_str(&Specular::varyings(key));
             }
@@ -319,10 +317,14 @@ impl Variant {
         // one band per face, from the provoking vertex; mapped from [-2, 2] into the colour
         // range. (Only then: on llvmpipe it costs about a tenth on vertex-bound draws.)
         let normal = normal_treatment(key.normal);
+        // One face per vertex: t alone travels (one component, not the back face's too).
+        let one_t = !two && !self.per_pixel && !self.flat;
         let per_vertex_terms = if self.per_pixel {
             "    v_n = n;\n    v_eye = eye3;\n"
         } else if self.flat {
             "    vec2 tt = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n    gl_FrontSecondaryColor = vec4(tt * 0.25 + 0.5, 0.0, 1.0);\n"
+        } else if one_t {
+            "    v_t = dn.w > 0.0 ? terms(n, eye3).x : -2.0;\n"
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
@@ -390,7 +392,7 @@ impl Variant {
         } else if two {
             "    float t = back ? v_t.y : v_t.x;\n"
         } else {
-            "    float t = v_t.x;\n"
+            "    float t = v_t;\n"
         };
         let pick = if lean {
             "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
@@ -1716,6 +1718,36 @@ mod tests {
         // Per vertex the texture (filtered linearly) smooths: the sources are as without.
         let pv = Variant { per_pixel: false, ..v };
         assert_eq!(pv.sources_for(&r), pv.sources());
+    }
+
+    #[test]
+    fn robustness_takes_no_branch_and_one_face_hands_on_one_component() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        // llvmpipe runs both sides of every branch under a lane mask: the robust direction
+        // and the object normal's rare cases are selects, with one normalize between them.
+        let body = |f: &str| {
+            let start = DIRECTION.find(f).expect("the function is there");
+            let end = start + DIRECTION[start..].find("\n}\n").expect("it ends");
+            DIRECTION[start..end].to_string()
+        };
+        for f in ["vec4 direction(", "vec3 object_normal("] {
+            let b = body(f);
+            assert_eq!(b.matches("return").count(), 1, "one return, no early one:\n{b}");
+            assert!(!b.contains("if ("), "no branch:\n{b}");
+        }
+        assert_eq!(body("vec3 object_normal(").matches("normalize(").count(), 1);
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let v =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let (vs, fs) = v.sources();
+        assert!(vs.contains("varying float v_t;") && fs.contains("float t = v_t;"), "{vs}\n{fs}");
+        // Two-sided: both faces' terms travel.
+        st.light_model(e::LIGHT_MODEL_TWO_SIDE, &[1.0]);
+        let two = Variant { key: ShadingKey::of(&st), ..v };
+        assert!(two.sources().0.contains("varying vec2 v_t;"));
     }
 
     #[test]
