@@ -57,6 +57,13 @@ pub struct RampGlsl {
     pub tinted: bool,
     /// `hatch=on`: Some(strokes in object space).
     pub hatch: Option<bool>,
+    /// Where every texel of the (hard, untinted) weight texture is 0 or 255 and the texels
+    /// are a power of two: (s at which a run of texels starts, its weight) for each run after
+    /// the first, and the first weight. The weight is then a compare on s, not a sample:
+    /// NEAREST picks texel floor(s * texels), and floor(s * texels) >= k exactly where
+    /// s >= k / texels (a power-of-two scale is exact, and so is any power-of-two fixed point
+    /// the sampler may round s to), and 0 and 255 are exactly 0.0 and 1.0.
+    pub compare: Option<(f32, Vec<(f32, f32)>)>,
 }
 
 impl Default for RampGlsl {
@@ -70,6 +77,7 @@ impl Default for RampGlsl {
             rim: None,
             tinted: false,
             hatch: None,
+            compare: None,
         }
     }
 }
@@ -88,7 +96,33 @@ impl RampGlsl {
             rim: ramp.rim(),
             tinted: ramp.tinted(),
             hatch: ramp.hatch(),
+            compare: RampGlsl::compare_of(ramp),
         }
+    }
+
+    /// [`RampGlsl::compare`] for a ramp, where it applies.
+    fn compare_of(ramp: &celgl::ramp::Ramp) -> Option<(f32, Vec<(f32, f32)>)> {
+        if ramp.border() > 0.0 || ramp.tinted() || !ramp.texel_count().is_power_of_two() {
+            return None;
+        }
+        let texels = ramp.weight_texels();
+        let w = |t: &[u8; 4]| match t[0] {
+            0 => Some(0.0f32),
+            255 => Some(1.0f32),
+            _ => None,
+        };
+        let first = w(texels.first()?)?;
+        let mut runs = Vec::new();
+        let mut last = first;
+        for (k, t) in texels.iter().enumerate().skip(1) {
+            let x = w(t)?;
+            if x != last {
+                runs.push((k as f32 / texels.len() as f32, x));
+                last = x;
+            }
+        }
+        // A handful of boundaries at most; a ramp of many is left to the texture.
+        (runs.len() <= 8).then_some((first, runs))
     }
 
     /// The band weight at `t` per pixel: with a border, each boundary b a linear ramp of
@@ -116,6 +150,14 @@ impl RampGlsl {
 
     /// The band weight at ramp coordinate of `t` (a GLSL float expression).
     fn weight(&self, t: &str) -> String {
+        if let Some((first, runs)) = &self.compare {
+            let s = format!("({t} * u_ramp_map.x + u_ramp_map.y)");
+            let mut e = format!("{first:?}");
+            for (b, w) in runs {
+                e = format!("({s} >= {b:?} ? {w:?} : {e})");
+            }
+            return self.scaled(e);
+        }
         self.scaled(format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).{}", self.channels()))
     }
 
@@ -1721,6 +1763,42 @@ mod tests {
     }
 
     #[test]
+    fn hard_ramps_of_whole_weights_are_a_compare_that_agrees_with_nearest_sampling() {
+        use celgl::ramp::{Band, Ramp};
+        let band = |start, weight| Band { start, weight };
+        // The seed's two bands (two texels), and three bands with whole weights on the fine
+        // ramp (1024 texels): compared. A half weight, a border: sampled.
+        let two = Ramp::from_bands(vec![band(0.0, 0.0), band(0.3, 1.0)]);
+        let three = Ramp::from_bands(vec![band(0.0, 0.0), band(-0.2, 1.0), band(0.6, 0.0)]);
+        for ramp in [&two, &three] {
+            let (first, runs) = RampGlsl::compare_of(ramp).expect("whole weights, hard");
+            let weight = |s: f32| runs.iter().rfind(|(b, _)| s >= *b).map_or(first, |r| r.1);
+            // At and beside every texel edge, and at fixed pseudo-random coordinates: the
+            // weight NEAREST sampling of the texture gives (Ramp::weight_at_coord).
+            let n = ramp.texel_count();
+            let mut x = 12345u32;
+            let mut probes: Vec<f32> = (0..=n)
+                .flat_map(|k| {
+                    let e = k as f32 / n as f32;
+                    [e, e.next_down(), e.next_up()]
+                })
+                .collect();
+            probes.extend((0..2000).map(|_| {
+                x = x.wrapping_mul(1664525).wrapping_add(1013904223);
+                x as f32 / u32::MAX as f32 * 1.2 - 0.1
+            }));
+            for s in probes {
+                assert_eq!(weight(s), ramp.weight_at_coord(s), "s = {s:?}, texels {n}");
+            }
+            let glsl = RampGlsl { compare: Some((first, runs)), ..RampGlsl::default() };
+            assert!(!glsl.weight("t").contains("texture1D"), "{}", glsl.weight("t"));
+        }
+        let half = Ramp::from_bands(vec![band(0.0, 0.0), band(0.0, 0.5), band(0.5, 1.0)]);
+        assert!(RampGlsl::compare_of(&half).is_none());
+        assert!(RampGlsl::of(&half).weight("t").contains("texture1D"));
+    }
+
+    #[test]
     fn robustness_takes_no_branch_and_one_face_hands_on_one_component() {
         use celgl::gl as e;
         use celgl::state::GlState;
@@ -1800,7 +1878,8 @@ mod tests {
             RampGlsl::of(&celgl::ramp::Ramp::from_settings(&s))
         };
         for v in [one, two, Variant { per_pixel: true, ..one }, Variant { per_pixel: true, ..two }] {
-            let plain = v.sources_for(&of(""));
+            // (The default ramp's weight is a compare, tested on its own.)
+            let plain = v.sources_for(&RampGlsl { compare: None, ..of("") });
             assert_eq!(plain, v.sources(), "the defaults add nothing");
             let (_, fs) = v.sources_for(&of("shadow=darker:0.4,style=gooch"));
             assert!(fs.contains("* 0.4)") && fs.contains("vec3(0.0, 0.0, 0.4) + gd * 0.2"), "{fs}");
