@@ -57,6 +57,13 @@ pub struct RampGlsl {
     pub tinted: bool,
     /// `hatch=on`: Some(strokes in object space).
     pub hatch: Option<bool>,
+    /// Where every texel of the (hard, untinted) weight texture is 0 or 255 and the texels
+    /// are a power of two: (s at which a run of texels starts, its weight) for each run after
+    /// the first, and the first weight. The weight is then a compare on s, not a sample:
+    /// NEAREST picks texel floor(s * texels), and floor(s * texels) >= k exactly where
+    /// s >= k / texels (a power-of-two scale is exact, and so is any power-of-two fixed point
+    /// the sampler may round s to), and 0 and 255 are exactly 0.0 and 1.0.
+    pub compare: Option<(f32, Vec<(f32, f32)>)>,
 }
 
 impl Default for RampGlsl {
@@ -70,6 +77,7 @@ impl Default for RampGlsl {
             rim: None,
             tinted: false,
             hatch: None,
+            compare: None,
         }
     }
 }
@@ -88,7 +96,33 @@ impl RampGlsl {
             rim: ramp.rim(),
             tinted: ramp.tinted(),
             hatch: ramp.hatch(),
+            compare: RampGlsl::compare_of(ramp),
         }
+    }
+
+    /// [`RampGlsl::compare`] for a ramp, where it applies.
+    fn compare_of(ramp: &celgl::ramp::Ramp) -> Option<(f32, Vec<(f32, f32)>)> {
+        if ramp.border() > 0.0 || ramp.tinted() || !ramp.texel_count().is_power_of_two() {
+            return None;
+        }
+        let texels = ramp.weight_texels();
+        let w = |t: &[u8; 4]| match t[0] {
+            0 => Some(0.0f32),
+            255 => Some(1.0f32),
+            _ => None,
+        };
+        let first = w(texels.first()?)?;
+        let mut runs = Vec::new();
+        let mut last = first;
+        for (k, t) in texels.iter().enumerate().skip(1) {
+            let x = w(t)?;
+            if x != last {
+                runs.push((k as f32 / texels.len() as f32, x));
+                last = x;
+            }
+        }
+        // A handful of boundaries at most; a ramp of many is left to the texture.
+        (runs.len() <= 8).then_some((first, runs))
     }
 
     /// The band weight at `t` per pixel: with a border, each boundary b a linear ramp of
@@ -116,6 +150,14 @@ impl RampGlsl {
 
     /// The band weight at ramp coordinate of `t` (a GLSL float expression).
     fn weight(&self, t: &str) -> String {
+        if let Some((first, runs)) = &self.compare {
+            let s = format!("({t} * u_ramp_map.x + u_ramp_map.y)");
+            let mut e = format!("{first:?}");
+            for (b, w) in runs {
+                e = format!("({s} >= {b:?} ? {w:?} : {e})");
+            }
+            return self.scaled(e);
+        }
         self.scaled(format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).{}", self.channels()))
     }
 
@@ -240,25 +282,23 @@ const MATERIAL_ATTRIB_NAMES: [[&str; 3]; 2] =
 /// Robust direction of a vector (w: 1 for a usable length, 0.25 for extreme ones, 0 for none)
 /// and the signed terms (front, back) of the enabled lights.
 const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
+    \x20   // Selects, no early exit: llvmpipe runs every branch of a shader under a lane\n\
+    \x20   // mask, so the fewer operations in all, the cheaper (0 for no usable length).\n\
     \x20   float m = max(abs(v.x), max(abs(v.y), abs(v.z)));\n\
-    \x20   if (!(m > 0.0) || m > 3.0e38) return vec4(0.0);\n\
     \x20   vec3 u = v / m;\n\
     \x20   float l = length(u);\n\
-    \x20   if (!(l > 0.0)) return vec4(0.0);\n\
-    \x20   return vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25);\n\
+    \x20   bool usable = m > 0.0 && m <= 3.0e38 && l > 0.0;\n\
+    \x20   return usable ? vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25) : vec4(0.0);\n\
     }\n\
     vec3 object_normal(vec3 v) {\n\
     \x20   // As the CPU paths: an infinite normal's direction is that of its infinite components,\n\
     \x20   // a NaN one has none, a tiny one (below f32's normal range after the matrix) keeps its\n\
-    \x20   // direction. One max and two compares in the usual case (the branch is rarely taken).\n\
+    \x20   // direction. One normalize for both rare cases (llvmpipe runs both sides of a branch).\n\
     \x20   vec3 a = abs(v);\n\
     \x20   float m = max(a.x, max(a.y, a.z));\n\
-    \x20   if (m > 3.0e38 || (m > 0.0 && m < 1.0e-30)) {\n\
-    \x20       if (m < 1.0) return normalize(v * 1.0e30);\n\
-    \x20       if (!all(equal(v, v))) return vec3(0.0);\n\
-    \x20       return normalize(step(3.0e38, a) * sign(v));\n\
-    \x20   }\n\
-    \x20   return v;\n\
+    \x20   vec3 s = m < 1.0 ? v * 1.0e30 : step(3.0e38, a) * sign(v);\n\
+    \x20   bool none = m >= 1.0 && !all(equal(v, v));\n\
+    \x20   return (m > 3.0e38 || (m > 0.0 && m < 1.0e-30)) ? (none ? vec3(0.0) : normalize(s)) : v;\n\
     }\n";
 
 impl Variant {
@@ -305,7 +345,7 @@ impl Variant {
         if self.per_pixel {
             varyings.push_str("varying vec3 v_n;\nvarying vec3 v_eye;\n");
         } else if !self.flat {
-            varyings.push_str("varying vec2 v_t;\n");
+            varyings.push_str(if !two { "varying float v_t;\n" } else { "varying vec2 v_t;\n" });
             if spec.is_some() {
                 varyings.push_str(&Specular::varyings(key));
             }
@@ -319,10 +359,14 @@ impl Variant {
         // one band per face, from the provoking vertex; mapped from [-2, 2] into the colour
         // range. (Only then: on llvmpipe it costs about a tenth on vertex-bound draws.)
         let normal = normal_treatment(key.normal);
+        // One face per vertex: t alone travels (one component, not the back face's too).
+        let one_t = !two && !self.per_pixel && !self.flat;
         let per_vertex_terms = if self.per_pixel {
             "    v_n = n;\n    v_eye = eye3;\n"
         } else if self.flat {
             "    vec2 tt = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n    gl_FrontSecondaryColor = vec4(tt * 0.25 + 0.5, 0.0, 1.0);\n"
+        } else if one_t {
+            "    v_t = dn.w > 0.0 ? terms(n, eye3).x : -2.0;\n"
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
@@ -390,7 +434,7 @@ impl Variant {
         } else if two {
             "    float t = back ? v_t.y : v_t.x;\n"
         } else {
-            "    float t = v_t.x;\n"
+            "    float t = v_t;\n"
         };
         let pick = if lean {
             "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
@@ -1742,6 +1786,72 @@ mod tests {
     }
 
     #[test]
+    fn hard_ramps_of_whole_weights_are_a_compare_that_agrees_with_nearest_sampling() {
+        use celgl::ramp::{Band, Ramp};
+        let band = |start, weight| Band { start, weight };
+        // The seed's two bands (two texels), and three bands with whole weights on the fine
+        // ramp (1024 texels): compared. A half weight, a border: sampled.
+        let two = Ramp::from_bands(vec![band(0.0, 0.0), band(0.3, 1.0)]);
+        let three = Ramp::from_bands(vec![band(0.0, 0.0), band(-0.2, 1.0), band(0.6, 0.0)]);
+        for ramp in [&two, &three] {
+            let (first, runs) = RampGlsl::compare_of(ramp).expect("whole weights, hard");
+            let weight = |s: f32| runs.iter().rfind(|(b, _)| s >= *b).map_or(first, |r| r.1);
+            // At and beside every texel edge, and at fixed pseudo-random coordinates: the
+            // weight NEAREST sampling of the texture gives (Ramp::weight_at_coord).
+            let n = ramp.texel_count();
+            let mut x = 12345u32;
+            let mut probes: Vec<f32> = (0..=n)
+                .flat_map(|k| {
+                    let e = k as f32 / n as f32;
+                    [e, e.next_down(), e.next_up()]
+                })
+                .collect();
+            probes.extend((0..2000).map(|_| {
+                x = x.wrapping_mul(1664525).wrapping_add(1013904223);
+                x as f32 / u32::MAX as f32 * 1.2 - 0.1
+            }));
+            for s in probes {
+                assert_eq!(weight(s), ramp.weight_at_coord(s), "s = {s:?}, texels {n}");
+            }
+            let glsl = RampGlsl { compare: Some((first, runs)), ..RampGlsl::default() };
+            assert!(!glsl.weight("t").contains("texture1D"), "{}", glsl.weight("t"));
+        }
+        let half = Ramp::from_bands(vec![band(0.0, 0.0), band(0.0, 0.5), band(0.5, 1.0)]);
+        assert!(RampGlsl::compare_of(&half).is_none());
+        assert!(RampGlsl::of(&half).weight("t").contains("texture1D"));
+    }
+
+    #[test]
+    fn robustness_takes_no_branch_and_one_face_hands_on_one_component() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        // llvmpipe runs both sides of every branch under a lane mask: the robust direction
+        // and the object normal's rare cases are selects, with one normalize between them.
+        let body = |f: &str| {
+            let start = DIRECTION.find(f).expect("the function is there");
+            let end = start + DIRECTION[start..].find("\n}\n").expect("it ends");
+            DIRECTION[start..end].to_string()
+        };
+        for f in ["vec4 direction(", "vec3 object_normal("] {
+            let b = body(f);
+            assert_eq!(b.matches("return").count(), 1, "one return, no early one:\n{b}");
+            assert!(!b.contains("if ("), "no branch:\n{b}");
+        }
+        assert_eq!(body("vec3 object_normal(").matches("normalize(").count(), 1);
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let v =
+            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let (vs, fs) = v.sources();
+        assert!(vs.contains("varying float v_t;") && fs.contains("float t = v_t;"), "{vs}\n{fs}");
+        // Two-sided: both faces' terms travel.
+        st.light_model(e::LIGHT_MODEL_TWO_SIDE, &[1.0]);
+        let two = Variant { key: ShadingKey::of(&st), ..v };
+        assert!(two.sources().0.contains("varying vec2 v_t;"));
+    }
+
+    #[test]
     fn lean_variants_hand_on_only_t_where_the_colours_are_per_draw() {
         use celgl::gl as e;
         use celgl::state::GlState;
@@ -1791,7 +1901,8 @@ mod tests {
             RampGlsl::of(&celgl::ramp::Ramp::from_settings(&s))
         };
         for v in [one, two, Variant { per_pixel: true, ..one }, Variant { per_pixel: true, ..two }] {
-            let plain = v.sources_for(&of(""));
+            // (The default ramp's weight is a compare, tested on its own.)
+            let plain = v.sources_for(&RampGlsl { compare: None, ..of("") });
             assert_eq!(plain, v.sources(), "the defaults add nothing");
             let (_, fs) = v.sources_for(&of("shadow=darker:0.4,style=gooch"));
             assert!(fs.contains("* 0.4)") && fs.contains("vec3(0.0, 0.0, 0.4) + gd * 0.2"), "{fs}");
