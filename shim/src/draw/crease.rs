@@ -24,6 +24,8 @@
 //! each vertex towards the eye by twice the line's width in pixel footprints, so the line wins
 //! the depth test against faces turned up to atan(4) = 76 degrees from the viewer across its
 //! half width, and loses it against any surface in front by more than that.
+//! Without GLSL the same lift is done on the CPU ([`lifted`]) and the lines drawn with fixed
+//! function in the ink colour ([`Crease`]'s `fixed`).
 
 use super::Draw;
 use crate::real::call;

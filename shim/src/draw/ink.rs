@@ -5,7 +5,8 @@
 //! from the primitive's own triangles batched beside its band pieces ([`Ink::triangles`]),
 //! never from the pieces (their cut edges would be outlined too). Without the ink program
 //! (no GLSL, or it failed to build) immediate mode gets the classic fixed-function outline
-//! under the same culling and lines (`InkState::fixed`).
+//! under the same culling and lines (`InkState::fixed`); without GLSL, so do the lists and
+//! arrays the plan leaves stock (`celgl::plan::fixed_ink`, `Draw::fixed_ink_again`).
 
 use super::scope::{ClientArrays, InkState};
 use crate::real::call;

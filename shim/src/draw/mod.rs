@@ -543,10 +543,12 @@ impl Draw {
 
     /// After a list or array draw `program_begin` left stock, on a driver without GLSL (no
     /// ink program): the classic fixed-function outline's state for drawing the same call
-    /// again (`st`: the state after the draw), where the plan lets it (`celgl::plan::fixed_ink`)
-    /// and `drawable` (asked then: the caller's check that the draw has no points, lines or colours of its
-    /// own, which the state would draw in ink or which would colour it). Silhouettes only:
-    /// not under `outline-method=screen` (which needs GLSL); `hull` is drawn as lines.
+    /// again (`st`: the state after the draw), where the plan lets it
+    /// (`celgl::plan::fixed_ink`) and `drawable` says so (asked only then: the caller's check
+    /// that the draw has no points, lines or colours of its own, which the state would draw
+    /// in ink or which would colour it). Silhouettes only, and not two-sided (the open
+    /// outline instead) nor under `outline-method=screen` (which needs GLSL); `hull` is drawn
+    /// as lines.
     pub fn fixed_ink_again(&mut self, st: &GlState, drawable: impl FnOnce() -> bool) -> Option<scope::InkState> {
         if !std::mem::take(&mut self.fixed_ink_after) || !drawable() {
             return None;
