@@ -322,41 +322,17 @@ pub fn creases(tris: &[[glam::Vec3; 3]], degrees: f32) -> Vec<[glam::Vec3; 2]> {
 /// vertex at or behind the eye (clip w <= 0) or of no projected area count for the edges they
 /// share but face neither way. Deterministic: edges in the order of their first triangle.
 pub fn open_outline(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4) -> Vec<[glam::Vec3; 2]> {
-    use std::collections::HashMap;
-    let key = |a: glam::Vec3, b: glam::Vec3| {
-        let (ka, kb) = (a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits));
-        if ka <= kb {
-            (ka, kb)
-        } else {
-            (kb, ka)
-        }
-    };
-    let facing = |t: &[glam::Vec3; 3]| -> i8 {
-        let c = t.map(|p| mvp * p.extend(1.0));
-        if c.iter().any(|c| !(c.w > 0.0)) {
-            return 0;
-        }
-        let q = c.map(|c| glam::Vec2::new(c.x / c.w, c.y / c.w));
-        let area = (q[1] - q[0]).perp_dot(q[2] - q[0]);
-        if area > 0.0 {
-            1
-        } else if area < 0.0 {
-            -1
-        } else {
-            0
-        }
-    };
     // Per edge: its end points, the triangles sharing it, the first one's facing, and whether
     // a later one faces the other way.
-    let mut edges: HashMap<([u32; 3], [u32; 3]), usize> = HashMap::new();
+    let mut edges: EdgeMap = EdgeMap::default();
     let mut seen: Vec<([glam::Vec3; 2], u32, i8, bool)> = Vec::new();
     for t in tris {
         if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
             continue; // no edges of its own
         }
-        let f = facing(t);
+        let f = facing(t, mvp);
         for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-            match edges.entry(key(a, b)) {
+            match edges.entry(edge_key(a, b)) {
                 std::collections::hash_map::Entry::Occupied(e) => {
                     let s = &mut seen[*e.get()];
                     s.1 += 1;
@@ -370,6 +346,140 @@ pub fn open_outline(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4) -> Vec<[glam::Vec
         }
     }
     seen.into_iter().filter(|s| s.1 == 1 || (s.1 == 2 && s.3)).map(|s| s.0).collect()
+}
+
+/// The silhouette of a surface seen through `mvp` (object to clip coordinates) with
+/// one-sided lighting: the edges the back-face method's wide lines show on, found without
+/// drawing the geometry again (`outline-method=edges`). An edge is on it where a front face
+/// and a back face share it (end points equal to the bit), or where it borders one back face
+/// only (the back-face method inks every back face's edges; of those only these can lie
+/// beside a front face or open space). Front faces are those of positive projected area when
+/// `ccw` (glFrontFace(GL_CCW)), negative otherwise, and back faces the rest (as GL counts a
+/// face seen edge-on: the sides of a cube seen face-on outline its front square); triangles
+/// with a vertex at or behind the eye face neither way, and those of no area ([`zero_area`])
+/// count for no edge. Deterministic: edges in the order of their first triangle.
+pub fn silhouette_edges(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4, ccw: bool) -> Vec<[glam::Vec3; 2]> {
+    const FRONT: u8 = 1;
+    const BACK: u8 = 2;
+    let front = if ccw { 1.0 } else { -1.0 };
+    let mut edges: EdgeMap = EdgeMap::default();
+    edges.reserve(tris.len() * 3 / 2);
+    // Per edge: its end points, the triangles sharing it, and the sides they face.
+    let mut seen: Vec<([glam::Vec3; 2], u32, u8)> = Vec::with_capacity(tris.len() * 3 / 2);
+    for t in tris {
+        if zero_area(t) {
+            continue;
+        }
+        // GL counts a face of zero projected area (seen edge-on) as a back face.
+        let side = match projected_area(t, mvp) {
+            None => 0,
+            Some(a) if a * front > 0.0 => FRONT,
+            Some(_) => BACK,
+        };
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            match edges.entry(edge_key(a, b)) {
+                std::collections::hash_map::Entry::Occupied(e) => {
+                    let s = &mut seen[*e.get()];
+                    s.1 += 1;
+                    s.2 |= side;
+                }
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(seen.len());
+                    seen.push(([a, b], 1, side));
+                }
+            }
+        }
+    }
+    seen.into_iter().filter(|s| s.2 == FRONT | BACK || (s.1 == 1 && s.2 == BACK)).map(|s| s.0).collect()
+}
+
+/// Segments lengthened at both ends by `px` window pixels (seen through `mvp` on a viewport of
+/// `size` pixels), along themselves in object space: wide lines end square across their major
+/// axis, so two that meet at an angle leave a notch at the joint (where a silhouette turns
+/// through 45 degrees, one x-major and the next y-major, no pixel of either covers it); half a
+/// line's width more at each end closes it. Segments with an end at or behind the eye, or of
+/// no length on the screen, are kept as they are.
+pub fn lengthened(segs: &mut [[glam::Vec3; 2]], mvp: glam::Mat4, size: [f32; 2], px: f32) {
+    for s in segs {
+        let [a, b] = s.map(|p| mvp * p.extend(1.0));
+        if !(a.w > 0.0 && b.w > 0.0) {
+            continue;
+        }
+        let scale = glam::Vec2::from(size) * 0.5;
+        let d = (b.truncate().truncate() / b.w - a.truncate().truncate() / a.w) * scale;
+        let len = d.length();
+        if !(len > 0.0 && len.is_finite()) {
+            continue;
+        }
+        let along = (s[1] - s[0]) * (px / len);
+        *s = [s[0] - along, s[1] + along];
+    }
+}
+
+/// The side a triangle faces through `mvp`: the sign of its projected area (0 where a vertex
+/// lies at or behind the eye, clip w <= 0, or the area is 0 or not a number).
+fn facing(t: &[glam::Vec3; 3], mvp: glam::Mat4) -> i8 {
+    let area = projected_area(t, mvp).unwrap_or(0.0);
+    if area > 0.0 {
+        1
+    } else if area < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// Twice a triangle's signed area in normalized device coordinates through `mvp`; None where a
+/// vertex lies at or behind the eye (clip w <= 0) or the area is not a number.
+fn projected_area(t: &[glam::Vec3; 3], mvp: glam::Mat4) -> Option<f32> {
+    let c = t.map(|p| mvp * p.extend(1.0));
+    if c.iter().any(|c| !(c.w > 0.0)) {
+        return None;
+    }
+    let q = c.map(|c| glam::Vec2::new(c.x / c.w, c.y / c.w));
+    let (u, v) = (q[1] - q[0], q[2] - q[0]);
+    let area = u.perp_dot(v);
+    // Seen edge-on up to rounding (the sine of the projected angle under 1e-5): none.
+    let edge_on = area.abs() <= 1e-5 * u.length() * v.length();
+    Some(if edge_on { 0.0 } else { area }).filter(|a| !a.is_nan())
+}
+
+/// An edge's key: its end points' bits, in a fixed order.
+type EdgeKey = ([u32; 3], [u32; 3]);
+
+fn edge_key(a: glam::Vec3, b: glam::Vec3) -> EdgeKey {
+    let (ka, kb) = (a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits));
+    if ka <= kb {
+        (ka, kb)
+    } else {
+        (kb, ka)
+    }
+}
+
+/// Edges to their index, hashed with [`EdgeHasher`] (the outlines are found per draw).
+type EdgeMap = std::collections::HashMap<EdgeKey, usize, std::hash::BuildHasherDefault<EdgeHasher>>;
+
+/// A multiply-rotate hash (as rustc's FxHasher) for edge keys: the keys are the program's own
+/// vertex bits, not input an attacker picks to collide, and SipHash cost more than the rest of
+/// the outline.
+#[derive(Default)]
+struct EdgeHasher(u64);
+
+impl std::hash::Hasher for EdgeHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u32(*b as u32);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.0 = (self.0.rotate_left(5) ^ i as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.0 = (self.0.rotate_left(5) ^ i as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
 }
 
 #[cfg(test)]
@@ -412,6 +522,52 @@ mod tests {
         let view = Mat4::look_at_rh(Vec3::splat(3.0), Vec3::ZERO, Vec3::Y);
         let e = open_outline(&tris, Mat4::orthographic_rh_gl(-2., 2., -2., 2., 0.1, 10.) * view);
         assert_eq!(e.len(), 6, "{e:?}");
+    }
+
+    /// The cube seen along its diagonal: the six edges between faces turned to and from the
+    /// viewer, whichever winding is the front. Seen face-on (its sides edge-on, back faces as
+    /// GL counts them): the front square's four edges. A flat square: nothing where it faces
+    /// the viewer, its border where it turns its back (what the back-face method inks).
+    #[test]
+    fn silhouette_edges_are_where_front_meets_back() {
+        use glam::{Mat4, Vec3};
+        let tris = unit_cube();
+        let ortho = Mat4::orthographic_rh_gl(-2., 2., -2., 2., 0.1, 10.);
+        let diagonal = ortho * Mat4::look_at_rh(Vec3::splat(3.0), Vec3::ZERO, Vec3::Y);
+        for ccw in [true, false] {
+            let e = silhouette_edges(&tris, diagonal, ccw);
+            assert_eq!(e.len(), 6, "ccw {ccw}: {e:?}");
+            // The two corners on the view axis, (0,0,0) and (1,1,1), are on no silhouette edge.
+            assert!(e.iter().flatten().all(|p| *p != Vec3::ZERO && *p != Vec3::ONE), "{e:?}");
+        }
+        let face_on = ortho * Mat4::look_at_rh(Vec3::new(0.5, 0.5, 5.0), Vec3::new(0.5, 0.5, 0.0), Vec3::Y);
+        let e = silhouette_edges(&tris, face_on, true);
+        assert_eq!(e.len(), 4, "{e:?}");
+        assert!(e.iter().flatten().all(|p| p.z == 1.0), "the front square's edges: {e:?}");
+        let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+        let flat = [[v(0., 0., 0.), v(1., 0., 0.), v(1., 1., 0.)], [v(0., 0., 0.), v(1., 1., 0.), v(0., 1., 0.)]];
+        assert!(silhouette_edges(&flat, Mat4::IDENTITY, true).is_empty());
+        assert_eq!(silhouette_edges(&flat, Mat4::IDENTITY, false).len(), 4);
+        // A triangle behind the eye faces neither way: no edge of its own.
+        let behind = Mat4::perspective_rh_gl(1.0, 1.0, 0.1, 10.0) * Mat4::from_translation(Vec3::new(0., 0., 5.));
+        assert!(silhouette_edges(&flat, behind, false).is_empty());
+    }
+
+    /// A segment 10 pixels long on the screen grows by the asked pixels at each end, in
+    /// object space along itself; one behind the eye stays.
+    #[test]
+    fn segments_lengthen_by_window_pixels() {
+        use glam::{Mat4, Vec3};
+        // [-1, 1] on a 100-pixel viewport: 50 pixels a unit.
+        let mut s = [[Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.2, 0.0, 0.0)]];
+        lengthened(&mut s, Mat4::IDENTITY, [100.0, 100.0], 2.5);
+        assert!((s[0][0] - Vec3::new(-0.05, 0.0, 0.0)).length() < 1e-6, "{s:?}");
+        assert!((s[0][1] - Vec3::new(0.25, 0.0, 0.0)).length() < 1e-6, "{s:?}");
+        let p = Mat4::perspective_rh_gl(1.0, 1.0, 0.1, 10.0);
+        let behind = [[Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.2, 0.0, 1.0)]];
+        let mut t = behind;
+        lengthened(&mut t, p, [100.0, 100.0], 2.5);
+        assert_eq!(t, behind);
     }
 
     #[test]

@@ -61,17 +61,22 @@ pub enum OutlineMethod {
     /// Edges found in the depth buffer at swap time and drawn into the frame before it is
     /// shown (`outline-finish` also at glFinish, for OSMesa programs, which never swap).
     Screen,
+    /// The silhouette edges only (`crate::ink::silhouette_edges`: edges between a front and a
+    /// back face, found on the CPU from the triangles celgl sees), drawn as the same wide
+    /// lines: the pixels of `Lines` on a closed mesh, without drawing the geometry again.
+    Edges,
 }
 
 impl OutlineMethod {
     /// Every method's setting name.
-    pub const NAMES: &'static [&'static str] = &["lines", "hull", "screen"];
+    pub const NAMES: &'static [&'static str] = &["lines", "hull", "screen", "edges"];
 
     fn parse(s: &str) -> Option<OutlineMethod> {
         match s {
             "lines" => Some(OutlineMethod::Lines),
             "hull" => Some(OutlineMethod::Hull),
             "screen" => Some(OutlineMethod::Screen),
+            "edges" => Some(OutlineMethod::Edges),
             _ => None,
         }
     }
@@ -454,7 +459,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("capture_frame", "which swap to capture, 1 = first (default 10)"),
     ("outline", "ink outline width in screen pixels, 0 (default, none) to 16"),
     ("outline-color", "ink outline colour as RRGGBB hex (default 000000, black)"),
-    ("outline-method", "lines (default: back faces as wide lines), hull (lists and arrays pushed out along normals) or screen (edges of the depth buffer at swap time)"),
+    ("outline-method", "lines (default: back faces as wide lines), hull (lists and arrays pushed out along normals), screen (edges of the depth buffer at swap time) or edges (silhouette edges found on the CPU, drawn as the same wide lines)"),
     ("outline-finish", "off (default) or on: outline-method=screen also draws at glFinish (OSMesa programs, which have no swap)"),
     ("outline-color-edges", "off (default) or on: outline-method=screen also inks where the lit colour changes (band edges, creases between differently lit faces), on the darker side"),
     ("crease", "off (default) or DEG, 1..179: ink edges whose faces turn by more than DEG degrees (immediate mode, display lists, array draws), outline pixels wide"),
@@ -1056,7 +1061,7 @@ mod tests {
         let (s, e) = load_list("outline-method=hull");
         assert!(e.is_empty() && s.outline_method == OutlineMethod::Hull, "{e:?}");
         let (s, e) = load_list("outline-method=fur");
-        assert!(e[0].to_string().contains("for outline-method (valid: lines, hull, screen)"), "{e:?}");
+        assert!(e[0].to_string().contains("for outline-method (valid: lines, hull, screen, edges)"), "{e:?}");
         assert_eq!(s.outline_method, OutlineMethod::Lines, "lines by default");
         assert!(!s.outline_finish, "outline-finish off by default");
         let (s, e) = load_list("outline-method=screen,outline-finish=on");

@@ -92,6 +92,8 @@ fn check_sphere(name: &str, base: &str, env: &[(&str, &str)], n: u32) {
         "{name}: {} ink pixels, {} inside, {} outside, {} of 360 directions without ink, d in [{:.2}, {:.2}] (R = {R})",
         r.ink, r.inside, r.outside, r.open_bins, r.min_d, r.max_d
     );
+    // Every setting taken (an unknown value would be named on stderr, and the default used).
+    assert!(!inked.stderr.contains("celgl"), "{name}: {}", inked.stderr);
     assert!(r.ink > 0, "{name}: no ink at all");
     assert_eq!(r.inside, 0, "{name}: ink inside the silhouette (d from {:.2})", r.min_d);
     assert_eq!(r.outside, 0, "{name}: ink further out than the width (d to {:.2})", r.max_d);
@@ -178,12 +180,32 @@ fn the_hull_method_outlines_lists_and_arrays_within_the_same_bounds() {
     check_sphere("hull-immediate", ",outline-method=hull", &[("SCENE_DRAW", "immediate")], 2);
 }
 
+/// `outline-method=edges`: the silhouette edges found on the CPU (from immediate mode's
+/// triangles, a list's recorded runs, the vertices an array draw read), drawn as the same
+/// wide lines without drawing the geometry again: the same ring bounds on every path, with
+/// and without GLSL.
+#[test]
+fn the_edges_method_outlines_the_silhouette_within_the_same_bounds() {
+    let set = ",outline-method=edges";
+    for draw in ["list", "list_scaled", "arrays", "vbo"] {
+        check_sphere(&format!("edges-{draw}"), set, &[("SCENE_DRAW", draw)], 2);
+    }
+    for mode in ["auto", "vertex", "pixel", "smooth"] {
+        check_sphere(&format!("edges-immediate-{mode}"), &format!("{set},mode={mode}"), &[("SCENE_DRAW", "immediate")], 2);
+    }
+    check_sphere("edges-list-3", set, &[("SCENE_DRAW", "list")], 3);
+    for draw in ["immediate", "list", "arrays"] {
+        let env = [("SCENE_DRAW", draw), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
+        check_sphere(&format!("edges-gl15-{draw}"), set, &env, 2);
+    }
+}
+
 #[test]
 fn the_program_reads_back_its_own_state() {
     for draw in ["immediate", "list", "list_scaled", "arrays", "vbo"] {
         let stock = render("ink_sphere", W, W, None, &[("SCENE_DRAW", draw)]);
         assert!(stock.stdout.starts_with("fixed ") && stock.stdout.contains("\nstate "), "{}", stock.stdout);
-        for method in ["lines", "hull"] {
+        for method in ["lines", "hull", "edges"] {
             let set = config(&format!(",outline-method={method}"), 2);
             let inked = render("ink_sphere", W, W, Some(&set), &[("SCENE_DRAW", draw)]);
             assert_eq!(inked.stdout, stock.stdout, "{draw} {method}");

@@ -75,6 +75,11 @@ pub struct Crease {
     /// Without GLSL: fixed-function lines in this colour, lifted on the CPU as the program
     /// lifts them ([`lines`]).
     fixed: Option<[u8; 3]>,
+    /// Silhouette edges (`outline-method=edges`): not lifted, `celgl::ink::line_width` wide,
+    /// so that, as the back-face method's lines, the half inside the silhouette loses the
+    /// depth test to the front surface; open outlines are found as `celgl::ink::
+    /// silhouette_edges`.
+    flat: bool,
 }
 
 impl Crease {
@@ -114,7 +119,7 @@ fn lines(segs: &[[Vec3; 2]], c: Crease) {
     call!(glGetFloatv(e::PROJECTION_MATRIX, p.as_mut_ptr()));
     call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
     let (mv, p) = (Mat4::from_cols_array(&mv), Mat4::from_cols_array(&p));
-    let lift = if vp[3] > 0 { 4.0 * c.width / vp[3] as f32 } else { 0.0 };
+    let lift = if vp[3] > 0 && !c.flat { 4.0 * c.width / vp[3] as f32 } else { 0.0 };
     let Some(pts) = lifted(segs, mv, p, lift) else { return };
     call!(glBegin(e::LINES));
     for v in pts {
@@ -172,7 +177,7 @@ impl CreaseState {
         call!(glUseProgram(c.program));
         let mut vp = [0i32; 4];
         call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
-        call!(glUniform1f(c.lift, if vp[3] > 0 { 4.0 * c.width / vp[3] as f32 } else { 0.0 }));
+        call!(glUniform1f(c.lift, if vp[3] > 0 && !c.flat { 4.0 * c.width / vp[3] as f32 } else { 0.0 }));
         CreaseState { _wide: wide, fixed: None }
     }
 }
@@ -249,11 +254,18 @@ impl Draw {
         }
         if !self.gpu()?.glsl {
             let fixed = Some(rgb);
-            return Some(Crease { program: 0, lift: -1, degrees, width: width as f32, fixed });
+            return Some(Crease { program: 0, lift: -1, degrees, width: width as f32, fixed, flat: false });
         }
         if let Some((c, p)) = self.crease_program {
             if c == rgb {
-                return p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32, fixed: None });
+                return p.map(|(program, lift)| Crease {
+                    program,
+                    lift,
+                    degrees,
+                    width: width as f32,
+                    fixed: None,
+                    flat: false,
+                });
             }
             if let Some((old, _)) = p {
                 call!(glDeleteProgram(old));
@@ -276,7 +288,30 @@ impl Draw {
             }
         };
         self.crease_program = Some((rgb, p));
-        p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32, fixed: None })
+        p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32, fixed: None, flat: false })
+    }
+
+    /// The lines of open outlines for a draw lit with `st`: two-sided, the open surface's
+    /// border and folds ([`Draw::edge_lines`]); one-sided under `outline-method=edges`, its
+    /// silhouette edges ([`Crease::flat`]); None otherwise or where they cannot be drawn.
+    pub(super) fn open_lines(&mut self, st: &GlState) -> Option<Crease> {
+        use celgl::settings::OutlineMethod;
+        match self.outline.2 {
+            OutlineMethod::Screen => None,
+            _ if st.lighting.model.two_side => self.edge_lines(0.0),
+            OutlineMethod::Edges => {
+                let c = self.edge_lines(0.0)?;
+                Some(Crease { width: celgl::ink::line_width(self.outline.0), flat: true, ..c })
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether draws lit with `st` are outlined by open-outline lines ([`Draw::open_lines`])
+    /// instead of being drawn again.
+    pub(super) fn outlined_by_edges(&self, st: &GlState) -> bool {
+        use celgl::settings::OutlineMethod;
+        self.outline.2 != OutlineMethod::Screen && (st.lighting.model.two_side || self.outline.2 == OutlineMethod::Edges)
     }
 
     /// glNewList: the list's primitives are recorded for its creases when creases are on, and
@@ -394,8 +429,8 @@ impl Draw {
             return;
         }
         let Some(c) = self.edge_lines(self.crease_deg.unwrap_or(0.0)) else { return };
+        let open = if st.open { self.open_lines(state) } else { None };
         self.release_kept();
-        let _s = CreaseState::new(c, state);
         let mut st = st;
         let mut mode = 0i32;
         call!(glGetIntegerv(e::MATRIX_MODE, &mut mode));
@@ -404,13 +439,19 @@ impl Draw {
             call!(glMatrixMode(e::MODELVIEW));
         }
         call!(glPushMatrix());
-        for (m, segs, tris) in runs {
-            call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
-            if self.crease_deg.is_some() {
+        if self.crease_deg.is_some() {
+            let _s = CreaseState::new(c, state);
+            for (m, segs, _) in &runs {
+                call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
                 lines(segs, c);
             }
-            if st.open {
-                lines(&celgl::ink::open_outline(tris, st.projection * m), c);
+        }
+        if let Some(o) = open {
+            let ccw = front_ccw();
+            let _s = CreaseState::new(o, state);
+            for (m, _, tris) in &runs {
+                call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
+                lines(&o.open_outline(tris, st.projection * *m, ccw), o);
             }
         }
         call!(glPopMatrix());
@@ -529,12 +570,11 @@ impl Draw {
     }
 
     /// Whether lists the program was bound for (or, without GLSL, left stock with the
-    /// fixed-function outline pending) are outlined as open surfaces: two-sided lighting, the
-    /// plan's ink pass, outlines from the geometry. Call before `ink_again`/`fixed_ink_again`.
+    /// fixed-function outline pending) are outlined by lines from their triangles: two-sided
+    /// lighting (their open outline) or `outline-method=edges` (their silhouette edges), the
+    /// plan's ink pass. Call before `ink_again`/`fixed_ink_again`.
     pub fn list_open_outline(&self, st: &GlState) -> bool {
-        (self.ink_after || self.fixed_ink_after)
-            && st.lighting.model.two_side
-            && self.outline.2 != celgl::settings::OutlineMethod::Screen
+        (self.ink_after || self.fixed_ink_after) && self.outlined_by_edges(st)
     }
 
     /// After a two-sided array draw the program was bound for, where the plan has an ink pass
@@ -542,11 +582,10 @@ impl Draw {
     /// outline is drawn with (`celgl::ink::open_outline`), in place of the back faces (which
     /// show there). Call before `program_end`.
     pub fn array_open_outline(&mut self, st: &GlState) -> Option<Crease> {
-        let screen = self.outline.2 == celgl::settings::OutlineMethod::Screen;
-        if !self.ink_after || !st.lighting.model.two_side || screen {
+        if !self.ink_after {
             return None;
         }
-        self.edge_lines(0.0)
+        self.open_lines(st)
     }
 }
 
@@ -555,8 +594,31 @@ impl Crease {
     /// follows, drawn.
     pub fn draw_open_outline(self, st: &GlState, tris: &[[Vec3; 3]]) {
         let mvp = st.projection.top() * st.modelview.top();
-        self.draw(st, &celgl::ink::open_outline(tris, mvp));
+        let ccw = self.flat && front_ccw();
+        self.draw(st, &self.open_outline(tris, mvp, ccw));
     }
+
+    /// The open outline of `tris` seen through `mvp`: its silhouette edges where these lines
+    /// are [`Crease::flat`] (`ccw`: glFrontFace's winding), else its border and folds.
+    fn open_outline(self, tris: &[[Vec3; 3]], mvp: Mat4, ccw: bool) -> Vec<[Vec3; 2]> {
+        if self.flat {
+            let mut segs = celgl::ink::silhouette_edges(tris, mvp, ccw);
+            let mut vp = [0i32; 4];
+            call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
+            celgl::ink::lengthened(&mut segs, mvp, [vp[2] as f32, vp[3] as f32], self.width / 2.0);
+            segs
+        } else {
+            celgl::ink::open_outline(tris, mvp)
+        }
+    }
+}
+
+/// Whether front faces wind counter-clockwise (glFrontFace, which the model does not follow:
+/// asked of the driver).
+fn front_ccw() -> bool {
+    let mut f = e::CCW as i32;
+    call!(glGetIntegerv(e::FRONT_FACE, &mut f));
+    f as u32 != e::CW
 }
 
 /// At most this many bytes of a vertex array are read for an array draw's creases (a larger

@@ -555,7 +555,7 @@ impl Draw {
         }
         let (width, rgb, method) = self.outline;
         // Two-sided: the open outline instead (`fixed_array_lines`, `list_open_outline`).
-        if width == 0 || method == celgl::settings::OutlineMethod::Screen || st.lighting.model.two_side {
+        if width == 0 || method == celgl::settings::OutlineMethod::Screen || self.outlined_by_edges(st) {
             return None;
         }
         self.stats.inked += 1;
@@ -574,8 +574,7 @@ impl Draw {
         if !self.fixed_ink_after {
             return (None, None);
         }
-        let screen = self.outline.2 == celgl::settings::OutlineMethod::Screen;
-        let open = if st.lighting.model.two_side && !screen { self.edge_lines(0.0) } else { None };
+        let open = self.open_lines(st);
         (self.crease(), open)
     }
 
@@ -592,6 +591,22 @@ impl Draw {
         let (width, rgb, method) = self.outline;
         // Lists' creases are drawn from their recorded edges, not by this ink.
         let crease = if driver_draw { None } else { self.crease() };
+        if method == OutlineMethod::Edges {
+            // The silhouette edges are found from the triangles (`ink_immediate`,
+            // `crease::Draw::list_creases`, `crease::Draw::array_open_outline`): nothing is
+            // drawn again.
+            let ink = ink::Ink {
+                program: 0,
+                width: 0.0,
+                hull: None,
+                facing: None,
+                silhouette: false,
+                crease,
+                fixed: None,
+                open: None,
+            };
+            return Some(ink);
+        }
         if method == OutlineMethod::Screen {
             let ink = ink::Ink {
                 program: 0,
@@ -645,12 +660,12 @@ impl Draw {
 
     /// The ink of an immediate-mode primitive drawn with `st`: [`Draw::ink`], or under
     /// two-sided lighting (whose back faces show) the open surface's outline and creases
-    /// instead of the back faces (None where neither can be drawn: no GLSL).
+    /// instead of the back faces, and under `outline-method=edges` its silhouette edges
+    /// ([`Draw::open_lines`]; None where neither can be drawn: no GLSL).
     fn ink_immediate(&mut self, st: &GlState) -> Option<ink::Ink> {
         let mut ink = self.ink(false)?;
-        if st.lighting.model.two_side {
-            let screen = self.outline.2 == celgl::settings::OutlineMethod::Screen;
-            ink.open = if screen { None } else { self.edge_lines(0.0) };
+        if st.lighting.model.two_side || self.outline.2 == celgl::settings::OutlineMethod::Edges {
+            ink.open = self.open_lines(st);
             ink.silhouette = false;
             ink.fixed = None;
             if ink.open.is_none() && ink.crease.is_none() {

@@ -668,14 +668,21 @@ impl Core {
                     push(splitter, vs, &mut batch.words);
                     vs.iter().for_each(|v| batch.ink.extend_from_slice(&v.as_ref()[..4]));
                 });
+            } else if p.open && p.smooth.is_none() {
+                // One-sided under `outline-method=edges`: the surface's silhouette edges are
+                // found from its triangles when the batch is drawn.
+                take(&mut inputs[0], &mut |vs| {
+                    push(splitter, vs, &mut batch.words);
+                    vs.iter().for_each(|v| batch.open.extend_from_slice(&v.as_ref()[..4]));
+                });
             } else {
                 take(&mut inputs[0], &mut |vs| push(splitter, vs, &mut batch.words));
             }
             batch.flat &= p.flat_ok;
             batch.textured = textured;
-            let now = !batch.words.is_empty() || !batch.ink.is_empty();
+            let now = !batch.words.is_empty() || !batch.ink.is_empty() || !batch.open.is_empty();
             batch.set_pending(now);
-            if batch.words.len() > MAX_BATCH_WORDS {
+            if batch.words.len() > MAX_BATCH_WORDS || batch.open.len() / 4 >= super::ink::MAX_KEPT {
                 self.flush(st);
             }
             return;
