@@ -191,7 +191,12 @@ fn the_edges_method_outlines_the_silhouette_within_the_same_bounds() {
         check_sphere(&format!("edges-{draw}"), set, &[("SCENE_DRAW", draw)], 2);
     }
     for mode in ["auto", "vertex", "pixel", "smooth"] {
-        check_sphere(&format!("edges-immediate-{mode}"), &format!("{set},mode={mode}"), &[("SCENE_DRAW", "immediate")], 2);
+        check_sphere(
+            &format!("edges-immediate-{mode}"),
+            &format!("{set},mode={mode}"),
+            &[("SCENE_DRAW", "immediate")],
+            2,
+        );
     }
     check_sphere("edges-list-3", set, &[("SCENE_DRAW", "list")], 3);
     for draw in ["immediate", "list", "arrays"] {

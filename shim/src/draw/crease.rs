@@ -311,7 +311,8 @@ impl Draw {
     /// instead of being drawn again.
     pub(super) fn outlined_by_edges(&self, st: &GlState) -> bool {
         use celgl::settings::OutlineMethod;
-        self.outline.2 != OutlineMethod::Screen && (st.lighting.model.two_side || self.outline.2 == OutlineMethod::Edges)
+        self.outline.2 != OutlineMethod::Screen
+            && (st.lighting.model.two_side || self.outline.2 == OutlineMethod::Edges)
     }
 
     /// glNewList: the list's primitives are recorded for its creases when creases are on, and
