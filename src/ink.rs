@@ -232,8 +232,9 @@ pub fn triangles_of(mode: gl::GLenum, verts: &[[f32; 4]]) -> Vec<[glam::Vec3; 3]
 /// folded onto an edge).
 pub fn zero_area(t: &[glam::Vec3; 3]) -> bool {
     let (u, v) = (t[1] - t[0], t[2] - t[0]);
-    let len = u.cross(v).length();
-    !(len > 1e-4 * u.length() * v.length() && len.is_finite())
+    // |u x v| > 1e-4 |u| |v|, squared (no square roots: this runs per triangle per draw).
+    let len2 = u.cross(v).length_squared();
+    !(len2 > 1e-8 * u.length_squared() * v.length_squared() && len2.is_finite())
 }
 
 /// The vertex indices of the triangles of a glBegin `mode` primitive of `verts` (x, y, z, w)
@@ -359,9 +360,8 @@ pub fn open_outline(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4) -> Vec<[glam::Vec
 /// with a vertex at or behind the eye face neither way, and those of no area ([`zero_area`])
 /// count for no edge. Deterministic: edges in the order of their first triangle.
 pub fn silhouette_edges(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4, ccw: bool) -> Vec<[glam::Vec3; 2]> {
-    const FRONT: u8 = 1;
-    const BACK: u8 = 2;
-    let front = if ccw { 1.0 } else { -1.0 };
+    // One pass (the triangles are new at each draw): each edge's sides as they come.
+    let facing = Facing::new(mvp, ccw);
     let mut edges: EdgeMap = EdgeMap::default();
     edges.reserve(tris.len() * 3 / 2);
     // Per edge: its end points, the triangles sharing it, and the sides they face.
@@ -370,12 +370,8 @@ pub fn silhouette_edges(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4, ccw: bool) ->
         if zero_area(t) {
             continue;
         }
-        // GL counts a face of zero projected area (seen edge-on) as a back face.
-        let side = match projected_area(t, mvp) {
-            None => 0,
-            Some(a) if a * front > 0.0 => FRONT,
-            Some(_) => BACK,
-        };
+        let n = (t[1] - t[0]).cross(t[2] - t[0]);
+        let side = facing.side(t, n, n.length_squared());
         for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
             match edges.entry(edge_key(a, b)) {
                 std::collections::hash_map::Entry::Occupied(e) => {
@@ -390,7 +386,152 @@ pub fn silhouette_edges(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4, ccw: bool) ->
             }
         }
     }
-    seen.into_iter().filter(|s| s.2 == FRONT | BACK || (s.1 == 1 && s.2 == BACK)).map(|s| s.0).collect()
+    seen.into_iter().filter(|s| on_silhouette(s.2, s.1)).map(|s| s.0).collect()
+}
+
+const FRONT: u8 = 1;
+const BACK: u8 = 2;
+
+/// Whether an edge of `n` triangles that face `seen` (FRONT and BACK or'ed) is on the
+/// silhouette.
+fn on_silhouette(seen: u8, n: u32) -> bool {
+    seen == FRONT | BACK || (n == 1 && seen == BACK)
+}
+
+/// A triangle's side through a matrix ([`Faces::silhouette`] says how).
+struct Facing {
+    mvp: glam::Mat4,
+    front: f32,
+    by_plane: bool,
+    eye: glam::Vec4,
+    sign: f32,
+    w_row: glam::Vec4,
+}
+
+impl Facing {
+    fn new(mvp: glam::Mat4, ccw: bool) -> Facing {
+        let front = if ccw { 1.0 } else { -1.0 };
+        let det = mvp.determinant();
+        let inv = mvp.inverse();
+        let by_plane = det != 0.0 && det.is_finite() && inv.is_finite();
+        Facing { mvp, front, by_plane, eye: inv.z_axis, sign: det.signum() * front, w_row: mvp.row(3) }
+    }
+
+    /// FRONT, BACK or 0 (a vertex at or behind the eye) for triangle `t` of normal `n`
+    /// ((p1 - p0) x (p2 - p0)) and `n2` = |n|^2.
+    #[inline]
+    fn side(&self, t: &[glam::Vec3; 3], n: glam::Vec3, n2: f32) -> u8 {
+        if !self.by_plane {
+            // GL counts a face of zero projected area (seen edge-on) as a back face.
+            return match projected_area(t, self.mvp) {
+                None => 0,
+                Some(a) if a * self.front > 0.0 => FRONT,
+                Some(_) => BACK,
+            };
+        }
+        if t.iter().any(|p| !(self.w_row.dot(p.extend(1.0)) > 0.0)) {
+            return 0;
+        }
+        let v = self.eye.truncate() - self.eye.w * t[0];
+        let s = n.dot(v);
+        if s.is_nan() {
+            0
+        } else if s * s <= 1e-10 * n2 * v.length_squared() || s * self.sign <= 0.0 {
+            BACK
+        } else {
+            FRONT
+        }
+    }
+}
+
+/// A mesh's triangles (those of area) and which of them share each edge, found once (for a
+/// display list when it compiles), so that its silhouette at each draw ([`Faces::silhouette`])
+/// costs a few operations a triangle and no hashing.
+#[derive(Clone, Debug, Default)]
+pub struct Faces {
+    tris: Vec<[glam::Vec3; 3]>,
+    /// Per triangle: (p1 - p0) x (p2 - p0) and its squared length.
+    normals: Vec<(glam::Vec3, f32)>,
+    /// Per edge: its end points, and its triangles' range in `sharing`.
+    edges: Vec<([glam::Vec3; 2], u32, u32)>,
+    sharing: Vec<u32>,
+}
+
+impl Faces {
+    /// The triangles' edges (end points equal to the bit are one); triangles of no area
+    /// ([`zero_area`]) are left out. Edges in the order of their first triangle.
+    pub fn new(tris: &[[glam::Vec3; 3]]) -> Faces {
+        let tris: Vec<[glam::Vec3; 3]> = tris.iter().filter(|t| !zero_area(t)).copied().collect();
+        let normals = tris
+            .iter()
+            .map(|t| {
+                let n = (t[1] - t[0]).cross(t[2] - t[0]);
+                (n, n.length_squared())
+            })
+            .collect();
+        let mut index: EdgeMap = EdgeMap::default();
+        index.reserve(tris.len() * 3 / 2);
+        // Per edge: end points and its triangles (the first inline, more in `extra`).
+        let mut first: Vec<([glam::Vec3; 2], u32)> = Vec::with_capacity(tris.len() * 3 / 2);
+        let mut extra: Vec<(u32, u32)> = Vec::new();
+        for (i, t) in tris.iter().enumerate() {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                match index.entry(edge_key(a, b)) {
+                    std::collections::hash_map::Entry::Occupied(e) => extra.push((*e.get() as u32, i as u32)),
+                    std::collections::hash_map::Entry::Vacant(e) => {
+                        e.insert(first.len());
+                        first.push(([a, b], i as u32));
+                    }
+                }
+            }
+        }
+        // Group the triangles per edge: counts, offsets, then fill.
+        let mut count = vec![1u32; first.len()];
+        for &(e, _) in &extra {
+            count[e as usize] += 1;
+        }
+        let mut edges = Vec::with_capacity(first.len());
+        let mut at = 0u32;
+        for (k, (ends, _)) in first.iter().enumerate() {
+            edges.push((*ends, at, count[k]));
+            at += count[k];
+        }
+        let mut sharing = vec![0u32; at as usize];
+        let mut fill: Vec<u32> = edges.iter().map(|e| e.1).collect();
+        for (k, (_, t)) in first.iter().enumerate() {
+            sharing[fill[k] as usize] = *t;
+            fill[k] += 1;
+        }
+        for &(e, t) in &extra {
+            sharing[fill[e as usize] as usize] = t;
+            fill[e as usize] += 1;
+        }
+        Faces { tris, normals, edges, sharing }
+    }
+
+    /// The silhouette seen through `mvp`, as [`silhouette_edges`] defines it. A triangle's
+    /// side is the sign of its projected area, found without projecting it: for clip
+    /// coordinates c = M p with every w > 0, the area has the sign of det(M) times n . (E.xyz -
+    /// E.w p0), where n is the triangle's object-space normal (p1 - p0) x (p2 - p0) and E =
+    /// M^-1 (0, 0, 1, 0) the centre of projection in object space (the 3x3 determinant of
+    /// the clip x, y, w rows is det(M) times the 4x4 one of p0, p1, p2, E). Seen edge-on up to
+    /// rounding (the sine between n and E.xyz - E.w p0 under 1e-5): a back face. A matrix that
+    /// cannot be inverted projects each triangle instead.
+    pub fn silhouette(&self, mvp: glam::Mat4, ccw: bool) -> Vec<[glam::Vec3; 2]> {
+        let facing = Facing::new(mvp, ccw);
+        let sides: Vec<u8> = self.tris.iter().zip(&self.normals).map(|(t, &(n, n2))| facing.side(t, n, n2)).collect();
+        let mut out = Vec::new();
+        for &(ends, at, n) in &self.edges {
+            let mut seen = 0u8;
+            for &t in &self.sharing[at as usize..(at + n) as usize] {
+                seen |= sides[t as usize];
+            }
+            if on_silhouette(seen, n) {
+                out.push(ends);
+            }
+        }
+        out
+    }
 }
 
 /// Segments lengthened at both ends by `px` window pixels (seen through `mvp` on a viewport of
@@ -440,20 +581,17 @@ fn projected_area(t: &[glam::Vec3; 3], mvp: glam::Mat4) -> Option<f32> {
     let (u, v) = (q[1] - q[0], q[2] - q[0]);
     let area = u.perp_dot(v);
     // Seen edge-on up to rounding (the sine of the projected angle under 1e-5): none.
-    let edge_on = area.abs() <= 1e-5 * u.length() * v.length();
+    let edge_on = area * area <= 1e-10 * u.length_squared() * v.length_squared();
     Some(if edge_on { 0.0 } else { area }).filter(|a| !a.is_nan())
 }
 
 /// An edge's key: its end points' bits, in a fixed order.
-type EdgeKey = ([u32; 3], [u32; 3]);
+type EdgeKey = [u32; 6];
 
 fn edge_key(a: glam::Vec3, b: glam::Vec3) -> EdgeKey {
     let (ka, kb) = (a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits));
-    if ka <= kb {
-        (ka, kb)
-    } else {
-        (kb, ka)
-    }
+    let (lo, hi) = if ka <= kb { (ka, kb) } else { (kb, ka) };
+    [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]]
 }
 
 /// Edges to their index, hashed with [`EdgeHasher`] (the outlines are found per draw).
@@ -470,8 +608,14 @@ impl std::hash::Hasher for EdgeHasher {
         self.0
     }
     fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.write_u32(*b as u32);
+        // Eight bytes a step (a key's end points arrive as one slice of 24 bytes).
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            let w = u64::from_le_bytes(c.try_into().expect("eight bytes"));
+            self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+        for &b in chunks.remainder() {
+            self.write_u32(b as u32);
         }
     }
     fn write_u32(&mut self, i: u32) {
@@ -536,6 +680,7 @@ mod tests {
         let diagonal = ortho * Mat4::look_at_rh(Vec3::splat(3.0), Vec3::ZERO, Vec3::Y);
         for ccw in [true, false] {
             let e = silhouette_edges(&tris, diagonal, ccw);
+            assert_eq!(Faces::new(&tris).silhouette(diagonal, ccw), e, "one pass and Faces agree");
             assert_eq!(e.len(), 6, "ccw {ccw}: {e:?}");
             // The two corners on the view axis, (0,0,0) and (1,1,1), are on no silhouette edge.
             assert!(e.iter().flatten().all(|p| *p != Vec3::ZERO && *p != Vec3::ONE), "{e:?}");
@@ -568,6 +713,49 @@ mod tests {
         let mut t = behind;
         lengthened(&mut t, p, [100.0, 100.0], 2.5);
         assert_eq!(t, behind);
+    }
+
+    /// The plane test gives each triangle the side its projected area gives it: random
+    /// triangles (fixed seed) through random perspective and orthographic views, with both
+    /// windings, against projecting them, where every vertex lies in front of the eye and the
+    /// face is not within 1e-3 of edge-on (where rounding may decide either way).
+    #[test]
+    fn the_plane_test_faces_triangles_as_their_projection_does() {
+        use glam::{Mat4, Vec3};
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f32 / (1u64 << 53) as f32 * 2.0 - 1.0
+        };
+        let mut checked = 0;
+        for case in 0..200 {
+            let eye = Vec3::new(rnd(), rnd(), rnd()) * 6.0;
+            let view = Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Y) * Mat4::from_scale(Vec3::new(1.0, 0.5 + rnd().abs(), 1.0));
+            let proj = if case % 2 == 0 {
+                Mat4::perspective_rh_gl(1.0, 1.3, 0.1, 50.0)
+            } else {
+                Mat4::orthographic_rh_gl(-3., 3., -2., 2., 0.1, 50.)
+            };
+            let mvp = proj * view;
+            let t = [0; 3].map(|_| Vec3::new(rnd(), rnd(), rnd()) * 2.0);
+            let (Some(area), false) = (projected_area(&t, mvp), zero_area(&t)) else { continue };
+            let q = t.map(|p| mvp * p.extend(1.0));
+            let (u, v) = ((q[1] / q[1].w - q[0] / q[0].w).truncate(), (q[2] / q[2].w - q[0] / q[0].w).truncate());
+            if area.abs() < 1e-3 * u.truncate().length() * v.truncate().length() {
+                continue;
+            }
+            for ccw in [true, false] {
+                // One triangle: its edges are its border, inked where it is a back face.
+                let back = (area > 0.0) != ccw;
+                let e = Faces::new(&[t]).silhouette(mvp, ccw);
+                assert_eq!(silhouette_edges(&[t], mvp, ccw), e, "one pass and Faces agree");
+                assert_eq!(e.len(), if back { 3 } else { 0 }, "case {case} ccw {ccw}: area {area}, t {t:?}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 200, "{checked}");
     }
 
     #[test]

@@ -79,6 +79,15 @@ fn a_list_with_an_invalid_glbegin_compiles_as_stock() {
     same_as_stock("invalid_begin_in_list");
 }
 
+/// A GL_COMPILE_AND_EXECUTE list with a glBegin inside a glBegin, light switches and an array
+/// draw inside the primitive, then lit draws: the program sees what stock gives it (errors,
+/// pixels). The shape of an unreduced shim_stream fuzz crash (Mesa died at glEndList under
+/// celgl, not stock); this reduction does not crash either way, and stays as a check.
+#[test]
+fn a_list_with_a_nested_glbegin_compiles_as_stock() {
+    same_as_stock("nested_begin_in_list");
+}
+
 /// The active unit a program selects past the 32 the model keeps (a driver with more combined
 /// units: a shader's unit), and one past the driver's last (GL_INVALID_ENUM, the unit stays): lit
 /// draws put back the program's unit, and its binding there stays.

@@ -7,6 +7,8 @@
  *   invalid_begin_in_list  a list holding a glBegin of an invalid mode, then a light
  *                      switched off and a lit draw (Mesa 22.3 crashes at glEndList if a call
  *                      of a list not made yet follows such a glBegin: celgl must add none)
+ *   nested_begin_in_list  a GL_COMPILE_AND_EXECUTE list with a glBegin inside a glBegin,
+ *                      lights switched and an array draw inside it, then lit draws
  *   unit_beyond_32     the last unit the driver has (past 32 where it has more) selected
  *                      during lit draws, and then one past it (GL_INVALID_ENUM): the active
  *                      unit and its binding after each
@@ -282,6 +284,44 @@ int main(int argc, char **argv)
         printf("normal %.3f %.3f %.3f\n", n[0], n[1], n[2]);
         printf("colour %.3f %.3f %.3f %.3f\n", col[0], col[1], col[2], col[3]);
         errors("queries");
+    } else if (!strcmp(c, "nested_begin_in_list")) {
+        /* GL_COMPILE_AND_EXECUTE: a glBegin inside a glBegin (GL_INVALID_OPERATION, the outer
+         * primitive goes on), a light switched off and on, then lit draws, inside and after. */
+        glNewList(32, GL_COMPILE_AND_EXECUTE);
+        glBegin(GL_LINE_LOOP);
+        glNormal3fv(nrm);
+        glVertex3fv(tri);
+        glDisable(GL_LIGHT0);
+        glEnable(GL_LIGHT0);
+        glBegin(GL_QUAD_STRIP);
+        for (int i = 0; i < 3; i++) {
+            glNormal3fv(nrm + 3 * i);
+            glVertex3fv(tri + 3 * i);
+        }
+        glDisable(GL_LIGHT0);
+        glEnable(GL_LIGHT0);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, tri);
+        glNormalPointer(GL_FLOAT, 0, nrm);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glDisableClientState(GL_NORMAL_ARRAY);
+        glDisableClientState(GL_VERTEX_ARRAY);
+        glEnd();
+        glDisable(GL_LIGHT0);
+        glEnable(GL_LIGHT0);
+        glBegin(GL_TRIANGLES);
+        for (int i = 0; i < 3; i++) {
+            glNormal3fv(nrm + 3 * i);
+            glVertex3fv(tri + 3 * i);
+        }
+        glEnd();
+        glEndList();
+        errors("compiled");
+        glClear(GL_COLOR_BUFFER_BIT);
+        glCallList(32);
+        errors("called");
+        samples("list");
     } else if (!strcmp(c, "invalid_begin_in_list")) {
         static const GLubyte idx[3] = {0, 1, 2};
         glEnableClientState(GL_VERTEX_ARRAY);

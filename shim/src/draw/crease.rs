@@ -40,7 +40,9 @@ pub type Built = ([u8; 3], Option<(u32, i32)>);
 /// One run of a list's primitives: the index of its first draw op in the list, its crease
 /// segments, and (where outlines come from the geometry) its triangles, whose open outline is
 /// found when the list is called with two-sided lighting (`celgl::ink::open_outline`).
-pub type ListCreases = Vec<(usize, Vec<[Vec3; 2]>, Vec<[Vec3; 3]>)>;
+/// Under `outline-method=edges` also the run's edges with their triangles
+/// (`celgl::ink::Faces`), found once, for its silhouette at each call.
+pub type ListCreases = Vec<(usize, Vec<[Vec3; 2]>, Vec<[Vec3; 3]>, Option<celgl::ink::Faces>)>;
 
 /// The crease program: vertices lifted towards the eye by `u_lift` / |P11| clip w eye units
 /// (`u_lift` = 4 N / H: 2 N pixel footprints of 2 w / (|P11| H)), along the view ray under a
@@ -200,8 +202,10 @@ pub struct CreaseRec {
     run_at: usize,
     /// Creases are on (else only the triangles are kept).
     creases: bool,
-    /// The runs' triangles are kept (outline-method lines or hull).
+    /// The runs' triangles are kept (outline-method lines, hull or edges).
     keep_triangles: bool,
+    /// The runs' edges are found (`outline-method=edges`).
+    faces: bool,
     out: ListCreases,
 }
 
@@ -213,9 +217,10 @@ impl CreaseRec {
     fn close_run(&mut self, degrees: f32) {
         if !self.run.is_empty() {
             let segs = if self.creases { celgl::ink::creases(&self.run, degrees) } else { Vec::new() };
+            let faces = self.faces.then(|| celgl::ink::Faces::new(&self.run));
             let tris = if self.keep_triangles { std::mem::take(&mut self.run) } else { Vec::new() };
             if !segs.is_empty() || !tris.is_empty() {
-                self.out.push((self.run_at, segs, tris));
+                self.out.push((self.run_at, segs, tris, faces));
             }
             self.run.clear();
         }
@@ -320,9 +325,11 @@ impl Draw {
     pub fn crease_list_begin(&mut self) {
         let keep_triangles = self.outline.2 != celgl::settings::OutlineMethod::Screen;
         let creases = self.crease_deg.is_some();
+        let faces = self.outline.2 == celgl::settings::OutlineMethod::Edges;
         self.crease_rec = (self.outline.0 > 0 && (creases || keep_triangles)).then(|| CreaseRec {
             creases,
             keep_triangles,
+            faces,
             ..CreaseRec::default()
         });
     }
@@ -442,7 +449,7 @@ impl Draw {
         call!(glPushMatrix());
         if self.crease_deg.is_some() {
             let _s = CreaseState::new(c, state);
-            for (m, segs, _) in &runs {
+            for (m, segs, ..) in &runs {
                 call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
                 lines(segs, c);
             }
@@ -450,9 +457,13 @@ impl Draw {
         if let Some(o) = open {
             let ccw = front_ccw();
             let _s = CreaseState::new(o, state);
-            for (m, _, tris) in &runs {
+            for (m, _, tris, faces) in &runs {
                 call!(glLoadMatrixf(m.to_cols_array().as_ptr()));
-                lines(&o.open_outline(tris, st.projection * *m, ccw), o);
+                let mvp = st.projection * *m;
+                match faces.filter(|_| o.flat) {
+                    Some(f) => lines(&o.lengthened(f.silhouette(mvp, ccw), mvp), o),
+                    None => lines(&o.open_outline(tris, mvp, ccw), o),
+                }
             }
         }
         call!(glPopMatrix());
@@ -504,8 +515,9 @@ impl CalledWith {
     }
 }
 
-/// A run of a list met on the walk: the modelview it draws under, its creases, its triangles.
-type WalkedRun<'a> = (Mat4, &'a [[Vec3; 2]], &'a [[Vec3; 3]]);
+/// A run of a list met on the walk: the modelview it draws under, its creases, its triangles,
+/// its edges.
+type WalkedRun<'a> = (Mat4, &'a [[Vec3; 2]], &'a [[Vec3; 3]], Option<&'a celgl::ink::Faces>);
 
 /// The modelview matrix through a list's ops.
 struct Walk {
@@ -549,8 +561,8 @@ impl Walk {
                         while it.peek().is_some_and(|(at, ..)| *at < i) {
                             it.next();
                         }
-                        if let Some((_, segs, tris)) = it.next_if(|(at, ..)| *at == i) {
-                            out.push((top, segs, tris));
+                        if let Some((_, segs, tris, faces)) = it.next_if(|(at, ..)| *at == i) {
+                            out.push((top, segs, tris, faces.as_ref()));
                         }
                     }
                 }
@@ -603,14 +615,21 @@ impl Crease {
     /// are [`Crease::flat`] (`ccw`: glFrontFace's winding), else its border and folds.
     fn open_outline(self, tris: &[[Vec3; 3]], mvp: Mat4, ccw: bool) -> Vec<[Vec3; 2]> {
         if self.flat {
-            let mut segs = celgl::ink::silhouette_edges(tris, mvp, ccw);
-            let mut vp = [0i32; 4];
-            call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
-            celgl::ink::lengthened(&mut segs, mvp, [vp[2] as f32, vp[3] as f32], self.width / 2.0);
-            segs
+            self.lengthened(celgl::ink::silhouette_edges(tris, mvp, ccw), mvp)
         } else {
             celgl::ink::open_outline(tris, mvp)
         }
+    }
+}
+
+impl Crease {
+    /// Silhouette segments lengthened by half the line's width at each end on the current
+    /// viewport (`celgl::ink::lengthened`: their joints closed).
+    fn lengthened(self, mut segs: Vec<[Vec3; 2]>, mvp: Mat4) -> Vec<[Vec3; 2]> {
+        let mut vp = [0i32; 4];
+        call!(glGetIntegerv(e::VIEWPORT, vp.as_mut_ptr()));
+        celgl::ink::lengthened(&mut segs, mvp, [vp[2] as f32, vp[3] as f32], self.width / 2.0);
+        segs
     }
 }
 
