@@ -732,7 +732,8 @@ mod tests {
         let mut checked = 0;
         for case in 0..200 {
             let eye = Vec3::new(rnd(), rnd(), rnd()) * 6.0;
-            let view = Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Y) * Mat4::from_scale(Vec3::new(1.0, 0.5 + rnd().abs(), 1.0));
+            let view =
+                Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Y) * Mat4::from_scale(Vec3::new(1.0, 0.5 + rnd().abs(), 1.0));
             let proj = if case % 2 == 0 {
                 Mat4::perspective_rh_gl(1.0, 1.3, 0.1, 50.0)
             } else {

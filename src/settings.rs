@@ -63,7 +63,9 @@ pub enum OutlineMethod {
     Screen,
     /// The silhouette edges only (`crate::ink::silhouette_edges`: edges between a front and a
     /// back face, found on the CPU from the triangles celgl sees), drawn as the same wide
-    /// lines: the pixels of `Lines` on a closed mesh, without drawing the geometry again.
+    /// lines: the pixels of `Lines` on a closed mesh, without drawing the geometry again. The
+    /// default: on the vertex-bound scenes of the benchmark it costs 0.2-0.8 of an extra lit
+    /// pass, the back-face lines 2.5-3.
     Edges,
 }
 
@@ -306,7 +308,7 @@ impl Default for Settings {
             fault: None,
             outline: 0,
             outline_color: [0, 0, 0],
-            outline_method: OutlineMethod::Lines,
+            outline_method: OutlineMethod::Edges,
             outline_finish: false,
             outline_color_edges: false,
             crease: None,
@@ -459,7 +461,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("capture_frame", "which swap to capture, 1 = first (default 10)"),
     ("outline", "ink outline width in screen pixels, 0 (default, none) to 16"),
     ("outline-color", "ink outline colour as RRGGBB hex (default 000000, black)"),
-    ("outline-method", "lines (default: back faces as wide lines), hull (lists and arrays pushed out along normals), screen (edges of the depth buffer at swap time) or edges (silhouette edges found on the CPU, drawn as the same wide lines)"),
+    ("outline-method", "edges (default: silhouette edges found on the CPU, drawn as wide lines), lines (back faces drawn again as wide lines), hull (lists and arrays pushed out along normals) or screen (edges of the depth buffer at swap time)"),
     ("outline-finish", "off (default) or on: outline-method=screen also draws at glFinish (OSMesa programs, which have no swap)"),
     ("outline-color-edges", "off (default) or on: outline-method=screen also inks where the lit colour changes (band edges, creases between differently lit faces), on the darker side"),
     ("crease", "off (default) or DEG, 1..179: ink edges whose faces turn by more than DEG degrees (immediate mode, display lists, array draws), outline pixels wide"),
@@ -1062,7 +1064,7 @@ mod tests {
         assert!(e.is_empty() && s.outline_method == OutlineMethod::Hull, "{e:?}");
         let (s, e) = load_list("outline-method=fur");
         assert!(e[0].to_string().contains("for outline-method (valid: lines, hull, screen, edges)"), "{e:?}");
-        assert_eq!(s.outline_method, OutlineMethod::Lines, "lines by default");
+        assert_eq!(s.outline_method, OutlineMethod::Edges, "edges by default");
         assert!(!s.outline_finish, "outline-finish off by default");
         let (s, e) = load_list("outline-method=screen,outline-finish=on");
         assert!(e.is_empty() && s.outline_method == OutlineMethod::Screen && s.outline_finish, "{e:?}");

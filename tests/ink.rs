@@ -116,17 +116,17 @@ fn check_sphere(name: &str, base: &str, env: &[(&str, &str)], n: u32) {
 
 #[test]
 fn immediate_mode_split_path_outlines_the_silhouette() {
-    check_sphere("immediate-auto", "", &[("SCENE_DRAW", "immediate")], 2);
+    check_sphere("immediate-auto", ",outline-method=lines", &[("SCENE_DRAW", "immediate")], 2);
     // mode=smooth: the triangles refined before they are split; the ink from the program's own.
-    check_sphere("immediate-smooth", ",mode=smooth", &[("SCENE_DRAW", "immediate")], 2);
+    check_sphere("immediate-smooth", ",outline-method=lines,mode=smooth", &[("SCENE_DRAW", "immediate")], 2);
 }
 
 #[test]
 fn immediate_mode_cpu_ramp_and_program_paths_outline_the_silhouette() {
-    check_sphere("immediate-vertex", ",mode=vertex", &[("SCENE_DRAW", "immediate")], 2);
-    check_sphere("immediate-pixel", ",mode=pixel", &[("SCENE_DRAW", "immediate")], 2);
+    check_sphere("immediate-vertex", ",outline-method=lines,mode=vertex", &[("SCENE_DRAW", "immediate")], 2);
+    check_sphere("immediate-pixel", ",outline-method=lines,mode=pixel", &[("SCENE_DRAW", "immediate")], 2);
     // immediate=program: the toon program per vertex under auto (its vertices kept for the ink).
-    check_sphere("immediate-program", ",immediate=program", &[("SCENE_DRAW", "immediate")], 2);
+    check_sphere("immediate-program", ",outline-method=lines,immediate=program", &[("SCENE_DRAW", "immediate")], 2);
 }
 
 /// A driver without GLSL (GL 1.5 through MESA_GL_VERSION_OVERRIDE: no ink program) gets the
@@ -138,9 +138,9 @@ fn immediate_mode_cpu_ramp_and_program_paths_outline_the_silhouette() {
 fn without_glsl_immediate_mode_gets_the_fixed_function_outline() {
     let env = [("SCENE_DRAW", "immediate"), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
     for mode in ["auto", "split", "smooth", "vertex"] {
-        check_sphere(&format!("gl15-{mode}"), &format!(",mode={mode}"), &env, 2);
+        check_sphere(&format!("gl15-{mode}"), &format!(",outline-method=lines,mode={mode}"), &env, 2);
     }
-    check_sphere("gl15-vertex-3", ",mode=vertex", &env, 3);
+    check_sphere("gl15-vertex-3", ",outline-method=lines,mode=vertex", &env, 3);
 }
 
 /// Without GLSL (GL 1.5) lists and arrays are drawn stock, and outlined all the same by the
@@ -151,7 +151,7 @@ fn without_glsl_immediate_mode_gets_the_fixed_function_outline() {
 fn without_glsl_lists_and_arrays_get_the_fixed_function_outline() {
     for draw in ["list", "list_scaled", "arrays", "vbo"] {
         let env = [("SCENE_DRAW", draw), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
-        check_sphere(&format!("gl15-{draw}"), "", &env, 2);
+        check_sphere(&format!("gl15-{draw}"), ",outline-method=lines", &env, 2);
     }
     let env = [("SCENE_DRAW", "list"), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
     check_sphere("gl15-list-3-hull", ",outline-method=hull", &env, 3);
@@ -159,16 +159,16 @@ fn without_glsl_lists_and_arrays_get_the_fixed_function_outline() {
 
 #[test]
 fn display_lists_are_outlined_by_calling_them_again() {
-    check_sphere("list", "", &[("SCENE_DRAW", "list")], 2);
-    check_sphere("list-3", "", &[("SCENE_DRAW", "list")], 3);
+    check_sphere("list", ",outline-method=lines", &[("SCENE_DRAW", "list")], 2);
+    check_sphere("list-3", ",outline-method=lines", &[("SCENE_DRAW", "list")], 3);
     // A list that scales the modelview itself: called again from the first call's matrix.
-    check_sphere("list-scaled", "", &[("SCENE_DRAW", "list_scaled")], 2);
+    check_sphere("list-scaled", ",outline-method=lines", &[("SCENE_DRAW", "list_scaled")], 2);
 }
 
 #[test]
 fn arrays_and_buffers_are_outlined() {
-    check_sphere("arrays", "", &[("SCENE_DRAW", "arrays")], 2);
-    check_sphere("vbo", "", &[("SCENE_DRAW", "vbo")], 2);
+    check_sphere("arrays", ",outline-method=lines", &[("SCENE_DRAW", "arrays")], 2);
+    check_sphere("vbo", ",outline-method=lines", &[("SCENE_DRAW", "vbo")], 2);
 }
 
 #[test]
@@ -717,14 +717,17 @@ fn zero_area_triangles_on_a_lit_face_get_no_ink() {
     for draw in ["list", "arrays", "immediate"] {
         for mode in ["", ",mode=vertex", ",mode=pixel", ",mode=split"] {
             let env = [("SCENE_DRAW", draw)];
-            let inked = render("gear_face", W, W, Some(&config(&format!(",outline-method=lines{mode}"), n)), &env);
             let plain = render("gear_face", W, W, Some(&format!("outline=0{mode}")), &env);
-            let lit = (0..W * W).filter(|&i| plain.image.px(i % W, i / W) != [0, 0, 0, 255]).count();
-            assert!(lit > W * W / 4, "{draw}{mode}: the face is not drawn ({lit} pixels)");
-            let ink = (0..W * W).filter(|&i| inked.image.px(i % W, i / W) != plain.image.px(i % W, i / W)).count();
-            if ink > 0 {
-                save(&format!("gear-face-{draw}{}", mode.replace([',', '='], "-")), &inked.image);
-                bad.push(format!("{draw}{mode}: {ink} pixels inked"));
+            for method in ["lines", "edges"] {
+                let inked =
+                    render("gear_face", W, W, Some(&config(&format!(",outline-method={method}{mode}"), n)), &env);
+                let lit = (0..W * W).filter(|&i| plain.image.px(i % W, i / W) != [0, 0, 0, 255]).count();
+                assert!(lit > W * W / 4, "{draw}{mode}: the face is not drawn ({lit} pixels)");
+                let ink = (0..W * W).filter(|&i| inked.image.px(i % W, i / W) != plain.image.px(i % W, i / W)).count();
+                if ink > 0 {
+                    save(&format!("gear-face-{method}-{draw}{}", mode.replace([',', '='], "-")), &inked.image);
+                    bad.push(format!("{method} {draw}{mode}: {ink} pixels inked"));
+                }
             }
         }
     }
