@@ -199,6 +199,9 @@ fn the_edges_method_outlines_the_silhouette_within_the_same_bounds() {
         );
     }
     check_sphere("edges-list-3", set, &[("SCENE_DRAW", "list")], 3);
+    // Positions celgl does not read back (half floats): the draw is outlined by drawing it
+    // again, as `lines` does (before: no outline).
+    check_sphere("edges-arrays-half", set, &[("SCENE_DRAW", "arrays_half")], 2);
     for draw in ["immediate", "list", "arrays"] {
         let env = [("SCENE_DRAW", draw), ("MESA_GL_VERSION_OVERRIDE", "1.5")];
         check_sphere(&format!("edges-gl15-{draw}"), set, &env, 2);

@@ -1254,7 +1254,13 @@ fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl 
             let _colors = crate::draw::scope::ColorArrayOff::set();
             real();
         }
-        array_lines(crease, open, vertices);
+        if !array_lines(crease, open, vertices) && has_faces(mode) {
+            // Silhouette edges from vertices that cannot be read: the back-face outline.
+            if let Some(_ink) = with_current(|c| c.draw.lines_ink_again(&c.state, true)).flatten() {
+                let _colors = crate::draw::scope::ColorArrayOff::set();
+                real();
+            }
+        }
         return;
     }
     let (crease, open) =
@@ -1263,33 +1269,48 @@ fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl 
     if let Some(_ink) = with_current(|c| c.draw.program_end(&c.state)).flatten() {
         real();
     }
-    array_lines(crease, open, vertices);
+    if !array_lines(crease, open, vertices) {
+        // Silhouette edges from vertices that cannot be read: the back-face outline.
+        if let Some(_ink) = with_current(|c| c.draw.lines_ink_again(&c.state, false)).flatten() {
+            real();
+        }
+    }
 }
 
-/// An array draw's creases and (two-sided) its open outline, from the vertices it read.
+/// An array draw's creases and (two-sided) its open outline, from the vertices it read. False
+/// where its silhouette edges (`outline-method=edges`) were wanted but not every vertex could
+/// be read (`crease::array_positions`): the caller outlines it by drawing it again.
 fn array_lines(
     crease: Option<crate::draw::crease::Crease>,
     open: Option<crate::draw::crease::Crease>,
     mut vertices: Option<impl FnOnce() -> ArrayVertices>,
-) {
-    if crease.is_some() || open.is_some() {
-        let tris = vertices.take().and_then(|f| f()).map(|(mode, draws)| {
-            let mut tris = Vec::new();
-            for idx in draws {
-                if let Some(v) = crate::draw::crease::array_positions(&idx) {
-                    tris.extend(celgl::ink::triangles_of(mode, &v));
-                }
-            }
-            tris
-        });
-        if let Some(tris) = tris {
-            if let Some(c) = crease {
-                with_current(|cx| c.draw_triangles(&cx.state, &tris));
-            }
-            if let Some(o) = open {
-                with_current(|c| o.draw_open_outline(&c.state, &tris));
+) -> bool {
+    if crease.is_none() && open.is_none() {
+        return true;
+    }
+    let mut complete = true;
+    let tris = vertices.take().and_then(|f| f()).map(|(mode, draws)| {
+        let mut tris = Vec::new();
+        for idx in draws {
+            match crate::draw::crease::array_positions(&idx) {
+                Some(v) => tris.extend(celgl::ink::triangles_of(mode, &v)),
+                None => complete = false,
             }
         }
+        tris
+    });
+    let silhouette = open.is_some_and(|o| o.silhouette());
+    let Some(tris) = tris else { return !silhouette };
+    if let Some(c) = crease {
+        with_current(|cx| c.draw_triangles(&cx.state, &tris));
+    }
+    match open {
+        Some(_) if silhouette && !complete => false,
+        Some(o) => {
+            with_current(|c| o.draw_open_outline(&c.state, &tris));
+            true
+        }
+        None => true,
     }
 }
 

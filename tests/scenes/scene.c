@@ -1522,6 +1522,34 @@ static void draw_sphere_arrays(const SphereArrays *sa)
     glDisableClientState(GL_NORMAL_ARRAY);
 }
 
+/* The sphere's glDrawArrays with half-float positions (GL 3.0 / ARB_half_float_vertex: a
+ * position type celgl does not read back for silhouette edges). */
+static unsigned short to_half(float f)
+{
+    union { float f; unsigned u; } v = {f};
+    unsigned sign = (v.u >> 16) & 0x8000u, e = (v.u >> 23) & 0xffu, m = v.u & 0x7fffffu;
+    if (e < 113) return (unsigned short)sign; /* tiny: zero */
+    if (e > 142) return (unsigned short)(sign | 0x7c00u);
+    unsigned h = sign | ((e - 112) << 10) | (m >> 13);
+    if (m & 0x1000u) h++; /* round half up */
+    return (unsigned short)h;
+}
+
+static void draw_sphere_arrays_half(const SphereArrays *sa)
+{
+    int n = 9 * sa->nt;
+    unsigned short *h = malloc(sizeof(unsigned short) * (size_t)n);
+    for (int i = 0; i < n; i++) h[i] = to_half(sa->tpos[i]);
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, 0x140B /* GL_HALF_FLOAT */, 0, h);
+    glNormalPointer(GL_FLOAT, 0, sa->tnrm);
+    glDrawArrays(GL_TRIANGLES, 0, 3 * sa->nt);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    free(h);
+}
+
 /* arrays_sphere: sphere_dir drawn with glDrawArrays(GL_TRIANGLES). */
 static void scene_arrays_sphere(void)
 {
@@ -2304,7 +2332,8 @@ static void print_ink_state(void)
  * ink_sphere: the sphere_dir sphere drawn as SCENE_DRAW says: "immediate" (as sphere_dir),
  * "list" (compiled into a list with GL_COMPILE, inside glPushMatrix, a rotation about the
  * view axis and glPopMatrix, and a glMaterial, then called), "arrays" (glDrawArrays),
- * "vbo" (glDrawElements from buffers), "list_scaled" (a list that scales the modelview
+ * "vbo" (glDrawElements from buffers), "arrays_half" (glDrawArrays of half-float positions),
+ * "list_scaled" (a list that scales the modelview
  * outside a push, drawing a sphere of radius 2 at half scale). The rotation about z leaves the silhouette the unit
  * circle. Then a lit line and lit points away from the sphere (corners, |x|,|y| > 1.05), as
  * an array draw and inside a list: lines and points get no ink. Prints the state celgl's ink
@@ -2344,6 +2373,8 @@ static void scene_ink_sphere(void)
         glDeleteLists(l, 1);
     } else if (!strcmp(draw, "arrays")) {
         draw_sphere_arrays(&sa);
+    } else if (!strcmp(draw, "arrays_half")) {
+        draw_sphere_arrays_half(&sa);
     } else if (!strcmp(draw, "vbo")) {
         GLuint b[2];
         glGenBuffers(2, b);

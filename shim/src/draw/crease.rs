@@ -623,6 +623,11 @@ impl Crease {
 }
 
 impl Crease {
+    /// Whether these are silhouette-edge lines (`outline-method=edges`, one-sided).
+    pub fn silhouette(self) -> bool {
+        self.flat
+    }
+
     /// Silhouette segments lengthened by half the line's width at each end on the current
     /// viewport (`celgl::ink::lengthened`: their joints closed).
     fn lengthened(self, mut segs: Vec<[Vec3; 2]>, mvp: Mat4) -> Vec<[Vec3; 2]> {

@@ -562,6 +562,24 @@ impl Draw {
         Some(scope::InkState::fixed(st, rgb, celgl::ink::line_width(width)))
     }
 
+    /// The back-face outline's state (as `outline-method=lines` has it) for drawing an array
+    /// draw again whose silhouette edges could not be found (its vertices could not be read
+    /// back): the ink program's lines, or `fixed` (the draw was left stock without GLSL) the
+    /// fixed-function outline. The caller has checked that the plan inked the draw (it asked
+    /// for the edges).
+    pub fn lines_ink_again(&mut self, st: &GlState, fixed: bool) -> Option<scope::InkState> {
+        let (width, rgb, _) = self.outline;
+        if width == 0 || st.lighting.model.two_side {
+            return None;
+        }
+        let w = celgl::ink::line_width(width);
+        if fixed {
+            return Some(scope::InkState::fixed(st, rgb, w));
+        }
+        let (program, loc) = self.gpu()?.ink_program(rgb, false)?;
+        Some(scope::InkState::new(st, program, w, None, Some((loc, 0.5))))
+    }
+
     /// Whether the list or array draw just left stock gets the fixed-function outline's lines
     /// (`fixed_ink_again` has not taken it yet): creases, and two-sided the open outline.
     pub fn fixed_ink_pending(&self) -> bool {
