@@ -357,8 +357,8 @@ pub fn open_outline(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4) -> Vec<[glam::Vec
 /// beside a front face or open space). Front faces are those of positive projected area when
 /// `ccw` (glFrontFace(GL_CCW)), negative otherwise, and back faces the rest (as GL counts a
 /// face seen edge-on: the sides of a cube seen face-on outline its front square); triangles
-/// with a vertex at or behind the eye face neither way, and those of no area ([`zero_area`])
-/// count for no edge. Deterministic: edges in the order of their first triangle.
+/// wholly at or behind the eye face neither way, and those of no area ([`zero_area`]) count
+/// for no edge. Deterministic: edges in the order of their first triangle.
 pub fn silhouette_edges(tris: &[[glam::Vec3; 3]], mvp: glam::Mat4, ccw: bool) -> Vec<[glam::Vec3; 2]> {
     // One pass (the triangles are new at each draw): each edge's sides as they come.
     let facing = Facing::new(mvp, ccw);
@@ -417,7 +417,8 @@ impl Facing {
         Facing { mvp, front, by_plane, eye: inv.z_axis, sign: det.signum() * front, w_row: mvp.row(3) }
     }
 
-    /// FRONT, BACK or 0 (a vertex at or behind the eye) for triangle `t` of normal `n`
+    /// FRONT, BACK or 0 (every vertex at or behind the eye; with a matrix that cannot be
+    /// inverted, any vertex) for triangle `t` of normal `n`
     /// ((p1 - p0) x (p2 - p0)) and `n2` = |n|^2.
     #[inline]
     fn side(&self, t: &[glam::Vec3; 3], n: glam::Vec3, n2: f32) -> u8 {
@@ -429,7 +430,10 @@ impl Facing {
                 Some(_) => BACK,
             };
         }
-        if t.iter().any(|p| !(self.w_row.dot(p.extend(1.0)) > 0.0)) {
+        // Facing is the side of its plane the centre of projection lies on: right for the
+        // visible part of a triangle that reaches behind the eye too (a wall passing the
+        // camera); one wholly behind it shows nothing.
+        if t.iter().all(|p| !(self.w_row.dot(p.extend(1.0)) > 0.0)) {
             return 0;
         }
         let v = self.eye.truncate() - self.eye.w * t[0];
@@ -549,11 +553,20 @@ pub fn lengthened(segs: &mut [[glam::Vec3; 2]], mvp: glam::Mat4, size: [f32; 2],
         let scale = glam::Vec2::from(size) * 0.5;
         let d = (b.truncate().truncate() / b.w - a.truncate().truncate() / a.w) * scale;
         let len = d.length();
-        if !(len > 0.0 && len.is_finite()) {
+        // An edge under a pixel long on the screen (seen end-on) closes no joint worth the
+        // risk: lengthened by many times itself, an end would reach past the eye.
+        if !(len >= 1.0 && len.is_finite()) {
             continue;
         }
-        let along = (s[1] - s[0]) * (px / len);
-        *s = [s[0] - along, s[1] + along];
+        // At most by half the edge at each end, and only where both ends stay well in front
+        // of the eye (clip w at least half of what it was: the line is not clipped away).
+        let f = (px / len).min(0.5);
+        let along = (s[1] - s[0]) * f;
+        let out = [s[0] - along, s[1] + along];
+        let w = out.map(|p| (mvp * p.extend(1.0)).w);
+        if w[0] >= 0.5 * a.w && w[1] >= 0.5 * b.w {
+            *s = out;
+        }
     }
 }
 
@@ -605,7 +618,13 @@ struct EdgeHasher(u64);
 
 impl std::hash::Hasher for EdgeHasher {
     fn finish(&self) -> u64 {
-        self.0
+        // splitmix64's finaliser: the table's bucket bits depend on every input bit (float
+        // keys such as 1.0 or 0.5 have all-zero low mantissa bits; without it a grid of
+        // whole numbers landed in a few hundred buckets).
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
     }
     fn write(&mut self, bytes: &[u8]) {
         // Eight bytes a step (a key's end points arrive as one slice of 24 bytes).
@@ -694,8 +713,17 @@ mod tests {
         assert!(silhouette_edges(&flat, Mat4::IDENTITY, true).is_empty());
         assert_eq!(silhouette_edges(&flat, Mat4::IDENTITY, false).len(), 4);
         // A triangle behind the eye faces neither way: no edge of its own.
-        let behind = Mat4::perspective_rh_gl(1.0, 1.0, 0.1, 10.0) * Mat4::from_translation(Vec3::new(0., 0., 5.));
+        let persp = Mat4::perspective_rh_gl(1.0, 1.0, 0.1, 10.0);
+        let behind = persp * Mat4::from_translation(Vec3::new(0., 0., 5.));
         assert!(silhouette_edges(&flat, behind, false).is_empty());
+        // One that reaches from in front of the eye to behind it faces as its plane says: the
+        // floor y = -1 under the eye from z = -10 to z = +10, wound to face up, seen from
+        // above: front, no edge; wound to face down: back, its border (before: neither way).
+        let up = [[v(-1., -1., -10.), v(-1., -1., 10.), v(1., -1., 10.)]];
+        let down = [[v(-1., -1., -10.), v(1., -1., 10.), v(-1., -1., 10.)]];
+        assert!(silhouette_edges(&up, persp, true).is_empty());
+        assert_eq!(silhouette_edges(&down, persp, true).len(), 3);
+        assert_eq!(Faces::new(&down).silhouette(persp, true).len(), 3);
     }
 
     /// A segment 10 pixels long on the screen grows by the asked pixels at each end, in
@@ -713,6 +741,17 @@ mod tests {
         let mut t = behind;
         lengthened(&mut t, p, [100.0, 100.0], 2.5);
         assert_eq!(t, behind);
+        // Seen nearly end-on from near the eye: a fraction of a pixel on the screen, it stays
+        // (lengthened by px / len, an end went past the eye and the line across the screen).
+        let p = Mat4::perspective_rh_gl(1.0, 1.0, 0.02, 50.0);
+        let end_on = [[Vec3::new(0.001, 0.0, -0.03), Vec3::new(0.0011, 0.0, -5.0)]];
+        let mut t = end_on;
+        lengthened(&mut t, p, [200.0, 200.0], 2.0);
+        assert_eq!(t, end_on);
+        // Long on the screen but reaching from near the eye far away: both ends stay in front.
+        let mut t = [[Vec3::new(0.01, 0.0, -0.025), Vec3::new(2.0, 0.0, -5.0)]];
+        lengthened(&mut t, p, [200.0, 200.0], 2.0);
+        assert!(t[0].iter().all(|q| (p * q.extend(1.0)).w > 0.0), "{t:?}");
     }
 
     /// The plane test gives each triangle the side its projected area gives it: random
@@ -757,6 +796,23 @@ mod tests {
             }
         }
         assert!(checked > 200, "{checked}");
+    }
+
+    /// Edge keys of a grid of whole numbers (all-zero low mantissa bits) spread over the low
+    /// bits a hash table takes its bucket from: of 65536 keys, the 16 low bits take at least
+    /// 35000 values (uniform hashing gives about 41400; before the finaliser, 1024).
+    #[test]
+    fn grid_edge_keys_spread_over_the_low_bits() {
+        use std::hash::{BuildHasher, BuildHasherDefault};
+        let b = BuildHasherDefault::<EdgeHasher>::default();
+        let mut seen = std::collections::HashSet::new();
+        for x in 0..256 {
+            for z in 0..256 {
+                let (p, q) = (glam::Vec3::new(x as f32, 0.0, z as f32), glam::Vec3::new(x as f32 + 1.0, 0.0, z as f32));
+                seen.insert(b.hash_one(edge_key(p, q)) & 0xffff);
+            }
+        }
+        assert!(seen.len() >= 35000, "{} distinct low 16 bits", seen.len());
     }
 
     #[test]

@@ -79,6 +79,15 @@ fn a_list_with_an_invalid_glbegin_compiles_as_stock() {
     same_as_stock("invalid_begin_in_list");
 }
 
+/// In a core-profile context a glTexEnvi(GL_COMBINE4_NV) gives the program stock's error
+/// (GL_INVALID_OPERATION): celgl asks whether the driver has the extension only where a
+/// GL_EXTENSIONS string exists (before, its glGetString(GL_EXTENSIONS) made the first error
+/// GL_INVALID_ENUM).
+#[test]
+fn a_core_context_sees_stock_errors_from_texture_environment_calls() {
+    same_as_stock("core_combine4");
+}
+
 /// A GL_COMPILE_AND_EXECUTE list with a glBegin inside a glBegin, light switches and an array
 /// draw inside the primitive, then lit draws: the program sees what stock gives it (errors,
 /// pixels). The shape of an unreduced shim_stream fuzz crash (Mesa died at glEndList under

@@ -208,6 +208,24 @@ fn the_edges_method_outlines_the_silhouette_within_the_same_bounds() {
     }
 }
 
+/// A two-sided primitive (an open surface, outlined along its border) then two-sided lighting
+/// switched off and a one-sided primitive, nothing between them that draws the pending
+/// batch: the first keeps its own outline, as where a glPushMatrix/glPopMatrix between them
+/// draws it first (before, under `edges`, the one-sided primitive's silhouette lines took
+/// the whole pending surface over: no ink on the quad).
+#[test]
+fn a_two_sided_surface_keeps_its_outline_when_one_sided_primitives_follow() {
+    let left = |img: &Image| (0..W * W).filter(|&i| i % W < W / 2 && img.px(i % W, i / W) == INK).count();
+    for method in ["edges", "lines"] {
+        let set = config(&format!(",outline-method={method}"), 2);
+        let joined = render("two_sided_then_one", W, W, Some(&set), &[]);
+        let apart = render("two_sided_then_one", W, W, Some(&set), &[("SCENE_SEP", "1")]);
+        let (a, b) = (left(&joined.image), left(&apart.image));
+        assert!(b > 0, "{method}: no ink on the quad even drawn apart");
+        assert_eq!(a, b, "{method}: ink on the two-sided quad");
+    }
+}
+
 #[test]
 fn the_program_reads_back_its_own_state() {
     for draw in ["immediate", "list", "list_scaled", "arrays", "vbo"] {

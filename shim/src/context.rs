@@ -103,6 +103,12 @@ impl Context {
             return;
         }
         self.combine4_known = true;
+        // A core or forward-compatible context has no GL_EXTENSIONS string (asking is
+        // GL_INVALID_ENUM, an error the program would see first) and no fixed-function texture
+        // environment either.
+        if !extensions_string() {
+            return;
+        }
         self.state.combine4 = gl_string(e::EXTENSIONS)
             .is_some_and(|x| x.split_ascii_whitespace().any(|n| n == "GL_NV_texture_env_combine4"));
     }
@@ -524,6 +530,32 @@ fn gl_string(name: u32) -> Option<String> {
     // SAFETY: GL returns a NUL-terminated static string while a context is current (checked
     // non-null above); it is only read here, before any other GL call.
     Some(unsafe { std::ffi::CStr::from_ptr(p.cast()) }.to_string_lossy().into_owned())
+}
+
+/// Whether glGetString(GL_EXTENSIONS) is valid in the current context: not in a core profile
+/// (GL 3.2 on: GL_CONTEXT_PROFILE_MASK's core bit) nor a forward-compatible one (GL 3.0 on:
+/// GL_CONTEXT_FLAGS' forward-compatible bit). Each query only where its GL version has it.
+fn extensions_string() -> bool {
+    const CONTEXT_FLAGS: u32 = 0x821E;
+    const FORWARD_COMPATIBLE_BIT: i32 = 0x1;
+    const CONTEXT_PROFILE_MASK: u32 = 0x9126;
+    const CORE_PROFILE_BIT: i32 = 0x1;
+    let (major, minor) = gl_version();
+    if major >= 3 {
+        let mut flags = 0i32;
+        crate::real::call!(glGetIntegerv(CONTEXT_FLAGS, &mut flags));
+        if flags & FORWARD_COMPATIBLE_BIT != 0 {
+            return false;
+        }
+    }
+    if (major, minor) >= (3, 2) {
+        let mut mask = 0i32;
+        crate::real::call!(glGetIntegerv(CONTEXT_PROFILE_MASK, &mut mask));
+        if mask & CORE_PROFILE_BIT != 0 {
+            return false;
+        }
+    }
+    true
 }
 
 /// The current context's GL version (major, minor) from GL_VERSION; (0, 0) if unreadable.

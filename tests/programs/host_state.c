@@ -7,6 +7,7 @@
  *   invalid_begin_in_list  a list holding a glBegin of an invalid mode, then a light
  *                      switched off and a lit draw (Mesa 22.3 crashes at glEndList if a call
  *                      of a list not made yet follows such a glBegin: celgl must add none)
+ *   core_combine4      a core-profile context: glTexEnvi(GL_COMBINE4_NV) and GL_COMBINE's errors
  *   nested_begin_in_list  a GL_COMPILE_AND_EXECUTE list with a glBegin inside a glBegin,
  *                      lights switched and an array draw inside it, then lit draws
  *   unit_beyond_32     the last unit the driver has (past 32 where it has more) selected
@@ -284,6 +285,26 @@ int main(int argc, char **argv)
         printf("normal %.3f %.3f %.3f\n", n[0], n[1], n[2]);
         printf("colour %.3f %.3f %.3f %.3f\n", col[0], col[1], col[2], col[3]);
         errors("queries");
+    } else if (!strcmp(c, "core_combine4")) {
+        /* A core-profile context (no GL_EXTENSIONS string, no texture environment): the
+         * errors a glTexEnvi(GL_COMBINE4_NV) and a GL_COMBINE mode give there. */
+        int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 16, OSMESA_PROFILE,
+                         OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
+                         OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+        OSMesaContext core = OSMesaCreateContextAttribs(attribs, NULL);
+        static unsigned char cbuf[W * H * 4];
+        if (!core || !OSMesaMakeCurrent(core, cbuf, GL_UNSIGNED_BYTE, W, H)) {
+            printf("no core context\n");
+        } else {
+            errors("core current");
+            glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, 0x8503 /* GL_COMBINE4_NV */);
+            errors("combine4");
+            glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_COMBINE);
+            errors("combine");
+            OSMesaMakeCurrent(ctx, buf, GL_UNSIGNED_BYTE, W, H);
+            OSMesaDestroyContext(core);
+            errors("back");
+        }
     } else if (!strcmp(c, "nested_begin_in_list")) {
         /* GL_COMPILE_AND_EXECUTE: a glBegin inside a glBegin (GL_INVALID_OPERATION, the outer
          * primitive goes on), a light switched off and on, then lit draws, inside and after. */

@@ -2329,6 +2329,38 @@ static void print_ink_state(void)
 }
 
 /*
+ * two_sided_then_one: a two-sided lit quad on the left (an open surface: outlined along its
+ * border), then two-sided lighting switched off and a one-sided lit triangle on the right,
+ * with nothing between them that draws a pending batch (SCENE_SEP=1: a glPushMatrix and
+ * glPopMatrix between them, which does).
+ */
+static void scene_two_sided_then_one(void)
+{
+    common_setup();
+    standard_lighting(0, 0, 1, 0);
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 1);
+    glBegin(GL_QUADS);
+    glNormal3f(0, 0, 1);
+    glVertex3f(-1.0f, -0.5f, 0);
+    glVertex3f(-0.2f, -0.5f, 0);
+    glVertex3f(-0.2f, 0.5f, 0);
+    glVertex3f(-1.0f, 0.5f, 0);
+    glEnd();
+    const char *sep = getenv("SCENE_SEP");
+    if (sep && !strcmp(sep, "1")) {
+        glPushMatrix();
+        glPopMatrix();
+    }
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 0);
+    glBegin(GL_TRIANGLES);
+    glNormal3f(0, 0, 1);
+    glVertex3f(0.2f, -0.5f, 0);
+    glVertex3f(1.0f, -0.5f, 0);
+    glVertex3f(0.6f, 0.5f, 0);
+    glEnd();
+}
+
+/*
  * ink_sphere: the sphere_dir sphere drawn as SCENE_DRAW says: "immediate" (as sphere_dir),
  * "list" (compiled into a list with GL_COMPILE, inside glPushMatrix, a rotation about the
  * view axis and glPopMatrix, and a glMaterial, then called), "arrays" (glDrawArrays),
@@ -2798,6 +2830,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "list_base_exec")) scene_list_base_exec();
     else if (!strcmp(name, "list_light_kind")) scene_list_light_kind();
     else if (!strcmp(name, "ink_sphere")) scene_ink_sphere();
+    else if (!strcmp(name, "two_sided_then_one")) scene_two_sided_then_one();
     else if (!strcmp(name, "crease_cube")) scene_crease_cube();
     else if (!strcmp(name, "open_bowl")) scene_open_bowl();
     else if (!strcmp(name, "gear_face")) scene_gear_face();

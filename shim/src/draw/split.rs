@@ -256,7 +256,7 @@ impl SplitPath {
     pub fn begin(&mut self, st: &GlState, mode: u32, ink: Option<Ink>, smooth: Option<f32>) -> Box<Prim> {
         let open = ink.is_some_and(|i| i.open.is_some());
         match ink {
-            Some(i) if open => self.core.open = Some(i),
+            Some(i) if open => self.core.take_open(st, i),
             Some(i) => self.core.ink = Some(i),
             None => {}
         }
@@ -619,7 +619,7 @@ impl SplitPath {
     /// A two-sided primitive another path drew (the CPU ramp, the program): its triangles join
     /// the open surface, outlined with `ink` at the next flush.
     pub fn keep_open(&mut self, st: &GlState, ink: Ink, mode: u32, verts: &[[f32; 4]]) {
-        self.core.open = Some(ink);
+        self.core.take_open(st, ink);
         let open = &mut self.core.batch.open;
         for t in celgl::ink::triangles_of(mode, verts) {
             t.iter().for_each(|v| open.extend_from_slice(&[v.x, v.y, v.z, 1.0]));
@@ -728,6 +728,16 @@ impl Core {
         out.clear();
         self.out = out;
         self.open_pending(st);
+    }
+
+    /// The open surface's outline is `ink` from now on: a pending surface outlined another
+    /// way (two-sided border and folds against one-sided silhouette edges, another width or
+    /// colour: `glLightModel` keeps the batch) is outlined first, its own way.
+    fn take_open(&mut self, st: &GlState, ink: Ink) {
+        if !self.batch.open.is_empty() && self.open.is_some_and(|o| o.open != ink.open) {
+            self.flush(st); // its bands first: the lines' inner half loses the depth test to them
+        }
+        self.open = Some(ink);
     }
 
     /// After the open surface grew: pending, or (too many vertices) outlined now.
