@@ -94,8 +94,15 @@ impl Ink {
     /// The open surface of two-sided primitives (triangles, 4 floats a vertex, drawn under the
     /// current matrices): its border and folds as lines, and its creases.
     pub fn open_triangles(self, st: &GlState, xyzw: &[f32]) {
-        let verts: Vec<[f32; 4]> = xyzw.chunks_exact(4).map(|v| [v[0], v[1], v[2], v[3]]).collect();
-        let tris = celgl::ink::triangles_of(e::TRIANGLES, &verts);
+        // As `celgl::ink::triangles_of(GL_TRIANGLES, ..)`: divided by w, those with a vertex at
+        // w = 0 left out; in one pass.
+        let tris: Vec<[glam::Vec3; 3]> = xyzw
+            .chunks_exact(12)
+            .filter_map(|t| {
+                let at = |k: usize| (t[k + 3] != 0.0).then(|| glam::Vec3::new(t[k], t[k + 1], t[k + 2]) / t[k + 3]);
+                Some([at(0)?, at(4)?, at(8)?])
+            })
+            .collect();
         if let Some(lines) = self.open {
             lines.draw_open_outline(st, &tris);
         }

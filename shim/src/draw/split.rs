@@ -621,8 +621,13 @@ impl SplitPath {
     pub fn keep_open(&mut self, st: &GlState, ink: Ink, mode: u32, verts: &[[f32; 4]]) {
         self.core.take_open(st, ink);
         let open = &mut self.core.batch.open;
-        for t in celgl::ink::triangles_of(mode, verts) {
-            t.iter().for_each(|v| open.extend_from_slice(&[v.x, v.y, v.z, 1.0]));
+        if celgl::split::output_for(mode) == Some(celgl::split::Output::Triangles) {
+            // The triangles' vertices as given (x, y, z, w): `Ink::open_triangles` divides.
+            celgl::split::for_each_primitive(mode, verts.len(), |idx| {
+                if let [a, b, c] = *idx {
+                    [a, b, c].iter().for_each(|&i| open.extend_from_slice(&verts[i]));
+                }
+            });
         }
         self.core.open_pending(st);
     }
