@@ -136,6 +136,18 @@ static void lit_setup(void)
 static const GLfloat tri[9] = {-1, -1, 0, 1, -1, 0, 0, 1, 0};
 static const GLfloat nrm[9] = {0, 0, 1, 0, 0, 1, 0.5f, 0.5f, 0.7f};
 
+/* The triangle from client arrays (vertex and normal), the arrays off again. */
+static void tri_arrays(void)
+{
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, tri);
+    glNormalPointer(GL_FLOAT, 0, nrm);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    glDisableClientState(GL_VERTEX_ARRAY);
+}
+
 static void lit_draws(GLuint list)
 {
     glBegin(GL_TRIANGLES);
@@ -145,13 +157,7 @@ static void lit_draws(GLuint list)
     }
     glEnd();
     glCallList(list);
-    glEnableClientState(GL_VERTEX_ARRAY);
-    glEnableClientState(GL_NORMAL_ARRAY);
-    glVertexPointer(3, GL_FLOAT, 0, tri);
-    glNormalPointer(GL_FLOAT, 0, nrm);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    glDisableClientState(GL_NORMAL_ARRAY);
-    glDisableClientState(GL_VERTEX_ARRAY);
+    tri_arrays();
     glFinish();
 }
 
@@ -321,13 +327,7 @@ int main(int argc, char **argv)
         }
         glDisable(GL_LIGHT0);
         glEnable(GL_LIGHT0);
-        glEnableClientState(GL_VERTEX_ARRAY);
-        glEnableClientState(GL_NORMAL_ARRAY);
-        glVertexPointer(3, GL_FLOAT, 0, tri);
-        glNormalPointer(GL_FLOAT, 0, nrm);
-        glDrawArrays(GL_TRIANGLES, 0, 3);
-        glDisableClientState(GL_NORMAL_ARRAY);
-        glDisableClientState(GL_VERTEX_ARRAY);
+        tri_arrays();
         glEnd();
         glDisable(GL_LIGHT0);
         glEnable(GL_LIGHT0);

@@ -609,10 +609,10 @@ impl Draw {
         let (width, rgb, method) = self.outline;
         // Lists' creases are drawn from their recorded edges, not by this ink.
         let crease = if driver_draw { None } else { self.crease() };
-        if method == OutlineMethod::Edges {
-            // The silhouette edges are found from the triangles (`ink_immediate`,
-            // `crease::Draw::list_creases`, `crease::Draw::array_open_outline`): nothing is
-            // drawn again.
+        if matches!(method, OutlineMethod::Edges | OutlineMethod::Screen) {
+            // Nothing is drawn again: the silhouette edges are found from the triangles
+            // (`ink_immediate`, `crease::Draw::list_creases`, `crease::Draw::array_open_outline`),
+            // screen outlines at the swap; creases only.
             let ink = ink::Ink {
                 program: 0,
                 width: 0.0,
@@ -623,20 +623,8 @@ impl Draw {
                 fixed: None,
                 open: None,
             };
-            return Some(ink);
-        }
-        if method == OutlineMethod::Screen {
-            let ink = ink::Ink {
-                program: 0,
-                width: 0.0,
-                hull: None,
-                facing: None,
-                silhouette: false,
-                crease,
-                fixed: None,
-                open: None,
-            };
-            return (crease.is_some() || driver_draw && self.crease_deg.is_some()).then_some(ink);
+            let wanted = method == OutlineMethod::Edges || crease.is_some() || driver_draw && self.crease_deg.is_some();
+            return wanted.then_some(ink);
         }
         if driver_draw && method == OutlineMethod::Hull {
             let (program, loc) = self.gpu()?.ink_program(rgb, true)?;
