@@ -64,7 +64,7 @@ pub enum OutlineMethod {
     /// The silhouette edges only (`crate::ink::silhouette_edges`: edges between a front and a
     /// back face, found on the CPU from the triangles celgl sees), drawn as the same wide
     /// lines: the pixels of `Lines` on a closed mesh, without drawing the geometry again. The
-    /// default: on the vertex-bound scenes of the benchmark it costs 0.2-0.8 of an extra lit
+    /// default: on the vertex-bound scenes of the benchmark it costs 0.1-0.8 of an extra lit
     /// pass, the back-face lines 2.5-3.
     Edges,
 }
