@@ -273,32 +273,20 @@ pub fn faced_triangles(mode: gl::GLenum, verts: &[[f32; 4]]) -> Option<Vec<u32>>
 /// one triangle only (the mesh's border), of more than two, and of degenerate triangles and
 /// slivers are none. Deterministic: edges in the order of their first triangle.
 pub fn creases(tris: &[[glam::Vec3; 3]], degrees: f32) -> Vec<[glam::Vec3; 2]> {
-    use std::collections::HashMap;
     let cos_max = degrees.to_radians().cos();
-    let key = |a: glam::Vec3, b: glam::Vec3| {
-        let (ka, kb) = (a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits));
-        if ka <= kb {
-            (ka, kb)
-        } else {
-            (kb, ka)
-        }
-    };
     // Per edge: (first triangle's normal, its end points, triangles sharing it, crease).
     type Seen = (glam::Vec3, [glam::Vec3; 2], u32, bool);
-    let mut edges: HashMap<([u32; 3], [u32; 3]), usize> = HashMap::new();
+    let mut edges: EdgeMap = EdgeMap::default();
     let mut seen: Vec<Seen> = Vec::new();
     for t in tris {
-        let (u, v) = (t[1] - t[0], t[2] - t[0]);
-        let n = u.cross(v);
-        let len = n.length();
-        // Degenerate triangles and slivers (the sine of their angle at t[0] under 1e-4, as at
-        // a pole whose vertices differ by rounding) have no direction of their own.
-        if !(len > 1e-4 * u.length() * v.length() && len.is_finite()) {
+        // Degenerate triangles and slivers (as at a pole whose vertices differ by rounding)
+        // have no direction of their own.
+        if zero_area(t) {
             continue;
         }
-        let n = n / len;
+        let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
         for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-            match edges.entry(key(a, b)) {
+            match edges.entry(edge_key(a, b)) {
                 std::collections::hash_map::Entry::Occupied(e) => {
                     let s = &mut seen[*e.get()];
                     s.2 += 1;

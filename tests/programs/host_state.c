@@ -136,6 +136,17 @@ static void lit_setup(void)
 static const GLfloat tri[9] = {-1, -1, 0, 1, -1, 0, 0, 1, 0};
 static const GLfloat nrm[9] = {0, 0, 1, 0, 0, 1, 0.5f, 0.5f, 0.7f};
 
+/* The triangle in one glBegin/glEnd, a normal per vertex. */
+static void tri_immediate(void)
+{
+    glBegin(GL_TRIANGLES);
+    for (int i = 0; i < 3; i++) {
+        glNormal3fv(nrm + 3 * i);
+        glVertex3fv(tri + 3 * i);
+    }
+    glEnd();
+}
+
 /* The triangle from client arrays (vertex and normal), the arrays off again. */
 static void tri_arrays(void)
 {
@@ -150,12 +161,7 @@ static void tri_arrays(void)
 
 static void lit_draws(GLuint list)
 {
-    glBegin(GL_TRIANGLES);
-    for (int i = 0; i < 3; i++) {
-        glNormal3fv(nrm + 3 * i);
-        glVertex3fv(tri + 3 * i);
-    }
-    glEnd();
+    tri_immediate();
     glCallList(list);
     tri_arrays();
     glFinish();
@@ -165,12 +171,7 @@ static GLuint make_list(void)
 {
     GLuint l = glGenLists(1);
     glNewList(l, GL_COMPILE);
-    glBegin(GL_TRIANGLES);
-    for (int i = 0; i < 3; i++) {
-        glNormal3fv(nrm + 3 * i);
-        glVertex3fv(tri + 3 * i);
-    }
-    glEnd();
+    tri_immediate();
     glEndList();
     return l;
 }
@@ -331,12 +332,7 @@ int main(int argc, char **argv)
         glEnd();
         glDisable(GL_LIGHT0);
         glEnable(GL_LIGHT0);
-        glBegin(GL_TRIANGLES);
-        for (int i = 0; i < 3; i++) {
-            glNormal3fv(nrm + 3 * i);
-            glVertex3fv(tri + 3 * i);
-        }
-        glEnd();
+        tri_immediate();
         glEndList();
         errors("compiled");
         glClear(GL_COLOR_BUFFER_BIT);
@@ -355,12 +351,7 @@ int main(int argc, char **argv)
         glEnable(GL_LIGHT0);
         glDrawElements(GL_TRIANGLES, 3, GL_UNSIGNED_BYTE, idx);
         glEnd();
-        glBegin(GL_TRIANGLES);
-        for (int i = 0; i < 3; i++) {
-            glNormal3fv(nrm + 3 * i);
-            glVertex3fv(tri + 3 * i);
-        }
-        glEnd();
+        tri_immediate();
         glEndList();
         glDisableClientState(GL_NORMAL_ARRAY);
         glDisableClientState(GL_VERTEX_ARRAY);
@@ -499,12 +490,7 @@ int main(int argc, char **argv)
         glLightfv(GL_LIGHT1, GL_DIFFUSE, light);
         glShadeModel(GL_FLAT);
         cae_queries("inside");
-        glBegin(GL_TRIANGLES);
-        for (int k = 0; k < 3; k++) {
-            glNormal3fv(nrm + 3 * k);
-            glVertex3fv(tri + 3 * k);
-        }
-        glEnd();
+        tri_immediate();
         glEndList();
         errors("list");
         samples("list");
@@ -530,12 +516,7 @@ int main(int argc, char **argv)
         glFogi(GL_FOG_COORD_SRC, GL_FOG_COORD);
         glFogi(GL_FOG_COORD_SRC, GL_FOG); /* rejected */
         texture_queries("inside");
-        glBegin(GL_TRIANGLES);
-        for (int k = 0; k < 3; k++) {
-            glNormal3fv(nrm + 3 * k);
-            glVertex3fv(tri + 3 * k);
-        }
-        glEnd();
+        tri_immediate();
         glEndList();
         errors("list");
         samples("list");
@@ -598,12 +579,7 @@ int main(int argc, char **argv)
         glColor3f(0.1f, 0.2f, 0.6f);
         for (int textured = 0; textured < 2; textured++) {
             if (textured) glEnable(GL_TEXTURE_2D);
-            glBegin(GL_TRIANGLES);
-            for (int i = 0; i < 3; i++) {
-                glNormal3fv(nrm + 3 * i);
-                glVertex3fv(tri + 3 * i);
-            }
-            glEnd();
+            tri_immediate();
             glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT);
             glGetMaterialfv(GL_FRONT, GL_DIFFUSE, f);
             printf("textured %d: diffuse after glColorMaterial(GL_AMBIENT) %.3f %.3f %.3f %.3f\n", textured, f[0],

@@ -85,6 +85,11 @@ pub struct Crease {
 }
 
 impl Crease {
+    /// The crease program's lines (`lift`: its uniform's location).
+    fn program(program: u32, lift: i32, degrees: f32, width: f32) -> Crease {
+        Crease { program, lift, degrees, width, fixed: None, flat: false }
+    }
+
     /// Draws crease segments (object space, under the current matrices) as lines; `st`: the
     /// program's state now (what the fixed-function lines' guards put back).
     pub fn draw(self, st: &GlState, segs: &[[Vec3; 2]]) {
@@ -263,14 +268,7 @@ impl Draw {
         }
         if let Some((c, p)) = self.crease_program {
             if c == rgb {
-                return p.map(|(program, lift)| Crease {
-                    program,
-                    lift,
-                    degrees,
-                    width: width as f32,
-                    fixed: None,
-                    flat: false,
-                });
+                return p.map(|(program, lift)| Crease::program(program, lift, degrees, width as f32));
             }
             if let Some((old, _)) = p {
                 call!(glDeleteProgram(old));
@@ -293,31 +291,35 @@ impl Draw {
             }
         };
         self.crease_program = Some((rgb, p));
-        p.map(|(program, lift)| Crease { program, lift, degrees, width: width as f32, fixed: None, flat: false })
+        p.map(|(program, lift)| Crease::program(program, lift, degrees, width as f32))
     }
 
     /// The lines of open outlines for a draw lit with `st`: two-sided, the open surface's
     /// border and folds ([`Draw::edge_lines`]); one-sided under `outline-method=edges`, its
     /// silhouette edges ([`Crease::flat`]); None otherwise or where they cannot be drawn.
     pub(super) fn open_lines(&mut self, st: &GlState) -> Option<Crease> {
-        use celgl::settings::OutlineMethod;
-        match self.outline.2 {
-            OutlineMethod::Screen => None,
-            _ if st.lighting.model.two_side => self.edge_lines(0.0),
-            OutlineMethod::Edges => {
-                let c = self.edge_lines(0.0)?;
-                Some(Crease { width: celgl::ink::line_width(self.outline.0), flat: true, ..c })
-            }
-            _ => None,
-        }
+        let flat = self.open_kind(st)?;
+        let c = self.edge_lines(0.0)?;
+        Some(if flat { Crease { width: celgl::ink::line_width(self.outline.0), flat: true, ..c } } else { c })
     }
 
     /// Whether draws lit with `st` are outlined by open-outline lines ([`Draw::open_lines`])
     /// instead of being drawn again.
     pub(super) fn outlined_by_edges(&self, st: &GlState) -> bool {
+        self.open_kind(st).is_some()
+    }
+
+    /// How draws lit with `st` are outlined by lines from their triangles: Some(false) the
+    /// open surface's border and folds (two-sided), Some(true) the silhouette edges
+    /// (`outline-method=edges`), None neither (drawn again, or screen outlines).
+    fn open_kind(&self, st: &GlState) -> Option<bool> {
         use celgl::settings::OutlineMethod;
-        self.outline.2 != OutlineMethod::Screen
-            && (st.lighting.model.two_side || self.outline.2 == OutlineMethod::Edges)
+        match self.outline.2 {
+            OutlineMethod::Screen => None,
+            _ if st.lighting.model.two_side => Some(false),
+            OutlineMethod::Edges => Some(true),
+            _ => None,
+        }
     }
 
     /// glNewList: the list's primitives are recorded for its creases when creases are on, and

@@ -572,12 +572,10 @@ impl Draw {
         if width == 0 || st.lighting.model.two_side {
             return None;
         }
-        let w = celgl::ink::line_width(width);
         if fixed {
-            return Some(scope::InkState::fixed(st, rgb, w));
+            return Some(scope::InkState::fixed(st, rgb, celgl::ink::line_width(width)));
         }
-        let (program, loc) = self.gpu()?.ink_program(rgb, false)?;
-        Some(scope::InkState::new(st, program, w, None, Some((loc, 0.5))))
+        Some(self.lines_ink(true, None)?.state(st))
     }
 
     /// Whether the list or array draw just left stock gets the fixed-function outline's lines
@@ -640,6 +638,13 @@ impl Draw {
             };
             return Some(ink);
         }
+        self.lines_ink(driver_draw, crease)
+    }
+
+    /// The back-face lines' ink (`outline-method=lines`), the ink program built on first use;
+    /// for immediate mode without it, the fixed-function outline.
+    fn lines_ink(&mut self, driver_draw: bool, crease: Option<crease::Crease>) -> Option<ink::Ink> {
+        let (width, rgb, _) = self.outline;
         let width = celgl::ink::line_width(width);
         match self.gpu()?.ink_program(rgb, false) {
             // Lists and arrays have their normals: back faces that turn toward the viewer are
@@ -670,7 +675,7 @@ impl Draw {
     /// ([`Draw::open_lines`]; None where neither can be drawn: no GLSL).
     fn ink_immediate(&mut self, st: &GlState) -> Option<ink::Ink> {
         let mut ink = self.ink(false)?;
-        if st.lighting.model.two_side || self.outline.2 == celgl::settings::OutlineMethod::Edges {
+        if self.outlined_by_edges(st) {
             ink.open = self.open_lines(st);
             ink.silhouette = false;
             ink.fixed = None;
