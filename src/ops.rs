@@ -246,18 +246,89 @@ pub struct DisplayLists {
     lists: HashMap<u32, Vec<StateOp>>,
     /// The list being compiled, and its ops so far (they replace the old list at glEndList).
     compiling: Option<(u32, Vec<StateOp>)>,
+    /// What the list being compiled does to normals, seen op by op (before consecutive
+    /// normals are merged).
+    compiling_normals: ListNormals,
+    /// Each list's [`ListNormals`]; a list missing here is not known to be plain.
+    normals: HashMap<u32, ListNormals>,
+}
+
+/// Whether a display list's draws keep plain input for the toon program's lean variant
+/// ([`crate::state::GlState::plain_normals`]): every normal it gives plain, every matrix it
+/// loads or multiplies rigid ([`crate::toon::rigid`]), every directional light it places of
+/// a plain direction, no matrix or attribute popped that it did not push, and no vertices
+/// from a source celgl cannot read (arrays, evaluators: [`DisplayLists::mark_odd`]).
+#[derive(Clone, Debug, Default)]
+struct ListNormals {
+    odd: bool,
+    /// The lists it calls (their plainness counts too).
+    calls: Vec<u32>,
+    matrix_depth: u32,
+    attrib_depth: u32,
+}
+
+impl ListNormals {
+    fn note(&mut self, op: &StateOp) {
+        use crate::toon::{plain_direction, rigid};
+        match op {
+            StateOp::Normal(n) => self.odd |= !plain_direction(n.to_array()),
+            StateOp::LoadMatrix(m) | StateOp::MultMatrix(m) => self.odd |= !rigid(m),
+            StateOp::PushMatrix => self.matrix_depth += 1,
+            StateOp::PopMatrix => match self.matrix_depth.checked_sub(1) {
+                Some(d) => self.matrix_depth = d,
+                None => self.odd = true,
+            },
+            StateOp::PushAttrib(_) => self.attrib_depth += 1,
+            StateOp::PopAttrib => match self.attrib_depth.checked_sub(1) {
+                Some(d) => self.attrib_depth = d,
+                None => self.odd = true,
+            },
+            &StateOp::Light(_, gl::POSITION, v, _) => self.odd |= v[3] == 0.0 && !plain_direction([v[0], v[1], v[2]]),
+            &StateOp::CallList(l) => self.calls.push(l),
+            StateOp::CallListOffset(_) => self.odd = true,
+            _ => {}
+        }
+    }
 }
 
 impl DisplayLists {
     /// glNewList.
     pub fn begin(&mut self, list: u32) {
         self.compiling = Some((list, Vec::new()));
+        self.compiling_normals = ListNormals::default();
+    }
+
+    /// The list being compiled draws vertices whose normals celgl cannot read (client arrays
+    /// or evaluators): not plain.
+    pub fn mark_odd(&mut self) {
+        self.compiling_normals.odd = true;
+    }
+
+    /// Whether the draws of list `l` (and of the lists it calls, as they are now) keep plain
+    /// input for the toon program's lean variant, given plain state when it is called (see
+    /// [`ListNormals`]). False for a list the model does not know, or nesting deeper than 8 or
+    /// wider than 64 lists in all.
+    pub fn plain(&self, l: u32) -> bool {
+        let mut budget = 64;
+        self.plain_within(l, 0, &mut budget)
+    }
+
+    fn plain_within(&self, l: u32, depth: usize, budget: &mut u32) -> bool {
+        if depth > 8 || *budget == 0 {
+            return false;
+        }
+        *budget -= 1;
+        match self.normals.get(&l) {
+            Some(n) => !n.odd && n.calls.iter().all(|&c| self.plain_within(c, depth + 1, budget)),
+            None => false,
+        }
     }
 
     /// Appends an op to the list being compiled. Consecutive colour or normal changes keep
     /// only the last one: only the final current value is state.
     pub fn record(&mut self, op: StateOp) {
         if let Some((_, ops)) = self.compiling.as_mut() {
+            self.compiling_normals.note(&op);
             let same_kind = matches!(
                 (ops.last(), &op),
                 (Some(StateOp::Color(_)), StateOp::Color(_)) | (Some(StateOp::Normal(_)), StateOp::Normal(_))
@@ -325,8 +396,10 @@ impl DisplayLists {
     /// glEndList: the list now exists (replacing any old one). Returns its name.
     pub fn end(&mut self) -> Option<u32> {
         let (list, ops) = self.compiling.take()?;
+        let normals = std::mem::take(&mut self.compiling_normals);
         if list != 0 {
             self.lists.insert(list, ops);
+            self.normals.insert(list, normals);
         }
         Some(list)
     }
@@ -339,10 +412,13 @@ impl DisplayLists {
         if (range as usize) < self.lists.len() {
             for l in first..first.saturating_add(range as u32) {
                 self.lists.remove(&l);
+                self.normals.remove(&l);
             }
         } else {
             let end = first as u64 + range as u64;
-            self.lists.retain(|&k, _| (k as u64) < first as u64 || (k as u64) >= end);
+            let keep = |k: u32| (k as u64) < first as u64 || (k as u64) >= end;
+            self.lists.retain(|&k, _| keep(k));
+            self.normals.retain(|&k, _| keep(k));
         }
     }
 
@@ -655,6 +731,57 @@ pub fn call_lists_bytes(n: usize, ty: GLenum) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_list_is_plain_unless_it_gives_odd_input() {
+        let mut d = DisplayLists::default();
+        let compile = |d: &mut DisplayLists, l: u32, ops: &[StateOp], odd: bool| {
+            d.begin(l);
+            ops.iter().for_each(|o| d.record(o.clone()));
+            if odd {
+                d.mark_odd();
+            }
+            d.end();
+        };
+        let rot = Mat4::from_rotation_z(0.7) * Mat4::from_translation(Vec3::new(1.0, 2.0, 3.0));
+        let plain = [
+            StateOp::PushMatrix,
+            StateOp::MultMatrix(rot),
+            StateOp::Normal(Vec3::new(0.0, 0.0, 1.0)),
+            StateOp::Light(gl::LIGHT0, gl::POSITION, [1.0, 1.0, 1.0, 0.0], 4),
+            StateOp::Light(gl::LIGHT1, gl::POSITION, [0.0, 0.0, 0.0, 1.0], 4), // positional
+            StateOp::Draw,
+            StateOp::PopMatrix,
+        ];
+        compile(&mut d, 1, &plain, false);
+        assert!(d.plain(1));
+        assert!(!d.plain(99), "unknown");
+        // An odd normal between two plain ones: the list keeps only the last, the flag stays.
+        let n = |x: f32| StateOp::Normal(Vec3::new(x, 0.0, 0.0));
+        compile(&mut d, 2, &[n(1.0), n(0.0), n(1.0), StateOp::Draw], false);
+        assert!(!d.plain(2), "a zero normal");
+        for (l, op) in [
+            (3, StateOp::MultMatrix(Mat4::from_scale(Vec3::splat(2.0)))),
+            (4, StateOp::PopMatrix),
+            (5, StateOp::PopAttrib),
+            (6, StateOp::Light(gl::LIGHT0, gl::POSITION, [0.0, 0.0, 0.0, 0.0], 4)),
+            (7, StateOp::CallListOffset(1)),
+        ] {
+            compile(&mut d, l, &[op.clone(), StateOp::Draw], false);
+            assert!(!d.plain(l), "{op:?}");
+        }
+        compile(&mut d, 8, &[StateOp::Draw], true);
+        assert!(!d.plain(8), "marked");
+        compile(&mut d, 9, &[StateOp::CallList(1), StateOp::CallList(9)], false);
+        assert!(!d.plain(9), "calls itself: past the nesting budget");
+        compile(&mut d, 10, &[StateOp::CallList(1)], false);
+        compile(&mut d, 11, &[StateOp::CallList(10), StateOp::CallList(2)], false);
+        assert!(d.plain(10) && !d.plain(11), "plainness of the lists called");
+        compile(&mut d, 2, &[n(1.0), StateOp::Draw], false);
+        assert!(d.plain(11), "recompiled plain");
+        d.delete(1, 1);
+        assert!(!d.plain(10), "a deleted list is unknown");
+    }
     use crate::gl;
     use crate::state::rotation;
 

@@ -372,6 +372,25 @@ pub struct GlState {
     pub normal_array: bool,
 }
 
+impl GlState {
+    /// Whether a list or array draw seeing this state may be shaded by the toon program
+    /// without its per-vertex robustness, as far as the state tells (the caller knows the
+    /// draw's own normals): the current normal (which a draw without normals of its own
+    /// takes) plain, the modelview plain, and every directional light (enabled or not: a
+    /// display list may enable one) of a plain direction. See
+    /// [`crate::toon::plain_modelview`]. (Immediate mode keeps the robust program: its
+    /// normals arrive after the program is bound.)
+    pub fn plain_normals(&self) -> bool {
+        crate::toon::plain_direction(self.normal.to_array())
+            && crate::toon::plain_modelview(&self.modelview.top())
+            && self
+                .lighting
+                .lights
+                .iter()
+                .all(|l| l.position.w != 0.0 || crate::toon::plain_direction(l.position.truncate().to_array()))
+    }
+}
+
 impl Default for GlState {
     fn default() -> Self {
         GlState {

@@ -52,6 +52,62 @@ fn inf_sign(c: f32) -> f32 {
 const SANE_MIN: f32 = 1e-12;
 const SANE_MAX: f32 = 1e12;
 
+/// Plain input, for which the toon program may skip its per-vertex robustness: with a plain
+/// object normal (every component finite, the largest magnitude in [PLAIN_MIN, PLAIN_MAX]),
+/// a plain modelview ([`plain_modelview`]) and plain directional lights ([`plain_direction`]),
+/// the eye-space normal's largest component lies in (5.8e-11, 1.8e10), well inside
+/// (SANE_MIN, SANE_MAX), so the robust program's selects all pick the plain arithmetic and
+/// GL_NORMALIZE cannot overflow or underflow (derivation at [`plain_modelview`]).
+/// The smallest largest-magnitude of a plain direction.
+pub const PLAIN_MIN: f32 = 1e-6;
+/// The largest magnitude of a plain direction.
+pub const PLAIN_MAX: f32 = 1e6;
+
+/// Whether an object-space normal (or a directional light's position) is plain: finite,
+/// largest magnitude in [PLAIN_MIN, PLAIN_MAX]. On the bits (it runs per glNormal): the
+/// magnitudes' bit patterns order as the magnitudes, and infinities and NaNs lie above every
+/// finite one.
+#[inline(always)]
+pub fn plain_direction(v: [f32; 3]) -> bool {
+    let a = v.map(|c| c.to_bits() & 0x7fff_ffff);
+    let hi = a[0].max(a[1]).max(a[2]);
+    (PLAIN_MIN.to_bits()..=PLAIN_MAX.to_bits()).contains(&hi)
+}
+
+/// Whether the modelview's upper 3x3 A is plain for the toon program: well conditioned and
+/// of moderate scale. With F its Frobenius norm and s1 >= s2 >= s3 its singular values,
+/// s1 <= F and s3 = |det| / (s1 s2) >= |det| / F^2, so F <= 1e4, |det| >= 1e-4 F^2 and
+/// |det| >= 1e-3 F^3 give s1 <= 1e4, s3 >= 1e-4 and a condition s1 / s3 <= F^3 / |det| <= 1e3
+/// (which the driver's f32 inverse holds well). The normal matrix A^-T has the singular
+/// values 1/s1 .. 1/s3, within [1e-4, 1e4]: a plain normal (length 1e-6 .. 1.8e6) maps to
+/// one of length 1e-10 .. 1.8e10, whose largest component is in (5.8e-11, 1.8e10). A uniform
+/// scale s is plain for s in [3e-4, 5.7e3]. In f64: a scale of 1e-20 underflows the
+/// determinant in f32.
+pub fn plain_modelview(m: &Mat4) -> bool {
+    let a = DMat3::from_cols(
+        m.x_axis.truncate().as_dvec3(),
+        m.y_axis.truncate().as_dvec3(),
+        m.z_axis.truncate().as_dvec3(),
+    );
+    let f = (a.x_axis.length_squared() + a.y_axis.length_squared() + a.z_axis.length_squared()).sqrt();
+    // NaN fails the comparisons.
+    let det = a.determinant().abs();
+    f <= 1e4 && det >= 1e-4 * f * f && det >= 1e-3 * f * f * f
+}
+
+/// Whether a matrix a display list multiplies or loads keeps the modelview plain whatever it
+/// was: its upper 3x3 is a rotation (or reflection) to within 1e-4 (translations are free).
+/// A list's scales, whose products the list cannot bound, count as not plain.
+pub fn rigid(m: &Mat4) -> bool {
+    let a = DMat3::from_cols(
+        m.x_axis.truncate().as_dvec3(),
+        m.y_axis.truncate().as_dvec3(),
+        m.z_axis.truncate().as_dvec3(),
+    );
+    let d = a.transpose() * a - DMat3::IDENTITY;
+    max_abs(d) <= 1e-4 // NaN fails
+}
+
 /// Takes object-space normals to eye space the way GL does: by the inverse transpose of the
 /// modelview's upper 3x3 (spec 2.11.3), then GL_RESCALE_NORMAL's factor or GL_NORMALIZE.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -511,6 +567,72 @@ mod tests {
     use super::*;
     use crate::gl;
     use crate::state::GlState;
+
+    #[test]
+    fn plain_directions_are_finite_and_of_moderate_length() {
+        for v in [[0.0, 0.0, 1.0], [0.3, -0.4, 0.5], [1e-6, 0.0, 0.0], [0.0, -1e6, 3.0]] {
+            assert!(plain_direction(v), "{v:?}");
+        }
+        let nan = f32::NAN;
+        let inf = f32::INFINITY;
+        for v in [[0.0; 3], [nan, 1.0, 0.0], [1.0, nan, 0.0], [0.0, 0.0, inf], [1e-7, 0.0, 0.0], [2e6, 0.0, 0.0]] {
+            assert!(!plain_direction(v), "{v:?}");
+        }
+    }
+
+    #[test]
+    fn plain_and_rigid_matrices() {
+        let r = Mat4::from_rotation_translation(
+            glam::Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.2, 2.0),
+            Vec3::new(5.0, -3.0, 1e6),
+        );
+        assert!(plain_modelview(&r) && rigid(&r));
+        let s = |k: f32| Mat4::from_scale(Vec3::splat(k));
+        assert!(plain_modelview(&s(0.01)) && plain_modelview(&s(1000.0)) && !rigid(&s(1.01)));
+        assert!(!plain_modelview(&s(1e-4)) && !plain_modelview(&s(1e4)));
+        assert!(!plain_modelview(&Mat4::from_scale(Vec3::new(1.0, 1.0, 0.0))), "singular");
+        assert!(!plain_modelview(&Mat4::from_scale(Vec3::new(1.0, 1.0, 1e-4))), "ill-conditioned");
+        let nan = Mat4::from_cols_array(&[f32::NAN; 16]);
+        assert!(!plain_modelview(&nan) && !rigid(&nan));
+        assert!(rigid(&Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0))), "a reflection");
+    }
+
+    /// The derivation at `plain_modelview`, checked: random plain matrices (fixed seed;
+    /// scales over the whole plain range, rotations, shears) times random plain normals give
+    /// eye-space normals well inside the range where the robust program's arithmetic is the
+    /// plain one.
+    #[test]
+    fn plain_input_gives_eye_normals_inside_the_sane_range() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 40) as f32 / (1u64 << 24) as f32 // [0, 1)
+        };
+        let mut tried = 0;
+        for i in 0..200_000 {
+            let scale = 10f32.powf(next() * 8.0 - 4.0);
+            let m = Mat4::from_cols_array(&std::array::from_fn(|_| (next() * 2.0 - 1.0) * scale));
+            if !plain_modelview(&m) {
+                continue;
+            }
+            tried += 1;
+            let len = 10f32.powf(next() * 12.0 - 6.0);
+            let n = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0) * len;
+            if !plain_direction(n.to_array()) {
+                continue;
+            }
+            let a = DMat3::from_mat4(m.as_dmat4());
+            let e = a.inverse().transpose() * n.as_dvec3();
+            let big = e.abs().max_element();
+            assert!(
+                big > SANE_MIN as f64 * 10.0 && big < SANE_MAX as f64 / 10.0,
+                "case {i}: m {m} n {n}: eye normal {e}"
+            );
+        }
+        assert!(tried > 10_000, "only {tried} plain matrices drawn");
+    }
 
     fn lit_state() -> GlState {
         let mut s = GlState::default();

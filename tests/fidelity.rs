@@ -72,6 +72,45 @@ fn infinite_and_subnormal_normals_get_the_band_of_their_direction() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// Issue 10's lean toon program (no per-vertex robustness) is for plain input only: odd
+/// normals from a client array (zero, NaN and infinite ones; the infinite give the band of
+/// their direction, the others the shadow colour C_s, as `offscreen degenerate_zero_and_nan_
+/// normals`), and a modelview scaled by 1e25 (the eye-space normal then 1e-25 long, which the
+/// robust program takes by its direction: lit), must get the robust program's bands, in every
+/// mode, immediate mode, lists and arrays. (Odd normals in lists and immediate mode:
+/// `infinite_and_subnormal_normals_get_the_band_of_their_direction`.)
+#[test]
+fn odd_array_normals_and_scaled_modelviews_keep_the_robust_bands() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let (cs, ci) = l.bands(&values::STD_MATERIAL);
+    let mut bad = Vec::new();
+    for (nz, want) in [("inf", ci), ("-inf", cs), ("0", cs), ("nan", cs), ("1", ci), ("-1", cs)] {
+        for cfg in ["", "mode=vertex", "mode=pixel"] {
+            let img = render("normal_quad", N, N, Some(cfg), &[("SCENE_NZ", nz), ("SCENE_ARRAYS", "1")]).image;
+            let centre = img.px(N / 2, N / 2);
+            if !close(centre, want, 2) {
+                bad.push(format!("arrays nz={nz} [{cfg}]: centre {centre:?}, want {want:?}"));
+            }
+        }
+    }
+    for how in ["immediate", "list", "arrays"] {
+        for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
+            let mut env = vec![("SCENE_NZ", "1"), ("SCENE_MV_SCALE", "1e25")];
+            match how {
+                "list" => env.push(("SCENE_LIST", "1")),
+                "arrays" => env.push(("SCENE_ARRAYS", "1")),
+                _ => {}
+            }
+            let img = render("normal_quad", N, N, Some(cfg), &env).image;
+            let centre = img.px(N / 2, N / 2);
+            if !close(centre, ci, 2) {
+                bad.push(format!("modelview x1e25 {how} [{cfg}]: centre {centre:?}, want {ci:?}"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// glShadeModel(GL_FLAT): GL lights a flat-shaded triangle once, at its provoking vertex (the
 /// third of each GL_TRIANGLES triple), and fills it with that colour; celgl must give each face
 /// the band of its provoking vertex (issue 9, item 4). The stock driver draws the same mesh

@@ -82,6 +82,19 @@ fn rejected_now() -> bool {
 #[inline]
 pub fn hand_over() {
     if INSIDE.load(Ordering::Relaxed) != 0 {
-        rejected_now();
+        hand_over_now();
     }
+}
+
+/// [`hand_over`] inside a primitive: those vertices' normals (an evaluator's, an array's, a
+/// list's, a generic attribute's) are not seen, so a list being compiled keeps the toon
+/// program's robustness (`DisplayLists::mark_odd`).
+#[cold]
+fn hand_over_now() {
+    with_current(|c| {
+        if c.state.list_mode.is_some() {
+            c.lists().mark_odd();
+        }
+    });
+    rejected_now();
 }

@@ -668,6 +668,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
             record_calls(c, names);
             let executing = c.state.list_mode.is_none();
             if executing && !run.switches.is_empty() {
+                c.draw.source_plain = lists_plain(c, names);
                 if switched(c, &run) {
                     return Some((true, run.after, None));
                 }
@@ -676,6 +677,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                 empty_switches(c);
             }
             let (repeatable, m0) = repeatable(c, names);
+            c.draw.source_plain = lists_plain(c, names);
             let bound = match &run.first {
                 Some(first) => c.draw.program_begin(
                     first,
@@ -761,6 +763,15 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
 /// and the modelview matrix to call them with when they move it themselves (read from the
 /// driver before the first call); only looked at where outlines are on. The second call then
 /// needs one free place on the modelview stack.
+/// Whether the lists a glCallList(s) runs keep plain input for the lean toon program
+/// (`DisplayLists::plain`); a run of more than 64 names is not looked through.
+fn lists_plain(c: &crate::context::Context, names: &ListNames) -> bool {
+    names.len() <= 64 && {
+        let lists = c.lists();
+        names.iter().all(|l| lists.plain(l))
+    }
+}
+
 fn repeatable(c: &crate::context::Context, names: &ListNames) -> (bool, Option<[f32; 16]>) {
     use celgl::ink::Repeat;
     if !c.draw.outlines() {
@@ -796,6 +807,7 @@ fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option
     c.state.shade_model = s.first_shade.unwrap_or(entry);
     let (repeatable, m0) = repeatable(c, names);
     let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable };
+    c.draw.source_plain = lists_plain(c, names);
     let bound = c.draw.program_begin(&c.state, kind);
     c.state.shade_model = entry;
     Some((bound, m0))
@@ -1210,7 +1222,15 @@ type ArrayVertices = Option<(u32, Vec<Vec<u32>>)>;
 /// program is about to be bound. `vertices` gives the draw's mode and vertex indices, asked
 /// for only when its creases are drawn (`crease=`) or, compiled into a list, recorded for the
 /// list's creases and open outline.
-fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl FnOnce() -> ArrayVertices) {
+/// `range`: the vertices first .. first + count the draw reads, where known (glDrawArrays,
+/// glDrawRangeElements), for the lean toon program (`program::client_normals_plain`).
+fn array_draw(
+    mode: u32,
+    range: Option<(u32, u32)>,
+    before: impl FnOnce(),
+    real: impl Fn(),
+    vertices: impl FnOnce() -> ArrayVertices,
+) {
     let mut vertices = Some(vertices);
     let bound = with_current(|c| {
         if c.state.list_mode.is_some() {
@@ -1231,6 +1251,9 @@ fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl 
                 }
                 at
             };
+            if c.state.normal_array {
+                c.lists().mark_odd(); // normals from an array, compiled: not read
+            }
             // GL compiles the vertices the arrays hold now: read as the driver reads them.
             if c.draw.crease_recording() {
                 if let Some((mode, draws)) = vertices.take().and_then(|f| f()) {
@@ -1242,6 +1265,8 @@ fn array_draw(mode: u32, before: impl FnOnce(), real: impl Fn(), vertices: impl 
                 }
             }
         }
+        c.draw.source_plain = c.state.list_mode.is_none()
+            && range.is_some_and(|(first, count)| crate::draw::program::client_normals_plain(first, count));
         c.draw.program_begin_then(&c.state, DrawKind::Arrays, before)
     }) == Some(true);
     real();
@@ -1483,7 +1508,10 @@ fn draw_clamped(mode: u32, start: u32, end: u32, indices: &[u32]) {
 export!(
     keeps_program;
     fn glDrawArrays(mode: u32, first: i32, count: i32) {
-        array_draw(mode, || (), || call!(glDrawArrays(mode, first, count)), || Some((mode, vec![range_indices(first, count)?])));
+        let range = (first >= 0 && count > 0).then_some((first as u32, count as u32));
+        array_draw(mode, range, || (), || call!(glDrawArrays(mode, first, count)), || {
+            Some((mode, vec![range_indices(first, count)?]))
+        });
     }
 );
 
@@ -1492,6 +1520,7 @@ export!(
     fn glDrawElements(mode: u32, count: i32, ty: u32, indices: *const c_void) {
         array_draw(
             mode,
+            None,
             || (),
             || call!(glDrawElements(mode, count, ty, indices)),
             || Some((mode, vec![element_indices(count, ty, indices)?])),
@@ -1505,6 +1534,7 @@ export!(
         let clamped = std::cell::RefCell::new(None);
         array_draw(
             mode,
+            None, // indices may be sloppy about [start, end]: not read for the lean program
             || *clamped.borrow_mut() = clamped_indices(start, end, count, ty, indices),
             || match clamped.borrow().as_ref() {
                 Some(ix) => {
@@ -1531,6 +1561,7 @@ export!(
     fn glMultiDrawArrays(mode: u32, first: *const i32, count: *const i32, drawcount: i32) {
         array_draw(
             mode,
+            None,
             || (),
             || call!(glMultiDrawArrays(mode, first, count, drawcount)),
             || {
@@ -1554,6 +1585,7 @@ export!(
     fn glMultiDrawElements(mode: u32, count: *const i32, ty: u32, indices: *const *const c_void, drawcount: i32) {
         array_draw(
             mode,
+            None,
             || (),
             || call!(glMultiDrawElements(mode, count, ty, indices, drawcount)),
             || {

@@ -237,6 +237,17 @@ impl Lists {
         self.ops.begin(list);
     }
 
+    /// The list being compiled draws vertices whose normals celgl cannot read.
+    pub fn mark_odd(&mut self) {
+        self.ops.mark_odd();
+    }
+
+    /// Whether list `l`'s draws keep plain input for the lean toon program
+    /// (`DisplayLists::plain`).
+    pub fn plain(&self, l: u32) -> bool {
+        self.ops.plain(l)
+    }
+
     /// glEndList: the list is replaced, its summary dropped (and its old switch lists).
     pub fn end(&mut self) -> Option<u32> {
         self.no_switches = false;

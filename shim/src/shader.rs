@@ -33,6 +33,12 @@ pub struct Variant {
     pub vertex_material: bool,
     /// Specular highlights are drawn (`specular=on`; never on flat variants), so.
     pub specular: Option<SpecularKey>,
+    /// The draw's input is plain (`GlState::plain_normals`, and normals the executor could
+    /// vouch for): the vertex shader takes the normal and the directional lights' directions
+    /// without the robust selects, which then always pick the plain arithmetic (on llvmpipe
+    /// they cost about as much as the rest of the vertex shader). Only where
+    /// [`Variant::lean_normals_apply`]; false elsewhere, so equal programs share a variant.
+    pub plain: bool,
 }
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
@@ -302,6 +308,13 @@ const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
     }\n";
 
 impl Variant {
+    /// Whether [`Variant::plain`] changes the sources of a variant like this one: the
+    /// one-band-per-draw sources (not the per-light or specular ones, which keep their
+    /// robustness).
+    pub fn lean_normals_apply(&self) -> bool {
+        !per_light_bands(self) && self.specular.is_none()
+    }
+
     /// The GLSL 1.20 sources (vertex, fragment).
     /// Whether this variant's back faces take the back colour varyings, which the driver
     /// picks only with GL_VERTEX_PROGRAM_TWO_SIDE on: the flat two-sided variant of the seed's
@@ -322,7 +335,8 @@ impl Variant {
             return self.per_light_sources(r);
         }
         let spec = Specular::of(self, r);
-        let terms = light_terms(key);
+        let plain = self.plain && self.lean_normals_apply();
+        let terms = light_terms(key, plain);
         let two = key.two_side;
         // Lean: where the band colours are the same at every vertex of a draw (no colour
         // material, no material per vertex, directional lights only, one face), the fragment
@@ -358,7 +372,7 @@ impl Variant {
         // varying, so that glShadeModel(GL_FLAT) flat-shades it as GL flat-shades lit colour:
         // one band per face, from the provoking vertex; mapped from [-2, 2] into the colour
         // range. (Only then: on llvmpipe it costs about a tenth on vertex-bound draws.)
-        let normal = normal_treatment(key.normal);
+        let normal = normal_treatment(key.normal, plain);
         // One face per vertex: t alone travels (one component, not the back face's too).
         let one_t = !two && !self.per_pixel && !self.flat;
         let per_vertex_terms = if self.per_pixel {
@@ -425,6 +439,7 @@ impl Variant {
                 if lean { "" } else { "    gl_FrontColor = v_ci;\n" }
             ),
             key.clip,
+            plain,
         );
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
@@ -487,7 +502,16 @@ impl Variant {
 
 /// The eye-space normal's treatment (`n` in, `n` and its robust direction `dn` out), as the
 /// driver's GL_NORMALIZE, GL_RESCALE_NORMAL or neither.
-fn normal_treatment(mode: NormalMode) -> &'static str {
+fn normal_treatment(mode: NormalMode, plain: bool) -> &'static str {
+    if plain {
+        // The eye-space normal is finite and of moderate length (`toon::plain_modelview`):
+        // `dn` is its direction, always usable (its xyz is only computed where read).
+        return match mode {
+            NormalMode::Normalize => "    n = normalize(n);\n    vec4 dn = vec4(n, 1.0);\n",
+            NormalMode::Rescale => "    n *= gl_NormalScale;\n    vec4 dn = vec4(normalize(n), 1.0);\n",
+            NormalMode::AsGiven => "    vec4 dn = vec4(normalize(n), 1.0);\n",
+        };
+    }
     match mode {
         NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
         NormalMode::Rescale => {
@@ -504,7 +528,8 @@ fn normal_treatment(mode: NormalMode) -> &'static str {
 /// normal `n`, then `body`.
 /// gl_ClipVertex is written only with `clip` (a user clip plane is on: GLSL 1.20 clips
 /// against them through it alone; on llvmpipe the extra vertex output costs every vertex).
-fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool) -> String {
+fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool, plain: bool) -> String {
+    let normal = if plain { "gl_Normal" } else { "object_normal(gl_Normal)" };
     format!(
         "#version 120\n{decls}void main() {{\n\
          \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
@@ -512,7 +537,7 @@ fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool) -> String {
          {}\
          {coords}\
          \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
-         \x20   vec3 n = gl_NormalMatrix * object_normal(gl_Normal);\n\
+         \x20   vec3 n = gl_NormalMatrix * {normal};\n\
          {body}\
          }}\n",
         if clip { "    gl_ClipVertex = eye;\n" } else { "" }
@@ -524,7 +549,7 @@ fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool) -> String {
 /// where no light reaches. A spot light's cone is in its factor (`factor{i}`), not here: t is
 /// L.n, as in `celgl::toon::Lights::per_light`. Also the factor functions of the positional
 /// lights.
-fn light_terms(key: &ShadingKey) -> String {
+fn light_terms(key: &ShadingKey, plain: bool) -> String {
     let mut terms = light_factors(key);
     terms.push_str(
         "vec2 terms(vec3 n, vec3 p) {\n\
@@ -533,7 +558,7 @@ fn light_terms(key: &ShadingKey) -> String {
          \x20   vec4 dl;\n",
     );
     for (i, kind) in key.enabled_lights() {
-        terms.push_str(&light_vector(i, kind));
+        terms.push_str(&light_vector(i, kind, plain));
         terms.push_str("    if (dl.w > 0.0) { float t = dot(dl.xyz, n); f = max(f, t); b = max(b, -t); }\n");
     }
     terms.push_str(
@@ -614,9 +639,13 @@ fn factor(key: &ShadingKey, i: usize) -> String {
 }
 
 /// `dl = ...;`: the robust direction from eye position p to light i (w 0: none).
-fn light_vector(i: usize, kind: LightKind) -> String {
+fn light_vector(i: usize, kind: LightKind, plain: bool) -> String {
     let src = format!("gl_LightSource[{i}]");
     match kind {
+        // A plain direction (`GlState::plain_normals`): no zero, huge or NaN one to catch.
+        LightKind::Directional | LightKind::DirectionalSpot if plain => {
+            format!("    dl = vec4(normalize({src}.position.xyz), 1.0);\n")
+        }
         LightKind::Directional | LightKind::DirectionalSpot => format!("    dl = direction({src}.position.xyz);\n"),
         _ => format!("    dl = direction({src}.position.xyz / {src}.position.w - p);\n"),
     }
@@ -710,7 +739,7 @@ impl Variant {
         let faces: &[usize] = if key.two_side { &[0, 1] } else { &[0] };
         let mut body = String::from("    vec4 dl;\n");
         for &(i, kind) in &lights {
-            body.push_str(&light_vector(i, kind).replace("- p)", "- eye3)"));
+            body.push_str(&light_vector(i, kind, false).replace("- p)", "- eye3)"));
             writeln!(body, "    float t{i} = (dl.w > 0.0 && dn.w > 0.0) ? clamp(dot(dl.xyz, n), -2.0, 2.0) : -2.0;")
                 .expect(w);
             if positional(kind) {
@@ -751,13 +780,14 @@ impl Variant {
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
         let factors = light_factors(key);
-        let normal = normal_treatment(key.normal);
+        let normal = normal_treatment(key.normal, false);
         let spec_fns = spec.as_ref().map(|sp| sp.functions(key)).unwrap_or_default();
         let vs = vertex_shader(
             &format!("uniform sampler1D u_ramp;\nuniform vec2 u_ramp_map;\n{attributes}{DIRECTION}{factors}{spec_fns}"),
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{body}"),
             key.clip,
+            false,
         );
         let (samplers, texturing) = texturing(key);
         let fs = format!(
@@ -810,12 +840,12 @@ impl Variant {
                 varyings.push_str(&Specular::varyings(key));
             }
         }
-        let normal = normal_treatment(key.normal);
+        let normal = normal_treatment(key.normal, false);
         // Per light: t_i and f_i at a point (vertex or pixel) into locals t{i}, f{i}.
         let eval = |pos: &str, nrm: &str, has_n: &str| {
             let mut e = String::from("    vec4 dl;\n");
             for &(i, kind) in &lights {
-                e.push_str(&light_vector(i, kind).replace("- p)", &format!("- {pos})")));
+                e.push_str(&light_vector(i, kind, false).replace("- p)", &format!("- {pos})")));
                 writeln!(e, "    float t{i} = (dl.w > 0.0 && {has_n}) ? clamp(dot(dl.xyz, {nrm}), -2.0, 2.0) : -2.0;")
                     .expect(w);
                 if positional(kind) {
@@ -884,6 +914,7 @@ impl Variant {
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{vs_body}    gl_FrontColor = vec4(clamp(v_base0.rgb, 0.0, 1.0), v_base0.a);\n"),
             key.clip,
+            false,
         );
         // Fragment: t_i, f_i (per pixel: evaluated here), then the sum over the lights.
         let back = if two { "!gl_FrontFacing" } else { "false" };
@@ -1033,7 +1064,7 @@ impl Specular {
                  \x20   float nh = max(dot(n, h.xyz), 0.0);\n\
                  \x20   return shin > 0.0 ? pow(nh, shin) : 1.0;\n\
                  }}\n",
-                light_vector(i, kind)
+                light_vector(i, kind, false)
             )
             .expect("a String takes every write");
         }
@@ -1568,8 +1599,14 @@ mod tests {
         st.tex_combine(e::OPERAND1_RGB, e::ONE_MINUS_SRC_COLOR as f32);
         st.tex_combine(e::SRC2_RGB, e::PRIMARY_COLOR as f32);
         st.tex_combine(e::ALPHA_SCALE, 2.0);
-        let v =
-            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let v = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         let fs = v.sources().1;
         // Every texel first, then each unit in order; the primary colour kept for the source.
         let (t0, t5, c0) =
@@ -1601,6 +1638,51 @@ mod tests {
         assert!(fs.contains(want), "{fs}");
     }
 
+    /// The lean variant for plain input: the normal and the light's direction without the
+    /// robust selects (GL_NORMALIZE and as given); everything else as the robust one. The
+    /// per-light sources keep their robustness and share the variant.
+    #[test]
+    fn plain_variants_drop_the_robust_selects_only() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        for normalize in [false, true] {
+            st.set_enabled(e::NORMALIZE, normalize);
+            let robust = Variant {
+                key: ShadingKey::of(&st),
+                per_pixel: false,
+                flat: false,
+                vertex_material: false,
+                specular: None,
+                plain: false,
+            };
+            let lean = Variant { plain: true, ..robust };
+            assert!(lean.lean_normals_apply());
+            let (rv, rf) = robust.sources();
+            let (lv, lf) = lean.sources();
+            let main = |vs: &str| vs[vs.find("void main()").expect("a main")..].to_string();
+            assert!(
+                main(&rv).contains("object_normal(gl_Normal)")
+                    && rv.contains("direction(gl_LightSource[0].position.xyz)")
+            );
+            assert!(!main(&lv).contains("object_normal") && !main(&lv).contains("direction(n)"), "{lv}");
+            assert!(lv.contains("normalize(gl_LightSource[0].position.xyz)"), "{lv}");
+            assert_eq!(rf, lf, "the fragment shader is the same");
+        }
+        st.set_enabled(e::LIGHT0 + 1, true);
+        let two = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: true,
+        };
+        assert!(!two.lean_normals_apply(), "per-light bands keep their robustness");
+    }
+
     #[test]
     fn variants_follow_the_state() {
         use celgl::gl as e;
@@ -1610,8 +1692,14 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         st.set_enabled(e::LIGHT0 + 2, true);
         st.light(e::LIGHT0 + 2, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
-        let v =
-            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let v = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         let lights: Vec<_> = v.key.enabled_lights().collect();
         assert_eq!(lights, vec![(0, LightKind::Directional), (2, LightKind::Positional)]);
         let (vs, fs) = v.sources();
@@ -1640,8 +1728,14 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let one =
-            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let one = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         let (vs, fs) = one.sources();
         assert!(!vs.contains("factor") && !fs.contains("factor"), "one directional light: no factor");
         assert_eq!(fs.matches("texture1D(u_ramp").count(), 1);
@@ -1650,8 +1744,14 @@ mod tests {
         st.light(e::LIGHT0 + 1, e::POSITION, &[0.0, 0.0, 3.0, 1.0]);
         st.light(e::LIGHT0 + 1, e::SPOT_CUTOFF, &[20.0]);
         for per_pixel in [false, true] {
-            let two =
-                Variant { key: ShadingKey::of(&st), per_pixel, flat: false, vertex_material: false, specular: None };
+            let two = Variant {
+                key: ShadingKey::of(&st),
+                per_pixel,
+                flat: false,
+                vertex_material: false,
+                specular: None,
+                plain: false,
+            };
             let (vs, fs) = two.sources();
             assert_eq!(fs.matches("texture1D(u_ramp").count(), 2, "a ramp weight per light");
             let fns = if per_pixel { &fs } else { &vs };
@@ -1662,8 +1762,14 @@ mod tests {
         }
         // The flat variant computes every light's band at the vertex into the flat colour
         // (the back face's too, two-sided, for GL_VERTEX_PROGRAM_TWO_SIDE).
-        let flat =
-            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: true, vertex_material: false, specular: None };
+        let flat = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: true,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         let (vs, fs) = flat.sources();
         assert!(vs.contains("texture1DLod(u_ramp, t0") && vs.contains("texture1DLod(u_ramp, t1"));
         assert!(!fs.contains("texture1D(u_ramp"), "the fragments only texture and fog the colour");
@@ -1679,8 +1785,14 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let one =
-            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let one = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         let (_, fs) = one.sources_for(&RampGlsl::default());
         assert!(fs.contains("float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n"));
         assert!(fs.contains("vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);"));
@@ -1710,6 +1822,7 @@ mod tests {
             flat: true,
             vertex_material: false,
             specular: Some(SpecularKey { local_viewer: false }),
+            plain: false,
         };
         let (vs, fs) = flat.sources_for(&on);
         assert!(vs.contains("float spec0(vec3 n, vec3 p, float shin)"), "{vs}");
@@ -1732,8 +1845,14 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let plain =
-            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let plain = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         let on = RampGlsl { specular: Some(0.5), ..RampGlsl::default() };
         assert_eq!(plain.sources_for(&on), plain.sources(), "no specular key: the sources as before");
         let infinite = SpecularKey { local_viewer: false };
@@ -1773,8 +1892,14 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         let (s, _) = celgl::settings::Settings::load(Some(b"border=3"), None);
         let r = RampGlsl::of(&celgl::ramp::Ramp::from_settings(&s));
-        let v =
-            Variant { key: ShadingKey::of(&st), per_pixel: true, flat: false, vertex_material: false, specular: None };
+        let v = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: true,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         let fs = v.sources_for(&r).1;
         assert!(
             fs.contains("float w = (0.0 + 1.0 * clamp((t - 0.5) / max(3.0 * fwidth(t), 1.0e-6) + 0.5, 0.0, 1.0));"),
@@ -1841,8 +1966,14 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let v =
-            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let v = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         let (vs, fs) = v.sources();
         assert!(vs.contains("varying float v_t;") && fs.contains("float t = v_t;"), "{vs}\n{fs}");
         // Two-sided: both faces' terms travel.
@@ -1864,6 +1995,7 @@ mod tests {
             flat,
             vertex_material,
             specular: None,
+            plain: false,
         };
         let (vs, fs) = v(&st, false, false).sources();
         assert!(!vs.contains("gl_ClipVertex"), "no clip plane, no clip vertex:\n{vs}");
@@ -1891,8 +2023,14 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let one =
-            Variant { key: ShadingKey::of(&st), per_pixel: false, flat: false, vertex_material: false, specular: None };
+        let one = Variant {
+            key: ShadingKey::of(&st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        };
         st.set_enabled(e::LIGHT0 + 1, true);
         let two = Variant { key: ShadingKey::of(&st), ..one };
         let of = |list: &str| {

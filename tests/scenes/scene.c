@@ -930,14 +930,43 @@ static void scene_degenerate(float nscale)
  * normal_quad: lighting as sphere_dir; a quad over the middle of the frame (x, y in
  * [-0.5, 0.5]) with one normal (0, 0, SCENE_NZ) for all four vertices (SCENE_NZ read with
  * strtof: "inf", "-inf", "1e-40" (subnormal), ...), in immediate mode, or compiled into a
- * display list and called when SCENE_LIST is set. L.n of the direction (0,0,+-1) is +-0.577.
+ * display list and called when SCENE_LIST is set, or from client arrays (glDrawArrays, the
+ * normal from a normal array) when SCENE_ARRAYS is set. L.n of the direction (0,0,+-1) is
+ * +-0.577. SCENE_MV_SCALE=S (after the light is placed): the modelview scaled by S and the
+ * projection by 1/S, so the quad draws where it did while the eye-space normal is scaled by
+ * 1/S (a normal matrix the toon program must treat as degenerate: issue 10's lean variant).
  */
 static void scene_normal_quad(void)
 {
     const char *nz_s = getenv("SCENE_NZ");
     float nz = nz_s ? strtof(nz_s, NULL) : 1.0f;
+    const char *mv_s = getenv("SCENE_MV_SCALE");
     common_setup();
     standard_lighting(1, 1, 1, 0);
+    if (mv_s) {
+        float k = strtof(mv_s, NULL);
+        glMatrixMode(GL_PROJECTION);
+        glScalef(1.0f / k, 1.0f / k, 1.0f / k);
+        glMatrixMode(GL_MODELVIEW);
+        glScalef(k, k, k);
+    }
+    if (getenv("SCENE_ARRAYS")) {
+        static GLfloat pos[12] = {-0.5f, -0.5f, 0.0f, 0.5f, -0.5f, 0.0f, 0.5f, 0.5f, 0.0f, -0.5f, 0.5f, 0.0f};
+        static GLfloat nrm[12];
+        for (int k = 0; k < 4; k++) {
+            nrm[3 * k] = 0.0f;
+            nrm[3 * k + 1] = 0.0f;
+            nrm[3 * k + 2] = nz;
+        }
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, pos);
+        glNormalPointer(GL_FLOAT, 0, nrm);
+        glDrawArrays(GL_QUADS, 0, 4);
+        glDisableClientState(GL_NORMAL_ARRAY);
+        glDisableClientState(GL_VERTEX_ARRAY);
+        return;
+    }
     GLuint l = 0;
     if (getenv("SCENE_LIST")) {
         l = glGenLists(1);

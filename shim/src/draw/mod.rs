@@ -92,6 +92,11 @@ enum Active {
 
 /// The drawing side of a context.
 pub struct Draw {
+    /// Set by the list and array hooks just before `program_begin*`: the draw's own normals
+    /// (the list's, `DisplayLists::plain`; the array's, read) are plain, so the lean variant
+    /// may shade it where the state is plain too (`program::variant_of`). Taken (reset) by
+    /// the next binding, so a draw nobody vouched for keeps the robust variant.
+    pub source_plain: bool,
     /// A glColor reached the driver outside a primitive under GL_COLOR_MATERIAL since the
     /// driver last began one. Mesa copies such a colour into the material only at its next
     /// vertex flush (a glBegin, a query of it), under the colour-material mode then current;
@@ -207,6 +212,7 @@ impl Draw {
         let generation = config::generation();
         let ramp = Ramp::from_settings(s);
         Draw {
+            source_plain: false,
             color_unflushed: false,
             settings: plan_settings(s),
             generation,
@@ -388,6 +394,7 @@ impl Draw {
 
     /// As `program_begin`, running `before` just before the program is bound (only then).
     pub fn program_begin_then(&mut self, st: &GlState, kind: DrawKind, before: impl FnOnce()) -> bool {
+        let plain = std::mem::take(&mut self.source_plain);
         self.fixed_ink_after = false;
         if self.active.is_some() || self.inside.is_inside() {
             return false;
@@ -401,7 +408,7 @@ impl Draw {
         };
         before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
-        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept) {
+        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, plain) {
             Ok(b) => {
                 self.bound = Some(b);
                 self.ink_after = p.passes.contains(&Pass::Ink);
@@ -434,6 +441,7 @@ impl Draw {
         flat: bool,
         segments: &[celgl::ops::SwitchSegment],
     ) -> Option<Vec<u32>> {
+        let plain = std::mem::take(&mut self.source_plain);
         if self.active.is_some() || self.inside.is_inside() || self.bound.is_some() {
             return None;
         }
@@ -448,7 +456,7 @@ impl Draw {
             let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable: false };
             let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
             let v = match &p {
-                Some(p) => Some(program::variant_of(&self.ramp, p, st).ok()?),
+                Some(p) => Some(program::variant_of(&self.ramp, p, st, plain).ok()?),
                 None => None,
             };
             plans.push((p, v));
@@ -477,7 +485,7 @@ impl Draw {
         }
         let p = plans[outer].0.expect("a shaded plan");
         let st = if outer == 0 { first } else { &segments[outer - 1].state };
-        let bound = program::bind(gpu, ramp, &p, st, &mut self.kept);
+        let bound = program::bind(gpu, ramp, &p, st, &mut self.kept, plain);
         let b = match bound {
             Ok(b) => b,
             Err(why) => {
@@ -737,7 +745,8 @@ impl Draw {
         self.ink_verts = inked.then(|| (mode, Vec::new()));
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
-            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept) {
+            // Immediate mode: the robust program (its normals arrive after the binding).
+            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, false) {
                 Ok(b) => {
                     self.active = Some(Active::Program(b));
                     self.stats.immediate_shader += 1;

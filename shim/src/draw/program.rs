@@ -116,8 +116,9 @@ pub fn bind(
     plan: &Plan,
     st: &GlState,
     kept: &mut Option<Kept>,
+    plain: bool,
 ) -> Result<Binding, PassReason> {
-    let (variant, unit) = variant_of(ramp, plan, st)?;
+    let (variant, unit) = variant_of(ramp, plan, st, plain)?;
     let vertex_material = variant.vertex_material;
     if let Some(k) = kept.take() {
         if k.0.as_ref().is_some_and(|b| b.variant == variant && b.unit == unit) {
@@ -144,13 +145,17 @@ pub fn bind(
     })
 }
 
-/// The variant and ramp unit a program plan names for a draw seeing `st`.
-pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState) -> Result<(Variant, u32), PassReason> {
+/// The variant and ramp unit a program plan names for a draw seeing `st`. `plain`: the
+/// draw's own normals (an array's, a list's) are plain as far as the caller knows; the lean
+/// variant also needs `st` plain (`GlState::plain_normals`).
+pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, plain: bool) -> Result<(Variant, u32), PassReason> {
     let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
     let specular = ramp.specular().is_some().then(|| celgl::shading::SpecularKey::of(st));
-    Ok((Variant { key, per_pixel, flat, vertex_material, specular }, unit))
+    let mut v = Variant { key, per_pixel, flat, vertex_material, specular, plain: false };
+    v.plain = plain && v.lean_normals_apply() && st.plain_normals();
+    Ok((v, unit))
 }
 
 /// Sets the material attributes of both faces to the model's material.
@@ -185,4 +190,69 @@ pub fn material_call(face: u32, pname: u32, v: &[f32]) {
             call!(glVertexAttrib4f(MATERIAL_ATTRIBS[f][p], r, g, b, a));
         }
     }
+}
+
+/// The most bytes of a client normal array [`client_normals_plain`] reads.
+const MAX_NORMAL_BYTES: usize = 1 << 26;
+
+/// Whether the normals an array draw of the vertices `first .. first + count` reads are all
+/// plain (`celgl::toon::plain_direction`), so the lean variant may shade it: true without a
+/// normal array (the current normal, which `GlState::plain_normals` checks); false for normals
+/// in a buffer object, of a type other than GL_FLOAT, misaligned, or over 64 MiB (not read).
+/// Asked just before the draw, whose reads it repeats.
+pub fn client_normals_plain(first: u32, count: u32) -> bool {
+    let mut on = 0u8;
+    call!(glGetBooleanv(e::NORMAL_ARRAY, &mut on));
+    if on == 0 {
+        return true;
+    }
+    let (mut ty, mut stride, mut buffer) = (0, 0, 0);
+    let mut ptr: *mut std::ffi::c_void = std::ptr::null_mut();
+    call!(glGetIntegerv(e::NORMAL_ARRAY_TYPE, &mut ty));
+    call!(glGetIntegerv(e::NORMAL_ARRAY_STRIDE, &mut stride));
+    call!(glGetIntegerv(e::NORMAL_ARRAY_BUFFER_BINDING, &mut buffer));
+    call!(glGetPointerv(e::NORMAL_ARRAY_POINTER, &mut ptr));
+    if ty as u32 != e::FLOAT || buffer != 0 || ptr.is_null() || stride < 0 {
+        return false;
+    }
+    if count == 0 {
+        return true;
+    }
+    let step = if stride > 0 { stride as usize } else { 12 };
+    let (Some(start), Some(len)) =
+        ((first as usize).checked_mul(step), ((count - 1) as usize).checked_mul(step).and_then(|l| l.checked_add(12)))
+    else {
+        return false;
+    };
+    let at = (ptr as usize).wrapping_add(start);
+    if len > MAX_NORMAL_BYTES || at % 4 != 0 || step % 4 != 0 {
+        return false;
+    }
+    // SAFETY: the GL contract for the draw the driver is about to make from this array: the
+    // normal of every vertex first .. first + count, three floats at pointer + index * stride,
+    // lies in the program's memory, so the span from the first's to the end of the last's
+    // does (the driver reads it next); the start is aligned for f32 (checked above) and the
+    // span is read, never written, while the program waits in its draw call. Read as u32:
+    // every bit pattern is one.
+    let words = unsafe { std::slice::from_raw_parts(at as *const u32, len / 4) };
+    let step = step / 4;
+    // `celgl::toon::plain_direction` over every normal, without a branch per normal: the
+    // least and greatest largest-component magnitude (as bits: see there).
+    const MAGNITUDE: u32 = 0x7fff_ffff;
+    let hi3 = |n: &[u32]| (n[0] & MAGNITUDE).max(n[1] & MAGNITUDE).max(n[2] & MAGNITUDE);
+    let (mut lo, mut hi) = (u32::MAX, 0u32);
+    if step == 3 {
+        for n in words.chunks_exact(3) {
+            let m = hi3(n);
+            lo = lo.min(m);
+            hi = hi.max(m);
+        }
+    } else {
+        for n in words.chunks(step) {
+            let m = hi3(n);
+            lo = lo.min(m);
+            hi = hi.max(m);
+        }
+    }
+    lo >= celgl::toon::PLAIN_MIN.to_bits() && hi <= celgl::toon::PLAIN_MAX.to_bits()
 }
