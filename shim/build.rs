@@ -400,6 +400,10 @@ enum Slot {
     Follow,
     /// A state call the model must always see: the real function only under mode=off.
     State,
+    /// A vertex attribute (glVertex, glNormal, glColor, glTexCoord): as `Follow`, and also the
+    /// real function while the one followed context draws a primitive whose attributes
+    /// celgl does not need (`slots::direct_attributes`).
+    Attr,
 }
 
 /// The slotted exports so far: (name, how its slot is switched), in slot order.
@@ -603,7 +607,7 @@ fn main() {
             "\n/// Exported `{name}`: converted and handed to `hooks::{hook}`, then forwarded unless consumed."
         )
         .unwrap();
-        let slot = slotted(&mut v, &mut slots, name, c, Slot::Follow, &sig);
+        let slot = slotted(&mut v, &mut slots, name, c, Slot::Attr, &sig);
         // The hook in two halves: the fast one inline, with the arguments in their registers
         // and the forwarding a tail call; the slow one (the model, the drawing side) out of
         // line, forwarding itself.
@@ -717,16 +721,31 @@ fn main() {
         writeln!(v, "    (\"{name}\", {}),", *kind == Slot::State).unwrap();
     }
     writeln!(v, "];").unwrap();
-    writeln!(v, "\n/// Points every slot at its hook, or at the driver's function (where it has one) for the slots that need no hook now: with `follow_real` the ones needed only while a context is followed, with `state_real` the state calls too. Also fills `REALS`, the hooks' way to the driver.").unwrap();
-    writeln!(v, "pub fn retarget(r: &crate::real::RealGl, follow_real: bool, state_real: bool) {{").unwrap();
+    writeln!(v, "\n/// Points every slot at its hook, or at the driver's function (where it has one) for the slots that need no hook now: with `follow_real` the ones needed only while a context is followed, with `state_real` the state calls too, with `attr_real` the vertex attributes. Also fills `REALS`, the hooks' way to the driver.").unwrap();
+    writeln!(v, "pub fn retarget(r: &crate::real::RealGl, follow_real: bool, state_real: bool, attr_real: bool) {{")
+        .unwrap();
     writeln!(v, "    use core::ffi::c_void;\n    let set = |i: usize, hook: *mut c_void, real: Option<*mut c_void>, to_real: bool| {{").unwrap();
     writeln!(v, "        let target = if to_real {{ real.unwrap_or(hook) }} else {{ hook }};").unwrap();
     writeln!(v, "        SLOTS[i].store(target, core::sync::atomic::Ordering::Relaxed);").unwrap();
     writeln!(v, "        REALS[i].store(real.unwrap_or(core::ptr::null_mut()), core::sync::atomic::Ordering::Relaxed);\n    }};").unwrap();
     for (i, (name, kind)) in slots.iter().enumerate() {
-        let flag = if *kind == Slot::State { "state_real" } else { "follow_real" };
+        let flag = match kind {
+            Slot::State => "state_real",
+            Slot::Follow => "follow_real",
+            Slot::Attr => "attr_real",
+        };
         writeln!(v, "    set({i}, {} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});", hook_path(name))
             .unwrap();
+    }
+    writeln!(v, "}}").unwrap();
+    writeln!(v, "\n/// Points the vertex-attribute slots at the driver's functions (`to_real`, where `retarget` found one) or at their hooks; the other slots stay as they are.").unwrap();
+    writeln!(v, "pub fn retarget_attributes(to_real: bool) {{").unwrap();
+    writeln!(v, "    use core::ffi::c_void;\n    use core::sync::atomic::Ordering::Relaxed;").unwrap();
+    writeln!(v, "    let set = |i: usize, hook: *mut c_void| {{\n        let real = REALS[i].load(Relaxed);\n        SLOTS[i].store(if to_real && !real.is_null() {{ real }} else {{ hook }}, Relaxed);\n    }};").unwrap();
+    for (i, (name, kind)) in slots.iter().enumerate() {
+        if *kind == Slot::Attr {
+            writeln!(v, "    set({i}, {} as *mut c_void);", hook_path(name)).unwrap();
+        }
     }
     writeln!(v, "}}").unwrap();
     println!("cargo:rerun-if-changed=src/hooks.rs");

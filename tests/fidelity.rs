@@ -111,6 +111,23 @@ fn odd_array_normals_and_scaled_modelviews_keep_the_robust_bands() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// Auto draws a long immediate-mode primitive that follows another with the toon program and
+/// its vertex attributes straight to the driver (issue 10); the model must read the current
+/// colour back at its glEnd, or colour material leaves it the material of before: the split
+/// quads after (past auto's run of program primitives) take the band of a red material, as
+/// stock GL tracked it (`direct_attrs` in tests/scenes/scene.c).
+#[test]
+fn attributes_sent_straight_to_the_driver_reach_the_model() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let red = Material { ambient: [1.0, 0.0, 0.0, 1.0], diffuse: [1.0, 0.0, 0.0, 1.0], ..values::STD_MATERIAL };
+    let (_, ci) = l.bands(&red);
+    let stock = render("direct_attrs", N, N, None, &[]).image;
+    let cel = render("direct_attrs", N, N, Some(""), &[]).image;
+    let (s, c) = (stock.px(N / 2, N / 2), cel.px(N / 2, N / 2));
+    assert!(s[0] > 100 && s[1] < 30, "stock draws the red material: {s:?}");
+    assert!(close(c, ci, 2), "centre {c:?}, want the red material's lit band {ci:?}");
+}
+
 /// glShadeModel(GL_FLAT): GL lights a flat-shaded triangle once, at its provoking vertex (the
 /// third of each GL_TRIANGLES triple), and fills it with that colour; celgl must give each face
 /// the band of its provoking vertex (issue 9, item 4). The stock driver draws the same mesh

@@ -365,6 +365,9 @@ fn with_parked<R>(f: impl FnOnce(&mut HashMap<usize, Box<Context>>) -> R) -> R {
 /// Called after a successful MakeCurrent of `key` (0: no context) on this thread.
 pub fn make_current(key: usize) {
     crate::slots::arm();
+    // A primitive left unfinished with its attributes going straight to the driver: the
+    // hooks again (the context that began it reads them back at its glEnd, if ever).
+    crate::slots::direct_attributes(false);
     config::install_toggle_signal();
     let _ = THREAD.try_with(|t| {
         let Ok(mut slot) = t.slot.try_borrow_mut() else {
@@ -565,7 +568,9 @@ fn gl_version() -> (u32, u32) {
     (it.next().unwrap_or(0), it.next().unwrap_or(0))
 }
 
-fn fetch_current_attributes(s: &mut GlState) {
+/// Reads the current colour, normal and (unit 0 active) texture coordinate back from the
+/// driver into the model (colour material follows the colour, as GL did).
+pub fn fetch_current_attributes(s: &mut GlState) {
     if s.list_mode == Some(celgl::gl::COMPILE) {
         return; // the queries would not be compiled, but nothing drawn needs them yet either
     }

@@ -345,7 +345,14 @@ export!(
     begin_end;
     /// glEnd: the drawing side ends its primitive and puts the state back.
     fn glEnd() {
-        if with_current(|c| c.draw.end(&c.state)) == Some(true) {
+        let ended = with_current(|c| {
+            let took = c.draw.end(&c.state);
+            if c.draw.take_direct_ended() {
+                crate::context::fetch_current_attributes(&mut c.state);
+            }
+            took
+        });
+        if ended == Some(true) {
             return;
         }
         call!(glEnd());

@@ -19,8 +19,13 @@
 //! followed while another's is: each checks its own thread's context (as before).
 
 use crate::context::TRACKING;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
+
+/// The vertex-attribute slots point at the driver while the one followed context draws a
+/// primitive whose attributes celgl does not need ([`direct_attributes`]). Global because
+/// the slots are; changed only under [`SWITCH`].
+static DIRECT: AtomicBool = AtomicBool::new(false);
 
 /// Whether the slots have been armed (the driver's table is resolved). Global because the
 /// slots are process-wide; the lock also orders every change of TRACKING with the switch.
@@ -32,8 +37,33 @@ fn apply(armed: bool) {
         return;
     }
     let off = crate::config::started_off();
-    let none_followed = TRACKING.load(Ordering::Acquire) == 0;
-    crate::generated::retarget(crate::real::gl(), off || none_followed, off);
+    let followed = TRACKING.load(Ordering::Acquire);
+    let direct = DIRECT.load(Ordering::Relaxed) && followed == 1;
+    crate::generated::retarget(crate::real::gl(), off || followed == 0, off, off || followed == 0 || direct);
+}
+
+/// `on`: points the vertex-attribute slots (glVertex, glNormal, glColor, glTexCoord) at the
+/// driver, so a primitive's vertices cost nothing in celgl; true when done, which needs the
+/// slots armed and exactly one followed context (the caller's: every other thread's hooks
+/// would forward anyway). `!on`: back to the hooks (where a context is followed). While
+/// direct, the model's current attributes are stale: the caller reads them back after.
+/// Another context becoming followed meanwhile puts the hooks back ([`track`]).
+pub fn direct_attributes(on: bool) -> bool {
+    let armed = SWITCH.lock().unwrap_or_else(|e| e.into_inner());
+    if !*armed {
+        return false;
+    }
+    let followed = TRACKING.load(Ordering::Acquire);
+    if on {
+        if followed != 1 {
+            return false;
+        }
+        DIRECT.store(true, Ordering::Relaxed);
+        crate::generated::retarget_attributes(true);
+    } else if DIRECT.swap(false, Ordering::Relaxed) {
+        crate::generated::retarget_attributes(crate::config::started_off() || followed == 0);
+    }
+    true
 }
 
 /// At MakeCurrent: the driver is loaded; from now on the slots follow TRACKING.
@@ -51,7 +81,8 @@ pub fn track(start: bool) {
     let armed = SWITCH.lock().unwrap_or_else(|e| e.into_inner());
     let before = if start { TRACKING.fetch_add(1, Ordering::AcqRel) } else { TRACKING.fetch_sub(1, Ordering::AcqRel) };
     let after = if start { before + 1 } else { before - 1 };
-    if (before == 0) != (after == 0) {
+    let direct_changes = DIRECT.load(Ordering::Relaxed) && (before == 1) != (after == 1);
+    if (before == 0) != (after == 0) || direct_changes {
         apply(*armed);
     }
 }
@@ -75,7 +106,7 @@ mod tests {
             unsafe { crate::real::RealGl::load(&mut |n| if n == c"glNormal3f" { fake } else { core::ptr::null() }) };
         let i = SLOT_NAMES.iter().position(|(n, _)| *n == "glNormal3f").expect("glNormal3f is slotted");
         let j = SLOT_NAMES.iter().position(|(n, _)| *n == "glVertex3f").expect("glVertex3f is slotted");
-        retarget(&r, false, false);
+        retarget(&r, false, false, false);
         assert_eq!(
             REALS[i].load(Ordering::Relaxed),
             fake as *mut c_void,
@@ -87,12 +118,18 @@ mod tests {
             "hooked slot: the trampoline goes to the hook"
         );
         assert!(REALS[j].load(Ordering::Relaxed).is_null(), "a function the driver lacks stays null");
-        retarget(&r, true, false);
+        retarget(&r, true, false, true);
         assert_eq!(
             SLOTS[i].load(Ordering::Relaxed),
             fake as *mut c_void,
             "followed-only slot, nothing followed: the driver's"
         );
         assert_eq!(REALS[i].load(Ordering::Relaxed), fake as *mut c_void);
+        // The attribute slots alone: to the hooks and back to the driver.
+        crate::generated::retarget_attributes(false);
+        assert_ne!(SLOTS[i].load(Ordering::Relaxed), fake as *mut c_void, "attributes to their hooks");
+        crate::generated::retarget_attributes(true);
+        assert_eq!(SLOTS[i].load(Ordering::Relaxed), fake as *mut c_void, "attributes to the driver");
+        retarget(&r, false, false, false);
     }
 }

@@ -986,6 +986,46 @@ static void scene_normal_quad(void)
 }
 
 /*
+ * direct_attrs: lighting as sphere_dir, GL_COLOR_MATERIAL on (ambient and diffuse track the
+ * colour), current colour green. Two long lit primitives (300 vertices of one point each, no
+ * pixels), the second ending with glColor3f(1, 0, 0): under auto the second goes to the toon
+ * program with its attributes straight to the driver (issue 10). Then colour material off (the
+ * material keeps red, as GL tracked it) and 70 lit quads over the middle of the frame, depth
+ * test off: past auto's run of program primitives the last are split on the CPU from celgl's
+ * model of the material, so the centre shows the band of a red material only if the model
+ * read the colour back.
+ */
+static void scene_direct_attrs(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+    glEnable(GL_COLOR_MATERIAL);
+    glColor3f(0.0f, 1.0f, 0.0f);
+    for (int k = 0; k < 2; k++) {
+        glBegin(GL_TRIANGLES);
+        for (int i = 0; i < 300; i++) {
+            glNormal3f(0.0f, 0.0f, 1.0f);
+            glVertex3f(-1.1f, -1.1f, 0.0f);
+        }
+        if (k == 1)
+            glColor3f(1.0f, 0.0f, 0.0f);
+        glEnd();
+    }
+    glDisable(GL_COLOR_MATERIAL);
+    glDisable(GL_DEPTH_TEST);
+    for (int i = 0; i < 70; i++) {
+        glBegin(GL_QUADS);
+        glNormal3f(0.0f, 0.0f, 1.0f);
+        glVertex3f(-0.5f, -0.5f, 0.0f);
+        glVertex3f(0.5f, -0.5f, 0.0f);
+        glVertex3f(0.5f, 0.5f, 0.0f);
+        glVertex3f(-0.5f, 0.5f, 0.0f);
+        glEnd();
+    }
+}
+
+/*
  * flat_mesh: lighting as sphere_dir under glShadeModel(GL_FLAT); a unit sphere of FLAT_LAT x
  * FLAT_LON grid cells, two GL_TRIANGLES per cell in the order of flat_vertex() below (cell
  * (i, j): (i,j) (i+1,j) (i+1,j+1), then (i,j) (i+1,j+1) (i,j+1); the third vertex provokes),
@@ -2845,6 +2885,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "two_lights")) scene_two_lights();
     else if (!strcmp(name, "lights")) scene_lights();
     else if (!strcmp(name, "normal_quad")) scene_normal_quad();
+    else if (!strcmp(name, "direct_attrs")) scene_direct_attrs();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "material_strip")) scene_material_strip();
     else if (!strcmp(name, "dlist_color_material")) scene_dlist_color_material();

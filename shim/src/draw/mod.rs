@@ -165,6 +165,11 @@ pub struct Draw {
     /// The primitive being planned is one mode=auto sends to the program after measuring a long
     /// split one (which would have seen a glMaterial inside it).
     measured_run: bool,
+    /// This primitive's vertex attributes go straight to the driver (`slots::direct_attributes`):
+    /// the model's current attributes are read back at its glEnd (`Draw::take_direct_ended`).
+    direct: bool,
+    /// A direct primitive just ended: the caller reads the current attributes back.
+    direct_ended: bool,
     /// Screen outlines (`outline-method=screen`).
     screen: screen::ScreenInk,
     /// `crease=DEG`.
@@ -241,6 +246,8 @@ impl Draw {
             prim_vertices: 0,
             materials_in_primitives: false,
             measured_run: false,
+            direct: false,
+            direct_ended: false,
             screen: Default::default(),
             crease_deg: s.crease,
             smooth_angle: s.smooth_angle,
@@ -751,6 +758,12 @@ impl Draw {
                     self.active = Some(Active::Program(b));
                     self.stats.immediate_shader += 1;
                     crate::real::call!(glBegin(mode));
+                    // After a long primitive (auto's measured run) whose vertices celgl does
+                    // not keep: its vertex attributes go straight to the driver; reading them
+                    // back at glEnd costs the driver a flush, which a long primitive repays.
+                    if self.measured_run && self.ink_verts.is_none() {
+                        self.direct = crate::slots::direct_attributes(true);
+                    }
                     true
                 }
                 Err(why) => {
@@ -833,6 +846,10 @@ impl Draw {
             }
             Some(Active::Program(bound)) => {
                 crate::real::call!(glEnd());
+                if std::mem::take(&mut self.direct) {
+                    crate::slots::direct_attributes(false);
+                    self.direct_ended = true;
+                }
                 if self.ink_verts.is_some() {
                     drop(bound); // fixed function for the ink pass
                     self.ink_primitive(st);
@@ -854,6 +871,13 @@ impl Draw {
                 true
             }
         }
+    }
+
+    /// Whether the primitive that just ended sent its vertex attributes straight to the
+    /// driver, so the model's current normal, colour and texture coordinate must be read
+    /// back (once).
+    pub fn take_direct_ended(&mut self) -> bool {
+        std::mem::take(&mut self.direct_ended)
     }
 
     /// A glMaterial call (after the model took it), before it reaches the driver. While a
