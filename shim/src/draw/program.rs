@@ -235,14 +235,34 @@ pub fn client_normals_plain(first: u32, count: u32) -> bool {
     // span is read, never written, while the program waits in its draw call. Read as u32:
     // every bit pattern is one.
     let words = unsafe { std::slice::from_raw_parts(at as *const u32, len / 4) };
-    let step = step / 4;
-    // `celgl::toon::plain_direction` over every normal, without a branch per normal: the
-    // least and greatest largest-component magnitude (as bits: see there).
+    normals_plain(words, step / 4)
+}
+
+/// `celgl::toon::plain_direction` of every normal in `words` (each normal three floats as
+/// their bits, `step` words apart, the last possibly without its padding), without a branch per
+/// normal: the least and greatest largest-component magnitude (as bits: see there).
+fn normals_plain(words: &[u32], step: usize) -> bool {
+    if step < 3 {
+        return false; // a stride below the normal's size: overlapping normals, not read
+    }
     const MAGNITUDE: u32 = 0x7fff_ffff;
     let hi3 = |n: &[u32]| (n[0] & MAGNITUDE).max(n[1] & MAGNITUDE).max(n[2] & MAGNITUDE);
     let (mut lo, mut hi) = (u32::MAX, 0u32);
     if step == 3 {
-        for n in words.chunks_exact(3) {
+        // Tightly packed: eight normals at a time in lanes the compiler can vectorise, the
+        // rest one by one.
+        let mut blocks = words.chunks_exact(24);
+        let (mut lo8, mut hi8) = ([u32::MAX; 8], [0u32; 8]);
+        for b in &mut blocks {
+            for k in 0..8 {
+                let m = hi3(&b[3 * k..3 * k + 3]);
+                lo8[k] = lo8[k].min(m);
+                hi8[k] = hi8[k].max(m);
+            }
+        }
+        lo = lo8.into_iter().fold(lo, u32::min);
+        hi = hi8.into_iter().fold(hi, u32::max);
+        for n in blocks.remainder().chunks_exact(3) {
             let m = hi3(n);
             lo = lo.min(m);
             hi = hi.max(m);
@@ -255,4 +275,51 @@ pub fn client_normals_plain(first: u32, count: u32) -> bool {
         }
     }
     lo >= celgl::toon::PLAIN_MIN.to_bits() && hi <= celgl::toon::PLAIN_MAX.to_bits()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::normals_plain;
+
+    /// The scan against `plain_direction` normal by normal: fixed-seed random arrays of 0..60
+    /// normals, tightly packed and strided, each normal plain or (one in eight) zero, NaN,
+    /// infinite, tiny or huge, so that the odd one falls in the eight-lane blocks and in the
+    /// remainder.
+    #[test]
+    fn the_scan_finds_every_odd_normal() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let odd = [0.0, f32::NAN, f32::INFINITY, -f32::INFINITY, 1e-7, 2e6, -3e7];
+        for case in 0..3000 {
+            let step = [3, 3, 4, 6][case % 4];
+            let count = (next() % 61) as usize;
+            let mut words = vec![0u32; (count.max(1) - 1) * step + 3];
+            let mut want = true;
+            for i in 0..count {
+                let mut n = [0f32; 3];
+                for c in &mut n {
+                    *c = ((next() >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0;
+                }
+                n[(next() % 3) as usize] = 0.9; // a plain normal, whatever the others
+                if next() % 8 == 0 {
+                    n = [0.0; 3];
+                    n[(next() % 3) as usize] = odd[(next() % odd.len() as u64) as usize];
+                }
+                want &= celgl::toon::plain_direction(n);
+                for (k, c) in n.iter().enumerate() {
+                    words[i * step + k] = c.to_bits();
+                }
+            }
+            if count == 0 {
+                words.clear();
+            }
+            assert_eq!(normals_plain(&words, step), want, "case {case}: step {step}, count {count}, words {words:x?}");
+        }
+        assert!(!normals_plain(&[0x3f80_0000; 8], 2), "overlapping normals are not read");
+    }
 }
