@@ -108,6 +108,25 @@ pub struct ListRun {
 }
 
 impl StateOp {
+    /// Whether applying this op can change what the draw plan decides for immediate mode or
+    /// the toon program variant it binds (`GlState::serial`): everything but the current
+    /// attributes, material values and matrices (the plan reads none of them; light
+    /// positions are stored in eye space when set, so a later matrix does not move them).
+    pub fn may_change_plan(&self) -> bool {
+        !matches!(
+            self,
+            StateOp::Color(_)
+                | StateOp::Normal(_)
+                | StateOp::TexCoord(_)
+                | StateOp::Material(..)
+                | StateOp::MatrixMode(_)
+                | StateOp::LoadMatrix(_)
+                | StateOp::MultMatrix(_)
+                | StateOp::PushMatrix
+                | StateOp::PopMatrix
+        )
+    }
+
     /// Whether applying this op can change the state's [`crate::shading::ShadingKey`]
     /// (colours, normals, texture coordinates, matrices and materials cannot).
     pub fn may_change_key(&self) -> bool {
@@ -184,6 +203,9 @@ struct Walk {
 impl GlState {
     /// Applies one state change, as the driver would on executing the call.
     pub fn apply(&mut self, op: &StateOp) {
+        if op.may_change_plan() {
+            self.serial = self.serial.wrapping_add(1);
+        }
         match *op {
             StateOp::Enable(cap, on) => {
                 self.set_enabled(cap, on);

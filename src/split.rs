@@ -874,9 +874,59 @@ fn weight_in(cuts: &[(f32, f32)], first: f32, x: f32) -> f32 {
     w
 }
 
+/// The window pixels a primitive of `n` vertices covers per vertex, about: the sum of its
+/// triangles' areas after `mvp` and the perspective divide, in a viewport of `size` pixels,
+/// over `n` (triangles reaching behind the eye count nothing; lines and points none). What
+/// auto weighs between splitting a short primitive (its pieces fill cheaply) and the toon
+/// program (no CPU work per vertex).
+pub fn pixels_per_vertex(
+    mode: GLenum,
+    n: usize,
+    pos: impl Fn(usize) -> [f32; 4],
+    mvp: &glam::Mat4,
+    size: [f32; 2],
+) -> f32 {
+    if n == 0 || output_for(mode) != Some(Output::Triangles) {
+        return 0.0;
+    }
+    let window = |i: usize| {
+        let c = *mvp * glam::Vec4::from_array(pos(i));
+        (c.w > 0.0).then(|| glam::Vec2::new(c.x / c.w * size[0] * 0.5, c.y / c.w * size[1] * 0.5))
+    };
+    let mut area = 0.0f32;
+    for_each_primitive(mode, n, |t| {
+        if let [a, b, c] = *t {
+            if let (Some(a), Some(b), Some(c)) = (window(a), window(b), window(c)) {
+                let twice = (b - a).perp_dot(c - a).abs();
+                if twice.is_finite() {
+                    area += 0.5 * twice;
+                }
+            }
+        }
+    });
+    area / n as f32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pixels_per_vertex_is_the_window_area_over_the_vertices() {
+        let quad = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0], [-1.0, 1.0, 0.0, 1.0]];
+        let id = glam::Mat4::IDENTITY;
+        let p = |i: usize| quad[i];
+        assert_eq!(pixels_per_vertex(gl::QUADS, 4, p, &id, [256.0, 128.0]), 256.0 * 128.0 / 4.0);
+        let half = glam::Mat4::from_scale(glam::Vec3::splat(0.5));
+        assert_eq!(pixels_per_vertex(gl::POLYGON, 4, p, &half, [256.0, 256.0]), 128.0 * 128.0 / 4.0);
+        // w = 2 halves each side: a quarter of the area.
+        let w2 = [[-1.0, -1.0, 0.0, 2.0], [1.0, -1.0, 0.0, 2.0], [1.0, 1.0, 0.0, 2.0]];
+        assert_eq!(pixels_per_vertex(gl::TRIANGLES, 3, |i| w2[i], &id, [100.0, 100.0]), 100.0 * 100.0 / 8.0 / 3.0);
+        let behind = [[-1.0, -1.0, 0.0, -1.0], [1.0, -1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]];
+        assert_eq!(pixels_per_vertex(gl::TRIANGLES, 3, |i| behind[i], &id, [100.0, 100.0]), 0.0);
+        assert_eq!(pixels_per_vertex(gl::LINES, 4, p, &id, [100.0, 100.0]), 0.0);
+        assert_eq!(pixels_per_vertex(gl::TRIANGLES, 0, p, &id, [100.0, 100.0]), 0.0);
+    }
     use crate::settings::Style;
 
     fn vtx(x: f32, y: f32, t: f32) -> Vtx {

@@ -335,6 +335,10 @@ pub struct GlState {
     beyond_matrix: MatrixStack,
     /// Highest texture unit the program has ever selected, plus one (0: none but unit 0 used).
     pub units_touched: usize,
+    /// Bumped by every applied op that may change the immediate-mode plan or the variant
+    /// ([`crate::ops::StateOp::may_change_plan`]) and by the shim's direct changes of what the
+    /// plan reads ([`GlState::touch`]): a plan made at one serial holds while it is the same.
+    pub serial: u64,
     pub color: Vec4,
     pub normal: Vec3,
     pub cull_face: bool,
@@ -373,6 +377,12 @@ pub struct GlState {
 }
 
 impl GlState {
+    /// Notes a change the plan may read made outside [`GlState::apply`] (the list mode, the
+    /// normal array, a state replaced by a list's walk).
+    pub fn touch(&mut self) {
+        self.serial = self.serial.wrapping_add(1);
+    }
+
     /// Whether a list or array draw seeing this state may be shaded by the toon program
     /// without its per-vertex robustness, as far as the state tells (the caller knows the
     /// draw's own normals): the current normal (which a draw without normals of its own
@@ -413,6 +423,7 @@ impl Default for GlState {
             combine4: true,
             beyond_matrix: MatrixStack::new(gl::MAX_TEXTURE_STACK_DEPTH),
             units_touched: 1,
+            serial: 0,
             color: Vec4::ONE,
             normal: Vec3::Z,
             cull_face: false,

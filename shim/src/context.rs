@@ -94,6 +94,7 @@ impl Context {
             }
         }
         self.state.unit_limit = limit;
+        self.state.touch();
     }
 
     /// Before a glTexEnv(GL_TEXTURE_ENV_MODE, GL_COMBINE4_NV): the first time, whether the

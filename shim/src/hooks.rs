@@ -725,12 +725,16 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
             .then(|| crate::draw::crease::CalledWith::of(&c.state).with_open(open));
         if replay && !c.state.compiling_only() {
             match after {
-                Some(after) => c.state = after,
+                Some(after) => {
+                    c.state = after;
+                    c.state.touch();
+                }
                 None => {
                     let lists = c.lists.clone();
                     let l = lists.lock().unwrap_or_else(|e| e.into_inner());
                     for n in names.iter() {
                         l.call(n, &mut c.state);
+                        c.state.touch();
                     }
                 }
             }
@@ -817,6 +821,7 @@ fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option
     c.draw.source_plain = lists_plain(c, names);
     let bound = c.draw.program_begin(&c.state, kind);
     c.state.shade_model = entry;
+    c.state.touch();
     Some((bound, m0))
 }
 
@@ -999,6 +1004,7 @@ export!(
                 return mode;
             }
             c.state.list_mode = Some(mode);
+            c.state.touch();
             let mut lists = c.lists();
             lists.program_takes(list, 1); // a switch list's name is the program's now
             lists.compile_start(list);
@@ -1041,6 +1047,7 @@ export!(
                 c.draw.list_ended();
             }
             c.state.list_mode = None;
+            c.state.touch();
             let creases = c.draw.crease_list_end();
             let mut lists = c.lists();
             if let Some(l) = lists.end() {
@@ -1615,7 +1622,10 @@ export!(
 export!(
     fn glEnableClientState(cap: u32) {
         if cap == gl::NORMAL_ARRAY {
-            with_current(|c| c.state.normal_array = true);
+            with_current(|c| {
+                c.state.normal_array = true;
+                c.state.touch();
+            });
         }
         call!(glEnableClientState(cap));
     }
@@ -1624,7 +1634,10 @@ export!(
 export!(
     fn glDisableClientState(cap: u32) {
         if cap == gl::NORMAL_ARRAY {
-            with_current(|c| c.state.normal_array = false);
+            with_current(|c| {
+                c.state.normal_array = false;
+                c.state.touch();
+            });
         }
         call!(glDisableClientState(cap));
     }
@@ -1637,7 +1650,10 @@ export!(
             format,
             gl::N3F_V3F | gl::C4F_N3F_V3F | gl::T2F_N3F_V3F | gl::T2F_C4F_N3F_V3F | gl::T4F_C4F_N3F_V4F
         );
-        with_current(|c| c.state.normal_array = normals);
+        with_current(|c| {
+            c.state.normal_array = normals;
+            c.state.touch();
+        });
         call!(glInterleavedArrays(format, stride, pointer));
     }
 );

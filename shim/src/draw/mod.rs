@@ -170,6 +170,14 @@ pub struct Draw {
     direct: bool,
     /// A direct primitive just ended: the caller reads the current attributes back.
     direct_ended: bool,
+    /// The last immediate-mode primitive the toon program drew through the whole plan, for
+    /// the next: while nothing it was planned from has changed, the next binds nothing and
+    /// plans nothing (`Draw::begin`'s fast lane).
+    imm_program: Option<ImmProgram>,
+    /// The mode of the split primitive in progress (for `Draw::pixels_per_vertex`).
+    prim_mode: u32,
+    /// The positions of a program primitive auto samples (`ImmChoice::sample_now`).
+    sample: Option<Vec<[f32; 4]>>,
     /// Screen outlines (`outline-method=screen`).
     screen: screen::ScreenInk,
     /// `crease=DEG`.
@@ -182,30 +190,82 @@ pub struct Draw {
     crease_rec: Option<crease::CreaseRec>,
 }
 
+/// What an immediate-mode program primitive was planned from ([`Draw::imm_program`]): the
+/// model's serial (`GlState::serial`: every op that may change the plan or the variant), the
+/// settings generation, the mode, auto's choice and whether glMaterial came inside a
+/// primitive, and the binding it made.
+#[derive(Clone, Copy, PartialEq)]
+struct ImmProgram {
+    serial: u64,
+    generation: u32,
+    mode: u32,
+    program_first: bool,
+    materials_in_primitives: bool,
+    /// The binding it made (`program::Binding::id`), kept after it for the next.
+    binding: u64,
+    vertex_material: bool,
+}
+
 /// How mode=auto draws immediate mode, from what it measures: split primitives are counted, and
-/// after one of at least [`ImmChoice::LONG`] vertices the next [`ImmChoice::RUN`] primitives take
+/// after one of at least [`ImmChoice::LONG`] vertices, or one covering fewer than
+/// [`ImmChoice::FILL_PX`] window pixels per vertex, the next [`ImmChoice::RUN`] primitives take
 /// the toon program (their vertices go to the driver untouched, uncounted), then one is split
-/// and measured again. Long primitives cost less in the program (no CPU work per vertex, and on
-/// llvmpipe the driver's own per-vertex work); short ones less split, where the batch draws many
-/// at once (measured in the benchmark: README, Measured).
+/// and measured again. The program costs no CPU work per vertex (and with the binding kept and
+/// the plan unchanged, none per primitive: `Draw::begin`'s fast lane); splitting costs about
+/// 1000 instructions a vertex on the CPU but fills its flat pieces about 12 instructions a
+/// pixel cheaper on llvmpipe, so it pays from about 80 pixels a vertex (the fill-bound scene;
+/// measured in the benchmark: README, Measured).
 #[derive(Default)]
 struct ImmChoice {
+    /// Primitives left to the program before one is split and measured again (after a long
+    /// one: its vertices went to the driver unseen).
     program_left: u32,
+    /// The program draws short primitives that cover few pixels: each [`ImmChoice::SAMPLE`]th
+    /// one's vertices are looked at (`Draw::sample`), and one covering more goes back to split.
+    small: bool,
+    /// Program primitives until the next sampled one.
+    sample_in: u32,
+    /// The last measured primitive was long: its successors may send their attributes
+    /// straight to the driver (`Draw::direct`).
+    long: bool,
 }
 
 impl ImmChoice {
     const LONG: u32 = 256;
     const RUN: u32 = 64;
+    const SAMPLE: u32 = 64;
+    /// Below this many window pixels per vertex a primitive is vertex-bound.
+    const FILL_PX: f32 = 80.0;
 
     fn take_program(&mut self) -> bool {
-        let p = self.program_left > 0;
+        let p = self.program_left > 0 || self.small;
         self.program_left = self.program_left.saturating_sub(1);
         p
     }
 
-    fn measured(&mut self, vertices: u32) {
-        if vertices >= Self::LONG {
+    /// Whether this program primitive's vertices are to be sampled.
+    fn sample_now(&mut self) -> bool {
+        if !self.small || self.program_left > 0 {
+            return false;
+        }
+        self.sample_in = self.sample_in.saturating_sub(1);
+        if self.sample_in == 0 {
+            self.sample_in = Self::SAMPLE;
+            return true;
+        }
+        false
+    }
+
+    /// A split primitive of `vertices` ended, covering `pixels_per_vertex` (None: not
+    /// measured), or (`sampled`) a program primitive sampled.
+    fn measured(&mut self, vertices: u32, pixels_per_vertex: Option<f32>) {
+        self.long = vertices >= Self::LONG;
+        if self.long {
             self.program_left = Self::RUN;
+            self.small = false;
+        } else if let Some(p) = pixels_per_vertex {
+            self.small = p < Self::FILL_PX;
+            self.sample_in = Self::SAMPLE;
         }
     }
 }
@@ -248,6 +308,9 @@ impl Draw {
             measured_run: false,
             direct: false,
             direct_ended: false,
+            imm_program: None,
+            prim_mode: 0,
+            sample: None,
             screen: Default::default(),
             crease_deg: s.crease,
             smooth_angle: s.smooth_angle,
@@ -274,6 +337,7 @@ impl Draw {
     pub fn takes_vertices(&self) -> bool {
         matches!(self.active, Some(Active::Cpu(_) | Active::Split(_)))
             || self.ink_verts.is_some()
+            || self.sample.is_some()
             || self.crease_takes_vertices()
     }
 
@@ -716,6 +780,33 @@ impl Draw {
             && !self.settings.immediate_program
             && self.imm.take_program();
         self.measured_run = program_first;
+        if let Some(f) = &self.imm_program {
+            let same = f.serial == st.serial
+                && f.mode == mode
+                && f.program_first == program_first
+                && f.materials_in_primitives == self.materials_in_primitives
+                && f.generation == self.generation
+                && self.generation == config::generation()
+                && self.kept.as_ref().and_then(|k| k.id()) == Some(f.binding);
+            if same {
+                let vertex_material = f.vertex_material;
+                // As planned last time, with the program still bound: nothing to decide or bind.
+                let kind = DrawKind::Immediate(mode);
+                self.census.note(st, &kind);
+                self.screen_note(st, kind);
+                let b = self.kept.take().expect("checked above").reuse();
+                if vertex_material {
+                    program::material_attributes(st); // as `program::bind` on a kept binding
+                }
+                self.active = Some(Active::Program(b));
+                self.stats.immediate_shader += 1;
+                self.ink_verts = None;
+                crate::real::call!(glBegin(mode));
+                self.program_started(mode);
+                return true;
+            }
+            self.imm_program = None;
+        }
         let p = self.decide_with(st, DrawKind::Immediate(mode), |mut s| {
             s.immediate_program |= program_first;
             s
@@ -739,6 +830,7 @@ impl Draw {
             }
             self.given.clear();
             self.prim_vertices = 0;
+            self.prim_mode = mode;
             let ink = if inked { self.ink_immediate(st) } else { None };
             self.stats.inked += ink.is_some() as u64;
             let smooth = (p.path == Path::Smooth).then_some(self.smooth_angle);
@@ -755,15 +847,22 @@ impl Draw {
             // Immediate mode: the robust program (its normals arrive after the binding).
             Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, false) {
                 Ok(b) => {
+                    // Untextured and uninked: what decided it is all in the serial (a texture's
+                    // completeness is asked of the driver, which no op follows).
+                    let textured = st.units[..st.units_touched].iter().any(|u| u.any());
+                    self.imm_program = (!inked && !textured).then(|| ImmProgram {
+                        serial: st.serial,
+                        generation: self.generation,
+                        mode,
+                        program_first,
+                        materials_in_primitives: self.materials_in_primitives,
+                        binding: b.id(),
+                        vertex_material: b.vertex_material(),
+                    });
                     self.active = Some(Active::Program(b));
                     self.stats.immediate_shader += 1;
                     crate::real::call!(glBegin(mode));
-                    // After a long primitive (auto's measured run) whose vertices celgl does
-                    // not keep: its vertex attributes go straight to the driver; reading them
-                    // back at glEnd costs the driver a flush, which a long primitive repays.
-                    if self.measured_run && self.ink_verts.is_none() {
-                        self.direct = crate::slots::direct_attributes(true);
-                    }
+                    self.program_started(mode);
                     true
                 }
                 Err(why) => {
@@ -813,6 +912,9 @@ impl Draw {
                 if let Some((_, k)) = self.ink_verts.as_mut() {
                     ink::keep(k, v);
                 }
+                if let Some(s) = self.sample.as_mut().filter(|s| s.len() < ImmChoice::LONG as usize) {
+                    s.push(v);
+                }
                 false
             }
             None => {
@@ -850,6 +952,10 @@ impl Draw {
                     crate::slots::direct_attributes(false);
                     self.direct_ended = true;
                 }
+                if let Some(s) = self.sample.take() {
+                    let ppv = self.window_pixels_per_vertex(st, self.prim_mode, &s);
+                    self.imm.measured(s.len() as u32, ppv);
+                }
                 if self.ink_verts.is_some() {
                     drop(bound); // fixed function for the ink pass
                     self.ink_primitive(st);
@@ -861,7 +967,8 @@ impl Draw {
             Some(Active::Split(mut p)) => {
                 self.split.end(st, &mut p);
                 self.split.give_back(p);
-                self.imm.measured(self.prim_vertices);
+                let ppv = self.pixels_per_vertex(st);
+                self.imm.measured(self.prim_vertices, ppv);
                 true
             }
             Some(Active::Cpu(p)) => {
@@ -870,6 +977,45 @@ impl Draw {
                 self.ink_primitive(st);
                 true
             }
+        }
+    }
+
+    /// The window pixels per vertex of the split primitive that just ended (its vertices as
+    /// given, all kept while it is shorter than a chunk), for auto's choice; None where auto
+    /// does not choose, the primitive is long anyway, or specular highlights are on (the split
+    /// path follows a specular change inside a primitive, the program does not: README).
+    fn pixels_per_vertex(&self, st: &GlState) -> Option<f32> {
+        let n = self.prim_vertices as usize;
+        if self.settings.mode != celgl::settings::Mode::Auto
+            || self.ramp.specular().is_some()
+            || n >= ImmChoice::LONG as usize
+            || n != self.given.len()
+        {
+            return None;
+        }
+        let v: Vec<[f32; 4]> = self.given.iter().map(|g| g.v).collect();
+        self.window_pixels_per_vertex(st, self.prim_mode, &v)
+    }
+
+    /// [`celgl::split::pixels_per_vertex`] of a primitive of `mode` with the vertices `v`, under
+    /// the model's matrices and the driver's viewport.
+    fn window_pixels_per_vertex(&self, st: &GlState, mode: u32, v: &[[f32; 4]]) -> Option<f32> {
+        let mut vp = [0i32; 4];
+        crate::real::call!(glGetIntegerv(celgl::gl::VIEWPORT, vp.as_mut_ptr()));
+        let mvp = st.projection.top() * st.modelview.top();
+        Some(celgl::split::pixels_per_vertex(mode, v.len(), |i| v[i], &mvp, [vp[2] as f32, vp[3] as f32]))
+    }
+
+    /// A program primitive began (the real glBegin made): after a long primitive whose
+    /// vertices celgl does not keep, its vertex attributes go straight to the driver (reading
+    /// them back at glEnd costs the driver a flush, which a long primitive repays); in auto's
+    /// run of short program primitives, every so often one is sampled.
+    fn program_started(&mut self, mode: u32) {
+        self.prim_mode = mode;
+        if self.measured_run && self.imm.long && self.ink_verts.is_none() {
+            self.direct = crate::slots::direct_attributes(true);
+        } else if self.settings.mode == celgl::settings::Mode::Auto && self.imm.sample_now() {
+            self.sample = Some(Vec::new());
         }
     }
 
@@ -1276,5 +1422,36 @@ impl VertexTerms {
         } else {
             Vec3::ZERO
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ImmChoice;
+
+    /// Auto's choice for immediate mode: a long split primitive gives the program a run of
+    /// primitives, then one is split again; a short one covering few pixels gives the program
+    /// the primitives after, every `SAMPLE`th sampled, until a sample covers more pixels a
+    /// vertex than `FILL_PX` (fill-bound: split again); long ones may go direct.
+    #[test]
+    fn auto_takes_the_program_for_long_or_vertex_bound_primitives() {
+        let mut c = ImmChoice::default();
+        assert!(!c.take_program(), "nothing measured: split");
+        c.measured(3, Some(ImmChoice::FILL_PX * 2.0));
+        assert!(!c.take_program(), "fill-bound: split");
+        c.measured(ImmChoice::LONG, None);
+        assert!(c.long);
+        let run = (0..ImmChoice::RUN + 1).filter(|_| c.take_program()).count() as u32;
+        assert_eq!(run, ImmChoice::RUN, "a run, then split to measure again");
+        c.measured(3, Some(2.0));
+        assert!(!c.long);
+        let mut sampled = 0;
+        for _ in 0..10 * ImmChoice::SAMPLE {
+            assert!(c.take_program(), "vertex-bound: the program");
+            sampled += c.sample_now() as u32;
+        }
+        assert_eq!(sampled, 10, "one in SAMPLE sampled");
+        c.measured(3, Some(ImmChoice::FILL_PX));
+        assert!(!c.take_program(), "a sample covering FILL_PX a vertex: split again");
     }
 }

@@ -20,10 +20,13 @@ use celgl::gl as e;
 use celgl::plan::{PassReason, Path, Plan};
 use celgl::ramp::Ramp;
 use celgl::state::GlState;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// The program and its ramp, bound until dropped (the ramp is unbound first).
 pub struct Binding {
+    /// Which binding this is (`Draw::begin`'s fast lane asks whether the one kept is the one
+    /// it planned for, without comparing variants).
+    id: u64,
     variant: Variant,
     unit: u32,
     _ramp: RampBound,
@@ -32,6 +35,11 @@ pub struct Binding {
 }
 
 impl Binding {
+    /// Which binding this is.
+    pub fn id(&self) -> u64 {
+        self.id
+    }
+
     /// Whether the bound variant reads the material from the per-vertex attributes.
     pub fn vertex_material(&self) -> bool {
         self.variant.vertex_material
@@ -64,6 +72,16 @@ impl Kept {
 
     fn take(mut self) -> Binding {
         self.0.take().expect("a kept binding holds one until taken")
+    }
+
+    /// The [`Binding::id`] of the binding it keeps.
+    pub fn id(&self) -> Option<u64> {
+        self.0.as_ref().map(|b| b.id)
+    }
+
+    /// Takes the binding for a primitive of the same variant (`Draw::begin`'s fast lane).
+    pub fn reuse(self) -> Binding {
+        self.take()
     }
 
     /// The context is going away: nothing may be unbound on it.
@@ -137,6 +155,7 @@ pub fn bind(
     let program = ProgramBound::bound();
     let two_side = variant.back_colours().then(TwoSideColours::new);
     Ok(Binding {
+        id: NEXT_BINDING.fetch_add(1, Ordering::Relaxed),
         variant,
         unit,
         _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)),
@@ -144,6 +163,11 @@ pub fn bind(
         _two_side: two_side,
     })
 }
+
+/// The next [`Binding::id`]. Global so that ids stay unique across contexts (a binding never
+/// moves between contexts, but a counter per context would need its own plumbing); only ever
+/// incremented.
+static NEXT_BINDING: AtomicU64 = AtomicU64::new(1);
 
 /// The variant and ramp unit a program plan names for a draw seeing `st`. `plain`: the
 /// draw's own normals (an array's, a list's) are plain as far as the caller knows; the lean
