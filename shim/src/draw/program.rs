@@ -27,7 +27,9 @@ pub struct Binding {
     /// Which binding this is (`Draw::begin`'s fast lane asks whether the one kept is the one
     /// it planned for, without comparing variants).
     id: u64,
-    variant: Variant,
+    /// Boxed: a binding moves at every primitive of immediate mode's program path (into the
+    /// active primitive, into `Kept`, out again), and the variant is most of its size.
+    variant: Box<Variant>,
     unit: u32,
     _ramp: RampBound,
     _program: ProgramBound,
@@ -139,7 +141,7 @@ pub fn bind(
     let (variant, unit) = variant_of(ramp, plan, st, plain)?;
     let vertex_material = variant.vertex_material;
     if let Some(k) = kept.take() {
-        if k.0.as_ref().is_some_and(|b| b.variant == variant && b.unit == unit) {
+        if k.0.as_ref().is_some_and(|b| *b.variant == variant && b.unit == unit) {
             if vertex_material {
                 material_attributes(st);
             }
@@ -156,7 +158,7 @@ pub fn bind(
     let two_side = variant.back_colours().then(TwoSideColours::new);
     Ok(Binding {
         id: NEXT_BINDING.fetch_add(1, Ordering::Relaxed),
-        variant,
+        variant: Box::new(variant),
         unit,
         _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)),
         _program: program,
