@@ -211,7 +211,10 @@ impl GlState {
                 self.set_enabled(cap, on);
             }
             StateOp::Light(l, p, v, n) => self.light(l, p, &v[..n as usize]),
-            StateOp::Material(f, p, v, n) => self.material(f, p, &v[..n as usize]),
+            StateOp::Material(f, p, v, n) => {
+                self.material_serial = self.material_serial.wrapping_add(1);
+                self.material(f, p, &v[..n as usize])
+            }
             StateOp::LightModel(p, v, n) => self.light_model(p, &v[..n as usize]),
             StateOp::ColorMaterial(f, m) => self.color_material(f, m),
             StateOp::CullFace(m) => self.cull_face(m),

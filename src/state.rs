@@ -339,6 +339,8 @@ pub struct GlState {
     /// ([`crate::ops::StateOp::may_change_plan`]) and by the shim's direct changes of what the
     /// plan reads ([`GlState::touch`]): a plan made at one serial holds while it is the same.
     pub serial: u64,
+    /// Bumped by every glMaterial the model takes (`StateOp::Material`).
+    pub material_serial: u64,
     pub color: Vec4,
     pub normal: Vec3,
     pub cull_face: bool,
@@ -424,6 +426,7 @@ impl Default for GlState {
             beyond_matrix: MatrixStack::new(gl::MAX_TEXTURE_STACK_DEPTH),
             units_touched: 1,
             serial: 0,
+            material_serial: 0,
             color: Vec4::ONE,
             normal: Vec3::Z,
             cull_face: false,

@@ -128,6 +128,35 @@ fn attributes_sent_straight_to_the_driver_reach_the_model() {
     assert!(close(c, ci, 2), "centre {c:?}, want the red material's lit band {ci:?}");
 }
 
+/// A glMaterial between short primitives auto gave the toon program (they cover no pixels) is
+/// seen by the primitive after it: the quad over the middle takes the red material's band, as
+/// stock draws it red (`material_between` in tests/scenes/scene.c; xscreensaver's
+/// superquadrics lost its stripes so).
+#[test]
+fn a_material_between_program_primitives_reaches_the_next() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let red = Material { ambient: [1.0, 0.0, 0.0, 1.0], diffuse: [1.0, 0.0, 0.0, 1.0], ..values::STD_MATERIAL };
+    let (_, ci) = l.bands(&red);
+    let stock = render("material_between", N, N, None, &[]).image;
+    let s = stock.px(N / 2, N / 2);
+    assert!(s[0] > 100 && s[1] < 30, "stock draws the red material: {s:?}");
+    let mut bad = Vec::new();
+    for env in [
+        vec![],
+        vec![("SCENE_TWO_SIDE", "1")],
+        vec![("SCENE_POSITIONAL", "1")],
+        vec![("SCENE_POSITIONAL", "1"), ("SCENE_TWO_SIDE", "1")],
+    ] {
+        for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
+            let c = render("material_between", N, N, Some(cfg), &env).image.px(N / 2, N / 2);
+            if !close(c, ci, 2) {
+                bad.push(format!("[{cfg}] {env:?}: centre {c:?}, want the red material's lit band {ci:?}"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// glShadeModel(GL_FLAT): GL lights a flat-shaded triangle once, at its provoking vertex (the
 /// third of each GL_TRIANGLES triple), and fills it with that colour; celgl must give each face
 /// the band of its provoking vertex (issue 9, item 4). The stock driver draws the same mesh

@@ -1026,6 +1026,40 @@ static void scene_direct_attrs(void)
 }
 
 /*
+ * material_between: lighting as sphere_dir (SCENE_POSITIONAL: the light at (0, 0, 10, 1);
+ * SCENE_TWO_SIDE: two-sided), each of 70 lit polygons of no area after its own glMaterialfv
+ * (as xscreensaver's superquadrics draws its stripes) of the diffuse and ambient; polygons (no pixels: auto measures them vertex-bound and gives the toon program the
+ * primitives after them, issue 10), then glMaterialfv(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE)
+ * red and one lit quad over the middle of the frame: it must show the red material's band
+ * (Mesa hands a program a glMaterial made between primitives only at its next vertex flush).
+ */
+static void scene_material_between(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    if (getenv("SCENE_TWO_SIDE"))
+        glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, 1);
+    if (getenv("SCENE_POSITIONAL"))
+        v4(GL_POSITION, GL_LIGHT0, 0, 0, 10, 1); /* straight above the quad: L.n = 1 there */
+    for (int i = 0; i < 70; i++) {
+        mat4(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, 0.0f, (float)(i & 1), 0.0f, 1.0f);
+        glNormal3f(0.0f, 0.0f, 1.0f);
+        glBegin(GL_POLYGON);
+        for (int k = 0; k < 4; k++)
+            glVertex3f(-1.1f, -1.1f, 0.0f);
+        glEnd();
+    }
+    mat4(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, 1.0f, 0.0f, 0.0f, 1.0f);
+    glNormal3f(0.0f, 0.0f, 1.0f);
+    glBegin(GL_POLYGON);
+    glVertex3f(-0.5f, -0.5f, 0.0f);
+    glVertex3f(0.5f, -0.5f, 0.0f);
+    glVertex3f(0.5f, 0.5f, 0.0f);
+    glVertex3f(-0.5f, 0.5f, 0.0f);
+    glEnd();
+}
+
+/*
  * flat_mesh: lighting as sphere_dir under glShadeModel(GL_FLAT); a unit sphere of FLAT_LAT x
  * FLAT_LON grid cells, two GL_TRIANGLES per cell in the order of flat_vertex() below (cell
  * (i, j): (i,j) (i+1,j) (i+1,j+1), then (i,j) (i+1,j+1) (i,j+1); the third vertex provokes),
@@ -2886,6 +2920,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "lights")) scene_lights();
     else if (!strcmp(name, "normal_quad")) scene_normal_quad();
     else if (!strcmp(name, "direct_attrs")) scene_direct_attrs();
+    else if (!strcmp(name, "material_between")) scene_material_between();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "material_strip")) scene_material_strip();
     else if (!strcmp(name, "dlist_color_material")) scene_dlist_color_material();

@@ -178,6 +178,8 @@ pub struct Draw {
     prim_mode: u32,
     /// The positions of a program primitive auto samples (`ImmChoice::sample_now`).
     sample: Option<Vec<[f32; 4]>>,
+    /// `GlState::material_serial` at the last program primitive auto chose for its few pixels.
+    material_seen: u64,
     /// Screen outlines (`outline-method=screen`).
     screen: screen::ScreenInk,
     /// `crease=DEG`.
@@ -228,6 +230,11 @@ struct ImmChoice {
     /// The last measured primitive was long: its successors may send their attributes
     /// straight to the driver (`Draw::direct`).
     long: bool,
+    /// A glMaterial came between short program primitives: short ones stay split.
+    materials_between: bool,
+    /// Split primitives until the next is measured for its pixels (after a fill-bound one:
+    /// the viewport query and the area cost about 700 instructions a primitive).
+    measure_in: u32,
 }
 
 impl ImmChoice {
@@ -241,6 +248,18 @@ impl ImmChoice {
         let p = self.program_left > 0 || self.small;
         self.program_left = self.program_left.saturating_sub(1);
         p
+    }
+
+    /// Whether this short split primitive is to be measured for its pixels.
+    fn measure_now(&mut self) -> bool {
+        if self.materials_between {
+            return false;
+        }
+        if self.measure_in > 0 {
+            self.measure_in -= 1;
+            return false;
+        }
+        true
     }
 
     /// Whether this program primitive's vertices are to be sampled.
@@ -264,8 +283,11 @@ impl ImmChoice {
             self.program_left = Self::RUN;
             self.small = false;
         } else if let Some(p) = pixels_per_vertex {
-            self.small = p < Self::FILL_PX;
+            self.small = p < Self::FILL_PX && !self.materials_between;
             self.sample_in = Self::SAMPLE;
+            if !self.small {
+                self.measure_in = Self::SAMPLE;
+            }
         }
     }
 }
@@ -311,6 +333,7 @@ impl Draw {
             imm_program: None,
             prim_mode: 0,
             sample: None,
+            material_seen: 0,
             screen: Default::default(),
             crease_deg: s.crease,
             smooth_angle: s.smooth_angle,
@@ -775,6 +798,15 @@ impl Draw {
         if celgl::split::output_for(mode).is_some() {
             self.inside.enter(mode); // else GL_INVALID_ENUM: not inside
         }
+        // A glMaterial between the short primitives auto gave the program: Mesa hands a program
+        // the material (gl_FrontMaterial, the light products) only at its next vertex flush,
+        // which the program path's primitives do not cause, so they would keep a stale one;
+        // split from then on (`ImmChoice::materials_between`).
+        if self.imm.small && st.material_serial != self.material_seen {
+            self.imm.materials_between = true;
+            self.imm.small = false;
+        }
+        self.material_seen = st.material_serial;
         // mode=auto: a long primitive before this one takes the program for a while.
         let program_first = self.settings.mode == celgl::settings::Mode::Auto
             && !self.settings.immediate_program
@@ -984,13 +1016,18 @@ impl Draw {
     /// given, all kept while it is shorter than a chunk), for auto's choice; None where auto
     /// does not choose, the primitive is long anyway, or specular highlights are on (the split
     /// path follows a specular change inside a primitive, the program does not: README).
-    fn pixels_per_vertex(&self, st: &GlState) -> Option<f32> {
+    fn pixels_per_vertex(&mut self, st: &GlState) -> Option<f32> {
         let n = self.prim_vertices as usize;
         if self.settings.mode != celgl::settings::Mode::Auto
             || self.ramp.specular().is_some()
             || n >= ImmChoice::LONG as usize
             || n != self.given.len()
         {
+            return None;
+        }
+        // Measured once in `SAMPLE` split primitives while they are fill-bound, never once a
+        // glMaterial came between program primitives (`ImmChoice::measure_now`).
+        if !self.imm.measure_now() {
             return None;
         }
         let v: Vec<[f32; 4]> = self.given.iter().map(|g| g.v).collect();
@@ -1453,5 +1490,10 @@ mod tests {
         assert_eq!(sampled, 10, "one in SAMPLE sampled");
         c.measured(3, Some(ImmChoice::FILL_PX));
         assert!(!c.take_program(), "a sample covering FILL_PX a vertex: split again");
+        let skipped = (0..ImmChoice::SAMPLE).filter(|_| !c.measure_now()).count() as u32;
+        assert_eq!(skipped, ImmChoice::SAMPLE, "fill-bound: the next SAMPLE split primitives unmeasured");
+        assert!(c.measure_now(), "then one measured");
+        c.materials_between = true;
+        assert!(!c.measure_now(), "never once a glMaterial came between program primitives");
     }
 }
