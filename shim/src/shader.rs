@@ -1575,6 +1575,18 @@ pub fn build_from(g: &glow::Context, vs: &str, fs: &str) -> Result<glow::NativeP
 mod tests {
     use super::*;
 
+    /// The per-vertex variant of `st`'s key, nothing else set.
+    fn variant_of(st: &celgl::state::GlState) -> Variant {
+        Variant {
+            key: ShadingKey::of(st),
+            per_pixel: false,
+            flat: false,
+            vertex_material: false,
+            specular: None,
+            plain: false,
+        }
+    }
+
     #[test]
     fn the_ink_colour_is_a_constant_of_the_program() {
         let (vs, fs) = ink_sources([255, 0, 51], false);
@@ -1599,14 +1611,7 @@ mod tests {
         st.tex_combine(e::OPERAND1_RGB, e::ONE_MINUS_SRC_COLOR as f32);
         st.tex_combine(e::SRC2_RGB, e::PRIMARY_COLOR as f32);
         st.tex_combine(e::ALPHA_SCALE, 2.0);
-        let v = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-        };
+        let v = variant_of(&st);
         let fs = v.sources().1;
         // Every texel first, then each unit in order; the primary colour kept for the source.
         let (t0, t5, c0) =
@@ -1650,14 +1655,7 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         for normalize in [false, true] {
             st.set_enabled(e::NORMALIZE, normalize);
-            let robust = Variant {
-                key: ShadingKey::of(&st),
-                per_pixel: false,
-                flat: false,
-                vertex_material: false,
-                specular: None,
-                plain: false,
-            };
+            let robust = variant_of(&st);
             let lean = Variant { plain: true, ..robust };
             assert!(lean.lean_normals_apply());
             let (rv, rf) = robust.sources();
@@ -1692,14 +1690,7 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         st.set_enabled(e::LIGHT0 + 2, true);
         st.light(e::LIGHT0 + 2, e::POSITION, &[1.0, 2.0, 3.0, 1.0]);
-        let v = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-        };
+        let v = variant_of(&st);
         let lights: Vec<_> = v.key.enabled_lights().collect();
         assert_eq!(lights, vec![(0, LightKind::Directional), (2, LightKind::Positional)]);
         let (vs, fs) = v.sources();
@@ -1728,14 +1719,7 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let one = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-        };
+        let one = variant_of(&st);
         let (vs, fs) = one.sources();
         assert!(!vs.contains("factor") && !fs.contains("factor"), "one directional light: no factor");
         assert_eq!(fs.matches("texture1D(u_ramp").count(), 1);
@@ -1785,14 +1769,7 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let one = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-        };
+        let one = variant_of(&st);
         let (_, fs) = one.sources_for(&RampGlsl::default());
         assert!(fs.contains("float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n"));
         assert!(fs.contains("vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);"));
@@ -1845,14 +1822,7 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let plain = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-        };
+        let plain = variant_of(&st);
         let on = RampGlsl { specular: Some(0.5), ..RampGlsl::default() };
         assert_eq!(plain.sources_for(&on), plain.sources(), "no specular key: the sources as before");
         let infinite = SpecularKey { local_viewer: false };
@@ -1966,14 +1936,7 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let v = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-        };
+        let v = variant_of(&st);
         let (vs, fs) = v.sources();
         assert!(vs.contains("varying float v_t;") && fs.contains("float t = v_t;"), "{vs}\n{fs}");
         // Two-sided: both faces' terms travel.
@@ -2023,14 +1986,7 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let one = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-        };
+        let one = variant_of(&st);
         st.set_enabled(e::LIGHT0 + 1, true);
         let two = Variant { key: ShadingKey::of(&st), ..one };
         let of = |list: &str| {
