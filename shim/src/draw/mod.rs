@@ -205,7 +205,6 @@ struct ImmProgram {
     materials_in_primitives: bool,
     /// The binding it made (`program::Binding::id`), kept after it for the next.
     binding: u64,
-    vertex_material: bool,
 }
 
 /// How mode=auto draws immediate mode, from what it measures: split primitives are counted, and
@@ -821,13 +820,12 @@ impl Draw {
                 && self.generation == config::generation()
                 && self.kept.as_ref().and_then(|k| k.id()) == Some(f.binding);
             if same {
-                let vertex_material = f.vertex_material;
                 // As planned last time, with the program still bound: nothing to decide or bind.
                 let kind = DrawKind::Immediate(mode);
                 self.census.note(st, &kind);
                 self.screen_note(st, kind);
                 let b = self.kept.take().expect("checked above").reuse();
-                if vertex_material {
+                if b.vertex_material() {
                     program::material_attributes(st); // as `program::bind` on a kept binding
                 }
                 self.active = Some(Active::Program(b));
@@ -889,7 +887,6 @@ impl Draw {
                         program_first,
                         materials_in_primitives: self.materials_in_primitives,
                         binding: b.id(),
-                        vertex_material: b.vertex_material(),
                     });
                     self.active = Some(Active::Program(b));
                     self.stats.immediate_shader += 1;
@@ -985,7 +982,7 @@ impl Draw {
                     self.direct_ended = true;
                 }
                 if let Some(s) = self.sample.take() {
-                    let ppv = self.window_pixels_per_vertex(st, self.prim_mode, &s);
+                    let ppv = self.window_pixels_per_vertex(st, self.prim_mode, s.len(), |i| s[i]);
                     self.imm.measured(s.len() as u32, ppv);
                 }
                 if self.ink_verts.is_some() {
@@ -1030,17 +1027,22 @@ impl Draw {
         if !self.imm.measure_now() {
             return None;
         }
-        let v: Vec<[f32; 4]> = self.given.iter().map(|g| g.v).collect();
-        self.window_pixels_per_vertex(st, self.prim_mode, &v)
+        self.window_pixels_per_vertex(st, self.prim_mode, n, |i| self.given[i].v)
     }
 
     /// [`celgl::split::pixels_per_vertex`] of a primitive of `mode` with the vertices `v`, under
     /// the model's matrices and the driver's viewport.
-    fn window_pixels_per_vertex(&self, st: &GlState, mode: u32, v: &[[f32; 4]]) -> Option<f32> {
+    fn window_pixels_per_vertex(
+        &self,
+        st: &GlState,
+        mode: u32,
+        n: usize,
+        v: impl Fn(usize) -> [f32; 4],
+    ) -> Option<f32> {
         let mut vp = [0i32; 4];
         crate::real::call!(glGetIntegerv(celgl::gl::VIEWPORT, vp.as_mut_ptr()));
         let mvp = st.projection.top() * st.modelview.top();
-        Some(celgl::split::pixels_per_vertex(mode, v.len(), |i| v[i], &mvp, [vp[2] as f32, vp[3] as f32]))
+        Some(celgl::split::pixels_per_vertex(mode, n, v, &mvp, [vp[2] as f32, vp[3] as f32]))
     }
 
     /// A program primitive began (the real glBegin made): after a long primitive whose
