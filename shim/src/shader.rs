@@ -39,6 +39,12 @@ pub struct Variant {
     /// they cost about as much as the rest of the vertex shader). Only where
     /// [`Variant::lean_normals_apply`]; false elsewhere, so equal programs share a variant.
     pub plain: bool,
+    /// The draw covers many pixels per vertex (auto measures it for short immediate-mode
+    /// primitives): the band colours travel as vertex varyings even where the fragment shader
+    /// could compute them from the built-in light products, which on llvmpipe costs about 10
+    /// instructions a fragment (each uniform float it reads, about 20 a block of 16). Only where
+    /// [`Variant::fragment_colours_apply`]; false elsewhere.
+    pub fill: bool,
 }
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
@@ -315,6 +321,19 @@ impl Variant {
         !per_light_bands(self) && self.specular.is_none()
     }
 
+    /// Whether the band colours are the same at every vertex of a draw (no colour material,
+    /// no material per vertex, directional lights only, one face, no highlights, not flat), so
+    /// the fragment shader may compute them (unless [`Variant::fill`]).
+    pub fn fragment_colours_apply(&self) -> bool {
+        !per_light_bands(self)
+            && !self.vertex_material
+            && !self.flat
+            && self.key.color_material.is_none()
+            && !self.key.two_side
+            && self.specular.is_none()
+            && self.key.enabled_lights().all(|(_, k)| k == LightKind::Directional)
+    }
+
     /// The GLSL 1.20 sources (vertex, fragment).
     /// Whether this variant's back faces take the back colour varyings, which the driver
     /// picks only with GL_VERTEX_PROGRAM_TWO_SIDE on: the flat two-sided variant of the seed's
@@ -346,12 +365,9 @@ impl Variant {
         // and per fragment, the arithmetic little. Not for flat draws: their colours already
         // travel in flat colour varyings, which cost the fragments nothing to interpolate, and
         // computing them per fragment instead made glxgears (flat, fill-heavy) 1.4x slower.
-        let lean = !self.vertex_material
-            && !self.flat
-            && key.color_material.is_none()
-            && !two
-            && spec.is_none()
-            && key.enabled_lights().all(|(_, k)| k == LightKind::Directional);
+        // Where the draw covers many pixels a vertex (`fill`), the colours travel as varyings
+        // after all: per vertex they cost about 30 instructions, per fragment 10.
+        let lean = self.fragment_colours_apply() && spec.is_none() && !self.fill;
         let mut varyings = String::from(if lean { "" } else { "varying vec4 v_cs;\nvarying vec4 v_ci;\n" });
         if two {
             varyings.push_str("varying vec4 v_cs_b;\nvarying vec4 v_ci_b;\n");
@@ -1584,6 +1600,7 @@ mod tests {
             vertex_material: false,
             specular: None,
             plain: false,
+            fill: false,
         }
     }
 
@@ -1677,6 +1694,7 @@ mod tests {
             vertex_material: false,
             specular: None,
             plain: true,
+            fill: false,
         };
         assert!(!two.lean_normals_apply(), "per-light bands keep their robustness");
     }
@@ -1735,6 +1753,7 @@ mod tests {
                 vertex_material: false,
                 specular: None,
                 plain: false,
+                fill: false,
             };
             let (vs, fs) = two.sources();
             assert_eq!(fs.matches("texture1D(u_ramp").count(), 2, "a ramp weight per light");
@@ -1753,6 +1772,7 @@ mod tests {
             vertex_material: false,
             specular: None,
             plain: false,
+            fill: false,
         };
         let (vs, fs) = flat.sources();
         assert!(vs.contains("texture1DLod(u_ramp, t0") && vs.contains("texture1DLod(u_ramp, t1"));
@@ -1800,6 +1820,7 @@ mod tests {
             vertex_material: false,
             specular: Some(SpecularKey { local_viewer: false }),
             plain: false,
+            fill: false,
         };
         let (vs, fs) = flat.sources_for(&on);
         assert!(vs.contains("float spec0(vec3 n, vec3 p, float shin)"), "{vs}");
@@ -1869,6 +1890,7 @@ mod tests {
             vertex_material: false,
             specular: None,
             plain: false,
+            fill: false,
         };
         let fs = v.sources_for(&r).1;
         assert!(
@@ -1959,6 +1981,7 @@ mod tests {
             vertex_material,
             specular: None,
             plain: false,
+            fill: false,
         };
         let (vs, fs) = v(&st, false, false).sources();
         assert!(!vs.contains("gl_ClipVertex"), "no clip plane, no clip vertex:\n{vs}");
@@ -1967,6 +1990,10 @@ mod tests {
         assert!(v(&clip, false, false).sources().0.contains("gl_ClipVertex = eye;"));
         assert!(!vs.contains("v_cs") && !vs.contains("gl_FrontColor"), "lean vertex shader:\n{vs}");
         assert!(fs.contains("gl_FrontLightProduct[0].diffuse"), "colours per fragment:\n{fs}");
+        // Many pixels a vertex: the same colours, computed per vertex and handed on.
+        let (fvs, ffs) = Variant { fill: true, ..v(&st, false, false) }.sources();
+        assert!(fvs.contains("v_ci = vec4(clamp(lit0, 0.0, 1.0), v_cs.a);"), "colours per vertex:\n{fvs}");
+        assert!(!ffs.contains("gl_FrontLightProduct") && ffs.contains("varying vec4 v_ci;"), "{ffs}");
         // Flat: the colours in the flat colour varyings, as before.
         assert!(v(&st, true, false).sources().0.contains("gl_FrontSecondaryColor.gba = v_cs.rgb;"));
         // A material per vertex, colour material, a positional light: the colours per vertex.

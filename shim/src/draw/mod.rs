@@ -203,6 +203,8 @@ struct ImmProgram {
     mode: u32,
     program_first: bool,
     materials_in_primitives: bool,
+    /// Its band colours travelled as varyings (`ImmChoice::fill`).
+    fill: bool,
     /// The binding it made (`program::Binding::id`), kept after it for the next.
     binding: u64,
 }
@@ -234,6 +236,14 @@ struct ImmChoice {
     /// Split primitives until the next is measured for its pixels (after a fill-bound one:
     /// the viewport query and the area cost about 700 instructions a primitive).
     measure_in: u32,
+    /// The state of [`ImmChoice::stride`]'s sequence.
+    strides: u32,
+    /// The running average of the window pixels a vertex of the measured short primitives
+    /// (each new measure weighs a quarter), None before the first.
+    pixels: Option<f32>,
+    /// That average reached [`ImmChoice::COLOURS_PX`] (and has not fallen below half of it
+    /// since): the program's band colours travel as varyings (`Variant::fill`).
+    fill: bool,
 }
 
 impl ImmChoice {
@@ -242,6 +252,31 @@ impl ImmChoice {
     const SAMPLE: u32 = 64;
     /// Below this many window pixels per vertex a primitive is vertex-bound.
     const FILL_PX: f32 = 80.0;
+    /// From this many window pixels per vertex (a running average over the measured short
+    /// primitives) the toon program's band colours travel as varyings rather than being
+    /// computed per fragment (`Variant::fill`); back below half of it, per fragment again.
+    /// Measured on llvmpipe (callgrind; README, Measured): the varyings cost about 31
+    /// instructions a vertex (a 160k-vertex primitive at 64x64: +4.9 M), computing the colours
+    /// per fragment about 166 a block of 4x4 pixels the fragment shader runs on (5040
+    /// one-triangle primitives, 15764 blocks: +2.6 M). A triangle covering a pixel runs at
+    /// least one block, so at 1 pixel a vertex (3 for an independent triangle, 1 for a strip's)
+    /// the saving of at least 166 exceeds the cost of 93 or 31.
+    const COLOURS_PX: f32 = 1.0;
+
+    /// The primitives until the next sample: [`ImmChoice::SAMPLE`] on average, varied (a
+    /// fixed-seed linear congruential sequence) so that a mesh drawn in rings of a multiple
+    /// of it is not always sampled at the same place (a sphere's silhouette, where its
+    /// triangles cover nothing).
+    fn stride(&mut self) -> u32 {
+        self.strides = self.strides.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+        Self::SAMPLE / 2 + (self.strides >> 16) % Self::SAMPLE
+    }
+
+    /// Whether this program primitive's colours travel as varyings: a short one (not one of
+    /// the run after a long primitive) after a measured one that covered many pixels a vertex.
+    fn fill_now(&self) -> bool {
+        self.small && self.program_left == 0 && self.fill
+    }
 
     fn take_program(&mut self) -> bool {
         let p = self.program_left > 0 || self.small;
@@ -268,7 +303,7 @@ impl ImmChoice {
         }
         self.sample_in = self.sample_in.saturating_sub(1);
         if self.sample_in == 0 {
-            self.sample_in = Self::SAMPLE;
+            self.sample_in = self.stride();
             return true;
         }
         false
@@ -283,7 +318,10 @@ impl ImmChoice {
             self.small = false;
         } else if let Some(p) = pixels_per_vertex {
             self.small = p < Self::FILL_PX && !self.materials_between;
-            self.sample_in = Self::SAMPLE;
+            let avg = self.pixels.map_or(p, |a| a + (p - a) * 0.25);
+            self.pixels = Some(avg);
+            self.fill = avg >= Self::COLOURS_PX * if self.fill { 0.5 } else { 1.0 };
+            self.sample_in = self.stride();
             if !self.small {
                 self.measure_in = Self::SAMPLE;
             }
@@ -501,7 +539,7 @@ impl Draw {
         };
         before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
-        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, plain) {
+        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, program::Source { plain, fill: false }) {
             Ok(b) => {
                 self.bound = Some(b);
                 self.ink_after = p.passes.contains(&Pass::Ink);
@@ -549,7 +587,7 @@ impl Draw {
             let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable: false };
             let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
             let v = match &p {
-                Some(p) => Some(program::variant_of(&self.ramp, p, st, plain).ok()?),
+                Some(p) => Some(program::variant_of(&self.ramp, p, st, program::Source { plain, fill: false }).ok()?),
                 None => None,
             };
             plans.push((p, v));
@@ -578,7 +616,7 @@ impl Draw {
         }
         let p = plans[outer].0.expect("a shaded plan");
         let st = if outer == 0 { first } else { &segments[outer - 1].state };
-        let bound = program::bind(gpu, ramp, &p, st, &mut self.kept, plain);
+        let bound = program::bind(gpu, ramp, &p, st, &mut self.kept, program::Source { plain, fill: false });
         let b = match bound {
             Ok(b) => b,
             Err(why) => {
@@ -816,6 +854,7 @@ impl Draw {
                 && f.mode == mode
                 && f.program_first == program_first
                 && f.materials_in_primitives == self.materials_in_primitives
+                && f.fill == self.imm.fill_now()
                 && f.generation == self.generation
                 && self.generation == config::generation()
                 && self.kept.as_ref().and_then(|k| k.id()) == Some(f.binding);
@@ -872,10 +911,11 @@ impl Draw {
         // the primitives that continue it).
         self.split.flush_bands(st);
         self.ink_verts = inked.then(|| (mode, Vec::new()));
+        let source = program::Source { plain: false, fill: self.imm.fill_now() };
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
             // Immediate mode: the robust program (its normals arrive after the binding).
-            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, false) {
+            Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, source) {
                 Ok(b) => {
                     // Untextured and uninked: what decided it is all in the serial (a texture's
                     // completeness is asked of the driver, which no op follows).
@@ -886,6 +926,7 @@ impl Draw {
                         mode,
                         program_first,
                         materials_in_primitives: self.materials_in_primitives,
+                        fill: source.fill,
                         binding: b.id(),
                     });
                     self.active = Some(Active::Program(b));
@@ -1489,7 +1530,8 @@ mod tests {
             assert!(c.take_program(), "vertex-bound: the program");
             sampled += c.sample_now() as u32;
         }
-        assert_eq!(sampled, 10, "one in SAMPLE sampled");
+        // Strides from SAMPLE / 2 to 3 SAMPLE / 2 - 1: over 10 SAMPLE primitives, from 6 to 20.
+        assert!((6..=20).contains(&sampled), "about one in SAMPLE sampled: {sampled}");
         c.measured(3, Some(ImmChoice::FILL_PX));
         assert!(!c.take_program(), "a sample covering FILL_PX a vertex: split again");
         let skipped = (0..ImmChoice::SAMPLE).filter(|_| !c.measure_now()).count() as u32;
@@ -1497,5 +1539,26 @@ mod tests {
         assert!(c.measure_now(), "then one measured");
         c.materials_between = true;
         assert!(!c.measure_now(), "never once a glMaterial came between program primitives");
+    }
+
+    #[test]
+    fn colours_travel_as_varyings_from_a_pixel_a_vertex_on_average() {
+        let mut c = ImmChoice::default();
+        c.measured(3, Some(ImmChoice::COLOURS_PX * 0.9));
+        assert!(c.small && !c.fill_now(), "below COLOURS_PX: colours per fragment");
+        c.measured(3, Some(ImmChoice::COLOURS_PX * 1.5));
+        // The average: 0.9 + (1.5 - 0.9) / 4 = 1.05 of COLOURS_PX.
+        assert!(c.fill_now(), "the average reached COLOURS_PX");
+        c.measured(3, Some(0.0));
+        assert!(c.fill_now(), "0.79 of it: still above half");
+        for _ in 0..3 {
+            c.measured(3, Some(0.0));
+        }
+        assert!(!c.fill_now(), "0.25 of it: per fragment again");
+        c.measured(3, Some(100.0));
+        assert!(c.fill && !c.small && !c.fill_now(), "fill-bound: split, no program");
+        c.measured(3, Some(2.0));
+        c.measured(ImmChoice::LONG, None);
+        assert!(c.take_program() && !c.fill_now(), "the run after a long primitive: per fragment");
     }
 }

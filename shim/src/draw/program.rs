@@ -136,9 +136,9 @@ pub fn bind(
     plan: &Plan,
     st: &GlState,
     kept: &mut Option<Kept>,
-    plain: bool,
+    source: Source,
 ) -> Result<Binding, PassReason> {
-    let (variant, unit) = variant_of(ramp, plan, st, plain)?;
+    let (variant, unit) = variant_of(ramp, plan, st, source)?;
     let vertex_material = variant.vertex_material;
     if let Some(k) = kept.take() {
         if k.0.as_ref().is_some_and(|b| *b.variant == variant && b.unit == unit) {
@@ -171,16 +171,25 @@ pub fn bind(
 /// incremented.
 static NEXT_BINDING: AtomicU64 = AtomicU64::new(1);
 
-/// The variant and ramp unit a program plan names for a draw seeing `st`. `plain`: the
-/// draw's own normals (an array's, a list's) are plain as far as the caller knows; the lean
-/// variant also needs `st` plain (`GlState::plain_normals`).
-pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, plain: bool) -> Result<(Variant, u32), PassReason> {
+/// What the caller knows of a draw beyond the state it sees.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Source {
+    /// The draw's own normals (an array's, a list's) are plain as far as the caller knows; the
+    /// lean variant also needs the state plain (`GlState::plain_normals`).
+    pub plain: bool,
+    /// The draw covers many window pixels a vertex ([`Variant::fill`]).
+    pub fill: bool,
+}
+
+/// The variant and ramp unit a program plan names for a draw seeing `st`, from `source`.
+pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Result<(Variant, u32), PassReason> {
     let Path::Program { per_pixel, flat, vertex_material } = plan.path else { return Err(PassReason::ProgramFailed) };
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
     let specular = ramp.specular().is_some().then(|| celgl::shading::SpecularKey::of(st));
-    let mut v = Variant { key, per_pixel, flat, vertex_material, specular, plain: false };
-    v.plain = plain && v.lean_normals_apply() && st.plain_normals();
+    let mut v = Variant { key, per_pixel, flat, vertex_material, specular, plain: false, fill: false };
+    v.plain = source.plain && v.lean_normals_apply() && st.plain_normals();
+    v.fill = source.fill && v.fragment_colours_apply();
     Ok((v, unit))
 }
 
