@@ -19,6 +19,12 @@ const RIM_CUBE: usize = 256;
 /// An ink program and the location of its one uniform.
 type InkProgram = (u32, i32);
 
+/// What the toon program's sources take from the ramp and the driver (`flat_varyings`: it
+/// compiles GLSL 1.30).
+fn ramp_glsl(ramp: &Ramp, flat_varyings: bool) -> RampGlsl {
+    RampGlsl { flat_varyings, ..RampGlsl::of(ramp) }
+}
+
 /// A context's ramp textures and what it learned about the driver.
 pub struct Gpu {
     glow: glow::Context,
@@ -26,6 +32,8 @@ pub struct Gpu {
     pub max_units: u32,
     /// The driver offers GLSL 1.20 (GL 2.0 or later, not ES).
     pub glsl: bool,
+    /// And GLSL 1.30 (GL 3.0 or later): `RampGlsl::flat_varyings`.
+    glsl130: bool,
     color_ramps: HashMap<[u8; 6], u32>,
     /// The CPU ramp's specular textures (`Gpu::specular_ramp`), by their highlight colour.
     spec_ramps: HashMap<[u8; 3], u32>,
@@ -102,9 +110,11 @@ impl Gpu {
         let v = glow.version();
         let has_unpack_buffer = (v.major, v.minor) >= (2, 1);
         let glsl = (v.major, v.minor) >= (2, 0) && !v.is_embedded;
+        let glsl130 = glsl && v.major >= 3;
         Some(Gpu {
             max_units: units.clamp(0, 32) as u32,
             glsl,
+            glsl130,
             color_ramps: HashMap::new(),
             spec_ramps: HashMap::new(),
             rim_cubes: HashMap::new(),
@@ -127,7 +137,9 @@ impl Gpu {
             return false;
         }
         let glow = &self.glow;
-        let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), RampGlsl::of(ramp)));
+        let flat = self.glsl130;
+        let progs =
+            self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), ramp_glsl(ramp, flat)));
         progs.bind(glow, v)
     }
 
@@ -139,7 +151,9 @@ impl Gpu {
             return None;
         }
         let glow = &self.glow;
-        let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), RampGlsl::of(ramp)));
+        let flat = self.glsl130;
+        let progs =
+            self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), ramp_glsl(ramp, flat)));
         let p = progs.program(glow, v)?;
         Some((p.0.get(), progs.drains()))
     }

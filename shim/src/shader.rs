@@ -76,6 +76,11 @@ pub struct RampGlsl {
     /// s >= k / texels (a power-of-two scale is exact, and so is any power-of-two fixed point
     /// the sampler may round s to), and 0 and 255 are exactly 0.0 and 1.0.
     pub compare: Option<(f32, Vec<(f32, f32)>)>,
+    /// The driver compiles GLSL 1.30 (GL 3.0 or later, a compatibility context): a
+    /// [`Variant::fill`] variant's band colours, the same at every vertex of a draw, then
+    /// travel as flat varyings, which llvmpipe neither interpolates per fragment nor sets up
+    /// per triangle (about an eighth of the per-triangle scene's fragment shader).
+    pub flat_varyings: bool,
 }
 
 impl Default for RampGlsl {
@@ -90,6 +95,7 @@ impl Default for RampGlsl {
             tinted: false,
             hatch: None,
             compare: None,
+            flat_varyings: false,
         }
     }
 }
@@ -109,6 +115,7 @@ impl RampGlsl {
             tinted: ramp.tinted(),
             hatch: ramp.hatch(),
             compare: RampGlsl::compare_of(ramp),
+            flat_varyings: false,
         }
     }
 
@@ -500,6 +507,7 @@ impl Variant {
         };
         let tone = r.tone.glsl("cs.rgb", "ci.rgb");
         let wty = if r.tinted { "vec3" } else { "float" };
+        let flat_colours = self.fill && !lean && r.flat_varyings;
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
@@ -512,6 +520,18 @@ impl Variant {
              \x20   gl_FragColor = c;\n\
              }}\n"
         );
+        if flat_colours {
+            // The colours are the same at every vertex of the draw: flat varyings (GLSL 1.30,
+            // whose compatibility profile keeps every built-in used here).
+            let flat = |src: String, q: &str| {
+                src.replacen("#version 120\n", "#version 130\n", 1).replacen(
+                    "varying vec4 v_cs;\nvarying vec4 v_ci;\n",
+                    &format!("flat {q} vec4 v_cs;\nflat {q} vec4 v_ci;\n"),
+                    1,
+                )
+            };
+            return (flat(vs, "out"), flat(fs, "in"));
+        }
         (vs, fs)
     }
 }
@@ -1994,6 +2014,17 @@ mod tests {
         let (fvs, ffs) = Variant { fill: true, ..v(&st, false, false) }.sources();
         assert!(fvs.contains("v_ci = vec4(clamp(lit0, 0.0, 1.0), v_cs.a);"), "colours per vertex:\n{fvs}");
         assert!(!ffs.contains("gl_FrontLightProduct") && ffs.contains("varying vec4 v_ci;"), "{ffs}");
+        assert!(fvs.starts_with("#version 120\n"), "GLSL 1.20 unless the driver has 1.30");
+        // With GLSL 1.30, flat varyings: the colours are the same at every vertex.
+        let r130 = RampGlsl { flat_varyings: true, ..RampGlsl::default() };
+        let (fvs, ffs) = Variant { fill: true, ..v(&st, false, false) }.sources_for(&r130);
+        assert!(
+            fvs.starts_with("#version 130\n") && fvs.contains("flat out vec4 v_cs;\nflat out vec4 v_ci;\n"),
+            "{fvs}"
+        );
+        assert!(ffs.starts_with("#version 130\n") && ffs.contains("flat in vec4 v_cs;\nflat in vec4 v_ci;\n"), "{ffs}");
+        let (lvs, _) = v(&st, false, false).sources_for(&r130);
+        assert!(lvs.starts_with("#version 120\n"), "only the fill variant takes GLSL 1.30:\n{lvs}");
         // Flat: the colours in the flat colour varyings, as before.
         assert!(v(&st, true, false).sources().0.contains("gl_FrontSecondaryColor.gba = v_cs.rgb;"));
         // A material per vertex, colour material, a positional light: the colours per vertex.

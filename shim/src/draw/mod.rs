@@ -231,7 +231,8 @@ struct ImmChoice {
     /// The last measured primitive was long: its successors may send their attributes
     /// straight to the driver (`Draw::direct`).
     long: bool,
-    /// A glMaterial came between short program primitives: short ones stay split.
+    /// A glMaterial came between program primitives: from then on they take the material
+    /// per vertex (`Variant::vertex_material`).
     materials_between: bool,
     /// Split primitives until the next is measured for its pixels (after a fill-bound one:
     /// the viewport query and the area cost about 700 instructions a primitive).
@@ -286,9 +287,6 @@ impl ImmChoice {
 
     /// Whether this short split primitive is to be measured for its pixels.
     fn measure_now(&mut self) -> bool {
-        if self.materials_between {
-            return false;
-        }
         if self.measure_in > 0 {
             self.measure_in -= 1;
             return false;
@@ -317,7 +315,7 @@ impl ImmChoice {
             self.program_left = Self::RUN;
             self.small = false;
         } else if let Some(p) = pixels_per_vertex {
-            self.small = p < Self::FILL_PX && !self.materials_between;
+            self.small = p < Self::FILL_PX;
             let avg = self.pixels.map_or(p, |a| a + (p - a) * 0.25);
             self.pixels = Some(avg);
             self.fill = avg >= Self::COLOURS_PX * if self.fill { 0.5 } else { 1.0 };
@@ -835,13 +833,17 @@ impl Draw {
         if celgl::split::output_for(mode).is_some() {
             self.inside.enter(mode); // else GL_INVALID_ENUM: not inside
         }
-        // A glMaterial between the short primitives auto gave the program: Mesa hands a program
-        // the material (gl_FrontMaterial, the light products) only at its next vertex flush,
-        // which the program path's primitives do not cause, so they would keep a stale one;
-        // split from then on (`ImmChoice::materials_between`).
-        if self.imm.small && st.material_serial != self.material_seen {
+        // A glMaterial between the primitives auto gave the program: Mesa hands a program the
+        // material (gl_FrontMaterial, the light products) only at its next vertex flush, which
+        // the program path's primitives do not cause, so they would keep a stale one; from then
+        // on the program takes the material per vertex, from attributes set at each glBegin
+        // (`ImmChoice::materials_between`; this primitive is planned afresh).
+        if (self.imm.small || self.imm.program_left > 0)
+            && st.material_serial != self.material_seen
+            && !self.imm.materials_between
+        {
             self.imm.materials_between = true;
-            self.imm.small = false;
+            self.imm_program = None;
         }
         self.material_seen = st.material_serial;
         // mode=auto: a long primitive before this one takes the program for a while.
@@ -865,7 +867,7 @@ impl Draw {
                 self.screen_note(st, kind);
                 let b = self.kept.take().expect("checked above").reuse();
                 if b.vertex_material() {
-                    program::material_attributes(st); // as `program::bind` on a kept binding
+                    b.material_attributes(st); // as `program::bind` on a kept binding
                 }
                 self.active = Some(Active::Program(b));
                 self.stats.immediate_shader += 1;
@@ -1293,9 +1295,10 @@ impl plan::Facts for ShimFacts<'_> {
     /// Once the program has done it on this context, and for every immediate-mode program draw
     /// but those mode=auto sends to the program after a long split primitive (with
     /// `immediate=program`, textured or wireframe primitives, the first primitive of all goes
-    /// to the program, before a split one could have seen a glMaterial inside).
+    /// to the program, before a split one could have seen a glMaterial inside); and once a
+    /// glMaterial came between auto's program primitives (`ImmChoice::materials_between`).
     fn materials_in_primitives(&mut self) -> bool {
-        self.draw.materials_in_primitives || !self.draw.measured_run
+        self.draw.materials_in_primitives || !self.draw.measured_run || self.draw.imm.materials_between
     }
 }
 
@@ -1538,7 +1541,8 @@ mod tests {
         assert_eq!(skipped, ImmChoice::SAMPLE, "fill-bound: the next SAMPLE split primitives unmeasured");
         assert!(c.measure_now(), "then one measured");
         c.materials_between = true;
-        assert!(!c.measure_now(), "never once a glMaterial came between program primitives");
+        c.measured(3, Some(2.0));
+        assert!(c.take_program(), "a glMaterial between program primitives: still the program (per vertex)");
     }
 
     #[test]

@@ -46,6 +46,11 @@ impl Binding {
     pub fn vertex_material(&self) -> bool {
         self.variant.vertex_material
     }
+
+    /// Sets the material attributes this binding's program reads to the model's material.
+    pub fn material_attributes(&self, st: &GlState) {
+        material_attributes(st, &self.variant);
+    }
 }
 
 /// How many contexts keep a binding between draws. Global so that every export's check is one
@@ -143,7 +148,7 @@ pub fn bind(
     if let Some(k) = kept.take() {
         if k.0.as_ref().is_some_and(|b| *b.variant == variant && b.unit == unit) {
             if vertex_material {
-                material_attributes(st);
+                material_attributes(st, &variant);
             }
             return Ok(k.take());
         }
@@ -152,7 +157,7 @@ pub fn bind(
         return Err(PassReason::ProgramFailed);
     }
     if vertex_material {
-        material_attributes(st);
+        material_attributes(st, &variant);
     }
     let program = ProgramBound::bound();
     let two_side = variant.back_colours().then(TwoSideColours::new);
@@ -193,9 +198,11 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
     Ok((v, unit))
 }
 
-/// Sets the material attributes of both faces to the model's material.
-pub fn material_attributes(st: &GlState) {
-    for (face, m) in st.lighting.materials.iter().enumerate() {
+/// Sets the material attributes `variant` reads (the back face's only where it is two-sided)
+/// to the model's material.
+fn material_attributes(st: &GlState, variant: &Variant) {
+    let faces = if variant.key.two_side { 2 } else { 1 };
+    for (face, m) in st.lighting.materials.iter().take(faces).enumerate() {
         let [ie, ia, id] = MATERIAL_ATTRIBS[face];
         for (i, c) in [(ie, m.emission), (ia, m.ambient), (id, m.diffuse)] {
             call!(glVertexAttrib4f(i, c.x, c.y, c.z, c.w));
