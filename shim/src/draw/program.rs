@@ -291,20 +291,12 @@ fn normals_plain(words: &[u32], step: usize) -> bool {
     let hi3 = |n: &[u32]| (n[0] & MAGNITUDE).max(n[1] & MAGNITUDE).max(n[2] & MAGNITUDE);
     let (mut lo, mut hi) = (u32::MAX, 0u32);
     if step == 3 {
-        // Tightly packed: eight normals at a time in lanes the compiler can vectorise, the
-        // rest one by one.
-        let mut blocks = words.chunks_exact(24);
-        let (mut lo8, mut hi8) = ([u32::MAX; 8], [0u32; 8]);
-        for b in &mut blocks {
-            for k in 0..8 {
-                let m = hi3(&b[3 * k..3 * k + 3]);
-                lo8[k] = lo8[k].min(m);
-                hi8[k] = hi8[k].max(m);
-            }
+        // Tightly packed: eight normals at a time (`packed_blocks_plain`), the rest one by one.
+        let blocks = words.len() / 24 * 24;
+        if !packed_blocks_plain(&words[..blocks]) {
+            return false;
         }
-        lo = lo8.into_iter().fold(lo, u32::min);
-        hi = hi8.into_iter().fold(hi, u32::max);
-        for n in blocks.remainder().chunks_exact(3) {
+        for n in words[blocks..].chunks_exact(3) {
             let m = hi3(n);
             lo = lo.min(m);
             hi = hi.max(m);
@@ -317,6 +309,50 @@ fn normals_plain(words: &[u32], step: usize) -> bool {
         }
     }
     lo >= celgl::toon::PLAIN_MIN.to_bits() && hi <= celgl::toon::PLAIN_MAX.to_bits()
+}
+
+/// `normals_plain` of tightly packed normals, `words.len()` a multiple of 24 (eight normals).
+/// With SSE2, four words at a time: a normal is odd where one of its words' magnitudes is
+/// above PLAIN_MAX (as bits, which order as the magnitudes, NaN and infinity above every
+/// finite one) or all three are below PLAIN_MIN; the below-PLAIN_MIN flags of a block's 24
+/// words make a 24-bit mask, in which normal k holds bits 3k, 3k + 1 and 3k + 2. About 6
+/// instructions a normal, against 11 for the lanes the compiler made of the scalar form.
+#[cfg(all(any(target_arch = "x86_64", target_arch = "x86"), target_feature = "sse2"))]
+fn packed_blocks_plain(words: &[u32]) -> bool {
+    #[cfg(target_arch = "x86")]
+    use std::arch::x86::*;
+    #[cfg(target_arch = "x86_64")]
+    use std::arch::x86_64::*;
+    debug_assert_eq!(words.len() % 24, 0);
+    // Bit 3k of the mask: normal k's first word.
+    const FIRSTS: u32 = 0x0024_9249;
+    // SAFETY: SSE2 is enabled for this target (the cfg above), so these intrinsics are
+    // available; every load reads four words inside `words` (24 a block, blocks whole), with
+    // unaligned loads.
+    unsafe {
+        let magnitude = _mm_set1_epi32(0x7fff_ffff);
+        let max = _mm_set1_epi32(celgl::toon::PLAIN_MAX.to_bits() as i32);
+        let min = _mm_set1_epi32(celgl::toon::PLAIN_MIN.to_bits() as i32);
+        let mut big = _mm_setzero_si128();
+        let mut small_normals = 0u32;
+        for block in words.chunks_exact(24) {
+            let mut small = 0u32;
+            for q in 0..6 {
+                let v = _mm_and_si128(_mm_loadu_si128(block.as_ptr().add(4 * q).cast()), magnitude);
+                // Magnitudes as bits are below 2^31: signed compares order them.
+                big = _mm_or_si128(big, _mm_cmpgt_epi32(v, max));
+                small |= (_mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(v, min))) as u32) << (4 * q);
+            }
+            small_normals |= small & (small >> 1) & (small >> 2) & FIRSTS;
+        }
+        _mm_movemask_epi8(big) == 0 && small_normals == 0
+    }
+}
+
+/// `normals_plain` of tightly packed normals, `words.len()` a multiple of 24, without SSE2.
+#[cfg(not(all(any(target_arch = "x86_64", target_arch = "x86"), target_feature = "sse2")))]
+fn packed_blocks_plain(words: &[u32]) -> bool {
+    words.chunks_exact(3).all(|n| celgl::toon::plain_direction([n[0], n[1], n[2]].map(f32::from_bits)))
 }
 
 #[cfg(test)]
@@ -351,6 +387,12 @@ mod tests {
                 if next() % 8 == 0 {
                     n = [0.0; 3];
                     n[(next() % 3) as usize] = odd[(next() % odd.len() as u64) as usize];
+                } else if next() % 16 == 0 {
+                    // Every component tiny (odd), or all but one (plain).
+                    n = [1e-7, -5e-7, 3e-8];
+                    if next() % 2 == 0 {
+                        n[(next() % 3) as usize] = -2e-6;
+                    }
                 }
                 want &= celgl::toon::plain_direction(n);
                 for (k, c) in n.iter().enumerate() {
