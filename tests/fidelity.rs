@@ -157,6 +157,43 @@ fn a_material_between_program_primitives_reaches_the_next() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// Many small quads, each after a glMaterial of its own (the benchmark's material-change scene,
+/// `material_grid` in tests/scenes/scene.c): every quad's centre takes the lit band of the
+/// material set just before it, in every mode, as stock lights it with that material. Auto
+/// sends these primitives to the toon program with the material per primitive.
+#[test]
+fn each_small_primitive_takes_the_material_set_before_it() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let cols = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]];
+    let lit: Vec<[u8; 4]> = cols
+        .iter()
+        .map(|&diffuse| l.bands(&Material { ambient: [0.0, 0.0, 0.0, 1.0], diffuse, ..values::STD_MATERIAL }).1)
+        .collect();
+    let stock = render("material_grid", N, N, None, &[]).image;
+    let mut bad = Vec::new();
+    for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
+        let cel = render("material_grid", N, N, Some(cfg), &[]).image;
+        let (n, mut wrong) = (24, 0);
+        for j in 0..n {
+            for i in 0..n {
+                // The quad's centre pixel (the grid spans the window: N / n pixels a quad).
+                // (Rows from the bottom, as GL reads them.)
+                let (x, y) = ((2 * i + 1) * N / (2 * n), (2 * j + 1) * N / (2 * n));
+                let (s, want) = (stock.px(x, y), lit[(i + 2 * j) % 4]);
+                let hue = (0..3).all(|k| (s[k] > 40) == (want[k] > 0));
+                assert!(hue, "stock lights quad ({i}, {j}) with its material: {s:?}, band {want:?}");
+                if !close(cel.px(x, y), want, 2) {
+                    wrong += 1;
+                }
+            }
+        }
+        if wrong != 0 {
+            bad.push(format!("[{cfg}]: {wrong} of {} quads not their material's lit band", n * n));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// glShadeModel(GL_FLAT): GL lights a flat-shaded triangle once, at its provoking vertex (the
 /// third of each GL_TRIANGLES triple), and fills it with that colour; celgl must give each face
 /// the band of its provoking vertex (issue 9, item 4). The stock driver draws the same mesh

@@ -45,6 +45,11 @@ pub struct Variant {
     /// instructions a fragment (each uniform float it reads, about 20 a block of 16). Only where
     /// [`Variant::fragment_colours_apply`]; false elsewhere.
     pub fill: bool,
+    /// With `vertex_material`: the material changes only between primitives (immediate mode,
+    /// no glMaterial seen inside one on this context), so where the other terms are the same
+    /// at every vertex ([`Variant::uniform_colour_terms`]) the band colours are the same at
+    /// every vertex of a primitive. False elsewhere.
+    pub between: bool,
 }
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
@@ -332,8 +337,14 @@ impl Variant {
     /// no material per vertex, directional lights only, one face, no highlights, not flat), so
     /// the fragment shader may compute them (unless [`Variant::fill`]).
     pub fn fragment_colours_apply(&self) -> bool {
+        !self.vertex_material && self.uniform_colour_terms()
+    }
+
+    /// Whether the band colours depend on nothing that changes between a draw's (or with
+    /// `vertex_material`, a primitive's) vertices but the material: one band a draw, not flat,
+    /// no colour material, one face, no highlights, directional lights only.
+    pub fn uniform_colour_terms(&self) -> bool {
         !per_light_bands(self)
-            && !self.vertex_material
             && !self.flat
             && self.key.color_material.is_none()
             && !self.key.two_side
@@ -507,7 +518,12 @@ impl Variant {
         };
         let tone = r.tone.glsl("cs.rgb", "ci.rgb");
         let wty = if r.tinted { "vec3" } else { "float" };
-        let flat_colours = self.fill && !lean && r.flat_varyings;
+        // The colours the same at every vertex of a draw (`fill`) or primitive (`between`).
+        let flat_colours = r.flat_varyings
+            && !lean
+            && !self.per_pixel
+            && self.uniform_colour_terms()
+            && if self.vertex_material { self.between } else { self.fill };
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
              void main() {{\n\
@@ -1621,6 +1637,7 @@ mod tests {
             specular: None,
             plain: false,
             fill: false,
+            between: false,
         }
     }
 
@@ -1715,6 +1732,7 @@ mod tests {
             specular: None,
             plain: true,
             fill: false,
+            between: false,
         };
         assert!(!two.lean_normals_apply(), "per-light bands keep their robustness");
     }
@@ -1774,6 +1792,7 @@ mod tests {
                 specular: None,
                 plain: false,
                 fill: false,
+                between: false,
             };
             let (vs, fs) = two.sources();
             assert_eq!(fs.matches("texture1D(u_ramp").count(), 2, "a ramp weight per light");
@@ -1793,6 +1812,7 @@ mod tests {
             specular: None,
             plain: false,
             fill: false,
+            between: false,
         };
         let (vs, fs) = flat.sources();
         assert!(vs.contains("texture1DLod(u_ramp, t0") && vs.contains("texture1DLod(u_ramp, t1"));
@@ -1841,6 +1861,7 @@ mod tests {
             specular: Some(SpecularKey { local_viewer: false }),
             plain: false,
             fill: false,
+            between: false,
         };
         let (vs, fs) = flat.sources_for(&on);
         assert!(vs.contains("float spec0(vec3 n, vec3 p, float shin)"), "{vs}");
@@ -1911,6 +1932,7 @@ mod tests {
             specular: None,
             plain: false,
             fill: false,
+            between: false,
         };
         let fs = v.sources_for(&r).1;
         assert!(
@@ -2002,6 +2024,7 @@ mod tests {
             specular: None,
             plain: false,
             fill: false,
+            between: false,
         };
         let (vs, fs) = v(&st, false, false).sources();
         assert!(!vs.contains("gl_ClipVertex"), "no clip plane, no clip vertex:\n{vs}");
@@ -2025,6 +2048,10 @@ mod tests {
         assert!(ffs.starts_with("#version 130\n") && ffs.contains("flat in vec4 v_cs;\nflat in vec4 v_ci;\n"), "{ffs}");
         let (lvs, _) = v(&st, false, false).sources_for(&r130);
         assert!(lvs.starts_with("#version 120\n"), "only the fill variant takes GLSL 1.30:\n{lvs}");
+        // A material per vertex set only between primitives: flat too; set inside one: not.
+        let between = Variant { between: true, ..v(&st, false, true) };
+        assert!(between.sources_for(&r130).0.contains("flat out vec4 v_ci;"));
+        assert!(!v(&st, false, true).sources_for(&r130).0.contains("flat out"));
         // Flat: the colours in the flat colour varyings, as before.
         assert!(v(&st, true, false).sources().0.contains("gl_FrontSecondaryColor.gba = v_cs.rgb;"));
         // A material per vertex, colour material, a positional light: the colours per vertex.

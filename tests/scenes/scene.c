@@ -1060,6 +1060,35 @@ static void scene_material_between(void)
 }
 
 /*
+ * material_grid: GRID x GRID small quads (GRID 24, or SCENE_GRID) over [-1.2, 1.2]^2, each its
+ * own glBegin/glEnd after a glMaterial of its own diffuse colour (red, green, blue or white by
+ * (i + 2 j) % 4, ambient black), normal (0, 0, 1) under the standard light (1, 1, 1, 0): as
+ * the benchmark's material-change scene, each quad lit with the material set just before it.
+ */
+static void scene_material_grid(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    int n = getenv("SCENE_GRID") ? atoi(getenv("SCENE_GRID")) : 24;
+    static const float cols[4][4] = {{1, 0, 0, 1}, {0, 1, 0, 1}, {0, 0, 1, 1}, {1, 1, 1, 1}};
+    mat4(GL_FRONT, GL_AMBIENT, 0.0f, 0.0f, 0.0f, 1.0f);
+    float d = 2.4f / n;
+    for (int j = 0; j < n; j++) {
+        for (int i = 0; i < n; i++) {
+            float x = -1.2f + i * d, y = -1.2f + j * d;
+            glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[(i + 2 * j) % 4]);
+            glBegin(GL_QUADS);
+            glNormal3f(0.0f, 0.0f, 1.0f);
+            glVertex3f(x, y, 0.0f);
+            glVertex3f(x + d, y, 0.0f);
+            glVertex3f(x + d, y + d, 0.0f);
+            glVertex3f(x, y + d, 0.0f);
+            glEnd();
+        }
+    }
+}
+
+/*
  * flat_mesh: lighting as sphere_dir under glShadeModel(GL_FLAT); a unit sphere of FLAT_LAT x
  * FLAT_LON grid cells, two GL_TRIANGLES per cell in the order of flat_vertex() below (cell
  * (i, j): (i,j) (i+1,j) (i+1,j+1), then (i,j) (i+1,j+1) (i,j+1); the third vertex provokes),
@@ -2921,6 +2950,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "normal_quad")) scene_normal_quad();
     else if (!strcmp(name, "direct_attrs")) scene_direct_attrs();
     else if (!strcmp(name, "material_between")) scene_material_between();
+    else if (!strcmp(name, "material_grid")) scene_material_grid();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "material_strip")) scene_material_strip();
     else if (!strcmp(name, "dlist_color_material")) scene_dlist_color_material();

@@ -537,7 +537,7 @@ impl Draw {
         };
         before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
-        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, program::Source { plain, fill: false }) {
+        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, program::Source { plain, ..Default::default() }) {
             Ok(b) => {
                 self.bound = Some(b);
                 self.ink_after = p.passes.contains(&Pass::Ink);
@@ -585,7 +585,9 @@ impl Draw {
             let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable: false };
             let p = self.decide(st, kind).filter(|p| matches!(p.path, Path::Program { .. }));
             let v = match &p {
-                Some(p) => Some(program::variant_of(&self.ramp, p, st, program::Source { plain, fill: false }).ok()?),
+                Some(p) => {
+                    Some(program::variant_of(&self.ramp, p, st, program::Source { plain, ..Default::default() }).ok()?)
+                }
                 None => None,
             };
             plans.push((p, v));
@@ -614,7 +616,7 @@ impl Draw {
         }
         let p = plans[outer].0.expect("a shaded plan");
         let st = if outer == 0 { first } else { &segments[outer - 1].state };
-        let bound = program::bind(gpu, ramp, &p, st, &mut self.kept, program::Source { plain, fill: false });
+        let bound = program::bind(gpu, ramp, &p, st, &mut self.kept, program::Source { plain, ..Default::default() });
         let b = match bound {
             Ok(b) => b,
             Err(why) => {
@@ -913,7 +915,13 @@ impl Draw {
         // the primitives that continue it).
         self.split.flush_bands(st);
         self.ink_verts = inked.then(|| (mode, Vec::new()));
-        let source = program::Source { plain: false, fill: self.imm.fill_now() };
+        // `between`: auto chose the program from split primitives it saw, none of which (nor any
+        // program primitive since) set a material inside.
+        let source = program::Source {
+            plain: false,
+            fill: self.imm.fill_now(),
+            between: self.measured_run && !self.materials_in_primitives,
+        };
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
             // Immediate mode: the robust program (its normals arrive after the binding).
@@ -1134,6 +1142,11 @@ impl Draw {
                 // one, which saw none): the rest of this primitive keeps the material it began
                 // with; the next takes the material per vertex.
                 self.say_once("a glMaterial between glBegin and glEnd on a primitive the lean toon program draws: the rest of it keeps the material at glBegin, later primitives follow it per vertex");
+            }
+            if matches!(&self.active, Some(Active::Program(b)) if b.flat_material()) {
+                // Likewise on the variant that took the material per primitive (flat colours):
+                // each of this primitive's triangles takes the material at its last vertex.
+                self.say_once("a glMaterial between glBegin and glEnd on a primitive the toon program draws with a material per primitive: each of its triangles may take the material at its last vertex (with flat colour varyings), later primitives follow it per vertex");
             }
         }
         match self.active.as_mut() {

@@ -47,6 +47,11 @@ impl Binding {
         self.variant.vertex_material
     }
 
+    /// Whether its program takes the material per primitive (`Variant::between`).
+    pub fn flat_material(&self) -> bool {
+        self.variant.between
+    }
+
     /// Sets the material attributes this binding's program reads to the model's material.
     pub fn material_attributes(&self, st: &GlState) {
         material_attributes(st, &self.variant);
@@ -184,6 +189,9 @@ pub struct Source {
     pub plain: bool,
     /// The draw covers many window pixels a vertex ([`Variant::fill`]).
     pub fill: bool,
+    /// Immediate mode on a context that has set no material inside a primitive
+    /// ([`Variant::between`]).
+    pub between: bool,
 }
 
 /// The variant and ramp unit a program plan names for a draw seeing `st`, from `source`.
@@ -192,9 +200,10 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
     let specular = ramp.specular().is_some().then(|| celgl::shading::SpecularKey::of(st));
-    let mut v = Variant { key, per_pixel, flat, vertex_material, specular, plain: false, fill: false };
+    let mut v = Variant { key, per_pixel, flat, vertex_material, specular, plain: false, fill: false, between: false };
     v.plain = source.plain && v.lean_normals_apply() && st.plain_normals();
     v.fill = source.fill && v.fragment_colours_apply();
+    v.between = source.between && v.vertex_material && !v.per_pixel && v.uniform_colour_terms();
     Ok((v, unit))
 }
 
