@@ -28,36 +28,89 @@ pub struct Census {
     pub wireframe: u64,
     /// The most lights on in one lit draw.
     pub max_lights: u32,
+    /// What the last draw added (`Census::note_again`).
+    last: Noted,
+}
+
+/// What one draw adds to the counts.
+#[derive(Clone, Copy, Debug, Default)]
+struct Noted {
+    /// The kind's counters (0: immediate, 1: lists, 2: arrays); None: nothing (compiled).
+    slot: Option<u8>,
+    lit: bool,
+    /// textured, blended, fogged, colour material, two-sided, flat, own program, wireframe.
+    features: [bool; 8],
 }
 
 impl Census {
     /// Counts one draw.
     pub fn note(&mut self, st: &GlState, kind: &DrawKind) {
-        if st.compiling_only() {
-            return; // compiled into a list, not drawn
+        self.last = if st.compiling_only() {
+            Noted::default() // compiled into a list, not drawn
+        } else {
+            let units = &st.units[..st.units_touched];
+            Noted {
+                slot: Some(match kind {
+                    DrawKind::Immediate(_) => 0,
+                    DrawKind::List { .. } => 1,
+                    DrawKind::Arrays => 2,
+                }),
+                lit: st.lighting.enabled,
+                features: [
+                    units.iter().any(|u| u.any()),
+                    st.blend,
+                    st.fog,
+                    st.lighting.color_material,
+                    st.lighting.model.two_side,
+                    st.shade_model == e::FLAT,
+                    st.program != 0,
+                    st.polygon_mode.iter().any(|&m| m != e::FILL),
+                ],
+            }
+        };
+        if self.last.lit {
+            let on = st.lighting.lights.iter().filter(|l| l.enabled).count() as u32;
+            self.max_lights = self.max_lights.max(on);
         }
-        let lit = st.lighting.enabled;
-        let slot = match kind {
-            DrawKind::Immediate(_) => &mut self.immediate,
-            DrawKind::List { .. } => &mut self.lists,
-            DrawKind::Arrays => &mut self.arrays,
+        self.note_again();
+    }
+
+    /// Counts an immediate-mode primitive whose state the caller knows to be the last noted
+    /// draw's, where that was one too (`Draw::begin`'s fast lane: nothing the counts look at
+    /// changed since); otherwise as `note`.
+    #[inline]
+    pub fn note_immediate_again(&mut self, st: &GlState, mode: u32) {
+        if self.last.slot == Some(0) {
+            self.note_again();
+        } else {
+            self.note(st, &DrawKind::Immediate(mode));
+        }
+    }
+
+    /// Counts one more draw like the last one noted.
+    #[inline]
+    fn note_again(&mut self) {
+        let n = self.last;
+        let Some(slot) = n.slot else { return };
+        let slot = match slot {
+            0 => &mut self.immediate,
+            1 => &mut self.lists,
+            _ => &mut self.arrays,
         };
         slot[0] += 1;
-        if !lit {
+        if !n.lit {
             return;
         }
         slot[1] += 1;
-        let units = &st.units[..st.units_touched];
-        self.textured += units.iter().any(|u| u.any()) as u64;
-        self.blended += st.blend as u64;
-        self.fogged += st.fog as u64;
-        self.color_material += st.lighting.color_material as u64;
-        self.two_sided += st.lighting.model.two_side as u64;
-        self.flat += (st.shade_model == e::FLAT) as u64;
-        self.own_program += (st.program != 0) as u64;
-        self.wireframe += st.polygon_mode.iter().any(|&m| m != e::FILL) as u64;
-        let on = st.lighting.lights.iter().filter(|l| l.enabled).count() as u32;
-        self.max_lights = self.max_lights.max(on);
+        let [t, b, f, c, two, fl, own, w] = n.features.map(u64::from);
+        self.textured += t;
+        self.blended += b;
+        self.fogged += f;
+        self.color_material += c;
+        self.two_sided += two;
+        self.flat += fl;
+        self.own_program += own;
+        self.wireframe += w;
     }
 
     /// Adds another context's counts.
@@ -124,5 +177,26 @@ mod tests {
         let mut text = String::new();
         sum.lines(&mut text);
         assert!(text.contains("draws_lists: 2 (2 lit)\n") && text.contains("lit_blended: 4\n"), "{text}");
+    }
+
+    /// A repeated immediate-mode primitive counts as the full count would, and after another
+    /// kind of draw the full count is taken.
+    #[test]
+    fn a_repeated_primitive_counts_as_a_noted_one() {
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::FOG, true);
+        let (mut full, mut again) = (Census::default(), Census::default());
+        let list = DrawKind::List { uniform: true, flat: false, vertex_material: false, repeatable: true };
+        for k in 0..5 {
+            let kind = if k == 2 { list } else { DrawKind::Immediate(e::TRIANGLES) };
+            full.note(&st, &kind);
+            match kind {
+                DrawKind::Immediate(m) if k > 0 => again.note_immediate_again(&st, m),
+                _ => again.note(&st, &kind),
+            }
+        }
+        assert_eq!((again.immediate, again.lists, again.fogged), (full.immediate, full.lists, full.fogged));
+        assert_eq!((again.immediate, again.fogged), ([4, 4], 5));
     }
 }

@@ -864,8 +864,9 @@ impl Draw {
                 && self.kept.as_ref().and_then(|k| k.id()) == Some(f.binding);
             if same {
                 // As planned last time, with the program still bound: nothing to decide or bind.
+                // Planned as the last program primitive, with the same state serial.
                 let kind = DrawKind::Immediate(mode);
-                self.census.note(st, &kind);
+                self.census.note_immediate_again(st, mode);
                 self.screen_note(st, kind);
                 let b = self.kept.take().expect("checked above").reuse();
                 if b.vertex_material() {
