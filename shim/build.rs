@@ -124,6 +124,25 @@ fn allowed_in_begin_end(name: &str) -> bool {
 
 /// Allowed between glBegin and glEnd, but makes vertices celgl does not see: a recorded
 /// primitive is handed to the driver first.
+/// Commands that neither observe nor are shaded by the bound program: their pass-throughs
+/// draw the split batch but keep a kept toon program bound (`crate::batch::flush_batch`), so a
+/// frame's glClear does not cost the next frame's first draw a new binding (about 240k
+/// instructions on llvmpipe).
+fn keeps_program(name: &str) -> bool {
+    matches!(
+        name,
+        "glClear"
+            | "glClearColor"
+            | "glClearDepth"
+            | "glClearStencil"
+            | "glClearIndex"
+            | "glClearAccum"
+            | "glFlush"
+            | "glViewport"
+            | "glScissor"
+    )
+}
+
 fn makes_vertices(name: &str) -> bool {
     allowed_in_begin_end(name)
         && (name == "glArrayElement"
@@ -667,6 +686,9 @@ fn main() {
         if makes_vertices(name) {
             writeln!(v, "    crate::begin_end::hand_over();").unwrap();
             writeln!(v, "    crate::batch::flush_pending();").unwrap();
+        } else if keeps_program(name) {
+            writeln!(v, "    if !crate::begin_end::rejected() {{\n        crate::batch::flush_batch();\n    }}")
+                .unwrap();
         } else if allowed_in_begin_end(name) {
             writeln!(v, "    crate::batch::flush_pending();").unwrap();
         } else {

@@ -21,12 +21,22 @@ fn program() -> PathBuf {
 
 /// The buffer's columns [x0, x1) of every row.
 fn run(case: &str, first: bool, config: &str, cols: (usize, usize)) -> Vec<u8> {
+    run_cleared(case, first, config, cols, false)
+}
+
+/// As `run`; with `clear`, glClear, glFlush, glFinish, glViewport and glScissor come between
+/// the list and the case (the calls that keep celgl's program bound).
+fn run_cleared(case: &str, first: bool, config: &str, cols: (usize, usize), clear: bool) -> Vec<u8> {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!(
-        "celgl-kept/{case}-{first}-{}-{}.rgba",
+        "celgl-kept/{case}-{first}-{clear}-{}-{}.rgba",
         config.replace(['=', ','], "_"),
         std::process::id()
     ));
-    let st = Command::new(program())
+    let mut cmd = Command::new(program());
+    if clear {
+        cmd.env("KEPT_CLEAR", "1");
+    }
+    let st = cmd
         .args([case, if first { "1" } else { "0" }, out.to_str().unwrap()])
         .env("LD_PRELOAD", shim_path())
         .env("CELGL_CONFIG", config)
@@ -55,9 +65,14 @@ fn a_kept_program_changes_no_draw_after_it() {
         );
         for case in ["rect", "list_unlit", "arrays_unlit"] {
             let stock = run(case, false, "mode=off", RIGHT);
-            let after = run(case, true, mode, RIGHT);
-            let diff = stock.chunks(4).zip(after.chunks(4)).filter(|(a, b)| a != b).count();
-            assert_eq!(diff, 0, "{mode} {case}: {diff} pixels differ from stock after a shaded list");
+            for clear in [false, true] {
+                let after = run_cleared(case, true, mode, RIGHT, clear);
+                let diff = stock.chunks(4).zip(after.chunks(4)).filter(|(a, b)| a != b).count();
+                assert_eq!(
+                    diff, 0,
+                    "{mode} {case} (clear {clear}): {diff} pixels differ from stock after a shaded list"
+                );
+            }
         }
         for case in ["immediate", "translated"] {
             let alone = run(case, false, mode, RIGHT);

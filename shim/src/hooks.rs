@@ -1659,11 +1659,20 @@ export!(
 );
 
 export!(
+    keeps_program;
     /// glFinish: the end of a frame for programs without a window (OSMesa), so the toggle
-    /// signal and changed settings files are acted on here as at a swap.
+    /// signal and changed settings files are acted on here as at a swap. A kept toon program
+    /// stays bound: finishing observes no binding.
     fn glFinish() {
+        if crate::config::settings().outline_finish {
+            crate::batch::flush_pending(); // the screen outline pass binds its own program
+        }
         crate::draw::screen::at_finish();
+        let generation = crate::config::generation();
         let _ = std::panic::catch_unwind(crate::config::at_frame);
+        if crate::config::generation() != generation {
+            crate::batch::flush_pending(); // toggled or reloaded: nothing of the old plan stays
+        }
         call!(glFinish());
     }
 );

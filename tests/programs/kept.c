@@ -2,6 +2,8 @@
  * with its toon program, and keeps the program bound for the next draw), CASE on the right
  * half, then the 64x32 OSMesa buffer's raw RGBA (row 0 at the bottom) to OUT. The right half
  * must come out as if the list had not been drawn before it:
+ * With KEPT_CLEAR set, glClear(depth), glFlush, glFinish, glViewport and glScissor come
+ * between the list and CASE (calls after which celgl keeps its program bound).
  *   rect        a lit glRectf (a call celgl passes through)
  *   list_unlit  glCallList of a list that turns lighting off inside itself and draws
  *   arrays_unlit  glDisable(GL_LIGHTING), glDrawArrays, glEnable(GL_LIGHTING)
@@ -65,6 +67,14 @@ int main(int argc, char **argv)
     glEndList();
     if (atoi(argv[2]))
         glCallList(1);
+    if (getenv("KEPT_CLEAR")) {
+        /* Calls that keep celgl's program bound (they neither observe nor are shaded by it). */
+        glClear(GL_DEPTH_BUFFER_BIT);
+        glFlush();
+        glFinish();
+        glViewport(0, 0, W, H);
+        glScissor(0, 0, W, H);
+    }
     if (!strcmp(c, "rect")) {
         glNormal3f(0.0f, 0.6f, 0.8f);
         glRectf(0.05f, -0.8f, 0.95f, 0.8f);

@@ -240,10 +240,10 @@ struct ImmChoice {
     /// The state of [`ImmChoice::stride`]'s sequence.
     strides: u32,
     /// The running average of the window pixels a vertex of the measured short primitives
-    /// (each new measure weighs a quarter), None before the first.
+    /// (each new measure weighs a sixteenth), None before the first.
     pixels: Option<f32>,
-    /// That average reached [`ImmChoice::COLOURS_PX`] (and has not fallen below half of it
-    /// since): the program's band colours travel as varyings (`Variant::fill`).
+    /// That average reached [`ImmChoice::COLOURS_PX`] (and has not fallen below a quarter
+    /// of it since): the program's band colours travel as varyings (`Variant::fill`).
     fill: bool,
 }
 
@@ -255,7 +255,11 @@ impl ImmChoice {
     const FILL_PX: f32 = 80.0;
     /// From this many window pixels per vertex (a running average over the measured short
     /// primitives) the toon program's band colours travel as varyings rather than being
-    /// computed per fragment (`Variant::fill`); back below half of it, per fragment again.
+    /// computed per fragment (`Variant::fill`); back below a quarter of it, per fragment
+    /// again. Each change binds another program (about 240k instructions on llvmpipe, the
+    /// fragment work of some 1500 blocks), so the average is slow (a new measure weighs a
+    /// sixteenth) and the band wide: a sphere's tiny polar triangles, drawn in a run, do not
+    /// flip it twice a frame.
     /// Measured on llvmpipe (callgrind; README, Measured): the varyings cost about 31
     /// instructions a vertex (a 160k-vertex primitive at 64x64: +4.9 M), computing the colours
     /// per fragment about 166 a block of 4x4 pixels the fragment shader runs on (5040
@@ -316,9 +320,9 @@ impl ImmChoice {
             self.small = false;
         } else if let Some(p) = pixels_per_vertex {
             self.small = p < Self::FILL_PX;
-            let avg = self.pixels.map_or(p, |a| a + (p - a) * 0.25);
+            let avg = self.pixels.map_or(p, |a| a + (p - a) / 16.0);
             self.pixels = Some(avg);
-            self.fill = avg >= Self::COLOURS_PX * if self.fill { 0.5 } else { 1.0 };
+            self.fill = avg >= Self::COLOURS_PX * if self.fill { 0.25 } else { 1.0 };
             self.sample_in = self.stride();
             if !self.small {
                 self.measure_in = Self::SAMPLE;
@@ -1564,15 +1568,15 @@ mod tests {
         let mut c = ImmChoice::default();
         c.measured(3, Some(ImmChoice::COLOURS_PX * 0.9));
         assert!(c.small && !c.fill_now(), "below COLOURS_PX: colours per fragment");
-        c.measured(3, Some(ImmChoice::COLOURS_PX * 1.5));
-        // The average: 0.9 + (1.5 - 0.9) / 4 = 1.05 of COLOURS_PX.
+        c.measured(3, Some(ImmChoice::COLOURS_PX * 3.0));
+        // The average: 0.9 + (3.0 - 0.9) / 16 = 1.03 of COLOURS_PX.
         assert!(c.fill_now(), "the average reached COLOURS_PX");
-        c.measured(3, Some(0.0));
-        assert!(c.fill_now(), "0.79 of it: still above half");
-        for _ in 0..3 {
+        // Nothing covered: the average falls by a sixteenth each time, 1.03 * (15/16)^k, below
+        // a quarter from k = 22.
+        for k in 1..=22 {
             c.measured(3, Some(0.0));
+            assert_eq!(c.fill_now(), k < 22, "after {k} empty measures");
         }
-        assert!(!c.fill_now(), "0.25 of it: per fragment again");
         c.measured(3, Some(100.0));
         assert!(c.fill && !c.small && !c.fill_now(), "fill-bound: split, no program");
         c.measured(3, Some(2.0));
