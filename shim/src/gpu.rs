@@ -138,8 +138,7 @@ impl Gpu {
         }
         let glow = &self.glow;
         let flat = self.glsl130;
-        let progs =
-            self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), ramp_glsl(ramp, flat)));
+        let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp_glsl(ramp, flat)));
         progs.bind(glow, v)
     }
 
@@ -152,8 +151,7 @@ impl Gpu {
         }
         let glow = &self.glow;
         let flat = self.glsl130;
-        let progs =
-            self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp.coord_map(), ramp_glsl(ramp, flat)));
+        let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp_glsl(ramp, flat)));
         let p = progs.program(glow, v)?;
         Some((p.0.get(), progs.drains()))
     }

@@ -86,6 +86,11 @@ pub struct RampGlsl {
     /// travel as flat varyings, which llvmpipe neither interpolates per fragment nor sets up
     /// per triangle (about an eighth of the per-triangle scene's fragment shader).
     pub flat_varyings: bool,
+    /// The ramp coordinate of t, s = t * map.0 + map.1 ([`celgl::ramp::Ramp::coord_map`]),
+    /// one per process: constants of the sources (on llvmpipe each uniform float a fragment
+    /// shader reads costs about 20 instructions a block of 16 pixels; glxgears 4.50 -> 4.30 M
+    /// instructions a frame).
+    pub map: (f32, f32),
 }
 
 impl Default for RampGlsl {
@@ -101,6 +106,7 @@ impl Default for RampGlsl {
             hatch: None,
             compare: None,
             flat_varyings: false,
+            map: (0.5, 0.25),
         }
     }
 }
@@ -121,6 +127,7 @@ impl RampGlsl {
             hatch: ramp.hatch(),
             compare: RampGlsl::compare_of(ramp),
             flat_varyings: false,
+            map: ramp.coord_map(),
         }
     }
 
@@ -175,19 +182,25 @@ impl RampGlsl {
     /// The band weight at ramp coordinate of `t` (a GLSL float expression).
     fn weight(&self, t: &str) -> String {
         if let Some((first, runs)) = &self.compare {
-            let s = format!("({t} * u_ramp_map.x + u_ramp_map.y)");
+            let s = self.coord(t);
             let mut e = format!("{first:?}");
             for (b, w) in runs {
                 e = format!("({s} >= {b:?} ? {w:?} : {e})");
             }
             return self.scaled(e);
         }
-        self.scaled(format!("texture1D(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y).{}", self.channels()))
+        self.scaled(format!("texture1D(u_ramp, {}).{}", self.coord(t), self.channels()))
+    }
+
+    /// The ramp coordinate of `t` (a GLSL float expression), the map's constants exact (the
+    /// shortest decimal that reads back as the f32).
+    fn coord(&self, t: &str) -> String {
+        format!("({t} * {:?} + {:?})", self.map.0, self.map.1)
     }
 
     /// As `weight`, in a vertex shader (the ramp's base level).
     fn weight_lod(&self, t: &str) -> String {
-        self.scaled(format!("texture1DLod(u_ramp, {t} * u_ramp_map.x + u_ramp_map.y, 0.0).{}", self.channels()))
+        self.scaled(format!("texture1DLod(u_ramp, {}, 0.0).{}", self.coord(t), self.channels()))
     }
 
     /// The ramp texture's channels that hold the weight: one, or one per colour channel
@@ -525,7 +538,7 @@ impl Variant {
             && self.uniform_colour_terms()
             && if self.vertex_material { self.between } else { self.fill };
         let fs = format!(
-            "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_terms}\
+            "#version 120\nuniform sampler1D u_ramp;\n{samplers}{varyings}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {t}\
@@ -835,7 +848,7 @@ impl Variant {
         let normal = normal_treatment(key.normal, false);
         let spec_fns = spec.as_ref().map(|sp| sp.functions(key)).unwrap_or_default();
         let vs = vertex_shader(
-            &format!("uniform sampler1D u_ramp;\nuniform vec2 u_ramp_map;\n{attributes}{DIRECTION}{factors}{spec_fns}"),
+            &format!("uniform sampler1D u_ramp;\n{attributes}{DIRECTION}{factors}{spec_fns}"),
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{body}"),
             key.clip,
@@ -843,7 +856,7 @@ impl Variant {
         );
         let (samplers, texturing) = texturing(key);
         let fs = format!(
-            "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n\
+            "#version 120\nuniform sampler1D u_ramp;\n{samplers}\
              void main() {{\n\
              \x20   vec4 c = gl_Color;\n\
              {texturing}{fog_fs}\
@@ -1072,7 +1085,7 @@ impl Variant {
         };
         let fs_fns = if self.per_pixel { format!("{DIRECTION}{factors}{spec_fns}") } else { String::new() };
         let fs = format!(
-            "#version 120\nuniform sampler1D u_ramp;\n{samplers}uniform vec2 u_ramp_map;\n{varyings}{fs_fns}\
+            "#version 120\nuniform sampler1D u_ramp;\n{samplers}{varyings}{fs_fns}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {fs_body}{texturing}{fog_fs}\
@@ -1412,7 +1425,6 @@ fn fog(key: &ShadingKey) -> (&'static str, String) {
 /// The toon programs of one context, by variant.
 pub struct ToonPrograms {
     ramp_unit: u32,
-    ramp_map: (f32, f32),
     ramp: RampGlsl,
     cache: crate::lists::FxHashMap<Variant, Option<glow::NativeProgram>>,
     /// How many times the cache started over (a program name taken before may be gone).
@@ -1423,9 +1435,9 @@ pub struct ToonPrograms {
 const MAX_VARIANTS: usize = 64;
 
 impl ToonPrograms {
-    /// For the ramp on `ramp_unit`, sampled at s = t * map.0 + map.1.
-    pub fn new(ramp_unit: u32, ramp_map: (f32, f32), ramp: RampGlsl) -> ToonPrograms {
-        ToonPrograms { ramp_unit, ramp_map, ramp, cache: Default::default(), drains: 0 }
+    /// For the ramp on `ramp_unit` (sampled at `ramp.map`).
+    pub fn new(ramp_unit: u32, ramp: RampGlsl) -> ToonPrograms {
+        ToonPrograms { ramp_unit, ramp, cache: Default::default(), drains: 0 }
     }
 
     /// Deletes every program (none may be bound: called between draws).
@@ -1464,7 +1476,7 @@ impl ToonPrograms {
                     }
                 }
             }
-            let p = build(g, v, self.ramp_unit, self.ramp_map, &self.ramp)
+            let p = build(g, v, self.ramp_unit, &self.ramp)
                 .map_err(|log| crate::config::log(&format!("cannot build the toon program: {}", log.trim())))
                 .ok();
             self.cache.insert(*v, p);
@@ -1478,13 +1490,7 @@ impl ToonPrograms {
     }
 }
 
-fn build(
-    g: &glow::Context,
-    v: &Variant,
-    ramp_unit: u32,
-    ramp_map: (f32, f32),
-    ramp: &RampGlsl,
-) -> Result<glow::NativeProgram, String> {
+fn build(g: &glow::Context, v: &Variant, ramp_unit: u32, ramp: &RampGlsl) -> Result<glow::NativeProgram, String> {
     let (vs, fs) = v.sources_for(ramp);
     // SAFETY: plain GL object creation on the current context; every object is checked and
     // deleted on failure. The program is bound only to set its constant uniforms, while the
@@ -1525,7 +1531,6 @@ fn build(
         for (i, _) in v.key.textured_units() {
             g.uniform_1_i32(g.get_uniform_location(p, &format!("u_tex{i}")).as_ref(), i as i32);
         }
-        g.uniform_2_f32(g.get_uniform_location(p, "u_ramp_map").as_ref(), ramp_map.0, ramp_map.1);
         g.use_program(None);
         Ok(p)
     }
@@ -1761,7 +1766,7 @@ mod tests {
         // Flat with several lights: the whole colour at the vertex, in the flat colour.
         let f = Variant { flat: true, ..v };
         let (fvs, ffs) = f.sources();
-        assert!(fvs.contains("gl_FrontColor = vec4(clamp(") && fvs.contains("texture1DLod(u_ramp, t2"));
+        assert!(fvs.contains("gl_FrontColor = vec4(clamp(") && fvs.contains("texture1DLod(u_ramp, (t2 * "));
         assert!(!fvs.contains("v_t") && ffs.contains("vec4 c = gl_Color;"));
         assert!(!v.sources().0.contains("celgl_d0"), "the material from gl_FrontLightProduct");
         let m = Variant { vertex_material: true, ..v };
@@ -1815,7 +1820,7 @@ mod tests {
             between: false,
         };
         let (vs, fs) = flat.sources();
-        assert!(vs.contains("texture1DLod(u_ramp, t0") && vs.contains("texture1DLod(u_ramp, t1"));
+        assert!(vs.contains("texture1DLod(u_ramp, (t0 * ") && vs.contains("texture1DLod(u_ramp, (t1 * "));
         assert!(!fs.contains("texture1D(u_ramp"), "the fragments only texture and fog the colour");
         st.light_model(e::LIGHT_MODEL_TWO_SIDE, &[1.0]);
         let two = Variant { key: ShadingKey::of(&st), ..flat };
@@ -1831,11 +1836,11 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         let one = variant_of(&st);
         let (_, fs) = one.sources_for(&RampGlsl::default());
-        assert!(fs.contains("float w = texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r;\n"));
+        assert!(fs.contains("float w = texture1D(u_ramp, (t * 0.5 + 0.25)).r;\n"), "{fs}");
         assert!(fs.contains("vec4 c = vec4(mix(cs.rgb, ci.rgb, w), ci.a);"));
         let scaled = RampGlsl { weight_scale: 2.0, ..RampGlsl::default() };
         let (_, fs) = one.sources_for(&scaled);
-        assert!(fs.contains("float w = (texture1D(u_ramp, t * u_ramp_map.x + u_ramp_map.y).r * 2.0);"), "{fs}");
+        assert!(fs.contains("float w = (texture1D(u_ramp, (t * 0.5 + 0.25)).r * 2.0);"), "{fs}");
         assert!(fs.contains("clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)"), "clamped before texturing, as GL clamps");
         st.set_enabled(e::LIGHT0 + 1, true);
         let two = Variant { key: ShadingKey::of(&st), ..one };
@@ -1941,7 +1946,7 @@ mod tests {
         );
         // Per vertex the texture (filtered linearly) smooths: the sources are as without.
         let pv = Variant { per_pixel: false, ..v };
-        assert_eq!(pv.sources_for(&r), pv.sources());
+        assert_eq!(pv.sources_for(&r), pv.sources_for(&RampGlsl { border: None, ..r.clone() }));
     }
 
     #[test]
@@ -2092,7 +2097,7 @@ mod tests {
             assert!(vs.contains("v_obj =") && fs.contains("fract(dot(v_obj / 0.06"), "{fs}");
             assert!(v.sources_for(&of("hatch=on")).1.contains("gl_FragCoord.xy / 6.0"));
             let (_, fs) = v.sources_for(&of("tints=ffffff:ff8000"));
-            assert!(fs.contains("u_ramp_map.y).rgb"), "a weight per channel: {fs}");
+            assert!(fs.contains(" * 0.5 + 0.25)).rgb"), "a weight per channel: {fs}");
         }
     }
 }

@@ -71,7 +71,7 @@ type EglCreate = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *co
 /// Exported glXSwapBuffers: capture (when asked) before the real swap.
 #[no_mangle]
 pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
-    crate::batch::flush_pending(); // the batch belongs to the context current now
+    let generation = before_swap_flush();
     let size = || {
         real_glx_query_drawable().map(|q| {
             let (mut w, mut h) = (0u32, 0u32);
@@ -91,6 +91,7 @@ pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
         // SAFETY: the program's display, as it passed it to glXSwapBuffers (or null).
         unsafe { crate::keys::at_glx_swap(dpy) };
     });
+    after_frame(generation);
     if let Some(f) = real_glx_swap() {
         // SAFETY: the real function with the caller's arguments.
         unsafe { f(dpy, drawable) }
@@ -100,7 +101,7 @@ pub unsafe extern "C" fn glXSwapBuffers(dpy: *mut c_void, drawable: usize) {
 /// Exported eglSwapBuffers: capture (when asked) before the real swap.
 #[no_mangle]
 pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) -> u32 {
-    crate::batch::flush_pending(); // the batch belongs to the context current now
+    let generation = before_swap_flush();
     let size = || {
         real_egl_query_surface().map(|q| {
             let (mut w, mut h) = (0i32, 0i32);
@@ -116,10 +117,32 @@ pub unsafe extern "C" fn eglSwapBuffers(dpy: *mut c_void, surface: *mut c_void) 
     crate::draw::screen::at_swap();
     let _ = std::panic::catch_unwind(|| crate::capture::before_swap(size));
     let _ = std::panic::catch_unwind(crate::config::at_frame);
+    after_frame(generation);
     match real_egl_swap() {
         // SAFETY: the real function with the caller's arguments.
         Some(f) => unsafe { f(dpy, surface) },
         None => 0,
+    }
+}
+
+/// Before a swap: the split batch drawn (it belongs to the context current now); a kept toon
+/// program stays bound (a swap observes no binding) unless screen outlines are on (their pass
+/// binds its own program). The settings' generation now, for [`after_frame`].
+fn before_swap_flush() -> u32 {
+    let s = crate::config::settings();
+    if s.outline > 0 && s.outline_method == celgl::settings::OutlineMethod::Screen {
+        crate::batch::flush_pending();
+    } else {
+        crate::batch::flush_batch();
+    }
+    crate::config::generation()
+}
+
+/// After the frame's settings were looked at: where they changed or cel-shading was toggled,
+/// nothing of the old plan stays bound.
+fn after_frame(generation: u32) {
+    if crate::config::generation() != generation {
+        crate::batch::flush_pending();
     }
 }
 
