@@ -747,6 +747,8 @@ impl GlState {
         };
         let m = s.mask;
         if m & gl::LIGHTING_BIT != 0 {
+            // The material may change with it.
+            self.material_serial = self.material_serial.wrapping_add(1);
             self.lighting = s.lighting.clone();
         } else if m & gl::ENABLE_BIT != 0 {
             // The enable group holds the lighting enables but not the light parameters.

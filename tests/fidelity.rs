@@ -160,7 +160,8 @@ fn a_material_between_program_primitives_reaches_the_next() {
 /// Many small quads, each after a glMaterial of its own (the benchmark's material-change scene,
 /// `material_grid` in tests/scenes/scene.c): every quad's centre takes the lit band of the
 /// material set just before it, in every mode, as stock lights it with that material. Auto
-/// sends these primitives to the toon program with the material per primitive.
+/// sends these primitives to the toon program with the material per primitive. Also where a
+/// glPopAttrib takes back another material set after it (no glMaterial says so).
 #[test]
 fn each_small_primitive_takes_the_material_set_before_it() {
     let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
@@ -169,10 +170,13 @@ fn each_small_primitive_takes_the_material_set_before_it() {
         .iter()
         .map(|&diffuse| l.bands(&Material { ambient: [0.0, 0.0, 0.0, 1.0], diffuse, ..values::STD_MATERIAL }).1)
         .collect();
-    let stock = render("material_grid", N, N, None, &[]).image;
     let mut bad = Vec::new();
-    for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
-        let cel = render("material_grid", N, N, Some(cfg), &[]).image;
+    for (env, cfg) in ["", "mode=vertex", "mode=split", "mode=pixel"]
+        .into_iter()
+        .flat_map(|c| [(vec![], c), (vec![("SCENE_GRID_POP", "1")], c)])
+    {
+        let stock = render("material_grid", N, N, None, &env).image;
+        let cel = render("material_grid", N, N, Some(cfg), &env).image;
         let (n, mut wrong) = (24, 0);
         for j in 0..n {
             for i in 0..n {
@@ -188,7 +192,7 @@ fn each_small_primitive_takes_the_material_set_before_it() {
             }
         }
         if wrong != 0 {
-            bad.push(format!("[{cfg}]: {wrong} of {} quads not their material's lit band", n * n));
+            bad.push(format!("[{cfg}] {env:?}: {wrong} of {} quads not their material's lit band", n * n));
         }
     }
     assert!(bad.is_empty(), "{bad:#?}");

@@ -1064,12 +1064,15 @@ static void scene_material_between(void)
  * own glBegin/glEnd after a glMaterial of its own diffuse colour (red, green, blue or white by
  * (i + 2 j) % 4, ambient black), normal (0, 0, 1) under the standard light (1, 1, 1, 0): as
  * the benchmark's material-change scene, each quad lit with the material set just before it.
+ * SCENE_GRID_POP: after each quad's glMaterial, glPushAttrib(GL_LIGHTING_BIT), another
+ * material, glPopAttrib(): the quad is lit with its own material all the same.
  */
 static void scene_material_grid(void)
 {
     common_setup();
     standard_lighting(1, 1, 1, 0);
     int n = getenv("SCENE_GRID") ? atoi(getenv("SCENE_GRID")) : 24;
+    int pop = getenv("SCENE_GRID_POP") != NULL;
     static const float cols[4][4] = {{1, 0, 0, 1}, {0, 1, 0, 1}, {0, 0, 1, 1}, {1, 1, 1, 1}};
     mat4(GL_FRONT, GL_AMBIENT, 0.0f, 0.0f, 0.0f, 1.0f);
     float d = 2.4f / n;
@@ -1077,6 +1080,12 @@ static void scene_material_grid(void)
         for (int i = 0; i < n; i++) {
             float x = -1.2f + i * d, y = -1.2f + j * d;
             glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[(i + 2 * j) % 4]);
+            if (pop) {
+                /* Another material, taken back by the pop: no glMaterial says so. */
+                glPushAttrib(GL_LIGHTING_BIT);
+                glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[(i + 2 * j + 1) % 4]);
+                glPopAttrib();
+            }
             glBegin(GL_QUADS);
             glNormal3f(0.0f, 0.0f, 1.0f);
             glVertex3f(x, y, 0.0f);

@@ -180,6 +180,11 @@ pub struct Draw {
     sample: Option<Vec<[f32; 4]>>,
     /// `GlState::material_serial` at the last program primitive auto chose for its few pixels.
     material_seen: u64,
+    /// `GlState::material_serial` when the toon program's material attributes
+    /// (`MATERIAL_ATTRIBS`) were last made equal to the model's material; None: not known to
+    /// be. A kept vertex-material binding's next primitive sets them only where they differ
+    /// from this, and a glMaterial between primitives sets just the attribute it changes.
+    attrs_at: Option<u64>,
     /// Screen outlines (`outline-method=screen`).
     screen: screen::ScreenInk,
     /// `crease=DEG`.
@@ -373,6 +378,7 @@ impl Draw {
             prim_mode: 0,
             sample: None,
             material_seen: 0,
+            attrs_at: None,
             screen: Default::default(),
             crease_deg: s.crease,
             smooth_angle: s.smooth_angle,
@@ -543,6 +549,7 @@ impl Draw {
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, program::Source { plain, ..Default::default() }) {
             Ok(b) => {
+                self.attrs_bound(&b, st);
                 self.bound = Some(b);
                 self.ink_after = p.passes.contains(&Pass::Ink);
                 match kind {
@@ -873,8 +880,9 @@ impl Draw {
                 self.census.note_immediate_again(st, mode);
                 self.screen_note(st, kind);
                 let b = self.kept.take().expect("checked above").reuse();
-                if b.vertex_material() {
+                if b.vertex_material() && self.attrs_at != Some(st.material_serial) {
                     b.material_attributes(st); // as `program::bind` on a kept binding
+                    self.attrs_at = Some(st.material_serial);
                 }
                 self.active = Some(Active::Program(b));
                 self.stats.immediate_shader += 1;
@@ -932,6 +940,7 @@ impl Draw {
             // Immediate mode: the robust program (its normals arrive after the binding).
             Path::Program { .. } => match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, source) {
                 Ok(b) => {
+                    self.attrs_bound(&b, st);
                     // Untextured and uninked: what decided it is all in the serial (a texture's
                     // completeness is asked of the driver, which no op follows).
                     let textured = st.units[..st.units_touched].iter().any(|u| u.any());
@@ -1105,6 +1114,14 @@ impl Draw {
     /// vertices celgl does not keep, its vertex attributes go straight to the driver (reading
     /// them back at glEnd costs the driver a flush, which a long primitive repays); in auto's
     /// run of short program primitives, every so often one is sampled.
+    /// A binding just made: where its program reads the material attributes, `program::bind`
+    /// set them to the model's material.
+    fn attrs_bound(&mut self, b: &program::Binding, st: &GlState) {
+        if b.vertex_material() {
+            self.attrs_at = Some(st.material_serial);
+        }
+    }
+
     fn program_started(&mut self, mode: u32) {
         self.prim_mode = mode;
         if self.measured_run && self.imm.long && self.ink_verts.is_none() {
@@ -1154,8 +1171,21 @@ impl Draw {
                 self.say_once("a glMaterial between glBegin and glEnd on a primitive the toon program draws with a material per primitive: each of its triangles may take the material at its last vertex (with flat colour varyings), later primitives follow it per vertex");
             }
         }
+        // The attributes were the model's material before this call (which bumped the
+        // serial by one): setting the one it changes keeps them so.
+        let in_sync = self.attrs_at == Some(st.material_serial.wrapping_sub(1));
+        if self.active.is_none() && in_sync && self.kept.as_ref().is_some_and(|k| k.vertex_material()) {
+            program::material_call(face, pname, v);
+            self.attrs_at = Some(st.material_serial);
+            return false;
+        }
         match self.active.as_mut() {
-            Some(Active::Program(_)) => program::material_call(face, pname, v),
+            Some(Active::Program(_)) => {
+                program::material_call(face, pname, v);
+                if in_sync {
+                    self.attrs_at = Some(st.material_serial);
+                }
+            }
             Some(Active::Split(p)) if matches!(pname, celgl::gl::SPECULAR | celgl::gl::SHININESS) => {
                 self.split.material(st, p)
             }

@@ -91,6 +91,11 @@ impl Kept {
         self.0.as_ref().map(|b| b.id)
     }
 
+    /// Whether the binding it keeps reads the material attributes (`Binding::vertex_material`).
+    pub fn vertex_material(&self) -> bool {
+        self.0.as_ref().is_some_and(|b| b.vertex_material())
+    }
+
     /// Takes the binding for a primitive of the same variant (`Draw::begin`'s fast lane).
     pub fn reuse(self) -> Binding {
         self.take()
