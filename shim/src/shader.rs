@@ -478,16 +478,50 @@ impl Variant {
         varyings.push_str(&hatch_decl);
         let rim_vs = format!("{rim_vs}{hatch_vs}");
         let rim_fs = format!("{hatch_fs}{rim_fs}");
+        let (samplers, texturing) = texturing(key);
+        // A weight above 1 (a highlight) goes past C_i: clamped as GL clamps the lit colour.
+        let mixed = match &spec {
+            None if r.weight_scale == 1.0 => "mix(cs.rgb, ci.rgb, w)",
+            None => "clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)",
+            Some(_) => "clamp(mix(cs.rgb, ci.rgb, w) + spec, 0.0, 1.0)",
+        };
+        let tone = r.tone.glsl("cs.rgb", "ci.rgb");
+        // Flat, one face, a hard ramp (a compare, no texture) and nothing per fragment after
+        // the band (no tone map, rim, hatching, texture or fog): the face's colour is decided
+        // at its provoking vertex, so the vertex shader picks it, from the same t the fragment
+        // shader would read back from the secondary colour, and the fragments take it as fixed
+        // function's do (glxgears: the fragment shader's two colour varyings cost about 0.1 M
+        // instructions a frame).
+        let flat_final = self.flat
+            && !self.per_pixel
+            && !two
+            && r.compare.is_some()
+            && !r.tinted
+            && tone.is_empty()
+            && rim_fs.is_empty()
+            && texturing.is_empty()
+            && fog_fs.is_empty();
+        let front = if lean {
+            String::new()
+        } else if flat_final {
+            format!(
+                "    float tf = clamp(tt.x * 0.25 + 0.5, 0.0, 1.0) * 4.0 - 2.0;\n    float w = {};\n\
+                 \x20   vec4 cs = v_cs;\n    vec4 ci = v_ci;\n    gl_FrontColor = vec4({mixed}, ci.a);\n",
+                r.weight("tf")
+            )
+        } else {
+            "    gl_FrontColor = v_ci;\n".to_string()
+        };
         let vs = vertex_shader(
             &format!("{attributes}{varyings}{DIRECTION}{terms}{spec_vs_fns}"),
             &format!("{tex}{fog_vs}"),
-            &format!(
-                "{normal}{per_vertex_terms}{colours}{spec_vs}{rim_vs}{}",
-                if lean { "" } else { "    gl_FrontColor = v_ci;\n" }
-            ),
+            &format!("{normal}{per_vertex_terms}{colours}{spec_vs}{rim_vs}{front}"),
             key.clip,
             plain,
         );
+        if flat_final {
+            return (vs, "#version 120\nvoid main() {\n    gl_FragColor = gl_Color;\n}\n".to_string());
+        }
         let back = if two { "!gl_FrontFacing" } else { "false" };
         let t = if self.per_pixel {
             "    vec4 dn = direction(v_n);\n    float t = dn.w > 0.0 ? terms(back ? -dn.xyz : dn.xyz, v_eye).x : -2.0;\n"
@@ -507,15 +541,8 @@ impl Variant {
         } else {
             "    vec4 cs = v_cs;\n    vec4 ci = v_ci;\n"
         };
-        let (samplers, texturing) = texturing(key);
         let fs_terms = if self.per_pixel { format!("{DIRECTION}{terms}{spec_fs_fns}") } else { String::new() };
         let weight = if self.per_pixel { r.weight_per_pixel("t") } else { r.weight("t") };
-        // A weight above 1 (a highlight) goes past C_i: clamped as GL clamps the lit colour.
-        let mixed = match &spec {
-            None if r.weight_scale == 1.0 => "mix(cs.rgb, ci.rgb, w)",
-            None => "clamp(mix(cs.rgb, ci.rgb, w), 0.0, 1.0)",
-            Some(_) => "clamp(mix(cs.rgb, ci.rgb, w) + spec, 0.0, 1.0)",
-        };
         // The specular highlight adds to the band's colour before texturing, as GL's
         // single-colour light model adds specular to the lit colour.
         let spec_fs = match &spec {
@@ -529,7 +556,6 @@ impl Variant {
             Some(sp) => sp.fragment(key, false, |_| String::new()),
             None => String::new(),
         };
-        let tone = r.tone.glsl("cs.rgb", "ci.rgb");
         let wty = if r.tinted { "vec3" } else { "float" };
         // The colours the same at every vertex of a draw (`fill`) or primitive (`between`).
         let flat_colours = r.flat_varyings
@@ -2053,6 +2079,14 @@ mod tests {
         assert!(ffs.starts_with("#version 130\n") && ffs.contains("flat in vec4 v_cs;\nflat in vec4 v_ci;\n"), "{ffs}");
         let (lvs, _) = v(&st, false, false).sources_for(&r130);
         assert!(lvs.starts_with("#version 120\n"), "only the fill variant takes GLSL 1.30:\n{lvs}");
+        // Flat with a hard ramp: the vertex shader picks the face's band colour, the fragments
+        // take it; with a sampled ramp (no compare) the fragments still pick it.
+        let hard = RampGlsl { compare: Some((0.0, vec![(0.5, 1.0)])), ..RampGlsl::default() };
+        let (fvs, ffs) = v(&st, true, false).sources_for(&hard);
+        assert_eq!(ffs, "#version 120\nvoid main() {\n    gl_FragColor = gl_Color;\n}\n");
+        assert!(fvs.contains("float tf = clamp(tt.x * 0.25 + 0.5, 0.0, 1.0) * 4.0 - 2.0;"), "{fvs}");
+        assert!(fvs.contains("gl_FrontColor = vec4(mix(cs.rgb, ci.rgb, w), ci.a);"), "{fvs}");
+        assert!(v(&st, true, false).sources().1.contains("texture1D(u_ramp"), "a sampled ramp: per fragment");
         // A material per vertex set only between primitives: flat too; set inside one: not.
         let between = Variant { between: true, ..v(&st, false, true) };
         assert!(between.sources_for(&r130).0.contains("flat out vec4 v_ci;"));
