@@ -395,11 +395,17 @@ impl GlState {
     pub fn plain_normals(&self) -> bool {
         crate::toon::plain_direction(self.normal.to_array())
             && crate::toon::plain_modelview(&self.modelview.top())
-            && self
-                .lighting
-                .lights
-                .iter()
-                .all(|l| l.position.w != 0.0 || crate::toon::plain_direction(l.position.truncate().to_array()))
+            && self.plain_lights()
+    }
+
+    /// Whether every directional light (enabled or not) has a plain direction
+    /// ([`crate::toon::plain_direction`] of its eye-space position), which the toon program
+    /// may then normalize without its robust selects.
+    pub fn plain_lights(&self) -> bool {
+        self.lighting
+            .lights
+            .iter()
+            .all(|l| l.position.w != 0.0 || crate::toon::plain_direction(l.position.truncate().to_array()))
     }
 }
 

@@ -186,6 +186,20 @@ fn degenerate_small_and_huge_normals() {
     }
 }
 
+/// A directional light of a tiny or huge direction (1e-20, 1e25 times (1, 1, 1)) lights as its
+/// direction does, GL's rule: the sphere's bands as under (1, 1, 1), in immediate mode (strips
+/// auto gives the toon program after the first) and from arrays. (The toon program normalizes
+/// only plain directions without its robust selects; these are not.)
+#[test]
+fn tiny_and_huge_light_directions_light_as_their_direction() {
+    for scene in ["sphere_dir", "arrays_sphere"] {
+        for scale in ["1e-20", "1e25"] {
+            let img = render(scene, N, N, DEFAULT, &[("SCENE_LIGHT_SCALE", scale)]).image;
+            check(&format!("{scene}_light_{scale}"), &img, &expect_sphere([1.0, 1.0, 1.0, 0.0]));
+        }
+    }
+}
+
 /// Zero and NaN normals: every surface pixel is exactly one of the two band
 /// colours (no NaN garbage); for zero normals, all C_s.
 #[test]

@@ -50,6 +50,11 @@ pub struct Variant {
     /// at every vertex ([`Variant::uniform_colour_terms`]) the band colours are the same at
     /// every vertex of a primitive. False elsewhere.
     pub between: bool,
+    /// The directional lights' directions are plain (`GlState::plain_lights`) and stay so for
+    /// the draw (immediate mode and arrays: no glLight inside): the vertex shader normalizes
+    /// them without the robust selects, whatever the normals (about 5 instructions a vertex on
+    /// llvmpipe). Implied by `plain`; only where [`Variant::lean_normals_apply`].
+    pub plain_lights: bool,
 }
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
@@ -386,7 +391,7 @@ impl Variant {
         }
         let spec = Specular::of(self, r);
         let plain = self.plain && self.lean_normals_apply();
-        let terms = light_terms(key, plain);
+        let terms = light_terms(key, plain || (self.plain_lights && self.lean_normals_apply()));
         let two = key.two_side;
         // Lean: where the band colours are the same at every vertex of a draw (no colour
         // material, no material per vertex, directional lights only, one face), the fragment
@@ -1669,6 +1674,7 @@ mod tests {
             plain: false,
             fill: false,
             between: false,
+            plain_lights: false,
         }
     }
 
@@ -1753,6 +1759,10 @@ mod tests {
             assert!(!main(&lv).contains("object_normal") && !main(&lv).contains("direction(n)"), "{lv}");
             assert!(lv.contains("normalize(gl_LightSource[0].position.xyz)"), "{lv}");
             assert_eq!(rf, lf, "the fragment shader is the same");
+            // Plain lights alone: the light's direction normalized, the normal robust.
+            let (pv, _) = Variant { plain_lights: true, ..robust }.sources();
+            assert!(main(&pv).contains("object_normal(gl_Normal)") && main(&pv).contains("direction(n)"), "{pv}");
+            assert!(pv.contains("normalize(gl_LightSource[0].position.xyz)") && !pv.contains("direction(gl_Light"));
         }
         st.set_enabled(e::LIGHT0 + 1, true);
         let two = Variant {
@@ -1764,6 +1774,7 @@ mod tests {
             plain: true,
             fill: false,
             between: false,
+            plain_lights: false,
         };
         assert!(!two.lean_normals_apply(), "per-light bands keep their robustness");
     }
@@ -1824,6 +1835,7 @@ mod tests {
                 plain: false,
                 fill: false,
                 between: false,
+                plain_lights: false,
             };
             let (vs, fs) = two.sources();
             assert_eq!(fs.matches("texture1D(u_ramp").count(), 2, "a ramp weight per light");
@@ -1844,6 +1856,7 @@ mod tests {
             plain: false,
             fill: false,
             between: false,
+            plain_lights: false,
         };
         let (vs, fs) = flat.sources();
         assert!(vs.contains("texture1DLod(u_ramp, (t0 * ") && vs.contains("texture1DLod(u_ramp, (t1 * "));
@@ -1893,6 +1906,7 @@ mod tests {
             plain: false,
             fill: false,
             between: false,
+            plain_lights: false,
         };
         let (vs, fs) = flat.sources_for(&on);
         assert!(vs.contains("float spec0(vec3 n, vec3 p, float shin)"), "{vs}");
@@ -1964,6 +1978,7 @@ mod tests {
             plain: false,
             fill: false,
             between: false,
+            plain_lights: false,
         };
         let fs = v.sources_for(&r).1;
         assert!(
@@ -2056,6 +2071,7 @@ mod tests {
             plain: false,
             fill: false,
             between: false,
+            plain_lights: false,
         };
         let (vs, fs) = v(&st, false, false).sources();
         assert!(!vs.contains("gl_ClipVertex"), "no clip plane, no clip vertex:\n{vs}");

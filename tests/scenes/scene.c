@@ -154,7 +154,10 @@ static void standard_lighting(float lx, float ly, float lz, float lw)
     v4(GL_AMBIENT, GL_LIGHT0, 0.1f, 0.1f, 0.1f, 1.0f);
     v4(GL_DIFFUSE, GL_LIGHT0, 0.8f, 0.8f, 0.8f, 1.0f);
     v4(GL_SPECULAR, GL_LIGHT0, 0, 0, 0, 1.0f);
-    v4(GL_POSITION, GL_LIGHT0, lx, ly, lz, lw); /* identity modelview */
+    /* SCENE_LIGHT_SCALE: a directional light's position scaled (a tiny or huge direction,
+     * which GL normalizes). */
+    float ls = (lw == 0.0f && getenv("SCENE_LIGHT_SCALE")) ? (float)atof(getenv("SCENE_LIGHT_SCALE")) : 1.0f;
+    v4(GL_POSITION, GL_LIGHT0, lx * ls, ly * ls, lz * ls, lw); /* identity modelview */
     mat4(GL_FRONT_AND_BACK, GL_AMBIENT, 0.3f, 0.2f, 0.1f, 1.0f);
     mat4(GL_FRONT_AND_BACK, GL_DIFFUSE, 0.9f, 0.5f, 0.2f, 1.0f);
     mat4(GL_FRONT_AND_BACK, GL_SPECULAR, 0, 0, 0, 1.0f);

@@ -547,7 +547,15 @@ impl Draw {
         };
         before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
-        match program::bind(gpu, &self.ramp, &p, st, &mut self.kept, program::Source { plain, ..Default::default() }) {
+        let lights_fixed = kind == DrawKind::Arrays;
+        match program::bind(
+            gpu,
+            &self.ramp,
+            &p,
+            st,
+            &mut self.kept,
+            program::Source { plain, lights_fixed, ..Default::default() },
+        ) {
             Ok(b) => {
                 self.attrs_bound(&b, st);
                 self.bound = Some(b);
@@ -934,6 +942,7 @@ impl Draw {
             plain: false,
             fill: self.imm.fill_now(),
             between: self.measured_run && !self.materials_in_primitives,
+            lights_fixed: true,
         };
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {

@@ -197,6 +197,9 @@ pub struct Source {
     /// Immediate mode on a context that has set no material inside a primitive
     /// ([`Variant::between`]).
     pub between: bool,
+    /// No light can change during the draw (immediate mode, arrays; a list may set them):
+    /// the state's lights are the draw's ([`Variant::plain_lights`]).
+    pub lights_fixed: bool,
 }
 
 /// The variant and ramp unit a program plan names for a draw seeing `st`, from `source`.
@@ -205,10 +208,21 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
     let unit = plan.ramp_unit.ok_or(PassReason::NoMultitexture)?;
     let key = plan.key.ok_or(PassReason::ProgramFailed)?;
     let specular = ramp.specular().is_some().then(|| celgl::shading::SpecularKey::of(st));
-    let mut v = Variant { key, per_pixel, flat, vertex_material, specular, plain: false, fill: false, between: false };
+    let mut v = Variant {
+        key,
+        per_pixel,
+        flat,
+        vertex_material,
+        specular,
+        plain: false,
+        fill: false,
+        between: false,
+        plain_lights: false,
+    };
     v.plain = source.plain && v.lean_normals_apply() && st.plain_normals();
     v.fill = source.fill && v.fragment_colours_apply();
     v.between = source.between && v.vertex_material && !v.per_pixel && v.uniform_colour_terms();
+    v.plain_lights = !v.plain && source.lights_fixed && v.lean_normals_apply() && st.plain_lights();
     Ok((v, unit))
 }
 
