@@ -1765,17 +1765,7 @@ mod tests {
             assert!(pv.contains("normalize(gl_LightSource[0].position.xyz)") && !pv.contains("direction(gl_Light"));
         }
         st.set_enabled(e::LIGHT0 + 1, true);
-        let two = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: true,
-            fill: false,
-            between: false,
-            plain_lights: false,
-        };
+        let two = Variant { plain: true, ..variant_of(&st) };
         assert!(!two.lean_normals_apply(), "per-light bands keep their robustness");
     }
 
@@ -1826,17 +1816,7 @@ mod tests {
         st.light(e::LIGHT0 + 1, e::POSITION, &[0.0, 0.0, 3.0, 1.0]);
         st.light(e::LIGHT0 + 1, e::SPOT_CUTOFF, &[20.0]);
         for per_pixel in [false, true] {
-            let two = Variant {
-                key: ShadingKey::of(&st),
-                per_pixel,
-                flat: false,
-                vertex_material: false,
-                specular: None,
-                plain: false,
-                fill: false,
-                between: false,
-                plain_lights: false,
-            };
+            let two = Variant { per_pixel, ..variant_of(&st) };
             let (vs, fs) = two.sources();
             assert_eq!(fs.matches("texture1D(u_ramp").count(), 2, "a ramp weight per light");
             let fns = if per_pixel { &fs } else { &vs };
@@ -1847,17 +1827,7 @@ mod tests {
         }
         // The flat variant computes every light's band at the vertex into the flat colour
         // (the back face's too, two-sided, for GL_VERTEX_PROGRAM_TWO_SIDE).
-        let flat = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: true,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-            fill: false,
-            between: false,
-            plain_lights: false,
-        };
+        let flat = Variant { flat: true, ..variant_of(&st) };
         let (vs, fs) = flat.sources();
         assert!(vs.contains("texture1DLod(u_ramp, (t0 * ") && vs.contains("texture1DLod(u_ramp, (t1 * "));
         assert!(!fs.contains("texture1D(u_ramp"), "the fragments only texture and fog the colour");
@@ -1897,17 +1867,7 @@ mod tests {
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
         let on = RampGlsl { specular: Some(0.5), ..RampGlsl::default() };
-        let flat = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: false,
-            flat: true,
-            vertex_material: false,
-            specular: Some(SpecularKey { local_viewer: false }),
-            plain: false,
-            fill: false,
-            between: false,
-            plain_lights: false,
-        };
+        let flat = Variant { flat: true, specular: Some(SpecularKey { local_viewer: false }), ..variant_of(&st) };
         let (vs, fs) = flat.sources_for(&on);
         assert!(vs.contains("float spec0(vec3 n, vec3 p, float shin)"), "{vs}");
         assert!(vs.contains("hl0 += step(0.5, spec0(n, eye3, gl_FrontMaterial.shininess))"), "{vs}");
@@ -1969,17 +1929,7 @@ mod tests {
         st.set_enabled(e::LIGHT0, true);
         let (s, _) = celgl::settings::Settings::load(Some(b"border=3"), None);
         let r = RampGlsl::of(&celgl::ramp::Ramp::from_settings(&s));
-        let v = Variant {
-            key: ShadingKey::of(&st),
-            per_pixel: true,
-            flat: false,
-            vertex_material: false,
-            specular: None,
-            plain: false,
-            fill: false,
-            between: false,
-            plain_lights: false,
-        };
+        let v = Variant { per_pixel: true, ..variant_of(&st) };
         let fs = v.sources_for(&r).1;
         assert!(
             fs.contains("float w = (0.0 + 1.0 * clamp((t - 0.5) / max(3.0 * fwidth(t), 1.0e-6) + 0.5, 0.0, 1.0));"),
@@ -2062,17 +2012,7 @@ mod tests {
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);
-        let v = |st: &GlState, flat, vertex_material| Variant {
-            key: ShadingKey::of(st),
-            per_pixel: false,
-            flat,
-            vertex_material,
-            specular: None,
-            plain: false,
-            fill: false,
-            between: false,
-            plain_lights: false,
-        };
+        let v = |st: &GlState, flat, vertex_material| Variant { flat, vertex_material, ..variant_of(st) };
         let (vs, fs) = v(&st, false, false).sources();
         assert!(!vs.contains("gl_ClipVertex"), "no clip plane, no clip vertex:\n{vs}");
         let mut clip = st.clone();
