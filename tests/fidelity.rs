@@ -198,6 +198,60 @@ fn each_small_primitive_takes_the_material_set_before_it() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// The same grid, with calls GL rejects between glBegin and glEnd inside two of its quads (the
+/// middle one and the last: `SCENE_GRID_REJECT`), with and without a glMaterial between the
+/// quads: the rejected calls change nothing, so every quad's centre still takes the lit band
+/// (the two quads with them in split mode: stock's colour, as designed), as stock draws every
+/// quad lit. celgl hands most of these short primitives to the driver
+/// without its drawing side (the glBegin lane, `Draw::lane`), so this is where it must still
+/// see that the program is inside one: the model taking the glDisable(GL_LIGHTING) would draw
+/// the quads after it stock-lit (tried: it fails so without the lane's `INSIDE` count).
+#[test]
+fn calls_rejected_inside_a_run_of_small_primitives_change_nothing() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let cols = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]];
+    let lit: Vec<[u8; 4]> = cols
+        .iter()
+        .map(|&diffuse| l.bands(&Material { ambient: [0.0, 0.0, 0.0, 1.0], diffuse, ..values::STD_MATERIAL }).1)
+        .collect();
+    let mut bad = Vec::new();
+    for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
+        for same in [false, true] {
+            let mut env = vec![("SCENE_GRID_REJECT", "1")];
+            if same {
+                env.push(("SCENE_GRID_SAME", "1"));
+            }
+            let stock = render("material_grid", N, N, None, &env).image;
+            let cel = render("material_grid", N, N, Some(cfg), &env).image;
+            let (n, mut wrong) = (24, Vec::new());
+            for j in 0..n {
+                for i in 0..n {
+                    let (x, y) = ((2 * i + 1) * N / (2 * n), (2 * j + 1) * N / (2 * n));
+                    let want = lit[if same { 0 } else { (i + 2 * j) % 4 }];
+                    let s = stock.px(x, y);
+                    assert!((0..3).all(|k| (s[k] > 40) == (want[k] > 0)), "stock lights quad ({i}, {j}): {s:?}");
+                    // The split path hands a primitive it records to the driver at a rejected
+                    // call, which then draws it as stock (`crate::begin_end`).
+                    let rejected_in = (i, j) == (n / 2, n / 2) || (i, j) == (n - 1, n - 1);
+                    let c = cel.px(x, y);
+                    let right = close(c, want, 2) || (rejected_in && close(c, s, 2));
+                    if !right {
+                        wrong.push((i, j));
+                    }
+                }
+            }
+            if !wrong.is_empty() {
+                bad.push(format!(
+                    "[{cfg}] same material {same}: {} quads not lit, first {:?}",
+                    wrong.len(),
+                    &wrong[..wrong.len().min(4)]
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// glShadeModel(GL_FLAT): GL lights a flat-shaded triangle once, at its provoking vertex (the
 /// third of each GL_TRIANGLES triple), and fills it with that colour; celgl must give each face
 /// the band of its provoking vertex (issue 9, item 4). The stock driver draws the same mesh

@@ -186,6 +186,16 @@ fn the_report_counts_what_the_program_drew() {
         assert!(r.contains(line), "{line:?} missing in\n{r}");
     }
     assert!(!r.contains("passed:"), "{r}");
+    // With 1000 small quads after it, each its own glBegin/glEnd: auto draws most of them on
+    // the toon program through the glBegin lane, which counts them without the drawing side
+    // (`Draw::lane_fold` takes them in before the swap writes the report), in every mode.
+    for mode in ["mode=auto", "mode=vertex", "mode=pixel"] {
+        let _ = std::fs::remove_file(&report);
+        let config = format!("report={},toggle-key=off,{mode}", report.display());
+        run(&bin, &[], &[("DISPLAY", &x.1), ("CELGL_CONFIG", &config), ("TK_QUADS", "1000")], &home);
+        let r = std::fs::read_to_string(&report).unwrap();
+        assert!(r.contains("draws_immediate: 1001 (1001 lit)\n"), "{mode}:\n{r}");
+    }
 }
 
 /// `celgl doctor` on glxgears (its gears are display lists, flat-shaded, one light: see its

@@ -52,6 +52,15 @@ impl Inside {
         }
     }
 
+    /// A primitive the glBegin lane began (already counted in [`INSIDE`] by [`lane_enter`])
+    /// becomes this context's.
+    pub fn adopt(&mut self, mode: u32) {
+        if self.mode.is_some() {
+            INSIDE.fetch_sub(1, Ordering::AcqRel); // counted twice (cannot happen: the lane needs it outside)
+        }
+        self.mode = Some(mode);
+    }
+
     /// Whether the program is between glBegin and glEnd.
     pub fn is_inside(&self) -> bool {
         self.mode.is_some()
@@ -62,6 +71,20 @@ impl Drop for Inside {
     fn drop(&mut self) {
         self.leave();
     }
+}
+
+/// The glBegin lane (`crate::context::lane_begin`) began a primitive its context's drawing
+/// side does not know of yet: counted here, so every export GL forbids inside it looks (and
+/// folds it into the context, `Inside::adopt`).
+#[inline]
+pub fn lane_enter() {
+    INSIDE.fetch_add(1, Ordering::AcqRel);
+}
+
+/// The lane's primitive ended without its context's drawing side knowing of it.
+#[inline]
+pub fn lane_leave() {
+    INSIDE.fetch_sub(1, Ordering::AcqRel);
 }
 
 /// The prologue of every export of a command GL does not allow between glBegin and glEnd.

@@ -87,9 +87,29 @@ impl Census {
         }
     }
 
+    /// Whether the last noted draw was an immediate-mode primitive (what
+    /// [`Census::note_immediate_repeats`] counts again).
+    pub fn last_immediate(&self) -> bool {
+        self.last.slot == Some(0)
+    }
+
+    /// Counts `times` more immediate-mode primitives like the last noted one, which was one
+    /// (the glBegin lane's, `Draw::lane_fold`); nothing otherwise.
+    pub fn note_immediate_repeats(&mut self, times: u64) {
+        if self.last_immediate() {
+            self.note_again_n(times);
+        }
+    }
+
     /// Counts one more draw like the last one noted.
     #[inline]
     fn note_again(&mut self) {
+        self.note_again_n(1);
+    }
+
+    /// Counts `times` more draws like the last one noted.
+    #[inline]
+    fn note_again_n(&mut self, times: u64) {
         let n = self.last;
         let Some(slot) = n.slot else { return };
         let slot = match slot {
@@ -97,12 +117,12 @@ impl Census {
             1 => &mut self.lists,
             _ => &mut self.arrays,
         };
-        slot[0] += 1;
+        slot[0] += times;
         if !n.lit {
             return;
         }
-        slot[1] += 1;
-        let [t, b, f, c, two, fl, own, w] = n.features.map(u64::from);
+        slot[1] += times;
+        let [t, b, f, c, two, fl, own, w] = n.features.map(|x| u64::from(x) * times);
         self.textured += t;
         self.blended += b;
         self.fogged += f;
@@ -198,5 +218,27 @@ mod tests {
         }
         assert_eq!((again.immediate, again.lists, again.fogged), (full.immediate, full.lists, full.fogged));
         assert_eq!((again.immediate, again.fogged), ([4, 4], 5));
+    }
+
+    /// The glBegin lane's count: `n` repeats of the last immediate-mode primitive count as `n`
+    /// noted ones, features too; after another kind of draw, none (it is not the last).
+    #[test]
+    fn lane_repeats_count_as_noted_primitives() {
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::BLEND, true);
+        let (mut full, mut lane) = (Census::default(), Census::default());
+        for _ in 0..8 {
+            full.note(&st, &DrawKind::Immediate(e::QUADS));
+        }
+        lane.note(&st, &DrawKind::Immediate(e::QUADS));
+        assert!(lane.last_immediate());
+        lane.note_immediate_repeats(7);
+        assert_eq!((lane.immediate, lane.blended), (full.immediate, full.blended));
+        assert_eq!(lane.immediate, [8, 8]);
+        lane.note(&st, &DrawKind::Arrays);
+        assert!(!lane.last_immediate());
+        lane.note_immediate_repeats(5);
+        assert_eq!((lane.immediate, lane.arrays), ([8, 8], [1, 1]));
     }
 }

@@ -243,6 +243,11 @@ thread_local! {
                 texcoord: Cell::new([0.0, 0.0, 0.0, 1.0]),
                 in_celgl: Cell::new(false),
                 made_current: Cell::new(false),
+                lane: Cell::new(NO_LANE),
+                lane_budget: Cell::new(0),
+                lane_generation: Cell::new(0),
+                lane_open: Cell::new(false),
+                lane_done: Cell::new(0),
             },
             slot: RefCell::new(None),
         }
@@ -438,6 +443,7 @@ pub fn destroy(key: usize) {
         if let Ok(mut slot) = t.slot.try_borrow_mut() {
             if slot.as_ref().map(|c| c.key) == Some(key) {
                 if let Some(c) = slot.as_mut() {
+                    fold_lane(&t.fast, c); // a lane primitive in progress leaves INSIDE with it
                     update_tracking(c, false);
                 }
                 *slot = None;
@@ -497,6 +503,66 @@ pub struct Fast {
     in_celgl: Cell<bool>,
     /// This thread has made a context current (counted once in THREADS_SEEN).
     made_current: Cell<bool>,
+    /// The glBegin lane ([`lane_begin`]): the mode it takes ([`NO_LANE`]: none), how many
+    /// more primitives, under which settings generation (`crate::draw::Lane`).
+    lane: Cell<u32>,
+    lane_budget: Cell<u32>,
+    lane_generation: Cell<u32>,
+    /// A lane primitive is between glBegin and glEnd.
+    lane_open: Cell<bool>,
+    /// Lane primitives begun since the context's drawing side last took them in.
+    lane_done: Cell<u32>,
+}
+
+/// No glBegin lane (not a primitive mode).
+const NO_LANE: u32 = u32::MAX;
+
+/// glBegin's lane: while nothing has reached the current context's drawing side since it
+/// said the next primitive of this mode would be planned, bound and counted as the last
+/// (`crate::draw::Draw::lane`), the hooks only count it, mark it begun (for the exports GL
+/// forbids inside it) and let the caller hand the glBegin to the driver: a few loads and
+/// stores where the drawing side's fast lane costs some 300 instructions. True: taken.
+#[inline(always)]
+pub fn lane_begin(mode: u32) -> bool {
+    with_thread(|t| {
+        let f = &t.fast;
+        let budget = f.lane_budget.get();
+        if f.lane.get() != mode || budget == 0 || f.lane_open.get() || f.lane_generation.get() != config::generation() {
+            return false;
+        }
+        f.lane_budget.set(budget - 1);
+        f.lane_open.set(true);
+        f.lane_done.set(f.lane_done.get().wrapping_add(1));
+        crate::begin_end::lane_enter();
+        true
+    })
+    .unwrap_or(false)
+}
+
+/// glEnd's lane: the lane's primitive in progress ends with nothing having reached the
+/// drawing side since its glBegin. True: taken (the caller hands the glEnd to the driver).
+#[inline(always)]
+pub fn lane_end() -> bool {
+    with_thread(|t| {
+        let open = t.fast.lane_open.replace(false);
+        if open {
+            crate::begin_end::lane_leave();
+        }
+        open
+    })
+    .unwrap_or(false)
+}
+
+/// Hands the lane's primitives to the context's drawing side (`Draw::lane_fold`) and closes
+/// the lane until the next publication reopens it. Part of bringing a context up to date
+/// from the fast path.
+fn fold_lane(f: &Fast, ctx: &mut Context) {
+    f.lane.set(NO_LANE);
+    let done = f.lane_done.replace(0);
+    let open = f.lane_open.replace(false);
+    if done != 0 || open {
+        ctx.draw.lane_fold(&ctx.state, done, open);
+    }
 }
 
 /// How many current contexts need their current attributes followed (lighting on, or a list
@@ -590,6 +656,7 @@ pub fn fetch_current_attributes(s: &mut GlState) {
 
 /// Copies the fast path's attributes into the model.
 fn sync_in_from(f: &Fast, ctx: &mut Context) {
+    fold_lane(f, ctx);
     let s = &mut ctx.state;
     s.normal = glam::Vec3::from_array(f.normal.get());
     s.color = glam::Vec4::from_array(f.color.get());
@@ -611,6 +678,10 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
             f.color.set(s.color.to_array());
             f.texcoord.set(s.texcoord.to_array());
             f.vertex_slow.set(c.draw.takes_vertices());
+            let lane = c.draw.lane(s);
+            f.lane.set(lane.map_or(NO_LANE, |l| l.mode));
+            f.lane_budget.set(lane.map_or(0, |l| l.budget));
+            f.lane_generation.set(lane.map_or(0, |l| l.generation));
             let compiling = s.list_mode.is_some();
             f.attr_mode.set(if compiling {
                 SLOW
@@ -628,6 +699,7 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
             });
         }
         _ => {
+            f.lane.set(NO_LANE);
             f.vertex_slow.set(false);
             f.attr_mode.set(FORWARD);
             f.color_mode.set(FORWARD);

@@ -316,6 +316,10 @@ export!(
     /// glBegin: maybe taken over by the drawing side. A nested glBegin is rejected (the
     /// outer primitive goes on, as stock).
     fn glBegin(mode: u32) {
+        if crate::context::lane_begin(mode) {
+            call!(glBegin(mode));
+            return;
+        }
         let took = with_current(|c| {
             if c.state.list_mode.is_some() {
                 compile_switch(c);
@@ -345,6 +349,10 @@ export!(
     begin_end;
     /// glEnd: the drawing side ends its primitive and puts the state back.
     fn glEnd() {
+        if crate::context::lane_end() {
+            call!(glEnd());
+            return;
+        }
         let ended = with_current(|c| {
             let took = c.draw.end(&c.state);
             if c.draw.take_direct_ended() {

@@ -2,7 +2,7 @@
  * frames; between them it presses and releases Shift+F12 through the XTEST extension
  * (libXtst.so.6, loaded with dlopen), as a user at the keyboard would, and swaps once while
  * the keys are down. Prints, per frame, the centre pixel read back before its swap:
- * "frame N R G B".
+ * "frame N R G B". TK_QUADS=N: N small lit quads after the big one each frame.
  *   gcc toggle_key.c -o toggle_key -lGL -lX11 -ldl
  */
 #include <GL/gl.h>
@@ -11,6 +11,7 @@
 #include <X11/keysym.h>
 #include <dlfcn.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <time.h>
 
 typedef int (*FakeKey)(Display *, unsigned int, Bool, unsigned long);
@@ -43,6 +44,18 @@ static void frame(int n)
     glVertex2f(1, 1);
     glVertex2f(-1, 1);
     glEnd();
+    /* TK_QUADS=N: then N small lit quads, each its own glBegin/glEnd, in the bottom row. */
+    int quads = getenv("TK_QUADS") ? atoi(getenv("TK_QUADS")) : 0;
+    for (int i = 0; i < quads; i++) {
+        float x = -1.0f + (i % 64) / 32.0f;
+        glBegin(GL_QUADS);
+        glNormal3f(0.0f, 0.6f, 0.8f);
+        glVertex2f(x, -1.0f);
+        glVertex2f(x + 0.03f, -1.0f);
+        glVertex2f(x + 0.03f, -0.97f);
+        glVertex2f(x, -0.97f);
+        glEnd();
+    }
     glReadPixels(16, 16, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, p);
     printf("frame %d %d %d %d\n", n, p[0], p[1], p[2]);
     fflush(stdout);

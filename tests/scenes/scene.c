@@ -1069,6 +1069,11 @@ static void scene_material_between(void)
  * the benchmark's material-change scene, each quad lit with the material set just before it.
  * SCENE_GRID_POP: after each quad's glMaterial, glPushAttrib(GL_LIGHTING_BIT), another
  * material, glPopAttrib(): the quad is lit with its own material all the same.
+ * SCENE_GRID_SAME: one glMaterial (red) before the grid, none between the quads.
+ * SCENE_GRID_REJECT: between the second and third vertex of quad (n / 2, n / 2) and of the
+ * last quad, calls GL rejects there (glDisable(GL_LIGHTING), glMatrixMode and glTranslatef of
+ * the projection, glShadeModel(GL_FLAT), a nested glBegin(GL_POINTS)): they change
+ * nothing, so every quad is lit as without them. glGetError() after the grid.
  */
 static void scene_material_grid(void)
 {
@@ -1076,13 +1081,17 @@ static void scene_material_grid(void)
     standard_lighting(1, 1, 1, 0);
     int n = getenv("SCENE_GRID") ? atoi(getenv("SCENE_GRID")) : 24;
     int pop = getenv("SCENE_GRID_POP") != NULL;
+    int same = getenv("SCENE_GRID_SAME") != NULL;
+    int reject = getenv("SCENE_GRID_REJECT") != NULL;
     static const float cols[4][4] = {{1, 0, 0, 1}, {0, 1, 0, 1}, {0, 0, 1, 1}, {1, 1, 1, 1}};
     mat4(GL_FRONT, GL_AMBIENT, 0.0f, 0.0f, 0.0f, 1.0f);
+    if (same) glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[0]);
     float d = 2.4f / n;
     for (int j = 0; j < n; j++) {
         for (int i = 0; i < n; i++) {
             float x = -1.2f + i * d, y = -1.2f + j * d;
-            glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[(i + 2 * j) % 4]);
+            int rejected_here = reject && ((i == n / 2 && j == n / 2) || (i == n - 1 && j == n - 1));
+            if (!same) glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[(i + 2 * j) % 4]);
             if (pop) {
                 /* Another material, taken back by the pop: no glMaterial says so. */
                 glPushAttrib(GL_LIGHTING_BIT);
@@ -1093,11 +1102,19 @@ static void scene_material_grid(void)
             glNormal3f(0.0f, 0.0f, 1.0f);
             glVertex3f(x, y, 0.0f);
             glVertex3f(x + d, y, 0.0f);
+            if (rejected_here) {
+                glDisable(GL_LIGHTING);
+                glMatrixMode(GL_PROJECTION);
+                glTranslatef(5.0f, 0.0f, 0.0f);
+                glShadeModel(GL_FLAT);
+                glBegin(GL_POINTS); /* nested: rejected, the quad goes on */
+            }
             glVertex3f(x + d, y + d, 0.0f);
             glVertex3f(x, y + d, 0.0f);
             glEnd();
         }
     }
+    if (reject) glGetError();
 }
 
 /*

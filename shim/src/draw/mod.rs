@@ -197,6 +197,15 @@ pub struct Draw {
     crease_rec: Option<crease::CreaseRec>,
 }
 
+/// What the glBegin lane may do (see [`Draw::lane`]): glBegin of `mode`, `budget` times at
+/// most, while the settings generation is `generation`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lane {
+    pub mode: u32,
+    pub budget: u32,
+    pub generation: u32,
+}
+
 /// What an immediate-mode program primitive was planned from ([`Draw::imm_program`]): the
 /// model's serial (`GlState::serial`: every op that may change the plan or the variant), the
 /// settings generation, the mode, auto's choice and whether glMaterial came inside a
@@ -859,10 +868,7 @@ impl Draw {
         // the program path's primitives do not cause, so they would keep a stale one; from then
         // on the program takes the material per vertex, from attributes set at each glBegin
         // (`ImmChoice::materials_between`; this primitive is planned afresh).
-        if (self.imm.small || self.imm.program_left > 0)
-            && st.material_serial != self.material_seen
-            && !self.imm.materials_between
-        {
+        if st.material_serial != self.material_seen && self.material_change_replans() {
             self.imm.materials_between = true;
             self.imm_program = None;
         }
@@ -1117,6 +1123,86 @@ impl Draw {
         crate::real::call!(glGetIntegerv(celgl::gl::VIEWPORT, vp.as_mut_ptr()));
         let mvp = st.projection.top() * st.modelview.top();
         Some(celgl::split::pixels_per_vertex(mode, n, v, &mvp, [vp[2] as f32, vp[3] as f32]))
+    }
+
+    /// Whether a glMaterial since the last primitive sends auto's short program primitives to
+    /// the material per vertex (`ImmChoice::materials_between`), which `begin` plans afresh.
+    fn material_change_replans(&self) -> bool {
+        (self.imm.small || self.imm.program_left > 0) && !self.imm.materials_between
+    }
+
+    /// The glBegin lane (`crate::context::lane_begin`): Some when the next glBegin of the
+    /// returned mode would take `begin`'s fast lane with nothing but counters changing (the
+    /// same plan, the kept binding, no sample, no direct attributes, no ink), so the hooks may
+    /// hand it and its glEnd to the driver without this side and count it for
+    /// [`Draw::lane_fold`]. Asked after every call the hooks publish for; any later call that
+    /// reaches this side folds the lane's primitives in first.
+    pub fn lane(&self, st: &GlState) -> Option<Lane> {
+        let f = self.imm_program.as_ref()?;
+        if self.active.is_some()
+            || self.inside.is_inside()
+            || st.list_mode.is_some()
+            || self.direct
+            || self.sample.is_some()
+            || self.ink_verts.is_some()
+            || self.crease_takes_vertices()
+            || f.serial != st.serial
+            || f.generation != self.generation
+            || f.materials_in_primitives != self.materials_in_primitives
+            || f.fill != self.imm.fill_now()
+            || (st.material_serial != self.material_seen && self.material_change_replans())
+            || !self.census.last_immediate()
+        {
+            return None;
+        }
+        let kept = self.kept.as_ref()?;
+        if kept.id() != Some(f.binding) || (kept.vertex_material() && self.attrs_at != Some(st.material_serial)) {
+            return None;
+        }
+        let choosing = self.settings.mode == celgl::settings::Mode::Auto && !self.settings.immediate_program;
+        let budget = if !choosing {
+            if f.program_first {
+                return None;
+            }
+            u32::MAX
+        } else {
+            // `take_program` and `sample_now` change nothing but the sample countdown only
+            // with no run after a long primitive left; the sampled primitive goes the slow way.
+            if self.imm.program_left > 0 || f.program_first != self.imm.small || (self.imm.small && self.imm.long) {
+                return None;
+            }
+            if self.imm.small {
+                self.imm.sample_in.saturating_sub(1)
+            } else {
+                u32::MAX
+            }
+        };
+        (budget > 0).then_some(Lane { mode: f.mode, budget, generation: self.generation })
+    }
+
+    /// Takes in `n` primitives the glBegin lane handed to the driver since the last call that
+    /// reached this side (see [`Draw::lane`]), as `begin`'s fast lane would have counted them;
+    /// `open`: the last of them is still between glBegin and glEnd, and becomes this side's
+    /// primitive in progress (its glEnd then comes here). Cannot panic (called outside the
+    /// hooks' catch).
+    pub fn lane_fold(&mut self, st: &GlState, n: u32, open: bool) {
+        let Some(f) = self.imm_program else { return };
+        self.census.note_immediate_repeats(u64::from(n));
+        self.screen_note(st, DrawKind::Immediate(f.mode));
+        self.stats.immediate_shader = self.stats.immediate_shader.wrapping_add(u64::from(n));
+        let choosing = self.settings.mode == celgl::settings::Mode::Auto && !self.settings.immediate_program;
+        if choosing && self.imm.small {
+            self.imm.sample_in = self.imm.sample_in.saturating_sub(n);
+        }
+        self.measured_run = f.program_first;
+        self.material_seen = st.material_serial;
+        if open {
+            self.inside.adopt(f.mode);
+            self.prim_mode = f.mode;
+            if let Some(k) = self.kept.take() {
+                self.active = Some(Active::Program(k.reuse()));
+            }
+        }
     }
 
     /// A program primitive began (the real glBegin made): after a long primitive whose
