@@ -64,6 +64,33 @@ pub enum StateOp {
     Switch(u32),
 }
 
+impl StateOp {
+    /// Whether the op leaves alone everything the shim's per-vertex hooks depend on: the
+    /// current colour, normal and texture coordinate, whether lighting or colour material is
+    /// on, the list mode, the primitive in progress (the shim then republishes less after it).
+    pub fn keeps_hooks(&self) -> bool {
+        matches!(
+            self,
+            StateOp::Light(..)
+                | StateOp::Material(..)
+                | StateOp::LightModel(..)
+                | StateOp::ColorMaterial(..)
+                | StateOp::CullFace(..)
+                | StateOp::MatrixMode(..)
+                | StateOp::LoadMatrix(..)
+                | StateOp::MultMatrix(..)
+                | StateOp::PushMatrix
+                | StateOp::PopMatrix
+                | StateOp::ShadeModel(..)
+                | StateOp::Fog(..)
+                | StateOp::TexGenMode(..)
+                | StateOp::PolygonMode(..)
+                | StateOp::TexEnvMode(..)
+                | StateOp::TexCombine(..)
+        )
+    }
+}
+
 /// One segment of a list run that switches shading between its draws: the draws after a
 /// [`StateOp::Switch`] up to the next one, from [`DisplayLists::run`].
 #[derive(Clone, Debug)]

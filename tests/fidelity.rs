@@ -111,6 +111,26 @@ fn odd_array_normals_and_scaled_modelviews_keep_the_robust_bands() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// A run of short program primitives sends its vertex attributes straight to the driver (the
+/// glBegin lane, after a few in a row); a glNormal after the run is then not seen either, and
+/// the model must read it back before the next draw that needs it: an array draw without a
+/// normal array takes the current normal, here infinite, whose direction is lit (as
+/// `odd_array_normals_and_scaled_modelviews_keep_the_robust_bands`); with the stale, plain
+/// normal the model had, the lean program would shade it (`lane_attrs` in tests/scenes/scene.c).
+#[test]
+fn a_normal_after_a_run_of_small_primitives_reaches_the_model() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let (_, ci) = l.bands(&values::STD_MATERIAL);
+    let mut bad = Vec::new();
+    for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
+        let centre = render("lane_attrs", N, N, Some(cfg), &[]).image.px(N / 2, N / 2);
+        if !close(centre, ci, 2) {
+            bad.push(format!("[{cfg}]: centre {centre:?}, want {ci:?}"));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// Auto draws a long immediate-mode primitive that follows another with the toon program and
 /// its vertex attributes straight to the driver (issue 10); the model must read the current
 /// colour back at its glEnd, or colour material leaves it the material of before: the split

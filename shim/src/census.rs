@@ -30,6 +30,10 @@ pub struct Census {
     pub max_lights: u32,
     /// What the last draw added (`Census::note_again`).
     last: Noted,
+    /// Draws like `last` not yet in the counts (the glBegin lane's: added at the next noted
+    /// draw or when the counts are summed, `Census::add`), so counting a run of them costs an
+    /// addition.
+    pending: u64,
 }
 
 /// What one draw adds to the counts.
@@ -45,6 +49,7 @@ struct Noted {
 impl Census {
     /// Counts one draw.
     pub fn note(&mut self, st: &GlState, kind: &DrawKind) {
+        self.settle();
         self.last = if st.compiling_only() {
             Noted::default() // compiled into a list, not drawn
         } else {
@@ -97,20 +102,26 @@ impl Census {
     /// (the glBegin lane's, `Draw::lane_fold`); nothing otherwise.
     pub fn note_immediate_repeats(&mut self, times: u64) {
         if self.last_immediate() {
-            self.note_again_n(times);
+            self.pending = self.pending.wrapping_add(times);
         }
     }
 
     /// Counts one more draw like the last one noted.
     #[inline]
     fn note_again(&mut self) {
-        self.note_again_n(1);
+        self.pending = self.pending.wrapping_add(1);
     }
 
-    /// Counts `times` more draws like the last one noted.
-    #[inline]
-    fn note_again_n(&mut self, times: u64) {
-        let n = self.last;
+    /// Adds the pending draws to the counts.
+    fn settle(&mut self) {
+        let times = std::mem::take(&mut self.pending);
+        if times != 0 {
+            self.add_noted(self.last, times);
+        }
+    }
+
+    /// Counts `times` draws that each add `n`.
+    fn add_noted(&mut self, n: Noted, times: u64) {
         let Some(slot) = n.slot else { return };
         let slot = match slot {
             0 => &mut self.immediate,
@@ -133,8 +144,9 @@ impl Census {
         self.wireframe += w;
     }
 
-    /// Adds another context's counts.
+    /// Adds another context's counts (its pending draws too).
     pub fn add(&mut self, o: &Census) {
+        self.add_noted(o.last, o.pending);
         for (a, b) in [(&mut self.immediate, &o.immediate), (&mut self.lists, &o.lists), (&mut self.arrays, &o.arrays)]
         {
             a[0] += b[0];
@@ -188,8 +200,9 @@ mod tests {
         st.set_enabled(e::BLEND, true);
         c.note(&st, &DrawKind::Arrays);
         c.note(&st, &DrawKind::List { uniform: true, flat: false, vertex_material: false, repeatable: true });
-        assert_eq!((c.immediate, c.lists, c.arrays), ([1, 0], [1, 1], [1, 1]));
-        assert_eq!((c.blended, c.textured, c.max_lights), (2, 0, 2));
+        let one = summed(&c);
+        assert_eq!((one.immediate, one.lists, one.arrays), ([1, 0], [1, 1], [1, 1]));
+        assert_eq!((one.blended, one.textured, one.max_lights), (2, 0, 2));
         let mut sum = Census::default();
         sum.add(&c);
         sum.add(&c);
@@ -216,6 +229,7 @@ mod tests {
                 _ => again.note(&st, &kind),
             }
         }
+        let (again, full) = (summed(&again), summed(&full));
         assert_eq!((again.immediate, again.lists, again.fogged), (full.immediate, full.lists, full.fogged));
         assert_eq!((again.immediate, again.fogged), ([4, 4], 5));
     }
@@ -234,11 +248,20 @@ mod tests {
         lane.note(&st, &DrawKind::Immediate(e::QUADS));
         assert!(lane.last_immediate());
         lane.note_immediate_repeats(7);
-        assert_eq!((lane.immediate, lane.blended), (full.immediate, full.blended));
-        assert_eq!(lane.immediate, [8, 8]);
+        let (l, f) = (summed(&lane), summed(&full));
+        assert_eq!((l.immediate, l.blended), (f.immediate, f.blended));
+        assert_eq!(l.immediate, [8, 8]);
         lane.note(&st, &DrawKind::Arrays);
         assert!(!lane.last_immediate());
         lane.note_immediate_repeats(5);
-        assert_eq!((lane.immediate, lane.arrays), ([8, 8], [1, 1]));
+        let l = summed(&lane);
+        assert_eq!((l.immediate, l.arrays, l.blended), ([8, 8], [1, 1], 9));
+    }
+
+    /// The counts as the report sums them (`crate::context::counts`).
+    fn summed(c: &Census) -> Census {
+        let mut t = Census::default();
+        t.add(c);
+        t
     }
 }

@@ -220,7 +220,7 @@ impl Drop for Thread {
         let fast = &self.fast;
         let _ = catch_unwind(AssertUnwindSafe(|| {
             if !c.broken {
-                sync_in_from(fast, &mut c); // the fast path's attributes
+                sync_in_from(fast, &mut c, false); // the fast path's attributes
             }
             update_tracking(&mut c, false);
         }));
@@ -248,6 +248,7 @@ thread_local! {
                 lane_generation: Cell::new(0),
                 lane_open: Cell::new(false),
                 lane_done: Cell::new(0),
+                lane_direct: Cell::new(false),
             },
             slot: RefCell::new(None),
         }
@@ -385,7 +386,7 @@ pub fn make_current(key: usize) {
         let mut old = slot.take();
         if let Some(o) = old.as_mut() {
             if !o.broken {
-                sync_in_from(&t.fast, o); // its current attributes live in the fast path while current
+                sync_in_from(&t.fast, o, false); // its current attributes live in the fast path while current
             }
             update_tracking(o, false); // not current: nothing to follow
         }
@@ -443,7 +444,7 @@ pub fn destroy(key: usize) {
         if let Ok(mut slot) = t.slot.try_borrow_mut() {
             if slot.as_ref().map(|c| c.key) == Some(key) {
                 if let Some(c) = slot.as_mut() {
-                    fold_lane(&t.fast, c); // a lane primitive in progress leaves INSIDE with it
+                    fold_lane(&t.fast, c, false); // a lane primitive in progress leaves INSIDE with it
                     update_tracking(c, false);
                 }
                 *slot = None;
@@ -512,6 +513,9 @@ pub struct Fast {
     lane_open: Cell<bool>,
     /// Lane primitives begun since the context's drawing side last took them in.
     lane_done: Cell<u32>,
+    /// The lane's primitives send their vertex attributes straight to the driver now
+    /// ([`LANE_STREAK`]).
+    lane_direct: Cell<bool>,
 }
 
 /// No glBegin lane (not a primitive mode).
@@ -532,8 +536,12 @@ pub fn lane_begin(mode: u32) -> bool {
         }
         f.lane_budget.set(budget - 1);
         f.lane_open.set(true);
-        f.lane_done.set(f.lane_done.get().wrapping_add(1));
+        let done = f.lane_done.get().wrapping_add(1);
+        f.lane_done.set(done);
         crate::begin_end::lane_enter();
+        if done == LANE_STREAK {
+            lane_direct(f);
+        }
         true
     })
     .unwrap_or(false)
@@ -556,12 +564,39 @@ pub fn lane_end() -> bool {
 /// Hands the lane's primitives to the context's drawing side (`Draw::lane_fold`) and closes
 /// the lane until the next publication reopens it. Part of bringing a context up to date
 /// from the fast path.
-fn fold_lane(f: &Fast, ctx: &mut Context) {
+fn fold_lane(f: &Fast, ctx: &mut Context, live: bool) -> bool {
     f.lane.set(NO_LANE);
     let done = f.lane_done.replace(0);
     let open = f.lane_open.replace(false);
+    let direct = f.lane_direct.replace(false);
+    if direct {
+        crate::slots::direct_attributes(false);
+    }
     if done != 0 || open {
-        ctx.draw.lane_fold(&ctx.state, done, open);
+        ctx.draw.lane_fold(&ctx.state, done, open, direct);
+    }
+    let fetch = direct && !open && live;
+    if fetch {
+        fetch_current_attributes(&mut ctx.state);
+    }
+    fetch
+}
+
+/// Lane primitives in a row, with nothing reaching the drawing side, after which the vertex
+/// attribute slots point at the driver for the rest of the run ([`lane_begin`]): switching
+/// them costs a lock and some hundred stores, and the read-back when the run ends a flush of
+/// the driver's vertex batch, which a run this long repays (some 60 instructions a vertex).
+const LANE_STREAK: u32 = 8;
+
+/// The lane's streak is long: the attributes go straight to the driver from here on.
+#[cold]
+#[inline(never)]
+fn lane_direct(f: &Fast) {
+    // Only where every attribute hook would just forward (no list compiling, no colour
+    // material, no path recording or colouring vertices: see `sync_out_to`).
+    let forwarding = f.attr_mode.get() == FORWARD && f.color_mode.get() == FORWARD && !f.vertex_slow.get();
+    if forwarding && crate::slots::direct_attributes(true) {
+        f.lane_direct.set(true);
     }
 }
 
@@ -655,12 +690,25 @@ pub fn fetch_current_attributes(s: &mut GlState) {
 }
 
 /// Copies the fast path's attributes into the model.
-fn sync_in_from(f: &Fast, ctx: &mut Context) {
-    fold_lane(f, ctx);
+/// `live`: the context is the driver's current one (a hook's call on it), so attributes the
+/// glBegin lane sent straight to the driver are read back; otherwise (it stops being current
+/// or followed) they are read back when it is followed again (`update_tracking`).
+/// True when the model's attributes were read back from the driver (the fast path's are then
+/// stale until published).
+fn sync_in_from(f: &Fast, ctx: &mut Context, live: bool) -> bool {
     let s = &mut ctx.state;
     s.normal = glam::Vec3::from_array(f.normal.get());
     s.color = glam::Vec4::from_array(f.color.get());
     s.texcoord = glam::Vec4::from_array(f.texcoord.get());
+    fold_lane(f, ctx, live)
+}
+
+/// Opens the glBegin lane where the drawing side says it may (`Draw::lane`).
+fn arm_lane(f: &Fast, c: &Context) {
+    let lane = c.draw.lane(&c.state);
+    f.lane.set(lane.map_or(NO_LANE, |l| l.mode));
+    f.lane_budget.set(lane.map_or(0, |l| l.budget));
+    f.lane_generation.set(lane.map_or(0, |l| l.generation));
 }
 
 /// Publishes the model's attributes and the hooks' modes to the fast path, and counts the
@@ -678,10 +726,7 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
             f.color.set(s.color.to_array());
             f.texcoord.set(s.texcoord.to_array());
             f.vertex_slow.set(c.draw.takes_vertices());
-            let lane = c.draw.lane(s);
-            f.lane.set(lane.map_or(NO_LANE, |l| l.mode));
-            f.lane_budget.set(lane.map_or(0, |l| l.budget));
-            f.lane_generation.set(lane.map_or(0, |l| l.generation));
+            arm_lane(f, c);
             let compiling = s.list_mode.is_some();
             f.attr_mode.set(if compiling {
                 SLOW
@@ -712,7 +757,26 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
 /// passes the call through. A panic marks the context broken and is logged once.
 #[inline]
 pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
-    with_thread(|t| t.run(f, true)).flatten()
+    with_thread(|t| t.run(f, Publish::All)).flatten()
+}
+
+/// [`with_current`] for a state call that changes neither the current attributes nor what the
+/// attribute hooks do nor whether the context is followed (`StateOp::keeps_hooks`: lights,
+/// materials, matrices, ...): afterwards only the glBegin lane is published again, which
+/// saves the rest of a publication on calls a program makes between every two primitives.
+pub fn with_current_state<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
+    with_thread(|t| t.run(f, Publish::Lane)).flatten()
+}
+
+/// What [`Thread::run`] publishes to the fast path afterwards.
+#[derive(Clone, Copy, PartialEq)]
+enum Publish {
+    /// Nothing (a vertex).
+    None,
+    /// The glBegin lane only (`with_current_state`), or everything where the model's
+    /// attributes were read back meanwhile.
+    Lane,
+    All,
 }
 
 /// The glVertex hook on a followed context: while the thread's context has a shaded primitive
@@ -733,7 +797,7 @@ pub fn vertex_fast() -> Option<bool> {
 /// The vertex on the drawing side (see [`vertex_fast`]). True: consumed.
 #[inline]
 pub fn vertex_taken(v: [f32; 4]) -> bool {
-    with_thread(|t| t.fast.vertex_slow.get() && t.run(|c| c.draw.vertex(&c.state, v), false).unwrap_or(false))
+    with_thread(|t| t.fast.vertex_slow.get() && t.run(|c| c.draw.vertex(&c.state, v), Publish::None).unwrap_or(false))
         .unwrap_or(false)
 }
 
@@ -742,21 +806,24 @@ impl Thread {
     /// from the model afterwards (every call that may change the current attributes, the
     /// primitive in progress or the tracking).
     #[inline(always)]
-    fn run<R>(&self, f: impl FnOnce(&mut Context) -> R, publish: bool) -> Option<R> {
+    fn run<R>(&self, f: impl FnOnce(&mut Context) -> R, publish: Publish) -> Option<R> {
         let fast = &self.fast;
         let mut slot = self.slot.try_borrow_mut().ok()?;
         let ctx = slot.get_or_insert_with(|| Context::new(0));
         if ctx.broken {
             return None;
         }
-        sync_in_from(fast, ctx);
+        let fetched = sync_in_from(fast, ctx, true);
         fast.in_celgl.set(true);
         let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
         fast.in_celgl.set(false);
         match r {
             Ok(r) => {
-                if publish {
-                    sync_out_to(fast, Some(ctx));
+                match publish {
+                    Publish::All => sync_out_to(fast, Some(ctx)),
+                    Publish::Lane if fetched => sync_out_to(fast, Some(ctx)),
+                    Publish::Lane => arm_lane(fast, ctx),
+                    Publish::None => {}
                 }
                 Some(r)
             }

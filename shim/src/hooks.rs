@@ -123,7 +123,11 @@ pub fn texcoord_slow(t: [f32; 4]) -> bool {
 /// A state call: into the model (or the list being compiled).
 #[inline]
 fn op(o: StateOp) {
-    with_current(|c| c.track(o));
+    if o.keeps_hooks() {
+        crate::context::with_current_state(|c| c.track(o));
+    } else {
+        with_current(|c| c.track(o));
+    }
 }
 
 /// Packs up to four parameter values.
@@ -157,7 +161,7 @@ pub fn light(light: u32, pname: u32, v: &[f32]) {
 /// see `draw::program`); one inside a primitive of a list being compiled is marked in the list.
 pub fn material(face: u32, pname: u32, v: &[f32]) {
     let (a, n) = pack(v);
-    with_current(|c| {
+    crate::context::with_current_state(|c| {
         c.track(StateOp::Material(face, pname, a, n));
         let compiling = c.state.list_mode.is_some();
         if c.draw.material(&c.state, compiling, face, pname, &a[..n as usize]) {

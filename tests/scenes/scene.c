@@ -989,6 +989,37 @@ static void scene_normal_quad(void)
 }
 
 /*
+ * lane_attrs: lighting as sphere_dir; 120 small lit quads along the bottom edge, each its own
+ * glBegin/glEnd with normal (0, 0, 1); then, outside any primitive, glNormal3f(0, 0, +inf) and
+ * a quad over the middle of the frame (x, y in [-0.5, 0.5]) from a client vertex array without
+ * a normal array: it takes the current normal, infinite, whose direction (0, 0, 1) is lit.
+ * celgl sends the run's attributes straight to the driver (the glBegin lane): its model must
+ * read the normal back before the array draw, or it takes the stale, plain normal and shades
+ * the infinite one with the lean program (issue 10).
+ */
+static void scene_lane_attrs(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    for (int i = 0; i < 120; i++) {
+        float x = -1.2f + i * 0.02f;
+        glBegin(GL_QUADS);
+        glNormal3f(0.0f, 0.0f, 1.0f);
+        glVertex3f(x, -1.2f, 0.0f);
+        glVertex3f(x + 0.02f, -1.2f, 0.0f);
+        glVertex3f(x + 0.02f, -1.18f, 0.0f);
+        glVertex3f(x, -1.18f, 0.0f);
+        glEnd();
+    }
+    static const GLfloat pos[12] = {-0.5f, -0.5f, 0.0f, 0.5f, -0.5f, 0.0f, 0.5f, 0.5f, 0.0f, -0.5f, 0.5f, 0.0f};
+    glNormal3f(0.0f, 0.0f, INFINITY);
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, pos);
+    glDrawArrays(GL_QUADS, 0, 4);
+    glDisableClientState(GL_VERTEX_ARRAY);
+}
+
+/*
  * direct_attrs: lighting as sphere_dir, GL_COLOR_MATERIAL on (ambient and diffuse track the
  * colour), current colour green. Two long lit primitives (300 vertices of one point each, no
  * pixels), the second ending with glColor3f(1, 0, 0): under auto the second goes to the toon
@@ -2980,6 +3011,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "direct_attrs")) scene_direct_attrs();
     else if (!strcmp(name, "material_between")) scene_material_between();
     else if (!strcmp(name, "material_grid")) scene_material_grid();
+    else if (!strcmp(name, "lane_attrs")) scene_lane_attrs();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "material_strip")) scene_material_strip();
     else if (!strcmp(name, "dlist_color_material")) scene_dlist_color_material();

@@ -1185,7 +1185,9 @@ impl Draw {
     /// `open`: the last of them is still between glBegin and glEnd, and becomes this side's
     /// primitive in progress (its glEnd then comes here). Cannot panic (called outside the
     /// hooks' catch).
-    pub fn lane_fold(&mut self, st: &GlState, n: u32, open: bool) {
+    /// `direct`: its vertex attributes went straight to the driver (the slots are back on the
+    /// hooks now); an open primitive then reads them back after its glEnd, as a long direct one.
+    pub fn lane_fold(&mut self, st: &GlState, n: u32, open: bool, direct: bool) {
         let Some(f) = self.imm_program else { return };
         self.census.note_immediate_repeats(u64::from(n));
         self.screen_note(st, DrawKind::Immediate(f.mode));
@@ -1199,6 +1201,7 @@ impl Draw {
         if open {
             self.inside.adopt(f.mode);
             self.prim_mode = f.mode;
+            self.direct = direct;
             if let Some(k) = self.kept.take() {
                 self.active = Some(Active::Program(k.reuse()));
             }
