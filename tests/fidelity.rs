@@ -131,6 +131,29 @@ fn a_normal_after_a_run_of_small_primitives_reaches_the_model() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// Under colour material, glColor calls between and inside the program's short primitives
+/// reach the driver without the model taking each (issue 10: it takes the last at the next
+/// call that reaches it, or reads it back after a run that sent it straight to the driver);
+/// the material colour material left must be the last colour all the same: the quad drawn
+/// after it is switched off takes the band of a red material, as stock GL tracked it
+/// (`lane_color` in tests/scenes/scene.c).
+#[test]
+fn colour_material_leaves_the_last_colour_after_a_run_of_small_primitives() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let red = Material { ambient: [1.0, 0.0, 0.0, 1.0], diffuse: [1.0, 0.0, 0.0, 1.0], ..values::STD_MATERIAL };
+    let (_, ci) = l.bands(&red);
+    let stock = render("lane_color", N, N, None, &[]).image.px(N / 2, N / 2);
+    assert!(stock[0] > 100 && stock[1] < 20 && stock[2] < 20, "stock lights the quad red: {stock:?}");
+    let mut bad = Vec::new();
+    for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
+        let centre = render("lane_color", N, N, Some(cfg), &[]).image.px(N / 2, N / 2);
+        if !close(centre, ci, 2) {
+            bad.push(format!("[{cfg}]: centre {centre:?}, want {ci:?}"));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// Auto draws a long immediate-mode primitive that follows another with the toon program and
 /// its vertex attributes straight to the driver (issue 10); the model must read the current
 /// colour back at its glEnd, or colour material leaves it the material of before: the split

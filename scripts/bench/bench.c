@@ -141,10 +141,17 @@ static void draw_immediate(void)
 }
 
 /* pertri: the same triangles, one glBegin/glEnd each (as xscreensaver's splodesic draws) */
+/* Scene colormat (or BENCH_COLOR_MATERIAL=1 with pertri): the per-triangle scene under
+ * GL_COLOR_MATERIAL (ambient and diffuse), a glColor before each triangle, as many programs
+ * colour their primitives. */
+static int g_color_material;
+
 static void draw_per_triangle(void)
 {
     const float *p = g_pos, *n = g_nrm;
     for (int v = 0; v + 2 < g_n; v += 3) {
+        if (g_color_material)
+            glColor3f(0.9f, (v & 255) / 255.0f, 0.2f);
         glBegin(GL_TRIANGLES);
         for (int k = 0; k < 3; k++, p += 3, n += 3) {
             glNormal3f(n[0], n[1], n[2]);
@@ -288,9 +295,10 @@ int main(int argc, char **argv)
     else if (!strcmp(scene, "longprim")) kind = LONGPRIM;
     else if (!strcmp(scene, "calllists")) kind = CALLLISTS;
     else if (!strcmp(scene, "pertri")) kind = PERTRI;
+    else if (!strcmp(scene, "colormat")) kind = PERTRI, g_color_material = 1;
     else {
         fprintf(stderr, "bench: unknown scene '%s' (valid: immediate, list, arrays, vbo, unlit, "
-                        "fill, materials, forward, accuracy, longprim, calllists, pertri)\n", scene);
+                        "fill, materials, forward, accuracy, longprim, calllists, pertri, colormat)\n", scene);
         return 2;
     }
 
@@ -318,6 +326,11 @@ int main(int argc, char **argv)
         break;
     case PERTRI:
         build_sphere(36, 72, 1.0);
+        g_color_material |= env_int("BENCH_COLOR_MATERIAL", 0);
+        if (g_color_material) {
+            glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+            glEnable(GL_COLOR_MATERIAL);
+        }
         printf("# primitives %d\n", g_n / 3);
         break;
     case FILL:

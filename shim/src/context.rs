@@ -238,6 +238,7 @@ thread_local! {
                 vertex_slow: Cell::new(false),
                 attr_mode: Cell::new(FORWARD),
                 color_mode: Cell::new(FORWARD),
+                color_dirty: Cell::new(false),
                 normal: Cell::new([0.0, 0.0, 1.0]),
                 color: Cell::new([1.0; 4]),
                 texcoord: Cell::new([0.0, 0.0, 0.0, 1.0]),
@@ -483,7 +484,12 @@ fn install_quiet_hook() {
 /// What the per-vertex hooks do with an attribute, decided after every slow-path call.
 pub const FORWARD: u8 = 0; // remember it and let it reach the driver
 pub const CONSUME: u8 = 1; // remember it; the shim supplies it to the driver itself
-pub const SLOW: u8 = 2; // the state model must see it (a list compiles, colour material tracks)
+pub const SLOW: u8 = 2; // the state model must see it now (a list compiles, colour material on a CPU path)
+/// glColor under colour material while no CPU path colours vertices: remember it and let it
+/// reach the driver; the model takes the last one (the material tracks it) at the next call
+/// that reaches the context (`Fast::color_dirty`). Only the last colour matters there: the
+/// tracked material is the current colour, and a glMaterial comes through that call.
+pub const TRACK: u8 = 3;
 
 /// The current context's current attributes and what the hot hooks must do, per thread, so
 /// that glNormal/glColor/glTexCoord/glVertex outside shaded primitives cost one thread-local
@@ -494,8 +500,10 @@ pub struct Fast {
     pub vertex_slow: Cell<bool>,
     /// For glNormal and glTexCoord: FORWARD, CONSUME or SLOW.
     pub attr_mode: Cell<u8>,
-    /// For glColor: FORWARD, CONSUME or SLOW.
+    /// For glColor: FORWARD, CONSUME, SLOW or TRACK.
     pub color_mode: Cell<u8>,
+    /// A glColor in TRACK mode since the model last took the colour.
+    pub color_dirty: Cell<bool>,
     pub normal: Cell<[f32; 3]>,
     pub color: Cell<[f32; 4]>,
     pub texcoord: Cell<[f32; 4]>,
@@ -594,7 +602,8 @@ const LANE_STREAK: u32 = 8;
 fn lane_direct(f: &Fast) {
     // Only where every attribute hook would just forward (no list compiling, no colour
     // material, no path recording or colouring vertices: see `sync_out_to`).
-    let forwarding = f.attr_mode.get() == FORWARD && f.color_mode.get() == FORWARD && !f.vertex_slow.get();
+    let colour = f.color_mode.get();
+    let forwarding = f.attr_mode.get() == FORWARD && (colour == FORWARD || colour == TRACK) && !f.vertex_slow.get();
     if forwarding && crate::slots::direct_attributes(true) {
         f.lane_direct.set(true);
     }
@@ -698,7 +707,18 @@ pub fn fetch_current_attributes(s: &mut GlState) {
 fn sync_in_from(f: &Fast, ctx: &mut Context, live: bool) -> bool {
     let s = &mut ctx.state;
     s.normal = glam::Vec3::from_array(f.normal.get());
-    s.color = glam::Vec4::from_array(f.color.get());
+    let color = glam::Vec4::from_array(f.color.get());
+    if f.color_dirty.replace(false) {
+        s.set_color(color); // the material tracks it
+        if s.lighting.color_material && !ctx.draw.is_inside() {
+            // Maybe outside a primitive (as `hooks::color_slow`): the next split primitive
+            // asks the driver for it first.
+            ctx.draw.color_unflushed = true;
+        }
+    } else {
+        s.color = color;
+    }
+    let s = &mut ctx.state;
     s.texcoord = glam::Vec4::from_array(f.texcoord.get());
     fold_lane(f, ctx, live)
 }
@@ -735,10 +755,13 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
             } else {
                 FORWARD
             });
-            f.color_mode.set(if compiling || s.lighting.color_material {
+            let cpu_colours = c.draw.consumes_color();
+            f.color_mode.set(if compiling || (s.lighting.color_material && cpu_colours) {
                 SLOW
-            } else if c.draw.consumes_color() {
+            } else if cpu_colours {
                 CONSUME
+            } else if s.lighting.color_material {
+                TRACK
             } else {
                 FORWARD
             });

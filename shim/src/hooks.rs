@@ -2,7 +2,7 @@
 //! (unless a display list is only being compiled) and forwards the call unchanged, except
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
-use crate::context::{with_current, with_fast, Fast, CONSUME, SLOW, TRACKING};
+use crate::context::{with_current, with_fast, Fast, CONSUME, SLOW, TRACK, TRACKING};
 use crate::real::call;
 use celgl::gl;
 use celgl::ops::{call_lists_bytes, ListNames, StateOp};
@@ -77,10 +77,21 @@ pub fn color_fast(rgba: [f32; 4]) -> Option<bool> {
     if TRACKING.load(Ordering::Relaxed) == 0 {
         return Some(false); // no current context follows its attributes: straight to the driver
     }
-    fast_attr(|f| f.color_mode.get(), |f| f.color.set(rgba))
+    with_fast(|f| match f.color_mode.get() {
+        SLOW => None,
+        m => {
+            f.color.set(rgba);
+            if m == TRACK {
+                f.color_dirty.set(true);
+            }
+            Some(m == CONSUME)
+        }
+    })
+    .unwrap_or(Some(false))
 }
 
-/// glColor while a list compiles or colour material follows it (not cold: per vertex there).
+/// glColor while a list compiles, or colour material follows it on a CPU path (not cold: per
+/// vertex there).
 #[inline(never)]
 pub fn color_slow(rgba: [f32; 4]) -> bool {
     with_current(|c| {

@@ -1020,6 +1020,42 @@ static void scene_lane_attrs(void)
 }
 
 /*
+ * lane_color: lighting as sphere_dir, GL_COLOR_MATERIAL on (ambient and diffuse track the
+ * colour); 120 small quads along the bottom edge, each its own glBegin/glEnd after a
+ * glColor3f(0, 1, 0), normal (0, 0, 1); then glColor3f(1, 0, 0) outside any primitive, colour
+ * material off (the material keeps red, as GL tracked it) and a quad over the middle of the
+ * frame (x, y in [-0.5, 0.5]), normal (0, 0, 1): lit with a red material. celgl takes those
+ * colours without its model at each call (issue 10) and must still give the model the last.
+ */
+static void scene_lane_color(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+    glEnable(GL_COLOR_MATERIAL);
+    for (int i = 0; i < 120; i++) {
+        float x = -1.2f + i * 0.02f;
+        glColor3f(0.0f, 1.0f, 0.0f);
+        glBegin(GL_QUADS);
+        glNormal3f(0.0f, 0.0f, 1.0f);
+        glVertex3f(x, -1.2f, 0.0f);
+        glVertex3f(x + 0.02f, -1.2f, 0.0f);
+        glVertex3f(x + 0.02f, -1.18f, 0.0f);
+        glVertex3f(x, -1.18f, 0.0f);
+        glEnd();
+    }
+    glColor3f(1.0f, 0.0f, 0.0f);
+    glDisable(GL_COLOR_MATERIAL);
+    glBegin(GL_QUADS);
+    glNormal3f(0.0f, 0.0f, 1.0f);
+    glVertex3f(-0.5f, -0.5f, 0.0f);
+    glVertex3f(0.5f, -0.5f, 0.0f);
+    glVertex3f(0.5f, 0.5f, 0.0f);
+    glVertex3f(-0.5f, 0.5f, 0.0f);
+    glEnd();
+}
+
+/*
  * direct_attrs: lighting as sphere_dir, GL_COLOR_MATERIAL on (ambient and diffuse track the
  * colour), current colour green. Two long lit primitives (300 vertices of one point each, no
  * pixels), the second ending with glColor3f(1, 0, 0): under auto the second goes to the toon
@@ -3012,6 +3048,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "material_between")) scene_material_between();
     else if (!strcmp(name, "material_grid")) scene_material_grid();
     else if (!strcmp(name, "lane_attrs")) scene_lane_attrs();
+    else if (!strcmp(name, "lane_color")) scene_lane_color();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "material_strip")) scene_material_strip();
     else if (!strcmp(name, "dlist_color_material")) scene_dlist_color_material();

@@ -108,6 +108,15 @@ pub(super) const SCENES: &[Scene] = &[
         what: "5040 triangles, one glBegin/glEnd each (as splodesic), 256x256",
     },
     Scene {
+        label: "colour material",
+        scene: "colormat",
+        size: 256,
+        frames: (42, 12),
+        env: &[],
+        sphere: false,
+        what: "the same under GL_COLOR_MATERIAL, a glColor before each triangle",
+    },
+    Scene {
         label: "forward",
         scene: "forward",
         size: 64,
