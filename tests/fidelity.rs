@@ -84,12 +84,18 @@ fn odd_array_normals_and_scaled_modelviews_keep_the_robust_bands() {
     let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
     let (cs, ci) = l.bands(&values::STD_MATERIAL);
     let mut bad = Vec::new();
-    for (nz, want) in [("inf", ci), ("-inf", cs), ("0", cs), ("nan", cs), ("1", ci), ("-1", cs)] {
-        for cfg in ["", "mode=vertex", "mode=pixel"] {
-            let img = render("normal_quad", N, N, Some(cfg), &[("SCENE_NZ", nz), ("SCENE_ARRAYS", "1")]).image;
-            let centre = img.px(N / 2, N / 2);
-            if !close(centre, want, 2) {
-                bad.push(format!("arrays nz={nz} [{cfg}]: centre {centre:?}, want {want:?}"));
+    // Client arrays, a buffer object (whose normals celgl reads where the driver keeps buffers
+    // in host memory, as llvmpipe), and one rewritten after a draw with plain normals.
+    for vbo in [None, Some("1"), Some("rewrite")] {
+        for (nz, want) in [("inf", ci), ("-inf", cs), ("0", cs), ("nan", cs), ("1", ci), ("-1", cs)] {
+            for cfg in ["", "mode=vertex", "mode=pixel"] {
+                let mut env = vec![("SCENE_NZ", nz), ("SCENE_ARRAYS", "1")];
+                env.extend(vbo.map(|v| ("SCENE_VBO", v)));
+                let img = render("normal_quad", N, N, Some(cfg), &env).image;
+                let centre = img.px(N / 2, N / 2);
+                if !close(centre, want, 2) {
+                    bad.push(format!("arrays {vbo:?} nz={nz} [{cfg}]: centre {centre:?}, want {want:?}"));
+                }
             }
         }
     }

@@ -119,6 +119,14 @@ fn texture_names_the_program_picks_are_its_own() {
     same_as_stock("own_texture_names");
 }
 
+/// Lit draws whose normals are in buffer objects, which celgl reads back on llvmpipe (issue
+/// 10) by binding and mapping or copying them: the program's binding, its own mapping, the
+/// buffers' contents and the errors it sees are as stock's.
+#[test]
+fn buffer_normals_read_leave_the_programs_buffers_alone() {
+    same_as_stock("vbo_normals");
+}
+
 /// Item 10: calls GL rejects between glBegin and glEnd (glDisable, matrix calls, a query,
 /// glGetError, a nested glBegin, glDrawArrays, glNewList) raise GL_INVALID_OPERATION and change
 /// nothing under celgl either, and the primitive around them is still drawn.

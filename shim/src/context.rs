@@ -569,6 +569,36 @@ pub fn lane_end() -> bool {
     .unwrap_or(false)
 }
 
+/// Runs `f` on the current context between two of the glBegin lane's primitives (the lane
+/// open for more, none in progress), without taking the lane's primitives in or publishing
+/// anything: for a call that changes nothing the lane depends on (`f` checks that and says
+/// whether it did the call: false, and the caller takes the usual way). False where there is
+/// no such lane or context, or `f` panicked (the context then passes through).
+pub fn between_lane_primitives(f: impl FnOnce(&mut Context) -> bool) -> bool {
+    with_thread(|t| {
+        let fast = &t.fast;
+        if fast.lane.get() == NO_LANE || fast.lane_open.get() {
+            return false;
+        }
+        let Ok(mut slot) = t.slot.try_borrow_mut() else { return false };
+        let Some(ctx) = slot.as_mut() else { return false };
+        if ctx.broken {
+            return false;
+        }
+        fast.in_celgl.set(true);
+        let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
+        fast.in_celgl.set(false);
+        match r {
+            Ok(done) => done,
+            Err(e) => {
+                failed(fast, ctx, e);
+                false
+            }
+        }
+    })
+    .unwrap_or(false)
+}
+
 /// Hands the lane's primitives to the context's drawing side (`Draw::lane_fold`) and closes
 /// the lane until the next publication reopens it. Part of bringing a context up to date
 /// from the fast path.

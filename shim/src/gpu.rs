@@ -44,6 +44,14 @@ pub struct Gpu {
     /// without glGenTextures): celgl never takes one of these for a ramp.
     program_names: HashSet<u32>,
     has_unpack_buffer: bool,
+    /// The driver keeps buffer objects in the host's memory (Mesa's software rasterizers:
+    /// llvmpipe, softpipe, swrast) and can copy one out (glGetBufferSubData): a buffer's
+    /// normals are then read at an array draw to vouch for the lean program, a copy where
+    /// the robust vertex shader costs the CPU some 20 instructions a vertex. On a GPU the copy
+    /// would wait for the GPU and the robust selects cost next to nothing: not read.
+    pub host_buffers: bool,
+    /// The driver has immutable buffer storage, whose flags may refuse a read mapping.
+    pub buffer_storage: bool,
     /// The toon program: built on first use; Err once it failed (logged).
     programs: Option<ToonPrograms>,
     /// The ink program (`celgl::ink`) and its colour: None until first asked for, then the
@@ -111,7 +119,15 @@ impl Gpu {
         let has_unpack_buffer = (v.major, v.minor) >= (2, 1);
         let glsl = (v.major, v.minor) >= (2, 0) && !v.is_embedded;
         let glsl130 = glsl && v.major >= 3;
+        // SAFETY: a plain query on the current context.
+        let renderer = unsafe { glow::HasContext::get_parameter_string(&glow, glow::RENDERER) };
+        let software = ["llvmpipe", "softpipe", "swrast"].iter().any(|r| renderer.contains(r));
+        let host_buffers = software && gl().glGetBufferSubData.is_some() && gl().glBindBuffer.is_some();
+        // Immutable buffer storage (GL 4.4, ARB_buffer_storage) may refuse a read mapping.
+        let storage = (v.major, v.minor) >= (4, 4) || glow.supported_extensions().contains("GL_ARB_buffer_storage");
         Some(Gpu {
+            host_buffers,
+            buffer_storage: storage,
             max_units: units.clamp(0, 32) as u32,
             glsl,
             glsl130,

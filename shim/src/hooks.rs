@@ -172,6 +172,19 @@ pub fn light(light: u32, pname: u32, v: &[f32]) {
 /// see `draw::program`); one inside a primitive of a list being compiled is marked in the list.
 pub fn material(face: u32, pname: u32, v: &[f32]) {
     let (a, n) = pack(v);
+    // Between the glBegin lane's primitives, on the program that takes the material per
+    // vertex: the model and the attribute, nothing else (the lane stays as it is).
+    let between = crate::context::between_lane_primitives(|c| {
+        if !c.draw.lane_material_ok(&c.state) {
+            return false;
+        }
+        c.track(StateOp::Material(face, pname, a, n));
+        c.draw.lane_material(&c.state, face, pname, &a[..n as usize]);
+        true
+    });
+    if between {
+        return;
+    }
     crate::context::with_current_state(|c| {
         c.track(StateOp::Material(face, pname, a, n));
         let compiling = c.state.list_mode.is_some();
@@ -1303,7 +1316,11 @@ fn array_draw(
             }
         }
         c.draw.source_plain = c.state.list_mode.is_none()
-            && range.is_some_and(|(first, count)| crate::draw::program::client_normals_plain(first, count));
+            && range.is_some_and(|(first, count)| {
+                // This context's and the share table's hold on its objects: no other context.
+                let alone = std::sync::Arc::strong_count(&c.lists) <= 2;
+                crate::draw::program::client_normals_plain(first, count, c.draw.buffer_scratch(alone))
+            });
         c.draw.program_begin_then(&c.state, DrawKind::Arrays, before)
     }) == Some(true);
     real();

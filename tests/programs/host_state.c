@@ -591,6 +591,58 @@ int main(int argc, char **argv)
         glDisable(GL_TEXTURE_2D);
         glDisable(GL_COLOR_MATERIAL);
         errors("color material");
+    } else if (!strcmp(c, "vbo_normals")) {
+        /* Lit draws with the normals in buffer objects (which celgl reads on llvmpipe): the
+         * program's buffer bindings, mappings and contents and its error state stay its own,
+         * also with one buffer mapped by the program while another is drawn from, and one
+         * deleted after. */
+        GLuint b[3];
+        GLint v = 0;
+        glGenBuffers(3, b);
+        glBindBuffer(GL_ARRAY_BUFFER, b[0]);
+        glBufferData(GL_ARRAY_BUFFER, sizeof nrm, nrm, GL_STATIC_DRAW);
+        glBindBuffer(GL_ARRAY_BUFFER, b[1]);
+        glBufferData(GL_ARRAY_BUFFER, sizeof nrm, nrm, GL_DYNAMIC_DRAW);
+        glBindBuffer(GL_ARRAY_BUFFER, 0);
+        glEnableClientState(GL_VERTEX_ARRAY);
+        glEnableClientState(GL_NORMAL_ARRAY);
+        glVertexPointer(3, GL_FLOAT, 0, tri); /* positions from client memory */
+        glBindBuffer(GL_ARRAY_BUFFER, b[2]); /* the program's own binding, never drawn from */
+        for (int k = 0; k < 2; k++) {
+            glBindBuffer(GL_ARRAY_BUFFER, b[k]);
+            glNormalPointer(GL_FLOAT, 0, (const void *)0);
+            glBindBuffer(GL_ARRAY_BUFFER, b[2]);
+            glDrawArrays(GL_TRIANGLES, 0, 3);
+        }
+        glGetIntegerv(GL_ARRAY_BUFFER_BINDING, &v);
+        printf("array buffer binding after: %s\n", v == (GLint)b[2] ? "the program's" : "changed");
+        errors("vbo draws");
+        samples("triangle");
+        /* b[1] mapped by the program for writing while b[0] is drawn from; then b[1] drawn
+         * from while mapped (an error, as stock). */
+        glBindBuffer(GL_ARRAY_BUFFER, b[1]);
+        float *m = glMapBuffer(GL_ARRAY_BUFFER, GL_WRITE_ONLY);
+        glBindBuffer(GL_ARRAY_BUFFER, b[0]);
+        glNormalPointer(GL_FLOAT, 0, (const void *)0);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        errors("drawn while another is mapped");
+        glBindBuffer(GL_ARRAY_BUFFER, b[1]);
+        glNormalPointer(GL_FLOAT, 0, (const void *)0);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        errors("drawn from the mapped one");
+        if (m) memcpy(m, nrm, sizeof nrm);
+        GLint mapped = 0;
+        glGetBufferParameteriv(GL_ARRAY_BUFFER, GL_BUFFER_MAPPED, &mapped);
+        printf("still mapped: %d, unmap: %d\n", mapped, (int)glUnmapBuffer(GL_ARRAY_BUFFER));
+        float back[9] = {0};
+        glGetBufferSubData(GL_ARRAY_BUFFER, 0, sizeof back, back);
+        printf("contents kept: %s\n", memcmp(back, nrm, sizeof back) ? "no" : "yes");
+        glDeleteBuffers(1, &b[0]);
+        glDisableClientState(GL_NORMAL_ARRAY);
+        glDisableClientState(GL_VERTEX_ARRAY);
+        glBindBuffer(GL_ARRAY_BUFFER, 0);
+        lit_draws(list);
+        errors("lit draws after");
     } else {
         fprintf(stderr, "unknown case %s\n", c);
         return 2;

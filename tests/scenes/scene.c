@@ -934,7 +934,8 @@ static void scene_degenerate(float nscale)
  * [-0.5, 0.5]) with one normal (0, 0, SCENE_NZ) for all four vertices (SCENE_NZ read with
  * strtof: "inf", "-inf", "1e-40" (subnormal), ...), in immediate mode, or compiled into a
  * display list and called when SCENE_LIST is set, or from client arrays (glDrawArrays, the
- * normal from a normal array) when SCENE_ARRAYS is set. L.n of the direction (0,0,+-1) is
+ * normal from a normal array; with SCENE_VBO the normals in a buffer object, see there) when
+ * SCENE_ARRAYS is set. L.n of the direction (0,0,+-1) is
  * +-0.577. SCENE_MV_SCALE=S (after the light is placed): the modelview scaled by S and the
  * projection by 1/S, so the quad draws where it did while the eye-space normal is scaled by
  * 1/S (a normal matrix the toon program must treat as degenerate: issue 10's lean variant).
@@ -964,10 +965,34 @@ static void scene_normal_quad(void)
         glEnableClientState(GL_VERTEX_ARRAY);
         glEnableClientState(GL_NORMAL_ARRAY);
         glVertexPointer(3, GL_FLOAT, 0, pos);
-        glNormalPointer(GL_FLOAT, 0, nrm);
+        GLuint vbo = 0;
+        if (getenv("SCENE_VBO")) {
+            /* The normals in a buffer object, after 16 bytes of something else (the pointer is
+             * an offset); SCENE_VBO=rewrite: first plain normals (0, 0, 1), drawn, then the
+             * frame cleared, the buffer rewritten with SCENE_NZ's by glBufferSubData and the quad
+             * drawn again. */
+            int rewrite = !strcmp(getenv("SCENE_VBO"), "rewrite");
+            static GLfloat plain[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+            glGenBuffers(1, &vbo);
+            glBindBuffer(GL_ARRAY_BUFFER, vbo);
+            glBufferData(GL_ARRAY_BUFFER, 16 + sizeof nrm, NULL, GL_STATIC_DRAW);
+            glBufferSubData(GL_ARRAY_BUFFER, 16, sizeof nrm, rewrite ? plain : nrm);
+            glNormalPointer(GL_FLOAT, 0, (const void *)16);
+            glBindBuffer(GL_ARRAY_BUFFER, 0);
+            if (rewrite) {
+                glDrawArrays(GL_QUADS, 0, 4);
+                glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+                glBindBuffer(GL_ARRAY_BUFFER, vbo);
+                glBufferSubData(GL_ARRAY_BUFFER, 16, sizeof nrm, nrm);
+                glBindBuffer(GL_ARRAY_BUFFER, 0);
+            }
+        } else {
+            glNormalPointer(GL_FLOAT, 0, nrm);
+        }
         glDrawArrays(GL_QUADS, 0, 4);
         glDisableClientState(GL_NORMAL_ARRAY);
         glDisableClientState(GL_VERTEX_ARRAY);
+        if (vbo) glDeleteBuffers(1, &vbo);
         return;
     }
     GLuint l = 0;

@@ -187,6 +187,9 @@ pub struct Draw {
     attrs_at: Option<u64>,
     /// Screen outlines (`outline-method=screen`).
     screen: screen::ScreenInk,
+    /// A buffer's normals copied out at an array draw (`Draw::buffer_scratch`), kept at its
+    /// largest length so that a copy fills it without clearing it first.
+    normal_scratch: Vec<u32>,
     /// `crease=DEG`.
     crease_deg: Option<f32>,
     /// `smooth-angle=DEG` (`Path::Smooth`).
@@ -389,6 +392,7 @@ impl Draw {
             material_seen: 0,
             attrs_at: None,
             screen: Default::default(),
+            normal_scratch: Vec::new(),
             crease_deg: s.crease,
             smooth_angle: s.smooth_angle,
             crease_program: None,
@@ -437,6 +441,15 @@ impl Draw {
         if self.said.insert(text) && config::logging() {
             config::log(&format!("passing lit drawing through: {text}"));
         }
+    }
+
+    /// Where a buffer's normals may be read at an array draw (`Gpu::host_buffers`): the
+    /// scratch space they are copied into; None where they are not read.
+    /// `alone`: no other context shares this one's objects, so a buffer may be mapped for the
+    /// read (no other thread can draw from it meanwhile); otherwise it is copied.
+    pub fn buffer_scratch(&mut self, alone: bool) -> Option<program::BufferRead<'_>> {
+        let g = self.gpu.as_ref().filter(|g| g.host_buffers)?;
+        Some(program::BufferRead { scratch: &mut self.normal_scratch, map: alone, storage: g.buffer_storage })
     }
 
     fn gpu(&mut self) -> Option<&mut Gpu> {
@@ -1178,6 +1191,25 @@ impl Draw {
             }
         };
         (budget > 0).then_some(Lane { mode: f.mode, budget, generation: self.generation })
+    }
+
+    /// Whether a glMaterial between the glBegin lane's primitives may go the lane's way
+    /// (`hooks::material`): the kept program takes the material per vertex from attributes in
+    /// step with the model, and auto already sends such primitives there (no replanning), so
+    /// the call changes the model and one attribute and nothing the lane depends on.
+    pub fn lane_material_ok(&self, st: &GlState) -> bool {
+        self.active.is_none()
+            && !self.inside.is_inside()
+            && st.list_mode.is_none()
+            && self.imm.materials_between
+            && self.attrs_at == Some(st.material_serial)
+            && self.kept.as_ref().is_some_and(|k| k.vertex_material())
+    }
+
+    /// That glMaterial, after the model took it: its attribute, as `material` sets it.
+    pub fn lane_material(&mut self, st: &GlState, face: u32, pname: u32, v: &[f32]) {
+        program::material_call(face, pname, v);
+        self.attrs_at = Some(st.material_serial);
     }
 
     /// Takes in `n` primitives the glBegin lane handed to the driver since the last call that

@@ -268,9 +268,10 @@ const MAX_NORMAL_BYTES: usize = 1 << 26;
 /// Whether the normals an array draw of the vertices `first .. first + count` reads are all
 /// plain (`celgl::toon::plain_direction`), so the lean variant may shade it: true without a
 /// normal array (the current normal, which `GlState::plain_normals` checks); false for normals
-/// in a buffer object, of a type other than GL_FLOAT, misaligned, or over 64 MiB (not read).
+/// of a type other than GL_FLOAT, misaligned, or over 64 MiB (not read), and for normals in a
+/// buffer object unless `buffers` gives the space to copy them into (`Gpu::host_buffers`).
 /// Asked just before the draw, whose reads it repeats.
-pub fn client_normals_plain(first: u32, count: u32) -> bool {
+pub fn client_normals_plain(first: u32, count: u32, buffers: Option<BufferRead<'_>>) -> bool {
     let mut on = 0u8;
     call!(glGetBooleanv(e::NORMAL_ARRAY, &mut on));
     if on == 0 {
@@ -282,7 +283,7 @@ pub fn client_normals_plain(first: u32, count: u32) -> bool {
     call!(glGetIntegerv(e::NORMAL_ARRAY_STRIDE, &mut stride));
     call!(glGetIntegerv(e::NORMAL_ARRAY_BUFFER_BINDING, &mut buffer));
     call!(glGetPointerv(e::NORMAL_ARRAY_POINTER, &mut ptr));
-    if ty as u32 != e::FLOAT || buffer != 0 || ptr.is_null() || stride < 0 {
+    if ty as u32 != e::FLOAT || (buffer == 0 && ptr.is_null()) || stride < 0 {
         return false;
     }
     if count == 0 {
@@ -294,9 +295,16 @@ pub fn client_normals_plain(first: u32, count: u32) -> bool {
     else {
         return false;
     };
-    let at = (ptr as usize).wrapping_add(start);
+    // In a buffer, the pointer is the offset of the first normal.
+    let Some(at) = (ptr as usize).checked_add(start) else { return false };
     if len > MAX_NORMAL_BYTES || at % 4 != 0 || step % 4 != 0 {
         return false;
+    }
+    if buffer != 0 {
+        return match buffers {
+            Some(read) => buffer_normals_plain(buffer as u32, at, len, step, read),
+            None => false,
+        };
     }
     // SAFETY: the GL contract for the draw the driver is about to make from this array: the
     // normal of every vertex first .. first + count, three floats at pointer + index * stride,
@@ -306,6 +314,82 @@ pub fn client_normals_plain(first: u32, count: u32) -> bool {
     // every bit pattern is one.
     let words = unsafe { std::slice::from_raw_parts(at as *const u32, len / 4) };
     normals_plain(words, step / 4)
+}
+
+/// How a buffer's normals may be read (`Draw::buffer_scratch`): mapped for reading (`map`:
+/// no other context shares the buffer; `storage`: the driver has immutable storage, whose
+/// flags are asked first), else copied into `scratch`.
+pub struct BufferRead<'a> {
+    pub scratch: &'a mut Vec<u32>,
+    pub map: bool,
+    pub storage: bool,
+}
+
+/// [`normals_plain`] of the `len` bytes at offset `at` of `buffer`, bound to GL_ARRAY_BUFFER
+/// for the read (its binding is put back): mapped read-only where `read` allows, else copied
+/// (glGetBufferSubData). Not read (false) while the buffer is mapped or where the span does
+/// not lie inside it: the read must raise no error the program could see.
+fn buffer_normals_plain(buffer: u32, at: usize, len: usize, step: usize, read: BufferRead<'_>) -> bool {
+    const IMMUTABLE_STORAGE: u32 = 0x821F;
+    const STORAGE_FLAGS: u32 = 0x8220;
+    const MAP_READ_BIT: i32 = 0x1;
+    let mut was = 0i32;
+    call!(glGetIntegerv(e::ARRAY_BUFFER_BINDING, &mut was));
+    call!(glBindBuffer(e::ARRAY_BUFFER, buffer));
+    let (mut size, mut mapped) = (0i32, 0i32);
+    call!(glGetBufferParameteriv(e::ARRAY_BUFFER, e::BUFFER_SIZE, &mut size));
+    call!(glGetBufferParameteriv(e::ARRAY_BUFFER, e::BUFFER_MAPPED, &mut mapped));
+    let inside = usize::try_from(size).is_ok_and(|size| at.checked_add(len).is_some_and(|end| end <= size));
+    let readable = mapped == 0 && inside;
+    let map = readable
+        && read.map
+        && crate::real::gl().glMapBuffer.is_some()
+        && crate::real::gl().glUnmapBuffer.is_some()
+        && {
+            let (mut immutable, mut flags) = (0i32, 0i32);
+            if read.storage {
+                call!(glGetBufferParameteriv(e::ARRAY_BUFFER, IMMUTABLE_STORAGE, &mut immutable));
+                if immutable != 0 {
+                    call!(glGetBufferParameteriv(e::ARRAY_BUFFER, STORAGE_FLAGS, &mut flags));
+                }
+            }
+            immutable == 0 || flags & MAP_READ_BIT != 0
+        };
+    let plain = if map {
+        let mut p: *mut std::ffi::c_void = std::ptr::null_mut();
+        if let Some(f) = crate::real::gl().glMapBuffer {
+            // SAFETY: the driver's glMapBuffer on the bound, unmapped buffer, read-only.
+            p = unsafe { f(e::ARRAY_BUFFER, e::READ_ONLY) };
+        }
+        let plain = !p.is_null() && (p as usize).wrapping_add(at).is_multiple_of(4) && {
+            // SAFETY: a mapping of the whole buffer, `size` bytes at `p`, readable until the
+            // unmap below; the span at .. at + len lies inside it (checked above) and is
+            // aligned for u32 (checked here); only read. Every bit pattern is a u32.
+            let words = unsafe { std::slice::from_raw_parts((p as *const u8).add(at).cast::<u32>(), len / 4) };
+            normals_plain(words, step / 4)
+        };
+        if let (false, Some(f)) = (p.is_null(), crate::real::gl().glUnmapBuffer) {
+            // SAFETY: the driver's glUnmapBuffer of the buffer mapped above (its answer, false
+            // only where the store was lost meanwhile, changes nothing read).
+            let _ = unsafe { f(e::ARRAY_BUFFER) };
+        }
+        plain
+    } else {
+        readable && crate::real::gl().glGetBufferSubData.is_some() && {
+            let words = len / 4;
+            let scratch = read.scratch;
+            if scratch.len() < words {
+                scratch.resize(words, 0); // grown once; later copies overwrite it
+            }
+            let dst = &mut scratch[..words];
+            // The span lies inside the unmapped buffer (checked above) and `dst` holds
+            // len / 4 words, the len bytes (a multiple of 4: `len` is step * k + 12) GL copies.
+            call!(glGetBufferSubData(e::ARRAY_BUFFER, at as isize, len as isize, dst.as_mut_ptr().cast()));
+            normals_plain(dst, step / 4)
+        }
+    };
+    call!(glBindBuffer(e::ARRAY_BUFFER, was as u32));
+    plain
 }
 
 /// `celgl::toon::plain_direction` of every normal in `words` (each normal three floats as
