@@ -127,14 +127,20 @@ fn odd_array_normals_and_scaled_modelviews_keep_the_robust_bands() {
 fn a_normal_after_a_run_of_small_primitives_reaches_the_model() {
     let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
     let (_, ci) = l.bands(&values::STD_MATERIAL);
+    let bad = centre_in_every_mode("lane_attrs", ci);
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// The modes where `scene`'s centre pixel is not `want` (within 2), each with what it was.
+fn centre_in_every_mode(scene: &str, want: [u8; 4]) -> Vec<String> {
     let mut bad = Vec::new();
     for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
-        let centre = render("lane_attrs", N, N, Some(cfg), &[]).image.px(N / 2, N / 2);
-        if !close(centre, ci, 2) {
-            bad.push(format!("[{cfg}]: centre {centre:?}, want {ci:?}"));
+        let centre = render(scene, N, N, Some(cfg), &[]).image.px(N / 2, N / 2);
+        if !close(centre, want, 2) {
+            bad.push(format!("[{cfg}]: centre {centre:?}, want {want:?}"));
         }
     }
-    assert!(bad.is_empty(), "{bad:#?}");
+    bad
 }
 
 /// Under colour material, glColor calls between and inside the program's short primitives
@@ -150,13 +156,7 @@ fn colour_material_leaves_the_last_colour_after_a_run_of_small_primitives() {
     let (_, ci) = l.bands(&red);
     let stock = render("lane_color", N, N, None, &[]).image.px(N / 2, N / 2);
     assert!(stock[0] > 100 && stock[1] < 20 && stock[2] < 20, "stock lights the quad red: {stock:?}");
-    let mut bad = Vec::new();
-    for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
-        let centre = render("lane_color", N, N, Some(cfg), &[]).image.px(N / 2, N / 2);
-        if !close(centre, ci, 2) {
-            bad.push(format!("[{cfg}]: centre {centre:?}, want {ci:?}"));
-        }
-    }
+    let bad = centre_in_every_mode("lane_color", ci);
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
@@ -206,6 +206,16 @@ fn a_material_between_program_primitives_reaches_the_next() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// The lit band of each of `material_grid`'s four materials (tests/scenes/scene.c: red, green,
+/// blue, white diffuse, ambient black) under the standard light (1, 1, 1, 0).
+fn grid_lit_bands() -> Vec<[u8; 4]> {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let cols = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]];
+    cols.iter()
+        .map(|&diffuse| l.bands(&Material { ambient: [0.0, 0.0, 0.0, 1.0], diffuse, ..values::STD_MATERIAL }).1)
+        .collect()
+}
+
 /// Many small quads, each after a glMaterial of its own (the benchmark's material-change scene,
 /// `material_grid` in tests/scenes/scene.c): every quad's centre takes the lit band of the
 /// material set just before it, in every mode, as stock lights it with that material. Auto
@@ -213,12 +223,7 @@ fn a_material_between_program_primitives_reaches_the_next() {
 /// glPopAttrib takes back another material set after it (no glMaterial says so).
 #[test]
 fn each_small_primitive_takes_the_material_set_before_it() {
-    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
-    let cols = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]];
-    let lit: Vec<[u8; 4]> = cols
-        .iter()
-        .map(|&diffuse| l.bands(&Material { ambient: [0.0, 0.0, 0.0, 1.0], diffuse, ..values::STD_MATERIAL }).1)
-        .collect();
+    let lit = grid_lit_bands();
     let mut bad = Vec::new();
     for (env, cfg) in ["", "mode=vertex", "mode=split", "mode=pixel"]
         .into_iter()
@@ -257,12 +262,7 @@ fn each_small_primitive_takes_the_material_set_before_it() {
 /// the quads after it stock-lit (tried: it fails so without the lane's `INSIDE` count).
 #[test]
 fn calls_rejected_inside_a_run_of_small_primitives_change_nothing() {
-    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
-    let cols = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]];
-    let lit: Vec<[u8; 4]> = cols
-        .iter()
-        .map(|&diffuse| l.bands(&Material { ambient: [0.0, 0.0, 0.0, 1.0], diffuse, ..values::STD_MATERIAL }).1)
-        .collect();
+    let lit = grid_lit_bands();
     let mut bad = Vec::new();
     for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
         for same in [false, true] {

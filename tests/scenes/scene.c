@@ -1022,12 +1022,25 @@ static void scene_normal_quad(void)
  * read the normal back before the array draw, or it takes the stale, plain normal and shades
  * the infinite one with the lean program (issue 10).
  */
-static void scene_lane_attrs(void)
+/* A quad over the middle of the frame (x, y in [-0.5, 0.5]), normal (0, 0, 1). */
+static void middle_quad(void)
 {
-    common_setup();
-    standard_lighting(1, 1, 1, 0);
+    glBegin(GL_QUADS);
+    glNormal3f(0.0f, 0.0f, 1.0f);
+    glVertex3f(-0.5f, -0.5f, 0.0f);
+    glVertex3f(0.5f, -0.5f, 0.0f);
+    glVertex3f(0.5f, 0.5f, 0.0f);
+    glVertex3f(-0.5f, 0.5f, 0.0f);
+    glEnd();
+}
+
+/* 120 small quads along the bottom edge, each its own glBegin/glEnd with normal (0, 0, 1),
+ * after a glColor3f(0, 1, 0) each when `green`. */
+static void bottom_row_quads(int green)
+{
     for (int i = 0; i < 120; i++) {
         float x = -1.2f + i * 0.02f;
+        if (green) glColor3f(0.0f, 1.0f, 0.0f);
         glBegin(GL_QUADS);
         glNormal3f(0.0f, 0.0f, 1.0f);
         glVertex3f(x, -1.2f, 0.0f);
@@ -1036,6 +1049,13 @@ static void scene_lane_attrs(void)
         glVertex3f(x, -1.18f, 0.0f);
         glEnd();
     }
+}
+
+static void scene_lane_attrs(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    bottom_row_quads(0);
     static const GLfloat pos[12] = {-0.5f, -0.5f, 0.0f, 0.5f, -0.5f, 0.0f, 0.5f, 0.5f, 0.0f, -0.5f, 0.5f, 0.0f};
     glNormal3f(0.0f, 0.0f, INFINITY);
     glEnableClientState(GL_VERTEX_ARRAY);
@@ -1058,26 +1078,10 @@ static void scene_lane_color(void)
     standard_lighting(1, 1, 1, 0);
     glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
     glEnable(GL_COLOR_MATERIAL);
-    for (int i = 0; i < 120; i++) {
-        float x = -1.2f + i * 0.02f;
-        glColor3f(0.0f, 1.0f, 0.0f);
-        glBegin(GL_QUADS);
-        glNormal3f(0.0f, 0.0f, 1.0f);
-        glVertex3f(x, -1.2f, 0.0f);
-        glVertex3f(x + 0.02f, -1.2f, 0.0f);
-        glVertex3f(x + 0.02f, -1.18f, 0.0f);
-        glVertex3f(x, -1.18f, 0.0f);
-        glEnd();
-    }
+    bottom_row_quads(1);
     glColor3f(1.0f, 0.0f, 0.0f);
     glDisable(GL_COLOR_MATERIAL);
-    glBegin(GL_QUADS);
-    glNormal3f(0.0f, 0.0f, 1.0f);
-    glVertex3f(-0.5f, -0.5f, 0.0f);
-    glVertex3f(0.5f, -0.5f, 0.0f);
-    glVertex3f(0.5f, 0.5f, 0.0f);
-    glVertex3f(-0.5f, 0.5f, 0.0f);
-    glEnd();
+    middle_quad();
 }
 
 /*
@@ -1109,15 +1113,8 @@ static void scene_direct_attrs(void)
     }
     glDisable(GL_COLOR_MATERIAL);
     glDisable(GL_DEPTH_TEST);
-    for (int i = 0; i < 70; i++) {
-        glBegin(GL_QUADS);
-        glNormal3f(0.0f, 0.0f, 1.0f);
-        glVertex3f(-0.5f, -0.5f, 0.0f);
-        glVertex3f(0.5f, -0.5f, 0.0f);
-        glVertex3f(0.5f, 0.5f, 0.0f);
-        glVertex3f(-0.5f, 0.5f, 0.0f);
-        glEnd();
-    }
+    for (int i = 0; i < 70; i++)
+        middle_quad();
 }
 
 /*
