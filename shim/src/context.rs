@@ -599,6 +599,20 @@ pub fn between_lane_primitives(f: impl FnOnce(&mut Context) -> bool) -> bool {
     .unwrap_or(false)
 }
 
+/// A colour the hooks took under TRACK, into the model (the material tracks it).
+#[cold]
+#[inline(never)]
+fn tracked_colour_in(f: &Fast, ctx: &mut Context, color: glam::Vec4) {
+    f.color_dirty.set(false);
+    let s = &mut ctx.state;
+    s.set_color(color);
+    if s.lighting.color_material && !ctx.draw.is_inside() {
+        // Maybe outside a primitive (as `hooks::color_slow`): the next split primitive asks
+        // the driver for it first.
+        ctx.draw.color_unflushed = true;
+    }
+}
+
 /// Hands the lane's primitives to the context's drawing side (`Draw::lane_fold`) and closes
 /// the lane until the next publication reopens it. Part of bringing a context up to date
 /// from the fast path.
@@ -735,22 +749,23 @@ pub fn fetch_current_attributes(s: &mut GlState) {
 /// True when the model's attributes were read back from the driver (the fast path's are then
 /// stale until published).
 fn sync_in_from(f: &Fast, ctx: &mut Context, live: bool) -> bool {
+    sync_attributes_in(f, ctx);
+    fold_lane(f, ctx, live)
+}
+
+/// The fast path's current attributes into the model (a colour under TRACK with its material).
+/// Per vertex on the CPU paths: inlined.
+#[inline(always)]
+fn sync_attributes_in(f: &Fast, ctx: &mut Context) {
     let s = &mut ctx.state;
     s.normal = glam::Vec3::from_array(f.normal.get());
     let color = glam::Vec4::from_array(f.color.get());
-    if f.color_dirty.replace(false) {
-        s.set_color(color); // the material tracks it
-        if s.lighting.color_material && !ctx.draw.is_inside() {
-            // Maybe outside a primitive (as `hooks::color_slow`): the next split primitive
-            // asks the driver for it first.
-            ctx.draw.color_unflushed = true;
-        }
+    if f.color_dirty.get() {
+        tracked_colour_in(f, ctx, color);
     } else {
         s.color = color;
     }
-    let s = &mut ctx.state;
-    s.texcoord = glam::Vec4::from_array(f.texcoord.get());
-    fold_lane(f, ctx, live)
+    ctx.state.texcoord = glam::Vec4::from_array(f.texcoord.get());
 }
 
 /// Opens the glBegin lane where the drawing side says it may (`Draw::lane`).
@@ -866,7 +881,21 @@ impl Thread {
         if ctx.broken {
             return None;
         }
-        let fetched = sync_in_from(fast, ctx, true);
+        // A vertex (Publish::None) comes only inside a primitive the drawing side records or
+        // samples, begun through its glBegin, which took the lane in (the lane opens only
+        // while no primitive is in progress): only the attributes to copy.
+        let fetched = if publish == Publish::None {
+            // A colour under TRACK (a sampled program primitive's) stays pending, for the next
+            // call that reaches the context to take with its material.
+            debug_assert!(fast.lane_done.get() == 0 && !fast.lane_open.get() && !fast.lane_direct.get());
+            let s = &mut ctx.state;
+            s.normal = glam::Vec3::from_array(fast.normal.get());
+            s.color = glam::Vec4::from_array(fast.color.get());
+            s.texcoord = glam::Vec4::from_array(fast.texcoord.get());
+            false
+        } else {
+            sync_in_from(fast, ctx, true)
+        };
         fast.in_celgl.set(true);
         let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
         fast.in_celgl.set(false);
