@@ -77,7 +77,7 @@ impl Census {
             let on = st.lighting.lights.iter().filter(|l| l.enabled).count() as u32;
             self.max_lights = self.max_lights.max(on);
         }
-        self.note_again();
+        self.add_noted(self.last, 1);
     }
 
     /// Counts an immediate-mode primitive whose state the caller knows to be the last noted
@@ -113,9 +113,10 @@ impl Census {
     }
 
     /// Adds the pending draws to the counts.
+    #[inline]
     fn settle(&mut self) {
-        let times = std::mem::take(&mut self.pending);
-        if times != 0 {
+        if self.pending != 0 {
+            let times = std::mem::take(&mut self.pending);
             self.add_noted(self.last, times);
         }
     }

@@ -574,6 +574,7 @@ pub fn lane_end() -> bool {
 /// anything: for a call that changes nothing the lane depends on (`f` checks that and says
 /// whether it did the call: false, and the caller takes the usual way). False where there is
 /// no such lane or context, or `f` panicked (the context then passes through).
+#[inline]
 pub fn between_lane_primitives(f: impl FnOnce(&mut Context) -> bool) -> bool {
     with_thread(|t| {
         let fast = &t.fast;
@@ -616,6 +617,8 @@ fn tracked_colour_in(f: &Fast, ctx: &mut Context, color: glam::Vec4) {
 /// Hands the lane's primitives to the context's drawing side (`Draw::lane_fold`) and closes
 /// the lane until the next publication reopens it. Part of bringing a context up to date
 /// from the fast path.
+#[cold]
+#[inline(never)]
 fn fold_lane(f: &Fast, ctx: &mut Context, live: bool) -> bool {
     f.lane.set(NO_LANE);
     let done = f.lane_done.replace(0);
@@ -748,8 +751,13 @@ pub fn fetch_current_attributes(s: &mut GlState) {
 /// or followed) they are read back when it is followed again (`update_tracking`).
 /// True when the model's attributes were read back from the driver (the fast path's are then
 /// stale until published).
+#[inline(always)]
 fn sync_in_from(f: &Fast, ctx: &mut Context, live: bool) -> bool {
     sync_attributes_in(f, ctx);
+    f.lane.set(NO_LANE);
+    if f.lane_done.get() == 0 && !f.lane_open.get() && !f.lane_direct.get() {
+        return false; // nothing to take in (most calls)
+    }
     fold_lane(f, ctx, live)
 }
 
@@ -832,6 +840,7 @@ pub fn with_current<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
 /// attribute hooks do nor whether the context is followed (`StateOp::keeps_hooks`: lights,
 /// materials, matrices, ...): afterwards only the glBegin lane is published again, which
 /// saves the rest of a publication on calls a program makes between every two primitives.
+#[inline]
 pub fn with_current_state<R>(f: impl FnOnce(&mut Context) -> R) -> Option<R> {
     with_thread(|t| t.run(f, Publish::Lane)).flatten()
 }
