@@ -581,21 +581,7 @@ pub fn between_lane_primitives(f: impl FnOnce(&mut Context) -> bool) -> bool {
         if fast.lane.get() == NO_LANE || fast.lane_open.get() {
             return false;
         }
-        let Ok(mut slot) = t.slot.try_borrow_mut() else { return false };
-        let Some(ctx) = slot.as_mut() else { return false };
-        if ctx.broken {
-            return false;
-        }
-        fast.in_celgl.set(true);
-        let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
-        fast.in_celgl.set(false);
-        match r {
-            Ok(done) => done,
-            Err(e) => {
-                failed(fast, ctx, e);
-                false
-            }
-        }
+        t.run(f, Publish::Quiet).unwrap_or(false)
     })
     .unwrap_or(false)
 }
@@ -854,6 +840,8 @@ enum Publish {
     /// attributes were read back meanwhile.
     Lane,
     All,
+    /// Nothing taken in beforehand either (`between_lane_primitives`: the lane stays as it is).
+    Quiet,
 }
 
 /// The glVertex hook on a followed context: while the thread's context has a shaded primitive
@@ -893,7 +881,9 @@ impl Thread {
         // A vertex (Publish::None) comes only inside a primitive the drawing side records or
         // samples, begun through its glBegin, which took the lane in (the lane opens only
         // while no primitive is in progress): only the attributes to copy.
-        let fetched = if publish == Publish::None {
+        let fetched = if publish == Publish::Quiet {
+            false
+        } else if publish == Publish::None {
             // A colour under TRACK (a sampled program primitive's) stays pending, for the next
             // call that reaches the context to take with its material.
             debug_assert!(fast.lane_done.get() == 0 && !fast.lane_open.get() && !fast.lane_direct.get());
@@ -914,7 +904,7 @@ impl Thread {
                     Publish::All => sync_out_to(fast, Some(ctx)),
                     Publish::Lane if fetched => sync_out_to(fast, Some(ctx)),
                     Publish::Lane => arm_lane(fast, ctx),
-                    Publish::None => {}
+                    Publish::None | Publish::Quiet => {}
                 }
                 Some(r)
             }
