@@ -878,28 +878,32 @@ impl Thread {
         if ctx.broken {
             return None;
         }
-        // A vertex (Publish::None) comes only inside a primitive the drawing side records or
-        // samples, begun through its glBegin, which took the lane in (the lane opens only
-        // while no primitive is in progress): only the attributes to copy.
-        let fetched = if publish == Publish::Quiet {
-            false
-        } else if publish == Publish::None {
-            // A colour under TRACK (a sampled program primitive's) stays pending, for the next
-            // call that reaches the context to take with its material.
-            debug_assert!(fast.lane_done.get() == 0 && !fast.lane_open.get() && !fast.lane_direct.get());
-            let s = &mut ctx.state;
-            s.normal = glam::Vec3::from_array(fast.normal.get());
-            s.color = glam::Vec4::from_array(fast.color.get());
-            s.texcoord = glam::Vec4::from_array(fast.texcoord.get());
-            false
-        } else {
-            sync_in_from(fast, ctx, true)
-        };
         fast.in_celgl.set(true);
-        let r = catch_unwind(AssertUnwindSafe(|| f(ctx)));
+        // Taking the fast path's state in (the lane's fold among it) is celgl's work too: a
+        // panic there is caught with the call's.
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            // A vertex (Publish::None) comes only inside a primitive the drawing side records
+            // or samples, begun through its glBegin, which took the lane in (the lane opens only
+            // while no primitive is in progress): only the attributes to copy.
+            let fetched = if publish == Publish::Quiet {
+                false
+            } else if publish == Publish::None {
+                // A colour under TRACK (a sampled program primitive's) stays pending, for the
+                // next call that reaches the context to take with its material.
+                debug_assert!(fast.lane_done.get() == 0 && !fast.lane_open.get() && !fast.lane_direct.get());
+                let s = &mut ctx.state;
+                s.normal = glam::Vec3::from_array(fast.normal.get());
+                s.color = glam::Vec4::from_array(fast.color.get());
+                s.texcoord = glam::Vec4::from_array(fast.texcoord.get());
+                false
+            } else {
+                sync_in_from(fast, ctx, true)
+            };
+            (fetched, f(ctx))
+        }));
         fast.in_celgl.set(false);
         match r {
-            Ok(r) => {
+            Ok((fetched, r)) => {
                 match publish {
                     Publish::All => sync_out_to(fast, Some(ctx)),
                     Publish::Lane if fetched => sync_out_to(fast, Some(ctx)),
