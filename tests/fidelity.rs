@@ -127,15 +127,15 @@ fn odd_array_normals_and_scaled_modelviews_keep_the_robust_bands() {
 fn a_normal_after_a_run_of_small_primitives_reaches_the_model() {
     let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
     let (_, ci) = l.bands(&values::STD_MATERIAL);
-    let bad = centre_in_every_mode("lane_attrs", ci);
+    let bad = centre_in_every_mode("lane_attrs", &[], ci);
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
 /// The modes where `scene`'s centre pixel is not `want` (within 2), each with what it was.
-fn centre_in_every_mode(scene: &str, want: [u8; 4]) -> Vec<String> {
+fn centre_in_every_mode(scene: &str, env: &[(&str, &str)], want: [u8; 4]) -> Vec<String> {
     let mut bad = Vec::new();
     for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
-        let centre = render(scene, N, N, Some(cfg), &[]).image.px(N / 2, N / 2);
+        let centre = render(scene, N, N, Some(cfg), env).image.px(N / 2, N / 2);
         if !close(centre, want, 2) {
             bad.push(format!("[{cfg}]: centre {centre:?}, want {want:?}"));
         }
@@ -156,7 +156,7 @@ fn colour_material_leaves_the_last_colour_after_a_run_of_small_primitives() {
     let (_, ci) = l.bands(&red);
     let stock = render("lane_color", N, N, None, &[]).image.px(N / 2, N / 2);
     assert!(stock[0] > 100 && stock[1] < 20 && stock[2] < 20, "stock lights the quad red: {stock:?}");
-    let bad = centre_in_every_mode("lane_color", ci);
+    let bad = centre_in_every_mode("lane_color", &[], ci);
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
@@ -249,6 +249,23 @@ fn each_small_primitive_takes_the_material_set_before_it() {
             bad.push(format!("[{cfg}] {env:?}: {wrong} of {} quads not their material's lit band", n * n));
         }
     }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// The same grid, then a yellow diffuse and quads over the middle with no glMaterial
+/// (`SCENE_GRID_AFTER`): they take the yellow material's lit band, as stock lights them. celgl
+/// takes the glMaterials between the grid's quads without its model (the glBegin lane, issue
+/// 10), this one too, and must still give the model the last before auto colours the middle
+/// quads on the CPU from it (tried: auto fails so without `context::materials_in`).
+#[test]
+fn the_last_material_of_a_run_of_small_primitives_reaches_the_model() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let yellow = Material { ambient: [0.0, 0.0, 0.0, 1.0], diffuse: [1.0, 1.0, 0.0, 1.0], ..values::STD_MATERIAL };
+    let (_, ci) = l.bands(&yellow);
+    let env = [("SCENE_GRID_AFTER", "1")];
+    let stock = render("material_grid", N, N, None, &env).image.px(N / 2, N / 2);
+    assert!(stock[0] > 100 && stock[1] > 100 && stock[2] < 20, "stock lights the middle yellow: {stock:?}");
+    let bad = centre_in_every_mode("material_grid", &env, ci);
     assert!(bad.is_empty(), "{bad:#?}");
 }
 

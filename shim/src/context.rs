@@ -250,6 +250,9 @@ thread_local! {
                 lane_open: Cell::new(false),
                 lane_done: Cell::new(0),
                 lane_direct: Cell::new(false),
+                lane_material: Cell::new(false),
+                material_pending: Cell::new(0),
+                material_values: [const { Cell::new([0.0; 4]) }; 6],
             },
             slot: RefCell::new(None),
         }
@@ -524,6 +527,15 @@ pub struct Fast {
     /// The lane's primitives send their vertex attributes straight to the driver now
     /// ([`LANE_STREAK`]).
     lane_direct: Cell<bool>,
+    /// A glMaterial between the lane's primitives may be taken by the hooks alone
+    /// ([`lane_material`]; `Draw::lane_material_ok` when the lane was published).
+    lane_material: Cell<bool>,
+    /// The glMaterials [`lane_material`] took, for the model at the next call that reaches
+    /// the context ([`materials_in`]): bit `3 * face + property` (emission, ambient, diffuse)
+    /// says `material_values` holds that property's last value. Only the last matters: a
+    /// material property is its last value, and the properties are independent.
+    material_pending: Cell<u8>,
+    material_values: [Cell<[f32; 4]>; 6],
 }
 
 /// No glBegin lane (not a primitive mode).
@@ -584,6 +596,69 @@ pub fn between_lane_primitives(f: impl FnOnce(&mut Context) -> bool) -> bool {
         t.run(f, Publish::Quiet).unwrap_or(false)
     })
     .unwrap_or(false)
+}
+
+/// glMaterial between two of the glBegin lane's primitives, where the kept program takes the
+/// material per vertex from attributes in step with the model (`Fast::lane_material`): the
+/// attributes it sets (as `draw::program::material_call`) and the value kept for the model,
+/// which takes it at the next call that reaches the context ([`materials_in`]); some 300
+/// instructions less than the model's update per call on a program that sets a material
+/// before every primitive. True: taken (the caller hands the call to the driver). Four values
+/// of emission, ambient, diffuse or both of the last, on a valid face only; the rest goes the
+/// usual way.
+#[inline]
+pub fn lane_material(face: u32, pname: u32, v: &[f32]) -> bool {
+    let Ok(v) = <&[f32; 4]>::try_from(v) else { return false };
+    let props: u8 = match pname {
+        e::EMISSION => 1,
+        e::AMBIENT => 2,
+        e::DIFFUSE => 4,
+        e::AMBIENT_AND_DIFFUSE => 6,
+        _ => return false,
+    };
+    // Bit 3 * face + property, as `Fast::material_pending`.
+    let slots = match face {
+        e::FRONT => props,
+        e::BACK => props << 3,
+        e::FRONT_AND_BACK => props | props << 3,
+        _ => return false,
+    };
+    with_thread(|t| {
+        let f = &t.fast;
+        if f.lane.get() == NO_LANE || f.lane_open.get() || !f.lane_material.get() {
+            return false;
+        }
+        let Some(attrib) = crate::real::gl().glVertexAttrib4fv else { return false };
+        f.material_pending.set(f.material_pending.get() | slots);
+        let mut left = slots;
+        while left != 0 {
+            let slot = left.trailing_zeros() as usize;
+            left &= left - 1;
+            f.material_values[slot].set(*v);
+            // SAFETY: the driver's glVertexAttrib4fv, with an index below GL 2.0's minimum of
+            // 16 attributes and a pointer to four floats.
+            unsafe { attrib(crate::shader::MATERIAL_ATTRIBS[slot / 3][slot % 3], v.as_ptr()) };
+        }
+        true
+    })
+    .unwrap_or(false)
+}
+
+/// The glMaterials [`lane_material`] kept, into the model, and the material attributes (set
+/// as they came) in step with it. Part of bringing a context up to date from the fast path.
+#[cold]
+#[inline(never)]
+fn materials_in(f: &Fast, ctx: &mut Context) {
+    let pending = f.material_pending.replace(0);
+    for (slot, value) in f.material_values.iter().enumerate() {
+        if pending & (1 << slot) != 0 {
+            let face = if slot < 3 { e::FRONT } else { e::BACK };
+            let pname = [e::EMISSION, e::AMBIENT, e::DIFFUSE][slot % 3];
+            let v = value.get();
+            ctx.track(StateOp::Material(face, pname, [v[0], v[1], v[2], v[3]], 4));
+        }
+    }
+    ctx.draw.lane_materials_in(&ctx.state);
 }
 
 /// A colour the hooks took under TRACK, into the model (the material tracks it).
@@ -740,6 +815,9 @@ pub fn fetch_current_attributes(s: &mut GlState) {
 #[inline(always)]
 fn sync_in_from(f: &Fast, ctx: &mut Context, live: bool) -> bool {
     sync_attributes_in(f, ctx);
+    if f.material_pending.get() != 0 {
+        materials_in(f, ctx);
+    }
     f.lane.set(NO_LANE);
     if f.lane_done.get() == 0 && !f.lane_open.get() && !f.lane_direct.get() {
         return false; // nothing to take in (most calls)
@@ -765,6 +843,7 @@ fn sync_attributes_in(f: &Fast, ctx: &mut Context) {
 /// Opens the glBegin lane where the drawing side says it may (`Draw::lane`).
 fn arm_lane(f: &Fast, c: &Context) {
     let lane = c.draw.lane(&c.state);
+    f.lane_material.set(lane.is_some() && c.draw.lane_material_ok(&c.state));
     f.lane.set(lane.map_or(NO_LANE, |l| l.mode));
     f.lane_budget.set(lane.map_or(0, |l| l.budget));
     f.lane_generation.set(lane.map_or(0, |l| l.generation));
@@ -886,6 +965,9 @@ impl Thread {
             // or samples, begun through its glBegin, which took the lane in (the lane opens only
             // while no primitive is in progress): only the attributes to copy.
             let fetched = if publish == Publish::Quiet {
+                if fast.material_pending.get() != 0 {
+                    materials_in(fast, ctx);
+                }
                 false
             } else if publish == Publish::None {
                 // A colour under TRACK (a sampled program primitive's) stays pending, for the

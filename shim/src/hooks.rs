@@ -171,6 +171,9 @@ pub fn light(light: u32, pname: u32, v: &[f32]) {
 /// The glMaterial* hook. The drawing side also sees it (the toon program's per-vertex material,
 /// see `draw::program`); one inside a primitive of a list being compiled is marked in the list.
 pub fn material(face: u32, pname: u32, v: &[f32]) {
+    if crate::context::lane_material(face, pname, v) {
+        return;
+    }
     let (a, n) = pack(v);
     // Between the glBegin lane's primitives, on the program that takes the material per
     // vertex: the model and the attribute, nothing else (the lane stays as it is).

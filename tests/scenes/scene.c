@@ -1163,6 +1163,11 @@ static void scene_material_between(void)
  * last quad, calls GL rejects there (glDisable(GL_LIGHTING), glMatrixMode and glTranslatef of
  * the projection, glShadeModel(GL_FLAT), a nested glBegin(GL_POINTS)): they change
  * nothing, so every quad is lit as without them. glGetError() after the grid.
+ * SCENE_GRID_AFTER: after the grid, a yellow diffuse (the only one), depth test off and 70
+ * quads over the middle of the frame (x, y in [-0.5, 0.5]) with no glMaterial: lit yellow.
+ * celgl takes the glMaterials between most of the grid's quads without its model (issue 10);
+ * past auto's run of program primitives the middle quads are split on the CPU from the
+ * model's material.
  */
 static void scene_material_grid(void)
 {
@@ -1204,6 +1209,12 @@ static void scene_material_grid(void)
         }
     }
     if (reject) glGetError();
+    if (getenv("SCENE_GRID_AFTER")) {
+        mat4(GL_FRONT, GL_DIFFUSE, 1.0f, 1.0f, 0.0f, 1.0f);
+        glDisable(GL_DEPTH_TEST);
+        for (int i = 0; i < 70; i++)
+            middle_quad();
+    }
 }
 
 /*

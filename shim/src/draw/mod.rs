@@ -1206,6 +1206,12 @@ impl Draw {
             && self.kept.as_ref().is_some_and(|k| k.vertex_material())
     }
 
+    /// The glMaterials the hooks took between lane primitives (`crate::context::lane_material`,
+    /// their attributes set as they came), after the model took them.
+    pub fn lane_materials_in(&mut self, st: &GlState) {
+        self.attrs_at = Some(st.material_serial);
+    }
+
     /// That glMaterial, after the model took it: its attribute, as `material` sets it.
     pub fn lane_material(&mut self, st: &GlState, face: u32, pname: u32, v: &[f32]) {
         program::material_call(face, pname, v);
