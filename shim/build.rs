@@ -127,7 +127,7 @@ fn allowed_in_begin_end(name: &str) -> bool {
 /// Commands that neither observe nor are shaded by the bound program: their pass-throughs
 /// draw the split batch but keep a kept toon program bound (`crate::batch::flush_batch`), so a
 /// frame's glClear does not cost the next frame's first draw a new binding (about 240k
-/// instructions on llvmpipe).
+/// instructions on llvmpipe), nor a glGetError after each primitive every primitive one.
 fn keeps_program(name: &str) -> bool {
     matches!(
         name,
@@ -138,6 +138,7 @@ fn keeps_program(name: &str) -> bool {
             | "glClearIndex"
             | "glClearAccum"
             | "glFlush"
+            | "glGetError"
             | "glViewport"
             | "glScissor"
     )

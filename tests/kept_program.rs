@@ -24,7 +24,7 @@ fn run(case: &str, first: bool, config: &str, cols: (usize, usize)) -> Vec<u8> {
     run_cleared(case, first, config, cols, false)
 }
 
-/// As `run`; with `clear`, glClear, glFlush, glFinish, glViewport and glScissor come between
+/// As `run`; with `clear`, glClear, glFlush, glFinish, glViewport, glScissor and glGetError come between
 /// the list and the case (the calls that keep celgl's program bound).
 fn run_cleared(case: &str, first: bool, config: &str, cols: (usize, usize), clear: bool) -> Vec<u8> {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!(

@@ -198,6 +198,35 @@ fn the_report_counts_what_the_program_drew() {
     }
 }
 
+/// A glGetError after every small primitive (as programs that check each call do) changes
+/// nothing about how celgl draws them: the toon program stays bound across it, so the report
+/// counts as many fresh program binds as without it (before this was fixed, each glGetError
+/// unbound the program and every quad bound it again: some 1000 binds against a handful).
+#[test]
+fn gl_get_error_between_primitives_keeps_the_program_bound() {
+    let home = scratch("geterror");
+    let bin = test_program("toggle_key", &["GL", "X11", "dl"]);
+    let x = Xvfb::start().expect("Xvfb (apt-get install xvfb)");
+    let report = home.join("report.txt");
+    let binds = |extra: &[(&str, &str)], mode: &str| {
+        let _ = std::fs::remove_file(&report);
+        let config = format!("report={},toggle-key=off,{mode}", report.display());
+        let mut env = vec![("DISPLAY", x.1.as_str()), ("CELGL_CONFIG", &config), ("TK_QUADS", "1000")];
+        env.extend_from_slice(extra);
+        run(&bin, &[], &env, &home);
+        let r = std::fs::read_to_string(&report).unwrap();
+        assert!(r.contains("draws_immediate: 1001 (1001 lit)\n"), "{mode} {extra:?}:\n{r}");
+        let n = r.lines().find_map(|l| l.strip_prefix("program_binds: ")).map(|n| n.parse::<u64>().unwrap());
+        n.unwrap_or_else(|| panic!("no program_binds in\n{r}"))
+    };
+    for mode in ["mode=auto", "mode=pixel"] {
+        let plain = binds(&[], mode);
+        let checked = binds(&[("TK_GETERROR", "1")], mode);
+        assert!(plain > 0, "{mode}: the toon program drew the quads");
+        assert_eq!(checked, plain, "{mode}: program binds with a glGetError after each quad");
+    }
+}
+
 /// `celgl doctor` on glxgears (its gears are display lists, flat-shaded, one light: see its
 /// source), on a private display.
 #[test]

@@ -54,8 +54,15 @@ pub fn before_swap(size: impl FnOnce() -> Option<(i32, i32)>) {
     let report = with_current(|c| {
         let st = &c.draw.stats;
         let mut r = format!(
-            "frames: {n}\nsize: {w}x{h}\nmode: {:?}\nimmediate_cpu: {}\nimmediate_split: {}\nimmediate_shader: {}\nlists: {}\narrays: {}\ninked: {}\n",
-            s.mode, st.immediate_cpu, st.immediate_split, st.immediate_shader, st.lists, st.arrays, st.inked
+            "frames: {n}\nsize: {w}x{h}\nmode: {:?}\nimmediate_cpu: {}\nimmediate_split: {}\nimmediate_shader: {}\nlists: {}\narrays: {}\ninked: {}\nprogram_binds: {}\n",
+            s.mode,
+            st.immediate_cpu,
+            st.immediate_split,
+            st.immediate_shader,
+            st.lists,
+            st.arrays,
+            st.inked,
+            c.draw.program_binds()
         );
         for (why, k) in &st.passed {
             r.push_str(&format!("passed: {k} ({why})\n"));
@@ -136,8 +143,13 @@ fn report_at_swap(path: &str, n: u32) {
     census.lines(&mut r);
     writeln!(
         r,
-        "immediate_cpu: {}\nimmediate_split: {}\nimmediate_shader: {}\nlists: {}\narrays: {}",
-        stats.immediate_cpu, stats.immediate_split, stats.immediate_shader, stats.lists, stats.arrays
+        "immediate_cpu: {}\nimmediate_split: {}\nimmediate_shader: {}\nlists: {}\narrays: {}\nprogram_binds: {}",
+        stats.immediate_cpu,
+        stats.immediate_split,
+        stats.immediate_shader,
+        stats.lists,
+        stats.arrays,
+        stats.program_binds
     )
     .expect(w);
     for (why, k) in &stats.passed {

@@ -427,6 +427,7 @@ pub fn counts() -> (crate::draw::Stats, crate::census::Census) {
         if let Ok(slot) = t.slot.try_borrow() {
             if let Some(c) = slot.as_ref() {
                 stats.add(&c.draw.stats);
+                stats.program_binds += c.draw.program_binds();
                 census.add(&c.draw.census);
             }
         }
@@ -434,6 +435,7 @@ pub fn counts() -> (crate::draw::Stats, crate::census::Census) {
     with_parked(|p| {
         for c in p.values() {
             stats.add(&c.draw.stats);
+            stats.program_binds += c.draw.program_binds();
             census.add(&c.draw.census);
         }
     });

@@ -54,6 +54,9 @@ pub struct Gpu {
     pub buffer_storage: bool,
     /// The toon program: built on first use; Err once it failed (logged).
     programs: Option<ToonPrograms>,
+    /// Toon programs bound afresh (each costs the driver about as much as a small draw):
+    /// `program_binds:` in the report.
+    pub binds: u64,
     /// The ink program (`celgl::ink`) and its colour: None until first asked for, then the
     /// program, or None when it failed (logged once per colour).
     ink: Option<([u8; 3], Option<InkProgram>)>,
@@ -135,6 +138,7 @@ impl Gpu {
             spec_ramps: HashMap::new(),
             rim_cubes: HashMap::new(),
             weight_ramp: None,
+            binds: 0,
             program_names: HashSet::new(),
             has_unpack_buffer,
             programs: None,
@@ -155,7 +159,9 @@ impl Gpu {
         let glow = &self.glow;
         let flat = self.glsl130;
         let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp_glsl(ramp, flat)));
-        progs.bind(glow, v)
+        let bound = progs.bind(glow, v);
+        self.binds += u64::from(bound);
+        bound
     }
 
     /// The name of the toon program variant for a draw with `ramp` on `unit`, built on first

@@ -2,8 +2,8 @@
  * with its toon program, and keeps the program bound for the next draw), CASE on the right
  * half, then the 64x32 OSMesa buffer's raw RGBA (row 0 at the bottom) to OUT. The right half
  * must come out as if the list had not been drawn before it:
- * With KEPT_CLEAR set, glClear(depth), glFlush, glFinish, glViewport and glScissor come
- * between the list and CASE (calls after which celgl keeps its program bound).
+ * With KEPT_CLEAR set, glClear(depth), glFlush, glFinish, glViewport, glScissor and glGetError
+ * come between the list and CASE (calls after which celgl keeps its program bound).
  *   rect        a lit glRectf (a call celgl passes through)
  *   list_unlit  glCallList of a list that turns lighting off inside itself and draws
  *   arrays_unlit  glDisable(GL_LIGHTING), glDrawArrays, glEnable(GL_LIGHTING)
@@ -74,6 +74,10 @@ int main(int argc, char **argv)
         glFinish();
         glViewport(0, 0, W, H);
         glScissor(0, 0, W, H);
+        if (glGetError() != GL_NO_ERROR) {
+            fprintf(stderr, "kept: a GL error before the case\n");
+            return 1;
+        }
     }
     if (!strcmp(c, "rect")) {
         glNormal3f(0.0f, 0.6f, 0.8f);

@@ -2,7 +2,8 @@
  * frames; between them it presses and releases Shift+F12 through the XTEST extension
  * (libXtst.so.6, loaded with dlopen), as a user at the keyboard would, and swaps once while
  * the keys are down. Prints, per frame, the centre pixel read back before its swap:
- * "frame N R G B". TK_QUADS=N: N small lit quads after the big one each frame.
+ * "frame N R G B". TK_QUADS=N: N small lit quads after the big one each frame; TK_GETERROR:
+ * a glGetError after each of them.
  *   gcc toggle_key.c -o toggle_key -lGL -lX11 -ldl
  */
 #include <GL/gl.h>
@@ -46,6 +47,7 @@ static void frame(int n)
     glEnd();
     /* TK_QUADS=N: then N small lit quads, each its own glBegin/glEnd, in the bottom row. */
     int quads = getenv("TK_QUADS") ? atoi(getenv("TK_QUADS")) : 0;
+    int geterror = getenv("TK_GETERROR") != NULL;
     for (int i = 0; i < quads; i++) {
         float x = -1.0f + (i % 64) / 32.0f;
         glBegin(GL_QUADS);
@@ -55,6 +57,10 @@ static void frame(int n)
         glVertex2f(x + 0.03f, -0.97f);
         glVertex2f(x, -0.97f);
         glEnd();
+        if (geterror && glGetError() != GL_NO_ERROR) {
+            fprintf(stderr, "toggle_key: a GL error after quad %d\n", i);
+            exit(1);
+        }
     }
     glReadPixels(16, 16, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, p);
     printf("frame %d %d %d %d\n", n, p[0], p[1], p[2]);

@@ -45,6 +45,8 @@ pub struct Stats {
     /// Unlit draws made with the program's own GLSL program (it may light them itself): left
     /// as they are, counted so that a report of nothing shaded says why.
     pub own_shaders: u64,
+    /// Toon programs bound afresh (`Gpu::binds`; filled in by `crate::context::counts`).
+    pub program_binds: u64,
 }
 
 impl Stats {
@@ -57,6 +59,7 @@ impl Stats {
         self.arrays += o.arrays;
         self.inked += o.inked;
         self.own_shaders += o.own_shaders;
+        self.program_binds += o.program_binds;
         for &(why, n) in &o.passed {
             match self.passed.iter_mut().find(|(w, _)| *w == why) {
                 Some((_, k)) => *k += n,
@@ -1204,6 +1207,11 @@ impl Draw {
             && self.imm.materials_between
             && self.attrs_at == Some(st.material_serial)
             && self.kept.as_ref().is_some_and(|k| k.vertex_material())
+    }
+
+    /// Toon programs this context bound afresh (`Gpu::binds`).
+    pub fn program_binds(&self) -> u64 {
+        self.gpu.as_ref().map_or(0, |g| g.binds)
     }
 
     /// The glMaterials the hooks took between lane primitives (`crate::context::lane_material`,
