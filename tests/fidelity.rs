@@ -252,6 +252,53 @@ fn each_small_primitive_takes_the_material_set_before_it() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// The same grid with an emission of its own before each quad from halfway on
+/// (`SCENE_GRID_EMIT`): every quad takes the lit band of its material with the emission set
+/// before it, as stock lights them. The toon program reads from attributes only the material
+/// properties that changed between its primitives (at first the diffuse alone) and the others
+/// from the driver, which hands them over only at a vertex flush: the first emission must make
+/// celgl bind a program that reads it from an attribute too (tried: without that, auto draws
+/// 72 of the quads with the emission before theirs).
+#[test]
+fn a_new_material_property_between_small_primitives_reaches_the_next() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let cols = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]];
+    let band = |k: usize, emission: f64| {
+        let m =
+            Material { ambient: [0.0, 0.0, 0.0, 1.0], diffuse: cols[k], emission: [emission, emission, emission, 1.0] };
+        l.bands(&m).1
+    };
+    let env = [("SCENE_GRID_EMIT", "1")];
+    let stock = render("material_grid", N, N, None, &env).image;
+    let n = 24;
+    let mut bad = Vec::new();
+    for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
+        let cel = render("material_grid", N, N, Some(cfg), &env).image;
+        let mut wrong = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let (x, y) = ((2 * i + 1) * N / (2 * n), (2 * j + 1) * N / (2 * n));
+                let emission = match (j, i) {
+                    (j, _) if j < n / 2 => 0.0,
+                    (_, i) if i % 2 == 0 => 0.4,
+                    _ => 0.2,
+                };
+                let want = band((i + 2 * j) % 4, emission);
+                let s = stock.px(x, y);
+                let hue = (0..3).all(|k| (s[k] > 30) == (want[k] > 30) && (s[k] > 90) == (want[k] > 90));
+                assert!(hue, "stock lights quad ({i}, {j}): {s:?}, band {want:?}");
+                if !close(cel.px(x, y), want, 2) {
+                    wrong.push((i, j));
+                }
+            }
+        }
+        if !wrong.is_empty() {
+            bad.push(format!("[{cfg}]: {} quads not lit so, first {:?}", wrong.len(), &wrong[..wrong.len().min(4)]));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// The same grid, then a yellow diffuse and quads over the middle with no glMaterial
 /// (`SCENE_GRID_AFTER`): they take the yellow material's lit band, as stock lights them. celgl
 /// takes the glMaterials between the grid's quads without its model (the glBegin lane, issue

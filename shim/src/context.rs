@@ -250,7 +250,7 @@ thread_local! {
                 lane_open: Cell::new(false),
                 lane_done: Cell::new(0),
                 lane_direct: Cell::new(false),
-                lane_material: Cell::new(false),
+                lane_material: Cell::new(0),
                 material_pending: Cell::new(0),
                 material_values: [const { Cell::new([0.0; 4]) }; 6],
             },
@@ -529,9 +529,10 @@ pub struct Fast {
     /// The lane's primitives send their vertex attributes straight to the driver now
     /// ([`LANE_STREAK`]).
     lane_direct: Cell<bool>,
-    /// A glMaterial between the lane's primitives may be taken by the hooks alone
-    /// ([`lane_material`]; `Draw::lane_material_ok` when the lane was published).
-    lane_material: Cell<bool>,
+    /// The material properties a glMaterial between the lane's primitives may set and be
+    /// taken by the hooks alone ([`lane_material`]): those the kept program reads from the
+    /// attributes where `Draw::lane_material_ok` when the lane was published, else none.
+    lane_material: Cell<u8>,
     /// The glMaterials [`lane_material`] took, for the model at the next call that reaches
     /// the context ([`materials_in`]): bit `3 * face + property` (emission, ambient, diffuse)
     /// says `material_values` holds that property's last value. Only the last matters: a
@@ -611,23 +612,11 @@ pub fn between_lane_primitives(f: impl FnOnce(&mut Context) -> bool) -> bool {
 #[inline]
 pub fn lane_material(face: u32, pname: u32, v: &[f32]) -> bool {
     let Ok(v) = <&[f32; 4]>::try_from(v) else { return false };
-    let props: u8 = match pname {
-        e::EMISSION => 1,
-        e::AMBIENT => 2,
-        e::DIFFUSE => 4,
-        e::AMBIENT_AND_DIFFUSE => 6,
-        _ => return false,
-    };
     // Bit 3 * face + property, as `Fast::material_pending`.
-    let slots = match face {
-        e::FRONT => props,
-        e::BACK => props << 3,
-        e::FRONT_AND_BACK => props | props << 3,
-        _ => return false,
-    };
+    let slots = crate::shader::material_attr_bits(face, pname);
     with_thread(|t| {
         let f = &t.fast;
-        if f.lane.get() == NO_LANE || f.lane_open.get() || !f.lane_material.get() {
+        if slots == 0 || f.lane.get() == NO_LANE || f.lane_open.get() || slots & !f.lane_material.get() != 0 {
             return false;
         }
         let Some(attrib) = crate::real::gl().glVertexAttrib4fv else { return false };
@@ -845,7 +834,8 @@ fn sync_attributes_in(f: &Fast, ctx: &mut Context) {
 /// Opens the glBegin lane where the drawing side says it may (`Draw::lane`).
 fn arm_lane(f: &Fast, c: &Context) {
     let lane = c.draw.lane(&c.state);
-    f.lane_material.set(lane.is_some() && c.draw.lane_material_ok(&c.state));
+    let material = lane.is_some() && c.draw.lane_material_ok(&c.state, 0);
+    f.lane_material.set(if material { c.draw.kept_material_attrs() } else { 0 });
     f.lane.set(lane.map_or(NO_LANE, |l| l.mode));
     f.lane_budget.set(lane.map_or(0, |l| l.budget));
     f.lane_generation.set(lane.map_or(0, |l| l.generation));

@@ -50,6 +50,14 @@ pub struct Variant {
     /// at every vertex ([`Variant::uniform_colour_terms`]) the band colours are the same at
     /// every vertex of a primitive. False elsewhere.
     pub between: bool,
+    /// With `vertex_material`: which of the material's properties come from the attributes,
+    /// bit `3 * face + property` (emission, ambient, diffuse; [`MATERIAL_ATTRIBS`]); the rest
+    /// from gl_FrontMaterial / gl_BackMaterial, which the driver gives as at the program's
+    /// binding (a vertex flush). Every property ([`ALL_MATERIAL_ATTRS`]) unless `between`;
+    /// with it, those a glMaterial changed between the program's primitives: fewer attributes
+    /// make a smaller vertex, which the driver copies at every glVertex (the benchmark's
+    /// material scene: a third of its page faults). 0 elsewhere.
+    pub material_attrs: u8,
     /// The directional lights' directions are plain (`GlState::plain_lights`) and stay so for
     /// the draw (immediate mode and arrays: no glLight inside): the vertex shader normalizes
     /// them without the robust selects, whatever the normals (about 5 instructions a vertex on
@@ -317,6 +325,27 @@ fn hatch_parts(r: &RampGlsl, w: &str, lit: &str) -> Option<(String, String, Stri
 /// least 16).
 pub const MATERIAL_ATTRIBS: [[u32; 3]; 2] = [[10, 11, 12], [13, 14, 15]];
 
+/// Every material property of both faces from the attributes ([`Variant::material_attrs`]).
+pub const ALL_MATERIAL_ATTRS: u8 = 0x3f;
+
+/// The bits of [`Variant::material_attrs`] a glMaterial(face, pname) sets (0 for a face or
+/// property no attribute carries).
+pub fn material_attr_bits(face: u32, pname: u32) -> u8 {
+    let props: u8 = match pname {
+        celgl::gl::EMISSION => 1,
+        celgl::gl::AMBIENT => 2,
+        celgl::gl::DIFFUSE => 4,
+        celgl::gl::AMBIENT_AND_DIFFUSE => 6,
+        _ => 0,
+    };
+    match face {
+        celgl::gl::FRONT => props,
+        celgl::gl::BACK => props << 3,
+        celgl::gl::FRONT_AND_BACK => props | props << 3,
+        _ => 0,
+    }
+}
+
 /// The GLSL names of [`MATERIAL_ATTRIBS`].
 const MATERIAL_ATTRIB_NAMES: [[&str; 3]; 2] =
     [["celgl_e0", "celgl_a0", "celgl_d0"], ["celgl_e1", "celgl_a1", "celgl_d1"]];
@@ -436,7 +465,7 @@ impl Variant {
         } else {
             "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
         };
-        let mut colours = colours(key, self.vertex_material);
+        let mut colours = colours(key, self.vertex_material, self.material_attrs);
         if let Some(sp) = flat_spec {
             colours.push_str(&sp.flat_vertex(key));
             colours.push_str("    v_cs.rgb += hl0;\n    v_ci.rgb += hl0;\n");
@@ -667,8 +696,9 @@ fn light_terms(key: &ShadingKey, plain: bool) -> String {
 }
 
 /// The band colours C_s and C_i of each face, into v_cs/v_ci (and v_cs_b/v_ci_b). With
-/// `vertex_material`, the material's untracked properties come from the attributes.
-fn colours(key: &ShadingKey, vertex_material: bool) -> String {
+/// `vertex_material`, the material's untracked properties in `attrs`
+/// ([`Variant::material_attrs`]) come from the attributes.
+fn colours(key: &ShadingKey, vertex_material: bool, attrs: u8) -> String {
     let mut out = String::new();
     let w = "a String takes every write";
     // Positional lights are attenuated (and coned) at the vertex, ambient included, as GL
@@ -699,15 +729,16 @@ fn colours(key: &ShadingKey, vertex_material: bool) -> String {
             }
             _ => {
                 let names = &MATERIAL_ATTRIB_NAMES[face];
-                let source = |tracked: bool, attr: &str, field: &str| match (tracked, vertex_material) {
+                let from_attr = |prop: usize| vertex_material && attrs & (1 << (3 * face + prop)) != 0;
+                let source = |tracked: bool, prop: usize, field: &str| match (tracked, from_attr(prop)) {
                     (true, _) => "gl_Color".to_string(),
-                    (false, true) => attr.to_string(),
+                    (false, true) => names[prop].to_string(),
                     (false, false) => format!("{mat}.{field}"),
                 };
                 let p = cm.map(|c| c.property);
-                let am = source(p.is_some_and(|p| p.ambient()), names[1], "ambient");
-                let dm = source(p.is_some_and(|p| p.diffuse()), names[2], "diffuse");
-                let em = source(p == Some(ColorProperty::Emission), names[0], "emission");
+                let am = source(p.is_some_and(|p| p.ambient()), 1, "ambient");
+                let dm = source(p.is_some_and(|p| p.diffuse()), 2, "diffuse");
+                let em = source(p == Some(ColorProperty::Emission), 0, "emission");
                 let amb = sum_over_lights(key, "gl_LightModel.ambient.rgb", |i| {
                     format!("{}gl_LightSource[{i}].ambient.rgb", factor(key, i))
                 });
@@ -808,7 +839,8 @@ impl Variant {
         let names = &MATERIAL_ATTRIB_NAMES[face];
         // Tracked by glColorMaterial: the colour; else the material, from the attributes
         // where it may change inside a primitive.
-        let pick = |yes: bool, k: usize, prop: &str| match (yes, self.vertex_material) {
+        let attr = |k: usize| self.vertex_material && self.material_attrs & (1 << (3 * face + k)) != 0;
+        let pick = |yes: bool, k: usize, prop: &str| match (yes, attr(k)) {
             (true, _) => "gl_Color".to_string(),
             (false, true) => names[k].to_string(),
             (false, false) => format!("{mat}.{prop}"),
@@ -1674,6 +1706,7 @@ mod tests {
             plain: false,
             fill: false,
             between: false,
+            material_attrs: 0,
             plain_lights: false,
         }
     }
@@ -1796,8 +1829,32 @@ mod tests {
         assert!(fvs.contains("gl_FrontColor = vec4(clamp(") && fvs.contains("texture1DLod(u_ramp, (t2 * "));
         assert!(!fvs.contains("v_t") && ffs.contains("vec4 c = gl_Color;"));
         assert!(!v.sources().0.contains("celgl_d0"), "the material from gl_FrontLightProduct");
-        let m = Variant { vertex_material: true, ..v };
+        let m = Variant { vertex_material: true, material_attrs: ALL_MATERIAL_ATTRS, ..v };
         assert!(m.sources().0.contains("attribute vec4 celgl_d0") && !m.sources().0.contains("gl_FrontLightProduct"));
+    }
+
+    /// A material per primitive (`between`) takes from the attributes only the properties
+    /// named in `material_attrs`, the rest from the driver's material.
+    #[test]
+    fn a_material_per_primitive_reads_only_the_changing_properties_from_attributes() {
+        let mut st = celgl::state::GlState::default();
+        st.set_enabled(celgl::gl::LIGHTING, true);
+        st.set_enabled(celgl::gl::LIGHT0, true);
+        let v = Variant { vertex_material: true, between: true, ..variant_of(&st) };
+        let body = |attrs: u8| {
+            let vs = Variant { material_attrs: attrs, ..v }.sources().0;
+            vs[vs.find("void main()").expect("a main")..].to_string()
+        };
+        let diffuse = body(material_attr_bits(celgl::gl::FRONT, celgl::gl::DIFFUSE));
+        assert!(diffuse.contains("celgl_d0.rgb") && diffuse.contains("celgl_d0.a"), "{diffuse}");
+        assert!(
+            diffuse.contains("gl_FrontMaterial.emission.rgb") && diffuse.contains("* gl_FrontMaterial.ambient.rgb")
+        );
+        assert!(!diffuse.contains("celgl_e0") && !diffuse.contains("celgl_a0"), "{diffuse}");
+        let all = body(ALL_MATERIAL_ATTRS);
+        assert!(all.contains("celgl_e0.rgb") && all.contains("celgl_a0.rgb") && !all.contains("gl_FrontMaterial"));
+        assert_eq!(material_attr_bits(celgl::gl::FRONT_AND_BACK, celgl::gl::AMBIENT_AND_DIFFUSE), 0b110_110);
+        assert_eq!(material_attr_bits(celgl::gl::FRONT, celgl::gl::SPECULAR), 0);
     }
 
     #[test]

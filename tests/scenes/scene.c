@@ -1163,6 +1163,8 @@ static void scene_material_between(void)
  * last quad, calls GL rejects there (glDisable(GL_LIGHTING), glMatrixMode and glTranslatef of
  * the projection, glShadeModel(GL_FLAT), a nested glBegin(GL_POINTS)): they change
  * nothing, so every quad is lit as without them. glGetError() after the grid.
+ * SCENE_GRID_EMIT: from row n / 2 on, each quad's glMaterial of the diffuse is followed by
+ * one of the emission, grey 0.4 (even columns) or 0.2 (odd): lit with it added.
  * SCENE_GRID_AFTER: after the grid, a yellow diffuse (the only one), depth test off and 70
  * quads over the middle of the frame (x, y in [-0.5, 0.5]) with no glMaterial: lit yellow.
  * celgl takes the glMaterials between most of the grid's quads without its model (issue 10);
@@ -1186,6 +1188,11 @@ static void scene_material_grid(void)
             float x = -1.2f + i * d, y = -1.2f + j * d;
             int rejected_here = reject && ((i == n / 2 && j == n / 2) || (i == n - 1 && j == n - 1));
             if (!same) glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[(i + 2 * j) % 4]);
+            if (getenv("SCENE_GRID_EMIT") && i == 0 && j == n / 2) mat4(GL_FRONT, GL_EMISSION, 0.4f, 0.4f, 0.4f, 1.0f);
+            if (getenv("SCENE_GRID_EMIT") && j >= n / 2) {
+                float q = (i & 1) ? 0.2f : 0.4f;
+                mat4(GL_FRONT, GL_EMISSION, q, q, q, 1.0f);
+            }
             if (pop) {
                 /* Another material, taken back by the pop: no glMaterial says so. */
                 glPushAttrib(GL_LIGHTING_BIT);

@@ -188,6 +188,13 @@ pub struct Draw {
     /// be. A kept vertex-material binding's next primitive sets them only where they differ
     /// from this, and a glMaterial between primitives sets just the attribute it changes.
     attrs_at: Option<u64>,
+    /// The material properties (`shader::material_attr_bits`) glMaterial changed outside a
+    /// primitive since the last primitive this side began.
+    material_props: u8,
+    /// Those that changed between program primitives once they took the material per vertex
+    /// (`ImmChoice::materials_between`): the ones a `between` variant reads from attributes
+    /// (`Variant::material_attrs`); the others the driver gives as at the binding.
+    between_props: u8,
     /// Screen outlines (`outline-method=screen`).
     screen: screen::ScreenInk,
     /// A buffer's normals copied out at an array draw (`Draw::buffer_scratch`), kept at its
@@ -394,6 +401,8 @@ impl Draw {
             sample: None,
             material_seen: 0,
             attrs_at: None,
+            material_props: 0,
+            between_props: 0,
             screen: Default::default(),
             normal_scratch: Vec::new(),
             crease_deg: s.crease,
@@ -889,6 +898,10 @@ impl Draw {
             self.imm_program = None;
         }
         self.material_seen = st.material_serial;
+        if self.imm.materials_between {
+            self.between_props |= self.material_props;
+        }
+        self.material_props = 0;
         // mode=auto: a long primitive before this one takes the program for a while.
         let program_first = self.settings.mode == celgl::settings::Mode::Auto
             && !self.settings.immediate_program
@@ -902,7 +915,8 @@ impl Draw {
                 && f.fill == self.imm.fill_now()
                 && f.generation == self.generation
                 && self.generation == config::generation()
-                && self.kept.as_ref().and_then(|k| k.id()) == Some(f.binding);
+                && self.kept.as_ref().and_then(|k| k.id()) == Some(f.binding)
+                && self.kept_reads_between_props();
             if same {
                 // As planned last time, with the program still bound: nothing to decide or bind.
                 // Planned as the last program primitive, with the same state serial.
@@ -965,6 +979,7 @@ impl Draw {
             fill: self.imm.fill_now(),
             between: self.measured_run && !self.materials_in_primitives,
             lights_fixed: true,
+            material_attrs: self.between_props,
         };
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
         match p.path {
@@ -1172,7 +1187,10 @@ impl Draw {
             return None;
         }
         let kept = self.kept.as_ref()?;
-        if kept.id() != Some(f.binding) || (kept.vertex_material() && self.attrs_at != Some(st.material_serial)) {
+        if kept.id() != Some(f.binding)
+            || (kept.vertex_material() && self.attrs_at != Some(st.material_serial))
+            || !self.kept_reads_between_props()
+        {
             return None;
         }
         let choosing = self.settings.mode == celgl::settings::Mode::Auto && !self.settings.immediate_program;
@@ -1200,13 +1218,28 @@ impl Draw {
     /// (`hooks::material`): the kept program takes the material per vertex from attributes in
     /// step with the model, and auto already sends such primitives there (no replanning), so
     /// the call changes the model and one attribute and nothing the lane depends on.
-    pub fn lane_material_ok(&self, st: &GlState) -> bool {
+    /// `bits`: the material properties the call sets (`shader::material_attr_bits`), which
+    /// the kept program must read from the attributes.
+    pub fn lane_material_ok(&self, st: &GlState, bits: u8) -> bool {
         self.active.is_none()
             && !self.inside.is_inside()
             && st.list_mode.is_none()
             && self.imm.materials_between
             && self.attrs_at == Some(st.material_serial)
-            && self.kept.as_ref().is_some_and(|k| k.vertex_material())
+            && self.kept.as_ref().is_some_and(|k| k.vertex_material() && bits & !k.material_attrs() == 0)
+    }
+
+    /// Whether the kept program (a vertex-material one) reads from the attributes every material
+    /// property that changed between program primitives: else the driver would give it a
+    /// stale one, and the next primitive binds a variant that reads it too.
+    fn kept_reads_between_props(&self) -> bool {
+        self.kept.as_ref().is_none_or(|k| !k.vertex_material() || self.between_props & !k.material_attrs() == 0)
+    }
+
+    /// The material properties the kept program reads from the attributes, for the hooks'
+    /// glMaterial between lane primitives (`crate::context::lane_material`).
+    pub fn kept_material_attrs(&self) -> u8 {
+        self.kept.as_ref().map_or(0, |k| k.material_attrs())
     }
 
     /// Toon programs this context bound afresh (`Gpu::binds`).
@@ -1315,10 +1348,23 @@ impl Draw {
                 self.say_once("a glMaterial between glBegin and glEnd on a primitive the toon program draws with a material per primitive: each of its triangles may take the material at its last vertex (with flat colour varyings), later primitives follow it per vertex");
             }
         }
+        let bits = crate::shader::material_attr_bits(face, pname);
+        if !self.inside.is_inside() {
+            self.material_props |= bits;
+        }
         // The attributes were the model's material before this call (which bumped the
         // serial by one): setting the one it changes keeps them so.
         let in_sync = self.attrs_at == Some(st.material_serial.wrapping_sub(1));
         if self.active.is_none() && in_sync && self.kept.as_ref().is_some_and(|k| k.vertex_material()) {
+            if bits & !self.kept.as_ref().map_or(0, |k| k.material_attrs()) != 0 {
+                // A property the kept program takes from the driver, which would hand it the
+                // new value only at its next vertex flush: the next primitive binds a variant
+                // that reads it from an attribute too (the binding flushes).
+                self.between_props |= bits;
+                self.kept = None;
+                self.imm_program = None;
+                return false;
+            }
             program::material_call(face, pname, v);
             self.attrs_at = Some(st.material_serial);
             return false;

@@ -15,7 +15,7 @@
 use super::scope::{ProgramBound, RampBound};
 use crate::gpu::Gpu;
 use crate::real::call;
-use crate::shader::{Variant, MATERIAL_ATTRIBS};
+use crate::shader::{Variant, ALL_MATERIAL_ATTRS, MATERIAL_ATTRIBS};
 use celgl::gl as e;
 use celgl::plan::{PassReason, Path, Plan};
 use celgl::ramp::Ramp;
@@ -45,6 +45,12 @@ impl Binding {
     /// Whether the bound variant reads the material from the per-vertex attributes.
     pub fn vertex_material(&self) -> bool {
         self.variant.vertex_material
+    }
+
+    /// The material properties its program reads from the attributes
+    /// (`Variant::material_attrs`).
+    pub fn material_attrs(&self) -> u8 {
+        self.variant.material_attrs
     }
 
     /// Whether its program takes the material per primitive (`Variant::between`).
@@ -94,6 +100,11 @@ impl Kept {
     /// Whether the binding it keeps reads the material attributes (`Binding::vertex_material`).
     pub fn vertex_material(&self) -> bool {
         self.0.as_ref().is_some_and(|b| b.vertex_material())
+    }
+
+    /// The material properties the binding it keeps reads from the attributes.
+    pub fn material_attrs(&self) -> u8 {
+        self.0.as_ref().map_or(0, |b| b.material_attrs())
     }
 
     /// Takes the binding for a primitive of the same variant (`Draw::begin`'s fast lane).
@@ -200,6 +211,9 @@ pub struct Source {
     /// No light can change during the draw (immediate mode, arrays; a list may set them):
     /// the state's lights are the draw's ([`Variant::plain_lights`]).
     pub lights_fixed: bool,
+    /// With `between`: the material properties glMaterial changed between program
+    /// primitives ([`Variant::material_attrs`]).
+    pub material_attrs: u8,
 }
 
 /// The variant and ramp unit a program plan names for a draw seeing `st`, from `source`.
@@ -217,23 +231,31 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
         plain: false,
         fill: false,
         between: false,
+        material_attrs: 0,
         plain_lights: false,
     };
     v.plain = source.plain && v.lean_normals_apply() && st.plain_normals();
     v.fill = source.fill && v.fragment_colours_apply();
     v.between = source.between && v.vertex_material && !v.per_pixel && v.uniform_colour_terms();
+    v.material_attrs = match (v.vertex_material, v.between) {
+        (false, _) => 0,
+        (true, false) => ALL_MATERIAL_ATTRS,
+        (true, true) => source.material_attrs,
+    };
     v.plain_lights = !v.plain && source.lights_fixed && v.lean_normals_apply() && st.plain_lights();
     Ok((v, unit))
 }
 
-/// Sets the material attributes `variant` reads (the back face's only where it is two-sided)
-/// to the model's material.
+/// Sets the material attributes `variant` reads (`Variant::material_attrs`; the back face's
+/// only where it is two-sided) to the model's material. The others are left alone: an
+/// attribute once set makes every vertex after it larger in the driver.
 fn material_attributes(st: &GlState, variant: &Variant) {
     let faces = if variant.key.two_side { 2 } else { 1 };
     for (face, m) in st.lighting.materials.iter().take(faces).enumerate() {
-        let [ie, ia, id] = MATERIAL_ATTRIBS[face];
-        for (i, c) in [(ie, m.emission), (ia, m.ambient), (id, m.diffuse)] {
-            call!(glVertexAttrib4f(i, c.x, c.y, c.z, c.w));
+        for (prop, c) in [m.emission, m.ambient, m.diffuse].into_iter().enumerate() {
+            if variant.material_attrs & (1 << (3 * face + prop)) != 0 {
+                call!(glVertexAttrib4f(MATERIAL_ATTRIBS[face][prop], c.x, c.y, c.z, c.w));
+            }
         }
     }
 }
