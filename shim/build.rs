@@ -381,6 +381,11 @@ fn families(
                 writeln!(v, "    crate::batch::flush_pending();").unwrap();
             }
             let p = format!("p_{}", last.name);
+            if name == "glMaterialfv" {
+                // Between the glBegin lane's primitives maybe kept from the driver for now.
+                writeln!(v, "    if crate::hooks::material_fv(p_face, p_pname, {p}) {{\n        return;\n    }}")
+                    .unwrap();
+            }
             if vector {
                 writeln!(v, "    let n = {hook}_count(p_pname);\n    if n > 0 {{").unwrap();
                 writeln!(v, "        let raw: &[_] = if {p}.is_null() {{\n            &[]\n        }} else {{")

@@ -122,6 +122,18 @@ fn texture_names_the_program_picks_are_its_own() {
 /// Lit draws whose normals are in buffer objects, which celgl reads back on llvmpipe (issue
 /// 10) by binding and mapping or copying them: the program's binding, its own mapping, the
 /// buffers' contents and the errors it sees are as stock's.
+/// glMaterialfv between the small primitives of a run celgl draws with its toon program is
+/// kept from the driver while the run lasts (issue 10: Mesa would put it into every vertex
+/// after it); the driver must still have the last one wherever the program can see it: a
+/// query after the run and inside it, after glGetError and glClear, around glPushAttrib, after
+/// a glMaterialiv that does reach it at once, and in a lit glRectf (drawn by fixed function).
+/// Everything printed as stock, in every mode (tried: without the material given to the
+/// driver at the query, auto prints the diffuse of before the run).
+#[test]
+fn materials_kept_from_the_driver_reach_it_before_it_is_asked() {
+    same_as_stock("material_run");
+}
+
 #[test]
 fn buffer_normals_read_leave_the_programs_buffers_alone() {
     same_as_stock("vbo_normals");

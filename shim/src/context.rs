@@ -45,6 +45,11 @@ pub struct Context {
     unit_limit_known: bool,
     /// Whether `state.combine4` holds the driver's answer.
     combine4_known: bool,
+    /// Material properties (bits as `Fast::material_pending`) the hooks kept from the driver
+    /// (`Fast::material_deferred`) that the model holds but the driver has not been given yet:
+    /// given from the model at the next call made while the context is current
+    /// ([`driver_materials_out`]).
+    driver_materials: u8,
 }
 
 impl Context {
@@ -63,6 +68,7 @@ impl Context {
             off: config::started_off(),
             unit_limit_known: false,
             combine4_known: false,
+            driver_materials: 0,
         })
     }
 
@@ -253,6 +259,7 @@ thread_local! {
                 lane_material: Cell::new(0),
                 material_pending: Cell::new(0),
                 material_values: [const { Cell::new([0.0; 4]) }; 6],
+                material_deferred: Cell::new(0),
             },
             slot: RefCell::new(None),
         }
@@ -539,6 +546,13 @@ pub struct Fast {
     /// material property is its last value, and the properties are independent.
     material_pending: Cell<u8>,
     material_values: [Cell<[f32; 4]>; 6],
+    /// Of those, the ones a glMaterialfv the hooks did not hand to the driver either
+    /// ([`lane_material`] with `defer`): the driver takes them from the model later, so that
+    /// its vertices do not carry the material (Mesa puts a glMaterial between primitives into
+    /// every vertex after it, and reallocates its vertex store as the layout changes: the
+    /// benchmark's material scene ran 1.4x stock's time for it). No undeferred glMaterial is
+    /// taken while any is, so the driver gets the calls in the program's order.
+    material_deferred: Cell<u8>,
 }
 
 /// No glBegin lane (not a primitive mode).
@@ -606,26 +620,38 @@ pub fn between_lane_primitives(f: impl FnOnce(&mut Context) -> bool) -> bool {
 /// attributes it sets (as `draw::program::material_call`) and the value kept for the model,
 /// which takes it at the next call that reaches the context ([`materials_in`]); some 300
 /// instructions less than the model's update per call on a program that sets a material
-/// before every primitive. True: taken (the caller hands the call to the driver). Four values
-/// of emission, ambient, diffuse or both of the last, on a valid face only; the rest goes the
-/// usual way.
+/// before every primitive. True: taken; then with `defer` (a glMaterialfv, whose values these
+/// are exactly) the caller hands the call to nobody, the driver gets the property's last value
+/// later (`Fast::material_deferred`); without, the caller hands it to the driver. Emission,
+/// ambient, diffuse or both of the last, on a valid face only, whose four `values` are read
+/// only then; the rest goes the usual way.
 #[inline]
-pub fn lane_material(face: u32, pname: u32, v: &[f32]) -> bool {
-    let Ok(v) = <&[f32; 4]>::try_from(v) else { return false };
-    // Bit 3 * face + property, as `Fast::material_pending`.
-    let slots = crate::shader::material_attr_bits(face, pname);
+pub fn lane_material(face: u32, pname: u32, values: impl FnOnce() -> Option<[f32; 4]>, defer: bool) -> bool {
     with_thread(|t| {
         let f = &t.fast;
-        if slots == 0 || f.lane.get() == NO_LANE || f.lane_open.get() || slots & !f.lane_material.get() != 0 {
+        // Zero unless a lane is open for it: the first check, so that a program drawing no
+        // such run pays a load here.
+        let open = f.lane_material.get();
+        if open == 0 || f.lane.get() == NO_LANE || f.lane_open.get() {
             return false;
         }
-        let Some(attrib) = crate::real::gl().glVertexAttrib4fv else { return false };
+        // Bit 3 * face + property, as `Fast::material_pending`.
+        let slots = crate::shader::material_attr_bits(face, pname);
+        let deferred = f.material_deferred.get();
+        if slots == 0 || slots & !open != 0 || (!defer && deferred != 0) {
+            // (Undeferred while some are deferred: those reach the driver first, the usual way.)
+            return false;
+        }
+        let (Some(v), Some(attrib)) = (values(), crate::real::gl().glVertexAttrib4fv) else { return false };
         f.material_pending.set(f.material_pending.get() | slots);
+        if defer {
+            f.material_deferred.set(deferred | slots);
+        }
         let mut left = slots;
         while left != 0 {
             let slot = left.trailing_zeros() as usize;
             left &= left - 1;
-            f.material_values[slot].set(*v);
+            f.material_values[slot].set(v);
             // SAFETY: the driver's glVertexAttrib4fv, with an index below GL 2.0's minimum of
             // 16 attributes and a pointer to four floats.
             unsafe { attrib(crate::shader::MATERIAL_ATTRIBS[slot / 3][slot % 3], v.as_ptr()) };
@@ -636,20 +662,45 @@ pub fn lane_material(face: u32, pname: u32, v: &[f32]) -> bool {
 }
 
 /// The glMaterials [`lane_material`] kept, into the model, and the material attributes (set
-/// as they came) in step with it. Part of bringing a context up to date from the fast path.
+/// as they came) in step with it; the deferred ones to the driver where `live` (the context is
+/// current: a hook's call on it), else at its next such call. Part of bringing a context up to
+/// date from the fast path.
 #[cold]
 #[inline(never)]
-fn materials_in(f: &Fast, ctx: &mut Context) {
+fn materials_in(f: &Fast, ctx: &mut Context, live: bool) {
     let pending = f.material_pending.replace(0);
     for (slot, value) in f.material_values.iter().enumerate() {
         if pending & (1 << slot) != 0 {
-            let face = if slot < 3 { e::FRONT } else { e::BACK };
-            let pname = [e::EMISSION, e::AMBIENT, e::DIFFUSE][slot % 3];
+            let (face, pname) = material_slot(slot);
             let v = value.get();
             ctx.track(StateOp::Material(face, pname, [v[0], v[1], v[2], v[3]], 4));
         }
     }
     ctx.draw.lane_materials_in(&ctx.state);
+    ctx.driver_materials |= f.material_deferred.replace(0);
+    if live {
+        driver_materials_out(ctx);
+    }
+}
+
+/// The face and pname of material slot `slot` (bit `3 * face + property`).
+fn material_slot(slot: usize) -> (u32, u32) {
+    (if slot < 3 { e::FRONT } else { e::BACK }, [e::EMISSION, e::AMBIENT, e::DIFFUSE][slot % 3])
+}
+
+/// Gives the driver the material properties it was kept from (`Context::driver_materials`),
+/// from the model, which holds their last values (a property colour material tracks: the
+/// model's, which the driver ignores as it ignored the call). The context is current.
+#[cold]
+#[inline(never)]
+fn driver_materials_out(ctx: &mut Context) {
+    let bits = std::mem::take(&mut ctx.driver_materials);
+    for slot in (0..6).filter(|s| bits & (1 << s) != 0) {
+        let (face, pname) = material_slot(slot);
+        let m = &ctx.state.lighting.materials[slot / 3];
+        let c = [m.emission, m.ambient, m.diffuse][slot % 3].to_array();
+        crate::real::call!(glMaterialfv(face, pname, c.as_ptr()));
+    }
 }
 
 /// A colour the hooks took under TRACK, into the model (the material tracks it).
@@ -729,6 +780,9 @@ fn update_tracking(c: &mut Context, need: bool) {
     crate::slots::track(need);
     if need {
         fetch_current_attributes(&mut c.state);
+        if c.driver_materials != 0 {
+            driver_materials_out(c);
+        }
     }
 }
 
@@ -807,7 +861,9 @@ pub fn fetch_current_attributes(s: &mut GlState) {
 fn sync_in_from(f: &Fast, ctx: &mut Context, live: bool) -> bool {
     sync_attributes_in(f, ctx);
     if f.material_pending.get() != 0 {
-        materials_in(f, ctx);
+        materials_in(f, ctx, live);
+    } else if live && ctx.driver_materials != 0 {
+        driver_materials_out(ctx);
     }
     f.lane.set(NO_LANE);
     if f.lane_done.get() == 0 && !f.lane_open.get() && !f.lane_direct.get() {
@@ -958,7 +1014,7 @@ impl Thread {
             // while no primitive is in progress): only the attributes to copy.
             let fetched = if publish == Publish::Quiet {
                 if fast.material_pending.get() != 0 {
-                    materials_in(fast, ctx);
+                    materials_in(fast, ctx, true);
                 }
                 false
             } else if publish == Publish::None {

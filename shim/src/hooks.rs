@@ -171,7 +171,7 @@ pub fn light(light: u32, pname: u32, v: &[f32]) {
 /// The glMaterial* hook. The drawing side also sees it (the toon program's per-vertex material,
 /// see `draw::program`); one inside a primitive of a list being compiled is marked in the list.
 pub fn material(face: u32, pname: u32, v: &[f32]) {
-    if crate::context::lane_material(face, pname, v) {
+    if crate::context::lane_material(face, pname, || v.try_into().ok(), false) {
         return;
     }
     let (a, n) = pack(v);
@@ -195,6 +195,23 @@ pub fn material(face: u32, pname: u32, v: &[f32]) {
             c.lists().record(StateOp::MaterialInPrimitive);
         }
     });
+}
+
+/// glMaterialfv before anything else: true where the hooks took it between the glBegin lane's
+/// primitives and keep it from the driver for now (`context::lane_material` with `defer`);
+/// the export then hands it to nobody.
+///
+/// # Safety
+/// `params` is null or, as GL requires of glMaterialfv's caller, holds the values `pname`
+/// takes (four for every pname read here).
+pub unsafe fn material_fv(face: u32, pname: u32, params: *const f32) -> bool {
+    let values = || {
+        // SAFETY: read only for the pnames `lane_material` takes (emission, ambient, diffuse,
+        // both), each of four values, which the caller's `params` holds by GL's contract;
+        // null is checked.
+        (!params.is_null()).then(|| unsafe { params.cast::<[f32; 4]>().read_unaligned() })
+    };
+    crate::context::lane_material(face, pname, values, true)
 }
 
 /// The glLightModel* hook.

@@ -29,6 +29,13 @@
  *   color_material_mode  textured lit primitives under GL_COLOR_MATERIAL, then
  *                      glColorMaterial(GL_AMBIENT): the material's diffuse keeps the colour it
  *                      tracked (celgl's own colour calls must not reach it)
+ *   vbo_normals        lit draws with the normals in buffer objects
+ *   material_run       300 small lit quads, each after a glMaterialfv of its diffuse (celgl
+ *                      keeps those from the driver during such a run), then the material as
+ *                      the driver gives it: after the run, after a glGetError and a glClear,
+ *                      through glPushAttrib/glPopAttrib around another one, after a
+ *                      glMaterialiv in a second run, and a lit glRectf (which celgl passes
+ *                      through) lit with it
  */
 #define GL_GLEXT_PROTOTYPES
 #include <GL/osmesa.h>
@@ -641,6 +648,52 @@ int main(int argc, char **argv)
         glDisableClientState(GL_NORMAL_ARRAY);
         glDisableClientState(GL_VERTEX_ARRAY);
         glBindBuffer(GL_ARRAY_BUFFER, 0);
+        lit_draws(list);
+        errors("lit draws after");
+    } else if (!strcmp(c, "material_run")) {
+        static const float cols[3][4] = {{0.9f, 0.2f, 0.1f, 1}, {0.1f, 0.8f, 0.3f, 1}, {0.2f, 0.3f, 0.9f, 1}};
+        float m[4];
+        for (int run = 0; run < 2; run++) {
+            for (int k = 0; k < 300; k++) {
+                float x = -1.0f + (k % 100) * 0.02f, y = -0.9f + (k / 100) * 0.02f;
+                if (run == 1 && k == 150) {
+                    static const GLint half[4] = {0x3fffffff, 0x3fffffff, 0, 0x7fffffff};
+                    glMaterialiv(GL_FRONT, GL_DIFFUSE, half); /* not a float call: to the driver */
+                } else {
+                    glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[(k + run) % 3]);
+                }
+                glBegin(GL_QUADS);
+                glNormal3f(0.0f, 0.0f, 1.0f);
+                glVertex2f(x, y);
+                glVertex2f(x + 0.005f, y);
+                glVertex2f(x + 0.005f, y + 0.005f);
+                glVertex2f(x, y + 0.005f);
+                glEnd();
+                if (run == 1 && k == 200) {
+                    glGetMaterialfv(GL_FRONT, GL_DIFFUSE, m);
+                    printf("diffuse inside the second run: %.4f %.4f %.4f %.4f\n", m[0], m[1], m[2], m[3]);
+                }
+            }
+            glGetMaterialfv(GL_FRONT, GL_DIFFUSE, m);
+            printf("diffuse after run %d: %.4f %.4f %.4f %.4f\n", run, m[0], m[1], m[2], m[3]);
+            glGetError();
+            glClear(GL_DEPTH_BUFFER_BIT);
+            glGetMaterialfv(GL_FRONT, GL_DIFFUSE, m);
+            printf("after glGetError and glClear: %.4f %.4f %.4f %.4f\n", m[0], m[1], m[2], m[3]);
+        }
+        glPushAttrib(GL_LIGHTING_BIT);
+        glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[0]);
+        glPopAttrib();
+        glGetMaterialfv(GL_FRONT, GL_DIFFUSE, m);
+        printf("after a pushed and popped one: %.4f %.4f %.4f %.4f\n", m[0], m[1], m[2], m[3]);
+        errors("material runs");
+        /* The material as fixed function lights it: celgl passes glRectf through. */
+        glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        glNormal3f(0.0f, 0.0f, 1.0f);
+        glRectf(-1.0f, -1.0f, 1.0f, 1.0f);
+        glFinish();
+        const unsigned char *px = fb + (32 * W + 32) * 4;
+        printf("a lit glRectf: %d %d %d\n", px[0], px[1], px[2]);
         lit_draws(list);
         errors("lit draws after");
     } else {
