@@ -1070,5 +1070,17 @@ fn failed(fast: &Fast, ctx: &mut Context, e: Box<dyn std::any::Any + Send>) {
     .ok()
     .flatten();
     let _ = catch_unwind(AssertUnwindSafe(|| ctx.draw.fail()));
+    // Materials kept from the driver reach it now, in the order they came (the context is
+    // current: a hook's call failed on it); the model is not needed any more.
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        driver_materials_out(ctx);
+        let deferred = fast.material_deferred.replace(0);
+        fast.material_pending.set(0);
+        for slot in (0..6).filter(|s| deferred & (1 << s) != 0) {
+            let (face, pname) = material_slot(slot);
+            let v = fast.material_values[slot].get();
+            crate::real::call!(glMaterialfv(face, pname, v.as_ptr()));
+        }
+    }));
     sync_out_to(fast, Some(ctx)); // broken: every hook forwards from now on
 }
