@@ -134,6 +134,31 @@ fn materials_kept_from_the_driver_reach_it_before_it_is_asked() {
     same_as_stock("material_run");
 }
 
+/// The same run in an EGL program that calls eglReleaseThread after it and then makes the same
+/// context current again (tests/programs/egl_release.c): the driver gives back the last
+/// diffuse, as stock. Before celgl followed eglReleaseThread, it handed the kept material over
+/// with no context current, and the context made current again looked unchanged to it: the
+/// driver kept the diffuse of before the run (tried: 0.1 0.8 0.3 against 0.9 0.2 0.1).
+#[test]
+fn materials_kept_from_the_driver_survive_egl_release_thread() {
+    let bin = test_program("egl_release", &["EGL", "GL"]);
+    let run = |config: Option<&str>| {
+        let mut cmd = Command::new("timeout");
+        cmd.arg("60").arg(&bin).env_remove("LD_PRELOAD").env_remove("CELGL_CONFIG").env_remove("CELGL_CONFIG_FILE");
+        if let Some(c) = config {
+            cmd.env("LD_PRELOAD", shim_path()).env("CELGL_CONFIG", c);
+        }
+        let o = cmd.output().expect("run egl_release");
+        assert!(o.status.success(), "{config:?}: {}\n{}", o.status, String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let stock = run(None);
+    assert!(stock.contains("0.9000 0.2000 0.1000 1.0000"), "stock gives the last diffuse: {stock}");
+    for mode in ["mode=auto", "mode=vertex", "mode=split", "mode=pixel"] {
+        assert_eq!(run(Some(mode)), stock, "{mode}");
+    }
+}
+
 #[test]
 fn buffer_normals_read_leave_the_programs_buffers_alone() {
     same_as_stock("vbo_normals");

@@ -36,6 +36,7 @@ type GlxMakeCtx = unsafe extern "C" fn(*mut c_void, usize, usize, *mut c_void) -
 type GlxDestroy = unsafe extern "C" fn(*mut c_void, *mut c_void);
 type EglMake = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *mut c_void) -> u32;
 type EglDestroy = unsafe extern "C" fn(*mut c_void, *mut c_void) -> u32;
+type EglReleaseThread = unsafe extern "C" fn() -> u32;
 
 real_fn!(real_osmesa_make_current, c"OSMesaMakeCurrent", OsmMake);
 real_fn!(real_osmesa_destroy, c"OSMesaDestroyContext", OsmDestroy);
@@ -47,6 +48,7 @@ real_fn!(real_glx_get_proc, c"glXGetProcAddress", GetProc);
 real_fn!(real_glx_get_proc_arb, c"glXGetProcAddressARB", GetProc);
 real_fn!(real_egl_make_current, c"eglMakeCurrent", EglMake);
 real_fn!(real_egl_destroy, c"eglDestroyContext", EglDestroy);
+real_fn!(real_egl_release_thread, c"eglReleaseThread", EglReleaseThread);
 real_fn!(real_egl_get_proc, c"eglGetProcAddress", GetProc);
 real_fn!(real_glx_swap, c"glXSwapBuffers", GlxSwap);
 real_fn!(real_glx_query_drawable, c"glXQueryDrawable", GlxQuery);
@@ -453,6 +455,24 @@ pub unsafe extern "C" fn eglMakeCurrent(
     let ok = unsafe { f(dpy, draw, read, ctx) };
     if ok != 0 {
         guard(|| context::make_current(ctx as usize));
+    }
+    ok
+}
+
+/// Exported eglReleaseThread: it releases the thread's current context, as eglMakeCurrent with
+/// no context does, so celgl hands the context's state to the driver first and follows it no
+/// more (else the same context made current again would look unchanged to celgl, and what it
+/// had kept back for the driver would have gone to no context).
+#[no_mangle]
+pub unsafe extern "C" fn eglReleaseThread() -> u32 {
+    crate::batch::flush_pending(); // the batch belongs to the context current now
+    let Some(f) = real_egl_release_thread() else {
+        return 0;
+    };
+    // SAFETY: the real function (it takes no arguments).
+    let ok = unsafe { f() };
+    if ok != 0 {
+        guard(|| context::make_current(0));
     }
     ok
 }
