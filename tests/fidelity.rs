@@ -299,6 +299,48 @@ fn a_new_material_property_between_small_primitives_reaches_the_next() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// The same grid under `specular=on`, each quad after a shininess of its own (`SCENE_GRID_SPEC`:
+/// 1, a highlight where N.H = 0.888 passes the threshold 0.5, or 20, none): each quad's centre
+/// is its lit band plus the specular product (0.5 grey) or the band alone, as stock lights them
+/// brighter or not. The toon program reads the shininess from the driver, which hands a
+/// glMaterial between primitives over only at its next vertex flush: the glMaterial must make
+/// celgl bind the program again (before it did, pixel mode gave the 288 quads of shininess 20
+/// the highlight of the shininess before).
+#[test]
+fn a_shininess_between_small_primitives_reaches_the_next() {
+    let lit = grid_lit_bands();
+    let env = [("SCENE_GRID_SPEC", "1")];
+    let stock = render("material_grid", N, N, None, &env).image;
+    let n = 24;
+    let mut bad = Vec::new();
+    for cfg in ["specular=on", "specular=on,mode=vertex", "specular=on,mode=split", "specular=on,mode=pixel"] {
+        let cel = render("material_grid", N, N, Some(cfg), &env).image;
+        let mut wrong = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let (x, y) = ((2 * i + 1) * N / (2 * n), (2 * j + 1) * N / (2 * n));
+                let band = lit[(i + 2 * j) % 4];
+                let shiny = (i + j) % 2 == 0;
+                let want = band.map(|c| if shiny { c.saturating_add(128) } else { c });
+                let want = [want[0], want[1], want[2], band[3]];
+                // Stock: a red quad with the highlight has green in it, one without has none.
+                if band == lit[0] {
+                    let s = stock.px(x, y);
+                    assert!(if shiny { s[1] > 90 } else { s[1] < 30 }, "stock quad ({i}, {j}): {s:?}");
+                }
+                if !close(cel.px(x, y), want, 3) {
+                    wrong.push(((i, j), cel.px(x, y), want, stock.px(x, y)));
+                }
+            }
+        }
+        if !wrong.is_empty() {
+            let first = &wrong[..wrong.len().min(3)];
+            bad.push(format!("[{cfg}]: {} quads not so, first (quad, celgl, want, stock) {first:?}", wrong.len()));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// The same grid, then a yellow diffuse and quads over the middle with no glMaterial
 /// (`SCENE_GRID_AFTER`): they take the yellow material's lit band, as stock lights them. celgl
 /// takes the glMaterials between the grid's quads without its model (the glBegin lane, issue

@@ -178,7 +178,9 @@ pub fn material(face: u32, pname: u32, v: &[f32]) {
     // Between the glBegin lane's primitives, on the program that takes the material per
     // vertex: the model and the attribute, nothing else (the lane stays as it is).
     let between = crate::context::between_lane_primitives(|c| {
-        if !c.draw.lane_material_ok(&c.state, crate::shader::material_attr_bits(face, pname)) {
+        if !c.draw.lane_material_ok(&c.state, crate::shader::material_attr_bits(face, pname))
+            || (matches!(pname, gl::SPECULAR | gl::SHININESS) && c.draw.kept_reads_specular())
+        {
             return false;
         }
         c.track(StateOp::Material(face, pname, a, n));

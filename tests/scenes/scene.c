@@ -1163,6 +1163,10 @@ static void scene_material_between(void)
  * last quad, calls GL rejects there (glDisable(GL_LIGHTING), glMatrixMode and glTranslatef of
  * the projection, glShadeModel(GL_FLAT), a nested glBegin(GL_POINTS)): they change
  * nothing, so every quad is lit as without them. glGetError() after the grid.
+ * SCENE_GRID_SPEC: a white light specular and a material specular (0.5, 0.5, 0.5) before the
+ * grid, and after each quad's diffuse a
+ * shininess of its own, 1 where i + j is even (N.H = 0.888 under the standard light and the
+ * distant viewer: a highlight from a threshold of 0.5) and 20 where it is odd (0.093: none).
  * SCENE_GRID_EMIT: from row n / 2 on, each quad's glMaterial of the diffuse is followed by
  * one of the emission, grey 0.4 (even columns) or 0.2 (odd): lit with it added.
  * SCENE_GRID_AFTER: after the grid, a yellow diffuse (the only one), depth test off and 70
@@ -1182,6 +1186,11 @@ static void scene_material_grid(void)
     static const float cols[4][4] = {{1, 0, 0, 1}, {0, 1, 0, 1}, {0, 0, 1, 1}, {1, 1, 1, 1}};
     mat4(GL_FRONT, GL_AMBIENT, 0.0f, 0.0f, 0.0f, 1.0f);
     if (same) glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[0]);
+    int spec = getenv("SCENE_GRID_SPEC") != NULL;
+    if (spec) {
+        v4(GL_SPECULAR, GL_LIGHT0, 1.0f, 1.0f, 1.0f, 1.0f);
+        mat4(GL_FRONT, GL_SPECULAR, 0.5f, 0.5f, 0.5f, 1.0f);
+    }
     float d = 2.4f / n;
     for (int j = 0; j < n; j++) {
         for (int i = 0; i < n; i++) {
@@ -1189,6 +1198,7 @@ static void scene_material_grid(void)
             int rejected_here = reject && ((i == n / 2 && j == n / 2) || (i == n - 1 && j == n - 1));
             if (!same) glMaterialfv(GL_FRONT, GL_DIFFUSE, cols[(i + 2 * j) % 4]);
             if (getenv("SCENE_GRID_EMIT") && i == 0 && j == n / 2) mat4(GL_FRONT, GL_EMISSION, 0.4f, 0.4f, 0.4f, 1.0f);
+            if (spec) glMaterialf(GL_FRONT, GL_SHININESS, ((i + j) & 1) ? 20.0f : 1.0f);
             if (getenv("SCENE_GRID_EMIT") && j >= n / 2) {
                 float q = (i & 1) ? 0.2f : 0.4f;
                 mat4(GL_FRONT, GL_EMISSION, q, q, q, 1.0f);

@@ -1242,6 +1242,12 @@ impl Draw {
         self.kept.as_ref().map_or(0, |k| k.material_attrs())
     }
 
+    /// Whether the kept program draws specular highlights (from the driver's specular material
+    /// and shininess, which a glMaterial between primitives reaches only at a vertex flush).
+    pub fn kept_reads_specular(&self) -> bool {
+        self.kept.as_ref().is_some_and(|k| k.reads_specular())
+    }
+
     /// Toon programs this context bound afresh (`Gpu::binds`).
     pub fn program_binds(&self) -> u64 {
         self.gpu.as_ref().map_or(0, |g| g.binds)
@@ -1351,6 +1357,12 @@ impl Draw {
         let bits = crate::shader::material_attr_bits(face, pname);
         if !self.inside.is_inside() {
             self.material_props |= bits;
+            if matches!(pname, celgl::gl::SPECULAR | celgl::gl::SHININESS) && self.kept_reads_specular() {
+                // The kept program takes these from the driver, which would hand the new value
+                // over only at its next vertex flush: the next draw binds it again (a flush).
+                self.kept = None;
+                self.imm_program = None;
+            }
         }
         // The attributes were the model's material before this call (which bumped the
         // serial by one): setting the one it changes keeps them so.

@@ -107,6 +107,12 @@ impl Kept {
         self.0.as_ref().map_or(0, |b| b.material_attrs())
     }
 
+    /// Whether the binding it keeps draws specular highlights (from the driver's specular
+    /// material and shininess).
+    pub fn reads_specular(&self) -> bool {
+        self.0.as_ref().is_some_and(|b| b.variant.specular.is_some())
+    }
+
     /// Takes the binding for a primitive of the same variant (`Draw::begin`'s fast lane).
     pub fn reuse(self) -> Binding {
         self.take()
