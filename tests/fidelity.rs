@@ -206,6 +206,14 @@ fn a_material_between_program_primitives_reaches_the_next() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// Each quad of `material_grid`'s 24 x 24 grid (tests/scenes/scene.c) with its centre pixel,
+/// (i, j, x, y): the grid spans the window, N / 24 pixels a quad; rows from the bottom, as GL
+/// reads them.
+fn grid_centres() -> impl Iterator<Item = (usize, usize, usize, usize)> {
+    const Q: usize = 24;
+    (0..Q).flat_map(|j| (0..Q).map(move |i| (i, j, (2 * i + 1) * N / (2 * Q), (2 * j + 1) * N / (2 * Q))))
+}
+
 /// The lit band of each of `material_grid`'s four materials (tests/scenes/scene.c: red, green,
 /// blue, white diffuse, ambient black) under the standard light (1, 1, 1, 0).
 fn grid_lit_bands() -> Vec<[u8; 4]> {
@@ -232,17 +240,12 @@ fn each_small_primitive_takes_the_material_set_before_it() {
         let stock = render("material_grid", N, N, None, &env).image;
         let cel = render("material_grid", N, N, Some(cfg), &env).image;
         let (n, mut wrong) = (24, 0);
-        for j in 0..n {
-            for i in 0..n {
-                // The quad's centre pixel (the grid spans the window: N / n pixels a quad).
-                // (Rows from the bottom, as GL reads them.)
-                let (x, y) = ((2 * i + 1) * N / (2 * n), (2 * j + 1) * N / (2 * n));
-                let (s, want) = (stock.px(x, y), lit[(i + 2 * j) % 4]);
-                let hue = (0..3).all(|k| (s[k] > 40) == (want[k] > 0));
-                assert!(hue, "stock lights quad ({i}, {j}) with its material: {s:?}, band {want:?}");
-                if !close(cel.px(x, y), want, 2) {
-                    wrong += 1;
-                }
+        for (i, j, x, y) in grid_centres() {
+            let (s, want) = (stock.px(x, y), lit[(i + 2 * j) % 4]);
+            let hue = (0..3).all(|k| (s[k] > 40) == (want[k] > 0));
+            assert!(hue, "stock lights quad ({i}, {j}) with its material: {s:?}, band {want:?}");
+            if !close(cel.px(x, y), want, 2) {
+                wrong += 1;
             }
         }
         if wrong != 0 {
@@ -275,21 +278,18 @@ fn a_new_material_property_between_small_primitives_reaches_the_next() {
     for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
         let cel = render("material_grid", N, N, Some(cfg), &env).image;
         let mut wrong = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                let (x, y) = ((2 * i + 1) * N / (2 * n), (2 * j + 1) * N / (2 * n));
-                let emission = match (j, i) {
-                    (j, _) if j < n / 2 => 0.0,
-                    (_, i) if i % 2 == 0 => 0.4,
-                    _ => 0.2,
-                };
-                let want = band((i + 2 * j) % 4, emission);
-                let s = stock.px(x, y);
-                let hue = (0..3).all(|k| (s[k] > 30) == (want[k] > 30) && (s[k] > 90) == (want[k] > 90));
-                assert!(hue, "stock lights quad ({i}, {j}): {s:?}, band {want:?}");
-                if !close(cel.px(x, y), want, 2) {
-                    wrong.push((i, j));
-                }
+        for (i, j, x, y) in grid_centres() {
+            let emission = match (j, i) {
+                (j, _) if j < n / 2 => 0.0,
+                (_, i) if i % 2 == 0 => 0.4,
+                _ => 0.2,
+            };
+            let want = band((i + 2 * j) % 4, emission);
+            let s = stock.px(x, y);
+            let hue = (0..3).all(|k| (s[k] > 30) == (want[k] > 30) && (s[k] > 90) == (want[k] > 90));
+            assert!(hue, "stock lights quad ({i}, {j}): {s:?}, band {want:?}");
+            if !close(cel.px(x, y), want, 2) {
+                wrong.push((i, j));
             }
         }
         if !wrong.is_empty() {
@@ -311,26 +311,22 @@ fn a_shininess_between_small_primitives_reaches_the_next() {
     let lit = grid_lit_bands();
     let env = [("SCENE_GRID_SPEC", "1")];
     let stock = render("material_grid", N, N, None, &env).image;
-    let n = 24;
     let mut bad = Vec::new();
     for cfg in ["specular=on", "specular=on,mode=vertex", "specular=on,mode=split", "specular=on,mode=pixel"] {
         let cel = render("material_grid", N, N, Some(cfg), &env).image;
         let mut wrong = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                let (x, y) = ((2 * i + 1) * N / (2 * n), (2 * j + 1) * N / (2 * n));
-                let band = lit[(i + 2 * j) % 4];
-                let shiny = (i + j) % 2 == 0;
-                let want = band.map(|c| if shiny { c.saturating_add(128) } else { c });
-                let want = [want[0], want[1], want[2], band[3]];
-                // Stock: a red quad with the highlight has green in it, one without has none.
-                if band == lit[0] {
-                    let s = stock.px(x, y);
-                    assert!(if shiny { s[1] > 90 } else { s[1] < 30 }, "stock quad ({i}, {j}): {s:?}");
-                }
-                if !close(cel.px(x, y), want, 3) {
-                    wrong.push(((i, j), cel.px(x, y), want, stock.px(x, y)));
-                }
+        for (i, j, x, y) in grid_centres() {
+            let band = lit[(i + 2 * j) % 4];
+            let shiny = (i + j) % 2 == 0;
+            let want = band.map(|c| if shiny { c.saturating_add(128) } else { c });
+            let want = [want[0], want[1], want[2], band[3]];
+            // Stock: a red quad with the highlight has green in it, one without has none.
+            if band == lit[0] {
+                let s = stock.px(x, y);
+                assert!(if shiny { s[1] > 90 } else { s[1] < 30 }, "stock quad ({i}, {j}): {s:?}");
+            }
+            if !close(cel.px(x, y), want, 3) {
+                wrong.push(((i, j), cel.px(x, y), want, stock.px(x, y)));
             }
         }
         if !wrong.is_empty() {
@@ -379,20 +375,17 @@ fn calls_rejected_inside_a_run_of_small_primitives_change_nothing() {
             let stock = render("material_grid", N, N, None, &env).image;
             let cel = render("material_grid", N, N, Some(cfg), &env).image;
             let (n, mut wrong) = (24, Vec::new());
-            for j in 0..n {
-                for i in 0..n {
-                    let (x, y) = ((2 * i + 1) * N / (2 * n), (2 * j + 1) * N / (2 * n));
-                    let want = lit[if same { 0 } else { (i + 2 * j) % 4 }];
-                    let s = stock.px(x, y);
-                    assert!((0..3).all(|k| (s[k] > 40) == (want[k] > 0)), "stock lights quad ({i}, {j}): {s:?}");
-                    // The split path hands a primitive it records to the driver at a rejected
-                    // call, which then draws it as stock (`crate::begin_end`).
-                    let rejected_in = (i, j) == (n / 2, n / 2) || (i, j) == (n - 1, n - 1);
-                    let c = cel.px(x, y);
-                    let right = close(c, want, 2) || (rejected_in && close(c, s, 2));
-                    if !right {
-                        wrong.push((i, j));
-                    }
+            for (i, j, x, y) in grid_centres() {
+                let want = lit[if same { 0 } else { (i + 2 * j) % 4 }];
+                let s = stock.px(x, y);
+                assert!((0..3).all(|k| (s[k] > 40) == (want[k] > 0)), "stock lights quad ({i}, {j}): {s:?}");
+                // The split path hands a primitive it records to the driver at a rejected
+                // call, which then draws it as stock (`crate::begin_end`).
+                let rejected_in = (i, j) == (n / 2, n / 2) || (i, j) == (n - 1, n - 1);
+                let c = cel.px(x, y);
+                let right = close(c, want, 2) || (rejected_in && close(c, s, 2));
+                if !right {
+                    wrong.push((i, j));
                 }
             }
             if !wrong.is_empty() {

@@ -647,14 +647,11 @@ pub fn lane_material(face: u32, pname: u32, values: impl FnOnce() -> Option<[f32
         if defer {
             f.material_deferred.set(deferred | slots);
         }
-        let mut left = slots;
-        while left != 0 {
-            let slot = left.trailing_zeros() as usize;
-            left &= left - 1;
+        for slot in crate::shader::material_slots(slots) {
             f.material_values[slot].set(v);
             // SAFETY: the driver's glVertexAttrib4fv, with an index below GL 2.0's minimum of
             // 16 attributes and a pointer to four floats.
-            unsafe { attrib(crate::shader::MATERIAL_ATTRIBS[slot / 3][slot % 3], v.as_ptr()) };
+            unsafe { attrib(crate::shader::material_attrib(slot), v.as_ptr()) };
         }
         true
     })
@@ -668,13 +665,9 @@ pub fn lane_material(face: u32, pname: u32, values: impl FnOnce() -> Option<[f32
 #[cold]
 #[inline(never)]
 fn materials_in(f: &Fast, ctx: &mut Context, live: bool) {
-    let pending = f.material_pending.replace(0);
-    for (slot, value) in f.material_values.iter().enumerate() {
-        if pending & (1 << slot) != 0 {
-            let (face, pname) = material_slot(slot);
-            let v = value.get();
-            ctx.track(StateOp::Material(face, pname, [v[0], v[1], v[2], v[3]], 4));
-        }
+    for slot in crate::shader::material_slots(f.material_pending.replace(0)) {
+        let (face, pname) = crate::shader::material_slot_call(slot);
+        ctx.track(StateOp::Material(face, pname, f.material_values[slot].get(), 4));
     }
     ctx.draw.lane_materials_in(&ctx.state);
     ctx.driver_materials |= f.material_deferred.replace(0);
@@ -683,20 +676,14 @@ fn materials_in(f: &Fast, ctx: &mut Context, live: bool) {
     }
 }
 
-/// The face and pname of material slot `slot` (bit `3 * face + property`).
-fn material_slot(slot: usize) -> (u32, u32) {
-    (if slot < 3 { e::FRONT } else { e::BACK }, [e::EMISSION, e::AMBIENT, e::DIFFUSE][slot % 3])
-}
-
 /// Gives the driver the material properties it was kept from (`Context::driver_materials`),
 /// from the model, which holds their last values (a property colour material tracks: the
 /// model's, which the driver ignores as it ignored the call). The context is current.
 #[cold]
 #[inline(never)]
 fn driver_materials_out(ctx: &mut Context) {
-    let bits = std::mem::take(&mut ctx.driver_materials);
-    for slot in (0..6).filter(|s| bits & (1 << s) != 0) {
-        let (face, pname) = material_slot(slot);
+    for slot in crate::shader::material_slots(std::mem::take(&mut ctx.driver_materials)) {
+        let (face, pname) = crate::shader::material_slot_call(slot);
         let m = &ctx.state.lighting.materials[slot / 3];
         let c = [m.emission, m.ambient, m.diffuse][slot % 3].to_array();
         crate::real::call!(glMaterialfv(face, pname, c.as_ptr()));
@@ -1074,10 +1061,9 @@ fn failed(fast: &Fast, ctx: &mut Context, e: Box<dyn std::any::Any + Send>) {
     // current: a hook's call failed on it); the model is not needed any more.
     let _ = catch_unwind(AssertUnwindSafe(|| {
         driver_materials_out(ctx);
-        let deferred = fast.material_deferred.replace(0);
         fast.material_pending.set(0);
-        for slot in (0..6).filter(|s| deferred & (1 << s) != 0) {
-            let (face, pname) = material_slot(slot);
+        for slot in crate::shader::material_slots(fast.material_deferred.replace(0)) {
+            let (face, pname) = crate::shader::material_slot_call(slot);
             let v = fast.material_values[slot].get();
             crate::real::call!(glMaterialfv(face, pname, v.as_ptr()));
         }

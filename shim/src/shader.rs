@@ -346,6 +346,30 @@ pub fn material_attr_bits(face: u32, pname: u32) -> u8 {
     }
 }
 
+/// The slots (bit indices, as [`material_attr_bits`]) set in `bits`, lowest first.
+#[inline]
+pub fn material_slots(mut bits: u8) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (bits != 0).then(|| {
+            let slot = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            slot
+        })
+    })
+}
+
+/// The generic attribute of material slot `slot` ([`MATERIAL_ATTRIBS`]).
+#[inline]
+pub fn material_attrib(slot: usize) -> u32 {
+    MATERIAL_ATTRIBS[slot / 3][slot % 3]
+}
+
+/// The face and pname of material slot `slot`, as one glMaterial sets it alone.
+pub fn material_slot_call(slot: usize) -> (u32, u32) {
+    let face = if slot < 3 { celgl::gl::FRONT } else { celgl::gl::BACK };
+    (face, [celgl::gl::EMISSION, celgl::gl::AMBIENT, celgl::gl::DIFFUSE][slot % 3])
+}
+
 /// The GLSL names of [`MATERIAL_ATTRIBS`].
 const MATERIAL_ATTRIB_NAMES: [[&str; 3]; 2] =
     [["celgl_e0", "celgl_a0", "celgl_d0"], ["celgl_e1", "celgl_a1", "celgl_d1"]];

@@ -15,7 +15,7 @@
 use super::scope::{ProgramBound, RampBound};
 use crate::gpu::Gpu;
 use crate::real::call;
-use crate::shader::{Variant, ALL_MATERIAL_ATTRS, MATERIAL_ATTRIBS};
+use crate::shader::{Variant, ALL_MATERIAL_ATTRS};
 use celgl::gl as e;
 use celgl::plan::{PassReason, Path, Plan};
 use celgl::ramp::Ramp;
@@ -256,13 +256,11 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
 /// only where it is two-sided) to the model's material. The others are left alone: an
 /// attribute once set makes every vertex after it larger in the driver.
 fn material_attributes(st: &GlState, variant: &Variant) {
-    let faces = if variant.key.two_side { 2 } else { 1 };
-    for (face, m) in st.lighting.materials.iter().take(faces).enumerate() {
-        for (prop, c) in [m.emission, m.ambient, m.diffuse].into_iter().enumerate() {
-            if variant.material_attrs & (1 << (3 * face + prop)) != 0 {
-                call!(glVertexAttrib4f(MATERIAL_ATTRIBS[face][prop], c.x, c.y, c.z, c.w));
-            }
-        }
+    let faces: u8 = if variant.key.two_side { 0x3f } else { 0x07 };
+    for slot in crate::shader::material_slots(variant.material_attrs & faces) {
+        let m = &st.lighting.materials[slot / 3];
+        let c = [m.emission, m.ambient, m.diffuse][slot % 3];
+        call!(glVertexAttrib4f(crate::shader::material_attrib(slot), c.x, c.y, c.z, c.w));
     }
 }
 
@@ -270,23 +268,8 @@ fn material_attributes(st: &GlState, variant: &Variant) {
 /// compiled the calls go into the list beside the glMaterial, and execute where it does).
 pub fn material_call(face: u32, pname: u32, v: &[f32]) {
     let &[r, g, b, a, ..] = v else { return };
-    let faces: &[usize] = match face {
-        e::FRONT => &[0],
-        e::BACK => &[1],
-        e::FRONT_AND_BACK => &[0, 1],
-        _ => return,
-    };
-    let props: &[usize] = match pname {
-        e::EMISSION => &[0],
-        e::AMBIENT => &[1],
-        e::DIFFUSE => &[2],
-        e::AMBIENT_AND_DIFFUSE => &[1, 2],
-        _ => return,
-    };
-    for &f in faces {
-        for &p in props {
-            call!(glVertexAttrib4f(MATERIAL_ATTRIBS[f][p], r, g, b, a));
-        }
+    for slot in crate::shader::material_slots(crate::shader::material_attr_bits(face, pname)) {
+        call!(glVertexAttrib4f(crate::shader::material_attrib(slot), r, g, b, a));
     }
 }
 
