@@ -158,11 +158,15 @@ impl NormalTransform {
     }
 
     /// The eye-space normal used for lighting, or None where the input has no direction.
+    /// Without GL_NORMALIZE the normal is used as given unless its object-space or eye-space
+    /// length is outside [SANE_MIN, SANE_MAX] (an infinite one's is): then its direction, as
+    /// the toon program's vertex shader decides it.
     #[inline]
     pub fn eye_normal(&self, n: Vec3) -> Option<Vec3> {
+        let object_sane = (SANE_MIN * SANE_MIN..=SANE_MAX * SANE_MAX).contains(&n.length_squared());
         let n = if n.is_finite() { n } else { robust_normalize(n)? };
         let e = self.m * n;
-        if self.normalize {
+        if self.normalize || !object_sane {
             return robust_normalize(e);
         }
         let len2 = e.length_squared();
@@ -752,6 +756,22 @@ mod tests {
         // Without GL_NORMALIZE the degenerate lengths still give the direction.
         let raw = NormalTransform::new(Mat4::IDENTITY, false, false);
         assert!((raw.eye_normal(d * 1e-30).unwrap() - d).length() < 1e-5);
+    }
+
+    /// Without GL_NORMALIZE a normal is used as given only where its object-space length is
+    /// ordinary too: 1e-13 under a modelview scaled by 1e-3 (eye length 1e-10, in range) and
+    /// an infinite one under a scale of 2 (its unit direction would be 0.5 long) give their
+    /// direction, as the toon program's vertex shader does; an ordinary one stays as given.
+    #[test]
+    fn object_normals_of_degenerate_length_give_their_direction() {
+        let d = Vec3::new(0.3, -0.4, 0.866).normalize();
+        let small = NormalTransform::new(Mat4::from_scale(Vec3::splat(1e-3)), false, false);
+        assert!((small.eye_normal(d * 1e-13).unwrap() - d).length() < 1e-5);
+        assert!((small.eye_normal(d * 1e-3).unwrap() - d).length() < 1e-5, "1e-3 * 1e3: as given");
+        let half = NormalTransform::new(Mat4::from_scale(Vec3::splat(2.0)), false, false);
+        assert_eq!(half.eye_normal(Vec3::new(0.0, f32::INFINITY, 0.0)), Some(Vec3::Y));
+        assert!((half.eye_normal(d).unwrap() - d * 0.5).length() < 1e-6, "as given");
+        assert!((half.eye_normal(d * 2e12).unwrap() - d).length() < 1e-5);
     }
 
     #[test]

@@ -117,6 +117,47 @@ fn odd_array_normals_and_scaled_modelviews_keep_the_robust_bands() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// The degenerate-length rule is decided on the object normal too, not only on the eye normal
+/// (the README: tiny normals give the band of their direction): a normal 1e-13 long under a
+/// modelview scaled by 1e-3 (plain: the toon program's bounded normal, issue 10) is 1e-10
+/// long in eye space, which lit as given is t = 0.58e-10, the shadow band; as its direction,
+/// lit. Also huge and tiny object normals from arrays through the bounded normal's scaling
+/// (GL_NORMALIZE off). In every mode, immediate mode, lists and arrays; before, every mode gave
+/// the first the shadow band.
+#[test]
+fn object_normals_of_degenerate_length_give_the_band_of_their_direction() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let (cs, ci) = l.bands(&values::STD_MATERIAL);
+    let mut bad = Vec::new();
+    let cases = [
+        ("1e-13", Some("1e-3"), ci),
+        ("-1e-13", Some("1e-3"), cs),
+        ("1e30", None, ci),
+        ("-1e30", None, cs),
+        ("1e-30", None, ci),
+        ("3e38", Some("0.01"), ci),
+    ];
+    for (nz, mv, want) in cases {
+        for how in ["immediate", "list", "arrays"] {
+            for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
+                let mut env = vec![("SCENE_NZ", nz)];
+                env.extend(mv.map(|m| ("SCENE_MV_SCALE", m)));
+                match how {
+                    "list" => env.push(("SCENE_LIST", "1")),
+                    "arrays" => env.push(("SCENE_ARRAYS", "1")),
+                    _ => {}
+                }
+                let img = render("normal_quad", N, N, Some(cfg), &env).image;
+                let centre = img.px(N / 2, N / 2);
+                if !close(centre, want, 2) {
+                    bad.push(format!("nz={nz} modelview x{mv:?} {how} [{cfg}]: centre {centre:?}, want {want:?}"));
+                }
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// A run of short program primitives sends its vertex attributes straight to the driver (the
 /// glBegin lane, after a few in a row); a glNormal after the run is then not seen either, and
 /// the model must read it back before the next draw that needs it: an array draw without a

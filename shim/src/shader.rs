@@ -63,6 +63,11 @@ pub struct Variant {
     /// them without the robust selects, whatever the normals (about 5 instructions a vertex on
     /// llvmpipe). Implied by `plain`; only where [`Variant::lean_normals_apply`].
     pub plain_lights: bool,
+    /// The modelview is plain (`celgl::toon::plain_modelview`) and stays so for the draw
+    /// (immediate mode and arrays), the normals not known to be: the vertex shader's normal
+    /// robustness is the cheap bounded form ([`NormalInput::Bounded`]; on llvmpipe the full
+    /// selects cost about 4% of the immediate-mode scene). False where [`Variant::plain`].
+    pub plain_modelview: bool,
 }
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
@@ -374,8 +379,7 @@ pub fn material_slot_call(slot: usize) -> (u32, u32) {
 const MATERIAL_ATTRIB_NAMES: [[&str; 3]; 2] =
     [["celgl_e0", "celgl_a0", "celgl_d0"], ["celgl_e1", "celgl_a1", "celgl_d1"]];
 
-/// Robust direction of a vector (w: 1 for a usable length, 0.25 for extreme ones, 0 for none)
-/// and the signed terms (front, back) of the enabled lights.
+/// Robust direction of a vector (w: 1 for a usable length, 0.25 for extreme ones, 0 for none).
 const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
     \x20   // Selects, no early exit: llvmpipe runs every branch of a shader under a lane\n\
     \x20   // mask, so the fewer operations in all, the cheaper (0 for no usable length).\n\
@@ -384,16 +388,6 @@ const DIRECTION: &str = "vec4 direction(vec3 v) {\n\
     \x20   float l = length(u);\n\
     \x20   bool usable = m > 0.0 && m <= 3.0e38 && l > 0.0;\n\
     \x20   return usable ? vec4(u / l, (m > 1.0e-12 && m < 1.0e12) ? 1.0 : 0.25) : vec4(0.0);\n\
-    }\n\
-    vec3 object_normal(vec3 v) {\n\
-    \x20   // As the CPU paths: an infinite normal's direction is that of its infinite components,\n\
-    \x20   // a NaN one has none, a tiny one (below f32's normal range after the matrix) keeps its\n\
-    \x20   // direction. One normalize for both rare cases (llvmpipe runs both sides of a branch).\n\
-    \x20   vec3 a = abs(v);\n\
-    \x20   float m = max(a.x, max(a.y, a.z));\n\
-    \x20   vec3 s = m < 1.0 ? v * 1.0e30 : step(3.0e38, a) * sign(v);\n\
-    \x20   bool none = m >= 1.0 && !all(equal(v, v));\n\
-    \x20   return (m > 3.0e38 || (m > 0.0 && m < 1.0e-30)) ? (none ? vec3(0.0) : normalize(s)) : v;\n\
     }\n";
 
 impl Variant {
@@ -402,6 +396,17 @@ impl Variant {
     /// robustness).
     pub fn lean_normals_apply(&self) -> bool {
         !per_light_bands(self) && self.specular.is_none()
+    }
+
+    /// How this variant's vertex shader takes the normal to eye space.
+    fn normal_input(&self) -> NormalInput {
+        if self.plain && self.lean_normals_apply() {
+            NormalInput::Plain
+        } else if self.plain_modelview {
+            NormalInput::Bounded
+        } else {
+            NormalInput::Robust
+        }
     }
 
     /// Whether the band colours are the same at every vertex of a draw (no colour material,
@@ -477,17 +482,31 @@ impl Variant {
         // varying, so that glShadeModel(GL_FLAT) flat-shades it as GL flat-shades lit colour:
         // one band per face, from the provoking vertex; mapped from [-2, 2] into the colour
         // range. (Only then: on llvmpipe it costs about a tenth on vertex-bound draws.)
-        let normal = normal_treatment(key.normal, plain);
+        let normal = normal_treatment(key.normal, self.normal_input());
         // One face per vertex: t alone travels (one component, not the back face's too).
         let one_t = !two && !self.per_pixel && !self.flat;
-        let per_vertex_terms = if self.per_pixel {
-            "    v_n = n;\n    v_eye = eye3;\n"
-        } else if self.flat {
-            "    vec2 tt = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n    gl_FrontSecondaryColor = vec4(tt * 0.25 + 0.5, 0.0, 1.0);\n"
-        } else if one_t {
-            "    v_t = dn.w > 0.0 ? terms(n, eye3).x : -2.0;\n"
+        // The terms at the vertex, `tt`; with the bounded normal, of the unscaled eye normal
+        // and then scaled by its inverse length where it is not used as given (the terms are
+        // linear in the normal: on llvmpipe a select of the scaled terms costs less than
+        // scaling the normal, by about 6 instructions a vertex).
+        let bounded = self.normal_input() == NormalInput::Bounded;
+        let (tt, t1, t2) = if bounded {
+            (
+                "    vec2 tt = raw_terms(n_raw, eye3);\n    tt = given ? tt : tt * nk;\n",
+                "usable ? clamp(tt.x, -2.0, 2.0) : -2.0",
+                "usable ? clamp(tt, -2.0, 2.0) : vec2(-2.0)",
+            )
         } else {
-            "    v_t = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n"
+            ("    vec2 tt = dn.w > 0.0 ? terms(n, eye3) : vec2(-2.0);\n", "tt.x", "tt")
+        };
+        let per_vertex_terms = if self.per_pixel {
+            "    v_n = n;\n    v_eye = eye3;\n".to_string()
+        } else if self.flat {
+            format!("{tt}    tt = {t2};\n    gl_FrontSecondaryColor = vec4(tt * 0.25 + 0.5, 0.0, 1.0);\n")
+        } else if one_t {
+            format!("{tt}    v_t = {t1};\n")
+        } else {
+            format!("{tt}    v_t = {t2};\n")
         };
         let mut colours = colours(key, self.vertex_material, self.material_attrs);
         if let Some(sp) = flat_spec {
@@ -575,7 +594,7 @@ impl Variant {
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{per_vertex_terms}{colours}{spec_vs}{rim_vs}{front}"),
             key.clip,
-            plain,
+            self.normal_input(),
         );
         if flat_final {
             return (vs, "#version 120\nvoid main() {\n    gl_FragColor = gl_Color;\n}\n".to_string());
@@ -649,27 +668,67 @@ impl Variant {
     }
 }
 
+/// [`NormalInput::Bounded`]'s `dn`: `object_scale` is 1 for an object normal of ordinary
+/// length (and for NaN, which stays NaN: no direction); nd is finite and above f32's normal
+/// minimum for every other input but zero.
+const BOUNDED_DN: &str = "    float nd = dot(n, n);\n\
+    \x20   float nk = inversesqrt(nd);\n\
+    \x20   bool given = object_scale == 1.0 && nd >= 1.0e-24 && nd <= 1.0e24;\n\
+    \x20   bool usable = nd > 0.0 && nd <= 3.0e38;\n\
+    \x20   vec4 dn = usable ? vec4(n * nk, given ? 1.0 : 0.25) : vec4(0.0);\n\
+    \x20   vec3 n_raw = n;\n";
+/// [`BOUNDED_DN`] under GL_NORMALIZE: never as given.
+const BOUNDED_DN_NORMALIZE: &str = "    float nd = dot(n, n);\n\
+    \x20   float nk = inversesqrt(nd);\n\
+    \x20   bool given = false;\n\
+    \x20   bool usable = nd > 0.0 && nd <= 3.0e38;\n\
+    \x20   vec4 dn = usable ? vec4(n * nk, 1.0) : vec4(0.0);\n\
+    \x20   vec3 n_raw = n;\n";
+
+/// How a vertex shader takes the object normal to eye space, by what is known of the draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum NormalInput {
+    /// The normals and the modelview are plain ([`Variant::plain`]): no robustness.
+    Plain,
+    /// The modelview is plain for the whole draw ([`Variant::plain_modelview`]), the normals
+    /// anything: the object normal is scaled into range by its squared length (one of three
+    /// factors), after which the plain matrix keeps every eye normal's squared length finite
+    /// and of f32's normal range, so one inverse square root gives its direction. About a
+    /// fifth of [`NormalInput::Robust`]'s selects on llvmpipe.
+    Bounded,
+    /// Anything (a singular or extreme modelview): the full robust selects.
+    Robust,
+}
+
 /// The eye-space normal's treatment (`n` in, `n` and its robust direction `dn` out), as the
-/// driver's GL_NORMALIZE, GL_RESCALE_NORMAL or neither.
-fn normal_treatment(mode: NormalMode, plain: bool) -> &'static str {
-    if plain {
-        // The eye-space normal is finite and of moderate length (`toon::plain_modelview`):
-        // `dn` is its direction, always usable (its xyz is only computed where read).
-        return match mode {
-            NormalMode::Normalize => "    n = normalize(n);\n    vec4 dn = vec4(n, 1.0);\n",
-            NormalMode::Rescale => "    n *= gl_NormalScale;\n    vec4 dn = vec4(normalize(n), 1.0);\n",
-            NormalMode::AsGiven => "    vec4 dn = vec4(normalize(n), 1.0);\n",
-        };
-    }
-    match mode {
-        NormalMode::Normalize => "    vec4 dn = direction(n);\n    n = dn.xyz;\n",
-        NormalMode::Rescale => {
-            "    n *= gl_NormalScale;\n    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz;\n"
+/// driver's GL_NORMALIZE, GL_RESCALE_NORMAL or neither. Without GL_NORMALIZE a normal is used
+/// as given unless its object-space or eye-space length is outside [1e-12, 1e12] (dn.w 0.25:
+/// degenerate input, whose direction is used, as `celgl::toon::NormalTransform::eye_normal`
+/// does); dn.w 0 where it has none.
+fn normal_treatment(mode: NormalMode, input: NormalInput) -> String {
+    let rescale = if mode == NormalMode::Rescale { "    n *= gl_NormalScale;\n" } else { "" };
+    let dn = match input {
+        NormalInput::Plain => {
+            // The eye-space normal is finite and of moderate length (`toon::plain_modelview`):
+            // `dn` is its direction, always usable (its xyz is only computed where read).
+            return match mode {
+                NormalMode::Normalize => "    n = normalize(n);\n    vec4 dn = vec4(n, 1.0);\n".into(),
+                NormalMode::Rescale => "    n *= gl_NormalScale;\n    vec4 dn = vec4(normalize(n), 1.0);\n".into(),
+                NormalMode::AsGiven => "    vec4 dn = vec4(normalize(n), 1.0);\n".into(),
+            };
         }
-        NormalMode::AsGiven => {
-            "    vec4 dn = direction(n);\n    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n"
+        // `given`: used as given (never with GL_NORMALIZE); `n_raw` the normal before.
+        NormalInput::Bounded if mode == NormalMode::Normalize => BOUNDED_DN_NORMALIZE,
+        NormalInput::Bounded => BOUNDED_DN,
+        NormalInput::Robust => {
+            "    vec4 dn = direction(n);\n    dn.w = object_scale == 1.0 ? dn.w : min(dn.w, 0.25);\n"
         }
-    }
+    };
+    let use_dn = match mode {
+        NormalMode::Normalize => "    n = dn.xyz;\n",
+        _ => "    if (dn.w < 0.5) n = dn.xyz; // degenerate length: the direction\n",
+    };
+    format!("{rescale}{dn}{use_dn}")
 }
 
 /// A vertex shader of the toon program: the declarations, then in main the eye-space position,
@@ -677,8 +736,22 @@ fn normal_treatment(mode: NormalMode, plain: bool) -> &'static str {
 /// normal `n`, then `body`.
 /// gl_ClipVertex is written only with `clip` (a user clip plane is on: GLSL 1.20 clips
 /// against them through it alone; on llvmpipe the extra vertex output costs every vertex).
-fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool, plain: bool) -> String {
-    let normal = if plain { "gl_Normal" } else { "object_normal(gl_Normal)" };
+fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool, input: NormalInput) -> String {
+    let normal = match input {
+        NormalInput::Plain => "    vec3 n = gl_NormalMatrix * gl_Normal;\n",
+        // Infinities to the largest float (their direction); lengths beyond 1e12 or below
+        // 1e-12 (zero included) scaled by 1e-24 or 1e24 into (1e-12, 5.2e14] or
+        // [1.1e-14, 1e12), whose direction is used; NaN (of object_d, taken before the clamp,
+        // which may drop it) scales to NaN: no direction. Through a plain normal matrix
+        // (singular values in [1e-4, 1e4]) an eye normal of length (1e-16, 5.2e18] or
+        // [1.1e-18, 1e16), whose square f32 holds; through another, `direction` copes.
+        NormalInput::Bounded | NormalInput::Robust => {
+            "    float object_d = dot(gl_Normal, gl_Normal);\n\
+             \x20   float object_scale = object_d > 1.0e24 ? 1.0e-24\n\
+             \x20       : (object_d < 1.0e-24 ? 1.0e24 : (object_d <= 1.0e24 ? 1.0 : object_d));\n\
+             \x20   vec3 n = gl_NormalMatrix * (clamp(gl_Normal, -3.0e38, 3.0e38) * object_scale);\n"
+        }
+    };
     format!(
         "#version 120\n{decls}void main() {{\n\
          \x20   vec4 eye = gl_ModelViewMatrix * gl_Vertex;\n\
@@ -686,7 +759,7 @@ fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool, plain: bool)
          {}\
          {coords}\
          \x20   vec3 eye3 = eye.w != 0.0 ? eye.xyz / eye.w : eye.xyz;\n\
-         \x20   vec3 n = gl_NormalMatrix * {normal};\n\
+         {normal}\
          {body}\
          }}\n",
         if clip { "    gl_ClipVertex = eye;\n" } else { "" }
@@ -700,8 +773,10 @@ fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool, plain: bool)
 /// lights.
 fn light_terms(key: &ShadingKey, plain: bool) -> String {
     let mut terms = light_factors(key);
+    // raw_terms: unclamped, -3e38 where no light reaches (below every threshold once clamped,
+    // also after a positive scale of at most 1e19).
     terms.push_str(
-        "vec2 terms(vec3 n, vec3 p) {\n\
+        "vec2 raw_terms(vec3 n, vec3 p) {\n\
          \x20   float f = -3.0e38;\n\
          \x20   float b = -3.0e38;\n\
          \x20   vec4 dl;\n",
@@ -711,9 +786,10 @@ fn light_terms(key: &ShadingKey, plain: bool) -> String {
         terms.push_str("    if (dl.w > 0.0) { float t = dot(dl.xyz, n); f = max(f, t); b = max(b, -t); }\n");
     }
     terms.push_str(
-        "    if (f < -1.0e38) f = -2.0; // no light reaches: below every threshold\n\
-         \x20   if (b < -1.0e38) b = -2.0;\n\
-         \x20   return clamp(vec2(f, b), -2.0, 2.0);\n\
+        "    return vec2(f, b);\n\
+         }\n\
+         vec2 terms(vec3 n, vec3 p) {\n\
+         \x20   return clamp(raw_terms(n, p), -2.0, 2.0);\n\
          }\n",
     );
     terms
@@ -932,14 +1008,14 @@ impl Variant {
         let tex = texture_coordinates(key);
         let (fog_vs, fog_fs) = fog(key);
         let factors = light_factors(key);
-        let normal = normal_treatment(key.normal, false);
+        let normal = normal_treatment(key.normal, self.normal_input());
         let spec_fns = spec.as_ref().map(|sp| sp.functions(key)).unwrap_or_default();
         let vs = vertex_shader(
             &format!("uniform sampler1D u_ramp;\n{attributes}{DIRECTION}{factors}{spec_fns}"),
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{body}"),
             key.clip,
-            false,
+            self.normal_input(),
         );
         let (samplers, texturing) = texturing(key);
         let fs = format!(
@@ -992,7 +1068,7 @@ impl Variant {
                 varyings.push_str(&Specular::varyings(key));
             }
         }
-        let normal = normal_treatment(key.normal, false);
+        let normal = normal_treatment(key.normal, self.normal_input());
         // Per light: t_i and f_i at a point (vertex or pixel) into locals t{i}, f{i}.
         let eval = |pos: &str, nrm: &str, has_n: &str| {
             let mut e = String::from("    vec4 dl;\n");
@@ -1066,7 +1142,7 @@ impl Variant {
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{vs_body}    gl_FrontColor = vec4(clamp(v_base0.rgb, 0.0, 1.0), v_base0.a);\n"),
             key.clip,
-            false,
+            self.normal_input(),
         );
         // Fragment: t_i, f_i (per pixel: evaluated here), then the sum over the lights.
         let back = if two { "!gl_FrontFacing" } else { "false" };
@@ -1732,6 +1808,7 @@ mod tests {
             between: false,
             material_attrs: 0,
             plain_lights: false,
+            plain_modelview: false,
         }
     }
 
@@ -1810,20 +1887,57 @@ mod tests {
             let (lv, lf) = lean.sources();
             let main = |vs: &str| vs[vs.find("void main()").expect("a main")..].to_string();
             assert!(
-                main(&rv).contains("object_normal(gl_Normal)")
+                main(&rv).contains("object_scale")
+                    && main(&rv).contains("direction(n)")
                     && rv.contains("direction(gl_LightSource[0].position.xyz)")
             );
-            assert!(!main(&lv).contains("object_normal") && !main(&lv).contains("direction(n)"), "{lv}");
+            assert!(!main(&lv).contains("object_scale") && !main(&lv).contains("direction(n)"), "{lv}");
             assert!(lv.contains("normalize(gl_LightSource[0].position.xyz)"), "{lv}");
             assert_eq!(rf, lf, "the fragment shader is the same");
             // Plain lights alone: the light's direction normalized, the normal robust.
             let (pv, _) = Variant { plain_lights: true, ..robust }.sources();
-            assert!(main(&pv).contains("object_normal(gl_Normal)") && main(&pv).contains("direction(n)"), "{pv}");
+            assert!(main(&pv).contains("object_scale") && main(&pv).contains("direction(n)"), "{pv}");
             assert!(pv.contains("normalize(gl_LightSource[0].position.xyz)") && !pv.contains("direction(gl_Light"));
         }
         st.set_enabled(e::LIGHT0 + 1, true);
         let two = Variant { plain: true, ..variant_of(&st) };
         assert!(!two.lean_normals_apply(), "per-light bands keep their robustness");
+    }
+
+    /// A plain modelview with normals of unknown kind (immediate mode, arrays): the bounded
+    /// normal (the object normal scaled into range, one inverse square root), in the one-band
+    /// sources and the per-light ones alike; the terms of the unscaled normal then scaled
+    /// where it is not used as given; never the robust direction of the normal.
+    #[test]
+    fn a_plain_modelview_takes_the_bounded_normal() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0, true);
+        let main = |vs: &str| vs[vs.find("void main()").expect("a main")..].to_string();
+        for normalize in [false, true] {
+            st.set_enabled(e::NORMALIZE, normalize);
+            let bounded = Variant { plain_modelview: true, ..variant_of(&st) };
+            assert_eq!(bounded.normal_input(), NormalInput::Bounded);
+            let vs = main(&bounded.sources().0);
+            assert!(
+                vs.contains("object_scale") && vs.contains("inversesqrt(nd)") && !vs.contains("direction(n)"),
+                "{vs}"
+            );
+            assert!(vs.contains("raw_terms(n_raw, eye3)") && vs.contains("given ? tt : tt * nk"), "{vs}");
+            assert_eq!(vs.contains("bool given = false;"), normalize, "{vs}");
+            // Plain normals too: no robustness at all.
+            let plain = Variant { plain: true, ..bounded };
+            assert_eq!(plain.normal_input(), NormalInput::Plain);
+            // Per pixel: the bounded normal handed on.
+            let pp = Variant { per_pixel: true, ..bounded };
+            assert!(main(&pp.sources().0).contains("inversesqrt(nd)"));
+        }
+        st.set_enabled(e::LIGHT0 + 1, true);
+        let two = Variant { plain_modelview: true, ..variant_of(&st) };
+        let vs = main(&two.sources().0);
+        assert!(vs.contains("inversesqrt(nd)") && !vs.contains("direction(n)"), "per-light: {vs}");
     }
 
     #[test]
@@ -2062,18 +2176,19 @@ mod tests {
         use celgl::gl as e;
         use celgl::state::GlState;
         // llvmpipe runs both sides of every branch under a lane mask: the robust direction
-        // and the object normal's rare cases are selects, with one normalize between them.
+        // and the object normal's scaling are selects.
         let body = |f: &str| {
             let start = DIRECTION.find(f).expect("the function is there");
             let end = start + DIRECTION[start..].find("\n}\n").expect("it ends");
             DIRECTION[start..end].to_string()
         };
-        for f in ["vec4 direction(", "vec3 object_normal("] {
-            let b = body(f);
-            assert_eq!(b.matches("return").count(), 1, "one return, no early one:\n{b}");
-            assert!(!b.contains("if ("), "no branch:\n{b}");
+        let b = body("vec4 direction(");
+        assert_eq!(b.matches("return").count(), 1, "one return, no early one:\n{b}");
+        assert!(!b.contains("if ("), "no branch:\n{b}");
+        for input in [NormalInput::Bounded, NormalInput::Robust] {
+            let v = vertex_shader("", "", "", false, input);
+            assert!(v.contains("object_scale") && !v.contains("if ("), "no branch:\n{v}");
         }
-        assert_eq!(body("vec3 object_normal(").matches("normalize(").count(), 1);
         let mut st = GlState::default();
         st.set_enabled(e::LIGHTING, true);
         st.set_enabled(e::LIGHT0, true);

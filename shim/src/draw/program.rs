@@ -214,8 +214,9 @@ pub struct Source {
     /// Immediate mode on a context that has set no material inside a primitive
     /// ([`Variant::between`]).
     pub between: bool,
-    /// No light can change during the draw (immediate mode, arrays; a list may set them):
-    /// the state's lights are the draw's ([`Variant::plain_lights`]).
+    /// No light or matrix can change during the draw (immediate mode, arrays; a list may set
+    /// them): the state's lights and modelview are the draw's ([`Variant::plain_lights`],
+    /// [`Variant::plain_modelview`]).
     pub lights_fixed: bool,
     /// With `between`: the material properties glMaterial changed between program
     /// primitives ([`Variant::material_attrs`]).
@@ -239,6 +240,7 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
         between: false,
         material_attrs: 0,
         plain_lights: false,
+        plain_modelview: false,
     };
     v.plain = source.plain && v.lean_normals_apply() && st.plain_normals();
     v.fill = source.fill && v.fragment_colours_apply();
@@ -249,6 +251,7 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
         (true, true) => source.material_attrs,
     };
     v.plain_lights = !v.plain && source.lights_fixed && v.lean_normals_apply() && st.plain_lights();
+    v.plain_modelview = !v.plain && source.lights_fixed && celgl::toon::plain_modelview(&st.modelview.top());
     Ok((v, unit))
 }
 
