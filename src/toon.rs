@@ -114,6 +114,11 @@ pub fn rigid(m: &Mat4) -> bool {
 pub struct NormalTransform {
     m: Mat3,
     normalize: bool,
+    /// Without `normalize`: the object normal's length must be checked too (`eye_normal`);
+    /// false where `m` is orthonormal to within 1e-6, so that an eye normal of ordinary length
+    /// has an object normal of ordinary length but within 1e-6 of the bounds (a check
+    /// saved per vertex: about 12 instructions).
+    object_check: bool,
 }
 
 impl NormalTransform {
@@ -140,10 +145,13 @@ impl NormalTransform {
             let m = inv_t.as_mat3();
             let big = max_abs(inv_t);
             if m.is_finite() && (1e-30..=1e30).contains(&big) {
-                return NormalTransform { m, normalize };
+                // Orthonormal: |m n| = |n| to within 1e-6 (the check is on m^T m in f64).
+                let mf = m.as_dmat3();
+                let object_check = max_abs(mf.transpose() * mf - DMat3::IDENTITY) > 1e-6;
+                return NormalTransform { m, normalize, object_check };
             }
             // The exact lengths do not fit f32: keep the direction only.
-            return NormalTransform { m: (inv_t * (1.0 / big)).as_mat3(), normalize: true };
+            return NormalTransform { m: (inv_t * (1.0 / big)).as_mat3(), normalize: true, object_check: false };
         }
         // Singular or non-finite modelview: only the direction of the cofactors means anything.
         let big = max_abs(cof);
@@ -154,7 +162,7 @@ impl NormalTransform {
         } else {
             Mat3::IDENTITY
         };
-        NormalTransform { m, normalize: true }
+        NormalTransform { m, normalize: true, object_check: false }
     }
 
     /// The eye-space normal used for lighting, or None where the input has no direction.
@@ -163,14 +171,13 @@ impl NormalTransform {
     /// the toon program's vertex shader decides it.
     #[inline]
     pub fn eye_normal(&self, n: Vec3) -> Option<Vec3> {
-        let object_sane = (SANE_MIN * SANE_MIN..=SANE_MAX * SANE_MAX).contains(&n.length_squared());
-        let n = if n.is_finite() { n } else { robust_normalize(n)? };
-        let e = self.m * n;
-        if self.normalize || !object_sane {
-            return robust_normalize(e);
+        let sane = |v: Vec3| (SANE_MIN * SANE_MIN..=SANE_MAX * SANE_MAX).contains(&v.length_squared());
+        if !n.is_finite() {
+            // An infinite normal's length is not ordinary: its direction.
+            return robust_normalize(self.m * robust_normalize(n)?);
         }
-        let len2 = e.length_squared();
-        if (SANE_MIN * SANE_MIN..=SANE_MAX * SANE_MAX).contains(&len2) {
+        let e = self.m * n;
+        if !self.normalize && sane(e) && (!self.object_check || sane(n)) {
             Some(e)
         } else {
             robust_normalize(e)
