@@ -266,6 +266,12 @@ struct ImmChoice {
     measure_in: u32,
     /// The state of [`ImmChoice::stride`]'s sequence.
     strides: u32,
+    /// Measures in a row (up to [`ImmChoice::MAX_CALM`]) that found short primitives and
+    /// kept the choice as it was: each doubles the stride between samples. A sample ends the
+    /// glBegin lane (`Draw::lane`'s budget) and the lane's restart costs about 8000
+    /// instructions (its first primitives through the hooks, the attribute slots switched
+    /// twice, the fold): at one sample in 64, 0.6 M of the per-triangle scene's 20 M a frame.
+    calm: u32,
     /// The running average of the window pixels a vertex of the measured short primitives
     /// (each new measure weighs a sixteenth), None before the first.
     pixels: Option<f32>,
@@ -278,6 +284,8 @@ impl ImmChoice {
     const LONG: u32 = 256;
     const RUN: u32 = 64;
     const SAMPLE: u32 = 64;
+    /// At most 16 times [`ImmChoice::SAMPLE`] between samples while the choice holds.
+    const MAX_CALM: u32 = 4;
     /// Below this many window pixels per vertex a primitive is vertex-bound.
     const FILL_PX: f32 = 80.0;
     /// From this many window pixels per vertex (a running average over the measured short
@@ -295,13 +303,13 @@ impl ImmChoice {
     /// the saving of at least 166 exceeds the cost of 93 or 31.
     const COLOURS_PX: f32 = 1.0;
 
-    /// The primitives until the next sample: [`ImmChoice::SAMPLE`] on average, varied (a
-    /// fixed-seed linear congruential sequence) so that a mesh drawn in rings of a multiple
-    /// of it is not always sampled at the same place (a sphere's silhouette, where its
-    /// triangles cover nothing).
+    /// The primitives until the next sample: [`ImmChoice::SAMPLE`] on average times 2^calm,
+    /// varied (a fixed-seed linear congruential sequence) so that a mesh drawn in rings of a
+    /// multiple of it is not always sampled at the same place (a sphere's silhouette, where
+    /// its triangles cover nothing).
     fn stride(&mut self) -> u32 {
         self.strides = self.strides.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-        Self::SAMPLE / 2 + (self.strides >> 16) % Self::SAMPLE
+        (Self::SAMPLE / 2 + (self.strides >> 16) % Self::SAMPLE) << self.calm
     }
 
     /// Whether this program primitive's colours travel as varyings: a short one (not one of
@@ -345,11 +353,15 @@ impl ImmChoice {
         if self.long {
             self.program_left = Self::RUN;
             self.small = false;
+            self.calm = 0;
         } else if let Some(p) = pixels_per_vertex {
+            let was = (self.small, self.fill);
             self.small = p < Self::FILL_PX;
             let avg = self.pixels.map_or(p, |a| a + (p - a) / 16.0);
             self.pixels = Some(avg);
             self.fill = avg >= Self::COLOURS_PX * if self.fill { 0.25 } else { 1.0 };
+            let held = self.small && was == (self.small, self.fill);
+            self.calm = if held { (self.calm + 1).min(Self::MAX_CALM) } else { 0 };
             self.sample_in = self.stride();
             if !self.small {
                 self.measure_in = Self::SAMPLE;
@@ -1793,6 +1805,38 @@ mod tests {
         c.materials_between = true;
         c.measured(3, Some(2.0));
         assert!(c.take_program(), "a glMaterial between program primitives: still the program (per vertex)");
+    }
+
+    /// While the samples keep finding short primitives and the same choice, the stride between
+    /// them doubles up to 16 times SAMPLE; a change (the colours' choice, a fill-bound
+    /// primitive, a long one) goes back to SAMPLE.
+    #[test]
+    fn samples_grow_rarer_while_the_choice_holds() {
+        let mut c = ImmChoice::default();
+        // The mean stride over many draws of the sequence, in SAMPLEs.
+        let mean = |c: &mut ImmChoice| {
+            let n = 400;
+            (0..n).map(|_| c.stride() as f64).sum::<f64>() / n as f64 / ImmChoice::SAMPLE as f64
+        };
+        c.measured(3, Some(0.5));
+        assert_eq!(c.calm, 0, "the first measure changes the choice");
+        assert!((0.9..1.1).contains(&mean(&mut c)));
+        for k in 1..=6 {
+            c.measured(3, Some(0.5));
+            assert_eq!(c.calm, k.min(ImmChoice::MAX_CALM), "after {k} measures that held");
+        }
+        // Strides from 2^4 (SAMPLE / 2) to 2^4 (3 SAMPLE / 2 - 1): a mean of about 16.
+        assert!((15.0..17.0).contains(&mean(&mut c)), "{}", mean(&mut c));
+        c.measured(3, Some(ImmChoice::COLOURS_PX * 40.0));
+        assert!(c.fill_now() && c.calm == 0, "the colours' choice changed: sampled often again");
+        c.measured(3, Some(ImmChoice::COLOURS_PX * 40.0));
+        assert_eq!(c.calm, 1);
+        c.measured(3, Some(ImmChoice::FILL_PX));
+        assert!(!c.small && c.calm == 0, "fill-bound");
+        c.measured(3, Some(2.0));
+        c.measured(3, Some(2.0));
+        c.measured(ImmChoice::LONG, None);
+        assert_eq!(c.calm, 0, "a long primitive");
     }
 
     #[test]
