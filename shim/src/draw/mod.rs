@@ -286,6 +286,12 @@ impl ImmChoice {
     const SAMPLE: u32 = 64;
     /// At most 16 times [`ImmChoice::SAMPLE`] between samples while the choice holds.
     const MAX_CALM: u32 = 4;
+    /// At most 8 times while glMaterials come between the program's primitives: a sample is
+    /// also where the driver gets the materials kept from it (`context::materials_in`), and
+    /// a longer run made llvmpipe's process slower though it ran fewer instructions (the
+    /// material scene, 40 frames under `/usr/bin/time`: 0.57 s and 153k page faults at 16
+    /// times, 0.36 s and 43k at 8, 0.39 s and 47k at 1; stock 0.48 s and 123k).
+    const MAX_CALM_MATERIALS: u32 = 3;
     /// Below this many window pixels per vertex a primitive is vertex-bound.
     const FILL_PX: f32 = 80.0;
     /// From this many window pixels per vertex (a running average over the measured short
@@ -361,7 +367,8 @@ impl ImmChoice {
             self.pixels = Some(avg);
             self.fill = avg >= Self::COLOURS_PX * if self.fill { 0.25 } else { 1.0 };
             let held = self.small && was == (self.small, self.fill);
-            self.calm = if held { (self.calm + 1).min(Self::MAX_CALM) } else { 0 };
+            let most = if self.materials_between { Self::MAX_CALM_MATERIALS } else { Self::MAX_CALM };
+            self.calm = if held { (self.calm + 1).min(most) } else { 0 };
             self.sample_in = self.stride();
             if !self.small {
                 self.measure_in = Self::SAMPLE;
@@ -1837,6 +1844,12 @@ mod tests {
         c.measured(3, Some(2.0));
         c.measured(ImmChoice::LONG, None);
         assert_eq!(c.calm, 0, "a long primitive");
+        // glMaterials between the program's primitives: at most 8 times.
+        c.materials_between = true;
+        for _ in 0..6 {
+            c.measured(3, Some(0.5));
+        }
+        assert_eq!(c.calm, ImmChoice::MAX_CALM_MATERIALS);
     }
 
     #[test]
