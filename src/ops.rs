@@ -582,19 +582,21 @@ impl DisplayLists {
             switches: Vec::new(),
             segment: None,
         };
+        // The last name and its ops, None where it is no list or an empty one (a glCallLists
+        // over names some of which are unused): those change nothing and are not walked.
+        // Per name of a run of one empty list, about 14 instructions.
         let mut last: Option<(u32, Option<&[StateOp]>)> = None;
         for n in names {
             let ops = match last {
                 Some((l, ops)) if l == n => ops,
                 _ => {
-                    let ops = self.lists.get(&n).map(Vec::as_slice);
+                    let ops = self.lists.get(&n).map(Vec::as_slice).filter(|o| !o.is_empty());
                     last = Some((n, ops));
                     ops
                 }
             };
-            if let Some(ops) = ops {
-                self.walk_ops(ops, &mut w, 0);
-            }
+            let Some(ops) = ops else { continue };
+            self.walk_ops(ops, &mut w, 0);
             if !w.uniform {
                 return ListRun {
                     first: w.first,
@@ -740,23 +742,47 @@ impl<'a> ListNames<'a> {
         self.bytes.is_empty()
     }
 
-    /// The names, list base included, as glCallLists computes them.
-    pub fn iter(&self) -> impl Iterator<Item = u32> + 'a {
-        let (ty, base) = (self.ty, self.base);
-        self.bytes.chunks_exact(self.size).map(move |b| {
-            let v: i64 = match ty {
-                gl::BYTE => b[0] as i8 as i64,
-                gl::UNSIGNED_BYTE => b[0] as i64,
-                gl::SHORT => i16::from_ne_bytes([b[0], b[1]]) as i64,
-                gl::UNSIGNED_SHORT => u16::from_ne_bytes([b[0], b[1]]) as i64,
-                gl::INT => i32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
-                gl::UNSIGNED_INT => u32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
-                gl::FLOAT => f32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as i64,
-                // The n_BYTES types are big-endian byte sequences (spec 5.4).
-                _ => b.iter().fold(0i64, |acc, &x| (acc << 8) | x as i64),
-            };
-            (base as i64).wrapping_add(v) as u32
-        })
+    /// The names, list base included, as glCallLists computes them. Decoded as they are
+    /// iterated, the type matched once per name by a branch that always goes the same way
+    /// (a closure matching it for every name cost 27 instructions a name).
+    pub fn iter(&self) -> NamesIter<'a> {
+        NamesIter { chunks: self.bytes.chunks_exact(self.size), ty: self.ty, base: self.base }
+    }
+}
+
+/// The iterator of [`ListNames::iter`].
+#[derive(Clone, Debug)]
+pub struct NamesIter<'a> {
+    chunks: std::slice::ChunksExact<'a, u8>,
+    ty: GLenum,
+    base: u32,
+}
+
+impl Iterator for NamesIter<'_> {
+    type Item = u32;
+
+    #[inline]
+    fn next(&mut self) -> Option<u32> {
+        let b = self.chunks.next()?;
+        let v: u32 = match (self.ty, b) {
+            (gl::UNSIGNED_INT | gl::INT, &[b0, b1, b2, b3]) => u32::from_ne_bytes([b0, b1, b2, b3]),
+            (gl::UNSIGNED_BYTE, &[b0]) => b0 as u32,
+            (gl::BYTE, &[b0]) => b0 as i8 as i32 as u32,
+            (gl::UNSIGNED_SHORT, &[b0, b1]) => u16::from_ne_bytes([b0, b1]) as u32,
+            (gl::SHORT, &[b0, b1]) => i16::from_ne_bytes([b0, b1]) as i32 as u32,
+            // Saturating to i64, then wrapping as GL's unsigned arithmetic on the names.
+            (gl::FLOAT, &[b0, b1, b2, b3]) => {
+                return Some((self.base as i64).wrapping_add(f32::from_ne_bytes([b0, b1, b2, b3]) as i64) as u32)
+            }
+            // The n_BYTES types are big-endian byte sequences (spec 5.4).
+            _ => b.iter().fold(0u32, |acc, &x| (acc << 8) | x as u32),
+        };
+        // Wrapping: the sum of the base and a signed name, modulo 2^32.
+        Some(self.base.wrapping_add(v))
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        self.chunks.size_hint()
     }
 }
 
@@ -1107,6 +1133,28 @@ mod tests {
         let names = ListNames::new(3, gl::UNSIGNED_BYTE, &[1, 2, 3, 4], 10).expect("known type");
         assert_eq!((names.len(), names.iter().collect::<Vec<_>>()), (3, vec![11, 12, 13]));
         assert!(ListNames::new(1, 0x9999, &[0; 4], 0).is_none());
+    }
+
+    /// Every glCallLists type decodes as spec 5.4 has it: signed types sign-extended, floats
+    /// truncated, the n_BYTES types big-endian, the base added modulo 2^32.
+    #[test]
+    fn call_lists_names_of_every_type() {
+        let base = 10u32;
+        let names =
+            |ty, bytes: &[u8], n| ListNames::new(n, ty, bytes, base).expect("known type").iter().collect::<Vec<_>>();
+        assert_eq!(names(gl::BYTE, &[0xff, 3], 2), vec![9, 13]);
+        assert_eq!(names(gl::UNSIGNED_BYTE, &[0xff, 3], 2), vec![265, 13]);
+        assert_eq!(names(gl::SHORT, &(-20i16).to_ne_bytes(), 1), vec![10u32.wrapping_sub(20)]);
+        assert_eq!(names(gl::UNSIGNED_SHORT, &40000u16.to_ne_bytes(), 1), vec![40010]);
+        assert_eq!(names(gl::INT, &(-3i32).to_ne_bytes(), 1), vec![7]);
+        assert_eq!(names(gl::UNSIGNED_INT, &u32::MAX.to_ne_bytes(), 1), vec![9]);
+        assert_eq!(names(gl::FLOAT, &3.7f32.to_ne_bytes(), 1), vec![13]);
+        assert_eq!(names(gl::FLOAT, &(-3.7f32).to_ne_bytes(), 1), vec![7]);
+        assert_eq!(names(gl::GL_2_BYTES, &[1, 2], 1), vec![10 + 258]);
+        assert_eq!(names(gl::GL_3_BYTES, &[1, 0, 2], 1), vec![10 + 65538]);
+        assert_eq!(names(gl::GL_4_BYTES, &[0, 0, 1, 0], 1), vec![10 + 256]);
+        // At most n, and no partial name.
+        assert_eq!(names(gl::UNSIGNED_SHORT, &[1, 0, 2, 0, 3], 5).len(), 2);
     }
 
     /// A glCallLists compiled into a list names its lists with the list base current when
