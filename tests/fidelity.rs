@@ -101,20 +101,26 @@ fn odd_array_normals_and_scaled_modelviews_keep_the_robust_bands() {
     }
     for how in ["immediate", "list", "arrays"] {
         for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
-            let mut env = vec![("SCENE_NZ", "1"), ("SCENE_MV_SCALE", "1e25")];
-            match how {
-                "list" => env.push(("SCENE_LIST", "1")),
-                "arrays" => env.push(("SCENE_ARRAYS", "1")),
-                _ => {}
-            }
-            let img = render("normal_quad", N, N, Some(cfg), &env).image;
-            let centre = img.px(N / 2, N / 2);
+            let centre = normal_quad_centre("1", Some("1e25"), how, cfg);
             if !close(centre, ci, 2) {
                 bad.push(format!("modelview x1e25 {how} [{cfg}]: centre {centre:?}, want {ci:?}"));
             }
         }
     }
     assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// The centre pixel of `normal_quad` with the normal (0, 0, `nz`), the modelview scaled by
+/// `mv`, drawn `how` (immediate, list or arrays) under `cfg`.
+fn normal_quad_centre(nz: &str, mv: Option<&str>, how: &str, cfg: &str) -> [u8; 4] {
+    let mut env = vec![("SCENE_NZ", nz)];
+    env.extend(mv.map(|m| ("SCENE_MV_SCALE", m)));
+    match how {
+        "list" => env.push(("SCENE_LIST", "1")),
+        "arrays" => env.push(("SCENE_ARRAYS", "1")),
+        _ => {}
+    }
+    render("normal_quad", N, N, Some(cfg), &env).image.px(N / 2, N / 2)
 }
 
 /// The degenerate-length rule is decided on the object normal too, not only on the eye normal
@@ -140,15 +146,7 @@ fn object_normals_of_degenerate_length_give_the_band_of_their_direction() {
     for (nz, mv, want) in cases {
         for how in ["immediate", "list", "arrays"] {
             for cfg in ["", "mode=vertex", "mode=pixel", "mode=split"] {
-                let mut env = vec![("SCENE_NZ", nz)];
-                env.extend(mv.map(|m| ("SCENE_MV_SCALE", m)));
-                match how {
-                    "list" => env.push(("SCENE_LIST", "1")),
-                    "arrays" => env.push(("SCENE_ARRAYS", "1")),
-                    _ => {}
-                }
-                let img = render("normal_quad", N, N, Some(cfg), &env).image;
-                let centre = img.px(N / 2, N / 2);
+                let centre = normal_quad_centre(nz, mv, how, cfg);
                 if !close(centre, want, 2) {
                     bad.push(format!("nz={nz} modelview x{mv:?} {how} [{cfg}]: centre {centre:?}, want {want:?}"));
                 }
