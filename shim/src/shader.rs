@@ -668,22 +668,25 @@ impl Variant {
     }
 }
 
-/// [`NormalInput::Bounded`]'s `dn`: `object_scale` is 1 for an object normal of ordinary
-/// length (and for NaN, which stays NaN: no direction); nd is finite and above f32's normal
-/// minimum for every other input but zero.
-const BOUNDED_DN: &str = "    float nd = dot(n, n);\n\
-    \x20   float nk = inversesqrt(nd);\n\
-    \x20   bool given = object_scale == 1.0 && nd >= 1.0e-24 && nd <= 1.0e24;\n\
-    \x20   bool usable = nd > 0.0 && nd <= 3.0e38;\n\
-    \x20   vec4 dn = usable ? vec4(n * nk, given ? 1.0 : 0.25) : vec4(0.0);\n\
-    \x20   vec3 n_raw = n;\n";
-/// [`BOUNDED_DN`] under GL_NORMALIZE: never as given.
-const BOUNDED_DN_NORMALIZE: &str = "    float nd = dot(n, n);\n\
-    \x20   float nk = inversesqrt(nd);\n\
-    \x20   bool given = false;\n\
-    \x20   bool usable = nd > 0.0 && nd <= 3.0e38;\n\
-    \x20   vec4 dn = usable ? vec4(n * nk, 1.0) : vec4(0.0);\n\
-    \x20   vec3 n_raw = n;\n";
+/// [`NormalInput::Bounded`]'s `dn`, `given` (used as given: never with GL_NORMALIZE), `usable`,
+/// `nk` (the inverse length) and `n_raw` (the normal before its treatment): `object_scale` is
+/// 1 for an object normal of ordinary length (and for NaN, which stays NaN: no direction); nd
+/// is finite and above f32's normal minimum for every other input but zero.
+fn bounded_dn(normalize: bool) -> String {
+    let (given, w) = if normalize {
+        ("false", "1.0")
+    } else {
+        ("object_scale == 1.0 && nd >= 1.0e-24 && nd <= 1.0e24", "given ? 1.0 : 0.25")
+    };
+    format!(
+        "    float nd = dot(n, n);\n\
+         \x20   float nk = inversesqrt(nd);\n\
+         \x20   bool given = {given};\n\
+         \x20   bool usable = nd > 0.0 && nd <= 3.0e38;\n\
+         \x20   vec4 dn = usable ? vec4(n * nk, {w}) : vec4(0.0);\n\
+         \x20   vec3 n_raw = n;\n"
+    )
+}
 
 /// How a vertex shader takes the object normal to eye space, by what is known of the draw.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -708,20 +711,15 @@ enum NormalInput {
 fn normal_treatment(mode: NormalMode, input: NormalInput) -> String {
     let rescale = if mode == NormalMode::Rescale { "    n *= gl_NormalScale;\n" } else { "" };
     let dn = match input {
-        NormalInput::Plain => {
-            // The eye-space normal is finite and of moderate length (`toon::plain_modelview`):
-            // `dn` is its direction, always usable (its xyz is only computed where read).
-            return match mode {
-                NormalMode::Normalize => "    n = normalize(n);\n    vec4 dn = vec4(n, 1.0);\n".into(),
-                NormalMode::Rescale => "    n *= gl_NormalScale;\n    vec4 dn = vec4(normalize(n), 1.0);\n".into(),
-                NormalMode::AsGiven => "    vec4 dn = vec4(normalize(n), 1.0);\n".into(),
-            };
+        // The eye-space normal is finite and of moderate length (`toon::plain_modelview`):
+        // `dn` is its direction, always usable (its xyz is only computed where read).
+        NormalInput::Plain if mode == NormalMode::Normalize => {
+            return "    n = normalize(n);\n    vec4 dn = vec4(n, 1.0);\n".into();
         }
-        // `given`: used as given (never with GL_NORMALIZE); `n_raw` the normal before.
-        NormalInput::Bounded if mode == NormalMode::Normalize => BOUNDED_DN_NORMALIZE,
-        NormalInput::Bounded => BOUNDED_DN,
+        NormalInput::Plain => return format!("{rescale}    vec4 dn = vec4(normalize(n), 1.0);\n"),
+        NormalInput::Bounded => bounded_dn(mode == NormalMode::Normalize),
         NormalInput::Robust => {
-            "    vec4 dn = direction(n);\n    dn.w = object_scale == 1.0 ? dn.w : min(dn.w, 0.25);\n"
+            "    vec4 dn = direction(n);\n    dn.w = object_scale == 1.0 ? dn.w : min(dn.w, 0.25);\n".into()
         }
     };
     let use_dn = match mode {
