@@ -684,8 +684,7 @@ fn materials_in(f: &Fast, ctx: &mut Context, live: bool) {
 fn driver_materials_out(ctx: &mut Context) {
     for slot in crate::shader::material_slots(std::mem::take(&mut ctx.driver_materials)) {
         let (face, pname) = crate::shader::material_slot_call(slot);
-        let m = &ctx.state.lighting.materials[slot / 3];
-        let c = [m.emission, m.ambient, m.diffuse][slot % 3].to_array();
+        let c = crate::shader::material_slot_value(&ctx.state, slot).to_array();
         crate::real::call!(glMaterialfv(face, pname, c.as_ptr()));
     }
 }

@@ -369,6 +369,12 @@ pub fn material_attrib(slot: usize) -> u32 {
     MATERIAL_ATTRIBS[slot / 3][slot % 3]
 }
 
+/// The model's value of material slot `slot` (its face's emission, ambient or diffuse).
+pub fn material_slot_value(st: &celgl::state::GlState, slot: usize) -> glam::Vec4 {
+    let m = &st.lighting.materials[slot / 3];
+    [m.emission, m.ambient, m.diffuse][slot % 3]
+}
+
 /// The face and pname of material slot `slot`, as one glMaterial sets it alone.
 pub fn material_slot_call(slot: usize) -> (u32, u32) {
     let face = if slot < 3 { celgl::gl::FRONT } else { celgl::gl::BACK };

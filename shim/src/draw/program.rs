@@ -261,8 +261,7 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
 fn material_attributes(st: &GlState, variant: &Variant) {
     let faces: u8 = if variant.key.two_side { 0x3f } else { 0x07 };
     for slot in crate::shader::material_slots(variant.material_attrs & faces) {
-        let m = &st.lighting.materials[slot / 3];
-        let c = [m.emission, m.ambient, m.diffuse][slot % 3];
+        let c = crate::shader::material_slot_value(st, slot);
         call!(glVertexAttrib4f(crate::shader::material_attrib(slot), c.x, c.y, c.z, c.w));
     }
 }
