@@ -3,7 +3,7 @@
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
 use crate::context::{with_current, with_fast, Fast, CONSUME, SLOW, TRACK, TRACKING};
-use crate::real::call;
+use crate::real::{call, forward};
 use celgl::gl;
 use celgl::ops::{call_lists_bytes, ListNames, StateOp};
 use celgl::plan::DrawKind;
@@ -206,6 +206,7 @@ pub fn material(face: u32, pname: u32, v: &[f32]) {
 /// # Safety
 /// `params` is null or, as GL requires of glMaterialfv's caller, holds the values `pname`
 /// takes (four for every pname read here).
+#[inline(always)]
 pub unsafe fn material_fv(face: u32, pname: u32, params: *const f32) -> bool {
     let values = || {
         // SAFETY: read only for the pnames `lane_material` takes (emission, ambient, diffuse,
@@ -367,56 +368,69 @@ export!(
     /// outer primitive goes on, as stock).
     fn glBegin(mode: u32) {
         if crate::context::lane_begin(mode) {
-            call!(glBegin(mode));
+            forward!(glBegin(mode));
             return;
         }
-        let took = with_current(|c| {
-            if c.state.list_mode.is_some() {
-                compile_switch(c);
-                let at = {
-                    let mut l = c.lists();
-                    l.compiled_begin(mode);
-                    l.record(StateOp::Draw);
-                    let at = l.recorded().saturating_sub(1);
-                    if !has_faces(mode) {
-                        l.record(StateOp::NoFixedInk);
-                    }
-                    at
-                };
-                c.draw.crease_begin(mode, at);
-            }
-            c.draw.begin(&c.state, mode)
-        });
-        if took == Some(true) {
-            return;
-        }
-        crate::batch::flush_pending();
-        call!(glBegin(mode));
+        begin_drawing_side(mode);
     }
 );
+
+/// glBegin past the lane (out of line, so that the lane's few loads and stores need no
+/// stack frame of the rest's size): maybe taken over by the drawing side.
+#[inline(never)]
+fn begin_drawing_side(mode: u32) {
+    let took = with_current(|c| {
+        if c.state.list_mode.is_some() {
+            compile_switch(c);
+            let at = {
+                let mut l = c.lists();
+                l.compiled_begin(mode);
+                l.record(StateOp::Draw);
+                let at = l.recorded().saturating_sub(1);
+                if !has_faces(mode) {
+                    l.record(StateOp::NoFixedInk);
+                }
+                at
+            };
+            c.draw.crease_begin(mode, at);
+        }
+        c.draw.begin(&c.state, mode)
+    });
+    if took == Some(true) {
+        return;
+    }
+    crate::batch::flush_pending();
+    call!(glBegin(mode));
+}
 
 export!(
     begin_end;
     /// glEnd: the drawing side ends its primitive and puts the state back.
     fn glEnd() {
         if crate::context::lane_end() {
-            call!(glEnd());
+            forward!(glEnd());
             return;
         }
-        let ended = with_current(|c| {
-            let took = c.draw.end(&c.state);
-            if c.draw.take_direct_ended() {
-                crate::context::fetch_current_attributes(&mut c.state);
-            }
-            took
-        });
-        if ended == Some(true) {
-            return;
-        }
-        call!(glEnd());
-        crate::context::finish_abandoned_primitive();
+        end_drawing_side();
     }
 );
+
+/// glEnd past the lane (out of line, as [`begin_drawing_side`]).
+#[inline(never)]
+fn end_drawing_side() {
+    let ended = with_current(|c| {
+        let took = c.draw.end(&c.state);
+        if c.draw.take_direct_ended() {
+            crate::context::fetch_current_attributes(&mut c.state);
+        }
+        took
+    });
+    if ended == Some(true) {
+        return;
+    }
+    call!(glEnd());
+    crate::context::finish_abandoned_primitive();
+}
 
 export!(
     fn glEnable(cap: u32) {

@@ -135,3 +135,18 @@ macro_rules! call {
     };
 }
 pub(crate) use call;
+
+/// Calls the real function of a slotted export through its slot's driver pointer
+/// (`crate::generated::REALS`, one load: no check that the table is initialised), as the
+/// generated hooks forward; for the hand-written hooks' hot paths.
+macro_rules! forward {
+    ($name:ident ( $($arg:expr),* $(,)? )) => {
+        if let Some(f) = $crate::real::slot_real($crate::generated::slot::$name, |r| r.$name) {
+            // SAFETY: the real driver's function of that name (`slot_real`), called with
+            // arguments of its GL signature, on the thread whose context the caller draws with.
+            #[allow(unused_unsafe)]
+            unsafe { f($($arg),*) }
+        }
+    };
+}
+pub(crate) use forward;

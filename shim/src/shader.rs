@@ -366,7 +366,16 @@ pub fn material_slots(mut bits: u8) -> impl Iterator<Item = usize> {
 /// The generic attribute of material slot `slot` ([`MATERIAL_ATTRIBS`]).
 #[inline]
 pub fn material_attrib(slot: usize) -> u32 {
-    MATERIAL_ATTRIBS[slot / 3][slot % 3]
+    // The attributes follow the slots in order (checked below): one add, for the hooks'
+    // glMaterial between the lane's primitives.
+    const {
+        let mut i = 0;
+        while i < 6 {
+            assert!(MATERIAL_ATTRIBS[i / 3][i % 3] == MATERIAL_ATTRIBS[0][0] + i as u32);
+            i += 1;
+        }
+    }
+    MATERIAL_ATTRIBS[0][0] + slot as u32
 }
 
 /// The model's value of material slot `slot` (its face's emission, ambient or diffuse).
