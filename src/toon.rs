@@ -475,16 +475,81 @@ impl LightSums {
         LightSums { ambient, diffuse }
     }
 
+    /// C_s before its clamp: e + (a_g + sum a_l) a_m.
+    #[inline]
+    pub fn base(&self, m: &Material) -> Vec3 {
+        finite3(m.emission) + self.ambient * finite3(m.ambient)
+    }
+
     /// The seed's two colours for a material, with its emission, clamped as GL clamps:
     /// C_s = e + (a_g + sum a_l) a_m (Equation 5), C_i = C_s + sum d_l d_m (Equation 4).
     /// Returns (shadow, lit, alpha); alpha is the material's diffuse alpha, as in GL.
     #[inline]
     pub fn colors(&self, m: &Material) -> (Vec3, Vec3, f32) {
-        let base = finite3(m.emission) + self.ambient * finite3(m.ambient);
+        let base = self.base(m);
         let lit = base + self.diffuse * finite3(m.diffuse);
         let a = m.diffuse.w;
         let a = if a.is_finite() { a.clamp(0.0, 1.0) } else { 1.0 };
         (clamp01(base), clamp01(lit), a)
+    }
+}
+
+/// What a toon program whose lights are fixed for the draw (immediate mode, arrays: no glLight
+/// inside) takes from uniforms celgl sets from its model, instead of computing it from GL's
+/// built-in state at every vertex or fragment: on llvmpipe a computation of uniforms alone
+/// costs as much per vertex as one of attributes (the benchmark's material scene: 0.8 M
+/// instructions a frame for the light's normalisation and the light sums).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelUniforms {
+    /// Each light's unit direction with w 1 (the robust normalisation of its eye-space
+    /// position, as [`Lights::new`] takes a directional light's), or all zero where it has
+    /// none ([`ModelUniforms::no_direction`]: the program leaves those lights out) or is
+    /// disabled.
+    pub lights: [[f32; 4]; crate::gl::MAX_LIGHTS],
+    /// [front, back]: the seed's C_s with the diffuse alpha ([`LightSums::colors`]).
+    pub shadow: [[f32; 4]; 2],
+    /// [front, back]: C_i with the diffuse alpha.
+    pub lit: [[f32; 4]; 2],
+    /// [front, back]: e_m + (a_g + sum a_l) a_m, unclamped (C_s before its clamp), for colours
+    /// formed per vertex whose diffuse alone comes from elsewhere.
+    pub base: [[f32; 3]; 2],
+    /// The light sums ([`LightSums`]), for colours formed per vertex (colour material, the
+    /// material from attributes): a_g plus every enabled light's ambient.
+    pub ambient: [f32; 3],
+    /// Every enabled light's diffuse.
+    pub diffuse: [f32; 3],
+}
+
+impl ModelUniforms {
+    /// The enabled lights with no direction (bit i for light i): a program that takes its
+    /// lights from the model is made without them (no test of each light at every vertex).
+    pub fn no_direction(lighting: &Lighting) -> u8 {
+        let none = |l: &crate::state::Light| l.enabled && robust_normalize(l.position.truncate()).is_none();
+        lighting.lights.iter().enumerate().filter(|(_, l)| none(l)).fold(0, |m, (i, _)| m | 1 << i)
+    }
+
+    /// From the model's lighting. Every value is finite (so equal values compare equal).
+    pub fn of(lighting: &Lighting) -> ModelUniforms {
+        let lights = std::array::from_fn(|i| {
+            let l = &lighting.lights[i];
+            match robust_normalize(l.position.truncate()).filter(|_| l.enabled) {
+                Some(d) => [d.x, d.y, d.z, 1.0],
+                None => [0.0; 4],
+            }
+        });
+        let sums = LightSums::new(lighting);
+        let colours = lighting.materials.map(|m| sums.colors(&m));
+        let finite = |v: Vec3| Vec3::select(v.is_finite_mask(), v, Vec3::splat(f32::MAX)).to_array();
+        let base = lighting.materials.map(|m| finite(sums.base(&m).max(Vec3::splat(-f32::MAX))));
+        ModelUniforms {
+            lights,
+            base,
+            shadow: colours.map(|(s, _, a)| [s.x, s.y, s.z, a]),
+            lit: colours.map(|(_, l, a)| [l.x, l.y, l.z, a]),
+            // A sum of finite terms may overflow: the largest float keeps its sign's meaning.
+            ambient: finite(sums.ambient.max(Vec3::splat(-f32::MAX))),
+            diffuse: finite(sums.diffuse.max(Vec3::splat(-f32::MAX))),
+        }
     }
 }
 
@@ -578,6 +643,55 @@ mod tests {
     use super::*;
     use crate::gl;
     use crate::state::GlState;
+
+    #[test]
+    fn model_uniforms_are_the_lights_directions_and_the_seeds_colours() {
+        let mut st = GlState::default();
+        let l = &mut st.lighting;
+        l.lights[0].enabled = true;
+        l.lights[0].position = Vec4::new(0.0, 3.0, 4.0, 0.0);
+        l.lights[1].enabled = true;
+        l.lights[1].position = Vec4::ZERO; // no direction
+        l.lights[2].position = Vec4::new(1.0, 0.0, 0.0, 0.0); // disabled
+        l.lights[3].enabled = true;
+        l.lights[3].position = Vec4::new(f32::INFINITY, 0.0, 0.0, 0.0);
+        l.lights[0].ambient = Vec4::new(0.1, 0.2, 0.3, 1.0);
+        l.lights[1].diffuse = Vec4::new(0.5, 0.25, f32::NAN, 1.0);
+        l.model.ambient = Vec4::new(0.2, 0.2, 0.2, 1.0);
+        l.materials[0].diffuse = Vec4::new(0.8, 0.4, 0.2, 0.5);
+        l.materials[1].ambient = Vec4::new(1.0, 0.0, 0.5, 1.0);
+        let u = ModelUniforms::of(&st.lighting);
+        assert_eq!(u.lights[0], [0.0, 0.6, 0.8, 1.0]);
+        assert_eq!(u.lights[1], [0.0; 4]);
+        assert_eq!(u.lights[2], [0.0; 4]);
+        assert_eq!(u.lights[3], [1.0, 0.0, 0.0, 1.0]);
+        assert!(u.lights[4..].iter().all(|d| *d == [0.0; 4]));
+        assert_eq!(ModelUniforms::no_direction(&st.lighting), 0b10, "light 1 (light 2 is disabled)");
+        // a_g + the enabled lights' ambient (light 1's is GL's default 0); d: 1 + 0.5 + 1 (light
+        // 3's default diffuse is 0: only light 0's default is 1), its NaN part left out.
+        let sums = LightSums::new(&st.lighting);
+        assert_eq!(u.ambient, sums.ambient.to_array());
+        assert_eq!(u.diffuse, sums.diffuse.to_array());
+        assert_eq!(u.diffuse, [1.5, 1.25, 1.0]);
+        for face in 0..2 {
+            let (s, i, a) = sums.colors(&st.lighting.materials[face]);
+            assert_eq!(u.shadow[face], [s.x, s.y, s.z, a]);
+            assert_eq!(u.lit[face], [i.x, i.y, i.z, a]);
+        }
+        assert_eq!(u.shadow[0][3], 0.5);
+        for face in 0..2 {
+            assert_eq!(u.base[face], sums.base(&st.lighting.materials[face]).to_array());
+        }
+        // The back face's ambient (1, 0, 0.5) times a_g + light 0's ambient (0.3, 0.4, 0.5),
+        // plus the default emission (0): 0.3, 0, 0.25.
+        assert_eq!(u.base[1], [0.3, 0.0, 0.25]);
+        // Huge light colours overflow their sum: kept finite, so equal models compare equal.
+        st.lighting.lights[0].diffuse = Vec4::splat(f32::MAX);
+        st.lighting.lights[3].diffuse = Vec4::splat(f32::MAX);
+        let u = ModelUniforms::of(&st.lighting);
+        assert!(u.diffuse.iter().all(|x| *x == f32::MAX));
+        assert_eq!(u, ModelUniforms::of(&st.lighting));
+    }
 
     #[test]
     fn plain_directions_are_finite_and_of_moderate_length() {

@@ -170,6 +170,25 @@ fn a_normal_after_a_run_of_small_primitives_reaches_the_model() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// A run of short program primitives is drawn by one kept toon program whose light direction
+/// and band colours come from uniforms celgl sets from its model (issue 10); a glLight between
+/// them must reach those uniforms: after the light turns away from the normal, or loses its
+/// direction, the quads over the middle take the shadow band (`lane_light` in
+/// tests/scenes/scene.c). Stock GL agrees: the middle is lit by the ambient terms alone.
+#[test]
+fn a_light_changed_between_small_primitives_reaches_the_program() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let (cs, _) = l.bands(&values::STD_MATERIAL);
+    let mut bad = Vec::new();
+    for how in ["away", "none"] {
+        let env = [("SCENE_LANE_LIGHT", how)];
+        let stock = render("lane_light", N, N, None, &env).image.px(N / 2, N / 2);
+        assert!(close(stock, cs, 2), "{how}: stock's middle {stock:?} is the ambient colour {cs:?}");
+        bad.extend(centre_in_every_mode("lane_light", &env, cs).into_iter().map(|b| format!("{how} {b}")));
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// The modes where `scene`'s centre pixel is not `want` (within 2), each with what it was.
 fn centre_in_every_mode(scene: &str, env: &[(&str, &str)], want: [u8; 4]) -> Vec<String> {
     let mut bad = Vec::new();

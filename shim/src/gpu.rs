@@ -152,16 +152,31 @@ impl Gpu {
 
     /// Binds the toon program variant for a draw, with `ramp` on `unit`; false when it
     /// cannot be built (or the driver has no GLSL).
-    pub fn bind_program(&mut self, ramp: &Ramp, unit: u32, v: &Variant) -> bool {
+    /// `model`: the uniforms of a `Variant::model_uniforms` variant, set from the model.
+    pub fn bind_program(
+        &mut self,
+        ramp: &Ramp,
+        unit: u32,
+        v: &Variant,
+        model: Option<&celgl::toon::ModelUniforms>,
+    ) -> bool {
         if !self.glsl {
             return false;
         }
         let glow = &self.glow;
         let flat = self.glsl130;
         let progs = self.programs.get_or_insert_with(|| ToonPrograms::new(unit, ramp_glsl(ramp, flat)));
-        let bound = progs.bind(glow, v);
+        let bound = progs.bind(glow, v, model);
         self.binds += u64::from(bound);
         bound
+    }
+
+    /// Sets the model uniforms of the bound program of `v` (a kept binding's next draw) where
+    /// they differ from `u`.
+    pub fn set_model_uniforms(&mut self, v: &Variant, u: &celgl::toon::ModelUniforms) {
+        if let Some(progs) = self.programs.as_mut() {
+            progs.set_model(&self.glow, v, u);
+        }
     }
 
     /// The name of the toon program variant for a draw with `ramp` on `unit`, built on first

@@ -18,7 +18,8 @@ use std::fmt::Write as _;
 
 /// Everything the generated program depends on: the draw's shading key and where the band is
 /// decided. Each distinct variant is compiled once per context and cached: the program has no
-/// loops over absent lights, no branches on state, and no per-draw uniforms.
+/// loops over absent lights and no branches on state; its only per-draw uniforms are those of
+/// [`Variant::model_uniforms`], set where they changed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Variant {
     /// The draw's shading key.
@@ -68,7 +69,21 @@ pub struct Variant {
     /// robustness is the cheap bounded form ([`NormalInput::Bounded`]; on llvmpipe the full
     /// selects cost about 4% of the immediate-mode scene). False where [`Variant::plain`].
     pub plain_modelview: bool,
+    /// The lights are fixed for the draw (immediate mode, arrays) and all directional, without
+    /// spot cones: the light directions and the light sums or band colours come from uniforms
+    /// celgl sets from its model (`celgl::toon::ModelUniforms`, [`MODEL_UNIFORMS`]) when it
+    /// binds the program or finds them changed, not from GL's built-ins at every vertex or
+    /// fragment. Only where [`Variant::lean_normals_apply`]; `plain_lights` is then false.
+    pub model_uniforms: bool,
+    /// With `model_uniforms`: the enabled lights with no direction (bit i for light i,
+    /// `celgl::toon::ModelUniforms::no_direction`), left out of the terms. 0 elsewhere.
+    pub model_dark: u8,
 }
+
+/// The uniforms of a [`Variant::model_uniforms`] program, as `celgl::toon::ModelUniforms`
+/// holds them: `celgl_light{i}` (vec4) for each light, `celgl_cs{face}` and `celgl_ci{face}`
+/// (vec4), `celgl_base{face}`, `celgl_amb` and `celgl_dif` (vec3).
+pub const MODEL_UNIFORMS: &str = "celgl_light, celgl_cs, celgl_ci, celgl_base, celgl_amb, celgl_dif";
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
 /// (one ramp per process, so the same for every variant of a context).
@@ -464,7 +479,13 @@ impl Variant {
         }
         let spec = Specular::of(self, r);
         let plain = self.plain && self.lean_normals_apply();
-        let terms = light_terms(key, plain || (self.plain_lights && self.lean_normals_apply()));
+        let model = self.model_uniforms && self.lean_normals_apply();
+        let terms = light_terms(
+            key,
+            plain || (self.plain_lights && self.lean_normals_apply()),
+            model.then_some(self.model_dark),
+        );
+        let model_decl = if model { model_declarations(key) } else { String::new() };
         let two = key.two_side;
         // Lean: where the band colours are the same at every vertex of a draw (no colour
         // material, no material per vertex, directional lights only, one face), the fragment
@@ -523,7 +544,7 @@ impl Variant {
         } else {
             format!("{tt}    v_t = {t2};\n")
         };
-        let mut colours = colours(key, self.vertex_material, self.material_attrs);
+        let mut colours = colours(key, self.vertex_material, self.material_attrs, model);
         if let Some(sp) = flat_spec {
             colours.push_str(&sp.flat_vertex(key));
             colours.push_str("    v_cs.rgb += hl0;\n    v_ci.rgb += hl0;\n");
@@ -605,7 +626,7 @@ impl Variant {
             "    gl_FrontColor = v_ci;\n".to_string()
         };
         let vs = vertex_shader(
-            &format!("{attributes}{varyings}{DIRECTION}{terms}{spec_vs_fns}"),
+            &format!("{attributes}{varyings}{model_decl}{DIRECTION}{terms}{spec_vs_fns}"),
             &format!("{tex}{fog_vs}"),
             &format!("{normal}{per_vertex_terms}{colours}{spec_vs}{rim_vs}{front}"),
             key.clip,
@@ -656,7 +677,7 @@ impl Variant {
             && self.uniform_colour_terms()
             && if self.vertex_material { self.between } else { self.fill };
         let fs = format!(
-            "#version 120\nuniform sampler1D u_ramp;\n{samplers}{varyings}{fs_terms}\
+            "#version 120\nuniform sampler1D u_ramp;\n{samplers}{varyings}{model_decl}{fs_terms}\
              void main() {{\n\
              \x20   bool back = {back};\n\
              {t}\
@@ -784,7 +805,7 @@ fn vertex_shader(decls: &str, coords: &str, body: &str, clip: bool, input: Norma
 /// where no light reaches. A spot light's cone is in its factor (`factor{i}`), not here: t is
 /// L.n, as in `celgl::toon::Lights::per_light`. Also the factor functions of the positional
 /// lights.
-fn light_terms(key: &ShadingKey, plain: bool) -> String {
+fn light_terms(key: &ShadingKey, plain: bool, model: Option<u8>) -> String {
     let mut terms = light_factors(key);
     // raw_terms: unclamped, -3e38 where no light reaches (below every threshold once clamped,
     // also after a positive scale of at most 1e19).
@@ -795,6 +816,15 @@ fn light_terms(key: &ShadingKey, plain: bool) -> String {
          \x20   vec4 dl;\n",
     );
     for (i, kind) in key.enabled_lights() {
+        if let Some(dark) = model.filter(|_| kind == LightKind::Directional) {
+            // From the model, a unit direction; a light without one is left out (no test of
+            // it, which costs llvmpipe a lane mask at every vertex).
+            if dark & 1 << i == 0 {
+                writeln!(terms, "    {{ float t = dot(celgl_light{i}.xyz, n); f = max(f, t); b = max(b, -t); }}")
+                    .expect("a String takes every write");
+            }
+            continue;
+        }
         terms.push_str(&light_vector(i, kind, plain));
         terms.push_str("    if (dl.w > 0.0) { float t = dot(dl.xyz, n); f = max(f, t); b = max(b, -t); }\n");
     }
@@ -811,7 +841,7 @@ fn light_terms(key: &ShadingKey, plain: bool) -> String {
 /// The band colours C_s and C_i of each face, into v_cs/v_ci (and v_cs_b/v_ci_b). With
 /// `vertex_material`, the material's untracked properties in `attrs`
 /// ([`Variant::material_attrs`]) come from the attributes.
-fn colours(key: &ShadingKey, vertex_material: bool, attrs: u8) -> String {
+fn colours(key: &ShadingKey, vertex_material: bool, attrs: u8, model: bool) -> String {
     let mut out = String::new();
     let w = "a String takes every write";
     // Positional lights are attenuated (and coned) at the vertex, ambient included, as GL
@@ -829,6 +859,11 @@ fn colours(key: &ShadingKey, vertex_material: bool, attrs: u8) -> String {
         let mat = if face == 0 { "gl_FrontMaterial" } else { "gl_BackMaterial" };
         let vary = if face == 0 { ("v_cs", "v_ci") } else { ("v_cs_b", "v_ci_b") };
         match cm {
+            // From the model, clamped there ([`Variant::model_uniforms`]: no positional light).
+            None if !vertex_material && model => {
+                writeln!(out, "    {} = celgl_cs{face};\n    {} = celgl_ci{face};", vary.0, vary.1).expect(w);
+                continue;
+            }
             None if !vertex_material => {
                 // The driver's own products of light and material, as the list or draw sets them.
                 let base = sum_over_lights(key, &format!("gl_{name}LightModelProduct.sceneColor.rgb"), |i| {
@@ -852,13 +887,27 @@ fn colours(key: &ShadingKey, vertex_material: bool, attrs: u8) -> String {
                 let am = source(p.is_some_and(|p| p.ambient()), 1, "ambient");
                 let dm = source(p.is_some_and(|p| p.diffuse()), 2, "diffuse");
                 let em = source(p == Some(ColorProperty::Emission), 0, "emission");
-                let amb = sum_over_lights(key, "gl_LightModel.ambient.rgb", |i| {
-                    format!("{}gl_LightSource[{i}].ambient.rgb", factor(key, i))
-                });
-                let dif =
-                    sum_over_lights(key, "vec3(0.0)", |i| format!("{}gl_LightSource[{i}].diffuse.rgb", factor(key, i)));
+                let (amb, dif) = if model {
+                    ("celgl_amb".to_string(), "celgl_dif".to_string())
+                } else {
+                    (
+                        sum_over_lights(key, "gl_LightModel.ambient.rgb", |i| {
+                            format!("{}gl_LightSource[{i}].ambient.rgb", factor(key, i))
+                        }),
+                        sum_over_lights(key, "vec3(0.0)", |i| {
+                            format!("{}gl_LightSource[{i}].diffuse.rgb", factor(key, i))
+                        }),
+                    )
+                };
                 writeln!(out, "    vec3 amb{face} = {amb};\n    vec3 dif{face} = {dif};").expect(w);
-                writeln!(out, "    vec3 base{face} = {em}.rgb + amb{face} * {am}.rgb;").expect(w);
+                // Emission and ambient both the model's (neither tracked nor from attributes):
+                // their part of the colours is the model's too.
+                let fixed = |c: &str| c.starts_with("gl_") && c != "gl_Color";
+                if model && fixed(&em) && fixed(&am) {
+                    writeln!(out, "    vec3 base{face} = celgl_base{face};").expect(w);
+                } else {
+                    writeln!(out, "    vec3 base{face} = {em}.rgb + amb{face} * {am}.rgb;").expect(w);
+                }
                 writeln!(out, "    vec3 lit{face} = base{face} + dif{face} * {dm}.rgb;").expect(w);
                 writeln!(out, "    float a{face} = {dm}.a;").expect(w);
             }
@@ -866,6 +915,21 @@ fn colours(key: &ShadingKey, vertex_material: bool, attrs: u8) -> String {
         writeln!(out, "    {} = vec4(clamp(base{face}, 0.0, 1.0), clamp(a{face}, 0.0, 1.0));", vary.0).expect(w);
         writeln!(out, "    {} = vec4(clamp(lit{face}, 0.0, 1.0), {}.a);", vary.1, vary.0).expect(w);
     }
+    out
+}
+
+/// The declarations of [`MODEL_UNIFORMS`] a variant of `key` may read (both stages declare
+/// them: per pixel the terms and the colours are the fragment shader's).
+fn model_declarations(key: &ShadingKey) -> String {
+    let mut out = String::new();
+    for (i, _) in key.enabled_lights() {
+        out.push_str(&format!("uniform vec4 celgl_light{i};\n"));
+    }
+    for face in 0..(1 + usize::from(key.two_side)) {
+        out.push_str(&format!("uniform vec4 celgl_cs{face};\nuniform vec4 celgl_ci{face};\n"));
+        out.push_str(&format!("uniform vec3 celgl_base{face};\n"));
+    }
+    out.push_str("uniform vec3 celgl_amb;\nuniform vec3 celgl_dif;\n");
     out
 }
 
@@ -1598,11 +1662,80 @@ fn fog(key: &ShadingKey) -> (&'static str, String) {
     (vs, format!("{factor}    c.rgb = mix(gl_Fog.color.rgb, c.rgb, clamp(fog, 0.0, 1.0));\n"))
 }
 
+/// A built toon program, with where its [`MODEL_UNIFORMS`] are.
+struct Built {
+    program: glow::NativeProgram,
+    /// Some for a [`Variant::model_uniforms`] program.
+    model: Option<ModelSlots>,
+}
+
+/// A program's [`MODEL_UNIFORMS`]: their locations (None: the program does not read it) and
+/// the values last set (None: none yet).
+struct ModelSlots {
+    lights: [Option<glow::NativeUniformLocation>; celgl::gl::MAX_LIGHTS],
+    shadow: [Option<glow::NativeUniformLocation>; 2],
+    lit: [Option<glow::NativeUniformLocation>; 2],
+    base: [Option<glow::NativeUniformLocation>; 2],
+    ambient: Option<glow::NativeUniformLocation>,
+    diffuse: Option<glow::NativeUniformLocation>,
+    last: Option<celgl::toon::ModelUniforms>,
+}
+
+impl ModelSlots {
+    /// The locations in the linked program `p`.
+    fn of(g: &glow::Context, p: glow::NativeProgram) -> ModelSlots {
+        // SAFETY: queries of a linked program of this context.
+        let at = |name: &str| unsafe { g.get_uniform_location(p, name) };
+        ModelSlots {
+            lights: std::array::from_fn(|i| at(&format!("celgl_light{i}"))),
+            shadow: std::array::from_fn(|f| at(&format!("celgl_cs{f}"))),
+            lit: std::array::from_fn(|f| at(&format!("celgl_ci{f}"))),
+            base: std::array::from_fn(|f| at(&format!("celgl_base{f}"))),
+            ambient: at("celgl_amb"),
+            diffuse: at("celgl_dif"),
+            last: None,
+        }
+    }
+
+    /// Sets the bound program's uniforms that differ from `u` (all, the first time).
+    fn set(&mut self, g: &glow::Context, u: &celgl::toon::ModelUniforms) {
+        let last = self.last.as_ref();
+        let changed = |old: Option<&[f32]>, new: &[f32]| old != Some(new);
+        // SAFETY: uniform updates of the program bound on this context (the caller bound it),
+        // at locations queried from it, with as many floats as each uniform's type holds.
+        unsafe {
+            for (i, at) in self.lights.iter().enumerate() {
+                if at.is_some() && changed(last.map(|l| &l.lights[i][..]), &u.lights[i]) {
+                    g.uniform_4_f32_slice(at.as_ref(), &u.lights[i]);
+                }
+            }
+            for f in 0..2 {
+                if self.shadow[f].is_some() && changed(last.map(|l| &l.shadow[f][..]), &u.shadow[f]) {
+                    g.uniform_4_f32_slice(self.shadow[f].as_ref(), &u.shadow[f]);
+                }
+                if self.lit[f].is_some() && changed(last.map(|l| &l.lit[f][..]), &u.lit[f]) {
+                    g.uniform_4_f32_slice(self.lit[f].as_ref(), &u.lit[f]);
+                }
+                if self.base[f].is_some() && changed(last.map(|l| &l.base[f][..]), &u.base[f]) {
+                    g.uniform_3_f32_slice(self.base[f].as_ref(), &u.base[f]);
+                }
+            }
+            if self.ambient.is_some() && changed(last.map(|l| &l.ambient[..]), &u.ambient) {
+                g.uniform_3_f32_slice(self.ambient.as_ref(), &u.ambient);
+            }
+            if self.diffuse.is_some() && changed(last.map(|l| &l.diffuse[..]), &u.diffuse) {
+                g.uniform_3_f32_slice(self.diffuse.as_ref(), &u.diffuse);
+            }
+        }
+        self.last = Some(*u);
+    }
+}
+
 /// The toon programs of one context, by variant.
 pub struct ToonPrograms {
     ramp_unit: u32,
     ramp: RampGlsl,
-    cache: crate::lists::FxHashMap<Variant, Option<glow::NativeProgram>>,
+    cache: crate::lists::FxHashMap<Variant, Option<Built>>,
     /// How many times the cache started over (a program name taken before may be gone).
     drains: u32,
 }
@@ -1618,46 +1751,59 @@ impl ToonPrograms {
 
     /// Deletes every program (none may be bound: called between draws).
     pub fn delete(self, g: &glow::Context) {
-        for p in self.cache.into_values().flatten() {
+        for b in self.cache.into_values().flatten() {
             // SAFETY: a program this context created; celgl binds programs only around its
             // draws, so none of these is bound now.
-            unsafe { g.delete_program(p) };
+            unsafe { g.delete_program(b.program) };
         }
     }
 
-    /// Binds the program for this variant, building it on first use. False when it cannot be
-    /// built (logged once per variant).
-    pub fn bind(&mut self, g: &glow::Context, v: &Variant) -> bool {
-        match self.program(g, v) {
-            Some(p) => {
-                // SAFETY: a linked program of this context; the program had none of its own
-                // bound (the plan passes such draws through).
-                unsafe { g.use_program(Some(p)) };
-                true
-            }
-            None => false,
+    /// Binds the program for this variant, building it on first use, with its
+    /// [`MODEL_UNIFORMS`] set to `model` (a [`Variant::model_uniforms`] variant's). False when
+    /// it cannot be built (logged once per variant).
+    pub fn bind(&mut self, g: &glow::Context, v: &Variant, model: Option<&celgl::toon::ModelUniforms>) -> bool {
+        let Some(b) = self.built(g, v) else { return false };
+        // SAFETY: a linked program of this context; the program had none of its own bound
+        // (the plan passes such draws through).
+        unsafe { g.use_program(Some(b.program)) };
+        if let (Some(slots), Some(u)) = (b.model.as_mut(), model) {
+            slots.set(g, u);
+        }
+        true
+    }
+
+    /// Sets the [`MODEL_UNIFORMS`] of this variant's program, which is bound, to `u` where
+    /// they differ (a kept binding's next draw).
+    pub fn set_model(&mut self, g: &glow::Context, v: &Variant, u: &celgl::toon::ModelUniforms) {
+        if let Some(Some(Built { model: Some(slots), .. })) = self.cache.get_mut(v) {
+            slots.set(g, u);
         }
     }
 
     /// The program of this variant, built on first use (building binds it to set its
     /// constant uniforms and unbinds it: nothing of celgl's may be bound meanwhile).
     pub fn program(&mut self, g: &glow::Context, v: &Variant) -> Option<glow::NativeProgram> {
+        self.built(g, v).map(|b| b.program)
+    }
+
+    fn built(&mut self, g: &glow::Context, v: &Variant) -> Option<&mut Built> {
         if !self.cache.contains_key(v) {
             if self.cache.len() >= MAX_VARIANTS {
                 self.drains += 1;
-                for (_, p) in self.cache.drain() {
-                    if let Some(p) = p {
+                for (_, b) in self.cache.drain() {
+                    if let Some(b) = b {
                         // SAFETY: a program this context created and no longer binds.
-                        unsafe { g.delete_program(p) };
+                        unsafe { g.delete_program(b.program) };
                     }
                 }
             }
-            let p = build(g, v, self.ramp_unit, &self.ramp)
+            let b = build(g, v, self.ramp_unit, &self.ramp)
                 .map_err(|log| crate::config::log(&format!("cannot build the toon program: {}", log.trim())))
-                .ok();
-            self.cache.insert(*v, p);
+                .ok()
+                .map(|p| Built { program: p, model: v.model_uniforms.then(|| ModelSlots::of(g, p)) });
+            self.cache.insert(*v, b);
         }
-        self.cache.get(v).copied().flatten()
+        self.cache.get_mut(v).and_then(|b| b.as_mut())
     }
 
     /// How many times the cache started over so far.
@@ -1822,6 +1968,8 @@ mod tests {
             material_attrs: 0,
             plain_lights: false,
             plain_modelview: false,
+            model_uniforms: false,
+            model_dark: 0,
         }
     }
 
@@ -1921,6 +2069,48 @@ mod tests {
     /// normal (the object normal scaled into range, one inverse square root), in the one-band
     /// sources and the per-light ones alike; the terms of the unscaled normal then scaled
     /// where it is not used as given; never the robust direction of the normal.
+    #[test]
+    fn model_uniform_variants_read_the_lights_and_colours_from_uniforms() {
+        use celgl::gl as e;
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.set_enabled(e::LIGHTING, true);
+        st.set_enabled(e::LIGHT0 + 2, true);
+        let main = |src: &str| src[src.find("void main()").expect("a main")..].to_string();
+        let model = Variant { model_uniforms: true, plain_modelview: true, ..variant_of(&st) };
+        let (vs, fs) = model.sources();
+        // The lean variant: t from the uniforms' directions, the colours the model's.
+        assert!(vs.contains("{ float t = dot(celgl_light2.xyz, n); f = max(f, t); b = max(b, -t); }"), "{vs}");
+        assert!(!vs.contains("gl_LightSource") && !vs.contains("direction(gl_"), "{vs}");
+        let fmain = main(&fs);
+        assert!(fmain.contains("v_cs = celgl_cs0;") && fmain.contains("v_ci = celgl_ci0;"), "{fs}");
+        assert!(!fs.contains("gl_FrontLightProduct") && !fs.contains("gl_FrontLightModelProduct"), "{fs}");
+        // A light without a direction is left out: no light reaches.
+        let dark = Variant { model_dark: 0b100, ..model };
+        let vs = dark.sources().0;
+        assert!(!vs.contains("celgl_light2.xyz") && vs.contains("return vec2(f, b);"), "{vs}");
+        // Per pixel: the terms in the fragment shader, which declares the uniforms too.
+        let fs = Variant { per_pixel: true, ..model }.sources().1;
+        assert!(fs.contains("uniform vec4 celgl_light2;") && fs.contains("dot(celgl_light2.xyz, n)"), "{fs}");
+        // The material from attributes (diffuse only): the light sums and the model's part of
+        // the colours that does not change, C_s before its clamp.
+        let between = Variant { vertex_material: true, between: true, material_attrs: 4, ..model };
+        let vs = main(&between.sources().0);
+        assert!(vs.contains("vec3 base0 = celgl_base0;") && vs.contains("vec3 dif0 = celgl_dif;"), "{vs}");
+        assert!(vs.contains("dif0 * celgl_d0.rgb") && !vs.contains("gl_LightSource"), "{vs}");
+        // The ambient from attributes too: the sum, not the model's product.
+        let vs = main(&Variant { material_attrs: 6, ..between }.sources().0);
+        assert!(vs.contains("amb0 * celgl_a0.rgb") && vs.contains("vec3 amb0 = celgl_amb;"), "{vs}");
+        // Colour material: the sums, times the colour.
+        st.set_enabled(e::COLOR_MATERIAL, true);
+        let cm = Variant { model_uniforms: true, plain_modelview: true, ..variant_of(&st) };
+        let vs = main(&cm.sources().0);
+        assert!(vs.contains("vec3 amb0 = celgl_amb;") && vs.contains("amb0 * gl_Color.rgb"), "{vs}");
+        // Without: the built-ins, as before.
+        let (vs, _) = Variant { model_uniforms: false, ..cm }.sources();
+        assert!(!vs.contains("celgl_") && vs.contains("gl_LightSource[2]"), "{vs}");
+    }
+
     #[test]
     fn a_plain_modelview_takes_the_bounded_normal() {
         use celgl::gl as e;

@@ -1085,6 +1085,37 @@ static void scene_lane_color(void)
 }
 
 /*
+ * lane_light: lighting as sphere_dir; 120 small lit quads along the bottom edge, each its own
+ * glBegin/glEnd with normal (0, 0, 1); then the light's direction changes outside any
+ * primitive, to SCENE_LANE_LIGHT's: "away" (-1, -1, -1, 0), which leaves normal (0, 0, 1) in
+ * shadow, or "none" (0, 0, 0, 0), no direction; and the middle of the frame (x, y in
+ * [-0.5, 0.5]) is covered by 400 small quads, normal (0, 0, 1), each its own glBegin/glEnd. A
+ * run like this is drawn by one kept toon program whose light comes from celgl's model
+ * (issue 10): it must follow the change.
+ */
+static void scene_lane_light(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    bottom_row_quads(0);
+    const char *how = getenv("SCENE_LANE_LIGHT");
+    float d = (how && !strcmp(how, "none")) ? 0.0f : -1.0f;
+    v4(GL_POSITION, GL_LIGHT0, d, d, d, 0.0f); /* identity modelview */
+    for (int j = 0; j < 20; j++) {
+        for (int i = 0; i < 20; i++) {
+            float x = -0.5f + i * 0.05f, y = -0.5f + j * 0.05f;
+            glBegin(GL_QUADS);
+            glNormal3f(0.0f, 0.0f, 1.0f);
+            glVertex3f(x, y, 0.0f);
+            glVertex3f(x + 0.05f, y, 0.0f);
+            glVertex3f(x + 0.05f, y + 0.05f, 0.0f);
+            glVertex3f(x, y + 0.05f, 0.0f);
+            glEnd();
+        }
+    }
+}
+
+/*
  * direct_attrs: lighting as sphere_dir, GL_COLOR_MATERIAL on (ambient and diffuse track the
  * colour), current colour green. Two long lit primitives (300 vertices of one point each, no
  * pixels), the second ending with glColor3f(1, 0, 0): under auto the second goes to the toon
@@ -3099,6 +3130,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "material_grid")) scene_material_grid();
     else if (!strcmp(name, "lane_attrs")) scene_lane_attrs();
     else if (!strcmp(name, "lane_color")) scene_lane_color();
+    else if (!strcmp(name, "lane_light")) scene_lane_light();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "material_strip")) scene_material_strip();
     else if (!strcmp(name, "dlist_color_material")) scene_dlist_color_material();

@@ -172,15 +172,19 @@ pub fn bind(
 ) -> Result<Binding, PassReason> {
     let (variant, unit) = variant_of(ramp, plan, st, source)?;
     let vertex_material = variant.vertex_material;
+    let model = variant.model_uniforms.then(|| celgl::toon::ModelUniforms::of(&st.lighting));
     if let Some(k) = kept.take() {
         if k.0.as_ref().is_some_and(|b| *b.variant == variant && b.unit == unit) {
             if vertex_material {
                 material_attributes(st, &variant);
             }
+            if let Some(u) = &model {
+                gpu.set_model_uniforms(&variant, u);
+            }
             return Ok(k.take());
         }
     }
-    if !gpu.bind_program(ramp, unit, &variant) {
+    if !gpu.bind_program(ramp, unit, &variant, model.as_ref()) {
         return Err(PassReason::ProgramFailed);
     }
     if vertex_material {
@@ -241,6 +245,8 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
         material_attrs: 0,
         plain_lights: false,
         plain_modelview: false,
+        model_uniforms: false,
+        model_dark: 0,
     };
     v.plain = source.plain && v.lean_normals_apply() && st.plain_normals();
     v.fill = source.fill && v.fragment_colours_apply();
@@ -250,7 +256,14 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
         (true, false) => ALL_MATERIAL_ATTRS,
         (true, true) => source.material_attrs,
     };
-    v.plain_lights = !v.plain && source.lights_fixed && v.lean_normals_apply() && st.plain_lights();
+    v.model_uniforms = source.lights_fixed
+        && v.lean_normals_apply()
+        && key.enabled_lights().all(|(_, k)| k == celgl::shading::LightKind::Directional);
+    if v.model_uniforms {
+        v.model_dark = celgl::toon::ModelUniforms::no_direction(&st.lighting);
+    }
+    v.plain_lights =
+        !v.plain && !v.model_uniforms && source.lights_fixed && v.lean_normals_apply() && st.plain_lights();
     v.plain_modelview = !v.plain && source.lights_fixed && celgl::toon::plain_modelview(&st.modelview.top());
     Ok((v, unit))
 }
