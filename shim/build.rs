@@ -382,9 +382,18 @@ fn families(
             }
             let p = format!("p_{}", last.name);
             if name == "glMaterialfv" {
-                // Between the glBegin lane's primitives maybe kept from the driver for now.
+                // Between the glBegin lane's primitives maybe kept from the driver for now; the
+                // rest out of line, so that this needs no stack frame of the rest's size.
                 writeln!(v, "    if crate::hooks::material_fv(p_face, p_pname, {p}) {{\n        return;\n    }}")
                     .unwrap();
+                writeln!(v, "    // SAFETY: the caller's arguments, as this hook's contract.").unwrap();
+                writeln!(v, "    unsafe {{ rest_glMaterialfv(p_face, p_pname, {p}) }}\n}}").unwrap();
+                writeln!(v, "\n/// `hook_glMaterialfv` past the glBegin lane.\n///\n/// # Safety\n/// As the export's: `{p}` holds the values GL reads for `p_pname`.").unwrap();
+                writeln!(
+                    v,
+                    "#[inline(never)]\nunsafe fn rest_glMaterialfv(p_face: u32, p_pname: u32, {p}: *const f32) {{"
+                )
+                .unwrap();
             }
             if vector {
                 writeln!(v, "    let n = {hook}_count(p_pname);\n    if n > 0 {{").unwrap();

@@ -647,15 +647,34 @@ pub fn lane_material(face: u32, pname: u32, values: impl FnOnce() -> Option<[f32
         if defer {
             f.material_deferred.set(deferred | slots);
         }
-        for slot in crate::shader::material_slots(slots) {
-            f.material_values[slot].set(v);
-            // SAFETY: the driver's glVertexAttrib4fv, with an index below GL 2.0's minimum of
-            // 16 attributes and a pointer to four floats.
-            unsafe { attrib(crate::shader::material_attrib(slot), v.as_ptr()) };
+        // One property of one face (the usual call): no loop, so that the hook needs no stack
+        // frame and the driver's call ends it.
+        let slot = slots.trailing_zeros() as usize;
+        match f.material_values.get(slot) {
+            Some(cell) if slots & (slots - 1) == 0 => {
+                cell.set(v);
+                // SAFETY: the driver's glVertexAttrib4fv, with an index below GL 2.0's minimum
+                // of 16 attributes and a pointer to the four floats just stored in this
+                // thread's cell, which nothing changes while the driver reads them.
+                unsafe { attrib(crate::shader::material_attrib(slot), cell.as_ptr().cast()) };
+            }
+            _ => lane_material_slots(f, slots, v, attrib),
         }
         true
     })
     .unwrap_or(false)
+}
+
+/// [`lane_material`]'s attributes for a call that sets several (both faces, or ambient and
+/// diffuse).
+#[inline(never)]
+fn lane_material_slots(f: &Fast, slots: u8, v: [f32; 4], attrib: unsafe extern "C" fn(u32, *const f32)) {
+    for slot in crate::shader::material_slots(slots) {
+        f.material_values[slot].set(v);
+        // SAFETY: the driver's glVertexAttrib4fv, with an index below GL 2.0's minimum of 16
+        // attributes and a pointer to four floats.
+        unsafe { attrib(crate::shader::material_attrib(slot), v.as_ptr()) };
+    }
 }
 
 /// The glMaterials [`lane_material`] kept, into the model, and the material attributes (set
