@@ -942,10 +942,13 @@ impl Draw {
                 let kind = DrawKind::Immediate(mode);
                 self.census.note_immediate_again(st, mode);
                 self.screen_note(st, kind);
-                let b = self.kept.take().expect("checked above").reuse();
+                let mut b = self.kept.take().expect("checked above").reuse();
                 if b.vertex_material() && self.attrs_at != Some(st.material_serial) {
                     b.material_attributes(st); // as `program::bind` on a kept binding
                     self.attrs_at = Some(st.material_serial);
+                }
+                if let Some(gpu) = self.gpu.as_mut() {
+                    b.model_uniforms_in(gpu, st);
                 }
                 self.active = Some(Active::Program(b));
                 self.stats.immediate_shader += 1;

@@ -31,6 +31,8 @@ pub struct Binding {
     /// active primitive, into `Kept`, out again), and the variant is most of its size.
     variant: Box<Variant>,
     unit: u32,
+    /// `GlState::material_serial` when a `model_uniforms` program's uniforms were last set.
+    model_at: u64,
     _ramp: RampBound,
     _program: ProgramBound,
     _two_side: Option<TwoSideColours>,
@@ -61,6 +63,21 @@ impl Binding {
     /// Sets the material attributes this binding's program reads to the model's material.
     pub fn material_attributes(&self, st: &GlState) {
         material_attributes(st, &self.variant);
+    }
+
+    /// Sets a `model_uniforms` program's uniforms (it is bound) where the material changed
+    /// since they were set: for `Draw::begin`'s fast lane, which runs only while nothing else
+    /// they hold changed (`GlState::serial`; the material does not bump it). Only a variant
+    /// that takes the whole material from the model can be stale there: a vertex-material
+    /// one takes the fast lane only while every property changed between its primitives
+    /// comes from the attributes (`Draw::kept_reads_between_props`), and the model's part of
+    /// its colours is of the others.
+    pub fn model_uniforms_in(&mut self, gpu: &mut Gpu, st: &GlState) {
+        let v = &self.variant;
+        if v.model_uniforms && !v.vertex_material && self.model_at != st.material_serial {
+            gpu.set_model_uniforms(&self.variant, &celgl::toon::ModelUniforms::of(&st.lighting));
+            self.model_at = st.material_serial;
+        }
     }
 }
 
@@ -178,10 +195,12 @@ pub fn bind(
             if vertex_material {
                 material_attributes(st, &variant);
             }
+            let mut b = k.take();
             if let Some(u) = &model {
                 gpu.set_model_uniforms(&variant, u);
+                b.model_at = st.material_serial;
             }
-            return Ok(k.take());
+            return Ok(b);
         }
     }
     if !gpu.bind_program(ramp, unit, &variant, model.as_ref()) {
@@ -196,6 +215,7 @@ pub fn bind(
         id: NEXT_BINDING.fetch_add(1, Ordering::Relaxed),
         variant: Box::new(variant),
         unit,
+        model_at: st.material_serial,
         _ramp: RampBound::new(unit, st, || gpu.weight_ramp(ramp)),
         _program: program,
         _two_side: two_side,
