@@ -25,8 +25,12 @@
 use crate::context::with_current;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// How many contexts' programs are between glBegin and glEnd. Global so that the check every
-/// export of a command not allowed there makes is one relaxed load while none is.
+/// How many contexts' programs are between glBegin and glEnd as their drawing sides know it
+/// (a primitive of the glBegin lane is not counted until a call folds it into its context:
+/// each thread's own flag, `crate::context::lane_primitive_open`, so that the lane's glBegin
+/// and glEnd make no locked update of a shared counter). Global so that the check every
+/// export of a command not allowed there makes is one relaxed load while none is, and one
+/// thread-local flag.
 static INSIDE: AtomicUsize = AtomicUsize::new(0);
 
 /// One context's part of [`INSIDE`]: the mode of the primitive its program began (as GL
@@ -52,13 +56,10 @@ impl Inside {
         }
     }
 
-    /// A primitive the glBegin lane began (already counted in [`INSIDE`] by [`lane_enter`])
-    /// becomes this context's.
+    /// A primitive the glBegin lane began (not counted in [`INSIDE`] until now) becomes this
+    /// context's.
     pub fn adopt(&mut self, mode: u32) {
-        if self.mode.is_some() {
-            INSIDE.fetch_sub(1, Ordering::AcqRel); // counted twice (cannot happen: the lane needs it outside)
-        }
-        self.mode = Some(mode);
+        self.enter(mode); // (already inside cannot happen: the lane needs it outside)
     }
 
     /// Whether the program is between glBegin and glEnd.
@@ -73,26 +74,12 @@ impl Drop for Inside {
     }
 }
 
-/// The glBegin lane (`crate::context::lane_begin`) began a primitive its context's drawing
-/// side does not know of yet: counted here, so every export GL forbids inside it looks (and
-/// folds it into the context, `Inside::adopt`).
-#[inline]
-pub fn lane_enter() {
-    INSIDE.fetch_add(1, Ordering::AcqRel);
-}
-
-/// The lane's primitive ended without its context's drawing side knowing of it.
-#[inline]
-pub fn lane_leave() {
-    INSIDE.fetch_sub(1, Ordering::AcqRel);
-}
-
 /// The prologue of every export of a command GL does not allow between glBegin and glEnd.
 /// True when the current context's program is between them: a recorded primitive has been
 /// handed to the driver, and the caller must only forward the call (the driver rejects it).
 #[inline]
 pub fn rejected() -> bool {
-    INSIDE.load(Ordering::Relaxed) != 0 && rejected_now()
+    (INSIDE.load(Ordering::Relaxed) != 0 || crate::context::lane_primitive_open()) && rejected_now()
 }
 
 #[cold]
@@ -104,7 +91,7 @@ fn rejected_now() -> bool {
 /// primitive is handed to the driver first, so they land in it as stock.
 #[inline]
 pub fn hand_over() {
-    if INSIDE.load(Ordering::Relaxed) != 0 {
+    if INSIDE.load(Ordering::Relaxed) != 0 || crate::context::lane_primitive_open() {
         hand_over_now();
     }
 }

@@ -457,7 +457,7 @@ pub fn destroy(key: usize) {
         if let Ok(mut slot) = t.slot.try_borrow_mut() {
             if slot.as_ref().map(|c| c.key) == Some(key) {
                 if let Some(c) = slot.as_mut() {
-                    fold_lane(&t.fast, c, false); // a lane primitive in progress leaves INSIDE with it
+                    fold_lane(&t.fast, c, false); // a lane primitive in progress: adopted, then dropped with it
                     update_tracking(c, false);
                 }
                 *slot = None;
@@ -575,7 +575,6 @@ pub fn lane_begin(mode: u32) -> bool {
         f.lane_open.set(true);
         let done = f.lane_done.get().wrapping_add(1);
         f.lane_done.set(done);
-        crate::begin_end::lane_enter();
         if done == LANE_STREAK {
             lane_direct(f);
         }
@@ -588,14 +587,15 @@ pub fn lane_begin(mode: u32) -> bool {
 /// drawing side since its glBegin. True: taken (the caller hands the glEnd to the driver).
 #[inline(always)]
 pub fn lane_end() -> bool {
-    with_thread(|t| {
-        let open = t.fast.lane_open.replace(false);
-        if open {
-            crate::begin_end::lane_leave();
-        }
-        open
-    })
-    .unwrap_or(false)
+    with_thread(|t| t.fast.lane_open.replace(false)).unwrap_or(false)
+}
+
+/// Whether this thread's glBegin lane has a primitive between glBegin and glEnd that its
+/// context's drawing side does not know of yet (the exports GL forbids there look:
+/// `crate::begin_end::rejected`). A thread that never followed a context has none.
+#[inline(always)]
+pub fn lane_primitive_open() -> bool {
+    with_fast(|f| f.lane_open.get()).unwrap_or(false)
 }
 
 /// Runs `f` on the current context between two of the glBegin lane's primitives (the lane

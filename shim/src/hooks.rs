@@ -363,10 +363,12 @@ macro_rules! export {
 }
 
 export!(
-    keep_batch;
+    begin_end;
     /// glBegin: maybe taken over by the drawing side. A nested glBegin is rejected (the
     /// outer primitive goes on, as stock).
     fn glBegin(mode: u32) {
+        // The lane first: it takes a glBegin only outside any primitive of this thread's
+        // context (its own open one included), so the rejection below is for the rest.
         if crate::context::lane_begin(mode) {
             forward!(glBegin(mode));
             return;
@@ -376,9 +378,14 @@ export!(
 );
 
 /// glBegin past the lane (out of line, so that the lane's few loads and stores need no
-/// stack frame of the rest's size): maybe taken over by the drawing side.
+/// stack frame of the rest's size): rejected inside a primitive, else maybe taken over by
+/// the drawing side.
 #[inline(never)]
 fn begin_drawing_side(mode: u32) {
+    if crate::begin_end::rejected() {
+        call!(glBegin(mode));
+        return;
+    }
     let took = with_current(|c| {
         if c.state.list_mode.is_some() {
             compile_switch(c);
