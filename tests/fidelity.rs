@@ -419,7 +419,9 @@ fn the_last_material_of_a_run_of_small_primitives_reaches_the_model() {
 /// quad lit. celgl hands most of these short primitives to the driver
 /// without its drawing side (the glBegin lane, `Draw::lane`), so this is where it must still
 /// see that the program is inside one: the model taking the glDisable(GL_LIGHTING) would draw
-/// the quads after it stock-lit (tried: it fails so without the lane's `INSIDE` count).
+/// the quads after it stock-lit (tried: it fails so when the forbidden exports do not read the
+/// lane's own flag, `context::lane_primitive_open`, as it did without the lane's `INSIDE` count
+/// before).
 #[test]
 fn calls_rejected_inside_a_run_of_small_primitives_change_nothing() {
     let lit = grid_lit_bands();
