@@ -539,16 +539,17 @@ impl ModelUniforms {
         });
         let sums = LightSums::new(lighting);
         let colours = lighting.materials.map(|m| sums.colors(&m));
-        let finite = |v: Vec3| Vec3::select(v.is_finite_mask(), v, Vec3::splat(f32::MAX)).to_array();
-        let base = lighting.materials.map(|m| finite(sums.base(&m).max(Vec3::splat(-f32::MAX))));
+        // A sum of finite terms may overflow (and inf * 0 make NaN): clamped to the largest
+        // floats, whose signs keep their meaning (NaN to the lowest).
+        let finite = |v: Vec3| v.clamp(Vec3::splat(-f32::MAX), Vec3::splat(f32::MAX)).to_array();
+        let base = lighting.materials.map(|m| finite(sums.base(&m)));
         ModelUniforms {
             lights,
             base,
             shadow: colours.map(|(s, _, a)| [s.x, s.y, s.z, a]),
             lit: colours.map(|(_, l, a)| [l.x, l.y, l.z, a]),
-            // A sum of finite terms may overflow: the largest float keeps its sign's meaning.
-            ambient: finite(sums.ambient.max(Vec3::splat(-f32::MAX))),
-            diffuse: finite(sums.diffuse.max(Vec3::splat(-f32::MAX))),
+            ambient: finite(sums.ambient),
+            diffuse: finite(sums.diffuse),
         }
     }
 }

@@ -71,7 +71,7 @@ pub struct Variant {
     pub plain_modelview: bool,
     /// The lights are fixed for the draw (immediate mode, arrays) and all directional, without
     /// spot cones: the light directions and the light sums or band colours come from uniforms
-    /// celgl sets from its model (`celgl::toon::ModelUniforms`, [`MODEL_UNIFORMS`]) when it
+    /// celgl sets from its model (`celgl::toon::ModelUniforms`, the model uniforms ([`ModelSlots`])) when it
     /// binds the program or finds them changed, not from GL's built-ins at every vertex or
     /// fragment. Only where [`Variant::lean_normals_apply`]; `plain_lights` is then false.
     pub model_uniforms: bool,
@@ -79,11 +79,6 @@ pub struct Variant {
     /// `celgl::toon::ModelUniforms::no_direction`), left out of the terms. 0 elsewhere.
     pub model_dark: u8,
 }
-
-/// The uniforms of a [`Variant::model_uniforms`] program, as `celgl::toon::ModelUniforms`
-/// holds them: `celgl_light{i}` (vec4) for each light, `celgl_cs{face}` and `celgl_ci{face}`
-/// (vec4), `celgl_base{face}`, `celgl_amb` and `celgl_dif` (vec3).
-pub const MODEL_UNIFORMS: &str = "celgl_light, celgl_cs, celgl_ci, celgl_base, celgl_amb, celgl_dif";
 
 /// What of the ramp the generated sources depend on beyond its texture and coordinate map
 /// (one ramp per process, so the same for every variant of a context).
@@ -918,7 +913,7 @@ fn colours(key: &ShadingKey, vertex_material: bool, attrs: u8, model: bool) -> S
     out
 }
 
-/// The declarations of [`MODEL_UNIFORMS`] a variant of `key` may read (both stages declare
+/// The declarations of the model uniforms ([`ModelSlots`]) a variant of `key` may read (both stages declare
 /// them: per pixel the terms and the colours are the fragment shader's).
 fn model_declarations(key: &ShadingKey) -> String {
     let mut out = String::new();
@@ -1662,14 +1657,16 @@ fn fog(key: &ShadingKey) -> (&'static str, String) {
     (vs, format!("{factor}    c.rgb = mix(gl_Fog.color.rgb, c.rgb, clamp(fog, 0.0, 1.0));\n"))
 }
 
-/// A built toon program, with where its [`MODEL_UNIFORMS`] are.
+/// A built toon program, with where its the model uniforms ([`ModelSlots`]) are.
 struct Built {
     program: glow::NativeProgram,
     /// Some for a [`Variant::model_uniforms`] program.
     model: Option<ModelSlots>,
 }
 
-/// A program's [`MODEL_UNIFORMS`]: their locations (None: the program does not read it) and
+/// A program's model uniforms ([`Variant::model_uniforms`], as `celgl::toon::ModelUniforms`
+/// holds them: `celgl_light{i}` (vec4) for each light, `celgl_cs{face}` and `celgl_ci{face}`
+/// (vec4), `celgl_base{face}`, `celgl_amb` and `celgl_dif` (vec3)): their locations (None: the program does not read it) and
 /// the values last set (None: none yet).
 struct ModelSlots {
     lights: [Option<glow::NativeUniformLocation>; celgl::gl::MAX_LIGHTS],
@@ -1700,33 +1697,31 @@ impl ModelSlots {
     /// Sets the bound program's uniforms that differ from `u` (all, the first time).
     fn set(&mut self, g: &glow::Context, u: &celgl::toon::ModelUniforms) {
         let last = self.last.as_ref();
-        let changed = |old: Option<&[f32]>, new: &[f32]| old != Some(new);
-        // SAFETY: uniform updates of the program bound on this context (the caller bound it),
-        // at locations queried from it, with as many floats as each uniform's type holds.
-        unsafe {
-            for (i, at) in self.lights.iter().enumerate() {
-                if at.is_some() && changed(last.map(|l| &l.lights[i][..]), &u.lights[i]) {
-                    g.uniform_4_f32_slice(at.as_ref(), &u.lights[i]);
+        // One uniform (a vec4 or vec3 by `new`'s length) where the program reads it and its
+        // value changed.
+        let put = |at: &Option<glow::NativeUniformLocation>, old: Option<&[f32]>, new: &[f32]| {
+            if at.is_none() || old == Some(new) {
+                return;
+            }
+            // SAFETY: a uniform update of the program bound on this context (the caller bound
+            // it), at a location queried from it, with as many floats as the uniform's type.
+            unsafe {
+                match new.len() {
+                    4 => g.uniform_4_f32_slice(at.as_ref(), new),
+                    _ => g.uniform_3_f32_slice(at.as_ref(), new),
                 }
             }
-            for f in 0..2 {
-                if self.shadow[f].is_some() && changed(last.map(|l| &l.shadow[f][..]), &u.shadow[f]) {
-                    g.uniform_4_f32_slice(self.shadow[f].as_ref(), &u.shadow[f]);
-                }
-                if self.lit[f].is_some() && changed(last.map(|l| &l.lit[f][..]), &u.lit[f]) {
-                    g.uniform_4_f32_slice(self.lit[f].as_ref(), &u.lit[f]);
-                }
-                if self.base[f].is_some() && changed(last.map(|l| &l.base[f][..]), &u.base[f]) {
-                    g.uniform_3_f32_slice(self.base[f].as_ref(), &u.base[f]);
-                }
-            }
-            if self.ambient.is_some() && changed(last.map(|l| &l.ambient[..]), &u.ambient) {
-                g.uniform_3_f32_slice(self.ambient.as_ref(), &u.ambient);
-            }
-            if self.diffuse.is_some() && changed(last.map(|l| &l.diffuse[..]), &u.diffuse) {
-                g.uniform_3_f32_slice(self.diffuse.as_ref(), &u.diffuse);
-            }
+        };
+        for (i, at) in self.lights.iter().enumerate() {
+            put(at, last.map(|l| &l.lights[i][..]), &u.lights[i]);
         }
+        for f in 0..2 {
+            put(&self.shadow[f], last.map(|l| &l.shadow[f][..]), &u.shadow[f]);
+            put(&self.lit[f], last.map(|l| &l.lit[f][..]), &u.lit[f]);
+            put(&self.base[f], last.map(|l| &l.base[f][..]), &u.base[f]);
+        }
+        put(&self.ambient, last.map(|l| &l.ambient[..]), &u.ambient);
+        put(&self.diffuse, last.map(|l| &l.diffuse[..]), &u.diffuse);
         self.last = Some(*u);
     }
 }
@@ -1759,7 +1754,7 @@ impl ToonPrograms {
     }
 
     /// Binds the program for this variant, building it on first use, with its
-    /// [`MODEL_UNIFORMS`] set to `model` (a [`Variant::model_uniforms`] variant's). False when
+    /// the model uniforms ([`ModelSlots`]) set to `model` (a [`Variant::model_uniforms`] variant's). False when
     /// it cannot be built (logged once per variant).
     pub fn bind(&mut self, g: &glow::Context, v: &Variant, model: Option<&celgl::toon::ModelUniforms>) -> bool {
         let Some(b) = self.built(g, v) else { return false };
@@ -1772,7 +1767,7 @@ impl ToonPrograms {
         true
     }
 
-    /// Sets the [`MODEL_UNIFORMS`] of this variant's program, which is bound, to `u` where
+    /// Sets the the model uniforms ([`ModelSlots`]) of this variant's program, which is bound, to `u` where
     /// they differ (a kept binding's next draw).
     pub fn set_model(&mut self, g: &glow::Context, v: &Variant, u: &celgl::toon::ModelUniforms) {
         if let Some(Some(Built { model: Some(slots), .. })) = self.cache.get_mut(v) {

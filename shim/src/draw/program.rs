@@ -75,9 +75,14 @@ impl Binding {
     pub fn model_uniforms_in(&mut self, gpu: &mut Gpu, st: &GlState) {
         let v = &self.variant;
         if v.model_uniforms && !v.vertex_material && self.model_at != st.material_serial {
-            gpu.set_model_uniforms(&self.variant, &celgl::toon::ModelUniforms::of(&st.lighting));
-            self.model_at = st.material_serial;
+            self.set_model_uniforms(gpu, st, &celgl::toon::ModelUniforms::of(&st.lighting));
         }
+    }
+
+    /// Sets its program's model uniforms (it is bound) to `u`, the model's of `st`.
+    fn set_model_uniforms(&mut self, gpu: &mut Gpu, st: &GlState, u: &celgl::toon::ModelUniforms) {
+        gpu.set_model_uniforms(&self.variant, u);
+        self.model_at = st.material_serial;
     }
 }
 
@@ -197,8 +202,7 @@ pub fn bind(
             }
             let mut b = k.take();
             if let Some(u) = &model {
-                gpu.set_model_uniforms(&variant, u);
-                b.model_at = st.material_serial;
+                b.set_model_uniforms(gpu, st, u);
             }
             return Ok(b);
         }
