@@ -195,6 +195,9 @@ pub struct Settings {
     pub log: LogTarget,
     /// Shade glCallList(s) (off: lists draw as stock; for comparisons and tests).
     pub lists: bool,
+    /// `bind-calls`: the program's lazily bound call sites of calls celgl does not need go
+    /// straight to the driver (off: every call passes celgl's exports).
+    pub bind_calls: bool,
     /// Shade glDraw* from vertex arrays and buffers (off: as stock).
     pub arrays: bool,
     /// Write the frame at this swap (1 = first) to `capture`.
@@ -301,6 +304,7 @@ impl Default for Settings {
             smooth_angle: crate::smooth::DEFAULT_ANGLE,
             log: LogTarget::Off,
             lists: true,
+            bind_calls: true,
             arrays: true,
             capture_frame: 10,
             capture: None,
@@ -456,6 +460,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("smooth-angle", "mode=smooth: the largest angle in degrees between the normals at an edge's two ends before the edge is halved, 0.5..60 (default 4)"),
     ("log", "off (default), stderr, or a file path to append log lines to"),
     ("lists", "on (default) or off: shade display lists (off draws them as stock)"),
+    ("bind-calls", "on (default) or off: the program's lazily bound calls that celgl does not need go straight to the driver (off: all pass celgl's exports)"),
     ("arrays", "on (default) or off: shade vertex-array and buffer draws"),
     ("capture", "PNG file to write one frame to, read back at swap time (with FILE.txt, a report)"),
     ("capture_frame", "which swap to capture, 1 = first (default 10)"),
@@ -644,6 +649,7 @@ impl Settings {
                 }
             }
             "lists" => self.lists = on_off(key, value)?,
+            "bind-calls" => self.bind_calls = on_off(key, value)?,
             "reload" => self.reload = on_off(key, value)?,
             "immediate" => {
                 self.immediate_program = match value {

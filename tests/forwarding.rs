@@ -53,13 +53,15 @@ fn expected(mode: &str) -> String {
         ("compiled", false),
         ("none_current", false),
     ] {
+        // The program's call sites (lazily bound, writable) go where the slot goes
+        // (shim/src/callsites.rs).
         for n in follow {
             let w = if followed && mode != "off" { "celgl" } else { "driver" };
-            out += &format!("{phase} {n} {w}\n");
+            out += &format!("{phase} {n} {w}\n{phase} {n} site {w}\n");
         }
         for n in state {
             let w = if mode == "off" { "driver" } else { "celgl" };
-            out += &format!("{phase} {n} {w}\n");
+            out += &format!("{phase} {n} {w}\n{phase} {n} site {w}\n");
         }
     }
     out
@@ -68,7 +70,11 @@ fn expected(mode: &str) -> String {
 #[test]
 fn exports_jump_to_the_driver_while_nothing_is_followed() {
     let stock = run(None);
-    assert!(stock.lines().all(|l| l.ends_with(" stock")) && stock.lines().count() == 66, "{stock}");
+    let slots = |out: &str| out.lines().filter(|l| !l.contains(" site ")).count();
+    assert!(
+        stock.lines().filter(|l| !l.contains(" site ")).all(|l| l.ends_with(" stock")) && slots(&stock) == 66,
+        "{stock}"
+    );
     for mode in ["auto", "split", "vertex", "pixel", "off"] {
         let got = run(Some(&format!("mode={mode}")));
         assert_eq!(got, expected(mode), "mode={mode}");
@@ -90,9 +96,54 @@ fn an_unlit_thread_beside_a_lit_one_draws_as_stock() {
         for (phase, a_lit) in [("b_a_unlit", false), ("b_a_lit", true), ("b_a_unlit_again", false)] {
             for name in ["glVertex3f", "glColor4f", "glClear"] {
                 let w = if a_lit && mode != "off" { "celgl" } else { "driver" };
-                let line = format!("{phase} {name} {w}");
-                assert!(got.lines().any(|l| l == line), "mode={mode}: no '{line}' in\n{got}");
+                for line in [format!("{phase} {name} {w}"), format!("{phase} {name} site {w}")] {
+                    assert!(got.lines().any(|l| l == line), "mode={mode}: no '{line}' in\n{got}");
+                }
             }
         }
+    }
+}
+
+/// Call sites celgl must leave as the dynamic linker bound them: under `bind-calls=off`, and in
+/// a program linked with `-z now` (its GOT is read-only after start: celgl changes no page's
+/// protection). The slots behave as ever; no call site of the program ever reaches the driver
+/// past celgl's export.
+#[test]
+fn call_sites_stay_bound_to_celgl_where_they_must() {
+    let now = {
+        let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/programs/forwarding.c");
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("celgl-forwarding-now");
+        std::fs::create_dir_all(&dir).expect("create the build directory");
+        let bin = dir.join("forwarding_now");
+        celgl_launcher::cc::compile_c(&src, &bin, &["-O1", "-Wl,-z,now"], &["OSMesa", "dl", "pthread"])
+            .unwrap_or_else(|e| panic!("{e}"));
+        bin
+    };
+    let slot_lines = |out: &str| out.lines().filter(|l| !l.contains(" site ")).map(String::from).collect::<Vec<_>>();
+    for (bin, config) in [
+        (program(), "mode=auto,bind-calls=off"),
+        (program(), "mode=off,bind-calls=off"),
+        (now.clone(), "mode=auto"),
+        (now, "mode=off"),
+    ] {
+        let mode = if config.contains("mode=off") { "off" } else { "auto" };
+        let o = Command::new("timeout")
+            .arg("60")
+            .arg(&bin)
+            .env("LD_PRELOAD", shim_path())
+            .env("CELGL_CONFIG", config)
+            .env_remove("CELGL_CONFIG_FILE")
+            .output()
+            .expect("run forwarding");
+        assert!(o.status.success(), "{config}: {}", o.status);
+        let got = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert_eq!(slot_lines(&got), slot_lines(&expected(mode)), "{} {config}: the slots", bin.display());
+        let sites: Vec<_> = got.lines().filter(|l| l.contains(" site ")).collect();
+        assert_eq!(sites.len(), 66, "{config}: a site line per name and phase:\n{got}");
+        assert!(
+            sites.iter().all(|l| l.ends_with(" site celgl") || l.ends_with(" site unbound")),
+            "{} {config}: a call site reaches the driver past celgl:\n{got}",
+            bin.display()
+        );
     }
 }

@@ -9,6 +9,7 @@
 
 pub mod batch;
 pub mod begin_end;
+pub mod callsites;
 pub mod capture;
 pub mod census;
 pub mod config;

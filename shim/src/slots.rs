@@ -40,6 +40,7 @@ fn apply(armed: bool) {
     let followed = TRACKING.load(Ordering::Acquire);
     let direct = DIRECT.load(Ordering::Relaxed) && followed == 1;
     crate::generated::retarget(crate::real::gl(), off || followed == 0, off, off || followed == 0 || direct);
+    crate::callsites::mirror();
 }
 
 /// `on`: points the vertex-attribute slots (glVertex, glNormal, glColor, glTexCoord) at the
@@ -60,8 +61,10 @@ pub fn direct_attributes(on: bool) -> bool {
         }
         DIRECT.store(true, Ordering::Relaxed);
         crate::generated::retarget_attributes(true);
+        crate::callsites::mirror();
     } else if DIRECT.swap(false, Ordering::Relaxed) {
         crate::generated::retarget_attributes(crate::config::started_off() || followed == 0);
+        crate::callsites::mirror();
     }
     true
 }

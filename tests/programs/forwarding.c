@@ -6,6 +6,10 @@
  *   celgl    the trampoline's slot holds a function of celgl (its hook);
  *   stock    the name is not celgl's (no preload);
  *   other    celgl's export is not such a trampoline.
+ * and on a second line ("PHASE NAME site WHERE") where the program's own call site (its PLT's
+ * GOT word for the name) sends the call: "driver" (a function of another library), "celgl"
+ * (celgl's export), "unbound" (still the program's own PLT stub, before the first call) or
+ * "none" (no such word).
  *
  * With the argument "threads": two threads, each with its own context current. Thread A turns
  * lighting on and off; thread B, unlit throughout, prints where the exports go at each step
@@ -18,6 +22,7 @@
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <dlfcn.h>
+#include <link.h>
 #include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -32,6 +37,51 @@ static int in_celgl(const void *p)
 {
     Dl_info info;
     return dladdr(p, &info) && info.dli_fname && strstr(info.dli_fname, "libcelgl_shim");
+}
+
+extern ElfW(Dyn) _DYNAMIC[];
+
+static int first_object(struct dl_phdr_info *info, size_t size, void *data)
+{
+    (void)size;
+    *(ElfW(Addr) *)data = info->dlpi_addr;
+    return 1;
+}
+
+/* The GOT word of this program's PLT entry for `name`, found from its own dynamic section. */
+static void *const *got_word(const char *name)
+{
+    ElfW(Addr) base = 0;
+    dl_iterate_phdr(first_object, &base);
+    const ElfW(Rela) *rel = NULL;
+    const ElfW(Sym) *sym = NULL;
+    const char *str = NULL;
+    size_t relsz = 0;
+    for (const ElfW(Dyn) *d = _DYNAMIC; d->d_tag != DT_NULL; d++) {
+        /* the loader relocates these in place; take them either way */
+        ElfW(Addr) a = d->d_un.d_ptr < base ? d->d_un.d_ptr + base : d->d_un.d_ptr;
+        if (d->d_tag == DT_JMPREL) rel = (const void *)a;
+        if (d->d_tag == DT_SYMTAB) sym = (const void *)a;
+        if (d->d_tag == DT_STRTAB) str = (const void *)a;
+        if (d->d_tag == DT_PLTRELSZ) relsz = d->d_un.d_val;
+    }
+    if (!rel || !sym || !str) return NULL;
+    for (size_t i = 0; i < relsz / sizeof *rel; i++) {
+        if (ELF64_R_TYPE(rel[i].r_info) == R_X86_64_JUMP_SLOT &&
+            !strcmp(str + sym[ELF64_R_SYM(rel[i].r_info)].st_name, name))
+            return (void *const *)(base + rel[i].r_offset);
+    }
+    return NULL;
+}
+
+static const char *site(const char *name)
+{
+    void *const *w = got_word(name);
+    if (!w) return "none";
+    Dl_info info, self;
+    if (in_celgl(*w)) return "celgl";
+    if (dladdr(*w, &info) && dladdr((void *)got_word, &self) && info.dli_fbase == self.dli_fbase) return "unbound";
+    return "driver";
 }
 
 static void where(const char *phase)
@@ -50,6 +100,7 @@ static void where(const char *phase)
             w = in_celgl(*slot) ? "celgl" : "driver";
         }
         printf("%s %s %s\n", phase, NAMES[i], w);
+        printf("%s %s site %s\n", phase, NAMES[i], site(NAMES[i]));
     }
 }
 
@@ -118,6 +169,14 @@ static int threads(void)
 
 int main(int argc, char **argv)
 {
+    if (argc > 99) { /* never run: gives every name of NAMES a PLT entry */
+        GLfloat v[4] = {0};
+        glTexCoord2f(0, 0);
+        glViewport(0, 0, 1, 1);
+        glLightfv(GL_LIGHT0, GL_POSITION, v);
+        glMaterialfv(GL_FRONT, GL_DIFFUSE, v);
+        glCallList(1);
+    }
     if (argc > 1 && !strcmp(argv[1], "threads")) return threads();
     static unsigned char buf[16 * 16 * 4];
     OSMesaContext c = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
