@@ -127,6 +127,9 @@ pub struct ListRun {
     /// The state after every list of the run, when the walk went through them all (it stops
     /// at the first draw that breaks uniformity): what replaying the run would give.
     pub after: Option<GlState>,
+    /// No op after the run's first draw changes the lights, light model or material
+    /// ([`StateOp::changes_lighting`]): every draw sees `first`'s.
+    pub lights_fixed: bool,
     /// The segments opened by switch lists ([`StateOp::Switch`]), each switch once (a run
     /// that reaches one switch with two different shading states is not uniform); `first`
     /// is the state of the draws before the first switch. `uniform` then means every draw
@@ -177,6 +180,22 @@ impl StateOp {
         )
     }
 
+    /// Whether this op can change what the toon program's model uniforms hold (the lights,
+    /// the light model, the material, the colour material: `crate::toon::ModelUniforms`).
+    pub fn changes_lighting(&self) -> bool {
+        match *self {
+            StateOp::Light(..)
+            | StateOp::Material(..)
+            | StateOp::LightModel(..)
+            | StateOp::ColorMaterial(..)
+            | StateOp::PopAttrib => true,
+            StateOp::Enable(cap, _) => {
+                cap == gl::LIGHTING || cap == gl::COLOR_MATERIAL || (gl::LIGHT0..gl::LIGHT0 + 8).contains(&cap)
+            }
+            _ => false,
+        }
+    }
+
     /// Whether this op, compiled into a list after one of its draws, makes the list's next
     /// draw or call take a switch ([`StateOp::Switch`]): it can change the shading key or the
     /// texture a draw samples. The shade model, the active unit and pushing attributes
@@ -221,6 +240,8 @@ struct Walk {
     flat: bool,
     /// A primitive changes the material inside it.
     vertex_material: bool,
+    /// See [`ListRun::lights_fixed`].
+    lights_fixed: bool,
     /// The segments opened by the switches reached so far, with their keys.
     switches: Vec<(SwitchSegment, SegmentKey)>,
     /// The segment the walk is in (an index into `switches`; None: before any switch).
@@ -579,6 +600,7 @@ impl DisplayLists {
             budget: MAX_WALK_OPS,
             flat: false,
             vertex_material: false,
+            lights_fixed: true,
             switches: Vec::new(),
             segment: None,
         };
@@ -603,6 +625,7 @@ impl DisplayLists {
                     uniform: false,
                     flat: w.flat,
                     vertex_material: w.vertex_material,
+                    lights_fixed: w.lights_fixed,
                     after: None,
                     switches: w.switches.into_iter().map(|(s, _)| s).collect(),
                 };
@@ -613,6 +636,7 @@ impl DisplayLists {
             uniform: true,
             flat: w.flat,
             vertex_material: w.vertex_material,
+            lights_fixed: w.lights_fixed,
             after: Some(w.sim),
             switches: w.switches.into_iter().map(|(s, _)| s).collect(),
         }
@@ -692,7 +716,12 @@ impl DisplayLists {
                     }
                 }
                 (None, _) => {
-                    w.dirty |= op.may_change_key() || matches!(op, StateOp::BindTexture(..));
+                    let key = op.may_change_key();
+                    // Every op that changes the lights but the material may change the key.
+                    if w.first.is_some() && (key || matches!(op, StateOp::Material(..))) && op.changes_lighting() {
+                        w.lights_fixed = false;
+                    }
+                    w.dirty |= key || matches!(op, StateOp::BindTexture(..));
                     w.sim.apply(op);
                 }
             }
@@ -1128,6 +1157,19 @@ mod tests {
         assert_eq!(r.first.expect("draws").lighting.materials[0].diffuse, Vec4::new(1.0, 0.0, 0.0, 1.0));
         assert!(!lists.run([1, 1, 3, 1], &st).uniform, "list 3's draw sees GL_NORMALIZE");
         assert!(lists.run([3, 3], &st).uniform, "both draws see GL_NORMALIZE");
+        // Lights and materials set before the first draw are in `first`; after it, the draws
+        // do not all see `first`'s.
+        assert!(!r.lights_fixed, "list 2's material after list 1's draw");
+        assert!(lists.run([2, 1, 1], &st).lights_fixed, "the material before any draw");
+        assert!(lists.run([1, 3, 1], &st).lights_fixed, "GL_NORMALIZE is not lighting");
+        lists.begin(4); // calls list 2
+        lists.record(StateOp::CallList(2));
+        lists.end();
+        assert!(!lists.run([1, 4], &st).lights_fixed, "a material in a list called by a list");
+        lists.begin(5);
+        lists.record(StateOp::Light(gl::LIGHT0, gl::POSITION, [0.0, 1.0, 0.0, 0.0], 4));
+        lists.end();
+        assert!(!lists.run([1, 5, 1], &st).lights_fixed, "a light after a draw");
         let none = lists.run([2, 99], &st);
         assert!(none.first.is_none() && none.uniform && none.after.is_some());
         let names = ListNames::new(3, gl::UNSIGNED_BYTE, &[1, 2, 3, 4], 10).expect("known type");

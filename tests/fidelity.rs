@@ -189,6 +189,27 @@ fn a_light_changed_between_small_primitives_reaches_the_program() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// Display lists whose lights stay fixed after their first draw take the light and the band
+/// colours from uniforms set at the call (issue 10); a list that changes the light between
+/// its draws must not: the quad drawn after the light turns away from it, or loses its
+/// direction, takes the shadow band, in one list and in a glCallLists run of two (`list_light`
+/// in tests/scenes/scene.c). Stock GL agrees.
+#[test]
+fn a_light_changed_inside_a_display_list_reaches_its_later_draws() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let (cs, _) = l.bands(&values::STD_MATERIAL);
+    let mut bad = Vec::new();
+    for how in ["away", "none"] {
+        for calls in ["one", "run"] {
+            let env = [("SCENE_LIST_LIGHT", how), ("SCENE_LIST_CALLS", calls)];
+            let stock = render("list_light", N, N, None, &env).image.px(N / 2, N / 2);
+            assert!(close(stock, cs, 2), "{how} {calls}: stock's middle {stock:?} is the ambient colour {cs:?}");
+            bad.extend(centre_in_every_mode("list_light", &env, cs).into_iter().map(|b| format!("{how} {calls} {b}")));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// The modes where `scene`'s centre pixel is not `want` (within 2), each with what it was.
 fn centre_in_every_mode(scene: &str, env: &[(&str, &str)], want: [u8; 4]) -> Vec<String> {
     let mut bad = Vec::new();

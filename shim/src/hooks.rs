@@ -764,6 +764,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
             }
             let (repeatable, m0) = repeatable(c, names);
             c.draw.source_plain = lists_plain(c, names);
+            c.draw.source_lights_fixed = run.lights_fixed;
             let bound = match &run.first {
                 Some(first) => c.draw.program_begin(
                     first,
@@ -898,6 +899,7 @@ fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option
     let (repeatable, m0) = repeatable(c, names);
     let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable };
     c.draw.source_plain = lists_plain(c, names);
+    c.draw.source_lights_fixed = s.lights_fixed;
     let bound = c.draw.program_begin(&c.state, kind);
     c.state.shade_model = entry;
     c.state.touch();

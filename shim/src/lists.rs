@@ -62,6 +62,12 @@ pub struct Summary {
     pub first_shade: Option<u32>,
     /// Some draw is flat-shaded when it is called under GL_SMOOTH, and under GL_FLAT.
     pub flat: [bool; 2],
+    /// No op of the list changes the lights or the material (its only such ops can be
+    /// materials: the others may change the key): its draws see the caller's. (A list that
+    /// sets its material before drawing, as glxgears' gears do, measured no cheaper with the
+    /// model's uniforms taken from its first draw's state: 4.15 -> 4.20 M a frame, the copy
+    /// of the state and the uniforms set again at each call.)
+    pub lights_fixed: bool,
 }
 
 impl Summary {
@@ -70,7 +76,7 @@ impl Summary {
         if ops.len() >= MAX_WALK_OPS {
             return None; // the walk's budget decides such a list
         }
-        let mut s = Summary { draws: false, first_shade: None, flat: [false; 2] };
+        let mut s = Summary { draws: false, first_shade: None, flat: [false; 2], lights_fixed: true };
         let mut shade = [gl::SMOOTH, gl::FLAT];
         for op in ops {
             match *op {
@@ -96,6 +102,7 @@ impl Summary {
                     }
                 }
                 ref o if o.may_change_key() => return None,
+                ref o if o.changes_lighting() => s.lights_fixed = false,
                 _ => {}
             }
         }
@@ -324,14 +331,30 @@ mod tests {
         let flat = StateOp::ShadeModel(gl::FLAT);
         let smooth = StateOp::ShadeModel(gl::SMOOTH);
         let gears = [flat.clone(), n.clone(), StateOp::Draw, smooth.clone(), StateOp::Draw];
-        assert_eq!(Summary::of(&gears), Some(Summary { draws: true, first_shade: Some(gl::FLAT), flat: [true, true] }));
+        assert_eq!(
+            Summary::of(&gears),
+            Some(Summary { draws: true, first_shade: Some(gl::FLAT), flat: [true, true], lights_fixed: true })
+        );
         let plain = [StateOp::Color(Vec4::ONE), StateOp::Draw];
-        assert_eq!(Summary::of(&plain), Some(Summary { draws: true, first_shade: None, flat: [false, true] }));
+        assert_eq!(
+            Summary::of(&plain),
+            Some(Summary { draws: true, first_shade: None, flat: [false, true], lights_fixed: true })
+        );
         let late = [StateOp::Draw, smooth];
-        assert_eq!(Summary::of(&late), Some(Summary { draws: true, first_shade: None, flat: [false, true] }));
-        assert_eq!(Summary::of(&[n]), Some(Summary { draws: false, first_shade: None, flat: [false; 2] }));
+        assert_eq!(
+            Summary::of(&late),
+            Some(Summary { draws: true, first_shade: None, flat: [false, true], lights_fixed: true })
+        );
+        assert_eq!(
+            Summary::of(&[n]),
+            Some(Summary { draws: false, first_shade: None, flat: [false; 2], lights_fixed: true })
+        );
         assert_eq!(Summary::of(&[StateOp::Enable(gl::LIGHT1, true), StateOp::Draw]), None);
         assert_eq!(Summary::of(&[StateOp::CallList(3)]), None);
+        // A material anywhere in the list: its draws do not all see the caller's.
+        let red = StateOp::Material(gl::FRONT, gl::DIFFUSE, [1.0, 0.0, 0.0, 1.0], 0);
+        assert!(!Summary::of(&[red.clone(), StateOp::Draw]).is_some_and(|s| s.lights_fixed));
+        assert!(!Summary::of(&[StateOp::Draw, red]).is_some_and(|s| s.lights_fixed));
         assert_eq!(Summary::of(&[StateOp::Draw, StateOp::MaterialInPrimitive]), None);
     }
 

@@ -1116,6 +1116,39 @@ static void scene_lane_light(void)
 }
 
 /*
+ * list_light: lighting as sphere_dir; display lists drawing lit quads with normal (0, 0, 1),
+ * which change the light between their draws: the bottom row (bottom_row_quads), then the
+ * light's direction set to SCENE_LIST_LIGHT's ("away" (-1, -1, -1, 0): normal (0, 0, 1) in
+ * shadow; "none" (0, 0, 0, 0): no direction), then the middle quad. SCENE_LIST_CALLS=one
+ * (default): all of it in one list, glCallList; "run": the row in one list, the light and the
+ * middle quad in a second, both called by one glCallLists. Every draw of such a run has one
+ * shading key: the toon program must not take the light from its uniforms set at the call
+ * (issue 10: lists whose lights stay fixed do).
+ */
+static void scene_list_light(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    const char *how = getenv("SCENE_LIST_LIGHT"), *calls = getenv("SCENE_LIST_CALLS");
+    float d = (how && !strcmp(how, "none")) ? 0.0f : -1.0f;
+    int run = calls && !strcmp(calls, "run");
+    GLuint l = glGenLists(2);
+    glNewList(l, GL_COMPILE);
+    bottom_row_quads(0);
+    if (run) glEndList(), glNewList(l + 1, GL_COMPILE);
+    v4(GL_POSITION, GL_LIGHT0, d, d, d, 0.0f); /* identity modelview */
+    middle_quad();
+    glEndList();
+    if (run) {
+        GLubyte names[2] = {0, 1};
+        glListBase(l);
+        glCallLists(2, GL_UNSIGNED_BYTE, names);
+    } else {
+        glCallList(l);
+    }
+}
+
+/*
  * direct_attrs: lighting as sphere_dir, GL_COLOR_MATERIAL on (ambient and diffuse track the
  * colour), current colour green. Two long lit primitives (300 vertices of one point each, no
  * pixels), the second ending with glColor3f(1, 0, 0): under auto the second goes to the toon
@@ -3131,6 +3164,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "lane_attrs")) scene_lane_attrs();
     else if (!strcmp(name, "lane_color")) scene_lane_color();
     else if (!strcmp(name, "lane_light")) scene_lane_light();
+    else if (!strcmp(name, "list_light")) scene_list_light();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();
     else if (!strcmp(name, "material_strip")) scene_material_strip();
     else if (!strcmp(name, "dlist_color_material")) scene_dlist_color_material();

@@ -100,6 +100,11 @@ pub struct Draw {
     /// may shade it where the state is plain too (`program::variant_of`). Taken (reset) by
     /// the next binding, so a draw nobody vouched for keeps the robust variant.
     pub source_plain: bool,
+    /// Set by the list hooks beside `source_plain`: no op of the lists changes the lights,
+    /// light model or material after their first draw (`ListRun::lights_fixed`,
+    /// `Summary::lights_fixed`), so the program may take them from the model's uniforms.
+    /// Taken by the next binding likewise.
+    pub source_lights_fixed: bool,
     /// A glColor reached the driver outside a primitive under GL_COLOR_MATERIAL since the
     /// driver last began one. Mesa copies such a colour into the material only at its next
     /// vertex flush (a glBegin, a query of it), under the colour-material mode then current;
@@ -385,6 +390,7 @@ impl Draw {
         let ramp = Ramp::from_settings(s);
         Draw {
             source_plain: false,
+            source_lights_fixed: false,
             color_unflushed: false,
             settings: plan_settings(s),
             generation,
@@ -587,6 +593,7 @@ impl Draw {
     /// As `program_begin`, running `before` just before the program is bound (only then).
     pub fn program_begin_then(&mut self, st: &GlState, kind: DrawKind, before: impl FnOnce()) -> bool {
         let plain = std::mem::take(&mut self.source_plain);
+        let lights_fixed = std::mem::take(&mut self.source_lights_fixed);
         self.fixed_ink_after = false;
         if self.active.is_some() || self.inside.is_inside() {
             return false;
@@ -600,6 +607,7 @@ impl Draw {
         };
         before();
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");
+        let model_fixed = lights_fixed || kind == DrawKind::Arrays;
         let lights_fixed = kind == DrawKind::Arrays;
         match program::bind(
             gpu,
@@ -607,7 +615,7 @@ impl Draw {
             &p,
             st,
             &mut self.kept,
-            program::Source { plain, lights_fixed, ..Default::default() },
+            program::Source { plain, lights_fixed, model_fixed, ..Default::default() },
         ) {
             Ok(b) => {
                 self.attrs_bound(&b, st);
@@ -1001,6 +1009,7 @@ impl Draw {
             fill: self.imm.fill_now(),
             between: self.measured_run && !self.materials_in_primitives,
             lights_fixed: true,
+            model_fixed: true,
             material_attrs: self.between_props,
         };
         let gpu = self.gpu.as_mut().expect("the plan asked for the driver");

@@ -246,6 +246,10 @@ pub struct Source {
     /// them): the state's lights and modelview are the draw's ([`Variant::plain_lights`],
     /// [`Variant::plain_modelview`]).
     pub lights_fixed: bool,
+    /// No light, light model or material can change during the draw (`lights_fixed`, or a
+    /// list run without such ops after its first draw): the model's uniforms hold for it
+    /// ([`Variant::model_uniforms`]).
+    pub model_fixed: bool,
     /// With `between`: the material properties glMaterial changed between program
     /// primitives ([`Variant::material_attrs`]).
     pub material_attrs: u8,
@@ -280,7 +284,7 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
         (true, false) => ALL_MATERIAL_ATTRS,
         (true, true) => source.material_attrs,
     };
-    v.model_uniforms = source.lights_fixed
+    v.model_uniforms = source.model_fixed
         && v.lean_normals_apply()
         && key.enabled_lights().all(|(_, k)| k == celgl::shading::LightKind::Directional);
     if v.model_uniforms {
