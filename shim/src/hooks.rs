@@ -1361,6 +1361,7 @@ fn array_draw(
             }
         }
         c.draw.source_plain = c.state.list_mode.is_none()
+            && crate::draw::program::normal_scan_pays(&c.state)
             && range.is_some_and(|(first, count)| {
                 // This context's and the share table's hold on its objects: no other context.
                 let alone = std::sync::Arc::strong_count(&c.lists) <= 2;

@@ -379,6 +379,18 @@ pub struct BufferRead<'a> {
     pub storage: bool,
 }
 
+/// Whether reading an array draw's normals to vouch for them (`client_normals_plain`) can
+/// pay: not where every enabled light is directional without a cone (the variant then takes
+/// the model's uniforms) and the modelview is plain (its normals then take the bounded form,
+/// `NormalInput::Bounded`). There the variant without the read draws at stock's cost, and
+/// the read costs more than the plain normals save: arrays 61.44 -> 61.08 M, VBO 60.98 ->
+/// 60.62 M instructions a frame (stock 61.14 M, 60.68 M) for 160k vertices; on a GPU the
+/// vertex shader's difference is smaller still, the read on the CPU the same.
+pub fn normal_scan_pays(st: &GlState) -> bool {
+    let directional = st.lighting.lights.iter().all(|l| !l.enabled || (l.position.w == 0.0 && l.spot_cutoff == 180.0));
+    !(directional && celgl::toon::plain_modelview(&st.modelview.top()))
+}
+
 /// [`normals_plain`] of the `len` bytes at offset `at` of `buffer`, bound to GL_ARRAY_BUFFER
 /// for the read (its binding is put back): mapped read-only where `read` allows, else copied
 /// (glGetBufferSubData). Not read (false) while the buffer is mapped or where the span does
@@ -524,6 +536,29 @@ fn packed_blocks_plain(words: &[u32]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::normals_plain;
+
+    /// The array draw's normals are read only where the variant could use them: not under
+    /// directional lights and a plain modelview, but under a positional light, a cone, or a
+    /// modelview that scales by 10^5.
+    #[test]
+    fn normals_are_read_where_the_variant_needs_them() {
+        use celgl::state::GlState;
+        let mut st = GlState::default();
+        st.lighting.enabled = true;
+        st.lighting.lights[0].enabled = true;
+        st.lighting.lights[0].position = glam::Vec4::new(1.0, 1.0, 1.0, 0.0);
+        assert!(!super::normal_scan_pays(&st), "directional, identity modelview");
+        let mut spot = st.clone();
+        spot.lighting.lights[0].spot_cutoff = 30.0;
+        assert!(super::normal_scan_pays(&spot), "a directional light with a cone");
+        let mut point = st.clone();
+        point.lighting.lights[1].enabled = true;
+        point.lighting.lights[1].position = glam::Vec4::new(0.0, 0.0, 2.0, 1.0);
+        assert!(super::normal_scan_pays(&point), "a positional light beside it");
+        let mut scaled = st.clone();
+        scaled.load_matrix(glam::Mat4::from_scale(glam::Vec3::splat(1e5))); // the modelview: the default mode
+        assert!(super::normal_scan_pays(&scaled), "a modelview far from plain");
+    }
 
     /// The scan against `plain_direction` normal by normal: fixed-seed random arrays of 0..60
     /// normals, tightly packed and strided, each normal plain or (one in eight) zero, NaN,
