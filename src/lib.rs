@@ -5,6 +5,7 @@
 // `!(x > 0.0)` is used on purpose throughout: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod fxhash;
 #[allow(missing_docs)]
 pub mod gl;
 pub mod ink;

@@ -3,10 +3,10 @@
 //! records it in the list, so that glCallList can replay the list's effect on the model at
 //! execution time (the driver executes the list itself; the model must follow it).
 
+use crate::fxhash::FxHashMap;
 use crate::gl::{self, GLenum};
 use crate::state::GlState;
 use glam::{Mat4, Vec3, Vec4};
-use std::collections::HashMap;
 
 /// One state-changing call.
 #[derive(Clone, Debug, PartialEq)]
@@ -316,14 +316,18 @@ pub const MAX_WALK_OPS: usize = 1 << 20;
 /// The state effects of every display list of one share group.
 #[derive(Clone, Debug, Default)]
 pub struct DisplayLists {
-    lists: HashMap<u32, Vec<StateOp>>,
+    lists: FxHashMap<u32, Vec<StateOp>>,
+    /// How many of `lists` hold any op: while none does, no run of lists changes the model
+    /// (a font of glBitmap lists, which the model records as empty) and `run` looks at no
+    /// name.
+    nonempty: usize,
     /// The list being compiled, and its ops so far (they replace the old list at glEndList).
     compiling: Option<(u32, Vec<StateOp>)>,
     /// What the list being compiled does to normals, seen op by op (before consecutive
     /// normals are merged).
     compiling_normals: ListNormals,
     /// Each list's [`ListNormals`]; a list missing here is not known to be plain.
-    normals: HashMap<u32, ListNormals>,
+    normals: FxHashMap<u32, ListNormals>,
 }
 
 /// Whether a display list's draws keep plain input for the toon program's lean variant
@@ -471,7 +475,10 @@ impl DisplayLists {
         let (list, ops) = self.compiling.take()?;
         let normals = std::mem::take(&mut self.compiling_normals);
         if list != 0 {
-            self.lists.insert(list, ops);
+            self.nonempty += !ops.is_empty() as usize;
+            if self.lists.insert(list, ops).is_some_and(|old| !old.is_empty()) {
+                self.nonempty -= 1;
+            }
             self.normals.insert(list, normals);
         }
         Some(list)
@@ -484,7 +491,9 @@ impl DisplayLists {
         }
         if (range as usize) < self.lists.len() {
             for l in first..first.saturating_add(range as u32) {
-                self.lists.remove(&l);
+                if self.lists.remove(&l).is_some_and(|old| !old.is_empty()) {
+                    self.nonempty -= 1;
+                }
                 self.normals.remove(&l);
             }
         } else {
@@ -492,6 +501,7 @@ impl DisplayLists {
             let keep = |k: u32| (k as u64) < first as u64 || (k as u64) >= end;
             self.lists.retain(|&k, _| keep(k));
             self.normals.retain(|&k, _| keep(k));
+            self.nonempty = self.lists.values().filter(|o| !o.is_empty()).count();
         }
     }
 
@@ -591,6 +601,18 @@ impl DisplayLists {
     /// could change the shading key skips computing it, so a long run of small lists costs
     /// little more than applying their ops.
     pub fn run(&self, names: impl IntoIterator<Item = u32>, st: &GlState) -> ListRun {
+        if self.nonempty == 0 {
+            // No list does anything the model follows: neither does the run.
+            return ListRun {
+                first: None,
+                uniform: true,
+                flat: false,
+                vertex_material: false,
+                lights_fixed: true,
+                after: Some(st.clone()),
+                switches: Vec::new(),
+            };
+        }
         let mut w = Walk {
             sim: st.clone(),
             first: None,
@@ -1120,6 +1142,39 @@ mod tests {
         assert_eq!(call_lists_names(1, gl::GL_4_BYTES, &[0, 1, 2, 3], 0), vec![0x010203]);
         assert!(call_lists_names(3, 0x9999, &[0; 12], 0).is_empty());
         assert_eq!(call_lists_bytes(3, gl::GL_3_BYTES), 9);
+    }
+
+    /// A run of lists none of which holds an op is answered without looking at its names; the
+    /// count of lists holding ops follows replacement and both ways of deleting, so a list
+    /// that draws is always walked.
+    #[test]
+    fn runs_of_empty_lists_and_the_count_of_lists_with_ops() {
+        let st = GlState::default();
+        let mut lists = DisplayLists::default();
+        let compile = |lists: &mut DisplayLists, n: u32, ops: &[StateOp]| {
+            lists.begin(n);
+            ops.iter().for_each(|o| lists.record(o.clone()));
+            lists.end();
+        };
+        let draws = |lists: &DisplayLists, names: &[u32]| lists.run(names.iter().copied(), &st).first.is_some();
+        compile(&mut lists, 1, &[]);
+        assert!(!draws(&lists, &[1, 1, 7]));
+        compile(&mut lists, 2, &[StateOp::Draw]);
+        assert!(draws(&lists, &[1, 2]));
+        compile(&mut lists, 2, &[]); // replaced by an empty list
+        assert!(!draws(&lists, &[2]));
+        compile(&mut lists, 3, &[StateOp::Normal(Vec3::X), StateOp::Draw]);
+        compile(&mut lists, 3, &[StateOp::Draw]); // replaced by another that draws
+        assert!(draws(&lists, &[3]));
+        lists.delete(3, 1); // one by one
+        assert!(!draws(&lists, &[3]) && lists.nonempty == 0);
+        compile(&mut lists, 4, &[StateOp::Draw]);
+        compile(&mut lists, 5, &[StateOp::Draw]);
+        lists.delete(0, 100); // a range wider than the lists: retained
+        assert_eq!(lists.nonempty, 0);
+        compile(&mut lists, 6, &[StateOp::Normal(Vec3::Y)]);
+        let r = lists.run([1, 6], &st);
+        assert_eq!(r.after.expect("walked").normal, Vec3::Y, "a list with ops is walked");
     }
 
     /// A run walked in one pass gives the state replaying each list gives, sees the draws'
