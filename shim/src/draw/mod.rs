@@ -158,6 +158,10 @@ pub struct Draw {
     /// drawn and gives the driver only the vertices since (a strip or fan loses the triangles
     /// that join the two).
     given: Vec<Given>,
+    /// The window pixels per vertex of this split primitive's first chunk of `given`, taken
+    /// where auto measures as the chunk was dropped: a primitive too long to keep whole is
+    /// measured by its first chunk (`Draw::pixels_per_vertex`).
+    first_chunk_ppv: Option<f32>,
     /// What happened so far.
     pub stats: Stats,
     /// What the program draws with (for `report=`).
@@ -283,6 +287,12 @@ struct ImmChoice {
     /// That average reached [`ImmChoice::COLOURS_PX`] (and has not fallen below a quarter
     /// of it since): the program's band colours travel as varyings (`Variant::fill`).
     fill: bool,
+    /// The last long primitive, measured (it held fewer vertices than a split chunk), covered
+    /// at least [`ImmChoice::COLOURS_PX`] window pixels a vertex: the run of program
+    /// primitives after it takes the colours as varyings too (a coarse sphere filling the
+    /// window, 672 vertices at 52 pixels each: 5.52 -> 4.68 M instructions a frame, stock
+    /// 4.71 M; llvmpipe loads a uniform colour per fragment dearer than a flat varying).
+    long_fill: bool,
 }
 
 impl ImmChoice {
@@ -326,7 +336,11 @@ impl ImmChoice {
     /// Whether this program primitive's colours travel as varyings: a short one (not one of
     /// the run after a long primitive) after a measured one that covered many pixels a vertex.
     fn fill_now(&self) -> bool {
-        self.small && self.program_left == 0 && self.fill
+        if self.program_left > 0 {
+            self.long_fill
+        } else {
+            self.small && self.fill
+        }
     }
 
     fn take_program(&mut self) -> bool {
@@ -362,6 +376,7 @@ impl ImmChoice {
     fn measured(&mut self, vertices: u32, pixels_per_vertex: Option<f32>) {
         self.long = vertices >= Self::LONG;
         if self.long {
+            self.long_fill = pixels_per_vertex.is_some_and(|p| p >= Self::COLOURS_PX);
             self.program_left = Self::RUN;
             self.small = false;
             self.calm = 0;
@@ -380,6 +395,25 @@ impl ImmChoice {
             }
         }
     }
+}
+
+/// [`celgl::split::pixels_per_vertex`] of a primitive of `mode` with the vertices `v`, under
+/// the model's matrices and the driver's viewport.
+fn window_pixels_per_vertex(st: &GlState, mode: u32, n: usize, v: impl Fn(usize) -> [f32; 4]) -> Option<f32> {
+    let mut vp = [0i32; 4];
+    crate::real::call!(glGetIntegerv(celgl::gl::VIEWPORT, vp.as_mut_ptr()));
+    let mvp = st.projection.top() * st.modelview.top();
+    Some(celgl::split::pixels_per_vertex(mode, n, v, &mvp, [vp[2] as f32, vp[3] as f32]))
+}
+
+/// A split primitive's `given` is full: dropped, its first chunk measured where auto chooses
+/// (`Draw::first_chunk_ppv`; `vertices` counts the one about to be kept).
+#[cold]
+fn chunk_dropped(given: &mut Vec<Given>, first: &mut Option<f32>, auto: bool, st: &GlState, mode: u32, vertices: u32) {
+    if auto && given.len() as u32 == vertices.saturating_sub(1) {
+        *first = window_pixels_per_vertex(st, mode, given.len(), |i| given[i].v);
+    }
+    given.clear();
 }
 
 impl Draw {
@@ -413,6 +447,7 @@ impl Draw {
             vertices: 0,
             inside: Default::default(),
             given: Vec::new(),
+            first_chunk_ppv: None,
             stats: Stats::default(),
             census: Default::default(),
             imm: ImmChoice::default(),
@@ -989,6 +1024,7 @@ impl Draw {
                 crate::real::call!(glGetFloatv(celgl::gl::CURRENT_COLOR, c.as_mut_ptr()));
             }
             self.given.clear();
+            self.first_chunk_ppv = None;
             self.prim_vertices = 0;
             self.prim_mode = mode;
             let ink = if inked { self.ink_immediate(st) } else { None };
@@ -1066,7 +1102,15 @@ impl Draw {
                 count_vertex(&mut self.vertices, self.fault);
                 self.prim_vertices = self.prim_vertices.saturating_add(1);
                 if self.given.len() >= celgl::split::PrimStream::<celgl::split::Vtx>::CHUNK {
-                    self.given.clear();
+                    let auto = self.settings.mode == celgl::settings::Mode::Auto;
+                    chunk_dropped(
+                        &mut self.given,
+                        &mut self.first_chunk_ppv,
+                        auto,
+                        st,
+                        self.prim_mode,
+                        self.prim_vertices,
+                    );
                 }
                 self.given.push(Given { v, normal: st.normal, color: st.color, texcoord: st.texcoord });
                 self.split.vertex(p, st, v);
@@ -1153,20 +1197,22 @@ impl Draw {
 
     /// The window pixels per vertex of the split primitive that just ended (its vertices as
     /// given, all kept while it is shorter than a chunk), for auto's choice; None where auto
-    /// does not choose, the primitive is long anyway, or specular highlights are on (the split
-    /// path follows a specular change inside a primitive, the program does not: README).
+    /// does not choose, or specular highlights are on (the
+    /// split path follows a specular change inside a primitive, the program does not: README).
+    /// A long one is measured each time (once a run of `ImmChoice::RUN`), one longer than a
+    /// chunk by its first chunk.
     fn pixels_per_vertex(&mut self, st: &GlState) -> Option<f32> {
         let n = self.prim_vertices as usize;
-        if self.settings.mode != celgl::settings::Mode::Auto
-            || self.ramp.specular().is_some()
-            || n >= ImmChoice::LONG as usize
-            || n != self.given.len()
-        {
+        let first_chunk = self.first_chunk_ppv.take();
+        if self.settings.mode != celgl::settings::Mode::Auto || self.ramp.specular().is_some() {
             return None;
         }
-        // Measured once in `SAMPLE` split primitives while they are fill-bound, never once a
-        // glMaterial came between program primitives (`ImmChoice::measure_now`).
-        if !self.imm.measure_now() {
+        if n != self.given.len() {
+            return first_chunk.filter(|_| n >= ImmChoice::LONG as usize);
+        }
+        // Short ones: measured once in `SAMPLE` split primitives while they are fill-bound,
+        // never once a glMaterial came between program primitives (`ImmChoice::measure_now`).
+        if n < ImmChoice::LONG as usize && !self.imm.measure_now() {
             return None;
         }
         self.window_pixels_per_vertex(st, self.prim_mode, n, |i| self.given[i].v)
@@ -1181,10 +1227,7 @@ impl Draw {
         n: usize,
         v: impl Fn(usize) -> [f32; 4],
     ) -> Option<f32> {
-        let mut vp = [0i32; 4];
-        crate::real::call!(glGetIntegerv(celgl::gl::VIEWPORT, vp.as_mut_ptr()));
-        let mvp = st.projection.top() * st.modelview.top();
-        Some(celgl::split::pixels_per_vertex(mode, n, v, &mvp, [vp[2] as f32, vp[3] as f32]))
+        window_pixels_per_vertex(st, mode, n, v)
     }
 
     /// Whether a glMaterial since the last primitive sends auto's short program primitives to
@@ -1805,8 +1848,16 @@ mod tests {
         assert!(!c.take_program(), "fill-bound: split");
         c.measured(ImmChoice::LONG, None);
         assert!(c.long);
+        assert!(!c.fill_now(), "an unmeasured long primitive: colours per fragment");
         let run = (0..ImmChoice::RUN + 1).filter(|_| c.take_program()).count() as u32;
         assert_eq!(run, ImmChoice::RUN, "a run, then split to measure again");
+        // A long primitive covering COLOURS_PX a vertex: its run takes the colours as
+        // varyings; one covering less, or too long to measure, does not.
+        for (ppv, fill) in [(Some(ImmChoice::COLOURS_PX), true), (Some(0.5), false), (None, false)] {
+            c.measured(ImmChoice::LONG + 400, ppv);
+            assert!(c.take_program() && c.fill_now() == fill, "{ppv:?}");
+            while c.take_program() {}
+        }
         c.measured(3, Some(2.0));
         assert!(!c.long);
         let mut sampled = 0;
