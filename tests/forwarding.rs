@@ -147,3 +147,63 @@ fn call_sites_stay_bound_to_celgl_where_they_must() {
         );
     }
 }
+
+/// A shared library from tests/programs/NAME.c (gcc -shared -fPIC), once per test process.
+fn test_library(name: &str) -> std::path::PathBuf {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/programs/{name}.c"));
+    let dir =
+        std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("celgl-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("create the build directory");
+    let lib = dir.join(format!("lib{name}.so"));
+    let o = Command::new("gcc")
+        .args(["-shared", "-fPIC", "-O1"])
+        .arg(&src)
+        .arg("-o")
+        .arg(&lib)
+        .arg("-ldl")
+        .output()
+        .expect("run gcc");
+    assert!(o.status.success(), "gcc {}: {}", src.display(), String::from_utf8_lossy(&o.stderr));
+    lib
+}
+
+/// A library loaded and unloaded while the call sites go straight to the driver makes celgl
+/// scan the program's objects again: the sites it bound must still follow the slots to its
+/// hooks once lighting goes on (they once stayed at the driver, taken for another's).
+#[test]
+fn call_sites_follow_the_slots_after_a_library_is_unloaded() {
+    let lib = test_library("empty_lib");
+    let o = Command::new("timeout")
+        .arg("60")
+        .arg(program())
+        .env("LD_PRELOAD", shim_path())
+        .env("CELGL_CONFIG", "mode=auto")
+        .env("FORWARDING_DLOPEN", &lib)
+        .env_remove("CELGL_CONFIG_FILE")
+        .output()
+        .expect("run forwarding");
+    assert!(o.status.success(), "{}: {}", o.status, String::from_utf8_lossy(&o.stderr));
+    assert_eq!(String::from_utf8_lossy(&o.stdout), expected("auto"));
+}
+
+/// A GL interposer preloaded before celgl (tests/programs/wrap_clear.c) keeps every one of the
+/// program's calls: celgl binds no call site the loader would bind to that library, though
+/// the site was still unbound when celgl first looked.
+#[test]
+fn call_sites_of_an_interposer_before_celgl_stay_its_own() {
+    let wrap = test_library("wrap_clear");
+    for config in ["mode=auto", "mode=off"] {
+        let preload = format!("{} {}", wrap.display(), shim_path().display());
+        let o = Command::new("timeout")
+            .arg("60")
+            .arg(program())
+            .env("LD_PRELOAD", preload)
+            .env("CELGL_CONFIG", config)
+            .env_remove("CELGL_CONFIG_FILE")
+            .output()
+            .expect("run forwarding");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{config}: {}: {err}", o.status);
+        assert!(err.lines().any(|l| l == "wrap_clear 4"), "{config}: the wrapper saw every glClear:\n{err}");
+    }
+}

@@ -14,14 +14,20 @@
 //!   read-only after start, keep the trampoline: nothing is mprotected), never celgl's own;
 //! - only a word that holds celgl's export, the driver's function it was given by celgl, or
 //!   (still lazily unbound) an address inside its own object, the PLT stub the dynamic linker
-//!   would overwrite with the export; a word that first holds anything else (another
-//!   interposer's, the program's own patch, a lookup that bypassed celgl) is never written;
-//! - each store is one aligned 8-byte store (atomic on x86-64: a racing call jumps through
-//!   the old or the new target, both valid), made inside `dl_iterate_phdr`'s callback, which
-//!   holds the loader's lock, so no object is unloaded under it; an unloaded object's words
-//!   are forgotten (the loader's `dlpi_subs` count tells).
+//!   would overwrite with the export, where the global lookup of the name does give celgl's
+//!   export (not where a library preloaded before celgl wraps it); a word that first holds
+//!   anything else (another interposer's, the program's own patch, a lookup that bypassed
+//!   celgl) is never written; each store is a compare-and-swap from the value looked at;
+//! - nothing at all under LD_AUDIT or LD_BIND_NOT (the loader's own reasons to bind words
+//!   itself, or not at all);
+//! - each store is one aligned 8-byte compare-and-swap (a racing call jumps through the old or
+//!   the new target, both valid), made inside `dl_iterate_phdr`'s callback, which holds the
+//!   loader's lock, so no object is unloaded under it; after an unload (the loader's
+//!   `dlpi_subs` count tells) every object is scanned again, and a word keeps its claim where
+//!   the same object still has the same word for the same export.
 //!
-//! Setting `bind-calls=off` leaves every call site as the dynamic linker bound it.
+//! Setting `bind-calls=off` leaves every call site as the dynamic linker bound it; it is read
+//! once, at the first MakeCurrent (a reload of the settings does not change it).
 
 /// Brings the program's bound call sites in line with the slots (see the module). Called by
 /// `crate::slots` after each switch, with its lock held.
@@ -32,7 +38,8 @@ pub fn mirror() {
 
 #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
 mod imp {
-    use crate::generated::{GL_EXPORTS, REALS, SLOTS, SLOT_NAMES};
+    use crate::generated::{REALS, SLOTS, SLOT_NAMES};
+    use crate::real::Dlsym;
     use core::ffi::{c_int, c_void};
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
@@ -42,6 +49,7 @@ mod imp {
     const PT_GNU_RELRO: u32 = 0x6474_e552;
     const PF_X: u32 = 1;
     const PF_W: u32 = 2;
+    const PF_R: u32 = 4;
     const DT_NULL: i64 = 0;
     const DT_PLTRELSZ: i64 = 2;
     const DT_STRTAB: i64 = 5;
@@ -112,6 +120,12 @@ mod imp {
         objects: Vec<Object>,
         /// Slotted exports by name, sorted: (name, slot, the export's address).
         names: Vec<(&'static str, usize, usize)>,
+        /// Per slot: the global lookup of its name gives celgl's export (the loader binds an
+        /// unbound word of the base namespace to it). Looked up once, outside the walk (dlsym
+        /// takes the loader's other lock).
+        global: Vec<bool>,
+        /// bind-calls, and neither LD_AUDIT nor LD_BIND_NOT set: read once.
+        enabled: bool,
     }
 
     /// The call sites found so far. Process-wide because the slots and the program's GOT are;
@@ -121,17 +135,64 @@ mod imp {
     /// change). Process-wide as the sites are.
     static CENSUS: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
 
-    fn slotted_names() -> Vec<(&'static str, usize, usize)> {
+    /// The slotted exports by name, sorted: (name, slot, celgl's own definition). Looked up
+    /// in celgl's own object (its handle's search starts there): a reference to the symbol
+    /// from celgl's code would give another library's definition where one preloaded before
+    /// celgl wraps it.
+    fn slotted_names(dlsym: Dlsym) -> Vec<(&'static str, usize, usize)> {
+        let mut info: libc::Dl_info = empty_info();
+        // SAFETY: dladdr with an address inside celgl's object and a valid out-pointer.
+        if unsafe { libc::dladdr(mirror as fn() as *const c_void, &mut info) } == 0 || info.dli_fname.is_null() {
+            return Vec::new();
+        }
+        // SAFETY: dlopen of celgl's own, loaded file with RTLD_NOLOAD: a handle to it, or null.
+        let own = unsafe { libc::dlopen(info.dli_fname, libc::RTLD_LAZY | libc::RTLD_NOLOAD) };
+        if own.is_null() {
+            return Vec::new();
+        }
         let mut names: Vec<_> = SLOT_NAMES
             .iter()
             .enumerate()
             .filter_map(|(slot, (name, _))| {
-                let i = GL_EXPORTS.binary_search_by(|(n, _)| n.cmp(name)).ok()?;
-                Some((*name, slot, GL_EXPORTS[i].1 as usize))
+                let c = std::ffi::CString::new(*name).ok()?;
+                // SAFETY: the C library's dlsym with a live handle and a NUL-terminated name.
+                let p = unsafe { dlsym(own, c.as_ptr()) } as usize;
+                (p != 0).then_some((*name, slot, p))
             })
             .collect();
         names.sort_unstable_by(|a, b| a.0.cmp(b.0));
         names
+    }
+
+    /// A Dl_info for dladdr to fill.
+    fn empty_info() -> libc::Dl_info {
+        libc::Dl_info {
+            dli_fname: core::ptr::null(),
+            dli_fbase: core::ptr::null_mut(),
+            dli_sname: core::ptr::null(),
+            dli_saddr: core::ptr::null_mut(),
+        }
+    }
+
+    fn new_cache() -> Cache {
+        let env_set = |k: &str| std::env::var_os(k).is_some_and(|v| !v.is_empty());
+        let dlsym = crate::real::real_dlsym();
+        let enabled =
+            crate::config::settings().bind_calls && !env_set("LD_AUDIT") && !env_set("LD_BIND_NOT") && dlsym.is_some();
+        let names = match dlsym {
+            Some(d) if enabled => slotted_names(d),
+            _ => Vec::new(),
+        };
+        let mut global = vec![false; SLOTS.len()];
+        if let Some(dlsym) = dlsym.filter(|_| enabled) {
+            for &(name, slot, export) in &names {
+                let Ok(c) = std::ffi::CString::new(name) else { continue };
+                // SAFETY: the C library's dlsym with RTLD_DEFAULT and a NUL-terminated name.
+                let found = unsafe { dlsym(libc::RTLD_DEFAULT, c.as_ptr()) } as usize;
+                global[slot] = found == export;
+            }
+        }
+        Cache { adds: 0, subs: 0, objects: Vec::new(), names, global, enabled }
     }
 
     struct Walk<'a> {
@@ -141,21 +202,28 @@ mod imp {
         rescan_all: bool,
         own: usize,
         first: bool,
+        /// A step panicked (a bug): the walk stopped there.
+        failed: bool,
     }
 
     pub fn mirror() {
-        if !crate::config::settings().bind_calls {
+        let mut guard = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+        let cache = guard.get_or_insert_with(new_cache);
+        if !cache.enabled {
             return;
         }
-        let mut guard = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-        let cache =
-            guard.get_or_insert_with(|| Cache { adds: 0, subs: 0, objects: Vec::new(), names: slotted_names() });
-        let mut walk = Walk { cache, fresh: None, rescan_all: false, own: mirror as fn() as usize, first: true };
+        let mut walk =
+            Walk { cache, fresh: None, rescan_all: false, own: mirror as fn() as usize, first: true, failed: false };
         // SAFETY: dl_iterate_phdr calls `visit` with a valid dl_phdr_info for each loaded
         // object, and the pointer to `walk` that lives across the call; `visit` does not
         // unwind (it catches panics).
         unsafe { libc::dl_iterate_phdr(Some(visit), &mut walk as *mut Walk as *mut c_void) };
-        if let Some(fresh) = walk.fresh.take() {
+        if let Some(mut fresh) = walk.fresh.take() {
+            if walk.failed {
+                // Keep what the walk did not reach, and walk everything again next time.
+                fresh.append(&mut walk.cache.objects);
+                walk.cache.adds = u64::MAX;
+            }
             walk.cache.objects = fresh;
         }
         let sites = walk.cache.objects.iter().map(|o| o.sites.len()).sum();
@@ -169,13 +237,18 @@ mod imp {
     }
 
     unsafe extern "C" fn visit(info: *mut libc::dl_phdr_info, size: usize, data: *mut c_void) -> c_int {
+        let walk = data as *mut Walk;
         let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             // SAFETY: `data` is the Walk `mirror` passed, alive and not otherwise borrowed
             // while dl_iterate_phdr runs; `info` is valid for this callback.
-            let (walk, info) = unsafe { (&mut *(data as *mut Walk), &*info) };
+            let (walk, info) = unsafe { (&mut *walk, &*info) };
             step(walk, info, size)
         }));
-        caught.unwrap_or(1) // a bug here stops the walk; nothing more is written
+        caught.unwrap_or_else(|_| {
+            // SAFETY: as above; the closure's borrow ended with the panic.
+            unsafe { (*walk).failed = true };
+            1 // a bug here stops the walk; `mirror` keeps every object for the next
+        })
     }
 
     fn step(walk: &mut Walk, info: &libc::dl_phdr_info, size: usize) -> c_int {
@@ -189,7 +262,7 @@ mod imp {
             if adds == walk.cache.adds && subs == walk.cache.subs && !walk.cache.objects.is_empty() {
                 let cache = &mut *walk.cache;
                 for o in &mut cache.objects {
-                    write_sites(&mut o.sites);
+                    write_sites(&mut o.sites, &cache.global);
                 }
                 return 1; // nothing loaded or unloaded: the cached sites are all there is
             }
@@ -199,17 +272,26 @@ mod imp {
             walk.fresh = Some(Vec::new());
         }
         let (addr, phdr) = (info.dlpi_addr as usize, info.dlpi_phdr as usize);
-        let kept = if walk.rescan_all {
-            None
-        } else {
-            let old = &mut walk.cache.objects;
-            old.iter().position(|o| o.addr == addr && o.phdr == phdr).map(|i| old.swap_remove(i))
-        };
+        let old = &mut walk.cache.objects;
+        let kept = old.iter().position(|o| o.addr == addr && o.phdr == phdr).map(|i| old.swap_remove(i));
         let mut object = match kept {
-            Some(o) => o,
-            None => Object { addr, phdr, sites: scan(info, walk.own, &walk.cache.names).unwrap_or_default() },
+            Some(o) if !walk.rescan_all => o,
+            kept => {
+                // After an unload an object at the same place may be another: its sites are
+                // found again, each keeping its claim where the old had the same word for
+                // the same export.
+                let mut sites = scan(info, walk.own, &walk.cache.names).unwrap_or_default();
+                if let Some(k) = kept {
+                    for s in &mut sites {
+                        if let Some(o) = k.sites.iter().find(|o| o.word == s.word && o.slot == s.slot) {
+                            s.claim = o.claim;
+                        }
+                    }
+                }
+                Object { addr, phdr, sites }
+            }
         };
-        write_sites(&mut object.sites);
+        write_sites(&mut object.sites, &walk.cache.global);
         if let Some(fresh) = walk.fresh.as_mut() {
             fresh.push(object);
         }
@@ -217,8 +299,9 @@ mod imp {
     }
 
     /// Each site's word set to its slot's target: the driver's function while the slot holds
-    /// it, the export otherwise (see the module for which words are written).
-    fn write_sites(sites: &mut [Site]) {
+    /// it, the export otherwise (see the module for which words are written). `global`: per
+    /// slot, whether the loader would bind an unbound word to the export.
+    fn write_sites(sites: &mut [Site], global: &[bool]) {
         for s in sites {
             if s.claim == Claim::Foreign {
                 continue;
@@ -232,18 +315,24 @@ mod imp {
             // and no object was unloaded since it was found. The loader writes it the same way.
             let cell = unsafe { AtomicUsize::from_ptr(s.word as *mut usize) };
             let now = cell.load(Ordering::Relaxed);
+            let unbound = (s.code.0..s.code.1).contains(&now);
             let ours = match s.claim {
-                Claim::Unseen => now == export || (s.code.0..s.code.1).contains(&now),
+                Claim::Unseen => now == export || (unbound && global.get(s.slot) == Some(&true)),
                 Claim::Ours => now == export || now == real,
                 Claim::Foreign => false,
             };
             if !ours {
-                s.claim = Claim::Foreign;
+                // Not the loader's binding to celgl: another's, never written. (An unbound
+                // word whose name celgl does not get from the global lookup stays unseen
+                // until bound, then is the other library's.)
+                if !(s.claim == Claim::Unseen && unbound) {
+                    s.claim = Claim::Foreign;
+                }
                 continue;
             }
             s.claim = Claim::Ours;
-            if now != target {
-                cell.store(target, Ordering::Relaxed);
+            if now != target && cell.compare_exchange(now, target, Ordering::Relaxed, Ordering::Relaxed).is_err() {
+                s.claim = Claim::Foreign; // written meanwhile by someone else: theirs
             }
         }
     }
@@ -317,9 +406,10 @@ mod imp {
             loads.iter().any(|&((lo, hi), _)| a >= lo && a.checked_add(len).is_some_and(|e| e <= hi))
         };
         let writable = |a: usize| {
+            let Some(end) = a.checked_add(8) else { return false };
             a.is_multiple_of(8)
-                && loads.iter().any(|&((lo, hi), f)| f & PF_W != 0 && a >= lo && a + 8 <= hi)
-                && !relro.iter().any(|&(lo, hi)| a + 8 > lo && a < hi)
+                && loads.iter().any(|&((lo, hi), f)| f & PF_W != 0 && f & PF_R != 0 && a >= lo && end <= hi)
+                && !relro.iter().any(|&(lo, hi)| end > lo && a < hi)
         };
         // The loader relocates the dynamic section's addresses in place on x86-64, except where
         // the section is read-only (the vDSO, some linkers' output): either form is accepted.

@@ -16,7 +16,8 @@ pub fn next_symbol(name: &CStr) -> *const c_void {
 }
 
 type GetProc = unsafe extern "C" fn(*const c_char) -> *const c_void;
-type Dlsym = unsafe extern "C" fn(*mut c_void, *const c_char) -> *mut c_void;
+/// The C library's dlsym.
+pub type Dlsym = unsafe extern "C" fn(*mut c_void, *const c_char) -> *mut c_void;
 
 /// The C library's dlsym, found with dlvsym (the shim exports a dlsym of its own).
 pub fn real_dlsym() -> Option<Dlsym> {

@@ -11,6 +11,9 @@
  * (celgl's export), "unbound" (still the program's own PLT stub, before the first call) or
  * "none" (no such word).
  *
+ * The program calls glClear four times outside the threads case (once after each of the
+ * phases unlit, lit, unlit_again and compiled).
+ *
  * With the argument "threads": two threads, each with its own context current. Thread A turns
  * lighting on and off; thread B, unlit throughout, prints where the exports go at each step
  * (slots are process-wide: A's lighting decides) and draws an unlit, coloured triangle each
@@ -182,9 +185,22 @@ int main(int argc, char **argv)
     OSMesaContext c = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
     if (!c || !OSMesaMakeCurrent(c, buf, GL_UNSIGNED_BYTE, 16, 16)) return 1;
     where("unlit");
+    glClear(GL_COLOR_BUFFER_BIT);
+    /* FORWARDING_DLOPEN=LIB: a library loaded and unloaded here (the loader's object list
+     * changes while the call sites go straight to the driver). */
+    const char *lib = getenv("FORWARDING_DLOPEN");
+    if (lib) {
+        void *h = dlopen(lib, RTLD_NOW);
+        if (!h) {
+            fprintf(stderr, "dlopen %s: %s\n", lib, dlerror());
+            return 2;
+        }
+        dlclose(h);
+    }
     glEnable(GL_LIGHTING);
     glEnable(GL_LIGHT0);
     where("lit");
+    glClear(GL_COLOR_BUFFER_BIT);
     glBegin(GL_TRIANGLES);
     glNormal3f(0, 0, 1);
     glVertex3f(0, 0, 0);
@@ -193,12 +209,14 @@ int main(int argc, char **argv)
     glEnd();
     glDisable(GL_LIGHTING);
     where("unlit_again");
+    glClear(GL_COLOR_BUFFER_BIT);
     GLuint l = glGenLists(1);
     glNewList(l, GL_COMPILE);
     where("compiling");
     glNormal3f(0, 1, 0);
     glEndList();
     where("compiled");
+    glClear(GL_COLOR_BUFFER_BIT);
     OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
     where("none_current");
     glFinish();
