@@ -287,11 +287,10 @@ struct ImmChoice {
     /// That average reached [`ImmChoice::COLOURS_PX`] (and has not fallen below a quarter
     /// of it since): the program's band colours travel as varyings (`Variant::fill`).
     fill: bool,
-    /// The last long primitive, measured (it held fewer vertices than a split chunk), covered
-    /// at least [`ImmChoice::COLOURS_PX`] window pixels a vertex: the run of program
-    /// primitives after it takes the colours as varyings too (a coarse sphere filling the
-    /// window, 672 vertices at 52 pixels each: 5.52 -> 4.68 M instructions a frame, stock
-    /// 4.71 M; llvmpipe loads a uniform colour per fragment dearer than a flat varying).
+    /// The last long primitive, measured (whole below a split chunk, by its first chunk
+    /// above), covered at least [`ImmChoice::LONG_COLOURS_PX`] window pixels a vertex: the run
+    /// of program primitives after it takes the colours as varyings too (llvmpipe loads a
+    /// uniform colour per fragment dearer than a flat varying).
     long_fill: bool,
 }
 
@@ -323,6 +322,16 @@ impl ImmChoice {
     /// least one block, so at 1 pixel a vertex (3 for an independent triangle, 1 for a strip's)
     /// the saving of at least 166 exceeds the cost of 93 or 31.
     const COLOURS_PX: f32 = 1.0;
+    /// The same for the run after a long primitive ([`ImmChoice::long_fill`]), as
+    /// `celgl::split::pixels_per_vertex` counts them (back faces too: about twice the
+    /// pixels a closed mesh covers). The accuracy sphere at 256x256 (`BENCH_LAT`,
+    /// `BENCH_LON`; bench.c), colours per fragment against as flat varyings: 8x16 (107 a
+    /// vertex) 5.52 -> 4.68 M instructions a frame (stock 4.71 M), 16x32 (25) 9.91 -> 8.85 M,
+    /// and faster in time; 32x64 (6) 17.44 -> 16.13 M but slower in time (median frames about
+    /// 1.7 against 3.3 ms, stock 2.3-3.4 ms): llvmpipe runs the vertex shader, which the
+    /// varyings make dearer, in the drawing thread and the fragments on its rasteriser
+    /// threads; 24x48 (11) and 20x40 (16) read the same within the noise.
+    const LONG_COLOURS_PX: f32 = 16.0;
 
     /// The primitives until the next sample: [`ImmChoice::SAMPLE`] on average times 2^calm,
     /// varied (a fixed-seed linear congruential sequence) so that a mesh drawn in rings of a
@@ -376,7 +385,7 @@ impl ImmChoice {
     fn measured(&mut self, vertices: u32, pixels_per_vertex: Option<f32>) {
         self.long = vertices >= Self::LONG;
         if self.long {
-            self.long_fill = pixels_per_vertex.is_some_and(|p| p >= Self::COLOURS_PX);
+            self.long_fill = pixels_per_vertex.is_some_and(|p| p >= Self::LONG_COLOURS_PX);
             self.program_left = Self::RUN;
             self.small = false;
             self.calm = 0;
@@ -1851,9 +1860,9 @@ mod tests {
         assert!(!c.fill_now(), "an unmeasured long primitive: colours per fragment");
         let run = (0..ImmChoice::RUN + 1).filter(|_| c.take_program()).count() as u32;
         assert_eq!(run, ImmChoice::RUN, "a run, then split to measure again");
-        // A long primitive covering COLOURS_PX a vertex: its run takes the colours as
+        // A long primitive covering LONG_COLOURS_PX a vertex: its run takes the colours as
         // varyings; one covering less, or too long to measure, does not.
-        for (ppv, fill) in [(Some(ImmChoice::COLOURS_PX), true), (Some(0.5), false), (None, false)] {
+        for (ppv, fill) in [(Some(ImmChoice::LONG_COLOURS_PX), true), (Some(6.0), false), (None, false)] {
             c.measured(ImmChoice::LONG + 400, ppv);
             assert!(c.take_program() && c.fill_now() == fill, "{ppv:?}");
             while c.take_program() {}
