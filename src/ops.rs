@@ -180,6 +180,25 @@ impl StateOp {
         )
     }
 
+    /// Whether a list of such ops only, called again right after itself, changes nothing a
+    /// walk of a run follows ([`DisplayLists::run`]), so the walk may skip the second call:
+    /// each sets a value absolutely (the current colour, normal or texture coordinate of the
+    /// active unit, which none of them changes), to the value it set the first time, and none
+    /// can change the shading key, so the second call's draws see the key, shade model and
+    /// material the first call's saw (the colour a material tracks included: the same colour
+    /// set again).
+    pub fn repeats_as_nothing(&self) -> bool {
+        matches!(
+            self,
+            StateOp::Color(_)
+                | StateOp::Normal(_)
+                | StateOp::TexCoord(_)
+                | StateOp::Draw
+                | StateOp::MaterialInPrimitive
+                | StateOp::NoFixedInk
+        )
+    }
+
     /// Whether this op can change what the toon program's model uniforms hold (the lights,
     /// the light model, the material, the colour material: `crate::toon::ModelUniforms`).
     pub fn changes_lighting(&self) -> bool {
@@ -628,14 +647,23 @@ impl DisplayLists {
         };
         // The last name and its ops, None where it is no list or an empty one (a glCallLists
         // over names some of which are unused): those change nothing and are not walked.
-        // Per name of a run of one empty list, about 14 instructions.
-        let mut last: Option<(u32, Option<&[StateOp]>)> = None;
+        // Per name of a run of one empty list, about 14 instructions. The third part: whether
+        // a call of the list right after itself changes nothing the walk follows
+        // (`StateOp::repeats_as_nothing` for all its ops; None until a repeat asks).
+        let mut last: Option<LastName> = None;
         for n in names {
-            let ops = match last {
-                Some((l, ops)) if l == n => ops,
+            let ops = match &mut last {
+                Some((l, ops, again)) if *l == n => {
+                    let nothing =
+                        *again.get_or_insert_with(|| ops.is_some_and(|o| o.iter().all(StateOp::repeats_as_nothing)));
+                    if nothing {
+                        continue;
+                    }
+                    *ops
+                }
                 _ => {
                     let ops = self.lists.get(&n).map(Vec::as_slice).filter(|o| !o.is_empty());
-                    last = Some((n, ops));
+                    last = Some((n, ops, None));
                     ops
                 }
             };
@@ -750,6 +778,10 @@ impl DisplayLists {
         }
     }
 }
+
+/// In [`DisplayLists::run`]: the name walked last, its ops (None: no list or an empty one),
+/// and whether calling it again right after itself changes nothing (None: not asked yet).
+type LastName<'a> = (u32, Option<&'a [StateOp]>, Option<bool>);
 
 /// glCallLists' array read in place: `n` names of type `ty` (GL_BYTE .. GL_4_BYTES), each
 /// offset by the list base, decoded as they are iterated (a run of 10^7 names is not copied).
@@ -1175,6 +1207,48 @@ mod tests {
         compile(&mut lists, 6, &[StateOp::Normal(Vec3::Y)]);
         let r = lists.run([1, 6], &st);
         assert_eq!(r.after.expect("walked").normal, Vec3::Y, "a list with ops is walked");
+    }
+
+    /// A list called again right after itself is skipped only where that second call changes
+    /// nothing the walk follows: a list of current attributes and draws gives, over a long
+    /// run of itself, the state replaying every call gives; a list that changes the key after
+    /// its draw is walked again, and the second draw's key seen.
+    #[test]
+    fn repeated_lists_skipped_only_where_a_repeat_changes_nothing() {
+        let mut lists = DisplayLists::default();
+        let compile = |lists: &mut DisplayLists, n: u32, ops: &[StateOp]| {
+            lists.begin(n);
+            ops.iter().for_each(|o| lists.record(o.clone()));
+            lists.end();
+        };
+        let mut st = GlState::default();
+        st.set_enabled(gl::LIGHTING, true);
+        st.set_enabled(gl::COLOR_MATERIAL, true);
+        let attrs = [
+            StateOp::Color(Vec4::new(0.2, 0.4, 0.6, 1.0)),
+            StateOp::Draw,
+            StateOp::Normal(Vec3::Z),
+            StateOp::TexCoord(Vec4::new(0.5, 0.0, 0.0, 1.0)),
+            StateOp::NoFixedInk,
+        ];
+        assert!(attrs.iter().all(StateOp::repeats_as_nothing));
+        compile(&mut lists, 1, &attrs);
+        compile(&mut lists, 2, &[StateOp::Draw, StateOp::Enable(gl::NORMALIZE, true)]);
+        compile(&mut lists, 3, &[StateOp::Draw, StateOp::MultMatrix(Mat4::from_translation(Vec3::X))]);
+        let names: Vec<u32> = [1; 50].into_iter().chain([3; 7]).chain([1; 3]).collect();
+        let r = lists.run(names.iter().copied(), &st);
+        let mut replayed = st.clone();
+        names.iter().for_each(|&n| lists.call(n, &mut replayed));
+        let after = r.after.expect("uniform");
+        assert!(r.uniform);
+        assert_eq!(after.color, replayed.color);
+        assert_eq!(after.normal, replayed.normal);
+        assert_eq!(after.texcoord, replayed.texcoord);
+        assert_eq!(after.lighting.materials[0].diffuse, replayed.lighting.materials[0].diffuse);
+        assert_eq!(after.modelview.top(), replayed.modelview.top(), "list 3 moves on every call");
+        assert!(!StateOp::Enable(gl::NORMALIZE, true).repeats_as_nothing());
+        assert!(!lists.run([2, 2], &st).uniform, "the second call's draw sees GL_NORMALIZE");
+        assert!(lists.run([2], &st).uniform);
     }
 
     /// A run walked in one pass gives the state replaying each list gives, sees the draws'
