@@ -361,14 +361,31 @@ struct ListNormals {
     calls: Vec<u32>,
     matrix_depth: u32,
     attrib_depth: u32,
+    /// The matrices it loads or multiplies (saturating): each rigid only to within 1e-4, so
+    /// their product is bounded by their number ([`MAX_RIGID_PRODUCT`]).
+    matrices: u32,
 }
+
+/// The most rigid matrices ([`crate::toon::rigid`]) a plain list or run of lists may load or
+/// multiply in all. Each scales a vector by a factor in [sqrt(1 - 1e-4), sqrt(1 + 1e-4)], so
+/// 4096 of them by at most 1.00005^4096 < 1.23 either way; plain input keeps the eye-space
+/// normal's largest component in (5.8e-11, 1.8e10) ([`crate::toon::PLAIN_MIN`]), a factor 55
+/// inside the robust program's (1e-12, 1e12) on both sides, so the lean variant's arithmetic
+/// stays the robust one's. Counting loads too (which reset the product) only overcounts.
+pub const MAX_RIGID_PRODUCT: u32 = 4096;
+
+/// The most changes of name a run's plainness is looked up for ([`DisplayLists::plain_run`]).
+const MAX_PLAIN_LOOKUPS: u32 = 64;
 
 impl ListNormals {
     fn note(&mut self, op: &StateOp) {
         use crate::toon::{plain_direction, rigid};
         match op {
             StateOp::Normal(n) => self.odd |= !plain_direction(n.to_array()),
-            StateOp::LoadMatrix(m) | StateOp::MultMatrix(m) => self.odd |= !rigid(m),
+            StateOp::LoadMatrix(m) | StateOp::MultMatrix(m) => {
+                self.odd |= !rigid(m);
+                self.matrices = self.matrices.saturating_add(1);
+            }
             StateOp::PushMatrix => self.matrix_depth += 1,
             StateOp::PopMatrix => match self.matrix_depth.checked_sub(1) {
                 Some(d) => self.matrix_depth = d,
@@ -405,19 +422,50 @@ impl DisplayLists {
     /// [`ListNormals`]). False for a list the model does not know, or nesting deeper than 8 or
     /// wider than 64 lists in all.
     pub fn plain(&self, l: u32) -> bool {
-        let mut budget = 64;
-        self.plain_within(l, 0, &mut budget)
+        self.plain_matrices(l).is_some()
     }
 
-    fn plain_within(&self, l: u32, depth: usize, budget: &mut u32) -> bool {
+    /// [`DisplayLists::plain`] for a run of lists (a glCallLists): each list plain and the
+    /// matrices of all the calls at most [`MAX_RIGID_PRODUCT`]. A name repeating the one
+    /// before is not looked up again, so a run of one list costs one lookup; past 64 changes
+    /// of name the run is not looked through (false).
+    pub fn plain_run(&self, names: impl IntoIterator<Item = u32>) -> bool {
+        let mut last: Option<(u32, u32)> = None;
+        let (mut lookups, mut matrices) = (0u32, 0u32);
+        for n in names {
+            let m = match last {
+                Some((l, m)) if l == n => m,
+                _ => {
+                    lookups += 1;
+                    if lookups > MAX_PLAIN_LOOKUPS {
+                        return false;
+                    }
+                    let Some(m) = self.plain_matrices(n) else { return false };
+                    last = Some((n, m));
+                    m
+                }
+            };
+            matrices = matrices.saturating_add(m);
+            if matrices > MAX_RIGID_PRODUCT {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The matrices one call of list `l` loads or multiplies, where it is plain.
+    fn plain_matrices(&self, l: u32) -> Option<u32> {
+        let mut budget = 64;
+        self.plain_within(l, 0, &mut budget).filter(|&m| m <= MAX_RIGID_PRODUCT)
+    }
+
+    fn plain_within(&self, l: u32, depth: usize, budget: &mut u32) -> Option<u32> {
         if depth > 8 || *budget == 0 {
-            return false;
+            return None;
         }
         *budget -= 1;
-        match self.normals.get(&l) {
-            Some(n) => !n.odd && n.calls.iter().all(|&c| self.plain_within(c, depth + 1, budget)),
-            None => false,
-        }
+        let n = self.normals.get(&l).filter(|n| !n.odd)?;
+        n.calls.iter().try_fold(n.matrices, |m, &c| Some(m.saturating_add(self.plain_within(c, depth + 1, budget)?)))
     }
 
     /// Appends an op to the list being compiled. Consecutive colour or normal changes keep
@@ -942,6 +990,36 @@ mod tests {
         assert!(d.plain(11), "recompiled plain");
         d.delete(1, 1);
         assert!(!d.plain(10), "a deleted list is unknown");
+    }
+
+    /// A run's plainness: one lookup per change of name, and the rigid matrices of all its
+    /// calls bounded by MAX_RIGID_PRODUCT (each call of a list counts its own, nested ones
+    /// included), so a long run of one moving list is not taken as plain past the bound.
+    #[test]
+    fn plain_runs_bound_their_matrices_and_lookups() {
+        let mut d = DisplayLists::default();
+        let compile = |d: &mut DisplayLists, l: u32, ops: &[StateOp]| {
+            d.begin(l);
+            ops.iter().for_each(|o| d.record(o.clone()));
+            d.end();
+        };
+        let rot = StateOp::MultMatrix(Mat4::from_rotation_y(0.01));
+        compile(&mut d, 1, &[StateOp::Normal(Vec3::Z), StateOp::Draw]);
+        compile(&mut d, 2, &[rot.clone(), StateOp::Draw]);
+        compile(&mut d, 3, &[rot.clone(), StateOp::CallList(2)]); // two matrices a call
+        compile(&mut d, 4, &[StateOp::Normal(Vec3::ZERO), StateOp::Draw]);
+        let max = MAX_RIGID_PRODUCT as usize;
+        assert!(d.plain_run(std::iter::repeat_n(1, 1_000_000)), "no matrices: any length");
+        assert!(d.plain_run(std::iter::repeat_n(2, max)));
+        assert!(!d.plain_run(std::iter::repeat_n(2, max + 1)), "past the bound");
+        assert!(d.plain_run(std::iter::repeat_n(3, max / 2)));
+        assert!(!d.plain_run(std::iter::repeat_n(3, max / 2 + 1)), "nested matrices count");
+        assert!(!d.plain_run([1, 1, 4, 1]), "one list not plain");
+        assert!(!d.plain_run([1, 99]), "an unknown name");
+        let alternating = |k: usize| (0..k).map(|i| 1 + (i % 2) as u32 * 2); // 1, 3, 1, 3, ...
+        assert!(d.plain_run(alternating(MAX_PLAIN_LOOKUPS as usize)));
+        assert!(!d.plain_run(alternating(MAX_PLAIN_LOOKUPS as usize + 1)), "not looked through");
+        assert!(d.plain_run(std::iter::empty()));
     }
     use crate::gl;
     use crate::state::rotation;

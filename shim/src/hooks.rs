@@ -763,7 +763,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                 empty_switches(c);
             }
             let (repeatable, m0) = repeatable(c, names);
-            c.draw.source_plain = lists_plain(c, names);
+            c.draw.source_plain = run.first.is_some() && lists_plain(c, names);
             c.draw.source_lights_fixed = run.lights_fixed;
             let bound = match &run.first {
                 Some(first) => c.draw.program_begin(
@@ -855,12 +855,10 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
 /// driver before the first call); only looked at where outlines are on. The second call then
 /// needs one free place on the modelview stack.
 /// Whether the lists a glCallList(s) runs keep plain input for the lean toon program
-/// (`DisplayLists::plain`); a run of more than 64 names is not looked through.
+/// (`DisplayLists::plain_run`: a run of one list repeated is one lookup; one that changes
+/// name more than 64 times is not looked through).
 fn lists_plain(c: &crate::context::Context, names: &ListNames) -> bool {
-    names.len() <= 64 && {
-        let lists = c.lists();
-        names.iter().all(|l| lists.plain(l))
-    }
+    c.lists().plain_run(names.iter())
 }
 
 fn repeatable(c: &crate::context::Context, names: &ListNames) -> (bool, Option<[f32; 16]>) {
