@@ -384,16 +384,34 @@ fn families(
             if name == "glMaterialfv" {
                 // Between the glBegin lane's primitives maybe kept from the driver for now; the
                 // rest out of line, so that this needs no stack frame of the rest's size.
-                writeln!(v, "    if crate::hooks::material_fv(p_face, p_pname, {p}) {{\n        return;\n    }}")
-                    .unwrap();
+                // The one-property call first, ending in the driver's call (a tail call).
+                writeln!(v, "    // SAFETY: the caller's arguments, as this hook's contract.").unwrap();
+                writeln!(
+                    v,
+                    "    if let Some((f, index, values)) = unsafe {{ crate::context::lane_material_fv(p_face, p_pname, {p}) }} {{"
+                )
+                .unwrap();
+                writeln!(
+                    v,
+                    "        // SAFETY: the driver's glVertexAttrib4fv, with the attribute and the four values"
+                )
+                .unwrap();
+                writeln!(
+                    v,
+                    "        // `lane_material_fv` kept in this thread's cell, which nothing changes meanwhile."
+                )
+                .unwrap();
+                writeln!(v, "        return unsafe {{ f(index, values) }};\n    }}").unwrap();
                 writeln!(v, "    // SAFETY: the caller's arguments, as this hook's contract.").unwrap();
                 writeln!(v, "    unsafe {{ rest_glMaterialfv(p_face, p_pname, {p}) }}\n}}").unwrap();
-                writeln!(v, "\n/// `hook_glMaterialfv` past the glBegin lane.\n///\n/// # Safety\n/// As the export's: `{p}` holds the values GL reads for `p_pname`.").unwrap();
+                writeln!(v, "\n/// `hook_glMaterialfv` past its one-property lane.\n///\n/// # Safety\n/// As the export's: `{p}` holds the values GL reads for `p_pname`.").unwrap();
                 writeln!(
                     v,
                     "#[inline(never)]\nunsafe fn rest_glMaterialfv(p_face: u32, p_pname: u32, {p}: *const f32) {{"
                 )
                 .unwrap();
+                writeln!(v, "    if crate::hooks::material_fv(p_face, p_pname, {p}) {{\n        return;\n    }}")
+                    .unwrap();
             }
             if vector {
                 writeln!(v, "    let n = {hook}_count(p_pname);\n    if n > 0 {{").unwrap();

@@ -665,6 +665,45 @@ pub fn lane_material(face: u32, pname: u32, values: impl FnOnce() -> Option<[f32
     .unwrap_or(false)
 }
 
+/// The driver's glVertexAttrib4fv, for [`lane_material_fv`]'s caller to call last.
+pub type AttribFv = unsafe extern "C" fn(u32, *const f32);
+
+/// [`lane_material`] with `defer` for a glMaterialfv of one property of one face (the usual
+/// call), without making the call: Some((the driver's glVertexAttrib4fv, the attribute, the
+/// four values kept in this thread's cell)) where taken, for the export to call last, so that
+/// it needs no stack frame (a tail call). None: not taken here, where the general way
+/// ([`lane_material`], then the model) decides, also for a thread whose context was never
+/// looked up through the initial-exec pointer yet, or a driver table not loaded yet.
+///
+/// # Safety
+/// `params` is null or holds the four values GL reads for `pname` (every pname taken here).
+#[inline(always)]
+pub unsafe fn lane_material_fv(face: u32, pname: u32, params: *const f32) -> Option<(AttribFv, u32, *const f32)> {
+    let t = ie::get();
+    if t.is_null() || params.is_null() {
+        return None;
+    }
+    // SAFETY: as in `with_thread`: `ie` holds null or this thread's live THREAD; only shared
+    // references, on this thread.
+    let f = unsafe { &(*t).fast };
+    let open = f.lane_material.get();
+    if open == 0 || f.lane.get() == NO_LANE || f.lane_open.get() {
+        return None;
+    }
+    let slots = crate::shader::material_attr_bits(face, pname);
+    if slots == 0 || slots & !open != 0 || slots & (slots - 1) != 0 {
+        return None; // none, one not open, or several: the general way
+    }
+    let attrib = crate::real::gl_loaded()?.glVertexAttrib4fv?;
+    let slot = slots.trailing_zeros() as usize;
+    let cell = f.material_values.get(slot)?;
+    // SAFETY: non-null, and by the caller's contract four readable floats.
+    cell.set(unsafe { params.cast::<[f32; 4]>().read_unaligned() });
+    f.material_pending.set(f.material_pending.get() | slots);
+    f.material_deferred.set(f.material_deferred.get() | slots);
+    Some((attrib, crate::shader::material_attrib(slot), cell.as_ptr().cast()))
+}
+
 /// [`lane_material`]'s attributes for a call that sets several (both faces, or ambient and
 /// diffuse).
 #[inline(never)]

@@ -102,6 +102,13 @@ pub fn gl() -> &'static RealGl {
     })
 }
 
+/// The real GL functions where they are loaded already (no initialisation: for a hook's fast
+/// path, whose general way loads them).
+#[inline(always)]
+pub fn gl_loaded() -> Option<&'static RealGl> {
+    REAL.get()
+}
+
 /// The driver's function behind slot `slot` (`crate::generated::REALS`), for a generated hook's
 /// forwarding: one load, filled at the first MakeCurrent (`crate::slots::arm`), so the table is
 /// not checked for initialisation on every call. Before that, or where the driver lacks the
