@@ -135,6 +135,9 @@ pub struct ListRun {
     /// is the state of the draws before the first switch. `uniform` then means every draw
     /// sees the shading state of its segment.
     pub switches: Vec<SwitchSegment>,
+    /// The run's lists keep plain input for the toon program's lean variant
+    /// ([`DisplayLists::plain_run`], found in the same pass).
+    pub plain: bool,
 }
 
 impl StateOp {
@@ -377,6 +380,46 @@ pub const MAX_RIGID_PRODUCT: u32 = 4096;
 /// The most changes of name a run's plainness is looked up for ([`DisplayLists::plain_run`]).
 const MAX_PLAIN_LOOKUPS: u32 = 64;
 
+/// [`DisplayLists::plain_run`] as the names come, for a walk that looks at them anyway.
+#[derive(Default)]
+struct PlainRun {
+    /// The last name looked up and the matrices one call of it loads or multiplies.
+    last: Option<(u32, u32)>,
+    lookups: u32,
+    matrices: u64,
+    /// Not plain (a list, a lookup too many, or the matrices of all the calls).
+    broken: bool,
+}
+
+impl PlainRun {
+    /// Notes `calls` more calls in a row of list `n`; false once the run is not plain.
+    #[inline]
+    fn note_calls(&mut self, lists: &DisplayLists, n: u32, calls: u64) -> bool {
+        if self.broken {
+            return false;
+        }
+        let m = match self.last {
+            Some((l, m)) if l == n => m,
+            _ => {
+                self.lookups += 1;
+                match (self.lookups <= MAX_PLAIN_LOOKUPS).then(|| lists.plain_matrices(n)).flatten() {
+                    Some(m) => {
+                        self.last = Some((n, m));
+                        m
+                    }
+                    None => {
+                        self.broken = true;
+                        return false;
+                    }
+                }
+            }
+        };
+        self.matrices = self.matrices.saturating_add((m as u64).saturating_mul(calls));
+        self.broken = self.matrices > MAX_RIGID_PRODUCT as u64;
+        !self.broken
+    }
+}
+
 impl ListNormals {
     fn note(&mut self, op: &StateOp) {
         use crate::toon::{plain_direction, rigid};
@@ -430,27 +473,8 @@ impl DisplayLists {
     /// before is not looked up again, so a run of one list costs one lookup; past 64 changes
     /// of name the run is not looked through (false).
     pub fn plain_run(&self, names: impl IntoIterator<Item = u32>) -> bool {
-        let mut last: Option<(u32, u32)> = None;
-        let (mut lookups, mut matrices) = (0u32, 0u32);
-        for n in names {
-            let m = match last {
-                Some((l, m)) if l == n => m,
-                _ => {
-                    lookups += 1;
-                    if lookups > MAX_PLAIN_LOOKUPS {
-                        return false;
-                    }
-                    let Some(m) = self.plain_matrices(n) else { return false };
-                    last = Some((n, m));
-                    m
-                }
-            };
-            matrices = matrices.saturating_add(m);
-            if matrices > MAX_RIGID_PRODUCT {
-                return false;
-            }
-        }
-        true
+        let mut p = PlainRun::default();
+        names.into_iter().all(|n| p.note_calls(self, n, 1))
     }
 
     /// The matrices one call of list `l` loads or multiplies, where it is plain.
@@ -678,6 +702,7 @@ impl DisplayLists {
                 lights_fixed: true,
                 after: Some(st.clone()),
                 switches: Vec::new(),
+                plain: false, // nothing drawn
             };
         }
         let mut w = Walk {
@@ -693,40 +718,41 @@ impl DisplayLists {
             switches: Vec::new(),
             segment: None,
         };
-        // The last name and its ops, None where it is no list or an empty one (a glCallLists
-        // over names some of which are unused): those change nothing and are not walked.
-        // Per name of a run of one empty list, about 14 instructions. The third part: whether
-        // a call of the list right after itself changes nothing the walk follows
-        // (`StateOp::repeats_as_nothing` for all its ops; None until a repeat asks).
-        let mut last: Option<LastName> = None;
-        for n in names {
-            let ops = match &mut last {
-                Some((l, ops, again)) if *l == n => {
-                    let nothing =
-                        *again.get_or_insert_with(|| ops.is_some_and(|o| o.iter().all(StateOp::repeats_as_nothing)));
-                    if nothing {
-                        continue;
-                    }
-                    *ops
-                }
-                _ => {
-                    let ops = self.lists.get(&n).map(Vec::as_slice).filter(|o| !o.is_empty());
-                    last = Some((n, ops, None));
-                    ops
+        // Each name with the calls of it in a row, counted as the names are decoded (a few
+        // instructions a name). A name that is no list or an empty one (a glCallLists over
+        // names some of which are unused) changes nothing and is not walked; a list called
+        // again right after itself is walked once where that changes nothing the walk follows
+        // (`StateOp::repeats_as_nothing` for all its ops), else once a call.
+        let mut plain = PlainRun::default();
+        let mut names = names.into_iter();
+        let mut next = names.next();
+        while let Some(n) = next {
+            let mut calls = 1u64;
+            next = loop {
+                match names.next() {
+                    Some(m) if m == n => calls += 1,
+                    other => break other,
                 }
             };
-            let Some(ops) = ops else { continue };
-            self.walk_ops(ops, &mut w, 0);
-            if !w.uniform {
-                return ListRun {
-                    first: w.first,
-                    uniform: false,
-                    flat: w.flat,
-                    vertex_material: w.vertex_material,
-                    lights_fixed: w.lights_fixed,
-                    after: None,
-                    switches: w.switches.into_iter().map(|(s, _)| s).collect(),
-                };
+            plain.note_calls(self, n, calls);
+            let Some(ops) = self.lists.get(&n).map(Vec::as_slice).filter(|o| !o.is_empty()) else { continue };
+            let walks = if calls > 1 && ops.iter().all(StateOp::repeats_as_nothing) { 1 } else { calls };
+            for _ in 0..walks {
+                self.walk_ops(ops, &mut w, 0);
+                if !w.uniform {
+                    // The walk stops; the plainness goes on over the rest.
+                    let plain = !plain.broken && next.into_iter().chain(names).all(|n| plain.note_calls(self, n, 1));
+                    return ListRun {
+                        first: w.first,
+                        uniform: false,
+                        flat: w.flat,
+                        vertex_material: w.vertex_material,
+                        lights_fixed: w.lights_fixed,
+                        after: None,
+                        switches: w.switches.into_iter().map(|(s, _)| s).collect(),
+                        plain,
+                    };
+                }
             }
         }
         ListRun {
@@ -737,6 +763,7 @@ impl DisplayLists {
             lights_fixed: w.lights_fixed,
             after: Some(w.sim),
             switches: w.switches.into_iter().map(|(s, _)| s).collect(),
+            plain: !plain.broken,
         }
     }
 
@@ -826,10 +853,6 @@ impl DisplayLists {
         }
     }
 }
-
-/// In [`DisplayLists::run`]: the name walked last, its ops (None: no list or an empty one),
-/// and whether calling it again right after itself changes nothing (None: not asked yet).
-type LastName<'a> = (u32, Option<&'a [StateOp]>, Option<bool>);
 
 /// glCallLists' array read in place: `n` names of type `ty` (GL_BYTE .. GL_4_BYTES), each
 /// offset by the list base, decoded as they are iterated (a run of 10^7 names is not copied).
@@ -1020,6 +1043,18 @@ mod tests {
         assert!(d.plain_run(alternating(MAX_PLAIN_LOOKUPS as usize)));
         assert!(!d.plain_run(alternating(MAX_PLAIN_LOOKUPS as usize + 1)), "not looked through");
         assert!(d.plain_run(std::iter::empty()));
+        // The walk of a run finds the same, also past a draw that breaks uniformity.
+        let st = GlState::default();
+        for names in
+            [vec![2; max], vec![2; max + 1], vec![1, 1, 4, 1], alternating(65).collect(), alternating(64).collect()]
+        {
+            assert_eq!(d.run(names.iter().copied(), &st).plain, d.plain_run(names.iter().copied()), "{names:?}");
+        }
+        compile(&mut d, 5, &[StateOp::Draw, StateOp::Enable(gl::NORMALIZE, true)]);
+        let broken = [5, 5, 1, 1, 2];
+        let r = d.run(broken, &st);
+        assert!(!r.uniform && r.plain, "plain over the names after the walk stopped");
+        assert!(!d.run([5, 5, 4], &st).plain);
     }
     use crate::gl;
     use crate::state::rotation;

@@ -754,7 +754,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
             record_calls(c, names);
             let executing = c.state.list_mode.is_none();
             if executing && !run.switches.is_empty() {
-                c.draw.source_plain = lists_plain(c, names);
+                c.draw.source_plain = run.plain;
                 if switched(c, &run) {
                     return Some((true, run.after, None));
                 }
@@ -763,7 +763,7 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
                 empty_switches(c);
             }
             let (repeatable, m0) = repeatable(c, names);
-            c.draw.source_plain = run.first.is_some() && lists_plain(c, names);
+            c.draw.source_plain = run.plain;
             c.draw.source_lights_fixed = run.lights_fixed;
             let bound = match &run.first {
                 Some(first) => c.draw.program_begin(
@@ -854,13 +854,6 @@ fn call_lists(names: &ListNames, replay: bool, whole_run: bool, real: impl Fn())
 /// and the modelview matrix to call them with when they move it themselves (read from the
 /// driver before the first call); only looked at where outlines are on. The second call then
 /// needs one free place on the modelview stack.
-/// Whether the lists a glCallList(s) runs keep plain input for the lean toon program
-/// (`DisplayLists::plain_run`: a run of one list repeated is one lookup; one that changes
-/// name more than 64 times is not looked through).
-fn lists_plain(c: &crate::context::Context, names: &ListNames) -> bool {
-    c.lists().plain_run(names.iter())
-}
-
 fn repeatable(c: &crate::context::Context, names: &ListNames) -> (bool, Option<[f32; 16]>) {
     use celgl::ink::Repeat;
     if !c.draw.outlines() {
@@ -896,7 +889,7 @@ fn call_summarised(c: &mut crate::context::Context, names: &ListNames) -> Option
     c.state.shade_model = s.first_shade.unwrap_or(entry);
     let (repeatable, m0) = repeatable(c, names);
     let kind = DrawKind::List { uniform: true, flat, vertex_material: false, repeatable };
-    c.draw.source_plain = lists_plain(c, names);
+    c.draw.source_plain = names.iter().next().is_some_and(|l| c.lists().plain(l));
     c.draw.source_lights_fixed = s.lights_fixed;
     let bound = c.draw.program_begin(&c.state, kind);
     c.state.shade_model = entry;
