@@ -1015,17 +1015,19 @@ mod tests {
         assert!(!d.plain(10), "a deleted list is unknown");
     }
 
+    /// Compiles list `l` from `ops`, as the hooks record them.
+    fn compile(d: &mut DisplayLists, l: u32, ops: &[StateOp]) {
+        d.begin(l);
+        ops.iter().for_each(|o| d.record(o.clone()));
+        d.end();
+    }
+
     /// A run's plainness: one lookup per change of name, and the rigid matrices of all its
     /// calls bounded by MAX_RIGID_PRODUCT (each call of a list counts its own, nested ones
     /// included), so a long run of one moving list is not taken as plain past the bound.
     #[test]
     fn plain_runs_bound_their_matrices_and_lookups() {
         let mut d = DisplayLists::default();
-        let compile = |d: &mut DisplayLists, l: u32, ops: &[StateOp]| {
-            d.begin(l);
-            ops.iter().for_each(|o| d.record(o.clone()));
-            d.end();
-        };
         let rot = StateOp::MultMatrix(Mat4::from_rotation_y(0.01));
         compile(&mut d, 1, &[StateOp::Normal(Vec3::Z), StateOp::Draw]);
         compile(&mut d, 2, &[rot.clone(), StateOp::Draw]);
@@ -1296,11 +1298,6 @@ mod tests {
     fn runs_of_empty_lists_and_the_count_of_lists_with_ops() {
         let st = GlState::default();
         let mut lists = DisplayLists::default();
-        let compile = |lists: &mut DisplayLists, n: u32, ops: &[StateOp]| {
-            lists.begin(n);
-            ops.iter().for_each(|o| lists.record(o.clone()));
-            lists.end();
-        };
         let draws = |lists: &DisplayLists, names: &[u32]| lists.run(names.iter().copied(), &st).first.is_some();
         compile(&mut lists, 1, &[]);
         assert!(!draws(&lists, &[1, 1, 7]));
@@ -1329,11 +1326,6 @@ mod tests {
     #[test]
     fn repeated_lists_skipped_only_where_a_repeat_changes_nothing() {
         let mut lists = DisplayLists::default();
-        let compile = |lists: &mut DisplayLists, n: u32, ops: &[StateOp]| {
-            lists.begin(n);
-            ops.iter().for_each(|o| lists.record(o.clone()));
-            lists.end();
-        };
         let mut st = GlState::default();
         st.set_enabled(gl::LIGHTING, true);
         st.set_enabled(gl::COLOR_MATERIAL, true);
