@@ -26,6 +26,23 @@ pub enum LightKind {
     Spot,
 }
 
+impl LightKind {
+    /// How light `x` enters the shading now.
+    pub fn of(x: &crate::state::Light) -> LightKind {
+        if !x.enabled {
+            LightKind::Off
+        } else if x.position.w == 0.0 && x.spot_cutoff != 180.0 {
+            LightKind::DirectionalSpot
+        } else if x.position.w == 0.0 {
+            LightKind::Directional
+        } else if x.spot_cutoff != 180.0 {
+            LightKind::Spot
+        } else {
+            LightKind::Positional
+        }
+    }
+}
+
 /// How normals are transformed before L.n.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum NormalMode {
@@ -575,20 +592,7 @@ impl ShadingKey {
             lit: l.enabled,
             own_program: st.program != 0,
             unsupported: unsupported(st),
-            lights: std::array::from_fn(|i| {
-                let x = &l.lights[i];
-                if !x.enabled {
-                    LightKind::Off
-                } else if x.position.w == 0.0 && x.spot_cutoff != 180.0 {
-                    LightKind::DirectionalSpot
-                } else if x.position.w == 0.0 {
-                    LightKind::Directional
-                } else if x.spot_cutoff != 180.0 {
-                    LightKind::Spot
-                } else {
-                    LightKind::Positional
-                }
-            }),
+            lights: std::array::from_fn(|i| LightKind::of(&l.lights[i])),
             normal: if st.transform.normalize {
                 NormalMode::Normalize
             } else if st.transform.rescale_normal {

@@ -177,14 +177,9 @@ fn a_normal_after_a_run_of_small_primitives_reaches_the_model() {
 /// tests/scenes/scene.c). Stock GL agrees: the middle is lit by the ambient terms alone.
 #[test]
 fn a_light_changed_between_small_primitives_reaches_the_program() {
-    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
-    let (cs, _) = l.bands(&values::STD_MATERIAL);
     let mut bad = Vec::new();
     for how in ["away", "none"] {
-        let env = [("SCENE_LANE_LIGHT", how)];
-        let stock = render("lane_light", N, N, None, &env).image.px(N / 2, N / 2);
-        assert!(close(stock, cs, 2), "{how}: stock's middle {stock:?} is the ambient colour {cs:?}");
-        bad.extend(centre_in_every_mode("lane_light", &env, cs).into_iter().map(|b| format!("{how} {b}")));
+        bad.extend(centre_in_shadow("lane_light", &[("SCENE_LANE_LIGHT", how)], how));
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
@@ -196,18 +191,25 @@ fn a_light_changed_between_small_primitives_reaches_the_program() {
 /// in tests/scenes/scene.c). Stock GL agrees.
 #[test]
 fn a_light_changed_inside_a_display_list_reaches_its_later_draws() {
-    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
-    let (cs, _) = l.bands(&values::STD_MATERIAL);
     let mut bad = Vec::new();
     for how in ["away", "none"] {
         for calls in ["one", "run"] {
             let env = [("SCENE_LIST_LIGHT", how), ("SCENE_LIST_CALLS", calls)];
-            let stock = render("list_light", N, N, None, &env).image.px(N / 2, N / 2);
-            assert!(close(stock, cs, 2), "{how} {calls}: stock's middle {stock:?} is the ambient colour {cs:?}");
-            bad.extend(centre_in_every_mode("list_light", &env, cs).into_iter().map(|b| format!("{how} {calls} {b}")));
+            bad.extend(centre_in_shadow("list_light", &env, &format!("{how} {calls}")));
         }
     }
     assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// For the light tests above: `scene`'s centre takes the shadow band of the standard light
+/// and material (the ambient terms alone) in stock GL (asserted) and in every mode (the modes
+/// where it does not, each labelled with `label`).
+fn centre_in_shadow(scene: &str, env: &[(&str, &str)], label: &str) -> Vec<String> {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let (cs, _) = l.bands(&values::STD_MATERIAL);
+    let stock = render(scene, N, N, None, env).image.px(N / 2, N / 2);
+    assert!(close(stock, cs, 2), "{label}: stock's middle {stock:?} is the ambient colour {cs:?}");
+    centre_in_every_mode(scene, env, cs).into_iter().map(|b| format!("{label} {b}")).collect()
 }
 
 /// The modes where `scene`'s centre pixel is not `want` (within 2), each with what it was.

@@ -629,16 +629,9 @@ pub fn between_lane_primitives(f: impl FnOnce(&mut Context) -> bool) -> bool {
 pub fn lane_material(face: u32, pname: u32, values: impl FnOnce() -> Option<[f32; 4]>, defer: bool) -> bool {
     with_thread(|t| {
         let f = &t.fast;
-        // Zero unless a lane is open for it: the first check, so that a program drawing no
-        // such run pays a load here.
-        let open = f.lane_material.get();
-        if open == 0 || f.lane.get() == NO_LANE || f.lane_open.get() {
-            return false;
-        }
-        // Bit 3 * face + property, as `Fast::material_pending`.
-        let slots = crate::shader::material_attr_bits(face, pname);
+        let Some(slots) = lane_takes_material(f, face, pname) else { return false };
         let deferred = f.material_deferred.get();
-        if slots == 0 || slots & !open != 0 || (!defer && deferred != 0) {
+        if !defer && deferred != 0 {
             // (Undeferred while some are deferred: those reach the driver first, the usual way.)
             return false;
         }
@@ -665,6 +658,21 @@ pub fn lane_material(face: u32, pname: u32, values: impl FnOnce() -> Option<[f32
     .unwrap_or(false)
 }
 
+/// The material slots a glMaterial(face, pname) sets (bit 3 * face + property, as
+/// `Fast::material_pending`) where the glBegin lane takes it: a lane open for all of them,
+/// between its primitives. None elsewhere, and for a pname or face it does not take.
+#[inline(always)]
+fn lane_takes_material(f: &Fast, face: u32, pname: u32) -> Option<u8> {
+    // Zero unless a lane is open for it: the first check, so that a program drawing no such
+    // run pays a load here.
+    let open = f.lane_material.get();
+    if open == 0 || f.lane.get() == NO_LANE || f.lane_open.get() {
+        return None;
+    }
+    let slots = crate::shader::material_attr_bits(face, pname);
+    (slots != 0 && slots & !open == 0).then_some(slots)
+}
+
 /// The driver's glVertexAttrib4fv, for [`lane_material_fv`]'s caller to call last.
 pub type AttribFv = unsafe extern "C" fn(u32, *const f32);
 
@@ -686,13 +694,9 @@ pub unsafe fn lane_material_fv(face: u32, pname: u32, params: *const f32) -> Opt
     // SAFETY: as in `with_thread`: `ie` holds null or this thread's live THREAD; only shared
     // references, on this thread.
     let f = unsafe { &(*t).fast };
-    let open = f.lane_material.get();
-    if open == 0 || f.lane.get() == NO_LANE || f.lane_open.get() {
-        return None;
-    }
-    let slots = crate::shader::material_attr_bits(face, pname);
-    if slots == 0 || slots & !open != 0 || slots & (slots - 1) != 0 {
-        return None; // none, one not open, or several: the general way
+    let slots = lane_takes_material(f, face, pname)?;
+    if slots & (slots - 1) != 0 {
+        return None; // several: the general way
     }
     let attrib = crate::real::gl_loaded()?.glVertexAttrib4fv?;
     let slot = slots.trailing_zeros() as usize;

@@ -1177,7 +1177,7 @@ impl Draw {
                     self.direct_ended = true;
                 }
                 if let Some(s) = self.sample.take() {
-                    let ppv = self.window_pixels_per_vertex(st, self.prim_mode, s.len(), |i| s[i]);
+                    let ppv = window_pixels_per_vertex(st, self.prim_mode, s.len(), |i| s[i]);
                     self.imm.measured(s.len() as u32, ppv);
                 }
                 if self.ink_verts.is_some() {
@@ -1224,19 +1224,7 @@ impl Draw {
         if n < ImmChoice::LONG as usize && !self.imm.measure_now() {
             return None;
         }
-        self.window_pixels_per_vertex(st, self.prim_mode, n, |i| self.given[i].v)
-    }
-
-    /// [`celgl::split::pixels_per_vertex`] of a primitive of `mode` with the vertices `v`, under
-    /// the model's matrices and the driver's viewport.
-    fn window_pixels_per_vertex(
-        &self,
-        st: &GlState,
-        mode: u32,
-        n: usize,
-        v: impl Fn(usize) -> [f32; 4],
-    ) -> Option<f32> {
-        window_pixels_per_vertex(st, mode, n, v)
+        window_pixels_per_vertex(st, self.prim_mode, n, |i| self.given[i].v)
     }
 
     /// Whether a glMaterial since the last primitive sends auto's short program primitives to

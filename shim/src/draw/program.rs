@@ -387,7 +387,9 @@ pub struct BufferRead<'a> {
 /// 60.62 M instructions a frame (stock 61.14 M, 60.68 M) for 160k vertices; on a GPU the
 /// vertex shader's difference is smaller still, the read on the CPU the same.
 pub fn normal_scan_pays(st: &GlState) -> bool {
-    let directional = st.lighting.lights.iter().all(|l| !l.enabled || (l.position.w == 0.0 && l.spot_cutoff == 180.0));
+    use celgl::shading::LightKind;
+    let directional =
+        st.lighting.lights.iter().all(|l| matches!(LightKind::of(l), LightKind::Off | LightKind::Directional));
     !(directional && celgl::toon::plain_modelview(&st.modelview.top()))
 }
 
