@@ -456,6 +456,10 @@ enum Slot {
     /// real function while the one followed context draws a primitive whose attributes
     /// celgl does not need (`slots::direct_attributes`).
     Attr,
+    /// glColor: as `Attr`, except while the drawing side watches the colours of a primitive
+    /// whose band colours travel flat (`slots::direct_attributes`: its hook, or `watch_` for
+    /// the glBegin lane's primitives).
+    Color,
 }
 
 /// The slotted exports so far: (name, how its slot is switched), in slot order.
@@ -659,7 +663,8 @@ fn main() {
             "\n/// Exported `{name}`: converted and handed to `hooks::{hook}`, then forwarded unless consumed."
         )
         .unwrap();
-        let slot = slotted(&mut v, &mut slots, name, c, Slot::Attr, &sig);
+        let kind = if *hook == "color" { Slot::Color } else { Slot::Attr };
+        let slot = slotted(&mut v, &mut slots, name, c, kind, &sig);
         // The hook in two halves: the fast one inline, with the arguments in their registers
         // and the forwarding a tail call; the slow one (the model, the drawing side) out of
         // line, forwarding itself.
@@ -698,6 +703,15 @@ fn main() {
         writeln!(v, "    if crate::hooks::{hook}_slow({args}) {{\n        return;\n    }}").unwrap();
         forward(&mut v, "    ");
         writeln!(v, "}}").unwrap();
+        if kind == Slot::Color {
+            writeln!(v, "\n/// `{name}` while the glBegin lane's attributes go to the driver and the drawing side watches its colours (`crate::slots::Colours::Watch`): the driver's between the lane's primitives, the hook inside one.").unwrap();
+            writeln!(v, "unsafe extern \"C\" fn watch_{name}{} {{", sig(c, true)).unwrap();
+            writeln!(v, "    if crate::context::lane_primitive_open() {{").unwrap();
+            writeln!(v, "        // SAFETY: the caller's arguments, as this function was given them.").unwrap();
+            writeln!(v, "        return unsafe {{ hook_{name}({}) }};\n    }}", call_args.join(", ")).unwrap();
+            forward(&mut v, "    ");
+            writeln!(v, "}}").unwrap();
+        }
         exported.push(name.clone());
     }
     let hand = hand_exports("src/hooks.rs");
@@ -787,19 +801,27 @@ fn main() {
         let flag = match kind {
             Slot::State => "state_real",
             Slot::Follow => "follow_real",
-            Slot::Attr => "attr_real",
+            Slot::Attr | Slot::Color => "attr_real",
         };
         writeln!(v, "    set({i}, {} as *mut c_void, r.{name}.map(|f| f as *mut c_void), {flag});", hook_path(name))
             .unwrap();
     }
     writeln!(v, "}}").unwrap();
-    writeln!(v, "\n/// Points the vertex-attribute slots at the driver's functions (`to_real`, where `retarget` found one) or at their hooks; the other slots stay as they are.").unwrap();
-    writeln!(v, "pub fn retarget_attributes(to_real: bool) {{").unwrap();
+    writeln!(v, "\n/// Points the vertex-attribute slots at the driver's functions (`to_real`, where `retarget` found one) or at their hooks, glColor's (with `to_real`) as `colours` says; the other slots stay as they are.").unwrap();
+    writeln!(v, "pub fn retarget_attributes(to_real: bool, colours: crate::slots::Colours) {{").unwrap();
+    writeln!(v, "    use crate::slots::Colours;").unwrap();
     writeln!(v, "    use core::ffi::c_void;\n    use core::sync::atomic::Ordering::Relaxed;").unwrap();
-    writeln!(v, "    let set = |i: usize, hook: *mut c_void| {{\n        let real = REALS[i].load(Relaxed);\n        SLOTS[i].store(if to_real && !real.is_null() {{ real }} else {{ hook }}, Relaxed);\n    }};").unwrap();
+    writeln!(v, "    let set = |i: usize, hook: *mut c_void, to_real: bool| {{\n        let real = REALS[i].load(Relaxed);\n        SLOTS[i].store(if to_real && !real.is_null() {{ real }} else {{ hook }}, Relaxed);\n    }};").unwrap();
     for (i, (name, kind)) in slots.iter().enumerate() {
-        if *kind == Slot::Attr {
-            writeln!(v, "    set({i}, {} as *mut c_void);", hook_path(name)).unwrap();
+        match kind {
+            Slot::Attr => writeln!(v, "    set({i}, {} as *mut c_void, to_real);", hook_path(name)).unwrap(),
+            Slot::Color => writeln!(
+                v,
+                "    match colours {{\n        Colours::Watch if to_real => SLOTS[{i}].store(watch_{name} as *mut c_void, Relaxed),\n        c => set({i}, {} as *mut c_void, to_real && c == Colours::Driver),\n    }}",
+                hook_path(name)
+            )
+            .unwrap(),
+            _ => {}
         }
     }
     writeln!(v, "}}").unwrap();

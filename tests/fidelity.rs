@@ -336,6 +336,67 @@ fn each_small_primitive_takes_the_material_set_before_it() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// Under colour material, a run of small quads each after a glColor of its own, which auto
+/// draws with the band colours per primitive (flat colour varyings, `Variant::colours_between`,
+/// issue 10), then quads with a glColor before each vertex (`colour_grid` in
+/// tests/scenes/scene.c): each small quad's centre takes the lit band of its colour, and every
+/// pixel of the square drawn last the lit band of the colour GL interpolates there (linear in
+/// the position: the same whatever the triangulation), in every mode, as stock's lit colour
+/// grows with it. Also where the grid's colours come just after each glBegin, before the first
+/// vertex. Tried: without celgl learning of the colours inside primitives
+/// (`Draw::colour_call`), auto draws each of the square's quads in one colour.
+#[test]
+fn colours_inside_primitives_after_a_run_of_flat_ones_are_interpolated() {
+    let l = values::std_lighting([1.0, 1.0, 1.0, 0.0]);
+    let band = |c: [f64; 3]| {
+        let c4 = [c[0], c[1], c[2], 1.0];
+        l.bands(&Material { ambient: c4, diffuse: c4, ..values::STD_MATERIAL }).1
+    };
+    let cols = [[0.8, 0.0, 0.0], [0.0, 0.8, 0.0], [0.0, 0.0, 0.8], [0.8, 0.8, 0.8]];
+    // Window pixel centre to the scene's coordinates (glOrtho(-1.2, 1.2), rows from the bottom).
+    let at = |p: usize| -1.2 + 2.4 * (p as f64 + 0.5) / N as f64;
+    let colour_at = |x: f64, y: f64| [0.2 + 0.6 * (x + 0.5), 0.2 + 0.6 * (y + 0.5), 0.5];
+    // The square's pixels, a pixel away from its border.
+    let square: Vec<usize> = (0..N).filter(|&p| at(p).abs() < 0.5 - 2.4 / N as f64).collect();
+    let mut bad = Vec::new();
+    for env in [vec![], vec![("SCENE_GRID_COLOUR_INSIDE", "1")]] {
+        let stock = render("colour_grid", N, N, None, &env).image;
+        let (lo, hi) = (square[0], square[square.len() - 1]);
+        for (a, b) in [(stock.px(lo, lo), stock.px(hi, lo)), (stock.px(lo, lo), stock.px(lo, hi))] {
+            assert!(b[0] + b[1] > a[0] + a[1] + 60, "stock's colour grows across the square: {a:?} to {b:?}");
+        }
+        for cfg in ["", "mode=vertex", "mode=split", "mode=pixel"] {
+            let cel = render("colour_grid", N, N, Some(cfg), &env).image;
+            let mut wrong = Vec::new();
+            for (i, j, x, y) in grid_centres() {
+                if at(x).abs() < 0.6 && at(y).abs() < 0.6 {
+                    continue; // under the square
+                }
+                let want = band(cols[(i + 2 * j) % 4]);
+                if !close(cel.px(x, y), want, 2) {
+                    wrong.push(((x, y), cel.px(x, y), want));
+                }
+            }
+            for &y in &square {
+                for &x in &square {
+                    let want = band(colour_at(at(x), at(y)));
+                    if !close(cel.px(x, y), want, 2) {
+                        wrong.push(((x, y), cel.px(x, y), want));
+                    }
+                }
+            }
+            if !wrong.is_empty() {
+                let first = &wrong[..wrong.len().min(3)];
+                bad.push(format!(
+                    "[{cfg}] {env:?}: {} pixels not so, first (pixel, celgl, want) {first:?}",
+                    wrong.len()
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// The same grid with an emission of its own before each quad from halfway on
 /// (`SCENE_GRID_EMIT`): every quad takes the lit band of its material with the emission set
 /// before it, as stock lights them. The toon program reads from attributes only the material

@@ -105,6 +105,7 @@ fn hand_over_now() {
         if c.state.list_mode.is_some() {
             c.lists().mark_odd();
         }
+        c.draw.unseen_vertices(&c.state);
     });
     rejected_now();
 }

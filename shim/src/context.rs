@@ -260,6 +260,7 @@ thread_local! {
                 material_pending: Cell::new(0),
                 material_values: [const { Cell::new([0.0; 4]) }; 6],
                 material_deferred: Cell::new(0),
+                color_watch: Cell::new(0),
             },
             slot: RefCell::new(None),
         }
@@ -385,7 +386,7 @@ pub fn make_current(key: usize) {
     crate::slots::arm();
     // A primitive left unfinished with its attributes going straight to the driver: the
     // hooks again (the context that began it reads them back at its glEnd, if ever).
-    crate::slots::direct_attributes(false);
+    crate::slots::direct_attributes(false, crate::slots::Colours::Driver);
     config::install_toggle_signal();
     let _ = THREAD.try_with(|t| {
         let Ok(mut slot) = t.slot.try_borrow_mut() else {
@@ -553,7 +554,26 @@ pub struct Fast {
     /// benchmark's material scene ran 1.4x stock's time for it). No undeferred glMaterial is
     /// taken while any is, so the driver gets the calls in the program's order.
     material_deferred: Cell<u8>,
+    /// Under TRACK, what a glColor that changes the colour must be taken to the context for
+    /// (`Draw::colour_watch`, published with the lane): [`WATCH_NOW`] (a primitive whose band
+    /// colours travel flat is in progress), [`WATCH_LANE`] (the lane's primitives draw so:
+    /// while one is open, `lane_open`), or 0. The drawing side then interpolates the colours
+    /// from the next primitive on (`Draw::colour_call`).
+    pub color_watch: Cell<u8>,
 }
+
+impl Fast {
+    /// A lane primitive is between glBegin and glEnd (`lane_open`).
+    #[inline(always)]
+    pub fn lane_open(&self) -> bool {
+        self.lane_open.get()
+    }
+}
+
+/// [`Fast::color_watch`]: the drawing side's primitive in progress takes its colours flat.
+pub const WATCH_NOW: u8 = 1;
+/// [`Fast::color_watch`]: the glBegin lane's primitives take their colours flat.
+pub const WATCH_LANE: u8 = 2;
 
 /// No glBegin lane (not a primitive mode).
 const NO_LANE: u32 = u32::MAX;
@@ -776,7 +796,7 @@ fn fold_lane(f: &Fast, ctx: &mut Context, live: bool) -> bool {
     let open = f.lane_open.replace(false);
     let direct = f.lane_direct.replace(false);
     if direct {
-        crate::slots::direct_attributes(false);
+        crate::slots::direct_attributes(false, crate::slots::Colours::Driver);
     }
     if done != 0 || open {
         ctx.draw.lane_fold(&ctx.state, done, open, direct);
@@ -802,7 +822,10 @@ fn lane_direct(f: &Fast) {
     // material, no path recording or colouring vertices: see `sync_out_to`).
     let colour = f.color_mode.get();
     let forwarding = f.attr_mode.get() == FORWARD && (colour == FORWARD || colour == TRACK) && !f.vertex_slow.get();
-    if forwarding && crate::slots::direct_attributes(true) {
+    // Where the lane's colours travel flat, glColor inside a lane primitive goes to its hook,
+    // which watches for a change (`Fast::color_watch`).
+    let colours = if f.color_watch.get() == 0 { crate::slots::Colours::Driver } else { crate::slots::Colours::Watch };
+    if forwarding && crate::slots::direct_attributes(true, colours) {
         f.lane_direct.set(true);
     }
 }
@@ -943,6 +966,7 @@ fn arm_lane(f: &Fast, c: &Context) {
     f.lane.set(lane.map_or(NO_LANE, |l| l.mode));
     f.lane_budget.set(lane.map_or(0, |l| l.budget));
     f.lane_generation.set(lane.map_or(0, |l| l.generation));
+    f.color_watch.set(c.draw.colour_watch());
 }
 
 /// Publishes the model's attributes and the hooks' modes to the fast path, and counts the
@@ -982,6 +1006,7 @@ fn sync_out_to(f: &Fast, mut ctx: Option<&mut Context>) {
         }
         _ => {
             f.lane.set(NO_LANE);
+            f.color_watch.set(0);
             f.vertex_slow.set(false);
             f.attr_mode.set(FORWARD);
             f.color_mode.set(FORWARD);

@@ -2,7 +2,7 @@
 //! (unless a display list is only being compiled) and forwards the call unchanged, except
 //! glBegin/glEnd and the per-vertex calls, which the drawing side may take over.
 
-use crate::context::{with_current, with_fast, Fast, CONSUME, SLOW, TRACK, TRACKING};
+use crate::context::{with_current, with_fast, Fast, CONSUME, SLOW, TRACK, TRACKING, WATCH_NOW};
 use crate::real::{call, forward};
 use celgl::gl;
 use celgl::ops::{call_lists_bytes, ListNames, StateOp};
@@ -79,11 +79,17 @@ pub fn color_fast(rgba: [f32; 4]) -> Option<bool> {
     }
     with_fast(|f| match f.color_mode.get() {
         SLOW => None,
+        TRACK => {
+            let watch = f.color_watch.get();
+            if watch != 0 && (watch & WATCH_NOW != 0 || f.lane_open()) && f.color.get() != rgba {
+                return None; // a change inside a primitive whose colours travel flat
+            }
+            f.color.set(rgba);
+            f.color_dirty.set(true);
+            Some(false)
+        }
         m => {
             f.color.set(rgba);
-            if m == TRACK {
-                f.color_dirty.set(true);
-            }
             Some(m == CONSUME)
         }
     })
@@ -95,7 +101,9 @@ pub fn color_fast(rgba: [f32; 4]) -> Option<bool> {
 #[inline(never)]
 pub fn color_slow(rgba: [f32; 4]) -> bool {
     with_current(|c| {
+        let changed = c.state.color != Vec4::from_array(rgba);
         c.track(StateOp::Color(Vec4::from_array(rgba)));
+        c.draw.colour_call(&c.state, changed);
         let consumed = c.draw.consumes_color() && !c.state.compiling_only();
         if !consumed && c.state.lighting.color_material && !c.draw.is_inside() {
             c.draw.color_unflushed = true;

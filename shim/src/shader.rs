@@ -51,6 +51,12 @@ pub struct Variant {
     /// at every vertex ([`Variant::uniform_colour_terms`]) the band colours are the same at
     /// every vertex of a primitive. False elsewhere.
     pub between: bool,
+    /// Under colour material, without `vertex_material`: glColor changes the colour only
+    /// between primitives (immediate mode, auto's measured run, no colour change after a
+    /// primitive's first vertex seen on this context), so where the other terms are the same at
+    /// every vertex ([`Variant::uniform_light_terms`]) the band colours are the same at every
+    /// vertex of a primitive, and travel flat. False elsewhere.
+    pub colours_between: bool,
     /// With `vertex_material`: which of the material's properties come from the attributes,
     /// bit `3 * face + property` (emission, ambient, diffuse; [`MATERIAL_ATTRIBS`]); the rest
     /// from gl_FrontMaterial / gl_BackMaterial, which the driver gives as at the program's
@@ -445,9 +451,14 @@ impl Variant {
     /// `vertex_material`, a primitive's) vertices but the material: one band a draw, not flat,
     /// no colour material, one face, no highlights, directional lights only.
     pub fn uniform_colour_terms(&self) -> bool {
+        self.key.color_material.is_none() && self.uniform_light_terms()
+    }
+
+    /// [`Variant::uniform_colour_terms`] but for colour material: the band colours depend on
+    /// nothing that changes between vertices but the material and the current colour.
+    pub fn uniform_light_terms(&self) -> bool {
         !per_light_bands(self)
             && !self.flat
-            && self.key.color_material.is_none()
             && !self.key.two_side
             && self.specular.is_none()
             && self.key.enabled_lights().all(|(_, k)| k == LightKind::Directional)
@@ -665,12 +676,13 @@ impl Variant {
             None => String::new(),
         };
         let wty = if r.tinted { "vec3" } else { "float" };
-        // The colours the same at every vertex of a draw (`fill`) or primitive (`between`).
+        // The colours the same at every vertex of a draw (`fill`) or primitive (`between`,
+        // `colours_between`).
         let flat_colours = r.flat_varyings
             && !lean
             && !self.per_pixel
-            && self.uniform_colour_terms()
-            && if self.vertex_material { self.between } else { self.fill };
+            && (self.colours_between
+                || self.uniform_colour_terms() && if self.vertex_material { self.between } else { self.fill });
         let fs = format!(
             "#version 120\nuniform sampler1D u_ramp;\n{samplers}{varyings}{model_decl}{fs_terms}\
              void main() {{\n\
@@ -1960,6 +1972,7 @@ mod tests {
             plain: false,
             fill: false,
             between: false,
+            colours_between: false,
             material_attrs: 0,
             plain_lights: false,
             plain_modelview: false,

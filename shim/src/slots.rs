@@ -19,13 +19,40 @@
 //! followed while another's is: each checks its own thread's context (as before).
 
 use crate::context::TRACKING;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::Mutex;
 
 /// The vertex-attribute slots point at the driver while the one followed context draws a
 /// primitive whose attributes celgl does not need ([`direct_attributes`]). Global because
 /// the slots are; changed only under [`SWITCH`].
 static DIRECT: AtomicBool = AtomicBool::new(false);
+
+/// With [`DIRECT`]: where glColor's slots point ([`Colours`] as u8). Global and changed as
+/// `DIRECT`.
+static DIRECT_COLOURS: AtomicU8 = AtomicU8::new(Colours::Driver as u8);
+
+/// Where [`direct_attributes`] points glColor's slots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Colours {
+    /// At their hooks: the drawing side watches for a colour change in its primitive in
+    /// progress (`crate::context::WATCH_NOW`).
+    Hooks = 0,
+    /// At `watch_` functions: the driver's between the glBegin lane's primitives, the hooks
+    /// inside one (`crate::context::WATCH_LANE`).
+    Watch = 1,
+    /// At the driver, as the other attributes.
+    Driver = 2,
+}
+
+impl Colours {
+    fn of(v: u8) -> Colours {
+        match v {
+            0 => Colours::Hooks,
+            1 => Colours::Watch,
+            _ => Colours::Driver,
+        }
+    }
+}
 
 /// Whether the slots have been armed (the driver's table is resolved). Global because the
 /// slots are process-wide; the lock also orders every change of TRACKING with the switch.
@@ -39,17 +66,24 @@ fn apply(armed: bool) {
     let off = crate::config::started_off();
     let followed = TRACKING.load(Ordering::Acquire);
     let direct = DIRECT.load(Ordering::Relaxed) && followed == 1;
-    crate::generated::retarget(crate::real::gl(), off || followed == 0, off, off || followed == 0 || direct);
+    let idle = off || followed == 0;
+    crate::generated::retarget(crate::real::gl(), idle, off, idle || direct);
+    let colours = Colours::of(DIRECT_COLOURS.load(Ordering::Relaxed));
+    if direct && !idle && colours != Colours::Driver {
+        crate::generated::retarget_attributes(true, colours);
+    }
     crate::callsites::mirror();
 }
 
 /// `on`: points the vertex-attribute slots (glVertex, glNormal, glColor, glTexCoord) at the
 /// driver, so a primitive's vertices cost nothing in celgl; true when done, which needs the
 /// slots armed and exactly one followed context (the caller's: every other thread's hooks
-/// would forward anyway). `!on`: back to the hooks (where a context is followed). While
-/// direct, the model's current attributes are stale: the caller reads them back after.
-/// Another context becoming followed meanwhile puts the hooks back ([`track`]).
-pub fn direct_attributes(on: bool) -> bool {
+/// would forward anyway); glColor's as `colours` says (the caller may watch for a colour
+/// change inside a primitive, `crate::context::Fast::color_watch`). `!on`: back
+/// to the hooks (where a context is followed). While direct, the model's current attributes
+/// are stale: the caller reads them back after. Another context becoming followed meanwhile
+/// puts the hooks back ([`track`]).
+pub fn direct_attributes(on: bool, colours: Colours) -> bool {
     let armed = SWITCH.lock().unwrap_or_else(|e| e.into_inner());
     if !*armed {
         return false;
@@ -60,10 +94,12 @@ pub fn direct_attributes(on: bool) -> bool {
             return false;
         }
         DIRECT.store(true, Ordering::Relaxed);
-        crate::generated::retarget_attributes(true);
+        DIRECT_COLOURS.store(colours as u8, Ordering::Relaxed);
+        crate::generated::retarget_attributes(true, colours);
         crate::callsites::mirror();
     } else if DIRECT.swap(false, Ordering::Relaxed) {
-        crate::generated::retarget_attributes(crate::config::started_off() || followed == 0);
+        let idle = crate::config::started_off() || followed == 0;
+        crate::generated::retarget_attributes(idle, Colours::Driver);
         crate::callsites::mirror();
     }
     true
@@ -92,6 +128,7 @@ pub fn track(start: bool) {
 
 #[cfg(test)]
 mod tests {
+    use super::Colours;
     use crate::generated::{retarget, REALS, SLOTS, SLOT_NAMES};
     use core::ffi::c_void;
     use std::sync::atomic::Ordering;
@@ -105,8 +142,15 @@ mod tests {
         let fake = stand_in as *const c_void;
         // SAFETY: the resolver returns null or one valid function address; the table is only
         // compared, never called (its glNormal3f entry would not have the right signature).
-        let r =
-            unsafe { crate::real::RealGl::load(&mut |n| if n == c"glNormal3f" { fake } else { core::ptr::null() }) };
+        let r = unsafe {
+            crate::real::RealGl::load(&mut |n| {
+                if n == c"glNormal3f" || n == c"glColor3f" {
+                    fake
+                } else {
+                    core::ptr::null()
+                }
+            })
+        };
         let i = SLOT_NAMES.iter().position(|(n, _)| *n == "glNormal3f").expect("glNormal3f is slotted");
         let j = SLOT_NAMES.iter().position(|(n, _)| *n == "glVertex3f").expect("glVertex3f is slotted");
         retarget(&r, false, false, false);
@@ -129,10 +173,24 @@ mod tests {
         );
         assert_eq!(REALS[i].load(Ordering::Relaxed), fake as *mut c_void);
         // The attribute slots alone: to the hooks and back to the driver.
-        crate::generated::retarget_attributes(false);
+        crate::generated::retarget_attributes(false, Colours::Driver);
         assert_ne!(SLOTS[i].load(Ordering::Relaxed), fake as *mut c_void, "attributes to their hooks");
-        crate::generated::retarget_attributes(true);
+        crate::generated::retarget_attributes(true, Colours::Driver);
         assert_eq!(SLOTS[i].load(Ordering::Relaxed), fake as *mut c_void, "attributes to the driver");
+        // glColor's as told: with the others, at its hook, or at the lane's watch.
+        let k = SLOT_NAMES.iter().position(|(n, _)| *n == "glColor3f").expect("glColor3f is slotted");
+        crate::generated::retarget_attributes(false, Colours::Driver);
+        let hook_again = SLOTS[k].load(Ordering::Relaxed);
+        assert_eq!(REALS[k].load(Ordering::Relaxed), fake as *mut c_void);
+        assert_ne!(hook_again, fake as *mut c_void, "glColor at its hook");
+        crate::generated::retarget_attributes(true, Colours::Hooks);
+        assert_eq!(SLOTS[k].load(Ordering::Relaxed), hook_again, "kept at its hook");
+        assert_eq!(SLOTS[i].load(Ordering::Relaxed), fake as *mut c_void, "the others to the driver");
+        crate::generated::retarget_attributes(true, Colours::Watch);
+        let watch = SLOTS[k].load(Ordering::Relaxed);
+        assert!(watch != hook_again && watch != fake as *mut c_void, "glColor at its watch");
+        crate::generated::retarget_attributes(true, Colours::Driver);
+        assert_eq!(SLOTS[k].load(Ordering::Relaxed), fake as *mut c_void, "glColor to the driver");
         retarget(&r, false, false, false);
     }
 }

@@ -1085,6 +1085,66 @@ static void scene_lane_color(void)
 }
 
 /*
+ * colour_grid: lighting as sphere_dir, GL_COLOR_MATERIAL on (ambient and diffuse track the
+ * colour); GRID x GRID small quads as material_grid's, normal (0, 0, 1), each its own
+ * glBegin/glEnd after a glColor of its own (red, green, blue or white by (i + 2 j) % 4 at 0.8
+ * of full), or with SCENE_GRID_COLOUR_INSIDE that glColor just after the glBegin, before the
+ * first vertex (a colour per primitive all the same). Then, depth test off, the square
+ * [-0.5, 0.5]^2 twice over as 4 x 4 quads, each its own glBegin/glEnd with a glColor before
+ * each vertex: colour_at(x, y) = (0.2 + 0.6 (x + 0.5), 0.2 + 0.6 (y + 0.5), 0.5) at vertex
+ * (x, y), linear in the position, so GL's interpolation gives colour_at at every point
+ * whatever the triangulation. (Twice: the first primitive with colours inside it may be the
+ * one that teaches celgl so, issue 10.)
+ */
+static void colour_vertex(float x, float y)
+{
+    glColor3f(0.2f + 0.6f * (x + 0.5f), 0.2f + 0.6f * (y + 0.5f), 0.5f);
+    glVertex3f(x, y, 0.0f);
+}
+
+static void scene_colour_grid(void)
+{
+    common_setup();
+    standard_lighting(1, 1, 1, 0);
+    glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+    glEnable(GL_COLOR_MATERIAL);
+    int n = getenv("SCENE_GRID") ? atoi(getenv("SCENE_GRID")) : 24;
+    int inside = getenv("SCENE_GRID_COLOUR_INSIDE") != NULL;
+    static const float cols[4][3] = {{0.8f, 0, 0}, {0, 0.8f, 0}, {0, 0, 0.8f}, {0.8f, 0.8f, 0.8f}};
+    float d = 2.4f / n;
+    for (int j = 0; j < n; j++) {
+        for (int i = 0; i < n; i++) {
+            float x = -1.2f + i * d, y = -1.2f + j * d;
+            const float *c = cols[(i + 2 * j) % 4];
+            if (!inside) glColor3fv(c);
+            glBegin(GL_QUADS);
+            if (inside) glColor3fv(c);
+            glNormal3f(0.0f, 0.0f, 1.0f);
+            glVertex3f(x, y, 0.0f);
+            glVertex3f(x + d, y, 0.0f);
+            glVertex3f(x + d, y + d, 0.0f);
+            glVertex3f(x, y + d, 0.0f);
+            glEnd();
+        }
+    }
+    glDisable(GL_DEPTH_TEST);
+    for (int pass = 0; pass < 2; pass++) {
+        for (int j = 0; j < 4; j++) {
+            for (int i = 0; i < 4; i++) {
+                float x = -0.5f + i * 0.25f, y = -0.5f + j * 0.25f;
+                glBegin(GL_QUADS);
+                glNormal3f(0.0f, 0.0f, 1.0f);
+                colour_vertex(x, y);
+                colour_vertex(x + 0.25f, y);
+                colour_vertex(x + 0.25f, y + 0.25f);
+                colour_vertex(x, y + 0.25f);
+                glEnd();
+            }
+        }
+    }
+}
+
+/*
  * lane_light: lighting as sphere_dir; 120 small lit quads along the bottom edge, each its own
  * glBegin/glEnd with normal (0, 0, 1); then the light's direction changes outside any
  * primitive, to SCENE_LANE_LIGHT's: "away" (-1, -1, -1, 0), which leaves normal (0, 0, 1) in
@@ -3163,6 +3223,7 @@ int main(int argc, char **argv)
     else if (!strcmp(name, "material_grid")) scene_material_grid();
     else if (!strcmp(name, "lane_attrs")) scene_lane_attrs();
     else if (!strcmp(name, "lane_color")) scene_lane_color();
+    else if (!strcmp(name, "colour_grid")) scene_colour_grid();
     else if (!strcmp(name, "lane_light")) scene_lane_light();
     else if (!strcmp(name, "list_light")) scene_list_light();
     else if (!strcmp(name, "flat_mesh")) scene_flat_mesh();

@@ -174,6 +174,12 @@ pub struct Draw {
     /// compiled) on this context: from then on its immediate-mode program draws read the
     /// material per vertex. Until then they take the lean variant, whose colours are per draw.
     materials_in_primitives: bool,
+    /// Under colour material, the program has changed the colour after a primitive's first
+    /// vertex (or made vertices celgl does not see inside one: glArrayElement, evaluators,
+    /// glCallList) on this context: from then on its immediate-mode program draws interpolate
+    /// the band colours. Until then auto's measured runs take them flat
+    /// (`Variant::colours_between`).
+    colours_in_primitives: bool,
     /// The primitive being planned is one mode=auto sends to the program after measuring a long
     /// split one (which would have seen a glMaterial inside it).
     measured_run: bool,
@@ -239,6 +245,7 @@ struct ImmProgram {
     mode: u32,
     program_first: bool,
     materials_in_primitives: bool,
+    colours_in_primitives: bool,
     /// Its band colours travelled as varyings (`ImmChoice::fill`).
     fill: bool,
     /// The binding it made (`program::Binding::id`), kept after it for the next.
@@ -462,6 +469,7 @@ impl Draw {
             imm: ImmChoice::default(),
             prim_vertices: 0,
             materials_in_primitives: false,
+            colours_in_primitives: false,
             measured_run: false,
             direct: false,
             direct_ended: false,
@@ -983,6 +991,7 @@ impl Draw {
                 && f.mode == mode
                 && f.program_first == program_first
                 && f.materials_in_primitives == self.materials_in_primitives
+                && f.colours_in_primitives == self.colours_in_primitives
                 && f.fill == self.imm.fill_now()
                 && f.generation == self.generation
                 && self.generation == config::generation()
@@ -1053,6 +1062,7 @@ impl Draw {
             plain: false,
             fill: self.imm.fill_now(),
             between: self.measured_run && !self.materials_in_primitives,
+            colours_between: self.measured_run && !self.colours_in_primitives,
             lights_fixed: true,
             model_fixed: true,
             material_attrs: self.between_props,
@@ -1072,6 +1082,7 @@ impl Draw {
                         mode,
                         program_first,
                         materials_in_primitives: self.materials_in_primitives,
+                        colours_in_primitives: self.colours_in_primitives,
                         fill: source.fill,
                         binding: b.id(),
                     });
@@ -1173,7 +1184,7 @@ impl Draw {
             Some(Active::Program(bound)) => {
                 crate::real::call!(glEnd());
                 if std::mem::take(&mut self.direct) {
-                    crate::slots::direct_attributes(false);
+                    crate::slots::direct_attributes(false, crate::slots::Colours::Driver);
                     self.direct_ended = true;
                 }
                 if let Some(s) = self.sample.take() {
@@ -1251,6 +1262,7 @@ impl Draw {
             || f.serial != st.serial
             || f.generation != self.generation
             || f.materials_in_primitives != self.materials_in_primitives
+            || f.colours_in_primitives != self.colours_in_primitives
             || f.fill != self.imm.fill_now()
             || (st.material_serial != self.material_seen && self.material_change_replans())
             || !self.census.last_immediate()
@@ -1379,7 +1391,9 @@ impl Draw {
     fn program_started(&mut self, mode: u32) {
         self.prim_mode = mode;
         if self.measured_run && self.imm.long && self.ink_verts.is_none() {
-            self.direct = crate::slots::direct_attributes(true);
+            use crate::slots::Colours;
+            let colours = if self.colour_watch() != 0 { Colours::Hooks } else { Colours::Driver };
+            self.direct = crate::slots::direct_attributes(true, colours);
         } else if self.settings.mode == celgl::settings::Mode::Auto && self.imm.sample_now() {
             self.sample = Some(Vec::new());
         }
@@ -1390,6 +1404,51 @@ impl Draw {
     /// back (once).
     pub fn take_direct_ended(&mut self) -> bool {
         std::mem::take(&mut self.direct_ended)
+    }
+
+    /// A glColor that changed the current colour (`changed`), after the model took it: under
+    /// colour material, inside a primitive after its first vertex (a split primitive counts
+    /// its vertices; the others' are not seen, so there any change counts), from then on this
+    /// context's program primitives interpolate the band colours
+    /// (`Variant::colours_between`). A colour set before a primitive's first vertex reaches
+    /// all of them, which flat colours give exactly.
+    pub fn colour_call(&mut self, st: &GlState, changed: bool) {
+        if !changed || self.colours_in_primitives || !st.lighting.color_material || !self.inside.is_inside() {
+            return;
+        }
+        if !matches!(self.active, Some(Active::Split(_))) || self.prim_vertices > 0 {
+            self.colours_inside();
+        }
+    }
+
+    /// The driver makes vertices celgl does not see inside the primitive in progress
+    /// (glArrayElement, glEvalCoord, glCallList: `crate::begin_end::hand_over`): they may
+    /// carry colours, so under colour material as [`Draw::colour_call`].
+    pub fn unseen_vertices(&mut self, st: &GlState) {
+        if !self.colours_in_primitives && st.lighting.color_material && self.inside.is_inside() {
+            self.colours_inside();
+        }
+    }
+
+    fn colours_inside(&mut self) {
+        self.colours_in_primitives = true;
+        if matches!(&self.active, Some(Active::Program(b)) if b.flat_colours()) {
+            self.say_once("a colour change between glBegin and glEnd under GL_COLOR_MATERIAL on a primitive the toon program draws with its colours per primitive: each of its triangles may take the colour at its last vertex (with flat colour varyings), later primitives interpolate it");
+        }
+    }
+
+    /// What the glColor hooks must watch for ([`crate::context::WATCH_NOW`],
+    /// [`crate::context::WATCH_LANE`]): a program primitive with its band colours per
+    /// primitive is in progress, or the kept binding draws the lane's so.
+    pub fn colour_watch(&self) -> u8 {
+        if self.colours_in_primitives {
+            return 0;
+        }
+        match &self.active {
+            Some(Active::Program(b)) if b.flat_colours() => crate::context::WATCH_NOW,
+            None if self.kept.as_ref().is_some_and(|k| k.flat_colours()) => crate::context::WATCH_LANE,
+            _ => 0,
+        }
     }
 
     /// A glMaterial call (after the model took it), before it reaches the driver. While a

@@ -60,6 +60,11 @@ impl Binding {
         self.variant.between
     }
 
+    /// Whether its program takes the tracked colour per primitive (`Variant::colours_between`).
+    pub fn flat_colours(&self) -> bool {
+        self.variant.colours_between
+    }
+
     /// Sets the material attributes this binding's program reads to the model's material.
     pub fn material_attributes(&self, st: &GlState) {
         material_attributes(st, &self.variant);
@@ -127,6 +132,12 @@ impl Kept {
     /// The material properties the binding it keeps reads from the attributes.
     pub fn material_attrs(&self) -> u8 {
         self.0.as_ref().map_or(0, |b| b.material_attrs())
+    }
+
+    /// Whether the binding it keeps takes the tracked colour per primitive
+    /// (`Binding::flat_colours`).
+    pub fn flat_colours(&self) -> bool {
+        self.0.as_ref().is_some_and(|b| b.flat_colours())
     }
 
     /// Whether the binding it keeps draws specular highlights (from the driver's specular
@@ -242,6 +253,9 @@ pub struct Source {
     /// Immediate mode on a context that has set no material inside a primitive
     /// ([`Variant::between`]).
     pub between: bool,
+    /// Immediate mode on a context that has changed no colour inside a primitive
+    /// ([`Variant::colours_between`]).
+    pub colours_between: bool,
     /// No light or matrix can change during the draw (immediate mode, arrays; a list may set
     /// them): the state's lights and modelview are the draw's ([`Variant::plain_lights`],
     /// [`Variant::plain_modelview`]).
@@ -270,6 +284,7 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
         plain: false,
         fill: false,
         between: false,
+        colours_between: false,
         material_attrs: 0,
         plain_lights: false,
         plain_modelview: false,
@@ -279,6 +294,11 @@ pub fn variant_of(ramp: &Ramp, plan: &Plan, st: &GlState, source: Source) -> Res
     v.plain = source.plain && v.lean_normals_apply() && st.plain_normals();
     v.fill = source.fill && v.fragment_colours_apply();
     v.between = source.between && v.vertex_material && !v.per_pixel && v.uniform_colour_terms();
+    v.colours_between = source.colours_between
+        && key.color_material.is_some()
+        && !v.vertex_material
+        && !v.per_pixel
+        && v.uniform_light_terms();
     v.material_attrs = match (v.vertex_material, v.between) {
         (false, _) => 0,
         (true, false) => ALL_MATERIAL_ATTRS,
