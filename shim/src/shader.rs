@@ -822,16 +822,24 @@ fn light_terms(key: &ShadingKey, plain: bool, model: Option<u8>) -> String {
          \x20   float b = -3.0e38;\n\
          \x20   vec4 dl;\n",
     );
+    // No term written yet: the first unconditional one is assigned, not taken as the max with
+    // -3e38, which is the same for every finite t (each caller uses the terms only where the
+    // normal is finite, and the model's directions are) and cost llvmpipe about 2.6
+    // instructions a vertex (the benchmark's material scene: 0.2 M a frame).
+    let mut first = true;
     for (i, kind) in key.enabled_lights() {
         if let Some(dark) = model.filter(|_| kind == LightKind::Directional) {
             // From the model, a unit direction; a light without one is left out (no test of
             // it, which costs llvmpipe a lane mask at every vertex).
             if dark & 1 << i == 0 {
-                writeln!(terms, "    {{ float t = dot(celgl_light{i}.xyz, n); f = max(f, t); b = max(b, -t); }}")
+                let (f, b) = if first { ("t", "-t") } else { ("max(f, t)", "max(b, -t)") };
+                writeln!(terms, "    {{ float t = dot(celgl_light{i}.xyz, n); f = {f}; b = {b}; }}")
                     .expect("a String takes every write");
+                first = false;
             }
             continue;
         }
+        first = false;
         terms.push_str(&light_vector(i, kind, plain));
         terms.push_str("    if (dl.w > 0.0) { float t = dot(dl.xyz, n); f = max(f, t); b = max(b, -t); }\n");
     }
@@ -2088,7 +2096,7 @@ mod tests {
         let model = Variant { model_uniforms: true, plain_modelview: true, ..variant_of(&st) };
         let (vs, fs) = model.sources();
         // The lean variant: t from the uniforms' directions, the colours the model's.
-        assert!(vs.contains("{ float t = dot(celgl_light2.xyz, n); f = max(f, t); b = max(b, -t); }"), "{vs}");
+        assert!(vs.contains("{ float t = dot(celgl_light2.xyz, n); f = t; b = -t; }"), "{vs}");
         assert!(!vs.contains("gl_LightSource") && !vs.contains("direction(gl_"), "{vs}");
         let fmain = main(&fs);
         assert!(fmain.contains("v_cs = celgl_cs0;") && fmain.contains("v_ci = celgl_ci0;"), "{fs}");
