@@ -70,6 +70,16 @@ fn a_high_texture_unit_selected_once_adds_no_errors() {
     same_as_stock("high_unit");
 }
 
+/// A list whose second triangle, after a change of the shading state (celgl calls a switch
+/// list there), gives its normals after its vertices: it compiles and draws as stock (Mesa 22.3
+/// replays such a list through its loopback, whose glEndList follows every list the list calls;
+/// celgl's switch lists were made only after the program's glEndList, so it followed a null
+/// pointer; found by the shim_stream fuzz target). Before: the program died at glEndList.
+#[test]
+fn a_list_with_an_attribute_after_a_vertex_compiles_as_stock() {
+    same_as_stock("late_attribute_in_list");
+}
+
 /// A list holding a glBegin of a mode GL rejects, then a state change and lit draws: celgl
 /// puts no call of its switch lists into it (Mesa 22.3 crashes at glEndList on a glBegin of
 /// an invalid mode followed by a call of a list not made yet; found by the shim_stream fuzz

@@ -931,12 +931,7 @@ fn compile_switch(c: &mut crate::context::Context) {
     if !lists.wants_switch() {
         return;
     }
-    let is_list = |n: u32| {
-        // SAFETY: the real glIsList, called with its GL signature on the program's thread
-        // (not compiled into the list: GL executes queries at once).
-        crate::real::gl().glIsList.is_some_and(|f| unsafe { f(n) } != 0)
-    };
-    let Some(n) = lists.new_switch(is_list) else { return };
+    let Some(n) = lists.new_switch() else { return };
     lists.record(StateOp::Switch(n));
     drop(lists);
     call!(glCallList(n));
@@ -984,17 +979,27 @@ fn empty_switches(c: &crate::context::Context) {
     }
 }
 
-/// After glEndList or glDeleteLists: the switch lists taken while the list compiled are made
-/// (empty), and those of replaced or deleted lists deleted.
-fn settle_switches(c: &crate::context::Context) {
-    let (unmade, dropped) = {
-        let mut lists = c.lists();
-        (lists.take_unmade(), lists.take_dropped())
+/// Before the program's glNewList (outside any list and primitive): spare switch lists made,
+/// empty, for the list to call (`Lists::top_up`: they must exist by its glEndList).
+fn spare_switches(c: &crate::context::Context) {
+    let s = crate::config::settings();
+    if !s.lists || crate::config::started_off() {
+        return;
+    }
+    let is_list = |n: u32| {
+        // SAFETY: the real glIsList, called with its GL signature on the program's thread.
+        crate::real::gl().glIsList.is_some_and(|f| unsafe { f(n) } != 0)
     };
-    for n in unmade {
+    let made = c.lists().top_up(is_list);
+    for n in made {
         call!(glNewList(n, gl::COMPILE));
         call!(glEndList());
     }
+}
+
+/// After glEndList or glDeleteLists: the switch lists of replaced or deleted lists deleted.
+fn settle_switches(c: &crate::context::Context) {
+    let dropped = c.lists().take_dropped();
     for n in dropped {
         call!(glDeleteLists(n, 1));
     }
@@ -1082,6 +1087,9 @@ export!(
             let valid = list != 0 && matches!(mode, gl::COMPILE | gl::COMPILE_AND_EXECUTE);
             if !valid || c.state.list_mode.is_some() {
                 return mode;
+            }
+            if !c.draw.is_inside() {
+                spare_switches(c);
             }
             c.state.list_mode = Some(mode);
             c.state.touch();

@@ -75,9 +75,17 @@ pub struct Lists {
     summaries: FxHashMap<u32, Option<Summary>>,
     /// celgl's switch lists (`StateOp::Switch`) and what each holds now.
     switches: FxHashMap<u32, SwitchContent>,
-    /// Switch names taken while a list compiled, made at its glEndList (a list cannot be
-    /// made while another compiles; until made, calling one does nothing).
-    unmade: Vec<u32>,
+    /// Switch lists made (empty) before the program's glNewList, for the lists it compiles
+    /// to call ([`Lists::top_up`], [`Lists::new_switch`]): a list cannot be made while another
+    /// compiles, and Mesa 22.3 crashes at glEndList where the list calls one that does not
+    /// exist yet and is replayed through its loopback (an attribute first given after a
+    /// primitive's first vertex since the list's start or its last glCallList, or a glEndList
+    /// inside a primitive): `replace_op_vertex_list_recursively` follows every list it calls,
+    /// a missing one as a null pointer.
+    spare: Vec<u32>,
+    /// Switches the list compiling now took, and the most one list's compile took.
+    taken_now: usize,
+    most_taken: usize,
     /// Switch lists of replaced or deleted lists, for the driver to delete.
     dropped: Vec<u32>,
     /// Switch names the program compiled or deleted itself: never recorded again (the
@@ -108,32 +116,42 @@ pub enum SwitchContent {
 pub const SWITCH_NAMES: u32 = 0x4000_0000;
 
 impl Lists {
-    /// A name for a new switch list (while a list compiles): one neither the model nor the
-    /// driver (`in_use`, glIsList) has, from [`SWITCH_NAMES`] up; made at glEndList.
-    pub fn new_switch(&mut self, in_use: impl Fn(u32) -> bool) -> Option<u32> {
+    /// A switch list for the list compiling now to call: one of the spare ones, which exist
+    /// in the driver (empty). None when none is left (the list's draws after this point then
+    /// go without a switch: a run of it whose keys differ draws stock).
+    pub fn new_switch(&mut self) -> Option<u32> {
         if self.no_switches {
             return None;
         }
+        let n = self.spare.pop()?;
+        self.taken_now += 1;
+        Some(n)
+    }
+
+    /// Before the program's glNewList: new switch names, for the caller to make in the driver
+    /// now (each an empty list), so that the spare ones number twice the most one compile
+    /// took (at least 8, at most 256). Each is one neither the model nor the driver
+    /// (`in_use`, glIsList) has, from [`SWITCH_NAMES`] up.
+    pub fn top_up(&mut self, in_use: impl Fn(u32) -> bool) -> Vec<u32> {
+        let want = (2 * self.most_taken).clamp(8, 256);
+        let mut made = Vec::new();
         let mut n = self.next_switch.max(SWITCH_NAMES);
-        for _ in 0..64 {
-            let free = !self.ops.contains(n) && !self.switches.contains_key(&n) && !self.unmade.contains(&n);
-            if free && !self.lost.contains(&n) && !in_use(n) {
-                self.next_switch = n.wrapping_add(1);
-                self.unmade.push(n);
-                return Some(n);
+        for _ in 0..4 * want {
+            if self.spare.len() + made.len() >= want {
+                break;
+            }
+            let free = !self.ops.contains(n) && !self.switches.contains_key(&n) && !self.lost.contains(&n);
+            if free && !in_use(n) {
+                made.push(n);
             }
             n = n.wrapping_add(1).max(SWITCH_NAMES);
         }
-        None
-    }
-
-    /// The switch names to make now (after glEndList), each then empty.
-    pub fn take_unmade(&mut self) -> Vec<u32> {
-        let v = std::mem::take(&mut self.unmade);
-        for &n in &v {
-            self.switches.insert(n, SwitchContent::Empty);
+        self.next_switch = n;
+        for &m in &made {
+            self.switches.insert(m, SwitchContent::Empty);
+            self.spare.push(m);
         }
-        v
+        made
     }
 
     /// Switch lists of replaced or deleted lists, to delete in the driver now.
@@ -169,6 +187,7 @@ impl Lists {
             self.lost.insert(n);
         }
         self.dropped.retain(|&n| !mine(n));
+        self.spare.retain(|&n| !mine(n));
     }
 
     /// Whether switch name `n` was taken by the program.
@@ -199,6 +218,7 @@ impl Lists {
     /// glNewList: a list starts compiling (`begin` records it).
     pub fn compile_start(&mut self, list: u32) {
         self.no_switches = false;
+        self.taken_now = 0;
         self.ops.begin(list);
     }
 
@@ -216,6 +236,7 @@ impl Lists {
     /// glEndList: the list is replaced, its summary dropped (and its old switch lists).
     pub fn end(&mut self) -> Option<u32> {
         self.no_switches = false;
+        self.most_taken = self.most_taken.max(std::mem::take(&mut self.taken_now));
         if let Some(l) = self.ops.compiling_name() {
             let old: Vec<u32> = self.ops.switches_of(l).collect();
             self.drop_switches(old);

@@ -7,6 +7,12 @@
  *   invalid_begin_in_list  a list holding a glBegin of an invalid mode, then a light
  *                      switched off and a lit draw (Mesa 22.3 crashes at glEndList if a call
  *                      of a list not made yet follows such a glBegin: celgl must add none)
+ *   late_attribute_in_list  a list holding a lit triangle, a second light switched on (a
+ *                      change of the shading state: celgl calls a switch list there) and the
+ *                      triangle again with its normals given after each vertex, the first
+ *                      before the second vertex (Mesa 22.3 replays such a list through its
+ *                      loopback, which at glEndList follows every list it calls: one not made
+ *                      yet crashed it)
  *   core_combine4      a core-profile context: glTexEnvi(GL_COMBINE4_NV) and GL_COMBINE's errors
  *   nested_begin_in_list  a GL_COMPILE_AND_EXECUTE list with a glBegin inside a glBegin,
  *                      lights switched and an array draw inside it, then lit draws
@@ -365,6 +371,22 @@ int main(int argc, char **argv)
         errors("compiled");
         glClear(GL_COLOR_BUFFER_BIT);
         glCallList(30);
+        errors("called");
+        samples("list");
+    } else if (!strcmp(c, "late_attribute_in_list")) {
+        glNewList(31, GL_COMPILE);
+        tri_immediate();
+        glEnable(GL_LIGHT1);
+        glBegin(GL_TRIANGLES);
+        for (int i = 0; i < 3; i++) {
+            glVertex3fv(tri + 3 * i);
+            glNormal3fv(nrm + 3 * ((i + 1) % 3));
+        }
+        glEnd();
+        glEndList();
+        errors("compiled");
+        glClear(GL_COLOR_BUFFER_BIT);
+        glCallList(31);
         errors("called");
         samples("list");
     } else if (!strcmp(c, "self_calling_list")) {
