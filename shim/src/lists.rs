@@ -96,9 +96,10 @@ pub struct Lists {
     /// The lists' creases (`crate::draw::crease`), where they have some.
     creases: FxHashMap<u32, crate::draw::crease::ListCreases>,
     /// The list compiling now holds a glBegin of a mode GL rejects: no switch list goes into
-    /// it. Mesa 22.3 crashes at glEndList on a list that holds such a glBegin followed by a
-    /// glCallList of a list not made yet (what a switch is until glEndList); stock, the
-    /// program's list has no such call.
+    /// it. Mesa 22.3 crashed at glEndList on a list that held such a glBegin followed by a
+    /// glCallList of a list not made yet (what a switch was until glEndList before the spare
+    /// ones, [`Lists::top_up`]; kept: such a list's draws after a change of the shading state
+    /// go without a switch, as before).
     no_switches: bool,
 }
 
