@@ -521,6 +521,11 @@ fn make_current(w: &World, i: usize) -> bool {
     gl!(OSMesaMakeCurrent(ctx, buf, e::UNSIGNED_BYTE, W, H)) != 0
 }
 
+fn last_input_path() -> Option<&'static std::path::Path> {
+    static PATH: OnceLock<Option<std::path::PathBuf>> = OnceLock::new();
+    PATH.get_or_init(|| std::env::var_os("CELGL_FUZZ_LAST").map(Into::into)).as_deref()
+}
+
 fn world() -> &'static World {
     static WORLD: OnceLock<World> = OnceLock::new();
     WORLD.get_or_init(|| {
@@ -1617,6 +1622,11 @@ fn reset(w: &World, t: &Touched) {
 
 fuzz_target!(|data: &[u8]| {
     let w = world();
+    // CELGL_FUZZ_LAST=PATH: each input written there before it runs, for a crash whose
+    // handler cannot write the artifact (a heap corrupted under libc_malloc_debug hangs it).
+    if let Some(path) = last_input_path() {
+        let _ = std::fs::write(path, data);
+    }
     STARTED_MS.store(now_ms(), Ordering::Relaxed);
     // SAFETY: the arrays are the harness's, written only here and in array_call.
     for &a in &w.arrays {
