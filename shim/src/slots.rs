@@ -188,7 +188,7 @@ mod tests {
         assert_eq!(SLOTS[i].load(Ordering::Relaxed), fake as *mut c_void, "the others to the driver");
         crate::generated::retarget_attributes(true, Colours::Watch);
         let watch = SLOTS[k].load(Ordering::Relaxed);
-        assert!(watch != hook_again && watch != fake as *mut c_void, "glColor at its watch");
+        assert!(watch != hook_again && !std::ptr::eq(watch, fake as *mut c_void), "glColor at its watch");
         crate::generated::retarget_attributes(true, Colours::Driver);
         assert_eq!(SLOTS[k].load(Ordering::Relaxed), fake as *mut c_void, "glColor to the driver");
         retarget(&r, false, false, false);
