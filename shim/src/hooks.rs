@@ -101,9 +101,8 @@ pub fn color_fast(rgba: [f32; 4]) -> Option<bool> {
 #[inline(never)]
 pub fn color_slow(rgba: [f32; 4]) -> bool {
     with_current(|c| {
-        let changed = c.state.color != Vec4::from_array(rgba);
+        c.draw.colour_call(&c.state, rgba);
         c.track(StateOp::Color(Vec4::from_array(rgba)));
-        c.draw.colour_call(&c.state, changed);
         let consumed = c.draw.consumes_color() && !c.state.compiling_only();
         if !consumed && c.state.lighting.color_material && !c.draw.is_inside() {
             c.draw.color_unflushed = true;
@@ -923,8 +922,7 @@ fn record_calls(c: &mut crate::context::Context, names: &ListNames) {
 /// since an earlier draw), so that each execution can give the draws after it their own
 /// program (`switched`). Only where lists are shaded at all.
 fn compile_switch(c: &mut crate::context::Context) {
-    let s = crate::config::settings();
-    if !s.lists || crate::config::started_off() {
+    if !lists_shaded() {
         return;
     }
     let mut lists = c.lists();
@@ -982,8 +980,7 @@ fn empty_switches(c: &crate::context::Context) {
 /// Before the program's glNewList (outside any list and primitive): spare switch lists made,
 /// empty, for the list to call (`Lists::top_up`: they must exist by its glEndList).
 fn spare_switches(c: &crate::context::Context) {
-    let s = crate::config::settings();
-    if !s.lists || crate::config::started_off() {
+    if !lists_shaded() {
         return;
     }
     let is_list = |n: u32| {
@@ -995,6 +992,11 @@ fn spare_switches(c: &crate::context::Context) {
         call!(glNewList(n, gl::COMPILE));
         call!(glEndList());
     }
+}
+
+/// Whether display lists are shaded (`lists=on`, and the shim did not start under mode=off).
+fn lists_shaded() -> bool {
+    crate::config::settings().lists && !crate::config::started_off()
 }
 
 /// After glEndList or glDeleteLists: the switch lists of replaced or deleted lists deleted.
@@ -1098,8 +1100,7 @@ export!(
             lists.compile_start(list);
             drop(lists);
             c.draw.crease_list_begin();
-            let s = crate::config::settings();
-            if mode == gl::COMPILE_AND_EXECUTE && s.lists && !crate::config::started_off() {
+            if mode == gl::COMPILE_AND_EXECUTE && lists_shaded() {
                 c.deferred_execute = Some(list);
                 gl::COMPILE
             } else {

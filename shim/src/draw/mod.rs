@@ -1406,14 +1406,18 @@ impl Draw {
         std::mem::take(&mut self.direct_ended)
     }
 
-    /// A glColor that changed the current colour (`changed`), after the model took it: under
-    /// colour material, inside a primitive after its first vertex (a split primitive counts
-    /// its vertices; the others' are not seen, so there any change counts), from then on this
-    /// context's program primitives interpolate the band colours
+    /// A glColor of `rgba`, before the model takes it: one that changes the current colour
+    /// under colour material, inside a primitive after its first vertex (a split primitive
+    /// counts its vertices; the others' are not seen, so there any change counts), makes this
+    /// context's program primitives interpolate the band colours from then on
     /// (`Variant::colours_between`). A colour set before a primitive's first vertex reaches
-    /// all of them, which flat colours give exactly.
-    pub fn colour_call(&mut self, st: &GlState, changed: bool) {
-        if !changed || self.colours_in_primitives || !st.lighting.color_material || !self.inside.is_inside() {
+    /// all of them, which flat colours give exactly. The colour is compared last: per vertex
+    /// on the CPU paths, the flags mostly decide.
+    pub fn colour_call(&mut self, st: &GlState, rgba: [f32; 4]) {
+        if self.colours_in_primitives || !st.lighting.color_material || !self.inside.is_inside() {
+            return;
+        }
+        if st.color == Vec4::from_array(rgba) {
             return;
         }
         if !matches!(self.active, Some(Active::Split(_))) || self.prim_vertices > 0 {
