@@ -34,7 +34,7 @@ fn every_command_has_its_own_help() {
             &["MODEL", "--crease", "--size", "--split", "--no-legend", "--frames", "--frame-ms", "--keys", "--set"],
         ),
         ("demo", &["--out", "--size", "--set"]),
-        ("bench", &["--quick", "--accuracy", "--check", "--out-dir"]),
+        ("bench", &["--quick", "--accuracy", "--check", "--out-dir", "--scene", "--variant", "--reps"]),
         ("completions", &["SHELL", "bash"]),
     ];
     for (cmd, words) in cases {
@@ -68,6 +68,11 @@ fn usage_errors_are_one_line_naming_the_argument() {
         (&["view", "--size", "wide"], &["--size", "wide"]),
         (&["view", "--keys", "3:z"], &["--keys", "'z'"]),
         (&["bench", "--fast"], &["--fast"]),
+        // Checked before bench.c is compiled or anything runs.
+        (&["bench", "--scene", "nosuch"], &["nosuch", "per triangle", "colour material"]),
+        (&["bench", "--scene", "fill", "--variant", "fast"], &["'fast'", "auto", "smooth"]),
+        (&["bench", "--variant", "auto"], &["--scene"]),
+        (&["bench", "--reps", "0"], &["--reps", "1..=99"]),
         (&["frobnicate"], &["frobnicate"]),
     ];
     for (args, words) in cases {

@@ -3,7 +3,8 @@
  *
  * It knows nothing about celgl: it creates an OSMesa RGBA context (24-bit depth), draws
  * FRAMES frames of one named scene, prints each frame's time in nanoseconds on its own line
- * (CLOCK_MONOTONIC around glClear + drawing + glFinish), and writes the last frame's raw
+ * (CLOCK_MONOTONIC around glClear + drawing + glFinish), then after a space the CPU time the
+ * process's threads spent in that frame (CLOCK_PROCESS_CPUTIME_ID), and writes the last frame's raw
  * RGBA bytes (W*H*4, bottom row first) to OUT, or nothing if OUT is "-". Lines starting
  * with '#' are facts about the scene (vertices or calls per frame).
  *
@@ -185,6 +186,14 @@ static long long now_ns(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
+    return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
+/* The CPU time of every thread of the process (llvmpipe's rasteriser threads included). */
+static long long cpu_ns(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
     return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
 }
 
@@ -410,7 +419,7 @@ int main(int argc, char **argv)
      * vertex work; fill's GL_LEQUAL lets it shade every pixel again). */
     int passes = getenv("BENCH_PASSES") ? atoi(getenv("BENCH_PASSES")) : 1;
     for (int f = 0; f < frames; f++) {
-        long long t0 = now_ns();
+        long long t0 = now_ns(), c0 = cpu_ns();
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         for (int pass = 0; pass < passes; pass++)
         switch (kind) {
@@ -456,8 +465,8 @@ int main(int argc, char **argv)
         }
         }
         glFinish();
-        long long t1 = now_ns();
-        printf("%lld\n", t1 - t0);
+        long long t1 = now_ns(), c1 = cpu_ns();
+        printf("%lld %lld\n", t1 - t0, c1 - c0);
         FRAME_DONE();
     }
 

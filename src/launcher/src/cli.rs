@@ -223,6 +223,16 @@ pub struct BenchArgs {
     /// Only the style rows whose label contains this (repeatable; e.g. --style gooch)
     #[arg(long = "style", value_name = "LABEL")]
     pub style: Vec<String>,
+    /// Only the timing of the scenes whose label contains this (repeatable; e.g. --scene fill),
+    /// with the fastest frame and the CPU time per frame too, written to scenes.md
+    #[arg(long = "scene", value_name = "LABEL")]
+    pub scene: Vec<String>,
+    /// With --scene: only stock and this variant (repeatable: off, vertex, pixel, split, auto, smooth)
+    #[arg(long = "variant", value_name = "NAME", requires = "scene")]
+    pub variant: Vec<String>,
+    /// Repetitions (default 5, 2 with --quick)
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=99))]
+    pub reps: Option<u16>,
     /// Where bench.md, bench.svg and accuracy.png go
     #[arg(long, value_name = "DIR", default_value = "bench-results")]
     pub out_dir: PathBuf,

@@ -33,7 +33,7 @@ use accuracy::{
 use gears::gears_runs;
 use program::Bench;
 use report::{markdown, plot_points, svg_plot, Results};
-use scenes::{time_scenes, SCENES, VARIANTS};
+use scenes::{focused_table, time_scenes, Focus, SCENES, VARIANTS};
 use std::fmt::Write as _;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -73,6 +73,8 @@ pub(super) fn loadavg() -> String {
 
 pub fn bench(args: crate::cli::BenchArgs) -> Result<ExitCode, String> {
     let (quick, accuracy_table_only, check, out_dir) = (args.quick, args.accuracy, args.check, args.out_dir);
+    // The scenes and variants named are checked before anything is built or run.
+    let focus = if args.scene.is_empty() { None } else { Some(Focus::pick(&args.scene, &args.variant)?) };
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let started = Instant::now();
     let load_before = loadavg();
@@ -80,7 +82,15 @@ pub fn bench(args: crate::cli::BenchArgs) -> Result<ExitCode, String> {
     if accuracy_table_only {
         return accuracy_only(&bench, check);
     }
-    let reps = if quick { 2 } else { 5 };
+    let reps = args.reps.map_or(if quick { 2 } else { 5 }, usize::from);
+    if let Some(focus) = &focus {
+        let md = focused_table(&bench, reps, quick, focus, started)?;
+        let mdp = out_dir.join("scenes.md");
+        std::fs::write(&mdp, &md).map_err(|e| format!("{}: {e}", mdp.display()))?;
+        print!("{md}");
+        println!("wrote {}", mdp.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     if args.styles {
         let md = styles::style_table(&bench, reps, quick, &args.style, started)?;
         let mdp = out_dir.join("styles.md");

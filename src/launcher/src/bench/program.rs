@@ -23,14 +23,31 @@ pub(super) struct Bench {
 pub(super) struct RunOut {
     /// Frame times in ns, warm-up included.
     pub(super) frames: Vec<f64>,
+    /// The CPU time of the process's threads in each frame, ns, warm-up included.
+    pub(super) cpu: Vec<f64>,
     /// `# key value` lines.
     pub(super) facts: BTreeMap<String, f64>,
 }
 
 impl RunOut {
     pub(super) fn median_ns(&self) -> f64 {
-        median(&self.frames[WARMUP.min(self.frames.len().saturating_sub(1))..])
+        median(after_warmup(&self.frames))
     }
+
+    /// The fastest frame after the warm-up, ns.
+    pub(super) fn fastest_ns(&self) -> f64 {
+        after_warmup(&self.frames).iter().copied().fold(f64::NAN, f64::min)
+    }
+
+    /// The median CPU time of a frame after the warm-up, ns.
+    pub(super) fn median_cpu_ns(&self) -> f64 {
+        median(after_warmup(&self.cpu))
+    }
+}
+
+/// The frames after the warm-up (the last one where a run has no more).
+fn after_warmup(v: &[f64]) -> &[f64] {
+    &v[WARMUP.min(v.len().saturating_sub(1))..]
 }
 
 impl Bench {
@@ -77,15 +94,19 @@ impl Bench {
             ));
         }
         let text = String::from_utf8_lossy(&o.stdout);
-        let mut r = RunOut { frames: Vec::new(), facts: BTreeMap::new() };
+        let mut r = RunOut { frames: Vec::new(), cpu: Vec::new(), facts: BTreeMap::new() };
         for line in text.lines() {
             if let Some(f) = line.strip_prefix('#') {
                 let mut it = f.split_whitespace();
                 if let (Some(k), Some(v)) = (it.next(), it.next().and_then(|v| v.parse().ok())) {
                     r.facts.insert(k.to_string(), v);
                 }
-            } else if let Ok(ns) = line.trim().parse::<f64>() {
-                r.frames.push(ns);
+            } else {
+                let mut it = line.split_whitespace().map(|v| v.parse::<f64>());
+                if let (Some(Ok(wall)), Some(Ok(cpu)), None) = (it.next(), it.next(), it.next()) {
+                    r.frames.push(wall);
+                    r.cpu.push(cpu);
+                }
             }
         }
         if r.frames.len() != frames {

@@ -218,7 +218,7 @@ pub(super) fn markdown(r: &Results) -> String {
         gears_note,
         ..
     } = *r;
-    let Timing { med_ms, ratio, facts, banded, peak_mb, .. } = timing;
+    let Timing { med_ms, ratio, fastest_ratio, cpu_ratio, facts, banded, peak_mb, .. } = timing;
     let mut md = String::new();
     let _ = writeln!(md, "# celgl bench ({})\n", if quick { "quick" } else { "full" });
     let _ = writeln!(md, "OSMesa (llvmpipe), {} CPUs, load average before {load_before}, after {}; {reps} repetitions, variants alternating within each; per run the median frame time after {WARMUP} warm-up frames; ms = median over repetitions, ratio = median over repetitions of (variant / stock of the same repetition).\n", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0), loadavg());
@@ -234,6 +234,21 @@ pub(super) fn markdown(r: &Results) -> String {
             let _ = write!(md, " {:.3} ms ({:.2}x) |", med_ms[si][vi], ratio[si][vi]);
         }
         let _ = writeln!(md, " {} |", sc.what);
+    }
+    let _ = writeln!(md);
+    let _ = writeln!(md, "The same runs by two other figures, each the median over repetitions of (variant / stock of the same repetition): the fastest frame after the warm-up, and the median CPU time of a frame (every thread of the process, llvmpipe's rasteriser threads too).\n");
+    let _ = write!(md, "| scene |");
+    for (v, _) in &VARIANTS[1..] {
+        let _ = write!(md, " {v} fastest | {v} CPU |");
+    }
+    let _ = writeln!(md);
+    let _ = writeln!(md, "|---|{}", "---:|".repeat(2 * (VARIANTS.len() - 1)));
+    for (si, sc) in SCENES.iter().enumerate() {
+        let _ = write!(md, "| {} |", sc.label);
+        for vi in 1..VARIANTS.len() {
+            let _ = write!(md, " {:.2}x | {:.2}x |", fastest_ratio[si][vi], cpu_ratio[si][vi]);
+        }
+        let _ = writeln!(md);
     }
     let _ = writeln!(md);
     for (si, sc) in SCENES.iter().enumerate() {

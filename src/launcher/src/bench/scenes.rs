@@ -2,9 +2,10 @@
 
 use super::accuracy::{classify, Class};
 use super::median;
-use super::program::Bench;
+use super::program::{Bench, WARMUP};
 use crate::image::Rgba;
 use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -187,6 +188,10 @@ pub(super) struct Timing {
     pub(super) med_ms: Vec<Vec<f64>>,
     /// The median over repetitions of the variant's time over stock's in the same repetition.
     pub(super) ratio: Vec<Vec<f64>>,
+    /// The same ratio for each run's fastest frame after the warm-up.
+    pub(super) fastest_ratio: Vec<Vec<f64>>,
+    /// The same ratio for each run's median CPU time of a frame (all the process's threads).
+    pub(super) cpu_ratio: Vec<Vec<f64>>,
     /// The `# key value` facts of each scene's last run.
     pub(super) facts: Vec<BTreeMap<String, f64>>,
     /// The share of the sphere's surface pixels in one of the two band colours (sphere
@@ -201,8 +206,9 @@ pub(super) struct Timing {
 /// Runs every scene in every variant `reps` times, the variants in a rotated order within
 /// each repetition.
 pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Instant) -> Result<Timing, String> {
-    // ns[scene][variant][rep]
+    // ns[scene][variant][rep]; the same for the fastest frame and the CPU time.
     let mut ns = vec![vec![vec![f64::NAN; reps]; VARIANTS.len()]; SCENES.len()];
+    let (mut fastest, mut cpu) = (ns.clone(), ns.clone());
     let mut facts: Vec<BTreeMap<String, f64>> = vec![BTreeMap::new(); SCENES.len()];
     let mut banded = vec![vec![f64::NAN; VARIANTS.len()]; SCENES.len()];
     let mut peak_mb = vec![vec![f64::NAN; VARIANTS.len()]; SCENES.len()];
@@ -218,6 +224,8 @@ pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Inst
                 let img = (rep == reps - 1).then(|| bench.dir.path().join(format!("t{si}-{vi}.rgba")));
                 let r = bench.run(sc.scene, sc.size, frames, sc.env, set, img.as_deref())?;
                 ns[si][vi][rep] = r.median_ns();
+                fastest[si][vi][rep] = r.fastest_ns();
+                cpu[si][vi][rep] = r.median_cpu_ns();
                 if let Some(kb) = r.facts.get("maxrss_kb") {
                     peak_mb[si][vi] = peak_mb[si][vi].max(kb / 1024.0);
                 }
@@ -229,10 +237,7 @@ pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Inst
         }
     }
     let med_ms: Vec<Vec<f64>> = ns.iter().map(|s| s.iter().map(|v| median(v) / 1e6).collect()).collect();
-    let ratio: Vec<Vec<f64>> = ns
-        .iter()
-        .map(|s| s.iter().map(|v| median(&v.iter().zip(&s[0]).map(|(a, b)| a / b).collect::<Vec<_>>())).collect())
-        .collect();
+    let (ratio, fastest_ratio, cpu_ratio) = (ratios_to_stock(&ns), ratios_to_stock(&fastest), ratios_to_stock(&cpu));
     // Which share of the sphere's surface pixels show one of the two band colours (a check
     // that the variant really shaded the scene).
     for (si, sc) in SCENES.iter().enumerate() {
@@ -249,5 +254,94 @@ pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Inst
             }
         }
     }
-    Ok(Timing { med_ms, ratio, facts, banded, peak_mb, last_images })
+    Ok(Timing { med_ms, ratio, fastest_ratio, cpu_ratio, facts, banded, peak_mb, last_images })
+}
+
+/// Per scene and variant of `v[scene][variant][rep]`: the median over repetitions of the value
+/// over stock's (variant 0) in the same repetition.
+fn ratios_to_stock(v: &[Vec<Vec<f64>>]) -> Vec<Vec<f64>> {
+    v.iter()
+        .map(|s| s.iter().map(|v| median(&v.iter().zip(&s[0]).map(|(a, b)| a / b).collect::<Vec<_>>())).collect())
+        .collect()
+}
+
+/// What `celgl bench --scene` times: the scenes, and the variants as indices into VARIANTS,
+/// stock first.
+pub(super) struct Focus {
+    rows: Vec<&'static Scene>,
+    cols: Vec<usize>,
+}
+
+impl Focus {
+    /// The scenes whose label contains one of `scenes`, stock and the variants named in
+    /// `variants` (every variant when empty); a message naming the valid ones otherwise.
+    pub(super) fn pick(scenes: &[String], variants: &[String]) -> Result<Focus, String> {
+        let rows: Vec<&Scene> =
+            SCENES.iter().filter(|s| scenes.iter().any(|o| s.label.contains(o.as_str()))).collect();
+        if rows.is_empty() {
+            return Err(format!(
+                "no scene matches {} (scenes: {})",
+                scenes.join(", "),
+                SCENES.iter().map(|s| s.label).collect::<Vec<_>>().join(", ")
+            ));
+        }
+        let mut cols = vec![0];
+        for v in variants {
+            match VARIANTS.iter().position(|(n, _)| n == v) {
+                Some(i) if !cols.contains(&i) => cols.push(i),
+                Some(_) => {}
+                None => {
+                    return Err(format!(
+                        "unknown variant '{v}' (valid: {})",
+                        VARIANTS.iter().map(|v| v.0).collect::<Vec<_>>().join(", ")
+                    ))
+                }
+            }
+        }
+        if variants.is_empty() {
+            cols = (0..VARIANTS.len()).collect();
+        }
+        Ok(Focus { rows, cols })
+    }
+}
+
+/// `celgl bench --scene`: the scenes and variants of `pick`, `reps` repetitions with the
+/// variants in a rotated order within each. Per run three figures: the median frame, the
+/// fastest frame (both after the warm-up) and the median CPU time of a frame (every thread
+/// of the process: llvmpipe's rasteriser threads too); per variant and figure the median over
+/// repetitions, and the median over repetitions of its ratio to stock's in the same repetition.
+/// Returns the markdown table.
+pub(super) fn focused_table(bench: &Bench, reps: usize, quick: bool, pick: &Focus, started: Instant) -> Result<String, String> {
+    let Focus { rows, cols } = pick;
+    // fig[scene][column][figure][rep]; figures: median frame, fastest frame, CPU per frame.
+    let mut fig = vec![vec![vec![vec![f64::NAN; reps]; 3]; cols.len()]; rows.len()];
+    for rep in 0..reps {
+        eprintln!("  repetition {}/{reps} ({:.0} s)", rep + 1, started.elapsed().as_secs_f64());
+        for (si, sc) in rows.iter().enumerate() {
+            let frames = if quick { sc.frames.1 } else { sc.frames.0 };
+            for k in 0..cols.len() {
+                let ci = (k + rep + si) % cols.len();
+                let r = bench.run(sc.scene, sc.size, frames, sc.env, VARIANTS[cols[ci]].1, None)?;
+                for (f, v) in [r.median_ns(), r.fastest_ns(), r.median_cpu_ns()].into_iter().enumerate() {
+                    fig[si][ci][f][rep] = v;
+                }
+            }
+        }
+    }
+    let mut md = format!(
+        "\n## Scenes\n\n{reps} repetitions, variants alternating within each; per run the median frame, the fastest frame (after {WARMUP} warm-up frames) and the median CPU time of a frame (all the process's threads); ms = median over repetitions, ratio = median over repetitions of (variant / stock of the same repetition). Load average after: {}.\n\n| scene | variant | median frame | fastest frame | CPU per frame |\n|---|---|---:|---:|---:|\n",
+        super::loadavg()
+    );
+    for (si, sc) in rows.iter().enumerate() {
+        for (ci, &vi) in cols.iter().enumerate() {
+            let _ = write!(md, "| {} | {} |", sc.label, VARIANTS[vi].0);
+            for f in 0..3 {
+                let v = &fig[si][ci][f];
+                let ratio = median(&v.iter().zip(&fig[si][0][f]).map(|(a, b)| a / b).collect::<Vec<_>>());
+                let _ = write!(md, " {:.3} ms ({ratio:.2}x) |", median(v) / 1e6);
+            }
+            md.push('\n');
+        }
+    }
+    Ok(md)
 }
