@@ -346,6 +346,8 @@ int main(int argc, char **argv)
         build_sphere(4, 8, 2.0);
         glDepthFunc(GL_LEQUAL);
         printf("# vertices %d\n", g_n * 8);
+        /* Each layer covers every pixel (the sphere's outline lies outside the viewport). */
+        printf("# fragments %lld\n", 8LL * W * H);
         break;
     case ACCURACY:
         build_sphere(env_int("BENCH_LAT", 8), env_int("BENCH_LON", 16), 1.0);
