@@ -407,7 +407,7 @@ fn families(
                 writeln!(v, "\n/// `hook_glMaterialfv` past its one-property lane.\n///\n/// # Safety\n/// As the export's: `{p}` holds the values GL reads for `p_pname`.").unwrap();
                 writeln!(
                     v,
-                    "#[inline(never)]\nunsafe fn rest_glMaterialfv(p_face: u32, p_pname: u32, {p}: *const f32) {{"
+                    "#[inline(never)]\nunsafe extern \"C\" fn rest_glMaterialfv(p_face: u32, p_pname: u32, {p}: *const f32) {{"
                 )
                 .unwrap();
                 writeln!(v, "    if crate::hooks::material_fv(p_face, p_pname, {p}) {{\n        return;\n    }}")
@@ -705,7 +705,27 @@ fn main() {
         writeln!(v, "}}").unwrap();
         if kind == Slot::Color {
             writeln!(v, "\n/// `{name}` while the glBegin lane's attributes go to the driver and the drawing side watches its colours (`crate::slots::Colours::Watch`): the driver's between the lane's primitives, the hook inside one.").unwrap();
+            // The quick form calls nothing before its tail call (the colour stays in its
+            // registers); the general one, out of line, looks the thread up first.
             writeln!(v, "unsafe extern \"C\" fn watch_{name}{} {{", sig(c, true)).unwrap();
+            writeln!(v, "    match crate::context::lane_open_quick() {{").unwrap();
+            writeln!(v, "        // SAFETY: the caller's arguments, as this function was given them.").unwrap();
+            writeln!(v, "        Some(true) => unsafe {{ hook_{name}({}) }},", call_args.join(", ")).unwrap();
+            writeln!(v, "        Some(false) => match crate::real::slot_loaded({slot}, |r| r.{name}) {{").unwrap();
+            writeln!(v, "            // SAFETY: the driver's {name}, with the caller's arguments.").unwrap();
+            writeln!(v, "            Some(f) => unsafe {{ f({}) }},", call_args.join(", ")).unwrap();
+            writeln!(v, "            // SAFETY: the caller's arguments.").unwrap();
+            writeln!(
+                v,
+                "            None => unsafe {{ watch_general_{name}({}) }},\n        }},",
+                call_args.join(", ")
+            )
+            .unwrap();
+            writeln!(v, "        // SAFETY: the caller's arguments.").unwrap();
+            writeln!(v, "        None => unsafe {{ watch_general_{name}({}) }},\n    }}\n}}", call_args.join(", "))
+                .unwrap();
+            writeln!(v, "\n/// `watch_{name}` past its quick form.\n#[cold]\n#[inline(never)]").unwrap();
+            writeln!(v, "unsafe extern \"C\" fn watch_general_{name}{} {{", sig(c, true)).unwrap();
             writeln!(v, "    if crate::context::lane_primitive_open() {{").unwrap();
             writeln!(v, "        // SAFETY: the caller's arguments, as this function was given them.").unwrap();
             writeln!(v, "        return unsafe {{ hook_{name}({}) }};\n    }}", call_args.join(", ")).unwrap();

@@ -603,6 +603,54 @@ pub fn lane_begin(mode: u32) -> bool {
     .unwrap_or(false)
 }
 
+/// [`lane_begin`] where it takes the glBegin without calling anything: the thread's pointer
+/// set (`ie`), the lane open for `mode`, and this primitive not the one that ends its streak
+/// ([`LANE_STREAK`]). False: nothing changed, and the caller takes the general way (`lane_begin`,
+/// then the drawing side) in a tail call, so that the hook keeps its argument in its register
+/// and needs no stack frame.
+#[inline(always)]
+pub fn lane_begin_quick(mode: u32) -> bool {
+    let t = ie::get();
+    if t.is_null() {
+        return false;
+    }
+    // SAFETY: as in `with_thread`: `ie` holds null or this thread's live THREAD; only shared
+    // references, on this thread.
+    let f = unsafe { &(*t).fast };
+    let budget = f.lane_budget.get();
+    let done = f.lane_done.get().wrapping_add(1);
+    if f.lane.get() != mode
+        || budget == 0
+        || f.lane_open.get()
+        || done == LANE_STREAK
+        || f.lane_generation.get() != config::generation()
+    {
+        return false;
+    }
+    f.lane_budget.set(budget - 1);
+    f.lane_open.set(true);
+    f.lane_done.set(done);
+    true
+}
+
+/// [`lane_end`] through the thread's pointer alone: Some(whether it took the glEnd) where the
+/// pointer is set, None where the caller takes the general way ([`lane_end`]).
+#[inline(always)]
+pub fn lane_end_quick() -> Option<bool> {
+    let t = ie::get();
+    // SAFETY: as in `lane_begin_quick`.
+    (!t.is_null()).then(|| unsafe { &(*t).fast }.lane_open.replace(false))
+}
+
+/// [`lane_primitive_open`] through the thread's pointer alone (None where it is not set: the
+/// caller takes the general way), for the `watch_` functions' fast path.
+#[inline(always)]
+pub fn lane_open_quick() -> Option<bool> {
+    let t = ie::get();
+    // SAFETY: as in `lane_begin_quick`.
+    (!t.is_null()).then(|| unsafe { &(*t).fast }.lane_open.get())
+}
+
 /// glEnd's lane: the lane's primitive in progress ends with nothing having reached the
 /// drawing side since its glBegin. True: taken (the caller hands the glEnd to the driver).
 #[inline(always)]

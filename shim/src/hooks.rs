@@ -375,14 +375,25 @@ export!(
     /// outer primitive goes on, as stock).
     fn glBegin(mode: u32) {
         // The lane first: it takes a glBegin only outside any primitive of this thread's
-        // context (its own open one included), so the rejection below is for the rest.
-        if crate::context::lane_begin(mode) {
-            forward!(glBegin(mode));
-            return;
+        // context (its own open one included), so the rejection below is for the rest. Its
+        // quick form calls nothing before the driver's glBegin; the rest is out of line.
+        if crate::context::lane_begin_quick(mode) {
+            return crate::real::forward_tail!(glBegin(mode: u32));
         }
-        begin_drawing_side(mode);
+        begin_general(mode)
     }
 );
+
+/// glBegin past the lane's quick form: the lane's general form (the thread's first lookup,
+/// the end of a streak), else the drawing side. The C ABI, as the hook's: a tail call there.
+#[inline(never)]
+extern "C" fn begin_general(mode: u32) {
+    if crate::context::lane_begin(mode) {
+        forward!(glBegin(mode));
+        return;
+    }
+    begin_drawing_side(mode);
+}
 
 /// glBegin past the lane (out of line, so that the lane's few loads and stores need no
 /// stack frame of the rest's size): rejected inside a primitive, else maybe taken over by
@@ -421,13 +432,22 @@ export!(
     begin_end;
     /// glEnd: the drawing side ends its primitive and puts the state back.
     fn glEnd() {
-        if crate::context::lane_end() {
-            forward!(glEnd());
-            return;
+        if crate::context::lane_end_quick() == Some(true) {
+            return crate::real::forward_tail!(glEnd());
         }
-        end_drawing_side();
+        end_general()
     }
 );
+
+/// glEnd past the lane's quick form (as [`begin_general`]).
+#[inline(never)]
+extern "C" fn end_general() {
+    if crate::context::lane_end() {
+        forward!(glEnd());
+        return;
+    }
+    end_drawing_side();
+}
 
 /// glEnd past the lane (out of line, as [`begin_drawing_side`]).
 #[inline(never)]

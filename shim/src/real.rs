@@ -125,6 +125,39 @@ pub fn slot_real<F: Copy>(slot: usize, get: impl FnOnce(&'static RealGl) -> Opti
     Some(unsafe { core::mem::transmute_copy::<*mut c_void, F>(&p) })
 }
 
+/// [`slot_real`] without the table: None where the slot is not filled yet (the caller's
+/// general way then calls through the table), so that a hook's fast path calls nothing before
+/// its tail call. `_ty` only names the entry's type.
+#[inline(always)]
+pub fn slot_loaded<F: Copy>(slot: usize, _ty: impl FnOnce(&'static RealGl) -> Option<F>) -> Option<F> {
+    const { assert!(core::mem::size_of::<F>() == core::mem::size_of::<*mut c_void>()) };
+    let p = crate::generated::REALS[slot].load(core::sync::atomic::Ordering::Relaxed);
+    // SAFETY: as in `slot_real`.
+    (!p.is_null()).then(|| unsafe { core::mem::transmute_copy::<*mut c_void, F>(&p) })
+}
+
+/// Forwards a slotted export's call to the driver as the hook's last act, calling nothing
+/// first (a tail call: [`slot_loaded`]); before its slot is filled, through an out-of-line
+/// `call!`. For the hand-written hooks' lanes.
+macro_rules! forward_tail {
+    ($name:ident ( $($arg:ident : $t:ty),* $(,)? )) => {{
+        // The C ABI, as the hooks': a tail call there.
+        #[cold]
+        #[inline(never)]
+        extern "C" fn through_table($($arg: $t),*) {
+            $crate::real::call!($name($($arg),*));
+        }
+        match $crate::real::slot_loaded($crate::generated::slot::$name, |r| r.$name) {
+            // SAFETY: the real driver's function of that name (`slot_loaded`), called with
+            // arguments of its GL signature, on the thread whose context the caller draws with.
+            #[allow(unused_unsafe)]
+            Some(f) => unsafe { f($($arg),*) },
+            None => through_table($($arg),*),
+        }
+    }};
+}
+pub(crate) use forward_tail;
+
 #[cold]
 #[inline(never)]
 fn from_table<F>(get: impl FnOnce(&'static RealGl) -> Option<F>) -> Option<F> {

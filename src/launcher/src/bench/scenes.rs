@@ -276,8 +276,7 @@ impl Focus {
     /// The scenes whose label contains one of `scenes`, stock and the variants named in
     /// `variants` (every variant when empty); a message naming the valid ones otherwise.
     pub(super) fn pick(scenes: &[String], variants: &[String]) -> Result<Focus, String> {
-        let rows: Vec<&Scene> =
-            SCENES.iter().filter(|s| scenes.iter().any(|o| s.label.contains(o.as_str()))).collect();
+        let rows: Vec<&Scene> = SCENES.iter().filter(|s| scenes.iter().any(|o| s.label.contains(o.as_str()))).collect();
         if rows.is_empty() {
             return Err(format!(
                 "no scene matches {} (scenes: {})",
@@ -311,10 +310,17 @@ impl Focus {
 /// of the process: llvmpipe's rasteriser threads too); per variant and figure the median over
 /// repetitions, and the median over repetitions of its ratio to stock's in the same repetition.
 /// Returns the markdown table.
-pub(super) fn focused_table(bench: &Bench, reps: usize, quick: bool, pick: &Focus, started: Instant) -> Result<String, String> {
+pub(super) fn focused_table(
+    bench: &Bench,
+    reps: usize,
+    quick: bool,
+    pick: &Focus,
+    started: Instant,
+) -> Result<String, String> {
     let Focus { rows, cols } = pick;
     // fig[scene][column][figure][rep]; figures: median frame, fastest frame, CPU per frame.
     let mut fig = vec![vec![vec![vec![f64::NAN; reps]; 3]; cols.len()]; rows.len()];
+    #[allow(clippy::needless_range_loop)] // rep indexes the innermost level
     for rep in 0..reps {
         eprintln!("  repetition {}/{reps} ({:.0} s)", rep + 1, started.elapsed().as_secs_f64());
         for (si, sc) in rows.iter().enumerate() {
@@ -335,9 +341,8 @@ pub(super) fn focused_table(bench: &Bench, reps: usize, quick: bool, pick: &Focu
     for (si, sc) in rows.iter().enumerate() {
         for (ci, &vi) in cols.iter().enumerate() {
             let _ = write!(md, "| {} | {} |", sc.label, VARIANTS[vi].0);
-            for f in 0..3 {
-                let v = &fig[si][ci][f];
-                let ratio = median(&v.iter().zip(&fig[si][0][f]).map(|(a, b)| a / b).collect::<Vec<_>>());
+            for (v, stock) in fig[si][ci].iter().zip(&fig[si][0]) {
+                let ratio = median(&v.iter().zip(stock).map(|(a, b)| a / b).collect::<Vec<_>>());
                 let _ = write!(md, " {:.3} ms ({ratio:.2}x) |", median(v) / 1e6);
             }
             md.push('\n');
