@@ -616,6 +616,17 @@ struct Touched {
     /// The name of the list compiling and how many glCallList it holds.
     compiling_name: [u32; 3],
     calls_in_list: [usize; 3],
+    /// A second glNewList came while one compiled (GL keeps the first; which one the
+    /// glEndList ends is not followed here).
+    compile_ambiguous: [bool; 3],
+    /// The names the list compiling calls.
+    called_in_compile: [Vec<u32>; 3],
+    /// Lists of this input that surely exist and call no list (the share group's: both
+    /// contexts share lists). Stock Mesa 22.3 crashes at the glEndList of a list that replays
+    /// through its loopback (an attribute first given after a vertex) if any list it calls,
+    /// however deep, does not exist (`replace_op_vertex_list_recursively` follows a null
+    /// pointer): while compiling, only these are called.
+    leaf_lists: Vec<u32>,
     released: bool,
 }
 
@@ -653,6 +664,13 @@ impl Touched {
                 let c = self.slot();
                 !self.compiling[c] || (name < self.compiling_name[c] && self.calls_in_list[c] < 4)
             }
+    }
+    /// While a list compiles in a context, it calls only lists that surely exist and call
+    /// none ([`Touched::leaf_lists`]); without a context current the driver ignores it all.
+    /// `CELGL_FUZZ_RECURSIVE_LISTS` lifts this too, as it lifts the rule above.
+    fn list_call_resolves(&self, name: u32) -> bool {
+        let c = self.slot();
+        RECURSIVE_LISTS.load(Ordering::Relaxed) || c == 2 || !self.compiling[c] || self.leaf_lists.contains(&name)
     }
 }
 
@@ -1076,12 +1094,17 @@ fn list_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
                     t.list_called[c] = false;
                     t.compiling_name[c] = name;
                     t.calls_in_list[c] = 0;
+                    t.compile_ambiguous[c] = false;
+                    t.called_in_compile[c].clear();
                 } else {
                     // Either list may be the one compiling (glEndList between a compiled
                     // glBegin and glEnd ends the list in GL, not here): the lower name rules.
                     t.compiling_name[c] = t.compiling_name[c].min(name);
+                    t.compile_ambiguous[c] = true;
                 }
                 t.compiling[c] = true;
+                // Its old contents go at its glEndList: no longer known to call nothing.
+                t.leaf_lists.retain(|&l| l != name);
             });
             gl!(glNewList(name, mode));
         }
@@ -1094,6 +1117,9 @@ fn list_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
             t.set(|t, c| {
                 if !t.begun[c] {
                     // Ended (not inside glBegin/glEnd, where glEndList is an error).
+                    if t.compiling[c] && c != 2 && !t.compile_ambiguous[c] && !t.list_called[c] {
+                        t.leaf_lists.push(t.compiling_name[c]);
+                    }
                     t.compiling[c] = false;
                     t.list_called[c] = false;
                 }
@@ -1110,7 +1136,12 @@ fn list_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
                 note(|| format!("left out: glCallList({name}) (lists call only lower names, 4 times)"));
                 return;
             }
+            if !t.list_call_resolves(name) {
+                note(|| format!("left out: glCallList({name}) (compiled, it must name a list that calls none)"));
+                return;
+            }
             t.list_called();
+            t.set(|t, c| t.called_in_compile[c].push(name));
             gl!(glCallList(name));
         }
         5 => {
@@ -1133,6 +1164,12 @@ fn list_call(b: &mut Bytes, s: &mut Scratch, t: &mut Touched) {
         }
         6 => {
             let (name, range) = (b.pick(LIST_NAMES), b.u8() as i32 % 8 - 1);
+            let gone = |l: u32| range > 0 && l >= name && (l - name) < range as u32;
+            if t.called_in_compile[..2].iter().zip(&t.compiling).any(|(v, &on)| on && v.iter().any(|&l| gone(l))) {
+                note(|| format!("left out: glDeleteLists({name}, {range}) (a list compiling calls one of them)"));
+                return;
+            }
+            t.leaf_lists.retain(|&l| !gone(l));
             gl!(glDeleteLists(name, range));
         }
         _ => {
