@@ -329,7 +329,8 @@ const CAPS: &[u32] = &[
     e::LINE_SMOOTH,
     0,
 ];
-const LIGHTS: &[u32] = &[e::LIGHT0, e::LIGHT0, e::LIGHT0 + 1, e::LIGHT0 + 3, e::LIGHT0 + 7, e::LIGHT0 + 8, e::LIGHT0 - 1, 0];
+const LIGHTS: &[u32] =
+    &[e::LIGHT0, e::LIGHT0, e::LIGHT0 + 1, e::LIGHT0 + 3, e::LIGHT0 + 7, e::LIGHT0 + 8, e::LIGHT0 - 1, 0];
 const LIGHT_PNAMES: &[u32] = &[
     e::AMBIENT,
     e::DIFFUSE,
@@ -394,8 +395,7 @@ const POLYGON_MODES: &[u32] = &[e::FILL, e::LINE, e::POINT, 0];
 const TEX_TARGETS: &[u32] = &[e::TEXTURE_2D, e::TEXTURE_2D, e::TEXTURE_1D, e::TEXTURE_3D, e::TEXTURE_CUBE_MAP, 0];
 const TEX_ENV_MODES: &[u32] = &[e::MODULATE, e::REPLACE, e::DECAL, e::BLEND, e::ADD, e::COMBINE, 0];
 const COORDS: &[u32] = &[e::S, e::T, e::R, e::Q, 0];
-const TEXGEN_MODES: &[u32] =
-    &[e::OBJECT_LINEAR, e::EYE_LINEAR, e::SPHERE_MAP, e::NORMAL_MAP, e::REFLECTION_MAP, 0];
+const TEXGEN_MODES: &[u32] = &[e::OBJECT_LINEAR, e::EYE_LINEAR, e::SPHERE_MAP, e::NORMAL_MAP, e::REFLECTION_MAP, 0];
 const FOG_MODES: &[u32] = &[e::LINEAR, e::EXP, e::EXP2, 0];
 const FOG_SOURCES: &[u32] = &[e::FRAGMENT_DEPTH, e::FOG_COORD, 0];
 const ARRAY_CAPS: &[u32] = &[
@@ -449,15 +449,8 @@ const GET_PNAMES: &[u32] = &[
     e::CURRENT_RASTER_POSITION,
     e::FOG_COLOR,
 ];
-const GET_LIGHT_PNAMES: &[u32] = &[
-    e::AMBIENT,
-    e::DIFFUSE,
-    e::SPECULAR,
-    e::POSITION,
-    e::SPOT_DIRECTION,
-    e::SPOT_CUTOFF,
-    e::QUADRATIC_ATTENUATION,
-];
+const GET_LIGHT_PNAMES: &[u32] =
+    &[e::AMBIENT, e::DIFFUSE, e::SPECULAR, e::POSITION, e::SPOT_DIRECTION, e::SPOT_CUTOFF, e::QUADRATIC_ATTENUATION];
 const GET_MATERIAL_PNAMES: &[u32] = &[e::AMBIENT, e::DIFFUSE, e::SPECULAR, e::EMISSION, e::SHININESS, e::COLOR_INDEXES];
 /// Every cap the stream may switch on, switched off at the end of an input.
 const RESET_CAPS: &[u32] = &[
@@ -567,14 +560,23 @@ fn world() -> &'static World {
         let color = || Box::leak(vec![0u8; (W * H * 4) as usize].into_boxed_slice()).as_mut_ptr() as usize;
         let pristine = pristine();
         let arrays = (0..9).map(|_| Box::leak(pristine.clone().into_boxed_slice()).as_mut_ptr() as usize).collect();
-        let w = World { ctx: [c0 as usize, c1 as usize], buf: [color(), color()], arrays, pristine, fence: [Fence::new(), Fence::new()] };
+        let w = World {
+            ctx: [c0 as usize, c1 as usize],
+            buf: [color(), color()],
+            arrays,
+            pristine,
+            fence: [Fence::new(), Fence::new()],
+        };
         for i in [1, 0] {
             assert!(make_current(&w, i), "OSMesaMakeCurrent failed");
             default_pointers(&w);
         }
         // Real GL resolved through the shim's table, not back into the harness's own hooks.
         let real = celgl_shim::real::gl().glBegin.map(|f| f as usize);
-        assert!(STOCK.load(Ordering::Relaxed) ||real.is_some_and(|p| p != glBegin as *const () as usize), "the shim's real glBegin is its own export");
+        assert!(
+            STOCK.load(Ordering::Relaxed) || real.is_some_and(|p| p != glBegin as *const () as usize),
+            "the shim's real glBegin is its own export"
+        );
         w
     })
 }
@@ -659,11 +661,10 @@ impl Touched {
     /// acyclic and small. A list that calls itself twice makes glCallList exponential in
     /// stock Mesa too (2^64 executions at its nesting limit of 64).
     fn list_call_allowed(&self, name: u32) -> bool {
-        RECURSIVE_LISTS.load(Ordering::Relaxed)
-            || {
-                let c = self.slot();
-                !self.compiling[c] || (name < self.compiling_name[c] && self.calls_in_list[c] < 4)
-            }
+        RECURSIVE_LISTS.load(Ordering::Relaxed) || {
+            let c = self.slot();
+            !self.compiling[c] || (name < self.compiling_name[c] && self.calls_in_list[c] < 4)
+        }
     }
     /// While a list compiles in a context, it calls only lists that surely exist and call
     /// none ([`Touched::leaf_lists`]); without a context current the driver ignores it all.
@@ -707,7 +708,11 @@ impl Scratch {
 fn light_count(pname: u32) -> usize {
     match pname {
         e::SPOT_DIRECTION => 3,
-        e::SPOT_EXPONENT | e::SPOT_CUTOFF | e::CONSTANT_ATTENUATION | e::LINEAR_ATTENUATION | e::QUADRATIC_ATTENUATION => 1,
+        e::SPOT_EXPONENT
+        | e::SPOT_CUTOFF
+        | e::CONSTANT_ATTENUATION
+        | e::LINEAR_ATTENUATION
+        | e::QUADRATIC_ATTENUATION => 1,
         _ => 4,
     }
 }
@@ -781,7 +786,8 @@ fn fill_matrix(b: &mut Bytes, s: &mut Scratch) {
             note(|| format!("diagonal {:?}", [s.f[0], s.f[5], s.f[10], s.f[15]]));
         }
         3 => {
-            s.f[..16].copy_from_slice(&[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 0.0, -2.0, 0.0]);
+            s.f[..16]
+                .copy_from_slice(&[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 0.0, -2.0, 0.0]);
             note(|| "perspective".into());
         }
         _ => {
@@ -1675,7 +1681,8 @@ fuzz_target!(|data: &[u8]| {
             break;
         }
     }
-    let mut s = Scratch { f: [0.0; 64], d: [0.0; 64], i: [0; 64], u: [0; 64], b: [0; 256], fence: [&w.fence[0], &w.fence[1]] };
+    let mut s =
+        Scratch { f: [0.0; 64], d: [0.0; 64], i: [0; 64], u: [0; 64], b: [0; 256], fence: [&w.fence[0], &w.fence[1]] };
     let mut t = Touched { cur: Some(0), ..Touched::default() };
     let mut b = Bytes { d: data, i: 0 };
     let mut ops = 0;
