@@ -728,15 +728,17 @@ fn flat_shading_takes_the_provoking_vertex_colour_too() {
 /// was drawn stock: smooth Gouraud shading), the unlit quads and the background exactly the
 /// stock driver's pixels, and the state after the list (current program, lighting, texturing,
 /// binding, active unit, errors) what stock leaves. Also with the draws in lists of their own
-/// called between the switches, compiled with GL_COMPILE_AND_EXECUTE, called twice, and called
-/// under the program's own shader (drawn with it throughout, as stock) and then without.
+/// called between the switches, compiled with GL_COMPILE_AND_EXECUTE, called twice, called
+/// under the program's own shader (drawn with it throughout, as stock) and then without, and
+/// after 24 switches around off-screen triangles (more than the 8 spare switch lists the last
+/// submission kept before a first compile: the list was drawn stock, as lament's were).
 #[test]
 fn a_list_that_switches_lighting_between_its_draws_shades_its_lit_draws() {
     let e = expect_sphere([1.0, 1.0, 1.0, 0.0]);
     let state = |out: &str| out.lines().find(|l| l.starts_with("state ")).unwrap_or("").to_string();
     let px_size = 2.4 / N as f64;
     let mut bad = Vec::new();
-    for how in ["", "nested", "cae", "twice", "own"] {
+    for how in ["", "nested", "cae", "twice", "own", "many"] {
         let env = [("SCENE_SWITCH", how)];
         let stock = render("list_switch", N, N, None, &env);
         assert!(state(&stock.stdout).contains("program=0 lighting=1 texture_2d=0"), "{}", stock.stdout);

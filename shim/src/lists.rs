@@ -116,6 +116,13 @@ pub enum SwitchContent {
 /// (small integers), so one the program compiles without glGenLists is not one of them.
 pub const SWITCH_NAMES: u32 = 0x4000_0000;
 
+/// The fewest spare switch lists before a program's glNewList. A compile that needs more than
+/// there are draws its list stock (no list can be made while one compiles); xscreensaver's
+/// lament takes 527 in one list, which the last submission's first pool of 8 left stock.
+/// 1024 empty lists cost Mesa about 100 kB and some 1024 glNewList/glEndList pairs at the
+/// program's first glNewList.
+pub const MIN_SPARE: usize = 1024;
+
 impl Lists {
     /// A switch list for the list compiling now to call: one of the spare ones, which exist
     /// in the driver (empty). None when none is left (the list's draws after this point then
@@ -131,10 +138,10 @@ impl Lists {
 
     /// Before the program's glNewList: new switch names, for the caller to make in the driver
     /// now (each an empty list), so that the spare ones number twice the most one compile
-    /// took (at least 8, at most 256). Each is one neither the model nor the driver
-    /// (`in_use`, glIsList) has, from [`SWITCH_NAMES`] up.
+    /// took (at least [`MIN_SPARE`], at most 8192). Each is one neither the model nor the
+    /// driver (`in_use`, glIsList) has, from [`SWITCH_NAMES`] up.
     pub fn top_up(&mut self, in_use: impl Fn(u32) -> bool) -> Vec<u32> {
-        let want = (2 * self.most_taken).clamp(8, 256);
+        let want = (2 * self.most_taken).clamp(MIN_SPARE, 8192);
         let mut made = Vec::new();
         let mut n = self.next_switch.max(SWITCH_NAMES);
         for _ in 0..4 * want {

@@ -298,8 +298,18 @@ static void scene_sphere_pertri_kept(void)
  * =cae: the list is compiled with GL_COMPILE_AND_EXECUTE (its execution is the frame);
  * =twice: called twice (the second time the switch lists already hold their programs; the
  * depth test keeps the first call's pixels); =own: cleared and called under the program's own
- * shader, then again without. Prints the state after the list.
+ * shader, then again without; =many: the list first switches lighting on and off 12 times
+ * around off-screen triangles (24 switches before the first corner quad, as xscreensaver's
+ * lament's lists switch often). Prints the state after the list.
  */
+static void offscreen_triangle(void)
+{
+    glBegin(GL_TRIANGLES);
+    glNormal3f(0, 0, 1);
+    glVertex3f(5, 5, 0); glVertex3f(6, 5, 0); glVertex3f(5, 6, 0);
+    glEnd();
+}
+
 static void corner_quad(float x0, float y0, float x1, float y1)
 {
     glBegin(GL_QUADS);
@@ -341,6 +351,14 @@ static void scene_list_switch(void)
         glEndList();
     }
     glNewList(l, !strcmp(how, "cae") ? GL_COMPILE_AND_EXECUTE : GL_COMPILE);
+    if (!strcmp(how, "many")) {
+        for (int k = 0; k < 12; k++) {
+            glEnable(GL_LIGHTING);
+            offscreen_triangle();
+            glDisable(GL_LIGHTING);
+            offscreen_triangle();
+        }
+    }
     glDisable(GL_LIGHTING);
     glEnable(GL_TEXTURE_2D);
     glColor3f(1, 1, 1);
