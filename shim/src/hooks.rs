@@ -1008,9 +1008,20 @@ fn spare_switches(c: &crate::context::Context) {
         crate::real::gl().glIsList.is_some_and(|f| unsafe { f(n) } != 0)
     };
     let made = c.lists().top_up(is_list);
+    let mut not_made = Vec::new();
     for n in made {
         call!(glNewList(n, gl::COMPILE));
         call!(glEndList());
+        // The driver rejects the glNewList where it still has a primitive open that the
+        // model does not (a MakeCurrent or a glEndList inside one): a name it did not make
+        // is no spare, or a list calling it would call a missing list (Mesa then crashes at
+        // that list's glEndList if it replays it through its loopback).
+        if !is_list(n) {
+            not_made.push(n);
+        }
+    }
+    if !not_made.is_empty() {
+        c.lists().not_made(&not_made);
     }
 }
 

@@ -162,6 +162,14 @@ impl Lists {
         made
     }
 
+    /// Names from [`Lists::top_up`] whose lists the driver did not make: no spares after all.
+    pub fn not_made(&mut self, names: &[u32]) {
+        for n in names {
+            self.switches.remove(n);
+        }
+        self.spare.retain(|n| !names.contains(n));
+    }
+
     /// Switch lists of replaced or deleted lists, to delete in the driver now.
     pub fn take_dropped(&mut self) -> Vec<u32> {
         std::mem::take(&mut self.dropped)
