@@ -610,13 +610,7 @@ pub fn lane_begin(mode: u32) -> bool {
 /// and needs no stack frame.
 #[inline(always)]
 pub fn lane_begin_quick(mode: u32) -> bool {
-    let t = ie::get();
-    if t.is_null() {
-        return false;
-    }
-    // SAFETY: as in `with_thread`: `ie` holds null or this thread's live THREAD; only shared
-    // references, on this thread.
-    let f = unsafe { &(*t).fast };
+    let Some(f) = fast_ie() else { return false };
     let budget = f.lane_budget.get();
     let done = f.lane_done.get().wrapping_add(1);
     if f.lane.get() != mode
@@ -637,18 +631,25 @@ pub fn lane_begin_quick(mode: u32) -> bool {
 /// pointer is set, None where the caller takes the general way ([`lane_end`]).
 #[inline(always)]
 pub fn lane_end_quick() -> Option<bool> {
-    let t = ie::get();
-    // SAFETY: as in `lane_begin_quick`.
-    (!t.is_null()).then(|| unsafe { &(*t).fast }.lane_open.replace(false))
+    fast_ie().map(|f| f.lane_open.replace(false))
 }
 
 /// [`lane_primitive_open`] through the thread's pointer alone (None where it is not set: the
 /// caller takes the general way), for the `watch_` functions' fast path.
 #[inline(always)]
 pub fn lane_open_quick() -> Option<bool> {
+    fast_ie().map(|f| f.lane_open.get())
+}
+
+/// This thread's [`Fast`] through the initial-exec pointer alone (None where it is not set
+/// yet: the callers' general way looks the thread up), calling nothing.
+#[inline(always)]
+fn fast_ie() -> Option<&'static Fast> {
     let t = ie::get();
-    // SAFETY: as in `lane_begin_quick`.
-    (!t.is_null()).then(|| unsafe { &(*t).fast }.lane_open.get())
+    // SAFETY: as in `with_thread`: `ie` holds null or this thread's live THREAD, which lives
+    // until this thread's thread-local destructors run (which clear `ie` first); the caller
+    // uses the reference at once, on this thread, and only shared references are made.
+    (!t.is_null()).then(|| unsafe { &(*t).fast })
 }
 
 /// glEnd's lane: the lane's primitive in progress ends with nothing having reached the

@@ -260,9 +260,12 @@ pub(super) fn time_scenes(bench: &Bench, reps: usize, quick: bool, started: Inst
 /// Per scene and variant of `v[scene][variant][rep]`: the median over repetitions of the value
 /// over stock's (variant 0) in the same repetition.
 fn ratios_to_stock(v: &[Vec<Vec<f64>>]) -> Vec<Vec<f64>> {
-    v.iter()
-        .map(|s| s.iter().map(|v| median(&v.iter().zip(&s[0]).map(|(a, b)| a / b).collect::<Vec<_>>())).collect())
-        .collect()
+    v.iter().map(|s| s.iter().map(|v| ratio_to_stock(v, &s[0])).collect()).collect()
+}
+
+/// The median over repetitions of `v[rep] / stock[rep]`.
+fn ratio_to_stock(v: &[f64], stock: &[f64]) -> f64 {
+    median(&v.iter().zip(stock).map(|(a, b)| a / b).collect::<Vec<_>>())
 }
 
 /// What `celgl bench --scene` times: the scenes, and the variants as indices into VARIANTS,
@@ -342,7 +345,7 @@ pub(super) fn focused_table(
         for (ci, &vi) in cols.iter().enumerate() {
             let _ = write!(md, "| {} | {} |", sc.label, VARIANTS[vi].0);
             for (v, stock) in fig[si][ci].iter().zip(&fig[si][0]) {
-                let ratio = median(&v.iter().zip(stock).map(|(a, b)| a / b).collect::<Vec<_>>());
+                let ratio = ratio_to_stock(v, stock);
                 let _ = write!(md, " {:.3} ms ({ratio:.2}x) |", median(v) / 1e6);
             }
             md.push('\n');
